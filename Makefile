@@ -1,0 +1,149 @@
+# bsphull — build, test, sanitize, bench, fuzz, install.
+#
+#   make            static + shared library and the bsphull tool (build/)
+#   make test       the cmocka suite
+#   make check      the suite under ASan + UBSan (build-san/)
+#   make bench      benchmarks, name=value lines
+#   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
+#   make example    compile the bundled sample level and query it
+#   make demo       record a simulation and render it offscreen
+#   make install    PREFIX=/usr/local DESTDIR= : header, libs, tool, bsphull.pc
+
+SHELL   := /bin/bash
+CC      ?= cc
+PREFIX  ?= /usr/local
+DESTDIR ?=
+BUILD   ?= build
+OPT     ?= -O2
+FUZZ_SECONDS ?= 20
+
+WARN    = -Wall -Wextra -Wpedantic -Wstrict-prototypes -Wmissing-prototypes -Wshadow -Werror
+EXTRA   ?=
+CFLAGS  = -std=c11 $(OPT) -g $(WARN) -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc $(EXTRA)
+LDLIBS  += -lm
+
+LIB_SRC  = $(filter-out src/cli.c,$(wildcard src/*.c))
+LIB_OBJ  = $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
+PIC_OBJ  = $(LIB_SRC:src/%.c=$(BUILD)/pic/%.o)
+TEST_SRC = $(wildcard tests/test_*.c)
+TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+TEST_SUPPORT = $(wildcard tests/support/*.c)
+BENCH_SRC = $(wildcard tests/bench/*.c)
+FUZZ_SRC = $(wildcard tests/fuzz/*.c)
+
+STATIC = $(BUILD)/libbsphull.a
+SHARED = $(BUILD)/libbsphull.so
+TOOL   = $(BUILD)/bsphull
+
+.PHONY: all test check bench fuzz example demo install clean deps deps-demo
+
+all: $(STATIC) $(SHARED) $(TOOL)
+
+# ---- Debian packages -------------------------------------------------------
+# Installs what is missing when run as root with apt-get; otherwise prints
+# the exact command.
+define need_pkgs
+	@missing=""; for p in $(1); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q 'install ok installed' || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null; then \
+	    echo "installing:$$missing"; \
+	    (apt-get install -y -q $$missing >/dev/null 2>&1 || \
+	     (apt-get update -q >/dev/null 2>&1 && apt-get install -y -q $$missing >/dev/null)) || \
+	    { echo "failed: apt-get install -y$$missing"; exit 1; }; \
+	  else \
+	    echo "missing Debian packages; run: sudo apt-get install -y$$missing"; exit 1; \
+	  fi; \
+	fi
+endef
+
+deps:
+	$(call need_pkgs,libcmocka-dev pkg-config)
+
+deps-demo:
+	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config)
+
+# ---- library and tool --------------------------------------------------------
+$(BUILD)/obj/%.o: src/%.c $(wildcard src/*.h) include/bsphull.h
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/pic/%.o: src/%.c $(wildcard src/*.h) include/bsphull.h
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -fPIC -c $< -o $@
+
+$(STATIC): $(LIB_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(SHARED): $(PIC_OBJ)
+	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
+
+$(TOOL): src/cli.c $(STATIC)
+	$(CC) $(CFLAGS) -o $@ $< $(STATIC) $(LDLIBS)
+
+# ---- tests -------------------------------------------------------------------
+CMOCKA_LIBS = $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)
+
+$(BUILD)/tests/%: tests/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STATIC)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -Itests/support -o $@ $< $(TEST_SUPPORT) $(STATIC) $(CMOCKA_LIBS) $(LDLIBS)
+
+# Every test binary runs even when one fails; the target fails if any did.
+test: deps
+	@$(MAKE) --no-print-directory all $(TEST_BIN)
+	@failed=0; for t in $(TEST_BIN); do \
+	  echo "== $$t"; (cd tests && ../$$t) || failed=$$((failed+1)); \
+	done; \
+	if [ $$failed -ne 0 ]; then echo "$$failed test program(s) failed"; exit 1; fi
+
+check: deps
+	@$(MAKE) --no-print-directory BUILD=build-san OPT=-O1 \
+	  EXTRA="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" test
+
+# ---- bench -------------------------------------------------------------------
+$(BUILD)/bench: $(BENCH_SRC) $(STATIC)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -O3 -march=native -Itests/bench -o $@ $(BENCH_SRC) $(STATIC) $(LDLIBS)
+
+bench: $(BUILD)/bench
+	cd tests && ../$(BUILD)/bench
+
+# ---- fuzz --------------------------------------------------------------------
+FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc \
+              -fsanitize=fuzzer,address,undefined
+fuzz:
+	@command -v clang >/dev/null || { echo "make fuzz needs clang: apt-get install -y clang"; exit 1; }
+	@mkdir -p $(BUILD)/fuzz
+	@for f in $(FUZZ_SRC); do \
+	  n=$$(basename $$f .c); \
+	  clang $(FUZZ_CFLAGS) -o $(BUILD)/fuzz/$$n $$f $(LIB_SRC) -lm || exit 1; \
+	  mkdir -p $(BUILD)/fuzz/$$n.corpus; \
+	  seeds=tests/fuzz/seeds/$$n; [ -d $$seeds ] || seeds=; \
+	  echo "== $$n ($(FUZZ_SECONDS) s)"; \
+	  $(BUILD)/fuzz/$$n -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	    $(BUILD)/fuzz/$$n.corpus $$seeds 2>&1 | grep -E 'stat::number_of_executed_units|ERROR|SUMMARY|Done' ; \
+	  test $${PIPESTATUS[0]:-0} -eq 0 || exit 1; \
+	done
+
+# ---- example -------------------------------------------------------------------
+example: all
+	$(TOOL) compile tests/data/room.map -o $(BUILD)/room.bsph
+	$(TOOL) info $(BUILD)/room.bsph
+	@echo "contents at 0 0 64 (point hull) and 0 0 -100 (below the floor):"
+	@printf '0 0 64\n0 0 -100\n' | $(TOOL) contents $(BUILD)/room.bsph
+
+# ---- install -------------------------------------------------------------------
+install: all
+	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/bin
+	install -m 644 include/bsphull.h $(DESTDIR)$(PREFIX)/include/
+	install -m 644 $(STATIC) $(DESTDIR)$(PREFIX)/lib/
+	install -m 755 $(SHARED) $(DESTDIR)$(PREFIX)/lib/libbsphull.so.0
+	ln -sf libbsphull.so.0 $(DESTDIR)$(PREFIX)/lib/libbsphull.so
+	install -m 755 $(TOOL) $(DESTDIR)$(PREFIX)/bin/
+	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull\nDescription: collision against compiled BSP hulls\nVersion: 0.1.0\nLibs: -L$${libdir} -lbsphull\nLibs.private: -lm\nCflags: -I$${includedir}\n' \
+	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull.pc
+
+clean:
+	rm -rf build build-san demo/out

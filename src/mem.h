@@ -1,0 +1,29 @@
+/* Allocation through the user's hooks, and error reporting. */
+#ifndef BSP_MEM_H
+#define BSP_MEM_H
+
+#include "bsphull.h"
+
+#include <stddef.h>
+
+/* All return NULL on failure (including size overflow in bsp_mem_array). */
+void *bsp_mem_alloc(size_t size);
+void *bsp_mem_calloc(size_t count, size_t size);
+/* count * size bytes, uninitialised; NULL when the product overflows. */
+void *bsp_mem_array(size_t count, size_t size);
+/* Like realloc; on failure the old block is kept and NULL returned. */
+void *bsp_mem_realloc(void *ptr, size_t size);
+void bsp_mem_free(void *ptr);
+
+/* Grows *array (of *cap elements of elem bytes) to hold at least need
+ * elements, doubling; returns 0 on success, -1 on allocation failure. */
+int bsp_mem_reserve(void **array, size_t *cap, size_t need, size_t elem);
+
+/* Fills err (which may be NULL) and returns status, for `return bsp_fail(...)`. */
+#if defined(__GNUC__)
+__attribute__((format(printf, 4, 5)))
+#endif
+int bsp_fail(bsp_error *err, int status, int line, const char *fmt, ...);
+void bsp_error_clear(bsp_error *err);
+
+#endif

@@ -1,0 +1,118 @@
+#include "testutil.h"
+
+#include "bsphull.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static size_t counter_live, counter_blocks, counter_peak;
+static long counter_fail_after = -1;
+
+static void *counter_alloc(size_t size, void *user)
+{
+    (void)user;
+    if (counter_fail_after == 0)
+        return NULL;
+    if (counter_fail_after > 0)
+        counter_fail_after--;
+    unsigned char *p = malloc(size + 16);
+    if (!p)
+        return NULL;
+    memcpy(p, &size, sizeof size);
+    counter_live += size;
+    counter_blocks++;
+    if (counter_live > counter_peak)
+        counter_peak = counter_live;
+    return p + 16;
+}
+
+static void counter_free(void *ptr, void *user)
+{
+    (void)user;
+    if (!ptr)
+        return;
+    unsigned char *p = (unsigned char *)ptr - 16;
+    size_t size;
+    memcpy(&size, p, sizeof size);
+    counter_live -= size;
+    counter_blocks--;
+    free(p);
+}
+
+void bsp_test_counter_install(void)
+{
+    bsp_allocator a = {counter_alloc, counter_free, NULL};
+    bsp_set_allocator(&a);
+}
+
+void bsp_test_counter_reset(void)
+{
+    counter_live = counter_blocks = counter_peak = 0;
+    counter_fail_after = -1;
+}
+
+size_t bsp_test_counter_live_bytes(void) { return counter_live; }
+size_t bsp_test_counter_live_blocks(void) { return counter_blocks; }
+size_t bsp_test_counter_peak_bytes(void) { return counter_peak; }
+void bsp_test_counter_fail_after(long n) { counter_fail_after = n; }
+
+void bsp_test_rng_seed(bsp_test_rng *r, uint64_t seed)
+{
+    uint64_t z = seed + 0x9E3779B97F4A7C15ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    r->s = (z ^ (z >> 31)) | 1;
+}
+
+uint64_t bsp_test_rng_next(bsp_test_rng *r)
+{
+    uint64_t x = r->s;
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    r->s = x;
+    return x * 0x2545F4914F6CDD1Dull;
+}
+
+double bsp_test_rng_uniform(bsp_test_rng *r, double lo, double hi)
+{
+    double u = (double)(bsp_test_rng_next(r) >> 11) * (1.0 / 9007199254740992.0);
+    return lo + (hi - lo) * u;
+}
+
+int bsp_test_rng_int(bsp_test_rng *r, int lo, int hi)
+{
+    uint64_t span = (uint64_t)((int64_t)hi - lo) + 1;
+    return lo + (int)(bsp_test_rng_next(r) % span);
+}
+
+char *bsp_test_read_file(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    size_t cap = 1 << 16, n = 0;
+    char *buf = malloc(cap + 1);
+    size_t got;
+    while (buf && (got = fread(buf + n, 1, cap - n, f)) > 0) {
+        n += got;
+        if (n == cap) {
+            char *nb = realloc(buf, cap * 2 + 1);
+            if (!nb) {
+                free(buf);
+                buf = NULL;
+                break;
+            }
+            buf = nb;
+            cap *= 2;
+        }
+    }
+    fclose(f);
+    if (!buf)
+        return NULL;
+    buf[n] = '\0';
+    if (len)
+        *len = n;
+    return buf;
+}

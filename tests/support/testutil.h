@@ -1,0 +1,28 @@
+/* Helpers shared by the tests: a counting allocator, a seeded generator,
+ * file reading. */
+#ifndef BSP_TESTUTIL_H
+#define BSP_TESTUTIL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* Counting allocator: install, run, assert live bytes are zero. */
+void bsp_test_counter_install(void);
+void bsp_test_counter_reset(void);
+size_t bsp_test_counter_live_bytes(void);
+size_t bsp_test_counter_live_blocks(void);
+size_t bsp_test_counter_peak_bytes(void);
+/* After n more successful allocations, every further one fails (-1: never). */
+void bsp_test_counter_fail_after(long n);
+
+/* splitmix64-seeded xorshift generator: deterministic across platforms. */
+typedef struct bsp_test_rng { uint64_t s; } bsp_test_rng;
+void bsp_test_rng_seed(bsp_test_rng *r, uint64_t seed);
+uint64_t bsp_test_rng_next(bsp_test_rng *r);
+double bsp_test_rng_uniform(bsp_test_rng *r, double lo, double hi); /* [lo, hi) */
+int bsp_test_rng_int(bsp_test_rng *r, int lo, int hi);              /* [lo, hi] */
+
+/* Whole file into a NUL-terminated buffer (free()); NULL if unreadable. */
+char *bsp_test_read_file(const char *path, size_t *len);
+
+#endif
