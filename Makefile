@@ -28,7 +28,7 @@ PIC_OBJ  = $(LIB_SRC:src/%.c=$(BUILD)/pic/%.o)
 TEST_SRC = $(wildcard tests/test_*.c)
 TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 TEST_SUPPORT = $(wildcard tests/support/*.c)
-BENCH_SRC = $(wildcard tests/bench/*.c)
+BENCH_SRC = $(wildcard tests/bench/bench_*.c)
 FUZZ_SRC = $(wildcard tests/fuzz/*.c)
 
 STATIC = $(BUILD)/libbsphull.a
@@ -103,12 +103,16 @@ check: deps
 	  EXTRA="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" test
 
 # ---- bench -------------------------------------------------------------------
-$(BUILD)/bench: $(BENCH_SRC) $(STATIC)
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -O3 -march=native -Itests/bench -o $@ $(BENCH_SRC) $(STATIC) $(LDLIBS)
+# Each tests/bench/bench_*.c is a program printing name=value lines.
+BENCH_BIN = $(BENCH_SRC:tests/bench/%.c=$(BUILD)/bench/%)
+BENCH_SUPPORT = $(filter-out %/testutil.c,$(TEST_SUPPORT)) tests/support/testutil.c
 
-bench: $(BUILD)/bench
-	cd tests && ../$(BUILD)/bench
+$(BUILD)/bench/%: tests/bench/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STATIC)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -O3 -march=native -Itests/support -o $@ $< $(BENCH_SUPPORT) $(STATIC) $(LDLIBS)
+
+bench: all $(BENCH_BIN)
+	@for b in $(BENCH_BIN); do (cd tests && ../$$b) || exit 1; done
 
 # ---- fuzz --------------------------------------------------------------------
 FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc \
