@@ -105,11 +105,10 @@ check: deps
 # ---- bench -------------------------------------------------------------------
 # Each tests/bench/bench_*.c is a program printing name=value lines.
 BENCH_BIN = $(BENCH_SRC:tests/bench/%.c=$(BUILD)/bench/%)
-BENCH_SUPPORT = $(filter-out %/testutil.c,$(TEST_SUPPORT)) tests/support/testutil.c
 
 $(BUILD)/bench/%: tests/bench/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STATIC)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -O3 -march=native -Itests/support -o $@ $< $(BENCH_SUPPORT) $(STATIC) $(LDLIBS)
+	$(CC) $(CFLAGS) -O3 -march=native -Itests/support -o $@ $< $(TEST_SUPPORT) $(STATIC) $(LDLIBS)
 
 bench: all $(BENCH_BIN)
 	@for b in $(BENCH_BIN); do (cd tests && ../$$b) || exit 1; done
