@@ -1,11 +1,34 @@
 /* The .map reader's output: entities, key/value pairs, brushes and their
- * sides as three points each. Owned by map.c. */
+ * sides as three points each. Owned by map.c.
+ *
+ * Accepted text: entities `{ "key" "value" ... { brush } ... }`, keys and
+ * values in double quotes (no escapes, no line breaks inside), pairs and
+ * brushes in any order within an entity. A brush is a list of sides, each
+ * `( x y z ) ( x y z ) ( x y z ) TEXTURE` then either the standard
+ * `xoff yoff rot xscale yscale` or Valve 220's
+ * `[ ux uy uz uoff ] [ vx vy vz voff ] rot xscale yscale`, optionally
+ * followed by Quake 2's three integers `contents flags value` (read and
+ * ignored); both forms may be mixed in one file and one brush. Numbers are
+ * decimal (sign, digits, point, exponent), read as doubles; NaN, infinities,
+ * hexadecimal and values that overflow a double are refused. Texture names
+ * are any run of non-blank characters (`*04water1`, `+0button`, `{fence`) or
+ * a quoted string, up to BSP_MAP_TEXTURE_MAX - 1 bytes. `//` starts a
+ * comment wherever a token may start. The text need not end in a newline
+ * nor be NUL-terminated; bytes past len are never read.
+ *
+ * The first entity must be worldspawn (as qbsp requires) and no other entity
+ * may be; an empty file is an error too. classname comparisons ignore ASCII
+ * case. No geometry is checked here: a brush may have any number of sides
+ * up to BSP_MAP_MAX_BRUSH_SIDES, and the brush stage decides what is
+ * degenerate. */
 #ifndef BSP_MAP_H
 #define BSP_MAP_H
 
 #include "bsphull.h"
 
 #define BSP_MAP_TEXTURE_MAX 64
+#define BSP_MAP_MAX_BRUSH_SIDES 65536 /* more is refused as malformed */
+#define BSP_MAP_MAX_ITEMS (1 << 28)   /* entities, brushes, sides or pairs per file */
 
 typedef struct bsp_map_side {
     double points[3][3];                /* as written: ( x y z ) x3 */
@@ -47,11 +70,15 @@ typedef struct bsp_map {
     char *strings;     /* pool behind pairs */
 } bsp_map;
 
-/* Parses .map text; on failure returns the status, fills err with the line
- * and what was expected, and leaves *out empty (nothing to free). */
+/* Parses .map text; on failure returns the status (BSP_ERR_PARSE with
+ * err->line the 1-based line and a message "line N: expected ..., found
+ * ..."; BSP_ERR_NOMEM; BSP_ERR_ARGUMENT for NULL out, or NULL text with
+ * len > 0), and leaves *out empty (nothing to free). err may be NULL.
+ * Errors at the end of the text name the last line. */
 int bsp_map_parse(const char *text, size_t len, bsp_map *out, bsp_error *err);
 void bsp_map_free(bsp_map *map);
-/* Value of key in entity e, or NULL. */
+/* Value of key in entity e (the last one when the key repeats, as the Quake
+ * engine keeps the last), or NULL. Keys compare exactly. */
 const char *bsp_map_value(const bsp_map *map, const bsp_map_entity *e, const char *key);
 
 #endif
