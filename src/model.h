@@ -38,6 +38,70 @@ struct bsp_model {
 /* True when h points into m's hull table. */
 int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h);
 
+/* A plane's normal is unit when | |n| - 1 | < this (build and load). */
+#define BSP_UNIT_TOLERANCE 1e-4
+/* bsp_model_hull_for_box matches a hull's box within this per coordinate. */
+#define BSP_HULL_BOX_TOLERANCE 1e-3f
+
+/* Invariants of every model (built or loaded; load rejects files that
+ * break them, naming the check):
+ * - planes: finite, | |normal| - 1 | < BSP_UNIT_TOLERANCE; plane_types[i]
+ *   is BSP_PLANE_X/Y/Z exactly when the normal is exactly +x/+y/+z, else
+ *   BSP_PLANE_ANY; no normal is exactly -x/-y/-z.
+ * - nodes: plane in range; a child >= 0 is in range and greater than its
+ *   parent; a child < 0 is one of the six contents.
+ * - hulls: box finite with mins <= maxs; root < 0 is a contents value (and
+ *   depth 0), root >= 0 a node no other hull has as root. Every node is
+ *   reached from exactly one hull root through exactly one parent, and a
+ *   hull's nodes are contiguous, [root, root + count), in preorder.
+ *   depth = nodes on the longest root-to-leaf path, exactly.
+ * - submodels: bounds finite with mins <= maxs (an empty submodel has
+ *   all-zero bounds). */
+
+/* ---- the .bsph file (little-endian) ------------------------------------------
+ * header (BSP_FILE_HEADER_SIZE bytes), then the sections at the offsets the
+ * header gives (any order, no overlap, 8-byte aligned when written):
+ *   planes       16 bytes: f32 normal[3], f32 dist
+ *   plane_types   1 byte : u8 BSP_PLANE_*
+ *   nodes        12 bytes: i32 plane, i32 child[2]
+ *   hulls        32 bytes: i32 root, f32 mins[3], f32 maxs[3], u32 depth
+ *   submodels    24 bytes: f32 mins[3], f32 maxs[3]
+ * The checksum is CRC-32 (zlib's) over the whole file except its own four
+ * bytes. */
+#define BSP_FILE_MAGIC "BSPH"
+#define BSP_FILE_VERSION 1u
+#define BSP_FILE_BYTE_ORDER 0x01020304u /* stored LE: 04 03 02 01 */
+#define BSP_FILE_HEADER_SIZE 128u
+
+#define BSP_FILE_OFS_MAGIC 0          /* char[4] "BSPH" */
+#define BSP_FILE_OFS_BYTE_ORDER 4     /* u32 BSP_FILE_BYTE_ORDER */
+#define BSP_FILE_OFS_VERSION 8        /* u32 */
+#define BSP_FILE_OFS_CHECKSUM 12      /* u32 */
+#define BSP_FILE_OFS_FILE_SIZE 16     /* u64 total bytes */
+#define BSP_FILE_OFS_NUM_PLANES 24    /* u32 */
+#define BSP_FILE_OFS_NUM_NODES 28     /* u32 */
+#define BSP_FILE_OFS_NUM_SUBMODELS 32 /* u32 */
+#define BSP_FILE_OFS_NUM_HULLS 36     /* u32 per submodel */
+#define BSP_FILE_OFS_DROPPED 40       /* i32 dropped brushes */
+#define BSP_FILE_OFS_HEADER_SIZE 44   /* u32 BSP_FILE_HEADER_SIZE */
+#define BSP_FILE_OFS_SECTIONS 48      /* BSP_FILE_SECTIONS x {u64 offset, u64 bytes} */
+
+#define BSP_FILE_SECTION_PLANES 0
+#define BSP_FILE_SECTION_PLANE_TYPES 1
+#define BSP_FILE_SECTION_NODES 2
+#define BSP_FILE_SECTION_HULLS 3
+#define BSP_FILE_SECTION_SUBMODELS 4
+#define BSP_FILE_SECTIONS 5
+
+#define BSP_FILE_PLANE_SIZE 16
+#define BSP_FILE_PLANE_TYPE_SIZE 1
+#define BSP_FILE_NODE_SIZE 12
+#define BSP_FILE_HULL_SIZE 32
+#define BSP_FILE_SUBMODEL_SIZE 24
+
+/* The checksum a .bsph image of `size` bytes should carry. */
+uint32_t bsp_file_checksum(const void *data, size_t size);
+
 /* ---- build input (compile side, doubles) --------------------------------- */
 
 typedef struct bsp_dplane {
