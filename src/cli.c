@@ -1,14 +1,339 @@
-/* The bsphull tool. */
+/* The bsphull tool: inspects .bsph models and answers queries on them, one
+ * query per input line.
+ *
+ *   bsphull info OUT.bsph
+ *   bsphull contents OUT.bsph [--hull I] [--submodel S] < lines "x y z"
+ *
+ * Query output numbers are printed with %.9g (floats round-trip). A bad
+ * input line prints a message naming its line number on stderr and nothing
+ * on stdout; the remaining lines are still answered and the exit status is
+ * 1. Exit status 2 means bad arguments. */
 #include "bsphull.h"
 
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define BSP_CLI_FOUND_MAX 32 /* bytes of a bad token quoted in a message */
+
+static const char bsp_cli_usage_text[] =
+    "usage:\n"
+    "  bsphull info OUT.bsph\n"
+    "  bsphull contents OUT.bsph [--hull I] [--submodel S]   stdin: \"x y z\" -> contents\n";
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 1, 2)))
+#endif
+static int bsp_cli_usage(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("bsphull: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+    fputs(bsp_cli_usage_text, stderr);
+    return 2;
+}
+
+static int bsp_cli_is_digit(char c)
+{
+    return c >= '0' && c <= '9';
+}
+
+/* Strict decimal: [+-]? (digits [. digits*] | . digits) ([eE] [+-]? digits)?
+ * over exactly s[0..n); no NaN, infinity or hexadecimal. */
+static int bsp_cli_decimal(const char *s, size_t n, double *out)
+{
+    size_t i = 0, digits = 0;
+    if (i < n && (s[i] == '+' || s[i] == '-'))
+        i++;
+    while (i < n && bsp_cli_is_digit(s[i]))
+        i++, digits++;
+    if (i < n && s[i] == '.') {
+        i++;
+        while (i < n && bsp_cli_is_digit(s[i]))
+            i++, digits++;
+    }
+    if (digits == 0)
+        return 0;
+    if (i < n && (s[i] == 'e' || s[i] == 'E')) {
+        i++;
+        if (i < n && (s[i] == '+' || s[i] == '-'))
+            i++;
+        size_t exp = 0;
+        while (i < n && bsp_cli_is_digit(s[i]))
+            i++, exp++;
+        if (exp == 0)
+            return 0;
+    }
+    if (i != n || n > 256)
+        return 0;
+    char buf[260];
+    memcpy(buf, s, n);
+    buf[n] = '\0';
+    *out = strtod(buf, NULL);
+    return 1;
+}
+
+/* A decimal that fits a finite float. */
+static int bsp_cli_float(const char *s, size_t n, float *out)
+{
+    double d;
+    if (!bsp_cli_decimal(s, n, &d))
+        return 0;
+    float f = (float)d;
+    if (!isfinite(f))
+        return 0;
+    *out = f;
+    return 1;
+}
+
+static int bsp_cli_int(const char *s, long long lo, long long hi, long long *out)
+{
+    size_t n = strlen(s), i = 0;
+    if (i < n && (s[i] == '+' || s[i] == '-'))
+        i++;
+    if (i == n || n > 18)
+        return 0;
+    for (; i < n; i++)
+        if (!bsp_cli_is_digit(s[i]))
+            return 0;
+    long long v = strtoll(s, NULL, 10);
+    if (v < lo || v > hi)
+        return 0;
+    *out = v;
+    return 1;
+}
+
+static bsp_model *bsp_cli_load(const char *path)
+{
+    bsp_error err;
+    bsp_model *m = bsp_model_load(path, &err);
+    if (!m)
+        fprintf(stderr, "bsphull: %s (%s)\n", err.message, bsp_status_name(err.status));
+    return m;
+}
+
+/* Nodes and distinct planes of one hull: its nodes are the ones reached
+ * from its root (an explicit stack; the model was validated at load). */
+static void bsp_cli_hull_stats(const bsp_model *m, const bsp_hull *h, int32_t *stack,
+                               unsigned char *plane_seen, int num_planes, long *nodes, long *planes)
+{
+    const bsp_node *nd = bsp_model_nodes(m);
+    memset(plane_seen, 0, (size_t)num_planes);
+    *nodes = 0;
+    *planes = 0;
+    if (h->root < 0)
+        return;
+    size_t top = 0;
+    stack[top++] = h->root;
+    while (top > 0) {
+        int32_t n = stack[--top];
+        (*nodes)++;
+        if (!plane_seen[nd[n].plane]) {
+            plane_seen[nd[n].plane] = 1;
+            (*planes)++;
+        }
+        for (int c = 0; c < 2; c++)
+            if (nd[n].child[c] >= 0)
+                stack[top++] = nd[n].child[c];
+    }
+}
+
+static int bsp_cli_info(int argc, char **argv)
+{
+    if (argc != 1)
+        return bsp_cli_usage("info: needs exactly one .bsph file");
+    bsp_model *m = bsp_cli_load(argv[0]);
+    if (!m)
+        return 1;
+    bsp_model_info info = bsp_model_get_info(m);
+    printf("file %s\n", argv[0]);
+    printf("bytes %zu\n", info.bytes);
+    printf("submodels %d\n", info.num_submodels);
+    printf("hulls %d\n", info.num_hulls);
+    printf("planes %d\n", info.num_planes);
+    printf("nodes %d\n", info.num_nodes);
+    printf("dropped_brushes %d\n", info.dropped_brushes);
+    /* one stack slot per node is always enough for a tree walk */
+    int32_t *stack = malloc(((size_t)info.num_nodes + 1) * sizeof *stack);
+    unsigned char *seen = malloc((size_t)info.num_planes + 1);
+    if (!stack || !seen) {
+        free(stack);
+        free(seen);
+        bsp_model_free(m);
+        fprintf(stderr, "bsphull: out of memory\n");
+        return 1;
+    }
+    for (int s = 0; s < info.num_submodels; s++) {
+        float bmins[3], bmaxs[3];
+        bsp_model_submodel_bounds(m, s, bmins, bmaxs);
+        printf("submodel %d bounds %.9g,%.9g,%.9g:%.9g,%.9g,%.9g\n", s, bmins[0], bmins[1], bmins[2],
+               bmaxs[0], bmaxs[1], bmaxs[2]);
+        for (int k = 0; k < info.num_hulls; k++) {
+            const bsp_hull *h = bsp_model_hull(m, s, k);
+            long nodes, planes;
+            bsp_cli_hull_stats(m, h, stack, seen, info.num_planes, &nodes, &planes);
+            /* bytes: the hull's nodes plus the planes (and plane types) it uses */
+            unsigned long bytes = (unsigned long)nodes * sizeof(bsp_node) +
+                                  (unsigned long)planes * (sizeof(bsp_plane) + 1);
+            printf("submodel %d hull %d box %.9g,%.9g,%.9g:%.9g,%.9g,%.9g root %d nodes %ld planes %ld "
+                   "depth %u bytes %lu\n",
+                   s, k, h->mins[0], h->mins[1], h->mins[2], h->maxs[0], h->maxs[1], h->maxs[2],
+                   (int)h->root, nodes, planes, (unsigned)h->depth, bytes);
+        }
+    }
+    free(stack);
+    free(seen);
+    bsp_model_free(m);
+    return 0;
+}
+
+/* ---- line queries ------------------------------------------------------------ */
+
+typedef struct bsp_cli_query {
+    const bsp_model *m;
+    const bsp_hull *h;
+} bsp_cli_query;
+
+typedef void (*bsp_cli_answer)(const bsp_cli_query *q, const float *v);
+
+static void bsp_cli_contents_answer(const bsp_cli_query *q, const float *v)
+{
+    printf("%d\n", bsp_point_contents(q->m, q->h, v));
+}
+
+static int bsp_cli_blank(char c)
+{
+    return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f';
+}
+
+/* Splits one input line into exactly `count` floats; on failure writes a
+ * description into why. */
+static int bsp_cli_line_floats(const char *s, size_t n, float *v, int count, const char *shape, char *why,
+                               size_t why_size)
+{
+    int got = 0;
+    size_t i = 0;
+    for (;;) {
+        while (i < n && bsp_cli_blank(s[i]))
+            i++;
+        if (i >= n)
+            break;
+        size_t start = i;
+        while (i < n && !bsp_cli_blank(s[i]))
+            i++;
+        if (got < count && !bsp_cli_float(s + start, i - start, &v[got])) {
+            size_t tl = i - start;
+            double d;
+            int finite_double = bsp_cli_decimal(s + start, tl, &d);
+            snprintf(why, why_size, "%s '%.*s%s' (%s)", finite_double ? "number out of float range" : "bad number",
+                     (int)(tl > BSP_CLI_FOUND_MAX ? BSP_CLI_FOUND_MAX : tl), s + start,
+                     tl > BSP_CLI_FOUND_MAX ? "..." : "", shape);
+            return 0;
+        }
+        got++;
+    }
+    if (got != count) {
+        snprintf(why, why_size, "expected %d numbers \"%s\", found %d", count, shape, got);
+        return 0;
+    }
+    return 1;
+}
+
+static int bsp_cli_query_loop(const bsp_cli_query *q, int count, const char *shape, bsp_cli_answer answer)
+{
+    char *line = NULL;
+    size_t cap = 0;
+    long number = 0;
+    int bad = 0;
+    ssize_t got;
+    while ((got = getline(&line, &cap, stdin)) >= 0) {
+        number++;
+        size_t n = (size_t)got;
+        if (n > 0 && line[n - 1] == '\n')
+            n--;
+        float v[16];
+        char why[160];
+        if (!bsp_cli_line_floats(line, n, v, count, shape, why, sizeof why)) {
+            fprintf(stderr, "bsphull: line %ld: %s\n", number, why);
+            bad = 1;
+            continue;
+        }
+        answer(q, v);
+    }
+    free(line);
+    if (ferror(stdin)) {
+        fprintf(stderr, "bsphull: error reading standard input\n");
+        return 1;
+    }
+    if (fflush(stdout) != 0) {
+        fprintf(stderr, "bsphull: error writing standard output\n");
+        return 1;
+    }
+    return bad;
+}
+
+static int bsp_cli_query_command(const char *name, int argc, char **argv, int count, const char *shape,
+                                 bsp_cli_answer answer)
+{
+    const char *path = NULL;
+    long long hull = 0, submodel = 0;
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "--hull") == 0) {
+            if (++i >= argc || !bsp_cli_int(argv[i], 0, BSP_MAX_HULLS - 1, &hull))
+                return bsp_cli_usage("%s: --hull needs an index 0..%d", name, BSP_MAX_HULLS - 1);
+        } else if (strcmp(a, "--submodel") == 0) {
+            if (++i >= argc || !bsp_cli_int(argv[i], 0, 2147483647LL, &submodel))
+                return bsp_cli_usage("%s: --submodel needs an index >= 0", name);
+        } else if (a[0] == '-' && a[1] != '\0') {
+            return bsp_cli_usage("%s: unknown option '%s'", name, a);
+        } else if (!path) {
+            path = a;
+        } else {
+            return bsp_cli_usage("%s: unexpected argument '%s'", name, a);
+        }
+    }
+    if (!path)
+        return bsp_cli_usage("%s: needs a .bsph file", name);
+    bsp_model *m = bsp_cli_load(path);
+    if (!m)
+        return 1;
+    bsp_model_info info = bsp_model_get_info(m);
+    const bsp_hull *h = bsp_model_hull(m, (int)submodel, (int)hull);
+    if (!h) {
+        fprintf(stderr, "bsphull: %s: no hull %lld in submodel %lld (the model has %d hulls in %d submodels)\n",
+                path, hull, submodel, info.num_hulls, info.num_submodels);
+        bsp_model_free(m);
+        return 2;
+    }
+    bsp_cli_query q = {m, h};
+    int st = bsp_cli_query_loop(&q, count, shape, answer);
+    bsp_model_free(m);
+    return st;
+}
 
 int main(int argc, char **argv)
 {
-    (void)argv;
-    if (argc < 2) {
-        fprintf(stderr, "usage: bsphull compile|info|contents|trace|bisect|move ...\n");
-        return 2;
+    if (argc < 2)
+        return bsp_cli_usage("missing command");
+    const char *cmd = argv[1];
+    if (strcmp(cmd, "info") == 0)
+        return bsp_cli_info(argc - 2, argv + 2);
+    if (strcmp(cmd, "contents") == 0)
+        return bsp_cli_query_command("contents", argc - 2, argv + 2, 3, "x y z", bsp_cli_contents_answer);
+    if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || strcmp(cmd, "help") == 0) {
+        fputs(bsp_cli_usage_text, stdout);
+        return 0;
     }
-    return 2;
+    if (strcmp(cmd, "--version") == 0) {
+        printf("bsphull %s\n", BSP_VERSION_STRING);
+        return 0;
+    }
+    return bsp_cli_usage("unknown command '%s'", cmd);
 }

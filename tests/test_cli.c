@@ -1,0 +1,322 @@
+/* The bsphull tool (src/cli.c), run as a program: exact outputs and exit
+ * statuses for good and bad lines, bad arguments and bad files. The tool is
+ * found next to this test's build directory (../bsphull from
+ * BUILD/tests/test_cli), so the sanitizer build tests the sanitizer tool. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "model.h"
+#include "testutil.h"
+
+static char tool[4096]; /* path of the bsphull binary */
+static char tmpdir[256];
+
+static void temp_path(char *out, size_t size, const char *name)
+{
+    snprintf(out, size, "%s/%s", tmpdir, name);
+}
+
+static char *read_all(const char *path)
+{
+    size_t len;
+    char *s = bsp_test_read_file(path, &len);
+    assert_non_null(s);
+    return s;
+}
+
+/* Runs `bsphull ARGS < input > out 2> err`; returns the exit status. */
+static int run(const char *args, const char *input, char **out, char **err)
+{
+    char in_path[512], out_path[512], err_path[512], cmd[8192];
+    temp_path(in_path, sizeof in_path, "stdin.txt");
+    temp_path(out_path, sizeof out_path, "stdout.txt");
+    temp_path(err_path, sizeof err_path, "stderr.txt");
+    FILE *f = fopen(in_path, "wb");
+    assert_non_null(f);
+    if (input)
+        fputs(input, f);
+    fclose(f);
+    snprintf(cmd, sizeof cmd, "%s %s < %s > %s 2> %s", tool, args, in_path, out_path, err_path);
+    int st = system(cmd);
+    assert_true(st != -1 && WIFEXITED(st));
+    char *o = read_all(out_path), *e = read_all(err_path);
+    if (out)
+        *out = o;
+    else
+        free(o);
+    if (err)
+        *err = e;
+    else
+        free(e);
+    return WEXITSTATUS(st);
+}
+
+/* A model by hand: point hull "z >= 0 and x < 100 is empty, else solid"
+ * and a box hull "z >= 24 empty"; a second submodel with a single-leaf
+ * hull pair. */
+static void write_small_model(const char *path)
+{
+    bsp_dplane planes[3] = {{{0, 0, 1}, 0}, {{1, 0, 0}, 100}, {{0, 0, 1}, 24}};
+    bsp_cnode n0[2] = {{0, {1, BSP_CONTENTS_SOLID}}, {1, {BSP_CONTENTS_SOLID, BSP_CONTENTS_EMPTY}}};
+    bsp_cnode n1[1] = {{2, {BSP_CONTENTS_EMPTY, BSP_CONTENTS_SOLID}}};
+    bsp_build_hull hulls[4] = {
+        {n0, 2, 0, {0, 0, 0}, {0, 0, 0}},
+        {n1, 1, 0, {-16, -16, -24}, {16, 16, 32}},
+        {NULL, 0, BSP_CONTENTS_WATER, {0, 0, 0}, {0, 0, 0}},
+        {NULL, 0, BSP_CONTENTS_EMPTY, {-16, -16, -24}, {16, 16, 32}},
+    };
+    bsp_submodel subs[2] = {{{-1, -2, -3}, {1, 2, 3.5f}}, {{0, 0, 0}, {0, 0, 0}}};
+    bsp_build_input in = {planes, 3, 2, 2, hulls, subs, 0};
+    bsp_error err;
+    bsp_model *m = bsp_model_build(&in, &err);
+    assert_non_null(m);
+    assert_int_equal(bsp_model_save(m, path, &err), BSP_OK);
+    bsp_model_free(m);
+}
+
+static void test_usage(void **state)
+{
+    (void)state;
+    char *out, *err;
+    assert_int_equal(run("", NULL, &out, &err), 2);
+    assert_string_equal(out, "");
+    assert_non_null(strstr(err, "bsphull: missing command\nusage:"));
+    free(out);
+    free(err);
+    assert_int_equal(run("frobnicate", NULL, &out, &err), 2);
+    assert_non_null(strstr(err, "bsphull: unknown command 'frobnicate'"));
+    free(out);
+    free(err);
+    assert_int_equal(run("--help", NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "bsphull info OUT.bsph"));
+    free(out);
+    free(err);
+    assert_int_equal(run("--version", NULL, &out, NULL), 0);
+    assert_string_equal(out, "bsphull " BSP_VERSION_STRING "\n");
+    free(out);
+}
+
+static void test_info(void **state)
+{
+    (void)state;
+    char path[512], args[1024];
+    temp_path(path, sizeof path, "small.bsph");
+    write_small_model(path);
+    snprintf(args, sizeof args, "info %s", path);
+    char *out, *err;
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    /* the model's own size is model.c's business: take it from the library */
+    bsp_error e;
+    bsp_model *m = bsp_model_load(path, &e);
+    assert_non_null(m);
+    size_t bytes = bsp_model_get_info(m).bytes;
+    bsp_model_free(m);
+    char want[2048];
+    snprintf(want, sizeof want,
+             "file %s\n"
+             "bytes %zu\n"
+             "submodels 2\n"
+             "hulls 2\n"
+             "planes 3\n"
+             "nodes 3\n"
+             "dropped_brushes 0\n"
+             "submodel 0 bounds -1,-2,-3:1,2,3.5\n"
+             "submodel 0 hull 0 box 0,0,0:0,0,0 root 0 nodes 2 planes 2 depth 2 bytes 58\n"
+             "submodel 0 hull 1 box -16,-16,-24:16,16,32 root 2 nodes 1 planes 1 depth 1 bytes 29\n"
+             "submodel 1 bounds 0,0,0:0,0,0\n"
+             "submodel 1 hull 0 box 0,0,0:0,0,0 root -3 nodes 0 planes 0 depth 0 bytes 0\n"
+             "submodel 1 hull 1 box -16,-16,-24:16,16,32 root -1 nodes 0 planes 0 depth 0 bytes 0\n",
+             path, bytes);
+    assert_string_equal(out, want);
+    assert_string_equal(err, "");
+    free(out);
+    free(err);
+    assert_int_equal(run("info", NULL, NULL, &err), 2);
+    assert_non_null(strstr(err, "info: needs exactly one .bsph file"));
+    free(err);
+}
+
+static void test_contents_lines(void **state)
+{
+    (void)state;
+    char path[512], args[1024];
+    temp_path(path, sizeof path, "small.bsph");
+    write_small_model(path);
+    snprintf(args, sizeof args, "contents %s", path);
+    char *out, *err;
+    const char *input = "0 0 64\n"
+                        "0 0 -100\n"
+                        "200 0 5\n"
+                        "1 2\n"
+                        "\n"
+                        "1 2 nan\n"
+                        "1 2 1e39\n"
+                        "  99.5\t0 0 \r\n"
+                        "abc 1 2\n"
+                        "0x1 0 0\n"
+                        "1 2 3 4\n"
+                        "100 0 0\n"
+                        "1e2 -0 1e-3"; /* no newline at the end */
+    assert_int_equal(run(args, input, &out, &err), 1);
+    assert_string_equal(out, "-1\n-2\n-2\n-1\n-2\n-2\n");
+    assert_string_equal(err, "bsphull: line 4: expected 3 numbers \"x y z\", found 2\n"
+                             "bsphull: line 5: expected 3 numbers \"x y z\", found 0\n"
+                             "bsphull: line 6: bad number 'nan' (x y z)\n"
+                             "bsphull: line 7: number out of float range '1e39' (x y z)\n"
+                             "bsphull: line 9: bad number 'abc' (x y z)\n"
+                             "bsphull: line 10: bad number '0x1' (x y z)\n"
+                             "bsphull: line 11: expected 3 numbers \"x y z\", found 4\n");
+    free(out);
+    free(err);
+
+    /* all good: exit 0; hull and submodel selection */
+    assert_int_equal(run(args, "0 0 1\n", &out, &err), 0);
+    assert_string_equal(out, "-1\n");
+    assert_string_equal(err, "");
+    free(out);
+    free(err);
+    snprintf(args, sizeof args, "contents %s --hull 1", path);
+    assert_int_equal(run(args, "0 0 23.9\n0 0 24\n", &out, &err), 0);
+    assert_string_equal(out, "-2\n-1\n");
+    free(out);
+    free(err);
+    snprintf(args, sizeof args, "contents --submodel 1 %s --hull 0", path);
+    assert_int_equal(run(args, "5 5 5\n", &out, &err), 0);
+    assert_string_equal(out, "-3\n");
+    free(out);
+    free(err);
+    assert_int_equal(run(args, "", &out, &err), 0); /* no input, no output */
+    assert_string_equal(out, "");
+    free(out);
+    free(err);
+}
+
+static void test_contents_bad_arguments(void **state)
+{
+    (void)state;
+    char path[512], args[1024];
+    temp_path(path, sizeof path, "small.bsph");
+    write_small_model(path);
+    char *out, *err;
+    snprintf(args, sizeof args, "contents %s --hull 2", path);
+    assert_int_equal(run(args, "0 0 0\n", &out, &err), 2);
+    assert_string_equal(out, "");
+    char want[1024];
+    snprintf(want, sizeof want, "bsphull: %s: no hull 2 in submodel 0 (the model has 2 hulls in 2 submodels)\n",
+             path);
+    assert_string_equal(err, want);
+    free(out);
+    free(err);
+    snprintf(args, sizeof args, "contents %s --hull x", path);
+    assert_int_equal(run(args, "0 0 0\n", &out, &err), 2);
+    assert_string_equal(out, "");
+    assert_non_null(strstr(err, "bsphull: contents: --hull needs an index 0..7\n"));
+    free(out);
+    free(err);
+    snprintf(args, sizeof args, "contents %s --submodel 2", path);
+    assert_int_equal(run(args, "0 0 0\n", &out, &err), 2);
+    assert_non_null(strstr(err, "no hull 0 in submodel 2"));
+    free(out);
+    free(err);
+    assert_int_equal(run("contents", "0 0 0\n", &out, &err), 2);
+    assert_non_null(strstr(err, "contents: needs a .bsph file"));
+    free(out);
+    free(err);
+    snprintf(args, sizeof args, "contents %s --frob", path);
+    assert_int_equal(run(args, "0 0 0\n", &out, &err), 2);
+    assert_non_null(strstr(err, "contents: unknown option '--frob'"));
+    free(out);
+    free(err);
+}
+
+static void test_bad_files(void **state)
+{
+    (void)state;
+    char path[512], args[1024], want[1024];
+    char *out, *err;
+    temp_path(path, sizeof path, "missing.bsph");
+    snprintf(args, sizeof args, "contents %s", path);
+    assert_int_equal(run(args, "0 0 0\n", &out, &err), 1);
+    assert_string_equal(out, "");
+    snprintf(want, sizeof want, "bsphull: %s: cannot open: No such file or directory (BSP_ERR_IO)\n", path);
+    assert_string_equal(err, want);
+    free(out);
+    free(err);
+
+    temp_path(path, sizeof path, "garbage.bsph");
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    fputs("this is not a model\n", f);
+    fclose(f);
+    snprintf(args, sizeof args, "info %s", path);
+    assert_int_equal(run(args, NULL, &out, &err), 1);
+    assert_string_equal(out, "");
+    assert_non_null(strstr(err, "(BSP_ERR_MAGIC)\n"));
+    free(out);
+    free(err);
+
+    /* a model cut short */
+    char good[512];
+    temp_path(good, sizeof good, "small.bsph");
+    write_small_model(good);
+    size_t len;
+    char *bytes = bsp_test_read_file(good, &len);
+    assert_non_null(bytes);
+    temp_path(path, sizeof path, "short.bsph");
+    f = fopen(path, "wb");
+    assert_non_null(f);
+    fwrite(bytes, 1, len - 10, f);
+    fclose(f);
+    free(bytes);
+    snprintf(args, sizeof args, "contents %s", path);
+    assert_int_equal(run(args, "0 0 0\n", &out, &err), 1);
+    assert_string_equal(out, "");
+    assert_non_null(strstr(err, "(BSP_ERR_TRUNCATED)\n"));
+    free(out);
+    free(err);
+}
+
+int main(int argc, char **argv)
+{
+    (void)argc;
+    /* BUILD/tests/test_cli -> BUILD/bsphull */
+    snprintf(tool, sizeof tool, "%s", argv[0]);
+    char *slash = strrchr(tool, '/');
+    if (slash)
+        *slash = '\0';
+    else
+        snprintf(tool, sizeof tool, ".");
+    size_t n = strlen(tool);
+    snprintf(tool + n, sizeof tool - n, "/../bsphull");
+    if (access(tool, X_OK) != 0) {
+        fprintf(stderr, "test_cli: no tool at %s\n", tool);
+        return 1;
+    }
+    snprintf(tmpdir, sizeof tmpdir, "/tmp/bsphull_test_cli.XXXXXX");
+    if (!mkdtemp(tmpdir)) {
+        fprintf(stderr, "test_cli: cannot make a temporary directory\n");
+        return 1;
+    }
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_usage),
+        cmocka_unit_test(test_info),
+        cmocka_unit_test(test_contents_lines),
+        cmocka_unit_test(test_contents_bad_arguments),
+        cmocka_unit_test(test_bad_files),
+    };
+    int failed = cmocka_run_group_tests_name("cli", tests, NULL, NULL);
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
+    if (system(cmd) != 0)
+        fprintf(stderr, "test_cli: could not remove %s\n", tmpdir);
+    return failed;
+}
