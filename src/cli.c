@@ -9,6 +9,7 @@
  * on stdout; the remaining lines are still answered and the exit status is
  * 1. Exit status 2 means bad arguments. */
 #include "bsphull.h"
+#include "map.h" /* the .map reader's number syntax, shared by the query lines */
 
 #include <errno.h>
 #include <math.h>
@@ -39,51 +40,11 @@ static int bsp_cli_usage(const char *fmt, ...)
     return 2;
 }
 
-static int bsp_cli_is_digit(char c)
-{
-    return c >= '0' && c <= '9';
-}
-
-/* Strict decimal: [+-]? (digits [. digits*] | . digits) ([eE] [+-]? digits)?
- * over exactly s[0..n); no NaN, infinity or hexadecimal. */
-static int bsp_cli_decimal(const char *s, size_t n, double *out)
-{
-    size_t i = 0, digits = 0;
-    if (i < n && (s[i] == '+' || s[i] == '-'))
-        i++;
-    while (i < n && bsp_cli_is_digit(s[i]))
-        i++, digits++;
-    if (i < n && s[i] == '.') {
-        i++;
-        while (i < n && bsp_cli_is_digit(s[i]))
-            i++, digits++;
-    }
-    if (digits == 0)
-        return 0;
-    if (i < n && (s[i] == 'e' || s[i] == 'E')) {
-        i++;
-        if (i < n && (s[i] == '+' || s[i] == '-'))
-            i++;
-        size_t exp = 0;
-        while (i < n && bsp_cli_is_digit(s[i]))
-            i++, exp++;
-        if (exp == 0)
-            return 0;
-    }
-    if (i != n || n > 256)
-        return 0;
-    char buf[260];
-    memcpy(buf, s, n);
-    buf[n] = '\0';
-    *out = strtod(buf, NULL);
-    return 1;
-}
-
 /* A decimal that fits a finite float. */
 static int bsp_cli_float(const char *s, size_t n, float *out)
 {
     double d;
-    if (!bsp_cli_decimal(s, n, &d))
+    if (bsp_map_decimal(s, n, &d) != BSP_MAP_NUMBER_OK)
         return 0;
     float f = (float)d;
     if (!isfinite(f))
@@ -100,7 +61,7 @@ static int bsp_cli_int(const char *s, long long lo, long long hi, long long *out
     if (i == n || n > 18)
         return 0;
     for (; i < n; i++)
-        if (!bsp_cli_is_digit(s[i]))
+        if (s[i] < '0' || s[i] > '9')
             return 0;
     long long v = strtoll(s, NULL, 10);
     if (v < lo || v > hi)
@@ -229,8 +190,7 @@ static int bsp_cli_line_floats(const char *s, size_t n, float *v, int count, con
             i++;
         if (got < count && !bsp_cli_float(s + start, i - start, &v[got])) {
             size_t tl = i - start;
-            double d;
-            int finite_double = bsp_cli_decimal(s + start, tl, &d);
+            int finite_double = bsp_map_decimal(s + start, tl, NULL) == BSP_MAP_NUMBER_OK;
             snprintf(why, why_size, "%s '%.*s%s' (%s)", finite_double ? "number out of float range" : "bad number",
                      (int)(tl > BSP_CLI_FOUND_MAX ? BSP_CLI_FOUND_MAX : tl), s + start,
                      tl > BSP_CLI_FOUND_MAX ? "..." : "", shape);

@@ -13,7 +13,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define BSP_MAP_NUMBER_MAX 256 /* longest number token accepted */
 #define BSP_MAP_FOUND_MAX 24   /* bytes of an offending token quoted in a message */
 
 typedef struct bsp_map_parser {
@@ -178,25 +177,12 @@ static int bsp_map_decimal_syntax(const char *s, size_t n, int integer)
     return i == n;
 }
 
-/* Reads a decimal number; `what` names it for the message. Integers only
- * when integer is set (the value is then not needed and not stored). */
-static int bsp_map_number(bsp_map_parser *ps, double *out, int integer, const char *what)
+int bsp_map_decimal(const char *s, size_t n, double *out)
 {
-    bsp_map_skip(ps);
-    char expected[96];
-    snprintf(expected, sizeof expected, "%s (%s)", integer ? "integer" : "number", what);
-    size_t n = bsp_map_token_len(ps);
-    if (n == 0 || !bsp_map_decimal_syntax(ps->p, n, integer))
-        return bsp_map_expected(ps, expected);
+    if (!s || !bsp_map_decimal_syntax(s, n, 0))
+        return BSP_MAP_NUMBER_SYNTAX;
     if (n > BSP_MAP_NUMBER_MAX)
-        return bsp_fail(ps->err, BSP_ERR_PARSE, ps->line, "line %d: number (%s) longer than %d characters",
-                        ps->line, what, BSP_MAP_NUMBER_MAX);
-    if (integer) {
-        ps->p += n;
-        if (out)
-            *out = 0;
-        return BSP_OK;
-    }
+        return BSP_MAP_NUMBER_LONG;
     /* strtod reads the C library's current decimal point; the text always
      * uses '.', so put the locale's own in its place. */
     char buf[BSP_MAP_NUMBER_MAX + 16];
@@ -208,21 +194,49 @@ static int bsp_map_number(bsp_map_parser *ps, double *out, int integer, const ch
         dpl = 1;
     }
     for (size_t i = 0; i < n; i++) {
-        if (ps->p[i] == '.') {
+        if (s[i] == '.') {
             memcpy(buf + k, dp, dpl);
             k += dpl;
         } else {
-            buf[k++] = ps->p[i];
+            buf[k++] = s[i];
         }
     }
     buf[k] = '\0';
     char *e = NULL;
     double v = strtod(buf, &e);
     if (e != buf + k || !isfinite(v))
+        return BSP_MAP_NUMBER_RANGE;
+    if (out)
+        *out = v;
+    return BSP_MAP_NUMBER_OK;
+}
+
+/* Reads a decimal number; `what` names it for the message. Integers only
+ * when integer is set (the value is then not needed and not stored). */
+static int bsp_map_number(bsp_map_parser *ps, double *out, int integer, const char *what)
+{
+    bsp_map_skip(ps);
+    char expected[96];
+    snprintf(expected, sizeof expected, "%s (%s)", integer ? "integer" : "number", what);
+    size_t n = bsp_map_token_len(ps);
+    int r;
+    if (!integer)
+        r = bsp_map_decimal(ps->p, n, out);
+    else if (!bsp_map_decimal_syntax(ps->p, n, 1))
+        r = BSP_MAP_NUMBER_SYNTAX;
+    else
+        r = n > BSP_MAP_NUMBER_MAX ? BSP_MAP_NUMBER_LONG : BSP_MAP_NUMBER_OK;
+    if (r == BSP_MAP_NUMBER_SYNTAX)
+        return bsp_map_expected(ps, expected);
+    if (r == BSP_MAP_NUMBER_LONG)
+        return bsp_fail(ps->err, BSP_ERR_PARSE, ps->line, "line %d: number (%s) longer than %d characters",
+                        ps->line, what, BSP_MAP_NUMBER_MAX);
+    if (r == BSP_MAP_NUMBER_RANGE)
         return bsp_fail(ps->err, BSP_ERR_PARSE, ps->line, "line %d: number (%s) out of range: '%.*s'",
                         ps->line, what, (int)(n > BSP_MAP_FOUND_MAX ? BSP_MAP_FOUND_MAX : n), ps->p);
     ps->p += n;
-    *out = v;
+    if (integer && out)
+        *out = 0;
     return BSP_OK;
 }
 

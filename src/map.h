@@ -77,6 +77,17 @@ typedef struct bsp_map {
  * Errors at the end of the text name the last line. */
 int bsp_map_parse(const char *text, size_t len, bsp_map *out, bsp_error *err);
 void bsp_map_free(bsp_map *map);
+
+/* The reader's number syntax, for other text readers (the tool's query
+ * lines): exactly s[0..n) must be [+-]? (digits [. digits*] | . digits)
+ * ([eE] [+-]? digits)?, at most BSP_MAP_NUMBER_MAX characters, and finite
+ * as a double. Independent of the C locale. Returns one of: */
+#define BSP_MAP_NUMBER_OK 1
+#define BSP_MAP_NUMBER_SYNTAX 0 /* not a decimal number (NaN, inf, hex, garbage) */
+#define BSP_MAP_NUMBER_LONG (-1) /* longer than BSP_MAP_NUMBER_MAX */
+#define BSP_MAP_NUMBER_RANGE (-2) /* overflows a double */
+#define BSP_MAP_NUMBER_MAX 256
+int bsp_map_decimal(const char *s, size_t n, double *out);
 /* Value of key in entity e (the last one when the key repeats, as the Quake
  * engine keeps the last), or NULL. Keys compare exactly. */
 const char *bsp_map_value(const bsp_map *map, const bsp_map_entity *e, const char *key);

@@ -208,6 +208,33 @@ static void test_numbers(void **state)
     bsp_map_free(&m);
 }
 
+static void test_decimal(void **state)
+{
+    (void)state;
+    double v = 7;
+    assert_int_equal(bsp_map_decimal("-12.5e1", 7, &v), BSP_MAP_NUMBER_OK);
+    assert_true(v == -125);
+    assert_int_equal(bsp_map_decimal("3.25xyz", 3, &v), BSP_MAP_NUMBER_OK); /* only n bytes */
+    assert_true(v == 3.2);
+    assert_int_equal(bsp_map_decimal(".5", 2, NULL), BSP_MAP_NUMBER_OK);
+    static const char *const bad[] = {"", "+", "-", ".", "e5", "1e", "1e+", "nan", "NaN", "inf",
+                                      "-Infinity", "0x1p3", "1,5", "1.2.3", "1 ", " 1", "1f", "--1"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        v = 7;
+        assert_int_equal(bsp_map_decimal(bad[i], strlen(bad[i]), &v), BSP_MAP_NUMBER_SYNTAX);
+        assert_true(v == 7);
+    }
+    assert_int_equal(bsp_map_decimal("1e309", 5, &v), BSP_MAP_NUMBER_RANGE);
+    assert_int_equal(bsp_map_decimal("-1e309", 6, &v), BSP_MAP_NUMBER_RANGE);
+    assert_int_equal(bsp_map_decimal("1e-400", 6, &v), BSP_MAP_NUMBER_OK); /* underflow is 0 */
+    assert_true(v == 0);
+    char big[300];
+    memset(big, '1', sizeof big);
+    assert_int_equal(bsp_map_decimal(big, BSP_MAP_NUMBER_MAX, &v), BSP_MAP_NUMBER_OK);
+    assert_int_equal(bsp_map_decimal(big, BSP_MAP_NUMBER_MAX + 1, &v), BSP_MAP_NUMBER_LONG);
+    assert_int_equal(bsp_map_decimal(NULL, 0, &v), BSP_MAP_NUMBER_SYNTAX);
+}
+
 static void test_keys_and_values(void **state)
 {
     (void)state;
@@ -980,6 +1007,7 @@ int main(void)
         cmocka_unit_test(test_valve220_format),
         cmocka_unit_test(test_mixed_forms_trailing_fields_and_comments),
         cmocka_unit_test(test_numbers),
+        cmocka_unit_test(test_decimal),
         cmocka_unit_test(test_keys_and_values),
         cmocka_unit_test(test_entity_classification),
         cmocka_unit_test(test_pairs_after_brushes),
