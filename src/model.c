@@ -90,21 +90,28 @@ static int bsp_plane_type_of(const float n[3])
 
 /* ---- the single allocation ---------------------------------------------------- */
 
+#define BSP_QNODE_ALIGN 64
+
 typedef struct bsp_model_layout {
-    size_t planes, plane_types, nodes, hulls, submodels, total;
+    size_t planes, plane_types, nodes, hulls, submodels, qnodes, total;
 } bsp_model_layout;
 
-/* All sections 16-byte aligned: bsp_mem_alloc returns 16-byte aligned
- * blocks, and 16 keeps a plane within one cache line. */
+/* Sections 16-byte aligned (bsp_mem_alloc's alignment; a plane stays in
+ * one cache line); qnodes last, with slack to align them to 64 whatever
+ * address the block gets. */
 static int bsp_model_layout_compute(size_t num_planes, size_t num_nodes, size_t num_hull_slots,
                                     size_t num_submodels, bsp_model_layout *l)
 {
-    size_t off = sizeof(struct bsp_model);
+    size_t off = sizeof(struct bsp_model), qbytes;
     if (bsp_size_take(&off, num_nodes, sizeof(bsp_node), 16, &l->nodes) ||
         bsp_size_take(&off, num_planes, sizeof(bsp_plane), 16, &l->planes) ||
         bsp_size_take(&off, num_hull_slots, sizeof(bsp_hull), 16, &l->hulls) ||
         bsp_size_take(&off, num_submodels, sizeof(bsp_submodel), 16, &l->submodels) ||
         bsp_size_take(&off, num_planes, 1, 16, &l->plane_types) || bsp_size_align(&off, 16))
+        return -1;
+    l->qnodes = off;
+    if (bsp_size_mul(num_nodes, sizeof(bsp_qnode), &qbytes) || bsp_size_add(&off, qbytes) ||
+        bsp_size_add(&off, BSP_QNODE_ALIGN - 16))
         return -1;
     l->total = off;
     return 0;
@@ -138,6 +145,10 @@ static bsp_model *bsp_model_alloc(size_t num_planes, size_t num_nodes, size_t nu
     m->nodes = (const bsp_node *)(block + l.nodes);
     m->hulls = (const bsp_hull *)(block + l.hulls);
     m->submodels = (const bsp_submodel *)(block + l.submodels);
+    size_t q = l.qnodes, mis = ((uintptr_t)block + q) % BSP_QNODE_ALIGN;
+    if (mis)
+        q += BSP_QNODE_ALIGN - mis; /* within the slack: block is 16-aligned */
+    m->qnodes = (const bsp_qnode *)(block + q);
     m->bytes = l.total;
     return m;
 }
@@ -148,6 +159,7 @@ static uint8_t *bsp_w_types(bsp_model *m) { return (uint8_t *)(uintptr_t)m->plan
 static bsp_node *bsp_w_nodes(bsp_model *m) { return (bsp_node *)(uintptr_t)m->nodes; }
 static bsp_hull *bsp_w_hulls(bsp_model *m) { return (bsp_hull *)(uintptr_t)m->hulls; }
 static bsp_submodel *bsp_w_submodels(bsp_model *m) { return (bsp_submodel *)(uintptr_t)m->submodels; }
+static bsp_qnode *bsp_w_qnodes(bsp_model *m) { return (bsp_qnode *)(uintptr_t)m->qnodes; }
 
 void bsp_model_free(bsp_model *m)
 {
@@ -295,22 +307,32 @@ static int bsp_model_validate_submodels(const bsp_model *m, bsp_error *err)
     return BSP_OK;
 }
 
-/* Checks every invariant of a model whose counts already fit its block. */
-static int bsp_model_validate(const bsp_model *m, bsp_error *err)
+/* Checks every invariant of a freshly filled model, then derives qnodes.
+ * The qnodes area is not filled yet, so it serves as the validator's
+ * scratch (a word per node): loading needs no allocation but the model. */
+static int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
 {
     int s = bsp_model_validate_planes(m, err);
     if (s == BSP_OK)
         s = bsp_model_validate_nodes(m, err);
-    if (s != BSP_OK)
-        return s;
-    uint32_t *scratch = bsp_mem_array(m->num_nodes ? m->num_nodes : 1, sizeof *scratch);
-    if (!scratch)
-        return bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory validating %u nodes", m->num_nodes);
-    s = bsp_model_validate_hulls(m, scratch, err);
-    bsp_mem_free(scratch);
+    if (s == BSP_OK)
+        s = bsp_model_validate_hulls(m, (uint32_t *)(void *)bsp_w_qnodes(m), err);
     if (s == BSP_OK)
         s = bsp_model_validate_submodels(m, err);
-    return s;
+    if (s != BSP_OK)
+        return s;
+    bsp_qnode *q = bsp_w_qnodes(m);
+    for (uint32_t i = 0; i < m->num_nodes; i++) {
+        const bsp_node *n = &m->nodes[i];
+        const bsp_plane *p = &m->planes[n->plane];
+        memcpy(q[i].normal, p->normal, sizeof q[i].normal);
+        q[i].dist = p->dist;
+        q[i].child[0] = n->child[0];
+        q[i].child[1] = n->child[1];
+        q[i].plane = n->plane;
+        q[i].type = m->plane_types[n->plane];
+    }
+    return BSP_OK;
 }
 
 /* ---- build: compile-time trees -> flat arrays ---------------------------------- */
@@ -670,7 +692,7 @@ bsp_model *bsp_model_build(const bsp_build_input *in, bsp_error *err)
             memcpy(bsp_w_submodels(m), in->submodels, (size_t)in->num_submodels * sizeof *in->submodels);
             /* By construction this holds; checking keeps build and load
              * under one definition of a valid model. */
-            if (bsp_model_validate(m, err) != BSP_OK) {
+            if (bsp_model_validate_and_finish(m, err) != BSP_OK) {
                 bsp_model_free(m);
                 m = NULL;
             }
@@ -996,7 +1018,7 @@ bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err)
             ws[s].maxs[c] = bsp_get_f32(p + 12 + 4 * c);
         }
     }
-    if (bsp_model_validate(m, err) != BSP_OK) {
+    if (bsp_model_validate_and_finish(m, err) != BSP_OK) {
         bsp_model_free(m);
         return NULL;
     }

@@ -21,6 +21,20 @@ typedef struct bsp_submodel {
     float mins[3], maxs[3]; /* bounds of the submodel's point-hull brushes */
 } bsp_submodel;
 
+/* A node with its plane inlined, derived from nodes[] and planes[] when a
+ * model is built or loaded (never stored in the file): the point walk then
+ * makes one dependent load per level instead of two. 32 bytes, 64-byte
+ * aligned array, so a node never straddles a cache line. For an axial
+ * plane the normal is exactly +axis, so the full dot product equals the
+ * axial test bit for bit. */
+typedef struct bsp_qnode {
+    float normal[3];
+    float dist;
+    int32_t child[2]; /* as nodes[i].child */
+    int32_t plane;    /* nodes[i].plane */
+    uint32_t type;    /* plane_types[plane] */
+} bsp_qnode;
+
 struct bsp_model {
     uint32_t num_planes;
     uint32_t num_nodes;
@@ -32,6 +46,7 @@ struct bsp_model {
     const bsp_node *nodes;       /* [num_nodes], preorder per hull */
     const bsp_hull *hulls;       /* [num_submodels * num_hulls], index sub*num_hulls+h */
     const bsp_submodel *submodels; /* [num_submodels] */
+    const bsp_qnode *qnodes;     /* [num_nodes], same order as nodes */
     size_t bytes;                /* size of this single allocation */
 };
 

@@ -1,37 +1,112 @@
-/* Point contents: a loop down one hull's tree (FAQ 1.23: the walk needs no
- * stack at all, since a point follows a single path). */
+/* Point contents: a loop down one hull's tree. A point follows a single
+ * path, so the walk needs neither recursion nor a stack (FAQ 1.23); child >
+ * parent, validated at load, makes it terminate.
+ *
+ * The walk runs over qnodes (the plane inlined in the node) with one dot
+ * product per level and the child picked by index, no branch on the plane
+ * type: axial planes are stored as exact +axis normals, so the dot product
+ * equals the axial test p[axis] - dist exactly. Measured on random points
+ * (tests/bench/bench_query.c), this beats the classic nodes[] + planes[] +
+ * plane-type branch by about 1.5x: a query is a chain of dependent loads,
+ * and inlining the plane removes one load per level, while a type branch
+ * mispredicts on mixed planes.
+ *
+ * bsp_point_contents_many walks BSP_QUERY_LANES points at a time, one step
+ * of each in turn, refilling a lane as soon as its point reaches a leaf:
+ * the lanes' loads are independent, so their latencies overlap. */
 #include "model.h"
 
 #include <assert.h>
 #include <math.h>
+
+#define BSP_QUERY_LANES 8 /* as many as BSP_LANE_STEP lines below */
+
+static int bsp_point_finite(const float p[3])
+{
+    return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
+}
+
+static inline int32_t bsp_walk(const bsp_qnode *q, int32_t n, const float p[3])
+{
+    while (n >= 0) {
+        const bsp_qnode *node = &q[n];
+        float d = node->normal[0] * p[0] + node->normal[1] * p[1] + node->normal[2] * p[2] - node->dist;
+        n = node->child[d < 0.0f];
+    }
+    return n;
+}
 
 int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
     assert(m && h && p && bsp_model_owns_hull(m, h));
     if (!m || !h || !p || !bsp_model_owns_hull(m, h))
         return BSP_CONTENTS_SOLID;
-    if (!(isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2])))
+    if (!bsp_point_finite(p))
         return BSP_CONTENTS_SOLID;
-    const bsp_node *nodes = m->nodes;
-    const bsp_plane *planes = m->planes;
-    const uint8_t *types = m->plane_types;
-    int32_t n = h->root;
-    while (n >= 0) {
-        const bsp_node *node = &nodes[n];
-        const bsp_plane *pl = &planes[node->plane];
-        unsigned t = types[node->plane];
-        float d = t < 3 ? p[t] - pl->dist
-                        : pl->normal[0] * p[0] + pl->normal[1] * p[1] + pl->normal[2] * p[2] - pl->dist;
-        n = node->child[d < 0.0f];
-    }
-    return n;
+    return bsp_walk(m->qnodes, h->root, p);
 }
+
+/* One step of one lane: a node lane descends a level; a lane at a leaf
+ * writes its result and takes the next point (a non-finite point starts at
+ * a SOLID leaf, so its answer is written on the lane's next turn). The
+ * lanes are separate scalars, not arrays, so that they stay in registers
+ * at -O2; a loop over lane arrays measured about 20% slower. */
+#define BSP_LANE_STEP(nd, ix)                                                                            \
+    do {                                                                                                 \
+        if (nd >= 0) {                                                                                   \
+            const bsp_qnode *q_ = &q[nd];                                                                \
+            const float *p_ = points + 3 * ix;                                                           \
+            float d_ = q_->normal[0] * p_[0] + q_->normal[1] * p_[1] + q_->normal[2] * p_[2] - q_->dist; \
+            nd = q_->child[d_ < 0.0f];                                                                   \
+        } else if (ix < n) {                                                                             \
+            out[ix] = nd;                                                                                \
+            BSP_LANE_FILL(nd, ix);                                                                       \
+        }                                                                                                \
+    } while (0)
+
+#define BSP_LANE_FILL(nd, ix)                                                                            \
+    do {                                                                                                 \
+        if (next < n) {                                                                                  \
+            ix = next++;                                                                                 \
+            nd = bsp_point_finite(points + 3 * ix) ? root : BSP_CONTENTS_SOLID;                          \
+        } else {                                                                                         \
+            ix = n;                                                                                      \
+            live--;                                                                                      \
+        }                                                                                                \
+    } while (0)
 
 void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h, const float *points, size_t n, int *out)
 {
-    assert(m && h && (points || !n) && (out || !n));
+    assert(m && h && (points || !n) && (out || !n) && bsp_model_owns_hull(m, h));
     if (!out)
         return;
-    for (size_t i = 0; i < n; i++)
-        out[i] = points ? bsp_point_contents(m, h, points + 3 * i) : BSP_CONTENTS_SOLID;
+    if (!m || !h || !points || !bsp_model_owns_hull(m, h)) {
+        for (size_t i = 0; i < n; i++)
+            out[i] = BSP_CONTENTS_SOLID;
+        return;
+    }
+    const int32_t root = h->root;
+    const bsp_qnode *q = m->qnodes;
+    size_t next = 0;
+    int live = BSP_QUERY_LANES;
+    int32_t n0 = -1, n1 = -1, n2 = -1, n3 = -1, n4 = -1, n5 = -1, n6 = -1, n7 = -1;
+    size_t i0 = n, i1 = n, i2 = n, i3 = n, i4 = n, i5 = n, i6 = n, i7 = n;
+    BSP_LANE_FILL(n0, i0);
+    BSP_LANE_FILL(n1, i1);
+    BSP_LANE_FILL(n2, i2);
+    BSP_LANE_FILL(n3, i3);
+    BSP_LANE_FILL(n4, i4);
+    BSP_LANE_FILL(n5, i5);
+    BSP_LANE_FILL(n6, i6);
+    BSP_LANE_FILL(n7, i7);
+    while (live) {
+        BSP_LANE_STEP(n0, i0);
+        BSP_LANE_STEP(n1, i1);
+        BSP_LANE_STEP(n2, i2);
+        BSP_LANE_STEP(n3, i3);
+        BSP_LANE_STEP(n4, i4);
+        BSP_LANE_STEP(n5, i5);
+        BSP_LANE_STEP(n6, i6);
+        BSP_LANE_STEP(n7, i7);
+    }
 }

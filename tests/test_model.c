@@ -201,11 +201,23 @@ static void test_build_one_allocation_aligned(void **state)
     assert_int_equal(bsp_test_counter_live_blocks(), 1);
     assert_int_equal(bsp_test_counter_live_bytes(), m->bytes + 16); /* + bsp_mem's size header */
     uintptr_t lo = (uintptr_t)m, hi = lo + m->bytes;
-    const void *arrays[] = {m->planes, m->plane_types, m->nodes, m->hulls, m->submodels};
-    for (int i = 0; i < 5; i++) {
+    const void *arrays[] = {m->planes, m->plane_types, m->nodes, m->hulls, m->submodels, m->qnodes};
+    for (int i = 0; i < 6; i++) {
         uintptr_t a = (uintptr_t)arrays[i];
         assert_true(a > lo && a < hi);
         assert_int_equal(a % 16, 0);
+    }
+    assert_int_equal((uintptr_t)m->qnodes % 64, 0);
+    assert_true((uintptr_t)(m->qnodes + m->num_nodes) <= hi);
+    /* qnodes mirror nodes and planes */
+    for (uint32_t i = 0; i < m->num_nodes; i++) {
+        const bsp_qnode *q = &m->qnodes[i];
+        assert_int_equal(q->plane, m->nodes[i].plane);
+        assert_int_equal(q->child[0], m->nodes[i].child[0]);
+        assert_int_equal(q->child[1], m->nodes[i].child[1]);
+        assert_int_equal(q->type, m->plane_types[q->plane]);
+        assert_memory_equal(q->normal, m->planes[q->plane].normal, 12);
+        assert_true(q->dist == m->planes[q->plane].dist);
     }
     bsp_model_free(m);
     assert_int_equal(bsp_test_counter_live_bytes(), 0);
@@ -1124,7 +1136,8 @@ static void test_load_nomem(void **state)
             assert_int_equal(bsp_test_counter_live_bytes(), 0);
             failures++;
         }
-        assert_int_equal(failures, which == 0 ? 2 : which == 1 ? 3 : 1);
+        /* from memory: the model only; from a file: the file's bytes too */
+        assert_int_equal(failures, which == 1 ? 2 : 1);
     }
     bsp_set_allocator(NULL);
     unlink(path);
