@@ -1,0 +1,1011 @@
+/* Planes, windings, brushes and the exact box expansion (DESIGN.md "Exact
+ * box expansion"; the BSP FAQ 1.9 for splitting convex polygons). */
+#include "brush.h"
+
+#include "mathlib.h"
+#include "mem.h"
+
+#include <ctype.h>
+#include <math.h>
+#include <string.h>
+
+/* ---- planes ------------------------------------------------------------------ */
+
+void bsp_plane_snap(bsp_dplane *p)
+{
+    for (int i = 0; i < 3; i++) {
+        double axis[3] = {0, 0, 0};
+        axis[i] = p->normal[i] > 0 ? 1.0 : -1.0;
+        double dx = p->normal[0] - axis[0], dy = p->normal[1] - axis[1], dz = p->normal[2] - axis[2];
+        if (dx * dx + dy * dy + dz * dz < BSP_NORMAL_SNAP * BSP_NORMAL_SNAP) {
+            memcpy(p->normal, axis, sizeof axis);
+            break;
+        }
+    }
+    double r = nearbyint(p->dist);
+    if (fabs(p->dist - r) < BSP_DIST_SNAP)
+        p->dist = r + 0.0; /* + 0.0 turns -0 into +0 */
+}
+
+int bsp_plane_from_points(const double p0[3], const double p1[3], const double p2[3],
+                          bsp_dplane *out)
+{
+    for (int i = 0; i < 3; i++)
+        if (!isfinite(p0[i]) || !isfinite(p1[i]) || !isfinite(p2[i]))
+            return -1;
+    /* qbsp: t1 = p0 - p1, t2 = p2 - p1, normal = t1 x t2, dist = p1 . normal */
+    double t1[3], t2[3], n[3];
+    bsp_sub3(p0, p1, t1);
+    bsp_sub3(p2, p1, t2);
+    bsp_cross3(t1, t2, n);
+    double len = sqrt(bsp_dot3(n, n));
+    double scale = sqrt(bsp_dot3(t1, t1) * bsp_dot3(t2, t2));
+    if (!(len > 1e-12 * scale) || !isfinite(len))
+        return -1;
+    for (int i = 0; i < 3; i++)
+        out->normal[i] = n[i] / len;
+    out->dist = bsp_dot3(p1, out->normal);
+    bsp_plane_snap(out);
+    return 0;
+}
+
+int bsp_plane_type(const bsp_dplane *p)
+{
+    for (int i = 0; i < 3; i++)
+        if (p->normal[i] == 1.0 || p->normal[i] == -1.0)
+            return i;
+    return BSP_PLANE_ANY;
+}
+
+/* ---- plane pool ---------------------------------------------------------------- */
+
+void bsp_plane_pool_init(bsp_plane_pool *pool)
+{
+    memset(pool, 0, sizeof *pool);
+}
+
+void bsp_plane_pool_free(bsp_plane_pool *pool)
+{
+    bsp_mem_free(pool->planes);
+    bsp_mem_free(pool->buckets);
+    bsp_mem_free(pool->next);
+    memset(pool, 0, sizeof *pool);
+}
+
+/* Buckets are one unit of distance wide, twice the matching tolerance, so a
+ * distance has to look in at most two. */
+static size_t bsp_pool_bucket(const bsp_plane_pool *pool, double dist)
+{
+    double k = floor(dist);
+    int64_t key = (int64_t)k;
+    uint64_t h = (uint64_t)key * 0x9E3779B97F4A7C15ull;
+    return (size_t)(h >> 32) & (pool->num_buckets - 1);
+}
+
+static int bsp_pool_rehash(bsp_plane_pool *pool, size_t num_buckets)
+{
+    int32_t *buckets = bsp_mem_array(num_buckets, sizeof *buckets);
+    if (!buckets)
+        return -1;
+    for (size_t i = 0; i < num_buckets; i++)
+        buckets[i] = -1;
+    bsp_mem_free(pool->buckets);
+    pool->buckets = buckets;
+    pool->num_buckets = num_buckets;
+    size_t pairs = pool->num_planes / 2;
+    /* Re-insert in index order so chains stay in a fixed order. */
+    for (size_t k = 0; k < pairs; k++) {
+        size_t b = bsp_pool_bucket(pool, pool->planes[2 * k].dist);
+        pool->next[k] = buckets[b];
+        buckets[b] = (int32_t)k;
+    }
+    return 0;
+}
+
+static int bsp_pool_match(const bsp_dplane *a, const double n[3], double d, double sign)
+{
+    return fabs(a->normal[0] - sign * n[0]) <= BSP_POOL_NORMAL_EPS &&
+           fabs(a->normal[1] - sign * n[1]) <= BSP_POOL_NORMAL_EPS &&
+           fabs(a->normal[2] - sign * n[2]) <= BSP_POOL_NORMAL_EPS &&
+           fabs(a->dist - sign * d) <= BSP_POOL_DIST_EPS;
+}
+
+/* Searches the buckets of distance `d` for n,d (sign +1) or its opposite
+ * (sign -1 compares against the negation). */
+static int32_t bsp_pool_search(const bsp_plane_pool *pool, const double n[3], double d)
+{
+    for (int s = 0; s < 2; s++) {
+        double sign = s ? -1.0 : 1.0;
+        double stored = sign * d; /* distance the matching canonical plane has */
+        size_t b0 = bsp_pool_bucket(pool, stored - BSP_POOL_DIST_EPS);
+        size_t b1 = bsp_pool_bucket(pool, stored + BSP_POOL_DIST_EPS);
+        for (int pass = 0; pass < 2; pass++) {
+            size_t b = pass ? b1 : b0;
+            if (pass && b1 == b0)
+                break;
+            for (int32_t k = pool->buckets[b]; k >= 0; k = pool->next[k]) {
+                if (bsp_pool_match(&pool->planes[2 * (size_t)k], n, d, sign))
+                    return 2 * k + s;
+            }
+        }
+    }
+    return -1;
+}
+
+int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double dist)
+{
+    bsp_dplane p;
+    memcpy(p.normal, normal, sizeof p.normal);
+    p.dist = dist;
+    bsp_plane_snap(&p);
+
+    /* Canonical orientation: the largest component (first on ties) positive. */
+    int major = 0;
+    for (int i = 1; i < 3; i++)
+        if (fabs(p.normal[i]) > fabs(p.normal[major]))
+            major = i;
+    int flip = p.normal[major] < 0;
+    if (flip) {
+        for (int i = 0; i < 3; i++)
+            p.normal[i] = -p.normal[i] + 0.0;
+        p.dist = -p.dist + 0.0;
+    }
+
+    if (pool->num_buckets) {
+        int32_t found = bsp_pool_search(pool, p.normal, p.dist);
+        if (found >= 0)
+            return found ^ flip;
+    }
+
+    size_t pairs = pool->num_planes / 2;
+    if (pairs >= INT32_MAX / 2 - 1)
+        return -1;
+    if (bsp_mem_reserve((void **)&pool->planes, &pool->max_planes, pool->num_planes + 2,
+                        sizeof *pool->planes) != 0)
+        return -1;
+    if (bsp_mem_reserve((void **)&pool->next, &pool->max_next, pairs + 1, sizeof *pool->next) != 0)
+        return -1;
+    if (pool->num_buckets < 2 * (pairs + 1) && bsp_pool_rehash(pool, pool->num_buckets ? pool->num_buckets * 4 : 256) != 0)
+        return -1;
+    bsp_dplane *a = &pool->planes[pool->num_planes];
+    a[0] = p;
+    for (int i = 0; i < 3; i++)
+        a[1].normal[i] = -p.normal[i] + 0.0;
+    a[1].dist = -p.dist + 0.0;
+    pool->num_planes += 2;
+    size_t b = bsp_pool_bucket(pool, p.dist);
+    pool->next[pairs] = pool->buckets[b];
+    pool->buckets[b] = (int32_t)pairs;
+    return (int32_t)(2 * pairs) ^ flip;
+}
+
+/* ---- windings ------------------------------------------------------------------ */
+
+bsp_winding *bsp_winding_alloc(int max_points)
+{
+    if (max_points < 0 || (size_t)max_points > (SIZE_MAX - sizeof(bsp_winding)) / sizeof(double[3]))
+        return NULL;
+    bsp_winding *w = bsp_mem_alloc(sizeof *w + (size_t)max_points * sizeof(double[3]));
+    if (w) {
+        w->num_points = 0;
+        w->max_points = max_points;
+    }
+    return w;
+}
+
+void bsp_winding_free(bsp_winding *w)
+{
+    bsp_mem_free(w);
+}
+
+bsp_winding *bsp_winding_copy(const bsp_winding *w)
+{
+    bsp_winding *c = bsp_winding_alloc(w->num_points);
+    if (c) {
+        c->num_points = w->num_points;
+        memcpy(c->points, w->points, (size_t)w->num_points * sizeof(double[3]));
+    }
+    return c;
+}
+
+bsp_winding *bsp_winding_reverse(const bsp_winding *w)
+{
+    bsp_winding *c = bsp_winding_alloc(w->num_points);
+    if (c) {
+        c->num_points = w->num_points;
+        for (int i = 0; i < w->num_points; i++)
+            memcpy(c->points[i], w->points[w->num_points - 1 - i], sizeof(double[3]));
+    }
+    return c;
+}
+
+bsp_winding *bsp_winding_base(const bsp_dplane *p, double size)
+{
+    /* An up vector away from the normal's major axis, made orthogonal. */
+    int major = 0;
+    for (int i = 1; i < 3; i++)
+        if (fabs(p->normal[i]) > fabs(p->normal[major]))
+            major = i;
+    double u[3] = {0, 0, 0};
+    u[major == 2 ? 0 : 2] = 1;
+    double k = bsp_dot3(u, p->normal);
+    for (int i = 0; i < 3; i++)
+        u[i] -= k * p->normal[i];
+    bsp_normalize3(u);
+    double v[3];
+    bsp_cross3(p->normal, u, v); /* u x v = normal: counter-clockwise from the front */
+    bsp_winding *w = bsp_winding_alloc(4);
+    if (!w)
+        return NULL;
+    static const double su[4] = {1, -1, -1, 1}, sv[4] = {1, 1, -1, -1};
+    for (int j = 0; j < 4; j++)
+        for (int i = 0; i < 3; i++)
+            w->points[j][i] = p->normal[i] * p->dist + size * (su[j] * u[i] + sv[j] * v[i]);
+    w->num_points = 4;
+    return w;
+}
+
+#define BSP_SIDE_FRONT 0
+#define BSP_SIDE_BACK 1
+#define BSP_SIDE_ON 2
+
+/* The point where edge a (distance da) -> b (distance db) crosses p; axial
+ * components are set exactly so that split faces stay on axial planes. */
+static void bsp_edge_cross(const double a[3], const double b[3], double da, double db,
+                           const bsp_dplane *p, double out[3])
+{
+    double t = da / (da - db);
+    for (int i = 0; i < 3; i++) {
+        if (p->normal[i] == 1.0)
+            out[i] = p->dist;
+        else if (p->normal[i] == -1.0)
+            out[i] = -p->dist;
+        else
+            out[i] = a[i] + t * (b[i] - a[i]);
+    }
+}
+
+static int bsp_point_side(double d, double eps)
+{
+    return d > eps ? BSP_SIDE_FRONT : d < -eps ? BSP_SIDE_BACK : BSP_SIDE_ON;
+}
+
+/* Shared by split and chop: fills the requested parts (front/back may be
+ * NULL when not wanted). Returns BSP_OK or BSP_ERR_NOMEM. *whole is set to
+ * the side the winding lies on when it is not cut (-1 when cut). */
+static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps,
+                           bsp_winding **front, bsp_winding **back, int *whole)
+{
+    int counts[3] = {0, 0, 0};
+    for (int i = 0; i < w->num_points; i++)
+        counts[bsp_point_side(bsp_dot3(w->points[i], p->normal) - p->dist, eps)]++;
+    if (front)
+        *front = NULL;
+    if (back)
+        *back = NULL;
+    if (!counts[BSP_SIDE_FRONT]) {
+        *whole = BSP_SIDE_BACK;
+        return BSP_OK;
+    }
+    if (!counts[BSP_SIDE_BACK]) {
+        *whole = BSP_SIDE_FRONT;
+        return BSP_OK;
+    }
+    *whole = -1;
+    bsp_winding *f = NULL, *b = NULL;
+    if (front && !(f = bsp_winding_alloc(w->num_points + 4)))
+        return BSP_ERR_NOMEM;
+    if (back && !(b = bsp_winding_alloc(w->num_points + 4))) {
+        bsp_winding_free(f);
+        return BSP_ERR_NOMEM;
+    }
+    int n = w->num_points;
+    for (int i = 0; i < n; i++) {
+        const double *a = w->points[i], *c = w->points[(i + 1) % n];
+        double da = bsp_dot3(a, p->normal) - p->dist;
+        double dc = bsp_dot3(c, p->normal) - p->dist;
+        int sa = bsp_point_side(da, eps), sc = bsp_point_side(dc, eps);
+        if (sa != BSP_SIDE_BACK && f)
+            memcpy(f->points[f->num_points++], a, sizeof(double[3]));
+        if (sa != BSP_SIDE_FRONT && b)
+            memcpy(b->points[b->num_points++], a, sizeof(double[3]));
+        if (sa == BSP_SIDE_ON || sc == BSP_SIDE_ON || sa == sc)
+            continue;
+        double mid[3];
+        bsp_edge_cross(a, c, da, dc, p, mid);
+        if (f)
+            memcpy(f->points[f->num_points++], mid, sizeof mid);
+        if (b)
+            memcpy(b->points[b->num_points++], mid, sizeof mid);
+    }
+    if (front)
+        *front = f;
+    if (back)
+        *back = b;
+    return BSP_OK;
+}
+
+int bsp_winding_split(const bsp_winding *w, const bsp_dplane *p, double eps,
+                      bsp_winding **front, bsp_winding **back)
+{
+    int whole;
+    if (bsp_winding_cut(w, p, eps, front, back, &whole) != BSP_OK)
+        return BSP_ERR_NOMEM;
+    if (whole >= 0) {
+        bsp_winding *c = bsp_winding_copy(w);
+        if (!c)
+            return BSP_ERR_NOMEM;
+        if (whole == BSP_SIDE_FRONT)
+            *front = c;
+        else
+            *back = c;
+    }
+    return BSP_OK;
+}
+
+int bsp_winding_chop(bsp_winding **w, const bsp_dplane *p, double eps)
+{
+    int whole;
+    bsp_winding *b;
+    if (bsp_winding_cut(*w, p, eps, NULL, &b, &whole) != BSP_OK) {
+        bsp_winding_free(*w);
+        *w = NULL;
+        return BSP_ERR_NOMEM;
+    }
+    if (whole == BSP_SIDE_BACK)
+        return BSP_OK;
+    bsp_winding_free(*w);
+    *w = whole == BSP_SIDE_FRONT ? NULL : b;
+    return BSP_OK;
+}
+
+/* Twice the area vector (sum of the fan's cross products). */
+static void bsp_winding_area_vector(const bsp_winding *w, double out[3])
+{
+    out[0] = out[1] = out[2] = 0;
+    for (int i = 1; i + 1 < w->num_points; i++) {
+        double e1[3], e2[3], c[3];
+        bsp_sub3(w->points[i], w->points[0], e1);
+        bsp_sub3(w->points[i + 1], w->points[0], e2);
+        bsp_cross3(e1, e2, c);
+        for (int k = 0; k < 3; k++)
+            out[k] += c[k];
+    }
+}
+
+double bsp_winding_area(const bsp_winding *w)
+{
+    double a[3];
+    bsp_winding_area_vector(w, a);
+    return 0.5 * sqrt(bsp_dot3(a, a));
+}
+
+void bsp_winding_center(const bsp_winding *w, double out[3])
+{
+    double total = 0, acc[3] = {0, 0, 0}, avg[3] = {0, 0, 0};
+    for (int i = 0; i < w->num_points; i++)
+        for (int k = 0; k < 3; k++)
+            avg[k] += w->points[i][k];
+    for (int i = 1; i + 1 < w->num_points; i++) {
+        double e1[3], e2[3], c[3];
+        bsp_sub3(w->points[i], w->points[0], e1);
+        bsp_sub3(w->points[i + 1], w->points[0], e2);
+        bsp_cross3(e1, e2, c);
+        double a = sqrt(bsp_dot3(c, c));
+        total += a;
+        for (int k = 0; k < 3; k++)
+            acc[k] += a * (w->points[0][k] + w->points[i][k] + w->points[i + 1][k]) / 3.0;
+    }
+    for (int k = 0; k < 3; k++)
+        out[k] = total > 0 ? acc[k] / total : (w->num_points ? avg[k] / w->num_points : 0);
+}
+
+/* ---- contents ---------------------------------------------------------------------- */
+
+static int bsp_prefix_nocase(const char *s, const char *prefix)
+{
+    for (; *prefix; s++, prefix++)
+        if (tolower((unsigned char)*s) != *prefix)
+            return 0;
+    return 1;
+}
+
+int bsp_texture_contents(const char *texture)
+{
+    if (texture[0] == '*') {
+        if (bsp_prefix_nocase(texture + 1, "slime"))
+            return BSP_CONTENTS_SLIME;
+        if (bsp_prefix_nocase(texture + 1, "lava"))
+            return BSP_CONTENTS_LAVA;
+        return BSP_CONTENTS_WATER;
+    }
+    if (bsp_prefix_nocase(texture, "sky"))
+        return BSP_CONTENTS_SKY;
+    if (bsp_prefix_nocase(texture, "clip") && texture[4] == '\0')
+        return BSP_BRUSH_CLIP;
+    return BSP_CONTENTS_SOLID;
+}
+
+int bsp_sides_contents(const bsp_map_side *sides, int num_sides)
+{
+    for (int i = 0; i < num_sides; i++) {
+        int c = bsp_texture_contents(sides[i].texture);
+        if (c != BSP_CONTENTS_SOLID)
+            return c;
+    }
+    return BSP_CONTENTS_SOLID;
+}
+
+int bsp_hull_contents(int cls, int box_hull)
+{
+    if (!box_hull)
+        return cls == BSP_BRUSH_CLIP ? BSP_CONTENTS_EMPTY : cls;
+    if (cls == BSP_CONTENTS_SOLID || cls == BSP_CONTENTS_SKY || cls == BSP_BRUSH_CLIP)
+        return BSP_CONTENTS_SOLID;
+    return BSP_CONTENTS_EMPTY;
+}
+
+int bsp_contents_strength(int contents)
+{
+    switch (contents) {
+    case BSP_CONTENTS_SOLID: return 5;
+    case BSP_CONTENTS_LAVA: return 4;
+    case BSP_CONTENTS_SLIME: return 3;
+    case BSP_CONTENTS_WATER: return 2;
+    case BSP_CONTENTS_SKY: return 1;
+    default: return 0;
+    }
+}
+
+/* ---- brushes ------------------------------------------------------------------------- */
+
+const char *bsp_brush_defect_name(int defect)
+{
+    static const char *const names[BSP_BRUSH_DEFECT_COUNT] = {
+        "ok", "side without a plane (collinear points)", "duplicate plane",
+        "fewer than 4 faces", "no volume", "unbounded",
+    };
+    if (defect < 0 || defect >= BSP_BRUSH_DEFECT_COUNT)
+        return "unknown defect";
+    return names[defect];
+}
+
+bsp_brush *bsp_brush_alloc(int max_sides)
+{
+    if (max_sides < 0)
+        return NULL;
+    bsp_brush *b = bsp_mem_calloc(1, sizeof *b);
+    if (!b)
+        return NULL;
+    b->max_sides = max_sides;
+    if (max_sides && !(b->sides = bsp_mem_calloc((size_t)max_sides, sizeof *b->sides))) {
+        bsp_mem_free(b);
+        return NULL;
+    }
+    return b;
+}
+
+void bsp_brush_free(bsp_brush *b)
+{
+    if (!b)
+        return;
+    for (int i = 0; i < b->num_sides; i++)
+        bsp_winding_free(b->sides[i].winding);
+    bsp_mem_free(b->sides);
+    bsp_mem_free(b);
+}
+
+bsp_brush *bsp_brush_copy(const bsp_brush *b)
+{
+    bsp_brush *c = bsp_brush_alloc(b->num_sides);
+    if (!c)
+        return NULL;
+    c->contents = b->contents;
+    c->line = b->line;
+    memcpy(c->mins, b->mins, sizeof c->mins);
+    memcpy(c->maxs, b->maxs, sizeof c->maxs);
+    for (int i = 0; i < b->num_sides; i++) {
+        c->sides[i] = b->sides[i];
+        c->sides[i].winding = NULL;
+        if (b->sides[i].winding && !(c->sides[i].winding = bsp_winding_copy(b->sides[i].winding))) {
+            c->num_sides = i;
+            bsp_brush_free(c);
+            return NULL;
+        }
+    }
+    c->num_sides = b->num_sides;
+    return c;
+}
+
+static void bsp_brush_bounds(bsp_brush *b)
+{
+    for (int k = 0; k < 3; k++) {
+        b->mins[k] = HUGE_VAL;
+        b->maxs[k] = -HUGE_VAL;
+    }
+    for (int i = 0; i < b->num_sides; i++) {
+        const bsp_winding *w = b->sides[i].winding;
+        for (int j = 0; w && j < w->num_points; j++)
+            for (int k = 0; k < 3; k++) {
+                if (w->points[j][k] < b->mins[k])
+                    b->mins[k] = w->points[j][k];
+                if (w->points[j][k] > b->maxs[k])
+                    b->maxs[k] = w->points[j][k];
+            }
+    }
+}
+
+int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect)
+{
+    *defect = BSP_BRUSH_OK;
+    for (int i = 0; i < b->num_sides; i++) {
+        bsp_winding_free(b->sides[i].winding);
+        b->sides[i].winding = NULL;
+    }
+    for (int i = 0; i < b->num_sides; i++) {
+        bsp_winding *w = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
+        if (!w)
+            return BSP_ERR_NOMEM;
+        for (int j = 0; j < b->num_sides && w; j++) {
+            if (j == i)
+                continue;
+            if (bsp_winding_chop(&w, &pool->planes[b->sides[j].plane], BSP_FACE_EPSILON) != BSP_OK)
+                return BSP_ERR_NOMEM;
+        }
+        b->sides[i].winding = w;
+    }
+    /* Sides without a face do not touch the brush: drop them. */
+    int n = 0;
+    for (int i = 0; i < b->num_sides; i++)
+        if (b->sides[i].winding)
+            b->sides[n++] = b->sides[i];
+    b->num_sides = n;
+    bsp_brush_bounds(b);
+    if (n == 0) {
+        *defect = BSP_BRUSH_NO_VOLUME;
+        return BSP_OK;
+    }
+    for (int k = 0; k < 3; k++)
+        if (b->mins[k] < -BSP_WORLD_LIMIT || b->maxs[k] > BSP_WORLD_LIMIT) {
+            *defect = BSP_BRUSH_UNBOUNDED;
+            return BSP_OK;
+        }
+    if (n < 4) {
+        *defect = BSP_BRUSH_TOO_FEW_FACES;
+        return BSP_OK;
+    }
+    /* Width: the least depth of the brush behind any of its sides. */
+    for (int i = 0; i < n; i++) {
+        double dmin, dmax;
+        bsp_brush_plane_range(b, &pool->planes[b->sides[i].plane], &dmin, &dmax);
+        if (-dmin < BSP_MIN_BRUSH_WIDTH) {
+            *defect = BSP_BRUSH_NO_VOLUME;
+            return BSP_OK;
+        }
+    }
+    return BSP_OK;
+}
+
+/* Builds from pooled plane indices; takes care of duplicates. */
+static int bsp_brush_from_indices(const int32_t *planes, int n, int contents, int line,
+                                  const bsp_plane_pool *pool, bsp_brush **out, int *defect)
+{
+    *out = NULL;
+    *defect = BSP_BRUSH_OK;
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < i; j++)
+            if (planes[i] == planes[j]) {
+                *defect = BSP_BRUSH_DUPLICATE_PLANE;
+                return BSP_OK;
+            }
+    bsp_brush *b = bsp_brush_alloc(n);
+    if (!b)
+        return BSP_ERR_NOMEM;
+    b->contents = contents;
+    b->line = line;
+    b->num_sides = n;
+    for (int i = 0; i < n; i++)
+        b->sides[i].plane = planes[i];
+    if (bsp_brush_make_faces(b, pool, defect) != BSP_OK) {
+        bsp_brush_free(b);
+        return BSP_ERR_NOMEM;
+    }
+    if (*defect != BSP_BRUSH_OK)
+        bsp_brush_free(b);
+    else
+        *out = b;
+    return BSP_OK;
+}
+
+int bsp_brush_from_map(const bsp_map_side *sides, int num_sides, int line,
+                       bsp_plane_pool *pool, bsp_brush **out, int *defect)
+{
+    *out = NULL;
+    *defect = BSP_BRUSH_OK;
+    int32_t *idx = bsp_mem_array((size_t)(num_sides > 0 ? num_sides : 1), sizeof *idx);
+    if (!idx)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < num_sides; i++) {
+        bsp_dplane p;
+        if (bsp_plane_from_points(sides[i].points[0], sides[i].points[1], sides[i].points[2], &p) != 0) {
+            *defect = BSP_BRUSH_NO_PLANE;
+            bsp_mem_free(idx);
+            return BSP_OK;
+        }
+        idx[i] = bsp_plane_pool_find(pool, p.normal, p.dist);
+        if (idx[i] < 0) {
+            bsp_mem_free(idx);
+            return BSP_ERR_NOMEM;
+        }
+    }
+    int status = bsp_brush_from_indices(idx, num_sides, bsp_sides_contents(sides, num_sides), line,
+                                        pool, out, defect);
+    bsp_mem_free(idx);
+    return status;
+}
+
+int bsp_brush_from_planes(const bsp_dplane *planes, int num_planes, int contents,
+                          bsp_plane_pool *pool, bsp_brush **out, int *defect)
+{
+    *out = NULL;
+    *defect = BSP_BRUSH_OK;
+    int32_t *idx = bsp_mem_array((size_t)(num_planes > 0 ? num_planes : 1), sizeof *idx);
+    if (!idx)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < num_planes; i++) {
+        bsp_dplane p = planes[i];
+        if (!(bsp_normalize3(p.normal) > 0) || !isfinite(p.dist)) {
+            *defect = BSP_BRUSH_NO_PLANE;
+            bsp_mem_free(idx);
+            return BSP_OK;
+        }
+        if ((idx[i] = bsp_plane_pool_find(pool, p.normal, p.dist)) < 0) {
+            bsp_mem_free(idx);
+            return BSP_ERR_NOMEM;
+        }
+    }
+    int status = bsp_brush_from_indices(idx, num_planes, contents, 0, pool, out, defect);
+    bsp_mem_free(idx);
+    return status;
+}
+
+void bsp_brush_plane_range(const bsp_brush *b, const bsp_dplane *p, double *dmin, double *dmax)
+{
+    double lo = HUGE_VAL, hi = -HUGE_VAL;
+    for (int i = 0; i < b->num_sides; i++) {
+        const bsp_winding *w = b->sides[i].winding;
+        for (int j = 0; w && j < w->num_points; j++) {
+            double d = bsp_dot3(w->points[j], p->normal) - p->dist;
+            if (d < lo)
+                lo = d;
+            if (d > hi)
+                hi = d;
+        }
+    }
+    *dmin = lo;
+    *dmax = hi;
+}
+
+double bsp_brush_volume(const bsp_brush *b)
+{
+    double c[3] = {0, 0, 0};
+    int count = 0;
+    for (int i = 0; i < b->num_sides; i++) {
+        const bsp_winding *w = b->sides[i].winding;
+        for (int j = 0; w && j < w->num_points; j++, count++)
+            for (int k = 0; k < 3; k++)
+                c[k] += w->points[j][k];
+    }
+    if (!count)
+        return 0;
+    for (int k = 0; k < 3; k++)
+        c[k] /= count;
+    /* Sum of the pyramids from an interior point over every face. */
+    double v = 0;
+    for (int i = 0; i < b->num_sides; i++) {
+        const bsp_winding *w = b->sides[i].winding;
+        if (!w || w->num_points < 3)
+            continue;
+        double a[3], rel[3];
+        bsp_winding_area_vector(w, a);
+        bsp_sub3(w->points[0], c, rel);
+        v += bsp_dot3(a, rel) / 6.0;
+    }
+    return fabs(v);
+}
+
+int bsp_brush_vertices(const bsp_brush *b, double (*out)[3], int max)
+{
+    int n = 0;
+    for (int i = 0; i < b->num_sides; i++) {
+        const bsp_winding *w = b->sides[i].winding;
+        for (int j = 0; w && j < w->num_points; j++) {
+            const double *p = w->points[j];
+            int dup = 0;
+            for (int k = 0; k < n && k < max && !dup; k++)
+                dup = fabs(out[k][0] - p[0]) <= 1e-9 && fabs(out[k][1] - p[1]) <= 1e-9 &&
+                      fabs(out[k][2] - p[2]) <= 1e-9;
+            if (dup)
+                continue;
+            if (n < max)
+                memcpy(out[n], p, sizeof(double[3]));
+            n++;
+        }
+    }
+    return n;
+}
+
+int bsp_brush_contains(const bsp_brush *b, const bsp_plane_pool *pool, const double p[3], double eps)
+{
+    for (int i = 0; i < b->num_sides; i++) {
+        const bsp_dplane *pl = &pool->planes[b->sides[i].plane];
+        if (!(bsp_dot3(p, pl->normal) - pl->dist < -eps))
+            return 0;
+    }
+    return 1;
+}
+
+/* ---- exact box expansion ---------------------------------------------------------------- */
+
+typedef struct bsp_vec_list {
+    double (*v)[3];
+    size_t num, cap;
+} bsp_vec_list;
+
+static int bsp_vec_push(bsp_vec_list *l, const double v[3])
+{
+    if (bsp_mem_reserve((void **)&l->v, &l->cap, l->num + 1, sizeof *l->v) != 0)
+        return -1;
+    memcpy(l->v[l->num++], v, sizeof(double[3]));
+    return 0;
+}
+
+/* Adds a unit normal unless one within 1e-9 is already there. */
+static int bsp_vec_push_unique(bsp_vec_list *l, const double v[3])
+{
+    for (size_t i = 0; i < l->num; i++)
+        if (fabs(l->v[i][0] - v[0]) <= 1e-9 && fabs(l->v[i][1] - v[1]) <= 1e-9 &&
+            fabs(l->v[i][2] - v[2]) <= 1e-9)
+            return 0;
+    return bsp_vec_push(l, v);
+}
+
+/* True when the support sets of the brush vertices and of the box corners
+ * along n add up to a two-dimensional face (a facet of the sum). */
+static int bsp_is_facet(const double (*verts)[3], int nv, const double (*corners)[3], const double n[3])
+{
+    const double tol = 1e-6;
+    double vmax = -HUGE_VAL, cmax = -HUGE_VAL;
+    for (int i = 0; i < nv; i++)
+        if (bsp_dot3(verts[i], n) > vmax)
+            vmax = bsp_dot3(verts[i], n);
+    for (int i = 0; i < 8; i++)
+        if (bsp_dot3(corners[i], n) > cmax)
+            cmax = bsp_dot3(corners[i], n);
+    /* Collect the face's points (at most nv * 8, usually a handful). */
+    double pts[64][3];
+    int np = 0, overflow = 0;
+    for (int i = 0; i < nv; i++) {
+        if (bsp_dot3(verts[i], n) < vmax - tol)
+            continue;
+        for (int j = 0; j < 8; j++) {
+            if (bsp_dot3(corners[j], n) < cmax - tol)
+                continue;
+            if (np == 64) {
+                overflow = 1;
+                continue;
+            }
+            for (int k = 0; k < 3; k++)
+                pts[np][k] = verts[i][k] + corners[j][k];
+            np++;
+        }
+    }
+    if (overflow)
+        return 1; /* many points on the plane: let face clipping decide */
+    if (np < 3)
+        return 0;
+    int far = 0;
+    double best = 0;
+    for (int i = 1; i < np; i++) {
+        double d[3];
+        bsp_sub3(pts[i], pts[0], d);
+        if (bsp_dot3(d, d) > best) {
+            best = bsp_dot3(d, d);
+            far = i;
+        }
+    }
+    if (best <= tol * tol)
+        return 0;
+    double e[3];
+    bsp_sub3(pts[far], pts[0], e);
+    double elen = sqrt(best);
+    for (int i = 1; i < np; i++) {
+        double d[3], c[3];
+        bsp_sub3(pts[i], pts[0], d);
+        bsp_cross3(e, d, c);
+        if (sqrt(bsp_dot3(c, c)) > tol * elen)
+            return 1;
+    }
+    return 0;
+}
+
+int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs[3],
+                     bsp_plane_pool *pool, bsp_brush **out)
+{
+    *out = NULL;
+    int status = BSP_ERR_NOMEM;
+    bsp_vec_list verts = {0}, edges = {0}, normals = {0};
+    int32_t *idx = NULL;
+
+    /* Vertices of the brush and its edge directions, deduplicated. */
+    for (int i = 0; i < b->num_sides; i++) {
+        const bsp_winding *w = b->sides[i].winding;
+        for (int j = 0; j < w->num_points; j++) {
+            const double *p = w->points[j], *q = w->points[(j + 1) % w->num_points];
+            int dup = 0;
+            for (size_t k = 0; k < verts.num && !dup; k++)
+                dup = fabs(verts.v[k][0] - p[0]) <= 1e-9 && fabs(verts.v[k][1] - p[1]) <= 1e-9 &&
+                      fabs(verts.v[k][2] - p[2]) <= 1e-9;
+            if (!dup && bsp_vec_push(&verts, p) != 0)
+                goto done;
+            double e[3];
+            bsp_sub3(q, p, e);
+            if (!(bsp_normalize3(e) > 1e-9))
+                continue;
+            dup = 0;
+            for (size_t k = 0; k < edges.num && !dup; k++) {
+                double c[3];
+                bsp_cross3(edges.v[k], e, c);
+                dup = bsp_dot3(c, c) <= 1e-18;
+            }
+            if (!dup && bsp_vec_push(&edges, e) != 0)
+                goto done;
+        }
+    }
+
+    /* Candidate normals: sides, axes, edge x axis (both signs). */
+    for (int i = 0; i < b->num_sides; i++)
+        if (bsp_vec_push_unique(&normals, pool->planes[b->sides[i].plane].normal) != 0)
+            goto done;
+    for (int a = 0; a < 3; a++)
+        for (int s = 0; s < 2; s++) {
+            double n[3] = {0, 0, 0};
+            n[a] = s ? -1.0 : 1.0;
+            if (bsp_vec_push_unique(&normals, n) != 0)
+                goto done;
+        }
+    for (size_t e = 0; e < edges.num; e++)
+        for (int a = 0; a < 3; a++) {
+            double axis[3] = {0, 0, 0}, n[3];
+            axis[a] = 1;
+            bsp_cross3(edges.v[e], axis, n);
+            if (!(bsp_normalize3(n) > 1e-6))
+                continue; /* edge along the axis */
+            for (int s = 0; s < 2; s++) {
+                bsp_dplane p = {{n[0], n[1], n[2]}, 0};
+                if (s)
+                    for (int k = 0; k < 3; k++)
+                        p.normal[k] = -n[k];
+                bsp_plane_snap(&p);
+                if (bsp_vec_push_unique(&normals, p.normal) != 0)
+                    goto done;
+            }
+        }
+
+    /* The box summed in is [-maxs, -mins]. */
+    double corners[8][3];
+    for (int c = 0; c < 8; c++)
+        for (int k = 0; k < 3; k++)
+            corners[c][k] = (c >> k) & 1 ? -mins[k] : -maxs[k];
+
+    idx = bsp_mem_array(normals.num ? normals.num : 1, sizeof *idx);
+    if (!idx)
+        goto done;
+    int n = 0;
+    for (size_t i = 0; i < normals.num; i++) {
+        const double *nv = normals.v[i];
+        if (!bsp_is_facet((const double(*)[3])verts.v, (int)verts.num, (const double(*)[3])corners, nv))
+            continue;
+        double h = -HUGE_VAL;
+        for (size_t k = 0; k < verts.num; k++)
+            if (bsp_dot3(verts.v[k], nv) > h)
+                h = bsp_dot3(verts.v[k], nv);
+        for (int k = 0; k < 3; k++)
+            h += nv[k] * (nv[k] > 0 ? -mins[k] : -maxs[k]);
+        int32_t pi = bsp_plane_pool_find(pool, nv, h);
+        if (pi < 0)
+            goto done;
+        int dup = 0;
+        for (int k = 0; k < n && !dup; k++)
+            dup = idx[k] == pi;
+        if (!dup)
+            idx[n++] = pi;
+    }
+    int defect;
+    status = bsp_brush_from_indices(idx, n, b->contents, b->line, pool, out, &defect);
+
+done:
+    bsp_mem_free(verts.v);
+    bsp_mem_free(edges.v);
+    bsp_mem_free(normals.v);
+    bsp_mem_free(idx);
+    return status;
+}
+
+/* ---- splitting ---------------------------------------------------------------------------- */
+
+int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
+                    double eps, bsp_brush **front, bsp_brush **back)
+{
+    *front = *back = NULL;
+    const bsp_dplane *p = &pool->planes[plane];
+    double dmin, dmax;
+    bsp_brush_plane_range(b, p, &dmin, &dmax);
+    if (dmax <= eps || dmin >= -eps)
+        return BSP_OK;
+
+    /* The cap: the plane's base winding inside every side. */
+    bsp_winding *cap = bsp_winding_base(p, BSP_BASE_WINDING_SIZE);
+    if (!cap)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < b->num_sides && cap; i++)
+        if (bsp_winding_chop(&cap, &pool->planes[b->sides[i].plane], 0.0) != BSP_OK)
+            return BSP_ERR_NOMEM;
+    if (!cap || cap->num_points < 3 || bsp_winding_area(cap) < 1e-9) {
+        bsp_winding_free(cap);
+        return BSP_OK;
+    }
+
+    bsp_brush *part[2] = {bsp_brush_alloc(b->num_sides + 1), bsp_brush_alloc(b->num_sides + 1)};
+    if (!part[0] || !part[1])
+        goto nomem;
+    for (int s = 0; s < 2; s++) {
+        part[s]->contents = b->contents;
+        part[s]->line = b->line;
+    }
+    for (int i = 0; i < b->num_sides; i++) {
+        bsp_winding *w[2];
+        if (bsp_winding_split(b->sides[i].winding, p, eps, &w[0], &w[1]) != BSP_OK)
+            goto nomem;
+        for (int s = 0; s < 2; s++) {
+            if (!w[s])
+                continue;
+            if (w[s]->num_points < 3) {
+                bsp_winding_free(w[s]);
+                continue;
+            }
+            bsp_side *side = &part[s]->sides[part[s]->num_sides++];
+            *side = b->sides[i];
+            side->winding = w[s];
+        }
+    }
+    /* The front piece is bounded by the plane's opposite, the back by it. */
+    bsp_side *fs = &part[0]->sides[part[0]->num_sides];
+    fs->plane = plane ^ 1;
+    fs->used = 1;
+    if (!(fs->winding = bsp_winding_reverse(cap)))
+        goto nomem;
+    part[0]->num_sides++;
+    bsp_side *bs = &part[1]->sides[part[1]->num_sides];
+    bs->plane = plane;
+    bs->used = 1;
+    bs->winding = cap;
+    cap = NULL;
+    part[1]->num_sides++;
+    if (part[0]->num_sides < 4 || part[1]->num_sides < 4) {
+        bsp_brush_free(part[0]);
+        bsp_brush_free(part[1]);
+        return BSP_OK;
+    }
+    bsp_brush_bounds(part[0]);
+    bsp_brush_bounds(part[1]);
+    *front = part[0];
+    *back = part[1];
+    return BSP_OK;
+
+nomem:
+    bsp_winding_free(cap);
+    bsp_brush_free(part[0]);
+    bsp_brush_free(part[1]);
+    return BSP_ERR_NOMEM;
+}

@@ -1,0 +1,211 @@
+/* Compile-side geometry: planes from .map points, a shared plane pool,
+ * windings (convex polygons), brushes (convex polytopes bounded by pooled
+ * planes, each side with its face winding) and the exact Minkowski
+ * expansion of a brush by a hull's box. Double precision throughout; all
+ * memory through bsp_mem_*. Owned by brush.c; used by compile.c and by
+ * face builders (the demo). */
+#ifndef BSP_BRUSH_H
+#define BSP_BRUSH_H
+
+#include "map.h"
+#include "model.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* ---- tolerances ------------------------------------------------------------ */
+
+/* A normal within this of an axis (per component, as qbsp3's snapping) is
+ * made exactly that axis. */
+#define BSP_NORMAL_SNAP 1e-5
+/* A plane distance within this of an integer is made that integer. Map
+ * points are mostly integers; the rounding removes the noise of the
+ * normalisation (~1e-13 here) and moves a plane by at most 1e-4, far below
+ * the skin (1/32) and the 0.01 at which tests compare against brute force. */
+#define BSP_DIST_SNAP 1e-4
+/* Plane pool matching: planes whose normals differ by at most
+ * BSP_POOL_NORMAL_EPS per component and whose distances differ by at most
+ * BSP_POOL_DIST_EPS share an index. Sides of E1M1 written from different
+ * point triples on one face agree to ~1e-12 in double; 1e-6 on the normal
+ * moves a point 4096 units away by at most 0.004 and 1e-4 on the distance
+ * is the rounding above, so merging never moves geometry by more than the
+ * float conversion of the model does. */
+#define BSP_POOL_NORMAL_EPS 1e-6
+#define BSP_POOL_DIST_EPS 1e-4
+/* The thick plane of the tree build (FAQ 1.9's note, 1.20): a point within
+ * this of a splitter is on it. Float planes of a 4096-unit level are good
+ * to ~5e-4, so a tighter epsilon would only make slivers. */
+#define BSP_ON_EPSILON 1e-3
+/* Face construction: a point within this of a side's plane is on it, so a
+ * plane that only touches a brush at an edge or corner leaves no face. */
+#define BSP_FACE_EPSILON 1e-5
+/* Half size of the square a plane's base winding starts from, and the box
+ * outside which a brush vertex means the brush is unbounded. */
+#define BSP_BASE_WINDING_SIZE 1048576.0
+#define BSP_WORLD_LIMIT 131072.0
+/* A brush thinner than this (minimum over its sides of the depth of the
+ * brush behind the side) has no volume and is dropped. */
+#define BSP_MIN_BRUSH_WIDTH 1e-3
+
+/* Texture class of a brush that is solid in box hulls only. */
+#define BSP_BRUSH_CLIP (-100)
+
+/* ---- planes ------------------------------------------------------------------ */
+
+/* The plane through three map points exactly as id's qbsp derives it
+ * (Quake-Tools qbsp map.c, ParseBrush): normal = normalize(cross(p0 - p1,
+ * p2 - p1)), dist = dot(normal, p1); the brush lies on the back side.
+ * Then snapped (bsp_plane_snap). Returns 0, or -1 when the points are
+ * collinear or not finite (no plane). */
+int bsp_plane_from_points(const double p0[3], const double p1[3], const double p2[3],
+                          bsp_dplane *out);
+/* A normal within BSP_NORMAL_SNAP of an axis becomes that axis exactly; a
+ * distance within BSP_DIST_SNAP of an integer becomes it. */
+void bsp_plane_snap(bsp_dplane *p);
+/* BSP_PLANE_X/Y/Z when the normal is exactly +-that axis, else BSP_PLANE_ANY. */
+int bsp_plane_type(const bsp_dplane *p);
+
+/* Planes shared by index: 2k is the canonical orientation (the largest
+ * normal component positive, axial planes along +axis), 2k+1 its opposite.
+ * Indices depend only on the order of insertion. */
+typedef struct bsp_plane_pool {
+    bsp_dplane *planes; /* [num_planes] */
+    size_t num_planes, max_planes;
+    int32_t *buckets;   /* hash on the distance: first pair in each bucket, -1 none */
+    int32_t *next;      /* [num_planes / 2]: next pair in the same bucket */
+    size_t num_buckets, max_next;
+} bsp_plane_pool;
+
+void bsp_plane_pool_init(bsp_plane_pool *pool);
+void bsp_plane_pool_free(bsp_plane_pool *pool);
+/* Index of the plane (normal, dist) after snapping, adding it (and its
+ * opposite) when no plane within the pool tolerance exists. The normal must
+ * be unit length. Returns -1 on allocation failure. */
+int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double dist);
+
+/* ---- windings ---------------------------------------------------------------- */
+
+/* A convex polygon, counter-clockwise seen from the front of its plane. */
+typedef struct bsp_winding {
+    int num_points;
+    int max_points;
+    double points[][3];
+} bsp_winding;
+
+bsp_winding *bsp_winding_alloc(int max_points);
+void bsp_winding_free(bsp_winding *w);
+bsp_winding *bsp_winding_copy(const bsp_winding *w);
+/* The same polygon in the opposite order (for the opposite plane). */
+bsp_winding *bsp_winding_reverse(const bsp_winding *w);
+/* A square of half size `size` on the plane, centred at normal*dist. */
+bsp_winding *bsp_winding_base(const bsp_dplane *p, double size);
+/* Splits w by p with a thick plane: points within eps of p go to both
+ * parts. *front / *back are new windings or NULL when nothing lies on that
+ * side; a winding with no point in front goes wholly to the back (also when
+ * it lies on the plane), one with no point behind wholly to the front.
+ * Returns BSP_OK or BSP_ERR_NOMEM (both outputs NULL). */
+int bsp_winding_split(const bsp_winding *w, const bsp_dplane *p, double eps,
+                      bsp_winding **front, bsp_winding **back);
+/* Keeps the part of *w behind p (qbsp's ClipWinding with the back side
+ * kept): no point in front keeps *w whole, no point behind sets it NULL.
+ * The old winding is freed when replaced. On BSP_ERR_NOMEM *w is freed
+ * and NULL. */
+int bsp_winding_chop(bsp_winding **w, const bsp_dplane *p, double eps);
+double bsp_winding_area(const bsp_winding *w);
+/* Area-weighted centroid (the vertex average when the area is zero). */
+void bsp_winding_center(const bsp_winding *w, double out[3]);
+
+/* ---- brushes ------------------------------------------------------------------- */
+
+typedef struct bsp_side {
+    int32_t plane;        /* pool index; the normal points out of the brush */
+    int32_t used;         /* the plane was a splitter on the tree path (compile.c) */
+    bsp_winding *winding; /* the face, never NULL in a built brush */
+} bsp_side;
+
+typedef struct bsp_brush {
+    int contents;         /* texture class: BSP_CONTENTS_* or BSP_BRUSH_CLIP */
+    int line;             /* .map line of the brush's '{' (0 if none) */
+    int num_sides, max_sides;
+    bsp_side *sides;
+    double mins[3], maxs[3]; /* bounds of the face windings */
+} bsp_brush;
+
+/* Why a brush was dropped. */
+typedef enum bsp_brush_defect {
+    BSP_BRUSH_OK = 0,
+    BSP_BRUSH_NO_PLANE,        /* a side's three points are collinear */
+    BSP_BRUSH_DUPLICATE_PLANE, /* two sides on the same plane */
+    BSP_BRUSH_TOO_FEW_FACES,   /* fewer than 4 sides with a face */
+    BSP_BRUSH_NO_VOLUME,       /* empty or thinner than BSP_MIN_BRUSH_WIDTH */
+    BSP_BRUSH_UNBOUNDED,       /* open: a face reaches BSP_WORLD_LIMIT */
+    BSP_BRUSH_DEFECT_COUNT
+} bsp_brush_defect;
+
+/* "duplicate plane" etc.; never NULL. */
+const char *bsp_brush_defect_name(int defect);
+
+/* Class of a texture name (case-insensitive): "*slime..." slime, "*lava..."
+ * lava, any other "*..." water, "sky..." sky, "clip" BSP_BRUSH_CLIP, anything
+ * else solid. */
+int bsp_texture_contents(const char *texture);
+/* A brush's class: that of its first side whose texture is not solid, else
+ * solid. */
+int bsp_sides_contents(const bsp_map_side *sides, int num_sides);
+/* Contents a brush of class `cls` has in a point hull (box_hull 0: clip
+ * absent) or a box hull (sky and clip solid, liquids absent); EMPTY means
+ * the brush is not in that hull. */
+int bsp_hull_contents(int cls, int box_hull);
+/* Strength order of contents: solid > lava > slime > water > sky > empty. */
+int bsp_contents_strength(int contents);
+
+bsp_brush *bsp_brush_alloc(int max_sides);
+void bsp_brush_free(bsp_brush *b);
+bsp_brush *bsp_brush_copy(const bsp_brush *b);
+
+/* Computes every side's face by clipping its plane's base winding against
+ * the other sides (FAQ 1.9), drops sides left without a face (their planes
+ * do not touch the brush) and sets the bounds. *defect is BSP_BRUSH_OK or
+ * why the brush is unusable (the brush is then left as it is). Returns
+ * BSP_OK or BSP_ERR_NOMEM. */
+int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect);
+
+/* The brush of .map sides [0, num_sides): planes from the points into the
+ * pool, faces, bounds, texture class. *out is NULL and *defect set when the
+ * brush is degenerate or unbounded. Returns BSP_OK or BSP_ERR_NOMEM. */
+int bsp_brush_from_map(const bsp_map_side *sides, int num_sides, int line,
+                       bsp_plane_pool *pool, bsp_brush **out, int *defect);
+
+/* The brush bounded by the given planes (normals out of the brush), e.g.
+ * for tests and generated geometry. Same outputs as bsp_brush_from_map. */
+int bsp_brush_from_planes(const bsp_dplane *planes, int num_planes, int contents,
+                          bsp_plane_pool *pool, bsp_brush **out, int *defect);
+
+/* Exact expansion for a hull's box (DESIGN.md): the brush summed with
+ * [-maxs, -mins], so that an origin p is inside the result exactly when the
+ * box [p + mins, p + maxs] overlaps the brush. Candidate normals are the
+ * brush's side normals, the six axes and normalize(e x axis) for every
+ * edge e and axis, both signs; each gets the offset max over vertices v of
+ * n.v plus the support of [-maxs, -mins] along n; candidates without a face
+ * are dropped. Contents and line are copied. Returns BSP_OK or
+ * BSP_ERR_NOMEM; *out is NULL only on failure. */
+int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs[3],
+                     bsp_plane_pool *pool, bsp_brush **out);
+
+/* Splits b by pool plane `plane` (FAQ 1.9 for each face, plus the cap
+ * face on the plane, whose sides are marked used). When the plane cuts
+ * both sides by more than eps, *front and *back are the two pieces;
+ * otherwise both are NULL. Returns BSP_OK or BSP_ERR_NOMEM. */
+int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
+                    double eps, bsp_brush **front, bsp_brush **back);
+
+/* Smallest and largest signed distance of the brush's vertices to p. */
+void bsp_brush_plane_range(const bsp_brush *b, const bsp_dplane *p, double *dmin, double *dmax);
+double bsp_brush_volume(const bsp_brush *b);
+/* Distinct vertices of the brush (within 1e-9) into out[max][3]; returns
+ * how many there are (may exceed max; only max are written). */
+int bsp_brush_vertices(const bsp_brush *b, double (*out)[3], int max);
+/* Strictly inside every side (signed distance < -eps for all). */
+int bsp_brush_contains(const bsp_brush *b, const bsp_plane_pool *pool, const double p[3], double eps);
+
+#endif
