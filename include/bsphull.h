@@ -197,64 +197,136 @@ void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h,
 
 /* ---- sweeps ------------------------------------------------------------------ */
 
-#define BSP_SKIN (1.0f / 32.0f) /* default distance kept from a hit plane */
+#define BSP_SKIN (1.0f / 32.0f)     /* default distance kept from a hit plane */
+#define BSP_SKIN_MAX (1.0f / 16.0f) /* largest skin: a sweep ends within this of its plane */
+#define BSP_MAX_DEPTH 256           /* deepest hull (bsp_hull.depth) sweeps can walk;
+                                       the loader rejects deeper ones */
+#define BSP_MAX_COORD 131072.0f     /* |coordinate| accepted by sweeps, bisection, moves */
 
+/* Bit of a contents value in a blocking mask: BSP_CONTENTS_BIT(BSP_CONTENTS_SOLID). */
+#define BSP_CONTENTS_BIT(c) (1u << (unsigned)(-(c)-1))
+/* What stops sweeps, bisection and moves by default: solid and sky. */
+#define BSP_BLOCK_DEFAULT (BSP_CONTENTS_BIT(BSP_CONTENTS_SOLID) | BSP_CONTENTS_BIT(BSP_CONTENTS_SKY))
+
+/*
+ * A sweep walks the segment start->end front to back through the hull's
+ * tree (FAQ 1.27, without recursion as FAQ 1.23) and stops at the first
+ * place where it enters a blocking leaf (solid or sky unless a mask says
+ * otherwise; liquids never block by default). "Solid" below means blocking.
+ *
+ * Points are classified as bsp_point_contents does: a point exactly on a
+ * plane belongs to the plane's front side, and so does a segment lying in
+ * a plane. A segment that meets solid only at isolated points (grazing an
+ * edge or a vertex) is not blocked, unless that point is the segment's end:
+ * an end point that is in solid is always a hit.
+ *
+ * Cases:
+ * - no hit: fraction 1, end = the given end exactly, plane zero, contents
+ *   EMPTY, start_solid 0, all_solid 0.
+ * - hit: fraction < 1 is the part of the segment travelled; end =
+ *   start + fraction*(end-start), backed off along the segment so that it
+ *   lies `skin` in front of the hit plane (never farther than BSP_SKIN_MAX),
+ *   and checked to be outside solid (stepped back further if rounding put it
+ *   inside). When start is closer than `skin` to the plane, fraction is 0 and
+ *   end = start. plane: the plane entered, normal pointing out of the solid;
+ *   contents: the contents entered.
+ * - start in solid that the segment leaves: start_solid 1, all_solid 0; the
+ *   starting solid is ignored and the result is that of the rest of the
+ *   segment (a later hit, or no hit as above). Should no free point be found
+ *   between leaving and the next hit, the result is fraction 0, end = start
+ *   (in solid). This is the only case besides all_solid where end can be in
+ *   solid.
+ * - whole segment in solid (including a zero-length segment at a solid
+ *   point): start_solid 1, all_solid 1, fraction 0, end = start, plane zero,
+ *   contents the contents at start.
+ * - a zero-length segment is a point test: fraction 1 when free.
+ * - errors (status != BSP_OK): fraction 0, end = start as given (zero when
+ *   start is NULL), everything else zero/EMPTY. NULL or foreign arguments:
+ *   BSP_ERR_ARGUMENT; NaN or infinite coordinates: BSP_ERR_NONFINITE;
+ *   |coordinate| > BSP_MAX_COORD or a skin outside 0..BSP_SKIN_MAX:
+ *   BSP_ERR_RANGE; a hull deeper than BSP_MAX_DEPTH: BSP_ERR_DEPTH.
+ * Results are bit-identical for identical inputs.
+ */
 typedef struct bsp_trace {
-    int status;      /* BSP_OK, or BSP_ERR_NONFINITE / _ARGUMENT / _NO_HULL */
+    int status;      /* BSP_OK, or BSP_ERR_NONFINITE / _ARGUMENT / _RANGE / _DEPTH / _NO_HULL */
     float fraction;  /* 0..1 of start->end travelled; 1 = no hit */
-    float end[3];    /* start + fraction*(end-start), backed off by the skin */
+    float end[3];    /* start + fraction*(end-start), skin in front of the hit plane */
     bsp_plane plane; /* plane hit, normal pointing out of the solid; zero if none */
-    int contents;    /* contents entered at the hit; EMPTY when no hit */
+    int contents;    /* contents entered at the hit; at start when all_solid; else EMPTY */
     int start_solid; /* start point is in solid */
     int all_solid;   /* the whole segment is in solid (fraction 0) */
 } bsp_trace;
 
+typedef struct bsp_trace_options {
+    float skin;        /* distance kept from the hit plane, 0..BSP_SKIN_MAX */
+    uint32_t blocking; /* BSP_CONTENTS_BIT()s of the contents that stop the sweep */
+} bsp_trace_options;
+
+/// skin BSP_SKIN, blocking BSP_BLOCK_DEFAULT.
+bsp_trace_options bsp_default_trace_options(void);
+
 /// Exact sweep of a point through hull h (for a box hull: the box's origin).
 bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h,
                          const float start[3], const float end[3]);
+/// bsp_trace_line with a skin and blocking mask (opt NULL = defaults).
+bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],
+                            const float end[3], const bsp_trace_options *opt);
 /// Sweeps the box [mins,maxs] (origin-relative) from start to end against
-/// the hull compiled for exactly that box; status BSP_ERR_NO_HULL if none.
+/// the hull compiled for exactly that box; status BSP_ERR_NO_HULL if none,
+/// BSP_ERR_RANGE for a submodel out of range. start, end, and the result's
+/// end and plane are in the submodel's frame.
 bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                         const float maxs[3], const float start[3], const float end[3]);
 
+#define BSP_BISECT_MAX_DEPTH 64
+
 typedef struct bsp_bisect_result {
-    int status;     /* BSP_OK or an error as bsp_trace */
+    int status;     /* BSP_OK or an error as bsp_trace (max_depth outside 0..64: _RANGE) */
     int hit;        /* a probe found solid */
-    float fraction; /* last probed free fraction (0 when start is solid) */
+    float fraction; /* last probed free fraction: 1 when no probe hit, 0 when start is solid */
+    float end[3];   /* the probed point at fraction (start when start is solid) */
     int probes;     /* contents queries made */
 } bsp_bisect_result;
 
-/// FAQ 1.14's midpoint bisection: probes the end, then midpoints, to
-/// max_depth halvings. Approximate: misses walls thinner than the probe spacing.
+/// FAQ 1.14's midpoint bisection: probes start and end, then (when end is
+/// solid) halves the interval between the last free and the first solid
+/// probe up to max_depth times. end is never in solid unless start is.
+/// Approximate: when the end is free it reports no hit, missing any wall
+/// crossed in between; otherwise it finds a free/solid boundary within
+/// 2^-max_depth of the segment, not necessarily the first one (a thin wall
+/// before it between probes is missed).
 bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h,
                              const float start[3], const float end[3], int max_depth);
 
 /* ---- motion ------------------------------------------------------------------ */
 
 #define BSP_MOVE_MAX_PLANES 8
+#define BSP_MOVE_MAX_BUMPS 64
 
 typedef struct bsp_move_options {
-    int max_bumps;       /* sweeps per move (Quake: 4) */
-    float restitution;   /* 0 slide, 1 perfect bounce */
-    float skin;          /* distance kept from planes, default BSP_SKIN */
+    int max_bumps;       /* sweeps per move, 1..BSP_MOVE_MAX_BUMPS (Quake: 4) */
+    float restitution;   /* 0 slide, 1 perfect bounce; 0..1 */
+    float skin;          /* distance kept from planes, 0..BSP_SKIN_MAX, default BSP_SKIN */
     float stop_speed;    /* |v| below which the body stops, 0 = never */
 } bsp_move_options;
 
+/// max_bumps 4, restitution 0, skin BSP_SKIN, stop_speed 0.
 bsp_move_options bsp_default_move_options(void);
 
 typedef struct bsp_move_result {
-    int status;              /* BSP_OK or an error as bsp_trace */
+    int status;              /* BSP_OK or an error as bsp_trace (bad dt/options: _RANGE) */
     float end[3];            /* final position, never inside solid */
     float velocity[3];       /* velocity after clipping/bouncing */
     float first_impact;      /* time (s, 0..dt) of first contact; dt if none */
-    int num_planes;          /* planes touched, up to BSP_MOVE_MAX_PLANES */
-    bsp_plane planes[BSP_MOVE_MAX_PLANES];
+    int num_planes;          /* distinct planes touched, up to BSP_MOVE_MAX_PLANES */
+    bsp_plane planes[BSP_MOVE_MAX_PLANES]; /* in order of first touch, normals out of solid */
     int start_solid;         /* started inside solid: not moved */
     int blocked;             /* stopped against three or more planes */
 } bsp_move_result;
 
 /// Advances P(t) = pos + vel t over dt against hull h with sliding or
-/// bouncing (opt NULL = defaults).
+/// bouncing (opt NULL = defaults). Errors (NULL, NaN/Inf, dt < 0, options
+/// out of range) leave end = pos and velocity = vel as given.
 bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[3],
                          const float vel[3], float dt, const bsp_move_options *opt);
 
