@@ -1,0 +1,385 @@
+/* Exact segment sweeps through a hull's solid-leaf tree (FAQ 1.27, Arvo's
+ * and Jansen's front-to-back partitioning of the segment, with the explicit
+ * stack of FAQ 1.23 instead of recursion) and FAQ 1.14's midpoint
+ * bisection. Query side: no allocation, no recursion, const model. */
+#include "bsphull.h"
+#include "model.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+/* A piece of the segment still to walk: the subtree, the fractions it
+ * spans, and the plane it was entered through at t0 (plane * 2 + 1 when
+ * the solid lies on the plane's front, so that the outward normal is the
+ * negated one). */
+typedef struct bsp_trace_item {
+    int32_t node;
+    float t0, t1;
+    int32_t enter;
+} bsp_trace_item;
+
+/* When the point backed off from the hit plane lands in solid after
+ * rounding, it is pulled back towards the last certainly free point in
+ * steps of 2^-8, 2^-7, ... 1 of the way: the first tries stay close to the
+ * plane, the last one reaches the free point itself. */
+#define BSP_TRACE_RETRIES 8
+
+bsp_trace_options bsp_default_trace_options(void)
+{
+    bsp_trace_options o;
+    o.skin = BSP_SKIN;
+    o.blocking = BSP_BLOCK_DEFAULT;
+    return o;
+}
+
+/* Signed distance of v to plane p, computed exactly as the point contents
+ * walk computes it (an axial plane's normal is +axis, so the fast path
+ * gives the same float as the dot product). Sweeps classify their end
+ * points with this arithmetic, which is what makes "the end is never in
+ * solid" hold bit for bit against bsp_point_contents. */
+static inline float bsp_trace_plane_diff(const bsp_plane *p, unsigned type, const float v[3])
+{
+    if (type < 3)
+        return v[type] - p->dist;
+    return p->normal[0] * v[0] + p->normal[1] * v[1] + p->normal[2] * v[2] - p->dist;
+}
+
+static inline int bsp_trace_blocks(uint32_t mask, int contents)
+{
+    unsigned bit = (unsigned)(-(contents + 1));
+    if (bit >= 32)
+        return 1; /* unknown contents: treat as solid */
+    return (int)((mask >> bit) & 1u);
+}
+
+static int bsp_trace_point_contents(const bsp_model *m, int32_t root, const float p[3])
+{
+    int32_t n = root;
+    while (n >= 0) {
+        const bsp_node *node = &m->nodes[n];
+        float d = bsp_trace_plane_diff(&m->planes[node->plane], m->plane_types[node->plane], p);
+        n = node->child[d < 0];
+    }
+    return n;
+}
+
+static int bsp_trace_finite3(const float v[3])
+{
+    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
+}
+
+static int bsp_trace_in_range3(const float v[3])
+{
+    return fabsf(v[0]) <= BSP_MAX_COORD && fabsf(v[1]) <= BSP_MAX_COORD &&
+           fabsf(v[2]) <= BSP_MAX_COORD;
+}
+
+/* Whether h is one of m's hulls (an element of its table, not a copy). */
+static int bsp_trace_hull_of(const bsp_model *m, const bsp_hull *h)
+{
+    uintptr_t base = (uintptr_t)m->hulls;
+    uintptr_t p = (uintptr_t)h;
+    size_t count = (size_t)m->num_submodels * m->num_hulls;
+    if (!m->hulls || p < base || (p - base) % sizeof *h != 0 || (p - base) / sizeof *h >= count)
+        return 0;
+    return h->root < 0 || (uint32_t)h->root < m->num_nodes;
+}
+
+/* The checks every query of this file shares; BSP_OK or the status. */
+static int bsp_trace_check(const bsp_model *m, const bsp_hull *h, const float start[3],
+                           const float end[3])
+{
+    if (!m || !h || !start || !end)
+        return BSP_ERR_ARGUMENT;
+    if (!bsp_trace_finite3(start) || !bsp_trace_finite3(end))
+        return BSP_ERR_NONFINITE;
+    if (!bsp_trace_in_range3(start) || !bsp_trace_in_range3(end))
+        return BSP_ERR_RANGE;
+    if (!bsp_trace_hull_of(m, h))
+        return BSP_ERR_ARGUMENT;
+    if (h->depth > BSP_MAX_DEPTH)
+        return BSP_ERR_DEPTH;
+    return BSP_OK;
+}
+
+static bsp_trace bsp_trace_failed(int status, const float start[3])
+{
+    bsp_trace tr;
+    memset(&tr, 0, sizeof tr);
+    tr.status = status;
+    tr.contents = BSP_CONTENTS_EMPTY;
+    if (start)
+        memcpy(tr.end, start, sizeof tr.end);
+    return tr;
+}
+
+static void bsp_trace_point_at(const double s[3], const double d[3], double t, float out[3])
+{
+    out[0] = (float)(s[0] + t * d[0]);
+    out[1] = (float)(s[1] + t * d[1]);
+    out[2] = (float)(s[2] + t * d[2]);
+}
+
+/* Places the end of a trace that entered plane `enter` at about fraction
+ * t_hit: the crossing is recomputed in double from the plane itself (the
+ * walk's float crossings only order the leaves), backed off by skin along
+ * the segment, then verified against the tree and pulled back towards t_lo,
+ * the start of the free stretch before the hit, if rounding put it inside.
+ * Returns 0 when no free point was found. */
+static int bsp_trace_place_end(const bsp_model *m, const bsp_hull *h, const float s[3],
+                               const float e[3], int32_t enter, double t_hit, double t_lo,
+                               float skin, uint32_t mask, bsp_trace *tr)
+{
+    const bsp_plane *hp = &m->planes[enter >> 1];
+    double sign = (enter & 1) ? -1.0 : 1.0;
+    double n[3] = {sign * hp->normal[0], sign * hp->normal[1], sign * hp->normal[2]};
+    double dist = sign * hp->dist;
+    double sd[3] = {s[0], s[1], s[2]};
+    double dd[3] = {(double)e[0] - s[0], (double)e[1] - s[1], (double)e[2] - s[2]};
+    double ds = n[0] * sd[0] + n[1] * sd[1] + n[2] * sd[2] - dist;
+    double de = n[0] * e[0] + n[1] * e[1] + n[2] * e[2] - dist;
+    double rate = ds - de; /* approach towards the plane per unit fraction */
+    double t_end;
+
+    if (rate > 0) {
+        double t = ds / rate;
+        if (t >= t_lo && t <= 1)
+            t_hit = t;
+        t_end = t_hit - (double)skin / rate;
+    } else {
+        t_end = t_lo;
+    }
+    if (!(t_end > t_lo))
+        t_end = t_lo;
+
+    double first = t_end;
+    float p[3];
+    int k = 0;
+    for (;;) {
+        bsp_trace_point_at(sd, dd, t_end, p);
+        if (!bsp_trace_blocks(mask, bsp_trace_point_contents(m, h->root, p)))
+            break;
+        if (k > BSP_TRACE_RETRIES)
+            return 0;
+        t_end = first - (first - t_lo) * ldexp(1.0, k - BSP_TRACE_RETRIES);
+        k++;
+    }
+
+    tr->fraction = (float)t_end;
+    if (tr->fraction >= 1.0f)
+        tr->fraction = nextafterf(1.0f, 0.0f);
+    memcpy(tr->end, p, sizeof p);
+    tr->plane.normal[0] = (enter & 1) ? -hp->normal[0] : hp->normal[0];
+    tr->plane.normal[1] = (enter & 1) ? -hp->normal[1] : hp->normal[1];
+    tr->plane.normal[2] = (enter & 1) ? -hp->normal[2] : hp->normal[2];
+    tr->plane.dist = (enter & 1) ? -hp->dist : hp->dist;
+    return 1;
+}
+
+/* The walk. The segment is cut at every node whose plane it crosses into a
+ * near piece (start's side) and a far piece; the near piece is walked
+ * first, the far one waits on the stack, so leaves come in order of
+ * fraction and the first blocking leaf after a free one is the hit.
+ * Pieces of zero length are dropped (grazing contact), except at the two
+ * ends: the piece holding fraction 0 always follows the side of start and
+ * the one holding 1 the side of end, so the walk's first and last leaves
+ * are exactly the point contents of start and end. */
+static bsp_trace bsp_trace_walk(const bsp_model *m, const bsp_hull *h, const float s[3],
+                                const float e[3], float skin, uint32_t mask)
+{
+    const bsp_node *nodes = m->nodes;
+    const bsp_plane *planes = m->planes;
+    const uint8_t *types = m->plane_types;
+    bsp_trace_item stack[BSP_MAX_DEPTH];
+    int sp = 0;
+    int32_t node = h->root;
+    int32_t enter = -1;
+    float t0 = 0.0f, t1 = 1.0f;
+    int state = 0; /* 0 before the first leaf, 1 in the starting solid, 2 free */
+    float free_from = 0.0f;
+    int start_contents = BSP_CONTENTS_EMPTY;
+
+    bsp_trace tr;
+    memset(&tr, 0, sizeof tr);
+    tr.status = BSP_OK;
+    tr.contents = BSP_CONTENTS_EMPTY;
+
+    for (;;) {
+        while (node >= 0) {
+            const bsp_node *nd = &nodes[node];
+            const bsp_plane *pl = &planes[nd->plane];
+            unsigned type = types[nd->plane];
+            float ds, de;
+            if (type < 3) {
+                ds = s[type] - pl->dist;
+                de = e[type] - pl->dist;
+            } else {
+                ds = pl->normal[0] * s[0] + pl->normal[1] * s[1] + pl->normal[2] * s[2] - pl->dist;
+                de = pl->normal[0] * e[0] + pl->normal[1] * e[1] + pl->normal[2] * e[2] - pl->dist;
+            }
+            if (ds >= 0.0f && de >= 0.0f) {
+                node = nd->child[0];
+                continue;
+            }
+            if (ds < 0.0f && de < 0.0f) {
+                node = nd->child[1];
+                continue;
+            }
+            /* The signs differ, so ds - de has ds's sign, is at least |ds|,
+             * and tc lies in [0, 1]. */
+            int side = ds < 0.0f;
+            float tc = ds / (ds - de);
+            if (tc >= t1 && t1 < 1.0f) {
+                node = nd->child[side];
+                continue;
+            }
+            if (tc <= t0 && t0 > 0.0f) {
+                node = nd->child[side ^ 1];
+                continue;
+            }
+            if (sp == BSP_MAX_DEPTH) {
+                /* More nested crossings than the stored depth allows: the
+                 * hull lies about its depth. */
+                return bsp_trace_failed(BSP_ERR_DEPTH, s);
+            }
+            stack[sp].node = nd->child[side ^ 1];
+            stack[sp].t0 = tc;
+            stack[sp].t1 = t1;
+            stack[sp].enter = nd->plane * 2 + side;
+            sp++;
+            t1 = tc;
+            node = nd->child[side];
+        }
+
+        if (bsp_trace_blocks(mask, node)) {
+            if (state == 2)
+                break; /* the hit */
+            if (state == 0) {
+                tr.start_solid = 1;
+                start_contents = node;
+                state = 1;
+            }
+        } else {
+            if (state == 1)
+                free_from = t0;
+            state = 2;
+        }
+        if (sp == 0) {
+            if (state == 1) {
+                tr.all_solid = 1;
+                tr.fraction = 0.0f;
+                tr.contents = start_contents;
+                memcpy(tr.end, s, sizeof tr.end);
+            } else {
+                tr.fraction = 1.0f;
+                memcpy(tr.end, e, sizeof tr.end);
+            }
+            return tr;
+        }
+        sp--;
+        node = stack[sp].node;
+        t0 = stack[sp].t0;
+        t1 = stack[sp].t1;
+        enter = stack[sp].enter;
+    }
+
+    /* Every piece after the first leaf came off the stack, so enter is set. */
+    tr.contents = node;
+    if (!bsp_trace_place_end(m, h, s, e, enter, t0, free_from, skin, mask, &tr)) {
+        /* Only possible after starting in solid: no free point between
+         * leaving it and the next hit. */
+        tr.fraction = 0.0f;
+        memcpy(tr.end, s, sizeof tr.end);
+        memset(&tr.plane, 0, sizeof tr.plane);
+    }
+    return tr;
+}
+
+bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],
+                            const float end[3], const bsp_trace_options *opt)
+{
+    bsp_trace_options o = opt ? *opt : bsp_default_trace_options();
+    int status = bsp_trace_check(m, h, start, end);
+    if (status != BSP_OK)
+        return bsp_trace_failed(status, start);
+    if (!(o.skin >= 0.0f && o.skin <= BSP_SKIN_MAX))
+        return bsp_trace_failed(BSP_ERR_RANGE, start);
+    return bsp_trace_walk(m, h, start, end, o.skin, o.blocking);
+}
+
+bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h, const float start[3],
+                         const float end[3])
+{
+    return bsp_trace_line_ex(m, h, start, end, NULL);
+}
+
+/* ---- bisection (FAQ 1.14, first approach) ---------------------------------- */
+
+static bsp_bisect_result bsp_bisect_failed(int status, const float start[3])
+{
+    bsp_bisect_result r;
+    memset(&r, 0, sizeof r);
+    r.status = status;
+    if (start)
+        memcpy(r.end, start, sizeof r.end);
+    return r;
+}
+
+bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h, const float start[3],
+                             const float end[3], int max_depth)
+{
+    int status = bsp_trace_check(m, h, start, end);
+    if (status != BSP_OK)
+        return bsp_bisect_failed(status, start);
+    if (max_depth < 0 || max_depth > BSP_BISECT_MAX_DEPTH)
+        return bsp_bisect_failed(BSP_ERR_RANGE, start);
+
+    const uint32_t mask = BSP_BLOCK_DEFAULT;
+    bsp_bisect_result r;
+    memset(&r, 0, sizeof r);
+    r.status = BSP_OK;
+    memcpy(r.end, start, sizeof r.end);
+
+    r.probes = 1;
+    if (bsp_trace_blocks(mask, bsp_trace_point_contents(m, h->root, start))) {
+        r.hit = 1;
+        return r;
+    }
+    r.probes = 2;
+    if (!bsp_trace_blocks(mask, bsp_trace_point_contents(m, h->root, end))) {
+        r.fraction = 1.0f;
+        memcpy(r.end, end, sizeof r.end);
+        return r;
+    }
+
+    /* Invariant: the point at lo is free, the one at hi solid. */
+    double sd[3] = {start[0], start[1], start[2]};
+    double dd[3] = {(double)end[0] - start[0], (double)end[1] - start[1],
+                    (double)end[2] - start[2]};
+    double lo = 0.0, hi = 1.0;
+    float lo_p[3], hi_p[3];
+    memcpy(lo_p, start, sizeof lo_p);
+    memcpy(hi_p, end, sizeof hi_p);
+    for (int k = 0; k < max_depth; k++) {
+        double mid = 0.5 * (lo + hi);
+        float p[3];
+        bsp_trace_point_at(sd, dd, mid, p);
+        if (memcmp(p, lo_p, sizeof p) == 0 || memcmp(p, hi_p, sizeof p) == 0)
+            break; /* float resolution reached */
+        r.probes++;
+        if (bsp_trace_blocks(mask, bsp_trace_point_contents(m, h->root, p))) {
+            hi = mid;
+            memcpy(hi_p, p, sizeof p);
+        } else {
+            lo = mid;
+            memcpy(lo_p, p, sizeof p);
+        }
+    }
+    r.hit = 1;
+    r.fraction = (float)lo;
+    if (r.fraction >= 1.0f)
+        r.fraction = nextafterf(1.0f, 0.0f);
+    memcpy(r.end, lo_p, sizeof r.end);
+    return r;
+}

@@ -1,0 +1,697 @@
+/* Brute-force sweeps against convex brushes and small exact models built
+ * from them (see brute_sweep.h). Deliberately simple: everything in double,
+ * no tree, no shared code with the library. */
+#include "brute_sweep.h"
+
+#include "model.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define BSP_SWEEP_EPS 1e-7
+
+void bsp_sweep_set_init(bsp_sweep_set *s)
+{
+    memset(s, 0, sizeof *s);
+}
+
+void bsp_sweep_set_free(bsp_sweep_set *s)
+{
+    free(s->planes);
+    free(s->brushes);
+    memset(s, 0, sizeof *s);
+}
+
+static int bsp_sweep_grow(void **p, int *cap, int need, size_t elem)
+{
+    if (need <= *cap)
+        return 0;
+    int c = *cap ? *cap : 16;
+    while (c < need)
+        c *= 2;
+    void *q = realloc(*p, (size_t)c * elem);
+    if (!q)
+        return -1;
+    *p = q;
+    *cap = c;
+    return 0;
+}
+
+static double bsp_sweep_dot(const double a[3], const double b[3])
+{
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+static void bsp_sweep_cross(const double a[3], const double b[3], double o[3])
+{
+    double x = a[1] * b[2] - a[2] * b[1];
+    double y = a[2] * b[0] - a[0] * b[2];
+    double z = a[0] * b[1] - a[1] * b[0];
+    o[0] = x;
+    o[1] = y;
+    o[2] = z;
+}
+
+/* Vertices of the polytope of n planes: triple intersections inside all. */
+static int bsp_sweep_vertices(const bsp_sweep_plane *pl, int n, double (*out)[3], int max)
+{
+    int count = 0;
+    for (int i = 0; i < n; i++)
+        for (int j = i + 1; j < n; j++)
+            for (int k = j + 1; k < n; k++) {
+                double c[3], jk[3], ki[3], ij[3];
+                bsp_sweep_cross(pl[j].normal, pl[k].normal, jk);
+                double det = bsp_sweep_dot(pl[i].normal, jk);
+                if (fabs(det) < 1e-12)
+                    continue;
+                bsp_sweep_cross(pl[k].normal, pl[i].normal, ki);
+                bsp_sweep_cross(pl[i].normal, pl[j].normal, ij);
+                for (int a = 0; a < 3; a++)
+                    c[a] = (pl[i].dist * jk[a] + pl[j].dist * ki[a] + pl[k].dist * ij[a]) / det;
+                int inside = 1;
+                for (int q = 0; q < n && inside; q++)
+                    if (bsp_sweep_dot(pl[q].normal, c) - pl[q].dist > 1e-6 * (1 + fabs(pl[q].dist)))
+                        inside = 0;
+                if (!inside)
+                    continue;
+                int dup = 0;
+                for (int v = 0; v < count && !dup; v++)
+                    if (fabs(out[v][0] - c[0]) < 1e-6 && fabs(out[v][1] - c[1]) < 1e-6 &&
+                        fabs(out[v][2] - c[2]) < 1e-6)
+                        dup = 1;
+                if (dup || count == max)
+                    continue;
+                memcpy(out[count++], c, sizeof c);
+            }
+    return count;
+}
+
+#define BSP_SWEEP_MAX_VERTS 256
+
+int bsp_sweep_set_add(bsp_sweep_set *s, const bsp_sweep_plane *planes, int n, int contents)
+{
+    bsp_sweep_plane *tmp = malloc((size_t)n * sizeof *tmp);
+    if (!tmp)
+        return -1;
+    for (int i = 0; i < n; i++) {
+        double len = sqrt(bsp_sweep_dot(planes[i].normal, planes[i].normal));
+        for (int a = 0; a < 3; a++)
+            tmp[i].normal[a] = planes[i].normal[a] / len;
+        tmp[i].dist = planes[i].dist / len;
+    }
+    double (*v)[3] = malloc(BSP_SWEEP_MAX_VERTS * sizeof *v);
+    int nv = v ? bsp_sweep_vertices(tmp, n, v, BSP_SWEEP_MAX_VERTS) : 0;
+    if (nv < 4 || bsp_sweep_grow((void **)&s->planes, &s->cap_planes, s->num_planes + n,
+                                 sizeof *s->planes) ||
+        bsp_sweep_grow((void **)&s->brushes, &s->cap_brushes, s->num_brushes + 1,
+                       sizeof *s->brushes)) {
+        free(v);
+        free(tmp);
+        return -1;
+    }
+    bsp_sweep_brush *b = &s->brushes[s->num_brushes++];
+    b->first_plane = s->num_planes;
+    b->num_planes = n;
+    b->contents = contents;
+    for (int a = 0; a < 3; a++) {
+        b->mins[a] = INFINITY;
+        b->maxs[a] = -INFINITY;
+    }
+    for (int i = 0; i < nv; i++)
+        for (int a = 0; a < 3; a++) {
+            b->mins[a] = fmin(b->mins[a], v[i][a]);
+            b->maxs[a] = fmax(b->maxs[a], v[i][a]);
+        }
+    memcpy(s->planes + s->num_planes, tmp, (size_t)n * sizeof *tmp);
+    s->num_planes += n;
+    free(v);
+    free(tmp);
+    return 0;
+}
+
+int bsp_sweep_set_add_box(bsp_sweep_set *s, const double mins[3], const double maxs[3],
+                          int contents)
+{
+    bsp_sweep_plane p[6];
+    memset(p, 0, sizeof p);
+    for (int a = 0; a < 3; a++) {
+        p[2 * a].normal[a] = 1;
+        p[2 * a].dist = maxs[a];
+        p[2 * a + 1].normal[a] = -1;
+        p[2 * a + 1].dist = -mins[a];
+    }
+    return bsp_sweep_set_add(s, p, 6, contents);
+}
+
+int bsp_sweep_brush_vertices(const bsp_sweep_set *s, int b, double (*out)[3], int max)
+{
+    const bsp_sweep_brush *br = &s->brushes[b];
+    return bsp_sweep_vertices(s->planes + br->first_plane, br->num_planes, out, max);
+}
+
+/* ---- exact expansion ---------------------------------------------------- */
+
+static double bsp_sweep_box_support(const double n[3], const float mins[3], const float maxs[3])
+{
+    /* support of [-maxs, -mins] in direction n */
+    double h = 0;
+    for (int a = 0; a < 3; a++)
+        h += n[a] >= 0 ? n[a] * -(double)mins[a] : n[a] * -(double)maxs[a];
+    return h;
+}
+
+#define BSP_SWEEP_MAX_CAND 2048
+
+int bsp_sweep_set_expand(const bsp_sweep_set *in, const float mins[3], const float maxs[3],
+                         bsp_sweep_set *out)
+{
+    double (*v)[3] = malloc(BSP_SWEEP_MAX_VERTS * sizeof *v);
+    double (*sum)[3] = malloc(BSP_SWEEP_MAX_VERTS * 8 * sizeof *sum);
+    bsp_sweep_plane *cand = malloc(BSP_SWEEP_MAX_CAND * sizeof *cand);
+    bsp_sweep_plane *keep = malloc(BSP_SWEEP_MAX_CAND * sizeof *keep);
+    int rc = 0;
+    if (!v || !sum || !cand || !keep) {
+        rc = -1;
+        goto done;
+    }
+    for (int b = 0; b < in->num_brushes && rc == 0; b++) {
+        const bsp_sweep_brush *br = &in->brushes[b];
+        int contents = br->contents;
+        if (contents == BSP_CONTENTS_WATER || contents == BSP_CONTENTS_SLIME ||
+            contents == BSP_CONTENTS_LAVA)
+            continue;
+        contents = BSP_CONTENTS_SOLID;
+        const bsp_sweep_plane *pl = in->planes + br->first_plane;
+        int nv = bsp_sweep_vertices(pl, br->num_planes, v, BSP_SWEEP_MAX_VERTS);
+        int nc = 0;
+        /* candidate directions: faces, axes, edge x axis */
+        for (int i = 0; i < br->num_planes && nc < BSP_SWEEP_MAX_CAND; i++)
+            memcpy(cand[nc++].normal, pl[i].normal, sizeof pl[i].normal);
+        for (int a = 0; a < 3; a++)
+            for (int sgn = -1; sgn <= 1; sgn += 2) {
+                memset(cand[nc].normal, 0, sizeof cand[nc].normal);
+                cand[nc++].normal[a] = sgn;
+            }
+        for (int i = 0; i < nv; i++)
+            for (int j = i + 1; j < nv; j++) {
+                int shared = 0;
+                for (int q = 0; q < br->num_planes; q++)
+                    if (fabs(bsp_sweep_dot(pl[q].normal, v[i]) - pl[q].dist) < 1e-6 &&
+                        fabs(bsp_sweep_dot(pl[q].normal, v[j]) - pl[q].dist) < 1e-6)
+                        shared++;
+                if (shared < 2)
+                    continue;
+                double e[3] = {v[j][0] - v[i][0], v[j][1] - v[i][1], v[j][2] - v[i][2]};
+                for (int a = 0; a < 3; a++) {
+                    double ax[3] = {0, 0, 0}, c[3];
+                    ax[a] = 1;
+                    bsp_sweep_cross(e, ax, c);
+                    double len = sqrt(bsp_sweep_dot(c, c));
+                    if (len < 1e-9 * sqrt(bsp_sweep_dot(e, e)) || nc + 2 > BSP_SWEEP_MAX_CAND)
+                        continue;
+                    for (int k = 0; k < 3; k++) {
+                        cand[nc].normal[k] = c[k] / len;
+                        cand[nc + 1].normal[k] = -c[k] / len;
+                    }
+                    nc += 2;
+                }
+            }
+        /* vertices of the sum: brush vertex + box corner */
+        int ns = 0;
+        for (int i = 0; i < nv; i++)
+            for (int c = 0; c < 8; c++) {
+                sum[ns][0] = v[i][0] - ((c & 1) ? maxs[0] : mins[0]);
+                sum[ns][1] = v[i][1] - ((c & 2) ? maxs[1] : mins[1]);
+                sum[ns][2] = v[i][2] - ((c & 4) ? maxs[2] : mins[2]);
+                ns++;
+            }
+        int nk = 0;
+        for (int i = 0; i < nc; i++) {
+            double *n = cand[i].normal;
+            int dup = 0;
+            for (int k = 0; k < nk && !dup; k++)
+                if (bsp_sweep_dot(keep[k].normal, n) > 1 - 1e-12)
+                    dup = 1;
+            if (dup)
+                continue;
+            double hb = -INFINITY;
+            for (int q = 0; q < nv; q++)
+                hb = fmax(hb, bsp_sweep_dot(n, v[q]));
+            double h = hb + bsp_sweep_box_support(n, mins, maxs);
+            /* a face of the sum needs three non-collinear sum vertices on it */
+            int on[3], non = 0;
+            int face = 0;
+            for (int q = 0; q < ns && !face; q++) {
+                if (fabs(bsp_sweep_dot(n, sum[q]) - h) > 1e-6 * (1 + fabs(h)))
+                    continue;
+                if (non < 2) {
+                    int same = 0;
+                    for (int r = 0; r < non; r++)
+                        if (fabs(sum[on[r]][0] - sum[q][0]) + fabs(sum[on[r]][1] - sum[q][1]) +
+                                fabs(sum[on[r]][2] - sum[q][2]) < 1e-9)
+                            same = 1;
+                    if (!same)
+                        on[non++] = q;
+                } else {
+                    double a[3], b2[3], c[3];
+                    for (int k = 0; k < 3; k++) {
+                        a[k] = sum[on[1]][k] - sum[on[0]][k];
+                        b2[k] = sum[q][k] - sum[on[0]][k];
+                    }
+                    bsp_sweep_cross(a, b2, c);
+                    if (bsp_sweep_dot(c, c) > 1e-12)
+                        face = 1;
+                }
+            }
+            if (!face)
+                continue;
+            memcpy(keep[nk].normal, n, sizeof keep[nk].normal);
+            keep[nk].dist = h;
+            nk++;
+        }
+        if (bsp_sweep_set_add(out, keep, nk, contents) != 0)
+            rc = -1;
+    }
+done:
+    free(v);
+    free(sum);
+    free(cand);
+    free(keep);
+    return rc;
+}
+
+/* ---- sweeps ----------------------------------------------------------- */
+
+static int bsp_sweep_strength(int contents)
+{
+    switch (contents) {
+    case BSP_CONTENTS_SOLID: return 5;
+    case BSP_CONTENTS_LAVA: return 4;
+    case BSP_CONTENTS_SLIME: return 3;
+    case BSP_CONTENTS_WATER: return 2;
+    case BSP_CONTENTS_SKY: return 1;
+    default: return 0;
+    }
+}
+
+static int bsp_sweep_blocks(uint32_t mask, int contents)
+{
+    unsigned bit = (unsigned)(-(contents + 1));
+    return bit < 32 && ((mask >> bit) & 1u);
+}
+
+int bsp_sweep_point_contents(const bsp_sweep_set *s, const double p[3], double grow)
+{
+    int best = BSP_CONTENTS_EMPTY;
+    for (int b = 0; b < s->num_brushes; b++) {
+        const bsp_sweep_brush *br = &s->brushes[b];
+        int inside = 1;
+        for (int k = 0; k < br->num_planes && inside; k++) {
+            const bsp_sweep_plane *pl = &s->planes[br->first_plane + k];
+            if (bsp_sweep_dot(pl->normal, p) - (pl->dist + grow) > 0)
+                inside = 0;
+        }
+        if (inside && bsp_sweep_strength(br->contents) > bsp_sweep_strength(best))
+            best = br->contents;
+    }
+    return best;
+}
+
+typedef struct bsp_sweep_span {
+    double a, b; /* entry and exit fraction, clipped to [0,1] */
+    int enter_plane; /* plane giving a, -1 when the start is inside */
+    int brush;
+} bsp_sweep_span;
+
+static int bsp_sweep_cmp(const void *x, const void *y)
+{
+    double a = *(const double *)x, b = *(const double *)y;
+    return (a > b) - (a < b);
+}
+
+bsp_sweep_hit bsp_sweep_segment(const bsp_sweep_set *s, const double start[3],
+                                const double end[3], uint32_t mask, double grow)
+{
+    bsp_sweep_hit r;
+    memset(&r, 0, sizeof r);
+    r.t = 1;
+    r.brush = -1;
+    r.contents = BSP_CONTENTS_EMPTY;
+    r.margin = INFINITY;
+    double d[3] = {end[0] - start[0], end[1] - start[1], end[2] - start[2]};
+    double lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        lo[a] = fmin(start[a], end[a]) - fabs(grow) - 1e-6;
+        hi[a] = fmax(start[a], end[a]) + fabs(grow) + 1e-6;
+    }
+    bsp_sweep_span *spans = malloc((size_t)(s->num_brushes + 1) * sizeof *spans);
+    double *ev = malloc((size_t)(2 * s->num_brushes + 2) * sizeof *ev);
+    if (!spans || !ev) {
+        free(spans);
+        free(ev);
+        r.hit = -1;
+        return r;
+    }
+    int nspan = 0, nev = 0;
+    for (int b = 0; b < s->num_brushes; b++) {
+        const bsp_sweep_brush *br = &s->brushes[b];
+        int skip = 0;
+        for (int a = 0; a < 3; a++)
+            if (br->mins[a] > hi[a] || br->maxs[a] < lo[a])
+                skip = 1;
+        if (skip)
+            continue;
+        double ta = 0, tb = 1;
+        int ep = -1, empty = 0;
+        for (int k = 0; k < br->num_planes && !empty; k++) {
+            const bsp_sweep_plane *pl = &s->planes[br->first_plane + k];
+            double num = pl->dist + grow - bsp_sweep_dot(pl->normal, start);
+            double den = bsp_sweep_dot(pl->normal, d);
+            if (den == 0) {
+                if (num < 0)
+                    empty = 1;
+            } else if (den > 0) {
+                tb = fmin(tb, num / den);
+            } else {
+                double t = num / den;
+                if (t > ta) {
+                    ta = t;
+                    ep = br->first_plane + k;
+                }
+            }
+        }
+        if (empty || !(tb > ta))
+            continue;
+        spans[nspan].a = ta;
+        spans[nspan].b = tb;
+        spans[nspan].enter_plane = ep;
+        spans[nspan].brush = b;
+        nspan++;
+        ev[nev++] = ta;
+        ev[nev++] = tb;
+    }
+    ev[nev++] = 0;
+    ev[nev++] = 1;
+    qsort(ev, (size_t)nev, sizeof *ev, bsp_sweep_cmp);
+
+    int state = 0; /* as the library: 0 first stretch, 1 in starting solid, 2 free */
+    for (int i = 0; i + 1 < nev; i++) {
+        double t0 = ev[i], t1 = ev[i + 1];
+        if (!(t1 > t0))
+            continue;
+        double mid = 0.5 * (t0 + t1);
+        int best = BSP_CONTENTS_EMPTY, best_span = -1;
+        for (int k = 0; k < nspan; k++)
+            if (spans[k].a < mid && mid < spans[k].b &&
+                bsp_sweep_strength(s->brushes[spans[k].brush].contents) > bsp_sweep_strength(best)) {
+                best = s->brushes[spans[k].brush].contents;
+                best_span = k;
+            }
+        int blocked = bsp_sweep_blocks(mask, best);
+        if (blocked) {
+            if (state == 2) {
+                r.hit = 1;
+                r.t = t0;
+                r.contents = best;
+                /* the entered brush: a blocking one starting exactly here */
+                int k = best_span;
+                if (spans[k].a != t0) {
+                    k = -1;
+                    for (int q = 0; q < nspan; q++)
+                        if (spans[q].a == t0 && spans[q].a < mid && mid < spans[q].b &&
+                            bsp_sweep_blocks(mask, s->brushes[spans[q].brush].contents))
+                            k = q;
+                }
+                if (k < 0 || spans[k].enter_plane < 0) {
+                    r.margin = 0; /* entered by leaving something stronger */
+                    break;
+                }
+                const bsp_sweep_plane *ep = &s->planes[spans[k].enter_plane];
+                memcpy(r.normal, ep->normal, sizeof r.normal);
+                r.dist = ep->dist + grow;
+                r.brush = spans[k].brush;
+                double p[3];
+                for (int a = 0; a < 3; a++)
+                    p[a] = start[a] + t0 * d[a];
+                const bsp_sweep_brush *br = &s->brushes[r.brush];
+                for (int q = 0; q < br->num_planes; q++) {
+                    const bsp_sweep_plane *pl = &s->planes[br->first_plane + q];
+                    if (br->first_plane + q == spans[k].enter_plane)
+                        continue;
+                    double m = pl->dist + grow - bsp_sweep_dot(pl->normal, p);
+                    r.margin = fmin(r.margin, fabs(m));
+                }
+                for (int b = 0; b < s->num_brushes; b++) {
+                    if (b == r.brush)
+                        continue;
+                    const bsp_sweep_brush *ob = &s->brushes[b];
+                    double sd = -INFINITY;
+                    for (int q = 0; q < ob->num_planes; q++) {
+                        const bsp_sweep_plane *pl = &s->planes[ob->first_plane + q];
+                        sd = fmax(sd, bsp_sweep_dot(pl->normal, p) - (pl->dist + grow));
+                    }
+                    r.margin = fmin(r.margin, fabs(sd));
+                }
+                break;
+            }
+            if (state == 0) {
+                r.start_solid = 1;
+                state = 1;
+            }
+        } else {
+            state = 2;
+        }
+    }
+    if (state == 1)
+        r.all_solid = 1;
+    free(spans);
+    free(ev);
+    return r;
+}
+
+/* ---- exact models ------------------------------------------------------- */
+
+#define BSP_SWEEP_MAX_PATH 512
+
+typedef struct bsp_sweep_builder {
+    const bsp_sweep_set *set;
+    bsp_node *nodes;
+    bsp_plane *planes;
+    uint8_t *types;
+    int count, cap;
+    int failed;
+    /* brush vertices, for culling brushes outside the current cell */
+    double (*verts)[3];
+    int *first_vert, *num_verts;
+    /* the cell: half-spaces dot(n, p) <= d along the current path */
+    double path_n[BSP_SWEEP_MAX_PATH][3], path_d[BSP_SWEEP_MAX_PATH];
+    int path_len;
+} bsp_sweep_builder;
+
+static int bsp_sweep_stronger(int a, int b)
+{
+    return bsp_sweep_strength(b) > bsp_sweep_strength(a) ? b : a;
+}
+
+/* Brush b lies entirely outside the current cell (beyond one of its planes). */
+static int bsp_sweep_culled(const bsp_sweep_builder *bld, int b)
+{
+    for (int q = 0; q < bld->path_len; q++) {
+        int all_out = 1;
+        for (int v = 0; v < bld->num_verts[b] && all_out; v++) {
+            const double *p = bld->verts[bld->first_vert[b] + v];
+            if (bsp_sweep_dot(bld->path_n[q], p) - bld->path_d[q] < 1e-6)
+                all_out = 0;
+        }
+        if (all_out)
+            return 1;
+    }
+    return 0;
+}
+
+static int32_t bsp_sweep_emit_brush(bsp_sweep_builder *bld, int b, int k, int best, uint32_t *depth);
+
+static int32_t bsp_sweep_emit(bsp_sweep_builder *bld, int b, int best, uint32_t *depth)
+{
+    while (b < bld->set->num_brushes && bsp_sweep_culled(bld, b))
+        b++;
+    if (b == bld->set->num_brushes) {
+        *depth = 0;
+        return best;
+    }
+    return bsp_sweep_emit_brush(bld, b, 0, best, depth);
+}
+
+static void bsp_sweep_push(bsp_sweep_builder *bld, const double n[3], double d, double sign)
+{
+    if (bld->path_len == BSP_SWEEP_MAX_PATH) {
+        bld->failed = 1;
+        return;
+    }
+    for (int a = 0; a < 3; a++)
+        bld->path_n[bld->path_len][a] = sign * n[a];
+    bld->path_d[bld->path_len] = sign * d;
+    bld->path_len++;
+}
+
+static int32_t bsp_sweep_emit_brush(bsp_sweep_builder *bld, int b, int k, int best, uint32_t *depth)
+{
+    const bsp_sweep_brush *br = &bld->set->brushes[b];
+    if (k == br->num_planes)
+        return bsp_sweep_emit(bld, b + 1, bsp_sweep_stronger(best, br->contents), depth);
+    if (bld->failed) {
+        *depth = 0;
+        return BSP_CONTENTS_EMPTY;
+    }
+    if (bld->count == bld->cap) {
+        int cap = bld->cap ? bld->cap * 2 : 64;
+        bsp_node *n = realloc(bld->nodes, (size_t)cap * sizeof *n);
+        if (n)
+            bld->nodes = n;
+        bsp_plane *p = realloc(bld->planes, (size_t)cap * sizeof *p);
+        if (p)
+            bld->planes = p;
+        uint8_t *t = realloc(bld->types, (size_t)cap);
+        if (t)
+            bld->types = t;
+        if (!n || !p || !t) {
+            bld->failed = 1;
+            *depth = 0;
+            return BSP_CONTENTS_EMPTY;
+        }
+        bld->cap = cap;
+    }
+    int32_t idx = bld->count++;
+    const bsp_sweep_plane *sp = &bld->set->planes[br->first_plane + k];
+    int axis = -1;
+    for (int a = 0; a < 3; a++)
+        if (sp->normal[(a + 1) % 3] == 0 && sp->normal[(a + 2) % 3] == 0)
+            axis = a;
+    int flip = axis >= 0 && sp->normal[axis] < 0;
+    double sign = flip ? -1 : 1;
+    bsp_plane *pl = &bld->planes[idx];
+    for (int a = 0; a < 3; a++)
+        pl->normal[a] = (float)(sign * sp->normal[a]) + 0.0f;
+    pl->dist = (float)(sign * sp->dist) + 0.0f;
+    bld->types[idx] = (uint8_t)(axis >= 0 ? axis : BSP_PLANE_ANY);
+    bld->nodes[idx].plane = idx;
+    uint32_t d_out, d_in;
+    int saved = bld->path_len;
+    bsp_sweep_push(bld, sp->normal, sp->dist, -1); /* outside: dot(n,p) >= d */
+    int32_t outside = bsp_sweep_emit(bld, b + 1, best, &d_out);
+    bld->path_len = saved;
+    bsp_sweep_push(bld, sp->normal, sp->dist, 1);
+    int32_t inside = bsp_sweep_emit_brush(bld, b, k + 1, best, &d_in);
+    bld->path_len = saved;
+    /* stored unflipped the front is outside; flipped the front is inside */
+    bld->nodes[idx].child[0] = flip ? inside : outside;
+    bld->nodes[idx].child[1] = flip ? outside : inside;
+    *depth = 1 + (d_out > d_in ? d_out : d_in);
+    return idx;
+}
+
+bsp_model *bsp_sweep_model_build_hulls(const bsp_sweep_set *const *sets, int num_hulls,
+                                       const float (*mins)[3], const float (*maxs)[3])
+{
+    bsp_sweep_builder bld;
+    memset(&bld, 0, sizeof bld);
+    int32_t roots[BSP_MAX_HULLS];
+    uint32_t depths[BSP_MAX_HULLS];
+    if (num_hulls < 1 || num_hulls > BSP_MAX_HULLS)
+        return NULL;
+    for (int h = 0; h < num_hulls && !bld.failed; h++) {
+        const bsp_sweep_set *set = sets[h];
+        bld.set = set;
+        bld.verts = malloc((size_t)(set->num_brushes + 1) * BSP_SWEEP_MAX_VERTS * sizeof *bld.verts);
+        bld.first_vert = malloc((size_t)(set->num_brushes + 1) * sizeof(int));
+        bld.num_verts = malloc((size_t)(set->num_brushes + 1) * sizeof(int));
+        if (!bld.verts || !bld.first_vert || !bld.num_verts) {
+            bld.failed = 1;
+        } else {
+            int nv = 0;
+            for (int b = 0; b < set->num_brushes; b++) {
+                bld.first_vert[b] = nv;
+                bld.num_verts[b] = bsp_sweep_brush_vertices(set, b, bld.verts + nv,
+                                                            BSP_SWEEP_MAX_VERTS);
+                nv += bld.num_verts[b];
+            }
+            bld.path_len = 0;
+            roots[h] = bsp_sweep_emit(&bld, 0, BSP_CONTENTS_EMPTY, &depths[h]);
+        }
+        free(bld.verts);
+        free(bld.first_vert);
+        free(bld.num_verts);
+    }
+    if (bld.failed) {
+        free(bld.nodes);
+        free(bld.planes);
+        free(bld.types);
+        return NULL;
+    }
+    size_t n = (size_t)bld.count;
+    size_t bytes = sizeof(bsp_model) + n * (sizeof(bsp_node) + sizeof(bsp_plane) + 1) +
+                   (size_t)num_hulls * sizeof(bsp_hull) + sizeof(bsp_submodel) + 64;
+    unsigned char *block = calloc(1, bytes);
+    if (!block) {
+        free(bld.nodes);
+        free(bld.planes);
+        free(bld.types);
+        return NULL;
+    }
+    bsp_model *m = (bsp_model *)block;
+    unsigned char *p = block + sizeof(bsp_model);
+    bsp_plane *planes = (bsp_plane *)p;
+    memcpy(planes, bld.planes, n * sizeof(bsp_plane));
+    p += n * sizeof(bsp_plane);
+    bsp_node *nodes = (bsp_node *)p;
+    memcpy(nodes, bld.nodes, n * sizeof(bsp_node));
+    p += n * sizeof(bsp_node);
+    bsp_hull *hulls = (bsp_hull *)p;
+    for (int h = 0; h < num_hulls; h++) {
+        hulls[h].root = roots[h];
+        hulls[h].depth = depths[h];
+        memcpy(hulls[h].mins, mins[h], sizeof hulls[h].mins);
+        memcpy(hulls[h].maxs, maxs[h], sizeof hulls[h].maxs);
+    }
+    p += (size_t)num_hulls * sizeof(bsp_hull);
+    bsp_submodel *sub = (bsp_submodel *)p;
+    p += sizeof(bsp_submodel);
+    uint8_t *types = p;
+    if (n)
+        memcpy(types, bld.types, n);
+    for (int a = 0; a < 3; a++) {
+        sub->mins[a] = INFINITY;
+        sub->maxs[a] = -INFINITY;
+    }
+    for (int b = 0; b < sets[0]->num_brushes; b++)
+        for (int a = 0; a < 3; a++) {
+            sub->mins[a] = fminf(sub->mins[a], (float)sets[0]->brushes[b].mins[a]);
+            sub->maxs[a] = fmaxf(sub->maxs[a], (float)sets[0]->brushes[b].maxs[a]);
+        }
+    m->num_planes = (uint32_t)n;
+    m->num_nodes = (uint32_t)n;
+    m->num_submodels = 1;
+    m->num_hulls = (uint32_t)num_hulls;
+    m->planes = planes;
+    m->plane_types = types;
+    m->nodes = nodes;
+    m->hulls = hulls;
+    m->submodels = sub;
+    m->bytes = bytes;
+    free(bld.nodes);
+    free(bld.planes);
+    free(bld.types);
+    return m;
+}
+
+bsp_model *bsp_sweep_model_build(const bsp_sweep_set *s)
+{
+    const float zero[1][3] = {{0, 0, 0}};
+    return bsp_sweep_model_build_hulls(&s, 1, zero, zero);
+}
+
+void bsp_sweep_model_free(bsp_model *m)
+{
+    free(m);
+}

@@ -1,0 +1,93 @@
+/* Brute-force segment sweeps against convex brushes, independent of the
+ * compiled trees: each brush is a list of half-spaces, a segment is clipped
+ * against each brush (Cyrus-Beck) and the contents along the segment are
+ * combined with the library's strength order. Box hulls are swept as the
+ * point against each brush's exact Minkowski expansion, computed here from
+ * the brush's vertices (face normals, axes, and edge x axis directions,
+ * each offset by the brush's and the box's support).
+ *
+ * Also builds small exact models from a brush set (a tree that tests the
+ * brushes' planes one brush after another) for hand-made tests.
+ *
+ * Test support: plain C, no cmocka, allocates with malloc. */
+#ifndef BSP_BRUTE_SWEEP_H
+#define BSP_BRUTE_SWEEP_H
+
+#include "bsphull.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+typedef struct bsp_sweep_plane {
+    double normal[3]; /* outward, unit length */
+    double dist;      /* inside: dot(normal, p) <= dist */
+} bsp_sweep_plane;
+
+typedef struct bsp_sweep_brush {
+    int first_plane, num_planes;
+    int contents; /* BSP_CONTENTS_* */
+    double mins[3], maxs[3]; /* bounds of the brush's vertices */
+} bsp_sweep_brush;
+
+typedef struct bsp_sweep_set {
+    bsp_sweep_plane *planes;
+    int num_planes, cap_planes;
+    bsp_sweep_brush *brushes;
+    int num_brushes, cap_brushes;
+} bsp_sweep_set;
+
+void bsp_sweep_set_init(bsp_sweep_set *s);
+void bsp_sweep_set_free(bsp_sweep_set *s);
+/* Adds a convex brush of n outward planes (normals need not be unit);
+ * returns 0, or -1 if it is empty or unbounded. */
+int bsp_sweep_set_add(bsp_sweep_set *s, const bsp_sweep_plane *planes, int n, int contents);
+/* Adds the axis-aligned box [mins, maxs]. */
+int bsp_sweep_set_add_box(bsp_sweep_set *s, const double mins[3], const double maxs[3],
+                          int contents);
+
+/* Vertices of brush b (at most max; returns the count). */
+int bsp_sweep_brush_vertices(const bsp_sweep_set *s, int b, double (*out)[3], int max);
+
+/* out = every brush of in expanded for the box [mins, maxs] in Quake's hull
+ * convention (the point p is inside iff the box [p+mins, p+maxs] overlaps
+ * the brush, i.e. brush (+) [-maxs, -mins]). Box-hull contents: sky solid,
+ * liquids dropped, everything else solid. */
+int bsp_sweep_set_expand(const bsp_sweep_set *in, const float mins[3], const float maxs[3],
+                         bsp_sweep_set *out);
+
+typedef struct bsp_sweep_hit {
+    int hit;            /* entered blocking contents after a free stretch */
+    double t;           /* fraction of entry (1 if none) */
+    double normal[3];   /* entered plane's outward normal */
+    double dist;
+    int brush;          /* brush entered, -1 none */
+    int contents;       /* contents entered */
+    int start_solid;    /* fraction 0 is blocked */
+    int all_solid;      /* nothing free along the segment */
+    double margin;      /* distance from the entry point to the entered
+                           brush's other planes and to the other brushes'
+                           entries (large = not on an edge or a seam) */
+} bsp_sweep_hit;
+
+/* Sweeps start->end; every brush plane is moved outward by grow (negative
+ * shrinks). Contents at each fraction: the strongest brush covering it
+ * (solid > lava > slime > water > sky > empty); blocking per mask (bits as
+ * BSP_CONTENTS_BIT). The starting blocked stretch is skipped as the
+ * library does. */
+bsp_sweep_hit bsp_sweep_segment(const bsp_sweep_set *s, const double start[3],
+                                const double end[3], uint32_t mask, double grow);
+
+/* Contents at p by brute force (strongest covering brush, planes grown by grow). */
+int bsp_sweep_point_contents(const bsp_sweep_set *s, const double p[3], double grow);
+
+/* A small exact model with one point hull (submodel 0, hull 0) whose tree
+ * is the union of the brushes; its planes are the brushes' planes in float.
+ * Free with bsp_sweep_model_free. NULL on failure. */
+bsp_model *bsp_sweep_model_build(const bsp_sweep_set *s);
+/* The same tree with several hulls, one per set (sets[i] becomes hull i of
+ * submodel 0 with box mins[i]..maxs[i]). */
+bsp_model *bsp_sweep_model_build_hulls(const bsp_sweep_set *const *sets, int num_hulls,
+                                       const float (*mins)[3], const float (*maxs)[3]);
+void bsp_sweep_model_free(bsp_model *m);
+
+#endif

@@ -1,0 +1,1023 @@
+/* Exact sweeps and bisection (src/trace.c) on small exact models built from
+ * brushes, and against brute force over the brushes. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "brute_sweep.h"
+#include "model.h"
+#include "testutil.h"
+
+static const float zero3[3] = {0, 0, 0};
+
+/* ---- fixtures ------------------------------------------------------------- */
+
+static void add_box(bsp_sweep_set *s, double x0, double y0, double z0, double x1, double y1,
+                    double z1, int contents)
+{
+    const double mins[3] = {x0, y0, z0}, maxs[3] = {x1, y1, z1};
+    assert_int_equal(bsp_sweep_set_add_box(s, mins, maxs, contents), 0);
+}
+
+/* A floor [-64,64]^2 x [-16,0] and a ceiling [-64,64]^2 x [50,60]. */
+static bsp_model *floor_ceiling(bsp_sweep_set *s)
+{
+    bsp_sweep_set_init(s);
+    add_box(s, -64, -64, -16, 64, 64, 0, BSP_CONTENTS_SOLID);
+    add_box(s, -64, -64, 50, 64, 64, 60, BSP_CONTENTS_SOLID);
+    bsp_model *m = bsp_sweep_model_build(s);
+    assert_non_null(m);
+    return m;
+}
+
+static const bsp_hull *hull0(const bsp_model *m)
+{
+    return &m->hulls[0];
+}
+
+static bsp_trace trace(const bsp_model *m, float x0, float y0, float z0, float x1, float y1,
+                       float z1)
+{
+    const float s[3] = {x0, y0, z0}, e[3] = {x1, y1, z1};
+    return bsp_trace_line(m, hull0(m), s, e);
+}
+
+static void assert_plane(const bsp_trace *tr, float nx, float ny, float nz, float dist)
+{
+    assert_true(tr->plane.normal[0] == nx);
+    assert_true(tr->plane.normal[1] == ny);
+    assert_true(tr->plane.normal[2] == nz);
+    assert_true(tr->plane.dist == dist);
+}
+
+static void assert_no_plane(const bsp_trace *tr)
+{
+    assert_plane(tr, 0, 0, 0, 0);
+}
+
+static int point_blocked(const bsp_model *m, const bsp_hull *h, const float p[3])
+{
+    /* a zero-length sweep is a point test */
+    bsp_trace tr = bsp_trace_line(m, h, p, p);
+    assert_int_equal(tr.status, BSP_OK);
+    return tr.start_solid;
+}
+
+/* Fraction and end of a hit on a plane crossed at t_hit (double), approach
+ * rate `rate` (distance per unit fraction) and the default skin. */
+static float expect_fraction(double t_hit, double rate)
+{
+    return (float)(t_hit - (double)BSP_SKIN / rate);
+}
+
+/* ---- basic hits -------------------------------------------------------------- */
+
+static void test_hit_floor_from_above(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    bsp_trace tr = trace(m, 3, 4, 10, 3, 4, -10);
+    assert_int_equal(tr.status, BSP_OK);
+    double t_end = 0.5 - (double)BSP_SKIN / 20.0;
+    assert_true(tr.fraction == (float)t_end);
+    assert_true(tr.end[0] == 3.0f && tr.end[1] == 4.0f);
+    assert_true(tr.end[2] == (float)(10.0 + t_end * -20.0));
+    assert_true(fabsf(tr.end[2] - BSP_SKIN) < 1e-6f);
+    assert_plane(&tr, 0, 0, 1, 0);
+    assert_int_equal(tr.contents, BSP_CONTENTS_SOLID);
+    assert_int_equal(tr.start_solid, 0);
+    assert_int_equal(tr.all_solid, 0);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_hit_ceiling_from_below(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    bsp_trace tr = trace(m, 0, 0, 10, 0, 0, 90);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_true(tr.fraction == expect_fraction(0.5, 80.0));
+    assert_plane(&tr, 0, 0, -1, -50);
+    assert_true(tr.end[2] == (float)(10.0 + (0.5 - (double)BSP_SKIN / 80.0) * 80.0));
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_no_hit_returns_end_exactly(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    bsp_trace tr = trace(m, -10.3f, 7.1f, 20.25f, 33.3f, -1.7f, 40.125f);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_true(tr.fraction == 1.0f);
+    assert_true(tr.end[0] == 33.3f);
+    assert_true(tr.end[1] == -1.7f && tr.end[2] == 40.125f);
+    assert_no_plane(&tr);
+    assert_int_equal(tr.contents, BSP_CONTENTS_EMPTY);
+    assert_int_equal(tr.start_solid, 0);
+    assert_int_equal(tr.all_solid, 0);
+    /* outside the slabs' xy extent: nothing at all */
+    tr = trace(m, 100, 0, -100, 100, 0, 100);
+    assert_true(tr.fraction == 1.0f);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_slanted_plane(void **state)
+{
+    (void)state;
+    /* a 45 degree ramp: below z = x (normal (-1,0,1)/sqrt2 outward) in a box */
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    bsp_sweep_plane p[6];
+    memset(p, 0, sizeof p);
+    p[0].normal[0] = -1, p[0].normal[2] = 1, p[0].dist = 0;
+    p[1].normal[0] = 1, p[1].dist = 64;
+    p[2].normal[1] = 1, p[2].dist = 64;
+    p[3].normal[1] = -1, p[3].dist = 64;
+    p[4].normal[2] = -1, p[4].dist = 16;
+    p[5].normal[0] = -1, p[5].dist = 16;
+    assert_int_equal(bsp_sweep_set_add(&s, p, 6, BSP_CONTENTS_SOLID), 0);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    bsp_trace tr = trace(m, 10, 0, 30, 10, 0, -10);
+    assert_int_equal(tr.status, BSP_OK);
+    const bsp_plane *rp = &m->planes[0];
+    double n[3] = {rp->normal[0], rp->normal[1], rp->normal[2]}, d = rp->dist;
+    double ds = n[0] * 10 + n[2] * 30 - d, de = n[0] * 10 + n[2] * -10 - d;
+    double t_end = ds / (ds - de) - (double)BSP_SKIN / (ds - de);
+    assert_true(tr.fraction == (float)t_end);
+    assert_true(tr.plane.normal[0] == rp->normal[0] && tr.plane.normal[2] == rp->normal[2]);
+    assert_true(tr.plane.normal[0] < 0 && tr.plane.normal[2] > 0);
+    /* skin distance from the ramp along its normal */
+    double off = n[0] * tr.end[0] + n[1] * tr.end[1] + n[2] * tr.end[2] - d;
+    assert_true(fabs(off - BSP_SKIN) < 1e-5);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+/* ---- edge cases ------------------------------------------------------------- */
+
+static void test_segment_in_plane(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    /* On the floor's top plane: the front (free) side, like a point there. */
+    bsp_trace tr = trace(m, -10, 0, 0, 10, 0, 0);
+    assert_true(tr.fraction == 1.0f);
+    assert_int_equal(tr.start_solid, 0);
+    /* In the ceiling's bottom plane: its front is the ceiling's inside. */
+    tr = trace(m, -10, 0, 50, 10, 0, 50);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 1);
+    assert_true(tr.fraction == 0.0f);
+    assert_true(tr.end[0] == -10.0f && tr.end[2] == 50.0f);
+    assert_no_plane(&tr);
+    assert_int_equal(tr.contents, BSP_CONTENTS_SOLID);
+    /* ...and leaving the ceiling's extent sideways along it */
+    tr = trace(m, 60, 0, 50, 80, 0, 50);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 0);
+    assert_true(tr.fraction == 1.0f);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_start_on_plane(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    /* on the floor moving down: blocked at once, end = start, not start_solid */
+    bsp_trace tr = trace(m, 1, 2, 0, 1, 2, -5);
+    assert_int_equal(tr.start_solid, 0);
+    assert_true(tr.fraction == 0.0f);
+    assert_true(tr.end[0] == 1.0f && tr.end[1] == 2.0f && tr.end[2] == 0.0f);
+    assert_plane(&tr, 0, 0, 1, 0);
+    /* on the floor moving up: free */
+    tr = trace(m, 1, 2, 0, 1, 2, 5);
+    assert_true(tr.fraction == 1.0f);
+    assert_int_equal(tr.start_solid, 0);
+    /* on the ceiling's bottom (inside by the front rule) moving down: leaves */
+    tr = trace(m, 1, 2, 50, 1, 2, 40);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 0);
+    assert_true(tr.fraction == 1.0f);
+    assert_true(tr.end[2] == 40.0f);
+    assert_no_plane(&tr);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_zero_length(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    bsp_trace tr = trace(m, 5, 5, 5, 5, 5, 5);
+    assert_true(tr.fraction == 1.0f);
+    assert_int_equal(tr.start_solid, 0);
+    assert_true(tr.end[2] == 5.0f);
+    tr = trace(m, 5, 5, -5, 5, 5, -5);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 1);
+    assert_true(tr.fraction == 0.0f);
+    assert_int_equal(tr.contents, BSP_CONTENTS_SOLID);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_start_in_solid_and_leave(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    /* leaves the floor, no further hit */
+    bsp_trace tr = trace(m, 0, 0, -8, 0, 0, 10);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 0);
+    assert_true(tr.fraction == 1.0f);
+    assert_true(tr.end[2] == 10.0f);
+    assert_no_plane(&tr);
+    assert_int_equal(tr.contents, BSP_CONTENTS_EMPTY);
+    /* leaves the floor and hits the ceiling */
+    tr = trace(m, 0, 0, -8, 0, 0, 55);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 0);
+    assert_true(tr.fraction == expect_fraction(58.0 / 63.0, 63.0));
+    assert_plane(&tr, 0, 0, -1, -50);
+    assert_true(fabsf(tr.end[2] - (50.0f - BSP_SKIN)) < 1e-5f);
+    assert_int_equal(tr.contents, BSP_CONTENTS_SOLID);
+    /* never leaves */
+    tr = trace(m, -30, 0, -8, 30, 0, -1);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 1);
+    assert_true(tr.fraction == 0.0f);
+    assert_true(tr.end[0] == -30.0f && tr.end[2] == -8.0f);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_end_in_solid(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    bsp_trace tr = trace(m, 0, 0, 4, 0, 0, -4);
+    assert_true(tr.fraction == expect_fraction(0.5, 8.0));
+    assert_plane(&tr, 0, 0, 1, 0);
+    /* ending exactly on the ceiling's bottom plane is ending in solid */
+    tr = trace(m, 0, 0, 40, 0, 0, 50);
+    assert_true(tr.fraction < 1.0f);
+    assert_true(tr.fraction == expect_fraction(1.0, 10.0));
+    assert_plane(&tr, 0, 0, -1, -50);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* ending exactly on the floor's top plane is not */
+    tr = trace(m, 0, 0, 10, 0, 0, 0);
+    assert_true(tr.fraction == 1.0f);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_grazing_edge_and_vertex(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    /* through the floor's top edge x = 64, z = 0 (free by the front rule) */
+    bsp_trace tr = trace(m, 60, 0, 4, 68, 0, -4);
+    assert_true(tr.fraction == 1.0f);
+    /* through its bottom edge x = -64, z = -16 (a solid point, but only one) */
+    tr = trace(m, -68, 0, -12, -60, 0, -20);
+    assert_true(tr.fraction == 1.0f);
+    assert_int_equal(tr.start_solid, 0);
+    /* through the bottom vertex (-64, -64, -16) */
+    tr = trace(m, -68, -68, -12, -60, -60, -20);
+    assert_true(tr.fraction == 1.0f);
+    /* ...but ending on that vertex is ending in solid */
+    tr = trace(m, -68, -68, -12, -64, -64, -16);
+    assert_true(tr.fraction < 1.0f);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* running along the bottom edge line enters the brush through y = -64 */
+    tr = trace(m, -64, -100, -16, -64, 0, -16);
+    assert_true(tr.fraction == expect_fraction(36.0 / 100.0, 100.0));
+    assert_plane(&tr, 0, -1, 0, 64);
+    /* along the top edge line it never enters */
+    tr = trace(m, 64, -100, 0, 64, 100, 0);
+    assert_true(tr.fraction == 1.0f);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_coplanar_faces_meeting(void **state)
+{
+    (void)state;
+    /* a floor made of two boxes meeting at x = 0, and a wall on top of the
+     * seam's right half */
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    add_box(&s, -64, -64, -16, 0, 64, 0, BSP_CONTENTS_SOLID);
+    add_box(&s, 0, -64, -16, 64, 64, 0, BSP_CONTENTS_SOLID);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    /* straight down the seam */
+    bsp_trace tr = trace(m, 0, 0, 10, 0, 0, -10);
+    assert_true(tr.fraction == expect_fraction(0.5, 20.0));
+    assert_plane(&tr, 0, 0, 1, 0);
+    /* down the seam inside the seam plane, at a slant along y */
+    tr = trace(m, 0, -10, 10, 0, 10, -10);
+    assert_true(tr.fraction == expect_fraction(0.5, 20.0));
+    assert_plane(&tr, 0, 0, 1, 0);
+    /* a shallow dive across the seam hits the top, not the seam */
+    tr = trace(m, -8, 3, 0.02f, 8.5f, 3, -0.02f);
+    assert_true(tr.fraction == 0.0f); /* starts within the skin: stays */
+    assert_plane(&tr, 0, 0, 1, 0);
+    /* exactly through the seam's top edge the entry is on an edge of the
+     * tree's cells: the plane is one of the two planes meeting there */
+    tr = trace(m, -8, 3, 0.02f, 8, 3, -0.02f);
+    assert_true(tr.fraction < 1.0f);
+    assert_true((tr.plane.normal[2] == 1.0f && tr.plane.dist == 0.0f) ||
+                (tr.plane.normal[0] == -1.0f && tr.plane.dist == 0.0f));
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    tr = trace(m, -8, 3, 4, 4, 3, -4);
+    assert_true(tr.fraction == expect_fraction(0.5, 8.0));
+    assert_plane(&tr, 0, 0, 1, 0);
+    /* inside, from one box into the other: solid all the way */
+    tr = trace(m, -10, 0, -8, 10, 0, -8);
+    assert_int_equal(tr.all_solid, 1);
+    /* up out of the seam */
+    tr = trace(m, 0, 0, -8, 0, 0, 8);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 0);
+    assert_true(tr.fraction == 1.0f);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_large_coordinates(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    add_box(&s, 65000, -65600, -65600, 66000, -65500, -65536, BSP_CONTENTS_SOLID);
+    add_box(&s, 65536, -65600, -65536, 65600, -65500, -65000, BSP_CONTENTS_SOLID);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    /* down onto the floor at z = -65536 */
+    bsp_trace tr = trace(m, 65530, -65550, -65500, 65530, -65550, -65550);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_true(tr.fraction < 1.0f);
+    assert_plane(&tr, 0, 0, 1, -65536);
+    float off = tr.end[2] - -65536.0f;
+    assert_true(off > 0 && off <= BSP_SKIN_MAX);
+    assert_true(tr.end[2] == -65536.0f + BSP_SKIN);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* along x into the wall at x = 65536 */
+    tr = trace(m, 65400, -65550, -65520, 65550, -65550, -65520);
+    assert_true(tr.fraction < 1.0f);
+    assert_plane(&tr, -1, 0, 0, -65536);
+    assert_true(tr.end[0] == 65536.0f - BSP_SKIN);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* a diagonal into the corner */
+    tr = trace(m, 65500.1f, -65550, -65500.3f, 65560.7f, -65550, -65560.9f);
+    assert_true(tr.fraction < 1.0f);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    float along = -(tr.plane.normal[0] * tr.end[0] + tr.plane.normal[1] * tr.end[1] +
+                    tr.plane.normal[2] * tr.end[2] - tr.plane.dist);
+    assert_true(-along > 0 && -along <= BSP_SKIN_MAX);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_skin_option_and_mask(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    add_box(&s, -64, -64, -16, 64, 64, 0, BSP_CONTENTS_SOLID);
+    add_box(&s, -64, -64, 50, 64, 64, 60, BSP_CONTENTS_SOLID);
+    add_box(&s, -64, -64, 10, 64, 64, 20, BSP_CONTENTS_WATER);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    const float a[3] = {0, 0, 30}, b[3] = {0, 0, -10}, c[3] = {0, 0, 40}, d[3] = {0, 0, 55};
+    bsp_trace_options o = bsp_default_trace_options();
+    assert_true(o.skin == BSP_SKIN);
+    assert_int_equal(o.blocking, BSP_BLOCK_DEFAULT);
+    /* water does not block by default */
+    bsp_trace tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
+    assert_true(tr.fraction == expect_fraction(0.75, 40.0));
+    assert_plane(&tr, 0, 0, 1, 0);
+    /* skin 0: the end is on the floor plane, which is outside */
+    o.skin = 0;
+    tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
+    assert_true(tr.fraction == 0.75f);
+    assert_true(tr.end[2] == 0.0f);
+    /* skin 0 into the ceiling: the plane itself is inside, so the end backs off */
+    tr = bsp_trace_line_ex(m, hull0(m), c, d, &o);
+    assert_true(tr.fraction < 2.0f / 3.0f);
+    assert_true(tr.end[2] < 50.0f && tr.end[2] > 50.0f - BSP_SKIN_MAX);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* the largest skin */
+    o.skin = BSP_SKIN_MAX;
+    tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
+    assert_true(tr.fraction == (float)(0.75 - (double)BSP_SKIN_MAX / 40.0));
+    /* water as the only blocking contents: stops at its top */
+    o.skin = BSP_SKIN;
+    o.blocking = BSP_CONTENTS_BIT(BSP_CONTENTS_WATER);
+    tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
+    assert_true(tr.fraction == expect_fraction(0.25, 40.0));
+    assert_int_equal(tr.contents, BSP_CONTENTS_WATER);
+    assert_plane(&tr, 0, 0, 1, 20);
+    /* nothing blocks */
+    o.blocking = 0;
+    tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
+    assert_true(tr.fraction == 1.0f);
+    /* skins out of range */
+    o = bsp_default_trace_options();
+    o.skin = -0.001f;
+    assert_int_equal(bsp_trace_line_ex(m, hull0(m), a, b, &o).status, BSP_ERR_RANGE);
+    o.skin = BSP_SKIN_MAX * 1.01f;
+    assert_int_equal(bsp_trace_line_ex(m, hull0(m), a, b, &o).status, BSP_ERR_RANGE);
+    o.skin = NAN;
+    assert_int_equal(bsp_trace_line_ex(m, hull0(m), a, b, &o).status, BSP_ERR_RANGE);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_grazing_approach_stays_at_start(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    /* closer to the floor than the skin and diving: no progress */
+    bsp_trace tr = trace(m, 0, 0, 0.01f, 40, 0, -0.01f);
+    assert_true(tr.fraction == 0.0f);
+    assert_true(tr.end[0] == 0.0f && tr.end[2] == 0.01f);
+    assert_plane(&tr, 0, 0, 1, 0);
+    assert_int_equal(tr.start_solid, 0);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+/* ---- errors ---------------------------------------------------------------- */
+
+static void assert_failed(const bsp_trace *tr, int status, const float *start)
+{
+    assert_int_equal(tr->status, status);
+    assert_true(tr->fraction == 0.0f);
+    if (start)
+        assert_memory_equal(tr->end, start, sizeof tr->end);
+    assert_no_plane(tr);
+    assert_int_equal(tr->start_solid, 0);
+    assert_int_equal(tr->all_solid, 0);
+}
+
+static void test_bad_input(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    const float a[3] = {0, 0, 10}, b[3] = {0, 0, -10};
+    const float nan3[3] = {0, NAN, 0}, inf3[3] = {INFINITY, 0, 0}, big[3] = {0, 0, 131073};
+    bsp_trace tr = bsp_trace_line(NULL, hull0(m), a, b);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, a);
+    tr = bsp_trace_line(m, NULL, a, b);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, a);
+    tr = bsp_trace_line(m, hull0(m), NULL, b);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, zero3);
+    tr = bsp_trace_line(m, hull0(m), a, NULL);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, a);
+    tr = bsp_trace_line(m, hull0(m), nan3, b);
+    assert_int_equal(tr.status, BSP_ERR_NONFINITE);
+    assert_true(tr.fraction == 0.0f && isnan(tr.end[1]));
+    tr = bsp_trace_line(m, hull0(m), a, nan3);
+    assert_failed(&tr, BSP_ERR_NONFINITE, a);
+    tr = bsp_trace_line(m, hull0(m), a, inf3);
+    assert_failed(&tr, BSP_ERR_NONFINITE, a);
+    tr = bsp_trace_line(m, hull0(m), a, big);
+    assert_failed(&tr, BSP_ERR_RANGE, a);
+    const float edge[3] = {0, 0, BSP_MAX_COORD};
+    tr = bsp_trace_line(m, hull0(m), a, edge);
+    assert_int_equal(tr.status, BSP_OK);
+    /* a hull that is not the model's own (a copy) */
+    bsp_hull copy = m->hulls[0];
+    tr = bsp_trace_line(m, &copy, a, b);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, a);
+    /* a hull claiming more depth than the stack holds */
+    bsp_hull *h = (bsp_hull *)&m->hulls[0];
+    uint32_t depth = h->depth;
+    h->depth = BSP_MAX_DEPTH + 1;
+    tr = bsp_trace_line(m, h, a, b);
+    assert_failed(&tr, BSP_ERR_DEPTH, a);
+    h->depth = BSP_MAX_DEPTH;
+    assert_int_equal(bsp_trace_line(m, h, a, b).status, BSP_OK);
+    h->depth = depth;
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+/* A chain of nested crossings deeper than the stack, in a hull whose stored
+ * depth lies: the walk reports it instead of overflowing. */
+static void test_lying_depth_cannot_overflow(void **state)
+{
+    (void)state;
+    enum { N = BSP_MAX_DEPTH + 20 };
+    static bsp_plane planes[N];
+    static bsp_node nodes[N];
+    static uint8_t types[N];
+    for (int i = 0; i < N; i++) {
+        planes[i].normal[0] = 1;
+        planes[i].normal[1] = planes[i].normal[2] = 0;
+        planes[i].dist = (float)(N - i); /* decreasing: the near side nests */
+        types[i] = BSP_PLANE_X;
+        nodes[i].plane = i;
+        nodes[i].child[0] = BSP_CONTENTS_EMPTY;
+        nodes[i].child[1] = i + 1 < N ? i + 1 : BSP_CONTENTS_SOLID;
+    }
+    bsp_hull hull;
+    memset(&hull, 0, sizeof hull);
+    hull.root = 0;
+    hull.depth = 10; /* a lie */
+    bsp_submodel sub;
+    memset(&sub, 0, sizeof sub);
+    bsp_model m;
+    memset(&m, 0, sizeof m);
+    m.num_planes = N;
+    m.num_nodes = N;
+    m.num_submodels = 1;
+    m.num_hulls = 1;
+    m.planes = planes;
+    m.plane_types = types;
+    m.nodes = nodes;
+    m.hulls = &hull;
+    m.submodels = &sub;
+    const float a[3] = {0.5f, 0, 0}, b[3] = {N + 10.0f, 0, 0};
+    bsp_trace tr = bsp_trace_line(&m, &hull, a, b);
+    assert_failed(&tr, BSP_ERR_DEPTH, a);
+    /* a segment crossing fewer planes than the stack holds works */
+    const float c[3] = {N - 100.5f, 0, 0};
+    tr = bsp_trace_line(&m, &hull, c, b);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_true(tr.fraction == 1.0f);
+    /* and a hit: from the free front of the root down into the solid end */
+    const float d[3] = {0.25f, 0, 0};
+    tr = bsp_trace_line(&m, &hull, c, d);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_int_equal(tr.start_solid, 0);
+    assert_true(tr.fraction < 1.0f);
+    assert_plane(&tr, 1, 0, 0, 1);
+    assert_true(tr.end[0] == (float)(1.0 + BSP_SKIN) || fabsf(tr.end[0] - (1 + BSP_SKIN)) < 1e-5f);
+}
+
+static void test_single_leaf_hulls(void **state)
+{
+    (void)state;
+    bsp_hull hulls[2];
+    memset(hulls, 0, sizeof hulls);
+    hulls[0].root = BSP_CONTENTS_EMPTY;
+    hulls[1].root = BSP_CONTENTS_SOLID;
+    bsp_submodel sub;
+    memset(&sub, 0, sizeof sub);
+    bsp_model m;
+    memset(&m, 0, sizeof m);
+    m.num_submodels = 1;
+    m.num_hulls = 2;
+    m.hulls = hulls;
+    m.submodels = &sub;
+    const float a[3] = {1, 2, 3}, b[3] = {4, 5, 6};
+    bsp_trace tr = bsp_trace_line(&m, &hulls[0], a, b);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_true(tr.fraction == 1.0f);
+    assert_memory_equal(tr.end, b, sizeof b);
+    tr = bsp_trace_line(&m, &hulls[1], a, b);
+    assert_int_equal(tr.all_solid, 1);
+    assert_true(tr.fraction == 0.0f);
+    assert_memory_equal(tr.end, a, sizeof a);
+}
+
+/* ---- bisection ---------------------------------------------------------- */
+
+static void test_bisect(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_ceiling(&s);
+    const bsp_hull *h = hull0(m);
+    const float a[3] = {0, 0, 10}, b[3] = {0, 0, -6}, up[3] = {0, 0, 40};
+    /* end free: no hit after two probes */
+    bsp_bisect_result r = bsp_bisect(m, h, a, up, 8);
+    assert_int_equal(r.status, BSP_OK);
+    assert_int_equal(r.hit, 0);
+    assert_true(r.fraction == 1.0f);
+    assert_int_equal(r.probes, 2);
+    assert_memory_equal(r.end, up, sizeof up);
+    /* into the floor: 10/16 of the way, found to 1/2^depth */
+    r = bsp_bisect(m, h, a, b, 4);
+    assert_int_equal(r.hit, 1);
+    assert_int_equal(r.probes, 6);
+    /* probes z = 2 free, -2 solid, 0 free (on the floor's plane), -1 solid */
+    assert_true(r.fraction == 0.625f);
+    assert_true(r.end[2] == 0.0f);
+    r = bsp_bisect(m, h, a, b, 0);
+    assert_int_equal(r.hit, 1);
+    assert_true(r.fraction == 0.0f);
+    assert_int_equal(r.probes, 2);
+    r = bsp_bisect(m, h, a, b, 16);
+    assert_int_equal(r.probes, 18);
+    assert_true(r.fraction <= 0.625f && r.fraction > 0.625f - 1.0f / 65536);
+    assert_false(point_blocked(m, h, r.end));
+    /* start in solid */
+    r = bsp_bisect(m, h, b, a, 8);
+    assert_int_equal(r.hit, 1);
+    assert_true(r.fraction == 0.0f);
+    assert_int_equal(r.probes, 1);
+    assert_memory_equal(r.end, b, sizeof b);
+    /* misses the floor entirely when the end is free below it */
+    const float below[3] = {0, 0, -30};
+    r = bsp_bisect(m, h, a, below, 16);
+    assert_int_equal(r.hit, 0);
+    /* errors */
+    assert_int_equal(bsp_bisect(m, h, a, b, -1).status, BSP_ERR_RANGE);
+    assert_int_equal(bsp_bisect(m, h, a, b, BSP_BISECT_MAX_DEPTH + 1).status, BSP_ERR_RANGE);
+    assert_int_equal(bsp_bisect(m, h, a, b, BSP_BISECT_MAX_DEPTH).status, BSP_OK);
+    const float nan3[3] = {NAN, 0, 0};
+    r = bsp_bisect(m, h, a, nan3, 4);
+    assert_int_equal(r.status, BSP_ERR_NONFINITE);
+    assert_memory_equal(r.end, a, sizeof a);
+    assert_int_equal(bsp_bisect(NULL, h, a, b, 4).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_bisect(m, h, NULL, b, 4).status, BSP_ERR_ARGUMENT);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+/* ---- random brushes against brute force ------------------------------------- */
+
+/* A random convex brush: a box, rotated about a random axis, or a box cut by
+ * a few random planes. */
+static void random_brush(bsp_test_rng *r, bsp_sweep_set *s, int contents)
+{
+    double c[3], ext[3];
+    for (int a = 0; a < 3; a++) {
+        c[a] = bsp_test_rng_uniform(r, -200, 200);
+        ext[a] = bsp_test_rng_uniform(r, 1, 60);
+    }
+    int kind = bsp_test_rng_int(r, 0, 2);
+    if (kind == 0) {
+        double lo[3], hi[3];
+        for (int a = 0; a < 3; a++) {
+            lo[a] = floor(c[a] - ext[a]);
+            hi[a] = floor(c[a] + ext[a]) + 1;
+        }
+        bsp_sweep_set_add_box(s, lo, hi, contents);
+        return;
+    }
+    /* rotated box: an orthonormal frame from a random rotation */
+    double ang = bsp_test_rng_uniform(r, 0, 3.14159265358979);
+    double ax[3] = {bsp_test_rng_uniform(r, -1, 1), bsp_test_rng_uniform(r, -1, 1),
+                    bsp_test_rng_uniform(r, -1, 1)};
+    double len = sqrt(ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]) + 1e-9;
+    for (int a = 0; a < 3; a++)
+        ax[a] /= len;
+    double cs = cos(ang), sn = sin(ang), R[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            R[i][j] = (i == j ? cs : 0) + (1 - cs) * ax[i] * ax[j];
+        }
+    R[0][1] -= sn * ax[2], R[0][2] += sn * ax[1];
+    R[1][0] += sn * ax[2], R[1][2] -= sn * ax[0];
+    R[2][0] -= sn * ax[1], R[2][1] += sn * ax[0];
+    bsp_sweep_plane p[10];
+    int n = 0;
+    for (int a = 0; a < 3; a++)
+        for (int sg = -1; sg <= 1; sg += 2) {
+            for (int k = 0; k < 3; k++)
+                p[n].normal[k] = sg * R[k][a];
+            p[n].dist = p[n].normal[0] * c[0] + p[n].normal[1] * c[1] + p[n].normal[2] * c[2] +
+                        ext[a];
+            n++;
+        }
+    if (kind == 2) {
+        int cuts = bsp_test_rng_int(r, 1, 4);
+        for (int q = 0; q < cuts; q++) {
+            double d[3] = {bsp_test_rng_uniform(r, -1, 1), bsp_test_rng_uniform(r, -1, 1),
+                           bsp_test_rng_uniform(r, -1, 1)};
+            double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + 1e-9;
+            for (int k = 0; k < 3; k++)
+                p[n].normal[k] = d[k] / l;
+            double rad = fmin(ext[0], fmin(ext[1], ext[2]));
+            p[n].dist = p[n].normal[0] * c[0] + p[n].normal[1] * c[1] + p[n].normal[2] * c[2] +
+                        bsp_test_rng_uniform(r, 0.3, 1.0) * rad;
+            n++;
+        }
+    }
+    bsp_sweep_set_add(s, p, n, contents);
+}
+
+static void random_point(bsp_test_rng *r, float p[3])
+{
+    for (int a = 0; a < 3; a++)
+        p[a] = (float)bsp_test_rng_uniform(r, -230, 230);
+}
+
+/* Checks one trace against brute force; returns 0 and prints on failure. */
+static int stat_hits, stat_planes, stat_solid;
+static int check_against_brute(const bsp_model *m, const bsp_hull *h, const bsp_sweep_set *s,
+                               const float a[3], const float b[3], uint64_t seed, int i)
+{
+    bsp_trace tr = bsp_trace_line(m, h, a, b);
+    double sa[3] = {a[0], a[1], a[2]}, sb[3] = {b[0], b[1], b[2]};
+    double len = sqrt((sb[0] - sa[0]) * (sb[0] - sa[0]) + (sb[1] - sa[1]) * (sb[1] - sa[1]) +
+                      (sb[2] - sa[2]) * (sb[2] - sa[2]));
+    const double tol = 1e-3;
+    bsp_sweep_hit outer = bsp_sweep_segment(s, sa, sb, BSP_BLOCK_DEFAULT, tol);
+    bsp_sweep_hit inner = bsp_sweep_segment(s, sa, sb, BSP_BLOCK_DEFAULT, -tol);
+    bsp_sweep_hit exact = bsp_sweep_segment(s, sa, sb, BSP_BLOCK_DEFAULT, 0);
+    const char *why = NULL;
+    if (tr.status != BSP_OK)
+        why = "status";
+    else if (!tr.all_solid && point_blocked(m, h, tr.end) && !tr.start_solid)
+        why = "end in solid";
+    else if (inner.start_solid && !tr.start_solid)
+        why = "missed start solid";
+    else if (!outer.start_solid && tr.start_solid)
+        why = "false start solid";
+    else if (!inner.start_solid && !outer.start_solid) {
+        if (inner.hit && !(tr.fraction < 1.0f))
+            why = "missed hit";
+        else if (inner.hit && tr.fraction > inner.t + 1e-6)
+            why = "stopped beyond the brute hit";
+        else if (!outer.hit && tr.fraction < 1.0f)
+            why = "hit where brute force has none";
+        else if (tr.fraction < 1.0f && outer.hit) {
+            /* the end is within the skin (plus rounding) of the brute contact */
+            double te = outer.t;
+            double dn = -(exact.normal[0] * (sb[0] - sa[0]) + exact.normal[1] * (sb[1] - sa[1]) +
+                          exact.normal[2] * (sb[2] - sa[2]));
+            double back = (te - tr.fraction) * (dn > 0 ? dn : len);
+            if (exact.hit && exact.margin > 0.01 && inner.hit &&
+                inner.t - outer.t < 1e-3 && tr.fraction > 0 && back > BSP_SKIN_MAX + 0.01)
+                why = "stopped too early";
+            if (!why && exact.hit && exact.margin > 0.01 && inner.hit &&
+                inner.t - outer.t < 1e-3) {
+                double dot = exact.normal[0] * tr.plane.normal[0] +
+                             exact.normal[1] * tr.plane.normal[1] +
+                             exact.normal[2] * tr.plane.normal[2];
+                stat_planes++;
+                if (dot < 1 - 1e-5)
+                    why = "different plane";
+            }
+        }
+    }
+    stat_hits += tr.fraction < 1.0f;
+    stat_solid += tr.start_solid;
+    if (why) {
+        printf("seed %llu segment %d: %s: (%.9g %.9g %.9g) -> (%.9g %.9g %.9g): fraction %.9g "
+               "start_solid %d all_solid %d; brute inner %d %.9g outer %d %.9g\n",
+               (unsigned long long)seed, i, why, a[0], a[1], a[2], b[0], b[1], b[2],
+               tr.fraction, tr.start_solid, tr.all_solid, inner.hit, inner.t, outer.hit,
+               outer.t);
+        return 0;
+    }
+    return 1;
+}
+
+static void test_random_brushes_point_hull(void **state)
+{
+    (void)state;
+    const uint64_t seeds[] = {1, 2, 3, 77, 2024};
+    for (size_t si = 0; si < sizeof seeds / sizeof seeds[0]; si++) {
+        bsp_test_rng r;
+        bsp_test_rng_seed(&r, seeds[si]);
+        bsp_sweep_set s;
+        bsp_sweep_set_init(&s);
+        static const int kinds[] = {BSP_CONTENTS_SOLID, BSP_CONTENTS_SOLID, BSP_CONTENTS_SOLID,
+                                     BSP_CONTENTS_WATER, BSP_CONTENTS_SKY, BSP_CONTENTS_LAVA};
+        for (int b = 0; b < 16; b++)
+            random_brush(&r, &s, kinds[bsp_test_rng_int(&r, 0, 5)]);
+        bsp_model *m = bsp_sweep_model_build(&s);
+        assert_non_null(m);
+        stat_hits = stat_planes = stat_solid = 0;
+        int ok = 1;
+        for (int i = 0; i < 4000 && ok; i++) {
+            float a[3], b[3];
+            random_point(&r, a);
+            if (bsp_test_rng_int(&r, 0, 1)) {
+                random_point(&r, b);
+            } else {
+                double l = bsp_test_rng_uniform(&r, 0.1, 40);
+                for (int k = 0; k < 3; k++)
+                    b[k] = a[k] + (float)(l * bsp_test_rng_uniform(&r, -1, 1));
+            }
+            ok = check_against_brute(m, hull0(m), &s, a, b, seeds[si], i);
+        }
+        assert_true(ok);
+        /* the seeds give enough of each case to mean something */
+        assert_true(stat_hits > 250 && stat_planes > 200 && stat_solid > 40);
+        bsp_sweep_model_free(m);
+        bsp_sweep_set_free(&s);
+    }
+}
+
+/* Segments built to lie on, start on, end on and run along the brushes'
+ * planes, edges and vertices: the end is never in solid, start_solid is the
+ * start's contents, and a hit on a brush's face is within the skin. */
+static void test_random_degenerate_segments(void **state)
+{
+    (void)state;
+    const uint64_t seed = 99;
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    for (int b = 0; b < 4; b++)
+        random_brush(&r, &s, BSP_CONTENTS_SOLID);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    double verts[256][3];
+    int failures = 0;
+    for (int i = 0; i < 20000 && failures == 0; i++) {
+        int b = bsp_test_rng_int(&r, 0, s.num_brushes - 1);
+        int nv = bsp_sweep_brush_vertices(&s, b, verts, 256);
+        float a[3], e[3];
+        int v0 = bsp_test_rng_int(&r, 0, nv - 1), v1 = bsp_test_rng_int(&r, 0, nv - 1);
+        int mode = bsp_test_rng_int(&r, 0, 3);
+        for (int k = 0; k < 3; k++) {
+            double p0 = verts[v0][k], p1 = verts[v1][k];
+            double u = bsp_test_rng_uniform(&r, -0.5, 1.5);
+            switch (mode) {
+            case 0: /* along an edge line or a diagonal, beyond its ends */
+                a[k] = (float)(p0 + (p1 - p0) * u);
+                e[k] = (float)(p0 + (p1 - p0) * (1 - u));
+                break;
+            case 1: /* ending at a vertex */
+                a[k] = (float)(p0 + bsp_test_rng_uniform(&r, -30, 30));
+                e[k] = (float)p1;
+                break;
+            case 2: /* starting at a vertex */
+                a[k] = (float)p0;
+                e[k] = (float)(p1 + bsp_test_rng_uniform(&r, -30, 30));
+                break;
+            default: /* tiny segments near a vertex */
+                a[k] = (float)(p0 + bsp_test_rng_uniform(&r, -1e-3, 1e-3));
+                e[k] = (float)(p0 + bsp_test_rng_uniform(&r, -1e-3, 1e-3));
+                break;
+            }
+        }
+        bsp_trace tr = bsp_trace_line(m, hull0(m), a, e);
+        int start_blocked = point_blocked(m, hull0(m), a);
+        const char *why = NULL;
+        if (tr.status != BSP_OK)
+            why = "status";
+        else if (tr.start_solid != start_blocked)
+            why = "start_solid differs from the start's contents";
+        else if (!tr.start_solid && point_blocked(m, hull0(m), tr.end))
+            why = "end in solid";
+        else if (tr.fraction == 1.0f && point_blocked(m, hull0(m), e))
+            why = "no hit but the end is solid";
+        else if (tr.fraction < 1.0f && !tr.start_solid) {
+            float off = tr.plane.normal[0] * tr.end[0] + tr.plane.normal[1] * tr.end[1] +
+                        tr.plane.normal[2] * tr.end[2] - tr.plane.dist;
+            if (off > BSP_SKIN_MAX + 1e-4f || off < -1e-3f)
+                why = "end not within the skin of the plane";
+        }
+        if (why) {
+            printf("seed %llu case %d mode %d: %s: (%.9g %.9g %.9g) -> (%.9g %.9g %.9g) "
+                   "fraction %.9g\n",
+                   (unsigned long long)seed, i, mode, why, a[0], a[1], a[2], e[0], e[1], e[2],
+                   tr.fraction);
+            failures++;
+        }
+    }
+    assert_int_equal(failures, 0);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+/* A segment with its ends on either side of a closed wall is blocked,
+ * however long it is and however thin the wall. */
+static void test_closed_wall_always_blocks(void **state)
+{
+    (void)state;
+    const uint64_t seed = 5;
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    const double thick[] = {1.0 / 16, 0.25, 1, 8};
+    for (size_t w = 0; w < sizeof thick / sizeof thick[0]; w++) {
+        bsp_sweep_set s;
+        bsp_sweep_set_init(&s);
+        /* a closed box room: walls of thickness thick[w] around [-100,100]^3 */
+        double t = thick[w];
+        add_box(&s, -100 - t, -100 - t, -100 - t, 100 + t, 100 + t, -100, BSP_CONTENTS_SOLID);
+        add_box(&s, -100 - t, -100 - t, 100, 100 + t, 100 + t, 100 + t, BSP_CONTENTS_SOLID);
+        add_box(&s, -100 - t, -100 - t, -100, -100, 100 + t, 100, BSP_CONTENTS_SOLID);
+        add_box(&s, 100, -100 - t, -100, 100 + t, 100 + t, 100, BSP_CONTENTS_SOLID);
+        add_box(&s, -100, -100 - t, -100, 100, -100, 100, BSP_CONTENTS_SOLID);
+        add_box(&s, -100, 100, -100, 100, 100 + t, 100, BSP_CONTENTS_SOLID);
+        bsp_model *m = bsp_sweep_model_build(&s);
+        assert_non_null(m);
+        int failures = 0;
+        for (int i = 0; i < 2000; i++) {
+            float a[3], b[3];
+            for (int k = 0; k < 3; k++)
+                a[k] = (float)bsp_test_rng_uniform(&r, -99.9, 99.9);
+            /* an end outside the room, up to far away */
+            double dir[3] = {bsp_test_rng_uniform(&r, -1, 1), bsp_test_rng_uniform(&r, -1, 1),
+                             bsp_test_rng_uniform(&r, -1, 1)};
+            double l = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]) + 1e-9;
+            double far = bsp_test_rng_uniform(&r, 180, 120000);
+            for (int k = 0; k < 3; k++)
+                b[k] = (float)(dir[k] / l * far);
+            int outside = 0;
+            for (int k = 0; k < 3; k++)
+                if (fabsf(b[k]) > 100 + t + 0.01)
+                    outside = 1;
+            if (!outside)
+                continue;
+            bsp_trace tr = bsp_trace_line(m, hull0(m), a, b);
+            int in_room = fabsf(tr.end[0]) < 100 && fabsf(tr.end[1]) < 100 &&
+                          fabsf(tr.end[2]) < 100;
+            if (tr.status != BSP_OK || !(tr.fraction < 1.0f) || !in_room ||
+                point_blocked(m, hull0(m), tr.end)) {
+                printf("seed %llu wall %g case %d: (%.9g %.9g %.9g) -> (%.9g %.9g %.9g) "
+                       "fraction %.9g end (%.9g %.9g %.9g)\n",
+                       (unsigned long long)seed, t, i, a[0], a[1], a[2], b[0], b[1], b[2],
+                       tr.fraction, tr.end[0], tr.end[1], tr.end[2]);
+                failures++;
+            }
+            bsp_bisect_result br = bsp_bisect(m, hull0(m), a, b, 12);
+            if (br.status != BSP_OK || point_blocked(m, hull0(m), br.end)) {
+                printf("seed %llu bisect case %d: end in solid\n", (unsigned long long)seed, i);
+                failures++;
+            }
+        }
+        assert_int_equal(failures, 0);
+        bsp_sweep_model_free(m);
+        bsp_sweep_set_free(&s);
+    }
+}
+
+static void test_deterministic(void **state)
+{
+    (void)state;
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 11);
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    for (int b = 0; b < 4; b++)
+        random_brush(&r, &s, BSP_CONTENTS_SOLID);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    for (int i = 0; i < 500; i++) {
+        float a[3], b[3];
+        random_point(&r, a);
+        random_point(&r, b);
+        bsp_trace t1 = bsp_trace_line(m, hull0(m), a, b);
+        bsp_trace t2 = bsp_trace_line(m, hull0(m), a, b);
+        assert_memory_equal(&t1, &t2, sizeof t1);
+    }
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_hit_floor_from_above),
+        cmocka_unit_test(test_hit_ceiling_from_below),
+        cmocka_unit_test(test_no_hit_returns_end_exactly),
+        cmocka_unit_test(test_slanted_plane),
+        cmocka_unit_test(test_segment_in_plane),
+        cmocka_unit_test(test_start_on_plane),
+        cmocka_unit_test(test_zero_length),
+        cmocka_unit_test(test_start_in_solid_and_leave),
+        cmocka_unit_test(test_end_in_solid),
+        cmocka_unit_test(test_grazing_edge_and_vertex),
+        cmocka_unit_test(test_coplanar_faces_meeting),
+        cmocka_unit_test(test_large_coordinates),
+        cmocka_unit_test(test_skin_option_and_mask),
+        cmocka_unit_test(test_grazing_approach_stays_at_start),
+        cmocka_unit_test(test_bad_input),
+        cmocka_unit_test(test_lying_depth_cannot_overflow),
+        cmocka_unit_test(test_single_leaf_hulls),
+        cmocka_unit_test(test_bisect),
+        cmocka_unit_test(test_random_brushes_point_hull),
+        cmocka_unit_test(test_random_degenerate_segments),
+        cmocka_unit_test(test_closed_wall_always_blocks),
+        cmocka_unit_test(test_deterministic),
+    };
+    return cmocka_run_group_tests_name("trace", tests, NULL, NULL);
+}
