@@ -321,12 +321,19 @@ typedef struct bsp_move_result {
     int num_planes;          /* distinct planes touched, up to BSP_MOVE_MAX_PLANES */
     bsp_plane planes[BSP_MOVE_MAX_PLANES]; /* in order of first touch, normals out of solid */
     int start_solid;         /* started inside solid: not moved */
-    int blocked;             /* stopped against three or more planes */
+    int blocked;             /* stopped (velocity zero) against three or more planes */
 } bsp_move_result;
 
 /// Advances P(t) = pos + vel t over dt against hull h with sliding or
-/// bouncing (opt NULL = defaults). Errors (NULL, NaN/Inf, dt < 0, options
-/// out of range) leave end = pos and velocity = vel as given.
+/// bouncing (opt NULL = defaults). Each contact clips the velocity against
+/// the plane: v -= (1 + max(restitution, 1/1024)) (v.n) n, the extra 1/1024
+/// keeping a sliding body off the plane. When that clip goes into another
+/// plane touched in this move, the body follows the crease of two planes
+/// (v projected on their cross product); if no crease is free either, or a
+/// slide turns the velocity against its starting direction, it stops.
+/// Errors (NULL, NaN/Inf, dt < 0, options out of range) leave end = pos and
+/// velocity = vel as given; a step that would leave +-BSP_MAX_COORD stops
+/// at the last free point with status BSP_ERR_RANGE.
 bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[3],
                          const float vel[3], float dt, const bsp_move_options *opt);
 
