@@ -1,0 +1,578 @@
+/* Euler-step motion (src/move.c) on small exact models: free flight,
+ * landing, sliding down a ramp, a two-plane crease, a three-plane corner,
+ * bouncing, and random walks that must never end in solid or beyond a
+ * wall. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "brute_sweep.h"
+#include "model.h"
+#include "testutil.h"
+
+static void add_box(bsp_sweep_set *s, double x0, double y0, double z0, double x1, double y1,
+                    double z1)
+{
+    const double mins[3] = {x0, y0, z0}, maxs[3] = {x1, y1, z1};
+    assert_int_equal(bsp_sweep_set_add_box(s, mins, maxs, BSP_CONTENTS_SOLID), 0);
+}
+
+static const bsp_hull *hull0(const bsp_model *m)
+{
+    return &m->hulls[0];
+}
+
+static int blocked_at(const bsp_model *m, const bsp_hull *h, const float p[3])
+{
+    bsp_trace tr = bsp_trace_line(m, h, p, p);
+    return tr.start_solid;
+}
+
+/* Signed distance of p from the plane through `dist` with normal n (double). */
+static double plane_offset(const double n[3], double dist, const float p[3])
+{
+    return n[0] * p[0] + n[1] * p[1] + n[2] * p[2] - dist;
+}
+
+/* The library's clip, recomputed here: v - (1 + max(e, 1/1024)) (v.n) n. */
+static void expect_clip(const double v[3], const float nf[3], double e, double out[3])
+{
+    double n[3] = {nf[0], nf[1], nf[2]};
+    double into = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+    double scale = 1.0 + (e > 1.0 / 1024 ? e : 1.0 / 1024);
+    for (int a = 0; a < 3; a++)
+        out[a] = into < 0 ? v[a] - n[a] * into * scale : v[a];
+}
+
+static bsp_model *floor_model(bsp_sweep_set *s)
+{
+    bsp_sweep_set_init(s);
+    add_box(s, -1000, -1000, -16, 1000, 1000, 0);
+    bsp_model *m = bsp_sweep_model_build(s);
+    assert_non_null(m);
+    return m;
+}
+
+static void test_default_options(void **state)
+{
+    (void)state;
+    bsp_move_options o = bsp_default_move_options();
+    assert_int_equal(o.max_bumps, 4);
+    assert_true(o.restitution == 0.0f);
+    assert_true(o.skin == BSP_SKIN);
+    assert_true(o.stop_speed == 0.0f);
+}
+
+static void test_free_flight(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_model(&s);
+    const float pos[3] = {1, 2, 100}, vel[3] = {10, -20, 30};
+    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 0.5f, NULL);
+    assert_int_equal(r.status, BSP_OK);
+    assert_true(r.end[0] == 6.0f && r.end[1] == -8.0f && r.end[2] == 115.0f);
+    assert_memory_equal(r.velocity, vel, sizeof vel);
+    assert_true(r.first_impact == 0.5f);
+    assert_int_equal(r.num_planes, 0);
+    assert_int_equal(r.start_solid, 0);
+    assert_int_equal(r.blocked, 0);
+    /* dt 0: nothing moves */
+    r = bsp_move(m, hull0(m), pos, vel, 0.0f, NULL);
+    assert_int_equal(r.status, BSP_OK);
+    assert_memory_equal(r.end, pos, sizeof pos);
+    assert_memory_equal(r.velocity, vel, sizeof vel);
+    assert_true(r.first_impact == 0.0f);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_land_on_floor(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_model(&s);
+    const float pos[3] = {0, 0, 50}, vel[3] = {0, 0, -100};
+    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, NULL);
+    assert_int_equal(r.status, BSP_OK);
+    /* stops a skin above the floor; the slide leaves nothing along the
+     * starting direction, so the body stops */
+    assert_true(r.end[0] == 0.0f && r.end[1] == 0.0f);
+    assert_true(fabsf(r.end[2] - BSP_SKIN) < 1e-5f);
+    assert_true(r.velocity[0] == 0.0f && r.velocity[1] == 0.0f && r.velocity[2] == 0.0f);
+    assert_true(r.first_impact == (float)(0.5 - (double)BSP_SKIN / 100.0));
+    assert_int_equal(r.num_planes, 1);
+    assert_true(r.planes[0].normal[2] == 1.0f && r.planes[0].dist == 0.0f);
+    assert_int_equal(r.blocked, 0);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_slide_along_floor(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_model(&s);
+    const float pos[3] = {0, 0, 10}, vel[3] = {100, 0, -100};
+    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, NULL);
+    assert_int_equal(r.status, BSP_OK);
+    double f = 0.1 - (double)BSP_SKIN / 100.0; /* the fraction of the first sweep */
+    double v0[3] = {100, 0, -100}, v1[3];
+    const float up[3] = {0, 0, 1};
+    expect_clip(v0, up, 0, v1);
+    assert_true(r.velocity[0] == (float)v1[0] && r.velocity[1] == 0.0f &&
+                r.velocity[2] == (float)v1[2]);
+    assert_true(v1[2] > 0); /* the overclip lifts it off the floor */
+    double x = 100 * f + v1[0] * (1 - f);
+    assert_true(fabs(r.end[0] - x) < 1e-3);
+    assert_true(r.end[2] >= BSP_SKIN - 1e-5f && r.end[2] < BSP_SKIN + 0.1f);
+    assert_true(r.first_impact == (float)f);
+    assert_int_equal(r.num_planes, 1);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+/* A 45 degree ramp falling towards +x: solid below z = -x. */
+static bsp_model *ramp_model(bsp_sweep_set *s)
+{
+    bsp_sweep_set_init(s);
+    bsp_sweep_plane p[6];
+    memset(p, 0, sizeof p);
+    p[0].normal[0] = 1, p[0].normal[2] = 1, p[0].dist = 0;
+    p[1].normal[0] = 1, p[1].dist = 2000;
+    p[2].normal[1] = 1, p[2].dist = 1000;
+    p[3].normal[1] = -1, p[3].dist = 1000;
+    p[4].normal[2] = -1, p[4].dist = 3000;
+    p[5].normal[0] = -1, p[5].dist = 1000;
+    assert_int_equal(bsp_sweep_set_add(s, p, 6, BSP_CONTENTS_SOLID), 0);
+    bsp_model *m = bsp_sweep_model_build(s);
+    assert_non_null(m);
+    return m;
+}
+
+static void test_slide_down_ramp(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = ramp_model(&s);
+    const bsp_plane *rp = &m->planes[0]; /* the ramp, as the tree stores it */
+    double n[3] = {rp->normal[0], rp->normal[1], rp->normal[2]}, d = rp->dist;
+    assert_true(rp->normal[0] > 0.7f && rp->normal[2] > 0.7f);
+
+    /* falling straight down onto it: the velocity turns down the slope */
+    const float pos[3] = {0, 0, 20}, vel[3] = {0, 0, -100};
+    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, NULL);
+    assert_int_equal(r.status, BSP_OK);
+    double v0[3] = {0, 0, -100}, v1[3];
+    expect_clip(v0, rp->normal, 0, v1);
+    assert_true(fabsf(r.velocity[0] - (float)v1[0]) < 1e-4f);
+    assert_true(r.velocity[1] == 0.0f);
+    assert_true(fabsf(r.velocity[2] - (float)v1[2]) < 1e-4f);
+    assert_true(fabs(v1[0] - 50.0488) < 1e-3 && fabs(v1[2] + 49.9512) < 1e-3);
+    assert_int_equal(r.num_planes, 1);
+    /* it hit after 0.2 s at (0, 0, 0) less the skin, and slid for the rest */
+    double t_hit = 0.2 - (double)BSP_SKIN / (100 * n[2]);
+    assert_true(fabs(r.first_impact - t_hit) < 1e-6);
+    assert_true(fabs(r.end[0] - v1[0] * (1 - t_hit)) < 1e-3);
+    /* a skin off the ramp, plus the overclip's drift away from it */
+    double off = plane_offset(n, d, r.end);
+    double drift = (v1[0] * n[0] + v1[2] * n[2]) * (1 - t_hit);
+    assert_true(drift > 0 && drift < 0.06);
+    assert_true(fabs(off - (BSP_SKIN + drift)) < 1e-4);
+
+    /* under gravity from rest on the slope it slides down with the slope's
+     * acceleration g sin 45 and never sinks in */
+    float p[3] = {0, 0, 2 * BSP_SKIN};
+    float v[3] = {0, 0, 0};
+    const float g = 800, dt = 1.0f / 64;
+    const int steps = 64;
+    for (int i = 0; i < steps; i++) {
+        v[2] -= g * dt;
+        r = bsp_move(m, hull0(m), p, v, dt, NULL);
+        assert_int_equal(r.status, BSP_OK);
+        memcpy(p, r.end, sizeof p);
+        memcpy(v, r.velocity, sizeof v);
+        off = plane_offset(n, d, p);
+        assert_true(off > 0 && off <= BSP_SKIN_MAX);
+    }
+    /* after 1 s: speed along the slope g sin45 * t, less the last step's
+     * gain not yet turned (it is added before the move), within 1% */
+    double along = (v[0] - v[2]) / sqrt(2.0);
+    double expect = g * sqrt(0.5) * steps * dt;
+    assert_true(fabs(along - expect) / expect < 0.01);
+    assert_true(v[1] == 0.0f);
+    /* distance slid: about g sin45 t^2 / 2 */
+    double dist = p[0] * sqrt(2.0);
+    double expect_dist = 0.5 * g * sqrt(0.5);
+    assert_true(fabs(dist - expect_dist) / expect_dist < 0.03);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+/* A V-shaped groove along y with steep sides (normals (+-2, 0, 1)/sqrt5):
+ * clipping against one side goes into the other, so the body has to follow
+ * the crease, along y. */
+static void test_crease(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    bsp_sweep_plane p[6];
+    memset(p, 0, sizeof p);
+    /* left side: solid where z < -2x (x < 0 side rising to the left) */
+    p[0].normal[0] = 2, p[0].normal[2] = 1, p[0].dist = 0;
+    p[1].normal[0] = -1, p[1].dist = 500;
+    p[2].normal[1] = 1, p[2].dist = 1000;
+    p[3].normal[1] = -1, p[3].dist = 1000;
+    p[4].normal[2] = -1, p[4].dist = 100;
+    p[5].normal[0] = 1, p[5].dist = 0.5;
+    assert_int_equal(bsp_sweep_set_add(&s, p, 6, BSP_CONTENTS_SOLID), 0);
+    memset(p, 0, sizeof p);
+    p[0].normal[0] = -2, p[0].normal[2] = 1, p[0].dist = 0;
+    p[1].normal[0] = 1, p[1].dist = 500;
+    p[2].normal[1] = 1, p[2].dist = 1000;
+    p[3].normal[1] = -1, p[3].dist = 1000;
+    p[4].normal[2] = -1, p[4].dist = 100;
+    p[5].normal[0] = -1, p[5].dist = 0.5;
+    assert_int_equal(bsp_sweep_set_add(&s, p, 6, BSP_CONTENTS_SOLID), 0);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    const float pos[3] = {3, 0, 40}, vel[3] = {0, 30, -100};
+    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, NULL);
+    assert_int_equal(r.status, BSP_OK);
+    assert_int_equal(r.num_planes, 2);
+    assert_int_equal(r.blocked, 0);
+    /* along the crease, keeping all of the motion along y */
+    assert_true(r.velocity[0] == 0.0f && r.velocity[1] == 30.0f && r.velocity[2] == 0.0f);
+    /* in the groove's bottom, off both sides */
+    assert_true(fabsf(r.end[0]) < 0.05f && r.end[2] > 0 && r.end[2] < 0.2f);
+    /* y is never clipped: all 30 units of it */
+    assert_true(fabsf(r.end[1] - 30.0f) < 1e-4f);
+    /* a skin off both sides: z = skin * sqrt5 at x = 0, plus the overclip */
+    assert_true(r.end[2] >= BSP_SKIN * sqrtf(5.0f) - 1e-4f && r.end[2] < 0.1f);
+    assert_false(blocked_at(m, hull0(m), r.end));
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+/* Floor and two walls meeting at a corner: moving into all three stops. */
+static void test_three_plane_corner(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    add_box(&s, -200, -200, -16, 200, 200, 0);
+    add_box(&s, 100, -200, 0, 116, 200, 200);
+    add_box(&s, -200, 100, 0, 100, 116, 200);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    const float pos[3] = {95, 95, 5}, vel[3] = {100, 90, -80};
+    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, NULL);
+    assert_int_equal(r.status, BSP_OK);
+    assert_int_equal(r.num_planes, 3);
+    assert_int_equal(r.blocked, 1);
+    assert_true(r.velocity[0] == 0.0f && r.velocity[1] == 0.0f && r.velocity[2] == 0.0f);
+    /* tucked into the corner, a skin off each plane */
+    assert_true(r.end[0] < 100 && r.end[0] > 100 - BSP_SKIN_MAX);
+    assert_true(r.end[1] < 100 && r.end[1] > 100 - BSP_SKIN_MAX);
+    assert_true(r.end[2] > 0 && r.end[2] < BSP_SKIN_MAX);
+    /* the first contact: the wall x = 100 after 0.05 s */
+    assert_true(fabs(r.first_impact - (0.05 - (double)BSP_SKIN / 100)) < 1e-6);
+    /* a fourth and later bumps are not needed; one bump is not enough */
+    bsp_move_options o = bsp_default_move_options();
+    o.max_bumps = 1;
+    r = bsp_move(m, hull0(m), pos, vel, 1.0f, &o);
+    assert_int_equal(r.num_planes, 1);
+    assert_int_equal(r.blocked, 0);
+    assert_false(blocked_at(m, hull0(m), r.end));
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_bounce(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_model(&s);
+    bsp_move_options o = bsp_default_move_options();
+    o.restitution = 1.0f;
+    const float pos[3] = {0, 0, 50}, vel[3] = {10, 0, -100};
+    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, &o);
+    assert_int_equal(r.status, BSP_OK);
+    assert_true(r.velocity[0] == 10.0f && r.velocity[1] == 0.0f && r.velocity[2] == 100.0f);
+    assert_true(fabsf(r.end[2] - 50.0f) < 0.1f);
+    assert_true(fabsf(r.end[0] - 10.0f) < 1e-3f);
+    /* half restitution */
+    o.restitution = 0.5f;
+    r = bsp_move(m, hull0(m), pos, vel, 1.0f, &o);
+    assert_true(r.velocity[0] == 10.0f && r.velocity[2] == 50.0f);
+    assert_true(fabsf(r.end[2] - 25.0f) < 0.1f);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_stop_speed(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_model(&s);
+    bsp_move_options o = bsp_default_move_options();
+    o.stop_speed = 5;
+    const float pos[3] = {0, 0, 10}, slow[3] = {3, 0, 0}, fast[3] = {4, 0, -100};
+    bsp_move_result r = bsp_move(m, hull0(m), pos, slow, 1.0f, &o);
+    assert_memory_equal(r.end, pos, sizeof pos);
+    assert_true(r.velocity[0] == 0.0f);
+    /* after landing only 4 units/s are left: below stop_speed */
+    r = bsp_move(m, hull0(m), pos, fast, 1.0f, &o);
+    assert_true(r.velocity[0] == 0.0f && r.velocity[2] == 0.0f);
+    assert_true(fabsf(r.end[2] - BSP_SKIN) < 1e-5f);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_errors_and_start_solid(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_model *m = floor_model(&s);
+    const bsp_hull *h = hull0(m);
+    const float pos[3] = {0, 0, 10}, vel[3] = {1, 2, 3};
+    const float nan3[3] = {NAN, 0, 0}, inside[3] = {0, 0, -5};
+    bsp_move_result r = bsp_move(NULL, h, pos, vel, 1, NULL);
+    assert_int_equal(r.status, BSP_ERR_ARGUMENT);
+    assert_memory_equal(r.end, pos, sizeof pos);
+    assert_memory_equal(r.velocity, vel, sizeof vel);
+    assert_int_equal(bsp_move(m, NULL, pos, vel, 1, NULL).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_move(m, h, NULL, vel, 1, NULL).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_move(m, h, pos, NULL, 1, NULL).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_move(m, h, nan3, vel, 1, NULL).status, BSP_ERR_NONFINITE);
+    r = bsp_move(m, h, pos, nan3, 1, NULL);
+    assert_int_equal(r.status, BSP_ERR_NONFINITE);
+    assert_memory_equal(r.end, pos, sizeof pos);
+    assert_int_equal(bsp_move(m, h, pos, vel, NAN, NULL).status, BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_move(m, h, pos, vel, INFINITY, NULL).status, BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_move(m, h, pos, vel, -0.1f, NULL).status, BSP_ERR_RANGE);
+    bsp_move_options o = bsp_default_move_options();
+    o.max_bumps = 0;
+    assert_int_equal(bsp_move(m, h, pos, vel, 1, &o).status, BSP_ERR_RANGE);
+    o.max_bumps = BSP_MOVE_MAX_BUMPS + 1;
+    assert_int_equal(bsp_move(m, h, pos, vel, 1, &o).status, BSP_ERR_RANGE);
+    o.max_bumps = BSP_MOVE_MAX_BUMPS;
+    assert_int_equal(bsp_move(m, h, pos, vel, 1, &o).status, BSP_OK);
+    o = bsp_default_move_options();
+    o.restitution = 1.5f;
+    assert_int_equal(bsp_move(m, h, pos, vel, 1, &o).status, BSP_ERR_RANGE);
+    o.restitution = -0.5f;
+    assert_int_equal(bsp_move(m, h, pos, vel, 1, &o).status, BSP_ERR_RANGE);
+    o = bsp_default_move_options();
+    o.skin = 1;
+    assert_int_equal(bsp_move(m, h, pos, vel, 1, &o).status, BSP_ERR_RANGE);
+    o = bsp_default_move_options();
+    o.stop_speed = -1;
+    assert_int_equal(bsp_move(m, h, pos, vel, 1, &o).status, BSP_ERR_RANGE);
+    o.stop_speed = INFINITY;
+    assert_int_equal(bsp_move(m, h, pos, vel, 1, &o).status, BSP_ERR_RANGE);
+    /* starting in solid: reported, not moved */
+    r = bsp_move(m, h, inside, vel, 1, NULL);
+    assert_int_equal(r.status, BSP_OK);
+    assert_int_equal(r.start_solid, 1);
+    assert_memory_equal(r.end, inside, sizeof inside);
+    assert_memory_equal(r.velocity, vel, sizeof vel);
+    /* leaving the accepted range: stays at the last free point */
+    const float fast[3] = {1e6f, 0, 0};
+    r = bsp_move(m, h, pos, fast, 1, NULL);
+    assert_int_equal(r.status, BSP_ERR_RANGE);
+    assert_memory_equal(r.end, pos, sizeof pos);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+/* ---- random walks --------------------------------------------------------- */
+
+/* Number of random Euler steps: BSP_TEST_MOVE_STEPS overrides (e.g. for
+ * sanitizer runs); 100000 by default. */
+static long walk_steps(void)
+{
+    const char *env = getenv("BSP_TEST_MOVE_STEPS");
+    long n = env ? strtol(env, NULL, 10) : 0;
+    return n > 0 ? n : 100000;
+}
+
+/* A closed room [-200,200]^3 with walls `wall` thick and pillars, ramps and
+ * a thin slab inside; sets[1] is the same expanded for a player box. */
+static void room(bsp_sweep_set *s, double wall)
+{
+    bsp_sweep_set_init(s);
+    double t = wall, r = 200;
+    add_box(s, -r - t, -r - t, -r - t, r + t, r + t, -r);
+    add_box(s, -r - t, -r - t, r, r + t, r + t, r + t);
+    add_box(s, -r - t, -r - t, -r, -r, r + t, r);
+    add_box(s, r, -r - t, -r, r + t, r + t, r);
+    add_box(s, -r, -r - t, -r, r, -r, r);
+    add_box(s, -r, r, -r, r, r + t, r);
+    add_box(s, -50, -50, -200, -30, -30, 200);           /* pillar */
+    add_box(s, 60, -150, -200, 61, 150, 50);             /* a 1-unit wall */
+    add_box(s, -150, 60, -100, 150, 61, 100);            /* another */
+    bsp_sweep_plane p[6];
+    memset(p, 0, sizeof p);                              /* a 45 degree ramp */
+    p[0].normal[0] = 1, p[0].normal[2] = 1, p[0].dist = -120;
+    p[1].normal[0] = 1, p[1].dist = 0;
+    p[2].normal[1] = 1, p[2].dist = -60;
+    p[3].normal[1] = -1, p[3].dist = 190;
+    p[4].normal[2] = -1, p[4].dist = 200;
+    p[5].normal[0] = -1, p[5].dist = 150;
+    assert_int_equal(bsp_sweep_set_add(s, p, 6, BSP_CONTENTS_SOLID), 0);
+}
+
+static void random_walks(const bsp_model *m, const bsp_hull *h, double inner, double thinnest,
+                         uint64_t seed, long steps)
+{
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    const int walkers = 64;
+    float p[64][3], v[64][3];
+    for (int w = 0; w < walkers; w++) {
+        do {
+            for (int a = 0; a < 3; a++)
+                p[w][a] = (float)bsp_test_rng_uniform(&r, -inner, inner);
+        } while (blocked_at(m, h, p[w]));
+        memset(v[w], 0, sizeof v[w]);
+    }
+    const float dt = 1.0f / 64;
+    bsp_move_options o = bsp_default_move_options();
+    long failures = 0, touched = 0;
+    for (long i = 0; i < steps && failures == 0; i++) {
+        int w = (int)(i % walkers);
+        /* speeds up to ten times the thinnest wall per step, now and then
+         * far faster, now and then bouncy */
+        if (bsp_test_rng_int(&r, 0, 15) == 0) {
+            double top = bsp_test_rng_int(&r, 0, 9) == 0 ? 2000 : 10 * thinnest;
+            for (int a = 0; a < 3; a++)
+                v[w][a] = (float)(bsp_test_rng_uniform(&r, -1, 1) * top / dt / sqrt(3.0));
+        }
+        v[w][2] -= 800 * dt;
+        o.restitution = bsp_test_rng_int(&r, 0, 3) == 0 ? 0.5f : 0.0f;
+        float before[3];
+        memcpy(before, p[w], sizeof before);
+        bsp_move_result res = bsp_move(m, h, p[w], v[w], dt, &o);
+        int outside = 0;
+        for (int a = 0; a < 3; a++)
+            if (fabsf(res.end[a]) >= inner)
+                outside = 1;
+        /* Nor may a step pass through the 1-unit walls at 60..61: when the
+         * path (no longer than the speed allows; a clip never adds more
+         * than 1/1024 of it) cannot reach the wall's edges, its ends stay
+         * on the same side. */
+        double len = 1.01 * dt *
+                     sqrt((double)v[w][0] * v[w][0] + (double)v[w][1] * v[w][1] +
+                          (double)v[w][2] * v[w][2]);
+        double grow = h->maxs[0]; /* the player box reaches this much further */
+        int crossed =
+            ((before[0] < 60 - grow) != (res.end[0] < 60 - grow) &&
+             (before[0] > 61 + grow) != (res.end[0] > 61 + grow) &&
+             fabs(before[1]) + len < 150 + grow && before[2] + len < 50 + grow &&
+             before[2] - len > -200 + grow) ||
+            ((before[1] < 60 - grow) != (res.end[1] < 60 - grow) &&
+             (before[1] > 61 + grow) != (res.end[1] > 61 + grow) &&
+             fabs(before[0]) + len < 150 + grow && fabs(before[2]) + len < 100 + grow);
+        if (res.status != BSP_OK || res.start_solid || blocked_at(m, h, res.end) || outside ||
+            crossed) {
+            printf("seed %llu step %ld walker %d: status %d start_solid %d in solid %d "
+                   "outside %d crossed %d: (%.9g %.9g %.9g) v (%.9g %.9g %.9g) -> (%.9g %.9g %.9g)\n",
+                   (unsigned long long)seed, i, w, res.status, res.start_solid,
+                   blocked_at(m, h, res.end), outside, crossed, before[0], before[1],
+                   before[2], v[w][0], v[w][1], v[w][2], res.end[0], res.end[1], res.end[2]);
+            failures++;
+        }
+        touched += res.num_planes > 0;
+        memcpy(p[w], res.end, sizeof p[w]);
+        memcpy(v[w], res.velocity, sizeof v[w]);
+        for (int a = 0; a < 3; a++)
+            if (!isfinite(v[w][a]) || fabsf(v[w][a]) > 1e6f)
+                v[w][a] = 0;
+    }
+    assert_int_equal(failures, 0);
+    /* most steps end up resting or sliding on something */
+    assert_true(touched > steps / 4);
+}
+
+static void test_random_walks_point_hull(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    room(&s, 1);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    random_walks(m, hull0(m), 200, 1, 42, walk_steps());
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_random_walks_player_hull(void **state)
+{
+    (void)state;
+    bsp_sweep_set s, x;
+    room(&s, 1);
+    bsp_sweep_set_init(&x);
+    const float mins[3] = {-16, -16, -24}, maxs[3] = {16, 16, 32};
+    assert_int_equal(bsp_sweep_set_expand(&s, mins, maxs, &x), 0);
+    const bsp_sweep_set *sets[2] = {&s, &x};
+    const float hm[2][3] = {{0, 0, 0}, {-16, -16, -24}}, hM[2][3] = {{0, 0, 0}, {16, 16, 32}};
+    bsp_model *m = bsp_sweep_model_build_hulls(sets, 2, hm, hM);
+    assert_non_null(m);
+    /* inside the room the origin stays 16 off the side walls, 24 off the
+     * floor and 32 off the ceiling */
+    random_walks(m, &m->hulls[1], 200 - 16, 1, 43, walk_steps() / 2);
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&x);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_deterministic(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    room(&s, 1);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 8);
+    for (int i = 0; i < 300; i++) {
+        float p[3], v[3];
+        for (int a = 0; a < 3; a++) {
+            p[a] = (float)bsp_test_rng_uniform(&r, -190, 190);
+            v[a] = (float)bsp_test_rng_uniform(&r, -5000, 5000);
+        }
+        bsp_move_result a = bsp_move(m, hull0(m), p, v, 1.0f / 30, NULL);
+        bsp_move_result b = bsp_move(m, hull0(m), p, v, 1.0f / 30, NULL);
+        assert_memory_equal(&a, &b, sizeof a);
+    }
+    bsp_sweep_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_default_options),
+        cmocka_unit_test(test_free_flight),
+        cmocka_unit_test(test_land_on_floor),
+        cmocka_unit_test(test_slide_along_floor),
+        cmocka_unit_test(test_slide_down_ramp),
+        cmocka_unit_test(test_crease),
+        cmocka_unit_test(test_three_plane_corner),
+        cmocka_unit_test(test_bounce),
+        cmocka_unit_test(test_stop_speed),
+        cmocka_unit_test(test_errors_and_start_solid),
+        cmocka_unit_test(test_random_walks_point_hull),
+        cmocka_unit_test(test_random_walks_player_hull),
+        cmocka_unit_test(test_deterministic),
+    };
+    return cmocka_run_group_tests_name("move", tests, NULL, NULL);
+}
