@@ -75,15 +75,10 @@ static int bsp_trace_in_range3(const float v[3])
            fabsf(v[2]) <= BSP_MAX_COORD;
 }
 
-/* Whether h is one of m's hulls (an element of its table, not a copy). */
+/* h must be one of m's hulls (not a copy), its root in range. */
 static int bsp_trace_hull_of(const bsp_model *m, const bsp_hull *h)
 {
-    uintptr_t base = (uintptr_t)m->hulls;
-    uintptr_t p = (uintptr_t)h;
-    size_t count = (size_t)m->num_submodels * m->num_hulls;
-    if (!m->hulls || p < base || (p - base) % sizeof *h != 0 || (p - base) / sizeof *h >= count)
-        return 0;
-    return h->root < 0 || (uint32_t)h->root < m->num_nodes;
+    return bsp_model_owns_hull(m, h) && (h->root < 0 || (uint32_t)h->root < m->num_nodes);
 }
 
 /* The checks every query of this file shares; BSP_OK or the status. */
@@ -382,4 +377,53 @@ bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h, const float 
         r.fraction = nextafterf(1.0f, 0.0f);
     memcpy(r.end, lo_p, sizeof r.end);
     return r;
+}
+
+/* ---- box sweeps ------------------------------------------------------------ */
+
+bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
+                        const float maxs[3], const float start[3], const float end[3])
+{
+    if (!m || !mins || !maxs || !start || !end)
+        return bsp_trace_failed(BSP_ERR_ARGUMENT, start);
+    if (!bsp_trace_finite3(mins) || !bsp_trace_finite3(maxs) || !bsp_trace_finite3(start) ||
+        !bsp_trace_finite3(end))
+        return bsp_trace_failed(BSP_ERR_NONFINITE, start);
+    if (submodel < 0 || (uint32_t)submodel >= m->num_submodels)
+        return bsp_trace_failed(BSP_ERR_RANGE, start);
+    if (mins[0] > maxs[0] || mins[1] > maxs[1] || mins[2] > maxs[2])
+        return bsp_trace_failed(BSP_ERR_ARGUMENT, start);
+    const bsp_hull *h = bsp_model_hull_for_box(m, submodel, mins, maxs);
+    if (!h)
+        return bsp_trace_failed(BSP_ERR_NO_HULL, start);
+
+    /* The hull was expanded so that its point stands for the box's origin
+     * when the box is exactly the hull's. A box matching within the lookup
+     * tolerance is placed, as Quake's SV_HullForEntity does, so that its
+     * mins corner coincides with the hull box's: the point traced is the
+     * origin moved by mins - hull->mins (p + hull->mins = origin + mins). */
+    float offset[3] = {mins[0] - h->mins[0], mins[1] - h->mins[1], mins[2] - h->mins[2]};
+    if (offset[0] == 0.0f && offset[1] == 0.0f && offset[2] == 0.0f)
+        return bsp_trace_line(m, h, start, end);
+
+    float s[3], e[3];
+    for (int a = 0; a < 3; a++) {
+        s[a] = start[a] + offset[a];
+        e[a] = end[a] + offset[a];
+    }
+    bsp_trace tr = bsp_trace_line(m, h, s, e);
+    if (tr.status != BSP_OK)
+        return bsp_trace_failed(tr.status, start);
+    if (tr.fraction == 1.0f) {
+        memcpy(tr.end, end, sizeof tr.end);
+    } else if (memcmp(tr.end, s, sizeof s) == 0) {
+        memcpy(tr.end, start, sizeof tr.end);
+    } else {
+        for (int a = 0; a < 3; a++)
+            tr.end[a] -= offset[a];
+    }
+    if (tr.fraction < 1.0f && !tr.all_solid)
+        tr.plane.dist -= tr.plane.normal[0] * offset[0] + tr.plane.normal[1] * offset[1] +
+                         tr.plane.normal[2] * offset[2];
+    return tr;
 }

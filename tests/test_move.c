@@ -29,6 +29,19 @@ static const bsp_hull *hull0(const bsp_model *m)
     return &m->hulls[0];
 }
 
+/* The model's only non-axial plane. */
+static const bsp_plane *sloped_plane(const bsp_model *m)
+{
+    const bsp_plane *found = NULL;
+    for (uint32_t i = 0; i < m->num_planes; i++)
+        if (m->plane_types[i] == BSP_PLANE_ANY) {
+            assert_null(found);
+            found = &m->planes[i];
+        }
+    assert_non_null(found);
+    return found;
+}
+
 static int blocked_at(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
     bsp_trace tr = bsp_trace_line(m, h, p, p);
@@ -90,7 +103,7 @@ static void test_free_flight(void **state)
     assert_memory_equal(r.end, pos, sizeof pos);
     assert_memory_equal(r.velocity, vel, sizeof vel);
     assert_true(r.first_impact == 0.0f);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -111,7 +124,7 @@ static void test_land_on_floor(void **state)
     assert_int_equal(r.num_planes, 1);
     assert_true(r.planes[0].normal[2] == 1.0f && r.planes[0].dist == 0.0f);
     assert_int_equal(r.blocked, 0);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -135,7 +148,7 @@ static void test_slide_along_floor(void **state)
     assert_true(r.end[2] >= BSP_SKIN - 1e-5f && r.end[2] < BSP_SKIN + 0.1f);
     assert_true(r.first_impact == (float)f);
     assert_int_equal(r.num_planes, 1);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -162,7 +175,7 @@ static void test_slide_down_ramp(void **state)
     (void)state;
     bsp_sweep_set s;
     bsp_model *m = ramp_model(&s);
-    const bsp_plane *rp = &m->planes[0]; /* the ramp, as the tree stores it */
+    const bsp_plane *rp = sloped_plane(m); /* the ramp, as the tree stores it */
     double n[3] = {rp->normal[0], rp->normal[1], rp->normal[2]}, d = rp->dist;
     assert_true(rp->normal[0] > 0.7f && rp->normal[2] > 0.7f);
 
@@ -212,7 +225,7 @@ static void test_slide_down_ramp(void **state)
     double dist = p[0] * sqrt(2.0);
     double expect_dist = 0.5 * g * sqrt(0.5);
     assert_true(fabs(dist - expect_dist) / expect_dist < 0.03);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -258,7 +271,7 @@ static void test_crease(void **state)
     /* a skin off both sides: z = skin * sqrt5 at x = 0, plus the overclip */
     assert_true(r.end[2] >= BSP_SKIN * sqrtf(5.0f) - 1e-4f && r.end[2] < 0.1f);
     assert_false(blocked_at(m, hull0(m), r.end));
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -292,7 +305,7 @@ static void test_three_plane_corner(void **state)
     assert_int_equal(r.num_planes, 1);
     assert_int_equal(r.blocked, 0);
     assert_false(blocked_at(m, hull0(m), r.end));
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -314,7 +327,7 @@ static void test_bounce(void **state)
     r = bsp_move(m, hull0(m), pos, vel, 1.0f, &o);
     assert_true(r.velocity[0] == 10.0f && r.velocity[2] == 50.0f);
     assert_true(fabsf(r.end[2] - 25.0f) < 0.1f);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -333,7 +346,7 @@ static void test_stop_speed(void **state)
     r = bsp_move(m, hull0(m), pos, fast, 1.0f, &o);
     assert_true(r.velocity[0] == 0.0f && r.velocity[2] == 0.0f);
     assert_true(fabsf(r.end[2] - BSP_SKIN) < 1e-5f);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -390,7 +403,7 @@ static void test_errors_and_start_solid(void **state)
     r = bsp_move(m, h, pos, fast, 1, NULL);
     assert_int_equal(r.status, BSP_ERR_RANGE);
     assert_memory_equal(r.end, pos, sizeof pos);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -511,7 +524,7 @@ static void test_random_walks_point_hull(void **state)
     bsp_model *m = bsp_sweep_model_build(&s);
     assert_non_null(m);
     random_walks(m, hull0(m), 200, 1, 42, walk_steps());
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -530,7 +543,7 @@ static void test_random_walks_player_hull(void **state)
     /* inside the room the origin stays 16 off the side walls, 24 off the
      * floor and 32 off the ceiling */
     random_walks(m, &m->hulls[1], 200 - 16, 1, 43, walk_steps() / 2);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&x);
     bsp_sweep_set_free(&s);
 }
@@ -553,7 +566,7 @@ static void test_deterministic(void **state)
         bsp_move_result b = bsp_move(m, hull0(m), p, v, 1.0f / 30, NULL);
         assert_memory_equal(&a, &b, sizeof a);
     }
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 

@@ -42,6 +42,19 @@ static const bsp_hull *hull0(const bsp_model *m)
     return &m->hulls[0];
 }
 
+/* The model's only non-axial plane. */
+static const bsp_plane *sloped_plane(const bsp_model *m)
+{
+    const bsp_plane *found = NULL;
+    for (uint32_t i = 0; i < m->num_planes; i++)
+        if (m->plane_types[i] == BSP_PLANE_ANY) {
+            assert_null(found);
+            found = &m->planes[i];
+        }
+    assert_non_null(found);
+    return found;
+}
+
 static bsp_trace trace(const bsp_model *m, float x0, float y0, float z0, float x1, float y1,
                        float z1)
 {
@@ -95,7 +108,7 @@ static void test_hit_floor_from_above(void **state)
     assert_int_equal(tr.contents, BSP_CONTENTS_SOLID);
     assert_int_equal(tr.start_solid, 0);
     assert_int_equal(tr.all_solid, 0);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -110,7 +123,7 @@ static void test_hit_ceiling_from_below(void **state)
     assert_plane(&tr, 0, 0, -1, -50);
     assert_true(tr.end[2] == (float)(10.0 + (0.5 - (double)BSP_SKIN / 80.0) * 80.0));
     assert_false(point_blocked(m, hull0(m), tr.end));
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -131,7 +144,7 @@ static void test_no_hit_returns_end_exactly(void **state)
     /* outside the slabs' xy extent: nothing at all */
     tr = trace(m, 100, 0, -100, 100, 0, 100);
     assert_true(tr.fraction == 1.0f);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -154,7 +167,7 @@ static void test_slanted_plane(void **state)
     assert_non_null(m);
     bsp_trace tr = trace(m, 10, 0, 30, 10, 0, -10);
     assert_int_equal(tr.status, BSP_OK);
-    const bsp_plane *rp = &m->planes[0];
+    const bsp_plane *rp = sloped_plane(m);
     double n[3] = {rp->normal[0], rp->normal[1], rp->normal[2]}, d = rp->dist;
     double ds = n[0] * 10 + n[2] * 30 - d, de = n[0] * 10 + n[2] * -10 - d;
     double t_end = ds / (ds - de) - (double)BSP_SKIN / (ds - de);
@@ -165,7 +178,7 @@ static void test_slanted_plane(void **state)
     double off = n[0] * tr.end[0] + n[1] * tr.end[1] + n[2] * tr.end[2] - d;
     assert_true(fabs(off - BSP_SKIN) < 1e-5);
     assert_false(point_blocked(m, hull0(m), tr.end));
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -194,7 +207,7 @@ static void test_segment_in_plane(void **state)
     assert_int_equal(tr.start_solid, 1);
     assert_int_equal(tr.all_solid, 0);
     assert_true(tr.fraction == 1.0f);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -220,7 +233,7 @@ static void test_start_on_plane(void **state)
     assert_true(tr.fraction == 1.0f);
     assert_true(tr.end[2] == 40.0f);
     assert_no_plane(&tr);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -238,7 +251,7 @@ static void test_zero_length(void **state)
     assert_int_equal(tr.all_solid, 1);
     assert_true(tr.fraction == 0.0f);
     assert_int_equal(tr.contents, BSP_CONTENTS_SOLID);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -269,7 +282,7 @@ static void test_start_in_solid_and_leave(void **state)
     assert_int_equal(tr.all_solid, 1);
     assert_true(tr.fraction == 0.0f);
     assert_true(tr.end[0] == -30.0f && tr.end[2] == -8.0f);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -290,7 +303,7 @@ static void test_end_in_solid(void **state)
     /* ending exactly on the floor's top plane is not */
     tr = trace(m, 0, 0, 10, 0, 0, 0);
     assert_true(tr.fraction == 1.0f);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -320,7 +333,7 @@ static void test_grazing_edge_and_vertex(void **state)
     /* along the top edge line it never enters */
     tr = trace(m, 64, -100, 0, 64, 100, 0);
     assert_true(tr.fraction == 1.0f);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -365,7 +378,7 @@ static void test_coplanar_faces_meeting(void **state)
     assert_int_equal(tr.start_solid, 1);
     assert_int_equal(tr.all_solid, 0);
     assert_true(tr.fraction == 1.0f);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -400,7 +413,7 @@ static void test_large_coordinates(void **state)
     float along = -(tr.plane.normal[0] * tr.end[0] + tr.plane.normal[1] * tr.end[1] +
                     tr.plane.normal[2] * tr.end[2] - tr.plane.dist);
     assert_true(-along > 0 && -along <= BSP_SKIN_MAX);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -455,7 +468,7 @@ static void test_skin_option_and_mask(void **state)
     assert_int_equal(bsp_trace_line_ex(m, hull0(m), a, b, &o).status, BSP_ERR_RANGE);
     o.skin = NAN;
     assert_int_equal(bsp_trace_line_ex(m, hull0(m), a, b, &o).status, BSP_ERR_RANGE);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -470,7 +483,7 @@ static void test_grazing_approach_stays_at_start(void **state)
     assert_true(tr.end[0] == 0.0f && tr.end[2] == 0.01f);
     assert_plane(&tr, 0, 0, 1, 0);
     assert_int_equal(tr.start_solid, 0);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -527,7 +540,7 @@ static void test_bad_input(void **state)
     h->depth = BSP_MAX_DEPTH;
     assert_int_equal(bsp_trace_line(m, h, a, b).status, BSP_OK);
     h->depth = depth;
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -610,6 +623,128 @@ static void test_single_leaf_hulls(void **state)
     assert_memory_equal(tr.end, a, sizeof a);
 }
 
+/* ---- box sweeps ------------------------------------------------------------ */
+
+static const float player_mins[3] = {-16, -16, -24}, player_maxs[3] = {16, 16, 32};
+
+/* A floor [-64,64]^2 x [-16,0] and a ceiling at [100,110] with a point
+ * hull and a player hull. */
+static bsp_model *two_hulls(bsp_sweep_set *s, bsp_sweep_set *x)
+{
+    bsp_sweep_set_init(s);
+    add_box(s, -64, -64, -16, 64, 64, 0, BSP_CONTENTS_SOLID);
+    add_box(s, -64, -64, 100, 64, 64, 110, BSP_CONTENTS_SOLID);
+    bsp_sweep_set_init(x);
+    assert_int_equal(bsp_sweep_set_expand(s, player_mins, player_maxs, x), 0);
+    const bsp_sweep_set *sets[2] = {s, x};
+    const float hm[2][3] = {{0, 0, 0}, {-16, -16, -24}}, hM[2][3] = {{0, 0, 0}, {16, 16, 32}};
+    bsp_model *m = bsp_sweep_model_build_hulls(sets, 2, hm, hM);
+    assert_non_null(m);
+    return m;
+}
+
+static void test_trace_box(void **state)
+{
+    (void)state;
+    bsp_sweep_set s, x;
+    bsp_model *m = two_hulls(&s, &x);
+    const float a[3] = {10, 0, 40}, b[3] = {10, 0, 0};
+    /* the player's origin stops 24 + skin above the floor */
+    bsp_trace tr = bsp_trace_box(m, 0, player_mins, player_maxs, a, b);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_true(tr.fraction == expect_fraction(16.0 / 40.0, 40.0));
+    assert_true(fabsf(tr.end[2] - (24 + BSP_SKIN)) < 1e-5f);
+    assert_plane(&tr, 0, 0, 1, 24);
+    /* the same as a line through the hull itself */
+    bsp_trace line = bsp_trace_line(m, &m->hulls[1], a, b);
+    assert_memory_equal(&tr, &line, sizeof tr);
+    /* the box's top reaches the ceiling: origin stops 32 + skin below it */
+    const float up[3] = {10, 0, 90};
+    tr = bsp_trace_box(m, 0, player_mins, player_maxs, a, up);
+    assert_true(tr.fraction == expect_fraction(28.0 / 50.0, 50.0));
+    assert_plane(&tr, 0, 0, -1, -68);
+    /* past the floor's side the box clears its top edge by the box size */
+    const float c[3] = {70, 0, 10}, d[3] = {90, 0, 10};
+    tr = bsp_trace_box(m, 0, player_mins, player_maxs, d, c);
+    assert_true(tr.fraction < 1.0f);
+    assert_plane(&tr, 1, 0, 0, 80);
+    /* a zero box is the point hull */
+    tr = bsp_trace_box(m, 0, zero3, zero3, a, b);
+    line = bsp_trace_line(m, &m->hulls[0], a, b);
+    assert_memory_equal(&tr, &line, sizeof tr);
+    bsp_model_free(m);
+    bsp_sweep_set_free(&x);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_trace_box_near_match(void **state)
+{
+    (void)state;
+    bsp_sweep_set s, x;
+    bsp_model *m = two_hulls(&s, &x);
+    /* a box within the lookup tolerance: placed with its mins corner on the
+     * hull box's (origin + mins = point + hull mins) */
+    const float mins[3] = {-16.0005f, -16, -24.0005f}, maxs[3] = {16, 16.0005f, 32};
+    const float a[3] = {10, 0, 40}, b[3] = {10, 0, 0};
+    bsp_trace tr = bsp_trace_box(m, 0, mins, maxs, a, b);
+    assert_int_equal(tr.status, BSP_OK);
+    float off[3] = {mins[0] - player_mins[0], 0, mins[2] - player_mins[2]};
+    const float as[3] = {a[0] + off[0], a[1], a[2] + off[2]};
+    const float bs[3] = {b[0] + off[0], b[1], b[2] + off[2]};
+    bsp_trace line = bsp_trace_line(m, &m->hulls[1], as, bs);
+    assert_true(tr.fraction == line.fraction);
+    assert_true(tr.end[0] == line.end[0] - off[0]);
+    assert_true(tr.end[2] == line.end[2] - off[2]);
+    /* the plane as seen by the box's origin: z = 24 + 0.0005 */
+    assert_true(tr.plane.normal[2] == 1.0f);
+    assert_true(tr.plane.dist == 24.0f - off[2]);
+    /* no hit: the end exactly */
+    const float c[3] = {10, 0, 30};
+    tr = bsp_trace_box(m, 0, mins, maxs, a, c);
+    assert_true(tr.fraction == 1.0f);
+    assert_memory_equal(tr.end, c, sizeof c);
+    bsp_model_free(m);
+    bsp_sweep_set_free(&x);
+    bsp_sweep_set_free(&s);
+}
+
+static void test_trace_box_errors(void **state)
+{
+    (void)state;
+    bsp_sweep_set s, x;
+    bsp_model *m = two_hulls(&s, &x);
+    const float a[3] = {10, 0, 40}, b[3] = {10, 0, 0};
+    const float big_mins[3] = {-32, -32, -24}, big_maxs[3] = {32, 32, 64};
+    bsp_trace tr = bsp_trace_box(m, 0, big_mins, big_maxs, a, b);
+    assert_failed(&tr, BSP_ERR_NO_HULL, a);
+    const float off_mins[3] = {-16.002f, -16, -24};
+    tr = bsp_trace_box(m, 0, off_mins, player_maxs, a, b);
+    assert_failed(&tr, BSP_ERR_NO_HULL, a);
+    tr = bsp_trace_box(m, 1, player_mins, player_maxs, a, b);
+    assert_failed(&tr, BSP_ERR_RANGE, a);
+    tr = bsp_trace_box(m, -1, player_mins, player_maxs, a, b);
+    assert_failed(&tr, BSP_ERR_RANGE, a);
+    tr = bsp_trace_box(m, 0, player_maxs, player_mins, a, b);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, a);
+    tr = bsp_trace_box(NULL, 0, player_mins, player_maxs, a, b);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, a);
+    tr = bsp_trace_box(m, 0, NULL, player_maxs, a, b);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, a);
+    tr = bsp_trace_box(m, 0, player_mins, player_maxs, a, NULL);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, a);
+    const float nan3[3] = {NAN, 0, 0};
+    tr = bsp_trace_box(m, 0, nan3, player_maxs, a, b);
+    assert_failed(&tr, BSP_ERR_NONFINITE, a);
+    tr = bsp_trace_box(m, 0, player_mins, player_maxs, a, nan3);
+    assert_failed(&tr, BSP_ERR_NONFINITE, a);
+    const float far[3] = {0, 0, 2e5f};
+    tr = bsp_trace_box(m, 0, player_mins, player_maxs, a, far);
+    assert_failed(&tr, BSP_ERR_RANGE, a);
+    bsp_model_free(m);
+    bsp_sweep_set_free(&x);
+    bsp_sweep_set_free(&s);
+}
+
 /* ---- bisection ---------------------------------------------------------- */
 
 static void test_bisect(void **state)
@@ -661,7 +796,7 @@ static void test_bisect(void **state)
     assert_memory_equal(r.end, a, sizeof a);
     assert_int_equal(bsp_bisect(NULL, h, a, b, 4).status, BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_bisect(m, h, NULL, b, 4).status, BSP_ERR_ARGUMENT);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -828,7 +963,49 @@ static void test_random_brushes_point_hull(void **state)
         assert_true(ok);
         /* the seeds give enough of each case to mean something */
         assert_true(stat_hits > 250 && stat_planes > 200 && stat_solid > 40);
-        bsp_sweep_model_free(m);
+        bsp_model_free(m);
+        bsp_sweep_set_free(&s);
+    }
+}
+
+/* The same for the player hull: the random brushes expanded exactly (from
+ * their vertices) and built into a hull, swept against brute force over the
+ * expanded brushes. This exercises the bevel planes' many slopes. */
+static void test_random_brushes_player_hull(void **state)
+{
+    (void)state;
+    const uint64_t seeds[] = {4, 5, 6};
+    for (size_t si = 0; si < sizeof seeds / sizeof seeds[0]; si++) {
+        bsp_test_rng r;
+        bsp_test_rng_seed(&r, seeds[si]);
+        bsp_sweep_set s, x;
+        bsp_sweep_set_init(&s);
+        bsp_sweep_set_init(&x);
+        for (int b = 0; b < 8; b++)
+            random_brush(&r, &s, BSP_CONTENTS_SOLID);
+        assert_int_equal(bsp_sweep_set_expand(&s, player_mins, player_maxs, &x), 0);
+        const bsp_sweep_set *sets[2] = {&s, &x};
+        const float hm[2][3] = {{0, 0, 0}, {-16, -16, -24}}, hM[2][3] = {{0, 0, 0}, {16, 16, 32}};
+        bsp_model *m = bsp_sweep_model_build_hulls(sets, 2, hm, hM);
+        assert_non_null(m);
+        stat_hits = stat_planes = stat_solid = 0;
+        int ok = 1;
+        for (int i = 0; i < 3000 && ok; i++) {
+            float a[3], b[3];
+            random_point(&r, a);
+            if (bsp_test_rng_int(&r, 0, 1)) {
+                random_point(&r, b);
+            } else {
+                double l = bsp_test_rng_uniform(&r, 0.1, 40);
+                for (int k = 0; k < 3; k++)
+                    b[k] = a[k] + (float)(l * bsp_test_rng_uniform(&r, -1, 1));
+            }
+            ok = check_against_brute(m, &m->hulls[1], &x, a, b, seeds[si], i);
+        }
+        assert_true(ok);
+        assert_true(stat_hits > 250 && stat_planes > 200 && stat_solid > 40);
+        bsp_model_free(m);
+        bsp_sweep_set_free(&x);
         bsp_sweep_set_free(&s);
     }
 }
@@ -904,7 +1081,7 @@ static void test_random_degenerate_segments(void **state)
         }
     }
     assert_int_equal(failures, 0);
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -966,7 +1143,7 @@ static void test_closed_wall_always_blocks(void **state)
             }
         }
         assert_int_equal(failures, 0);
-        bsp_sweep_model_free(m);
+        bsp_model_free(m);
         bsp_sweep_set_free(&s);
     }
 }
@@ -989,7 +1166,7 @@ static void test_deterministic(void **state)
         bsp_trace t2 = bsp_trace_line(m, hull0(m), a, b);
         assert_memory_equal(&t1, &t2, sizeof t1);
     }
-    bsp_sweep_model_free(m);
+    bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
 
@@ -1013,8 +1190,12 @@ int main(void)
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_lying_depth_cannot_overflow),
         cmocka_unit_test(test_single_leaf_hulls),
+        cmocka_unit_test(test_trace_box),
+        cmocka_unit_test(test_trace_box_near_match),
+        cmocka_unit_test(test_trace_box_errors),
         cmocka_unit_test(test_bisect),
         cmocka_unit_test(test_random_brushes_point_hull),
+        cmocka_unit_test(test_random_brushes_player_hull),
         cmocka_unit_test(test_random_degenerate_segments),
         cmocka_unit_test(test_closed_wall_always_blocks),
         cmocka_unit_test(test_deterministic),

@@ -472,13 +472,18 @@ bsp_sweep_hit bsp_sweep_segment(const bsp_sweep_set *s, const double start[3],
 
 /* ---- exact models ------------------------------------------------------- */
 
+/* The tree tests one brush's planes after another: a point outside a plane
+ * goes on to the next brushes, a point inside all of a brush's planes has
+ * (at least) its contents. Brushes lying outside the current cell are
+ * skipped, which keeps the tree small. The planes go in as written (front
+ * = outside); bsp_model_build turns the axial ones to +axis. */
+
 #define BSP_SWEEP_MAX_PATH 512
 
 typedef struct bsp_sweep_builder {
     const bsp_sweep_set *set;
-    bsp_node *nodes;
-    bsp_plane *planes;
-    uint8_t *types;
+    int plane_base;   /* index of the set's first plane in the build input */
+    bsp_cnode *nodes;
     int count, cap;
     int failed;
     /* brush vertices, for culling brushes outside the current cell */
@@ -510,17 +515,15 @@ static int bsp_sweep_culled(const bsp_sweep_builder *bld, int b)
     return 0;
 }
 
-static int32_t bsp_sweep_emit_brush(bsp_sweep_builder *bld, int b, int k, int best, uint32_t *depth);
+static int32_t bsp_sweep_emit_brush(bsp_sweep_builder *bld, int b, int k, int best);
 
-static int32_t bsp_sweep_emit(bsp_sweep_builder *bld, int b, int best, uint32_t *depth)
+static int32_t bsp_sweep_emit(bsp_sweep_builder *bld, int b, int best)
 {
     while (b < bld->set->num_brushes && bsp_sweep_culled(bld, b))
         b++;
-    if (b == bld->set->num_brushes) {
-        *depth = 0;
+    if (b == bld->set->num_brushes)
         return best;
-    }
-    return bsp_sweep_emit_brush(bld, b, 0, best, depth);
+    return bsp_sweep_emit_brush(bld, b, 0, best);
 }
 
 static void bsp_sweep_push(bsp_sweep_builder *bld, const double n[3], double d, double sign)
@@ -535,153 +538,118 @@ static void bsp_sweep_push(bsp_sweep_builder *bld, const double n[3], double d, 
     bld->path_len++;
 }
 
-static int32_t bsp_sweep_emit_brush(bsp_sweep_builder *bld, int b, int k, int best, uint32_t *depth)
+static int32_t bsp_sweep_emit_brush(bsp_sweep_builder *bld, int b, int k, int best)
 {
     const bsp_sweep_brush *br = &bld->set->brushes[b];
     if (k == br->num_planes)
-        return bsp_sweep_emit(bld, b + 1, bsp_sweep_stronger(best, br->contents), depth);
-    if (bld->failed) {
-        *depth = 0;
+        return bsp_sweep_emit(bld, b + 1, bsp_sweep_stronger(best, br->contents));
+    if (bld->failed)
         return BSP_CONTENTS_EMPTY;
-    }
     if (bld->count == bld->cap) {
         int cap = bld->cap ? bld->cap * 2 : 64;
-        bsp_node *n = realloc(bld->nodes, (size_t)cap * sizeof *n);
-        if (n)
-            bld->nodes = n;
-        bsp_plane *p = realloc(bld->planes, (size_t)cap * sizeof *p);
-        if (p)
-            bld->planes = p;
-        uint8_t *t = realloc(bld->types, (size_t)cap);
-        if (t)
-            bld->types = t;
-        if (!n || !p || !t) {
+        bsp_cnode *n = realloc(bld->nodes, (size_t)cap * sizeof *n);
+        if (!n) {
             bld->failed = 1;
-            *depth = 0;
             return BSP_CONTENTS_EMPTY;
         }
+        bld->nodes = n;
         bld->cap = cap;
     }
     int32_t idx = bld->count++;
-    const bsp_sweep_plane *sp = &bld->set->planes[br->first_plane + k];
-    int axis = -1;
-    for (int a = 0; a < 3; a++)
-        if (sp->normal[(a + 1) % 3] == 0 && sp->normal[(a + 2) % 3] == 0)
-            axis = a;
-    int flip = axis >= 0 && sp->normal[axis] < 0;
-    double sign = flip ? -1 : 1;
-    bsp_plane *pl = &bld->planes[idx];
-    for (int a = 0; a < 3; a++)
-        pl->normal[a] = (float)(sign * sp->normal[a]) + 0.0f;
-    pl->dist = (float)(sign * sp->dist) + 0.0f;
-    bld->types[idx] = (uint8_t)(axis >= 0 ? axis : BSP_PLANE_ANY);
-    bld->nodes[idx].plane = idx;
-    uint32_t d_out, d_in;
+    int pi = br->first_plane + k;
+    const bsp_sweep_plane *sp = &bld->set->planes[pi];
+    bld->nodes[idx].plane = bld->plane_base + pi;
     int saved = bld->path_len;
     bsp_sweep_push(bld, sp->normal, sp->dist, -1); /* outside: dot(n,p) >= d */
-    int32_t outside = bsp_sweep_emit(bld, b + 1, best, &d_out);
+    int32_t outside = bsp_sweep_emit(bld, b + 1, best);
     bld->path_len = saved;
     bsp_sweep_push(bld, sp->normal, sp->dist, 1);
-    int32_t inside = bsp_sweep_emit_brush(bld, b, k + 1, best, &d_in);
+    int32_t inside = bsp_sweep_emit_brush(bld, b, k + 1, best);
     bld->path_len = saved;
-    /* stored unflipped the front is outside; flipped the front is inside */
-    bld->nodes[idx].child[0] = flip ? inside : outside;
-    bld->nodes[idx].child[1] = flip ? outside : inside;
-    *depth = 1 + (d_out > d_in ? d_out : d_in);
+    bld->nodes[idx].child[0] = outside;
+    bld->nodes[idx].child[1] = inside;
     return idx;
 }
 
 bsp_model *bsp_sweep_model_build_hulls(const bsp_sweep_set *const *sets, int num_hulls,
                                        const float (*mins)[3], const float (*maxs)[3])
 {
-    bsp_sweep_builder bld;
-    memset(&bld, 0, sizeof bld);
-    int32_t roots[BSP_MAX_HULLS];
-    uint32_t depths[BSP_MAX_HULLS];
     if (num_hulls < 1 || num_hulls > BSP_MAX_HULLS)
         return NULL;
-    for (int h = 0; h < num_hulls && !bld.failed; h++) {
+    int total = 0;
+    for (int h = 0; h < num_hulls; h++)
+        total += sets[h]->num_planes;
+    bsp_dplane *planes = malloc((size_t)(total + 1) * sizeof *planes);
+    bsp_build_hull hulls[BSP_MAX_HULLS];
+    bsp_cnode *trees[BSP_MAX_HULLS];
+    memset(hulls, 0, sizeof hulls);
+    memset(trees, 0, sizeof trees);
+    bsp_sweep_builder *bld = calloc(1, sizeof *bld);
+    int failed = !planes || !bld;
+    int base = 0;
+    for (int h = 0; h < num_hulls && !failed; h++) {
         const bsp_sweep_set *set = sets[h];
-        bld.set = set;
-        bld.verts = malloc((size_t)(set->num_brushes + 1) * BSP_SWEEP_MAX_VERTS * sizeof *bld.verts);
-        bld.first_vert = malloc((size_t)(set->num_brushes + 1) * sizeof(int));
-        bld.num_verts = malloc((size_t)(set->num_brushes + 1) * sizeof(int));
-        if (!bld.verts || !bld.first_vert || !bld.num_verts) {
-            bld.failed = 1;
+        for (int i = 0; i < set->num_planes; i++) {
+            memcpy(planes[base + i].normal, set->planes[i].normal, sizeof planes[0].normal);
+            planes[base + i].dist = set->planes[i].dist;
+        }
+        memset(bld, 0, sizeof *bld);
+        bld->set = set;
+        bld->plane_base = base;
+        bld->verts = malloc((size_t)(set->num_brushes + 1) * BSP_SWEEP_MAX_VERTS * sizeof *bld->verts);
+        bld->first_vert = malloc((size_t)(set->num_brushes + 1) * sizeof(int));
+        bld->num_verts = malloc((size_t)(set->num_brushes + 1) * sizeof(int));
+        if (!bld->verts || !bld->first_vert || !bld->num_verts) {
+            failed = 1;
         } else {
             int nv = 0;
             for (int b = 0; b < set->num_brushes; b++) {
-                bld.first_vert[b] = nv;
-                bld.num_verts[b] = bsp_sweep_brush_vertices(set, b, bld.verts + nv,
-                                                            BSP_SWEEP_MAX_VERTS);
-                nv += bld.num_verts[b];
+                bld->first_vert[b] = nv;
+                bld->num_verts[b] = bsp_sweep_brush_vertices(set, b, bld->verts + nv,
+                                                             BSP_SWEEP_MAX_VERTS);
+                nv += bld->num_verts[b];
             }
-            bld.path_len = 0;
-            roots[h] = bsp_sweep_emit(&bld, 0, BSP_CONTENTS_EMPTY, &depths[h]);
+            hulls[h].root = bsp_sweep_emit(bld, 0, BSP_CONTENTS_EMPTY);
+            failed = bld->failed;
         }
-        free(bld.verts);
-        free(bld.first_vert);
-        free(bld.num_verts);
-    }
-    if (bld.failed) {
-        free(bld.nodes);
-        free(bld.planes);
-        free(bld.types);
-        return NULL;
-    }
-    size_t n = (size_t)bld.count;
-    size_t bytes = sizeof(bsp_model) + n * (sizeof(bsp_node) + sizeof(bsp_plane) + 1) +
-                   (size_t)num_hulls * sizeof(bsp_hull) + sizeof(bsp_submodel) + 64;
-    unsigned char *block = calloc(1, bytes);
-    if (!block) {
-        free(bld.nodes);
-        free(bld.planes);
-        free(bld.types);
-        return NULL;
-    }
-    bsp_model *m = (bsp_model *)block;
-    unsigned char *p = block + sizeof(bsp_model);
-    bsp_plane *planes = (bsp_plane *)p;
-    memcpy(planes, bld.planes, n * sizeof(bsp_plane));
-    p += n * sizeof(bsp_plane);
-    bsp_node *nodes = (bsp_node *)p;
-    memcpy(nodes, bld.nodes, n * sizeof(bsp_node));
-    p += n * sizeof(bsp_node);
-    bsp_hull *hulls = (bsp_hull *)p;
-    for (int h = 0; h < num_hulls; h++) {
-        hulls[h].root = roots[h];
-        hulls[h].depth = depths[h];
+        trees[h] = bld->nodes;
+        hulls[h].nodes = bld->nodes;
+        hulls[h].num_nodes = (size_t)bld->count;
         memcpy(hulls[h].mins, mins[h], sizeof hulls[h].mins);
         memcpy(hulls[h].maxs, maxs[h], sizeof hulls[h].maxs);
+        free(bld->verts);
+        free(bld->first_vert);
+        free(bld->num_verts);
+        base += set->num_planes;
     }
-    p += (size_t)num_hulls * sizeof(bsp_hull);
-    bsp_submodel *sub = (bsp_submodel *)p;
-    p += sizeof(bsp_submodel);
-    uint8_t *types = p;
-    if (n)
-        memcpy(types, bld.types, n);
-    for (int a = 0; a < 3; a++) {
-        sub->mins[a] = INFINITY;
-        sub->maxs[a] = -INFINITY;
-    }
-    for (int b = 0; b < sets[0]->num_brushes; b++)
+    bsp_model *m = NULL;
+    if (!failed) {
+        bsp_submodel sub;
         for (int a = 0; a < 3; a++) {
-            sub->mins[a] = fminf(sub->mins[a], (float)sets[0]->brushes[b].mins[a]);
-            sub->maxs[a] = fmaxf(sub->maxs[a], (float)sets[0]->brushes[b].maxs[a]);
+            sub.mins[a] = 0;
+            sub.maxs[a] = 0;
         }
-    m->num_planes = (uint32_t)n;
-    m->num_nodes = (uint32_t)n;
-    m->num_submodels = 1;
-    m->num_hulls = (uint32_t)num_hulls;
-    m->planes = planes;
-    m->plane_types = types;
-    m->nodes = nodes;
-    m->hulls = hulls;
-    m->submodels = sub;
-    m->bytes = bytes;
-    free(bld.nodes);
-    free(bld.planes);
-    free(bld.types);
+        for (int b = 0; b < sets[0]->num_brushes; b++)
+            for (int a = 0; a < 3; a++) {
+                float lo = (float)sets[0]->brushes[b].mins[a], hi = (float)sets[0]->brushes[b].maxs[a];
+                sub.mins[a] = b == 0 || lo < sub.mins[a] ? lo : sub.mins[a];
+                sub.maxs[a] = b == 0 || hi > sub.maxs[a] ? hi : sub.maxs[a];
+            }
+        bsp_build_input in;
+        memset(&in, 0, sizeof in);
+        in.planes = planes;
+        in.num_planes = (size_t)total;
+        in.num_submodels = 1;
+        in.num_hulls = num_hulls;
+        in.hulls = hulls;
+        in.submodels = &sub;
+        bsp_error err;
+        m = bsp_model_build(&in, &err);
+    }
+    for (int h = 0; h < num_hulls; h++)
+        free(trees[h]);
+    free(planes);
+    free(bld);
     return m;
 }
 
@@ -689,9 +657,4 @@ bsp_model *bsp_sweep_model_build(const bsp_sweep_set *s)
 {
     const float zero[1][3] = {{0, 0, 0}};
     return bsp_sweep_model_build_hulls(&s, 1, zero, zero);
-}
-
-void bsp_sweep_model_free(bsp_model *m)
-{
-    free(m);
 }

@@ -80,14 +80,14 @@ bsp_sweep_hit bsp_sweep_segment(const bsp_sweep_set *s, const double start[3],
 /* Contents at p by brute force (strongest covering brush, planes grown by grow). */
 int bsp_sweep_point_contents(const bsp_sweep_set *s, const double p[3], double grow);
 
-/* A small exact model with one point hull (submodel 0, hull 0) whose tree
- * is the union of the brushes; its planes are the brushes' planes in float.
- * Free with bsp_sweep_model_free. NULL on failure. */
+/* A small exact model (through bsp_model_build) with one point hull
+ * (submodel 0, hull 0) whose tree is the union of the brushes; its planes
+ * are the brushes' planes in float. Free with bsp_model_free. NULL on
+ * failure. */
 bsp_model *bsp_sweep_model_build(const bsp_sweep_set *s);
-/* The same tree with several hulls, one per set (sets[i] becomes hull i of
+/* The same with several hulls, one per set (sets[i] becomes hull i of
  * submodel 0 with box mins[i]..maxs[i]). */
 bsp_model *bsp_sweep_model_build_hulls(const bsp_sweep_set *const *sets, int num_hulls,
                                        const float (*mins)[3], const float (*maxs)[3]);
-void bsp_sweep_model_free(bsp_model *m);
 
 #endif
