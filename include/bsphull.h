@@ -270,6 +270,138 @@ void bsp_world_begin_frame(bsp_world *w);
 int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius);
 void bsp_world_free(bsp_world *w);
 
+/*
+ * A world is the static hull plus, for one frame, a set of spheres
+ * ("objects") and placed submodels. bsp_world_insert descends the static
+ * tree with the object's center to one leaf (its home leaf); where the
+ * sphere crosses a partition plane on the way it is also referenced in the
+ * leaves it reaches on the other side, so the region queries below never
+ * miss an overlap. Objects are spheres; two overlap when the distance of
+ * their centers is at most the sum of their radii (touching counts).
+ *
+ * Leaf ids: a leaf is a child slot, id = node_index * 2 + side (0 front,
+ * 1 back), node_index into bsp_model_nodes(); a hull whose root is < 0 has
+ * the single leaf -1.
+ *
+ * Memory: insert and set_submodel grow the world's arrays amortised (by
+ * doubling) and never shrink them, so after a warm-up frame of the same
+ * size a frame allocates nothing. The queries (pairs, query_sphere, trace,
+ * point_contents, draw_order, get_object, get_info) take a const world,
+ * allocate nothing, use only the caller's stack and out arrays, and may run
+ * on many threads at once, but not concurrently with begin_frame, insert
+ * or set_submodel on the same world. Every result is deterministic: the
+ * same calls in the same order give the same output in the same order.
+ * Coordinates are handled exactly within +-65536 map units.
+ */
+
+#define BSP_WORLD_NO_ID 0xFFFFFFFFu        /* reserved: no object (insert refuses it) */
+#define BSP_WORLD_OBJECT_IN_SOLID 1u       /* the center lies in a SOLID leaf */
+#define BSP_WORLD_OBJECT_STRADDLES 2u      /* the sphere is referenced in more than one leaf */
+
+/// Count of a query that writes into a caller array out[cap].
+typedef struct bsp_world_count {
+    int status;     /* BSP_OK, or BSP_ERR_ARGUMENT (NULL world/input, or out NULL
+                       with cap > 0), BSP_ERR_NONFINITE, BSP_ERR_RANGE (radius < 0);
+                       on error total = written = 0 */
+    size_t total;   /* items found, also when more than cap */
+    size_t written; /* items written to out: min(total, cap), the first ones */
+} bsp_world_count;
+
+/// Two overlapping objects, by id; a was inserted before b this frame.
+typedef struct bsp_world_pair {
+    uint32_t a;
+    uint32_t b;
+} bsp_world_pair;
+
+/// One object of this frame, as inserted (bsp_world_get_object).
+typedef struct bsp_world_object {
+    int status;         /* BSP_OK, or BSP_ERR_ARGUMENT / BSP_ERR_RANGE (no such index);
+                           then every other field is zero */
+    uint32_t id;        /* as passed to bsp_world_insert */
+    float center[3];    /* map units */
+    float radius;       /* map units */
+    int32_t leaf;       /* home leaf id: the leaf the center descends to */
+    int contents;       /* contents of the home leaf (BSP_CONTENTS_*) */
+    uint32_t flags;     /* BSP_WORLD_OBJECT_* */
+    uint32_t num_leaves; /* leaves referencing the object: 1 + straddle references */
+} bsp_world_object;
+
+/// Sizes of a world (bsp_world_get_info).
+typedef struct bsp_world_info {
+    uint32_t frame;            /* frames begun since create */
+    size_t num_objects;        /* objects inserted this frame */
+    size_t num_references;     /* leaf references this frame (>= num_objects) */
+    size_t num_leaves_used;    /* distinct leaves referenced this frame */
+    size_t num_leaves;         /* leaves of the world hull */
+    size_t num_submodels_placed; /* submodels placed this frame */
+    size_t bytes;              /* bytes the world holds; grows, never shrinks */
+} bsp_world_info;
+
+/// What a world trace hit (bsp_world_trace_result.hit).
+#define BSP_WORLD_HIT_NONE 0     /* nothing: fraction 1 */
+#define BSP_WORLD_HIT_STATIC 1   /* the static hull (submodel 0) */
+#define BSP_WORLD_HIT_SUBMODEL 2 /* a submodel placed this frame */
+#define BSP_WORLD_HIT_OBJECT 3   /* an object's sphere */
+
+/// First hit of a world trace.
+typedef struct bsp_world_trace_result {
+    bsp_trace trace;    /* as bsp_trace_line, in world coordinates, for the first hit:
+                           status, fraction, end, plane (normal out of what was hit),
+                           contents (SOLID for an object), start_solid / all_solid
+                           OR-ed over everything the segment starts / stays in */
+    int hit;            /* BSP_WORLD_HIT_* */
+    int submodel;       /* 0 for the static hull, the submodel for _SUBMODEL, else -1 */
+    uint32_t object_id; /* id of the object hit, else BSP_WORLD_NO_ID */
+    uint32_t object;    /* its insertion index this frame, else BSP_WORLD_NO_ID */
+} bsp_world_trace_result;
+
+/// Kinds of bsp_draw_item.
+#define BSP_DRAW_LEAF 0   /* a leaf of the static tree */
+#define BSP_DRAW_OBJECT 1 /* an object, drawn after its home leaf */
+
+/// One step of a back-to-front draw order.
+typedef struct bsp_draw_item {
+    int kind;          /* BSP_DRAW_LEAF or BSP_DRAW_OBJECT */
+    int32_t leaf;      /* the leaf id; for an object its home leaf */
+    int contents;      /* contents of that leaf: EMPTY, SOLID, ... */
+    uint32_t id;       /* object: its id; leaf: BSP_WORLD_NO_ID */
+    uint32_t object;   /* object: insertion index this frame; leaf: BSP_WORLD_NO_ID */
+    float distance;    /* object: distance of its center from the eye; leaf: 0 */
+} bsp_draw_item;
+
+/// The object inserted index-th (0-based) this frame.
+bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index);
+/// Counts and bytes of the world as of now.
+bsp_world_info bsp_world_get_info(const bsp_world *w);
+/// Every pair of this frame's objects whose spheres overlap, each pair once,
+/// grouped by the leaf where they first meet (leaves in the order this frame
+/// first reached them), then in insertion order within the leaf.
+bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
+/// Ids of the objects whose spheres overlap the sphere (center, radius),
+/// each once, in the order of a front-first walk of the leaves it reaches.
+bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
+                                       uint32_t *out, size_t cap);
+/// Places submodel (1..num_submodels-1) at origin (map units) for this
+/// frame: it then takes part in bsp_world_trace and bsp_world_point_contents
+/// through the hull with the world hull's index. Placing it again moves it.
+int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3]);
+/// Strongest contents at p over the static hull and the placed submodels
+/// (objects do not count). NULL or non-finite p give BSP_CONTENTS_SOLID.
+int bsp_world_point_contents(const bsp_world *w, const float p[3]);
+/// First hit of a sphere of `radius` swept from start to end against the
+/// objects (sphere against sphere) and of the hull's origin against the
+/// static hull and the placed submodels (their hull already holds the box;
+/// radius does not apply to them). Objects with id ignore_id are skipped
+/// (BSP_WORLD_NO_ID skips none). Ties go to the static hull, then the
+/// submodels in ascending order, then objects in insertion order.
+bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
+                                       const float end[3], float radius, uint32_t ignore_id);
+/// Back-to-front (painter's) order from eye (FAQ 1.10 with 1.15): every
+/// leaf of the static tree, each followed by the objects whose center lies
+/// in it, farther centers first. total = leaves + objects.
+bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
+                                     size_t cap);
+
 #ifdef __cplusplus
 }
 #endif
