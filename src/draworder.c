@@ -1,0 +1,153 @@
+/* Back-to-front order of the static tree's leaves and the frame's objects
+ * (FAQ 1.10's painter's walk, with FAQ 1.15's dynamic points).
+ *
+ * At each node the eye is classified against the partition plane and the
+ * far child is drawn before the near one; a point on the plane counts as
+ * front, as everywhere in the library. The walk keeps its own stack
+ * (FAQ 1.23): popping a node pushes the near child and then the far one, so
+ * the far subtree is finished first.
+ *
+ * Each object is drawn right after the leaf that holds its center: the
+ * FAQ's point insertion, which orders an object correctly against every
+ * leaf and object across a plane it does not cross. Several objects in one
+ * leaf are ordered as FAQ 1.15 orders dynamic nodes: a later object is
+ * tested against the plane through an earlier one whose normal points at
+ * the eye, and whatever lies behind that plane is drawn first. Lying
+ * behind the plane through a with normal (eye - a) means
+ * dot(b - a, eye - a) < 0, which gives |b - eye|^2 = |a - eye|^2 +
+ * |b - a|^2 - 2 dot(b - a, eye - a) > |a - eye|^2: b is farther from the
+ * eye than a. Sorting by distance from the eye, farther first, therefore
+ * satisfies the FAQ's test for every pair at once, without building the
+ * per-leaf tree of eye-dependent planes. Equal distances go in insertion
+ * order. */
+#include "world.h"
+
+#include <math.h>
+#include <string.h>
+
+/* Is object a drawn after object b (nearer, or as near and inserted later)? */
+static int bsp_draw_later(const bsp_world *w, const float eye[3], uint32_t a, uint32_t b)
+{
+    double da = bsp_world_dist2(w->objects[a].center, eye);
+    double db = bsp_world_dist2(w->objects[b].center, eye);
+    return da < db || (da == db && a > b);
+}
+
+/* Restores the heap (latest item at the top) below index i of h[0..n). */
+static void bsp_draw_sift_down(const bsp_world *w, const float eye[3], bsp_draw_item *h, size_t n,
+                               size_t i)
+{
+    for (;;) {
+        size_t top = i, l = 2 * i + 1, r = l + 1;
+        if (l < n && bsp_draw_later(w, eye, h[l].object, h[top].object))
+            top = l;
+        if (r < n && bsp_draw_later(w, eye, h[r].object, h[top].object))
+            top = r;
+        if (top == i)
+            return;
+        bsp_draw_item t = h[i];
+        h[i] = h[top];
+        h[top] = t;
+        i = top;
+    }
+}
+
+static void bsp_draw_sift_up(const bsp_world *w, const float eye[3], bsp_draw_item *h, size_t i)
+{
+    while (i > 0) {
+        size_t p = (i - 1) / 2;
+        if (!bsp_draw_later(w, eye, h[i].object, h[p].object))
+            return;
+        bsp_draw_item t = h[i];
+        h[i] = h[p];
+        h[p] = t;
+        i = p;
+    }
+}
+
+/* Writes the first (up to cap) objects homed in `leaf` in draw order. A
+ * heap of the cap earliest objects seen so far, latest on top, keeps the
+ * cost at O(k log cap) for k objects and needs no memory beyond out. */
+static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], int32_t leaf,
+                                    int contents, bsp_draw_item *out, size_t cap)
+{
+    const bsp_wleaf *l = bsp_world_leaf(w, leaf);
+    if (!l)
+        return 0;
+    size_t n = 0;
+    for (int32_t i = l->head; i >= 0; i = w->refs[i].next) {
+        uint32_t k = (uint32_t)w->refs[i].object;
+        const bsp_wobject *o = &w->objects[k];
+        if (o->home != leaf)
+            continue;
+        bsp_draw_item it;
+        it.kind = BSP_DRAW_OBJECT;
+        it.leaf = leaf;
+        it.contents = contents;
+        it.id = o->id;
+        it.object = k;
+        it.distance = (float)sqrt(bsp_world_dist2(o->center, eye));
+        if (n < cap) {
+            out[n] = it;
+            bsp_draw_sift_up(w, eye, out, n);
+            n++;
+        } else if (bsp_draw_later(w, eye, out[0].object, k)) {
+            out[0] = it;
+            bsp_draw_sift_down(w, eye, out, n, 0);
+        }
+    }
+    /* heap sort: the latest goes to the end each round */
+    for (size_t end = n; end > 1; end--) {
+        bsp_draw_item t = out[0];
+        out[0] = out[end - 1];
+        out[end - 1] = t;
+        bsp_draw_sift_down(w, eye, out, end - 1, 0);
+    }
+    return n;
+}
+
+bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
+                                     size_t cap)
+{
+    bsp_world_count r = {BSP_OK, 0, 0};
+    if (!w || !eye || (!out && cap > 0)) {
+        r.status = BSP_ERR_ARGUMENT;
+        return r;
+    }
+    if (!isfinite(eye[0]) || !isfinite(eye[1]) || !isfinite(eye[2])) {
+        r.status = BSP_ERR_NONFINITE;
+        return r;
+    }
+    const bsp_model *m = w->model;
+    r.total = w->num_leaves + w->num_objects;
+    size_t pos = 0;
+    int32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    size_t sp = 0;
+    /* entries: >= 0 a node, < 0 the leaf -2 - entry (leaf -1 is entry -1) */
+    stack[sp++] = w->root >= 0 ? w->root : -1;
+    while (sp > 0 && pos < cap) {
+        int32_t e = stack[--sp];
+        if (e >= 0) {
+            const bsp_node *node = &m->nodes[e];
+            int near = bsp_world_plane_dist(m, node->plane, eye) >= 0.0f ? 0 : 1;
+            for (int k = 0; k < 2; k++) {
+                int side = k == 0 ? near : 1 - near;
+                int32_t c = node->child[side];
+                stack[sp++] = c >= 0 ? c : -2 - (e * 2 + side);
+            }
+            continue;
+        }
+        int32_t leaf = e == -1 ? -1 : -2 - e;
+        int contents = leaf < 0 ? w->root : m->nodes[leaf >> 1].child[leaf & 1];
+        bsp_draw_item *it = &out[pos++];
+        memset(it, 0, sizeof *it);
+        it->kind = BSP_DRAW_LEAF;
+        it->leaf = leaf;
+        it->contents = contents;
+        it->id = BSP_WORLD_NO_ID;
+        it->object = BSP_WORLD_NO_ID;
+        pos += bsp_draw_leaf_objects(w, eye, leaf, contents, out + pos, cap - pos);
+    }
+    r.written = pos;
+    return r;
+}

@@ -1,0 +1,849 @@
+/* Dynamic objects in a static tree, one frame at a time (FAQ 1.15).
+ *
+ * Each frame starts from the static hull alone and the objects are inserted
+ * as points: one front/back test per node down to the leaf that holds the
+ * center. FAQ 1.15 warns that an object modelled as a point is misplaced
+ * when its body spans a partition plane; a sphere that reaches the other
+ * side of a plane on the way down is therefore followed down that side too
+ * and referenced in every leaf it reaches there. The leaves it reaches are
+ * then a cover of the sphere, so two overlapping spheres always share a
+ * leaf, and so do a query sphere and every object it overlaps.
+ *
+ * Cleanup is the FAQ's observation made O(1): no static node is ever the
+ * child of a dynamic one, so all dynamic nodes go at once. Each leaf's list
+ * carries the frame it was written in; begin_frame bumps the frame and
+ * resets three counters, and a list with an old stamp reads as empty.
+ *
+ * Every walk keeps an explicit stack (FAQ 1.23) on the caller's stack,
+ * sized by BSP_WORLD_MAX_DEPTH, which create checks the hull against. */
+#include "world.h"
+
+#include "mem.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+/* ---- creation ------------------------------------------------------------ */
+
+static int bsp_world_valid_contents(int32_t c)
+{
+    return c <= BSP_CONTENTS_EMPTY && c >= BSP_CONTENTS_SKY;
+}
+
+/* Walks a hull once: checks indices, order and contents, finds the node
+ * range, depth and leaf count, and fills parent[] (indexed from the
+ * range's low end) when given. A node reached twice (a shared subtree) is
+ * refused, so the walk is linear in the hull's size. */
+typedef struct bsp_world_hull_shape {
+    int32_t lo, hi;
+    uint32_t depth;
+    size_t leaves;
+} bsp_world_hull_shape;
+
+static int bsp_world_walk_hull(const bsp_model *m, const bsp_hull *h, const char *what,
+                               bsp_world_hull_shape *shape, int32_t *parent, bsp_error *err)
+{
+    shape->lo = shape->hi = h->root;
+    shape->depth = 0;
+    shape->leaves = 1;
+    if (h->root < 0) {
+        if (!bsp_world_valid_contents(h->root))
+            return bsp_fail(err, BSP_ERR_CONTENTS, 0, "%s: root contents %d unknown", what,
+                            (int)h->root);
+        return BSP_OK;
+    }
+    if ((uint32_t)h->root >= m->num_nodes)
+        return bsp_fail(err, BSP_ERR_HULL, 0, "%s: root %d out of range (%u nodes)", what,
+                        (int)h->root, m->num_nodes);
+    int32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    uint32_t level[BSP_WORLD_MAX_DEPTH + 1];
+    size_t sp = 0, visited = 0;
+    shape->leaves = 0;
+    stack[sp] = h->root;
+    level[sp++] = 1;
+    if (parent)
+        parent[0] = -1;
+    while (sp > 0) {
+        sp--;
+        int32_t n = stack[sp];
+        uint32_t lv = level[sp];
+        if (++visited > m->num_nodes)
+            return bsp_fail(err, BSP_ERR_NODE, 0, "%s: node %d reached twice", what, (int)n);
+        if (lv > shape->depth)
+            shape->depth = lv;
+        if (lv > BSP_WORLD_MAX_DEPTH)
+            return bsp_fail(err, BSP_ERR_DEPTH, 0, "%s: deeper than %d nodes", what,
+                            BSP_WORLD_MAX_DEPTH);
+        const bsp_node *node = &m->nodes[n];
+        if (node->plane < 0 || (uint32_t)node->plane >= m->num_planes)
+            return bsp_fail(err, BSP_ERR_NODE, 0, "%s: node %d plane %d out of range", what,
+                            (int)n, (int)node->plane);
+        for (int side = 0; side < 2; side++) {
+            int32_t c = node->child[side];
+            if (c < 0) {
+                if (!bsp_world_valid_contents(c))
+                    return bsp_fail(err, BSP_ERR_CONTENTS, 0, "%s: node %d child %d contents %d",
+                                    what, (int)n, side, (int)c);
+                shape->leaves++;
+                continue;
+            }
+            if ((uint32_t)c >= m->num_nodes)
+                return bsp_fail(err, BSP_ERR_NODE, 0, "%s: node %d child %d out of range", what,
+                                (int)n, (int)c);
+            if (c <= n)
+                return bsp_fail(err, BSP_ERR_CHILD_ORDER, 0, "%s: node %d child %d not after it",
+                                what, (int)n, (int)c);
+            if (c > shape->hi)
+                shape->hi = c;
+            if (parent)
+                parent[c - h->root] = n * 2 + side;
+            stack[sp] = c;
+            level[sp++] = lv + 1;
+        }
+    }
+    return BSP_OK;
+}
+
+bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err)
+{
+    bsp_error_clear(err);
+    if (!m || !h) {
+        bsp_fail(err, BSP_ERR_ARGUMENT, 0, "bsp_world_create: %s is NULL", m ? "hull" : "model");
+        return NULL;
+    }
+    if (m->num_submodels == 0 || m->num_hulls == 0 || h < m->hulls ||
+        h >= m->hulls + m->num_hulls) {
+        bsp_fail(err, BSP_ERR_ARGUMENT, 0, "bsp_world_create: hull is not a submodel 0 hull of the model");
+        return NULL;
+    }
+    int hull_index = (int)(h - m->hulls);
+    bsp_world_hull_shape shape;
+    if (bsp_world_walk_hull(m, h, "world hull", &shape, NULL, err) != BSP_OK)
+        return NULL;
+    /* Submodel hulls are walked by traces and contents: the same bound on
+     * their depth keeps those walks on the stack too. */
+    for (uint32_t s = 1; s < m->num_submodels; s++) {
+        bsp_world_hull_shape sub;
+        char what[48];
+        snprintf(what, sizeof what, "submodel %u hull %d", s, hull_index);
+        if (bsp_world_walk_hull(m, &m->hulls[s * m->num_hulls + (uint32_t)hull_index], what, &sub,
+                                NULL, err) != BSP_OK)
+            return NULL;
+    }
+
+    bsp_world *w = bsp_mem_calloc(1, sizeof *w);
+    if (!w) {
+        bsp_fail(err, BSP_ERR_NOMEM, 0, "bsp_world_create: out of memory");
+        return NULL;
+    }
+    w->model = m;
+    w->hull = h;
+    w->hull_index = hull_index;
+    w->root = h->root;
+    w->depth = shape.depth;
+    w->num_leaves = shape.leaves;
+    w->frame = 1;
+    size_t range = 1;
+    if (h->root >= 0) {
+        w->node_lo = shape.lo;
+        w->node_hi = shape.hi;
+        range = (size_t)(shape.hi - shape.lo) + 1;
+        w->num_slots = 2 * range;
+    } else {
+        w->num_slots = 1;
+    }
+    w->parent = bsp_mem_array(range, sizeof *w->parent);
+    w->leaves = bsp_mem_calloc(w->num_slots, sizeof *w->leaves);
+    w->touched = bsp_mem_array(w->num_leaves, sizeof *w->touched);
+    w->placements = bsp_mem_calloc(m->num_submodels, sizeof *w->placements);
+    w->placed = bsp_mem_array(m->num_submodels, sizeof *w->placed);
+    if (!w->parent || !w->leaves || !w->touched || !w->placements || !w->placed) {
+        bsp_world_free(w);
+        bsp_fail(err, BSP_ERR_NOMEM, 0, "bsp_world_create: out of memory");
+        return NULL;
+    }
+    w->parent[0] = -1;
+    if (h->root >= 0) {
+        for (size_t i = 0; i < range; i++)
+            w->parent[i] = -1;
+        bsp_world_walk_hull(m, h, "world hull", &shape, w->parent, NULL);
+    }
+    return w;
+}
+
+void bsp_world_free(bsp_world *w)
+{
+    if (!w)
+        return;
+    bsp_mem_free(w->parent);
+    bsp_mem_free(w->leaves);
+    bsp_mem_free(w->touched);
+    bsp_mem_free(w->placements);
+    bsp_mem_free(w->placed);
+    bsp_mem_free(w->objects);
+    bsp_mem_free(w->refs);
+    bsp_mem_free(w);
+}
+
+void bsp_world_begin_frame(bsp_world *w)
+{
+    if (!w)
+        return;
+    w->num_objects = 0;
+    w->num_refs = 0;
+    w->num_touched = 0;
+    w->num_placed = 0;
+    if (++w->frame == 0) {
+        /* The stamp wrapped: a list stamped 2^32 frames ago would read as
+         * current. Once in 2^32 frames the stamps are cleared for real. */
+        for (size_t i = 0; i < w->num_slots; i++)
+            w->leaves[i].stamp = 0;
+        for (uint32_t s = 0; s < w->model->num_submodels; s++)
+            w->placements[s].stamp = 0;
+        w->frame = 1;
+    }
+}
+
+/* ---- insertion --------------------------------------------------------------- */
+
+static int bsp_world_finite3(const float v[3])
+{
+    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
+}
+
+/* Does a sphere whose center lies at signed distance d from a plane, with
+ * radius r (margin included), reach the front / back side? Points on the
+ * plane belong to the front. */
+static inline int bsp_world_reaches_front(float d, float r) { return d + r >= 0.0f; }
+static inline int bsp_world_reaches_back(float d, float r) { return d - r < 0.0f; }
+
+static int bsp_world_add_ref(bsp_world *w, int32_t object, int32_t leaf)
+{
+    if (bsp_mem_reserve((void **)&w->refs, &w->cap_refs, w->num_refs + 1, sizeof *w->refs) != 0)
+        return -1;
+    bsp_wref *r = &w->refs[w->num_refs++];
+    r->object = object;
+    r->leaf = leaf;
+    r->next = -1;
+    return 0;
+}
+
+int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius)
+{
+    if (!w || !center)
+        return BSP_ERR_ARGUMENT;
+    if (!bsp_world_finite3(center) || !isfinite(radius))
+        return BSP_ERR_NONFINITE;
+    if (radius < 0.0f || id == BSP_WORLD_NO_ID)
+        return BSP_ERR_RANGE;
+    if (w->num_objects >= (size_t)INT32_MAX)
+        return BSP_ERR_NOMEM;
+    if (bsp_mem_reserve((void **)&w->objects, &w->cap_objects, w->num_objects + 1,
+                        sizeof *w->objects) != 0)
+        return BSP_ERR_NOMEM;
+
+    const bsp_model *m = w->model;
+    int32_t index = (int32_t)w->num_objects;
+    size_t first = w->num_refs;
+    int32_t home = -1;
+    float reach = radius + BSP_WORLD_MARGIN;
+
+    if (w->root < 0) {
+        if (bsp_world_add_ref(w, index, -1) != 0)
+            return BSP_ERR_NOMEM;
+    } else {
+        /* The point's own path is one front/back test per node; a side the
+         * sphere reaches off that path is walked the same way for the
+         * sphere. References come in the walk's fixed order. */
+        int32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+        uint8_t on_path[BSP_WORLD_MAX_DEPTH + 1];
+        size_t sp = 0;
+        stack[sp] = w->root;
+        on_path[sp++] = 1;
+        while (sp > 0) {
+            sp--;
+            int32_t n = stack[sp];
+            int path = on_path[sp];
+            const bsp_node *node = &m->nodes[n];
+            float d = bsp_world_plane_dist(m, node->plane, center);
+            int point_side = d >= 0.0f ? 0 : 1;
+            int reach_side[2] = {bsp_world_reaches_front(d, reach), bsp_world_reaches_back(d, reach)};
+            for (int side = 1; side >= 0; side--) {
+                if (!reach_side[side])
+                    continue;
+                int32_t c = node->child[side];
+                int child_path = path && side == point_side;
+                if (c >= 0) {
+                    stack[sp] = c;
+                    on_path[sp++] = (uint8_t)child_path;
+                    continue;
+                }
+                if (bsp_world_add_ref(w, index, n * 2 + side) != 0) {
+                    w->num_refs = first;
+                    return BSP_ERR_NOMEM;
+                }
+                if (child_path)
+                    home = n * 2 + side;
+            }
+        }
+    }
+
+    bsp_wobject *o = &w->objects[w->num_objects++];
+    memcpy(o->center, center, sizeof o->center);
+    o->radius = radius;
+    o->id = id;
+    o->first_ref = (uint32_t)first;
+    o->num_refs = (uint32_t)(w->num_refs - first);
+    o->home = home;
+    o->contents = home < 0 ? w->root : m->nodes[home >> 1].child[home & 1];
+    o->flags = 0;
+    if (o->contents == BSP_CONTENTS_SOLID)
+        o->flags |= BSP_WORLD_OBJECT_IN_SOLID;
+    if (o->num_refs > 1)
+        o->flags |= BSP_WORLD_OBJECT_STRADDLES;
+
+    for (size_t i = first; i < w->num_refs; i++) {
+        bsp_wleaf *l = &w->leaves[bsp_world_slot(w, w->refs[i].leaf)];
+        if (l->stamp != w->frame) {
+            l->stamp = w->frame;
+            l->head = l->tail = (int32_t)i;
+            l->count = 1;
+            w->touched[w->num_touched++] = w->refs[i].leaf;
+        } else {
+            w->refs[l->tail].next = (int32_t)i;
+            l->tail = (int32_t)i;
+            l->count++;
+        }
+    }
+    return BSP_OK;
+}
+
+/* ---- looking objects up -------------------------------------------------- */
+
+bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index)
+{
+    bsp_world_object r;
+    memset(&r, 0, sizeof r);
+    if (!w) {
+        r.status = BSP_ERR_ARGUMENT;
+        return r;
+    }
+    if (index >= w->num_objects) {
+        r.status = BSP_ERR_RANGE;
+        return r;
+    }
+    const bsp_wobject *o = &w->objects[index];
+    r.status = BSP_OK;
+    r.id = o->id;
+    memcpy(r.center, o->center, sizeof r.center);
+    r.radius = o->radius;
+    r.leaf = o->home;
+    r.contents = o->contents;
+    r.flags = o->flags;
+    r.num_leaves = o->num_refs;
+    return r;
+}
+
+bsp_world_info bsp_world_get_info(const bsp_world *w)
+{
+    bsp_world_info info;
+    memset(&info, 0, sizeof info);
+    if (!w)
+        return info;
+    info.frame = w->frame - 1;
+    info.num_objects = w->num_objects;
+    info.num_references = w->num_refs;
+    info.num_leaves_used = w->num_touched;
+    info.num_leaves = w->num_leaves;
+    info.num_submodels_placed = w->num_placed;
+    size_t range = w->root >= 0 ? (size_t)(w->node_hi - w->node_lo) + 1 : 1;
+    info.bytes = sizeof *w + range * sizeof *w->parent + w->num_slots * sizeof *w->leaves +
+                 w->num_leaves * sizeof *w->touched +
+                 w->model->num_submodels * (sizeof *w->placements + sizeof *w->placed) +
+                 w->cap_objects * sizeof *w->objects + w->cap_refs * sizeof *w->refs;
+    return info;
+}
+
+/* ---- pairs ---------------------------------------------------------------------- */
+
+/* A pair that shares several leaves is reported in the one with the
+ * smallest id: does a share a leaf below `leaf` with b? Integer work over
+ * the two reference lists only, so the choice cannot disagree with the
+ * insertion walk. */
+static int bsp_world_share_lower_leaf(const bsp_world *w, const bsp_wobject *a, const bsp_wobject *b,
+                                      int32_t leaf)
+{
+    const bsp_wref *ra = &w->refs[a->first_ref], *rb = &w->refs[b->first_ref];
+    for (uint32_t i = 0; i < a->num_refs; i++) {
+        if (ra[i].leaf >= leaf)
+            continue;
+        for (uint32_t j = 0; j < b->num_refs; j++)
+            if (rb[j].leaf == ra[i].leaf)
+                return 1;
+    }
+    return 0;
+}
+
+bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap)
+{
+    bsp_world_count r = {BSP_OK, 0, 0};
+    if (!w || (!out && cap > 0)) {
+        r.status = BSP_ERR_ARGUMENT;
+        return r;
+    }
+    const bsp_wobject *objects = w->objects;
+    const bsp_wref *refs = w->refs;
+    size_t total = 0;
+    for (size_t t = 0; t < w->num_touched; t++) {
+        int32_t leaf = w->touched[t];
+        const bsp_wleaf *l = &w->leaves[bsp_world_slot(w, leaf)];
+        for (int32_t i = l->head; i >= 0; i = refs[i].next) {
+            const bsp_wobject *a = &objects[refs[i].object];
+            for (int32_t j = refs[i].next; j >= 0; j = refs[j].next) {
+                const bsp_wobject *b = &objects[refs[j].object];
+                if (!bsp_world_spheres_overlap(a->center, a->radius, b->center, b->radius))
+                    continue;
+                if (a->num_refs > 1 && b->num_refs > 1 && bsp_world_share_lower_leaf(w, a, b, leaf))
+                    continue;
+                if (total < cap) {
+                    out[total].a = a->id;
+                    out[total].b = b->id;
+                }
+                total++;
+            }
+        }
+    }
+    r.total = total;
+    r.written = total < cap ? total : cap;
+    return r;
+}
+
+/* ---- sphere queries -------------------------------------------------------------- */
+
+/* Would a walk of the sphere (c, reach) from the root reach `leaf`? The
+ * same tests as the walk, up the parent links. */
+static int bsp_world_sphere_reaches_leaf(const bsp_world *w, const float c[3], float reach,
+                                         int32_t leaf)
+{
+    if (leaf < 0)
+        return 1;
+    const bsp_model *m = w->model;
+    int32_t slot = leaf;
+    while (slot >= 0) {
+        int32_t n = slot >> 1;
+        float d = bsp_world_plane_dist(m, m->nodes[n].plane, c);
+        if ((slot & 1) == 0 ? !bsp_world_reaches_front(d, reach) : !bsp_world_reaches_back(d, reach))
+            return 0;
+        slot = w->parent[n - w->node_lo];
+    }
+    return 1;
+}
+
+bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
+                                       uint32_t *out, size_t cap)
+{
+    bsp_world_count r = {BSP_OK, 0, 0};
+    if (!w || !center || (!out && cap > 0)) {
+        r.status = BSP_ERR_ARGUMENT;
+        return r;
+    }
+    if (!bsp_world_finite3(center) || !isfinite(radius)) {
+        r.status = BSP_ERR_NONFINITE;
+        return r;
+    }
+    if (radius < 0.0f) {
+        r.status = BSP_ERR_RANGE;
+        return r;
+    }
+    const bsp_model *m = w->model;
+    float reach = radius + BSP_WORLD_MARGIN;
+    size_t total = 0;
+    int32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    size_t sp = 0;
+    /* entries: >= 0 a node, < 0 the leaf -2 - entry (leaf -1 is entry -1) */
+    stack[sp++] = w->root >= 0 ? w->root : -1;
+    while (sp > 0) {
+        int32_t e = stack[--sp];
+        if (e >= 0) {
+            const bsp_node *node = &m->nodes[e];
+            float d = bsp_world_plane_dist(m, node->plane, center);
+            if (bsp_world_reaches_back(d, reach))
+                stack[sp++] = node->child[1] >= 0 ? node->child[1] : -2 - (e * 2 + 1);
+            if (bsp_world_reaches_front(d, reach))
+                stack[sp++] = node->child[0] >= 0 ? node->child[0] : -2 - e * 2;
+            continue;
+        }
+        int32_t leaf = e == -1 ? -1 : -2 - e;
+        const bsp_wleaf *l = bsp_world_leaf(w, leaf);
+        if (!l)
+            continue;
+        for (int32_t i = l->head; i >= 0; i = w->refs[i].next) {
+            const bsp_wobject *o = &w->objects[w->refs[i].object];
+            if (!bsp_world_spheres_overlap(o->center, o->radius, center, radius))
+                continue;
+            if (o->num_refs > 1) {
+                /* reported in the lowest leaf id both reach */
+                const bsp_wref *ro = &w->refs[o->first_ref];
+                int earlier = 0;
+                for (uint32_t k = 0; k < o->num_refs && !earlier; k++)
+                    earlier = ro[k].leaf < leaf &&
+                              bsp_world_sphere_reaches_leaf(w, center, reach, ro[k].leaf);
+                if (earlier)
+                    continue;
+            }
+            if (total < cap)
+                out[total] = o->id;
+            total++;
+        }
+    }
+    r.total = total;
+    r.written = total < cap ? total : cap;
+    return r;
+}
+
+/* ---- hull walks (point contents, segment trace) -------------------------------------- */
+
+static int bsp_world_hull_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
+{
+    int32_t n = h->root;
+    while (n >= 0) {
+        const bsp_node *node = &m->nodes[n];
+        n = node->child[bsp_world_plane_dist(m, node->plane, p) >= 0.0f ? 0 : 1];
+    }
+    return n;
+}
+
+/* Exact segment against a hull, front to back on an explicit stack: the
+ * first solid leaf met gives the fraction and the plane crossed into it. */
+static bsp_trace bsp_world_hull_trace(const bsp_model *m, const bsp_hull *h, const float start[3],
+                                      const float end[3])
+{
+    bsp_trace r;
+    memset(&r, 0, sizeof r);
+    r.fraction = 1.0f;
+    r.contents = BSP_CONTENTS_EMPTY;
+    memcpy(r.end, end, sizeof r.end);
+    float dir[3] = {end[0] - start[0], end[1] - start[1], end[2] - start[2]};
+    struct {
+        int32_t node, plane;
+        float t0, t1;
+        int flip;
+    } stack[BSP_WORLD_MAX_DEPTH + 1];
+    size_t sp = 0;
+    stack[sp].node = h->root;
+    stack[sp].plane = -1;
+    stack[sp].t0 = 0.0f;
+    stack[sp].t1 = 1.0f;
+    stack[sp++].flip = 0;
+    while (sp > 0) {
+        sp--;
+        int32_t n = stack[sp].node, pl = stack[sp].plane;
+        float t0 = stack[sp].t0, t1 = stack[sp].t1;
+        int flip = stack[sp].flip;
+        if (n < 0) {
+            if (n != BSP_CONTENTS_SOLID)
+                continue;
+            r.contents = n;
+            r.fraction = t0;
+            for (int k = 0; k < 3; k++)
+                r.end[k] = start[k] + t0 * dir[k];
+            if (pl < 0) {
+                r.start_solid = 1;
+                r.all_solid = t1 >= 1.0f;
+            } else {
+                r.plane = m->planes[pl];
+                if (flip) {
+                    for (int k = 0; k < 3; k++)
+                        r.plane.normal[k] = -r.plane.normal[k];
+                    r.plane.dist = -r.plane.dist;
+                }
+            }
+            return r;
+        }
+        const bsp_node *node = &m->nodes[n];
+        float p0[3], p1[3];
+        for (int k = 0; k < 3; k++) {
+            p0[k] = start[k] + t0 * dir[k];
+            p1[k] = start[k] + t1 * dir[k];
+        }
+        float d0 = bsp_world_plane_dist(m, node->plane, p0);
+        float d1 = bsp_world_plane_dist(m, node->plane, p1);
+        int s0 = d0 >= 0.0f ? 0 : 1, s1 = d1 >= 0.0f ? 0 : 1;
+        if (s0 == s1) {
+            stack[sp].node = node->child[s0];
+            stack[sp].plane = pl;
+            stack[sp].t0 = t0;
+            stack[sp].t1 = t1;
+            stack[sp++].flip = flip;
+            continue;
+        }
+        float tm = t0 + (t1 - t0) * (d0 / (d0 - d1));
+        if (tm < t0)
+            tm = t0;
+        if (tm > t1)
+            tm = t1;
+        stack[sp].node = node->child[s1];
+        stack[sp].plane = node->plane;
+        stack[sp].t0 = tm;
+        stack[sp].t1 = t1;
+        stack[sp++].flip = s0;
+        stack[sp].node = node->child[s0];
+        stack[sp].plane = pl;
+        stack[sp].t0 = t0;
+        stack[sp].t1 = tm;
+        stack[sp++].flip = flip;
+    }
+    return r;
+}
+
+/* ---- submodels and contents ------------------------------------------------------- */
+
+int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3])
+{
+    if (!w || !origin)
+        return BSP_ERR_ARGUMENT;
+    if (submodel < 1 || (uint32_t)submodel >= w->model->num_submodels)
+        return BSP_ERR_RANGE;
+    if (!bsp_world_finite3(origin))
+        return BSP_ERR_NONFINITE;
+    bsp_wplacement *p = &w->placements[submodel];
+    if (p->stamp != w->frame) {
+        p->stamp = w->frame;
+        size_t i = w->num_placed++;
+        while (i > 0 && w->placed[i - 1] > submodel) {
+            w->placed[i] = w->placed[i - 1];
+            i--;
+        }
+        w->placed[i] = submodel;
+    }
+    memcpy(p->origin, origin, sizeof p->origin);
+    return BSP_OK;
+}
+
+static const bsp_hull *bsp_world_sub_hull(const bsp_world *w, int32_t submodel)
+{
+    return &w->model->hulls[(size_t)submodel * w->model->num_hulls + (size_t)w->hull_index];
+}
+
+/* Quake's order of strength: solid > lava > slime > water > sky > empty. */
+static int bsp_world_contents_strength(int c)
+{
+    switch (c) {
+    case BSP_CONTENTS_SOLID: return 5;
+    case BSP_CONTENTS_LAVA: return 4;
+    case BSP_CONTENTS_SLIME: return 3;
+    case BSP_CONTENTS_WATER: return 2;
+    case BSP_CONTENTS_SKY: return 1;
+    default: return 0;
+    }
+}
+
+int bsp_world_point_contents(const bsp_world *w, const float p[3])
+{
+    if (!w || !p || !bsp_world_finite3(p))
+        return BSP_CONTENTS_SOLID;
+    int best = bsp_world_hull_contents(w->model, w->hull, p);
+    for (size_t i = 0; i < w->num_placed; i++) {
+        int32_t s = w->placed[i];
+        const float *o = w->placements[s].origin;
+        float local[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
+        int c = bsp_world_hull_contents(w->model, bsp_world_sub_hull(w, s), local);
+        if (bsp_world_contents_strength(c) > bsp_world_contents_strength(best))
+            best = c;
+    }
+    return best;
+}
+
+/* ---- traces ------------------------------------------------------------------------ */
+
+int bsp_world_sweep_sphere(const float s[3], const float d[3], float r, const float c[3], float rc,
+                           double *t, int *inside, int *inside_end)
+{
+    double rr = (double)r + (double)rc;
+    double mx = (double)s[0] - c[0], my = (double)s[1] - c[1], mz = (double)s[2] - c[2];
+    double dx = d[0], dy = d[1], dz = d[2];
+    double ex = mx + dx, ey = my + dy, ez = mz + dz;
+    double cc = mx * mx + my * my + mz * mz - rr * rr;
+    *inside = cc <= 0.0;
+    *inside_end = ex * ex + ey * ey + ez * ez - rr * rr <= 0.0;
+    if (*inside) {
+        *t = 0.0;
+        return 1;
+    }
+    double a = dx * dx + dy * dy + dz * dz;
+    double b = mx * dx + my * dy + mz * dz;
+    if (a == 0.0 || b >= 0.0)
+        return 0;
+    double disc = b * b - a * cc;
+    if (disc < 0.0)
+        return 0;
+    double hit = (-b - sqrt(disc)) / a;
+    if (hit > 1.0)
+        return 0;
+    *t = hit < 0.0 ? 0.0 : hit;
+    return 1;
+}
+
+/* Nearest object the swept sphere hits: walks the leaves the capsule
+ * around the segment reaches and sweeps against the objects referenced
+ * there. An object met in several leaves is swept again with the same
+ * answer, which changes nothing. */
+typedef struct bsp_world_object_hit {
+    double t;
+    int32_t object; /* -1 none */
+    int start_inside, all_inside;
+} bsp_world_object_hit;
+
+static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const float start[3],
+                                                    const float end[3], float radius,
+                                                    uint32_t ignore_id)
+{
+    bsp_world_object_hit best = {2.0, -1, 0, 0};
+    if (w->num_objects == 0)
+        return best;
+    const bsp_model *m = w->model;
+    float dir[3] = {end[0] - start[0], end[1] - start[1], end[2] - start[2]};
+    float reach = radius + BSP_WORLD_MARGIN;
+    int32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    size_t sp = 0;
+    stack[sp++] = w->root >= 0 ? w->root : -1;
+    while (sp > 0) {
+        int32_t e = stack[--sp];
+        if (e >= 0) {
+            const bsp_node *node = &m->nodes[e];
+            float d0 = bsp_world_plane_dist(m, node->plane, start);
+            float d1 = bsp_world_plane_dist(m, node->plane, end);
+            float lo = d0 < d1 ? d0 : d1, hi = d0 < d1 ? d1 : d0;
+            if (bsp_world_reaches_back(lo, reach))
+                stack[sp++] = node->child[1] >= 0 ? node->child[1] : -2 - (e * 2 + 1);
+            if (bsp_world_reaches_front(hi, reach))
+                stack[sp++] = node->child[0] >= 0 ? node->child[0] : -2 - e * 2;
+            continue;
+        }
+        int32_t leaf = e == -1 ? -1 : -2 - e;
+        const bsp_wleaf *l = bsp_world_leaf(w, leaf);
+        if (!l)
+            continue;
+        for (int32_t i = l->head; i >= 0; i = w->refs[i].next) {
+            int32_t k = w->refs[i].object;
+            const bsp_wobject *o = &w->objects[k];
+            if (o->id == ignore_id)
+                continue;
+            double t;
+            int in0, in1;
+            if (!bsp_world_sweep_sphere(start, dir, radius, o->center, o->radius, &t, &in0, &in1)) {
+                continue;
+            }
+            best.start_inside |= in0;
+            best.all_inside |= in0 && in1;
+            if (t < best.t || (t == best.t && k < best.object)) {
+                best.t = t;
+                best.object = k;
+            }
+        }
+    }
+    return best;
+}
+
+/* Folds one hull trace (already in world coordinates) into the result:
+ * the strictly nearer hit wins, so earlier parts keep ties. */
+static void bsp_world_take_trace(bsp_world_trace_result *r, const bsp_trace *t, int hit, int submodel)
+{
+    r->trace.start_solid |= t->start_solid;
+    r->trace.all_solid |= t->all_solid;
+    if (t->fraction < r->trace.fraction) {
+        int ss = r->trace.start_solid, as = r->trace.all_solid;
+        r->trace = *t;
+        r->trace.start_solid = ss;
+        r->trace.all_solid = as;
+        r->hit = hit;
+        r->submodel = submodel;
+    }
+}
+
+bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3], const float end[3],
+                                       float radius, uint32_t ignore_id)
+{
+    bsp_world_trace_result r;
+    memset(&r, 0, sizeof r);
+    r.trace.fraction = 1.0f;
+    r.trace.contents = BSP_CONTENTS_EMPTY;
+    r.hit = BSP_WORLD_HIT_NONE;
+    r.submodel = -1;
+    r.object_id = BSP_WORLD_NO_ID;
+    r.object = BSP_WORLD_NO_ID;
+    if (!w || !start || !end) {
+        r.trace.status = BSP_ERR_ARGUMENT;
+        return r;
+    }
+    if (!bsp_world_finite3(start) || !bsp_world_finite3(end) || !isfinite(radius)) {
+        r.trace.status = BSP_ERR_NONFINITE;
+        return r;
+    }
+    if (radius < 0.0f) {
+        r.trace.status = BSP_ERR_RANGE;
+        return r;
+    }
+    memcpy(r.trace.end, end, sizeof r.trace.end);
+
+    bsp_trace t = bsp_world_hull_trace(w->model, w->hull, start, end);
+    if (t.status != BSP_OK) {
+        r.trace.status = t.status;
+        return r;
+    }
+    bsp_world_take_trace(&r, &t, BSP_WORLD_HIT_STATIC, 0);
+
+    for (size_t i = 0; i < w->num_placed; i++) {
+        int32_t s = w->placed[i];
+        const float *o = w->placements[s].origin;
+        float ls[3] = {start[0] - o[0], start[1] - o[1], start[2] - o[2]};
+        float le[3] = {end[0] - o[0], end[1] - o[1], end[2] - o[2]};
+        t = bsp_world_hull_trace(w->model, bsp_world_sub_hull(w, s), ls, le);
+        if (t.status != BSP_OK) {
+            r.trace.status = t.status;
+            return r;
+        }
+        for (int k = 0; k < 3; k++)
+            t.end[k] += o[k];
+        t.plane.dist += t.plane.normal[0] * o[0] + t.plane.normal[1] * o[1] + t.plane.normal[2] * o[2];
+        bsp_world_take_trace(&r, &t, BSP_WORLD_HIT_SUBMODEL, s);
+    }
+
+    bsp_world_object_hit oh = bsp_world_trace_objects(w, start, end, radius, ignore_id);
+    r.trace.start_solid |= oh.start_inside;
+    r.trace.all_solid |= oh.all_inside;
+    if (oh.object >= 0 && (float)oh.t < r.trace.fraction) {
+        const bsp_wobject *o = &w->objects[oh.object];
+        float f = (float)oh.t;
+        bsp_trace *tr = &r.trace;
+        tr->fraction = f;
+        float n[3];
+        double len = 0.0;
+        for (int k = 0; k < 3; k++) {
+            tr->end[k] = start[k] + f * (end[k] - start[k]);
+            n[k] = tr->end[k] - o->center[k];
+            len += (double)n[k] * n[k];
+        }
+        len = sqrt(len);
+        if (len > 0.0) {
+            for (int k = 0; k < 3; k++)
+                tr->plane.normal[k] = (float)(n[k] / len);
+        } else {
+            /* the sweep starts at the object's center: face back along it */
+            float dl = sqrtf((end[0] - start[0]) * (end[0] - start[0]) +
+                             (end[1] - start[1]) * (end[1] - start[1]) +
+                             (end[2] - start[2]) * (end[2] - start[2]));
+            for (int k = 0; k < 3; k++)
+                tr->plane.normal[k] = dl > 0.0f ? (start[k] - end[k]) / dl : (k == 2 ? 1.0f : 0.0f);
+        }
+        tr->plane.dist = tr->plane.normal[0] * tr->end[0] + tr->plane.normal[1] * tr->end[1] +
+                         tr->plane.normal[2] * tr->end[2];
+        tr->contents = BSP_CONTENTS_SOLID;
+        r.hit = BSP_WORLD_HIT_OBJECT;
+        r.submodel = -1;
+        r.object_id = o->id;
+        r.object = (uint32_t)oh.object;
+    }
+    return r;
+}

@@ -1,0 +1,936 @@
+/* The dynamic world (src/world.c): insertion, frames, pairs, sphere
+ * queries, traces, submodels, contents, memory. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "mem.h"
+#include "synthtree.h"
+#include "testutil.h"
+#include "world.h"
+
+#if defined(__SANITIZE_ADDRESS__)
+#define BSP_TEST_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define BSP_TEST_SANITIZED 1
+#endif
+#endif
+#ifndef BSP_TEST_SANITIZED
+#define BSP_TEST_SANITIZED 0
+#endif
+
+/* ---- a one-plane model: x >= 0 empty (front), x < 0 solid (back) --------- */
+
+static const bsp_plane one_planes[1] = {{{1, 0, 0}, 0}};
+static const uint8_t one_types[1] = {BSP_PLANE_X};
+static const bsp_node one_nodes[1] = {{0, {BSP_CONTENTS_EMPTY, BSP_CONTENTS_SOLID}}};
+static const bsp_hull one_hulls[1] = {{0, {0, 0, 0}, {0, 0, 0}, 1}};
+static const bsp_submodel one_subs[1] = {{{-1, -1, -1}, {1, 1, 1}}};
+static const bsp_model one_model = {1, 1, 1, 1, 0, one_planes, one_types, one_nodes,
+                                    one_hulls, one_subs, 0};
+
+/* a model whose only hull is one leaf */
+static const bsp_hull leaf_hulls[1] = {{BSP_CONTENTS_EMPTY, {0, 0, 0}, {0, 0, 0}, 0}};
+static const bsp_model leaf_model = {0, 0, 1, 1, 0, NULL, NULL, NULL, leaf_hulls, one_subs, 0};
+
+static bsp_world *new_world(const bsp_model *m, int hull)
+{
+    bsp_error err;
+    bsp_world *w = bsp_world_create(m, &m->hulls[hull], &err);
+    if (!w)
+        fail_msg("bsp_world_create: %s", err.message);
+    return w;
+}
+
+/* ---- random scenes ---------------------------------------------------------- */
+
+typedef struct scene_obj {
+    float c[3];
+    float r;
+} scene_obj;
+
+/* Centers spread a little beyond the room (outside is solid), radii mostly
+ * small with some large ones that straddle many planes. */
+static void random_scene(bsp_test_rng *rng, scene_obj *o, size_t n, double extent, double rmax)
+{
+    for (size_t i = 0; i < n; i++) {
+        for (int k = 0; k < 3; k++)
+            o[i].c[k] = (float)bsp_test_rng_uniform(rng, -1.1 * extent, 1.1 * extent);
+        double u = bsp_test_rng_uniform(rng, 0, 1);
+        o[i].r = (float)(u < 0.05 ? bsp_test_rng_uniform(rng, 0, 8 * rmax)
+                         : u < 0.1 ? 0.0
+                                   : bsp_test_rng_uniform(rng, 0, rmax));
+    }
+}
+
+static void insert_scene(bsp_world *w, const scene_obj *o, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        assert_int_equal(bsp_world_insert(w, (uint32_t)i, o[i].c, o[i].r), BSP_OK);
+}
+
+static int cmp_pair(const void *pa, const void *pb)
+{
+    const bsp_world_pair *a = pa, *b = pb;
+    if (a->a != b->a)
+        return a->a < b->a ? -1 : 1;
+    if (a->b != b->b)
+        return a->b < b->b ? -1 : 1;
+    return 0;
+}
+
+static int cmp_u32(const void *pa, const void *pb)
+{
+    uint32_t a = *(const uint32_t *)pa, b = *(const uint32_t *)pb;
+    return a < b ? -1 : a > b;
+}
+
+/* ---- creation ------------------------------------------------------------------ */
+
+static void test_create_checks_arguments(void **state)
+{
+    (void)state;
+    bsp_error err;
+    assert_null(bsp_world_create(NULL, &one_hulls[0], &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    assert_null(bsp_world_create(&one_model, NULL, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    /* a hull of another model */
+    assert_null(bsp_world_create(&one_model, &leaf_hulls[0], &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    assert_non_null(strstr(err.message, "submodel 0"));
+    /* a NULL err is fine */
+    assert_null(bsp_world_create(NULL, NULL, NULL));
+}
+
+static void test_create_rejects_bad_trees(void **state)
+{
+    (void)state;
+    bsp_error err;
+    bsp_node nodes[3] = {{0, {1, BSP_CONTENTS_SOLID}}, {0, {BSP_CONTENTS_EMPTY, -9}}, {0, {-1, -1}}};
+    bsp_hull hull = {0, {0, 0, 0}, {0, 0, 0}, 2};
+    bsp_model m = {1, 3, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, 0};
+    assert_null(bsp_world_create(&m, &hull, &err));
+    assert_int_equal(err.status, BSP_ERR_CONTENTS);
+
+    nodes[1].child[1] = BSP_CONTENTS_EMPTY;
+    nodes[1].child[0] = 0; /* back up the tree */
+    assert_null(bsp_world_create(&m, &hull, &err));
+    assert_int_equal(err.status, BSP_ERR_CHILD_ORDER);
+
+    nodes[1].child[0] = 3; /* past the end */
+    assert_null(bsp_world_create(&m, &hull, &err));
+    assert_int_equal(err.status, BSP_ERR_NODE);
+
+    nodes[1].child[0] = BSP_CONTENTS_EMPTY;
+    nodes[1].plane = 1; /* one plane only */
+    assert_null(bsp_world_create(&m, &hull, &err));
+    assert_int_equal(err.status, BSP_ERR_NODE);
+
+    nodes[1].plane = 0;
+    hull.root = 5;
+    assert_null(bsp_world_create(&m, &hull, &err));
+    assert_int_equal(err.status, BSP_ERR_HULL);
+
+    hull.root = -7;
+    assert_null(bsp_world_create(&m, &hull, &err));
+    assert_int_equal(err.status, BSP_ERR_CONTENTS);
+
+    hull.root = 0;
+    bsp_world *w = bsp_world_create(&m, &hull, &err);
+    assert_non_null(w);
+    assert_int_equal(err.status, BSP_OK);
+    assert_int_equal(bsp_world_get_info(w).num_leaves, 3);
+    bsp_world_free(w);
+}
+
+static void test_create_rejects_too_deep(void **state)
+{
+    (void)state;
+    enum { N = BSP_WORLD_MAX_DEPTH + 1 };
+    bsp_node *nodes = malloc(N * sizeof *nodes);
+    assert_non_null(nodes);
+    for (int i = 0; i < N; i++) {
+        nodes[i].plane = 0;
+        nodes[i].child[0] = i + 1 < N ? i + 1 : BSP_CONTENTS_EMPTY;
+        nodes[i].child[1] = BSP_CONTENTS_SOLID;
+    }
+    bsp_hull hull = {0, {0, 0, 0}, {0, 0, 0}, N};
+    bsp_model m = {1, N, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, 0};
+    bsp_error err;
+    assert_null(bsp_world_create(&m, &hull, &err));
+    assert_int_equal(err.status, BSP_ERR_DEPTH);
+    m.num_nodes = N - 1;
+    nodes[N - 2].child[0] = BSP_CONTENTS_EMPTY;
+    hull.depth = N - 1;
+    bsp_world *w = bsp_world_create(&m, &hull, &err);
+    assert_non_null(w);
+    assert_int_equal(bsp_world_get_info(w).num_leaves, N);
+    /* a walk to the deepest leaf */
+    float p[3] = {0.25f, 0, 0};
+    assert_int_equal(bsp_world_insert(w, 7, p, 0.5f), BSP_OK);
+    bsp_world_object o = bsp_world_get_object(w, 0);
+    assert_int_equal(o.leaf, (N - 2) * 2);
+    assert_int_equal(o.num_leaves, N); /* and every solid back leaf on the way */
+    bsp_world_free(w);
+    free(nodes);
+}
+
+/* ---- insertion ---------------------------------------------------------------------- */
+
+static void test_insert_one_plane(void **state)
+{
+    (void)state;
+    bsp_world *w = new_world(&one_model, 0);
+    const float a[3] = {5, 0, 0}, b[3] = {0.5f, 0, 0}, c[3] = {-3, 0, 0}, d[3] = {0, 7, 7};
+    assert_int_equal(bsp_world_insert(w, 10, a, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(w, 11, b, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(w, 12, c, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(w, 13, d, 0), BSP_OK);
+
+    bsp_world_object o = bsp_world_get_object(w, 0);
+    assert_int_equal(o.status, BSP_OK);
+    assert_int_equal(o.id, 10);
+    assert_true(o.center[0] == 5.0f && o.radius == 1.0f);
+    assert_int_equal(o.leaf, 0);
+    assert_int_equal(o.contents, BSP_CONTENTS_EMPTY);
+    assert_int_equal(o.flags, 0);
+    assert_int_equal(o.num_leaves, 1);
+
+    o = bsp_world_get_object(w, 1); /* crosses the plane */
+    assert_int_equal(o.leaf, 0);
+    assert_int_equal(o.flags, BSP_WORLD_OBJECT_STRADDLES);
+    assert_int_equal(o.num_leaves, 2);
+
+    o = bsp_world_get_object(w, 2); /* center in the solid back */
+    assert_int_equal(o.leaf, 1);
+    assert_int_equal(o.contents, BSP_CONTENTS_SOLID);
+    assert_int_equal(o.flags, BSP_WORLD_OBJECT_IN_SOLID);
+    assert_int_equal(o.num_leaves, 1);
+
+    o = bsp_world_get_object(w, 3); /* a point on the plane: front, and the margin reaches back */
+    assert_int_equal(o.leaf, 0);
+    assert_int_equal(o.num_leaves, 2);
+
+    o = bsp_world_get_object(w, 4);
+    assert_int_equal(o.status, BSP_ERR_RANGE);
+    assert_int_equal(o.id, 0);
+    assert_int_equal(bsp_world_get_object(NULL, 0).status, BSP_ERR_ARGUMENT);
+
+    bsp_world_info info = bsp_world_get_info(w);
+    assert_int_equal(info.frame, 0);
+    assert_int_equal(info.num_objects, 4);
+    assert_int_equal(info.num_references, 6);
+    assert_int_equal(info.num_leaves_used, 2);
+    assert_int_equal(info.num_leaves, 2);
+    assert_int_equal(info.num_submodels_placed, 0);
+    assert_true(info.bytes > sizeof(bsp_world));
+
+    /* b overlaps a (distance 4.5 > 2: no) and c (3.5 > 2: no); b and d: no */
+    bsp_world_pair pairs[4];
+    bsp_world_count n = bsp_world_pairs(w, pairs, 4);
+    assert_int_equal(n.status, BSP_OK);
+    assert_int_equal(n.total, 0);
+    const float e[3] = {-0.5f, 0, 0};
+    assert_int_equal(bsp_world_insert(w, 14, e, 0.25f), BSP_OK); /* solid side, touches b */
+    n = bsp_world_pairs(w, pairs, 4);
+    assert_int_equal(n.total, 1);
+    assert_int_equal(n.written, 1);
+    assert_int_equal(pairs[0].a, 11);
+    assert_int_equal(pairs[0].b, 14);
+    bsp_world_free(w);
+}
+
+static void test_insert_checks_input(void **state)
+{
+    (void)state;
+    bsp_world *w = new_world(&one_model, 0);
+    const float ok[3] = {1, 2, 3}, bad[3] = {1, NAN, 3}, inf[3] = {INFINITY, 0, 0};
+    assert_int_equal(bsp_world_insert(NULL, 1, ok, 1), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_insert(w, 1, NULL, 1), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_insert(w, 1, bad, 1), BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_insert(w, 1, inf, 1), BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_insert(w, 1, ok, NAN), BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_insert(w, 1, ok, INFINITY), BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_insert(w, 1, ok, -1), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_insert(w, BSP_WORLD_NO_ID, ok, 1), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_get_info(w).num_objects, 0);
+    assert_int_equal(bsp_world_insert(w, 0, ok, 0), BSP_OK);
+    assert_int_equal(bsp_world_get_info(w).num_objects, 1);
+    bsp_world_begin_frame(NULL);
+    bsp_world_free(NULL);
+    bsp_world_free(w);
+}
+
+static void test_single_leaf_hull(void **state)
+{
+    (void)state;
+    bsp_world *w = new_world(&leaf_model, 0);
+    const float a[3] = {0, 0, 0}, b[3] = {1, 0, 0}, c[3] = {10, 0, 0};
+    assert_int_equal(bsp_world_insert(w, 1, a, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(w, 2, b, 0.5f), BSP_OK);
+    assert_int_equal(bsp_world_insert(w, 3, c, 0.5f), BSP_OK);
+    bsp_world_object o = bsp_world_get_object(w, 2);
+    assert_int_equal(o.leaf, -1);
+    assert_int_equal(o.contents, BSP_CONTENTS_EMPTY);
+    assert_int_equal(o.num_leaves, 1);
+    bsp_world_pair p[2];
+    bsp_world_count n = bsp_world_pairs(w, p, 2);
+    assert_int_equal(n.total, 1);
+    assert_int_equal(p[0].a, 1);
+    assert_int_equal(p[0].b, 2);
+    uint32_t ids[4];
+    n = bsp_world_query_sphere(w, c, 8.5f, ids, 4);
+    assert_int_equal(n.total, 2);
+    assert_int_equal(ids[0], 2);
+    assert_int_equal(ids[1], 3);
+    assert_int_equal(bsp_world_get_info(w).num_leaves, 1);
+    bsp_world_free(w);
+}
+
+/* ---- pairs and queries against brute force ------------------------------------- */
+
+static void check_pairs(bsp_world *w, const scene_obj *o, size_t n, uint64_t seed)
+{
+    size_t cap = 16;
+    bsp_world_pair *brute = malloc(cap * sizeof *brute);
+    size_t nb = 0;
+    for (size_t i = 0; i < n; i++)
+        for (size_t j = i + 1; j < n; j++)
+            if (bsp_world_spheres_overlap(o[i].c, o[i].r, o[j].c, o[j].r)) {
+                if (nb == cap) {
+                    cap *= 2;
+                    brute = realloc(brute, cap * sizeof *brute);
+                }
+                brute[nb].a = (uint32_t)i;
+                brute[nb++].b = (uint32_t)j;
+            }
+    bsp_world_count c = bsp_world_pairs(w, NULL, 0);
+    assert_int_equal(c.status, BSP_OK);
+    assert_int_equal(c.written, 0);
+    if (c.total != nb)
+        fail_msg("seed %llu, %zu objects: %zu pairs, brute force %zu", (unsigned long long)seed, n,
+                 c.total, nb);
+    bsp_world_pair *got = malloc((nb + 1) * sizeof *got);
+    c = bsp_world_pairs(w, got, nb + 1);
+    assert_int_equal(c.total, nb);
+    assert_int_equal(c.written, nb);
+    /* a prefix when out is short, same order */
+    if (nb > 2) {
+        bsp_world_pair *part = malloc(nb / 2 * sizeof *part);
+        bsp_world_count h = bsp_world_pairs(w, part, nb / 2);
+        assert_int_equal(h.total, nb);
+        assert_int_equal(h.written, nb / 2);
+        assert_memory_equal(part, got, nb / 2 * sizeof *part);
+        free(part);
+    }
+    for (size_t i = 0; i < nb; i++)
+        if (got[i].a >= got[i].b)
+            fail_msg("seed %llu: pair (%u, %u) not in insertion order", (unsigned long long)seed,
+                     got[i].a, got[i].b);
+    qsort(got, nb, sizeof *got, cmp_pair);
+    for (size_t i = 0; i < nb; i++)
+        if (got[i].a != brute[i].a || got[i].b != brute[i].b)
+            fail_msg("seed %llu: pair %zu is (%u, %u), brute force (%u, %u)",
+                     (unsigned long long)seed, i, got[i].a, got[i].b, brute[i].a, brute[i].b);
+    free(got);
+    free(brute);
+}
+
+static void check_queries(bsp_world *w, const scene_obj *o, size_t n, bsp_test_rng *rng,
+                          double extent, int queries, uint64_t seed)
+{
+    uint32_t *brute = malloc((n + 1) * sizeof *brute);
+    uint32_t *got = malloc((n + 1) * sizeof *got);
+    for (int q = 0; q < queries; q++) {
+        float c[3];
+        for (int k = 0; k < 3; k++)
+            c[k] = (float)bsp_test_rng_uniform(rng, -1.1 * extent, 1.1 * extent);
+        float r = (float)(q % 4 == 0 ? bsp_test_rng_uniform(rng, 0, extent / 2)
+                                     : bsp_test_rng_uniform(rng, 0, extent / 16));
+        size_t nb = 0;
+        for (size_t i = 0; i < n; i++)
+            if (bsp_world_spheres_overlap(o[i].c, o[i].r, c, r))
+                brute[nb++] = (uint32_t)i;
+        bsp_world_count k = bsp_world_query_sphere(w, c, r, got, n + 1);
+        assert_int_equal(k.status, BSP_OK);
+        if (k.total != nb)
+            fail_msg("seed %llu query %d (%g %g %g r %g): %zu objects, brute force %zu",
+                     (unsigned long long)seed, q, c[0], c[1], c[2], r, k.total, nb);
+        if (nb > 1) {
+            uint32_t first = got[0];
+            bsp_world_count h = bsp_world_query_sphere(w, c, r, got, 1);
+            assert_int_equal(h.total, nb);
+            assert_int_equal(h.written, 1);
+            assert_int_equal(got[0], first);
+            bsp_world_query_sphere(w, c, r, got, n + 1);
+        }
+        qsort(got, nb, sizeof *got, cmp_u32);
+        for (size_t i = 0; i < nb; i++)
+            if (got[i] != brute[i])
+                fail_msg("seed %llu query %d: object %zu is %u, brute force %u",
+                         (unsigned long long)seed, q, i, got[i], brute[i]);
+    }
+    free(brute);
+    free(got);
+}
+
+static void run_random_scene(uint64_t seed, int splits, double oblique, size_t n, double rmax,
+                             int queries)
+{
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = splits;
+    so.oblique_fraction = oblique;
+    bsp_model *m = bsp_synth_model(seed, &so);
+    assert_non_null(m);
+    bsp_world *w = new_world(m, 0);
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, seed * 7919 + 1);
+    scene_obj *o = malloc(n * sizeof *o);
+    random_scene(&rng, o, n, so.extent, rmax);
+    insert_scene(w, o, n);
+    size_t straddlers = 0, solid = 0;
+    for (size_t i = 0; i < n; i++) {
+        bsp_world_object wo = bsp_world_get_object(w, i);
+        straddlers += (wo.flags & BSP_WORLD_OBJECT_STRADDLES) != 0;
+        solid += (wo.flags & BSP_WORLD_OBJECT_IN_SOLID) != 0;
+        assert_int_equal(wo.contents == BSP_CONTENTS_SOLID, (wo.flags & BSP_WORLD_OBJECT_IN_SOLID) != 0);
+    }
+    /* the scenes must hold both kinds the tests are about */
+    assert_true(straddlers > n / 20);
+    assert_true(solid > n / 20);
+    check_pairs(w, o, n, seed);
+    check_queries(w, o, n, &rng, so.extent, queries, seed);
+    free(o);
+    bsp_world_free(w);
+    bsp_synth_free(m);
+}
+
+static void test_pairs_and_queries_match_brute_force(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 1; seed <= 12; seed++)
+        run_random_scene(seed, (int)(seed * 37 % 400), seed % 3 ? 0.3 : 0.0, 50 + seed * 40, 60, 60);
+    /* dense: many objects per leaf */
+    run_random_scene(101, 20, 0.5, 2000, 40, 100);
+    /* 10,000 objects in a fine tree */
+    run_random_scene(102, 2000, 0.25, 10000, 12, 100);
+}
+
+static void test_same_inputs_same_output(void **state)
+{
+    (void)state;
+    bsp_synth_options so = bsp_synth_defaults();
+    bsp_model *m = bsp_synth_model(5, &so);
+    bsp_world *w1 = new_world(m, 0), *w2 = new_world(m, 0);
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, 55);
+    scene_obj o[500];
+    random_scene(&rng, o, 500, so.extent, 100);
+    insert_scene(w1, o, 500);
+    /* w2 sees a frame of other objects first */
+    insert_scene(w2, o + 250, 250);
+    bsp_world_begin_frame(w2);
+    insert_scene(w2, o, 500);
+    bsp_world_pair p1[4096], p2[4096];
+    bsp_world_count c1 = bsp_world_pairs(w1, p1, 4096), c2 = bsp_world_pairs(w2, p2, 4096);
+    assert_true(c1.total > 0 && c1.total <= 4096);
+    assert_int_equal(c1.total, c2.total);
+    assert_memory_equal(p1, p2, c1.total * sizeof *p1);
+    bsp_world_free(w1);
+    bsp_world_free(w2);
+    bsp_synth_free(m);
+}
+
+static void test_query_checks_input(void **state)
+{
+    (void)state;
+    bsp_world *w = new_world(&one_model, 0);
+    const float c[3] = {0, 0, 0}, bad[3] = {0, 0, NAN};
+    uint32_t ids[2];
+    assert_int_equal(bsp_world_query_sphere(NULL, c, 1, ids, 2).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_query_sphere(w, NULL, 1, ids, 2).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_query_sphere(w, c, 1, NULL, 2).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_query_sphere(w, bad, 1, ids, 2).status, BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_query_sphere(w, c, INFINITY, ids, 2).status, BSP_ERR_NONFINITE);
+    bsp_world_count k = bsp_world_query_sphere(w, c, -1, ids, 2);
+    assert_int_equal(k.status, BSP_ERR_RANGE);
+    assert_int_equal(k.total, 0);
+    k = bsp_world_query_sphere(w, c, 1, NULL, 0);
+    assert_int_equal(k.status, BSP_OK);
+    assert_int_equal(bsp_world_pairs(NULL, NULL, 0).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_pairs(w, NULL, 1).status, BSP_ERR_ARGUMENT);
+    bsp_world_free(w);
+}
+
+/* ---- frames ----------------------------------------------------------------------------- */
+
+static void test_begin_frame_drops_everything(void **state)
+{
+    (void)state;
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_doors = 1;
+    bsp_model *m = bsp_synth_model(9, &so);
+    bsp_world *w = new_world(m, 0);
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, 99);
+    scene_obj o[300];
+    random_scene(&rng, o, 300, so.extent, 80);
+    insert_scene(w, o, 300);
+    const float origin[3] = {100, 100, 100};
+    assert_int_equal(bsp_world_set_submodel(w, 1, origin), BSP_OK);
+    assert_int_equal(bsp_world_point_contents(w, origin), BSP_CONTENTS_SOLID);
+    assert_true(bsp_world_pairs(w, NULL, 0).total > 0);
+
+    bsp_world_begin_frame(w);
+    bsp_world_info info = bsp_world_get_info(w);
+    assert_int_equal(info.frame, 1);
+    assert_int_equal(info.num_objects, 0);
+    assert_int_equal(info.num_references, 0);
+    assert_int_equal(info.num_leaves_used, 0);
+    assert_int_equal(info.num_submodels_placed, 0);
+    assert_int_equal(bsp_world_pairs(w, NULL, 0).total, 0);
+    assert_int_equal(bsp_world_get_object(w, 0).status, BSP_ERR_RANGE);
+    const float zero[3] = {0, 0, 0};
+    assert_int_equal(bsp_world_query_sphere(w, zero, 5000, NULL, 0).total, 0);
+    bsp_world *bare = new_world(m, 0);
+    assert_int_equal(bsp_world_point_contents(w, origin), bsp_world_point_contents(bare, origin));
+    bsp_world_free(bare);
+    bsp_world_trace_result t = bsp_world_trace(w, o[0].c, o[1].c, 1000, BSP_WORLD_NO_ID);
+    assert_int_not_equal(t.hit, BSP_WORLD_HIT_OBJECT);
+
+    /* a new frame's objects are found, the old ones are not */
+    insert_scene(w, o, 10);
+    assert_int_equal(bsp_world_query_sphere(w, zero, 5000, NULL, 0).total, 10);
+    bsp_world_free(w);
+    bsp_synth_free(m);
+}
+
+static void test_frame_stamp_wraps(void **state)
+{
+    (void)state;
+    bsp_world *w = new_world(&one_model, 0);
+    const float a[3] = {5, 0, 0}, b[3] = {5.5f, 0, 0};
+    w->frame = UINT32_MAX; /* as after 2^32 - 2 frames */
+    assert_int_equal(bsp_world_insert(w, 1, a, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(w, 2, b, 1), BSP_OK);
+    assert_int_equal(bsp_world_pairs(w, NULL, 0).total, 1);
+    bsp_world_begin_frame(w); /* wraps: stale stamps are cleared */
+    assert_int_equal(w->frame, 1);
+    assert_int_equal(bsp_world_pairs(w, NULL, 0).total, 0);
+    assert_int_equal(bsp_world_query_sphere(w, a, 10, NULL, 0).total, 0);
+    assert_int_equal(bsp_world_insert(w, 3, a, 1), BSP_OK);
+    assert_int_equal(bsp_world_query_sphere(w, a, 10, NULL, 0).total, 1);
+    bsp_world_free(w);
+}
+
+/* Objects bounce around the room; after warm-up no frame allocates. */
+static void test_memory_flat_across_frames(void **state)
+{
+    (void)state;
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = 500;
+    bsp_model *m = bsp_synth_model(17, &so);
+    bsp_world *w = new_world(m, 0);
+    enum { N = 1000 };
+    int frames = BSP_TEST_SANITIZED ? 1000 : 10000;
+    scene_obj o[N];
+    float v[N][3];
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, 1717);
+    random_scene(&rng, o, N, so.extent * 0.9, 30);
+    for (int i = 0; i < N; i++)
+        for (int k = 0; k < 3; k++)
+            v[i][k] = (float)bsp_test_rng_uniform(&rng, -20, 20);
+    bsp_world_pair pairs[256];
+    size_t warm = 0, blocks = 0, peak = 0;
+    for (int f = 0; f < frames; f++) {
+        bsp_world_begin_frame(w);
+        for (int i = 0; i < N; i++) {
+            for (int k = 0; k < 3; k++) {
+                o[i].c[k] += v[i][k];
+                if (fabsf(o[i].c[k]) > 1000.0f)
+                    v[i][k] = -v[i][k];
+            }
+            assert_int_equal(bsp_world_insert(w, (uint32_t)i, o[i].c, o[i].r), BSP_OK);
+        }
+        if (f % 50 == 0)
+            bsp_world_pairs(w, pairs, 256);
+        if (f == 20) {
+            warm = bsp_test_counter_live_bytes();
+            blocks = bsp_test_counter_live_blocks();
+            peak = bsp_test_counter_peak_bytes();
+        } else if (f > 20 && bsp_test_counter_live_bytes() != warm) {
+            fail_msg("frame %d: %zu bytes live, %zu after warm-up", f, bsp_test_counter_live_bytes(),
+                     warm);
+        }
+    }
+    assert_int_equal(bsp_test_counter_live_blocks(), blocks);
+    assert_int_equal(bsp_test_counter_peak_bytes(), peak);
+    assert_int_equal(bsp_world_get_info(w).frame, frames);
+    bsp_world_free(w);
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    bsp_set_allocator(NULL);
+    bsp_synth_free(m);
+}
+
+static void test_out_of_memory_leaves_world_unchanged(void **state)
+{
+    (void)state;
+    bsp_synth_options so = bsp_synth_defaults();
+    bsp_model *m = bsp_synth_model(23, &so);
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    /* every allocation create makes, then none */
+    for (long k = 0; k < 6; k++) {
+        bsp_test_counter_fail_after(k);
+        bsp_error err;
+        assert_null(bsp_world_create(m, &m->hulls[0], &err));
+        assert_int_equal(err.status, BSP_ERR_NOMEM);
+        assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    }
+    bsp_test_counter_fail_after(-1);
+    bsp_world *w = new_world(m, 0);
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, 2323);
+    scene_obj o[64];
+    random_scene(&rng, o, 64, so.extent, 300);
+    size_t inserted = 0;
+    bsp_test_counter_fail_after(0);
+    for (size_t i = 0; i < 64; i++) {
+        int s = bsp_world_insert(w, (uint32_t)i, o[i].c, o[i].r);
+        assert_int_equal(s, BSP_ERR_NOMEM);
+    }
+    assert_int_equal(bsp_world_get_info(w).num_objects, 0);
+    assert_int_equal(bsp_world_get_info(w).num_references, 0);
+    /* room for a few objects, then failures part-way through a sphere's walk */
+    bsp_test_counter_fail_after(-1);
+    assert_int_equal(bsp_world_insert(w, 0, o[0].c, o[0].r), BSP_OK);
+    inserted = 1;
+    for (size_t i = 1; i < 64; i++) {
+        size_t refs_before = bsp_world_get_info(w).num_references;
+        bsp_test_counter_fail_after(0);
+        int s = bsp_world_insert(w, (uint32_t)i, o[i].c, o[i].r);
+        bsp_test_counter_fail_after(-1);
+        if (s == BSP_OK) {
+            inserted++;
+            continue;
+        }
+        assert_int_equal(s, BSP_ERR_NOMEM);
+        assert_int_equal(bsp_world_get_info(w).num_references, refs_before);
+        assert_int_equal(bsp_world_get_info(w).num_objects, inserted);
+        assert_int_equal(bsp_world_insert(w, (uint32_t)i, o[i].c, o[i].r), BSP_OK);
+        inserted++;
+    }
+    check_pairs(w, o, 64, 23);
+    bsp_world_free(w);
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    bsp_set_allocator(NULL);
+    bsp_synth_free(m);
+}
+
+/* ---- submodels and contents ---------------------------------------------------------- */
+
+static void test_submodels_and_contents(void **state)
+{
+    (void)state;
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = 0; /* an open room: walls only */
+    so.solid_fraction = 0;
+    so.num_doors = 2;
+    so.door_size = 32;
+    so.num_hulls = 2;
+    bsp_model *m = bsp_synth_model(3, &so);
+    bsp_world *w = new_world(m, 0);
+    const float o1[3] = {200, 0, 0}, o2[3] = {-200, 50, 0}, bad[3] = {0, INFINITY, 0};
+    assert_int_equal(bsp_world_set_submodel(NULL, 1, o1), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_set_submodel(w, 1, NULL), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_set_submodel(w, 0, o1), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_set_submodel(w, 3, o1), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_set_submodel(w, -1, o1), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_set_submodel(w, 1, bad), BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_get_info(w).num_submodels_placed, 0);
+
+    const float p1[3] = {220, 20, -20}, p2[3] = {-180, 60, 10}, open[3] = {0, 0, 0},
+                wall[3] = {2000, 0, 0};
+    assert_int_equal(bsp_world_point_contents(w, p1), BSP_CONTENTS_EMPTY);
+    assert_int_equal(bsp_world_point_contents(w, wall), BSP_CONTENTS_SOLID);
+    assert_int_equal(bsp_world_set_submodel(w, 2, o2), BSP_OK);
+    assert_int_equal(bsp_world_set_submodel(w, 1, open), BSP_OK);
+    assert_int_equal(bsp_world_set_submodel(w, 1, o1), BSP_OK); /* moved */
+    assert_int_equal(bsp_world_get_info(w).num_submodels_placed, 2);
+    assert_int_equal(bsp_world_point_contents(w, p1), BSP_CONTENTS_SOLID);
+    assert_int_equal(bsp_world_point_contents(w, p2), BSP_CONTENTS_SOLID);
+    assert_int_equal(bsp_world_point_contents(w, open), BSP_CONTENTS_EMPTY);
+    assert_int_equal(bsp_world_point_contents(w, bad), BSP_CONTENTS_SOLID);
+    assert_int_equal(bsp_world_point_contents(NULL, open), BSP_CONTENTS_SOLID);
+    assert_int_equal(bsp_world_point_contents(w, NULL), BSP_CONTENTS_SOLID);
+
+    /* a trace through door 1 along x stops at its face x = 200 - 32 */
+    const float s[3] = {0, 10, 10}, e[3] = {400, 10, 10};
+    bsp_world_trace_result t = bsp_world_trace(w, s, e, 0, BSP_WORLD_NO_ID);
+    assert_int_equal(t.trace.status, BSP_OK);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_SUBMODEL);
+    assert_int_equal(t.submodel, 1);
+    assert_int_equal(t.object_id, BSP_WORLD_NO_ID);
+    assert_float_equal(t.trace.fraction, 168.0f / 400.0f, 1e-3f);
+    assert_float_equal(t.trace.plane.normal[0], -1.0f, 1e-6f);
+    assert_float_equal(t.trace.plane.dist, -168.0f, 1e-3f);
+    assert_int_equal(t.trace.start_solid, 0);
+
+    /* the world on hull 1 uses the doors' hull 1, grown by 16 */
+    bsp_world *w1 = new_world(m, 1);
+    assert_int_equal(bsp_world_set_submodel(w1, 1, o1), BSP_OK);
+    t = bsp_world_trace(w1, s, e, 0, BSP_WORLD_NO_ID);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_SUBMODEL);
+    assert_float_equal(t.trace.fraction, 152.0f / 400.0f, 1e-3f);
+    const float edge[3] = {200 + 40, 0, 0};
+    assert_int_equal(bsp_world_point_contents(w1, edge), BSP_CONTENTS_SOLID);
+    assert_int_equal(bsp_world_point_contents(w, edge), BSP_CONTENTS_EMPTY);
+    bsp_world_free(w1);
+
+    /* without doors the wall at x = 1024 stops it */
+    bsp_world_begin_frame(w);
+    const float far[3] = {2048, 10, 10};
+    t = bsp_world_trace(w, s, far, 0, BSP_WORLD_NO_ID);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_STATIC);
+    assert_int_equal(t.submodel, 0);
+    assert_float_equal(t.trace.fraction, 0.5f, 1e-3f);
+    assert_int_equal(t.trace.contents, BSP_CONTENTS_SOLID);
+    bsp_world_free(w);
+    bsp_synth_free(m);
+}
+
+static void test_contents_strength(void **state)
+{
+    (void)state;
+    /* point hull with water everywhere inside the room */
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = 1;
+    so.solid_fraction = 0;
+    so.water_fraction = 1;
+    so.num_doors = 1;
+    bsp_model *m = bsp_synth_model(4, &so);
+    bsp_world *w = new_world(m, 0);
+    const float p[3] = {10, 10, 10};
+    assert_int_equal(bsp_world_point_contents(w, p), BSP_CONTENTS_WATER);
+    const float o[3] = {0, 0, 0};
+    assert_int_equal(bsp_world_set_submodel(w, 1, o), BSP_OK);
+    assert_int_equal(bsp_world_point_contents(w, p), BSP_CONTENTS_SOLID);
+    const float q[3] = {100, 10, 10};
+    assert_int_equal(bsp_world_point_contents(w, q), BSP_CONTENTS_WATER);
+    bsp_world_free(w);
+    bsp_synth_free(m);
+}
+
+/* ---- traces against brute force ---------------------------------------------------------- */
+
+/* Nearest object hit by brute force over every object. */
+static int brute_object_hit(const scene_obj *o, size_t n, const float s[3], const float e[3],
+                            float radius, uint32_t ignore, double *t, int *start_inside)
+{
+    float d[3] = {e[0] - s[0], e[1] - s[1], e[2] - s[2]};
+    int best = -1;
+    *start_inside = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i == ignore)
+            continue;
+        double ti;
+        int in0, in1;
+        if (!bsp_world_sweep_sphere(s, d, radius, o[i].c, o[i].r, &ti, &in0, &in1))
+            continue;
+        *start_inside |= in0;
+        if (best < 0 || ti < *t) {
+            best = (int)i;
+            *t = ti;
+        }
+    }
+    return best;
+}
+
+static void test_sweep_sphere(void **state)
+{
+    (void)state;
+    const float s[3] = {0, 0, 0}, d[3] = {10, 0, 0}, c[3] = {5, 0, 0}, c2[3] = {5, 3, 0};
+    double t;
+    int in0, in1;
+    assert_int_equal(bsp_world_sweep_sphere(s, d, 1, c, 1, &t, &in0, &in1), 1);
+    assert_true(fabs(t - 0.3) < 1e-12);
+    assert_int_equal(in0, 0);
+    assert_int_equal(in1, 0);
+    /* grazing miss and tangent hit */
+    assert_int_equal(bsp_world_sweep_sphere(s, d, 1, c2, 1.5f, &t, &in0, &in1), 0);
+    assert_int_equal(bsp_world_sweep_sphere(s, d, 1.5f, c2, 1.5f, &t, &in0, &in1), 1);
+    assert_true(fabs(t - 0.5) < 1e-9);
+    /* moving away from an object it starts in */
+    const float back[3] = {-10, 0, 0};
+    assert_int_equal(bsp_world_sweep_sphere(c, back, 0, c, 2, &t, &in0, &in1), 1);
+    assert_true(t == 0.0 && in0 && !in1);
+    /* does not reach */
+    const float shortd[3] = {2, 0, 0};
+    assert_int_equal(bsp_world_sweep_sphere(s, shortd, 1, c, 1, &t, &in0, &in1), 0);
+    /* zero-length segments */
+    const float zero[3] = {0, 0, 0};
+    assert_int_equal(bsp_world_sweep_sphere(s, zero, 1, c, 1, &t, &in0, &in1), 0);
+    assert_int_equal(bsp_world_sweep_sphere(c, zero, 1, c, 1, &t, &in0, &in1), 1);
+    assert_true(in0 && in1);
+}
+
+static void test_trace_matches_brute_force(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 1; seed <= 6; seed++) {
+        bsp_synth_options so = bsp_synth_defaults();
+        so.num_splits = 0; /* the walls of the room are the only static surfaces */
+        so.solid_fraction = 0;
+        bsp_model *m = bsp_synth_model(seed, &so);
+        bsp_world *w = new_world(m, 0);
+        bsp_test_rng rng;
+        bsp_test_rng_seed(&rng, seed + 1000);
+        size_t n = 200 * seed;
+        scene_obj *o = malloc(n * sizeof *o);
+        random_scene(&rng, o, n, so.extent * 0.95, 40);
+        insert_scene(w, o, n);
+        for (int q = 0; q < 200; q++) {
+            float s[3], e[3];
+            for (int k = 0; k < 3; k++) {
+                s[k] = (float)bsp_test_rng_uniform(&rng, -1000, 1000);
+                e[k] = (float)bsp_test_rng_uniform(&rng, -1500, 1500);
+            }
+            float radius = q % 3 == 0 ? 0.0f : (float)bsp_test_rng_uniform(&rng, 0, 30);
+            uint32_t ignore = q % 5 == 0 ? (uint32_t)bsp_test_rng_int(&rng, 0, (int)n - 1)
+                                         : BSP_WORLD_NO_ID;
+            /* walls: the first face of the box [-1024, 1024]^3 the segment leaves through */
+            double wall = 1.0;
+            int wall_axis = -1;
+            for (int k = 0; k < 3; k++) {
+                double dk = (double)e[k] - s[k];
+                double lim = dk > 0 ? 1024.0 : -1024.0;
+                if (dk != 0.0 && fabs(e[k]) > 1024.0) {
+                    double tk = (lim - s[k]) / dk;
+                    if (tk < wall) {
+                        wall = tk;
+                        wall_axis = k;
+                    }
+                }
+            }
+            double tobj = 2.0;
+            int in;
+            int obj = brute_object_hit(o, n, s, e, radius, ignore, &tobj, &in);
+            bsp_world_trace_result t = bsp_world_trace(w, s, e, radius, ignore);
+            assert_int_equal(t.trace.status, BSP_OK);
+            if (t.trace.start_solid != in)
+                fail_msg("seed %llu trace %d: start_solid %d, brute force %d (hit %d obj %d)",
+                         (unsigned long long)seed, q, t.trace.start_solid, in, t.hit, obj);
+            if (obj >= 0 && (float)tobj < (float)wall) {
+                if (t.hit != BSP_WORLD_HIT_OBJECT || t.object != (uint32_t)obj)
+                    fail_msg("seed %llu trace %d: hit %d object %u, brute force object %d at %g",
+                             (unsigned long long)seed, q, t.hit, t.object, obj, tobj);
+                assert_int_equal(t.object_id, (uint32_t)obj);
+                assert_true(t.trace.fraction == (float)tobj);
+                assert_int_equal(t.trace.contents, BSP_CONTENTS_SOLID);
+                /* the normal points from the object to the swept sphere's center */
+                float len = sqrtf(t.trace.plane.normal[0] * t.trace.plane.normal[0] +
+                                  t.trace.plane.normal[1] * t.trace.plane.normal[1] +
+                                  t.trace.plane.normal[2] * t.trace.plane.normal[2]);
+                assert_float_equal(len, 1.0f, 1e-5f);
+            } else if (wall_axis >= 0) {
+                if (t.hit != BSP_WORLD_HIT_STATIC)
+                    fail_msg("seed %llu trace %d: hit %d, brute force wall %d at %g",
+                             (unsigned long long)seed, q, t.hit, wall_axis, wall);
+                assert_float_equal(t.trace.fraction, (float)wall, 1e-4f);
+                assert_float_equal(fabsf(t.trace.plane.normal[wall_axis]), 1.0f, 0.0f);
+                assert_true(t.trace.plane.normal[wall_axis] * (e[wall_axis] - s[wall_axis]) < 0);
+            } else {
+                assert_int_equal(t.hit, BSP_WORLD_HIT_NONE);
+                assert_true(t.trace.fraction == 1.0f);
+                assert_int_equal(t.submodel, -1);
+                assert_int_equal(t.object, BSP_WORLD_NO_ID);
+            }
+        }
+        free(o);
+        bsp_world_free(w);
+        bsp_synth_free(m);
+    }
+}
+
+static void test_trace_checks_input(void **state)
+{
+    (void)state;
+    bsp_world *w = new_world(&one_model, 0);
+    const float a[3] = {1, 0, 0}, b[3] = {2, 0, 0}, bad[3] = {NAN, 0, 0};
+    assert_int_equal(bsp_world_trace(NULL, a, b, 0, 0).trace.status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_trace(w, NULL, b, 0, 0).trace.status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_trace(w, a, NULL, 0, 0).trace.status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_trace(w, bad, b, 0, 0).trace.status, BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_trace(w, a, bad, 0, 0).trace.status, BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_trace(w, a, b, NAN, 0).trace.status, BSP_ERR_NONFINITE);
+    bsp_world_trace_result t = bsp_world_trace(w, a, b, -1, 0);
+    assert_int_equal(t.trace.status, BSP_ERR_RANGE);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_NONE);
+    /* into the solid half */
+    const float c[3] = {-1, 0, 0};
+    t = bsp_world_trace(w, b, c, 0, BSP_WORLD_NO_ID);
+    assert_int_equal(t.trace.status, BSP_OK);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_STATIC);
+    assert_float_equal(t.trace.fraction, 2.0f / 3.0f, 1e-6f);
+    /* an object at the same distance as the wall: the wall keeps the tie */
+    const float at[3] = {-0.5f, 0, 0};
+    assert_int_equal(bsp_world_insert(w, 4, at, 0.5f), BSP_OK);
+    t = bsp_world_trace(w, b, c, 0, BSP_WORLD_NO_ID);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_STATIC);
+    /* a nearer object wins, unless ignored */
+    const float near[3] = {1, 0, 0};
+    assert_int_equal(bsp_world_insert(w, 5, near, 0.5f), BSP_OK);
+    t = bsp_world_trace(w, b, c, 0, BSP_WORLD_NO_ID);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_OBJECT);
+    assert_int_equal(t.object_id, 5);
+    assert_int_equal(t.object, 1);
+    assert_float_equal(t.trace.fraction, 0.5f / 3.0f, 1e-6f);
+    assert_float_equal(t.trace.plane.normal[0], 1.0f, 1e-6f);
+    assert_float_equal(t.trace.plane.dist, 1.5f, 1e-6f);
+    t = bsp_world_trace(w, b, c, 0, 5);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_STATIC);
+    /* starting inside an object */
+    t = bsp_world_trace(w, near, b, 0, BSP_WORLD_NO_ID);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_OBJECT);
+    assert_int_equal(t.trace.start_solid, 1);
+    assert_int_equal(t.trace.all_solid, 0);
+    assert_true(t.trace.fraction == 0.0f);
+    bsp_world_free(w);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_create_checks_arguments),
+        cmocka_unit_test(test_create_rejects_bad_trees),
+        cmocka_unit_test(test_create_rejects_too_deep),
+        cmocka_unit_test(test_insert_one_plane),
+        cmocka_unit_test(test_insert_checks_input),
+        cmocka_unit_test(test_single_leaf_hull),
+        cmocka_unit_test(test_pairs_and_queries_match_brute_force),
+        cmocka_unit_test(test_same_inputs_same_output),
+        cmocka_unit_test(test_query_checks_input),
+        cmocka_unit_test(test_begin_frame_drops_everything),
+        cmocka_unit_test(test_frame_stamp_wraps),
+        cmocka_unit_test(test_memory_flat_across_frames),
+        cmocka_unit_test(test_out_of_memory_leaves_world_unchanged),
+        cmocka_unit_test(test_submodels_and_contents),
+        cmocka_unit_test(test_contents_strength),
+        cmocka_unit_test(test_sweep_sphere),
+        cmocka_unit_test(test_trace_matches_brute_force),
+        cmocka_unit_test(test_trace_checks_input),
+    };
+    return cmocka_run_group_tests_name("world", tests, NULL, NULL);
+}
