@@ -366,7 +366,9 @@ typedef struct bsp_draw_item {
     int contents;      /* contents of that leaf: EMPTY, SOLID, ... */
     uint32_t id;       /* object: its id; leaf: BSP_WORLD_NO_ID */
     uint32_t object;   /* object: insertion index this frame; leaf: BSP_WORLD_NO_ID */
-    float distance;    /* object: distance of its center from the eye; leaf: 0 */
+    float power;       /* object: |center - eye|^2 - radius^2, the square of the tangent
+                          length from the eye (< 0 with the eye inside); the objects of
+                          a leaf are drawn in decreasing power; leaf: 0 */
 } bsp_draw_item;
 
 /// The object inserted index-th (0-based) this frame.
@@ -398,7 +400,11 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
                                        const float end[3], float radius, uint32_t ignore_id);
 /// Back-to-front (painter's) order from eye (FAQ 1.10 with 1.15): every
 /// leaf of the static tree, each followed by the objects whose center lies
-/// in it, farther centers first. total = leaves + objects.
+/// in it, farther first (decreasing power; for points, farther centers).
+/// total = leaves + objects. An object is placed by its center, so one
+/// whose sphere crosses a partition plane may be misordered against what
+/// lies beyond that plane (FAQ 1.15's caveat; those carry
+/// BSP_WORLD_OBJECT_STRADDLES).
 bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
                                      size_t cap);
 
