@@ -10,27 +10,40 @@
  * Each object is drawn right after the leaf that holds its center: the
  * FAQ's point insertion, which orders an object correctly against every
  * leaf and object across a plane it does not cross. Several objects in one
- * leaf are ordered as FAQ 1.15 orders dynamic nodes: a later object is
- * tested against the plane through an earlier one whose normal points at
- * the eye, and whatever lies behind that plane is drawn first. Lying
- * behind the plane through a with normal (eye - a) means
- * dot(b - a, eye - a) < 0, which gives |b - eye|^2 = |a - eye|^2 +
- * |b - a|^2 - 2 dot(b - a, eye - a) > |a - eye|^2: b is farther from the
- * eye than a. Sorting by distance from the eye, farther first, therefore
- * satisfies the FAQ's test for every pair at once, without building the
- * per-leaf tree of eye-dependent planes. Equal distances go in insertion
- * order. */
+ * leaf are ordered as FAQ 1.15 orders dynamic nodes: a later point b is
+ * tested against the plane through an earlier point a whose normal points
+ * at the eye, and whatever lies behind that plane is drawn first. Behind
+ * means dot(b - a, eye - a) < 0, so |b - eye|^2 = |a - eye|^2 + |b - a|^2
+ * - 2 dot(b - a, eye - a) > |a - eye|^2: b is farther from the eye.
+ * Sorting farther first therefore satisfies the FAQ's test for every pair
+ * at once, without building a per-leaf tree of eye-dependent planes.
+ *
+ * Objects are spheres, not points, so the plane used is the radical plane
+ * of the two spheres (where |p - a|^2 - ra^2 = |p - b|^2 - rb^2), which
+ * separates two disjoint spheres: the eye lies on the side of the sphere
+ * of smaller power |c - eye|^2 - r^2, and that sphere cannot be hidden by
+ * the other. Decreasing power is thus a correct painter's order for
+ * disjoint spheres, and for radius 0 it is the FAQ's order above. Equal
+ * powers go in insertion order. */
 #include "world.h"
 
 #include <math.h>
 #include <string.h>
 
-/* Is object a drawn after object b (nearer, or as near and inserted later)? */
+/* Power of the eye with respect to object k's sphere, in double so that
+ * the order has no float ties between distinct spheres. */
+static double bsp_draw_power(const bsp_world *w, const float eye[3], uint32_t k)
+{
+    const bsp_wobject *o = &w->objects[k];
+    return bsp_world_dist2(o->center, eye) - (double)o->radius * o->radius;
+}
+
+/* Is object a drawn after object b (smaller power, or equal and inserted
+ * later)? */
 static int bsp_draw_later(const bsp_world *w, const float eye[3], uint32_t a, uint32_t b)
 {
-    double da = bsp_world_dist2(w->objects[a].center, eye);
-    double db = bsp_world_dist2(w->objects[b].center, eye);
-    return da < db || (da == db && a > b);
+    double pa = bsp_draw_power(w, eye, a), pb = bsp_draw_power(w, eye, b);
+    return pa < pb || (pa == pb && a > b);
 }
 
 /* Restores the heap (latest item at the top) below index i of h[0..n). */
@@ -72,7 +85,7 @@ static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], int3
                                     int contents, bsp_draw_item *out, size_t cap)
 {
     const bsp_wleaf *l = bsp_world_leaf(w, leaf);
-    if (!l)
+    if (!l || cap == 0)
         return 0;
     size_t n = 0;
     for (int32_t i = l->head; i >= 0; i = w->refs[i].next) {
@@ -86,7 +99,7 @@ static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], int3
         it.contents = contents;
         it.id = o->id;
         it.object = k;
-        it.distance = (float)sqrt(bsp_world_dist2(o->center, eye));
+        it.power = (float)bsp_draw_power(w, eye, k);
         if (n < cap) {
             out[n] = it;
             bsp_draw_sift_up(w, eye, out, n);

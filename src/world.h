@@ -113,8 +113,9 @@ static inline int bsp_world_spheres_overlap(const float a[3], float ra, const fl
     return dx * dx + dy * dy + dz * dz <= r * r;
 }
 
-/* Squared distance in double, exact enough to order points by distance
- * from an eye without float ties (draw order). */
+/* Squared distance in double: from float inputs the differences and
+ * squares are exact, so distinct points get distinct distances from an
+ * eye far more often than in float (draw order). */
 static inline double bsp_world_dist2(const float a[3], const float b[3])
 {
     double dx = (double)a[0] - b[0], dy = (double)a[1] - b[1], dz = (double)a[2] - b[2];
