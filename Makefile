@@ -62,7 +62,7 @@ deps:
 	$(call need_pkgs,libcmocka-dev pkg-config)
 
 deps-demo:
-	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config)
+	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb)
 
 # ---- library and tool --------------------------------------------------------
 $(BUILD)/obj/%.o: src/%.c $(wildcard src/*.h) include/bsphull.h
@@ -91,7 +91,7 @@ $(BUILD)/tests/%: tests/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STAT
 	$(CC) $(CFLAGS) -Itests/support -o $@ $< $(TEST_SUPPORT) $(STATIC) $(CMOCKA_LIBS) $(LDLIBS)
 
 # Every test binary runs even when one fails; the target fails if any did.
-test: deps
+test: deps deps-demo
 	@$(MAKE) --no-print-directory all $(TEST_BIN)
 	@failed=0; for t in $(TEST_BIN); do \
 	  echo "== $$t"; (cd tests && ../$$t) || failed=$$((failed+1)); \
@@ -136,6 +136,60 @@ example: all
 	$(TOOL) info $(BUILD)/room.bsph
 	@echo "contents at 0 0 64 (point hull) and 0 0 -100 (below the floor):"
 	@printf '0 0 64\n0 0 -100\n' | $(TOOL) contents $(BUILD)/room.bsph
+
+# ---- demo --------------------------------------------------------------------
+# demo/record.c, player.c and view.c are programs; the other demo/*.c are
+# archived into libdemo.a. tests/demo/test_*.c are cmocka programs run by
+# `make test` like the others, linked with the demo code, OSMesa and libpng.
+DEMO_OUT      ?= demo/out
+DEMO_MAIN      = demo/record.c demo/player.c demo/view.c
+DEMO_SRC       = $(filter-out $(DEMO_MAIN),$(wildcard demo/*.c))
+DEMO_OBJ       = $(DEMO_SRC:demo/%.c=$(BUILD)/demo/obj/%.o)
+DEMO_AR        = $(BUILD)/demo/libdemo.a
+DEMO_PROGS     = $(patsubst demo/%.c,$(BUILD)/demo/%,$(wildcard $(DEMO_MAIN)))
+DEMO_TEST_BIN  = $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/demo/test_*.c))
+DEMO_CFLAGS    = $(CFLAGS) -Idemo -I$(BUILD)/demo
+PNG_LIBS       = $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng)
+OSMESA_LIBS    = $(shell pkg-config --libs osmesa 2>/dev/null || echo -lOSMesa) $(PNG_LIBS)
+GLFW_LIBS      = $(shell pkg-config --libs glfw3 gl 2>/dev/null || echo -lglfw -lGL) $(PNG_LIBS)
+DEMO_TEST_LIBS = $(OSMESA_LIBS)
+TEST_BIN      += $(DEMO_TEST_BIN)
+
+# The level's text as a list of byte values for demo/level.c (od and sed
+# are on every POSIX machine, xxd is not).
+$(BUILD)/demo/level_map.inc: demo/level.map
+	@mkdir -p $(@D)
+	od -An -v -tu1 $< | sed 's/[0-9][0-9]*/&,/g' > $@.tmp && mv $@.tmp $@
+
+$(BUILD)/demo/obj/level.o: $(BUILD)/demo/level_map.inc
+
+$(BUILD)/demo/obj/%.o: demo/%.c $(wildcard demo/*.h) $(wildcard src/*.h) include/bsphull.h
+	@mkdir -p $(@D)
+	$(CC) $(DEMO_CFLAGS) -c $< -o $@
+
+$(DEMO_AR): $(DEMO_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(BUILD)/demo/record: demo/record.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(LDLIBS)
+
+$(BUILD)/demo/player: demo/player.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(OSMESA_LIBS) $(LDLIBS)
+
+$(BUILD)/demo/view: demo/view.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(GLFW_LIBS) $(LDLIBS)
+
+$(BUILD)/tests/demo/%: tests/demo/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(DEMO_AR) $(STATIC)
+	@mkdir -p $(@D)
+	$(CC) $(DEMO_CFLAGS) -Itests/support -DBSP_DEMO_BIN='"../$(BUILD)/demo"' -o $@ $< \
+	  $(TEST_SUPPORT) $(DEMO_AR) $(STATIC) $(CMOCKA_LIBS) $(DEMO_TEST_LIBS) $(LDLIBS)
+
+demo: deps-demo
+	@$(MAKE) --no-print-directory all $(DEMO_PROGS)
+	@mkdir -p $(DEMO_OUT)
+	$(BUILD)/demo/record -o $(DEMO_OUT)/demo.bsplay
+	$(BUILD)/demo/player $(DEMO_OUT)/demo.bsplay -o $(DEMO_OUT)
 
 # ---- install -------------------------------------------------------------------
 install: all
