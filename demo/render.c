@@ -136,7 +136,7 @@ static float bsp_shade(const float n[3])
 {
     float d = bsp_v3_dot(n, bsp_light);
     /* a little sky light from above keeps walls facing away readable */
-    return 0.38f + 0.52f * (d > 0 ? d : 0) + 0.10f * (n[2] > 0 ? n[2] : 0);
+    return 0.50f + 0.42f * (d > 0 ? d : 0) + 0.08f * (n[2] > 0 ? n[2] : 0);
 }
 
 void bsp_render_polygon(const float *vertices, int n, const float normal[3], const float rgba[4])
@@ -188,9 +188,9 @@ void bsp_render_read_rgb(int width, int height, unsigned char *rgb)
 
 void bsp_render_face_colour(int contents, int submodel, const float normal[3], float rgba[4])
 {
-    float c[4] = {0.72f, 0.70f, 0.66f, 1}; /* stone */
+    float c[4] = {0.74f, 0.72f, 0.70f, 1}; /* stone walls */
     if (contents == -3) {                  /* water */
-        c[0] = 0.20f, c[1] = 0.45f, c[2] = 0.85f, c[3] = 0.65f;
+        c[0] = 0.16f, c[1] = 0.42f, c[2] = 0.88f, c[3] = 0.62f;
     } else if (contents == -4) { /* slime */
         c[0] = 0.30f, c[1] = 0.75f, c[2] = 0.20f, c[3] = 0.75f;
     } else if (contents == -5) { /* lava */
@@ -198,13 +198,13 @@ void bsp_render_face_colour(int contents, int submodel, const float normal[3], f
     } else if (contents == -6) { /* sky */
         c[0] = 0.45f, c[1] = 0.60f, c[2] = 0.90f, c[3] = 1;
     } else if (submodel > 0) { /* doors and other movers */
-        c[0] = 0.70f, c[1] = 0.36f, c[2] = 0.20f;
+        c[0] = 0.78f, c[1] = 0.38f, c[2] = 0.18f;
     } else if (normal[2] > 0.7f) { /* floors and steps */
-        c[0] = 0.55f, c[1] = 0.57f, c[2] = 0.60f;
+        c[0] = 0.66f, c[1] = 0.60f, c[2] = 0.50f;
     } else if (normal[2] < -0.7f) { /* ceilings */
-        c[0] = 0.40f, c[1] = 0.40f, c[2] = 0.44f;
+        c[0] = 0.42f, c[1] = 0.42f, c[2] = 0.46f;
     } else if (normal[2] > 0.05f) { /* ramps and slopes */
-        c[0] = 0.62f, c[1] = 0.66f, c[2] = 0.52f;
+        c[0] = 0.56f, c[1] = 0.68f, c[2] = 0.50f;
     }
     memcpy(rgba, c, sizeof c);
 }
