@@ -3,7 +3,10 @@
  * no tree, no shared code with the library. */
 #include "brute_sweep.h"
 
+#include "map.h"
 #include "model.h"
+
+#include <ctype.h>
 
 #include <math.h>
 #include <stdlib.h>
@@ -148,6 +151,102 @@ int bsp_sweep_brush_vertices(const bsp_sweep_set *s, int b, double (*out)[3], in
 {
     const bsp_sweep_brush *br = &s->brushes[b];
     return bsp_sweep_vertices(s->planes + br->first_plane, br->num_planes, out, max);
+}
+
+/* ---- brushes from .map text -------------------------------------------- */
+
+static int bsp_sweep_prefix(const char *s, const char *prefix)
+{
+    for (; *prefix; s++, prefix++)
+        if (tolower((unsigned char)*s) != *prefix)
+            return 0;
+    return 1;
+}
+
+static int bsp_sweep_texture_contents(const char *t, int for_boxes)
+{
+    if (t[0] == '*') {
+        if (bsp_sweep_prefix(t + 1, "slime"))
+            return BSP_CONTENTS_SLIME;
+        if (bsp_sweep_prefix(t + 1, "lava"))
+            return BSP_CONTENTS_LAVA;
+        return BSP_CONTENTS_WATER;
+    }
+    if (bsp_sweep_prefix(t, "sky"))
+        return BSP_CONTENTS_SKY;
+    if (bsp_sweep_prefix(t, "clip") && t[4] == '\0')
+        return for_boxes ? BSP_CONTENTS_SOLID : BSP_CONTENTS_EMPTY;
+    return BSP_CONTENTS_SOLID;
+}
+
+int bsp_sweep_set_from_map(const char *text, size_t len, int submodel, int for_boxes,
+                           bsp_sweep_set *out)
+{
+    bsp_map map;
+    bsp_error err;
+    if (bsp_map_parse(text, len, &map, &err) != BSP_OK)
+        return -1;
+    int skipped = 0;
+    bsp_sweep_plane *pl = NULL;
+    int cap = 0;
+    for (int b = 0; b < map.num_brushes; b++) {
+        const bsp_map_brush *br = &map.brushes[b];
+        if (map.entities[br->entity].submodel != submodel || br->num_sides < 4)
+            continue;
+        if (cap < br->num_sides) {
+            cap = br->num_sides;
+            free(pl);
+            pl = malloc((size_t)cap * sizeof *pl);
+            if (!pl) {
+                bsp_map_free(&map);
+                return -1;
+            }
+        }
+        /* the first side whose texture is not plain solid decides */
+        int contents = BSP_CONTENTS_SOLID;
+        for (int k = 0; k < br->num_sides && contents == BSP_CONTENTS_SOLID; k++)
+            contents = bsp_sweep_texture_contents(map.sides[br->first_side + k].texture, for_boxes);
+        if (contents == BSP_CONTENTS_EMPTY)
+            continue;
+        int n = 0;
+        for (int k = 0; k < br->num_sides; k++) {
+            const bsp_map_side *sd = &map.sides[br->first_side + k];
+            double a[3], c[3], nrm[3];
+            for (int i = 0; i < 3; i++) {
+                a[i] = sd->points[0][i] - sd->points[1][i];
+                c[i] = sd->points[2][i] - sd->points[1][i];
+            }
+            bsp_sweep_cross(a, c, nrm);
+            double l = sqrt(bsp_sweep_dot(nrm, nrm));
+            if (!(l > 0))
+                continue;
+            for (int i = 0; i < 3; i++)
+                nrm[i] /= l;
+            double dist = bsp_sweep_dot(nrm, sd->points[1]);
+            /* the compiler's documented snapping: a normal within 1e-5 of
+             * an axis becomes the axis, a dist within 1e-4 of an integer
+             * the integer */
+            for (int i = 0; i < 3; i++) {
+                double ax[3] = {0, 0, 0};
+                ax[i] = nrm[i] > 0 ? 1 : -1;
+                double dx = nrm[0] - ax[0], dy = nrm[1] - ax[1], dz = nrm[2] - ax[2];
+                if (dx * dx + dy * dy + dz * dz < 1e-10) {
+                    memcpy(nrm, ax, sizeof ax);
+                    break;
+                }
+            }
+            if (fabs(dist - nearbyint(dist)) < 1e-4)
+                dist = nearbyint(dist);
+            memcpy(pl[n].normal, nrm, sizeof nrm);
+            pl[n].dist = dist;
+            n++;
+        }
+        if (bsp_sweep_set_add(out, pl, n, contents) != 0)
+            skipped++;
+    }
+    free(pl);
+    bsp_map_free(&map);
+    return skipped;
 }
 
 /* ---- exact expansion ---------------------------------------------------- */
