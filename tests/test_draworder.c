@@ -32,9 +32,9 @@ static const bsp_node one_nodes[1] = {{0, {BSP_CONTENTS_EMPTY, BSP_CONTENTS_SOLI
 static const bsp_hull one_hulls[1] = {{0, {0, 0, 0}, {0, 0, 0}, 1}};
 static const bsp_submodel one_subs[1] = {{{-1, -1, -1}, {1, 1, 1}}};
 static const bsp_model one_model = {1, 1, 1, 1, 0, one_planes, one_types, one_nodes,
-                                    one_hulls, one_subs, 0};
+                                    one_hulls, one_subs, NULL, 0};
 static const bsp_hull leaf_hulls[1] = {{BSP_CONTENTS_SOLID, {0, 0, 0}, {0, 0, 0}, 0}};
-static const bsp_model leaf_model = {0, 0, 1, 1, 0, NULL, NULL, NULL, leaf_hulls, one_subs, 0};
+static const bsp_model leaf_model = {0, 0, 1, 1, 0, NULL, NULL, NULL, leaf_hulls, one_subs, NULL, 0};
 
 static bsp_world *new_world(const bsp_model *m)
 {

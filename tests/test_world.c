@@ -35,11 +35,11 @@ static const bsp_node one_nodes[1] = {{0, {BSP_CONTENTS_EMPTY, BSP_CONTENTS_SOLI
 static const bsp_hull one_hulls[1] = {{0, {0, 0, 0}, {0, 0, 0}, 1}};
 static const bsp_submodel one_subs[1] = {{{-1, -1, -1}, {1, 1, 1}}};
 static const bsp_model one_model = {1, 1, 1, 1, 0, one_planes, one_types, one_nodes,
-                                    one_hulls, one_subs, 0};
+                                    one_hulls, one_subs, NULL, 0};
 
 /* a model whose only hull is one leaf */
 static const bsp_hull leaf_hulls[1] = {{BSP_CONTENTS_EMPTY, {0, 0, 0}, {0, 0, 0}, 0}};
-static const bsp_model leaf_model = {0, 0, 1, 1, 0, NULL, NULL, NULL, leaf_hulls, one_subs, 0};
+static const bsp_model leaf_model = {0, 0, 1, 1, 0, NULL, NULL, NULL, leaf_hulls, one_subs, NULL, 0};
 
 static bsp_world *new_world(const bsp_model *m, int hull)
 {
@@ -117,7 +117,7 @@ static void test_create_rejects_bad_trees(void **state)
     bsp_error err;
     bsp_node nodes[3] = {{0, {1, BSP_CONTENTS_SOLID}}, {0, {BSP_CONTENTS_EMPTY, -9}}, {0, {-1, -1}}};
     bsp_hull hull = {0, {0, 0, 0}, {0, 0, 0}, 2};
-    bsp_model m = {1, 3, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, 0};
+    bsp_model m = {1, 3, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, NULL, 0};
     assert_null(bsp_world_create(&m, &hull, &err));
     assert_int_equal(err.status, BSP_ERR_CONTENTS);
 
@@ -164,7 +164,7 @@ static void test_create_rejects_too_deep(void **state)
         nodes[i].child[1] = BSP_CONTENTS_SOLID;
     }
     bsp_hull hull = {0, {0, 0, 0}, {0, 0, 0}, N};
-    bsp_model m = {1, N, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, 0};
+    bsp_model m = {1, N, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, NULL, 0};
     bsp_error err;
     assert_null(bsp_world_create(&m, &hull, &err));
     assert_int_equal(err.status, BSP_ERR_DEPTH);
