@@ -33,16 +33,15 @@ bsp_trace_options bsp_default_trace_options(void)
     return o;
 }
 
-/* Signed distance of v to plane p, computed exactly as the point contents
- * walk computes it (an axial plane's normal is +axis, so the fast path
- * gives the same float as the dot product). Sweeps classify their end
- * points with this arithmetic, which is what makes "the end is never in
- * solid" hold bit for bit against bsp_point_contents. */
-static inline float bsp_trace_plane_diff(const bsp_plane *p, unsigned type, const float v[3])
+/* Signed distance of v to a node's plane, computed exactly as the point
+ * contents walk (src/query.c) computes it: the full dot product over the
+ * node's inlined plane. Sweeps classify their end points with this
+ * arithmetic, which is what makes "the end is never in solid" hold bit for
+ * bit against bsp_point_contents. An axial plane's normal is exactly +axis,
+ * so the axial shortcut v[type] - dist gives the same float. */
+static inline float bsp_trace_plane_diff(const bsp_qnode *q, const float v[3])
 {
-    if (type < 3)
-        return v[type] - p->dist;
-    return p->normal[0] * v[0] + p->normal[1] * v[1] + p->normal[2] * v[2] - p->dist;
+    return q->normal[0] * v[0] + q->normal[1] * v[1] + q->normal[2] * v[2] - q->dist;
 }
 
 static inline int bsp_trace_blocks(uint32_t mask, int contents)
@@ -55,11 +54,11 @@ static inline int bsp_trace_blocks(uint32_t mask, int contents)
 
 static int bsp_trace_point_contents(const bsp_model *m, int32_t root, const float p[3])
 {
+    const bsp_qnode *q = m->qnodes;
     int32_t n = root;
     while (n >= 0) {
-        const bsp_node *node = &m->nodes[n];
-        float d = bsp_trace_plane_diff(&m->planes[node->plane], m->plane_types[node->plane], p);
-        n = node->child[d < 0];
+        const bsp_qnode *node = &q[n];
+        n = node->child[bsp_trace_plane_diff(node, p) < 0.0f];
     }
     return n;
 }
@@ -183,9 +182,7 @@ static int bsp_trace_place_end(const bsp_model *m, const bsp_hull *h, const floa
 static bsp_trace bsp_trace_walk(const bsp_model *m, const bsp_hull *h, const float s[3],
                                 const float e[3], float skin, uint32_t mask)
 {
-    const bsp_node *nodes = m->nodes;
-    const bsp_plane *planes = m->planes;
-    const uint8_t *types = m->plane_types;
+    const bsp_qnode *q = m->qnodes;
     bsp_trace_item stack[BSP_MAX_DEPTH];
     int sp = 0;
     int32_t node = h->root;
@@ -202,17 +199,9 @@ static bsp_trace bsp_trace_walk(const bsp_model *m, const bsp_hull *h, const flo
 
     for (;;) {
         while (node >= 0) {
-            const bsp_node *nd = &nodes[node];
-            const bsp_plane *pl = &planes[nd->plane];
-            unsigned type = types[nd->plane];
-            float ds, de;
-            if (type < 3) {
-                ds = s[type] - pl->dist;
-                de = e[type] - pl->dist;
-            } else {
-                ds = pl->normal[0] * s[0] + pl->normal[1] * s[1] + pl->normal[2] * s[2] - pl->dist;
-                de = pl->normal[0] * e[0] + pl->normal[1] * e[1] + pl->normal[2] * e[2] - pl->dist;
-            }
+            const bsp_qnode *nd = &q[node];
+            float ds = bsp_trace_plane_diff(nd, s);
+            float de = bsp_trace_plane_diff(nd, e);
             if (ds >= 0.0f && de >= 0.0f) {
                 node = nd->child[0];
                 continue;

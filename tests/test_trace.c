@@ -552,6 +552,7 @@ static void test_lying_depth_cannot_overflow(void **state)
     enum { N = BSP_MAX_DEPTH + 20 };
     static bsp_plane planes[N];
     static bsp_node nodes[N];
+    static bsp_qnode qnodes[N];
     static uint8_t types[N];
     for (int i = 0; i < N; i++) {
         planes[i].normal[0] = 1;
@@ -561,6 +562,12 @@ static void test_lying_depth_cannot_overflow(void **state)
         nodes[i].plane = i;
         nodes[i].child[0] = BSP_CONTENTS_EMPTY;
         nodes[i].child[1] = i + 1 < N ? i + 1 : BSP_CONTENTS_SOLID;
+        memcpy(qnodes[i].normal, planes[i].normal, sizeof qnodes[i].normal);
+        qnodes[i].dist = planes[i].dist;
+        qnodes[i].child[0] = nodes[i].child[0];
+        qnodes[i].child[1] = nodes[i].child[1];
+        qnodes[i].plane = i;
+        qnodes[i].type = BSP_PLANE_X;
     }
     bsp_hull hull;
     memset(&hull, 0, sizeof hull);
@@ -577,6 +584,7 @@ static void test_lying_depth_cannot_overflow(void **state)
     m.planes = planes;
     m.plane_types = types;
     m.nodes = nodes;
+    m.qnodes = qnodes;
     m.hulls = &hull;
     m.submodels = &sub;
     const float a[3] = {0.5f, 0, 0}, b[3] = {N + 10.0f, 0, 0};
