@@ -210,10 +210,23 @@ static bsp_trace bsp_trace_walk(const bsp_model *m, const bsp_hull *h, const flo
                 node = nd->child[1];
                 continue;
             }
-            /* The signs differ, so ds - de has ds's sign, is at least |ds|,
-             * and tc lies in [0, 1]. */
+            /* The signs differ: the crossing is at tc = |ds| / (|ds| + |de|),
+             * in [0, 1]. Compare before dividing, since most crossings of a
+             * long segment lie outside the piece being walked. */
             int side = ds < 0.0f;
-            float tc = ds / (ds - de);
+            float a = fabsf(ds), b = a + fabsf(de);
+            if (a >= t1 * b && t1 < 1.0f) {
+                node = nd->child[side];
+                continue;
+            }
+            if (a <= t0 * b && t0 > 0.0f) {
+                node = nd->child[side ^ 1];
+                continue;
+            }
+            /* Rounding may still put the quotient at an end of the piece:
+             * then the piece goes whole, so that no zero-length piece is
+             * walked inside the segment. */
+            float tc = a / b;
             if (tc >= t1 && t1 < 1.0f) {
                 node = nd->child[side];
                 continue;
