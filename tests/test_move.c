@@ -42,10 +42,11 @@ static const bsp_plane *sloped_plane(const bsp_model *m)
     return found;
 }
 
+/* Blocking contents at p by the library's point query. */
 static int blocked_at(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
-    bsp_trace tr = bsp_trace_line(m, h, p, p);
-    return tr.start_solid;
+    int c = bsp_point_contents(m, h, p);
+    return c == BSP_CONTENTS_SOLID || c == BSP_CONTENTS_SKY;
 }
 
 /* Signed distance of p from the plane through `dist` with normal n (double). */

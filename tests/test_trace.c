@@ -75,12 +75,12 @@ static void assert_no_plane(const bsp_trace *tr)
     assert_plane(tr, 0, 0, 0, 0);
 }
 
+/* Blocking contents at p by the library's point query, independent of the
+ * sweep code. */
 static int point_blocked(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
-    /* a zero-length sweep is a point test */
-    bsp_trace tr = bsp_trace_line(m, h, p, p);
-    assert_int_equal(tr.status, BSP_OK);
-    return tr.start_solid;
+    int c = bsp_point_contents(m, h, p);
+    return c == BSP_CONTENTS_SOLID || c == BSP_CONTENTS_SKY;
 }
 
 /* Fraction and end of a hit on a plane crossed at t_hit (double), approach
