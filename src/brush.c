@@ -485,12 +485,23 @@ bsp_brush *bsp_brush_alloc(int max_sides)
     return b;
 }
 
+static void bsp_side_free_visible(bsp_side *s)
+{
+    for (int i = 0; i < s->num_visible; i++)
+        bsp_winding_free(s->visible[i]);
+    bsp_mem_free(s->visible);
+    s->visible = NULL;
+    s->num_visible = 0;
+}
+
 void bsp_brush_free(bsp_brush *b)
 {
     if (!b)
         return;
-    for (int i = 0; i < b->num_sides; i++)
+    for (int i = 0; i < b->num_sides; i++) {
         bsp_winding_free(b->sides[i].winding);
+        bsp_side_free_visible(&b->sides[i]);
+    }
     bsp_mem_free(b->sides);
     bsp_mem_free(b);
 }
@@ -505,16 +516,29 @@ bsp_brush *bsp_brush_copy(const bsp_brush *b)
     memcpy(c->mins, b->mins, sizeof c->mins);
     memcpy(c->maxs, b->maxs, sizeof c->maxs);
     for (int i = 0; i < b->num_sides; i++) {
-        c->sides[i] = b->sides[i];
-        c->sides[i].winding = NULL;
-        if (b->sides[i].winding && !(c->sides[i].winding = bsp_winding_copy(b->sides[i].winding))) {
-            c->num_sides = i;
-            bsp_brush_free(c);
-            return NULL;
+        const bsp_side *from = &b->sides[i];
+        bsp_side *to = &c->sides[i];
+        *to = *from;
+        to->winding = NULL;
+        to->visible = NULL;
+        to->num_visible = 0;
+        c->num_sides = i + 1;
+        if (from->winding && !(to->winding = bsp_winding_copy(from->winding)))
+            goto fail;
+        if (from->visible) {
+            if (!(to->visible = bsp_mem_calloc((size_t)from->num_visible, sizeof *to->visible)))
+                goto fail;
+            to->num_visible = from->num_visible;
+            for (int j = 0; j < from->num_visible; j++)
+                if (!(to->visible[j] = bsp_winding_copy(from->visible[j])))
+                    goto fail;
         }
     }
     c->num_sides = b->num_sides;
     return c;
+fail:
+    bsp_brush_free(c);
+    return NULL;
 }
 
 static void bsp_brush_bounds(bsp_brush *b)
@@ -541,6 +565,7 @@ int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect)
     for (int i = 0; i < b->num_sides; i++) {
         bsp_winding_free(b->sides[i].winding);
         b->sides[i].winding = NULL;
+        bsp_side_free_visible(&b->sides[i]);
     }
     for (int i = 0; i < b->num_sides; i++) {
         bsp_winding *w = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
@@ -964,9 +989,11 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
         part[s]->line = b->line;
     }
     for (int i = 0; i < b->num_sides; i++) {
+        const bsp_side *from = &b->sides[i];
         bsp_winding *w[2];
-        if (bsp_winding_split(b->sides[i].winding, p, eps, &w[0], &w[1]) != BSP_OK)
+        if (bsp_winding_split(from->winding, p, eps, &w[0], &w[1]) != BSP_OK)
             goto nomem;
+        bsp_side *to[2] = {NULL, NULL};
         for (int s = 0; s < 2; s++) {
             if (!w[s])
                 continue;
@@ -974,21 +1001,48 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
                 bsp_winding_free(w[s]);
                 continue;
             }
-            bsp_side *side = &part[s]->sides[part[s]->num_sides++];
-            *side = b->sides[i];
-            side->winding = w[s];
+            to[s] = &part[s]->sides[part[s]->num_sides++];
+            *to[s] = *from;
+            to[s]->winding = w[s];
+            to[s]->visible = NULL;
+            to[s]->num_visible = 0;
+        }
+        if (!from->visible)
+            continue;
+        for (int s = 0; s < 2; s++)
+            if (to[s] && !(to[s]->visible = bsp_mem_array((size_t)from->num_visible, sizeof *to[s]->visible)))
+                goto nomem;
+        for (int j = 0; j < from->num_visible; j++) {
+            bsp_winding *v[2];
+            if (bsp_winding_split(from->visible[j], p, eps, &v[0], &v[1]) != BSP_OK)
+                goto nomem;
+            for (int s = 0; s < 2; s++) {
+                if (v[s] && to[s])
+                    to[s]->visible[to[s]->num_visible++] = v[s];
+                else
+                    bsp_winding_free(v[s]);
+            }
+        }
+        for (int s = 0; s < 2; s++) {
+            if (!to[s] || to[s]->num_visible)
+                continue;
+            /* Nothing of the face outside other brushes is on this side. */
+            bsp_mem_free(to[s]->visible);
+            to[s]->visible = NULL;
+            if (to[s]->used == BSP_SIDE_OPEN)
+                to[s]->used = BSP_SIDE_HIDDEN;
         }
     }
     /* The front piece is bounded by the plane's opposite, the back by it. */
     bsp_side *fs = &part[0]->sides[part[0]->num_sides];
     fs->plane = plane ^ 1;
-    fs->used = 1;
+    fs->used = BSP_SIDE_USED;
     if (!(fs->winding = bsp_winding_reverse(cap)))
         goto nomem;
     part[0]->num_sides++;
     bsp_side *bs = &part[1]->sides[part[1]->num_sides];
     bs->plane = plane;
-    bs->used = 1;
+    bs->used = BSP_SIDE_USED;
     bs->winding = cap;
     cap = NULL;
     part[1]->num_sides++;

@@ -117,10 +117,18 @@ void bsp_winding_center(const bsp_winding *w, double out[3]);
 
 /* ---- brushes ------------------------------------------------------------------- */
 
+/* bsp_side.used: the state of a side in the tree build (compile.c). */
+#define BSP_SIDE_OPEN 0   /* may still be needed as a splitter */
+#define BSP_SIDE_USED 1   /* its plane is a splitter on the path to the region */
+#define BSP_SIDE_HIDDEN 2 /* the face lies inside brushes at least as strong */
+
 typedef struct bsp_side {
     int32_t plane;        /* pool index; the normal points out of the brush */
-    int32_t used;         /* the plane was a splitter on the tree path (compile.c) */
+    int32_t used;         /* BSP_SIDE_* (0 outside the tree build) */
     bsp_winding *winding; /* the face, never NULL in a built brush */
+    bsp_winding **visible;/* NULL: all of the face counts; else the parts of it
+                             outside other brushes [num_visible >= 1] */
+    int num_visible;
 } bsp_side;
 
 typedef struct bsp_brush {
@@ -192,8 +200,9 @@ int bsp_brush_from_planes(const bsp_dplane *planes, int num_planes, int contents
 int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs[3],
                      bsp_plane_pool *pool, bsp_brush **out);
 
-/* Splits b by pool plane `plane` (FAQ 1.9 for each face, plus the cap
- * face on the plane, whose sides are marked used). When the plane cuts
+/* Splits b by pool plane `plane` (FAQ 1.9 for each face and its visible
+ * parts, plus the cap face on the plane, marked BSP_SIDE_USED; an open side
+ * left without visible parts becomes BSP_SIDE_HIDDEN). When the plane cuts
  * both sides by more than eps, *front and *back are the two pieces;
  * otherwise both are NULL. Returns BSP_OK or BSP_ERR_NOMEM. */
 int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,

@@ -1,0 +1,867 @@
+/* The compiler: brushes per hull, the solid-leaf BSP build and the public
+ * bsp_compile_map.
+ *
+ * The tree is a brush BSP (DESIGN.md, "A solid-leaf tree from brushes";
+ * the BSP FAQ 1.8 for the build, 1.9 for partitioning with a thick plane,
+ * 1.20 for robustness, 1.22 for the choice of splitter, 1.23 for doing it
+ * on an explicit stack). A work item is a convex region, known only
+ * through the brush fragments inside it. A fragment whose every side has
+ * been a splitter on the path fills its region; the item becomes a leaf
+ * when no fragment stronger than the strongest filling one is left. */
+#include "compile.h"
+
+#include "mathlib.h"
+#include "mem.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- splitter choice --------------------------------------------------------- */
+
+/* Score weights (lower is better; FAQ 1.22 trades splitting against
+ * balance): cutting a fragment that still has open sides costs
+ * BSP_SPLIT_COST (its open faces then need splitters on both sides), one
+ * with none left BSP_IDLE_SPLIT_COST, each fragment of imbalance between
+ * the sides 1, an open side lying on the candidate gains BSP_FACING_GAIN
+ * (the node finishes it), and a non-axial plane pays BSP_NONAXIAL_COST
+ * (axial planes take the fast path at run time). Measured on E1M1's three
+ * default hulls: a quarter fewer nodes than with all weights 1 (12,859
+ * against 17,010) for 2 to 8 more levels of depth. */
+#define BSP_SPLIT_COST 8
+#define BSP_IDLE_SPLIT_COST 1
+#define BSP_FACING_GAIN 8
+#define BSP_NONAXIAL_COST 8
+
+#define BSP_FRONT 0
+#define BSP_BACK 1
+#define BSP_CUT 2
+
+typedef struct bsp_work {
+    bsp_brush **frags;
+    size_t num;
+    int32_t parent; /* node whose child slot this item fills, -1 the root */
+    int side;
+    int floor;      /* contents already filling the whole region */
+} bsp_work;
+
+typedef struct bsp_builder {
+    const bsp_plane_pool *pool;
+    uint64_t rng;
+    int samples;
+    uint32_t stamp;
+    uint32_t *mark;   /* [pairs] stamp of the last node that listed the pair */
+    int32_t *facing;  /* [pairs] unused fragment sides on the pair */
+    int32_t *cands;
+    size_t num_cands, max_cands;
+    uint8_t *done;     /* [fragments of the item] no open side left */
+    size_t max_done;
+    bsp_work *stack;
+    size_t sp, max_stack;
+    int32_t *parent;  /* [nodes] parent node, for collapsing */
+    size_t max_parent;
+    bsp_tree *tree;
+} bsp_builder;
+
+static uint64_t bsp_rng_next(uint64_t *s)
+{
+    /* splitmix64: fixed sequence on every platform */
+    uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+/* Which side of plane p (of axial type `type` or BSP_PLANE_ANY) the
+ * fragment lies on: the bounds decide axial planes exactly and most others;
+ * the vertices decide the rest. */
+static int bsp_frag_classify(const bsp_brush *b, const bsp_dplane *p, int type, int exact,
+                             double *dmin, double *dmax)
+{
+    double lo, hi;
+    if (type < 3) {
+        lo = b->mins[type] - p->dist;
+        hi = b->maxs[type] - p->dist;
+    } else {
+        double c = -p->dist, r = 0;
+        for (int k = 0; k < 3; k++) {
+            c += p->normal[k] * 0.5 * (b->mins[k] + b->maxs[k]);
+            r += fabs(p->normal[k]) * 0.5 * (b->maxs[k] - b->mins[k]);
+        }
+        lo = c - r;
+        hi = c + r;
+        if (exact && lo < -BSP_ON_EPSILON && hi > BSP_ON_EPSILON)
+            bsp_brush_plane_range(b, p, &lo, &hi);
+    }
+    *dmin = lo;
+    *dmax = hi;
+    if (lo >= -BSP_ON_EPSILON && hi <= BSP_ON_EPSILON)
+        return hi + lo > 0 ? BSP_FRONT : BSP_BACK;
+    if (lo >= -BSP_ON_EPSILON)
+        return BSP_FRONT;
+    if (hi <= BSP_ON_EPSILON)
+        return BSP_BACK;
+    return BSP_CUT;
+}
+
+/* Every side is a splitter on the path: the fragment is the whole region. */
+static int bsp_frag_filled(const bsp_brush *b)
+{
+    for (int i = 0; i < b->num_sides; i++)
+        if (b->sides[i].used != BSP_SIDE_USED)
+            return 0;
+    return 1;
+}
+
+/* No side left that could still be a splitter. */
+static int bsp_frag_done(const bsp_brush *b)
+{
+    for (int i = 0; i < b->num_sides; i++)
+        if (b->sides[i].used == BSP_SIDE_OPEN)
+            return 0;
+    return 1;
+}
+
+/* The plane pair (index / 2) to split the item by. The item has at least
+ * one fragment with an unused side. */
+static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
+{
+    bl->stamp++;
+    bl->num_cands = 0;
+    if (bsp_mem_reserve((void **)&bl->done, &bl->max_done, w->num, 1) != 0)
+        return BSP_ERR_NOMEM;
+    for (size_t f = 0; f < w->num; f++) {
+        const bsp_brush *b = w->frags[f];
+        bl->done[f] = (uint8_t)bsp_frag_done(b);
+        for (int i = 0; i < b->num_sides; i++) {
+            if (b->sides[i].used != BSP_SIDE_OPEN)
+                continue;
+            int32_t pair = b->sides[i].plane >> 1;
+            if (bl->mark[pair] != bl->stamp) {
+                bl->mark[pair] = bl->stamp;
+                bl->facing[pair] = 0;
+                if (bsp_mem_reserve((void **)&bl->cands, &bl->max_cands, bl->num_cands + 1,
+                                    sizeof *bl->cands) != 0)
+                    return BSP_ERR_NOMEM;
+                bl->cands[bl->num_cands++] = pair;
+            }
+            bl->facing[pair]++;
+        }
+    }
+    size_t n = bl->num_cands;
+    if (bl->samples > 0 && n > (size_t)bl->samples) {
+        /* A partial Fisher-Yates shuffle picks the sample. */
+        for (size_t i = 0; i < (size_t)bl->samples; i++) {
+            size_t j = i + (size_t)(bsp_rng_next(&bl->rng) % (uint64_t)(n - i));
+            int32_t t = bl->cands[i];
+            bl->cands[i] = bl->cands[j];
+            bl->cands[j] = t;
+        }
+        n = (size_t)bl->samples;
+    }
+    long best_cost = 0;
+    int32_t best = -1;
+    for (size_t c = 0; c < n; c++) {
+        int32_t pair = bl->cands[c];
+        const bsp_dplane *p = &bl->pool->planes[2 * (size_t)pair];
+        int type = bsp_plane_type(p);
+        long count[3] = {0, 0, 0}, idle_cuts = 0;
+        for (size_t f = 0; f < w->num; f++) {
+            double lo, hi;
+            int c2 = bsp_frag_classify(w->frags[f], p, type, 0, &lo, &hi);
+            if (c2 == BSP_CUT && bl->done[f])
+                idle_cuts++;
+            else
+                count[c2]++;
+        }
+        long cost = BSP_SPLIT_COST * count[BSP_CUT] + BSP_IDLE_SPLIT_COST * idle_cuts + labs(count[BSP_FRONT] - count[BSP_BACK]) -
+                    BSP_FACING_GAIN * (long)bl->facing[pair] + (type < 3 ? 0 : BSP_NONAXIAL_COST);
+        if (best < 0 || cost < best_cost) {
+            best = pair;
+            best_cost = cost;
+        }
+    }
+    *out = best;
+    return BSP_OK;
+}
+
+/* ---- hidden sides ------------------------------------------------------------------ */
+
+#define BSP_MAX_PIECES 64
+
+static int bsp_boxes_touch(const double amin[3], const double amax[3], const double bmin[3],
+                           const double bmax[3])
+{
+    for (int k = 0; k < 3; k++)
+        if (amin[k] > bmax[k] + BSP_ON_EPSILON || bmin[k] > amax[k] + BSP_ON_EPSILON)
+            return 0;
+    return 1;
+}
+
+/* Cuts the part of each piece inside brush c away (polygon minus convex
+ * polytope: what lies in front of any of c's planes stays). Sides of c on
+ * the face's own plane turned around are skipped: the face lies on them and
+ * c is in front of it there. Returns BSP_OK, or BSP_ERR_NOMEM; *num = -1
+ * when the pieces grow too many to follow. */
+static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, int32_t face_plane,
+                            const bsp_plane_pool *pool, int *removed)
+{
+    bsp_winding *out[BSP_MAX_PIECES];
+    int n = 0, status = BSP_OK;
+    for (int i = 0; i < *num; i++) {
+        bsp_winding *rest = pieces[i];
+        pieces[i] = NULL;
+        for (int j = 0; j < c->num_sides && rest; j++) {
+            if (c->sides[j].plane == (face_plane ^ 1))
+                continue;
+            bsp_winding *f, *b;
+            if (bsp_winding_split(rest, &pool->planes[c->sides[j].plane], BSP_ON_EPSILON, &f, &b) != BSP_OK) {
+                status = BSP_ERR_NOMEM;
+                break;
+            }
+            bsp_winding_free(rest);
+            rest = b;
+            if (f) {
+                if (n == BSP_MAX_PIECES) {
+                    bsp_winding_free(f);
+                    status = -1;
+                    break;
+                }
+                out[n++] = f;
+            }
+        }
+        if (rest)
+            *removed = 1;
+        bsp_winding_free(rest);
+        if (status != BSP_OK)
+            break;
+    }
+    for (int i = 0; i < *num; i++)
+        bsp_winding_free(pieces[i]);
+    memcpy(pieces, out, (size_t)n * sizeof *out);
+    *num = n;
+    if (status == -1) {
+        for (int i = 0; i < n; i++)
+            bsp_winding_free(pieces[i]);
+        *num = -1;
+        return BSP_OK;
+    }
+    return status;
+}
+
+/* Keeps with every side the parts of its face outside the other brushes at
+ * least as strong (qbsp's CSG removes the rest of such faces), and marks
+ * BSP_SIDE_HIDDEN the sides with no such part: those never need to be
+ * splitters. */
+static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool)
+{
+    bsp_winding *pieces[BSP_MAX_PIECES];
+    size_t *near = bsp_mem_array(n ? n : 1, sizeof *near);
+    if (!near)
+        return BSP_ERR_NOMEM;
+    int status = BSP_OK;
+    for (size_t i = 0; i < n && status == BSP_OK; i++) {
+        /* The brushes that can cover faces of brush i. */
+        size_t num_near = 0;
+        int strength = bsp_contents_strength(b[i]->contents);
+        for (size_t o = 0; o < n; o++)
+            if (o != i && bsp_boxes_touch(b[i]->mins, b[i]->maxs, b[o]->mins, b[o]->maxs) &&
+                bsp_contents_strength(b[o]->contents) >= strength)
+                near[num_near++] = o;
+        for (int s = 0; s < b[i]->num_sides && num_near; s++) {
+            const bsp_winding *w = b[i]->sides[s].winding;
+            int32_t plane = b[i]->sides[s].plane;
+            double wmin[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, wmax[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+            for (int j = 0; j < w->num_points; j++)
+                for (int k = 0; k < 3; k++) {
+                    wmin[k] = fmin(wmin[k], w->points[j][k]);
+                    wmax[k] = fmax(wmax[k], w->points[j][k]);
+                }
+            int num = 0, removed = 0;
+            for (size_t q = 0; q < num_near && num >= 0; q++) {
+                const bsp_brush *c = b[near[q]];
+                if (!bsp_boxes_touch(wmin, wmax, c->mins, c->maxs))
+                    continue;
+                int same = 0;
+                for (int j = 0; j < c->num_sides && !same; j++)
+                    same = c->sides[j].plane == plane;
+                if (same)
+                    continue;
+                if (!removed && num == 0) {
+                    if (!(pieces[0] = bsp_winding_copy(w))) {
+                        status = BSP_ERR_NOMEM;
+                        break;
+                    }
+                    num = 1;
+                }
+                if (bsp_pieces_minus(pieces, &num, c, plane, pool, &removed) != BSP_OK) {
+                    status = BSP_ERR_NOMEM;
+                    break;
+                }
+                if (num == 0)
+                    break;
+            }
+            bsp_side *side = &b[i]->sides[s];
+            if (status == BSP_OK && removed && num == 0) {
+                side->used = BSP_SIDE_HIDDEN;
+            } else if (status == BSP_OK && removed && num > 0) {
+                if ((side->visible = bsp_mem_array((size_t)num, sizeof *side->visible)) != NULL) {
+                    memcpy(side->visible, pieces, (size_t)num * sizeof *pieces);
+                    side->num_visible = num;
+                    num = 0;
+                } else {
+                    status = BSP_ERR_NOMEM;
+                }
+            }
+            for (int j = 0; j < num; j++)
+                bsp_winding_free(pieces[j]);
+            if (status != BSP_OK)
+                break;
+        }
+    }
+    bsp_mem_free(near);
+    return status;
+}
+
+/* ---- the build ------------------------------------------------------------------ */
+
+static void bsp_free_frags(bsp_brush **frags, size_t num)
+{
+    for (size_t i = 0; i < num; i++)
+        bsp_brush_free(frags[i]);
+    bsp_mem_free(frags);
+}
+
+static void bsp_set_child(bsp_tree *t, int32_t parent, int side, int32_t value)
+{
+    if (parent < 0)
+        t->root = value;
+    else
+        t->nodes[parent].child[side] = value;
+}
+
+static int bsp_push_work(bsp_builder *bl, bsp_brush **frags, size_t num, int32_t parent, int side,
+                         int floor)
+{
+    if (bsp_mem_reserve((void **)&bl->stack, &bl->max_stack, bl->sp + 1, sizeof *bl->stack) != 0)
+        return BSP_ERR_NOMEM;
+    bsp_work *w = &bl->stack[bl->sp++];
+    w->frags = frags;
+    w->num = num;
+    w->parent = parent;
+    w->side = side;
+    w->floor = floor;
+    return BSP_OK;
+}
+
+/* Splits the item by the plane pair into two new items on the stack (the
+ * front one on top). Consumes w's fragments. */
+static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
+{
+    bsp_tree *t = bl->tree;
+    int32_t plane = 2 * pair;
+    const bsp_dplane *p = &bl->pool->planes[plane];
+    int type = bsp_plane_type(p);
+
+    if (t->num_nodes >= (size_t)INT32_MAX)
+        return BSP_ERR_NOMEM;
+    if (bsp_mem_reserve((void **)&t->nodes, &t->max_nodes, t->num_nodes + 1, sizeof *t->nodes) != 0 ||
+        bsp_mem_reserve((void **)&bl->parent, &bl->max_parent, t->num_nodes + 1, sizeof *bl->parent) != 0)
+        return BSP_ERR_NOMEM;
+    int32_t node = (int32_t)t->num_nodes++;
+    t->nodes[node].plane = plane;
+    t->nodes[node].child[0] = t->nodes[node].child[1] = BSP_CONTENTS_EMPTY;
+    bl->parent[node] = w->parent < 0 ? -1 : (w->parent << 1 | w->side);
+    bsp_set_child(t, w->parent, w->side, node);
+
+    bsp_brush **list[2];
+    size_t num[2] = {0, 0};
+    list[0] = bsp_mem_array(w->num ? w->num : 1, sizeof *list[0]);
+    list[1] = bsp_mem_array(w->num ? w->num : 1, sizeof *list[1]);
+    if (!list[0] || !list[1]) {
+        bsp_mem_free(list[0]);
+        bsp_mem_free(list[1]);
+        return BSP_ERR_NOMEM;
+    }
+    size_t f = 0;
+    for (; f < w->num; f++) {
+        bsp_brush *b = w->frags[f];
+        int side = -1;
+        for (int i = 0; i < b->num_sides; i++) {
+            if (b->sides[i].plane >> 1 != pair)
+                continue;
+            b->sides[i].used = BSP_SIDE_USED;
+            /* A fragment lies behind each of its own sides. */
+            side = b->sides[i].plane == plane ? BSP_BACK : BSP_FRONT;
+        }
+        if (side < 0) {
+            double lo, hi;
+            side = bsp_frag_classify(b, p, type, 1, &lo, &hi);
+            if (side == BSP_CUT) {
+                bsp_brush *piece[2];
+                if (bsp_brush_split(b, plane, bl->pool, BSP_ON_EPSILON, &piece[0], &piece[1]) != BSP_OK)
+                    goto nomem;
+                if (piece[0]) {
+                    list[0][num[0]++] = piece[0];
+                    list[1][num[1]++] = piece[1];
+                    bsp_brush_free(b);
+                    w->frags[f] = NULL;
+                    t->num_splits++;
+                    continue;
+                }
+                side = hi > -lo ? BSP_FRONT : BSP_BACK;
+            }
+        }
+        list[side][num[side]++] = b;
+        w->frags[f] = NULL;
+    }
+    bsp_mem_free(w->frags);
+    w->frags = NULL;
+    w->num = 0;
+    /* Back first so that the front is built first. */
+    if (bsp_push_work(bl, list[1], num[1], node, 1, floor) != BSP_OK) {
+        bsp_free_frags(list[0], num[0]);
+        bsp_free_frags(list[1], num[1]);
+        return BSP_ERR_NOMEM;
+    }
+    if (bsp_push_work(bl, list[0], num[0], node, 0, floor) != BSP_OK) {
+        bsp_free_frags(list[0], num[0]);
+        return BSP_ERR_NOMEM;
+    }
+    return BSP_OK;
+
+nomem:
+    bsp_free_frags(list[0], num[0]);
+    bsp_free_frags(list[1], num[1]);
+    /* the rest of w's fragments are freed by the caller */
+    return BSP_ERR_NOMEM;
+}
+
+/* Removes nodes whose two children are the same leaf (bottom-up: children
+ * have larger indices than parents), then renumbers the survivors. */
+static int bsp_tree_collapse(bsp_builder *bl)
+{
+    bsp_tree *t = bl->tree;
+    size_t n = t->num_nodes;
+    if (!n)
+        return BSP_OK;
+    int32_t *map = bsp_mem_array(n, sizeof *map);
+    if (!map)
+        return BSP_ERR_NOMEM;
+    for (size_t i = n; i-- > 0;) {
+        bsp_cnode *nd = &t->nodes[i];
+        map[i] = 0;
+        if (nd->child[0] < 0 && nd->child[0] == nd->child[1]) {
+            map[i] = -1;
+            int32_t up = bl->parent[i];
+            bsp_set_child(t, up < 0 ? -1 : up >> 1, up & 1, nd->child[0]);
+            t->num_collapsed++;
+        }
+    }
+    size_t kept = 0;
+    for (size_t i = 0; i < n; i++)
+        if (map[i] == 0)
+            map[i] = (int32_t)kept++;
+    for (size_t i = 0; i < n; i++) {
+        if (map[i] < 0)
+            continue;
+        bsp_cnode nd = t->nodes[i];
+        for (int c = 0; c < 2; c++)
+            if (nd.child[c] >= 0)
+                nd.child[c] = map[nd.child[c]];
+        t->nodes[map[i]] = nd;
+    }
+    if (t->root >= 0)
+        t->root = map[t->root];
+    t->num_nodes = kept;
+    bsp_mem_free(map);
+
+    /* Depth and leaves: parents come before children. */
+    t->depth = 0;
+    t->num_leaves = t->root < 0 ? 1 : 0;
+    uint32_t *depth = bsp_mem_array(kept ? kept : 1, sizeof *depth);
+    if (!depth)
+        return BSP_ERR_NOMEM;
+    for (size_t i = 0; i < kept; i++)
+        depth[i] = 0;
+    if (t->root >= 0)
+        depth[t->root] = 1;
+    for (size_t i = 0; i < kept; i++) {
+        if (depth[i] > t->depth)
+            t->depth = depth[i];
+        for (int c = 0; c < 2; c++) {
+            int32_t v = t->nodes[i].child[c];
+            if (v >= 0)
+                depth[v] = depth[i] + 1;
+            else
+                t->num_leaves++;
+        }
+    }
+    bsp_mem_free(depth);
+    return BSP_OK;
+}
+
+void bsp_tree_free(bsp_tree *t)
+{
+    if (!t)
+        return;
+    bsp_mem_free(t->nodes);
+    memset(t, 0, sizeof *t);
+    t->root = BSP_CONTENTS_EMPTY;
+}
+
+int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool *pool,
+                   uint64_t seed, int samples, bsp_tree *out)
+{
+    memset(out, 0, sizeof *out);
+    out->root = BSP_CONTENTS_EMPTY;
+    bsp_builder bl;
+    memset(&bl, 0, sizeof bl);
+    bl.pool = pool;
+    bl.rng = seed;
+    bl.samples = samples;
+    bl.tree = out;
+    int status = BSP_ERR_NOMEM;
+    size_t pairs = pool->num_planes / 2;
+    bl.mark = bsp_mem_calloc(pairs ? pairs : 1, sizeof *bl.mark);
+    bl.facing = bsp_mem_calloc(pairs ? pairs : 1, sizeof *bl.facing);
+    bsp_brush **frags = bsp_mem_array(num_brushes ? num_brushes : 1, sizeof *frags);
+    if (!bl.mark || !bl.facing || !frags) {
+        bsp_mem_free(frags);
+        for (size_t i = 0; i < num_brushes; i++)
+            bsp_brush_free(brushes[i]);
+        goto done;
+    }
+    for (size_t i = 0; i < num_brushes; i++) {
+        frags[i] = brushes[i];
+        for (int s = 0; s < frags[i]->num_sides; s++) {
+            bsp_side *sd = &frags[i]->sides[s];
+            sd->used = BSP_SIDE_OPEN;
+            for (int j = 0; j < sd->num_visible; j++)
+                bsp_winding_free(sd->visible[j]);
+            bsp_mem_free(sd->visible);
+            sd->visible = NULL;
+            sd->num_visible = 0;
+        }
+    }
+    if (bsp_mark_hidden(frags, num_brushes, pool) != BSP_OK ||
+        bsp_push_work(&bl, frags, num_brushes, -1, 0, BSP_CONTENTS_EMPTY) != BSP_OK) {
+        bsp_free_frags(frags, num_brushes);
+        goto done;
+    }
+
+    while (bl.sp) {
+        bsp_work w = bl.stack[--bl.sp];
+        /* The strongest filling fragment fills the region; fragments no
+         * stronger than it cannot change any point of it. */
+        int floor = w.floor;
+        for (size_t i = 0; i < w.num; i++)
+            if (bsp_frag_filled(w.frags[i]) &&
+                bsp_contents_strength(w.frags[i]->contents) > bsp_contents_strength(floor))
+                floor = w.frags[i]->contents;
+        size_t n = 0;
+        for (size_t i = 0; i < w.num; i++) {
+            if (bsp_contents_strength(w.frags[i]->contents) <= bsp_contents_strength(floor))
+                bsp_brush_free(w.frags[i]);
+            else
+                w.frags[n++] = w.frags[i];
+        }
+        w.num = n;
+        /* With no open side left, every contents level's boundary lies on
+         * the region's planes or inside stronger brushes, so the region is
+         * uniform: the strongest fragment's contents. */
+        int leaf = floor, open = 0;
+        for (size_t i = 0; i < n; i++) {
+            open |= !bsp_frag_done(w.frags[i]);
+            if (bsp_contents_strength(w.frags[i]->contents) > bsp_contents_strength(leaf))
+                leaf = w.frags[i]->contents;
+        }
+        if (!open) {
+            bsp_free_frags(w.frags, n);
+            bsp_set_child(out, w.parent, w.side, leaf);
+            continue;
+        }
+        int32_t pair;
+        if (bsp_choose_splitter(&bl, &w, &pair) != BSP_OK || bsp_split_work(&bl, &w, pair, floor) != BSP_OK) {
+            bsp_free_frags(w.frags, w.num);
+            goto done;
+        }
+    }
+    status = bsp_tree_collapse(&bl);
+
+done:
+    while (bl.sp) {
+        bsp_work *w = &bl.stack[--bl.sp];
+        bsp_free_frags(w->frags, w->num);
+    }
+    bsp_mem_free(bl.stack);
+    bsp_mem_free(bl.mark);
+    bsp_mem_free(bl.facing);
+    bsp_mem_free(bl.cands);
+    bsp_mem_free(bl.done);
+    bsp_mem_free(bl.parent);
+    if (status != BSP_OK)
+        bsp_tree_free(out);
+    return status;
+}
+
+int bsp_tree_contents(const bsp_tree *t, const bsp_dplane *planes, const double p[3])
+{
+    int32_t n = t->root;
+    while (n >= 0) {
+        const bsp_cnode *nd = &t->nodes[n];
+        const bsp_dplane *pl = &planes[nd->plane];
+        n = nd->child[bsp_dot3(p, pl->normal) - pl->dist >= 0 ? 0 : 1];
+    }
+    return n;
+}
+
+/* ---- options ------------------------------------------------------------------------ */
+
+bsp_compile_options bsp_default_compile_options(void)
+{
+    bsp_compile_options o;
+    memset(&o, 0, sizeof o);
+    o.num_hulls = 3;
+    const float m1[3] = {-16, -16, -24}, x1[3] = {16, 16, 32};
+    const float m2[3] = {-32, -32, -24}, x2[3] = {32, 32, 64};
+    memcpy(o.hull_mins[1], m1, sizeof m1);
+    memcpy(o.hull_maxs[1], x1, sizeof x1);
+    memcpy(o.hull_mins[2], m2, sizeof m2);
+    memcpy(o.hull_maxs[2], x2, sizeof x2);
+    o.seed = 0;
+    o.splitter_samples = 0;
+    o.verbose = 0;
+    return o;
+}
+
+int bsp_compile_check_options(const bsp_compile_options *opt, bsp_error *err)
+{
+    if (opt->num_hulls < 1 || opt->num_hulls > BSP_MAX_HULLS)
+        return bsp_fail(err, BSP_ERR_RANGE, 0, "num_hulls %d out of range 1..%d", opt->num_hulls,
+                        BSP_MAX_HULLS);
+    if (opt->splitter_samples < 0)
+        return bsp_fail(err, BSP_ERR_RANGE, 0, "splitter_samples %d is negative", opt->splitter_samples);
+    for (int h = 0; h < opt->num_hulls; h++) {
+        for (int k = 0; k < 3; k++) {
+            float lo = opt->hull_mins[h][k], hi = opt->hull_maxs[h][k];
+            if (!isfinite(lo) || !isfinite(hi))
+                return bsp_fail(err, BSP_ERR_NONFINITE, 0, "hull %d: box coordinate %d is not finite", h, k);
+            if (fabsf(lo) > BSP_MAX_HULL_EXTENT || fabsf(hi) > BSP_MAX_HULL_EXTENT)
+                return bsp_fail(err, BSP_ERR_RANGE, 0, "hull %d: box coordinate %d beyond +-%g", h, k,
+                                (double)BSP_MAX_HULL_EXTENT);
+            if (lo > hi)
+                return bsp_fail(err, BSP_ERR_RANGE, 0, "hull %d: mins[%d] = %g > maxs[%d] = %g", h, k,
+                                (double)lo, k, (double)hi);
+        }
+    }
+    return BSP_OK;
+}
+
+/* ---- the whole map ------------------------------------------------------------------- */
+
+void bsp_compiled_free(bsp_compiled *c)
+{
+    if (!c)
+        return;
+    if (c->trees)
+        for (int i = 0; i < c->num_submodels * c->num_hulls; i++)
+            bsp_tree_free(&c->trees[i]);
+    bsp_mem_free(c->trees);
+    bsp_mem_free(c->submodels);
+    bsp_mem_free(c->dropped_lines);
+    bsp_plane_pool_free(&c->pool);
+    memset(c, 0, sizeof *c);
+}
+
+static int bsp_is_point_hull(const float mins[3], const float maxs[3])
+{
+    for (int k = 0; k < 3; k++)
+        if (mins[k] != 0 || maxs[k] != 0)
+            return 0;
+    return 1;
+}
+
+int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_compiled *out,
+                      bsp_error *err)
+{
+    memset(out, 0, sizeof *out);
+    bsp_plane_pool_init(&out->pool);
+    int status = BSP_ERR_NOMEM;
+    int nsub = map->num_submodels > 0 ? map->num_submodels : 1;
+    bsp_brush **brushes = bsp_mem_calloc(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof *brushes);
+    int *sub_of = bsp_mem_calloc(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof *sub_of);
+    bsp_brush **list = bsp_mem_array(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof *list);
+    out->num_submodels = nsub;
+    out->num_hulls = opt->num_hulls;
+    out->trees = bsp_mem_calloc((size_t)nsub * (size_t)opt->num_hulls, sizeof *out->trees);
+    out->submodels = bsp_mem_calloc((size_t)nsub, sizeof *out->submodels);
+    out->dropped_lines = bsp_mem_array(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof(int));
+    if (!brushes || !sub_of || !list || !out->trees || !out->submodels || !out->dropped_lines)
+        goto fail;
+    for (int i = 0; i < nsub * opt->num_hulls; i++)
+        out->trees[i].root = BSP_CONTENTS_EMPTY;
+    memcpy(out->hull_mins, opt->hull_mins, sizeof out->hull_mins);
+    memcpy(out->hull_maxs, opt->hull_maxs, sizeof out->hull_maxs);
+
+    /* The brushes, in file order, so that plane indices are reproducible. */
+    int world = 0;
+    for (int i = 0; i < map->num_brushes; i++) {
+        const bsp_map_brush *mb = &map->brushes[i];
+        int sub = (mb->entity >= 0 && mb->entity < map->num_entities) ? map->entities[mb->entity].submodel : -1;
+        sub_of[i] = sub;
+        if (sub < 0 || sub >= nsub)
+            continue;
+        int defect;
+        if (bsp_brush_from_map(map->sides + mb->first_side, mb->num_sides, mb->line, &out->pool, &brushes[i],
+                               &defect) != BSP_OK)
+            goto fail;
+        if (!brushes[i]) {
+            out->dropped_lines[out->dropped_brushes++] = mb->line;
+            if (opt->verbose)
+                fprintf(stderr, "bsphull: warning: line %d: brush dropped: %s\n", mb->line,
+                        bsp_brush_defect_name(defect));
+            continue;
+        }
+        out->num_brushes++;
+        world += sub == 0;
+    }
+    if (!world) {
+        status = bsp_fail(err, BSP_ERR_EMPTY, 0, "no usable world brushes (%d dropped)", out->dropped_brushes);
+        goto fail;
+    }
+
+    /* Submodel bounds from the brushes the point hull holds. */
+    for (int s = 0; s < nsub; s++) {
+        double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+        for (int i = 0; i < map->num_brushes; i++) {
+            const bsp_brush *b = brushes[i];
+            if (!b || sub_of[i] != s || bsp_hull_contents(b->contents, 0) == BSP_CONTENTS_EMPTY)
+                continue;
+            for (int k = 0; k < 3; k++) {
+                lo[k] = fmin(lo[k], b->mins[k]);
+                hi[k] = fmax(hi[k], b->maxs[k]);
+            }
+        }
+        for (int k = 0; k < 3; k++) {
+            int any = lo[k] <= hi[k];
+            out->submodels[s].mins[k] = any ? (float)lo[k] : 0.0f;
+            out->submodels[s].maxs[k] = any ? (float)hi[k] : 0.0f;
+            /* float rounding must not shrink the bounds */
+            if (any && out->submodels[s].mins[k] > lo[k])
+                out->submodels[s].mins[k] = nextafterf(out->submodels[s].mins[k], -INFINITY);
+            if (any && out->submodels[s].maxs[k] < hi[k])
+                out->submodels[s].maxs[k] = nextafterf(out->submodels[s].maxs[k], INFINITY);
+        }
+    }
+
+    for (int s = 0; s < nsub; s++) {
+        for (int h = 0; h < opt->num_hulls; h++) {
+            int box = !bsp_is_point_hull(opt->hull_mins[h], opt->hull_maxs[h]);
+            double mins[3], maxs[3];
+            for (int k = 0; k < 3; k++) {
+                mins[k] = opt->hull_mins[h][k];
+                maxs[k] = opt->hull_maxs[h][k];
+            }
+            size_t n = 0;
+            for (int i = 0; i < map->num_brushes; i++) {
+                const bsp_brush *b = brushes[i];
+                if (!b || sub_of[i] != s)
+                    continue;
+                int contents = bsp_hull_contents(b->contents, box);
+                if (contents == BSP_CONTENTS_EMPTY)
+                    continue;
+                bsp_brush *c = NULL;
+                if (box) {
+                    if (bsp_brush_expand(b, mins, maxs, &out->pool, &c) != BSP_OK)
+                        c = NULL;
+                } else {
+                    c = bsp_brush_copy(b);
+                }
+                if (!c) {
+                    for (size_t j = 0; j < n; j++)
+                        bsp_brush_free(list[j]);
+                    goto fail;
+                }
+                c->contents = contents;
+                list[n++] = c;
+            }
+            uint64_t seed = (uint64_t)opt->seed * 0x100000001B3ull + (uint64_t)(s * opt->num_hulls + h);
+            if (bsp_tree_build(list, n, &out->pool, seed, opt->splitter_samples,
+                               &out->trees[s * opt->num_hulls + h]) != BSP_OK)
+                goto fail;
+        }
+    }
+    status = BSP_OK;
+
+fail:
+    if (brushes)
+        for (int i = 0; i < map->num_brushes; i++)
+            bsp_brush_free(brushes[i]);
+    bsp_mem_free(brushes);
+    bsp_mem_free(sub_of);
+    bsp_mem_free(list);
+    if (status != BSP_OK) {
+        if (status == BSP_ERR_NOMEM)
+            bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory compiling the map");
+        bsp_compiled_free(out);
+    }
+    return status;
+}
+
+bsp_model *bsp_compiled_model(const bsp_compiled *c, bsp_error *err)
+{
+    size_t slots = (size_t)c->num_submodels * (size_t)c->num_hulls;
+    bsp_build_hull *hulls = bsp_mem_calloc(slots ? slots : 1, sizeof *hulls);
+    if (!hulls) {
+        bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory building the model");
+        return NULL;
+    }
+    for (size_t i = 0; i < slots; i++) {
+        const bsp_tree *t = &c->trees[i];
+        hulls[i].nodes = t->nodes;
+        hulls[i].num_nodes = t->num_nodes;
+        hulls[i].root = t->root;
+        int h = (int)(i % (size_t)c->num_hulls);
+        memcpy(hulls[i].mins, c->hull_mins[h], sizeof hulls[i].mins);
+        memcpy(hulls[i].maxs, c->hull_maxs[h], sizeof hulls[i].maxs);
+    }
+    bsp_build_input in;
+    memset(&in, 0, sizeof in);
+    in.planes = c->pool.planes;
+    in.num_planes = c->pool.num_planes;
+    in.num_submodels = c->num_submodels;
+    in.num_hulls = c->num_hulls;
+    in.hulls = hulls;
+    in.submodels = c->submodels;
+    in.dropped_brushes = c->dropped_brushes;
+    bsp_model *m = bsp_model_build(&in, err);
+    bsp_mem_free(hulls);
+    return m;
+}
+
+bsp_model *bsp_compile_map(const char *text, size_t len, const bsp_compile_options *opt, bsp_error *err)
+{
+    bsp_error_clear(err);
+    bsp_compile_options defaults = bsp_default_compile_options();
+    if (!opt)
+        opt = &defaults;
+    if (!text) {
+        bsp_fail(err, BSP_ERR_ARGUMENT, 0, "bsp_compile_map: text is NULL");
+        return NULL;
+    }
+    if (bsp_compile_check_options(opt, err) != BSP_OK)
+        return NULL;
+    bsp_map map;
+    if (bsp_map_parse(text, len, &map, err) != BSP_OK)
+        return NULL;
+    bsp_compiled c;
+    bsp_model *m = NULL;
+    if (bsp_compile_trees(&map, opt, &c, err) == BSP_OK) {
+        m = bsp_compiled_model(&c, err);
+        bsp_compiled_free(&c);
+    }
+    bsp_map_free(&map);
+    return m;
+}

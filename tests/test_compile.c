@@ -1,0 +1,726 @@
+/* The compiler (src/compile.c): trees against brute force over brushes
+ * (tests/support/brute.c), options, errors, determinism and memory. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "brute.h"
+#include "compile.h"
+#include "levelgen.h"
+#include "mem.h"
+#include "model.h"
+#include "testutil.h"
+
+#define E BSP_CONTENTS_EMPTY
+#define S BSP_CONTENTS_SOLID
+
+/* ---- helpers -------------------------------------------------------------------- */
+
+static char *bsp_read(const char *path, size_t *len)
+{
+    char *text = bsp_test_read_file(path, len);
+    if (!text)
+        fail_msg("cannot read %s (tests run from tests/)", path);
+    return text;
+}
+
+static bsp_model *bsp_compile_ok(const char *text, size_t len, const bsp_compile_options *o)
+{
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, o, &err);
+    if (!m)
+        fail_msg("compile failed: %s (%s, line %d)", err.message, bsp_status_name(err.status), err.line);
+    return m;
+}
+
+/* Walks every tree checking the shape the model relies on: children after
+ * parents, reachable exactly once, no node with two equal leaves. */
+static void bsp_check_tree_shape(const bsp_tree *t, size_t num_planes)
+{
+    if (t->root < 0) {
+        assert_int_equal(t->num_nodes, 0);
+        return;
+    }
+    assert_true((size_t)t->root < t->num_nodes);
+    size_t leaves = 0;
+    for (size_t i = 0; i < t->num_nodes; i++) {
+        const bsp_cnode *n = &t->nodes[i];
+        assert_true(n->plane >= 0 && (size_t)n->plane < num_planes);
+        assert_int_equal(n->plane & 1, 0); /* canonical orientation */
+        for (int c = 0; c < 2; c++) {
+            if (n->child[c] >= 0)
+                assert_true((size_t)n->child[c] > i && (size_t)n->child[c] < t->num_nodes);
+            else
+                leaves++;
+        }
+        assert_false(n->child[0] < 0 && n->child[0] == n->child[1]);
+    }
+    assert_int_equal(leaves, t->num_nodes + 1); /* a full binary tree */
+    assert_int_equal(leaves, t->num_leaves);
+}
+
+typedef struct bsp_check_stats {
+    long points, nonempty;
+} bsp_check_stats;
+
+/* Compiled contents (the compile-time tree in double, and the model in
+ * float) equal brute force at random points farther than 0.01 from any
+ * decision boundary, for every submodel and hull. Half of the points are
+ * uniform over the submodel's bounds, half near one of its brushes. */
+static bsp_check_stats bsp_check_level(const char *label, const char *text, size_t len,
+                                       const bsp_compile_options *o, uint64_t seed, int points)
+{
+    bsp_check_stats st = {0, 0};
+    bsp_brute *brute = bsp_brute_create(text, len);
+    assert_non_null(brute);
+    bsp_map map;
+    bsp_error err;
+    assert_int_equal(bsp_map_parse(text, len, &map, &err), BSP_OK);
+    bsp_compiled c;
+    if (bsp_compile_trees(&map, o, &c, &err) != BSP_OK)
+        fail_msg("%s: %s", label, err.message);
+    bsp_model *m = bsp_compiled_model(&c, &err);
+    assert_non_null(m);
+    assert_int_equal(c.num_submodels, brute->num_submodels);
+    assert_int_equal(c.dropped_brushes, brute->num_dropped);
+    for (int i = 0; i < c.dropped_brushes; i++)
+        assert_int_equal(c.dropped_lines[i], brute->dropped_lines[i]);
+
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    for (int s = 0; s < c.num_submodels; s++) {
+        int nb = 0;
+        for (int i = 0; i < brute->num_brushes; i++)
+            nb += brute->brushes[i].submodel == s;
+        int n = s == 0 ? points : points / 8 > 40 ? points / 8 : 40;
+        for (int h = 0; h < c.num_hulls; h++) {
+            const bsp_tree *t = &c.trees[s * c.num_hulls + h];
+            bsp_check_tree_shape(t, c.pool.num_planes);
+            const bsp_hull *hull = bsp_model_hull(m, s, h);
+            assert_non_null(hull);
+            double mins[3], maxs[3];
+            for (int k = 0; k < 3; k++) {
+                mins[k] = o->hull_mins[h][k];
+                maxs[k] = o->hull_maxs[h][k];
+            }
+            for (int i = 0; i < n; i++) {
+                double p[3];
+                if (nb && (i & 1)) {
+                    int pick = bsp_test_rng_int(&r, 0, nb - 1);
+                    const bsp_brute_brush *b = NULL;
+                    for (int j = 0; j < brute->num_brushes; j++)
+                        if (brute->brushes[j].submodel == s && pick-- == 0)
+                            b = &brute->brushes[j];
+                    for (int k = 0; k < 3; k++)
+                        p[k] = bsp_test_rng_uniform(&r, b->mins[k] - maxs[k] - 24, b->maxs[k] - mins[k] + 24);
+                } else {
+                    for (int k = 0; k < 3; k++)
+                        p[k] = bsp_test_rng_uniform(&r, c.submodels[s].mins[k] - 96, c.submodels[s].maxs[k] + 96);
+                }
+                double margin;
+                int want = bsp_brute_contents(brute, s, mins, maxs, p, &margin);
+                if (margin < 0.01)
+                    continue;
+                int got = bsp_tree_contents(t, c.pool.planes, p);
+                const float pf[3] = {(float)p[0], (float)p[1], (float)p[2]};
+                int got_model = bsp_point_contents(m, hull, pf);
+                if (got != want || got_model != want)
+                    fail_msg("%s seed %llu submodel %d hull %d: point (%.17g %.17g %.17g): tree %d, model %d, "
+                             "brute force %d (margin %g)",
+                             label, (unsigned long long)seed, s, h, p[0], p[1], p[2], got, got_model, want, margin);
+                st.points++;
+                st.nonempty += want != E;
+            }
+        }
+    }
+    bsp_model_free(m);
+    bsp_compiled_free(&c);
+    bsp_map_free(&map);
+    bsp_brute_free(brute);
+    return st;
+}
+
+/* ---- options and errors ----------------------------------------------------------- */
+
+static void test_default_options(void **state)
+{
+    (void)state;
+    bsp_compile_options o = bsp_default_compile_options();
+    assert_int_equal(o.num_hulls, 3);
+    const float want[3][2][3] = {{{0, 0, 0}, {0, 0, 0}},
+                                 {{-16, -16, -24}, {16, 16, 32}},
+                                 {{-32, -32, -24}, {32, 32, 64}}};
+    for (int h = 0; h < 3; h++)
+        for (int k = 0; k < 3; k++) {
+            assert_true(o.hull_mins[h][k] == want[h][0][k]);
+            assert_true(o.hull_maxs[h][k] == want[h][1][k]);
+        }
+    assert_int_equal(o.seed, 0);
+    assert_int_equal(o.splitter_samples, 0);
+    assert_int_equal(o.verbose, 0);
+    assert_int_equal(bsp_compile_check_options(&o, NULL), BSP_OK);
+}
+
+static const char bsp_box_map[] =
+    "{\n"
+    "\"classname\" \"worldspawn\"\n"
+    "{\n"
+    "( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n"
+    "( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
+    "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+    "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+    "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+    "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
+    "}\n"
+    "}\n";
+
+static void bsp_expect_error(const char *text, size_t len, const bsp_compile_options *o, int status,
+                             int line, const char *fragment)
+{
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, o, &err);
+    assert_null(m);
+    assert_int_equal(err.status, status);
+    assert_int_equal(err.line, line);
+    if (!strstr(err.message, fragment))
+        fail_msg("message \"%s\" lacks \"%s\"", err.message, fragment);
+}
+
+static void test_bad_options_and_text(void **state)
+{
+    (void)state;
+    const size_t len = sizeof bsp_box_map - 1;
+    bsp_compile_options o = bsp_default_compile_options();
+    o.num_hulls = 0;
+    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_RANGE, 0, "num_hulls 0");
+    o.num_hulls = BSP_MAX_HULLS + 1;
+    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_RANGE, 0, "num_hulls 9");
+    o = bsp_default_compile_options();
+    o.hull_mins[1][2] = NAN;
+    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_NONFINITE, 0, "hull 1: box coordinate 2");
+    o = bsp_default_compile_options();
+    o.hull_maxs[2][0] = INFINITY;
+    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_NONFINITE, 0, "hull 2");
+    o = bsp_default_compile_options();
+    o.hull_mins[1][0] = 17;
+    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_RANGE, 0, "hull 1: mins[0] = 17 > maxs[0] = 16");
+    o = bsp_default_compile_options();
+    o.hull_maxs[1][1] = 1e6f;
+    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_RANGE, 0, "beyond");
+    o = bsp_default_compile_options();
+    o.splitter_samples = -1;
+    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_RANGE, 0, "splitter_samples");
+    /* Hulls past num_hulls are not looked at. */
+    o = bsp_default_compile_options();
+    o.num_hulls = 1;
+    o.hull_mins[2][0] = NAN;
+    bsp_model *m = bsp_compile_ok(bsp_box_map, len, &o);
+    assert_int_equal(bsp_model_get_info(m).num_hulls, 1);
+    bsp_model_free(m);
+
+    bsp_expect_error(NULL, 10, NULL, BSP_ERR_ARGUMENT, 0, "text is NULL");
+    /* The reader's error and line pass through. */
+    const char bad[] = "{\n\"classname\" \"worldspawn\"\n{\n( 0 0 0 ) ( 0 1 0 ) oops\n}\n}\n";
+    bsp_error err;
+    assert_null(bsp_compile_map(bad, sizeof bad - 1, NULL, &err));
+    assert_int_equal(err.status, BSP_ERR_PARSE);
+    assert_int_equal(err.line, 4);
+    /* Nothing to compile. */
+    const char none[] = "{\n\"classname\" \"worldspawn\"\n}\n";
+    bsp_expect_error(none, sizeof none - 1, NULL, BSP_ERR_EMPTY, 0, "no usable world brushes");
+    /* Only a degenerate brush. */
+    const char flat[] = "{\n\"classname\" \"worldspawn\"\n{\n"
+                        "( 0 0 0 ) ( 1 1 1 ) ( 2 2 2 ) t 0 0 0 1 1\n"
+                        "( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
+                        "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+                        "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+                        "}\n}\n";
+    bsp_expect_error(flat, sizeof flat - 1, NULL, BSP_ERR_EMPTY, 0, "1 dropped");
+}
+
+static void test_dropped_brushes_are_counted_with_lines(void **state)
+{
+    (void)state;
+    /* Brush at line 3 is fine, line 12 has collinear points, line 21 is
+     * open (five sides), line 28 has a duplicate plane. */
+    const char text[] =
+        "{\n\"classname\" \"worldspawn\"\n"
+        "{\n"
+        "( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n"
+        "( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+        "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+        "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
+        "}\n"
+        "\n"
+        "{\n"
+        "( 0 0 0 ) ( 1 1 1 ) ( 2 2 2 ) t 0 0 0 1 1\n"
+        "( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+        "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+        "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
+        "}\n"
+        "\n"
+        "{\n"
+        "( 100 0 0 ) ( 100 1 0 ) ( 100 0 1 ) t 0 0 0 1 1\n"
+        "( 164 0 0 ) ( 164 0 1 ) ( 164 1 0 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+        "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+        "}\n"
+        "{\n"
+        "( 200 0 0 ) ( 200 1 0 ) ( 200 0 1 ) t 0 0 0 1 1\n"
+        "( 264 0 0 ) ( 264 0 1 ) ( 264 1 0 ) t 0 0 0 1 1\n"
+        "( 264 5 5 ) ( 264 5 6 ) ( 264 6 5 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+        "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+        "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
+        "}\n"
+        "}\n";
+    bsp_map map;
+    bsp_error err;
+    assert_int_equal(bsp_map_parse(text, sizeof text - 1, &map, &err), BSP_OK);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_compiled c;
+    assert_int_equal(bsp_compile_trees(&map, &o, &c, &err), BSP_OK);
+    assert_int_equal(c.num_brushes, 1);
+    assert_int_equal(c.dropped_brushes, 3);
+    assert_int_equal(c.dropped_lines[0], 12);
+    assert_int_equal(c.dropped_lines[1], 21);
+    assert_int_equal(c.dropped_lines[2], 28);
+    bsp_compiled_free(&c);
+    bsp_map_free(&map);
+    bsp_model *m = bsp_compile_ok(text, sizeof text - 1, NULL);
+    assert_int_equal(bsp_model_get_info(m).dropped_brushes, 3);
+    bsp_model_free(m);
+    bsp_brute *b = bsp_brute_create(text, sizeof text - 1);
+    assert_int_equal(b->num_dropped, 3);
+    assert_int_equal(b->dropped_lines[2], 28);
+    bsp_brute_free(b);
+}
+
+/* ---- hand-made trees ---------------------------------------------------------------- */
+
+static void test_box_tree(void **state)
+{
+    (void)state;
+    bsp_map map;
+    bsp_error err;
+    assert_int_equal(bsp_map_parse(bsp_box_map, sizeof bsp_box_map - 1, &map, &err), BSP_OK);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_compiled c;
+    assert_int_equal(bsp_compile_trees(&map, &o, &c, &err), BSP_OK);
+    assert_int_equal(c.num_submodels, 1);
+    assert_int_equal(c.num_hulls, 3);
+    for (int h = 0; h < 3; h++) {
+        const bsp_tree *t = &c.trees[h];
+        /* One convex brush: one node per side, a chain of six. */
+        assert_int_equal(t->num_nodes, 6);
+        assert_int_equal(t->depth, 6);
+        assert_int_equal(t->num_leaves, 7);
+        assert_int_equal(t->num_splits, 0);
+        bsp_check_tree_shape(t, c.pool.num_planes);
+        int solid = 0;
+        for (size_t i = 0; i < t->num_nodes; i++)
+            for (int k = 0; k < 2; k++)
+                solid += t->nodes[i].child[k] == S;
+        assert_int_equal(solid, 1);
+        for (size_t i = 0; i < t->num_nodes; i++)
+            assert_int_equal(bsp_plane_type(&c.pool.planes[t->nodes[i].plane]) < 3, 1);
+    }
+    /* Point hull: the box itself; player hull: x in (-16, 80), z in (-32, 88). */
+    const double in0[3] = {32, 32, 32}, out0[3] = {-1, 32, 32};
+    assert_int_equal(bsp_tree_contents(&c.trees[0], c.pool.planes, in0), S);
+    assert_int_equal(bsp_tree_contents(&c.trees[0], c.pool.planes, out0), E);
+    const double in1[3] = {-15.5, 32, -31.5}, out1[3] = {-16.5, 32, 32}, out2[3] = {32, 32, 88.5};
+    assert_int_equal(bsp_tree_contents(&c.trees[1], c.pool.planes, in1), S);
+    assert_int_equal(bsp_tree_contents(&c.trees[1], c.pool.planes, out1), E);
+    assert_int_equal(bsp_tree_contents(&c.trees[1], c.pool.planes, out2), E);
+    const float sm[3] = {0, 0, 0}, sx[3] = {64, 64, 64};
+    for (int k = 0; k < 3; k++) {
+        assert_true(c.submodels[0].mins[k] == sm[k]);
+        assert_true(c.submodels[0].maxs[k] == sx[k]);
+    }
+    bsp_compiled_free(&c);
+    bsp_map_free(&map);
+}
+
+/* Two overlapping boxes and a water box half inside one of them: faces
+ * inside other brushes need no node. */
+static void test_hidden_faces_need_no_nodes(void **state)
+{
+    (void)state;
+    const char text[] =
+        "{\n\"classname\" \"worldspawn\"\n"
+        "{\n" /* x 0..64 */
+        "( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n"
+        "( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+        "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+        "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
+        "}\n"
+        "{\n" /* x 32..128, same y and z: the union is one box */
+        "( 32 0 0 ) ( 32 1 0 ) ( 32 0 1 ) t 0 0 0 1 1\n"
+        "( 128 0 0 ) ( 128 0 1 ) ( 128 1 0 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+        "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+        "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+        "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
+        "}\n"
+        "}\n";
+    bsp_map map;
+    bsp_error err;
+    assert_int_equal(bsp_map_parse(text, sizeof text - 1, &map, &err), BSP_OK);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_compiled c;
+    assert_int_equal(bsp_compile_trees(&map, &o, &c, &err), BSP_OK);
+    for (int h = 0; h < 3; h++) {
+        assert_int_equal(c.trees[h].num_nodes, 6);
+        bsp_check_tree_shape(&c.trees[h], c.pool.num_planes);
+    }
+    const double mid[3] = {48, 32, 32}, end[3] = {120, 32, 32}, past[3] = {129, 32, 32};
+    assert_int_equal(bsp_tree_contents(&c.trees[0], c.pool.planes, mid), S);
+    assert_int_equal(bsp_tree_contents(&c.trees[0], c.pool.planes, end), S);
+    assert_int_equal(bsp_tree_contents(&c.trees[0], c.pool.planes, past), E);
+    bsp_compiled_free(&c);
+    bsp_map_free(&map);
+}
+
+static void test_contents_by_hull(void **state)
+{
+    (void)state;
+    /* Side by side along x: water 0..64, slime 64..128, lava 128..192,
+     * sky 192..256, clip 256..320, and a solid box inside the water
+     * (16..48) that wins there. */
+    const char *tex[6] = {"*04water1", "*slime0", "*lava1", "sky1", "clip", "wall"};
+    const int x0[6] = {0, 64, 128, 192, 256, 16}, x1[6] = {64, 128, 192, 256, 320, 48};
+    char text[8192];
+    size_t n = (size_t)snprintf(text, sizeof text, "{\n\"classname\" \"worldspawn\"\n");
+    for (int i = 0; i < 6; i++) {
+        int lo = i == 5 ? 16 : 0, hi = i == 5 ? 48 : 64;
+        n += (size_t)snprintf(text + n, sizeof text - n,
+                              "{\n"
+                              "( %d 0 0 ) ( %d 1 0 ) ( %d 0 1 ) %s 0 0 0 1 1\n"
+                              "( %d 0 0 ) ( %d 0 1 ) ( %d 1 0 ) %s 0 0 0 1 1\n"
+                              "( 0 %d 0 ) ( 0 %d 1 ) ( 1 %d 0 ) %s 0 0 0 1 1\n"
+                              "( 0 %d 0 ) ( 1 %d 0 ) ( 0 %d 1 ) %s 0 0 0 1 1\n"
+                              "( 0 0 %d ) ( 1 0 %d ) ( 0 1 %d ) %s 0 0 0 1 1\n"
+                              "( 0 0 %d ) ( 0 1 %d ) ( 1 0 %d ) %s 0 0 0 1 1\n"
+                              "}\n",
+                              x0[i], x0[i], x0[i], tex[i], x1[i], x1[i], x1[i], tex[i], lo, lo, lo, tex[i], hi, hi,
+                              hi, tex[i], lo, lo, lo, tex[i], hi, hi, hi, tex[i]);
+    }
+    n += (size_t)snprintf(text + n, sizeof text - n, "}\n");
+    bsp_model *m = bsp_compile_ok(text, n, NULL);
+    const float pts[7][3] = {{8, 32, 8}, {32, 32, 32}, {96, 32, 32}, {160, 32, 32},
+                             {224, 32, 32}, {288, 32, 32}, {400, 32, 32}};
+    const int point[7] = {BSP_CONTENTS_WATER, S, BSP_CONTENTS_SLIME, BSP_CONTENTS_LAVA, BSP_CONTENTS_SKY, E, E};
+    const int box[7] = {S, S, E, E, S, S, E}; /* the water point is near the solid box */
+    for (int i = 0; i < 7; i++) {
+        assert_int_equal(bsp_point_contents(m, bsp_model_hull(m, 0, 0), pts[i]), point[i]);
+        assert_int_equal(bsp_point_contents(m, bsp_model_hull(m, 0, 1), pts[i]), box[i]);
+    }
+    /* Box hull points away from the solid box: liquids are empty. */
+    const float water_far[3] = {4, 60, 4};
+    assert_int_equal(bsp_point_contents(m, bsp_model_hull(m, 0, 0), water_far), BSP_CONTENTS_WATER);
+    assert_int_equal(bsp_point_contents(m, bsp_model_hull(m, 0, 1), water_far), S); /* 16 from the solid box */
+    const float water_farther[3] = {4, 60, 120};
+    assert_int_equal(bsp_point_contents(m, bsp_model_hull(m, 0, 1), water_farther), E);
+    /* Submodel bounds leave out the clip brush (absent in the point hull). */
+    float mins[3], maxs[3];
+    assert_int_equal(bsp_model_submodel_bounds(m, 0, mins, maxs), BSP_OK);
+    assert_true(mins[0] == 0 && maxs[0] == 256 && maxs[2] == 64);
+    bsp_model_free(m);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_check_level("contents", text, n, &o, 3, 3000);
+}
+
+/* ---- against brute force ------------------------------------------------------------- */
+
+static void test_random_levels_match_brute_force(void **state)
+{
+    (void)state;
+    const uint64_t seeds[3] = {1, 2, 20240611};
+    long total = 0, nonempty = 0;
+    for (int i = 0; i < 3; i++) {
+        bsp_levelgen_options lo = bsp_levelgen_defaults();
+        lo.num_brushes = i == 2 ? 300 : 200;
+        lo.extent = i == 1 ? 512 : 1024; /* denser overlaps */
+        size_t len;
+        char *text = bsp_levelgen(seeds[i], &lo, &len);
+        assert_non_null(text);
+        bsp_compile_options o = bsp_default_compile_options();
+        bsp_check_stats st = bsp_check_level("levelgen", text, len, &o, seeds[i], 2000);
+        total += st.points;
+        nonempty += st.nonempty;
+        free(text);
+    }
+    assert_true(total > 15000);
+    assert_true(nonempty > total / 5);
+}
+
+static void test_sampled_splitters_and_odd_hulls(void **state)
+{
+    (void)state;
+    bsp_levelgen_options lo = bsp_levelgen_defaults();
+    lo.num_brushes = 150;
+    size_t len;
+    char *text = bsp_levelgen(77, &lo, &len);
+    bsp_compile_options o = bsp_default_compile_options();
+    o.splitter_samples = 5;
+    o.seed = 99;
+    o.num_hulls = 4;
+    /* A box off the origin and a flat one. */
+    const float m3[3] = {-8, 0, -40}, x3[3] = {24, 2, -30};
+    memcpy(o.hull_mins[3], m3, sizeof m3);
+    memcpy(o.hull_maxs[3], x3, sizeof x3);
+    bsp_check_level("sampled", text, len, &o, 77, 1500);
+    o.num_hulls = 2;
+    const float m1[3] = {-40, -3, 0}, x1[3] = {-40, 30, 0};
+    memcpy(o.hull_mins[1], m1, sizeof m1);
+    memcpy(o.hull_maxs[1], x1, sizeof x1);
+    bsp_check_level("flat box", text, len, &o, 78, 1500);
+    free(text);
+}
+
+static void test_data_levels_match_brute_force(void **state)
+{
+    (void)state;
+    const char *files[] = {"data/room.map",   "data/stairs.map", "data/ramps.map",
+                           "data/thinwall.map", "data/rotated.map", "data/water.map",
+                           "data/clip.map",   "data/door.map",   "data/valve.map"};
+    for (size_t i = 0; i < sizeof files / sizeof *files; i++) {
+        size_t len;
+        char *text = bsp_read(files[i], &len);
+        bsp_compile_options o = bsp_default_compile_options();
+        bsp_check_level(files[i], text, len, &o, 1000 + i, 3000);
+        free(text);
+    }
+}
+
+static int bsp_model_at(const bsp_model *m, int sub, int hull, float x, float y, float z)
+{
+    const float p[3] = {x, y, z};
+    return bsp_point_contents(m, bsp_model_hull(m, sub, hull), p);
+}
+
+static void test_data_levels_known_points(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_read("data/room.map", &len);
+    bsp_model *m = bsp_compile_ok(text, len, NULL);
+    assert_int_equal(bsp_model_at(m, 0, 0, 0, 0, -100), S);
+    assert_int_equal(bsp_model_at(m, 0, 0, 0, 0, 64), E);
+    assert_int_equal(bsp_model_at(m, 0, 0, 256, 256, 100), S);   /* a pillar */
+    assert_int_equal(bsp_model_at(m, 0, 1, 0, 0, 23), S);        /* player feet below the floor */
+    assert_int_equal(bsp_model_at(m, 0, 1, 0, 0, 25), E);
+    assert_int_equal(bsp_model_at(m, 0, 1, 256 - 32 - 17, 256, 100), E);
+    assert_int_equal(bsp_model_at(m, 0, 1, 256 - 32 - 15, 256, 100), S);
+    bsp_model_free(m);
+    free(text);
+
+    text = bsp_read("data/thinwall.map", &len);
+    m = bsp_compile_ok(text, len, NULL);
+    assert_int_equal(bsp_model_at(m, 0, 0, 0.5f, 0, 100), S);
+    assert_int_equal(bsp_model_at(m, 0, 0, -0.5f, 0, 100), E);
+    assert_int_equal(bsp_model_at(m, 0, 0, 1.5f, 0, 100), E);
+    assert_int_equal(bsp_model_at(m, 0, 1, -15.5f, 0, 100), S);
+    assert_int_equal(bsp_model_at(m, 0, 1, -16.5f, 0, 100), E);
+    bsp_model_free(m);
+    free(text);
+
+    text = bsp_read("data/clip.map", &len);
+    m = bsp_compile_ok(text, len, NULL);
+    assert_int_equal(bsp_model_at(m, 0, 0, 0, 0, 64), E);
+    assert_int_equal(bsp_model_at(m, 0, 1, 0, 0, 64), S);
+    assert_int_equal(bsp_model_at(m, 0, 2, 0, 0, 64), S);
+    bsp_model_free(m);
+    free(text);
+
+    text = bsp_read("data/water.map", &len);
+    m = bsp_compile_ok(text, len, NULL);
+    assert_int_equal(bsp_model_at(m, 0, 0, 0, 0, -64), BSP_CONTENTS_WATER);
+    assert_int_equal(bsp_model_at(m, 0, 0, -320, 0, -64), BSP_CONTENTS_SLIME);
+    assert_int_equal(bsp_model_at(m, 0, 0, 320, 0, -64), BSP_CONTENTS_LAVA);
+    assert_int_equal(bsp_model_at(m, 0, 1, 0, 0, -64), E);
+    assert_int_equal(bsp_model_at(m, 0, 0, 0, 0, 264), BSP_CONTENTS_SKY); /* the ceiling */
+    assert_int_equal(bsp_model_at(m, 0, 1, 0, 0, 264), S);
+    assert_int_equal(bsp_model_at(m, 0, 0, 0, 0, 300), E);
+    bsp_model_free(m);
+    free(text);
+
+    text = bsp_read("data/door.map", &len);
+    m = bsp_compile_ok(text, len, NULL);
+    assert_int_equal(bsp_model_get_info(m).num_submodels, 2);
+    assert_int_equal(bsp_model_at(m, 0, 0, 0, 0, 64), E); /* the world's doorway is open */
+    assert_int_equal(bsp_model_at(m, 1, 0, 0, 0, 64), S); /* the door fills it */
+    assert_int_equal(bsp_model_at(m, 1, 0, 0, 100, 64), E);
+    assert_int_equal(bsp_model_at(m, 0, 0, 288, -224, 64), E); /* func_illusionary */
+    float mins[3], maxs[3];
+    assert_int_equal(bsp_model_submodel_bounds(m, 1, mins, maxs), BSP_OK);
+    assert_true(mins[0] == -4 && maxs[0] == 4 && mins[1] == -64 && maxs[1] == 64 && mins[2] == 0 &&
+                maxs[2] == 128);
+    bsp_model_free(m);
+    free(text);
+}
+
+static void test_e1m1_matches_brute_force(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_read("data/e1m1.map", &len);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_check_stats st = bsp_check_level("e1m1", text, len, &o, 11, 1500);
+    assert_true(st.points > 20000);
+    bsp_map map;
+    bsp_error err;
+    assert_int_equal(bsp_map_parse(text, len, &map, &err), BSP_OK);
+    bsp_compiled c;
+    assert_int_equal(bsp_compile_trees(&map, &o, &c, &err), BSP_OK);
+    assert_int_equal(c.num_submodels, 58);
+    assert_int_equal(c.num_brushes, 1257);
+    assert_int_equal(c.dropped_brushes, 0);
+    /* Collapsing happened, and the world hulls are of a sane size. */
+    size_t collapsed = 0;
+    for (int i = 0; i < c.num_submodels * c.num_hulls; i++)
+        collapsed += c.trees[i].num_collapsed;
+    assert_true(collapsed > 0);
+    for (int h = 0; h < 3; h++) {
+        assert_true(c.trees[h].num_nodes > 1000 && c.trees[h].num_nodes < 8000);
+        assert_true(c.trees[h].depth < 40);
+    }
+    bsp_compiled_free(&c);
+    bsp_map_free(&map);
+    free(text);
+}
+
+/* ---- determinism and memory --------------------------------------------------------------- */
+
+static size_t bsp_model_bytes(const char *text, size_t len, const bsp_compile_options *o, void **out)
+{
+    bsp_model *m = bsp_compile_ok(text, len, o);
+    bsp_error err;
+    size_t n = bsp_model_to_memory(m, out, &err);
+    assert_true(n > 0);
+    bsp_model_free(m);
+    return n;
+}
+
+static void test_deterministic(void **state)
+{
+    (void)state;
+    bsp_levelgen_options lo = bsp_levelgen_defaults();
+    size_t len;
+    char *text = bsp_levelgen(5, &lo, &len);
+    for (int samples = 0; samples <= 6; samples += 6) {
+        bsp_compile_options o = bsp_default_compile_options();
+        o.splitter_samples = samples;
+        o.seed = 1234;
+        void *a, *b;
+        size_t na = bsp_model_bytes(text, len, &o, &a);
+        size_t nb = bsp_model_bytes(text, len, &o, &b);
+        assert_int_equal(na, nb);
+        assert_memory_equal(a, b, na);
+        bsp_free(b);
+        if (samples) {
+            /* Another seed samples other splitters: another tree. */
+            o.seed = 4321;
+            nb = bsp_model_bytes(text, len, &o, &b);
+            assert_true(na != nb || memcmp(a, b, na) != 0);
+            bsp_free(b);
+        } else {
+            /* Without sampling the seed plays no part. */
+            o.seed = 4321;
+            nb = bsp_model_bytes(text, len, &o, &b);
+            assert_int_equal(na, nb);
+            assert_memory_equal(a, b, na);
+            bsp_free(b);
+        }
+        bsp_free(a);
+    }
+    free(text);
+}
+
+static void test_memory_freed_and_nomem_paths(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_read("data/rotated.map", &len);
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    bsp_model *m = bsp_compile_ok(text, len, NULL);
+    size_t model_bytes = bsp_model_get_info(m).bytes;
+    assert_true(bsp_test_counter_live_bytes() >= model_bytes);
+    bsp_model_free(m);
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    assert_int_equal(bsp_test_counter_live_blocks(), 0);
+
+    /* Every allocation failing in turn (a stride keeps it quick): NOMEM,
+     * nothing leaked. */
+    long k = 0, failures = 0;
+    for (;; k += 1 + k / 64) {
+        bsp_test_counter_reset();
+        bsp_test_counter_fail_after(k);
+        bsp_error err;
+        m = bsp_compile_map(text, len, NULL, &err);
+        bsp_test_counter_fail_after(-1);
+        if (m) {
+            bsp_model_free(m);
+            assert_int_equal(bsp_test_counter_live_bytes(), 0);
+            break;
+        }
+        assert_int_equal(err.status, BSP_ERR_NOMEM);
+        assert_int_equal(bsp_test_counter_live_bytes(), 0);
+        assert_int_equal(bsp_test_counter_live_blocks(), 0);
+        failures++;
+    }
+    assert_true(failures > 100);
+    /* The box map exhaustively. */
+    for (k = 0;; k++) {
+        bsp_test_counter_reset();
+        bsp_test_counter_fail_after(k);
+        bsp_error err;
+        m = bsp_compile_map(bsp_box_map, sizeof bsp_box_map - 1, NULL, &err);
+        bsp_test_counter_fail_after(-1);
+        if (m) {
+            bsp_model_free(m);
+            break;
+        }
+        assert_int_equal(err.status, BSP_ERR_NOMEM);
+        assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    }
+    bsp_set_allocator(NULL);
+    free(text);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_default_options),
+        cmocka_unit_test(test_bad_options_and_text),
+        cmocka_unit_test(test_dropped_brushes_are_counted_with_lines),
+        cmocka_unit_test(test_box_tree),
+        cmocka_unit_test(test_hidden_faces_need_no_nodes),
+        cmocka_unit_test(test_contents_by_hull),
+        cmocka_unit_test(test_random_levels_match_brute_force),
+        cmocka_unit_test(test_sampled_splitters_and_odd_hulls),
+        cmocka_unit_test(test_data_levels_match_brute_force),
+        cmocka_unit_test(test_data_levels_known_points),
+        cmocka_unit_test(test_e1m1_matches_brute_force),
+        cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_memory_freed_and_nomem_paths),
+    };
+    return cmocka_run_group_tests_name("compile", tests, NULL, NULL);
+}
