@@ -25,11 +25,14 @@
 #define BSP_DIST_SNAP 1e-4
 /* Plane pool matching: planes whose normals differ by at most
  * BSP_POOL_NORMAL_EPS per component and whose distances differ by at most
- * BSP_POOL_DIST_EPS share an index. Sides of E1M1 written from different
- * point triples on one face agree to ~1e-12 in double; 1e-6 on the normal
- * moves a point 4096 units away by at most 0.004 and 1e-4 on the distance
- * is the rounding above, so merging never moves geometry by more than the
- * float conversion of the model does. */
+ * BSP_POOL_DIST_EPS share an index. Measured on E1M1's 7,523 sides: sides
+ * of one face written from different points agree to 4.5e-13, and distinct
+ * planes differ by at least 2 units in distance (same normal) or 0.049 in
+ * a normal component, so 874 exact planes become 852 with any tolerance
+ * from 1e-12 to 1e-3. 1e-6 on the normal moves a point 4096 units away by
+ * 0.004 at most and 1e-4 on the distance is the rounding above: merging
+ * never moves geometry more than the model's float conversion does, and
+ * leaves room for the fractional points of editor-written maps. */
 #define BSP_POOL_NORMAL_EPS 1e-6
 #define BSP_POOL_DIST_EPS 1e-4
 /* The thick plane of the tree build (FAQ 1.9's note, 1.20): a point within

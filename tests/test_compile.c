@@ -40,6 +40,47 @@ static bsp_model *bsp_compile_ok(const char *text, size_t len, const bsp_compile
     return m;
 }
 
+/* Parses and compiles text into trees (o NULL: defaults). */
+static void bsp_trees_of(const char *text, size_t len, const bsp_compile_options *o, bsp_compiled *c)
+{
+    bsp_compile_options defaults = bsp_default_compile_options();
+    bsp_map map;
+    bsp_error err;
+    assert_int_equal(bsp_map_parse(text, len, &map, &err), BSP_OK);
+    if (bsp_compile_trees(&map, o ? o : &defaults, c, &err) != BSP_OK)
+        fail_msg("compile failed: %s", err.message);
+    bsp_map_free(&map);
+}
+
+/* Appends an axial box brush (sides in qbsp's point order, normals out). */
+static size_t bsp_put_box(char *buf, size_t n, size_t cap, const int lo[3], const int hi[3], const char *tex)
+{
+    int w = snprintf(buf + n, cap - n,
+                     "{\n"
+                     "( %d 0 0 ) ( %d 1 0 ) ( %d 0 1 ) %s 0 0 0 1 1\n"
+                     "( %d 0 0 ) ( %d 0 1 ) ( %d 1 0 ) %s 0 0 0 1 1\n"
+                     "( 0 %d 0 ) ( 0 %d 1 ) ( 1 %d 0 ) %s 0 0 0 1 1\n"
+                     "( 0 %d 0 ) ( 1 %d 0 ) ( 0 %d 1 ) %s 0 0 0 1 1\n"
+                     "( 0 0 %d ) ( 1 0 %d ) ( 0 1 %d ) %s 0 0 0 1 1\n"
+                     "( 0 0 %d ) ( 0 1 %d ) ( 1 0 %d ) %s 0 0 0 1 1\n"
+                     "}\n",
+                     lo[0], lo[0], lo[0], tex, hi[0], hi[0], hi[0], tex, lo[1], lo[1], lo[1], tex, hi[1], hi[1],
+                     hi[1], tex, lo[2], lo[2], lo[2], tex, hi[2], hi[2], hi[2], tex);
+    assert_true(w > 0 && (size_t)w < cap - n);
+    return n + (size_t)w;
+}
+
+/* A worldspawn holding the given boxes. */
+static size_t bsp_boxes_map(char *buf, size_t cap, int count, const int (*lo)[3], const int (*hi)[3],
+                            const char *const *tex)
+{
+    size_t n = (size_t)snprintf(buf, cap, "{\n\"classname\" \"worldspawn\"\n");
+    for (int i = 0; i < count; i++)
+        n = bsp_put_box(buf, n, cap, lo[i], hi[i], tex ? tex[i] : "t");
+    n += (size_t)snprintf(buf + n, cap - n, "}\n");
+    return n;
+}
+
 /* Walks every tree checking the shape the model relies on: children after
  * parents, reachable exactly once, no node with two equal leaves. */
 static void bsp_check_tree_shape(const bsp_tree *t, size_t num_planes)
@@ -80,12 +121,9 @@ static bsp_check_stats bsp_check_level(const char *label, const char *text, size
     bsp_check_stats st = {0, 0};
     bsp_brute *brute = bsp_brute_create(text, len);
     assert_non_null(brute);
-    bsp_map map;
-    bsp_error err;
-    assert_int_equal(bsp_map_parse(text, len, &map, &err), BSP_OK);
     bsp_compiled c;
-    if (bsp_compile_trees(&map, o, &c, &err) != BSP_OK)
-        fail_msg("%s: %s", label, err.message);
+    bsp_trees_of(text, len, o, &c);
+    bsp_error err;
     bsp_model *m = bsp_compiled_model(&c, &err);
     assert_non_null(m);
     assert_int_equal(c.num_submodels, brute->num_submodels);
@@ -142,7 +180,6 @@ static bsp_check_stats bsp_check_level(const char *label, const char *text, size
     }
     bsp_model_free(m);
     bsp_compiled_free(&c);
-    bsp_map_free(&map);
     bsp_brute_free(brute);
     return st;
 }
@@ -168,18 +205,12 @@ static void test_default_options(void **state)
     assert_int_equal(bsp_compile_check_options(&o, NULL), BSP_OK);
 }
 
-static const char bsp_box_map[] =
-    "{\n"
-    "\"classname\" \"worldspawn\"\n"
-    "{\n"
-    "( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n"
-    "( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
-    "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
-    "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
-    "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
-    "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
-    "}\n"
-    "}\n";
+/* The cube 0..64. */
+static size_t bsp_box_map(char *buf, size_t cap)
+{
+    static const int lo[1][3] = {{0, 0, 0}}, hi[1][3] = {{64, 64, 64}};
+    return bsp_boxes_map(buf, cap, 1, lo, hi, NULL);
+}
 
 static void bsp_expect_error(const char *text, size_t len, const bsp_compile_options *o, int status,
                              int line, const char *fragment)
@@ -196,32 +227,33 @@ static void bsp_expect_error(const char *text, size_t len, const bsp_compile_opt
 static void test_bad_options_and_text(void **state)
 {
     (void)state;
-    const size_t len = sizeof bsp_box_map - 1;
+    char box[1024];
+    const size_t len = bsp_box_map(box, sizeof box);
     bsp_compile_options o = bsp_default_compile_options();
     o.num_hulls = 0;
-    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_RANGE, 0, "num_hulls 0");
+    bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "num_hulls 0");
     o.num_hulls = BSP_MAX_HULLS + 1;
-    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_RANGE, 0, "num_hulls 9");
+    bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "num_hulls 9");
     o = bsp_default_compile_options();
     o.hull_mins[1][2] = NAN;
-    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_NONFINITE, 0, "hull 1: box coordinate 2");
+    bsp_expect_error(box, len, &o, BSP_ERR_NONFINITE, 0, "hull 1: box coordinate 2");
     o = bsp_default_compile_options();
     o.hull_maxs[2][0] = INFINITY;
-    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_NONFINITE, 0, "hull 2");
+    bsp_expect_error(box, len, &o, BSP_ERR_NONFINITE, 0, "hull 2");
     o = bsp_default_compile_options();
     o.hull_mins[1][0] = 17;
-    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_RANGE, 0, "hull 1: mins[0] = 17 > maxs[0] = 16");
+    bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "hull 1: mins[0] = 17 > maxs[0] = 16");
     o = bsp_default_compile_options();
     o.hull_maxs[1][1] = 1e6f;
-    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_RANGE, 0, "beyond");
+    bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "beyond");
     o = bsp_default_compile_options();
     o.splitter_samples = -1;
-    bsp_expect_error(bsp_box_map, len, &o, BSP_ERR_RANGE, 0, "splitter_samples");
+    bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "splitter_samples");
     /* Hulls past num_hulls are not looked at. */
     o = bsp_default_compile_options();
     o.num_hulls = 1;
     o.hull_mins[2][0] = NAN;
-    bsp_model *m = bsp_compile_ok(bsp_box_map, len, &o);
+    bsp_model *m = bsp_compile_ok(box, len, &o);
     assert_int_equal(bsp_model_get_info(m).num_hulls, 1);
     bsp_model_free(m);
 
@@ -287,19 +319,14 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
         "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
         "}\n"
         "}\n";
-    bsp_map map;
-    bsp_error err;
-    assert_int_equal(bsp_map_parse(text, sizeof text - 1, &map, &err), BSP_OK);
-    bsp_compile_options o = bsp_default_compile_options();
     bsp_compiled c;
-    assert_int_equal(bsp_compile_trees(&map, &o, &c, &err), BSP_OK);
+    bsp_trees_of(text, sizeof text - 1, NULL, &c);
     assert_int_equal(c.num_brushes, 1);
     assert_int_equal(c.dropped_brushes, 3);
     assert_int_equal(c.dropped_lines[0], 12);
     assert_int_equal(c.dropped_lines[1], 21);
     assert_int_equal(c.dropped_lines[2], 28);
     bsp_compiled_free(&c);
-    bsp_map_free(&map);
     bsp_model *m = bsp_compile_ok(text, sizeof text - 1, NULL);
     assert_int_equal(bsp_model_get_info(m).dropped_brushes, 3);
     bsp_model_free(m);
@@ -314,12 +341,9 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
 static void test_box_tree(void **state)
 {
     (void)state;
-    bsp_map map;
-    bsp_error err;
-    assert_int_equal(bsp_map_parse(bsp_box_map, sizeof bsp_box_map - 1, &map, &err), BSP_OK);
-    bsp_compile_options o = bsp_default_compile_options();
+    char box[1024];
     bsp_compiled c;
-    assert_int_equal(bsp_compile_trees(&map, &o, &c, &err), BSP_OK);
+    bsp_trees_of(box, bsp_box_map(box, sizeof box), NULL, &c);
     assert_int_equal(c.num_submodels, 1);
     assert_int_equal(c.num_hulls, 3);
     for (int h = 0; h < 3; h++) {
@@ -352,7 +376,6 @@ static void test_box_tree(void **state)
         assert_true(c.submodels[0].maxs[k] == sx[k]);
     }
     bsp_compiled_free(&c);
-    bsp_map_free(&map);
 }
 
 /* Two overlapping boxes and a water box half inside one of them: faces
@@ -360,31 +383,11 @@ static void test_box_tree(void **state)
 static void test_hidden_faces_need_no_nodes(void **state)
 {
     (void)state;
-    const char text[] =
-        "{\n\"classname\" \"worldspawn\"\n"
-        "{\n" /* x 0..64 */
-        "( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n"
-        "( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
-        "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
-        "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
-        "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
-        "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
-        "}\n"
-        "{\n" /* x 32..128, same y and z: the union is one box */
-        "( 32 0 0 ) ( 32 1 0 ) ( 32 0 1 ) t 0 0 0 1 1\n"
-        "( 128 0 0 ) ( 128 0 1 ) ( 128 1 0 ) t 0 0 0 1 1\n"
-        "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
-        "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
-        "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
-        "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
-        "}\n"
-        "}\n";
-    bsp_map map;
-    bsp_error err;
-    assert_int_equal(bsp_map_parse(text, sizeof text - 1, &map, &err), BSP_OK);
-    bsp_compile_options o = bsp_default_compile_options();
+    /* x 0..64 and x 32..128 with the same y and z: the union is one box. */
+    static const int lo[2][3] = {{0, 0, 0}, {32, 0, 0}}, hi[2][3] = {{64, 64, 64}, {128, 64, 64}};
+    char text[2048];
     bsp_compiled c;
-    assert_int_equal(bsp_compile_trees(&map, &o, &c, &err), BSP_OK);
+    bsp_trees_of(text, bsp_boxes_map(text, sizeof text, 2, lo, hi, NULL), NULL, &c);
     for (int h = 0; h < 3; h++) {
         assert_int_equal(c.trees[h].num_nodes, 6);
         bsp_check_tree_shape(&c.trees[h], c.pool.num_planes);
@@ -394,7 +397,6 @@ static void test_hidden_faces_need_no_nodes(void **state)
     assert_int_equal(bsp_tree_contents(&c.trees[0], c.pool.planes, end), S);
     assert_int_equal(bsp_tree_contents(&c.trees[0], c.pool.planes, past), E);
     bsp_compiled_free(&c);
-    bsp_map_free(&map);
 }
 
 static void test_contents_by_hull(void **state)
@@ -403,25 +405,11 @@ static void test_contents_by_hull(void **state)
     /* Side by side along x: water 0..64, slime 64..128, lava 128..192,
      * sky 192..256, clip 256..320, and a solid box inside the water
      * (16..48) that wins there. */
-    const char *tex[6] = {"*04water1", "*slime0", "*lava1", "sky1", "clip", "wall"};
-    const int x0[6] = {0, 64, 128, 192, 256, 16}, x1[6] = {64, 128, 192, 256, 320, 48};
+    static const char *const tex[6] = {"*04water1", "*slime0", "*lava1", "sky1", "clip", "wall"};
+    static const int lo[6][3] = {{0, 0, 0}, {64, 0, 0}, {128, 0, 0}, {192, 0, 0}, {256, 0, 0}, {16, 16, 16}};
+    static const int hi[6][3] = {{64, 64, 64}, {128, 64, 64}, {192, 64, 64}, {256, 64, 64}, {320, 64, 64}, {48, 48, 48}};
     char text[8192];
-    size_t n = (size_t)snprintf(text, sizeof text, "{\n\"classname\" \"worldspawn\"\n");
-    for (int i = 0; i < 6; i++) {
-        int lo = i == 5 ? 16 : 0, hi = i == 5 ? 48 : 64;
-        n += (size_t)snprintf(text + n, sizeof text - n,
-                              "{\n"
-                              "( %d 0 0 ) ( %d 1 0 ) ( %d 0 1 ) %s 0 0 0 1 1\n"
-                              "( %d 0 0 ) ( %d 0 1 ) ( %d 1 0 ) %s 0 0 0 1 1\n"
-                              "( 0 %d 0 ) ( 0 %d 1 ) ( 1 %d 0 ) %s 0 0 0 1 1\n"
-                              "( 0 %d 0 ) ( 1 %d 0 ) ( 0 %d 1 ) %s 0 0 0 1 1\n"
-                              "( 0 0 %d ) ( 1 0 %d ) ( 0 1 %d ) %s 0 0 0 1 1\n"
-                              "( 0 0 %d ) ( 0 1 %d ) ( 1 0 %d ) %s 0 0 0 1 1\n"
-                              "}\n",
-                              x0[i], x0[i], x0[i], tex[i], x1[i], x1[i], x1[i], tex[i], lo, lo, lo, tex[i], hi, hi,
-                              hi, tex[i], lo, lo, lo, tex[i], hi, hi, hi, tex[i]);
-    }
-    n += (size_t)snprintf(text + n, sizeof text - n, "}\n");
+    size_t n = bsp_boxes_map(text, sizeof text, 6, lo, hi, tex);
     bsp_model *m = bsp_compile_ok(text, n, NULL);
     const float pts[7][3] = {{8, 32, 8}, {32, 32, 32}, {96, 32, 32}, {160, 32, 32},
                              {224, 32, 32}, {288, 32, 32}, {400, 32, 32}};
@@ -584,11 +572,8 @@ static void test_e1m1_matches_brute_force(void **state)
     bsp_compile_options o = bsp_default_compile_options();
     bsp_check_stats st = bsp_check_level("e1m1", text, len, &o, 11, 1500);
     assert_true(st.points > 20000);
-    bsp_map map;
-    bsp_error err;
-    assert_int_equal(bsp_map_parse(text, len, &map, &err), BSP_OK);
     bsp_compiled c;
-    assert_int_equal(bsp_compile_trees(&map, &o, &c, &err), BSP_OK);
+    bsp_trees_of(text, len, &o, &c);
     assert_int_equal(c.num_submodels, 58);
     assert_int_equal(c.num_brushes, 1257);
     assert_int_equal(c.dropped_brushes, 0);
@@ -602,7 +587,6 @@ static void test_e1m1_matches_brute_force(void **state)
         assert_true(c.trees[h].depth < 40);
     }
     bsp_compiled_free(&c);
-    bsp_map_free(&map);
     free(text);
 }
 
@@ -653,6 +637,31 @@ static void test_deterministic(void **state)
     free(text);
 }
 
+/* Compiles with the n-th allocation failing for n = 0, 1, ... (the step
+ * grows by 1 every `stride` failures; 0 = every n) until one succeeds;
+ * each failure must be BSP_ERR_NOMEM with nothing left allocated. Returns
+ * the number of failures. */
+static long bsp_nomem_sweep(const char *text, size_t len, long stride)
+{
+    long failures = 0;
+    for (long k = 0;; k += 1 + (stride ? k / stride : 0)) {
+        bsp_test_counter_reset();
+        bsp_test_counter_fail_after(k);
+        bsp_error err;
+        bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+        bsp_test_counter_fail_after(-1);
+        if (m) {
+            bsp_model_free(m);
+            assert_int_equal(bsp_test_counter_live_bytes(), 0);
+            return failures;
+        }
+        assert_int_equal(err.status, BSP_ERR_NOMEM);
+        assert_int_equal(bsp_test_counter_live_bytes(), 0);
+        assert_int_equal(bsp_test_counter_live_blocks(), 0);
+        failures++;
+    }
+}
+
 static void test_memory_freed_and_nomem_paths(void **state)
 {
     (void)state;
@@ -669,38 +678,9 @@ static void test_memory_freed_and_nomem_paths(void **state)
 
     /* Every allocation failing in turn (a stride keeps it quick): NOMEM,
      * nothing leaked. */
-    long k = 0, failures = 0;
-    for (;; k += 1 + k / 64) {
-        bsp_test_counter_reset();
-        bsp_test_counter_fail_after(k);
-        bsp_error err;
-        m = bsp_compile_map(text, len, NULL, &err);
-        bsp_test_counter_fail_after(-1);
-        if (m) {
-            bsp_model_free(m);
-            assert_int_equal(bsp_test_counter_live_bytes(), 0);
-            break;
-        }
-        assert_int_equal(err.status, BSP_ERR_NOMEM);
-        assert_int_equal(bsp_test_counter_live_bytes(), 0);
-        assert_int_equal(bsp_test_counter_live_blocks(), 0);
-        failures++;
-    }
-    assert_true(failures > 100);
-    /* The box map exhaustively. */
-    for (k = 0;; k++) {
-        bsp_test_counter_reset();
-        bsp_test_counter_fail_after(k);
-        bsp_error err;
-        m = bsp_compile_map(bsp_box_map, sizeof bsp_box_map - 1, NULL, &err);
-        bsp_test_counter_fail_after(-1);
-        if (m) {
-            bsp_model_free(m);
-            break;
-        }
-        assert_int_equal(err.status, BSP_ERR_NOMEM);
-        assert_int_equal(bsp_test_counter_live_bytes(), 0);
-    }
+    assert_true(bsp_nomem_sweep(text, len, 64) > 100);
+    char box[1024];
+    assert_true(bsp_nomem_sweep(box, bsp_box_map(box, sizeof box), 0) > 10);
     bsp_set_allocator(NULL);
     free(text);
 }
