@@ -197,64 +197,143 @@ void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h,
 
 /* ---- sweeps ------------------------------------------------------------------ */
 
-#define BSP_SKIN (1.0f / 32.0f) /* default distance kept from a hit plane */
+#define BSP_SKIN (1.0f / 32.0f)     /* default distance kept from a hit plane */
+#define BSP_SKIN_MAX (1.0f / 16.0f) /* largest skin: a sweep ends within this of its plane */
+#define BSP_MAX_DEPTH 256           /* deepest hull (bsp_hull.depth) sweeps can walk;
+                                       the loader rejects deeper ones */
+#define BSP_MAX_COORD 131072.0f     /* |coordinate| accepted by sweeps, bisection, moves */
 
+/* Bit of a contents value in a blocking mask: BSP_CONTENTS_BIT(BSP_CONTENTS_SOLID). */
+#define BSP_CONTENTS_BIT(c) (1u << (unsigned)(-(c)-1))
+/* What stops sweeps, bisection and moves by default: solid and sky. */
+#define BSP_BLOCK_DEFAULT (BSP_CONTENTS_BIT(BSP_CONTENTS_SOLID) | BSP_CONTENTS_BIT(BSP_CONTENTS_SKY))
+
+/*
+ * A sweep walks the segment start->end front to back through the hull's
+ * tree (FAQ 1.27, without recursion as FAQ 1.23) and stops at the first
+ * place where it enters a blocking leaf (solid or sky unless a mask says
+ * otherwise; liquids never block by default). "Solid" below means blocking.
+ *
+ * Points are classified as bsp_point_contents does: a point exactly on a
+ * plane belongs to the plane's front side, and so does a segment lying in
+ * a plane. A segment that meets solid only at isolated points (grazing an
+ * edge or a vertex) is not blocked, unless that point is the segment's end:
+ * an end point that is in solid is always a hit.
+ *
+ * Cases:
+ * - no hit: fraction 1, end = the given end exactly, plane zero, contents
+ *   EMPTY, start_solid 0, all_solid 0.
+ * - hit: fraction < 1 is the part of the segment travelled; end =
+ *   start + fraction*(end-start), backed off along the segment so that it
+ *   lies `skin` in front of the hit plane (never farther than BSP_SKIN_MAX),
+ *   and checked to be outside solid (stepped back further if rounding put it
+ *   inside). When start is closer than `skin` to the plane, fraction is 0 and
+ *   end = start. plane: the plane entered, normal pointing out of the solid;
+ *   contents: the contents entered.
+ * - start in solid that the segment leaves: start_solid 1, all_solid 0; the
+ *   starting solid is ignored and the result is that of the rest of the
+ *   segment (a later hit, or no hit as above). Should no free point be found
+ *   between leaving and the next hit, the result is fraction 0, end = start
+ *   (in solid). This is the only case besides all_solid where end can be in
+ *   solid.
+ * - whole segment in solid (including a zero-length segment at a solid
+ *   point): start_solid 1, all_solid 1, fraction 0, end = start, plane zero,
+ *   contents the contents at start.
+ * - a zero-length segment is a point test: fraction 1 when free.
+ * - errors (status != BSP_OK): fraction 0, end = start as given (zero when
+ *   start is NULL), everything else zero/EMPTY. NULL or foreign arguments:
+ *   BSP_ERR_ARGUMENT; NaN or infinite coordinates: BSP_ERR_NONFINITE;
+ *   |coordinate| > BSP_MAX_COORD or a skin outside 0..BSP_SKIN_MAX:
+ *   BSP_ERR_RANGE; a hull deeper than BSP_MAX_DEPTH: BSP_ERR_DEPTH.
+ * Results are bit-identical for identical inputs.
+ */
 typedef struct bsp_trace {
-    int status;      /* BSP_OK, or BSP_ERR_NONFINITE / _ARGUMENT / _NO_HULL */
+    int status;      /* BSP_OK, or BSP_ERR_NONFINITE / _ARGUMENT / _RANGE / _DEPTH / _NO_HULL */
     float fraction;  /* 0..1 of start->end travelled; 1 = no hit */
-    float end[3];    /* start + fraction*(end-start), backed off by the skin */
+    float end[3];    /* start + fraction*(end-start), skin in front of the hit plane */
     bsp_plane plane; /* plane hit, normal pointing out of the solid; zero if none */
-    int contents;    /* contents entered at the hit; EMPTY when no hit */
+    int contents;    /* contents entered at the hit; at start when all_solid; else EMPTY */
     int start_solid; /* start point is in solid */
     int all_solid;   /* the whole segment is in solid (fraction 0) */
 } bsp_trace;
 
+typedef struct bsp_trace_options {
+    float skin;        /* distance kept from the hit plane, 0..BSP_SKIN_MAX */
+    uint32_t blocking; /* BSP_CONTENTS_BIT()s of the contents that stop the sweep */
+} bsp_trace_options;
+
+/// skin BSP_SKIN, blocking BSP_BLOCK_DEFAULT.
+bsp_trace_options bsp_default_trace_options(void);
+
 /// Exact sweep of a point through hull h (for a box hull: the box's origin).
 bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h,
                          const float start[3], const float end[3]);
+/// bsp_trace_line with a skin and blocking mask (opt NULL = defaults).
+bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],
+                            const float end[3], const bsp_trace_options *opt);
 /// Sweeps the box [mins,maxs] (origin-relative) from start to end against
-/// the hull compiled for exactly that box; status BSP_ERR_NO_HULL if none.
+/// the hull compiled for exactly that box; status BSP_ERR_NO_HULL if none,
+/// BSP_ERR_RANGE for a submodel out of range. start, end, and the result's
+/// end and plane are in the submodel's frame.
 bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                         const float maxs[3], const float start[3], const float end[3]);
 
+#define BSP_BISECT_MAX_DEPTH 64
+
 typedef struct bsp_bisect_result {
-    int status;     /* BSP_OK or an error as bsp_trace */
+    int status;     /* BSP_OK or an error as bsp_trace (max_depth outside 0..64: _RANGE) */
     int hit;        /* a probe found solid */
-    float fraction; /* last probed free fraction (0 when start is solid) */
+    float fraction; /* last probed free fraction: 1 when no probe hit, 0 when start is solid */
+    float end[3];   /* the probed point at fraction (start when start is solid) */
     int probes;     /* contents queries made */
 } bsp_bisect_result;
 
-/// FAQ 1.14's midpoint bisection: probes the end, then midpoints, to
-/// max_depth halvings. Approximate: misses walls thinner than the probe spacing.
+/// FAQ 1.14's midpoint bisection: probes start and end, then (when end is
+/// solid) halves the interval between the last free and the first solid
+/// probe up to max_depth times. end is never in solid unless start is.
+/// Approximate: when the end is free it reports no hit, missing any wall
+/// crossed in between; otherwise it finds a free/solid boundary within
+/// 2^-max_depth of the segment, not necessarily the first one (a thin wall
+/// before it between probes is missed).
 bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h,
                              const float start[3], const float end[3], int max_depth);
 
 /* ---- motion ------------------------------------------------------------------ */
 
 #define BSP_MOVE_MAX_PLANES 8
+#define BSP_MOVE_MAX_BUMPS 64
 
 typedef struct bsp_move_options {
-    int max_bumps;       /* sweeps per move (Quake: 4) */
-    float restitution;   /* 0 slide, 1 perfect bounce */
-    float skin;          /* distance kept from planes, default BSP_SKIN */
+    int max_bumps;       /* sweeps per move, 1..BSP_MOVE_MAX_BUMPS (Quake: 4) */
+    float restitution;   /* 0 slide, 1 perfect bounce; 0..1 */
+    float skin;          /* distance kept from planes, 0..BSP_SKIN_MAX, default BSP_SKIN */
     float stop_speed;    /* |v| below which the body stops, 0 = never */
 } bsp_move_options;
 
+/// max_bumps 4, restitution 0, skin BSP_SKIN, stop_speed 0.
 bsp_move_options bsp_default_move_options(void);
 
 typedef struct bsp_move_result {
-    int status;              /* BSP_OK or an error as bsp_trace */
+    int status;              /* BSP_OK or an error as bsp_trace (bad dt/options: _RANGE) */
     float end[3];            /* final position, never inside solid */
     float velocity[3];       /* velocity after clipping/bouncing */
     float first_impact;      /* time (s, 0..dt) of first contact; dt if none */
-    int num_planes;          /* planes touched, up to BSP_MOVE_MAX_PLANES */
-    bsp_plane planes[BSP_MOVE_MAX_PLANES];
+    int num_planes;          /* distinct planes touched, up to BSP_MOVE_MAX_PLANES */
+    bsp_plane planes[BSP_MOVE_MAX_PLANES]; /* in order of first touch, normals out of solid */
     int start_solid;         /* started inside solid: not moved */
-    int blocked;             /* stopped against three or more planes */
+    int blocked;             /* stopped (velocity zero) against three or more planes */
 } bsp_move_result;
 
 /// Advances P(t) = pos + vel t over dt against hull h with sliding or
-/// bouncing (opt NULL = defaults).
+/// bouncing (opt NULL = defaults). Each contact clips the velocity against
+/// the plane: v -= (1 + max(restitution, 1/1024)) (v.n) n, the extra 1/1024
+/// keeping a sliding body off the plane. When that clip goes into another
+/// plane touched in this move, the body follows the crease of two planes
+/// (v projected on their cross product); if no crease is free either, or a
+/// slide turns the velocity against its starting direction, it stops.
+/// Errors (NULL, NaN/Inf, dt < 0, options out of range) leave end = pos and
+/// velocity = vel as given; a step that would leave +-BSP_MAX_COORD stops
+/// at the last free point with status BSP_ERR_RANGE.
 bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[3],
                          const float vel[3], float dt, const bsp_move_options *opt);
 
@@ -269,6 +348,144 @@ void bsp_world_begin_frame(bsp_world *w);
 /// Inserts an object for this frame; BSP_OK or an error status.
 int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius);
 void bsp_world_free(bsp_world *w);
+
+/*
+ * A world is the static hull plus, for one frame, a set of spheres
+ * ("objects") and placed submodels. bsp_world_insert descends the static
+ * tree with the object's center to one leaf (its home leaf); where the
+ * sphere crosses a partition plane on the way it is also referenced in the
+ * leaves it reaches on the other side, so the region queries below never
+ * miss an overlap. Objects are spheres; two overlap when the distance of
+ * their centers is at most the sum of their radii (touching counts).
+ *
+ * Leaf ids: a leaf is a child slot, id = node_index * 2 + side (0 front,
+ * 1 back), node_index into bsp_model_nodes(); a hull whose root is < 0 has
+ * the single leaf -1.
+ *
+ * Memory: insert and set_submodel grow the world's arrays amortised (by
+ * doubling) and never shrink them, so after a warm-up frame of the same
+ * size a frame allocates nothing. The queries (pairs, query_sphere, trace,
+ * point_contents, draw_order, get_object, get_info) take a const world,
+ * allocate nothing, use only the caller's stack and out arrays, and may run
+ * on many threads at once, but not concurrently with begin_frame, insert
+ * or set_submodel on the same world. Every result is deterministic: the
+ * same calls in the same order give the same output in the same order.
+ * Coordinates are handled exactly within +-65536 map units.
+ */
+
+#define BSP_WORLD_NO_ID 0xFFFFFFFFu        /* reserved: no object (insert refuses it) */
+#define BSP_WORLD_OBJECT_IN_SOLID 1u       /* the center lies in a SOLID leaf */
+#define BSP_WORLD_OBJECT_STRADDLES 2u      /* the sphere is referenced in more than one leaf */
+
+/// Count of a query that writes into a caller array out[cap].
+typedef struct bsp_world_count {
+    int status;     /* BSP_OK, or BSP_ERR_ARGUMENT (NULL world/input, or out NULL
+                       with cap > 0), BSP_ERR_NONFINITE, BSP_ERR_RANGE (radius < 0);
+                       on error total = written = 0 */
+    size_t total;   /* items found, also when more than cap */
+    size_t written; /* items written to out: min(total, cap), the first ones */
+} bsp_world_count;
+
+/// Two overlapping objects, by id; a was inserted before b this frame.
+typedef struct bsp_world_pair {
+    uint32_t a;
+    uint32_t b;
+} bsp_world_pair;
+
+/// One object of this frame, as inserted (bsp_world_get_object).
+typedef struct bsp_world_object {
+    int status;         /* BSP_OK, or BSP_ERR_ARGUMENT / BSP_ERR_RANGE (no such index);
+                           then every other field is zero */
+    uint32_t id;        /* as passed to bsp_world_insert */
+    float center[3];    /* map units */
+    float radius;       /* map units */
+    int32_t leaf;       /* home leaf id: the leaf the center descends to */
+    int contents;       /* contents of the home leaf (BSP_CONTENTS_*) */
+    uint32_t flags;     /* BSP_WORLD_OBJECT_* */
+    uint32_t num_leaves; /* leaves referencing the object: 1 + straddle references */
+} bsp_world_object;
+
+/// Sizes of a world (bsp_world_get_info).
+typedef struct bsp_world_info {
+    uint32_t frame;            /* frames begun since create */
+    size_t num_objects;        /* objects inserted this frame */
+    size_t num_references;     /* leaf references this frame (>= num_objects) */
+    size_t num_leaves_used;    /* distinct leaves referenced this frame */
+    size_t num_leaves;         /* leaves of the world hull */
+    size_t num_submodels_placed; /* submodels placed this frame */
+    size_t bytes;              /* bytes the world holds; grows, never shrinks */
+} bsp_world_info;
+
+/// What a world trace hit (bsp_world_trace_result.hit).
+#define BSP_WORLD_HIT_NONE 0     /* nothing: fraction 1 */
+#define BSP_WORLD_HIT_STATIC 1   /* the static hull (submodel 0) */
+#define BSP_WORLD_HIT_SUBMODEL 2 /* a submodel placed this frame */
+#define BSP_WORLD_HIT_OBJECT 3   /* an object's sphere */
+
+/// First hit of a world trace.
+typedef struct bsp_world_trace_result {
+    bsp_trace trace;    /* as bsp_trace_line, in world coordinates, for the first hit:
+                           status, fraction, end, plane (normal out of what was hit),
+                           contents (SOLID for an object), start_solid / all_solid
+                           OR-ed over everything the segment starts / stays in */
+    int hit;            /* BSP_WORLD_HIT_* */
+    int submodel;       /* 0 for the static hull, the submodel for _SUBMODEL, else -1 */
+    uint32_t object_id; /* id of the object hit, else BSP_WORLD_NO_ID */
+    uint32_t object;    /* its insertion index this frame, else BSP_WORLD_NO_ID */
+} bsp_world_trace_result;
+
+/// Kinds of bsp_draw_item.
+#define BSP_DRAW_LEAF 0   /* a leaf of the static tree */
+#define BSP_DRAW_OBJECT 1 /* an object, drawn after its home leaf */
+
+/// One step of a back-to-front draw order.
+typedef struct bsp_draw_item {
+    int kind;          /* BSP_DRAW_LEAF or BSP_DRAW_OBJECT */
+    int32_t leaf;      /* the leaf id; for an object its home leaf */
+    int contents;      /* contents of that leaf: EMPTY, SOLID, ... */
+    uint32_t id;       /* object: its id; leaf: BSP_WORLD_NO_ID */
+    uint32_t object;   /* object: insertion index this frame; leaf: BSP_WORLD_NO_ID */
+    float power;       /* object: |center - eye|^2 - radius^2, the square of the tangent
+                          length from the eye (< 0 with the eye inside); the objects of
+                          a leaf are drawn in decreasing power; leaf: 0 */
+} bsp_draw_item;
+
+/// The object inserted index-th (0-based) this frame.
+bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index);
+/// Counts and bytes of the world as of now.
+bsp_world_info bsp_world_get_info(const bsp_world *w);
+/// Every pair of this frame's objects whose spheres overlap, each pair once,
+/// grouped by the leaf where they first meet (leaves in the order this frame
+/// first reached them), then in insertion order within the leaf.
+bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
+/// Ids of the objects whose spheres overlap the sphere (center, radius),
+/// each once, in the order of a front-first walk of the leaves it reaches.
+bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
+                                       uint32_t *out, size_t cap);
+/// Places submodel (1..num_submodels-1) at origin (map units) for this
+/// frame: it then takes part in bsp_world_trace and bsp_world_point_contents
+/// through the hull with the world hull's index. Placing it again moves it.
+int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3]);
+/// Strongest contents at p over the static hull and the placed submodels
+/// (objects do not count). NULL or non-finite p give BSP_CONTENTS_SOLID.
+int bsp_world_point_contents(const bsp_world *w, const float p[3]);
+/// First hit of a sphere of `radius` swept from start to end against the
+/// objects (sphere against sphere) and of the hull's origin against the
+/// static hull and the placed submodels (their hull already holds the box;
+/// radius does not apply to them). Objects with id ignore_id are skipped
+/// (BSP_WORLD_NO_ID skips none). Ties go to the static hull, then the
+/// submodels in ascending order, then objects in insertion order.
+bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
+                                       const float end[3], float radius, uint32_t ignore_id);
+/// Back-to-front (painter's) order from eye (FAQ 1.10 with 1.15): every
+/// leaf of the static tree, each followed by the objects whose center lies
+/// in it, farther first (decreasing power; for points, farther centers).
+/// total = leaves + objects. An object is placed by its center, so one
+/// whose sphere crosses a partition plane may be misordered against what
+/// lies beyond that plane (FAQ 1.15's caveat; those carry
+/// BSP_WORLD_OBJECT_STRADDLES).
+bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
+                                     size_t cap);
 
 #ifdef __cplusplus
 }
