@@ -2,12 +2,19 @@
  * query per input line.
  *
  *   bsphull info OUT.bsph
- *   bsphull contents OUT.bsph [--hull I] [--submodel S] < lines "x y z"
+ *   bsphull contents OUT.bsph [--hull I] [--submodel S] < "x y z"
+ *   bsphull trace OUT.bsph [--hull I] [--submodel S] < "x0 y0 z0 x1 y1 z1"
+ *           -> "fraction start_solid all_solid nx ny nz"
+ *   bsphull bisect OUT.bsph [--hull I] [--submodel S] [--depth D] < "x0 y0 z0 x1 y1 z1"
+ *           -> "hit fraction"
+ *   bsphull move OUT.bsph [--hull I] [--submodel S] --dt T [--restitution R] [--bumps N]
+ *           < "x y z vx vy vz" -> "x y z vx vy vz"
  *
  * Query output numbers are printed with %.9g (floats round-trip). A bad
  * input line prints a message naming its line number on stderr and nothing
  * on stdout; the remaining lines are still answered and the exit status is
- * 1. Exit status 2 means bad arguments. */
+ * 1. A query the library refuses (e.g. a coordinate beyond BSP_MAX_COORD)
+ * counts as a bad line. Exit status 2 means bad arguments. */
 #include "bsphull.h"
 #include "map.h" /* the .map reader's number syntax, shared by the query lines */
 
@@ -23,7 +30,15 @@
 static const char bsp_cli_usage_text[] =
     "usage:\n"
     "  bsphull info OUT.bsph\n"
-    "  bsphull contents OUT.bsph [--hull I] [--submodel S]   stdin: \"x y z\" -> contents\n";
+    "  bsphull contents OUT.bsph [--hull I] [--submodel S]   stdin: \"x y z\" -> \"contents\"\n"
+    "  bsphull trace OUT.bsph [--hull I] [--submodel S]\n"
+    "      stdin: \"x0 y0 z0 x1 y1 z1\" -> \"fraction start_solid all_solid nx ny nz\"\n"
+    "  bsphull bisect OUT.bsph [--hull I] [--submodel S] [--depth D (16)]\n"
+    "      stdin: \"x0 y0 z0 x1 y1 z1\" -> \"hit fraction\"\n"
+    "  bsphull move OUT.bsph [--hull I] [--submodel S] --dt T [--restitution R (0)] [--bumps N (4)]\n"
+    "      stdin: \"x y z vx vy vz\" -> \"x y z vx vy vz\"\n"
+    "  Numbers are printed with %.9g. A bad line: a message naming it on stderr,\n"
+    "  nothing on stdout, exit status 1 (the other lines are still answered).\n";
 
 #if defined(__GNUC__)
 __attribute__((format(printf, 1, 2)))
@@ -159,14 +174,82 @@ static int bsp_cli_info(int argc, char **argv)
 typedef struct bsp_cli_query {
     const bsp_model *m;
     const bsp_hull *h;
+    int depth;            /* bisect: halvings */
+    float dt;             /* move: time step (s) */
+    bsp_move_options move;
 } bsp_cli_query;
 
-typedef void (*bsp_cli_answer)(const bsp_cli_query *q, const float *v);
+/* Answers one line's numbers v: prints the answer and returns 1, or
+ * writes why into why and returns 0 (nothing printed). */
+typedef int (*bsp_cli_answer)(const bsp_cli_query *q, const float *v, char *why, size_t why_size);
 
-static void bsp_cli_contents_answer(const bsp_cli_query *q, const float *v)
+typedef struct bsp_cli_command {
+    const char *name;
+    int count;         /* numbers per input line */
+    const char *shape; /* their names, for messages */
+    bsp_cli_answer answer;
+} bsp_cli_command;
+
+/* %.9g with no "-0" */
+static double bsp_cli_num(float f)
 {
-    printf("%d\n", bsp_point_contents(q->m, q->h, v));
+    return (double)f + 0.0;
 }
+
+static int bsp_cli_status_why(int status, char *why, size_t why_size)
+{
+    if (status == BSP_ERR_RANGE)
+        snprintf(why, why_size, "query refused (%s): coordinates must lie within +-%.9g",
+                 bsp_status_name(status), (double)BSP_MAX_COORD);
+    else
+        snprintf(why, why_size, "query refused (%s)", bsp_status_name(status));
+    return 0;
+}
+
+static int bsp_cli_contents_answer(const bsp_cli_query *q, const float *v, char *why, size_t why_size)
+{
+    (void)why;
+    (void)why_size;
+    printf("%d\n", bsp_point_contents(q->m, q->h, v));
+    return 1;
+}
+
+static int bsp_cli_trace_answer(const bsp_cli_query *q, const float *v, char *why, size_t why_size)
+{
+    bsp_trace t = bsp_trace_line(q->m, q->h, v, v + 3);
+    if (t.status != BSP_OK)
+        return bsp_cli_status_why(t.status, why, why_size);
+    printf("%.9g %d %d %.9g %.9g %.9g\n", bsp_cli_num(t.fraction), t.start_solid, t.all_solid,
+           bsp_cli_num(t.plane.normal[0]), bsp_cli_num(t.plane.normal[1]), bsp_cli_num(t.plane.normal[2]));
+    return 1;
+}
+
+static int bsp_cli_bisect_answer(const bsp_cli_query *q, const float *v, char *why, size_t why_size)
+{
+    bsp_bisect_result r = bsp_bisect(q->m, q->h, v, v + 3, q->depth);
+    if (r.status != BSP_OK)
+        return bsp_cli_status_why(r.status, why, why_size);
+    printf("%d %.9g\n", r.hit, bsp_cli_num(r.fraction));
+    return 1;
+}
+
+static int bsp_cli_move_answer(const bsp_cli_query *q, const float *v, char *why, size_t why_size)
+{
+    bsp_move_result r = bsp_move(q->m, q->h, v, v + 3, q->dt, &q->move);
+    if (r.status != BSP_OK)
+        return bsp_cli_status_why(r.status, why, why_size);
+    printf("%.9g %.9g %.9g %.9g %.9g %.9g\n", bsp_cli_num(r.end[0]), bsp_cli_num(r.end[1]),
+           bsp_cli_num(r.end[2]), bsp_cli_num(r.velocity[0]), bsp_cli_num(r.velocity[1]),
+           bsp_cli_num(r.velocity[2]));
+    return 1;
+}
+
+static const bsp_cli_command bsp_cli_commands[] = {
+    {"contents", 3, "x y z", bsp_cli_contents_answer},
+    {"trace", 6, "x0 y0 z0 x1 y1 z1", bsp_cli_trace_answer},
+    {"bisect", 6, "x0 y0 z0 x1 y1 z1", bsp_cli_bisect_answer},
+    {"move", 6, "x y z vx vy vz", bsp_cli_move_answer},
+};
 
 static int bsp_cli_blank(char c)
 {
@@ -205,7 +288,7 @@ static int bsp_cli_line_floats(const char *s, size_t n, float *v, int count, con
     return 1;
 }
 
-static int bsp_cli_query_loop(const bsp_cli_query *q, int count, const char *shape, bsp_cli_answer answer)
+static int bsp_cli_query_loop(const bsp_cli_query *q, const bsp_cli_command *c)
 {
     char *line = NULL;
     size_t cap = 0;
@@ -217,14 +300,13 @@ static int bsp_cli_query_loop(const bsp_cli_query *q, int count, const char *sha
         size_t n = (size_t)got;
         if (n > 0 && line[n - 1] == '\n')
             n--;
-        float v[16];
+        float v[6];
         char why[160];
-        if (!bsp_cli_line_floats(line, n, v, count, shape, why, sizeof why)) {
+        if (!bsp_cli_line_floats(line, n, v, c->count, c->shape, why, sizeof why) ||
+            !c->answer(q, v, why, sizeof why)) {
             fprintf(stderr, "bsphull: line %ld: %s\n", number, why);
             bad = 1;
-            continue;
         }
-        answer(q, v);
     }
     free(line);
     if (ferror(stdin)) {
@@ -238,11 +320,14 @@ static int bsp_cli_query_loop(const bsp_cli_query *q, int count, const char *sha
     return bad;
 }
 
-static int bsp_cli_query_command(const char *name, int argc, char **argv, int count, const char *shape,
-                                 bsp_cli_answer answer)
+static int bsp_cli_query_command(const bsp_cli_command *c, int argc, char **argv)
 {
-    const char *path = NULL;
-    long long hull = 0, submodel = 0;
+    const char *path = NULL, *name = c->name;
+    long long hull = 0, submodel = 0, depth = 16, bumps;
+    int is_move = c->answer == bsp_cli_move_answer, has_dt = 0;
+    bsp_cli_query q;
+    memset(&q, 0, sizeof q);
+    q.move = bsp_default_move_options();
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "--hull") == 0) {
@@ -251,6 +336,21 @@ static int bsp_cli_query_command(const char *name, int argc, char **argv, int co
         } else if (strcmp(a, "--submodel") == 0) {
             if (++i >= argc || !bsp_cli_int(argv[i], 0, 2147483647LL, &submodel))
                 return bsp_cli_usage("%s: --submodel needs an index >= 0", name);
+        } else if (c->answer == bsp_cli_bisect_answer && strcmp(a, "--depth") == 0) {
+            if (++i >= argc || !bsp_cli_int(argv[i], 0, BSP_BISECT_MAX_DEPTH, &depth))
+                return bsp_cli_usage("%s: --depth needs an integer 0..%d", name, BSP_BISECT_MAX_DEPTH);
+        } else if (is_move && strcmp(a, "--dt") == 0) {
+            if (++i >= argc || !bsp_cli_float(argv[i], strlen(argv[i]), &q.dt) || q.dt < 0)
+                return bsp_cli_usage("%s: --dt needs a time step >= 0 (seconds)", name);
+            has_dt = 1;
+        } else if (is_move && strcmp(a, "--restitution") == 0) {
+            if (++i >= argc || !bsp_cli_float(argv[i], strlen(argv[i]), &q.move.restitution) ||
+                !(q.move.restitution >= 0 && q.move.restitution <= 1))
+                return bsp_cli_usage("%s: --restitution needs a number 0..1", name);
+        } else if (is_move && strcmp(a, "--bumps") == 0) {
+            if (++i >= argc || !bsp_cli_int(argv[i], 1, BSP_MOVE_MAX_BUMPS, &bumps))
+                return bsp_cli_usage("%s: --bumps needs an integer 1..%d", name, BSP_MOVE_MAX_BUMPS);
+            q.move.max_bumps = (int)bumps;
         } else if (a[0] == '-' && a[1] != '\0') {
             return bsp_cli_usage("%s: unknown option '%s'", name, a);
         } else if (!path) {
@@ -261,6 +361,8 @@ static int bsp_cli_query_command(const char *name, int argc, char **argv, int co
     }
     if (!path)
         return bsp_cli_usage("%s: needs a .bsph file", name);
+    if (is_move && !has_dt)
+        return bsp_cli_usage("%s: needs --dt T", name);
     bsp_model *m = bsp_cli_load(path);
     if (!m)
         return 1;
@@ -272,8 +374,10 @@ static int bsp_cli_query_command(const char *name, int argc, char **argv, int co
         bsp_model_free(m);
         return 2;
     }
-    bsp_cli_query q = {m, h};
-    int st = bsp_cli_query_loop(&q, count, shape, answer);
+    q.m = m;
+    q.h = h;
+    q.depth = (int)depth;
+    int st = bsp_cli_query_loop(&q, c);
     bsp_model_free(m);
     return st;
 }
@@ -285,8 +389,9 @@ int main(int argc, char **argv)
     const char *cmd = argv[1];
     if (strcmp(cmd, "info") == 0)
         return bsp_cli_info(argc - 2, argv + 2);
-    if (strcmp(cmd, "contents") == 0)
-        return bsp_cli_query_command("contents", argc - 2, argv + 2, 3, "x y z", bsp_cli_contents_answer);
+    for (size_t i = 0; i < sizeof bsp_cli_commands / sizeof bsp_cli_commands[0]; i++)
+        if (strcmp(cmd, bsp_cli_commands[i].name) == 0)
+            return bsp_cli_query_command(&bsp_cli_commands[i], argc - 2, argv + 2);
     if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || strcmp(cmd, "help") == 0) {
         fputs(bsp_cli_usage_text, stdout);
         return 0;

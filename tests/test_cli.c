@@ -285,6 +285,95 @@ static void test_bad_files(void **state)
     free(err);
 }
 
+static void test_trace_bisect_move(void **state)
+{
+    (void)state;
+    char path[512], args[1024];
+    temp_path(path, sizeof path, "small.bsph");
+    write_small_model(path);
+    char *out, *err;
+    /* down onto z = 0 from 64 over 128 units: the end stays 1/32 above the
+     * plane; a free segment; a segment leaving solid; all in solid */
+    snprintf(args, sizeof args, "trace %s", path);
+    assert_int_equal(run(args,
+                         "0 0 64 0 0 -64\n0 0 64 50 0 10\n0 0 -5 0 0 64\n0 0 -5 0 0 -7\n"
+                         "1 2 3\n0 0 64 0 0 1e6\n50 0 64 150 0 64\n",
+                         &out, &err),
+                     1);
+    assert_string_equal(out, "0.499755859 0 0 0 0 1\n1 0 0 0 0 0\n1 1 0 0 0 0\n0 1 1 0 0 0\n"
+                             "0.499687493 0 0 -1 0 0\n");
+    assert_string_equal(err, "bsphull: line 5: expected 6 numbers \"x0 y0 z0 x1 y1 z1\", found 3\n"
+                             "bsphull: line 6: query refused (BSP_ERR_RANGE): coordinates must lie "
+                             "within +-131072\n");
+    free(out);
+    free(err);
+    /* bisection: the boundary at 64/164 of the segment, found to 1/256 */
+    snprintf(args, sizeof args, "bisect %s --depth 8", path);
+    assert_int_equal(run(args, "0 0 64 0 0 -100\n0 0 64 0 0 10\n", &out, &err), 0);
+    assert_string_equal(out, "1 0.38671875\n0 1\n");
+    free(out);
+    free(err);
+    snprintf(args, sizeof args, "bisect %s --depth 65", path);
+    assert_int_equal(run(args, "", NULL, &err), 2);
+    assert_non_null(strstr(err, "bsphull: bisect: --depth needs an integer 0..64\n"));
+    free(err);
+    /* moves: the tool prints what bsp_move gives */
+    bsp_error e;
+    bsp_model *m = bsp_model_load(path, &e);
+    assert_non_null(m);
+    const bsp_hull *h = bsp_model_hull(m, 0, 0);
+    const float in[3][6] = {{0, 0, 64, 0, 0, -100}, {0, 0, 64, 50, 0, -100}, {10, 0, 5, 300, 0, 0}};
+    for (int bounce = 0; bounce < 2; bounce++) {
+        bsp_move_options mo = bsp_default_move_options();
+        mo.restitution = (float)bounce;
+        char want[1024] = "";
+        size_t wl = 0;
+        for (int i = 0; i < 3; i++) {
+            bsp_move_result r = bsp_move(m, h, in[i], in[i] + 3, 0.5f, &mo);
+            assert_int_equal(r.status, BSP_OK);
+            wl += (size_t)snprintf(want + wl, sizeof want - wl, "%.9g %.9g %.9g %.9g %.9g %.9g\n",
+                                   r.end[0] + 0.0, r.end[1] + 0.0, r.end[2] + 0.0, r.velocity[0] + 0.0,
+                                   r.velocity[1] + 0.0, r.velocity[2] + 0.0);
+        }
+        snprintf(args, sizeof args, "move %s --dt 0.5 --restitution %d", path, bounce);
+        assert_int_equal(run(args, "0 0 64 0 0 -100\n0 0 64 50 0 -100\n10 0 5 300 0 0\n", &out, &err), 0);
+        assert_string_equal(out, want);
+        assert_string_equal(err, "");
+        free(out);
+        free(err);
+    }
+    bsp_model_free(m);
+    /* the wall at x = 100 stops a fast move short of it */
+    snprintf(args, sizeof args, "move %s --dt 1", path);
+    assert_int_equal(run(args, "10 0 5 300 0 0\n", &out, &err), 0);
+    float x;
+    assert_int_equal(sscanf(out, "%f", &x), 1);
+    assert_true(x < 100 && x > 99.9f);
+    free(out);
+    free(err);
+    assert_int_equal(run(args, "10 0 5 300 0\n", &out, &err), 1);
+    assert_string_equal(out, "");
+    assert_string_equal(err, "bsphull: line 1: expected 6 numbers \"x y z vx vy vz\", found 5\n");
+    free(out);
+    free(err);
+    snprintf(args, sizeof args, "move %s", path);
+    assert_int_equal(run(args, "", NULL, &err), 2);
+    assert_non_null(strstr(err, "bsphull: move: needs --dt T\n"));
+    free(err);
+    snprintf(args, sizeof args, "move %s --dt -1", path);
+    assert_int_equal(run(args, "", NULL, &err), 2);
+    assert_non_null(strstr(err, "bsphull: move: --dt needs a time step >= 0 (seconds)\n"));
+    free(err);
+    snprintf(args, sizeof args, "move %s --dt 1 --restitution 2", path);
+    assert_int_equal(run(args, "", NULL, &err), 2);
+    assert_non_null(strstr(err, "bsphull: move: --restitution needs a number 0..1\n"));
+    free(err);
+    snprintf(args, sizeof args, "trace %s --dt 1", path);
+    assert_int_equal(run(args, "", NULL, &err), 2);
+    assert_non_null(strstr(err, "bsphull: trace: unknown option '--dt'\n"));
+    free(err);
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -312,6 +401,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_contents_lines),
         cmocka_unit_test(test_contents_bad_arguments),
         cmocka_unit_test(test_bad_files),
+        cmocka_unit_test(test_trace_bisect_move),
     };
     int failed = cmocka_run_group_tests_name("cli", tests, NULL, NULL);
     char cmd[512];
