@@ -46,7 +46,8 @@ struct bsp_model {
     const bsp_node *nodes;       /* [num_nodes], preorder per hull */
     const bsp_hull *hulls;       /* [num_submodels * num_hulls], index sub*num_hulls+h */
     const bsp_submodel *submodels; /* [num_submodels] */
-    const bsp_qnode *qnodes;     /* [num_nodes], same order as nodes */
+    const bsp_qnode *qnodes;     /* [num_nodes], same order as nodes; NULL only in a
+                                    model assembled by hand (contents then walks nodes[]) */
     size_t bytes;                /* size of this single allocation */
 };
 

@@ -36,6 +36,19 @@ static inline int32_t bsp_walk(const bsp_qnode *q, int32_t n, const float p[3])
     return n;
 }
 
+/* The same walk over nodes[] and planes[], for a model assembled by hand
+ * without qnodes (models from bsp_model_build or a file always have them). */
+static int32_t bsp_walk_nodes(const bsp_model *m, int32_t n, const float p[3])
+{
+    while (n >= 0) {
+        const bsp_node *node = &m->nodes[n];
+        const bsp_plane *pl = &m->planes[node->plane];
+        float d = pl->normal[0] * p[0] + pl->normal[1] * p[1] + pl->normal[2] * p[2] - pl->dist;
+        n = node->child[d < 0.0f];
+    }
+    return n;
+}
+
 int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
     assert(m && h && p && bsp_model_owns_hull(m, h));
@@ -43,6 +56,8 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
         return BSP_CONTENTS_SOLID;
     if (!bsp_point_finite(p))
         return BSP_CONTENTS_SOLID;
+    if (!m->qnodes)
+        return bsp_walk_nodes(m, h->root, p);
     return bsp_walk(m->qnodes, h->root, p);
 }
 
@@ -87,6 +102,11 @@ void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h, const float 
     }
     const int32_t root = h->root;
     const bsp_qnode *q = m->qnodes;
+    if (!q) {
+        for (size_t i = 0; i < n; i++)
+            out[i] = bsp_point_contents(m, h, points + 3 * i);
+        return;
+    }
     size_t next = 0;
     int live = BSP_QUERY_LANES;
     int32_t n0 = -1, n1 = -1, n2 = -1, n3 = -1, n4 = -1, n5 = -1, n6 = -1, n7 = -1;
