@@ -330,7 +330,7 @@ static int bsp_faces_edge_fn(void *ctx, bsp_winding *w, int32_t leaf, int conten
 {
     bsp_fbuild *b = ctx;
     bsp_winding_free(w);
-    if (contents == BSP_CONTENTS_SOLID || leaf < 0)
+    if (bsp_faces_solid_like(contents) || leaf < 0)
         return BSP_OK;
     int32_t slot = b->slot_of_leaf[leaf - b->slot_leaf_base];
     if (slot < 0 || slot == b->cell_slot)
@@ -342,8 +342,9 @@ static int bsp_faces_edge_fn(void *ctx, bsp_winding *w, int32_t leaf, int conten
     return BSP_OK;
 }
 
-/* Marks b->outside[slot] for every non-solid leaf of the world reachable
- * from the void around the level, by building each leaf's cell (the
+/* Marks b->outside[slot] for every leaf of the world reachable from the
+ * void around the level without crossing solid or sky (sky brushes seal a
+ * Quake level as walls do), by building each leaf's cell (the
  * half-spaces on its path, closed by a box around the level), pushing the
  * cell's faces through the tree to find its neighbours (portals, in
  * effect) and flooding from the cells that touch the box. */
@@ -376,7 +377,7 @@ static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves
                     st = BSP_ERR_NOMEM;
                 else
                     stack[nn++] = c;
-            } else if (c != BSP_CONTENTS_SOLID) {
+            } else if (!bsp_faces_solid_like(c)) {
                 size_t old_cap = cap_leaves;
                 if (bsp_mem_reserve((void **)&lv->leaf, &cap_leaves, lv->n + 1, sizeof *lv->leaf) != 0) {
                     st = BSP_ERR_NOMEM;
@@ -449,8 +450,8 @@ static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves
             const bsp_dplane *p = &b->pool.planes[cell->sides[s].plane];
             int on_box = 0;
             for (int k = 0; k < 3; k++)
-                if (fabs(fabs(p->normal[k]) - 1) < 1e-9 &&
-                    (fabs(p->dist - hi[k]) < 1e-6 || fabs(p->dist + lo[k]) < 1e-6))
+                if ((fabs(p->normal[k] - 1) < 1e-9 && fabs(p->dist - hi[k]) < 1e-6) ||
+                    (fabs(p->normal[k] + 1) < 1e-9 && fabs(p->dist + lo[k]) < 1e-6))
                     on_box = 1;
             if (on_box) {
                 b->outside[i] = 1;
@@ -536,15 +537,15 @@ static int bsp_faces_remove_outside(bsp_fbuild *b, const bsp_map *map, const bsp
                 continue;
             int c;
             int32_t leaf = bsp_faces_leaf_of_point(b->m, h->root, p, &c);
-            if (c != BSP_CONTENTS_SOLID && b->outside[b->slot_of_leaf[leaf - b->slot_leaf_base]])
+            if (!bsp_faces_solid_like(c) && b->outside[b->slot_of_leaf[leaf - b->slot_leaf_base]])
                 leak = 1;
         }
         if (any_inside && !leak) {
             size_t k = 0;
             for (size_t f = 0; f < b->num_frags; f++) {
                 bsp_ffrag *fr = &b->frags[f];
-                if (fr->submodel == 0 && fr->leaf >= 0 &&
-                    b->outside[b->slot_of_leaf[fr->leaf - b->slot_leaf_base]]) {
+                int32_t slot = fr->submodel == 0 && fr->leaf >= 0 ? b->slot_of_leaf[fr->leaf - b->slot_leaf_base] : -1;
+                if (slot >= 0 && b->outside[slot]) {
                     bsp_winding_free(fr->w);
                     continue;
                 }
