@@ -185,6 +185,9 @@ $(BUILD)/tests/demo/%: tests/demo/%.c $(TEST_SUPPORT) $(wildcard tests/support/*
 	$(CC) $(DEMO_CFLAGS) -Itests/support -DBSP_DEMO_BIN='"../$(BUILD)/demo"' -o $@ $< \
 	  $(TEST_SUPPORT) $(DEMO_AR) $(STATIC) $(CMOCKA_LIBS) $(DEMO_TEST_LIBS) $(LDLIBS)
 
+# The viewer test starts the viewer program under Xvfb.
+$(BUILD)/tests/demo/test_view: $(BUILD)/demo/view
+
 demo: deps-demo
 	@$(MAKE) --no-print-directory all $(DEMO_PROGS)
 	@mkdir -p $(DEMO_OUT)
