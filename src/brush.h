@@ -25,11 +25,14 @@
 #define BSP_DIST_SNAP 1e-4
 /* Plane pool matching: planes whose normals differ by at most
  * BSP_POOL_NORMAL_EPS per component and whose distances differ by at most
- * BSP_POOL_DIST_EPS share an index. Sides of E1M1 written from different
- * point triples on one face agree to ~1e-12 in double; 1e-6 on the normal
- * moves a point 4096 units away by at most 0.004 and 1e-4 on the distance
- * is the rounding above, so merging never moves geometry by more than the
- * float conversion of the model does. */
+ * BSP_POOL_DIST_EPS share an index. Measured on E1M1's 7,523 sides: sides
+ * of one face written from different points agree to 4.5e-13, and distinct
+ * planes differ by at least 2 units in distance (same normal) or 0.049 in
+ * a normal component, so 874 exact planes become 852 with any tolerance
+ * from 1e-12 to 1e-3. 1e-6 on the normal moves a point 4096 units away by
+ * 0.004 at most and 1e-4 on the distance is the rounding above: merging
+ * never moves geometry more than the model's float conversion does, and
+ * leaves room for the fractional points of editor-written maps. */
 #define BSP_POOL_NORMAL_EPS 1e-6
 #define BSP_POOL_DIST_EPS 1e-4
 /* The thick plane of the tree build (FAQ 1.9's note, 1.20): a point within
@@ -117,10 +120,18 @@ void bsp_winding_center(const bsp_winding *w, double out[3]);
 
 /* ---- brushes ------------------------------------------------------------------- */
 
+/* bsp_side.used: the state of a side in the tree build (compile.c). */
+#define BSP_SIDE_OPEN 0   /* may still be needed as a splitter */
+#define BSP_SIDE_USED 1   /* its plane is a splitter on the path to the region */
+#define BSP_SIDE_HIDDEN 2 /* the face lies inside brushes at least as strong */
+
 typedef struct bsp_side {
     int32_t plane;        /* pool index; the normal points out of the brush */
-    int32_t used;         /* the plane was a splitter on the tree path (compile.c) */
+    int32_t used;         /* BSP_SIDE_* (0 outside the tree build) */
     bsp_winding *winding; /* the face, never NULL in a built brush */
+    bsp_winding **visible;/* NULL: all of the face counts; else the parts of it
+                             outside other brushes [num_visible >= 1] */
+    int num_visible;
 } bsp_side;
 
 typedef struct bsp_brush {
@@ -192,8 +203,9 @@ int bsp_brush_from_planes(const bsp_dplane *planes, int num_planes, int contents
 int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs[3],
                      bsp_plane_pool *pool, bsp_brush **out);
 
-/* Splits b by pool plane `plane` (FAQ 1.9 for each face, plus the cap
- * face on the plane, whose sides are marked used). When the plane cuts
+/* Splits b by pool plane `plane` (FAQ 1.9 for each face and its visible
+ * parts, plus the cap face on the plane, marked BSP_SIDE_USED; an open side
+ * left without visible parts becomes BSP_SIDE_HIDDEN). When the plane cuts
  * both sides by more than eps, *front and *back are the two pieces;
  * otherwise both are NULL. Returns BSP_OK or BSP_ERR_NOMEM. */
 int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
