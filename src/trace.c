@@ -81,10 +81,14 @@ static int bsp_trace_in_range3(const float v[3])
            fabsf(v[2]) <= BSP_MAX_COORD;
 }
 
-/* h must be one of m's hulls (not a copy), its root in range. */
+/* h must be one of m's hulls (not a copy), its root in range. The walks
+ * read qnodes, which every built or loaded model has; a model assembled by
+ * hand without them is refused rather than walked another way. */
 static int bsp_trace_hull_of(const bsp_model *m, const bsp_hull *h)
 {
-    return bsp_model_owns_hull(m, h) && (h->root < 0 || (uint32_t)h->root < m->num_nodes);
+    if (!bsp_model_owns_hull(m, h))
+        return 0;
+    return h->root < 0 || ((uint32_t)h->root < m->num_nodes && m->qnodes != NULL);
 }
 
 /* The checks every query of this file shares; BSP_OK or the status. */

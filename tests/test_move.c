@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "brute_sweep.h"
+#include "levelgen.h"
 #include "model.h"
 #include "testutil.h"
 
@@ -549,6 +550,105 @@ static void test_random_walks_player_hull(void **state)
     bsp_sweep_set_free(&s);
 }
 
+/* Enclosed: sweeps along the six axis directions all hit within 4096. */
+static int enclosed(const bsp_model *m, const bsp_hull *h, const float p[3])
+{
+    for (int a = 0; a < 6; a++) {
+        float e[3] = {p[0], p[1], p[2]};
+        e[a / 2] += a % 2 ? -4096.0f : 4096.0f;
+        if (!(bsp_trace_line(m, h, p, e).fraction < 1.0f))
+            return 0;
+    }
+    return 1;
+}
+
+/* Walkers with random kicks through a compiled level, point and player
+ * hull: never in solid. In a sealed level (E1M1) walkers start enclosed,
+ * fall under gravity and must never leave the level's bounds, which would
+ * mean passing a wall; in an open one they bounce about without gravity
+ * and start again elsewhere when they leave. */
+static void level_walks(const char *text, size_t len, uint64_t seed, long steps, int sealed)
+{
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    assert_non_null(m);
+    float lo[3], hi[3];
+    assert_int_equal(bsp_model_submodel_bounds(m, 0, lo, hi), BSP_OK);
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    enum { W = 32 };
+    bsp_move_options o = bsp_default_move_options();
+    if (!sealed)
+        o.restitution = 0.5f;
+    for (int hull = 0; hull < 2; hull++) {
+        const bsp_hull *h = bsp_model_hull(m, 0, hull);
+        float p[W][3], v[W][3];
+        long failures = 0, touched = 0;
+        const float dt = 1.0f / 60;
+        for (long i = 0; i < steps + W && failures == 0; i++) {
+            int w = (int)(i % W);
+            int fresh = i < W;
+            if (!fresh && !sealed)
+                for (int a = 0; a < 3; a++)
+                    if (p[w][a] < lo[a] - 64 || p[w][a] > hi[a] + 64)
+                        fresh = 1;
+            if (fresh) {
+                do {
+                    for (int a = 0; a < 3; a++)
+                        p[w][a] = (float)bsp_test_rng_uniform(&r, lo[a], hi[a]);
+                } while (blocked_at(m, h, p[w]) || (sealed && !enclosed(m, h, p[w])));
+                memset(v[w], 0, sizeof v[w]);
+            }
+            if (bsp_test_rng_int(&r, 0, 15) == 0)
+                for (int a = 0; a < 3; a++)
+                    v[w][a] = (float)bsp_test_rng_uniform(&r, -3000, 3000);
+            if (sealed)
+                v[w][2] -= 800 * dt;
+            bsp_move_result res = bsp_move(m, h, p[w], v[w], dt, &o);
+            int out = 0;
+            for (int a = 0; a < 3; a++)
+                if (sealed && (res.end[a] < lo[a] || res.end[a] > hi[a]))
+                    out = 1;
+            if (res.status != BSP_OK || res.start_solid || blocked_at(m, h, res.end) || out) {
+                printf("seed %llu hull %d step %ld: status %d out %d (%.9g %.9g %.9g) v (%.9g "
+                       "%.9g %.9g) -> (%.9g %.9g %.9g)\n",
+                       (unsigned long long)seed, hull, i, res.status, out, p[w][0], p[w][1],
+                       p[w][2], v[w][0], v[w][1], v[w][2], res.end[0], res.end[1], res.end[2]);
+                failures++;
+            }
+            touched += res.num_planes > 0;
+            memcpy(p[w], res.end, sizeof p[w]);
+            memcpy(v[w], res.velocity, sizeof v[w]);
+        }
+        assert_int_equal(failures, 0);
+        assert_true(touched > steps / 20);
+    }
+    bsp_model_free(m);
+}
+
+static void test_walks_e1m1(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_test_read_file("data/e1m1.map", &len);
+    assert_non_null(text);
+    level_walks(text, len, 51, walk_steps() / 5, 1);
+    free(text);
+}
+
+static void test_walks_generated_level(void **state)
+{
+    (void)state;
+    bsp_levelgen_options o = bsp_levelgen_defaults();
+    o.num_brushes = 120;
+    o.extent = 512;
+    size_t len;
+    char *text = bsp_levelgen(52, &o, &len);
+    assert_non_null(text);
+    level_walks(text, len, 52, walk_steps() / 5, 0);
+    free(text);
+}
+
 static void test_deterministic(void **state)
 {
     (void)state;
@@ -586,6 +686,8 @@ int main(void)
         cmocka_unit_test(test_errors_and_start_solid),
         cmocka_unit_test(test_random_walks_point_hull),
         cmocka_unit_test(test_random_walks_player_hull),
+        cmocka_unit_test(test_walks_e1m1),
+        cmocka_unit_test(test_walks_generated_level),
         cmocka_unit_test(test_deterministic),
     };
     return cmocka_run_group_tests_name("move", tests, NULL, NULL);

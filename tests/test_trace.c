@@ -11,7 +11,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "brute.h"
 #include "brute_sweep.h"
+#include "levelgen.h"
 #include "model.h"
 #include "testutil.h"
 
@@ -590,6 +592,11 @@ static void test_lying_depth_cannot_overflow(void **state)
     const float a[3] = {0.5f, 0, 0}, b[3] = {N + 10.0f, 0, 0};
     bsp_trace tr = bsp_trace_line(&m, &hull, a, b);
     assert_failed(&tr, BSP_ERR_DEPTH, a);
+    /* without the inlined nodes the model is refused */
+    m.qnodes = NULL;
+    tr = bsp_trace_line(&m, &hull, a, b);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, a);
+    m.qnodes = qnodes;
     /* a segment crossing fewer planes than the stack holds works */
     const float c[3] = {N - 100.5f, 0, 0};
     tr = bsp_trace_line(&m, &hull, c, b);
@@ -1030,6 +1037,204 @@ static void test_random_brushes_player_hull(void **state)
     }
 }
 
+/* ---- compiled levels against brute force ------------------------------------ */
+
+/* A compiled .map with the brute-force brush sets of its world: the point
+ * hull's brushes and the player box's exact expansions. */
+typedef struct level {
+    bsp_model *m;
+    bsp_brute *brute;
+    bsp_sweep_set point, player;
+    float mins[3], maxs[3];
+} level;
+
+static void level_load(level *lv, const char *text, size_t len)
+{
+    bsp_error err;
+    lv->m = bsp_compile_map(text, len, NULL, &err);
+    if (!lv->m)
+        printf("compile: %s\n", err.message);
+    assert_non_null(lv->m);
+    lv->brute = bsp_brute_create(text, len);
+    assert_non_null(lv->brute);
+    bsp_sweep_set_init(&lv->point);
+    bsp_sweep_set_init(&lv->player);
+    assert_true(bsp_sweep_set_from_brute(lv->brute, 0, &lv->point) >= 0);
+    assert_true(bsp_sweep_set_expand_brute(lv->brute, 0, player_mins, player_maxs,
+                                           &lv->player) >= 0);
+    assert_int_equal(bsp_model_submodel_bounds(lv->m, 0, lv->mins, lv->maxs), BSP_OK);
+    /* the player hull is hull 1 of the default options */
+    const bsp_hull *h = bsp_model_hull(lv->m, 0, 1);
+    assert_non_null(h);
+    assert_true(h == bsp_model_hull_for_box(lv->m, 0, player_mins, player_maxs));
+}
+
+static void level_free(level *lv)
+{
+    bsp_model_free(lv->m);
+    bsp_brute_free(lv->brute);
+    bsp_sweep_set_free(&lv->point);
+    bsp_sweep_set_free(&lv->player);
+}
+
+static void level_point(const level *lv, bsp_test_rng *r, double pad, float p[3])
+{
+    for (int a = 0; a < 3; a++)
+        p[a] = (float)bsp_test_rng_uniform(r, lv->mins[a] - pad, lv->maxs[a] + pad);
+}
+
+/* n segments, half short (up to 40 units), half across the level, for the
+ * point hull and the player hull. */
+static void level_sweeps(const level *lv, uint64_t seed, int n, double tol)
+{
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    for (int hi = 0; hi < 2; hi++) {
+        const bsp_hull *h = bsp_model_hull(lv->m, 0, hi);
+        const bsp_sweep_set *set = hi ? &lv->player : &lv->point;
+        stat_hits = stat_planes = stat_solid = 0;
+        int ok = 1;
+        for (int i = 0; i < n && ok; i++) {
+            float a[3], b[3];
+            level_point(lv, &r, 64, a);
+            if (i % 2) {
+                level_point(lv, &r, 64, b);
+            } else {
+                double l = bsp_test_rng_uniform(&r, 0.5, 40);
+                for (int k = 0; k < 3; k++)
+                    b[k] = a[k] + (float)(l * bsp_test_rng_uniform(&r, -1, 1));
+            }
+            ok = check_against_brute(lv->m, h, set, a, b, tol, seed * 2 + (uint64_t)hi, i);
+        }
+        assert_true(ok);
+        assert_true(stat_hits > n / 10 && stat_planes > n / 20);
+    }
+}
+
+static void test_generated_levels_against_brute(void **state)
+{
+    (void)state;
+    const uint64_t seeds[] = {21, 22, 23};
+    for (size_t si = 0; si < sizeof seeds / sizeof seeds[0]; si++) {
+        bsp_levelgen_options o = bsp_levelgen_defaults();
+        o.num_brushes = 60;
+        o.extent = 384;
+        o.max_size = 96;
+        size_t len;
+        char *text = bsp_levelgen(seeds[si], &o, &len);
+        assert_non_null(text);
+        level lv;
+        level_load(&lv, text, len);
+        level_sweeps(&lv, seeds[si], 2000, 0.01);
+        level_free(&lv);
+        free(text);
+    }
+}
+
+static void test_e1m1_against_brute(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_test_read_file("data/e1m1.map", &len);
+    assert_non_null(text);
+    level lv;
+    level_load(&lv, text, len);
+    level_sweeps(&lv, 1001, 2000, 0.01);
+    level_free(&lv);
+    free(text);
+}
+
+/* Through the middle of a level's brushes: a segment from one side of a
+ * solid brush to the other (both ends free, the middle inside it) is
+ * blocked before the brush, however long it is. */
+static void test_level_walls_always_block(void **state)
+{
+    (void)state;
+    const uint64_t seed = 31;
+    bsp_levelgen_options o = bsp_levelgen_defaults();
+    o.num_brushes = 80;
+    o.extent = 512;
+    o.min_size = 1;
+    o.max_size = 48;
+    size_t len;
+    char *text = bsp_levelgen(seed, &o, &len);
+    level lv;
+    level_load(&lv, text, len);
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    int tested = 0, failures = 0;
+    for (int i = 0; i < 4000 && failures == 0; i++) {
+        int hi = i % 2;
+        const bsp_hull *h = bsp_model_hull(lv.m, 0, hi);
+        const bsp_sweep_set *set = hi ? &lv.player : &lv.point;
+        int b = bsp_test_rng_int(&r, 0, set->num_brushes - 1);
+        const bsp_sweep_brush *br = &set->brushes[b];
+        if (br->contents != BSP_CONTENTS_SOLID)
+            continue;
+        /* a point deep inside: the average of the brush's vertices */
+        double verts[256][3], c[3] = {0, 0, 0};
+        int nv = bsp_sweep_brush_vertices(set, b, verts, 256);
+        for (int v = 0; v < nv; v++)
+            for (int k = 0; k < 3; k++)
+                c[k] += verts[v][k] / nv;
+        double d[3] = {bsp_test_rng_uniform(&r, -1, 1), bsp_test_rng_uniform(&r, -1, 1),
+                       bsp_test_rng_uniform(&r, -1, 1)};
+        double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + 1e-9;
+        /* each end beyond the brush by 0.05 to 60000 units */
+        double ext = 2 * (br->maxs[0] - br->mins[0] + br->maxs[1] - br->mins[1] +
+                          br->maxs[2] - br->mins[2]);
+        double near = bsp_test_rng_int(&r, 0, 1) ? bsp_test_rng_uniform(&r, 0.05, 2)
+                                                  : bsp_test_rng_uniform(&r, 0.05, 60000);
+        float a[3], e[3];
+        double sa[3], se[3];
+        /* walk out from the centre along -d until free (by brute force) */
+        double ta = 0, te = 0;
+        for (ta = 0; ta < ext; ta += 0.25) {
+            for (int k = 0; k < 3; k++)
+                sa[k] = c[k] - d[k] / l * ta;
+            if (bsp_sweep_point_contents(set, sa, 0.02) == BSP_CONTENTS_EMPTY)
+                break;
+        }
+        for (te = 0; te < ext; te += 0.25) {
+            for (int k = 0; k < 3; k++)
+                se[k] = c[k] + d[k] / l * te;
+            if (bsp_sweep_point_contents(set, se, 0.02) == BSP_CONTENTS_EMPTY)
+                break;
+        }
+        if (ta >= ext || te >= ext)
+            continue;
+        for (int k = 0; k < 3; k++) {
+            a[k] = (float)(c[k] - d[k] / l * ta);
+            e[k] = (float)(c[k] + d[k] / l * (te + near));
+        }
+        double pa[3] = {a[0], a[1], a[2]};
+        if (fabsf(e[0]) > BSP_MAX_COORD || fabsf(e[1]) > BSP_MAX_COORD ||
+            fabsf(e[2]) > BSP_MAX_COORD ||
+            bsp_sweep_point_contents(set, pa, 0.02) != BSP_CONTENTS_EMPTY)
+            continue;
+        tested++;
+        bsp_trace tr = bsp_trace_line(lv.m, h, a, e);
+        /* the end must be on a's side of the centre */
+        double along = 0, full = 0;
+        for (int k = 0; k < 3; k++) {
+            along += (tr.end[k] - a[k]) * d[k] / l;
+            full += (c[k] - a[k]) * d[k] / l;
+        }
+        if (tr.status != BSP_OK || !(tr.fraction < 1.0f) || along > full ||
+            point_blocked(lv.m, h, tr.end)) {
+            printf("seed %llu case %d hull %d: (%.9g %.9g %.9g) -> (%.9g %.9g %.9g) fraction "
+                   "%.9g\n",
+                   (unsigned long long)seed, i, hi, a[0], a[1], a[2], e[0], e[1], e[2],
+                   tr.fraction);
+            failures++;
+        }
+    }
+    assert_int_equal(failures, 0);
+    assert_true(tested > 1000);
+    level_free(&lv);
+    free(text);
+}
+
 /* Segments built to lie on, start on, end on and run along the brushes'
  * planes, edges and vertices: the end is never in solid, start_solid is the
  * start's contents, and a hit on a brush's face is within the skin. */
@@ -1217,6 +1422,9 @@ int main(void)
         cmocka_unit_test(test_random_brushes_point_hull),
         cmocka_unit_test(test_random_brushes_player_hull),
         cmocka_unit_test(test_random_degenerate_segments),
+        cmocka_unit_test(test_generated_levels_against_brute),
+        cmocka_unit_test(test_e1m1_against_brute),
+        cmocka_unit_test(test_level_walls_always_block),
         cmocka_unit_test(test_closed_wall_always_blocks),
         cmocka_unit_test(test_deterministic),
     };

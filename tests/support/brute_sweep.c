@@ -3,10 +3,8 @@
  * no tree, no shared code with the library. */
 #include "brute_sweep.h"
 
-#include "map.h"
+#include "brute.h"
 #include "model.h"
-
-#include <ctype.h>
 
 #include <math.h>
 #include <stdlib.h>
@@ -92,45 +90,52 @@ static int bsp_sweep_vertices(const bsp_sweep_plane *pl, int n, double (*out)[3]
 
 #define BSP_SWEEP_MAX_VERTS 256
 
-int bsp_sweep_set_add(bsp_sweep_set *s, const bsp_sweep_plane *planes, int n, int contents)
+/* Appends a brush of n unit planes with the given vertex bounds. */
+static int bsp_sweep_append(bsp_sweep_set *s, const bsp_sweep_plane *planes, int n, int contents,
+                            const double mins[3], const double maxs[3])
 {
-    bsp_sweep_plane *tmp = malloc((size_t)n * sizeof *tmp);
-    if (!tmp)
-        return -1;
-    for (int i = 0; i < n; i++) {
-        double len = sqrt(bsp_sweep_dot(planes[i].normal, planes[i].normal));
-        for (int a = 0; a < 3; a++)
-            tmp[i].normal[a] = planes[i].normal[a] / len;
-        tmp[i].dist = planes[i].dist / len;
-    }
-    double (*v)[3] = malloc(BSP_SWEEP_MAX_VERTS * sizeof *v);
-    int nv = v ? bsp_sweep_vertices(tmp, n, v, BSP_SWEEP_MAX_VERTS) : 0;
-    if (nv < 4 || bsp_sweep_grow((void **)&s->planes, &s->cap_planes, s->num_planes + n,
-                                 sizeof *s->planes) ||
+    if (bsp_sweep_grow((void **)&s->planes, &s->cap_planes, s->num_planes + n,
+                       sizeof *s->planes) ||
         bsp_sweep_grow((void **)&s->brushes, &s->cap_brushes, s->num_brushes + 1,
-                       sizeof *s->brushes)) {
-        free(v);
-        free(tmp);
+                       sizeof *s->brushes))
         return -1;
-    }
     bsp_sweep_brush *b = &s->brushes[s->num_brushes++];
     b->first_plane = s->num_planes;
     b->num_planes = n;
     b->contents = contents;
-    for (int a = 0; a < 3; a++) {
-        b->mins[a] = INFINITY;
-        b->maxs[a] = -INFINITY;
-    }
-    for (int i = 0; i < nv; i++)
-        for (int a = 0; a < 3; a++) {
-            b->mins[a] = fmin(b->mins[a], v[i][a]);
-            b->maxs[a] = fmax(b->maxs[a], v[i][a]);
-        }
-    memcpy(s->planes + s->num_planes, tmp, (size_t)n * sizeof *tmp);
+    memcpy(b->mins, mins, sizeof b->mins);
+    memcpy(b->maxs, maxs, sizeof b->maxs);
+    memcpy(s->planes + s->num_planes, planes, (size_t)n * sizeof *planes);
     s->num_planes += n;
+    return 0;
+}
+
+int bsp_sweep_set_add(bsp_sweep_set *s, const bsp_sweep_plane *planes, int n, int contents)
+{
+    bsp_sweep_plane *tmp = malloc((size_t)(n > 0 ? n : 1) * sizeof *tmp);
+    double (*v)[3] = malloc(BSP_SWEEP_MAX_VERTS * sizeof *v);
+    int rc = -1;
+    if (tmp && v) {
+        for (int i = 0; i < n; i++) {
+            double len = sqrt(bsp_sweep_dot(planes[i].normal, planes[i].normal));
+            for (int a = 0; a < 3; a++)
+                tmp[i].normal[a] = planes[i].normal[a] / len;
+            tmp[i].dist = planes[i].dist / len;
+        }
+        int nv = bsp_sweep_vertices(tmp, n, v, BSP_SWEEP_MAX_VERTS);
+        if (nv >= 4) {
+            double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+            for (int i = 0; i < nv; i++)
+                for (int a = 0; a < 3; a++) {
+                    lo[a] = fmin(lo[a], v[i][a]);
+                    hi[a] = fmax(hi[a], v[i][a]);
+                }
+            rc = bsp_sweep_append(s, tmp, n, contents, lo, hi);
+        }
+    }
     free(v);
     free(tmp);
-    return 0;
+    return rc;
 }
 
 int bsp_sweep_set_add_box(bsp_sweep_set *s, const double mins[3], const double maxs[3],
@@ -153,102 +158,6 @@ int bsp_sweep_brush_vertices(const bsp_sweep_set *s, int b, double (*out)[3], in
     return bsp_sweep_vertices(s->planes + br->first_plane, br->num_planes, out, max);
 }
 
-/* ---- brushes from .map text -------------------------------------------- */
-
-static int bsp_sweep_prefix(const char *s, const char *prefix)
-{
-    for (; *prefix; s++, prefix++)
-        if (tolower((unsigned char)*s) != *prefix)
-            return 0;
-    return 1;
-}
-
-static int bsp_sweep_texture_contents(const char *t, int for_boxes)
-{
-    if (t[0] == '*') {
-        if (bsp_sweep_prefix(t + 1, "slime"))
-            return BSP_CONTENTS_SLIME;
-        if (bsp_sweep_prefix(t + 1, "lava"))
-            return BSP_CONTENTS_LAVA;
-        return BSP_CONTENTS_WATER;
-    }
-    if (bsp_sweep_prefix(t, "sky"))
-        return BSP_CONTENTS_SKY;
-    if (bsp_sweep_prefix(t, "clip") && t[4] == '\0')
-        return for_boxes ? BSP_CONTENTS_SOLID : BSP_CONTENTS_EMPTY;
-    return BSP_CONTENTS_SOLID;
-}
-
-int bsp_sweep_set_from_map(const char *text, size_t len, int submodel, int for_boxes,
-                           bsp_sweep_set *out)
-{
-    bsp_map map;
-    bsp_error err;
-    if (bsp_map_parse(text, len, &map, &err) != BSP_OK)
-        return -1;
-    int skipped = 0;
-    bsp_sweep_plane *pl = NULL;
-    int cap = 0;
-    for (int b = 0; b < map.num_brushes; b++) {
-        const bsp_map_brush *br = &map.brushes[b];
-        if (map.entities[br->entity].submodel != submodel || br->num_sides < 4)
-            continue;
-        if (cap < br->num_sides) {
-            cap = br->num_sides;
-            free(pl);
-            pl = malloc((size_t)cap * sizeof *pl);
-            if (!pl) {
-                bsp_map_free(&map);
-                return -1;
-            }
-        }
-        /* the first side whose texture is not plain solid decides */
-        int contents = BSP_CONTENTS_SOLID;
-        for (int k = 0; k < br->num_sides && contents == BSP_CONTENTS_SOLID; k++)
-            contents = bsp_sweep_texture_contents(map.sides[br->first_side + k].texture, for_boxes);
-        if (contents == BSP_CONTENTS_EMPTY)
-            continue;
-        int n = 0;
-        for (int k = 0; k < br->num_sides; k++) {
-            const bsp_map_side *sd = &map.sides[br->first_side + k];
-            double a[3], c[3], nrm[3];
-            for (int i = 0; i < 3; i++) {
-                a[i] = sd->points[0][i] - sd->points[1][i];
-                c[i] = sd->points[2][i] - sd->points[1][i];
-            }
-            bsp_sweep_cross(a, c, nrm);
-            double l = sqrt(bsp_sweep_dot(nrm, nrm));
-            if (!(l > 0))
-                continue;
-            for (int i = 0; i < 3; i++)
-                nrm[i] /= l;
-            double dist = bsp_sweep_dot(nrm, sd->points[1]);
-            /* the compiler's documented snapping: a normal within 1e-5 of
-             * an axis becomes the axis, a dist within 1e-4 of an integer
-             * the integer */
-            for (int i = 0; i < 3; i++) {
-                double ax[3] = {0, 0, 0};
-                ax[i] = nrm[i] > 0 ? 1 : -1;
-                double dx = nrm[0] - ax[0], dy = nrm[1] - ax[1], dz = nrm[2] - ax[2];
-                if (dx * dx + dy * dy + dz * dz < 1e-10) {
-                    memcpy(nrm, ax, sizeof ax);
-                    break;
-                }
-            }
-            if (fabs(dist - nearbyint(dist)) < 1e-4)
-                dist = nearbyint(dist);
-            memcpy(pl[n].normal, nrm, sizeof nrm);
-            pl[n].dist = dist;
-            n++;
-        }
-        if (bsp_sweep_set_add(out, pl, n, contents) != 0)
-            skipped++;
-    }
-    free(pl);
-    bsp_map_free(&map);
-    return skipped;
-}
-
 /* ---- exact expansion ---------------------------------------------------- */
 
 static double bsp_sweep_box_support(const double n[3], const float mins[3], const float maxs[3])
@@ -260,124 +169,218 @@ static double bsp_sweep_box_support(const double n[3], const float mins[3], cons
     return h;
 }
 
-#define BSP_SWEEP_MAX_CAND 2048
+#define BSP_SWEEP_MAX_CAND 4096
+
+/* Adds the Minkowski sum of one convex brush (outward planes, vertices,
+ * edges as vertex pairs) and the box term [-maxs, -mins] to out: candidate
+ * normals are the brush's face normals, the six axes and normalize(e x axis)
+ * of every edge e and axis (both signs); each gets the offset max over the
+ * brush's vertices of n.v plus the box term's support in n. A candidate is
+ * kept when at least three non-collinear vertices of the sum lie on its
+ * plane, i.e. when it is a face of the sum. */
+static int bsp_sweep_add_expanded(bsp_sweep_set *out, const bsp_sweep_plane *pl, int np,
+                                  const double (*v)[3], int nv, const int (*edges)[2], int ne,
+                                  const float mins[3], const float maxs[3], int contents)
+{
+    bsp_sweep_plane *cand = malloc(BSP_SWEEP_MAX_CAND * sizeof *cand);
+    bsp_sweep_plane *keep = malloc(BSP_SWEEP_MAX_CAND * sizeof *keep);
+    double (*sum)[3] = malloc((size_t)(nv > 0 ? nv : 1) * 8 * sizeof *sum);
+    int rc = 0;
+    if (!cand || !keep || !sum) {
+        rc = -1;
+        goto done;
+    }
+    int nc = 0;
+    for (int i = 0; i < np && nc < BSP_SWEEP_MAX_CAND; i++)
+        memcpy(cand[nc++].normal, pl[i].normal, sizeof pl[i].normal);
+    for (int a = 0; a < 3; a++)
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+            memset(cand[nc].normal, 0, sizeof cand[nc].normal);
+            cand[nc++].normal[a] = sgn;
+        }
+    for (int k = 0; k < ne; k++) {
+        const double *p0 = v[edges[k][0]], *p1 = v[edges[k][1]];
+        double e[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+        for (int a = 0; a < 3; a++) {
+            double ax[3] = {0, 0, 0}, c[3];
+            ax[a] = 1;
+            bsp_sweep_cross(e, ax, c);
+            double len = sqrt(bsp_sweep_dot(c, c));
+            if (len < 1e-9 * sqrt(bsp_sweep_dot(e, e)) || nc + 2 > BSP_SWEEP_MAX_CAND)
+                continue;
+            for (int q = 0; q < 3; q++) {
+                cand[nc].normal[q] = c[q] / len;
+                cand[nc + 1].normal[q] = -c[q] / len;
+            }
+            nc += 2;
+        }
+    }
+    int ns = 0;
+    for (int i = 0; i < nv; i++)
+        for (int c = 0; c < 8; c++) {
+            sum[ns][0] = v[i][0] - ((c & 1) ? maxs[0] : mins[0]);
+            sum[ns][1] = v[i][1] - ((c & 2) ? maxs[1] : mins[1]);
+            sum[ns][2] = v[i][2] - ((c & 4) ? maxs[2] : mins[2]);
+            ns++;
+        }
+    int nk = 0;
+    for (int i = 0; i < nc; i++) {
+        double *n = cand[i].normal;
+        int dup = 0;
+        for (int k = 0; k < nk && !dup; k++)
+            if (bsp_sweep_dot(keep[k].normal, n) > 1 - 1e-12)
+                dup = 1;
+        if (dup)
+            continue;
+        double hb = -INFINITY;
+        for (int q = 0; q < nv; q++)
+            hb = fmax(hb, bsp_sweep_dot(n, v[q]));
+        double h = hb + bsp_sweep_box_support(n, mins, maxs);
+        int on[2], non = 0, face = 0;
+        for (int q = 0; q < ns && !face; q++) {
+            if (fabs(bsp_sweep_dot(n, sum[q]) - h) > 1e-6 * (1 + fabs(h)))
+                continue;
+            if (non < 2) {
+                int same = 0;
+                for (int r = 0; r < non; r++)
+                    if (fabs(sum[on[r]][0] - sum[q][0]) + fabs(sum[on[r]][1] - sum[q][1]) +
+                            fabs(sum[on[r]][2] - sum[q][2]) < 1e-9)
+                        same = 1;
+                if (!same)
+                    on[non++] = q;
+            } else {
+                double a[3], b2[3], c[3];
+                for (int k = 0; k < 3; k++) {
+                    a[k] = sum[on[1]][k] - sum[on[0]][k];
+                    b2[k] = sum[q][k] - sum[on[0]][k];
+                }
+                bsp_sweep_cross(a, b2, c);
+                if (bsp_sweep_dot(c, c) > 1e-12)
+                    face = 1;
+            }
+        }
+        if (!face)
+            continue;
+        memcpy(keep[nk].normal, n, sizeof keep[nk].normal);
+        keep[nk].dist = h;
+        nk++;
+    }
+    /* bounds of the sum: the brush's less the box term's */
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int q = 0; q < ns; q++)
+        for (int a = 0; a < 3; a++) {
+            lo[a] = fmin(lo[a], sum[q][a]);
+            hi[a] = fmax(hi[a], sum[q][a]);
+        }
+    if (nk < 4 || bsp_sweep_append(out, keep, nk, contents, lo, hi) != 0)
+        rc = -1;
+done:
+    free(cand);
+    free(keep);
+    free(sum);
+    return rc;
+}
+
+/* Edges of a polytope from its vertices: pairs lying on two common planes. */
+static int bsp_sweep_edges(const bsp_sweep_plane *pl, int np, const double (*v)[3], int nv,
+                           int (*out)[2], int max)
+{
+    int ne = 0;
+    for (int i = 0; i < nv; i++)
+        for (int j = i + 1; j < nv; j++) {
+            int shared = 0;
+            for (int q = 0; q < np; q++)
+                if (fabs(bsp_sweep_dot(pl[q].normal, v[i]) - pl[q].dist) < 1e-6 &&
+                    fabs(bsp_sweep_dot(pl[q].normal, v[j]) - pl[q].dist) < 1e-6)
+                    shared++;
+            if (shared >= 2 && ne < max) {
+                out[ne][0] = i;
+                out[ne][1] = j;
+                ne++;
+            }
+        }
+    return ne;
+}
 
 int bsp_sweep_set_expand(const bsp_sweep_set *in, const float mins[3], const float maxs[3],
                          bsp_sweep_set *out)
 {
     double (*v)[3] = malloc(BSP_SWEEP_MAX_VERTS * sizeof *v);
-    double (*sum)[3] = malloc(BSP_SWEEP_MAX_VERTS * 8 * sizeof *sum);
-    bsp_sweep_plane *cand = malloc(BSP_SWEEP_MAX_CAND * sizeof *cand);
-    bsp_sweep_plane *keep = malloc(BSP_SWEEP_MAX_CAND * sizeof *keep);
-    int rc = 0;
-    if (!v || !sum || !cand || !keep) {
-        rc = -1;
-        goto done;
-    }
+    int (*edges)[2] = malloc(BSP_SWEEP_MAX_VERTS * BSP_SWEEP_MAX_VERTS / 2 * sizeof *edges);
+    int rc = v && edges ? 0 : -1;
     for (int b = 0; b < in->num_brushes && rc == 0; b++) {
         const bsp_sweep_brush *br = &in->brushes[b];
         int contents = br->contents;
         if (contents == BSP_CONTENTS_WATER || contents == BSP_CONTENTS_SLIME ||
             contents == BSP_CONTENTS_LAVA)
             continue;
-        contents = BSP_CONTENTS_SOLID;
         const bsp_sweep_plane *pl = in->planes + br->first_plane;
         int nv = bsp_sweep_vertices(pl, br->num_planes, v, BSP_SWEEP_MAX_VERTS);
-        int nc = 0;
-        /* candidate directions: faces, axes, edge x axis */
-        for (int i = 0; i < br->num_planes && nc < BSP_SWEEP_MAX_CAND; i++)
-            memcpy(cand[nc++].normal, pl[i].normal, sizeof pl[i].normal);
-        for (int a = 0; a < 3; a++)
-            for (int sgn = -1; sgn <= 1; sgn += 2) {
-                memset(cand[nc].normal, 0, sizeof cand[nc].normal);
-                cand[nc++].normal[a] = sgn;
-            }
-        for (int i = 0; i < nv; i++)
-            for (int j = i + 1; j < nv; j++) {
-                int shared = 0;
-                for (int q = 0; q < br->num_planes; q++)
-                    if (fabs(bsp_sweep_dot(pl[q].normal, v[i]) - pl[q].dist) < 1e-6 &&
-                        fabs(bsp_sweep_dot(pl[q].normal, v[j]) - pl[q].dist) < 1e-6)
-                        shared++;
-                if (shared < 2)
-                    continue;
-                double e[3] = {v[j][0] - v[i][0], v[j][1] - v[i][1], v[j][2] - v[i][2]};
-                for (int a = 0; a < 3; a++) {
-                    double ax[3] = {0, 0, 0}, c[3];
-                    ax[a] = 1;
-                    bsp_sweep_cross(e, ax, c);
-                    double len = sqrt(bsp_sweep_dot(c, c));
-                    if (len < 1e-9 * sqrt(bsp_sweep_dot(e, e)) || nc + 2 > BSP_SWEEP_MAX_CAND)
-                        continue;
-                    for (int k = 0; k < 3; k++) {
-                        cand[nc].normal[k] = c[k] / len;
-                        cand[nc + 1].normal[k] = -c[k] / len;
-                    }
-                    nc += 2;
-                }
-            }
-        /* vertices of the sum: brush vertex + box corner */
-        int ns = 0;
-        for (int i = 0; i < nv; i++)
-            for (int c = 0; c < 8; c++) {
-                sum[ns][0] = v[i][0] - ((c & 1) ? maxs[0] : mins[0]);
-                sum[ns][1] = v[i][1] - ((c & 2) ? maxs[1] : mins[1]);
-                sum[ns][2] = v[i][2] - ((c & 4) ? maxs[2] : mins[2]);
-                ns++;
-            }
-        int nk = 0;
-        for (int i = 0; i < nc; i++) {
-            double *n = cand[i].normal;
-            int dup = 0;
-            for (int k = 0; k < nk && !dup; k++)
-                if (bsp_sweep_dot(keep[k].normal, n) > 1 - 1e-12)
-                    dup = 1;
-            if (dup)
-                continue;
-            double hb = -INFINITY;
-            for (int q = 0; q < nv; q++)
-                hb = fmax(hb, bsp_sweep_dot(n, v[q]));
-            double h = hb + bsp_sweep_box_support(n, mins, maxs);
-            /* a face of the sum needs three non-collinear sum vertices on it */
-            int on[3], non = 0;
-            int face = 0;
-            for (int q = 0; q < ns && !face; q++) {
-                if (fabs(bsp_sweep_dot(n, sum[q]) - h) > 1e-6 * (1 + fabs(h)))
-                    continue;
-                if (non < 2) {
-                    int same = 0;
-                    for (int r = 0; r < non; r++)
-                        if (fabs(sum[on[r]][0] - sum[q][0]) + fabs(sum[on[r]][1] - sum[q][1]) +
-                                fabs(sum[on[r]][2] - sum[q][2]) < 1e-9)
-                            same = 1;
-                    if (!same)
-                        on[non++] = q;
-                } else {
-                    double a[3], b2[3], c[3];
-                    for (int k = 0; k < 3; k++) {
-                        a[k] = sum[on[1]][k] - sum[on[0]][k];
-                        b2[k] = sum[q][k] - sum[on[0]][k];
-                    }
-                    bsp_sweep_cross(a, b2, c);
-                    if (bsp_sweep_dot(c, c) > 1e-12)
-                        face = 1;
-                }
-            }
-            if (!face)
-                continue;
-            memcpy(keep[nk].normal, n, sizeof keep[nk].normal);
-            keep[nk].dist = h;
-            nk++;
-        }
-        if (bsp_sweep_set_add(out, keep, nk, contents) != 0)
-            rc = -1;
+        int ne = bsp_sweep_edges(pl, br->num_planes, (const double(*)[3])v, nv, edges,
+                                 BSP_SWEEP_MAX_VERTS * BSP_SWEEP_MAX_VERTS / 2);
+        rc = bsp_sweep_add_expanded(out, pl, br->num_planes, (const double(*)[3])v, nv,
+                                    (const int(*)[2])edges, ne, mins, maxs, BSP_CONTENTS_SOLID);
     }
-done:
     free(v);
-    free(sum);
-    free(cand);
-    free(keep);
+    free(edges);
     return rc;
+}
+
+/* ---- brushes of a .map, through tests/support/brute.h ---------------------- */
+
+static int bsp_sweep_planes_of(const bsp_brute_brush *br, bsp_sweep_plane **pl, int *cap)
+{
+    if (*cap < br->num_planes) {
+        free(*pl);
+        *cap = br->num_planes;
+        *pl = malloc((size_t)*cap * sizeof **pl);
+        if (!*pl)
+            return -1;
+    }
+    for (int k = 0; k < br->num_planes; k++) {
+        memcpy((*pl)[k].normal, br->planes[k], 3 * sizeof(double));
+        (*pl)[k].dist = br->planes[k][3];
+    }
+    return 0;
+}
+
+int bsp_sweep_set_from_brute(const bsp_brute *b, int submodel, bsp_sweep_set *out)
+{
+    bsp_sweep_plane *pl = NULL;
+    int cap = 0, skipped = 0;
+    for (int i = 0; i < b->num_brushes; i++) {
+        const bsp_brute_brush *br = &b->brushes[i];
+        if (br->submodel != submodel || br->point_contents == BSP_CONTENTS_EMPTY)
+            continue;
+        if (bsp_sweep_planes_of(br, &pl, &cap) != 0)
+            return -1;
+        if (bsp_sweep_set_add(out, pl, br->num_planes, br->point_contents) != 0)
+            skipped++;
+    }
+    free(pl);
+    return skipped;
+}
+
+int bsp_sweep_set_expand_brute(const bsp_brute *b, int submodel, const float mins[3],
+                               const float maxs[3], bsp_sweep_set *out)
+{
+    bsp_sweep_plane *pl = NULL;
+    int cap = 0, skipped = 0;
+    for (int i = 0; i < b->num_brushes; i++) {
+        const bsp_brute_brush *br = &b->brushes[i];
+        if (br->submodel != submodel || br->box_contents != BSP_CONTENTS_SOLID)
+            continue;
+        if (bsp_sweep_planes_of(br, &pl, &cap) != 0)
+            return -1;
+        int before = out->num_brushes;
+        if (bsp_sweep_add_expanded(out, pl, br->num_planes, (const double(*)[3])br->vertices,
+                                   br->num_vertices, (const int(*)[2])br->edges, br->num_edges,
+                                   mins, maxs, BSP_CONTENTS_SOLID) != 0 ||
+            out->num_brushes == before)
+            skipped++;
+    }
+    free(pl);
+    return skipped;
 }
 
 /* ---- sweeps ----------------------------------------------------------- */

@@ -45,17 +45,6 @@ int bsp_sweep_set_add(bsp_sweep_set *s, const bsp_sweep_plane *planes, int n, in
 int bsp_sweep_set_add_box(bsp_sweep_set *s, const double mins[3], const double maxs[3],
                           int contents);
 
-/* Adds the brushes of one submodel of .map text (read by src/map.c), each
- * side's plane derived from its three points as id's qbsp does (normal =
- * cross(p0 - p1, p2 - p1) normalised, out of the brush; dist = normal . p1)
- * and its contents from the texture (*slime, *lava, other * water, sky,
- * clip; case-insensitive). for_boxes 0: the point hull's brushes, clip left
- * out; 1: a box hull's, clip solid (bsp_sweep_set_expand then drops
- * liquids and makes sky solid). Returns the number of brushes skipped as
- * degenerate or unbounded, -1 when the text does not parse. */
-int bsp_sweep_set_from_map(const char *text, size_t len, int submodel, int for_boxes,
-                           bsp_sweep_set *out);
-
 /* Vertices of brush b (at most max; returns the count). */
 int bsp_sweep_brush_vertices(const bsp_sweep_set *s, int b, double (*out)[3], int max);
 
@@ -65,6 +54,18 @@ int bsp_sweep_brush_vertices(const bsp_sweep_set *s, int b, double (*out)[3], in
  * liquids dropped, everything else solid. */
 int bsp_sweep_set_expand(const bsp_sweep_set *in, const float mins[3], const float maxs[3],
                          bsp_sweep_set *out);
+
+struct bsp_brute;
+
+/* The point-hull brushes of one submodel of a tests/support/brute.h set
+ * (its planes and contents; clip brushes are absent there). Returns how
+ * many were skipped as empty, -1 when out of memory. */
+int bsp_sweep_set_from_brute(const struct bsp_brute *b, int submodel, bsp_sweep_set *out);
+/* The box-hull brushes (box_contents solid) of one submodel, each expanded
+ * exactly for [mins, maxs] from brute.h's own vertices and edges. Returns
+ * how many were skipped, -1 when out of memory. */
+int bsp_sweep_set_expand_brute(const struct bsp_brute *b, int submodel, const float mins[3],
+                               const float maxs[3], bsp_sweep_set *out);
 
 typedef struct bsp_sweep_hit {
     int hit;            /* entered blocking contents after a free stretch */
