@@ -282,19 +282,21 @@ bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
 
 typedef struct bsp_bisect_result {
     int status;     /* BSP_OK or an error as bsp_trace (max_depth outside 0..64: _RANGE) */
-    int hit;        /* a probe found solid */
-    float fraction; /* last probed free fraction: 1 when no probe hit, 0 when start is solid */
-    float end[3];   /* the probed point at fraction (start when start is solid) */
-    int probes;     /* contents queries made */
+    int hit;        /* the end probe found solid */
+    float fraction; /* last free fraction: 1 when the end is free, else the free side of the
+                       boundary found (0 if every probe was solid) */
+    float end[3];   /* the point at fraction, exactly as probed (start at fraction 0) */
+    int probes;     /* contents queries made: 1 + the midpoints probed */
 } bsp_bisect_result;
 
-/// FAQ 1.14's midpoint bisection: probes start and end, then (when end is
-/// solid) halves the interval between the last free and the first solid
-/// probe up to max_depth times. end is never in solid unless start is.
-/// Approximate: when the end is free it reports no hit, missing any wall
-/// crossed in between; otherwise it finds a free/solid boundary within
-/// 2^-max_depth of the segment, not necessarily the first one (a thin wall
-/// before it between probes is missed).
+/// FAQ 1.14's midpoint bisection: probes the end; when it is solid, halves
+/// the interval between the last free point (the start, not probed: a body
+/// is there) and the first solid one, up to max_depth times. end is never in
+/// solid, save at fraction 0, where it is the start. Approximate: when the
+/// end is free it reports no hit, missing any wall crossed in between; when
+/// it is solid it finds a free/solid boundary within 2^-max_depth of the
+/// segment, not necessarily the first one (a wall thinner than the probe
+/// spacing before it is missed).
 bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h,
                              const float start[3], const float end[3], int max_depth);
 
