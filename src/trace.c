@@ -365,18 +365,14 @@ bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h, const float 
     memcpy(r.end, start, sizeof r.end);
 
     r.probes = 1;
-    if (bsp_trace_blocks(mask, bsp_trace_point_contents(m, h->root, start))) {
-        r.hit = 1;
-        return r;
-    }
-    r.probes = 2;
     if (!bsp_trace_blocks(mask, bsp_trace_point_contents(m, h->root, end))) {
         r.fraction = 1.0f;
         memcpy(r.end, end, sizeof r.end);
         return r;
     }
 
-    /* Invariant: the point at lo is free, the one at hi solid. */
+    /* Invariant: the point at hi is solid; the one at lo free, or the
+     * start. */
     double sd[3] = {start[0], start[1], start[2]};
     double dd[3] = {(double)end[0] - start[0], (double)end[1] - start[1],
                     (double)end[2] - start[2]};

@@ -769,38 +769,57 @@ static void test_bisect(void **state)
     bsp_model *m = floor_ceiling(&s);
     const bsp_hull *h = hull0(m);
     const float a[3] = {0, 0, 10}, b[3] = {0, 0, -6}, up[3] = {0, 0, 40};
-    /* end free: no hit after two probes */
+    /* end free: no hit after one probe */
     bsp_bisect_result r = bsp_bisect(m, h, a, up, 8);
     assert_int_equal(r.status, BSP_OK);
     assert_int_equal(r.hit, 0);
     assert_true(r.fraction == 1.0f);
-    assert_int_equal(r.probes, 2);
+    assert_int_equal(r.probes, 1);
     assert_memory_equal(r.end, up, sizeof up);
-    /* into the floor: 10/16 of the way, found to 1/2^depth */
+    /* into the floor at 10/16 of the way; probes z = 2 free, -2 solid,
+     * 0 free (on the floor's plane), -1 solid */
     r = bsp_bisect(m, h, a, b, 4);
     assert_int_equal(r.hit, 1);
-    assert_int_equal(r.probes, 6);
-    /* probes z = 2 free, -2 solid, 0 free (on the floor's plane), -1 solid */
+    assert_int_equal(r.probes, 5);
     assert_true(r.fraction == 0.625f);
     assert_true(r.end[2] == 0.0f);
     r = bsp_bisect(m, h, a, b, 0);
     assert_int_equal(r.hit, 1);
     assert_true(r.fraction == 0.0f);
-    assert_int_equal(r.probes, 2);
+    assert_memory_equal(r.end, a, sizeof a);
+    assert_int_equal(r.probes, 1);
     r = bsp_bisect(m, h, a, b, 16);
-    assert_int_equal(r.probes, 18);
+    assert_int_equal(r.probes, 17);
     assert_true(r.fraction <= 0.625f && r.fraction > 0.625f - 1.0f / 65536);
     assert_false(point_blocked(m, h, r.end));
-    /* start in solid */
+    /* the start is not probed: from inside the floor out, the end is free */
     r = bsp_bisect(m, h, b, a, 8);
+    assert_int_equal(r.hit, 0);
+    assert_true(r.fraction == 1.0f);
+    /* inside the floor all along: every probe solid, fraction 0 at the start */
+    const float c[3] = {5, 0, -2};
+    r = bsp_bisect(m, h, b, c, 6);
     assert_int_equal(r.hit, 1);
+    assert_int_equal(r.probes, 7);
     assert_true(r.fraction == 0.0f);
-    assert_int_equal(r.probes, 1);
     assert_memory_equal(r.end, b, sizeof b);
+    /* from the floor up into the ceiling: a free point between is found */
+    const float d[3] = {0, 0, 55};
+    r = bsp_bisect(m, h, b, d, 8);
+    assert_int_equal(r.hit, 1);
+    assert_true(r.fraction > 0.0f);
+    assert_false(point_blocked(m, h, r.end));
     /* misses the floor entirely when the end is free below it */
     const float below[3] = {0, 0, -30};
     r = bsp_bisect(m, h, a, below, 16);
     assert_int_equal(r.hit, 0);
+    /* float resolution ends the halving early: near z = 50 floats are
+     * 2^-18 apart, so a unit segment holds about 2^18 points */
+    const float e0[3] = {0, 0, 49.5f}, e1[3] = {0, 0, 50.5f};
+    r = bsp_bisect(m, h, e0, e1, BSP_BISECT_MAX_DEPTH);
+    assert_int_equal(r.hit, 1);
+    assert_true(r.probes >= 18 && r.probes <= 21);
+    assert_true(r.end[2] == nextafterf(50.0f, 0.0f));
     /* errors */
     assert_int_equal(bsp_bisect(m, h, a, b, -1).status, BSP_ERR_RANGE);
     assert_int_equal(bsp_bisect(m, h, a, b, BSP_BISECT_MAX_DEPTH + 1).status, BSP_ERR_RANGE);
@@ -811,6 +830,8 @@ static void test_bisect(void **state)
     assert_memory_equal(r.end, a, sizeof a);
     assert_int_equal(bsp_bisect(NULL, h, a, b, 4).status, BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_bisect(m, h, NULL, b, 4).status, BSP_ERR_ARGUMENT);
+    const float far[3] = {0, 0, -2e5f};
+    assert_int_equal(bsp_bisect(m, h, a, far, 4).status, BSP_ERR_RANGE);
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
