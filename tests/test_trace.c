@@ -489,6 +489,58 @@ static void test_grazing_approach_stays_at_start(void **state)
     bsp_sweep_set_free(&s);
 }
 
+/* The edge cases again with segments long enough for the walk's
+ * piece-end test (longer than 128 units). */
+static void test_edge_cases_long_segments(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    add_box(&s, -2000, -2000, -16, 2000, 2000, 0, BSP_CONTENTS_SOLID);
+    add_box(&s, -2000, -2000, 50, 2000, 2000, 60, BSP_CONTENTS_SOLID);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    /* in the floor's plane: free; in the ceiling's: solid */
+    bsp_trace tr = trace(m, -1000, 0, 0, 1000, 0, 0);
+    assert_true(tr.fraction == 1.0f);
+    tr = trace(m, -1000, 0, 50, 1000, 0, 50);
+    assert_int_equal(tr.all_solid, 1);
+    /* starting on the floor, diving: stays; rising: free */
+    tr = trace(m, 0, 0, 0, 500, 0, -300);
+    assert_true(tr.fraction == 0.0f);
+    assert_int_equal(tr.start_solid, 0);
+    assert_plane(&tr, 0, 0, 1, 0);
+    tr = trace(m, 0, 0, 0, 500, 0, 40);
+    assert_true(tr.fraction == 1.0f);
+    /* start in solid and leave, then hit the ceiling */
+    tr = trace(m, 0, 0, -8, 300, 0, 55);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 0);
+    assert_plane(&tr, 0, 0, -1, -50);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* ending exactly on the ceiling's plane is a hit */
+    tr = trace(m, -300, 0, 10, 300, 0, 50);
+    assert_true(tr.fraction < 1.0f);
+    assert_plane(&tr, 0, 0, -1, -50);
+    /* through the floor's bottom edge x = -2000, z = -16: one solid point */
+    tr = trace(m, -2200, 0, 184, -1800, 0, -216);
+    assert_true(tr.fraction == 1.0f);
+    /* ...ending on it is a hit */
+    tr = trace(m, -2200, 0, 184, -2000, 0, -16);
+    assert_true(tr.fraction < 1.0f);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* along the bottom edge line: enters through y = -2000 */
+    tr = trace(m, -2000, -2500, -16, -2000, 0, -16);
+    assert_true(tr.fraction == expect_fraction(500.0 / 2500.0, 2500.0));
+    assert_plane(&tr, 0, -1, 0, 2000);
+    /* straight down from high above */
+    tr = trace(m, 7, 9, 49, 7, 9, -300);
+    assert_true(tr.fraction == expect_fraction(49.0 / 349.0, 349.0));
+    assert_plane(&tr, 0, 0, 1, 0);
+    bsp_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
 /* ---- errors ---------------------------------------------------------------- */
 
 static void assert_failed(const bsp_trace *tr, int status, const float *start)
@@ -1433,6 +1485,7 @@ int main(void)
         cmocka_unit_test(test_large_coordinates),
         cmocka_unit_test(test_skin_option_and_mask),
         cmocka_unit_test(test_grazing_approach_stays_at_start),
+        cmocka_unit_test(test_edge_cases_long_segments),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_lying_depth_cannot_overflow),
         cmocka_unit_test(test_single_leaf_hulls),
