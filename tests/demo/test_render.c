@@ -13,8 +13,12 @@
 #include <unistd.h>
 
 #include "image.h"
+#include "level.h"
 #include "offscreen.h"
+#include "playback.h"
 #include "render.h"
+#include "scene.h"
+#include "sim.h"
 
 /* Under LeakSanitizer (make check): Mesa keeps a few blocks until exit. */
 const char *__lsan_default_suppressions(void);
@@ -117,12 +121,165 @@ static void test_png_round_trip(void **state)
     rmdir(dir);
 }
 
+static int count_diff(const unsigned char *a, const unsigned char *b, int w, int h)
+{
+    int n = 0;
+    for (int i = 0; i < w * h; i++)
+        n += abs(a[i * 3] - b[i * 3]) > 8 || abs(a[i * 3 + 1] - b[i * 3 + 1]) > 8 ||
+             abs(a[i * 3 + 2] - b[i * 3 + 2]) > 8;
+    return n;
+}
+
+static void init_scene(bsp_scene *s)
+{
+    size_t len;
+    const char *text = bsp_demo_level_text(&len);
+    bsp_error err;
+    if (bsp_scene_init(s, text, len, 8, &err) != BSP_OK)
+        fail_msg("scene: %s", err.message);
+}
+
+/* A ball in the open in front of a wall: it covers the pixels the pinhole
+ * model predicts, and nothing three radii away changes. */
+static void test_ball_in_level_appears_at_expected_pixels(void **state)
+{
+    (void)state;
+    bsp_error err;
+    bsp_offscreen *o = bsp_offscreen_create(W, H, &err);
+    assert_non_null(o);
+    bsp_scene s;
+    init_scene(&s);
+    /* eye looking along +y at the north wall; +x is to the right */
+    bsp_camera cam = {{-100, -150, 100}, {-100, 0, 100}, 60, 4, 4096, W, H};
+    const float ball[6] = {-70, 0, 115, 0, 0, 0};
+    unsigned char *with = malloc(W * H * 3), *without = malloc(W * H * 3);
+    assert_int_equal(bsp_scene_draw(&s, &cam, ball, 1, 8, NULL, 0), BSP_OK);
+    assert_int_equal(s.balls_drawn, 1);
+    bsp_render_read_rgb(W, H, with);
+    /* the same view with the ball far behind the eye, in the south */
+    const float away[6] = {-100, -600, 100, 0, 0, 0};
+    assert_int_equal(bsp_scene_draw(&s, &cam, away, 1, 8, NULL, 0), BSP_OK);
+    bsp_render_read_rgb(W, H, without);
+    double f = (H / 2.0) / tan(30.0 * 3.14159265358979 / 180.0); /* pixels per unit at distance 1 */
+    double px = W / 2.0 + 30.0 * f / 150.0, py = H / 2.0 - 15.0 * f / 150.0; /* row from the top */
+    double rad = 8.0 * f / 150.0;
+    int cx = (int)lround(px), cy = (int)lround(py);
+    const unsigned char *p = pixel(with, cx, cy);
+    float rgb[3];
+    bsp_render_ball_colour(0, rgb);
+    /* ball 0 is reddish: red dominates where it is */
+    assert_true(p[0] > p[1] + 20 && p[0] > p[2] + 20);
+    assert_true(count_diff(pixel(with, cx, cy), pixel(without, cx, cy), 1, 1) == 1);
+    int changed_inside = 0, changed_outside = 0;
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++) {
+            double d = hypot(x + 0.5 - px, y + 0.5 - py);
+            int diff = count_diff(pixel(with, x, y), pixel(without, x, y), 1, 1);
+            if (d < rad - 1)
+                changed_inside += !diff;
+            else if (d > rad + 1.5)
+                changed_outside += diff;
+        }
+    assert_int_equal(changed_inside, 0);  /* every pixel well inside the disc shows the ball */
+    assert_int_equal(changed_outside, 0); /* no pixel well outside it changed */
+    free(with);
+    free(without);
+    bsp_scene_free(&s);
+    bsp_offscreen_free(o);
+}
+
+/* The BSP's back-to-front order without a depth buffer gives the same
+ * picture as the z-buffer (fewer than 1% of pixels differ), while the
+ * reverse order gives a very different one. */
+static void test_painter_order_matches_zbuffer(void **state)
+{
+    (void)state;
+    bsp_error err;
+    bsp_offscreen *o = bsp_offscreen_create(W, H, &err);
+    assert_non_null(o);
+    bsp_scene s;
+    init_scene(&s);
+    size_t len;
+    const char *text = bsp_demo_level_text(&len);
+    bsp_sim_options so = bsp_sim_default_options();
+    so.seconds = 4;
+    bsp_playback pb;
+    assert_int_equal(bsp_sim_run(text, len, &so, &pb, &err), BSP_OK);
+    unsigned char *a = malloc(W * H * 3), *b = malloc(W * H * 3);
+    const uint32_t frames[] = {0, 90, 150, 239};
+    for (size_t k = 0; k < 4; k++) {
+        uint32_t f = frames[k];
+        bsp_camera cam = bsp_scene_camera(&s, (float)f / 60, W, H);
+        const float *balls = bsp_playback_frame_balls(&pb, f), *movers = bsp_playback_frame_movers(&pb, f);
+        assert_int_equal(bsp_scene_draw(&s, &cam, balls, pb.num_balls, pb.ball_radius, movers, 0), BSP_OK);
+        bsp_render_read_rgb(W, H, a);
+        assert_int_equal(bsp_scene_draw(&s, &cam, balls, pb.num_balls, pb.ball_radius, movers, 1), BSP_OK);
+        bsp_render_read_rgb(W, H, b);
+        int d = count_diff(a, b, W, H);
+        printf("frame %u: painter's order and z-buffer differ in %d of %d pixels\n", f, d, W * H);
+        assert_true(d * 100 < W * H);
+        s.reverse_order = 1;
+        assert_int_equal(bsp_scene_draw(&s, &cam, balls, pb.num_balls, pb.ball_radius, movers, 0), BSP_OK);
+        s.reverse_order = 0;
+        bsp_render_read_rgb(W, H, a);
+        int wrong = count_diff(a, b, W, H);
+        assert_true(wrong * 10 > W * H); /* front to back is badly wrong */
+    }
+    free(a);
+    free(b);
+    bsp_playback_free(&pb);
+    bsp_scene_free(&s);
+    bsp_offscreen_free(o);
+}
+
+/* The first frame of the default demo shows the level and the balls. */
+static void test_first_demo_frame_is_not_blank(void **state)
+{
+    (void)state;
+    bsp_error err;
+    bsp_offscreen *o = bsp_offscreen_create(W, H, &err);
+    assert_non_null(o);
+    bsp_scene s;
+    init_scene(&s);
+    size_t len;
+    const char *text = bsp_demo_level_text(&len);
+    bsp_sim_options so = bsp_sim_default_options();
+    so.seconds = 1.0f / 60;
+    bsp_playback pb;
+    assert_int_equal(bsp_sim_run(text, len, &so, &pb, &err), BSP_OK);
+    assert_int_equal(pb.num_frames, 1);
+    bsp_camera cam = bsp_scene_camera(&s, 0, W, H);
+    assert_int_equal(bsp_scene_draw(&s, &cam, bsp_playback_frame_balls(&pb, 0), pb.num_balls, pb.ball_radius,
+                                    bsp_playback_frame_movers(&pb, 0), 0),
+                     BSP_OK);
+    unsigned char *rgb = malloc(W * H * 3);
+    bsp_render_read_rgb(W, H, rgb);
+    int background = 0, reddish = 0;
+    for (int i = 0; i < W * H; i++) {
+        background += is_background(rgb + i * 3);
+        reddish += rgb[i * 3] > rgb[i * 3 + 1] + 40 && rgb[i * 3] > rgb[i * 3 + 2] + 40;
+    }
+    printf("first frame: %d faces and %zu balls drawn, %d background pixels of %d\n", (int)s.faces_drawn,
+           s.balls_drawn, background, W * H);
+    assert_true(s.faces_drawn > 20);
+    assert_true(s.balls_drawn > 32); /* most balls are in view */
+    assert_true(background * 20 < W * H); /* the level fills the view */
+    assert_true(reddish > 0);             /* and some balls show */
+    free(rgb);
+    bsp_playback_free(&pb);
+    bsp_scene_free(&s);
+    bsp_offscreen_free(o);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_camera_projects_like_a_pinhole),
         cmocka_unit_test(test_sphere_appears_where_projected),
         cmocka_unit_test(test_png_round_trip),
+        cmocka_unit_test(test_ball_in_level_appears_at_expected_pixels),
+        cmocka_unit_test(test_painter_order_matches_zbuffer),
+        cmocka_unit_test(test_first_demo_frame_is_not_blank),
     };
     return cmocka_run_group_tests_name("render", tests, NULL, NULL);
 }

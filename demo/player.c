@@ -1,0 +1,223 @@
+/* player: renders a playback file offscreen with OSMesa into PNG frames,
+ * a contact sheet and, when ffmpeg is installed, an MP4.
+ *
+ *   player PLAYBACK [-o DIR] [--zbuffer] [--size WxH] [--every N]
+ *          [--frames N] [--map FILE] [--no-video]
+ */
+#include "image.h"
+#include "level.h"
+#include "offscreen.h"
+#include "playback.h"
+#include "render.h"
+#include "scene.h"
+
+#include "mem.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#define BSP_SHEET_COLS 4
+#define BSP_SHEET_ROWS 3
+
+static double bsp_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static void bsp_usage(void)
+{
+    fprintf(stderr, "usage: player PLAYBACK [-o DIR] [--zbuffer] [--size WxH] [--every N] [--frames N]\n"
+                    "              [--map FILE] [--no-video]\n");
+}
+
+static char *bsp_read_all(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    char *buf = NULL;
+    size_t n = 0, cap = 0;
+    for (;;) {
+        if (bsp_mem_reserve((void **)&buf, &cap, n + 65536, 1) != 0) {
+            bsp_mem_free(buf);
+            fclose(f);
+            return NULL;
+        }
+        size_t got = fread(buf + n, 1, cap - n, f);
+        n += got;
+        if (got == 0)
+            break;
+    }
+    fclose(f);
+    *len = n;
+    return buf;
+}
+
+static int bsp_have_ffmpeg(void)
+{
+    return system("command -v ffmpeg >/dev/null 2>&1") == 0;
+}
+
+int main(int argc, char **argv)
+{
+    const char *in = NULL, *outdir = "demo/out", *map_path = NULL;
+    int zbuffer = 0, width = 480, height = 270, every = 1, video = 1;
+    long max_frames = -1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "-o") && i + 1 < argc)
+            outdir = argv[++i];
+        else if (!strcmp(a, "--zbuffer"))
+            zbuffer = 1;
+        else if (!strcmp(a, "--no-video"))
+            video = 0;
+        else if (!strcmp(a, "--size") && i + 1 < argc) {
+            if (sscanf(argv[++i], "%dx%d", &width, &height) != 2 || width < 16 || height < 16 || width > 4096 ||
+                height > 4096) {
+                fprintf(stderr, "player: --size wants WxH, 16..4096 each\n");
+                return 2;
+            }
+        } else if (!strcmp(a, "--every") && i + 1 < argc) {
+            every = atoi(argv[++i]);
+            if (every < 1) {
+                fprintf(stderr, "player: --every wants a positive number\n");
+                return 2;
+            }
+        } else if (!strcmp(a, "--frames") && i + 1 < argc)
+            max_frames = atol(argv[++i]);
+        else if (!strcmp(a, "--map") && i + 1 < argc)
+            map_path = argv[++i];
+        else if (a[0] != '-' && !in)
+            in = a;
+        else {
+            bsp_usage();
+            return 2;
+        }
+    }
+    if (!in) {
+        bsp_usage();
+        return 2;
+    }
+    bsp_error err;
+    bsp_playback pb;
+    if (bsp_playback_load(in, &pb, &err) != BSP_OK) {
+        fprintf(stderr, "player: %s\n", err.message);
+        return 1;
+    }
+    size_t len;
+    char *owned = NULL;
+    const char *text;
+    if (map_path) {
+        owned = bsp_read_all(map_path, &len);
+        if (!owned) {
+            fprintf(stderr, "player: cannot read %s\n", map_path);
+            bsp_playback_free(&pb);
+            return 1;
+        }
+        text = owned;
+    } else {
+        text = bsp_demo_level_text(&len);
+    }
+    int rc = 1;
+    double t0 = bsp_now();
+    bsp_scene scene;
+    bsp_offscreen *os = NULL;
+    bsp_image sheet = {0, 0, NULL};
+    unsigned char *rgb = NULL;
+    if (bsp_scene_init(&scene, text, len, pb.ball_radius, &err) != BSP_OK) {
+        fprintf(stderr, "player: level: %s\n", err.message);
+        goto done_pb;
+    }
+    if ((uint32_t)scene.num_movers != pb.num_movers) {
+        fprintf(stderr, "player: the playback has %u movers, the level %d: wrong level?\n", pb.num_movers,
+                scene.num_movers);
+        goto done;
+    }
+    os = bsp_offscreen_create(width, height, &err);
+    if (!os) {
+        fprintf(stderr, "player: %s\n", err.message);
+        goto done;
+    }
+    mkdir(outdir, 0777);
+    rgb = bsp_mem_alloc((size_t)width * height * 3);
+    int tw = width / 2, th = height / 2;
+    if (!rgb || bsp_image_alloc(&sheet, tw * BSP_SHEET_COLS, th * BSP_SHEET_ROWS, &err) != BSP_OK) {
+        fprintf(stderr, "player: out of memory\n");
+        goto done;
+    }
+    double t_setup = bsp_now() - t0;
+    uint32_t frames = pb.num_frames;
+    if (max_frames >= 0 && (uint32_t)max_frames < frames)
+        frames = (uint32_t)max_frames;
+    uint32_t written = 0, nsheet = BSP_SHEET_COLS * BSP_SHEET_ROWS;
+    size_t faces = 0;
+    char path[4096];
+    double t1 = bsp_now();
+    for (uint32_t f = 0; f < frames; f += (uint32_t)every) {
+        float t = (float)f / (float)pb.frame_rate;
+        bsp_camera cam = bsp_scene_camera(&scene, t, width, height);
+        if (bsp_scene_draw(&scene, &cam, bsp_playback_frame_balls(&pb, f), pb.num_balls, pb.ball_radius,
+                           bsp_playback_frame_movers(&pb, f), zbuffer) != BSP_OK) {
+            fprintf(stderr, "player: frame %u could not be drawn\n", f);
+            goto done;
+        }
+        faces += scene.faces_drawn;
+        bsp_render_read_rgb(width, height, rgb);
+        snprintf(path, sizeof path, "%s/frame_%04u.png", outdir, written);
+        if (bsp_png_write(path, rgb, width, height, 3, &err) != BSP_OK) {
+            fprintf(stderr, "player: %s\n", err.message);
+            goto done;
+        }
+        /* the sheet shows frames evenly spread over the playback */
+        uint32_t count = (frames + (uint32_t)every - 1) / (uint32_t)every;
+        for (uint32_t k = 0; k < nsheet; k++) {
+            uint32_t want = count > 1 ? (uint32_t)((uint64_t)k * (count - 1) / (nsheet - 1)) : 0;
+            if (want == written)
+                bsp_image_blit_scaled(&sheet, (int)(k % BSP_SHEET_COLS) * tw, (int)(k / BSP_SHEET_COLS) * th, tw,
+                                      th, rgb, width, height);
+        }
+        written++;
+    }
+    double t_render = bsp_now() - t1;
+    snprintf(path, sizeof path, "%s/contact_sheet.png", outdir);
+    if (bsp_png_write(path, sheet.rgb, sheet.width, sheet.height, 6, &err) != BSP_OK) {
+        fprintf(stderr, "player: %s\n", err.message);
+        goto done;
+    }
+    printf("player: %u frames of %dx%d (%s) in %s/frame_NNNN.png, contact sheet %s\n", written, width, height,
+           zbuffer ? "z-buffer" : "BSP back-to-front order, no depth test", outdir, path);
+    printf("player: level setup %.2f s, rendering %.2f s (%.1f ms per frame, %.0f faces drawn per frame)\n",
+           t_setup, t_render, written ? 1000 * t_render / written : 0.0, written ? (double)faces / written : 0.0);
+    if (video && written > 1) {
+        if (bsp_have_ffmpeg()) {
+            char cmd[8192];
+            double t2 = bsp_now();
+            snprintf(cmd, sizeof cmd,
+                     "ffmpeg -loglevel error -y -framerate %u -i '%s/frame_%%04d.png' -c:v libx264 "
+                     "-pix_fmt yuv420p '%s/demo.mp4'",
+                     pb.frame_rate / (uint32_t)every ? pb.frame_rate / (uint32_t)every : 1, outdir, outdir);
+            if (system(cmd) == 0)
+                printf("player: video %s/demo.mp4 (%.2f s)\n", outdir, bsp_now() - t2);
+            else
+                printf("player: ffmpeg failed; the PNG frames are there\n");
+        } else {
+            printf("player: ffmpeg is not installed, so no demo.mp4 (apt-get install ffmpeg); "
+                   "the PNG frames are there\n");
+        }
+    }
+    rc = 0;
+done:
+    bsp_mem_free(rgb);
+    bsp_image_free(&sheet);
+    bsp_offscreen_free(os);
+    bsp_scene_free(&scene);
+done_pb:
+    bsp_playback_free(&pb);
+    bsp_mem_free(owned);
+    return rc;
+}
