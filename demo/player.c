@@ -35,29 +35,6 @@ static void bsp_usage(void)
                     "              [--map FILE] [--no-video]\n");
 }
 
-static char *bsp_read_all(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    char *buf = NULL;
-    size_t n = 0, cap = 0;
-    for (;;) {
-        if (bsp_mem_reserve((void **)&buf, &cap, n + 65536, 1) != 0) {
-            bsp_mem_free(buf);
-            fclose(f);
-            return NULL;
-        }
-        size_t got = fread(buf + n, 1, cap - n, f);
-        n += got;
-        if (got == 0)
-            break;
-    }
-    fclose(f);
-    *len = n;
-    return buf;
-}
-
 static int bsp_have_ffmpeg(void)
 {
     return system("command -v ffmpeg >/dev/null 2>&1") == 0;
@@ -113,7 +90,7 @@ int main(int argc, char **argv)
     char *owned = NULL;
     const char *text;
     if (map_path) {
-        owned = bsp_read_all(map_path, &len);
+        owned = bsp_demo_read_file(map_path, &len);
         if (!owned) {
             fprintf(stderr, "player: cannot read %s\n", map_path);
             bsp_playback_free(&pb);
@@ -175,8 +152,9 @@ int main(int argc, char **argv)
         }
         /* the sheet shows frames evenly spread over the playback */
         uint32_t count = (frames + (uint32_t)every - 1) / (uint32_t)every;
-        for (uint32_t k = 0; k < nsheet; k++) {
-            uint32_t want = count > 1 ? (uint32_t)((uint64_t)k * (count - 1) / (nsheet - 1)) : 0;
+        uint32_t slots = count < nsheet ? count : nsheet;
+        for (uint32_t k = 0; k < slots; k++) {
+            uint32_t want = slots > 1 ? (uint32_t)((uint64_t)k * (count - 1) / (slots - 1)) : 0;
             if (want == written)
                 bsp_image_blit_scaled(&sheet, (int)(k % BSP_SHEET_COLS) * tw, (int)(k / BSP_SHEET_COLS) * th, tw,
                                       th, rgb, width, height);

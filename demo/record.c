@@ -22,29 +22,6 @@ static double bsp_now(void)
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-static char *bsp_read_all(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    char *buf = NULL;
-    size_t n = 0, cap = 0;
-    for (;;) {
-        if (bsp_mem_reserve((void **)&buf, &cap, n + 65536, 1) != 0) {
-            bsp_mem_free(buf);
-            fclose(f);
-            return NULL;
-        }
-        size_t got = fread(buf + n, 1, cap - n, f);
-        n += got;
-        if (got == 0)
-            break;
-    }
-    fclose(f);
-    *len = n;
-    return buf;
-}
-
 int main(int argc, char **argv)
 {
     bsp_sim_options o = bsp_sim_default_options();
@@ -74,7 +51,7 @@ int main(int argc, char **argv)
     char *owned = NULL;
     const char *text;
     if (map_path) {
-        owned = bsp_read_all(map_path, &len);
+        owned = bsp_demo_read_file(map_path, &len);
         if (!owned) {
             fprintf(stderr, "record: cannot read %s\n", map_path);
             return 1;

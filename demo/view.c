@@ -214,20 +214,7 @@ int main(int argc, char **argv)
     char *owned = NULL;
     const char *text = bsp_demo_level_text(&len);
     if (map_path) {
-        FILE *f = fopen(map_path, "rb");
-        size_t cap = 0;
-        len = 0;
-        if (f) {
-            for (;;) {
-                if (bsp_mem_reserve((void **)&owned, &cap, len + 65536, 1) != 0)
-                    break;
-                size_t got = fread(owned + len, 1, cap - len, f);
-                len += got;
-                if (!got)
-                    break;
-            }
-            fclose(f);
-        }
+        owned = bsp_demo_read_file(map_path, &len);
         if (!owned) {
             fprintf(stderr, "view: cannot read %s\n", map_path);
             return 1;
