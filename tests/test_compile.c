@@ -10,6 +10,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "brute.h"
 #include "compile.h"
@@ -330,6 +331,29 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
     bsp_model *m = bsp_compile_ok(text, sizeof text - 1, NULL);
     assert_int_equal(bsp_model_get_info(m).dropped_brushes, 3);
     bsp_model_free(m);
+
+    /* verbose: one warning per dropped brush on stderr, naming its line. */
+    FILE *capture = tmpfile();
+    assert_non_null(capture);
+    fflush(stderr);
+    int saved = dup(2);
+    assert_true(saved >= 0);
+    assert_true(dup2(fileno(capture), 2) >= 0);
+    bsp_compile_options verbose = bsp_default_compile_options();
+    verbose.verbose = 1;
+    m = bsp_compile_ok(text, sizeof text - 1, &verbose);
+    fflush(stderr);
+    dup2(saved, 2);
+    close(saved);
+    bsp_model_free(m);
+    char log[1024] = {0};
+    rewind(capture);
+    size_t got = fread(log, 1, sizeof log - 1, capture);
+    fclose(capture);
+    assert_true(got > 0);
+    assert_non_null(strstr(log, "line 12: brush dropped: side without a plane (collinear points)\n"));
+    assert_non_null(strstr(log, "line 21: brush dropped: unbounded\n"));
+    assert_non_null(strstr(log, "line 28: brush dropped: duplicate plane\n"));
     bsp_brute *b = bsp_brute_create(text, sizeof text - 1);
     assert_int_equal(b->num_dropped, 3);
     assert_int_equal(b->dropped_lines[2], 28);
