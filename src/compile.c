@@ -57,6 +57,10 @@ typedef struct bsp_builder {
     size_t num_cands, max_cands;
     uint8_t *done;     /* [fragments of the item] no open side left */
     size_t max_done;
+    double *bounds;    /* [6 * fragments] sorted mins and maxs per axis */
+    size_t max_bounds;
+    double *boxes;     /* [6 * fragments] box centres, then half sizes */
+    size_t max_boxes;
     bsp_work *stack;
     size_t sp, max_stack;
     int32_t *parent;  /* [nodes] parent node, for collapsing */
@@ -76,22 +80,27 @@ static uint64_t bsp_rng_next(uint64_t *s)
 /* Which side of plane p (of axial type `type` or BSP_PLANE_ANY) the
  * fragment lies on: the bounds decide axial planes exactly and most others;
  * the vertices decide the rest. */
-static int bsp_frag_classify(const bsp_brush *b, const bsp_dplane *p, int type, int exact,
-                             double *dmin, double *dmax)
+/* Signed distances to p that bound the fragment's bounding box. */
+static void bsp_box_range(const bsp_brush *b, const bsp_dplane *p, double *lo, double *hi)
+{
+    double c = -p->dist, r = 0;
+    for (int k = 0; k < 3; k++) {
+        c += p->normal[k] * 0.5 * (b->mins[k] + b->maxs[k]);
+        r += fabs(p->normal[k]) * 0.5 * (b->maxs[k] - b->mins[k]);
+    }
+    *lo = c - r;
+    *hi = c + r;
+}
+
+static int bsp_frag_classify(const bsp_brush *b, const bsp_dplane *p, int type, double *dmin, double *dmax)
 {
     double lo, hi;
     if (type < 3) {
         lo = b->mins[type] - p->dist;
         hi = b->maxs[type] - p->dist;
     } else {
-        double c = -p->dist, r = 0;
-        for (int k = 0; k < 3; k++) {
-            c += p->normal[k] * 0.5 * (b->mins[k] + b->maxs[k]);
-            r += fabs(p->normal[k]) * 0.5 * (b->maxs[k] - b->mins[k]);
-        }
-        lo = c - r;
-        hi = c + r;
-        if (exact && lo < -BSP_ON_EPSILON && hi > BSP_ON_EPSILON)
+        bsp_box_range(b, p, &lo, &hi);
+        if (lo < -BSP_ON_EPSILON && hi > BSP_ON_EPSILON)
             bsp_brush_plane_range(b, p, &lo, &hi);
     }
     *dmin = lo;
@@ -121,6 +130,83 @@ static int bsp_frag_done(const bsp_brush *b)
         if (b->sides[i].used == BSP_SIDE_OPEN)
             return 0;
     return 1;
+}
+
+/* Ascending sort in place: insertion sort for short runs, heapsort
+ * otherwise (no recursion, no callbacks). */
+static void bsp_sort_doubles(double *a, size_t n)
+{
+    if (n < 24) {
+        for (size_t i = 1; i < n; i++) {
+            double v = a[i];
+            size_t j = i;
+            for (; j > 0 && a[j - 1] > v; j--)
+                a[j] = a[j - 1];
+            a[j] = v;
+        }
+        return;
+    }
+    for (size_t start = n / 2; start-- > 0;) {
+        for (size_t root = start;;) {
+            size_t child = 2 * root + 1;
+            if (child >= n)
+                break;
+            if (child + 1 < n && a[child + 1] > a[child])
+                child++;
+            if (!(a[child] > a[root]))
+                break;
+            double t = a[root];
+            a[root] = a[child];
+            a[child] = t;
+            root = child;
+        }
+    }
+    for (size_t end = n; end-- > 1;) {
+        double t = a[0];
+        a[0] = a[end];
+        a[end] = t;
+        for (size_t root = 0;;) {
+            size_t child = 2 * root + 1;
+            if (child >= end)
+                break;
+            if (child + 1 < end && a[child + 1] > a[child])
+                child++;
+            if (!(a[child] > a[root]))
+                break;
+            t = a[root];
+            a[root] = a[child];
+            a[child] = t;
+            root = child;
+        }
+    }
+}
+
+/* First index of sorted a[0..n) with a[i] >= x (n if none). */
+static size_t bsp_first_at_least(const double *a, size_t n, double x)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (a[mid] >= x)
+            hi = mid;
+        else
+            lo = mid + 1;
+    }
+    return lo;
+}
+
+/* First index of sorted a[0..n) with a[i] > x (n if none). */
+static size_t bsp_first_above(const double *a, size_t n, double x)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (a[mid] > x)
+            hi = mid;
+        else
+            lo = mid + 1;
+    }
+    return lo;
 }
 
 /* The plane pair (index / 2) to split the item by. The item has at least
@@ -160,23 +246,85 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
         }
         n = (size_t)bl->samples;
     }
+    /* Sorted bounds per axis, for open [0] and finished [1] fragments: the
+     * counts for an axial candidate are then two binary searches each.
+     * Both ways of counting give the same numbers. */
+    size_t nf = w->num, num_kind[2] = {0, 0};
+    int sorted = nf >= 16 && n >= 8;
+    if (sorted) {
+        if (bsp_mem_reserve((void **)&bl->bounds, &bl->max_bounds, 6 * nf, sizeof *bl->bounds) != 0)
+            return BSP_ERR_NOMEM;
+        for (size_t f = 0; f < nf; f++)
+            num_kind[bl->done[f]]++;
+        size_t at[2] = {0, num_kind[0]};
+        for (size_t f = 0; f < nf; f++) {
+            size_t i = at[bl->done[f]]++;
+            for (int t = 0; t < 3; t++) {
+                bl->bounds[(2 * t) * nf + i] = w->frags[f]->mins[t];
+                bl->bounds[(2 * t + 1) * nf + i] = w->frags[f]->maxs[t];
+            }
+        }
+        for (int a = 0; a < 6; a++) {
+            bsp_sort_doubles(bl->bounds + a * nf, num_kind[0]);
+            bsp_sort_doubles(bl->bounds + a * nf + num_kind[0], num_kind[1]);
+        }
+    }
+    /* Box centres and half sizes, for the non-axial candidates. */
+    if (bsp_mem_reserve((void **)&bl->boxes, &bl->max_boxes, 6 * nf, sizeof *bl->boxes) != 0)
+        return BSP_ERR_NOMEM;
+    double *ctr = bl->boxes, *half = bl->boxes + 3 * nf;
+    for (size_t f = 0; f < nf; f++)
+        for (int k = 0; k < 3; k++) {
+            ctr[3 * f + k] = 0.5 * (w->frags[f]->mins[k] + w->frags[f]->maxs[k]);
+            half[3 * f + k] = 0.5 * (w->frags[f]->maxs[k] - w->frags[f]->mins[k]);
+        }
     long best_cost = 0;
     int32_t best = -1;
     for (size_t c = 0; c < n; c++) {
         int32_t pair = bl->cands[c];
         const bsp_dplane *p = &bl->pool->planes[2 * (size_t)pair];
         int type = bsp_plane_type(p);
-        long count[3] = {0, 0, 0}, idle_cuts = 0;
-        for (size_t f = 0; f < w->num; f++) {
-            double lo, hi;
-            int c2 = bsp_frag_classify(w->frags[f], p, type, 0, &lo, &hi);
-            if (c2 == BSP_CUT && bl->done[f])
-                idle_cuts++;
-            else
-                count[c2]++;
+        long front[2] = {0, 0}, back[2] = {0, 0}, cut[2];
+        long total[2] = {0, 0};
+        if (type < 3 && sorted) {
+            double lo_edge = p->dist - BSP_ON_EPSILON, hi_edge = p->dist + BSP_ON_EPSILON;
+            for (int k = 0; k < 2; k++) {
+                const double *mins = bl->bounds + (2 * type) * nf + (k ? num_kind[0] : 0);
+                const double *maxs = bl->bounds + (2 * type + 1) * nf + (k ? num_kind[0] : 0);
+                size_t m = num_kind[k];
+                total[k] = (long)m;
+                front[k] = (long)(m - bsp_first_at_least(mins, m, lo_edge));
+                back[k] = (long)bsp_first_above(maxs, m, hi_edge);
+            }
+        } else if (type < 3) {
+            double lo_edge = p->dist - BSP_ON_EPSILON, hi_edge = p->dist + BSP_ON_EPSILON;
+            for (size_t f = 0; f < nf; f++) {
+                int k = bl->done[f];
+                total[k]++;
+                front[k] += w->frags[f]->mins[type] >= lo_edge;
+                back[k] += w->frags[f]->maxs[type] <= hi_edge;
+            }
+        } else {
+            const double n0 = p->normal[0], n1 = p->normal[1], n2 = p->normal[2];
+            const double a0 = fabs(n0), a1 = fabs(n1), a2 = fabs(n2);
+            for (size_t f = 0; f < nf; f++) {
+                const double *cf = ctr + 3 * f, *hf = half + 3 * f;
+                double d = n0 * cf[0] + n1 * cf[1] + n2 * cf[2] - p->dist;
+                double r = a0 * hf[0] + a1 * hf[1] + a2 * hf[2];
+                int k = bl->done[f];
+                total[k]++;
+                front[k] += d - r >= -BSP_ON_EPSILON;
+                back[k] += d + r <= BSP_ON_EPSILON;
+            }
         }
-        long cost = BSP_SPLIT_COST * count[BSP_CUT] + BSP_IDLE_SPLIT_COST * idle_cuts + labs(count[BSP_FRONT] - count[BSP_BACK]) -
-                    BSP_FACING_GAIN * (long)bl->facing[pair] + (type < 3 ? 0 : BSP_NONAXIAL_COST);
+        for (int k = 0; k < 2; k++) {
+            cut[k] = total[k] - front[k] - back[k];
+            if (cut[k] < 0)
+                cut[k] = 0; /* flat fragments counted on both sides */
+        }
+        long cost = BSP_SPLIT_COST * cut[0] + BSP_IDLE_SPLIT_COST * cut[1] +
+                    labs(front[0] + front[1] - back[0] - back[1]) - BSP_FACING_GAIN * (long)bl->facing[pair] +
+                    (type < 3 ? 0 : BSP_NONAXIAL_COST);
         if (best < 0 || cost < best_cost) {
             best = pair;
             best_cost = cost;
@@ -397,7 +545,7 @@ static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
         }
         if (side < 0) {
             double lo, hi;
-            side = bsp_frag_classify(b, p, type, 1, &lo, &hi);
+            side = bsp_frag_classify(b, p, type, &lo, &hi);
             if (side == BSP_CUT) {
                 bsp_brush *piece[2];
                 if (bsp_brush_split(b, plane, bl->pool, BSP_ON_EPSILON, &piece[0], &piece[1]) != BSP_OK)
@@ -600,6 +748,8 @@ done:
     bsp_mem_free(bl.facing);
     bsp_mem_free(bl.cands);
     bsp_mem_free(bl.done);
+    bsp_mem_free(bl.bounds);
+    bsp_mem_free(bl.boxes);
     bsp_mem_free(bl.parent);
     if (status != BSP_OK)
         bsp_tree_free(out);
