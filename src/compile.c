@@ -132,6 +132,24 @@ static int bsp_frag_done(const bsp_brush *b)
     return 1;
 }
 
+/* Restores the max-heap a[0..end) below root. */
+static void bsp_sift_down(double *a, size_t root, size_t end)
+{
+    for (;;) {
+        size_t child = 2 * root + 1;
+        if (child >= end)
+            return;
+        if (child + 1 < end && a[child + 1] > a[child])
+            child++;
+        if (!(a[child] > a[root]))
+            return;
+        double t = a[root];
+        a[root] = a[child];
+        a[child] = t;
+        root = child;
+    }
+}
+
 /* Ascending sort in place: insertion sort for short runs, heapsort
  * otherwise (no recursion, no callbacks). */
 static void bsp_sort_doubles(double *a, size_t n)
@@ -146,62 +164,24 @@ static void bsp_sort_doubles(double *a, size_t n)
         }
         return;
     }
-    for (size_t start = n / 2; start-- > 0;) {
-        for (size_t root = start;;) {
-            size_t child = 2 * root + 1;
-            if (child >= n)
-                break;
-            if (child + 1 < n && a[child + 1] > a[child])
-                child++;
-            if (!(a[child] > a[root]))
-                break;
-            double t = a[root];
-            a[root] = a[child];
-            a[child] = t;
-            root = child;
-        }
-    }
+    for (size_t start = n / 2; start-- > 0;)
+        bsp_sift_down(a, start, n);
     for (size_t end = n; end-- > 1;) {
         double t = a[0];
         a[0] = a[end];
         a[end] = t;
-        for (size_t root = 0;;) {
-            size_t child = 2 * root + 1;
-            if (child >= end)
-                break;
-            if (child + 1 < end && a[child + 1] > a[child])
-                child++;
-            if (!(a[child] > a[root]))
-                break;
-            t = a[root];
-            a[root] = a[child];
-            a[child] = t;
-            root = child;
-        }
+        bsp_sift_down(a, 0, end);
     }
 }
 
-/* First index of sorted a[0..n) with a[i] >= x (n if none). */
-static size_t bsp_first_at_least(const double *a, size_t n, double x)
+/* First index of sorted a[0..n) with a[i] >= x (or_equal) or a[i] > x;
+ * n if none. */
+static size_t bsp_search(const double *a, size_t n, double x, int or_equal)
 {
     size_t lo = 0, hi = n;
     while (lo < hi) {
         size_t mid = lo + (hi - lo) / 2;
-        if (a[mid] >= x)
-            hi = mid;
-        else
-            lo = mid + 1;
-    }
-    return lo;
-}
-
-/* First index of sorted a[0..n) with a[i] > x (n if none). */
-static size_t bsp_first_above(const double *a, size_t n, double x)
-{
-    size_t lo = 0, hi = n;
-    while (lo < hi) {
-        size_t mid = lo + (hi - lo) / 2;
-        if (a[mid] > x)
+        if (or_equal ? a[mid] >= x : a[mid] > x)
             hi = mid;
         else
             lo = mid + 1;
@@ -293,8 +273,8 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
                 const double *maxs = bl->bounds + (2 * type + 1) * nf + (k ? num_kind[0] : 0);
                 size_t m = num_kind[k];
                 total[k] = (long)m;
-                front[k] = (long)(m - bsp_first_at_least(mins, m, lo_edge));
-                back[k] = (long)bsp_first_above(maxs, m, hi_edge);
+                front[k] = (long)(m - bsp_search(mins, m, lo_edge, 1));
+                back[k] = (long)bsp_search(maxs, m, hi_edge, 0);
             }
         } else if (type < 3) {
             double lo_edge = p->dist - BSP_ON_EPSILON, hi_edge = p->dist + BSP_ON_EPSILON;
