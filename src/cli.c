@@ -1,6 +1,8 @@
-/* The bsphull tool: inspects .bsph models and answers queries on them, one
- * query per input line.
+/* The bsphull tool: compiles .map levels into .bsph models and answers
+ * queries on them, one query per input line.
  *
+ *   bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]...
+ *                   [--seed N] [--verbose]
  *   bsphull info OUT.bsph
  *   bsphull contents OUT.bsph [--hull I] [--submodel S] < "x y z"
  *   bsphull trace OUT.bsph [--hull I] [--submodel S] < "x0 y0 z0 x1 y1 z1"
@@ -29,6 +31,9 @@
 
 static const char bsp_cli_usage_text[] =
     "usage:\n"
+    "  bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]... [--seed N] [--verbose]\n"
+    "      default hulls: point; -16,-16,-24:16,16,32; -32,-32,-24:32,32,64\n"
+    "      (given --hull boxes replace the box hulls; hull 0 is always the point hull)\n"
     "  bsphull info OUT.bsph\n"
     "  bsphull contents OUT.bsph [--hull I] [--submodel S]   stdin: \"x y z\" -> \"contents\"\n"
     "  bsphull trace OUT.bsph [--hull I] [--submodel S]\n"
@@ -83,6 +88,133 @@ static int bsp_cli_int(const char *s, long long lo, long long hi, long long *out
         return 0;
     *out = v;
     return 1;
+}
+
+/* "MINX,MINY,MINZ:MAXX,MAXY,MAXZ" */
+static int bsp_cli_box(const char *s, float mins[3], float maxs[3])
+{
+    float v[6];
+    const char *p = s;
+    for (int k = 0; k < 6; k++) {
+        char sep = k == 2 ? ':' : k == 5 ? '\0' : ',';
+        const char *q = p;
+        while (*q && *q != ',' && *q != ':')
+            q++;
+        if (*q != sep || !bsp_cli_float(p, (size_t)(q - p), &v[k]))
+            return 0;
+        p = *q ? q + 1 : q;
+    }
+    for (int k = 0; k < 3; k++) {
+        mins[k] = v[k];
+        maxs[k] = v[k + 3];
+        if (mins[k] > maxs[k])
+            return 0;
+    }
+    return 1;
+}
+
+static char *bsp_cli_read_file(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    size_t cap = 1 << 16, n = 0, got;
+    char *buf = malloc(cap);
+    while (buf && (got = fread(buf + n, 1, cap - n, f)) > 0) {
+        n += got;
+        if (n == cap) {
+            char *nb = cap <= SIZE_MAX / 2 ? realloc(buf, cap * 2) : NULL;
+            if (!nb) {
+                free(buf);
+                buf = NULL;
+                break;
+            }
+            buf = nb;
+            cap *= 2;
+        }
+    }
+    int bad = ferror(f);
+    fclose(f);
+    if (bad) {
+        free(buf);
+        return NULL;
+    }
+    *len = n;
+    return buf;
+}
+
+static int bsp_cli_compile(int argc, char **argv)
+{
+    const char *in = NULL, *out = NULL;
+    bsp_compile_options opt = bsp_default_compile_options();
+    int boxes = 0;
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
+            if (++i >= argc)
+                return bsp_cli_usage("compile: %s needs a file name", a);
+            out = argv[i];
+        } else if (strcmp(a, "--hull") == 0) {
+            if (++i >= argc)
+                return bsp_cli_usage("compile: --hull needs MINX,MINY,MINZ:MAXX,MAXY,MAXZ");
+            if (boxes + 1 >= BSP_MAX_HULLS)
+                return bsp_cli_usage("compile: at most %d --hull boxes", BSP_MAX_HULLS - 1);
+            float mins[3], maxs[3];
+            if (!bsp_cli_box(argv[i], mins, maxs))
+                return bsp_cli_usage("compile: bad --hull '%s' (expected six finite numbers "
+                                     "MINX,MINY,MINZ:MAXX,MAXY,MAXZ with each min <= max)",
+                                     argv[i]);
+            boxes++;
+            memcpy(opt.hull_mins[boxes], mins, sizeof mins);
+            memcpy(opt.hull_maxs[boxes], maxs, sizeof maxs);
+        } else if (strcmp(a, "--seed") == 0) {
+            long long seed;
+            if (++i >= argc || !bsp_cli_int(argv[i], 0, 4294967295LL, &seed))
+                return bsp_cli_usage("compile: --seed needs an integer 0..4294967295");
+            opt.seed = (uint32_t)seed;
+        } else if (strcmp(a, "--verbose") == 0 || strcmp(a, "-v") == 0) {
+            opt.verbose = 1;
+        } else if (a[0] == '-' && a[1] != '\0') {
+            return bsp_cli_usage("compile: unknown option '%s'", a);
+        } else if (!in) {
+            in = a;
+        } else {
+            return bsp_cli_usage("compile: unexpected argument '%s'", a);
+        }
+    }
+    if (!in || !out)
+        return bsp_cli_usage("compile: needs IN.map and -o OUT.bsph");
+    if (boxes > 0) {
+        /* the given boxes replace the default box hulls; hull 0 stays the point */
+        memset(opt.hull_mins[0], 0, sizeof opt.hull_mins[0]);
+        memset(opt.hull_maxs[0], 0, sizeof opt.hull_maxs[0]);
+        opt.num_hulls = 1 + boxes;
+    }
+    size_t len;
+    char *text = bsp_cli_read_file(in, &len);
+    if (!text) {
+        fprintf(stderr, "bsphull: %s: cannot read: %s\n", in, strerror(errno));
+        return 1;
+    }
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, &opt, &err);
+    free(text);
+    if (!m) {
+        fprintf(stderr, "bsphull: %s: %s (%s)\n", in, err.message, bsp_status_name(err.status));
+        return 1;
+    }
+    int st = bsp_model_save(m, out, &err);
+    if (st != BSP_OK) {
+        fprintf(stderr, "bsphull: %s (%s)\n", err.message, bsp_status_name(st));
+        bsp_model_free(m);
+        return 1;
+    }
+    bsp_model_info info = bsp_model_get_info(m);
+    printf("%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d bytes %zu\n", out,
+           info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes, info.dropped_brushes,
+           info.bytes);
+    bsp_model_free(m);
+    return 0;
 }
 
 static bsp_model *bsp_cli_load(const char *path)
@@ -387,6 +519,8 @@ int main(int argc, char **argv)
     if (argc < 2)
         return bsp_cli_usage("missing command");
     const char *cmd = argv[1];
+    if (strcmp(cmd, "compile") == 0)
+        return bsp_cli_compile(argc - 2, argv + 2);
     if (strcmp(cmd, "info") == 0)
         return bsp_cli_info(argc - 2, argv + 2);
     for (size_t i = 0; i < sizeof bsp_cli_commands / sizeof bsp_cli_commands[0]; i++)

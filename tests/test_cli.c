@@ -14,6 +14,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "brute.h"
 #include "model.h"
 #include "testutil.h"
 
@@ -97,7 +98,7 @@ static void test_usage(void **state)
     free(out);
     free(err);
     assert_int_equal(run("--help", NULL, &out, &err), 0);
-    assert_non_null(strstr(out, "bsphull info OUT.bsph"));
+    assert_non_null(strstr(out, "bsphull compile IN.map -o OUT.bsph"));
     free(out);
     free(err);
     assert_int_equal(run("--version", NULL, &out, NULL), 0);
@@ -374,6 +375,254 @@ static void test_trace_bisect_move(void **state)
     free(err);
 }
 
+/* compile IN -o TMP/name with extra args; returns the exit status and
+ * checks the summary line against the written model. */
+static int compile_level(const char *map, const char *name, const char *extra, char *path, size_t size)
+{
+    temp_path(path, size, name);
+    char args[2048];
+    snprintf(args, sizeof args, "compile %s -o %s %s", map, path, extra ? extra : "");
+    char *out, *err;
+    int st = run(args, NULL, &out, &err);
+    if (st == 0) {
+        bsp_error e;
+        bsp_model *m = bsp_model_load(path, &e);
+        assert_non_null(m);
+        bsp_model_info info = bsp_model_get_info(m);
+        bsp_model_free(m);
+        char want[1024];
+        snprintf(want, sizeof want, "%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d bytes %zu\n",
+                 path, info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes,
+                 info.dropped_brushes, info.bytes);
+        assert_string_equal(out, want);
+        assert_string_equal(err, "");
+    } else {
+        print_message("compile %s: %s", map, err);
+    }
+    free(out);
+    free(err);
+    return st;
+}
+
+/* `contents` answers for input lines; exit status must be 0. */
+static void assert_contents(const char *path, const char *opts, const char *input, const char *want)
+{
+    char args[2048];
+    snprintf(args, sizeof args, "contents %s %s", path, opts);
+    char *out, *err;
+    int st = run(args, input, &out, &err);
+    if (st != 0 || strcmp(out, want) != 0)
+        print_message("contents %s %s:\n%s-> %s%s", path, opts, input, out, err);
+    assert_int_equal(st, 0);
+    assert_string_equal(out, want);
+    assert_string_equal(err, "");
+    free(out);
+    free(err);
+}
+
+static void test_compile_room(void **state)
+{
+    (void)state;
+    char path[512];
+    assert_int_equal(compile_level("data/room.map", "room.bsph", NULL, path, sizeof path), 0);
+    /* open air, inside the floor slab, inside a pillar, outside the room */
+    assert_contents(path, "", "0 0 64\n0 0 -100\n256 256 100\n600 0 64\n", "-1\n-2\n-2\n-1\n");
+    /* the player box (-16,-16,-24)..(16,16,32): standing height and pillars */
+    assert_contents(path, "--hull 1", "0 0 25\n0 0 23\n200 256 64\n210 256 64\n", "-1\n-2\n-1\n-2\n");
+    /* the large box (-32,-32,-24)..(32,32,64) */
+    assert_contents(path, "--hull 2", "190 256 64\n195 256 64\n0 0 191\n0 0 193\n", "-1\n-2\n-1\n-2\n");
+    char *out, *err, args[1024];
+    snprintf(args, sizeof args, "info %s", path);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "\nsubmodels 1\nhulls 3\n"));
+    assert_non_null(strstr(out, "submodel 0 hull 1 box -16,-16,-24:16,16,32 root "));
+    assert_non_null(strstr(out, "submodel 0 hull 2 box -32,-32,-24:32,32,64 root "));
+    assert_non_null(strstr(out, "submodel 0 bounds -528,-528,-128:528,528,272\n"));
+    free(out);
+    free(err);
+}
+
+static void test_compile_contents_kinds(void **state)
+{
+    (void)state;
+    char path[512];
+    assert_int_equal(compile_level("data/water.map", "water.bsph", NULL, path, sizeof path), 0);
+    /* water, slime, lava, the sky ceiling, air */
+    assert_contents(path, "--hull 0", "0 0 -64\n-320 0 -64\n320 0 -64\n0 0 264\n0 0 200\n",
+                    "-3\n-4\n-5\n-6\n-1\n");
+    /* box hulls: liquids absent, sky solid */
+    assert_contents(path, "--hull 1", "0 0 -64\n-320 0 -64\n320 0 -64\n0 0 230\n0 0 200\n",
+                    "-1\n-1\n-1\n-2\n-1\n");
+    assert_int_equal(compile_level("data/clip.map", "clip.bsph", NULL, path, sizeof path), 0);
+    assert_contents(path, "", "0 0 64\n0 0 200\n", "-1\n-1\n");
+    assert_contents(path, "--hull 1", "0 0 64\n0 0 200\n", "-2\n-1\n");
+    assert_int_equal(compile_level("data/door.map", "door.bsph", NULL, path, sizeof path), 0);
+    /* the doorway is open in the world; the door is submodel 1; the
+     * func_illusionary box collides nowhere */
+    assert_contents(path, "", "0 0 64\n288 -224 64\n-256 0 64\n", "-1\n-1\n-1\n");
+    assert_contents(path, "--submodel 1", "0 0 64\n0 0 200\n", "-2\n-1\n");
+}
+
+static void test_compile_options(void **state)
+{
+    (void)state;
+    char path[512], again[512];
+    assert_int_equal(compile_level("data/room.map", "room8.bsph", "--hull -8,-8,-8:8,8,8 --seed 7", path,
+                                   sizeof path),
+                     0);
+    char *out, *err, args[1024];
+    snprintf(args, sizeof args, "info %s", path);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "\nhulls 2\n"));
+    assert_non_null(strstr(out, "submodel 0 hull 0 box 0,0,0:0,0,0 root "));
+    assert_non_null(strstr(out, "submodel 0 hull 1 box -8,-8,-8:8,8,8 root "));
+    assert_null(strstr(out, "hull 2"));
+    free(out);
+    free(err);
+    assert_contents(path, "--hull 1", "0 0 7\n0 0 9\n", "-2\n-1\n");
+    /* same seed, same bytes */
+    assert_int_equal(compile_level("data/room.map", "room8b.bsph", "--seed 7 --hull -8,-8,-8:8,8,8", again,
+                                   sizeof again),
+                     0);
+    size_t la, lb;
+    char *a = bsp_test_read_file(path, &la), *b = bsp_test_read_file(again, &lb);
+    assert_non_null(a);
+    assert_non_null(b);
+    assert_int_equal(la, lb);
+    assert_memory_equal(a, b, la);
+    free(a);
+    free(b);
+}
+
+/* The whole pipeline on id's E1M1: `compile` with the default hulls, then
+ * `contents` on every hull agrees with brute force over the map's brushes
+ * at seeded random points away from any boundary. */
+static void test_compile_e1m1_against_brute_force(void **state)
+{
+    (void)state;
+    const uint64_t seed = 1996;
+    char path[512];
+    assert_int_equal(compile_level("data/e1m1.map", "e1m1.bsph", NULL, path, sizeof path), 0);
+    size_t len;
+    char *text = bsp_test_read_file("data/e1m1.map", &len);
+    assert_non_null(text);
+    bsp_brute *brute = bsp_brute_create(text, len);
+    free(text);
+    assert_non_null(brute);
+    const double box[3][2][3] = {
+        {{0, 0, 0}, {0, 0, 0}}, {{-16, -16, -24}, {16, 16, 32}}, {{-32, -32, -24}, {32, 32, 64}}};
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, seed);
+    enum { points = 1500 };
+    size_t cap = points * 64;
+    char *input = malloc(cap), *want = malloc(points * 8);
+    assert_non_null(input);
+    assert_non_null(want);
+    for (int hull = 0; hull < 3; hull++) {
+        size_t il = 0, wl = 0;
+        int n = 0;
+        while (n < points) {
+            float p[3];
+            double d[3];
+            for (int k = 0; k < 3; k++) {
+                /* E1M1's world bounds: -608,-432,-608 .. 1520,3072,288 */
+                static const double lo[3] = {-640, -460, -640}, hi[3] = {1550, 3100, 320};
+                p[k] = (float)bsp_test_rng_uniform(&rng, lo[k], hi[k]);
+                d[k] = p[k];
+            }
+            double margin;
+            int c = bsp_brute_contents(brute, 0, box[hull][0], box[hull][1], d, &margin);
+            if (margin < 0.05)
+                continue;
+            il += (size_t)snprintf(input + il, cap - il, "%.9g %.9g %.9g\n", p[0], p[1], p[2]);
+            wl += (size_t)snprintf(want + wl, points * 8 - wl, "%d\n", c);
+            n++;
+        }
+        char args[1024], *out, *err;
+        snprintf(args, sizeof args, "contents %s --hull %d", path, hull);
+        assert_int_equal(run(args, input, &out, &err), 0);
+        assert_string_equal(err, "");
+        if (strcmp(out, want) != 0) {
+            /* name the first disagreeing point */
+            const char *a = out, *b = want, *in = input;
+            while (*a && *b) {
+                const char *ea = strchr(a, '\n'), *eb = strchr(b, '\n'), *ei = strchr(in, '\n');
+                if (!ea || !eb || !ei || ea - a != eb - b || strncmp(a, b, (size_t)(ea - a)) != 0) {
+                    print_message("seed %llu hull %d: at %.*s the tool says %.*s, brute force %.*s\n",
+                                  (unsigned long long)seed, hull, (int)(ei ? ei - in : 0), in,
+                                  (int)(ea ? ea - a : 0), a, (int)(eb ? eb - b : 0), b);
+                    break;
+                }
+                a = ea + 1;
+                b = eb + 1;
+                in = ei + 1;
+            }
+        }
+        assert_string_equal(out, want);
+        free(out);
+        free(err);
+    }
+    free(input);
+    free(want);
+    bsp_brute_free(brute);
+}
+
+static void test_compile_errors(void **state)
+{
+    (void)state;
+    char map[512], path[512], args[2048], want[1024];
+    char *out, *err;
+    temp_path(map, sizeof map, "bad.map");
+    FILE *f = fopen(map, "wb");
+    assert_non_null(f);
+    fputs("{\n\"classname\" \"worldspawn\"\n{\n( 0 0 0 ) ( 0 1 0 ) ( 0 0 abc ) t 0 0 0 1 1\n}\n}\n", f);
+    fclose(f);
+    temp_path(path, sizeof path, "bad.bsph");
+    snprintf(args, sizeof args, "compile %s -o %s", map, path);
+    assert_int_equal(run(args, NULL, &out, &err), 1);
+    assert_string_equal(out, "");
+    snprintf(want, sizeof want,
+             "bsphull: %s: line 4: expected number (z of point 3), found 'abc' (BSP_ERR_PARSE)\n", map);
+    assert_string_equal(err, want);
+    assert_int_equal(access(path, F_OK), -1); /* nothing written */
+    free(out);
+    free(err);
+
+    static const struct {
+        const char *args;
+        int status;
+        const char *message;
+    } cases[] = {
+        {"compile data/room.map", 2, "bsphull: compile: needs IN.map and -o OUT.bsph\n"},
+        {"compile -o x.bsph", 2, "bsphull: compile: needs IN.map and -o OUT.bsph\n"},
+        {"compile data/room.map -o", 2, "bsphull: compile: -o needs a file name\n"},
+        {"compile data/room.map data/clip.map -o x", 2, "bsphull: compile: unexpected argument 'data/clip.map'\n"},
+        {"compile data/room.map -o x --hull 1,2,3:4,5", 2, "bsphull: compile: bad --hull '1,2,3:4,5'"},
+        {"compile data/room.map -o x --hull 1,2,3:0,5,6", 2, "bsphull: compile: bad --hull '1,2,3:0,5,6'"},
+        {"compile data/room.map -o x --hull 1,2,nan:4,5,6", 2, "bsphull: compile: bad --hull '1,2,nan:4,5,6'"},
+        {"compile data/room.map -o x --hull", 2, "bsphull: compile: --hull needs MINX,MINY,MINZ:MAXX,MAXY,MAXZ\n"},
+        {"compile data/room.map -o x --seed -1", 2, "bsphull: compile: --seed needs an integer 0..4294967295\n"},
+        {"compile data/room.map -o x --seed 4294967296", 2,
+         "bsphull: compile: --seed needs an integer 0..4294967295\n"},
+        {"compile data/room.map -o x --frob", 2, "bsphull: compile: unknown option '--frob'\n"},
+        {"compile data/room.map -o x --hull 0,0,0:1,1,1 --hull 0,0,0:1,1,1 --hull 0,0,0:1,1,1 "
+         "--hull 0,0,0:1,1,1 --hull 0,0,0:1,1,1 --hull 0,0,0:1,1,1 --hull 0,0,0:1,1,1 --hull 0,0,0:1,1,1",
+         2, "bsphull: compile: at most 7 --hull boxes\n"},
+        {"compile data/no_such.map -o x", 1,
+         "bsphull: data/no_such.map: cannot read: No such file or directory\n"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        int st = run(cases[i].args, NULL, &out, &err);
+        if (st != cases[i].status || strncmp(err, cases[i].message, strlen(cases[i].message)) != 0)
+            print_message("case %zu: %s -> %d %s", i, cases[i].args, st, err);
+        assert_int_equal(st, cases[i].status);
+        assert_string_equal(out, "");
+        assert_memory_equal(err, cases[i].message, strlen(cases[i].message));
+        free(out);
+        free(err);
+    }
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -402,6 +651,11 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_contents_bad_arguments),
         cmocka_unit_test(test_bad_files),
         cmocka_unit_test(test_trace_bisect_move),
+        cmocka_unit_test(test_compile_room),
+        cmocka_unit_test(test_compile_contents_kinds),
+        cmocka_unit_test(test_compile_options),
+        cmocka_unit_test(test_compile_errors),
+        cmocka_unit_test(test_compile_e1m1_against_brute_force),
     };
     int failed = cmocka_run_group_tests_name("cli", tests, NULL, NULL);
     char cmd[512];
