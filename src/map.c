@@ -9,6 +9,7 @@
 
 #include <locale.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -177,12 +178,71 @@ static int bsp_map_decimal_syntax(const char *s, size_t n, int integer)
     return i == n;
 }
 
+/* Clinger's fast path: with at most 15 significant digits the digits form
+ * an exact double, and so does 10^k for k <= 22, so one multiplication or
+ * division rounds correctly and equals strtod's result. Covers nearly
+ * every number in real maps; returns 0 when it does not apply. */
+static int bsp_map_decimal_fast(const char *s, size_t n, double *out)
+{
+    static const double pow10[23] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                     1e8,  1e9,  1e10, 1e11, 1e12, 1e13, 1e14, 1e15,
+                                     1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+    size_t i = 0;
+    int negative = 0;
+    if (s[i] == '+' || s[i] == '-')
+        negative = s[i++] == '-';
+    uint64_t mantissa = 0;
+    int digits = 0, scale = 0;
+    for (; i < n && bsp_map_is_digit(s[i]); i++) {
+        if (mantissa == 0 && s[i] == '0')
+            continue; /* leading zeros carry no digits */
+        if (++digits > 15)
+            return 0;
+        mantissa = mantissa * 10 + (uint64_t)(s[i] - '0');
+    }
+    if (i < n && s[i] == '.')
+        for (i++; i < n && bsp_map_is_digit(s[i]); i++) {
+            scale--;
+            if (mantissa == 0 && s[i] == '0')
+                continue;
+            if (++digits > 15)
+                return 0;
+            mantissa = mantissa * 10 + (uint64_t)(s[i] - '0');
+        }
+    if (i < n) { /* exponent */
+        i++;
+        int eneg = 0, e = 0;
+        if (s[i] == '+' || s[i] == '-')
+            eneg = s[i++] == '-';
+        for (; i < n; i++) {
+            if (e > 1000)
+                return 0;
+            e = e * 10 + (s[i] - '0');
+        }
+        scale += eneg ? -e : e;
+    }
+    double v = (double)mantissa;
+    if (mantissa != 0) {
+        if (scale < -22 || scale > 22)
+            return 0;
+        v = scale < 0 ? v / pow10[-scale] : v * pow10[scale];
+    }
+    *out = negative ? -v : v;
+    return 1;
+}
+
 int bsp_map_decimal(const char *s, size_t n, double *out)
 {
     if (!s || !bsp_map_decimal_syntax(s, n, 0))
         return BSP_MAP_NUMBER_SYNTAX;
     if (n > BSP_MAP_NUMBER_MAX)
         return BSP_MAP_NUMBER_LONG;
+    double v;
+    if (bsp_map_decimal_fast(s, n, &v)) {
+        if (out)
+            *out = v;
+        return BSP_MAP_NUMBER_OK;
+    }
     /* strtod reads the C library's current decimal point; the text always
      * uses '.', so put the locale's own in its place. */
     char buf[BSP_MAP_NUMBER_MAX + 16];
@@ -203,7 +263,7 @@ int bsp_map_decimal(const char *s, size_t n, double *out)
     }
     buf[k] = '\0';
     char *e = NULL;
-    double v = strtod(buf, &e);
+    v = strtod(buf, &e);
     if (e != buf + k || !isfinite(v))
         return BSP_MAP_NUMBER_RANGE;
     if (out)
@@ -216,8 +276,6 @@ int bsp_map_decimal(const char *s, size_t n, double *out)
 static int bsp_map_number(bsp_map_parser *ps, double *out, int integer, const char *what)
 {
     bsp_map_skip(ps);
-    char expected[96];
-    snprintf(expected, sizeof expected, "%s (%s)", integer ? "integer" : "number", what);
     size_t n = bsp_map_token_len(ps);
     int r;
     if (!integer)
@@ -226,8 +284,11 @@ static int bsp_map_number(bsp_map_parser *ps, double *out, int integer, const ch
         r = BSP_MAP_NUMBER_SYNTAX;
     else
         r = n > BSP_MAP_NUMBER_MAX ? BSP_MAP_NUMBER_LONG : BSP_MAP_NUMBER_OK;
-    if (r == BSP_MAP_NUMBER_SYNTAX)
+    if (r == BSP_MAP_NUMBER_SYNTAX) {
+        char expected[96];
+        snprintf(expected, sizeof expected, "%s (%s)", integer ? "integer" : "number", what);
         return bsp_map_expected(ps, expected);
+    }
     if (r == BSP_MAP_NUMBER_LONG)
         return bsp_fail(ps->err, BSP_ERR_PARSE, ps->line, "line %d: number (%s) longer than %d characters",
                         ps->line, what, BSP_MAP_NUMBER_MAX);

@@ -235,6 +235,43 @@ static void test_decimal(void **state)
     assert_int_equal(bsp_map_decimal(NULL, 0, &v), BSP_MAP_NUMBER_SYNTAX);
 }
 
+/* bsp_map_decimal agrees with strtod bit for bit on random decimals of
+ * every shape (the fast path and the strtod path alike). */
+static void test_decimal_matches_strtod(void **state)
+{
+    (void)state;
+    const uint64_t seed = 20240611;
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    for (int i = 0; i < 200000; i++) {
+        char t[96];
+        size_t n = 0;
+        int sign = bsp_test_rng_int(&r, 0, 2);
+        if (sign)
+            t[n++] = sign == 1 ? '-' : '+';
+        int lead = bsp_test_rng_int(&r, 0, 20), frac = bsp_test_rng_int(&r, -1, 20);
+        if (lead == 0 && frac <= 0)
+            lead = 1;
+        int zeros = bsp_test_rng_int(&r, 0, 3); /* runs of zeros are common in maps */
+        for (int k = 0; k < lead; k++)
+            t[n++] = (char)(k < zeros ? '0' : '0' + bsp_test_rng_int(&r, 0, 9));
+        if (frac >= 0) {
+            t[n++] = '.';
+            for (int k = 0; k < frac; k++)
+                t[n++] = (char)(bsp_test_rng_int(&r, 0, 3) == 0 ? '0' : '0' + bsp_test_rng_int(&r, 0, 9));
+        }
+        if (bsp_test_rng_int(&r, 0, 3) == 0)
+            n += (size_t)snprintf(t + n, sizeof t - n, "e%d", bsp_test_rng_int(&r, -40, 40));
+        t[n] = '\0';
+        double want = strtod(t, NULL), got = 12345;
+        int st = bsp_map_decimal(t, n, &got);
+        if (st != BSP_MAP_NUMBER_OK || memcmp(&want, &got, sizeof want) != 0) {
+            print_message("seed %llu: '%s' -> %.17g, strtod %.17g\n", (unsigned long long)seed, t, got, want);
+            fail();
+        }
+    }
+}
+
 static void test_keys_and_values(void **state)
 {
     (void)state;
@@ -1008,6 +1045,7 @@ int main(void)
         cmocka_unit_test(test_mixed_forms_trailing_fields_and_comments),
         cmocka_unit_test(test_numbers),
         cmocka_unit_test(test_decimal),
+        cmocka_unit_test(test_decimal_matches_strtod),
         cmocka_unit_test(test_keys_and_values),
         cmocka_unit_test(test_entity_classification),
         cmocka_unit_test(test_pairs_after_brushes),
