@@ -1243,12 +1243,3 @@ const bsp_hull *bsp_model_hull_for_box(const bsp_model *m, int submodel, const f
     }
     return NULL;
 }
-
-int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
-{
-    if (!m || !h)
-        return 0;
-    uintptr_t a = (uintptr_t)m->hulls, p = (uintptr_t)h;
-    size_t slots = (size_t)m->num_submodels * m->num_hulls;
-    return p >= a && p < a + slots * sizeof *h && (p - a) % sizeof *h == 0;
-}

@@ -51,8 +51,16 @@ struct bsp_model {
     size_t bytes;                /* size of this single allocation */
 };
 
-/* True when h points into m's hull table. */
-int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h);
+/* True when h points into m's hull table. Inline: the query side checks
+ * it on every call. */
+static inline int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
+{
+    if (!m || !h)
+        return 0;
+    uintptr_t a = (uintptr_t)m->hulls, p = (uintptr_t)h;
+    size_t slots = (size_t)m->num_submodels * m->num_hulls;
+    return p >= a && p - a < slots * sizeof *h && (p - a) % sizeof *h == 0;
+}
 
 /* A plane's normal is unit when | |n| - 1 | < this (build and load). */
 #define BSP_UNIT_TOLERANCE 1e-4

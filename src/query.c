@@ -51,10 +51,9 @@ static int32_t bsp_walk_nodes(const bsp_model *m, int32_t n, const float p[3])
 
 int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
-    assert(m && h && p && bsp_model_owns_hull(m, h));
-    if (!m || !h || !p || !bsp_model_owns_hull(m, h))
-        return BSP_CONTENTS_SOLID;
-    if (!bsp_point_finite(p))
+    int usable = p && bsp_model_owns_hull(m, h);
+    assert(usable);
+    if (!usable || !bsp_point_finite(p))
         return BSP_CONTENTS_SOLID;
     if (!m->qnodes)
         return bsp_walk_nodes(m, h->root, p);
@@ -92,10 +91,11 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 
 void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h, const float *points, size_t n, int *out)
 {
-    assert(m && h && (points || !n) && (out || !n) && bsp_model_owns_hull(m, h));
+    int usable = bsp_model_owns_hull(m, h);
+    assert(usable && (points || !n) && (out || !n));
     if (!out)
         return;
-    if (!m || !h || !points || !bsp_model_owns_hull(m, h)) {
+    if (!usable || !points) {
         for (size_t i = 0; i < n; i++)
             out[i] = BSP_CONTENTS_SOLID;
         return;
