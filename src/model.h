@@ -157,9 +157,18 @@ typedef struct bsp_build_input {
     int dropped_brushes;
 } bsp_build_input;
 
-/* Flattens the trees into one model: preorder nodes (child > parent),
- * planes deduplicated in float with axial planes made positive, depth of
- * every hull computed. */
+/* Flattens the trees into one model: preorder nodes (child > parent, front
+ * subtree first), planes converted to float, axial ones (two components
+ * zero in float) made exactly +axis with the node's children swapped,
+ * deduplicated by exact float value (zeros as +0); only planes the trees
+ * use are kept, in order of first use. Nodes whose children are equal
+ * leaves collapse into the leaf; unreachable input nodes are dropped.
+ * Depth of every hull computed. A point exactly on a flipped plane goes to
+ * the front of the stored plane, i.e. the input's back child. Errors:
+ * BSP_ERR_NODE (plane/child index out of range, a node with two parents),
+ * BSP_ERR_CHILD_ORDER (a cycle), BSP_ERR_CONTENTS, BSP_ERR_PLANE (not
+ * finite or not unit in float), BSP_ERR_HULL (box or submodel bounds),
+ * BSP_ERR_ARGUMENT, BSP_ERR_RANGE, BSP_ERR_NOMEM. */
 bsp_model *bsp_model_build(const bsp_build_input *in, bsp_error *err);
 
 #endif
