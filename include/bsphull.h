@@ -371,12 +371,19 @@ typedef struct bsp_draw_item {
                           a leaf are drawn in decreasing power; leaf: 0 */
 } bsp_draw_item;
 
+/// Inserts n objects, object i being (ids[i], centers[3i..3i+2], radii[i]),
+/// exactly as n calls of bsp_world_insert in that order would, but walks
+/// several centers down the tree at once. Stops at the first object that
+/// is refused: returns its status, objects before it stay inserted;
+/// *inserted (may be NULL) gets how many were.
+int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *centers,
+                          const float *radii, size_t n, size_t *inserted);
 /// The object inserted index-th (0-based) this frame.
 bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index);
 /// Counts and bytes of the world as of now.
 bsp_world_info bsp_world_get_info(const bsp_world *w);
 /// Every pair of this frame's objects whose spheres overlap, each pair once,
-/// grouped by the leaf where they first meet (leaves in the order this frame
+/// grouped by the leaf where they meet (leaves in the order this frame
 /// first reached them), then in insertion order within the leaf.
 bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
 /// Ids of the objects whose spheres overlap the sphere (center, radius),
