@@ -78,20 +78,21 @@ static void bsp_draw_sift_up(const bsp_world *w, const float eye[3], bsp_draw_it
     }
 }
 
-/* Writes the first (up to cap) objects homed in `leaf` in draw order. A
+/* Writes the first (up to cap) objects homed in the leaf in draw order. A
  * heap of the cap earliest objects seen so far, latest on top, keeps the
  * cost at O(k log cap) for k objects and needs no memory beyond out. */
-static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], int32_t leaf,
-                                    int contents, bsp_draw_item *out, size_t cap)
+static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], uint32_t slot,
+                                    int32_t leaf, int contents, bsp_draw_item *out, size_t cap)
 {
-    const bsp_wleaf *l = bsp_world_leaf(w, leaf);
+    const bsp_wleaf *l = bsp_world_leaf(w, slot);
     if (!l || cap == 0)
         return 0;
     size_t n = 0;
-    for (int32_t i = l->head; i >= 0; i = w->refs[i].next) {
-        uint32_t k = (uint32_t)w->refs[i].object;
+    const uint32_t *obj = &w->pool_objects[l->start];
+    for (uint32_t i = 0; i < l->count; i++) {
+        uint32_t k = obj[i];
         const bsp_wobject *o = &w->objects[k];
-        if (o->home != leaf)
+        if (o->home != slot)
             continue;
         bsp_draw_item it;
         it.kind = BSP_DRAW_OBJECT;
@@ -131,27 +132,26 @@ bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp
         r.status = BSP_ERR_NONFINITE;
         return r;
     }
-    const bsp_model *m = w->model;
     r.total = w->num_leaves + w->num_objects;
     size_t pos = 0;
-    int32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    uint32_t stack[BSP_WORLD_MAX_DEPTH + 1];
     size_t sp = 0;
-    /* entries: >= 0 a node, < 0 the leaf -2 - entry (leaf -1 is entry -1) */
-    stack[sp++] = w->root >= 0 ? w->root : -1;
+    stack[sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
     while (sp > 0 && pos < cap) {
-        int32_t e = stack[--sp];
-        if (e >= 0) {
-            const bsp_node *node = &m->nodes[e];
-            int near = bsp_world_plane_dist(m, node->plane, eye) >= 0.0f ? 0 : 1;
+        uint32_t e = stack[--sp];
+        if (!(e & BSP_WORLD_LEAF_BIT)) {
+            const bsp_wnode *node = &w->nodes[e];
+            int near = bsp_wnode_dist(node, eye) >= 0.0f ? 0 : 1;
             for (int k = 0; k < 2; k++) {
                 int side = k == 0 ? near : 1 - near;
                 int32_t c = node->child[side];
-                stack[sp++] = c >= 0 ? c : -2 - (e * 2 + side);
+                stack[sp++] = c >= 0 ? (uint32_t)c : (e * 2 + (uint32_t)side) | BSP_WORLD_LEAF_BIT;
             }
             continue;
         }
-        int32_t leaf = e == -1 ? -1 : -2 - e;
-        int contents = leaf < 0 ? w->root : m->nodes[leaf >> 1].child[leaf & 1];
+        uint32_t slot = e & ~BSP_WORLD_LEAF_BIT;
+        int32_t leaf = bsp_world_leaf_id(w, slot);
+        int contents = bsp_world_slot_contents(w, slot);
         bsp_draw_item *it = &out[pos++];
         memset(it, 0, sizeof *it);
         it->kind = BSP_DRAW_LEAF;
@@ -159,7 +159,7 @@ bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp
         it->contents = contents;
         it->id = BSP_WORLD_NO_ID;
         it->object = BSP_WORLD_NO_ID;
-        pos += bsp_draw_leaf_objects(w, eye, leaf, contents, out + pos, cap - pos);
+        pos += bsp_draw_leaf_objects(w, eye, slot, leaf, contents, out + pos, cap - pos);
     }
     r.written = pos;
     return r;

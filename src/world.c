@@ -31,18 +31,26 @@ static int bsp_world_valid_contents(int32_t c)
     return c <= BSP_CONTENTS_EMPTY && c >= BSP_CONTENTS_SKY;
 }
 
-/* Walks a hull once: checks indices, order and contents, finds the node
- * range, depth and leaf count, and fills parent[] (indexed from the
- * range's low end) when given. A node reached twice (a shared subtree) is
- * refused, so the walk is linear in the hull's size. */
+/* Signed distance from a model plane (the submodel walks). */
+static float bsp_world_plane_dist(const bsp_model *m, int32_t plane, const float p[3])
+{
+    const bsp_plane *pl = &m->planes[plane];
+    return pl->normal[0] * p[0] + pl->normal[1] * p[1] + pl->normal[2] * p[2] - pl->dist;
+}
+
 typedef struct bsp_world_hull_shape {
     int32_t lo, hi;
     uint32_t depth;
     size_t leaves;
 } bsp_world_hull_shape;
 
+/* Walks a hull once: checks indices, order and contents, finds the node
+ * range, depth and leaf count, and fills the world's records when given
+ * (indexed from the range's low end, which is the root). A node reached
+ * twice (a shared subtree) is refused, so the walk is linear in the hull's
+ * size. */
 static int bsp_world_walk_hull(const bsp_model *m, const bsp_hull *h, const char *what,
-                               bsp_world_hull_shape *shape, int32_t *parent, bsp_error *err)
+                               bsp_world_hull_shape *shape, bsp_wnode *out, bsp_error *err)
 {
     shape->lo = shape->hi = h->root;
     shape->depth = 0;
@@ -62,8 +70,8 @@ static int bsp_world_walk_hull(const bsp_model *m, const bsp_hull *h, const char
     shape->leaves = 0;
     stack[sp] = h->root;
     level[sp++] = 1;
-    if (parent)
-        parent[0] = -1;
+    if (out)
+        out[0].parent = -1;
     while (sp > 0) {
         sp--;
         int32_t n = stack[sp];
@@ -79,6 +87,13 @@ static int bsp_world_walk_hull(const bsp_model *m, const bsp_hull *h, const char
         if (node->plane < 0 || (uint32_t)node->plane >= m->num_planes)
             return bsp_fail(err, BSP_ERR_NODE, 0, "%s: node %d plane %d out of range", what,
                             (int)n, (int)node->plane);
+        if (out) {
+            bsp_wnode *r = &out[n - h->root];
+            const bsp_plane *pl = &m->planes[node->plane];
+            memcpy(r->normal, pl->normal, sizeof r->normal);
+            r->dist = pl->dist;
+            r->pad = 0;
+        }
         for (int side = 0; side < 2; side++) {
             int32_t c = node->child[side];
             if (c < 0) {
@@ -86,6 +101,8 @@ static int bsp_world_walk_hull(const bsp_model *m, const bsp_hull *h, const char
                     return bsp_fail(err, BSP_ERR_CONTENTS, 0, "%s: node %d child %d contents %d",
                                     what, (int)n, side, (int)c);
                 shape->leaves++;
+                if (out)
+                    out[n - h->root].child[side] = c;
                 continue;
             }
             if ((uint32_t)c >= m->num_nodes)
@@ -96,8 +113,10 @@ static int bsp_world_walk_hull(const bsp_model *m, const bsp_hull *h, const char
                                 what, (int)n, (int)c);
             if (c > shape->hi)
                 shape->hi = c;
-            if (parent)
-                parent[c - h->root] = n * 2 + side;
+            if (out) {
+                out[n - h->root].child[side] = c - h->root;
+                out[c - h->root].parent = (n - h->root) * 2 + side;
+            }
             stack[sp] = c;
             level[sp++] = lv + 1;
         }
@@ -144,30 +163,34 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
     w->depth = shape.depth;
     w->num_leaves = shape.leaves;
     w->frame = 1;
-    size_t range = 1;
     if (h->root >= 0) {
         w->node_lo = shape.lo;
-        w->node_hi = shape.hi;
-        range = (size_t)(shape.hi - shape.lo) + 1;
-        w->num_slots = 2 * range;
+        w->num_nodes = (size_t)(shape.hi - shape.lo) + 1;
+        w->num_slots = 2 * w->num_nodes;
     } else {
         w->num_slots = 1;
     }
-    w->parent = bsp_mem_array(range, sizeof *w->parent);
+    /* records on 64-byte lines: two per line, none split */
+    w->nodes_block = bsp_mem_array(w->num_nodes + 2, sizeof *w->nodes);
     w->leaves = bsp_mem_calloc(w->num_slots, sizeof *w->leaves);
     w->touched = bsp_mem_array(w->num_leaves, sizeof *w->touched);
     w->placements = bsp_mem_calloc(m->num_submodels, sizeof *w->placements);
     w->placed = bsp_mem_array(m->num_submodels, sizeof *w->placed);
-    if (!w->parent || !w->leaves || !w->touched || !w->placements || !w->placed) {
+    if (!w->nodes_block || !w->leaves || !w->touched || !w->placements || !w->placed) {
         bsp_world_free(w);
         bsp_fail(err, BSP_ERR_NOMEM, 0, "bsp_world_create: out of memory");
         return NULL;
     }
-    w->parent[0] = -1;
+    uintptr_t at = ((uintptr_t)w->nodes_block + 63) & ~(uintptr_t)63;
+    w->nodes = (bsp_wnode *)at;
     if (h->root >= 0) {
-        for (size_t i = 0; i < range; i++)
-            w->parent[i] = -1;
-        bsp_world_walk_hull(m, h, "world hull", &shape, w->parent, NULL);
+        /* unreachable records inside the range stay inert leaves */
+        for (size_t i = 0; i < w->num_nodes; i++) {
+            memset(&w->nodes[i], 0, sizeof w->nodes[i]);
+            w->nodes[i].child[0] = w->nodes[i].child[1] = BSP_CONTENTS_SOLID;
+            w->nodes[i].parent = -1;
+        }
+        bsp_world_walk_hull(m, h, "world hull", &shape, w->nodes, NULL);
     }
     return w;
 }
@@ -176,13 +199,15 @@ void bsp_world_free(bsp_world *w)
 {
     if (!w)
         return;
-    bsp_mem_free(w->parent);
+    bsp_mem_free(w->nodes_block);
     bsp_mem_free(w->leaves);
     bsp_mem_free(w->touched);
     bsp_mem_free(w->placements);
     bsp_mem_free(w->placed);
     bsp_mem_free(w->objects);
     bsp_mem_free(w->refs);
+    bsp_mem_free(w->pool_spheres);
+    bsp_mem_free(w->pool_objects);
     bsp_mem_free(w);
 }
 
@@ -192,6 +217,7 @@ void bsp_world_begin_frame(bsp_world *w)
         return;
     w->num_objects = 0;
     w->num_refs = 0;
+    w->pool_used = 0;
     w->num_touched = 0;
     w->num_placed = 0;
     if (++w->frame == 0) {
@@ -214,109 +240,270 @@ static int bsp_world_finite3(const float v[3])
 
 /* Does a sphere whose center lies at signed distance d from a plane, with
  * radius r (margin included), reach the front / back side? Points on the
- * plane belong to the front. */
-static inline int bsp_world_reaches_front(float d, float r) { return d + r >= 0.0f; }
-static inline int bsp_world_reaches_back(float d, float r) { return d - r < 0.0f; }
+ * plane belong to the front: the sphere reaches the front when
+ * d + r >= 0 and the back when d - r < 0, which for finite floats are
+ * exactly -d <= r and d < r (a difference is zero only for equal
+ * operands), the forms used here. */
+static inline int bsp_world_reaches_front(float d, float r) { return -d <= r; }
+static inline int bsp_world_reaches_back(float d, float r) { return d < r; }
 
-static int bsp_world_add_ref(bsp_world *w, int32_t object, int32_t leaf)
+static inline int bsp_world_add_ref(bsp_world *w, uint32_t slot)
 {
-    if (bsp_mem_reserve((void **)&w->refs, &w->cap_refs, w->num_refs + 1, sizeof *w->refs) != 0)
+    if (w->num_refs == w->cap_refs &&
+        bsp_mem_reserve((void **)&w->refs, &w->cap_refs, w->num_refs + 1, sizeof *w->refs) != 0)
         return -1;
-    bsp_wref *r = &w->refs[w->num_refs++];
-    r->object = object;
-    r->leaf = leaf;
-    r->next = -1;
+    w->refs[w->num_refs++] = slot;
     return 0;
+}
+
+/* Room for `need` more pool entries in both pool arrays. */
+static int bsp_world_pool_reserve(bsp_world *w, size_t need)
+{
+    if (w->pool_used + need <= w->pool_cap)
+        return 0;
+    size_t cap = w->pool_cap ? w->pool_cap : 256;
+    while (cap < w->pool_used + need) {
+        if (cap > SIZE_MAX / 2 / sizeof *w->pool_spheres)
+            return -1;
+        cap *= 2;
+    }
+    bsp_wsphere *s = bsp_mem_realloc(w->pool_spheres, cap * sizeof *s);
+    if (!s)
+        return -1;
+    w->pool_spheres = s;
+    uint32_t *o = bsp_mem_realloc(w->pool_objects, cap * sizeof *o);
+    if (!o)
+        return -1; /* the larger sphere array is kept; pool_cap still fits both */
+    w->pool_objects = o;
+    w->pool_cap = cap;
+    return 0;
+}
+
+/* Appends object k to the leaf's block. */
+static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, uint32_t k, const bsp_wsphere *s)
+{
+    bsp_wleaf *l = &w->leaves[slot];
+    if (l->stamp != w->frame) {
+        /* room first, so that a failure leaves the leaf untouched */
+        if (bsp_world_pool_reserve(w, 4) != 0)
+            return -1;
+        l->stamp = w->frame;
+        l->start = (uint32_t)w->pool_used;
+        l->count = 0;
+        l->cap = 4;
+        w->pool_used += 4;
+        w->touched[w->num_touched++] = slot;
+    } else if (l->count == l->cap) {
+        uint32_t cap = l->cap * 2;
+        if ((size_t)l->start + l->cap == w->pool_used) {
+            if (bsp_world_pool_reserve(w, cap - l->cap) != 0)
+                return -1;
+            w->pool_used += cap - l->cap;
+        } else {
+            if (bsp_world_pool_reserve(w, cap) != 0)
+                return -1;
+            memcpy(&w->pool_spheres[w->pool_used], &w->pool_spheres[l->start],
+                   l->count * sizeof *w->pool_spheres);
+            memcpy(&w->pool_objects[w->pool_used], &w->pool_objects[l->start],
+                   l->count * sizeof *w->pool_objects);
+            l->start = (uint32_t)w->pool_used;
+            w->pool_used += cap;
+        }
+        l->cap = cap;
+    }
+    w->pool_spheres[l->start + l->count] = *s;
+    w->pool_objects[l->start + l->count] = k;
+    l->count++;
+    return 0;
+}
+
+/* Centers walked down the tree together: each walk is a chain of
+ * dependent loads, and several independent chains keep the core busy
+ * while each waits. */
+#define BSP_WORLD_BATCH 4
+
+/* One object after its center's walk: the home leaf and, in path order,
+ * the child slots on the far side of planes its sphere crosses. */
+typedef struct bsp_world_path {
+    uint32_t home;
+    uint32_t num_cross;
+    uint32_t cross[BSP_WORLD_MAX_DEPTH];
+} bsp_world_path;
+
+/* Adds the object's leaf references: its home leaf, and for each crossed
+ * plane every leaf the sphere reaches beyond it, walked on a stack. */
+static int bsp_world_collect(bsp_world *w, const bsp_world_path *path, const float c[3], float reach)
+{
+    if (bsp_world_add_ref(w, path->home) != 0)
+        return -1;
+    const bsp_wnode *nodes = w->nodes;
+    uint32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    for (uint32_t i = 0; i < path->num_cross; i++) {
+        uint32_t slot = path->cross[i];
+        int32_t child = nodes[slot >> 1].child[slot & 1];
+        if (child < 0) {
+            if (bsp_world_add_ref(w, slot) != 0)
+                return -1;
+            continue;
+        }
+        size_t sp = 0;
+        stack[sp++] = (uint32_t)child;
+        while (sp > 0) {
+            uint32_t n = stack[--sp];
+            const bsp_wnode *node = &nodes[n];
+            float d = bsp_wnode_dist(node, c);
+            int reach_side[2] = {bsp_world_reaches_front(d, reach), bsp_world_reaches_back(d, reach)};
+            for (int side = 1; side >= 0; side--) {
+                if (!reach_side[side])
+                    continue;
+                if (node->child[side] >= 0)
+                    stack[sp++] = (uint32_t)node->child[side];
+                else if (bsp_world_add_ref(w, n * 2 + (uint32_t)side) != 0)
+                    return -1;
+            }
+        }
+    }
+    return 0;
+}
+
+/* Links the object's references into their leaves and records it; on
+ * failure undoes the links made, leaving the world as it was. */
+static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float radius, uint32_t home,
+                            size_t first)
+{
+    uint32_t index = (uint32_t)w->num_objects;
+    bsp_wsphere sph = {{c[0], c[1], c[2]}, radius};
+    for (size_t i = first; i < w->num_refs; i++) {
+        if (bsp_world_leaf_append(w, w->refs[i], index, &sph) == 0)
+            continue;
+        /* this object is the last entry of every leaf it reached so far;
+         * a leaf left empty was first reached by it and reads as
+         * untouched again */
+        for (size_t j = first; j < i; j++) {
+            bsp_wleaf *l = &w->leaves[w->refs[j]];
+            if (--l->count == 0) {
+                l->stamp = 0;
+                w->num_touched--;
+            }
+        }
+        return -1;
+    }
+    bsp_wobject *o = &w->objects[w->num_objects++];
+    memcpy(o->center, c, sizeof o->center);
+    o->radius = radius;
+    o->id = id;
+    o->first_ref = (uint32_t)first;
+    o->num_refs = (uint32_t)(w->num_refs - first);
+    o->home = home;
+    o->contents = bsp_world_slot_contents(w, home);
+    o->flags = 0;
+    if (o->contents == BSP_CONTENTS_SOLID)
+        o->flags |= BSP_WORLD_OBJECT_IN_SOLID;
+    if (o->num_refs > 1)
+        o->flags |= BSP_WORLD_OBJECT_STRADDLES;
+    return 0;
+}
+
+static int bsp_world_check_object(uint32_t id, const float c[3], float radius)
+{
+    if (!bsp_world_finite3(c) || !isfinite(radius))
+        return BSP_ERR_NONFINITE;
+    if (radius < 0.0f || id == BSP_WORLD_NO_ID)
+        return BSP_ERR_RANGE;
+    return BSP_OK;
+}
+
+int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *centers,
+                          const float *radii, size_t n, size_t *inserted)
+{
+    if (inserted)
+        *inserted = 0;
+    if (!w || (n > 0 && (!ids || !centers || !radii)))
+        return BSP_ERR_ARGUMENT;
+    bsp_world_path paths[BSP_WORLD_BATCH];
+    size_t done = 0;
+    int status = BSP_OK;
+    while (done < n && status == BSP_OK) {
+        size_t g = n - done < BSP_WORLD_BATCH ? n - done : BSP_WORLD_BATCH;
+        for (size_t j = 0; j < g; j++) {
+            size_t i = done + j;
+            int s = bsp_world_check_object(ids[i], &centers[3 * i], radii[i]);
+            if (s != BSP_OK) {
+                g = j;
+                status = s;
+                break;
+            }
+        }
+        /* the centers' paths, together: one front/back test per node; the
+         * far side is recorded when the sphere reaches it too (it always
+         * reaches the center's side) */
+        uint32_t cur[BSP_WORLD_BATCH];
+        float reach[BSP_WORLD_BATCH];
+        size_t live = 0;
+        for (size_t j = 0; j < g; j++) {
+            paths[j].num_cross = 0;
+            paths[j].home = 0;
+            cur[j] = 0;
+            reach[j] = radii[done + j] + BSP_WORLD_MARGIN;
+            live += w->root >= 0;
+        }
+        const bsp_wnode *nodes = w->nodes;
+        while (live > 0) {
+            for (size_t j = 0; j < g; j++) {
+                if (cur[j] == UINT32_MAX)
+                    continue;
+                const float *c = &centers[3 * (done + j)];
+                const bsp_wnode *node = &nodes[cur[j]];
+                float d = bsp_wnode_dist(node, c);
+                uint32_t side = d < 0.0f;
+                uint32_t crossed = (uint32_t)bsp_world_reaches_back(d, reach[j]) &
+                                   (uint32_t)bsp_world_reaches_front(d, reach[j]);
+                paths[j].cross[paths[j].num_cross] = cur[j] * 2 + (1 - side);
+                paths[j].num_cross += crossed;
+                int32_t next = node->child[side];
+                if (next < 0) {
+                    paths[j].home = cur[j] * 2 + side;
+                    cur[j] = UINT32_MAX;
+                    live--;
+                } else {
+                    cur[j] = (uint32_t)next;
+                }
+            }
+        }
+        /* then one object after the other, in order */
+        for (size_t j = 0; j < g; j++) {
+            size_t i = done + j;
+            if (w->num_objects >= (size_t)INT32_MAX || w->num_refs >= UINT32_MAX / 2 ||
+                w->pool_used >= UINT32_MAX / 4 ||
+                (w->num_objects == w->cap_objects &&
+                 bsp_mem_reserve((void **)&w->objects, &w->cap_objects, w->num_objects + 1,
+                                 sizeof *w->objects) != 0)) {
+                status = BSP_ERR_NOMEM;
+                g = j;
+                break;
+            }
+            size_t first = w->num_refs;
+            const float *c = &centers[3 * i];
+            if (bsp_world_collect(w, &paths[j], c, radii[i] + BSP_WORLD_MARGIN) != 0 ||
+                bsp_world_commit(w, ids[i], c, radii[i], paths[j].home, first) != 0) {
+                w->num_refs = first;
+                status = BSP_ERR_NOMEM;
+                g = j;
+                break;
+            }
+        }
+        done += g;
+    }
+    if (inserted)
+        *inserted = done;
+    return status;
 }
 
 int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius)
 {
     if (!w || !center)
         return BSP_ERR_ARGUMENT;
-    if (!bsp_world_finite3(center) || !isfinite(radius))
-        return BSP_ERR_NONFINITE;
-    if (radius < 0.0f || id == BSP_WORLD_NO_ID)
-        return BSP_ERR_RANGE;
-    if (w->num_objects >= (size_t)INT32_MAX)
-        return BSP_ERR_NOMEM;
-    if (bsp_mem_reserve((void **)&w->objects, &w->cap_objects, w->num_objects + 1,
-                        sizeof *w->objects) != 0)
-        return BSP_ERR_NOMEM;
-
-    const bsp_model *m = w->model;
-    int32_t index = (int32_t)w->num_objects;
-    size_t first = w->num_refs;
-    int32_t home = -1;
-    float reach = radius + BSP_WORLD_MARGIN;
-
-    if (w->root < 0) {
-        if (bsp_world_add_ref(w, index, -1) != 0)
-            return BSP_ERR_NOMEM;
-    } else {
-        /* The point's own path is one front/back test per node; a side the
-         * sphere reaches off that path is walked the same way for the
-         * sphere. References come in the walk's fixed order. */
-        int32_t stack[BSP_WORLD_MAX_DEPTH + 1];
-        uint8_t on_path[BSP_WORLD_MAX_DEPTH + 1];
-        size_t sp = 0;
-        stack[sp] = w->root;
-        on_path[sp++] = 1;
-        while (sp > 0) {
-            sp--;
-            int32_t n = stack[sp];
-            int path = on_path[sp];
-            const bsp_node *node = &m->nodes[n];
-            float d = bsp_world_plane_dist(m, node->plane, center);
-            int point_side = d >= 0.0f ? 0 : 1;
-            int reach_side[2] = {bsp_world_reaches_front(d, reach), bsp_world_reaches_back(d, reach)};
-            for (int side = 1; side >= 0; side--) {
-                if (!reach_side[side])
-                    continue;
-                int32_t c = node->child[side];
-                int child_path = path && side == point_side;
-                if (c >= 0) {
-                    stack[sp] = c;
-                    on_path[sp++] = (uint8_t)child_path;
-                    continue;
-                }
-                if (bsp_world_add_ref(w, index, n * 2 + side) != 0) {
-                    w->num_refs = first;
-                    return BSP_ERR_NOMEM;
-                }
-                if (child_path)
-                    home = n * 2 + side;
-            }
-        }
-    }
-
-    bsp_wobject *o = &w->objects[w->num_objects++];
-    memcpy(o->center, center, sizeof o->center);
-    o->radius = radius;
-    o->id = id;
-    o->first_ref = (uint32_t)first;
-    o->num_refs = (uint32_t)(w->num_refs - first);
-    o->home = home;
-    o->contents = home < 0 ? w->root : m->nodes[home >> 1].child[home & 1];
-    o->flags = 0;
-    if (o->contents == BSP_CONTENTS_SOLID)
-        o->flags |= BSP_WORLD_OBJECT_IN_SOLID;
-    if (o->num_refs > 1)
-        o->flags |= BSP_WORLD_OBJECT_STRADDLES;
-
-    for (size_t i = first; i < w->num_refs; i++) {
-        bsp_wleaf *l = &w->leaves[bsp_world_slot(w, w->refs[i].leaf)];
-        if (l->stamp != w->frame) {
-            l->stamp = w->frame;
-            l->head = l->tail = (int32_t)i;
-            l->count = 1;
-            w->touched[w->num_touched++] = w->refs[i].leaf;
-        } else {
-            w->refs[l->tail].next = (int32_t)i;
-            l->tail = (int32_t)i;
-            l->count++;
-        }
-    }
-    return BSP_OK;
+    return bsp_world_insert_many(w, &id, center, &radius, 1, NULL);
 }
 
 /* ---- looking objects up -------------------------------------------------- */
@@ -338,7 +525,7 @@ bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index)
     r.id = o->id;
     memcpy(r.center, o->center, sizeof r.center);
     r.radius = o->radius;
-    r.leaf = o->home;
+    r.leaf = bsp_world_leaf_id(w, o->home);
     r.contents = o->contents;
     r.flags = o->flags;
     r.num_leaves = o->num_refs;
@@ -357,29 +544,29 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
     info.num_leaves_used = w->num_touched;
     info.num_leaves = w->num_leaves;
     info.num_submodels_placed = w->num_placed;
-    size_t range = w->root >= 0 ? (size_t)(w->node_hi - w->node_lo) + 1 : 1;
-    info.bytes = sizeof *w + range * sizeof *w->parent + w->num_slots * sizeof *w->leaves +
-                 w->num_leaves * sizeof *w->touched +
+    info.bytes = sizeof *w + (w->num_nodes + 2) * sizeof *w->nodes +
+                 w->num_slots * sizeof *w->leaves + w->num_leaves * sizeof *w->touched +
                  w->model->num_submodels * (sizeof *w->placements + sizeof *w->placed) +
-                 w->cap_objects * sizeof *w->objects + w->cap_refs * sizeof *w->refs;
+                 w->cap_objects * sizeof *w->objects + w->cap_refs * sizeof *w->refs +
+                 w->pool_cap * (sizeof *w->pool_spheres + sizeof *w->pool_objects);
     return info;
 }
 
 /* ---- pairs ---------------------------------------------------------------------- */
 
 /* A pair that shares several leaves is reported in the one with the
- * smallest id: does a share a leaf below `leaf` with b? Integer work over
+ * smallest slot: does a share a leaf below `slot` with b? Integer work over
  * the two reference lists only, so the choice cannot disagree with the
  * insertion walk. */
 static int bsp_world_share_lower_leaf(const bsp_world *w, const bsp_wobject *a, const bsp_wobject *b,
-                                      int32_t leaf)
+                                      uint32_t slot)
 {
-    const bsp_wref *ra = &w->refs[a->first_ref], *rb = &w->refs[b->first_ref];
+    const uint32_t *ra = &w->refs[a->first_ref], *rb = &w->refs[b->first_ref];
     for (uint32_t i = 0; i < a->num_refs; i++) {
-        if (ra[i].leaf >= leaf)
+        if (ra[i] >= slot)
             continue;
         for (uint32_t j = 0; j < b->num_refs; j++)
-            if (rb[j].leaf == ra[i].leaf)
+            if (rb[j] == ra[i])
                 return 1;
     }
     return 0;
@@ -392,19 +579,23 @@ bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t 
         r.status = BSP_ERR_ARGUMENT;
         return r;
     }
-    const bsp_wobject *objects = w->objects;
-    const bsp_wref *refs = w->refs;
+    /* All pairs of each leaf. Sorting a leaf and sweeping along an axis
+     * was measured slower on levels whose leaves are a few times the
+     * objects' size, where most x ranges overlap anyway. */
     size_t total = 0;
     for (size_t t = 0; t < w->num_touched; t++) {
-        int32_t leaf = w->touched[t];
-        const bsp_wleaf *l = &w->leaves[bsp_world_slot(w, leaf)];
-        for (int32_t i = l->head; i >= 0; i = refs[i].next) {
-            const bsp_wobject *a = &objects[refs[i].object];
-            for (int32_t j = refs[i].next; j >= 0; j = refs[j].next) {
-                const bsp_wobject *b = &objects[refs[j].object];
-                if (!bsp_world_spheres_overlap(a->center, a->radius, b->center, b->radius))
+        uint32_t slot = w->touched[t];
+        const bsp_wleaf *l = &w->leaves[slot];
+        const bsp_wsphere *sph = &w->pool_spheres[l->start];
+        const uint32_t *obj = &w->pool_objects[l->start];
+        uint32_t k = l->count;
+        for (uint32_t i = 0; i + 1 < k; i++) {
+            const bsp_wsphere si = sph[i];
+            for (uint32_t j = i + 1; j < k; j++) {
+                if (!bsp_world_spheres_overlap(si.center, si.radius, sph[j].center, sph[j].radius))
                     continue;
-                if (a->num_refs > 1 && b->num_refs > 1 && bsp_world_share_lower_leaf(w, a, b, leaf))
+                const bsp_wobject *a = &w->objects[obj[i]], *b = &w->objects[obj[j]];
+                if (a->num_refs > 1 && b->num_refs > 1 && bsp_world_share_lower_leaf(w, a, b, slot))
                     continue;
                 if (total < cap) {
                     out[total].a = a->id;
@@ -421,21 +612,20 @@ bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t 
 
 /* ---- sphere queries -------------------------------------------------------------- */
 
-/* Would a walk of the sphere (c, reach) from the root reach `leaf`? The
+/* Would a walk of the sphere (c, reach) from the root reach the leaf? The
  * same tests as the walk, up the parent links. */
 static int bsp_world_sphere_reaches_leaf(const bsp_world *w, const float c[3], float reach,
-                                         int32_t leaf)
+                                         uint32_t slot)
 {
-    if (leaf < 0)
+    if (w->root < 0)
         return 1;
-    const bsp_model *m = w->model;
-    int32_t slot = leaf;
-    while (slot >= 0) {
-        int32_t n = slot >> 1;
-        float d = bsp_world_plane_dist(m, m->nodes[n].plane, c);
-        if ((slot & 1) == 0 ? !bsp_world_reaches_front(d, reach) : !bsp_world_reaches_back(d, reach))
+    int32_t s = (int32_t)slot;
+    while (s >= 0) {
+        const bsp_wnode *node = &w->nodes[s >> 1];
+        float d = bsp_wnode_dist(node, c);
+        if ((s & 1) == 0 ? !bsp_world_reaches_front(d, reach) : !bsp_world_reaches_back(d, reach))
             return 0;
-        slot = w->parent[n - w->node_lo];
+        s = node->parent;
     }
     return 1;
 }
@@ -456,39 +646,40 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
         r.status = BSP_ERR_RANGE;
         return r;
     }
-    const bsp_model *m = w->model;
     float reach = radius + BSP_WORLD_MARGIN;
     size_t total = 0;
-    int32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    uint32_t stack[BSP_WORLD_MAX_DEPTH + 1];
     size_t sp = 0;
-    /* entries: >= 0 a node, < 0 the leaf -2 - entry (leaf -1 is entry -1) */
-    stack[sp++] = w->root >= 0 ? w->root : -1;
+    stack[sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
     while (sp > 0) {
-        int32_t e = stack[--sp];
-        if (e >= 0) {
-            const bsp_node *node = &m->nodes[e];
-            float d = bsp_world_plane_dist(m, node->plane, center);
+        uint32_t e = stack[--sp];
+        if (!(e & BSP_WORLD_LEAF_BIT)) {
+            const bsp_wnode *node = &w->nodes[e];
+            float d = bsp_wnode_dist(node, center);
             if (bsp_world_reaches_back(d, reach))
-                stack[sp++] = node->child[1] >= 0 ? node->child[1] : -2 - (e * 2 + 1);
+                stack[sp++] = node->child[1] >= 0 ? (uint32_t)node->child[1]
+                                                  : (e * 2 + 1) | BSP_WORLD_LEAF_BIT;
             if (bsp_world_reaches_front(d, reach))
-                stack[sp++] = node->child[0] >= 0 ? node->child[0] : -2 - e * 2;
+                stack[sp++] = node->child[0] >= 0 ? (uint32_t)node->child[0]
+                                                  : (e * 2) | BSP_WORLD_LEAF_BIT;
             continue;
         }
-        int32_t leaf = e == -1 ? -1 : -2 - e;
-        const bsp_wleaf *l = bsp_world_leaf(w, leaf);
+        uint32_t slot = e & ~BSP_WORLD_LEAF_BIT;
+        const bsp_wleaf *l = bsp_world_leaf(w, slot);
         if (!l)
             continue;
-        for (int32_t i = l->head; i >= 0; i = w->refs[i].next) {
-            const bsp_wobject *o = &w->objects[w->refs[i].object];
-            if (!bsp_world_spheres_overlap(o->center, o->radius, center, radius))
+        const bsp_wsphere *sph = &w->pool_spheres[l->start];
+        const uint32_t *obj = &w->pool_objects[l->start];
+        for (uint32_t i = 0; i < l->count; i++) {
+            if (!bsp_world_spheres_overlap(sph[i].center, sph[i].radius, center, radius))
                 continue;
+            const bsp_wobject *o = &w->objects[obj[i]];
             if (o->num_refs > 1) {
-                /* reported in the lowest leaf id both reach */
-                const bsp_wref *ro = &w->refs[o->first_ref];
+                /* reported in the lowest leaf slot both reach */
+                const uint32_t *ro = &w->refs[o->first_ref];
                 int earlier = 0;
                 for (uint32_t k = 0; k < o->num_refs && !earlier; k++)
-                    earlier = ro[k].leaf < leaf &&
-                              bsp_world_sphere_reaches_leaf(w, center, reach, ro[k].leaf);
+                    earlier = ro[k] < slot && bsp_world_sphere_reaches_leaf(w, center, reach, ro[k]);
                 if (earlier)
                     continue;
             }
@@ -598,6 +789,7 @@ static bsp_trace bsp_world_hull_trace(const bsp_model *m, const bsp_hull *h, con
 }
 
 /* ---- submodels and contents ------------------------------------------------------- */
+/* ---- submodels and contents ------------------------------------------------------- */
 
 int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3])
 {
@@ -702,39 +894,39 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const fl
     bsp_world_object_hit best = {2.0, -1, 0, 0};
     if (w->num_objects == 0)
         return best;
-    const bsp_model *m = w->model;
     float dir[3] = {end[0] - start[0], end[1] - start[1], end[2] - start[2]};
     float reach = radius + BSP_WORLD_MARGIN;
-    int32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    uint32_t stack[BSP_WORLD_MAX_DEPTH + 1];
     size_t sp = 0;
-    stack[sp++] = w->root >= 0 ? w->root : -1;
+    stack[sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
     while (sp > 0) {
-        int32_t e = stack[--sp];
-        if (e >= 0) {
-            const bsp_node *node = &m->nodes[e];
-            float d0 = bsp_world_plane_dist(m, node->plane, start);
-            float d1 = bsp_world_plane_dist(m, node->plane, end);
+        uint32_t e = stack[--sp];
+        if (!(e & BSP_WORLD_LEAF_BIT)) {
+            const bsp_wnode *node = &w->nodes[e];
+            float d0 = bsp_wnode_dist(node, start);
+            float d1 = bsp_wnode_dist(node, end);
             float lo = d0 < d1 ? d0 : d1, hi = d0 < d1 ? d1 : d0;
             if (bsp_world_reaches_back(lo, reach))
-                stack[sp++] = node->child[1] >= 0 ? node->child[1] : -2 - (e * 2 + 1);
+                stack[sp++] = node->child[1] >= 0 ? (uint32_t)node->child[1]
+                                                  : (e * 2 + 1) | BSP_WORLD_LEAF_BIT;
             if (bsp_world_reaches_front(hi, reach))
-                stack[sp++] = node->child[0] >= 0 ? node->child[0] : -2 - e * 2;
+                stack[sp++] = node->child[0] >= 0 ? (uint32_t)node->child[0]
+                                                  : (e * 2) | BSP_WORLD_LEAF_BIT;
             continue;
         }
-        int32_t leaf = e == -1 ? -1 : -2 - e;
-        const bsp_wleaf *l = bsp_world_leaf(w, leaf);
+        const bsp_wleaf *l = bsp_world_leaf(w, e & ~BSP_WORLD_LEAF_BIT);
         if (!l)
             continue;
-        for (int32_t i = l->head; i >= 0; i = w->refs[i].next) {
-            int32_t k = w->refs[i].object;
-            const bsp_wobject *o = &w->objects[k];
-            if (o->id == ignore_id)
-                continue;
+        const bsp_wsphere *sph = &w->pool_spheres[l->start];
+        const uint32_t *obj = &w->pool_objects[l->start];
+        for (uint32_t i = 0; i < l->count; i++) {
+            int32_t k = (int32_t)obj[i];
             double t;
             int in0, in1;
-            if (!bsp_world_sweep_sphere(start, dir, radius, o->center, o->radius, &t, &in0, &in1)) {
+            if (!bsp_world_sweep_sphere(start, dir, radius, sph[i].center, sph[i].radius, &t, &in0,
+                                        &in1) ||
+                w->objects[k].id == ignore_id)
                 continue;
-            }
             best.start_inside |= in0;
             best.all_inside |= in0 && in1;
             if (t < best.t || (t == best.t && k < best.object)) {

@@ -20,32 +20,51 @@
  * has a leaf that both spheres reached. */
 #define BSP_WORLD_MARGIN (1.0f / 32.0f)
 
+/* The world's copy of its hull: plane and children in one record, so that
+ * a walk makes one load per level, and the plane always as a full dot
+ * product, which for an axial plane gives exactly p[axis] - dist (the
+ * other terms are zeros) without a branch on the plane's type. Indices
+ * are local: record i is model node node_lo + i. */
+typedef struct bsp_wnode {
+    float normal[3];
+    float dist;
+    int32_t child[2]; /* >= 0 local node index, < 0 contents */
+    int32_t parent;   /* local parent * 2 + side, -1 for the root */
+    int32_t pad;
+} bsp_wnode;
+
+/* Inside the world a leaf is its local slot, local node * 2 + side (0 when
+ * the hull is one leaf); bsp_world_leaf_id gives the public id. */
+
 /* One object of the frame. */
 typedef struct bsp_wobject {
     float center[3];
     float radius;
     uint32_t id;
-    int32_t home;       /* home leaf id */
+    uint32_t home;      /* home leaf slot */
     int32_t contents;   /* contents of the home leaf */
     uint32_t flags;     /* BSP_WORLD_OBJECT_* */
-    uint32_t first_ref; /* its references are refs[first_ref .. first_ref + num_refs) */
+    uint32_t first_ref; /* its leaf slots are refs[first_ref .. first_ref + num_refs) */
     uint32_t num_refs;
 } bsp_wobject;
 
-/* An object referenced in a leaf: the dynamic node of FAQ 1.15, linked
- * into its leaf's list in insertion order. */
-typedef struct bsp_wref {
-    int32_t object; /* index into objects */
-    int32_t leaf;   /* leaf id */
-    int32_t next;   /* next reference in the same leaf, -1 last */
-} bsp_wref;
+/* An object as a leaf holds it: the dynamic node of FAQ 1.15. A leaf's
+ * objects lie contiguous in the frame pool, in insertion order, so that
+ * the pair loop streams over them. */
+typedef struct bsp_wsphere {
+    float center[3];
+    float radius;
+} bsp_wsphere;
 
-/* A leaf's list; valid only when stamp equals the world's frame, which is
- * what makes begin_frame O(1). */
+/* A leaf's block in the pool: pool_spheres / pool_objects [start ..
+ * start + count), room for cap. Valid only when stamp equals the world's
+ * frame, which is what makes begin_frame O(1). A full block doubles, in
+ * place when it is the pool's topmost, else by moving to the top. */
 typedef struct bsp_wleaf {
     uint32_t stamp;
-    int32_t head, tail; /* indices into refs */
+    uint32_t start;
     uint32_t count;
+    uint32_t cap;
 } bsp_wleaf;
 
 typedef struct bsp_wplacement {
@@ -57,52 +76,58 @@ struct bsp_world {
     const bsp_model *model;
     const bsp_hull *hull;
     int hull_index;      /* index of hull within each submodel */
-    int32_t root;        /* hull->root */
-    int32_t node_lo;     /* reachable nodes lie in [node_lo, node_hi] */
-    int32_t node_hi;
+    int32_t root;        /* hull->root; the root record is local node 0 */
+    int32_t node_lo;     /* model index of local node 0 */
     uint32_t depth;      /* longest root-to-leaf path, in nodes */
     size_t num_leaves;   /* leaves of the hull */
-    int32_t *parent;     /* [node_hi - node_lo + 1]: parent * 2 + side, -1 root */
-    bsp_wleaf *leaves;   /* [num_slots], see bsp_world_slot */
+    bsp_wnode *nodes;    /* [num_nodes], 64-byte aligned inside nodes_block */
+    size_t num_nodes;
+    void *nodes_block;
+    bsp_wleaf *leaves;   /* [num_slots] by leaf slot */
     size_t num_slots;
-    int32_t *touched;    /* leaves first reached this frame, in that order */
+    uint32_t *touched;   /* leaf slots first reached this frame, in that order */
     size_t num_touched;
     uint32_t frame;
 
     bsp_wobject *objects;
     size_t num_objects, cap_objects;
-    bsp_wref *refs;
+    uint32_t *refs;      /* leaf slots of each object, see bsp_wobject */
     size_t num_refs, cap_refs;
+    bsp_wsphere *pool_spheres; /* leaf blocks, see bsp_wleaf */
+    uint32_t *pool_objects;    /* object index beside each sphere */
+    size_t pool_used, pool_cap;
 
     bsp_wplacement *placements; /* [model->num_submodels] */
     int32_t *placed;            /* submodels placed this frame, ascending */
     size_t num_placed;
-
-    size_t bytes; /* held through bsp_mem_* */
 };
 
-/* Index of a leaf id in w->leaves. */
-static inline size_t bsp_world_slot(const bsp_world *w, int32_t leaf)
+static inline float bsp_wnode_dist(const bsp_wnode *n, const float p[3])
 {
-    return leaf < 0 ? 0 : (size_t)(leaf - 2 * w->node_lo);
+    return n->normal[0] * p[0] + n->normal[1] * p[1] + n->normal[2] * p[2] - n->dist;
 }
 
-/* The leaf's list when it holds references this frame, else NULL. */
-static inline const bsp_wleaf *bsp_world_leaf(const bsp_world *w, int32_t leaf)
+/* Stack entries of the walks: a local node, or a leaf slot tagged by the
+ * top bit. */
+#define BSP_WORLD_LEAF_BIT 0x80000000u
+
+/* Public leaf id of a slot. */
+static inline int32_t bsp_world_leaf_id(const bsp_world *w, uint32_t slot)
 {
-    const bsp_wleaf *l = &w->leaves[bsp_world_slot(w, leaf)];
+    return w->root < 0 ? -1 : (int32_t)slot + 2 * w->node_lo;
+}
+
+/* Contents of a leaf slot. */
+static inline int32_t bsp_world_slot_contents(const bsp_world *w, uint32_t slot)
+{
+    return w->root < 0 ? w->root : w->nodes[slot >> 1].child[slot & 1];
+}
+
+/* The leaf's block when it holds objects this frame, else NULL. */
+static inline const bsp_wleaf *bsp_world_leaf(const bsp_world *w, uint32_t slot)
+{
+    const bsp_wleaf *l = &w->leaves[slot];
     return l->stamp == w->frame ? l : NULL;
-}
-
-/* Signed distance of p from plane index `plane` (front >= 0), with the
- * axial fast path; the one expression every walk of the world uses. */
-static inline float bsp_world_plane_dist(const bsp_model *m, int32_t plane, const float p[3])
-{
-    const bsp_plane *pl = &m->planes[plane];
-    uint8_t t = m->plane_types[plane];
-    if (t < 3)
-        return p[t] - pl->dist;
-    return pl->normal[0] * p[0] + pl->normal[1] * p[1] + pl->normal[2] * p[2] - pl->dist;
 }
 
 /* The overlap test of two objects (touching counts). */

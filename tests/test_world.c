@@ -77,6 +77,24 @@ static void insert_scene(bsp_world *w, const scene_obj *o, size_t n)
         assert_int_equal(bsp_world_insert(w, (uint32_t)i, o[i].c, o[i].r), BSP_OK);
 }
 
+/* The same through bsp_world_insert_many. */
+static void insert_scene_many(bsp_world *w, const scene_obj *o, size_t n)
+{
+    uint32_t *ids = malloc(n * sizeof *ids);
+    float *xyz = malloc(3 * n * sizeof *xyz), *radii = malloc(n * sizeof *radii);
+    for (size_t i = 0; i < n; i++) {
+        ids[i] = (uint32_t)i;
+        memcpy(&xyz[3 * i], o[i].c, sizeof o[i].c);
+        radii[i] = o[i].r;
+    }
+    size_t done;
+    assert_int_equal(bsp_world_insert_many(w, ids, xyz, radii, n, &done), BSP_OK);
+    assert_int_equal(done, n);
+    free(ids);
+    free(xyz);
+    free(radii);
+}
+
 static int cmp_pair(const void *pa, const void *pb)
 {
     const bsp_world_pair *a = pa, *b = pb;
@@ -396,7 +414,10 @@ static void run_random_scene(uint64_t seed, int splits, double oblique, size_t n
     bsp_test_rng_seed(&rng, seed * 7919 + 1);
     scene_obj *o = malloc(n * sizeof *o);
     random_scene(&rng, o, n, so.extent, rmax);
-    insert_scene(w, o, n);
+    if (seed % 2)
+        insert_scene(w, o, n);
+    else
+        insert_scene_many(w, o, n);
     size_t straddlers = 0, solid = 0;
     for (size_t i = 0; i < n; i++) {
         bsp_world_object wo = bsp_world_get_object(w, i);
@@ -445,6 +466,65 @@ static void test_same_inputs_same_output(void **state)
     assert_true(c1.total > 0 && c1.total <= 4096);
     assert_int_equal(c1.total, c2.total);
     assert_memory_equal(p1, p2, c1.total * sizeof *p1);
+    bsp_world_free(w1);
+    bsp_world_free(w2);
+    bsp_synth_free(m);
+}
+
+static void test_insert_many_equals_single(void **state)
+{
+    (void)state;
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = 300;
+    bsp_model *m = bsp_synth_model(31, &so);
+    bsp_world *w1 = new_world(m, 0), *w2 = new_world(m, 0);
+    enum { N = 1003 }; /* not a multiple of the batch */
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, 3131);
+    scene_obj o[N];
+    random_scene(&rng, o, N, so.extent, 50);
+    uint32_t ids[N];
+    float xyz[3 * N], radii[N];
+    for (size_t i = 0; i < N; i++) {
+        ids[i] = (uint32_t)(N - i);
+        memcpy(&xyz[3 * i], o[i].c, sizeof o[i].c);
+        radii[i] = o[i].r;
+        assert_int_equal(bsp_world_insert(w1, ids[i], o[i].c, o[i].r), BSP_OK);
+    }
+    size_t done = 77;
+    assert_int_equal(bsp_world_insert_many(w2, ids, xyz, radii, N, &done), BSP_OK);
+    assert_int_equal(done, N);
+    for (size_t i = 0; i < N; i++) {
+        bsp_world_object a = bsp_world_get_object(w1, i), b = bsp_world_get_object(w2, i);
+        assert_memory_equal(&a, &b, sizeof a);
+    }
+    bsp_world_info i1 = bsp_world_get_info(w1), i2 = bsp_world_get_info(w2);
+    assert_int_equal(i1.num_references, i2.num_references);
+    assert_int_equal(i1.num_leaves_used, i2.num_leaves_used);
+    static bsp_world_pair p1[20000], p2[20000];
+    bsp_world_count c1 = bsp_world_pairs(w1, p1, 20000), c2 = bsp_world_pairs(w2, p2, 20000);
+    assert_true(c1.total > 0 && c1.total <= 20000);
+    assert_int_equal(c1.total, c2.total);
+    assert_memory_equal(p1, p2, c1.total * sizeof *p1);
+
+    /* stops at the first refused object, keeping those before it */
+    bsp_world_begin_frame(w2);
+    radii[6] = -1;
+    assert_int_equal(bsp_world_insert_many(w2, ids, xyz, radii, N, &done), BSP_ERR_RANGE);
+    assert_int_equal(done, 6);
+    assert_int_equal(bsp_world_get_info(w2).num_objects, 6);
+    radii[6] = 1;
+    xyz[3 * 9 + 1] = NAN;
+    assert_int_equal(bsp_world_insert_many(w2, ids + 6, xyz + 18, radii + 6, 10, NULL),
+                     BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_get_info(w2).num_objects, 9);
+    ids[0] = BSP_WORLD_NO_ID;
+    assert_int_equal(bsp_world_insert_many(w2, ids, xyz, radii, 1, &done), BSP_ERR_RANGE);
+    assert_int_equal(done, 0);
+    assert_int_equal(bsp_world_insert_many(w2, NULL, xyz, radii, 1, &done), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_insert_many(NULL, ids, xyz, radii, 1, &done), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_insert_many(w2, NULL, NULL, NULL, 0, &done), BSP_OK);
+    assert_int_equal(done, 0);
     bsp_world_free(w1);
     bsp_world_free(w2);
     bsp_synth_free(m);
@@ -532,7 +612,9 @@ static void test_frame_stamp_wraps(void **state)
     bsp_world_free(w);
 }
 
-/* Objects bounce around the room; after warm-up no frame allocates. */
+/* Objects bounce around the room. Arrays only grow by doubling when a
+ * frame needs more than any before it, so after a few such steps early on
+ * the bytes held stay constant: no frame allocates, nothing leaks. */
 static void test_memory_flat_across_frames(void **state)
 {
     (void)state;
@@ -543,7 +625,10 @@ static void test_memory_flat_across_frames(void **state)
     bsp_model *m = bsp_synth_model(17, &so);
     bsp_world *w = new_world(m, 0);
     enum { N = 1000 };
-    int frames = BSP_TEST_SANITIZED ? 1000 : 10000;
+    /* growth may happen while the scene explores its range in the first
+     * 1,000 frames; after that the bytes held must not change */
+    enum { WARM = 1000 };
+    int frames = BSP_TEST_SANITIZED ? 2000 : 10000;
     scene_obj o[N];
     float v[N][3];
     bsp_test_rng rng;
@@ -553,7 +638,7 @@ static void test_memory_flat_across_frames(void **state)
         for (int k = 0; k < 3; k++)
             v[i][k] = (float)bsp_test_rng_uniform(&rng, -20, 20);
     bsp_world_pair pairs[256];
-    size_t warm = 0, blocks = 0, peak = 0;
+    size_t first = 0, last = 0, steps = 0, last_step = 0;
     for (int f = 0; f < frames; f++) {
         bsp_world_begin_frame(w);
         for (int i = 0; i < N; i++) {
@@ -566,17 +651,24 @@ static void test_memory_flat_across_frames(void **state)
         }
         if (f % 50 == 0)
             bsp_world_pairs(w, pairs, 256);
-        if (f == 20) {
-            warm = bsp_test_counter_live_bytes();
-            blocks = bsp_test_counter_live_blocks();
-            peak = bsp_test_counter_peak_bytes();
-        } else if (f > 20 && bsp_test_counter_live_bytes() != warm) {
-            fail_msg("frame %d: %zu bytes live, %zu after warm-up", f, bsp_test_counter_live_bytes(),
-                     warm);
+        size_t live = bsp_test_counter_live_bytes();
+        if (f == 0)
+            first = live;
+        else if (live != last) {
+            assert_true(live > last); /* never shrinks */
+            steps++;
+            last_step = (size_t)f;
         }
+        last = live;
+        /* info.bytes is the payload of the world's 10 blocks, each with a
+         * 16-byte size header */
+        assert_int_equal(bsp_test_counter_live_blocks(), 10);
+        assert_int_equal(bsp_world_get_info(w).bytes + 16 * 10, live);
     }
-    assert_int_equal(bsp_test_counter_live_blocks(), blocks);
-    assert_int_equal(bsp_test_counter_peak_bytes(), peak);
+    /* a handful of doublings, all early, then flat; at most 2x the first frame */
+    if (steps > 3 || last_step >= WARM || last > 2 * first)
+        fail_msg("%zu growth steps, the last at frame %zu; %zu bytes, %zu after frame 0", steps,
+                 last_step, last, first);
     assert_int_equal(bsp_world_get_info(w).frame, frames);
     bsp_world_free(w);
     assert_int_equal(bsp_test_counter_live_bytes(), 0);
@@ -921,6 +1013,7 @@ int main(void)
         cmocka_unit_test(test_single_leaf_hull),
         cmocka_unit_test(test_pairs_and_queries_match_brute_force),
         cmocka_unit_test(test_same_inputs_same_output),
+        cmocka_unit_test(test_insert_many_equals_single),
         cmocka_unit_test(test_query_checks_input),
         cmocka_unit_test(test_begin_frame_drops_everything),
         cmocka_unit_test(test_frame_stamp_wraps),

@@ -1,0 +1,303 @@
+/* Dynamic world per-frame cost: insert N objects and find all pairs, beside
+ * O(n^2) brute force and a uniform grid; what the straddle references cost;
+ * sphere queries, traces and draw order. Prints name=value unit lines.
+ * Times are the thread's CPU time (the machine is shared, so wall time
+ * mostly measures the neighbours); per-frame figures are medians. */
+#include "bsphull.h"
+#include "synthtree.h"
+#include "testutil.h"
+#include "world.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+static double bench_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+static int bench_cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+static double bench_median(double *v, int n)
+{
+    qsort(v, (size_t)n, sizeof *v, bench_cmp_double);
+    return v[n / 2];
+}
+
+typedef struct bench_obj {
+    float c[3];
+    float r;
+    float v[3];
+} bench_obj;
+
+/* Objects of radius 4..24 (a quarter up to 48) moving about the room. */
+static void bench_scene(bench_obj *o, size_t n, double extent, uint64_t seed)
+{
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, seed);
+    for (size_t i = 0; i < n; i++) {
+        for (int k = 0; k < 3; k++) {
+            o[i].c[k] = (float)bsp_test_rng_uniform(&rng, -extent, extent);
+            o[i].v[k] = (float)bsp_test_rng_uniform(&rng, -8, 8);
+        }
+        o[i].r = (float)(i % 4 == 0 ? bsp_test_rng_uniform(&rng, 4, 48)
+                                    : bsp_test_rng_uniform(&rng, 4, 24));
+    }
+}
+
+static void bench_step(bench_obj *o, size_t n, float extent)
+{
+    for (size_t i = 0; i < n; i++)
+        for (int k = 0; k < 3; k++) {
+            o[i].c[k] += o[i].v[k];
+            if (o[i].c[k] > extent || o[i].c[k] < -extent)
+                o[i].v[k] = -o[i].v[k];
+        }
+}
+
+/* ---- uniform grid: cells of twice the largest radius, objects by center ---- */
+
+typedef struct bench_grid {
+    int dim;
+    float lo, cell;
+    uint32_t *start; /* [cells + 1] */
+    uint32_t *items; /* object indices sorted by cell */
+    uint32_t *cell_of;
+} bench_grid;
+
+static size_t bench_grid_pairs(bench_grid *g, const bench_obj *o, size_t n)
+{
+    size_t cells = (size_t)g->dim * g->dim * g->dim;
+    memset(g->start, 0, (cells + 1) * sizeof *g->start);
+    for (size_t i = 0; i < n; i++) {
+        int ix[3];
+        for (int k = 0; k < 3; k++) {
+            int c = (int)((o[i].c[k] - g->lo) / g->cell);
+            ix[k] = c < 0 ? 0 : c >= g->dim ? g->dim - 1 : c;
+        }
+        uint32_t cell = (uint32_t)((ix[2] * g->dim + ix[1]) * g->dim + ix[0]);
+        g->cell_of[i] = cell;
+        g->start[cell + 1]++;
+    }
+    for (size_t c = 0; c < cells; c++)
+        g->start[c + 1] += g->start[c];
+    for (size_t i = 0; i < n; i++)
+        g->items[g->start[g->cell_of[i]]++] = (uint32_t)i;
+    for (size_t c = cells; c > 0; c--)
+        g->start[c] = g->start[c - 1];
+    g->start[0] = 0;
+    /* each cell against itself and the 13 neighbours after it */
+    static const int half[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
+                                    {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
+                                    {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
+    size_t pairs = 0;
+    for (int z = 0; z < g->dim; z++)
+        for (int y = 0; y < g->dim; y++)
+            for (int x = 0; x < g->dim; x++) {
+                uint32_t c = (uint32_t)((z * g->dim + y) * g->dim + x);
+                for (uint32_t a = g->start[c]; a < g->start[c + 1]; a++) {
+                    const bench_obj *oa = &o[g->items[a]];
+                    for (uint32_t b = a + 1; b < g->start[c + 1]; b++) {
+                        const bench_obj *ob = &o[g->items[b]];
+                        pairs += (size_t)bsp_world_spheres_overlap(oa->c, oa->r, ob->c, ob->r);
+                    }
+                    for (int k = 0; k < 13; k++) {
+                        int cx = x + half[k][0], cy = y + half[k][1], cz = z + half[k][2];
+                        if (cx < 0 || cy < 0 || cz < 0 || cx >= g->dim || cy >= g->dim ||
+                            cz >= g->dim)
+                            continue;
+                        uint32_t nc = (uint32_t)((cz * g->dim + cy) * g->dim + cx);
+                        for (uint32_t b = g->start[nc]; b < g->start[nc + 1]; b++) {
+                            const bench_obj *ob = &o[g->items[b]];
+                            pairs += (size_t)bsp_world_spheres_overlap(oa->c, oa->r, ob->c, ob->r);
+                        }
+                    }
+                }
+            }
+    return pairs;
+}
+
+/* Brute force over all rows, or over every step-th row scaled up. */
+static size_t bench_brute_pairs(const bench_obj *o, size_t n, size_t step)
+{
+    size_t pairs = 0;
+    for (size_t i = 0; i < n; i += step)
+        for (size_t j = i + 1; j < n; j++)
+            pairs += (size_t)bsp_world_spheres_overlap(o[i].c, o[i].r, o[j].c, o[j].r);
+    return pairs;
+}
+
+static void bench_size(const bsp_model *m, double extent, size_t n, int frames, const char *level)
+{
+    bsp_error err;
+    bsp_world *w = bsp_world_create(m, &m->hulls[0], &err);
+    if (!w) {
+        fprintf(stderr, "bench_world: %s\n", err.message);
+        exit(1);
+    }
+    bench_obj *o = malloc(n * sizeof *o);
+    bench_scene(o, n, extent * 0.95, 1234 + n);
+    size_t cap = 4 * n;
+    bsp_world_pair *pairs = malloc(cap * sizeof *pairs);
+    double *t_ins = malloc((size_t)frames * sizeof(double)), *t_pairs = malloc((size_t)frames * sizeof(double));
+    double *t_pt = malloc((size_t)frames * sizeof(double)), *t_grid = malloc((size_t)frames * sizeof(double));
+    double *t_one = malloc((size_t)frames * sizeof(double));
+    uint32_t *ids = malloc(n * sizeof *ids);
+    float *xyz = malloc(3 * n * sizeof *xyz), *radii = malloc(n * sizeof *radii),
+          *zeros = calloc(n, sizeof *zeros);
+    for (size_t i = 0; i < n; i++)
+        ids[i] = (uint32_t)i;
+    size_t total = 0, refs = 0, grid_total = 0;
+    bench_grid g;
+    g.cell = 96.0f; /* twice the largest radius */
+    g.lo = (float)-extent;
+    g.dim = (int)(2 * extent / g.cell) + 1;
+    size_t cells = (size_t)g.dim * g.dim * g.dim;
+    g.start = malloc((cells + 1) * sizeof *g.start);
+    g.items = malloc(n * sizeof *g.items);
+    g.cell_of = malloc(n * sizeof *g.cell_of);
+    for (int f = -2; f < frames; f++) { /* two warm-up frames */
+        bench_step(o, n, (float)(extent * 0.95));
+        for (size_t i = 0; i < n; i++) {
+            memcpy(&xyz[3 * i], o[i].c, sizeof o[i].c);
+            radii[i] = o[i].r;
+        }
+        /* as points: the cost without straddle references */
+        double t0 = bench_now();
+        bsp_world_begin_frame(w);
+        bsp_world_insert_many(w, ids, xyz, zeros, n, NULL);
+        double t1 = bench_now();
+        bsp_world_begin_frame(w);
+        for (size_t i = 0; i < n; i++)
+            bsp_world_insert(w, (uint32_t)i, o[i].c, o[i].r);
+        double t1b = bench_now();
+        bsp_world_begin_frame(w);
+        bsp_world_insert_many(w, ids, xyz, radii, n, NULL);
+        double t2 = bench_now();
+        bsp_world_count c = bsp_world_pairs(w, pairs, cap);
+        double t3 = bench_now();
+        size_t gp = bench_grid_pairs(&g, o, n);
+        double t4 = bench_now();
+        if (f >= 0) {
+            t_pt[f] = t1 - t0;
+            t_one[f] = t1b - t1;
+            t_ins[f] = t2 - t1b;
+            t_pairs[f] = t3 - t2;
+            t_grid[f] = t4 - t3;
+        }
+        total = c.total;
+        grid_total = gp;
+        refs = bsp_world_get_info(w).num_references;
+    }
+    if (grid_total != total) {
+        fprintf(stderr, "bench_world: %zu pairs, grid %zu\n", total, grid_total);
+        exit(1);
+    }
+    double ins = bench_median(t_ins, frames), pr = bench_median(t_pairs, frames);
+    double pt = bench_median(t_pt, frames), gr = bench_median(t_grid, frames);
+    double one = bench_median(t_one, frames);
+    printf("world_%s_n%zu_pairs=%zu count\n", level, n, total);
+    printf("world_%s_n%zu_refs_per_object=%.3f ratio\n", level, n, (double)refs / (double)n);
+    printf("world_%s_n%zu_insert=%.3f ms\n", level, n, ins * 1e3);
+    printf("world_%s_n%zu_insert_one_by_one=%.3f ms\n", level, n, one * 1e3);
+    printf("world_%s_n%zu_insert_points=%.3f ms\n", level, n, pt * 1e3);
+    printf("world_%s_n%zu_straddle_cost=%.3f ratio\n", level, n, ins / pt);
+    printf("world_%s_n%zu_pairs_time=%.3f ms\n", level, n, pr * 1e3);
+    printf("world_%s_n%zu_frame=%.3f ms\n", level, n, (ins + pr) * 1e3);
+    printf("world_%s_n%zu_grid_frame=%.3f ms\n", level, n, gr * 1e3);
+
+    /* brute force: every row up to 10k, a sample of rows beyond */
+    size_t step = n > 20000 ? 100 : 1;
+    double b0 = bench_now();
+    size_t bp = bench_brute_pairs(o, n, step);
+    double b1 = bench_now();
+    if (step == 1 && bp != total) {
+        fprintf(stderr, "bench_world: %zu pairs, brute force %zu\n", total, bp);
+        exit(1);
+    }
+    /* rows i..n are n - i long: the sampled rows hold about 1/step of the work */
+    printf("world_%s_n%zu_brute_frame=%.3f ms%s\n", level, n, (b1 - b0) * 1e3 * (double)step,
+           step > 1 ? " (sampled 1/100 rows)" : "");
+    printf("world_%s_n%zu_speedup_vs_brute=%.1f ratio\n", level, n,
+           (b1 - b0) * (double)step / (ins + pr));
+
+    /* queries on the last frame */
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, 99);
+    enum { Q = 20000 };
+    uint32_t found_ids[1024];
+    size_t found = 0;
+    double q0 = bench_now();
+    for (int q = 0; q < Q; q++) {
+        float c[3];
+        for (int k = 0; k < 3; k++)
+            c[k] = (float)bsp_test_rng_uniform(&rng, -extent, extent);
+        found += bsp_world_query_sphere(w, c, 64.0f, found_ids, 1024).total;
+    }
+    double q1 = bench_now();
+    printf("world_%s_n%zu_query_sphere_r64=%.0f queries/s\n", level, n, Q / (q1 - q0));
+    double tr0 = bench_now();
+    size_t hits = 0;
+    for (int q = 0; q < Q; q++) {
+        float s[3], e[3];
+        for (int k = 0; k < 3; k++) {
+            s[k] = (float)bsp_test_rng_uniform(&rng, -extent, extent);
+            e[k] = s[k] + (float)bsp_test_rng_uniform(&rng, -256, 256);
+        }
+        hits += bsp_world_trace(w, s, e, 8.0f, BSP_WORLD_NO_ID).hit == BSP_WORLD_HIT_OBJECT;
+    }
+    double tr1 = bench_now();
+    printf("world_%s_n%zu_trace_256=%.0f traces/s\n", level, n, Q / (tr1 - tr0));
+    size_t items = bsp_world_get_info(w).num_leaves + n;
+    bsp_draw_item *di = malloc(items * sizeof *di);
+    const float eye[3] = {10, 20, 30};
+    double d0 = bench_now();
+    int dr = n >= 100000 ? 3 : 20;
+    for (int k = 0; k < dr; k++)
+        bsp_world_draw_order(w, eye, di, items);
+    double d1 = bench_now();
+    printf("world_%s_n%zu_draw_order=%.3f ms\n", level, n, (d1 - d0) * 1e3 / dr);
+    if (found == 0 && hits == 0)
+        printf("# no queries found anything\n");
+    free(di);
+    free(g.start);
+    free(g.items);
+    free(g.cell_of);
+    free(t_ins);
+    free(t_pairs);
+    free(t_pt);
+    free(t_grid);
+    free(t_one);
+    free(ids);
+    free(xyz);
+    free(radii);
+    free(zeros);
+    free(pairs);
+    free(o);
+    bsp_world_free(w);
+}
+
+int main(void)
+{
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = 4000;
+    so.solid_fraction = 0.2;
+    so.oblique_fraction = 0.25;
+    bsp_model *m = bsp_synth_model(2026, &so);
+    if (!m)
+        return 1;
+    printf("# synthetic level: %u nodes, room [-%g, %g]^3\n", m->num_nodes, so.extent, so.extent);
+    bench_size(m, so.extent, 1000, 60, "synth");
+    bench_size(m, so.extent, 10000, 30, "synth");
+    bench_size(m, so.extent, 100000, 5, "synth");
+    bsp_synth_free(m);
+    return 0;
+}
