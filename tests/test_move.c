@@ -30,25 +30,13 @@ static const bsp_hull *hull0(const bsp_model *m)
     return &m->hulls[0];
 }
 
-/* The model's only non-axial plane. */
 static const bsp_plane *sloped_plane(const bsp_model *m)
 {
-    const bsp_plane *found = NULL;
-    for (uint32_t i = 0; i < m->num_planes; i++)
-        if (m->plane_types[i] == BSP_PLANE_ANY) {
-            assert_null(found);
-            found = &m->planes[i];
-        }
-    assert_non_null(found);
-    return found;
+    const bsp_plane *p = bsp_sweep_only_sloped_plane(m);
+    assert_non_null(p);
+    return p;
 }
 
-/* Blocking contents at p by the library's point query. */
-static int blocked_at(const bsp_model *m, const bsp_hull *h, const float p[3])
-{
-    int c = bsp_point_contents(m, h, p);
-    return c == BSP_CONTENTS_SOLID || c == BSP_CONTENTS_SKY;
-}
 
 /* Signed distance of p from the plane through `dist` with normal n (double). */
 static double plane_offset(const double n[3], double dist, const float p[3])
@@ -272,7 +260,7 @@ static void test_crease(void **state)
     assert_true(fabsf(r.end[1] - 30.0f) < 1e-4f);
     /* a skin off both sides: z = skin * sqrt5 at x = 0, plus the overclip */
     assert_true(r.end[2] >= BSP_SKIN * sqrtf(5.0f) - 1e-4f && r.end[2] < 0.1f);
-    assert_false(blocked_at(m, hull0(m), r.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), r.end));
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -306,7 +294,7 @@ static void test_three_plane_corner(void **state)
     r = bsp_move(m, hull0(m), pos, vel, 1.0f, &o);
     assert_int_equal(r.num_planes, 1);
     assert_int_equal(r.blocked, 0);
-    assert_false(blocked_at(m, hull0(m), r.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), r.end));
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -457,7 +445,7 @@ static void random_walks(const bsp_model *m, const bsp_hull *h, double inner, do
         do {
             for (int a = 0; a < 3; a++)
                 p[w][a] = (float)bsp_test_rng_uniform(&r, -inner, inner);
-        } while (blocked_at(m, h, p[w]));
+        } while (bsp_sweep_blocked(m, h, p[w]));
         memset(v[w], 0, sizeof v[w]);
     }
     const float dt = 1.0f / 64;
@@ -497,12 +485,12 @@ static void random_walks(const bsp_model *m, const bsp_hull *h, double inner, do
             ((before[1] < 60 - grow) != (res.end[1] < 60 - grow) &&
              (before[1] > 61 + grow) != (res.end[1] > 61 + grow) &&
              fabs(before[0]) + len < 150 + grow && fabs(before[2]) + len < 100 + grow);
-        if (res.status != BSP_OK || res.start_solid || blocked_at(m, h, res.end) || outside ||
+        if (res.status != BSP_OK || res.start_solid || bsp_sweep_blocked(m, h, res.end) || outside ||
             crossed) {
             printf("seed %llu step %ld walker %d: status %d start_solid %d in solid %d "
                    "outside %d crossed %d: (%.9g %.9g %.9g) v (%.9g %.9g %.9g) -> (%.9g %.9g %.9g)\n",
                    (unsigned long long)seed, i, w, res.status, res.start_solid,
-                   blocked_at(m, h, res.end), outside, crossed, before[0], before[1],
+                   bsp_sweep_blocked(m, h, res.end), outside, crossed, before[0], before[1],
                    before[2], v[w][0], v[w][1], v[w][2], res.end[0], res.end[1], res.end[2]);
             failures++;
         }
@@ -596,7 +584,7 @@ static void level_walks(const char *text, size_t len, uint64_t seed, long steps,
                 do {
                     for (int a = 0; a < 3; a++)
                         p[w][a] = (float)bsp_test_rng_uniform(&r, lo[a], hi[a]);
-                } while (blocked_at(m, h, p[w]) || (sealed && !enclosed(m, h, p[w])));
+                } while (bsp_sweep_blocked(m, h, p[w]) || (sealed && !enclosed(m, h, p[w])));
                 memset(v[w], 0, sizeof v[w]);
             }
             if (bsp_test_rng_int(&r, 0, 15) == 0)
@@ -609,7 +597,7 @@ static void level_walks(const char *text, size_t len, uint64_t seed, long steps,
             for (int a = 0; a < 3; a++)
                 if (sealed && (res.end[a] < lo[a] || res.end[a] > hi[a]))
                     out = 1;
-            if (res.status != BSP_OK || res.start_solid || blocked_at(m, h, res.end) || out) {
+            if (res.status != BSP_OK || res.start_solid || bsp_sweep_blocked(m, h, res.end) || out) {
                 printf("seed %llu hull %d step %ld: status %d out %d (%.9g %.9g %.9g) v (%.9g "
                        "%.9g %.9g) -> (%.9g %.9g %.9g)\n",
                        (unsigned long long)seed, hull, i, res.status, out, p[w][0], p[w][1],

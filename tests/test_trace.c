@@ -44,17 +44,11 @@ static const bsp_hull *hull0(const bsp_model *m)
     return &m->hulls[0];
 }
 
-/* The model's only non-axial plane. */
 static const bsp_plane *sloped_plane(const bsp_model *m)
 {
-    const bsp_plane *found = NULL;
-    for (uint32_t i = 0; i < m->num_planes; i++)
-        if (m->plane_types[i] == BSP_PLANE_ANY) {
-            assert_null(found);
-            found = &m->planes[i];
-        }
-    assert_non_null(found);
-    return found;
+    const bsp_plane *p = bsp_sweep_only_sloped_plane(m);
+    assert_non_null(p);
+    return p;
 }
 
 static bsp_trace trace(const bsp_model *m, float x0, float y0, float z0, float x1, float y1,
@@ -77,13 +71,6 @@ static void assert_no_plane(const bsp_trace *tr)
     assert_plane(tr, 0, 0, 0, 0);
 }
 
-/* Blocking contents at p by the library's point query, independent of the
- * sweep code. */
-static int point_blocked(const bsp_model *m, const bsp_hull *h, const float p[3])
-{
-    int c = bsp_point_contents(m, h, p);
-    return c == BSP_CONTENTS_SOLID || c == BSP_CONTENTS_SKY;
-}
 
 /* Fraction and end of a hit on a plane crossed at t_hit (double), approach
  * rate `rate` (distance per unit fraction) and the default skin. */
@@ -124,7 +111,7 @@ static void test_hit_ceiling_from_below(void **state)
     assert_true(tr.fraction == expect_fraction(0.5, 80.0));
     assert_plane(&tr, 0, 0, -1, -50);
     assert_true(tr.end[2] == (float)(10.0 + (0.5 - (double)BSP_SKIN / 80.0) * 80.0));
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -179,7 +166,7 @@ static void test_slanted_plane(void **state)
     /* skin distance from the ramp along its normal */
     double off = n[0] * tr.end[0] + n[1] * tr.end[1] + n[2] * tr.end[2] - d;
     assert_true(fabs(off - BSP_SKIN) < 1e-5);
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -301,7 +288,7 @@ static void test_end_in_solid(void **state)
     assert_true(tr.fraction < 1.0f);
     assert_true(tr.fraction == expect_fraction(1.0, 10.0));
     assert_plane(&tr, 0, 0, -1, -50);
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     /* ending exactly on the floor's top plane is not */
     tr = trace(m, 0, 0, 10, 0, 0, 0);
     assert_true(tr.fraction == 1.0f);
@@ -327,7 +314,7 @@ static void test_grazing_edge_and_vertex(void **state)
     /* ...but ending on that vertex is ending in solid */
     tr = trace(m, -68, -68, -12, -64, -64, -16);
     assert_true(tr.fraction < 1.0f);
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     /* running along the bottom edge line enters the brush through y = -64 */
     tr = trace(m, -64, -100, -16, -64, 0, -16);
     assert_true(tr.fraction == expect_fraction(36.0 / 100.0, 100.0));
@@ -368,7 +355,7 @@ static void test_coplanar_faces_meeting(void **state)
     assert_true(tr.fraction < 1.0f);
     assert_true((tr.plane.normal[2] == 1.0f && tr.plane.dist == 0.0f) ||
                 (tr.plane.normal[0] == -1.0f && tr.plane.dist == 0.0f));
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     tr = trace(m, -8, 3, 4, 4, 3, -4);
     assert_true(tr.fraction == expect_fraction(0.5, 8.0));
     assert_plane(&tr, 0, 0, 1, 0);
@@ -401,17 +388,17 @@ static void test_large_coordinates(void **state)
     float off = tr.end[2] - -65536.0f;
     assert_true(off > 0 && off <= BSP_SKIN_MAX);
     assert_true(tr.end[2] == -65536.0f + BSP_SKIN);
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     /* along x into the wall at x = 65536 */
     tr = trace(m, 65400, -65550, -65520, 65550, -65550, -65520);
     assert_true(tr.fraction < 1.0f);
     assert_plane(&tr, -1, 0, 0, -65536);
     assert_true(tr.end[0] == 65536.0f - BSP_SKIN);
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     /* a diagonal into the corner */
     tr = trace(m, 65500.1f, -65550, -65500.3f, 65560.7f, -65550, -65560.9f);
     assert_true(tr.fraction < 1.0f);
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     float along = -(tr.plane.normal[0] * tr.end[0] + tr.plane.normal[1] * tr.end[1] +
                     tr.plane.normal[2] * tr.end[2] - tr.plane.dist);
     assert_true(-along > 0 && -along <= BSP_SKIN_MAX);
@@ -446,7 +433,7 @@ static void test_skin_option_and_mask(void **state)
     tr = bsp_trace_line_ex(m, hull0(m), c, d, &o);
     assert_true(tr.fraction < 2.0f / 3.0f);
     assert_true(tr.end[2] < 50.0f && tr.end[2] > 50.0f - BSP_SKIN_MAX);
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     /* the largest skin */
     o.skin = BSP_SKIN_MAX;
     tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
@@ -517,7 +504,7 @@ static void test_edge_cases_long_segments(void **state)
     assert_int_equal(tr.start_solid, 1);
     assert_int_equal(tr.all_solid, 0);
     assert_plane(&tr, 0, 0, -1, -50);
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     /* ending exactly on the ceiling's plane is a hit */
     tr = trace(m, -300, 0, 10, 300, 0, 50);
     assert_true(tr.fraction < 1.0f);
@@ -528,7 +515,7 @@ static void test_edge_cases_long_segments(void **state)
     /* ...ending on it is a hit */
     tr = trace(m, -2200, 0, 184, -2000, 0, -16);
     assert_true(tr.fraction < 1.0f);
-    assert_false(point_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
     /* along the bottom edge line: enters through y = -2000 */
     tr = trace(m, -2000, -2500, -16, -2000, 0, -16);
     assert_true(tr.fraction == expect_fraction(500.0 / 2500.0, 2500.0));
@@ -843,7 +830,7 @@ static void test_bisect(void **state)
     r = bsp_bisect(m, h, a, b, 16);
     assert_int_equal(r.probes, 17);
     assert_true(r.fraction <= 0.625f && r.fraction > 0.625f - 1.0f / 65536);
-    assert_false(point_blocked(m, h, r.end));
+    assert_false(bsp_sweep_blocked(m, h, r.end));
     /* the start is not probed: from inside the floor out, the end is free */
     r = bsp_bisect(m, h, b, a, 8);
     assert_int_equal(r.hit, 0);
@@ -860,7 +847,7 @@ static void test_bisect(void **state)
     r = bsp_bisect(m, h, b, d, 8);
     assert_int_equal(r.hit, 1);
     assert_true(r.fraction > 0.0f);
-    assert_false(point_blocked(m, h, r.end));
+    assert_false(bsp_sweep_blocked(m, h, r.end));
     /* misses the floor entirely when the end is free below it */
     const float below[3] = {0, 0, -30};
     r = bsp_bisect(m, h, a, below, 16);
@@ -981,7 +968,7 @@ static int check_against_brute(const bsp_model *m, const bsp_hull *h, const bsp_
     const char *why = NULL;
     if (tr.status != BSP_OK)
         why = "status";
-    else if (!tr.start_solid && point_blocked(m, h, tr.end))
+    else if (!tr.start_solid && bsp_sweep_blocked(m, h, tr.end))
         why = "end in solid";
     else if (inner.start_solid && !tr.start_solid)
         why = "missed start solid";
@@ -1294,7 +1281,7 @@ static void test_level_walls_always_block(void **state)
             full += (c[k] - a[k]) * d[k] / l;
         }
         if (tr.status != BSP_OK || !(tr.fraction < 1.0f) || along > full ||
-            point_blocked(lv.m, h, tr.end)) {
+            bsp_sweep_blocked(lv.m, h, tr.end)) {
             printf("seed %llu case %d hull %d: (%.9g %.9g %.9g) -> (%.9g %.9g %.9g) fraction "
                    "%.9g\n",
                    (unsigned long long)seed, i, hi, a[0], a[1], a[2], e[0], e[1], e[2],
@@ -1354,15 +1341,15 @@ static void test_random_degenerate_segments(void **state)
             }
         }
         bsp_trace tr = bsp_trace_line(m, hull0(m), a, e);
-        int start_blocked = point_blocked(m, hull0(m), a);
+        int start_blocked = bsp_sweep_blocked(m, hull0(m), a);
         const char *why = NULL;
         if (tr.status != BSP_OK)
             why = "status";
         else if (tr.start_solid != start_blocked)
             why = "start_solid differs from the start's contents";
-        else if (!tr.start_solid && point_blocked(m, hull0(m), tr.end))
+        else if (!tr.start_solid && bsp_sweep_blocked(m, hull0(m), tr.end))
             why = "end in solid";
-        else if (tr.fraction == 1.0f && point_blocked(m, hull0(m), e))
+        else if (tr.fraction == 1.0f && bsp_sweep_blocked(m, hull0(m), e))
             why = "no hit but the end is solid";
         else if (tr.fraction < 1.0f && !tr.start_solid) {
             float off = tr.plane.normal[0] * tr.end[0] + tr.plane.normal[1] * tr.end[1] +
@@ -1427,7 +1414,7 @@ static void test_closed_wall_always_blocks(void **state)
             int in_room = fabsf(tr.end[0]) < 100 && fabsf(tr.end[1]) < 100 &&
                           fabsf(tr.end[2]) < 100;
             if (tr.status != BSP_OK || !(tr.fraction < 1.0f) || !in_room ||
-                point_blocked(m, hull0(m), tr.end)) {
+                bsp_sweep_blocked(m, hull0(m), tr.end)) {
                 printf("seed %llu wall %g case %d: (%.9g %.9g %.9g) -> (%.9g %.9g %.9g) "
                        "fraction %.9g end (%.9g %.9g %.9g)\n",
                        (unsigned long long)seed, t, i, a[0], a[1], a[2], b[0], b[1], b[2],
@@ -1435,7 +1422,7 @@ static void test_closed_wall_always_blocks(void **state)
                 failures++;
             }
             bsp_bisect_result br = bsp_bisect(m, hull0(m), a, b, 12);
-            if (br.status != BSP_OK || point_blocked(m, hull0(m), br.end)) {
+            if (br.status != BSP_OK || bsp_sweep_blocked(m, hull0(m), br.end)) {
                 printf("seed %llu bisect case %d: end in solid\n", (unsigned long long)seed, i);
                 failures++;
             }

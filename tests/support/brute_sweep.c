@@ -4,6 +4,7 @@
 #include "brute_sweep.h"
 
 #include "brute.h"
+#include "mathlib.h"
 #include "model.h"
 
 #include <math.h>
@@ -39,21 +40,6 @@ static int bsp_sweep_grow(void **p, int *cap, int need, size_t elem)
     return 0;
 }
 
-static double bsp_sweep_dot(const double a[3], const double b[3])
-{
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static void bsp_sweep_cross(const double a[3], const double b[3], double o[3])
-{
-    double x = a[1] * b[2] - a[2] * b[1];
-    double y = a[2] * b[0] - a[0] * b[2];
-    double z = a[0] * b[1] - a[1] * b[0];
-    o[0] = x;
-    o[1] = y;
-    o[2] = z;
-}
-
 /* Vertices of the polytope of n planes: triple intersections inside all. */
 static int bsp_sweep_vertices(const bsp_sweep_plane *pl, int n, double (*out)[3], int max)
 {
@@ -62,17 +48,17 @@ static int bsp_sweep_vertices(const bsp_sweep_plane *pl, int n, double (*out)[3]
         for (int j = i + 1; j < n; j++)
             for (int k = j + 1; k < n; k++) {
                 double c[3], jk[3], ki[3], ij[3];
-                bsp_sweep_cross(pl[j].normal, pl[k].normal, jk);
-                double det = bsp_sweep_dot(pl[i].normal, jk);
+                bsp_cross3(pl[j].normal, pl[k].normal, jk);
+                double det = bsp_dot3(pl[i].normal, jk);
                 if (fabs(det) < 1e-12)
                     continue;
-                bsp_sweep_cross(pl[k].normal, pl[i].normal, ki);
-                bsp_sweep_cross(pl[i].normal, pl[j].normal, ij);
+                bsp_cross3(pl[k].normal, pl[i].normal, ki);
+                bsp_cross3(pl[i].normal, pl[j].normal, ij);
                 for (int a = 0; a < 3; a++)
                     c[a] = (pl[i].dist * jk[a] + pl[j].dist * ki[a] + pl[k].dist * ij[a]) / det;
                 int inside = 1;
                 for (int q = 0; q < n && inside; q++)
-                    if (bsp_sweep_dot(pl[q].normal, c) - pl[q].dist > 1e-6 * (1 + fabs(pl[q].dist)))
+                    if (bsp_dot3(pl[q].normal, c) - pl[q].dist > 1e-6 * (1 + fabs(pl[q].dist)))
                         inside = 0;
                 if (!inside)
                     continue;
@@ -117,7 +103,7 @@ int bsp_sweep_set_add(bsp_sweep_set *s, const bsp_sweep_plane *planes, int n, in
     int rc = -1;
     if (tmp && v) {
         for (int i = 0; i < n; i++) {
-            double len = sqrt(bsp_sweep_dot(planes[i].normal, planes[i].normal));
+            double len = sqrt(bsp_dot3(planes[i].normal, planes[i].normal));
             for (int a = 0; a < 3; a++)
                 tmp[i].normal[a] = planes[i].normal[a] / len;
             tmp[i].dist = planes[i].dist / len;
@@ -204,9 +190,9 @@ static int bsp_sweep_add_expanded(bsp_sweep_set *out, const bsp_sweep_plane *pl,
         for (int a = 0; a < 3; a++) {
             double ax[3] = {0, 0, 0}, c[3];
             ax[a] = 1;
-            bsp_sweep_cross(e, ax, c);
-            double len = sqrt(bsp_sweep_dot(c, c));
-            if (len < 1e-9 * sqrt(bsp_sweep_dot(e, e)) || nc + 2 > BSP_SWEEP_MAX_CAND)
+            bsp_cross3(e, ax, c);
+            double len = sqrt(bsp_dot3(c, c));
+            if (len < 1e-9 * sqrt(bsp_dot3(e, e)) || nc + 2 > BSP_SWEEP_MAX_CAND)
                 continue;
             for (int q = 0; q < 3; q++) {
                 cand[nc].normal[q] = c[q] / len;
@@ -228,17 +214,17 @@ static int bsp_sweep_add_expanded(bsp_sweep_set *out, const bsp_sweep_plane *pl,
         double *n = cand[i].normal;
         int dup = 0;
         for (int k = 0; k < nk && !dup; k++)
-            if (bsp_sweep_dot(keep[k].normal, n) > 1 - 1e-12)
+            if (bsp_dot3(keep[k].normal, n) > 1 - 1e-12)
                 dup = 1;
         if (dup)
             continue;
         double hb = -INFINITY;
         for (int q = 0; q < nv; q++)
-            hb = fmax(hb, bsp_sweep_dot(n, v[q]));
+            hb = fmax(hb, bsp_dot3(n, v[q]));
         double h = hb + bsp_sweep_box_support(n, mins, maxs);
         int on[2], non = 0, face = 0;
         for (int q = 0; q < ns && !face; q++) {
-            if (fabs(bsp_sweep_dot(n, sum[q]) - h) > 1e-6 * (1 + fabs(h)))
+            if (fabs(bsp_dot3(n, sum[q]) - h) > 1e-6 * (1 + fabs(h)))
                 continue;
             if (non < 2) {
                 int same = 0;
@@ -254,8 +240,8 @@ static int bsp_sweep_add_expanded(bsp_sweep_set *out, const bsp_sweep_plane *pl,
                     a[k] = sum[on[1]][k] - sum[on[0]][k];
                     b2[k] = sum[q][k] - sum[on[0]][k];
                 }
-                bsp_sweep_cross(a, b2, c);
-                if (bsp_sweep_dot(c, c) > 1e-12)
+                bsp_cross3(a, b2, c);
+                if (bsp_dot3(c, c) > 1e-12)
                     face = 1;
             }
         }
@@ -290,8 +276,8 @@ static int bsp_sweep_edges(const bsp_sweep_plane *pl, int np, const double (*v)[
         for (int j = i + 1; j < nv; j++) {
             int shared = 0;
             for (int q = 0; q < np; q++)
-                if (fabs(bsp_sweep_dot(pl[q].normal, v[i]) - pl[q].dist) < 1e-6 &&
-                    fabs(bsp_sweep_dot(pl[q].normal, v[j]) - pl[q].dist) < 1e-6)
+                if (fabs(bsp_dot3(pl[q].normal, v[i]) - pl[q].dist) < 1e-6 &&
+                    fabs(bsp_dot3(pl[q].normal, v[j]) - pl[q].dist) < 1e-6)
                     shared++;
             if (shared >= 2 && ne < max) {
                 out[ne][0] = i;
@@ -411,7 +397,7 @@ int bsp_sweep_point_contents(const bsp_sweep_set *s, const double p[3], double g
         int inside = 1;
         for (int k = 0; k < br->num_planes && inside; k++) {
             const bsp_sweep_plane *pl = &s->planes[br->first_plane + k];
-            if (bsp_sweep_dot(pl->normal, p) - (pl->dist + grow) > 0)
+            if (bsp_dot3(pl->normal, p) - (pl->dist + grow) > 0)
                 inside = 0;
         }
         if (inside && bsp_sweep_strength(br->contents) > bsp_sweep_strength(best))
@@ -468,8 +454,8 @@ bsp_sweep_hit bsp_sweep_segment(const bsp_sweep_set *s, const double start[3],
         int ep = -1, empty = 0;
         for (int k = 0; k < br->num_planes && !empty; k++) {
             const bsp_sweep_plane *pl = &s->planes[br->first_plane + k];
-            double num = pl->dist + grow - bsp_sweep_dot(pl->normal, start);
-            double den = bsp_sweep_dot(pl->normal, d);
+            double num = pl->dist + grow - bsp_dot3(pl->normal, start);
+            double den = bsp_dot3(pl->normal, d);
             if (den == 0) {
                 if (num < 0)
                     empty = 1;
@@ -541,7 +527,7 @@ bsp_sweep_hit bsp_sweep_segment(const bsp_sweep_set *s, const double start[3],
                     const bsp_sweep_plane *pl = &s->planes[br->first_plane + q];
                     if (br->first_plane + q == spans[k].enter_plane)
                         continue;
-                    double m = pl->dist + grow - bsp_sweep_dot(pl->normal, p);
+                    double m = pl->dist + grow - bsp_dot3(pl->normal, p);
                     r.margin = fmin(r.margin, fabs(m));
                 }
                 for (int b = 0; b < s->num_brushes; b++) {
@@ -551,7 +537,7 @@ bsp_sweep_hit bsp_sweep_segment(const bsp_sweep_set *s, const double start[3],
                     double sd = -INFINITY;
                     for (int q = 0; q < ob->num_planes; q++) {
                         const bsp_sweep_plane *pl = &s->planes[ob->first_plane + q];
-                        sd = fmax(sd, bsp_sweep_dot(pl->normal, p) - (pl->dist + grow));
+                        sd = fmax(sd, bsp_dot3(pl->normal, p) - (pl->dist + grow));
                     }
                     r.margin = fmin(r.margin, fabs(sd));
                 }
@@ -608,7 +594,7 @@ static int bsp_sweep_culled(const bsp_sweep_builder *bld, int b)
         int all_out = 1;
         for (int v = 0; v < bld->num_verts[b] && all_out; v++) {
             const double *p = bld->verts[bld->first_vert[b] + v];
-            if (bsp_sweep_dot(bld->path_n[q], p) - bld->path_d[q] < 1e-6)
+            if (bsp_dot3(bld->path_n[q], p) - bld->path_d[q] < 1e-6)
                 all_out = 0;
         }
         if (all_out)
@@ -759,4 +745,24 @@ bsp_model *bsp_sweep_model_build(const bsp_sweep_set *s)
 {
     const float zero[1][3] = {{0, 0, 0}};
     return bsp_sweep_model_build_hulls(&s, 1, zero, zero);
+}
+
+/* ---- small checks shared by the sweep and motion tests ------------------- */
+
+int bsp_sweep_blocked(const bsp_model *m, const bsp_hull *h, const float p[3])
+{
+    int c = bsp_point_contents(m, h, p);
+    return c == BSP_CONTENTS_SOLID || c == BSP_CONTENTS_SKY;
+}
+
+const bsp_plane *bsp_sweep_only_sloped_plane(const bsp_model *m)
+{
+    const bsp_plane *found = NULL;
+    for (uint32_t i = 0; i < m->num_planes; i++)
+        if (m->plane_types[i] == BSP_PLANE_ANY) {
+            if (found)
+                return NULL;
+            found = &m->planes[i];
+        }
+    return found;
 }

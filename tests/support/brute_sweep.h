@@ -102,4 +102,10 @@ bsp_model *bsp_sweep_model_build(const bsp_sweep_set *s);
 bsp_model *bsp_sweep_model_build_hulls(const bsp_sweep_set *const *sets, int num_hulls,
                                        const float (*mins)[3], const float (*maxs)[3]);
 
+/* Whether p is in blocking contents (solid or sky) by the library's point
+ * query: the tests' independent check of where sweeps and moves end. */
+int bsp_sweep_blocked(const bsp_model *m, const bsp_hull *h, const float p[3]);
+/* The model's only non-axial plane; NULL if it has none or several. */
+const bsp_plane *bsp_sweep_only_sloped_plane(const bsp_model *m);
+
 #endif
