@@ -404,7 +404,7 @@ static void bsp_bench_sweeps(const bsp_bench_level *lv, double scale)
             bsp_bench_segs sg;
             bsp_bench_make_segs(lv, h, li, 20000, 1000 + (uint64_t)(2 * hi + li), &sg);
             double rate[BSP_BENCH_KINDS];
-            bsp_bench_run(lv, h, brushes, &sg, 0.3 * scale, rate);
+            bsp_bench_run(lv, h, brushes, &sg, 0.2 * scale, rate);
             double it = rate[BSP_BENCH_ITER], faq = rate[BSP_BENCH_FAQ];
             double qk = rate[BSP_BENCH_QUAKE], br = rate[BSP_BENCH_BRUTE];
             printf("trace_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi], lv->name, it / 1e6);
@@ -545,11 +545,11 @@ int main(void)
     free(text);
 
     bsp_levelgen_options o = bsp_levelgen_defaults();
-    o.num_brushes = 2000;
+    o.num_brushes = 3000;
     o.extent = 4096;
     o.num_entities = 0;
     text = bsp_bench_want("gen") ? bsp_levelgen(2024, &o, &len) : NULL;
-    if (text && bsp_bench_level_load(&lv, "gen2000", text, len) == 0) {
+    if (text && bsp_bench_level_load(&lv, "gen3000", text, len) == 0) {
         bsp_bench_sweeps(&lv, scale);
         bsp_bench_bisect(&lv, scale);
         bsp_bench_moves(&lv, scale);
