@@ -184,10 +184,11 @@ BSP_TRACE_NOINLINE static int bsp_trace_place_end(const bsp_model *m, const bsp_
     if (tr->fraction >= 1.0f)
         tr->fraction = nextafterf(1.0f, 0.0f);
     memcpy(tr->end, p, sizeof p);
-    tr->plane.normal[0] = (enter & 1) ? -hp->normal[0] : hp->normal[0];
-    tr->plane.normal[1] = (enter & 1) ? -hp->normal[1] : hp->normal[1];
-    tr->plane.normal[2] = (enter & 1) ? -hp->normal[2] : hp->normal[2];
-    tr->plane.dist = (enter & 1) ? -hp->dist : hp->dist;
+    /* negated, + 0.0f so that zero components stay +0 */
+    tr->plane.normal[0] = (enter & 1) ? -hp->normal[0] + 0.0f : hp->normal[0];
+    tr->plane.normal[1] = (enter & 1) ? -hp->normal[1] + 0.0f : hp->normal[1];
+    tr->plane.normal[2] = (enter & 1) ? -hp->normal[2] + 0.0f : hp->normal[2];
+    tr->plane.dist = (enter & 1) ? -hp->dist + 0.0f : hp->dist;
     return 1;
 }
 

@@ -60,6 +60,10 @@ static bsp_trace trace(const bsp_model *m, float x0, float y0, float z0, float x
 
 static void assert_plane(const bsp_trace *tr, float nx, float ny, float nz, float dist)
 {
+    /* zeros are +0 (signbit clear), so that printing them never shows -0 */
+    for (int a = 0; a < 3; a++)
+        if (tr->plane.normal[a] == 0.0f)
+            assert_false(signbit(tr->plane.normal[a]));
     assert_true(tr->plane.normal[0] == nx);
     assert_true(tr->plane.normal[1] == ny);
     assert_true(tr->plane.normal[2] == nz);
