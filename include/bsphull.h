@@ -200,7 +200,7 @@ void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h,
 #define BSP_SKIN (1.0f / 32.0f)     /* default distance kept from a hit plane */
 #define BSP_SKIN_MAX (1.0f / 16.0f) /* largest skin: a sweep ends within this of its plane */
 #define BSP_MAX_DEPTH 256           /* deepest hull (bsp_hull.depth) sweeps can walk;
-                                       the loader rejects deeper ones */
+                                       deeper ones get BSP_ERR_DEPTH */
 #define BSP_MAX_COORD 131072.0f     /* |coordinate| accepted by sweeps, bisection, moves */
 
 /* Bit of a contents value in a blocking mask: BSP_CONTENTS_BIT(BSP_CONTENTS_SOLID). */
@@ -273,8 +273,11 @@ bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float s
                             const float end[3], const bsp_trace_options *opt);
 /// Sweeps the box [mins,maxs] (origin-relative) from start to end against
 /// the hull compiled for exactly that box; status BSP_ERR_NO_HULL if none,
-/// BSP_ERR_RANGE for a submodel out of range. start, end, and the result's
-/// end and plane are in the submodel's frame.
+/// BSP_ERR_RANGE for a submodel out of range, BSP_ERR_ARGUMENT for mins >
+/// maxs. A box matching the hull's only within bsp_model_hull_for_box's
+/// tolerance is placed with its mins corner on the hull box's (Quake's
+/// SV_HullForEntity offset). start, end, and the result's end and plane are
+/// in the submodel's frame.
 bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                         const float maxs[3], const float start[3], const float end[3]);
 
