@@ -24,13 +24,16 @@
  * balance): cutting a fragment that still has open sides costs
  * BSP_SPLIT_COST (its open faces then need splitters on both sides), one
  * with none left BSP_IDLE_SPLIT_COST, each fragment of imbalance between
- * the sides 1, an open side lying on the candidate gains BSP_FACING_GAIN
- * (the node finishes it), and a non-axial plane pays BSP_NONAXIAL_COST
- * (axial planes take the fast path at run time). Measured on E1M1's three
- * default hulls: a quarter fewer nodes than with all weights 1 (12,859
- * against 17,010) for 2 to 8 more levels of depth. */
+ * the sides BSP_BALANCE_COST, an open side lying on the candidate gains
+ * BSP_FACING_GAIN (the node finishes it), and a non-axial plane pays
+ * BSP_NONAXIAL_COST (axial planes take the fast path at run time).
+ * Measured on E1M1's three default hulls: 13,527 nodes and depths 22/28/24,
+ * against 17,010 nodes with all weights 1; on 1,000 random brushes packed
+ * into 2048^3 balance 2 instead of 1 cuts the deepest leaf from 119 to 55
+ * for 5% more nodes on E1M1. */
 #define BSP_SPLIT_COST 8
 #define BSP_IDLE_SPLIT_COST 1
+#define BSP_BALANCE_COST 2
 #define BSP_FACING_GAIN 8
 #define BSP_NONAXIAL_COST 8
 
@@ -302,9 +305,9 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             if (cut[k] < 0)
                 cut[k] = 0; /* flat fragments counted on both sides */
         }
-        long cost = BSP_SPLIT_COST * cut[0] + BSP_IDLE_SPLIT_COST * cut[1] +
-                    labs(front[0] + front[1] - back[0] - back[1]) - BSP_FACING_GAIN * (long)bl->facing[pair] +
-                    (type < 3 ? 0 : BSP_NONAXIAL_COST);
+        long imbalance = labs(front[0] + front[1] - back[0] - back[1]);
+        long cost = BSP_SPLIT_COST * cut[0] + BSP_IDLE_SPLIT_COST * cut[1] + BSP_BALANCE_COST * imbalance -
+                    BSP_FACING_GAIN * (long)bl->facing[pair] + (type < 3 ? 0 : BSP_NONAXIAL_COST);
         if (best < 0 || cost < best_cost) {
             best = pair;
             best_cost = cost;
