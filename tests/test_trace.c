@@ -489,6 +489,58 @@ static void test_grazing_approach_stays_at_start(void **state)
     bsp_sweep_set_free(&s);
 }
 
+/* The edge cases again with segments long enough for the walk's
+ * piece-end test (longer than 128 units). */
+static void test_edge_cases_long_segments(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    add_box(&s, -2000, -2000, -16, 2000, 2000, 0, BSP_CONTENTS_SOLID);
+    add_box(&s, -2000, -2000, 50, 2000, 2000, 60, BSP_CONTENTS_SOLID);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    /* in the floor's plane: free; in the ceiling's: solid */
+    bsp_trace tr = trace(m, -1000, 0, 0, 1000, 0, 0);
+    assert_true(tr.fraction == 1.0f);
+    tr = trace(m, -1000, 0, 50, 1000, 0, 50);
+    assert_int_equal(tr.all_solid, 1);
+    /* starting on the floor, diving: stays; rising: free */
+    tr = trace(m, 0, 0, 0, 500, 0, -300);
+    assert_true(tr.fraction == 0.0f);
+    assert_int_equal(tr.start_solid, 0);
+    assert_plane(&tr, 0, 0, 1, 0);
+    tr = trace(m, 0, 0, 0, 500, 0, 40);
+    assert_true(tr.fraction == 1.0f);
+    /* start in solid and leave, then hit the ceiling */
+    tr = trace(m, 0, 0, -8, 300, 0, 55);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 0);
+    assert_plane(&tr, 0, 0, -1, -50);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* ending exactly on the ceiling's plane is a hit */
+    tr = trace(m, -300, 0, 10, 300, 0, 50);
+    assert_true(tr.fraction < 1.0f);
+    assert_plane(&tr, 0, 0, -1, -50);
+    /* through the floor's bottom edge x = -2000, z = -16: one solid point */
+    tr = trace(m, -2200, 0, 184, -1800, 0, -216);
+    assert_true(tr.fraction == 1.0f);
+    /* ...ending on it is a hit */
+    tr = trace(m, -2200, 0, 184, -2000, 0, -16);
+    assert_true(tr.fraction < 1.0f);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* along the bottom edge line: enters through y = -2000 */
+    tr = trace(m, -2000, -2500, -16, -2000, 0, -16);
+    assert_true(tr.fraction == expect_fraction(500.0 / 2500.0, 2500.0));
+    assert_plane(&tr, 0, -1, 0, 2000);
+    /* straight down from high above */
+    tr = trace(m, 7, 9, 49, 7, 9, -300);
+    assert_true(tr.fraction == expect_fraction(49.0 / 349.0, 349.0));
+    assert_plane(&tr, 0, 0, 1, 0);
+    bsp_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
 /* ---- errors ---------------------------------------------------------------- */
 
 static void assert_failed(const bsp_trace *tr, int status, const float *start)
@@ -769,38 +821,57 @@ static void test_bisect(void **state)
     bsp_model *m = floor_ceiling(&s);
     const bsp_hull *h = hull0(m);
     const float a[3] = {0, 0, 10}, b[3] = {0, 0, -6}, up[3] = {0, 0, 40};
-    /* end free: no hit after two probes */
+    /* end free: no hit after one probe */
     bsp_bisect_result r = bsp_bisect(m, h, a, up, 8);
     assert_int_equal(r.status, BSP_OK);
     assert_int_equal(r.hit, 0);
     assert_true(r.fraction == 1.0f);
-    assert_int_equal(r.probes, 2);
+    assert_int_equal(r.probes, 1);
     assert_memory_equal(r.end, up, sizeof up);
-    /* into the floor: 10/16 of the way, found to 1/2^depth */
+    /* into the floor at 10/16 of the way; probes z = 2 free, -2 solid,
+     * 0 free (on the floor's plane), -1 solid */
     r = bsp_bisect(m, h, a, b, 4);
     assert_int_equal(r.hit, 1);
-    assert_int_equal(r.probes, 6);
-    /* probes z = 2 free, -2 solid, 0 free (on the floor's plane), -1 solid */
+    assert_int_equal(r.probes, 5);
     assert_true(r.fraction == 0.625f);
     assert_true(r.end[2] == 0.0f);
     r = bsp_bisect(m, h, a, b, 0);
     assert_int_equal(r.hit, 1);
     assert_true(r.fraction == 0.0f);
-    assert_int_equal(r.probes, 2);
+    assert_memory_equal(r.end, a, sizeof a);
+    assert_int_equal(r.probes, 1);
     r = bsp_bisect(m, h, a, b, 16);
-    assert_int_equal(r.probes, 18);
+    assert_int_equal(r.probes, 17);
     assert_true(r.fraction <= 0.625f && r.fraction > 0.625f - 1.0f / 65536);
     assert_false(point_blocked(m, h, r.end));
-    /* start in solid */
+    /* the start is not probed: from inside the floor out, the end is free */
     r = bsp_bisect(m, h, b, a, 8);
+    assert_int_equal(r.hit, 0);
+    assert_true(r.fraction == 1.0f);
+    /* inside the floor all along: every probe solid, fraction 0 at the start */
+    const float c[3] = {5, 0, -2};
+    r = bsp_bisect(m, h, b, c, 6);
     assert_int_equal(r.hit, 1);
+    assert_int_equal(r.probes, 7);
     assert_true(r.fraction == 0.0f);
-    assert_int_equal(r.probes, 1);
     assert_memory_equal(r.end, b, sizeof b);
+    /* from the floor up into the ceiling: a free point between is found */
+    const float d[3] = {0, 0, 55};
+    r = bsp_bisect(m, h, b, d, 8);
+    assert_int_equal(r.hit, 1);
+    assert_true(r.fraction > 0.0f);
+    assert_false(point_blocked(m, h, r.end));
     /* misses the floor entirely when the end is free below it */
     const float below[3] = {0, 0, -30};
     r = bsp_bisect(m, h, a, below, 16);
     assert_int_equal(r.hit, 0);
+    /* float resolution ends the halving early: near z = 50 floats are
+     * 2^-18 apart, so a unit segment holds about 2^18 points */
+    const float e0[3] = {0, 0, 49.5f}, e1[3] = {0, 0, 50.5f};
+    r = bsp_bisect(m, h, e0, e1, BSP_BISECT_MAX_DEPTH);
+    assert_int_equal(r.hit, 1);
+    assert_true(r.probes >= 18 && r.probes <= 21);
+    assert_true(r.end[2] == nextafterf(50.0f, 0.0f));
     /* errors */
     assert_int_equal(bsp_bisect(m, h, a, b, -1).status, BSP_ERR_RANGE);
     assert_int_equal(bsp_bisect(m, h, a, b, BSP_BISECT_MAX_DEPTH + 1).status, BSP_ERR_RANGE);
@@ -811,6 +882,8 @@ static void test_bisect(void **state)
     assert_memory_equal(r.end, a, sizeof a);
     assert_int_equal(bsp_bisect(NULL, h, a, b, 4).status, BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_bisect(m, h, NULL, b, 4).status, BSP_ERR_ARGUMENT);
+    const float far[3] = {0, 0, -2e5f};
+    assert_int_equal(bsp_bisect(m, h, a, far, 4).status, BSP_ERR_RANGE);
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -1412,6 +1485,7 @@ int main(void)
         cmocka_unit_test(test_large_coordinates),
         cmocka_unit_test(test_skin_option_and_mask),
         cmocka_unit_test(test_grazing_approach_stays_at_start),
+        cmocka_unit_test(test_edge_cases_long_segments),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_lying_depth_cannot_overflow),
         cmocka_unit_test(test_single_leaf_hulls),
