@@ -463,7 +463,8 @@ bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index);
 bsp_world_info bsp_world_get_info(const bsp_world *w);
 /// Every pair of this frame's objects whose spheres overlap, each pair once,
 /// grouped by the leaf where they meet (leaves in the order this frame
-/// first reached them), then in insertion order within the leaf.
+/// first reached them); within a leaf in insertion order, or for a leaf
+/// holding many objects slab by slab along its longest axis.
 bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
 /// Ids of the objects whose spheres overlap the sphere (center, radius),
 /// each once, in the order of a front-first walk of the leaves it reaches.
@@ -490,7 +491,9 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
 /// total = leaves + objects. An object is placed by its center, so one
 /// whose sphere crosses a partition plane may be misordered against what
 /// lies beyond that plane (FAQ 1.15's caveat; those carry
-/// BSP_WORLD_OBJECT_STRADDLES).
+/// BSP_WORLD_OBJECT_STRADDLES). Leaf ids are the world hull's: over the
+/// point hull they are those of bsp_faces_in_leaf, whose faces are drawn
+/// at their leaf's item. Placed submodels are not in the order.
 bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
                                      size_t cap);
 
