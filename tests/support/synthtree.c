@@ -6,24 +6,18 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* The model and the arrays behind its const pointers. */
-typedef struct bsp_synth {
-    bsp_model model; /* first: the model pointer is the block pointer */
-    bsp_plane *planes;
-    uint8_t *types;
-    bsp_node *nodes;
-    bsp_hull *hulls;
-    bsp_submodel *subs;
-} bsp_synth;
-
 typedef struct bsp_synth_build {
-    bsp_plane *planes;
-    uint8_t *types;
+    bsp_dplane *planes;
     size_t num_planes, cap_planes;
-    bsp_node *nodes; /* final, preorder per hull */
-    size_t num_nodes, cap_nodes;
     int failed;
 } bsp_synth_build;
+
+/* A tree under construction, in any order: child >= 0 index here, < 0
+ * contents. */
+typedef struct bsp_synth_tree {
+    bsp_cnode *nodes;
+    size_t num, cap;
+} bsp_synth_tree;
 
 bsp_synth_options bsp_synth_defaults(void)
 {
@@ -39,48 +33,37 @@ bsp_synth_options bsp_synth_defaults(void)
     return o;
 }
 
-static int32_t bsp_synth_plane(bsp_synth_build *b, const float n[3], float dist, uint8_t type)
+static int32_t bsp_synth_plane(bsp_synth_build *b, const double n[3], double dist)
 {
     if (b->num_planes == b->cap_planes) {
         size_t cap = b->cap_planes ? b->cap_planes * 2 : 64;
-        bsp_plane *p = realloc(b->planes, cap * sizeof *p);
-        uint8_t *t = p ? realloc(b->types, cap) : NULL;
-        if (p)
-            b->planes = p;
-        if (!p || !t) {
+        bsp_dplane *p = realloc(b->planes, cap * sizeof *p);
+        if (!p) {
             b->failed = 1;
             return 0;
         }
-        b->types = t;
+        b->planes = p;
         b->cap_planes = cap;
     }
-    bsp_plane *p = &b->planes[b->num_planes];
+    bsp_dplane *p = &b->planes[b->num_planes];
     memcpy(p->normal, n, sizeof p->normal);
     p->dist = dist;
-    b->types[b->num_planes] = type;
     return (int32_t)b->num_planes++;
 }
 
-static int32_t bsp_synth_axial(bsp_synth_build *b, int axis, float dist)
+static int32_t bsp_synth_axial(bsp_synth_build *b, int axis, double dist)
 {
-    float n[3] = {0, 0, 0};
-    n[axis] = 1.0f;
-    return bsp_synth_plane(b, n, dist, (uint8_t)axis);
+    double n[3] = {0, 0, 0};
+    n[axis] = 1.0;
+    return bsp_synth_plane(b, n, dist);
 }
-
-/* A tree under construction, in any order: child >= 0 index here, < 0
- * contents. */
-typedef struct bsp_synth_tree {
-    bsp_node *nodes;
-    size_t num, cap;
-} bsp_synth_tree;
 
 static int32_t bsp_synth_tnode(bsp_synth_build *b, bsp_synth_tree *t, int32_t plane, int32_t front,
                                int32_t back)
 {
     if (t->num == t->cap) {
         size_t cap = t->cap ? t->cap * 2 : 64;
-        bsp_node *n = realloc(t->nodes, cap * sizeof *n);
+        bsp_cnode *n = realloc(t->nodes, cap * sizeof *n);
         if (!n) {
             b->failed = 1;
             return BSP_CONTENTS_SOLID;
@@ -88,72 +71,11 @@ static int32_t bsp_synth_tnode(bsp_synth_build *b, bsp_synth_tree *t, int32_t pl
         t->nodes = n;
         t->cap = cap;
     }
-    bsp_node *n = &t->nodes[t->num];
+    bsp_cnode *n = &t->nodes[t->num];
     n->plane = plane;
     n->child[0] = front;
     n->child[1] = back;
     return (int32_t)t->num++;
-}
-
-/* Appends tree t (root r) to the model's nodes in preorder, front first;
- * returns the new root and fills *depth. */
-static int32_t bsp_synth_flatten(bsp_synth_build *b, const bsp_synth_tree *t, int32_t r,
-                                 uint32_t *depth)
-{
-    *depth = 0;
-    if (r < 0)
-        return r;
-    if (b->num_nodes + t->num > b->cap_nodes) {
-        size_t cap = b->cap_nodes ? b->cap_nodes : 64;
-        while (cap < b->num_nodes + t->num)
-            cap *= 2;
-        bsp_node *n = realloc(b->nodes, cap * sizeof *n);
-        if (!n) {
-            b->failed = 1;
-            return BSP_CONTENTS_SOLID;
-        }
-        b->nodes = n;
-        b->cap_nodes = cap;
-    }
-    int32_t *stack = malloc((t->num + 1) * sizeof *stack);
-    uint32_t *level = malloc((t->num + 1) * sizeof *level);
-    int32_t *fixup = malloc((t->num + 1) * sizeof *fixup); /* final index of parent slot */
-    if (!stack || !level || !fixup) {
-        free(stack);
-        free(level);
-        free(fixup);
-        b->failed = 1;
-        return BSP_CONTENTS_SOLID;
-    }
-    size_t sp = 0;
-    int32_t root = (int32_t)b->num_nodes;
-    stack[sp] = r;
-    level[sp] = 1;
-    fixup[sp++] = -1;
-    while (sp > 0) {
-        sp--;
-        int32_t tn = stack[sp];
-        uint32_t lv = level[sp];
-        int32_t slot = fixup[sp];
-        int32_t idx = (int32_t)b->num_nodes++;
-        if (slot >= 0)
-            b->nodes[slot >> 1].child[slot & 1] = idx;
-        if (lv > *depth)
-            *depth = lv;
-        bsp_node *n = &b->nodes[idx];
-        *n = t->nodes[tn];
-        for (int side = 1; side >= 0; side--) {
-            if (n->child[side] >= 0) {
-                stack[sp] = n->child[side];
-                level[sp] = lv + 1;
-                fixup[sp++] = idx * 2 + side;
-            }
-        }
-    }
-    free(stack);
-    free(level);
-    free(fixup);
-    return root;
 }
 
 typedef struct bsp_synth_item {
@@ -176,13 +98,15 @@ static int32_t bsp_synth_leaf_contents(bsp_test_rng *rng, const bsp_synth_option
 static int32_t bsp_synth_room(bsp_synth_build *b, bsp_synth_tree *t, bsp_test_rng *rng,
                               const bsp_synth_options *o)
 {
-    float e = (float)o->extent;
+    double e = o->extent;
     /* walls: for each axis "x >= e" (front solid) then "x >= -e" (back solid) */
     int32_t walls[6];
     for (int i = 0; i < 6; i++)
         walls[i] = bsp_synth_tnode(b, t, bsp_synth_axial(b, i / 2, i % 2 == 0 ? e : -e), 0, 0);
+    if (b->failed)
+        return 0;
     for (int i = 0; i < 6; i++) {
-        bsp_node *n = &t->nodes[walls[i]];
+        bsp_cnode *n = &t->nodes[walls[i]];
         if (i % 2 == 0) {
             n->child[0] = BSP_CONTENTS_SOLID;
             n->child[1] = walls[i + 1];
@@ -211,6 +135,7 @@ static int32_t bsp_synth_room(bsp_synth_build *b, bsp_synth_tree *t, bsp_test_rn
             p[k] = it.lo[k] + (it.hi[k] - it.lo[k]) * bsp_test_rng_uniform(rng, 0.2, 0.8);
         int32_t plane;
         int axis = -1;
+        double dist;
         if (bsp_test_rng_uniform(rng, 0.0, 1.0) < o->oblique_fraction) {
             double n[3], len;
             do {
@@ -218,25 +143,29 @@ static int32_t bsp_synth_room(bsp_synth_build *b, bsp_synth_tree *t, bsp_test_rn
                     n[k] = bsp_test_rng_uniform(rng, -1.0, 1.0);
                 len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
             } while (len < 0.2 || len > 1.0);
-            float nf[3] = {(float)(n[0] / len), (float)(n[1] / len), (float)(n[2] / len)};
-            float dist = (float)(nf[0] * p[0] + nf[1] * p[1] + nf[2] * p[2]);
-            plane = bsp_synth_plane(b, nf, dist, BSP_PLANE_ANY);
+            for (int k = 0; k < 3; k++)
+                n[k] /= len;
+            dist = n[0] * p[0] + n[1] * p[1] + n[2] * p[2];
+            plane = bsp_synth_plane(b, n, dist);
         } else {
             axis = bsp_test_rng_int(rng, 0, 2);
-            plane = bsp_synth_axial(b, axis, (float)p[axis]);
+            /* on a 1/8 grid, so the float plane is the double one */
+            dist = floor(p[axis] * 8.0) / 8.0;
+            plane = bsp_synth_axial(b, axis, dist);
         }
         int32_t node = bsp_synth_tnode(b, t, plane, BSP_CONTENTS_EMPTY, BSP_CONTENTS_EMPTY);
+        if (b->failed)
+            break;
         t->nodes[it.parent].child[it.side] = node;
         for (int side = 0; side < 2; side++) {
             bsp_synth_item c = it;
             c.parent = node;
             c.side = side;
             if (axis >= 0) {
-                double d = (double)b->planes[plane].dist;
                 if (side == 0)
-                    c.lo[axis] = d;
+                    c.lo[axis] = dist;
                 else
-                    c.hi[axis] = d;
+                    c.hi[axis] = dist;
             }
             q[tail++] = c;
         }
@@ -248,7 +177,7 @@ static int32_t bsp_synth_room(bsp_synth_build *b, bsp_synth_tree *t, bsp_test_rn
 }
 
 /* A solid axial cube of half-size s around the origin. */
-static int32_t bsp_synth_cube(bsp_synth_build *b, bsp_synth_tree *t, float s)
+static int32_t bsp_synth_cube(bsp_synth_build *b, bsp_synth_tree *t, double s)
 {
     int32_t prev = BSP_CONTENTS_SOLID, root = BSP_CONTENTS_SOLID;
     for (int i = 5; i >= 0; i--) {
@@ -277,16 +206,17 @@ bsp_model *bsp_synth_model(uint64_t seed, const bsp_synth_options *opt)
     bsp_synth_build b;
     memset(&b, 0, sizeof b);
     size_t nsub = (size_t)o.num_doors + 1, nh = (size_t)o.num_hulls;
-    bsp_synth *s = calloc(1, sizeof *s);
-    bsp_hull *hulls = calloc(nsub * nh, sizeof *hulls);
+    bsp_build_hull *hulls = calloc(nsub * nh, sizeof *hulls);
     bsp_submodel *subs = calloc(nsub, sizeof *subs);
-    if (!s || !hulls || !subs)
+    bsp_synth_tree *trees = calloc(1 + nsub * nh, sizeof *trees);
+    if (!hulls || !subs || !trees)
         b.failed = 1;
 
-    bsp_synth_tree room = {0};
-    int32_t room_root = b.failed ? 0 : bsp_synth_room(&b, &room, &rng, &o);
+    int32_t room_root = b.failed ? 0 : bsp_synth_room(&b, &trees[0], &rng, &o);
     for (size_t h = 0; h < nh && !b.failed; h++) {
-        hulls[h].root = bsp_synth_flatten(&b, &room, room_root, &hulls[h].depth);
+        hulls[h].nodes = trees[0].nodes;
+        hulls[h].num_nodes = trees[0].num;
+        hulls[h].root = room_root;
         for (int k = 0; k < 3; k++) {
             hulls[h].mins[k] = -16.0f * (float)h;
             hulls[h].maxs[k] = 16.0f * (float)h;
@@ -296,60 +226,74 @@ bsp_model *bsp_synth_model(uint64_t seed, const bsp_synth_options *opt)
         subs[0].mins[k] = (float)-o.extent;
         subs[0].maxs[k] = (float)o.extent;
     }
-    free(room.nodes);
     for (size_t d = 1; d < nsub && !b.failed; d++) {
         for (int k = 0; k < 3; k++) {
             subs[d].mins[k] = (float)-o.door_size;
             subs[d].maxs[k] = (float)o.door_size;
         }
         for (size_t h = 0; h < nh && !b.failed; h++) {
-            bsp_synth_tree cube = {0};
-            int32_t r = bsp_synth_cube(&b, &cube, (float)(o.door_size + 16.0 * (double)h));
-            bsp_hull *hu = &hulls[d * nh + h];
-            hu->root = bsp_synth_flatten(&b, &cube, r, &hu->depth);
+            bsp_synth_tree *t = &trees[1 + (d - 1) * nh + h];
+            bsp_build_hull *hu = &hulls[d * nh + h];
+            hu->root = bsp_synth_cube(&b, t, o.door_size + 16.0 * (double)h);
+            hu->nodes = t->nodes;
+            hu->num_nodes = t->num;
             for (int k = 0; k < 3; k++) {
                 hu->mins[k] = -16.0f * (float)h;
                 hu->maxs[k] = 16.0f * (float)h;
             }
-            free(cube.nodes);
         }
     }
-    if (b.failed) {
-        free(b.planes);
-        free(b.types);
-        free(b.nodes);
-        free(hulls);
-        free(subs);
-        free(s);
-        return NULL;
+    bsp_model *m = NULL;
+    if (!b.failed) {
+        bsp_build_input in;
+        memset(&in, 0, sizeof in);
+        in.planes = b.planes;
+        in.num_planes = b.num_planes;
+        in.num_submodels = (int)nsub;
+        in.num_hulls = (int)nh;
+        in.hulls = hulls;
+        in.submodels = subs;
+        bsp_error err;
+        m = bsp_model_build(&in, &err);
     }
-    s->planes = b.planes;
-    s->types = b.types;
-    s->nodes = b.nodes;
-    s->hulls = hulls;
-    s->subs = subs;
-    s->model.num_planes = (uint32_t)b.num_planes;
-    s->model.num_nodes = (uint32_t)b.num_nodes;
-    s->model.num_submodels = (uint32_t)nsub;
-    s->model.num_hulls = (uint32_t)nh;
-    s->model.planes = b.planes;
-    s->model.plane_types = b.types;
-    s->model.nodes = b.nodes;
-    s->model.hulls = hulls;
-    s->model.submodels = subs;
-    s->model.bytes = sizeof *s;
-    return &s->model;
+    for (size_t i = 0; trees && i < 1 + nsub * nh; i++)
+        free(trees[i].nodes);
+    free(trees);
+    free(b.planes);
+    free(hulls);
+    free(subs);
+    return m;
 }
 
-void bsp_synth_free(bsp_model *m)
+bsp_model *bsp_synth_tree_model(const bsp_dplane *planes, size_t num_planes, const bsp_cnode *nodes,
+                                size_t num_nodes, int32_t root, bsp_error *err)
 {
-    if (!m)
-        return;
-    bsp_synth *s = (bsp_synth *)m;
-    free(s->planes);
-    free(s->types);
-    free(s->nodes);
-    free(s->hulls);
-    free(s->subs);
-    free(s);
+    bsp_build_hull hull;
+    memset(&hull, 0, sizeof hull);
+    hull.nodes = nodes;
+    hull.num_nodes = num_nodes;
+    hull.root = root;
+    bsp_submodel sub;
+    memset(&sub, 0, sizeof sub);
+    bsp_build_input in;
+    memset(&in, 0, sizeof in);
+    in.planes = planes;
+    in.num_planes = num_planes;
+    in.num_submodels = 1;
+    in.num_hulls = 1;
+    in.hulls = &hull;
+    in.submodels = &sub;
+    return bsp_model_build(&in, err);
+}
+
+bsp_model *bsp_synth_one_plane(void)
+{
+    static const bsp_dplane planes[1] = {{{1, 0, 0}, 0}};
+    static const bsp_cnode nodes[1] = {{0, {BSP_CONTENTS_EMPTY, BSP_CONTENTS_SOLID}}};
+    return bsp_synth_tree_model(planes, 1, nodes, 1, 0, NULL);
+}
+
+bsp_model *bsp_synth_one_leaf(int32_t contents)
+{
+    return bsp_synth_tree_model(NULL, 0, NULL, 0, contents, NULL);
 }

@@ -1,5 +1,6 @@
-/* Seeded random run-time models built directly as flat arrays, for tests
- * and benchmarks that need a solid-leaf tree without the compiler.
+/* Seeded random run-time models built through bsp_model_build, for tests
+ * and benchmarks that need a solid-leaf tree of a known shape without the
+ * compiler.
  *
  * Submodel 0 is a closed room: six axial walls around [-extent, extent]^3
  * (solid outside), whose inside is cut breadth first by num_splits random
@@ -8,8 +9,7 @@
  * water or empty by the given fractions. Submodels 1..num_doors are solid
  * axial cubes of half-size door_size around their own origin. Every
  * submodel has num_hulls hulls; hull h of a door is its cube grown by
- * 16 * h, hull h of the room is a copy of hull 0. Nodes are in preorder
- * per hull, front child first, so child > parent. */
+ * 16 * h, hull h of the room is a copy of hull 0. */
 #ifndef BSP_SYNTHTREE_H
 #define BSP_SYNTHTREE_H
 
@@ -30,9 +30,18 @@ typedef struct bsp_synth_options {
 
 bsp_synth_options bsp_synth_defaults(void);
 
-/* malloc'd model (release with bsp_synth_free); same seed and options ->
- * same model. NULL when out of memory. o NULL = defaults. */
+/* A model (release with bsp_model_free); same seed and options -> same
+ * model. NULL when out of memory. o NULL = defaults. */
 bsp_model *bsp_synth_model(uint64_t seed, const bsp_synth_options *o);
-void bsp_synth_free(bsp_model *m);
+
+/* A model of one submodel with one point hull: the tree nodes[] (any
+ * order, children index nodes[]) with root `root` over planes[]. NULL and
+ * err filled when bsp_model_build refuses it. */
+bsp_model *bsp_synth_tree_model(const bsp_dplane *planes, size_t num_planes, const bsp_cnode *nodes,
+                                size_t num_nodes, int32_t root, bsp_error *err);
+/* The plane x = 0: front (x >= 0) empty, leaf 0; back solid, leaf 1. */
+bsp_model *bsp_synth_one_plane(void);
+/* A hull that is the single leaf -1 of the given contents. */
+bsp_model *bsp_synth_one_leaf(int32_t contents);
 
 #endif
