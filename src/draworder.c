@@ -134,7 +134,7 @@ bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp
     }
     r.total = w->num_leaves + w->num_objects;
     size_t pos = 0;
-    uint32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    uint32_t stack[BSP_MAX_DEPTH + 1];
     size_t sp = 0;
     stack[sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
     while (sp > 0 && pos < cap) {

@@ -15,7 +15,7 @@
  * resets three counters, and a list with an old stamp reads as empty.
  *
  * Every walk keeps an explicit stack (FAQ 1.23) on the caller's stack,
- * sized by BSP_WORLD_MAX_DEPTH, which create checks the hull against. */
+ * sized by BSP_MAX_DEPTH, which create checks the hull against. */
 #include "world.h"
 
 #include "mem.h"
@@ -29,13 +29,6 @@
 static int bsp_world_valid_contents(int32_t c)
 {
     return c <= BSP_CONTENTS_EMPTY && c >= BSP_CONTENTS_SKY;
-}
-
-/* Signed distance from a model plane (the submodel walks). */
-static float bsp_world_plane_dist(const bsp_model *m, int32_t plane, const float p[3])
-{
-    const bsp_plane *pl = &m->planes[plane];
-    return pl->normal[0] * p[0] + pl->normal[1] * p[1] + pl->normal[2] * p[2] - pl->dist;
 }
 
 typedef struct bsp_world_hull_shape {
@@ -64,8 +57,8 @@ static int bsp_world_walk_hull(const bsp_model *m, const bsp_hull *h, const char
     if ((uint32_t)h->root >= m->num_nodes)
         return bsp_fail(err, BSP_ERR_HULL, 0, "%s: root %d out of range (%u nodes)", what,
                         (int)h->root, m->num_nodes);
-    int32_t stack[BSP_WORLD_MAX_DEPTH + 1];
-    uint32_t level[BSP_WORLD_MAX_DEPTH + 1];
+    int32_t stack[BSP_MAX_DEPTH + 1];
+    uint32_t level[BSP_MAX_DEPTH + 1];
     size_t sp = 0, visited = 0;
     shape->leaves = 0;
     stack[sp] = h->root;
@@ -80,9 +73,9 @@ static int bsp_world_walk_hull(const bsp_model *m, const bsp_hull *h, const char
             return bsp_fail(err, BSP_ERR_NODE, 0, "%s: node %d reached twice", what, (int)n);
         if (lv > shape->depth)
             shape->depth = lv;
-        if (lv > BSP_WORLD_MAX_DEPTH)
+        if (lv > BSP_MAX_DEPTH)
             return bsp_fail(err, BSP_ERR_DEPTH, 0, "%s: deeper than %d nodes", what,
-                            BSP_WORLD_MAX_DEPTH);
+                            BSP_MAX_DEPTH);
         const bsp_node *node = &m->nodes[n];
         if (node->plane < 0 || (uint32_t)node->plane >= m->num_planes)
             return bsp_fail(err, BSP_ERR_NODE, 0, "%s: node %d plane %d out of range", what,
@@ -151,6 +144,13 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
             return NULL;
     }
 
+    /* traces walk the model's packed nodes, which only a built or loaded
+     * model has */
+    if (m->num_nodes > 0 && !m->qnodes) {
+        bsp_fail(err, BSP_ERR_ARGUMENT, 0,
+                 "bsp_world_create: model has no qnodes (build it with bsp_model_build or load it)");
+        return NULL;
+    }
     bsp_world *w = bsp_mem_calloc(1, sizeof *w);
     if (!w) {
         bsp_fail(err, BSP_ERR_NOMEM, 0, "bsp_world_create: out of memory");
@@ -256,13 +256,16 @@ static inline int bsp_world_add_ref(bsp_world *w, uint32_t slot)
     return 0;
 }
 
-/* Room for `need` more pool entries in both pool arrays. */
+/* Room for `need` more pool entries in both pool arrays. A frame's use of
+ * the pool varies more than its object count (blocks that moved leave
+ * gaps), so growth goes to twice what is needed, not just past it: after
+ * the first frames the pool then has room for the ups and downs. */
 static int bsp_world_pool_reserve(bsp_world *w, size_t need)
 {
     if (w->pool_used + need <= w->pool_cap)
         return 0;
     size_t cap = w->pool_cap ? w->pool_cap : 256;
-    while (cap < w->pool_used + need) {
+    while (cap < 2 * (w->pool_used + need)) {
         if (cap > SIZE_MAX / 2 / sizeof *w->pool_spheres)
             return -1;
         cap *= 2;
@@ -284,14 +287,21 @@ static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, uint32_t k, const 
 {
     bsp_wleaf *l = &w->leaves[slot];
     if (l->stamp != w->frame) {
-        /* room first, so that a failure leaves the leaf untouched */
-        if (bsp_world_pool_reserve(w, 4) != 0)
+        /* Objects move little between frames: a leaf also reached last
+         * frame starts with room for as many as it held then, so that its
+         * block seldom has to move. Room first, so that a failure leaves
+         * the leaf untouched. */
+        uint32_t cap = 4;
+        if (l->stamp == w->frame - 1)
+            while (cap < l->count)
+                cap *= 2;
+        if (bsp_world_pool_reserve(w, cap) != 0)
             return -1;
         l->stamp = w->frame;
         l->start = (uint32_t)w->pool_used;
         l->count = 0;
-        l->cap = 4;
-        w->pool_used += 4;
+        l->cap = cap;
+        w->pool_used += cap;
         w->touched[w->num_touched++] = slot;
     } else if (l->count == l->cap) {
         uint32_t cap = l->cap * 2;
@@ -327,7 +337,7 @@ static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, uint32_t k, const 
 typedef struct bsp_world_path {
     uint32_t home;
     uint32_t num_cross;
-    uint32_t cross[BSP_WORLD_MAX_DEPTH];
+    uint32_t cross[BSP_MAX_DEPTH];
 } bsp_world_path;
 
 /* Adds the object's leaf references: its home leaf, and for each crossed
@@ -337,7 +347,7 @@ static int bsp_world_collect(bsp_world *w, const bsp_world_path *path, const flo
     if (bsp_world_add_ref(w, path->home) != 0)
         return -1;
     const bsp_wnode *nodes = w->nodes;
-    uint32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    uint32_t stack[BSP_MAX_DEPTH + 1];
     for (uint32_t i = 0; i < path->num_cross; i++) {
         uint32_t slot = path->cross[i];
         int32_t child = nodes[slot >> 1].child[slot & 1];
@@ -572,6 +582,107 @@ static int bsp_world_share_lower_leaf(const bsp_world *w, const bsp_wobject *a, 
     return 0;
 }
 
+/* A leaf with more objects than this is cut, on the stack, into slabs
+ * along the axis its centers spread most, each slab as wide as the
+ * largest sphere: overlapping spheres then lie in the same or neighbouring
+ * slabs, and a counting sort by slab costs no comparisons. Fewer objects:
+ * every pair, which measured faster. Above SLAB_MAX objects (the stack
+ * room) also every pair. Open rooms of real levels are single leaves
+ * holding hundreds. */
+#define BSP_WORLD_SLAB_MIN 32
+#define BSP_WORLD_SLAB_MAX 4096
+#define BSP_WORLD_SLABS 256
+
+typedef struct bsp_world_pair_sink {
+    const bsp_world *w;
+    bsp_world_pair *out;
+    size_t cap, total;
+    uint32_t slot;
+} bsp_world_pair_sink;
+
+/* Entries holding objects oi and oj overlap: report them unless they
+ * meet again in a lower leaf, the earlier inserted object first. */
+static inline void bsp_world_pair_found(bsp_world_pair_sink *k, uint32_t oi, uint32_t oj)
+{
+    const bsp_world *w = k->w;
+    uint32_t lo = oi < oj ? oi : oj, hi = oi < oj ? oj : oi;
+    const bsp_wobject *a = &w->objects[lo], *b = &w->objects[hi];
+    if (a->num_refs > 1 && b->num_refs > 1 && bsp_world_share_lower_leaf(w, a, b, k->slot))
+        return;
+    if (k->total < k->cap) {
+        k->out[k->total].a = a->id;
+        k->out[k->total].b = b->id;
+    }
+    k->total++;
+}
+
+static void bsp_world_leaf_pairs(bsp_world_pair_sink *sink, const bsp_wleaf *l)
+{
+    const bsp_world *w = sink->w;
+    const bsp_wsphere *sph = &w->pool_spheres[l->start];
+    const uint32_t *obj = &w->pool_objects[l->start];
+    uint32_t n = l->count;
+    uint32_t slabs = 0;
+    int axis = 0;
+    float lo[3], hi[3], width = 0.0f;
+    if (n > BSP_WORLD_SLAB_MIN && n <= BSP_WORLD_SLAB_MAX) {
+        float rmax = 0.0f;
+        memcpy(lo, sph[0].center, sizeof lo);
+        memcpy(hi, sph[0].center, sizeof hi);
+        for (uint32_t i = 0; i < n; i++) {
+            for (int a = 0; a < 3; a++) {
+                lo[a] = sph[i].center[a] < lo[a] ? sph[i].center[a] : lo[a];
+                hi[a] = sph[i].center[a] > hi[a] ? sph[i].center[a] : hi[a];
+            }
+            rmax = sph[i].radius > rmax ? sph[i].radius : rmax;
+        }
+        for (int a = 1; a < 3; a++)
+            if (hi[a] - lo[a] > hi[axis] - lo[axis])
+                axis = a;
+        /* the margin covers rounding in the overlap test and the division */
+        width = 2.0f * rmax + 2.0f * BSP_WORLD_MARGIN;
+        float count = (hi[axis] - lo[axis]) / width + 1.0f;
+        slabs = count < (float)BSP_WORLD_SLABS ? (uint32_t)count : BSP_WORLD_SLABS;
+    }
+    if (slabs < 3) {
+        for (uint32_t i = 0; i + 1 < n; i++) {
+            const bsp_wsphere si = sph[i];
+            for (uint32_t j = i + 1; j < n; j++)
+                if (bsp_world_spheres_overlap(si.center, si.radius, sph[j].center, sph[j].radius))
+                    bsp_world_pair_found(sink, obj[i], obj[j]);
+        }
+        return;
+    }
+    /* counting sort of the entries by slab, in block order within a slab */
+    uint16_t slab_of[BSP_WORLD_SLAB_MAX];
+    uint16_t order[BSP_WORLD_SLAB_MAX];
+    uint32_t start[BSP_WORLD_SLABS + 1];
+    memset(start, 0, sizeof start);
+    for (uint32_t i = 0; i < n; i++) {
+        float f = (sph[i].center[axis] - lo[axis]) / width;
+        uint32_t k = f < (float)(slabs - 1) ? (uint32_t)f : slabs - 1;
+        slab_of[i] = (uint16_t)k;
+        start[k + 1]++;
+    }
+    for (uint32_t k = 0; k < slabs; k++)
+        start[k + 1] += start[k];
+    uint32_t fill[BSP_WORLD_SLABS];
+    memcpy(fill, start, slabs * sizeof *fill);
+    for (uint32_t i = 0; i < n; i++)
+        order[fill[slab_of[i]]++] = (uint16_t)i;
+    for (uint32_t k = 0; k < slabs; k++) {
+        uint32_t end = k + 2 <= slabs ? start[k + 2] : start[k + 1];
+        for (uint32_t p = start[k]; p < start[k + 1]; p++) {
+            const bsp_wsphere si = sph[order[p]];
+            for (uint32_t q = p + 1; q < end; q++) {
+                const bsp_wsphere *sj = &sph[order[q]];
+                if (bsp_world_spheres_overlap(si.center, si.radius, sj->center, sj->radius))
+                    bsp_world_pair_found(sink, obj[order[p]], obj[order[q]]);
+            }
+        }
+    }
+}
+
 bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap)
 {
     bsp_world_count r = {BSP_OK, 0, 0};
@@ -579,34 +690,13 @@ bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t 
         r.status = BSP_ERR_ARGUMENT;
         return r;
     }
-    /* All pairs of each leaf. Sorting a leaf and sweeping along an axis
-     * was measured slower on levels whose leaves are a few times the
-     * objects' size, where most x ranges overlap anyway. */
-    size_t total = 0;
+    bsp_world_pair_sink sink = {w, out, cap, 0, 0};
     for (size_t t = 0; t < w->num_touched; t++) {
-        uint32_t slot = w->touched[t];
-        const bsp_wleaf *l = &w->leaves[slot];
-        const bsp_wsphere *sph = &w->pool_spheres[l->start];
-        const uint32_t *obj = &w->pool_objects[l->start];
-        uint32_t k = l->count;
-        for (uint32_t i = 0; i + 1 < k; i++) {
-            const bsp_wsphere si = sph[i];
-            for (uint32_t j = i + 1; j < k; j++) {
-                if (!bsp_world_spheres_overlap(si.center, si.radius, sph[j].center, sph[j].radius))
-                    continue;
-                const bsp_wobject *a = &w->objects[obj[i]], *b = &w->objects[obj[j]];
-                if (a->num_refs > 1 && b->num_refs > 1 && bsp_world_share_lower_leaf(w, a, b, slot))
-                    continue;
-                if (total < cap) {
-                    out[total].a = a->id;
-                    out[total].b = b->id;
-                }
-                total++;
-            }
-        }
+        sink.slot = w->touched[t];
+        bsp_world_leaf_pairs(&sink, &w->leaves[sink.slot]);
     }
-    r.total = total;
-    r.written = total < cap ? total : cap;
+    r.total = sink.total;
+    r.written = sink.total < cap ? sink.total : cap;
     return r;
 }
 
@@ -648,7 +738,7 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
     }
     float reach = radius + BSP_WORLD_MARGIN;
     size_t total = 0;
-    uint32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    uint32_t stack[BSP_MAX_DEPTH + 1];
     size_t sp = 0;
     stack[sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
     while (sp > 0) {
@@ -690,101 +780,6 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
     }
     r.total = total;
     r.written = total < cap ? total : cap;
-    return r;
-}
-
-/* ---- hull walks (point contents, segment trace) -------------------------------------- */
-
-static int bsp_world_hull_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
-{
-    int32_t n = h->root;
-    while (n >= 0) {
-        const bsp_node *node = &m->nodes[n];
-        n = node->child[bsp_world_plane_dist(m, node->plane, p) >= 0.0f ? 0 : 1];
-    }
-    return n;
-}
-
-/* Exact segment against a hull, front to back on an explicit stack: the
- * first solid leaf met gives the fraction and the plane crossed into it. */
-static bsp_trace bsp_world_hull_trace(const bsp_model *m, const bsp_hull *h, const float start[3],
-                                      const float end[3])
-{
-    bsp_trace r;
-    memset(&r, 0, sizeof r);
-    r.fraction = 1.0f;
-    r.contents = BSP_CONTENTS_EMPTY;
-    memcpy(r.end, end, sizeof r.end);
-    float dir[3] = {end[0] - start[0], end[1] - start[1], end[2] - start[2]};
-    struct {
-        int32_t node, plane;
-        float t0, t1;
-        int flip;
-    } stack[BSP_WORLD_MAX_DEPTH + 1];
-    size_t sp = 0;
-    stack[sp].node = h->root;
-    stack[sp].plane = -1;
-    stack[sp].t0 = 0.0f;
-    stack[sp].t1 = 1.0f;
-    stack[sp++].flip = 0;
-    while (sp > 0) {
-        sp--;
-        int32_t n = stack[sp].node, pl = stack[sp].plane;
-        float t0 = stack[sp].t0, t1 = stack[sp].t1;
-        int flip = stack[sp].flip;
-        if (n < 0) {
-            if (n != BSP_CONTENTS_SOLID)
-                continue;
-            r.contents = n;
-            r.fraction = t0;
-            for (int k = 0; k < 3; k++)
-                r.end[k] = start[k] + t0 * dir[k];
-            if (pl < 0) {
-                r.start_solid = 1;
-                r.all_solid = t1 >= 1.0f;
-            } else {
-                r.plane = m->planes[pl];
-                if (flip) {
-                    for (int k = 0; k < 3; k++)
-                        r.plane.normal[k] = -r.plane.normal[k];
-                    r.plane.dist = -r.plane.dist;
-                }
-            }
-            return r;
-        }
-        const bsp_node *node = &m->nodes[n];
-        float p0[3], p1[3];
-        for (int k = 0; k < 3; k++) {
-            p0[k] = start[k] + t0 * dir[k];
-            p1[k] = start[k] + t1 * dir[k];
-        }
-        float d0 = bsp_world_plane_dist(m, node->plane, p0);
-        float d1 = bsp_world_plane_dist(m, node->plane, p1);
-        int s0 = d0 >= 0.0f ? 0 : 1, s1 = d1 >= 0.0f ? 0 : 1;
-        if (s0 == s1) {
-            stack[sp].node = node->child[s0];
-            stack[sp].plane = pl;
-            stack[sp].t0 = t0;
-            stack[sp].t1 = t1;
-            stack[sp++].flip = flip;
-            continue;
-        }
-        float tm = t0 + (t1 - t0) * (d0 / (d0 - d1));
-        if (tm < t0)
-            tm = t0;
-        if (tm > t1)
-            tm = t1;
-        stack[sp].node = node->child[s1];
-        stack[sp].plane = node->plane;
-        stack[sp].t0 = tm;
-        stack[sp].t1 = t1;
-        stack[sp++].flip = s0;
-        stack[sp].node = node->child[s0];
-        stack[sp].plane = pl;
-        stack[sp].t0 = t0;
-        stack[sp].t1 = tm;
-        stack[sp++].flip = flip;
-    }
     return r;
 }
 
@@ -835,12 +830,12 @@ int bsp_world_point_contents(const bsp_world *w, const float p[3])
 {
     if (!w || !p || !bsp_world_finite3(p))
         return BSP_CONTENTS_SOLID;
-    int best = bsp_world_hull_contents(w->model, w->hull, p);
+    int best = bsp_point_contents(w->model, w->hull, p);
     for (size_t i = 0; i < w->num_placed; i++) {
         int32_t s = w->placed[i];
         const float *o = w->placements[s].origin;
         float local[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
-        int c = bsp_world_hull_contents(w->model, bsp_world_sub_hull(w, s), local);
+        int c = bsp_point_contents(w->model, bsp_world_sub_hull(w, s), local);
         if (bsp_world_contents_strength(c) > bsp_world_contents_strength(best))
             best = c;
     }
@@ -877,12 +872,42 @@ int bsp_world_sweep_sphere(const float s[3], const float d[3], float r, const fl
     return 1;
 }
 
+double bsp_world_sweep_end(const float s[3], const float d[3], const float c[3], double t,
+                           float skin, float normal[3])
+{
+    double p[3], n[3], len = 0.0;
+    for (int k = 0; k < 3; k++) {
+        p[k] = (double)s[k] + t * d[k];
+        n[k] = p[k] - c[k];
+        len += n[k] * n[k];
+    }
+    len = sqrt(len);
+    if (len > 0.0) {
+        for (int k = 0; k < 3; k++)
+            n[k] /= len;
+    } else {
+        /* the sweep starts at the center: face back along the segment, or
+         * up for a point */
+        double dl = sqrt((double)d[0] * d[0] + (double)d[1] * d[1] + (double)d[2] * d[2]);
+        for (int k = 0; k < 3; k++)
+            n[k] = dl > 0.0 ? -d[k] / dl : (k == 2 ? 1.0 : 0.0);
+    }
+    for (int k = 0; k < 3; k++)
+        normal[k] = (float)n[k];
+    /* approach towards the tangent plane per unit fraction */
+    double rate = -(n[0] * d[0] + n[1] * d[1] + n[2] * d[2]);
+    double t_end = rate > 0.0 ? t - (double)skin / rate : 0.0;
+    return t_end > 0.0 ? t_end : 0.0;
+}
+
 /* Nearest object the swept sphere hits: walks the leaves the capsule
  * around the segment reaches and sweeps against the objects referenced
  * there. An object met in several leaves is swept again with the same
  * answer, which changes nothing. */
 typedef struct bsp_world_object_hit {
-    double t;
+    double t;       /* reported fraction: backed off from the contact */
+    double contact; /* fraction at contact */
+    float normal[3];
     int32_t object; /* -1 none */
     int start_inside, all_inside;
 } bsp_world_object_hit;
@@ -891,12 +916,12 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const fl
                                                     const float end[3], float radius,
                                                     uint32_t ignore_id)
 {
-    bsp_world_object_hit best = {2.0, -1, 0, 0};
+    bsp_world_object_hit best = {2.0, 2.0, {0, 0, 0}, -1, 0, 0};
     if (w->num_objects == 0)
         return best;
     float dir[3] = {end[0] - start[0], end[1] - start[1], end[2] - start[2]};
     float reach = radius + BSP_WORLD_MARGIN;
-    uint32_t stack[BSP_WORLD_MAX_DEPTH + 1];
+    uint32_t stack[BSP_MAX_DEPTH + 1];
     size_t sp = 0;
     stack[sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
     while (sp > 0) {
@@ -929,9 +954,13 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const fl
                 continue;
             best.start_inside |= in0;
             best.all_inside |= in0 && in1;
-            if (t < best.t || (t == best.t && k < best.object)) {
-                best.t = t;
+            float normal[3];
+            double t_end = bsp_world_sweep_end(start, dir, sph[i].center, t, BSP_SKIN, normal);
+            if (t_end < best.t || (t_end == best.t && k < best.object)) {
+                best.t = t_end;
+                best.contact = t;
                 best.object = k;
+                memcpy(best.normal, normal, sizeof normal);
             }
         }
     }
@@ -979,7 +1008,7 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
     }
     memcpy(r.trace.end, end, sizeof r.trace.end);
 
-    bsp_trace t = bsp_world_hull_trace(w->model, w->hull, start, end);
+    bsp_trace t = bsp_trace_line(w->model, w->hull, start, end);
     if (t.status != BSP_OK) {
         r.trace.status = t.status;
         return r;
@@ -991,7 +1020,7 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
         const float *o = w->placements[s].origin;
         float ls[3] = {start[0] - o[0], start[1] - o[1], start[2] - o[2]};
         float le[3] = {end[0] - o[0], end[1] - o[1], end[2] - o[2]};
-        t = bsp_world_hull_trace(w->model, bsp_world_sub_hull(w, s), ls, le);
+        t = bsp_trace_line(w->model, bsp_world_sub_hull(w, s), ls, le);
         if (t.status != BSP_OK) {
             r.trace.status = t.status;
             return r;
@@ -1007,30 +1036,19 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
     r.trace.all_solid |= oh.all_inside;
     if (oh.object >= 0 && (float)oh.t < r.trace.fraction) {
         const bsp_wobject *o = &w->objects[oh.object];
-        float f = (float)oh.t;
         bsp_trace *tr = &r.trace;
-        tr->fraction = f;
-        float n[3];
-        double len = 0.0;
+        tr->fraction = (float)oh.t;
+        float contact[3];
         for (int k = 0; k < 3; k++) {
-            tr->end[k] = start[k] + f * (end[k] - start[k]);
-            n[k] = tr->end[k] - o->center[k];
-            len += (double)n[k] * n[k];
+            double d = (double)end[k] - start[k];
+            tr->end[k] = (float)(start[k] + oh.t * d);
+            contact[k] = (float)(start[k] + oh.contact * d);
         }
-        len = sqrt(len);
-        if (len > 0.0) {
-            for (int k = 0; k < 3; k++)
-                tr->plane.normal[k] = (float)(n[k] / len);
-        } else {
-            /* the sweep starts at the object's center: face back along it */
-            float dl = sqrtf((end[0] - start[0]) * (end[0] - start[0]) +
-                             (end[1] - start[1]) * (end[1] - start[1]) +
-                             (end[2] - start[2]) * (end[2] - start[2]));
-            for (int k = 0; k < 3; k++)
-                tr->plane.normal[k] = dl > 0.0f ? (start[k] - end[k]) / dl : (k == 2 ? 1.0f : 0.0f);
-        }
-        tr->plane.dist = tr->plane.normal[0] * tr->end[0] + tr->plane.normal[1] * tr->end[1] +
-                         tr->plane.normal[2] * tr->end[2];
+        /* the tangent plane of the grown sphere where the swept center
+         * touches it; end lies the skin in front of it */
+        memcpy(tr->plane.normal, oh.normal, sizeof oh.normal);
+        tr->plane.dist = oh.normal[0] * contact[0] + oh.normal[1] * contact[1] +
+                         oh.normal[2] * contact[2];
         tr->contents = BSP_CONTENTS_SOLID;
         r.hit = BSP_WORLD_HIT_OBJECT;
         r.submodel = -1;

@@ -9,9 +9,9 @@
 #include <stddef.h>
 #include <stdint.h>
 
-/* Deepest hull a world accepts: every walk keeps its explicit stack on the
- * caller's stack (FAQ 1.23), BSP_WORLD_MAX_DEPTH + 1 entries. */
-#define BSP_WORLD_MAX_DEPTH 1024
+/* The deepest hull a world accepts is BSP_MAX_DEPTH, as for sweeps: every
+ * walk keeps its explicit stack on the caller's stack (FAQ 1.23),
+ * BSP_MAX_DEPTH + 1 entries; a batch insert holds about 4 KB of paths. */
 
 /* Slack added to every sphere when it is pushed down the tree. The
  * plane distances are float; the slack makes "this sphere reaches that
@@ -153,5 +153,11 @@ static inline double bsp_world_dist2(const float a[3], const float b[3])
  * they overlap at s + d. */
 int bsp_world_sweep_sphere(const float s[3], const float d[3], float r, const float c[3], float rc,
                            double *t, int *inside, int *inside_end);
+/* Where a sweep that touches a sphere around c at fraction t ends, as bsp_trace
+ * places its ends: backed off along the segment to `skin` in front of the
+ * tangent plane of the grown sphere at the contact (0 when that is behind
+ * the start); normal gets that plane's normal, out of the object. */
+double bsp_world_sweep_end(const float s[3], const float d[3], const float c[3], double t,
+                           float skin, float normal[3]);
 
 #endif

@@ -26,16 +26,6 @@
 #include "testutil.h"
 #include "world.h"
 
-static const bsp_plane one_planes[1] = {{{1, 0, 0}, 0}};
-static const uint8_t one_types[1] = {BSP_PLANE_X};
-static const bsp_node one_nodes[1] = {{0, {BSP_CONTENTS_EMPTY, BSP_CONTENTS_SOLID}}};
-static const bsp_hull one_hulls[1] = {{0, {0, 0, 0}, {0, 0, 0}, 1}};
-static const bsp_submodel one_subs[1] = {{{-1, -1, -1}, {1, 1, 1}}};
-static const bsp_model one_model = {1, 1, 1, 1, 0, one_planes, one_types, one_nodes,
-                                    one_hulls, one_subs, NULL, 0};
-static const bsp_hull leaf_hulls[1] = {{BSP_CONTENTS_SOLID, {0, 0, 0}, {0, 0, 0}, 0}};
-static const bsp_model leaf_model = {0, 0, 1, 1, 0, NULL, NULL, NULL, leaf_hulls, one_subs, NULL, 0};
-
 static bsp_world *new_world(const bsp_model *m)
 {
     bsp_error err;
@@ -56,7 +46,9 @@ static float plane_dist(const bsp_model *m, int32_t plane, const float p[3])
 static void test_one_plane(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&one_model);
+    bsp_model *m = bsp_synth_one_plane(); /* x >= 0 empty (leaf 0), else solid (leaf 1) */
+    assert_non_null(m);
+    bsp_world *w = new_world(m);
     const float a[3] = {2, 0, 0}, b[3] = {8, 0, 0}, c[3] = {3, 0, 0}, d[3] = {-3, 0, 0};
     assert_int_equal(bsp_world_insert(w, 100, a, 1), BSP_OK);
     assert_int_equal(bsp_world_insert(w, 101, b, 1), BSP_OK);
@@ -100,12 +92,15 @@ static void test_one_plane(void **state)
     n = bsp_world_draw_order(w, on, it, 8);
     assert_int_equal(it[0].leaf, 1);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 static void test_single_leaf(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&leaf_model);
+    bsp_model *m = bsp_synth_one_leaf(BSP_CONTENTS_SOLID);
+    assert_non_null(m);
+    bsp_world *w = new_world(m);
     const float a[3] = {0, 0, 0}, b[3] = {10, 0, 0}, eye[3] = {1, 0, 0};
     bsp_draw_item it[4];
     bsp_world_count n = bsp_world_draw_order(w, eye, it, 4);
@@ -121,12 +116,15 @@ static void test_single_leaf(void **state)
     assert_true(it[2].power == -3.0f);
     assert_int_equal(it[1].leaf, -1);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 static void test_checks_input(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&one_model);
+    bsp_model *m = bsp_synth_one_plane();
+    assert_non_null(m);
+    bsp_world *w = new_world(m);
     const float eye[3] = {1, 2, 3}, bad[3] = {1, NAN, 3};
     bsp_draw_item it[2];
     assert_int_equal(bsp_world_draw_order(NULL, eye, it, 2).status, BSP_ERR_ARGUMENT);
@@ -140,6 +138,7 @@ static void test_checks_input(void **state)
     assert_int_equal(n.total, 2);
     assert_int_equal(n.written, 0);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 /* ---- random scenes ---------------------------------------------------------------- */
@@ -479,7 +478,7 @@ static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays
     free(part);
     tree_info_free(&t);
     bsp_world_free(w);
-    bsp_synth_free(m);
+    bsp_model_free(m);
 }
 
 static void test_random_scenes_are_painter_orders(void **state)

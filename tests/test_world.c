@@ -27,19 +27,26 @@
 #define BSP_TEST_SANITIZED 0
 #endif
 
-/* ---- a one-plane model: x >= 0 empty (front), x < 0 solid (back) --------- */
-
+/* Hand-assembled arrays for create's own checks (no qnodes: such a model
+ * never gets past create). */
 static const bsp_plane one_planes[1] = {{{1, 0, 0}, 0}};
 static const uint8_t one_types[1] = {BSP_PLANE_X};
-static const bsp_node one_nodes[1] = {{0, {BSP_CONTENTS_EMPTY, BSP_CONTENTS_SOLID}}};
-static const bsp_hull one_hulls[1] = {{0, {0, 0, 0}, {0, 0, 0}, 1}};
 static const bsp_submodel one_subs[1] = {{{-1, -1, -1}, {1, 1, 1}}};
-static const bsp_model one_model = {1, 1, 1, 1, 0, one_planes, one_types, one_nodes,
-                                    one_hulls, one_subs, NULL, 0};
 
-/* a model whose only hull is one leaf */
-static const bsp_hull leaf_hulls[1] = {{BSP_CONTENTS_EMPTY, {0, 0, 0}, {0, 0, 0}, 0}};
-static const bsp_model leaf_model = {0, 0, 1, 1, 0, NULL, NULL, NULL, leaf_hulls, one_subs, NULL, 0};
+/* Built models: x >= 0 empty (leaf 0), x < 0 solid (leaf 1); one leaf. */
+static bsp_model *one_plane(void)
+{
+    bsp_model *m = bsp_synth_one_plane();
+    assert_non_null(m);
+    return m;
+}
+
+static bsp_model *one_leaf(void)
+{
+    bsp_model *m = bsp_synth_one_leaf(BSP_CONTENTS_EMPTY);
+    assert_non_null(m);
+    return m;
+}
 
 static bsp_world *new_world(const bsp_model *m, int hull)
 {
@@ -117,16 +124,23 @@ static void test_create_checks_arguments(void **state)
 {
     (void)state;
     bsp_error err;
-    assert_null(bsp_world_create(NULL, &one_hulls[0], &err));
+    bsp_model *m = one_plane(), *other = one_leaf();
+    assert_null(bsp_world_create(NULL, bsp_model_hull(m, 0, 0), &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
-    assert_null(bsp_world_create(&one_model, NULL, &err));
+    assert_null(bsp_world_create(m, NULL, &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
     /* a hull of another model */
-    assert_null(bsp_world_create(&one_model, &leaf_hulls[0], &err));
+    assert_null(bsp_world_create(m, bsp_model_hull(other, 0, 0), &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
     assert_non_null(strstr(err.message, "submodel 0"));
     /* a NULL err is fine */
     assert_null(bsp_world_create(NULL, NULL, NULL));
+    bsp_world *w = bsp_world_create(m, bsp_model_hull(m, 0, 0), &err);
+    assert_non_null(w);
+    assert_int_equal(err.status, BSP_OK);
+    bsp_world_free(w);
+    bsp_model_free(m);
+    bsp_model_free(other);
 }
 
 static void test_create_rejects_bad_trees(void **state)
@@ -162,44 +176,59 @@ static void test_create_rejects_bad_trees(void **state)
     assert_null(bsp_world_create(&m, &hull, &err));
     assert_int_equal(err.status, BSP_ERR_CONTENTS);
 
+    /* a sound tree, but assembled by hand without the packed nodes that
+     * traces walk */
     hull.root = 0;
-    bsp_world *w = bsp_world_create(&m, &hull, &err);
-    assert_non_null(w);
-    assert_int_equal(err.status, BSP_OK);
-    assert_int_equal(bsp_world_get_info(w).num_leaves, 3);
-    bsp_world_free(w);
+    assert_null(bsp_world_create(&m, &hull, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    assert_non_null(strstr(err.message, "qnodes"));
 }
 
 static void test_create_rejects_too_deep(void **state)
 {
     (void)state;
-    enum { N = BSP_WORLD_MAX_DEPTH + 1 };
-    bsp_node *nodes = malloc(N * sizeof *nodes);
-    assert_non_null(nodes);
+    enum { N = BSP_MAX_DEPTH + 1 };
+    bsp_node nodes[N];
     for (int i = 0; i < N; i++) {
         nodes[i].plane = 0;
         nodes[i].child[0] = i + 1 < N ? i + 1 : BSP_CONTENTS_EMPTY;
         nodes[i].child[1] = BSP_CONTENTS_SOLID;
     }
     bsp_hull hull = {0, {0, 0, 0}, {0, 0, 0}, N};
-    bsp_model m = {1, N, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, NULL, 0};
+    bsp_model hm = {1, N, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, NULL, 0};
     bsp_error err;
-    assert_null(bsp_world_create(&m, &hull, &err));
+    assert_null(bsp_world_create(&hm, &hull, &err));
     assert_int_equal(err.status, BSP_ERR_DEPTH);
-    m.num_nodes = N - 1;
-    nodes[N - 2].child[0] = BSP_CONTENTS_EMPTY;
-    hull.depth = N - 1;
-    bsp_world *w = bsp_world_create(&m, &hull, &err);
-    assert_non_null(w);
+
+    /* as deep as allowed: a chain of planes x >= i */
+    bsp_dplane planes[N - 1];
+    bsp_cnode chain[N - 1];
+    for (int i = 0; i < N - 1; i++) {
+        planes[i].normal[0] = 1;
+        planes[i].normal[1] = planes[i].normal[2] = 0;
+        planes[i].dist = -i;
+        chain[i].plane = i;
+        chain[i].child[0] = i + 1 < N - 1 ? i + 1 : BSP_CONTENTS_EMPTY;
+        chain[i].child[1] = BSP_CONTENTS_SOLID;
+    }
+    bsp_model *m = bsp_synth_tree_model(planes, N - 1, chain, N - 1, 0, &err);
+    if (!m)
+        fail_msg("bsp_model_build: %s", err.message);
+    bsp_world *w = new_world(m, 0);
     assert_int_equal(bsp_world_get_info(w).num_leaves, N);
-    /* a walk to the deepest leaf */
+    /* x = 0.25 crosses x >= 0 only: the walk reaches the deepest leaf */
     float p[3] = {0.25f, 0, 0};
     assert_int_equal(bsp_world_insert(w, 7, p, 0.5f), BSP_OK);
     bsp_world_object o = bsp_world_get_object(w, 0);
-    assert_int_equal(o.leaf, (N - 2) * 2);
-    assert_int_equal(o.num_leaves, N); /* and every solid back leaf on the way */
+    assert_int_equal(o.leaf, (N - 2) * 2 + 0 + 2 * m->hulls[0].root);
+    assert_int_equal(o.contents, BSP_CONTENTS_EMPTY);
+    /* home, and the solid back of x >= 0 */
+    assert_int_equal(o.num_leaves, 2);
+    const float q[3] = {-5.5f, 0, 0};
+    assert_int_equal(bsp_world_insert(w, 8, q, 300.0f), BSP_OK);
+    assert_int_equal(bsp_world_get_object(w, 1).num_leaves, N);
     bsp_world_free(w);
-    free(nodes);
+    bsp_model_free(m);
 }
 
 /* ---- insertion ---------------------------------------------------------------------- */
@@ -207,7 +236,8 @@ static void test_create_rejects_too_deep(void **state)
 static void test_insert_one_plane(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&one_model, 0);
+    bsp_model *m = one_plane();
+    bsp_world *w = new_world(m, 0);
     const float a[3] = {5, 0, 0}, b[3] = {0.5f, 0, 0}, c[3] = {-3, 0, 0}, d[3] = {0, 7, 7};
     assert_int_equal(bsp_world_insert(w, 10, a, 1), BSP_OK);
     assert_int_equal(bsp_world_insert(w, 11, b, 1), BSP_OK);
@@ -265,12 +295,14 @@ static void test_insert_one_plane(void **state)
     assert_int_equal(pairs[0].a, 11);
     assert_int_equal(pairs[0].b, 14);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 static void test_insert_checks_input(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&one_model, 0);
+    bsp_model *m = one_plane();
+    bsp_world *w = new_world(m, 0);
     const float ok[3] = {1, 2, 3}, bad[3] = {1, NAN, 3}, inf[3] = {INFINITY, 0, 0};
     assert_int_equal(bsp_world_insert(NULL, 1, ok, 1), BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_world_insert(w, 1, NULL, 1), BSP_ERR_ARGUMENT);
@@ -286,12 +318,14 @@ static void test_insert_checks_input(void **state)
     bsp_world_begin_frame(NULL);
     bsp_world_free(NULL);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 static void test_single_leaf_hull(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&leaf_model, 0);
+    bsp_model *m = one_leaf();
+    bsp_world *w = new_world(m, 0);
     const float a[3] = {0, 0, 0}, b[3] = {1, 0, 0}, c[3] = {10, 0, 0};
     assert_int_equal(bsp_world_insert(w, 1, a, 1), BSP_OK);
     assert_int_equal(bsp_world_insert(w, 2, b, 0.5f), BSP_OK);
@@ -312,6 +346,36 @@ static void test_single_leaf_hull(void **state)
     assert_int_equal(ids[1], 3);
     assert_int_equal(bsp_world_get_info(w).num_leaves, 1);
     bsp_world_free(w);
+    bsp_model_free(m);
+}
+
+/* A crowded leaf is cut into slabs as wide as its largest sphere: spheres
+ * that just touch across slab boundaries are still paired. */
+static void test_crowded_leaf_touching_row(void **state)
+{
+    (void)state;
+    bsp_model *m = one_leaf();
+    bsp_world *w = new_world(m, 0);
+    enum { N = 300 };
+    /* radius 1 at x = 2i, inserted in a shuffled order: neighbours touch
+     * exactly (distance 2), all others are 4 or more apart */
+    for (int k = 0; k < N; k++) {
+        int i = (k * 7) % N;
+        const float c[3] = {2.0f * (float)i, 0, 0};
+        assert_int_equal(bsp_world_insert(w, (uint32_t)i, c, 1.0f), BSP_OK);
+    }
+    static bsp_world_pair p[N];
+    bsp_world_count k = bsp_world_pairs(w, p, N);
+    assert_int_equal(k.total, N - 1);
+    static int seen[N];
+    for (size_t i = 0; i < k.total; i++) {
+        uint32_t lo = p[i].a < p[i].b ? p[i].a : p[i].b, hi = p[i].a < p[i].b ? p[i].b : p[i].a;
+        assert_int_equal(hi, lo + 1);
+        assert_int_equal(seen[lo], 0);
+        seen[lo] = 1;
+    }
+    bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 /* ---- pairs and queries against brute force ------------------------------------- */
@@ -432,7 +496,7 @@ static void run_random_scene(uint64_t seed, int splits, double oblique, size_t n
     check_queries(w, o, n, &rng, so.extent, queries, seed);
     free(o);
     bsp_world_free(w);
-    bsp_synth_free(m);
+    bsp_model_free(m);
 }
 
 static void test_pairs_and_queries_match_brute_force(void **state)
@@ -468,7 +532,7 @@ static void test_same_inputs_same_output(void **state)
     assert_memory_equal(p1, p2, c1.total * sizeof *p1);
     bsp_world_free(w1);
     bsp_world_free(w2);
-    bsp_synth_free(m);
+    bsp_model_free(m);
 }
 
 static void test_insert_many_equals_single(void **state)
@@ -527,13 +591,14 @@ static void test_insert_many_equals_single(void **state)
     assert_int_equal(done, 0);
     bsp_world_free(w1);
     bsp_world_free(w2);
-    bsp_synth_free(m);
+    bsp_model_free(m);
 }
 
 static void test_query_checks_input(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&one_model, 0);
+    bsp_model *m = one_plane();
+    bsp_world *w = new_world(m, 0);
     const float c[3] = {0, 0, 0}, bad[3] = {0, 0, NAN};
     uint32_t ids[2];
     assert_int_equal(bsp_world_query_sphere(NULL, c, 1, ids, 2).status, BSP_ERR_ARGUMENT);
@@ -549,6 +614,7 @@ static void test_query_checks_input(void **state)
     assert_int_equal(bsp_world_pairs(NULL, NULL, 0).status, BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_world_pairs(w, NULL, 1).status, BSP_ERR_ARGUMENT);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 /* ---- frames ----------------------------------------------------------------------------- */
@@ -591,13 +657,14 @@ static void test_begin_frame_drops_everything(void **state)
     insert_scene(w, o, 10);
     assert_int_equal(bsp_world_query_sphere(w, zero, 5000, NULL, 0).total, 10);
     bsp_world_free(w);
-    bsp_synth_free(m);
+    bsp_model_free(m);
 }
 
 static void test_frame_stamp_wraps(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&one_model, 0);
+    bsp_model *m = one_plane();
+    bsp_world *w = new_world(m, 0);
     const float a[3] = {5, 0, 0}, b[3] = {5.5f, 0, 0};
     w->frame = UINT32_MAX; /* as after 2^32 - 2 frames */
     assert_int_equal(bsp_world_insert(w, 1, a, 1), BSP_OK);
@@ -610,6 +677,7 @@ static void test_frame_stamp_wraps(void **state)
     assert_int_equal(bsp_world_insert(w, 3, a, 1), BSP_OK);
     assert_int_equal(bsp_world_query_sphere(w, a, 10, NULL, 0).total, 1);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 /* Objects bounce around the room. Arrays only grow by doubling when a
@@ -623,6 +691,7 @@ static void test_memory_flat_across_frames(void **state)
     bsp_synth_options so = bsp_synth_defaults();
     so.num_splits = 500;
     bsp_model *m = bsp_synth_model(17, &so);
+    size_t base_bytes = bsp_test_counter_live_bytes(), base_blocks = bsp_test_counter_live_blocks();
     bsp_world *w = new_world(m, 0);
     enum { N = 1000 };
     /* growth may happen while the scene explores its range in the first
@@ -651,7 +720,7 @@ static void test_memory_flat_across_frames(void **state)
         }
         if (f % 50 == 0)
             bsp_world_pairs(w, pairs, 256);
-        size_t live = bsp_test_counter_live_bytes();
+        size_t live = bsp_test_counter_live_bytes() - base_bytes;
         if (f == 0)
             first = live;
         else if (live != last) {
@@ -662,7 +731,7 @@ static void test_memory_flat_across_frames(void **state)
         last = live;
         /* info.bytes is the payload of the world's 10 blocks, each with a
          * 16-byte size header */
-        assert_int_equal(bsp_test_counter_live_blocks(), 10);
+        assert_int_equal(bsp_test_counter_live_blocks() - base_blocks, 10);
         assert_int_equal(bsp_world_get_info(w).bytes + 16 * 10, live);
     }
     /* a handful of doublings, all early, then flat; at most 2x the first frame */
@@ -671,9 +740,10 @@ static void test_memory_flat_across_frames(void **state)
                  last_step, last, first);
     assert_int_equal(bsp_world_get_info(w).frame, frames);
     bsp_world_free(w);
+    assert_int_equal(bsp_test_counter_live_bytes(), base_bytes);
+    bsp_model_free(m);
     assert_int_equal(bsp_test_counter_live_bytes(), 0);
     bsp_set_allocator(NULL);
-    bsp_synth_free(m);
 }
 
 static void test_out_of_memory_leaves_world_unchanged(void **state)
@@ -728,7 +798,7 @@ static void test_out_of_memory_leaves_world_unchanged(void **state)
     bsp_world_free(w);
     assert_int_equal(bsp_test_counter_live_bytes(), 0);
     bsp_set_allocator(NULL);
-    bsp_synth_free(m);
+    bsp_model_free(m);
 }
 
 /* ---- submodels and contents ---------------------------------------------------------- */
@@ -800,7 +870,7 @@ static void test_submodels_and_contents(void **state)
     assert_float_equal(t.trace.fraction, 0.5f, 1e-3f);
     assert_int_equal(t.trace.contents, BSP_CONTENTS_SOLID);
     bsp_world_free(w);
-    bsp_synth_free(m);
+    bsp_model_free(m);
 }
 
 static void test_contents_strength(void **state)
@@ -822,14 +892,16 @@ static void test_contents_strength(void **state)
     const float q[3] = {100, 10, 10};
     assert_int_equal(bsp_world_point_contents(w, q), BSP_CONTENTS_WATER);
     bsp_world_free(w);
-    bsp_synth_free(m);
+    bsp_model_free(m);
 }
 
 /* ---- traces against brute force ---------------------------------------------------------- */
 
-/* Nearest object hit by brute force over every object. */
+/* Nearest object hit by brute force over every object, by the fraction
+ * a trace reports (backed off by the skin), ties to the lower index. */
 static int brute_object_hit(const scene_obj *o, size_t n, const float s[3], const float e[3],
-                            float radius, uint32_t ignore, double *t, int *start_inside)
+                            float radius, uint32_t ignore, double *t_end, double *contact,
+                            int *start_inside)
 {
     float d[3] = {e[0] - s[0], e[1] - s[1], e[2] - s[2]};
     int best = -1;
@@ -842,9 +914,12 @@ static int brute_object_hit(const scene_obj *o, size_t n, const float s[3], cons
         if (!bsp_world_sweep_sphere(s, d, radius, o[i].c, o[i].r, &ti, &in0, &in1))
             continue;
         *start_inside |= in0;
-        if (best < 0 || ti < *t) {
+        float normal[3];
+        double te = bsp_world_sweep_end(s, d, o[i].c, ti, BSP_SKIN, normal);
+        if (best < 0 || te < *t_end) {
             best = (int)i;
-            *t = ti;
+            *t_end = te;
+            *contact = ti;
         }
     }
     return best;
@@ -881,10 +956,13 @@ static void test_sweep_sphere(void **state)
 static void test_trace_matches_brute_force(void **state)
 {
     (void)state;
-    for (uint64_t seed = 1; seed <= 6; seed++) {
+    for (uint64_t seed = 1; seed <= 9; seed++) {
         bsp_synth_options so = bsp_synth_defaults();
-        so.num_splits = 0; /* the walls of the room are the only static surfaces */
-        so.solid_fraction = 0;
+        /* first the open room, whose walls are the only static surfaces,
+         * then rooms cut by axial and oblique planes into solid and empty */
+        int open_room = seed <= 6;
+        so.num_splits = open_room ? 0 : 300;
+        so.solid_fraction = open_room ? 0 : 0.3;
         bsp_model *m = bsp_synth_model(seed, &so);
         bsp_world *w = new_world(m, 0);
         bsp_test_rng rng;
@@ -916,33 +994,57 @@ static void test_trace_matches_brute_force(void **state)
                     }
                 }
             }
-            double tobj = 2.0;
+            bsp_trace st = bsp_trace_line(m, &m->hulls[0], s, e);
+            assert_int_equal(st.status, BSP_OK);
+            if (!open_room) {
+                /* the walls are checked in the open rooms */
+            } else if (wall_axis >= 0) {
+                /* the sweep stops the skin short of the wall, along the segment */
+                double dk = fabs((double)e[wall_axis] - s[wall_axis]);
+                if (!(st.fraction < 1.0f) || st.fraction > wall + 1e-6 ||
+                    st.fraction < wall - BSP_SKIN / dk * 1.01 - 1e-6)
+                    fail_msg("seed %llu trace %d: static fraction %g, wall at %g",
+                             (unsigned long long)seed, q, st.fraction, wall);
+                assert_true(fabsf(st.plane.normal[wall_axis]) == 1.0f);
+                assert_true(st.plane.normal[wall_axis] * (e[wall_axis] - s[wall_axis]) < 0);
+            } else {
+                assert_true(st.fraction == 1.0f);
+            }
+            double tobj = 2.0, contact = 2.0;
             int in;
-            int obj = brute_object_hit(o, n, s, e, radius, ignore, &tobj, &in);
+            int obj = brute_object_hit(o, n, s, e, radius, ignore, &tobj, &contact, &in);
             bsp_world_trace_result t = bsp_world_trace(w, s, e, radius, ignore);
             assert_int_equal(t.trace.status, BSP_OK);
-            if (t.trace.start_solid != in)
-                fail_msg("seed %llu trace %d: start_solid %d, brute force %d (hit %d obj %d)",
-                         (unsigned long long)seed, q, t.trace.start_solid, in, t.hit, obj);
-            if (obj >= 0 && (float)tobj < (float)wall) {
+            if (t.trace.start_solid != (in | st.start_solid))
+                fail_msg("seed %llu trace %d: start_solid %d, brute force %d",
+                         (unsigned long long)seed, q, t.trace.start_solid, in);
+            if (obj >= 0 && (float)tobj < st.fraction) {
                 if (t.hit != BSP_WORLD_HIT_OBJECT || t.object != (uint32_t)obj)
                     fail_msg("seed %llu trace %d: hit %d object %u, brute force object %d at %g",
                              (unsigned long long)seed, q, t.hit, t.object, obj, tobj);
                 assert_int_equal(t.object_id, (uint32_t)obj);
                 assert_true(t.trace.fraction == (float)tobj);
                 assert_int_equal(t.trace.contents, BSP_CONTENTS_SOLID);
-                /* the normal points from the object to the swept sphere's center */
+                assert_int_equal(t.submodel, -1);
                 float len = sqrtf(t.trace.plane.normal[0] * t.trace.plane.normal[0] +
                                   t.trace.plane.normal[1] * t.trace.plane.normal[1] +
                                   t.trace.plane.normal[2] * t.trace.plane.normal[2]);
                 assert_float_equal(len, 1.0f, 1e-5f);
-            } else if (wall_axis >= 0) {
+                /* the end keeps clear of the object, unless the trace began at it */
+                if (t.trace.fraction > 0.0f) {
+                    double gap = sqrt(bsp_world_dist2(t.trace.end, o[obj].c)) - o[obj].r - radius;
+                    if (gap < BSP_SKIN * 0.9)
+                        fail_msg("seed %llu trace %d: end %g from object %d", (unsigned long long)seed,
+                                 q, gap, obj);
+                }
+            } else if (st.fraction < 1.0f) {
                 if (t.hit != BSP_WORLD_HIT_STATIC)
-                    fail_msg("seed %llu trace %d: hit %d, brute force wall %d at %g",
-                             (unsigned long long)seed, q, t.hit, wall_axis, wall);
-                assert_float_equal(t.trace.fraction, (float)wall, 1e-4f);
-                assert_float_equal(fabsf(t.trace.plane.normal[wall_axis]), 1.0f, 0.0f);
-                assert_true(t.trace.plane.normal[wall_axis] * (e[wall_axis] - s[wall_axis]) < 0);
+                    fail_msg("seed %llu trace %d: hit %d, the static sweep hits at %g",
+                             (unsigned long long)seed, q, t.hit, st.fraction);
+                assert_true(t.trace.fraction == st.fraction);
+                assert_memory_equal(t.trace.end, st.end, sizeof st.end);
+                assert_memory_equal(&t.trace.plane, &st.plane, sizeof st.plane);
+                assert_int_equal(t.submodel, 0);
             } else {
                 assert_int_equal(t.hit, BSP_WORLD_HIT_NONE);
                 assert_true(t.trace.fraction == 1.0f);
@@ -952,14 +1054,15 @@ static void test_trace_matches_brute_force(void **state)
         }
         free(o);
         bsp_world_free(w);
-        bsp_synth_free(m);
+        bsp_model_free(m);
     }
 }
 
 static void test_trace_checks_input(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&one_model, 0);
+    bsp_model *m = one_plane();
+    bsp_world *w = new_world(m, 0);
     const float a[3] = {1, 0, 0}, b[3] = {2, 0, 0}, bad[3] = {NAN, 0, 0};
     assert_int_equal(bsp_world_trace(NULL, a, b, 0, 0).trace.status, BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_world_trace(w, NULL, b, 0, 0).trace.status, BSP_ERR_ARGUMENT);
@@ -970,12 +1073,12 @@ static void test_trace_checks_input(void **state)
     bsp_world_trace_result t = bsp_world_trace(w, a, b, -1, 0);
     assert_int_equal(t.trace.status, BSP_ERR_RANGE);
     assert_int_equal(t.hit, BSP_WORLD_HIT_NONE);
-    /* into the solid half */
+    /* into the solid half: the plane at 2/3, the end the skin before it */
     const float c[3] = {-1, 0, 0};
     t = bsp_world_trace(w, b, c, 0, BSP_WORLD_NO_ID);
     assert_int_equal(t.trace.status, BSP_OK);
     assert_int_equal(t.hit, BSP_WORLD_HIT_STATIC);
-    assert_float_equal(t.trace.fraction, 2.0f / 3.0f, 1e-6f);
+    assert_float_equal(t.trace.fraction, 2.0f / 3.0f - BSP_SKIN / 3.0f, 1e-6f);
     /* an object at the same distance as the wall: the wall keeps the tie */
     const float at[3] = {-0.5f, 0, 0};
     assert_int_equal(bsp_world_insert(w, 4, at, 0.5f), BSP_OK);
@@ -988,7 +1091,9 @@ static void test_trace_checks_input(void **state)
     assert_int_equal(t.hit, BSP_WORLD_HIT_OBJECT);
     assert_int_equal(t.object_id, 5);
     assert_int_equal(t.object, 1);
-    assert_float_equal(t.trace.fraction, 0.5f / 3.0f, 1e-6f);
+    /* touches at x = 1.5, fraction 1/6; ends the skin before that */
+    assert_float_equal(t.trace.fraction, 0.5f / 3.0f - BSP_SKIN / 3.0f, 1e-6f);
+    assert_float_equal(t.trace.end[0], 1.5f + BSP_SKIN, 1e-5f);
     assert_float_equal(t.trace.plane.normal[0], 1.0f, 1e-6f);
     assert_float_equal(t.trace.plane.dist, 1.5f, 1e-6f);
     t = bsp_world_trace(w, b, c, 0, 5);
@@ -1000,6 +1105,7 @@ static void test_trace_checks_input(void **state)
     assert_int_equal(t.trace.all_solid, 0);
     assert_true(t.trace.fraction == 0.0f);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 int main(void)
@@ -1011,6 +1117,7 @@ int main(void)
         cmocka_unit_test(test_insert_one_plane),
         cmocka_unit_test(test_insert_checks_input),
         cmocka_unit_test(test_single_leaf_hull),
+        cmocka_unit_test(test_crowded_leaf_touching_row),
         cmocka_unit_test(test_pairs_and_queries_match_brute_force),
         cmocka_unit_test(test_same_inputs_same_output),
         cmocka_unit_test(test_insert_many_equals_single),

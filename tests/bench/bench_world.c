@@ -38,27 +38,40 @@ typedef struct bench_obj {
     float v[3];
 } bench_obj;
 
-/* Objects of radius 4..24 (a quarter up to 48) moving about the room. */
-static void bench_scene(bench_obj *o, size_t n, double extent, uint64_t seed)
+/* A level for the bench: a model, the world's hull, and the box objects
+ * move in. */
+typedef struct bench_level {
+    const char *name;
+    const bsp_model *m;
+    float lo[3], hi[3];
+} bench_level;
+
+/* Objects of radius 4..24 (a quarter up to 48) moving about the level's
+ * box; on a compiled level they start in its empty space. */
+static void bench_scene(bench_obj *o, size_t n, const bench_level *lv, int empty_only, uint64_t seed)
 {
     bsp_test_rng rng;
     bsp_test_rng_seed(&rng, seed);
     for (size_t i = 0; i < n; i++) {
-        for (int k = 0; k < 3; k++) {
-            o[i].c[k] = (float)bsp_test_rng_uniform(&rng, -extent, extent);
+        int tries = 0;
+        do {
+            for (int k = 0; k < 3; k++)
+                o[i].c[k] = (float)bsp_test_rng_uniform(&rng, lv->lo[k], lv->hi[k]);
+        } while (empty_only && tries++ < 1000 &&
+                 bsp_point_contents(lv->m, bsp_model_hull(lv->m, 0, 0), o[i].c) != BSP_CONTENTS_EMPTY);
+        for (int k = 0; k < 3; k++)
             o[i].v[k] = (float)bsp_test_rng_uniform(&rng, -8, 8);
-        }
         o[i].r = (float)(i % 4 == 0 ? bsp_test_rng_uniform(&rng, 4, 48)
                                     : bsp_test_rng_uniform(&rng, 4, 24));
     }
 }
 
-static void bench_step(bench_obj *o, size_t n, float extent)
+static void bench_step(bench_obj *o, size_t n, const bench_level *lv)
 {
     for (size_t i = 0; i < n; i++)
         for (int k = 0; k < 3; k++) {
             o[i].c[k] += o[i].v[k];
-            if (o[i].c[k] > extent || o[i].c[k] < -extent)
+            if (o[i].c[k] > lv->hi[k] || o[i].c[k] < lv->lo[k])
                 o[i].v[k] = -o[i].v[k];
         }
 }
@@ -135,8 +148,10 @@ static size_t bench_brute_pairs(const bench_obj *o, size_t n, size_t step)
     return pairs;
 }
 
-static void bench_size(const bsp_model *m, double extent, size_t n, int frames, const char *level)
+static void bench_size(const bench_level *lv, int empty_only, size_t n, int frames)
 {
+    const bsp_model *m = lv->m;
+    const char *level = lv->name;
     bsp_error err;
     bsp_world *w = bsp_world_create(m, &m->hulls[0], &err);
     if (!w) {
@@ -144,7 +159,7 @@ static void bench_size(const bsp_model *m, double extent, size_t n, int frames, 
         exit(1);
     }
     bench_obj *o = malloc(n * sizeof *o);
-    bench_scene(o, n, extent * 0.95, 1234 + n);
+    bench_scene(o, n, lv, empty_only, 1234 + n);
     size_t cap = 4 * n;
     bsp_world_pair *pairs = malloc(cap * sizeof *pairs);
     double *t_ins = malloc((size_t)frames * sizeof(double)), *t_pairs = malloc((size_t)frames * sizeof(double));
@@ -158,14 +173,19 @@ static void bench_size(const bsp_model *m, double extent, size_t n, int frames, 
     size_t total = 0, refs = 0, grid_total = 0;
     bench_grid g;
     g.cell = 96.0f; /* twice the largest radius */
-    g.lo = (float)-extent;
-    g.dim = (int)(2 * extent / g.cell) + 1;
+    float span = 0;
+    g.lo = lv->lo[0];
+    for (int k = 0; k < 3; k++) {
+        g.lo = lv->lo[k] < g.lo ? lv->lo[k] : g.lo;
+        span = lv->hi[k] - lv->lo[k] > span ? lv->hi[k] - lv->lo[k] : span;
+    }
+    g.dim = (int)(span / g.cell) + 2;
     size_t cells = (size_t)g.dim * g.dim * g.dim;
     g.start = malloc((cells + 1) * sizeof *g.start);
     g.items = malloc(n * sizeof *g.items);
     g.cell_of = malloc(n * sizeof *g.cell_of);
     for (int f = -2; f < frames; f++) { /* two warm-up frames */
-        bench_step(o, n, (float)(extent * 0.95));
+        bench_step(o, n, lv);
         for (size_t i = 0; i < n; i++) {
             memcpy(&xyz[3 * i], o[i].c, sizeof o[i].c);
             radii[i] = o[i].r;
@@ -239,7 +259,7 @@ static void bench_size(const bsp_model *m, double extent, size_t n, int frames, 
     for (int q = 0; q < Q; q++) {
         float c[3];
         for (int k = 0; k < 3; k++)
-            c[k] = (float)bsp_test_rng_uniform(&rng, -extent, extent);
+            c[k] = (float)bsp_test_rng_uniform(&rng, lv->lo[k], lv->hi[k]);
         found += bsp_world_query_sphere(w, c, 64.0f, found_ids, 1024).total;
     }
     double q1 = bench_now();
@@ -249,13 +269,31 @@ static void bench_size(const bsp_model *m, double extent, size_t n, int frames, 
     for (int q = 0; q < Q; q++) {
         float s[3], e[3];
         for (int k = 0; k < 3; k++) {
-            s[k] = (float)bsp_test_rng_uniform(&rng, -extent, extent);
+            s[k] = (float)bsp_test_rng_uniform(&rng, lv->lo[k], lv->hi[k]);
             e[k] = s[k] + (float)bsp_test_rng_uniform(&rng, -256, 256);
         }
         hits += bsp_world_trace(w, s, e, 8.0f, BSP_WORLD_NO_ID).hit == BSP_WORLD_HIT_OBJECT;
     }
     double tr1 = bench_now();
     printf("world_%s_n%zu_trace_256=%.0f traces/s\n", level, n, Q / (tr1 - tr0));
+    if (m->num_submodels > 1) {
+        /* every brush entity placed where the level has it */
+        const float zero[3] = {0, 0, 0};
+        for (uint32_t sm = 1; sm < m->num_submodels; sm++)
+            bsp_world_set_submodel(w, (int)sm, zero);
+        double ts0 = bench_now();
+        for (int q = 0; q < Q; q++) {
+            float s[3], e[3];
+            for (int k = 0; k < 3; k++) {
+                s[k] = (float)bsp_test_rng_uniform(&rng, lv->lo[k], lv->hi[k]);
+                e[k] = s[k] + (float)bsp_test_rng_uniform(&rng, -256, 256);
+            }
+            hits += bsp_world_trace(w, s, e, 8.0f, BSP_WORLD_NO_ID).hit == BSP_WORLD_HIT_SUBMODEL;
+        }
+        double ts1 = bench_now();
+        printf("world_%s_n%zu_trace_256_with_%u_submodels=%.0f traces/s\n", level, n,
+               m->num_submodels - 1, Q / (ts1 - ts0));
+    }
     size_t items = bsp_world_get_info(w).num_leaves + n;
     bsp_draw_item *di = malloc(items * sizeof *di);
     const float eye[3] = {10, 20, 30};
@@ -295,9 +333,34 @@ int main(void)
     if (!m)
         return 1;
     printf("# synthetic level: %u nodes, room [-%g, %g]^3\n", m->num_nodes, so.extent, so.extent);
-    bench_size(m, so.extent, 1000, 60, "synth");
-    bench_size(m, so.extent, 10000, 30, "synth");
-    bench_size(m, so.extent, 100000, 5, "synth");
-    bsp_synth_free(m);
+    float e = (float)(so.extent * 0.95);
+    bench_level synth = {"synth", m, {-e, -e, -e}, {e, e, e}};
+    bench_size(&synth, 0, 1000, 60);
+    bench_size(&synth, 0, 10000, 30);
+    bench_size(&synth, 0, 100000, 5);
+    bsp_model_free(m);
+
+    /* E1M1, compiled: point hull; objects start in its empty space */
+    size_t len;
+    char *text = bsp_test_read_file("data/e1m1.map", &len);
+    bsp_error err;
+    bsp_model *e1 = text ? bsp_compile_map(text, len, NULL, &err) : NULL;
+    free(text);
+    if (!e1) {
+        printf("# e1m1: not compiled (%s)\n", text ? err.message : "data/e1m1.map unreadable");
+        return 0;
+    }
+    bench_level lv = {"e1m1", e1, {0, 0, 0}, {0, 0, 0}};
+    bsp_model_submodel_bounds(e1, 0, lv.lo, lv.hi);
+    bsp_world *probe = bsp_world_create(e1, bsp_model_hull(e1, 0, 0), &err);
+    bsp_world_info pi = bsp_world_get_info(probe);
+    printf("# e1m1: point hull %zu leaves, depth %u, box %g %g %g .. %g %g %g\n", pi.num_leaves,
+           bsp_model_hull(e1, 0, 0)->depth, lv.lo[0], lv.lo[1], lv.lo[2], lv.hi[0], lv.hi[1],
+           lv.hi[2]);
+    bsp_world_free(probe);
+    bench_size(&lv, 1, 1000, 60);
+    bench_size(&lv, 1, 10000, 30);
+    bench_size(&lv, 1, 100000, 3);
+    bsp_model_free(e1);
     return 0;
 }
