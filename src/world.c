@@ -10,9 +10,9 @@
  * leaf, and so do a query sphere and every object it overlaps.
  *
  * Cleanup is the FAQ's observation made O(1): no static node is ever the
- * child of a dynamic one, so all dynamic nodes go at once. Each leaf's list
+ * child of a dynamic one, so all dynamic nodes go at once. Each leaf's block
  * carries the frame it was written in; begin_frame bumps the frame and
- * resets three counters, and a list with an old stamp reads as empty.
+ * resets a few counters, and a block with an old stamp reads as empty.
  *
  * Every walk keeps an explicit stack (FAQ 1.23) on the caller's stack,
  * sized by BSP_MAX_DEPTH, which create checks the hull against. */

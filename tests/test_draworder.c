@@ -22,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "levelgen.h"
 #include "synthtree.h"
 #include "testutil.h"
 #include "world.h"
@@ -426,13 +427,10 @@ static void check_rays(const check_ctx *c, bsp_test_rng *rng, int rays, double e
     free(seen_t);
 }
 
-static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays)
+/* Objects and eyes at random in [-1.05, 1.05] * extent (eyes 1.2), checked
+ * every way above. */
+static void run_scene_on(bsp_model *m, double extent, uint64_t seed, size_t nobj, int eyes, int rays)
 {
-    bsp_synth_options so = bsp_synth_defaults();
-    so.num_splits = splits;
-    so.oblique_fraction = 0.3;
-    bsp_model *m = bsp_synth_model(seed, &so);
-    assert_non_null(m);
     bsp_world *w = new_world(m);
     tree_info t;
     tree_info_make(&t, m, m->hulls[0].root);
@@ -441,7 +439,7 @@ static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays
     for (size_t i = 0; i < nobj; i++) {
         float c[3];
         for (int k = 0; k < 3; k++)
-            c[k] = (float)bsp_test_rng_uniform(&rng, -1.05 * so.extent, 1.05 * so.extent);
+            c[k] = (float)bsp_test_rng_uniform(&rng, -1.05 * extent, 1.05 * extent);
         float r = (float)(i % 10 == 0 ? bsp_test_rng_uniform(&rng, 0, 200)
                                       : bsp_test_rng_uniform(&rng, 0, 25));
         assert_int_equal(bsp_world_insert(w, (uint32_t)(1000 + i), c, r), BSP_OK);
@@ -454,7 +452,7 @@ static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays
     for (int e = 0; e < eyes; e++) {
         float eye[3];
         for (int k = 0; k < 3; k++)
-            eye[k] = (float)bsp_test_rng_uniform(&rng, -1.2 * so.extent, 1.2 * so.extent);
+            eye[k] = (float)bsp_test_rng_uniform(&rng, -1.2 * extent, 1.2 * extent);
         bsp_world_count n = bsp_world_draw_order(w, eye, items, total);
         assert_int_equal(n.status, BSP_OK);
         assert_int_equal(n.total, total);
@@ -462,7 +460,7 @@ static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays
         c.eye = eye;
         check_structure(&c);
         check_tree_planes(&c);
-        check_rays(&c, &rng, rays, so.extent);
+        check_rays(&c, &rng, rays, extent);
         /* a short out gets the same first items, cut anywhere */
         for (size_t cap = 0; cap < total; cap += 1 + cap / 8) {
             bsp_world_count h = bsp_world_draw_order(w, eye, part, cap);
@@ -478,6 +476,16 @@ static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays
     free(part);
     tree_info_free(&t);
     bsp_world_free(w);
+}
+
+static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays)
+{
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = splits;
+    so.oblique_fraction = 0.3;
+    bsp_model *m = bsp_synth_model(seed, &so);
+    assert_non_null(m);
+    run_scene_on(m, so.extent, seed, nobj, eyes, rays);
     bsp_model_free(m);
 }
 
@@ -490,6 +498,26 @@ static void test_random_scenes_are_painter_orders(void **state)
     run_scene(77, 10, 400, 2, 30);
 }
 
+/* The same on compiled levels (point hull, the one faces are drawn in). */
+static void test_compiled_levels_are_painter_orders(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 1; seed <= 3; seed++) {
+        bsp_levelgen_options lo = bsp_levelgen_defaults();
+        lo.num_brushes = 40;
+        size_t len;
+        char *text = bsp_levelgen(seed + 40, &lo, &len);
+        assert_non_null(text);
+        bsp_error err;
+        bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+        free(text);
+        if (!m)
+            fail_msg("seed %llu: %s", (unsigned long long)seed, err.message);
+        run_scene_on(m, lo.extent, seed, 150, 3, 30);
+        bsp_model_free(m);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -497,6 +525,7 @@ int main(void)
         cmocka_unit_test(test_single_leaf),
         cmocka_unit_test(test_checks_input),
         cmocka_unit_test(test_random_scenes_are_painter_orders),
+        cmocka_unit_test(test_compiled_levels_are_painter_orders),
     };
     return cmocka_run_group_tests_name("draworder", tests, NULL, NULL);
 }

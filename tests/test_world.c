@@ -11,21 +11,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "levelgen.h"
 #include "mem.h"
 #include "synthtree.h"
 #include "testutil.h"
 #include "world.h"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define BSP_TEST_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define BSP_TEST_SANITIZED 1
-#endif
-#endif
-#ifndef BSP_TEST_SANITIZED
-#define BSP_TEST_SANITIZED 0
-#endif
 
 /* Hand-assembled arrays for create's own checks (no qnodes: such a model
  * never gets past create). */
@@ -697,7 +688,7 @@ static void test_memory_flat_across_frames(void **state)
     /* growth may happen while the scene explores its range in the first
      * 1,000 frames; after that the bytes held must not change */
     enum { WARM = 1000 };
-    int frames = BSP_TEST_SANITIZED ? 2000 : 10000;
+    const int frames = 10000;
     scene_obj o[N];
     float v[N][3];
     bsp_test_rng rng;
@@ -1058,6 +1049,124 @@ static void test_trace_matches_brute_force(void **state)
     }
 }
 
+/* Strongest contents, as the world ranks them. */
+static int stronger(int a, int b)
+{
+    static const int rank[7] = {0, 0, 5, 2, 3, 4, 1}; /* by -contents: empty solid water slime lava sky */
+    return rank[-a] > rank[-b] ? a : b;
+}
+
+/* A compiled level with brush entities: pairs and queries against brute
+ * force; traces and contents against each part swept on its own. */
+static void test_compiled_level(void **state)
+{
+    (void)state;
+    int kinds[4] = {0, 0, 0, 0};
+    for (uint64_t seed = 1; seed <= 3; seed++) {
+        bsp_levelgen_options lo = bsp_levelgen_defaults();
+        lo.num_brushes = 50;
+        lo.num_entities = 3;
+        size_t len;
+        char *text = bsp_levelgen(seed, &lo, &len);
+        assert_non_null(text);
+        bsp_error err;
+        bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+        free(text);
+        if (!m)
+            fail_msg("seed %llu: %s", (unsigned long long)seed, err.message);
+        int subs = bsp_model_get_info(m).num_submodels;
+        assert_true(subs >= 2);
+        for (int hull = 0; hull < 2; hull++) {
+            bsp_world *w = new_world(m, hull);
+            bsp_test_rng rng;
+            bsp_test_rng_seed(&rng, seed * 101 + (uint64_t)hull);
+            enum { N = 1500 };
+            scene_obj *o = malloc(N * sizeof *o);
+            random_scene(&rng, o, N, lo.extent, 40);
+            insert_scene_many(w, o, N);
+            check_pairs(w, o, N, seed);
+            check_queries(w, o, N, &rng, lo.extent, 40, seed);
+
+            float origin[8][3];
+            for (int sm = 1; sm < subs && sm < 8; sm++) {
+                for (int k = 0; k < 3; k++)
+                    origin[sm][k] = (float)bsp_test_rng_uniform(&rng, -200, 200);
+                assert_int_equal(bsp_world_set_submodel(w, sm, origin[sm]), BSP_OK);
+            }
+            int placed = subs < 8 ? subs : 8;
+            for (int q = 0; q < 300; q++) {
+                float s[3], e[3];
+                for (int k = 0; k < 3; k++) {
+                    s[k] = (float)bsp_test_rng_uniform(&rng, -1100, 1100);
+                    e[k] = s[k] + (float)bsp_test_rng_uniform(&rng, -600, 600);
+                }
+                if (q % 2 && placed > 1) {
+                    /* aim at a door */
+                    int sm = 1 + q / 2 % (placed - 1);
+                    float bmin[3], bmax[3];
+                    assert_int_equal(bsp_model_submodel_bounds(m, sm, bmin, bmax), BSP_OK);
+                    for (int k = 0; k < 3; k++)
+                        e[k] = origin[sm][k] + 0.5f * (bmin[k] + bmax[k]) +
+                               (float)bsp_test_rng_uniform(&rng, -8, 8);
+                }
+                float radius = (float)bsp_test_rng_uniform(&rng, 0, 16);
+                /* each part on its own, nearest reported fraction first */
+                bsp_trace best = bsp_trace_line(m, bsp_model_hull(m, 0, hull), s, e);
+                int best_hit = best.fraction < 1.0f ? BSP_WORLD_HIT_STATIC : BSP_WORLD_HIT_NONE;
+                int best_sub = best_hit ? 0 : -1, start_solid = best.start_solid;
+                int contents = bsp_point_contents(m, bsp_model_hull(m, 0, hull), s);
+                for (int sm = 1; sm < placed; sm++) {
+                    const float *og = origin[sm];
+                    float ls[3] = {s[0] - og[0], s[1] - og[1], s[2] - og[2]};
+                    float le[3] = {e[0] - og[0], e[1] - og[1], e[2] - og[2]};
+                    bsp_trace t = bsp_trace_line(m, bsp_model_hull(m, sm, hull), ls, le);
+                    start_solid |= t.start_solid;
+                    contents = stronger(contents, bsp_point_contents(m, bsp_model_hull(m, sm, hull), ls));
+                    if (t.fraction < best.fraction) {
+                        for (int k = 0; k < 3; k++)
+                            t.end[k] += og[k];
+                        t.plane.dist += t.plane.normal[0] * og[0] + t.plane.normal[1] * og[1] +
+                                        t.plane.normal[2] * og[2];
+                        best = t;
+                        best_hit = BSP_WORLD_HIT_SUBMODEL;
+                        best_sub = sm;
+                    }
+                }
+                double tobj = 2.0, contact = 2.0;
+                int in;
+                int obj = brute_object_hit(o, N, s, e, radius, BSP_WORLD_NO_ID, &tobj, &contact, &in);
+                start_solid |= in;
+                bsp_world_trace_result r = bsp_world_trace(w, s, e, radius, BSP_WORLD_NO_ID);
+                assert_int_equal(r.trace.status, BSP_OK);
+                assert_int_equal(bsp_world_point_contents(w, s), contents);
+                if (obj >= 0 && (float)tobj < best.fraction) {
+                    assert_int_equal(r.hit, BSP_WORLD_HIT_OBJECT);
+                    assert_int_equal(r.object, (uint32_t)obj);
+                    assert_true(r.trace.fraction == (float)tobj);
+                } else {
+                    if (r.hit != best_hit || r.submodel != best_sub)
+                        fail_msg("seed %llu hull %d trace %d: hit %d submodel %d, parts give %d %d",
+                                 (unsigned long long)seed, hull, q, r.hit, r.submodel, best_hit,
+                                 best_sub);
+                    assert_true(r.trace.fraction == best.fraction);
+                    assert_memory_equal(r.trace.end, best.end, sizeof best.end);
+                    assert_memory_equal(&r.trace.plane, &best.plane, sizeof best.plane);
+                    assert_int_equal(r.trace.contents, best.contents);
+                }
+                assert_int_equal(r.trace.start_solid, start_solid);
+                kinds[r.hit]++;
+            }
+            free(o);
+            bsp_world_free(w);
+        }
+        bsp_model_free(m);
+    }
+    /* every kind of first hit was compared */
+    for (int k = 0; k < 4; k++)
+        if (kinds[k] < 10)
+            fail_msg("only %d traces of hit kind %d", kinds[k], k);
+}
+
 static void test_trace_checks_input(void **state)
 {
     (void)state;
@@ -1131,6 +1240,7 @@ int main(void)
         cmocka_unit_test(test_sweep_sphere),
         cmocka_unit_test(test_trace_matches_brute_force),
         cmocka_unit_test(test_trace_checks_input),
+        cmocka_unit_test(test_compiled_level),
     };
     return cmocka_run_group_tests_name("world", tests, NULL, NULL);
 }

@@ -148,6 +148,23 @@ static size_t bench_brute_pairs(const bench_obj *o, size_t n, size_t step)
     return pairs;
 }
 
+/* Traces per second of q random segments up to 256 units long, sphere
+ * radius 8; *hits counts those that hit anything. */
+static double bench_traces(const bsp_world *w, const bench_level *lv, bsp_test_rng *rng, int q,
+                           size_t *hits)
+{
+    double t0 = bench_now();
+    for (int i = 0; i < q; i++) {
+        float s[3], e[3];
+        for (int k = 0; k < 3; k++) {
+            s[k] = (float)bsp_test_rng_uniform(rng, lv->lo[k], lv->hi[k]);
+            e[k] = s[k] + (float)bsp_test_rng_uniform(rng, -256, 256);
+        }
+        *hits += bsp_world_trace(w, s, e, 8.0f, BSP_WORLD_NO_ID).hit != BSP_WORLD_HIT_NONE;
+    }
+    return q / (bench_now() - t0);
+}
+
 static void bench_size(const bench_level *lv, int empty_only, size_t n, int frames)
 {
     const bsp_model *m = lv->m;
@@ -264,35 +281,17 @@ static void bench_size(const bench_level *lv, int empty_only, size_t n, int fram
     }
     double q1 = bench_now();
     printf("world_%s_n%zu_query_sphere_r64=%.0f queries/s\n", level, n, Q / (q1 - q0));
-    double tr0 = bench_now();
     size_t hits = 0;
-    for (int q = 0; q < Q; q++) {
-        float s[3], e[3];
-        for (int k = 0; k < 3; k++) {
-            s[k] = (float)bsp_test_rng_uniform(&rng, lv->lo[k], lv->hi[k]);
-            e[k] = s[k] + (float)bsp_test_rng_uniform(&rng, -256, 256);
-        }
-        hits += bsp_world_trace(w, s, e, 8.0f, BSP_WORLD_NO_ID).hit == BSP_WORLD_HIT_OBJECT;
-    }
-    double tr1 = bench_now();
-    printf("world_%s_n%zu_trace_256=%.0f traces/s\n", level, n, Q / (tr1 - tr0));
+    double rate = bench_traces(w, lv, &rng, Q, &hits);
+    printf("world_%s_n%zu_trace_256=%.0f traces/s\n", level, n, rate);
     if (m->num_submodels > 1) {
         /* every brush entity placed where the level has it */
         const float zero[3] = {0, 0, 0};
         for (uint32_t sm = 1; sm < m->num_submodels; sm++)
             bsp_world_set_submodel(w, (int)sm, zero);
-        double ts0 = bench_now();
-        for (int q = 0; q < Q; q++) {
-            float s[3], e[3];
-            for (int k = 0; k < 3; k++) {
-                s[k] = (float)bsp_test_rng_uniform(&rng, lv->lo[k], lv->hi[k]);
-                e[k] = s[k] + (float)bsp_test_rng_uniform(&rng, -256, 256);
-            }
-            hits += bsp_world_trace(w, s, e, 8.0f, BSP_WORLD_NO_ID).hit == BSP_WORLD_HIT_SUBMODEL;
-        }
-        double ts1 = bench_now();
+        rate = bench_traces(w, lv, &rng, Q, &hits);
         printf("world_%s_n%zu_trace_256_with_%u_submodels=%.0f traces/s\n", level, n,
-               m->num_submodels - 1, Q / (ts1 - ts0));
+               m->num_submodels - 1, rate);
     }
     size_t items = bsp_world_get_info(w).num_leaves + n;
     bsp_draw_item *di = malloc(items * sizeof *di);
