@@ -11,7 +11,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "brute.h"
 #include "brute_sweep.h"
+#include "levelgen.h"
 #include "model.h"
 #include "testutil.h"
 
@@ -75,12 +77,12 @@ static void assert_no_plane(const bsp_trace *tr)
     assert_plane(tr, 0, 0, 0, 0);
 }
 
+/* Blocking contents at p by the library's point query, independent of the
+ * sweep code. */
 static int point_blocked(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
-    /* a zero-length sweep is a point test */
-    bsp_trace tr = bsp_trace_line(m, h, p, p);
-    assert_int_equal(tr.status, BSP_OK);
-    return tr.start_solid;
+    int c = bsp_point_contents(m, h, p);
+    return c == BSP_CONTENTS_SOLID || c == BSP_CONTENTS_SKY;
 }
 
 /* Fraction and end of a hit on a plane crossed at t_hit (double), approach
@@ -487,6 +489,58 @@ static void test_grazing_approach_stays_at_start(void **state)
     bsp_sweep_set_free(&s);
 }
 
+/* The edge cases again with segments long enough for the walk's
+ * piece-end test (longer than 128 units). */
+static void test_edge_cases_long_segments(void **state)
+{
+    (void)state;
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    add_box(&s, -2000, -2000, -16, 2000, 2000, 0, BSP_CONTENTS_SOLID);
+    add_box(&s, -2000, -2000, 50, 2000, 2000, 60, BSP_CONTENTS_SOLID);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    assert_non_null(m);
+    /* in the floor's plane: free; in the ceiling's: solid */
+    bsp_trace tr = trace(m, -1000, 0, 0, 1000, 0, 0);
+    assert_true(tr.fraction == 1.0f);
+    tr = trace(m, -1000, 0, 50, 1000, 0, 50);
+    assert_int_equal(tr.all_solid, 1);
+    /* starting on the floor, diving: stays; rising: free */
+    tr = trace(m, 0, 0, 0, 500, 0, -300);
+    assert_true(tr.fraction == 0.0f);
+    assert_int_equal(tr.start_solid, 0);
+    assert_plane(&tr, 0, 0, 1, 0);
+    tr = trace(m, 0, 0, 0, 500, 0, 40);
+    assert_true(tr.fraction == 1.0f);
+    /* start in solid and leave, then hit the ceiling */
+    tr = trace(m, 0, 0, -8, 300, 0, 55);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 0);
+    assert_plane(&tr, 0, 0, -1, -50);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* ending exactly on the ceiling's plane is a hit */
+    tr = trace(m, -300, 0, 10, 300, 0, 50);
+    assert_true(tr.fraction < 1.0f);
+    assert_plane(&tr, 0, 0, -1, -50);
+    /* through the floor's bottom edge x = -2000, z = -16: one solid point */
+    tr = trace(m, -2200, 0, 184, -1800, 0, -216);
+    assert_true(tr.fraction == 1.0f);
+    /* ...ending on it is a hit */
+    tr = trace(m, -2200, 0, 184, -2000, 0, -16);
+    assert_true(tr.fraction < 1.0f);
+    assert_false(point_blocked(m, hull0(m), tr.end));
+    /* along the bottom edge line: enters through y = -2000 */
+    tr = trace(m, -2000, -2500, -16, -2000, 0, -16);
+    assert_true(tr.fraction == expect_fraction(500.0 / 2500.0, 2500.0));
+    assert_plane(&tr, 0, -1, 0, 2000);
+    /* straight down from high above */
+    tr = trace(m, 7, 9, 49, 7, 9, -300);
+    assert_true(tr.fraction == expect_fraction(49.0 / 349.0, 349.0));
+    assert_plane(&tr, 0, 0, 1, 0);
+    bsp_model_free(m);
+    bsp_sweep_set_free(&s);
+}
+
 /* ---- errors ---------------------------------------------------------------- */
 
 static void assert_failed(const bsp_trace *tr, int status, const float *start)
@@ -590,6 +644,11 @@ static void test_lying_depth_cannot_overflow(void **state)
     const float a[3] = {0.5f, 0, 0}, b[3] = {N + 10.0f, 0, 0};
     bsp_trace tr = bsp_trace_line(&m, &hull, a, b);
     assert_failed(&tr, BSP_ERR_DEPTH, a);
+    /* without the inlined nodes the model is refused */
+    m.qnodes = NULL;
+    tr = bsp_trace_line(&m, &hull, a, b);
+    assert_failed(&tr, BSP_ERR_ARGUMENT, a);
+    m.qnodes = qnodes;
     /* a segment crossing fewer planes than the stack holds works */
     const float c[3] = {N - 100.5f, 0, 0};
     tr = bsp_trace_line(&m, &hull, c, b);
@@ -762,38 +821,57 @@ static void test_bisect(void **state)
     bsp_model *m = floor_ceiling(&s);
     const bsp_hull *h = hull0(m);
     const float a[3] = {0, 0, 10}, b[3] = {0, 0, -6}, up[3] = {0, 0, 40};
-    /* end free: no hit after two probes */
+    /* end free: no hit after one probe */
     bsp_bisect_result r = bsp_bisect(m, h, a, up, 8);
     assert_int_equal(r.status, BSP_OK);
     assert_int_equal(r.hit, 0);
     assert_true(r.fraction == 1.0f);
-    assert_int_equal(r.probes, 2);
+    assert_int_equal(r.probes, 1);
     assert_memory_equal(r.end, up, sizeof up);
-    /* into the floor: 10/16 of the way, found to 1/2^depth */
+    /* into the floor at 10/16 of the way; probes z = 2 free, -2 solid,
+     * 0 free (on the floor's plane), -1 solid */
     r = bsp_bisect(m, h, a, b, 4);
     assert_int_equal(r.hit, 1);
-    assert_int_equal(r.probes, 6);
-    /* probes z = 2 free, -2 solid, 0 free (on the floor's plane), -1 solid */
+    assert_int_equal(r.probes, 5);
     assert_true(r.fraction == 0.625f);
     assert_true(r.end[2] == 0.0f);
     r = bsp_bisect(m, h, a, b, 0);
     assert_int_equal(r.hit, 1);
     assert_true(r.fraction == 0.0f);
-    assert_int_equal(r.probes, 2);
+    assert_memory_equal(r.end, a, sizeof a);
+    assert_int_equal(r.probes, 1);
     r = bsp_bisect(m, h, a, b, 16);
-    assert_int_equal(r.probes, 18);
+    assert_int_equal(r.probes, 17);
     assert_true(r.fraction <= 0.625f && r.fraction > 0.625f - 1.0f / 65536);
     assert_false(point_blocked(m, h, r.end));
-    /* start in solid */
+    /* the start is not probed: from inside the floor out, the end is free */
     r = bsp_bisect(m, h, b, a, 8);
+    assert_int_equal(r.hit, 0);
+    assert_true(r.fraction == 1.0f);
+    /* inside the floor all along: every probe solid, fraction 0 at the start */
+    const float c[3] = {5, 0, -2};
+    r = bsp_bisect(m, h, b, c, 6);
     assert_int_equal(r.hit, 1);
+    assert_int_equal(r.probes, 7);
     assert_true(r.fraction == 0.0f);
-    assert_int_equal(r.probes, 1);
     assert_memory_equal(r.end, b, sizeof b);
+    /* from the floor up into the ceiling: a free point between is found */
+    const float d[3] = {0, 0, 55};
+    r = bsp_bisect(m, h, b, d, 8);
+    assert_int_equal(r.hit, 1);
+    assert_true(r.fraction > 0.0f);
+    assert_false(point_blocked(m, h, r.end));
     /* misses the floor entirely when the end is free below it */
     const float below[3] = {0, 0, -30};
     r = bsp_bisect(m, h, a, below, 16);
     assert_int_equal(r.hit, 0);
+    /* float resolution ends the halving early: near z = 50 floats are
+     * 2^-18 apart, so a unit segment holds about 2^18 points */
+    const float e0[3] = {0, 0, 49.5f}, e1[3] = {0, 0, 50.5f};
+    r = bsp_bisect(m, h, e0, e1, BSP_BISECT_MAX_DEPTH);
+    assert_int_equal(r.hit, 1);
+    assert_true(r.probes >= 18 && r.probes <= 21);
+    assert_true(r.end[2] == nextafterf(50.0f, 0.0f));
     /* errors */
     assert_int_equal(bsp_bisect(m, h, a, b, -1).status, BSP_ERR_RANGE);
     assert_int_equal(bsp_bisect(m, h, a, b, BSP_BISECT_MAX_DEPTH + 1).status, BSP_ERR_RANGE);
@@ -804,6 +882,8 @@ static void test_bisect(void **state)
     assert_memory_equal(r.end, a, sizeof a);
     assert_int_equal(bsp_bisect(NULL, h, a, b, 4).status, BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_bisect(m, h, NULL, b, 4).status, BSP_ERR_ARGUMENT);
+    const float far[3] = {0, 0, -2e5f};
+    assert_int_equal(bsp_bisect(m, h, a, far, 4).status, BSP_ERR_RANGE);
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -1030,6 +1110,204 @@ static void test_random_brushes_player_hull(void **state)
     }
 }
 
+/* ---- compiled levels against brute force ------------------------------------ */
+
+/* A compiled .map with the brute-force brush sets of its world: the point
+ * hull's brushes and the player box's exact expansions. */
+typedef struct level {
+    bsp_model *m;
+    bsp_brute *brute;
+    bsp_sweep_set point, player;
+    float mins[3], maxs[3];
+} level;
+
+static void level_load(level *lv, const char *text, size_t len)
+{
+    bsp_error err;
+    lv->m = bsp_compile_map(text, len, NULL, &err);
+    if (!lv->m)
+        printf("compile: %s\n", err.message);
+    assert_non_null(lv->m);
+    lv->brute = bsp_brute_create(text, len);
+    assert_non_null(lv->brute);
+    bsp_sweep_set_init(&lv->point);
+    bsp_sweep_set_init(&lv->player);
+    assert_true(bsp_sweep_set_from_brute(lv->brute, 0, &lv->point) >= 0);
+    assert_true(bsp_sweep_set_expand_brute(lv->brute, 0, player_mins, player_maxs,
+                                           &lv->player) >= 0);
+    assert_int_equal(bsp_model_submodel_bounds(lv->m, 0, lv->mins, lv->maxs), BSP_OK);
+    /* the player hull is hull 1 of the default options */
+    const bsp_hull *h = bsp_model_hull(lv->m, 0, 1);
+    assert_non_null(h);
+    assert_true(h == bsp_model_hull_for_box(lv->m, 0, player_mins, player_maxs));
+}
+
+static void level_free(level *lv)
+{
+    bsp_model_free(lv->m);
+    bsp_brute_free(lv->brute);
+    bsp_sweep_set_free(&lv->point);
+    bsp_sweep_set_free(&lv->player);
+}
+
+static void level_point(const level *lv, bsp_test_rng *r, double pad, float p[3])
+{
+    for (int a = 0; a < 3; a++)
+        p[a] = (float)bsp_test_rng_uniform(r, lv->mins[a] - pad, lv->maxs[a] + pad);
+}
+
+/* n segments, half short (up to 40 units), half across the level, for the
+ * point hull and the player hull. */
+static void level_sweeps(const level *lv, uint64_t seed, int n, double tol)
+{
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    for (int hi = 0; hi < 2; hi++) {
+        const bsp_hull *h = bsp_model_hull(lv->m, 0, hi);
+        const bsp_sweep_set *set = hi ? &lv->player : &lv->point;
+        stat_hits = stat_planes = stat_solid = 0;
+        int ok = 1;
+        for (int i = 0; i < n && ok; i++) {
+            float a[3], b[3];
+            level_point(lv, &r, 64, a);
+            if (i % 2) {
+                level_point(lv, &r, 64, b);
+            } else {
+                double l = bsp_test_rng_uniform(&r, 0.5, 40);
+                for (int k = 0; k < 3; k++)
+                    b[k] = a[k] + (float)(l * bsp_test_rng_uniform(&r, -1, 1));
+            }
+            ok = check_against_brute(lv->m, h, set, a, b, tol, seed * 2 + (uint64_t)hi, i);
+        }
+        assert_true(ok);
+        assert_true(stat_hits > n / 10 && stat_planes > n / 20);
+    }
+}
+
+static void test_generated_levels_against_brute(void **state)
+{
+    (void)state;
+    const uint64_t seeds[] = {21, 22, 23};
+    for (size_t si = 0; si < sizeof seeds / sizeof seeds[0]; si++) {
+        bsp_levelgen_options o = bsp_levelgen_defaults();
+        o.num_brushes = 60;
+        o.extent = 384;
+        o.max_size = 96;
+        size_t len;
+        char *text = bsp_levelgen(seeds[si], &o, &len);
+        assert_non_null(text);
+        level lv;
+        level_load(&lv, text, len);
+        level_sweeps(&lv, seeds[si], 2000, 0.01);
+        level_free(&lv);
+        free(text);
+    }
+}
+
+static void test_e1m1_against_brute(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_test_read_file("data/e1m1.map", &len);
+    assert_non_null(text);
+    level lv;
+    level_load(&lv, text, len);
+    level_sweeps(&lv, 1001, 2000, 0.01);
+    level_free(&lv);
+    free(text);
+}
+
+/* Through the middle of a level's brushes: a segment from one side of a
+ * solid brush to the other (both ends free, the middle inside it) is
+ * blocked before the brush, however long it is. */
+static void test_level_walls_always_block(void **state)
+{
+    (void)state;
+    const uint64_t seed = 31;
+    bsp_levelgen_options o = bsp_levelgen_defaults();
+    o.num_brushes = 80;
+    o.extent = 512;
+    o.min_size = 1;
+    o.max_size = 48;
+    size_t len;
+    char *text = bsp_levelgen(seed, &o, &len);
+    level lv;
+    level_load(&lv, text, len);
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    int tested = 0, failures = 0;
+    for (int i = 0; i < 4000 && failures == 0; i++) {
+        int hi = i % 2;
+        const bsp_hull *h = bsp_model_hull(lv.m, 0, hi);
+        const bsp_sweep_set *set = hi ? &lv.player : &lv.point;
+        int b = bsp_test_rng_int(&r, 0, set->num_brushes - 1);
+        const bsp_sweep_brush *br = &set->brushes[b];
+        if (br->contents != BSP_CONTENTS_SOLID)
+            continue;
+        /* a point deep inside: the average of the brush's vertices */
+        double verts[256][3], c[3] = {0, 0, 0};
+        int nv = bsp_sweep_brush_vertices(set, b, verts, 256);
+        for (int v = 0; v < nv; v++)
+            for (int k = 0; k < 3; k++)
+                c[k] += verts[v][k] / nv;
+        double d[3] = {bsp_test_rng_uniform(&r, -1, 1), bsp_test_rng_uniform(&r, -1, 1),
+                       bsp_test_rng_uniform(&r, -1, 1)};
+        double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) + 1e-9;
+        /* each end beyond the brush by 0.05 to 60000 units */
+        double ext = 2 * (br->maxs[0] - br->mins[0] + br->maxs[1] - br->mins[1] +
+                          br->maxs[2] - br->mins[2]);
+        double near = bsp_test_rng_int(&r, 0, 1) ? bsp_test_rng_uniform(&r, 0.05, 2)
+                                                  : bsp_test_rng_uniform(&r, 0.05, 60000);
+        float a[3], e[3];
+        double sa[3], se[3];
+        /* walk out from the centre along -d until free (by brute force) */
+        double ta = 0, te = 0;
+        for (ta = 0; ta < ext; ta += 0.25) {
+            for (int k = 0; k < 3; k++)
+                sa[k] = c[k] - d[k] / l * ta;
+            if (bsp_sweep_point_contents(set, sa, 0.02) == BSP_CONTENTS_EMPTY)
+                break;
+        }
+        for (te = 0; te < ext; te += 0.25) {
+            for (int k = 0; k < 3; k++)
+                se[k] = c[k] + d[k] / l * te;
+            if (bsp_sweep_point_contents(set, se, 0.02) == BSP_CONTENTS_EMPTY)
+                break;
+        }
+        if (ta >= ext || te >= ext)
+            continue;
+        for (int k = 0; k < 3; k++) {
+            a[k] = (float)(c[k] - d[k] / l * ta);
+            e[k] = (float)(c[k] + d[k] / l * (te + near));
+        }
+        double pa[3] = {a[0], a[1], a[2]};
+        if (fabsf(e[0]) > BSP_MAX_COORD || fabsf(e[1]) > BSP_MAX_COORD ||
+            fabsf(e[2]) > BSP_MAX_COORD ||
+            bsp_sweep_point_contents(set, pa, 0.02) != BSP_CONTENTS_EMPTY)
+            continue;
+        tested++;
+        bsp_trace tr = bsp_trace_line(lv.m, h, a, e);
+        /* the end must be on a's side of the centre */
+        double along = 0, full = 0;
+        for (int k = 0; k < 3; k++) {
+            along += (tr.end[k] - a[k]) * d[k] / l;
+            full += (c[k] - a[k]) * d[k] / l;
+        }
+        if (tr.status != BSP_OK || !(tr.fraction < 1.0f) || along > full ||
+            point_blocked(lv.m, h, tr.end)) {
+            printf("seed %llu case %d hull %d: (%.9g %.9g %.9g) -> (%.9g %.9g %.9g) fraction "
+                   "%.9g\n",
+                   (unsigned long long)seed, i, hi, a[0], a[1], a[2], e[0], e[1], e[2],
+                   tr.fraction);
+            failures++;
+        }
+    }
+    assert_int_equal(failures, 0);
+    assert_true(tested > 1000);
+    level_free(&lv);
+    free(text);
+}
+
 /* Segments built to lie on, start on, end on and run along the brushes'
  * planes, edges and vertices: the end is never in solid, start_solid is the
  * start's contents, and a hit on a brush's face is within the skin. */
@@ -1207,6 +1485,7 @@ int main(void)
         cmocka_unit_test(test_large_coordinates),
         cmocka_unit_test(test_skin_option_and_mask),
         cmocka_unit_test(test_grazing_approach_stays_at_start),
+        cmocka_unit_test(test_edge_cases_long_segments),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_lying_depth_cannot_overflow),
         cmocka_unit_test(test_single_leaf_hulls),
@@ -1217,6 +1496,9 @@ int main(void)
         cmocka_unit_test(test_random_brushes_point_hull),
         cmocka_unit_test(test_random_brushes_player_hull),
         cmocka_unit_test(test_random_degenerate_segments),
+        cmocka_unit_test(test_generated_levels_against_brute),
+        cmocka_unit_test(test_e1m1_against_brute),
+        cmocka_unit_test(test_level_walls_always_block),
         cmocka_unit_test(test_closed_wall_always_blocks),
         cmocka_unit_test(test_deterministic),
     };
