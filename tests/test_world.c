@@ -737,6 +737,61 @@ static void test_memory_flat_across_frames(void **state)
     bsp_set_allocator(NULL);
 }
 
+/* Queries never allocate: with every allocation failing they answer as
+ * before. */
+static void test_queries_allocate_nothing(void **state)
+{
+    (void)state;
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_doors = 1;
+    bsp_model *m = bsp_synth_model(29, &so);
+    bsp_world *w = new_world(m, 0);
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, 2929);
+    scene_obj o[400];
+    random_scene(&rng, o, 400, so.extent, 60);
+    insert_scene(w, o, 400);
+    const float origin[3] = {10, 20, 30}, eye[3] = {100, -50, 25}, s[3] = {-900, 10, 5},
+                e[3] = {900, 30, -5};
+    assert_int_equal(bsp_world_set_submodel(w, 1, origin), BSP_OK);
+    static bsp_world_pair p1[8192], p2[8192];
+    static uint32_t q1[400], q2[400];
+    static bsp_draw_item d1[2000], d2[2000];
+    bsp_world_count c1 = bsp_world_pairs(w, p1, 8192);
+    bsp_world_count k1 = bsp_world_query_sphere(w, origin, 300, q1, 400);
+    bsp_world_count r1 = bsp_world_draw_order(w, eye, d1, 2000);
+    bsp_world_trace_result t1 = bsp_world_trace(w, s, e, 4, BSP_WORLD_NO_ID);
+    int pc1 = bsp_world_point_contents(w, origin);
+    size_t live = bsp_test_counter_live_bytes();
+    bsp_test_counter_fail_after(0);
+    bsp_world_count c2 = bsp_world_pairs(w, p2, 8192);
+    bsp_world_count k2 = bsp_world_query_sphere(w, origin, 300, q2, 400);
+    bsp_world_count r2 = bsp_world_draw_order(w, eye, d2, 2000);
+    bsp_world_trace_result t2 = bsp_world_trace(w, s, e, 4, BSP_WORLD_NO_ID);
+    int pc2 = bsp_world_point_contents(w, origin);
+    bsp_world_object ob = bsp_world_get_object(w, 3);
+    bsp_world_info info = bsp_world_get_info(w);
+    bsp_test_counter_fail_after(-1);
+    assert_int_equal(bsp_test_counter_live_bytes(), live);
+    assert_true(c1.total > 0 && c1.total <= 8192 && r1.total <= 2000 && k1.total > 0);
+    assert_true(c1.status == c2.status && c1.total == c2.total && c1.written == c2.written);
+    assert_memory_equal(p1, p2, c1.total * sizeof *p1);
+    assert_true(k1.status == k2.status && k1.total == k2.total && k1.written == k2.written);
+    assert_memory_equal(q1, q2, k1.total * sizeof *q1);
+    assert_true(r1.status == r2.status && r1.total == r2.total && r1.written == r2.written);
+    assert_memory_equal(d1, d2, r1.total * sizeof *d1);
+    assert_memory_equal(&t1, &t2, sizeof t1);
+    assert_int_equal(pc1, pc2);
+    assert_int_equal(ob.status, BSP_OK);
+    assert_int_equal(info.num_objects, 400);
+    bsp_world_free(w);
+    bsp_model_free(m);
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    bsp_set_allocator(NULL);
+}
+
 static void test_out_of_memory_leaves_world_unchanged(void **state)
 {
     (void)state;
@@ -1234,6 +1289,7 @@ int main(void)
         cmocka_unit_test(test_begin_frame_drops_everything),
         cmocka_unit_test(test_frame_stamp_wraps),
         cmocka_unit_test(test_memory_flat_across_frames),
+        cmocka_unit_test(test_queries_allocate_nothing),
         cmocka_unit_test(test_out_of_memory_leaves_world_unchanged),
         cmocka_unit_test(test_submodels_and_contents),
         cmocka_unit_test(test_contents_strength),
