@@ -22,19 +22,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "levelgen.h"
 #include "synthtree.h"
 #include "testutil.h"
 #include "world.h"
-
-static const bsp_plane one_planes[1] = {{{1, 0, 0}, 0}};
-static const uint8_t one_types[1] = {BSP_PLANE_X};
-static const bsp_node one_nodes[1] = {{0, {BSP_CONTENTS_EMPTY, BSP_CONTENTS_SOLID}}};
-static const bsp_hull one_hulls[1] = {{0, {0, 0, 0}, {0, 0, 0}, 1}};
-static const bsp_submodel one_subs[1] = {{{-1, -1, -1}, {1, 1, 1}}};
-static const bsp_model one_model = {1, 1, 1, 1, 0, one_planes, one_types, one_nodes,
-                                    one_hulls, one_subs, NULL, 0};
-static const bsp_hull leaf_hulls[1] = {{BSP_CONTENTS_SOLID, {0, 0, 0}, {0, 0, 0}, 0}};
-static const bsp_model leaf_model = {0, 0, 1, 1, 0, NULL, NULL, NULL, leaf_hulls, one_subs, NULL, 0};
 
 static bsp_world *new_world(const bsp_model *m)
 {
@@ -56,7 +47,9 @@ static float plane_dist(const bsp_model *m, int32_t plane, const float p[3])
 static void test_one_plane(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&one_model);
+    bsp_model *m = bsp_synth_one_plane(); /* x >= 0 empty (leaf 0), else solid (leaf 1) */
+    assert_non_null(m);
+    bsp_world *w = new_world(m);
     const float a[3] = {2, 0, 0}, b[3] = {8, 0, 0}, c[3] = {3, 0, 0}, d[3] = {-3, 0, 0};
     assert_int_equal(bsp_world_insert(w, 100, a, 1), BSP_OK);
     assert_int_equal(bsp_world_insert(w, 101, b, 1), BSP_OK);
@@ -100,12 +93,15 @@ static void test_one_plane(void **state)
     n = bsp_world_draw_order(w, on, it, 8);
     assert_int_equal(it[0].leaf, 1);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 static void test_single_leaf(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&leaf_model);
+    bsp_model *m = bsp_synth_one_leaf(BSP_CONTENTS_SOLID);
+    assert_non_null(m);
+    bsp_world *w = new_world(m);
     const float a[3] = {0, 0, 0}, b[3] = {10, 0, 0}, eye[3] = {1, 0, 0};
     bsp_draw_item it[4];
     bsp_world_count n = bsp_world_draw_order(w, eye, it, 4);
@@ -121,12 +117,15 @@ static void test_single_leaf(void **state)
     assert_true(it[2].power == -3.0f);
     assert_int_equal(it[1].leaf, -1);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 static void test_checks_input(void **state)
 {
     (void)state;
-    bsp_world *w = new_world(&one_model);
+    bsp_model *m = bsp_synth_one_plane();
+    assert_non_null(m);
+    bsp_world *w = new_world(m);
     const float eye[3] = {1, 2, 3}, bad[3] = {1, NAN, 3};
     bsp_draw_item it[2];
     assert_int_equal(bsp_world_draw_order(NULL, eye, it, 2).status, BSP_ERR_ARGUMENT);
@@ -140,6 +139,7 @@ static void test_checks_input(void **state)
     assert_int_equal(n.total, 2);
     assert_int_equal(n.written, 0);
     bsp_world_free(w);
+    bsp_model_free(m);
 }
 
 /* ---- random scenes ---------------------------------------------------------------- */
@@ -427,13 +427,10 @@ static void check_rays(const check_ctx *c, bsp_test_rng *rng, int rays, double e
     free(seen_t);
 }
 
-static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays)
+/* Objects and eyes at random in [-1.05, 1.05] * extent (eyes 1.2), checked
+ * every way above. */
+static void run_scene_on(bsp_model *m, double extent, uint64_t seed, size_t nobj, int eyes, int rays)
 {
-    bsp_synth_options so = bsp_synth_defaults();
-    so.num_splits = splits;
-    so.oblique_fraction = 0.3;
-    bsp_model *m = bsp_synth_model(seed, &so);
-    assert_non_null(m);
     bsp_world *w = new_world(m);
     tree_info t;
     tree_info_make(&t, m, m->hulls[0].root);
@@ -442,7 +439,7 @@ static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays
     for (size_t i = 0; i < nobj; i++) {
         float c[3];
         for (int k = 0; k < 3; k++)
-            c[k] = (float)bsp_test_rng_uniform(&rng, -1.05 * so.extent, 1.05 * so.extent);
+            c[k] = (float)bsp_test_rng_uniform(&rng, -1.05 * extent, 1.05 * extent);
         float r = (float)(i % 10 == 0 ? bsp_test_rng_uniform(&rng, 0, 200)
                                       : bsp_test_rng_uniform(&rng, 0, 25));
         assert_int_equal(bsp_world_insert(w, (uint32_t)(1000 + i), c, r), BSP_OK);
@@ -455,7 +452,7 @@ static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays
     for (int e = 0; e < eyes; e++) {
         float eye[3];
         for (int k = 0; k < 3; k++)
-            eye[k] = (float)bsp_test_rng_uniform(&rng, -1.2 * so.extent, 1.2 * so.extent);
+            eye[k] = (float)bsp_test_rng_uniform(&rng, -1.2 * extent, 1.2 * extent);
         bsp_world_count n = bsp_world_draw_order(w, eye, items, total);
         assert_int_equal(n.status, BSP_OK);
         assert_int_equal(n.total, total);
@@ -463,7 +460,7 @@ static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays
         c.eye = eye;
         check_structure(&c);
         check_tree_planes(&c);
-        check_rays(&c, &rng, rays, so.extent);
+        check_rays(&c, &rng, rays, extent);
         /* a short out gets the same first items, cut anywhere */
         for (size_t cap = 0; cap < total; cap += 1 + cap / 8) {
             bsp_world_count h = bsp_world_draw_order(w, eye, part, cap);
@@ -479,7 +476,17 @@ static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays
     free(part);
     tree_info_free(&t);
     bsp_world_free(w);
-    bsp_synth_free(m);
+}
+
+static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays)
+{
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = splits;
+    so.oblique_fraction = 0.3;
+    bsp_model *m = bsp_synth_model(seed, &so);
+    assert_non_null(m);
+    run_scene_on(m, so.extent, seed, nobj, eyes, rays);
+    bsp_model_free(m);
 }
 
 static void test_random_scenes_are_painter_orders(void **state)
@@ -491,6 +498,26 @@ static void test_random_scenes_are_painter_orders(void **state)
     run_scene(77, 10, 400, 2, 30);
 }
 
+/* The same on compiled levels (point hull, the one faces are drawn in). */
+static void test_compiled_levels_are_painter_orders(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 1; seed <= 3; seed++) {
+        bsp_levelgen_options lo = bsp_levelgen_defaults();
+        lo.num_brushes = 40;
+        size_t len;
+        char *text = bsp_levelgen(seed + 40, &lo, &len);
+        assert_non_null(text);
+        bsp_error err;
+        bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+        free(text);
+        if (!m)
+            fail_msg("seed %llu: %s", (unsigned long long)seed, err.message);
+        run_scene_on(m, lo.extent, seed, 150, 3, 30);
+        bsp_model_free(m);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -498,6 +525,7 @@ int main(void)
         cmocka_unit_test(test_single_leaf),
         cmocka_unit_test(test_checks_input),
         cmocka_unit_test(test_random_scenes_are_painter_orders),
+        cmocka_unit_test(test_compiled_levels_are_painter_orders),
     };
     return cmocka_run_group_tests_name("draworder", tests, NULL, NULL);
 }
