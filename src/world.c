@@ -18,6 +18,7 @@
  * sized by BSP_MAX_DEPTH, which create checks the hull against. */
 #include "world.h"
 
+#include "brush.h" /* bsp_contents_strength */
 #include "mem.h"
 
 #include <math.h>
@@ -813,19 +814,6 @@ static const bsp_hull *bsp_world_sub_hull(const bsp_world *w, int32_t submodel)
     return &w->model->hulls[(size_t)submodel * w->model->num_hulls + (size_t)w->hull_index];
 }
 
-/* Quake's order of strength: solid > lava > slime > water > sky > empty. */
-static int bsp_world_contents_strength(int c)
-{
-    switch (c) {
-    case BSP_CONTENTS_SOLID: return 5;
-    case BSP_CONTENTS_LAVA: return 4;
-    case BSP_CONTENTS_SLIME: return 3;
-    case BSP_CONTENTS_WATER: return 2;
-    case BSP_CONTENTS_SKY: return 1;
-    default: return 0;
-    }
-}
-
 int bsp_world_point_contents(const bsp_world *w, const float p[3])
 {
     if (!w || !p || !bsp_world_finite3(p))
@@ -836,7 +824,7 @@ int bsp_world_point_contents(const bsp_world *w, const float p[3])
         const float *o = w->placements[s].origin;
         float local[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
         int c = bsp_point_contents(w->model, bsp_world_sub_hull(w, s), local);
-        if (bsp_world_contents_strength(c) > bsp_world_contents_strength(best))
+        if (bsp_contents_strength(c) > bsp_contents_strength(best))
             best = c;
     }
     return best;
