@@ -72,8 +72,8 @@ void bsp_plane_pool_free(bsp_plane_pool *pool)
     memset(pool, 0, sizeof *pool);
 }
 
-/* Buckets are one unit of distance wide, twice the matching tolerance, so a
- * distance has to look in at most two. */
+/* Buckets are one unit of distance wide, more than twice the matching
+ * tolerance, so a distance has to look in at most two. */
 static size_t bsp_pool_bucket(const bsp_plane_pool *pool, double dist)
 {
     double k = floor(dist);

@@ -23,22 +23,40 @@
  * normalisation (~1e-13 here) and moves a plane by at most 1e-4, far below
  * the skin (1/32) and the 0.01 at which tests compare against brute force. */
 #define BSP_DIST_SNAP 1e-4
-/* Plane pool matching: planes whose normals differ by at most
- * BSP_POOL_NORMAL_EPS per component and whose distances differ by at most
- * BSP_POOL_DIST_EPS share an index. Measured on E1M1's 7,523 sides: sides
- * of one face written from different points agree to 4.5e-13, and distinct
- * planes differ by at least 2 units in distance (same normal) or 0.049 in
- * a normal component, so 874 exact planes become 852 with any tolerance
- * from 1e-12 to 1e-3. 1e-6 on the normal moves a point 4096 units away by
- * 0.004 at most and 1e-4 on the distance is the rounding above: merging
- * never moves geometry more than the model's float conversion does, and
- * leaves room for the fractional points of editor-written maps. */
-#define BSP_POOL_NORMAL_EPS 1e-6
-#define BSP_POOL_DIST_EPS 1e-4
 /* The thick plane of the tree build (FAQ 1.9's note, 1.20): a point within
  * this of a splitter is on it. Float planes of a 4096-unit level are good
- * to ~5e-4, so a tighter epsilon would only make slivers. */
+ * to ~5e-4, so a tighter epsilon would only make slivers. The same "on" is
+ * used by hidden-face removal (compile.c) and by the plane pool below. */
 #define BSP_ON_EPSILON 1e-3
+/* Plane pool matching: planes whose normals differ by at most
+ * BSP_POOL_NORMAL_EPS per component and whose distances differ by at most
+ * BSP_POOL_DIST_EPS share an index (the plane first added stands for all).
+ * The distance tolerance is the thick plane, so that two pooled planes with
+ * one normal are always more than BSP_ON_EPSILON apart: a face is never
+ * "on" a parallel splitter other than its own, and faces of two brushes
+ * within the thick plane of each other share one plane, one splitter and
+ * the exact coplanar handling of the build. Merging moves a plane by what
+ * the thick plane already may: the build puts a fragment within
+ * BSP_ON_EPSILON of a splitter wholly on one side. Two sides of one brush
+ * that pool together make it a BSP_BRUSH_DUPLICATE_PLANE.
+ * Measured on E1M1's 7,523 sides: sides of one face written from different
+ * points agree to 4.5e-13, and distinct planes differ by at least 2 units
+ * in distance (same normal) or 0.049 in a normal component, so 874 exact
+ * planes become 852 with any distance tolerance from 1e-12 to 1e-3.
+ * What this costs the brute-force promise (DESIGN.md: contents agree
+ * outside 0.05 of a boundary): at a point p a merged plane is off by at
+ * most BSP_POOL_DIST_EPS + BSP_POOL_NORMAL_EPS * (|px| + |py| + |pz|); the
+ * thick plane may misplace a boundary by another BSP_ON_EPSILON, and float
+ * rounding (model planes and query points) by ~1.6e-3 at the corner of a
+ * +-4096 level. So compiled contents can differ from brute force only
+ * within 1e-3 + 1e-3 + 1.6e-3 ~ 0.004 of a boundary where merged planes
+ * have equal normals (every merge in E1M1), and within
+ * 0.0133 + 1e-3 + 1.6e-3 ~ 0.016 in the worst case (normals 1e-6 apart in
+ * every component, at that corner): inside 0.05 either way, and the tests'
+ * 0.01 covers the first case. (With a 1e-4 distance tolerance the figures
+ * were 0.003 and 0.015.) */
+#define BSP_POOL_NORMAL_EPS 1e-6
+#define BSP_POOL_DIST_EPS BSP_ON_EPSILON
 /* Face construction: a point within this of a side's plane is on it, so a
  * plane that only touches a brush at an edge or corner leaves no face. */
 #define BSP_FACE_EPSILON 1e-5

@@ -123,8 +123,16 @@ static void test_plane_pool_shares_indices(void **state)
     int32_t a = bsp_plane_pool_find(&pool, px, 64);
     assert_int_equal(a, 0);
     assert_int_equal(bsp_plane_pool_find(&pool, nx, -64), 1);
-    assert_int_equal(bsp_plane_pool_find(&pool, px, 64.00005), 0);   /* within 1e-4 */
-    assert_int_equal(bsp_plane_pool_find(&pool, px, 64.0002), 2);    /* a new plane */
+    /* Distances within the thick plane (1e-3) share the plane first added;
+     * farther ones are a new plane, so parallel pool planes are always more
+     * than BSP_ON_EPSILON apart. */
+    assert_true(BSP_POOL_DIST_EPS == BSP_ON_EPSILON);
+    assert_int_equal(bsp_plane_pool_find(&pool, px, 64.00005), 0);
+    assert_int_equal(bsp_plane_pool_find(&pool, px, 64.0009), 0);
+    assert_int_equal(bsp_plane_pool_find(&pool, nx, -63.9991), 1);
+    assert_true(pool.planes[0].dist == 64.0 && pool.num_planes == 2);
+    assert_int_equal(bsp_plane_pool_find(&pool, px, 64.0011), 2);    /* a new plane */
+    assert_true(pool.planes[2].dist == 64.0011);
     assert_int_equal(bsp_plane_pool_find(&pool, nx, 128), 5);        /* x = -128 */
     assert_true(pool.planes[4].normal[0] == 1.0 && pool.planes[4].dist == -128.0);
     assert_true(pool.planes[5].normal[0] == -1.0 && pool.planes[5].dist == 128.0);
@@ -470,13 +478,33 @@ static void test_brush_degenerate_and_unbounded(void **state)
     assert_int_equal(bsp_brush_from_map(s, 6, 43, &pool, &b, &defect), BSP_OK);
     assert_null(b);
     assert_int_equal(defect, BSP_BRUSH_TOO_FEW_FACES);
-    /* Thinner than the minimum width. */
-    const double thin[3] = {32, 32, 0.0005};
+    /* A slab 0.0005 thick: its top and bottom are within the pool's
+     * tolerance (the thick plane), so they pool as the two orientations of
+     * one plane and the slab is flat like the one above. */
     bsp_dplane tp[6] = {{{-1, 0, 0}, 0}, {{1, 0, 0}, 32}, {{0, -1, 0}, 0},
-                        {{0, 1, 0}, 32}, {{0, 0, -1}, 0}, {{0, 0, 1}, thin[2]}};
+                        {{0, 1, 0}, 32}, {{0, 0, -1}, 0}, {{0, 0, 1}, 0.0005}};
+    assert_int_equal(bsp_brush_from_planes(tp, 6, BSP_CONTENTS_SOLID, &pool, &b, &defect), BSP_OK);
+    assert_null(b);
+    assert_int_equal(defect, BSP_BRUSH_TOO_FEW_FACES);
+    /* Thinner than the minimum width with a top not parallel to the bottom
+     * (a wedge from 0.0002 to 0.0008 over x in [0, 32]: the normals differ
+     * by 1.9e-5, so the planes stay apart). */
+    double slope = 0.0006 / 32;
+    tp[5].normal[0] = -slope;
+    tp[5].normal[2] = 1;
+    tp[5].dist = 0.0002;
     assert_int_equal(bsp_brush_from_planes(tp, 6, BSP_CONTENTS_SOLID, &pool, &b, &defect), BSP_OK);
     assert_null(b);
     assert_int_equal(defect, BSP_BRUSH_NO_VOLUME);
+    /* 0.0015 thick: two planes, wider than the minimum: kept. */
+    tp[5].normal[0] = 0;
+    tp[5].dist = 0.0015;
+    assert_int_equal(bsp_brush_from_planes(tp, 6, BSP_CONTENTS_SOLID, &pool, &b, &defect), BSP_OK);
+    assert_non_null(b);
+    assert_int_equal(defect, BSP_BRUSH_OK);
+    assert_int_equal(b->num_sides, 6);
+    assert_true(fabs(bsp_brush_volume(b) - 32 * 32 * 0.0015) < 1e-9);
+    bsp_brush_free(b);
     /* Inside out: x <= 0 and x >= 10. */
     bsp_box_sides(s, lo, hi, "t");
     s[0] = bsp_mside(-20, 0, 0, -20, 0, 1, -20, 1, 0, "t"); /* +x at x = -20: x <= -20 */
@@ -628,9 +656,19 @@ static void test_brush_split(void **state)
     bsp_brush_free(f);
     bsp_brush_free(k);
 
-    /* Not cut: outside, touching, or within the thick plane. */
+    /* Not cut: outside, touching, or within the thick plane. A parallel
+     * plane that close is the face's own pool plane; a plane tilted 2e-5
+     * (not snapped, not pooled with x = 64) stays within the thick plane
+     * over the whole face. */
     int32_t x64 = bsp_plane_pool_find(&pool, nx, 64);
-    int32_t xin = bsp_plane_pool_find(&pool, nx, 64 - 0.5 * BSP_ON_EPSILON);
+    assert_int_equal(bsp_plane_pool_find(&pool, nx, 64 - 0.5 * BSP_ON_EPSILON), x64);
+    double tn[3] = {1, 2e-5, 0};
+    double tlen = bsp_normalize3(tn);
+    int32_t xin = bsp_plane_pool_find(&pool, tn, (64 + 32 * 2e-5 + 0.0002) / tlen);
+    assert_true(xin >> 1 != x64 >> 1);
+    double tlo, thi;
+    bsp_brush_plane_range(b, &pool.planes[xin], &tlo, &thi);
+    assert_true(thi > 0 && thi < BSP_ON_EPSILON);
     int32_t x99 = bsp_plane_pool_find(&pool, nx, 99);
     const int32_t none[3] = {x64, xin, x99};
     for (int i = 0; i < 3; i++) {

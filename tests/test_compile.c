@@ -360,6 +360,46 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
     bsp_brute_free(b);
 }
 
+/* Two sides of one brush within the plane pool's distance tolerance (the
+ * thick plane, 1e-3) are one plane: the brush is dropped, by the compiler
+ * and by brute force alike; 0.0015 apart they are two planes. */
+static void test_duplicate_plane_tolerance(void **state)
+{
+    (void)state;
+    const double extra[3] = {64.0005, 64.0015, 63.9991};
+    const int dropped[3] = {1, 0, 1};
+    for (int i = 0; i < 3; i++) {
+        char text[1024];
+        int n = snprintf(text, sizeof text,
+                         "{\n\"classname\" \"worldspawn\"\n{\n"
+                         "( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n"
+                         "( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
+                         "( %.17g 5 5 ) ( %.17g 5 6 ) ( %.17g 6 5 ) t 0 0 0 1 1\n"
+                         "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+                         "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+                         "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+                         "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
+                         "}\n{\n"
+                         "( 100 0 0 ) ( 100 1 0 ) ( 100 0 1 ) t 0 0 0 1 1\n"
+                         "( 164 0 0 ) ( 164 0 1 ) ( 164 1 0 ) t 0 0 0 1 1\n"
+                         "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+                         "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+                         "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+                         "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
+                         "}\n}\n",
+                         extra[i], extra[i], extra[i]);
+        assert_true(n > 0 && (size_t)n < sizeof text);
+        bsp_compiled c;
+        bsp_trees_of(text, (size_t)n, NULL, &c);
+        assert_int_equal(c.dropped_brushes, dropped[i]);
+        bsp_compiled_free(&c);
+        bsp_brute *b = bsp_brute_create(text, (size_t)n);
+        assert_non_null(b);
+        assert_int_equal(b->num_dropped, dropped[i]);
+        bsp_brute_free(b);
+    }
+}
+
 /* ---- hand-made trees ---------------------------------------------------------------- */
 
 static void test_box_tree(void **state)
@@ -715,6 +755,7 @@ int main(void)
         cmocka_unit_test(test_default_options),
         cmocka_unit_test(test_bad_options_and_text),
         cmocka_unit_test(test_dropped_brushes_are_counted_with_lines),
+        cmocka_unit_test(test_duplicate_plane_tolerance),
         cmocka_unit_test(test_box_tree),
         cmocka_unit_test(test_hidden_faces_need_no_nodes),
         cmocka_unit_test(test_contents_by_hull),

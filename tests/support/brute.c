@@ -88,7 +88,10 @@ static int brute_strength(int c)
     return (c <= -1 && c >= -6) ? s[-1 - c] : 0;
 }
 
-/* The polytope of n planes, or -1 when the brush is dropped. */
+/* The polytope of n planes, or -1 when the brush is dropped. Two sides
+ * count as one plane with normals within 1e-6 per component and distances
+ * within 1e-3 (the compiler's plane pool, whose distance tolerance is its
+ * thick plane). */
 static int brute_polytope(bsp_brute_brush *br)
 {
     int n = br->num_planes;
@@ -97,7 +100,7 @@ static int brute_polytope(bsp_brute_brush *br)
             if (fabs(br->planes[i][0] - br->planes[j][0]) <= 1e-6 &&
                 fabs(br->planes[i][1] - br->planes[j][1]) <= 1e-6 &&
                 fabs(br->planes[i][2] - br->planes[j][2]) <= 1e-6 &&
-                fabs(br->planes[i][3] - br->planes[j][3]) <= 1e-4)
+                fabs(br->planes[i][3] - br->planes[j][3]) <= 1e-3)
                 return -1;
     /* Vertices: every triple, kept when inside all the planes. */
     size_t cap = 16;

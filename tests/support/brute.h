@@ -10,7 +10,7 @@
  *   dot(normal, p1) (qbsp); a normal within 1e-5 of an axis becomes it, a
  *   distance within 1e-4 of an integer becomes it;
  * - dropped brushes: a side without a plane (collinear points), two sides on
- *   one plane (normals within 1e-6, distances within 1e-4), a vertex beyond
+ *   one plane (normals within 1e-6, distances within 1e-3), a vertex beyond
  *   +-131072 (unbounded), fewer than 4 vertices, or thinner than 1e-3 behind
  *   one of its planes;
  * - contents: the first side whose texture is not plain decides: "*slime..."
@@ -54,7 +54,8 @@ void bsp_brute_free(bsp_brute *b);
  * = point hull; for a box hull "is the box [p + mins, p + maxs] blocked").
  * *margin (may be NULL) = distance to the nearest decision boundary (for
  * box hulls the separating-axis separation or penetration along the best
- * axis), so tests skip |margin| < 0.01. */
+ * axis), so tests skip |margin| < 0.01: the compiler may move a boundary
+ * by up to ~0.004 (plane pool, thick plane and float model; src/brush.h). */
 int bsp_brute_contents(const bsp_brute *b, int sub, const double mins[3], const double maxs[3],
                        const double p[3], double *margin);
 
