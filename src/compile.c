@@ -330,11 +330,46 @@ static int bsp_boxes_touch(const double amin[3], const double amax[3], const dou
     return 1;
 }
 
+/* Every point of w within eps of p: w lies on p in the thick-plane sense. */
+static int bsp_winding_on_plane(const bsp_winding *w, const bsp_dplane *p, double eps)
+{
+    for (int i = 0; i < w->num_points; i++) {
+        double d = bsp_dot3(w->points[i], p->normal) - p->dist;
+        if (d > eps || d < -eps)
+            return 0;
+    }
+    return 1;
+}
+
+/* A piece of a face on `face_plane` that is behind or on every plane of
+ * brush c may still lie on c's surface rather than inside c: when it is on
+ * one of c's sides (within BSP_ON_EPSILON, the tree build's "on") that
+ * faces the same way. Such a piece is where the two brushes' faces
+ * coincide, and it must stay visible: were c allowed to hide it, c's face
+ * could equally be hidden by the face's brush, and the two faces, the only
+ * boundary there, would both go (a region behind them would then become a
+ * leaf full of both brushes). The thick split alone cannot tell "on c's
+ * side" from "inside c". A side on the face's own pool plane is the exact
+ * case, taken before any cutting by bsp_mark_hidden. Faces on c's sides
+ * turned around (flush contact, gaps up to BSP_ON_EPSILON) are inside c. */
+static int bsp_piece_on_surface(const bsp_winding *w, const bsp_brush *c, int32_t face_plane,
+                                const bsp_plane_pool *pool)
+{
+    const bsp_dplane *fp = &pool->planes[face_plane];
+    for (int j = 0; j < c->num_sides; j++) {
+        const bsp_dplane *p = &pool->planes[c->sides[j].plane];
+        if (bsp_dot3(p->normal, fp->normal) > 0 && bsp_winding_on_plane(w, p, BSP_ON_EPSILON))
+            return 1;
+    }
+    return 0;
+}
+
 /* Cuts the part of each piece inside brush c away (polygon minus convex
- * polytope: what lies in front of any of c's planes stays). Sides of c on
- * the face's own plane turned around are skipped: the face lies on them and
- * c is in front of it there. Returns BSP_OK, or BSP_ERR_NOMEM; *num = -1
- * when the pieces grow too many to follow. */
+ * polytope: what lies in front of any of c's planes stays), keeping what
+ * lies on c's surface (bsp_piece_on_surface). Sides of c on the face's own
+ * plane turned around are skipped: the face lies on them and c is in front
+ * of it there. Returns BSP_OK, or BSP_ERR_NOMEM; *num = -1 when the pieces
+ * grow too many to follow. */
 static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, int32_t face_plane,
                             const bsp_plane_pool *pool, int *removed)
 {
@@ -362,6 +397,14 @@ static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, 
                 out[n++] = f;
             }
         }
+        if (status == BSP_OK && rest && rest->num_points >= 3 && bsp_piece_on_surface(rest, c, face_plane, pool)) {
+            if (n == BSP_MAX_PIECES) {
+                status = -1;
+            } else {
+                out[n++] = rest;
+                rest = NULL;
+            }
+        }
         if (rest)
             *removed = 1;
         bsp_winding_free(rest);
@@ -384,7 +427,10 @@ static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, 
 /* Keeps with every side the parts of its face outside the other brushes at
  * least as strong (qbsp's CSG removes the rest of such faces), and marks
  * BSP_SIDE_HIDDEN the sides with no such part: those never need to be
- * splitters. */
+ * splitters. "Outside" is measured with the thick plane of the build, and
+ * a face part on the surface of another brush (on a side of it that faces
+ * the same way) is outside it, whether that side is on the face's own pool
+ * plane or only within BSP_ON_EPSILON of it (bsp_piece_on_surface). */
 static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool)
 {
     bsp_winding *pieces[BSP_MAX_PIECES];
@@ -414,6 +460,8 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool)
                 const bsp_brush *c = b[near[q]];
                 if (!bsp_boxes_touch(wmin, wmax, c->mins, c->maxs))
                     continue;
+                /* A side of c on the face's own plane: all of the face
+                 * that c could hide lies on c's surface. */
                 int same = 0;
                 for (int j = 0; j < c->num_sides && !same; j++)
                     same = c->sides[j].plane == plane;

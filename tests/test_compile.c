@@ -551,7 +551,8 @@ static void test_data_levels_match_brute_force(void **state)
     (void)state;
     const char *files[] = {"data/room.map",   "data/stairs.map", "data/ramps.map",
                            "data/thinwall.map", "data/rotated.map", "data/water.map",
-                           "data/clip.map",   "data/door.map",   "data/valve.map"};
+                           "data/clip.map",   "data/door.map",   "data/valve.map",
+                           "data/nearcoplanar.map", "data/neartilt.map", "data/nearslope.map"};
     for (size_t i = 0; i < sizeof files / sizeof *files; i++) {
         size_t len;
         char *text = bsp_read(files[i], &len);
@@ -652,6 +653,292 @@ static void test_e1m1_matches_brute_force(void **state)
     }
     bsp_compiled_free(&c);
     free(text);
+}
+
+/* ---- near-coplanar faces ------------------------------------------------------------------ */
+
+/* tests/data/nearcoplanar.map, neartilt.map and nearslope.map:
+ * A = [0,128]x[0,64]x[0,256] and B = [0,128+d]x[0,64]x[96,384] have +x
+ * faces d = 0.0005 apart (neartilt: A's face turned 1.1e-5 about z, d =
+ * 0.0004; nearslope: A's face, and C's -x face on the same plane, turned
+ * 1.1e-5 about y through x = 128.0004 at z = 176, so that A's and B's faces
+ * are within the thick plane only where they overlap); C fills x [128,384]
+ * below z = 96, D = [128+d,384] above z = 256. The pocket between C and D
+ * is open air, wide and tall enough for every default hull:
+ * x >= 128 + d - mins.x, 96 - mins.z <= z <= 256 - maxs.z. */
+static void test_near_coplanar_levels_known_points(void **state)
+{
+    (void)state;
+    typedef struct { float p[3]; int want; } bsp_probe;
+    static const bsp_probe point[] = {
+        {{256, 32, 176}, E},    {{128.25f, 32, 176}, E}, {{127.75f, 32, 176}, S}, {{64, 32, 128}, S},
+        {{256, 32, 95.75f}, S}, {{256, 32, 96.25f}, E},  {{256, 32, 255.75f}, E}, {{256, 32, 256.25f}, S},
+        {{128.25f, 32, 96.25f}, E}, {{128.25f, 32, 255.75f}, E}, {{-0.25f, 32, 176}, E}, {{256, 32, 384.25f}, E},
+    };
+    static const bsp_probe player[] = {
+        {{256, 32, 176}, E},     {{144.25f, 32, 176}, E},  {{143.75f, 32, 176}, S},  {{64, 32, 128}, S},
+        {{256, 32, 119.75f}, S}, {{256, 32, 120.25f}, E},  {{256, 32, 223.75f}, E},  {{256, 32, 224.25f}, S},
+        {{144.25f, 32, 120.25f}, E}, {{144.25f, 32, 223.75f}, E}, {{-16.25f, 32, 176}, E},
+    };
+    static const bsp_probe big[] = {
+        {{256, 32, 156}, E},     {{160.25f, 32, 156}, E},  {{159.75f, 32, 156}, S},  {{64, 32, 128}, S},
+        {{256, 32, 119.75f}, S}, {{256, 32, 120.25f}, E},  {{256, 32, 191.75f}, E},  {{256, 32, 192.25f}, S},
+        {{160.25f, 32, 120.25f}, E}, {{160.25f, 32, 191.75f}, E}, {{-32.25f, 32, 176}, E},
+    };
+    const bsp_probe *probes[3] = {point, player, big};
+    const size_t counts[3] = {sizeof point / sizeof *point, sizeof player / sizeof *player, sizeof big / sizeof *big};
+    const char *files[3] = {"data/nearcoplanar.map", "data/neartilt.map", "data/nearslope.map"};
+    for (int f = 0; f < 3; f++) {
+        size_t len;
+        char *text = bsp_read(files[f], &len);
+        bsp_model *m = bsp_compile_ok(text, len, NULL);
+        assert_int_equal(bsp_model_get_info(m).dropped_brushes, 0);
+        for (int h = 0; h < 3; h++)
+            for (size_t i = 0; i < counts[h]; i++) {
+                const float *p = probes[h][i].p;
+                int got = bsp_model_at(m, 0, h, p[0], p[1], p[2]);
+                if (got != probes[h][i].want)
+                    fail_msg("%s hull %d (%g %g %g): %d, want %d", files[f], h, (double)p[0], (double)p[1],
+                             (double)p[2], got, probes[h][i].want);
+            }
+        bsp_model_free(m);
+        bsp_compile_options o = bsp_default_compile_options();
+        bsp_check_level(files[f], text, len, &o, 40 + (uint64_t)f, 3000);
+        free(text);
+    }
+}
+
+/* One brush of a near-coplanar cluster, in the cluster's local frame
+ * (u, v, w): a box, optionally with its -u (face 0) or +u (face 1) side
+ * turned about local axis `pivot` (1 = v, 2 = w) through the face centre,
+ * `slope` units along the outward normal per unit along the other axis. */
+typedef struct bsp_np_box {
+    double lo[3], hi[3];
+    int face, pivot;
+    double slope;
+    const char *texture;
+} bsp_np_box;
+
+/* Four boxes as in data/nearcoplanar.map, local u along world axis
+ * axis[0] times sign: A and B side by side along v with +u faces near
+ * u = L, C and D beyond u = L below and above the overlap of A and B,
+ * leaving a pocket between them. */
+typedef struct bsp_np_cluster {
+    int axis[3];
+    double sign;
+    double origin[3];
+    double L, M, W, vA, vB0, vB1;
+    bsp_np_box box[4];
+} bsp_np_cluster;
+
+static void bsp_np_world(const bsp_np_cluster *c, const double local[3], double out[3])
+{
+    out[c->axis[0]] = c->origin[c->axis[0]] + c->sign * local[0];
+    out[c->axis[1]] = c->origin[c->axis[1]] + local[1];
+    out[c->axis[2]] = c->origin[c->axis[2]] + local[2];
+}
+
+/* 0 with probability 1/4, else +-[lo, hi] log-uniformly. */
+static double bsp_np_small(bsp_test_rng *r, double lo, double hi)
+{
+    if (bsp_test_rng_int(r, 0, 3) == 0)
+        return 0;
+    double v = exp(bsp_test_rng_uniform(r, log(lo), log(hi)));
+    return bsp_test_rng_int(r, 0, 1) ? v : -v;
+}
+
+static void bsp_np_make_cluster(bsp_test_rng *r, int index, bsp_np_cluster *c)
+{
+    memset(c, 0, sizeof *c);
+    int a = bsp_test_rng_int(r, 0, 2), b = (a + 1 + bsp_test_rng_int(r, 0, 1)) % 3;
+    c->axis[0] = a;
+    c->axis[1] = b;
+    c->axis[2] = 3 - a - b;
+    c->sign = bsp_test_rng_int(r, 0, 1) ? 1.0 : -1.0;
+    c->origin[0] = (index % 4 - 2) * 1024.0 + 384;
+    c->origin[1] = (index / 4 - 2) * 1024.0 + 384;
+    c->origin[2] = 0;
+    c->L = 16.0 * bsp_test_rng_int(r, 2, 12);
+    c->M = 16.0 * bsp_test_rng_int(r, 4, 16);
+    c->W = 16.0 * bsp_test_rng_int(r, 4, 16);
+    c->vA = 16.0 * bsp_test_rng_int(r, 8, 16);
+    c->vB0 = c->vA - 16.0 * bsp_test_rng_int(r, 2, (int)(c->vA / 16) - 2);
+    c->vB1 = c->vA + 16.0 * bsp_test_rng_int(r, 4, 12);
+    /* Offsets of the four faces near u = L: A's usually on it. */
+    double off[4];
+    off[0] = bsp_test_rng_int(r, 0, 1) ? 0 : bsp_np_small(r, 1e-5, 5e-3);
+    for (int i = 1; i < 4; i++)
+        off[i] = off[0] + bsp_np_small(r, 1e-5, 5e-3);
+    const double lo[4][3] = {{0, 0, 0}, {0, c->vB0, 0}, {c->L + off[2], 0, 0}, {c->L + off[3], c->vA, 0}};
+    const double hi[4][3] = {{c->L + off[0], c->vA, c->W}, {c->L + off[1], c->vB1, c->W},
+                             {c->L + c->M, c->vB0, c->W}, {c->L + c->M, c->vB1, c->W}};
+    for (int i = 0; i < 4; i++) {
+        bsp_np_box *bx = &c->box[i];
+        memcpy(bx->lo, lo[i], sizeof bx->lo);
+        memcpy(bx->hi, hi[i], sizeof bx->hi);
+        bx->face = -1;
+        bx->texture = "wall";
+        if (bsp_test_rng_int(r, 0, 1)) {
+            bx->face = i < 2 ? 1 : 0; /* the face near u = L */
+            bx->pivot = bsp_test_rng_int(r, 1, 2);
+            double s = exp(bsp_test_rng_uniform(r, log(1e-6), log(1e-4)));
+            bx->slope = bsp_test_rng_int(r, 0, 1) ? s : -s;
+        }
+    }
+    if (bsp_test_rng_int(r, 0, 5) == 0)
+        c->box[1].texture = "*04water1";
+    if (bsp_test_rng_int(r, 0, 5) == 0)
+        c->box[2].texture = "*lava1";
+}
+
+static size_t bsp_np_put_box(char *buf, size_t n, size_t cap, const bsp_np_cluster *c, const bsp_np_box *bx)
+{
+    n += (size_t)snprintf(buf + n, cap - n, "{\n");
+    for (int k = 0; k < 3; k++)
+        for (int s = 0; s < 2; s++) {
+            /* Three points 64 apart on the face, around its centre. */
+            int i = (k + 1) % 3, j = (k + 2) % 3;
+            double q[3], p0[3], p2[3], out[3] = {0, 0, 0};
+            out[k] = s ? 1 : -1;
+            for (int t = 0; t < 3; t++)
+                q[t] = 0.5 * (bx->lo[t] + bx->hi[t]);
+            q[k] = s ? bx->hi[k] : bx->lo[k];
+            memcpy(p0, q, sizeof q);
+            memcpy(p2, q, sizeof q);
+            if (k == 0 && s == bx->face) {
+                int m = 3 - bx->pivot;
+                p0[bx->pivot] += 64;
+                p2[m] += 64;
+                p2[0] += 64 * bx->slope * out[0];
+            } else {
+                p0[i] += 64;
+                p2[j] += 64;
+            }
+            double w[3][3], wout[3], e1[3], e2[3], nrm[3];
+            bsp_np_world(c, p0, w[0]);
+            bsp_np_world(c, q, w[1]);
+            bsp_np_world(c, p2, w[2]);
+            double zero[3] = {0, 0, 0}, o0[3];
+            bsp_np_world(c, zero, o0);
+            bsp_np_world(c, out, wout);
+            for (int t = 0; t < 3; t++) {
+                wout[t] -= o0[t];
+                e1[t] = w[0][t] - w[1][t];
+                e2[t] = w[2][t] - w[1][t];
+            }
+            nrm[0] = e1[1] * e2[2] - e1[2] * e2[1];
+            nrm[1] = e1[2] * e2[0] - e1[0] * e2[2];
+            nrm[2] = e1[0] * e2[1] - e1[1] * e2[0];
+            int flip = nrm[0] * wout[0] + nrm[1] * wout[1] + nrm[2] * wout[2] < 0;
+            const double *pa = w[flip ? 2 : 0], *pc = w[flip ? 0 : 2];
+            int len = snprintf(buf + n, cap - n,
+                               "( %.17g %.17g %.17g ) ( %.17g %.17g %.17g ) ( %.17g %.17g %.17g ) %s 0 0 0 1 1\n",
+                               pa[0], pa[1], pa[2], w[1][0], w[1][1], w[1][2], pc[0], pc[1], pc[2], bx->texture);
+            assert_true(len > 0 && (size_t)len < cap - n);
+            n += (size_t)len;
+        }
+    n += (size_t)snprintf(buf + n, cap - n, "}\n");
+    assert_true(n < cap);
+    return n;
+}
+
+static void bsp_np_describe(const bsp_np_cluster *c)
+{
+    fprintf(stderr, "cluster: u = %s%c, v = %c, origin (%g %g %g), L %g M %g W %g vA %g vB0 %g vB1 %g\n",
+            c->sign > 0 ? "+" : "-", "xyz"[c->axis[0]], "xyz"[c->axis[1]], c->origin[0], c->origin[1],
+            c->origin[2], c->L, c->M, c->W, c->vA, c->vB0, c->vB1);
+    for (int i = 0; i < 4; i++) {
+        const bsp_np_box *b = &c->box[i];
+        fprintf(stderr, "  %c: u [%.17g, %.17g] v [%g, %g] w [%g, %g] %s, tilted face %d pivot %d slope %.3g\n",
+                "ABCD"[i], b->lo[0], b->hi[0], b->lo[1], b->hi[1], b->lo[2], b->hi[2], b->texture, b->face,
+                b->pivot, b->slope);
+    }
+}
+
+/* Seeded levels of near-coplanar clusters: face offsets in [1e-5, 5e-3],
+ * tilts in [1e-6, 1e-4], contents against brute force in every hull,
+ * half the points within 2 units of the expanded faces near u = L. */
+static void test_near_coplanar_pairs_match_brute_force(void **state)
+{
+    (void)state;
+    enum { CLUSTERS = 16, LEVELS = 6, POINTS = 160 };
+    long checked = 0, nonempty = 0, pocket = 0;
+    for (int level = 0; level < LEVELS; level++) {
+        uint64_t seed = 9000 + (uint64_t)level;
+        bsp_test_rng r;
+        bsp_test_rng_seed(&r, seed);
+        bsp_np_cluster cl[CLUSTERS];
+        static char text[CLUSTERS * 4 * 800 + 256];
+        size_t n = (size_t)snprintf(text, sizeof text, "{\n\"classname\" \"worldspawn\"\n");
+        for (int i = 0; i < CLUSTERS; i++) {
+            bsp_np_make_cluster(&r, i, &cl[i]);
+            for (int b = 0; b < 4; b++)
+                n = bsp_np_put_box(text, n, sizeof text, &cl[i], &cl[i].box[b]);
+        }
+        n += (size_t)snprintf(text + n, sizeof text - n, "}\n");
+        assert_true(n < sizeof text);
+
+        bsp_brute *brute = bsp_brute_create(text, n);
+        assert_non_null(brute);
+        assert_int_equal(brute->num_dropped, 0);
+        bsp_compile_options o = bsp_default_compile_options();
+        bsp_compiled c;
+        bsp_trees_of(text, n, &o, &c);
+        assert_int_equal(c.dropped_brushes, 0);
+        bsp_error err;
+        bsp_model *m = bsp_compiled_model(&c, &err);
+        assert_non_null(m);
+        for (int h = 0; h < c.num_hulls; h++) {
+            const bsp_tree *t = &c.trees[h];
+            bsp_check_tree_shape(t, c.pool.num_planes);
+            const bsp_hull *hull = bsp_model_hull(m, 0, h);
+            double mins[3], maxs[3];
+            for (int k = 0; k < 3; k++) {
+                mins[k] = o.hull_mins[h][k];
+                maxs[k] = o.hull_maxs[h][k];
+            }
+            for (int i = 0; i < CLUSTERS; i++) {
+                const bsp_np_cluster *cc = &cl[i];
+                /* Where the faces near u = L lie in this hull. */
+                int a = cc->axis[0];
+                double wall = cc->L + (cc->sign > 0 ? -mins[a] : maxs[a]);
+                for (int j = 0; j < POINTS; j++) {
+                    double local[3], p[3];
+                    if (j & 1)
+                        local[0] = bsp_test_rng_uniform(&r, wall - 2, wall + 2);
+                    else
+                        local[0] = bsp_test_rng_uniform(&r, -72, cc->L + cc->M + 72);
+                    local[1] = bsp_test_rng_uniform(&r, -72, cc->vB1 + 72);
+                    local[2] = bsp_test_rng_uniform(&r, -72, cc->W + 72);
+                    bsp_np_world(cc, local, p);
+                    double margin;
+                    int want = bsp_brute_contents(brute, 0, mins, maxs, p, &margin);
+                    if (margin < 0.01)
+                        continue;
+                    int got = bsp_tree_contents(t, c.pool.planes, p);
+                    const float pf[3] = {(float)p[0], (float)p[1], (float)p[2]};
+                    int got_model = bsp_point_contents(m, hull, pf);
+                    if (got != want || got_model != want) {
+                        bsp_np_describe(cc);
+                        fail_msg("near-coplanar seed %llu cluster %d hull %d: point (%.17g %.17g %.17g) "
+                                 "(local u %.9g v %.9g w %.9g): tree %d, model %d, brute force %d (margin %g)",
+                                 (unsigned long long)seed, i, h, p[0], p[1], p[2], local[0], local[1], local[2],
+                                 got, got_model, want, margin);
+                    }
+                    checked++;
+                    nonempty += want != E;
+                    pocket += want == E && local[0] > wall && local[1] > cc->vB0 && local[1] < cc->vA &&
+                              local[0] < cc->L + cc->M && local[2] > 0 && local[2] < cc->W;
+                }
+            }
+        }
+        bsp_model_free(m);
+        bsp_compiled_free(&c);
+        bsp_brute_free(brute);
+    }
+    assert_true(checked > LEVELS * CLUSTERS * POINTS * 3 * 9 / 10);
+    assert_true(nonempty > checked / 4);
+    assert_true(pocket > checked / 50);
 }
 
 /* ---- determinism and memory --------------------------------------------------------------- */
@@ -764,6 +1051,8 @@ int main(void)
         cmocka_unit_test(test_data_levels_match_brute_force),
         cmocka_unit_test(test_data_levels_known_points),
         cmocka_unit_test(test_e1m1_matches_brute_force),
+        cmocka_unit_test(test_near_coplanar_levels_known_points),
+        cmocka_unit_test(test_near_coplanar_pairs_match_brute_force),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_memory_freed_and_nomem_paths),
     };
