@@ -6,7 +6,8 @@
  * indices in range, child > parent (a walk down always terminates, FAQ
  * 1.23's loop needs no visited marks), each hull's nodes a contiguous tree
  * owned by that hull alone, stored depth equal to the real one (it sizes
- * the sweeps' explicit stacks), unit normals with axial planes along +axis.
+ * the sweeps' explicit stacks) and at most BSP_MAX_DEPTH, unit normals with
+ * axial planes along +axis.
  */
 #include "model.h"
 
@@ -293,6 +294,13 @@ static int bsp_model_validate_hulls(const bsp_model *m, uint32_t *scratch, bsp_e
             bsp_hull_name(m, k, name, sizeof name);
             return bsp_fail(err, BSP_ERR_DEPTH, 0, "%s: depth %u stored, tree has %u", name, h->depth,
                             scratch[h->root]);
+        }
+        /* The sweeps' and the world's explicit stacks hold BSP_MAX_DEPTH
+         * entries; a deeper hull is refused here, not at every query. */
+        if (h->depth > BSP_MAX_DEPTH) {
+            bsp_hull_name(m, k, name, sizeof name);
+            return bsp_fail(err, BSP_ERR_DEPTH, 0, "%s: depth %u exceeds BSP_MAX_DEPTH (%d)", name, h->depth,
+                            BSP_MAX_DEPTH);
         }
     }
     return BSP_OK;
@@ -618,6 +626,9 @@ static int bsp_build_flatten(bsp_builder *b, size_t k)
         b->depth[i - first] = d + 1;
     }
     out->depth = b->depth[0];
+    if (out->depth > BSP_MAX_DEPTH)
+        return bsp_fail(b->err, BSP_ERR_DEPTH, 0, "%s: depth %u exceeds BSP_MAX_DEPTH (%d)", where, out->depth,
+                        BSP_MAX_DEPTH);
     return BSP_OK;
 }
 

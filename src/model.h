@@ -78,7 +78,9 @@ static inline int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
  *   depth 0), root >= 0 a node no other hull has as root. Every node is
  *   reached from exactly one hull root through exactly one parent, and a
  *   hull's nodes are contiguous, [root, root + count), in preorder.
- *   depth = nodes on the longest root-to-leaf path, exactly.
+ *   depth = nodes on the longest root-to-leaf path, exactly, and
+ *   depth <= BSP_MAX_DEPTH (the sweeps' and the world's explicit stacks
+ *   hold that many entries; a deeper hull is BSP_ERR_DEPTH).
  * - submodels: bounds finite with mins <= maxs (an empty submodel has
  *   all-zero bounds). */
 
@@ -168,6 +170,8 @@ typedef struct bsp_build_input {
  * BSP_ERR_NODE (plane/child index out of range, a node with two parents),
  * BSP_ERR_CHILD_ORDER (a cycle), BSP_ERR_CONTENTS, BSP_ERR_PLANE (not
  * finite or not unit in float), BSP_ERR_HULL (box or submodel bounds),
+ * BSP_ERR_DEPTH (a hull deeper than BSP_MAX_DEPTH after collapsing, named
+ * "submodel S hull H: depth D exceeds BSP_MAX_DEPTH (N)"),
  * BSP_ERR_ARGUMENT, BSP_ERR_RANGE, BSP_ERR_NOMEM. */
 bsp_model *bsp_model_build(const bsp_build_input *in, bsp_error *err);
 

@@ -413,6 +413,82 @@ static void test_build_nomem(void **state)
     bsp_set_allocator(NULL);
 }
 
+/* A chain of n nodes over plane 0 (x >= 0): node i's front is node i + 1,
+ * its back solid; the last node's children are `front` and `back`. */
+static bsp_cnode *chain_nodes(size_t n, int32_t front, int32_t back)
+{
+    bsp_cnode *c = malloc(n * sizeof *c);
+    assert_non_null(c);
+    for (size_t i = 0; i < n; i++) {
+        c[i].plane = 0;
+        c[i].child[0] = i + 1 < n ? (int32_t)(i + 1) : front;
+        c[i].child[1] = i + 1 < n ? S : back;
+    }
+    return c;
+}
+
+/* Two submodels of two hulls; submodel 1 hull 1 is the chain, the others
+ * single leaves. */
+static bsp_model *build_chain(const bsp_cnode *chain, size_t n, bsp_error *err)
+{
+    bsp_build_hull h[4];
+    memset(h, 0, sizeof h);
+    for (int k = 0; k < 3; k++)
+        h[k].root = E;
+    h[3].nodes = chain;
+    h[3].num_nodes = n;
+    h[3].root = 0;
+    bsp_build_input in;
+    memset(&in, 0, sizeof in);
+    in.planes = test_planes;
+    in.num_planes = sizeof test_planes / sizeof test_planes[0];
+    in.num_submodels = 2;
+    in.num_hulls = 2;
+    in.hulls = h;
+    in.submodels = test_subs;
+    return bsp_model_build(&in, err);
+}
+
+static void test_build_rejects_too_deep(void **state)
+{
+    (void)state;
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    bsp_error err;
+    /* exactly BSP_MAX_DEPTH deep: accepted */
+    bsp_cnode *c = chain_nodes(BSP_MAX_DEPTH, E, S);
+    bsp_model *m = build_chain(c, BSP_MAX_DEPTH, &err);
+    assert_non_null(m);
+    assert_int_equal(m->hulls[3].depth, BSP_MAX_DEPTH);
+    assert_int_equal(m->num_nodes, BSP_MAX_DEPTH);
+    bsp_model_free(m);
+    free(c);
+
+    /* one more: refused, naming the hull and the depth, nothing leaked */
+    c = chain_nodes(BSP_MAX_DEPTH + 1, E, S);
+    memset(&err, 0, sizeof err);
+    assert_null(build_chain(c, BSP_MAX_DEPTH + 1, &err));
+    assert_int_equal(err.status, BSP_ERR_DEPTH);
+    assert_int_equal(err.line, 0);
+    assert_string_equal(err.message, "submodel 1 hull 1: depth 257 exceeds BSP_MAX_DEPTH (256)");
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    assert_int_equal(bsp_test_counter_live_blocks(), 0);
+    free(c);
+
+    /* depth counts after collapsing: 257 input nodes whose last one has two
+     * equal leaves are 256 deep, the last kept node's front water */
+    c = chain_nodes(BSP_MAX_DEPTH + 1, W, W);
+    m = build_chain(c, BSP_MAX_DEPTH + 1, &err);
+    assert_non_null(m);
+    assert_int_equal(m->hulls[3].depth, BSP_MAX_DEPTH);
+    assert_int_equal(m->num_nodes, BSP_MAX_DEPTH);
+    assert_node(&m->nodes[BSP_MAX_DEPTH - 1], 0, W, S);
+    bsp_model_free(m);
+    free(c);
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    bsp_set_allocator(NULL);
+}
+
 /* ---- accessors ------------------------------------------------------------------ */
 
 static void test_hull_lookup(void **state)
@@ -953,6 +1029,93 @@ static void test_structural_errors(void **state)
     bsp_free(img);
 }
 
+/* A file whose hull is one node deeper than BSP_MAX_DEPTH, with a valid
+ * checksum: saved from a model whose hull 0 is a chain of BSP_MAX_DEPTH
+ * nodes and hull 1 one node after it, then edited so that the chain's last
+ * node leads into hull 1's node, hull 1 becoming a leaf. */
+static void test_load_rejects_too_deep(void **state)
+{
+    (void)state;
+    enum { N = BSP_MAX_DEPTH };
+    bsp_cnode *chain = chain_nodes(N, E, S);
+    const bsp_cnode one[] = {{0, {E, S}}};
+    bsp_build_hull h[2];
+    memset(h, 0, sizeof h);
+    h[0].nodes = chain;
+    h[0].num_nodes = N;
+    h[0].root = 0;
+    h[1].nodes = one;
+    h[1].num_nodes = 1;
+    h[1].root = 0;
+    h[1].mins[2] = -1;
+    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}};
+    bsp_build_input in;
+    memset(&in, 0, sizeof in);
+    in.planes = test_planes;
+    in.num_planes = 1;
+    in.num_submodels = 1;
+    in.num_hulls = 2;
+    in.hulls = h;
+    in.submodels = &sub;
+    bsp_error err;
+    bsp_model *m = bsp_model_build(&in, &err);
+    free(chain);
+    assert_non_null(m);
+    assert_int_equal(m->hulls[0].depth, N);
+    assert_int_equal(m->hulls[1].root, N);
+    unsigned char *img;
+    size_t size = bsp_model_to_memory(m, (void **)&img, &err);
+    assert_true(size > 0);
+    bsp_model_free(m);
+
+    /* as saved, BSP_MAX_DEPTH deep: loads */
+    m = bsp_model_from_memory(img, size, &err);
+    assert_non_null(m);
+    assert_int_equal(m->hulls[0].depth, N);
+    bsp_model_free(m);
+
+    edit e[] = {
+        {node_at(img, N - 1, 1), N},
+        {hull_at(img, 1, 0), (uint32_t)S},
+        {hull_at(img, 1, 7), 0},
+        {hull_at(img, 0, 7), N + 1},
+    };
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    expect_edit(img, size, e, 4, BSP_ERR_DEPTH, "hull 0 (submodel 0 hull 0): depth 257 exceeds BSP_MAX_DEPTH (256)");
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    bsp_set_allocator(NULL);
+    unsigned char *copy = malloc(size);
+    assert_non_null(copy);
+    memcpy(copy, img, size);
+    for (int i = 0; i < 4; i++)
+        put_u32(copy + e[i].at, e[i].value);
+    reseal(copy, size);
+    memset(&err, 0, sizeof err);
+    assert_null(bsp_model_from_memory(copy, size, &err));
+    assert_int_equal(err.status, BSP_ERR_DEPTH);
+    assert_string_equal(err.message, "hull 0 (submodel 0 hull 0): depth 257 exceeds BSP_MAX_DEPTH (256)");
+
+    /* the same file through bsp_model_load: the message carries the path */
+    char path[] = "/tmp/bsphull_test_deep_XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    assert_int_equal(write(fd, copy, size), (ssize_t)size);
+    close(fd);
+    assert_null(bsp_model_load(path, &err));
+    assert_int_equal(err.status, BSP_ERR_DEPTH);
+    char want[sizeof err.message];
+    snprintf(want, sizeof want, "%s: hull 0 (submodel 0 hull 0): depth 257 exceeds BSP_MAX_DEPTH (256)", path);
+    assert_string_equal(err.message, want);
+    unlink(path);
+    free(copy);
+
+    /* a stored depth that hides the real one is the mismatch error */
+    e[3].value = N;
+    expect_edit(img, size, e, 4, BSP_ERR_DEPTH, "hull 0 (submodel 0 hull 0): depth 256 stored, tree has 257");
+    bsp_free(img);
+}
+
 static void test_noncontiguous_hull_rejected(void **state)
 {
     (void)state;
@@ -1238,6 +1401,7 @@ int main(void)
         cmocka_unit_test(test_build_negative_zero_dist_dedupes),
         cmocka_unit_test(test_build_errors),
         cmocka_unit_test(test_build_nomem),
+        cmocka_unit_test(test_build_rejects_too_deep),
         cmocka_unit_test(test_hull_lookup),
         cmocka_unit_test(test_file_round_trip_bit_identical),
         cmocka_unit_test(test_save_failure_leaves_old_file),
@@ -1245,6 +1409,7 @@ int main(void)
         cmocka_unit_test(test_truncation_at_every_byte),
         cmocka_unit_test(test_random_byte_flips_rejected),
         cmocka_unit_test(test_structural_errors),
+        cmocka_unit_test(test_load_rejects_too_deep),
         cmocka_unit_test(test_noncontiguous_hull_rejected),
         cmocka_unit_test(test_header_errors),
         cmocka_unit_test(test_sections_in_any_order),
