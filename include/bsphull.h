@@ -78,7 +78,7 @@ typedef enum bsp_status {
     BSP_ERR_CHILD_ORDER, /* .bsph: child index not greater than parent */
     BSP_ERR_CONTENTS,    /* .bsph: unknown leaf contents */
     BSP_ERR_HULL,        /* .bsph: bad hull root, box or submodel table */
-    BSP_ERR_DEPTH,       /* .bsph: stored depth differs from the tree's */
+    BSP_ERR_DEPTH,       /* stored depth differs from the tree's, or deeper than BSP_MAX_DEPTH */
     BSP_ERR_PLAYBACK,    /* demo playback file malformed */
     BSP_STATUS_COUNT
 } bsp_status;
@@ -199,8 +199,9 @@ void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h,
 
 #define BSP_SKIN (1.0f / 32.0f)     /* default distance kept from a hit plane */
 #define BSP_SKIN_MAX (1.0f / 16.0f) /* largest skin: a sweep ends within this of its plane */
-#define BSP_MAX_DEPTH 256           /* deepest hull (bsp_hull.depth) sweeps can walk;
-                                       deeper ones get BSP_ERR_DEPTH */
+#define BSP_MAX_DEPTH 256           /* deepest hull (bsp_hull.depth) a model holds: compile,
+                                       build and load refuse a deeper one with
+                                       BSP_ERR_DEPTH; sweeps and worlds walk this deep */
 #define BSP_MAX_COORD 131072.0f     /* |coordinate| accepted by sweeps, bisection, moves */
 
 /* Bit of a contents value in a blocking mask: BSP_CONTENTS_BIT(BSP_CONTENTS_SOLID). */
