@@ -921,9 +921,22 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
                 list[n++] = c;
             }
             uint64_t seed = (uint64_t)opt->seed * 0x100000001B3ull + (uint64_t)(s * opt->num_hulls + h);
+            const bsp_tree *t = &out->trees[s * opt->num_hulls + h];
             if (bsp_tree_build(list, n, &out->pool, seed, opt->splitter_samples,
                                &out->trees[s * opt->num_hulls + h]) != BSP_OK)
                 goto fail;
+            /* A model holds no hull deeper than the run-time walks' explicit
+             * stacks (bsp_model_build would refuse it too); failing here
+             * names the cause and skips the remaining hulls. A convex brush
+             * of more than BSP_MAX_DEPTH sides is enough: its inside leaf
+             * lies below every one of them. Flattening keeps the depth. */
+            if (t->depth > BSP_MAX_DEPTH) {
+                status = bsp_fail(err, BSP_ERR_DEPTH, 0,
+                                  "submodel %d hull %d: compiled tree is %u nodes deep, more than "
+                                  "BSP_MAX_DEPTH (%d)",
+                                  s, h, t->depth, BSP_MAX_DEPTH);
+                goto fail;
+            }
         }
     }
     status = BSP_OK;

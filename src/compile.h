@@ -55,7 +55,9 @@ typedef struct bsp_compiled {
 int bsp_compile_check_options(const bsp_compile_options *opt, bsp_error *err);
 /* Brushes of every submodel, then one tree per submodel and hull. opt must
  * have passed bsp_compile_check_options. Returns BSP_OK, BSP_ERR_EMPTY (no
- * usable world brush) or BSP_ERR_NOMEM; *out is empty on failure. */
+ * usable world brush), BSP_ERR_DEPTH (a tree deeper than BSP_MAX_DEPTH;
+ * the message names its submodel and hull) or BSP_ERR_NOMEM; *out is
+ * empty on failure. */
 int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_compiled *out,
                       bsp_error *err);
 /* Flattens c into a model (bsp_model_build). */

@@ -665,6 +665,94 @@ static void test_deterministic(void **state)
  * grows by 1 every `stride` failures; 0 = every n) until one succeeds;
  * each failure must be BSP_ERR_NOMEM with nothing left allocated. Returns
  * the number of failures. */
+/* A worldspawn box and a func_wall that is one vertical prism of `sides`
+ * sides (radius 1024, 64 high) plus top and bottom: the prism's inside is a
+ * leaf below all its sides + 2 planes. malloc'ed text. */
+static char *bsp_prism_map(int sides, size_t *len)
+{
+    size_t cap = 512 + 128 * (size_t)sides, n = 0;
+    char *buf = malloc(cap);
+    assert_non_null(buf);
+    static const int lo[3] = {-16, -16, -16}, hi[3] = {16, 16, 16};
+    n += (size_t)snprintf(buf, cap, "{\n\"classname\" \"worldspawn\"\n");
+    n = bsp_put_box(buf, n, cap, lo, hi, "t");
+    n += (size_t)snprintf(buf + n, cap - n, "}\n{\n\"classname\" \"func_wall\"\n{\n");
+    const double turn = 6.28318530717958647692; /* 2 pi */
+    for (int i = 0; i < sides; i++) {
+        double a = turn * i / sides, b = turn * (i + 1) / sides;
+        double ax = 1024 * cos(a), ay = 1024 * sin(a), bx = 1024 * cos(b), by = 1024 * sin(b);
+        n += (size_t)snprintf(buf + n, cap - n, "( %.3f %.3f 0 ) ( %.3f %.3f 0 ) ( %.3f %.3f 64 ) t 0 0 0 1 1\n", bx,
+                              by, ax, ay, ax, ay);
+    }
+    n += (size_t)snprintf(buf + n, cap - n,
+                          "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
+                          "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n}\n}\n");
+    assert_true(n < cap);
+    *len = n;
+    return buf;
+}
+
+/* A tree deeper than BSP_MAX_DEPTH fails the compile with BSP_ERR_DEPTH
+ * naming the submodel and hull, leaking nothing, also when an allocation
+ * fails on the way. */
+static void test_too_deep_tree_fails_cleanly(void **state)
+{
+    (void)state;
+    bsp_compile_options point = bsp_default_compile_options();
+    point.num_hulls = 1;
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    size_t len;
+    /* 254 sides + 2: exactly BSP_MAX_DEPTH deep in the point hull */
+    char *text = bsp_prism_map(254, &len);
+    bsp_model *m = bsp_compile_ok(text, len, &point);
+    assert_int_equal(bsp_model_hull(m, 1, 0)->depth, BSP_MAX_DEPTH);
+    assert_int_equal(bsp_model_hull(m, 0, 0)->depth, 6);
+    bsp_model_free(m);
+    /* the player hull's bevels make it 258 deep */
+    bsp_error err;
+    memset(&err, 0, sizeof err);
+    assert_null(bsp_compile_map(text, len, NULL, &err));
+    assert_int_equal(err.status, BSP_ERR_DEPTH);
+    assert_int_equal(err.line, 0);
+    assert_string_equal(err.message,
+                        "submodel 1 hull 1: compiled tree is 258 nodes deep, more than BSP_MAX_DEPTH (256)");
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    assert_int_equal(bsp_test_counter_live_blocks(), 0);
+    free(text);
+
+    /* 255 sides: one too deep in the point hull */
+    text = bsp_prism_map(255, &len);
+    memset(&err, 0, sizeof err);
+    assert_null(bsp_compile_map(text, len, &point, &err));
+    assert_int_equal(err.status, BSP_ERR_DEPTH);
+    assert_int_equal(err.line, 0);
+    assert_string_equal(err.message,
+                        "submodel 1 hull 0: compiled tree is 257 nodes deep, more than BSP_MAX_DEPTH (256)");
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    assert_int_equal(bsp_test_counter_live_blocks(), 0);
+
+    /* every allocation failing in turn (a stride keeps it quick): NOMEM
+     * until the depth is reached, never a leak */
+    long failures = 0;
+    for (long k = 0;; k += 1 + k / 32) {
+        bsp_test_counter_reset();
+        bsp_test_counter_fail_after(k);
+        m = bsp_compile_map(text, len, &point, &err);
+        bsp_test_counter_fail_after(-1);
+        assert_null(m);
+        assert_int_equal(bsp_test_counter_live_bytes(), 0);
+        assert_int_equal(bsp_test_counter_live_blocks(), 0);
+        if (err.status == BSP_ERR_DEPTH)
+            break;
+        assert_int_equal(err.status, BSP_ERR_NOMEM);
+        failures++;
+    }
+    assert_true(failures > 20);
+    bsp_set_allocator(NULL);
+    free(text);
+}
+
 static long bsp_nomem_sweep(const char *text, size_t len, long stride)
 {
     long failures = 0;
@@ -725,6 +813,7 @@ int main(void)
         cmocka_unit_test(test_e1m1_matches_brute_force),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_memory_freed_and_nomem_paths),
+        cmocka_unit_test(test_too_deep_tree_fails_cleanly),
     };
     return cmocka_run_group_tests_name("compile", tests, NULL, NULL);
 }
