@@ -169,9 +169,11 @@ void bsp_model_free(bsp_model *m)
 
 /* ---- validation (shared by build and load) ----------------------------------- */
 
-static void bsp_hull_name(const bsp_model *m, uint32_t k, char *buf, size_t size)
+/* "hull K (submodel S hull H)" in buf, for a message. */
+static const char *bsp_hull_name(const bsp_model *m, uint32_t k, char *buf, size_t size)
 {
     snprintf(buf, size, "hull %u (submodel %u hull %u)", k, k / m->num_hulls, k % m->num_hulls);
+    return buf;
 }
 
 static int bsp_model_validate_planes(const bsp_model *m, bsp_error *err)
@@ -233,22 +235,24 @@ static int bsp_model_validate_hulls(const bsp_model *m, uint32_t *scratch, bsp_e
         scratch[i] = unowned;
     for (uint32_t k = 0; k < slots; k++) {
         const bsp_hull *h = &m->hulls[k];
-        bsp_hull_name(m, k, name, sizeof name);
         if (!bsp_box_valid(h->mins, h->maxs))
-            return bsp_fail(err, BSP_ERR_HULL, 0, "%s: box is non-finite or has mins > maxs", name);
+            return bsp_fail(err, BSP_ERR_HULL, 0, "%s: box is non-finite or has mins > maxs",
+                            bsp_hull_name(m, k, name, sizeof name));
         if (h->root < 0) {
             if (!bsp_contents_valid(h->root))
-                return bsp_fail(err, BSP_ERR_CONTENTS, 0, "%s: root %d is not a contents value", name, h->root);
+                return bsp_fail(err, BSP_ERR_CONTENTS, 0, "%s: root %d is not a contents value",
+                                bsp_hull_name(m, k, name, sizeof name), h->root);
             if (h->depth != 0)
-                return bsp_fail(err, BSP_ERR_DEPTH, 0, "%s: depth %u stored, tree has 0", name, h->depth);
+                return bsp_fail(err, BSP_ERR_DEPTH, 0, "%s: depth %u stored, tree has 0",
+                                bsp_hull_name(m, k, name, sizeof name), h->depth);
             continue;
         }
         if ((uint32_t)h->root >= m->num_nodes)
-            return bsp_fail(err, BSP_ERR_HULL, 0, "%s: root %d out of range (%u nodes)", name, h->root,
-                            m->num_nodes);
+            return bsp_fail(err, BSP_ERR_HULL, 0, "%s: root %d out of range (%u nodes)",
+                            bsp_hull_name(m, k, name, sizeof name), h->root, m->num_nodes);
         if (scratch[h->root] != unowned)
-            return bsp_fail(err, BSP_ERR_HULL, 0, "%s: root %d is also the root of hull %u", name, h->root,
-                            scratch[h->root]);
+            return bsp_fail(err, BSP_ERR_HULL, 0, "%s: root %d is also the root of hull %u",
+                            bsp_hull_name(m, k, name, sizeof name), h->root, scratch[h->root]);
         scratch[h->root] = k;
     }
 
@@ -271,11 +275,9 @@ static int bsp_model_validate_hulls(const bsp_model *m, uint32_t *scratch, bsp_e
      * run can only start at its hull's root, the hull's smallest index. */
     for (uint32_t i = 1; i < m->num_nodes; i++) {
         uint32_t k = scratch[i];
-        if (k != scratch[i - 1] && m->hulls[k].root != (int32_t)i) {
-            bsp_hull_name(m, k, name, sizeof name);
+        if (k != scratch[i - 1] && m->hulls[k].root != (int32_t)i)
             return bsp_fail(err, BSP_ERR_HULL, 0, "%s: node %u is not contiguous with the hull's other nodes",
-                            name, i);
-        }
+                            bsp_hull_name(m, k, name, sizeof name), i);
     }
 
     /* Depth: the words are free now; depth[i] = 1 + max over node children. */
@@ -290,18 +292,14 @@ static int bsp_model_validate_hulls(const bsp_model *m, uint32_t *scratch, bsp_e
     }
     for (uint32_t k = 0; k < slots; k++) {
         const bsp_hull *h = &m->hulls[k];
-        if (h->root >= 0 && h->depth != scratch[h->root]) {
-            bsp_hull_name(m, k, name, sizeof name);
-            return bsp_fail(err, BSP_ERR_DEPTH, 0, "%s: depth %u stored, tree has %u", name, h->depth,
-                            scratch[h->root]);
-        }
+        if (h->root >= 0 && h->depth != scratch[h->root])
+            return bsp_fail(err, BSP_ERR_DEPTH, 0, "%s: depth %u stored, tree has %u",
+                            bsp_hull_name(m, k, name, sizeof name), h->depth, scratch[h->root]);
         /* The sweeps' and the world's explicit stacks hold BSP_MAX_DEPTH
          * entries; a deeper hull is refused here, not at every query. */
-        if (h->depth > BSP_MAX_DEPTH) {
-            bsp_hull_name(m, k, name, sizeof name);
-            return bsp_fail(err, BSP_ERR_DEPTH, 0, "%s: depth %u exceeds BSP_MAX_DEPTH (%d)", name, h->depth,
-                            BSP_MAX_DEPTH);
-        }
+        if (h->depth > BSP_MAX_DEPTH)
+            return bsp_fail(err, BSP_ERR_DEPTH, 0, "%s: depth %u exceeds BSP_MAX_DEPTH (%d)",
+                            bsp_hull_name(m, k, name, sizeof name), h->depth, BSP_MAX_DEPTH);
     }
     return BSP_OK;
 }
@@ -412,10 +410,12 @@ static int bsp_build_table_grow(bsp_builder *b)
     return 0;
 }
 
-/* Output plane and flip for input plane `ip`, first used by `node` of `hull`:
+/* Output plane and flip for input plane `ip`, first used by input node
+ * `node` of submodel `sub` hull `hull` (named only in an error message):
  * converted to float, an axial plane (two zero components in float) made
  * exactly +axis, zeros made +0, then looked up among the output planes. */
-static int bsp_build_plane(bsp_builder *b, int32_t ip, const char *where, int32_t *out, int *flipped)
+static int bsp_build_plane(bsp_builder *b, int32_t ip, int sub, int hull, int32_t node, int32_t *out,
+                           int *flipped)
 {
     int32_t mapped = b->plane_map[ip];
     if (mapped >= 0) {
@@ -426,11 +426,14 @@ static int bsp_build_plane(bsp_builder *b, int32_t ip, const char *where, int32_
     const bsp_dplane *dp = &b->in->planes[ip];
     bsp_plane p = {{(float)dp->normal[0], (float)dp->normal[1], (float)dp->normal[2]}, (float)dp->dist};
     if (!bsp_finite3(p.normal) || !isfinite(p.dist))
-        return bsp_fail(b->err, BSP_ERR_PLANE, 0, "%s: plane %d is not finite in float", where, ip);
+        return bsp_fail(b->err, BSP_ERR_PLANE, 0, "submodel %d hull %d: node %d: plane %d is not finite in float",
+                        sub, hull, node, ip);
     double len = sqrt((double)p.normal[0] * p.normal[0] + (double)p.normal[1] * p.normal[1] +
                       (double)p.normal[2] * p.normal[2]);
     if (!(fabs(len - 1.0) < BSP_UNIT_TOLERANCE))
-        return bsp_fail(b->err, BSP_ERR_PLANE, 0, "%s: plane %d has normal length %.9g, not 1", where, ip, len);
+        return bsp_fail(b->err, BSP_ERR_PLANE, 0,
+                        "submodel %d hull %d: node %d: plane %d has normal length %.9g, not 1", sub, hull, node,
+                        ip, len);
     int flip = 0, type = BSP_PLANE_ANY;
     for (int axis = 0; axis < 3; axis++) {
         if (p.normal[(axis + 1) % 3] == 0.0f && p.normal[(axis + 2) % 3] == 0.0f) {
@@ -491,36 +494,40 @@ static int bsp_build_reserve_scratch(bsp_builder *b, size_t n)
 
 /* Flattens hull k: a preorder walk on an explicit stack that validates and
  * detects cycles and shared nodes, a backward pass that collapses nodes
- * whose children are equal leaves, then numbering, output and depth. */
+ * whose children are equal leaves, then numbering, output and depth.
+ * Messages are formatted only when a check fails: the walk visits every
+ * node of the level, and formatting a location per node took about 45% of
+ * bsp_model_build on E1M1 (1.7 ms of 13,527 nodes, now 0.94 ms). */
 static int bsp_build_flatten(bsp_builder *b, size_t k)
 {
     const bsp_build_input *in = b->in;
     const bsp_build_hull *h = &in->hulls[k];
     bsp_hull *out = &b->hulls[k];
-    char where[96];
     int sub = (int)(k / (size_t)in->num_hulls), hull = (int)(k % (size_t)in->num_hulls);
-    snprintf(where, sizeof where, "submodel %d hull %d", sub, hull);
 
     if (!bsp_box_valid(h->mins, h->maxs))
-        return bsp_fail(b->err, BSP_ERR_HULL, 0, "%s: box is non-finite or has mins > maxs", where);
+        return bsp_fail(b->err, BSP_ERR_HULL, 0, "submodel %d hull %d: box is non-finite or has mins > maxs", sub,
+                        hull);
     memcpy(out->mins, h->mins, sizeof out->mins);
     memcpy(out->maxs, h->maxs, sizeof out->maxs);
     out->depth = 0;
     if (h->root < 0) {
         if (!bsp_contents_valid(h->root))
-            return bsp_fail(b->err, BSP_ERR_CONTENTS, 0, "%s: root %d is not a contents value", where, h->root);
+            return bsp_fail(b->err, BSP_ERR_CONTENTS, 0, "submodel %d hull %d: root %d is not a contents value", sub,
+                            hull, h->root);
         out->root = h->root;
         return BSP_OK;
     }
     if (h->num_nodes > INT32_MAX)
-        return bsp_fail(b->err, BSP_ERR_RANGE, 0, "%s: %zu nodes is too many", where, h->num_nodes);
-    if ((size_t)h->root >= h->num_nodes)
-        return bsp_fail(b->err, BSP_ERR_NODE, 0, "%s: root %d out of range (%zu nodes)", where, h->root,
+        return bsp_fail(b->err, BSP_ERR_RANGE, 0, "submodel %d hull %d: %zu nodes is too many", sub, hull,
                         h->num_nodes);
+    if ((size_t)h->root >= h->num_nodes)
+        return bsp_fail(b->err, BSP_ERR_NODE, 0, "submodel %d hull %d: root %d out of range (%zu nodes)", sub, hull,
+                        h->root, h->num_nodes);
     if (!h->nodes)
-        return bsp_fail(b->err, BSP_ERR_ARGUMENT, 0, "%s: nodes is NULL", where);
+        return bsp_fail(b->err, BSP_ERR_ARGUMENT, 0, "submodel %d hull %d: nodes is NULL", sub, hull);
     if (bsp_build_reserve_scratch(b, h->num_nodes))
-        return bsp_fail(b->err, BSP_ERR_NOMEM, 0, "out of memory flattening %s", where);
+        return bsp_fail(b->err, BSP_ERR_NOMEM, 0, "out of memory flattening submodel %d hull %d", sub, hull);
 
     bsp_build_slot *slots = b->slots;
     for (size_t i = 0; i < h->num_nodes; i++)
@@ -534,32 +541,33 @@ static int bsp_build_flatten(bsp_builder *b, size_t k)
         if (slots[x].parent != -2) {
             for (int32_t a = parent; a >= 0; a = slots[a].parent) {
                 if (a == x)
-                    return bsp_fail(b->err, BSP_ERR_CHILD_ORDER, 0, "%s: node %d is a child of its descendant %d",
-                                    where, x, parent);
+                    return bsp_fail(b->err, BSP_ERR_CHILD_ORDER, 0,
+                                    "submodel %d hull %d: node %d is a child of its descendant %d", sub, hull, x,
+                                    parent);
             }
-            return bsp_fail(b->err, BSP_ERR_NODE, 0, "%s: node %d has two parents (%d and %d)", where, x,
-                            slots[x].parent, parent);
+            return bsp_fail(b->err, BSP_ERR_NODE, 0, "submodel %d hull %d: node %d has two parents (%d and %d)", sub,
+                            hull, x, slots[x].parent, parent);
         }
         slots[x].parent = parent;
         b->order[count++] = x;
         const bsp_cnode *n = &h->nodes[x];
-        char at[128];
-        snprintf(at, sizeof at, "%s: node %d", where, x);
         if (n->plane < 0 || (size_t)n->plane >= in->num_planes)
-            return bsp_fail(b->err, BSP_ERR_NODE, 0, "%s: plane %d out of range (%zu planes)", at, n->plane,
-                            in->num_planes);
+            return bsp_fail(b->err, BSP_ERR_NODE, 0, "submodel %d hull %d: node %d: plane %d out of range (%zu planes)",
+                            sub, hull, x, n->plane, in->num_planes);
         int flip = 0;
-        int s = bsp_build_plane(b, n->plane, at, &slots[x].plane, &flip);
+        int s = bsp_build_plane(b, n->plane, sub, hull, x, &slots[x].plane, &flip);
         if (s != BSP_OK)
             return s;
         for (int c = 0; c < 2; c++) {
             int32_t v = n->child[c];
             if (v < 0 ? !bsp_contents_valid(v) : 0)
-                return bsp_fail(b->err, BSP_ERR_CONTENTS, 0, "%s: child[%d] = %d is not a contents value", at, c,
-                                v);
+                return bsp_fail(b->err, BSP_ERR_CONTENTS, 0,
+                                "submodel %d hull %d: node %d: child[%d] = %d is not a contents value", sub, hull, x,
+                                c, v);
             if (v >= 0 && (size_t)v >= h->num_nodes)
-                return bsp_fail(b->err, BSP_ERR_NODE, 0, "%s: child[%d] = %d out of range (%zu nodes)", at, c, v,
-                                h->num_nodes);
+                return bsp_fail(b->err, BSP_ERR_NODE, 0,
+                                "submodel %d hull %d: node %d: child[%d] = %d out of range (%zu nodes)", sub, hull, x,
+                                c, v, h->num_nodes);
         }
         slots[x].child[0] = n->child[flip];
         slots[x].child[1] = n->child[!flip];
@@ -588,9 +596,10 @@ static int bsp_build_flatten(bsp_builder *b, size_t k)
     for (size_t i = 0; i < count; i++)
         kept += slots[b->order[i]].leaf == 0;
     if (kept > (size_t)INT32_MAX - first)
-        return bsp_fail(b->err, BSP_ERR_RANGE, 0, "%s: more than %d nodes in the model", where, INT32_MAX);
+        return bsp_fail(b->err, BSP_ERR_RANGE, 0, "submodel %d hull %d: more than %d nodes in the model", sub, hull,
+                        INT32_MAX);
     if (bsp_mem_reserve((void **)&b->nodes, &b->cap_nodes, first + kept, sizeof *b->nodes))
-        return bsp_fail(b->err, BSP_ERR_NOMEM, 0, "out of memory flattening %s", where);
+        return bsp_fail(b->err, BSP_ERR_NOMEM, 0, "out of memory flattening submodel %d hull %d", sub, hull);
     size_t next = first;
     for (size_t i = 0; i < count; i++) {
         bsp_build_slot *sl = &slots[b->order[i]];
@@ -627,8 +636,8 @@ static int bsp_build_flatten(bsp_builder *b, size_t k)
     }
     out->depth = b->depth[0];
     if (out->depth > BSP_MAX_DEPTH)
-        return bsp_fail(b->err, BSP_ERR_DEPTH, 0, "%s: depth %u exceeds BSP_MAX_DEPTH (%d)", where, out->depth,
-                        BSP_MAX_DEPTH);
+        return bsp_fail(b->err, BSP_ERR_DEPTH, 0, "submodel %d hull %d: depth %u exceeds BSP_MAX_DEPTH (%d)", sub,
+                        hull, out->depth, BSP_MAX_DEPTH);
     return BSP_OK;
 }
 

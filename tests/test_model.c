@@ -388,6 +388,61 @@ static void test_build_errors(void **state)
     assert_null(bsp_model_build(NULL, NULL));
 }
 
+/* Whole messages of the flattening's checks: where (submodel, hull, input
+ * node) and what. */
+static void test_build_error_messages_exact(void **state)
+{
+    (void)state;
+    bsp_error err;
+    const bsp_cnode plane_range[] = {{0, {1, S}}, {7, {E, S}}};
+    assert_null(build_one(plane_range, 2, 0, &err));
+    assert_string_equal(err.message, "submodel 0 hull 0: node 1: plane 7 out of range (7 planes)");
+    const bsp_cnode child_range[] = {{0, {E, 5}}};
+    assert_null(build_one(child_range, 1, 0, &err));
+    assert_string_equal(err.message, "submodel 0 hull 0: node 0: child[1] = 5 out of range (1 nodes)");
+    assert_null(build_one(child_range, 1, 1, &err));
+    assert_string_equal(err.message, "submodel 0 hull 0: root 1 out of range (1 nodes)");
+    const bsp_cnode contents[] = {{0, {1, S}}, {2, {E, -7}}};
+    assert_null(build_one(contents, 2, 0, &err));
+    assert_string_equal(err.message, "submodel 0 hull 0: node 1: child[1] = -7 is not a contents value");
+    const bsp_cnode cycle[] = {{0, {1, S}}, {2, {E, 2}}, {3, {0, S}}};
+    assert_null(build_one(cycle, 3, 0, &err));
+    assert_string_equal(err.message, "submodel 0 hull 0: node 0 is a child of its descendant 2");
+    const bsp_cnode twice[] = {{0, {1, 1}}, {2, {E, S}}};
+    assert_null(build_one(twice, 2, 0, &err));
+    assert_string_equal(err.message, "submodel 0 hull 0: node 1 has two parents (0 and 0)");
+
+    /* a bad plane in the last hull of the second submodel */
+    static const bsp_dplane planes[] = {{{1, 0, 0}, 0}, {{0.5, 0, 0}, 0}, {{NAN, 0, 0}, 0}};
+    const bsp_cnode good[] = {{0, {E, S}}};
+    bsp_cnode bad[] = {{0, {1, S}}, {0, {2, S}}, {1, {E, S}}};
+    bsp_build_hull h[4];
+    memset(h, 0, sizeof h);
+    for (int k = 0; k < 3; k++) {
+        h[k].nodes = good;
+        h[k].num_nodes = 1;
+    }
+    h[3].nodes = bad;
+    h[3].num_nodes = 3;
+    bsp_build_input in;
+    memset(&in, 0, sizeof in);
+    in.planes = planes;
+    in.num_planes = 3;
+    in.num_submodels = 2;
+    in.num_hulls = 2;
+    in.hulls = h;
+    in.submodels = test_subs;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_PLANE);
+    assert_string_equal(err.message, "submodel 1 hull 1: node 2: plane 1 has normal length 0.5, not 1");
+    bad[2].plane = 2;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "submodel 1 hull 1: node 2: plane 2 is not finite in float");
+    h[2].mins[1] = NAN;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "submodel 1 hull 0: box is non-finite or has mins > maxs");
+}
+
 static void test_build_nomem(void **state)
 {
     (void)state;
@@ -1400,6 +1455,7 @@ int main(void)
         cmocka_unit_test(test_build_depth_values),
         cmocka_unit_test(test_build_negative_zero_dist_dedupes),
         cmocka_unit_test(test_build_errors),
+        cmocka_unit_test(test_build_error_messages_exact),
         cmocka_unit_test(test_build_nomem),
         cmocka_unit_test(test_build_rejects_too_deep),
         cmocka_unit_test(test_hull_lookup),
