@@ -3,7 +3,8 @@
 #   make            static + shared library and the bsphull tool (build/)
 #   make test       the cmocka suite
 #   make check      the suite under ASan + UBSan (build-san/)
-#   make bench      benchmarks, name=value lines
+#   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
+#   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen
@@ -35,7 +36,7 @@ STATIC = $(BUILD)/libbsphull.a
 SHARED = $(BUILD)/libbsphull.so
 TOOL   = $(BUILD)/bsphull
 
-.PHONY: all test check bench fuzz example demo install clean deps deps-demo
+.PHONY: all test check bench bench-deps fuzz example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(TOOL)
 
@@ -112,6 +113,30 @@ $(BUILD)/bench/%: tests/bench/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) 
 
 bench: all $(BENCH_BIN)
 	@for b in $(BENCH_BIN); do (cd tests && ../$$b) || exit 1; done
+	@if $(MAKE) -s --no-print-directory bench-deps 2>/dev/null && command -v $(CXX) >/dev/null; then \
+	  $(MAKE) --no-print-directory $(RIVAL_BIN) && (cd tests && ../$(RIVAL_BIN)); \
+	else echo "skipping rival bench: install libembree-dev libbullet-dev"; fi
+
+# tests/bench/rival.cpp (C++17, the only C++ program): Embree and Bullet on
+# the level and queries of bench_trace; needs libembree-dev, libbullet-dev.
+RIVAL_PKGS     = libembree-dev libbullet-dev pkg-config
+RIVAL_BIN      = $(BUILD)/bench/rival
+RIVAL_OBJ      = $(TEST_SUPPORT:tests/support/%.c=$(BUILD)/rival/%.o)
+RIVAL_CXXFLAGS = -std=c++17 -O3 -march=native -g -Wall -Wextra -Wpedantic -Wshadow -Werror \
+                 -Iinclude -Itests/support \
+                 $(shell pkg-config --cflags bullet 2>/dev/null | sed 's/-I/-isystem /g')
+RIVAL_LIBS     = -lembree3 -lBulletCollision -lLinearMath
+
+bench-deps:
+	$(call need_pkgs,$(RIVAL_PKGS))
+
+$(BUILD)/rival/%.o: tests/support/%.c $(wildcard tests/support/*.h)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -O3 -march=native -Itests/support -c $< -o $@
+
+$(RIVAL_BIN): tests/bench/rival.cpp $(RIVAL_OBJ) $(wildcard tests/support/*.h) include/bsphull.h $(STATIC)
+	@mkdir -p $(@D)
+	$(CXX) $(RIVAL_CXXFLAGS) -o $@ $< $(RIVAL_OBJ) $(STATIC) $(RIVAL_LIBS) $(LDLIBS)
 
 # ---- fuzz --------------------------------------------------------------------
 FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc \
