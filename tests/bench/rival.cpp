@@ -497,6 +497,19 @@ double bsp_rival_hit_rate(const std::vector<float> &f)
     return (double)hits / (double)f.size();
 }
 
+/* Embree packets of N consecutive segments (the last one partly valid). */
+template <int N, typename RH>
+std::function<void(int, int, float *)>
+bsp_rival_packets(const bsp_rival_segs &s, const bsp_rival_embree *em,
+                  void (*fn)(const int *, RTCScene, RTCIntersectContext *, RH *))
+{
+    return [&s, em, fn](int i0, int i1, float *out) {
+        RH rh; /* aligned: Embree's ray and hit members are RTC_ALIGN'ed */
+        for (int i = i0; i < i1; i += N)
+            em->packet<N>(s, i, std::min(N, i1 - i), out, rh, fn);
+    };
+}
+
 /* The rivals of one mesh, and its name in the output ("" or "_facemesh"). */
 struct bsp_rival_target {
     const char *mesh;
@@ -536,21 +549,12 @@ void bsp_rival_set(const bsp_model *m, const bsp_rival_segs &s, int box, const c
                                                        s.len[(size_t)i]);
                              }, {}, 0, 0});
             if (t.packets) {
-                kinds.push_back({"embree_packet4" + mesh, "rays", [&s, em](int i0, int i1, float *out) {
-                                     alignas(16) RTCRayHit4 rh;
-                                     for (int i = i0; i < i1; i += 4)
-                                         em->packet<4>(s, i, std::min(4, i1 - i), out, rh, rtcIntersect4);
-                                 }, {}, 0, 0});
-                kinds.push_back({"embree_packet8" + mesh, "rays", [&s, em](int i0, int i1, float *out) {
-                                     alignas(32) RTCRayHit8 rh;
-                                     for (int i = i0; i < i1; i += 8)
-                                         em->packet<8>(s, i, std::min(8, i1 - i), out, rh, rtcIntersect8);
-                                 }, {}, 0, 0});
-                kinds.push_back({"embree_packet16" + mesh, "rays", [&s, em](int i0, int i1, float *out) {
-                                     alignas(64) RTCRayHit16 rh;
-                                     for (int i = i0; i < i1; i += 16)
-                                         em->packet<16>(s, i, std::min(16, i1 - i), out, rh, rtcIntersect16);
-                                 }, {}, 0, 0});
+                kinds.push_back({"embree_packet4" + mesh, "rays",
+                                 bsp_rival_packets<4, RTCRayHit4>(s, em, rtcIntersect4), {}, 0, 0});
+                kinds.push_back({"embree_packet8" + mesh, "rays",
+                                 bsp_rival_packets<8, RTCRayHit8>(s, em, rtcIntersect8), {}, 0, 0});
+                kinds.push_back({"embree_packet16" + mesh, "rays",
+                                 bsp_rival_packets<16, RTCRayHit16>(s, em, rtcIntersect16), {}, 0, 0});
             }
             kinds.push_back({"bullet" + mesh, "rays", [&s, bt](int i0, int i1, float *out) {
                                  for (int i = i0; i < i1; i++)
