@@ -3,17 +3,29 @@
  * parent, validated at load, makes it terminate.
  *
  * The walk runs over qnodes (the plane inlined in the node) with one dot
- * product per level and the child picked by index, no branch on the plane
- * type: axial planes are stored as exact +axis normals, so the dot product
- * equals the axial test p[axis] - dist exactly. Measured on random points
- * (tests/bench/bench_query.c), this beats the classic nodes[] + planes[] +
- * plane-type branch by about 1.5x: a query is a chain of dependent loads,
- * and inlining the plane removes one load per level, while a type branch
- * mispredicts on mixed planes.
+ * product per level, no branch on the plane type: axial planes are stored
+ * as exact +axis normals, so the dot product equals the axial test
+ * p[axis] - dist exactly. Inlining the plane removes one dependent load
+ * per level; it beat the classic nodes[] + planes[] + plane-type branch by
+ * about 1.5x.
+ *
+ * The child is picked by a branch, with the leaf test repeated on each
+ * side, not by index (child[d < 0]): a query is a chain of dependent
+ * loads, and an index makes every next load wait for the dot product,
+ * while a predicted branch starts it at once. Measured with
+ * tests/bench/bench_query.c (medians of 5 interleaved runs, E1M1 hull 0):
+ * 9.9 -> 13.1 M queries/s on uniform random points, 19 -> 44 M/s on a
+ * random walk of 8-unit steps, whose successive points take mostly the
+ * same branches; the FAQ's recursion does 8.8 and 19. Also measured
+ * there: prefetching the back child (+2% uniform, -10% walk), a while
+ * loop with one shared leaf test and an "unlikely" hint (-5%, -3%), two
+ * levels per step (-10%, -43%).
  *
  * bsp_point_contents_many walks BSP_QUERY_LANES points at a time, one step
  * of each in turn, refilling a lane as soon as its point reaches a leaf:
- * the lanes' loads are independent, so their latencies overlap. */
+ * the lanes' loads are independent, so their latencies overlap. There the
+ * index select stays: a mispredicted branch would throw away the work of
+ * all lanes (a branching step measured 4x slower). */
 #include "model.h"
 
 #include <assert.h>
@@ -28,12 +40,21 @@ static int bsp_point_finite(const float p[3])
 
 static inline int32_t bsp_walk(const bsp_qnode *q, int32_t n, const float p[3])
 {
-    while (n >= 0) {
+    if (n < 0)
+        return n;
+    for (;;) {
         const bsp_qnode *node = &q[n];
         float d = node->normal[0] * p[0] + node->normal[1] * p[1] + node->normal[2] * p[2] - node->dist;
-        n = node->child[d < 0.0f];
+        if (d < 0.0f) {
+            n = node->child[1];
+            if (n < 0)
+                return n;
+        } else {
+            n = node->child[0];
+            if (n < 0)
+                return n;
+        }
     }
-    return n;
 }
 
 /* The same walk over nodes[] and planes[], for a model assembled by hand

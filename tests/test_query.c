@@ -213,6 +213,61 @@ static void test_many_equals_single(void **state)
     }
 }
 
+/* bsp_point_contents and the sweeps classify a point alike (the sweeps'
+ * end-point guarantee rests on it): a zero-length trace at p is all_solid
+ * exactly when p's contents block (solid or sky), with those contents.
+ * Points are random, exactly on a stored axial plane (both zero signs
+ * included), or one float step off one. */
+static void test_contents_agree_with_trace(void **state)
+{
+    (void)state;
+    const uint64_t seed = 77002;
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, seed);
+    long blocked = 0, free_points = 0;
+    for (int iter = 0; iter < 20; iter++) {
+        bsp_model *m = random_model(&rng, bsp_test_rng_int(&rng, 1, 3000));
+        const bsp_hull *h = bsp_model_hull(m, 0, 0);
+        for (int i = 0; i < 2000; i++) {
+            float p[3];
+            for (int c = 0; c < 3; c++)
+                p[c] = (float)bsp_test_rng_uniform(&rng, -150, 150);
+            int kind = bsp_test_rng_int(&rng, 0, 3);
+            if (kind > 0 && m->num_planes > 0) {
+                uint32_t k = (uint32_t)bsp_test_rng_int(&rng, 0, (int)m->num_planes - 1);
+                if (m->plane_types[k] < 3) {
+                    float v = m->planes[k].dist;
+                    if (kind == 2)
+                        v = nextafterf(v, bsp_test_rng_int(&rng, 0, 1) ? INFINITY : -INFINITY);
+                    p[m->plane_types[k]] = v;
+                }
+            }
+            if (bsp_test_rng_int(&rng, 0, 49) == 0)
+                p[bsp_test_rng_int(&rng, 0, 2)] = bsp_test_rng_int(&rng, 0, 1) ? -0.0f : 0.0f;
+            int c = bsp_point_contents(m, h, p);
+            bsp_trace tr = bsp_trace_line(m, h, p, p);
+            int blocks = c == S || c == BSP_CONTENTS_SKY;
+            if (tr.status != BSP_OK || tr.all_solid != blocks || (blocks && tr.contents != c))
+                print_error("seed %llu iteration %d point %d (%.9g %.9g %.9g): contents %d, trace status %d "
+                            "all_solid %d contents %d\n",
+                            (unsigned long long)seed, iter, i, p[0], p[1], p[2], c, tr.status, tr.all_solid,
+                            tr.contents);
+            assert_int_equal(tr.status, BSP_OK);
+            assert_int_equal(tr.all_solid, blocks);
+            assert_int_equal(tr.start_solid, blocks);
+            if (blocks)
+                assert_int_equal(tr.contents, c);
+            else
+                assert_true(tr.fraction == 1.0f);
+            blocked += blocks;
+            free_points += !blocks;
+        }
+        bsp_model_free(m);
+    }
+    print_message("%ld blocked, %ld free points\n", blocked, free_points);
+    assert_true(blocked > 5000 && free_points > 5000);
+}
+
 static void test_many_small_counts(void **state)
 {
     (void)state;
@@ -272,6 +327,7 @@ int main(void)
         cmocka_unit_test(test_points_on_planes_go_front),
         cmocka_unit_test(test_nonfinite_points_are_solid),
         cmocka_unit_test(test_many_equals_single),
+        cmocka_unit_test(test_contents_agree_with_trace),
         cmocka_unit_test(test_many_small_counts),
         cmocka_unit_test(test_model_without_qnodes),
     };

@@ -7,10 +7,22 @@
  * brute force over the brushes (tests/support/brute.h). Plus compile and
  * load time. Prints name=value lines.
  *
- * Points are uniform in the world's bounds grown by 64 units, so that they
- * cover open space, walls and the void outside. Each rate is the best of
- * several timed passes (the machine is shared). The walks must agree on
- * every point; the program fails if they do not. */
+ * Variants of the loop's step, all with the library's arithmetic (the
+ * left-to-right dot product over the packed node): the child picked by
+ * index (child[d < 0], no branch), by a branch with a leaf test on each
+ * side (the library's form), by a branch in a while loop with an
+ * "unlikely back side" hint, by a branch that prefetches the back child,
+ * and two levels per step (a node and both its children together). The
+ * axial shortcut p[axis] - dist that the sweeps take (same sign, other
+ * arithmetic) is measured beside them for reference.
+ *
+ * Two point sets: "uniform" in the world's bounds grown by 64 units, so
+ * that they cover open space, walls and the void outside, each point
+ * independent of the last; and "walk", a random walk of steps up to 8
+ * units per axis through the same box, as a game's successive queries
+ * are. Each rate is the median of several passes that run every walk in
+ * turn (the machine is shared), timed in the thread's CPU time. The walks
+ * must agree on every point; the program fails if they do not. */
 #include "brute.h"
 #include "bsphull.h"
 #include "levelgen.h"
@@ -24,14 +36,25 @@
 #include <time.h>
 #include <unistd.h>
 
-#define BENCH_POINTS (1 << 18)
+#define BENCH_POINTS (1 << 17)
 #define BENCH_BRUTE_POINTS (1 << 11)
-#define BENCH_PASSES 5
+#define BENCH_PASSES 7
+#define BENCH_WALK_STEP 8.0
 
+/* Wall clock, for compile and load. */
 static double bench_now(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
+}
+
+/* The thread's CPU time, for the walks: slices given to other processes
+ * on the shared machine do not count. */
+static double bench_cpu(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
     return (double)t.tv_sec + (double)t.tv_nsec * 1e-9;
 }
 
@@ -71,16 +94,130 @@ static int bench_recursive_packed(const bsp_qnode *q, int32_t n, const float p[3
     return r;
 }
 
-/* The library's loop, compiled here beside the recursions: loop against
- * recursion with the same data, flags and no argument checks. */
+#define BENCH_DIFF(node, p) \
+    ((node)->normal[0] * (p)[0] + (node)->normal[1] * (p)[1] + (node)->normal[2] * (p)[2] - (node)->dist)
+
+/* The library's loop (src/query.c), compiled here beside the recursions:
+ * loop against recursion with the same data, flags and no argument
+ * checks. The child is picked by a branch, the leaf test repeated on each
+ * side, so that the next node's load starts on the predicted side before
+ * the dot product is known. */
 static int bench_loop_packed(const bsp_qnode *q, int32_t n, const float p[3])
+{
+    if (n < 0)
+        return n;
+    for (;;) {
+        const bsp_qnode *node = &q[n];
+        float d = BENCH_DIFF(node, p);
+        if (d < 0.0f) {
+            n = node->child[1];
+            if (n < 0)
+                return n;
+        } else {
+            n = node->child[0];
+            if (n < 0)
+                return n;
+        }
+    }
+}
+
+/* The child by index: no branch, but the next load waits for the dot
+ * product (the library's loop before). */
+static int bench_loop_index(const bsp_qnode *q, int32_t n, const float p[3])
 {
     while (n >= 0) {
         const bsp_qnode *node = &q[n];
-        float d = node->normal[0] * p[0] + node->normal[1] * p[1] + node->normal[2] * p[2] - node->dist;
+        float d = BENCH_DIFF(node, p);
         n = node->child[d < 0.0f];
     }
     return n;
+}
+
+#if defined(__GNUC__)
+#define BENCH_UNLIKELY(x) __builtin_expect(!!(x), 0)
+#define BENCH_PREFETCH(a) __builtin_prefetch(a)
+#else
+#define BENCH_UNLIKELY(x) (x)
+#define BENCH_PREFETCH(a) ((void)(a))
+#endif
+
+/* A branch in a while loop (one shared leaf test), back side "unlikely". */
+static int bench_loop_hint(const bsp_qnode *q, int32_t n, const float p[3])
+{
+    while (n >= 0) {
+        const bsp_qnode *node = &q[n];
+        float d = BENCH_DIFF(node, p);
+        if (BENCH_UNLIKELY(d < 0.0f))
+            n = node->child[1];
+        else
+            n = node->child[0];
+    }
+    return n;
+}
+
+/* The library's branch, prefetching the back child's node so that a
+ * mispredicted front guess finds it nearer. The address is formed as an
+ * integer: a child may be a leaf (negative), and a prefetch never faults. */
+static int bench_loop_prefetch(const bsp_qnode *q, int32_t n, const float p[3])
+{
+    if (n < 0)
+        return n;
+    for (;;) {
+        const bsp_qnode *node = &q[n];
+        BENCH_PREFETCH((const void *)((uintptr_t)q + (uintptr_t)(intptr_t)node->child[1] * sizeof *q));
+        float d = BENCH_DIFF(node, p);
+        if (d < 0.0f) {
+            n = node->child[1];
+            if (n < 0)
+                return n;
+        } else {
+            n = node->child[0];
+            if (n < 0)
+                return n;
+        }
+    }
+}
+
+/* Two levels per step: the node's and both children's planes at once (the
+ * three dot products are independent), then the grandchild by index. */
+static int bench_loop_two_level(const bsp_qnode *q, int32_t n, const float p[3])
+{
+    while (n >= 0) {
+        const bsp_qnode *node = &q[n];
+        int32_t c0 = node->child[0], c1 = node->child[1];
+        float d = BENCH_DIFF(node, p);
+        if (c0 >= 0 && c1 >= 0) {
+            const bsp_qnode *a = &q[c0], *b = &q[c1];
+            float da = BENCH_DIFF(a, p), db = BENCH_DIFF(b, p);
+            int32_t ga = a->child[da < 0.0f], gb = b->child[db < 0.0f];
+            n = d < 0.0f ? gb : ga;
+        } else {
+            n = d < 0.0f ? c1 : c0;
+        }
+    }
+    return n;
+}
+
+/* The library's branch with the sweeps' axial shortcut p[axis] - dist: the
+ * same side for every point, but not the same arithmetic as
+ * bsp_point_contents (a zero can differ in sign), so for reference only. */
+static int bench_loop_axial(const bsp_qnode *q, int32_t n, const float p[3])
+{
+    if (n < 0)
+        return n;
+    for (;;) {
+        const bsp_qnode *node = &q[n];
+        float d = node->type < 3 ? p[node->type] - node->dist : BENCH_DIFF(node, p);
+        if (d < 0.0f) {
+            n = node->child[1];
+            if (n < 0)
+                return n;
+        } else {
+            n = node->child[0];
+            if (n < 0)
+                return n;
+        }
+    }
 }
 
 static volatile int bench_sink;
@@ -107,63 +244,115 @@ static uint32_t bench_hull_nodes(const bsp_model *m, const bsp_hull *h)
     return last - (uint32_t)h->root + 1;
 }
 
-static int bench_hull(const bench_level *lv, int k, const float *pts, int *out, int *ref)
+typedef int (*bench_walk_fn)(const bsp_qnode *q, int32_t n, const float p[3]);
+
+/* The walks timed per pass, in this order. */
+enum {
+    BENCH_ITERATIVE,
+    BENCH_MANY,
+    BENCH_RECURSIVE,
+    BENCH_RECURSIVE_PACKED,
+    BENCH_LOOP_PACKED,
+    BENCH_LOOP_INDEX,
+    BENCH_LOOP_HINT,
+    BENCH_LOOP_PREFETCH,
+    BENCH_LOOP_TWO_LEVEL,
+    BENCH_LOOP_AXIAL,
+    BENCH_WALKS
+};
+
+static const char *const bench_walk_name[BENCH_WALKS] = {
+    "contents_iterative", "contents_many",      "contents_recursive",      "contents_recursive_packed",
+    "contents_loop_packed", "contents_loop_index", "contents_loop_hint", "contents_loop_prefetch",
+    "contents_loop_two_level", "contents_loop_axial",
+};
+
+static const bench_walk_fn bench_walk_packed[BENCH_WALKS] = {
+    [BENCH_RECURSIVE_PACKED] = bench_recursive_packed, [BENCH_LOOP_PACKED] = bench_loop_packed,
+    [BENCH_LOOP_INDEX] = bench_loop_index,             [BENCH_LOOP_HINT] = bench_loop_hint,
+    [BENCH_LOOP_PREFETCH] = bench_loop_prefetch,       [BENCH_LOOP_TWO_LEVEL] = bench_loop_two_level,
+    [BENCH_LOOP_AXIAL] = bench_loop_axial,
+};
+
+static int bench_cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Median seconds per walk over BENCH_PASSES passes, each running every
+ * walk once in turn; ref gets bsp_point_contents' answers. 1 when a walk
+ * disagrees with it. */
+static int bench_time_walks(const bsp_model *m, const bsp_hull *h, const float *pts, const char *pre, int *out,
+                            int *ref, double median[BENCH_WALKS])
+{
+    const size_t n = BENCH_POINTS;
+    double t[BENCH_WALKS][BENCH_PASSES];
+    for (int pass = 0; pass < BENCH_PASSES; pass++) {
+        for (int v = 0; v < BENCH_WALKS; v++) {
+            int *dst = v == BENCH_ITERATIVE ? ref : out;
+            double t0 = bench_cpu();
+            if (v == BENCH_ITERATIVE) {
+                for (size_t i = 0; i < n; i++)
+                    dst[i] = bsp_point_contents(m, h, pts + 3 * i);
+            } else if (v == BENCH_MANY) {
+                bsp_point_contents_many(m, h, pts, n, dst);
+            } else if (v == BENCH_RECURSIVE) {
+                for (size_t i = 0; i < n; i++)
+                    dst[i] = bench_recursive(m, h->root, pts + 3 * i);
+            } else {
+                bench_walk_fn walk = bench_walk_packed[v];
+                for (size_t i = 0; i < n; i++)
+                    dst[i] = walk(m->qnodes, h->root, pts + 3 * i);
+            }
+            t[v][pass] = bench_cpu() - t0;
+            if (v == BENCH_ITERATIVE)
+                continue;
+            for (size_t i = 0; i < n; i++)
+                if (out[i] != ref[i]) {
+                    fprintf(stderr, "%s: %s differs from bsp_point_contents at point %zu\n", pre,
+                            bench_walk_name[v], i);
+                    return 1;
+                }
+        }
+        bench_sink = out[n - 1];
+    }
+    for (int v = 0; v < BENCH_WALKS; v++) {
+        qsort(t[v], BENCH_PASSES, sizeof t[v][0], bench_cmp_double);
+        median[v] = t[v][BENCH_PASSES / 2];
+    }
+    return 0;
+}
+
+static void bench_print_walks(const char *pre, const double median[BENCH_WALKS])
+{
+    const double n = BENCH_POINTS;
+    for (int v = 0; v < BENCH_WALKS; v++)
+        printf("%s_%s=%.2f Mq/s\n", pre, bench_walk_name[v], n / median[v] / 1e6);
+    printf("%s_iterative_over_recursive=%.2f ratio\n", pre, median[BENCH_RECURSIVE] / median[BENCH_ITERATIVE]);
+    printf("%s_loop_over_recursive_packed=%.2f ratio\n", pre,
+           median[BENCH_RECURSIVE_PACKED] / median[BENCH_LOOP_PACKED]);
+    printf("%s_branch_over_index=%.2f ratio\n", pre, median[BENCH_LOOP_INDEX] / median[BENCH_LOOP_PACKED]);
+    printf("%s_many_over_iterative=%.2f ratio\n", pre, median[BENCH_ITERATIVE] / median[BENCH_MANY]);
+}
+
+static int bench_hull(const bench_level *lv, int k, const float *pts, const float *walk_pts, int *out, int *ref)
 {
     const bsp_model *m = lv->model;
     const bsp_hull *h = bsp_model_hull(m, 0, k);
-    const size_t n = BENCH_POINTS;
-    char pre[64];
+    char pre[64], walk_pre[80];
     snprintf(pre, sizeof pre, "%s_hull%d", lv->name, k);
+    snprintf(walk_pre, sizeof walk_pre, "%s_walk", pre);
     printf("%s_nodes=%u nodes\n", pre, bench_hull_nodes(m, h));
     printf("%s_depth=%u nodes\n", pre, h->depth);
 
-    double best[5] = {1e30, 1e30, 1e30, 1e30, 1e30};
-    for (int pass = 0; pass < BENCH_PASSES; pass++) {
-        double t0 = bench_now();
-        for (size_t i = 0; i < n; i++)
-            ref[i] = bsp_point_contents(m, h, pts + 3 * i);
-        double t1 = bench_now();
-        bsp_point_contents_many(m, h, pts, n, out);
-        double t2 = bench_now();
-        for (size_t i = 0; i < n; i++)
-            if (out[i] != ref[i]) {
-                fprintf(stderr, "%s: contents_many differs at point %zu\n", pre, i);
-                return 1;
-            }
-        for (size_t i = 0; i < n; i++)
-            out[i] = bench_recursive(m, h->root, pts + 3 * i);
-        double t3 = bench_now();
-        for (size_t i = 0; i < n; i++)
-            if (out[i] != ref[i]) {
-                fprintf(stderr, "%s: recursive walk differs at point %zu\n", pre, i);
-                return 1;
-            }
-        double t4 = bench_now();
-        for (size_t i = 0; i < n; i++)
-            out[i] = bench_recursive_packed(m->qnodes, h->root, pts + 3 * i);
-        double t5 = bench_now();
-        bench_sink = out[n - 1];
-        for (size_t i = 0; i < n; i++)
-            out[i] = bench_loop_packed(m->qnodes, h->root, pts + 3 * i);
-        double t6 = bench_now();
-        for (size_t i = 0; i < n; i++)
-            if (out[i] != ref[i]) {
-                fprintf(stderr, "%s: loop walk differs at point %zu\n", pre, i);
-                return 1;
-            }
-        double t[5] = {t1 - t0, t2 - t1, t3 - t2, t5 - t4, t6 - t5};
-        for (int v = 0; v < 5; v++)
-            if (t[v] < best[v])
-                best[v] = t[v];
-    }
-    printf("%s_contents_iterative=%.2f Mq/s\n", pre, (double)n / best[0] / 1e6);
-    printf("%s_contents_many=%.2f Mq/s\n", pre, (double)n / best[1] / 1e6);
-    printf("%s_contents_recursive=%.2f Mq/s\n", pre, (double)n / best[2] / 1e6);
-    printf("%s_contents_recursive_packed=%.2f Mq/s\n", pre, (double)n / best[3] / 1e6);
-    printf("%s_contents_loop_packed=%.2f Mq/s\n", pre, (double)n / best[4] / 1e6);
-    printf("%s_iterative_over_recursive=%.2f ratio\n", pre, best[2] / best[0]);
-    printf("%s_loop_over_recursive_packed=%.2f ratio\n", pre, best[3] / best[4]);
-    printf("%s_many_over_iterative=%.2f ratio\n", pre, best[0] / best[1]);
+    double median[BENCH_WALKS];
+    if (bench_time_walks(m, h, walk_pts, walk_pre, out, ref, median))
+        return 1;
+    bench_print_walks(walk_pre, median);
+    if (bench_time_walks(m, h, pts, pre, out, ref, median))
+        return 1;
+    bench_print_walks(pre, median);
 
     /* brute force: fewer points, one pass */
     double dmins[3], dmaxs[3];
@@ -172,7 +361,7 @@ static int bench_hull(const bench_level *lv, int k, const float *pts, int *out, 
         dmaxs[c] = h->maxs[c];
     }
     size_t agree = 0, counted = 0;
-    double t0 = bench_now();
+    double t0 = bench_cpu();
     for (size_t i = 0; i < BENCH_BRUTE_POINTS; i++) {
         const float *p = pts + 3 * i;
         double dp[3] = {p[0], p[1], p[2]}, margin;
@@ -182,9 +371,9 @@ static int bench_hull(const bench_level *lv, int k, const float *pts, int *out, 
             agree += c == ref[i];
         }
     }
-    double tb = bench_now() - t0;
+    double tb = bench_cpu() - t0;
     printf("%s_contents_brute=%.4f Mq/s\n", pre, BENCH_BRUTE_POINTS / tb / 1e6);
-    printf("%s_many_over_brute=%.0f ratio\n", pre, tb / BENCH_BRUTE_POINTS / (best[1] / (double)n));
+    printf("%s_many_over_brute=%.0f ratio\n", pre, tb / BENCH_BRUTE_POINTS / (median[BENCH_MANY] / BENCH_POINTS));
     printf("%s_agree_with_brute=%.4f fraction\n", pre, counted ? (double)agree / (double)counted : 1.0);
     return 0;
 }
@@ -238,7 +427,7 @@ static int bench_load(const bench_level *lv)
     return 0;
 }
 
-static int bench_level_run(bench_level *lv, float *pts, int *out, int *ref)
+static int bench_level_run(bench_level *lv, float *pts, float *walk_pts, int *out, int *ref)
 {
     bsp_error err;
     double t0 = bench_now();
@@ -261,18 +450,28 @@ static int bench_level_run(bench_level *lv, float *pts, int *out, int *ref)
     for (size_t i = 0; i < BENCH_POINTS; i++)
         for (int c = 0; c < 3; c++)
             pts[3 * i + c] = (float)bsp_test_rng_uniform(&rng, mins[c] - 64.0, maxs[c] + 64.0);
+    /* the walk starts at the box's centre and is clamped to it */
+    double at[3];
+    for (int c = 0; c < 3; c++)
+        at[c] = 0.5 * ((double)mins[c] + maxs[c]);
+    for (size_t i = 0; i < BENCH_POINTS; i++)
+        for (int c = 0; c < 3; c++) {
+            at[c] += bsp_test_rng_uniform(&rng, -BENCH_WALK_STEP, BENCH_WALK_STEP);
+            at[c] = fmax(mins[c] - 64.0, fmin(maxs[c] + 64.0, at[c]));
+            walk_pts[3 * i + c] = (float)at[c];
+        }
     int status = bench_load(lv);
     bsp_model_info info = bsp_model_get_info(lv->model);
     for (int k = 0; k < info.num_hulls && status == 0; k++)
-        status = bench_hull(lv, k, pts, out, ref);
+        status = bench_hull(lv, k, pts, walk_pts, out, ref);
     return status;
 }
 
 int main(void)
 {
-    float *pts = malloc(3 * sizeof(float) * BENCH_POINTS);
+    float *pts = malloc(3 * sizeof(float) * BENCH_POINTS), *walk_pts = malloc(3 * sizeof(float) * BENCH_POINTS);
     int *out = malloc(sizeof(int) * BENCH_POINTS), *ref = malloc(sizeof(int) * BENCH_POINTS);
-    if (!pts || !out || !ref)
+    if (!pts || !walk_pts || !out || !ref)
         return 1;
     bench_level levels[2];
     memset(levels, 0, sizeof levels);
@@ -289,7 +488,7 @@ int main(void)
     levels[1].text = bsp_levelgen(1, &o, &levels[1].len);
     int status = levels[1].text ? 0 : 1;
     for (int l = 0; l < 2 && status == 0; l++)
-        status = bench_level_run(&levels[l], pts, out, ref);
+        status = bench_level_run(&levels[l], pts, walk_pts, out, ref);
     for (int l = 0; l < 2; l++) {
         bsp_model_free(levels[l].model);
         if (levels[l].brute)
@@ -297,6 +496,7 @@ int main(void)
         free(levels[l].text);
     }
     free(pts);
+    free(walk_pts);
     free(out);
     free(ref);
     return status;
