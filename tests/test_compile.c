@@ -692,6 +692,20 @@ static char *bsp_prism_map(int sides, size_t *len)
     return buf;
 }
 
+/* The compile fails with BSP_ERR_DEPTH and exactly this message, leaving
+ * nothing allocated. */
+static void bsp_expect_depth_error(const char *text, size_t len, const bsp_compile_options *o, const char *message)
+{
+    bsp_error err;
+    memset(&err, 0, sizeof err);
+    assert_null(bsp_compile_map(text, len, o, &err));
+    assert_int_equal(err.status, BSP_ERR_DEPTH);
+    assert_int_equal(err.line, 0);
+    assert_string_equal(err.message, message);
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    assert_int_equal(bsp_test_counter_live_blocks(), 0);
+}
+
 /* A tree deeper than BSP_MAX_DEPTH fails the compile with BSP_ERR_DEPTH
  * naming the submodel and hull, leaking nothing, also when an allocation
  * fails on the way. */
@@ -710,31 +724,19 @@ static void test_too_deep_tree_fails_cleanly(void **state)
     assert_int_equal(bsp_model_hull(m, 0, 0)->depth, 6);
     bsp_model_free(m);
     /* the player hull's bevels make it 258 deep */
-    bsp_error err;
-    memset(&err, 0, sizeof err);
-    assert_null(bsp_compile_map(text, len, NULL, &err));
-    assert_int_equal(err.status, BSP_ERR_DEPTH);
-    assert_int_equal(err.line, 0);
-    assert_string_equal(err.message,
-                        "submodel 1 hull 1: compiled tree is 258 nodes deep, more than BSP_MAX_DEPTH (256)");
-    assert_int_equal(bsp_test_counter_live_bytes(), 0);
-    assert_int_equal(bsp_test_counter_live_blocks(), 0);
+    bsp_expect_depth_error(text, len, NULL,
+                           "submodel 1 hull 1: compiled tree is 258 nodes deep, more than BSP_MAX_DEPTH (256)");
     free(text);
 
     /* 255 sides: one too deep in the point hull */
     text = bsp_prism_map(255, &len);
-    memset(&err, 0, sizeof err);
-    assert_null(bsp_compile_map(text, len, &point, &err));
-    assert_int_equal(err.status, BSP_ERR_DEPTH);
-    assert_int_equal(err.line, 0);
-    assert_string_equal(err.message,
-                        "submodel 1 hull 0: compiled tree is 257 nodes deep, more than BSP_MAX_DEPTH (256)");
-    assert_int_equal(bsp_test_counter_live_bytes(), 0);
-    assert_int_equal(bsp_test_counter_live_blocks(), 0);
+    bsp_expect_depth_error(text, len, &point,
+                           "submodel 1 hull 0: compiled tree is 257 nodes deep, more than BSP_MAX_DEPTH (256)");
 
     /* every allocation failing in turn (a stride keeps it quick): NOMEM
      * until the depth is reached, never a leak */
     long failures = 0;
+    bsp_error err;
     for (long k = 0;; k += 1 + k / 32) {
         bsp_test_counter_reset();
         bsp_test_counter_fail_after(k);

@@ -102,6 +102,23 @@ static bsp_model *test_model(void)
     return m;
 }
 
+/* Build input of up to two submodels (zero bounds) of num_hulls hulls. */
+static bsp_build_input build_input(const bsp_dplane *planes, size_t num_planes, int num_submodels, int num_hulls,
+                                   const bsp_build_hull *hulls)
+{
+    static const bsp_submodel zero_subs[2];
+    assert_true(num_submodels >= 1 && num_submodels <= 2);
+    bsp_build_input in;
+    memset(&in, 0, sizeof in);
+    in.planes = planes;
+    in.num_planes = num_planes;
+    in.num_submodels = num_submodels;
+    in.num_hulls = num_hulls;
+    in.hulls = hulls;
+    in.submodels = zero_subs;
+    return in;
+}
+
 /* One hull over a caller's nodes. */
 static bsp_model *build_one(const bsp_cnode *nodes, size_t n, int32_t root, bsp_error *err)
 {
@@ -110,15 +127,7 @@ static bsp_model *build_one(const bsp_cnode *nodes, size_t n, int32_t root, bsp_
     h.nodes = nodes;
     h.num_nodes = n;
     h.root = root;
-    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}};
-    bsp_build_input in;
-    memset(&in, 0, sizeof in);
-    in.planes = test_planes;
-    in.num_planes = sizeof test_planes / sizeof test_planes[0];
-    in.num_submodels = 1;
-    in.num_hulls = 1;
-    in.hulls = &h;
-    in.submodels = &sub;
+    bsp_build_input in = build_input(test_planes, sizeof test_planes / sizeof test_planes[0], 1, 1, &h);
     return bsp_model_build(&in, err);
 }
 
@@ -424,14 +433,7 @@ static void test_build_error_messages_exact(void **state)
     }
     h[3].nodes = bad;
     h[3].num_nodes = 3;
-    bsp_build_input in;
-    memset(&in, 0, sizeof in);
-    in.planes = planes;
-    in.num_planes = 3;
-    in.num_submodels = 2;
-    in.num_hulls = 2;
-    in.hulls = h;
-    in.submodels = test_subs;
+    bsp_build_input in = build_input(planes, 3, 2, 2, h);
     assert_null(bsp_model_build(&in, &err));
     assert_int_equal(err.status, BSP_ERR_PLANE);
     assert_string_equal(err.message, "submodel 1 hull 1: node 2: plane 1 has normal length 0.5, not 1");
@@ -493,14 +495,7 @@ static bsp_model *build_chain(const bsp_cnode *chain, size_t n, bsp_error *err)
     h[3].nodes = chain;
     h[3].num_nodes = n;
     h[3].root = 0;
-    bsp_build_input in;
-    memset(&in, 0, sizeof in);
-    in.planes = test_planes;
-    in.num_planes = sizeof test_planes / sizeof test_planes[0];
-    in.num_submodels = 2;
-    in.num_hulls = 2;
-    in.hulls = h;
-    in.submodels = test_subs;
+    bsp_build_input in = build_input(test_planes, sizeof test_planes / sizeof test_planes[0], 2, 2, h);
     return bsp_model_build(&in, err);
 }
 
@@ -1103,15 +1098,7 @@ static void test_load_rejects_too_deep(void **state)
     h[1].num_nodes = 1;
     h[1].root = 0;
     h[1].mins[2] = -1;
-    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}};
-    bsp_build_input in;
-    memset(&in, 0, sizeof in);
-    in.planes = test_planes;
-    in.num_planes = 1;
-    in.num_submodels = 1;
-    in.num_hulls = 2;
-    in.hulls = h;
-    in.submodels = &sub;
+    bsp_build_input in = build_input(test_planes, 1, 1, 2, h);
     bsp_error err;
     bsp_model *m = bsp_model_build(&in, &err);
     free(chain);
@@ -1184,15 +1171,7 @@ static void test_noncontiguous_hull_rejected(void **state)
         h[k].root = 0;
     }
     h[1].mins[0] = -1;
-    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}};
-    bsp_build_input in;
-    memset(&in, 0, sizeof in);
-    in.planes = test_planes;
-    in.num_planes = 3;
-    in.num_submodels = 1;
-    in.num_hulls = 2;
-    in.hulls = h;
-    in.submodels = &sub;
+    bsp_build_input in = build_input(test_planes, 3, 1, 2, h);
     bsp_error err;
     bsp_model *m = bsp_model_build(&in, &err);
     assert_non_null(m);

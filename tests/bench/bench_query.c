@@ -97,29 +97,35 @@ static int bench_recursive_packed(const bsp_qnode *q, int32_t n, const float p[3
 #define BENCH_DIFF(node, p) \
     ((node)->normal[0] * (p)[0] + (node)->normal[1] * (p)[1] + (node)->normal[2] * (p)[2] - (node)->dist)
 
+/* A walk that picks the child by a branch, with the leaf test repeated on
+ * each side, so that the next node's load starts on the predicted side
+ * before the dot product is known; `before` runs at each node first, and
+ * `diff` is the node's signed distance. */
+#define BENCH_BRANCH_WALK(name, before, diff)                               \
+    static int name(const bsp_qnode *q, int32_t n, const float p[3])        \
+    {                                                                       \
+        if (n < 0)                                                          \
+            return n;                                                       \
+        for (;;) {                                                          \
+            const bsp_qnode *node = &q[n];                                  \
+            before;                                                         \
+            float d = diff;                                                 \
+            if (d < 0.0f) {                                                 \
+                n = node->child[1];                                         \
+                if (n < 0)                                                  \
+                    return n;                                               \
+            } else {                                                        \
+                n = node->child[0];                                         \
+                if (n < 0)                                                  \
+                    return n;                                               \
+            }                                                               \
+        }                                                                   \
+    }
+
 /* The library's loop (src/query.c), compiled here beside the recursions:
  * loop against recursion with the same data, flags and no argument
- * checks. The child is picked by a branch, the leaf test repeated on each
- * side, so that the next node's load starts on the predicted side before
- * the dot product is known. */
-static int bench_loop_packed(const bsp_qnode *q, int32_t n, const float p[3])
-{
-    if (n < 0)
-        return n;
-    for (;;) {
-        const bsp_qnode *node = &q[n];
-        float d = BENCH_DIFF(node, p);
-        if (d < 0.0f) {
-            n = node->child[1];
-            if (n < 0)
-                return n;
-        } else {
-            n = node->child[0];
-            if (n < 0)
-                return n;
-        }
-    }
-}
+ * checks. */
+BENCH_BRANCH_WALK(bench_loop_packed, (void)0, BENCH_DIFF(node, p))
 
 /* The child by index: no branch, but the next load waits for the dot
  * product (the library's loop before). */
@@ -158,25 +164,9 @@ static int bench_loop_hint(const bsp_qnode *q, int32_t n, const float p[3])
 /* The library's branch, prefetching the back child's node so that a
  * mispredicted front guess finds it nearer. The address is formed as an
  * integer: a child may be a leaf (negative), and a prefetch never faults. */
-static int bench_loop_prefetch(const bsp_qnode *q, int32_t n, const float p[3])
-{
-    if (n < 0)
-        return n;
-    for (;;) {
-        const bsp_qnode *node = &q[n];
-        BENCH_PREFETCH((const void *)((uintptr_t)q + (uintptr_t)(intptr_t)node->child[1] * sizeof *q));
-        float d = BENCH_DIFF(node, p);
-        if (d < 0.0f) {
-            n = node->child[1];
-            if (n < 0)
-                return n;
-        } else {
-            n = node->child[0];
-            if (n < 0)
-                return n;
-        }
-    }
-}
+BENCH_BRANCH_WALK(bench_loop_prefetch,
+                  BENCH_PREFETCH((const void *)((uintptr_t)q + (uintptr_t)(intptr_t)node->child[1] * sizeof *q)),
+                  BENCH_DIFF(node, p))
 
 /* Two levels per step: the node's and both children's planes at once (the
  * three dot products are independent), then the grandchild by index. */
@@ -201,24 +191,8 @@ static int bench_loop_two_level(const bsp_qnode *q, int32_t n, const float p[3])
 /* The library's branch with the sweeps' axial shortcut p[axis] - dist: the
  * same side for every point, but not the same arithmetic as
  * bsp_point_contents (a zero can differ in sign), so for reference only. */
-static int bench_loop_axial(const bsp_qnode *q, int32_t n, const float p[3])
-{
-    if (n < 0)
-        return n;
-    for (;;) {
-        const bsp_qnode *node = &q[n];
-        float d = node->type < 3 ? p[node->type] - node->dist : BENCH_DIFF(node, p);
-        if (d < 0.0f) {
-            n = node->child[1];
-            if (n < 0)
-                return n;
-        } else {
-            n = node->child[0];
-            if (n < 0)
-                return n;
-        }
-    }
-}
+BENCH_BRANCH_WALK(bench_loop_axial, (void)0,
+                  node->type < 3 ? p[node->type] - node->dist : BENCH_DIFF(node, p))
 
 static volatile int bench_sink;
 
