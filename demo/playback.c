@@ -2,6 +2,7 @@
  * and atomic writing. The format is in playback.h. */
 #include "playback.h"
 
+#include "bytes.h"
 #include "mem.h"
 
 #include <errno.h>
@@ -133,34 +134,6 @@ static uint32_t bsp_fnv1a(const unsigned char *p, size_t n)
         h *= 16777619u;
     }
     return h;
-}
-
-static void bsp_put_u32(unsigned char *p, uint32_t v)
-{
-    p[0] = (unsigned char)v;
-    p[1] = (unsigned char)(v >> 8);
-    p[2] = (unsigned char)(v >> 16);
-    p[3] = (unsigned char)(v >> 24);
-}
-
-static uint32_t bsp_get_u32(const unsigned char *p)
-{
-    return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 | (uint32_t)p[3] << 24;
-}
-
-static void bsp_put_f32(unsigned char *p, float f)
-{
-    uint32_t v;
-    memcpy(&v, &f, sizeof v);
-    bsp_put_u32(p, v);
-}
-
-static float bsp_get_f32(const unsigned char *p)
-{
-    uint32_t v = bsp_get_u32(p);
-    float f;
-    memcpy(&f, &v, sizeof f);
-    return f;
 }
 
 static size_t bsp_playback_frame_bytes(uint32_t num_balls, uint32_t num_movers, uint32_t num_events)
