@@ -703,6 +703,23 @@ bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t 
 
 /* ---- sphere queries -------------------------------------------------------------- */
 
+/* One step of a stack walk over the world's nodes: pushes the children of
+ * node e that a shape whose signed distances to the node's plane span
+ * [lo, hi] reaches within reach, back child first so that the front one is
+ * walked first. A child node is pushed as its index, a leaf as its slot
+ * tagged with BSP_WORLD_LEAF_BIT. Returns the new stack size. */
+static size_t bsp_world_push_reached(uint32_t *stack, size_t sp, const bsp_wnode *node, uint32_t e,
+                                     float lo, float hi, float reach)
+{
+    if (bsp_world_reaches_back(lo, reach))
+        stack[sp++] = node->child[1] >= 0 ? (uint32_t)node->child[1]
+                                          : (e * 2 + 1) | BSP_WORLD_LEAF_BIT;
+    if (bsp_world_reaches_front(hi, reach))
+        stack[sp++] = node->child[0] >= 0 ? (uint32_t)node->child[0]
+                                          : (e * 2) | BSP_WORLD_LEAF_BIT;
+    return sp;
+}
+
 /* Would a walk of the sphere (c, reach) from the root reach the leaf? The
  * same tests as the walk, up the parent links. */
 static int bsp_world_sphere_reaches_leaf(const bsp_world *w, const float c[3], float reach,
@@ -747,12 +764,7 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
         if (!(e & BSP_WORLD_LEAF_BIT)) {
             const bsp_wnode *node = &w->nodes[e];
             float d = bsp_wnode_dist(node, center);
-            if (bsp_world_reaches_back(d, reach))
-                stack[sp++] = node->child[1] >= 0 ? (uint32_t)node->child[1]
-                                                  : (e * 2 + 1) | BSP_WORLD_LEAF_BIT;
-            if (bsp_world_reaches_front(d, reach))
-                stack[sp++] = node->child[0] >= 0 ? (uint32_t)node->child[0]
-                                                  : (e * 2) | BSP_WORLD_LEAF_BIT;
+            sp = bsp_world_push_reached(stack, sp, node, e, d, d, reach);
             continue;
         }
         uint32_t slot = e & ~BSP_WORLD_LEAF_BIT;
@@ -919,12 +931,7 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const fl
             float d0 = bsp_wnode_dist(node, start);
             float d1 = bsp_wnode_dist(node, end);
             float lo = d0 < d1 ? d0 : d1, hi = d0 < d1 ? d1 : d0;
-            if (bsp_world_reaches_back(lo, reach))
-                stack[sp++] = node->child[1] >= 0 ? (uint32_t)node->child[1]
-                                                  : (e * 2 + 1) | BSP_WORLD_LEAF_BIT;
-            if (bsp_world_reaches_front(hi, reach))
-                stack[sp++] = node->child[0] >= 0 ? (uint32_t)node->child[0]
-                                                  : (e * 2) | BSP_WORLD_LEAF_BIT;
+            sp = bsp_world_push_reached(stack, sp, node, e, lo, hi, reach);
             continue;
         }
         const bsp_wleaf *l = bsp_world_leaf(w, e & ~BSP_WORLD_LEAF_BIT);
