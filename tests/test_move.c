@@ -21,13 +21,7 @@
 static void add_box(bsp_sweep_set *s, double x0, double y0, double z0, double x1, double y1,
                     double z1)
 {
-    const double mins[3] = {x0, y0, z0}, maxs[3] = {x1, y1, z1};
-    assert_int_equal(bsp_sweep_set_add_box(s, mins, maxs, BSP_CONTENTS_SOLID), 0);
-}
-
-static const bsp_hull *hull0(const bsp_model *m)
-{
-    return &m->hulls[0];
+    assert_int_equal(bsp_sweep_set_add_aabb(s, x0, y0, z0, x1, y1, z1, BSP_CONTENTS_SOLID), 0);
 }
 
 static const bsp_plane *sloped_plane(const bsp_model *m)
@@ -79,7 +73,7 @@ static void test_free_flight(void **state)
     bsp_sweep_set s;
     bsp_model *m = floor_model(&s);
     const float pos[3] = {1, 2, 100}, vel[3] = {10, -20, 30};
-    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 0.5f, NULL);
+    bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 0.5f, NULL);
     assert_int_equal(r.status, BSP_OK);
     assert_true(r.end[0] == 6.0f && r.end[1] == -8.0f && r.end[2] == 115.0f);
     assert_memory_equal(r.velocity, vel, sizeof vel);
@@ -88,7 +82,7 @@ static void test_free_flight(void **state)
     assert_int_equal(r.start_solid, 0);
     assert_int_equal(r.blocked, 0);
     /* dt 0: nothing moves */
-    r = bsp_move(m, hull0(m), pos, vel, 0.0f, NULL);
+    r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 0.0f, NULL);
     assert_int_equal(r.status, BSP_OK);
     assert_memory_equal(r.end, pos, sizeof pos);
     assert_memory_equal(r.velocity, vel, sizeof vel);
@@ -103,7 +97,7 @@ static void test_land_on_floor(void **state)
     bsp_sweep_set s;
     bsp_model *m = floor_model(&s);
     const float pos[3] = {0, 0, 50}, vel[3] = {0, 0, -100};
-    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, NULL);
+    bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 1.0f, NULL);
     assert_int_equal(r.status, BSP_OK);
     /* stops a skin above the floor; the slide leaves nothing along the
      * starting direction, so the body stops */
@@ -124,7 +118,7 @@ static void test_slide_along_floor(void **state)
     bsp_sweep_set s;
     bsp_model *m = floor_model(&s);
     const float pos[3] = {0, 0, 10}, vel[3] = {100, 0, -100};
-    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, NULL);
+    bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 1.0f, NULL);
     assert_int_equal(r.status, BSP_OK);
     double f = 0.1 - (double)BSP_SKIN / 100.0; /* the fraction of the first sweep */
     double v0[3] = {100, 0, -100}, v1[3];
@@ -146,15 +140,9 @@ static void test_slide_along_floor(void **state)
 static bsp_model *ramp_model(bsp_sweep_set *s)
 {
     bsp_sweep_set_init(s);
-    bsp_sweep_plane p[6];
-    memset(p, 0, sizeof p);
-    p[0].normal[0] = 1, p[0].normal[2] = 1, p[0].dist = 0;
-    p[1].normal[0] = 1, p[1].dist = 2000;
-    p[2].normal[1] = 1, p[2].dist = 1000;
-    p[3].normal[1] = -1, p[3].dist = 1000;
-    p[4].normal[2] = -1, p[4].dist = 3000;
-    p[5].normal[0] = -1, p[5].dist = 1000;
-    assert_int_equal(bsp_sweep_set_add(s, p, 6, BSP_CONTENTS_SOLID), 0);
+    static const double ramp[6][4] = {{1, 0, 1, 0},     {1, 0, 0, 2000},  {0, 1, 0, 1000},
+                                      {0, -1, 0, 1000}, {0, 0, -1, 3000}, {-1, 0, 0, 1000}};
+    assert_int_equal(bsp_sweep_set_add_rows(s, ramp, 6, BSP_CONTENTS_SOLID), 0);
     bsp_model *m = bsp_sweep_model_build(s);
     assert_non_null(m);
     return m;
@@ -171,7 +159,7 @@ static void test_slide_down_ramp(void **state)
 
     /* falling straight down onto it: the velocity turns down the slope */
     const float pos[3] = {0, 0, 20}, vel[3] = {0, 0, -100};
-    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, NULL);
+    bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 1.0f, NULL);
     assert_int_equal(r.status, BSP_OK);
     double v0[3] = {0, 0, -100}, v1[3];
     expect_clip(v0, rp->normal, 0, v1);
@@ -198,7 +186,7 @@ static void test_slide_down_ramp(void **state)
     const int steps = 64;
     for (int i = 0; i < steps; i++) {
         v[2] -= g * dt;
-        r = bsp_move(m, hull0(m), p, v, dt, NULL);
+        r = bsp_move(m, bsp_sweep_hull0(m), p, v, dt, NULL);
         assert_int_equal(r.status, BSP_OK);
         memcpy(p, r.end, sizeof p);
         memcpy(v, r.velocity, sizeof v);
@@ -227,28 +215,17 @@ static void test_crease(void **state)
     (void)state;
     bsp_sweep_set s;
     bsp_sweep_set_init(&s);
-    bsp_sweep_plane p[6];
-    memset(p, 0, sizeof p);
     /* left side: solid where z < -2x (x < 0 side rising to the left) */
-    p[0].normal[0] = 2, p[0].normal[2] = 1, p[0].dist = 0;
-    p[1].normal[0] = -1, p[1].dist = 500;
-    p[2].normal[1] = 1, p[2].dist = 1000;
-    p[3].normal[1] = -1, p[3].dist = 1000;
-    p[4].normal[2] = -1, p[4].dist = 100;
-    p[5].normal[0] = 1, p[5].dist = 0.5;
-    assert_int_equal(bsp_sweep_set_add(&s, p, 6, BSP_CONTENTS_SOLID), 0);
-    memset(p, 0, sizeof p);
-    p[0].normal[0] = -2, p[0].normal[2] = 1, p[0].dist = 0;
-    p[1].normal[0] = 1, p[1].dist = 500;
-    p[2].normal[1] = 1, p[2].dist = 1000;
-    p[3].normal[1] = -1, p[3].dist = 1000;
-    p[4].normal[2] = -1, p[4].dist = 100;
-    p[5].normal[0] = -1, p[5].dist = 0.5;
-    assert_int_equal(bsp_sweep_set_add(&s, p, 6, BSP_CONTENTS_SOLID), 0);
+    static const double left[6][4] = {{2, 0, 1, 0},     {-1, 0, 0, 500}, {0, 1, 0, 1000},
+                                      {0, -1, 0, 1000}, {0, 0, -1, 100}, {1, 0, 0, 0.5}};
+    static const double right[6][4] = {{-2, 0, 1, 0},    {1, 0, 0, 500},  {0, 1, 0, 1000},
+                                       {0, -1, 0, 1000}, {0, 0, -1, 100}, {-1, 0, 0, 0.5}};
+    assert_int_equal(bsp_sweep_set_add_rows(&s, left, 6, BSP_CONTENTS_SOLID), 0);
+    assert_int_equal(bsp_sweep_set_add_rows(&s, right, 6, BSP_CONTENTS_SOLID), 0);
     bsp_model *m = bsp_sweep_model_build(&s);
     assert_non_null(m);
     const float pos[3] = {3, 0, 40}, vel[3] = {0, 30, -100};
-    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, NULL);
+    bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 1.0f, NULL);
     assert_int_equal(r.status, BSP_OK);
     assert_int_equal(r.num_planes, 2);
     assert_int_equal(r.blocked, 0);
@@ -260,7 +237,7 @@ static void test_crease(void **state)
     assert_true(fabsf(r.end[1] - 30.0f) < 1e-4f);
     /* a skin off both sides: z = skin * sqrt5 at x = 0, plus the overclip */
     assert_true(r.end[2] >= BSP_SKIN * sqrtf(5.0f) - 1e-4f && r.end[2] < 0.1f);
-    assert_false(bsp_sweep_blocked(m, hull0(m), r.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), r.end));
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -277,7 +254,7 @@ static void test_three_plane_corner(void **state)
     bsp_model *m = bsp_sweep_model_build(&s);
     assert_non_null(m);
     const float pos[3] = {95, 95, 5}, vel[3] = {100, 90, -80};
-    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, NULL);
+    bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 1.0f, NULL);
     assert_int_equal(r.status, BSP_OK);
     assert_int_equal(r.num_planes, 3);
     assert_int_equal(r.blocked, 1);
@@ -291,10 +268,10 @@ static void test_three_plane_corner(void **state)
     /* a fourth and later bumps are not needed; one bump is not enough */
     bsp_move_options o = bsp_default_move_options();
     o.max_bumps = 1;
-    r = bsp_move(m, hull0(m), pos, vel, 1.0f, &o);
+    r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 1.0f, &o);
     assert_int_equal(r.num_planes, 1);
     assert_int_equal(r.blocked, 0);
-    assert_false(bsp_sweep_blocked(m, hull0(m), r.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), r.end));
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -307,14 +284,14 @@ static void test_bounce(void **state)
     bsp_move_options o = bsp_default_move_options();
     o.restitution = 1.0f;
     const float pos[3] = {0, 0, 50}, vel[3] = {10, 0, -100};
-    bsp_move_result r = bsp_move(m, hull0(m), pos, vel, 1.0f, &o);
+    bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 1.0f, &o);
     assert_int_equal(r.status, BSP_OK);
     assert_true(r.velocity[0] == 10.0f && r.velocity[1] == 0.0f && r.velocity[2] == 100.0f);
     assert_true(fabsf(r.end[2] - 50.0f) < 0.1f);
     assert_true(fabsf(r.end[0] - 10.0f) < 1e-3f);
     /* half restitution */
     o.restitution = 0.5f;
-    r = bsp_move(m, hull0(m), pos, vel, 1.0f, &o);
+    r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 1.0f, &o);
     assert_true(r.velocity[0] == 10.0f && r.velocity[2] == 50.0f);
     assert_true(fabsf(r.end[2] - 25.0f) < 0.1f);
     bsp_model_free(m);
@@ -329,11 +306,11 @@ static void test_stop_speed(void **state)
     bsp_move_options o = bsp_default_move_options();
     o.stop_speed = 5;
     const float pos[3] = {0, 0, 10}, slow[3] = {3, 0, 0}, fast[3] = {4, 0, -100};
-    bsp_move_result r = bsp_move(m, hull0(m), pos, slow, 1.0f, &o);
+    bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, slow, 1.0f, &o);
     assert_memory_equal(r.end, pos, sizeof pos);
     assert_true(r.velocity[0] == 0.0f);
     /* after landing only 4 units/s are left: below stop_speed */
-    r = bsp_move(m, hull0(m), pos, fast, 1.0f, &o);
+    r = bsp_move(m, bsp_sweep_hull0(m), pos, fast, 1.0f, &o);
     assert_true(r.velocity[0] == 0.0f && r.velocity[2] == 0.0f);
     assert_true(fabsf(r.end[2] - BSP_SKIN) < 1e-5f);
     bsp_model_free(m);
@@ -345,7 +322,7 @@ static void test_errors_and_start_solid(void **state)
     (void)state;
     bsp_sweep_set s;
     bsp_model *m = floor_model(&s);
-    const bsp_hull *h = hull0(m);
+    const bsp_hull *h = bsp_sweep_hull0(m);
     const float pos[3] = {0, 0, 10}, vel[3] = {1, 2, 3};
     const float nan3[3] = {NAN, 0, 0}, inside[3] = {0, 0, -5};
     bsp_move_result r = bsp_move(NULL, h, pos, vel, 1, NULL);
@@ -423,15 +400,10 @@ static void room(bsp_sweep_set *s, double wall)
     add_box(s, -50, -50, -200, -30, -30, 200);           /* pillar */
     add_box(s, 60, -150, -200, 61, 150, 50);             /* a 1-unit wall */
     add_box(s, -150, 60, -100, 150, 61, 100);            /* another */
-    bsp_sweep_plane p[6];
-    memset(p, 0, sizeof p);                              /* a 45 degree ramp */
-    p[0].normal[0] = 1, p[0].normal[2] = 1, p[0].dist = -120;
-    p[1].normal[0] = 1, p[1].dist = 0;
-    p[2].normal[1] = 1, p[2].dist = -60;
-    p[3].normal[1] = -1, p[3].dist = 190;
-    p[4].normal[2] = -1, p[4].dist = 200;
-    p[5].normal[0] = -1, p[5].dist = 150;
-    assert_int_equal(bsp_sweep_set_add(s, p, 6, BSP_CONTENTS_SOLID), 0);
+    /* a 45 degree ramp */
+    static const double ramp[6][4] = {{1, 0, 1, -120}, {1, 0, 0, 0},     {0, 1, 0, -60},
+                                      {0, -1, 0, 190}, {0, 0, -1, 200}, {-1, 0, 0, 150}};
+    assert_int_equal(bsp_sweep_set_add_rows(s, ramp, 6, BSP_CONTENTS_SOLID), 0);
 }
 
 static void random_walks(const bsp_model *m, const bsp_hull *h, double inner, double thinnest,
@@ -513,7 +485,7 @@ static void test_random_walks_point_hull(void **state)
     room(&s, 1);
     bsp_model *m = bsp_sweep_model_build(&s);
     assert_non_null(m);
-    random_walks(m, hull0(m), 200, 1, 42, walk_steps());
+    random_walks(m, bsp_sweep_hull0(m), 200, 1, 42, walk_steps());
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -526,9 +498,7 @@ static void test_random_walks_player_hull(void **state)
     bsp_sweep_set_init(&x);
     const float mins[3] = {-16, -16, -24}, maxs[3] = {16, 16, 32};
     assert_int_equal(bsp_sweep_set_expand(&s, mins, maxs, &x), 0);
-    const bsp_sweep_set *sets[2] = {&s, &x};
-    const float hm[2][3] = {{0, 0, 0}, {-16, -16, -24}}, hM[2][3] = {{0, 0, 0}, {16, 16, 32}};
-    bsp_model *m = bsp_sweep_model_build_hulls(sets, 2, hm, hM);
+    bsp_model *m = bsp_sweep_model_build_box(&s, &x, mins, maxs);
     assert_non_null(m);
     /* inside the room the origin stays 16 off the side walls, 24 off the
      * floor and 32 off the ceiling */
@@ -651,8 +621,8 @@ static void test_deterministic(void **state)
             p[a] = (float)bsp_test_rng_uniform(&r, -190, 190);
             v[a] = (float)bsp_test_rng_uniform(&r, -5000, 5000);
         }
-        bsp_move_result a = bsp_move(m, hull0(m), p, v, 1.0f / 30, NULL);
-        bsp_move_result b = bsp_move(m, hull0(m), p, v, 1.0f / 30, NULL);
+        bsp_move_result a = bsp_move(m, bsp_sweep_hull0(m), p, v, 1.0f / 30, NULL);
+        bsp_move_result b = bsp_move(m, bsp_sweep_hull0(m), p, v, 1.0f / 30, NULL);
         assert_memory_equal(&a, &b, sizeof a);
     }
     bsp_model_free(m);

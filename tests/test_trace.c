@@ -24,8 +24,7 @@ static const float zero3[3] = {0, 0, 0};
 static void add_box(bsp_sweep_set *s, double x0, double y0, double z0, double x1, double y1,
                     double z1, int contents)
 {
-    const double mins[3] = {x0, y0, z0}, maxs[3] = {x1, y1, z1};
-    assert_int_equal(bsp_sweep_set_add_box(s, mins, maxs, contents), 0);
+    assert_int_equal(bsp_sweep_set_add_aabb(s, x0, y0, z0, x1, y1, z1, contents), 0);
 }
 
 /* A floor [-64,64]^2 x [-16,0] and a ceiling [-64,64]^2 x [50,60]. */
@@ -39,11 +38,6 @@ static bsp_model *floor_ceiling(bsp_sweep_set *s)
     return m;
 }
 
-static const bsp_hull *hull0(const bsp_model *m)
-{
-    return &m->hulls[0];
-}
-
 static const bsp_plane *sloped_plane(const bsp_model *m)
 {
     const bsp_plane *p = bsp_sweep_only_sloped_plane(m);
@@ -55,7 +49,7 @@ static bsp_trace trace(const bsp_model *m, float x0, float y0, float z0, float x
                        float z1)
 {
     const float s[3] = {x0, y0, z0}, e[3] = {x1, y1, z1};
-    return bsp_trace_line(m, hull0(m), s, e);
+    return bsp_trace_line(m, bsp_sweep_hull0(m), s, e);
 }
 
 static void assert_plane(const bsp_trace *tr, float nx, float ny, float nz, float dist)
@@ -115,7 +109,7 @@ static void test_hit_ceiling_from_below(void **state)
     assert_true(tr.fraction == expect_fraction(0.5, 80.0));
     assert_plane(&tr, 0, 0, -1, -50);
     assert_true(tr.end[2] == (float)(10.0 + (0.5 - (double)BSP_SKIN / 80.0) * 80.0));
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -147,15 +141,9 @@ static void test_slanted_plane(void **state)
     /* a 45 degree ramp: below z = x (normal (-1,0,1)/sqrt2 outward) in a box */
     bsp_sweep_set s;
     bsp_sweep_set_init(&s);
-    bsp_sweep_plane p[6];
-    memset(p, 0, sizeof p);
-    p[0].normal[0] = -1, p[0].normal[2] = 1, p[0].dist = 0;
-    p[1].normal[0] = 1, p[1].dist = 64;
-    p[2].normal[1] = 1, p[2].dist = 64;
-    p[3].normal[1] = -1, p[3].dist = 64;
-    p[4].normal[2] = -1, p[4].dist = 16;
-    p[5].normal[0] = -1, p[5].dist = 16;
-    assert_int_equal(bsp_sweep_set_add(&s, p, 6, BSP_CONTENTS_SOLID), 0);
+    static const double ramp[6][4] = {{-1, 0, 1, 0},  {1, 0, 0, 64},  {0, 1, 0, 64},
+                                      {0, -1, 0, 64}, {0, 0, -1, 16}, {-1, 0, 0, 16}};
+    assert_int_equal(bsp_sweep_set_add_rows(&s, ramp, 6, BSP_CONTENTS_SOLID), 0);
     bsp_model *m = bsp_sweep_model_build(&s);
     assert_non_null(m);
     bsp_trace tr = trace(m, 10, 0, 30, 10, 0, -10);
@@ -170,7 +158,7 @@ static void test_slanted_plane(void **state)
     /* skin distance from the ramp along its normal */
     double off = n[0] * tr.end[0] + n[1] * tr.end[1] + n[2] * tr.end[2] - d;
     assert_true(fabs(off - BSP_SKIN) < 1e-5);
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -292,7 +280,7 @@ static void test_end_in_solid(void **state)
     assert_true(tr.fraction < 1.0f);
     assert_true(tr.fraction == expect_fraction(1.0, 10.0));
     assert_plane(&tr, 0, 0, -1, -50);
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     /* ending exactly on the floor's top plane is not */
     tr = trace(m, 0, 0, 10, 0, 0, 0);
     assert_true(tr.fraction == 1.0f);
@@ -318,7 +306,7 @@ static void test_grazing_edge_and_vertex(void **state)
     /* ...but ending on that vertex is ending in solid */
     tr = trace(m, -68, -68, -12, -64, -64, -16);
     assert_true(tr.fraction < 1.0f);
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     /* running along the bottom edge line enters the brush through y = -64 */
     tr = trace(m, -64, -100, -16, -64, 0, -16);
     assert_true(tr.fraction == expect_fraction(36.0 / 100.0, 100.0));
@@ -359,7 +347,7 @@ static void test_coplanar_faces_meeting(void **state)
     assert_true(tr.fraction < 1.0f);
     assert_true((tr.plane.normal[2] == 1.0f && tr.plane.dist == 0.0f) ||
                 (tr.plane.normal[0] == -1.0f && tr.plane.dist == 0.0f));
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     tr = trace(m, -8, 3, 4, 4, 3, -4);
     assert_true(tr.fraction == expect_fraction(0.5, 8.0));
     assert_plane(&tr, 0, 0, 1, 0);
@@ -392,17 +380,17 @@ static void test_large_coordinates(void **state)
     float off = tr.end[2] - -65536.0f;
     assert_true(off > 0 && off <= BSP_SKIN_MAX);
     assert_true(tr.end[2] == -65536.0f + BSP_SKIN);
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     /* along x into the wall at x = 65536 */
     tr = trace(m, 65400, -65550, -65520, 65550, -65550, -65520);
     assert_true(tr.fraction < 1.0f);
     assert_plane(&tr, -1, 0, 0, -65536);
     assert_true(tr.end[0] == 65536.0f - BSP_SKIN);
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     /* a diagonal into the corner */
     tr = trace(m, 65500.1f, -65550, -65500.3f, 65560.7f, -65550, -65560.9f);
     assert_true(tr.fraction < 1.0f);
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     float along = -(tr.plane.normal[0] * tr.end[0] + tr.plane.normal[1] * tr.end[1] +
                     tr.plane.normal[2] * tr.end[2] - tr.plane.dist);
     assert_true(-along > 0 && -along <= BSP_SKIN_MAX);
@@ -425,42 +413,42 @@ static void test_skin_option_and_mask(void **state)
     assert_true(o.skin == BSP_SKIN);
     assert_int_equal(o.blocking, BSP_BLOCK_DEFAULT);
     /* water does not block by default */
-    bsp_trace tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
+    bsp_trace tr = bsp_trace_line_ex(m, bsp_sweep_hull0(m), a, b, &o);
     assert_true(tr.fraction == expect_fraction(0.75, 40.0));
     assert_plane(&tr, 0, 0, 1, 0);
     /* skin 0: the end is on the floor plane, which is outside */
     o.skin = 0;
-    tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
+    tr = bsp_trace_line_ex(m, bsp_sweep_hull0(m), a, b, &o);
     assert_true(tr.fraction == 0.75f);
     assert_true(tr.end[2] == 0.0f);
     /* skin 0 into the ceiling: the plane itself is inside, so the end backs off */
-    tr = bsp_trace_line_ex(m, hull0(m), c, d, &o);
+    tr = bsp_trace_line_ex(m, bsp_sweep_hull0(m), c, d, &o);
     assert_true(tr.fraction < 2.0f / 3.0f);
     assert_true(tr.end[2] < 50.0f && tr.end[2] > 50.0f - BSP_SKIN_MAX);
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     /* the largest skin */
     o.skin = BSP_SKIN_MAX;
-    tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
+    tr = bsp_trace_line_ex(m, bsp_sweep_hull0(m), a, b, &o);
     assert_true(tr.fraction == (float)(0.75 - (double)BSP_SKIN_MAX / 40.0));
     /* water as the only blocking contents: stops at its top */
     o.skin = BSP_SKIN;
     o.blocking = BSP_CONTENTS_BIT(BSP_CONTENTS_WATER);
-    tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
+    tr = bsp_trace_line_ex(m, bsp_sweep_hull0(m), a, b, &o);
     assert_true(tr.fraction == expect_fraction(0.25, 40.0));
     assert_int_equal(tr.contents, BSP_CONTENTS_WATER);
     assert_plane(&tr, 0, 0, 1, 20);
     /* nothing blocks */
     o.blocking = 0;
-    tr = bsp_trace_line_ex(m, hull0(m), a, b, &o);
+    tr = bsp_trace_line_ex(m, bsp_sweep_hull0(m), a, b, &o);
     assert_true(tr.fraction == 1.0f);
     /* skins out of range */
     o = bsp_default_trace_options();
     o.skin = -0.001f;
-    assert_int_equal(bsp_trace_line_ex(m, hull0(m), a, b, &o).status, BSP_ERR_RANGE);
+    assert_int_equal(bsp_trace_line_ex(m, bsp_sweep_hull0(m), a, b, &o).status, BSP_ERR_RANGE);
     o.skin = BSP_SKIN_MAX * 1.01f;
-    assert_int_equal(bsp_trace_line_ex(m, hull0(m), a, b, &o).status, BSP_ERR_RANGE);
+    assert_int_equal(bsp_trace_line_ex(m, bsp_sweep_hull0(m), a, b, &o).status, BSP_ERR_RANGE);
     o.skin = NAN;
-    assert_int_equal(bsp_trace_line_ex(m, hull0(m), a, b, &o).status, BSP_ERR_RANGE);
+    assert_int_equal(bsp_trace_line_ex(m, bsp_sweep_hull0(m), a, b, &o).status, BSP_ERR_RANGE);
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
@@ -508,7 +496,7 @@ static void test_edge_cases_long_segments(void **state)
     assert_int_equal(tr.start_solid, 1);
     assert_int_equal(tr.all_solid, 0);
     assert_plane(&tr, 0, 0, -1, -50);
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     /* ending exactly on the ceiling's plane is a hit */
     tr = trace(m, -300, 0, 10, 300, 0, 50);
     assert_true(tr.fraction < 1.0f);
@@ -519,7 +507,7 @@ static void test_edge_cases_long_segments(void **state)
     /* ...ending on it is a hit */
     tr = trace(m, -2200, 0, 184, -2000, 0, -16);
     assert_true(tr.fraction < 1.0f);
-    assert_false(bsp_sweep_blocked(m, hull0(m), tr.end));
+    assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     /* along the bottom edge line: enters through y = -2000 */
     tr = trace(m, -2000, -2500, -16, -2000, 0, -16);
     assert_true(tr.fraction == expect_fraction(500.0 / 2500.0, 2500.0));
@@ -552,25 +540,25 @@ static void test_bad_input(void **state)
     bsp_model *m = floor_ceiling(&s);
     const float a[3] = {0, 0, 10}, b[3] = {0, 0, -10};
     const float nan3[3] = {0, NAN, 0}, inf3[3] = {INFINITY, 0, 0}, big[3] = {0, 0, 131073};
-    bsp_trace tr = bsp_trace_line(NULL, hull0(m), a, b);
+    bsp_trace tr = bsp_trace_line(NULL, bsp_sweep_hull0(m), a, b);
     assert_failed(&tr, BSP_ERR_ARGUMENT, a);
     tr = bsp_trace_line(m, NULL, a, b);
     assert_failed(&tr, BSP_ERR_ARGUMENT, a);
-    tr = bsp_trace_line(m, hull0(m), NULL, b);
+    tr = bsp_trace_line(m, bsp_sweep_hull0(m), NULL, b);
     assert_failed(&tr, BSP_ERR_ARGUMENT, zero3);
-    tr = bsp_trace_line(m, hull0(m), a, NULL);
+    tr = bsp_trace_line(m, bsp_sweep_hull0(m), a, NULL);
     assert_failed(&tr, BSP_ERR_ARGUMENT, a);
-    tr = bsp_trace_line(m, hull0(m), nan3, b);
+    tr = bsp_trace_line(m, bsp_sweep_hull0(m), nan3, b);
     assert_int_equal(tr.status, BSP_ERR_NONFINITE);
     assert_true(tr.fraction == 0.0f && isnan(tr.end[1]));
-    tr = bsp_trace_line(m, hull0(m), a, nan3);
+    tr = bsp_trace_line(m, bsp_sweep_hull0(m), a, nan3);
     assert_failed(&tr, BSP_ERR_NONFINITE, a);
-    tr = bsp_trace_line(m, hull0(m), a, inf3);
+    tr = bsp_trace_line(m, bsp_sweep_hull0(m), a, inf3);
     assert_failed(&tr, BSP_ERR_NONFINITE, a);
-    tr = bsp_trace_line(m, hull0(m), a, big);
+    tr = bsp_trace_line(m, bsp_sweep_hull0(m), a, big);
     assert_failed(&tr, BSP_ERR_RANGE, a);
     const float edge[3] = {0, 0, BSP_MAX_COORD};
-    tr = bsp_trace_line(m, hull0(m), a, edge);
+    tr = bsp_trace_line(m, bsp_sweep_hull0(m), a, edge);
     assert_int_equal(tr.status, BSP_OK);
     /* a hull that is not the model's own (a copy) */
     bsp_hull copy = m->hulls[0];
@@ -694,9 +682,7 @@ static bsp_model *two_hulls(bsp_sweep_set *s, bsp_sweep_set *x)
     add_box(s, -64, -64, 100, 64, 64, 110, BSP_CONTENTS_SOLID);
     bsp_sweep_set_init(x);
     assert_int_equal(bsp_sweep_set_expand(s, player_mins, player_maxs, x), 0);
-    const bsp_sweep_set *sets[2] = {s, x};
-    const float hm[2][3] = {{0, 0, 0}, {-16, -16, -24}}, hM[2][3] = {{0, 0, 0}, {16, 16, 32}};
-    bsp_model *m = bsp_sweep_model_build_hulls(sets, 2, hm, hM);
+    bsp_model *m = bsp_sweep_model_build_box(s, x, player_mins, player_maxs);
     assert_non_null(m);
     return m;
 }
@@ -810,7 +796,7 @@ static void test_bisect(void **state)
     (void)state;
     bsp_sweep_set s;
     bsp_model *m = floor_ceiling(&s);
-    const bsp_hull *h = hull0(m);
+    const bsp_hull *h = bsp_sweep_hull0(m);
     const float a[3] = {0, 0, 10}, b[3] = {0, 0, -6}, up[3] = {0, 0, 40};
     /* end free: no hit after one probe */
     bsp_bisect_result r = bsp_bisect(m, h, a, up, 8);
@@ -1049,7 +1035,7 @@ static void test_random_brushes_point_hull(void **state)
                 for (int k = 0; k < 3; k++)
                     b[k] = a[k] + (float)(l * bsp_test_rng_uniform(&r, -1, 1));
             }
-            ok = check_against_brute(m, hull0(m), &s, a, b, 1e-3, seeds[si], i);
+            ok = check_against_brute(m, bsp_sweep_hull0(m), &s, a, b, 1e-3, seeds[si], i);
         }
         assert_true(ok);
         /* the seeds give enough of each case to mean something */
@@ -1075,9 +1061,7 @@ static void test_random_brushes_player_hull(void **state)
         for (int b = 0; b < 8; b++)
             random_brush(&r, &s, BSP_CONTENTS_SOLID);
         assert_int_equal(bsp_sweep_set_expand(&s, player_mins, player_maxs, &x), 0);
-        const bsp_sweep_set *sets[2] = {&s, &x};
-        const float hm[2][3] = {{0, 0, 0}, {-16, -16, -24}}, hM[2][3] = {{0, 0, 0}, {16, 16, 32}};
-        bsp_model *m = bsp_sweep_model_build_hulls(sets, 2, hm, hM);
+        bsp_model *m = bsp_sweep_model_build_box(&s, &x, player_mins, player_maxs);
         assert_non_null(m);
         stat_hits = stat_planes = stat_solid = 0;
         int ok = 1;
@@ -1344,16 +1328,16 @@ static void test_random_degenerate_segments(void **state)
                 break;
             }
         }
-        bsp_trace tr = bsp_trace_line(m, hull0(m), a, e);
-        int start_blocked = bsp_sweep_blocked(m, hull0(m), a);
+        bsp_trace tr = bsp_trace_line(m, bsp_sweep_hull0(m), a, e);
+        int start_blocked = bsp_sweep_blocked(m, bsp_sweep_hull0(m), a);
         const char *why = NULL;
         if (tr.status != BSP_OK)
             why = "status";
         else if (tr.start_solid != start_blocked)
             why = "start_solid differs from the start's contents";
-        else if (!tr.start_solid && bsp_sweep_blocked(m, hull0(m), tr.end))
+        else if (!tr.start_solid && bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end))
             why = "end in solid";
-        else if (tr.fraction == 1.0f && bsp_sweep_blocked(m, hull0(m), e))
+        else if (tr.fraction == 1.0f && bsp_sweep_blocked(m, bsp_sweep_hull0(m), e))
             why = "no hit but the end is solid";
         else if (tr.fraction < 1.0f && !tr.start_solid) {
             float off = tr.plane.normal[0] * tr.end[0] + tr.plane.normal[1] * tr.end[1] +
@@ -1414,19 +1398,19 @@ static void test_closed_wall_always_blocks(void **state)
                     outside = 1;
             if (!outside)
                 continue;
-            bsp_trace tr = bsp_trace_line(m, hull0(m), a, b);
+            bsp_trace tr = bsp_trace_line(m, bsp_sweep_hull0(m), a, b);
             int in_room = fabsf(tr.end[0]) < 100 && fabsf(tr.end[1]) < 100 &&
                           fabsf(tr.end[2]) < 100;
             if (tr.status != BSP_OK || !(tr.fraction < 1.0f) || !in_room ||
-                bsp_sweep_blocked(m, hull0(m), tr.end)) {
+                bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end)) {
                 printf("seed %llu wall %g case %d: (%.9g %.9g %.9g) -> (%.9g %.9g %.9g) "
                        "fraction %.9g end (%.9g %.9g %.9g)\n",
                        (unsigned long long)seed, t, i, a[0], a[1], a[2], b[0], b[1], b[2],
                        tr.fraction, tr.end[0], tr.end[1], tr.end[2]);
                 failures++;
             }
-            bsp_bisect_result br = bsp_bisect(m, hull0(m), a, b, 12);
-            if (br.status != BSP_OK || bsp_sweep_blocked(m, hull0(m), br.end)) {
+            bsp_bisect_result br = bsp_bisect(m, bsp_sweep_hull0(m), a, b, 12);
+            if (br.status != BSP_OK || bsp_sweep_blocked(m, bsp_sweep_hull0(m), br.end)) {
                 printf("seed %llu bisect case %d: end in solid\n", (unsigned long long)seed, i);
                 failures++;
             }
@@ -1451,8 +1435,8 @@ static void test_deterministic(void **state)
         float a[3], b[3];
         random_point(&r, a);
         random_point(&r, b);
-        bsp_trace t1 = bsp_trace_line(m, hull0(m), a, b);
-        bsp_trace t2 = bsp_trace_line(m, hull0(m), a, b);
+        bsp_trace t1 = bsp_trace_line(m, bsp_sweep_hull0(m), a, b);
+        bsp_trace t2 = bsp_trace_line(m, bsp_sweep_hull0(m), a, b);
         assert_memory_equal(&t1, &t2, sizeof t1);
     }
     bsp_model_free(m);

@@ -138,6 +138,26 @@ int bsp_sweep_set_add_box(bsp_sweep_set *s, const double mins[3], const double m
     return bsp_sweep_set_add(s, p, 6, contents);
 }
 
+int bsp_sweep_set_add_aabb(bsp_sweep_set *s, double x0, double y0, double z0, double x1,
+                           double y1, double z1, int contents)
+{
+    const double mins[3] = {x0, y0, z0}, maxs[3] = {x1, y1, z1};
+    return bsp_sweep_set_add_box(s, mins, maxs, contents);
+}
+
+int bsp_sweep_set_add_rows(bsp_sweep_set *s, const double (*rows)[4], int n, int contents)
+{
+    bsp_sweep_plane p[BSP_SWEEP_MAX_ROWS];
+    if (n < 0 || n > BSP_SWEEP_MAX_ROWS)
+        return -1;
+    for (int i = 0; i < n; i++) {
+        for (int a = 0; a < 3; a++)
+            p[i].normal[a] = rows[i][a];
+        p[i].dist = rows[i][3];
+    }
+    return bsp_sweep_set_add(s, p, n, contents);
+}
+
 int bsp_sweep_brush_vertices(const bsp_sweep_set *s, int b, double (*out)[3], int max)
 {
     const bsp_sweep_brush *br = &s->brushes[b];
@@ -747,7 +767,21 @@ bsp_model *bsp_sweep_model_build(const bsp_sweep_set *s)
     return bsp_sweep_model_build_hulls(&s, 1, zero, zero);
 }
 
+bsp_model *bsp_sweep_model_build_box(const bsp_sweep_set *point, const bsp_sweep_set *box,
+                                     const float mins[3], const float maxs[3])
+{
+    const bsp_sweep_set *sets[2] = {point, box};
+    const float hm[2][3] = {{0, 0, 0}, {mins[0], mins[1], mins[2]}};
+    const float hM[2][3] = {{0, 0, 0}, {maxs[0], maxs[1], maxs[2]}};
+    return bsp_sweep_model_build_hulls(sets, 2, hm, hM);
+}
+
 /* ---- small checks shared by the sweep and motion tests ------------------- */
+
+const bsp_hull *bsp_sweep_hull0(const bsp_model *m)
+{
+    return &m->hulls[0];
+}
 
 int bsp_sweep_blocked(const bsp_model *m, const bsp_hull *h, const float p[3])
 {

@@ -45,6 +45,14 @@ int bsp_sweep_set_add(bsp_sweep_set *s, const bsp_sweep_plane *planes, int n, in
 int bsp_sweep_set_add_box(bsp_sweep_set *s, const double mins[3], const double maxs[3],
                           int contents);
 
+/* Adds the box [x0, x1] x [y0, y1] x [z0, z1]. */
+int bsp_sweep_set_add_aabb(bsp_sweep_set *s, double x0, double y0, double z0, double x1,
+                           double y1, double z1, int contents);
+/* Adds a convex brush of n (at most BSP_SWEEP_MAX_ROWS) outward planes
+ * written as rows {nx, ny, nz, dist}; returns as bsp_sweep_set_add. */
+#define BSP_SWEEP_MAX_ROWS 64
+int bsp_sweep_set_add_rows(bsp_sweep_set *s, const double (*rows)[4], int n, int contents);
+
 /* Vertices of brush b (at most max; returns the count). */
 int bsp_sweep_brush_vertices(const bsp_sweep_set *s, int b, double (*out)[3], int max);
 
@@ -101,6 +109,13 @@ bsp_model *bsp_sweep_model_build(const bsp_sweep_set *s);
  * submodel 0 with box mins[i]..maxs[i]). */
 bsp_model *bsp_sweep_model_build_hulls(const bsp_sweep_set *const *sets, int num_hulls,
                                        const float (*mins)[3], const float (*maxs)[3]);
+
+/* Two hulls of submodel 0: hull 0 the point hull of `point`, hull 1 the
+ * box hull [mins, maxs] of `box` (brushes already expanded for the box). */
+bsp_model *bsp_sweep_model_build_box(const bsp_sweep_set *point, const bsp_sweep_set *box,
+                                     const float mins[3], const float maxs[3]);
+/* Hull 0 of submodel 0: the point hull of a model built here. */
+const bsp_hull *bsp_sweep_hull0(const bsp_model *m);
 
 /* Whether p is in blocking contents (solid or sky) by the library's point
  * query: the tests' independent check of where sweeps and moves end. */
