@@ -703,21 +703,50 @@ bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t 
 
 /* ---- sphere queries -------------------------------------------------------------- */
 
-/* One step of a stack walk over the world's nodes: pushes the children of
- * node e that a shape whose signed distances to the node's plane span
- * [lo, hi] reaches within reach, back child first so that the front one is
- * walked first. A child node is pushed as its index, a leaf as its slot
- * tagged with BSP_WORLD_LEAF_BIT. Returns the new stack size. */
-static size_t bsp_world_push_reached(uint32_t *stack, size_t sp, const bsp_wnode *node, uint32_t e,
-                                     float lo, float hi, float reach)
+/* A walk over the world's nodes to the leaves that the capsule of radius
+ * reach around the segment a-b reaches (the sphere around a when b == a).
+ * The stack holds node indices, and leaf slots tagged with
+ * BSP_WORLD_LEAF_BIT; it lives on the caller's stack and is sized by the
+ * depth bound every world's tree keeps. */
+typedef struct bsp_world_walk {
+    uint32_t stack[BSP_MAX_DEPTH + 1];
+    size_t sp;
+} bsp_world_walk;
+
+static void bsp_world_walk_begin(bsp_world_walk *k, const bsp_world *w)
 {
-    if (bsp_world_reaches_back(lo, reach))
-        stack[sp++] = node->child[1] >= 0 ? (uint32_t)node->child[1]
-                                          : (e * 2 + 1) | BSP_WORLD_LEAF_BIT;
-    if (bsp_world_reaches_front(hi, reach))
-        stack[sp++] = node->child[0] >= 0 ? (uint32_t)node->child[0]
-                                          : (e * 2) | BSP_WORLD_LEAF_BIT;
-    return sp;
+    k->sp = 0;
+    k->stack[k->sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
+}
+
+/* The next reached leaf that holds objects this frame (front children
+ * first) and its slot; NULL when the walk is done. */
+static const bsp_wleaf *bsp_world_walk_next(const bsp_world *w, bsp_world_walk *k,
+                                            const float a[3], const float b[3], float reach,
+                                            uint32_t *slot)
+{
+    while (k->sp > 0) {
+        uint32_t e = k->stack[--k->sp];
+        if (e & BSP_WORLD_LEAF_BIT) {
+            const bsp_wleaf *l = bsp_world_leaf(w, e & ~BSP_WORLD_LEAF_BIT);
+            if (l) {
+                *slot = e & ~BSP_WORLD_LEAF_BIT;
+                return l;
+            }
+            continue;
+        }
+        const bsp_wnode *node = &w->nodes[e];
+        float d0 = bsp_wnode_dist(node, a);
+        float d1 = b == a ? d0 : bsp_wnode_dist(node, b);
+        float lo = d0 < d1 ? d0 : d1, hi = d0 < d1 ? d1 : d0;
+        if (bsp_world_reaches_back(lo, reach))
+            k->stack[k->sp++] = node->child[1] >= 0 ? (uint32_t)node->child[1]
+                                                    : (e * 2 + 1) | BSP_WORLD_LEAF_BIT;
+        if (bsp_world_reaches_front(hi, reach))
+            k->stack[k->sp++] = node->child[0] >= 0 ? (uint32_t)node->child[0]
+                                                    : (e * 2) | BSP_WORLD_LEAF_BIT;
+    }
+    return NULL;
 }
 
 /* Would a walk of the sphere (c, reach) from the root reach the leaf? The
@@ -756,21 +785,11 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
     }
     float reach = radius + BSP_WORLD_MARGIN;
     size_t total = 0;
-    uint32_t stack[BSP_MAX_DEPTH + 1];
-    size_t sp = 0;
-    stack[sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
-    while (sp > 0) {
-        uint32_t e = stack[--sp];
-        if (!(e & BSP_WORLD_LEAF_BIT)) {
-            const bsp_wnode *node = &w->nodes[e];
-            float d = bsp_wnode_dist(node, center);
-            sp = bsp_world_push_reached(stack, sp, node, e, d, d, reach);
-            continue;
-        }
-        uint32_t slot = e & ~BSP_WORLD_LEAF_BIT;
-        const bsp_wleaf *l = bsp_world_leaf(w, slot);
-        if (!l)
-            continue;
+    bsp_world_walk walk;
+    bsp_world_walk_begin(&walk, w);
+    const bsp_wleaf *l;
+    uint32_t slot;
+    while ((l = bsp_world_walk_next(w, &walk, center, center, reach, &slot)) != NULL) {
         const bsp_wsphere *sph = &w->pool_spheres[l->start];
         const uint32_t *obj = &w->pool_objects[l->start];
         for (uint32_t i = 0; i < l->count; i++) {
@@ -921,22 +940,11 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const fl
         return best;
     float dir[3] = {end[0] - start[0], end[1] - start[1], end[2] - start[2]};
     float reach = radius + BSP_WORLD_MARGIN;
-    uint32_t stack[BSP_MAX_DEPTH + 1];
-    size_t sp = 0;
-    stack[sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
-    while (sp > 0) {
-        uint32_t e = stack[--sp];
-        if (!(e & BSP_WORLD_LEAF_BIT)) {
-            const bsp_wnode *node = &w->nodes[e];
-            float d0 = bsp_wnode_dist(node, start);
-            float d1 = bsp_wnode_dist(node, end);
-            float lo = d0 < d1 ? d0 : d1, hi = d0 < d1 ? d1 : d0;
-            sp = bsp_world_push_reached(stack, sp, node, e, lo, hi, reach);
-            continue;
-        }
-        const bsp_wleaf *l = bsp_world_leaf(w, e & ~BSP_WORLD_LEAF_BIT);
-        if (!l)
-            continue;
+    bsp_world_walk walk;
+    bsp_world_walk_begin(&walk, w);
+    const bsp_wleaf *l;
+    uint32_t slot;
+    while ((l = bsp_world_walk_next(w, &walk, start, end, reach, &slot)) != NULL) {
         const bsp_wsphere *sph = &w->pool_spheres[l->start];
         const uint32_t *obj = &w->pool_objects[l->start];
         for (uint32_t i = 0; i < l->count; i++) {
