@@ -48,11 +48,13 @@ static void expect_clip(const double v[3], const float nf[3], double e, double o
         out[a] = into < 0 ? v[a] - n[a] * into * scale : v[a];
 }
 
-static bsp_model *floor_model(bsp_sweep_set *s)
+static bsp_model *floor_model(void)
 {
-    bsp_sweep_set_init(s);
-    add_box(s, -1000, -1000, -16, 1000, 1000, 0);
-    bsp_model *m = bsp_sweep_model_build(s);
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    add_box(&s, -1000, -1000, -16, 1000, 1000, 0);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    bsp_sweep_set_free(&s);
     assert_non_null(m);
     return m;
 }
@@ -70,8 +72,7 @@ static void test_default_options(void **state)
 static void test_free_flight(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_model(&s);
+    bsp_model *m = floor_model();
     const float pos[3] = {1, 2, 100}, vel[3] = {10, -20, 30};
     bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 0.5f, NULL);
     assert_int_equal(r.status, BSP_OK);
@@ -88,14 +89,12 @@ static void test_free_flight(void **state)
     assert_memory_equal(r.velocity, vel, sizeof vel);
     assert_true(r.first_impact == 0.0f);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_land_on_floor(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_model(&s);
+    bsp_model *m = floor_model();
     const float pos[3] = {0, 0, 50}, vel[3] = {0, 0, -100};
     bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 1.0f, NULL);
     assert_int_equal(r.status, BSP_OK);
@@ -109,14 +108,12 @@ static void test_land_on_floor(void **state)
     assert_true(r.planes[0].normal[2] == 1.0f && r.planes[0].dist == 0.0f);
     assert_int_equal(r.blocked, 0);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_slide_along_floor(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_model(&s);
+    bsp_model *m = floor_model();
     const float pos[3] = {0, 0, 10}, vel[3] = {100, 0, -100};
     bsp_move_result r = bsp_move(m, bsp_sweep_hull0(m), pos, vel, 1.0f, NULL);
     assert_int_equal(r.status, BSP_OK);
@@ -133,7 +130,6 @@ static void test_slide_along_floor(void **state)
     assert_true(r.first_impact == (float)f);
     assert_int_equal(r.num_planes, 1);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 /* A 45 degree ramp falling towards +x: solid below z = -x. */
@@ -279,8 +275,7 @@ static void test_three_plane_corner(void **state)
 static void test_bounce(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_model(&s);
+    bsp_model *m = floor_model();
     bsp_move_options o = bsp_default_move_options();
     o.restitution = 1.0f;
     const float pos[3] = {0, 0, 50}, vel[3] = {10, 0, -100};
@@ -295,14 +290,12 @@ static void test_bounce(void **state)
     assert_true(r.velocity[0] == 10.0f && r.velocity[2] == 50.0f);
     assert_true(fabsf(r.end[2] - 25.0f) < 0.1f);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_stop_speed(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_model(&s);
+    bsp_model *m = floor_model();
     bsp_move_options o = bsp_default_move_options();
     o.stop_speed = 5;
     const float pos[3] = {0, 0, 10}, slow[3] = {3, 0, 0}, fast[3] = {4, 0, -100};
@@ -314,14 +307,12 @@ static void test_stop_speed(void **state)
     assert_true(r.velocity[0] == 0.0f && r.velocity[2] == 0.0f);
     assert_true(fabsf(r.end[2] - BSP_SKIN) < 1e-5f);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_errors_and_start_solid(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_model(&s);
+    bsp_model *m = floor_model();
     const bsp_hull *h = bsp_sweep_hull0(m);
     const float pos[3] = {0, 0, 10}, vel[3] = {1, 2, 3};
     const float nan3[3] = {NAN, 0, 0}, inside[3] = {0, 0, -5};
@@ -371,7 +362,6 @@ static void test_errors_and_start_solid(void **state)
     assert_int_equal(r.status, BSP_ERR_RANGE);
     assert_memory_equal(r.end, pos, sizeof pos);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 /* ---- random walks --------------------------------------------------------- */

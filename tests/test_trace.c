@@ -28,12 +28,14 @@ static void add_box(bsp_sweep_set *s, double x0, double y0, double z0, double x1
 }
 
 /* A floor [-64,64]^2 x [-16,0] and a ceiling [-64,64]^2 x [50,60]. */
-static bsp_model *floor_ceiling(bsp_sweep_set *s)
+static bsp_model *floor_ceiling(void)
 {
-    bsp_sweep_set_init(s);
-    add_box(s, -64, -64, -16, 64, 64, 0, BSP_CONTENTS_SOLID);
-    add_box(s, -64, -64, 50, 64, 64, 60, BSP_CONTENTS_SOLID);
-    bsp_model *m = bsp_sweep_model_build(s);
+    bsp_sweep_set s;
+    bsp_sweep_set_init(&s);
+    add_box(&s, -64, -64, -16, 64, 64, 0, BSP_CONTENTS_SOLID);
+    add_box(&s, -64, -64, 50, 64, 64, 60, BSP_CONTENTS_SOLID);
+    bsp_model *m = bsp_sweep_model_build(&s);
+    bsp_sweep_set_free(&s);
     assert_non_null(m);
     return m;
 }
@@ -82,8 +84,7 @@ static float expect_fraction(double t_hit, double rate)
 static void test_hit_floor_from_above(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     bsp_trace tr = trace(m, 3, 4, 10, 3, 4, -10);
     assert_int_equal(tr.status, BSP_OK);
     double t_end = 0.5 - (double)BSP_SKIN / 20.0;
@@ -96,14 +97,12 @@ static void test_hit_floor_from_above(void **state)
     assert_int_equal(tr.start_solid, 0);
     assert_int_equal(tr.all_solid, 0);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_hit_ceiling_from_below(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     bsp_trace tr = trace(m, 0, 0, 10, 0, 0, 90);
     assert_int_equal(tr.status, BSP_OK);
     assert_true(tr.fraction == expect_fraction(0.5, 80.0));
@@ -111,14 +110,12 @@ static void test_hit_ceiling_from_below(void **state)
     assert_true(tr.end[2] == (float)(10.0 + (0.5 - (double)BSP_SKIN / 80.0) * 80.0));
     assert_false(bsp_sweep_blocked(m, bsp_sweep_hull0(m), tr.end));
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_no_hit_returns_end_exactly(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     bsp_trace tr = trace(m, -10.3f, 7.1f, 20.25f, 33.3f, -1.7f, 40.125f);
     assert_int_equal(tr.status, BSP_OK);
     assert_true(tr.fraction == 1.0f);
@@ -132,7 +129,6 @@ static void test_no_hit_returns_end_exactly(void **state)
     tr = trace(m, 100, 0, -100, 100, 0, 100);
     assert_true(tr.fraction == 1.0f);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_slanted_plane(void **state)
@@ -168,8 +164,7 @@ static void test_slanted_plane(void **state)
 static void test_segment_in_plane(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     /* On the floor's top plane: the front (free) side, like a point there. */
     bsp_trace tr = trace(m, -10, 0, 0, 10, 0, 0);
     assert_true(tr.fraction == 1.0f);
@@ -189,14 +184,12 @@ static void test_segment_in_plane(void **state)
     assert_int_equal(tr.all_solid, 0);
     assert_true(tr.fraction == 1.0f);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_start_on_plane(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     /* on the floor moving down: blocked at once, end = start, not start_solid */
     bsp_trace tr = trace(m, 1, 2, 0, 1, 2, -5);
     assert_int_equal(tr.start_solid, 0);
@@ -215,14 +208,12 @@ static void test_start_on_plane(void **state)
     assert_true(tr.end[2] == 40.0f);
     assert_no_plane(&tr);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_zero_length(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     bsp_trace tr = trace(m, 5, 5, 5, 5, 5, 5);
     assert_true(tr.fraction == 1.0f);
     assert_int_equal(tr.start_solid, 0);
@@ -233,14 +224,12 @@ static void test_zero_length(void **state)
     assert_true(tr.fraction == 0.0f);
     assert_int_equal(tr.contents, BSP_CONTENTS_SOLID);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_start_in_solid_and_leave(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     /* leaves the floor, no further hit */
     bsp_trace tr = trace(m, 0, 0, -8, 0, 0, 10);
     assert_int_equal(tr.start_solid, 1);
@@ -264,14 +253,12 @@ static void test_start_in_solid_and_leave(void **state)
     assert_true(tr.fraction == 0.0f);
     assert_true(tr.end[0] == -30.0f && tr.end[2] == -8.0f);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_end_in_solid(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     bsp_trace tr = trace(m, 0, 0, 4, 0, 0, -4);
     assert_true(tr.fraction == expect_fraction(0.5, 8.0));
     assert_plane(&tr, 0, 0, 1, 0);
@@ -285,14 +272,12 @@ static void test_end_in_solid(void **state)
     tr = trace(m, 0, 0, 10, 0, 0, 0);
     assert_true(tr.fraction == 1.0f);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_grazing_edge_and_vertex(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     /* through the floor's top edge x = 64, z = 0 (free by the front rule) */
     bsp_trace tr = trace(m, 60, 0, 4, 68, 0, -4);
     assert_true(tr.fraction == 1.0f);
@@ -315,7 +300,6 @@ static void test_grazing_edge_and_vertex(void **state)
     tr = trace(m, 64, -100, 0, 64, 100, 0);
     assert_true(tr.fraction == 1.0f);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 static void test_coplanar_faces_meeting(void **state)
@@ -456,8 +440,7 @@ static void test_skin_option_and_mask(void **state)
 static void test_grazing_approach_stays_at_start(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     /* closer to the floor than the skin and diving: no progress */
     bsp_trace tr = trace(m, 0, 0, 0.01f, 40, 0, -0.01f);
     assert_true(tr.fraction == 0.0f);
@@ -465,7 +448,6 @@ static void test_grazing_approach_stays_at_start(void **state)
     assert_plane(&tr, 0, 0, 1, 0);
     assert_int_equal(tr.start_solid, 0);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 /* The edge cases again with segments long enough for the walk's
@@ -536,8 +518,7 @@ static void assert_failed(const bsp_trace *tr, int status, const float *start)
 static void test_bad_input(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     const float a[3] = {0, 0, 10}, b[3] = {0, 0, -10};
     const float nan3[3] = {0, NAN, 0}, inf3[3] = {INFINITY, 0, 0}, big[3] = {0, 0, 131073};
     bsp_trace tr = bsp_trace_line(NULL, bsp_sweep_hull0(m), a, b);
@@ -574,7 +555,6 @@ static void test_bad_input(void **state)
     assert_int_equal(bsp_trace_line(m, h, a, b).status, BSP_OK);
     h->depth = depth;
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 /* A chain of nested crossings deeper than the stack, in a hull whose stored
@@ -794,8 +774,7 @@ static void test_trace_box_errors(void **state)
 static void test_bisect(void **state)
 {
     (void)state;
-    bsp_sweep_set s;
-    bsp_model *m = floor_ceiling(&s);
+    bsp_model *m = floor_ceiling();
     const bsp_hull *h = bsp_sweep_hull0(m);
     const float a[3] = {0, 0, 10}, b[3] = {0, 0, -6}, up[3] = {0, 0, 40};
     /* end free: no hit after one probe */
@@ -862,7 +841,6 @@ static void test_bisect(void **state)
     const float far[3] = {0, 0, -2e5f};
     assert_int_equal(bsp_bisect(m, h, a, far, 4).status, BSP_ERR_RANGE);
     bsp_model_free(m);
-    bsp_sweep_set_free(&s);
 }
 
 /* ---- random brushes against brute force ------------------------------------- */
@@ -932,6 +910,20 @@ static void random_point(bsp_test_rng *r, float p[3])
 {
     for (int a = 0; a < 3; a++)
         p[a] = (float)bsp_test_rng_uniform(r, -230, 230);
+}
+
+/* A random segment from a random point: to another random point or, as
+ * often, a short hop of up to 40 units. */
+static void random_segment(bsp_test_rng *r, float a[3], float b[3])
+{
+    random_point(r, a);
+    if (bsp_test_rng_int(r, 0, 1)) {
+        random_point(r, b);
+    } else {
+        double l = bsp_test_rng_uniform(r, 0.1, 40);
+        for (int k = 0; k < 3; k++)
+            b[k] = a[k] + (float)(l * bsp_test_rng_uniform(r, -1, 1));
+    }
 }
 
 /* Counts of what check_against_brute saw, so tests can insist that their
@@ -1027,14 +1019,7 @@ static void test_random_brushes_point_hull(void **state)
         int ok = 1;
         for (int i = 0; i < 4000 && ok; i++) {
             float a[3], b[3];
-            random_point(&r, a);
-            if (bsp_test_rng_int(&r, 0, 1)) {
-                random_point(&r, b);
-            } else {
-                double l = bsp_test_rng_uniform(&r, 0.1, 40);
-                for (int k = 0; k < 3; k++)
-                    b[k] = a[k] + (float)(l * bsp_test_rng_uniform(&r, -1, 1));
-            }
+            random_segment(&r, a, b);
             ok = check_against_brute(m, bsp_sweep_hull0(m), &s, a, b, 1e-3, seeds[si], i);
         }
         assert_true(ok);
@@ -1067,14 +1052,7 @@ static void test_random_brushes_player_hull(void **state)
         int ok = 1;
         for (int i = 0; i < 3000 && ok; i++) {
             float a[3], b[3];
-            random_point(&r, a);
-            if (bsp_test_rng_int(&r, 0, 1)) {
-                random_point(&r, b);
-            } else {
-                double l = bsp_test_rng_uniform(&r, 0.1, 40);
-                for (int k = 0; k < 3; k++)
-                    b[k] = a[k] + (float)(l * bsp_test_rng_uniform(&r, -1, 1));
-            }
+            random_segment(&r, a, b);
             ok = check_against_brute(m, &m->hulls[1], &x, a, b, 1e-3, seeds[si], i);
         }
         assert_true(ok);
