@@ -17,6 +17,7 @@
 
 #include "mem.h"
 #include "model.h"
+#include "synthtree.h"
 #include "testutil.h"
 
 #define E BSP_CONTENTS_EMPTY
@@ -122,13 +123,8 @@ static bsp_build_input build_input(const bsp_dplane *planes, size_t num_planes, 
 /* One hull over a caller's nodes. */
 static bsp_model *build_one(const bsp_cnode *nodes, size_t n, int32_t root, bsp_error *err)
 {
-    bsp_build_hull h;
-    memset(&h, 0, sizeof h);
-    h.nodes = nodes;
-    h.num_nodes = n;
-    h.root = root;
-    bsp_build_input in = build_input(test_planes, sizeof test_planes / sizeof test_planes[0], 1, 1, &h);
-    return bsp_model_build(&in, err);
+    return bsp_synth_tree_model(test_planes, sizeof test_planes / sizeof test_planes[0], nodes, n, root,
+                                err);
 }
 
 static void assert_node(const bsp_node *n, int32_t plane, int32_t c0, int32_t c1)
@@ -1351,18 +1347,7 @@ static void test_random_trees_round_trip(void **state)
     bsp_test_rng_seed(&rng, seed);
     bsp_dplane planes[40];
     for (int i = 0; i < 40; i++) {
-        int axial = bsp_test_rng_int(&rng, 0, 1);
-        double n[3] = {0, 0, 0};
-        if (axial) {
-            n[bsp_test_rng_int(&rng, 0, 2)] = bsp_test_rng_int(&rng, 0, 1) ? 1 : -1;
-        } else {
-            for (int c = 0; c < 3; c++)
-                n[c] = bsp_test_rng_uniform(&rng, -1, 1);
-            double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            for (int c = 0; c < 3; c++)
-                n[c] /= len;
-        }
-        memcpy(planes[i].normal, n, sizeof n);
+        bsp_synth_random_normal(&rng, bsp_test_rng_int(&rng, 0, 1), planes[i].normal);
         planes[i].dist = (double)bsp_test_rng_int(&rng, -8, 8) * 16;
     }
     for (int iter = 0; iter < 50; iter++) {
@@ -1388,22 +1373,8 @@ static void test_random_trees_round_trip(void **state)
                     n->child[c] = -bsp_test_rng_int(&rng, 1, 6);
             }
         }
-        bsp_build_hull h;
-        memset(&h, 0, sizeof h);
-        h.nodes = nodes;
-        h.num_nodes = (size_t)count;
-        h.root = perm[0];
-        bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}};
-        bsp_build_input in;
-        memset(&in, 0, sizeof in);
-        in.planes = planes;
-        in.num_planes = 40;
-        in.num_submodels = 1;
-        in.num_hulls = 1;
-        in.hulls = &h;
-        in.submodels = &sub;
         bsp_error err;
-        bsp_model *m = bsp_model_build(&in, &err);
+        bsp_model *m = bsp_synth_tree_model(planes, 40, nodes, (size_t)count, perm[0], &err);
         if (!m)
             print_error("seed %llu iteration %d: %s\n", (unsigned long long)seed, iter, err.message);
         assert_non_null(m);

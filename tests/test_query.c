@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "model.h"
+#include "synthtree.h"
 #include "testutil.h"
 
 #define E BSP_CONTENTS_EMPTY
@@ -125,17 +126,7 @@ static bsp_model *random_model(bsp_test_rng *rng, int count)
 {
     bsp_dplane planes[64];
     for (int i = 0; i < 64; i++) {
-        double n[3] = {0, 0, 0};
-        if (bsp_test_rng_int(rng, 0, 2)) {
-            n[bsp_test_rng_int(rng, 0, 2)] = bsp_test_rng_int(rng, 0, 1) ? 1 : -1;
-        } else {
-            for (int c = 0; c < 3; c++)
-                n[c] = bsp_test_rng_uniform(rng, -1, 1);
-            double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-            for (int c = 0; c < 3; c++)
-                n[c] /= len;
-        }
-        memcpy(planes[i].normal, n, sizeof n);
+        bsp_synth_random_normal(rng, bsp_test_rng_int(rng, 0, 2), planes[i].normal);
         planes[i].dist = bsp_test_rng_uniform(rng, -100, 100);
     }
     bsp_cnode *nodes = malloc((size_t)count * sizeof *nodes);
@@ -145,21 +136,8 @@ static bsp_model *random_model(bsp_test_rng *rng, int count)
         for (int c = 0; c < 2; c++)
             nodes[i].child[c] = (next < count && bsp_test_rng_int(rng, 0, 3)) ? next++ : -bsp_test_rng_int(rng, 1, 6);
     }
-    bsp_build_hull h;
-    memset(&h, 0, sizeof h);
-    h.nodes = nodes;
-    h.num_nodes = (size_t)count;
-    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}};
-    bsp_build_input in;
-    memset(&in, 0, sizeof in);
-    in.planes = planes;
-    in.num_planes = 64;
-    in.num_submodels = 1;
-    in.num_hulls = 1;
-    in.hulls = &h;
-    in.submodels = &sub;
     bsp_error err;
-    bsp_model *m = bsp_model_build(&in, &err);
+    bsp_model *m = bsp_synth_tree_model(planes, 64, nodes, (size_t)count, 0, &err);
     free(nodes);
     assert_non_null(m);
     return m;

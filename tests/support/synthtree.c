@@ -286,6 +286,20 @@ bsp_model *bsp_synth_tree_model(const bsp_dplane *planes, size_t num_planes, con
     return bsp_model_build(&in, err);
 }
 
+void bsp_synth_random_normal(bsp_test_rng *rng, int axial, double n[3])
+{
+    n[0] = n[1] = n[2] = 0;
+    if (axial) {
+        n[bsp_test_rng_int(rng, 0, 2)] = bsp_test_rng_int(rng, 0, 1) ? 1 : -1;
+        return;
+    }
+    for (int c = 0; c < 3; c++)
+        n[c] = bsp_test_rng_uniform(rng, -1, 1);
+    double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (int c = 0; c < 3; c++)
+        n[c] /= len;
+}
+
 bsp_model *bsp_synth_one_plane(void)
 {
     static const bsp_dplane planes[1] = {{{1, 0, 0}, 0}};

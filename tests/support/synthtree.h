@@ -14,6 +14,7 @@
 #define BSP_SYNTHTREE_H
 
 #include "model.h"
+#include "testutil.h"
 
 #include <stdint.h>
 
@@ -39,6 +40,9 @@ bsp_model *bsp_synth_model(uint64_t seed, const bsp_synth_options *o);
  * err filled when bsp_model_build refuses it. */
 bsp_model *bsp_synth_tree_model(const bsp_dplane *planes, size_t num_planes, const bsp_cnode *nodes,
                                 size_t num_nodes, int32_t root, bsp_error *err);
+/* A random unit normal: +-1 along a random axis when axial, else a
+ * random vector of [-1, 1)^3 normalized (not uniform on the sphere). */
+void bsp_synth_random_normal(bsp_test_rng *rng, int axial, double n[3]);
 /* The plane x = 0: front (x >= 0) empty, leaf 0; back solid, leaf 1. */
 bsp_model *bsp_synth_one_plane(void);
 /* A hull that is the single leaf -1 of the given contents. */
