@@ -20,25 +20,43 @@ FUZZ_SECONDS ?= 20
 
 WARN    = -Wall -Wextra -Wpedantic -Wstrict-prototypes -Wmissing-prototypes -Wshadow -Werror
 EXTRA   ?=
-CFLAGS  = -std=c11 $(OPT) -g $(WARN) -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc $(EXTRA)
+CFLAGS  = -std=c11 $(OPT) -g $(WARN) -D_POSIX_C_SOURCE=200809L $(EXTRA)
+DEPFLAGS = -MMD -MP
 LDLIBS  += -lm
 
-LIB_SRC  = $(filter-out src/cli.c,$(wildcard src/*.c))
-LIB_OBJ  = $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
-PIC_OBJ  = $(LIB_SRC:src/%.c=$(BUILD)/pic/%.o)
+# Two sides (DESIGN.md): src/runtime/ is libbsphull, what a game links
+# (header include/bsphull.h); src/compile/ is libbsphull_compile, the
+# offline side (include/bsphull_compile.h), which may use the runtime.
+# The include paths draw the line: a runtime file sees only include/ and
+# src/runtime/, and BSP_RUNTIME_SOURCE makes bsphull_compile.h refuse it.
+# src/tool/ is the bsphull tool, linked with both.
+RUNTIME_INC = -Iinclude -Isrc/runtime
+COMPILE_INC = $(RUNTIME_INC) -Isrc/compile
+RUNTIME_SRC = $(wildcard src/runtime/*.c)
+COMPILE_SRC = $(wildcard src/compile/*.c)
+LIB_SRC     = $(RUNTIME_SRC) $(COMPILE_SRC)
+RUNTIME_OBJ = $(RUNTIME_SRC:src/%.c=$(BUILD)/obj/%.o)
+COMPILE_OBJ = $(COMPILE_SRC:src/%.c=$(BUILD)/obj/%.o)
+RUNTIME_PIC = $(RUNTIME_SRC:src/%.c=$(BUILD)/pic/%.o)
+COMPILE_PIC = $(COMPILE_SRC:src/%.c=$(BUILD)/pic/%.o)
 TEST_SRC = $(wildcard tests/test_*.c)
 TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 TEST_SUPPORT = $(wildcard tests/support/*.c)
+SUPPORT_OBJ = $(TEST_SUPPORT:tests/support/%.c=$(BUILD)/support/%.o)
 BENCH_SRC = $(wildcard tests/bench/bench_*.c)
 FUZZ_SRC = $(wildcard tests/fuzz/*.c)
+TEST_INC = $(COMPILE_INC) -Itests/support
 
-STATIC = $(BUILD)/libbsphull.a
-SHARED = $(BUILD)/libbsphull.so
-TOOL   = $(BUILD)/bsphull
+STATIC         = $(BUILD)/libbsphull.a
+SHARED         = $(BUILD)/libbsphull.so
+COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
+COMPILE_SHARED = $(BUILD)/libbsphull_compile.so
+LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
+TOOL           = $(BUILD)/bsphull
 
 .PHONY: all test check bench bench-deps fuzz example demo install clean deps deps-demo
 
-all: $(STATIC) $(SHARED) $(TOOL)
+all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(COMPILE_SHARED) $(TOOL)
 
 # ---- Debian packages -------------------------------------------------------
 # Installs what is missing when run as root with apt-get; otherwise prints
@@ -66,30 +84,58 @@ deps-demo:
 	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb)
 
 # ---- library and tool --------------------------------------------------------
-$(BUILD)/obj/%.o: src/%.c $(wildcard src/*.h) include/bsphull.h
+$(BUILD)/obj/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -c $< -o $@
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
 
-$(BUILD)/pic/%.o: src/%.c $(wildcard src/*.h) include/bsphull.h
+$(BUILD)/pic/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -fPIC -c $< -o $@
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
 
-$(STATIC): $(LIB_OBJ)
+$(BUILD)/obj/compile/%.o: src/compile/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
+
+$(BUILD)/pic/compile/%.o: src/compile/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -fPIC -c $< -o $@
+
+$(BUILD)/obj/tool/%.o: src/tool/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
+
+$(STATIC): $(RUNTIME_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(SHARED): $(PIC_OBJ)
+$(COMPILE_STATIC): $(COMPILE_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(SHARED): $(RUNTIME_PIC)
 	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
 
-$(TOOL): src/cli.c $(STATIC)
-	$(CC) $(CFLAGS) -o $@ $< $(STATIC) $(LDLIBS)
+$(COMPILE_SHARED): $(COMPILE_PIC) $(SHARED)
+	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull_compile.so.0 -o $@ $(COMPILE_PIC) \
+	  -L$(BUILD) -lbsphull $(LDLIBS)
+
+$(TOOL): $(BUILD)/obj/tool/cli.o $(LIBS_STATIC)
+	$(CC) $(CFLAGS) -o $@ $< $(LIBS_STATIC) $(LDLIBS)
 
 # ---- tests -------------------------------------------------------------------
+# Tests reach internals of both sides (tests/support/ too).
 CMOCKA_LIBS = $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)
 
-$(BUILD)/tests/%: tests/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STATIC)
+$(BUILD)/support/%.o: tests/support/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -Itests/support -o $@ $< $(TEST_SUPPORT) $(STATIC) $(CMOCKA_LIBS) $(LDLIBS)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(TEST_INC) -c $< -o $@
+
+$(BUILD)/tests/%.o: tests/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(TEST_INC) -c $< -o $@
+
+$(BUILD)/tests/%: $(BUILD)/tests/%.o $(SUPPORT_OBJ) $(LIBS_STATIC)
+	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(LIBS_STATIC) $(CMOCKA_LIBS) $(LDLIBS)
 
 # Every test binary runs even when one fails; the target fails if any did.
 test: deps deps-demo
@@ -104,12 +150,22 @@ check: deps
 	  EXTRA="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" test
 
 # ---- bench -------------------------------------------------------------------
-# Each tests/bench/bench_*.c is a program printing name=value lines.
-BENCH_BIN = $(BENCH_SRC:tests/bench/%.c=$(BUILD)/bench/%)
+# Each tests/bench/bench_*.c is a program printing name=value lines; they
+# and the rival bench share the support code built at -O3.
+BENCH_BIN     = $(BENCH_SRC:tests/bench/%.c=$(BUILD)/bench/%)
+BENCH_CFLAGS  = $(CFLAGS) -O3 -march=native
+BENCH_SUPPORT = $(TEST_SUPPORT:tests/support/%.c=$(BUILD)/bench/support/%.o)
 
-$(BUILD)/bench/%: tests/bench/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STATIC)
+$(BUILD)/bench/support/%.o: tests/support/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -O3 -march=native -Itests/support -o $@ $< $(TEST_SUPPORT) $(STATIC) $(LDLIBS)
+	$(CC) $(BENCH_CFLAGS) $(DEPFLAGS) $(TEST_INC) -c $< -o $@
+
+$(BUILD)/bench/%.o: tests/bench/%.c
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) $(DEPFLAGS) $(TEST_INC) -c $< -o $@
+
+$(BUILD)/bench/%: $(BUILD)/bench/%.o $(BENCH_SUPPORT) $(LIBS_STATIC)
+	$(CC) $(BENCH_CFLAGS) -o $@ $< $(BENCH_SUPPORT) $(LIBS_STATIC) $(LDLIBS)
 
 bench: all $(BENCH_BIN)
 	@for b in $(BENCH_BIN); do (cd tests && ../$$b) || exit 1; done
@@ -121,7 +177,6 @@ bench: all $(BENCH_BIN)
 # the level and queries of bench_trace; needs libembree-dev, libbullet-dev.
 RIVAL_PKGS     = libembree-dev libbullet-dev pkg-config
 RIVAL_BIN      = $(BUILD)/bench/rival
-RIVAL_OBJ      = $(TEST_SUPPORT:tests/support/%.c=$(BUILD)/rival/%.o)
 RIVAL_CXXFLAGS = -std=c++17 -O3 -march=native -g -Wall -Wextra -Wpedantic -Wshadow -Werror \
                  -Iinclude -Itests/support \
                  $(shell pkg-config --cflags bullet 2>/dev/null | sed 's/-I/-isystem /g')
@@ -130,16 +185,12 @@ RIVAL_LIBS     = -lembree3 -lBulletCollision -lLinearMath
 bench-deps:
 	$(call need_pkgs,$(RIVAL_PKGS))
 
-$(BUILD)/rival/%.o: tests/support/%.c $(wildcard tests/support/*.h)
+$(RIVAL_BIN): tests/bench/rival.cpp $(BENCH_SUPPORT) $(LIBS_STATIC)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -O3 -march=native -Itests/support -c $< -o $@
-
-$(RIVAL_BIN): tests/bench/rival.cpp $(RIVAL_OBJ) $(wildcard tests/support/*.h) include/bsphull.h $(STATIC)
-	@mkdir -p $(@D)
-	$(CXX) $(RIVAL_CXXFLAGS) -o $@ $< $(RIVAL_OBJ) $(STATIC) $(RIVAL_LIBS) $(LDLIBS)
+	$(CXX) $(RIVAL_CXXFLAGS) $(DEPFLAGS) -o $@ $< $(BENCH_SUPPORT) $(LIBS_STATIC) $(RIVAL_LIBS) $(LDLIBS)
 
 # ---- fuzz --------------------------------------------------------------------
-FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc \
+FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L $(COMPILE_INC) \
               -fsanitize=fuzzer,address,undefined
 fuzz:
 	@command -v clang >/dev/null || { echo "make fuzz needs clang: apt-get install -y clang"; exit 1; }
@@ -173,7 +224,7 @@ DEMO_OBJ       = $(DEMO_SRC:demo/%.c=$(BUILD)/demo/obj/%.o)
 DEMO_AR        = $(BUILD)/demo/libdemo.a
 DEMO_PROGS     = $(patsubst demo/%.c,$(BUILD)/demo/%,$(wildcard $(DEMO_MAIN)))
 DEMO_TEST_BIN  = $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/demo/test_*.c))
-DEMO_CFLAGS    = $(CFLAGS) -Idemo -I$(BUILD)/demo
+DEMO_CFLAGS    = $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -Idemo -I$(BUILD)/demo
 PNG_LIBS       = $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng)
 OSMESA_LIBS    = $(shell pkg-config --libs osmesa 2>/dev/null || echo -lOSMesa) $(PNG_LIBS)
 GLFW_LIBS      = $(shell pkg-config --libs glfw3 gl 2>/dev/null || echo -lglfw -lGL) $(PNG_LIBS)
@@ -188,7 +239,7 @@ $(BUILD)/demo/level_map.inc: demo/level.map
 
 $(BUILD)/demo/obj/level.o: $(BUILD)/demo/level_map.inc
 
-$(BUILD)/demo/obj/%.o: demo/%.c $(wildcard demo/*.h) $(wildcard src/*.h) include/bsphull.h
+$(BUILD)/demo/obj/%.o: demo/%.c
 	@mkdir -p $(@D)
 	$(CC) $(DEMO_CFLAGS) -c $< -o $@
 
@@ -196,19 +247,22 @@ $(DEMO_AR): $(DEMO_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BUILD)/demo/record: demo/record.c $(DEMO_AR) $(STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(LDLIBS)
+$(BUILD)/demo/record: demo/record.c $(DEMO_AR) $(LIBS_STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(LDLIBS)
 
-$(BUILD)/demo/player: demo/player.c $(DEMO_AR) $(STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(OSMESA_LIBS) $(LDLIBS)
+$(BUILD)/demo/player: demo/player.c $(DEMO_AR) $(LIBS_STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(OSMESA_LIBS) $(LDLIBS)
 
-$(BUILD)/demo/view: demo/view.c $(DEMO_AR) $(STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(GLFW_LIBS) $(LDLIBS)
+$(BUILD)/demo/view: demo/view.c $(DEMO_AR) $(LIBS_STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(GLFW_LIBS) $(LDLIBS)
 
-$(BUILD)/tests/demo/%: tests/demo/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(DEMO_AR) $(STATIC)
+$(BUILD)/tests/demo/%.o: tests/demo/%.c
 	@mkdir -p $(@D)
-	$(CC) $(DEMO_CFLAGS) -Itests/support -DBSP_DEMO_BIN='"../$(BUILD)/demo"' -o $@ $< \
-	  $(TEST_SUPPORT) $(DEMO_AR) $(STATIC) $(CMOCKA_LIBS) $(DEMO_TEST_LIBS) $(LDLIBS)
+	$(CC) $(DEMO_CFLAGS) -Itests/support -DBSP_DEMO_BIN='"../$(BUILD)/demo"' -c $< -o $@
+
+$(BUILD)/tests/demo/%: $(BUILD)/tests/demo/%.o $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC)
+	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC) $(CMOCKA_LIBS) \
+	  $(DEMO_TEST_LIBS) $(LDLIBS)
 
 # The viewer test starts the viewer program under Xvfb.
 $(BUILD)/tests/demo/test_view: $(BUILD)/demo/view
@@ -222,13 +276,20 @@ demo: deps-demo
 # ---- install -------------------------------------------------------------------
 install: all
 	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/bin
-	install -m 644 include/bsphull.h $(DESTDIR)$(PREFIX)/include/
-	install -m 644 $(STATIC) $(DESTDIR)$(PREFIX)/lib/
+	install -m 644 include/bsphull.h include/bsphull_compile.h $(DESTDIR)$(PREFIX)/include/
+	install -m 644 $(STATIC) $(COMPILE_STATIC) $(DESTDIR)$(PREFIX)/lib/
 	install -m 755 $(SHARED) $(DESTDIR)$(PREFIX)/lib/libbsphull.so.0
+	install -m 755 $(COMPILE_SHARED) $(DESTDIR)$(PREFIX)/lib/libbsphull_compile.so.0
 	ln -sf libbsphull.so.0 $(DESTDIR)$(PREFIX)/lib/libbsphull.so
+	ln -sf libbsphull_compile.so.0 $(DESTDIR)$(PREFIX)/lib/libbsphull_compile.so
 	install -m 755 $(TOOL) $(DESTDIR)$(PREFIX)/bin/
-	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull\nDescription: collision against compiled BSP hulls\nVersion: 0.1.0\nLibs: -L$${libdir} -lbsphull\nLibs.private: -lm\nCflags: -I$${includedir}\n' \
+	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull\nDescription: collision against compiled BSP hulls (runtime)\nVersion: 0.1.0\nLibs: -L$${libdir} -lbsphull\nLibs.private: -lm\nCflags: -I$${includedir}\n' \
 	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull.pc
+	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull_compile\nDescription: compiles levels into bsphull models (offline side)\nVersion: 0.1.0\nRequires: bsphull\nLibs: -L$${libdir} -lbsphull_compile\nCflags: -I$${includedir}\n' \
+	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull_compile.pc
 
 clean:
 	rm -rf build build-san demo/out
+
+# Header dependencies written by -MMD.
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

@@ -6,6 +6,7 @@
 #define BSP_DEMO_SCENE_H
 
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "render.h"
 
 #include <stddef.h>

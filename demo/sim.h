@@ -7,6 +7,7 @@
 #define BSP_DEMO_SIM_H
 
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "playback.h"
 
 #include <stddef.h>

@@ -1,5 +1,5 @@
 /* Planes, the plane pool, windings, brushes and the exact box expansion
- * (src/brush.c). */
+ * (src/compile/brush.c). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>

@@ -1,4 +1,4 @@
-/* The bsphull tool (src/cli.c), run as a program: exact outputs and exit
+/* The bsphull tool (src/tool/cli.c), run as a program: exact outputs and exit
  * statuses for good and bad lines, bad arguments and bad files. The tool is
  * found next to this test's build directory (../bsphull from
  * BUILD/tests/test_cli), so the sanitizer build tests the sanitizer tool. */

@@ -1,4 +1,4 @@
-/* The compiler (src/compile.c): trees against brute force over brushes
+/* The compiler (src/compile/compile.c): trees against brute force over brushes
  * (tests/support/brute.c), options, errors, determinism and memory. */
 #include <setjmp.h>
 #include <stdarg.h>

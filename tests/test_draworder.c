@@ -1,4 +1,4 @@
-/* Back-to-front draw order (src/draworder.c).
+/* Back-to-front draw order (src/runtime/draworder.c).
  *
  * "Behind", made testable two ways:
  * - by the tree's planes: two leaves are separated by the plane of the
@@ -22,6 +22,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bsphull_compile.h"
 #include "levelgen.h"
 #include "synthtree.h"
 #include "testutil.h"

@@ -1,4 +1,4 @@
-/* Visible faces (src/faces.c): CSG of the brushes, outside removal, and
+/* Visible faces (src/compile/faces.c): CSG of the brushes, outside removal, and
  * the partition into the point hull's leaves. */
 #include <setjmp.h>
 #include <stdarg.h>

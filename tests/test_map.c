@@ -1,4 +1,4 @@
-/* The .map reader (src/map.c) and the level generator (tests/support). */
+/* The .map reader (src/compile/map.c) and the level generator (tests/support). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>

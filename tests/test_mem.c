@@ -1,4 +1,4 @@
-/* Allocator hooks and error helpers (src/mem.c). */
+/* Allocator hooks and error helpers (src/runtime/mem.c). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>

@@ -1,4 +1,4 @@
-/* The model: flattening (src/model.c bsp_model_build) and the .bsph file. */
+/* The model: flattening (src/runtime/model.c bsp_model_build) and the .bsph file. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>

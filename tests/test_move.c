@@ -1,4 +1,4 @@
-/* Euler-step motion (src/move.c) on small exact models: free flight,
+/* Euler-step motion (src/runtime/move.c) on small exact models: free flight,
  * landing, sliding down a ramp, a two-plane crease, a three-plane corner,
  * bouncing, and random walks that must never end in solid or beyond a
  * wall. */
@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "brute_sweep.h"
+#include "bsphull_compile.h"
 #include "levelgen.h"
 #include "model.h"
 #include "testutil.h"

@@ -1,4 +1,4 @@
-/* Point contents (src/query.c). */
+/* Point contents (src/runtime/query.c). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>

@@ -1,4 +1,4 @@
-/* Exact sweeps and bisection (src/trace.c) on small exact models built from
+/* Exact sweeps and bisection (src/runtime/trace.c) on small exact models built from
  * brushes, and against brute force over the brushes. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -13,6 +13,7 @@
 
 #include "brute.h"
 #include "brute_sweep.h"
+#include "bsphull_compile.h"
 #include "levelgen.h"
 #include "model.h"
 #include "testutil.h"

@@ -1,4 +1,4 @@
-/* The dynamic world (src/world.c): insertion, frames, pairs, sphere
+/* The dynamic world (src/runtime/world.c): insertion, frames, pairs, sphere
  * queries, traces, submodels, contents, memory. */
 #include <setjmp.h>
 #include <stdarg.h>
@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bsphull_compile.h"
 #include "levelgen.h"
 #include "mem.h"
 #include "synthtree.h"

@@ -1,6 +1,7 @@
 /* Compile time, peak memory and tree size: E1M1 with the default hulls,
  * and seeded generated levels of growing size. */
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "levelgen.h"
 #include "testutil.h"
 

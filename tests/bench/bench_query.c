@@ -25,6 +25,7 @@
  * must agree on every point; the program fails if they do not. */
 #include "brute.h"
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "levelgen.h"
 #include "model.h"
 #include "testutil.h"
@@ -122,7 +123,7 @@ static int bench_recursive_packed(const bsp_qnode *q, int32_t n, const float p[3
         }                                                                   \
     }
 
-/* The library's loop (src/query.c), compiled here beside the recursions:
+/* The library's loop (src/runtime/query.c), compiled here beside the recursions:
  * loop against recursion with the same data, flags and no argument
  * checks. */
 BENCH_BRANCH_WALK(bench_loop_packed, (void)0, BENCH_DIFF(node, p))

@@ -6,6 +6,7 @@
  * lines. BSP_BENCH_SCALE (default 1) scales the work. */
 #include "brute.h"
 #include "brute_sweep.h"
+#include "bsphull_compile.h"
 #include "levelgen.h"
 #include "model.h"
 #include "testutil.h"
@@ -43,7 +44,7 @@ static double bsp_bench_scale(void)
 static volatile double bsp_bench_sink;
 
 /* ---- the FAQ's recursive sweep (1.27, Arvo's second version) ----------------
- * The same front-to-back partition of the segment as src/trace.c, written
+ * The same front-to-back partition of the segment as src/runtime/trace.c, written
  * as the FAQ writes it: recursion instead of the explicit stack. */
 
 typedef struct bsp_bench_rec {

@@ -4,6 +4,7 @@
  * Times are the thread's CPU time (the machine is shared, so wall time
  * mostly measures the neighbours); per-frame figures are medians. */
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "synthtree.h"
 #include "testutil.h"
 #include "world.h"

@@ -34,6 +34,7 @@
  * time spent per measurement; with BSP_RIVAL_VERBOSE set, the first few
  * segments where a rival and bsphull disagree on hit / no hit go to stderr. */
 #include "bsphull.h"
+#include "bsphull_compile.h"
 extern "C" {
 #include "brute.h"
 #include "testutil.h"

@@ -1,11 +1,11 @@
 /* Brute force over the brushes of a .map, for tests and benchmarks: an
- * implementation independent of src/brush.c and src/compile.c (it shares
+ * implementation independent of src/compile/brush.c and src/compile/compile.c (it shares
  * only the .map reader). Each brush becomes a polytope from its own planes:
  * vertices by intersecting plane triples, edges from vertices sharing two
  * planes. Contents at a point are decided per brush, for box hulls by
  * separating axes between the box and the brush.
  *
- * The rules it re-implements (DESIGN.md, src/brush.h):
+ * The rules it re-implements (DESIGN.md, src/compile/brush.h):
  * - plane of a side: normal = normalize(cross(p0 - p1, p2 - p1)), dist =
  *   dot(normal, p1) (qbsp); a normal within 1e-5 of an axis becomes it, a
  *   distance within 1e-4 of an integer becomes it;
@@ -55,7 +55,7 @@ void bsp_brute_free(bsp_brute *b);
  * *margin (may be NULL) = distance to the nearest decision boundary (for
  * box hulls the separating-axis separation or penetration along the best
  * axis), so tests skip |margin| < 0.01: the compiler may move a boundary
- * by up to ~0.004 (plane pool, thick plane and float model; src/brush.h). */
+ * by up to ~0.004 (plane pool, thick plane and float model; src/compile/brush.h). */
 int bsp_brute_contents(const bsp_brute *b, int sub, const double mins[3], const double maxs[3],
                        const double p[3], double *margin);
 

@@ -1,6 +1,6 @@
 /* Seeded random .map levels for tests and benchmarks.
  *
- * The text is what src/map.c reads: a worldspawn entity holding
+ * The text is what src/compile/map.c reads: a worldspawn entity holding
  * num_brushes brushes, then num_entities func_door entities of 1-3 brushes
  * each (submodels 1..num_entities), nothing else. Every brush is a convex,
  * bounded polytope with a real face on each of its sides (no redundant,

@@ -3,7 +3,7 @@
 #define BSP_FACES_H
 
 #include "brush.h"
-#include "bsphull.h"
+#include "bsphull_compile.h"
 
 /* Thick plane used when face fragments and cell faces are pushed down a
  * compiled (float) tree: the float planes of a 4096-unit level are good

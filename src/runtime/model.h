@@ -62,6 +62,21 @@ static inline int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
     return p >= a && p - a < slots * sizeof *h && (p - a) % sizeof *h == 0;
 }
 
+/* Strength order of contents: solid > lava > slime > water > sky > empty.
+ * The compiler gives a leaf its strongest brush's contents; the world gives
+ * a point the strongest over the static hull and the placed submodels. */
+static inline int bsp_contents_strength(int contents)
+{
+    switch (contents) {
+    case BSP_CONTENTS_SOLID: return 5;
+    case BSP_CONTENTS_LAVA: return 4;
+    case BSP_CONTENTS_SLIME: return 3;
+    case BSP_CONTENTS_WATER: return 2;
+    case BSP_CONTENTS_SKY: return 1;
+    default: return 0;
+    }
+}
+
 /* A plane's normal is unit when | |n| - 1 | < this (build and load). */
 #define BSP_UNIT_TOLERANCE 1e-4
 /* bsp_model_hull_for_box matches a hull's box within this per coordinate. */

@@ -18,7 +18,6 @@
  * sized by BSP_MAX_DEPTH, which create checks the hull against. */
 #include "world.h"
 
-#include "brush.h" /* bsp_contents_strength */
 #include "mem.h"
 
 #include <math.h>

@@ -185,8 +185,6 @@ int bsp_sides_contents(const bsp_map_side *sides, int num_sides);
  * absent) or a box hull (sky and clip solid, liquids absent); EMPTY means
  * the brush is not in that hull. */
 int bsp_hull_contents(int cls, int box_hull);
-/* Strength order of contents: solid > lava > slime > water > sky > empty. */
-int bsp_contents_strength(int contents);
 
 bsp_brush *bsp_brush_alloc(int max_sides);
 void bsp_brush_free(bsp_brush *b);

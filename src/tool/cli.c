@@ -18,6 +18,7 @@
  * 1. A query the library refuses (e.g. a coordinate beyond BSP_MAX_COORD)
  * counts as a bad line. Exit status 2 means bad arguments. */
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "map.h" /* the .map reader's number syntax, shared by the query lines */
 
 #include <errno.h>

@@ -445,18 +445,6 @@ int bsp_hull_contents(int cls, int box_hull)
     return BSP_CONTENTS_EMPTY;
 }
 
-int bsp_contents_strength(int contents)
-{
-    switch (contents) {
-    case BSP_CONTENTS_SOLID: return 5;
-    case BSP_CONTENTS_LAVA: return 4;
-    case BSP_CONTENTS_SLIME: return 3;
-    case BSP_CONTENTS_WATER: return 2;
-    case BSP_CONTENTS_SKY: return 1;
-    default: return 0;
-    }
-}
-
 /* ---- brushes ------------------------------------------------------------------------- */
 
 const char *bsp_brush_defect_name(int defect)

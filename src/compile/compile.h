@@ -4,6 +4,8 @@
 #ifndef BSP_COMPILE_H
 #define BSP_COMPILE_H
 
+#include "bsphull_compile.h"
+
 #include "brush.h"
 #include "map.h"
 #include "model.h"
