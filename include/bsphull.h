@@ -104,6 +104,19 @@ typedef struct bsp_allocator {
 /// malloc/free). Set it before creating any object; process-wide.
 void bsp_set_allocator(const bsp_allocator *a);
 
+/* ---- log ------------------------------------------------------------------ */
+
+#define BSP_LOG_WARNING 1 /* input the library worked around (a dropped brush) */
+#define BSP_LOG_INFO 2    /* progress */
+
+/// Receives one message (no trailing newline) of `level` BSP_LOG_*.
+typedef void (*bsp_log_fn)(int level, const char *message, void *user);
+
+/// Routes the library's messages to fn (NULL: dropped, the default). The
+/// library never writes to stdout or stderr itself. Process-wide; set it
+/// before compiling or loading.
+void bsp_set_log(bsp_log_fn fn, void *user);
+
 /* ---- flat arrays ---------------------------------------------------------- */
 
 typedef struct bsp_plane {
@@ -299,6 +312,10 @@ typedef struct bsp_move_options {
 
 /// max_bumps 4, restitution 0, skin BSP_SKIN, stop_speed 0.
 bsp_move_options bsp_default_move_options(void);
+/// BSP_OK when every field of opt is in range (NULL: the defaults, which
+/// are); else BSP_ERR_RANGE with err (may be NULL) naming the first field
+/// out of range and its value. bsp_move refuses what this refuses.
+int bsp_move_check_options(const bsp_move_options *opt, bsp_error *err);
 
 typedef struct bsp_move_result {
     int status;              /* BSP_OK or an error as bsp_trace (bad dt/options: _RANGE) */

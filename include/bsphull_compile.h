@@ -35,7 +35,7 @@ typedef struct bsp_compile_options {
     float hull_maxs[BSP_MAX_HULLS][3];
     uint32_t seed;                   /* splitter sampling; same seed, same tree */
     int splitter_samples;            /* candidates scored per node; 0 = all */
-    int verbose;                     /* print warnings to stderr */
+    int verbose;                     /* warnings to the bsp_set_log callback */
 } bsp_compile_options;
 
 /// Point hull, Quake's player hull (-16,-16,-24)..(16,16,32) and Quake's

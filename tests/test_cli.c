@@ -567,6 +567,37 @@ static void test_compile_e1m1_against_brute_force(void **state)
     bsp_brute_free(brute);
 }
 
+/* --verbose prints the library's warnings (a dropped brush, by line) on
+ * stderr; without it the tool says nothing there. */
+static void test_compile_verbose(void **state)
+{
+    (void)state;
+    char map[512], path[512], args[2048];
+    char *out, *err;
+    temp_path(map, sizeof map, "dropped.map");
+    FILE *f = fopen(map, "wb");
+    assert_non_null(f);
+    fputs("{\n\"classname\" \"worldspawn\"\n{\n"
+          "( -64 0 0 ) ( -64 1 0 ) ( -64 0 1 ) t 0 0 0 1 1\n( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
+          "( 0 -64 0 ) ( 0 -64 1 ) ( 1 -64 0 ) t 0 0 0 1 1\n( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+          "( 0 0 -64 ) ( 1 0 -64 ) ( 0 1 -64 ) t 0 0 0 1 1\n( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n}\n"
+          "{\n( 0 0 0 ) ( 1 0 0 ) ( 2 0 0 ) t 0 0 0 1 1\n( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n"
+          "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n}\n}\n",
+          f);
+    fclose(f);
+    temp_path(path, sizeof path, "dropped.bsph");
+    snprintf(args, sizeof args, "compile %s -o %s --verbose", map, path);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_string_equal(err, "bsphull: warning: line 11: brush dropped: side without a plane (collinear points)\n");
+    free(out);
+    free(err);
+    snprintf(args, sizeof args, "compile %s -o %s", map, path);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_string_equal(err, "");
+    free(out);
+    free(err);
+}
+
 static void test_compile_errors(void **state)
 {
     (void)state;
@@ -654,6 +685,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_compile_room),
         cmocka_unit_test(test_compile_contents_kinds),
         cmocka_unit_test(test_compile_options),
+        cmocka_unit_test(test_compile_verbose),
         cmocka_unit_test(test_compile_errors),
         cmocka_unit_test(test_compile_e1m1_against_brute_force),
     };

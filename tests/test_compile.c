@@ -10,7 +10,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "brute.h"
 #include "compile.h"
@@ -30,6 +29,22 @@ static char *bsp_read(const char *path, size_t *len)
     if (!text)
         fail_msg("cannot read %s (tests run from tests/)", path);
     return text;
+}
+
+/* Collects the messages of bsp_set_log, one line each. */
+typedef struct bsp_test_log {
+    int count;
+    int last_level;
+    char text[1024];
+} bsp_test_log;
+
+static void bsp_test_log_append(int level, const char *message, void *user)
+{
+    bsp_test_log *log = user;
+    size_t used = strlen(log->text);
+    snprintf(log->text + used, sizeof log->text - used, "%s\n", message);
+    log->count++;
+    log->last_level = level;
 }
 
 static bsp_model *bsp_compile_ok(const char *text, size_t len, const bsp_compile_options *o)
@@ -332,28 +347,23 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
     assert_int_equal(bsp_model_get_info(m).dropped_brushes, 3);
     bsp_model_free(m);
 
-    /* verbose: one warning per dropped brush on stderr, naming its line. */
-    FILE *capture = tmpfile();
-    assert_non_null(capture);
-    fflush(stderr);
-    int saved = dup(2);
-    assert_true(saved >= 0);
-    assert_true(dup2(fileno(capture), 2) >= 0);
+    /* verbose: one warning per dropped brush to the log, naming its line;
+     * without verbose, none. */
+    bsp_test_log log = {0};
+    bsp_set_log(bsp_test_log_append, &log);
+    m = bsp_compile_ok(text, sizeof text - 1, NULL);
+    bsp_model_free(m);
+    assert_int_equal(log.count, 0);
     bsp_compile_options verbose = bsp_default_compile_options();
     verbose.verbose = 1;
     m = bsp_compile_ok(text, sizeof text - 1, &verbose);
-    fflush(stderr);
-    dup2(saved, 2);
-    close(saved);
+    bsp_set_log(NULL, NULL);
     bsp_model_free(m);
-    char log[1024] = {0};
-    rewind(capture);
-    size_t got = fread(log, 1, sizeof log - 1, capture);
-    fclose(capture);
-    assert_true(got > 0);
-    assert_non_null(strstr(log, "line 12: brush dropped: side without a plane (collinear points)\n"));
-    assert_non_null(strstr(log, "line 21: brush dropped: unbounded\n"));
-    assert_non_null(strstr(log, "line 28: brush dropped: duplicate plane\n"));
+    assert_int_equal(log.count, 3);
+    assert_int_equal(log.last_level, BSP_LOG_WARNING);
+    assert_string_equal(log.text, "line 12: brush dropped: side without a plane (collinear points)\n"
+                                  "line 21: brush dropped: unbounded\n"
+                                  "line 28: brush dropped: duplicate plane\n");
     bsp_brute *b = bsp_brute_create(text, sizeof text - 1);
     assert_int_equal(b->num_dropped, 3);
     assert_int_equal(b->dropped_lines[2], 28);

@@ -310,6 +310,38 @@ static void test_stop_speed(void **state)
     bsp_model_free(m);
 }
 
+/* Each option out of range is named with its value; in range is BSP_OK. */
+static void test_check_options_names_the_field(void **state)
+{
+    (void)state;
+    bsp_error err;
+    assert_int_equal(bsp_move_check_options(NULL, &err), BSP_OK);
+    assert_int_equal(err.status, BSP_OK);
+    bsp_move_options o = bsp_default_move_options();
+    assert_int_equal(bsp_move_check_options(&o, &err), BSP_OK);
+    o.max_bumps = BSP_MOVE_MAX_BUMPS + 1;
+    assert_int_equal(bsp_move_check_options(&o, &err), BSP_ERR_RANGE);
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "bsp_move_options.max_bumps = 65 is outside 1..64");
+    o = bsp_default_move_options();
+    o.restitution = NAN;
+    assert_int_equal(bsp_move_check_options(&o, &err), BSP_ERR_RANGE);
+    assert_string_equal(err.message, "bsp_move_options.restitution = nan is outside 0..1");
+    o = bsp_default_move_options();
+    o.skin = 0.5f;
+    assert_int_equal(bsp_move_check_options(&o, &err), BSP_ERR_RANGE);
+    assert_string_equal(err.message, "bsp_move_options.skin = 0.5 is outside 0..0.0625");
+    o = bsp_default_move_options();
+    o.stop_speed = -2;
+    assert_int_equal(bsp_move_check_options(&o, NULL), BSP_ERR_RANGE);
+    assert_int_equal(bsp_move_check_options(&o, &err), BSP_ERR_RANGE);
+    assert_string_equal(err.message, "bsp_move_options.stop_speed = -2 is not a finite speed >= 0");
+    /* the first field out of range is the one named */
+    o.max_bumps = 0;
+    assert_int_equal(bsp_move_check_options(&o, &err), BSP_ERR_RANGE);
+    assert_string_equal(err.message, "bsp_move_options.max_bumps = 0 is outside 1..64");
+}
+
 static void test_errors_and_start_solid(void **state)
 {
     (void)state;
@@ -632,6 +664,7 @@ int main(void)
         cmocka_unit_test(test_three_plane_corner),
         cmocka_unit_test(test_bounce),
         cmocka_unit_test(test_stop_speed),
+        cmocka_unit_test(test_check_options_names_the_field),
         cmocka_unit_test(test_errors_and_start_solid),
         cmocka_unit_test(test_random_walks_point_hull),
         cmocka_unit_test(test_random_walks_player_hull),

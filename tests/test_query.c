@@ -273,31 +273,6 @@ static void test_many_small_counts(void **state)
     bsp_model_free(m);
 }
 
-/* A model assembled by hand has no qnodes: same answers from nodes[]. */
-static void test_model_without_qnodes(void **state)
-{
-    (void)state;
-    bsp_model *m = q_model();
-    bsp_model bare = *m;
-    bare.qnodes = NULL;
-    const bsp_hull *h = bsp_model_hull(&bare, 0, 0);
-    bsp_test_rng rng;
-    bsp_test_rng_seed(&rng, 5);
-    float pts[3 * 100];
-    int many[100];
-    for (int i = 0; i < 300; i++)
-        pts[i] = (float)bsp_test_rng_uniform(&rng, -10, 10);
-    pts[0] = NAN;
-    bsp_point_contents_many(&bare, h, pts, 100, many);
-    for (int i = 0; i < 100; i++) {
-        int want = bsp_point_contents(m, bsp_model_hull(m, 0, 0), pts + 3 * i);
-        assert_int_equal(bsp_point_contents(&bare, h, pts + 3 * i), want);
-        assert_int_equal(many[i], want);
-    }
-    assert_int_equal(many[0], S);
-    bsp_model_free(m);
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -307,7 +282,6 @@ int main(void)
         cmocka_unit_test(test_many_equals_single),
         cmocka_unit_test(test_contents_agree_with_trace),
         cmocka_unit_test(test_many_small_counts),
-        cmocka_unit_test(test_model_without_qnodes),
     };
     return cmocka_run_group_tests_name("query", tests, NULL, NULL);
 }

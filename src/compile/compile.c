@@ -14,7 +14,6 @@
 #include "mem.h"
 
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -901,7 +900,7 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
         if (!brushes[i]) {
             out->dropped_lines[out->dropped_brushes++] = mb->line;
             if (opt->verbose)
-                fprintf(stderr, "bsphull: warning: line %d: brush dropped: %s\n", mb->line,
+                bsp_log(BSP_LOG_WARNING, "line %d: brush dropped: %s", mb->line,
                         bsp_brush_defect_name(defect));
             continue;
         }

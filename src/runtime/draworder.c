@@ -128,7 +128,7 @@ bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp
         r.status = BSP_ERR_ARGUMENT;
         return r;
     }
-    if (!isfinite(eye[0]) || !isfinite(eye[1]) || !isfinite(eye[2])) {
+    if (!bsp_finite3(eye)) {
         r.status = BSP_ERR_NONFINITE;
         return r;
     }

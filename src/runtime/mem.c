@@ -37,6 +37,27 @@ void bsp_set_allocator(const bsp_allocator *a)
     }
 }
 
+static bsp_log_fn bsp_log_hook;
+static void *bsp_log_user;
+
+void bsp_set_log(bsp_log_fn fn, void *user)
+{
+    bsp_log_hook = fn;
+    bsp_log_user = fn ? user : NULL;
+}
+
+void bsp_log(int level, const char *fmt, ...)
+{
+    if (!bsp_log_hook)
+        return;
+    char message[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(message, sizeof message, fmt, ap);
+    va_end(ap);
+    bsp_log_hook(level, message, bsp_log_user);
+}
+
 void *bsp_mem_alloc(size_t size)
 {
     if (size > SIZE_MAX - BSP_MEM_HEADER)

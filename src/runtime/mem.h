@@ -26,4 +26,10 @@ __attribute__((format(printf, 4, 5)))
 int bsp_fail(bsp_error *err, int status, int line, const char *fmt, ...);
 void bsp_error_clear(bsp_error *err);
 
+/* Formats a message and hands it to the bsp_set_log callback, if any. */
+#if defined(__GNUC__)
+__attribute__((format(printf, 2, 3)))
+#endif
+void bsp_log(int level, const char *fmt, ...);
+
 #endif

@@ -65,11 +65,6 @@ static int bsp_size_take(size_t *off, size_t count, size_t elem, size_t align, s
     return bsp_size_add(off, bytes);
 }
 
-static int bsp_finite3(const float v[3])
-{
-    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
-}
-
 static int bsp_box_valid(const float mins[3], const float maxs[3])
 {
     return bsp_finite3(mins) && bsp_finite3(maxs) && mins[0] <= maxs[0] && mins[1] <= maxs[1] &&
@@ -353,7 +348,9 @@ typedef struct bsp_build_slot {
     int32_t index;    /* output node index */
 } bsp_build_slot;
 
-typedef struct bsp_builder {
+/* State of bsp_model_build: the output arrays as they grow, the plane set
+ * that dedupes them, and scratch sized to the largest tree. */
+typedef struct bsp_flattener {
     const bsp_build_input *in;
     bsp_error *err;
     bsp_plane *planes; /* output planes, grown */
@@ -370,7 +367,7 @@ typedef struct bsp_builder {
     int32_t *stack; /* pairs: node, parent */
     uint32_t *depth;
     size_t scratch_cap;
-} bsp_builder;
+} bsp_flattener;
 
 static uint32_t bsp_plane_hash(const bsp_plane *p)
 {
@@ -392,7 +389,7 @@ static int bsp_plane_same(const bsp_plane *a, const bsp_plane *b)
     return memcmp(a, b, sizeof *a) == 0;
 }
 
-static int bsp_build_table_grow(bsp_builder *b)
+static int bsp_build_table_grow(bsp_flattener *b)
 {
     size_t cap = b->table_cap ? b->table_cap * 2 : 64;
     int32_t *t = bsp_mem_array(cap, sizeof *t);
@@ -416,7 +413,7 @@ static int bsp_build_table_grow(bsp_builder *b)
  * `node` of submodel `sub` hull `hull` (named only in an error message):
  * converted to float, an axial plane (two zero components in float) made
  * exactly +axis, zeros made +0, then looked up among the output planes. */
-static int bsp_build_plane(bsp_builder *b, int32_t ip, int sub, int hull, int32_t node, int32_t *out,
+static int bsp_build_plane(bsp_flattener *b, int32_t ip, int sub, int hull, int32_t node, int32_t *out,
                            int *flipped)
 {
     int32_t mapped = b->plane_map[ip];
@@ -478,7 +475,7 @@ static int bsp_build_plane(bsp_builder *b, int32_t ip, int sub, int hull, int32_
     return BSP_OK;
 }
 
-static int bsp_build_reserve_scratch(bsp_builder *b, size_t n)
+static int bsp_build_reserve_scratch(bsp_flattener *b, size_t n)
 {
     if (n <= b->scratch_cap)
         return 0;
@@ -500,7 +497,7 @@ static int bsp_build_reserve_scratch(bsp_builder *b, size_t n)
  * Messages are formatted only when a check fails: the walk visits every
  * node of the level, and formatting a location per node took about 45% of
  * bsp_model_build on E1M1 (1.7 ms of 13,527 nodes, now 0.94 ms). */
-static int bsp_build_flatten(bsp_builder *b, size_t k)
+static int bsp_build_flatten(bsp_flattener *b, size_t k)
 {
     const bsp_build_input *in = b->in;
     const bsp_build_hull *h = &in->hulls[k];
@@ -643,7 +640,7 @@ static int bsp_build_flatten(bsp_builder *b, size_t k)
     return BSP_OK;
 }
 
-static void bsp_builder_free(bsp_builder *b)
+static void bsp_flattener_free(bsp_flattener *b)
 {
     bsp_mem_free(b->planes);
     bsp_mem_free(b->types);
@@ -657,7 +654,7 @@ static void bsp_builder_free(bsp_builder *b)
     bsp_mem_free(b->depth);
 }
 
-static int bsp_build_run(bsp_builder *b)
+static int bsp_build_run(bsp_flattener *b)
 {
     const bsp_build_input *in = b->in;
     if (in->num_submodels < 1 || in->num_hulls < 1 || in->num_hulls > BSP_MAX_HULLS)
@@ -695,7 +692,7 @@ bsp_model *bsp_model_build(const bsp_build_input *in, bsp_error *err)
         bsp_fail(err, BSP_ERR_ARGUMENT, 0, "build input is NULL");
         return NULL;
     }
-    bsp_builder b;
+    bsp_flattener b;
     memset(&b, 0, sizeof b);
     b.in = in;
     b.err = err;
@@ -720,7 +717,7 @@ bsp_model *bsp_model_build(const bsp_build_input *in, bsp_error *err)
             }
         }
     }
-    bsp_builder_free(&b);
+    bsp_flattener_free(&b);
     return m;
 }
 

@@ -6,6 +6,7 @@
 
 #include "bsphull.h"
 
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -46,8 +47,8 @@ struct bsp_model {
     const bsp_node *nodes;       /* [num_nodes], preorder per hull */
     const bsp_hull *hulls;       /* [num_submodels * num_hulls], index sub*num_hulls+h */
     const bsp_submodel *submodels; /* [num_submodels] */
-    const bsp_qnode *qnodes;     /* [num_nodes], same order as nodes; NULL only in a
-                                    model assembled by hand (contents then walks nodes[]) */
+    const bsp_qnode *qnodes;     /* [num_nodes], same order as nodes; build and load
+                                    make it, the queries walk it (never NULL with nodes) */
     size_t bytes;                /* size of this single allocation */
 };
 
@@ -60,6 +61,12 @@ static inline int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
     uintptr_t a = (uintptr_t)m->hulls, p = (uintptr_t)h;
     size_t slots = (size_t)m->num_submodels * m->num_hulls;
     return p >= a && p - a < slots * sizeof *h && (p - a) % sizeof *h == 0;
+}
+
+/* All three coordinates finite: the check every query makes on its input. */
+static inline int bsp_finite3(const float v[3])
+{
+    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
 }
 
 /* Strength order of contents: solid > lava > slime > water > sky > empty.

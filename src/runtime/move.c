@@ -5,6 +5,7 @@
  * against three it stops, as Quake's SV_FlyMove and PM_SlideMove do.
  * Query side: no allocation, no recursion, const model. */
 #include "bsphull.h"
+#include "mem.h"
 #include "model.h"
 
 #include <math.h>
@@ -35,14 +36,30 @@ bsp_move_options bsp_default_move_options(void)
     return o;
 }
 
+int bsp_move_check_options(const bsp_move_options *opt, bsp_error *err)
+{
+    bsp_error_clear(err);
+    if (!opt)
+        return BSP_OK;
+    if (opt->max_bumps < 1 || opt->max_bumps > BSP_MOVE_MAX_BUMPS)
+        return bsp_fail(err, BSP_ERR_RANGE, 0, "bsp_move_options.max_bumps = %d is outside 1..%d",
+                        opt->max_bumps, BSP_MOVE_MAX_BUMPS);
+    if (!(opt->restitution >= 0 && opt->restitution <= 1))
+        return bsp_fail(err, BSP_ERR_RANGE, 0, "bsp_move_options.restitution = %g is outside 0..1",
+                        (double)opt->restitution);
+    if (!(opt->skin >= 0 && opt->skin <= BSP_SKIN_MAX))
+        return bsp_fail(err, BSP_ERR_RANGE, 0, "bsp_move_options.skin = %g is outside 0..%g",
+                        (double)opt->skin, (double)BSP_SKIN_MAX);
+    if (!(opt->stop_speed >= 0 && isfinite(opt->stop_speed)))
+        return bsp_fail(err, BSP_ERR_RANGE, 0,
+                        "bsp_move_options.stop_speed = %g is not a finite speed >= 0",
+                        (double)opt->stop_speed);
+    return BSP_OK;
+}
+
 static double bsp_move_dot(const double a[3], const double b[3])
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-
-static int bsp_move_finite3(const float v[3])
-{
-    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
 }
 
 /* v clipped against the plane with normal n: the part into the plane is
@@ -143,11 +160,9 @@ bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[
     bsp_move_options o = opt ? *opt : bsp_default_move_options();
     if (!m || !h || !pos || !vel)
         return bsp_move_failed(BSP_ERR_ARGUMENT, pos, vel);
-    if (!bsp_move_finite3(pos) || !bsp_move_finite3(vel) || !isfinite(dt))
+    if (!bsp_finite3(pos) || !bsp_finite3(vel) || !isfinite(dt))
         return bsp_move_failed(BSP_ERR_NONFINITE, pos, vel);
-    if (dt < 0 || o.max_bumps < 1 || o.max_bumps > BSP_MOVE_MAX_BUMPS ||
-        !(o.restitution >= 0 && o.restitution <= 1) || !(o.skin >= 0 && o.skin <= BSP_SKIN_MAX) ||
-        !(o.stop_speed >= 0 && isfinite(o.stop_speed)))
+    if (dt < 0 || bsp_move_check_options(&o, NULL) != BSP_OK)
         return bsp_move_failed(BSP_ERR_RANGE, pos, vel);
 
     bsp_trace_options to = bsp_default_trace_options();

@@ -33,11 +33,6 @@
 
 #define BSP_QUERY_LANES 8 /* as many as BSP_LANE_STEP lines below */
 
-static int bsp_point_finite(const float p[3])
-{
-    return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
-}
-
 static inline int32_t bsp_walk(const bsp_qnode *q, int32_t n, const float p[3])
 {
     if (n < 0)
@@ -57,27 +52,12 @@ static inline int32_t bsp_walk(const bsp_qnode *q, int32_t n, const float p[3])
     }
 }
 
-/* The same walk over nodes[] and planes[], for a model assembled by hand
- * without qnodes (models from bsp_model_build or a file always have them). */
-static int32_t bsp_walk_nodes(const bsp_model *m, int32_t n, const float p[3])
-{
-    while (n >= 0) {
-        const bsp_node *node = &m->nodes[n];
-        const bsp_plane *pl = &m->planes[node->plane];
-        float d = pl->normal[0] * p[0] + pl->normal[1] * p[1] + pl->normal[2] * p[2] - pl->dist;
-        n = node->child[d < 0.0f];
-    }
-    return n;
-}
-
 int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
     int usable = p && bsp_model_owns_hull(m, h);
     assert(usable);
-    if (!usable || !bsp_point_finite(p))
+    if (!usable || !bsp_finite3(p))
         return BSP_CONTENTS_SOLID;
-    if (!m->qnodes)
-        return bsp_walk_nodes(m, h->root, p);
     return bsp_walk(m->qnodes, h->root, p);
 }
 
@@ -103,7 +83,7 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
     do {                                                                                                 \
         if (next < n) {                                                                                  \
             ix = next++;                                                                                 \
-            nd = bsp_point_finite(points + 3 * ix) ? root : BSP_CONTENTS_SOLID;                          \
+            nd = bsp_finite3(points + 3 * ix) ? root : BSP_CONTENTS_SOLID;                               \
         } else {                                                                                         \
             ix = n;                                                                                      \
             live--;                                                                                      \
@@ -123,11 +103,6 @@ void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h, const float 
     }
     const int32_t root = h->root;
     const bsp_qnode *q = m->qnodes;
-    if (!q) {
-        for (size_t i = 0; i < n; i++)
-            out[i] = bsp_point_contents(m, h, points + 3 * i);
-        return;
-    }
     size_t next = 0;
     int live = BSP_QUERY_LANES;
     int32_t n0 = -1, n1 = -1, n2 = -1, n3 = -1, n4 = -1, n5 = -1, n6 = -1, n7 = -1;

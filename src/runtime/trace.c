@@ -100,11 +100,6 @@ static int bsp_trace_contents_along(const bsp_model *m, const int32_t *path, int
     return bsp_trace_point_contents(m, n, p);
 }
 
-static int bsp_trace_finite3(const float v[3])
-{
-    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
-}
-
 static int bsp_trace_in_range3(const float v[3])
 {
     return fabsf(v[0]) <= BSP_MAX_COORD && fabsf(v[1]) <= BSP_MAX_COORD &&
@@ -130,7 +125,7 @@ static int bsp_trace_check(const bsp_model *m, const bsp_hull *h, const float st
     /* The range test fails for NaN and infinities too, so in the common
      * case it alone covers both; only a failure needs telling them apart. */
     if (!(bsp_trace_in_range3(start) & bsp_trace_in_range3(end))) {
-        if (!bsp_trace_finite3(start) || !bsp_trace_finite3(end))
+        if (!bsp_finite3(start) || !bsp_finite3(end))
             return BSP_ERR_NONFINITE;
         return BSP_ERR_RANGE;
     }
@@ -513,8 +508,8 @@ bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
 {
     if (!m || !mins || !maxs || !start || !end)
         return bsp_trace_failed(BSP_ERR_ARGUMENT, start);
-    if (!bsp_trace_finite3(mins) || !bsp_trace_finite3(maxs) || !bsp_trace_finite3(start) ||
-        !bsp_trace_finite3(end))
+    if (!bsp_finite3(mins) || !bsp_finite3(maxs) || !bsp_finite3(start) ||
+        !bsp_finite3(end))
         return bsp_trace_failed(BSP_ERR_NONFINITE, start);
     if (submodel < 0 || (uint32_t)submodel >= m->num_submodels)
         return bsp_trace_failed(BSP_ERR_RANGE, start);

@@ -233,11 +233,6 @@ void bsp_world_begin_frame(bsp_world *w)
 
 /* ---- insertion --------------------------------------------------------------- */
 
-static int bsp_world_finite3(const float v[3])
-{
-    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
-}
-
 /* Does a sphere whose center lies at signed distance d from a plane, with
  * radius r (margin included), reach the front / back side? Points on the
  * plane belong to the front: the sphere reaches the front when
@@ -416,7 +411,7 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
 
 static int bsp_world_check_object(uint32_t id, const float c[3], float radius)
 {
-    if (!bsp_world_finite3(c) || !isfinite(radius))
+    if (!bsp_finite3(c) || !isfinite(radius))
         return BSP_ERR_NONFINITE;
     if (radius < 0.0f || id == BSP_WORLD_NO_ID)
         return BSP_ERR_RANGE;
@@ -774,7 +769,7 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
         r.status = BSP_ERR_ARGUMENT;
         return r;
     }
-    if (!bsp_world_finite3(center) || !isfinite(radius)) {
+    if (!bsp_finite3(center) || !isfinite(radius)) {
         r.status = BSP_ERR_NONFINITE;
         return r;
     }
@@ -823,7 +818,7 @@ int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3])
         return BSP_ERR_ARGUMENT;
     if (submodel < 1 || (uint32_t)submodel >= w->model->num_submodels)
         return BSP_ERR_RANGE;
-    if (!bsp_world_finite3(origin))
+    if (!bsp_finite3(origin))
         return BSP_ERR_NONFINITE;
     bsp_wplacement *p = &w->placements[submodel];
     if (p->stamp != w->frame) {
@@ -846,7 +841,7 @@ static const bsp_hull *bsp_world_sub_hull(const bsp_world *w, int32_t submodel)
 
 int bsp_world_point_contents(const bsp_world *w, const float p[3])
 {
-    if (!w || !p || !bsp_world_finite3(p))
+    if (!w || !p || !bsp_finite3(p))
         return BSP_CONTENTS_SOLID;
     int best = bsp_point_contents(w->model, w->hull, p);
     for (size_t i = 0; i < w->num_placed; i++) {
@@ -1000,7 +995,7 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
         r.trace.status = BSP_ERR_ARGUMENT;
         return r;
     }
-    if (!bsp_world_finite3(start) || !bsp_world_finite3(end) || !isfinite(radius)) {
+    if (!bsp_finite3(start) || !bsp_finite3(end) || !isfinite(radius)) {
         r.trace.status = BSP_ERR_NONFINITE;
         return r;
     }

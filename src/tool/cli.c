@@ -515,8 +515,16 @@ static int bsp_cli_query_command(const bsp_cli_command *c, int argc, char **argv
     return st;
 }
 
+/* The library's messages (--verbose warnings) on stderr. */
+static void bsp_cli_log(int level, const char *message, void *user)
+{
+    (void)user;
+    fprintf(stderr, "bsphull: %s: %s\n", level == BSP_LOG_WARNING ? "warning" : "info", message);
+}
+
 int main(int argc, char **argv)
 {
+    bsp_set_log(bsp_cli_log, NULL);
     if (argc < 2)
         return bsp_cli_usage("missing command");
     const char *cmd = argv[1];
