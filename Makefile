@@ -1,14 +1,15 @@
 # bsphull — build, test, sanitize, bench, fuzz, install.
 #
-#   make            static + shared library and the bsphull tool (build/)
-#   make test       the cmocka suite
+#   make            runtime libbsphull (static + shared), libbsphull_compile, the tool (build/)
+#   make test       the cmocka suite and the symbol check (needs cmocka, pkg-config)
+#   make test-demo  the demo's tests (installs OSMesa, GLFW, libpng, Xvfb)
 #   make check      the suite under ASan + UBSan (build-san/)
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen
-#   make install    PREFIX=/usr/local DESTDIR= : header, libs, tool, bsphull.pc
+#   make install    PREFIX=/usr/local DESTDIR= : headers, libs, tool, .pc files
 
 SHELL   := /bin/bash
 CC      ?= cc
@@ -21,6 +22,7 @@ FUZZ_SECONDS ?= 20
 WARN    = -Wall -Wextra -Wpedantic -Wstrict-prototypes -Wmissing-prototypes -Wshadow -Werror
 EXTRA   ?=
 CFLAGS  = -std=c11 $(OPT) -g $(WARN) -D_POSIX_C_SOURCE=200809L $(EXTRA)
+LIBFLAGS = -fvisibility=hidden
 DEPFLAGS = -MMD -MP
 LDLIBS  += -lm
 
@@ -29,7 +31,11 @@ LDLIBS  += -lm
 # offline side (include/bsphull_compile.h), which may use the runtime.
 # The include paths draw the line: a runtime file sees only include/ and
 # src/runtime/, and BSP_RUNTIME_SOURCE makes bsphull_compile.h refuse it.
-# src/tool/ is the bsphull tool, linked with both.
+# src/tool/ is the bsphull tool, linked with both. Library objects are
+# built with hidden visibility: libbsphull.so exports the BSP_API functions
+# of bsphull.h and nothing else (tests/check_symbols.sh). The offline side
+# calls runtime internals (allocation, errors, the flattener), so it is a
+# static library, linked together with libbsphull.a.
 RUNTIME_INC = -Iinclude -Isrc/runtime
 COMPILE_INC = $(RUNTIME_INC) -Isrc/compile
 RUNTIME_SRC = $(wildcard src/runtime/*.c)
@@ -38,7 +44,6 @@ LIB_SRC     = $(RUNTIME_SRC) $(COMPILE_SRC)
 RUNTIME_OBJ = $(RUNTIME_SRC:src/%.c=$(BUILD)/obj/%.o)
 COMPILE_OBJ = $(COMPILE_SRC:src/%.c=$(BUILD)/obj/%.o)
 RUNTIME_PIC = $(RUNTIME_SRC:src/%.c=$(BUILD)/pic/%.o)
-COMPILE_PIC = $(COMPILE_SRC:src/%.c=$(BUILD)/pic/%.o)
 TEST_SRC = $(wildcard tests/test_*.c)
 TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 TEST_SUPPORT = $(wildcard tests/support/*.c)
@@ -50,13 +55,12 @@ TEST_INC = $(COMPILE_INC) -Itests/support
 STATIC         = $(BUILD)/libbsphull.a
 SHARED         = $(BUILD)/libbsphull.so
 COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
-COMPILE_SHARED = $(BUILD)/libbsphull_compile.so
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all test check bench bench-deps fuzz example demo install clean deps deps-demo
+.PHONY: all test test-demo check bench bench-deps fuzz example demo install clean deps deps-demo
 
-all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(COMPILE_SHARED) $(TOOL)
+all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
 # ---- Debian packages -------------------------------------------------------
 # Installs what is missing when run as root with apt-get; otherwise prints
@@ -86,19 +90,15 @@ deps-demo:
 # ---- library and tool --------------------------------------------------------
 $(BUILD)/obj/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
+	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
 
 $(BUILD)/pic/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
+	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
 
 $(BUILD)/obj/compile/%.o: src/compile/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
-
-$(BUILD)/pic/compile/%.o: src/compile/%.c
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -fPIC -c $< -o $@
+	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
 
 $(BUILD)/obj/tool/%.o: src/tool/%.c
 	@mkdir -p $(@D)
@@ -114,10 +114,6 @@ $(COMPILE_STATIC): $(COMPILE_OBJ)
 
 $(SHARED): $(RUNTIME_PIC)
 	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
-
-$(COMPILE_SHARED): $(COMPILE_PIC) $(SHARED)
-	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull_compile.so.0 -o $@ $(COMPILE_PIC) \
-	  -L$(BUILD) -lbsphull $(LDLIBS)
 
 $(TOOL): $(BUILD)/obj/tool/cli.o $(LIBS_STATIC)
 	$(CC) $(CFLAGS) -o $@ $< $(LIBS_STATIC) $(LDLIBS)
@@ -138,12 +134,29 @@ $(BUILD)/tests/%: $(BUILD)/tests/%.o $(SUPPORT_OBJ) $(LIBS_STATIC)
 	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(LIBS_STATIC) $(CMOCKA_LIBS) $(LDLIBS)
 
 # Every test binary runs even when one fails; the target fails if any did.
-test: deps deps-demo
-	@$(MAKE) --no-print-directory all $(TEST_BIN)
-	@failed=0; for t in $(TEST_BIN); do \
+# `make test` needs only cmocka and pkg-config: it runs the demo's tests
+# too when the demo's libraries are there, and says so when they are not;
+# `make test-demo` installs those and runs the demo's tests alone.
+DEMO_FOUND = pkg-config --exists osmesa glfw3 gl libpng 2>/dev/null
+define run_tests
+	failed=0; for t in $(1); do \
 	  echo "== $$t"; (cd tests && ../$$t) || failed=$$((failed+1)); \
-	done; \
+	done
+endef
+
+test: deps
+	@$(MAKE) --no-print-directory all $(TEST_BIN)
+	@$(call run_tests,$(TEST_BIN)); \
+	echo "== symbols"; tests/check_symbols.sh $(SHARED) include/bsphull.h || failed=$$((failed+1)); \
+	if $(DEMO_FOUND); then \
+	  $(MAKE) --no-print-directory test-demo || failed=$$((failed+1)); \
+	else echo "skipping the demo's tests: no OSMesa/GLFW/libpng (make test-demo installs them)"; fi; \
 	if [ $$failed -ne 0 ]; then echo "$$failed test program(s) failed"; exit 1; fi
+
+test-demo: deps-demo
+	@$(MAKE) --no-print-directory all $(DEMO_TEST_BIN)
+	@$(call run_tests,$(DEMO_TEST_BIN)); \
+	if [ $$failed -ne 0 ]; then echo "$$failed demo test program(s) failed"; exit 1; fi
 
 check: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT=-O1 \
@@ -229,7 +242,6 @@ PNG_LIBS       = $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng)
 OSMESA_LIBS    = $(shell pkg-config --libs osmesa 2>/dev/null || echo -lOSMesa) $(PNG_LIBS)
 GLFW_LIBS      = $(shell pkg-config --libs glfw3 gl 2>/dev/null || echo -lglfw -lGL) $(PNG_LIBS)
 DEMO_TEST_LIBS = $(OSMESA_LIBS)
-TEST_BIN      += $(DEMO_TEST_BIN)
 
 # The level's text as a list of byte values for demo/level.c (od and sed
 # are on every POSIX machine, xxd is not).
@@ -279,13 +291,11 @@ install: all
 	install -m 644 include/bsphull.h include/bsphull_compile.h $(DESTDIR)$(PREFIX)/include/
 	install -m 644 $(STATIC) $(COMPILE_STATIC) $(DESTDIR)$(PREFIX)/lib/
 	install -m 755 $(SHARED) $(DESTDIR)$(PREFIX)/lib/libbsphull.so.0
-	install -m 755 $(COMPILE_SHARED) $(DESTDIR)$(PREFIX)/lib/libbsphull_compile.so.0
 	ln -sf libbsphull.so.0 $(DESTDIR)$(PREFIX)/lib/libbsphull.so
-	ln -sf libbsphull_compile.so.0 $(DESTDIR)$(PREFIX)/lib/libbsphull_compile.so
 	install -m 755 $(TOOL) $(DESTDIR)$(PREFIX)/bin/
 	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull\nDescription: collision against compiled BSP hulls (runtime)\nVersion: 0.1.0\nLibs: -L$${libdir} -lbsphull\nLibs.private: -lm\nCflags: -I$${includedir}\n' \
 	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull.pc
-	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull_compile\nDescription: compiles levels into bsphull models (offline side)\nVersion: 0.1.0\nRequires: bsphull\nLibs: -L$${libdir} -lbsphull_compile\nCflags: -I$${includedir}\n' \
+	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull_compile\nDescription: compiles levels into bsphull models (offline side)\nVersion: 0.1.0\nLibs: $${libdir}/libbsphull_compile.a $${libdir}/libbsphull.a -lm\nCflags: -I$${includedir}\n' \
 	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull_compile.pc
 
 clean:

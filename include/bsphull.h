@@ -46,6 +46,16 @@ extern "C" {
 
 #define BSP_VERSION_STRING "0.1.0"
 
+/* Marks the functions a shared libbsphull exports; everything else in it
+ * is built hidden (-fvisibility=hidden), as Box2D's B2_API. */
+#ifndef BSP_API
+#if defined(__GNUC__) || defined(__clang__)
+#define BSP_API __attribute__((visibility("default")))
+#else
+#define BSP_API
+#endif
+#endif
+
 /* ---- contents (Quake's numbers) ---------------------------------------- */
 
 #define BSP_CONTENTS_EMPTY (-1)
@@ -90,7 +100,7 @@ typedef struct bsp_error {
 } bsp_error;
 
 /// Short constant name of a status ("BSP_ERR_PARSE"); never NULL.
-const char *bsp_status_name(int status);
+BSP_API const char *bsp_status_name(int status);
 
 /* ---- allocator ------------------------------------------------------------ */
 
@@ -102,7 +112,7 @@ typedef struct bsp_allocator {
 
 /// Routes all of the library's allocations through `a` (NULL restores
 /// malloc/free). Set it before creating any object; process-wide.
-void bsp_set_allocator(const bsp_allocator *a);
+BSP_API void bsp_set_allocator(const bsp_allocator *a);
 
 /* ---- log ------------------------------------------------------------------ */
 
@@ -115,7 +125,7 @@ typedef void (*bsp_log_fn)(int level, const char *message, void *user);
 /// Routes the library's messages to fn (NULL: dropped, the default). The
 /// library never writes to stdout or stderr itself. Process-wide; set it
 /// before compiling or loading.
-void bsp_set_log(bsp_log_fn fn, void *user);
+BSP_API void bsp_set_log(bsp_log_fn fn, void *user);
 
 /* ---- flat arrays ---------------------------------------------------------- */
 
@@ -144,16 +154,16 @@ typedef struct bsp_model bsp_model; /* opaque; one allocation */
 
 /// Writes the model to path via a temporary file and rename; on failure the
 /// old file (if any) is untouched and no partial file is left.
-int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
+BSP_API int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
 /// Reads and fully validates a .bsph file.
-bsp_model *bsp_model_load(const char *path, bsp_error *err);
+BSP_API bsp_model *bsp_model_load(const char *path, bsp_error *err);
 /// Validates and copies a .bsph image from memory.
-bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err);
+BSP_API bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err);
 /// Serialises to a fresh buffer (free with bsp_free); returns its size or 0.
-size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
-void bsp_model_free(bsp_model *m);
+BSP_API size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
+BSP_API void bsp_model_free(bsp_model *m);
 /// Frees memory returned by the library (bsp_model_to_memory).
-void bsp_free(void *ptr);
+BSP_API void bsp_free(void *ptr);
 
 typedef struct bsp_model_info {
     int num_submodels;
@@ -164,30 +174,30 @@ typedef struct bsp_model_info {
     size_t bytes;        /* size of the model's single allocation */
 } bsp_model_info;
 
-bsp_model_info bsp_model_get_info(const bsp_model *m);
+BSP_API bsp_model_info bsp_model_get_info(const bsp_model *m);
 /// Read-only views of the flat arrays (valid while m lives).
-const bsp_plane *bsp_model_planes(const bsp_model *m);
-const bsp_node *bsp_model_nodes(const bsp_model *m);
+BSP_API const bsp_plane *bsp_model_planes(const bsp_model *m);
+BSP_API const bsp_node *bsp_model_nodes(const bsp_model *m);
 /// Bounds of a submodel's brushes (point hull), in its own frame.
-int bsp_model_submodel_bounds(const bsp_model *m, int submodel, float mins[3], float maxs[3]);
+BSP_API int bsp_model_submodel_bounds(const bsp_model *m, int submodel, float mins[3], float maxs[3]);
 
 /// Hull `hull` (0..num_hulls-1) of `submodel`; NULL when out of range.
-const bsp_hull *bsp_model_hull(const bsp_model *m, int submodel, int hull);
+BSP_API const bsp_hull *bsp_model_hull(const bsp_model *m, int submodel, int hull);
 /// The hull compiled for exactly this box (within 1e-3 per coordinate);
 /// NULL when none was. A zero box gives the point hull.
-const bsp_hull *bsp_model_hull_for_box(const bsp_model *m, int submodel,
-                                       const float mins[3], const float maxs[3]);
+BSP_API const bsp_hull *bsp_model_hull_for_box(const bsp_model *m, int submodel,
+                                               const float mins[3], const float maxs[3]);
 
 /* ---- point queries ---------------------------------------------------------- */
 
 /// Contents at p (BSP_CONTENTS_*); for box hulls "is the box at p blocked".
 /// Points exactly on a plane go to the front side. Non-finite p or NULL
 /// arguments give BSP_CONTENTS_SOLID.
-int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3]);
+BSP_API int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3]);
 /// Contents of n points (xyz interleaved) into out[n]; same answers as
 /// bsp_point_contents, walks several points at once.
-void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h,
-                             const float *points, size_t n, int *out);
+BSP_API void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h,
+                                     const float *points, size_t n, int *out);
 
 /* ---- sweeps ------------------------------------------------------------------ */
 
@@ -258,14 +268,14 @@ typedef struct bsp_trace_options {
 } bsp_trace_options;
 
 /// skin BSP_SKIN, blocking BSP_BLOCK_DEFAULT.
-bsp_trace_options bsp_default_trace_options(void);
+BSP_API bsp_trace_options bsp_default_trace_options(void);
 
 /// Exact sweep of a point through hull h (for a box hull: the box's origin).
-bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h,
-                         const float start[3], const float end[3]);
+BSP_API bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h,
+                                 const float start[3], const float end[3]);
 /// bsp_trace_line with a skin and blocking mask (opt NULL = defaults).
-bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],
-                            const float end[3], const bsp_trace_options *opt);
+BSP_API bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],
+                                    const float end[3], const bsp_trace_options *opt);
 /// Sweeps the box [mins,maxs] (origin-relative) from start to end against
 /// the hull compiled for exactly that box; status BSP_ERR_NO_HULL if none,
 /// BSP_ERR_RANGE for a submodel out of range, BSP_ERR_ARGUMENT for mins >
@@ -273,8 +283,8 @@ bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float s
 /// tolerance is placed with its mins corner on the hull box's (Quake's
 /// SV_HullForEntity offset). start, end, and the result's end and plane are
 /// in the submodel's frame.
-bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
-                        const float maxs[3], const float start[3], const float end[3]);
+BSP_API bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
+                                const float maxs[3], const float start[3], const float end[3]);
 
 #define BSP_BISECT_MAX_DEPTH 64
 
@@ -295,8 +305,8 @@ typedef struct bsp_bisect_result {
 /// it is solid it finds a free/solid boundary within 2^-max_depth of the
 /// segment, not necessarily the first one (a wall thinner than the probe
 /// spacing before it is missed).
-bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h,
-                             const float start[3], const float end[3], int max_depth);
+BSP_API bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h,
+                                     const float start[3], const float end[3], int max_depth);
 
 /* ---- motion ------------------------------------------------------------------ */
 
@@ -311,11 +321,11 @@ typedef struct bsp_move_options {
 } bsp_move_options;
 
 /// max_bumps 4, restitution 0, skin BSP_SKIN, stop_speed 0.
-bsp_move_options bsp_default_move_options(void);
+BSP_API bsp_move_options bsp_default_move_options(void);
 /// BSP_OK when every field of opt is in range (NULL: the defaults, which
 /// are); else BSP_ERR_RANGE with err (may be NULL) naming the first field
 /// out of range and its value. bsp_move refuses what this refuses.
-int bsp_move_check_options(const bsp_move_options *opt, bsp_error *err);
+BSP_API int bsp_move_check_options(const bsp_move_options *opt, bsp_error *err);
 
 typedef struct bsp_move_result {
     int status;              /* BSP_OK or an error as bsp_trace (bad dt/options: _RANGE) */
@@ -338,20 +348,20 @@ typedef struct bsp_move_result {
 /// Errors (NULL, NaN/Inf, dt < 0, options out of range) leave end = pos and
 /// velocity = vel as given; a step that would leave +-BSP_MAX_COORD stops
 /// at the last free point with status BSP_ERR_RANGE.
-bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[3],
-                         const float vel[3], float dt, const bsp_move_options *opt);
+BSP_API bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[3],
+                                 const float vel[3], float dt, const bsp_move_options *opt);
 
 /* ---- dynamic objects (world) ---------------------------------------------- */
 
 typedef struct bsp_world bsp_world; /* opaque */
 
 /// A world over hull h of m's submodel 0 (m must outlive it).
-bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err);
+BSP_API bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err);
 /// Drops every object of the last frame, O(1).
-void bsp_world_begin_frame(bsp_world *w);
+BSP_API void bsp_world_begin_frame(bsp_world *w);
 /// Inserts an object for this frame; BSP_OK or an error status.
-int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius);
-void bsp_world_free(bsp_world *w);
+BSP_API int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius);
+BSP_API void bsp_world_free(bsp_world *w);
 
 /*
  * A world is the static hull plus, for one frame, a set of spheres
@@ -459,36 +469,36 @@ typedef struct bsp_draw_item {
 /// several centers down the tree at once. Stops at the first object that
 /// is refused: returns its status, objects before it stay inserted;
 /// *inserted (may be NULL) gets how many were.
-int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *centers,
-                          const float *radii, size_t n, size_t *inserted);
+BSP_API int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *centers,
+                                  const float *radii, size_t n, size_t *inserted);
 /// The object inserted index-th (0-based) this frame.
-bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index);
+BSP_API bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index);
 /// Counts and bytes of the world as of now.
-bsp_world_info bsp_world_get_info(const bsp_world *w);
+BSP_API bsp_world_info bsp_world_get_info(const bsp_world *w);
 /// Every pair of this frame's objects whose spheres overlap, each pair once,
 /// grouped by the leaf where they meet (leaves in the order this frame
 /// first reached them); within a leaf in insertion order, or for a leaf
 /// holding many objects slab by slab along its longest axis.
-bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
+BSP_API bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
 /// Ids of the objects whose spheres overlap the sphere (center, radius),
 /// each once, in the order of a front-first walk of the leaves it reaches.
-bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
-                                       uint32_t *out, size_t cap);
+BSP_API bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
+                                               uint32_t *out, size_t cap);
 /// Places submodel (1..num_submodels-1) at origin (map units) for this
 /// frame: it then takes part in bsp_world_trace and bsp_world_point_contents
 /// through the hull with the world hull's index. Placing it again moves it.
-int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3]);
+BSP_API int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3]);
 /// Strongest contents at p over the static hull and the placed submodels
 /// (objects do not count). NULL or non-finite p give BSP_CONTENTS_SOLID.
-int bsp_world_point_contents(const bsp_world *w, const float p[3]);
+BSP_API int bsp_world_point_contents(const bsp_world *w, const float p[3]);
 /// First hit of a sphere of `radius` swept from start to end against the
 /// objects (sphere against sphere) and of the hull's origin against the
 /// static hull and the placed submodels (their hull already holds the box;
 /// radius does not apply to them). Objects with id ignore_id are skipped
 /// (BSP_WORLD_NO_ID skips none). Ties go to the static hull, then the
 /// submodels in ascending order, then objects in insertion order.
-bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
-                                       const float end[3], float radius, uint32_t ignore_id);
+BSP_API bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
+                                               const float end[3], float radius, uint32_t ignore_id);
 /// Back-to-front (painter's) order from eye (FAQ 1.10 with 1.15): every
 /// leaf of the static tree, each followed by the objects whose center lies
 /// in it, farther first (decreasing power; for points, farther centers).
@@ -498,8 +508,8 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
 /// BSP_WORLD_OBJECT_STRADDLES). Leaf ids are the world hull's: over the
 /// point hull they are those of bsp_faces_in_leaf, whose faces are drawn
 /// at their leaf's item. Placed submodels are not in the order.
-bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
-                                     size_t cap);
+BSP_API bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
+                                             size_t cap);
 
 #ifdef __cplusplus
 }

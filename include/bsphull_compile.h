@@ -40,13 +40,13 @@ typedef struct bsp_compile_options {
 
 /// Point hull, Quake's player hull (-16,-16,-24)..(16,16,32) and Quake's
 /// large hull (-32,-32,-24)..(32,32,64).
-bsp_compile_options bsp_default_compile_options(void);
+BSP_API bsp_compile_options bsp_default_compile_options(void);
 
 /// Compiles .map text. On failure returns NULL and fills err (line set for
 /// syntax errors). Warnings (dropped degenerate brushes) are counted in the
 /// model's info and printed when opt->verbose. opt NULL = defaults.
-bsp_model *bsp_compile_map(const char *text, size_t len,
-                           const bsp_compile_options *opt, bsp_error *err);
+BSP_API bsp_model *bsp_compile_map(const char *text, size_t len,
+                                   const bsp_compile_options *opt, bsp_error *err);
 
 /* ---- visible faces (for drawing) --------------------------------------------- */
 
@@ -91,10 +91,10 @@ typedef struct bsp_face_set {
 /// .map text). NULL with err filled on failure (BSP_ERR_PARSE for the
 /// text, BSP_ERR_NO_HULL when a submodel has no point hull, BSP_ERR_RANGE
 /// when the text's submodels do not match m's).
-bsp_face_set *bsp_faces_build(const bsp_model *m, const char *map_text, size_t len, bsp_error *err);
+BSP_API bsp_face_set *bsp_faces_build(const bsp_model *m, const char *map_text, size_t len, bsp_error *err);
 /// The faces attached to leaf of submodel (count in *count, 0 if none).
-const bsp_face *bsp_faces_in_leaf(const bsp_face_set *s, int submodel, int32_t leaf, size_t *count);
-void bsp_faces_free(bsp_face_set *s);
+BSP_API const bsp_face *bsp_faces_in_leaf(const bsp_face_set *s, int submodel, int32_t leaf, size_t *count);
+BSP_API void bsp_faces_free(bsp_face_set *s);
 
 #ifdef __cplusplus
 }
