@@ -6,6 +6,7 @@
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
+#   make soak       long property runs (tests/soak/soak_*.c), name=value lines
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen
 #   make install    PREFIX=/usr/local DESTDIR= : header, libs, tool, bsphull.pc
@@ -36,7 +37,7 @@ STATIC = $(BUILD)/libbsphull.a
 SHARED = $(BUILD)/libbsphull.so
 TOOL   = $(BUILD)/bsphull
 
-.PHONY: all test check bench bench-deps fuzz example demo install clean deps deps-demo
+.PHONY: all test check bench bench-deps fuzz soak example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(TOOL)
 
@@ -154,6 +155,22 @@ fuzz:
 	    $(BUILD)/fuzz/$$n.corpus $$seeds 2>&1 | grep -E 'stat::number_of_executed_units|ERROR|SUMMARY|Done' ; \
 	  test $${PIPESTATUS[0]:-0} -eq 0 || exit 1; \
 	done
+
+# ---- soak --------------------------------------------------------------------
+# Each tests/soak/soak_*.c is a program that runs a long property check,
+# prints name=value lines (among them its violation counts) and exits
+# non-zero on a violation. All run, from tests/; the target fails if any did.
+SOAK_BIN = $(patsubst tests/soak/%.c,$(BUILD)/soak/%,$(wildcard tests/soak/soak_*.c))
+
+$(BUILD)/soak/%: tests/soak/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STATIC)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -Itests/support -o $@ $< $(TEST_SUPPORT) $(STATIC) $(LDLIBS)
+
+soak: all $(SOAK_BIN)
+	@failed=0; for s in $(SOAK_BIN); do \
+	  echo "== $$s"; (cd tests && ../$$s) || failed=$$((failed+1)); \
+	done; \
+	if [ $$failed -ne 0 ]; then echo "$$failed soak program(s) failed"; exit 1; fi
 
 # ---- example -------------------------------------------------------------------
 example: all

@@ -227,7 +227,18 @@ BSP_TRACE_NOINLINE static int bsp_trace_place_end(const bsp_model *m, const bsp_
  * Pieces of zero length are dropped (grazing contact), except at the two
  * ends: the piece holding fraction 0 always follows the side of start and
  * the one holding 1 the side of end, so the walk's first and last leaves
- * are exactly the point contents of start and end. */
+ * are exactly the point contents of start and end. That holds by
+ * construction, whatever the rounding of fractions: ds and de are the
+ * point walk's own distances of start and end; the first piece is the one
+ * with t0 == 0 (near pieces keep t0) and the last the one with t1 == 1 (far
+ * pieces keep t1), walked last of all; every test that sends a piece
+ * whole to a side sends it to ds's side only if t1 < 1 or de agrees, and
+ * to de's side only if t0 > 0 or ds agrees (the piece-end test reads ds
+ * itself at t0 == 0 and de at t1 == 1); and a cut, made only when ds and
+ * de differ, sends its near piece to ds's side and its far piece to de's.
+ * So "no hit" means the
+ * end's leaf is free, and a hit's end is checked against the tree
+ * (bsp_trace_place_end), falling back to the start, which is then free. */
 static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bsp_hull *h,
                                                     const float s[3], const float e[3],
                                                     float skin, uint32_t mask,
@@ -306,8 +317,15 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
             } else {
                 /* Long segments cross most planes they meet while the piece
                  * being walked does not: test the piece's ends directly.
-                 * At fraction 0 this is ds exactly, and at 1 de is taken;
-                 * when ds and de share a sign the rounded d0, d1 keep it. */
+                 * At fraction 0 this is ds exactly, and at 1 de is taken,
+                 * so the pieces holding start and end follow their sides.
+                 * Between them d0 and d1 are rounded interpolations, which
+                 * may lose a sign that ds and de share: 67,693 units away
+                 * from a plane, ds + t0 * (de - ds) cancels to 0 (the
+                 * front) for an end 0.0012 behind it. The split below
+                 * sends the far piece to the side of de, which is only
+                 * right when ds and de differ; when they agree the whole
+                 * segment, and so this piece, is on their side. */
                 float dd = de - ds;
                 float d0 = ds + t0 * dd;
                 float d1 = t1 == 1.0f ? de : ds + t1 * dd;
@@ -324,6 +342,12 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
                     continue;
                 }
                 side = ds < 0.0f;
+                if (side == (de < 0.0f)) {
+                    node = nd->child[side];
+                    if (node < 0)
+                        break;
+                    continue;
+                }
             }
             /* Rounding may still put the crossing at an end of the piece:
              * then the piece goes whole, so that no zero-length piece is

@@ -15,6 +15,7 @@
 #include "brute_sweep.h"
 #include "levelgen.h"
 #include "model.h"
+#include "synthtree.h"
 #include "testutil.h"
 
 static const float zero3[3] = {0, 0, 0};
@@ -500,6 +501,65 @@ static void test_edge_cases_long_segments(void **state)
     assert_plane(&tr, 0, 0, 1, 0);
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
+}
+
+/* A long sweep whose last piece is cut off at fraction 1.0f by one plane
+ * (x = 0, crossed 1e-4 before the end, 10,000 units from the start) and
+ * then meets a plane that start and end are both behind (y = 0, the end
+ * 0.0012 behind it, the start 67,692): the piece's rounded start distance
+ * -67692 + 1 * 67692 is 0, the front, where both ends are on the back. The
+ * end's region {x >= 0, y < 0} is solid; the sweep enters it through
+ * x = 0. Before the fix the last piece went to the front and the sweep
+ * reported no hit with its end in solid. */
+static void test_long_sweep_end_follows_end_side(void **state)
+{
+    (void)state;
+    const bsp_dplane planes[2] = {{{1, 0, 0}, 0}, {{0, 1, 0}, 0}};
+    const bsp_cnode nodes[2] = {{0, {1, BSP_CONTENTS_EMPTY}},
+                                {1, {BSP_CONTENTS_EMPTY, BSP_CONTENTS_SOLID}}};
+    bsp_error err;
+    bsp_model *m = bsp_synth_tree_model(planes, 2, nodes, 2, 0, &err);
+    assert_non_null(m);
+    const bsp_hull *h = bsp_model_hull(m, 0, 0);
+    const float s[3] = {-10000.0f, -67692.0f, 0.0f}, e[3] = {1e-4f, -0.0012f, 0.0f};
+    assert_int_equal(bsp_point_contents(m, h, e), BSP_CONTENTS_SOLID);
+    bsp_trace tr = bsp_trace_line(m, h, s, e);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_int_equal(tr.start_solid, 0);
+    assert_true(tr.fraction < 1.0f);
+    assert_plane(&tr, -1, 0, 0, 0);
+    assert_int_equal(bsp_point_contents(m, h, tr.end), BSP_CONTENTS_EMPTY);
+    /* the same backwards leaves the solid at once */
+    tr = bsp_trace_line(m, h, e, s);
+    assert_int_equal(tr.start_solid, 1);
+    assert_int_equal(tr.all_solid, 0);
+    assert_true(tr.fraction == 1.0f);
+    bsp_model_free(m);
+}
+
+/* The same on E1M1 as the tool compiles it (issue 9's reproduction): the
+ * player-sized hull 2, an end 5 float steps behind y = 2864 and a start
+ * 67,693 units away. */
+static void test_e1m1_long_sweep_near_plane(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_test_read_file("data/e1m1.map", &len);
+    assert_non_null(text);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    assert_non_null(m);
+    const bsp_hull *h = bsp_model_hull(m, 0, 2);
+    const float s[3] = {-72278.5625f, -64828.9219f, -56529.9805f};
+    const float e[3] = {-640.0f, 2863.99878f, 198.005127f};
+    assert_int_equal(bsp_point_contents(m, h, e), BSP_CONTENTS_SOLID);
+    bsp_trace tr = bsp_trace_line(m, h, s, e);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_int_equal(tr.start_solid, 0);
+    assert_true(tr.fraction < 1.0f);
+    assert_int_equal(bsp_point_contents(m, h, tr.end), BSP_CONTENTS_EMPTY);
+    bsp_model_free(m);
 }
 
 /* ---- errors ---------------------------------------------------------------- */
@@ -1439,6 +1499,8 @@ int main(void)
         cmocka_unit_test(test_skin_option_and_mask),
         cmocka_unit_test(test_grazing_approach_stays_at_start),
         cmocka_unit_test(test_edge_cases_long_segments),
+        cmocka_unit_test(test_long_sweep_end_follows_end_side),
+        cmocka_unit_test(test_e1m1_long_sweep_near_plane),
         cmocka_unit_test(test_bad_input),
         cmocka_unit_test(test_lying_depth_cannot_overflow),
         cmocka_unit_test(test_single_leaf_hulls),
