@@ -213,9 +213,12 @@ fuzz:
 # non-zero on a violation. All run, from tests/; the target fails if any did.
 SOAK_BIN = $(patsubst tests/soak/%.c,$(BUILD)/soak/%,$(wildcard tests/soak/soak_*.c))
 
-$(BUILD)/soak/%: tests/soak/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STATIC)
+$(BUILD)/soak/%.o: tests/soak/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -Itests/support -o $@ $< $(TEST_SUPPORT) $(STATIC) $(LDLIBS)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(TEST_INC) -c $< -o $@
+
+$(BUILD)/soak/%: $(BUILD)/soak/%.o $(SUPPORT_OBJ) $(LIBS_STATIC)
+	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(LIBS_STATIC) $(LDLIBS)
 
 soak: all $(SOAK_BIN)
 	@failed=0; for s in $(SOAK_BIN); do \

@@ -13,6 +13,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 
+#include "bsphull_compile.h"
 #include "nearplane.h"
 #include "testutil.h"
 

@@ -4,6 +4,7 @@
  * Usage: soak_nearplane [traces per level] [seed]; prints name=value lines
  * and exits 1 when any sweep or move broke a promise. Run from tests/. */
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "nearplane.h"
 #include "testutil.h"
 
