@@ -89,6 +89,8 @@ typedef enum bsp_status {
     BSP_ERR_CONTENTS,    /* .bsph: unknown leaf contents */
     BSP_ERR_HULL,        /* .bsph: bad hull root, box or submodel table */
     BSP_ERR_DEPTH,       /* stored depth differs from the tree's, or deeper than BSP_MAX_DEPTH */
+    BSP_ERR_ENTITY,      /* .bsph: entity list inconsistent */
+    BSP_ERR_FACE,        /* .bsph: bad face, face vertex or face order */
     BSP_ERR_PLAYBACK,    /* demo playback file malformed */
     BSP_STATUS_COUNT
 } bsp_status;
@@ -171,6 +173,8 @@ typedef struct bsp_model_info {
     int num_planes;
     int num_nodes;
     int dropped_brushes; /* degenerate/unbounded brushes skipped at compile */
+    int num_entities;    /* bsp_model_num_entities */
+    size_t num_faces;    /* bsp_model_faces(m)->num_faces */
     size_t bytes;        /* size of the model's single allocation */
 } bsp_model_info;
 
@@ -510,6 +514,85 @@ BSP_API bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float s
 /// at their leaf's item. Placed submodels are not in the order.
 BSP_API bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
                                              size_t cap);
+
+/* ---- entities ---------------------------------------------------------------- */
+
+/*
+ * The level's entity list as the .map wrote it: entity 0 is worldspawn;
+ * each entity has key/value pairs in file order (a key may repeat: the
+ * last one counts, as in the Quake engine) and owns a submodel when it is
+ * a brush entity with collision (worldspawn and func_group: 0; func_door
+ * ...: 1..n; -1 none). Empty (0 entities) when the model was compiled with
+ * store_entities 0. Strings are NUL-terminated and live as long as the model.
+ */
+
+/// Entities in the model.
+BSP_API int bsp_model_num_entities(const bsp_model *m);
+/// Value of key in entity (the last pair with that key), NULL when the
+/// entity has no such key or is out of range. Keys compare exactly.
+BSP_API const char *bsp_entity_value(const bsp_model *m, int entity, const char *key);
+/// The first entity at index >= start whose key has exactly this value
+/// (bsp_entity_value), -1 when none: bsp_entity_find(m, 0, "classname",
+/// "info_player_start"); continue from the result + 1.
+BSP_API int bsp_entity_find(const bsp_model *m, int start, const char *key, const char *value);
+/// Pairs of entity (0 when out of range); pair i's key and value in *key
+/// and *value (either may be NULL) by bsp_entity_pair, which returns BSP_OK
+/// or BSP_ERR_RANGE (then both are NULL).
+BSP_API int bsp_entity_num_pairs(const bsp_model *m, int entity);
+BSP_API int bsp_entity_pair(const bsp_model *m, int entity, int i, const char **key, const char **value);
+/// The submodel an entity owns (0 world, 1..n brush entities), -1 none
+/// or out of range.
+BSP_API int bsp_entity_submodel(const bsp_model *m, int entity);
+/// The entity owning submodel (1..n: its brush entity; 0: worldspawn),
+/// -1 when none or out of range.
+BSP_API int bsp_model_submodel_entity(const bsp_model *m, int submodel);
+
+/* ---- visible faces (for drawing) --------------------------------------------- */
+
+/*
+ * The faces a renderer draws: the outside surface of the union of each
+ * submodel's brushes (FAQ 1.13). Every brush side is clipped by the other
+ * brushes of its submodel: the part inside a solid (or sky) brush is
+ * hidden, a liquid brush hides only the faces of other liquid brushes, so
+ * walls under water stay and the water's surface is kept, marked with its
+ * contents. Two faces touching back to back are both removed; of two
+ * coplanar faces pointing the same way the later brush's is kept. In the
+ * world (submodel 0), faces that look into the void outside a sealed level
+ * are dropped as qbsp does; a level that encloses nothing, or whose point
+ * entities stand in that void (a leak), keeps them. Each remaining fragment
+ * is pushed down the submodel's point hull, split by the node planes, and
+ * attached to the leaf in front of it: the non-solid leaf it faces.
+ */
+
+/// One convex face; vertices counter-clockwise seen from the front.
+typedef struct bsp_face {
+    int32_t leaf;          /* point-hull leaf in front: node_index*2+side, -1 single-leaf hull */
+    int32_t submodel;      /* 0 world, 1..n brush entities (in the submodel's own frame) */
+    int32_t contents;      /* contents of the brush the face lies on (SOLID, WATER, ...) */
+    int32_t leaf_contents; /* contents of that leaf (EMPTY, WATER, ...) */
+    float normal[3];       /* unit, out of the brush, into the leaf */
+    float dist;            /* plane: dot(normal, p) = dist */
+    uint32_t first_vertex; /* into bsp_face_set.vertices, xyz each */
+    uint32_t num_vertices; /* >= 3 */
+} bsp_face;
+
+/// Faces sorted by (submodel, leaf), so that a leaf's faces are contiguous.
+/// bsp_model_faces gives the set a model holds; the arrays live as long
+/// as the model.
+typedef struct bsp_face_set {
+    const bsp_face *faces;
+    size_t num_faces;
+    const float *vertices; /* [num_vertices][3] */
+    size_t num_vertices;
+    int outside_removed;   /* the world was found sealed and its outside faces dropped */
+    int dropped;           /* fragments that fell into solid leaves (slivers) */
+} bsp_face_set;
+
+/// The visible faces the model holds (never NULL for a model: num_faces
+/// 0 when it was compiled with store_faces 0); NULL for a NULL model.
+BSP_API const bsp_face_set *bsp_model_faces(const bsp_model *m);
+/// The faces attached to leaf of submodel (count in *count, 0 if none).
+BSP_API const bsp_face *bsp_faces_in_leaf(const bsp_face_set *s, int submodel, int32_t leaf, size_t *count);
 
 #ifdef __cplusplus
 }

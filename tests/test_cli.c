@@ -130,6 +130,8 @@ static void test_info(void **state)
              "planes 3\n"
              "nodes 3\n"
              "dropped_brushes 0\n"
+             "entities 0\n"
+             "faces 0\n"
              "submodel 0 bounds -1,-2,-3:1,2,3.5\n"
              "submodel 0 hull 0 box 0,0,0:0,0,0 root 0 nodes 2 planes 2 depth 2 bytes 58\n"
              "submodel 0 hull 1 box -16,-16,-24:16,16,32 root 2 nodes 1 planes 1 depth 1 bytes 29\n"
@@ -480,6 +482,21 @@ static void test_compile_options(void **state)
     free(out);
     free(err);
     assert_contents(path, "--hull 1", "0 0 7\n0 0 9\n", "-2\n-1\n");
+    /* the room keeps its entities and faces unless told not to */
+    snprintf(args, sizeof args, "info %s", path);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "\nentities 3\nfaces "));
+    assert_null(strstr(out, "\nfaces 0\n"));
+    free(out);
+    free(err);
+    char bare[512];
+    assert_int_equal(compile_level("data/room.map", "roombare.bsph", "--no-faces --no-entities", bare, sizeof bare),
+                     0);
+    snprintf(args, sizeof args, "info %s", bare);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "\nentities 0\nfaces 0\n"));
+    free(out);
+    free(err);
     /* same seed, same bytes */
     assert_int_equal(compile_level("data/room.map", "room8b.bsph", "--seed 7 --hull -8,-8,-8:8,8,8", again,
                                    sizeof again),

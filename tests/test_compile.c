@@ -1136,6 +1136,103 @@ static void test_memory_freed_and_nomem_paths(void **state)
     free(text);
 }
 
+/* The model keeps the .map's entities (pairs in file order, the submodel
+ * each owns) and the visible faces bsp_faces_build makes, through a save
+ * and load; store_entities / store_faces 0 leave them out and the hulls
+ * as they were. */
+static void test_model_holds_entities_and_faces(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_read("data/door.map", &len);
+    bsp_model *m = bsp_compile_ok(text, len, NULL);
+    bsp_map map;
+    bsp_error err;
+    assert_int_equal(bsp_map_parse(text, len, &map, &err), BSP_OK);
+    assert_int_equal(bsp_model_num_entities(m), map.num_entities);
+    assert_int_equal(bsp_model_num_entities(m), 6);
+    for (int e = 0; e < map.num_entities; e++) {
+        const bsp_map_entity *me = &map.entities[e];
+        assert_int_equal(bsp_entity_num_pairs(m, e), me->num_pairs);
+        assert_int_equal(bsp_entity_submodel(m, e), me->submodel);
+        for (int i = 0; i < me->num_pairs; i++) {
+            const char *k, *v;
+            assert_int_equal(bsp_entity_pair(m, e, i, &k, &v), BSP_OK);
+            assert_string_equal(k, map.pairs[me->first_pair + i].key);
+            assert_string_equal(v, map.pairs[me->first_pair + i].value);
+        }
+    }
+    bsp_map_free(&map);
+    assert_string_equal(bsp_entity_value(m, 0, "classname"), "worldspawn");
+    assert_string_equal(bsp_entity_value(m, 0, "message"), "bsphull door");
+    assert_null(bsp_entity_value(m, 0, "nokey"));
+    assert_null(bsp_entity_value(m, 6, "classname"));
+    int door = bsp_entity_find(m, 0, "classname", "func_door");
+    assert_int_equal(door, 2);
+    assert_string_equal(bsp_entity_value(m, door, "targetname"), "door1");
+    assert_int_equal(bsp_entity_submodel(m, door), 1);
+    assert_int_equal(bsp_model_submodel_entity(m, 1), door);
+    assert_int_equal(bsp_model_submodel_entity(m, 0), 0);
+    assert_int_equal(bsp_model_submodel_entity(m, 2), -1);
+    assert_int_equal(bsp_entity_submodel(m, bsp_entity_find(m, 0, "classname", "func_illusionary")), -1);
+    int light = bsp_entity_find(m, 0, "classname", "light");
+    assert_int_equal(light, 4);
+    assert_int_equal(bsp_entity_find(m, light + 1, "classname", "light"), 5);
+    assert_int_equal(bsp_entity_find(m, 6, "classname", "light"), -1);
+    const char *k = "x", *v = "y";
+    assert_int_equal(bsp_entity_pair(m, 0, 3, &k, &v), BSP_ERR_RANGE);
+    assert_null(k);
+    assert_null(v);
+    assert_int_equal(bsp_model_num_entities(NULL), 0);
+
+    /* the faces are bsp_faces_build's, exactly */
+    bsp_face_set *built = bsp_faces_build(m, text, len, &err);
+    assert_non_null(built);
+    const bsp_face_set *held = bsp_model_faces(m);
+    assert_int_equal(held->num_faces, built->num_faces);
+    assert_int_equal(held->num_vertices, built->num_vertices);
+    assert_true(held->num_faces > 0);
+    assert_memory_equal(held->faces, built->faces, built->num_faces * sizeof *built->faces);
+    assert_memory_equal(held->vertices, built->vertices, built->num_vertices * 3 * sizeof(float));
+    assert_int_equal(held->outside_removed, built->outside_removed);
+    assert_int_equal(held->dropped, built->dropped);
+    assert_int_equal(bsp_model_get_info(m).num_faces, built->num_faces);
+    bsp_faces_free(built);
+
+    /* through the file format */
+    void *img = NULL;
+    size_t size = bsp_model_to_memory(m, &img, &err);
+    assert_true(size > 0);
+    bsp_model *loaded = bsp_model_from_memory(img, size, &err);
+    assert_non_null(loaded);
+    assert_int_equal(bsp_model_num_entities(loaded), 6);
+    assert_string_equal(bsp_entity_value(loaded, door, "speed"), "100");
+    assert_int_equal(bsp_model_faces(loaded)->num_faces, held->num_faces);
+    assert_memory_equal(bsp_model_faces(loaded)->faces, held->faces, held->num_faces * sizeof *held->faces);
+    assert_int_equal(bsp_model_faces(loaded)->outside_removed, held->outside_removed);
+    bsp_model_free(loaded);
+
+    /* left out on request; the collision part is the same */
+    bsp_compile_options bare = bsp_default_compile_options();
+    bare.store_entities = 0;
+    bare.store_faces = 0;
+    bsp_model *b = bsp_compile_ok(text, len, &bare);
+    assert_int_equal(bsp_model_num_entities(b), 0);
+    assert_int_equal(bsp_model_faces(b)->num_faces, 0);
+    assert_int_equal(bsp_model_submodel_entity(b, 1), -1);
+    void *bimg = NULL;
+    size_t bsize = bsp_model_to_memory(b, &bimg, &err);
+    assert_true(bsize > 0 && bsize < size);
+    assert_int_equal(bsp_model_get_info(b).num_nodes, bsp_model_get_info(m).num_nodes);
+    assert_memory_equal(bsp_model_nodes(b), bsp_model_nodes(m),
+                        (size_t)bsp_model_get_info(m).num_nodes * sizeof(bsp_node));
+    bsp_free(bimg);
+    bsp_model_free(b);
+    bsp_free(img);
+    bsp_model_free(m);
+    free(text);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1151,6 +1248,7 @@ int main(void)
         cmocka_unit_test(test_data_levels_match_brute_force),
         cmocka_unit_test(test_data_levels_known_points),
         cmocka_unit_test(test_e1m1_matches_brute_force),
+        cmocka_unit_test(test_model_holds_entities_and_faces),
         cmocka_unit_test(test_near_coplanar_levels_known_points),
         cmocka_unit_test(test_near_coplanar_pairs_match_brute_force),
         cmocka_unit_test(test_deterministic),

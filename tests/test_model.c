@@ -15,6 +15,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "bsphull_compile.h"
 #include "mem.h"
 #include "model.h"
 #include "synthtree.h"
@@ -653,7 +654,7 @@ static void test_file_round_trip_bit_identical(void **state)
     assert_memory_equal(img, "BSPH", 4);
     assert_int_equal(img[4], 0x04);
     assert_int_equal(img[7], 0x01);
-    assert_int_equal(get_u32(img + BSP_FILE_OFS_VERSION), 1);
+    assert_int_equal(get_u32(img + BSP_FILE_OFS_VERSION), 2);
     assert_int_equal(get_u64(img + BSP_FILE_OFS_FILE_SIZE), size);
     assert_int_equal(get_u32(img + BSP_FILE_OFS_CHECKSUM), bsp_file_checksum(img, size));
     assert_int_equal(get_u32(img + BSP_FILE_OFS_NUM_NODES), 7);
@@ -1079,6 +1080,76 @@ static void test_structural_errors(void **state)
  * checksum: saved from a model whose hull 0 is a chain of BSP_MAX_DEPTH
  * nodes and hull 1 one node after it, then edited so that the chain's last
  * node leads into hull 1's node, hull 1 becoming a leaf. */
+/* A compiled room with its entities and faces as an image. */
+static unsigned char *room_image(size_t *size)
+{
+    size_t len;
+    char *text = bsp_test_read_file("data/room.map", &len);
+    assert_non_null(text);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    assert_non_null(m);
+    void *buf = NULL;
+    *size = bsp_model_to_memory(m, &buf, &err);
+    assert_true(*size > 0);
+    bsp_model_free(m);
+    return buf;
+}
+
+/* Every field of the entity and face sections is checked at load, and
+ * the message names the record. */
+static void test_entity_and_face_errors(void **state)
+{
+    (void)state;
+    size_t size;
+    unsigned char *img = room_image(&size);
+    bsp_error err;
+    bsp_model *m = bsp_model_from_memory(img, size, &err);
+    assert_non_null(m);
+    uint32_t nf = get_u32(img + BSP_FILE_OFS_NUM_FACES), nb = get_u32(img + BSP_FILE_OFS_NUM_STRING_BYTES);
+    assert_int_equal(nf, bsp_model_faces(m)->num_faces);
+    assert_true(nf > 2 && get_u32(img + BSP_FILE_OFS_NUM_ENTITIES) > 0);
+    /* two faces in different leaves, for the order check */
+    size_t j = 1;
+    while (j < nf && bsp_model_faces(m)->faces[j].leaf == bsp_model_faces(m)->faces[0].leaf)
+        j++;
+    assert_true(j < nf);
+    bsp_model_free(m);
+    size_t ent = section(img, BSP_FILE_SECTION_ENTITIES), pairs = section(img, BSP_FILE_SECTION_PAIRS);
+    size_t strs = section(img, BSP_FILE_SECTION_STRINGS), faces = section(img, BSP_FILE_SECTION_FACES);
+    size_t verts = section(img, BSP_FILE_SECTION_FACE_VERTICES);
+    size_t f0 = faces, fj = faces + j * BSP_FILE_FACE_SIZE;
+    const struct {
+        edit e;
+        int status;
+        const char *text;
+    } cases[] = {
+        {{ent, 1}, BSP_ERR_ENTITY, "entity 0: pairs 1+"},
+        {{ent + 4, 1000}, BSP_ERR_ENTITY, "entity 0: pairs 0+1000"},
+        {{ent + 8, 9}, BSP_ERR_ENTITY, "entity 0: submodel 9 outside -1..0"},
+        {{ent + 8, (uint32_t)-2}, BSP_ERR_ENTITY, "entity 0: submodel -2"},
+        {{pairs, nb}, BSP_ERR_ENTITY, "pair 0: key"},
+        {{pairs + 4, 0xFFFFFFFFu}, BSP_ERR_ENTITY, "pair 0: key 0 or value 4294967295 outside"},
+        {{strs + nb - 4, 0x41414141u}, BSP_ERR_ENTITY, "strings: the last of"},
+        {{f0, 1u << 30}, BSP_ERR_FACE, "face 0: leaf 1073741824"},
+        {{f0 + 4, 1}, BSP_ERR_FACE, "face 0: submodel 1 outside 0..0"},
+        {{f0 + 8, 7}, BSP_ERR_FACE, "contents 7 unknown"},
+        {{f0 + 12, (uint32_t)BSP_CONTENTS_LAVA}, BSP_ERR_FACE, "face 0: leaf"},
+        {{fj, 0}, BSP_ERR_FACE, "not sorted by submodel and leaf"},
+        {{f0 + 16, fbits(2.0f)}, BSP_ERR_FACE, "face 0: plane non-finite or not unit"},
+        {{f0 + 28, fbits(INFINITY)}, BSP_ERR_FACE, "face 0: plane non-finite"},
+        {{f0 + 36, 2}, BSP_ERR_FACE, "face 0: vertices 0+2 outside"},
+        {{f0 + 32, 0xFFFFFFF0u}, BSP_ERR_FACE, "face 0: vertices 4294967280+"},
+        {{verts + 4, fbits(NAN)}, BSP_ERR_FACE, "face vertex 0: not finite"},
+        {{BSP_FILE_OFS_NUM_FACES, nf + 1}, BSP_ERR_HEADER, "faces section is"},
+        {{BSP_FILE_OFS_NUM_ENTITIES, 0x80000000u}, BSP_ERR_HEADER, "2147483648 entities"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++)
+        expect_edit(img, size, &cases[i].e, 1, cases[i].status, cases[i].text);
+    bsp_free(img);
+}
+
 static void test_load_rejects_too_deep(void **state)
 {
     (void)state;
@@ -1197,14 +1268,20 @@ static void test_header_errors(void **state)
     FRESH();
     copy[3] = 'X';
     expect_load_error(copy, size, BSP_ERR_MAGIC, "magic");
-    expect_load_error(copy, 2, BSP_ERR_TRUNCATED, "shorter than the 128-byte header"); /* "BS" is a prefix */
+    expect_load_error(copy, 2, BSP_ERR_TRUNCATED, "shorter than the 256-byte header"); /* "BS" is a prefix */
     expect_load_error((const unsigned char *)"BX", 2, BSP_ERR_MAGIC, NULL);
     FRESH();
     put_u32(copy + BSP_FILE_OFS_BYTE_ORDER, 0x04030201); /* as a big-endian writer would */
     expect_load_error(copy, size, BSP_ERR_ENDIAN, "byte order marker 0x04030201");
     FRESH();
-    put_u32(copy + BSP_FILE_OFS_VERSION, 2);
-    expect_load_error(copy, size, BSP_ERR_VERSION, "version 2");
+    put_u32(copy + BSP_FILE_OFS_VERSION, 3);
+    expect_load_error(copy, size, BSP_ERR_VERSION, "offset 8: version 3, this library reads 2");
+    /* an older file, even one shorter than today's header: rebuild it */
+    FRESH();
+    put_u32(copy + BSP_FILE_OFS_VERSION, 1);
+    expect_load_error(copy, size, BSP_ERR_VERSION,
+                      "offset 8: version 1, this library reads 2: rebuild it with bsphull compile");
+    expect_load_error(copy, 128, BSP_ERR_VERSION, "version 1");
     FRESH();
     copy[BSP_FILE_OFS_CHECKSUM] ^= 1;
     expect_load_error(copy, size, BSP_ERR_CHECKSUM, "offset 12: checksum");
@@ -1233,7 +1310,7 @@ static void test_header_errors(void **state)
         {BSP_FILE_OFS_SECTIONS + 16 * BSP_FILE_SECTION_NODES, 64, 1, "nodes section at 64+84 lies outside"},
         {BSP_FILE_OFS_SECTIONS + 16 * BSP_FILE_SECTION_SUBMODELS, UINT64_MAX - 8, 1, "submodels section at"},
         {BSP_FILE_OFS_SECTIONS + 16 * BSP_FILE_SECTION_SUBMODELS, 0, 1, "lies outside"},
-        {BSP_FILE_OFS_SECTIONS + 16 * BSP_FILE_SECTION_HULLS, 136, 1,
+        {BSP_FILE_OFS_SECTIONS + 16 * BSP_FILE_SECTION_HULLS, BSP_FILE_HEADER_SIZE + 8, 1,
          "hulls section overlaps the planes section"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
@@ -1418,6 +1495,7 @@ int main(void)
         cmocka_unit_test(test_load_rejects_too_deep),
         cmocka_unit_test(test_noncontiguous_hull_rejected),
         cmocka_unit_test(test_header_errors),
+        cmocka_unit_test(test_entity_and_face_errors),
         cmocka_unit_test(test_sections_in_any_order),
         cmocka_unit_test(test_load_nomem),
         cmocka_unit_test(test_random_trees_round_trip),

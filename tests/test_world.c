@@ -141,7 +141,8 @@ static void test_create_rejects_bad_trees(void **state)
     bsp_error err;
     bsp_node nodes[3] = {{0, {1, BSP_CONTENTS_SOLID}}, {0, {BSP_CONTENTS_EMPTY, -9}}, {0, {-1, -1}}};
     bsp_hull hull = {0, {0, 0, 0}, {0, 0, 0}, 2};
-    bsp_model m = {1, 3, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, NULL, 0};
+    bsp_model m = {.num_planes = 1, .num_nodes = 3, .num_submodels = 1, .num_hulls = 1, .planes = one_planes,
+                   .plane_types = one_types, .nodes = nodes, .hulls = &hull, .submodels = one_subs};
     assert_null(bsp_world_create(&m, &hull, &err));
     assert_int_equal(err.status, BSP_ERR_CONTENTS);
 
@@ -187,7 +188,8 @@ static void test_create_rejects_too_deep(void **state)
         nodes[i].child[1] = BSP_CONTENTS_SOLID;
     }
     bsp_hull hull = {0, {0, 0, 0}, {0, 0, 0}, N};
-    bsp_model hm = {1, N, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, NULL, 0};
+    bsp_model hm = {.num_planes = 1, .num_nodes = N, .num_submodels = 1, .num_hulls = 1, .planes = one_planes,
+                    .plane_types = one_types, .nodes = nodes, .hulls = &hull, .submodels = one_subs};
     bsp_error err;
     assert_null(bsp_world_create(&hm, &hull, &err));
     assert_int_equal(err.status, BSP_ERR_DEPTH);

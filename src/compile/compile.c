@@ -10,6 +10,7 @@
  * when no fragment stronger than the strongest filling one is left. */
 #include "compile.h"
 
+#include "extras.h"
 #include "mathlib.h"
 #include "mem.h"
 
@@ -813,6 +814,8 @@ bsp_compile_options bsp_default_compile_options(void)
     o.seed = 0;
     o.splitter_samples = 0;
     o.verbose = 0;
+    o.store_entities = 1;
+    o.store_faces = 1;
     return o;
 }
 
@@ -1054,6 +1057,11 @@ bsp_model *bsp_compile_map(const char *text, size_t len, const bsp_compile_optio
     if (bsp_compile_trees(&map, opt, &c, err) == BSP_OK) {
         m = bsp_compiled_model(&c, err);
         bsp_compiled_free(&c);
+    }
+    if (m && (opt->store_entities || opt->store_faces)) {
+        bsp_model *full = bsp_compile_extras(m, &map, opt, err);
+        bsp_model_free(m);
+        m = full;
     }
     bsp_map_free(&map);
     return m;

@@ -632,18 +632,6 @@ static void bsp_faces_release(bsp_fbuild *b)
     bsp_plane_pool_free(&b->pool);
 }
 
-/* The point hull of a submodel: hull 0 when it is the point, else the one
- * compiled for a zero box. */
-static const bsp_hull *bsp_faces_point_hull(const bsp_model *m, int submodel)
-{
-    const bsp_hull *h = bsp_model_hull(m, submodel, 0);
-    if (h && h->mins[0] == 0 && h->mins[1] == 0 && h->mins[2] == 0 && h->maxs[0] == 0 &&
-        h->maxs[1] == 0 && h->maxs[2] == 0)
-        return h;
-    const float zero[3] = {0, 0, 0};
-    return bsp_model_hull_for_box(m, submodel, zero, zero);
-}
-
 bsp_face_set *bsp_faces_build(const bsp_model *m, const char *map_text, size_t len, bsp_error *err)
 {
     bsp_error_clear(err);
@@ -654,32 +642,39 @@ bsp_face_set *bsp_faces_build(const bsp_model *m, const char *map_text, size_t l
     bsp_map map;
     if (bsp_map_parse(map_text, len, &map, err) != BSP_OK)
         return NULL;
+    bsp_face_set *set = bsp_faces_from_map(m, &map, err);
+    bsp_map_free(&map);
+    return set;
+}
+
+bsp_face_set *bsp_faces_from_map(const bsp_model *m, const bsp_map *map, bsp_error *err)
+{
     bsp_fbuild b;
     memset(&b, 0, sizeof b);
     b.m = m;
     bsp_plane_pool_init(&b.pool);
     int st = BSP_OK;
     bsp_face_set *set = NULL;
-    if ((uint32_t)map.num_submodels != m->num_submodels) {
+    if ((uint32_t)map->num_submodels != m->num_submodels) {
         bsp_fail(err, BSP_ERR_RANGE, 0, "faces: the text has %d submodels, the model %u",
-                 map.num_submodels, m->num_submodels);
+                 map->num_submodels, m->num_submodels);
         goto done;
     }
     for (uint32_t s = 0; s < m->num_submodels; s++) {
-        if (!bsp_faces_point_hull(m, (int)s)) {
+        if (!bsp_model_point_hull(m, (int)s)) {
             bsp_fail(err, BSP_ERR_NO_HULL, 0, "faces: submodel %u has no point hull", s);
             goto done;
         }
     }
-    for (int e = 0; e < map.num_entities && st == BSP_OK; e++) {
-        const bsp_map_entity *ent = &map.entities[e];
+    for (int e = 0; e < map->num_entities && st == BSP_OK; e++) {
+        const bsp_map_entity *ent = &map->entities[e];
         if (ent->submodel < 0)
             continue;
         for (int k = 0; k < ent->num_brushes && st == BSP_OK; k++) {
-            const bsp_map_brush *mb = &map.brushes[ent->first_brush + k];
+            const bsp_map_brush *mb = &map->brushes[ent->first_brush + k];
             bsp_brush *br = NULL;
             int defect = 0;
-            st = bsp_brush_from_map(&map.sides[mb->first_side], mb->num_sides, mb->line, &b.pool, &br,
+            st = bsp_brush_from_map(&map->sides[mb->first_side], mb->num_sides, mb->line, &b.pool, &br,
                                     &defect);
             if (st != BSP_OK || !br)
                 continue; /* degenerate brushes are dropped, as by the compiler */
@@ -709,7 +704,7 @@ bsp_face_set *bsp_faces_build(const bsp_model *m, const char *map_text, size_t l
     for (size_t f = 0; f < clipped && st == BSP_OK; f++) {
         b.pending = b.frags[f];
         b.frags[f].w = NULL;
-        const bsp_hull *h = bsp_faces_point_hull(m, b.pending.submodel);
+        const bsp_hull *h = bsp_model_point_hull(m, b.pending.submodel);
         st = bsp_faces_push(m, h->root, b.pending.w, b.pool.planes[b.pending.plane].normal, bsp_faces_emit,
                             &b);
     }
@@ -719,36 +714,14 @@ bsp_face_set *bsp_faces_build(const bsp_model *m, const char *map_text, size_t l
     }
     int removed = 0;
     if (st == BSP_OK)
-        st = bsp_faces_remove_outside(&b, &map, bsp_faces_point_hull(m, 0), &removed);
+        st = bsp_faces_remove_outside(&b, map, bsp_model_point_hull(m, 0), &removed);
     if (st == BSP_OK)
         set = bsp_faces_assemble(&b, removed, err);
     else
         bsp_fail(err, st, 0, "faces: out of memory");
 done:
     bsp_faces_release(&b);
-    bsp_map_free(&map);
     return set;
-}
-
-const bsp_face *bsp_faces_in_leaf(const bsp_face_set *s, int submodel, int32_t leaf, size_t *count)
-{
-    *count = 0;
-    if (!s)
-        return NULL;
-    size_t lo = 0, hi = s->num_faces;
-    while (lo < hi) {
-        size_t mid = lo + (hi - lo) / 2;
-        const bsp_face *f = &s->faces[mid];
-        if (f->submodel < submodel || (f->submodel == submodel && f->leaf < leaf))
-            lo = mid + 1;
-        else
-            hi = mid;
-    }
-    size_t end = lo;
-    while (end < s->num_faces && s->faces[end].submodel == submodel && s->faces[end].leaf == leaf)
-        end++;
-    *count = end - lo;
-    return *count ? &s->faces[lo] : NULL;
 }
 
 void bsp_faces_free(bsp_face_set *s)

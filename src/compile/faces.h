@@ -15,6 +15,9 @@
 /* Margin of the box that closes the world's outermost leaves. */
 #define BSP_FACES_BOX_MARGIN 64.0
 
+/* bsp_faces_build for a map already parsed (map is only read). */
+bsp_face_set *bsp_faces_from_map(const bsp_model *m, const bsp_map *map, bsp_error *err);
+
 /* Receives a fragment that reached leaf (id node*2+side, -1 for a
  * single-leaf hull) with its contents; takes ownership of w. Returns
  * BSP_OK or an error that stops the walk. */

@@ -90,25 +90,38 @@ static int bsp_plane_type_of(const float n[3])
 
 #define BSP_QNODE_ALIGN 64
 
+/* The element counts of a model's arrays. */
+typedef struct bsp_model_counts {
+    size_t planes, nodes, submodels, hulls; /* hulls per submodel */
+    size_t entities, pairs, string_bytes, faces, face_vertices;
+} bsp_model_counts;
+
 typedef struct bsp_model_layout {
     size_t planes, plane_types, nodes, hulls, submodels, qnodes, total;
+    size_t entities, pairs, strings, faces, face_vertices;
 } bsp_model_layout;
 
 /* Sections 16-byte aligned (bsp_mem_alloc's alignment; a plane stays in
  * one cache line); qnodes last, with slack to align them to 64 whatever
  * address the block gets. */
-static int bsp_model_layout_compute(size_t num_planes, size_t num_nodes, size_t num_hull_slots,
-                                    size_t num_submodels, bsp_model_layout *l)
+static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout *l)
 {
-    size_t off = sizeof(struct bsp_model), qbytes;
-    if (bsp_size_take(&off, num_nodes, sizeof(bsp_node), 16, &l->nodes) ||
-        bsp_size_take(&off, num_planes, sizeof(bsp_plane), 16, &l->planes) ||
-        bsp_size_take(&off, num_hull_slots, sizeof(bsp_hull), 16, &l->hulls) ||
-        bsp_size_take(&off, num_submodels, sizeof(bsp_submodel), 16, &l->submodels) ||
-        bsp_size_take(&off, num_planes, 1, 16, &l->plane_types) || bsp_size_align(&off, 16))
+    size_t off = sizeof(struct bsp_model), qbytes, slots;
+    if (bsp_size_mul(c->submodels, c->hulls, &slots) ||
+        bsp_size_take(&off, c->nodes, sizeof(bsp_node), 16, &l->nodes) ||
+        bsp_size_take(&off, c->planes, sizeof(bsp_plane), 16, &l->planes) ||
+        bsp_size_take(&off, slots, sizeof(bsp_hull), 16, &l->hulls) ||
+        bsp_size_take(&off, c->submodels, sizeof(bsp_submodel), 16, &l->submodels) ||
+        bsp_size_take(&off, c->planes, 1, 16, &l->plane_types) ||
+        bsp_size_take(&off, c->entities, sizeof(bsp_model_entity), 16, &l->entities) ||
+        bsp_size_take(&off, c->pairs, sizeof(bsp_model_pair), 16, &l->pairs) ||
+        bsp_size_take(&off, c->string_bytes, 1, 16, &l->strings) ||
+        bsp_size_take(&off, c->faces, sizeof(bsp_face), 16, &l->faces) ||
+        bsp_size_take(&off, c->face_vertices, 3 * sizeof(float), 16, &l->face_vertices) ||
+        bsp_size_align(&off, 16))
         return -1;
     l->qnodes = off;
-    if (bsp_size_mul(num_nodes, sizeof(bsp_qnode), &qbytes) || bsp_size_add(&off, qbytes) ||
+    if (bsp_size_mul(c->nodes, sizeof(bsp_qnode), &qbytes) || bsp_size_add(&off, qbytes) ||
         bsp_size_add(&off, BSP_QNODE_ALIGN - 16))
         return -1;
     l->total = off;
@@ -117,13 +130,10 @@ static int bsp_model_layout_compute(size_t num_planes, size_t num_nodes, size_t 
 
 /* Allocates a model with room for the given counts and points its arrays
  * into the block; the arrays are left for the caller to fill. */
-static bsp_model *bsp_model_alloc(size_t num_planes, size_t num_nodes, size_t num_submodels,
-                                  size_t num_hulls, bsp_error *err)
+static bsp_model *bsp_model_alloc(const bsp_model_counts *c, bsp_error *err)
 {
     bsp_model_layout l;
-    size_t slots;
-    if (bsp_size_mul(num_submodels, num_hulls, &slots) ||
-        bsp_model_layout_compute(num_planes, num_nodes, slots, num_submodels, &l)) {
+    if (bsp_model_layout_compute(c, &l)) {
         bsp_fail(err, BSP_ERR_NOMEM, 0, "model size overflows");
         return NULL;
     }
@@ -134,15 +144,25 @@ static bsp_model *bsp_model_alloc(size_t num_planes, size_t num_nodes, size_t nu
     }
     memset(block, 0, l.total);
     bsp_model *m = (bsp_model *)block;
-    m->num_planes = (uint32_t)num_planes;
-    m->num_nodes = (uint32_t)num_nodes;
-    m->num_submodels = (uint32_t)num_submodels;
-    m->num_hulls = (uint32_t)num_hulls;
+    m->num_planes = (uint32_t)c->planes;
+    m->num_nodes = (uint32_t)c->nodes;
+    m->num_submodels = (uint32_t)c->submodels;
+    m->num_hulls = (uint32_t)c->hulls;
     m->planes = (const bsp_plane *)(block + l.planes);
     m->plane_types = block + l.plane_types;
     m->nodes = (const bsp_node *)(block + l.nodes);
     m->hulls = (const bsp_hull *)(block + l.hulls);
     m->submodels = (const bsp_submodel *)(block + l.submodels);
+    m->num_entities = (uint32_t)c->entities;
+    m->num_pairs = (uint32_t)c->pairs;
+    m->num_string_bytes = (uint32_t)c->string_bytes;
+    m->entities = (const bsp_model_entity *)(block + l.entities);
+    m->pairs = (const bsp_model_pair *)(block + l.pairs);
+    m->strings = (const char *)(block + l.strings);
+    m->faces.faces = (const bsp_face *)(block + l.faces);
+    m->faces.num_faces = c->faces;
+    m->faces.vertices = (const float *)(block + l.face_vertices);
+    m->faces.num_vertices = c->face_vertices;
     size_t q = l.qnodes, mis = ((uintptr_t)block + q) % BSP_QNODE_ALIGN;
     if (mis)
         q += BSP_QNODE_ALIGN - mis; /* within the slack: block is 16-aligned */
@@ -158,6 +178,19 @@ static bsp_node *bsp_w_nodes(bsp_model *m) { return (bsp_node *)(uintptr_t)m->no
 static bsp_hull *bsp_w_hulls(bsp_model *m) { return (bsp_hull *)(uintptr_t)m->hulls; }
 static bsp_submodel *bsp_w_submodels(bsp_model *m) { return (bsp_submodel *)(uintptr_t)m->submodels; }
 static bsp_qnode *bsp_w_qnodes(bsp_model *m) { return (bsp_qnode *)(uintptr_t)m->qnodes; }
+static bsp_model_entity *bsp_w_entities(bsp_model *m) { return (bsp_model_entity *)(uintptr_t)m->entities; }
+static bsp_model_pair *bsp_w_pairs(bsp_model *m) { return (bsp_model_pair *)(uintptr_t)m->pairs; }
+static char *bsp_w_strings(bsp_model *m) { return (char *)(uintptr_t)m->strings; }
+static bsp_face *bsp_w_faces(bsp_model *m) { return (bsp_face *)(uintptr_t)m->faces.faces; }
+static float *bsp_w_face_vertices(bsp_model *m) { return (float *)(uintptr_t)m->faces.vertices; }
+
+/* The counts of an existing model. */
+static bsp_model_counts bsp_model_counts_of(const bsp_model *m)
+{
+    bsp_model_counts c = {m->num_planes, m->num_nodes, m->num_submodels, m->num_hulls, m->num_entities,
+                          m->num_pairs, m->num_string_bytes, m->faces.num_faces, m->faces.num_vertices};
+    return c;
+}
 
 void bsp_model_free(bsp_model *m)
 {
@@ -310,6 +343,114 @@ static int bsp_model_validate_submodels(const bsp_model *m, bsp_error *err)
     return BSP_OK;
 }
 
+static int bsp_model_validate_entities(const bsp_model *m, bsp_error *err)
+{
+    uint32_t nb = m->num_string_bytes;
+    if (nb && m->strings[nb - 1] != '\0')
+        return bsp_fail(err, BSP_ERR_ENTITY, 0, "strings: the last of %u bytes is not NUL", nb);
+    uint32_t next = 0;
+    int32_t last_sub = 0;
+    for (uint32_t e = 0; e < m->num_entities; e++) {
+        const bsp_model_entity *ent = &m->entities[e];
+        if (ent->first_pair != next || ent->num_pairs > m->num_pairs - next)
+            return bsp_fail(err, BSP_ERR_ENTITY, 0, "entity %u: pairs %u+%u, expected from %u within %u", e,
+                            ent->first_pair, ent->num_pairs, next, m->num_pairs);
+        next += ent->num_pairs;
+        if (ent->submodel < -1 || ent->submodel >= (int32_t)m->num_submodels)
+            return bsp_fail(err, BSP_ERR_ENTITY, 0, "entity %u: submodel %d outside -1..%u", e, ent->submodel,
+                            m->num_submodels - 1);
+        /* brush entities own submodels 1..n in file order, one each */
+        if (ent->submodel > 0) {
+            if (ent->submodel <= last_sub)
+                return bsp_fail(err, BSP_ERR_ENTITY, 0, "entity %u: submodel %d after submodel %d", e,
+                                ent->submodel, last_sub);
+            last_sub = ent->submodel;
+        }
+    }
+    if (next != m->num_pairs)
+        return bsp_fail(err, BSP_ERR_ENTITY, 0, "entities use %u of %u pairs", next, m->num_pairs);
+    for (uint32_t i = 0; i < m->num_pairs; i++) {
+        if (m->pairs[i].key >= nb || m->pairs[i].value >= nb)
+            return bsp_fail(err, BSP_ERR_ENTITY, 0, "pair %u: key %u or value %u outside %u string bytes", i,
+                            m->pairs[i].key, m->pairs[i].value, nb);
+    }
+    return BSP_OK;
+}
+
+/* The leaf slots of a hull lie in nodes [root, end): hulls own contiguous
+ * node ranges, so end is the next larger root (or the node count). */
+static uint32_t bsp_hull_node_end(const bsp_model *m, const bsp_hull *h)
+{
+    uint32_t end = m->num_nodes;
+    for (size_t k = 0; k < (size_t)m->num_submodels * m->num_hulls; k++) {
+        int32_t r = m->hulls[k].root;
+        if (r > h->root && (uint32_t)r < end)
+            end = (uint32_t)r;
+    }
+    return end;
+}
+
+/* Whether face i hangs in a leaf of hull h (nodes below node_end) with
+ * that leaf's contents, and has known contents itself. */
+static int bsp_model_face_in_hull(const bsp_model *m, size_t i, const bsp_hull *h, uint32_t node_end)
+{
+    const bsp_face *f = &m->faces.faces[i];
+    int32_t contents;
+    if (h->root < 0) {
+        if (f->leaf != -1)
+            return 0;
+        contents = h->root;
+    } else {
+        if (f->leaf < 2 * h->root || (uint32_t)(f->leaf / 2) >= node_end)
+            return 0;
+        contents = m->nodes[f->leaf / 2].child[f->leaf % 2];
+        if (contents >= 0)
+            return 0;
+    }
+    return f->leaf_contents == contents && bsp_contents_valid(f->contents);
+}
+
+static int bsp_model_validate_faces(const bsp_model *m, bsp_error *err)
+{
+    const bsp_face_set *s = &m->faces;
+    for (size_t v = 0; v < 3 * s->num_vertices; v++) {
+        if (!isfinite(s->vertices[v]))
+            return bsp_fail(err, BSP_ERR_FACE, 0, "face vertex %zu: not finite", v / 3);
+    }
+    const bsp_hull *h = NULL;
+    uint32_t node_end = 0;
+    for (size_t i = 0; i < s->num_faces; i++) {
+        const bsp_face *f = &s->faces[i];
+        if (f->submodel < 0 || (uint32_t)f->submodel >= m->num_submodels)
+            return bsp_fail(err, BSP_ERR_FACE, 0, "face %zu: submodel %d outside 0..%u", i, f->submodel,
+                            m->num_submodels - 1);
+        if (i > 0) {
+            const bsp_face *p = &s->faces[i - 1];
+            if (f->submodel < p->submodel || (f->submodel == p->submodel && f->leaf < p->leaf))
+                return bsp_fail(err, BSP_ERR_FACE, 0, "face %zu: not sorted by submodel and leaf", i);
+        }
+        if (i == 0 || f->submodel != s->faces[i - 1].submodel) {
+            h = bsp_model_point_hull(m, f->submodel);
+            if (!h)
+                return bsp_fail(err, BSP_ERR_FACE, 0, "face %zu: submodel %d has no point hull", i, f->submodel);
+            node_end = bsp_hull_node_end(m, h);
+        }
+        if (!bsp_model_face_in_hull(m, i, h, node_end))
+            return bsp_fail(err, BSP_ERR_FACE, 0,
+                            "face %zu: leaf %d (contents %d) is no leaf of submodel %d's point hull, or "
+                            "contents %d unknown",
+                            i, f->leaf, f->leaf_contents, f->submodel, f->contents);
+        float n2 = f->normal[0] * f->normal[0] + f->normal[1] * f->normal[1] + f->normal[2] * f->normal[2];
+        if (!bsp_finite3(f->normal) || !isfinite(f->dist) || !(fabsf(sqrtf(n2) - 1) < BSP_UNIT_TOLERANCE))
+            return bsp_fail(err, BSP_ERR_FACE, 0, "face %zu: plane non-finite or not unit", i);
+        if (f->num_vertices < 3 || f->first_vertex > s->num_vertices ||
+            f->num_vertices > s->num_vertices - f->first_vertex)
+            return bsp_fail(err, BSP_ERR_FACE, 0, "face %zu: vertices %u+%u outside 3.. of %zu", i,
+                            f->first_vertex, f->num_vertices, s->num_vertices);
+    }
+    return BSP_OK;
+}
+
 /* Checks every invariant of a freshly filled model, then derives qnodes.
  * The qnodes area is not filled yet, so it serves as the validator's
  * scratch (a word per node): loading needs no allocation but the model. */
@@ -322,6 +463,10 @@ static int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
         s = bsp_model_validate_hulls(m, (uint32_t *)(void *)bsp_w_qnodes(m), err);
     if (s == BSP_OK)
         s = bsp_model_validate_submodels(m, err);
+    if (s == BSP_OK)
+        s = bsp_model_validate_entities(m, err);
+    if (s == BSP_OK)
+        s = bsp_model_validate_faces(m, err);
     if (s != BSP_OK)
         return s;
     bsp_qnode *q = bsp_w_qnodes(m);
@@ -698,7 +843,9 @@ bsp_model *bsp_model_build(const bsp_build_input *in, bsp_error *err)
     b.err = err;
     bsp_model *m = NULL;
     if (bsp_build_run(&b) == BSP_OK) {
-        m = bsp_model_alloc(b.num_planes, b.num_nodes, (size_t)in->num_submodels, (size_t)in->num_hulls, err);
+        bsp_model_counts counts = {b.num_planes, b.num_nodes, (size_t)in->num_submodels, (size_t)in->num_hulls,
+                                   0, 0, 0, 0, 0};
+        m = bsp_model_alloc(&counts, err);
         if (m) {
             m->dropped_brushes = in->dropped_brushes;
             if (b.num_planes) {
@@ -719,6 +866,67 @@ bsp_model *bsp_model_build(const bsp_build_input *in, bsp_error *err)
     }
     bsp_flattener_free(&b);
     return m;
+}
+
+bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, bsp_error *err)
+{
+    bsp_error_clear(err);
+    if (!m || !x || (x->num_entities && !x->entities) || (x->num_pairs && !x->pairs) ||
+        (x->num_string_bytes && !x->strings)) {
+        bsp_fail(err, BSP_ERR_ARGUMENT, 0, "model, extras or one of their arrays is NULL");
+        return NULL;
+    }
+    bsp_model_counts c = bsp_model_counts_of(m);
+    c.entities = x->num_entities;
+    c.pairs = x->num_pairs;
+    c.string_bytes = x->num_string_bytes;
+    c.faces = x->faces ? x->faces->num_faces : 0;
+    c.face_vertices = x->faces ? x->faces->num_vertices : 0;
+    if (c.faces > UINT32_MAX || c.face_vertices > UINT32_MAX) {
+        bsp_fail(err, BSP_ERR_RANGE, 0, "%zu faces or %zu face vertices is too many", c.faces, c.face_vertices);
+        return NULL;
+    }
+    bsp_model *out = bsp_model_alloc(&c, err);
+    if (!out)
+        return NULL;
+    out->dropped_brushes = m->dropped_brushes;
+    if (m->num_planes) {
+        memcpy(bsp_w_planes(out), m->planes, m->num_planes * sizeof *m->planes);
+        memcpy(bsp_w_types(out), m->plane_types, m->num_planes);
+    }
+    if (m->num_nodes)
+        memcpy(bsp_w_nodes(out), m->nodes, m->num_nodes * sizeof *m->nodes);
+    memcpy(bsp_w_hulls(out), m->hulls, (size_t)m->num_submodels * m->num_hulls * sizeof *m->hulls);
+    memcpy(bsp_w_submodels(out), m->submodels, m->num_submodels * sizeof *m->submodels);
+    if (c.entities)
+        memcpy(bsp_w_entities(out), x->entities, c.entities * sizeof *x->entities);
+    if (c.pairs)
+        memcpy(bsp_w_pairs(out), x->pairs, c.pairs * sizeof *x->pairs);
+    if (c.string_bytes)
+        memcpy(bsp_w_strings(out), x->strings, c.string_bytes);
+    if (x->faces) {
+        if (c.faces)
+            memcpy(bsp_w_faces(out), x->faces->faces, c.faces * sizeof *x->faces->faces);
+        if (c.face_vertices)
+            memcpy(bsp_w_face_vertices(out), x->faces->vertices, c.face_vertices * 3 * sizeof(float));
+        out->faces.outside_removed = x->faces->outside_removed;
+        out->faces.dropped = x->faces->dropped;
+    }
+    if (bsp_model_validate_and_finish(out, err) != BSP_OK) {
+        bsp_model_free(out);
+        return NULL;
+    }
+    return out;
+}
+
+const bsp_hull *bsp_model_point_hull(const bsp_model *m, int submodel)
+{
+    const bsp_hull *h = bsp_model_hull(m, submodel, 0);
+    if (h && h->mins[0] == 0 && h->mins[1] == 0 && h->mins[2] == 0 && h->maxs[0] == 0 && h->maxs[1] == 0 &&
+        h->maxs[2] == 0)
+        return h;
+    const float zero[3] = {0, 0, 0};
+    return bsp_model_hull_for_box(m, submodel, zero, zero);
 }
 
 /* ---- the .bsph file ------------------------------------------------------------ */
@@ -759,22 +967,42 @@ uint32_t bsp_file_checksum(const void *data, size_t size)
 }
 
 static const size_t bsp_section_elem[BSP_FILE_SECTIONS] = {
-    BSP_FILE_PLANE_SIZE, BSP_FILE_PLANE_TYPE_SIZE, BSP_FILE_NODE_SIZE, BSP_FILE_HULL_SIZE, BSP_FILE_SUBMODEL_SIZE,
+    BSP_FILE_PLANE_SIZE,    BSP_FILE_PLANE_TYPE_SIZE, BSP_FILE_NODE_SIZE, BSP_FILE_HULL_SIZE,
+    BSP_FILE_SUBMODEL_SIZE, BSP_FILE_ENTITY_SIZE,     BSP_FILE_PAIR_SIZE, BSP_FILE_STRING_SIZE,
+    BSP_FILE_FACE_SIZE,     BSP_FILE_FACE_VERTEX_SIZE,
 };
 
 static const char *const bsp_section_name[BSP_FILE_SECTIONS] = {
-    "planes", "plane_types", "nodes", "hulls", "submodels",
+    "planes", "plane_types", "nodes", "hulls", "submodels", "entities", "pairs", "strings", "faces", "face_vertices",
 };
 
 /* Element counts of each section for these model counts. */
-static void bsp_section_counts(uint64_t planes, uint64_t nodes, uint64_t slots, uint64_t submodels,
-                               uint64_t count[BSP_FILE_SECTIONS])
+static void bsp_section_counts(const bsp_model_counts *c, uint64_t count[BSP_FILE_SECTIONS])
 {
-    count[BSP_FILE_SECTION_PLANES] = planes;
-    count[BSP_FILE_SECTION_PLANE_TYPES] = planes;
-    count[BSP_FILE_SECTION_NODES] = nodes;
-    count[BSP_FILE_SECTION_HULLS] = slots;
-    count[BSP_FILE_SECTION_SUBMODELS] = submodels;
+    count[BSP_FILE_SECTION_PLANES] = c->planes;
+    count[BSP_FILE_SECTION_PLANE_TYPES] = c->planes;
+    count[BSP_FILE_SECTION_NODES] = c->nodes;
+    count[BSP_FILE_SECTION_HULLS] = (uint64_t)c->submodels * c->hulls;
+    count[BSP_FILE_SECTION_SUBMODELS] = c->submodels;
+    count[BSP_FILE_SECTION_ENTITIES] = c->entities;
+    count[BSP_FILE_SECTION_PAIRS] = c->pairs;
+    count[BSP_FILE_SECTION_STRINGS] = c->string_bytes;
+    count[BSP_FILE_SECTION_FACES] = c->faces;
+    count[BSP_FILE_SECTION_FACE_VERTICES] = c->face_vertices;
+}
+
+/* The counts a header gives (as they are; bsp_file_check_header bounds
+ * them). */
+static bsp_model_counts bsp_file_counts(const unsigned char *d)
+{
+    bsp_model_counts c = {
+        bsp_get_u32(d + BSP_FILE_OFS_NUM_PLANES),       bsp_get_u32(d + BSP_FILE_OFS_NUM_NODES),
+        bsp_get_u32(d + BSP_FILE_OFS_NUM_SUBMODELS),    bsp_get_u32(d + BSP_FILE_OFS_NUM_HULLS),
+        bsp_get_u32(d + BSP_FILE_OFS_NUM_ENTITIES),     bsp_get_u32(d + BSP_FILE_OFS_NUM_PAIRS),
+        bsp_get_u32(d + BSP_FILE_OFS_NUM_STRING_BYTES), bsp_get_u32(d + BSP_FILE_OFS_NUM_FACES),
+        bsp_get_u32(d + BSP_FILE_OFS_NUM_FACE_VERTICES),
+    };
+    return c;
 }
 
 size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err)
@@ -788,7 +1016,8 @@ size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err)
     }
     uint64_t count[BSP_FILE_SECTIONS];
     size_t slots = (size_t)m->num_submodels * m->num_hulls;
-    bsp_section_counts(m->num_planes, m->num_nodes, slots, m->num_submodels, count);
+    bsp_model_counts counts = bsp_model_counts_of(m);
+    bsp_section_counts(&counts, count);
     size_t offset[BSP_FILE_SECTIONS], bytes[BSP_FILE_SECTIONS];
     size_t size = BSP_FILE_HEADER_SIZE;
     for (int s = 0; s < BSP_FILE_SECTIONS; s++) {
@@ -814,6 +1043,13 @@ size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err)
     bsp_put_u32(buf + BSP_FILE_OFS_NUM_SUBMODELS, m->num_submodels);
     bsp_put_u32(buf + BSP_FILE_OFS_NUM_HULLS, m->num_hulls);
     bsp_put_i32(buf + BSP_FILE_OFS_DROPPED, m->dropped_brushes);
+    bsp_put_u32(buf + BSP_FILE_OFS_NUM_ENTITIES, m->num_entities);
+    bsp_put_u32(buf + BSP_FILE_OFS_NUM_PAIRS, m->num_pairs);
+    bsp_put_u32(buf + BSP_FILE_OFS_NUM_STRING_BYTES, m->num_string_bytes);
+    bsp_put_u32(buf + BSP_FILE_OFS_NUM_FACES, (uint32_t)m->faces.num_faces);
+    bsp_put_u32(buf + BSP_FILE_OFS_NUM_FACE_VERTICES, (uint32_t)m->faces.num_vertices);
+    bsp_put_u32(buf + BSP_FILE_OFS_FACE_FLAGS, m->faces.outside_removed ? 1u : 0u);
+    bsp_put_i32(buf + BSP_FILE_OFS_FACES_DROPPED, m->faces.dropped);
     for (int s = 0; s < BSP_FILE_SECTIONS; s++) {
         bsp_put_u64(buf + BSP_FILE_OFS_SECTIONS + 16 * s, offset[s]);
         bsp_put_u64(buf + BSP_FILE_OFS_SECTIONS + 16 * s + 8, bytes[s]);
@@ -850,6 +1086,35 @@ size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err)
             bsp_put_f32(p + 12 + 4 * c, m->submodels[s].maxs[c]);
         }
     }
+    p = buf + offset[BSP_FILE_SECTION_ENTITIES];
+    for (uint32_t e = 0; e < m->num_entities; e++, p += BSP_FILE_ENTITY_SIZE) {
+        bsp_put_u32(p, m->entities[e].first_pair);
+        bsp_put_u32(p + 4, m->entities[e].num_pairs);
+        bsp_put_i32(p + 8, m->entities[e].submodel);
+    }
+    p = buf + offset[BSP_FILE_SECTION_PAIRS];
+    for (uint32_t i = 0; i < m->num_pairs; i++, p += BSP_FILE_PAIR_SIZE) {
+        bsp_put_u32(p, m->pairs[i].key);
+        bsp_put_u32(p + 4, m->pairs[i].value);
+    }
+    if (m->num_string_bytes)
+        memcpy(buf + offset[BSP_FILE_SECTION_STRINGS], m->strings, m->num_string_bytes);
+    p = buf + offset[BSP_FILE_SECTION_FACES];
+    for (size_t i = 0; i < m->faces.num_faces; i++, p += BSP_FILE_FACE_SIZE) {
+        const bsp_face *f = &m->faces.faces[i];
+        bsp_put_i32(p, f->leaf);
+        bsp_put_i32(p + 4, f->submodel);
+        bsp_put_i32(p + 8, f->contents);
+        bsp_put_i32(p + 12, f->leaf_contents);
+        for (int c = 0; c < 3; c++)
+            bsp_put_f32(p + 16 + 4 * c, f->normal[c]);
+        bsp_put_f32(p + 28, f->dist);
+        bsp_put_u32(p + 32, f->first_vertex);
+        bsp_put_u32(p + 36, f->num_vertices);
+    }
+    p = buf + offset[BSP_FILE_SECTION_FACE_VERTICES];
+    for (size_t v = 0; v < 3 * m->faces.num_vertices; v++, p += 4)
+        bsp_put_f32(p, m->faces.vertices[v]);
     bsp_put_u32(buf + BSP_FILE_OFS_CHECKSUM, bsp_file_checksum(buf, size));
     *out = buf;
     return size;
@@ -865,7 +1130,7 @@ static int bsp_file_check_header(const unsigned char *d, size_t size, uint64_t o
     size_t have = size < 4 ? size : 4;
     if (memcmp(d, BSP_FILE_MAGIC, have) != 0)
         return bsp_fail(err, BSP_ERR_MAGIC, 0, "offset 0: magic is not \"BSPH\", not a bsphull file");
-    if (size < BSP_FILE_HEADER_SIZE)
+    if (size < BSP_FILE_OFS_VERSION + 4)
         return bsp_fail(err, BSP_ERR_TRUNCATED, 0, "file is %zu bytes, shorter than the %u-byte header", size,
                         BSP_FILE_HEADER_SIZE);
     uint32_t order = bsp_get_u32(d + BSP_FILE_OFS_BYTE_ORDER);
@@ -873,9 +1138,16 @@ static int bsp_file_check_header(const unsigned char *d, size_t size, uint64_t o
         return bsp_fail(err, BSP_ERR_ENDIAN, 0, "offset %d: byte order marker 0x%08x, expected 0x%08x",
                         BSP_FILE_OFS_BYTE_ORDER, order, BSP_FILE_BYTE_ORDER);
     uint32_t version = bsp_get_u32(d + BSP_FILE_OFS_VERSION);
+    if (version < BSP_FILE_VERSION)
+        return bsp_fail(err, BSP_ERR_VERSION, 0,
+                        "offset %d: version %u, this library reads %u: rebuild it with bsphull compile",
+                        BSP_FILE_OFS_VERSION, version, BSP_FILE_VERSION);
     if (version != BSP_FILE_VERSION)
         return bsp_fail(err, BSP_ERR_VERSION, 0, "offset %d: version %u, this library reads %u",
                         BSP_FILE_OFS_VERSION, version, BSP_FILE_VERSION);
+    if (size < BSP_FILE_HEADER_SIZE)
+        return bsp_fail(err, BSP_ERR_TRUNCATED, 0, "file is %zu bytes, shorter than the %u-byte header", size,
+                        BSP_FILE_HEADER_SIZE);
     uint64_t file_size = bsp_get_u64(d + BSP_FILE_OFS_FILE_SIZE);
     if (file_size > size)
         return bsp_fail(err, BSP_ERR_TRUNCATED, 0, "file is %zu bytes, its header says %llu", size,
@@ -903,12 +1175,16 @@ static int bsp_file_check_header(const unsigned char *d, size_t size, uint64_t o
     if (hulls < 1 || hulls > BSP_MAX_HULLS)
         return bsp_fail(err, BSP_ERR_HEADER, 0, "offset %d: %u hulls per submodel, expected 1..%d",
                         BSP_FILE_OFS_NUM_HULLS, hulls, BSP_MAX_HULLS);
+    bsp_model_counts c = bsp_file_counts(d);
+    if (c.entities > INT32_MAX || c.pairs > INT32_MAX)
+        return bsp_fail(err, BSP_ERR_HEADER, 0, "offset %d: %zu entities or %zu pairs is too many",
+                        BSP_FILE_OFS_NUM_ENTITIES, c.entities, c.pairs);
     uint64_t count[BSP_FILE_SECTIONS];
-    bsp_section_counts(planes, nodes, (uint64_t)subs * hulls, subs, count);
+    bsp_section_counts(&c, count);
     for (int s = 0; s < BSP_FILE_SECTIONS; s++) {
         int at = BSP_FILE_OFS_SECTIONS + 16 * s;
         uint64_t off = bsp_get_u64(d + at), bytes = bsp_get_u64(d + at + 8);
-        /* counts < 2^31 and elements <= 32 bytes: no overflow in 64 bits */
+        /* counts < 2^32 and elements <= 40 bytes: no overflow in 64 bits */
         uint64_t want = count[s] * bsp_section_elem[s];
         if (bytes != want)
             return bsp_fail(err, BSP_ERR_HEADER, 0, "offset %d: %s section is %llu bytes, counts need %llu", at + 8,
@@ -944,12 +1220,15 @@ bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err)
     uint64_t offset[BSP_FILE_SECTIONS];
     if (bsp_file_check_header(d, size, offset, err) != BSP_OK)
         return NULL;
-    uint32_t planes = bsp_get_u32(d + BSP_FILE_OFS_NUM_PLANES), nodes = bsp_get_u32(d + BSP_FILE_OFS_NUM_NODES);
-    uint32_t subs = bsp_get_u32(d + BSP_FILE_OFS_NUM_SUBMODELS), hulls = bsp_get_u32(d + BSP_FILE_OFS_NUM_HULLS);
-    bsp_model *m = bsp_model_alloc(planes, nodes, subs, hulls, err);
+    bsp_model_counts counts = bsp_file_counts(d);
+    uint32_t planes = (uint32_t)counts.planes, nodes = (uint32_t)counts.nodes;
+    uint32_t subs = (uint32_t)counts.submodels, hulls = (uint32_t)counts.hulls;
+    bsp_model *m = bsp_model_alloc(&counts, err);
     if (!m)
         return NULL;
     m->dropped_brushes = bsp_get_i32(d + BSP_FILE_OFS_DROPPED);
+    m->faces.outside_removed = (bsp_get_u32(d + BSP_FILE_OFS_FACE_FLAGS) & 1u) != 0;
+    m->faces.dropped = bsp_get_i32(d + BSP_FILE_OFS_FACES_DROPPED);
 
     const unsigned char *p = d + offset[BSP_FILE_SECTION_PLANES];
     bsp_plane *wp = bsp_w_planes(m);
@@ -985,6 +1264,38 @@ bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err)
             ws[s].maxs[c] = bsp_get_f32(p + 12 + 4 * c);
         }
     }
+    p = d + offset[BSP_FILE_SECTION_ENTITIES];
+    bsp_model_entity *we = bsp_w_entities(m);
+    for (uint32_t e = 0; e < m->num_entities; e++, p += BSP_FILE_ENTITY_SIZE) {
+        we[e].first_pair = bsp_get_u32(p);
+        we[e].num_pairs = bsp_get_u32(p + 4);
+        we[e].submodel = bsp_get_i32(p + 8);
+    }
+    p = d + offset[BSP_FILE_SECTION_PAIRS];
+    bsp_model_pair *wpr = bsp_w_pairs(m);
+    for (uint32_t i = 0; i < m->num_pairs; i++, p += BSP_FILE_PAIR_SIZE) {
+        wpr[i].key = bsp_get_u32(p);
+        wpr[i].value = bsp_get_u32(p + 4);
+    }
+    if (m->num_string_bytes)
+        memcpy(bsp_w_strings(m), d + offset[BSP_FILE_SECTION_STRINGS], m->num_string_bytes);
+    p = d + offset[BSP_FILE_SECTION_FACES];
+    bsp_face *wf = bsp_w_faces(m);
+    for (size_t i = 0; i < m->faces.num_faces; i++, p += BSP_FILE_FACE_SIZE) {
+        wf[i].leaf = bsp_get_i32(p);
+        wf[i].submodel = bsp_get_i32(p + 4);
+        wf[i].contents = bsp_get_i32(p + 8);
+        wf[i].leaf_contents = bsp_get_i32(p + 12);
+        for (int c = 0; c < 3; c++)
+            wf[i].normal[c] = bsp_get_f32(p + 16 + 4 * c);
+        wf[i].dist = bsp_get_f32(p + 28);
+        wf[i].first_vertex = bsp_get_u32(p + 32);
+        wf[i].num_vertices = bsp_get_u32(p + 36);
+    }
+    p = d + offset[BSP_FILE_SECTION_FACE_VERTICES];
+    float *wv = bsp_w_face_vertices(m);
+    for (size_t v = 0; v < 3 * m->faces.num_vertices; v++, p += 4)
+        wv[v] = bsp_get_f32(p);
     if (bsp_model_validate_and_finish(m, err) != BSP_OK) {
         bsp_model_free(m);
         return NULL;
@@ -1156,6 +1467,8 @@ bsp_model_info bsp_model_get_info(const bsp_model *m)
     info.num_planes = (int)m->num_planes;
     info.num_nodes = (int)m->num_nodes;
     info.dropped_brushes = m->dropped_brushes;
+    info.num_entities = (int)m->num_entities;
+    info.num_faces = m->faces.num_faces;
     info.bytes = m->bytes;
     return info;
 }

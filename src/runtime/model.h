@@ -36,6 +36,18 @@ typedef struct bsp_qnode {
     uint32_t type;    /* plane_types[plane] */
 } bsp_qnode;
 
+/* An entity of the level: its pairs are pairs[first_pair ..
+ * first_pair + num_pairs), entities' pairs in entity order. */
+typedef struct bsp_model_entity {
+    uint32_t first_pair, num_pairs;
+    int32_t submodel; /* 0..num_submodels-1, -1 none */
+} bsp_model_entity;
+
+/* A key/value pair as byte offsets of NUL-terminated strings in strings[]. */
+typedef struct bsp_model_pair {
+    uint32_t key, value;
+} bsp_model_pair;
+
 struct bsp_model {
     uint32_t num_planes;
     uint32_t num_nodes;
@@ -49,6 +61,11 @@ struct bsp_model {
     const bsp_submodel *submodels; /* [num_submodels] */
     const bsp_qnode *qnodes;     /* [num_nodes], same order as nodes; build and load
                                     make it, the queries walk it (never NULL with nodes) */
+    uint32_t num_entities, num_pairs, num_string_bytes;
+    const bsp_model_entity *entities; /* [num_entities] */
+    const bsp_model_pair *pairs;      /* [num_pairs] */
+    const char *strings;         /* [num_string_bytes], ends in NUL when not empty */
+    bsp_face_set faces;          /* arrays inside this allocation; empty when none */
     size_t bytes;                /* size of this single allocation */
 };
 
@@ -104,7 +121,35 @@ static inline int bsp_contents_strength(int contents)
  *   depth <= BSP_MAX_DEPTH (the sweeps' and the world's explicit stacks
  *   hold that many entries; a deeper hull is BSP_ERR_DEPTH).
  * - submodels: bounds finite with mins <= maxs (an empty submodel has
- *   all-zero bounds). */
+ *   all-zero bounds).
+ * - entities: pairs contiguous in entity order; key and value offsets
+ *   inside strings[], whose last byte is NUL; submodel -1 or in range, and
+ *   a submodel >= 1 owned by one entity at most.
+ * - faces: sorted by (submodel, leaf); submodel in range; leaf a leaf slot
+ *   of the submodel's point hull (bsp_model_point_hull; -1 when that hull
+ *   is one leaf) whose contents are leaf_contents; contents valid; plane
+ *   finite with a unit normal; vertices finite, >= 3 per face, inside
+ *   vertices[]. */
+
+/* The hull the faces of a submodel hang in: hull 0 when its box is zero,
+ * else the one compiled for a zero box; NULL when there is none. */
+const bsp_hull *bsp_model_point_hull(const bsp_model *m, int submodel);
+
+/* What a model holds besides its hulls (compile side: the .map's entities
+ * and the visible faces). */
+typedef struct bsp_model_extras {
+    const bsp_model_entity *entities;
+    uint32_t num_entities;
+    const bsp_model_pair *pairs;
+    uint32_t num_pairs;
+    const char *strings;
+    uint32_t num_string_bytes;
+    const bsp_face_set *faces; /* NULL: none */
+} bsp_model_extras;
+
+/* A new model: m's hulls with x's entities and faces (replacing any m
+ * has), validated as a load would. m is left as it is. */
+bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, bsp_error *err);
 
 /* ---- the .bsph file (little-endian) ------------------------------------------
  * header (BSP_FILE_HEADER_SIZE bytes), then the sections at the offsets the
@@ -114,12 +159,19 @@ static inline int bsp_contents_strength(int contents)
  *   nodes        12 bytes: i32 plane, i32 child[2]
  *   hulls        32 bytes: i32 root, f32 mins[3], f32 maxs[3], u32 depth
  *   submodels    24 bytes: f32 mins[3], f32 maxs[3]
- * The checksum is CRC-32 (zlib's) over the whole file except its own four
+ *   entities     12 bytes: u32 first_pair, u32 num_pairs, i32 submodel
+ *   pairs         8 bytes: u32 key, u32 value (offsets into strings)
+ *   strings       1 byte : NUL-terminated keys and values
+ *   faces        40 bytes: i32 leaf, i32 submodel, i32 contents, i32 leaf_contents,
+ *                          f32 normal[3], f32 dist, u32 first_vertex, u32 num_vertices
+ *   face_vertices 12 bytes: f32 xyz
+ * Version 1 files (no entities or faces) are refused with a message to
+ * rebuild them. The checksum is CRC-32 (zlib's) over the whole file except its own four
  * bytes. */
 #define BSP_FILE_MAGIC "BSPH"
-#define BSP_FILE_VERSION 1u
+#define BSP_FILE_VERSION 2u
 #define BSP_FILE_BYTE_ORDER 0x01020304u /* stored LE: 04 03 02 01 */
-#define BSP_FILE_HEADER_SIZE 128u
+#define BSP_FILE_HEADER_SIZE 256u
 
 #define BSP_FILE_OFS_MAGIC 0          /* char[4] "BSPH" */
 #define BSP_FILE_OFS_BYTE_ORDER 4     /* u32 BSP_FILE_BYTE_ORDER */
@@ -133,19 +185,36 @@ static inline int bsp_contents_strength(int contents)
 #define BSP_FILE_OFS_DROPPED 40       /* i32 dropped brushes */
 #define BSP_FILE_OFS_HEADER_SIZE 44   /* u32 BSP_FILE_HEADER_SIZE */
 #define BSP_FILE_OFS_SECTIONS 48      /* BSP_FILE_SECTIONS x {u64 offset, u64 bytes} */
+#define BSP_FILE_OFS_NUM_ENTITIES 208 /* u32 */
+#define BSP_FILE_OFS_NUM_PAIRS 212    /* u32 */
+#define BSP_FILE_OFS_NUM_STRING_BYTES 216 /* u32 */
+#define BSP_FILE_OFS_NUM_FACES 220    /* u32 */
+#define BSP_FILE_OFS_NUM_FACE_VERTICES 224 /* u32 */
+#define BSP_FILE_OFS_FACE_FLAGS 228   /* u32: bit 0 the world's outside faces were removed */
+#define BSP_FILE_OFS_FACES_DROPPED 232 /* i32 sliver fragments dropped */
 
 #define BSP_FILE_SECTION_PLANES 0
 #define BSP_FILE_SECTION_PLANE_TYPES 1
 #define BSP_FILE_SECTION_NODES 2
 #define BSP_FILE_SECTION_HULLS 3
 #define BSP_FILE_SECTION_SUBMODELS 4
-#define BSP_FILE_SECTIONS 5
+#define BSP_FILE_SECTION_ENTITIES 5
+#define BSP_FILE_SECTION_PAIRS 6
+#define BSP_FILE_SECTION_STRINGS 7
+#define BSP_FILE_SECTION_FACES 8
+#define BSP_FILE_SECTION_FACE_VERTICES 9
+#define BSP_FILE_SECTIONS 10
 
 #define BSP_FILE_PLANE_SIZE 16
 #define BSP_FILE_PLANE_TYPE_SIZE 1
 #define BSP_FILE_NODE_SIZE 12
 #define BSP_FILE_HULL_SIZE 32
 #define BSP_FILE_SUBMODEL_SIZE 24
+#define BSP_FILE_ENTITY_SIZE 12
+#define BSP_FILE_PAIR_SIZE 8
+#define BSP_FILE_STRING_SIZE 1
+#define BSP_FILE_FACE_SIZE 40
+#define BSP_FILE_FACE_VERTEX_SIZE 12
 
 /* The checksum a .bsph image of `size` bytes should carry. */
 uint32_t bsp_file_checksum(const void *data, size_t size);

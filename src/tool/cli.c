@@ -2,7 +2,7 @@
  * queries on them, one query per input line.
  *
  *   bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]...
- *                   [--seed N] [--verbose]
+ *                   [--seed N] [--verbose] [--no-faces] [--no-entities]
  *   bsphull info OUT.bsph
  *   bsphull contents OUT.bsph [--hull I] [--submodel S] < "x y z"
  *   bsphull trace OUT.bsph [--hull I] [--submodel S] < "x0 y0 z0 x1 y1 z1"
@@ -33,6 +33,7 @@
 static const char bsp_cli_usage_text[] =
     "usage:\n"
     "  bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]... [--seed N] [--verbose]\n"
+    "                  [--no-faces] [--no-entities]\n"
     "      default hulls: point; -16,-16,-24:16,16,32; -32,-32,-24:32,32,64\n"
     "      (given --hull boxes replace the box hulls; hull 0 is always the point hull)\n"
     "  bsphull info OUT.bsph\n"
@@ -175,6 +176,10 @@ static int bsp_cli_compile(int argc, char **argv)
             opt.seed = (uint32_t)seed;
         } else if (strcmp(a, "--verbose") == 0 || strcmp(a, "-v") == 0) {
             opt.verbose = 1;
+        } else if (strcmp(a, "--no-faces") == 0) {
+            opt.store_faces = 0;
+        } else if (strcmp(a, "--no-entities") == 0) {
+            opt.store_entities = 0;
         } else if (a[0] == '-' && a[1] != '\0') {
             return bsp_cli_usage("compile: unknown option '%s'", a);
         } else if (!in) {
@@ -268,6 +273,8 @@ static int bsp_cli_info(int argc, char **argv)
     printf("planes %d\n", info.num_planes);
     printf("nodes %d\n", info.num_nodes);
     printf("dropped_brushes %d\n", info.dropped_brushes);
+    printf("entities %d\n", info.num_entities);
+    printf("faces %zu\n", info.num_faces);
     /* one stack slot per node is always enough for a tree walk */
     int32_t *stack = malloc(((size_t)info.num_nodes + 1) * sizeof *stack);
     unsigned char *seen = malloc((size_t)info.num_planes + 1);
