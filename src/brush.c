@@ -923,20 +923,36 @@ int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs
         for (int k = 0; k < 3; k++)
             corners[c][k] = (c >> k) & 1 ? -mins[k] : -maxs[k];
 
-    idx = bsp_mem_array(normals.num ? normals.num : 1, sizeof *idx);
+    idx = bsp_mem_array(normals.num + 6, sizeof *idx);
     if (!idx)
         goto done;
     int n = 0;
-    for (size_t i = 0; i < normals.num; i++) {
-        const double *nv = normals.v[i];
-        if (!bsp_is_facet((const double(*)[3])verts.v, (int)verts.num, (const double(*)[3])corners, nv))
+    for (size_t i = 0; i < normals.num + 6; i++) {
+        double h = -HUGE_VAL, nv[3] = {0, 0, 0};
+        if (i < normals.num) {
+            memcpy(nv, normals.v[i], sizeof nv);
+            if (!bsp_is_facet((const double(*)[3])verts.v, (int)verts.num, (const double(*)[3])corners, nv))
+                continue;
+            for (size_t k = 0; k < verts.num; k++)
+                if (bsp_dot3(verts.v[k], nv) > h)
+                    h = bsp_dot3(verts.v[k], nv);
+            for (int k = 0; k < 3; k++)
+                h += nv[k] * (nv[k] > 0 ? -mins[k] : -maxs[k]);
+        } else {
+            /* The clip at the coordinate limit (below), also where the
+             * sum has no axial facet of its own. */
+            int a = (int)(i - normals.num) / 2;
+            nv[a] = (i - normals.num) % 2 ? -1.0 : 1.0;
+            h = nv[a] > 0 ? b->maxs[a] - mins[a] : maxs[a] - b->mins[a];
+        }
+        /* A sum reaching past the coordinate limit is clipped there: every
+         * origin within the limit keeps its contents, and the brush stays
+         * bounded (bsp_brush_make_faces would call it unbounded). */
+        int axis = bsp_plane_type(&(bsp_dplane){{nv[0], nv[1], nv[2]}, 0});
+        if (axis < 3 && h > BSP_WORLD_LIMIT)
+            h = BSP_WORLD_LIMIT;
+        else if (i >= normals.num)
             continue;
-        double h = -HUGE_VAL;
-        for (size_t k = 0; k < verts.num; k++)
-            if (bsp_dot3(verts.v[k], nv) > h)
-                h = bsp_dot3(verts.v[k], nv);
-        for (int k = 0; k < 3; k++)
-            h += nv[k] * (nv[k] > 0 ? -mins[k] : -maxs[k]);
         int32_t pi = bsp_plane_pool_find(pool, nv, h);
         if (pi < 0)
             goto done;

@@ -852,6 +852,7 @@ void bsp_compiled_free(bsp_compiled *c)
     bsp_mem_free(c->trees);
     bsp_mem_free(c->submodels);
     bsp_mem_free(c->dropped_lines);
+    bsp_mem_free(c->clipped_lines);
     bsp_plane_pool_free(&c->pool);
     memset(c, 0, sizeof *c);
 }
@@ -862,6 +863,48 @@ static int bsp_is_point_hull(const float mins[3], const float maxs[3])
         if (mins[k] != 0 || maxs[k] != 0)
             return 0;
     return 1;
+}
+
+/* Counts a brush left out (once, however many hulls leave it out) and
+ * warns when verbose. dropped_lines stays in file order: lines grow with
+ * the brushes. */
+static void bsp_note_dropped(bsp_compiled *out, int line, const bsp_compile_options *opt, const char *why)
+{
+    int i = out->dropped_brushes;
+    while (i > 0 && out->dropped_lines[i - 1] > line)
+        i--;
+    if (i > 0 && out->dropped_lines[i - 1] == line)
+        return;
+    memmove(out->dropped_lines + i + 1, out->dropped_lines + i,
+            (size_t)(out->dropped_brushes - i) * sizeof *out->dropped_lines);
+    out->dropped_lines[i] = line;
+    out->dropped_brushes++;
+    if (opt->verbose)
+        fprintf(stderr, "bsphull: warning: line %d: brush dropped: %s\n", line, why);
+}
+
+/* A brush whose expansion for some box hull reaches past the coordinate
+ * limit: bsp_brush_expand clips the sum there. Counted and named, as it
+ * changes what lies beyond the limit. */
+static void bsp_note_clipped(bsp_compiled *out, const bsp_brush *b, const bsp_compile_options *opt)
+{
+    for (int h = 0; h < opt->num_hulls; h++) {
+        if (bsp_is_point_hull(opt->hull_mins[h], opt->hull_maxs[h]) ||
+            bsp_hull_contents(b->contents, 1) == BSP_CONTENTS_EMPTY)
+            continue;
+        for (int k = 0; k < 3; k++) {
+            if (b->maxs[k] - opt->hull_mins[h][k] > BSP_WORLD_LIMIT ||
+                b->mins[k] - opt->hull_maxs[h][k] < -BSP_WORLD_LIMIT) {
+                out->clipped_lines[out->clipped_brushes++] = b->line;
+                if (opt->verbose)
+                    fprintf(stderr,
+                            "bsphull: warning: line %d: brush expanded for hull %d reaches past +-%g, "
+                            "clipped there\n",
+                            b->line, h, BSP_WORLD_LIMIT);
+                return;
+            }
+        }
+    }
 }
 
 int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_compiled *out,
@@ -879,7 +922,9 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
     out->trees = bsp_mem_calloc((size_t)nsub * (size_t)opt->num_hulls, sizeof *out->trees);
     out->submodels = bsp_mem_calloc((size_t)nsub, sizeof *out->submodels);
     out->dropped_lines = bsp_mem_array(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof(int));
-    if (!brushes || !sub_of || !list || !out->trees || !out->submodels || !out->dropped_lines)
+    out->clipped_lines = bsp_mem_array(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof(int));
+    if (!brushes || !sub_of || !list || !out->trees || !out->submodels || !out->dropped_lines ||
+        !out->clipped_lines)
         goto fail;
     for (int i = 0; i < nsub * opt->num_hulls; i++)
         out->trees[i].root = BSP_CONTENTS_EMPTY;
@@ -899,14 +944,12 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
                                &defect) != BSP_OK)
             goto fail;
         if (!brushes[i]) {
-            out->dropped_lines[out->dropped_brushes++] = mb->line;
-            if (opt->verbose)
-                fprintf(stderr, "bsphull: warning: line %d: brush dropped: %s\n", mb->line,
-                        bsp_brush_defect_name(defect));
+            bsp_note_dropped(out, mb->line, opt, bsp_brush_defect_name(defect));
             continue;
         }
         out->num_brushes++;
         world += sub == 0;
+        bsp_note_clipped(out, brushes[i], opt);
     }
     if (!world) {
         status = bsp_fail(err, BSP_ERR_EMPTY, 0, "no usable world brushes (%d dropped)", out->dropped_brushes);
@@ -954,11 +997,16 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
                 if (contents == BSP_CONTENTS_EMPTY)
                     continue;
                 bsp_brush *c = NULL;
-                if (box) {
-                    if (bsp_brush_expand(b, mins, maxs, &out->pool, &c) != BSP_OK)
-                        c = NULL;
-                } else {
+                int expanded = BSP_OK;
+                if (box)
+                    expanded = bsp_brush_expand(b, mins, maxs, &out->pool, &c);
+                else
                     c = bsp_brush_copy(b);
+                if (!c && expanded == BSP_OK && box) {
+                    /* Not expected (the sum holds the brush and is clipped
+                     * at the limit), but not worth failing the compile. */
+                    bsp_note_dropped(out, b->line, opt, "its expanded brush has no volume");
+                    continue;
                 }
                 if (!c) {
                     for (size_t j = 0; j < n; j++)

@@ -49,6 +49,8 @@ typedef struct bsp_compiled {
     int num_brushes;             /* .map brushes with collision that were kept */
     int dropped_brushes;         /* degenerate or unbounded brushes skipped */
     int *dropped_lines;          /* [dropped_brushes] .map line of each, in file order */
+    int clipped_brushes;         /* brushes whose box-hull expansion was clipped at BSP_WORLD_LIMIT */
+    int *clipped_lines;          /* [clipped_brushes] .map line of each, in file order */
 } bsp_compiled;
 
 /* BSP_OK, or the status and message of the first bad option. */

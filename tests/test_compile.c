@@ -278,6 +278,29 @@ static void test_bad_options_and_text(void **state)
     bsp_expect_error(flat, sizeof flat - 1, NULL, BSP_ERR_EMPTY, 0, "1 dropped");
 }
 
+/* Runs a verbose compile of text with stderr captured into log[cap]. */
+static void bsp_compile_verbose_log(const char *text, size_t len, char *log, size_t cap)
+{
+    FILE *capture = tmpfile();
+    assert_non_null(capture);
+    fflush(stderr);
+    int saved = dup(2);
+    assert_true(saved >= 0);
+    assert_true(dup2(fileno(capture), 2) >= 0);
+    bsp_compile_options verbose = bsp_default_compile_options();
+    verbose.verbose = 1;
+    bsp_model *m = bsp_compile_ok(text, len, &verbose);
+    fflush(stderr);
+    dup2(saved, 2);
+    close(saved);
+    bsp_model_free(m);
+    memset(log, 0, cap);
+    rewind(capture);
+    size_t got = fread(log, 1, cap - 1, capture);
+    fclose(capture);
+    assert_true(got > 0);
+}
+
 static void test_dropped_brushes_are_counted_with_lines(void **state)
 {
     (void)state;
@@ -333,24 +356,8 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
     bsp_model_free(m);
 
     /* verbose: one warning per dropped brush on stderr, naming its line. */
-    FILE *capture = tmpfile();
-    assert_non_null(capture);
-    fflush(stderr);
-    int saved = dup(2);
-    assert_true(saved >= 0);
-    assert_true(dup2(fileno(capture), 2) >= 0);
-    bsp_compile_options verbose = bsp_default_compile_options();
-    verbose.verbose = 1;
-    m = bsp_compile_ok(text, sizeof text - 1, &verbose);
-    fflush(stderr);
-    dup2(saved, 2);
-    close(saved);
-    bsp_model_free(m);
-    char log[1024] = {0};
-    rewind(capture);
-    size_t got = fread(log, 1, sizeof log - 1, capture);
-    fclose(capture);
-    assert_true(got > 0);
+    char log[1024];
+    bsp_compile_verbose_log(text, sizeof text - 1, log, sizeof log);
     assert_non_null(strstr(log, "line 12: brush dropped: side without a plane (collinear points)\n"));
     assert_non_null(strstr(log, "line 21: brush dropped: unbounded\n"));
     assert_non_null(strstr(log, "line 28: brush dropped: duplicate plane\n"));
@@ -358,6 +365,59 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
     assert_int_equal(b->num_dropped, 3);
     assert_int_equal(b->dropped_lines[2], 28);
     bsp_brute_free(b);
+}
+
+/* Brushes inside the coordinate limit whose expansion by the player and
+ * large hulls reaches past it: the expansion is clipped at the limit, the
+ * compile succeeds, the brushes are counted and named, and the box hulls
+ * agree with brute force at every origin within the limit. */
+static void test_expansion_past_the_limit_is_clipped(void **state)
+{
+    (void)state;
+    const int lo[3][3] = {{0, 0, 0}, {131000, 0, 0}, {-131060, 0, -131050}};
+    const int hi[3][3] = {{64, 64, 64}, {131060, 64, 64}, {-131000, 64, -131000}};
+    char text[2048];
+    size_t len = bsp_boxes_map(text, sizeof text, 3, lo, hi, NULL);
+    bsp_compiled c;
+    bsp_trees_of(text, len, NULL, &c);
+    assert_int_equal(c.num_brushes, 3);
+    assert_int_equal(c.dropped_brushes, 0);
+    assert_int_equal(c.clipped_brushes, 2);
+    assert_int_equal(c.clipped_lines[0], 11);
+    assert_int_equal(c.clipped_lines[1], 19);
+    bsp_brute *brute = bsp_brute_create(text, len);
+    assert_non_null(brute);
+    long checked = 0, solid = 0;
+    for (int h = 1; h < 3; h++) {
+        double mins[3], maxs[3];
+        for (int k = 0; k < 3; k++) {
+            mins[k] = c.hull_mins[h][k];
+            maxs[k] = c.hull_maxs[h][k];
+        }
+        for (int b = 1; b < 3; b++)
+            for (double x = lo[b][0] - 80.25; x <= hi[b][0] + 80.25; x += 0.5)
+                for (double z = lo[b][2] - 100.25; z <= hi[b][2] + 100.25; z += 2.5) {
+                    const double p[3] = {x, 32, z};
+                    if (fabs(x) > BSP_WORLD_LIMIT || fabs(z) > BSP_WORLD_LIMIT)
+                        continue;
+                    double margin;
+                    int want = bsp_brute_contents(brute, 0, mins, maxs, p, &margin);
+                    if (fabs(margin) < 0.01)
+                        continue;
+                    assert_int_equal(bsp_tree_contents(&c.trees[h], c.pool.planes, p), want);
+                    checked++;
+                    solid += want == S;
+                }
+    }
+    assert_true(checked > 10000 && solid > 1000);
+    bsp_brute_free(brute);
+    bsp_compiled_free(&c);
+
+    char log[1024];
+    bsp_compile_verbose_log(text, len, log, sizeof log);
+    assert_non_null(strstr(log, "line 11: brush expanded for hull 1 reaches past +-131072, clipped there\n"));
+    assert_non_null(strstr(log, "line 19: brush expanded for hull 1 reaches past +-131072, clipped there\n"));
+    assert_null(strstr(log, "line 3:"));
 }
 
 /* Two sides of one brush within the plane pool's distance tolerance (the
@@ -1132,6 +1192,7 @@ int main(void)
         cmocka_unit_test(test_default_options),
         cmocka_unit_test(test_bad_options_and_text),
         cmocka_unit_test(test_dropped_brushes_are_counted_with_lines),
+        cmocka_unit_test(test_expansion_past_the_limit_is_clipped),
         cmocka_unit_test(test_duplicate_plane_tolerance),
         cmocka_unit_test(test_box_tree),
         cmocka_unit_test(test_hidden_faces_need_no_nodes),
