@@ -247,9 +247,12 @@ example: all
 	@printf '0 0 64\n0 0 -100\n' | $(TOOL) contents $(BUILD)/room.bsph
 
 # ---- demo --------------------------------------------------------------------
-# demo/record.c, player.c and view.c are programs; the other demo/*.c are
-# archived into libdemo.a. tests/demo/test_*.c are cmocka programs run by
-# `make test` like the others, linked with the demo code, OSMesa and libpng.
+# The demo is built as a game is: it includes bsphull.h alone and links
+# libbsphull alone, and its level is a .bsph (demo/level.map compiled by
+# the tool with the point hull and the ball's box, embedded in the
+# programs). demo/record.c, player.c and view.c are programs; the other
+# demo/*.c are archived into libdemo.a. tests/demo/test_*.c are cmocka
+# programs linked with the demo code, OSMesa and libpng (make test-demo).
 DEMO_OUT      ?= demo/out
 DEMO_MAIN      = demo/record.c demo/player.c demo/view.c
 DEMO_SRC       = $(filter-out $(DEMO_MAIN),$(wildcard demo/*.c))
@@ -257,19 +260,23 @@ DEMO_OBJ       = $(DEMO_SRC:demo/%.c=$(BUILD)/demo/obj/%.o)
 DEMO_AR        = $(BUILD)/demo/libdemo.a
 DEMO_PROGS     = $(patsubst demo/%.c,$(BUILD)/demo/%,$(wildcard $(DEMO_MAIN)))
 DEMO_TEST_BIN  = $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/demo/test_*.c))
-DEMO_CFLAGS    = $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -Idemo -I$(BUILD)/demo
+DEMO_CFLAGS    = $(CFLAGS) $(DEPFLAGS) -Iinclude -Idemo -I$(BUILD)/demo
+DEMO_BALL_HULL = -10,-10,-10:10,10,10
 PNG_LIBS       = $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng)
 OSMESA_LIBS    = $(shell pkg-config --libs osmesa 2>/dev/null || echo -lOSMesa) $(PNG_LIBS)
 GLFW_LIBS      = $(shell pkg-config --libs glfw3 gl 2>/dev/null || echo -lglfw -lGL) $(PNG_LIBS)
 DEMO_TEST_LIBS = $(OSMESA_LIBS)
 
-# The level's text as a list of byte values for demo/level.c (od and sed
+# The level's .bsph as a list of byte values for demo/level.c (od and sed
 # are on every POSIX machine, xxd is not).
-$(BUILD)/demo/level_map.inc: demo/level.map
+$(BUILD)/demo/level.bsph: demo/level.map $(TOOL)
 	@mkdir -p $(@D)
+	$(TOOL) compile $< -o $@ --hull $(DEMO_BALL_HULL) > /dev/null
+
+$(BUILD)/demo/level_bsph.inc: $(BUILD)/demo/level.bsph
 	od -An -v -tu1 $< | sed 's/[0-9][0-9]*/&,/g' > $@.tmp && mv $@.tmp $@
 
-$(BUILD)/demo/obj/level.o: $(BUILD)/demo/level_map.inc
+$(BUILD)/demo/obj/level.o: $(BUILD)/demo/level_bsph.inc
 
 $(BUILD)/demo/obj/%.o: demo/%.c
 	@mkdir -p $(@D)
@@ -279,18 +286,18 @@ $(DEMO_AR): $(DEMO_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BUILD)/demo/record: demo/record.c $(DEMO_AR) $(LIBS_STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(LDLIBS)
+$(BUILD)/demo/record: demo/record.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(LDLIBS)
 
-$(BUILD)/demo/player: demo/player.c $(DEMO_AR) $(LIBS_STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(OSMESA_LIBS) $(LDLIBS)
+$(BUILD)/demo/player: demo/player.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(OSMESA_LIBS) $(LDLIBS)
 
-$(BUILD)/demo/view: demo/view.c $(DEMO_AR) $(LIBS_STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(GLFW_LIBS) $(LDLIBS)
+$(BUILD)/demo/view: demo/view.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(GLFW_LIBS) $(LDLIBS)
 
 $(BUILD)/tests/demo/%.o: tests/demo/%.c
 	@mkdir -p $(@D)
-	$(CC) $(DEMO_CFLAGS) -Itests/support -DBSP_DEMO_BIN='"../$(BUILD)/demo"' -c $< -o $@
+	$(CC) $(DEMO_CFLAGS) -Itests/support -DDEMO_BIN='"../$(BUILD)/demo"' -c $< -o $@
 
 $(BUILD)/tests/demo/%: $(BUILD)/tests/demo/%.o $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC)
 	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC) $(CMOCKA_LIBS) \

@@ -2,7 +2,7 @@
  * contact sheet. */
 #include "image.h"
 
-#include "mem.h"
+#include "util.h"
 
 #include <errno.h>
 #include <png.h>
@@ -12,30 +12,30 @@
 #include <string.h>
 #include <unistd.h>
 
-int bsp_image_alloc(bsp_image *img, int width, int height, bsp_error *err)
+int image_alloc(image *img, int width, int height, bsp_error *err)
 {
     memset(img, 0, sizeof *img);
     if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
-        return bsp_fail(err, BSP_ERR_RANGE, 0, "image: size %dx%d outside 1..16384", width, height);
-    img->rgb = bsp_mem_calloc((size_t)width * height, 3);
+        return demo_fail(err, BSP_ERR_RANGE, "image: size %dx%d outside 1..16384", width, height);
+    img->rgb = calloc((size_t)width * height, 3);
     if (!img->rgb)
-        return bsp_fail(err, BSP_ERR_NOMEM, 0, "image: out of memory for %dx%d", width, height);
+        return demo_fail(err, BSP_ERR_NOMEM, "image: out of memory for %dx%d", width, height);
     img->width = width;
     img->height = height;
     return BSP_OK;
 }
 
-void bsp_image_free(bsp_image *img)
+void image_free(image *img)
 {
     if (img) {
-        bsp_mem_free(img->rgb);
+        free(img->rgb);
         memset(img, 0, sizeof *img);
     }
 }
 
 /* libpng reports errors by longjmp; everything touched after setjmp that
  * must survive it is volatile or lives in the caller. */
-static int bsp_png_write_file(FILE *f, const unsigned char *rgb, int width, int height, int compression)
+static int png_write_file(FILE *f, const unsigned char *rgb, int width, int height, int compression)
 {
     png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, NULL, NULL, NULL);
     if (!png)
@@ -61,68 +61,68 @@ static int bsp_png_write_file(FILE *f, const unsigned char *rgb, int width, int 
     return 0;
 }
 
-int bsp_png_write(const char *path, const unsigned char *rgb, int width, int height, int compression,
+int png_write(const char *path, const unsigned char *rgb, int width, int height, int compression,
                   bsp_error *err)
 {
     if (!path || !rgb || width <= 0 || height <= 0)
-        return bsp_fail(err, BSP_ERR_ARGUMENT, 0, "png: bad arguments");
+        return demo_fail(err, BSP_ERR_ARGUMENT, "png: bad arguments");
     size_t plen = strlen(path);
-    char *tmp = bsp_mem_alloc(plen + 16);
+    char *tmp = malloc(plen + 16);
     if (!tmp)
-        return bsp_fail(err, BSP_ERR_NOMEM, 0, "png: out of memory");
+        return demo_fail(err, BSP_ERR_NOMEM, "png: out of memory");
     memcpy(tmp, path, plen);
     memcpy(tmp + plen, ".tmp.XXXXXX", 12);
     int st = BSP_OK;
     int fd = mkstemp(tmp);
     FILE *f = fd >= 0 ? fdopen(fd, "wb") : NULL;
     if (!f) {
-        st = bsp_fail(err, BSP_ERR_IO, 0, "png: cannot create %s: %s", tmp, strerror(errno));
+        st = demo_fail(err, BSP_ERR_IO, "png: cannot create %s: %s", tmp, strerror(errno));
         if (fd >= 0) {
             close(fd);
             unlink(tmp);
         }
     } else {
-        int ok = bsp_png_write_file(f, rgb, width, height, compression) == 0;
+        int ok = png_write_file(f, rgb, width, height, compression) == 0;
         ok = (fclose(f) == 0) && ok;
         if (!ok || rename(tmp, path) != 0) {
-            st = bsp_fail(err, BSP_ERR_IO, 0, "png: writing %s failed", path);
+            st = demo_fail(err, BSP_ERR_IO, "png: writing %s failed", path);
             unlink(tmp);
         }
     }
-    bsp_mem_free(tmp);
+    free(tmp);
     return st;
 }
 
 /* Errors come back through setjmp with our own message; libpng's text
  * would only be noise on stderr. */
-static void bsp_png_error_silent(png_structp png, png_const_charp msg)
+static void png_error_silent(png_structp png, png_const_charp msg)
 {
     (void)msg;
     png_longjmp(png, 1);
 }
 
-static void bsp_png_warning_silent(png_structp png, png_const_charp msg)
+static void png_warning_silent(png_structp png, png_const_charp msg)
 {
     (void)png;
     (void)msg;
 }
 
-int bsp_png_read(const char *path, bsp_image *img, bsp_error *err)
+int png_read(const char *path, image *img, bsp_error *err)
 {
     memset(img, 0, sizeof *img);
     FILE *f = fopen(path, "rb");
     if (!f)
-        return bsp_fail(err, BSP_ERR_IO, 0, "png: cannot open %s: %s", path, strerror(errno));
+        return demo_fail(err, BSP_ERR_IO, "png: cannot open %s: %s", path, strerror(errno));
     png_structp png =
-        png_create_read_struct(PNG_LIBPNG_VER_STRING, NULL, bsp_png_error_silent, bsp_png_warning_silent);
+        png_create_read_struct(PNG_LIBPNG_VER_STRING, NULL, png_error_silent, png_warning_silent);
     png_infop info = png ? png_create_info_struct(png) : NULL;
     unsigned char *volatile row = NULL;
     if (!png || !info || setjmp(png_jmpbuf(png))) {
         png_destroy_read_struct(&png, &info, NULL);
         fclose(f);
-        bsp_mem_free(row);
-        bsp_image_free(img);
-        return bsp_fail(err, BSP_ERR_IO, 0, "png: %s is not a readable PNG", path);
+        free(row);
+        image_free(img);
+        return demo_fail(err, BSP_ERR_IO, "png: %s is not a readable PNG", path);
     }
     png_init_io(png, f);
     png_read_info(png, info);
@@ -133,9 +133,9 @@ int bsp_png_read(const char *path, bsp_image *img, bsp_error *err)
     png_read_update_info(png, info);
     int w = (int)png_get_image_width(png, info), h = (int)png_get_image_height(png, info);
     int ch = png_get_channels(png, info);
-    if (ch < 3 || bsp_image_alloc(img, w, h, err) != BSP_OK)
+    if (ch < 3 || image_alloc(img, w, h, err) != BSP_OK)
         png_error(png, "unsupported");
-    row = bsp_mem_alloc((size_t)w * ch);
+    row = malloc((size_t)w * ch);
     if (!row)
         png_error(png, "out of memory");
     for (int y = 0; y < h; y++) {
@@ -145,12 +145,12 @@ int bsp_png_read(const char *path, bsp_image *img, bsp_error *err)
     }
     png_read_end(png, NULL);
     png_destroy_read_struct(&png, &info, NULL);
-    bsp_mem_free(row);
+    free(row);
     fclose(f);
     return BSP_OK;
 }
 
-void bsp_image_blit_scaled(bsp_image *dst, int x, int y, int w, int h, const unsigned char *src, int sw,
+void image_blit_scaled(image *dst, int x, int y, int w, int h, const unsigned char *src, int sw,
                            int sh)
 {
     for (int dy = 0; dy < h; dy++) {

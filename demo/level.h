@@ -1,13 +1,15 @@
-/* The default demo level, demo/level.map, embedded in the programs. */
-#ifndef BSP_DEMO_LEVEL_H
-#define BSP_DEMO_LEVEL_H
+/* The demo's level: a .bsph file, or by default demo/level.map compiled at
+ * build time by the bsphull tool with the demo's hulls (the point and the
+ * ball's box, radius DEMO_BALL_RADIUS) and embedded in the programs. */
+#ifndef DEMO_LEVEL_H
+#define DEMO_LEVEL_H
 
-#include <stddef.h>
+#include "bsphull.h"
 
-/* The .map text (not NUL-terminated in general; use *len). */
-const char *bsp_demo_level_text(size_t *len);
-/* A whole file in a fresh bsp_mem buffer (free with bsp_mem_free), for
- * levels given with --map; NULL when it cannot be read. */
-char *bsp_demo_read_file(const char *path, size_t *len);
+#define DEMO_BALL_RADIUS 10.0f /* the box hull of the embedded level: +-10 */
+
+/* Loads path, or the embedded level when path is NULL; NULL with err set
+ * on failure. Free with bsp_model_free. */
+bsp_model *demo_level_load(const char *path, bsp_error *err);
 
 #endif

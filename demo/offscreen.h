@@ -1,14 +1,14 @@
 /* An OSMesa context drawing into memory (no display needed). */
-#ifndef BSP_DEMO_OFFSCREEN_H
-#define BSP_DEMO_OFFSCREEN_H
+#ifndef DEMO_OFFSCREEN_H
+#define DEMO_OFFSCREEN_H
 
 #include "bsphull.h"
 
-typedef struct bsp_offscreen bsp_offscreen;
+typedef struct offscreen offscreen;
 
 /* Creates a width x height RGBA context with a depth buffer and makes it
  * current; NULL with err filled when OSMesa cannot. */
-bsp_offscreen *bsp_offscreen_create(int width, int height, bsp_error *err);
-void bsp_offscreen_free(bsp_offscreen *o);
+offscreen *offscreen_create(int width, int height, bsp_error *err);
+void offscreen_free(offscreen *o);
 
 #endif

@@ -2,7 +2,7 @@
  * a contact sheet and, when ffmpeg is installed, an MP4.
  *
  *   player PLAYBACK [-o DIR] [--zbuffer] [--size WxH] [--every N]
- *          [--frames N] [--map FILE] [--no-video]
+ *          [--frames N] [--level FILE.bsph] [--no-video]
  */
 #include "image.h"
 #include "level.h"
@@ -11,7 +11,7 @@
 #include "render.h"
 #include "scene.h"
 
-#include "mem.h"
+#include "util.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,30 +19,30 @@
 #include <sys/stat.h>
 #include <time.h>
 
-#define BSP_SHEET_COLS 4
-#define BSP_SHEET_ROWS 3
+#define SHEET_COLS 4
+#define SHEET_ROWS 3
 
-static double bsp_now(void)
+static double now(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
-static void bsp_usage(void)
+static void usage(void)
 {
     fprintf(stderr, "usage: player PLAYBACK [-o DIR] [--zbuffer] [--size WxH] [--every N] [--frames N]\n"
-                    "              [--map FILE] [--no-video]\n");
+                    "              [--level FILE.bsph] [--no-video]\n");
 }
 
-static int bsp_have_ffmpeg(void)
+static int have_ffmpeg(void)
 {
     return system("command -v ffmpeg >/dev/null 2>&1") == 0;
 }
 
 int main(int argc, char **argv)
 {
-    const char *in = NULL, *outdir = "demo/out", *map_path = NULL;
+    const char *in = NULL, *outdir = "demo/out", *level_path = NULL;
     int zbuffer = 0, width = 480, height = 270, every = 1, video = 1;
     long max_frames = -1;
     for (int i = 1; i < argc; i++) {
@@ -67,86 +67,78 @@ int main(int argc, char **argv)
             }
         } else if (!strcmp(a, "--frames") && i + 1 < argc)
             max_frames = atol(argv[++i]);
-        else if (!strcmp(a, "--map") && i + 1 < argc)
-            map_path = argv[++i];
+        else if (!strcmp(a, "--level") && i + 1 < argc)
+            level_path = argv[++i];
         else if (a[0] != '-' && !in)
             in = a;
         else {
-            bsp_usage();
+            usage();
             return 2;
         }
     }
     if (!in) {
-        bsp_usage();
+        usage();
         return 2;
     }
     bsp_error err;
-    bsp_playback pb;
-    if (bsp_playback_load(in, &pb, &err) != BSP_OK) {
+    playback pb;
+    if (playback_load(in, &pb, &err) != BSP_OK) {
         fprintf(stderr, "player: %s\n", err.message);
         return 1;
     }
-    size_t len;
-    char *owned = NULL;
-    const char *text;
-    if (map_path) {
-        owned = bsp_demo_read_file(map_path, &len);
-        if (!owned) {
-            fprintf(stderr, "player: cannot read %s\n", map_path);
-            bsp_playback_free(&pb);
-            return 1;
-        }
-        text = owned;
-    } else {
-        text = bsp_demo_level_text(&len);
+    bsp_model *level = demo_level_load(level_path, &err);
+    if (!level) {
+        fprintf(stderr, "player: level: %s\n", err.message);
+        playback_free(&pb);
+        return 1;
     }
     int rc = 1;
-    double t0 = bsp_now();
-    bsp_scene scene;
-    bsp_offscreen *os = NULL;
-    bsp_image sheet = {0, 0, NULL};
+    double t0 = now();
+    scene sc;
+    offscreen *os = NULL;
+    image sheet = {0, 0, NULL};
     unsigned char *rgb = NULL;
-    if (bsp_scene_init(&scene, text, len, pb.ball_radius, &err) != BSP_OK) {
+    if (scene_init(&sc, level, &err) != BSP_OK) {
         fprintf(stderr, "player: level: %s\n", err.message);
         goto done_pb;
     }
-    if ((uint32_t)scene.num_movers != pb.num_movers) {
+    if ((uint32_t)sc.num_movers != pb.num_movers) {
         fprintf(stderr, "player: the playback has %u movers, the level %d: wrong level?\n", pb.num_movers,
-                scene.num_movers);
+                sc.num_movers);
         goto done;
     }
-    os = bsp_offscreen_create(width, height, &err);
+    os = offscreen_create(width, height, &err);
     if (!os) {
         fprintf(stderr, "player: %s\n", err.message);
         goto done;
     }
     mkdir(outdir, 0777);
-    rgb = bsp_mem_alloc((size_t)width * height * 3);
+    rgb = malloc((size_t)width * height * 3);
     int tw = width / 2, th = height / 2;
-    if (!rgb || bsp_image_alloc(&sheet, tw * BSP_SHEET_COLS, th * BSP_SHEET_ROWS, &err) != BSP_OK) {
+    if (!rgb || image_alloc(&sheet, tw * SHEET_COLS, th * SHEET_ROWS, &err) != BSP_OK) {
         fprintf(stderr, "player: out of memory\n");
         goto done;
     }
-    double t_setup = bsp_now() - t0;
+    double t_setup = now() - t0;
     uint32_t frames = pb.num_frames;
     if (max_frames >= 0 && (uint32_t)max_frames < frames)
         frames = (uint32_t)max_frames;
-    uint32_t written = 0, nsheet = BSP_SHEET_COLS * BSP_SHEET_ROWS;
+    uint32_t written = 0, nsheet = SHEET_COLS * SHEET_ROWS;
     size_t faces = 0;
     char path[4096];
-    double t1 = bsp_now();
+    double t1 = now();
     for (uint32_t f = 0; f < frames; f += (uint32_t)every) {
         float t = (float)f / (float)pb.frame_rate;
-        bsp_camera cam = bsp_scene_camera(&scene, t, width, height);
-        if (bsp_scene_draw(&scene, &cam, bsp_playback_frame_balls(&pb, f), pb.num_balls, pb.ball_radius,
-                           bsp_playback_frame_movers(&pb, f), zbuffer) != BSP_OK) {
+        camera cam = scene_camera(&sc, t, width, height);
+        if (scene_draw(&sc, &cam, playback_frame_balls(&pb, f), pb.num_balls, pb.ball_radius,
+                           playback_frame_movers(&pb, f), zbuffer) != BSP_OK) {
             fprintf(stderr, "player: frame %u could not be drawn\n", f);
             goto done;
         }
-        faces += scene.faces_drawn;
-        bsp_render_read_rgb(width, height, rgb);
+        faces += sc.faces_drawn;
+        render_read_rgb(width, height, rgb);
         snprintf(path, sizeof path, "%s/frame_%04u.png", outdir, written);
-        if (bsp_png_write(path, rgb, width, height, 3, &err) != BSP_OK) {
+        if (png_write(path, rgb, width, height, 3, &err) != BSP_OK) {
             fprintf(stderr, "player: %s\n", err.message);
             goto done;
         }
@@ -156,14 +148,14 @@ int main(int argc, char **argv)
         for (uint32_t k = 0; k < slots; k++) {
             uint32_t want = slots > 1 ? (uint32_t)((uint64_t)k * (count - 1) / (slots - 1)) : 0;
             if (want == written)
-                bsp_image_blit_scaled(&sheet, (int)(k % BSP_SHEET_COLS) * tw, (int)(k / BSP_SHEET_COLS) * th, tw,
+                image_blit_scaled(&sheet, (int)(k % SHEET_COLS) * tw, (int)(k / SHEET_COLS) * th, tw,
                                       th, rgb, width, height);
         }
         written++;
     }
-    double t_render = bsp_now() - t1;
+    double t_render = now() - t1;
     snprintf(path, sizeof path, "%s/contact_sheet.png", outdir);
-    if (bsp_png_write(path, sheet.rgb, sheet.width, sheet.height, 6, &err) != BSP_OK) {
+    if (png_write(path, sheet.rgb, sheet.width, sheet.height, 6, &err) != BSP_OK) {
         fprintf(stderr, "player: %s\n", err.message);
         goto done;
     }
@@ -172,15 +164,15 @@ int main(int argc, char **argv)
     printf("player: level setup %.2f s, rendering %.2f s (%.1f ms per frame, %.0f faces drawn per frame)\n",
            t_setup, t_render, written ? 1000 * t_render / written : 0.0, written ? (double)faces / written : 0.0);
     if (video && written > 1) {
-        if (bsp_have_ffmpeg()) {
+        if (have_ffmpeg()) {
             char cmd[8192];
-            double t2 = bsp_now();
+            double t2 = now();
             snprintf(cmd, sizeof cmd,
                      "ffmpeg -loglevel error -y -framerate %u -i '%s/frame_%%04d.png' -c:v libx264 "
                      "-pix_fmt yuv420p '%s/demo.mp4'",
                      pb.frame_rate / (uint32_t)every ? pb.frame_rate / (uint32_t)every : 1, outdir, outdir);
             if (system(cmd) == 0)
-                printf("player: video %s/demo.mp4 (%.2f s)\n", outdir, bsp_now() - t2);
+                printf("player: video %s/demo.mp4 (%.2f s)\n", outdir, now() - t2);
             else
                 printf("player: ffmpeg failed; the PNG frames are there\n");
         } else {
@@ -190,12 +182,12 @@ int main(int argc, char **argv)
     }
     rc = 0;
 done:
-    bsp_mem_free(rgb);
-    bsp_image_free(&sheet);
-    bsp_offscreen_free(os);
-    bsp_scene_free(&scene);
+    free(rgb);
+    image_free(&sheet);
+    offscreen_free(os);
+    scene_free(&sc);
 done_pb:
-    bsp_playback_free(&pb);
-    bsp_mem_free(owned);
+    playback_free(&pb);
+    bsp_model_free(level);
     return rc;
 }

@@ -1,21 +1,23 @@
 /* record: runs the demo simulation and writes its playback file.
  *
  *   record [-o FILE] [--balls N] [--seconds S] [--seed N] [--radius R]
- *          [--map FILE]
+ *          [--level FILE.bsph]
  *
- * With no --map it uses the level embedded in the program. */
+ * With no --level it uses the level embedded in the program (demo/level.map
+ * compiled at build time). The ball radius must match a box hull of the
+ * level: the embedded one has DEMO_BALL_RADIUS. */
 #include "level.h"
 #include "playback.h"
 #include "sim.h"
 
-#include "mem.h"
+#include "util.h"
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
-static double bsp_now(void)
+static double now(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
@@ -24,8 +26,8 @@ static double bsp_now(void)
 
 int main(int argc, char **argv)
 {
-    bsp_sim_options o = bsp_sim_default_options();
-    const char *out = "demo/out/demo.bsplay", *map_path = NULL;
+    sim_options o = sim_default_options();
+    const char *out = "demo/out/demo.bsplay", *level_path = NULL;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         int more = i + 1 < argc;
@@ -39,45 +41,37 @@ int main(int argc, char **argv)
             o.seed = strtoull(argv[++i], NULL, 10);
         else if (!strcmp(a, "--radius") && more)
             o.ball_radius = strtof(argv[++i], NULL);
-        else if (!strcmp(a, "--map") && more)
-            map_path = argv[++i];
+        else if (!strcmp(a, "--level") && more)
+            level_path = argv[++i];
         else {
             fprintf(stderr, "usage: record [-o FILE] [--balls N] [--seconds S] [--seed N] [--radius R] "
-                            "[--map FILE]\n");
+                            "[--level FILE.bsph]\n");
             return 2;
         }
     }
-    size_t len;
-    char *owned = NULL;
-    const char *text;
-    if (map_path) {
-        owned = bsp_demo_read_file(map_path, &len);
-        if (!owned) {
-            fprintf(stderr, "record: cannot read %s\n", map_path);
-            return 1;
-        }
-        text = owned;
-    } else {
-        text = bsp_demo_level_text(&len);
-    }
     bsp_error err;
-    bsp_playback pb;
-    double t0 = bsp_now();
-    int st = bsp_sim_run(text, len, &o, &pb, &err);
-    double t_sim = bsp_now() - t0;
-    bsp_mem_free(owned);
+    bsp_model *level = demo_level_load(level_path, &err);
+    if (!level) {
+        fprintf(stderr, "record: level: %s\n", err.message);
+        return 1;
+    }
+    playback pb;
+    double t0 = now();
+    int st = sim_run(level, &o, &pb, &err);
+    double t_sim = now() - t0;
+    bsp_model_free(level);
     if (st != BSP_OK) {
         fprintf(stderr, "record: %s\n", err.message);
         return 1;
     }
-    if (bsp_playback_save(&pb, out, &err) != BSP_OK) {
+    if (playback_save(&pb, out, &err) != BSP_OK) {
         fprintf(stderr, "record: %s\n", err.message);
-        bsp_playback_free(&pb);
+        playback_free(&pb);
         return 1;
     }
     printf("record: %u balls, %u frames at %u Hz (%.1f s), %u contact events -> %s\n", pb.num_balls,
            pb.num_frames, pb.frame_rate, (double)pb.num_frames / pb.frame_rate, pb.num_events, out);
-    printf("record: simulation took %.3f s (level compile included)\n", t_sim);
-    bsp_playback_free(&pb);
+    printf("record: simulation took %.3f s\n", t_sim);
+    playback_free(&pb);
     return 0;
 }

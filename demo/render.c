@@ -6,23 +6,23 @@
 #include <math.h>
 #include <string.h>
 
-#define BSP_PI 3.14159265358979323846
+#define DEMO_PI 3.14159265358979323846
 
-static const float bsp_light[3] = {0.3713907f, 0.5570860f, 0.7427814f}; /* normalised (2,3,4) */
+static const float light[3] = {0.3713907f, 0.5570860f, 0.7427814f}; /* normalised (2,3,4) */
 
-static void bsp_v3_sub(const float a[3], const float b[3], float o[3])
+static void v3_sub(const float a[3], const float b[3], float o[3])
 {
     o[0] = a[0] - b[0];
     o[1] = a[1] - b[1];
     o[2] = a[2] - b[2];
 }
 
-static float bsp_v3_dot(const float a[3], const float b[3])
+static float v3_dot(const float a[3], const float b[3])
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-static void bsp_v3_cross(const float a[3], const float b[3], float o[3])
+static void v3_cross(const float a[3], const float b[3], float o[3])
 {
     float x = a[1] * b[2] - a[2] * b[1], y = a[2] * b[0] - a[0] * b[2], z = a[0] * b[1] - a[1] * b[0];
     o[0] = x;
@@ -30,9 +30,9 @@ static void bsp_v3_cross(const float a[3], const float b[3], float o[3])
     o[2] = z;
 }
 
-static void bsp_v3_normalize(float v[3])
+static void v3_normalize(float v[3])
 {
-    float l = sqrtf(bsp_v3_dot(v, v));
+    float l = sqrtf(v3_dot(v, v));
     if (l > 0) {
         v[0] /= l;
         v[1] /= l;
@@ -40,9 +40,9 @@ static void bsp_v3_normalize(float v[3])
     }
 }
 
-void bsp_camera_matrices(const bsp_camera *cam, float proj[16], float view[16])
+void camera_matrices(const camera *cam, float proj[16], float view[16])
 {
-    float f = 1.0f / tanf((float)(cam->fov_y * BSP_PI / 360.0));
+    float f = 1.0f / tanf((float)(cam->fov_y * DEMO_PI / 360.0));
     float aspect = (float)cam->width / (float)(cam->height > 0 ? cam->height : 1);
     float n = cam->znear, fa = cam->zfar;
     memset(proj, 0, 16 * sizeof(float));
@@ -55,26 +55,26 @@ void bsp_camera_matrices(const bsp_camera *cam, float proj[16], float view[16])
     /* look-at with +z up (Quake's convention) */
     float fw[3], s[3], u[3];
     const float up[3] = {0, 0, 1};
-    bsp_v3_sub(cam->target, cam->eye, fw);
-    bsp_v3_normalize(fw);
-    bsp_v3_cross(fw, up, s);
-    if (bsp_v3_dot(s, s) < 1e-12f) {
+    v3_sub(cam->target, cam->eye, fw);
+    v3_normalize(fw);
+    v3_cross(fw, up, s);
+    if (v3_dot(s, s) < 1e-12f) {
         const float alt[3] = {0, 1, 0};
-        bsp_v3_cross(fw, alt, s);
+        v3_cross(fw, alt, s);
     }
-    bsp_v3_normalize(s);
-    bsp_v3_cross(s, fw, u);
+    v3_normalize(s);
+    v3_cross(s, fw, u);
     float m[16] = {s[0], u[0], -fw[0], 0, s[1], u[1], -fw[1], 0, s[2], u[2], -fw[2], 0, 0, 0, 0, 1};
-    m[12] = -bsp_v3_dot(s, cam->eye);
-    m[13] = -bsp_v3_dot(u, cam->eye);
-    m[14] = bsp_v3_dot(fw, cam->eye);
+    m[12] = -v3_dot(s, cam->eye);
+    m[13] = -v3_dot(u, cam->eye);
+    m[14] = v3_dot(fw, cam->eye);
     memcpy(view, m, sizeof m);
 }
 
-int bsp_camera_project(const bsp_camera *cam, const float p[3], float *x, float *y)
+int camera_project(const camera *cam, const float p[3], float *x, float *y)
 {
     float proj[16], view[16], e[4], c[4];
-    bsp_camera_matrices(cam, proj, view);
+    camera_matrices(cam, proj, view);
     for (int r = 0; r < 4; r++)
         e[r] = view[r] * p[0] + view[4 + r] * p[1] + view[8 + r] * p[2] + view[12 + r];
     for (int r = 0; r < 4; r++)
@@ -86,10 +86,10 @@ int bsp_camera_project(const bsp_camera *cam, const float p[3], float *x, float 
     return 1;
 }
 
-bsp_camera bsp_camera_orbit(const float centre[3], float radius, float height, float angle, int width,
+camera camera_orbit(const float centre[3], float radius, float height, float angle, int width,
                             int height_px)
 {
-    bsp_camera cam;
+    camera cam;
     cam.eye[0] = centre[0] + radius * cosf(angle);
     cam.eye[1] = centre[1] + radius * sinf(angle);
     cam.eye[2] = centre[2] + height;
@@ -102,10 +102,10 @@ bsp_camera bsp_camera_orbit(const float centre[3], float radius, float height, f
     return cam;
 }
 
-void bsp_render_begin(const bsp_camera *cam, int zbuffer)
+void render_begin(const camera *cam, int zbuffer)
 {
     float proj[16], view[16];
-    bsp_camera_matrices(cam, proj, view);
+    camera_matrices(cam, proj, view);
     glViewport(0, 0, cam->width, cam->height);
     glMatrixMode(GL_PROJECTION);
     glLoadMatrixf(proj);
@@ -132,16 +132,16 @@ void bsp_render_begin(const bsp_camera *cam, int zbuffer)
     }
 }
 
-static float bsp_shade(const float n[3])
+static float shade(const float n[3])
 {
-    float d = bsp_v3_dot(n, bsp_light);
+    float d = v3_dot(n, light);
     /* a little sky light from above keeps walls facing away readable */
     return 0.50f + 0.42f * (d > 0 ? d : 0) + 0.08f * (n[2] > 0 ? n[2] : 0);
 }
 
-void bsp_render_polygon(const float *vertices, int n, const float normal[3], const float rgba[4])
+void render_polygon(const float *vertices, int n, const float normal[3], const float rgba[4])
 {
-    float k = bsp_shade(normal);
+    float k = shade(normal);
     glColor4f(rgba[0] * k, rgba[1] * k, rgba[2] * k, rgba[3]);
     glBegin(GL_POLYGON);
     for (int i = 0; i < n; i++)
@@ -149,36 +149,36 @@ void bsp_render_polygon(const float *vertices, int n, const float normal[3], con
     glEnd();
 }
 
-#define BSP_SPHERE_SLICES 18
-#define BSP_SPHERE_STACKS 10
+#define SPHERE_SLICES 18
+#define SPHERE_STACKS 10
 
-static void bsp_sphere_vertex(const float c[3], float r, const float rgb[3], int stack, int slice)
+static void sphere_vertex(const float c[3], float r, const float rgb[3], int stack, int slice)
 {
-    double th = BSP_PI * stack / BSP_SPHERE_STACKS, ph = 2 * BSP_PI * slice / BSP_SPHERE_SLICES;
+    double th = DEMO_PI * stack / SPHERE_STACKS, ph = 2 * DEMO_PI * slice / SPHERE_SLICES;
     float n[3] = {(float)(sin(th) * cos(ph)), (float)(sin(th) * sin(ph)), (float)cos(th)};
-    float d = bsp_v3_dot(n, bsp_light);
+    float d = v3_dot(n, light);
     float k = 0.30f + 0.70f * (d > 0 ? d : 0);
     float spec = d > 0.9f ? (d - 0.9f) * 4.0f : 0;
     glColor4f(rgb[0] * k + spec, rgb[1] * k + spec, rgb[2] * k + spec, 1);
     glVertex3f(c[0] + r * n[0], c[1] + r * n[1], c[2] + r * n[2]);
 }
 
-void bsp_render_sphere(const float centre[3], float radius, const float rgb[3])
+void render_sphere(const float centre[3], float radius, const float rgb[3])
 {
     glEnable(GL_CULL_FACE);
-    for (int st = 0; st < BSP_SPHERE_STACKS; st++) {
+    for (int st = 0; st < SPHERE_STACKS; st++) {
         glBegin(GL_QUAD_STRIP);
-        for (int sl = 0; sl <= BSP_SPHERE_SLICES; sl++) {
+        for (int sl = 0; sl <= SPHERE_SLICES; sl++) {
             /* counter-clockwise seen from outside */
-            bsp_sphere_vertex(centre, radius, rgb, st, sl);
-            bsp_sphere_vertex(centre, radius, rgb, st + 1, sl);
+            sphere_vertex(centre, radius, rgb, st, sl);
+            sphere_vertex(centre, radius, rgb, st + 1, sl);
         }
         glEnd();
     }
     glDisable(GL_CULL_FACE);
 }
 
-void bsp_render_read_rgb(int width, int height, unsigned char *rgb)
+void render_read_rgb(int width, int height, unsigned char *rgb)
 {
     glFinish();
     glPixelStorei(GL_PACK_ALIGNMENT, 1);
@@ -186,7 +186,7 @@ void bsp_render_read_rgb(int width, int height, unsigned char *rgb)
         glReadPixels(0, height - 1 - y, width, 1, GL_RGB, GL_UNSIGNED_BYTE, rgb + (size_t)y * width * 3);
 }
 
-void bsp_render_face_colour(int contents, int submodel, const float normal[3], float rgba[4])
+void render_face_colour(int contents, int submodel, const float normal[3], float rgba[4])
 {
     float c[4] = {0.74f, 0.72f, 0.70f, 1}; /* stone walls */
     if (contents == -3) {                  /* water */
@@ -209,7 +209,7 @@ void bsp_render_face_colour(int contents, int submodel, const float normal[3], f
     memcpy(rgba, c, sizeof c);
 }
 
-void bsp_render_ball_colour(unsigned i, float rgb[3])
+void render_ball_colour(unsigned i, float rgb[3])
 {
     /* golden-ratio hue steps give neighbouring indices distinct colours */
     double h = fmod(i * 0.618033988749895, 1.0) * 6.0;

@@ -6,33 +6,36 @@
  * them in any order within the leaf is right. */
 #include "scene.h"
 
-#include "mem.h"
 #include "sim.h"
+#include "util.h"
 
 #include <GL/gl.h>
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
-int bsp_scene_init(bsp_scene *s, const char *map_text, size_t len, float ball_radius, bsp_error *err)
+int scene_init(scene *s, const bsp_model *m, bsp_error *err)
 {
     memset(s, 0, sizeof *s);
-    bsp_compile_options co = bsp_sim_compile_options(ball_radius);
-    s->model = bsp_compile_map(map_text, len, &co, err);
-    if (!s->model)
-        return err ? err->status : BSP_ERR_PARSE;
-    s->point_hull = bsp_model_hull(s->model, 0, 0);
-    s->faces = bsp_faces_build(s->model, map_text, len, err);
-    if (!s->faces)
+    if (!m)
+        return demo_fail(err, BSP_ERR_ARGUMENT, "scene: NULL level");
+    s->model = m;
+    const float zero[3] = {0, 0, 0};
+    s->point_hull = bsp_model_hull_for_box(m, 0, zero, zero);
+    s->faces = bsp_model_faces(m);
+    if (!s->point_hull || s->faces->num_faces == 0) {
+        demo_fail(err, BSP_ERR_NO_HULL, "scene: the level has no point hull or no faces (compiled with --no-faces?)");
         goto fail;
+    }
     s->world = bsp_world_create(s->model, s->point_hull, err);
     if (!s->world)
         goto fail;
     bsp_model_info info = bsp_model_get_info(s->model);
     s->num_movers = info.num_submodels - 1;
-    s->mover_centre = bsp_mem_calloc((size_t)s->num_movers + 1, sizeof *s->mover_centre);
-    s->mover_radius = bsp_mem_calloc((size_t)s->num_movers + 1, sizeof *s->mover_radius);
+    s->mover_centre = calloc((size_t)s->num_movers + 1, sizeof *s->mover_centre);
+    s->mover_radius = calloc((size_t)s->num_movers + 1, sizeof *s->mover_radius);
     if (!s->mover_centre || !s->mover_radius) {
-        bsp_fail(err, BSP_ERR_NOMEM, 0, "scene: out of memory");
+        demo_fail(err, BSP_ERR_NOMEM, "scene: out of memory");
         goto fail;
     }
     for (int k = 0; k < s->num_movers; k++) {
@@ -48,24 +51,22 @@ int bsp_scene_init(bsp_scene *s, const char *map_text, size_t len, float ball_ra
     return BSP_OK;
 fail:;
     int st = err ? err->status : BSP_ERR_NOMEM;
-    bsp_scene_free(s);
+    scene_free(s);
     return st ? st : BSP_ERR_NOMEM;
 }
 
-void bsp_scene_free(bsp_scene *s)
+void scene_free(scene *s)
 {
     if (!s)
         return;
     bsp_world_free(s->world);
-    bsp_faces_free(s->faces);
-    bsp_model_free(s->model);
-    bsp_mem_free(s->mover_centre);
-    bsp_mem_free(s->mover_radius);
-    bsp_mem_free(s->order);
+    free(s->mover_centre);
+    free(s->mover_radius);
+    free(s->order);
     memset(s, 0, sizeof *s);
 }
 
-bsp_camera bsp_scene_camera(const bsp_scene *s, float t, int width, int height)
+camera scene_camera(const scene *s, float t, int width, int height)
 {
     float mins[3] = {-512, -512, 0}, maxs[3] = {512, 512, 256};
     if (s && s->model)
@@ -74,13 +75,13 @@ bsp_camera bsp_scene_camera(const bsp_scene *s, float t, int width, int height)
                        mins[2] + 0.25f * (maxs[2] - mins[2])};
     float extent = fminf(maxs[0] - mins[0], maxs[1] - mins[1]);
     float angle = -2.2f + t * (6.2831853f / 24.0f);
-    bsp_camera cam = bsp_camera_orbit(centre, 0.30f * extent, 0.38f * (maxs[2] - mins[2]), angle, width, height);
+    camera cam = camera_orbit(centre, 0.30f * extent, 0.38f * (maxs[2] - mins[2]), angle, width, height);
     cam.fov_y = 64;
     return cam;
 }
 
 /* The faces of one run, culled when the eye is behind them. */
-static size_t bsp_scene_draw_faces(const bsp_scene *s, const bsp_face *f, size_t n, const float eye[3])
+static size_t scene_draw_faces(const scene *s, const bsp_face *f, size_t n, const float eye[3])
 {
     size_t drawn = 0;
     for (size_t i = 0; i < n; i++) {
@@ -89,13 +90,13 @@ static size_t bsp_scene_draw_faces(const bsp_scene *s, const bsp_face *f, size_t
         if (side <= 0)
             continue;
         float rgba[4];
-        bsp_render_face_colour(face->contents, face->submodel, face->normal, rgba);
+        render_face_colour(face->contents, face->submodel, face->normal, rgba);
         /* a small tint per plane tells neighbouring walls apart */
         uint32_t hash = (uint32_t)(int32_t)lroundf(face->dist * 7 + face->normal[0] * 131 + face->normal[1] * 71);
         hash *= 2654435761u;
         float tint = 0.92f + 0.08f * (float)(hash >> 24) / 255.0f;
         rgba[0] *= tint, rgba[1] *= tint, rgba[2] *= tint;
-        bsp_render_polygon(s->faces->vertices + (size_t)face->first_vertex * 3, (int)face->num_vertices,
+        render_polygon(s->faces->vertices + (size_t)face->first_vertex * 3, (int)face->num_vertices,
                            face->normal, rgba);
         drawn++;
     }
@@ -103,7 +104,7 @@ static size_t bsp_scene_draw_faces(const bsp_scene *s, const bsp_face *f, size_t
 }
 
 /* All faces of submodel sub, which are contiguous in the sorted set. */
-static const bsp_face *bsp_scene_submodel_faces(const bsp_scene *s, int sub, size_t *n)
+static const bsp_face *scene_submodel_faces(const scene *s, int sub, size_t *n)
 {
     const bsp_face_set *fs = s->faces;
     size_t lo = 0;
@@ -116,7 +117,7 @@ static const bsp_face *bsp_scene_submodel_faces(const bsp_scene *s, int sub, siz
     return fs->faces + lo;
 }
 
-int bsp_scene_draw(bsp_scene *s, const bsp_camera *cam, const float *balls, uint32_t n, float radius,
+int scene_draw(scene *s, const camera *cam, const float *balls, uint32_t n, float radius,
                    const float *movers, int zbuffer)
 {
     bsp_world_begin_frame(s->world);
@@ -137,7 +138,7 @@ int bsp_scene_draw(bsp_scene *s, const bsp_camera *cam, const float *balls, uint
     if (c.status != BSP_OK)
         return c.status;
     if (c.total > s->cap_order) {
-        if (bsp_mem_reserve((void **)&s->order, &s->cap_order, c.total, sizeof *s->order) != 0)
+        if (demo_reserve((void **)&s->order, &s->cap_order, c.total, sizeof *s->order) != 0)
             return BSP_ERR_NOMEM;
         c = bsp_world_draw_order(s->world, cam->eye, s->order, s->cap_order);
         if (c.status != BSP_OK)
@@ -147,17 +148,17 @@ int bsp_scene_draw(bsp_scene *s, const bsp_camera *cam, const float *balls, uint
     s->faces_drawn = 0;
     s->balls_drawn = 0;
 
-    bsp_render_begin(cam, zbuffer);
+    render_begin(cam, zbuffer);
     for (size_t j = 0; j < s->num_order; j++) {
         const bsp_draw_item *it = &s->order[s->reverse_order ? s->num_order - 1 - j : j];
         if (it->kind == BSP_DRAW_LEAF) {
             size_t nf;
             const bsp_face *f = bsp_faces_in_leaf(s->faces, 0, it->leaf, &nf);
-            s->faces_drawn += bsp_scene_draw_faces(s, f, nf, cam->eye);
+            s->faces_drawn += scene_draw_faces(s, f, nf, cam->eye);
         } else if (it->id < n) {
             float rgb[3];
-            bsp_render_ball_colour(it->id, rgb);
-            bsp_render_sphere(balls + (size_t)it->id * 6, radius, rgb);
+            render_ball_colour(it->id, rgb);
+            render_sphere(balls + (size_t)it->id * 6, radius, rgb);
             s->balls_drawn++;
         } else if (it->id - n < (uint32_t)s->num_movers) {
             int k = (int)(it->id - n);
@@ -167,10 +168,10 @@ int bsp_scene_draw(bsp_scene *s, const bsp_camera *cam, const float *balls, uint
             for (int q = 0; q < 3; q++)
                 eye[q] = cam->eye[q] - o[q];
             size_t nf;
-            const bsp_face *f = bsp_scene_submodel_faces(s, k + 1, &nf);
+            const bsp_face *f = scene_submodel_faces(s, k + 1, &nf);
             glPushMatrix();
             glTranslatef(o[0], o[1], o[2]);
-            s->faces_drawn += bsp_scene_draw_faces(s, f, nf, eye);
+            s->faces_drawn += scene_draw_faces(s, f, nf, eye);
             glPopMatrix();
         }
     }

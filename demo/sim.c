@@ -7,19 +7,18 @@
  * deterministic. */
 #include "sim.h"
 
-#include "map.h"
-#include "mem.h"
+#include "util.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
-#define BSP_SIM_MAX_ZONES 16
-#define BSP_SIM_EVENT_SPEED 40.0f /* slower contacts (resting) are not events */
+#define SIM_MAX_ZONES 16
+#define SIM_EVENT_SPEED 40.0f /* slower contacts (resting) are not events */
 
-bsp_sim_options bsp_sim_default_options(void)
+sim_options sim_default_options(void)
 {
-    bsp_sim_options o;
+    sim_options o;
     o.num_balls = 64;
     o.ball_radius = 10;
     o.seconds = 10;
@@ -34,20 +33,8 @@ bsp_sim_options bsp_sim_default_options(void)
     return o;
 }
 
-bsp_compile_options bsp_sim_compile_options(float ball_radius)
-{
-    bsp_compile_options c = bsp_default_compile_options();
-    c.num_hulls = 2;
-    for (int k = 0; k < 3; k++) {
-        c.hull_mins[0][k] = c.hull_maxs[0][k] = 0;
-        c.hull_mins[1][k] = -ball_radius;
-        c.hull_maxs[1][k] = ball_radius;
-    }
-    return c;
-}
-
 /* splitmix64: the same numbers on every machine */
-static uint64_t bsp_sim_next(uint64_t *s)
+static uint64_t sim_next(uint64_t *s)
 {
     uint64_t z = (*s += 0x9E3779B97F4A7C15ull);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -55,13 +42,13 @@ static uint64_t bsp_sim_next(uint64_t *s)
     return z ^ (z >> 31);
 }
 
-static float bsp_sim_uniform(uint64_t *s, float lo, float hi)
+static float sim_uniform(uint64_t *s, float lo, float hi)
 {
-    double u = (double)(bsp_sim_next(s) >> 11) * (1.0 / 9007199254740992.0);
+    double u = (double)(sim_next(s) >> 11) * (1.0 / 9007199254740992.0);
     return (float)(lo + (hi - lo) * u);
 }
 
-void bsp_sim_mover_origin(const bsp_model *m, int k, float t, const bsp_sim_options *opt, float out[3])
+void sim_mover_origin(const bsp_model *m, int k, float t, const sim_options *opt, float out[3])
 {
     float mins[3], maxs[3];
     out[0] = out[1] = out[2] = 0;
@@ -76,28 +63,23 @@ void bsp_sim_mover_origin(const bsp_model *m, int k, float t, const bsp_sim_opti
 
 /* Where balls are dropped: "info_demo_drop" point entities (origin,
  * radius, share), else the whole level. */
-typedef struct bsp_sim_zone {
+typedef struct sim_zone {
     float centre[3];
     float radius;
     float share;
-} bsp_sim_zone;
+} sim_zone;
 
-static int bsp_sim_zones(const char *text, size_t len, const bsp_model *m, bsp_sim_zone *zones,
-                         bsp_error *err)
+static int sim_zones(const bsp_model *m, sim_zone *zones)
 {
-    bsp_map map;
-    if (bsp_map_parse(text, len, &map, err) != BSP_OK)
-        return -1;
     int n = 0;
-    for (int e = 0; e < map.num_entities && n < BSP_SIM_MAX_ZONES; e++) {
-        const bsp_map_entity *ent = &map.entities[e];
-        const char *cls = bsp_map_value(&map, ent, "classname");
-        const char *org = bsp_map_value(&map, ent, "origin");
-        if (!cls || !org || strcmp(cls, "info_demo_drop") != 0)
+    for (int e = bsp_entity_find(m, 0, "classname", "info_demo_drop"); e >= 0 && n < SIM_MAX_ZONES;
+         e = bsp_entity_find(m, e + 1, "classname", "info_demo_drop")) {
+        const char *org = bsp_entity_value(m, e, "origin");
+        if (!org)
             continue;
-        const char *rad = bsp_map_value(&map, ent, "radius");
-        const char *share = bsp_map_value(&map, ent, "share");
-        bsp_sim_zone z;
+        const char *rad = bsp_entity_value(m, e, "radius");
+        const char *share = bsp_entity_value(m, e, "share");
+        sim_zone z;
         char *end;
         z.centre[0] = strtof(org, &end);
         z.centre[1] = strtof(end, &end);
@@ -108,7 +90,6 @@ static int bsp_sim_zones(const char *text, size_t len, const bsp_model *m, bsp_s
             z.radius > 0 && isfinite(z.share) && z.share > 0)
             zones[n++] = z;
     }
-    bsp_map_free(&map);
     if (n == 0) {
         float mins[3], maxs[3];
         bsp_model_submodel_bounds(m, 0, mins, maxs);
@@ -122,9 +103,9 @@ static int bsp_sim_zones(const char *text, size_t len, const bsp_model *m, bsp_s
     return n;
 }
 
-typedef struct bsp_sim {
-    const bsp_sim_options *opt;
-    bsp_model *m;
+typedef struct sim {
+    const sim_options *opt;
+    const bsp_model *m;
     const bsp_hull *ball_hull, *point_hull;
     bsp_world *world;
     uint32_t n;
@@ -132,17 +113,17 @@ typedef struct bsp_sim {
     float *state;     /* [n][6] */
     float *movers;    /* [num_movers][3] */
     float *movers_prev;
-    bsp_playback_event *events;
+    playback_event *events;
     size_t num_events, cap_events;
     bsp_world_pair *pairs;
     size_t cap_pairs;
-} bsp_sim;
+} sim;
 
-static int bsp_sim_event(bsp_sim *s, int32_t a, int32_t b, const float p[3], float speed)
+static int sim_event(sim *s, int32_t a, int32_t b, const float p[3], float speed)
 {
-    if (bsp_mem_reserve((void **)&s->events, &s->cap_events, s->num_events + 1, sizeof *s->events) != 0)
+    if (demo_reserve((void **)&s->events, &s->cap_events, s->num_events + 1, sizeof *s->events) != 0)
         return BSP_ERR_NOMEM;
-    bsp_playback_event *e = &s->events[s->num_events++];
+    playback_event *e = &s->events[s->num_events++];
     e->a = a;
     e->b = b;
     memcpy(e->point, p, sizeof e->point);
@@ -150,9 +131,9 @@ static int bsp_sim_event(bsp_sim *s, int32_t a, int32_t b, const float p[3], flo
     return BSP_OK;
 }
 
-static int bsp_sim_place_balls(bsp_sim *s, const bsp_sim_zone *zones, int nz)
+static int sim_place_balls(sim *s, const sim_zone *zones, int nz)
 {
-    const bsp_sim_options *o = s->opt;
+    const sim_options *o = s->opt;
     uint64_t rng = o->seed;
     float total = 0;
     for (int z = 0; z < nz; z++)
@@ -167,14 +148,14 @@ static int bsp_sim_place_balls(bsp_sim *s, const bsp_sim_zone *zones, int nz)
             if (u < acc)
                 break;
         }
-        const bsp_sim_zone *z = &zones[zi];
+        const sim_zone *z = &zones[zi];
         float *b = &s->state[i * 6];
         int placed = 0;
         for (int tries = 0; tries < 200 && !placed; tries++) {
-            float a = bsp_sim_uniform(&rng, 0, 6.2831853f), d = z->radius * sqrtf(bsp_sim_uniform(&rng, 0, 1));
+            float a = sim_uniform(&rng, 0, 6.2831853f), d = z->radius * sqrtf(sim_uniform(&rng, 0, 1));
             b[0] = z->centre[0] + d * cosf(a);
             b[1] = z->centre[1] + d * sinf(a);
-            b[2] = z->centre[2] + bsp_sim_uniform(&rng, -40, 40);
+            b[2] = z->centre[2] + sim_uniform(&rng, -40, 40);
             if (bsp_point_contents(s->m, s->ball_hull, b) != BSP_CONTENTS_EMPTY)
                 continue;
             placed = 1;
@@ -191,15 +172,15 @@ static int bsp_sim_place_balls(bsp_sim *s, const bsp_sim_zone *zones, int nz)
             b[1] = z->centre[1];
             b[2] = z->centre[2] + (2 * r + 2) * (float)i;
         }
-        b[3] = bsp_sim_uniform(&rng, -60, 60);
-        b[4] = bsp_sim_uniform(&rng, -60, 60);
-        b[5] = bsp_sim_uniform(&rng, -20, 20);
+        b[3] = sim_uniform(&rng, -60, 60);
+        b[4] = sim_uniform(&rng, -60, 60);
+        b[5] = sim_uniform(&rng, -20, 20);
     }
     return BSP_OK;
 }
 
 /* Moves a ball by delta through the ball hull, stopping at walls. */
-static void bsp_sim_nudge(const bsp_sim *s, float *b, const float delta[3])
+static void sim_nudge(const sim *s, float *b, const float delta[3])
 {
     float to[3] = {b[0] + delta[0], b[1] + delta[1], b[2] + delta[2]};
     bsp_trace t = bsp_trace_line(s->m, s->ball_hull, b, to);
@@ -207,9 +188,9 @@ static void bsp_sim_nudge(const bsp_sim *s, float *b, const float delta[3])
         memcpy(b, t.end, 3 * sizeof(float));
 }
 
-static int bsp_sim_step_ball(bsp_sim *s, uint32_t i, float t, float dt, const bsp_move_options *mo)
+static int sim_step_ball(sim *s, uint32_t i, float t, float dt, const bsp_move_options *mo)
 {
-    const bsp_sim_options *o = s->opt;
+    const sim_options *o = s->opt;
     float *b = &s->state[i * 6];
     float *v = b + 3;
     float r = o->ball_radius;
@@ -222,7 +203,7 @@ static int bsp_sim_step_ball(bsp_sim *s, uint32_t i, float t, float dt, const bs
             float dz = s->movers[k * 3 + 2] - s->movers_prev[k * 3 + 2];
             if (dz > 0) {
                 const float up[3] = {0, 0, dz + 0.05f};
-                bsp_sim_nudge(s, b, up);
+                sim_nudge(s, b, up);
                 if (v[2] < dz / dt)
                     v[2] = dz / dt;
             }
@@ -250,9 +231,9 @@ static int bsp_sim_step_ball(bsp_sim *s, uint32_t i, float t, float dt, const bs
     if (mr.num_planes > 0) {
         const float *n = mr.planes[0].normal;
         float speed = -(vin[0] * n[0] + vin[1] * n[1] + vin[2] * n[2]);
-        if (speed > BSP_SIM_EVENT_SPEED) {
+        if (speed > SIM_EVENT_SPEED) {
             float p[3] = {end[0] - n[0] * r, end[1] - n[1] * r, end[2] - n[2] * r};
-            st = bsp_sim_event(s, (int32_t)i, BSP_PLAYBACK_HIT_WORLD, p, speed);
+            st = sim_event(s, (int32_t)i, PLAYBACK_HIT_WORLD, p, speed);
         }
     }
     if (s->num_movers > 0) {
@@ -264,9 +245,9 @@ static int bsp_sim_step_ball(bsp_sim *s, uint32_t i, float t, float dt, const bs
             if (vn < 0) {
                 for (int k = 0; k < 3; k++)
                     nv[k] -= (1 + o->restitution) * vn * n[k];
-                if (-vn > BSP_SIM_EVENT_SPEED && st == BSP_OK) {
+                if (-vn > SIM_EVENT_SPEED && st == BSP_OK) {
                     float p[3] = {end[0] - n[0] * r, end[1] - n[1] * r, end[2] - n[2] * r};
-                    st = bsp_sim_event(s, (int32_t)i, BSP_PLAYBACK_HIT_MOVER - (wt.submodel - 1), p, -vn);
+                    st = sim_event(s, (int32_t)i, PLAYBACK_HIT_MOVER - (wt.submodel - 1), p, -vn);
                 }
             }
             ground |= n[2] > 0.7f;
@@ -284,9 +265,9 @@ static int bsp_sim_step_ball(bsp_sim *s, uint32_t i, float t, float dt, const bs
 }
 
 /* Bounces every overlapping pair, in the world's (deterministic) order. */
-static int bsp_sim_collide_balls(bsp_sim *s)
+static int sim_collide_balls(sim *s)
 {
-    const bsp_sim_options *o = s->opt;
+    const sim_options *o = s->opt;
     float r = o->ball_radius;
     for (uint32_t i = 0; i < s->n; i++) {
         int st = bsp_world_insert(s->world, i, &s->state[i * 6], r);
@@ -298,7 +279,7 @@ static int bsp_sim_collide_balls(bsp_sim *s)
         return c.status;
     if (c.total > s->cap_pairs) {
         size_t cap = s->cap_pairs;
-        if (bsp_mem_reserve((void **)&s->pairs, &cap, c.total, sizeof *s->pairs) != 0)
+        if (demo_reserve((void **)&s->pairs, &cap, c.total, sizeof *s->pairs) != 0)
             return BSP_ERR_NOMEM;
         s->cap_pairs = cap;
         c = bsp_world_pairs(s->world, s->pairs, s->cap_pairs);
@@ -327,9 +308,9 @@ static int bsp_sim_collide_balls(bsp_sim *s)
                 a[3 + q] -= j * n[q];
                 b[3 + q] += j * n[q];
             }
-            if (-vn > BSP_SIM_EVENT_SPEED) {
+            if (-vn > SIM_EVENT_SPEED) {
                 float p[3] = {0.5f * (a[0] + b[0]), 0.5f * (a[1] + b[1]), 0.5f * (a[2] + b[2])};
-                int st = bsp_sim_event(s, (int32_t)ia, (int32_t)ib, p, -vn);
+                int st = sim_event(s, (int32_t)ia, (int32_t)ib, p, -vn);
                 if (st != BSP_OK)
                     return st;
             }
@@ -337,63 +318,63 @@ static int bsp_sim_collide_balls(bsp_sim *s)
         /* push apart, each half way, never into a wall */
         float half = 0.5f * (2 * r - dist) + 0.01f;
         float da[3] = {-n[0] * half, -n[1] * half, -n[2] * half}, db[3] = {n[0] * half, n[1] * half, n[2] * half};
-        bsp_sim_nudge(s, a, da);
-        bsp_sim_nudge(s, b, db);
+        sim_nudge(s, a, da);
+        sim_nudge(s, b, db);
     }
     return BSP_OK;
 }
 
-int bsp_sim_run(const char *map_text, size_t len, const bsp_sim_options *opt, bsp_playback *out,
-                bsp_error *err)
+int sim_run(const bsp_model *m, const sim_options *opt, playback *out, bsp_error *err)
 {
-    bsp_sim_options def = bsp_sim_default_options();
-    const bsp_sim_options *o = opt ? opt : &def;
-    if (!out)
-        return bsp_fail(err, BSP_ERR_ARGUMENT, 0, "sim: NULL playback");
+    sim_options def = sim_default_options();
+    const sim_options *o = opt ? opt : &def;
+    if (!out || !m)
+        return demo_fail(err, BSP_ERR_ARGUMENT, "sim: NULL level or playback");
     memset(out, 0, sizeof *out);
-    if (o->num_balls < 1 || o->num_balls > BSP_PLAYBACK_MAX_BALLS || !(o->ball_radius > 0) ||
+    if (o->num_balls < 1 || o->num_balls > PLAYBACK_MAX_BALLS || !(o->ball_radius > 0) ||
         !(o->seconds >= 0) || o->seconds > 3600 || o->frame_rate < 1 || o->frame_rate > 1000)
-        return bsp_fail(err, BSP_ERR_RANGE, 0, "sim: options out of range (balls 1..%u, radius > 0, "
+        return demo_fail(err, BSP_ERR_RANGE, "sim: options out of range (balls 1..%u, radius > 0, "
                                                "seconds 0..3600, frame rate 1..1000)",
-                        BSP_PLAYBACK_MAX_BALLS);
-    bsp_sim s;
+                        PLAYBACK_MAX_BALLS);
+    sim s;
     memset(&s, 0, sizeof s);
     s.opt = o;
     s.n = o->num_balls;
-    bsp_compile_options co = bsp_sim_compile_options(o->ball_radius);
-    s.m = bsp_compile_map(map_text, len, &co, err);
-    if (!s.m)
-        return err ? err->status : BSP_ERR_PARSE;
+    s.m = m;
     int st = BSP_OK;
     bsp_model_info info = bsp_model_get_info(s.m);
     s.num_movers = info.num_submodels - 1;
-    if (s.num_movers > (int)BSP_PLAYBACK_MAX_MOVERS) {
-        st = bsp_fail(err, BSP_ERR_RANGE, 0, "sim: %d brush entities, at most %u", s.num_movers,
-                      BSP_PLAYBACK_MAX_MOVERS);
+    if (s.num_movers > (int)PLAYBACK_MAX_MOVERS) {
+        st = demo_fail(err, BSP_ERR_RANGE, "sim: %d brush entities, at most %u", s.num_movers,
+                      PLAYBACK_MAX_MOVERS);
         goto done;
     }
-    s.point_hull = bsp_model_hull(s.m, 0, 0);
-    s.ball_hull = bsp_model_hull(s.m, 0, 1);
+    const float r = o->ball_radius, bmins[3] = {-r, -r, -r}, bmaxs[3] = {r, r, r}, zero[3] = {0, 0, 0};
+    s.point_hull = bsp_model_hull_for_box(s.m, 0, zero, zero);
+    s.ball_hull = bsp_model_hull_for_box(s.m, 0, bmins, bmaxs);
+    if (!s.point_hull || !s.ball_hull) {
+        st = demo_fail(err, BSP_ERR_NO_HULL,
+                       "sim: the level has no %s hull; compile it with --hull %g,%g,%g:%g,%g,%g",
+                       s.point_hull ? "ball" : "point", (double)-r, (double)-r, (double)-r, (double)r, (double)r,
+                       (double)r);
+        goto done;
+    }
     s.world = bsp_world_create(s.m, s.ball_hull, err);
-    s.state = bsp_mem_calloc((size_t)s.n * 6, sizeof(float));
-    s.movers = bsp_mem_calloc((size_t)s.num_movers * 3 + 1, sizeof(float));
-    s.movers_prev = bsp_mem_calloc((size_t)s.num_movers * 3 + 1, sizeof(float));
+    s.state = calloc((size_t)s.n * 6, sizeof(float));
+    s.movers = calloc((size_t)s.num_movers * 3 + 1, sizeof(float));
+    s.movers_prev = calloc((size_t)s.num_movers * 3 + 1, sizeof(float));
     if (!s.world) {
         st = err ? err->status : BSP_ERR_NOMEM;
         goto done;
     }
     if (!s.state || !s.movers || !s.movers_prev) {
-        st = bsp_fail(err, BSP_ERR_NOMEM, 0, "sim: out of memory");
+        st = demo_fail(err, BSP_ERR_NOMEM, "sim: out of memory");
         goto done;
     }
-    bsp_sim_zone zones[BSP_SIM_MAX_ZONES];
-    int nz = bsp_sim_zones(map_text, len, s.m, zones, err);
-    if (nz < 0) {
-        st = err ? err->status : BSP_ERR_PARSE;
-        goto done;
-    }
-    bsp_sim_place_balls(&s, zones, nz);
-    st = bsp_playback_init(out, o->frame_rate, s.n, (uint32_t)s.num_movers, o->ball_radius, err);
+    sim_zone zones[SIM_MAX_ZONES];
+    int nz = sim_zones(s.m, zones);
+    sim_place_balls(&s, zones, nz);
+    st = playback_init(out, o->frame_rate, s.n, (uint32_t)s.num_movers, o->ball_radius, err);
     if (st != BSP_OK)
         goto done;
 
@@ -402,36 +383,35 @@ int bsp_sim_run(const char *map_text, size_t len, const bsp_sim_options *opt, bs
     float dt = 1.0f / (float)o->frame_rate;
     uint32_t frames = (uint32_t)lroundf(o->seconds * (float)o->frame_rate);
     for (int k = 0; k < s.num_movers; k++)
-        bsp_sim_mover_origin(s.m, k, 0, o, &s.movers[k * 3]);
+        sim_mover_origin(s.m, k, 0, o, &s.movers[k * 3]);
     /* frame 0 is the drop itself */
-    st = bsp_playback_append(out, s.state, s.movers, NULL, 0, err);
+    st = playback_append(out, s.state, s.movers, NULL, 0, err);
     for (uint32_t f = 1; f < frames && st == BSP_OK; f++) {
         float t = (float)f * dt;
         memcpy(s.movers_prev, s.movers, (size_t)s.num_movers * 3 * sizeof(float));
         bsp_world_begin_frame(s.world);
         for (int k = 0; k < s.num_movers && st == BSP_OK; k++) {
-            bsp_sim_mover_origin(s.m, k, t, o, &s.movers[k * 3]);
+            sim_mover_origin(s.m, k, t, o, &s.movers[k * 3]);
             st = bsp_world_set_submodel(s.world, k + 1, &s.movers[k * 3]);
         }
         s.num_events = 0;
         for (uint32_t i = 0; i < s.n && st == BSP_OK; i++)
-            st = bsp_sim_step_ball(&s, i, t, dt, &mo);
+            st = sim_step_ball(&s, i, t, dt, &mo);
         if (st == BSP_OK)
-            st = bsp_sim_collide_balls(&s);
+            st = sim_collide_balls(&s);
         if (st == BSP_OK)
-            st = bsp_playback_append(out, s.state, s.movers, s.events, (uint32_t)s.num_events, err);
+            st = playback_append(out, s.state, s.movers, s.events, (uint32_t)s.num_events, err);
         else
-            bsp_fail(err, st, 0, "sim: step %u failed (%s)", f, bsp_status_name(st));
+            demo_fail(err, st, "sim: step %u failed (%s)", f, demo_status_name(st));
     }
 done:
     if (st != BSP_OK)
-        bsp_playback_free(out);
+        playback_free(out);
     bsp_world_free(s.world);
-    bsp_model_free(s.m);
-    bsp_mem_free(s.state);
-    bsp_mem_free(s.movers);
-    bsp_mem_free(s.movers_prev);
-    bsp_mem_free(s.events);
-    bsp_mem_free(s.pairs);
+    free(s.state);
+    free(s.movers);
+    free(s.movers_prev);
+    free(s.events);
+    free(s.pairs);
     return st;
 }

@@ -3,17 +3,16 @@
  * the world's pairs, with the level's brush entities (doors) rising over
  * time as moving submodels. Deterministic: the same options and level
  * give the same playback, byte for byte. */
-#ifndef BSP_DEMO_SIM_H
-#define BSP_DEMO_SIM_H
+#ifndef DEMO_SIM_H
+#define DEMO_SIM_H
 
 #include "bsphull.h"
-#include "bsphull_compile.h"
 #include "playback.h"
 
 #include <stddef.h>
 #include <stdint.h>
 
-typedef struct bsp_sim_options {
+typedef struct sim_options {
     uint32_t num_balls;      /* 64 */
     float ball_radius;       /* 10 units */
     float seconds;           /* 10 */
@@ -25,21 +24,19 @@ typedef struct bsp_sim_options {
     float door_open_at;      /* seconds until the doors start to rise, 2 */
     float door_open_time;    /* seconds the rise takes, 2 */
     uint64_t seed;           /* drop positions */
-} bsp_sim_options;
+} sim_options;
 
-bsp_sim_options bsp_sim_default_options(void);
+sim_options sim_default_options(void);
 
-/* Runs the simulation on the .map text and records every step into *out
- * (initialised here; free with bsp_playback_free). */
-int bsp_sim_run(const char *map_text, size_t len, const bsp_sim_options *opt, bsp_playback *out,
-                bsp_error *err);
+/* Runs the simulation in level m (which needs a point hull and a hull for
+ * the ball's box, [-radius, radius] on each axis) and records every step
+ * into *out (initialised here; free with playback_free). Balls drop
+ * around the level's info_demo_drop entities (origin, radius, share). */
+int sim_run(const bsp_model *m, const sim_options *opt, playback *out, bsp_error *err);
 
 /* Origin of mover k (submodel k + 1) at time t: rises by the submodel's
  * height less 8 units (Quake's default lip) between door_open_at and
  * door_open_at + door_open_time. */
-void bsp_sim_mover_origin(const bsp_model *m, int k, float t, const bsp_sim_options *opt, float out[3]);
-
-/* Compile options of the demo: the point hull and the ball's box hull. */
-bsp_compile_options bsp_sim_compile_options(float ball_radius);
+void sim_mover_origin(const bsp_model *m, int k, float t, const sim_options *opt, float out[3]);
 
 #endif

@@ -1,6 +1,6 @@
 /* view: the player in a GLFW window.
  *
- *   view [PLAYBACK] [--map FILE] [--size WxH] [--zbuffer]
+ *   view [PLAYBACK] [--level FILE.bsph] [--size WxH] [--zbuffer]
  *        [--frames N --screenshot FILE.png]   (draw N frames, save, exit)
  *
  * Without PLAYBACK it opens demo/out/demo.bsplay, or records the default
@@ -18,7 +18,7 @@
 #include "sim.h"
 
 #include "image.h"
-#include "mem.h"
+#include "util.h"
 
 #include <GLFW/glfw3.h>
 #include <math.h>
@@ -26,9 +26,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef struct bsp_viewer {
-    bsp_playback pb;
-    bsp_scene scene;
+typedef struct viewer {
+    playback pb;
+    scene scene;
     double frame;     /* current frame, fractional while playing */
     int playing;
     int zbuffer;
@@ -36,9 +36,9 @@ typedef struct bsp_viewer {
     float yaw, pitch, dist;
     double last_x, last_y;
     int dragging, scrubbing;
-} bsp_viewer;
+} viewer;
 
-static uint32_t bsp_view_frame(const bsp_viewer *v)
+static uint32_t view_frame(const viewer *v)
 {
     double f = floor(v->frame);
     if (f < 0)
@@ -48,7 +48,7 @@ static uint32_t bsp_view_frame(const bsp_viewer *v)
     return (uint32_t)f;
 }
 
-static void bsp_view_scrub_to(bsp_viewer *v, GLFWwindow *win, double x)
+static void view_scrub_to(viewer *v, GLFWwindow *win, double x)
 {
     int w, h;
     glfwGetWindowSize(win, &w, &h);
@@ -57,11 +57,11 @@ static void bsp_view_scrub_to(bsp_viewer *v, GLFWwindow *win, double x)
     v->frame = u * (v->pb.num_frames ? v->pb.num_frames - 1 : 0);
 }
 
-static void bsp_view_key(GLFWwindow *win, int key, int scancode, int action, int mods)
+static void view_key(GLFWwindow *win, int key, int scancode, int action, int mods)
 {
     (void)scancode;
     (void)mods;
-    bsp_viewer *v = glfwGetWindowUserPointer(win);
+    viewer *v = glfwGetWindowUserPointer(win);
     if (action != GLFW_PRESS && action != GLFW_REPEAT)
         return;
     double last = v->pb.num_frames ? v->pb.num_frames - 1 : 0;
@@ -82,10 +82,10 @@ static void bsp_view_key(GLFWwindow *win, int key, int scancode, int action, int
     v->frame = v->frame < 0 ? 0 : v->frame > last ? last : v->frame;
 }
 
-static void bsp_view_button(GLFWwindow *win, int button, int action, int mods)
+static void view_button(GLFWwindow *win, int button, int action, int mods)
 {
     (void)mods;
-    bsp_viewer *v = glfwGetWindowUserPointer(win);
+    viewer *v = glfwGetWindowUserPointer(win);
     double x, y;
     int w, h;
     glfwGetCursorPos(win, &x, &y);
@@ -93,7 +93,7 @@ static void bsp_view_button(GLFWwindow *win, int button, int action, int mods)
     if (action == GLFW_PRESS) {
         if (button == GLFW_MOUSE_BUTTON_RIGHT || (button == GLFW_MOUSE_BUTTON_LEFT && y > h - 16)) {
             v->scrubbing = 1;
-            bsp_view_scrub_to(v, win, x);
+            view_scrub_to(v, win, x);
         } else if (button == GLFW_MOUSE_BUTTON_LEFT) {
             v->dragging = 1;
             v->free_camera = 1;
@@ -106,11 +106,11 @@ static void bsp_view_button(GLFWwindow *win, int button, int action, int mods)
     }
 }
 
-static void bsp_view_cursor(GLFWwindow *win, double x, double y)
+static void view_cursor(GLFWwindow *win, double x, double y)
 {
-    bsp_viewer *v = glfwGetWindowUserPointer(win);
+    viewer *v = glfwGetWindowUserPointer(win);
     if (v->scrubbing)
-        bsp_view_scrub_to(v, win, x);
+        view_scrub_to(v, win, x);
     if (v->dragging) {
         v->yaw -= (float)(x - v->last_x) * 0.01f;
         v->pitch += (float)(y - v->last_y) * 0.01f;
@@ -120,19 +120,19 @@ static void bsp_view_cursor(GLFWwindow *win, double x, double y)
     v->last_y = y;
 }
 
-static void bsp_view_scroll(GLFWwindow *win, double dx, double dy)
+static void view_scroll(GLFWwindow *win, double dx, double dy)
 {
     (void)dx;
-    bsp_viewer *v = glfwGetWindowUserPointer(win);
+    viewer *v = glfwGetWindowUserPointer(win);
     v->free_camera = 1;
     v->dist *= (float)pow(0.9, dy);
     v->dist = v->dist < 50 ? 50 : v->dist > 4000 ? 4000 : v->dist;
 }
 
-static bsp_camera bsp_view_camera(bsp_viewer *v, int w, int h)
+static camera view_camera(viewer *v, int w, int h)
 {
-    float t = (float)bsp_view_frame(v) / (float)v->pb.frame_rate;
-    bsp_camera cam = bsp_scene_camera(&v->scene, t, w, h);
+    float t = (float)view_frame(v) / (float)v->pb.frame_rate;
+    camera cam = scene_camera(&v->scene, t, w, h);
     float d[3] = {cam.eye[0] - cam.target[0], cam.eye[1] - cam.target[1], cam.eye[2] - cam.target[2]};
     if (!v->free_camera) {
         /* follow the recorded orbit, remembering it for the mouse */
@@ -148,7 +148,7 @@ static bsp_camera bsp_view_camera(bsp_viewer *v, int w, int h)
 }
 
 /* The scrub bar along the bottom: the played part bright. */
-static void bsp_view_bar(const bsp_viewer *v, int w, int h)
+static void view_bar(const viewer *v, int w, int h)
 {
     glDisable(GL_DEPTH_TEST);
     glMatrixMode(GL_PROJECTION);
@@ -156,25 +156,25 @@ static void bsp_view_bar(const bsp_viewer *v, int w, int h)
     glOrtho(0, w, 0, h, -1, 1);
     glMatrixMode(GL_MODELVIEW);
     glLoadIdentity();
-    float u = v->pb.num_frames > 1 ? (float)bsp_view_frame(v) / (float)(v->pb.num_frames - 1) : 0;
+    float u = v->pb.num_frames > 1 ? (float)view_frame(v) / (float)(v->pb.num_frames - 1) : 0;
     glColor4f(0.2f, 0.2f, 0.25f, 0.8f);
     glRectf(0, 0, (float)w, 8);
     glColor4f(0.9f, 0.75f, 0.3f, 1);
     glRectf(0, 0, u * (float)w, 8);
 }
 
-static int bsp_view_load(bsp_viewer *v, const char *path, int explicit_path, const char *text, size_t len)
+static int view_load(viewer *v, const char *path, int explicit_path, const bsp_model *level)
 {
     bsp_error err;
-    if (bsp_playback_load(path, &v->pb, &err) == BSP_OK)
+    if (playback_load(path, &v->pb, &err) == BSP_OK)
         return 0;
     if (explicit_path) {
         fprintf(stderr, "view: %s\n", err.message);
         return -1;
     }
     printf("view: no %s; recording the default simulation...\n", path);
-    bsp_sim_options o = bsp_sim_default_options();
-    if (bsp_sim_run(text, len, &o, &v->pb, &err) != BSP_OK) {
+    sim_options o = sim_default_options();
+    if (sim_run(level, &o, &v->pb, &err) != BSP_OK) {
         fprintf(stderr, "view: %s\n", err.message);
         return -1;
     }
@@ -183,7 +183,7 @@ static int bsp_view_load(bsp_viewer *v, const char *path, int explicit_path, con
 
 int main(int argc, char **argv)
 {
-    const char *path = "demo/out/demo.bsplay", *shot = NULL, *map_path = NULL;
+    const char *path = "demo/out/demo.bsplay", *shot = NULL, *level_path = NULL;
     int explicit_path = 0, width = 960, height = 540, max_frames = -1, zbuffer = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -192,8 +192,8 @@ int main(int argc, char **argv)
             max_frames = atoi(argv[++i]);
         else if (!strcmp(a, "--screenshot") && more)
             shot = argv[++i];
-        else if (!strcmp(a, "--map") && more)
-            map_path = argv[++i];
+        else if (!strcmp(a, "--level") && more)
+            level_path = argv[++i];
         else if (!strcmp(a, "--zbuffer"))
             zbuffer = 1;
         else if (!strcmp(a, "--size") && more) {
@@ -205,42 +205,35 @@ int main(int argc, char **argv)
             path = a;
             explicit_path = 1;
         } else {
-            fprintf(stderr, "usage: view [PLAYBACK] [--map FILE] [--size WxH] [--zbuffer] "
+            fprintf(stderr, "usage: view [PLAYBACK] [--level FILE.bsph] [--size WxH] [--zbuffer] "
                             "[--frames N --screenshot FILE.png]\n");
             return 2;
         }
     }
-    size_t len = 0;
-    char *owned = NULL;
-    const char *text = bsp_demo_level_text(&len);
-    if (map_path) {
-        owned = bsp_demo_read_file(map_path, &len);
-        if (!owned) {
-            fprintf(stderr, "view: cannot read %s\n", map_path);
-            return 1;
-        }
-        text = owned;
+    bsp_error err;
+    bsp_model *level = demo_level_load(level_path, &err);
+    if (!level) {
+        fprintf(stderr, "view: level: %s\n", err.message);
+        return 1;
     }
-    static bsp_viewer v;
+    static viewer v;
     v.zbuffer = zbuffer;
     v.playing = 1;
-    if (bsp_view_load(&v, path, explicit_path, text, len) != 0) {
-        bsp_mem_free(owned);
+    if (view_load(&v, path, explicit_path, level) != 0) {
+        bsp_model_free(level);
         return 1;
     }
-    bsp_error err;
-    if (bsp_scene_init(&v.scene, text, len, v.pb.ball_radius, &err) != BSP_OK) {
+    if (scene_init(&v.scene, level, &err) != BSP_OK) {
         fprintf(stderr, "view: level: %s\n", err.message);
-        bsp_playback_free(&v.pb);
-        bsp_mem_free(owned);
+        playback_free(&v.pb);
+        bsp_model_free(level);
         return 1;
     }
-    bsp_mem_free(owned);
-    owned = NULL;
     if (!glfwInit()) {
         fprintf(stderr, "view: cannot open a window (no display?)\n");
-        bsp_scene_free(&v.scene);
-        bsp_playback_free(&v.pb);
+        scene_free(&v.scene);
+        playback_free(&v.pb);
+        bsp_model_free(level);
         return 3;
     }
     glfwWindowHint(GLFW_RESIZABLE, shot ? GLFW_FALSE : GLFW_TRUE);
@@ -248,17 +241,18 @@ int main(int argc, char **argv)
     if (!win) {
         fprintf(stderr, "view: cannot create a %dx%d OpenGL window\n", width, height);
         glfwTerminate();
-        bsp_scene_free(&v.scene);
-        bsp_playback_free(&v.pb);
+        scene_free(&v.scene);
+        playback_free(&v.pb);
+        bsp_model_free(level);
         return 3;
     }
     glfwMakeContextCurrent(win);
     glfwSwapInterval(1);
     glfwSetWindowUserPointer(win, &v);
-    glfwSetKeyCallback(win, bsp_view_key);
-    glfwSetMouseButtonCallback(win, bsp_view_button);
-    glfwSetCursorPosCallback(win, bsp_view_cursor);
-    glfwSetScrollCallback(win, bsp_view_scroll);
+    glfwSetKeyCallback(win, view_key);
+    glfwSetMouseButtonCallback(win, view_button);
+    glfwSetCursorPosCallback(win, view_cursor);
+    glfwSetScrollCallback(win, view_scroll);
     printf("view: space play/pause, arrows step, Home/End, Z z-buffer, drag to orbit, right-drag to scrub\n");
     int rc = 0, drawn = 0;
     double last = glfwGetTime();
@@ -275,27 +269,27 @@ int main(int argc, char **argv)
             v.frame = drawn; /* a fixed sequence for the screenshot run */
         int fw, fh;
         glfwGetFramebufferSize(win, &fw, &fh);
-        uint32_t f = bsp_view_frame(&v);
-        bsp_camera cam = bsp_view_camera(&v, fw, fh);
-        if (bsp_scene_draw(&v.scene, &cam, bsp_playback_frame_balls(&v.pb, f), v.pb.num_balls, v.pb.ball_radius,
-                           bsp_playback_frame_movers(&v.pb, f), v.zbuffer) != BSP_OK) {
+        uint32_t f = view_frame(&v);
+        camera cam = view_camera(&v, fw, fh);
+        if (scene_draw(&v.scene, &cam, playback_frame_balls(&v.pb, f), v.pb.num_balls, v.pb.ball_radius,
+                           playback_frame_movers(&v.pb, f), v.zbuffer) != BSP_OK) {
             fprintf(stderr, "view: frame %u could not be drawn\n", f);
             rc = 1;
             break;
         }
-        bsp_view_bar(&v, fw, fh);
+        view_bar(&v, fw, fh);
         drawn++;
         if (shot && drawn >= (max_frames > 0 ? max_frames : 1)) {
-            unsigned char *rgb = bsp_mem_alloc((size_t)fw * fh * 3);
+            unsigned char *rgb = malloc((size_t)fw * fh * 3);
             if (rgb) {
-                bsp_render_read_rgb(fw, fh, rgb);
-                if (bsp_png_write(shot, rgb, fw, fh, 6, &err) != BSP_OK) {
+                render_read_rgb(fw, fh, rgb);
+                if (png_write(shot, rgb, fw, fh, 6, &err) != BSP_OK) {
                     fprintf(stderr, "view: %s\n", err.message);
                     rc = 1;
                 } else {
                     printf("view: drew %d frames, saved %s (%dx%d)\n", drawn, shot, fw, fh);
                 }
-                bsp_mem_free(rgb);
+                free(rgb);
             } else {
                 rc = 1;
             }
@@ -311,7 +305,8 @@ int main(int argc, char **argv)
     }
     glfwDestroyWindow(win);
     glfwTerminate();
-    bsp_scene_free(&v.scene);
-    bsp_playback_free(&v.pb);
+    scene_free(&v.scene);
+    playback_free(&v.pb);
+    bsp_model_free(level);
     return rc;
 }

@@ -91,7 +91,6 @@ typedef enum bsp_status {
     BSP_ERR_DEPTH,       /* stored depth differs from the tree's, or deeper than BSP_MAX_DEPTH */
     BSP_ERR_ENTITY,      /* .bsph: entity list inconsistent */
     BSP_ERR_FACE,        /* .bsph: bad face, face vertex or face order */
-    BSP_ERR_PLAYBACK,    /* demo playback file malformed */
     BSP_STATUS_COUNT
 } bsp_status;
 

@@ -63,7 +63,9 @@ static void test_fail_fills_error(void **state)
     assert_int_equal(bsp_fail(NULL, BSP_ERR_IO, 0, "x"), BSP_ERR_IO);
     assert_string_equal(bsp_status_name(BSP_ERR_CHECKSUM), "BSP_ERR_CHECKSUM");
     assert_string_equal(bsp_status_name(-5), "BSP_ERR_UNKNOWN");
-    assert_string_equal(bsp_status_name(BSP_ERR_PLAYBACK), "BSP_ERR_PLAYBACK");
+    assert_string_equal(bsp_status_name(BSP_ERR_FACE), "BSP_ERR_FACE");
+    assert_string_equal(bsp_status_name(BSP_STATUS_COUNT - 1), "BSP_ERR_FACE");
+    assert_string_equal(bsp_status_name(BSP_STATUS_COUNT), "BSP_ERR_UNKNOWN");
 }
 
 int main(void)

@@ -18,8 +18,8 @@
 #include "image.h"
 #include "playback.h"
 
-#ifndef BSP_DEMO_BIN
-#define BSP_DEMO_BIN "../build/demo"
+#ifndef DEMO_BIN
+#define DEMO_BIN "../build/demo"
 #endif
 
 static const char *find_xvfb(void)
@@ -95,32 +95,32 @@ static void test_viewer_draws_under_xvfb(void **state)
     snprintf(play, sizeof play, "%s/p.bsplay", dir);
     snprintf(shot, sizeof shot, "%s/view.png", dir);
     /* three frames of four balls falling in the middle of the arena */
-    bsp_playback pb;
+    playback pb;
     bsp_error err;
-    assert_int_equal(bsp_playback_init(&pb, 60, 4, 1, 8, &err), BSP_OK);
+    assert_int_equal(playback_init(&pb, 60, 4, 1, 8, &err), BSP_OK);
     for (int f = 0; f < 3; f++) {
         float balls[24], mover[3] = {0, 0, (float)f};
         for (int i = 0; i < 4; i++) {
             float b[6] = {(float)(i * 40 - 60), 0, 200 - (float)f * 5, 0, 0, -300};
             memcpy(balls + i * 6, b, sizeof b);
         }
-        assert_int_equal(bsp_playback_append(&pb, balls, mover, NULL, 0, &err), BSP_OK);
+        assert_int_equal(playback_append(&pb, balls, mover, NULL, 0, &err), BSP_OK);
     }
-    assert_int_equal(bsp_playback_save(&pb, play, &err), BSP_OK);
-    bsp_playback_free(&pb);
+    assert_int_equal(playback_save(&pb, play, &err), BSP_OK);
+    playback_free(&pb);
     /* Under the sanitizer build the GL driver is unloaded before the leak
      * check runs, so its few one-time blocks cannot even be attributed;
      * the viewer's own code is leak-checked through test_render. */
     snprintf(cmd, sizeof cmd,
              "DISPLAY=:%d ASAN_OPTIONS=detect_leaks=0 timeout 120 %s/view '%s' --frames 3 --size 320x180 --screenshot '%s' > /dev/null",
-             display, BSP_DEMO_BIN, play, shot);
+             display, DEMO_BIN, play, shot);
     int rc = system(cmd);
     kill(server, SIGTERM);
     waitpid(server, NULL, 0);
     if (rc != 0)
         fail_msg("the viewer failed (%d): %s", rc, cmd);
-    bsp_image img;
-    assert_int_equal(bsp_png_read(shot, &img, &err), BSP_OK);
+    image img;
+    assert_int_equal(png_read(shot, &img, &err), BSP_OK);
     assert_int_equal(img.width, 320);
     assert_int_equal(img.height, 180);
     int lit = 0;
@@ -128,7 +128,7 @@ static void test_viewer_draws_under_xvfb(void **state)
         lit += img.rgb[i * 3] > 40 || img.rgb[i * 3 + 1] > 40 || img.rgb[i * 3 + 2] > 40;
     printf("viewer frame: %d of %d pixels lit\n", lit, img.width * img.height);
     assert_true(lit * 2 > img.width * img.height);
-    bsp_image_free(&img);
+    image_free(&img);
     unlink(shot);
     unlink(play);
     rmdir(dir);
