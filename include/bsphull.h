@@ -488,7 +488,11 @@ int bsp_world_point_contents(const bsp_world *w, const float p[3]);
 /// static hull and the placed submodels (their hull already holds the box;
 /// radius does not apply to them). Objects with id ignore_id are skipped
 /// (BSP_WORLD_NO_ID skips none). Ties go to the static hull, then the
-/// submodels in ascending order, then objects in insertion order.
+/// submodels in ascending order, then objects in insertion order. A hit's
+/// end is free of the static hull and every placed submodel: where it is
+/// not (an object met inside the solid the segment starts in, a submodel's
+/// end rounded on its way to world coordinates) it is pulled back along the
+/// segment, to the start at fraction 0 if nothing before it is free.
 bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
                                        const float end[3], float radius, uint32_t ignore_id);
 /// Back-to-front (painter's) order from eye (FAQ 1.10 with 1.15): every

@@ -62,6 +62,16 @@ static inline int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
     return p >= a && p - a < slots * sizeof *h && (p - a) % sizeof *h == 0;
 }
 
+/* Pulls an end that rounding put in solid back along start->end: tries the
+ * points at fractions t - t * 2^-8, t - t * 2^-7, ... 0 (the start itself)
+ * and returns the first fraction whose point `blocked` finds free, the
+ * point in out; -1 when none is (the start is blocked too). For ends that
+ * a sweep computes in one frame and reports in another (src/trace.c's box
+ * offset, src/world.c's submodels). */
+typedef int (*bsp_blocked_fn)(const void *ctx, const float p[3]);
+double bsp_trace_pull_back(const float start[3], const float end[3], double t,
+                           bsp_blocked_fn blocked, const void *ctx, float out[3]);
+
 /* A plane's normal is unit when | |n| - 1 | < this (build and load). */
 #define BSP_UNIT_TOLERANCE 1e-4
 /* bsp_model_hull_for_box matches a hull's box within this per coordinate. */

@@ -530,7 +530,40 @@ bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h, const float 
     return r;
 }
 
+/* ---- ends reported in another frame ----------------------------------------- */
+
+double bsp_trace_pull_back(const float start[3], const float end[3], double t,
+                           bsp_blocked_fn blocked, const void *ctx, float out[3])
+{
+    double sd[3] = {start[0], start[1], start[2]};
+    double dd[3] = {(double)end[0] - start[0], (double)end[1] - start[1],
+                    (double)end[2] - start[2]};
+    for (int k = 0; k <= BSP_TRACE_RETRIES; k++) {
+        double tk = t - t * ldexp(1.0, k - BSP_TRACE_RETRIES);
+        bsp_trace_point_at(sd, dd, tk, out);
+        if (!blocked(ctx, out))
+            return tk;
+    }
+    return -1.0;
+}
+
 /* ---- box sweeps ------------------------------------------------------------ */
+
+/* A near-match box's sweep runs in the hull's frame (the origin moved by
+ * offset); its end is free there, but moved back into the box's frame and
+ * forward again it may round into solid. */
+typedef struct bsp_trace_offset_hull {
+    const bsp_model *m;
+    const bsp_hull *h;
+    const float *offset;
+} bsp_trace_offset_hull;
+
+static int bsp_trace_offset_blocked(const void *ctx, const float p[3])
+{
+    const bsp_trace_offset_hull *o = ctx;
+    float q[3] = {p[0] + o->offset[0], p[1] + o->offset[1], p[2] + o->offset[2]};
+    return bsp_trace_blocks(BSP_BLOCK_DEFAULT, bsp_trace_point_contents(o->m, o->h->root, q));
+}
 
 bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                         const float maxs[3], const float start[3], const float end[3])
@@ -572,6 +605,14 @@ bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
     } else {
         for (int a = 0; a < 3; a++)
             tr.end[a] -= offset[a];
+        bsp_trace_offset_hull oh = {m, h, offset};
+        if (bsp_trace_offset_blocked(&oh, tr.end)) {
+            double t = bsp_trace_pull_back(start, end, tr.fraction, bsp_trace_offset_blocked, &oh,
+                                           tr.end);
+            tr.fraction = t > 0.0 ? (float)t : 0.0f;
+            if (t < 0.0)
+                memcpy(tr.end, start, sizeof tr.end);
+        }
     }
     if (tr.fraction < 1.0f && !tr.all_solid)
         tr.plane.dist -= tr.plane.normal[0] * offset[0] + tr.plane.normal[1] * offset[1] +

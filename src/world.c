@@ -986,6 +986,46 @@ static void bsp_world_take_trace(bsp_world_trace_result *r, const bsp_trace *t, 
     }
 }
 
+/* Whether p is in a blocking leaf of the static hull or of a placed
+ * submodel, each tested as bsp_world_point_contents tests it. */
+static int bsp_world_blocked(const bsp_world *w, const float p[3])
+{
+    if (BSP_BLOCK_DEFAULT & BSP_CONTENTS_BIT(bsp_point_contents(w->model, w->hull, p)))
+        return 1;
+    for (size_t i = 0; i < w->num_placed; i++) {
+        int32_t s = w->placed[i];
+        const float *o = w->placements[s].origin;
+        float local[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
+        if (BSP_BLOCK_DEFAULT & BSP_CONTENTS_BIT(bsp_point_contents(w->model, bsp_world_sub_hull(w, s), local)))
+            return 1;
+    }
+    return 0;
+}
+
+static int bsp_world_blocked_fn(const void *ctx, const float p[3])
+{
+    return bsp_world_blocked(ctx, p);
+}
+
+/* A hit's end must be free, as bsp_trace promises, of everything the world
+ * holds; each part checked only its own end: a submodel's end moved back
+ * to world coordinates rounds (at 60,000 units, by up to 0.002), and the
+ * end of one part's hit or of an object's is not tested against the
+ * others. A blocked end is pulled back along the segment towards the
+ * start; when even that is blocked (the segment starts in solid), the end
+ * is the start at fraction 0. An end without a hit is the given end, which
+ * every hull found free with the same arithmetic as bsp_world_blocked. */
+static void bsp_world_settle_end(const bsp_world *w, const float start[3], const float end[3],
+                                 bsp_trace *tr)
+{
+    if (tr->fraction >= 1.0f || !bsp_world_blocked(w, tr->end))
+        return;
+    double t = bsp_trace_pull_back(start, end, tr->fraction, bsp_world_blocked_fn, w, tr->end);
+    tr->fraction = t > 0.0 ? (float)t : 0.0f;
+    if (t < 0.0)
+        memcpy(tr->end, start, sizeof tr->end);
+}
+
 bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3], const float end[3],
                                        float radius, uint32_t ignore_id)
 {
@@ -1058,5 +1098,6 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
         r.object_id = o->id;
         r.object = (uint32_t)oh.object;
     }
+    bsp_world_settle_end(w, start, end, &r.trace);
     return r;
 }

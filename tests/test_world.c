@@ -999,6 +999,22 @@ static void test_sweep_sphere(void **state)
     assert_true(in0 && in1);
 }
 
+/* An object hit ends at the brute force's fraction, except where that end
+ * lies in the static solid the segment starts in: then, as for every hit
+ * (bsp_trace), it is pulled back to a free point, or to the start at
+ * fraction 0 when there is none. */
+static void assert_object_hit_fraction(const bsp_world *w, const bsp_trace *tr, const float s[3],
+                                       double tobj)
+{
+    if (tr->fraction == (float)tobj)
+        return;
+    assert_true(tr->start_solid && tr->fraction < (float)tobj);
+    if (tr->fraction == 0.0f && memcmp(tr->end, s, sizeof tr->end) == 0)
+        return;
+    int c = bsp_world_point_contents(w, tr->end);
+    assert_true(c != BSP_CONTENTS_SOLID && c != BSP_CONTENTS_SKY);
+}
+
 static void test_trace_matches_brute_force(void **state)
 {
     (void)state;
@@ -1069,7 +1085,7 @@ static void test_trace_matches_brute_force(void **state)
                     fail_msg("seed %llu trace %d: hit %d object %u, brute force object %d at %g",
                              (unsigned long long)seed, q, t.hit, t.object, obj, tobj);
                 assert_int_equal(t.object_id, (uint32_t)obj);
-                assert_true(t.trace.fraction == (float)tobj);
+                assert_object_hit_fraction(w, &t.trace, s, tobj);
                 assert_int_equal(t.trace.contents, BSP_CONTENTS_SOLID);
                 assert_int_equal(t.submodel, -1);
                 float len = sqrtf(t.trace.plane.normal[0] * t.trace.plane.normal[0] +
@@ -1197,7 +1213,7 @@ static void test_compiled_level(void **state)
                 if (obj >= 0 && (float)tobj < best.fraction) {
                     assert_int_equal(r.hit, BSP_WORLD_HIT_OBJECT);
                     assert_int_equal(r.object, (uint32_t)obj);
-                    assert_true(r.trace.fraction == (float)tobj);
+                    assert_object_hit_fraction(w, &r.trace, s, tobj);
                 } else {
                     if (r.hit != best_hit || r.submodel != best_sub)
                         fail_msg("seed %llu hull %d trace %d: hit %d submodel %d, parts give %d %d",

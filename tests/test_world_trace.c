@@ -1,0 +1,90 @@
+/* The end of a world trace (src/world.c, bsp_world_trace) keeps the promise
+ * of bsp_trace_line for the whole world: after a hit it is free of the
+ * static hull and of every placed submodel, even where moving a
+ * submodel's end back to world coordinates rounds it into solid. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <stdio.h>
+#include <string.h>
+
+#include "bsphull.h"
+
+typedef struct text {
+    char buf[4096];
+    size_t len;
+} text;
+
+/* An axial box brush, its sides given by three points in qbsp's order. */
+static void box(text *t, double x0, double y0, double z0, double x1, double y1, double z1)
+{
+    const double p[6][9] = {
+        {x0, y0, z0, x0, y0 + 64, z0, x0, y0, z0 + 64}, {x0, y0, z0, x0, y0, z0 + 64, x0 + 64, y0, z0},
+        {x0, y0, z0, x0 + 64, y0, z0, x0, y0 + 64, z0}, {x1, y1, z1, x1, y1 + 64, z1, x1 + 64, y1, z1},
+        {x1, y1, z1, x1 + 64, y1, z1, x1, y1, z1 + 64}, {x1, y1, z1, x1, y1, z1 + 64, x1, y1 + 64, z1},
+    };
+    t->len += (size_t)snprintf(t->buf + t->len, sizeof t->buf - t->len, "{\n");
+    for (int k = 0; k < 6; k++)
+        t->len += (size_t)snprintf(t->buf + t->len, sizeof t->buf - t->len,
+                                   "( %g %g %g ) ( %g %g %g ) ( %g %g %g ) wall 0 0 0 1 1\n", p[k][0],
+                                   p[k][1], p[k][2], p[k][3], p[k][4], p[k][5], p[k][6], p[k][7], p[k][8]);
+    t->len += (size_t)snprintf(t->buf + t->len, sizeof t->buf - t->len, "}\n");
+    assert_true(t->len < sizeof t->buf);
+}
+
+/* A door (submodel 1) of a ceiling z = 64..96 and a wall x = 900..1000
+ * under it, placed 60,000 units up; a sweep rises from 0.004 to 0 below
+ * the ceiling and hits the wall. Its end in the door's frame is below the
+ * ceiling, but 60,000 units up the end's z rounds to the ceiling's plane
+ * (float steps of 0.0039 there), which is solid. */
+static void test_submodel_end_free_in_world(void **state)
+{
+    (void)state;
+    text t = {{0}, 0};
+    t.len += (size_t)snprintf(t.buf, sizeof t.buf, "{\n\"classname\" \"worldspawn\"\n");
+    box(&t, -64, -64, -1000, 64, 64, -990);
+    t.len += (size_t)snprintf(t.buf + t.len, sizeof t.buf - t.len, "}\n{\n\"classname\" \"func_door\"\n");
+    box(&t, -256, -256, 64, 2048, 256, 96);
+    box(&t, 900, -256, 0, 1000, 256, 64);
+    t.len += (size_t)snprintf(t.buf + t.len, sizeof t.buf - t.len, "}\n");
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(t.buf, t.len, NULL, &err);
+    assert_non_null(m);
+    bsp_world *w = bsp_world_create(m, bsp_model_hull(m, 0, 0), &err);
+    assert_non_null(w);
+    bsp_world_begin_frame(w);
+    const float origin[3] = {0, 0, 60000};
+    assert_int_equal(bsp_world_set_submodel(w, 1, origin), BSP_OK);
+
+    const float s[3] = {0, 0, 60063.99609375f}, e[3] = {1000, 0, 60064};
+    /* in the door's frame the same sweep ends free, 1/32 before the wall */
+    const float ls[3] = {0, 0, 63.99609375f}, le[3] = {1000, 0, 64};
+    bsp_trace local = bsp_trace_line(m, bsp_model_hull(m, 1, 0), ls, le);
+    assert_true(local.fraction < 1.0f);
+    assert_true(local.end[0] == 899.96875f);
+    const float back[3] = {local.end[0], local.end[1], local.end[2] + origin[2]};
+    assert_int_equal(bsp_world_point_contents(w, back), BSP_CONTENTS_SOLID);
+
+    bsp_world_trace_result r = bsp_world_trace(w, s, e, 0.0f, BSP_WORLD_NO_ID);
+    assert_int_equal(r.trace.status, BSP_OK);
+    assert_int_equal(r.hit, BSP_WORLD_HIT_SUBMODEL);
+    assert_int_equal(r.submodel, 1);
+    assert_true(r.trace.fraction > 0.0f && r.trace.fraction < local.fraction);
+    assert_int_equal(bsp_world_point_contents(w, r.trace.end), BSP_CONTENTS_EMPTY);
+    /* pulled back along the segment, towards the start */
+    assert_true(r.trace.end[0] > 0.0f && r.trace.end[0] < local.end[0]);
+    assert_true(r.trace.end[1] == 0.0f);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_submodel_end_free_in_world),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
