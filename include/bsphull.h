@@ -148,8 +148,12 @@ typedef struct bsp_model bsp_model; /* opaque; one allocation */
 bsp_model *bsp_compile_map(const char *text, size_t len,
                            const bsp_compile_options *opt, bsp_error *err);
 
-/// Writes the model to path via a temporary file and rename; on failure the
-/// old file (if any) is untouched and no partial file is left.
+/// Writes the model to path. A regular file (or a symbolic link to one) is
+/// replaced through a temporary file and a rename: on failure the old file
+/// is untouched and no partial file is left; the file keeps its mode (a new
+/// one gets 0666 less the umask) and a link stays a link. A device, FIFO or
+/// socket is written to as a stream. A directory or a link to nothing gives
+/// BSP_ERR_IO.
 int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
 /// Reads and fully validates a .bsph file.
 bsp_model *bsp_model_load(const char *path, bsp_error *err);

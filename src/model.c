@@ -9,6 +9,8 @@
  * the sweeps' explicit stacks) and at most BSP_MAX_DEPTH, unit normals with
  * axial planes along +axis.
  */
+/* realpath (saving through a symbolic link) is an XSI interface */
+#define _XOPEN_SOURCE 700
 #include "model.h"
 
 #include "bytes.h"
@@ -1012,9 +1014,107 @@ static int bsp_write_all(int fd, const unsigned char *p, size_t n)
     return 0;
 }
 
-/* Serialise, write `path.tmp.XXXXXX` beside the target, fsync, rename over
- * the target, fsync the directory. Any failure unlinks the temporary file,
- * so the target is either the old file or the complete new one. */
+/* What a save does depends on what the path names (lstat, then stat
+ * through links), as a shell's `>` or qbsp's fopen would treat it, save
+ * that a regular file is never left half written:
+ * - nothing: a new regular file, mode 0666 less the umask, as any tool
+ *   creating a file gets;
+ * - a regular file, or a symbolic link to one: replaced whole through a
+ *   temporary file beside it and a rename (beside the link's target, so
+ *   that the link stays a link), keeping the file's mode and, where the
+ *   process may, its owner;
+ * - a character or block device, FIFO or socket (/dev/null, a terminal,
+ *   /dev/stdout on a pipe): the bytes are written through to it, as a
+ *   stream can only be (no temporary, no rename: the device node stays);
+ * - a directory, or a link to nothing: refused with BSP_ERR_IO. A dangling
+ *   link would make the save create a file at a place the caller did not
+ *   name (the classic /tmp link attack), so it is not followed.
+ * Replacing a device node or a link by a regular file, as a plain rename
+ * did, is never what a caller meant: as root, `-o /dev/stdout` replaced
+ * the /dev/stdout link. */
+#ifndef PATH_MAX
+#define PATH_MAX 4096
+#endif
+
+#define BSP_SAVE_TMP_TRIES 64
+
+/* Writes image to the stream or device at path. */
+static int bsp_save_through(const char *path, const void *image, size_t size, bsp_error *err)
+{
+    int fd = open(path, O_WRONLY | O_NOCTTY);
+    if (fd < 0)
+        return bsp_fail(err, BSP_ERR_IO, 0, "%s: cannot open for writing: %s", path, strerror(errno));
+    int failed = bsp_write_all(fd, image, size) != 0;
+    int e = errno;
+    if (close(fd) != 0 && !failed) {
+        failed = 1;
+        e = errno;
+    }
+    if (failed)
+        return bsp_fail(err, BSP_ERR_IO, 0, "%s: write failed: %s", path, strerror(e));
+    return BSP_OK;
+}
+
+/* Replaces the regular file `target` (or creates it when old is NULL)
+ * through `target.tmp.<pid>.<n>`; tmp has room for that name. */
+static int bsp_save_replace(const char *target, const struct stat *old, char *tmp, const void *image,
+                            size_t size, bsp_error *err)
+{
+    int fd = -1;
+    for (int k = 0; k < BSP_SAVE_TMP_TRIES && fd < 0; k++) {
+        sprintf(tmp, "%s.tmp.%ld.%d", target, (long)getpid(), k);
+        /* 0666: the umask applies, as to any new file; an old file's mode
+         * is set below */
+        fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL, 0666);
+        if (fd < 0 && errno != EEXIST)
+            break;
+    }
+    if (fd < 0)
+        return bsp_fail(err, BSP_ERR_IO, 0, "%s: cannot create a temporary file: %s", tmp, strerror(errno));
+    const char *step = NULL;
+    if (old) {
+        /* the owner first: changing it may clear set-id bits */
+        if (fchown(fd, old->st_uid, old->st_gid) != 0) {
+            /* not permitted for an ordinary user; the file is then theirs */
+        }
+        if (fchmod(fd, old->st_mode & 07777) != 0)
+            step = "chmod";
+    }
+    if (!step && bsp_write_all(fd, image, size) != 0)
+        step = "write";
+    else if (!step && fsync(fd) != 0)
+        step = "fsync";
+    int e = errno;
+    if (close(fd) != 0 && !step) {
+        step = "close";
+        e = errno;
+    }
+    if (!step && rename(tmp, target) != 0) {
+        step = "rename";
+        e = errno;
+    }
+    if (step) {
+        unlink(tmp);
+        return bsp_fail(err, BSP_ERR_IO, 0, "%s: %s failed: %s", target, step, strerror(e));
+    }
+    /* Make the rename itself durable; a failure here loses nothing. */
+    const char *slash = strrchr(target, '/');
+    if (!slash) {
+        strcpy(tmp, ".");
+    } else if (slash == target) {
+        strcpy(tmp, "/");
+    } else {
+        memmove(tmp, target, (size_t)(slash - target));
+        tmp[slash - target] = '\0';
+    }
+    int dfd = open(tmp, O_RDONLY);
+    if (dfd >= 0) {
+        (void)fsync(dfd);
+        close(dfd);
+    }
+    return BSP_OK;
+}
+
 int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err)
 {
     bsp_error_clear(err);
@@ -1024,60 +1124,36 @@ int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err)
     size_t size = bsp_model_to_memory(m, &image, err);
     if (!size)
         return err ? err->status : BSP_ERR_NOMEM;
-    size_t plen = strlen(path);
-    static const char suffix[] = ".tmp.XXXXXX";
-    char *tmp = plen < SIZE_MAX - sizeof suffix ? bsp_mem_alloc(plen + sizeof suffix) : NULL;
-    if (!tmp) {
-        bsp_mem_free(image);
-        return bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory naming the temporary file for %s", path);
-    }
-    memcpy(tmp, path, plen);
-    memcpy(tmp + plen, suffix, sizeof suffix);
 
-    int status = BSP_OK;
-    int fd = mkstemp(tmp);
-    if (fd < 0) {
-        status = bsp_fail(err, BSP_ERR_IO, 0, "%s: cannot create a temporary file: %s", tmp, strerror(errno));
+    struct stat link, st;
+    int named = lstat(path, &link) == 0;
+    int exists = named && stat(path, &st) == 0;
+    int status;
+    if (named && !exists) {
+        status = bsp_fail(err, BSP_ERR_IO, 0, "%s: a symbolic link to nothing; not followed", path);
+    } else if (exists && S_ISDIR(st.st_mode)) {
+        status = bsp_fail(err, BSP_ERR_IO, 0, "%s: is a directory", path);
+    } else if (exists && !S_ISREG(st.st_mode)) {
+        status = bsp_save_through(path, image, size, err);
     } else {
-        const char *step = NULL;
-        if (fchmod(fd, 0644) != 0)
-            step = "chmod";
-        else if (bsp_write_all(fd, image, size) != 0)
-            step = "write";
-        else if (fsync(fd) != 0)
-            step = "fsync";
-        int e = errno;
-        if (close(fd) != 0 && !step) {
-            step = "close";
-            e = errno;
-        }
-        if (!step && rename(tmp, path) != 0) {
-            step = "rename";
-            e = errno;
-        }
-        if (step) {
-            unlink(tmp);
-            status = bsp_fail(err, BSP_ERR_IO, 0, "%s: %s failed: %s", path, step, strerror(e));
-        }
-    }
-    if (status == BSP_OK) {
-        /* Make the rename itself durable; a failure here loses nothing. */
-        const char *slash = strrchr(path, '/');
-        if (!slash) {
-            strcpy(tmp, ".");
-        } else if (slash == path) {
-            strcpy(tmp, "/");
+        /* room for the resolved target and the temporary's suffix */
+        size_t plen = strlen(path);
+        size_t room = (plen > PATH_MAX ? plen : PATH_MAX) + 64;
+        char *target = bsp_mem_alloc(room), *tmp = target ? bsp_mem_alloc(room) : NULL;
+        if (!tmp) {
+            status = bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory naming the temporary file for %s",
+                              path);
+        } else if (exists && S_ISLNK(link.st_mode) && !realpath(path, target)) {
+            status = bsp_fail(err, BSP_ERR_IO, 0, "%s: cannot resolve the link: %s", path,
+                              strerror(errno));
         } else {
-            memcpy(tmp, path, (size_t)(slash - path));
-            tmp[slash - path] = '\0';
+            if (!(exists && S_ISLNK(link.st_mode)))
+                memcpy(target, path, plen + 1);
+            status = bsp_save_replace(target, exists ? &st : NULL, tmp, image, size, err);
         }
-        int dfd = open(tmp, O_RDONLY);
-        if (dfd >= 0) {
-            (void)fsync(dfd);
-            close(dfd);
-        }
+        bsp_mem_free(tmp);
+        bsp_mem_free(target);
     }
-    bsp_mem_free(tmp);
     bsp_mem_free(image);
     return status;
 }

@@ -6,6 +6,7 @@
 #include <cmocka.h>
 
 #include <dirent.h>
+#include <fcntl.h>
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -754,10 +755,10 @@ static void test_save_failure_leaves_old_file(void **state)
     free(text);
     assert_int_equal(count_prefixed(dir, "level.bsph.tmp."), 0);
 
-    /* A rename that fails: the target is a directory. */
+    /* A directory is refused before anything is written. */
     assert_int_equal(mkdir(sub, 0755), 0);
     assert_int_equal(bsp_model_save(m, sub, &err), BSP_ERR_IO);
-    assert_non_null(strstr(err.message, "rename failed"));
+    assert_non_null(strstr(err.message, "is a directory"));
     assert_int_equal(count_prefixed(dir, "adir.tmp."), 0);
     struct stat st;
     assert_int_equal(stat(sub, &st), 0);
@@ -803,6 +804,108 @@ static void test_save_failure_leaves_old_file(void **state)
     unlink(rel);
     unlink(path);
     rmdir(sub);
+    rmdir(dir);
+}
+
+static mode_t file_mode(const char *path)
+{
+    struct stat st;
+    assert_int_equal(stat(path, &st), 0);
+    return st.st_mode & 07777;
+}
+
+static void assert_saved_model(const char *path)
+{
+    bsp_error err;
+    bsp_model *back = bsp_model_load(path, &err);
+    assert_non_null(back);
+    bsp_model_free(back);
+}
+
+/* A save writes to what the path names: a regular file keeps its mode, a
+ * link stays a link to the replaced file, a FIFO gets the bytes and stays
+ * a FIFO, a link to nothing is refused; a new file gets 0666 less the
+ * umask. */
+static void test_save_keeps_what_the_path_names(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/bsphull_save_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[256], link[256], dangling[256], fifo[256], dirlink[256], fresh[256];
+    snprintf(path, sizeof path, "%s/level.bsph", dir);
+    snprintf(link, sizeof link, "%s/link.bsph", dir);
+    snprintf(dangling, sizeof dangling, "%s/dangling.bsph", dir);
+    snprintf(fifo, sizeof fifo, "%s/pipe", dir);
+    snprintf(dirlink, sizeof dirlink, "%s/dirlink", dir);
+    snprintf(fresh, sizeof fresh, "%s/fresh.bsph", dir);
+    bsp_model *m = test_model();
+    bsp_error err;
+
+    /* an existing file's mode survives the replacement */
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    fclose(f);
+    assert_int_equal(chmod(path, 0640), 0);
+    assert_int_equal(bsp_model_save(m, path, &err), BSP_OK);
+    assert_int_equal(file_mode(path), 0640);
+    assert_saved_model(path);
+    assert_int_equal(chmod(path, 0600), 0);
+    assert_int_equal(bsp_model_save(m, path, &err), BSP_OK);
+    assert_int_equal(file_mode(path), 0600);
+
+    /* a new file: 0666 less the umask */
+    mode_t mask = umask(022);
+    umask(mask);
+    assert_int_equal(bsp_model_save(m, fresh, &err), BSP_OK);
+    assert_int_equal(file_mode(fresh), 0666 & ~mask);
+
+    /* through a link: the link stays, its target is replaced */
+    assert_int_equal(symlink("level.bsph", link), 0);
+    assert_int_equal(chmod(path, 0604), 0);
+    assert_int_equal(bsp_model_save(m, link, &err), BSP_OK);
+    struct stat st;
+    assert_int_equal(lstat(link, &st), 0);
+    assert_true(S_ISLNK(st.st_mode));
+    assert_int_equal(file_mode(path), 0604);
+    assert_saved_model(link);
+    assert_int_equal(count_prefixed(dir, "level.bsph"), 1);
+
+    /* a link to nothing is not followed, nothing is created */
+    assert_int_equal(symlink("missing.bsph", dangling), 0);
+    assert_int_equal(bsp_model_save(m, dangling, &err), BSP_ERR_IO);
+    assert_non_null(strstr(err.message, "link to nothing"));
+    assert_int_equal(count_prefixed(dir, "missing"), 0);
+    /* a link to a directory is a directory */
+    assert_int_equal(symlink("/tmp", dirlink), 0);
+    assert_int_equal(bsp_model_save(m, dirlink, &err), BSP_ERR_IO);
+    assert_non_null(strstr(err.message, "is a directory"));
+
+    /* a FIFO with a reader gets the image and stays a FIFO */
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    int rd = open(fifo, O_RDONLY | O_NONBLOCK);
+    assert_true(rd >= 0);
+    assert_int_equal(bsp_model_save(m, fifo, &err), BSP_OK);
+    void *image = NULL;
+    size_t size = bsp_model_to_memory(m, &image, &err);
+    assert_true(size > 0 && size < 4096);
+    unsigned char got[4096];
+    ssize_t n = read(rd, got, sizeof got);
+    close(rd);
+    assert_int_equal(n, (ssize_t)size);
+    assert_memory_equal(got, image, size);
+    bsp_free(image);
+    assert_int_equal(lstat(fifo, &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+    assert_int_equal(count_prefixed(dir, "pipe"), 1);
+    /* ...and without one, opening it for writing would wait: not tried */
+
+    bsp_model_free(m);
+    unlink(fifo);
+    unlink(dirlink);
+    unlink(dangling);
+    unlink(link);
+    unlink(fresh);
+    unlink(path);
     rmdir(dir);
 }
 
@@ -1411,6 +1514,7 @@ int main(void)
         cmocka_unit_test(test_hull_lookup),
         cmocka_unit_test(test_file_round_trip_bit_identical),
         cmocka_unit_test(test_save_failure_leaves_old_file),
+        cmocka_unit_test(test_save_keeps_what_the_path_names),
         cmocka_unit_test(test_load_io_errors),
         cmocka_unit_test(test_truncation_at_every_byte),
         cmocka_unit_test(test_random_byte_flips_rejected),
