@@ -153,8 +153,12 @@ typedef struct bsp_hull {
 
 typedef struct bsp_model bsp_model; /* opaque; one allocation */
 
-/// Writes the model to path via a temporary file and rename; on failure the
-/// old file (if any) is untouched and no partial file is left.
+/// Writes the model to path. A regular file (or a symbolic link to one) is
+/// replaced through a temporary file and a rename: on failure the old file
+/// is untouched and no partial file is left; the file keeps its mode (a new
+/// one gets 0666 less the umask) and a link stays a link. A device, FIFO or
+/// socket is written to as a stream. A directory or a link to nothing gives
+/// BSP_ERR_IO.
 BSP_API int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
 /// Reads and fully validates a .bsph file.
 BSP_API bsp_model *bsp_model_load(const char *path, bsp_error *err);
@@ -499,7 +503,11 @@ BSP_API int bsp_world_point_contents(const bsp_world *w, const float p[3]);
 /// static hull and the placed submodels (their hull already holds the box;
 /// radius does not apply to them). Objects with id ignore_id are skipped
 /// (BSP_WORLD_NO_ID skips none). Ties go to the static hull, then the
-/// submodels in ascending order, then objects in insertion order.
+/// submodels in ascending order, then objects in insertion order. A hit's
+/// end is free of the static hull and every placed submodel: where it is
+/// not (an object met inside the solid the segment starts in, a submodel's
+/// end rounded on its way to world coordinates) it is pulled back along the
+/// segment, to the start at fraction 0 if nothing before it is free.
 BSP_API bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
                                                const float end[3], float radius, uint32_t ignore_id);
 /// Back-to-front (painter's) order from eye (FAQ 1.10 with 1.15): every
