@@ -22,7 +22,11 @@ FUZZ_SECONDS ?= 20
 
 WARN    = -Wall -Wextra -Wpedantic -Wstrict-prototypes -Wmissing-prototypes -Wshadow -Werror
 EXTRA   ?=
-CFLAGS  = -std=c11 $(OPT) -g $(WARN) -D_POSIX_C_SOURCE=200809L $(EXTRA)
+# The libraries are plain C11: src/runtime/file.c, the one file of theirs
+# that calls POSIX, asks for it itself. The tool (getline), tests,
+# benchmarks and the demo are programs around them and may use POSIX.
+CORE_CFLAGS = -std=c11 $(OPT) -g $(WARN) $(EXTRA)
+CFLAGS  = $(CORE_CFLAGS) -D_POSIX_C_SOURCE=200809L
 LIBFLAGS = -fvisibility=hidden
 DEPFLAGS = -MMD -MP
 LDLIBS  += -lm
@@ -91,15 +95,15 @@ deps-demo:
 # ---- library and tool --------------------------------------------------------
 $(BUILD)/obj/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
+	$(CC) $(CORE_CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
 
 $(BUILD)/pic/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
+	$(CC) $(CORE_CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
 
 $(BUILD)/obj/compile/%.o: src/compile/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
+	$(CC) $(CORE_CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
 
 $(BUILD)/obj/tool/%.o: src/tool/%.c
 	@mkdir -p $(@D)
@@ -114,10 +118,10 @@ $(COMPILE_STATIC): $(COMPILE_OBJ)
 	ar rcs $@ $^
 
 $(SHARED): $(RUNTIME_PIC)
-	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
+	$(CC) $(CORE_CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
 
 $(TOOL): $(BUILD)/obj/tool/cli.o $(LIBS_STATIC)
-	$(CC) $(CFLAGS) -o $@ $< $(LIBS_STATIC) $(LDLIBS)
+	$(CC) $(CORE_CFLAGS) -o $@ $< $(LIBS_STATIC) $(LDLIBS)
 
 # ---- tests -------------------------------------------------------------------
 # Tests reach internals of both sides (tests/support/ too).
@@ -204,7 +208,7 @@ $(RIVAL_BIN): tests/bench/rival.cpp $(BENCH_SUPPORT) $(LIBS_STATIC)
 	$(CXX) $(RIVAL_CXXFLAGS) $(DEPFLAGS) -o $@ $< $(BENCH_SUPPORT) $(LIBS_STATIC) $(RIVAL_LIBS) $(LDLIBS)
 
 # ---- fuzz --------------------------------------------------------------------
-FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L $(COMPILE_INC) \
+FUZZ_CFLAGS = -std=c11 -O1 -g $(COMPILE_INC) \
               -fsanitize=fuzzer,address,undefined
 fuzz:
 	@command -v clang >/dev/null || { echo "make fuzz needs clang: apt-get install -y clang"; exit 1; }

@@ -153,17 +153,11 @@ typedef struct bsp_hull {
 
 typedef struct bsp_model bsp_model; /* opaque; one allocation */
 
-/// Writes the model to path via a temporary file and rename; on failure the
-/// old file (if any) is untouched and no partial file is left.
-BSP_API int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
-/// Reads and fully validates a .bsph file.
 BSP_API bsp_model *bsp_model_load(const char *path, bsp_error *err);
 /// Validates and copies a .bsph image from memory.
 BSP_API bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err);
-/// Serialises to a fresh buffer (free with bsp_free); returns its size or 0.
-BSP_API size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
 BSP_API void bsp_model_free(bsp_model *m);
-/// Frees memory returned by the library (bsp_model_to_memory).
+/// Frees memory returned by the library (bsp_model_to_memory of bsphull_compile.h).
 BSP_API void bsp_free(void *ptr);
 
 typedef struct bsp_model_info {

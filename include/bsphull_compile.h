@@ -52,6 +52,15 @@ BSP_API bsp_compile_options bsp_default_compile_options(void);
 BSP_API bsp_model *bsp_compile_map(const char *text, size_t len,
                                    const bsp_compile_options *opt, bsp_error *err);
 
+/* ---- saving ------------------------------------------------------------------ */
+
+/// Writes the model to path via a temporary file and rename; on failure the
+/// old file (if any) is untouched and no partial file is left.
+BSP_API int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
+/// Reads and fully validates a .bsph file.
+/// Serialises to a fresh buffer (free with bsp_free); returns its size or 0.
+BSP_API size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
+
 /* ---- visible faces ------------------------------------------------------------ */
 
 /// Builds the faces of the level text that m was compiled from (the same

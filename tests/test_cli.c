@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "brute.h"
+#include "bsphull_compile.h"
 #include "model.h"
 #include "testutil.h"
 

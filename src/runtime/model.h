@@ -1,6 +1,8 @@
-/* The run-time model (flat arrays in one allocation) and the input from
- * which the compiler builds it. Owned by model.c; read by query.c,
- * trace.c, move.c, world.c and draworder.c. */
+/* The run-time model (flat arrays in one allocation), its .bsph file and
+ * the input from which the offline side builds it. The model's files:
+ * model.c, model_check.c, model_load.c here; model_build.c and
+ * model_save.c in src/compile/. Read by query.c, trace.c, move.c, world.c,
+ * draworder.c and level.c. */
 #ifndef BSP_MODEL_H
 #define BSP_MODEL_H
 
@@ -219,7 +221,106 @@ bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, 
 /* The checksum a .bsph image of `size` bytes should carry. */
 uint32_t bsp_file_checksum(const void *data, size_t size);
 
-/* ---- build input (compile side, doubles) --------------------------------- */
+/* ---- shared by the files of the model ------------------------------------------
+ * model.c (the one allocation, accessors), model_check.c (validation),
+ * model_load.c (the .bsph reader) and, on the offline side,
+ * src/compile/model_build.c and model_save.c. */
+
+/* The element counts of a model's arrays. */
+typedef struct bsp_model_counts {
+    size_t planes, nodes, submodels, hulls; /* hulls per submodel */
+    size_t entities, pairs, string_bytes, faces, face_vertices;
+} bsp_model_counts;
+
+/* A zeroed model with room for these counts, its arrays pointed into the
+ * block for the caller to fill; NULL with err set on overflow or failure. */
+bsp_model *bsp_model_alloc(const bsp_model_counts *c, bsp_error *err);
+bsp_model_counts bsp_model_counts_of(const bsp_model *m);
+/* Checks every invariant above of a freshly filled model, then derives its
+ * qnodes (model_check.c). */
+int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err);
+
+/* The arrays of a model under construction, writable. */
+static inline bsp_plane *bsp_w_planes(bsp_model *m) { return (bsp_plane *)(uintptr_t)m->planes; }
+static inline uint8_t *bsp_w_types(bsp_model *m) { return (uint8_t *)(uintptr_t)m->plane_types; }
+static inline bsp_node *bsp_w_nodes(bsp_model *m) { return (bsp_node *)(uintptr_t)m->nodes; }
+static inline bsp_hull *bsp_w_hulls(bsp_model *m) { return (bsp_hull *)(uintptr_t)m->hulls; }
+static inline bsp_submodel *bsp_w_submodels(bsp_model *m) { return (bsp_submodel *)(uintptr_t)m->submodels; }
+static inline bsp_qnode *bsp_w_qnodes(bsp_model *m) { return (bsp_qnode *)(uintptr_t)m->qnodes; }
+static inline bsp_model_entity *bsp_w_entities(bsp_model *m) { return (bsp_model_entity *)(uintptr_t)m->entities; }
+static inline bsp_model_pair *bsp_w_pairs(bsp_model *m) { return (bsp_model_pair *)(uintptr_t)m->pairs; }
+static inline char *bsp_w_strings(bsp_model *m) { return (char *)(uintptr_t)m->strings; }
+static inline bsp_face *bsp_w_faces(bsp_model *m) { return (bsp_face *)(uintptr_t)m->faces.faces; }
+static inline float *bsp_w_face_vertices(bsp_model *m) { return (float *)(uintptr_t)m->faces.vertices; }
+
+static inline int bsp_contents_valid(int32_t c)
+{
+    return c <= BSP_CONTENTS_EMPTY && c >= BSP_CONTENTS_SKY;
+}
+
+/* a += b, -1 on overflow. */
+static inline int bsp_size_add(size_t *a, size_t b)
+{
+    if (*a > SIZE_MAX - b)
+        return -1;
+    *a += b;
+    return 0;
+}
+
+static inline int bsp_size_mul(size_t a, size_t b, size_t *out)
+{
+    if (b != 0 && a > SIZE_MAX / b)
+        return -1;
+    *out = a * b;
+    return 0;
+}
+
+/* Rounds *a up to a multiple of align (a power of two), -1 on overflow. */
+static inline int bsp_size_align(size_t *a, size_t align)
+{
+    size_t r = *a & (align - 1);
+    return r ? bsp_size_add(a, align - r) : 0;
+}
+
+/* Places count * elem bytes at the next multiple of align after *off. */
+static inline int bsp_size_take(size_t *off, size_t count, size_t elem, size_t align, size_t *at)
+{
+    size_t bytes;
+    if (bsp_size_align(off, align) || bsp_size_mul(count, elem, &bytes))
+        return -1;
+    *at = *off;
+    return bsp_size_add(off, bytes);
+}
+
+static inline int bsp_box_valid(const float mins[3], const float maxs[3])
+{
+    return bsp_finite3(mins) && bsp_finite3(maxs) && mins[0] <= maxs[0] && mins[1] <= maxs[1] &&
+           mins[2] <= maxs[2];
+}
+
+/* The type an exact +axis normal has, BSP_PLANE_ANY otherwise; -1 for an
+ * exact -axis normal, which no model may hold. */
+static inline int bsp_plane_type_of(const float n[3])
+{
+    for (int axis = 0; axis < 3; axis++) {
+        if (n[(axis + 1) % 3] == 0.0f && n[(axis + 2) % 3] == 0.0f) {
+            if (n[axis] == 1.0f)
+                return axis;
+            if (n[axis] == -1.0f)
+                return -1;
+        }
+    }
+    return BSP_PLANE_ANY;
+}
+
+
+/* The .bsph sections: bytes per element, names for messages, and the
+ * element counts of each for a model's counts (model_load.c). */
+extern const size_t bsp_section_elem[BSP_FILE_SECTIONS];
+extern const char *const bsp_section_name[BSP_FILE_SECTIONS];
+void bsp_section_counts(const bsp_model_counts *c, uint64_t count[BSP_FILE_SECTIONS]);
+
+/* ---- build input (offline side, doubles; src/compile/model_build.c) ------ */
 
 typedef struct bsp_dplane {
     double normal[3];

@@ -5,6 +5,7 @@
  * the input, single against many, and the image must re-serialise and
  * reload identically. Any disagreement traps. */
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "model.h"
 
 #include <math.h>
