@@ -142,6 +142,13 @@ bsp_compile_options bsp_default_compile_options(void);
 
 typedef struct bsp_model bsp_model; /* opaque; one allocation */
 
+/// Most sides a .map brush may have; the parser refuses a brush with more
+/// (BSP_ERR_PARSE naming its line). A brush standing alone with more faces
+/// than BSP_MAX_DEPTH cannot compile (its inside lies below every face), so
+/// the limit is that depth: between Quake 2 qbsp3's 128 (MAX_BRUSH_SIDES)
+/// and q3map2's 1024, and LordHavoc's raised Quake qbsp limit (MAX_FACES 256).
+#define BSP_MAX_BRUSH_SIDES 256
+
 /// Compiles .map text. On failure returns NULL and fills err (line set for
 /// syntax errors). Warnings (dropped degenerate brushes) are counted in the
 /// model's info and printed when opt->verbose. opt NULL = defaults.

@@ -225,6 +225,8 @@ static size_t bsp_search(const double *a, size_t n, double x, int or_equal)
 static int bsp_sample_nonaxial(bsp_builder *bl, size_t num_frags, size_t *num_cands)
 {
     size_t n = *num_cands, num_nonaxial = 0;
+    if ((double)n * (double)num_frags <= BSP_SCORE_BUDGET)
+        return BSP_OK;
     for (size_t c = 0; c < n; c++)
         num_nonaxial += bsp_plane_type(&bl->pool->planes[2 * (size_t)bl->cands[c]]) >= 3;
     if ((double)num_nonaxial * (double)num_frags <= BSP_SCORE_BUDGET)
@@ -331,6 +333,7 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             ctr[3 * f + k] = 0.5 * (w->frags[f]->mins[k] + w->frags[f]->maxs[k]);
             half[3 * f + k] = 0.5 * (w->frags[f]->maxs[k] - w->frags[f]->mins[k]);
         }
+    size_t score_tests = 0;
     long best_cost = 0;
     int32_t best = -1;
     for (size_t c = 0; c < n; c++) {
@@ -358,6 +361,7 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
                 back[k] += w->frags[f]->maxs[type] <= hi_edge;
             }
         } else {
+            score_tests += nf;
             const double n0 = p->normal[0], n1 = p->normal[1], n2 = p->normal[2];
             const double a0 = fabs(n0), a1 = fabs(n1), a2 = fabs(n2);
             for (size_t f = 0; f < nf; f++) {
@@ -383,6 +387,8 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             best_cost = cost;
         }
     }
+    if (score_tests > bl->tree->max_score_tests)
+        bl->tree->max_score_tests = score_tests;
     *out = best;
     return BSP_OK;
 }
@@ -689,7 +695,7 @@ done:
 
 /* The brushes other than i (and its equals) whose bounds touch i's and
  * that are at least as strong, ascending, into near; returns how many. */
-static size_t bsp_grid_near(bsp_brush_grid *g, bsp_brush **b, size_t i, size_t *near)
+static size_t bsp_grid_near(bsp_brush_grid *g, bsp_brush **b, size_t i, size_t *near, size_t *tests)
 {
     size_t l[3], h[3], num = 0;
     uint32_t stamp = (uint32_t)i + 1;
@@ -705,11 +711,13 @@ static size_t bsp_grid_near(bsp_brush_grid *g, bsp_brush **b, size_t i, size_t *
                     if (g->stamp[o] == stamp)
                         continue;
                     g->stamp[o] = stamp;
+                    ++*tests;
                     if (o != self && bsp_boxes_touch(b[i]->mins, b[i]->maxs, b[o]->mins, b[o]->maxs) &&
                         bsp_contents_strength(b[o]->contents) >= strength)
                         near[num++] = o;
                 }
             }
+    *tests += g->num_big;
     for (size_t e = 0; e < g->num_big; e++) {
         size_t o = g->big[e];
         if (o != self && bsp_boxes_touch(b[i]->mins, b[i]->maxs, b[o]->mins, b[o]->maxs) &&
@@ -727,7 +735,7 @@ static size_t bsp_grid_near(bsp_brush_grid *g, bsp_brush **b, size_t i, size_t *
  * a face part on the surface of another brush (on a side of it that faces
  * the same way) is outside it, whether that side is on the face's own pool
  * plane or only within BSP_ON_EPSILON of it (bsp_piece_on_surface). */
-static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool)
+static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool, size_t *pair_tests)
 {
     bsp_winding *pieces[BSP_MAX_PIECES];
     bsp_brush_grid grid;
@@ -739,7 +747,7 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool)
     int status = BSP_OK;
     for (size_t i = 0; i < n && status == BSP_OK; i++) {
         /* The brushes that can cover faces of brush i. */
-        size_t num_near = bsp_grid_near(&grid, b, i, near);
+        size_t num_near = bsp_grid_near(&grid, b, i, near, pair_tests);
         for (int s = 0; s < b[i]->num_sides && num_near; s++) {
             const bsp_winding *w = b[i]->sides[s].winding;
             int32_t plane = b[i]->sides[s].plane;
@@ -1019,7 +1027,7 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
             sd->num_visible = 0;
         }
     }
-    if (bsp_mark_hidden(frags, num_brushes, pool) != BSP_OK ||
+    if (bsp_mark_hidden(frags, num_brushes, pool, &out->num_pair_tests) != BSP_OK ||
         bsp_push_work(&bl, frags, num_brushes, -1, 0, BSP_CONTENTS_EMPTY) != BSP_OK) {
         bsp_free_frags(frags, num_brushes);
         goto done;

@@ -24,6 +24,8 @@ typedef struct bsp_tree {
     size_t num_leaves;   /* leaf slots (child < 0) after collapsing */
     size_t num_splits;   /* brush fragments cut while building */
     size_t num_collapsed;/* nodes removed for having two equal leaves */
+    size_t num_pair_tests;   /* brush pairs whose bounds the hidden-sides pass compared */
+    size_t max_score_tests;  /* most fragment tests one node spent scoring non-axial splitters */
 } bsp_tree;
 
 /* Builds the solid-leaf tree of `brushes`, whose `contents` must already

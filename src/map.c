@@ -471,9 +471,9 @@ static int bsp_map_brush_body(bsp_map_parser *ps, int entity, int open_line)
                      open_line);
             return bsp_map_expected(ps, what);
         }
-        if (b->num_sides >= BSP_MAP_MAX_BRUSH_SIDES)
+        if (b->num_sides >= BSP_MAX_BRUSH_SIDES)
             return bsp_fail(ps->err, BSP_ERR_PARSE, ps->line, "line %d: brush opened at line %d has more than %d sides",
-                            ps->line, open_line, BSP_MAP_MAX_BRUSH_SIDES);
+                            ps->line, open_line, BSP_MAX_BRUSH_SIDES);
         if (m->num_sides >= BSP_MAP_MAX_ITEMS)
             return bsp_map_too_many(ps, "sides");
         if (bsp_mem_reserve((void **)&m->sides, &ps->cap_sides, (size_t)m->num_sides + 1, sizeof *m->sides))

@@ -19,7 +19,7 @@
  * The first entity must be worldspawn (as qbsp requires) and no other entity
  * may be; an empty file is an error too. classname comparisons ignore ASCII
  * case. No geometry is checked here: a brush may have any number of sides
- * up to BSP_MAP_MAX_BRUSH_SIDES, and the brush stage decides what is
+ * up to BSP_MAX_BRUSH_SIDES (bsphull.h), and the brush stage decides what is
  * degenerate. */
 #ifndef BSP_MAP_H
 #define BSP_MAP_H
@@ -27,7 +27,6 @@
 #include "bsphull.h"
 
 #define BSP_MAP_TEXTURE_MAX 64
-#define BSP_MAP_MAX_BRUSH_SIDES 65536 /* more is refused as malformed */
 #define BSP_MAP_MAX_ITEMS (1 << 28)   /* entities, brushes, sides or pairs per file */
 
 typedef struct bsp_map_side {

@@ -1001,6 +1001,80 @@ static void test_near_coplanar_pairs_match_brute_force(void **state)
     assert_true(pocket > checked / 50);
 }
 
+/* The hidden-sides pass pairs brushes through a grid, not every pair with
+ * every other: a 40 x 40 x 2 lattice of boxes (neighbours touch once
+ * expanded) plus 1,000 copies of one box makes 4,200 brushes, and every
+ * hull compares the bounds of fewer than 64 pairs per brush (all pairs:
+ * 4,200 * 4,199). The trees agree with brute force. */
+static void test_hidden_sides_pass_is_not_quadratic(void **state)
+{
+    (void)state;
+    enum { SIDE = 40, LAYERS = 2, COPIES = 1000 };
+    int count = SIDE * SIDE * LAYERS + COPIES;
+    int (*lo)[3] = malloc((size_t)count * sizeof *lo), (*hi)[3] = malloc((size_t)count * sizeof *hi);
+    assert_true(lo && hi);
+    int n = 0;
+    for (int z = 0; z < LAYERS; z++)
+        for (int y = 0; y < SIDE; y++)
+            for (int x = 0; x < SIDE; x++, n++) {
+                const int at[3] = {x * 48, y * 48, z * 64};
+                for (int k = 0; k < 3; k++) {
+                    lo[n][k] = at[k];
+                    hi[n][k] = at[k] + 32;
+                }
+            }
+    for (; n < count; n++)
+        for (int k = 0; k < 3; k++) {
+            lo[n][k] = 1000 + 16 * k;
+            hi[n][k] = 1040 + 16 * k;
+        }
+    size_t cap = (size_t)count * 300 + 64;
+    char *text = malloc(cap);
+    assert_non_null(text);
+    size_t len = bsp_boxes_map(text, cap, count, (const int(*)[3])lo, (const int(*)[3])hi, NULL);
+    bsp_compiled c;
+    bsp_trees_of(text, len, NULL, &c);
+    assert_int_equal(c.num_brushes, count);
+    for (int h = 0; h < c.num_hulls; h++) {
+        if (c.trees[h].num_pair_tests >= 64 * (size_t)count)
+            fail_msg("hull %d: %zu pair tests for %d brushes", h, c.trees[h].num_pair_tests, count);
+        assert_true(c.trees[h].num_pair_tests >= (size_t)count);
+    }
+    bsp_compiled_free(&c);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_check_stats st = bsp_check_level("lattice", text, len, &o, 11, 1500);
+    assert_true(st.nonempty > 300);
+    free(text);
+    free(lo);
+    free(hi);
+}
+
+/* Scoring the non-axial candidates of a node tests each fragment once per
+ * candidate; a 1,500-brush generated level would need ~7e6 tests at its
+ * root, and no node spends more than BSP_SCORE_BUDGET (4e6) now. The
+ * sampled trees agree with brute force. */
+static void test_splitter_scoring_is_bounded(void **state)
+{
+    (void)state;
+    bsp_levelgen_options g = bsp_levelgen_defaults();
+    g.num_brushes = 1500;
+    g.extent = 256.0 * sqrt(1500 / 16.0);
+    size_t len;
+    char *text = bsp_levelgen(4242, &g, &len);
+    assert_non_null(text);
+    bsp_compiled c;
+    bsp_trees_of(text, len, NULL, &c);
+    for (int i = 0; i < c.num_submodels * c.num_hulls; i++)
+        if (c.trees[i].max_score_tests > 4000000)
+            fail_msg("tree %d: %zu fragment tests in one node", i, c.trees[i].max_score_tests);
+    assert_true(c.trees[0].max_score_tests > 3000000);
+    bsp_compiled_free(&c);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_check_stats st = bsp_check_level("budget", text, len, &o, 12, 3000);
+    assert_true(st.nonempty > 300);
+    free(text);
+}
+
 /* ---- determinism and memory --------------------------------------------------------------- */
 
 static size_t bsp_model_bytes(const char *text, size_t len, const bsp_compile_options *o, void **out)
@@ -1115,10 +1189,18 @@ static void test_too_deep_tree_fails_cleanly(void **state)
                            "submodel 1 hull 1: compiled tree is 258 nodes deep, more than BSP_MAX_DEPTH (256)");
     free(text);
 
-    /* 255 sides: one too deep in the point hull */
+    /* 255 sides + 2: more than BSP_MAX_BRUSH_SIDES, which is what a brush
+     * alone can compile to (it used to compile and fail on the depth, and
+     * 10,000 sides took 10.8 s): refused by the parser, naming the line. */
+    assert_int_equal(BSP_MAX_BRUSH_SIDES, BSP_MAX_DEPTH);
     text = bsp_prism_map(255, &len);
-    bsp_expect_depth_error(text, len, &point,
-                           "submodel 1 hull 0: compiled tree is 257 nodes deep, more than BSP_MAX_DEPTH (256)");
+    bsp_expect_error(text, len, &point, BSP_ERR_PARSE, 15 + BSP_MAX_BRUSH_SIDES,
+                     "line 271: brush opened at line 14 has more than 256 sides");
+    assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    free(text);
+
+    /* 254 + 2 in the player hull: 258 deep */
+    text = bsp_prism_map(254, &len);
 
     /* every allocation failing in turn (a stride keeps it quick): NOMEM
      * until the depth is reached, never a leak */
@@ -1127,7 +1209,7 @@ static void test_too_deep_tree_fails_cleanly(void **state)
     for (long k = 0;; k += 1 + k / 32) {
         bsp_test_counter_reset();
         bsp_test_counter_fail_after(k);
-        m = bsp_compile_map(text, len, &point, &err);
+        m = bsp_compile_map(text, len, NULL, &err);
         bsp_test_counter_fail_after(-1);
         assert_null(m);
         assert_int_equal(bsp_test_counter_live_bytes(), 0);
@@ -1204,6 +1286,8 @@ int main(void)
         cmocka_unit_test(test_e1m1_matches_brute_force),
         cmocka_unit_test(test_near_coplanar_levels_known_points),
         cmocka_unit_test(test_near_coplanar_pairs_match_brute_force),
+        cmocka_unit_test(test_hidden_sides_pass_is_not_quadratic),
+        cmocka_unit_test(test_splitter_scoring_is_bounded),
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_memory_freed_and_nomem_paths),
         cmocka_unit_test(test_too_deep_tree_fails_cleanly),

@@ -565,13 +565,13 @@ static void test_arguments(void **state)
     bsp_map_free(NULL);
 }
 
-/* A brush may have up to BSP_MAP_MAX_BRUSH_SIDES sides and no more. */
+/* A brush may have up to BSP_MAX_BRUSH_SIDES sides and no more. */
 static void test_side_limit(void **state)
 {
     (void)state;
     const char *side = "(0 0 0)(0 1 0)(0 0 1)t 0 0 0 1 1\n";
     size_t sl = strlen(side);
-    size_t n = BSP_MAP_MAX_BRUSH_SIDES + 1;
+    size_t n = BSP_MAX_BRUSH_SIDES + 1;
     size_t cap = strlen(WS "{\n") + n * sl + 16;
     char *text = malloc(cap);
     assert_non_null(text);
@@ -585,10 +585,10 @@ static void test_side_limit(void **state)
     bsp_map m;
     bsp_error err;
     assert_int_equal(bsp_map_parse(text, len, &m, &err), BSP_ERR_PARSE);
-    int line = 4 + BSP_MAP_MAX_BRUSH_SIDES;
+    int line = 4 + BSP_MAX_BRUSH_SIDES;
     char want[256];
     snprintf(want, sizeof want, "line %d: brush opened at line 3 has more than %d sides", line,
-             BSP_MAP_MAX_BRUSH_SIDES);
+             BSP_MAX_BRUSH_SIDES);
     assert_int_equal(err.line, line);
     assert_string_equal(err.message, want);
     /* drop one side: exactly at the limit is accepted */
@@ -596,8 +596,8 @@ static void test_side_limit(void **state)
     memmove(text + cut, text + cut + sl, len - cut - sl);
     len -= sl;
     assert_int_equal(bsp_map_parse(text, len, &m, &err), BSP_OK);
-    assert_int_equal(m.num_sides, BSP_MAP_MAX_BRUSH_SIDES);
-    assert_int_equal(m.brushes[0].num_sides, BSP_MAP_MAX_BRUSH_SIDES);
+    assert_int_equal(m.num_sides, BSP_MAX_BRUSH_SIDES);
+    assert_int_equal(m.brushes[0].num_sides, BSP_MAX_BRUSH_SIDES);
     bsp_map_free(&m);
     free(text);
 }

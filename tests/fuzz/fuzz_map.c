@@ -49,7 +49,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     for (int i = 0; i < m.num_brushes; i++) {
         const bsp_map_brush *b = &m.brushes[i];
         bsp_fuzz_check(b->first_side == sides && b->num_sides >= 0 &&
-                       b->num_sides <= BSP_MAP_MAX_BRUSH_SIDES);
+                       b->num_sides <= BSP_MAX_BRUSH_SIDES);
         bsp_fuzz_check(b->entity >= 0 && b->entity < m.num_entities && b->line >= 1);
         sides += b->num_sides;
     }
