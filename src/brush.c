@@ -274,35 +274,25 @@ static int bsp_point_side(double d, double eps)
     return d > eps ? BSP_SIDE_FRONT : d < -eps ? BSP_SIDE_BACK : BSP_SIDE_ON;
 }
 
-/* Shared by split and chop: fills the requested parts (front/back may be
- * NULL when not wanted). Returns BSP_OK or BSP_ERR_NOMEM. *whole is set to
- * the side the winding lies on when it is not cut (-1 when cut). */
-static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps,
-                           bsp_winding **front, bsp_winding **back, int *whole)
+/* The side w lies on wholly (BSP_SIDE_BACK also when only on the plane),
+ * or -1 when p cuts it. */
+static int bsp_winding_whole(const bsp_winding *w, const bsp_dplane *p, double eps)
 {
     int counts[3] = {0, 0, 0};
     for (int i = 0; i < w->num_points; i++)
         counts[bsp_point_side(bsp_dot3(w->points[i], p->normal) - p->dist, eps)]++;
-    if (front)
-        *front = NULL;
-    if (back)
-        *back = NULL;
-    if (!counts[BSP_SIDE_FRONT]) {
-        *whole = BSP_SIDE_BACK;
-        return BSP_OK;
-    }
-    if (!counts[BSP_SIDE_BACK]) {
-        *whole = BSP_SIDE_FRONT;
-        return BSP_OK;
-    }
-    *whole = -1;
-    bsp_winding *f = NULL, *b = NULL;
-    if (front && !(f = bsp_winding_alloc(w->num_points + 4)))
-        return BSP_ERR_NOMEM;
-    if (back && !(b = bsp_winding_alloc(w->num_points + 4))) {
-        bsp_winding_free(f);
-        return BSP_ERR_NOMEM;
-    }
+    if (!counts[BSP_SIDE_FRONT])
+        return BSP_SIDE_BACK;
+    if (!counts[BSP_SIDE_BACK])
+        return BSP_SIDE_FRONT;
+    return -1;
+}
+
+/* Appends the parts of w cut by p to f and b (either may be NULL), which
+ * have room for w->num_points + 4 more points. */
+static void bsp_winding_fill(const bsp_winding *w, const bsp_dplane *p, double eps, bsp_winding *f,
+                             bsp_winding *b)
+{
     int n = w->num_points;
     for (int i = 0; i < n; i++) {
         const double *a = w->points[i], *c = w->points[(i + 1) % n];
@@ -322,6 +312,28 @@ static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps
         if (b)
             memcpy(b->points[b->num_points++], mid, sizeof mid);
     }
+}
+
+/* Shared by split and chop: fills the requested parts (front/back may be
+ * NULL when not wanted). Returns BSP_OK or BSP_ERR_NOMEM. *whole is set to
+ * the side the winding lies on when it is not cut (-1 when cut). */
+static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps,
+                           bsp_winding **front, bsp_winding **back, int *whole)
+{
+    if (front)
+        *front = NULL;
+    if (back)
+        *back = NULL;
+    if ((*whole = bsp_winding_whole(w, p, eps)) >= 0)
+        return BSP_OK;
+    bsp_winding *f = NULL, *b = NULL;
+    if (front && !(f = bsp_winding_alloc(w->num_points + 4)))
+        return BSP_ERR_NOMEM;
+    if (back && !(b = bsp_winding_alloc(w->num_points + 4))) {
+        bsp_winding_free(f);
+        return BSP_ERR_NOMEM;
+    }
+    bsp_winding_fill(w, p, eps, f, b);
     if (front)
         *front = f;
     if (back)
@@ -545,6 +557,17 @@ fail:
     return NULL;
 }
 
+/* Makes *w (a scratch winding, NULL at first) hold at least `points`
+ * points; its contents are not kept. */
+static int bsp_winding_room(bsp_winding **w, int points)
+{
+    if (*w && (*w)->max_points >= points)
+        return BSP_OK;
+    bsp_winding_free(*w);
+    *w = bsp_winding_alloc(points < 16 ? 16 : 2 * points);
+    return *w ? BSP_OK : BSP_ERR_NOMEM;
+}
+
 static void bsp_brush_bounds(bsp_brush *b)
 {
     for (int k = 0; k < 3; k++) {
@@ -571,18 +594,44 @@ int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect)
         b->sides[i].winding = NULL;
         bsp_side_free_visible(&b->sides[i]);
     }
-    for (int i = 0; i < b->num_sides; i++) {
-        bsp_winding *w = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
-        if (!w)
-            return BSP_ERR_NOMEM;
-        for (int j = 0; j < b->num_sides && w; j++) {
-            if (j == i)
-                continue;
-            if (bsp_winding_chop(&w, &pool->planes[b->sides[j].plane], BSP_FACE_EPSILON) != BSP_OK)
-                return BSP_ERR_NOMEM;
+    /* Each face is its base winding chopped by every other side (as
+     * bsp_winding_chop, the same arithmetic), in two scratch windings that
+     * grow as needed: one allocation per face instead of one per cut. */
+    bsp_winding *scratch[2] = {NULL, NULL};
+    int status = BSP_OK;
+    for (int i = 0; i < b->num_sides && status == BSP_OK; i++) {
+        bsp_winding *base = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
+        if (!base || bsp_winding_room(&scratch[0], base->num_points) != BSP_OK) {
+            bsp_winding_free(base);
+            status = BSP_ERR_NOMEM;
+            break;
         }
-        b->sides[i].winding = w;
+        scratch[0]->num_points = base->num_points;
+        memcpy(scratch[0]->points, base->points, (size_t)base->num_points * sizeof(double[3]));
+        bsp_winding_free(base);
+        int cur = 0, alive = 1;
+        for (int j = 0; j < b->num_sides && alive; j++) {
+            const bsp_dplane *p = &pool->planes[b->sides[j].plane];
+            int whole = j == i ? BSP_SIDE_BACK : bsp_winding_whole(scratch[cur], p, BSP_FACE_EPSILON);
+            if (whole == BSP_SIDE_FRONT)
+                alive = 0;
+            if (whole >= 0)
+                continue;
+            if (bsp_winding_room(&scratch[cur ^ 1], scratch[cur]->num_points + 4) != BSP_OK) {
+                status = BSP_ERR_NOMEM;
+                break;
+            }
+            scratch[cur ^ 1]->num_points = 0;
+            bsp_winding_fill(scratch[cur], p, BSP_FACE_EPSILON, NULL, scratch[cur ^ 1]);
+            cur ^= 1;
+        }
+        if (status == BSP_OK && alive && !(b->sides[i].winding = bsp_winding_copy(scratch[cur])))
+            status = BSP_ERR_NOMEM;
     }
+    bsp_winding_free(scratch[0]);
+    bsp_winding_free(scratch[1]);
+    if (status != BSP_OK)
+        return status;
     /* Sides without a face do not touch the brush: drop them. */
     int n = 0;
     for (int i = 0; i < b->num_sides; i++)

@@ -1,11 +1,13 @@
 /* Compile time, peak memory and tree size: E1M1 with the default hulls,
- * and seeded generated levels of growing size. */
+ * seeded generated levels of 250 to 100,000 brushes, and 16,000 copies of
+ * one brush. */
 #include "bsphull.h"
 #include "levelgen.h"
 #include "testutil.h"
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <math.h>
 #include <sys/resource.h>
 #include <time.h>
@@ -48,6 +50,43 @@ static void bsp_bench_report(const char *name, const bsp_model *m)
     }
 }
 
+/* A worldspawn of n copies of one 64-unit box (malloc'd text). */
+static char *bsp_bench_copies(int n, size_t *len)
+{
+    static const char box[] = "{\n"
+                              "( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n"
+                              "( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
+                              "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n"
+                              "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+                              "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+                              "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n"
+                              "}\n";
+    static const char head[] = "{\n\"classname\" \"worldspawn\"\n", tail[] = "}\n";
+    size_t size = sizeof head - 1 + (size_t)n * (sizeof box - 1) + sizeof tail;
+    char *text = malloc(size);
+    if (!text)
+        return NULL;
+    char *p = text;
+    memcpy(p, head, sizeof head - 1);
+    p += sizeof head - 1;
+    for (int i = 0; i < n; i++, p += sizeof box - 1)
+        memcpy(p, box, sizeof box - 1);
+    memcpy(p, tail, sizeof tail);
+    *len = size - 1;
+    return text;
+}
+
+static double bsp_bench_cpu(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* CPU time of the last compile of bsp_bench_compile (the wall clock counts
+ * what other processes on the machine take from it). */
+static double bsp_bench_last_cpu;
+
 /* Best of `reps` wall-clock times for one compile. */
 static bsp_model *bsp_bench_compile(const char *text, size_t len, int reps, double *best)
 {
@@ -57,9 +96,10 @@ static bsp_model *bsp_bench_compile(const char *text, size_t len, int reps, doub
         bsp_error err;
         if (m)
             bsp_model_free(m);
-        double t0 = bsp_bench_now();
+        double t0 = bsp_bench_now(), c0 = bsp_bench_cpu();
         m = bsp_compile_map(text, len, NULL, &err);
         double t = bsp_bench_now() - t0;
+        bsp_bench_last_cpu = bsp_bench_cpu() - c0;
         if (!m) {
             fprintf(stderr, "compile failed: %s\n", err.message);
             exit(1);
@@ -85,24 +125,43 @@ int main(void)
     struct rusage ru;
     getrusage(RUSAGE_SELF, &ru);
     printf("e1m1_compile_time=%.3f s\n", best);
+    printf("e1m1_compile_cpu=%.3f s\n", bsp_bench_last_cpu);
     printf("e1m1_compile_peak_heap=%.1f MB\n", (double)bsp_test_counter_peak_bytes() / 1e6);
     printf("e1m1_compile_peak_rss=%.1f MB\n", (double)ru.ru_maxrss / 1e3);
     bsp_bench_report("e1m1", m);
     bsp_model_free(m);
     free(text);
 
-    static const int sizes[] = {250, 500, 1000, 2000};
-    for (size_t i = 0; i < sizeof sizes / sizeof sizes[0]; i++) {
-        bsp_levelgen_options o = bsp_levelgen_defaults();
-        o.num_brushes = sizes[i];
-        o.extent = 256.0 * sqrt((double)sizes[i] / 16.0);
-        char *gen = bsp_levelgen(1234, &o, &len);
+    /* Generated levels up to 100,000 brushes (extent grows with the square
+     * root of the count, as in the tests), then 16,000 copies of one box
+     * (the pairing worst case of the hidden-sides pass). The peak heap is
+     * what the library held at most during the compile; the RSS, the
+     * process's peak so far. */
+    static const int sizes[] = {250, 1000, 4000, 16000, 100000};
+    for (size_t i = 0; i <= sizeof sizes / sizeof sizes[0]; i++) {
+        char name[64];
+        char *gen;
+        if (i < sizeof sizes / sizeof sizes[0]) {
+            bsp_levelgen_options o = bsp_levelgen_defaults();
+            o.num_brushes = sizes[i];
+            o.extent = 256.0 * sqrt((double)sizes[i] / 16.0);
+            gen = bsp_levelgen(1234, &o, &len);
+            snprintf(name, sizeof name, "gen%d", sizes[i]);
+        } else {
+            gen = bsp_bench_copies(16000, &len);
+            snprintf(name, sizeof name, "copies16000");
+        }
+        if (!gen) {
+            fprintf(stderr, "bench_compile: out of memory generating %s\n", name);
+            return 1;
+        }
         bsp_test_counter_reset();
         m = bsp_bench_compile(gen, len, 1, &best);
-        char name[64];
-        snprintf(name, sizeof name, "gen%d", sizes[i]);
+        getrusage(RUSAGE_SELF, &ru);
         printf("%s_compile_time=%.3f s\n", name, best);
+        printf("%s_compile_cpu=%.3f s\n", name, bsp_bench_last_cpu);
         printf("%s_compile_peak_heap=%.1f MB\n", name, (double)bsp_test_counter_peak_bytes() / 1e6);
+        printf("%s_compile_peak_rss=%.1f MB\n", name, (double)ru.ru_maxrss / 1e3);
         bsp_bench_report(name, m);
         bsp_model_free(m);
         free(gen);
