@@ -1,14 +1,16 @@
 # bsphull — build, test, sanitize, bench, fuzz, install.
 #
-#   make            static + shared library and the bsphull tool (build/)
-#   make test       the cmocka suite
+#   make            runtime libbsphull (static + shared), libbsphull_compile, the tool (build/)
+#   make test       the cmocka suite and the symbol check (needs cmocka, pkg-config)
+#   make test-demo  the demo's tests (installs OSMesa, GLFW, libpng, Xvfb)
 #   make check      the suite under ASan + UBSan (build-san/)
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
+#   make soak       long property runs (tests/soak/soak_*.c), name=value lines
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen
-#   make install    PREFIX=/usr/local DESTDIR= : header, libs, tool, bsphull.pc
+#   make install    PREFIX=/usr/local DESTDIR= : headers, libs, tool, .pc files
 
 SHELL   := /bin/bash
 CC      ?= cc
@@ -20,25 +22,46 @@ FUZZ_SECONDS ?= 20
 
 WARN    = -Wall -Wextra -Wpedantic -Wstrict-prototypes -Wmissing-prototypes -Wshadow -Werror
 EXTRA   ?=
-CFLAGS  = -std=c11 $(OPT) -g $(WARN) -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc $(EXTRA)
+CFLAGS  = -std=c11 $(OPT) -g $(WARN) -D_POSIX_C_SOURCE=200809L $(EXTRA)
+LIBFLAGS = -fvisibility=hidden
+DEPFLAGS = -MMD -MP
 LDLIBS  += -lm
 
-LIB_SRC  = $(filter-out src/cli.c,$(wildcard src/*.c))
-LIB_OBJ  = $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
-PIC_OBJ  = $(LIB_SRC:src/%.c=$(BUILD)/pic/%.o)
+# Two sides (DESIGN.md): src/runtime/ is libbsphull, what a game links
+# (header include/bsphull.h); src/compile/ is libbsphull_compile, the
+# offline side (include/bsphull_compile.h), which may use the runtime.
+# The include paths draw the line: a runtime file sees only include/ and
+# src/runtime/, and BSP_RUNTIME_SOURCE makes bsphull_compile.h refuse it.
+# src/tool/ is the bsphull tool, linked with both. Library objects are
+# built with hidden visibility: libbsphull.so exports the BSP_API functions
+# of bsphull.h and nothing else (tests/check_symbols.sh). The offline side
+# calls runtime internals (allocation, errors, the flattener), so it is a
+# static library, linked together with libbsphull.a.
+RUNTIME_INC = -Iinclude -Isrc/runtime
+COMPILE_INC = $(RUNTIME_INC) -Isrc/compile
+RUNTIME_SRC = $(wildcard src/runtime/*.c)
+COMPILE_SRC = $(wildcard src/compile/*.c)
+LIB_SRC     = $(RUNTIME_SRC) $(COMPILE_SRC)
+RUNTIME_OBJ = $(RUNTIME_SRC:src/%.c=$(BUILD)/obj/%.o)
+COMPILE_OBJ = $(COMPILE_SRC:src/%.c=$(BUILD)/obj/%.o)
+RUNTIME_PIC = $(RUNTIME_SRC:src/%.c=$(BUILD)/pic/%.o)
 TEST_SRC = $(wildcard tests/test_*.c)
 TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 TEST_SUPPORT = $(wildcard tests/support/*.c)
+SUPPORT_OBJ = $(TEST_SUPPORT:tests/support/%.c=$(BUILD)/support/%.o)
 BENCH_SRC = $(wildcard tests/bench/bench_*.c)
 FUZZ_SRC = $(wildcard tests/fuzz/*.c)
+TEST_INC = $(COMPILE_INC) -Itests/support
 
-STATIC = $(BUILD)/libbsphull.a
-SHARED = $(BUILD)/libbsphull.so
-TOOL   = $(BUILD)/bsphull
+STATIC         = $(BUILD)/libbsphull.a
+SHARED         = $(BUILD)/libbsphull.so
+COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
+LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
+TOOL           = $(BUILD)/bsphull
 
-.PHONY: all test check bench bench-deps fuzz example demo install clean deps deps-demo
+.PHONY: all test test-demo check bench bench-deps fuzz soak example demo install clean deps deps-demo
 
-all: $(STATIC) $(SHARED) $(TOOL)
+all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
 # ---- Debian packages -------------------------------------------------------
 # Installs what is missing when run as root with apt-get; otherwise prints
@@ -66,50 +89,97 @@ deps-demo:
 	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb)
 
 # ---- library and tool --------------------------------------------------------
-$(BUILD)/obj/%.o: src/%.c $(wildcard src/*.h) include/bsphull.h
+$(BUILD)/obj/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -c $< -o $@
+	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
 
-$(BUILD)/pic/%.o: src/%.c $(wildcard src/*.h) include/bsphull.h
+$(BUILD)/pic/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -fPIC -c $< -o $@
+	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
 
-$(STATIC): $(LIB_OBJ)
+$(BUILD)/obj/compile/%.o: src/compile/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
+
+$(BUILD)/obj/tool/%.o: src/tool/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
+
+$(STATIC): $(RUNTIME_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(SHARED): $(PIC_OBJ)
+$(COMPILE_STATIC): $(COMPILE_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(SHARED): $(RUNTIME_PIC)
 	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
 
-$(TOOL): src/cli.c $(STATIC)
-	$(CC) $(CFLAGS) -o $@ $< $(STATIC) $(LDLIBS)
+$(TOOL): $(BUILD)/obj/tool/cli.o $(LIBS_STATIC)
+	$(CC) $(CFLAGS) -o $@ $< $(LIBS_STATIC) $(LDLIBS)
 
 # ---- tests -------------------------------------------------------------------
+# Tests reach internals of both sides (tests/support/ too).
 CMOCKA_LIBS = $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)
 
-$(BUILD)/tests/%: tests/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STATIC)
+$(BUILD)/support/%.o: tests/support/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -Itests/support -o $@ $< $(TEST_SUPPORT) $(STATIC) $(CMOCKA_LIBS) $(LDLIBS)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(TEST_INC) -c $< -o $@
+
+$(BUILD)/tests/%.o: tests/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(TEST_INC) -c $< -o $@
+
+$(BUILD)/tests/%: $(BUILD)/tests/%.o $(SUPPORT_OBJ) $(LIBS_STATIC)
+	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(LIBS_STATIC) $(CMOCKA_LIBS) $(LDLIBS)
 
 # Every test binary runs even when one fails; the target fails if any did.
-test: deps deps-demo
-	@$(MAKE) --no-print-directory all $(TEST_BIN)
-	@failed=0; for t in $(TEST_BIN); do \
+# `make test` needs only cmocka and pkg-config: it runs the demo's tests
+# too when the demo's libraries are there, and says so when they are not;
+# `make test-demo` installs those and runs the demo's tests alone.
+DEMO_FOUND = pkg-config --exists osmesa glfw3 gl libpng 2>/dev/null
+define run_tests
+	failed=0; for t in $(1); do \
 	  echo "== $$t"; (cd tests && ../$$t) || failed=$$((failed+1)); \
-	done; \
+	done
+endef
+
+test: deps
+	@$(MAKE) --no-print-directory all $(TEST_BIN)
+	@$(call run_tests,$(TEST_BIN)); \
+	echo "== symbols"; tests/check_symbols.sh $(SHARED) include/bsphull.h || failed=$$((failed+1)); \
+	if $(DEMO_FOUND); then \
+	  $(MAKE) --no-print-directory test-demo || failed=$$((failed+1)); \
+	else echo "skipping the demo's tests: no OSMesa/GLFW/libpng (make test-demo installs them)"; fi; \
 	if [ $$failed -ne 0 ]; then echo "$$failed test program(s) failed"; exit 1; fi
+
+test-demo: deps-demo
+	@$(MAKE) --no-print-directory all $(DEMO_TEST_BIN)
+	@$(call run_tests,$(DEMO_TEST_BIN)); \
+	if [ $$failed -ne 0 ]; then echo "$$failed demo test program(s) failed"; exit 1; fi
 
 check: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT=-O1 \
 	  EXTRA="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" test
 
 # ---- bench -------------------------------------------------------------------
-# Each tests/bench/bench_*.c is a program printing name=value lines.
-BENCH_BIN = $(BENCH_SRC:tests/bench/%.c=$(BUILD)/bench/%)
+# Each tests/bench/bench_*.c is a program printing name=value lines; they
+# and the rival bench share the support code built at -O3.
+BENCH_BIN     = $(BENCH_SRC:tests/bench/%.c=$(BUILD)/bench/%)
+BENCH_CFLAGS  = $(CFLAGS) -O3 -march=native
+BENCH_SUPPORT = $(TEST_SUPPORT:tests/support/%.c=$(BUILD)/bench/support/%.o)
 
-$(BUILD)/bench/%: tests/bench/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STATIC)
+$(BUILD)/bench/support/%.o: tests/support/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -O3 -march=native -Itests/support -o $@ $< $(TEST_SUPPORT) $(STATIC) $(LDLIBS)
+	$(CC) $(BENCH_CFLAGS) $(DEPFLAGS) $(TEST_INC) -c $< -o $@
+
+$(BUILD)/bench/%.o: tests/bench/%.c
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) $(DEPFLAGS) $(TEST_INC) -c $< -o $@
+
+$(BUILD)/bench/%: $(BUILD)/bench/%.o $(BENCH_SUPPORT) $(LIBS_STATIC)
+	$(CC) $(BENCH_CFLAGS) -o $@ $< $(BENCH_SUPPORT) $(LIBS_STATIC) $(LDLIBS)
 
 bench: all $(BENCH_BIN)
 	@for b in $(BENCH_BIN); do (cd tests && ../$$b) || exit 1; done
@@ -121,7 +191,6 @@ bench: all $(BENCH_BIN)
 # the level and queries of bench_trace; needs libembree-dev, libbullet-dev.
 RIVAL_PKGS     = libembree-dev libbullet-dev pkg-config
 RIVAL_BIN      = $(BUILD)/bench/rival
-RIVAL_OBJ      = $(TEST_SUPPORT:tests/support/%.c=$(BUILD)/rival/%.o)
 RIVAL_CXXFLAGS = -std=c++17 -O3 -march=native -g -Wall -Wextra -Wpedantic -Wshadow -Werror \
                  -Iinclude -Itests/support \
                  $(shell pkg-config --cflags bullet 2>/dev/null | sed 's/-I/-isystem /g')
@@ -130,16 +199,12 @@ RIVAL_LIBS     = -lembree3 -lBulletCollision -lLinearMath
 bench-deps:
 	$(call need_pkgs,$(RIVAL_PKGS))
 
-$(BUILD)/rival/%.o: tests/support/%.c $(wildcard tests/support/*.h)
+$(RIVAL_BIN): tests/bench/rival.cpp $(BENCH_SUPPORT) $(LIBS_STATIC)
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) -O3 -march=native -Itests/support -c $< -o $@
-
-$(RIVAL_BIN): tests/bench/rival.cpp $(RIVAL_OBJ) $(wildcard tests/support/*.h) include/bsphull.h $(STATIC)
-	@mkdir -p $(@D)
-	$(CXX) $(RIVAL_CXXFLAGS) -o $@ $< $(RIVAL_OBJ) $(STATIC) $(RIVAL_LIBS) $(LDLIBS)
+	$(CXX) $(RIVAL_CXXFLAGS) $(DEPFLAGS) -o $@ $< $(BENCH_SUPPORT) $(LIBS_STATIC) $(RIVAL_LIBS) $(LDLIBS)
 
 # ---- fuzz --------------------------------------------------------------------
-FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc \
+FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L $(COMPILE_INC) \
               -fsanitize=fuzzer,address,undefined
 fuzz:
 	@command -v clang >/dev/null || { echo "make fuzz needs clang: apt-get install -y clang"; exit 1; }
@@ -155,6 +220,25 @@ fuzz:
 	  test $${PIPESTATUS[0]:-0} -eq 0 || exit 1; \
 	done
 
+# ---- soak --------------------------------------------------------------------
+# Each tests/soak/soak_*.c is a program that runs a long property check,
+# prints name=value lines (among them its violation counts) and exits
+# non-zero on a violation. All run, from tests/; the target fails if any did.
+SOAK_BIN = $(patsubst tests/soak/%.c,$(BUILD)/soak/%,$(wildcard tests/soak/soak_*.c))
+
+$(BUILD)/soak/%.o: tests/soak/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(TEST_INC) -c $< -o $@
+
+$(BUILD)/soak/%: $(BUILD)/soak/%.o $(SUPPORT_OBJ) $(LIBS_STATIC)
+	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(LIBS_STATIC) $(LDLIBS)
+
+soak: all $(SOAK_BIN)
+	@failed=0; for s in $(SOAK_BIN); do \
+	  echo "== $$s"; (cd tests && ../$$s) || failed=$$((failed+1)); \
+	done; \
+	if [ $$failed -ne 0 ]; then echo "$$failed soak program(s) failed"; exit 1; fi
+
 # ---- example -------------------------------------------------------------------
 example: all
 	$(TOOL) compile tests/data/room.map -o $(BUILD)/room.bsph
@@ -163,9 +247,12 @@ example: all
 	@printf '0 0 64\n0 0 -100\n' | $(TOOL) contents $(BUILD)/room.bsph
 
 # ---- demo --------------------------------------------------------------------
-# demo/record.c, player.c and view.c are programs; the other demo/*.c are
-# archived into libdemo.a. tests/demo/test_*.c are cmocka programs run by
-# `make test` like the others, linked with the demo code, OSMesa and libpng.
+# The demo is built as a game is: it includes bsphull.h alone and links
+# libbsphull alone, and its level is a .bsph (demo/level.map compiled by
+# the tool with the point hull and the ball's box, embedded in the
+# programs). demo/record.c, player.c and view.c are programs; the other
+# demo/*.c are archived into libdemo.a. tests/demo/test_*.c are cmocka
+# programs linked with the demo code, OSMesa and libpng (make test-demo).
 DEMO_OUT      ?= demo/out
 DEMO_MAIN      = demo/record.c demo/player.c demo/view.c
 DEMO_SRC       = $(filter-out $(DEMO_MAIN),$(wildcard demo/*.c))
@@ -173,22 +260,25 @@ DEMO_OBJ       = $(DEMO_SRC:demo/%.c=$(BUILD)/demo/obj/%.o)
 DEMO_AR        = $(BUILD)/demo/libdemo.a
 DEMO_PROGS     = $(patsubst demo/%.c,$(BUILD)/demo/%,$(wildcard $(DEMO_MAIN)))
 DEMO_TEST_BIN  = $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/demo/test_*.c))
-DEMO_CFLAGS    = $(CFLAGS) -Idemo -I$(BUILD)/demo
+DEMO_CFLAGS    = $(CFLAGS) $(DEPFLAGS) -Iinclude -Idemo -I$(BUILD)/demo
+DEMO_BALL_HULL = -10,-10,-10:10,10,10
 PNG_LIBS       = $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng)
 OSMESA_LIBS    = $(shell pkg-config --libs osmesa 2>/dev/null || echo -lOSMesa) $(PNG_LIBS)
 GLFW_LIBS      = $(shell pkg-config --libs glfw3 gl 2>/dev/null || echo -lglfw -lGL) $(PNG_LIBS)
 DEMO_TEST_LIBS = $(OSMESA_LIBS)
-TEST_BIN      += $(DEMO_TEST_BIN)
 
-# The level's text as a list of byte values for demo/level.c (od and sed
+# The level's .bsph as a list of byte values for demo/level.c (od and sed
 # are on every POSIX machine, xxd is not).
-$(BUILD)/demo/level_map.inc: demo/level.map
+$(BUILD)/demo/level.bsph: demo/level.map $(TOOL)
 	@mkdir -p $(@D)
+	$(TOOL) compile $< -o $@ --hull $(DEMO_BALL_HULL) > /dev/null
+
+$(BUILD)/demo/level_bsph.inc: $(BUILD)/demo/level.bsph
 	od -An -v -tu1 $< | sed 's/[0-9][0-9]*/&,/g' > $@.tmp && mv $@.tmp $@
 
-$(BUILD)/demo/obj/level.o: $(BUILD)/demo/level_map.inc
+$(BUILD)/demo/obj/level.o: $(BUILD)/demo/level_bsph.inc
 
-$(BUILD)/demo/obj/%.o: demo/%.c $(wildcard demo/*.h) $(wildcard src/*.h) include/bsphull.h
+$(BUILD)/demo/obj/%.o: demo/%.c
 	@mkdir -p $(@D)
 	$(CC) $(DEMO_CFLAGS) -c $< -o $@
 
@@ -205,10 +295,13 @@ $(BUILD)/demo/player: demo/player.c $(DEMO_AR) $(STATIC)
 $(BUILD)/demo/view: demo/view.c $(DEMO_AR) $(STATIC)
 	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(GLFW_LIBS) $(LDLIBS)
 
-$(BUILD)/tests/demo/%: tests/demo/%.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(DEMO_AR) $(STATIC)
+$(BUILD)/tests/demo/%.o: tests/demo/%.c
 	@mkdir -p $(@D)
-	$(CC) $(DEMO_CFLAGS) -Itests/support -DBSP_DEMO_BIN='"../$(BUILD)/demo"' -o $@ $< \
-	  $(TEST_SUPPORT) $(DEMO_AR) $(STATIC) $(CMOCKA_LIBS) $(DEMO_TEST_LIBS) $(LDLIBS)
+	$(CC) $(DEMO_CFLAGS) -Itests/support -DDEMO_BIN='"../$(BUILD)/demo"' -c $< -o $@
+
+$(BUILD)/tests/demo/%: $(BUILD)/tests/demo/%.o $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC)
+	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC) $(CMOCKA_LIBS) \
+	  $(DEMO_TEST_LIBS) $(LDLIBS)
 
 # The viewer test starts the viewer program under Xvfb.
 $(BUILD)/tests/demo/test_view: $(BUILD)/demo/view
@@ -222,13 +315,18 @@ demo: deps-demo
 # ---- install -------------------------------------------------------------------
 install: all
 	install -d $(DESTDIR)$(PREFIX)/include $(DESTDIR)$(PREFIX)/lib/pkgconfig $(DESTDIR)$(PREFIX)/bin
-	install -m 644 include/bsphull.h $(DESTDIR)$(PREFIX)/include/
-	install -m 644 $(STATIC) $(DESTDIR)$(PREFIX)/lib/
+	install -m 644 include/bsphull.h include/bsphull_compile.h $(DESTDIR)$(PREFIX)/include/
+	install -m 644 $(STATIC) $(COMPILE_STATIC) $(DESTDIR)$(PREFIX)/lib/
 	install -m 755 $(SHARED) $(DESTDIR)$(PREFIX)/lib/libbsphull.so.0
 	ln -sf libbsphull.so.0 $(DESTDIR)$(PREFIX)/lib/libbsphull.so
 	install -m 755 $(TOOL) $(DESTDIR)$(PREFIX)/bin/
-	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull\nDescription: collision against compiled BSP hulls\nVersion: 0.1.0\nLibs: -L$${libdir} -lbsphull\nLibs.private: -lm\nCflags: -I$${includedir}\n' \
+	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull\nDescription: collision against compiled BSP hulls (runtime)\nVersion: 0.1.0\nLibs: -L$${libdir} -lbsphull\nLibs.private: -lm\nCflags: -I$${includedir}\n' \
 	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull.pc
+	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull_compile\nDescription: compiles levels into bsphull models (offline side)\nVersion: 0.1.0\nLibs: $${libdir}/libbsphull_compile.a $${libdir}/libbsphull.a -lm\nCflags: -I$${includedir}\n' \
+	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull_compile.pc
 
 clean:
 	rm -rf build build-san demo/out
+
+# Header dependencies written by -MMD.
+-include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

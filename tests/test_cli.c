@@ -1,4 +1,4 @@
-/* The bsphull tool (src/cli.c), run as a program: exact outputs and exit
+/* The bsphull tool (src/tool/cli.c), run as a program: exact outputs and exit
  * statuses for good and bad lines, bad arguments and bad files. The tool is
  * found next to this test's build directory (../bsphull from
  * BUILD/tests/test_cli), so the sanitizer build tests the sanitizer tool. */
@@ -130,6 +130,8 @@ static void test_info(void **state)
              "planes 3\n"
              "nodes 3\n"
              "dropped_brushes 0\n"
+             "entities 0\n"
+             "faces 0\n"
              "submodel 0 bounds -1,-2,-3:1,2,3.5\n"
              "submodel 0 hull 0 box 0,0,0:0,0,0 root 0 nodes 2 planes 2 depth 2 bytes 58\n"
              "submodel 0 hull 1 box -16,-16,-24:16,16,32 root 2 nodes 1 planes 1 depth 1 bytes 29\n"
@@ -480,6 +482,21 @@ static void test_compile_options(void **state)
     free(out);
     free(err);
     assert_contents(path, "--hull 1", "0 0 7\n0 0 9\n", "-2\n-1\n");
+    /* the room keeps its entities and faces unless told not to */
+    snprintf(args, sizeof args, "info %s", path);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "\nentities 3\nfaces "));
+    assert_null(strstr(out, "\nfaces 0\n"));
+    free(out);
+    free(err);
+    char bare[512];
+    assert_int_equal(compile_level("data/room.map", "roombare.bsph", "--no-faces --no-entities", bare, sizeof bare),
+                     0);
+    snprintf(args, sizeof args, "info %s", bare);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "\nentities 0\nfaces 0\n"));
+    free(out);
+    free(err);
     /* same seed, same bytes */
     assert_int_equal(compile_level("data/room.map", "room8b.bsph", "--seed 7 --hull -8,-8,-8:8,8,8", again,
                                    sizeof again),
@@ -565,6 +582,37 @@ static void test_compile_e1m1_against_brute_force(void **state)
     free(input);
     free(want);
     bsp_brute_free(brute);
+}
+
+/* --verbose prints the library's warnings (a dropped brush, by line) on
+ * stderr; without it the tool says nothing there. */
+static void test_compile_verbose(void **state)
+{
+    (void)state;
+    char map[512], path[512], args[2048];
+    char *out, *err;
+    temp_path(map, sizeof map, "dropped.map");
+    FILE *f = fopen(map, "wb");
+    assert_non_null(f);
+    fputs("{\n\"classname\" \"worldspawn\"\n{\n"
+          "( -64 0 0 ) ( -64 1 0 ) ( -64 0 1 ) t 0 0 0 1 1\n( 64 0 0 ) ( 64 0 1 ) ( 64 1 0 ) t 0 0 0 1 1\n"
+          "( 0 -64 0 ) ( 0 -64 1 ) ( 1 -64 0 ) t 0 0 0 1 1\n( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) t 0 0 0 1 1\n"
+          "( 0 0 -64 ) ( 1 0 -64 ) ( 0 1 -64 ) t 0 0 0 1 1\n( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) t 0 0 0 1 1\n}\n"
+          "{\n( 0 0 0 ) ( 1 0 0 ) ( 2 0 0 ) t 0 0 0 1 1\n( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n"
+          "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) t 0 0 0 1 1\n( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n}\n}\n",
+          f);
+    fclose(f);
+    temp_path(path, sizeof path, "dropped.bsph");
+    snprintf(args, sizeof args, "compile %s -o %s --verbose", map, path);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_string_equal(err, "bsphull: warning: line 11: brush dropped: side without a plane (collinear points)\n");
+    free(out);
+    free(err);
+    snprintf(args, sizeof args, "compile %s -o %s", map, path);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_string_equal(err, "");
+    free(out);
+    free(err);
 }
 
 static void test_compile_errors(void **state)
@@ -654,6 +702,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_compile_room),
         cmocka_unit_test(test_compile_contents_kinds),
         cmocka_unit_test(test_compile_options),
+        cmocka_unit_test(test_compile_verbose),
         cmocka_unit_test(test_compile_errors),
         cmocka_unit_test(test_compile_e1m1_against_brute_force),
     };

@@ -2,6 +2,7 @@
  * seeded generated levels of 250 to 100,000 brushes, and 16,000 copies of
  * one brush. */
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "levelgen.h"
 #include "testutil.h"
 

@@ -10,11 +10,11 @@
  * when no fragment stronger than the strongest filling one is left. */
 #include "compile.h"
 
+#include "extras.h"
 #include "mathlib.h"
 #include "mem.h"
 
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -1118,6 +1118,8 @@ bsp_compile_options bsp_default_compile_options(void)
     o.seed = 0;
     o.splitter_samples = 0;
     o.verbose = 0;
+    o.store_entities = 1;
+    o.store_faces = 1;
     return o;
 }
 
@@ -1184,7 +1186,7 @@ static void bsp_note_dropped(bsp_compiled *out, int line, const bsp_compile_opti
     out->dropped_lines[i] = line;
     out->dropped_brushes++;
     if (opt->verbose)
-        fprintf(stderr, "bsphull: warning: line %d: brush dropped: %s\n", line, why);
+        bsp_log(BSP_LOG_WARNING, "line %d: brush dropped: %s", line, why);
 }
 
 /* A brush whose expansion for some box hull reaches past the coordinate
@@ -1201,9 +1203,8 @@ static void bsp_note_clipped(bsp_compiled *out, const bsp_brush *b, const bsp_co
                 b->mins[k] - opt->hull_maxs[h][k] < -BSP_WORLD_LIMIT) {
                 out->clipped_lines[out->clipped_brushes++] = b->line;
                 if (opt->verbose)
-                    fprintf(stderr,
-                            "bsphull: warning: line %d: brush expanded for hull %d reaches past +-%g, "
-                            "clipped there\n",
+                    bsp_log(BSP_LOG_WARNING,
+                            "line %d: brush expanded for hull %d reaches past +-%g, clipped there",
                             b->line, h, BSP_WORLD_LIMIT);
                 return;
             }
@@ -1407,6 +1408,11 @@ bsp_model *bsp_compile_map(const char *text, size_t len, const bsp_compile_optio
     if (bsp_compile_trees(&map, opt, &c, err) == BSP_OK) {
         m = bsp_compiled_model(&c, err);
         bsp_compiled_free(&c);
+    }
+    if (m && (opt->store_entities || opt->store_faces)) {
+        bsp_model *full = bsp_compile_extras(m, &map, opt, err);
+        bsp_model_free(m);
+        m = full;
     }
     bsp_map_free(&map);
     return m;

@@ -3,7 +3,7 @@
 #define BSP_FACES_H
 
 #include "brush.h"
-#include "bsphull.h"
+#include "bsphull_compile.h"
 
 /* Thick plane used when face fragments and cell faces are pushed down a
  * compiled (float) tree: the float planes of a 4096-unit level are good
@@ -14,6 +14,9 @@
 #define BSP_FACES_MIN_AREA 1e-3
 /* Margin of the box that closes the world's outermost leaves. */
 #define BSP_FACES_BOX_MARGIN 64.0
+
+/* bsp_faces_build for a map already parsed (map is only read). */
+bsp_face_set *bsp_faces_from_map(const bsp_model *m, const bsp_map *map, bsp_error *err);
 
 /* Receives a fragment that reached leaf (id node*2+side, -1 for a
  * single-leaf hull) with its contents; takes ownership of w. Returns

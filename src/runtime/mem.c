@@ -37,6 +37,27 @@ void bsp_set_allocator(const bsp_allocator *a)
     }
 }
 
+static bsp_log_fn bsp_log_hook;
+static void *bsp_log_user;
+
+void bsp_set_log(bsp_log_fn fn, void *user)
+{
+    bsp_log_hook = fn;
+    bsp_log_user = fn ? user : NULL;
+}
+
+void bsp_log(int level, const char *fmt, ...)
+{
+    if (!bsp_log_hook)
+        return;
+    char message[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(message, sizeof message, fmt, ap);
+    va_end(ap);
+    bsp_log_hook(level, message, bsp_log_user);
+}
+
 void *bsp_mem_alloc(size_t size)
 {
     if (size > SIZE_MAX - BSP_MEM_HEADER)
@@ -138,7 +159,7 @@ const char *bsp_status_name(int status)
         "BSP_ERR_NO_HULL",  "BSP_ERR_MAGIC",    "BSP_ERR_VERSION",   "BSP_ERR_ENDIAN",
         "BSP_ERR_TRUNCATED", "BSP_ERR_HEADER",  "BSP_ERR_CHECKSUM",  "BSP_ERR_PLANE",
         "BSP_ERR_NODE",     "BSP_ERR_CHILD_ORDER", "BSP_ERR_CONTENTS", "BSP_ERR_HULL",
-        "BSP_ERR_DEPTH",    "BSP_ERR_PLAYBACK",
+        "BSP_ERR_DEPTH",    "BSP_ERR_ENTITY",   "BSP_ERR_FACE",
     };
     if (status < 0 || status >= BSP_STATUS_COUNT)
         return "BSP_ERR_UNKNOWN";
