@@ -44,6 +44,13 @@ typedef struct bsp_compile_options {
 /// large hull (-32,-32,-24)..(32,32,64).
 BSP_API bsp_compile_options bsp_default_compile_options(void);
 
+/// Most sides a .map brush may have; the parser refuses a brush with more
+/// (BSP_ERR_PARSE naming its line). A brush standing alone with more faces
+/// than BSP_MAX_DEPTH cannot compile (its inside lies below every face), so
+/// the limit is that depth: between Quake 2 qbsp3's 128 (MAX_BRUSH_SIDES)
+/// and q3map2's 1024, and LordHavoc's raised Quake qbsp limit (MAX_FACES 256).
+#define BSP_MAX_BRUSH_SIDES 256
+
 /// Compiles .map text into a model holding everything a game needs: the
 /// hulls, the entity list and the visible faces (the last two as
 /// opt->store_entities / store_faces say). On failure returns NULL and
