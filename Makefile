@@ -60,7 +60,7 @@ define need_pkgs
 endef
 
 deps:
-	$(call need_pkgs,libcmocka-dev pkg-config)
+	$(call need_pkgs,libcmocka-dev libzip-dev pkg-config)
 
 deps-demo:
 	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb)
@@ -81,8 +81,11 @@ $(STATIC): $(LIB_OBJ)
 $(SHARED): $(PIC_OBJ)
 	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
 
-$(TOOL): src/cli.c $(STATIC)
-	$(CC) $(CFLAGS) -o $@ $< $(STATIC) $(LDLIBS)
+# The tool alone links libzip (Quake 3 levels inside .pk3 archives).
+ZIP_LIBS = $(shell pkg-config --libs libzip 2>/dev/null || echo -lzip)
+
+$(TOOL): src/cli.c $(wildcard src/*.h) include/bsphull.h $(STATIC)
+	$(CC) $(CFLAGS) -o $@ $< $(STATIC) $(ZIP_LIBS) $(LDLIBS)
 
 # ---- tests -------------------------------------------------------------------
 CMOCKA_LIBS = $(shell pkg-config --libs cmocka 2>/dev/null || echo -lcmocka)

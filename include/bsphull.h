@@ -148,6 +148,24 @@ typedef struct bsp_model bsp_model; /* opaque; one allocation */
 bsp_model *bsp_compile_map(const char *text, size_t len,
                            const bsp_compile_options *opt, bsp_error *err);
 
+/// Builds a model from a Quake-family compiled level in memory: BSP29
+/// (Quake), BSP2 / 2PSB (ericw-tools' large-map formats) or BSP30
+/// (Half-Life). Submodel i is the file's model i; the hulls are the file's
+/// (Quake: point, -16,-16,-24:16,16,32 and -32,-32,-24:32,32,64; Half-Life
+/// adds a fourth). Every lump and index is checked: a malformed file gives
+/// NULL and a status and message naming the lump and record.
+bsp_model *bsp_model_from_quake_bsp(const void *bytes, size_t len, bsp_error *err);
+
+/// Compiles the brushes of a Quake 3-engine level in memory (IBSP 46:
+/// Quake 3, OpenArena; 47: Enemy Territory) into the hulls opt names (NULL:
+/// defaults). Submodel i is the file's model i; each brush's contents come
+/// from its shader's content flags (solid, lava, slime, water; player clip
+/// solid in box hulls only; fog, triggers and the like do not collide).
+/// Patches (curved surfaces) are not read. Malformed files give NULL with
+/// a status and message naming the lump and record.
+bsp_model *bsp_model_from_q3_bsp(const void *bytes, size_t len, const bsp_compile_options *opt,
+                                 bsp_error *err);
+
 /// Writes the model to path via a temporary file and rename; on failure the
 /// old file (if any) is untouched and no partial file is left.
 int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);

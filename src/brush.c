@@ -799,7 +799,14 @@ static int bsp_vec_push_unique(bsp_vec_list *l, const double v[3])
  * along n add up to a two-dimensional face (a facet of the sum). */
 static int bsp_is_facet(const double (*verts)[3], int nv, const double (*corners)[3], const double n[3])
 {
-    const double tol = 1e-6;
+    /* Face construction leaves a vertex up to BSP_FACE_EPSILON off a side's
+     * plane (a corner within it is kept, not clipped), so the vertices of
+     * one face may spread by twice that along its normal. A tighter
+     * tolerance loses the facet and over-expands the brush there (measured:
+     * a Quake 3 brush whose float diagonal plane passes 1e-5 from its box
+     * corner). Taking a non-facet is harmless: its half-space still holds
+     * the sum and face clipping drops it. */
+    const double tol = 10 * BSP_FACE_EPSILON;
     double vmax = -HUGE_VAL, cmax = -HUGE_VAL;
     for (int i = 0; i < nv; i++)
         if (bsp_dot3(verts[i], n) > vmax)

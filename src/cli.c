@@ -3,6 +3,7 @@
  *
  *   bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]...
  *                   [--seed N] [--verbose]
+ *   bsphull import LEVEL.bsp -o OUT.bsph
  *   bsphull info OUT.bsph
  *   bsphull contents OUT.bsph [--hull I] [--submodel S] < "x y z"
  *   bsphull trace OUT.bsph [--hull I] [--submodel S] < "x0 y0 z0 x1 y1 z1"
@@ -16,9 +17,17 @@
  * input line prints a message naming its line number on stderr and nothing
  * on stdout; the remaining lines are still answered and the exit status is
  * 1. A query the library refuses (e.g. a coordinate beyond BSP_MAX_COORD)
- * counts as a bad line. Exit status 2 means bad arguments. */
+ * counts as a bad line. Exit status 2 means bad arguments.
+ *
+ * Wherever a .bsph is read, a compiled level may be given instead and is
+ * imported on the fly: a Quake-family .bsp (BSP29, BSP2, 2PSB, BSP30) with
+ * its own hulls, or a Quake 3 .bsp (IBSP 46/47) compiled for the default
+ * hulls; ARCHIVE.pk3:ENTRY names a file inside a .pk3 (read with libzip,
+ * which only the tool links). */
 #include "bsphull.h"
 #include "map.h" /* the .map reader's number syntax, shared by the query lines */
+#include "q3_bsp.h"    /* telling the compiled levels apart */
+#include "quake_bsp.h"
 
 #include <errno.h>
 #include <math.h>
@@ -26,6 +35,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <zip.h>
 
 #define BSP_CLI_FOUND_MAX 32 /* bytes of a bad token quoted in a message */
 
@@ -34,6 +44,9 @@ static const char bsp_cli_usage_text[] =
     "  bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]... [--seed N] [--verbose]\n"
     "      default hulls: point; -16,-16,-24:16,16,32; -32,-32,-24:32,32,64\n"
     "      (given --hull boxes replace the box hulls; hull 0 is always the point hull)\n"
+    "      IN may also be a Quake 3 .bsp (IBSP 46/47, brushes compiled for the hulls) or\n"
+    "      ARCHIVE.pk3:maps/LEVEL.bsp; a Quake .bsp (BSP29/BSP2/2PSB/BSP30) keeps its own hulls\n"
+    "  bsphull import LEVEL.bsp -o OUT.bsph   the same as compile, for a compiled level\n"
     "  bsphull info OUT.bsph\n"
     "  bsphull contents OUT.bsph [--hull I] [--submodel S]   stdin: \"x y z\" -> \"contents\"\n"
     "  bsphull trace OUT.bsph [--hull I] [--submodel S]\n"
@@ -143,7 +156,75 @@ static char *bsp_cli_read_file(const char *path, size_t *len)
     return buf;
 }
 
-static int bsp_cli_compile(int argc, char **argv)
+/* A file, or with ARCHIVE.pk3:ENTRY an entry of a .pk3 (a zip) read with
+ * libzip; prints why on failure. */
+static char *bsp_cli_read_input(const char *path, size_t *len)
+{
+    const char *sep = strstr(path, ".pk3:");
+    if (!sep) {
+        char *text = bsp_cli_read_file(path, len);
+        if (!text)
+            fprintf(stderr, "bsphull: %s: cannot read: %s\n", path, strerror(errno));
+        return text;
+    }
+    size_t an = (size_t)(sep - path) + 4;
+    char *archive = malloc(an + 1);
+    if (!archive) {
+        fprintf(stderr, "bsphull: out of memory\n");
+        return NULL;
+    }
+    memcpy(archive, path, an);
+    archive[an] = '\0';
+    const char *entry = sep + 5;
+    int zerr = 0;
+    zip_t *z = zip_open(archive, ZIP_RDONLY, &zerr);
+    char *buf = NULL;
+    if (!z) {
+        zip_error_t ze;
+        zip_error_init_with_code(&ze, zerr);
+        fprintf(stderr, "bsphull: %s: cannot open archive: %s\n", archive, zip_error_strerror(&ze));
+        zip_error_fini(&ze);
+        free(archive);
+        return NULL;
+    }
+    zip_stat_t zs;
+    zip_file_t *zf = NULL;
+    if (zip_stat(z, entry, 0, &zs) != 0 || !(zs.valid & ZIP_STAT_SIZE)) {
+        fprintf(stderr, "bsphull: %s: no entry '%s' in the archive\n", archive, entry);
+    } else if (zs.size > (zip_uint64_t)1 << 30) {
+        fprintf(stderr, "bsphull: %s: entry '%s' is %llu bytes, more than 1 GiB\n", archive, entry,
+                (unsigned long long)zs.size);
+    } else if (!(zf = zip_fopen(z, entry, 0))) {
+        fprintf(stderr, "bsphull: %s: cannot read entry '%s': %s\n", archive, entry, zip_strerror(z));
+    } else {
+        buf = malloc(zs.size ? (size_t)zs.size : 1);
+        zip_int64_t n = buf ? zip_fread(zf, buf, zs.size) : -1;
+        if (n < 0 || (zip_uint64_t)n != zs.size) {
+            fprintf(stderr, "bsphull: %s: cannot read entry '%s'\n", archive, entry);
+            free(buf);
+            buf = NULL;
+        } else {
+            *len = (size_t)zs.size;
+        }
+        zip_fclose(zf);
+    }
+    zip_close(z);
+    free(archive);
+    return buf;
+}
+
+static void bsp_cli_print_saved(const char *out, const bsp_model *m)
+{
+    bsp_model_info info = bsp_model_get_info(m);
+    printf("%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d bytes %zu\n", out,
+           info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes, info.dropped_brushes,
+           info.bytes);
+}
+
+/* compile (and its alias import): IN is a .map, a Quake-family .bsp
+ * (imported with the file's own hulls) or a Quake 3 .bsp (its brushes
+ * compiled for the hulls asked). */
+static int bsp_cli_compile(const char *name, int argc, char **argv)
 {
     const char *in = NULL, *out = NULL;
     bsp_compile_options opt = bsp_default_compile_options();
@@ -152,38 +233,38 @@ static int bsp_cli_compile(int argc, char **argv)
         const char *a = argv[i];
         if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
             if (++i >= argc)
-                return bsp_cli_usage("compile: %s needs a file name", a);
+                return bsp_cli_usage("%s: %s needs a file name", name, a);
             out = argv[i];
         } else if (strcmp(a, "--hull") == 0) {
             if (++i >= argc)
-                return bsp_cli_usage("compile: --hull needs MINX,MINY,MINZ:MAXX,MAXY,MAXZ");
+                return bsp_cli_usage("%s: --hull needs MINX,MINY,MINZ:MAXX,MAXY,MAXZ", name);
             if (boxes + 1 >= BSP_MAX_HULLS)
-                return bsp_cli_usage("compile: at most %d --hull boxes", BSP_MAX_HULLS - 1);
+                return bsp_cli_usage("%s: at most %d --hull boxes", name, BSP_MAX_HULLS - 1);
             float mins[3], maxs[3];
             if (!bsp_cli_box(argv[i], mins, maxs))
-                return bsp_cli_usage("compile: bad --hull '%s' (expected six finite numbers "
+                return bsp_cli_usage("%s: bad --hull '%s' (expected six finite numbers "
                                      "MINX,MINY,MINZ:MAXX,MAXY,MAXZ with each min <= max)",
-                                     argv[i]);
+                                     name, argv[i]);
             boxes++;
             memcpy(opt.hull_mins[boxes], mins, sizeof mins);
             memcpy(opt.hull_maxs[boxes], maxs, sizeof maxs);
         } else if (strcmp(a, "--seed") == 0) {
             long long seed;
             if (++i >= argc || !bsp_cli_int(argv[i], 0, 4294967295LL, &seed))
-                return bsp_cli_usage("compile: --seed needs an integer 0..4294967295");
+                return bsp_cli_usage("%s: --seed needs an integer 0..4294967295", name);
             opt.seed = (uint32_t)seed;
         } else if (strcmp(a, "--verbose") == 0 || strcmp(a, "-v") == 0) {
             opt.verbose = 1;
         } else if (a[0] == '-' && a[1] != '\0') {
-            return bsp_cli_usage("compile: unknown option '%s'", a);
+            return bsp_cli_usage("%s: unknown option '%s'", name, a);
         } else if (!in) {
             in = a;
         } else {
-            return bsp_cli_usage("compile: unexpected argument '%s'", a);
+            return bsp_cli_usage("%s: unexpected argument '%s'", name, a);
         }
     }
     if (!in || !out)
-        return bsp_cli_usage("compile: needs IN.map and -o OUT.bsph");
+        return bsp_cli_usage("%s: needs IN.map and -o OUT.bsph", name);
     if (boxes > 0) {
         /* the given boxes replace the default box hulls; hull 0 stays the point */
         memset(opt.hull_mins[0], 0, sizeof opt.hull_mins[0]);
@@ -191,13 +272,23 @@ static int bsp_cli_compile(int argc, char **argv)
         opt.num_hulls = 1 + boxes;
     }
     size_t len;
-    char *text = bsp_cli_read_file(in, &len);
-    if (!text) {
-        fprintf(stderr, "bsphull: %s: cannot read: %s\n", in, strerror(errno));
+    char *text = bsp_cli_read_input(in, &len);
+    if (!text)
         return 1;
-    }
     bsp_error err;
-    bsp_model *m = bsp_compile_map(text, len, &opt, &err);
+    bsp_model *m;
+    if (bsp_quake_bsp_detect(text, len)) {
+        if (boxes > 0) {
+            free(text);
+            return bsp_cli_usage("%s: %s is a compiled Quake level: its hulls are the file's, --hull does not apply",
+                                 name, in);
+        }
+        m = bsp_model_from_quake_bsp(text, len, &err);
+    } else if (bsp_q3_bsp_detect(text, len)) {
+        m = bsp_model_from_q3_bsp(text, len, &opt, &err);
+    } else {
+        m = bsp_compile_map(text, len, &opt, &err);
+    }
     free(text);
     if (!m) {
         fprintf(stderr, "bsphull: %s: %s (%s)\n", in, err.message, bsp_status_name(err.status));
@@ -209,20 +300,40 @@ static int bsp_cli_compile(int argc, char **argv)
         bsp_model_free(m);
         return 1;
     }
-    bsp_model_info info = bsp_model_get_info(m);
-    printf("%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d bytes %zu\n", out,
-           info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes, info.dropped_brushes,
-           info.bytes);
+    bsp_cli_print_saved(out, m);
     bsp_model_free(m);
     return 0;
 }
 
+/* A .bsph model, or a compiled level imported on the fly: a Quake-family
+ * .bsp (BSP29, BSP2, 2PSB, BSP30), told apart by its first bytes. */
 static bsp_model *bsp_cli_load(const char *path)
 {
     bsp_error err;
-    bsp_model *m = bsp_model_load(path, &err);
+    int archived = strstr(path, ".pk3:") != NULL;
+    unsigned char head[8];
+    FILE *f = archived ? NULL : fopen(path, "rb");
+    size_t got = f ? fread(head, 1, sizeof head, f) : 0;
+    if (f)
+        fclose(f);
+    if (!archived && !bsp_quake_bsp_detect(head, got) && !bsp_q3_bsp_detect(head, got)) {
+        bsp_model *m = bsp_model_load(path, &err);
+        if (!m)
+            fprintf(stderr, "bsphull: %s (%s)\n", err.message, bsp_status_name(err.status));
+        return m;
+    }
+    size_t len = 0;
+    char *bytes = bsp_cli_read_input(path, &len);
+    if (!bytes)
+        return NULL;
+    bsp_model *m = NULL;
+    if (bsp_quake_bsp_detect(bytes, len))
+        m = bsp_model_from_quake_bsp(bytes, len, &err);
+    else
+        m = bsp_model_from_q3_bsp(bytes, len, NULL, &err);
+    free(bytes);
     if (!m)
-        fprintf(stderr, "bsphull: %s (%s)\n", err.message, bsp_status_name(err.status));
+        fprintf(stderr, "bsphull: %s: %s (%s)\n", path, err.message, bsp_status_name(err.status));
     return m;
 }
 
@@ -519,8 +630,8 @@ int main(int argc, char **argv)
     if (argc < 2)
         return bsp_cli_usage("missing command");
     const char *cmd = argv[1];
-    if (strcmp(cmd, "compile") == 0)
-        return bsp_cli_compile(argc - 2, argv + 2);
+    if (strcmp(cmd, "compile") == 0 || strcmp(cmd, "import") == 0)
+        return bsp_cli_compile(cmd, argc - 2, argv + 2);
     if (strcmp(cmd, "info") == 0)
         return bsp_cli_info(argc - 2, argv + 2);
     for (size_t i = 0; i < sizeof bsp_cli_commands / sizeof bsp_cli_commands[0]; i++)
