@@ -4,7 +4,7 @@
  * re-serialise as a .bsph that loads. Seeds: a few brushes of the tests'
  * OpenArena level with only the lumps the reader reads. Any failed check
  * traps. */
-#include "bsphull.h"
+#include "bsphull_compile.h"
 
 #include <stdint.h>
 #include <string.h>

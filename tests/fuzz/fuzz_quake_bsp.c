@@ -4,7 +4,7 @@
  * .bsph that loads. Seeds: the tests' qbsp levels with only the lumps
  * collision reads (planes, nodes, clipnodes, leafs, models). Any failed
  * check traps. */
-#include "bsphull.h"
+#include "bsphull_compile.h"
 #include "model.h"
 
 #include <stdint.h>

@@ -5,7 +5,7 @@
 #ifndef BSP_Q3_BSP_H
 #define BSP_Q3_BSP_H
 
-#include "bsphull.h"
+#include "bsphull_compile.h"
 
 #include <stddef.h>
 #include <stdint.h>

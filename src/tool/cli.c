@@ -25,6 +25,7 @@
  * hulls; ARCHIVE.pk3:ENTRY names a file inside a .pk3 (read with libzip,
  * which only the tool links). */
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "map.h" /* the .map reader's number syntax, shared by the query lines */
 #include "q3_bsp.h"    /* telling the compiled levels apart */
 #include "quake_bsp.h"
@@ -625,8 +626,16 @@ static int bsp_cli_query_command(const bsp_cli_command *c, int argc, char **argv
     return st;
 }
 
+/* The library's messages (--verbose warnings) on stderr. */
+static void bsp_cli_log(int level, const char *message, void *user)
+{
+    (void)user;
+    fprintf(stderr, "bsphull: %s: %s\n", level == BSP_LOG_WARNING ? "warning" : "info", message);
+}
+
 int main(int argc, char **argv)
 {
+    bsp_set_log(bsp_cli_log, NULL);
     if (argc < 2)
         return bsp_cli_usage("missing command");
     const char *cmd = argv[1];

@@ -10,7 +10,7 @@
 #ifndef BSP_QUAKE_BSP_H
 #define BSP_QUAKE_BSP_H
 
-#include "bsphull.h"
+#include "bsphull_compile.h"
 #include "model.h"
 
 #include <stddef.h>
