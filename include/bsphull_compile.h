@@ -59,6 +59,27 @@ BSP_API bsp_compile_options bsp_default_compile_options(void);
 BSP_API bsp_model *bsp_compile_map(const char *text, size_t len,
                                    const bsp_compile_options *opt, bsp_error *err);
 
+/* ---- compiled levels ---------------------------------------------------------- */
+
+/// Builds a model from a Quake-family compiled level in memory: BSP29
+/// (Quake), BSP2 / 2PSB (ericw-tools' large-map formats) or BSP30
+/// (Half-Life). Submodel i is the file's model i; the hulls are the file's
+/// (Quake: point, -16,-16,-24:16,16,32 and -32,-32,-24:32,32,64; Half-Life:
+/// point, -16,-16,-36:16,16,36, -32,-32,-32:32,32,32, -16,-16,-18:16,16,18).
+/// Every lump and index is checked: a malformed file gives NULL and a
+/// status and message naming the lump and record.
+BSP_API bsp_model *bsp_model_from_quake_bsp(const void *bytes, size_t len, bsp_error *err);
+
+/// Compiles the brushes of a Quake 3-engine level in memory (IBSP 46:
+/// Quake 3, OpenArena; 47: Enemy Territory) into the hulls opt names (NULL:
+/// defaults). Submodel i is the file's model i; each brush's contents come
+/// from its shader's content flags (solid, lava, slime, water; player clip
+/// solid in box hulls only; fog, triggers and the like do not collide).
+/// Patches (curved surfaces) are not read. Malformed files give NULL with
+/// a status and message naming the lump and record.
+BSP_API bsp_model *bsp_model_from_q3_bsp(const void *bytes, size_t len, const bsp_compile_options *opt,
+                                         bsp_error *err);
+
 /* ---- saving ------------------------------------------------------------------ */
 
 /// Writes the model to path. A regular file (or a symbolic link to one) is
@@ -68,7 +89,6 @@ BSP_API bsp_model *bsp_compile_map(const char *text, size_t len,
 /// socket is written to as a stream. A directory or a link to nothing gives
 /// BSP_ERR_IO.
 BSP_API int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
-/// Reads and fully validates a .bsph file.
 /// Serialises to a fresh buffer (free with bsp_free); returns its size or 0.
 BSP_API size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
 
