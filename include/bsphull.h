@@ -29,8 +29,10 @@
  *
  * Errors: data from outside (files, .map text, coordinates) is checked; a
  * failure returns NULL or a non-zero BSP_ERR_* status and fills bsp_error
- * with a message naming what and where. Programmer misuse (NULL model)
- * asserts in debug builds and returns an empty result in release builds.
+ * with a message naming what and where. Programmer misuse (a NULL or
+ * foreign model, hull or world, NULL points or outputs) returns the
+ * documented status or value in every build, debug or release; assertions
+ * are kept for the library's own invariants (bsp_set_assert_handler).
  *
  * Coordinates are in map units (Quake: 1 unit ~ 1 inch), seconds for time.
  */
@@ -103,6 +105,22 @@ typedef struct bsp_allocator {
 /// Routes all of the library's allocations through `a` (NULL restores
 /// malloc/free). Set it before creating any object; process-wide.
 void bsp_set_allocator(const bsp_allocator *a);
+
+/* ---- internal checks ------------------------------------------------------- */
+
+/* Misuse (a NULL or foreign handle, a NULL point or output, an option out
+ * of range) and bad data return the documented status or value in every
+ * build and never reach this. The handler is for the library's own
+ * invariants only: it is called when one fails, which is a bug in bsphull,
+ * with the condition's text, file and line. */
+typedef void (*bsp_assert_fn)(const char *condition, const char *file, int line, void *user);
+
+/// Routes failed internal invariants to fn (NULL restores the default,
+/// which calls abort()); process-wide, set it before creating any object.
+/// When fn returns, the library goes on along a safe path: the query that
+/// found the fault returns an error status (BSP_ERR_ARGUMENT) or a
+/// conservative answer.
+void bsp_set_assert_handler(bsp_assert_fn fn, void *user);
 
 /* ---- flat arrays ---------------------------------------------------------- */
 

@@ -732,6 +732,9 @@ done:
 
 const bsp_face *bsp_faces_in_leaf(const bsp_face_set *s, int submodel, int32_t leaf, size_t *count)
 {
+    size_t none;
+    if (!count)
+        count = &none;
     *count = 0;
     if (!s)
         return NULL;

@@ -103,6 +103,23 @@ int bsp_mem_reserve(void **array, size_t *cap, size_t need, size_t elem)
     return 0;
 }
 
+static bsp_assert_fn bsp_assert_handler;
+static void *bsp_assert_user;
+
+void bsp_set_assert_handler(bsp_assert_fn fn, void *user)
+{
+    bsp_assert_handler = fn;
+    bsp_assert_user = fn ? user : NULL;
+}
+
+void bsp_assert_failed(const char *condition, const char *file, int line)
+{
+    if (bsp_assert_handler)
+        bsp_assert_handler(condition, file, line, bsp_assert_user);
+    else
+        abort();
+}
+
 void bsp_free(void *ptr)
 {
     bsp_mem_free(ptr);

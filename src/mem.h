@@ -19,6 +19,15 @@ void bsp_mem_free(void *ptr);
  * elements, doubling; returns 0 on success, -1 on allocation failure. */
 int bsp_mem_reserve(void **array, size_t *cap, size_t need, size_t elem);
 
+/* Reports a failed internal invariant to the handler of
+ * bsp_set_assert_handler (default: abort()). */
+void bsp_assert_failed(const char *condition, const char *file, int line);
+/* The condition's value, reporting it when false: `if (!BSP_INVARIANT(x))
+ * return <a safe answer>;`, so that a handler that returns leaves the
+ * library on a defined path. For the library's own invariants only, in
+ * every build; misuse and bad input get statuses. */
+#define BSP_INVARIANT(c) ((c) ? 1 : (bsp_assert_failed(#c, __FILE__, __LINE__), 0))
+
 /* Fills err (which may be NULL) and returns status, for `return bsp_fail(...)`. */
 #if defined(__GNUC__)
 __attribute__((format(printf, 4, 5)))

@@ -5,6 +5,7 @@
  * against three it stops, as Quake's SV_FlyMove and PM_SlideMove do.
  * Query side: no allocation, no recursion, const model. */
 #include "bsphull.h"
+#include "mem.h"
 #include "model.h"
 
 #include <math.h>
@@ -193,8 +194,9 @@ bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[
             r.status = tr.status;
             break;
         }
-        if (tr.start_solid) {
-            /* p is always a verified free point; defensive only */
+        /* p is always a free point: the start was tested, and every
+         * sweep's end is free (src/trace.c) */
+        if (!BSP_INVARIANT(!tr.start_solid)) {
             v[0] = v[1] = v[2] = 0;
             break;
         }

@@ -28,7 +28,6 @@
  * all lanes (a branching step measured 4x slower). */
 #include "model.h"
 
-#include <assert.h>
 #include <math.h>
 
 #define BSP_QUERY_LANES 8 /* as many as BSP_LANE_STEP lines below */
@@ -72,8 +71,8 @@ static int32_t bsp_walk_nodes(const bsp_model *m, int32_t n, const float p[3])
 
 int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
+    /* misuse answers SOLID in every build, as the header says */
     int usable = p && bsp_model_owns_hull(m, h);
-    assert(usable);
     if (!usable || !bsp_point_finite(p))
         return BSP_CONTENTS_SOLID;
     if (!m->qnodes)
@@ -113,7 +112,6 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h, const float *points, size_t n, int *out)
 {
     int usable = bsp_model_owns_hull(m, h);
-    assert(usable && (points || !n) && (out || !n));
     if (!out)
         return;
     if (!usable || !points) {

@@ -3,6 +3,7 @@
  * stack of FAQ 1.23 instead of recursion) and FAQ 1.14's midpoint
  * bisection. Query side: no allocation, no recursion, const model. */
 #include "bsphull.h"
+#include "mem.h"
 #include "model.h"
 
 #include <math.h>
@@ -412,6 +413,8 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
     }
 
     /* Every piece after the first leaf came off the stack, so enter is set. */
+    if (!BSP_INVARIANT(enter >= 0))
+        return bsp_trace_failed(BSP_ERR_ARGUMENT, s);
     tr.contents = node;
     if (!bsp_trace_place_end(m, h, s, e, enter, t0, free_from, skin, mask,
                              piecewise ? path : NULL, popped_depth, &tr)) {

@@ -125,8 +125,7 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
         bsp_fail(err, BSP_ERR_ARGUMENT, 0, "bsp_world_create: %s is NULL", m ? "hull" : "model");
         return NULL;
     }
-    if (m->num_submodels == 0 || m->num_hulls == 0 || h < m->hulls ||
-        h >= m->hulls + m->num_hulls) {
+    if (!bsp_model_owns_hull(m, h) || (size_t)(h - m->hulls) >= m->num_hulls) {
         bsp_fail(err, BSP_ERR_ARGUMENT, 0, "bsp_world_create: hull is not a submodel 0 hull of the model");
         return NULL;
     }
