@@ -23,12 +23,7 @@ static const float p0[3] = {0, 0, 0}, p1[3] = {10, 0, 0};
 
 static bsp_model *room(void)
 {
-    size_t len;
-    char *text = bsp_test_read_file("data/room.map", &len);
-    assert_non_null(text);
-    bsp_error err;
-    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
-    free(text);
+    bsp_model *m = bsp_test_compile_file("data/room.map");
     assert_non_null(m);
     return m;
 }

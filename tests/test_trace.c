@@ -543,12 +543,7 @@ static void test_long_sweep_end_follows_end_side(void **state)
 static void test_e1m1_long_sweep_near_plane(void **state)
 {
     (void)state;
-    size_t len;
-    char *text = bsp_test_read_file("data/e1m1.map", &len);
-    assert_non_null(text);
-    bsp_error err;
-    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
-    free(text);
+    bsp_model *m = bsp_test_compile_file("data/e1m1.map");
     assert_non_null(m);
     const bsp_hull *h = bsp_model_hull(m, 0, 2);
     const float s[3] = {-72278.5625f, -64828.9219f, -56529.9805f};

@@ -116,3 +116,19 @@ char *bsp_test_read_file(const char *path, size_t *len)
         *len = n;
     return buf;
 }
+
+bsp_model *bsp_test_compile_file(const char *path)
+{
+    size_t len;
+    char *text = bsp_test_read_file(path, &len);
+    if (!text) {
+        printf("%s: cannot read\n", path);
+        return NULL;
+    }
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    if (!m)
+        printf("%s: %s\n", path, err.message);
+    free(text);
+    return m;
+}

@@ -3,6 +3,8 @@
 #ifndef BSP_TESTUTIL_H
 #define BSP_TESTUTIL_H
 
+#include "bsphull.h"
+
 #include <stddef.h>
 #include <stdint.h>
 
@@ -24,5 +26,9 @@ int bsp_test_rng_int(bsp_test_rng *r, int lo, int hi);              /* [lo, hi] 
 
 /* Whole file into a NUL-terminated buffer (free()); NULL if unreadable. */
 char *bsp_test_read_file(const char *path, size_t *len);
+
+/* The .map file at path compiled with the default options; NULL (the
+ * reason printed) when it cannot be read or compiled. */
+bsp_model *bsp_test_compile_file(const char *path);
 
 #endif
