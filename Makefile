@@ -7,6 +7,7 @@
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
 #   make soak       long property runs (tests/soak/soak_*.c), name=value lines
+#   make coverage   the suite built with --coverage; line and branch coverage of src/
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen
 #   make install    PREFIX=/usr/local DESTDIR= : header, libs, tool, bsphull.pc
@@ -37,7 +38,7 @@ STATIC = $(BUILD)/libbsphull.a
 SHARED = $(BUILD)/libbsphull.so
 TOOL   = $(BUILD)/bsphull
 
-.PHONY: all test check bench bench-deps fuzz soak example demo install clean deps deps-demo
+.PHONY: all test check bench bench-deps fuzz soak coverage example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(TOOL)
 
@@ -103,6 +104,21 @@ test: deps deps-demo
 check: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT=-O1 \
 	  EXTRA="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" test
+
+# ---- coverage ------------------------------------------------------------------
+# The suite at -O0 with gcov instrumentation (build-cov/), then gcovr's
+# line and branch counts of src/ (branches the compiler adds for itself,
+# such as unreachable exception edges, left out). README names what stays
+# uncovered and why.
+GCOVR_FLAGS = --root . --filter 'src/' --exclude-unreachable-branches --exclude-throw-branches
+
+coverage: deps
+	$(call need_pkgs,gcovr)
+	@find build-cov -name '*.gcda' -delete 2>/dev/null || true
+	@$(MAKE) --no-print-directory BUILD=build-cov OPT=-O0 EXTRA="--coverage" test
+	gcovr $(GCOVR_FLAGS) --sort-percentage build-cov
+	gcovr $(GCOVR_FLAGS) --branches --sort-percentage build-cov
+	@gcovr $(GCOVR_FLAGS) --print-summary build-cov | tail -3
 
 # ---- bench -------------------------------------------------------------------
 # Each tests/bench/bench_*.c is a program printing name=value lines.
@@ -250,4 +266,4 @@ install: all
 	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull.pc
 
 clean:
-	rm -rf build build-san demo/out
+	rm -rf build build-san build-cov demo/out

@@ -1129,8 +1129,10 @@ int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err)
     int named = lstat(path, &link) == 0;
     int exists = named && stat(path, &st) == 0;
     int status;
-    if (named && !exists) {
+    if (named && !exists && errno == ENOENT) {
         status = bsp_fail(err, BSP_ERR_IO, 0, "%s: a symbolic link to nothing; not followed", path);
+    } else if (named && !exists) {
+        status = bsp_fail(err, BSP_ERR_IO, 0, "%s: cannot follow the link: %s", path, strerror(errno));
     } else if (exists && S_ISDIR(st.st_mode)) {
         status = bsp_fail(err, BSP_ERR_IO, 0, "%s: is a directory", path);
     } else if (exists && !S_ISREG(st.st_mode)) {

@@ -66,6 +66,49 @@ static void test_fail_fills_error(void **state)
     assert_string_equal(bsp_status_name(BSP_ERR_PLAYBACK), "BSP_ERR_PLAYBACK");
 }
 
+/* Growth that would overflow, and a failed reallocation, leave the array
+ * as it was. */
+static void test_reserve_and_realloc_failures(void **state)
+{
+    (void)state;
+    size_t cap = 0;
+    char *v = NULL;
+    assert_int_equal(bsp_mem_reserve((void **)&v, &cap, SIZE_MAX, 1), -1);
+    assert_null(v);
+    assert_int_equal(cap, 0);
+    assert_int_equal(bsp_mem_reserve((void **)&v, &cap, 16, SIZE_MAX / 8), -1);
+    assert_int_equal(bsp_mem_reserve((void **)&v, &cap, 3, 1), 0);
+    memcpy(v, "ab", 3);
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    bsp_test_counter_fail_after(0);
+    assert_int_equal(bsp_mem_reserve((void **)&v, &cap, 100, 1), -1);
+    assert_null(bsp_mem_realloc(v, 1000));
+    bsp_test_counter_fail_after(-1);
+    bsp_set_allocator(NULL);
+    assert_int_equal(cap, 16);
+    assert_string_equal(v, "ab");
+    bsp_mem_free(v);
+    /* a realloc of NULL allocates */
+    v = bsp_mem_realloc(NULL, 8);
+    assert_non_null(v);
+    bsp_mem_free(v);
+}
+
+/* An allocator without both hooks restores malloc/free. */
+static void test_incomplete_allocator_restores_default(void **state)
+{
+    (void)state;
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    bsp_allocator half = {NULL, NULL, NULL};
+    bsp_set_allocator(&half);
+    void *p = bsp_mem_alloc(64);
+    assert_non_null(p);
+    assert_int_equal(bsp_test_counter_live_blocks(), 0);
+    bsp_mem_free(p);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -73,6 +116,8 @@ int main(void)
         cmocka_unit_test(test_array_overflow_is_refused),
         cmocka_unit_test(test_reserve_grows_and_keeps_contents),
         cmocka_unit_test(test_fail_fills_error),
+        cmocka_unit_test(test_reserve_and_realloc_failures),
+        cmocka_unit_test(test_incomplete_allocator_restores_default),
     };
     return cmocka_run_group_tests_name("mem", tests, NULL, NULL);
 }

@@ -875,6 +875,23 @@ static void test_save_keeps_what_the_path_names(void **state)
     assert_int_equal(bsp_model_save(m, dangling, &err), BSP_ERR_IO);
     assert_non_null(strstr(err.message, "link to nothing"));
     assert_int_equal(count_prefixed(dir, "missing"), 0);
+    /* a loop of links */
+    char loop_a[256], loop_b[256];
+    snprintf(loop_a, sizeof loop_a, "%s/loop_a", dir);
+    snprintf(loop_b, sizeof loop_b, "%s/loop_b", dir);
+    assert_int_equal(symlink("loop_b", loop_a), 0);
+    assert_int_equal(symlink("loop_a", loop_b), 0);
+    assert_int_equal(bsp_model_save(m, loop_a, &err), BSP_ERR_IO);
+    assert_non_null(strstr(err.message, "cannot follow the link"));
+    unlink(loop_a);
+    unlink(loop_b);
+    /* a device that fails the write: the error, the node stays */
+    if (access("/dev/full", W_OK) == 0) {
+        assert_int_equal(bsp_model_save(m, "/dev/full", &err), BSP_ERR_IO);
+        assert_non_null(strstr(err.message, "/dev/full: write failed"));
+        assert_int_equal(lstat("/dev/full", &st), 0);
+        assert_true(S_ISCHR(st.st_mode));
+    }
     /* a link to a directory is a directory */
     assert_int_equal(symlink("/tmp", dirlink), 0);
     assert_int_equal(bsp_model_save(m, dirlink, &err), BSP_ERR_IO);

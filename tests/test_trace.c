@@ -826,6 +826,86 @@ static void test_trace_box_errors(void **state)
 
 /* ---- bisection ---------------------------------------------------------- */
 
+/* The pull-back of ends reported in another frame: the first free point
+ * stepping from t back towards the start, the start itself last, -1 when
+ * even that is blocked. */
+static int blocked_past_half(const void *ctx, const float p[3])
+{
+    return p[0] > *(const float *)ctx;
+}
+
+static void test_pull_back(void **state)
+{
+    (void)state;
+    const float s[3] = {0, 0, 0}, e[3] = {1, 0, 0};
+    float out[3], limit = 0.5f;
+    /* from 0.9: 0.9 - 0.9 * 2^-8 ... until below 0.5, at 0.9 - 0.9 / 2 */
+    double t = bsp_trace_pull_back(s, e, 0.9, blocked_past_half, &limit, out);
+    assert_true(t == 0.45);
+    assert_true(out[0] == (float)0.45);
+    /* blocked everywhere but the start: the start */
+    limit = 0.0f;
+    t = bsp_trace_pull_back(s, e, 0.9, blocked_past_half, &limit, out);
+    assert_true(t == 0.0);
+    assert_memory_equal(out, s, sizeof out);
+    /* blocked everywhere */
+    limit = -1.0f;
+    assert_true(bsp_trace_pull_back(s, e, 0.9, blocked_past_half, &limit, out) == -1.0);
+}
+
+/* A near-match box that starts and stays in solid reports the start as
+ * given, not moved by the offset; one whose end is past the limit is out
+ * of range, reported with the start as given. */
+static void test_trace_box_near_match_solid_and_range(void **state)
+{
+    (void)state;
+    bsp_sweep_set s, x;
+    bsp_model *m = two_hulls(&s, &x);
+    const float mins[3] = {-16.0005f, -16, -24}, maxs[3] = {16, 16, 32};
+    const float a[3] = {0, 0, -8}, b[3] = {5, 0, -9};
+    bsp_trace tr = bsp_trace_box(m, 0, mins, maxs, a, b);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_int_equal(tr.all_solid, 1);
+    assert_memory_equal(tr.end, a, sizeof tr.end);
+    const float far[3] = {BSP_MAX_COORD, 0, 10};
+    tr = bsp_trace_box(m, 0, mins, maxs, a, far);
+    assert_int_equal(tr.status, BSP_OK);
+    const float past[3] = {nextafterf(-BSP_MAX_COORD, -INFINITY), 0, 10};
+    tr = bsp_trace_box(m, 0, mins, maxs, a, past);
+    assert_int_equal(tr.status, BSP_ERR_RANGE);
+    assert_memory_equal(tr.end, a, sizeof tr.end);
+    /* each coordinate of each input checked */
+    for (int k = 0; k < 3; k++) {
+        float bad[3] = {0, 0, 0};
+        bad[k] = NAN;
+        assert_int_equal(bsp_trace_box(m, 0, bad, maxs, a, b).status, BSP_ERR_NONFINITE);
+        assert_int_equal(bsp_trace_box(m, 0, mins, bad, a, b).status, BSP_ERR_NONFINITE);
+        assert_int_equal(bsp_trace_box(m, 0, mins, maxs, bad, b).status, BSP_ERR_NONFINITE);
+        assert_int_equal(bsp_trace_box(m, 0, mins, maxs, a, bad).status, BSP_ERR_NONFINITE);
+        float inv[3] = {maxs[0], maxs[1], maxs[2]};
+        inv[k] = mins[k] - 1;
+        assert_int_equal(bsp_trace_box(m, 0, mins, inv, a, b).status, BSP_ERR_ARGUMENT);
+    }
+    bsp_model_free(m);
+    bsp_sweep_set_free(&x);
+    bsp_sweep_set_free(&s);
+}
+
+/* A model assembled by hand without qnodes is refused by the sweeps and
+ * bisection (their walks need them), not walked another way. */
+static void test_trace_needs_qnodes(void **state)
+{
+    (void)state;
+    bsp_model *m = floor_ceiling();
+    bsp_model bare = *m;
+    bare.qnodes = NULL;
+    const bsp_hull *h = bsp_model_hull(&bare, 0, 0);
+    const float a[3] = {0, 0, 10}, b[3] = {0, 0, -10};
+    assert_int_equal(bsp_trace_line(&bare, h, a, b).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_bisect(&bare, h, a, b, 8).status, BSP_ERR_ARGUMENT);
+    bsp_model_free(m);
+}
+
 static void test_bisect(void **state)
 {
     (void)state;
@@ -1501,6 +1581,9 @@ int main(void)
         cmocka_unit_test(test_single_leaf_hulls),
         cmocka_unit_test(test_trace_box),
         cmocka_unit_test(test_trace_box_near_match),
+        cmocka_unit_test(test_trace_box_near_match_solid_and_range),
+        cmocka_unit_test(test_pull_back),
+        cmocka_unit_test(test_trace_needs_qnodes),
         cmocka_unit_test(test_trace_box_errors),
         cmocka_unit_test(test_bisect),
         cmocka_unit_test(test_random_brushes_point_hull),
