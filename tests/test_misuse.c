@@ -1,8 +1,9 @@
-/* Every public function of include/bsphull.h called with NULL and foreign
- * handles and with NULL points and outputs answers with its documented
- * status or value, the same in every build (no assert: this file is also
- * built without NDEBUG by make test). And the assert hook: the library's own
- * invariants go to bsp_set_assert_handler's handler, abort() by default. */
+/* Every public function of include/bsphull.h and include/bsphull_compile.h
+ * called with NULL and foreign handles and with NULL points and outputs
+ * answers with its documented status or value, the same in every build
+ * (make test builds this without NDEBUG, so an assert would abort). And the
+ * assert hook: the library's own invariants go to bsp_set_assert_handler's
+ * handler, by default logged and abort(). */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -16,6 +17,7 @@
 #include <unistd.h>
 
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "mem.h"
 #include "testutil.h"
 
@@ -98,6 +100,28 @@ static void test_model_functions(void **state)
     assert_null(bsp_model_hull_for_box(NULL, 0, p0, p0));
     assert_null(bsp_model_hull_for_box(m, 0, NULL, p0));
     assert_null(bsp_model_hull_for_box(m, 0, p0, NULL));
+
+    /* entities */
+    assert_int_equal(bsp_model_num_entities(NULL), 0);
+    assert_null(bsp_entity_value(NULL, 0, "classname"));
+    assert_null(bsp_entity_value(m, 0, NULL));
+    assert_int_equal(bsp_entity_find(NULL, 0, "classname", "worldspawn"), -1);
+    assert_int_equal(bsp_entity_find(m, 0, NULL, "worldspawn"), -1);
+    assert_int_equal(bsp_entity_find(m, 0, "classname", NULL), -1);
+    assert_int_equal(bsp_entity_num_pairs(NULL, 0), 0);
+    const char *key = "x", *value = "y";
+    assert_int_equal(bsp_entity_pair(NULL, 0, 0, &key, &value), BSP_ERR_RANGE);
+    assert_null(key);
+    assert_null(value);
+    assert_int_equal(bsp_entity_pair(m, 0, 0, NULL, NULL), BSP_OK);
+    assert_int_equal(bsp_entity_submodel(NULL, 0), -1);
+    assert_int_equal(bsp_model_submodel_entity(NULL, 0), -1);
+    assert_null(bsp_model_faces(NULL));
+    /* options and hooks */
+    assert_int_equal(bsp_move_check_options(NULL, NULL), BSP_OK);
+    assert_int_equal(bsp_move_check_options(NULL, &err), BSP_OK);
+    bsp_set_log(NULL, NULL);
+    bsp_set_assert_handler(NULL, NULL);
 
     bsp_model_free(other);
     bsp_model_free(m);
@@ -270,10 +294,10 @@ static void test_face_functions(void **state)
     bsp_face_set *s = bsp_faces_build(m, text, len, &err);
     assert_non_null(s);
     assert_true(s->num_faces > 0);
-    /* a NULL count still finds the leaf's faces */
     const bsp_face *f = bsp_faces_in_leaf(s, 0, s->faces[0].leaf, &count);
     assert_true(f == &s->faces[0] && count > 0);
-    assert_true(bsp_faces_in_leaf(s, 0, s->faces[0].leaf, NULL) == f);
+    /* without a count there is nowhere to say how many: none */
+    assert_null(bsp_faces_in_leaf(s, 0, s->faces[0].leaf, NULL));
     bsp_faces_free(s);
     bsp_faces_free(NULL);
     free(text);

@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "bsphull.h"
+#include "bsphull_compile.h"
 
 typedef struct text {
     char buf[4096];

@@ -1,6 +1,7 @@
 #include "testutil.h"
 
 #include "bsphull.h"
+#include "bsphull_compile.h"
 
 #include <stdio.h>
 #include <stdlib.h>
