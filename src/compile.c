@@ -503,6 +503,84 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool)
     return status;
 }
 
+/* ---- hidden sides at a leaf ------------------------------------------------------ */
+
+/* True when the fragment's face on side s still lies inside the other
+ * fragments of the item that are at least as strong (the same thick-plane
+ * test as bsp_mark_hidden, against the fragments that are in the region
+ * now rather than the whole brushes). */
+static int bsp_side_still_hidden(bsp_brush *const *frags, size_t num, size_t f, int s,
+                                 const bsp_plane_pool *pool, int *status)
+{
+    const bsp_brush *b = frags[f];
+    const bsp_side *side = &b->sides[s];
+    int strength = bsp_contents_strength(b->contents);
+    bsp_winding *pieces[BSP_MAX_PIECES];
+    if (!(pieces[0] = bsp_winding_copy(side->winding))) {
+        *status = BSP_ERR_NOMEM;
+        return 0;
+    }
+    int n = 1, removed = 0;
+    for (size_t o = 0; o < num && n > 0; o++) {
+        const bsp_brush *c = frags[o];
+        if (o == f || bsp_contents_strength(c->contents) < strength ||
+            !bsp_boxes_touch(b->mins, b->maxs, c->mins, c->maxs))
+            continue;
+        int same = 0;
+        for (int j = 0; j < c->num_sides && !same; j++)
+            same = c->sides[j].plane == side->plane;
+        if (same) {
+            /* c's face coincides with this one: it bounds the same solid. */
+            for (int j = 0; j < n; j++)
+                bsp_winding_free(pieces[j]);
+            return 1;
+        }
+        if (bsp_pieces_minus(pieces, &n, c, side->plane, pool, &removed) != BSP_OK) {
+            *status = BSP_ERR_NOMEM;
+            n = n < 0 ? 0 : n;
+            break;
+        }
+    }
+    for (int j = 0; j < n; j++)
+        bsp_winding_free(pieces[j]);
+    return n == 0;
+}
+
+/* The leaf test ("no open side left") trusts every BSP_SIDE_HIDDEN side
+ * to be covered by other fragments in the region. bsp_mark_hidden decided
+ * that on whole brushes, with the thick plane; the build's thick-plane
+ * partition can since have sent a coverer to the other side of a splitter
+ * it only touched, while a sliver of the covered brush, cut off within
+ * BSP_ON_EPSILON of that splitter, stayed here. The region beyond the
+ * sliver's hidden face is then bounded by no splitter at all, and the leaf
+ * would give the whole of it the sliver's contents: on terrain, columns of
+ * solid hundreds of units from any brush (tests/data/terrain_phantom.map).
+ * So before the item becomes a leaf, every hidden side of a fragment as
+ * strong as the leaf is checked against the fragments here; one that is no
+ * longer covered is opened again, and the build splits on it. Returns the
+ * number of sides opened, or -1 when out of memory. */
+static int bsp_reopen_uncovered(bsp_brush **frags, size_t num, int leaf, const bsp_plane_pool *pool)
+{
+    int opened = 0, status = BSP_OK;
+    for (size_t f = 0; f < num; f++) {
+        bsp_brush *b = frags[f];
+        if (b->contents != leaf)
+            continue;
+        for (int s = 0; s < b->num_sides; s++) {
+            bsp_side *side = &b->sides[s];
+            if (side->used != BSP_SIDE_HIDDEN)
+                continue;
+            if (bsp_side_still_hidden(frags, num, f, s, pool, &status))
+                continue;
+            if (status != BSP_OK)
+                return -1;
+            side->used = BSP_SIDE_OPEN;
+            opened++;
+        }
+    }
+    return opened;
+}
+
 /* ---- the build ------------------------------------------------------------------ */
 
 static void bsp_free_frags(bsp_brush **frags, size_t num)
@@ -755,6 +833,14 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
             open |= !bsp_frag_done(w.frags[i]);
             if (bsp_contents_strength(w.frags[i]->contents) > bsp_contents_strength(leaf))
                 leaf = w.frags[i]->contents;
+        }
+        if (!open) {
+            int opened = bsp_reopen_uncovered(w.frags, n, leaf, pool);
+            if (opened < 0) {
+                bsp_free_frags(w.frags, n);
+                goto done;
+            }
+            open = opened > 0;
         }
         if (!open) {
             bsp_free_frags(w.frags, n);

@@ -655,6 +655,28 @@ static void test_e1m1_matches_brute_force(void **state)
     free(text);
 }
 
+/* tests/data/terrain_phantom.map: six prisms of a Quake 3 terrain
+ * conversion. A sliver of one prism, cut off within the thick plane of a
+ * splitter its neighbours only touched, kept a face marked hidden by those
+ * neighbours; the leaf then gave the sliver's solid to a column the height
+ * of the level (compile.c, bsp_reopen_uncovered). The player box at the
+ * point below overlaps no brush. */
+static void test_terrain_phantom(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_read("data/terrain_phantom.map", &len);
+    bsp_model *m = bsp_compile_ok(text, len, NULL);
+    for (int h = 0; h < 3; h++)
+        assert_int_equal(bsp_model_at(m, 0, h, 592.708f, 1049.144f, 453.925f), E);
+    bsp_model_free(m);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_check_stats st = bsp_check_level("terrain_phantom", text, len, &o, 8, 20000);
+    assert_true(st.points > 50000);
+    assert_true(st.nonempty > st.points / 10);
+    free(text);
+}
+
 /* ---- near-coplanar faces ------------------------------------------------------------------ */
 
 /* tests/data/nearcoplanar.map, neartilt.map and nearslope.map:
@@ -1141,6 +1163,7 @@ int main(void)
         cmocka_unit_test(test_data_levels_match_brute_force),
         cmocka_unit_test(test_data_levels_known_points),
         cmocka_unit_test(test_e1m1_matches_brute_force),
+        cmocka_unit_test(test_terrain_phantom),
         cmocka_unit_test(test_near_coplanar_levels_known_points),
         cmocka_unit_test(test_near_coplanar_pairs_match_brute_force),
         cmocka_unit_test(test_deterministic),
