@@ -6,6 +6,7 @@
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
+#   make soak       long brute-force comparisons on more seeds (SOAK_SEEDS)
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen
 #   make install    PREFIX=/usr/local DESTDIR= : header, libs, tool, bsphull.pc
@@ -36,7 +37,7 @@ STATIC = $(BUILD)/libbsphull.a
 SHARED = $(BUILD)/libbsphull.so
 TOOL   = $(BUILD)/bsphull
 
-.PHONY: all test check bench bench-deps fuzz example demo install clean deps deps-demo
+.PHONY: all test check bench bench-deps fuzz soak example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(TOOL)
 
@@ -137,6 +138,19 @@ $(BUILD)/rival/%.o: tests/support/%.c $(wildcard tests/support/*.h)
 $(RIVAL_BIN): tests/bench/rival.cpp $(RIVAL_OBJ) $(wildcard tests/support/*.h) include/bsphull.h $(STATIC)
 	@mkdir -p $(@D)
 	$(CXX) $(RIVAL_CXXFLAGS) -o $@ $< $(RIVAL_OBJ) $(STATIC) $(RIVAL_LIBS) $(LDLIBS)
+
+# ---- soak --------------------------------------------------------------------
+# Each section runs one program of tests/soak/; they print name=value lines.
+SOAK_SEEDS ?= 40
+
+# Terrain and random levels against brute force in every hull (the checks
+# of tests/test_fidelity.c on SOAK_SEEDS seeds of each).
+$(BUILD)/soak/soak_fidelity: tests/soak/soak_fidelity.c $(TEST_SUPPORT) $(wildcard tests/support/*.h) $(STATIC)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) -Itests/support -o $@ $< $(TEST_SUPPORT) $(STATIC) $(LDLIBS)
+
+soak: all $(BUILD)/soak/soak_fidelity
+	$(BUILD)/soak/soak_fidelity $(SOAK_SEEDS)
 
 # ---- fuzz --------------------------------------------------------------------
 FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L -Iinclude -Isrc \

@@ -959,6 +959,43 @@ done:
 
 /* ---- splitting ---------------------------------------------------------------------------- */
 
+/* Smallest and largest signed distance of w's points to p. */
+static void bsp_winding_range(const bsp_winding *w, const bsp_dplane *p, double *dmin, double *dmax)
+{
+    double lo = HUGE_VAL, hi = -HUGE_VAL;
+    for (int j = 0; j < w->num_points; j++) {
+        double d = bsp_dot3(w->points[j], p->normal) - p->dist;
+        lo = fmin(lo, d);
+        hi = fmax(hi, d);
+    }
+    *dmin = lo;
+    *dmax = hi;
+}
+
+/* The face on side `i`'s plane of b cut by pool plane `keep` (the part
+ * behind it): the plane's base winding inside every other side and `keep`.
+ * *out NULL when no face with area is left. */
+static int bsp_brush_part_face(const bsp_brush *b, int i, int32_t keep, const bsp_plane_pool *pool,
+                               bsp_winding **out)
+{
+    bsp_winding *w = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
+    if (!w)
+        return BSP_ERR_NOMEM;
+    for (int j = 0; j <= b->num_sides && w; j++) {
+        if (j == i)
+            continue;
+        const bsp_dplane *cut = &pool->planes[j < b->num_sides ? b->sides[j].plane : keep];
+        if (bsp_winding_chop(&w, cut, BSP_FACE_EPSILON) != BSP_OK)
+            return BSP_ERR_NOMEM;
+    }
+    if (w && (w->num_points < 3 || bsp_winding_area(w) < 1e-9)) {
+        bsp_winding_free(w);
+        w = NULL;
+    }
+    *out = w;
+    return BSP_OK;
+}
+
 int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
                     double eps, bsp_brush **front, bsp_brush **back)
 {
@@ -994,13 +1031,32 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
         if (bsp_winding_split(from->winding, p, eps, &w[0], &w[1]) != BSP_OK)
             goto nomem;
         bsp_side *to[2] = {NULL, NULL};
+        /* A face within eps of the plane goes wholly to one side of the
+         * thick split, or leaves a piece of fewer than 3 points; yet on a
+         * piece thinner than eps its plane may still bound the piece.
+         * Dropping it would leave planes that enclose far more than the
+         * piece (the tree build trusts a piece's planes: one whose every
+         * plane is a splitter fills its region). So a side whose face
+         * comes within eps of the plane gets its face on the piece from
+         * the planes themselves and stays when that face has area. */
+        double fmin, fmax;
+        bsp_winding_range(from->winding, p, &fmin, &fmax);
         for (int s = 0; s < 2; s++) {
+            if (w[s] && w[s]->num_points < 3) {
+                bsp_winding_free(w[s]);
+                w[s] = NULL;
+            }
+            /* On a piece thinner than the thick plane the windings are no
+             * better than the piece is thick: every side is checked. */
+            int thin = s == 0 ? dmax <= BSP_ON_EPSILON : -dmin <= BSP_ON_EPSILON;
+            if (!w[s] && (thin || (s == 0 ? fmax > -eps : fmin < eps)) &&
+                bsp_brush_part_face(b, i, s == 0 ? plane ^ 1 : plane, pool, &w[s]) != BSP_OK) {
+                if (s == 0)
+                    bsp_winding_free(w[1]); /* w[0] is owned by part[0] once s is 1 */
+                goto nomem;
+            }
             if (!w[s])
                 continue;
-            if (w[s]->num_points < 3) {
-                bsp_winding_free(w[s]);
-                continue;
-            }
             to[s] = &part[s]->sides[part[s]->num_sides++];
             *to[s] = *from;
             to[s]->winding = w[s];

@@ -529,12 +529,8 @@ static int bsp_side_still_hidden(bsp_brush *const *frags, size_t num, size_t f, 
         int same = 0;
         for (int j = 0; j < c->num_sides && !same; j++)
             same = c->sides[j].plane == side->plane;
-        if (same) {
-            /* c's face coincides with this one: it bounds the same solid. */
-            for (int j = 0; j < n; j++)
-                bsp_winding_free(pieces[j]);
-            return 1;
-        }
+        if (same)
+            continue; /* as in bsp_mark_hidden: c cannot hide a face on its own side's plane */
         if (bsp_pieces_minus(pieces, &n, c, side->plane, pool, &removed) != BSP_OK) {
             *status = BSP_ERR_NOMEM;
             n = n < 0 ? 0 : n;
@@ -668,6 +664,34 @@ static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
                     continue;
                 }
                 side = hi > -lo ? BSP_FRONT : BSP_BACK;
+            }
+            /* The thick plane puts a fragment that crosses the splitter by
+             * less than BSP_ON_EPSILON wholly on one side. The part across
+             * is real solid, and where no other fragment covers it the
+             * other side would get an empty sliver inside the brushes: a
+             * crack that a sweep starting in solid walks out through
+             * (tests/data/neartilt.map, player hull: a wedge 7e-4 thick
+             * between a face turned 1.1e-5 and a neighbour's face). So the
+             * fragment stays whole on its side, and the far side gets the
+             * part across, cut exactly (to BSP_FACE_EPSILON: crossing by
+             * less is touching, as for faces); where that sliver cannot be
+             * cut, the whole fragment. Either only makes solid what lies
+             * within the fragment: a leaf is filled only by a fragment
+             * bounded by the region's splitters, and hidden sides are
+             * checked at the leaf (bsp_reopen_uncovered). */
+            if (side == BSP_FRONT ? lo < -BSP_FACE_EPSILON : hi > BSP_FACE_EPSILON) {
+                if (type >= 3)
+                    bsp_brush_plane_range(b, p, &lo, &hi); /* lo, hi may be the box's */
+                if (side == BSP_FRONT ? lo < -BSP_FACE_EPSILON : hi > BSP_FACE_EPSILON) {
+                    bsp_brush *piece[2];
+                    if (bsp_brush_split(b, plane, bl->pool, BSP_FACE_EPSILON, &piece[0], &piece[1]) != BSP_OK)
+                        goto nomem;
+                    bsp_brush *across = piece[!side];
+                    bsp_brush_free(piece[side]);
+                    if (!across && !(across = bsp_brush_copy(b)))
+                        goto nomem;
+                    list[!side][num[!side]++] = across;
+                }
             }
         }
         list[side][num[side]++] = b;

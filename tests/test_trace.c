@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "brute.h"
+#include "brute_check.h"
 #include "brute_sweep.h"
 #include "levelgen.h"
 #include "model.h"
@@ -930,71 +931,20 @@ static void random_segment(bsp_test_rng *r, float a[3], float b[3])
  * seeds exercise each case. */
 static int stat_hits, stat_planes, stat_solid;
 
-/* Checks one trace against brute force over the brushes whose boundaries
- * the tree reproduces to within tol; returns 0 and prints on failure. The
- * brute sweep runs with the brushes grown and shrunk by tol: a hit of the
- * shrunk brushes must be a hit, a miss of the grown ones a miss; a hit
- * ends within the skin of the brute contact, and where the contact is on a
- * face away from edges and seams the plane is the face's. */
+/* Checks one trace against brute force (tests/support/brute_check.c);
+ * returns 0 and prints on failure. */
 static int check_against_brute(const bsp_model *m, const bsp_hull *h, const bsp_sweep_set *s,
                                const float a[3], const float b[3], double tol, uint64_t seed,
                                int i)
 {
-    bsp_trace tr = bsp_trace_line(m, h, a, b);
-    double sa[3] = {a[0], a[1], a[2]}, sb[3] = {b[0], b[1], b[2]};
-    double dd[3] = {sb[0] - sa[0], sb[1] - sa[1], sb[2] - sa[2]};
-    double len = sqrt(dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]);
-    bsp_sweep_hit outer = bsp_sweep_segment(s, sa, sb, BSP_BLOCK_DEFAULT, tol);
-    bsp_sweep_hit inner = bsp_sweep_segment(s, sa, sb, BSP_BLOCK_DEFAULT, -tol);
-    bsp_sweep_hit exact = bsp_sweep_segment(s, sa, sb, BSP_BLOCK_DEFAULT, 0);
-    const char *why = NULL;
-    if (tr.status != BSP_OK)
-        why = "status";
-    else if (!tr.start_solid && bsp_sweep_blocked(m, h, tr.end))
-        why = "end in solid";
-    else if (inner.start_solid && !tr.start_solid)
-        why = "missed start solid";
-    else if (!outer.start_solid && tr.start_solid)
-        why = "false start solid";
-    else if (!inner.start_solid && !outer.start_solid) {
-        /* dn: approach to the brute plane per unit fraction */
-        double dn = -(exact.normal[0] * dd[0] + exact.normal[1] * dd[1] + exact.normal[2] * dd[2]);
-        /* the grown brushes' contact lies before the exact one by at most
-         * tol / dn; the shrunk ones' after by as much */
-        int clear = exact.hit && inner.hit && outer.hit && exact.margin > 10 * tol &&
-                    dn > 0.05 * len && (inner.t - outer.t) * dn < 4 * tol;
-        if (inner.hit && !(tr.fraction < 1.0f))
-            why = "missed hit";
-        else if (inner.hit && tr.fraction > inner.t + 1e-6)
-            why = "stopped beyond the brute hit";
-        else if (!outer.hit && tr.fraction < 1.0f)
-            why = "hit where brute force has none";
-        else if (clear && tr.fraction > 0) {
-            /* backed off along the segment by skin / dn, plus the tolerance */
-            double back = (exact.t - tr.fraction) * dn;
-            if (back > BSP_SKIN_MAX + 2 * tol || back < -2 * tol)
-                why = "not within the skin of the brute contact";
-        }
-        if (!why && clear && tr.fraction < 1.0f) {
-            double dot = exact.normal[0] * tr.plane.normal[0] +
-                         exact.normal[1] * tr.plane.normal[1] +
-                         exact.normal[2] * tr.plane.normal[2];
-            stat_planes++;
-            if (dot < 1 - 1e-4)
-                why = "different plane";
-        }
-    }
-    stat_hits += tr.fraction < 1.0f;
-    stat_solid += tr.start_solid;
+    bsp_check_counts c = {0, 0, 0, 0, 0, 0};
+    char msg[768];
+    const char *why = bsp_check_trace(m, h, s, a, b, tol, &c, msg, sizeof msg);
+    stat_hits += (int)c.hits;
+    stat_planes += (int)c.planes;
+    stat_solid += (int)c.started;
     if (why) {
-        printf("seed %llu segment %d: %s: (%.9g %.9g %.9g) -> (%.9g %.9g %.9g): fraction %.9g "
-               "start_solid %d all_solid %d plane (%.6g %.6g %.6g %.6g); brute inner %d %.9g "
-               "outer %d %.9g exact %d %.9g margin %.3g normal (%.6g %.6g %.6g)\n",
-               (unsigned long long)seed, i, why, a[0], a[1], a[2], b[0], b[1], b[2],
-               tr.fraction, tr.start_solid, tr.all_solid, tr.plane.normal[0],
-               tr.plane.normal[1], tr.plane.normal[2], tr.plane.dist, inner.hit, inner.t,
-               outer.hit, outer.t, exact.hit, exact.t, exact.margin, exact.normal[0],
-               exact.normal[1], exact.normal[2]);
+        printf("seed %llu segment %d: %s\n", (unsigned long long)seed, i, why);
         return 0;
     }
     return 1;

@@ -454,3 +454,213 @@ char *bsp_levelgen(uint64_t seed, const bsp_levelgen_options *opt, size_t *len)
         *len = t.len;
     return t.buf;
 }
+
+/* ---- terrain -------------------------------------------------------------------- */
+
+bsp_terrain_options bsp_terrain_defaults(void)
+{
+    bsp_terrain_options o;
+    o.cells = 12;
+    o.cell = 64;
+    o.height = 384;
+    o.max_slope_deg = 70;
+    o.floor = -64;
+    o.far_fraction = 0.2;
+    o.num_walls = 6;
+    o.num_wedges = 6;
+    return o;
+}
+
+static double bsp_lg_round3(double x)
+{
+    return bsp_lg_clean(nearbyint(x * 1000.0) / 1000.0);
+}
+
+/* One side through three points, ordered so that qbsp's normal
+ * cross(p0 - p1, p2 - p1) points away from `inside`; with probability
+ * far_fraction the points first move along the plane by 500..3000 units
+ * (one in-plane direction for all three); then rounded to 3 decimals. */
+static void bsp_lg_write_side(bsp_lg_text *t, bsp_test_rng *r, const bsp_terrain_options *o,
+                              const double a[3], const double b[3], const double c[3],
+                              const double inside[3])
+{
+    double pts[3][3], e1[3], e2[3], n[3];
+    memcpy(pts[0], a, sizeof pts[0]);
+    memcpy(pts[1], b, sizeof pts[1]);
+    memcpy(pts[2], c, sizeof pts[2]);
+    for (int k = 0; k < 3; k++) {
+        e1[k] = pts[0][k] - pts[1][k];
+        e2[k] = pts[2][k] - pts[1][k];
+    }
+    bsp_lg_cross(e1, e2, n);
+    double rel[3] = {inside[0] - pts[1][0], inside[1] - pts[1][1], inside[2] - pts[1][2]};
+    if (bsp_lg_dot(n, rel) > 0) {
+        double tmp[3];
+        memcpy(tmp, pts[0], sizeof tmp);
+        memcpy(pts[0], pts[2], sizeof tmp);
+        memcpy(pts[2], tmp, sizeof tmp);
+    }
+    if (bsp_test_rng_uniform(r, 0, 1) < o->far_fraction) {
+        double dir[3];
+        for (int k = 0; k < 3; k++)
+            dir[k] = e1[k];
+        bsp_lg_normalize(dir);
+        double shift = bsp_test_rng_uniform(r, 500, 3000) * (bsp_test_rng_int(r, 0, 1) ? 1 : -1);
+        for (int m = 0; m < 3; m++)
+            for (int k = 0; k < 3; k++)
+                pts[m][k] += shift * dir[k];
+    }
+    for (int m = 0; m < 3; m++)
+        bsp_lg_printf(t, "( %.3f %.3f %.3f ) ", bsp_lg_round3(pts[m][0]), bsp_lg_round3(pts[m][1]),
+                      bsp_lg_round3(pts[m][2]));
+    bsp_lg_printf(t, "terrain 0 0 0 1 1\n");
+}
+
+/* A 5-side prism over triangle (a, b, c) (x, y and the top z of each
+ * corner) down to z = floor. */
+static void bsp_lg_write_prism(bsp_lg_text *t, bsp_test_rng *r, const bsp_terrain_options *o,
+                               const double (*v)[3], double floor, int index)
+{
+    double inside[3] = {0, 0, 0};
+    for (int m = 0; m < 3; m++)
+        for (int k = 0; k < 3; k++)
+            inside[k] += v[m][k] / 3.0;
+    inside[2] = floor + 0.5 * (inside[2] - floor);
+    bsp_lg_printf(t, "// brush %d\n{\n", index);
+    bsp_lg_write_side(t, r, o, v[0], v[1], v[2], inside);
+    double f[3][3];
+    for (int m = 0; m < 3; m++) {
+        f[m][0] = v[m][0];
+        f[m][1] = v[m][1];
+        f[m][2] = floor;
+    }
+    bsp_lg_write_side(t, r, o, f[0], f[1], f[2], inside);
+    for (int m = 0; m < 3; m++) {
+        int q = (m + 1) % 3;
+        bsp_lg_write_side(t, r, o, f[m], f[q], v[m], inside);
+    }
+    bsp_lg_printf(t, "}\n");
+}
+
+char *bsp_levelgen_terrain(uint64_t seed, const bsp_terrain_options *opt, size_t *len)
+{
+    bsp_terrain_options o = opt ? *opt : bsp_terrain_defaults();
+    if (o.cells < 1)
+        o.cells = 1;
+    if (o.cells > 256)
+        o.cells = 256;
+    if (!(o.cell >= 8))
+        o.cell = 8;
+    if (!(o.height >= 0))
+        o.height = 0;
+    o.max_slope_deg = bsp_lg_clampd(o.max_slope_deg, 0, 85);
+    o.far_fraction = bsp_lg_clampd(o.far_fraction, 0, 1);
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    int n = o.cells + 1;
+    double *h = malloc((size_t)n * (size_t)n * sizeof *h);
+    bsp_lg_text t = {NULL, 0, 4096, 0};
+    t.buf = malloc(t.cap);
+    if (!h || !t.buf) {
+        free(h);
+        free(t.buf);
+        return NULL;
+    }
+    t.buf[0] = '\0';
+    /* A few random waves, then a slope limit between neighbours (a cliff
+     * where a wave is steep), heights rounded to 3 decimals. */
+    double amp[4], kx[4], ky[4], ph[4];
+    for (int w = 0; w < 4; w++) {
+        amp[w] = bsp_test_rng_uniform(&r, 0.1, 0.5);
+        kx[w] = bsp_test_rng_uniform(&r, -0.9, 0.9);
+        ky[w] = bsp_test_rng_uniform(&r, -0.9, 0.9);
+        ph[w] = bsp_test_rng_uniform(&r, 0, 2 * BSP_LG_PI);
+    }
+    double rise = o.cell * tan(o.max_slope_deg * BSP_LG_PI / 180.0);
+    double base = o.floor + 8;
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) {
+            double z = 0.5;
+            for (int w = 0; w < 4; w++)
+                z += amp[w] * sin(kx[w] * i + ky[w] * j + ph[w]) * 0.5;
+            z += bsp_test_rng_uniform(&r, -0.08, 0.08);
+            z = base + o.height * bsp_lg_clampd(z, 0, 1);
+            if (i > 0)
+                z = bsp_lg_clampd(z, h[j * n + i - 1] - rise, h[j * n + i - 1] + rise);
+            if (j > 0)
+                z = bsp_lg_clampd(z, h[(j - 1) * n + i] - rise, h[(j - 1) * n + i] + rise);
+            h[j * n + i] = bsp_lg_round3(bsp_lg_clampd(z, base, base + o.height));
+        }
+    bsp_lg_printf(&t, "// Game: Quake\n// Format: Standard\n// bsphull terrain seed %llu\n",
+                  (unsigned long long)seed);
+    bsp_lg_printf(&t, "// entity 0\n{\n\"classname\" \"worldspawn\"\n\"wad\" \"gfx/base.wad\"\n");
+    double x0 = -0.5 * o.cells * o.cell;
+    int index = 0;
+    for (int j = 0; j < o.cells; j++)
+        for (int i = 0; i < o.cells; i++) {
+            double q[4][3];
+            for (int c = 0; c < 4; c++) {
+                int ci = i + (c & 1), cj = j + (c >> 1);
+                q[c][0] = x0 + ci * o.cell;
+                q[c][1] = x0 + cj * o.cell;
+                q[c][2] = h[cj * n + ci];
+            }
+            /* corners 0 (i, j), 1 (i+1, j), 2 (i, j+1), 3 (i+1, j+1) */
+            double tri[3][3];
+            int diag = bsp_test_rng_int(&r, 0, 1);
+            const int order[2][2][3] = {{{0, 1, 3}, {0, 3, 2}}, {{0, 1, 2}, {1, 3, 2}}};
+            for (int k = 0; k < 2; k++) {
+                for (int m = 0; m < 3; m++)
+                    memcpy(tri[m], q[order[diag][k][m]], sizeof tri[m]);
+                bsp_lg_write_prism(&t, &r, &o, (const double(*)[3])tri, o.floor, index++);
+            }
+        }
+    double span = o.cells * o.cell;
+    for (int w = 0; w < o.num_walls + o.num_wedges; w++) {
+        double c[2] = {bsp_test_rng_uniform(&r, x0 + 32, x0 + span - 32),
+                       bsp_test_rng_uniform(&r, x0 + 32, x0 + span - 32)};
+        double ang = bsp_test_rng_uniform(&r, 0, 2 * BSP_LG_PI);
+        double u[2] = {cos(ang), sin(ang)}, v[2] = {-sin(ang), cos(ang)};
+        double top = o.floor + 8 + o.height + bsp_test_rng_uniform(&r, 16, 256);
+        double tri[3][3];
+        if (w < o.num_walls) {
+            /* A steep wall: a thin box as two prisms would share a
+             * diagonal; one prism with a slanted top instead, 2..8 thick. */
+            double len2 = bsp_test_rng_uniform(&r, 32, 160), thick = bsp_test_rng_uniform(&r, 2, 8);
+            double pts[4][2];
+            for (int k = 0; k < 4; k++) {
+                double a = (k & 1 ? 1 : -1) * len2 * 0.5, b = (k & 2 ? 1 : -1) * thick * 0.5;
+                pts[k][0] = c[0] + a * u[0] + b * v[0];
+                pts[k][1] = c[1] + a * u[1] + b * v[1];
+            }
+            const int quad[2][3] = {{0, 1, 3}, {0, 3, 2}};
+            for (int k = 0; k < 2; k++) {
+                for (int m = 0; m < 3; m++) {
+                    tri[m][0] = pts[quad[k][m]][0];
+                    tri[m][1] = pts[quad[k][m]][1];
+                    tri[m][2] = top + 4.0 * (quad[k][m] & 1);
+                }
+                bsp_lg_write_prism(&t, &r, &o, (const double(*)[3])tri, o.floor, index++);
+            }
+        } else {
+            double l = bsp_test_rng_uniform(&r, 48, 192);
+            double a = bsp_test_rng_uniform(&r, 2, 6) * BSP_LG_PI / 180.0;
+            double d[3][2] = {{0, 0}, {l, 0}, {l * cos(a), l * sin(a)}};
+            for (int m = 0; m < 3; m++) {
+                tri[m][0] = c[0] + d[m][0] * u[0] + d[m][1] * v[0];
+                tri[m][1] = c[1] + d[m][0] * u[1] + d[m][1] * v[1];
+                tri[m][2] = top - 0.25 * (top - o.floor) * m;
+            }
+            bsp_lg_write_prism(&t, &r, &o, (const double(*)[3])tri, o.floor, index++);
+        }
+    }
+    bsp_lg_printf(&t, "}\n");
+    free(h);
+    if (t.failed) {
+        free(t.buf);
+        return NULL;
+    }
+    if (len)
+        *len = t.len;
+    return t.buf;
+}

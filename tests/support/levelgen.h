@@ -39,4 +39,33 @@ bsp_levelgen_options bsp_levelgen_defaults(void);
  * 0.5 <= min_size <= max_size <= extent / 2, grid to [0, extent / 2]. */
 char *bsp_levelgen(uint64_t seed, const bsp_levelgen_options *o, size_t *len);
 
+/* Terrain as Quake 3 terrain converts to a Quake .map: a seeded heightfield
+ * of cells x cells quads of `cell` units (x, y from -cells * cell / 2),
+ * heights in [floor + 8, floor + 8 + height], slopes up to about
+ * max_slope_deg. Each quad is two triangles (the diagonal drawn either
+ * way), each triangle a 5-side prism from its sloped top down to z =
+ * floor. Every side is written by its own three points rounded to 3
+ * decimals, so neighbours share their planes only to about 1e-3; a
+ * far_fraction of the sides have their points moved along the plane by
+ * 500..3000 units before rounding (the rounding then tilts the plane as a
+ * real conversion does). Then num_walls steep walls (thin boxes, 2..8 units
+ * thick, standing on the terrain, rotated about z) and num_wedges thin
+ * wedges (5-side prisms whose triangle has a 2..6 degree angle). All world
+ * brushes of one texture; no entities. malloc'd text (free()), *len (may
+ * be NULL) its length; NULL when out of memory. Same seed and options, same
+ * bytes. */
+typedef struct bsp_terrain_options {
+    int cells;            /* quads per side, default 12 */
+    double cell;          /* quad size, default 64 */
+    double height;        /* height range above floor + 8, default 384 */
+    double max_slope_deg; /* steepest quad slope, default 70 */
+    double floor;         /* prisms' bottom z, default -64 */
+    double far_fraction;  /* sides given by far points, default 0.2 */
+    int num_walls;        /* default 6 */
+    int num_wedges;       /* default 6 */
+} bsp_terrain_options;
+
+bsp_terrain_options bsp_terrain_defaults(void);
+char *bsp_levelgen_terrain(uint64_t seed, const bsp_terrain_options *o, size_t *len);
+
 #endif
