@@ -134,7 +134,15 @@ typedef struct bsp_compile_options {
     uint32_t seed;                   /* splitter sampling; same seed, same tree */
     int splitter_samples;            /* candidates scored per node; 0 = all */
     int verbose;                     /* print warnings to stderr */
+    int contents_rule;               /* BSP_CONTENTS_RULE_*: which side decides a
+                                        brush's contents when its sides disagree */
 } bsp_compile_options;
+
+/// The first side whose texture is not hint/hintskip decides, as ericw-tools'
+/// qbsp (Brush_GetContents in qbsp/map.cc); the default.
+#define BSP_CONTENTS_RULE_ERICW 0
+/// The last side decides, as id's qbsp (the compiler Quake shipped with).
+#define BSP_CONTENTS_RULE_ID 1
 
 /// Point hull, Quake's player hull (-16,-16,-24)..(16,16,32) and Quake's
 /// large hull (-32,-32,-24)..(32,32,64).
@@ -167,6 +175,8 @@ typedef struct bsp_model_info {
     int num_planes;
     int num_nodes;
     int dropped_brushes; /* degenerate/unbounded brushes skipped at compile */
+    int mixed_contents_brushes; /* brushes whose sides disagree on contents (the
+                                   compile option contents_rule decided) */
     size_t bytes;        /* size of the model's single allocation */
 } bsp_model_info;
 
@@ -176,6 +186,12 @@ const bsp_plane *bsp_model_planes(const bsp_model *m);
 const bsp_node *bsp_model_nodes(const bsp_model *m);
 /// Bounds of a submodel's brushes (point hull), in its own frame.
 int bsp_model_submodel_bounds(const bsp_model *m, int submodel, float mins[3], float maxs[3]);
+/// A brush entity's origin: the centre of the bounds of its first brush
+/// textured `origin` (ericw-tools' qbsp: rotating entities), (0,0,0) without
+/// one. Its brushes are compiled relative to it, so the game places the
+/// submodel at the entity's position. BSP_OK, BSP_ERR_ARGUMENT (NULL) or
+/// BSP_ERR_RANGE (submodel).
+int bsp_model_submodel_origin(const bsp_model *m, int submodel, float origin[3]);
 
 /// Hull `hull` (0..num_hulls-1) of `submodel`; NULL when out of range.
 const bsp_hull *bsp_model_hull(const bsp_model *m, int submodel, int hull);

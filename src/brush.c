@@ -410,6 +410,11 @@ static int bsp_prefix_nocase(const char *s, const char *prefix)
     return 1;
 }
 
+static int bsp_equal_nocase(const char *s, const char *name)
+{
+    return bsp_prefix_nocase(s, name) && s[strlen(name)] == '\0';
+}
+
 int bsp_texture_contents(const char *texture)
 {
     if (texture[0] == '*') {
@@ -421,23 +426,43 @@ int bsp_texture_contents(const char *texture)
     }
     if (bsp_prefix_nocase(texture, "sky"))
         return BSP_CONTENTS_SKY;
-    if (bsp_prefix_nocase(texture, "clip") && texture[4] == '\0')
+    if (bsp_equal_nocase(texture, "clip"))
         return BSP_BRUSH_CLIP;
+    /* ericw-tools qbsp map.cc, Brush_GetContents: the tool textures by
+     * their whole name, case-insensitive. */
+    if (bsp_equal_nocase(texture, "hint") || bsp_equal_nocase(texture, "hintskip"))
+        return BSP_BRUSH_HINT;
+    if (bsp_equal_nocase(texture, "origin"))
+        return BSP_BRUSH_ORIGIN;
     return BSP_CONTENTS_SOLID;
 }
 
-int bsp_sides_contents(const bsp_map_side *sides, int num_sides)
+int bsp_sides_contents(const bsp_map_side *sides, int num_sides, int rule, int *mixed)
 {
-    for (int i = 0; i < num_sides; i++) {
-        int c = bsp_texture_contents(sides[i].texture);
-        if (c != BSP_CONTENTS_SOLID)
-            return c;
+    int decide = -1;
+    if (rule == BSP_CONTENTS_RULE_ID) {
+        decide = num_sides - 1;
+    } else {
+        for (int i = 0; i < num_sides && decide < 0; i++)
+            if (bsp_texture_contents(sides[i].texture) != BSP_BRUSH_HINT)
+                decide = i;
     }
-    return BSP_CONTENTS_SOLID;
+    int cls = decide < 0 ? BSP_BRUSH_HINT : bsp_texture_contents(sides[decide].texture);
+    if (mixed) {
+        *mixed = -1;
+        for (int i = 0; i < num_sides && *mixed < 0 && decide >= 0; i++) {
+            int c = bsp_texture_contents(sides[i].texture);
+            if (c != BSP_BRUSH_HINT && c != cls)
+                *mixed = i;
+        }
+    }
+    return cls;
 }
 
 int bsp_hull_contents(int cls, int box_hull)
 {
+    if (cls == BSP_BRUSH_HINT || cls == BSP_BRUSH_ORIGIN)
+        return BSP_CONTENTS_EMPTY;
     if (!box_hull)
         return cls == BSP_BRUSH_CLIP ? BSP_CONTENTS_EMPTY : cls;
     if (cls == BSP_CONTENTS_SOLID || cls == BSP_CONTENTS_SKY || cls == BSP_BRUSH_CLIP)
@@ -617,20 +642,20 @@ static int bsp_brush_from_indices(const int32_t *planes, int n, int contents, in
 {
     *out = NULL;
     *defect = BSP_BRUSH_OK;
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < i; j++)
-            if (planes[i] == planes[j]) {
-                *defect = BSP_BRUSH_DUPLICATE_PLANE;
-                return BSP_OK;
-            }
     bsp_brush *b = bsp_brush_alloc(n);
     if (!b)
         return BSP_ERR_NOMEM;
     b->contents = contents;
     b->line = line;
-    b->num_sides = n;
-    for (int i = 0; i < n; i++)
-        b->sides[i].plane = planes[i];
+    /* A side on the plane of an earlier side is dropped, the brush kept
+     * (ericw-tools qbsp map.cc, ParseBrush: "Brush with duplicate plane"). */
+    for (int i = 0; i < n; i++) {
+        int dup = 0;
+        for (int j = 0; j < i && !dup; j++)
+            dup = planes[i] == planes[j];
+        if (!dup)
+            b->sides[b->num_sides++].plane = planes[i];
+    }
     if (bsp_brush_make_faces(b, pool, defect) != BSP_OK) {
         bsp_brush_free(b);
         return BSP_ERR_NOMEM;
@@ -663,7 +688,7 @@ int bsp_brush_from_map(const bsp_map_side *sides, int num_sides, int line,
             return BSP_ERR_NOMEM;
         }
     }
-    int status = bsp_brush_from_indices(idx, num_sides, bsp_sides_contents(sides, num_sides), line,
+    int status = bsp_brush_from_indices(idx, num_sides, bsp_sides_contents(sides, num_sides, BSP_CONTENTS_RULE_ERICW, NULL), line,
                                         pool, out, defect);
     bsp_mem_free(idx);
     return status;

@@ -37,8 +37,9 @@
  * within the thick plane of each other share one plane, one splitter and
  * the exact coplanar handling of the build. Merging moves a plane by what
  * the thick plane already may: the build puts a fragment within
- * BSP_ON_EPSILON of a splitter wholly on one side. Two sides of one brush
- * that pool together make it a BSP_BRUSH_DUPLICATE_PLANE.
+ * BSP_ON_EPSILON of a splitter wholly on one side. Of two sides of one
+ * brush that pool together the later one is dropped, as qbsp drops a
+ * duplicate plane.
  * Measured on E1M1's 7,523 sides: sides of one face written from different
  * points agree to 4.5e-13, and distinct planes differ by at least 2 units
  * in distance (same normal) or 0.049 in a normal component, so 874 exact
@@ -68,8 +69,12 @@
  * brush behind the side) has no volume and is dropped. */
 #define BSP_MIN_BRUSH_WIDTH 1e-3
 
-/* Texture class of a brush that is solid in box hulls only. */
+/* Texture classes beyond the contents: solid in box hulls only (clip);
+ * no collision at all (hint, hintskip; origin, which also gives a brush
+ * entity its origin). */
 #define BSP_BRUSH_CLIP (-100)
+#define BSP_BRUSH_HINT (-101)
+#define BSP_BRUSH_ORIGIN (-102)
 
 /* ---- planes ------------------------------------------------------------------ */
 
@@ -164,7 +169,7 @@ typedef struct bsp_brush {
 typedef enum bsp_brush_defect {
     BSP_BRUSH_OK = 0,
     BSP_BRUSH_NO_PLANE,        /* a side's three points are collinear */
-    BSP_BRUSH_DUPLICATE_PLANE, /* two sides on the same plane */
+    BSP_BRUSH_DUPLICATE_PLANE, /* no longer given: a side on an earlier side's plane is dropped */
     BSP_BRUSH_TOO_FEW_FACES,   /* fewer than 4 sides with a face */
     BSP_BRUSH_NO_VOLUME,       /* empty or thinner than BSP_MIN_BRUSH_WIDTH */
     BSP_BRUSH_UNBOUNDED,       /* open: a face reaches BSP_WORLD_LIMIT */
@@ -175,15 +180,20 @@ typedef enum bsp_brush_defect {
 const char *bsp_brush_defect_name(int defect);
 
 /* Class of a texture name (case-insensitive): "*slime..." slime, "*lava..."
- * lava, any other "*..." water, "sky..." sky, "clip" BSP_BRUSH_CLIP, anything
- * else solid. */
+ * lava, any other "*..." water, "sky..." sky, "clip" BSP_BRUSH_CLIP,
+ * "hint" and "hintskip" BSP_BRUSH_HINT, "origin" BSP_BRUSH_ORIGIN, anything
+ * else (also "skip") solid. */
 int bsp_texture_contents(const char *texture);
-/* A brush's class: that of its first side whose texture is not solid, else
- * solid. */
-int bsp_sides_contents(const bsp_map_side *sides, int num_sides);
+/* A brush's class by `rule` (BSP_CONTENTS_RULE_*): ericw-tools' (qbsp
+ * map.cc, Brush_GetContents), the first side whose texture is not hint or
+ * hintskip decides, BSP_BRUSH_HINT when every side is; id's qbsp, the last
+ * side. *mixed (may be NULL) gets the index of the first side, not hint or
+ * hintskip, whose class differs from the deciding one (-1 if none): the
+ * sides disagree, and qbsp warns. */
+int bsp_sides_contents(const bsp_map_side *sides, int num_sides, int rule, int *mixed);
 /* Contents a brush of class `cls` has in a point hull (box_hull 0: clip
  * absent) or a box hull (sky and clip solid, liquids absent); EMPTY means
- * the brush is not in that hull. */
+ * the brush is not in that hull (hint and origin brushes are in none). */
 int bsp_hull_contents(int cls, int box_hull);
 /* Strength order of contents: solid > lava > slime > water > sky > empty. */
 int bsp_contents_strength(int contents);

@@ -2,7 +2,7 @@
  * queries on them, one query per input line.
  *
  *   bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]...
- *                   [--seed N] [--verbose]
+ *                   [--seed N] [--contents-rule ericw|id] [--verbose]
  *   bsphull info OUT.bsph
  *   bsphull contents OUT.bsph [--hull I] [--submodel S] < "x y z"
  *   bsphull trace OUT.bsph [--hull I] [--submodel S] < "x0 y0 z0 x1 y1 z1"
@@ -31,7 +31,10 @@
 
 static const char bsp_cli_usage_text[] =
     "usage:\n"
-    "  bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]... [--seed N] [--verbose]\n"
+    "  bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]... [--seed N]\n"
+    "                  [--contents-rule ericw|id] [--verbose]\n"
+    "      (--contents-rule: which side decides a brush whose sides disagree: ericw, the first\n"
+    "       side not hint/hintskip (default); id, the last side)\n"
     "      default hulls: point; -16,-16,-24:16,16,32; -32,-32,-24:32,32,64\n"
     "      (given --hull boxes replace the box hulls; hull 0 is always the point hull)\n"
     "  bsphull info OUT.bsph\n"
@@ -172,6 +175,10 @@ static int bsp_cli_compile(int argc, char **argv)
             if (++i >= argc || !bsp_cli_int(argv[i], 0, 4294967295LL, &seed))
                 return bsp_cli_usage("compile: --seed needs an integer 0..4294967295");
             opt.seed = (uint32_t)seed;
+        } else if (strcmp(a, "--contents-rule") == 0) {
+            if (++i >= argc || (strcmp(argv[i], "ericw") != 0 && strcmp(argv[i], "id") != 0))
+                return bsp_cli_usage("compile: --contents-rule needs ericw or id");
+            opt.contents_rule = strcmp(argv[i], "id") == 0 ? BSP_CONTENTS_RULE_ID : BSP_CONTENTS_RULE_ERICW;
         } else if (strcmp(a, "--verbose") == 0 || strcmp(a, "-v") == 0) {
             opt.verbose = 1;
         } else if (a[0] == '-' && a[1] != '\0') {
@@ -210,9 +217,9 @@ static int bsp_cli_compile(int argc, char **argv)
         return 1;
     }
     bsp_model_info info = bsp_model_get_info(m);
-    printf("%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d bytes %zu\n", out,
+    printf("%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d mixed_contents %d bytes %zu\n", out,
            info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes, info.dropped_brushes,
-           info.bytes);
+           info.mixed_contents_brushes, info.bytes);
     bsp_model_free(m);
     return 0;
 }
@@ -267,6 +274,7 @@ static int bsp_cli_info(int argc, char **argv)
     printf("planes %d\n", info.num_planes);
     printf("nodes %d\n", info.num_nodes);
     printf("dropped_brushes %d\n", info.dropped_brushes);
+    printf("mixed_contents_brushes %d\n", info.mixed_contents_brushes);
     /* one stack slot per node is always enough for a tree walk */
     int32_t *stack = malloc(((size_t)info.num_nodes + 1) * sizeof *stack);
     unsigned char *seen = malloc((size_t)info.num_planes + 1);
@@ -282,6 +290,10 @@ static int bsp_cli_info(int argc, char **argv)
         bsp_model_submodel_bounds(m, s, bmins, bmaxs);
         printf("submodel %d bounds %.9g,%.9g,%.9g:%.9g,%.9g,%.9g\n", s, bmins[0], bmins[1], bmins[2],
                bmaxs[0], bmaxs[1], bmaxs[2]);
+        float origin[3];
+        bsp_model_submodel_origin(m, s, origin);
+        if (origin[0] != 0 || origin[1] != 0 || origin[2] != 0)
+            printf("submodel %d origin %.9g,%.9g,%.9g\n", s, origin[0], origin[1], origin[2]);
         for (int k = 0; k < info.num_hulls; k++) {
             const bsp_hull *h = bsp_model_hull(m, s, k);
             long nodes, planes;

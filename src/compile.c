@@ -924,6 +924,7 @@ bsp_compile_options bsp_default_compile_options(void)
     o.seed = 0;
     o.splitter_samples = 0;
     o.verbose = 0;
+    o.contents_rule = BSP_CONTENTS_RULE_ERICW;
     return o;
 }
 
@@ -934,6 +935,9 @@ int bsp_compile_check_options(const bsp_compile_options *opt, bsp_error *err)
                         BSP_MAX_HULLS);
     if (opt->splitter_samples < 0)
         return bsp_fail(err, BSP_ERR_RANGE, 0, "splitter_samples %d is negative", opt->splitter_samples);
+    if (opt->contents_rule != BSP_CONTENTS_RULE_ERICW && opt->contents_rule != BSP_CONTENTS_RULE_ID)
+        return bsp_fail(err, BSP_ERR_RANGE, 0, "contents_rule %d is neither BSP_CONTENTS_RULE_ERICW (%d) nor _ID (%d)",
+                        opt->contents_rule, BSP_CONTENTS_RULE_ERICW, BSP_CONTENTS_RULE_ID);
     for (int h = 0; h < opt->num_hulls; h++) {
         for (int k = 0; k < 3; k++) {
             float lo = opt->hull_mins[h][k], hi = opt->hull_maxs[h][k];
@@ -974,6 +978,77 @@ static int bsp_is_point_hull(const float mins[3], const float maxs[3])
     return 1;
 }
 
+static const char *bsp_class_name(int cls)
+{
+    switch (cls) {
+    case BSP_CONTENTS_SOLID: return "solid";
+    case BSP_CONTENTS_WATER: return "water";
+    case BSP_CONTENTS_SLIME: return "slime";
+    case BSP_CONTENTS_LAVA: return "lava";
+    case BSP_CONTENTS_SKY: return "sky";
+    case BSP_BRUSH_CLIP: return "clip";
+    case BSP_BRUSH_HINT: return "hint";
+    case BSP_BRUSH_ORIGIN: return "origin";
+    default: return "unknown";
+    }
+}
+
+/* bsp_brush_from_map with every point moved by -origin (a brush entity's
+ * brushes relative to its origin brush; origin 0: the points as they are). */
+static int bsp_brush_from_map_at(const bsp_map_side *sides, int num_sides, int line, const float origin[3],
+                                 bsp_plane_pool *pool, bsp_brush **out, int *defect)
+{
+    if (origin[0] == 0 && origin[1] == 0 && origin[2] == 0)
+        return bsp_brush_from_map(sides, num_sides, line, pool, out, defect);
+    bsp_map_side *moved = bsp_mem_array(num_sides > 0 ? (size_t)num_sides : 1, sizeof *moved);
+    if (!moved)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < num_sides; i++) {
+        moved[i] = sides[i];
+        for (int j = 0; j < 3; j++)
+            for (int k = 0; k < 3; k++)
+                moved[i].points[j][k] -= origin[k];
+    }
+    int status = bsp_brush_from_map(moved, num_sides, line, pool, out, defect);
+    bsp_mem_free(moved);
+    return status;
+}
+
+/* The origin of each brush entity that has a brush textured "origin": the
+ * centre of the first such brush's bounds, as ericw-tools' qbsp gives a
+ * rotating entity its origin (brush.cc, the rotate_offset of an origin
+ * brush); the entity's brushes are then compiled relative to it. An
+ * origin brush in the world gives nothing (qbsp ignores it there too). */
+static int bsp_submodel_origins(const bsp_map *map, const int *sub_of, int nsub, int rule, bsp_compiled *out)
+{
+    uint8_t *set = bsp_mem_calloc((size_t)nsub, 1);
+    if (!set)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < map->num_brushes; i++) {
+        const bsp_map_brush *mb = &map->brushes[i];
+        int sub = sub_of[i];
+        if (sub < 1 || sub >= nsub || set[sub])
+            continue;
+        const bsp_map_side *sides = map->sides + mb->first_side;
+        if (bsp_sides_contents(sides, mb->num_sides, rule, NULL) != BSP_BRUSH_ORIGIN)
+            continue;
+        bsp_brush *b;
+        int defect;
+        if (bsp_brush_from_map(sides, mb->num_sides, mb->line, &out->pool, &b, &defect) != BSP_OK) {
+            bsp_mem_free(set);
+            return BSP_ERR_NOMEM;
+        }
+        if (!b)
+            continue; /* a degenerate origin brush gives no origin; it is counted as dropped later */
+        for (int k = 0; k < 3; k++)
+            out->submodels[sub].origin[k] = (float)(0.5 * (b->mins[k] + b->maxs[k]));
+        set[sub] = 1;
+        bsp_brush_free(b);
+    }
+    bsp_mem_free(set);
+    return BSP_OK;
+}
+
 int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_compiled *out,
                       bsp_error *err)
 {
@@ -996,23 +1071,47 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
     memcpy(out->hull_mins, opt->hull_mins, sizeof out->hull_mins);
     memcpy(out->hull_maxs, opt->hull_maxs, sizeof out->hull_maxs);
 
+    for (int i = 0; i < map->num_brushes; i++) {
+        const bsp_map_brush *mb = &map->brushes[i];
+        sub_of[i] = (mb->entity >= 0 && mb->entity < map->num_entities) ? map->entities[mb->entity].submodel : -1;
+    }
+    if (bsp_submodel_origins(map, sub_of, nsub, opt->contents_rule, out) != BSP_OK)
+        goto fail;
+
     /* The brushes, in file order, so that plane indices are reproducible. */
     int world = 0;
     for (int i = 0; i < map->num_brushes; i++) {
         const bsp_map_brush *mb = &map->brushes[i];
-        int sub = (mb->entity >= 0 && mb->entity < map->num_entities) ? map->entities[mb->entity].submodel : -1;
-        sub_of[i] = sub;
+        int sub = sub_of[i];
         if (sub < 0 || sub >= nsub)
             continue;
+        const bsp_map_side *sides = map->sides + mb->first_side;
+        int mixed, cls = bsp_sides_contents(sides, mb->num_sides, opt->contents_rule, &mixed);
         int defect;
-        if (bsp_brush_from_map(map->sides + mb->first_side, mb->num_sides, mb->line, &out->pool, &brushes[i],
-                               &defect) != BSP_OK)
+        if (bsp_brush_from_map_at(sides, mb->num_sides, mb->line, out->submodels[sub].origin, &out->pool,
+                                  &brushes[i], &defect) != BSP_OK)
             goto fail;
         if (!brushes[i]) {
             out->dropped_lines[out->dropped_brushes++] = mb->line;
             if (opt->verbose)
                 fprintf(stderr, "bsphull: warning: line %d: brush dropped: %s\n", mb->line,
                         bsp_brush_defect_name(defect));
+            continue;
+        }
+        brushes[i]->contents = cls;
+        if (mixed >= 0) {
+            out->submodels[sub].mixed_brushes++;
+            if (opt->verbose)
+                fprintf(stderr,
+                        "bsphull: warning: line %d: brush sides disagree on contents: %s decides, the side on "
+                        "line %d is %s (%s rule)\n",
+                        mb->line, bsp_class_name(cls), sides[mixed].line,
+                        bsp_class_name(bsp_texture_contents(sides[mixed].texture)),
+                        opt->contents_rule == BSP_CONTENTS_RULE_ID ? "id: last side" : "ericw: first non-hint side");
+        }
+        if (bsp_hull_contents(cls, 0) == BSP_CONTENTS_EMPTY && bsp_hull_contents(cls, 1) == BSP_CONTENTS_EMPTY) {
+            bsp_brush_free(brushes[i]); /* hint, hintskip, origin: no collision */
+            brushes[i] = NULL;
             continue;
         }
         out->num_brushes++;

@@ -311,6 +311,12 @@ static int bsp_model_validate_submodels(const bsp_model *m, bsp_error *err)
     for (uint32_t s = 0; s < m->num_submodels; s++) {
         if (!bsp_box_valid(m->submodels[s].mins, m->submodels[s].maxs))
             return bsp_fail(err, BSP_ERR_HULL, 0, "submodel %u: bounds non-finite or mins > maxs", s);
+        const float *o = m->submodels[s].origin;
+        if (!isfinite(o[0]) || !isfinite(o[1]) || !isfinite(o[2]))
+            return bsp_fail(err, BSP_ERR_HULL, 0, "submodel %u: origin is not finite", s);
+        if (m->submodels[s].mixed_brushes < 0)
+            return bsp_fail(err, BSP_ERR_HULL, 0, "submodel %u: %d mixed-contents brushes is negative", s,
+                            (int)m->submodels[s].mixed_brushes);
     }
     return BSP_OK;
 }
@@ -670,8 +676,11 @@ static int bsp_build_run(bsp_builder *b)
     if ((size_t)in->num_submodels > (size_t)INT32_MAX / BSP_MAX_HULLS)
         return bsp_fail(b->err, BSP_ERR_RANGE, 0, "%d submodels is too many", in->num_submodels);
     for (int s = 0; s < in->num_submodels; s++) {
-        if (!bsp_box_valid(in->submodels[s].mins, in->submodels[s].maxs))
+        const bsp_submodel *sm = &in->submodels[s];
+        if (!bsp_box_valid(sm->mins, sm->maxs))
             return bsp_fail(b->err, BSP_ERR_HULL, 0, "submodel %d: bounds non-finite or mins > maxs", s);
+        if (!isfinite(sm->origin[0]) || !isfinite(sm->origin[1]) || !isfinite(sm->origin[2]) || sm->mixed_brushes < 0)
+            return bsp_fail(b->err, BSP_ERR_HULL, 0, "submodel %d: origin not finite or negative count", s);
     }
     size_t slots = (size_t)in->num_submodels * (size_t)in->num_hulls;
     b->hulls = bsp_mem_calloc(slots, sizeof *b->hulls);
@@ -765,6 +774,14 @@ static const size_t bsp_section_elem[BSP_FILE_SECTIONS] = {
     BSP_FILE_PLANE_SIZE, BSP_FILE_PLANE_TYPE_SIZE, BSP_FILE_NODE_SIZE, BSP_FILE_HULL_SIZE, BSP_FILE_SUBMODEL_SIZE,
 };
 
+/* Element size of section s in a file of this version. */
+static uint64_t bsp_section_elem_of(int s, uint32_t version)
+{
+    if (s == BSP_FILE_SECTION_SUBMODELS && version == BSP_FILE_VERSION_1)
+        return BSP_FILE_SUBMODEL_SIZE_V1;
+    return bsp_section_elem[s];
+}
+
 static const char *const bsp_section_name[BSP_FILE_SECTIONS] = {
     "planes", "plane_types", "nodes", "hulls", "submodels",
 };
@@ -851,7 +868,9 @@ size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err)
         for (int c = 0; c < 3; c++) {
             bsp_put_f32(p + 4 * c, m->submodels[s].mins[c]);
             bsp_put_f32(p + 12 + 4 * c, m->submodels[s].maxs[c]);
+            bsp_put_f32(p + 24 + 4 * c, m->submodels[s].origin[c]);
         }
+        bsp_put_i32(p + 36, m->submodels[s].mixed_brushes);
     }
     bsp_put_u32(buf + BSP_FILE_OFS_CHECKSUM, bsp_file_checksum(buf, size));
     *out = buf;
@@ -876,9 +895,9 @@ static int bsp_file_check_header(const unsigned char *d, size_t size, uint64_t o
         return bsp_fail(err, BSP_ERR_ENDIAN, 0, "offset %d: byte order marker 0x%08x, expected 0x%08x",
                         BSP_FILE_OFS_BYTE_ORDER, order, BSP_FILE_BYTE_ORDER);
     uint32_t version = bsp_get_u32(d + BSP_FILE_OFS_VERSION);
-    if (version != BSP_FILE_VERSION)
-        return bsp_fail(err, BSP_ERR_VERSION, 0, "offset %d: version %u, this library reads %u",
-                        BSP_FILE_OFS_VERSION, version, BSP_FILE_VERSION);
+    if (version != BSP_FILE_VERSION && version != BSP_FILE_VERSION_1)
+        return bsp_fail(err, BSP_ERR_VERSION, 0, "offset %d: version %u, this library reads %u and %u",
+                        BSP_FILE_OFS_VERSION, version, BSP_FILE_VERSION_1, BSP_FILE_VERSION);
     uint64_t file_size = bsp_get_u64(d + BSP_FILE_OFS_FILE_SIZE);
     if (file_size > size)
         return bsp_fail(err, BSP_ERR_TRUNCATED, 0, "file is %zu bytes, its header says %llu", size,
@@ -912,7 +931,7 @@ static int bsp_file_check_header(const unsigned char *d, size_t size, uint64_t o
         int at = BSP_FILE_OFS_SECTIONS + 16 * s;
         uint64_t off = bsp_get_u64(d + at), bytes = bsp_get_u64(d + at + 8);
         /* counts < 2^31 and elements <= 32 bytes: no overflow in 64 bits */
-        uint64_t want = count[s] * bsp_section_elem[s];
+        uint64_t want = count[s] * bsp_section_elem_of(s, version);
         if (bytes != want)
             return bsp_fail(err, BSP_ERR_HEADER, 0, "offset %d: %s section is %llu bytes, counts need %llu", at + 8,
                             bsp_section_name[s], (unsigned long long)bytes, (unsigned long long)want);
@@ -926,8 +945,8 @@ static int bsp_file_check_header(const unsigned char *d, size_t size, uint64_t o
     /* Sections may come in any order but never overlap. */
     for (int a = 0; a < BSP_FILE_SECTIONS; a++) {
         for (int b = a + 1; b < BSP_FILE_SECTIONS; b++) {
-            uint64_t a0 = offset[a], a1 = a0 + count[a] * bsp_section_elem[a];
-            uint64_t b0 = offset[b], b1 = b0 + count[b] * bsp_section_elem[b];
+            uint64_t a0 = offset[a], a1 = a0 + count[a] * bsp_section_elem_of(a, version);
+            uint64_t b0 = offset[b], b1 = b0 + count[b] * bsp_section_elem_of(b, version);
             if (a0 < a1 && b0 < b1 && a0 < b1 && b0 < a1)
                 return bsp_fail(err, BSP_ERR_HEADER, 0, "offset %d: %s section overlaps the %s section",
                                 BSP_FILE_OFS_SECTIONS + 16 * b, bsp_section_name[b], bsp_section_name[a]);
@@ -982,11 +1001,14 @@ bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err)
     }
     p = d + offset[BSP_FILE_SECTION_SUBMODELS];
     bsp_submodel *ws = bsp_w_submodels(m);
-    for (uint32_t s = 0; s < subs; s++, p += BSP_FILE_SUBMODEL_SIZE) {
+    int v1 = bsp_get_u32(d + BSP_FILE_OFS_VERSION) == BSP_FILE_VERSION_1;
+    for (uint32_t s = 0; s < subs; s++, p += v1 ? BSP_FILE_SUBMODEL_SIZE_V1 : BSP_FILE_SUBMODEL_SIZE) {
         for (int c = 0; c < 3; c++) {
             ws[s].mins[c] = bsp_get_f32(p + 4 * c);
             ws[s].maxs[c] = bsp_get_f32(p + 12 + 4 * c);
+            ws[s].origin[c] = v1 ? 0.0f : bsp_get_f32(p + 24 + 4 * c);
         }
+        ws[s].mixed_brushes = v1 ? 0 : bsp_get_i32(p + 36);
     }
     if (bsp_model_validate_and_finish(m, err) != BSP_OK) {
         bsp_model_free(m);
@@ -1159,6 +1181,8 @@ bsp_model_info bsp_model_get_info(const bsp_model *m)
     info.num_planes = (int)m->num_planes;
     info.num_nodes = (int)m->num_nodes;
     info.dropped_brushes = m->dropped_brushes;
+    for (uint32_t s = 0; s < m->num_submodels; s++)
+        info.mixed_contents_brushes += m->submodels[s].mixed_brushes;
     info.bytes = m->bytes;
     return info;
 }
@@ -1181,6 +1205,16 @@ int bsp_model_submodel_bounds(const bsp_model *m, int submodel, float mins[3], f
         return BSP_ERR_RANGE;
     memcpy(mins, m->submodels[submodel].mins, sizeof m->submodels[submodel].mins);
     memcpy(maxs, m->submodels[submodel].maxs, sizeof m->submodels[submodel].maxs);
+    return BSP_OK;
+}
+
+int bsp_model_submodel_origin(const bsp_model *m, int submodel, float origin[3])
+{
+    if (!m || !origin)
+        return BSP_ERR_ARGUMENT;
+    if (submodel < 0 || (uint32_t)submodel >= m->num_submodels)
+        return BSP_ERR_RANGE;
+    memcpy(origin, m->submodels[submodel].origin, sizeof m->submodels[submodel].origin);
     return BSP_OK;
 }
 

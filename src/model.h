@@ -19,6 +19,9 @@
 
 typedef struct bsp_submodel {
     float mins[3], maxs[3]; /* bounds of the submodel's point-hull brushes */
+    float origin[3];        /* centre of its origin brush (0 without one); the
+                               brushes are stored relative to it */
+    int32_t mixed_brushes;  /* brushes whose sides disagree on contents */
 } bsp_submodel;
 
 /* A node with its plane inlined, derived from nodes[] and planes[] when a
@@ -82,7 +85,7 @@ static inline int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
  *   depth <= BSP_MAX_DEPTH (the sweeps' and the world's explicit stacks
  *   hold that many entries; a deeper hull is BSP_ERR_DEPTH).
  * - submodels: bounds finite with mins <= maxs (an empty submodel has
- *   all-zero bounds). */
+ *   all-zero bounds), origin finite, mixed_brushes >= 0. */
 
 /* ---- the .bsph file (little-endian) ------------------------------------------
  * header (BSP_FILE_HEADER_SIZE bytes), then the sections at the offsets the
@@ -91,11 +94,15 @@ static inline int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
  *   plane_types   1 byte : u8 BSP_PLANE_*
  *   nodes        12 bytes: i32 plane, i32 child[2]
  *   hulls        32 bytes: i32 root, f32 mins[3], f32 maxs[3], u32 depth
- *   submodels    24 bytes: f32 mins[3], f32 maxs[3]
+ *   submodels    40 bytes: f32 mins[3], f32 maxs[3], f32 origin[3],
+ *                i32 mixed_brushes
  * The checksum is CRC-32 (zlib's) over the whole file except its own four
- * bytes. */
+ * bytes. Version 1 files (submodels of 24 bytes: mins, maxs; no origin
+ * brushes, no count of mixed brushes) still load, with origin 0 and count
+ * 0; every other version is BSP_ERR_VERSION. */
 #define BSP_FILE_MAGIC "BSPH"
-#define BSP_FILE_VERSION 1u
+#define BSP_FILE_VERSION 2u
+#define BSP_FILE_VERSION_1 1u
 #define BSP_FILE_BYTE_ORDER 0x01020304u /* stored LE: 04 03 02 01 */
 #define BSP_FILE_HEADER_SIZE 128u
 
@@ -123,7 +130,8 @@ static inline int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
 #define BSP_FILE_PLANE_TYPE_SIZE 1
 #define BSP_FILE_NODE_SIZE 12
 #define BSP_FILE_HULL_SIZE 32
-#define BSP_FILE_SUBMODEL_SIZE 24
+#define BSP_FILE_SUBMODEL_SIZE 40
+#define BSP_FILE_SUBMODEL_SIZE_V1 24
 
 /* The checksum a .bsph image of `size` bytes should carry. */
 uint32_t bsp_file_checksum(const void *data, size_t size);

@@ -455,12 +455,15 @@ static void test_brush_degenerate_and_unbounded(void **state)
     assert_int_equal(defect, BSP_BRUSH_NO_PLANE);
     assert_string_equal(bsp_brush_defect_name(defect), "side without a plane (collinear points)");
 
-    /* The same plane twice (written from other points). */
+    /* The same plane twice (written from other points): the later side is
+     * dropped, the brush kept (qbsp). */
     bsp_box_sides(s, lo, hi, "t");
     s[6] = bsp_mside(32, 5, 5, 32, 5, 6, 32, 6, 5, "t");
     assert_int_equal(bsp_brush_from_map(s, 7, 41, &pool, &b, &defect), BSP_OK);
-    assert_null(b);
-    assert_int_equal(defect, BSP_BRUSH_DUPLICATE_PLANE);
+    assert_non_null(b);
+    assert_int_equal(defect, BSP_BRUSH_OK);
+    assert_int_equal(b->num_sides, 6);
+    bsp_brush_free(b);
 
     /* Open: the top missing. */
     bsp_box_sides(s, lo, hi, "t");
@@ -583,14 +586,38 @@ static void test_contents_rules(void **state)
     assert_int_equal(bsp_texture_contents("+0slipbot"), BSP_CONTENTS_SOLID);
     assert_int_equal(bsp_texture_contents(""), BSP_CONTENTS_SOLID);
 
-    /* The first side that is not solid decides. */
-    bsp_map_side s[3];
-    s[0] = bsp_mside(0, 0, 0, 0, 0, 1, 0, 1, 0, "tech04_3");
-    s[1] = bsp_mside(0, 0, 0, 0, 0, 1, 0, 1, 0, "SKY4");
-    s[2] = bsp_mside(0, 0, 0, 0, 0, 1, 0, 1, 0, "*water");
-    assert_int_equal(bsp_sides_contents(s, 3), BSP_CONTENTS_SKY);
-    assert_int_equal(bsp_sides_contents(s, 1), BSP_CONTENTS_SOLID);
-    assert_int_equal(bsp_sides_contents(s + 2, 1), BSP_CONTENTS_WATER);
+    /* Tool textures by their whole name; skip still collides. */
+    assert_int_equal(bsp_texture_contents("hint"), BSP_BRUSH_HINT);
+    assert_int_equal(bsp_texture_contents("HINTSKIP"), BSP_BRUSH_HINT);
+    assert_int_equal(bsp_texture_contents("hinter"), BSP_CONTENTS_SOLID);
+    assert_int_equal(bsp_texture_contents("Origin"), BSP_BRUSH_ORIGIN);
+    assert_int_equal(bsp_texture_contents("skip"), BSP_CONTENTS_SOLID);
+    assert_int_equal(bsp_texture_contents("clipper"), BSP_CONTENTS_SOLID);
+
+    /* ericw-tools: the first side not hint/hintskip decides, and a side of
+     * another class is reported; id: the last side. */
+    bsp_map_side s[4];
+    s[0] = bsp_mside(0, 0, 0, 0, 0, 1, 0, 1, 0, "hint");
+    s[1] = bsp_mside(0, 0, 0, 0, 0, 1, 0, 1, 0, "tech04_3");
+    s[2] = bsp_mside(0, 0, 0, 0, 0, 1, 0, 1, 0, "SKY4");
+    s[3] = bsp_mside(0, 0, 0, 0, 0, 1, 0, 1, 0, "*water");
+    int mixed = 99;
+    assert_int_equal(bsp_sides_contents(s, 4, BSP_CONTENTS_RULE_ERICW, &mixed), BSP_CONTENTS_SOLID);
+    assert_int_equal(mixed, 2);
+    assert_int_equal(bsp_sides_contents(s, 4, BSP_CONTENTS_RULE_ID, &mixed), BSP_CONTENTS_WATER);
+    assert_int_equal(mixed, 1);
+    assert_int_equal(bsp_sides_contents(s + 2, 2, BSP_CONTENTS_RULE_ERICW, &mixed), BSP_CONTENTS_SKY);
+    assert_int_equal(mixed, 1);
+    assert_int_equal(bsp_sides_contents(s + 1, 1, BSP_CONTENTS_RULE_ERICW, &mixed), BSP_CONTENTS_SOLID);
+    assert_int_equal(mixed, -1);
+    assert_int_equal(bsp_sides_contents(s, 1, BSP_CONTENTS_RULE_ERICW, &mixed), BSP_BRUSH_HINT);
+    assert_int_equal(mixed, -1);
+    assert_int_equal(bsp_sides_contents(s + 3, 1, BSP_CONTENTS_RULE_ERICW, NULL), BSP_CONTENTS_WATER);
+    /* hint, hintskip and origin brushes are in no hull */
+    for (int h = 0; h < 2; h++) {
+        assert_int_equal(bsp_hull_contents(BSP_BRUSH_HINT, h), BSP_CONTENTS_EMPTY);
+        assert_int_equal(bsp_hull_contents(BSP_BRUSH_ORIGIN, h), BSP_CONTENTS_EMPTY);
+    }
 
     /* Point hull keeps all but clip; box hulls: sky and clip solid, liquids gone. */
     const int cls[6] = {BSP_CONTENTS_SOLID, BSP_CONTENTS_WATER, BSP_CONTENTS_SLIME,

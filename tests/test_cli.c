@@ -75,7 +75,7 @@ static void write_small_model(const char *path)
         {NULL, 0, BSP_CONTENTS_WATER, {0, 0, 0}, {0, 0, 0}},
         {NULL, 0, BSP_CONTENTS_EMPTY, {-16, -16, -24}, {16, 16, 32}},
     };
-    bsp_submodel subs[2] = {{{-1, -2, -3}, {1, 2, 3.5f}}, {{0, 0, 0}, {0, 0, 0}}};
+    bsp_submodel subs[2] = {{{-1, -2, -3}, {1, 2, 3.5f}, {0, 0, 0}, 0}, {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0}};
     bsp_build_input in = {planes, 3, 2, 2, hulls, subs, 0};
     bsp_error err;
     bsp_model *m = bsp_model_build(&in, &err);
@@ -130,6 +130,7 @@ static void test_info(void **state)
              "planes 3\n"
              "nodes 3\n"
              "dropped_brushes 0\n"
+             "mixed_contents_brushes 0\n"
              "submodel 0 bounds -1,-2,-3:1,2,3.5\n"
              "submodel 0 hull 0 box 0,0,0:0,0,0 root 0 nodes 2 planes 2 depth 2 bytes 58\n"
              "submodel 0 hull 1 box -16,-16,-24:16,16,32 root 2 nodes 1 planes 1 depth 1 bytes 29\n"
@@ -391,9 +392,10 @@ static int compile_level(const char *map, const char *name, const char *extra, c
         bsp_model_info info = bsp_model_get_info(m);
         bsp_model_free(m);
         char want[1024];
-        snprintf(want, sizeof want, "%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d bytes %zu\n",
+        snprintf(want, sizeof want,
+                 "%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d mixed_contents %d bytes %zu\n",
                  path, info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes,
-                 info.dropped_brushes, info.bytes);
+                 info.dropped_brushes, info.mixed_contents_brushes, info.bytes);
         assert_string_equal(out, want);
         assert_string_equal(err, "");
     } else {

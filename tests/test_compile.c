@@ -185,6 +185,12 @@ static bsp_check_stats bsp_check_level(const char *label, const char *text, size
     return st;
 }
 
+static int bsp_model_at(const bsp_model *m, int sub, int hull, float x, float y, float z)
+{
+    const float p[3] = {x, y, z};
+    return bsp_point_contents(m, bsp_model_hull(m, sub, hull), p);
+}
+
 /* ---- options and errors ----------------------------------------------------------- */
 
 static void test_default_options(void **state)
@@ -282,7 +288,8 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
 {
     (void)state;
     /* Brush at line 3 is fine, line 12 has collinear points, line 21 is
-     * open (five sides), line 28 has a duplicate plane. */
+     * open (five sides), line 28 has a duplicate plane: only that side is
+     * dropped, as qbsp does, and the brush kept. */
     const char text[] =
         "{\n\"classname\" \"worldspawn\"\n"
         "{\n"
@@ -322,14 +329,14 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
         "}\n";
     bsp_compiled c;
     bsp_trees_of(text, sizeof text - 1, NULL, &c);
-    assert_int_equal(c.num_brushes, 1);
-    assert_int_equal(c.dropped_brushes, 3);
+    assert_int_equal(c.num_brushes, 2);
+    assert_int_equal(c.dropped_brushes, 2);
     assert_int_equal(c.dropped_lines[0], 12);
     assert_int_equal(c.dropped_lines[1], 21);
-    assert_int_equal(c.dropped_lines[2], 28);
     bsp_compiled_free(&c);
     bsp_model *m = bsp_compile_ok(text, sizeof text - 1, NULL);
-    assert_int_equal(bsp_model_get_info(m).dropped_brushes, 3);
+    assert_int_equal(bsp_model_get_info(m).dropped_brushes, 2);
+    assert_int_equal(bsp_model_at(m, 0, 0, 232, 32, 32), S);
     bsp_model_free(m);
 
     /* verbose: one warning per dropped brush on stderr, naming its line. */
@@ -353,21 +360,22 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
     assert_true(got > 0);
     assert_non_null(strstr(log, "line 12: brush dropped: side without a plane (collinear points)\n"));
     assert_non_null(strstr(log, "line 21: brush dropped: unbounded\n"));
-    assert_non_null(strstr(log, "line 28: brush dropped: duplicate plane\n"));
+    assert_null(strstr(log, "line 28"));
     bsp_brute *b = bsp_brute_create(text, sizeof text - 1);
-    assert_int_equal(b->num_dropped, 3);
-    assert_int_equal(b->dropped_lines[2], 28);
+    assert_int_equal(b->num_dropped, 2);
+    assert_int_equal(b->dropped_lines[1], 21);
+    assert_int_equal(b->num_brushes, 2);
     bsp_brute_free(b);
 }
 
 /* Two sides of one brush within the plane pool's distance tolerance (the
- * thick plane, 1e-3) are one plane: the brush is dropped, by the compiler
- * and by brute force alike; 0.0015 apart they are two planes. */
+ * thick plane, 1e-3) are one plane: the later side is dropped and the brush
+ * kept, by the compiler and by brute force alike; 0.0015 apart they are two
+ * planes and the brush lies behind both. */
 static void test_duplicate_plane_tolerance(void **state)
 {
     (void)state;
     const double extra[3] = {64.0005, 64.0015, 63.9991};
-    const int dropped[3] = {1, 0, 1};
     for (int i = 0; i < 3; i++) {
         char text[1024];
         int n = snprintf(text, sizeof text,
@@ -391,11 +399,18 @@ static void test_duplicate_plane_tolerance(void **state)
         assert_true(n > 0 && (size_t)n < sizeof text);
         bsp_compiled c;
         bsp_trees_of(text, (size_t)n, NULL, &c);
-        assert_int_equal(c.dropped_brushes, dropped[i]);
+        assert_int_equal(c.dropped_brushes, 0);
+        assert_int_equal(c.num_brushes, 2);
         bsp_compiled_free(&c);
+        bsp_model *m = bsp_compile_ok(text, (size_t)n, NULL);
+        double edge = i == 2 ? 63.9991 : 64; /* the first side of a pooled pair stands for both */
+        assert_int_equal(bsp_model_at(m, 0, 0, (float)(edge - 0.002), 32, 32), S);
+        assert_int_equal(bsp_model_at(m, 0, 0, (float)(edge + 0.002), 32, 32), E);
+        bsp_model_free(m);
         bsp_brute *b = bsp_brute_create(text, (size_t)n);
         assert_non_null(b);
-        assert_int_equal(b->num_dropped, dropped[i]);
+        assert_int_equal(b->num_dropped, 0);
+        assert_int_equal(b->num_brushes, 2);
         bsp_brute_free(b);
     }
 }
@@ -562,12 +577,6 @@ static void test_data_levels_match_brute_force(void **state)
     }
 }
 
-static int bsp_model_at(const bsp_model *m, int sub, int hull, float x, float y, float z)
-{
-    const float p[3] = {x, y, z};
-    return bsp_point_contents(m, bsp_model_hull(m, sub, hull), p);
-}
-
 static void test_data_levels_known_points(void **state)
 {
     (void)state;
@@ -652,6 +661,104 @@ static void test_e1m1_matches_brute_force(void **state)
         assert_true(c.trees[h].depth < 40);
     }
     bsp_compiled_free(&c);
+    free(text);
+}
+
+/* tests/data/contents.map: ericw-tools' contents rules. A brush whose
+ * first side is a wall and whose last is *water2 is solid (id's rule:
+ * water) and counted and named as mixed; a hint-only brush has no
+ * collision; hint sides do not decide; the func_door's origin brush gives
+ * submodel 1 its origin and the door is compiled relative to it; the
+ * origin and the count survive save and load. Brute force agrees. */
+static void test_contents_rules_and_tool_textures(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_read("data/contents.map", &len);
+    bsp_model *m = bsp_compile_ok(text, len, NULL);
+    assert_int_equal(bsp_model_at(m, 0, 0, -200, 0, 64), S);
+    assert_int_equal(bsp_model_at(m, 0, 1, -200, 0, 64), S);
+    assert_int_equal(bsp_model_at(m, 0, 0, 0, 0, 64), E);
+    assert_int_equal(bsp_model_at(m, 0, 1, 0, 0, 64), E);
+    assert_int_equal(bsp_model_at(m, 0, 0, 200, 0, 64), BSP_CONTENTS_SLIME);
+    assert_int_equal(bsp_model_at(m, 0, 1, 200, 0, 64), E);
+    assert_int_equal(bsp_model_get_info(m).mixed_contents_brushes, 1);
+    float o[3];
+    assert_int_equal(bsp_model_submodel_origin(m, 0, o), BSP_OK);
+    assert_true(o[0] == 0 && o[1] == 0 && o[2] == 0);
+    assert_int_equal(bsp_model_submodel_origin(m, 1, o), BSP_OK);
+    assert_true(o[0] == 320 && o[1] == 0 && o[2] == 64);
+    float mins[3], maxs[3];
+    assert_int_equal(bsp_model_submodel_bounds(m, 1, mins, maxs), BSP_OK);
+    assert_true(mins[0] == -16 && maxs[0] == 16 && mins[1] == -96 && maxs[1] == 96 && mins[2] == -64 &&
+                maxs[2] == 64);
+    assert_int_equal(bsp_model_at(m, 1, 0, 0, 0, 0), S);     /* the door's centre, relative */
+    assert_int_equal(bsp_model_at(m, 1, 0, 320, 0, 64), E);  /* not where the map put it */
+    /* brute force moves the door by the same origin */
+    bsp_brute *brute = bsp_brute_create(text, len);
+    assert_non_null(brute);
+    const double zero[3] = {0, 0, 0};
+    int checked = 0;
+    for (int x = -40; x <= 40; x += 5)
+        for (int z = -80; z <= 80; z += 5) {
+            const double p[3] = {x + 0.5, 3.25, z + 0.5};
+            double margin;
+            int want = bsp_brute_contents(brute, 1, zero, zero, p, &margin);
+            if (margin < 0.01)
+                continue;
+            assert_int_equal(bsp_model_at(m, 1, 0, (float)p[0], (float)p[1], (float)p[2]), want);
+            checked += want == S;
+        }
+    assert_true(checked > 50);
+    bsp_brute_free(brute);
+    /* save and load keep origin and count */
+    char path[] = "/tmp/bsphull_contents_XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    close(fd);
+    bsp_error err;
+    assert_int_equal(bsp_model_save(m, path, &err), BSP_OK);
+    bsp_model *l = bsp_model_load(path, &err);
+    unlink(path);
+    assert_non_null(l);
+    assert_int_equal(bsp_model_get_info(l).mixed_contents_brushes, 1);
+    assert_int_equal(bsp_model_submodel_origin(l, 1, o), BSP_OK);
+    assert_true(o[0] == 320 && o[1] == 0 && o[2] == 64);
+    bsp_model_free(l);
+    bsp_model_free(m);
+
+    /* id's rule: the last side decides. */
+    bsp_compile_options o_id = bsp_default_compile_options();
+    o_id.contents_rule = BSP_CONTENTS_RULE_ID;
+    m = bsp_compile_ok(text, len, &o_id);
+    assert_int_equal(bsp_model_at(m, 0, 0, -200, 0, 64), BSP_CONTENTS_WATER);
+    assert_int_equal(bsp_model_at(m, 0, 1, -200, 0, 64), E);
+    assert_int_equal(bsp_model_at(m, 0, 0, 0, 0, 64), E);
+    assert_int_equal(bsp_model_get_info(m).mixed_contents_brushes, 1);
+    bsp_model_free(m);
+    o_id.contents_rule = 2;
+    bsp_expect_error(text, len, &o_id, BSP_ERR_RANGE, 0, "contents_rule 2");
+
+    /* verbose: the warning names the brush's line and the side's. */
+    FILE *capture = tmpfile();
+    assert_non_null(capture);
+    fflush(stderr);
+    int saved = dup(2);
+    assert_true(saved >= 0);
+    assert_true(dup2(fileno(capture), 2) >= 0);
+    bsp_compile_options verbose = bsp_default_compile_options();
+    verbose.verbose = 1;
+    m = bsp_compile_ok(text, len, &verbose);
+    fflush(stderr);
+    dup2(saved, 2);
+    close(saved);
+    bsp_model_free(m);
+    char log[1024] = {0};
+    rewind(capture);
+    assert_true(fread(log, 1, sizeof log - 1, capture) > 0);
+    fclose(capture);
+    assert_non_null(strstr(log, "line 17: brush sides disagree on contents: solid decides, the side on line 23 is "
+                                "water"));
     free(text);
 }
 
@@ -1164,6 +1271,7 @@ int main(void)
         cmocka_unit_test(test_data_levels_known_points),
         cmocka_unit_test(test_e1m1_matches_brute_force),
         cmocka_unit_test(test_terrain_phantom),
+        cmocka_unit_test(test_contents_rules_and_tool_textures),
         cmocka_unit_test(test_near_coplanar_levels_known_points),
         cmocka_unit_test(test_near_coplanar_pairs_match_brute_force),
         cmocka_unit_test(test_deterministic),

@@ -66,7 +66,8 @@ static void test_data_levels(void **state)
                            "data/thinwall.map",     "data/rotated.map",     "data/water.map",
                            "data/clip.map",         "data/door.map",        "data/valve.map",
                            "data/nearcoplanar.map", "data/neartilt.map",    "data/nearslope.map",
-                           "data/terrain_phantom.map", "data/crack.map"};
+                           "data/terrain_phantom.map", "data/crack.map",
+                           "data/contents.map"};
     for (size_t i = 0; i < sizeof files / sizeof *files; i++) {
         bsp_level_counts st = fid_check_file(files[i], 100 + i, 2000, 400);
         fid_expect_cases(&st, 20);

@@ -56,8 +56,8 @@ static const bsp_cnode tree_c[] = {
 };
 
 static const bsp_submodel test_subs[2] = {
-    {{-10, -10, -10}, {10, 10, 10}},
-    {{0, 0, 0}, {0, 0, 0}},
+    {{-10, -10, -10}, {10, 10, 10}, {0, 0, 0}, 0},
+    {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0},
 };
 
 static bsp_build_hull test_hulls[4];
@@ -336,7 +336,7 @@ static void test_build_errors(void **state)
     bsp_cnode one[] = {{0, {E, S}}};
     h.nodes = one;
     h.num_nodes = 1;
-    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}};
+    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
     bsp_build_input in;
     memset(&in, 0, sizeof in);
     in.planes = bad;
@@ -653,7 +653,7 @@ static void test_file_round_trip_bit_identical(void **state)
     assert_memory_equal(img, "BSPH", 4);
     assert_int_equal(img[4], 0x04);
     assert_int_equal(img[7], 0x01);
-    assert_int_equal(get_u32(img + BSP_FILE_OFS_VERSION), 1);
+    assert_int_equal(get_u32(img + BSP_FILE_OFS_VERSION), BSP_FILE_VERSION);
     assert_int_equal(get_u64(img + BSP_FILE_OFS_FILE_SIZE), size);
     assert_int_equal(get_u32(img + BSP_FILE_OFS_CHECKSUM), bsp_file_checksum(img, size));
     assert_int_equal(get_u32(img + BSP_FILE_OFS_NUM_NODES), 7);
@@ -1069,8 +1069,16 @@ static void test_structural_errors(void **state)
         expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 0: bounds");
     }
     {
-        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + 24, fbits(1.0f)}};
+        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + BSP_FILE_SUBMODEL_SIZE, fbits(1.0f)}};
         expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 1: bounds");
+    }
+    {
+        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + BSP_FILE_SUBMODEL_SIZE + 28, fbits(NAN)}};
+        expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 1: origin is not finite");
+    }
+    {
+        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + 36, 0xFFFFFFFFu}};
+        expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 0: -1 mixed-contents brushes");
     }
     bsp_free(img);
 }
@@ -1186,6 +1194,51 @@ static void test_noncontiguous_hull_rejected(void **state)
     bsp_free(img);
 }
 
+/* A version 1 file (24-byte submodel records: no origin, no count of mixed
+ * brushes) loads with origin 0 and count 0; a version 1 header over version
+ * 2 records is refused by the section size. */
+static void test_version_1_file_loads(void **state)
+{
+    (void)state;
+    size_t size;
+    unsigned char *img = test_image(&size);
+    unsigned char *v1 = malloc(size);
+    assert_non_null(v1);
+    memcpy(v1, img, size);
+    put_u32(v1 + BSP_FILE_OFS_VERSION, BSP_FILE_VERSION_1);
+    expect_load_error(v1, size, BSP_ERR_CHECKSUM, NULL);
+    reseal(v1, size);
+    expect_load_error(v1, size, BSP_ERR_HEADER, "submodels section is 80 bytes, counts need 48");
+    size_t at = section(img, BSP_FILE_SECTION_SUBMODELS);
+    uint32_t subs = get_u32(img + BSP_FILE_OFS_NUM_SUBMODELS);
+    for (uint32_t k = 0; k < subs; k++)
+        memmove(v1 + at + k * BSP_FILE_SUBMODEL_SIZE_V1, img + at + k * BSP_FILE_SUBMODEL_SIZE, 24);
+    put_u64(v1 + BSP_FILE_OFS_SECTIONS + 16 * BSP_FILE_SECTION_SUBMODELS + 8, subs * BSP_FILE_SUBMODEL_SIZE_V1);
+    reseal(v1, size);
+    bsp_error err;
+    bsp_model *a = bsp_model_from_memory(img, size, &err), *b = bsp_model_from_memory(v1, size, &err);
+    assert_non_null(a);
+    assert_non_null(b);
+    for (uint32_t k = 0; k < subs; k++) {
+        float amin[3], amax[3], bmin[3], bmax[3], o[3] = {1, 1, 1};
+        assert_int_equal(bsp_model_submodel_bounds(a, (int)k, amin, amax), BSP_OK);
+        assert_int_equal(bsp_model_submodel_bounds(b, (int)k, bmin, bmax), BSP_OK);
+        assert_memory_equal(amin, bmin, sizeof amin);
+        assert_memory_equal(amax, bmax, sizeof amax);
+        assert_int_equal(bsp_model_submodel_origin(b, (int)k, o), BSP_OK);
+        assert_true(o[0] == 0 && o[1] == 0 && o[2] == 0);
+    }
+    assert_int_equal(bsp_model_get_info(b).mixed_contents_brushes, 0);
+    float o[3];
+    assert_int_equal(bsp_model_submodel_origin(b, (int)subs, o), BSP_ERR_RANGE);
+    assert_int_equal(bsp_model_submodel_origin(NULL, 0, o), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_model_submodel_origin(b, 0, NULL), BSP_ERR_ARGUMENT);
+    bsp_model_free(a);
+    bsp_model_free(b);
+    free(v1);
+    bsp_free(img);
+}
+
 static void test_header_errors(void **state)
 {
     (void)state;
@@ -1203,8 +1256,11 @@ static void test_header_errors(void **state)
     put_u32(copy + BSP_FILE_OFS_BYTE_ORDER, 0x04030201); /* as a big-endian writer would */
     expect_load_error(copy, size, BSP_ERR_ENDIAN, "byte order marker 0x04030201");
     FRESH();
-    put_u32(copy + BSP_FILE_OFS_VERSION, 2);
-    expect_load_error(copy, size, BSP_ERR_VERSION, "version 2");
+    put_u32(copy + BSP_FILE_OFS_VERSION, 3);
+    expect_load_error(copy, size, BSP_ERR_VERSION, "version 3, this library reads 1 and 2");
+    FRESH();
+    put_u32(copy + BSP_FILE_OFS_VERSION, 0);
+    expect_load_error(copy, size, BSP_ERR_VERSION, "version 0");
     FRESH();
     copy[BSP_FILE_OFS_CHECKSUM] ^= 1;
     expect_load_error(copy, size, BSP_ERR_CHECKSUM, "offset 12: checksum");
@@ -1418,6 +1474,7 @@ int main(void)
         cmocka_unit_test(test_load_rejects_too_deep),
         cmocka_unit_test(test_noncontiguous_hull_rejected),
         cmocka_unit_test(test_header_errors),
+        cmocka_unit_test(test_version_1_file_loads),
         cmocka_unit_test(test_sections_in_any_order),
         cmocka_unit_test(test_load_nomem),
         cmocka_unit_test(test_random_trees_round_trip),

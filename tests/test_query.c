@@ -43,7 +43,7 @@ static bsp_model *q_model(void)
     h[0].root = 0;
     h[1].root = E; /* a hull that is one leaf */
     h[1].mins[0] = -1;
-    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}};
+    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
     bsp_build_input in;
     memset(&in, 0, sizeof in);
     in.planes = q_planes;

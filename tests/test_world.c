@@ -22,7 +22,7 @@
  * never gets past create). */
 static const bsp_plane one_planes[1] = {{{1, 0, 0}, 0}};
 static const uint8_t one_types[1] = {BSP_PLANE_X};
-static const bsp_submodel one_subs[1] = {{{-1, -1, -1}, {1, 1, 1}}};
+static const bsp_submodel one_subs[1] = {{{-1, -1, -1}, {1, 1, 1}, {0, 0, 0}, 0}};
 
 /* Built models: x >= 0 empty (leaf 0), x < 0 solid (leaf 1); one leaf. */
 static bsp_model *one_plane(void)

@@ -69,8 +69,15 @@ static int brute_prefix(const char *s, const char *prefix)
     return 1;
 }
 
+#define BRUTE_NONE (-101) /* hint, hintskip, origin: no collision */
+#define BRUTE_HINT (-102)
+
 static int brute_texture(const char *t)
 {
+    if ((brute_prefix(t, "hint") && t[4] == '\0') || (brute_prefix(t, "hintskip") && t[8] == '\0'))
+        return BRUTE_HINT;
+    if (brute_prefix(t, "origin") && t[6] == '\0')
+        return BRUTE_NONE;
     if (t[0] == '*')
         return brute_prefix(t + 1, "slime") ? BSP_CONTENTS_SLIME
                : brute_prefix(t + 1, "lava") ? BSP_CONTENTS_LAVA
@@ -94,14 +101,19 @@ static int brute_strength(int c)
  * thick plane). */
 static int brute_polytope(bsp_brute_brush *br)
 {
-    int n = br->num_planes;
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < i; j++)
-            if (fabs(br->planes[i][0] - br->planes[j][0]) <= 1e-6 &&
-                fabs(br->planes[i][1] - br->planes[j][1]) <= 1e-6 &&
-                fabs(br->planes[i][2] - br->planes[j][2]) <= 1e-6 &&
-                fabs(br->planes[i][3] - br->planes[j][3]) <= 1e-3)
-                return -1;
+    /* A plane equal to an earlier one is dropped (qbsp's duplicate plane). */
+    int n = 0;
+    for (int i = 0; i < br->num_planes; i++) {
+        int dup = 0;
+        for (int j = 0; j < n && !dup; j++)
+            dup = fabs(br->planes[i][0] - br->planes[j][0]) <= 1e-6 &&
+                  fabs(br->planes[i][1] - br->planes[j][1]) <= 1e-6 &&
+                  fabs(br->planes[i][2] - br->planes[j][2]) <= 1e-6 &&
+                  fabs(br->planes[i][3] - br->planes[j][3]) <= 1e-3;
+        if (!dup)
+            memmove(br->planes[n++], br->planes[i], sizeof br->planes[i]);
+    }
+    br->num_planes = n;
     /* Vertices: every triple, kept when inside all the planes. */
     size_t cap = 16;
     int nv = 0;
@@ -218,6 +230,41 @@ void bsp_brute_free(bsp_brute *b)
     free(b);
 }
 
+/* A brush entity's origin: the centre of the vertex bounds of its first
+ * brush whose first non-hint side is "origin" (0 for the world and without
+ * one). */
+static void brute_origin(const bsp_map *map, int entity, double origin[3])
+{
+    origin[0] = origin[1] = origin[2] = 0;
+    if (entity < 0 || map->entities[entity].submodel < 1)
+        return;
+    for (int i = 0; i < map->num_brushes; i++) {
+        const bsp_map_brush *mb = &map->brushes[i];
+        if (mb->entity != entity)
+            continue;
+        int cls = BRUTE_HINT;
+        for (int s = 0; s < mb->num_sides && cls == BRUTE_HINT; s++)
+            cls = brute_texture(map->sides[mb->first_side + s].texture);
+        if (cls != BRUTE_NONE || mb->num_sides < 4)
+            continue;
+        bsp_brute_brush br;
+        memset(&br, 0, sizeof br);
+        br.planes = malloc((size_t)mb->num_sides * sizeof *br.planes);
+        int ok = br.planes != NULL;
+        for (int s = 0; s < mb->num_sides && ok; s++) {
+            ok = brute_plane((const double(*)[3])map->sides[mb->first_side + s].points, br.planes[s]) == 0;
+            br.num_planes = s + 1;
+        }
+        ok = ok && brute_polytope(&br) == 0;
+        if (ok)
+            for (int k = 0; k < 3; k++)
+                origin[k] = 0.5 * (br.mins[k] + br.maxs[k]);
+        brute_brush_release(&br);
+        if (ok)
+            return;
+    }
+}
+
 bsp_brute *bsp_brute_create(const char *text, size_t len)
 {
     bsp_map map;
@@ -249,9 +296,12 @@ bsp_brute *bsp_brute_create(const char *text, size_t len)
         memset(br, 0, sizeof *br);
         br->submodel = sub;
         br->line = mb->line;
-        int cls = BSP_CONTENTS_SOLID;
-        for (int s = 0; s < mb->num_sides && cls == BSP_CONTENTS_SOLID; s++)
+        /* ericw-tools: the first side that is not hint/hintskip decides */
+        int cls = BRUTE_HINT;
+        for (int s = 0; s < mb->num_sides && cls == BRUTE_HINT; s++)
             cls = brute_texture(map.sides[mb->first_side + s].texture);
+        double origin[3];
+        brute_origin(&map, mb->entity, origin);
         br->point_contents = cls == BRUTE_CLIP ? BSP_CONTENTS_EMPTY : cls;
         br->box_contents = (cls == BSP_CONTENTS_SOLID || cls == BSP_CONTENTS_SKY || cls == BRUTE_CLIP)
                                ? BSP_CONTENTS_SOLID
@@ -261,9 +311,14 @@ bsp_brute *bsp_brute_create(const char *text, size_t len)
         for (int s = 0; s < mb->num_sides && ok; s++) {
             ok = brute_plane((const double(*)[3])map.sides[mb->first_side + s].points, br->planes[s]) == 0;
             br->num_planes = s + 1;
+            if (ok)
+                br->planes[s][3] -= brute_dot(br->planes[s], origin);
         }
         if (ok && brute_polytope(br) == 0) {
-            b->num_brushes++;
+            if (cls == BRUTE_HINT || cls == BRUTE_NONE)
+                brute_brush_release(br); /* no collision, but not dropped */
+            else
+                b->num_brushes++;
         } else {
             brute_brush_release(br);
             b->dropped_lines[b->num_dropped++] = mb->line;

@@ -9,11 +9,14 @@
  * - plane of a side: normal = normalize(cross(p0 - p1, p2 - p1)), dist =
  *   dot(normal, p1) (qbsp); a normal within 1e-5 of an axis becomes it, a
  *   distance within 1e-4 of an integer becomes it;
- * - dropped brushes: a side without a plane (collinear points), two sides on
- *   one plane (normals within 1e-6, distances within 1e-3), a vertex beyond
- *   +-131072 (unbounded), fewer than 4 vertices, or thinner than 1e-3 behind
- *   one of its planes;
- * - contents: the first side whose texture is not plain decides: "*slime..."
+ * - a side on the plane of an earlier one (normals within 1e-6, distances
+ *   within 1e-3) is dropped; dropped brushes: a side without a plane
+ *   (collinear points), a vertex beyond +-131072 (unbounded), fewer than 4
+ *   vertices, or thinner than 1e-3 behind one of its planes;
+ * - a brush entity with an "origin" brush has its brushes moved by minus
+ *   the centre of that brush's bounds;
+ * - contents: the first side whose texture is not hint/hintskip decides
+ *   (ericw-tools; hint-only and origin brushes have no collision): "*slime..."
  *   slime, "*lava..." lava, other "*..." water, "sky..." sky, "clip" (box
  *   hulls only), else solid; point hull: all but clip; box hulls: solid,
  *   sky and clip are solid, liquids absent;

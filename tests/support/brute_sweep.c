@@ -733,6 +733,7 @@ bsp_model *bsp_sweep_model_build_hulls(const bsp_sweep_set *const *sets, int num
     bsp_model *m = NULL;
     if (!failed) {
         bsp_submodel sub;
+        memset(&sub, 0, sizeof sub);
         for (int a = 0; a < 3; a++) {
             sub.mins[a] = 0;
             sub.maxs[a] = 0;
