@@ -107,6 +107,23 @@ int main(void)
         bsp_model_free(m);
         free(gen);
     }
+
+    /* Terrain as Quake 3 terrain converts (tests/support/levelgen.c): 44 x 44
+     * quads, two 5-side prisms each, plus walls and wedges: 3,896 brushes
+     * with rounded, near-shared planes. */
+    bsp_terrain_options to = bsp_terrain_defaults();
+    to.cells = 44;
+    to.num_walls = 12;
+    to.num_wedges = 8;
+    char *terrain = bsp_levelgen_terrain(4646, &to, &len);
+    bsp_test_counter_reset();
+    m = bsp_bench_compile(terrain, len, 1, &best);
+    printf("terrain_brushes=%d\n", to.cells * to.cells * 2 + 2 * to.num_walls + to.num_wedges);
+    printf("terrain_compile_time=%.3f s\n", best);
+    printf("terrain_compile_peak_heap=%.1f MB\n", (double)bsp_test_counter_peak_bytes() / 1e6);
+    bsp_bench_report("terrain", m);
+    bsp_model_free(m);
+    free(terrain);
     bsp_set_allocator(NULL);
     return 0;
 }
