@@ -46,6 +46,16 @@ extern "C" {
 
 #define BSP_VERSION_STRING "0.1.0"
 
+/* Marks the functions a shared libbsphull exports; everything else in it
+ * is built hidden (-fvisibility=hidden), as Box2D's B2_API. */
+#ifndef BSP_API
+#if defined(__GNUC__) || defined(__clang__)
+#define BSP_API __attribute__((visibility("default")))
+#else
+#define BSP_API
+#endif
+#endif
+
 /* ---- contents (Quake's numbers) ---------------------------------------- */
 
 #define BSP_CONTENTS_EMPTY (-1)
@@ -79,7 +89,8 @@ typedef enum bsp_status {
     BSP_ERR_CONTENTS,    /* .bsph: unknown leaf contents */
     BSP_ERR_HULL,        /* .bsph: bad hull root, box or submodel table */
     BSP_ERR_DEPTH,       /* stored depth differs from the tree's, or deeper than BSP_MAX_DEPTH */
-    BSP_ERR_PLAYBACK,    /* demo playback file malformed */
+    BSP_ERR_ENTITY,      /* .bsph: entity list inconsistent */
+    BSP_ERR_FACE,        /* .bsph: bad face, face vertex or face order */
     BSP_STATUS_COUNT
 } bsp_status;
 
@@ -90,7 +101,7 @@ typedef struct bsp_error {
 } bsp_error;
 
 /// Short constant name of a status ("BSP_ERR_PARSE"); never NULL.
-const char *bsp_status_name(int status);
+BSP_API const char *bsp_status_name(int status);
 
 /* ---- allocator ------------------------------------------------------------ */
 
@@ -102,7 +113,20 @@ typedef struct bsp_allocator {
 
 /// Routes all of the library's allocations through `a` (NULL restores
 /// malloc/free). Set it before creating any object; process-wide.
-void bsp_set_allocator(const bsp_allocator *a);
+BSP_API void bsp_set_allocator(const bsp_allocator *a);
+
+/* ---- log ------------------------------------------------------------------ */
+
+#define BSP_LOG_WARNING 1 /* input the library worked around (a dropped brush) */
+#define BSP_LOG_INFO 2    /* progress */
+
+/// Receives one message (no trailing newline) of `level` BSP_LOG_*.
+typedef void (*bsp_log_fn)(int level, const char *message, void *user);
+
+/// Routes the library's messages to fn (NULL: dropped, the default). The
+/// library never writes to stdout or stderr itself. Process-wide; set it
+/// before compiling or loading.
+BSP_API void bsp_set_log(bsp_log_fn fn, void *user);
 
 /* ---- flat arrays ---------------------------------------------------------- */
 
@@ -123,51 +147,18 @@ typedef struct bsp_hull {
     uint32_t depth;  /* nodes on the longest root-to-leaf path */
 } bsp_hull;
 
-/* ---- compiling ------------------------------------------------------------- */
+/* ---- models ------------------------------------------------------------------ */
 
-#define BSP_MAX_HULLS 8
-
-typedef struct bsp_compile_options {
-    int num_hulls;                   /* 1..BSP_MAX_HULLS; hull 0 should be the point */
-    float hull_mins[BSP_MAX_HULLS][3];
-    float hull_maxs[BSP_MAX_HULLS][3];
-    uint32_t seed;                   /* splitter sampling; same seed, same tree */
-    int splitter_samples;            /* candidates scored per node; 0 = all */
-    int verbose;                     /* print warnings to stderr */
-    int contents_rule;               /* BSP_CONTENTS_RULE_*: which side decides a
-                                        brush's contents when its sides disagree */
-} bsp_compile_options;
-
-/// The first side whose texture is not hint/hintskip decides, as ericw-tools'
-/// qbsp (Brush_GetContents in qbsp/map.cc); the default.
-#define BSP_CONTENTS_RULE_ERICW 0
-/// The last side decides, as id's qbsp (the compiler Quake shipped with).
-#define BSP_CONTENTS_RULE_ID 1
-
-/// Point hull, Quake's player hull (-16,-16,-24)..(16,16,32) and Quake's
-/// large hull (-32,-32,-24)..(32,32,64).
-bsp_compile_options bsp_default_compile_options(void);
+#define BSP_MAX_HULLS 8 /* hulls per submodel */
 
 typedef struct bsp_model bsp_model; /* opaque; one allocation */
 
-/// Compiles .map text. On failure returns NULL and fills err (line set for
-/// syntax errors). Warnings (dropped degenerate brushes) are counted in the
-/// model's info and printed when opt->verbose. opt NULL = defaults.
-bsp_model *bsp_compile_map(const char *text, size_t len,
-                           const bsp_compile_options *opt, bsp_error *err);
-
-/// Writes the model to path via a temporary file and rename; on failure the
-/// old file (if any) is untouched and no partial file is left.
-int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
-/// Reads and fully validates a .bsph file.
-bsp_model *bsp_model_load(const char *path, bsp_error *err);
+BSP_API bsp_model *bsp_model_load(const char *path, bsp_error *err);
 /// Validates and copies a .bsph image from memory.
-bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err);
-/// Serialises to a fresh buffer (free with bsp_free); returns its size or 0.
-size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
-void bsp_model_free(bsp_model *m);
-/// Frees memory returned by the library (bsp_model_to_memory).
-void bsp_free(void *ptr);
+BSP_API bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err);
+BSP_API void bsp_model_free(bsp_model *m);
+/// Frees memory returned by the library (bsp_model_to_memory of bsphull_compile.h).
+BSP_API void bsp_free(void *ptr);
 
 typedef struct bsp_model_info {
     int num_submodels;
@@ -177,39 +168,41 @@ typedef struct bsp_model_info {
     int dropped_brushes; /* degenerate/unbounded brushes skipped at compile */
     int mixed_contents_brushes; /* brushes whose sides disagree on contents (the
                                    compile option contents_rule decided) */
+    int num_entities;    /* bsp_model_num_entities */
+    size_t num_faces;    /* bsp_model_faces(m)->num_faces */
     size_t bytes;        /* size of the model's single allocation */
 } bsp_model_info;
 
-bsp_model_info bsp_model_get_info(const bsp_model *m);
+BSP_API bsp_model_info bsp_model_get_info(const bsp_model *m);
 /// Read-only views of the flat arrays (valid while m lives).
-const bsp_plane *bsp_model_planes(const bsp_model *m);
-const bsp_node *bsp_model_nodes(const bsp_model *m);
+BSP_API const bsp_plane *bsp_model_planes(const bsp_model *m);
+BSP_API const bsp_node *bsp_model_nodes(const bsp_model *m);
 /// Bounds of a submodel's brushes (point hull), in its own frame.
-int bsp_model_submodel_bounds(const bsp_model *m, int submodel, float mins[3], float maxs[3]);
+BSP_API int bsp_model_submodel_bounds(const bsp_model *m, int submodel, float mins[3], float maxs[3]);
 /// A brush entity's origin: the centre of the bounds of its first brush
 /// textured `origin` (ericw-tools' qbsp: rotating entities), (0,0,0) without
 /// one. Its brushes are compiled relative to it, so the game places the
 /// submodel at the entity's position. BSP_OK, BSP_ERR_ARGUMENT (NULL) or
 /// BSP_ERR_RANGE (submodel).
-int bsp_model_submodel_origin(const bsp_model *m, int submodel, float origin[3]);
+BSP_API int bsp_model_submodel_origin(const bsp_model *m, int submodel, float origin[3]);
 
 /// Hull `hull` (0..num_hulls-1) of `submodel`; NULL when out of range.
-const bsp_hull *bsp_model_hull(const bsp_model *m, int submodel, int hull);
+BSP_API const bsp_hull *bsp_model_hull(const bsp_model *m, int submodel, int hull);
 /// The hull compiled for exactly this box (within 1e-3 per coordinate);
 /// NULL when none was. A zero box gives the point hull.
-const bsp_hull *bsp_model_hull_for_box(const bsp_model *m, int submodel,
-                                       const float mins[3], const float maxs[3]);
+BSP_API const bsp_hull *bsp_model_hull_for_box(const bsp_model *m, int submodel,
+                                               const float mins[3], const float maxs[3]);
 
 /* ---- point queries ---------------------------------------------------------- */
 
 /// Contents at p (BSP_CONTENTS_*); for box hulls "is the box at p blocked".
 /// Points exactly on a plane go to the front side. Non-finite p or NULL
 /// arguments give BSP_CONTENTS_SOLID.
-int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3]);
+BSP_API int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3]);
 /// Contents of n points (xyz interleaved) into out[n]; same answers as
 /// bsp_point_contents, walks several points at once.
-void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h,
-                             const float *points, size_t n, int *out);
+BSP_API void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h,
+                                     const float *points, size_t n, int *out);
 
 /* ---- sweeps ------------------------------------------------------------------ */
 
@@ -280,14 +273,14 @@ typedef struct bsp_trace_options {
 } bsp_trace_options;
 
 /// skin BSP_SKIN, blocking BSP_BLOCK_DEFAULT.
-bsp_trace_options bsp_default_trace_options(void);
+BSP_API bsp_trace_options bsp_default_trace_options(void);
 
 /// Exact sweep of a point through hull h (for a box hull: the box's origin).
-bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h,
-                         const float start[3], const float end[3]);
+BSP_API bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h,
+                                 const float start[3], const float end[3]);
 /// bsp_trace_line with a skin and blocking mask (opt NULL = defaults).
-bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],
-                            const float end[3], const bsp_trace_options *opt);
+BSP_API bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],
+                                    const float end[3], const bsp_trace_options *opt);
 /// Sweeps the box [mins,maxs] (origin-relative) from start to end against
 /// the hull compiled for exactly that box; status BSP_ERR_NO_HULL if none,
 /// BSP_ERR_RANGE for a submodel out of range, BSP_ERR_ARGUMENT for mins >
@@ -295,8 +288,8 @@ bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float s
 /// tolerance is placed with its mins corner on the hull box's (Quake's
 /// SV_HullForEntity offset). start, end, and the result's end and plane are
 /// in the submodel's frame.
-bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
-                        const float maxs[3], const float start[3], const float end[3]);
+BSP_API bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
+                                const float maxs[3], const float start[3], const float end[3]);
 
 #define BSP_BISECT_MAX_DEPTH 64
 
@@ -317,8 +310,8 @@ typedef struct bsp_bisect_result {
 /// it is solid it finds a free/solid boundary within 2^-max_depth of the
 /// segment, not necessarily the first one (a wall thinner than the probe
 /// spacing before it is missed).
-bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h,
-                             const float start[3], const float end[3], int max_depth);
+BSP_API bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h,
+                                     const float start[3], const float end[3], int max_depth);
 
 /* ---- motion ------------------------------------------------------------------ */
 
@@ -333,7 +326,11 @@ typedef struct bsp_move_options {
 } bsp_move_options;
 
 /// max_bumps 4, restitution 0, skin BSP_SKIN, stop_speed 0.
-bsp_move_options bsp_default_move_options(void);
+BSP_API bsp_move_options bsp_default_move_options(void);
+/// BSP_OK when every field of opt is in range (NULL: the defaults, which
+/// are); else BSP_ERR_RANGE with err (may be NULL) naming the first field
+/// out of range and its value. bsp_move refuses what this refuses.
+BSP_API int bsp_move_check_options(const bsp_move_options *opt, bsp_error *err);
 
 typedef struct bsp_move_result {
     int status;              /* BSP_OK or an error as bsp_trace (bad dt/options: _RANGE) */
@@ -356,20 +353,20 @@ typedef struct bsp_move_result {
 /// Errors (NULL, NaN/Inf, dt < 0, options out of range) leave end = pos and
 /// velocity = vel as given; a step that would leave +-BSP_MAX_COORD stops
 /// at the last free point with status BSP_ERR_RANGE.
-bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[3],
-                         const float vel[3], float dt, const bsp_move_options *opt);
+BSP_API bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[3],
+                                 const float vel[3], float dt, const bsp_move_options *opt);
 
 /* ---- dynamic objects (world) ---------------------------------------------- */
 
 typedef struct bsp_world bsp_world; /* opaque */
 
 /// A world over hull h of m's submodel 0 (m must outlive it).
-bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err);
+BSP_API bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err);
 /// Drops every object of the last frame, O(1).
-void bsp_world_begin_frame(bsp_world *w);
+BSP_API void bsp_world_begin_frame(bsp_world *w);
 /// Inserts an object for this frame; BSP_OK or an error status.
-int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius);
-void bsp_world_free(bsp_world *w);
+BSP_API int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius);
+BSP_API void bsp_world_free(bsp_world *w);
 
 /*
  * A world is the static hull plus, for one frame, a set of spheres
@@ -477,36 +474,40 @@ typedef struct bsp_draw_item {
 /// several centers down the tree at once. Stops at the first object that
 /// is refused: returns its status, objects before it stay inserted;
 /// *inserted (may be NULL) gets how many were.
-int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *centers,
-                          const float *radii, size_t n, size_t *inserted);
+BSP_API int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *centers,
+                                  const float *radii, size_t n, size_t *inserted);
 /// The object inserted index-th (0-based) this frame.
-bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index);
+BSP_API bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index);
 /// Counts and bytes of the world as of now.
-bsp_world_info bsp_world_get_info(const bsp_world *w);
+BSP_API bsp_world_info bsp_world_get_info(const bsp_world *w);
 /// Every pair of this frame's objects whose spheres overlap, each pair once,
 /// grouped by the leaf where they meet (leaves in the order this frame
 /// first reached them); within a leaf in insertion order, or for a leaf
 /// holding many objects slab by slab along its longest axis.
-bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
+BSP_API bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
 /// Ids of the objects whose spheres overlap the sphere (center, radius),
 /// each once, in the order of a front-first walk of the leaves it reaches.
-bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
-                                       uint32_t *out, size_t cap);
+BSP_API bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
+                                               uint32_t *out, size_t cap);
 /// Places submodel (1..num_submodels-1) at origin (map units) for this
 /// frame: it then takes part in bsp_world_trace and bsp_world_point_contents
 /// through the hull with the world hull's index. Placing it again moves it.
-int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3]);
+BSP_API int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3]);
 /// Strongest contents at p over the static hull and the placed submodels
 /// (objects do not count). NULL or non-finite p give BSP_CONTENTS_SOLID.
-int bsp_world_point_contents(const bsp_world *w, const float p[3]);
+BSP_API int bsp_world_point_contents(const bsp_world *w, const float p[3]);
 /// First hit of a sphere of `radius` swept from start to end against the
 /// objects (sphere against sphere) and of the hull's origin against the
 /// static hull and the placed submodels (their hull already holds the box;
 /// radius does not apply to them). Objects with id ignore_id are skipped
 /// (BSP_WORLD_NO_ID skips none). Ties go to the static hull, then the
-/// submodels in ascending order, then objects in insertion order.
-bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
-                                       const float end[3], float radius, uint32_t ignore_id);
+/// submodels in ascending order, then objects in insertion order. A hit's
+/// end is free of the static hull and every placed submodel: where it is
+/// not (an object met inside the solid the segment starts in, a submodel's
+/// end rounded on its way to world coordinates) it is pulled back along the
+/// segment, to the start at fraction 0 if nothing before it is free.
+BSP_API bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
+                                               const float end[3], float radius, uint32_t ignore_id);
 /// Back-to-front (painter's) order from eye (FAQ 1.10 with 1.15): every
 /// leaf of the static tree, each followed by the objects whose center lies
 /// in it, farther first (decreasing power; for points, farther centers).
@@ -516,8 +517,40 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
 /// BSP_WORLD_OBJECT_STRADDLES). Leaf ids are the world hull's: over the
 /// point hull they are those of bsp_faces_in_leaf, whose faces are drawn
 /// at their leaf's item. Placed submodels are not in the order.
-bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
-                                     size_t cap);
+BSP_API bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
+                                             size_t cap);
+
+/* ---- entities ---------------------------------------------------------------- */
+
+/*
+ * The level's entity list as the .map wrote it: entity 0 is worldspawn;
+ * each entity has key/value pairs in file order (a key may repeat: the
+ * last one counts, as in the Quake engine) and owns a submodel when it is
+ * a brush entity with collision (worldspawn and func_group: 0; func_door
+ * ...: 1..n; -1 none). Empty (0 entities) when the model was compiled with
+ * store_entities 0. Strings are NUL-terminated and live as long as the model.
+ */
+
+/// Entities in the model.
+BSP_API int bsp_model_num_entities(const bsp_model *m);
+/// Value of key in entity (the last pair with that key), NULL when the
+/// entity has no such key or is out of range. Keys compare exactly.
+BSP_API const char *bsp_entity_value(const bsp_model *m, int entity, const char *key);
+/// The first entity at index >= start whose key has exactly this value
+/// (bsp_entity_value), -1 when none: bsp_entity_find(m, 0, "classname",
+/// "info_player_start"); continue from the result + 1.
+BSP_API int bsp_entity_find(const bsp_model *m, int start, const char *key, const char *value);
+/// Pairs of entity (0 when out of range); pair i's key and value in *key
+/// and *value (either may be NULL) by bsp_entity_pair, which returns BSP_OK
+/// or BSP_ERR_RANGE (then both are NULL).
+BSP_API int bsp_entity_num_pairs(const bsp_model *m, int entity);
+BSP_API int bsp_entity_pair(const bsp_model *m, int entity, int i, const char **key, const char **value);
+/// The submodel an entity owns (0 world, 1..n brush entities), -1 none
+/// or out of range.
+BSP_API int bsp_entity_submodel(const bsp_model *m, int entity);
+/// The entity owning submodel (1..n: its brush entity; 0: worldspawn),
+/// -1 when none or out of range.
+BSP_API int bsp_model_submodel_entity(const bsp_model *m, int submodel);
 
 /* ---- visible faces (for drawing) --------------------------------------------- */
 
@@ -549,6 +582,8 @@ typedef struct bsp_face {
 } bsp_face;
 
 /// Faces sorted by (submodel, leaf), so that a leaf's faces are contiguous.
+/// bsp_model_faces gives the set a model holds; the arrays live as long
+/// as the model.
 typedef struct bsp_face_set {
     const bsp_face *faces;
     size_t num_faces;
@@ -558,14 +593,11 @@ typedef struct bsp_face_set {
     int dropped;           /* fragments that fell into solid leaves (slivers) */
 } bsp_face_set;
 
-/// Builds the faces of the level text that m was compiled from (the same
-/// .map text). NULL with err filled on failure (BSP_ERR_PARSE for the
-/// text, BSP_ERR_NO_HULL when a submodel has no point hull, BSP_ERR_RANGE
-/// when the text's submodels do not match m's).
-bsp_face_set *bsp_faces_build(const bsp_model *m, const char *map_text, size_t len, bsp_error *err);
+/// The visible faces the model holds (never NULL for a model: num_faces
+/// 0 when it was compiled with store_faces 0); NULL for a NULL model.
+BSP_API const bsp_face_set *bsp_model_faces(const bsp_model *m);
 /// The faces attached to leaf of submodel (count in *count, 0 if none).
-const bsp_face *bsp_faces_in_leaf(const bsp_face_set *s, int submodel, int32_t leaf, size_t *count);
-void bsp_faces_free(bsp_face_set *s);
+BSP_API const bsp_face *bsp_faces_in_leaf(const bsp_face_set *s, int submodel, int32_t leaf, size_t *count);
 
 #ifdef __cplusplus
 }

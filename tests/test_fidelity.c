@@ -22,6 +22,7 @@
 
 #include "brute.h"
 #include "brute_level.h"
+#include "bsphull_compile.h"
 #include "levelgen.h"
 #include "testutil.h"
 

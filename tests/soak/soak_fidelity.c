@@ -4,7 +4,7 @@
  * against brute force. Prints one name=value line per kind and exits
  * non-zero on the first disagreement, naming the seed.
  *
- *   soak_fidelity [SEEDS] [FIRST_SEED]     defaults 40 and 1000 */
+ *   soak_fidelity [SEEDS] [FIRST_SEED]     defaults $SOAK_SEEDS or 40, and 1000 */
 #include "brute_level.h"
 #include "levelgen.h"
 
@@ -14,7 +14,8 @@
 
 int main(int argc, char **argv)
 {
-    int seeds = argc > 1 ? atoi(argv[1]) : 40;
+    const char *env = getenv("SOAK_SEEDS");
+    int seeds = argc > 1 ? atoi(argv[1]) : env ? atoi(env) : 40;
     unsigned long long first = argc > 2 ? strtoull(argv[2], NULL, 10) : 1000;
     char msg[1024];
     for (int kind = 0; kind < 2; kind++) {

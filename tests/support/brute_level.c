@@ -2,6 +2,7 @@
 #include "brute_level.h"
 
 #include "brute.h"
+#include "bsphull_compile.h"
 #include "testutil.h"
 
 #include <stdarg.h>

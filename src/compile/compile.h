@@ -4,6 +4,8 @@
 #ifndef BSP_COMPILE_H
 #define BSP_COMPILE_H
 
+#include "bsphull_compile.h"
+
 #include "brush.h"
 #include "map.h"
 #include "model.h"
@@ -24,6 +26,8 @@ typedef struct bsp_tree {
     size_t num_leaves;   /* leaf slots (child < 0) after collapsing */
     size_t num_splits;   /* brush fragments cut while building */
     size_t num_collapsed;/* nodes removed for having two equal leaves */
+    size_t num_pair_tests;   /* brush pairs whose bounds the hidden-sides pass compared */
+    size_t max_score_tests;  /* most fragment tests one node spent scoring non-axial splitters */
 } bsp_tree;
 
 /* Builds the solid-leaf tree of `brushes`, whose `contents` must already
@@ -49,6 +53,8 @@ typedef struct bsp_compiled {
     int num_brushes;             /* .map brushes with collision that were kept */
     int dropped_brushes;         /* degenerate or unbounded brushes skipped */
     int *dropped_lines;          /* [dropped_brushes] .map line of each, in file order */
+    int clipped_brushes;         /* brushes whose box-hull expansion was clipped at BSP_WORLD_LIMIT */
+    int *clipped_lines;          /* [clipped_brushes] .map line of each, in file order */
 } bsp_compiled;
 
 /* BSP_OK, or the status and message of the first bad option. */

@@ -72,11 +72,15 @@ void bsp_plane_pool_free(bsp_plane_pool *pool)
     memset(pool, 0, sizeof *pool);
 }
 
-/* Buckets are one unit of distance wide, more than twice the matching
- * tolerance, so a distance has to look in at most two. */
+/* Buckets are BSP_POOL_BUCKET_WIDTH of distance wide, more than twice the
+ * matching tolerance, so a distance has to look in at most two. They were
+ * one unit wide: with 30,000 generated brushes (812,000 planes) a bucket
+ * then held ~11 pairs and the pool's searches took 27% of the compile. */
+#define BSP_POOL_BUCKET_WIDTH (4 * BSP_POOL_DIST_EPS)
+
 static size_t bsp_pool_bucket(const bsp_plane_pool *pool, double dist)
 {
-    double k = floor(dist);
+    double k = floor(dist / BSP_POOL_BUCKET_WIDTH);
     int64_t key = (int64_t)k;
     uint64_t h = (uint64_t)key * 0x9E3779B97F4A7C15ull;
     return (size_t)(h >> 32) & (pool->num_buckets - 1);
@@ -270,35 +274,25 @@ static int bsp_point_side(double d, double eps)
     return d > eps ? BSP_SIDE_FRONT : d < -eps ? BSP_SIDE_BACK : BSP_SIDE_ON;
 }
 
-/* Shared by split and chop: fills the requested parts (front/back may be
- * NULL when not wanted). Returns BSP_OK or BSP_ERR_NOMEM. *whole is set to
- * the side the winding lies on when it is not cut (-1 when cut). */
-static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps,
-                           bsp_winding **front, bsp_winding **back, int *whole)
+/* The side w lies on wholly (BSP_SIDE_BACK also when only on the plane),
+ * or -1 when p cuts it. */
+static int bsp_winding_whole(const bsp_winding *w, const bsp_dplane *p, double eps)
 {
     int counts[3] = {0, 0, 0};
     for (int i = 0; i < w->num_points; i++)
         counts[bsp_point_side(bsp_dot3(w->points[i], p->normal) - p->dist, eps)]++;
-    if (front)
-        *front = NULL;
-    if (back)
-        *back = NULL;
-    if (!counts[BSP_SIDE_FRONT]) {
-        *whole = BSP_SIDE_BACK;
-        return BSP_OK;
-    }
-    if (!counts[BSP_SIDE_BACK]) {
-        *whole = BSP_SIDE_FRONT;
-        return BSP_OK;
-    }
-    *whole = -1;
-    bsp_winding *f = NULL, *b = NULL;
-    if (front && !(f = bsp_winding_alloc(w->num_points + 4)))
-        return BSP_ERR_NOMEM;
-    if (back && !(b = bsp_winding_alloc(w->num_points + 4))) {
-        bsp_winding_free(f);
-        return BSP_ERR_NOMEM;
-    }
+    if (!counts[BSP_SIDE_FRONT])
+        return BSP_SIDE_BACK;
+    if (!counts[BSP_SIDE_BACK])
+        return BSP_SIDE_FRONT;
+    return -1;
+}
+
+/* Appends the parts of w cut by p to f and b (either may be NULL), which
+ * have room for w->num_points + 4 more points. */
+static void bsp_winding_fill(const bsp_winding *w, const bsp_dplane *p, double eps, bsp_winding *f,
+                             bsp_winding *b)
+{
     int n = w->num_points;
     for (int i = 0; i < n; i++) {
         const double *a = w->points[i], *c = w->points[(i + 1) % n];
@@ -318,6 +312,28 @@ static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps
         if (b)
             memcpy(b->points[b->num_points++], mid, sizeof mid);
     }
+}
+
+/* Shared by split and chop: fills the requested parts (front/back may be
+ * NULL when not wanted). Returns BSP_OK or BSP_ERR_NOMEM. *whole is set to
+ * the side the winding lies on when it is not cut (-1 when cut). */
+static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps,
+                           bsp_winding **front, bsp_winding **back, int *whole)
+{
+    if (front)
+        *front = NULL;
+    if (back)
+        *back = NULL;
+    if ((*whole = bsp_winding_whole(w, p, eps)) >= 0)
+        return BSP_OK;
+    bsp_winding *f = NULL, *b = NULL;
+    if (front && !(f = bsp_winding_alloc(w->num_points + 4)))
+        return BSP_ERR_NOMEM;
+    if (back && !(b = bsp_winding_alloc(w->num_points + 4))) {
+        bsp_winding_free(f);
+        return BSP_ERR_NOMEM;
+    }
+    bsp_winding_fill(w, p, eps, f, b);
     if (front)
         *front = f;
     if (back)
@@ -470,18 +486,6 @@ int bsp_hull_contents(int cls, int box_hull)
     return BSP_CONTENTS_EMPTY;
 }
 
-int bsp_contents_strength(int contents)
-{
-    switch (contents) {
-    case BSP_CONTENTS_SOLID: return 5;
-    case BSP_CONTENTS_LAVA: return 4;
-    case BSP_CONTENTS_SLIME: return 3;
-    case BSP_CONTENTS_WATER: return 2;
-    case BSP_CONTENTS_SKY: return 1;
-    default: return 0;
-    }
-}
-
 /* ---- brushes ------------------------------------------------------------------------- */
 
 const char *bsp_brush_defect_name(int defect)
@@ -566,6 +570,17 @@ fail:
     return NULL;
 }
 
+/* Makes *w (a scratch winding, NULL at first) hold at least `points`
+ * points; its contents are not kept. */
+static int bsp_winding_room(bsp_winding **w, int points)
+{
+    if (*w && (*w)->max_points >= points)
+        return BSP_OK;
+    bsp_winding_free(*w);
+    *w = bsp_winding_alloc(points < 16 ? 16 : 2 * points);
+    return *w ? BSP_OK : BSP_ERR_NOMEM;
+}
+
 static void bsp_brush_bounds(bsp_brush *b)
 {
     for (int k = 0; k < 3; k++) {
@@ -592,18 +607,44 @@ int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect)
         b->sides[i].winding = NULL;
         bsp_side_free_visible(&b->sides[i]);
     }
-    for (int i = 0; i < b->num_sides; i++) {
-        bsp_winding *w = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
-        if (!w)
-            return BSP_ERR_NOMEM;
-        for (int j = 0; j < b->num_sides && w; j++) {
-            if (j == i)
-                continue;
-            if (bsp_winding_chop(&w, &pool->planes[b->sides[j].plane], BSP_FACE_EPSILON) != BSP_OK)
-                return BSP_ERR_NOMEM;
+    /* Each face is its base winding chopped by every other side (as
+     * bsp_winding_chop, the same arithmetic), in two scratch windings that
+     * grow as needed: one allocation per face instead of one per cut. */
+    bsp_winding *scratch[2] = {NULL, NULL};
+    int status = BSP_OK;
+    for (int i = 0; i < b->num_sides && status == BSP_OK; i++) {
+        bsp_winding *base = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
+        if (!base || bsp_winding_room(&scratch[0], base->num_points) != BSP_OK) {
+            bsp_winding_free(base);
+            status = BSP_ERR_NOMEM;
+            break;
         }
-        b->sides[i].winding = w;
+        scratch[0]->num_points = base->num_points;
+        memcpy(scratch[0]->points, base->points, (size_t)base->num_points * sizeof(double[3]));
+        bsp_winding_free(base);
+        int cur = 0, alive = 1;
+        for (int j = 0; j < b->num_sides && alive; j++) {
+            const bsp_dplane *p = &pool->planes[b->sides[j].plane];
+            int whole = j == i ? BSP_SIDE_BACK : bsp_winding_whole(scratch[cur], p, BSP_FACE_EPSILON);
+            if (whole == BSP_SIDE_FRONT)
+                alive = 0;
+            if (whole >= 0)
+                continue;
+            if (bsp_winding_room(&scratch[cur ^ 1], scratch[cur]->num_points + 4) != BSP_OK) {
+                status = BSP_ERR_NOMEM;
+                break;
+            }
+            scratch[cur ^ 1]->num_points = 0;
+            bsp_winding_fill(scratch[cur], p, BSP_FACE_EPSILON, NULL, scratch[cur ^ 1]);
+            cur ^= 1;
+        }
+        if (status == BSP_OK && alive && !(b->sides[i].winding = bsp_winding_copy(scratch[cur])))
+            status = BSP_ERR_NOMEM;
     }
+    bsp_winding_free(scratch[0]);
+    bsp_winding_free(scratch[1]);
+    if (status != BSP_OK)
+        return status;
     /* Sides without a face do not touch the brush: drop them. */
     int n = 0;
     for (int i = 0; i < b->num_sides; i++)
@@ -948,20 +989,36 @@ int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs
         for (int k = 0; k < 3; k++)
             corners[c][k] = (c >> k) & 1 ? -mins[k] : -maxs[k];
 
-    idx = bsp_mem_array(normals.num ? normals.num : 1, sizeof *idx);
+    idx = bsp_mem_array(normals.num + 6, sizeof *idx);
     if (!idx)
         goto done;
     int n = 0;
-    for (size_t i = 0; i < normals.num; i++) {
-        const double *nv = normals.v[i];
-        if (!bsp_is_facet((const double(*)[3])verts.v, (int)verts.num, (const double(*)[3])corners, nv))
+    for (size_t i = 0; i < normals.num + 6; i++) {
+        double h = -HUGE_VAL, nv[3] = {0, 0, 0};
+        if (i < normals.num) {
+            memcpy(nv, normals.v[i], sizeof nv);
+            if (!bsp_is_facet((const double(*)[3])verts.v, (int)verts.num, (const double(*)[3])corners, nv))
+                continue;
+            for (size_t k = 0; k < verts.num; k++)
+                if (bsp_dot3(verts.v[k], nv) > h)
+                    h = bsp_dot3(verts.v[k], nv);
+            for (int k = 0; k < 3; k++)
+                h += nv[k] * (nv[k] > 0 ? -mins[k] : -maxs[k]);
+        } else {
+            /* The clip at the coordinate limit (below), also where the
+             * sum has no axial facet of its own. */
+            int a = (int)(i - normals.num) / 2;
+            nv[a] = (i - normals.num) % 2 ? -1.0 : 1.0;
+            h = nv[a] > 0 ? b->maxs[a] - mins[a] : maxs[a] - b->mins[a];
+        }
+        /* A sum reaching past the coordinate limit is clipped there: every
+         * origin within the limit keeps its contents, and the brush stays
+         * bounded (bsp_brush_make_faces would call it unbounded). */
+        int axis = bsp_plane_type(&(bsp_dplane){{nv[0], nv[1], nv[2]}, 0});
+        if (axis < 3 && h > BSP_WORLD_LIMIT)
+            h = BSP_WORLD_LIMIT;
+        else if (i >= normals.num)
             continue;
-        double h = -HUGE_VAL;
-        for (size_t k = 0; k < verts.num; k++)
-            if (bsp_dot3(verts.v[k], nv) > h)
-                h = bsp_dot3(verts.v[k], nv);
-        for (int k = 0; k < 3; k++)
-            h += nv[k] * (nv[k] > 0 ? -mins[k] : -maxs[k]);
         int32_t pi = bsp_plane_pool_find(pool, nv, h);
         if (pi < 0)
             goto done;

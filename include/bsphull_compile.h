@@ -1,0 +1,97 @@
+/*
+ * bsphull_compile — the offline side of bsphull: reads levels (.map text)
+ * and compiles them into the models that bsphull.h loads and queries.
+ *
+ * A build step (or the bsphull tool) runs it once per level:
+ *
+ *     bsp_error err;
+ *     bsp_compile_options opt = bsp_default_compile_options();
+ *     bsp_model *m = bsp_compile_map(text, len, &opt, &err);
+ *     if (!m || bsp_model_save(m, "e1m1.bsph", &err) != BSP_OK)
+ *         fprintf(stderr, "%s\n", err.message);
+ *     bsp_model_free(m);
+ *
+ * Link libbsphull_compile and libbsphull. Memory and error rules are those
+ * of bsphull.h; the compiler allocates and works in double precision.
+ */
+#ifndef BSPHULL_COMPILE_H
+#define BSPHULL_COMPILE_H
+
+#ifdef BSP_RUNTIME_SOURCE
+#error "bsphull_compile.h is the offline side; src/runtime/ builds libbsphull without it"
+#endif
+
+#include "bsphull.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- compiling ------------------------------------------------------------- */
+
+typedef struct bsp_compile_options {
+    int num_hulls;                   /* 1..BSP_MAX_HULLS; hull 0 should be the point */
+    float hull_mins[BSP_MAX_HULLS][3];
+    float hull_maxs[BSP_MAX_HULLS][3];
+    uint32_t seed;                   /* splitter sampling; same seed, same tree */
+    int splitter_samples;            /* candidates scored per node; 0 = all */
+    int verbose;                     /* warnings to the bsp_set_log callback */
+    int store_entities;              /* keep the entity list in the model (default 1) */
+    int store_faces;                 /* keep the visible faces in the model (default 1) */
+    int contents_rule;               /* BSP_CONTENTS_RULE_*: which side decides a
+                                        brush's contents when its sides disagree */
+} bsp_compile_options;
+
+/// The first side whose texture is not hint/hintskip decides, as ericw-tools'
+/// qbsp (Brush_GetContents in qbsp/map.cc); the default.
+#define BSP_CONTENTS_RULE_ERICW 0
+/// The last side decides, as id's qbsp (the compiler Quake shipped with).
+#define BSP_CONTENTS_RULE_ID 1
+
+/// Point hull, Quake's player hull (-16,-16,-24)..(16,16,32) and Quake's
+/// large hull (-32,-32,-24)..(32,32,64).
+BSP_API bsp_compile_options bsp_default_compile_options(void);
+
+/// Most sides a .map brush may have; the parser refuses a brush with more
+/// (BSP_ERR_PARSE naming its line). A brush standing alone with more faces
+/// than BSP_MAX_DEPTH cannot compile (its inside lies below every face), so
+/// the limit is that depth: between Quake 2 qbsp3's 128 (MAX_BRUSH_SIDES)
+/// and q3map2's 1024, and LordHavoc's raised Quake qbsp limit (MAX_FACES 256).
+#define BSP_MAX_BRUSH_SIDES 256
+
+/// Compiles .map text into a model holding everything a game needs: the
+/// hulls, the entity list and the visible faces (the last two as
+/// opt->store_entities / store_faces say). On failure returns NULL and
+/// fills err (line set for syntax errors). Warnings (dropped degenerate brushes) are counted in the
+/// model's info and printed when opt->verbose. opt NULL = defaults.
+BSP_API bsp_model *bsp_compile_map(const char *text, size_t len,
+                                   const bsp_compile_options *opt, bsp_error *err);
+
+/* ---- saving ------------------------------------------------------------------ */
+
+/// Writes the model to path. A regular file (or a symbolic link to one) is
+/// replaced through a temporary file and a rename: on failure the old file
+/// is untouched and no partial file is left; the file keeps its mode (a new
+/// one gets 0666 less the umask) and a link stays a link. A device, FIFO or
+/// socket is written to as a stream. A directory or a link to nothing gives
+/// BSP_ERR_IO.
+BSP_API int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
+/// Reads and fully validates a .bsph file.
+/// Serialises to a fresh buffer (free with bsp_free); returns its size or 0.
+BSP_API size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
+
+/* ---- visible faces ------------------------------------------------------------ */
+
+/// Builds the faces of the level text that m was compiled from (the same
+/// .map text); bsp_compile_map stores them in the model (bsp_model_faces)
+/// unless opt->store_faces is 0. NULL with err filled on failure (BSP_ERR_PARSE for the
+/// text, BSP_ERR_NO_HULL when a submodel has no point hull, BSP_ERR_RANGE
+/// when the text's submodels do not match m's).
+BSP_API bsp_face_set *bsp_faces_build(const bsp_model *m, const char *map_text, size_t len, bsp_error *err);
+BSP_API void bsp_faces_free(bsp_face_set *s);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,193 @@
+/* The run-time model: one allocation holding every flat array
+ * (bsp_model_alloc), and the read-only accessors of bsphull.h. Its other
+ * jobs live beside it: validation (model_check.c), the .bsph reader
+ * (model_load.c), and on the offline side the flattener
+ * (src/compile/model_build.c) and the writer (model_save.c). */
+#include "model.h"
+
+#include "mem.h"
+
+#include <string.h>
+
+#define BSP_QNODE_ALIGN 64
+
+typedef struct bsp_model_layout {
+    size_t planes, plane_types, nodes, hulls, submodels, qnodes, total;
+    size_t entities, pairs, strings, faces, face_vertices;
+} bsp_model_layout;
+
+/* Sections 16-byte aligned (bsp_mem_alloc's alignment; a plane stays in
+ * one cache line); qnodes last, with slack to align them to 64 whatever
+ * address the block gets. */
+static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout *l)
+{
+    size_t off = sizeof(struct bsp_model), qbytes, slots;
+    if (bsp_size_mul(c->submodels, c->hulls, &slots) ||
+        bsp_size_take(&off, c->nodes, sizeof(bsp_node), 16, &l->nodes) ||
+        bsp_size_take(&off, c->planes, sizeof(bsp_plane), 16, &l->planes) ||
+        bsp_size_take(&off, slots, sizeof(bsp_hull), 16, &l->hulls) ||
+        bsp_size_take(&off, c->submodels, sizeof(bsp_submodel), 16, &l->submodels) ||
+        bsp_size_take(&off, c->planes, 1, 16, &l->plane_types) ||
+        bsp_size_take(&off, c->entities, sizeof(bsp_model_entity), 16, &l->entities) ||
+        bsp_size_take(&off, c->pairs, sizeof(bsp_model_pair), 16, &l->pairs) ||
+        bsp_size_take(&off, c->string_bytes, 1, 16, &l->strings) ||
+        bsp_size_take(&off, c->faces, sizeof(bsp_face), 16, &l->faces) ||
+        bsp_size_take(&off, c->face_vertices, 3 * sizeof(float), 16, &l->face_vertices) ||
+        bsp_size_align(&off, 16))
+        return -1;
+    l->qnodes = off;
+    if (bsp_size_mul(c->nodes, sizeof(bsp_qnode), &qbytes) || bsp_size_add(&off, qbytes) ||
+        bsp_size_add(&off, BSP_QNODE_ALIGN - 16))
+        return -1;
+    l->total = off;
+    return 0;
+}
+
+/* Allocates a model with room for the given counts and points its arrays
+ * into the block; the arrays are left for the caller to fill. */
+bsp_model *bsp_model_alloc(const bsp_model_counts *c, bsp_error *err)
+{
+    bsp_model_layout l;
+    if (bsp_model_layout_compute(c, &l)) {
+        bsp_fail(err, BSP_ERR_NOMEM, 0, "model size overflows");
+        return NULL;
+    }
+    unsigned char *block = bsp_mem_alloc(l.total);
+    if (!block) {
+        bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory allocating a model of %zu bytes", l.total);
+        return NULL;
+    }
+    memset(block, 0, l.total);
+    bsp_model *m = (bsp_model *)block;
+    m->num_planes = (uint32_t)c->planes;
+    m->num_nodes = (uint32_t)c->nodes;
+    m->num_submodels = (uint32_t)c->submodels;
+    m->num_hulls = (uint32_t)c->hulls;
+    m->planes = (const bsp_plane *)(block + l.planes);
+    m->plane_types = block + l.plane_types;
+    m->nodes = (const bsp_node *)(block + l.nodes);
+    m->hulls = (const bsp_hull *)(block + l.hulls);
+    m->submodels = (const bsp_submodel *)(block + l.submodels);
+    m->num_entities = (uint32_t)c->entities;
+    m->num_pairs = (uint32_t)c->pairs;
+    m->num_string_bytes = (uint32_t)c->string_bytes;
+    m->entities = (const bsp_model_entity *)(block + l.entities);
+    m->pairs = (const bsp_model_pair *)(block + l.pairs);
+    m->strings = (const char *)(block + l.strings);
+    m->faces.faces = (const bsp_face *)(block + l.faces);
+    m->faces.num_faces = c->faces;
+    m->faces.vertices = (const float *)(block + l.face_vertices);
+    m->faces.num_vertices = c->face_vertices;
+    size_t q = l.qnodes, mis = ((uintptr_t)block + q) % BSP_QNODE_ALIGN;
+    if (mis)
+        q += BSP_QNODE_ALIGN - mis; /* within the slack: block is 16-aligned */
+    m->qnodes = (const bsp_qnode *)(block + q);
+    m->bytes = l.total;
+    return m;
+}
+
+
+/* The counts of an existing model. */
+bsp_model_counts bsp_model_counts_of(const bsp_model *m)
+{
+    bsp_model_counts c = {m->num_planes, m->num_nodes, m->num_submodels, m->num_hulls, m->num_entities,
+                          m->num_pairs, m->num_string_bytes, m->faces.num_faces, m->faces.num_vertices};
+    return c;
+}
+
+void bsp_model_free(bsp_model *m)
+{
+    bsp_mem_free(m);
+}
+
+const bsp_hull *bsp_model_point_hull(const bsp_model *m, int submodel)
+{
+    const bsp_hull *h = bsp_model_hull(m, submodel, 0);
+    if (h && h->mins[0] == 0 && h->mins[1] == 0 && h->mins[2] == 0 && h->maxs[0] == 0 && h->maxs[1] == 0 &&
+        h->maxs[2] == 0)
+        return h;
+    const float zero[3] = {0, 0, 0};
+    return bsp_model_hull_for_box(m, submodel, zero, zero);
+}
+
+/* ---- accessors -------------------------------------------------------------------- */
+
+bsp_model_info bsp_model_get_info(const bsp_model *m)
+{
+    bsp_model_info info;
+    memset(&info, 0, sizeof info);
+    if (!m)
+        return info;
+    info.num_submodels = (int)m->num_submodels;
+    info.num_hulls = (int)m->num_hulls;
+    info.num_planes = (int)m->num_planes;
+    info.num_nodes = (int)m->num_nodes;
+    info.dropped_brushes = m->dropped_brushes;
+    for (uint32_t s = 0; s < m->num_submodels; s++)
+        info.mixed_contents_brushes += m->submodels[s].mixed_brushes;
+    info.num_entities = (int)m->num_entities;
+    info.num_faces = m->faces.num_faces;
+    info.bytes = m->bytes;
+    return info;
+}
+
+const bsp_plane *bsp_model_planes(const bsp_model *m)
+{
+    return m ? m->planes : NULL;
+}
+
+const bsp_node *bsp_model_nodes(const bsp_model *m)
+{
+    return m ? m->nodes : NULL;
+}
+
+int bsp_model_submodel_bounds(const bsp_model *m, int submodel, float mins[3], float maxs[3])
+{
+    if (!m || !mins || !maxs)
+        return BSP_ERR_ARGUMENT;
+    if (submodel < 0 || (uint32_t)submodel >= m->num_submodels)
+        return BSP_ERR_RANGE;
+    memcpy(mins, m->submodels[submodel].mins, sizeof m->submodels[submodel].mins);
+    memcpy(maxs, m->submodels[submodel].maxs, sizeof m->submodels[submodel].maxs);
+    return BSP_OK;
+}
+
+int bsp_model_submodel_origin(const bsp_model *m, int submodel, float origin[3])
+{
+    if (!m || !origin)
+        return BSP_ERR_ARGUMENT;
+    if (submodel < 0 || (uint32_t)submodel >= m->num_submodels)
+        return BSP_ERR_RANGE;
+    memcpy(origin, m->submodels[submodel].origin, sizeof m->submodels[submodel].origin);
+    return BSP_OK;
+}
+
+const bsp_hull *bsp_model_hull(const bsp_model *m, int submodel, int hull)
+{
+    if (!m || submodel < 0 || (uint32_t)submodel >= m->num_submodels || hull < 0 ||
+        (uint32_t)hull >= m->num_hulls)
+        return NULL;
+    return &m->hulls[(size_t)submodel * m->num_hulls + (size_t)hull];
+}
+
+const bsp_hull *bsp_model_hull_for_box(const bsp_model *m, int submodel, const float mins[3],
+                                       const float maxs[3])
+{
+    if (!m || !mins || !maxs || submodel < 0 || (uint32_t)submodel >= m->num_submodels)
+        return NULL;
+    if (!bsp_finite3(mins) || !bsp_finite3(maxs))
+        return NULL;
+    const bsp_hull *hulls = &m->hulls[(size_t)submodel * m->num_hulls];
+    for (uint32_t k = 0; k < m->num_hulls; k++) {
+        const bsp_hull *h = &hulls[k];
+        int match = 1;
+        for (int c = 0; c < 3; c++) {
+            if (!(fabsf(h->mins[c] - mins[c]) <= BSP_HULL_BOX_TOLERANCE &&
+                  fabsf(h->maxs[c] - maxs[c]) <= BSP_HULL_BOX_TOLERANCE))
+                match = 0;
+        }
+        if (match)
+            return h;
+    }
+    return NULL;
+}
