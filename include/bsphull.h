@@ -185,6 +185,8 @@ typedef struct bsp_model_info {
     int num_planes;
     int num_nodes;
     int dropped_brushes; /* degenerate/unbounded brushes skipped at compile */
+    int mixed_contents_brushes; /* brushes whose sides disagree on contents (the
+                                   compile option contents_rule decided) */
     int num_entities;    /* bsp_model_num_entities */
     size_t num_faces;    /* bsp_model_faces(m)->num_faces */
     size_t bytes;        /* size of the model's single allocation */
@@ -196,6 +198,12 @@ BSP_API const bsp_plane *bsp_model_planes(const bsp_model *m);
 BSP_API const bsp_node *bsp_model_nodes(const bsp_model *m);
 /// Bounds of a submodel's brushes (point hull), in its own frame.
 BSP_API int bsp_model_submodel_bounds(const bsp_model *m, int submodel, float mins[3], float maxs[3]);
+/// A brush entity's origin: the centre of the bounds of its first brush
+/// textured `origin` (ericw-tools' qbsp: rotating entities), (0,0,0) without
+/// one. Its brushes are compiled relative to it, so the game places the
+/// submodel at the entity's position. BSP_OK, BSP_ERR_ARGUMENT (NULL) or
+/// BSP_ERR_RANGE (submodel).
+BSP_API int bsp_model_submodel_origin(const bsp_model *m, int submodel, float origin[3]);
 
 /// Hull `hull` (0..num_hulls-1) of `submodel`; NULL when out of range.
 BSP_API const bsp_hull *bsp_model_hull(const bsp_model *m, int submodel, int hull);

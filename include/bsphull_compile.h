@@ -38,7 +38,15 @@ typedef struct bsp_compile_options {
     int verbose;                     /* warnings to the bsp_set_log callback */
     int store_entities;              /* keep the entity list in the model (default 1) */
     int store_faces;                 /* keep the visible faces in the model (default 1) */
+    int contents_rule;               /* BSP_CONTENTS_RULE_*: which side decides a
+                                        brush's contents when its sides disagree */
 } bsp_compile_options;
+
+/// The first side whose texture is not hint/hintskip decides, as ericw-tools'
+/// qbsp (Brush_GetContents in qbsp/map.cc); the default.
+#define BSP_CONTENTS_RULE_ERICW 0
+/// The last side decides, as id's qbsp (the compiler Quake shipped with).
+#define BSP_CONTENTS_RULE_ID 1
 
 /// Point hull, Quake's player hull (-16,-16,-24)..(16,16,32) and Quake's
 /// large hull (-32,-32,-24)..(32,32,64).

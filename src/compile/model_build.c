@@ -336,6 +336,9 @@ static int bsp_build_run(bsp_flattener *b)
     if ((size_t)in->num_submodels > (size_t)INT32_MAX / BSP_MAX_HULLS)
         return bsp_fail(b->err, BSP_ERR_RANGE, 0, "%d submodels is too many", in->num_submodels);
     for (int s = 0; s < in->num_submodels; s++) {
+        const float *o = in->submodels[s].origin;
+        if (!isfinite(o[0]) || !isfinite(o[1]) || !isfinite(o[2]) || in->submodels[s].mixed_brushes < 0)
+            return bsp_fail(b->err, BSP_ERR_HULL, 0, "submodel %d: origin not finite or negative count", s);
         if (!bsp_box_valid(in->submodels[s].mins, in->submodels[s].maxs))
             return bsp_fail(b->err, BSP_ERR_HULL, 0, "submodel %d: bounds non-finite or mins > maxs", s);
     }

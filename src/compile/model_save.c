@@ -89,7 +89,9 @@ size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err)
         for (int c = 0; c < 3; c++) {
             bsp_put_f32(p + 4 * c, m->submodels[s].mins[c]);
             bsp_put_f32(p + 12 + 4 * c, m->submodels[s].maxs[c]);
+            bsp_put_f32(p + 24 + 4 * c, m->submodels[s].origin[c]);
         }
+        bsp_put_i32(p + 36, m->submodels[s].mixed_brushes);
     }
     p = buf + offset[BSP_FILE_SECTION_ENTITIES];
     for (uint32_t e = 0; e < m->num_entities; e++, p += BSP_FILE_ENTITY_SIZE) {

@@ -487,7 +487,7 @@ bsp_model *bsp_quake_bsp_model(const bsp_quake_bsp *q, bsp_error *err)
     bsp_dplane *planes = bsp_mem_array(q->num_planes ? q->num_planes : 1, sizeof *planes);
     bsp_build_hull *hulls = bsp_mem_calloc(slots, sizeof *hulls);
     size_t *first = bsp_mem_array(slots, sizeof *first);
-    bsp_submodel *subs = bsp_mem_array(q->num_models, sizeof *subs);
+    bsp_submodel *subs = bsp_mem_calloc(q->num_models, sizeof *subs);
     bsp_model *m = NULL;
     int st = BSP_OK;
     if (!planes || !hulls || !first || !subs || bsp_mem_reserve((void **)&c.stack, &c.max_stack, 64, sizeof *c.stack)) {
@@ -502,6 +502,10 @@ bsp_model *bsp_quake_bsp_model(const bsp_quake_bsp *q, bsp_error *err)
     for (size_t s = 0; s < q->num_models && st == BSP_OK; s++) {
         memcpy(subs[s].mins, q->models[s].mins, sizeof subs[s].mins);
         memcpy(subs[s].maxs, q->models[s].maxs, sizeof subs[s].maxs);
+        /* dmodel_t's origin: where a compiler that honours origin brushes
+         * (hipnotic's rotating entities) put the model's own frame; zero
+         * otherwise, as bsp_submodel.origin is without an origin brush. */
+        memcpy(subs[s].origin, q->models[s].origin, sizeof subs[s].origin);
         for (size_t h = 0; h < nh && st == BSP_OK; h++) {
             bsp_build_hull *bh = &hulls[s * nh + h];
             first[s * nh + h] = c.num_nodes;

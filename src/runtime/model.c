@@ -123,6 +123,8 @@ bsp_model_info bsp_model_get_info(const bsp_model *m)
     info.num_planes = (int)m->num_planes;
     info.num_nodes = (int)m->num_nodes;
     info.dropped_brushes = m->dropped_brushes;
+    for (uint32_t s = 0; s < m->num_submodels; s++)
+        info.mixed_contents_brushes += m->submodels[s].mixed_brushes;
     info.num_entities = (int)m->num_entities;
     info.num_faces = m->faces.num_faces;
     info.bytes = m->bytes;
@@ -147,6 +149,16 @@ int bsp_model_submodel_bounds(const bsp_model *m, int submodel, float mins[3], f
         return BSP_ERR_RANGE;
     memcpy(mins, m->submodels[submodel].mins, sizeof m->submodels[submodel].mins);
     memcpy(maxs, m->submodels[submodel].maxs, sizeof m->submodels[submodel].maxs);
+    return BSP_OK;
+}
+
+int bsp_model_submodel_origin(const bsp_model *m, int submodel, float origin[3])
+{
+    if (!m || !origin)
+        return BSP_ERR_ARGUMENT;
+    if (submodel < 0 || (uint32_t)submodel >= m->num_submodels)
+        return BSP_ERR_RANGE;
+    memcpy(origin, m->submodels[submodel].origin, sizeof m->submodels[submodel].origin);
     return BSP_OK;
 }
 

@@ -22,6 +22,9 @@
 
 typedef struct bsp_submodel {
     float mins[3], maxs[3]; /* bounds of the submodel's point-hull brushes */
+    float origin[3];        /* centre of its origin brush (0 without one); the
+                               brushes are stored relative to it */
+    int32_t mixed_brushes;  /* brushes whose sides disagree on contents */
 } bsp_submodel;
 
 /* A node with its plane inlined, derived from nodes[] and planes[] when a
@@ -170,18 +173,20 @@ bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, 
  *   plane_types   1 byte : u8 BSP_PLANE_*
  *   nodes        12 bytes: i32 plane, i32 child[2]
  *   hulls        32 bytes: i32 root, f32 mins[3], f32 maxs[3], u32 depth
- *   submodels    24 bytes: f32 mins[3], f32 maxs[3]
+ *   submodels    40 bytes: f32 mins[3], f32 maxs[3], f32 origin[3],
+ *                          i32 mixed_brushes
  *   entities     12 bytes: u32 first_pair, u32 num_pairs, i32 submodel
  *   pairs         8 bytes: u32 key, u32 value (offsets into strings)
  *   strings       1 byte : NUL-terminated keys and values
  *   faces        40 bytes: i32 leaf, i32 submodel, i32 contents, i32 leaf_contents,
  *                          f32 normal[3], f32 dist, u32 first_vertex, u32 num_vertices
  *   face_vertices 12 bytes: f32 xyz
- * Version 1 files (no entities or faces) are refused with a message to
- * rebuild them. The checksum is CRC-32 (zlib's) over the whole file except its own four
+ * Version 1 files (no entities or faces) and version 2 files (24-byte
+ * submodels: no origin, no count of mixed-contents brushes) are refused
+ * with a message to rebuild them. The checksum is CRC-32 (zlib's) over the whole file except its own four
  * bytes. */
 #define BSP_FILE_MAGIC "BSPH"
-#define BSP_FILE_VERSION 2u
+#define BSP_FILE_VERSION 3u
 #define BSP_FILE_BYTE_ORDER 0x01020304u /* stored LE: 04 03 02 01 */
 #define BSP_FILE_HEADER_SIZE 256u
 
@@ -221,7 +226,7 @@ bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, 
 #define BSP_FILE_PLANE_TYPE_SIZE 1
 #define BSP_FILE_NODE_SIZE 12
 #define BSP_FILE_HULL_SIZE 32
-#define BSP_FILE_SUBMODEL_SIZE 24
+#define BSP_FILE_SUBMODEL_SIZE 40
 #define BSP_FILE_ENTITY_SIZE 12
 #define BSP_FILE_PAIR_SIZE 8
 #define BSP_FILE_STRING_SIZE 1

@@ -153,6 +153,12 @@ static int bsp_model_validate_submodels(const bsp_model *m, bsp_error *err)
     for (uint32_t s = 0; s < m->num_submodels; s++) {
         if (!bsp_box_valid(m->submodels[s].mins, m->submodels[s].maxs))
             return bsp_fail(err, BSP_ERR_HULL, 0, "submodel %u: bounds non-finite or mins > maxs", s);
+        const float *o = m->submodels[s].origin;
+        if (!isfinite(o[0]) || !isfinite(o[1]) || !isfinite(o[2]))
+            return bsp_fail(err, BSP_ERR_HULL, 0, "submodel %u: origin is not finite", s);
+        if (m->submodels[s].mixed_brushes < 0)
+            return bsp_fail(err, BSP_ERR_HULL, 0, "submodel %u: %d mixed-contents brushes is negative", s,
+                            (int)m->submodels[s].mixed_brushes);
     }
     return BSP_OK;
 }
