@@ -134,7 +134,7 @@ int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err)
     size_t size = bsp_model_to_memory(m, &image, err);
     if (!size)
         return err ? err->status : BSP_ERR_NOMEM;
-    int status = bsp_file_write_atomic(path, image, size, err);
+    int status = bsp_file_write(path, image, size, err);
     bsp_mem_free(image);
     return status;
 }
