@@ -348,7 +348,9 @@ static int bsp_faces_edge_fn(void *ctx, bsp_winding *w, int32_t leaf, int conten
  * half-spaces on its path, closed by a box around the level), pushing the
  * cell's faces through the tree to find its neighbours (portals, in
  * effect) and flooding from the cells that touch the box. */
-static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves *lv)
+/* The hull's leaves that are not solid, in preorder, with every node's
+ * parent slot, and the index from a leaf id to its place in that list. */
+static int bsp_faces_collect_leaves(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves *lv)
 {
     const bsp_model *m = b->m;
     int32_t root = h->root;
@@ -410,7 +412,18 @@ static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves
         b->slot_of_leaf[i] = -1;
     for (size_t i = 0; i < lv->n; i++)
         b->slot_of_leaf[lv->leaf[i] - b->slot_leaf_base] = (int32_t)i;
+    return BSP_OK;
+}
 
+/* The cell of each leaf (its path's half-spaces inside the world's box
+ * with a margin) as a brush; a side on the box marks the leaf outside,
+ * every other side is pushed down the tree to record which leaves it
+ * touches (bsp_faces_edge_fn), the adjacency the flood walks. */
+static int bsp_faces_cell_adjacency(bsp_fbuild *b, const bsp_hull *h, const bsp_fleaves *lv)
+{
+    const bsp_model *m = b->m;
+    int32_t root = h->root;
+    int st = BSP_OK;
     const bsp_submodel *sm = &m->submodels[0];
     double lo[3], hi[3];
     for (int k = 0; k < 3; k++) {
@@ -469,6 +482,13 @@ static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves
     bsp_mem_free(planes);
     if (st != BSP_OK)
         return st;
+    return st;
+}
+
+/* Marks every leaf reachable from a leaf on the box through the
+ * adjacency (both ways), breadth first. */
+static int bsp_faces_flood(bsp_fbuild *b, const bsp_fleaves *lv)
+{
     /* flood from the cells on the box through the adjacency (both ways) */
     size_t ns = lv->n;
     uint32_t *start = bsp_mem_calloc(ns + 1, sizeof *start);
@@ -508,6 +528,19 @@ static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves
     bsp_mem_free(adj);
     bsp_mem_free(queue);
     return BSP_OK;
+}
+
+/* Which leaves of the world's point hull the void outside the level
+ * reaches (b->outside), as qbsp's outside fill: collect the leaves, find
+ * which touch which through their cells, flood from the box. */
+static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves *lv)
+{
+    int st = bsp_faces_collect_leaves(b, h, lv);
+    if (st == BSP_OK)
+        st = bsp_faces_cell_adjacency(b, h, lv);
+    if (st == BSP_OK)
+        st = bsp_faces_flood(b, lv);
+    return st;
 }
 
 /* Drops the world's fragments that face the outside void, unless the

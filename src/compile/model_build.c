@@ -166,13 +166,23 @@ static int bsp_build_reserve_scratch(bsp_flattener *b, size_t n)
  * Messages are formatted only when a check fails: the walk visits every
  * node of the level, and formatting a location per node took about 45% of
  * bsp_model_build on E1M1 (1.7 ms of 13,527 nodes, now 0.94 ms). */
-static int bsp_build_flatten(bsp_flattener *b, size_t k)
-{
-    const bsp_build_input *in = b->in;
-    const bsp_build_hull *h = &in->hulls[k];
-    bsp_hull *out = &b->hulls[k];
-    int sub = (int)(k / (size_t)in->num_hulls), hull = (int)(k % (size_t)in->num_hulls);
+/* One hull being flattened: its input, its output record, where it is. */
+typedef struct bsp_build_job {
+    const bsp_build_hull *h;
+    bsp_hull *out;
+    int sub, hull;
+    size_t count; /* input nodes reached from the root, in b->order */
+    size_t first; /* its first output node */
+} bsp_build_job;
 
+/* The hull's box and root, and room for its nodes: BSP_OK to walk its
+ * tree, or an error; a root that is a leaf is the whole hull (*done). */
+static int bsp_build_start(bsp_flattener *b, bsp_build_job *j, int *done)
+{
+    const bsp_build_hull *h = j->h;
+    int sub = j->sub, hull = j->hull;
+    bsp_hull *out = j->out;
+    *done = 0;
     if (!bsp_box_valid(h->mins, h->maxs))
         return bsp_fail(b->err, BSP_ERR_HULL, 0, "submodel %d hull %d: box is non-finite or has mins > maxs", sub,
                         hull);
@@ -184,6 +194,7 @@ static int bsp_build_flatten(bsp_flattener *b, size_t k)
             return bsp_fail(b->err, BSP_ERR_CONTENTS, 0, "submodel %d hull %d: root %d is not a contents value", sub,
                             hull, h->root);
         out->root = h->root;
+        *done = 1;
         return BSP_OK;
     }
     if (h->num_nodes > INT32_MAX)
@@ -197,6 +208,18 @@ static int bsp_build_flatten(bsp_flattener *b, size_t k)
     if (bsp_build_reserve_scratch(b, h->num_nodes))
         return bsp_fail(b->err, BSP_ERR_NOMEM, 0, "out of memory flattening submodel %d hull %d", sub, hull);
 
+    return BSP_OK;
+}
+
+/* Preorder from the root (front subtree first) on the explicit stack:
+ * every node reached once (a second parent or a cycle is an error), its
+ * plane mapped to an output plane, its children checked and, where the
+ * plane was flipped to +axis, swapped. */
+static int bsp_build_walk(bsp_flattener *b, bsp_build_job *j)
+{
+    const bsp_build_input *in = b->in;
+    const bsp_build_hull *h = j->h;
+    int sub = j->sub, hull = j->hull;
     bsp_build_slot *slots = b->slots;
     for (size_t i = 0; i < h->num_nodes; i++)
         slots[i].parent = -2;
@@ -247,7 +270,16 @@ static int bsp_build_flatten(bsp_flattener *b, size_t k)
         }
     }
 
-    /* Collapse bottom-up: reverse preorder sees children before parents. */
+    j->count = count;
+    return BSP_OK;
+}
+
+/* Collapse bottom-up: a node whose children are equal leaves becomes that
+ * leaf (slot.leaf < 0); reverse preorder sees children before parents. */
+static void bsp_build_collapse(bsp_flattener *b, const bsp_build_job *j)
+{
+    bsp_build_slot *slots = b->slots;
+    size_t count = j->count;
     for (size_t i = count; i-- > 0;) {
         bsp_build_slot *sl = &slots[b->order[i]];
         int32_t r[2];
@@ -257,7 +289,14 @@ static int bsp_build_flatten(bsp_flattener *b, size_t k)
         }
         sl->leaf = (r[0] < 0 && r[0] == r[1]) ? r[0] : 0;
     }
+}
 
+/* The kept nodes appended to the output in preorder, children renumbered. */
+static int bsp_build_emit(bsp_flattener *b, bsp_build_job *j)
+{
+    int sub = j->sub, hull = j->hull;
+    bsp_build_slot *slots = b->slots;
+    size_t count = j->count;
     /* Kept nodes are closed under parents, so the kept subsequence of the
      * preorder is the preorder of the collapsed tree. */
     size_t first = b->num_nodes, kept = 0;
@@ -287,6 +326,19 @@ static int bsp_build_flatten(bsp_flattener *b, size_t k)
     }
     b->num_nodes = next;
 
+    j->first = first;
+    return BSP_OK;
+}
+
+/* The hull's root and depth (longest root-to-leaf path, bottom-up over the
+ * new nodes), refused beyond BSP_MAX_DEPTH. */
+static int bsp_build_finish(bsp_flattener *b, const bsp_build_job *j)
+{
+    const bsp_build_hull *h = j->h;
+    int sub = j->sub, hull = j->hull;
+    bsp_hull *out = j->out;
+    const bsp_build_slot *slots = b->slots;
+    size_t first = j->first, next = b->num_nodes;
     const bsp_build_slot *root = &slots[h->root];
     if (root->leaf < 0) {
         out->root = root->leaf;
@@ -307,6 +359,29 @@ static int bsp_build_flatten(bsp_flattener *b, size_t k)
         return bsp_fail(b->err, BSP_ERR_DEPTH, 0, "submodel %d hull %d: depth %u exceeds BSP_MAX_DEPTH (%d)", sub,
                         hull, out->depth, BSP_MAX_DEPTH);
     return BSP_OK;
+}
+
+/* Flattens hull slot k: check, walk, collapse, emit, depth. */
+static int bsp_build_flatten(bsp_flattener *b, size_t k)
+{
+    const bsp_build_input *in = b->in;
+    bsp_build_job j;
+    memset(&j, 0, sizeof j);
+    j.h = &in->hulls[k];
+    j.out = &b->hulls[k];
+    j.sub = (int)(k / (size_t)in->num_hulls);
+    j.hull = (int)(k % (size_t)in->num_hulls);
+    int done, s = bsp_build_start(b, &j, &done);
+    if (s != BSP_OK || done)
+        return s;
+    s = bsp_build_walk(b, &j);
+    if (s != BSP_OK)
+        return s;
+    bsp_build_collapse(b, &j);
+    s = bsp_build_emit(b, &j);
+    if (s != BSP_OK)
+        return s;
+    return bsp_build_finish(b, &j);
 }
 
 static void bsp_flattener_free(bsp_flattener *b)

@@ -19,6 +19,37 @@ typedef struct bsp_trace_item {
     int32_t enter;
 } bsp_trace_item;
 
+/* What the walk has seen of the leaves so far. A local of the walk that
+ * only inlined phases touch, so that it stays in registers. */
+typedef struct bsp_trace_leaves {
+    int state;          /* 0 before the first leaf, 1 in the starting solid, 2 free */
+    float free_from;    /* fraction where the free stretch before the hit began */
+    int start_contents; /* of the starting solid */
+} bsp_trace_leaves;
+
+/* One sweep's inputs and the path its walk took, on the caller's stack
+ * (ioquake3's traceWork_t): placing the end takes it instead of a dozen
+ * parameters. The walk fills the inputs only at a hit, so that a sweep
+ * without one pays for none of it; its per-node variables (node, t0, t1,
+ * the stack pointer) stay locals of the loop, in registers. */
+typedef struct bsp_trace_work {
+    const bsp_model *m;
+    const bsp_hull *h;
+    const float *s, *e; /* start, end */
+    float skin;
+    uint32_t mask;      /* BSP_CONTENTS_BIT()s that block */
+    /* Piecewise walks only: the nodes from the root down to the one walked
+     * now, and path_len, the length of the part above the piece last taken
+     * off the stack. A hit's piece always comes off the stack, and the free
+     * point placed before it lies on the near side of the node that cut it,
+     * so that part is the path the end's check starts along
+     * (bsp_trace_contents_along): on E1M1 sweeps across the level it made
+     * them about 7% faster, the check of the end being a tenth of their
+     * time. path_len is 0 for the other walk: the check starts at the root. */
+    int32_t path[BSP_MAX_DEPTH];
+    int path_len;
+} bsp_trace_work;
+
 /* When the point backed off from the hit plane lands in solid after
  * rounding, it is pulled back towards the last certainly free point in
  * steps of 2^-8, 2^-7, ... 1 of the way: the first tries stay close to the
@@ -160,12 +191,11 @@ static void bsp_trace_point_at(const double s[3], const double d[3], double t, f
  * the segment, then verified against the tree and pulled back towards t_lo,
  * the start of the free stretch before the hit, if rounding put it inside.
  * Returns 0 when no free point was found. */
-BSP_TRACE_NOINLINE static int bsp_trace_place_end(const bsp_model *m, const bsp_hull *h,
-                                                  const float s[3], const float e[3],
-                                                  int32_t enter, double t_hit, double t_lo,
-                                                  float skin, uint32_t mask, const int32_t *path,
-                                                  int path_len, bsp_trace *tr)
+BSP_TRACE_NOINLINE static int bsp_trace_place_end(const bsp_trace_work *w, int32_t enter, double t_hit,
+                                                  double t_lo, bsp_trace *tr)
 {
+    const bsp_model *m = w->m;
+    const float *s = w->s, *e = w->e;
     const bsp_plane *hp = &m->planes[enter >> 1];
     double sign = (enter & 1) ? -1.0 : 1.0;
     double n[3] = {sign * hp->normal[0], sign * hp->normal[1], sign * hp->normal[2]};
@@ -181,7 +211,7 @@ BSP_TRACE_NOINLINE static int bsp_trace_place_end(const bsp_model *m, const bsp_
         double t = ds / rate;
         if (t >= t_lo && t <= 1)
             t_hit = t;
-        t_end = t_hit - (double)skin / rate;
+        t_end = t_hit - (double)w->skin / rate;
     } else {
         t_end = t_lo;
     }
@@ -193,9 +223,9 @@ BSP_TRACE_NOINLINE static int bsp_trace_place_end(const bsp_model *m, const bsp_
     int k = 0;
     for (;;) {
         bsp_trace_point_at(sd, dd, t_end, p);
-        int c = path_len > 0 ? bsp_trace_contents_along(m, path, path_len, p)
-                             : bsp_trace_point_contents(m, h->root, p);
-        if (!bsp_trace_blocks(mask, c))
+        int c = w->path_len > 0 ? bsp_trace_contents_along(m, w->path, w->path_len, p)
+                                : bsp_trace_point_contents(m, w->h->root, p);
+        if (!bsp_trace_blocks(w->mask, c))
             break;
         if (k > BSP_TRACE_RETRIES)
             return 0;
@@ -213,6 +243,61 @@ BSP_TRACE_NOINLINE static int bsp_trace_place_end(const bsp_model *m, const bsp_
     tr->plane.normal[2] = (enter & 1) ? -hp->normal[2] + 0.0f : hp->normal[2];
     tr->plane.dist = (enter & 1) ? -hp->dist + 0.0f : hp->dist;
     return 1;
+}
+
+/* A leaf reached by the walk, in order of fraction from t0: 1 when it is
+ * the hit (blocking after a free leaf), else 0 with the state advanced
+ * (the starting solid noted, or the free stretch begun). */
+static BSP_TRACE_INLINE int bsp_trace_leaf(bsp_trace_leaves *lv, uint32_t mask, int32_t contents, float t0,
+                                           bsp_trace *tr)
+{
+    if (bsp_trace_blocks(mask, contents)) {
+        if (lv->state == 2)
+            return 1;
+        if (lv->state == 0) {
+            tr->start_solid = 1;
+            lv->start_contents = contents;
+            lv->state = 1;
+        }
+    } else {
+        if (lv->state == 1)
+            lv->free_from = t0;
+        lv->state = 2;
+    }
+    return 0;
+}
+
+/* The result when the walk ran out of pieces without a hit: all solid, or
+ * free to the end. */
+static BSP_TRACE_INLINE bsp_trace bsp_trace_no_hit(const bsp_trace_leaves *lv, const float s[3],
+                                                   const float e[3], bsp_trace tr)
+{
+    if (lv->state == 1) {
+        tr.all_solid = 1;
+        tr.fraction = 0.0f;
+        tr.contents = lv->start_contents;
+        memcpy(tr.end, s, sizeof tr.end);
+    } else {
+        tr.fraction = 1.0f;
+        memcpy(tr.end, e, sizeof tr.end);
+    }
+    return tr;
+}
+
+/* The result of a hit on leaf `contents` entered through `enter` at t0,
+ * the free stretch before it having begun at free_from. */
+static bsp_trace bsp_trace_hit(const bsp_trace_work *w, int32_t contents, int32_t enter, float t0,
+                               float free_from, bsp_trace tr)
+{
+    tr.contents = contents;
+    if (!bsp_trace_place_end(w, enter, t0, free_from, &tr)) {
+        /* Only possible after starting in solid: no free point between
+         * leaving it and the next hit. */
+        tr.fraction = 0.0f;
+        memcpy(tr.end, w->s, sizeof tr.end);
+        memset(&tr.plane, 0, sizeof tr.plane);
+    }
+    return tr;
 }
 
 /* The walk. The segment is cut at every node whose plane it crosses into a
@@ -240,24 +325,15 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
                                                     const int piecewise)
 {
     const bsp_qnode *q = m->qnodes;
+    bsp_trace_work w; /* the path only, until a hit fills in the rest */
+    w.path_len = 0;
+    bsp_trace_leaves lv = {0, 0.0f, BSP_CONTENTS_EMPTY};
     bsp_trace_item stack[BSP_MAX_DEPTH];
-    int sp = 0;
+    uint16_t path_at[BSP_MAX_DEPTH]; /* piecewise: per stack item, the path's length at its cut */
+    int sp = 0, depth = 0;
     int32_t node = h->root;
     int32_t enter = -1;
-    /* Piecewise only: the nodes from the root down to the one walked now,
-     * and the length of the part above the piece last taken off the stack.
-     * A hit's piece always comes off the stack, and the free point placed
-     * before it lies on the near side of the node that cut it, so that part
-     * is the path the end's check starts along (bsp_trace_contents_along):
-     * on E1M1 sweeps across the level it made them about 7% faster, the
-     * check of the end being a tenth of their time. */
-    int32_t path[BSP_MAX_DEPTH];
-    uint16_t path_at[BSP_MAX_DEPTH]; /* per stack item: the path's length at its cut */
-    int depth = 0, popped_depth = 0;
     float t0 = 0.0f, t1 = 1.0f;
-    int state = 0; /* 0 before the first leaf, 1 in the starting solid, 2 free */
-    float free_from = 0.0f;
-    int start_contents = BSP_CONTENTS_EMPTY;
 
     bsp_trace tr;
     memset(&tr, 0, sizeof tr);
@@ -268,7 +344,7 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
         while (node >= 0) {
             const bsp_qnode *nd = &q[node];
             if (piecewise && depth < BSP_MAX_DEPTH)
-                path[depth++] = node;
+                w.path[depth++] = node;
             float ds, de;
             if (nd->type < 3) {
                 ds = s[nd->type] - nd->dist;
@@ -372,51 +448,27 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
             node = nd->child[side];
         }
 
-        if (bsp_trace_blocks(mask, node)) {
-            if (state == 2)
-                break; /* the hit */
-            if (state == 0) {
-                tr.start_solid = 1;
-                start_contents = node;
-                state = 1;
-            }
-        } else {
-            if (state == 1)
-                free_from = t0;
-            state = 2;
+        if (bsp_trace_leaf(&lv, mask, node, t0, &tr)) {
+            /* Every piece after the first leaf came off the stack, so
+             * enter is set. */
+            w.m = m;
+            w.h = h;
+            w.s = s;
+            w.e = e;
+            w.skin = skin;
+            w.mask = mask;
+            return bsp_trace_hit(&w, node, enter, t0, lv.free_from, tr);
         }
-        if (sp == 0) {
-            if (state == 1) {
-                tr.all_solid = 1;
-                tr.fraction = 0.0f;
-                tr.contents = start_contents;
-                memcpy(tr.end, s, sizeof tr.end);
-            } else {
-                tr.fraction = 1.0f;
-                memcpy(tr.end, e, sizeof tr.end);
-            }
-            return tr;
-        }
+        if (sp == 0)
+            return bsp_trace_no_hit(&lv, s, e, tr);
         sp--;
         node = stack[sp].node;
         t0 = stack[sp].t0;
         t1 = stack[sp].t1;
         enter = stack[sp].enter;
         if (piecewise)
-            depth = popped_depth = path_at[sp];
+            depth = w.path_len = path_at[sp];
     }
-
-    /* Every piece after the first leaf came off the stack, so enter is set. */
-    tr.contents = node;
-    if (!bsp_trace_place_end(m, h, s, e, enter, t0, free_from, skin, mask,
-                             piecewise ? path : NULL, popped_depth, &tr)) {
-        /* Only possible after starting in solid: no free point between
-         * leaving it and the next hit. */
-        tr.fraction = 0.0f;
-        memcpy(tr.end, s, sizeof tr.end);
-        memset(&tr.plane, 0, sizeof tr.plane);
-    }
-    return tr;
 }
 
 /* Two versions of the walk's node test, decided per segment by its length:
