@@ -172,6 +172,7 @@ typedef struct bsp_hull {
 
 typedef struct bsp_model bsp_model; /* opaque; one allocation */
 
+/// Reads and fully validates a .bsph file.
 BSP_API bsp_model *bsp_model_load(const char *path, bsp_error *err);
 /// Validates and copies a .bsph image from memory.
 BSP_API bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err);
