@@ -5,6 +5,7 @@
 #include "faces.h"
 
 #include "brush.h"
+#include "grid.h"
 #include "map.h"
 #include "mathlib.h"
 #include "mem.h"
@@ -256,8 +257,12 @@ static int bsp_faces_clip_by_brush(bsp_fbuild *b, bsp_winding ***list, size_t *c
     return st;
 }
 
-/* The visible fragments of side s of brush i, appended to b->frags. */
-static int bsp_faces_side_fragments(bsp_fbuild *b, size_t i, int s)
+/* The visible fragments of side s of brush i, appended to b->frags.
+ * near[0..num_near) are the brushes whose bounds come within
+ * BSP_FACES_EPSILON of brush i's (bsp_grid_near, ascending): no other
+ * brush overlaps a fragment, so clipping by it would keep the list as it
+ * is. */
+static int bsp_faces_side_fragments(bsp_fbuild *b, size_t i, int s, const size_t *near, size_t num_near)
 {
     const bsp_brush *br = b->brushes[i];
     int ca = bsp_hull_contents(br->contents, 0);
@@ -273,8 +278,9 @@ static int bsp_faces_side_fragments(bsp_fbuild *b, size_t i, int s)
     }
     count = 1;
     int st = BSP_OK;
-    for (size_t j = 0; j < b->num_brushes && count > 0 && st == BSP_OK; j++) {
-        if (j == i || b->brush_submodel[j] != b->brush_submodel[i])
+    for (size_t q = 0; q < num_near && count > 0 && st == BSP_OK; q++) {
+        size_t j = near[q];
+        if (b->brush_submodel[j] != b->brush_submodel[i])
             continue;
         const bsp_brush *other = b->brushes[j];
         if (!bsp_faces_hides(bsp_hull_contents(other->contents, 0), ca))
@@ -695,10 +701,27 @@ bsp_face_set *bsp_faces_from_map(const bsp_model *m, const bsp_map *map, bsp_err
             b.num_brushes++;
         }
     }
-    /* clip every side by the other brushes */
-    for (size_t i = 0; i < b.num_brushes && st == BSP_OK; i++)
+    /* clip every side by the other brushes near it (a grid over the
+     * bounds: all pairs took 35 s of a 40 s compile of 10,000 brushes) */
+    bsp_brush_grid grid;
+    size_t *near = NULL, tests = 0;
+    if (st == BSP_OK) {
+        near = bsp_mem_array(b.num_brushes ? b.num_brushes : 1, sizeof *near);
+        if (!near || bsp_grid_build(&grid, b.brushes, b.num_brushes, BSP_FACES_EPSILON, 0) != BSP_OK) {
+            bsp_mem_free(near);
+            near = NULL;
+            st = BSP_ERR_NOMEM;
+        }
+    }
+    for (size_t i = 0; i < b.num_brushes && st == BSP_OK; i++) {
+        size_t num_near = bsp_grid_near(&grid, b.brushes, i, near, &tests);
         for (int s = 0; s < b.brushes[i]->num_sides && st == BSP_OK; s++)
-            st = bsp_faces_side_fragments(&b, i, s);
+            st = bsp_faces_side_fragments(&b, i, s, near, num_near);
+    }
+    if (near) {
+        bsp_mem_free(near);
+        bsp_grid_free(&grid);
+    }
     /* push the fragments into the point hull's leaves */
     size_t clipped = b.num_frags;
     for (size_t f = 0; f < clipped && st == BSP_OK; f++) {
