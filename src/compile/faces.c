@@ -713,11 +713,34 @@ bsp_face_set *bsp_faces_from_map(const bsp_model *m, const bsp_map *map, bsp_err
             st = BSP_ERR_NOMEM;
         }
     }
-    for (size_t i = 0; i < b.num_brushes && st == BSP_OK; i++) {
-        size_t num_near = bsp_grid_near(&grid, b.brushes, i, near, &tests);
-        for (int s = 0; s < b.brushes[i]->num_sides && st == BSP_OK; s++)
-            st = bsp_faces_side_fragments(&b, i, s, near, num_near);
+    /* Copies of one brush (same planes and contents, grid.same): clipping
+     * a face by an earlier copy keeps it as it is (it lies on the copy's
+     * same-facing side), and a later copy in the same submodel removes all
+     * of it. So a brush with such a later copy has no faces and its earlier
+     * copies need no clipping: a stack of n copies costs n, not n^2. */
+    int32_t *seen = NULL; /* per group: 1 + submodel of the nearest later copy */
+    uint8_t *skip = NULL;
+    if (st == BSP_OK && (!(seen = bsp_mem_calloc(b.num_brushes ? b.num_brushes : 1, sizeof *seen)) ||
+                         !(skip = bsp_mem_calloc(b.num_brushes ? b.num_brushes : 1, 1))))
+        st = BSP_ERR_NOMEM;
+    for (size_t i = b.num_brushes; i-- > 0 && st == BSP_OK;) {
+        size_t g = grid.same[i];
+        int c = bsp_hull_contents(b.brushes[i]->contents, 0);
+        skip[i] = (uint8_t)(seen[g] == b.brush_submodel[i] + 1 && bsp_faces_hides(c, c));
+        seen[g] = b.brush_submodel[i] + 1;
     }
+    for (size_t i = 0; i < b.num_brushes && st == BSP_OK; i++) {
+        if (skip[i])
+            continue;
+        size_t num_near = bsp_grid_near(&grid, b.brushes, i, near, &tests), n = 0;
+        for (size_t q = 0; q < num_near; q++)
+            if (!(grid.same[near[q]] == grid.same[i] && near[q] < i))
+                near[n++] = near[q];
+        for (int s = 0; s < b.brushes[i]->num_sides && st == BSP_OK; s++)
+            st = bsp_faces_side_fragments(&b, i, s, near, n);
+    }
+    bsp_mem_free(seen);
+    bsp_mem_free(skip);
     if (near) {
         bsp_mem_free(near);
         bsp_grid_free(&grid);

@@ -168,12 +168,13 @@ int bsp_grid_build(bsp_brush_grid *g, bsp_brush *const *b, size_t n, double marg
         goto done;
     for (size_t i = 0; i < n; i++)
         g->same[i] = i;
-    if (merge_equal && bsp_grid_same(g, b, n) != BSP_OK)
+    g->merged = merge_equal;
+    if (bsp_grid_same(g, b, n) != BSP_OK)
         goto done;
     double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
     size_t m = 0;
     for (size_t i = 0; i < n; i++) {
-        if (g->same[i] != i)
+        if (g->merged && g->same[i] != i)
             continue;
         double largest = 0;
         for (int k = 0; k < 3; k++) {
@@ -210,7 +211,7 @@ int bsp_grid_build(bsp_brush_grid *g, bsp_brush *const *b, size_t n, double marg
         g->num_big = 0;
         for (size_t i = 0; i < n; i++) {
             size_t l[3], h[3];
-            if (g->same[i] != i)
+            if (g->merged && g->same[i] != i)
                 continue;
             if (bsp_grid_range(g, b[i]->mins, b[i]->maxs, l, h) > BSP_GRID_MAX_CELLS) {
                 g->big[g->num_big++] = i;
@@ -259,7 +260,7 @@ size_t bsp_grid_near(bsp_brush_grid *g, bsp_brush *const *b, size_t i, size_t *n
 {
     size_t l[3], h[3], num = 0;
     uint32_t stamp = (uint32_t)i + 1;
-    size_t self = g->same[i];
+    size_t self = g->merged ? g->same[i] : i;
     bsp_grid_range(g, b[i]->mins, b[i]->maxs, l, h);
     for (size_t z = l[2]; z <= h[2]; z++)
         for (size_t y = l[1]; y <= h[1]; y++)

@@ -30,7 +30,8 @@ typedef struct bsp_brush_grid {
     size_t *items;      /* brush indices, ascending within each cell */
     size_t *big;        /* brushes over too many cells, ascending */
     size_t num_big;
-    size_t *same;       /* [n] the first brush with the same planes, or i */
+    size_t *same;       /* [n] the first brush with the same planes and strength, or i */
+    int merged;         /* brushes with same[i] < i are left out of the cells */
     uint32_t *stamp;    /* [n] last query that listed the brush (query + 1) */
 } bsp_brush_grid;
 
