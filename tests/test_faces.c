@@ -276,6 +276,34 @@ static void test_room_with_pillars_has_exact_inner_area(void **state)
     free(text);
 }
 
+/* Stacks of copies of two overlapping boxes have the faces of the one
+ * union, each once: a copy's faces are clipped away by the later copy and
+ * the earlier copies leave them as they are (the path that keeps stacks of
+ * copies linear in their number). */
+static void test_copies_count_their_faces_once(void **state)
+{
+    (void)state;
+    level l = {0};
+    level_add(&l, "{\n\"classname\" \"worldspawn\"\n");
+    for (int i = 0; i < 300; i++)
+        level_box(&l, 0, 0, 0, 64, 64, 64, "a");
+    for (int i = 0; i < 100; i++)
+        level_box(&l, 32, 0, 0, 96, 64, 64, "b");
+    level_add(&l, "}\n");
+    bsp_model *m = compile_text(l.text, l.len);
+    bsp_face_set *s = build(m, l.text, l.len);
+    assert_float_equal(total_area(s, 0), 2 * 96 * 64 * 2 + 2 * 64 * 64, 1e-3);
+    double top = 0;
+    for (size_t i = 0; i < s->num_faces; i++)
+        if (s->faces[i].normal[2] == 1)
+            top += face_area(s, &s->faces[i]);
+    assert_float_equal(top, 96 * 64, 1e-3);
+    assert_faces_on_leaf_boundaries(m, s);
+    bsp_faces_free(s);
+    bsp_model_free(m);
+    free(l.text);
+}
+
 static void test_water_surface_is_kept_and_marked(void **state)
 {
     (void)state;
@@ -436,6 +464,7 @@ int main(void)
         cmocka_unit_test(test_box_room_has_its_six_inner_faces),
         cmocka_unit_test(test_touching_boxes_hide_their_shared_face),
         cmocka_unit_test(test_overlapping_boxes_count_coplanar_faces_once),
+        cmocka_unit_test(test_copies_count_their_faces_once),
         cmocka_unit_test(test_room_with_pillars_has_exact_inner_area),
         cmocka_unit_test(test_water_surface_is_kept_and_marked),
         cmocka_unit_test(test_levels_faces_lie_on_their_leaves),
