@@ -226,17 +226,12 @@ static void test_touching_boxes_hide_their_shared_face(void **state)
     free(l.text);
 }
 
-static void test_overlapping_boxes_count_coplanar_faces_once(void **state)
+/* The level's faces are those of the box [0,96] x [0,64] x [0,64], each
+ * once (the union of [0,64] and [32,96] along x); frees the level. */
+static void assert_union_of_two_boxes(level *l)
 {
-    (void)state;
-    level l = {0};
-    level_add(&l, "{\n\"classname\" \"worldspawn\"\n");
-    level_box(&l, 0, 0, 0, 64, 64, 64, "a");
-    level_box(&l, 32, 0, 0, 96, 64, 64, "b");
-    level_add(&l, "}\n");
-    bsp_model *m = compile_text(l.text, l.len);
-    bsp_face_set *s = build(m, l.text, l.len);
-    /* the union is a 96 x 64 x 64 box */
+    bsp_model *m = compile_text(l->text, l->len);
+    bsp_face_set *s = build(m, l->text, l->len);
     assert_float_equal(total_area(s, 0), 2 * 96 * 64 * 2 + 2 * 64 * 64, 1e-3);
     double top = 0;
     for (size_t i = 0; i < s->num_faces; i++)
@@ -246,7 +241,18 @@ static void test_overlapping_boxes_count_coplanar_faces_once(void **state)
     assert_faces_on_leaf_boundaries(m, s);
     bsp_faces_free(s);
     bsp_model_free(m);
-    free(l.text);
+    free(l->text);
+}
+
+static void test_overlapping_boxes_count_coplanar_faces_once(void **state)
+{
+    (void)state;
+    level l = {0};
+    level_add(&l, "{\n\"classname\" \"worldspawn\"\n");
+    level_box(&l, 0, 0, 0, 64, 64, 64, "a");
+    level_box(&l, 32, 0, 0, 96, 64, 64, "b");
+    level_add(&l, "}\n");
+    assert_union_of_two_boxes(&l);
 }
 
 static void test_room_with_pillars_has_exact_inner_area(void **state)
@@ -290,18 +296,7 @@ static void test_copies_count_their_faces_once(void **state)
     for (int i = 0; i < 100; i++)
         level_box(&l, 32, 0, 0, 96, 64, 64, "b");
     level_add(&l, "}\n");
-    bsp_model *m = compile_text(l.text, l.len);
-    bsp_face_set *s = build(m, l.text, l.len);
-    assert_float_equal(total_area(s, 0), 2 * 96 * 64 * 2 + 2 * 64 * 64, 1e-3);
-    double top = 0;
-    for (size_t i = 0; i < s->num_faces; i++)
-        if (s->faces[i].normal[2] == 1)
-            top += face_area(s, &s->faces[i]);
-    assert_float_equal(top, 96 * 64, 1e-3);
-    assert_faces_on_leaf_boundaries(m, s);
-    bsp_faces_free(s);
-    bsp_model_free(m);
-    free(l.text);
+    assert_union_of_two_boxes(&l);
 }
 
 static void test_water_surface_is_kept_and_marked(void **state)
