@@ -38,7 +38,15 @@ typedef struct bsp_compile_options {
     int verbose;                     /* warnings to the bsp_set_log callback */
     int store_entities;              /* keep the entity list in the model (default 1) */
     int store_faces;                 /* keep the visible faces in the model (default 1) */
+    int contents_rule;               /* BSP_CONTENTS_RULE_*: which side decides a
+                                        brush's contents when its sides disagree */
 } bsp_compile_options;
+
+/// The first side whose texture is not hint/hintskip decides, as ericw-tools'
+/// qbsp (Brush_GetContents in qbsp/map.cc); the default.
+#define BSP_CONTENTS_RULE_ERICW 0
+/// The last side decides, as id's qbsp (the compiler Quake shipped with).
+#define BSP_CONTENTS_RULE_ID 1
 
 /// Point hull, Quake's player hull (-16,-16,-24)..(16,16,32) and Quake's
 /// large hull (-32,-32,-24)..(32,32,64).
@@ -58,6 +66,39 @@ BSP_API bsp_compile_options bsp_default_compile_options(void);
 /// model's info and printed when opt->verbose. opt NULL = defaults.
 BSP_API bsp_model *bsp_compile_map(const char *text, size_t len,
                                    const bsp_compile_options *opt, bsp_error *err);
+
+/* ---- compiled levels ---------------------------------------------------------- */
+
+/// Builds a model from a Quake-family compiled level in memory: BSP29
+/// (Quake), BSP2 / 2PSB (ericw-tools' large-map formats) or BSP30
+/// (Half-Life). Submodel i is the file's model i; the hulls are the file's
+/// (Quake: point, -16,-16,-24:16,16,32 and -32,-32,-24:32,32,64; Half-Life:
+/// point, -16,-16,-36:16,16,36, -32,-32,-32:32,32,32, -16,-16,-18:16,16,18).
+/// Every lump and index is checked: a malformed file gives NULL and a
+/// status and message naming the lump and record.
+BSP_API bsp_model *bsp_model_from_quake_bsp(const void *bytes, size_t len, bsp_error *err);
+
+/// Compiles the brushes of a Quake 3-engine level in memory (IBSP 46:
+/// Quake 3, OpenArena; 47: Enemy Territory) into the hulls opt names (NULL:
+/// defaults). Submodel i is the file's model i; each brush's contents come
+/// from its shader's content flags (solid, lava, slime, water; player clip
+/// solid in box hulls only; fog, triggers and the like do not collide).
+/// Patches (curved surfaces) are not read. Malformed files give NULL with
+/// a status and message naming the lump and record.
+BSP_API bsp_model *bsp_model_from_q3_bsp(const void *bytes, size_t len, const bsp_compile_options *opt,
+                                         bsp_error *err);
+
+/* ---- saving ------------------------------------------------------------------ */
+
+/// Writes the model to path. A regular file (or a symbolic link to one) is
+/// replaced through a temporary file and a rename: on failure the old file
+/// is untouched and no partial file is left; the file keeps its mode (a new
+/// one gets 0666 less the umask) and a link stays a link. A device, FIFO or
+/// socket is written to as a stream. A directory or a link to nothing gives
+/// BSP_ERR_IO.
+BSP_API int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
+/// Serialises to a fresh buffer (free with bsp_free); returns its size or 0.
+BSP_API size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
 
 /* ---- visible faces ------------------------------------------------------------ */
 

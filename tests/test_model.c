@@ -6,6 +6,7 @@
 #include <cmocka.h>
 
 #include <dirent.h>
+#include <fcntl.h>
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -57,8 +58,8 @@ static const bsp_cnode tree_c[] = {
 };
 
 static const bsp_submodel test_subs[2] = {
-    {{-10, -10, -10}, {10, 10, 10}},
-    {{0, 0, 0}, {0, 0, 0}},
+    {{-10, -10, -10}, {10, 10, 10}, {0, 0, 0}, 0},
+    {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0},
 };
 
 static bsp_build_hull test_hulls[4];
@@ -337,7 +338,7 @@ static void test_build_errors(void **state)
     bsp_cnode one[] = {{0, {E, S}}};
     h.nodes = one;
     h.num_nodes = 1;
-    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}};
+    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
     bsp_build_input in;
     memset(&in, 0, sizeof in);
     in.planes = bad;
@@ -654,7 +655,7 @@ static void test_file_round_trip_bit_identical(void **state)
     assert_memory_equal(img, "BSPH", 4);
     assert_int_equal(img[4], 0x04);
     assert_int_equal(img[7], 0x01);
-    assert_int_equal(get_u32(img + BSP_FILE_OFS_VERSION), 2);
+    assert_int_equal(get_u32(img + BSP_FILE_OFS_VERSION), BSP_FILE_VERSION);
     assert_int_equal(get_u64(img + BSP_FILE_OFS_FILE_SIZE), size);
     assert_int_equal(get_u32(img + BSP_FILE_OFS_CHECKSUM), bsp_file_checksum(img, size));
     assert_int_equal(get_u32(img + BSP_FILE_OFS_NUM_NODES), 7);
@@ -755,10 +756,10 @@ static void test_save_failure_leaves_old_file(void **state)
     free(text);
     assert_int_equal(count_prefixed(dir, "level.bsph.tmp."), 0);
 
-    /* A rename that fails: the target is a directory. */
+    /* A directory is refused before anything is written. */
     assert_int_equal(mkdir(sub, 0755), 0);
     assert_int_equal(bsp_model_save(m, sub, &err), BSP_ERR_IO);
-    assert_non_null(strstr(err.message, "rename failed"));
+    assert_non_null(strstr(err.message, "is a directory"));
     assert_int_equal(count_prefixed(dir, "adir.tmp."), 0);
     struct stat st;
     assert_int_equal(stat(sub, &st), 0);
@@ -804,6 +805,125 @@ static void test_save_failure_leaves_old_file(void **state)
     unlink(rel);
     unlink(path);
     rmdir(sub);
+    rmdir(dir);
+}
+
+static mode_t file_mode(const char *path)
+{
+    struct stat st;
+    assert_int_equal(stat(path, &st), 0);
+    return st.st_mode & 07777;
+}
+
+static void assert_saved_model(const char *path)
+{
+    bsp_error err;
+    bsp_model *back = bsp_model_load(path, &err);
+    assert_non_null(back);
+    bsp_model_free(back);
+}
+
+/* A save writes to what the path names: a regular file keeps its mode, a
+ * link stays a link to the replaced file, a FIFO gets the bytes and stays
+ * a FIFO, a link to nothing is refused; a new file gets 0666 less the
+ * umask. */
+static void test_save_keeps_what_the_path_names(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/bsphull_save_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[256], link[256], dangling[256], fifo[256], dirlink[256], fresh[256];
+    snprintf(path, sizeof path, "%s/level.bsph", dir);
+    snprintf(link, sizeof link, "%s/link.bsph", dir);
+    snprintf(dangling, sizeof dangling, "%s/dangling.bsph", dir);
+    snprintf(fifo, sizeof fifo, "%s/pipe", dir);
+    snprintf(dirlink, sizeof dirlink, "%s/dirlink", dir);
+    snprintf(fresh, sizeof fresh, "%s/fresh.bsph", dir);
+    bsp_model *m = test_model();
+    bsp_error err;
+
+    /* an existing file's mode survives the replacement */
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    fclose(f);
+    assert_int_equal(chmod(path, 0640), 0);
+    assert_int_equal(bsp_model_save(m, path, &err), BSP_OK);
+    assert_int_equal(file_mode(path), 0640);
+    assert_saved_model(path);
+    assert_int_equal(chmod(path, 0600), 0);
+    assert_int_equal(bsp_model_save(m, path, &err), BSP_OK);
+    assert_int_equal(file_mode(path), 0600);
+
+    /* a new file: 0666 less the umask */
+    mode_t mask = umask(022);
+    umask(mask);
+    assert_int_equal(bsp_model_save(m, fresh, &err), BSP_OK);
+    assert_int_equal(file_mode(fresh), 0666 & ~mask);
+
+    /* through a link: the link stays, its target is replaced */
+    assert_int_equal(symlink("level.bsph", link), 0);
+    assert_int_equal(chmod(path, 0604), 0);
+    assert_int_equal(bsp_model_save(m, link, &err), BSP_OK);
+    struct stat st;
+    assert_int_equal(lstat(link, &st), 0);
+    assert_true(S_ISLNK(st.st_mode));
+    assert_int_equal(file_mode(path), 0604);
+    assert_saved_model(link);
+    assert_int_equal(count_prefixed(dir, "level.bsph"), 1);
+
+    /* a link to nothing is not followed, nothing is created */
+    assert_int_equal(symlink("missing.bsph", dangling), 0);
+    assert_int_equal(bsp_model_save(m, dangling, &err), BSP_ERR_IO);
+    assert_non_null(strstr(err.message, "link to nothing"));
+    assert_int_equal(count_prefixed(dir, "missing"), 0);
+    /* a loop of links */
+    char loop_a[256], loop_b[256];
+    snprintf(loop_a, sizeof loop_a, "%s/loop_a", dir);
+    snprintf(loop_b, sizeof loop_b, "%s/loop_b", dir);
+    assert_int_equal(symlink("loop_b", loop_a), 0);
+    assert_int_equal(symlink("loop_a", loop_b), 0);
+    assert_int_equal(bsp_model_save(m, loop_a, &err), BSP_ERR_IO);
+    assert_non_null(strstr(err.message, "cannot follow the link"));
+    unlink(loop_a);
+    unlink(loop_b);
+    /* a device that fails the write: the error, the node stays */
+    if (access("/dev/full", W_OK) == 0) {
+        assert_int_equal(bsp_model_save(m, "/dev/full", &err), BSP_ERR_IO);
+        assert_non_null(strstr(err.message, "/dev/full: write failed"));
+        assert_int_equal(lstat("/dev/full", &st), 0);
+        assert_true(S_ISCHR(st.st_mode));
+    }
+    /* a link to a directory is a directory */
+    assert_int_equal(symlink("/tmp", dirlink), 0);
+    assert_int_equal(bsp_model_save(m, dirlink, &err), BSP_ERR_IO);
+    assert_non_null(strstr(err.message, "is a directory"));
+
+    /* a FIFO with a reader gets the image and stays a FIFO */
+    assert_int_equal(mkfifo(fifo, 0600), 0);
+    int rd = open(fifo, O_RDONLY | O_NONBLOCK);
+    assert_true(rd >= 0);
+    assert_int_equal(bsp_model_save(m, fifo, &err), BSP_OK);
+    void *image = NULL;
+    size_t size = bsp_model_to_memory(m, &image, &err);
+    assert_true(size > 0 && size < 4096);
+    unsigned char got[4096];
+    ssize_t n = read(rd, got, sizeof got);
+    close(rd);
+    assert_int_equal(n, (ssize_t)size);
+    assert_memory_equal(got, image, size);
+    bsp_free(image);
+    assert_int_equal(lstat(fifo, &st), 0);
+    assert_true(S_ISFIFO(st.st_mode));
+    assert_int_equal(count_prefixed(dir, "pipe"), 1);
+    /* ...and without one, opening it for writing would wait: not tried */
+
+    bsp_model_free(m);
+    unlink(fifo);
+    unlink(dirlink);
+    unlink(dangling);
+    unlink(link);
+    unlink(fresh);
+    unlink(path);
     rmdir(dir);
 }
 
@@ -1070,8 +1190,16 @@ static void test_structural_errors(void **state)
         expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 0: bounds");
     }
     {
-        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + 24, fbits(1.0f)}};
+        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + BSP_FILE_SUBMODEL_SIZE, fbits(1.0f)}};
         expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 1: bounds");
+    }
+    {
+        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + BSP_FILE_SUBMODEL_SIZE + 28, fbits(NAN)}};
+        expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 1: origin is not finite");
+    }
+    {
+        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + 36, 0xFFFFFFFFu}};
+        expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 0: -1 mixed-contents brushes");
     }
     bsp_free(img);
 }
@@ -1257,6 +1385,39 @@ static void test_noncontiguous_hull_rejected(void **state)
     bsp_free(img);
 }
 
+/* The submodel record's origin and mixed-contents count go through the
+ * file, and the accessors check their arguments. */
+static void test_submodel_origin_and_count_in_file(void **state)
+{
+    (void)state;
+    size_t size;
+    unsigned char *img = test_image(&size);
+    size_t at = section(img, BSP_FILE_SECTION_SUBMODELS) + BSP_FILE_SUBMODEL_SIZE; /* submodel 1 */
+    const float origin[3] = {320, -8.5f, 64};
+    for (int c = 0; c < 3; c++) {
+        uint32_t bits;
+        memcpy(&bits, &origin[c], sizeof bits);
+        put_u32(img + at + 24 + 4 * c, bits);
+    }
+    put_u32(img + at + 36, 5);
+    reseal(img, size);
+    bsp_error err;
+    bsp_model *m = bsp_model_from_memory(img, size, &err);
+    assert_non_null(m);
+    float o[3];
+    assert_int_equal(bsp_model_submodel_origin(m, 1, o), BSP_OK);
+    assert_memory_equal(o, origin, sizeof o);
+    assert_int_equal(bsp_model_submodel_origin(m, 0, o), BSP_OK);
+    assert_true(o[0] == 0 && o[1] == 0 && o[2] == 0);
+    assert_int_equal(bsp_model_get_info(m).mixed_contents_brushes, 5);
+    assert_int_equal(bsp_model_submodel_origin(m, 2, o), BSP_ERR_RANGE);
+    assert_int_equal(bsp_model_submodel_origin(m, -1, o), BSP_ERR_RANGE);
+    assert_int_equal(bsp_model_submodel_origin(NULL, 0, o), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_model_submodel_origin(m, 0, NULL), BSP_ERR_ARGUMENT);
+    bsp_model_free(m);
+    bsp_free(img);
+}
+
 static void test_header_errors(void **state)
 {
     (void)state;
@@ -1274,14 +1435,18 @@ static void test_header_errors(void **state)
     put_u32(copy + BSP_FILE_OFS_BYTE_ORDER, 0x04030201); /* as a big-endian writer would */
     expect_load_error(copy, size, BSP_ERR_ENDIAN, "byte order marker 0x04030201");
     FRESH();
-    put_u32(copy + BSP_FILE_OFS_VERSION, 3);
-    expect_load_error(copy, size, BSP_ERR_VERSION, "offset 8: version 3, this library reads 2");
+    put_u32(copy + BSP_FILE_OFS_VERSION, 4);
+    expect_load_error(copy, size, BSP_ERR_VERSION, "offset 8: version 4, this library reads 3");
     /* an older file, even one shorter than today's header: rebuild it */
     FRESH();
     put_u32(copy + BSP_FILE_OFS_VERSION, 1);
     expect_load_error(copy, size, BSP_ERR_VERSION,
-                      "offset 8: version 1, this library reads 2: rebuild it with bsphull compile");
+                      "offset 8: version 1, this library reads 3: rebuild it with bsphull compile");
     expect_load_error(copy, 128, BSP_ERR_VERSION, "version 1");
+    /* version 2: submodels without origin and mixed-contents count */
+    FRESH();
+    put_u32(copy + BSP_FILE_OFS_VERSION, 2);
+    expect_load_error(copy, size, BSP_ERR_VERSION, "version 2, this library reads 3: rebuild it");
     FRESH();
     copy[BSP_FILE_OFS_CHECKSUM] ^= 1;
     expect_load_error(copy, size, BSP_ERR_CHECKSUM, "offset 12: checksum");
@@ -1488,6 +1653,7 @@ int main(void)
         cmocka_unit_test(test_hull_lookup),
         cmocka_unit_test(test_file_round_trip_bit_identical),
         cmocka_unit_test(test_save_failure_leaves_old_file),
+        cmocka_unit_test(test_save_keeps_what_the_path_names),
         cmocka_unit_test(test_load_io_errors),
         cmocka_unit_test(test_truncation_at_every_byte),
         cmocka_unit_test(test_random_byte_flips_rejected),
@@ -1495,6 +1661,7 @@ int main(void)
         cmocka_unit_test(test_load_rejects_too_deep),
         cmocka_unit_test(test_noncontiguous_hull_rejected),
         cmocka_unit_test(test_header_errors),
+        cmocka_unit_test(test_submodel_origin_and_count_in_file),
         cmocka_unit_test(test_entity_and_face_errors),
         cmocka_unit_test(test_sections_in_any_order),
         cmocka_unit_test(test_load_nomem),

@@ -525,6 +525,80 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool, 
     return status;
 }
 
+/* ---- hidden sides at a leaf ------------------------------------------------------ */
+
+/* True when the fragment's face on side s still lies inside the other
+ * fragments of the item that are at least as strong (the same thick-plane
+ * test as bsp_mark_hidden, against the fragments that are in the region
+ * now rather than the whole brushes). */
+static int bsp_side_still_hidden(bsp_brush *const *frags, size_t num, size_t f, int s,
+                                 const bsp_plane_pool *pool, int *status)
+{
+    const bsp_brush *b = frags[f];
+    const bsp_side *side = &b->sides[s];
+    int strength = bsp_contents_strength(b->contents);
+    bsp_winding *pieces[BSP_MAX_PIECES];
+    if (!(pieces[0] = bsp_winding_copy(side->winding))) {
+        *status = BSP_ERR_NOMEM;
+        return 0;
+    }
+    int n = 1, removed = 0;
+    for (size_t o = 0; o < num && n > 0; o++) {
+        const bsp_brush *c = frags[o];
+        if (o == f || bsp_contents_strength(c->contents) < strength ||
+            !bsp_boxes_touch(b->mins, b->maxs, c->mins, c->maxs))
+            continue;
+        int same = 0;
+        for (int j = 0; j < c->num_sides && !same; j++)
+            same = c->sides[j].plane == side->plane;
+        if (same)
+            continue; /* as in bsp_mark_hidden: c cannot hide a face on its own side's plane */
+        if (bsp_pieces_minus(pieces, &n, c, side->plane, pool, &removed) != BSP_OK) {
+            *status = BSP_ERR_NOMEM;
+            n = n < 0 ? 0 : n;
+            break;
+        }
+    }
+    for (int j = 0; j < n; j++)
+        bsp_winding_free(pieces[j]);
+    return n == 0;
+}
+
+/* The leaf test ("no open side left") trusts every BSP_SIDE_HIDDEN side
+ * to be covered by other fragments in the region. bsp_mark_hidden decided
+ * that on whole brushes, with the thick plane; the build's thick-plane
+ * partition can since have sent a coverer to the other side of a splitter
+ * it only touched, while a sliver of the covered brush, cut off within
+ * BSP_ON_EPSILON of that splitter, stayed here. The region beyond the
+ * sliver's hidden face is then bounded by no splitter at all, and the leaf
+ * would give the whole of it the sliver's contents: on terrain, columns of
+ * solid hundreds of units from any brush (tests/data/terrain_phantom.map).
+ * So before the item becomes a leaf, every hidden side of a fragment as
+ * strong as the leaf is checked against the fragments here; one that is no
+ * longer covered is opened again, and the build splits on it. Returns the
+ * number of sides opened, or -1 when out of memory. */
+static int bsp_reopen_uncovered(bsp_brush **frags, size_t num, int leaf, const bsp_plane_pool *pool)
+{
+    int opened = 0, status = BSP_OK;
+    for (size_t f = 0; f < num; f++) {
+        bsp_brush *b = frags[f];
+        if (b->contents != leaf)
+            continue;
+        for (int s = 0; s < b->num_sides; s++) {
+            bsp_side *side = &b->sides[s];
+            if (side->used != BSP_SIDE_HIDDEN)
+                continue;
+            if (bsp_side_still_hidden(frags, num, f, s, pool, &status))
+                continue;
+            if (status != BSP_OK)
+                return -1;
+            side->used = BSP_SIDE_OPEN;
+            opened++;
+        }
+    }
+    return opened;
+}
+
 /* ---- the build ------------------------------------------------------------------ */
 
 static void bsp_free_frags(bsp_brush **frags, size_t num)
@@ -612,6 +686,34 @@ static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
                     continue;
                 }
                 side = hi > -lo ? BSP_FRONT : BSP_BACK;
+            }
+            /* The thick plane puts a fragment that crosses the splitter by
+             * less than BSP_ON_EPSILON wholly on one side. The part across
+             * is real solid, and where no other fragment covers it the
+             * other side would get an empty sliver inside the brushes: a
+             * crack that a sweep starting in solid walks out through
+             * (tests/data/neartilt.map, player hull: a wedge 7e-4 thick
+             * between a face turned 1.1e-5 and a neighbour's face). So the
+             * fragment stays whole on its side, and the far side gets the
+             * part across, cut exactly (to BSP_FACE_EPSILON: crossing by
+             * less is touching, as for faces); where that sliver cannot be
+             * cut, the whole fragment. Either only makes solid what lies
+             * within the fragment: a leaf is filled only by a fragment
+             * bounded by the region's splitters, and hidden sides are
+             * checked at the leaf (bsp_reopen_uncovered). */
+            if (side == BSP_FRONT ? lo < -BSP_FACE_EPSILON : hi > BSP_FACE_EPSILON) {
+                if (type >= 3)
+                    bsp_brush_plane_range(b, p, &lo, &hi); /* lo, hi may be the box's */
+                if (side == BSP_FRONT ? lo < -BSP_FACE_EPSILON : hi > BSP_FACE_EPSILON) {
+                    bsp_brush *piece[2];
+                    if (bsp_brush_split(b, plane, bl->pool, BSP_FACE_EPSILON, &piece[0], &piece[1]) != BSP_OK)
+                        goto nomem;
+                    bsp_brush *across = piece[!side];
+                    bsp_brush_free(piece[side]);
+                    if (!across && !(across = bsp_brush_copy(b)))
+                        goto nomem;
+                    list[!side][num[!side]++] = across;
+                }
             }
         }
         list[side][num[side]++] = b;
@@ -779,6 +881,14 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
                 leaf = w.frags[i]->contents;
         }
         if (!open) {
+            int opened = bsp_reopen_uncovered(w.frags, n, leaf, pool);
+            if (opened < 0) {
+                bsp_free_frags(w.frags, n);
+                goto done;
+            }
+            open = opened > 0;
+        }
+        if (!open) {
             bsp_free_frags(w.frags, n);
             bsp_set_child(out, w.parent, w.side, leaf);
             continue;
@@ -837,6 +947,7 @@ bsp_compile_options bsp_default_compile_options(void)
     o.seed = 0;
     o.splitter_samples = 0;
     o.verbose = 0;
+    o.contents_rule = BSP_CONTENTS_RULE_ERICW;
     o.store_entities = 1;
     o.store_faces = 1;
     return o;
@@ -849,6 +960,9 @@ int bsp_compile_check_options(const bsp_compile_options *opt, bsp_error *err)
                         BSP_MAX_HULLS);
     if (opt->splitter_samples < 0)
         return bsp_fail(err, BSP_ERR_RANGE, 0, "splitter_samples %d is negative", opt->splitter_samples);
+    if (opt->contents_rule != BSP_CONTENTS_RULE_ERICW && opt->contents_rule != BSP_CONTENTS_RULE_ID)
+        return bsp_fail(err, BSP_ERR_RANGE, 0, "contents_rule %d is neither BSP_CONTENTS_RULE_ERICW (%d) nor _ID (%d)",
+                        opt->contents_rule, BSP_CONTENTS_RULE_ERICW, BSP_CONTENTS_RULE_ID);
     for (int h = 0; h < opt->num_hulls; h++) {
         for (int k = 0; k < 3; k++) {
             float lo = opt->hull_mins[h][k], hi = opt->hull_maxs[h][k];
@@ -888,6 +1002,77 @@ static int bsp_is_point_hull(const float mins[3], const float maxs[3])
         if (mins[k] != 0 || maxs[k] != 0)
             return 0;
     return 1;
+}
+
+static const char *bsp_class_name(int cls)
+{
+    switch (cls) {
+    case BSP_CONTENTS_SOLID: return "solid";
+    case BSP_CONTENTS_WATER: return "water";
+    case BSP_CONTENTS_SLIME: return "slime";
+    case BSP_CONTENTS_LAVA: return "lava";
+    case BSP_CONTENTS_SKY: return "sky";
+    case BSP_BRUSH_CLIP: return "clip";
+    case BSP_BRUSH_HINT: return "hint";
+    case BSP_BRUSH_ORIGIN: return "origin";
+    default: return "unknown";
+    }
+}
+
+/* bsp_brush_from_map with every point moved by -origin (a brush entity's
+ * brushes relative to its origin brush; origin 0: the points as they are). */
+static int bsp_brush_from_map_at(const bsp_map_side *sides, int num_sides, int line, const float origin[3],
+                                 bsp_plane_pool *pool, bsp_brush **out, int *defect)
+{
+    if (origin[0] == 0 && origin[1] == 0 && origin[2] == 0)
+        return bsp_brush_from_map(sides, num_sides, line, pool, out, defect);
+    bsp_map_side *moved = bsp_mem_array(num_sides > 0 ? (size_t)num_sides : 1, sizeof *moved);
+    if (!moved)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < num_sides; i++) {
+        moved[i] = sides[i];
+        for (int j = 0; j < 3; j++)
+            for (int k = 0; k < 3; k++)
+                moved[i].points[j][k] -= origin[k];
+    }
+    int status = bsp_brush_from_map(moved, num_sides, line, pool, out, defect);
+    bsp_mem_free(moved);
+    return status;
+}
+
+/* The origin of each brush entity that has a brush textured "origin": the
+ * centre of the first such brush's bounds, as ericw-tools' qbsp gives a
+ * rotating entity its origin (brush.cc, the rotate_offset of an origin
+ * brush); the entity's brushes are then compiled relative to it. An
+ * origin brush in the world gives nothing (qbsp ignores it there too). */
+static int bsp_submodel_origins(const bsp_map *map, const int *sub_of, int nsub, int rule, bsp_compiled *out)
+{
+    uint8_t *set = bsp_mem_calloc((size_t)nsub, 1);
+    if (!set)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < map->num_brushes; i++) {
+        const bsp_map_brush *mb = &map->brushes[i];
+        int sub = sub_of[i];
+        if (sub < 1 || sub >= nsub || set[sub])
+            continue;
+        const bsp_map_side *sides = map->sides + mb->first_side;
+        if (bsp_sides_contents(sides, mb->num_sides, rule, NULL) != BSP_BRUSH_ORIGIN)
+            continue;
+        bsp_brush *b;
+        int defect;
+        if (bsp_brush_from_map(sides, mb->num_sides, mb->line, &out->pool, &b, &defect) != BSP_OK) {
+            bsp_mem_free(set);
+            return BSP_ERR_NOMEM;
+        }
+        if (!b)
+            continue; /* a degenerate origin brush gives no origin; it is counted as dropped later */
+        for (int k = 0; k < 3; k++)
+            out->submodels[sub].origin[k] = (float)(0.5 * (b->mins[k] + b->maxs[k]));
+        set[sub] = 1;
+        bsp_brush_free(b);
+    }
+    bsp_mem_free(set);
+    return BSP_OK;
 }
 
 /* Counts a brush left out (once, however many hulls leave it out) and
@@ -955,20 +1140,43 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
     memcpy(out->hull_mins, opt->hull_mins, sizeof out->hull_mins);
     memcpy(out->hull_maxs, opt->hull_maxs, sizeof out->hull_maxs);
 
+    for (int i = 0; i < map->num_brushes; i++) {
+        const bsp_map_brush *mb = &map->brushes[i];
+        sub_of[i] = (mb->entity >= 0 && mb->entity < map->num_entities) ? map->entities[mb->entity].submodel : -1;
+    }
+    if (bsp_submodel_origins(map, sub_of, nsub, opt->contents_rule, out) != BSP_OK)
+        goto fail;
+
     /* The brushes, in file order, so that plane indices are reproducible. */
     int world = 0;
     for (int i = 0; i < map->num_brushes; i++) {
         const bsp_map_brush *mb = &map->brushes[i];
-        int sub = (mb->entity >= 0 && mb->entity < map->num_entities) ? map->entities[mb->entity].submodel : -1;
-        sub_of[i] = sub;
+        int sub = sub_of[i];
         if (sub < 0 || sub >= nsub)
             continue;
+        const bsp_map_side *sides = map->sides + mb->first_side;
+        int mixed, cls = bsp_sides_contents(sides, mb->num_sides, opt->contents_rule, &mixed);
         int defect;
-        if (bsp_brush_from_map(map->sides + mb->first_side, mb->num_sides, mb->line, &out->pool, &brushes[i],
-                               &defect) != BSP_OK)
+        if (bsp_brush_from_map_at(sides, mb->num_sides, mb->line, out->submodels[sub].origin, &out->pool,
+                                  &brushes[i], &defect) != BSP_OK)
             goto fail;
         if (!brushes[i]) {
             bsp_note_dropped(out, mb->line, opt, bsp_brush_defect_name(defect));
+            continue;
+        }
+        brushes[i]->contents = cls;
+        if (mixed >= 0) {
+            out->submodels[sub].mixed_brushes++;
+            if (opt->verbose)
+                bsp_log(BSP_LOG_WARNING,
+                        "line %d: brush sides disagree on contents: %s decides, the side on line %d is %s (%s rule)",
+                        mb->line, bsp_class_name(cls), sides[mixed].line,
+                        bsp_class_name(bsp_texture_contents(sides[mixed].texture)),
+                        opt->contents_rule == BSP_CONTENTS_RULE_ID ? "id: last side" : "ericw: first non-hint side");
+        }
+        if (bsp_hull_contents(cls, 0) == BSP_CONTENTS_EMPTY && bsp_hull_contents(cls, 1) == BSP_CONTENTS_EMPTY) {
+            bsp_brush_free(brushes[i]); /* hint, hintskip, origin: no collision */
+            brushes[i] = NULL;
             continue;
         }
         out->num_brushes++;
