@@ -5,6 +5,7 @@
 #include "faces.h"
 
 #include "brush.h"
+#include "grid.h"
 #include "map.h"
 #include "mathlib.h"
 #include "mem.h"
@@ -256,8 +257,12 @@ static int bsp_faces_clip_by_brush(bsp_fbuild *b, bsp_winding ***list, size_t *c
     return st;
 }
 
-/* The visible fragments of side s of brush i, appended to b->frags. */
-static int bsp_faces_side_fragments(bsp_fbuild *b, size_t i, int s)
+/* The visible fragments of side s of brush i, appended to b->frags.
+ * near[0..num_near) are the brushes whose bounds come within
+ * BSP_FACES_EPSILON of brush i's (bsp_grid_near, ascending): no other
+ * brush overlaps a fragment, so clipping by it would keep the list as it
+ * is. */
+static int bsp_faces_side_fragments(bsp_fbuild *b, size_t i, int s, const size_t *near, size_t num_near)
 {
     const bsp_brush *br = b->brushes[i];
     int ca = bsp_hull_contents(br->contents, 0);
@@ -273,8 +278,9 @@ static int bsp_faces_side_fragments(bsp_fbuild *b, size_t i, int s)
     }
     count = 1;
     int st = BSP_OK;
-    for (size_t j = 0; j < b->num_brushes && count > 0 && st == BSP_OK; j++) {
-        if (j == i || b->brush_submodel[j] != b->brush_submodel[i])
+    for (size_t q = 0; q < num_near && count > 0 && st == BSP_OK; q++) {
+        size_t j = near[q];
+        if (b->brush_submodel[j] != b->brush_submodel[i])
             continue;
         const bsp_brush *other = b->brushes[j];
         if (!bsp_faces_hides(bsp_hull_contents(other->contents, 0), ca))
@@ -728,10 +734,50 @@ bsp_face_set *bsp_faces_from_map(const bsp_model *m, const bsp_map *map, bsp_err
             b.num_brushes++;
         }
     }
-    /* clip every side by the other brushes */
-    for (size_t i = 0; i < b.num_brushes && st == BSP_OK; i++)
+    /* clip every side by the other brushes near it (a grid over the
+     * bounds: all pairs took 35 s of a 40 s compile of 10,000 brushes) */
+    bsp_brush_grid grid;
+    size_t *near = NULL, tests = 0;
+    if (st == BSP_OK) {
+        near = bsp_mem_array(b.num_brushes ? b.num_brushes : 1, sizeof *near);
+        if (!near || bsp_grid_build(&grid, b.brushes, b.num_brushes, BSP_FACES_EPSILON, 0) != BSP_OK) {
+            bsp_mem_free(near);
+            near = NULL;
+            st = BSP_ERR_NOMEM;
+        }
+    }
+    /* Copies of one brush (same planes and contents, grid.same): clipping
+     * a face by an earlier copy keeps it as it is (it lies on the copy's
+     * same-facing side), and a later copy in the same submodel removes all
+     * of it. So a brush with such a later copy has no faces and its earlier
+     * copies need no clipping: a stack of n copies costs n, not n^2. */
+    int32_t *seen = NULL; /* per group: 1 + submodel of the nearest later copy */
+    uint8_t *skip = NULL;
+    if (st == BSP_OK && (!(seen = bsp_mem_calloc(b.num_brushes ? b.num_brushes : 1, sizeof *seen)) ||
+                         !(skip = bsp_mem_calloc(b.num_brushes ? b.num_brushes : 1, 1))))
+        st = BSP_ERR_NOMEM;
+    for (size_t i = b.num_brushes; i-- > 0 && st == BSP_OK;) {
+        size_t g = grid.same[i];
+        int c = bsp_hull_contents(b.brushes[i]->contents, 0);
+        skip[i] = (uint8_t)(seen[g] == b.brush_submodel[i] + 1 && bsp_faces_hides(c, c));
+        seen[g] = b.brush_submodel[i] + 1;
+    }
+    for (size_t i = 0; i < b.num_brushes && st == BSP_OK; i++) {
+        if (skip[i])
+            continue;
+        size_t num_near = bsp_grid_near(&grid, b.brushes, i, near, &tests), n = 0;
+        for (size_t q = 0; q < num_near; q++)
+            if (!(grid.same[near[q]] == grid.same[i] && near[q] < i))
+                near[n++] = near[q];
         for (int s = 0; s < b.brushes[i]->num_sides && st == BSP_OK; s++)
-            st = bsp_faces_side_fragments(&b, i, s);
+            st = bsp_faces_side_fragments(&b, i, s, near, n);
+    }
+    bsp_mem_free(seen);
+    bsp_mem_free(skip);
+    if (near) {
+        bsp_mem_free(near);
+        bsp_grid_free(&grid);
+    }
     /* push the fragments into the point hull's leaves */
     size_t clipped = b.num_frags;
     for (size_t f = 0; f < clipped && st == BSP_OK; f++) {
