@@ -69,6 +69,26 @@
  * brush behind the side) has no volume and is dropped. */
 #define BSP_MIN_BRUSH_WIDTH 1e-3
 
+/* ---- what the compiler guarantees ------------------------------------------
+ * For every hull of every submodel, with tol = 0.01 (the ~0.004 above,
+ * rounded up; tests/test_fidelity.c and make soak check each on every level
+ * the tests compile, terrain included, against tests/support/brute*.c):
+ * - a point is solid in a box hull only when a brush with collision there
+ *   lies within the box grown by tol, and empty only when none overlaps the
+ *   box shrunk by tol (no phantom walls, no cracks); point-hull contents
+ *   equal the brushes' farther than tol from a boundary;
+ * - solid in a hull whose box lies inside another hull's box is solid in
+ *   that one too (away from tol of the first's boundary), and solid or sky
+ *   in the point hull is solid in every box hull;
+ * - a sweep that starts in solid reports all_solid exactly when the brushes
+ *   (grown or shrunk by tol) hold the whole segment.
+ * The build keeps this with three rules (compile.c, brush.c): a fragment
+ * crossing a splitter by less than the thick plane stays whole on its side
+ * and the part across goes to the other side as an exact sliver; a piece
+ * keeps every side whose plane still bounds it, however thin it is; and a
+ * side marked hidden is checked against the fragments actually in the
+ * region before a leaf trusts it. */
+
 /* Texture classes beyond the contents: solid in box hulls only (clip);
  * no collision at all (hint, hintskip; origin, which also gives a brush
  * entity its origin). */
