@@ -185,8 +185,10 @@ int bsp_file_write(const char *path, const void *data, size_t size, bsp_error *e
     struct stat link, st;
     int named = lstat(path, &link) == 0;
     int exists = named && stat(path, &st) == 0;
-    if (named && !exists)
+    if (named && !exists && errno == ENOENT)
         return bsp_fail(err, BSP_ERR_IO, 0, "%s: a symbolic link to nothing; not followed", path);
+    if (named && !exists)
+        return bsp_fail(err, BSP_ERR_IO, 0, "%s: cannot follow the link: %s", path, strerror(errno));
     if (exists && S_ISDIR(st.st_mode))
         return bsp_fail(err, BSP_ERR_IO, 0, "%s: is a directory", path);
     if (exists && !S_ISREG(st.st_mode))
