@@ -80,6 +80,7 @@ typedef enum bsp_status {
     BSP_ERR_HULL,        /* .bsph: bad hull root, box or submodel table */
     BSP_ERR_DEPTH,       /* stored depth differs from the tree's, or deeper than BSP_MAX_DEPTH */
     BSP_ERR_PLAYBACK,    /* demo playback file malformed */
+    BSP_ERR_DUPLICATE,   /* an id already inserted into the world this frame */
     BSP_STATUS_COUNT
 } bsp_status;
 
@@ -281,6 +282,19 @@ bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float s
 /// in the submodel's frame.
 bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                         const float maxs[3], const float start[3], const float end[3]);
+/// Sweeps a sphere of `radius` (map units, 0..BSP_MAX_COORD) centred on
+/// start->end through hull h (usually the point hull; over a box hull the
+/// shape is that box grown by the sphere). Quake 3's sphere trace: every
+/// plane bounding a blocking leaf is moved out by radius at query time, so
+/// the centre stays radius off every face, exactly; at a convex edge or
+/// corner the stop is up to radius*(sqrt(2)-1) or radius*(sqrt(3)-1)
+/// early (never late: the sphere never overlaps solid), and on a level of
+/// axis-aligned boxes the result is that of the cube [-radius, radius]^3.
+/// The hit plane is the moved plane (normal out of the solid), the result
+/// fields as bsp_trace_line's (opt NULL = defaults); radius 0 is a point.
+/// Costs about one bsp_trace_line per leaf the grown segment reaches.
+bsp_trace bsp_trace_sphere(const bsp_model *m, const bsp_hull *h, const float start[3],
+                           const float end[3], float radius, const bsp_trace_options *opt);
 
 #define BSP_BISECT_MAX_DEPTH 64
 
@@ -351,18 +365,27 @@ typedef struct bsp_world bsp_world; /* opaque */
 bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err);
 /// Drops every object of the last frame, O(1).
 void bsp_world_begin_frame(bsp_world *w);
-/// Inserts an object for this frame; BSP_OK or an error status.
+/// Inserts a sphere object for this frame; BSP_OK or an error status
+/// (BSP_ERR_DUPLICATE when id is already in this frame: nothing changes).
 int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius);
+/// Inserts an axis-aligned box object [mins, maxs] (world coordinates) for
+/// this frame; as bsp_world_insert (mins > maxs: BSP_ERR_RANGE).
+int bsp_world_insert_box(bsp_world *w, uint32_t id, const float mins[3], const float maxs[3]);
 void bsp_world_free(bsp_world *w);
 
 /*
- * A world is the static hull plus, for one frame, a set of spheres
- * ("objects") and placed submodels. bsp_world_insert descends the static
+ * A world is the static hull plus, for one frame, a set of spheres and
+ * axis-aligned boxes ("objects") and placed submodels. The hull given to
+ * bsp_world_create only partitions the objects (any hull of submodel 0
+ * will do; the point hull is the natural one): the queries that sweep
+ * (bsp_world_trace_shape, bsp_world_move) name their own shape, and one
+ * world serves every hull the model has. Ids are unique within a frame. bsp_world_insert descends the static
  * tree with the object's center to one leaf (its home leaf); where the
  * sphere crosses a partition plane on the way it is also referenced in the
  * leaves it reaches on the other side, so the region queries below never
- * miss an overlap. Objects are spheres; two overlap when the distance of
- * their centers is at most the sum of their radii (touching counts).
+ * miss an overlap (a box goes down as its bounding sphere). Two objects
+ * overlap when their shapes share a point (touching counts): spheres by
+ * the distance of their centers, a box exactly.
  *
  * Leaf ids: a leaf is a child slot, id = node_index * 2 + side (0 front,
  * 1 back), node_index into bsp_model_nodes(); a hull whose root is < 0 has
@@ -382,6 +405,7 @@ void bsp_world_free(bsp_world *w);
 #define BSP_WORLD_NO_ID 0xFFFFFFFFu        /* reserved: no object (insert refuses it) */
 #define BSP_WORLD_OBJECT_IN_SOLID 1u       /* the center lies in a SOLID leaf */
 #define BSP_WORLD_OBJECT_STRADDLES 2u      /* the sphere is referenced in more than one leaf */
+#define BSP_WORLD_OBJECT_BOX 4u            /* a box (bsp_world_insert_box), not a sphere */
 
 /// Count of a query that writes into a caller array out[cap].
 typedef struct bsp_world_count {
@@ -403,8 +427,9 @@ typedef struct bsp_world_object {
     int status;         /* BSP_OK, or BSP_ERR_ARGUMENT / BSP_ERR_RANGE (no such index);
                            then every other field is zero */
     uint32_t id;        /* as passed to bsp_world_insert */
-    float center[3];    /* map units */
-    float radius;       /* map units */
+    float center[3];    /* map units; a box's center */
+    float radius;       /* map units; 0 for a box */
+    float half_extents[3]; /* a box's half size (covering [mins, maxs]); 0 for a sphere */
     int32_t leaf;       /* home leaf id: the leaf the center descends to */
     int contents;       /* contents of the home leaf (BSP_CONTENTS_*) */
     uint32_t flags;     /* BSP_WORLD_OBJECT_* */
@@ -480,15 +505,44 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
 /// frame: it then takes part in bsp_world_trace and bsp_world_point_contents
 /// through the hull with the world hull's index. Placing it again moves it.
 int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3]);
-/// Strongest contents at p over the static hull and the placed submodels
-/// (objects do not count). NULL or non-finite p give BSP_CONTENTS_SOLID.
+/// How a submodel takes part in a world (bsp_world_set_collision).
+#define BSP_COLLIDE_SOLID 0 /* blocks sweeps and moves, counts in point contents (doors, plats) */
+#define BSP_COLLIDE_TOUCH 1 /* blocks nothing; reported by bsp_world_touch (trigger_*) */
+#define BSP_COLLIDE_NONE 2  /* ignored by every query (func_illusionary) */
+
+/// Sets how submodel (1..num_submodels-1) collides from now on, kept
+/// across frames; a new world has every submodel BSP_COLLIDE_SOLID.
+/// BSP_ERR_RANGE for a submodel or class out of range.
+int bsp_world_set_collision(bsp_world *w, int submodel, int collision);
+/// The submodel's BSP_COLLIDE_* class, -1 when out of range or w NULL.
+int bsp_world_get_collision(const bsp_world *w, int submodel);
+/// Strongest contents at p over the static hull and the placed solid
+/// submodels (objects do not count). NULL or non-finite p give
+/// BSP_CONTENTS_SOLID.
 int bsp_world_point_contents(const bsp_world *w, const float p[3]);
-/// First hit of a sphere of `radius` swept from start to end against the
-/// objects (sphere against sphere) and of the hull's origin against the
-/// static hull and the placed submodels (their hull already holds the box;
-/// radius does not apply to them). Objects with id ignore_id are skipped
-/// (BSP_WORLD_NO_ID skips none). Ties go to the static hull, then the
-/// submodels in ascending order, then objects in insertion order.
+/// The shape a world query sweeps: the box [mins, maxs] around the origin
+/// grown by radius. The box must be one the model has a hull for
+/// (bsp_model_hull_for_box; all zero: the point hull), else
+/// BSP_ERR_NO_HULL. radius 0 and a zero box: a point.
+typedef struct bsp_world_shape {
+    float mins[3], maxs[3]; /* origin-relative box, map units */
+    float radius;           /* >= 0, map units */
+} bsp_world_shape;
+
+/// First hit of the shape swept from start to end (origin positions)
+/// against the static hull, the placed solid submodels (through the hull
+/// of the shape's box; a radius sweeps that hull as bsp_trace_sphere) and
+/// the objects (exactly: box or sphere against box or sphere). Objects with
+/// id ignore_id are skipped (BSP_WORLD_NO_ID skips none). Ties go to the
+/// static hull, then the submodels in ascending order, then objects in
+/// insertion order. opt: skin and blocking mask (NULL = defaults; the mask
+/// applies to hulls, objects always block). Errors as bsp_trace (fraction
+/// 0, end = start), BSP_ERR_NO_HULL for a box without a hull.
+bsp_world_trace_result bsp_world_trace_shape(const bsp_world *w, const bsp_world_shape *shape,
+                                             const float start[3], const float end[3],
+                                             uint32_t ignore_id, const bsp_trace_options *opt);
+/// bsp_world_trace_shape with the world hull's box grown by `radius`: for a
+/// world over the point hull, a sphere of radius against everything.
 bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
                                        const float end[3], float radius, uint32_t ignore_id);
 /// Back-to-front (painter's) order from eye (FAQ 1.10 with 1.15): every

@@ -182,6 +182,8 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
         bsp_fail(err, BSP_ERR_NOMEM, 0, "bsp_world_create: out of memory");
         return NULL;
     }
+    for (uint32_t s = 0; s < m->num_submodels; s++)
+        w->placements[s].collision = BSP_COLLIDE_SOLID;
     uintptr_t at = ((uintptr_t)w->nodes_block + 63) & ~(uintptr_t)63;
     w->nodes = (bsp_wnode *)at;
     if (h->root >= 0) {
@@ -205,6 +207,7 @@ void bsp_world_free(bsp_world *w)
     bsp_mem_free(w->touched);
     bsp_mem_free(w->placements);
     bsp_mem_free(w->placed);
+    bsp_mem_free(w->ids);
     bsp_mem_free(w->objects);
     bsp_mem_free(w->refs);
     bsp_mem_free(w->pool_spheres);
@@ -228,6 +231,8 @@ void bsp_world_begin_frame(bsp_world *w)
             w->leaves[i].stamp = 0;
         for (uint32_t s = 0; s < w->model->num_submodels; s++)
             w->placements[s].stamp = 0;
+        for (size_t i = 0; i < w->cap_ids; i++)
+            w->ids[i].stamp = 0;
         w->frame = 1;
     }
 }
@@ -377,10 +382,60 @@ static int bsp_world_collect(bsp_world *w, const bsp_world_path *path, const flo
     return 0;
 }
 
+/* ---- the frame's ids ------------------------------------------------------- */
+
+static size_t bsp_world_id_slot(uint32_t id, size_t cap)
+{
+    /* Fibonacci hashing: consecutive ids spread over the table */
+    return (size_t)((id * 2654435769u) >> 7) & (cap - 1);
+}
+
+static int bsp_world_id_taken(const bsp_world *w, uint32_t id)
+{
+    if (w->cap_ids == 0)
+        return 0;
+    for (size_t i = bsp_world_id_slot(id, w->cap_ids);; i = (i + 1) & (w->cap_ids - 1)) {
+        const bsp_wid *e = &w->ids[i];
+        if (e->stamp != w->frame)
+            return 0;
+        if (e->id == id)
+            return 1;
+    }
+}
+
+static void bsp_world_id_put(bsp_wid *ids, size_t cap, uint32_t frame, uint32_t id)
+{
+    size_t i = bsp_world_id_slot(id, cap);
+    while (ids[i].stamp == frame)
+        i = (i + 1) & (cap - 1);
+    ids[i].stamp = frame;
+    ids[i].id = id;
+}
+
+/* Room in the id set for one more object (at most half full), before any
+ * other change, so that a failure leaves the world as it was. */
+static int bsp_world_id_reserve(bsp_world *w)
+{
+    if (2 * (w->num_objects + 1) <= w->cap_ids)
+        return 0;
+    size_t cap = w->cap_ids ? 2 * w->cap_ids : 64;
+    if (cap > SIZE_MAX / sizeof *w->ids)
+        return -1;
+    bsp_wid *ids = bsp_mem_calloc(cap, sizeof *ids);
+    if (!ids)
+        return -1;
+    for (size_t k = 0; k < w->num_objects; k++)
+        bsp_world_id_put(ids, cap, w->frame, w->objects[k].id);
+    bsp_mem_free(w->ids);
+    w->ids = ids;
+    w->cap_ids = cap;
+    return 0;
+}
+
 /* Links the object's references into their leaves and records it; on
  * failure undoes the links made, leaving the world as it was. */
-static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float radius, uint32_t home,
-                            size_t first)
+static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float radius,
+                            const float half[3], float round, uint32_t home, size_t first)
 {
     uint32_t index = (uint32_t)w->num_objects;
     bsp_wsphere sph = {{c[0], c[1], c[2]}, radius};
@@ -402,6 +457,8 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
     bsp_wobject *o = &w->objects[w->num_objects++];
     memcpy(o->center, c, sizeof o->center);
     o->radius = radius;
+    memcpy(o->half, half, sizeof o->half);
+    o->round = round;
     o->id = id;
     o->first_ref = (uint32_t)first;
     o->num_refs = (uint32_t)(w->num_refs - first);
@@ -412,25 +469,38 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
         o->flags |= BSP_WORLD_OBJECT_IN_SOLID;
     if (o->num_refs > 1)
         o->flags |= BSP_WORLD_OBJECT_STRADDLES;
+    if (half[0] != 0.0f || half[1] != 0.0f || half[2] != 0.0f)
+        o->flags |= BSP_WORLD_OBJECT_BOX;
+    bsp_world_id_put(w->ids, w->cap_ids, w->frame, id);
     return 0;
 }
 
-static int bsp_world_check_object(uint32_t id, const float c[3], float radius)
+static int bsp_world_check_object(uint32_t id, const float c[3], const float *half, float radius)
 {
-    if (!bsp_world_finite3(c) || !isfinite(radius))
+    if (!bsp_world_finite3(c) || !isfinite(radius) || (half && !bsp_world_finite3(half)))
         return BSP_ERR_NONFINITE;
-    if (radius < 0.0f || id == BSP_WORLD_NO_ID)
+    if (radius < 0.0f || id == BSP_WORLD_NO_ID ||
+        (half && (half[0] < 0.0f || half[1] < 0.0f || half[2] < 0.0f)))
         return BSP_ERR_RANGE;
     return BSP_OK;
 }
 
-int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *centers,
-                          const float *radii, size_t n, size_t *inserted)
+/* Radius of the sphere around a rounded box, rounded up. */
+static float bsp_world_bound(const float *half, float radius)
 {
-    if (inserted)
-        *inserted = 0;
-    if (!w || (n > 0 && (!ids || !centers || !radii)))
-        return BSP_ERR_ARGUMENT;
+    if (!half)
+        return radius;
+    double h2 = (double)half[0] * half[0] + (double)half[1] * half[1] + (double)half[2] * half[2];
+    return nextafterf((float)sqrt(h2), INFINITY) + radius;
+}
+
+/* n objects: object i is (ids[i], centers[3i..], halves[3i..] or a sphere
+ * when halves is NULL, radii[i]). */
+static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const float *centers,
+                                   const float *halves, const float *radii, size_t n,
+                                   size_t *inserted)
+{
+    static const float no_half[3] = {0, 0, 0};
     bsp_world_path paths[BSP_WORLD_BATCH];
     size_t done = 0;
     int status = BSP_OK;
@@ -438,7 +508,8 @@ int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *center
         size_t g = n - done < BSP_WORLD_BATCH ? n - done : BSP_WORLD_BATCH;
         for (size_t j = 0; j < g; j++) {
             size_t i = done + j;
-            int s = bsp_world_check_object(ids[i], &centers[3 * i], radii[i]);
+            int s = bsp_world_check_object(ids[i], &centers[3 * i], halves ? &halves[3 * i] : NULL,
+                                           radii[i]);
             if (s != BSP_OK) {
                 g = j;
                 status = s;
@@ -449,13 +520,14 @@ int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *center
          * far side is recorded when the sphere reaches it too (it always
          * reaches the center's side) */
         uint32_t cur[BSP_WORLD_BATCH];
-        float reach[BSP_WORLD_BATCH];
+        float bound[BSP_WORLD_BATCH], reach[BSP_WORLD_BATCH];
         size_t live = 0;
         for (size_t j = 0; j < g; j++) {
             paths[j].num_cross = 0;
             paths[j].home = 0;
             cur[j] = 0;
-            reach[j] = radii[done + j] + BSP_WORLD_MARGIN;
+            bound[j] = bsp_world_bound(halves ? &halves[3 * (done + j)] : NULL, radii[done + j]);
+            reach[j] = bound[j] + BSP_WORLD_MARGIN;
             live += w->root >= 0;
         }
         const bsp_wnode *nodes = w->nodes;
@@ -484,8 +556,13 @@ int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *center
         /* then one object after the other, in order */
         for (size_t j = 0; j < g; j++) {
             size_t i = done + j;
+            if (bsp_world_id_taken(w, ids[i])) {
+                status = BSP_ERR_DUPLICATE;
+                g = j;
+                break;
+            }
             if (w->num_objects >= (size_t)INT32_MAX || w->num_refs >= UINT32_MAX / 2 ||
-                w->pool_used >= UINT32_MAX / 4 ||
+                w->pool_used >= UINT32_MAX / 4 || bsp_world_id_reserve(w) != 0 ||
                 (w->num_objects == w->cap_objects &&
                  bsp_mem_reserve((void **)&w->objects, &w->cap_objects, w->num_objects + 1,
                                  sizeof *w->objects) != 0)) {
@@ -495,8 +572,10 @@ int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *center
             }
             size_t first = w->num_refs;
             const float *c = &centers[3 * i];
-            if (bsp_world_collect(w, &paths[j], c, radii[i] + BSP_WORLD_MARGIN) != 0 ||
-                bsp_world_commit(w, ids[i], c, radii[i], paths[j].home, first) != 0) {
+            const float *half = halves ? &halves[3 * i] : no_half;
+            if (bsp_world_collect(w, &paths[j], c, bound[j] + BSP_WORLD_MARGIN) != 0 ||
+                bsp_world_commit(w, ids[i], c, bound[j], half, radii[i], paths[j].home, first) !=
+                    0) {
                 w->num_refs = first;
                 status = BSP_ERR_NOMEM;
                 g = j;
@@ -510,11 +589,41 @@ int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *center
     return status;
 }
 
+int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float *centers,
+                          const float *radii, size_t n, size_t *inserted)
+{
+    if (inserted)
+        *inserted = 0;
+    if (!w || (n > 0 && (!ids || !centers || !radii)))
+        return BSP_ERR_ARGUMENT;
+    return bsp_world_insert_shapes(w, ids, centers, NULL, radii, n, inserted);
+}
+
 int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius)
 {
     if (!w || !center)
         return BSP_ERR_ARGUMENT;
-    return bsp_world_insert_many(w, &id, center, &radius, 1, NULL);
+    return bsp_world_insert_shapes(w, &id, center, NULL, &radius, 1, NULL);
+}
+
+int bsp_world_insert_box(bsp_world *w, uint32_t id, const float mins[3], const float maxs[3])
+{
+    if (!w || !mins || !maxs)
+        return BSP_ERR_ARGUMENT;
+    if (!bsp_world_finite3(mins) || !bsp_world_finite3(maxs))
+        return BSP_ERR_NONFINITE;
+    float c[3], half[3], round = 0.0f;
+    for (int k = 0; k < 3; k++) {
+        if (mins[k] > maxs[k])
+            return BSP_ERR_RANGE;
+        c[k] = 0.5f * (mins[k] + maxs[k]);
+        /* the box kept covers [mins, maxs] whatever the rounding of c */
+        float lo = c[k] - mins[k], hi = maxs[k] - c[k];
+        half[k] = lo > hi ? lo : hi;
+        while (c[k] - half[k] > mins[k] || c[k] + half[k] < maxs[k])
+            half[k] = nextafterf(half[k], INFINITY);
+    }
+    return bsp_world_insert_shapes(w, &id, c, half, &round, 1, NULL);
 }
 
 /* ---- looking objects up -------------------------------------------------- */
@@ -535,7 +644,8 @@ bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index)
     r.status = BSP_OK;
     r.id = o->id;
     memcpy(r.center, o->center, sizeof r.center);
-    r.radius = o->radius;
+    r.radius = o->round;
+    memcpy(r.half_extents, o->half, sizeof r.half_extents);
     r.leaf = bsp_world_leaf_id(w, o->home);
     r.contents = o->contents;
     r.flags = o->flags;
@@ -559,7 +669,8 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
                  w->num_slots * sizeof *w->leaves + w->num_leaves * sizeof *w->touched +
                  w->model->num_submodels * (sizeof *w->placements + sizeof *w->placed) +
                  w->cap_objects * sizeof *w->objects + w->cap_refs * sizeof *w->refs +
-                 w->pool_cap * (sizeof *w->pool_spheres + sizeof *w->pool_objects);
+                 w->pool_cap * (sizeof *w->pool_spheres + sizeof *w->pool_objects) +
+                 w->cap_ids * sizeof *w->ids;
     return info;
 }
 
@@ -608,6 +719,9 @@ static inline void bsp_world_pair_found(bsp_world_pair_sink *k, uint32_t oi, uin
     const bsp_world *w = k->w;
     uint32_t lo = oi < oj ? oi : oj, hi = oi < oj ? oj : oi;
     const bsp_wobject *a = &w->objects[lo], *b = &w->objects[hi];
+    if (((a->flags | b->flags) & BSP_WORLD_OBJECT_BOX) &&
+        !bsp_world_shapes_overlap(a->center, a->half, a->round, b->center, b->half, b->round))
+        return;
     if (a->num_refs > 1 && b->num_refs > 1 && bsp_world_share_lower_leaf(w, a, b, k->slot))
         return;
     if (k->total < k->cap) {
@@ -783,6 +897,7 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
         r.status = BSP_ERR_RANGE;
         return r;
     }
+    static const float no_half[3] = {0, 0, 0};
     float reach = radius + BSP_WORLD_MARGIN;
     size_t total = 0;
     bsp_world_walk walk;
@@ -796,6 +911,9 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
             if (!bsp_world_spheres_overlap(sph[i].center, sph[i].radius, center, radius))
                 continue;
             const bsp_wobject *o = &w->objects[obj[i]];
+            if ((o->flags & BSP_WORLD_OBJECT_BOX) &&
+                !bsp_world_shapes_overlap(o->center, o->half, 0.0f, center, no_half, radius))
+                continue;
             if (o->num_refs > 1) {
                 /* reported in the lowest leaf slot both reach */
                 const uint32_t *ro = &w->refs[o->first_ref];
@@ -815,7 +933,6 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
     return r;
 }
 
-/* ---- submodels and contents ------------------------------------------------------- */
 /* ---- submodels and contents ------------------------------------------------------- */
 
 int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3])
@@ -840,6 +957,24 @@ int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3])
     return BSP_OK;
 }
 
+int bsp_world_set_collision(bsp_world *w, int submodel, int collision)
+{
+    if (!w)
+        return BSP_ERR_ARGUMENT;
+    if (submodel < 1 || (uint32_t)submodel >= w->model->num_submodels ||
+        collision < BSP_COLLIDE_SOLID || collision > BSP_COLLIDE_NONE)
+        return BSP_ERR_RANGE;
+    w->placements[submodel].collision = collision;
+    return BSP_OK;
+}
+
+int bsp_world_get_collision(const bsp_world *w, int submodel)
+{
+    if (!w || submodel < 1 || (uint32_t)submodel >= w->model->num_submodels)
+        return -1;
+    return w->placements[submodel].collision;
+}
+
 static const bsp_hull *bsp_world_sub_hull(const bsp_world *w, int32_t submodel)
 {
     return &w->model->hulls[(size_t)submodel * w->model->num_hulls + (size_t)w->hull_index];
@@ -852,6 +987,8 @@ int bsp_world_point_contents(const bsp_world *w, const float p[3])
     int best = bsp_point_contents(w->model, w->hull, p);
     for (size_t i = 0; i < w->num_placed; i++) {
         int32_t s = w->placed[i];
+        if (w->placements[s].collision != BSP_COLLIDE_SOLID)
+            continue;
         const float *o = w->placements[s].origin;
         float local[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
         int c = bsp_point_contents(w->model, bsp_world_sub_hull(w, s), local);
@@ -919,7 +1056,185 @@ double bsp_world_sweep_end(const float s[3], const float d[3], const float c[3],
     return t_end > 0.0 ? t_end : 0.0;
 }
 
-/* Nearest object the swept sphere hits: walks the leaves the capsule
+int bsp_world_shapes_overlap(const float ca[3], const float ha[3], float ra, const float cb[3],
+                             const float hb[3], float rb)
+{
+    double s = 0.0;
+    for (int k = 0; k < 3; k++) {
+        double g = fabs((double)ca[k] - cb[k]) - ((double)ha[k] + hb[k]);
+        if (g > 0.0)
+            s += g * g;
+    }
+    double r = (double)ra + rb;
+    return s <= r * r;
+}
+
+/* Entry of s + t d into the box c +- e (slab test): 1 with *t and the
+ * entered face's outward normal, 0 on a miss. */
+static int bsp_world_ray_box(const float s[3], const float d[3], const float c[3], const double e[3],
+                             double *t, float normal[3])
+{
+    double tmin = 0.0, tmax = 1.0;
+    int axis = -1;
+    float sign = 0.0f;
+    for (int k = 0; k < 3; k++) {
+        double lo = (double)c[k] - e[k] - s[k], hi = (double)c[k] + e[k] - s[k];
+        if (d[k] == 0.0f) {
+            if (lo > 0.0 || hi < 0.0)
+                return 0;
+            continue;
+        }
+        double t1 = lo / d[k], t2 = hi / d[k];
+        if (t1 > t2) {
+            double x = t1;
+            t1 = t2;
+            t2 = x;
+        }
+        if (t1 > tmin || axis < 0) {
+            if (t1 > tmin)
+                tmin = t1;
+            axis = k;
+            sign = d[k] > 0.0f ? -1.0f : 1.0f;
+        }
+        if (t2 < tmax)
+            tmax = t2;
+        if (tmin > tmax)
+            return 0;
+    }
+    if (axis < 0)
+        return 0;
+    *t = tmin;
+    normal[0] = normal[1] = normal[2] = 0.0f;
+    normal[axis] = sign;
+    return 1;
+}
+
+int bsp_world_sweep_shape(const float s[3], const float d[3], const float c[3], const float h[3],
+                          float r, double *t, float normal[3], int *inside, int *inside_end)
+{
+    if (h[0] == 0.0f && h[1] == 0.0f && h[2] == 0.0f) {
+        if (!bsp_world_sweep_sphere(s, d, 0.0f, c, r, t, inside, inside_end))
+            return 0;
+        bsp_world_sweep_end(s, d, c, *t, 0.0f, normal);
+        return 1;
+    }
+    static const float zero[3] = {0, 0, 0};
+    float e[3] = {s[0] + d[0], s[1] + d[1], s[2] + d[2]};
+    *inside = bsp_world_shapes_overlap(s, zero, 0.0f, c, h, r);
+    *inside_end = bsp_world_shapes_overlap(e, zero, 0.0f, c, h, r);
+    if (*inside) {
+        *t = 0.0;
+        double dl = sqrt((double)d[0] * d[0] + (double)d[1] * d[1] + (double)d[2] * d[2]);
+        for (int k = 0; k < 3; k++)
+            normal[k] = dl > 0.0 ? (float)(-d[k] / dl) : (k == 2 ? 1.0f : 0.0f);
+        return 1;
+    }
+    double best = 2.0;
+    /* the box grown along one axis at a time */
+    for (int a = 0; a < 3; a++) {
+        double ext[3] = {h[0], h[1], h[2]};
+        ext[a] += r;
+        double ta;
+        float na[3];
+        if (bsp_world_ray_box(s, d, c, ext, &ta, na) && ta < best) {
+            best = ta;
+            memcpy(normal, na, sizeof na);
+        }
+    }
+    if (r > 0.0f) {
+        /* corner spheres */
+        for (int k = 0; k < 8; k++) {
+            float corner[3];
+            for (int a = 0; a < 3; a++)
+                corner[a] = c[a] + ((k >> a) & 1 ? h[a] : -h[a]);
+            double tc;
+            int i0, i1;
+            if (bsp_world_sweep_sphere(s, d, 0.0f, corner, r, &tc, &i0, &i1) && tc < best) {
+                best = tc;
+                bsp_world_sweep_end(s, d, corner, tc, 0.0f, normal);
+            }
+        }
+        /* edge cylinders: along axis a, at the corners of the other two */
+        for (int a = 0; a < 3; a++) {
+            int b = (a + 1) % 3, q = (a + 2) % 3;
+            for (int k = 0; k < 4; k++) {
+                double eb = (double)c[b] + (k & 1 ? h[b] : -h[b]);
+                double eq = (double)c[q] + (k & 2 ? h[q] : -h[q]);
+                double mb = s[b] - eb, mq = s[q] - eq;
+                double A = (double)d[b] * d[b] + (double)d[q] * d[q];
+                double B = mb * d[b] + mq * d[q];
+                double C = mb * mb + mq * mq - (double)r * r;
+                if (A == 0.0 || B >= 0.0 || C <= 0.0)
+                    continue;
+                double disc = B * B - A * C;
+                if (disc < 0.0)
+                    continue;
+                double tc = (-B - sqrt(disc)) / A;
+                if (tc < 0.0 || tc > 1.0 || tc >= best)
+                    continue;
+                double along = s[a] + tc * d[a];
+                if (along < (double)c[a] - h[a] || along > (double)c[a] + h[a])
+                    continue;
+                best = tc;
+                double nb = mb + tc * d[b], nq = mq + tc * d[q];
+                double len = sqrt(nb * nb + nq * nq);
+                normal[a] = 0.0f;
+                normal[b] = (float)(nb / len);
+                normal[q] = (float)(nq / len);
+            }
+        }
+    }
+    if (best > 1.0)
+        return 0;
+    *t = best;
+    return 1;
+}
+
+/* How far to back off from a contact at fraction t with the plane of
+ * `normal`: to `skin` in front of it along the segment, 0 at the least. */
+static double bsp_world_backoff(const float d[3], const float normal[3], double t, float skin)
+{
+    double rate = -((double)normal[0] * d[0] + (double)normal[1] * d[1] + (double)normal[2] * d[2]);
+    double t_end = rate > 0.0 ? t - (double)skin / rate : 0.0;
+    return t_end > 0.0 ? t_end : 0.0;
+}
+
+/* A query shape resolved against the world: the hull its box was compiled
+ * for, and its rounded box relative to the origin. */
+typedef struct bsp_world_query {
+    int hull_index;   /* within each submodel */
+    float offset[3];  /* box center - origin */
+    float half[3];
+    float round;
+    float reach;      /* bounding sphere around the origin, margin included */
+} bsp_world_query;
+
+static int bsp_world_resolve(const bsp_world *w, const bsp_world_shape *sh, bsp_world_query *q)
+{
+    if (!bsp_world_finite3(sh->mins) || !bsp_world_finite3(sh->maxs) || !isfinite(sh->radius))
+        return BSP_ERR_NONFINITE;
+    if (!(sh->radius >= 0.0f) || sh->radius > BSP_MAX_COORD)
+        return BSP_ERR_RANGE;
+    for (int k = 0; k < 3; k++)
+        if (sh->mins[k] > sh->maxs[k])
+            return BSP_ERR_ARGUMENT;
+    const bsp_hull *h = bsp_model_hull_for_box(w->model, 0, sh->mins, sh->maxs);
+    if (!h)
+        return BSP_ERR_NO_HULL;
+    q->hull_index = (int)(h - w->model->hulls);
+    double o2 = 0.0, h2 = 0.0;
+    for (int k = 0; k < 3; k++) {
+        q->offset[k] = 0.5f * (sh->mins[k] + sh->maxs[k]);
+        q->half[k] = 0.5f * (sh->maxs[k] - sh->mins[k]);
+        o2 += (double)q->offset[k] * q->offset[k];
+        h2 += (double)q->half[k] * q->half[k];
+    }
+    q->round = sh->radius;
+    q->reach = (float)(sqrt(o2) + sqrt(h2)) + sh->radius + BSP_WORLD_MARGIN;
+    return BSP_OK;
+}
+
+/* Nearest object the swept shape hits: walks the leaves the capsule
  * around the segment reaches and sweeps against the objects referenced
  * there. An object met in several leaves is swept again with the same
  * answer, which changes nothing. */
@@ -931,34 +1246,49 @@ typedef struct bsp_world_object_hit {
     int start_inside, all_inside;
 } bsp_world_object_hit;
 
-static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const float start[3],
-                                                    const float end[3], float radius,
-                                                    uint32_t ignore_id)
+static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bsp_world_query *q,
+                                                    const float start[3], const float end[3],
+                                                    uint32_t ignore_id, float skin)
 {
     bsp_world_object_hit best = {2.0, 2.0, {0, 0, 0}, -1, 0, 0};
     if (w->num_objects == 0)
         return best;
     float dir[3] = {end[0] - start[0], end[1] - start[1], end[2] - start[2]};
-    float reach = radius + BSP_WORLD_MARGIN;
+    int box_query = q->half[0] != 0.0f || q->half[1] != 0.0f || q->half[2] != 0.0f ||
+                    q->offset[0] != 0.0f || q->offset[1] != 0.0f || q->offset[2] != 0.0f;
     bsp_world_walk walk;
     bsp_world_walk_begin(&walk, w);
     const bsp_wleaf *l;
     uint32_t slot;
-    while ((l = bsp_world_walk_next(w, &walk, start, end, reach, &slot)) != NULL) {
+    while ((l = bsp_world_walk_next(w, &walk, start, end, q->reach, &slot)) != NULL) {
         const bsp_wsphere *sph = &w->pool_spheres[l->start];
         const uint32_t *obj = &w->pool_objects[l->start];
         for (uint32_t i = 0; i < l->count; i++) {
             int32_t k = (int32_t)obj[i];
+            const bsp_wobject *o = &w->objects[k];
             double t;
-            int in0, in1;
-            if (!bsp_world_sweep_sphere(start, dir, radius, sph[i].center, sph[i].radius, &t, &in0,
-                                        &in1) ||
-                w->objects[k].id == ignore_id)
+            int in0, in1, hit;
+            float normal[3];
+            if (!box_query && !(o->flags & BSP_WORLD_OBJECT_BOX)) {
+                /* sphere against sphere, as it always was */
+                hit = bsp_world_sweep_sphere(start, dir, q->round, sph[i].center, sph[i].radius, &t,
+                                             &in0, &in1);
+                if (hit && o->id != ignore_id)
+                    bsp_world_sweep_end(start, dir, sph[i].center, t, 0.0f, normal);
+            } else {
+                float c[3], h[3];
+                for (int a = 0; a < 3; a++) {
+                    c[a] = o->center[a] - q->offset[a];
+                    h[a] = o->half[a] + q->half[a];
+                }
+                hit = bsp_world_sweep_shape(start, dir, c, h, o->round + q->round, &t, normal,
+                                            &in0, &in1);
+            }
+            if (!hit || o->id == ignore_id)
                 continue;
             best.start_inside |= in0;
             best.all_inside |= in0 && in1;
-            float normal[3];
-            double t_end = bsp_world_sweep_end(start, dir, sph[i].center, t, BSP_SKIN, normal);
+            double t_end = bsp_world_backoff(dir, normal, t, skin);
             if (t_end < best.t || (t_end == best.t && k < best.object)) {
                 best.t = t_end;
                 best.contact = t;
@@ -986,8 +1316,19 @@ static void bsp_world_take_trace(bsp_world_trace_result *r, const bsp_trace *t, 
     }
 }
 
-bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3], const float end[3],
-                                       float radius, uint32_t ignore_id)
+/* One hull (static or a placed submodel) against the query shape. */
+static bsp_trace bsp_world_hull_trace(const bsp_world *w, const bsp_world_query *q, int32_t submodel,
+                                      const float start[3], const float end[3],
+                                      const bsp_trace_options *to)
+{
+    const bsp_hull *h =
+        &w->model->hulls[(size_t)submodel * w->model->num_hulls + (size_t)q->hull_index];
+    if (q->round > 0.0f)
+        return bsp_trace_sphere(w->model, h, start, end, q->round, to);
+    return bsp_trace_line_ex(w->model, h, start, end, to);
+}
+
+static bsp_world_trace_result bsp_world_trace_none(void)
 {
     bsp_world_trace_result r;
     memset(&r, 0, sizeof r);
@@ -997,44 +1338,67 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
     r.submodel = -1;
     r.object_id = BSP_WORLD_NO_ID;
     r.object = BSP_WORLD_NO_ID;
-    if (!w || !start || !end) {
+    return r;
+}
+
+bsp_world_trace_result bsp_world_trace_shape(const bsp_world *w, const bsp_world_shape *shape,
+                                             const float start[3], const float end[3],
+                                             uint32_t ignore_id, const bsp_trace_options *opt)
+{
+    bsp_world_trace_result r = bsp_world_trace_none();
+    bsp_trace_options to = opt ? *opt : bsp_default_trace_options();
+    if (!w || !shape || !start || !end) {
         r.trace.status = BSP_ERR_ARGUMENT;
+        if (start)
+            memcpy(r.trace.end, start, sizeof r.trace.end);
+        r.trace.fraction = 0.0f;
         return r;
     }
-    if (!bsp_world_finite3(start) || !bsp_world_finite3(end) || !isfinite(radius)) {
-        r.trace.status = BSP_ERR_NONFINITE;
-        return r;
-    }
-    if (radius < 0.0f) {
-        r.trace.status = BSP_ERR_RANGE;
+    bsp_world_query q;
+    int status = bsp_world_finite3(start) && bsp_world_finite3(end) ? bsp_world_resolve(w, shape, &q)
+                                                                    : BSP_ERR_NONFINITE;
+    if (status == BSP_OK && !(to.skin >= 0.0f && to.skin <= BSP_SKIN_MAX))
+        status = isfinite(to.skin) ? BSP_ERR_RANGE : BSP_ERR_NONFINITE;
+    if (status != BSP_OK) {
+        r.trace.status = status;
+        r.trace.fraction = 0.0f;
+        memcpy(r.trace.end, start, sizeof r.trace.end);
         return r;
     }
     memcpy(r.trace.end, end, sizeof r.trace.end);
 
-    bsp_trace t = bsp_trace_line(w->model, w->hull, start, end);
+    bsp_trace t = bsp_world_hull_trace(w, &q, 0, start, end, &to);
     if (t.status != BSP_OK) {
-        r.trace.status = t.status;
+        r.trace = t;
         return r;
     }
     bsp_world_take_trace(&r, &t, BSP_WORLD_HIT_STATIC, 0);
 
     for (size_t i = 0; i < w->num_placed; i++) {
         int32_t s = w->placed[i];
+        if (w->placements[s].collision != BSP_COLLIDE_SOLID)
+            continue;
         const float *o = w->placements[s].origin;
         float ls[3] = {start[0] - o[0], start[1] - o[1], start[2] - o[2]};
         float le[3] = {end[0] - o[0], end[1] - o[1], end[2] - o[2]};
-        t = bsp_trace_line(w->model, bsp_world_sub_hull(w, s), ls, le);
+        t = bsp_world_hull_trace(w, &q, s, ls, le, &to);
         if (t.status != BSP_OK) {
-            r.trace.status = t.status;
+            r.trace = t;
+            memcpy(r.trace.end, start, sizeof r.trace.end);
             return r;
         }
-        for (int k = 0; k < 3; k++)
-            t.end[k] += o[k];
-        t.plane.dist += t.plane.normal[0] * o[0] + t.plane.normal[1] * o[1] + t.plane.normal[2] * o[2];
+        if (t.fraction == 1.0f) {
+            memcpy(t.end, end, sizeof t.end);
+        } else {
+            for (int k = 0; k < 3; k++)
+                t.end[k] += o[k];
+            t.plane.dist +=
+                t.plane.normal[0] * o[0] + t.plane.normal[1] * o[1] + t.plane.normal[2] * o[2];
+        }
         bsp_world_take_trace(&r, &t, BSP_WORLD_HIT_SUBMODEL, s);
     }
 
-    bsp_world_object_hit oh = bsp_world_trace_objects(w, start, end, radius, ignore_id);
+    bsp_world_object_hit oh = bsp_world_trace_objects(w, &q, start, end, ignore_id, to.skin);
     r.trace.start_solid |= oh.start_inside;
     r.trace.all_solid |= oh.all_inside;
     if (oh.object >= 0 && (float)oh.t < r.trace.fraction) {
@@ -1047,7 +1411,7 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
             tr->end[k] = (float)(start[k] + oh.t * d);
             contact[k] = (float)(start[k] + oh.contact * d);
         }
-        /* the tangent plane of the grown sphere where the swept center
+        /* the tangent plane of the grown shape where the swept origin
          * touches it; end lies the skin in front of it */
         memcpy(tr->plane.normal, oh.normal, sizeof oh.normal);
         tr->plane.dist = oh.normal[0] * contact[0] + oh.normal[1] * contact[1] +
@@ -1059,4 +1423,22 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
         r.object = (uint32_t)oh.object;
     }
     return r;
+}
+
+bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3], const float end[3],
+                                       float radius, uint32_t ignore_id)
+{
+    if (!w) {
+        bsp_world_trace_result r = bsp_world_trace_none();
+        r.trace.status = BSP_ERR_ARGUMENT;
+        r.trace.fraction = 0.0f;
+        if (start)
+            memcpy(r.trace.end, start, sizeof r.trace.end);
+        return r;
+    }
+    bsp_world_shape sh;
+    memcpy(sh.mins, w->hull->mins, sizeof sh.mins);
+    memcpy(sh.maxs, w->hull->maxs, sizeof sh.maxs);
+    sh.radius = radius;
+    return bsp_world_trace_shape(w, &sh, start, end, ignore_id, NULL);
 }

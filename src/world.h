@@ -41,7 +41,9 @@ typedef struct bsp_wnode {
 /* One object of the frame. */
 typedef struct bsp_wobject {
     float center[3];
-    float radius;
+    float radius;       /* of the bounding sphere the tree holds: |half| + round */
+    float half[3];      /* a box object's half size, zero for a sphere */
+    float round;        /* a sphere object's radius, zero for a box */
     uint32_t id;
     uint32_t home;      /* home leaf slot */
     int32_t contents;   /* contents of the home leaf */
@@ -72,7 +74,16 @@ typedef struct bsp_wleaf {
 typedef struct bsp_wplacement {
     uint32_t stamp; /* placed this frame when equal to the world's frame */
     float origin[3];
+    int collision;  /* BSP_COLLIDE_*, kept across frames */
 } bsp_wplacement;
+
+/* Set of this frame's object ids, open addressing with linear probing:
+ * an entry is live when its stamp is the world's frame, so begin_frame
+ * empties it in O(1) as it does the leaves. */
+typedef struct bsp_wid {
+    uint32_t stamp;
+    uint32_t id;
+} bsp_wid;
 
 struct bsp_world {
     const bsp_model *model;
@@ -98,6 +109,9 @@ struct bsp_world {
     bsp_wsphere *pool_spheres; /* leaf blocks, see bsp_wleaf */
     uint32_t *pool_objects;    /* object index beside each sphere */
     size_t pool_used, pool_cap;
+
+    bsp_wid *ids;               /* [cap_ids], a power of two, at most half full */
+    size_t cap_ids;
 
     bsp_wplacement *placements; /* [model->num_submodels] */
     int32_t *placed;            /* submodels placed this frame, ascending */
@@ -149,6 +163,19 @@ static inline double bsp_world_dist2(const float a[3], const float b[3])
     return dx * dx + dy * dy + dz * dz;
 }
 
+/* The world's objects and query shapes are rounded boxes: the points
+ * within `round` of the box center +- half (a sphere has half zero, a box
+ * round zero). Two overlap when the distance between their boxes summed
+ * is at most the sum of their rounds (touching counts). */
+int bsp_world_shapes_overlap(const float ca[3], const float ha[3], float ra, const float cb[3],
+                             const float hb[3], float rb);
+/* Hit of the point s + t d (t in [0, 1]) with the rounded box (c, h, r):
+ * returns 1 and sets *t (0 when s is inside) and normal (out of the shape
+ * at the contact), else 0. *inside / *inside_end tell whether s / s + d
+ * are in it. Exact: the union of the box grown along each axis, the edge
+ * cylinders and the corner spheres. */
+int bsp_world_sweep_shape(const float s[3], const float d[3], const float c[3], const float h[3],
+                          float r, double *t, float normal[3], int *inside, int *inside_end);
 /* Hit of a sphere of radius r swept from s along d (s + t d, t in [0, 1])
  * against the sphere (c, rc): returns 1 and sets *t (0 when they overlap
  * at s), else 0. *inside is set when they overlap at s, *inside_end when

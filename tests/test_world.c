@@ -720,10 +720,10 @@ static void test_memory_flat_across_frames(void **state)
             last_step = (size_t)f;
         }
         last = live;
-        /* info.bytes is the payload of the world's 10 blocks, each with a
+        /* info.bytes is the payload of the world's 11 blocks, each with a
          * 16-byte size header */
-        assert_int_equal(bsp_test_counter_live_blocks() - base_blocks, 10);
-        assert_int_equal(bsp_world_get_info(w).bytes + 16 * 10, live);
+        assert_int_equal(bsp_test_counter_live_blocks() - base_blocks, 11);
+        assert_int_equal(bsp_world_get_info(w).bytes + 16 * 11, live);
     }
     /* a handful of doublings, all early, then flat; at most 2x the first frame */
     if (steps > 3 || last_step >= WARM || last > 2 * first)
@@ -971,6 +971,278 @@ static int brute_object_hit(const scene_obj *o, size_t n, const float s[3], cons
     return best;
 }
 
+/* Distance from p to the box c +- h, by clamping. */
+static double brute_box_dist(const double p[3], const float c[3], const float h[3])
+{
+    double s = 0.0;
+    for (int k = 0; k < 3; k++) {
+        double g = fabs(p[k] - c[k]) - h[k];
+        if (g > 0.0)
+            s += g * g;
+    }
+    return sqrt(s);
+}
+
+/* First contact of the origin s + t (e - s) with the rounded box (c, h, r),
+ * independent of the library: the distance to the box is convex in t, so
+ * its minimum is found by ternary search and the first crossing of r by
+ * bisection before it. 2 when there is none, 0 when s is inside. */
+static double brute_shape_gap(const float s[3], const float e[3], const float c[3],
+                              const float h[3], float r, double t)
+{
+    double p[3];
+    for (int k = 0; k < 3; k++)
+        p[k] = s[k] + t * ((double)e[k] - s[k]);
+    return brute_box_dist(p, c, h) - r;
+}
+
+static double brute_shape_contact(const float s[3], const float e[3], const float c[3],
+                                  const float h[3], float r)
+{
+    if (brute_shape_gap(s, e, c, h, r, 0.0) <= 0.0)
+        return 0.0;
+    double lo = 0.0, hi = 1.0;
+    for (int i = 0; i < 200; i++) {
+        double a = lo + (hi - lo) / 3, b = hi - (hi - lo) / 3;
+        if (brute_shape_gap(s, e, c, h, r, a) < brute_shape_gap(s, e, c, h, r, b))
+            hi = b;
+        else
+            lo = a;
+    }
+    double tmin = 0.5 * (lo + hi);
+    if (brute_shape_gap(s, e, c, h, r, tmin) > 1e-9)
+        return 2.0;
+    lo = 0.0;
+    hi = tmin;
+    for (int i = 0; i < 200; i++) {
+        double mid = 0.5 * (lo + hi);
+        if (brute_shape_gap(s, e, c, h, r, mid) <= 0.0)
+            hi = mid;
+        else
+            lo = mid;
+    }
+    return hi;
+}
+
+/* A box query (origin-relative [qmins, qmaxs]) against sphere objects:
+ * the earliest brute-force contact over the objects (2 if none), and, when
+ * the world reports an object, checks that its result is consistent with
+ * brute force: no later than that earliest contact, the reported plane
+ * through the contact with that object, the end clear of every object. */
+static double check_box_objects(const scene_obj *o, size_t n, const float s[3], const float e[3],
+                                const float qmins[3], const float qmaxs[3],
+                                const bsp_world_trace_result *r, uint64_t seed, int q)
+{
+    float off[3], half[3];
+    for (int k = 0; k < 3; k++) {
+        off[k] = 0.5f * (qmins[k] + qmaxs[k]);
+        half[k] = 0.5f * (qmaxs[k] - qmins[k]);
+    }
+    double first = 2.0;
+    for (size_t i = 0; i < n; i++) {
+        float c[3] = {o[i].c[0] - off[0], o[i].c[1] - off[1], o[i].c[2] - off[2]};
+        double t = brute_shape_contact(s, e, c, half, o[i].r);
+        if (t < first)
+            first = t;
+        if (r->hit == BSP_WORLD_HIT_OBJECT && r->trace.fraction > 0.0f) {
+            double end[3] = {r->trace.end[0], r->trace.end[1], r->trace.end[2]};
+            if (brute_box_dist(end, c, half) < o[i].r)
+                fail_msg("seed %llu trace %d: end inside object %zu", (unsigned long long)seed, q, i);
+        }
+        if (r->hit == BSP_WORLD_HIT_OBJECT && r->object == i) {
+            if (t > 1.0)
+                fail_msg("seed %llu trace %d: object %zu reported, brute force misses it "
+                         "(s %g %g %g e %g %g %g c %g %g %g h %g %g %g r %g, fraction %g)",
+                         (unsigned long long)seed, q, i, s[0], s[1], s[2], e[0], e[1], e[2], c[0],
+                         c[1], c[2], half[0], half[1], half[2], o[i].r, r->trace.fraction);
+            double p[3];
+            for (int k = 0; k < 3; k++)
+                p[k] = s[k] + t * ((double)e[k] - s[k]);
+            double on = r->trace.plane.normal[0] * p[0] + r->trace.plane.normal[1] * p[1] +
+                        r->trace.plane.normal[2] * p[2] - r->trace.plane.dist;
+            if (t > 0.0 && fabs(on) > 2e-3)
+                fail_msg("seed %llu trace %d: contact %g off the reported plane",
+                         (unsigned long long)seed, q, on);
+        }
+    }
+    if (r->hit == BSP_WORLD_HIT_OBJECT && (double)r->trace.fraction > first + 1e-6)
+        fail_msg("seed %llu trace %d: object fraction %g after the first contact %g",
+                 (unsigned long long)seed, q, r->trace.fraction, first);
+    return first;
+}
+
+/* ---- box objects, duplicates -------------------------------------------------------- */
+
+/* An object of a mixed scene: a box (h > 0 somewhere, r 0) or a sphere. */
+typedef struct mixed_obj {
+    float c[3], h[3], r;
+} mixed_obj;
+
+/* Overlap by brute force: interval tests per axis for two boxes, the
+ * clamped distance otherwise. */
+static int brute_mixed_overlap(const mixed_obj *a, const mixed_obj *b)
+{
+    double s = 0.0;
+    for (int k = 0; k < 3; k++) {
+        double lo = fmax((double)a->c[k] - a->h[k], (double)b->c[k] - b->h[k]);
+        double hi = fmin((double)a->c[k] + a->h[k], (double)b->c[k] + b->h[k]);
+        if (lo > hi)
+            s += (lo - hi) * (lo - hi);
+    }
+    double r = (double)a->r + b->r;
+    return s <= r * r;
+}
+
+static void test_box_objects_match_brute_force(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 1; seed <= 4; seed++) {
+        bsp_synth_options so = bsp_synth_defaults();
+        so.num_splits = 200;
+        bsp_model *m = bsp_synth_model(seed, &so);
+        bsp_world *w = new_world(m, 0);
+        bsp_test_rng rng;
+        bsp_test_rng_seed(&rng, seed + 77);
+        enum { N = 600 };
+        mixed_obj *o = calloc(N, sizeof *o);
+        for (size_t i = 0; i < N; i++) {
+            for (int k = 0; k < 3; k++)
+                o[i].c[k] = (float)bsp_test_rng_uniform(&rng, -500, 500);
+            if (i % 2) {
+                float mins[3], maxs[3];
+                for (int k = 0; k < 3; k++) {
+                    mins[k] = o[i].c[k] - (float)bsp_test_rng_uniform(&rng, 0, 40);
+                    maxs[k] = o[i].c[k] + (float)bsp_test_rng_uniform(&rng, 0, 40);
+                }
+                assert_int_equal(bsp_world_insert_box(w, (uint32_t)i, mins, maxs), BSP_OK);
+                bsp_world_object got = bsp_world_get_object(w, i);
+                assert_int_equal(got.flags & BSP_WORLD_OBJECT_BOX, BSP_WORLD_OBJECT_BOX);
+                assert_true(got.radius == 0.0f);
+                for (int k = 0; k < 3; k++) {
+                    /* the kept box covers the given one */
+                    assert_true(got.center[k] - got.half_extents[k] <= mins[k]);
+                    assert_true(got.center[k] + got.half_extents[k] >= maxs[k]);
+                    o[i].c[k] = got.center[k];
+                    o[i].h[k] = got.half_extents[k];
+                }
+            } else {
+                o[i].r = (float)bsp_test_rng_uniform(&rng, 0, 40);
+                assert_int_equal(bsp_world_insert(w, (uint32_t)i, o[i].c, o[i].r), BSP_OK);
+            }
+        }
+        /* pairs */
+        size_t nb = 0;
+        for (size_t i = 0; i < N; i++)
+            for (size_t j = i + 1; j < N; j++)
+                nb += (size_t)brute_mixed_overlap(&o[i], &o[j]);
+        bsp_world_count c = bsp_world_pairs(w, NULL, 0);
+        if (c.total != nb)
+            fail_msg("seed %llu: %zu pairs, brute force %zu", (unsigned long long)seed, c.total, nb);
+        bsp_world_pair *pairs = malloc((nb + 1) * sizeof *pairs);
+        c = bsp_world_pairs(w, pairs, nb + 1);
+        for (size_t i = 0; i < c.written; i++)
+            assert_true(brute_mixed_overlap(&o[pairs[i].a], &o[pairs[i].b]));
+        free(pairs);
+        /* sphere queries and traces of points, spheres and boxes */
+        uint32_t ids[N];
+        for (int q = 0; q < 150; q++) {
+            mixed_obj qs = {{0, 0, 0}, {0, 0, 0}, (float)bsp_test_rng_uniform(&rng, 0, 30)};
+            float e[3];
+            for (int k = 0; k < 3; k++) {
+                qs.c[k] = (float)bsp_test_rng_uniform(&rng, -500, 500);
+                e[k] = qs.c[k] + (float)bsp_test_rng_uniform(&rng, -300, 300);
+            }
+            size_t expect = 0;
+            for (size_t i = 0; i < N; i++)
+                expect += (size_t)brute_mixed_overlap(&o[i], &qs);
+            c = bsp_world_query_sphere(w, qs.c, qs.r, ids, N);
+            if (c.total != expect)
+                fail_msg("seed %llu query %d: %zu objects, brute force %zu", (unsigned long long)seed,
+                         q, c.total, expect);
+            for (size_t i = 0; i < c.written; i++)
+                assert_true(brute_mixed_overlap(&o[ids[i]], &qs));
+            /* the point hull's box is zero: a sphere of qs.r, or with
+             * radius 0 a point, against the objects */
+            float radius = q % 3 == 0 ? 0.0f : qs.r;
+            bsp_world_trace_result r = bsp_world_trace(w, qs.c, e, radius, BSP_WORLD_NO_ID);
+            assert_int_equal(r.trace.status, BSP_OK);
+            double first = 2.0;
+            size_t first_i = 0;
+            for (size_t i = 0; i < N; i++) {
+                double t = brute_shape_contact(qs.c, e, o[i].c, o[i].h, o[i].r + radius);
+                if (t < first) {
+                    first = t;
+                    first_i = i;
+                }
+            }
+            bsp_trace st = radius > 0.0f ? bsp_trace_sphere(m, &m->hulls[0], qs.c, e, radius, NULL)
+                                         : bsp_trace_line(m, &m->hulls[0], qs.c, e);
+            if (first < 1.0 && first < (double)st.fraction - 1e-3) {
+                if (r.hit != BSP_WORLD_HIT_OBJECT)
+                    fail_msg("seed %llu trace %d: hit %d, brute force object %zu at %g",
+                             (unsigned long long)seed, q, r.hit, first_i, first);
+                assert_true((double)r.trace.fraction <= first + 1e-6);
+                /* the object reported touches within the skin of the first contact */
+                const mixed_obj *k = &o[r.object];
+                double tk = brute_shape_contact(qs.c, e, k->c, k->h, k->r + radius);
+                double len = sqrt(bsp_world_dist2(qs.c, e));
+                if ((tk - first) * len > 2 * BSP_SKIN_MAX)
+                    fail_msg("seed %llu trace %d: object %u at %g, brute force %zu at %g",
+                             (unsigned long long)seed, q, r.object, tk, first_i, first);
+                if (r.trace.fraction > 0.0f) {
+                    double end[3] = {r.trace.end[0], r.trace.end[1], r.trace.end[2]};
+                    assert_true(brute_box_dist(end, k->c, k->h) > k->r + radius);
+                }
+            } else if (first > 1.0) {
+                assert_true(r.hit != BSP_WORLD_HIT_OBJECT);
+            }
+        }
+        free(o);
+        bsp_world_free(w);
+        bsp_model_free(m);
+    }
+}
+
+static void test_duplicate_ids_refused(void **state)
+{
+    (void)state;
+    bsp_model *m = one_plane();
+    bsp_world *w = new_world(m, 0);
+    const float a[3] = {1, 0, 0}, b[3] = {2, 0, 0};
+    assert_int_equal(bsp_world_insert(w, 7, a, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(w, 7, b, 1), BSP_ERR_DUPLICATE);
+    assert_int_equal(bsp_world_insert_box(w, 7, a, b), BSP_ERR_DUPLICATE);
+    assert_string_equal(bsp_status_name(BSP_ERR_DUPLICATE), "BSP_ERR_DUPLICATE");
+    /* nothing of the refused object is left: one object, no pair (7, 7) */
+    assert_int_equal(bsp_world_get_info(w).num_objects, 1);
+    assert_int_equal(bsp_world_pairs(w, NULL, 0).total, 0);
+    /* a batch stops at the repeated id, the ones before it stay */
+    const uint32_t ids[4] = {8, 9, 8, 10};
+    const float xyz[12] = {1, 0, 0, 2, 0, 0, 3, 0, 0, 4, 0, 0};
+    const float radii[4] = {1, 1, 1, 1};
+    size_t done = 99;
+    assert_int_equal(bsp_world_insert_many(w, ids, xyz, radii, 4, &done), BSP_ERR_DUPLICATE);
+    assert_int_equal(done, 2);
+    assert_int_equal(bsp_world_get_info(w).num_objects, 3);
+    /* a new frame forgets the ids; many ids grow the set */
+    bsp_world_begin_frame(w);
+    assert_int_equal(bsp_world_insert(w, 7, b, 1), BSP_OK);
+    for (uint32_t i = 100; i < 5000; i++)
+        assert_int_equal(bsp_world_insert(w, i, a, 0), BSP_OK);
+    for (uint32_t i = 100; i < 5000; i += 97)
+        assert_int_equal(bsp_world_insert(w, i, b, 0), BSP_ERR_DUPLICATE);
+    assert_int_equal(bsp_world_insert(w, 7, a, 0), BSP_ERR_DUPLICATE);
+    /* boxes: bad input */
+    const float bad[3] = {NAN, 0, 0};
+    assert_int_equal(bsp_world_insert_box(NULL, 1, a, b), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_insert_box(w, 1, NULL, b), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_insert_box(w, 1, bad, b), BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_insert_box(w, 1, b, a), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_insert_box(w, BSP_WORLD_NO_ID, a, b), BSP_ERR_RANGE);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
 static void test_sweep_sphere(void **state)
 {
     (void)state;
@@ -1042,6 +1314,9 @@ static void test_trace_matches_brute_force(void **state)
             }
             bsp_trace st = bsp_trace_line(m, &m->hulls[0], s, e);
             assert_int_equal(st.status, BSP_OK);
+            /* what the world sweeps against the level: the sphere */
+            bsp_trace ss = radius > 0.0f ? bsp_trace_sphere(m, &m->hulls[0], s, e, radius, NULL) : st;
+            assert_int_equal(ss.status, BSP_OK);
             if (!open_room) {
                 /* the walls are checked in the open rooms */
             } else if (wall_axis >= 0) {
@@ -1061,10 +1336,10 @@ static void test_trace_matches_brute_force(void **state)
             int obj = brute_object_hit(o, n, s, e, radius, ignore, &tobj, &contact, &in);
             bsp_world_trace_result t = bsp_world_trace(w, s, e, radius, ignore);
             assert_int_equal(t.trace.status, BSP_OK);
-            if (t.trace.start_solid != (in | st.start_solid))
+            if (t.trace.start_solid != (in | ss.start_solid))
                 fail_msg("seed %llu trace %d: start_solid %d, brute force %d",
                          (unsigned long long)seed, q, t.trace.start_solid, in);
-            if (obj >= 0 && (float)tobj < st.fraction) {
+            if (obj >= 0 && (float)tobj < ss.fraction) {
                 if (t.hit != BSP_WORLD_HIT_OBJECT || t.object != (uint32_t)obj)
                     fail_msg("seed %llu trace %d: hit %d object %u, brute force object %d at %g",
                              (unsigned long long)seed, q, t.hit, t.object, obj, tobj);
@@ -1083,13 +1358,13 @@ static void test_trace_matches_brute_force(void **state)
                         fail_msg("seed %llu trace %d: end %g from object %d", (unsigned long long)seed,
                                  q, gap, obj);
                 }
-            } else if (st.fraction < 1.0f) {
+            } else if (ss.fraction < 1.0f) {
                 if (t.hit != BSP_WORLD_HIT_STATIC)
                     fail_msg("seed %llu trace %d: hit %d, the static sweep hits at %g",
-                             (unsigned long long)seed, q, t.hit, st.fraction);
-                assert_true(t.trace.fraction == st.fraction);
-                assert_memory_equal(t.trace.end, st.end, sizeof st.end);
-                assert_memory_equal(&t.trace.plane, &st.plane, sizeof st.plane);
+                             (unsigned long long)seed, q, t.hit, ss.fraction);
+                assert_true(t.trace.fraction == ss.fraction);
+                assert_memory_equal(t.trace.end, ss.end, sizeof ss.end);
+                assert_memory_equal(&t.trace.plane, &ss.plane, sizeof ss.plane);
                 assert_int_equal(t.submodel, 0);
             } else {
                 assert_int_equal(t.hit, BSP_WORLD_HIT_NONE);
@@ -1164,19 +1439,25 @@ static void test_compiled_level(void **state)
                         e[k] = origin[sm][k] + 0.5f * (bmin[k] + bmax[k]) +
                                (float)bsp_test_rng_uniform(&rng, -8, 8);
                 }
-                float radius = (float)bsp_test_rng_uniform(&rng, 0, 16);
+                /* a world over the point hull sweeps a sphere, one over a
+                 * box hull that box */
+                float radius = hull == 0 ? (float)bsp_test_rng_uniform(&rng, 0, 16) : 0.0f;
+                const bsp_hull *h0 = bsp_model_hull(m, 0, hull);
                 /* each part on its own, nearest reported fraction first */
-                bsp_trace best = bsp_trace_line(m, bsp_model_hull(m, 0, hull), s, e);
+                bsp_trace best = radius > 0.0f ? bsp_trace_sphere(m, h0, s, e, radius, NULL)
+                                               : bsp_trace_line(m, h0, s, e);
                 int best_hit = best.fraction < 1.0f ? BSP_WORLD_HIT_STATIC : BSP_WORLD_HIT_NONE;
                 int best_sub = best_hit ? 0 : -1, start_solid = best.start_solid;
-                int contents = bsp_point_contents(m, bsp_model_hull(m, 0, hull), s);
+                int contents = bsp_point_contents(m, h0, s);
                 for (int sm = 1; sm < placed; sm++) {
                     const float *og = origin[sm];
                     float ls[3] = {s[0] - og[0], s[1] - og[1], s[2] - og[2]};
                     float le[3] = {e[0] - og[0], e[1] - og[1], e[2] - og[2]};
-                    bsp_trace t = bsp_trace_line(m, bsp_model_hull(m, sm, hull), ls, le);
+                    const bsp_hull *hs = bsp_model_hull(m, sm, hull);
+                    bsp_trace t = radius > 0.0f ? bsp_trace_sphere(m, hs, ls, le, radius, NULL)
+                                                : bsp_trace_line(m, hs, ls, le);
                     start_solid |= t.start_solid;
-                    contents = stronger(contents, bsp_point_contents(m, bsp_model_hull(m, sm, hull), ls));
+                    contents = stronger(contents, bsp_point_contents(m, hs, ls));
                     if (t.fraction < best.fraction) {
                         for (int k = 0; k < 3; k++)
                             t.end[k] += og[k];
@@ -1187,17 +1468,28 @@ static void test_compiled_level(void **state)
                         best_sub = sm;
                     }
                 }
-                double tobj = 2.0, contact = 2.0;
-                int in;
-                int obj = brute_object_hit(o, N, s, e, radius, BSP_WORLD_NO_ID, &tobj, &contact, &in);
-                start_solid |= in;
                 bsp_world_trace_result r = bsp_world_trace(w, s, e, radius, BSP_WORLD_NO_ID);
                 assert_int_equal(r.trace.status, BSP_OK);
                 assert_int_equal(bsp_world_point_contents(w, s), contents);
-                if (obj >= 0 && (float)tobj < best.fraction) {
+                int object_first;
+                if (hull == 0) {
+                    double tobj = 2.0, contact = 2.0;
+                    int in;
+                    int obj = brute_object_hit(o, N, s, e, radius, BSP_WORLD_NO_ID, &tobj, &contact, &in);
+                    start_solid |= in;
+                    object_first = obj >= 0 && (float)tobj < best.fraction;
+                    if (object_first) {
+                        assert_int_equal(r.object, (uint32_t)obj);
+                        assert_true(r.trace.fraction == (float)tobj);
+                    }
+                } else {
+                    double first = check_box_objects(o, N, s, e, h0->mins, h0->maxs, &r, seed, q);
+                    start_solid |= first == 0.0;
+                    object_first = first < best.fraction || (r.hit == BSP_WORLD_HIT_OBJECT &&
+                                                            r.trace.fraction < best.fraction);
+                }
+                if (object_first) {
                     assert_int_equal(r.hit, BSP_WORLD_HIT_OBJECT);
-                    assert_int_equal(r.object, (uint32_t)obj);
-                    assert_true(r.trace.fraction == (float)tobj);
                 } else {
                     if (r.hit != best_hit || r.submodel != best_sub)
                         fail_msg("seed %llu hull %d trace %d: hit %d submodel %d, parts give %d %d",
@@ -1294,6 +1586,8 @@ int main(void)
         cmocka_unit_test(test_submodels_and_contents),
         cmocka_unit_test(test_contents_strength),
         cmocka_unit_test(test_sweep_sphere),
+        cmocka_unit_test(test_box_objects_match_brute_force),
+        cmocka_unit_test(test_duplicate_ids_refused),
         cmocka_unit_test(test_trace_matches_brute_force),
         cmocka_unit_test(test_trace_checks_input),
         cmocka_unit_test(test_compiled_level),
