@@ -557,6 +557,32 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
 bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp_draw_item *out,
                                      size_t cap);
 
+/// One contact of bsp_world_move.
+typedef struct bsp_world_contact {
+    int hit;            /* BSP_WORLD_HIT_STATIC, _SUBMODEL or _OBJECT */
+    int submodel;       /* 0 static, the submodel for _SUBMODEL, -1 for an object */
+    uint32_t object_id; /* the object's id for _OBJECT, else BSP_WORLD_NO_ID */
+    float time;         /* s into the move (0..dt) */
+    bsp_plane plane;    /* plane touched, normal out of what was hit */
+} bsp_world_contact;
+
+typedef struct bsp_world_move_result {
+    bsp_move_result move;  /* as bsp_move's, over everything the world holds */
+    int num_contacts;      /* contacts in order, one per sweep that hit (<= max_bumps) */
+    bsp_world_contact contacts[BSP_MOVE_MAX_BUMPS];
+} bsp_world_move_result;
+
+/// bsp_move for a shape (bsp_world_shape) against the static hull, the
+/// placed solid submodels and this frame's objects together, with the same
+/// slide / crease / corner / bounce rules, each sweep a
+/// bsp_world_trace_shape (objects with ignore_id skipped: the mover's own).
+/// Every contact is reported: what was hit, which submodel or object, the
+/// plane and the time. Starting inside anything: not moved (start_solid).
+/// Errors as bsp_move's, plus BSP_ERR_NO_HULL for a box without a hull.
+bsp_world_move_result bsp_world_move(const bsp_world *w, const bsp_world_shape *shape,
+                                     const float pos[3], const float vel[3], float dt,
+                                     uint32_t ignore_id, const bsp_move_options *opt);
+
 /* ---- visible faces (for drawing) --------------------------------------------- */
 
 /*

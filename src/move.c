@@ -1,4 +1,5 @@
-/* Euler-step motion (FAQ 1.14): P(t) = A + V t is swept through the hull;
+/* Euler-step motion (FAQ 1.14): P(t) = A + V t is swept through the hull
+ * (bsp_move) or through everything a world holds (bsp_world_move);
  * at each contact the velocity is clipped against the plane (slide or
  * bounce) and the rest of the step continues from the contact, up to
  * max_bumps sweeps. Against two planes the body slides along their crease,
@@ -137,17 +138,58 @@ static bsp_move_result bsp_move_failed(int status, const float pos[3], const flo
     return r;
 }
 
-bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[3],
-                         const float vel[3], float dt, const bsp_move_options *opt)
+/* What the slide loop sweeps with: a hull (bsp_move) or a world
+ * (bsp_world_move). One sweep from s to e; the world's also says what it
+ * hit, which the loop records per contact when contacts is set. */
+typedef struct bsp_move_target {
+    const bsp_model *m;          /* bsp_move */
+    const bsp_hull *h;
+    const bsp_world *w;          /* bsp_world_move */
+    const bsp_world_shape *shape;
+    uint32_t ignore_id;
+    bsp_world_move_result *contacts;
+    bsp_world_trace_result last;
+} bsp_move_target;
+
+static bsp_trace bsp_move_sweep(bsp_move_target *g, const float s[3], const float e[3],
+                                const bsp_trace_options *to)
+{
+    if (!g->w)
+        return bsp_trace_line_ex(g->m, g->h, s, e, to);
+    g->last = bsp_world_trace_shape(g->w, g->shape, s, e, g->ignore_id, to);
+    return g->last.trace;
+}
+
+static void bsp_move_contact(bsp_move_target *g, float time)
+{
+    bsp_world_move_result *c = g->contacts;
+    if (!c || c->num_contacts >= BSP_MOVE_MAX_BUMPS)
+        return;
+    bsp_world_contact *k = &c->contacts[c->num_contacts++];
+    k->hit = g->last.hit;
+    k->submodel = g->last.submodel;
+    k->object_id = g->last.object_id;
+    k->time = time;
+    k->plane = g->last.trace.plane;
+}
+
+static int bsp_move_check_options(const bsp_move_options *o, float dt)
+{
+    if (dt < 0 || o->max_bumps < 1 || o->max_bumps > BSP_MOVE_MAX_BUMPS ||
+        !(o->restitution >= 0 && o->restitution <= 1) ||
+        !(o->skin >= 0 && o->skin <= BSP_SKIN_MAX) ||
+        !(o->stop_speed >= 0 && isfinite(o->stop_speed)))
+        return BSP_ERR_RANGE;
+    return BSP_OK;
+}
+
+static bsp_move_result bsp_move_run(bsp_move_target *g, const float pos[3], const float vel[3],
+                                    float dt, const bsp_move_options *opt)
 {
     bsp_move_options o = opt ? *opt : bsp_default_move_options();
-    if (!m || !h || !pos || !vel)
-        return bsp_move_failed(BSP_ERR_ARGUMENT, pos, vel);
     if (!bsp_move_finite3(pos) || !bsp_move_finite3(vel) || !isfinite(dt))
         return bsp_move_failed(BSP_ERR_NONFINITE, pos, vel);
-    if (dt < 0 || o.max_bumps < 1 || o.max_bumps > BSP_MOVE_MAX_BUMPS ||
-        !(o.restitution >= 0 && o.restitution <= 1) || !(o.skin >= 0 && o.skin <= BSP_SKIN_MAX) ||
-        !(o.stop_speed >= 0 && isfinite(o.stop_speed)))
+    if (bsp_move_check_options(&o, dt) != BSP_OK)
         return bsp_move_failed(BSP_ERR_RANGE, pos, vel);
 
     bsp_trace_options to = bsp_default_trace_options();
@@ -158,8 +200,9 @@ bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[
     r.status = BSP_OK;
     r.first_impact = dt;
 
-    /* A zero-length sweep tests the start (and validates m, h, pos). */
-    bsp_trace tr = bsp_trace_line_ex(m, h, pos, pos, &to);
+    /* A zero-length sweep tests the start (and validates the target and
+     * pos). */
+    bsp_trace tr = bsp_move_sweep(g, pos, pos, &to);
     if (tr.status != BSP_OK)
         return bsp_move_failed(tr.status, pos, vel);
     if (tr.start_solid) {
@@ -187,7 +230,7 @@ bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[
         float target[3];
         for (int a = 0; a < 3; a++)
             target[a] = (float)(p[a] + v[a] * time_left);
-        tr = bsp_trace_line_ex(m, h, p, target, &to);
+        tr = bsp_move_sweep(g, p, target, &to);
         if (tr.status != BSP_OK) {
             /* the step leaves the accepted coordinate range: stay */
             r.status = tr.status;
@@ -204,10 +247,12 @@ bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[
             time_left = 0;
             break;
         }
+        float at = (float)((dt - time_left) + tr.fraction * time_left);
         if (!impact) {
             impact = 1;
-            r.first_impact = (float)((dt - time_left) + tr.fraction * time_left);
+            r.first_impact = at;
         }
+        bsp_move_contact(g, at);
         time_left -= time_left * tr.fraction;
         bsp_move_touch(&r, &tr.plane);
 
@@ -245,5 +290,39 @@ bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[
         }
     }
     bsp_move_store(&r, p, v);
+    return r;
+}
+
+bsp_move_result bsp_move(const bsp_model *m, const bsp_hull *h, const float pos[3],
+                         const float vel[3], float dt, const bsp_move_options *opt)
+{
+    if (!m || !h || !pos || !vel)
+        return bsp_move_failed(BSP_ERR_ARGUMENT, pos, vel);
+    bsp_move_target g;
+    memset(&g, 0, sizeof g);
+    g.m = m;
+    g.h = h;
+    return bsp_move_run(&g, pos, vel, dt, opt);
+}
+
+bsp_world_move_result bsp_world_move(const bsp_world *w, const bsp_world_shape *shape,
+                                     const float pos[3], const float vel[3], float dt,
+                                     uint32_t ignore_id, const bsp_move_options *opt)
+{
+    bsp_world_move_result r;
+    memset(&r, 0, sizeof r);
+    if (!w || !shape || !pos || !vel) {
+        r.move = bsp_move_failed(BSP_ERR_ARGUMENT, pos, vel);
+        return r;
+    }
+    bsp_move_target g;
+    memset(&g, 0, sizeof g);
+    g.w = w;
+    g.shape = shape;
+    g.ignore_id = ignore_id;
+    g.contacts = &r;
+    r.move = bsp_move_run(&g, pos, vel, dt, opt);
+    if (r.move.status != BSP_OK && r.move.status != BSP_ERR_RANGE)
+        r.num_contacts = 0;
     return r;
 }

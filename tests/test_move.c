@@ -619,6 +619,277 @@ static void test_deterministic(void **state)
     bsp_sweep_set_free(&s);
 }
 
+/* ---- moves against a world ------------------------------------------------------ */
+
+static const bsp_world_shape player_shape = {{-16, -16, -24}, {16, 16, 32}, 0};
+
+static bsp_model *compile_file(const char *path)
+{
+    size_t len;
+    char *text = bsp_test_read_file(path, &len);
+    assert_non_null(text);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    if (!m)
+        fail_msg("%s: %s", path, err.message);
+    return m;
+}
+
+static bsp_world *point_world(const bsp_model *m)
+{
+    bsp_error err;
+    bsp_world *w = bsp_world_create(m, bsp_model_hull(m, 0, 0), &err);
+    if (!w)
+        fail_msg("bsp_world_create: %s", err.message);
+    return w;
+}
+
+/* door.map: the player box walks into the closed door, slides along it
+ * and stops in the doorway's corner; each contact names what it hit. */
+static void test_world_move_door(void **state)
+{
+    (void)state;
+    bsp_model *m = compile_file("data/door.map");
+    bsp_world *w = point_world(m);
+    const float shut[3] = {0, 0, 0};
+    assert_int_equal(bsp_world_set_submodel(w, 1, shut), BSP_OK);
+    const float pos[3] = {-100, 0, 25}, vel[3] = {400, 100, 0};
+    bsp_world_move_result r = bsp_world_move(w, &player_shape, pos, vel, 1.0f, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.move.status, BSP_OK);
+    /* the door's face x = -4, the box's half width 16 */
+    /* (sliding clips 1/1024 more than the velocity into the plane, which
+     * moves the body off it a little) */
+    assert_true(r.move.end[0] <= -20.0f - BSP_SKIN && r.move.end[0] > -20.5f);
+    /* slid along it to the doorway's side y = 64 */
+    assert_true(r.move.end[1] <= 48.0f - BSP_SKIN && r.move.end[1] > 47.5f);
+    assert_true(r.num_contacts >= 2);
+    assert_int_equal(r.contacts[0].hit, BSP_WORLD_HIT_SUBMODEL);
+    assert_int_equal(r.contacts[0].submodel, 1);
+    assert_int_equal(r.contacts[0].object_id, BSP_WORLD_NO_ID);
+    assert_true(r.contacts[0].plane.normal[0] == -1.0f);
+    assert_float_equal(r.contacts[0].time, (80.0f - BSP_SKIN) / 400.0f, 1e-4f);
+    assert_int_equal(r.contacts[1].hit, BSP_WORLD_HIT_STATIC);
+    assert_int_equal(r.contacts[1].submodel, 0);
+    assert_true(r.contacts[1].plane.normal[1] == -1.0f);
+    assert_true(r.contacts[1].time > r.contacts[0].time);
+    assert_int_equal(r.move.num_planes, 2);
+    /* the door opened (raised out of the doorway) or made non-solid: through */
+    const float open[3] = {0, 0, 200}, straight[3] = {400, 0, 0};
+    for (int k = 0; k < 2; k++) {
+        if (k == 0) {
+            assert_int_equal(bsp_world_set_submodel(w, 1, open), BSP_OK);
+        } else {
+            assert_int_equal(bsp_world_set_submodel(w, 1, shut), BSP_OK);
+            assert_int_equal(bsp_world_set_collision(w, 1, BSP_COLLIDE_NONE), BSP_OK);
+        }
+        r = bsp_world_move(w, &player_shape, pos, straight, 1.0f, BSP_WORLD_NO_ID, NULL);
+        assert_int_equal(r.num_contacts, 0);
+        assert_float_equal(r.move.end[0], 300.0f, 1e-4f);
+    }
+    /* a sphere of radius 20 against the same wall beside the doorway */
+    assert_int_equal(bsp_world_set_collision(w, 1, BSP_COLLIDE_SOLID), BSP_OK);
+    const bsp_world_shape ball = {{0, 0, 0}, {0, 0, 0}, 20};
+    const float bpos[3] = {-100, 150, 60};
+    r = bsp_world_move(w, &ball, bpos, straight, 1.0f, BSP_WORLD_NO_ID, NULL);
+    assert_float_equal(r.move.end[0], -28.0f - BSP_SKIN, 2e-3f);
+    assert_int_equal(r.contacts[0].hit, BSP_WORLD_HIT_STATIC);
+    /* a box the model has no hull for */
+    const bsp_world_shape odd = {{-4, -4, -4}, {4, 4, 4}, 0};
+    r = bsp_world_move(w, &odd, pos, vel, 1.0f, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.move.status, BSP_ERR_NO_HULL);
+    assert_memory_equal(r.move.end, pos, sizeof pos);
+    assert_int_equal(bsp_world_move(NULL, &ball, pos, vel, 1, 0, NULL).move.status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_move(w, NULL, pos, vel, 1, 0, NULL).move.status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_move(w, &ball, pos, vel, -1, 0, NULL).move.status, BSP_ERR_RANGE);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
+/* Objects block moves and are reported by id; the mover's own id is
+ * skipped; a box object stops a sphere on its face. */
+static void test_world_move_objects(void **state)
+{
+    (void)state;
+    bsp_model *m = floor_model();
+    bsp_world *w = point_world(m);
+    const float bmins[3] = {100, -50, 0}, bmaxs[3] = {140, 50, 60};
+    assert_int_equal(bsp_world_insert_box(w, 42, bmins, bmaxs), BSP_OK);
+    const float self[3] = {0, 0, 20};
+    assert_int_equal(bsp_world_insert(w, 7, self, 10), BSP_OK);
+    const bsp_world_shape ball = {{0, 0, 0}, {0, 0, 0}, 10};
+    const float vel[3] = {200, 0, 0};
+    bsp_world_move_result r = bsp_world_move(w, &ball, self, vel, 1.0f, 7, NULL);
+    assert_int_equal(r.move.status, BSP_OK);
+    assert_int_equal(r.move.start_solid, 0);
+    assert_float_equal(r.move.end[0], 90.0f - BSP_SKIN, 1e-4f);
+    assert_true(r.num_contacts == 1);
+    assert_int_equal(r.contacts[0].hit, BSP_WORLD_HIT_OBJECT);
+    assert_int_equal(r.contacts[0].object_id, 42);
+    assert_int_equal(r.contacts[0].submodel, -1);
+    assert_true(r.contacts[0].plane.normal[0] == -1.0f);
+    /* not skipping itself: it starts inside its own sphere */
+    r = bsp_world_move(w, &ball, self, vel, 1.0f, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.move.start_solid, 1);
+    assert_memory_equal(r.move.end, self, sizeof self);
+    /* falling onto the box's top: lands, slides on along +x */
+    const float above[3] = {120, 0, 200}, fall[3] = {30, 0, -400};
+    r = bsp_world_move(w, &ball, above, fall, 1.0f, 7, NULL);
+    assert_true(r.move.end[2] >= 70.0f + BSP_SKIN && r.move.end[2] < 70.5f);
+    assert_true(r.move.end[0] > 135.0f);
+    assert_int_equal(r.contacts[0].object_id, 42);
+    assert_true(r.contacts[0].plane.normal[2] == 1.0f);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
+/* With nothing placed and no objects a world move is bsp_move, bit for
+ * bit, for the point and the player hull. */
+static void test_world_move_equals_move(void **state)
+{
+    (void)state;
+    bsp_levelgen_options lo = bsp_levelgen_defaults();
+    lo.num_brushes = 80;
+    lo.extent = 512;
+    size_t len;
+    char *text = bsp_levelgen(61, &lo, &len);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    assert_non_null(m);
+    bsp_world *w = point_world(m);
+    const bsp_world_shape point = {{0, 0, 0}, {0, 0, 0}, 0};
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 61);
+    int moved = 0;
+    for (int i = 0; i < 2000; i++) {
+        int hull = i % 2;
+        const bsp_hull *h = bsp_model_hull(m, 0, hull);
+        float p[3], v[3];
+        for (int a = 0; a < 3; a++) {
+            p[a] = (float)bsp_test_rng_uniform(&r, -600, 600);
+            v[a] = (float)bsp_test_rng_uniform(&r, -3000, 3000);
+        }
+        bsp_move_result a = bsp_move(m, h, p, v, 1.0f / 20, NULL);
+        bsp_world_move_result b =
+            bsp_world_move(w, hull ? &player_shape : &point, p, v, 1.0f / 20, BSP_WORLD_NO_ID, NULL);
+        assert_memory_equal(&a, &b.move, sizeof a);
+        assert_int_equal(b.num_contacts, a.num_planes > 0 ? b.num_contacts : 0);
+        for (int k = 0; k < b.num_contacts; k++)
+            assert_int_equal(b.contacts[k].hit, BSP_WORLD_HIT_STATIC);
+        moved += a.num_planes > 0;
+    }
+    assert_true(moved > 200);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
+/* Movers among placed doors and a crowd of objects: never ending inside
+ * the level, a door or an object (by brute force over the objects). */
+static void test_world_move_random_never_inside(void **state)
+{
+    (void)state;
+    bsp_levelgen_options lo = bsp_levelgen_defaults();
+    lo.num_brushes = 80;
+    lo.extent = 512;
+    lo.num_entities = 3;
+    size_t len;
+    char *text = bsp_levelgen(62, &lo, &len);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    assert_non_null(m);
+    bsp_world *w = point_world(m);
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 62);
+    enum { OBJ = 300, MOVERS = 16 };
+    float oc[OBJ][3], orad[OBJ];
+    float mp[MOVERS][3], mv[MOVERS][3];
+    memset(mp, 0, sizeof mp);
+    memset(mv, 0, sizeof mv);
+    const bsp_world_shape shapes[3] = {{{0, 0, 0}, {0, 0, 0}, 6}, {{-16, -16, -24}, {16, 16, 32}, 0},
+                                       {{0, 0, 0}, {0, 0, 0}, 0}};
+    int bad = 0, contacts[4] = {0, 0, 0, 0};
+    for (int frame = 0; frame < 1500 && !bad; frame++) {
+        bsp_world_begin_frame(w);
+        for (int sm = 1; sm < bsp_model_get_info(m).num_submodels; sm++) {
+            float o[3] = {0, 0, (float)(frame % 100)};
+            assert_int_equal(bsp_world_set_submodel(w, sm, o), BSP_OK);
+        }
+        if (frame % 50 == 0)
+            for (int i = 0; i < OBJ; i++) {
+                for (int a = 0; a < 3; a++)
+                    oc[i][a] = (float)bsp_test_rng_uniform(&r, -500, 500);
+                orad[i] = (float)bsp_test_rng_uniform(&r, 1, 24);
+            }
+        for (int i = 0; i < OBJ; i++)
+            assert_int_equal(bsp_world_insert(w, (uint32_t)(1000 + i), oc[i], orad[i]), BSP_OK);
+        for (int k = 0; k < MOVERS; k++) {
+            const bsp_world_shape *sh = &shapes[k % 3];
+            bsp_world_trace_result here = bsp_world_trace_shape(w, sh, mp[k], mp[k], BSP_WORLD_NO_ID, NULL);
+            if (frame == 0 || here.trace.start_solid || (k % 4 == 0 && frame % 20 == 0)) {
+                /* (re)start at a free place */
+                /* a quarter of them beside a door */
+                float lo3[3] = {-500, -500, -500}, hi3[3] = {500, 500, 500};
+                if (k % 4 == 0) {
+                    int sm = 1 + k / 4 % (bsp_model_get_info(m).num_submodels - 1);
+                    assert_int_equal(bsp_model_submodel_bounds(m, sm, lo3, hi3), BSP_OK);
+                    for (int a = 0; a < 3; a++) {
+                        lo3[a] -= 48;
+                        hi3[a] += 48;
+                    }
+                }
+                do {
+                    for (int a = 0; a < 3; a++)
+                        mp[k][a] = (float)bsp_test_rng_uniform(&r, lo3[a], hi3[a]);
+                    here = bsp_world_trace_shape(w, sh, mp[k], mp[k], BSP_WORLD_NO_ID, NULL);
+                } while (here.trace.start_solid);
+                if (k % 4 == 0)
+                    for (int a = 0; a < 3; a++)
+                        mv[k][a] = (0.5f * (lo3[a] + hi3[a]) + (a == 2 ? (float)(frame % 100) : 0.0f) -
+                                    mp[k][a]) * 3.0f;
+            }
+            if (k % 4 && bsp_test_rng_int(&r, 0, 7) == 0)
+                for (int a = 0; a < 3; a++)
+                    mv[k][a] = (float)bsp_test_rng_uniform(&r, -2000, 2000);
+            bsp_world_move_result res = bsp_world_move(w, sh, mp[k], mv[k], 1.0f / 30, BSP_WORLD_NO_ID, NULL);
+            if (res.move.status != BSP_OK)
+                fail_msg("frame %d mover %d: status %d at %g %g %g v %g %g %g", frame, k,
+                         res.move.status, mp[k][0], mp[k][1], mp[k][2], mv[k][0], mv[k][1], mv[k][2]);
+            for (int c = 0; c < res.num_contacts; c++)
+                contacts[res.contacts[c].hit]++;
+            /* brute force over the objects: the end is clear of all */
+            for (int i = 0; i < OBJ; i++) {
+                double g = 0.0;
+                for (int a = 0; a < 3; a++) {
+                    double lo_a = (double)res.move.end[a] + sh->mins[a], hi_a = (double)res.move.end[a] + sh->maxs[a];
+                    double q = oc[i][a] < lo_a ? lo_a - oc[i][a] : oc[i][a] > hi_a ? oc[i][a] - hi_a : 0.0;
+                    g += q * q;
+                }
+                if (sqrt(g) <= (double)orad[i] + sh->radius && !res.move.start_solid) {
+                    printf("frame %d mover %d: ends inside object %d\n", frame, k, i);
+                    bad = 1;
+                }
+            }
+            /* and clear of the level and the doors */
+            bsp_world_trace_result after =
+                bsp_world_trace_shape(w, sh, res.move.end, res.move.end, BSP_WORLD_NO_ID, NULL);
+            if (after.trace.start_solid && !res.move.start_solid) {
+                printf("frame %d mover %d: ends in solid (hit %d)\n", frame, k, after.hit);
+                bad = 1;
+            }
+            memcpy(mp[k], res.move.end, sizeof mp[k]);
+            memcpy(mv[k], res.move.velocity, sizeof mv[k]);
+        }
+    }
+    assert_int_equal(bad, 0);
+    for (int k = 1; k < 4; k++)
+        if (contacts[k] < 10)
+            fail_msg("only %d contacts of kind %d", contacts[k], k);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -637,6 +908,10 @@ int main(void)
         cmocka_unit_test(test_walks_e1m1),
         cmocka_unit_test(test_walks_generated_level),
         cmocka_unit_test(test_deterministic),
+        cmocka_unit_test(test_world_move_door),
+        cmocka_unit_test(test_world_move_objects),
+        cmocka_unit_test(test_world_move_equals_move),
+        cmocka_unit_test(test_world_move_random_never_inside),
     };
     return cmocka_run_group_tests_name("move", tests, NULL, NULL);
 }
