@@ -532,7 +532,9 @@ typedef struct bsp_world_shape {
 /// First hit of the shape swept from start to end (origin positions)
 /// against the static hull, the placed solid submodels (through the hull
 /// of the shape's box; a radius sweeps that hull as bsp_trace_sphere) and
-/// the objects (exactly: box or sphere against box or sphere). Objects with
+/// the objects (exactly: box or sphere against box or sphere; an object the
+/// segment starts in and leaves does not block, as a hull's starting
+/// solid, but sets start_solid; one it stays in gives all_solid). Objects with
 /// id ignore_id are skipped (BSP_WORLD_NO_ID skips none). Ties go to the
 /// static hull, then the submodels in ascending order, then objects in
 /// insertion order. opt: skin and blocking mask (NULL = defaults; the mask
@@ -577,11 +579,100 @@ typedef struct bsp_world_move_result {
 /// slide / crease / corner / bounce rules, each sweep a
 /// bsp_world_trace_shape (objects with ignore_id skipped: the mover's own).
 /// Every contact is reported: what was hit, which submodel or object, the
-/// plane and the time. Starting inside anything: not moved (start_solid).
+/// plane and the time. Starting inside the level or a solid submodel: not
+/// moved (start_solid). Starting inside objects: moves; a sweep ignores an
+/// object it starts in and leaves, and stops at once in one it stays in.
 /// Errors as bsp_move's, plus BSP_ERR_NO_HULL for a box without a hull.
 bsp_world_move_result bsp_world_move(const bsp_world *w, const bsp_world_shape *shape,
                                      const float pos[3], const float vel[3], float dt,
                                      uint32_t ignore_id, const bsp_move_options *opt);
+
+/* ---- player controller -------------------------------------------------------- */
+
+/*
+ * A walking, jumping, swimming box with Quake's rules (WinQuake's
+ * sv_phys.c SV_WalkMove / SV_CheckStuck / SV_CheckWater, Quake 3's
+ * bg_pmove.c PM_GroundTrace / PM_StepSlideMove / PM_AirMove /
+ * PM_WaterMove), swept against everything a world holds. The game owns
+ * the state and calls bsp_controller_step once per frame:
+ *
+ *     bsp_controller_def def = bsp_default_controller_def();
+ *     bsp_controller_state st = {0};  // set st.origin to the spawn point
+ *     bsp_controller_input in = {{wish_x, wish_y, 0}, jump_pressed};
+ *     bsp_controller_step(world, &def, &st, &in, 1.0f / 60);
+ *
+ * A frame: unstick (a box found in solid moves to the nearest free place
+ * among nudges of 1, 2, 4, 8 units and step_height, z first), water level
+ * from the point hull, ground (a sweep 0.25 units down hitting a plane
+ * with normal z >= walkable_normal), jump (once per press, from the
+ * ground; in water at waist level it swims up), friction, acceleration
+ * (ground, air or water), gravity when not on the ground, then the world
+ * slide move; when that was blocked on the ground by something steep, the
+ * same move from step_height higher followed by a sweep down, kept when it
+ * lands on walkable ground and goes farther (stairs). A slope steeper than
+ * walkable_normal is not ground: the box slides down it and pushing into
+ * it does not climb it. Deterministic: the same inputs give the same
+ * state bit for bit. Cost: about 4 world sweeps a frame, 7 with a step.
+ */
+typedef struct bsp_controller_def {
+    float mins[3], maxs[3];  /* the box (needs a hull); default Quake's player -16,-16,-24..16,16,32 */
+    float step_height;       /* highest step climbed, 18 (Quake's STEPSIZE); 0 none */
+    float walkable_normal;   /* ground when normal z >= this, 0.7 (Quake 3's MIN_WALK_NORMAL) */
+    float gravity;           /* units/s^2, 800 */
+    float max_speed;         /* units/s, 320 */
+    float accelerate;        /* on ground, 10 (sv_accelerate) */
+    float air_accelerate;    /* in the air, 1 (Quake 3's pm_airaccelerate) */
+    float water_accelerate;  /* in water, 4 */
+    float friction;          /* on ground, 4 (sv_friction) */
+    float water_friction;    /* in water, times the water level, 1 */
+    float stop_speed;        /* friction acts as if at least this fast, 100 */
+    float jump_speed;        /* upward speed of a jump, 270 */
+    float eye_height;        /* above the origin, for water level 3, 22 */
+    float swim_scale;        /* wished speed in water scaled by this, 0.7 */
+    float sink_speed;        /* drift down in water without input, 60 */
+    uint32_t object_id;      /* the player's own object in the world, skipped; BSP_WORLD_NO_ID none */
+} bsp_controller_def;
+
+/// The defaults above.
+bsp_controller_def bsp_default_controller_def(void);
+
+/// The game's state of one controlled box; zero it, then set origin.
+typedef struct bsp_controller_state {
+    float origin[3];         /* map units */
+    float velocity[3];       /* units/s */
+    int on_ground;           /* standing on walkable ground */
+    bsp_plane ground_plane;  /* the plane below (also when too steep), zero when none */
+    int ground_hit;          /* BSP_WORLD_HIT_* of what is below, NONE when nothing */
+    int ground_submodel;     /* submodel below (a plat), else -1 or 0 for the level */
+    uint32_t ground_object;  /* object below, else BSP_WORLD_NO_ID */
+    int water_level;         /* 0 dry, 1 feet, 2 waist, 3 eyes (Quake's waterlevel) */
+    int water_contents;      /* WATER, SLIME or LAVA at the feet, else EMPTY */
+    int jump_held;           /* jump was down last frame (a jump needs a new press) */
+} bsp_controller_state;
+
+/// One frame's input.
+typedef struct bsp_controller_input {
+    float wish[3];           /* wished velocity, units/s (world axes; z only used in water),
+                                its length capped at max_speed */
+    int jump;                /* jump button down */
+} bsp_controller_input;
+
+typedef struct bsp_controller_result {
+    int status;              /* BSP_OK or an error (NULL: _ARGUMENT, NaN: _NONFINITE, dt outside
+                                0..1 or a def out of range: _RANGE, a box without hull:
+                                _NO_HULL); on error the state is unchanged */
+    int stepped;             /* climbed a step this frame */
+    int jumped;              /* left the ground by a jump */
+    int unstuck;             /* started in solid and was moved out */
+    int stuck;               /* started in solid with no free place near: not moved */
+    int num_contacts;        /* contacts of the frame's move (bsp_world_move) */
+    bsp_world_contact contacts[BSP_MOVE_MAX_BUMPS];
+} bsp_controller_result;
+
+/// Advances st by dt seconds (0..1) with input in, against w.
+bsp_controller_result bsp_controller_step(const bsp_world *w, const bsp_controller_def *def,
+                                          bsp_controller_state *st, const bsp_controller_input *in,
+                                          float dt);
 
 /* ---- visible faces (for drawing) --------------------------------------------- */
 

@@ -205,7 +205,10 @@ static bsp_move_result bsp_move_run(bsp_move_target *g, const float pos[3], cons
     bsp_trace tr = bsp_move_sweep(g, pos, pos, &to);
     if (tr.status != BSP_OK)
         return bsp_move_failed(tr.status, pos, vel);
-    if (tr.start_solid) {
+    /* Inside the level or a door: not moved. Inside objects only (the
+     * hulls, swept first, would have won the tie at fraction 0): move on,
+     * the sweeps ignore an object they start in and leave. */
+    if (tr.start_solid && !(g->w && g->last.hit == BSP_WORLD_HIT_OBJECT)) {
         r.start_solid = 1;
         memcpy(r.end, pos, sizeof r.end);
         memcpy(r.velocity, vel, sizeof r.velocity);
@@ -236,8 +239,9 @@ static bsp_move_result bsp_move_run(bsp_move_target *g, const float pos[3], cons
             r.status = tr.status;
             break;
         }
-        if (tr.start_solid) {
-            /* p is always a verified free point; defensive only */
+        if (tr.start_solid && (tr.all_solid || !g->w)) {
+            /* p is a verified free point of the hulls, so this is a body
+             * the sweep stays inside of (or, for a hull, defensive only) */
             v[0] = v[1] = v[2] = 0;
             break;
         }

@@ -975,27 +975,28 @@ int bsp_world_get_collision(const bsp_world *w, int submodel)
     return w->placements[submodel].collision;
 }
 
-static const bsp_hull *bsp_world_sub_hull(const bsp_world *w, int32_t submodel)
+int bsp_world_contents_in(const bsp_world *w, int hull_index, const float p[3])
 {
-    return &w->model->hulls[(size_t)submodel * w->model->num_hulls + (size_t)w->hull_index];
-}
-
-int bsp_world_point_contents(const bsp_world *w, const float p[3])
-{
-    if (!w || !p || !bsp_world_finite3(p))
-        return BSP_CONTENTS_SOLID;
-    int best = bsp_point_contents(w->model, w->hull, p);
+    const bsp_model *m = w->model;
+    int best = bsp_point_contents(m, &m->hulls[hull_index], p);
     for (size_t i = 0; i < w->num_placed; i++) {
         int32_t s = w->placed[i];
         if (w->placements[s].collision != BSP_COLLIDE_SOLID)
             continue;
         const float *o = w->placements[s].origin;
         float local[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
-        int c = bsp_point_contents(w->model, bsp_world_sub_hull(w, s), local);
+        int c = bsp_point_contents(m, &m->hulls[(size_t)s * m->num_hulls + (size_t)hull_index], local);
         if (bsp_contents_strength(c) > bsp_contents_strength(best))
             best = c;
     }
     return best;
+}
+
+int bsp_world_point_contents(const bsp_world *w, const float p[3])
+{
+    if (!w || !p || !bsp_world_finite3(p))
+        return BSP_CONTENTS_SOLID;
+    return bsp_world_contents_in(w, w->hull_index, p);
 }
 
 /* ---- traces ------------------------------------------------------------------------ */
@@ -1206,6 +1207,7 @@ typedef struct bsp_world_query {
     float offset[3];  /* box center - origin */
     float half[3];
     float round;
+    float bound;      /* bounding sphere around the box center, margin included */
     float reach;      /* bounding sphere around the origin, margin included */
 } bsp_world_query;
 
@@ -1230,6 +1232,7 @@ static int bsp_world_resolve(const bsp_world *w, const bsp_world_shape *sh, bsp_
         h2 += (double)q->half[k] * q->half[k];
     }
     q->round = sh->radius;
+    q->bound = (float)sqrt(h2) + sh->radius + BSP_WORLD_MARGIN;
     q->reach = (float)(sqrt(o2) + sqrt(h2)) + sh->radius + BSP_WORLD_MARGIN;
     return BSP_OK;
 }
@@ -1256,6 +1259,9 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bs
     float dir[3] = {end[0] - start[0], end[1] - start[1], end[2] - start[2]};
     int box_query = q->half[0] != 0.0f || q->half[1] != 0.0f || q->half[2] != 0.0f ||
                     q->offset[0] != 0.0f || q->offset[1] != 0.0f || q->offset[2] != 0.0f;
+    /* the box center's path, for the bounding-sphere test that rejects
+     * most objects before the exact one */
+    float cstart[3] = {start[0] + q->offset[0], start[1] + q->offset[1], start[2] + q->offset[2]};
     bsp_world_walk walk;
     bsp_world_walk_begin(&walk, w);
     const bsp_wleaf *l;
@@ -1276,6 +1282,11 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bs
                 if (hit && o->id != ignore_id)
                     bsp_world_sweep_end(start, dir, sph[i].center, t, 0.0f, normal);
             } else {
+                double tb;
+                int b0, b1;
+                if (!bsp_world_sweep_sphere(cstart, dir, q->bound, sph[i].center, sph[i].radius, &tb,
+                                            &b0, &b1))
+                    continue;
                 float c[3], h[3];
                 for (int a = 0; a < 3; a++) {
                     c[a] = o->center[a] - q->offset[a];
@@ -1288,6 +1299,11 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bs
                 continue;
             best.start_inside |= in0;
             best.all_inside |= in0 && in1;
+            /* an object the segment starts in and leaves does not block
+             * (bsp_trace's start-solid rule, Quake 3's for brushes), so
+             * that bodies pushed into each other can part */
+            if (in0 && !in1)
+                continue;
             double t_end = bsp_world_backoff(dir, normal, t, skin);
             if (t_end < best.t || (t_end == best.t && k < best.object)) {
                 best.t = t_end;

@@ -163,6 +163,11 @@ static inline double bsp_world_dist2(const float a[3], const float b[3])
     return dx * dx + dy * dy + dz * dz;
 }
 
+/* Strongest contents at p over hull hull_index of the static world and of
+ * the placed solid submodels (bsp_world_point_contents uses the world's
+ * hull; the controller the point hull, for liquids). */
+int bsp_world_contents_in(const bsp_world *w, int hull_index, const float p[3]);
+
 /* The world's objects and query shapes are rounded boxes: the points
  * within `round` of the box center +- half (a sphere has half zero, a box
  * round zero). Two overlap when the distance between their boxes summed

@@ -728,10 +728,16 @@ static void test_world_move_objects(void **state)
     assert_int_equal(r.contacts[0].object_id, 42);
     assert_int_equal(r.contacts[0].submodel, -1);
     assert_true(r.contacts[0].plane.normal[0] == -1.0f);
-    /* not skipping itself: it starts inside its own sphere */
-    r = bsp_world_move(w, &ball, self, vel, 1.0f, BSP_WORLD_NO_ID, NULL);
-    assert_int_equal(r.move.start_solid, 1);
-    assert_memory_equal(r.move.end, self, sizeof self);
+    /* not skipping itself: it starts inside its own sphere and leaves it,
+     * which does not block: the same move */
+    bsp_world_move_result r2 = bsp_world_move(w, &ball, self, vel, 1.0f, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r2.move.start_solid, 0);
+    assert_memory_equal(r2.move.end, r.move.end, sizeof r.move.end);
+    /* a sphere inside a box object, moving but not out of it, stays */
+    const float inbox[3] = {110, 0, 30};
+    r2 = bsp_world_move(w, &ball, inbox, vel, 0.05f, 7, NULL);
+    assert_memory_equal(r2.move.end, inbox, sizeof inbox);
+    assert_true(r2.move.velocity[0] == 0.0f);
     /* falling onto the box's top: lands, slides on along +x */
     const float above[3] = {120, 0, 200}, fall[3] = {30, 0, -400};
     r = bsp_world_move(w, &ball, above, fall, 1.0f, 7, NULL);
@@ -853,6 +859,8 @@ static void test_world_move_random_never_inside(void **state)
                 for (int a = 0; a < 3; a++)
                     mv[k][a] = (float)bsp_test_rng_uniform(&r, -2000, 2000);
             bsp_world_move_result res = bsp_world_move(w, sh, mp[k], mv[k], 1.0f / 30, BSP_WORLD_NO_ID, NULL);
+            float start_at[3];
+            memcpy(start_at, mp[k], sizeof start_at);
             if (res.move.status != BSP_OK)
                 fail_msg("frame %d mover %d: status %d at %g %g %g v %g %g %g", frame, k,
                          res.move.status, mp[k][0], mp[k][1], mp[k][2], mv[k][0], mv[k][1], mv[k][2]);
@@ -860,13 +868,18 @@ static void test_world_move_random_never_inside(void **state)
                 contacts[res.contacts[c].hit]++;
             /* brute force over the objects: the end is clear of all */
             for (int i = 0; i < OBJ; i++) {
-                double g = 0.0;
+                double g = 0.0, g0 = 0.0;
                 for (int a = 0; a < 3; a++) {
                     double lo_a = (double)res.move.end[a] + sh->mins[a], hi_a = (double)res.move.end[a] + sh->maxs[a];
                     double q = oc[i][a] < lo_a ? lo_a - oc[i][a] : oc[i][a] > hi_a ? oc[i][a] - hi_a : 0.0;
                     g += q * q;
+                    lo_a = (double)start_at[a] + sh->mins[a];
+                    hi_a = (double)start_at[a] + sh->maxs[a];
+                    q = oc[i][a] < lo_a ? lo_a - oc[i][a] : oc[i][a] > hi_a ? oc[i][a] - hi_a : 0.0;
+                    g0 += q * q;
                 }
-                if (sqrt(g) <= (double)orad[i] + sh->radius && !res.move.start_solid) {
+                /* (an object it started in may still hold it) */
+                if (sqrt(g) <= (double)orad[i] + sh->radius && sqrt(g0) > (double)orad[i] + sh->radius) {
                     printf("frame %d mover %d: ends inside object %d\n", frame, k, i);
                     bad = 1;
                 }

@@ -960,6 +960,8 @@ static int brute_object_hit(const scene_obj *o, size_t n, const float s[3], cons
         if (!bsp_world_sweep_sphere(s, d, radius, o[i].c, o[i].r, &ti, &in0, &in1))
             continue;
         *start_inside |= in0;
+        if (in0 && !in1)
+            continue; /* started in and leaves: does not block */
         float normal[3];
         double te = bsp_world_sweep_end(s, d, o[i].c, ti, BSP_SKIN, normal);
         if (best < 0 || te < *t_end) {
@@ -999,8 +1001,9 @@ static double brute_shape_gap(const float s[3], const float e[3], const float c[
 static double brute_shape_contact(const float s[3], const float e[3], const float c[3],
                                   const float h[3], float r)
 {
+    /* starting inside: blocks (at 0) only when the end is inside too */
     if (brute_shape_gap(s, e, c, h, r, 0.0) <= 0.0)
-        return 0.0;
+        return brute_shape_gap(s, e, c, h, r, 1.0) <= 0.0 ? 0.0 : 2.0;
     double lo = 0.0, hi = 1.0;
     for (int i = 0; i < 200; i++) {
         double a = lo + (hi - lo) / 3, b = hi - (hi - lo) / 3;
@@ -1031,8 +1034,10 @@ static double brute_shape_contact(const float s[3], const float e[3], const floa
  * through the contact with that object, the end clear of every object. */
 static double check_box_objects(const scene_obj *o, size_t n, const float s[3], const float e[3],
                                 const float qmins[3], const float qmaxs[3],
-                                const bsp_world_trace_result *r, uint64_t seed, int q)
+                                const bsp_world_trace_result *r, uint64_t seed, int q,
+                                int *start_inside)
 {
+    *start_inside = 0;
     float off[3], half[3];
     for (int k = 0; k < 3; k++) {
         off[k] = 0.5f * (qmins[k] + qmaxs[k]);
@@ -1044,7 +1049,8 @@ static double check_box_objects(const scene_obj *o, size_t n, const float s[3], 
         double t = brute_shape_contact(s, e, c, half, o[i].r);
         if (t < first)
             first = t;
-        if (r->hit == BSP_WORLD_HIT_OBJECT && r->trace.fraction > 0.0f) {
+        *start_inside |= brute_shape_gap(s, e, c, half, o[i].r, 0.0) <= 0.0;
+        if (r->hit == BSP_WORLD_HIT_OBJECT && r->trace.fraction > 0.0f && t <= 1.0) {
             double end[3] = {r->trace.end[0], r->trace.end[1], r->trace.end[2]};
             if (brute_box_dist(end, c, half) < o[i].r)
                 fail_msg("seed %llu trace %d: end inside object %zu", (unsigned long long)seed, q, i);
@@ -1483,8 +1489,9 @@ static void test_compiled_level(void **state)
                         assert_true(r.trace.fraction == (float)tobj);
                     }
                 } else {
-                    double first = check_box_objects(o, N, s, e, h0->mins, h0->maxs, &r, seed, q);
-                    start_solid |= first == 0.0;
+                    int in;
+                    double first = check_box_objects(o, N, s, e, h0->mins, h0->maxs, &r, seed, q, &in);
+                    start_solid |= in;
                     object_first = first < best.fraction || (r.hit == BSP_WORLD_HIT_OBJECT &&
                                                             r.trace.fraction < best.fraction);
                 }
@@ -1554,11 +1561,17 @@ static void test_trace_checks_input(void **state)
     assert_float_equal(t.trace.plane.dist, 1.5f, 1e-6f);
     t = bsp_world_trace(w, b, c, 0, 5);
     assert_int_equal(t.hit, BSP_WORLD_HIT_STATIC);
-    /* starting inside an object */
+    /* starting inside an object and leaving it: start_solid, not blocked */
     t = bsp_world_trace(w, near, b, 0, BSP_WORLD_NO_ID);
-    assert_int_equal(t.hit, BSP_WORLD_HIT_OBJECT);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_NONE);
     assert_int_equal(t.trace.start_solid, 1);
     assert_int_equal(t.trace.all_solid, 0);
+    assert_true(t.trace.fraction == 1.0f);
+    /* staying inside: all_solid, blocked at once */
+    const float near2[3] = {1.2f, 0, 0};
+    t = bsp_world_trace(w, near, near2, 0, BSP_WORLD_NO_ID);
+    assert_int_equal(t.hit, BSP_WORLD_HIT_OBJECT);
+    assert_int_equal(t.trace.all_solid, 1);
     assert_true(t.trace.fraction == 0.0f);
     bsp_world_free(w);
     bsp_model_free(m);

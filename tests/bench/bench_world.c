@@ -322,6 +322,76 @@ static void bench_size(const bench_level *lv, int empty_only, size_t n, int fram
     bsp_world_free(w);
 }
 
+/* The game loop's per-frame costs among n objects: bsp_world_move of the
+ * player box and of a sphere (one 1/60 s step at up to 400 units/s), and
+ * one bsp_controller_step of a walking, jumping player, each per call,
+ * over many movers started at free places of the level. */
+static void bench_game(const bench_level *lv, size_t n)
+{
+    bsp_error err;
+    bsp_world *w = bsp_world_create(lv->m, bsp_model_hull(lv->m, 0, 0), &err);
+    if (!w) {
+        fprintf(stderr, "bench_world: %s\n", err.message);
+        return;
+    }
+    bench_obj *o = malloc(n * sizeof *o);
+    bench_scene(o, n, lv, 1, 77);
+    for (size_t i = 0; i < n; i++)
+        bsp_world_insert(w, (uint32_t)(1000 + i), o[i].c, o[i].r);
+    enum { MOVERS = 256, FRAMES = 60 };
+    const bsp_world_shape player = {{-16, -16, -24}, {16, 16, 32}, 0};
+    const bsp_world_shape ball = {{0, 0, 0}, {0, 0, 0}, 8};
+    const bsp_world_shape *shapes[2] = {&player, &ball};
+    bsp_controller_def def = bsp_default_controller_def();
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, 78);
+    static bsp_controller_state st[MOVERS];
+    static bsp_controller_input in[MOVERS];
+    for (int k = 0; k < MOVERS; k++) {
+        memset(&st[k], 0, sizeof st[k]);
+        for (int tries = 0; tries < 10000; tries++) {
+            for (int a = 0; a < 3; a++)
+                st[k].origin[a] = (float)bsp_test_rng_uniform(&rng, lv->lo[a], lv->hi[a]);
+            bsp_world_trace_result t =
+                bsp_world_trace_shape(w, &player, st[k].origin, st[k].origin, BSP_WORLD_NO_ID, NULL);
+            if (!t.trace.start_solid)
+                break;
+        }
+        in[k].wish[0] = (float)bsp_test_rng_uniform(&rng, -320, 320);
+        in[k].wish[1] = (float)bsp_test_rng_uniform(&rng, -320, 320);
+        in[k].wish[2] = 0;
+    }
+    double per_move[2];
+    for (int s = 0; s < 2; s++) {
+        double t0 = bench_now();
+        long calls = 0;
+        for (int f = 0; f < FRAMES; f++)
+            for (int k = 0; k < MOVERS; k++) {
+                float v[3] = {in[k].wish[0], in[k].wish[1], (float)(f % 7) * 50 - 150};
+                bsp_world_move_result r =
+                    bsp_world_move(w, shapes[s], st[k].origin, v, 1.0f / 60, BSP_WORLD_NO_ID, NULL);
+                calls += r.move.status == BSP_OK;
+            }
+        per_move[s] = (bench_now() - t0) / (double)(calls ? calls : 1);
+    }
+    double t0 = bench_now();
+    long steps = 0, stepped = 0;
+    for (int f = 0; f < FRAMES; f++)
+        for (int k = 0; k < MOVERS; k++) {
+            in[k].jump = (f + k) % 40 == 0;
+            bsp_controller_result r = bsp_controller_step(w, &def, &st[k], &in[k], 1.0f / 60);
+            steps += r.status == BSP_OK;
+            stepped += r.stepped;
+        }
+    double per_step = (bench_now() - t0) / (double)(steps ? steps : 1);
+    printf("world_%s_n%zu_world_move_player=%.2f us/move\n", lv->name, n, per_move[0] * 1e6);
+    printf("world_%s_n%zu_world_move_sphere_r8=%.2f us/move\n", lv->name, n, per_move[1] * 1e6);
+    printf("world_%s_n%zu_controller_step=%.2f us/frame\n", lv->name, n, per_step * 1e6);
+    printf("world_%s_n%zu_controller_steps_climbed=%ld count\n", lv->name, n, stepped);
+    free(o);
+    bsp_world_free(w);
+}
+
 int main(void)
 {
     bsp_synth_options so = bsp_synth_defaults();
@@ -360,6 +430,8 @@ int main(void)
     bench_size(&lv, 1, 1000, 60);
     bench_size(&lv, 1, 10000, 30);
     bench_size(&lv, 1, 100000, 3);
+    bench_game(&lv, 1000);
+    bench_game(&lv, 10000);
     bsp_model_free(e1);
     return 0;
 }
