@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include "bsphull.h"
+#include "bsphull_compile.h"
 #include "testutil.h"
 
 typedef struct level {

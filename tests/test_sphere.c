@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "brute.h"
+#include "bsphull_compile.h"
 #include "brute_sweep.h"
 #include "levelgen.h"
 #include "model.h"

@@ -18,7 +18,6 @@
  * sized by BSP_MAX_DEPTH, which create checks the hull against. */
 #include "world.h"
 
-#include "brush.h" /* bsp_contents_strength */
 #include "mem.h"
 
 #include <math.h>
@@ -238,11 +237,6 @@ void bsp_world_begin_frame(bsp_world *w)
 }
 
 /* ---- insertion --------------------------------------------------------------- */
-
-static int bsp_world_finite3(const float v[3])
-{
-    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
-}
 
 /* Does a sphere whose center lies at signed distance d from a plane, with
  * radius r (margin included), reach the front / back side? Points on the
@@ -477,7 +471,7 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
 
 static int bsp_world_check_object(uint32_t id, const float c[3], const float *half, float radius)
 {
-    if (!bsp_world_finite3(c) || !isfinite(radius) || (half && !bsp_world_finite3(half)))
+    if (!bsp_finite3(c) || !isfinite(radius) || (half && !bsp_finite3(half)))
         return BSP_ERR_NONFINITE;
     if (radius < 0.0f || id == BSP_WORLD_NO_ID ||
         (half && (half[0] < 0.0f || half[1] < 0.0f || half[2] < 0.0f)))
@@ -610,7 +604,7 @@ int bsp_world_insert_box(bsp_world *w, uint32_t id, const float mins[3], const f
 {
     if (!w || !mins || !maxs)
         return BSP_ERR_ARGUMENT;
-    if (!bsp_world_finite3(mins) || !bsp_world_finite3(maxs))
+    if (!bsp_finite3(mins) || !bsp_finite3(maxs))
         return BSP_ERR_NONFINITE;
     float c[3], half[3], round = 0.0f;
     for (int k = 0; k < 3; k++) {
@@ -889,7 +883,7 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
         r.status = BSP_ERR_ARGUMENT;
         return r;
     }
-    if (!bsp_world_finite3(center) || !isfinite(radius)) {
+    if (!bsp_finite3(center) || !isfinite(radius)) {
         r.status = BSP_ERR_NONFINITE;
         return r;
     }
@@ -941,7 +935,7 @@ int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3])
         return BSP_ERR_ARGUMENT;
     if (submodel < 1 || (uint32_t)submodel >= w->model->num_submodels)
         return BSP_ERR_RANGE;
-    if (!bsp_world_finite3(origin))
+    if (!bsp_finite3(origin))
         return BSP_ERR_NONFINITE;
     bsp_wplacement *p = &w->placements[submodel];
     if (p->stamp != w->frame) {
@@ -994,7 +988,7 @@ int bsp_world_contents_in(const bsp_world *w, int hull_index, const float p[3])
 
 int bsp_world_point_contents(const bsp_world *w, const float p[3])
 {
-    if (!w || !p || !bsp_world_finite3(p))
+    if (!w || !p || !bsp_finite3(p))
         return BSP_CONTENTS_SOLID;
     return bsp_world_contents_in(w, w->hull_index, p);
 }
@@ -1213,7 +1207,7 @@ typedef struct bsp_world_query {
 
 static int bsp_world_resolve(const bsp_world *w, const bsp_world_shape *sh, bsp_world_query *q)
 {
-    if (!bsp_world_finite3(sh->mins) || !bsp_world_finite3(sh->maxs) || !isfinite(sh->radius))
+    if (!bsp_finite3(sh->mins) || !bsp_finite3(sh->maxs) || !isfinite(sh->radius))
         return BSP_ERR_NONFINITE;
     if (!(sh->radius >= 0.0f) || sh->radius > BSP_MAX_COORD)
         return BSP_ERR_RANGE;
@@ -1332,6 +1326,66 @@ static void bsp_world_take_trace(bsp_world_trace_result *r, const bsp_trace *t, 
     }
 }
 
+/* Whether p is blocked for the query shape in the static hull or a placed
+ * solid submodel, each tested as its sweep tests it: the shape's hull by
+ * point contents against the mask, or a sphere by its plane-shifted
+ * regions (bsp_trace_sphere of zero length). */
+typedef struct bsp_world_block_ctx {
+    const bsp_world *w;
+    const bsp_world_query *q;
+    const bsp_trace_options *to;
+} bsp_world_block_ctx;
+
+static int bsp_world_hull_blocked(const bsp_world_block_ctx *k, int32_t submodel, const float p[3])
+{
+    const bsp_model *m = k->w->model;
+    const bsp_hull *h = &m->hulls[(size_t)submodel * m->num_hulls + (size_t)k->q->hull_index];
+    if (k->q->round > 0.0f)
+        return bsp_trace_sphere(m, h, p, p, k->q->round, k->to).start_solid;
+    return (k->to->blocking & BSP_CONTENTS_BIT(bsp_point_contents(m, h, p))) != 0;
+}
+
+static int bsp_world_blocked(const bsp_world_block_ctx *k, const float p[3])
+{
+    const bsp_world *w = k->w;
+    if (bsp_world_hull_blocked(k, 0, p))
+        return 1;
+    for (size_t i = 0; i < w->num_placed; i++) {
+        int32_t s = w->placed[i];
+        if (w->placements[s].collision != BSP_COLLIDE_SOLID)
+            continue;
+        const float *o = w->placements[s].origin;
+        float local[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
+        if (bsp_world_hull_blocked(k, s, local))
+            return 1;
+    }
+    return 0;
+}
+
+static int bsp_world_blocked_fn(const void *ctx, const float p[3])
+{
+    return bsp_world_blocked(ctx, p);
+}
+
+/* A hit's end must be free, as bsp_trace promises, of everything the world
+ * holds; each part checked only its own end: a submodel's end moved back
+ * to world coordinates rounds (at 60,000 units, by up to 0.002), and the
+ * end of one part's hit or of an object's is not tested against the
+ * others. A blocked end is pulled back along the segment towards the
+ * start; when even that is blocked (the segment starts in solid), the end
+ * is the start at fraction 0. An end without a hit is the given end, which
+ * every hull found free with the same arithmetic as bsp_world_blocked. */
+static void bsp_world_settle_end(const bsp_world_block_ctx *k, const float start[3],
+                                 const float end[3], bsp_trace *tr)
+{
+    if (tr->fraction >= 1.0f || !bsp_world_blocked(k, tr->end))
+        return;
+    double t = bsp_trace_pull_back(start, end, tr->fraction, bsp_world_blocked_fn, k, tr->end);
+    tr->fraction = t > 0.0 ? (float)t : 0.0f;
+    if (t < 0.0)
+        memcpy(tr->end, start, sizeof tr->end);
+}
+
 /* One hull (static or a placed submodel) against the query shape. */
 static bsp_trace bsp_world_hull_trace(const bsp_world *w, const bsp_world_query *q, int32_t submodel,
                                       const float start[3], const float end[3],
@@ -1371,7 +1425,7 @@ bsp_world_trace_result bsp_world_trace_shape(const bsp_world *w, const bsp_world
         return r;
     }
     bsp_world_query q;
-    int status = bsp_world_finite3(start) && bsp_world_finite3(end) ? bsp_world_resolve(w, shape, &q)
+    int status = bsp_finite3(start) && bsp_finite3(end) ? bsp_world_resolve(w, shape, &q)
                                                                     : BSP_ERR_NONFINITE;
     if (status == BSP_OK && !(to.skin >= 0.0f && to.skin <= BSP_SKIN_MAX))
         status = isfinite(to.skin) ? BSP_ERR_RANGE : BSP_ERR_NONFINITE;
@@ -1438,6 +1492,8 @@ bsp_world_trace_result bsp_world_trace_shape(const bsp_world *w, const bsp_world
         r.object_id = o->id;
         r.object = (uint32_t)oh.object;
     }
+    bsp_world_block_ctx k = {w, &q, &to};
+    bsp_world_settle_end(&k, start, end, &r.trace);
     return r;
 }
 
