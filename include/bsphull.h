@@ -527,8 +527,11 @@ BSP_API int bsp_world_set_submodel(bsp_world *w, int submodel, const float origi
 #define BSP_COLLIDE_NONE 2  /* ignored by every query (func_illusionary) */
 
 /// Sets how submodel (1..num_submodels-1) collides from now on, kept
-/// across frames; a new world has every submodel BSP_COLLIDE_SOLID.
-/// BSP_ERR_RANGE for a submodel or class out of range.
+/// across frames. A new world takes each submodel's class from its
+/// entity's classname as Quake's solid types do: trigger_* TOUCH
+/// (SOLID_TRIGGER), func_illusionary NONE (SOLID_NOT), any other SOLID
+/// (SOLID_BSP: doors, plats, trains, buttons); SOLID when the model has no
+/// entity list. BSP_ERR_RANGE for a submodel or class out of range.
 BSP_API int bsp_world_set_collision(bsp_world *w, int submodel, int collision);
 /// The submodel's BSP_COLLIDE_* class, -1 when out of range or w NULL.
 BSP_API int bsp_world_get_collision(const bsp_world *w, int submodel);
@@ -563,6 +566,13 @@ typedef struct bsp_world_shape {
 BSP_API bsp_world_trace_result bsp_world_trace_shape(const bsp_world *w, const bsp_world_shape *shape,
                                              const float start[3], const float end[3],
                                              uint32_t ignore_id, const bsp_trace_options *opt);
+/// The placed BSP_COLLIDE_TOUCH submodels (triggers) that the shape at
+/// origin overlaps this frame, in ascending order, into out[cap]: as Quake's
+/// SV_TouchLinks, the position is tested, not the path to it (a trigger
+/// thinner than a frame's step can be jumped). Errors as
+/// bsp_world_trace_shape's in status.
+BSP_API bsp_world_count bsp_world_touch(const bsp_world *w, const bsp_world_shape *shape,
+                                        const float origin[3], int32_t *out, size_t cap);
 /// bsp_world_trace_shape with the world hull's box grown by `radius`: for a
 /// world over the point hull, a sphere of radius against everything.
 BSP_API bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],

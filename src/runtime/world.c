@@ -117,6 +117,22 @@ static int bsp_world_walk_hull(const bsp_model *m, const bsp_hull *h, const char
     return BSP_OK;
 }
 
+/* A submodel's class from its entity's classname, as Quake's QuakeC gives
+ * it a solid type: trigger_* are SOLID_TRIGGER (touched, never blocking),
+ * func_illusionary SOLID_NOT (neither); everything else (doors, plats,
+ * trains, buttons, walls) SOLID_BSP. Without an entity list: solid. */
+static int bsp_world_default_collision(const bsp_model *m, int submodel)
+{
+    const char *cls = bsp_entity_value(m, bsp_model_submodel_entity(m, submodel), "classname");
+    if (!cls)
+        return BSP_COLLIDE_SOLID;
+    if (strncmp(cls, "trigger_", 8) == 0)
+        return BSP_COLLIDE_TOUCH;
+    if (strcmp(cls, "func_illusionary") == 0)
+        return BSP_COLLIDE_NONE;
+    return BSP_COLLIDE_SOLID;
+}
+
 bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err)
 {
     bsp_error_clear(err);
@@ -182,7 +198,7 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
         return NULL;
     }
     for (uint32_t s = 0; s < m->num_submodels; s++)
-        w->placements[s].collision = BSP_COLLIDE_SOLID;
+        w->placements[s].collision = bsp_world_default_collision(m, (int)s);
     uintptr_t at = ((uintptr_t)w->nodes_block + 63) & ~(uintptr_t)63;
     w->nodes = (bsp_wnode *)at;
     if (h->root >= 0) {
@@ -1513,4 +1529,36 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
     memcpy(sh.maxs, w->hull->maxs, sizeof sh.maxs);
     sh.radius = radius;
     return bsp_world_trace_shape(w, &sh, start, end, ignore_id, NULL);
+}
+
+bsp_world_count bsp_world_touch(const bsp_world *w, const bsp_world_shape *shape,
+                                const float origin[3], int32_t *out, size_t cap)
+{
+    bsp_world_count r = {BSP_OK, 0, 0};
+    if (!w || !shape || !origin || (!out && cap > 0)) {
+        r.status = BSP_ERR_ARGUMENT;
+        return r;
+    }
+    bsp_world_query q;
+    int status = bsp_finite3(origin) ? bsp_world_resolve(w, shape, &q) : BSP_ERR_NONFINITE;
+    if (status != BSP_OK) {
+        r.status = status;
+        return r;
+    }
+    bsp_trace_options to = bsp_default_trace_options();
+    bsp_world_block_ctx k = {w, &q, &to};
+    for (size_t i = 0; i < w->num_placed; i++) {
+        int32_t s = w->placed[i];
+        if (w->placements[s].collision != BSP_COLLIDE_TOUCH)
+            continue;
+        const float *o = w->placements[s].origin;
+        float local[3] = {origin[0] - o[0], origin[1] - o[1], origin[2] - o[2]};
+        if (!bsp_world_hull_blocked(&k, s, local))
+            continue;
+        if (r.total < cap)
+            out[r.total] = s;
+        r.total++;
+    }
+    r.written = r.total < cap ? r.total : cap;
+    return r;
 }
