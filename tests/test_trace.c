@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "brute.h"
+#include "brute_check.h"
 #include "brute_sweep.h"
 #include "bsphull_compile.h"
 #include "levelgen.h"
@@ -544,12 +545,7 @@ static void test_long_sweep_end_follows_end_side(void **state)
 static void test_e1m1_long_sweep_near_plane(void **state)
 {
     (void)state;
-    size_t len;
-    char *text = bsp_test_read_file("data/e1m1.map", &len);
-    assert_non_null(text);
-    bsp_error err;
-    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
-    free(text);
+    bsp_model *m = bsp_test_compile_file("data/e1m1.map");
     assert_non_null(m);
     const bsp_hull *h = bsp_model_hull(m, 0, 2);
     const float s[3] = {-72278.5625f, -64828.9219f, -56529.9805f};
@@ -832,6 +828,86 @@ static void test_trace_box_errors(void **state)
 
 /* ---- bisection ---------------------------------------------------------- */
 
+/* The pull-back of ends reported in another frame: the first free point
+ * stepping from t back towards the start, the start itself last, -1 when
+ * even that is blocked. */
+static int blocked_past_half(const void *ctx, const float p[3])
+{
+    return p[0] > *(const float *)ctx;
+}
+
+static void test_pull_back(void **state)
+{
+    (void)state;
+    const float s[3] = {0, 0, 0}, e[3] = {1, 0, 0};
+    float out[3], limit = 0.5f;
+    /* from 0.9: 0.9 - 0.9 * 2^-8 ... until below 0.5, at 0.9 - 0.9 / 2 */
+    double t = bsp_trace_pull_back(s, e, 0.9, blocked_past_half, &limit, out);
+    assert_true(t == 0.45);
+    assert_true(out[0] == (float)0.45);
+    /* blocked everywhere but the start: the start */
+    limit = 0.0f;
+    t = bsp_trace_pull_back(s, e, 0.9, blocked_past_half, &limit, out);
+    assert_true(t == 0.0);
+    assert_memory_equal(out, s, sizeof out);
+    /* blocked everywhere */
+    limit = -1.0f;
+    assert_true(bsp_trace_pull_back(s, e, 0.9, blocked_past_half, &limit, out) == -1.0);
+}
+
+/* A near-match box that starts and stays in solid reports the start as
+ * given, not moved by the offset; one whose end is past the limit is out
+ * of range, reported with the start as given. */
+static void test_trace_box_near_match_solid_and_range(void **state)
+{
+    (void)state;
+    bsp_sweep_set s, x;
+    bsp_model *m = two_hulls(&s, &x);
+    const float mins[3] = {-16.0005f, -16, -24}, maxs[3] = {16, 16, 32};
+    const float a[3] = {0, 0, -8}, b[3] = {5, 0, -9};
+    bsp_trace tr = bsp_trace_box(m, 0, mins, maxs, a, b);
+    assert_int_equal(tr.status, BSP_OK);
+    assert_int_equal(tr.all_solid, 1);
+    assert_memory_equal(tr.end, a, sizeof tr.end);
+    const float far[3] = {BSP_MAX_COORD, 0, 10};
+    tr = bsp_trace_box(m, 0, mins, maxs, a, far);
+    assert_int_equal(tr.status, BSP_OK);
+    const float past[3] = {nextafterf(-BSP_MAX_COORD, -INFINITY), 0, 10};
+    tr = bsp_trace_box(m, 0, mins, maxs, a, past);
+    assert_int_equal(tr.status, BSP_ERR_RANGE);
+    assert_memory_equal(tr.end, a, sizeof tr.end);
+    /* each coordinate of each input checked */
+    for (int k = 0; k < 3; k++) {
+        float bad[3] = {0, 0, 0};
+        bad[k] = NAN;
+        assert_int_equal(bsp_trace_box(m, 0, bad, maxs, a, b).status, BSP_ERR_NONFINITE);
+        assert_int_equal(bsp_trace_box(m, 0, mins, bad, a, b).status, BSP_ERR_NONFINITE);
+        assert_int_equal(bsp_trace_box(m, 0, mins, maxs, bad, b).status, BSP_ERR_NONFINITE);
+        assert_int_equal(bsp_trace_box(m, 0, mins, maxs, a, bad).status, BSP_ERR_NONFINITE);
+        float inv[3] = {maxs[0], maxs[1], maxs[2]};
+        inv[k] = mins[k] - 1;
+        assert_int_equal(bsp_trace_box(m, 0, mins, inv, a, b).status, BSP_ERR_ARGUMENT);
+    }
+    bsp_model_free(m);
+    bsp_sweep_set_free(&x);
+    bsp_sweep_set_free(&s);
+}
+
+/* A model assembled by hand without qnodes is refused by the sweeps and
+ * bisection (their walks need them), not walked another way. */
+static void test_trace_needs_qnodes(void **state)
+{
+    (void)state;
+    bsp_model *m = floor_ceiling();
+    bsp_model bare = *m;
+    bare.qnodes = NULL;
+    const bsp_hull *h = bsp_model_hull(&bare, 0, 0);
+    const float a[3] = {0, 0, 10}, b[3] = {0, 0, -10};
+    assert_int_equal(bsp_trace_line(&bare, h, a, b).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_bisect(&bare, h, a, b, 8).status, BSP_ERR_ARGUMENT);
+    bsp_model_free(m);
+}
+
 static void test_bisect(void **state)
 {
     (void)state;
@@ -991,71 +1067,20 @@ static void random_segment(bsp_test_rng *r, float a[3], float b[3])
  * seeds exercise each case. */
 static int stat_hits, stat_planes, stat_solid;
 
-/* Checks one trace against brute force over the brushes whose boundaries
- * the tree reproduces to within tol; returns 0 and prints on failure. The
- * brute sweep runs with the brushes grown and shrunk by tol: a hit of the
- * shrunk brushes must be a hit, a miss of the grown ones a miss; a hit
- * ends within the skin of the brute contact, and where the contact is on a
- * face away from edges and seams the plane is the face's. */
+/* Checks one trace against brute force (tests/support/brute_check.c);
+ * returns 0 and prints on failure. */
 static int check_against_brute(const bsp_model *m, const bsp_hull *h, const bsp_sweep_set *s,
                                const float a[3], const float b[3], double tol, uint64_t seed,
                                int i)
 {
-    bsp_trace tr = bsp_trace_line(m, h, a, b);
-    double sa[3] = {a[0], a[1], a[2]}, sb[3] = {b[0], b[1], b[2]};
-    double dd[3] = {sb[0] - sa[0], sb[1] - sa[1], sb[2] - sa[2]};
-    double len = sqrt(dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]);
-    bsp_sweep_hit outer = bsp_sweep_segment(s, sa, sb, BSP_BLOCK_DEFAULT, tol);
-    bsp_sweep_hit inner = bsp_sweep_segment(s, sa, sb, BSP_BLOCK_DEFAULT, -tol);
-    bsp_sweep_hit exact = bsp_sweep_segment(s, sa, sb, BSP_BLOCK_DEFAULT, 0);
-    const char *why = NULL;
-    if (tr.status != BSP_OK)
-        why = "status";
-    else if (!tr.start_solid && bsp_sweep_blocked(m, h, tr.end))
-        why = "end in solid";
-    else if (inner.start_solid && !tr.start_solid)
-        why = "missed start solid";
-    else if (!outer.start_solid && tr.start_solid)
-        why = "false start solid";
-    else if (!inner.start_solid && !outer.start_solid) {
-        /* dn: approach to the brute plane per unit fraction */
-        double dn = -(exact.normal[0] * dd[0] + exact.normal[1] * dd[1] + exact.normal[2] * dd[2]);
-        /* the grown brushes' contact lies before the exact one by at most
-         * tol / dn; the shrunk ones' after by as much */
-        int clear = exact.hit && inner.hit && outer.hit && exact.margin > 10 * tol &&
-                    dn > 0.05 * len && (inner.t - outer.t) * dn < 4 * tol;
-        if (inner.hit && !(tr.fraction < 1.0f))
-            why = "missed hit";
-        else if (inner.hit && tr.fraction > inner.t + 1e-6)
-            why = "stopped beyond the brute hit";
-        else if (!outer.hit && tr.fraction < 1.0f)
-            why = "hit where brute force has none";
-        else if (clear && tr.fraction > 0) {
-            /* backed off along the segment by skin / dn, plus the tolerance */
-            double back = (exact.t - tr.fraction) * dn;
-            if (back > BSP_SKIN_MAX + 2 * tol || back < -2 * tol)
-                why = "not within the skin of the brute contact";
-        }
-        if (!why && clear && tr.fraction < 1.0f) {
-            double dot = exact.normal[0] * tr.plane.normal[0] +
-                         exact.normal[1] * tr.plane.normal[1] +
-                         exact.normal[2] * tr.plane.normal[2];
-            stat_planes++;
-            if (dot < 1 - 1e-4)
-                why = "different plane";
-        }
-    }
-    stat_hits += tr.fraction < 1.0f;
-    stat_solid += tr.start_solid;
+    bsp_check_counts c = {0, 0, 0, 0, 0, 0};
+    char msg[768];
+    const char *why = bsp_check_trace(m, h, s, a, b, tol, &c, msg, sizeof msg);
+    stat_hits += (int)c.hits;
+    stat_planes += (int)c.planes;
+    stat_solid += (int)c.started;
     if (why) {
-        printf("seed %llu segment %d: %s: (%.9g %.9g %.9g) -> (%.9g %.9g %.9g): fraction %.9g "
-               "start_solid %d all_solid %d plane (%.6g %.6g %.6g %.6g); brute inner %d %.9g "
-               "outer %d %.9g exact %d %.9g margin %.3g normal (%.6g %.6g %.6g)\n",
-               (unsigned long long)seed, i, why, a[0], a[1], a[2], b[0], b[1], b[2],
-               tr.fraction, tr.start_solid, tr.all_solid, tr.plane.normal[0],
-               tr.plane.normal[1], tr.plane.normal[2], tr.plane.dist, inner.hit, inner.t,
-               outer.hit, outer.t, exact.hit, exact.t, exact.margin, exact.normal[0],
-               exact.normal[1], exact.normal[2]);
+        printf("seed %llu segment %d: %s\n", (unsigned long long)seed, i, why);
         return 0;
     }
     return 1;
@@ -1507,6 +1532,9 @@ int main(void)
         cmocka_unit_test(test_single_leaf_hulls),
         cmocka_unit_test(test_trace_box),
         cmocka_unit_test(test_trace_box_near_match),
+        cmocka_unit_test(test_trace_box_near_match_solid_and_range),
+        cmocka_unit_test(test_pull_back),
+        cmocka_unit_test(test_trace_needs_qnodes),
         cmocka_unit_test(test_trace_box_errors),
         cmocka_unit_test(test_bisect),
         cmocka_unit_test(test_random_brushes_point_hull),

@@ -225,6 +225,8 @@ static size_t bsp_search(const double *a, size_t n, double x, int or_equal)
 static int bsp_sample_nonaxial(bsp_builder *bl, size_t num_frags, size_t *num_cands)
 {
     size_t n = *num_cands, num_nonaxial = 0;
+    if ((double)n * (double)num_frags <= BSP_SCORE_BUDGET)
+        return BSP_OK;
     for (size_t c = 0; c < n; c++)
         num_nonaxial += bsp_plane_type(&bl->pool->planes[2 * (size_t)bl->cands[c]]) >= 3;
     if ((double)num_nonaxial * (double)num_frags <= BSP_SCORE_BUDGET)
@@ -331,6 +333,7 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             ctr[3 * f + k] = 0.5 * (w->frags[f]->mins[k] + w->frags[f]->maxs[k]);
             half[3 * f + k] = 0.5 * (w->frags[f]->maxs[k] - w->frags[f]->mins[k]);
         }
+    size_t score_tests = 0;
     long best_cost = 0;
     int32_t best = -1;
     for (size_t c = 0; c < n; c++) {
@@ -358,6 +361,7 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
                 back[k] += w->frags[f]->maxs[type] <= hi_edge;
             }
         } else {
+            score_tests += nf;
             const double n0 = p->normal[0], n1 = p->normal[1], n2 = p->normal[2];
             const double a0 = fabs(n0), a1 = fabs(n1), a2 = fabs(n2);
             for (size_t f = 0; f < nf; f++) {
@@ -383,6 +387,8 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             best_cost = cost;
         }
     }
+    if (score_tests > bl->tree->max_score_tests)
+        bl->tree->max_score_tests = score_tests;
     *out = best;
     return BSP_OK;
 }
@@ -689,7 +695,7 @@ done:
 
 /* The brushes other than i (and its equals) whose bounds touch i's and
  * that are at least as strong, ascending, into near; returns how many. */
-static size_t bsp_grid_near(bsp_brush_grid *g, bsp_brush **b, size_t i, size_t *near)
+static size_t bsp_grid_near(bsp_brush_grid *g, bsp_brush **b, size_t i, size_t *near, size_t *tests)
 {
     size_t l[3], h[3], num = 0;
     uint32_t stamp = (uint32_t)i + 1;
@@ -705,11 +711,13 @@ static size_t bsp_grid_near(bsp_brush_grid *g, bsp_brush **b, size_t i, size_t *
                     if (g->stamp[o] == stamp)
                         continue;
                     g->stamp[o] = stamp;
+                    ++*tests;
                     if (o != self && bsp_boxes_touch(b[i]->mins, b[i]->maxs, b[o]->mins, b[o]->maxs) &&
                         bsp_contents_strength(b[o]->contents) >= strength)
                         near[num++] = o;
                 }
             }
+    *tests += g->num_big;
     for (size_t e = 0; e < g->num_big; e++) {
         size_t o = g->big[e];
         if (o != self && bsp_boxes_touch(b[i]->mins, b[i]->maxs, b[o]->mins, b[o]->maxs) &&
@@ -727,7 +735,7 @@ static size_t bsp_grid_near(bsp_brush_grid *g, bsp_brush **b, size_t i, size_t *
  * a face part on the surface of another brush (on a side of it that faces
  * the same way) is outside it, whether that side is on the face's own pool
  * plane or only within BSP_ON_EPSILON of it (bsp_piece_on_surface). */
-static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool)
+static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool, size_t *pair_tests)
 {
     bsp_winding *pieces[BSP_MAX_PIECES];
     bsp_brush_grid grid;
@@ -739,7 +747,7 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool)
     int status = BSP_OK;
     for (size_t i = 0; i < n && status == BSP_OK; i++) {
         /* The brushes that can cover faces of brush i. */
-        size_t num_near = bsp_grid_near(&grid, b, i, near);
+        size_t num_near = bsp_grid_near(&grid, b, i, near, pair_tests);
         for (int s = 0; s < b[i]->num_sides && num_near; s++) {
             const bsp_winding *w = b[i]->sides[s].winding;
             int32_t plane = b[i]->sides[s].plane;
@@ -796,6 +804,80 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool)
     bsp_mem_free(near);
     bsp_grid_free(&grid);
     return status;
+}
+
+/* ---- hidden sides at a leaf ------------------------------------------------------ */
+
+/* True when the fragment's face on side s still lies inside the other
+ * fragments of the item that are at least as strong (the same thick-plane
+ * test as bsp_mark_hidden, against the fragments that are in the region
+ * now rather than the whole brushes). */
+static int bsp_side_still_hidden(bsp_brush *const *frags, size_t num, size_t f, int s,
+                                 const bsp_plane_pool *pool, int *status)
+{
+    const bsp_brush *b = frags[f];
+    const bsp_side *side = &b->sides[s];
+    int strength = bsp_contents_strength(b->contents);
+    bsp_winding *pieces[BSP_MAX_PIECES];
+    if (!(pieces[0] = bsp_winding_copy(side->winding))) {
+        *status = BSP_ERR_NOMEM;
+        return 0;
+    }
+    int n = 1, removed = 0;
+    for (size_t o = 0; o < num && n > 0; o++) {
+        const bsp_brush *c = frags[o];
+        if (o == f || bsp_contents_strength(c->contents) < strength ||
+            !bsp_boxes_touch(b->mins, b->maxs, c->mins, c->maxs))
+            continue;
+        int same = 0;
+        for (int j = 0; j < c->num_sides && !same; j++)
+            same = c->sides[j].plane == side->plane;
+        if (same)
+            continue; /* as in bsp_mark_hidden: c cannot hide a face on its own side's plane */
+        if (bsp_pieces_minus(pieces, &n, c, side->plane, pool, &removed) != BSP_OK) {
+            *status = BSP_ERR_NOMEM;
+            n = n < 0 ? 0 : n;
+            break;
+        }
+    }
+    for (int j = 0; j < n; j++)
+        bsp_winding_free(pieces[j]);
+    return n == 0;
+}
+
+/* The leaf test ("no open side left") trusts every BSP_SIDE_HIDDEN side
+ * to be covered by other fragments in the region. bsp_mark_hidden decided
+ * that on whole brushes, with the thick plane; the build's thick-plane
+ * partition can since have sent a coverer to the other side of a splitter
+ * it only touched, while a sliver of the covered brush, cut off within
+ * BSP_ON_EPSILON of that splitter, stayed here. The region beyond the
+ * sliver's hidden face is then bounded by no splitter at all, and the leaf
+ * would give the whole of it the sliver's contents: on terrain, columns of
+ * solid hundreds of units from any brush (tests/data/terrain_phantom.map).
+ * So before the item becomes a leaf, every hidden side of a fragment as
+ * strong as the leaf is checked against the fragments here; one that is no
+ * longer covered is opened again, and the build splits on it. Returns the
+ * number of sides opened, or -1 when out of memory. */
+static int bsp_reopen_uncovered(bsp_brush **frags, size_t num, int leaf, const bsp_plane_pool *pool)
+{
+    int opened = 0, status = BSP_OK;
+    for (size_t f = 0; f < num; f++) {
+        bsp_brush *b = frags[f];
+        if (b->contents != leaf)
+            continue;
+        for (int s = 0; s < b->num_sides; s++) {
+            bsp_side *side = &b->sides[s];
+            if (side->used != BSP_SIDE_HIDDEN)
+                continue;
+            if (bsp_side_still_hidden(frags, num, f, s, pool, &status))
+                continue;
+            if (status != BSP_OK)
+                return -1;
+            side->used = BSP_SIDE_OPEN;
+            opened++;
+        }
+    }
+    return opened;
 }
 
 /* ---- the build ------------------------------------------------------------------ */
@@ -885,6 +967,34 @@ static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
                     continue;
                 }
                 side = hi > -lo ? BSP_FRONT : BSP_BACK;
+            }
+            /* The thick plane puts a fragment that crosses the splitter by
+             * less than BSP_ON_EPSILON wholly on one side. The part across
+             * is real solid, and where no other fragment covers it the
+             * other side would get an empty sliver inside the brushes: a
+             * crack that a sweep starting in solid walks out through
+             * (tests/data/neartilt.map, player hull: a wedge 7e-4 thick
+             * between a face turned 1.1e-5 and a neighbour's face). So the
+             * fragment stays whole on its side, and the far side gets the
+             * part across, cut exactly (to BSP_FACE_EPSILON: crossing by
+             * less is touching, as for faces); where that sliver cannot be
+             * cut, the whole fragment. Either only makes solid what lies
+             * within the fragment: a leaf is filled only by a fragment
+             * bounded by the region's splitters, and hidden sides are
+             * checked at the leaf (bsp_reopen_uncovered). */
+            if (side == BSP_FRONT ? lo < -BSP_FACE_EPSILON : hi > BSP_FACE_EPSILON) {
+                if (type >= 3)
+                    bsp_brush_plane_range(b, p, &lo, &hi); /* lo, hi may be the box's */
+                if (side == BSP_FRONT ? lo < -BSP_FACE_EPSILON : hi > BSP_FACE_EPSILON) {
+                    bsp_brush *piece[2];
+                    if (bsp_brush_split(b, plane, bl->pool, BSP_FACE_EPSILON, &piece[0], &piece[1]) != BSP_OK)
+                        goto nomem;
+                    bsp_brush *across = piece[!side];
+                    bsp_brush_free(piece[side]);
+                    if (!across && !(across = bsp_brush_copy(b)))
+                        goto nomem;
+                    list[!side][num[!side]++] = across;
+                }
             }
         }
         list[side][num[side]++] = b;
@@ -1019,7 +1129,7 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
             sd->num_visible = 0;
         }
     }
-    if (bsp_mark_hidden(frags, num_brushes, pool) != BSP_OK ||
+    if (bsp_mark_hidden(frags, num_brushes, pool, &out->num_pair_tests) != BSP_OK ||
         bsp_push_work(&bl, frags, num_brushes, -1, 0, BSP_CONTENTS_EMPTY) != BSP_OK) {
         bsp_free_frags(frags, num_brushes);
         goto done;
@@ -1050,6 +1160,14 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
             open |= !bsp_frag_done(w.frags[i]);
             if (bsp_contents_strength(w.frags[i]->contents) > bsp_contents_strength(leaf))
                 leaf = w.frags[i]->contents;
+        }
+        if (!open) {
+            int opened = bsp_reopen_uncovered(w.frags, n, leaf, pool);
+            if (opened < 0) {
+                bsp_free_frags(w.frags, n);
+                goto done;
+            }
+            open = opened > 0;
         }
         if (!open) {
             bsp_free_frags(w.frags, n);
@@ -1110,6 +1228,7 @@ bsp_compile_options bsp_default_compile_options(void)
     o.seed = 0;
     o.splitter_samples = 0;
     o.verbose = 0;
+    o.contents_rule = BSP_CONTENTS_RULE_ERICW;
     o.store_entities = 1;
     o.store_faces = 1;
     return o;
@@ -1122,6 +1241,9 @@ int bsp_compile_check_options(const bsp_compile_options *opt, bsp_error *err)
                         BSP_MAX_HULLS);
     if (opt->splitter_samples < 0)
         return bsp_fail(err, BSP_ERR_RANGE, 0, "splitter_samples %d is negative", opt->splitter_samples);
+    if (opt->contents_rule != BSP_CONTENTS_RULE_ERICW && opt->contents_rule != BSP_CONTENTS_RULE_ID)
+        return bsp_fail(err, BSP_ERR_RANGE, 0, "contents_rule %d is neither BSP_CONTENTS_RULE_ERICW (%d) nor _ID (%d)",
+                        opt->contents_rule, BSP_CONTENTS_RULE_ERICW, BSP_CONTENTS_RULE_ID);
     for (int h = 0; h < opt->num_hulls; h++) {
         for (int k = 0; k < 3; k++) {
             float lo = opt->hull_mins[h][k], hi = opt->hull_maxs[h][k];
@@ -1161,6 +1283,77 @@ static int bsp_is_point_hull(const float mins[3], const float maxs[3])
         if (mins[k] != 0 || maxs[k] != 0)
             return 0;
     return 1;
+}
+
+static const char *bsp_class_name(int cls)
+{
+    switch (cls) {
+    case BSP_CONTENTS_SOLID: return "solid";
+    case BSP_CONTENTS_WATER: return "water";
+    case BSP_CONTENTS_SLIME: return "slime";
+    case BSP_CONTENTS_LAVA: return "lava";
+    case BSP_CONTENTS_SKY: return "sky";
+    case BSP_BRUSH_CLIP: return "clip";
+    case BSP_BRUSH_HINT: return "hint";
+    case BSP_BRUSH_ORIGIN: return "origin";
+    default: return "unknown";
+    }
+}
+
+/* bsp_brush_from_map with every point moved by -origin (a brush entity's
+ * brushes relative to its origin brush; origin 0: the points as they are). */
+static int bsp_brush_from_map_at(const bsp_map_side *sides, int num_sides, int line, const float origin[3],
+                                 bsp_plane_pool *pool, bsp_brush **out, int *defect)
+{
+    if (origin[0] == 0 && origin[1] == 0 && origin[2] == 0)
+        return bsp_brush_from_map(sides, num_sides, line, pool, out, defect);
+    bsp_map_side *moved = bsp_mem_array(num_sides > 0 ? (size_t)num_sides : 1, sizeof *moved);
+    if (!moved)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < num_sides; i++) {
+        moved[i] = sides[i];
+        for (int j = 0; j < 3; j++)
+            for (int k = 0; k < 3; k++)
+                moved[i].points[j][k] -= origin[k];
+    }
+    int status = bsp_brush_from_map(moved, num_sides, line, pool, out, defect);
+    bsp_mem_free(moved);
+    return status;
+}
+
+/* The origin of each brush entity that has a brush textured "origin": the
+ * centre of the first such brush's bounds, as ericw-tools' qbsp gives a
+ * rotating entity its origin (brush.cc, the rotate_offset of an origin
+ * brush); the entity's brushes are then compiled relative to it. An
+ * origin brush in the world gives nothing (qbsp ignores it there too). */
+static int bsp_submodel_origins(const bsp_map *map, const int *sub_of, int nsub, int rule, bsp_compiled *out)
+{
+    uint8_t *set = bsp_mem_calloc((size_t)nsub, 1);
+    if (!set)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < map->num_brushes; i++) {
+        const bsp_map_brush *mb = &map->brushes[i];
+        int sub = sub_of[i];
+        if (sub < 1 || sub >= nsub || set[sub])
+            continue;
+        const bsp_map_side *sides = map->sides + mb->first_side;
+        if (bsp_sides_contents(sides, mb->num_sides, rule, NULL) != BSP_BRUSH_ORIGIN)
+            continue;
+        bsp_brush *b;
+        int defect;
+        if (bsp_brush_from_map(sides, mb->num_sides, mb->line, &out->pool, &b, &defect) != BSP_OK) {
+            bsp_mem_free(set);
+            return BSP_ERR_NOMEM;
+        }
+        if (!b)
+            continue; /* a degenerate origin brush gives no origin; it is counted as dropped later */
+        for (int k = 0; k < 3; k++)
+            out->submodels[sub].origin[k] = (float)(0.5 * (b->mins[k] + b->maxs[k]));
+        set[sub] = 1;
+        bsp_brush_free(b);
+    }
+    bsp_mem_free(set);
+    return BSP_OK;
 }
 
 /* Counts a brush left out (once, however many hulls leave it out) and
@@ -1228,20 +1421,43 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
     memcpy(out->hull_mins, opt->hull_mins, sizeof out->hull_mins);
     memcpy(out->hull_maxs, opt->hull_maxs, sizeof out->hull_maxs);
 
+    for (int i = 0; i < map->num_brushes; i++) {
+        const bsp_map_brush *mb = &map->brushes[i];
+        sub_of[i] = (mb->entity >= 0 && mb->entity < map->num_entities) ? map->entities[mb->entity].submodel : -1;
+    }
+    if (bsp_submodel_origins(map, sub_of, nsub, opt->contents_rule, out) != BSP_OK)
+        goto fail;
+
     /* The brushes, in file order, so that plane indices are reproducible. */
     int world = 0;
     for (int i = 0; i < map->num_brushes; i++) {
         const bsp_map_brush *mb = &map->brushes[i];
-        int sub = (mb->entity >= 0 && mb->entity < map->num_entities) ? map->entities[mb->entity].submodel : -1;
-        sub_of[i] = sub;
+        int sub = sub_of[i];
         if (sub < 0 || sub >= nsub)
             continue;
+        const bsp_map_side *sides = map->sides + mb->first_side;
+        int mixed, cls = bsp_sides_contents(sides, mb->num_sides, opt->contents_rule, &mixed);
         int defect;
-        if (bsp_brush_from_map(map->sides + mb->first_side, mb->num_sides, mb->line, &out->pool, &brushes[i],
-                               &defect) != BSP_OK)
+        if (bsp_brush_from_map_at(sides, mb->num_sides, mb->line, out->submodels[sub].origin, &out->pool,
+                                  &brushes[i], &defect) != BSP_OK)
             goto fail;
         if (!brushes[i]) {
             bsp_note_dropped(out, mb->line, opt, bsp_brush_defect_name(defect));
+            continue;
+        }
+        brushes[i]->contents = cls;
+        if (mixed >= 0) {
+            out->submodels[sub].mixed_brushes++;
+            if (opt->verbose)
+                bsp_log(BSP_LOG_WARNING,
+                        "line %d: brush sides disagree on contents: %s decides, the side on line %d is %s (%s rule)",
+                        mb->line, bsp_class_name(cls), sides[mixed].line,
+                        bsp_class_name(bsp_texture_contents(sides[mixed].texture)),
+                        opt->contents_rule == BSP_CONTENTS_RULE_ID ? "id: last side" : "ericw: first non-hint side");
+        }
+        if (bsp_hull_contents(cls, 0) == BSP_CONTENTS_EMPTY && bsp_hull_contents(cls, 1) == BSP_CONTENTS_EMPTY) {
+            bsp_brush_free(brushes[i]); /* hint, hintskip, origin: no collision */
+            brushes[i] = NULL;
             continue;
         }
         out->num_brushes++;

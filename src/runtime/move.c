@@ -246,9 +246,10 @@ static bsp_move_result bsp_move_run(bsp_move_target *g, const float pos[3], cons
             r.status = tr.status;
             break;
         }
-        if (tr.start_solid && (tr.all_solid || !g->w)) {
-            /* p is a verified free point of the hulls, so this is a body
-             * the sweep stays inside of (or, for a hull, defensive only) */
+        /* p is always a free point of the hulls: the start was tested, and
+         * every sweep's end is free (src/trace.c); a world sweep may start
+         * in an object, which blocks only when the sweep stays inside it */
+        if (g->w ? tr.all_solid : !BSP_INVARIANT(!tr.start_solid)) {
             v[0] = v[1] = v[2] = 0;
             break;
         }
