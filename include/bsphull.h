@@ -93,6 +93,7 @@ typedef enum bsp_status {
     BSP_ERR_DEPTH,       /* stored depth differs from the tree's, or deeper than BSP_MAX_DEPTH */
     BSP_ERR_ENTITY,      /* .bsph: entity list inconsistent */
     BSP_ERR_FACE,        /* .bsph: bad face, face vertex or face order */
+    BSP_ERR_DUPLICATE,   /* an id already inserted into the world this frame */
     BSP_STATUS_COUNT
 } bsp_status;
 
@@ -310,6 +311,20 @@ BSP_API bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const
 /// in the submodel's frame.
 BSP_API bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                                 const float maxs[3], const float start[3], const float end[3]);
+/// Sweeps a sphere of `radius` (map units, 0..BSP_MAX_COORD) centred on
+/// start->end through hull h (usually the point hull; over a box hull the
+/// shape is that box grown by the sphere). Quake 3's sphere trace: every
+/// plane bounding a blocking leaf is moved out by radius at query time, so
+/// the centre stays radius off every face, exactly; at a convex edge or
+/// corner the stop is up to radius*(sqrt(2)-1) or radius*(sqrt(3)-1)
+/// early (never late: the sphere never overlaps solid), and on a level of
+/// axis-aligned boxes the result is that of the cube [-radius, radius]^3.
+/// The hit plane is the moved plane (normal out of the solid), the result
+/// fields as bsp_trace_line's (opt NULL = defaults); radius 0 is a point.
+/// Costs about one bsp_trace_line per leaf the grown segment reaches.
+BSP_API bsp_trace bsp_trace_sphere(const bsp_model *m, const bsp_hull *h, const float start[3],
+                                   const float end[3], float radius,
+                                   const bsp_trace_options *opt);
 
 #define BSP_BISECT_MAX_DEPTH 64
 
@@ -384,18 +399,27 @@ typedef struct bsp_world bsp_world; /* opaque */
 BSP_API bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err);
 /// Drops every object of the last frame, O(1).
 BSP_API void bsp_world_begin_frame(bsp_world *w);
-/// Inserts an object for this frame; BSP_OK or an error status.
+/// Inserts a sphere object for this frame; BSP_OK or an error status
+/// (BSP_ERR_DUPLICATE when id is already in this frame: nothing changes).
 BSP_API int bsp_world_insert(bsp_world *w, uint32_t id, const float center[3], float radius);
+/// Inserts an axis-aligned box object [mins, maxs] (world coordinates) for
+/// this frame; as bsp_world_insert (mins > maxs: BSP_ERR_RANGE).
+BSP_API int bsp_world_insert_box(bsp_world *w, uint32_t id, const float mins[3], const float maxs[3]);
 BSP_API void bsp_world_free(bsp_world *w);
 
 /*
- * A world is the static hull plus, for one frame, a set of spheres
- * ("objects") and placed submodels. bsp_world_insert descends the static
+ * A world is the static hull plus, for one frame, a set of spheres and
+ * axis-aligned boxes ("objects") and placed submodels. The hull given to
+ * bsp_world_create only partitions the objects (any hull of submodel 0
+ * will do; the point hull is the natural one): the queries that sweep
+ * (bsp_world_trace_shape, bsp_world_move) name their own shape, and one
+ * world serves every hull the model has. Ids are unique within a frame. bsp_world_insert descends the static
  * tree with the object's center to one leaf (its home leaf); where the
  * sphere crosses a partition plane on the way it is also referenced in the
  * leaves it reaches on the other side, so the region queries below never
- * miss an overlap. Objects are spheres; two overlap when the distance of
- * their centers is at most the sum of their radii (touching counts).
+ * miss an overlap (a box goes down as its bounding sphere). Two objects
+ * overlap when their shapes share a point (touching counts): spheres by
+ * the distance of their centers, a box exactly.
  *
  * Leaf ids: a leaf is a child slot, id = node_index * 2 + side (0 front,
  * 1 back), node_index into bsp_model_nodes(); a hull whose root is < 0 has
@@ -415,6 +439,7 @@ BSP_API void bsp_world_free(bsp_world *w);
 #define BSP_WORLD_NO_ID 0xFFFFFFFFu        /* reserved: no object (insert refuses it) */
 #define BSP_WORLD_OBJECT_IN_SOLID 1u       /* the center lies in a SOLID leaf */
 #define BSP_WORLD_OBJECT_STRADDLES 2u      /* the sphere is referenced in more than one leaf */
+#define BSP_WORLD_OBJECT_BOX 4u            /* a box (bsp_world_insert_box), not a sphere */
 
 /// Count of a query that writes into a caller array out[cap].
 typedef struct bsp_world_count {
@@ -436,8 +461,9 @@ typedef struct bsp_world_object {
     int status;         /* BSP_OK, or BSP_ERR_ARGUMENT / BSP_ERR_RANGE (no such index);
                            then every other field is zero */
     uint32_t id;        /* as passed to bsp_world_insert */
-    float center[3];    /* map units */
-    float radius;       /* map units */
+    float center[3];    /* map units; a box's center */
+    float radius;       /* map units; 0 for a box */
+    float half_extents[3]; /* a box's half size (covering [mins, maxs]); 0 for a sphere */
     int32_t leaf;       /* home leaf id: the leaf the center descends to */
     int contents;       /* contents of the home leaf (BSP_CONTENTS_*) */
     uint32_t flags;     /* BSP_WORLD_OBJECT_* */
@@ -513,21 +539,62 @@ BSP_API bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float c
 /// frame: it then takes part in bsp_world_trace and bsp_world_point_contents
 /// through the hull with the world hull's index. Placing it again moves it.
 BSP_API int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3]);
-/// Strongest contents at p over the static hull and the placed submodels
-/// (objects do not count). NULL or non-finite p give BSP_CONTENTS_SOLID.
+/// How a submodel takes part in a world (bsp_world_set_collision).
+#define BSP_COLLIDE_SOLID 0 /* blocks sweeps and moves, counts in point contents (doors, plats) */
+#define BSP_COLLIDE_TOUCH 1 /* blocks nothing; reported by bsp_world_touch (trigger_*) */
+#define BSP_COLLIDE_NONE 2  /* ignored by every query (func_illusionary) */
+
+/// Sets how submodel (1..num_submodels-1) collides from now on, kept
+/// across frames. A new world takes each submodel's class from its
+/// entity's classname as Quake's solid types do: trigger_* TOUCH
+/// (SOLID_TRIGGER), func_illusionary NONE (SOLID_NOT), any other SOLID
+/// (SOLID_BSP: doors, plats, trains, buttons); SOLID when the model has no
+/// entity list. BSP_ERR_RANGE for a submodel or class out of range.
+BSP_API int bsp_world_set_collision(bsp_world *w, int submodel, int collision);
+/// The submodel's BSP_COLLIDE_* class, -1 when out of range or w NULL.
+BSP_API int bsp_world_get_collision(const bsp_world *w, int submodel);
+/// Strongest contents at p over the static hull and the placed solid
+/// submodels (objects do not count). NULL or non-finite p give
+/// BSP_CONTENTS_SOLID.
 BSP_API int bsp_world_point_contents(const bsp_world *w, const float p[3]);
-/// First hit of a sphere of `radius` swept from start to end against the
-/// objects (sphere against sphere) and of the hull's origin against the
-/// static hull and the placed submodels (their hull already holds the box;
-/// radius does not apply to them). Objects with id ignore_id are skipped
-/// (BSP_WORLD_NO_ID skips none). Ties go to the static hull, then the
-/// submodels in ascending order, then objects in insertion order. A hit's
-/// end is free of the static hull and every placed submodel: where it is
+/// The shape a world query sweeps: the box [mins, maxs] around the origin
+/// grown by radius. The box must be one the model has a hull for
+/// (bsp_model_hull_for_box; all zero: the point hull), else
+/// BSP_ERR_NO_HULL. radius 0 and a zero box: a point.
+typedef struct bsp_world_shape {
+    float mins[3], maxs[3]; /* origin-relative box, map units */
+    float radius;           /* >= 0, map units */
+} bsp_world_shape;
+
+/// First hit of the shape swept from start to end (origin positions)
+/// against the static hull, the placed solid submodels (through the hull
+/// of the shape's box; a radius sweeps that hull as bsp_trace_sphere) and
+/// the objects (exactly: box or sphere against box or sphere; an object the
+/// segment starts in and leaves does not block, as a hull's starting
+/// solid, but sets start_solid; one it stays in gives all_solid). Objects with
+/// id ignore_id are skipped (BSP_WORLD_NO_ID skips none). Ties go to the
+/// static hull, then the submodels in ascending order, then objects in
+/// insertion order. opt: skin and blocking mask (NULL = defaults; the mask
+/// applies to hulls, objects always block). Errors as bsp_trace (fraction
+/// 0, end = start), BSP_ERR_NO_HULL for a box without a hull. A hit's end
+/// is free of the static hull and every placed solid submodel: where it is
 /// not (an object met inside the solid the segment starts in, a submodel's
 /// end rounded on its way to world coordinates) it is pulled back along the
 /// segment, to the start at fraction 0 if nothing before it is free.
+BSP_API bsp_world_trace_result bsp_world_trace_shape(const bsp_world *w, const bsp_world_shape *shape,
+                                             const float start[3], const float end[3],
+                                             uint32_t ignore_id, const bsp_trace_options *opt);
+/// The placed BSP_COLLIDE_TOUCH submodels (triggers) that the shape at
+/// origin overlaps this frame, in ascending order, into out[cap]: as Quake's
+/// SV_TouchLinks, the position is tested, not the path to it (a trigger
+/// thinner than a frame's step can be jumped). Errors as
+/// bsp_world_trace_shape's in status.
+BSP_API bsp_world_count bsp_world_touch(const bsp_world *w, const bsp_world_shape *shape,
+                                        const float origin[3], int32_t *out, size_t cap);
+/// bsp_world_trace_shape with the world hull's box grown by `radius`: for a
+/// world over the point hull, a sphere of radius against everything.
 BSP_API bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
-                                               const float end[3], float radius, uint32_t ignore_id);
+                                       const float end[3], float radius, uint32_t ignore_id);
 /// Back-to-front (painter's) order from eye (FAQ 1.10 with 1.15): every
 /// leaf of the static tree, each followed by the objects whose center lies
 /// in it, farther first (decreasing power; for points, farther centers).
@@ -571,6 +638,121 @@ BSP_API int bsp_entity_submodel(const bsp_model *m, int entity);
 /// The entity owning submodel (1..n: its brush entity; 0: worldspawn),
 /// -1 when none or out of range.
 BSP_API int bsp_model_submodel_entity(const bsp_model *m, int submodel);
+
+/// One contact of bsp_world_move.
+typedef struct bsp_world_contact {
+    int hit;            /* BSP_WORLD_HIT_STATIC, _SUBMODEL or _OBJECT */
+    int submodel;       /* 0 static, the submodel for _SUBMODEL, -1 for an object */
+    uint32_t object_id; /* the object's id for _OBJECT, else BSP_WORLD_NO_ID */
+    float time;         /* s into the move (0..dt) */
+    bsp_plane plane;    /* plane touched, normal out of what was hit */
+} bsp_world_contact;
+
+typedef struct bsp_world_move_result {
+    bsp_move_result move;  /* as bsp_move's, over everything the world holds */
+    int num_contacts;      /* contacts in order, one per sweep that hit (<= max_bumps) */
+    bsp_world_contact contacts[BSP_MOVE_MAX_BUMPS];
+} bsp_world_move_result;
+
+/// bsp_move for a shape (bsp_world_shape) against the static hull, the
+/// placed solid submodels and this frame's objects together, with the same
+/// slide / crease / corner / bounce rules, each sweep a
+/// bsp_world_trace_shape (objects with ignore_id skipped: the mover's own).
+/// Every contact is reported: what was hit, which submodel or object, the
+/// plane and the time. Starting inside the level or a solid submodel: not
+/// moved (start_solid). Starting inside objects: moves; a sweep ignores an
+/// object it starts in and leaves, and stops at once in one it stays in.
+/// Errors as bsp_move's, plus BSP_ERR_NO_HULL for a box without a hull.
+BSP_API bsp_world_move_result bsp_world_move(const bsp_world *w, const bsp_world_shape *shape,
+                                     const float pos[3], const float vel[3], float dt,
+                                     uint32_t ignore_id, const bsp_move_options *opt);
+
+/* ---- player controller -------------------------------------------------------- */
+
+/*
+ * A walking, jumping, swimming box with Quake's rules (WinQuake's
+ * sv_phys.c SV_WalkMove / SV_CheckStuck / SV_CheckWater, Quake 3's
+ * bg_pmove.c PM_GroundTrace / PM_StepSlideMove / PM_AirMove /
+ * PM_WaterMove), swept against everything a world holds. The game owns
+ * the state and calls bsp_controller_step once per frame:
+ *
+ *     bsp_controller_def def = bsp_default_controller_def();
+ *     bsp_controller_state st = {0};  // set st.origin to the spawn point
+ *     bsp_controller_input in = {{wish_x, wish_y, 0}, jump_pressed};
+ *     bsp_controller_step(world, &def, &st, &in, 1.0f / 60);
+ *
+ * A frame: unstick (a box found in solid moves to the nearest free place
+ * among nudges of 1, 2, 4, 8 units and step_height, z first), water level
+ * from the point hull, ground (a sweep 0.25 units down hitting a plane
+ * with normal z >= walkable_normal), jump (once per press, from the
+ * ground; in water at waist level it swims up), friction, acceleration
+ * (ground, air or water), gravity when not on the ground, then the world
+ * slide move; when that was blocked on the ground by something steep, the
+ * same move from step_height higher followed by a sweep down, kept when it
+ * lands on walkable ground and goes farther (stairs). A slope steeper than
+ * walkable_normal is not ground: the box slides down it and pushing into
+ * it does not climb it. Deterministic: the same inputs give the same
+ * state bit for bit. Cost: about 4 world sweeps a frame, 7 with a step.
+ */
+typedef struct bsp_controller_def {
+    float mins[3], maxs[3];  /* the box (needs a hull); default Quake's player -16,-16,-24..16,16,32 */
+    float step_height;       /* highest step climbed, 18 (Quake's STEPSIZE); 0 none */
+    float walkable_normal;   /* ground when normal z >= this, 0.7 (Quake 3's MIN_WALK_NORMAL) */
+    float gravity;           /* units/s^2, 800 */
+    float max_speed;         /* units/s, 320 */
+    float accelerate;        /* on ground, 10 (sv_accelerate) */
+    float air_accelerate;    /* in the air, 1 (Quake 3's pm_airaccelerate) */
+    float water_accelerate;  /* in water, 4 */
+    float friction;          /* on ground, 4 (sv_friction) */
+    float water_friction;    /* in water, times the water level, 1 */
+    float stop_speed;        /* friction acts as if at least this fast, 100 */
+    float jump_speed;        /* upward speed of a jump, 270 */
+    float eye_height;        /* above the origin, for water level 3, 22 */
+    float swim_scale;        /* wished speed in water scaled by this, 0.7 */
+    float sink_speed;        /* drift down in water without input, 60 */
+    uint32_t object_id;      /* the player's own object in the world, skipped; BSP_WORLD_NO_ID none */
+} bsp_controller_def;
+
+/// The defaults above.
+BSP_API bsp_controller_def bsp_default_controller_def(void);
+
+/// The game's state of one controlled box; zero it, then set origin.
+typedef struct bsp_controller_state {
+    float origin[3];         /* map units */
+    float velocity[3];       /* units/s */
+    int on_ground;           /* standing on walkable ground */
+    bsp_plane ground_plane;  /* the plane below (also when too steep), zero when none */
+    int ground_hit;          /* BSP_WORLD_HIT_* of what is below, NONE when nothing */
+    int ground_submodel;     /* submodel below (a plat), else -1 or 0 for the level */
+    uint32_t ground_object;  /* object below, else BSP_WORLD_NO_ID */
+    int water_level;         /* 0 dry, 1 feet, 2 waist, 3 eyes (Quake's waterlevel) */
+    int water_contents;      /* WATER, SLIME or LAVA at the feet, else EMPTY */
+    int jump_held;           /* jump was down last frame (a jump needs a new press) */
+} bsp_controller_state;
+
+/// One frame's input.
+typedef struct bsp_controller_input {
+    float wish[3];           /* wished velocity, units/s (world axes; z only used in water),
+                                its length capped at max_speed */
+    int jump;                /* jump button down */
+} bsp_controller_input;
+
+typedef struct bsp_controller_result {
+    int status;              /* BSP_OK or an error (NULL: _ARGUMENT, NaN: _NONFINITE, dt outside
+                                0..1 or a def out of range: _RANGE, a box without hull:
+                                _NO_HULL); on error the state is unchanged */
+    int stepped;             /* climbed a step this frame */
+    int jumped;              /* left the ground by a jump */
+    int unstuck;             /* started in solid and was moved out */
+    int stuck;               /* started in solid with no free place near: not moved */
+    int num_contacts;        /* contacts of the frame's move (bsp_world_move) */
+    bsp_world_contact contacts[BSP_MOVE_MAX_BUMPS];
+} bsp_controller_result;
+
+/// Advances st by dt seconds (0..1) with input in, against w.
+BSP_API bsp_controller_result bsp_controller_step(const bsp_world *w, const bsp_controller_def *def,
+                                          bsp_controller_state *st, const bsp_controller_input *in,
+                                          float dt);
 
 /* ---- visible faces (for drawing) --------------------------------------------- */
 
