@@ -178,7 +178,7 @@ COV_TEST_BIN = $(TEST_SRC:tests/%.c=build-cov/tests/%)
 
 coverage: deps
 	$(call need_pkgs,gcovr)
-	@find build-cov -name '*.gcda' -delete 2>/dev/null || true
+	@rm -rf build-cov
 	@$(MAKE) --no-print-directory BUILD=build-cov OPT=-O0 EXTRA="--coverage" all $(COV_TEST_BIN)
 	@$(call run_tests,$(COV_TEST_BIN)); \
 	if [ $$failed -ne 0 ]; then echo "$$failed test program(s) failed"; exit 1; fi

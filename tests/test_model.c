@@ -854,6 +854,19 @@ static void test_save_keeps_what_the_path_names(void **state)
     assert_int_equal(bsp_model_save(m, path, &err), BSP_OK);
     assert_int_equal(file_mode(path), 0600);
 
+    /* a temporary left by an earlier run under the same name does not
+     * stop the save, nor is it touched */
+    char stale[300];
+    snprintf(stale, sizeof stale, "%s.tmp.%ld.0", path, (long)getpid());
+    f = fopen(stale, "wb");
+    assert_non_null(f);
+    fputs("stale", f);
+    fclose(f);
+    assert_int_equal(bsp_model_save(m, path, &err), BSP_OK);
+    assert_saved_model(path);
+    assert_int_equal(count_prefixed(dir, "level.bsph.tmp."), 1);
+    unlink(stale);
+
     /* a new file: 0666 less the umask */
     mode_t mask = umask(022);
     umask(mask);
