@@ -88,7 +88,7 @@ define need_pkgs
 endef
 
 deps:
-	$(call need_pkgs,libcmocka-dev pkg-config)
+	$(call need_pkgs,libcmocka-dev libzip-dev pkg-config)
 
 deps-demo:
 	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb)
@@ -121,8 +121,11 @@ $(COMPILE_STATIC): $(COMPILE_OBJ)
 $(SHARED): $(RUNTIME_PIC)
 	$(CC) $(CORE_CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
 
+# The tool alone links libzip (Quake 3 levels inside .pk3 archives).
+ZIP_LIBS = $(shell pkg-config --libs libzip 2>/dev/null || echo -lzip)
+
 $(TOOL): $(BUILD)/obj/tool/cli.o $(LIBS_STATIC)
-	$(CC) $(CORE_CFLAGS) -o $@ $< $(LIBS_STATIC) $(LDLIBS)
+	$(CC) $(CORE_CFLAGS) -o $@ $< $(LIBS_STATIC) $(ZIP_LIBS) $(LDLIBS)
 
 # ---- tests -------------------------------------------------------------------
 # Tests reach internals of both sides (tests/support/ too).
