@@ -29,8 +29,10 @@
  *
  * Errors: data from outside (files, .map text, coordinates) is checked; a
  * failure returns NULL or a non-zero BSP_ERR_* status and fills bsp_error
- * with a message naming what and where. Programmer misuse (NULL model)
- * asserts in debug builds and returns an empty result in release builds.
+ * with a message naming what and where. Programmer misuse (a NULL or
+ * foreign model, hull or world, NULL points or outputs) returns the
+ * documented status or value in every build, debug or release; assertions
+ * are kept for the library's own invariants (bsp_set_assert_handler).
  *
  * Coordinates are in map units (Quake: 1 unit ~ 1 inch), seconds for time.
  */
@@ -128,6 +130,23 @@ typedef void (*bsp_log_fn)(int level, const char *message, void *user);
 /// before compiling or loading.
 BSP_API void bsp_set_log(bsp_log_fn fn, void *user);
 
+/* ---- internal checks ------------------------------------------------------- */
+
+/* Misuse (a NULL or foreign handle, a NULL point or output, an option out
+ * of range) and bad data return the documented status or value in every
+ * build and never reach this. The handler is for the library's own
+ * invariants only: it is called when one fails, which is a bug in bsphull,
+ * with the condition's text, file and line. */
+typedef void (*bsp_assert_fn)(const char *condition, const char *file, int line, void *user);
+
+/// Routes failed internal invariants to fn (NULL restores the default,
+/// which logs the condition through bsp_set_log's hook and calls abort());
+/// process-wide, set it before creating any object.
+/// When fn returns, the library goes on along a safe path: the query that
+/// found the fault returns an error status (BSP_ERR_ARGUMENT) or a
+/// conservative answer.
+BSP_API void bsp_set_assert_handler(bsp_assert_fn fn, void *user);
+
 /* ---- flat arrays ---------------------------------------------------------- */
 
 typedef struct bsp_plane {
@@ -167,6 +186,8 @@ typedef struct bsp_model_info {
     int num_planes;
     int num_nodes;
     int dropped_brushes; /* degenerate/unbounded brushes skipped at compile */
+    int mixed_contents_brushes; /* brushes whose sides disagree on contents (the
+                                   compile option contents_rule decided) */
     int num_entities;    /* bsp_model_num_entities */
     size_t num_faces;    /* bsp_model_faces(m)->num_faces */
     size_t bytes;        /* size of the model's single allocation */
@@ -178,6 +199,12 @@ BSP_API const bsp_plane *bsp_model_planes(const bsp_model *m);
 BSP_API const bsp_node *bsp_model_nodes(const bsp_model *m);
 /// Bounds of a submodel's brushes (point hull), in its own frame.
 BSP_API int bsp_model_submodel_bounds(const bsp_model *m, int submodel, float mins[3], float maxs[3]);
+/// A brush entity's origin: the centre of the bounds of its first brush
+/// textured `origin` (ericw-tools' qbsp: rotating entities), (0,0,0) without
+/// one. Its brushes are compiled relative to it, so the game places the
+/// submodel at the entity's position. BSP_OK, BSP_ERR_ARGUMENT (NULL) or
+/// BSP_ERR_RANGE (submodel).
+BSP_API int bsp_model_submodel_origin(const bsp_model *m, int submodel, float origin[3]);
 
 /// Hull `hull` (0..num_hulls-1) of `submodel`; NULL when out of range.
 BSP_API const bsp_hull *bsp_model_hull(const bsp_model *m, int submodel, int hull);

@@ -274,35 +274,25 @@ static int bsp_point_side(double d, double eps)
     return d > eps ? BSP_SIDE_FRONT : d < -eps ? BSP_SIDE_BACK : BSP_SIDE_ON;
 }
 
-/* Shared by split and chop: fills the requested parts (front/back may be
- * NULL when not wanted). Returns BSP_OK or BSP_ERR_NOMEM. *whole is set to
- * the side the winding lies on when it is not cut (-1 when cut). */
-static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps,
-                           bsp_winding **front, bsp_winding **back, int *whole)
+/* The side w lies on wholly (BSP_SIDE_BACK also when only on the plane),
+ * or -1 when p cuts it. */
+static int bsp_winding_whole(const bsp_winding *w, const bsp_dplane *p, double eps)
 {
     int counts[3] = {0, 0, 0};
     for (int i = 0; i < w->num_points; i++)
         counts[bsp_point_side(bsp_dot3(w->points[i], p->normal) - p->dist, eps)]++;
-    if (front)
-        *front = NULL;
-    if (back)
-        *back = NULL;
-    if (!counts[BSP_SIDE_FRONT]) {
-        *whole = BSP_SIDE_BACK;
-        return BSP_OK;
-    }
-    if (!counts[BSP_SIDE_BACK]) {
-        *whole = BSP_SIDE_FRONT;
-        return BSP_OK;
-    }
-    *whole = -1;
-    bsp_winding *f = NULL, *b = NULL;
-    if (front && !(f = bsp_winding_alloc(w->num_points + 4)))
-        return BSP_ERR_NOMEM;
-    if (back && !(b = bsp_winding_alloc(w->num_points + 4))) {
-        bsp_winding_free(f);
-        return BSP_ERR_NOMEM;
-    }
+    if (!counts[BSP_SIDE_FRONT])
+        return BSP_SIDE_BACK;
+    if (!counts[BSP_SIDE_BACK])
+        return BSP_SIDE_FRONT;
+    return -1;
+}
+
+/* Appends the parts of w cut by p to f and b (either may be NULL), which
+ * have room for w->num_points + 4 more points. */
+static void bsp_winding_fill(const bsp_winding *w, const bsp_dplane *p, double eps, bsp_winding *f,
+                             bsp_winding *b)
+{
     int n = w->num_points;
     for (int i = 0; i < n; i++) {
         const double *a = w->points[i], *c = w->points[(i + 1) % n];
@@ -322,6 +312,28 @@ static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps
         if (b)
             memcpy(b->points[b->num_points++], mid, sizeof mid);
     }
+}
+
+/* Shared by split and chop: fills the requested parts (front/back may be
+ * NULL when not wanted). Returns BSP_OK or BSP_ERR_NOMEM. *whole is set to
+ * the side the winding lies on when it is not cut (-1 when cut). */
+static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps,
+                           bsp_winding **front, bsp_winding **back, int *whole)
+{
+    if (front)
+        *front = NULL;
+    if (back)
+        *back = NULL;
+    if ((*whole = bsp_winding_whole(w, p, eps)) >= 0)
+        return BSP_OK;
+    bsp_winding *f = NULL, *b = NULL;
+    if (front && !(f = bsp_winding_alloc(w->num_points + 4)))
+        return BSP_ERR_NOMEM;
+    if (back && !(b = bsp_winding_alloc(w->num_points + 4))) {
+        bsp_winding_free(f);
+        return BSP_ERR_NOMEM;
+    }
+    bsp_winding_fill(w, p, eps, f, b);
     if (front)
         *front = f;
     if (back)
@@ -414,6 +426,11 @@ static int bsp_prefix_nocase(const char *s, const char *prefix)
     return 1;
 }
 
+static int bsp_equal_nocase(const char *s, const char *name)
+{
+    return bsp_prefix_nocase(s, name) && s[strlen(name)] == '\0';
+}
+
 int bsp_texture_contents(const char *texture)
 {
     if (texture[0] == '*') {
@@ -425,23 +442,43 @@ int bsp_texture_contents(const char *texture)
     }
     if (bsp_prefix_nocase(texture, "sky"))
         return BSP_CONTENTS_SKY;
-    if (bsp_prefix_nocase(texture, "clip") && texture[4] == '\0')
+    if (bsp_equal_nocase(texture, "clip"))
         return BSP_BRUSH_CLIP;
+    /* ericw-tools qbsp map.cc, Brush_GetContents: the tool textures by
+     * their whole name, case-insensitive. */
+    if (bsp_equal_nocase(texture, "hint") || bsp_equal_nocase(texture, "hintskip"))
+        return BSP_BRUSH_HINT;
+    if (bsp_equal_nocase(texture, "origin"))
+        return BSP_BRUSH_ORIGIN;
     return BSP_CONTENTS_SOLID;
 }
 
-int bsp_sides_contents(const bsp_map_side *sides, int num_sides)
+int bsp_sides_contents(const bsp_map_side *sides, int num_sides, int rule, int *mixed)
 {
-    for (int i = 0; i < num_sides; i++) {
-        int c = bsp_texture_contents(sides[i].texture);
-        if (c != BSP_CONTENTS_SOLID)
-            return c;
+    int decide = -1;
+    if (rule == BSP_CONTENTS_RULE_ID) {
+        decide = num_sides - 1;
+    } else {
+        for (int i = 0; i < num_sides && decide < 0; i++)
+            if (bsp_texture_contents(sides[i].texture) != BSP_BRUSH_HINT)
+                decide = i;
     }
-    return BSP_CONTENTS_SOLID;
+    int cls = decide < 0 ? BSP_BRUSH_HINT : bsp_texture_contents(sides[decide].texture);
+    if (mixed) {
+        *mixed = -1;
+        for (int i = 0; i < num_sides && *mixed < 0 && decide >= 0; i++) {
+            int c = bsp_texture_contents(sides[i].texture);
+            if (c != BSP_BRUSH_HINT && c != cls)
+                *mixed = i;
+        }
+    }
+    return cls;
 }
 
 int bsp_hull_contents(int cls, int box_hull)
 {
+    if (cls == BSP_BRUSH_HINT || cls == BSP_BRUSH_ORIGIN)
+        return BSP_CONTENTS_EMPTY;
     if (!box_hull)
         return cls == BSP_BRUSH_CLIP ? BSP_CONTENTS_EMPTY : cls;
     if (cls == BSP_CONTENTS_SOLID || cls == BSP_CONTENTS_SKY || cls == BSP_BRUSH_CLIP)
@@ -533,6 +570,17 @@ fail:
     return NULL;
 }
 
+/* Makes *w (a scratch winding, NULL at first) hold at least `points`
+ * points; its contents are not kept. */
+static int bsp_winding_room(bsp_winding **w, int points)
+{
+    if (*w && (*w)->max_points >= points)
+        return BSP_OK;
+    bsp_winding_free(*w);
+    *w = bsp_winding_alloc(points < 16 ? 16 : 2 * points);
+    return *w ? BSP_OK : BSP_ERR_NOMEM;
+}
+
 static void bsp_brush_bounds(bsp_brush *b)
 {
     for (int k = 0; k < 3; k++) {
@@ -559,18 +607,44 @@ int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect)
         b->sides[i].winding = NULL;
         bsp_side_free_visible(&b->sides[i]);
     }
-    for (int i = 0; i < b->num_sides; i++) {
-        bsp_winding *w = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
-        if (!w)
-            return BSP_ERR_NOMEM;
-        for (int j = 0; j < b->num_sides && w; j++) {
-            if (j == i)
-                continue;
-            if (bsp_winding_chop(&w, &pool->planes[b->sides[j].plane], BSP_FACE_EPSILON) != BSP_OK)
-                return BSP_ERR_NOMEM;
+    /* Each face is its base winding chopped by every other side (as
+     * bsp_winding_chop, the same arithmetic), in two scratch windings that
+     * grow as needed: one allocation per face instead of one per cut. */
+    bsp_winding *scratch[2] = {NULL, NULL};
+    int status = BSP_OK;
+    for (int i = 0; i < b->num_sides && status == BSP_OK; i++) {
+        bsp_winding *base = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
+        if (!base || bsp_winding_room(&scratch[0], base->num_points) != BSP_OK) {
+            bsp_winding_free(base);
+            status = BSP_ERR_NOMEM;
+            break;
         }
-        b->sides[i].winding = w;
+        scratch[0]->num_points = base->num_points;
+        memcpy(scratch[0]->points, base->points, (size_t)base->num_points * sizeof(double[3]));
+        bsp_winding_free(base);
+        int cur = 0, alive = 1;
+        for (int j = 0; j < b->num_sides && alive; j++) {
+            const bsp_dplane *p = &pool->planes[b->sides[j].plane];
+            int whole = j == i ? BSP_SIDE_BACK : bsp_winding_whole(scratch[cur], p, BSP_FACE_EPSILON);
+            if (whole == BSP_SIDE_FRONT)
+                alive = 0;
+            if (whole >= 0)
+                continue;
+            if (bsp_winding_room(&scratch[cur ^ 1], scratch[cur]->num_points + 4) != BSP_OK) {
+                status = BSP_ERR_NOMEM;
+                break;
+            }
+            scratch[cur ^ 1]->num_points = 0;
+            bsp_winding_fill(scratch[cur], p, BSP_FACE_EPSILON, NULL, scratch[cur ^ 1]);
+            cur ^= 1;
+        }
+        if (status == BSP_OK && alive && !(b->sides[i].winding = bsp_winding_copy(scratch[cur])))
+            status = BSP_ERR_NOMEM;
     }
+    bsp_winding_free(scratch[0]);
+    bsp_winding_free(scratch[1]);
+    if (status != BSP_OK)
+        return status;
     /* Sides without a face do not touch the brush: drop them. */
     int n = 0;
     for (int i = 0; i < b->num_sides; i++)
@@ -609,20 +683,20 @@ static int bsp_brush_from_indices(const int32_t *planes, int n, int contents, in
 {
     *out = NULL;
     *defect = BSP_BRUSH_OK;
-    for (int i = 0; i < n; i++)
-        for (int j = 0; j < i; j++)
-            if (planes[i] == planes[j]) {
-                *defect = BSP_BRUSH_DUPLICATE_PLANE;
-                return BSP_OK;
-            }
     bsp_brush *b = bsp_brush_alloc(n);
     if (!b)
         return BSP_ERR_NOMEM;
     b->contents = contents;
     b->line = line;
-    b->num_sides = n;
-    for (int i = 0; i < n; i++)
-        b->sides[i].plane = planes[i];
+    /* A side on the plane of an earlier side is dropped, the brush kept
+     * (ericw-tools qbsp map.cc, ParseBrush: "Brush with duplicate plane"). */
+    for (int i = 0; i < n; i++) {
+        int dup = 0;
+        for (int j = 0; j < i && !dup; j++)
+            dup = planes[i] == planes[j];
+        if (!dup)
+            b->sides[b->num_sides++].plane = planes[i];
+    }
     if (bsp_brush_make_faces(b, pool, defect) != BSP_OK) {
         bsp_brush_free(b);
         return BSP_ERR_NOMEM;
@@ -655,7 +729,7 @@ int bsp_brush_from_map(const bsp_map_side *sides, int num_sides, int line,
             return BSP_ERR_NOMEM;
         }
     }
-    int status = bsp_brush_from_indices(idx, num_sides, bsp_sides_contents(sides, num_sides), line,
+    int status = bsp_brush_from_indices(idx, num_sides, bsp_sides_contents(sides, num_sides, BSP_CONTENTS_RULE_ERICW, NULL), line,
                                         pool, out, defect);
     bsp_mem_free(idx);
     return status;
@@ -791,7 +865,14 @@ static int bsp_vec_push_unique(bsp_vec_list *l, const double v[3])
  * along n add up to a two-dimensional face (a facet of the sum). */
 static int bsp_is_facet(const double (*verts)[3], int nv, const double (*corners)[3], const double n[3])
 {
-    const double tol = 1e-6;
+    /* Face construction leaves a vertex up to BSP_FACE_EPSILON off a side's
+     * plane (a corner within it is kept, not clipped), so the vertices of
+     * one face may spread by twice that along its normal. A tighter
+     * tolerance loses the facet and over-expands the brush there (measured:
+     * a Quake 3 brush whose float diagonal plane passes 1e-5 from its box
+     * corner). Taking a non-facet is harmless: its half-space still holds
+     * the sum and face clipping drops it. */
+    const double tol = 10 * BSP_FACE_EPSILON;
     double vmax = -HUGE_VAL, cmax = -HUGE_VAL;
     for (int i = 0; i < nv; i++)
         if (bsp_dot3(verts[i], n) > vmax)
@@ -967,6 +1048,43 @@ done:
 
 /* ---- splitting ---------------------------------------------------------------------------- */
 
+/* Smallest and largest signed distance of w's points to p. */
+static void bsp_winding_range(const bsp_winding *w, const bsp_dplane *p, double *dmin, double *dmax)
+{
+    double lo = HUGE_VAL, hi = -HUGE_VAL;
+    for (int j = 0; j < w->num_points; j++) {
+        double d = bsp_dot3(w->points[j], p->normal) - p->dist;
+        lo = fmin(lo, d);
+        hi = fmax(hi, d);
+    }
+    *dmin = lo;
+    *dmax = hi;
+}
+
+/* The face on side `i`'s plane of b cut by pool plane `keep` (the part
+ * behind it): the plane's base winding inside every other side and `keep`.
+ * *out NULL when no face with area is left. */
+static int bsp_brush_part_face(const bsp_brush *b, int i, int32_t keep, const bsp_plane_pool *pool,
+                               bsp_winding **out)
+{
+    bsp_winding *w = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
+    if (!w)
+        return BSP_ERR_NOMEM;
+    for (int j = 0; j <= b->num_sides && w; j++) {
+        if (j == i)
+            continue;
+        const bsp_dplane *cut = &pool->planes[j < b->num_sides ? b->sides[j].plane : keep];
+        if (bsp_winding_chop(&w, cut, BSP_FACE_EPSILON) != BSP_OK)
+            return BSP_ERR_NOMEM;
+    }
+    if (w && (w->num_points < 3 || bsp_winding_area(w) < 1e-9)) {
+        bsp_winding_free(w);
+        w = NULL;
+    }
+    *out = w;
+    return BSP_OK;
+}
+
 int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
                     double eps, bsp_brush **front, bsp_brush **back)
 {
@@ -1002,13 +1120,32 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
         if (bsp_winding_split(from->winding, p, eps, &w[0], &w[1]) != BSP_OK)
             goto nomem;
         bsp_side *to[2] = {NULL, NULL};
+        /* A face within eps of the plane goes wholly to one side of the
+         * thick split, or leaves a piece of fewer than 3 points; yet on a
+         * piece thinner than eps its plane may still bound the piece.
+         * Dropping it would leave planes that enclose far more than the
+         * piece (the tree build trusts a piece's planes: one whose every
+         * plane is a splitter fills its region). So a side whose face
+         * comes within eps of the plane gets its face on the piece from
+         * the planes themselves and stays when that face has area. */
+        double fmin, fmax;
+        bsp_winding_range(from->winding, p, &fmin, &fmax);
         for (int s = 0; s < 2; s++) {
+            if (w[s] && w[s]->num_points < 3) {
+                bsp_winding_free(w[s]);
+                w[s] = NULL;
+            }
+            /* On a piece thinner than the thick plane the windings are no
+             * better than the piece is thick: every side is checked. */
+            int thin = s == 0 ? dmax <= BSP_ON_EPSILON : -dmin <= BSP_ON_EPSILON;
+            if (!w[s] && (thin || (s == 0 ? fmax > -eps : fmin < eps)) &&
+                bsp_brush_part_face(b, i, s == 0 ? plane ^ 1 : plane, pool, &w[s]) != BSP_OK) {
+                if (s == 0)
+                    bsp_winding_free(w[1]); /* w[0] is owned by part[0] once s is 1 */
+                goto nomem;
+            }
             if (!w[s])
                 continue;
-            if (w[s]->num_points < 3) {
-                bsp_winding_free(w[s]);
-                continue;
-            }
             to[s] = &part[s]->sides[part[s]->num_sides++];
             *to[s] = *from;
             to[s]->winding = w[s];

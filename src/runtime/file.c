@@ -1,7 +1,7 @@
 /* The library's only operating-system calls. Everything else is plain
- * C11; this file asks for POSIX.1-2008 with the XSI extension (open,
- * fstat, lstat, read, write, fchown, fchmod, fsync, rename, unlink, and
- * realpath to save through a symbolic link). */
+ * C11; this file asks for POSIX.1-2008 with the XSI extension realpath
+ * (open, fstat, lstat, stat, read, write, fchmod, fchown, fsync, rename,
+ * unlink, realpath). */
 #define _XOPEN_SOURCE 700
 
 #include "file.h"
@@ -103,13 +103,13 @@ static int bsp_write_all(int fd, const unsigned char *p, size_t n)
 
 #define BSP_SAVE_TMP_TRIES 64
 
-/* Writes image to the stream or device at path. */
-static int bsp_save_through(const char *path, const void *image, size_t size, bsp_error *err)
+/* Writes data to the stream or device at path. */
+static int bsp_save_through(const char *path, const void *data, size_t size, bsp_error *err)
 {
     int fd = open(path, O_WRONLY | O_NOCTTY);
     if (fd < 0)
         return bsp_fail(err, BSP_ERR_IO, 0, "%s: cannot open for writing: %s", path, strerror(errno));
-    int failed = bsp_write_all(fd, image, size) != 0;
+    int failed = bsp_write_all(fd, data, size) != 0;
     int e = errno;
     if (close(fd) != 0 && !failed) {
         failed = 1;
@@ -122,7 +122,7 @@ static int bsp_save_through(const char *path, const void *image, size_t size, bs
 
 /* Replaces the regular file `target` (or creates it when old is NULL)
  * through `target.tmp.<pid>.<n>`; tmp has room for that name. */
-static int bsp_save_replace(const char *target, const struct stat *old, char *tmp, const void *image,
+static int bsp_save_replace(const char *target, const struct stat *old, char *tmp, const void *data,
                             size_t size, bsp_error *err)
 {
     int fd = -1;
@@ -145,7 +145,7 @@ static int bsp_save_replace(const char *target, const struct stat *old, char *tm
         if (fchmod(fd, old->st_mode & 07777) != 0)
             step = "chmod";
     }
-    if (!step && bsp_write_all(fd, image, size) != 0)
+    if (!step && bsp_write_all(fd, data, size) != 0)
         step = "write";
     else if (!step && fsync(fd) != 0)
         step = "fsync";
@@ -180,36 +180,34 @@ static int bsp_save_replace(const char *target, const struct stat *old, char *tm
     return BSP_OK;
 }
 
-int bsp_file_write(const char *path, const void *image, size_t size, bsp_error *err)
+int bsp_file_write(const char *path, const void *data, size_t size, bsp_error *err)
 {
     struct stat link, st;
     int named = lstat(path, &link) == 0;
     int exists = named && stat(path, &st) == 0;
+    if (named && !exists && errno == ENOENT)
+        return bsp_fail(err, BSP_ERR_IO, 0, "%s: a symbolic link to nothing; not followed", path);
+    if (named && !exists)
+        return bsp_fail(err, BSP_ERR_IO, 0, "%s: cannot follow the link: %s", path, strerror(errno));
+    if (exists && S_ISDIR(st.st_mode))
+        return bsp_fail(err, BSP_ERR_IO, 0, "%s: is a directory", path);
+    if (exists && !S_ISREG(st.st_mode))
+        return bsp_save_through(path, data, size, err);
+    /* room for the resolved target and the temporary's suffix */
+    size_t plen = strlen(path);
+    size_t room = (plen > PATH_MAX ? plen : PATH_MAX) + 64;
+    char *target = bsp_mem_alloc(room), *tmp = target ? bsp_mem_alloc(room) : NULL;
     int status;
-    if (named && !exists) {
-        status = bsp_fail(err, BSP_ERR_IO, 0, "%s: a symbolic link to nothing; not followed", path);
-    } else if (exists && S_ISDIR(st.st_mode)) {
-        status = bsp_fail(err, BSP_ERR_IO, 0, "%s: is a directory", path);
-    } else if (exists && !S_ISREG(st.st_mode)) {
-        status = bsp_save_through(path, image, size, err);
+    if (!tmp) {
+        status = bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory naming the temporary file for %s", path);
+    } else if (exists && S_ISLNK(link.st_mode) && !realpath(path, target)) {
+        status = bsp_fail(err, BSP_ERR_IO, 0, "%s: cannot resolve the link: %s", path, strerror(errno));
     } else {
-        /* room for the resolved target and the temporary's suffix */
-        size_t plen = strlen(path);
-        size_t room = (plen > PATH_MAX ? plen : PATH_MAX) + 64;
-        char *target = bsp_mem_alloc(room), *tmp = target ? bsp_mem_alloc(room) : NULL;
-        if (!tmp) {
-            status = bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory naming the temporary file for %s",
-                              path);
-        } else if (exists && S_ISLNK(link.st_mode) && !realpath(path, target)) {
-            status = bsp_fail(err, BSP_ERR_IO, 0, "%s: cannot resolve the link: %s", path,
-                              strerror(errno));
-        } else {
-            if (!(exists && S_ISLNK(link.st_mode)))
-                memcpy(target, path, plen + 1);
-            status = bsp_save_replace(target, exists ? &st : NULL, tmp, image, size, err);
-        }
-        bsp_mem_free(tmp);
-        bsp_mem_free(target);
+        if (!(exists && S_ISLNK(link.st_mode)))
+            memcpy(target, path, plen + 1);
+        status = bsp_save_replace(target, exists ? &st : NULL, tmp, data, size, err);
     }
+    bsp_mem_free(tmp);
+    bsp_mem_free(target);
     return status;
 }

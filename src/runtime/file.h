@@ -1,5 +1,5 @@
 /* Whole files in and out: the one place where the library calls the
- * operating system (POSIX open, stat, read, write, fsync, rename, realpath), so
+ * operating system (POSIX open, stat, read, write, fsync, rename), so
  * that everything else is plain C11. Owned by file.c; load (runtime) reads,
  * save (offline side) writes. */
 #ifndef BSP_FILE_H
@@ -14,11 +14,12 @@
  * naming the path and the step that failed. */
 int bsp_file_read(const char *path, unsigned char **data, size_t *size, bsp_error *err);
 
-/* Writes data to path as bsp_model_save documents it: a regular file (or
- * a link to one) replaced whole through a temporary file and a rename,
- * keeping its mode; a device, FIFO or socket written as a stream; a
- * directory or a dangling link refused. BSP_OK, or BSP_ERR_IO /
- * BSP_ERR_NOMEM with err naming the path and the step. */
+/* Writes data to what path names (file.c says how for each kind): a
+ * regular file, or a link to one, is replaced through a temporary beside
+ * it, fsync and rename, keeping its mode, so it is either what it was or
+ * the whole new file and no temporary is left; a device, FIFO or socket is
+ * written through; a directory or a dangling link is refused. BSP_OK, or
+ * BSP_ERR_IO / BSP_ERR_NOMEM with err naming the path and the step. */
 int bsp_file_write(const char *path, const void *data, size_t size, bsp_error *err);
 
 #endif

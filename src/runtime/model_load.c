@@ -226,7 +226,9 @@ bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err)
         for (int c = 0; c < 3; c++) {
             ws[s].mins[c] = bsp_get_f32(p + 4 * c);
             ws[s].maxs[c] = bsp_get_f32(p + 12 + 4 * c);
+            ws[s].origin[c] = bsp_get_f32(p + 24 + 4 * c);
         }
+        ws[s].mixed_brushes = bsp_get_i32(p + 36);
     }
     p = d + offset[BSP_FILE_SECTION_ENTITIES];
     bsp_model_entity *we = bsp_w_entities(m);
