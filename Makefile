@@ -2,14 +2,14 @@
 #
 #   make            runtime libbsphull (static + shared), libbsphull_compile, the tool (build/)
 #   make test       the cmocka suite and the symbol check (needs cmocka, pkg-config)
-#   make test-demo  the demo's tests (installs OSMesa, GLFW, libpng, Xvfb)
+#   make test-demo  the demo's tests (installs OSMesa, GLFW, libpng, Xvfb, ffmpeg)
 #   make check      the suite under ASan + UBSan (build-san/)
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
 #   make soak       long property runs (tests/soak/soak_*.c), name=value lines
 #   make example    compile the bundled sample level and query it
-#   make demo       record a simulation and render it offscreen
+#   make demo       record a simulation and render it offscreen into demo/out/demo.mp4
 #   make install    PREFIX=/usr/local DESTDIR= : headers, libs, tool, .pc files
 
 SHELL   := /bin/bash
@@ -86,7 +86,7 @@ deps:
 	$(call need_pkgs,libcmocka-dev pkg-config)
 
 deps-demo:
-	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb)
+	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb ffmpeg)
 
 # ---- library and tool --------------------------------------------------------
 $(BUILD)/obj/runtime/%.o: src/runtime/%.c
@@ -296,14 +296,19 @@ $(BUILD)/tests/demo/%: $(BUILD)/tests/demo/%.o $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_
 	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC) $(CMOCKA_LIBS) \
 	  $(DEMO_TEST_LIBS) $(LDLIBS)
 
-# The viewer test starts the viewer program under Xvfb.
+# The viewer test starts the viewer program under Xvfb, the player test
+# the player (and ffmpeg, ffprobe when they are installed).
 $(BUILD)/tests/demo/test_view: $(BUILD)/demo/view
+$(BUILD)/tests/demo/test_player: $(BUILD)/demo/player
 
+# demo/out/demo.mp4 (1280x720, 60 fps, H.264) and contact_sheet.png;
+# DEMO_FLAGS=--png adds the PNG frames.
+DEMO_FLAGS ?=
 demo: deps-demo
 	@$(MAKE) --no-print-directory all $(DEMO_PROGS)
 	@mkdir -p $(DEMO_OUT)
 	$(BUILD)/demo/record -o $(DEMO_OUT)/demo.bsplay
-	$(BUILD)/demo/player $(DEMO_OUT)/demo.bsplay -o $(DEMO_OUT)
+	$(BUILD)/demo/player $(DEMO_OUT)/demo.bsplay -o $(DEMO_OUT) $(DEMO_FLAGS)
 
 # ---- install -------------------------------------------------------------------
 install: all

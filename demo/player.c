@@ -1,8 +1,12 @@
-/* player: renders a playback file offscreen with OSMesa into PNG frames,
- * a contact sheet and, when ffmpeg is installed, an MP4.
+/* player: renders a playback file offscreen with OSMesa into an MP4
+ * (H.264, the frames piped raw into ffmpeg), a contact sheet and, with
+ * --png, one PNG per frame.
  *
  *   player PLAYBACK [-o DIR] [--zbuffer] [--size WxH] [--every N]
- *          [--frames N] [--map FILE] [--no-video]
+ *          [--frames N] [--map FILE] [--png] [--no-video]
+ *
+ * The default is 1280x720 at the playback's frame rate (60). Without
+ * ffmpeg it says so and writes the sheet (and PNGs when asked) alone.
  */
 #include "image.h"
 #include "level.h"
@@ -13,6 +17,7 @@
 
 #include "mem.h"
 
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,7 +37,7 @@ static double bsp_now(void)
 static void bsp_usage(void)
 {
     fprintf(stderr, "usage: player PLAYBACK [-o DIR] [--zbuffer] [--size WxH] [--every N] [--frames N]\n"
-                    "              [--map FILE] [--no-video]\n");
+                    "              [--map FILE] [--png] [--no-video]\n");
 }
 
 static int bsp_have_ffmpeg(void)
@@ -40,10 +45,26 @@ static int bsp_have_ffmpeg(void)
     return system("command -v ffmpeg >/dev/null 2>&1") == 0;
 }
 
+/* ffmpeg reading raw RGB frames on its stdin and writing H.264 in an MP4
+ * (yuv420p, which every player decodes); it writes to a temporary name
+ * that the caller renames once ffmpeg has succeeded, so that a failed
+ * run never leaves a partial demo.mp4. NULL when it cannot start. */
+static FILE *bsp_video_open(const char *tmp, int width, int height, unsigned fps)
+{
+    char cmd[8192];
+    int n = snprintf(cmd, sizeof cmd,
+                     "ffmpeg -loglevel error -y -f rawvideo -pix_fmt rgb24 -s %dx%d -framerate %u -i - "
+                     "-c:v libx264 -preset medium -crf 20 -pix_fmt yuv420p -movflags +faststart -f mp4 '%s'",
+                     width, height, fps, tmp);
+    if (n < 0 || (size_t)n >= sizeof cmd || strchr(tmp, '\''))
+        return NULL;
+    return popen(cmd, "w");
+}
+
 int main(int argc, char **argv)
 {
     const char *in = NULL, *outdir = "demo/out", *map_path = NULL;
-    int zbuffer = 0, width = 480, height = 270, every = 1, video = 1;
+    int zbuffer = 0, width = 1280, height = 720, every = 1, video = 1, png = 0;
     long max_frames = -1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -53,10 +74,13 @@ int main(int argc, char **argv)
             zbuffer = 1;
         else if (!strcmp(a, "--no-video"))
             video = 0;
+        else if (!strcmp(a, "--png"))
+            png = 1;
         else if (!strcmp(a, "--size") && i + 1 < argc) {
             if (sscanf(argv[++i], "%dx%d", &width, &height) != 2 || width < 16 || height < 16 || width > 4096 ||
-                height > 4096) {
-                fprintf(stderr, "player: --size wants WxH, 16..4096 each\n");
+                height > 4096 || width % 2 || height % 2) {
+                /* even: H.264 in yuv420p halves both */
+                fprintf(stderr, "player: --size wants WxH, even numbers 16..4096\n");
                 return 2;
             }
         } else if (!strcmp(a, "--every") && i + 1 < argc) {
@@ -101,6 +125,9 @@ int main(int argc, char **argv)
         text = bsp_demo_level_text(&len);
     }
     int rc = 1;
+    FILE *enc = NULL;
+    /* a dead ffmpeg shows as a short write, not as a signal */
+    signal(SIGPIPE, SIG_IGN);
     double t0 = bsp_now();
     bsp_scene scene;
     bsp_offscreen *os = NULL;
@@ -132,8 +159,20 @@ int main(int argc, char **argv)
     if (max_frames >= 0 && (uint32_t)max_frames < frames)
         frames = (uint32_t)max_frames;
     uint32_t written = 0, nsheet = BSP_SHEET_COLS * BSP_SHEET_ROWS;
+    uint32_t count = (frames + (uint32_t)every - 1) / (uint32_t)every;
+    unsigned fps = pb.frame_rate / (uint32_t)every ? pb.frame_rate / (uint32_t)every : 1;
     size_t faces = 0;
-    char path[4096];
+    char path[4096], video_tmp[4096], video_path[4096];
+    snprintf(video_path, sizeof video_path, "%s/demo.mp4", outdir);
+    snprintf(video_tmp, sizeof video_tmp, "%s/demo.mp4.tmp", outdir);
+    if (video && count > 0) {
+        if (!bsp_have_ffmpeg())
+            printf("player: ffmpeg is not installed, so no demo.mp4 (apt-get install ffmpeg, or make deps-demo)\n");
+        else if (!(enc = bsp_video_open(video_tmp, width, height, fps))) {
+            fprintf(stderr, "player: cannot start ffmpeg for %s\n", video_path);
+            goto done;
+        }
+    }
     double t1 = bsp_now();
     for (uint32_t f = 0; f < frames; f += (uint32_t)every) {
         float t = (float)f / (float)pb.frame_rate;
@@ -145,13 +184,18 @@ int main(int argc, char **argv)
         }
         faces += scene.faces_drawn;
         bsp_render_read_rgb(width, height, rgb);
-        snprintf(path, sizeof path, "%s/frame_%04u.png", outdir, written);
-        if (bsp_png_write(path, rgb, width, height, 3, &err) != BSP_OK) {
-            fprintf(stderr, "player: %s\n", err.message);
+        if (enc && fwrite(rgb, 3, (size_t)width * height, enc) != (size_t)width * height) {
+            fprintf(stderr, "player: ffmpeg stopped taking frames at frame %u\n", f);
             goto done;
         }
+        if (png) {
+            snprintf(path, sizeof path, "%s/frame_%04u.png", outdir, written);
+            if (bsp_png_write(path, rgb, width, height, 3, &err) != BSP_OK) {
+                fprintf(stderr, "player: %s\n", err.message);
+                goto done;
+            }
+        }
         /* the sheet shows frames evenly spread over the playback */
-        uint32_t count = (frames + (uint32_t)every - 1) / (uint32_t)every;
         uint32_t slots = count < nsheet ? count : nsheet;
         for (uint32_t k = 0; k < slots; k++) {
             uint32_t want = slots > 1 ? (uint32_t)((uint64_t)k * (count - 1) / (slots - 1)) : 0;
@@ -162,34 +206,34 @@ int main(int argc, char **argv)
         written++;
     }
     double t_render = bsp_now() - t1;
+    if (enc) {
+        int st = pclose(enc);
+        enc = NULL;
+        if (st != 0 || rename(video_tmp, video_path) != 0) {
+            fprintf(stderr, "player: ffmpeg failed (status %d); no %s\n", st, video_path);
+            remove(video_tmp);
+            goto done;
+        }
+        printf("player: video %s: %u frames of %dx%d at %u fps, H.264\n", video_path, written, width, height,
+               fps);
+    }
     snprintf(path, sizeof path, "%s/contact_sheet.png", outdir);
     if (bsp_png_write(path, sheet.rgb, sheet.width, sheet.height, 6, &err) != BSP_OK) {
         fprintf(stderr, "player: %s\n", err.message);
         goto done;
     }
-    printf("player: %u frames of %dx%d (%s) in %s/frame_NNNN.png, contact sheet %s\n", written, width, height,
-           zbuffer ? "z-buffer" : "BSP back-to-front order, no depth test", outdir, path);
-    printf("player: level setup %.2f s, rendering %.2f s (%.1f ms per frame, %.0f faces drawn per frame)\n",
+    printf("player: %u frames of %dx%d (%s)%s, contact sheet %s\n", written, width, height,
+           zbuffer ? "z-buffer" : "BSP back-to-front order, no depth test",
+           png ? ", PNG frames frame_NNNN.png" : "", path);
+    printf("player: level setup %.2f s, rendering and encoding %.2f s (%.1f ms per frame, %.0f faces drawn per "
+           "frame)\n",
            t_setup, t_render, written ? 1000 * t_render / written : 0.0, written ? (double)faces / written : 0.0);
-    if (video && written > 1) {
-        if (bsp_have_ffmpeg()) {
-            char cmd[8192];
-            double t2 = bsp_now();
-            snprintf(cmd, sizeof cmd,
-                     "ffmpeg -loglevel error -y -framerate %u -i '%s/frame_%%04d.png' -c:v libx264 "
-                     "-pix_fmt yuv420p '%s/demo.mp4'",
-                     pb.frame_rate / (uint32_t)every ? pb.frame_rate / (uint32_t)every : 1, outdir, outdir);
-            if (system(cmd) == 0)
-                printf("player: video %s/demo.mp4 (%.2f s)\n", outdir, bsp_now() - t2);
-            else
-                printf("player: ffmpeg failed; the PNG frames are there\n");
-        } else {
-            printf("player: ffmpeg is not installed, so no demo.mp4 (apt-get install ffmpeg); "
-                   "the PNG frames are there\n");
-        }
-    }
     rc = 0;
 done:
+    if (enc) {
+        pclose(enc);
+        remove(video_tmp);
+    }
     bsp_mem_free(rgb);
     bsp_image_free(&sheet);
     bsp_offscreen_free(os);
