@@ -1,5 +1,6 @@
 /* Legacy GL 1.x drawing for the demo: matrices computed here (no GLU),
- * colours computed on the CPU from one fixed light, immediate mode. */
+ * colours computed on the CPU from one fixed sun, GL's linear fog by
+ * eye-space depth, immediate mode. */
 #include "render.h"
 
 #include <GL/gl.h>
@@ -8,7 +9,9 @@
 
 #define BSP_PI 3.14159265358979323846
 
-static const float bsp_light[3] = {0.3713907f, 0.5570860f, 0.7427814f}; /* normalised (2,3,4) */
+/* high in the sky, from the south-east: normalised (2, 1, 4) */
+const float bsp_render_sun[3] = {0.4364358f, 0.2182179f, 0.8728716f};
+static const float bsp_clear_rgb[3] = {0.06f, 0.07f, 0.09f};
 
 static void bsp_v3_sub(const float a[3], const float b[3], float o[3])
 {
@@ -99,6 +102,8 @@ bsp_camera bsp_camera_orbit(const float centre[3], float radius, float height, f
     cam.zfar = 4096;
     cam.width = width;
     cam.height = height_px;
+    cam.fog_start = 1200;
+    cam.fog_end = 4096;
     return cam;
 }
 
@@ -119,7 +124,20 @@ void bsp_render_begin(const bsp_camera *cam, int zbuffer)
     glFrontFace(GL_CCW);
     glCullFace(GL_BACK);
     glDisable(GL_CULL_FACE);
-    glClearColor(0.06f, 0.07f, 0.09f, 1);
+    glClearColor(bsp_clear_rgb[0], bsp_clear_rgb[1], bsp_clear_rgb[2], 1);
+    if (cam->fog_end > cam->fog_start) {
+        /* far rooms fade into the background colour: depth reads without
+         * a depth buffer */
+        const float fog[4] = {bsp_clear_rgb[0], bsp_clear_rgb[1], bsp_clear_rgb[2], 1};
+        glEnable(GL_FOG);
+        glFogi(GL_FOG_MODE, GL_LINEAR);
+        glFogf(GL_FOG_START, cam->fog_start);
+        glFogf(GL_FOG_END, cam->fog_end);
+        glFogfv(GL_FOG_COLOR, fog);
+        glHint(GL_FOG_HINT, GL_NICEST);
+    } else {
+        glDisable(GL_FOG);
+    }
     if (zbuffer) {
         glEnable(GL_DEPTH_TEST);
         glDepthFunc(GL_LEQUAL);
@@ -132,16 +150,17 @@ void bsp_render_begin(const bsp_camera *cam, int zbuffer)
     }
 }
 
-static float bsp_shade(const float n[3])
+float bsp_render_light(const float n[3])
 {
-    float d = bsp_v3_dot(n, bsp_light);
-    /* a little sky light from above keeps walls facing away readable */
-    return 0.50f + 0.42f * (d > 0 ? d : 0) + 0.08f * (n[2] > 0 ? n[2] : 0);
+    float d = bsp_v3_dot(n, bsp_render_sun);
+    /* ambient, a hemisphere of sky light (1 facing up, 0 facing down)
+     * that keeps walls facing away from the sun readable, and the sun */
+    return 0.34f + 0.16f * 0.5f * (1 + n[2]) + 0.56f * (d > 0 ? d : 0);
 }
 
 void bsp_render_polygon(const float *vertices, int n, const float normal[3], const float rgba[4])
 {
-    float k = bsp_shade(normal);
+    float k = bsp_render_light(normal);
     glColor4f(rgba[0] * k, rgba[1] * k, rgba[2] * k, rgba[3]);
     glBegin(GL_POLYGON);
     for (int i = 0; i < n; i++)
@@ -156,7 +175,7 @@ static void bsp_sphere_vertex(const float c[3], float r, const float rgb[3], int
 {
     double th = BSP_PI * stack / BSP_SPHERE_STACKS, ph = 2 * BSP_PI * slice / BSP_SPHERE_SLICES;
     float n[3] = {(float)(sin(th) * cos(ph)), (float)(sin(th) * sin(ph)), (float)cos(th)};
-    float d = bsp_v3_dot(n, bsp_light);
+    float d = bsp_v3_dot(n, bsp_render_sun);
     float k = 0.30f + 0.70f * (d > 0 ? d : 0);
     float spec = d > 0.9f ? (d - 0.9f) * 4.0f : 0;
     glColor4f(rgb[0] * k + spec, rgb[1] * k + spec, rgb[2] * k + spec, 1);
@@ -199,12 +218,16 @@ void bsp_render_face_colour(int contents, int submodel, const float normal[3], f
         c[0] = 0.45f, c[1] = 0.60f, c[2] = 0.90f, c[3] = 1;
     } else if (submodel > 0) { /* doors and other movers */
         c[0] = 0.78f, c[1] = 0.38f, c[2] = 0.18f;
-    } else if (normal[2] > 0.7f) { /* floors and steps */
+    } else if (normal[2] > 0.7f) {
+        /* floors, steps and ramps a player can stand on: Quake's
+         * walkable-ground test is normal[2] > 0.7 (SV_FlyMove, PM_ and
+         * ericw-tools alike). Steeper faces are walls, whatever their tilt:
+         * a "slope" hue for 0.05 < normal[2] < 0.7 once painted one side
+         * of the arena's tilted block light green among its grey sides, the
+         * "translucent green quad" of the old frames 420 and 599. */
         c[0] = 0.66f, c[1] = 0.60f, c[2] = 0.50f;
     } else if (normal[2] < -0.7f) { /* ceilings */
         c[0] = 0.42f, c[1] = 0.42f, c[2] = 0.46f;
-    } else if (normal[2] > 0.05f) { /* ramps and slopes */
-        c[0] = 0.56f, c[1] = 0.68f, c[2] = 0.50f;
     }
     memcpy(rgba, c, sizeof c);
 }

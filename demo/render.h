@@ -1,6 +1,6 @@
 /* Drawing with legacy OpenGL 1.x into whatever context is current
- * (OSMesa in the player and tests, GLFW in the viewer): a camera, flat
- * shaded convex polygons and shaded spheres. No depth buffer is needed
+ * (OSMesa in the player and tests, GLFW in the viewer): a camera, convex
+ * polygons lit per face by a fixed sun, shaded spheres, distance fog. No depth buffer is needed
  * unless zbuffer is set: the caller draws back to front. */
 #ifndef BSP_DEMO_RENDER_H
 #define BSP_DEMO_RENDER_H
@@ -13,6 +13,8 @@ typedef struct bsp_camera {
     float fov_y;        /* vertical field of view, degrees */
     float znear, zfar;  /* clip distances, map units */
     int width, height;  /* viewport, pixels */
+    float fog_start;    /* linear distance fog from here (eye-space depth, map units) */
+    float fog_end;      /* to full fog colour here; fog_end <= fog_start: no fog */
 } bsp_camera;
 
 /* Column-major 4x4 matrices as OpenGL takes them. */
@@ -24,7 +26,7 @@ int bsp_camera_project(const bsp_camera *cam, const float p[3], float *x, float 
 bsp_camera bsp_camera_orbit(const float centre[3], float radius, float height, float angle, int width,
                             int height_px);
 
-/* Clears, sets viewport and matrices; depth test only when zbuffer. */
+/* Clears, sets viewport, matrices and fog; depth test only when zbuffer. */
 void bsp_render_begin(const bsp_camera *cam, int zbuffer);
 /* A convex polygon of n vertices (xyz), counter-clockwise seen from the
  * side its normal points to, flat shaded from the normal; rgba[3] < 1
@@ -36,7 +38,14 @@ void bsp_render_sphere(const float centre[3], float radius, const float rgb[3]);
 /* Finishes and reads the frame as rows of RGB bytes, top row first. */
 void bsp_render_read_rgb(int width, int height, unsigned char *rgb);
 
-/* Colour of a face by contents and submodel, and of ball i. */
+/* The sun's direction (unit, towards the sun) and the light factor of a
+ * face with unit normal n: ambient, sky from above, sun (Lambert). */
+extern const float bsp_render_sun[3];
+float bsp_render_light(const float n[3]);
+
+/* Colour of a face by contents and submodel, and of ball i. Faces are
+ * told apart by material (contents, submodel, floor or wall) and by the
+ * light, never by a hue that depends on their slope alone. */
 void bsp_render_face_colour(int contents, int submodel, const float normal[3], float rgba[4]);
 void bsp_render_ball_colour(unsigned i, float rgb[3]);
 

@@ -46,7 +46,7 @@ static int is_background(const unsigned char *p)
 static void test_camera_projects_like_a_pinhole(void **state)
 {
     (void)state;
-    bsp_camera cam = {{0, 0, 0}, {100, 0, 0}, 90, 1, 1000, W, H};
+    bsp_camera cam = {{0, 0, 0}, {100, 0, 0}, 90, 1, 1000, W, H, 0, 0};
     float x, y;
     /* straight ahead: the centre */
     const float ahead[3] = {100, 0, 0};
@@ -71,7 +71,7 @@ static void test_sphere_appears_where_projected(void **state)
     bsp_error err;
     bsp_offscreen *o = bsp_offscreen_create(W, H, &err);
     assert_non_null(o);
-    bsp_camera cam = {{0, 0, 0}, {100, 0, 0}, 90, 1, 1000, W, H};
+    bsp_camera cam = {{0, 0, 0}, {100, 0, 0}, 90, 1, 1000, W, H, 0, 0};
     /* 20 units left of and 10 above the axis at distance 100 */
     const float c[3] = {100, 20, 10}, red[3] = {1, 0, 0};
     bsp_render_begin(&cam, 0);
@@ -150,7 +150,7 @@ static void test_ball_in_level_appears_at_expected_pixels(void **state)
     bsp_scene s;
     init_scene(&s);
     /* eye looking along +y at the north wall; +x is to the right */
-    bsp_camera cam = {{-100, -150, 100}, {-100, 0, 100}, 60, 4, 4096, W, H};
+    bsp_camera cam = {{-100, -150, 100}, {-100, 0, 100}, 60, 4, 4096, W, H, 0, 0};
     const float ball[6] = {-70, 0, 115, 0, 0, 0};
     unsigned char *with = malloc(W * H * 3), *without = malloc(W * H * 3);
     assert_int_equal(bsp_scene_draw(&s, &cam, ball, 1, 8, NULL, 0), BSP_OK);
@@ -271,6 +271,104 @@ static void test_first_demo_frame_is_not_blank(void **state)
     bsp_offscreen_free(o);
 }
 
+/* The sun: Lambert light on top of ambient and sky, exact at the ends. */
+static void test_sun_lights_faces_by_angle(void **state)
+{
+    (void)state;
+    const float down[3] = {0, 0, -1}, up[3] = {0, 0, 1};
+    const float away[3] = {-bsp_render_sun[0], -bsp_render_sun[1], -bsp_render_sun[2]};
+    assert_float_equal(bsp_render_light(down), 0.34f, 1e-6);
+    assert_float_equal(bsp_render_light(away), 0.34f + 0.08f * (1 - bsp_render_sun[2]), 1e-6);
+    assert_float_equal(bsp_render_light(bsp_render_sun), 0.34f + 0.08f * (1 + bsp_render_sun[2]) + 0.56f, 1e-6);
+    assert_true(bsp_render_light(up) < bsp_render_light(bsp_render_sun));
+    assert_true(bsp_render_light(up) > bsp_render_light(away));
+}
+
+/* Faces steeper than Quake's walkable 0.7 are walls whatever their tilt:
+ * the same colour as an upright wall. */
+static void test_steep_faces_are_walls(void **state)
+{
+    (void)state;
+    const float upright[3] = {1, 0, 0};
+    float wall[4], c[4];
+    bsp_render_face_colour(-2, 0, upright, wall);
+    for (int deg = -44; deg <= 44; deg += 4) {
+        double a = deg * 3.14159265358979 / 180;
+        const float n[3] = {0, (float)cos(a), (float)sin(a)};
+        bsp_render_face_colour(-2, 0, n, c);
+        assert_memory_equal(c, wall, sizeof c);
+    }
+    const float floor_[3] = {0, 0.6f, 0.8f};
+    bsp_render_face_colour(-2, 0, floor_, c);
+    assert_memory_not_equal(c, wall, sizeof c);
+}
+
+/* The old frames 420 and 599 showed a light green quad on the arena's
+ * tilted block: its side with normal (0, 0.866, 0.5), painted with a
+ * "slope" hue. At frame 599's camera that side's centre is stone now:
+ * red at least green at least blue, as the block's other sides. */
+static void test_tilted_block_side_is_stone(void **state)
+{
+    (void)state;
+    bsp_error err;
+    bsp_offscreen *o = bsp_offscreen_create(W, H, &err);
+    assert_non_null(o);
+    bsp_scene s;
+    init_scene(&s);
+    const bsp_face *side = NULL;
+    for (size_t i = 0; i < s.faces->num_faces && !side; i++) {
+        const bsp_face *f = &s.faces->faces[i];
+        if (f->submodel == 0 && fabsf(f->normal[1] - 0.866f) < 1e-3f && fabsf(f->normal[2] - 0.5f) < 1e-3f)
+            side = f;
+    }
+    assert_non_null(side);
+    float c[3] = {0, 0, 0};
+    const float *v = s.faces->vertices + (size_t)side->first_vertex * 3;
+    for (uint32_t k = 0; k < side->num_vertices; k++)
+        for (int q = 0; q < 3; q++)
+            c[q] += v[3 * k + q] / (float)side->num_vertices;
+    assert_true(c[0] > -88 && c[0] < 8); /* the tilted block's */
+    bsp_camera cam = bsp_scene_camera(&s, 599.0f / 60, W, H);
+    float x, y;
+    assert_true(bsp_camera_project(&cam, c, &x, &y));
+    assert_int_equal(bsp_scene_draw(&s, &cam, NULL, 0, 8, NULL, 0), BSP_OK);
+    unsigned char *rgb = malloc(W * H * 3);
+    bsp_render_read_rgb(W, H, rgb);
+    const unsigned char *p = pixel(rgb, (int)x, H - 1 - (int)y);
+    printf("tilted block side at pixel %d,%d: %d %d %d\n", (int)x, H - 1 - (int)y, p[0], p[1], p[2]);
+    assert_false(is_background(p));
+    assert_true(p[0] >= p[1] && p[1] >= p[2]);
+    free(rgb);
+    bsp_scene_free(&s);
+    bsp_offscreen_free(o);
+}
+
+/* Linear fog: a wall beyond fog_end is the background colour, the same
+ * wall with fog off is lit. */
+static void test_fog_fades_far_faces(void **state)
+{
+    (void)state;
+    bsp_error err;
+    bsp_offscreen *o = bsp_offscreen_create(W, H, &err);
+    assert_non_null(o);
+    const float quad[12] = {3000, -5000, -5000, 3000, 5000, -5000, 3000, 5000, 5000, 3000, -5000, 5000};
+    const float n[3] = {-1, 0, 0}, grey[4] = {0.8f, 0.8f, 0.8f, 1};
+    unsigned char *rgb = malloc(W * H * 3);
+    bsp_camera cam = {{0, 0, 0}, {100, 0, 0}, 90, 1, 8000, W, H, 100, 2000};
+    bsp_render_begin(&cam, 0);
+    bsp_render_polygon(quad, 4, n, grey);
+    bsp_render_read_rgb(W, H, rgb);
+    assert_true(is_background(pixel(rgb, W / 2, H / 2)));
+    cam.fog_end = 0;
+    bsp_render_begin(&cam, 0);
+    bsp_render_polygon(quad, 4, n, grey);
+    bsp_render_read_rgb(W, H, rgb);
+    int expect = (int)lroundf(0.8f * bsp_render_light(n) * 255);
+    assert_true(abs(pixel(rgb, W / 2, H / 2)[0] - expect) <= 1);
+    free(rgb);
+    bsp_offscreen_free(o);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -280,6 +378,10 @@ int main(void)
         cmocka_unit_test(test_ball_in_level_appears_at_expected_pixels),
         cmocka_unit_test(test_painter_order_matches_zbuffer),
         cmocka_unit_test(test_first_demo_frame_is_not_blank),
+        cmocka_unit_test(test_sun_lights_faces_by_angle),
+        cmocka_unit_test(test_steep_faces_are_walls),
+        cmocka_unit_test(test_tilted_block_side_is_stone),
+        cmocka_unit_test(test_fog_fades_far_faces),
     };
     return cmocka_run_group_tests_name("render", tests, NULL, NULL);
 }
