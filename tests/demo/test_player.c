@@ -35,16 +35,17 @@ static int have(const char *tool)
 /* A playback of the arena: frames frames of 8 balls. */
 static void write_playback(const char *path, float seconds)
 {
-    bsp_sim_options o = bsp_sim_default_options();
+    sim_options o = sim_default_options();
     o.num_balls = 8;
     o.seconds = seconds;
-    size_t len;
-    const char *text = bsp_demo_level_text(&len);
-    bsp_playback pb;
     bsp_error err;
-    assert_int_equal(bsp_sim_run(text, len, &o, &pb, &err), BSP_OK);
-    assert_int_equal(bsp_playback_save(&pb, path, &err), BSP_OK);
-    bsp_playback_free(&pb);
+    bsp_model *m = demo_level_load(NULL, &err);
+    assert_non_null(m);
+    playback pb;
+    assert_int_equal(sim_run(m, &o, &pb, &err), BSP_OK);
+    assert_int_equal(playback_save(&pb, path, &err), BSP_OK);
+    playback_free(&pb);
+    bsp_model_free(m);
 }
 
 static int run(const char *cmd)
