@@ -17,8 +17,8 @@
 #include "playback.h"
 #include "sim.h"
 
-#ifndef BSP_DEMO_BIN
-#define BSP_DEMO_BIN "../build/demo"
+#ifndef DEMO_BIN
+#define DEMO_BIN "../build/demo"
 #endif
 
 /* The sanitizer build: the GL driver's one-time blocks are not the
@@ -86,7 +86,7 @@ static void test_video_is_h264_720p_at_60(void **state)
     snprintf(mp4, sizeof mp4, "%s/demo.mp4", dir);
     write_playback(play, 1.0f);
     /* 45 of the 60 frames, at the default size and rate */
-    snprintf(cmd, sizeof cmd, RUN_ENV "%s/player '%s' -o '%s' --frames 45 > /dev/null", BSP_DEMO_BIN, play, dir);
+    snprintf(cmd, sizeof cmd, RUN_ENV "%s/player '%s' -o '%s' --frames 45 > /dev/null", DEMO_BIN, play, dir);
     assert_int_equal(run(cmd), 0);
     probe(mp4, "stream=codec_name,width,height,pix_fmt,r_frame_rate,nb_read_frames", line, sizeof line);
     printf("ffprobe: %s\n", line);
@@ -112,7 +112,7 @@ static void test_without_ffmpeg_no_video(void **state)
     snprintf(play, sizeof play, "%s/p.bsplay", dir);
     write_playback(play, 0.1f);
     snprintf(cmd, sizeof cmd, RUN_ENV "env PATH=/nonexistent %s/player '%s' -o '%s' --size 64x36 > %s/out.txt",
-             BSP_DEMO_BIN, play, dir, dir);
+             DEMO_BIN, play, dir, dir);
     assert_int_equal(run(cmd), 0);
     snprintf(cmd, sizeof cmd, "grep -q 'ffmpeg is not installed' %s/out.txt", dir);
     assert_int_equal(run(cmd), 0);
@@ -134,7 +134,7 @@ static void test_png_frames_same_bytes_run_to_run(void **state)
     write_playback(play, 0.5f);
     for (int r = 0; r < 2; r++) {
         snprintf(cmd, sizeof cmd, RUN_ENV "%s/player '%s' -o '%s/run%d' --png --no-video --every 10 --size 320x180 > /dev/null",
-                 BSP_DEMO_BIN, play, dir, r);
+                 DEMO_BIN, play, dir, r);
         assert_int_equal(run(cmd), 0);
     }
     /* every 10th of 30 frames: 0000, 0001, 0002 */
