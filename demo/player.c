@@ -4,7 +4,13 @@
  *
  *   player PLAYBACK [-o DIR] [--zbuffer] [--size WxH] [--every N]
  *          [--frames N] [--level FILE.bsph] [--png] [--no-video]
+ *   player --tour --level E1M1.bsph [-o DIR] [--frames N] [--no-timing] ...
  *
+ * --tour renders the scripted walk of tour.h instead of a playback: the
+ * player box along its path, its sweeps and hits, a text line with the
+ * frame, the queries of the frame and the microseconds they took
+ * (--no-timing prints none, for frames that are the same bytes run to
+ * run).
  * The default is 1280x720 at the playback's frame rate (60). Without
  * ffmpeg it says so and writes the sheet (and PNGs when asked) alone.
  */
@@ -14,6 +20,8 @@
 #include "playback.h"
 #include "render.h"
 #include "scene.h"
+#include "tour.h"
+#include "tourview.h"
 
 #include "util.h"
 
@@ -37,7 +45,8 @@ static double now(void)
 static void usage(void)
 {
     fprintf(stderr, "usage: player PLAYBACK [-o DIR] [--zbuffer] [--size WxH] [--every N] [--frames N]\n"
-                    "              [--level FILE.bsph] [--png] [--no-video]\n");
+                    "              [--level FILE.bsph] [--png] [--no-video]\n"
+                    "       player --tour --level FILE.bsph [-o DIR] [--frames N] [--no-timing] [...]\n");
 }
 
 static int have_ffmpeg(void)
@@ -64,7 +73,7 @@ static FILE *video_open(const char *tmp, int width, int height, unsigned fps)
 int main(int argc, char **argv)
 {
     const char *in = NULL, *outdir = "demo/out", *level_path = NULL;
-    int zbuffer = 0, width = 1280, height = 720, every = 1, video = 1, png = 0;
+    int zbuffer = 0, width = 1280, height = 720, every = 1, video = 1, png = 0, tour_mode = 0, timing = 1;
     long max_frames = -1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -76,6 +85,10 @@ int main(int argc, char **argv)
             video = 0;
         else if (!strcmp(a, "--png"))
             png = 1;
+        else if (!strcmp(a, "--tour"))
+            tour_mode = 1;
+        else if (!strcmp(a, "--no-timing"))
+            timing = 0;
         else if (!strcmp(a, "--size") && i + 1 < argc) {
             if (sscanf(argv[++i], "%dx%d", &width, &height) != 2 || width < 16 || height < 16 || width > 4096 ||
                 height > 4096 || width % 2 || height % 2) {
@@ -100,13 +113,17 @@ int main(int argc, char **argv)
             return 2;
         }
     }
-    if (!in) {
+    if (!in && !tour_mode) {
         usage();
         return 2;
     }
     bsp_error err;
     playback pb;
-    if (playback_load(in, &pb, &err) != BSP_OK) {
+    memset(&pb, 0, sizeof pb);
+    if (tour_mode) {
+        pb.frame_rate = 60;
+        pb.num_frames = TOUR_SECONDS * 60;
+    } else if (playback_load(in, &pb, &err) != BSP_OK) {
         fprintf(stderr, "player: %s\n", err.message);
         return 1;
     }
@@ -125,9 +142,19 @@ int main(int argc, char **argv)
     offscreen *os = NULL;
     image sheet = {0, 0, NULL};
     unsigned char *rgb = NULL;
+    tour tr;
+    static tourview tv;
+    memset(&tr, 0, sizeof tr);
     if (scene_init(&sc, level, &err) != BSP_OK) {
         fprintf(stderr, "player: level: %s\n", err.message);
         goto done_pb;
+    }
+    if (tour_mode) {
+        if (tour_init(&tr, level, tour_e1m1_start, tour_e1m1_path, tour_e1m1_path_len, &err) != BSP_OK) {
+            fprintf(stderr, "player: tour: %s\n", err.message);
+            goto done;
+        }
+        pb.num_movers = (uint32_t)sc.num_movers;
     }
     if ((uint32_t)sc.num_movers != pb.num_movers) {
         fprintf(stderr, "player: the playback has %u movers, the level %d: wrong level?\n", pb.num_movers,
@@ -168,9 +195,33 @@ int main(int argc, char **argv)
     double t1 = now();
     for (uint32_t f = 0; f < frames; f += (uint32_t)every) {
         float t = (float)f / (float)pb.frame_rate;
-        camera cam = scene_camera(&sc, t, width, height);
-        if (scene_draw(&sc, &cam, playback_frame_balls(&pb, f), pb.num_balls, pb.ball_radius,
-                           playback_frame_movers(&pb, f), zbuffer) != BSP_OK) {
+        int drawn;
+        if (tour_mode) {
+            double us = 0;
+            uint32_t queries = 0;
+            while (tr.frame <= f) {
+                double q0 = now();
+                if (tour_step(&tr, 1.0f / (float)pb.frame_rate) != BSP_OK) {
+                    fprintf(stderr, "player: tour step %u failed\n", tr.frame);
+                    goto done;
+                }
+                us = (now() - q0) * 1e6;
+                queries = tr.queries;
+                tourview_add(&tv, &tr);
+            }
+            char text[128];
+            if (timing)
+                snprintf(text, sizeof text, "FRAME %u  QUERIES %u  %.1f US", f, queries, us);
+            else
+                snprintf(text, sizeof text, "FRAME %u  QUERIES %u", f, queries);
+            camera cam = tourview_camera(&tr, level, width, height);
+            drawn = tourview_draw(&sc, &tv, &tr, &cam, zbuffer, text);
+        } else {
+            camera cam = scene_camera(&sc, t, width, height);
+            drawn = scene_draw(&sc, &cam, playback_frame_balls(&pb, f), pb.num_balls, pb.ball_radius,
+                               playback_frame_movers(&pb, f), zbuffer);
+        }
+        if (drawn != BSP_OK) {
             fprintf(stderr, "player: frame %u could not be drawn\n", f);
             goto done;
         }
@@ -229,6 +280,7 @@ done:
     free(rgb);
     image_free(&sheet);
     offscreen_free(os);
+    tour_free(&tr);
     scene_free(&sc);
 done_pb:
     playback_free(&pb);

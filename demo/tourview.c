@@ -1,0 +1,80 @@
+/* Drawing the tour (tourview.h). */
+#include "tourview.h"
+
+#include "overlay.h"
+
+#include <math.h>
+#include <string.h>
+
+void tourview_hit_colour(int hit, float rgb[3])
+{
+    static const float colours[4][3] = {
+        {0.55f, 0.90f, 1.00f}, /* nothing: pale cyan */
+        {1.00f, 0.85f, 0.10f}, /* the level: yellow */
+        {1.00f, 0.15f, 0.15f}, /* a door: red */
+        {1.00f, 0.25f, 1.00f}, /* an object: magenta */
+    };
+    memcpy(rgb, colours[hit >= 0 && hit < 4 ? hit : 0], 3 * sizeof(float));
+}
+
+camera tourview_camera(const tour *t, const bsp_model *m, int width, int height)
+{
+    float fx = cosf(t->yaw), fy = sinf(t->yaw);
+    float head[3] = {t->pos[0], t->pos[1], t->pos[2] + 22};
+    float want[3] = {head[0] - 150 * fx, head[1] - 150 * fy, head[2] + 60};
+    const float zero[3] = {0, 0, 0};
+    const bsp_hull *point = bsp_model_hull_for_box(m, 0, zero, zero);
+    camera cam = camera_orbit(head, 0, 0, 0, width, height);
+    bsp_trace r = bsp_trace_line(m, point, head, want);
+    /* a little short of the wall, so the near plane does not cut it */
+    float f = r.fraction < 1 ? fmaxf(0, r.fraction - 0.08f) : 1;
+    for (int q = 0; q < 3; q++)
+        cam.eye[q] = head[q] + (want[q] - head[q]) * f;
+    cam.target[0] = t->pos[0] + 80 * fx;
+    cam.target[1] = t->pos[1] + 80 * fy;
+    cam.target[2] = t->pos[2];
+    cam.fov_y = 70;
+    cam.znear = 2;
+    cam.fog_start = 600;
+    cam.fog_end = 3000;
+    return cam;
+}
+
+void tourview_add(tourview *v, const tour *t)
+{
+    for (int i = 0; i < t->num_sweeps; i++) {
+        v->trail[v->head] = t->sweeps[i];
+        v->head = (v->head + 1) % TOURVIEW_TRAIL;
+        if (v->count < TOURVIEW_TRAIL)
+            v->count++;
+    }
+}
+
+int tourview_draw(scene *sc, const tourview *v, const tour *t, const camera *cam, int zbuffer, const char *text)
+{
+    int st = scene_draw(sc, cam, NULL, 0, 1, (const float *)t->mover_origin, zbuffer);
+    if (st != BSP_OK)
+        return st;
+    /* the trail, oldest first; hits marked where the box stopped */
+    for (int k = 0; k < v->count; k++) {
+        const tour_sweep *s = &v->trail[(v->head - v->count + k + TOURVIEW_TRAIL) % TOURVIEW_TRAIL];
+        float rgb[3];
+        tourview_hit_colour(s->hit, rgb);
+        overlay_line(s->start, s->end, rgb, 2);
+        if (s->hit != TOUR_HIT_NONE)
+            overlay_marker(s->contact, rgb, 7);
+    }
+    float mins[3], maxs[3];
+    for (int q = 0; q < 3; q++) {
+        mins[q] = t->pos[q] + t->mins[q];
+        maxs[q] = t->pos[q] + t->maxs[q];
+    }
+    const float box[4] = {0.30f, 0.85f, 0.45f, 0.35f};
+    overlay_box(mins, maxs, box);
+    if (text) {
+        const float white[3] = {1, 1, 1}, shadow[3] = {0, 0, 0};
+        overlay_text(cam, 18, 18, text, 3, shadow);
+        overlay_text(cam, 16, 16, text, 3, white);
+    }
+    return BSP_OK;
+}

@@ -1,0 +1,29 @@
+/* Drawing the tour (tour.h) for the video: the level with its doors where
+ * the tour has them, the player box, the sweeps of the last second as
+ * lines in a colour per what they hit with a marker where they touched,
+ * and a text line; the camera follows the player. */
+#ifndef DEMO_TOURVIEW_H
+#define DEMO_TOURVIEW_H
+
+#include "scene.h"
+#include "tour.h"
+
+#define TOURVIEW_TRAIL 256 /* sweeps kept for drawing */
+
+typedef struct tourview {
+    tour_sweep trail[TOURVIEW_TRAIL];
+    int head, count;
+} tourview;
+
+/* Colour of a sweep by what it hit (TOUR_HIT_*). */
+void tourview_hit_colour(int hit, float rgb[3]);
+/* Behind and above the player, looking where it walks; pulled in where a
+ * wall is between (a point sweep from the player's head, as Quake's
+ * chase camera). */
+camera tourview_camera(const tour *t, const bsp_model *m, int width, int height);
+/* Adds the tour's sweeps of this frame to the trail. */
+void tourview_add(tourview *v, const tour *t);
+/* One frame: scene, box, trail, markers, text (NULL: none). */
+int tourview_draw(scene *sc, const tourview *v, const tour *t, const camera *cam, int zbuffer, const char *text);
+
+#endif
