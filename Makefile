@@ -306,16 +306,24 @@ $(BUILD)/tests/demo/%: $(BUILD)/tests/demo/%.o $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_
 # The viewer test starts the viewer program under Xvfb, the player test
 # the player (and ffmpeg, ffprobe when they are installed).
 $(BUILD)/tests/demo/test_view: $(BUILD)/demo/view
-$(BUILD)/tests/demo/test_player: $(BUILD)/demo/player
+$(BUILD)/tests/demo/test_player: $(BUILD)/demo/player $(BUILD)/demo/e1m1.bsph
 
-# demo/out/demo.mp4 (1280x720, 60 fps, H.264) and contact_sheet.png;
-# DEMO_FLAGS=--png adds the PNG frames.
+# demo/out/demo.mp4 (1280x720, 60 fps, H.264): the scripted walk on E1M1,
+# compiled here from tests/data/e1m1.map with the tool's default hulls
+# (point, player, shambler); demo/out/balls/demo.mp4: the arena's 64
+# balls. Each with its contact_sheet.png; DEMO_FLAGS=--png adds the PNG
+# frames.
 DEMO_FLAGS ?=
+$(BUILD)/demo/e1m1.bsph: tests/data/e1m1.map $(TOOL)
+	@mkdir -p $(@D)
+	$(TOOL) compile $< -o $@ > /dev/null
+
 demo: deps-demo
-	@$(MAKE) --no-print-directory all $(DEMO_PROGS)
-	@mkdir -p $(DEMO_OUT)
-	$(BUILD)/demo/record -o $(DEMO_OUT)/demo.bsplay
-	$(BUILD)/demo/player $(DEMO_OUT)/demo.bsplay -o $(DEMO_OUT) $(DEMO_FLAGS)
+	@$(MAKE) --no-print-directory all $(DEMO_PROGS) $(BUILD)/demo/e1m1.bsph
+	@mkdir -p $(DEMO_OUT)/balls
+	$(BUILD)/demo/player --tour --level $(BUILD)/demo/e1m1.bsph -o $(DEMO_OUT) $(DEMO_FLAGS)
+	$(BUILD)/demo/record -o $(DEMO_OUT)/balls/demo.bsplay
+	$(BUILD)/demo/player $(DEMO_OUT)/balls/demo.bsplay -o $(DEMO_OUT)/balls $(DEMO_FLAGS)
 
 # ---- install -------------------------------------------------------------------
 install: all

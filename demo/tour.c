@@ -75,7 +75,7 @@ int tour_init(tour *t, const bsp_model *m, const float start[3], const float (*w
     for (int i = 0; i < n; i++)
         memcpy(t->waypoints[i], waypoints[i], sizeof t->waypoints[i]);
     t->num_waypoints = n;
-    t->speed = 320;
+    t->speed = 200; /* slower than Quake's 320, to be watched */
     return BSP_OK;
 }
 
@@ -305,6 +305,9 @@ int tour_step(tour *t, float dt)
 
 const float tour_e1m1_start[3] = {480, -352, 88};
 const float tour_e1m1_path[][3] = {
-    {480, 0, 0}, {470, 420, 0}, {380, 576, 0}, {150, 576, 0}, {-40, 576, 0},
+    /* down the entrance stairs, through the first door and back, round
+     * the hall and up the stairs again */
+    {480, 0, 0},   {470, 420, 0}, {380, 576, 0}, {120, 576, 0}, {380, 576, 0},
+    {470, 420, 0}, {540, 640, 0}, {480, 300, 0}, {480, 0, 0},   {480, -320, 0},
 };
 const int tour_e1m1_path_len = (int)(sizeof tour_e1m1_path / sizeof tour_e1m1_path[0]);

@@ -16,7 +16,7 @@
 #define TOUR_MAX_SWEEPS 16   /* sweeps drawn per frame */
 #define TOUR_MAX_WAYPOINTS 32
 #define TOUR_STEP_HEIGHT 18  /* Quake's STEPSIZE */
-#define TOUR_SECONDS 25      /* length of the walk in the video */
+#define TOUR_SECONDS 20      /* length of the walk in the video */
 
 /* What a sweep hit (its colour in the video). */
 #define TOUR_HIT_NONE 0

@@ -55,7 +55,15 @@ int tourview_draw(scene *sc, const tourview *v, const tour *t, const camera *cam
     int st = scene_draw(sc, cam, NULL, 0, 1, (const float *)t->mover_origin, zbuffer);
     if (st != BSP_OK)
         return st;
-    /* the trail, oldest first; hits marked where the box stopped */
+    /* the box first: the lines and markers show through it */
+    float mins[3], maxs[3];
+    for (int q = 0; q < 3; q++) {
+        mins[q] = t->pos[q] + t->mins[q];
+        maxs[q] = t->pos[q] + t->maxs[q];
+    }
+    const float box[4] = {0.30f, 0.85f, 0.45f, 0.35f};
+    overlay_box(mins, maxs, box);
+    /* the trail, oldest first; hits marked where the box touched */
     for (int k = 0; k < v->count; k++) {
         const tour_sweep *s = &v->trail[(v->head - v->count + k + TOURVIEW_TRAIL) % TOURVIEW_TRAIL];
         float rgb[3];
@@ -64,13 +72,6 @@ int tourview_draw(scene *sc, const tourview *v, const tour *t, const camera *cam
         if (s->hit != TOUR_HIT_NONE)
             overlay_marker(s->contact, rgb, 7);
     }
-    float mins[3], maxs[3];
-    for (int q = 0; q < 3; q++) {
-        mins[q] = t->pos[q] + t->mins[q];
-        maxs[q] = t->pos[q] + t->maxs[q];
-    }
-    const float box[4] = {0.30f, 0.85f, 0.45f, 0.35f};
-    overlay_box(mins, maxs, box);
     if (text) {
         const float white[3] = {1, 1, 1}, shadow[3] = {0, 0, 0};
         overlay_text(cam, 18, 18, text, 3, shadow);

@@ -148,12 +148,36 @@ static void test_png_frames_same_bytes_run_to_run(void **state)
     assert_int_equal(system(cmd), 0);
 }
 
+/* The walk on E1M1 without timings: the same PNG bytes run to run, and
+ * the text line changes the frame (it is drawn). */
+static void test_tour_frames_same_bytes_run_to_run(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/bsphull-player-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char cmd[1024];
+    for (int r = 0; r < 2; r++) {
+        snprintf(cmd, sizeof cmd,
+                 RUN_ENV "%s/player --tour --level %s/e1m1.bsph -o '%s/run%d' --png --no-video --no-timing "
+                         "--every 40 --frames 120 --size 320x180 > /dev/null",
+                 DEMO_BIN, DEMO_BIN, dir, r);
+        assert_int_equal(run(cmd), 0);
+    }
+    snprintf(cmd, sizeof cmd, "%s/run0/frame_0002.png", dir);
+    assert_int_equal(access(cmd, F_OK), 0);
+    snprintf(cmd, sizeof cmd, "diff -r '%s/run0' '%s/run1'", dir, dir);
+    assert_int_equal(run(cmd), 0);
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+    assert_int_equal(system(cmd), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_video_is_h264_720p_at_60),
         cmocka_unit_test(test_without_ffmpeg_no_video),
         cmocka_unit_test(test_png_frames_same_bytes_run_to_run),
+        cmocka_unit_test(test_tour_frames_same_bytes_run_to_run),
     };
     return cmocka_run_group_tests_name("player", tests, NULL, NULL);
 }

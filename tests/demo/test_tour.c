@@ -1,0 +1,170 @@
+/* The scripted walk (demo/tour.c) and its drawing (demo/tourview.c,
+ * demo/overlay.c) in tests/data/room.map: the box walks into the east wall
+ * (inner face x = 512) and stops against it, never in solid; its hit marker
+ * lands on the pixel the camera's projection predicts. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bsphull_compile.h"
+#include "offscreen.h"
+#include "overlay.h"
+#include "scene.h"
+#include "tour.h"
+#include "tourview.h"
+#include "util.h"
+
+const char *__lsan_default_suppressions(void);
+const char *__lsan_default_suppressions(void)
+{
+    return "leak:libOSMesa.so\nleak:libLLVM\nleak:libgallium\nleak:libglapi.so\n";
+}
+
+#define W 160
+#define H 120
+
+static bsp_model *room(void)
+{
+    size_t len;
+    unsigned char *text = demo_read_file("data/room.map", &len);
+    assert_non_null(text);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_error err;
+    bsp_model *m = bsp_compile_map((const char *)text, len, &o, &err);
+    free(text);
+    if (!m)
+        fail_msg("room.map: %s", err.message);
+    return m;
+}
+
+/* Walks east from the centre for four seconds. */
+static void walk_into_east_wall(tour *t, const bsp_model *m)
+{
+    const float start[3] = {0, 0, 25}, east[1][3] = {{1000, 0, 0}};
+    bsp_error err;
+    assert_int_equal(tour_init(t, m, start, east, 1, &err), BSP_OK);
+    const float mins[3] = {-16, -16, -24}, maxs[3] = {16, 16, 32};
+    const bsp_hull *h = bsp_model_hull_for_box(m, 0, mins, maxs);
+    for (int f = 0; f < 240; f++) {
+        assert_int_equal(tour_step(t, 1.0f / 60), BSP_OK);
+        assert_int_equal(bsp_point_contents(m, h, t->pos), BSP_CONTENTS_EMPTY);
+        assert_true(t->num_sweeps > 0 && t->queries >= (uint32_t)t->num_sweeps);
+    }
+}
+
+static void test_box_stops_against_the_wall(void **state)
+{
+    (void)state;
+    bsp_model *m = room();
+    tour t;
+    walk_into_east_wall(&t, m);
+    /* the box's east face at 512 less the skin; on the floor (z = 0) */
+    printf("stopped at %.6f %.6f %.6f, %d sweeps in the last frame\n", t.pos[0], t.pos[1], t.pos[2], t.num_sweeps);
+    assert_true(t.pos[0] < 496 && t.pos[0] >= 496 - BSP_SKIN_MAX);
+    assert_float_equal(t.pos[1], 0, 0);
+    assert_true(t.pos[2] >= 24 && t.pos[2] <= 24 + BSP_SKIN_MAX);
+    assert_true(t.on_ground);
+    /* the walk's sweep hits the level at the wall; its contact is on the
+     * box's east face, at the height of the box's middle */
+    const tour_sweep *s = &t.sweeps[0];
+    assert_int_equal(s->hit, TOUR_HIT_LEVEL);
+    assert_float_equal(s->normal[0], -1, 0);
+    assert_float_equal(s->contact[0], s->end[0] + 16, 0);
+    assert_float_equal(s->contact[2], s->end[2] + 4, 0);
+    tour_free(&t);
+    bsp_model_free(m);
+}
+
+static int near(const unsigned char *p, int r, int g, int b)
+{
+    return abs(p[0] - r) <= 1 && abs(p[1] - g) <= 1 && abs(p[2] - b) <= 1;
+}
+
+static void test_hit_marker_on_predicted_pixel(void **state)
+{
+    (void)state;
+    bsp_model *m = room();
+    tour t;
+    walk_into_east_wall(&t, m);
+    bsp_error err;
+    offscreen *o = offscreen_create(W, H, &err);
+    assert_non_null(o);
+    scene sc;
+    assert_int_equal(scene_init(&sc, m, &err), BSP_OK);
+    static tourview v;
+    memset(&v, 0, sizeof v);
+    tourview_add(&v, &t);
+    const float *c = t.sweeps[0].contact;
+    /* from the south-west, looking past the contact (off the centre); no fog */
+    camera cam = {{300, -200, 60}, {c[0], c[1] + 40, c[2] + 15}, 60, 2, 4096, W, H, 0, 0};
+    float x, y;
+    assert_true(camera_project(&cam, c, &x, &y));
+    int px = (int)floorf(x), py = H - 1 - (int)floorf(y);
+    float rgb[3];
+    tourview_hit_colour(TOUR_HIT_LEVEL, rgb);
+    int r = (int)lroundf(rgb[0] * 255), g = (int)lroundf(rgb[1] * 255), b = (int)lroundf(rgb[2] * 255);
+    unsigned char *img = malloc(W * H * 3);
+    assert_int_equal(tourview_draw(&sc, &v, &t, &cam, 0, NULL), BSP_OK);
+    render_read_rgb(W, H, img);
+    const unsigned char *p = img + ((size_t)py * W + px) * 3;
+    printf("marker at %.2f,%.2f (pixel %d,%d): %d %d %d, expected %d %d %d\n", x, y, px, py, p[0], p[1], p[2], r,
+           g, b);
+    assert_true(near(p, r, g, b));
+    /* a 7-pixel square: 5 pixels off it is something else */
+    const unsigned char *off = img + ((size_t)py * W + px + 5) * 3;
+    assert_false(near(off, r, g, b));
+    /* without the trail that pixel is the box and the wall */
+    memset(&v, 0, sizeof v);
+    assert_int_equal(tourview_draw(&sc, &v, &t, &cam, 0, NULL), BSP_OK);
+    render_read_rgb(W, H, img);
+    assert_false(near(p, r, g, b));
+    free(img);
+    scene_free(&sc);
+    offscreen_free(o);
+    tour_free(&t);
+    bsp_model_free(m);
+}
+
+/* The font: every character of the video's text line has a glyph, and
+ * text draws whole pixels of its colour at the place asked. */
+static void test_text_draws_at_its_pixels(void **state)
+{
+    (void)state;
+    const char *line = "FRAME 1234  QUERIES 5  12.5 US";
+    for (const char *q = line; *q; q++)
+        assert_true(overlay_has_glyph(*q));
+    assert_false(overlay_has_glyph('~'));
+    bsp_error err;
+    offscreen *o = offscreen_create(W, H, &err);
+    assert_non_null(o);
+    camera cam = {{0, 0, 0}, {100, 0, 0}, 90, 1, 1000, W, H, 0, 0};
+    render_begin(&cam, 0);
+    const float white[3] = {1, 1, 1};
+    /* "1": rows 0x04 0x0c 0x04 ... : column 2 lit in row 0, at scale 2 */
+    assert_int_equal(overlay_text(&cam, 10, 20, "1", 2, white), 12);
+    unsigned char *img = malloc(W * H * 3);
+    render_read_rgb(W, H, img);
+    assert_true(near(img + ((size_t)20 * W + 10 + 4) * 3, 255, 255, 255));
+    assert_true(near(img + ((size_t)21 * W + 10 + 5) * 3, 255, 255, 255));
+    assert_false(near(img + ((size_t)20 * W + 10 + 2) * 3, 255, 255, 255));
+    assert_false(near(img + ((size_t)20 * W + 10 + 6) * 3, 255, 255, 255));
+    free(img);
+    offscreen_free(o);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_box_stops_against_the_wall),
+        cmocka_unit_test(test_hit_marker_on_predicted_pixel),
+        cmocka_unit_test(test_text_draws_at_its_pixels),
+    };
+    return cmocka_run_group_tests_name("tour", tests, NULL, NULL);
+}
