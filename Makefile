@@ -309,14 +309,14 @@ $(BUILD)/tests/demo/test_view: $(BUILD)/demo/view
 $(BUILD)/tests/demo/test_player: $(BUILD)/demo/player $(BUILD)/demo/e1m1.bsph
 
 # demo/out/demo.mp4 (1280x720, 60 fps, H.264): the scripted walk on E1M1,
-# compiled here from tests/data/e1m1.map with the tool's default hulls
-# (point, player, shambler); demo/out/balls/demo.mp4: the arena's 64
+# compiled here from tests/data/e1m1.map with the point hull, Quake's
+# player hull and the thrown balls' box; demo/out/balls/demo.mp4: the arena's 64
 # balls. Each with its contact_sheet.png; DEMO_FLAGS=--png adds the PNG
 # frames.
 DEMO_FLAGS ?=
 $(BUILD)/demo/e1m1.bsph: tests/data/e1m1.map $(TOOL)
 	@mkdir -p $(@D)
-	$(TOOL) compile $< -o $@ > /dev/null
+	$(TOOL) compile $< -o $@ --hull -16,-16,-24:16,16,32 --hull -6,-6,-6:6,6,6 > /dev/null
 
 demo: deps-demo
 	@$(MAKE) --no-print-directory all $(DEMO_PROGS) $(BUILD)/demo/e1m1.bsph

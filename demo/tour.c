@@ -36,6 +36,9 @@ int tour_init(tour *t, const bsp_model *m, const float start[3], const float (*w
     t->hull = bsp_model_hull_for_box(m, 0, mins, maxs);
     if (!t->hull)
         return demo_fail(err, BSP_ERR_NO_HULL, "tour: the level has no hull for the player box -16,-16,-24:16,16,32");
+    const float ball_min[3] = {-TOUR_BALL_RADIUS, -TOUR_BALL_RADIUS, -TOUR_BALL_RADIUS};
+    const float ball_max[3] = {TOUR_BALL_RADIUS, TOUR_BALL_RADIUS, TOUR_BALL_RADIUS};
+    t->ball_hull = bsp_model_hull_for_box(m, 0, ball_min, ball_max);
     t->world = bsp_world_create(m, t->hull, err);
     if (!t->world)
         return err ? err->status : BSP_ERR_NOMEM;
@@ -251,6 +254,75 @@ static void tour_doors(tour *t, float dt)
     }
 }
 
+/* Throws, moves and bounces the balls; they go into the world as objects
+ * for this frame's pairs and the player's sweeps. */
+static int tour_balls(tour *t, float dt)
+{
+    if (!t->ball_hull)
+        return BSP_OK;
+    if (t->frame % TOUR_THROW_EVERY == 0) {
+        int i = (int)(t->frame / TOUR_THROW_EVERY - 1) % TOUR_MAX_BALLS;
+        float fx = cosf(t->yaw), fy = sinf(t->yaw), *b = t->balls[i];
+        const float p[6] = {t->pos[0] + 26 * fx, t->pos[1] + 26 * fy, t->pos[2] + 24,
+                            t->vel[0] + 420 * fx, t->vel[1] + 420 * fy, 260};
+        /* only where the ball is free: never thrown into a wall */
+        if (bsp_point_contents(t->model, t->ball_hull, p) == BSP_CONTENTS_EMPTY) {
+            memcpy(b, p, sizeof p);
+            if (i >= t->num_balls)
+                t->num_balls = i + 1;
+        }
+        t->queries++;
+    }
+    bsp_move_options mo = bsp_default_move_options();
+    mo.restitution = 0.6f;
+    mo.stop_speed = 4;
+    for (int i = 0; i < t->num_balls; i++) {
+        float *b = t->balls[i];
+        b[5] -= 800 * dt;
+        bsp_move_result r = bsp_move(t->model, t->ball_hull, b, b + 3, dt, &mo);
+        t->queries++;
+        if (r.status != BSP_OK || r.start_solid) {
+            b[3] = b[4] = b[5] = 0;
+            continue;
+        }
+        memcpy(b, r.end, 3 * sizeof(float));
+        memcpy(b + 3, r.velocity, 3 * sizeof(float));
+        for (int p = 0; p < r.num_planes; p++)
+            if (r.planes[p].normal[2] > 0.7f) {
+                /* rolling on the ground loses speed */
+                float k = 1 - 1.5f * dt;
+                b[3] *= k;
+                b[4] *= k;
+                break;
+            }
+        int st = bsp_world_insert(t->world, (uint32_t)i, b, TOUR_BALL_RADIUS);
+        if (st != BSP_OK)
+            return st;
+    }
+    bsp_world_pair pairs[TOUR_MAX_BALLS * 4];
+    bsp_world_count c = bsp_world_pairs(t->world, pairs, sizeof pairs / sizeof pairs[0]);
+    t->queries++;
+    if (c.status != BSP_OK)
+        return c.status;
+    for (size_t k = 0; k < c.written; k++) {
+        float *a = t->balls[pairs[k].a], *b = t->balls[pairs[k].b];
+        float d[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, dist = sqrtf(v3_dot(d, d));
+        if (dist >= 2 * TOUR_BALL_RADIUS || dist < 1e-4f)
+            continue;
+        float n[3] = {d[0] / dist, d[1] / dist, d[2] / dist};
+        float vn = (b[3] - a[3]) * n[0] + (b[4] - a[4]) * n[1] + (b[5] - a[5]) * n[2];
+        if (vn < 0) {
+            /* equal masses, restitution 0.8: the normal parts exchanged */
+            float j = -(1 + 0.8f) * vn * 0.5f;
+            for (int q = 0; q < 3; q++) {
+                a[3 + q] -= j * n[q];
+                b[3 + q] += j * n[q];
+            }
+        }
+    }
+    return BSP_OK;
+}
+
 int tour_step(tour *t, float dt)
 {
     if (!t || !t->world || !(dt > 0))
@@ -260,6 +332,9 @@ int tour_step(tour *t, float dt)
     t->num_sweeps = 0;
     bsp_world_begin_frame(t->world);
     tour_doors(t, dt);
+    int st = tour_balls(t, dt);
+    if (st != BSP_OK)
+        return st;
     /* steer at the next waypoint; the last one is where the walk ends */
     float wish[3] = {0, 0, 0};
     if (t->waypoint < t->num_waypoints) {

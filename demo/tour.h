@@ -5,7 +5,11 @@
  * as Quake's SV_WalkMove / PM_StepSlideMove do; doors slide open when the
  * player comes near, as func_door does. Every sweep of a frame is kept
  * with what it hit, for drawing. Deterministic: the same level and
- * waypoints give the same frames, bit for bit. */
+ * waypoints give the same frames, bit for bit. When the level has a hull
+ * for the ball's box, the player throws a ball ahead every
+ * TOUR_THROW_EVERY frames: moved by bsp_move against that hull with a
+ * bounce, off each other through the world's pairs, and in the world as
+ * objects, so the player's sweeps can hit them. */
 #ifndef DEMO_TOUR_H
 #define DEMO_TOUR_H
 
@@ -17,6 +21,9 @@
 #define TOUR_MAX_WAYPOINTS 32
 #define TOUR_STEP_HEIGHT 18  /* Quake's STEPSIZE */
 #define TOUR_SECONDS 20      /* length of the walk in the video */
+#define TOUR_MAX_BALLS 24    /* balls in flight; the oldest is thrown again */
+#define TOUR_BALL_RADIUS 6   /* the ball's box hull: -6,-6,-6 .. 6,6,6 */
+#define TOUR_THROW_EVERY 40  /* frames between throws */
 
 /* What a sweep hit (its colour in the video). */
 #define TOUR_HIT_NONE 0
@@ -46,6 +53,9 @@ typedef struct tour {
     float (*mover_origin)[3];/* this frame's origin of each */
     float (*mover_open)[3];  /* fully open offset of each door (zero: not a door) */
     float *mover_state;      /* 0 closed .. 1 open */
+    const bsp_hull *ball_hull; /* NULL: no balls */
+    int num_balls;
+    float balls[TOUR_MAX_BALLS][6]; /* position xyz, velocity xyz */
     uint32_t frame;
     uint32_t queries;        /* sweeps and point tests of the last step */
     int num_sweeps;

@@ -50,11 +50,27 @@ void tourview_add(tourview *v, const tour *t)
     }
 }
 
-int tourview_draw(scene *sc, const tourview *v, const tour *t, const camera *cam, int zbuffer, const char *text)
+int tourview_draw(scene *sc, tourview *v, const tour *t, const camera *cam, int zbuffer, const char *text)
 {
-    int st = scene_draw(sc, cam, NULL, 0, 1, (const float *)t->mover_origin, zbuffer);
+    int st = scene_draw(sc, cam, t->ball_hull ? &t->balls[0][0] : NULL, (uint32_t)t->num_balls, TOUR_BALL_RADIUS,
+                        (const float *)t->mover_origin, zbuffer);
     if (st != BSP_OK)
         return st;
+    int show_hull = t->frame >= TOURVIEW_HULL_FROM && t->frame < TOURVIEW_HULL_TO;
+    if (show_hull) {
+        /* what the box's origin cannot enter: the level grown by the box */
+        float rmin[3], rmax[3];
+        for (int q = 0; q < 3; q++) {
+            float reach = q == 2 ? 0.5f * TOURVIEW_HULL_REACH : TOURVIEW_HULL_REACH;
+            rmin[q] = t->pos[q] - reach;
+            rmax[q] = t->pos[q] + reach;
+        }
+        st = hullfaces_build(t->model, t->hull, rmin, rmax, &v->hull);
+        if (st != BSP_OK)
+            return st;
+        const float rgba[4] = {0.20f, 0.90f, 1.00f, 0.30f};
+        hullfaces_draw(&v->hull, rgba);
+    }
     /* the box first: the lines and markers show through it */
     float mins[3], maxs[3];
     for (int q = 0; q < 3; q++) {
@@ -72,10 +88,15 @@ int tourview_draw(scene *sc, const tourview *v, const tour *t, const camera *cam
         if (s->hit != TOUR_HIT_NONE)
             overlay_marker(s->contact, rgb, 7);
     }
+    const float white[3] = {1, 1, 1}, shadow[3] = {0, 0, 0};
     if (text) {
-        const float white[3] = {1, 1, 1}, shadow[3] = {0, 0, 0};
         overlay_text(cam, 18, 18, text, 3, shadow);
         overlay_text(cam, 16, 16, text, 3, white);
+    }
+    if (show_hull) {
+        const char *caption = "PLAYER HULL: THE LEVEL GROWN BY THE BOX";
+        overlay_text(cam, 18, cam->height - 40, caption, 3, shadow);
+        overlay_text(cam, 16, cam->height - 42, caption, 3, white);
     }
     return BSP_OK;
 }

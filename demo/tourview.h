@@ -5,14 +5,19 @@
 #ifndef DEMO_TOURVIEW_H
 #define DEMO_TOURVIEW_H
 
+#include "hullfaces.h"
 #include "scene.h"
 #include "tour.h"
 
-#define TOURVIEW_TRAIL 256 /* sweeps kept for drawing */
+#define TOURVIEW_TRAIL 256     /* sweeps kept for drawing */
+#define TOURVIEW_HULL_FROM 150 /* frames during which the player hull is shown */
+#define TOURVIEW_HULL_TO 420
+#define TOURVIEW_HULL_REACH 320 /* around the player, map units */
 
 typedef struct tourview {
     tour_sweep trail[TOURVIEW_TRAIL];
     int head, count;
+    hullfaces hull; /* the player hull's faces near the player, when shown */
 } tourview;
 
 /* Colour of a sweep by what it hit (TOUR_HIT_*). */
@@ -23,7 +28,9 @@ void tourview_hit_colour(int hit, float rgb[3]);
 camera tourview_camera(const tour *t, const bsp_model *m, int width, int height);
 /* Adds the tour's sweeps of this frame to the trail. */
 void tourview_add(tourview *v, const tour *t);
-/* One frame: scene, box, trail, markers, text (NULL: none). */
-int tourview_draw(scene *sc, const tourview *v, const tour *t, const camera *cam, int zbuffer, const char *text);
+/* One frame: scene, the player hull's faces around the player while
+ * t->frame is in [TOURVIEW_HULL_FROM, TOURVIEW_HULL_TO), box, trail,
+ * markers, text (NULL: none). */
+int tourview_draw(scene *sc, tourview *v, const tour *t, const camera *cam, int zbuffer, const char *text);
 
 #endif

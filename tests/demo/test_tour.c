@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "bsphull_compile.h"
+#include "hullfaces.h"
 #include "offscreen.h"
 #include "overlay.h"
 #include "scene.h"
@@ -159,12 +160,78 @@ static void test_text_draws_at_its_pixels(void **state)
     offscreen_free(o);
 }
 
+/* The player hull near the room's east wall (inner face x = 512): one
+ * face at x = 512 - 16 looking west, the expanded wall, and the floor
+ * raised by 24; drawing it changes the pixels where it projects and no
+ * pixel beyond the region. */
+static void test_hull_overlay(void **state)
+{
+    (void)state;
+    bsp_model *m = room();
+    const float mins[3] = {-16, -16, -24}, maxs[3] = {16, 16, 32};
+    const bsp_hull *h = bsp_model_hull_for_box(m, 0, mins, maxs);
+    const float rmin[3] = {400, -64, 10}, rmax[3] = {520, 64, 100};
+    static hullfaces hf;
+    assert_int_equal(hullfaces_build(m, h, rmin, rmax, &hf), BSP_OK);
+    assert_false(hf.truncated);
+    int wall = 0, floor_ = 0;
+    for (int i = 0; i < hf.num_faces; i++) {
+        const float *n = hf.normal[i], *v = hf.verts[hf.first[i]];
+        if (n[0] == -1 && n[1] == 0 && n[2] == 0) {
+            for (int k = 0; k < hf.count[i]; k++)
+                assert_float_equal(v[3 * k], 496, 1e-3);
+            wall++;
+        }
+        if (n[0] == 0 && n[1] == 0 && n[2] == 1) {
+            for (int k = 0; k < hf.count[i]; k++)
+                assert_float_equal(v[3 * k + 2], 24, 1e-3);
+            floor_++;
+        }
+        /* every vertex inside the region */
+        for (int k = 0; k < hf.count[i]; k++)
+            for (int q = 0; q < 3; q++)
+                assert_true(v[3 * k + q] >= rmin[q] - 1e-3f && v[3 * k + q] <= rmax[q] + 1e-3f);
+    }
+    printf("hull overlay: %d faces, %d on the wall, %d on the floor\n", hf.num_faces, wall, floor_);
+    assert_true(wall >= 1 && floor_ >= 1);
+
+    bsp_error err;
+    offscreen *o = offscreen_create(W, H, &err);
+    assert_non_null(o);
+    scene sc;
+    assert_int_equal(scene_init(&sc, m, &err), BSP_OK);
+    camera cam = {{200, -60, 60}, {500, 30, 60}, 60, 2, 4096, W, H, 0, 0};
+    unsigned char *a = malloc(W * H * 3), *b = malloc(W * H * 3);
+    assert_int_equal(scene_draw(&sc, &cam, NULL, 0, 1, NULL, 0), BSP_OK);
+    render_read_rgb(W, H, a);
+    assert_int_equal(scene_draw(&sc, &cam, NULL, 0, 1, NULL, 0), BSP_OK);
+    const float rgba[4] = {0.2f, 0.9f, 1.0f, 0.4f};
+    hullfaces_draw(&hf, rgba);
+    render_read_rgb(W, H, b);
+    const float on[3] = {496, 0, 60}, beyond[3] = {510, 150, 60};
+    float x, y;
+    assert_true(camera_project(&cam, on, &x, &y));
+    size_t i_on = ((size_t)(H - 1 - (int)y) * W + (size_t)x) * 3;
+    assert_true(camera_project(&cam, beyond, &x, &y));
+    size_t i_beyond = ((size_t)(H - 1 - (int)y) * W + (size_t)x) * 3;
+    printf("on the hull face: %d %d %d -> %d %d %d\n", a[i_on], a[i_on + 1], a[i_on + 2], b[i_on], b[i_on + 1],
+           b[i_on + 2]);
+    assert_memory_not_equal(a + i_on, b + i_on, 3);
+    assert_memory_equal(a + i_beyond, b + i_beyond, 3);
+    free(a);
+    free(b);
+    scene_free(&sc);
+    offscreen_free(o);
+    bsp_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_box_stops_against_the_wall),
         cmocka_unit_test(test_hit_marker_on_predicted_pixel),
         cmocka_unit_test(test_text_draws_at_its_pixels),
+        cmocka_unit_test(test_hull_overlay),
     };
     return cmocka_run_group_tests_name("tour", tests, NULL, NULL);
 }
