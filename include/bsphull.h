@@ -153,17 +153,11 @@ typedef struct bsp_hull {
 
 typedef struct bsp_model bsp_model; /* opaque; one allocation */
 
-/// Writes the model to path via a temporary file and rename; on failure the
-/// old file (if any) is untouched and no partial file is left.
-BSP_API int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
-/// Reads and fully validates a .bsph file.
 BSP_API bsp_model *bsp_model_load(const char *path, bsp_error *err);
 /// Validates and copies a .bsph image from memory.
 BSP_API bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err);
-/// Serialises to a fresh buffer (free with bsp_free); returns its size or 0.
-BSP_API size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
 BSP_API void bsp_model_free(bsp_model *m);
-/// Frees memory returned by the library (bsp_model_to_memory).
+/// Frees memory returned by the library (bsp_model_to_memory of bsphull_compile.h).
 BSP_API void bsp_free(void *ptr);
 
 typedef struct bsp_model_info {
@@ -499,7 +493,11 @@ BSP_API int bsp_world_point_contents(const bsp_world *w, const float p[3]);
 /// static hull and the placed submodels (their hull already holds the box;
 /// radius does not apply to them). Objects with id ignore_id are skipped
 /// (BSP_WORLD_NO_ID skips none). Ties go to the static hull, then the
-/// submodels in ascending order, then objects in insertion order.
+/// submodels in ascending order, then objects in insertion order. A hit's
+/// end is free of the static hull and every placed submodel: where it is
+/// not (an object met inside the solid the segment starts in, a submodel's
+/// end rounded on its way to world coordinates) it is pulled back along the
+/// segment, to the start at fraction 0 if nothing before it is free.
 BSP_API bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
                                                const float end[3], float radius, uint32_t ignore_id);
 /// Back-to-front (painter's) order from eye (FAQ 1.10 with 1.15): every

@@ -44,6 +44,13 @@ typedef struct bsp_compile_options {
 /// large hull (-32,-32,-24)..(32,32,64).
 BSP_API bsp_compile_options bsp_default_compile_options(void);
 
+/// Most sides a .map brush may have; the parser refuses a brush with more
+/// (BSP_ERR_PARSE naming its line). A brush standing alone with more faces
+/// than BSP_MAX_DEPTH cannot compile (its inside lies below every face), so
+/// the limit is that depth: between Quake 2 qbsp3's 128 (MAX_BRUSH_SIDES)
+/// and q3map2's 1024, and LordHavoc's raised Quake qbsp limit (MAX_FACES 256).
+#define BSP_MAX_BRUSH_SIDES 256
+
 /// Compiles .map text into a model holding everything a game needs: the
 /// hulls, the entity list and the visible faces (the last two as
 /// opt->store_entities / store_faces say). On failure returns NULL and
@@ -51,6 +58,19 @@ BSP_API bsp_compile_options bsp_default_compile_options(void);
 /// model's info and printed when opt->verbose. opt NULL = defaults.
 BSP_API bsp_model *bsp_compile_map(const char *text, size_t len,
                                    const bsp_compile_options *opt, bsp_error *err);
+
+/* ---- saving ------------------------------------------------------------------ */
+
+/// Writes the model to path. A regular file (or a symbolic link to one) is
+/// replaced through a temporary file and a rename: on failure the old file
+/// is untouched and no partial file is left; the file keeps its mode (a new
+/// one gets 0666 less the umask) and a link stays a link. A device, FIFO or
+/// socket is written to as a stream. A directory or a link to nothing gives
+/// BSP_ERR_IO.
+BSP_API int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
+/// Reads and fully validates a .bsph file.
+/// Serialises to a fresh buffer (free with bsp_free); returns its size or 0.
+BSP_API size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
 
 /* ---- visible faces ------------------------------------------------------------ */
 
