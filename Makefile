@@ -316,7 +316,8 @@ $(BUILD)/tests/demo/test_player: $(BUILD)/demo/player $(BUILD)/demo/e1m1.bsph
 
 # demo/out/demo.mp4 (1280x720, 60 fps, H.264): the scripted walk on E1M1,
 # compiled here from tests/data/e1m1.map with the point hull, Quake's
-# player hull and the thrown balls' box; demo/out/balls/demo.mp4: the arena's 64
+# player hull and the thrown balls' box, then 4 s at a sloped edge against
+# the hull without edge bevels (24 s in all); demo/out/balls/demo.mp4: the arena's 64
 # balls. Each with its contact_sheet.png; DEMO_FLAGS=--png adds the PNG
 # frames.
 DEMO_FLAGS ?=
@@ -324,10 +325,17 @@ $(BUILD)/demo/e1m1.bsph: tests/data/e1m1.map $(TOOL)
 	@mkdir -p $(@D)
 	$(TOOL) compile $< -o $@ --hull -16,-16,-24:16,16,32 --hull -6,-6,-6:6,6,6 > /dev/null
 
+# The same level's player hull without edge bevels, for the comparison at
+# a sloped edge at the end of the video.
+$(BUILD)/demo/e1m1_axial.bsph: tests/data/e1m1.map $(TOOL)
+	@mkdir -p $(@D)
+	$(TOOL) compile $< -o $@ --hull -16,-16,-24:16,16,32 --axial-bevels-only --no-faces --no-entities > /dev/null
+
 demo: deps-demo
-	@$(MAKE) --no-print-directory all $(DEMO_PROGS) $(BUILD)/demo/e1m1.bsph
+	@$(MAKE) --no-print-directory all $(DEMO_PROGS) $(BUILD)/demo/e1m1.bsph $(BUILD)/demo/e1m1_axial.bsph
 	@mkdir -p $(DEMO_OUT)/balls
-	$(BUILD)/demo/player --tour --level $(BUILD)/demo/e1m1.bsph -o $(DEMO_OUT) $(DEMO_FLAGS)
+	$(BUILD)/demo/player --tour --level $(BUILD)/demo/e1m1.bsph --compare $(BUILD)/demo/e1m1_axial.bsph \
+	  -o $(DEMO_OUT) $(DEMO_FLAGS)
 	$(BUILD)/demo/record -o $(DEMO_OUT)/balls/demo.bsplay
 	$(BUILD)/demo/player $(DEMO_OUT)/balls/demo.bsplay -o $(DEMO_OUT)/balls $(DEMO_FLAGS)
 

@@ -4,13 +4,14 @@
  *
  *   player PLAYBACK [-o DIR] [--zbuffer] [--size WxH] [--every N]
  *          [--frames N] [--level FILE.bsph] [--png] [--no-video]
- *   player --tour --level E1M1.bsph [-o DIR] [--frames N] [--no-timing] ...
+ *   player --tour --level E1M1.bsph [--compare AXIAL.bsph] [-o DIR] [--frames N] [--no-timing] ...
  *
  * --tour renders the scripted walk of tour.h instead of a playback: the
  * player box along its path, its sweeps and hits, a text line with the
  * frame, the queries of the frame and the microseconds they took
  * (--no-timing prints none, for frames that are the same bytes run to
- * run).
+ * run). --compare adds TOUR_COMPARE_SECONDS at a sloped edge: the level
+ * compiled with axial bevels only against the exact hull.
  * The default is 1280x720 at the playback's frame rate (60). Without
  * ffmpeg it says so and writes the sheet (and PNGs when asked) alone.
  */
@@ -46,7 +47,7 @@ static void usage(void)
 {
     fprintf(stderr, "usage: player PLAYBACK [-o DIR] [--zbuffer] [--size WxH] [--every N] [--frames N]\n"
                     "              [--level FILE.bsph] [--png] [--no-video]\n"
-                    "       player --tour --level FILE.bsph [-o DIR] [--frames N] [--no-timing] [...]\n");
+                    "       player --tour --level FILE.bsph [--compare AXIAL.bsph] [-o DIR] [--frames N] [--no-timing] [...]\n");
 }
 
 static int have_ffmpeg(void)
@@ -72,7 +73,7 @@ static FILE *video_open(const char *tmp, int width, int height, unsigned fps)
 
 int main(int argc, char **argv)
 {
-    const char *in = NULL, *outdir = "demo/out", *level_path = NULL;
+    const char *in = NULL, *outdir = "demo/out", *level_path = NULL, *compare_path = NULL;
     int zbuffer = 0, width = 1280, height = 720, every = 1, video = 1, png = 0, tour_mode = 0, timing = 1;
     long max_frames = -1;
     for (int i = 1; i < argc; i++) {
@@ -89,6 +90,8 @@ int main(int argc, char **argv)
             tour_mode = 1;
         else if (!strcmp(a, "--no-timing"))
             timing = 0;
+        else if (!strcmp(a, "--compare") && i + 1 < argc)
+            compare_path = argv[++i];
         else if (!strcmp(a, "--size") && i + 1 < argc) {
             if (sscanf(argv[++i], "%dx%d", &width, &height) != 2 || width < 16 || height < 16 || width > 4096 ||
                 height > 4096 || width % 2 || height % 2) {
@@ -120,9 +123,17 @@ int main(int argc, char **argv)
     bsp_error err;
     playback pb;
     memset(&pb, 0, sizeof pb);
+    bsp_model *axial = NULL;
     if (tour_mode) {
         pb.frame_rate = 60;
         pb.num_frames = TOUR_SECONDS * 60;
+        if (compare_path) {
+            if (!(axial = bsp_model_load(compare_path, &err))) {
+                fprintf(stderr, "player: --compare: %s\n", err.message);
+                return 1;
+            }
+            pb.num_frames += TOUR_COMPARE_SECONDS * 60;
+        }
     } else if (playback_load(in, &pb, &err) != BSP_OK) {
         fprintf(stderr, "player: %s\n", err.message);
         return 1;
@@ -131,6 +142,7 @@ int main(int argc, char **argv)
     if (!level) {
         fprintf(stderr, "player: level: %s\n", err.message);
         playback_free(&pb);
+        bsp_model_free(axial);
         return 1;
     }
     int rc = 1;
@@ -196,7 +208,12 @@ int main(int argc, char **argv)
     for (uint32_t f = 0; f < frames; f += (uint32_t)every) {
         float t = (float)f / (float)pb.frame_rate;
         int drawn;
-        if (tour_mode) {
+        if (tour_mode && f >= TOUR_SECONDS * 60) {
+            /* the comparison at the sloped edge: a second of sweep, then held */
+            float u = (float)(f - TOUR_SECONDS * 60) / (float)pb.frame_rate;
+            drawn = tourview_compare_draw(&sc, level, axial, tour_e1m1_edge_start, tour_e1m1_edge_end, u / 1.5f,
+                                          zbuffer, width, height, f);
+        } else if (tour_mode) {
             double us = 0;
             uint32_t queries = 0;
             while (tr.frame <= f) {
@@ -285,5 +302,6 @@ done:
 done_pb:
     playback_free(&pb);
     bsp_model_free(level);
+    bsp_model_free(axial);
     return rc;
 }

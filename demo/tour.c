@@ -386,3 +386,6 @@ const float tour_e1m1_path[][3] = {
     {470, 420, 0}, {540, 640, 0}, {480, 300, 0}, {480, 0, 0},   {480, -320, 0},
 };
 const int tour_e1m1_path_len = (int)(sizeof tour_e1m1_path / sizeof tour_e1m1_path[0]);
+
+const float tour_e1m1_edge_start[3] = {816.295f, 2824.24f, 70};
+const float tour_e1m1_edge_end[3] = {739.705f, 2683.76f, 70};

@@ -21,6 +21,7 @@
 #define TOUR_MAX_WAYPOINTS 32
 #define TOUR_STEP_HEIGHT 18  /* Quake's STEPSIZE */
 #define TOUR_SECONDS 20      /* length of the walk in the video */
+#define TOUR_COMPARE_SECONDS 4 /* then the sloped edge (player --compare) */
 #define TOUR_MAX_BALLS 24    /* balls in flight; the oldest is thrown again */
 #define TOUR_BALL_RADIUS 6   /* the ball's box hull: -6,-6,-6 .. 6,6,6 */
 #define TOUR_THROW_EVERY 40  /* frames between throws */
@@ -75,5 +76,10 @@ int tour_step(tour *t, float dt);
 extern const float tour_e1m1_start[3];
 extern const float tour_e1m1_path[][3];
 extern const int tour_e1m1_path_len;
+/* A sweep of the player box past a sloped edge of E1M1 where the hull
+ * compiled with axial bevels only (bsp_compile_options.axial_bevels_only)
+ * stops the box 20.5 units short of the brush, in the air; the exact hull
+ * lets it touch. Found by sweeping both hulls across that region. */
+extern const float tour_e1m1_edge_start[3], tour_e1m1_edge_end[3];
 
 #endif

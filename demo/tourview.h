@@ -33,4 +33,12 @@ void tourview_add(tourview *v, const tour *t);
  * markers, text (NULL: none). */
 int tourview_draw(scene *sc, tourview *v, const tour *t, const camera *cam, int zbuffer, const char *text);
 
+/* The comparison at a sloped edge: the player box swept from start to
+ * end, progress 0..1 of the way, once through the exact hull (green) and
+ * once through the hull of the level compiled with axial bevels only
+ * (red), in the same view; each stops where its hull stops it. */
+int tourview_compare_draw(scene *sc, const bsp_model *exact, const bsp_model *axial, const float start[3],
+                          const float end[3], float progress, int zbuffer, int width, int height,
+                          uint32_t frame);
+
 #endif

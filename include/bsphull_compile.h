@@ -38,6 +38,10 @@ typedef struct bsp_compile_options {
     int verbose;                     /* warnings to the bsp_set_log callback */
     int store_entities;              /* keep the entity list in the model (default 1) */
     int store_faces;                 /* keep the visible faces in the model (default 1) */
+    int axial_bevels_only;           /* for comparison only (default 0): expand box hulls by the
+                                        brush's sides and the six axial planes alone, without the
+                                        edge bevels; at a sloped edge that hull reaches out past
+                                        the exact sum, so a box stops short of the brush */
 } bsp_compile_options;
 
 /// Point hull, Quake's player hull (-16,-16,-24)..(16,16,32) and Quake's

@@ -1382,6 +1382,52 @@ static void test_model_holds_entities_and_faces(void **state)
     free(text);
 }
 
+/* axial_bevels_only (for comparison): a five-sided brush of E1M1 (brush
+ * 498 of tests/data/e1m1.map, by the sloped edge the demo video shows)
+ * has edges oblique to the axes; without their bevels the player hull
+ * holds every origin the exact one does and more. The option is 0 or 1. */
+static void test_axial_bevels_only_over_expands(void **state)
+{
+    (void)state;
+    static const char text[] =
+        "{\n\"classname\" \"worldspawn\"\n{\n"
+        "( 560 2736 120 ) ( 816 2736 120 ) ( 816 2736 96 ) TECH01_7 0 0 0 1 1\n"
+        "( 560 2760 120 ) ( 816 2760 120 ) ( 816 2736 120 ) TECH01_7 0 0 0 1 1\n"
+        "( 608 2736 120 ) ( 608 2736 96 ) ( 608 2760 96 ) TECH01_7 0 0 0 1 1\n"
+        "( 576 2736 96 ) ( 560 2760 120 ) ( 560 2736 96 ) TECH01_7 0 0 0 1 1\n"
+        "( 792 2760 96 ) ( 768 2736 96 ) ( 792 2760 112 ) TECH01_7 0 0 0 1 1\n"
+        "}\n}\n";
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_error err;
+    bsp_model *exact = bsp_compile_map(text, sizeof text - 1, &o, &err);
+    assert_non_null(exact);
+    o.axial_bevels_only = 1;
+    bsp_model *axial = bsp_compile_map(text, sizeof text - 1, &o, &err);
+    assert_non_null(axial);
+    const float mins[3] = {-16, -16, -24}, maxs[3] = {16, 16, 32};
+    const bsp_hull *he = bsp_model_hull_for_box(exact, 0, mins, maxs), *ha = bsp_model_hull_for_box(axial, 0, mins, maxs);
+    int more = 0, fewer = 0, solid = 0;
+    for (float x = 560; x <= 840; x += 2)
+        for (float y = 2700; y <= 2800; y += 2)
+            for (float z = 60; z <= 160; z += 2) {
+                const float p[3] = {x + 0.5f, y + 0.5f, z + 0.5f};
+                int ce = bsp_point_contents(exact, he, p), ca = bsp_point_contents(axial, ha, p);
+                solid += ce == BSP_CONTENTS_SOLID;
+                more += ca == BSP_CONTENTS_SOLID && ce != BSP_CONTENTS_SOLID;
+                fewer += ca != BSP_CONTENTS_SOLID && ce == BSP_CONTENTS_SOLID;
+            }
+    printf("axial bevels only: %d more solid origins, %d fewer, of %d solid\n", more, fewer, solid);
+    assert_true(solid > 0);
+    assert_true(more > 0);
+    assert_int_equal(fewer, 0);
+    bsp_model_free(exact);
+    bsp_model_free(axial);
+    o.axial_bevels_only = 2;
+    assert_null(bsp_compile_map(text, sizeof text - 1, &o, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "axial_bevels_only 2 is not 0 or 1");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1406,6 +1452,7 @@ int main(void)
         cmocka_unit_test(test_deterministic),
         cmocka_unit_test(test_memory_freed_and_nomem_paths),
         cmocka_unit_test(test_too_deep_tree_fails_cleanly),
+        cmocka_unit_test(test_axial_bevels_only_over_expands),
     };
     return cmocka_run_group_tests_name("compile", tests, NULL, NULL);
 }

@@ -898,6 +898,12 @@ static int bsp_is_facet(const double (*verts)[3], int nv, const double (*corners
 int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs[3],
                      bsp_plane_pool *pool, bsp_brush **out)
 {
+    return bsp_brush_expand_ex(b, mins, maxs, 1, pool, out);
+}
+
+int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double maxs[3], int edge_bevels,
+                        bsp_plane_pool *pool, bsp_brush **out)
+{
     *out = NULL;
     int status = BSP_ERR_NOMEM;
     bsp_vec_list verts = {0}, edges = {0}, normals = {0};
@@ -940,7 +946,7 @@ int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs
             if (bsp_vec_push_unique(&normals, n) != 0)
                 goto done;
         }
-    for (size_t e = 0; e < edges.num; e++)
+    for (size_t e = 0; e < (edge_bevels ? edges.num : 0); e++)
         for (int a = 0; a < 3; a++) {
             double axis[3] = {0, 0, 0}, n[3];
             axis[a] = 1;

@@ -216,6 +216,10 @@ int bsp_brush_from_planes(const bsp_dplane *planes, int num_planes, int contents
  * n.v plus the support of [-maxs, -mins] along n; candidates without a face
  * are dropped. Contents and line are copied. Returns BSP_OK or
  * BSP_ERR_NOMEM; *out is NULL only on failure. */
+/* bsp_brush_expand without the edge bevels when edge_bevels is 0: the
+ * sides and the axes only (bsp_compile_options.axial_bevels_only). */
+int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double maxs[3], int edge_bevels,
+                        bsp_plane_pool *pool, bsp_brush **out);
 int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs[3],
                      bsp_plane_pool *pool, bsp_brush **out);
 

@@ -1130,6 +1130,8 @@ int bsp_compile_check_options(const bsp_compile_options *opt, bsp_error *err)
                         BSP_MAX_HULLS);
     if (opt->splitter_samples < 0)
         return bsp_fail(err, BSP_ERR_RANGE, 0, "splitter_samples %d is negative", opt->splitter_samples);
+    if (opt->axial_bevels_only != 0 && opt->axial_bevels_only != 1)
+        return bsp_fail(err, BSP_ERR_RANGE, 0, "axial_bevels_only %d is not 0 or 1", opt->axial_bevels_only);
     for (int h = 0; h < opt->num_hulls; h++) {
         for (int k = 0; k < 3; k++) {
             float lo = opt->hull_mins[h][k], hi = opt->hull_maxs[h][k];
@@ -1304,7 +1306,7 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
                 bsp_brush *c = NULL;
                 int expanded = BSP_OK;
                 if (box)
-                    expanded = bsp_brush_expand(b, mins, maxs, &out->pool, &c);
+                    expanded = bsp_brush_expand_ex(b, mins, maxs, !opt->axial_bevels_only, &out->pool, &c);
                 else
                     c = bsp_brush_copy(b);
                 if (!c && expanded == BSP_OK && box) {

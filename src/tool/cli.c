@@ -3,6 +3,7 @@
  *
  *   bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]...
  *                   [--seed N] [--verbose] [--no-faces] [--no-entities]
+ *                   [--axial-bevels-only]   (for comparison: no edge bevels)
  *   bsphull info OUT.bsph
  *   bsphull contents OUT.bsph [--hull I] [--submodel S] < "x y z"
  *   bsphull trace OUT.bsph [--hull I] [--submodel S] < "x0 y0 z0 x1 y1 z1"
@@ -33,7 +34,7 @@
 static const char bsp_cli_usage_text[] =
     "usage:\n"
     "  bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]... [--seed N] [--verbose]\n"
-    "                  [--no-faces] [--no-entities]\n"
+    "                  [--no-faces] [--no-entities] [--axial-bevels-only]\n"
     "      default hulls: point; -16,-16,-24:16,16,32; -32,-32,-24:32,32,64\n"
     "      (given --hull boxes replace the box hulls; hull 0 is always the point hull)\n"
     "  bsphull info OUT.bsph\n"
@@ -180,6 +181,8 @@ static int bsp_cli_compile(int argc, char **argv)
             opt.store_faces = 0;
         } else if (strcmp(a, "--no-entities") == 0) {
             opt.store_entities = 0;
+        } else if (strcmp(a, "--axial-bevels-only") == 0) {
+            opt.axial_bevels_only = 1;
         } else if (a[0] == '-' && a[1] != '\0') {
             return bsp_cli_usage("compile: unknown option '%s'", a);
         } else if (!in) {
