@@ -2,7 +2,7 @@
 #
 #   make            runtime libbsphull (static + shared), libbsphull_compile, the tool (build/)
 #   make test       the cmocka suite and the symbol check (needs cmocka, pkg-config)
-#   make test-demo  the demo's tests (installs OSMesa, GLFW, libpng, Xvfb)
+#   make test-demo  the demo's tests (installs OSMesa, GLFW, libpng, Xvfb, ffmpeg)
 #   make check      the suite under ASan + UBSan (build-san/)
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
@@ -10,7 +10,7 @@
 #   make soak       long property runs (tests/soak/soak_*.c), name=value lines
 #   make coverage   the suite built with --coverage; line and branch coverage of src/
 #   make example    compile the bundled sample level and query it
-#   make demo       record a simulation and render it offscreen
+#   make demo       record a simulation and render it offscreen into demo/out/demo.mp4
 #   make install    PREFIX=/usr/local DESTDIR= : headers, libs, tool, .pc files
 
 SHELL   := /bin/bash
@@ -91,7 +91,7 @@ deps:
 	$(call need_pkgs,libcmocka-dev libzip-dev pkg-config)
 
 deps-demo:
-	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb)
+	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb ffmpeg)
 
 # ---- library and tool --------------------------------------------------------
 $(BUILD)/obj/runtime/%.o: src/runtime/%.c
@@ -331,14 +331,35 @@ $(BUILD)/tests/demo/%: $(BUILD)/tests/demo/%.o $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_
 	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC) $(CMOCKA_LIBS) \
 	  $(DEMO_TEST_LIBS) $(LDLIBS)
 
-# The viewer test starts the viewer program under Xvfb.
+# The viewer test starts the viewer program under Xvfb, the player test
+# the player (and ffmpeg, ffprobe when they are installed).
 $(BUILD)/tests/demo/test_view: $(BUILD)/demo/view
+$(BUILD)/tests/demo/test_player: $(BUILD)/demo/player $(BUILD)/demo/e1m1.bsph
+
+# demo/out/demo.mp4 (1280x720, 60 fps, H.264): the scripted walk on E1M1,
+# compiled here from tests/data/e1m1.map with the point hull, Quake's
+# player hull and the thrown balls' box, then 4 s at a sloped edge against
+# the hull without edge bevels (24 s in all); demo/out/balls/demo.mp4: the arena's 64
+# balls. Each with its contact_sheet.png; DEMO_FLAGS=--png adds the PNG
+# frames.
+DEMO_FLAGS ?=
+$(BUILD)/demo/e1m1.bsph: tests/data/e1m1.map $(TOOL)
+	@mkdir -p $(@D)
+	$(TOOL) compile $< -o $@ --hull -16,-16,-24:16,16,32 --hull -6,-6,-6:6,6,6 > /dev/null
+
+# The same level's player hull without edge bevels, for the comparison at
+# a sloped edge at the end of the video.
+$(BUILD)/demo/e1m1_axial.bsph: tests/data/e1m1.map $(TOOL)
+	@mkdir -p $(@D)
+	$(TOOL) compile $< -o $@ --hull -16,-16,-24:16,16,32 --axial-bevels-only --no-faces --no-entities > /dev/null
 
 demo: deps-demo
-	@$(MAKE) --no-print-directory all $(DEMO_PROGS)
-	@mkdir -p $(DEMO_OUT)
-	$(BUILD)/demo/record -o $(DEMO_OUT)/demo.bsplay
-	$(BUILD)/demo/player $(DEMO_OUT)/demo.bsplay -o $(DEMO_OUT)
+	@$(MAKE) --no-print-directory all $(DEMO_PROGS) $(BUILD)/demo/e1m1.bsph $(BUILD)/demo/e1m1_axial.bsph
+	@mkdir -p $(DEMO_OUT)/balls
+	$(BUILD)/demo/player --tour --level $(BUILD)/demo/e1m1.bsph --compare $(BUILD)/demo/e1m1_axial.bsph \
+	  -o $(DEMO_OUT) $(DEMO_FLAGS)
+	$(BUILD)/demo/record -o $(DEMO_OUT)/balls/demo.bsplay
+	$(BUILD)/demo/player $(DEMO_OUT)/balls/demo.bsplay -o $(DEMO_OUT)/balls $(DEMO_FLAGS)
 
 # ---- install -------------------------------------------------------------------
 install: all

@@ -40,6 +40,10 @@ typedef struct bsp_compile_options {
     int store_faces;                 /* keep the visible faces in the model (default 1) */
     int contents_rule;               /* BSP_CONTENTS_RULE_*: which side decides a
                                         brush's contents when its sides disagree */
+    int axial_bevels_only;           /* for comparison only (default 0): expand box hulls by the
+                                        brush's sides and the six axial planes alone, without the
+                                        edge bevels; at a sloped edge that hull reaches out past
+                                        the exact sum, so a box stops short of the brush */
 } bsp_compile_options;
 
 /// The first side whose texture is not hint/hintskip decides, as ericw-tools'

@@ -3,6 +3,7 @@
  *
  *   bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]...
  *                   [--seed N] [--contents-rule ericw|id] [--verbose] [--no-faces] [--no-entities]
+ *                   [--axial-bevels-only]   (for comparison: no edge bevels)
  *   bsphull import LEVEL.bsp -o OUT.bsph
  *   bsphull info OUT.bsph
  *   bsphull contents OUT.bsph [--hull I] [--submodel S] < "x y z"
@@ -43,7 +44,7 @@
 static const char bsp_cli_usage_text[] =
     "usage:\n"
     "  bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]... [--seed N] [--verbose]\n"
-    "                  [--no-faces] [--no-entities] [--contents-rule ericw|id]\n"
+    "                  [--no-faces] [--no-entities] [--contents-rule ericw|id] [--axial-bevels-only]\n"
     "      (--contents-rule: which side decides a brush whose sides disagree: ericw, the first\n"
     "       side not hint/hintskip (default); id, the last side)\n"
     "      default hulls: point; -16,-16,-24:16,16,32; -32,-32,-24:32,32,64\n"
@@ -267,6 +268,8 @@ static int bsp_cli_compile(const char *name, int argc, char **argv)
             opt.store_faces = 0;
         } else if (strcmp(a, "--no-entities") == 0) {
             opt.store_entities = 0;
+        } else if (strcmp(a, "--axial-bevels-only") == 0) {
+            opt.axial_bevels_only = 1;
         } else if (a[0] == '-' && a[1] != '\0') {
             return bsp_cli_usage("%s: unknown option '%s'", name, a);
         } else if (!in) {
