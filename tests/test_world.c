@@ -141,7 +141,7 @@ static void test_create_rejects_bad_trees(void **state)
     bsp_error err;
     bsp_node nodes[3] = {{0, {1, BSP_CONTENTS_SOLID}}, {0, {BSP_CONTENTS_EMPTY, -9}}, {0, {-1, -1}}};
     bsp_hull hull = {0, {0, 0, 0}, {0, 0, 0}, 2};
-    bsp_model m = {1, 3, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, NULL, 0};
+    bsp_model m = {1, 3, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, NULL, 0, NULL};
     assert_null(bsp_world_create(&m, &hull, &err));
     assert_int_equal(err.status, BSP_ERR_CONTENTS);
 
@@ -187,7 +187,7 @@ static void test_create_rejects_too_deep(void **state)
         nodes[i].child[1] = BSP_CONTENTS_SOLID;
     }
     bsp_hull hull = {0, {0, 0, 0}, {0, 0, 0}, N};
-    bsp_model hm = {1, N, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, NULL, 0};
+    bsp_model hm = {1, N, 1, 1, 0, one_planes, one_types, nodes, &hull, one_subs, NULL, 0, NULL};
     bsp_error err;
     assert_null(bsp_world_create(&hm, &hull, &err));
     assert_int_equal(err.status, BSP_ERR_DEPTH);

@@ -96,20 +96,26 @@ static int bsp_plane_type_of(const float n[3])
 #define BSP_QNODE_ALIGN 64
 
 typedef struct bsp_model_layout {
-    size_t planes, plane_types, nodes, hulls, submodels, qnodes, total;
+    size_t planes, plane_types, nodes, hulls, submodels, grids, cells, cells_per_grid, qnodes, total;
 } bsp_model_layout;
 
 /* Sections 16-byte aligned (bsp_mem_alloc's alignment; a plane stays in
  * one cache line); qnodes last, with slack to align them to 64 whatever
- * address the block gets. */
-static int bsp_model_layout_compute(size_t num_planes, size_t num_nodes, size_t num_hull_slots,
-                                    size_t num_submodels, bsp_model_layout *l)
+ * address the block gets. The entry grids (grid.h) of submodel 0's
+ * hulls come before them. */
+static int bsp_model_layout_compute(size_t num_planes, size_t num_nodes, size_t num_submodels,
+                                    size_t num_hulls, bsp_model_layout *l)
 {
-    size_t off = sizeof(struct bsp_model), qbytes;
-    if (bsp_size_take(&off, num_nodes, sizeof(bsp_node), 16, &l->nodes) ||
+    size_t off = sizeof(struct bsp_model), qbytes, slots, grids = num_submodels ? num_hulls : 0;
+    l->cells_per_grid = bsp_grid_cells_for(num_nodes);
+    if (bsp_size_mul(num_submodels, num_hulls, &slots) ||
+        bsp_size_take(&off, num_nodes, sizeof(bsp_node), 16, &l->nodes) ||
         bsp_size_take(&off, num_planes, sizeof(bsp_plane), 16, &l->planes) ||
-        bsp_size_take(&off, num_hull_slots, sizeof(bsp_hull), 16, &l->hulls) ||
+        bsp_size_take(&off, slots, sizeof(bsp_hull), 16, &l->hulls) ||
         bsp_size_take(&off, num_submodels, sizeof(bsp_submodel), 16, &l->submodels) ||
+        bsp_size_take(&off, grids, sizeof(bsp_grid), 16, &l->grids) ||
+        bsp_size_mul(grids, l->cells_per_grid, &qbytes) ||
+        bsp_size_take(&off, qbytes, sizeof(int32_t), 16, &l->cells) ||
         bsp_size_take(&off, num_planes, 1, 16, &l->plane_types) || bsp_size_align(&off, 16))
         return -1;
     l->qnodes = off;
@@ -126,9 +132,7 @@ static bsp_model *bsp_model_alloc(size_t num_planes, size_t num_nodes, size_t nu
                                   size_t num_hulls, bsp_error *err)
 {
     bsp_model_layout l;
-    size_t slots;
-    if (bsp_size_mul(num_submodels, num_hulls, &slots) ||
-        bsp_model_layout_compute(num_planes, num_nodes, slots, num_submodels, &l)) {
+    if (bsp_model_layout_compute(num_planes, num_nodes, num_submodels, num_hulls, &l)) {
         bsp_fail(err, BSP_ERR_NOMEM, 0, "model size overflows");
         return NULL;
     }
@@ -152,6 +156,13 @@ static bsp_model *bsp_model_alloc(size_t num_planes, size_t num_nodes, size_t nu
     if (mis)
         q += BSP_QNODE_ALIGN - mis; /* within the slack: block is 16-aligned */
     m->qnodes = (const bsp_qnode *)(block + q);
+    if (num_submodels && num_hulls) {
+        bsp_grid *g = (bsp_grid *)(block + l.grids);
+        int32_t *cells = (int32_t *)(void *)(block + l.cells);
+        for (size_t k = 0; k < num_hulls; k++)
+            g[k].entry = cells + k * l.cells_per_grid;
+        m->grids = g;
+    }
     m->bytes = l.total;
     return m;
 }
@@ -340,6 +351,9 @@ static int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
         q[i].plane = n->plane;
         q[i].type = m->plane_types[n->plane];
     }
+    if (m->grids)
+        for (uint32_t k = 0; k < m->num_hulls; k++)
+            bsp_grid_build(m, (int)k, (bsp_grid *)(uintptr_t)&m->grids[k], bsp_grid_cells_for(m->num_nodes));
     return BSP_OK;
 }
 

@@ -5,6 +5,7 @@
 #define BSP_MODEL_H
 
 #include "bsphull.h"
+#include "grid.h"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -49,6 +50,8 @@ struct bsp_model {
     const bsp_qnode *qnodes;     /* [num_nodes], same order as nodes; NULL only in a
                                     model assembled by hand (contents then walks nodes[]) */
     size_t bytes;                /* size of this single allocation */
+    const bsp_grid *grids;       /* [num_hulls]: entry grids of submodel 0's hulls (grid.h),
+                                    derived like qnodes; NULL in a model assembled by hand */
 };
 
 /* True when h points into m's hull table. Inline: the query side checks
@@ -60,6 +63,13 @@ static inline int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
     uintptr_t a = (uintptr_t)m->hulls, p = (uintptr_t)h;
     size_t slots = (size_t)m->num_submodels * m->num_hulls;
     return p >= a && p - a < slots * sizeof *h && (p - a) % sizeof *h == 0;
+}
+
+/* The entry grid of hull h, or NULL (h not a world hull, or no grids). */
+static inline const bsp_grid *bsp_model_grid(const bsp_model *m, const bsp_hull *h)
+{
+    size_t k = (size_t)(h - m->hulls);
+    return m->grids && k < m->num_hulls ? &m->grids[k] : NULL;
 }
 
 /* Strength order of contents: solid > lava > slime > water > sky > empty.

@@ -21,6 +21,10 @@
  * loop with one shared leaf test and an "unlikely" hint (-5%, -3%), two
  * levels per step (-10%, -43%).
  *
+ * Both start at the cell of the entry grid (grid.h) that holds the point,
+ * when the hull has one: on E1M1 that leaves 3.2 nodes a uniform random
+ * point instead of 10.8, and 44% of the points need no node at all.
+ *
  * bsp_point_contents_many walks BSP_QUERY_LANES points at a time, one step
  * of each in turn, refilling a lane as soon as its point reaches a leaf:
  * the lanes' loads are independent, so their latencies overlap. There the
@@ -70,6 +74,19 @@ static int32_t bsp_walk_nodes(const bsp_model *m, int32_t n, const float p[3])
     return n;
 }
 
+/* Where a walk for p may start: the entry grid's cell (grid.h), which in
+ * most cells of a real level is the leaf itself, else the root. */
+static inline int32_t bsp_query_start(const bsp_model *m, const bsp_hull *h, const float p[3])
+{
+    const bsp_grid *g = bsp_model_grid(m, h);
+    if (g) {
+        int32_t c = bsp_grid_cell(g, p);
+        if (c >= 0)
+            return g->entry[c];
+    }
+    return h->root;
+}
+
 int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
     int usable = p && bsp_model_owns_hull(m, h);
@@ -78,7 +95,7 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
         return BSP_CONTENTS_SOLID;
     if (!m->qnodes)
         return bsp_walk_nodes(m, h->root, p);
-    return bsp_walk(m->qnodes, h->root, p);
+    return bsp_walk(m->qnodes, bsp_query_start(m, h, p), p);
 }
 
 /* One step of one lane: a node lane descends a level; a lane at a leaf
@@ -103,7 +120,8 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
     do {                                                                                                 \
         if (next < n) {                                                                                  \
             ix = next++;                                                                                 \
-            nd = bsp_point_finite(points + 3 * ix) ? root : BSP_CONTENTS_SOLID;                          \
+            nd = bsp_point_finite(points + 3 * ix) ? bsp_query_start(m, h, points + 3 * ix)              \
+                                                   : BSP_CONTENTS_SOLID;                                 \
         } else {                                                                                         \
             ix = n;                                                                                      \
             live--;                                                                                      \
@@ -121,7 +139,6 @@ void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h, const float 
             out[i] = BSP_CONTENTS_SOLID;
         return;
     }
-    const int32_t root = h->root;
     const bsp_qnode *q = m->qnodes;
     if (!q) {
         for (size_t i = 0; i < n; i++)

@@ -1,0 +1,48 @@
+/* The entry grid: a coarse uniform grid over each world hull (submodel 0)
+ * whose cells hold the deepest node whose region contains the whole cell,
+ * or the contents of the leaf that does. A point query or a sweep inside
+ * one cell starts there instead of at the root. Derived from the tree when
+ * a model is built or loaded (never stored in the file). Built by grid.c,
+ * read by query.c and trace.c. */
+#ifndef BSP_GRID_H
+#define BSP_GRID_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* Cells one hull's grid may have, at most (4 bytes each). */
+#define BSP_GRID_MAX_CELLS (1u << 16)
+
+typedef struct bsp_grid {
+    float origin[3];      /* the grid's low corner */
+    float scale[3];       /* cells per unit along each axis */
+    float limit[3];       /* dim[] as floats, for the range test */
+    int32_t dim[3];       /* cells per axis; all 0 when the hull has no grid */
+    int32_t *entry;       /* [dim[0] * dim[1] * dim[2]], x fastest: node >= 0 or contents < 0 */
+} bsp_grid;
+
+struct bsp_model;
+
+/* Cells each world hull's grid gets in a model of num_nodes nodes. */
+size_t bsp_grid_cells_for(size_t num_nodes);
+
+/* Builds the grid of world hull k of m (submodel 0, hull k) into g, whose
+ * entry points to room for `budget` cells. The model must be valid. Leaves
+ * g without cells (dim 0) for a hull too small to gain from one. No
+ * allocation. */
+void bsp_grid_build(const struct bsp_model *m, int k, bsp_grid *g, size_t budget);
+
+/* The cell of p, or -1 when p lies outside the grid (or is NaN). Its
+ * arithmetic is the one grid.c sizes its safety margin on. */
+static inline int32_t bsp_grid_cell(const bsp_grid *g, const float p[3])
+{
+    float fx = (p[0] - g->origin[0]) * g->scale[0];
+    float fy = (p[1] - g->origin[1]) * g->scale[1];
+    float fz = (p[2] - g->origin[2]) * g->scale[2];
+    if (!(fx >= 0.0f && fx < g->limit[0] && fy >= 0.0f && fy < g->limit[1] && fz >= 0.0f &&
+          fz < g->limit[2]))
+        return -1;
+    return ((int32_t)fz * g->dim[1] + (int32_t)fy) * g->dim[0] + (int32_t)fx;
+}
+
+#endif

@@ -1,0 +1,242 @@
+/* The entry grid (src/runtime/grid.c): queries that start at a cell's
+ * entry answer bit for bit what the same queries answer from the root.
+ * The reference is the library itself on a copy of the model without
+ * grids, so any difference is the grid's. Seeded; a failure prints the
+ * level, hull and seed. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "bsphull_compile.h"
+#include "levelgen.h"
+#include "model.h"
+#include "testutil.h"
+
+static bsp_model *grid_level(const char *path, uint64_t seed, int brushes)
+{
+    size_t len;
+    char *text;
+    if (path) {
+        text = bsp_test_read_file(path, &len);
+    } else {
+        bsp_levelgen_options o = bsp_levelgen_defaults();
+        o.num_brushes = brushes;
+        text = bsp_levelgen(seed, &o, &len);
+    }
+    assert_non_null(text);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    assert_non_null(m);
+    return m;
+}
+
+/* A point near a cell boundary of g: on it, or a few float steps off. */
+static float grid_boundary_coord(const bsp_grid *g, int a, bsp_test_rng *rng)
+{
+    int i = bsp_test_rng_int(rng, 0, g->dim[a]);
+    float x = (float)((double)g->origin[a] + i / (double)g->scale[a]);
+    int steps = bsp_test_rng_int(rng, -3, 3);
+    for (; steps < 0; steps++)
+        x = nextafterf(x, -INFINITY);
+    for (; steps > 0; steps--)
+        x = nextafterf(x, INFINITY);
+    return x;
+}
+
+/* A point exactly on (or one float step off) the plane of a random node
+ * of hull h, the hardest place for the grid's side test. */
+static void grid_on_plane(const bsp_model *m, const bsp_hull *h, const bsp_grid *g, bsp_test_rng *rng,
+                          float p[3])
+{
+    for (int a = 0; a < 3; a++)
+        p[a] = (float)bsp_test_rng_uniform(rng, g->origin[a], g->origin[a] + g->limit[a] / g->scale[a]);
+    int32_t n = h->root + bsp_test_rng_int(rng, 0, 63);
+    if ((uint32_t)n >= m->num_nodes)
+        n = h->root;
+    const bsp_qnode *q = &m->qnodes[n];
+    /* solve for the axis with the largest normal component */
+    int a = 0;
+    for (int c = 1; c < 3; c++)
+        if (fabsf(q->normal[c]) > fabsf(q->normal[a]))
+            a = c;
+    double rest = q->dist;
+    for (int c = 0; c < 3; c++)
+        if (c != a)
+            rest -= (double)q->normal[c] * p[c];
+    p[a] = (float)(rest / q->normal[a]);
+    int step = bsp_test_rng_int(rng, -1, 1);
+    if (step)
+        p[a] = nextafterf(p[a], step * INFINITY);
+}
+
+static void grid_random_point(const bsp_model *m, const bsp_hull *h, const bsp_grid *g, bsp_test_rng *rng,
+                              int kind, float p[3])
+{
+    for (int a = 0; a < 3; a++) {
+        /* a little beyond the grid too, where queries start at the root */
+        double span = g->limit[a] / g->scale[a];
+        p[a] = (float)bsp_test_rng_uniform(rng, g->origin[a] - 0.05 * span, g->origin[a] + 1.05 * span);
+    }
+    if (kind == 1)
+        for (int a = 0; a < 3; a++)
+            p[a] = grid_boundary_coord(g, a, rng);
+    else if (kind == 2)
+        p[bsp_test_rng_int(rng, 0, 2)] = grid_boundary_coord(g, bsp_test_rng_int(rng, 0, 2), rng);
+    else if (kind == 3)
+        grid_on_plane(m, h, g, rng, p);
+}
+
+static int grid_same_trace(const bsp_trace *a, const bsp_trace *b)
+{
+    return a->status == b->status && memcmp(&a->fraction, &b->fraction, sizeof a->fraction) == 0 &&
+           memcmp(a->end, b->end, sizeof a->end) == 0 &&
+           memcmp(&a->plane, &b->plane, sizeof a->plane) == 0 && a->contents == b->contents &&
+           a->start_solid == b->start_solid && a->all_solid == b->all_solid;
+}
+
+/* Every world hull of m: points (uniform, on cell corners, on cell faces,
+ * on node planes) and short sweeps, with and without the grid. */
+static void grid_check_level(const bsp_model *m, const char *name, uint64_t seed)
+{
+    bsp_model bare = *m;
+    bare.grids = NULL;
+    enum { POINTS = 4000 };
+    static float pts[3 * POINTS];
+    static int many[POINTS];
+    int gridded = 0;
+    for (uint32_t k = 0; k < m->num_hulls; k++) {
+        const bsp_hull *h = bsp_model_hull(m, 0, (int)k);
+        const bsp_grid *g = &m->grids[k];
+        if (g->dim[0] == 0)
+            continue;
+        gridded++;
+        bsp_test_rng rng;
+        bsp_test_rng_seed(&rng, seed * 31 + k);
+        for (int i = 0; i < POINTS; i++) {
+            float *p = pts + 3 * i;
+            grid_random_point(m, h, g, &rng, i % 4, p);
+            int got = bsp_point_contents(m, h, p), want = bsp_point_contents(&bare, h, p);
+            if (got != want) {
+                fprintf(stderr, "%s seed %llu hull %u: point %d (%.9g %.9g %.9g): %d with the grid, %d without\n",
+                        name, (unsigned long long)seed, k, i, p[0], p[1], p[2], got, want);
+                fail();
+            }
+        }
+        bsp_point_contents_many(m, h, pts, POINTS, many);
+        for (int i = 0; i < POINTS; i++)
+            if (many[i] != bsp_point_contents(&bare, h, pts + 3 * i)) {
+                fprintf(stderr, "%s seed %llu hull %u: many differs at point %d\n", name,
+                        (unsigned long long)seed, k, i);
+                fail();
+            }
+        for (int i = 0; i < POINTS; i++) {
+            float s[3], e[3];
+            grid_random_point(m, h, g, &rng, i % 4, s);
+            double len = bsp_test_rng_uniform(&rng, 0.0, 40.0);
+            for (int a = 0; a < 3; a++)
+                e[a] = s[a] + (float)(len * bsp_test_rng_uniform(&rng, -1.0, 1.0));
+            if (i % 8 == 7) /* ending on a cell boundary */
+                e[i % 3] = grid_boundary_coord(g, i % 3, &rng);
+            bsp_trace got = bsp_trace_line(m, h, s, e), want = bsp_trace_line(&bare, h, s, e);
+            if (!grid_same_trace(&got, &want)) {
+                fprintf(stderr,
+                        "%s seed %llu hull %u: sweep %d (%.9g %.9g %.9g)->(%.9g %.9g %.9g): fraction %.9g "
+                        "with the grid, %.9g without\n",
+                        name, (unsigned long long)seed, k, i, s[0], s[1], s[2], e[0], e[1], e[2],
+                        got.fraction, want.fraction);
+                fail();
+            }
+        }
+    }
+    assert_true(gridded > 0);
+}
+
+static void test_grid_e1m1_same_answers(void **state)
+{
+    (void)state;
+    bsp_model *m = grid_level("data/e1m1.map", 0, 0);
+    grid_check_level(m, "e1m1", 1);
+    bsp_model_free(m);
+}
+
+static void test_grid_generated_same_answers(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 1; seed <= 4; seed++) {
+        bsp_model *m = grid_level(NULL, seed, 150);
+        grid_check_level(m, "levelgen", seed);
+        bsp_model_free(m);
+    }
+}
+
+/* The grid does what it is for: on E1M1 a good share of the cells are one
+ * leaf, and no cell of a hull starts above its root or outside its tree. */
+static void test_grid_cells(void **state)
+{
+    (void)state;
+    bsp_model *m = grid_level("data/e1m1.map", 0, 0);
+    for (uint32_t k = 0; k < m->num_hulls; k++) {
+        const bsp_hull *h = bsp_model_hull(m, 0, (int)k);
+        const bsp_grid *g = &m->grids[k];
+        long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaves = 0;
+        assert_true(cells > 1000 && (size_t)cells <= bsp_grid_cells_for(m->num_nodes));
+        for (long c = 0; c < cells; c++) {
+            int32_t n = g->entry[c];
+            if (n < 0) {
+                leaves++;
+                assert_true(n >= BSP_CONTENTS_SKY);
+            } else {
+                assert_true(n >= h->root && (uint32_t)n < m->num_nodes);
+            }
+        }
+        assert_true(leaves * 3 > cells);
+    }
+    /* a point inside the grid finds its cell; one outside none */
+    const bsp_grid *g = &m->grids[0];
+    float inside[3] = {g->origin[0] + 0.5f / g->scale[0], g->origin[1] + 0.5f / g->scale[1],
+                       g->origin[2] + 0.5f / g->scale[2]};
+    assert_int_equal(bsp_grid_cell(g, inside), 0);
+    float outside[3] = {g->origin[0] - 1.0f, inside[1], inside[2]};
+    assert_int_equal(bsp_grid_cell(g, outside), -1);
+    float nan3[3] = {NAN, inside[1], inside[2]};
+    assert_int_equal(bsp_grid_cell(g, nan3), -1);
+    bsp_model_free(m);
+}
+
+/* A small level's hulls get no grid: it would cost more than it saves. */
+static void test_grid_none_for_small_models(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_test_read_file("data/room.map", &len);
+    assert_non_null(text);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    assert_non_null(m);
+    assert_true(m->num_nodes < 64 * m->num_hulls);
+    for (uint32_t k = 0; k < m->num_hulls; k++)
+        assert_int_equal(m->grids[k].dim[0], 0);
+    const float p[3] = {0, 0, 64};
+    assert_int_equal(bsp_point_contents(m, bsp_model_hull(m, 0, 0), p), BSP_CONTENTS_EMPTY);
+    bsp_model_free(m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_grid_e1m1_same_answers),
+        cmocka_unit_test(test_grid_generated_same_answers),
+        cmocka_unit_test(test_grid_cells),
+        cmocka_unit_test(test_grid_none_for_small_models),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
