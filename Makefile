@@ -4,6 +4,7 @@
 #   make test       the cmocka suite
 #   make check      the suite under ASan + UBSan (build-san/)
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
+#   make bench-counts  per-query instructions, cache misses, branch misses (callgrind)
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
 #   make soak       long property runs (tests/soak/soak_*.c), name=value lines
@@ -55,7 +56,7 @@ COMPILE_SHARED = $(BUILD)/libbsphull_compile.so
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all test check bench bench-deps fuzz soak example demo install clean deps deps-demo
+.PHONY: all test check bench bench-counts bench-deps fuzz soak example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(COMPILE_SHARED) $(TOOL)
 
@@ -173,6 +174,38 @@ bench: all $(BENCH_BIN)
 	@if $(MAKE) -s --no-print-directory bench-deps 2>/dev/null && command -v $(CXX) >/dev/null; then \
 	  $(MAKE) --no-print-directory $(RIVAL_BIN) && (cd tests && ../$(RIVAL_BIN)); \
 	else echo "skipping rival bench: install libembree-dev libbullet-dev"; fi
+
+# Counts that do not move with the machine's load (HW counters are not
+# available here): callgrind's cache and branch simulation over one query
+# set per kind (tests/bench/bench_counts.c), collecting only the query
+# loop; per query: instructions (Ir), L1 and last-level data read misses
+# (D1mr, DLmr), mispredicted conditional branches (Bcm), walking from the
+# root and from the entry grid.
+# Built like the library (-O2, no -march=native: valgrind does not decode
+# every instruction of this machine, AVX-512 among them).
+COUNTS_BIN = $(BUILD)/counts/bench_counts
+COUNTS_EVENTS = Ir D1mr DLmr Bcm
+
+$(COUNTS_BIN): tests/bench/bench_counts.c $(SUPPORT_OBJ) $(LIBS_STATIC)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(TEST_INC) -o $@ $< $(SUPPORT_OBJ) $(LIBS_STATIC) $(LDLIBS)
+
+bench-counts: all $(COUNTS_BIN)
+	@command -v valgrind >/dev/null || { echo "make bench-counts needs valgrind"; exit 1; }
+	@(cd tests && ../$(COUNTS_BIN) --save ../$(BUILD)/counts) || exit 1
+	@for lv in e1m1 gen3000; do for k in contents short long; do for g in 0 1; do \
+	  out=$(BUILD)/counts/callgrind.$$lv.$$k.$$g; \
+	  n=$$(cd tests && valgrind --tool=callgrind --cache-sim=yes --branch-sim=yes \
+	    --toggle-collect='bench_counts_loop*' --callgrind-out-file=../$$out \
+	    ../$(COUNTS_BIN) --loop $$k ../$(BUILD)/counts/$$lv.bsph $$g 2>/dev/null | sed -n 's/^queries=//p'); \
+	  [ -n "$$n" ] || { echo "bench_counts --loop $$k $$lv failed"; exit 1; }; \
+	  from=$$([ $$g = 1 ] && echo grid || echo root); \
+	  awk -v n=$$n -v pre="callgrind_$${lv}_point_$${k}_$$from" -v want="$(COUNTS_EVENTS)" \
+	    '/^events:/ { for (i = 2; i <= NF; i++) ev[i - 1] = $$i } \
+	     /^(summary|totals):/ { for (i = 2; i <= NF; i++) tot[ev[i - 1]] = $$i } \
+	     END { c = split(want, w, " "); for (i = 1; i <= c; i++) printf "%s_%s=%.2f per query\n", pre, w[i], tot[w[i]] / n }' \
+	    $$out || exit 1; \
+	done; done; done
 
 # tests/bench/rival.cpp (C++17, the only C++ program): Embree and Bullet on
 # the level and queries of bench_trace; needs libembree-dev, libbullet-dev.

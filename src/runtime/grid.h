@@ -32,15 +32,18 @@ size_t bsp_grid_cells_for(size_t num_nodes);
  * allocation. */
 void bsp_grid_build(const struct bsp_model *m, int k, bsp_grid *g, size_t budget);
 
-/* The cell of p, or -1 when p lies outside the grid (or is NaN). Its
- * arithmetic is the one grid.c sizes its safety margin on. */
+/* The cell of p, or -1 when p lies outside the grid or is not finite (NaN
+ * fails every comparison, an infinity the range). Its arithmetic is the
+ * one grid.c sizes its safety margin on. The six tests are combined
+ * without branches: a point's side of each is as random as the point. */
 static inline int32_t bsp_grid_cell(const bsp_grid *g, const float p[3])
 {
     float fx = (p[0] - g->origin[0]) * g->scale[0];
     float fy = (p[1] - g->origin[1]) * g->scale[1];
     float fz = (p[2] - g->origin[2]) * g->scale[2];
-    if (!(fx >= 0.0f && fx < g->limit[0] && fy >= 0.0f && fy < g->limit[1] && fz >= 0.0f &&
-          fz < g->limit[2]))
+    int in = (fx >= 0.0f) & (fx < g->limit[0]) & (fy >= 0.0f) & (fy < g->limit[1]) & (fz >= 0.0f) &
+             (fz < g->limit[2]);
+    if (!in)
         return -1;
     return ((int32_t)fz * g->dim[1] + (int32_t)fy) * g->dim[0] + (int32_t)fx;
 }

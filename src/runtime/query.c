@@ -91,11 +91,21 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
     int usable = p && bsp_model_owns_hull(m, h);
     assert(usable);
-    if (!usable || !bsp_point_finite(p))
+    if (!usable)
+        return BSP_CONTENTS_SOLID;
+    /* A point the grid holds is finite: its test comes first, so that the
+     * common case skips the separate finiteness check. */
+    const bsp_grid *g = bsp_model_grid(m, h);
+    if (g && m->qnodes) {
+        int32_t c = bsp_grid_cell(g, p);
+        if (c >= 0)
+            return bsp_walk(m->qnodes, g->entry[c], p);
+    }
+    if (!bsp_point_finite(p))
         return BSP_CONTENTS_SOLID;
     if (!m->qnodes)
         return bsp_walk_nodes(m, h->root, p);
-    return bsp_walk(m->qnodes, bsp_query_start(m, h, p), p);
+    return bsp_walk(m->qnodes, h->root, p);
 }
 
 /* One step of one lane: a node lane descends a level; a lane at a leaf

@@ -1,0 +1,323 @@
+/* Where the query time goes, in counts rather than seconds: nodes visited
+ * per query kind, with and without the entry grid (src/runtime/grid.c), and
+ * the grid's own figures. Prints name=value lines.
+ *
+ *   bench_counts                 the counts, on E1M1 and a generated level
+ *   bench_counts --save DIR      compiles both and writes DIR/e1m1.bsph,
+ *                                DIR/gen3000.bsph
+ *   bench_counts --loop KIND FILE GRID
+ *                                loads FILE and runs one query set of KIND
+ *                                (contents, short, long) in
+ *                                bench_counts_loop, with the grid (GRID 1)
+ *                                or from the root (0): `make bench-counts`
+ *                                runs this under callgrind's cache and
+ *                                branch simulation, collecting only that
+ *                                function, and prints instructions, cache
+ *                                misses and mispredicted branches per query.
+ *
+ * Nodes are counted by walks written here that take the library's path:
+ * a point walk is one path, and a sweep's count is the FAQ's recursive
+ * front-to-back walk (1.27), which cuts the segment where the library's
+ * walk does, stopping at the first blocking leaf after a free one. */
+#include "bsphull_compile.h"
+#include "levelgen.h"
+#include "model.h"
+#include "testutil.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define BENCH_COUNTS_POINTS 100000
+#define BENCH_COUNTS_SWEEPS 20000
+
+static volatile double bench_counts_sink;
+
+/* Nodes a point walk from n visits. */
+static int bench_counts_point_nodes(const bsp_qnode *q, int32_t n, const float p[3])
+{
+    int k = 0;
+    while (n >= 0) {
+        const bsp_qnode *x = &q[n];
+        float d = x->normal[0] * p[0] + x->normal[1] * p[1] + x->normal[2] * p[2] - x->dist;
+        n = x->child[d < 0.0f];
+        k++;
+    }
+    return k;
+}
+
+typedef struct bench_counts_sweep {
+    const bsp_qnode *q;
+    const float *s, *e;
+    int state; /* 0 first leaf, 1 starting solid, 2 free */
+    long nodes;
+} bench_counts_sweep;
+
+/* Returns 1 at the hit. Recursion is fine here: this is a bench. */
+static int bench_counts_sweep_walk(bench_counts_sweep *w, int32_t n, float t0, float t1)
+{
+    if (n < 0) {
+        int solid = n == BSP_CONTENTS_SOLID || n == BSP_CONTENTS_SKY;
+        if (solid && w->state == 2)
+            return 1;
+        if (solid && w->state == 0)
+            w->state = 1;
+        if (!solid)
+            w->state = 2;
+        return 0;
+    }
+    w->nodes++;
+    const bsp_qnode *x = &w->q[n];
+    float ds, de;
+    if (x->type < 3) {
+        ds = w->s[x->type] - x->dist;
+        de = w->e[x->type] - x->dist;
+    } else {
+        ds = x->normal[0] * w->s[0] + x->normal[1] * w->s[1] + x->normal[2] * w->s[2] - x->dist;
+        de = x->normal[0] * w->e[0] + x->normal[1] * w->e[1] + x->normal[2] * w->e[2] - x->dist;
+    }
+    if (ds >= 0 && de >= 0)
+        return bench_counts_sweep_walk(w, x->child[0], t0, t1);
+    if (ds < 0 && de < 0)
+        return bench_counts_sweep_walk(w, x->child[1], t0, t1);
+    int side = ds < 0;
+    float tc = ds / (ds - de);
+    if (tc >= t1 && t1 < 1)
+        return bench_counts_sweep_walk(w, x->child[side], t0, t1);
+    if (tc <= t0 && t0 > 0)
+        return bench_counts_sweep_walk(w, x->child[side ^ 1], t0, t1);
+    if (bench_counts_sweep_walk(w, x->child[side], t0, tc))
+        return 1;
+    return bench_counts_sweep_walk(w, x->child[side ^ 1], tc, t1);
+}
+
+static long bench_counts_sweep_nodes(const bsp_model *m, int32_t start, const float s[3], const float e[3])
+{
+    bench_counts_sweep w = {m->qnodes, s, e, 0, 0};
+    bench_counts_sweep_walk(&w, start, 0.0f, 1.0f);
+    return w.nodes;
+}
+
+/* The node a short sweep starts at: as bsp_trace_start in trace.c. */
+static int32_t bench_counts_sweep_start(const bsp_model *m, const bsp_hull *h, const float s[3],
+                                        const float e[3])
+{
+    const bsp_grid *g = bsp_model_grid(m, h);
+    int32_t c = g ? bsp_grid_cell(g, s) : -1;
+    return c >= 0 && c == bsp_grid_cell(g, e) ? g->entry[c] : h->root;
+}
+
+static int32_t bench_counts_point_start(const bsp_model *m, const bsp_hull *h, const float p[3])
+{
+    const bsp_grid *g = bsp_model_grid(m, h);
+    int32_t c = g ? bsp_grid_cell(g, p) : -1;
+    return c >= 0 ? g->entry[c] : h->root;
+}
+
+typedef struct bench_counts_set {
+    float *a, *b; /* points, or sweep starts and ends */
+    int n;
+} bench_counts_set;
+
+static int bench_counts_free(const bsp_model *m, const bsp_hull *h, const float p[3])
+{
+    int c = bsp_point_contents(m, h, p);
+    return c != BSP_CONTENTS_SOLID && c != BSP_CONTENTS_SKY;
+}
+
+static void bench_counts_free_point(const bsp_model *m, const bsp_hull *h, const float mins[3],
+                                    const float maxs[3], bsp_test_rng *r, float p[3])
+{
+    for (int tries = 0; tries < 100000; tries++) {
+        for (int a = 0; a < 3; a++)
+            p[a] = (float)bsp_test_rng_uniform(r, mins[a], maxs[a]);
+        if (bench_counts_free(m, h, p))
+            return;
+    }
+}
+
+/* kind 0: uniform points in the bounds grown by 64 (bench_query's set);
+ * 1: sweeps of 1-40 units from free points; 2: between two free points
+ * (bench_trace's sets), all in the point hull. */
+static int bench_counts_make(const bsp_model *m, int kind, bench_counts_set *set)
+{
+    const bsp_hull *h = bsp_model_hull(m, 0, 0);
+    float mins[3], maxs[3];
+    bsp_model_submodel_bounds(m, 0, mins, maxs);
+    set->n = kind == 0 ? BENCH_COUNTS_POINTS : BENCH_COUNTS_SWEEPS;
+    set->a = malloc(3 * sizeof(float) * (size_t)set->n);
+    set->b = malloc(3 * sizeof(float) * (size_t)set->n);
+    if (!set->a || !set->b)
+        return 1;
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 0xC0FFEE + (uint64_t)kind);
+    for (int i = 0; i < set->n; i++) {
+        float *a = set->a + 3 * i, *b = set->b + 3 * i;
+        if (kind == 0) {
+            for (int c = 0; c < 3; c++)
+                a[c] = (float)bsp_test_rng_uniform(&r, mins[c] - 64.0, maxs[c] + 64.0);
+            continue;
+        }
+        bench_counts_free_point(m, h, mins, maxs, &r, a);
+        if (kind == 2) {
+            bench_counts_free_point(m, h, mins, maxs, &r, b);
+            continue;
+        }
+        double d[3], l;
+        do {
+            for (int c = 0; c < 3; c++)
+                d[c] = bsp_test_rng_uniform(&r, -1, 1);
+            l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        } while (l < 0.1 || l > 1);
+        double len = bsp_test_rng_uniform(&r, 1, 40);
+        for (int c = 0; c < 3; c++)
+            b[c] = (float)(a[c] + d[c] / l * len);
+    }
+    return 0;
+}
+
+static void bench_counts_set_free(bench_counts_set *set)
+{
+    free(set->a);
+    free(set->b);
+}
+
+static bsp_model *bench_counts_level(int which)
+{
+    size_t len;
+    char *text;
+    if (which == 0) {
+        text = bsp_test_read_file("data/e1m1.map", &len);
+    } else {
+        bsp_levelgen_options o = bsp_levelgen_defaults();
+        o.num_brushes = 3000;
+        o.extent = 4096;
+        text = bsp_levelgen(1, &o, &len);
+    }
+    if (!text)
+        return NULL;
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    if (!m)
+        fprintf(stderr, "bench_counts: compile failed: %s\n", err.message);
+    return m;
+}
+
+static const char *const bench_counts_level_names[2] = {"e1m1", "gen3000"};
+static const char *const bench_counts_kind_names[3] = {"contents", "short", "long"};
+
+static void bench_counts_report(const bsp_model *m, const char *name)
+{
+    for (uint32_t k = 0; k < m->num_hulls; k++) {
+        const bsp_grid *g = &m->grids[k];
+        long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaves = 0;
+        for (long c = 0; c < cells; c++)
+            leaves += g->entry[c] < 0;
+        printf("counts_%s_hull%u_grid_cells=%ld cells\n", name, k, cells);
+        printf("counts_%s_hull%u_grid_bytes=%ld bytes\n", name, k, cells * 4);
+        printf("counts_%s_hull%u_grid_leaf_cells=%.3f fraction\n", name, k, cells ? (double)leaves / cells : 0.0);
+    }
+    const bsp_hull *h = bsp_model_hull(m, 0, 0);
+    for (int kind = 0; kind < 3; kind++) {
+        bench_counts_set set;
+        if (bench_counts_make(m, kind, &set)) {
+            bench_counts_set_free(&set);
+            return;
+        }
+        double root = 0, grid = 0, below = 0;
+        for (int i = 0; i < set.n; i++) {
+            const float *a = set.a + 3 * i, *b = set.b + 3 * i;
+            int32_t start = kind == 0 ? bench_counts_point_start(m, h, a)
+                                      : kind == 1 ? bench_counts_sweep_start(m, h, a, b) : h->root;
+            below += start != h->root;
+            if (kind == 0) {
+                root += bench_counts_point_nodes(m->qnodes, h->root, a);
+                grid += bench_counts_point_nodes(m->qnodes, start, a);
+            } else {
+                root += (double)bench_counts_sweep_nodes(m, h->root, a, b);
+                grid += (double)bench_counts_sweep_nodes(m, start, a, b);
+            }
+        }
+        const char *kn = bench_counts_kind_names[kind];
+        printf("counts_%s_point_%s_nodes_from_root=%.2f nodes/query\n", name, kn, root / set.n);
+        printf("counts_%s_point_%s_nodes=%.2f nodes/query\n", name, kn, grid / set.n);
+        printf("counts_%s_point_%s_started_below_root=%.3f fraction\n", name, kn, below / set.n);
+        bench_counts_set_free(&set);
+    }
+}
+
+/* The function callgrind collects: one pass over the set. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static double bench_counts_loop(const bsp_model *m, int kind, const bench_counts_set *set)
+{
+    const bsp_hull *h = bsp_model_hull(m, 0, 0);
+    double sum = 0;
+    for (int i = 0; i < set->n; i++) {
+        if (kind == 0)
+            sum += bsp_point_contents(m, h, set->a + 3 * i);
+        else
+            sum += bsp_trace_line(m, h, set->a + 3 * i, set->b + 3 * i).fraction;
+    }
+    return sum;
+}
+
+static int bench_counts_run_loop(const char *kind_name, const char *path, int grid)
+{
+    int kind = -1;
+    for (int k = 0; k < 3; k++)
+        if (strcmp(kind_name, bench_counts_kind_names[k]) == 0)
+            kind = k;
+    bsp_error err;
+    bsp_model *m = bsp_model_load(path, &err);
+    if (kind < 0 || !m) {
+        fprintf(stderr, "bench_counts: %s\n", m ? "kind is contents, short or long" : err.message);
+        bsp_model_free(m);
+        return 1;
+    }
+    bench_counts_set set;
+    int status = bench_counts_make(m, kind, &set);
+    if (status == 0) {
+        bsp_model bare = *m;
+        bare.grids = NULL;
+        bench_counts_sink = bench_counts_loop(grid ? m : &bare, kind, &set);
+        printf("queries=%d\n", set.n);
+    }
+    bench_counts_set_free(&set);
+    bsp_model_free(m);
+    return status;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc == 5 && strcmp(argv[1], "--loop") == 0)
+        return bench_counts_run_loop(argv[2], argv[3], atoi(argv[4]));
+    int save = argc == 3 && strcmp(argv[1], "--save") == 0;
+    if (argc != 1 && !save) {
+        fprintf(stderr, "usage: bench_counts [--save DIR | --loop contents|short|long FILE 0|1]\n");
+        return 2;
+    }
+    for (int l = 0; l < 2; l++) {
+        bsp_model *m = bench_counts_level(l);
+        if (!m)
+            return 1;
+        int status = 0;
+        if (save) {
+            char path[4096];
+            snprintf(path, sizeof path, "%s/%s.bsph", argv[2], bench_counts_level_names[l]);
+            bsp_error err;
+            status = bsp_model_save(m, path, &err);
+            if (status != BSP_OK)
+                fprintf(stderr, "bench_counts: %s: %s\n", path, err.message);
+        } else {
+            bench_counts_report(m, bench_counts_level_names[l]);
+        }
+        bsp_model_free(m);
+        if (status != BSP_OK)
+            return 1;
+    }
+    return 0;
+}
