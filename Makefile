@@ -1,7 +1,8 @@
 # bsphull — build, test, sanitize, bench, fuzz, install.
 #
-#   make            static + shared library and the bsphull tool (build/)
-#   make test       the cmocka suite
+#   make            runtime libbsphull (static + shared), libbsphull_compile, the tool (build/)
+#   make test       the cmocka suite and the symbol check (needs cmocka, pkg-config)
+#   make test-demo  the demo's tests (installs OSMesa, GLFW, libpng, Xvfb)
 #   make check      the suite under ASan + UBSan (build-san/)
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
 #   make bench-counts  per-query instructions, cache misses, branch misses (callgrind)
@@ -10,7 +11,7 @@
 #   make soak       long property runs (tests/soak/soak_*.c), name=value lines
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen
-#   make install    PREFIX=/usr/local DESTDIR= : header, libs, tool, bsphull.pc
+#   make install    PREFIX=/usr/local DESTDIR= : headers, libs, tool, .pc files
 
 SHELL   := /bin/bash
 CC      ?= cc
@@ -23,6 +24,7 @@ FUZZ_SECONDS ?= 20
 WARN    = -Wall -Wextra -Wpedantic -Wstrict-prototypes -Wmissing-prototypes -Wshadow -Werror
 EXTRA   ?=
 CFLAGS  = -std=c11 $(OPT) -g $(WARN) -D_POSIX_C_SOURCE=200809L $(EXTRA)
+LIBFLAGS = -fvisibility=hidden
 DEPFLAGS = -MMD -MP
 LDLIBS  += -lm
 
@@ -31,7 +33,11 @@ LDLIBS  += -lm
 # offline side (include/bsphull_compile.h), which may use the runtime.
 # The include paths draw the line: a runtime file sees only include/ and
 # src/runtime/, and BSP_RUNTIME_SOURCE makes bsphull_compile.h refuse it.
-# src/tool/ is the bsphull tool, linked with both.
+# src/tool/ is the bsphull tool, linked with both. Library objects are
+# built with hidden visibility: libbsphull.so exports the BSP_API functions
+# of bsphull.h and nothing else (tests/check_symbols.sh). The offline side
+# calls runtime internals (allocation, errors, the flattener), so it is a
+# static library, linked together with libbsphull.a.
 RUNTIME_INC = -Iinclude -Isrc/runtime
 COMPILE_INC = $(RUNTIME_INC) -Isrc/compile
 RUNTIME_SRC = $(wildcard src/runtime/*.c)
@@ -40,7 +46,6 @@ LIB_SRC     = $(RUNTIME_SRC) $(COMPILE_SRC)
 RUNTIME_OBJ = $(RUNTIME_SRC:src/%.c=$(BUILD)/obj/%.o)
 COMPILE_OBJ = $(COMPILE_SRC:src/%.c=$(BUILD)/obj/%.o)
 RUNTIME_PIC = $(RUNTIME_SRC:src/%.c=$(BUILD)/pic/%.o)
-COMPILE_PIC = $(COMPILE_SRC:src/%.c=$(BUILD)/pic/%.o)
 TEST_SRC = $(wildcard tests/test_*.c)
 TEST_BIN = $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 TEST_SUPPORT = $(wildcard tests/support/*.c)
@@ -52,13 +57,12 @@ TEST_INC = $(COMPILE_INC) -Itests/support
 STATIC         = $(BUILD)/libbsphull.a
 SHARED         = $(BUILD)/libbsphull.so
 COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
-COMPILE_SHARED = $(BUILD)/libbsphull_compile.so
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all test check bench bench-counts bench-deps fuzz soak example demo install clean deps deps-demo
+.PHONY: all test test-demo check bench bench-counts bench-deps fuzz soak example demo install clean deps deps-demo
 
-all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(COMPILE_SHARED) $(TOOL)
+all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
 # ---- Debian packages -------------------------------------------------------
 # Installs what is missing when run as root with apt-get; otherwise prints
@@ -88,19 +92,15 @@ deps-demo:
 # ---- library and tool --------------------------------------------------------
 $(BUILD)/obj/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
+	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
 
 $(BUILD)/pic/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
+	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
 
 $(BUILD)/obj/compile/%.o: src/compile/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
-
-$(BUILD)/pic/compile/%.o: src/compile/%.c
-	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -fPIC -c $< -o $@
+	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
 
 $(BUILD)/obj/tool/%.o: src/tool/%.c
 	@mkdir -p $(@D)
@@ -116,10 +116,6 @@ $(COMPILE_STATIC): $(COMPILE_OBJ)
 
 $(SHARED): $(RUNTIME_PIC)
 	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
-
-$(COMPILE_SHARED): $(COMPILE_PIC) $(SHARED)
-	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull_compile.so.0 -o $@ $(COMPILE_PIC) \
-	  -L$(BUILD) -lbsphull $(LDLIBS)
 
 $(TOOL): $(BUILD)/obj/tool/cli.o $(LIBS_STATIC)
 	$(CC) $(CFLAGS) -o $@ $< $(LIBS_STATIC) $(LDLIBS)
@@ -140,12 +136,29 @@ $(BUILD)/tests/%: $(BUILD)/tests/%.o $(SUPPORT_OBJ) $(LIBS_STATIC)
 	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(LIBS_STATIC) $(CMOCKA_LIBS) $(LDLIBS)
 
 # Every test binary runs even when one fails; the target fails if any did.
-test: deps deps-demo
-	@$(MAKE) --no-print-directory all $(TEST_BIN)
-	@failed=0; for t in $(TEST_BIN); do \
+# `make test` needs only cmocka and pkg-config: it runs the demo's tests
+# too when the demo's libraries are there, and says so when they are not;
+# `make test-demo` installs those and runs the demo's tests alone.
+DEMO_FOUND = pkg-config --exists osmesa glfw3 gl libpng 2>/dev/null
+define run_tests
+	failed=0; for t in $(1); do \
 	  echo "== $$t"; (cd tests && ../$$t) || failed=$$((failed+1)); \
-	done; \
+	done
+endef
+
+test: deps
+	@$(MAKE) --no-print-directory all $(TEST_BIN)
+	@$(call run_tests,$(TEST_BIN)); \
+	echo "== symbols"; tests/check_symbols.sh $(SHARED) include/bsphull.h || failed=$$((failed+1)); \
+	if $(DEMO_FOUND); then \
+	  $(MAKE) --no-print-directory test-demo || failed=$$((failed+1)); \
+	else echo "skipping the demo's tests: no OSMesa/GLFW/libpng (make test-demo installs them)"; fi; \
 	if [ $$failed -ne 0 ]; then echo "$$failed test program(s) failed"; exit 1; fi
+
+test-demo: deps-demo
+	@$(MAKE) --no-print-directory all $(DEMO_TEST_BIN)
+	@$(call run_tests,$(DEMO_TEST_BIN)); \
+	if [ $$failed -ne 0 ]; then echo "$$failed demo test program(s) failed"; exit 1; fi
 
 check: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT=-O1 \
@@ -224,14 +237,16 @@ $(RIVAL_BIN): tests/bench/rival.cpp $(BENCH_SUPPORT) $(LIBS_STATIC)
 	$(CXX) $(RIVAL_CXXFLAGS) $(DEPFLAGS) -o $@ $< $(BENCH_SUPPORT) $(LIBS_STATIC) $(RIVAL_LIBS) $(LDLIBS)
 
 # ---- fuzz --------------------------------------------------------------------
-FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L $(COMPILE_INC) \
-              -fsanitize=fuzzer,address,undefined
+# Undefined behaviour stops a run (-fno-sanitize-recover) instead of being
+# printed while the fuzzer goes on. The targets may use tests/support.
+FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L $(COMPILE_INC) -Itests/support \
+              -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 fuzz:
 	@command -v clang >/dev/null || { echo "make fuzz needs clang: apt-get install -y clang"; exit 1; }
 	@mkdir -p $(BUILD)/fuzz
 	@for f in $(FUZZ_SRC); do \
 	  n=$$(basename $$f .c); \
-	  clang $(FUZZ_CFLAGS) -o $(BUILD)/fuzz/$$n $$f $(LIB_SRC) -lm || exit 1; \
+	  clang $(FUZZ_CFLAGS) -o $(BUILD)/fuzz/$$n $$f $(LIB_SRC) $(TEST_SUPPORT) -lm || exit 1; \
 	  mkdir -p $(BUILD)/fuzz/$$n.corpus; \
 	  seeds=tests/fuzz/seeds/$$n; [ -d $$seeds ] || seeds=; \
 	  echo "== $$n ($(FUZZ_SECONDS) s)"; \
@@ -267,9 +282,12 @@ example: all
 	@printf '0 0 64\n0 0 -100\n' | $(TOOL) contents $(BUILD)/room.bsph
 
 # ---- demo --------------------------------------------------------------------
-# demo/record.c, player.c and view.c are programs; the other demo/*.c are
-# archived into libdemo.a. tests/demo/test_*.c are cmocka programs run by
-# `make test` like the others, linked with the demo code, OSMesa and libpng.
+# The demo is built as a game is: it includes bsphull.h alone and links
+# libbsphull alone, and its level is a .bsph (demo/level.map compiled by
+# the tool with the point hull and the ball's box, embedded in the
+# programs). demo/record.c, player.c and view.c are programs; the other
+# demo/*.c are archived into libdemo.a. tests/demo/test_*.c are cmocka
+# programs linked with the demo code, OSMesa and libpng (make test-demo).
 DEMO_OUT      ?= demo/out
 DEMO_MAIN      = demo/record.c demo/player.c demo/view.c
 DEMO_SRC       = $(filter-out $(DEMO_MAIN),$(wildcard demo/*.c))
@@ -277,20 +295,23 @@ DEMO_OBJ       = $(DEMO_SRC:demo/%.c=$(BUILD)/demo/obj/%.o)
 DEMO_AR        = $(BUILD)/demo/libdemo.a
 DEMO_PROGS     = $(patsubst demo/%.c,$(BUILD)/demo/%,$(wildcard $(DEMO_MAIN)))
 DEMO_TEST_BIN  = $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/demo/test_*.c))
-DEMO_CFLAGS    = $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -Idemo -I$(BUILD)/demo
+DEMO_CFLAGS    = $(CFLAGS) $(DEPFLAGS) -Iinclude -Idemo -I$(BUILD)/demo
+DEMO_BALL_HULL = -10,-10,-10:10,10,10
 PNG_LIBS       = $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng)
 OSMESA_LIBS    = $(shell pkg-config --libs osmesa 2>/dev/null || echo -lOSMesa) $(PNG_LIBS)
 GLFW_LIBS      = $(shell pkg-config --libs glfw3 gl 2>/dev/null || echo -lglfw -lGL) $(PNG_LIBS)
 DEMO_TEST_LIBS = $(OSMESA_LIBS)
-TEST_BIN      += $(DEMO_TEST_BIN)
 
-# The level's text as a list of byte values for demo/level.c (od and sed
+# The level's .bsph as a list of byte values for demo/level.c (od and sed
 # are on every POSIX machine, xxd is not).
-$(BUILD)/demo/level_map.inc: demo/level.map
+$(BUILD)/demo/level.bsph: demo/level.map $(TOOL)
 	@mkdir -p $(@D)
+	$(TOOL) compile $< -o $@ --hull $(DEMO_BALL_HULL) > /dev/null
+
+$(BUILD)/demo/level_bsph.inc: $(BUILD)/demo/level.bsph
 	od -An -v -tu1 $< | sed 's/[0-9][0-9]*/&,/g' > $@.tmp && mv $@.tmp $@
 
-$(BUILD)/demo/obj/level.o: $(BUILD)/demo/level_map.inc
+$(BUILD)/demo/obj/level.o: $(BUILD)/demo/level_bsph.inc
 
 $(BUILD)/demo/obj/%.o: demo/%.c
 	@mkdir -p $(@D)
@@ -300,18 +321,18 @@ $(DEMO_AR): $(DEMO_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BUILD)/demo/record: demo/record.c $(DEMO_AR) $(LIBS_STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(LDLIBS)
+$(BUILD)/demo/record: demo/record.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(LDLIBS)
 
-$(BUILD)/demo/player: demo/player.c $(DEMO_AR) $(LIBS_STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(OSMESA_LIBS) $(LDLIBS)
+$(BUILD)/demo/player: demo/player.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(OSMESA_LIBS) $(LDLIBS)
 
-$(BUILD)/demo/view: demo/view.c $(DEMO_AR) $(LIBS_STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(GLFW_LIBS) $(LDLIBS)
+$(BUILD)/demo/view: demo/view.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(GLFW_LIBS) $(LDLIBS)
 
 $(BUILD)/tests/demo/%.o: tests/demo/%.c
 	@mkdir -p $(@D)
-	$(CC) $(DEMO_CFLAGS) -Itests/support -DBSP_DEMO_BIN='"../$(BUILD)/demo"' -c $< -o $@
+	$(CC) $(DEMO_CFLAGS) -Itests/support -DDEMO_BIN='"../$(BUILD)/demo"' -c $< -o $@
 
 $(BUILD)/tests/demo/%: $(BUILD)/tests/demo/%.o $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC)
 	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC) $(CMOCKA_LIBS) \
@@ -332,13 +353,11 @@ install: all
 	install -m 644 include/bsphull.h include/bsphull_compile.h $(DESTDIR)$(PREFIX)/include/
 	install -m 644 $(STATIC) $(COMPILE_STATIC) $(DESTDIR)$(PREFIX)/lib/
 	install -m 755 $(SHARED) $(DESTDIR)$(PREFIX)/lib/libbsphull.so.0
-	install -m 755 $(COMPILE_SHARED) $(DESTDIR)$(PREFIX)/lib/libbsphull_compile.so.0
 	ln -sf libbsphull.so.0 $(DESTDIR)$(PREFIX)/lib/libbsphull.so
-	ln -sf libbsphull_compile.so.0 $(DESTDIR)$(PREFIX)/lib/libbsphull_compile.so
 	install -m 755 $(TOOL) $(DESTDIR)$(PREFIX)/bin/
 	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull\nDescription: collision against compiled BSP hulls (runtime)\nVersion: 0.1.0\nLibs: -L$${libdir} -lbsphull\nLibs.private: -lm\nCflags: -I$${includedir}\n' \
 	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull.pc
-	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull_compile\nDescription: compiles levels into bsphull models (offline side)\nVersion: 0.1.0\nRequires: bsphull\nLibs: -L$${libdir} -lbsphull_compile\nCflags: -I$${includedir}\n' \
+	printf 'prefix=%s\nlibdir=$${prefix}/lib\nincludedir=$${prefix}/include\n\nName: bsphull_compile\nDescription: compiles levels into bsphull models (offline side)\nVersion: 0.1.0\nLibs: $${libdir}/libbsphull_compile.a $${libdir}/libbsphull.a -lm\nCflags: -I$${includedir}\n' \
 	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull_compile.pc
 
 clean:

@@ -10,7 +10,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "brute.h"
 #include "compile.h"
@@ -30,6 +29,22 @@ static char *bsp_read(const char *path, size_t *len)
     if (!text)
         fail_msg("cannot read %s (tests run from tests/)", path);
     return text;
+}
+
+/* Collects the messages of bsp_set_log, one line each. */
+typedef struct bsp_test_log {
+    int count;
+    int last_level;
+    char text[1024];
+} bsp_test_log;
+
+static void bsp_test_log_append(int level, const char *message, void *user)
+{
+    bsp_test_log *log = user;
+    size_t used = strlen(log->text);
+    snprintf(log->text + used, sizeof log->text - used, "%s\n", message);
+    log->count++;
+    log->last_level = level;
 }
 
 static bsp_model *bsp_compile_ok(const char *text, size_t len, const bsp_compile_options *o)
@@ -278,6 +293,20 @@ static void test_bad_options_and_text(void **state)
     bsp_expect_error(flat, sizeof flat - 1, NULL, BSP_ERR_EMPTY, 0, "1 dropped");
 }
 
+/* Runs a verbose compile of text with stderr captured into log[cap]. */
+static void bsp_compile_verbose_log(const char *text, size_t len, char *log, size_t cap)
+{
+    bsp_test_log got = {0};
+    bsp_set_log(bsp_test_log_append, &got);
+    bsp_compile_options verbose = bsp_default_compile_options();
+    verbose.verbose = 1;
+    bsp_model *m = bsp_compile_ok(text, len, &verbose);
+    bsp_set_log(NULL, NULL);
+    bsp_model_free(m);
+    assert_true(got.count > 0);
+    snprintf(log, cap, "%s", got.text);
+}
+
 static void test_dropped_brushes_are_counted_with_lines(void **state)
 {
     (void)state;
@@ -332,32 +361,80 @@ static void test_dropped_brushes_are_counted_with_lines(void **state)
     assert_int_equal(bsp_model_get_info(m).dropped_brushes, 3);
     bsp_model_free(m);
 
-    /* verbose: one warning per dropped brush on stderr, naming its line. */
-    FILE *capture = tmpfile();
-    assert_non_null(capture);
-    fflush(stderr);
-    int saved = dup(2);
-    assert_true(saved >= 0);
-    assert_true(dup2(fileno(capture), 2) >= 0);
+    /* verbose: one warning per dropped brush to the log, naming its line;
+     * without verbose, none. */
+    bsp_test_log log = {0};
+    bsp_set_log(bsp_test_log_append, &log);
+    m = bsp_compile_ok(text, sizeof text - 1, NULL);
+    bsp_model_free(m);
+    assert_int_equal(log.count, 0);
     bsp_compile_options verbose = bsp_default_compile_options();
     verbose.verbose = 1;
     m = bsp_compile_ok(text, sizeof text - 1, &verbose);
-    fflush(stderr);
-    dup2(saved, 2);
-    close(saved);
+    bsp_set_log(NULL, NULL);
     bsp_model_free(m);
-    char log[1024] = {0};
-    rewind(capture);
-    size_t got = fread(log, 1, sizeof log - 1, capture);
-    fclose(capture);
-    assert_true(got > 0);
-    assert_non_null(strstr(log, "line 12: brush dropped: side without a plane (collinear points)\n"));
-    assert_non_null(strstr(log, "line 21: brush dropped: unbounded\n"));
-    assert_non_null(strstr(log, "line 28: brush dropped: duplicate plane\n"));
+    assert_int_equal(log.count, 3);
+    assert_int_equal(log.last_level, BSP_LOG_WARNING);
+    assert_string_equal(log.text, "line 12: brush dropped: side without a plane (collinear points)\n"
+                                  "line 21: brush dropped: unbounded\n"
+                                  "line 28: brush dropped: duplicate plane\n");
     bsp_brute *b = bsp_brute_create(text, sizeof text - 1);
     assert_int_equal(b->num_dropped, 3);
     assert_int_equal(b->dropped_lines[2], 28);
     bsp_brute_free(b);
+}
+
+/* Brushes inside the coordinate limit whose expansion by the player and
+ * large hulls reaches past it: the expansion is clipped at the limit, the
+ * compile succeeds, the brushes are counted and named, and the box hulls
+ * agree with brute force at every origin within the limit. */
+static void test_expansion_past_the_limit_is_clipped(void **state)
+{
+    (void)state;
+    const int lo[3][3] = {{0, 0, 0}, {131000, 0, 0}, {-131060, 0, -131050}};
+    const int hi[3][3] = {{64, 64, 64}, {131060, 64, 64}, {-131000, 64, -131000}};
+    char text[2048];
+    size_t len = bsp_boxes_map(text, sizeof text, 3, lo, hi, NULL);
+    bsp_compiled c;
+    bsp_trees_of(text, len, NULL, &c);
+    assert_int_equal(c.num_brushes, 3);
+    assert_int_equal(c.dropped_brushes, 0);
+    assert_int_equal(c.clipped_brushes, 2);
+    assert_int_equal(c.clipped_lines[0], 11);
+    assert_int_equal(c.clipped_lines[1], 19);
+    bsp_brute *brute = bsp_brute_create(text, len);
+    assert_non_null(brute);
+    long checked = 0, solid = 0;
+    for (int h = 1; h < 3; h++) {
+        double mins[3], maxs[3];
+        for (int k = 0; k < 3; k++) {
+            mins[k] = c.hull_mins[h][k];
+            maxs[k] = c.hull_maxs[h][k];
+        }
+        for (int b = 1; b < 3; b++)
+            for (double x = lo[b][0] - 80.25; x <= hi[b][0] + 80.25; x += 0.5)
+                for (double z = lo[b][2] - 100.25; z <= hi[b][2] + 100.25; z += 2.5) {
+                    const double p[3] = {x, 32, z};
+                    if (fabs(x) > BSP_WORLD_LIMIT || fabs(z) > BSP_WORLD_LIMIT)
+                        continue;
+                    double margin;
+                    int want = bsp_brute_contents(brute, 0, mins, maxs, p, &margin);
+                    if (fabs(margin) < 0.01)
+                        continue;
+                    assert_int_equal(bsp_tree_contents(&c.trees[h], c.pool.planes, p), want);
+                    checked++;
+                    solid += want == S;
+                }
+    }
+    assert_true(checked > 10000 && solid > 1000);
+    bsp_brute_free(brute);
+    bsp_compiled_free(&c);
+
+    char log[1024];
+    bsp_compile_verbose_log(text, len, log, sizeof log);
+    assert_non_null(strstr(log, "line 11: brush expanded for hull 1 reaches past +-131072, clipped there\n"));
+    assert_non_null(strstr(log, "line 19: brush expanded for hull 1 reaches past +-131072, clipped there\n"));
+    assert_null(strstr(log, "line 3:"));
 }
 
 /* Two sides of one brush within the plane pool's distance tolerance (the
@@ -1126,12 +1203,110 @@ static void test_memory_freed_and_nomem_paths(void **state)
     free(text);
 }
 
+/* The model keeps the .map's entities (pairs in file order, the submodel
+ * each owns) and the visible faces bsp_faces_build makes, through a save
+ * and load; store_entities / store_faces 0 leave them out and the hulls
+ * as they were. */
+static void test_model_holds_entities_and_faces(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_read("data/door.map", &len);
+    bsp_model *m = bsp_compile_ok(text, len, NULL);
+    bsp_map map;
+    bsp_error err;
+    assert_int_equal(bsp_map_parse(text, len, &map, &err), BSP_OK);
+    assert_int_equal(bsp_model_num_entities(m), map.num_entities);
+    assert_int_equal(bsp_model_num_entities(m), 6);
+    for (int e = 0; e < map.num_entities; e++) {
+        const bsp_map_entity *me = &map.entities[e];
+        assert_int_equal(bsp_entity_num_pairs(m, e), me->num_pairs);
+        assert_int_equal(bsp_entity_submodel(m, e), me->submodel);
+        for (int i = 0; i < me->num_pairs; i++) {
+            const char *k, *v;
+            assert_int_equal(bsp_entity_pair(m, e, i, &k, &v), BSP_OK);
+            assert_string_equal(k, map.pairs[me->first_pair + i].key);
+            assert_string_equal(v, map.pairs[me->first_pair + i].value);
+        }
+    }
+    bsp_map_free(&map);
+    assert_string_equal(bsp_entity_value(m, 0, "classname"), "worldspawn");
+    assert_string_equal(bsp_entity_value(m, 0, "message"), "bsphull door");
+    assert_null(bsp_entity_value(m, 0, "nokey"));
+    assert_null(bsp_entity_value(m, 6, "classname"));
+    int door = bsp_entity_find(m, 0, "classname", "func_door");
+    assert_int_equal(door, 2);
+    assert_string_equal(bsp_entity_value(m, door, "targetname"), "door1");
+    assert_int_equal(bsp_entity_submodel(m, door), 1);
+    assert_int_equal(bsp_model_submodel_entity(m, 1), door);
+    assert_int_equal(bsp_model_submodel_entity(m, 0), 0);
+    assert_int_equal(bsp_model_submodel_entity(m, 2), -1);
+    assert_int_equal(bsp_entity_submodel(m, bsp_entity_find(m, 0, "classname", "func_illusionary")), -1);
+    int light = bsp_entity_find(m, 0, "classname", "light");
+    assert_int_equal(light, 4);
+    assert_int_equal(bsp_entity_find(m, light + 1, "classname", "light"), 5);
+    assert_int_equal(bsp_entity_find(m, 6, "classname", "light"), -1);
+    const char *k = "x", *v = "y";
+    assert_int_equal(bsp_entity_pair(m, 0, 3, &k, &v), BSP_ERR_RANGE);
+    assert_null(k);
+    assert_null(v);
+    assert_int_equal(bsp_model_num_entities(NULL), 0);
+
+    /* the faces are bsp_faces_build's, exactly */
+    bsp_face_set *built = bsp_faces_build(m, text, len, &err);
+    assert_non_null(built);
+    const bsp_face_set *held = bsp_model_faces(m);
+    assert_int_equal(held->num_faces, built->num_faces);
+    assert_int_equal(held->num_vertices, built->num_vertices);
+    assert_true(held->num_faces > 0);
+    assert_memory_equal(held->faces, built->faces, built->num_faces * sizeof *built->faces);
+    assert_memory_equal(held->vertices, built->vertices, built->num_vertices * 3 * sizeof(float));
+    assert_int_equal(held->outside_removed, built->outside_removed);
+    assert_int_equal(held->dropped, built->dropped);
+    assert_int_equal(bsp_model_get_info(m).num_faces, built->num_faces);
+    bsp_faces_free(built);
+
+    /* through the file format */
+    void *img = NULL;
+    size_t size = bsp_model_to_memory(m, &img, &err);
+    assert_true(size > 0);
+    bsp_model *loaded = bsp_model_from_memory(img, size, &err);
+    assert_non_null(loaded);
+    assert_int_equal(bsp_model_num_entities(loaded), 6);
+    assert_string_equal(bsp_entity_value(loaded, door, "speed"), "100");
+    assert_int_equal(bsp_model_faces(loaded)->num_faces, held->num_faces);
+    assert_memory_equal(bsp_model_faces(loaded)->faces, held->faces, held->num_faces * sizeof *held->faces);
+    assert_int_equal(bsp_model_faces(loaded)->outside_removed, held->outside_removed);
+    bsp_model_free(loaded);
+
+    /* left out on request; the collision part is the same */
+    bsp_compile_options bare = bsp_default_compile_options();
+    bare.store_entities = 0;
+    bare.store_faces = 0;
+    bsp_model *b = bsp_compile_ok(text, len, &bare);
+    assert_int_equal(bsp_model_num_entities(b), 0);
+    assert_int_equal(bsp_model_faces(b)->num_faces, 0);
+    assert_int_equal(bsp_model_submodel_entity(b, 1), -1);
+    void *bimg = NULL;
+    size_t bsize = bsp_model_to_memory(b, &bimg, &err);
+    assert_true(bsize > 0 && bsize < size);
+    assert_int_equal(bsp_model_get_info(b).num_nodes, bsp_model_get_info(m).num_nodes);
+    assert_memory_equal(bsp_model_nodes(b), bsp_model_nodes(m),
+                        (size_t)bsp_model_get_info(m).num_nodes * sizeof(bsp_node));
+    bsp_free(bimg);
+    bsp_model_free(b);
+    bsp_free(img);
+    bsp_model_free(m);
+    free(text);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_default_options),
         cmocka_unit_test(test_bad_options_and_text),
         cmocka_unit_test(test_dropped_brushes_are_counted_with_lines),
+        cmocka_unit_test(test_expansion_past_the_limit_is_clipped),
         cmocka_unit_test(test_duplicate_plane_tolerance),
         cmocka_unit_test(test_box_tree),
         cmocka_unit_test(test_hidden_faces_need_no_nodes),
@@ -1141,6 +1316,7 @@ int main(void)
         cmocka_unit_test(test_data_levels_match_brute_force),
         cmocka_unit_test(test_data_levels_known_points),
         cmocka_unit_test(test_e1m1_matches_brute_force),
+        cmocka_unit_test(test_model_holds_entities_and_faces),
         cmocka_unit_test(test_near_coplanar_levels_known_points),
         cmocka_unit_test(test_near_coplanar_pairs_match_brute_force),
         cmocka_unit_test(test_deterministic),

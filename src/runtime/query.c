@@ -21,7 +21,7 @@
  * loop with one shared leaf test and an "unlikely" hint (-5%, -3%), two
  * levels per step (-10%, -43%).
  *
- * Both start at the cell of the entry grid (grid.h) that holds the point,
+ * Both start at the cell of the entry grid (entry_grid.h) that holds the point,
  * when the hull has one: on E1M1 that leaves 3.2 nodes a uniform random
  * point instead of 10.8, and 44% of the points need no node at all.
  *
@@ -36,11 +36,6 @@
 #include <math.h>
 
 #define BSP_QUERY_LANES 8 /* as many as BSP_LANE_STEP lines below */
-
-static int bsp_point_finite(const float p[3])
-{
-    return isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
-}
 
 static inline int32_t bsp_walk(const bsp_qnode *q, int32_t n, const float p[3])
 {
@@ -61,26 +56,13 @@ static inline int32_t bsp_walk(const bsp_qnode *q, int32_t n, const float p[3])
     }
 }
 
-/* The same walk over nodes[] and planes[], for a model assembled by hand
- * without qnodes (models from bsp_model_build or a file always have them). */
-static int32_t bsp_walk_nodes(const bsp_model *m, int32_t n, const float p[3])
-{
-    while (n >= 0) {
-        const bsp_node *node = &m->nodes[n];
-        const bsp_plane *pl = &m->planes[node->plane];
-        float d = pl->normal[0] * p[0] + pl->normal[1] * p[1] + pl->normal[2] * p[2] - pl->dist;
-        n = node->child[d < 0.0f];
-    }
-    return n;
-}
-
-/* Where a walk for p may start: the entry grid's cell (grid.h), which in
+/* Where a walk for p may start: the entry grid's cell (entry_grid.h), which in
  * most cells of a real level is the leaf itself, else the root. */
 static inline int32_t bsp_query_start(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
-    const bsp_grid *g = bsp_model_grid(m, h);
+    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
     if (g) {
-        int32_t c = bsp_grid_cell(g, p);
+        int32_t c = bsp_entry_grid_cell(g, p);
         if (c >= 0)
             return g->entry[c];
     }
@@ -95,16 +77,14 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
         return BSP_CONTENTS_SOLID;
     /* A point the grid holds is finite: its test comes first, so that the
      * common case skips the separate finiteness check. */
-    const bsp_grid *g = bsp_model_grid(m, h);
-    if (g && m->qnodes) {
-        int32_t c = bsp_grid_cell(g, p);
+    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
+    if (g) {
+        int32_t c = bsp_entry_grid_cell(g, p);
         if (c >= 0)
             return bsp_walk(m->qnodes, g->entry[c], p);
     }
-    if (!bsp_point_finite(p))
+    if (!bsp_finite3(p))
         return BSP_CONTENTS_SOLID;
-    if (!m->qnodes)
-        return bsp_walk_nodes(m, h->root, p);
     return bsp_walk(m->qnodes, h->root, p);
 }
 
@@ -130,8 +110,8 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
     do {                                                                                                 \
         if (next < n) {                                                                                  \
             ix = next++;                                                                                 \
-            nd = bsp_point_finite(points + 3 * ix) ? bsp_query_start(m, h, points + 3 * ix)              \
-                                                   : BSP_CONTENTS_SOLID;                                 \
+            nd = bsp_finite3(points + 3 * ix) ? bsp_query_start(m, h, points + 3 * ix)                  \
+                                              : BSP_CONTENTS_SOLID;                                      \
         } else {                                                                                         \
             ix = n;                                                                                      \
             live--;                                                                                      \
@@ -150,11 +130,6 @@ void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h, const float 
         return;
     }
     const bsp_qnode *q = m->qnodes;
-    if (!q) {
-        for (size_t i = 0; i < n; i++)
-            out[i] = bsp_point_contents(m, h, points + 3 * i);
-        return;
-    }
     size_t next = 0;
     int live = BSP_QUERY_LANES;
     int32_t n0 = -1, n1 = -1, n2 = -1, n3 = -1, n4 = -1, n5 = -1, n6 = -1, n7 = -1;

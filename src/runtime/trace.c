@@ -100,11 +100,6 @@ static int bsp_trace_contents_along(const bsp_model *m, const int32_t *path, int
     return bsp_trace_point_contents(m, n, p);
 }
 
-static int bsp_trace_finite3(const float v[3])
-{
-    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
-}
-
 static int bsp_trace_in_range3(const float v[3])
 {
     return fabsf(v[0]) <= BSP_MAX_COORD && fabsf(v[1]) <= BSP_MAX_COORD &&
@@ -130,7 +125,7 @@ static int bsp_trace_check(const bsp_model *m, const bsp_hull *h, const float st
     /* The range test fails for NaN and infinities too, so in the common
      * case it alone covers both; only a failure needs telling them apart. */
     if (!(bsp_trace_in_range3(start) & bsp_trace_in_range3(end))) {
-        if (!bsp_trace_finite3(start) || !bsp_trace_finite3(end))
+        if (!bsp_finite3(start) || !bsp_finite3(end))
             return BSP_ERR_NONFINITE;
         return BSP_ERR_RANGE;
     }
@@ -434,7 +429,7 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
 #define BSP_TRACE_PIECEWISE_LENGTH 128.0f
 
 /* Where a short sweep may start: when both ends lie in one cell of the
- * entry grid (grid.h), every node above the cell's entry has the whole
+ * entry grid (entry_grid.h), every node above the cell's entry has the whole
  * segment on one side, in the walk's own arithmetic, so the walk from there
  * cuts and visits exactly what the walk from the root would. The end
  * placement still walks from the root. Long sweeps seldom fit in a cell,
@@ -443,10 +438,10 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
 static inline int32_t bsp_trace_start(const bsp_model *m, const bsp_hull *h, const float s[3],
                                       const float e[3])
 {
-    const bsp_grid *g = bsp_model_grid(m, h);
+    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
     if (g) {
-        int32_t c = bsp_grid_cell(g, s);
-        if (c >= 0 && c == bsp_grid_cell(g, e))
+        int32_t c = bsp_entry_grid_cell(g, s);
+        if (c >= 0 && c == bsp_entry_grid_cell(g, e))
             return g->entry[c];
     }
     return h->root;
@@ -548,15 +543,48 @@ bsp_bisect_result bsp_bisect(const bsp_model *m, const bsp_hull *h, const float 
     return r;
 }
 
+/* ---- ends reported in another frame ----------------------------------------- */
+
+double bsp_trace_pull_back(const float start[3], const float end[3], double t,
+                           bsp_blocked_fn blocked, const void *ctx, float out[3])
+{
+    double sd[3] = {start[0], start[1], start[2]};
+    double dd[3] = {(double)end[0] - start[0], (double)end[1] - start[1],
+                    (double)end[2] - start[2]};
+    for (int k = 0; k <= BSP_TRACE_RETRIES; k++) {
+        double tk = t - t * ldexp(1.0, k - BSP_TRACE_RETRIES);
+        bsp_trace_point_at(sd, dd, tk, out);
+        if (!blocked(ctx, out))
+            return tk;
+    }
+    return -1.0;
+}
+
 /* ---- box sweeps ------------------------------------------------------------ */
+
+/* A near-match box's sweep runs in the hull's frame (the origin moved by
+ * offset); its end is free there, but moved back into the box's frame and
+ * forward again it may round into solid. */
+typedef struct bsp_trace_offset_hull {
+    const bsp_model *m;
+    const bsp_hull *h;
+    const float *offset;
+} bsp_trace_offset_hull;
+
+static int bsp_trace_offset_blocked(const void *ctx, const float p[3])
+{
+    const bsp_trace_offset_hull *o = ctx;
+    float q[3] = {p[0] + o->offset[0], p[1] + o->offset[1], p[2] + o->offset[2]};
+    return bsp_trace_blocks(BSP_BLOCK_DEFAULT, bsp_trace_point_contents(o->m, o->h->root, q));
+}
 
 bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                         const float maxs[3], const float start[3], const float end[3])
 {
     if (!m || !mins || !maxs || !start || !end)
         return bsp_trace_failed(BSP_ERR_ARGUMENT, start);
-    if (!bsp_trace_finite3(mins) || !bsp_trace_finite3(maxs) || !bsp_trace_finite3(start) ||
-        !bsp_trace_finite3(end))
+    if (!bsp_finite3(mins) || !bsp_finite3(maxs) || !bsp_finite3(start) ||
+        !bsp_finite3(end))
         return bsp_trace_failed(BSP_ERR_NONFINITE, start);
     if (submodel < 0 || (uint32_t)submodel >= m->num_submodels)
         return bsp_trace_failed(BSP_ERR_RANGE, start);
@@ -590,6 +618,14 @@ bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
     } else {
         for (int a = 0; a < 3; a++)
             tr.end[a] -= offset[a];
+        bsp_trace_offset_hull oh = {m, h, offset};
+        if (bsp_trace_offset_blocked(&oh, tr.end)) {
+            double t = bsp_trace_pull_back(start, end, tr.fraction, bsp_trace_offset_blocked, &oh,
+                                           tr.end);
+            tr.fraction = t > 0.0 ? (float)t : 0.0f;
+            if (t < 0.0)
+                memcpy(tr.end, start, sizeof tr.end);
+        }
     }
     if (tr.fraction < 1.0f && !tr.all_solid)
         tr.plane.dist -= tr.plane.normal[0] * offset[0] + tr.plane.normal[1] * offset[1] +

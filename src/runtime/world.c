@@ -233,11 +233,6 @@ void bsp_world_begin_frame(bsp_world *w)
 
 /* ---- insertion --------------------------------------------------------------- */
 
-static int bsp_world_finite3(const float v[3])
-{
-    return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]);
-}
-
 /* Does a sphere whose center lies at signed distance d from a plane, with
  * radius r (margin included), reach the front / back side? Points on the
  * plane belong to the front: the sphere reaches the front when
@@ -416,7 +411,7 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
 
 static int bsp_world_check_object(uint32_t id, const float c[3], float radius)
 {
-    if (!bsp_world_finite3(c) || !isfinite(radius))
+    if (!bsp_finite3(c) || !isfinite(radius))
         return BSP_ERR_NONFINITE;
     if (radius < 0.0f || id == BSP_WORLD_NO_ID)
         return BSP_ERR_RANGE;
@@ -774,7 +769,7 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
         r.status = BSP_ERR_ARGUMENT;
         return r;
     }
-    if (!bsp_world_finite3(center) || !isfinite(radius)) {
+    if (!bsp_finite3(center) || !isfinite(radius)) {
         r.status = BSP_ERR_NONFINITE;
         return r;
     }
@@ -823,7 +818,7 @@ int bsp_world_set_submodel(bsp_world *w, int submodel, const float origin[3])
         return BSP_ERR_ARGUMENT;
     if (submodel < 1 || (uint32_t)submodel >= w->model->num_submodels)
         return BSP_ERR_RANGE;
-    if (!bsp_world_finite3(origin))
+    if (!bsp_finite3(origin))
         return BSP_ERR_NONFINITE;
     bsp_wplacement *p = &w->placements[submodel];
     if (p->stamp != w->frame) {
@@ -846,7 +841,7 @@ static const bsp_hull *bsp_world_sub_hull(const bsp_world *w, int32_t submodel)
 
 int bsp_world_point_contents(const bsp_world *w, const float p[3])
 {
-    if (!w || !p || !bsp_world_finite3(p))
+    if (!w || !p || !bsp_finite3(p))
         return BSP_CONTENTS_SOLID;
     int best = bsp_point_contents(w->model, w->hull, p);
     for (size_t i = 0; i < w->num_placed; i++) {
@@ -985,6 +980,46 @@ static void bsp_world_take_trace(bsp_world_trace_result *r, const bsp_trace *t, 
     }
 }
 
+/* Whether p is in a blocking leaf of the static hull or of a placed
+ * submodel, each tested as bsp_world_point_contents tests it. */
+static int bsp_world_blocked(const bsp_world *w, const float p[3])
+{
+    if (BSP_BLOCK_DEFAULT & BSP_CONTENTS_BIT(bsp_point_contents(w->model, w->hull, p)))
+        return 1;
+    for (size_t i = 0; i < w->num_placed; i++) {
+        int32_t s = w->placed[i];
+        const float *o = w->placements[s].origin;
+        float local[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
+        if (BSP_BLOCK_DEFAULT & BSP_CONTENTS_BIT(bsp_point_contents(w->model, bsp_world_sub_hull(w, s), local)))
+            return 1;
+    }
+    return 0;
+}
+
+static int bsp_world_blocked_fn(const void *ctx, const float p[3])
+{
+    return bsp_world_blocked(ctx, p);
+}
+
+/* A hit's end must be free, as bsp_trace promises, of everything the world
+ * holds; each part checked only its own end: a submodel's end moved back
+ * to world coordinates rounds (at 60,000 units, by up to 0.002), and the
+ * end of one part's hit or of an object's is not tested against the
+ * others. A blocked end is pulled back along the segment towards the
+ * start; when even that is blocked (the segment starts in solid), the end
+ * is the start at fraction 0. An end without a hit is the given end, which
+ * every hull found free with the same arithmetic as bsp_world_blocked. */
+static void bsp_world_settle_end(const bsp_world *w, const float start[3], const float end[3],
+                                 bsp_trace *tr)
+{
+    if (tr->fraction >= 1.0f || !bsp_world_blocked(w, tr->end))
+        return;
+    double t = bsp_trace_pull_back(start, end, tr->fraction, bsp_world_blocked_fn, w, tr->end);
+    tr->fraction = t > 0.0 ? (float)t : 0.0f;
+    if (t < 0.0)
+        memcpy(tr->end, start, sizeof tr->end);
+}
+
 bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3], const float end[3],
                                        float radius, uint32_t ignore_id)
 {
@@ -1000,7 +1035,7 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
         r.trace.status = BSP_ERR_ARGUMENT;
         return r;
     }
-    if (!bsp_world_finite3(start) || !bsp_world_finite3(end) || !isfinite(radius)) {
+    if (!bsp_finite3(start) || !bsp_finite3(end) || !isfinite(radius)) {
         r.trace.status = BSP_ERR_NONFINITE;
         return r;
     }
@@ -1057,5 +1092,6 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
         r.object_id = o->id;
         r.object = (uint32_t)oh.object;
     }
+    bsp_world_settle_end(w, start, end, &r.trace);
     return r;
 }

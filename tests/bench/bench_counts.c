@@ -1,5 +1,5 @@
 /* Where the query time goes, in counts rather than seconds: nodes visited
- * per query kind, with and without the entry grid (src/runtime/grid.c), and
+ * per query kind, with and without the entry grid (src/runtime/entry_entry_grid.c), and
  * the grid's own figures. Prints name=value lines.
  *
  *   bench_counts                 the counts, on E1M1 and a generated level
@@ -103,15 +103,15 @@ static long bench_counts_sweep_nodes(const bsp_model *m, int32_t start, const fl
 static int32_t bench_counts_sweep_start(const bsp_model *m, const bsp_hull *h, const float s[3],
                                         const float e[3])
 {
-    const bsp_grid *g = bsp_model_grid(m, h);
-    int32_t c = g ? bsp_grid_cell(g, s) : -1;
-    return c >= 0 && c == bsp_grid_cell(g, e) ? g->entry[c] : h->root;
+    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
+    int32_t c = g ? bsp_entry_grid_cell(g, s) : -1;
+    return c >= 0 && c == bsp_entry_grid_cell(g, e) ? g->entry[c] : h->root;
 }
 
 static int32_t bench_counts_point_start(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
-    const bsp_grid *g = bsp_model_grid(m, h);
-    int32_t c = g ? bsp_grid_cell(g, p) : -1;
+    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
+    int32_t c = g ? bsp_entry_grid_cell(g, p) : -1;
     return c >= 0 ? g->entry[c] : h->root;
 }
 
@@ -211,7 +211,7 @@ static const char *const bench_counts_kind_names[3] = {"contents", "short", "lon
 static void bench_counts_report(const bsp_model *m, const char *name)
 {
     for (uint32_t k = 0; k < m->num_hulls; k++) {
-        const bsp_grid *g = &m->grids[k];
+        const bsp_entry_grid *g = &m->grids[k];
         long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaves = 0;
         for (long c = 0; c < cells; c++)
             leaves += g->entry[c] < 0;

@@ -1,4 +1,4 @@
-/* The entry grid (src/runtime/grid.c): queries that start at a cell's
+/* The entry grid (src/runtime/entry_grid.c): queries that start at a cell's
  * entry answer bit for bit what the same queries answer from the root.
  * The reference is the library itself on a copy of the model without
  * grids, so any difference is the grid's. Seeded; a failure prints the
@@ -39,7 +39,7 @@ static bsp_model *grid_level(const char *path, uint64_t seed, int brushes)
 }
 
 /* A point near a cell boundary of g: on it, or a few float steps off. */
-static float grid_boundary_coord(const bsp_grid *g, int a, bsp_test_rng *rng)
+static float grid_boundary_coord(const bsp_entry_grid *g, int a, bsp_test_rng *rng)
 {
     int i = bsp_test_rng_int(rng, 0, g->dim[a]);
     float x = (float)((double)g->origin[a] + i / (double)g->scale[a]);
@@ -53,7 +53,7 @@ static float grid_boundary_coord(const bsp_grid *g, int a, bsp_test_rng *rng)
 
 /* A point exactly on (or one float step off) the plane of a random node
  * of hull h, the hardest place for the grid's side test. */
-static void grid_on_plane(const bsp_model *m, const bsp_hull *h, const bsp_grid *g, bsp_test_rng *rng,
+static void grid_on_plane(const bsp_model *m, const bsp_hull *h, const bsp_entry_grid *g, bsp_test_rng *rng,
                           float p[3])
 {
     for (int a = 0; a < 3; a++)
@@ -77,7 +77,7 @@ static void grid_on_plane(const bsp_model *m, const bsp_hull *h, const bsp_grid 
         p[a] = nextafterf(p[a], step * INFINITY);
 }
 
-static void grid_random_point(const bsp_model *m, const bsp_hull *h, const bsp_grid *g, bsp_test_rng *rng,
+static void grid_random_point(const bsp_model *m, const bsp_hull *h, const bsp_entry_grid *g, bsp_test_rng *rng,
                               int kind, float p[3])
 {
     for (int a = 0; a < 3; a++) {
@@ -114,7 +114,7 @@ static void grid_check_level(const bsp_model *m, const char *name, uint64_t seed
     int gridded = 0;
     for (uint32_t k = 0; k < m->num_hulls; k++) {
         const bsp_hull *h = bsp_model_hull(m, 0, (int)k);
-        const bsp_grid *g = &m->grids[k];
+        const bsp_entry_grid *g = &m->grids[k];
         if (g->dim[0] == 0)
             continue;
         gridded++;
@@ -185,9 +185,9 @@ static void test_grid_cells(void **state)
     bsp_model *m = grid_level("data/e1m1.map", 0, 0);
     for (uint32_t k = 0; k < m->num_hulls; k++) {
         const bsp_hull *h = bsp_model_hull(m, 0, (int)k);
-        const bsp_grid *g = &m->grids[k];
+        const bsp_entry_grid *g = &m->grids[k];
         long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaves = 0;
-        assert_true(cells > 1000 && (size_t)cells <= bsp_grid_cells_for(m->num_nodes));
+        assert_true(cells > 1000 && (size_t)cells <= bsp_entry_grid_cells_for(m->num_nodes));
         for (long c = 0; c < cells; c++) {
             int32_t n = g->entry[c];
             if (n < 0) {
@@ -200,14 +200,14 @@ static void test_grid_cells(void **state)
         assert_true(leaves * 3 > cells);
     }
     /* a point inside the grid finds its cell; one outside none */
-    const bsp_grid *g = &m->grids[0];
+    const bsp_entry_grid *g = &m->grids[0];
     float inside[3] = {g->origin[0] + 0.5f / g->scale[0], g->origin[1] + 0.5f / g->scale[1],
                        g->origin[2] + 0.5f / g->scale[2]};
-    assert_int_equal(bsp_grid_cell(g, inside), 0);
+    assert_int_equal(bsp_entry_grid_cell(g, inside), 0);
     float outside[3] = {g->origin[0] - 1.0f, inside[1], inside[2]};
-    assert_int_equal(bsp_grid_cell(g, outside), -1);
+    assert_int_equal(bsp_entry_grid_cell(g, outside), -1);
     float nan3[3] = {NAN, inside[1], inside[2]};
-    assert_int_equal(bsp_grid_cell(g, nan3), -1);
+    assert_int_equal(bsp_entry_grid_cell(g, nan3), -1);
     bsp_model_free(m);
 }
 

@@ -1,11 +1,11 @@
-/* Building the entry grid (grid.h): it skips the top of the tree, and in
+/* Building the entry grid (entry_grid.h): it skips the top of the tree, and in
  * a real level most cells lie inside one leaf, so a point query there is
  * one load.
  *
  * A cell may start a walk at node N only if every node above N sends every
  * point the cell can hold to the same child, with the walks' own float
  * arithmetic. So the cell's box is grown by a margin that covers the
- * rounding of bsp_grid_cell (a point a hair outside a cell's exact bounds
+ * rounding of bsp_entry_grid_cell (a point a hair outside a cell's exact bounds
  * may map to it), and a non-axial plane must clear the grown box by a bound
  * on the rounding error of the float dot product. Then the walk from N
  * reaches the leaf the walk from the root reaches, bit for bit.
@@ -14,7 +14,7 @@
  * the whole block lies on one side of each plane, and is halved along its
  * longest axis where a plane cuts it, so the top of the tree is walked
  * once per block, not once per cell. An explicit stack; no allocation. */
-#include "grid.h"
+#include "entry_grid.h"
 
 #include "model.h"
 
@@ -22,30 +22,30 @@
 #include <string.h>
 
 /* Hulls with fewer nodes walk fast enough from the root. */
-#define BSP_GRID_MIN_NODES 64
+#define BSP_ENTRY_GRID_MIN_NODES 64
 /* Room around the hull's bounds, as a fraction of their extent: points a
  * little outside the level are common (the void beyond a wall). */
-#define BSP_GRID_PAD 0.0625
+#define BSP_ENTRY_GRID_PAD 0.0625
 /* Halvings along one path: the block shrinks on every one, so at most
  * 3 * 16 (dims <= 65536); pushes stay below this plus one. */
-#define BSP_GRID_STACK 64
+#define BSP_ENTRY_GRID_STACK 64
 
-size_t bsp_grid_cells_for(size_t num_nodes)
+size_t bsp_entry_grid_cells_for(size_t num_nodes)
 {
     /* About eight cells a node, up to the cap: a model of a few nodes
      * needs no megabyte of grid. */
-    size_t c = num_nodes < BSP_GRID_MIN_NODES ? 0 : num_nodes * 16;
-    return c < BSP_GRID_MAX_CELLS ? c : BSP_GRID_MAX_CELLS;
+    size_t c = num_nodes < BSP_ENTRY_GRID_MIN_NODES ? 0 : num_nodes * 16;
+    return c < BSP_ENTRY_GRID_MAX_CELLS ? c : BSP_ENTRY_GRID_MAX_CELLS;
 }
 
-typedef struct bsp_grid_block {
+typedef struct bsp_entry_grid_block {
     int32_t node;
     uint16_t lo[3], hi[3]; /* cells [lo, hi) */
-} bsp_grid_block;
+} bsp_entry_grid_block;
 
 /* Which child every point of the box [lo, hi] goes to at node q: 0 or 1,
  * or -1 when the plane may cut it. */
-static int bsp_grid_side(const bsp_qnode *q, const double lo[3], const double hi[3])
+static int bsp_entry_grid_side(const bsp_qnode *q, const double lo[3], const double hi[3])
 {
     if (q->type < 3) {
         /* 1 * x + zeros - dist: the sign of x - dist, exactly. */
@@ -74,7 +74,7 @@ static int bsp_grid_side(const bsp_qnode *q, const double lo[3], const double hi
 }
 
 /* The box of cells [lo, hi), grown by the margin. */
-static void bsp_grid_box(const bsp_grid *g, const double cell[3], const double margin[3],
+static void bsp_entry_grid_box(const bsp_entry_grid *g, const double cell[3], const double margin[3],
                          const uint16_t lo[3], const uint16_t hi[3], double blo[3], double bhi[3])
 {
     for (int a = 0; a < 3; a++) {
@@ -85,10 +85,10 @@ static void bsp_grid_box(const bsp_grid *g, const double cell[3], const double m
 
 /* From n down while the box lies on one side: the deepest node (or the
  * leaf) whose region holds it. */
-static int32_t bsp_grid_descend(const bsp_qnode *q, int32_t n, const double lo[3], const double hi[3])
+static int32_t bsp_entry_grid_descend(const bsp_qnode *q, int32_t n, const double lo[3], const double hi[3])
 {
     while (n >= 0) {
-        int s = bsp_grid_side(&q[n], lo, hi);
+        int s = bsp_entry_grid_side(&q[n], lo, hi);
         if (s < 0)
             break;
         n = q[n].child[s];
@@ -96,7 +96,7 @@ static int32_t bsp_grid_descend(const bsp_qnode *q, int32_t n, const double lo[3
     return n;
 }
 
-void bsp_grid_build(const bsp_model *m, int k, bsp_grid *g, size_t budget)
+void bsp_entry_grid_build(const bsp_model *m, int k, bsp_entry_grid *g, size_t budget)
 {
     int32_t *cells = g->entry;
     memset(g, 0, sizeof *g);
@@ -110,7 +110,7 @@ void bsp_grid_build(const bsp_model *m, int k, bsp_grid *g, size_t budget)
         for (int c = 0; c < 2; c++)
             if (m->nodes[i].child[c] > (int32_t)last)
                 last = (uint32_t)m->nodes[i].child[c];
-    if (last - (uint32_t)h->root + 1 < BSP_GRID_MIN_NODES)
+    if (last - (uint32_t)h->root + 1 < BSP_ENTRY_GRID_MIN_NODES)
         return;
     /* The hull's tree spans the point-hull brushes swept by the box:
      * p is blocked where p + [mins, maxs] meets a brush. */
@@ -118,7 +118,7 @@ void bsp_grid_build(const bsp_model *m, int k, bsp_grid *g, size_t budget)
     double lo[3], ext[3], vol = 1.0;
     for (int a = 0; a < 3; a++) {
         double l = (double)sub->mins[a] - h->maxs[a], u = (double)sub->maxs[a] - h->mins[a];
-        double pad = BSP_GRID_PAD * (u - l) + 1.0;
+        double pad = BSP_ENTRY_GRID_PAD * (u - l) + 1.0;
         lo[a] = l - pad;
         ext[a] = u - l + 2.0 * pad;
         vol *= ext[a];
@@ -143,7 +143,7 @@ void bsp_grid_build(const bsp_model *m, int k, bsp_grid *g, size_t budget)
         g->limit[a] = (float)dim[a];
         g->dim[a] = (int32_t)dim[a];
         /* The cell width the float scale really gives, and a margin far
-         * above the rounding of bsp_grid_cell (a few 2^-24 of a cell index
+         * above the rounding of bsp_entry_grid_cell (a few 2^-24 of a cell index
          * below 65536, plus the subtraction's 2^-24 of the coordinate). */
         cell[a] = 1.0 / (double)g->scale[a];
         margin[a] = cell[a] / 64.0 + (fabs((double)g->origin[a]) + ext[a]) * 0x1p-20;
@@ -151,7 +151,7 @@ void bsp_grid_build(const bsp_model *m, int k, bsp_grid *g, size_t budget)
 
     g->entry = cells;
     const bsp_qnode *q = m->qnodes;
-    bsp_grid_block stack[BSP_GRID_STACK];
+    bsp_entry_grid_block stack[BSP_ENTRY_GRID_STACK];
     int sp = 0;
     stack[sp].node = h->root;
     for (int a = 0; a < 3; a++) {
@@ -160,16 +160,16 @@ void bsp_grid_build(const bsp_model *m, int k, bsp_grid *g, size_t budget)
     }
     sp++;
     while (sp > 0) {
-        bsp_grid_block b = stack[--sp];
+        bsp_entry_grid_block b = stack[--sp];
         double blo[3], bhi[3];
-        bsp_grid_box(g, cell, margin, b.lo, b.hi, blo, bhi);
-        int32_t n = bsp_grid_descend(q, b.node, blo, bhi);
+        bsp_entry_grid_box(g, cell, margin, b.lo, b.hi, blo, bhi);
+        int32_t n = bsp_entry_grid_descend(q, b.node, blo, bhi);
         int a = 0;
         for (int c = 1; c < 3; c++)
             if (b.hi[c] - b.lo[c] > b.hi[a] - b.lo[a])
                 a = c;
         int small = (b.hi[0] - b.lo[0]) * (b.hi[1] - b.lo[1]) * (b.hi[2] - b.lo[2]) <= 8;
-        if (n < 0 || small || sp + 2 > BSP_GRID_STACK) {
+        if (n < 0 || small || sp + 2 > BSP_ENTRY_GRID_STACK) {
             /* A leaf fills the block; a small block cut by a plane has
              * each cell descend on its own (halving it to single cells
              * costs more, and most blocks are at the bottom). */
@@ -180,15 +180,15 @@ void bsp_grid_build(const bsp_model *m, int k, bsp_grid *g, size_t budget)
                         if (n >= 0 && small) {
                             uint16_t clo[3] = {x, y, z}, chi[3] = {(uint16_t)(x + 1), (uint16_t)(y + 1),
                                                                   (uint16_t)(z + 1)};
-                            bsp_grid_box(g, cell, margin, clo, chi, blo, bhi);
-                            c = bsp_grid_descend(q, n, blo, bhi);
+                            bsp_entry_grid_box(g, cell, margin, clo, chi, blo, bhi);
+                            c = bsp_entry_grid_descend(q, n, blo, bhi);
                         }
                         cells[((int64_t)z * dim[1] + y) * dim[0] + x] = c;
                     }
             continue;
         }
         uint16_t mid = (uint16_t)(b.lo[a] + (b.hi[a] - b.lo[a]) / 2);
-        bsp_grid_block far = b, near = b;
+        bsp_entry_grid_block far = b, near = b;
         far.node = near.node = n;
         far.lo[a] = mid;
         near.hi[a] = mid;
