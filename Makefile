@@ -5,6 +5,7 @@
 #   make test-demo  the demo's tests (installs OSMesa, GLFW, libpng, Xvfb)
 #   make check      the suite under ASan + UBSan (build-san/)
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
+#   make bench-chart   tests/bench/chart.png for the README, from one make bench run (gnuplot)
 #   make bench-counts  per-query instructions, cache misses, branch misses (callgrind)
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
@@ -60,7 +61,7 @@ COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all test test-demo check bench bench-counts bench-deps fuzz soak example demo install clean deps deps-demo
+.PHONY: all test test-demo check bench bench-chart bench-counts bench-deps fuzz soak example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
@@ -187,6 +188,32 @@ bench: all $(BENCH_BIN)
 	@if $(MAKE) -s --no-print-directory bench-deps 2>/dev/null && command -v $(CXX) >/dev/null; then \
 	  $(MAKE) --no-print-directory $(RIVAL_BIN) && (cd tests && ../$(RIVAL_BIN)); \
 	else echo "skipping rival bench: install libembree-dev libbullet-dev"; fi
+
+# The README's chart: one make bench run saved to BENCH_OUT (made when
+# missing), the E1M1 rates picked from its lines (M/s; '-' where a peer has
+# no such query), drawn by tests/bench/chart.gp (gnuplot).
+BENCH_OUT ?= $(BUILD)/bench/bench.txt
+CHART      = tests/bench/chart.png
+
+bench-chart:
+	@command -v gnuplot >/dev/null || { echo "make bench-chart needs gnuplot: apt-get install -y gnuplot-nox"; exit 1; }
+	@[ -s $(BENCH_OUT) ] || { mkdir -p $(dir $(BENCH_OUT)) && $(MAKE) --no-print-directory bench > $(BENCH_OUT).tmp \
+	  && mv $(BENCH_OUT).tmp $(BENCH_OUT); } || exit 1
+	@awk -F'[= ]' '{ v[$$1] = $$2 } \
+	  function g(k, s) { return (k in v) ? sprintf("%.4g", v[k] * s) : "-" } \
+	  END { \
+	    print "contents", g("e1m1_hull0_contents_iterative", 1), g("e1m1_hull0_contents_recursive", 1), "-", "-", "-"; \
+	    split("short long", L, " "); \
+	    for (i = 1; i <= 2; i++) { l = L[i]; \
+	      print "line_" l, g("trace_" l "_point_e1m1", 1), g("trace_recursive_faq_" l "_point_e1m1", 1), \
+	        g("trace_recursive_quake_" l "_point_e1m1", 1), g("e1m1_embree_" l "_rays_per_s", 1e-6), \
+	        g("e1m1_bullet_" l "_rays_per_s", 1e-6); } \
+	    for (i = 1; i <= 2; i++) { l = L[i]; \
+	      print "box_" l, g("trace_" l "_player_e1m1", 1), g("trace_recursive_faq_" l "_player_e1m1", 1), \
+	        g("trace_recursive_quake_" l "_player_e1m1", 1), "-", g("e1m1_bullet_" l "_sweeps_per_s", 1e-6); } \
+	  }' $(BENCH_OUT) > $(BUILD)/bench/chart.dat
+	gnuplot -e "data='$(BUILD)/bench/chart.dat'; out='$(CHART)'" tests/bench/chart.gp
+	@echo "wrote $(CHART) from $(BENCH_OUT)"
 
 # Counts that do not move with the machine's load (HW counters are not
 # available here): callgrind's cache and branch simulation over one query
