@@ -1,5 +1,5 @@
-/* The entry grid (src/runtime/entry_grid.c): queries that start at a cell's
- * entry answer bit for bit what the same queries answer from the root.
+/* The entry grid (src/runtime/entry_grid.c): point queries that start at a
+ * cell's entry answer bit for bit what they answer from the root.
  * The reference is the library itself on a copy of the model without
  * grids, so any difference is the grid's. Seeded; a failure prints the
  * level, hull and seed. */
@@ -94,16 +94,8 @@ static void grid_random_point(const bsp_model *m, const bsp_hull *h, const bsp_e
         grid_on_plane(m, h, g, rng, p);
 }
 
-static int grid_same_trace(const bsp_trace *a, const bsp_trace *b)
-{
-    return a->status == b->status && memcmp(&a->fraction, &b->fraction, sizeof a->fraction) == 0 &&
-           memcmp(a->end, b->end, sizeof a->end) == 0 &&
-           memcmp(&a->plane, &b->plane, sizeof a->plane) == 0 && a->contents == b->contents &&
-           a->start_solid == b->start_solid && a->all_solid == b->all_solid;
-}
-
 /* Every world hull of m: points (uniform, on cell corners, on cell faces,
- * on node planes) and short sweeps, with and without the grid. */
+ * on node planes), with and without the grid, one at a time and many. */
 static void grid_check_level(const bsp_model *m, const char *name, uint64_t seed)
 {
     bsp_model bare = *m;
@@ -137,24 +129,6 @@ static void grid_check_level(const bsp_model *m, const char *name, uint64_t seed
                         (unsigned long long)seed, k, i);
                 fail();
             }
-        for (int i = 0; i < POINTS; i++) {
-            float s[3], e[3];
-            grid_random_point(m, h, g, &rng, i % 4, s);
-            double len = bsp_test_rng_uniform(&rng, 0.0, 40.0);
-            for (int a = 0; a < 3; a++)
-                e[a] = s[a] + (float)(len * bsp_test_rng_uniform(&rng, -1.0, 1.0));
-            if (i % 8 == 7) /* ending on a cell boundary */
-                e[i % 3] = grid_boundary_coord(g, i % 3, &rng);
-            bsp_trace got = bsp_trace_line(m, h, s, e), want = bsp_trace_line(&bare, h, s, e);
-            if (!grid_same_trace(&got, &want)) {
-                fprintf(stderr,
-                        "%s seed %llu hull %u: sweep %d (%.9g %.9g %.9g)->(%.9g %.9g %.9g): fraction %.9g "
-                        "with the grid, %.9g without\n",
-                        name, (unsigned long long)seed, k, i, s[0], s[1], s[2], e[0], e[1], e[2],
-                        got.fraction, want.fraction);
-                fail();
-            }
-        }
     }
     assert_true(gridded > 0);
 }

@@ -1,9 +1,10 @@
 /* The entry grid: a coarse uniform grid over each world hull (submodel 0)
  * whose cells hold the deepest node whose region contains the whole cell,
- * or the contents of the leaf that does. A point query or a sweep inside
- * one cell starts there instead of at the root. Derived from the tree when
- * a model is built or loaded (never stored in the file). Built by entry_grid.c,
- * read by query.c and trace.c. */
+ * or the contents of the leaf that does. A point query starts at its
+ * cell's entry instead of the root. Derived from the tree when a model is
+ * built or loaded (never stored in the file). Built by entry_grid.c, read
+ * by query.c. Sweeps do not use it: starting a short sweep whose ends share
+ * a cell there measured no better (README, "Where the time goes"). */
 #ifndef BSP_ENTRY_GRID_H
 #define BSP_ENTRY_GRID_H
 

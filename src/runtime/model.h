@@ -68,8 +68,9 @@ struct bsp_model {
     const char *strings;         /* [num_string_bytes], ends in NUL when not empty */
     bsp_face_set faces;          /* arrays inside this allocation; empty when none */
     size_t bytes;                /* size of this single allocation */
-    const bsp_entry_grid *grids;       /* [num_hulls]: entry grids of submodel 0's hulls (entry_grid.h),
-                                    derived like qnodes; NULL in a model assembled by hand */
+    const bsp_entry_grid *grids; /* [num_hulls]: entry grids of submodel 0's hulls
+                                    (entry_grid.h), derived like qnodes; NULL in a model
+                                    assembled by hand */
 };
 
 /* True when h points into m's hull table. Inline: the query side checks

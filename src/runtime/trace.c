@@ -236,12 +236,13 @@ BSP_TRACE_NOINLINE static int bsp_trace_place_end(const bsp_model *m, const bsp_
  * (bsp_trace_place_end), falling back to the start, which is then free. */
 static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bsp_hull *h,
                                                     const float s[3], const float e[3],
-                                                    float skin, uint32_t mask, int32_t node,
+                                                    float skin, uint32_t mask,
                                                     const int piecewise)
 {
     const bsp_qnode *q = m->qnodes;
     bsp_trace_item stack[BSP_MAX_DEPTH];
     int sp = 0;
+    int32_t node = h->root;
     int32_t enter = -1;
     /* Piecewise only: the nodes from the root down to the one walked now,
      * and the length of the part above the piece last taken off the stack.
@@ -428,32 +429,13 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
  * each, so that neither pays for the other's tests. */
 #define BSP_TRACE_PIECEWISE_LENGTH 128.0f
 
-/* Where a short sweep may start: when both ends lie in one cell of the
- * entry grid (entry_grid.h), every node above the cell's entry has the whole
- * segment on one side, in the walk's own arithmetic, so the walk from there
- * cuts and visits exactly what the walk from the root would. The end
- * placement still walks from the root. Long sweeps seldom fit in a cell,
- * and their end check follows the path from the root, so they start
- * there. */
-static inline int32_t bsp_trace_start(const bsp_model *m, const bsp_hull *h, const float s[3],
-                                      const float e[3])
-{
-    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
-    if (g) {
-        int32_t c = bsp_entry_grid_cell(g, s);
-        if (c >= 0 && c == bsp_entry_grid_cell(g, e))
-            return g->entry[c];
-    }
-    return h->root;
-}
-
 static bsp_trace bsp_trace_walk(const bsp_model *m, const bsp_hull *h, const float s[3],
                                 const float e[3], float skin, uint32_t mask)
 {
     float len = fabsf(e[0] - s[0]) + fabsf(e[1] - s[1]) + fabsf(e[2] - s[2]);
     if (len > BSP_TRACE_PIECEWISE_LENGTH)
-        return bsp_trace_walk_as(m, h, s, e, skin, mask, h->root, 1);
-    return bsp_trace_walk_as(m, h, s, e, skin, mask, bsp_trace_start(m, h, s, e), 0);
+        return bsp_trace_walk_as(m, h, s, e, skin, mask, 1);
+    return bsp_trace_walk_as(m, h, s, e, skin, mask, 0);
 }
 
 bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],

@@ -1,6 +1,7 @@
 /* Where the query time goes, in counts rather than seconds: nodes visited
  * per query kind, with and without the entry grid (src/runtime/entry_entry_grid.c), and
- * the grid's own figures. Prints name=value lines.
+ * the grid's own figures (for sweeps, which start at the root, the nodes
+ * they would visit from the grid's cell). Prints name=value lines.
  *
  *   bench_counts                 the counts, on E1M1 and a generated level
  *   bench_counts --save DIR      compiles both and writes DIR/e1m1.bsph,
@@ -9,7 +10,7 @@
  *                                loads FILE and runs one query set of KIND
  *                                (contents, short, long) in
  *                                bench_counts_loop, with the grid (GRID 1)
- *                                or from the root (0): `make bench-counts`
+ *                                or without it (0): `make bench-counts`
  *                                runs this under callgrind's cache and
  *                                branch simulation, collecting only that
  *                                function, and prints instructions, cache
@@ -99,7 +100,9 @@ static long bench_counts_sweep_nodes(const bsp_model *m, int32_t start, const fl
     return w.nodes;
 }
 
-/* The node a short sweep starts at: as bsp_trace_start in trace.c. */
+/* Where a short sweep could start if it used the entry grid: the cell's
+ * entry when both ends share a cell (measured, not what bsp_trace_line
+ * does: see the README). */
 static int32_t bench_counts_sweep_start(const bsp_model *m, const bsp_hull *h, const float s[3],
                                         const float e[3])
 {
