@@ -10,6 +10,7 @@
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
 #   make soak       long property runs (tests/soak/soak_*.c), name=value lines
+#   make coverage   the suite built with --coverage; line and branch coverage of src/
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen
 #   make install    PREFIX=/usr/local DESTDIR= : headers, libs, tool, .pc files
@@ -24,7 +25,11 @@ FUZZ_SECONDS ?= 20
 
 WARN    = -Wall -Wextra -Wpedantic -Wstrict-prototypes -Wmissing-prototypes -Wshadow -Werror
 EXTRA   ?=
-CFLAGS  = -std=c11 $(OPT) -g $(WARN) -D_POSIX_C_SOURCE=200809L $(EXTRA)
+# The libraries are plain C11: src/runtime/file.c, the one file of theirs
+# that calls POSIX, asks for it itself. The tool (getline), tests,
+# benchmarks and the demo are programs around them and may use POSIX.
+CORE_CFLAGS = -std=c11 $(OPT) -g $(WARN) $(EXTRA)
+CFLAGS  = $(CORE_CFLAGS) -D_POSIX_C_SOURCE=200809L
 LIBFLAGS = -fvisibility=hidden
 DEPFLAGS = -MMD -MP
 LDLIBS  += -lm
@@ -61,7 +66,7 @@ COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all test test-demo check bench bench-chart bench-counts bench-deps fuzz soak example demo install clean deps deps-demo
+.PHONY: all test test-demo check bench bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
@@ -85,7 +90,7 @@ define need_pkgs
 endef
 
 deps:
-	$(call need_pkgs,libcmocka-dev pkg-config)
+	$(call need_pkgs,libcmocka-dev libzip-dev pkg-config)
 
 deps-demo:
 	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb)
@@ -93,15 +98,15 @@ deps-demo:
 # ---- library and tool --------------------------------------------------------
 $(BUILD)/obj/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
+	$(CC) $(CORE_CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
 
 $(BUILD)/pic/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
+	$(CC) $(CORE_CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
 
 $(BUILD)/obj/compile/%.o: src/compile/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
+	$(CC) $(CORE_CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
 
 $(BUILD)/obj/tool/%.o: src/tool/%.c
 	@mkdir -p $(@D)
@@ -116,10 +121,13 @@ $(COMPILE_STATIC): $(COMPILE_OBJ)
 	ar rcs $@ $^
 
 $(SHARED): $(RUNTIME_PIC)
-	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
+	$(CC) $(CORE_CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
+
+# The tool alone links libzip (Quake 3 levels inside .pk3 archives).
+ZIP_LIBS = $(shell pkg-config --libs libzip 2>/dev/null || echo -lzip)
 
 $(TOOL): $(BUILD)/obj/tool/cli.o $(LIBS_STATIC)
-	$(CC) $(CFLAGS) -o $@ $< $(LIBS_STATIC) $(LDLIBS)
+	$(CC) $(CORE_CFLAGS) -o $@ $< $(LIBS_STATIC) $(ZIP_LIBS) $(LDLIBS)
 
 # ---- tests -------------------------------------------------------------------
 # Tests reach internals of both sides (tests/support/ too).
@@ -164,6 +172,24 @@ test-demo: deps-demo
 check: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT=-O1 \
 	  EXTRA="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" test
+
+# ---- coverage ------------------------------------------------------------------
+# The suite at -O0 with gcov instrumentation (build-cov/), then gcovr's
+# line and branch counts of src/ (branches the compiler adds for itself,
+# such as unreachable exception edges, left out). README names what stays
+# uncovered and why.
+GCOVR_FLAGS  = --root . --filter 'src/' --exclude-unreachable-branches --exclude-throw-branches
+COV_TEST_BIN = $(TEST_SRC:tests/%.c=build-cov/tests/%)
+
+coverage: deps
+	$(call need_pkgs,gcovr)
+	@find build-cov -name '*.gcda' -delete 2>/dev/null || true
+	@$(MAKE) --no-print-directory BUILD=build-cov OPT=-O0 EXTRA="--coverage" all $(COV_TEST_BIN)
+	@$(call run_tests,$(COV_TEST_BIN)); \
+	if [ $$failed -ne 0 ]; then echo "$$failed test program(s) failed"; exit 1; fi
+	gcovr $(GCOVR_FLAGS) --sort-percentage build-cov
+	gcovr $(GCOVR_FLAGS) --branches --sort-percentage build-cov
+	@gcovr $(GCOVR_FLAGS) --print-summary build-cov | tail -3
 
 # ---- bench -------------------------------------------------------------------
 # Each tests/bench/bench_*.c is a program printing name=value lines; they
@@ -267,7 +293,7 @@ $(RIVAL_BIN): tests/bench/rival.cpp $(BENCH_SUPPORT) $(LIBS_STATIC)
 # ---- fuzz --------------------------------------------------------------------
 # Undefined behaviour stops a run (-fno-sanitize-recover) instead of being
 # printed while the fuzzer goes on. The targets may use tests/support.
-FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L $(COMPILE_INC) -Itests/support \
+FUZZ_CFLAGS = -std=c11 -O1 -g $(COMPILE_INC) -Itests/support \
               -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 fuzz:
 	@command -v clang >/dev/null || { echo "make fuzz needs clang: apt-get install -y clang"; exit 1; }
@@ -389,7 +415,7 @@ install: all
 	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull_compile.pc
 
 clean:
-	rm -rf build build-san demo/out
+	rm -rf build build-san build-cov demo/out
 
 # Header dependencies written by -MMD.
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

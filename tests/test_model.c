@@ -58,8 +58,8 @@ static const bsp_cnode tree_c[] = {
 };
 
 static const bsp_submodel test_subs[2] = {
-    {{-10, -10, -10}, {10, 10, 10}},
-    {{0, 0, 0}, {0, 0, 0}},
+    {{-10, -10, -10}, {10, 10, 10}, {0, 0, 0}, 0},
+    {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0},
 };
 
 static bsp_build_hull test_hulls[4];
@@ -338,7 +338,7 @@ static void test_build_errors(void **state)
     bsp_cnode one[] = {{0, {E, S}}};
     h.nodes = one;
     h.num_nodes = 1;
-    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}};
+    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
     bsp_build_input in;
     memset(&in, 0, sizeof in);
     in.planes = bad;
@@ -655,7 +655,7 @@ static void test_file_round_trip_bit_identical(void **state)
     assert_memory_equal(img, "BSPH", 4);
     assert_int_equal(img[4], 0x04);
     assert_int_equal(img[7], 0x01);
-    assert_int_equal(get_u32(img + BSP_FILE_OFS_VERSION), 2);
+    assert_int_equal(get_u32(img + BSP_FILE_OFS_VERSION), BSP_FILE_VERSION);
     assert_int_equal(get_u64(img + BSP_FILE_OFS_FILE_SIZE), size);
     assert_int_equal(get_u32(img + BSP_FILE_OFS_CHECKSUM), bsp_file_checksum(img, size));
     assert_int_equal(get_u32(img + BSP_FILE_OFS_NUM_NODES), 7);
@@ -876,6 +876,23 @@ static void test_save_keeps_what_the_path_names(void **state)
     assert_int_equal(bsp_model_save(m, dangling, &err), BSP_ERR_IO);
     assert_non_null(strstr(err.message, "link to nothing"));
     assert_int_equal(count_prefixed(dir, "missing"), 0);
+    /* a loop of links */
+    char loop_a[256], loop_b[256];
+    snprintf(loop_a, sizeof loop_a, "%s/loop_a", dir);
+    snprintf(loop_b, sizeof loop_b, "%s/loop_b", dir);
+    assert_int_equal(symlink("loop_b", loop_a), 0);
+    assert_int_equal(symlink("loop_a", loop_b), 0);
+    assert_int_equal(bsp_model_save(m, loop_a, &err), BSP_ERR_IO);
+    assert_non_null(strstr(err.message, "cannot follow the link"));
+    unlink(loop_a);
+    unlink(loop_b);
+    /* a device that fails the write: the error, the node stays */
+    if (access("/dev/full", W_OK) == 0) {
+        assert_int_equal(bsp_model_save(m, "/dev/full", &err), BSP_ERR_IO);
+        assert_non_null(strstr(err.message, "/dev/full: write failed"));
+        assert_int_equal(lstat("/dev/full", &st), 0);
+        assert_true(S_ISCHR(st.st_mode));
+    }
     /* a link to a directory is a directory */
     assert_int_equal(symlink("/tmp", dirlink), 0);
     assert_int_equal(bsp_model_save(m, dirlink, &err), BSP_ERR_IO);
@@ -1173,8 +1190,16 @@ static void test_structural_errors(void **state)
         expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 0: bounds");
     }
     {
-        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + 24, fbits(1.0f)}};
+        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + BSP_FILE_SUBMODEL_SIZE, fbits(1.0f)}};
         expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 1: bounds");
+    }
+    {
+        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + BSP_FILE_SUBMODEL_SIZE + 28, fbits(NAN)}};
+        expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 1: origin is not finite");
+    }
+    {
+        edit e[] = {{section(img, BSP_FILE_SECTION_SUBMODELS) + 36, 0xFFFFFFFFu}};
+        expect_edit(img, size, e, 1, BSP_ERR_HULL, "submodel 0: -1 mixed-contents brushes");
     }
     bsp_free(img);
 }
@@ -1360,6 +1385,39 @@ static void test_noncontiguous_hull_rejected(void **state)
     bsp_free(img);
 }
 
+/* The submodel record's origin and mixed-contents count go through the
+ * file, and the accessors check their arguments. */
+static void test_submodel_origin_and_count_in_file(void **state)
+{
+    (void)state;
+    size_t size;
+    unsigned char *img = test_image(&size);
+    size_t at = section(img, BSP_FILE_SECTION_SUBMODELS) + BSP_FILE_SUBMODEL_SIZE; /* submodel 1 */
+    const float origin[3] = {320, -8.5f, 64};
+    for (int c = 0; c < 3; c++) {
+        uint32_t bits;
+        memcpy(&bits, &origin[c], sizeof bits);
+        put_u32(img + at + 24 + 4 * c, bits);
+    }
+    put_u32(img + at + 36, 5);
+    reseal(img, size);
+    bsp_error err;
+    bsp_model *m = bsp_model_from_memory(img, size, &err);
+    assert_non_null(m);
+    float o[3];
+    assert_int_equal(bsp_model_submodel_origin(m, 1, o), BSP_OK);
+    assert_memory_equal(o, origin, sizeof o);
+    assert_int_equal(bsp_model_submodel_origin(m, 0, o), BSP_OK);
+    assert_true(o[0] == 0 && o[1] == 0 && o[2] == 0);
+    assert_int_equal(bsp_model_get_info(m).mixed_contents_brushes, 5);
+    assert_int_equal(bsp_model_submodel_origin(m, 2, o), BSP_ERR_RANGE);
+    assert_int_equal(bsp_model_submodel_origin(m, -1, o), BSP_ERR_RANGE);
+    assert_int_equal(bsp_model_submodel_origin(NULL, 0, o), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_model_submodel_origin(m, 0, NULL), BSP_ERR_ARGUMENT);
+    bsp_model_free(m);
+    bsp_free(img);
+}
+
 static void test_header_errors(void **state)
 {
     (void)state;
@@ -1377,14 +1435,18 @@ static void test_header_errors(void **state)
     put_u32(copy + BSP_FILE_OFS_BYTE_ORDER, 0x04030201); /* as a big-endian writer would */
     expect_load_error(copy, size, BSP_ERR_ENDIAN, "byte order marker 0x04030201");
     FRESH();
-    put_u32(copy + BSP_FILE_OFS_VERSION, 3);
-    expect_load_error(copy, size, BSP_ERR_VERSION, "offset 8: version 3, this library reads 2");
+    put_u32(copy + BSP_FILE_OFS_VERSION, 4);
+    expect_load_error(copy, size, BSP_ERR_VERSION, "offset 8: version 4, this library reads 3");
     /* an older file, even one shorter than today's header: rebuild it */
     FRESH();
     put_u32(copy + BSP_FILE_OFS_VERSION, 1);
     expect_load_error(copy, size, BSP_ERR_VERSION,
-                      "offset 8: version 1, this library reads 2: rebuild it with bsphull compile");
+                      "offset 8: version 1, this library reads 3: rebuild it with bsphull compile");
     expect_load_error(copy, 128, BSP_ERR_VERSION, "version 1");
+    /* version 2: submodels without origin and mixed-contents count */
+    FRESH();
+    put_u32(copy + BSP_FILE_OFS_VERSION, 2);
+    expect_load_error(copy, size, BSP_ERR_VERSION, "version 2, this library reads 3: rebuild it");
     FRESH();
     copy[BSP_FILE_OFS_CHECKSUM] ^= 1;
     expect_load_error(copy, size, BSP_ERR_CHECKSUM, "offset 12: checksum");
@@ -1599,6 +1661,7 @@ int main(void)
         cmocka_unit_test(test_load_rejects_too_deep),
         cmocka_unit_test(test_noncontiguous_hull_rejected),
         cmocka_unit_test(test_header_errors),
+        cmocka_unit_test(test_submodel_origin_and_count_in_file),
         cmocka_unit_test(test_entity_and_face_errors),
         cmocka_unit_test(test_sections_in_any_order),
         cmocka_unit_test(test_load_nomem),

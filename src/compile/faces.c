@@ -5,6 +5,7 @@
 #include "faces.h"
 
 #include "brush.h"
+#include "grid.h"
 #include "map.h"
 #include "mathlib.h"
 #include "mem.h"
@@ -256,8 +257,12 @@ static int bsp_faces_clip_by_brush(bsp_fbuild *b, bsp_winding ***list, size_t *c
     return st;
 }
 
-/* The visible fragments of side s of brush i, appended to b->frags. */
-static int bsp_faces_side_fragments(bsp_fbuild *b, size_t i, int s)
+/* The visible fragments of side s of brush i, appended to b->frags.
+ * near[0..num_near) are the brushes whose bounds come within
+ * BSP_FACES_EPSILON of brush i's (bsp_grid_near, ascending): no other
+ * brush overlaps a fragment, so clipping by it would keep the list as it
+ * is. */
+static int bsp_faces_side_fragments(bsp_fbuild *b, size_t i, int s, const size_t *near, size_t num_near)
 {
     const bsp_brush *br = b->brushes[i];
     int ca = bsp_hull_contents(br->contents, 0);
@@ -273,8 +278,9 @@ static int bsp_faces_side_fragments(bsp_fbuild *b, size_t i, int s)
     }
     count = 1;
     int st = BSP_OK;
-    for (size_t j = 0; j < b->num_brushes && count > 0 && st == BSP_OK; j++) {
-        if (j == i || b->brush_submodel[j] != b->brush_submodel[i])
+    for (size_t q = 0; q < num_near && count > 0 && st == BSP_OK; q++) {
+        size_t j = near[q];
+        if (b->brush_submodel[j] != b->brush_submodel[i])
             continue;
         const bsp_brush *other = b->brushes[j];
         if (!bsp_faces_hides(bsp_hull_contents(other->contents, 0), ca))
@@ -348,7 +354,9 @@ static int bsp_faces_edge_fn(void *ctx, bsp_winding *w, int32_t leaf, int conten
  * half-spaces on its path, closed by a box around the level), pushing the
  * cell's faces through the tree to find its neighbours (portals, in
  * effect) and flooding from the cells that touch the box. */
-static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves *lv)
+/* The hull's leaves that are not solid, in preorder, with every node's
+ * parent slot, and the index from a leaf id to its place in that list. */
+static int bsp_faces_collect_leaves(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves *lv)
 {
     const bsp_model *m = b->m;
     int32_t root = h->root;
@@ -410,7 +418,18 @@ static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves
         b->slot_of_leaf[i] = -1;
     for (size_t i = 0; i < lv->n; i++)
         b->slot_of_leaf[lv->leaf[i] - b->slot_leaf_base] = (int32_t)i;
+    return BSP_OK;
+}
 
+/* The cell of each leaf (its path's half-spaces inside the world's box
+ * with a margin) as a brush; a side on the box marks the leaf outside,
+ * every other side is pushed down the tree to record which leaves it
+ * touches (bsp_faces_edge_fn), the adjacency the flood walks. */
+static int bsp_faces_cell_adjacency(bsp_fbuild *b, const bsp_hull *h, const bsp_fleaves *lv)
+{
+    const bsp_model *m = b->m;
+    int32_t root = h->root;
+    int st = BSP_OK;
     const bsp_submodel *sm = &m->submodels[0];
     double lo[3], hi[3];
     for (int k = 0; k < 3; k++) {
@@ -469,6 +488,13 @@ static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves
     bsp_mem_free(planes);
     if (st != BSP_OK)
         return st;
+    return st;
+}
+
+/* Marks every leaf reachable from a leaf on the box through the
+ * adjacency (both ways), breadth first. */
+static int bsp_faces_flood(bsp_fbuild *b, const bsp_fleaves *lv)
+{
     /* flood from the cells on the box through the adjacency (both ways) */
     size_t ns = lv->n;
     uint32_t *start = bsp_mem_calloc(ns + 1, sizeof *start);
@@ -508,6 +534,19 @@ static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves
     bsp_mem_free(adj);
     bsp_mem_free(queue);
     return BSP_OK;
+}
+
+/* Which leaves of the world's point hull the void outside the level
+ * reaches (b->outside), as qbsp's outside fill: collect the leaves, find
+ * which touch which through their cells, flood from the box. */
+static int bsp_faces_flood_outside(bsp_fbuild *b, const bsp_hull *h, bsp_fleaves *lv)
+{
+    int st = bsp_faces_collect_leaves(b, h, lv);
+    if (st == BSP_OK)
+        st = bsp_faces_cell_adjacency(b, h, lv);
+    if (st == BSP_OK)
+        st = bsp_faces_flood(b, lv);
+    return st;
 }
 
 /* Drops the world's fragments that face the outside void, unless the
@@ -695,10 +734,50 @@ bsp_face_set *bsp_faces_from_map(const bsp_model *m, const bsp_map *map, bsp_err
             b.num_brushes++;
         }
     }
-    /* clip every side by the other brushes */
-    for (size_t i = 0; i < b.num_brushes && st == BSP_OK; i++)
+    /* clip every side by the other brushes near it (a grid over the
+     * bounds: all pairs took 35 s of a 40 s compile of 10,000 brushes) */
+    bsp_brush_grid grid;
+    size_t *near = NULL, tests = 0;
+    if (st == BSP_OK) {
+        near = bsp_mem_array(b.num_brushes ? b.num_brushes : 1, sizeof *near);
+        if (!near || bsp_grid_build(&grid, b.brushes, b.num_brushes, BSP_FACES_EPSILON, 0) != BSP_OK) {
+            bsp_mem_free(near);
+            near = NULL;
+            st = BSP_ERR_NOMEM;
+        }
+    }
+    /* Copies of one brush (same planes and contents, grid.same): clipping
+     * a face by an earlier copy keeps it as it is (it lies on the copy's
+     * same-facing side), and a later copy in the same submodel removes all
+     * of it. So a brush with such a later copy has no faces and its earlier
+     * copies need no clipping: a stack of n copies costs n, not n^2. */
+    int32_t *seen = NULL; /* per group: 1 + submodel of the nearest later copy */
+    uint8_t *skip = NULL;
+    if (st == BSP_OK && (!(seen = bsp_mem_calloc(b.num_brushes ? b.num_brushes : 1, sizeof *seen)) ||
+                         !(skip = bsp_mem_calloc(b.num_brushes ? b.num_brushes : 1, 1))))
+        st = BSP_ERR_NOMEM;
+    for (size_t i = b.num_brushes; i-- > 0 && st == BSP_OK;) {
+        size_t g = grid.same[i];
+        int c = bsp_hull_contents(b.brushes[i]->contents, 0);
+        skip[i] = (uint8_t)(seen[g] == b.brush_submodel[i] + 1 && bsp_faces_hides(c, c));
+        seen[g] = b.brush_submodel[i] + 1;
+    }
+    for (size_t i = 0; i < b.num_brushes && st == BSP_OK; i++) {
+        if (skip[i])
+            continue;
+        size_t num_near = bsp_grid_near(&grid, b.brushes, i, near, &tests), n = 0;
+        for (size_t q = 0; q < num_near; q++)
+            if (!(grid.same[near[q]] == grid.same[i] && near[q] < i))
+                near[n++] = near[q];
         for (int s = 0; s < b.brushes[i]->num_sides && st == BSP_OK; s++)
-            st = bsp_faces_side_fragments(&b, i, s);
+            st = bsp_faces_side_fragments(&b, i, s, near, n);
+    }
+    bsp_mem_free(seen);
+    bsp_mem_free(skip);
+    if (near) {
+        bsp_mem_free(near);
+        bsp_grid_free(&grid);
+    }
     /* push the fragments into the point hull's leaves */
     size_t clipped = b.num_frags;
     for (size_t f = 0; f < clipped && st == BSP_OK; f++) {
