@@ -5,6 +5,8 @@
 #   make test-demo  the demo's tests (installs OSMesa, GLFW, libpng, Xvfb, ffmpeg)
 #   make check      the suite under ASan + UBSan (build-san/)
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
+#   make bench-chart   tests/bench/chart.png for the README, from one make bench run (gnuplot)
+#   make bench-counts  per-query instructions, cache misses, branch misses (callgrind)
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
 #   make soak       long property runs (tests/soak/soak_*.c), name=value lines
@@ -64,7 +66,7 @@ COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all test test-demo check bench bench-deps fuzz soak coverage example demo install clean deps deps-demo
+.PHONY: all test test-demo check bench bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
@@ -212,6 +214,65 @@ bench: all $(BENCH_BIN)
 	@if $(MAKE) -s --no-print-directory bench-deps 2>/dev/null && command -v $(CXX) >/dev/null; then \
 	  $(MAKE) --no-print-directory $(RIVAL_BIN) && (cd tests && ../$(RIVAL_BIN)); \
 	else echo "skipping rival bench: install libembree-dev libbullet-dev"; fi
+
+# The README's chart: one make bench run saved to BENCH_OUT (made when
+# missing), the E1M1 rates picked from its lines (M/s; '-' where a peer has
+# no such query), drawn by tests/bench/chart.gp (gnuplot).
+BENCH_OUT ?= $(BUILD)/bench/bench.txt
+CHART      = tests/bench/chart.png
+
+bench-chart:
+	@command -v gnuplot >/dev/null || { echo "make bench-chart needs gnuplot: apt-get install -y gnuplot-nox"; exit 1; }
+	@[ -s $(BENCH_OUT) ] || { mkdir -p $(dir $(BENCH_OUT)) && $(MAKE) --no-print-directory bench > $(BENCH_OUT).tmp \
+	  && mv $(BENCH_OUT).tmp $(BENCH_OUT); } || exit 1
+	@awk -F'[= ]' '{ v[$$1] = $$2 } \
+	  function g(k, s) { return (k in v) ? sprintf("%.4g", v[k] * s) : "-" } \
+	  END { \
+	    print "contents", g("e1m1_hull0_contents_iterative", 1), g("e1m1_hull0_contents_recursive", 1), "-", "-", "-"; \
+	    split("short long", L, " "); \
+	    for (i = 1; i <= 2; i++) { l = L[i]; \
+	      print "line_" l, g("trace_" l "_point_e1m1", 1), g("trace_recursive_faq_" l "_point_e1m1", 1), \
+	        g("trace_recursive_quake_" l "_point_e1m1", 1), g("e1m1_embree_" l "_rays_per_s", 1e-6), \
+	        g("e1m1_bullet_" l "_rays_per_s", 1e-6); } \
+	    for (i = 1; i <= 2; i++) { l = L[i]; \
+	      print "box_" l, g("trace_" l "_player_e1m1", 1), g("trace_recursive_faq_" l "_player_e1m1", 1), \
+	        g("trace_recursive_quake_" l "_player_e1m1", 1), "-", g("e1m1_bullet_" l "_sweeps_per_s", 1e-6); } \
+	  }' $(BENCH_OUT) > $(BUILD)/bench/chart.dat
+	gnuplot -e "data='$(BUILD)/bench/chart.dat'; out='$(CHART)'" tests/bench/chart.gp
+	@echo "wrote $(CHART) from $(BENCH_OUT)"
+
+# Counts that do not move with the machine's load (HW counters are not
+# available here): callgrind's cache and branch simulation over one query
+# set per kind (tests/bench/bench_counts.c), collecting only the query
+# loop; per query: instructions (Ir), L1 and last-level data read misses
+# (D1mr, DLmr), mispredicted conditional branches (Bcm); point contents
+# without and with the entry grid, sweeps (which start at the root).
+# Built like the library (-O2, no -march=native: valgrind does not decode
+# every instruction of this machine, AVX-512 among them).
+COUNTS_BIN = $(BUILD)/counts/bench_counts
+COUNTS_EVENTS = Ir D1mr DLmr Bcm
+
+$(COUNTS_BIN): tests/bench/bench_counts.c $(SUPPORT_OBJ) $(LIBS_STATIC)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS) $(DEPFLAGS) $(TEST_INC) -o $@ $< $(SUPPORT_OBJ) $(LIBS_STATIC) $(LDLIBS)
+
+bench-counts: all $(COUNTS_BIN)
+	@command -v valgrind >/dev/null || { echo "make bench-counts needs valgrind"; exit 1; }
+	@(cd tests && ../$(COUNTS_BIN) --save ../$(BUILD)/counts) || exit 1
+	@for lv in e1m1 gen3000; do for k in contents short long; do \
+	  gs=0; [ $$k = contents ] && gs="0 1"; for g in $$gs; do \
+	  out=$(BUILD)/counts/callgrind.$$lv.$$k.$$g; \
+	  n=$$(cd tests && valgrind --tool=callgrind --cache-sim=yes --branch-sim=yes \
+	    --toggle-collect='bench_counts_loop*' --callgrind-out-file=../$$out \
+	    ../$(COUNTS_BIN) --loop $$k ../$(BUILD)/counts/$$lv.bsph $$g 2>/dev/null | sed -n 's/^queries=//p'); \
+	  [ -n "$$n" ] || { echo "bench_counts --loop $$k $$lv failed"; exit 1; }; \
+	  from=$$([ $$g = 1 ] && echo grid || echo root); \
+	  awk -v n=$$n -v pre="callgrind_$${lv}_point_$${k}_$$from" -v want="$(COUNTS_EVENTS)" \
+	    '/^events:/ { for (i = 2; i <= NF; i++) ev[i - 1] = $$i } \
+	     /^(summary|totals):/ { for (i = 2; i <= NF; i++) tot[ev[i - 1]] = $$i } \
+	     END { c = split(want, w, " "); for (i = 1; i <= c; i++) printf "%s_%s=%.2f per query\n", pre, w[i], tot[w[i]] / n }' \
+	    $$out || exit 1; \
+	done; done; done
 
 # tests/bench/rival.cpp (C++17, the only C++ program): Embree and Bullet on
 # the level and queries of bench_trace; needs libembree-dev, libbullet-dev.

@@ -12,21 +12,26 @@
 #define BSP_QNODE_ALIGN 64
 
 typedef struct bsp_model_layout {
-    size_t planes, plane_types, nodes, hulls, submodels, qnodes, total;
+    size_t planes, plane_types, nodes, hulls, submodels, grids, cells, cells_per_grid, qnodes, total;
     size_t entities, pairs, strings, faces, face_vertices;
 } bsp_model_layout;
 
 /* Sections 16-byte aligned (bsp_mem_alloc's alignment; a plane stays in
  * one cache line); qnodes last, with slack to align them to 64 whatever
- * address the block gets. */
+ * address the block gets. The entry grids (entry_grid.h) of submodel 0's
+ * hulls come before them. */
 static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout *l)
 {
-    size_t off = sizeof(struct bsp_model), qbytes, slots;
+    size_t off = sizeof(struct bsp_model), qbytes, slots, grids = c->submodels ? c->hulls : 0;
+    l->cells_per_grid = bsp_entry_grid_cells_for(c->nodes);
     if (bsp_size_mul(c->submodels, c->hulls, &slots) ||
         bsp_size_take(&off, c->nodes, sizeof(bsp_node), 16, &l->nodes) ||
         bsp_size_take(&off, c->planes, sizeof(bsp_plane), 16, &l->planes) ||
         bsp_size_take(&off, slots, sizeof(bsp_hull), 16, &l->hulls) ||
         bsp_size_take(&off, c->submodels, sizeof(bsp_submodel), 16, &l->submodels) ||
+        bsp_size_take(&off, grids, sizeof(bsp_entry_grid), 16, &l->grids) ||
+        bsp_size_mul(grids, l->cells_per_grid, &qbytes) ||
+        bsp_size_take(&off, qbytes, sizeof(int32_t), 16, &l->cells) ||
         bsp_size_take(&off, c->planes, 1, 16, &l->plane_types) ||
         bsp_size_take(&off, c->entities, sizeof(bsp_model_entity), 16, &l->entities) ||
         bsp_size_take(&off, c->pairs, sizeof(bsp_model_pair), 16, &l->pairs) ||
@@ -82,6 +87,13 @@ bsp_model *bsp_model_alloc(const bsp_model_counts *c, bsp_error *err)
     if (mis)
         q += BSP_QNODE_ALIGN - mis; /* within the slack: block is 16-aligned */
     m->qnodes = (const bsp_qnode *)(block + q);
+    if (c->submodels && c->hulls) {
+        bsp_entry_grid *g = (bsp_entry_grid *)(block + l.grids);
+        int32_t *cells = (int32_t *)(void *)(block + l.cells);
+        for (size_t k = 0; k < c->hulls; k++)
+            g[k].entry = cells + k * l.cells_per_grid;
+        m->grids = g;
+    }
     m->bytes = l.total;
     return m;
 }

@@ -7,6 +7,7 @@
 #define BSP_MODEL_H
 
 #include "bsphull.h"
+#include "entry_grid.h"
 
 #include <math.h>
 #include <stddef.h>
@@ -72,6 +73,9 @@ struct bsp_model {
     const char *strings;         /* [num_string_bytes], ends in NUL when not empty */
     bsp_face_set faces;          /* arrays inside this allocation; empty when none */
     size_t bytes;                /* size of this single allocation */
+    const bsp_entry_grid *grids; /* [num_hulls]: entry grids of submodel 0's hulls
+                                    (entry_grid.h), derived like qnodes; NULL in a model
+                                    assembled by hand */
 };
 
 /* True when h points into m's hull table. Inline: the query side checks
@@ -83,6 +87,13 @@ static inline int bsp_model_owns_hull(const bsp_model *m, const bsp_hull *h)
     uintptr_t a = (uintptr_t)m->hulls, p = (uintptr_t)h;
     size_t slots = (size_t)m->num_submodels * m->num_hulls;
     return p >= a && p - a < slots * sizeof *h && (p - a) % sizeof *h == 0;
+}
+
+/* The entry grid of hull h, or NULL (h not a world hull, or no grids). */
+static inline const bsp_entry_grid *bsp_model_entry_grid(const bsp_model *m, const bsp_hull *h)
+{
+    size_t k = (size_t)(h - m->hulls);
+    return m->grids && k < m->num_hulls ? &m->grids[k] : NULL;
 }
 
 /* All three coordinates finite: the check every query makes on its input. */

@@ -271,7 +271,8 @@ static int bsp_model_validate_faces(const bsp_model *m, bsp_error *err)
     return BSP_OK;
 }
 
-/* Checks every invariant of a freshly filled model, then derives qnodes.
+/* Checks every invariant of a freshly filled model, then derives qnodes
+ * and the entry grids.
  * The qnodes area is not filled yet, so it serves as the validator's
  * scratch (a word per node): loading needs no allocation but the model. */
 int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
@@ -300,6 +301,10 @@ int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
         q[i].plane = n->plane;
         q[i].type = m->plane_types[n->plane];
     }
+    if (m->grids)
+        for (uint32_t k = 0; k < m->num_hulls; k++)
+            bsp_entry_grid_build(m, (int)k, (bsp_entry_grid *)(uintptr_t)&m->grids[k],
+                                 bsp_entry_grid_cells_for(m->num_nodes));
     return BSP_OK;
 }
 

@@ -21,6 +21,10 @@
  * loop with one shared leaf test and an "unlikely" hint (-5%, -3%), two
  * levels per step (-10%, -43%).
  *
+ * Both start at the cell of the entry grid (entry_grid.h) that holds the point,
+ * when the hull has one: on E1M1 that leaves 3.2 nodes a uniform random
+ * point instead of 10.8, and 44% of the points need no node at all.
+ *
  * bsp_point_contents_many walks BSP_QUERY_LANES points at a time, one step
  * of each in turn, refilling a lane as soon as its point reaches a leaf:
  * the lanes' loads are independent, so their latencies overlap. There the
@@ -51,11 +55,34 @@ static inline int32_t bsp_walk(const bsp_qnode *q, int32_t n, const float p[3])
     }
 }
 
+/* Where a walk for p may start: the entry grid's cell (entry_grid.h), which in
+ * most cells of a real level is the leaf itself, else the root. */
+static inline int32_t bsp_query_start(const bsp_model *m, const bsp_hull *h, const float p[3])
+{
+    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
+    if (g) {
+        int32_t c = bsp_entry_grid_cell(g, p);
+        if (c >= 0)
+            return g->entry[c];
+    }
+    return h->root;
+}
+
 int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
     /* misuse answers SOLID in every build, as the header says */
     int usable = p && bsp_model_owns_hull(m, h);
-    if (!usable || !bsp_finite3(p))
+    if (!usable)
+        return BSP_CONTENTS_SOLID;
+    /* A point the grid holds is finite: its test comes first, so that the
+     * common case skips the separate finiteness check. */
+    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
+    if (g) {
+        int32_t c = bsp_entry_grid_cell(g, p);
+        if (c >= 0)
+            return bsp_walk(m->qnodes, g->entry[c], p);
+    }
+    if (!bsp_finite3(p))
         return BSP_CONTENTS_SOLID;
     return bsp_walk(m->qnodes, h->root, p);
 }
@@ -82,7 +109,8 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
     do {                                                                                                 \
         if (next < n) {                                                                                  \
             ix = next++;                                                                                 \
-            nd = bsp_finite3(points + 3 * ix) ? root : BSP_CONTENTS_SOLID;                               \
+            nd = bsp_finite3(points + 3 * ix) ? bsp_query_start(m, h, points + 3 * ix)                  \
+                                              : BSP_CONTENTS_SOLID;                                      \
         } else {                                                                                         \
             ix = n;                                                                                      \
             live--;                                                                                      \
@@ -99,7 +127,6 @@ void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h, const float 
             out[i] = BSP_CONTENTS_SOLID;
         return;
     }
-    const int32_t root = h->root;
     const bsp_qnode *q = m->qnodes;
     size_t next = 0;
     int live = BSP_QUERY_LANES;
