@@ -12,6 +12,7 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <string.h>
 
 /* plane_types[] values: the axis of an axial plane (normal is +axis), or
  * BSP_PLANE_ANY. Axial planes always have their normal along +x/+y/+z;
@@ -115,6 +116,20 @@ static inline int bsp_contents_strength(int contents)
     case BSP_CONTENTS_SKY: return 1;
     default: return 0;
     }
+}
+
+/* The result of a sweep that could not run (bad argument, no hull, a hull
+ * deeper than it says): status set, fraction 0, the end at the start (when
+ * given), nothing hit. Shared by the line, box and sphere sweeps. */
+static inline bsp_trace bsp_trace_failed(int status, const float start[3])
+{
+    bsp_trace tr;
+    memset(&tr, 0, sizeof tr);
+    tr.status = status;
+    tr.contents = BSP_CONTENTS_EMPTY;
+    if (start)
+        memcpy(tr.end, start, sizeof tr.end);
+    return tr;
 }
 
 /* Pulls an end that rounding put in solid back along start->end: tries the

@@ -141,17 +141,6 @@ static int bsp_sphere_in_range3(const float v[3])
            fabsf(v[2]) <= BSP_MAX_COORD;
 }
 
-static bsp_trace bsp_sphere_failed(int status, const float start[3])
-{
-    bsp_trace tr;
-    memset(&tr, 0, sizeof tr);
-    tr.status = status;
-    tr.contents = BSP_CONTENTS_EMPTY;
-    if (start)
-        memcpy(tr.end, start, sizeof tr.end);
-    return tr;
-}
-
 /* Is the sphere of radius r at p in a blocking cell's moved region? */
 static int bsp_sphere_point_blocked(const bsp_model *m, const bsp_hull *h, const float p[3],
                                     double r, uint32_t mask)
@@ -165,18 +154,18 @@ bsp_trace bsp_trace_sphere(const bsp_model *m, const bsp_hull *h, const float st
 {
     bsp_trace_options o = opt ? *opt : bsp_default_trace_options();
     if (!m || !h || !start || !end)
-        return bsp_sphere_failed(BSP_ERR_ARGUMENT, start);
+        return bsp_trace_failed(BSP_ERR_ARGUMENT, start);
     if (!bsp_sphere_finite3(start) || !bsp_sphere_finite3(end) || !isfinite(radius) ||
         !isfinite(o.skin))
-        return bsp_sphere_failed(BSP_ERR_NONFINITE, start);
+        return bsp_trace_failed(BSP_ERR_NONFINITE, start);
     if (!bsp_sphere_in_range3(start) || !bsp_sphere_in_range3(end) || !(radius >= 0.0f) ||
         radius > BSP_MAX_COORD || !(o.skin >= 0.0f && o.skin <= BSP_SKIN_MAX))
-        return bsp_sphere_failed(BSP_ERR_RANGE, start);
+        return bsp_trace_failed(BSP_ERR_RANGE, start);
     if (!bsp_model_owns_hull(m, h) ||
         (h->root >= 0 && ((uint32_t)h->root >= m->num_nodes || !m->qnodes)))
-        return bsp_sphere_failed(BSP_ERR_ARGUMENT, start);
+        return bsp_trace_failed(BSP_ERR_ARGUMENT, start);
     if (h->depth > BSP_MAX_DEPTH)
-        return bsp_sphere_failed(BSP_ERR_DEPTH, start);
+        return bsp_trace_failed(BSP_ERR_DEPTH, start);
 
     bsp_trace tr;
     memset(&tr, 0, sizeof tr);

@@ -168,17 +168,6 @@ static int bsp_trace_check(const bsp_model *m, const bsp_hull *h, const float st
     return BSP_OK;
 }
 
-static bsp_trace bsp_trace_failed(int status, const float start[3])
-{
-    bsp_trace tr;
-    memset(&tr, 0, sizeof tr);
-    tr.status = status;
-    tr.contents = BSP_CONTENTS_EMPTY;
-    if (start)
-        memcpy(tr.end, start, sizeof tr.end);
-    return tr;
-}
-
 static void bsp_trace_point_at(const double s[3], const double d[3], double t, float out[3])
 {
     out[0] = (float)(s[0] + t * d[0]);
