@@ -66,7 +66,7 @@ COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all test test-demo check bench bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
+.PHONY: all deps-pk3 test test-demo check bench bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
@@ -90,7 +90,12 @@ define need_pkgs
 endef
 
 deps:
-	$(call need_pkgs,libcmocka-dev libzip-dev pkg-config)
+	$(call need_pkgs,libcmocka-dev pkg-config)
+
+# libzip lets the tool read levels inside .pk3 archives; without it the
+# tool is built all the same and says what to install when given one.
+deps-pk3:
+	$(call need_pkgs,libzip-dev pkg-config)
 
 deps-demo:
 	$(call need_pkgs,libosmesa6-dev libglfw3-dev libpng-dev pkg-config xvfb ffmpeg)
@@ -110,7 +115,7 @@ $(BUILD)/obj/compile/%.o: src/compile/%.c
 
 $(BUILD)/obj/tool/%.o: src/tool/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
+	$(CC) $(CFLAGS) $(ZIP_CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
 
 $(STATIC): $(RUNTIME_OBJ)
 	@rm -f $@
@@ -123,8 +128,12 @@ $(COMPILE_STATIC): $(COMPILE_OBJ)
 $(SHARED): $(RUNTIME_PIC)
 	$(CC) $(CORE_CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
 
-# The tool alone links libzip (Quake 3 levels inside .pk3 archives).
-ZIP_LIBS = $(shell pkg-config --libs libzip 2>/dev/null || echo -lzip)
+# The tool alone links libzip (Quake 3 levels inside .pk3 archives), when
+# libzip-dev is installed (make deps-pk3).
+ifeq ($(shell pkg-config --exists libzip 2>/dev/null && echo yes),yes)
+ZIP_CFLAGS = -DBSP_CLI_LIBZIP $(shell pkg-config --cflags libzip)
+ZIP_LIBS   = $(shell pkg-config --libs libzip)
+endif
 
 $(TOOL): $(BUILD)/obj/tool/cli.o $(LIBS_STATIC)
 	$(CC) $(CORE_CFLAGS) -o $@ $< $(LIBS_STATIC) $(ZIP_LIBS) $(LDLIBS)

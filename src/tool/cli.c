@@ -24,7 +24,8 @@
  * imported on the fly: a Quake-family .bsp (BSP29, BSP2, 2PSB, BSP30) with
  * its own hulls, or a Quake 3 .bsp (IBSP 46/47) compiled for the default
  * hulls; ARCHIVE.pk3:ENTRY names a file inside a .pk3 (read with libzip,
- * which only the tool links). */
+ * which only the tool links, and only when built with libzip-dev: make
+ * deps-pk3). */
 #include "bsphull.h"
 #include "bsphull_compile.h"
 #include "map.h" /* the .map reader's number syntax, shared by the query lines */
@@ -37,7 +38,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#ifdef BSP_CLI_LIBZIP
 #include <zip.h>
+#endif
 
 #define BSP_CLI_FOUND_MAX 32 /* bytes of a bad token quoted in a message */
 
@@ -180,6 +183,13 @@ static char *bsp_cli_read_input(const char *path, size_t *len)
     }
     memcpy(archive, path, an);
     archive[an] = '\0';
+#ifndef BSP_CLI_LIBZIP
+    (void)len;
+    fprintf(stderr, "bsphull: %s: reading .pk3 archives needs libzip: apt-get install libzip-dev, then rebuild\n",
+            archive);
+    free(archive);
+    return NULL;
+#else
     const char *entry = sep + 5;
     int zerr = 0;
     zip_t *z = zip_open(archive, ZIP_RDONLY, &zerr);
@@ -216,6 +226,7 @@ static char *bsp_cli_read_input(const char *path, size_t *len)
     zip_close(z);
     free(archive);
     return buf;
+#endif
 }
 
 static void bsp_cli_print_saved(const char *out, const bsp_model *m)
