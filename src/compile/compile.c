@@ -1118,50 +1118,79 @@ static void bsp_note_clipped(bsp_compiled *out, const bsp_brush *b, const bsp_co
     }
 }
 
-int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_compiled *out,
-                      bsp_error *err)
+/* What the phases of bsp_compile_trees share: the map and options, the
+ * result being filled, and the scratch arrays indexed by map brush (the
+ * brush as read, its submodel) plus one list reused by every hull. */
+typedef struct bsp_trees_work {
+    const bsp_map *map;
+    const bsp_compile_options *opt;
+    bsp_compiled *out;
+    int nsub;
+    bsp_brush **brushes; /* per map brush, NULL when dropped or without collision */
+    int *sub_of;         /* per map brush, its submodel or -1 */
+    bsp_brush **list;    /* one hull's expanded brushes */
+} bsp_trees_work;
+
+/* Allocates the result and the scratch arrays and finds each brush's
+ * submodel and each submodel's origin. The allocation order is kept as
+ * it is, since the tests fail allocations by count. */
+static int bsp_trees_setup(bsp_trees_work *w)
 {
+    const bsp_map *map = w->map;
+    const bsp_compile_options *opt = w->opt;
+    bsp_compiled *out = w->out;
     memset(out, 0, sizeof *out);
     bsp_plane_pool_init(&out->pool);
-    int status = BSP_ERR_NOMEM;
-    int nsub = map->num_submodels > 0 ? map->num_submodels : 1;
-    bsp_brush **brushes = bsp_mem_calloc(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof *brushes);
-    int *sub_of = bsp_mem_calloc(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof *sub_of);
-    bsp_brush **list = bsp_mem_array(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof *list);
-    out->num_submodels = nsub;
+    w->nsub = map->num_submodels > 0 ? map->num_submodels : 1;
+    w->brushes = bsp_mem_calloc(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof *w->brushes);
+    w->sub_of = bsp_mem_calloc(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof *w->sub_of);
+    w->list = bsp_mem_array(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof *w->list);
+    out->num_submodels = w->nsub;
     out->num_hulls = opt->num_hulls;
-    out->trees = bsp_mem_calloc((size_t)nsub * (size_t)opt->num_hulls, sizeof *out->trees);
-    out->submodels = bsp_mem_calloc((size_t)nsub, sizeof *out->submodels);
+    out->trees = bsp_mem_calloc((size_t)w->nsub * (size_t)opt->num_hulls, sizeof *out->trees);
+    out->submodels = bsp_mem_calloc((size_t)w->nsub, sizeof *out->submodels);
     out->dropped_lines = bsp_mem_array(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof(int));
     out->clipped_lines = bsp_mem_array(map->num_brushes > 0 ? (size_t)map->num_brushes : 1, sizeof(int));
-    if (!brushes || !sub_of || !list || !out->trees || !out->submodels || !out->dropped_lines ||
+    if (!w->brushes || !w->sub_of || !w->list || !out->trees || !out->submodels || !out->dropped_lines ||
         !out->clipped_lines)
-        goto fail;
-    for (int i = 0; i < nsub * opt->num_hulls; i++)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < w->nsub * opt->num_hulls; i++)
         out->trees[i].root = BSP_CONTENTS_EMPTY;
     memcpy(out->hull_mins, opt->hull_mins, sizeof out->hull_mins);
     memcpy(out->hull_maxs, opt->hull_maxs, sizeof out->hull_maxs);
 
     for (int i = 0; i < map->num_brushes; i++) {
         const bsp_map_brush *mb = &map->brushes[i];
-        sub_of[i] = (mb->entity >= 0 && mb->entity < map->num_entities) ? map->entities[mb->entity].submodel : -1;
+        w->sub_of[i] = (mb->entity >= 0 && mb->entity < map->num_entities) ? map->entities[mb->entity].submodel : -1;
     }
-    if (bsp_submodel_origins(map, sub_of, nsub, opt->contents_rule, out) != BSP_OK)
-        goto fail;
+    if (bsp_submodel_origins(map, w->sub_of, w->nsub, opt->contents_rule, out) != BSP_OK)
+        return BSP_ERR_NOMEM;
+    return BSP_OK;
+}
 
-    /* The brushes, in file order, so that plane indices are reproducible. */
+/* Reads and classifies every brush of a submodel, in file order, so that
+ * plane indices are reproducible. Degenerate brushes are counted as
+ * dropped and brushes without collision are let go here, so the later
+ * phases see only brushes some hull holds. A map whose world keeps none
+ * has nothing to compile. */
+static int bsp_trees_gather(bsp_trees_work *w, bsp_error *err)
+{
+    const bsp_map *map = w->map;
+    const bsp_compile_options *opt = w->opt;
+    bsp_compiled *out = w->out;
+    bsp_brush **brushes = w->brushes;
     int world = 0;
     for (int i = 0; i < map->num_brushes; i++) {
         const bsp_map_brush *mb = &map->brushes[i];
-        int sub = sub_of[i];
-        if (sub < 0 || sub >= nsub)
+        int sub = w->sub_of[i];
+        if (sub < 0 || sub >= w->nsub)
             continue;
         const bsp_map_side *sides = map->sides + mb->first_side;
         int mixed, cls = bsp_sides_contents(sides, mb->num_sides, opt->contents_rule, &mixed);
         int defect;
         if (bsp_brush_from_map_at(sides, mb->num_sides, mb->line, out->submodels[sub].origin, &out->pool,
                                   &brushes[i], &defect) != BSP_OK)
-            goto fail;
+            return BSP_ERR_NOMEM;
         if (!brushes[i]) {
             bsp_note_dropped(out, mb->line, opt, bsp_brush_defect_name(defect));
             continue;
@@ -1185,17 +1214,20 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
         world += sub == 0;
         bsp_note_clipped(out, brushes[i], opt);
     }
-    if (!world) {
-        status = bsp_fail(err, BSP_ERR_EMPTY, 0, "no usable world brushes (%d dropped)", out->dropped_brushes);
-        goto fail;
-    }
+    if (!world)
+        return bsp_fail(err, BSP_ERR_EMPTY, 0, "no usable world brushes (%d dropped)", out->dropped_brushes);
+    return BSP_OK;
+}
 
-    /* Submodel bounds from the brushes the point hull holds. */
-    for (int s = 0; s < nsub; s++) {
+/* Submodel bounds from the brushes the point hull holds. */
+static void bsp_trees_bounds(bsp_trees_work *w)
+{
+    bsp_compiled *out = w->out;
+    for (int s = 0; s < w->nsub; s++) {
         double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
-        for (int i = 0; i < map->num_brushes; i++) {
-            const bsp_brush *b = brushes[i];
-            if (!b || sub_of[i] != s || bsp_hull_contents(b->contents, 0) == BSP_CONTENTS_EMPTY)
+        for (int i = 0; i < w->map->num_brushes; i++) {
+            const bsp_brush *b = w->brushes[i];
+            if (!b || w->sub_of[i] != s || bsp_hull_contents(b->contents, 0) == BSP_CONTENTS_EMPTY)
                 continue;
             for (int k = 0; k < 3; k++) {
                 lo[k] = fmin(lo[k], b->mins[k]);
@@ -1213,77 +1245,101 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
                 out->submodels[s].maxs[k] = nextafterf(out->submodels[s].maxs[k], INFINITY);
         }
     }
+}
 
-    for (int s = 0; s < nsub; s++) {
-        for (int h = 0; h < opt->num_hulls; h++) {
-            int box = !bsp_is_point_hull(opt->hull_mins[h], opt->hull_maxs[h]);
-            double mins[3], maxs[3];
-            for (int k = 0; k < 3; k++) {
-                mins[k] = opt->hull_mins[h][k];
-                maxs[k] = opt->hull_maxs[h][k];
-            }
-            size_t n = 0;
-            for (int i = 0; i < map->num_brushes; i++) {
-                const bsp_brush *b = brushes[i];
-                if (!b || sub_of[i] != s)
-                    continue;
-                int contents = bsp_hull_contents(b->contents, box);
-                if (contents == BSP_CONTENTS_EMPTY)
-                    continue;
-                bsp_brush *c = NULL;
-                int expanded = BSP_OK;
-                if (box)
-                    expanded = bsp_brush_expand_ex(b, mins, maxs, !opt->axial_bevels_only, &out->pool, &c);
-                else
-                    c = bsp_brush_copy(b);
-                if (!c && expanded == BSP_OK && box) {
-                    /* Not expected (the sum holds the brush and is clipped
-                     * at the limit), but not worth failing the compile. */
-                    bsp_note_dropped(out, b->line, opt, "its expanded brush has no volume");
-                    continue;
-                }
-                if (!c) {
-                    for (size_t j = 0; j < n; j++)
-                        bsp_brush_free(list[j]);
-                    goto fail;
-                }
-                c->contents = contents;
-                list[n++] = c;
-            }
-            uint64_t seed = (uint64_t)opt->seed * 0x100000001B3ull + (uint64_t)(s * opt->num_hulls + h);
-            const bsp_tree *t = &out->trees[s * opt->num_hulls + h];
-            if (bsp_tree_build(list, n, &out->pool, seed, opt->splitter_samples,
-                               &out->trees[s * opt->num_hulls + h]) != BSP_OK)
-                goto fail;
-            /* A model holds no hull deeper than the run-time walks' explicit
-             * stacks (bsp_model_build would refuse it too); failing here
-             * names the cause and skips the remaining hulls. A convex brush
-             * of more than BSP_MAX_DEPTH sides is enough: its inside leaf
-             * lies below every one of them. Flattening keeps the depth. */
-            if (t->depth > BSP_MAX_DEPTH) {
-                status = bsp_fail(err, BSP_ERR_DEPTH, 0,
-                                  "submodel %d hull %d: compiled tree is %u nodes deep, more than "
-                                  "BSP_MAX_DEPTH (%d)",
-                                  s, h, t->depth, BSP_MAX_DEPTH);
-                goto fail;
-            }
-        }
+/* Expands submodel s's brushes for hull h (a copy for the point hull)
+ * into the shared list and builds that hull's tree from them. The list
+ * is handed to bsp_tree_build, so only a failure while filling it frees
+ * what it holds. */
+static int bsp_trees_hull(bsp_trees_work *w, int s, int h, bsp_error *err)
+{
+    const bsp_compile_options *opt = w->opt;
+    bsp_compiled *out = w->out;
+    int box = !bsp_is_point_hull(opt->hull_mins[h], opt->hull_maxs[h]);
+    double mins[3], maxs[3];
+    for (int k = 0; k < 3; k++) {
+        mins[k] = opt->hull_mins[h][k];
+        maxs[k] = opt->hull_maxs[h][k];
     }
-    status = BSP_OK;
+    size_t n = 0;
+    for (int i = 0; i < w->map->num_brushes; i++) {
+        const bsp_brush *b = w->brushes[i];
+        if (!b || w->sub_of[i] != s)
+            continue;
+        int contents = bsp_hull_contents(b->contents, box);
+        if (contents == BSP_CONTENTS_EMPTY)
+            continue;
+        bsp_brush *c = NULL;
+        int expanded = BSP_OK;
+        if (box)
+            expanded = bsp_brush_expand_ex(b, mins, maxs, !opt->axial_bevels_only, &out->pool, &c);
+        else
+            c = bsp_brush_copy(b);
+        if (!c && expanded == BSP_OK && box) {
+            /* Not expected (the sum holds the brush and is clipped
+             * at the limit), but not worth failing the compile. */
+            bsp_note_dropped(out, b->line, opt, "its expanded brush has no volume");
+            continue;
+        }
+        if (!c) {
+            for (size_t j = 0; j < n; j++)
+                bsp_brush_free(w->list[j]);
+            return BSP_ERR_NOMEM;
+        }
+        c->contents = contents;
+        w->list[n++] = c;
+    }
+    uint64_t seed = (uint64_t)opt->seed * 0x100000001B3ull + (uint64_t)(s * opt->num_hulls + h);
+    const bsp_tree *t = &out->trees[s * opt->num_hulls + h];
+    if (bsp_tree_build(w->list, n, &out->pool, seed, opt->splitter_samples,
+                       &out->trees[s * opt->num_hulls + h]) != BSP_OK)
+        return BSP_ERR_NOMEM;
+    /* A model holds no hull deeper than the run-time walks' explicit
+     * stacks (bsp_model_build would refuse it too); failing here
+     * names the cause and skips the remaining hulls. A convex brush
+     * of more than BSP_MAX_DEPTH sides is enough: its inside leaf
+     * lies below every one of them. Flattening keeps the depth. */
+    if (t->depth > BSP_MAX_DEPTH)
+        return bsp_fail(err, BSP_ERR_DEPTH, 0,
+                        "submodel %d hull %d: compiled tree is %u nodes deep, more than "
+                        "BSP_MAX_DEPTH (%d)",
+                        s, h, t->depth, BSP_MAX_DEPTH);
+    return BSP_OK;
+}
 
-fail:
-    if (brushes)
-        for (int i = 0; i < map->num_brushes; i++)
-            bsp_brush_free(brushes[i]);
-    bsp_mem_free(brushes);
-    bsp_mem_free(sub_of);
-    bsp_mem_free(list);
+/* Frees the scratch arrays whatever happened; on failure also the partial
+ * result, after naming an out-of-memory failure (the other failures named
+ * themselves where they were found). */
+static int bsp_trees_finish(bsp_trees_work *w, int status, bsp_error *err)
+{
+    if (w->brushes)
+        for (int i = 0; i < w->map->num_brushes; i++)
+            bsp_brush_free(w->brushes[i]);
+    bsp_mem_free(w->brushes);
+    bsp_mem_free(w->sub_of);
+    bsp_mem_free(w->list);
     if (status != BSP_OK) {
         if (status == BSP_ERR_NOMEM)
             bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory compiling the map");
-        bsp_compiled_free(out);
+        bsp_compiled_free(w->out);
     }
     return status;
+}
+
+int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_compiled *out,
+                      bsp_error *err)
+{
+    bsp_trees_work w = {.map = map, .opt = opt, .out = out};
+    int status = bsp_trees_setup(&w);
+    if (status == BSP_OK)
+        status = bsp_trees_gather(&w, err);
+    if (status == BSP_OK) {
+        bsp_trees_bounds(&w);
+        for (int s = 0; s < w.nsub && status == BSP_OK; s++)
+            for (int h = 0; h < opt->num_hulls && status == BSP_OK; h++)
+                status = bsp_trees_hull(&w, s, h, err);
+    }
+    return bsp_trees_finish(&w, status, err);
 }
 
 bsp_model *bsp_compiled_model(const bsp_compiled *c, bsp_error *err)
