@@ -1,9 +1,11 @@
-/* The scripted walk (tour.h). The move is Quake's: SV_FlyMove's slide
- * over up to four sweeps with the velocity clipped against every plane
- * touched (a crease between two, a stop in a corner of three), and
- * PM_StepSlideMove's stairs: the same move tried again lifted by the step
- * height and put back down, kept when it got farther and lands on ground
- * (normal z > 0.7, Quake's walkable test). */
+/* The scripted walk (tour.h): the game side of a player on the library's
+ * controller. What Quake's progs do around the engine's physics is done
+ * here the same way: func_door's movement and touch field (doors.qc
+ * func_door, spawn_field, door_go_up), func_button firing its target when
+ * touched (buttons.qc button_touch), triggers firing theirs on entry
+ * (triggers.qc multi_touch), SetMovedir's angles (subs.qc). Doors never
+ * close again here (Quake's wait 3 s and return), so the tour's path
+ * stays open behind the player. */
 #include "tour.h"
 
 #include "util.h"
@@ -12,73 +14,113 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define TOUR_MAX_PLANES 5
 #define TOUR_DOOR_LIP 8.0f     /* func_door's default lip */
 #define TOUR_DOOR_SPEED 100.0f /* func_door's default speed, units/s */
-#define TOUR_DOOR_REACH 80.0f  /* a door opens when the box comes this near its bounds */
+#define TOUR_FIELD_XY 60.0f    /* spawn_field: the door's bounds grown by 60 60 8 */
+#define TOUR_FIELD_Z 8.0f
+#define TOUR_PI 3.14159265358979
 
 static float v3_dot(const float a[3], const float b[3])
 {
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
 
-int tour_init(tour *t, const bsp_model *m, const float start[3], const float (*waypoints)[3], int n,
+static const char *tour_key(const bsp_model *m, int submodel, const char *key)
+{
+    return bsp_entity_value(m, bsp_model_submodel_entity(m, submodel), key);
+}
+
+static int tour_is(const bsp_model *m, int submodel, const char *classname)
+{
+    const char *c = tour_key(m, submodel, "classname");
+    return c && strcmp(c, classname) == 0;
+}
+
+/* SetMovedir: angle -1 is up, -2 down, else a yaw in degrees (axial
+ * yaws exactly, so a door's path has no rounding across it). */
+static void tour_movedir(float angle, float dir[3])
+{
+    dir[0] = dir[1] = dir[2] = 0;
+    if (angle == -1)
+        dir[2] = 1;
+    else if (angle == -2)
+        dir[2] = -1;
+    else if (fmodf(angle, 90) == 0) {
+        int q = (((int)angle / 90) % 4 + 4) % 4;
+        dir[0] = q == 0 ? 1.0f : q == 2 ? -1.0f : 0.0f;
+        dir[1] = q == 1 ? 1.0f : q == 3 ? -1.0f : 0.0f;
+    } else {
+        dir[0] = (float)cos(angle * TOUR_PI / 180);
+        dir[1] = (float)sin(angle * TOUR_PI / 180);
+    }
+}
+
+static void tour_find_doors(tour *t)
+{
+    const bsp_model *m = t->model;
+    for (int s = 1; s <= t->num_movers && t->num_doors < TOUR_MAX_DOORS; s++) {
+        if (!tour_is(m, s, "func_door"))
+            continue;
+        tour_door *d = &t->doors[t->num_doors++];
+        const char *a = tour_key(m, s, "angle"), *l = tour_key(m, s, "lip"), *v = tour_key(m, s, "speed");
+        float dir[3], lo[3], hi[3], lip = l ? strtof(l, NULL) : TOUR_DOOR_LIP;
+        tour_movedir(a ? strtof(a, NULL) : 0, dir);
+        bsp_model_submodel_bounds(m, s, lo, hi);
+        float along = fabsf(dir[0]) * (hi[0] - lo[0]) + fabsf(dir[1]) * (hi[1] - lo[1]) +
+                      fabsf(dir[2]) * (hi[2] - lo[2]) - lip;
+        d->submodel = s;
+        d->travel = along > 0 ? along : 0;
+        d->speed = v && strtof(v, NULL) > 0 ? strtof(v, NULL) : TOUR_DOOR_SPEED;
+        d->targetname = tour_key(m, s, "targetname");
+        for (int q = 0; q < 3; q++) {
+            float grow = q < 2 ? TOUR_FIELD_XY : TOUR_FIELD_Z;
+            d->open[q] = dir[q] * d->travel;
+            d->field_lo[q] = lo[q] - grow;
+            d->field_hi[q] = hi[q] + grow;
+        }
+    }
+}
+
+int tour_init(tour *t, const bsp_model *m, const float start[3], const tour_waypoint *waypoints, int n,
               bsp_error *err)
 {
     memset(t, 0, sizeof *t);
     if (!m || !start || (n > 0 && !waypoints) || n < 0 || n > TOUR_MAX_WAYPOINTS)
         return demo_fail(err, BSP_ERR_ARGUMENT, "tour: NULL level or start, or %d waypoints (0..%d)", n,
                          TOUR_MAX_WAYPOINTS);
-    const float mins[3] = {-16, -16, -24}, maxs[3] = {16, 16, 32};
-    memcpy(t->mins, mins, sizeof mins);
-    memcpy(t->maxs, maxs, sizeof maxs);
+    t->def = bsp_default_controller_def();
+    memcpy(t->mins, t->def.mins, sizeof t->mins);
+    memcpy(t->maxs, t->def.maxs, sizeof t->maxs);
     t->model = m;
-    t->hull = bsp_model_hull_for_box(m, 0, mins, maxs);
+    t->hull = bsp_model_hull_for_box(m, 0, t->mins, t->maxs);
     if (!t->hull)
         return demo_fail(err, BSP_ERR_NO_HULL, "tour: the level has no hull for the player box -16,-16,-24:16,16,32");
     const float ball_min[3] = {-TOUR_BALL_RADIUS, -TOUR_BALL_RADIUS, -TOUR_BALL_RADIUS};
     const float ball_max[3] = {TOUR_BALL_RADIUS, TOUR_BALL_RADIUS, TOUR_BALL_RADIUS};
     t->ball_hull = bsp_model_hull_for_box(m, 0, ball_min, ball_max);
-    t->world = bsp_world_create(m, t->hull, err);
+    /* over the point hull: the bullets are points, every box names its hull */
+    const float zero[3] = {0, 0, 0};
+    const bsp_hull *point = bsp_model_hull_for_box(m, 0, zero, zero);
+    if (!point)
+        return demo_fail(err, BSP_ERR_NO_HULL, "tour: the level has no point hull");
+    t->world = bsp_world_create(m, point, err);
     if (!t->world)
         return err ? err->status : BSP_ERR_NOMEM;
-    bsp_model_info info = bsp_model_get_info(m);
-    t->num_movers = info.num_submodels - 1;
+    t->num_movers = bsp_model_get_info(m).num_submodels - 1;
     t->mover_origin = calloc((size_t)t->num_movers + 1, sizeof *t->mover_origin);
-    t->mover_open = calloc((size_t)t->num_movers + 1, sizeof *t->mover_open);
-    t->mover_state = calloc((size_t)t->num_movers + 1, sizeof *t->mover_state);
-    if (!t->mover_origin || !t->mover_open || !t->mover_state) {
+    if (!t->mover_origin) {
         tour_free(t);
         return demo_fail(err, BSP_ERR_NOMEM, "tour: out of memory");
     }
-    for (int k = 0; k < t->num_movers; k++) {
-        int e = bsp_model_submodel_entity(m, k + 1);
-        const char *cls = e >= 0 ? bsp_entity_value(m, e, "classname") : NULL;
-        if (!cls || strcmp(cls, "func_door") != 0)
-            continue;
-        const char *a = bsp_entity_value(m, e, "angle"), *l = bsp_entity_value(m, e, "lip");
-        float angle = a ? strtof(a, NULL) : 0, lip = l ? strtof(l, NULL) : TOUR_DOOR_LIP;
-        float dir[3] = {0, 0, 0}, bmin[3], bmax[3];
-        /* Quake's SetMovedir: -1 is up, -2 down, else a yaw in degrees */
-        if (angle == -1)
-            dir[2] = 1;
-        else if (angle == -2)
-            dir[2] = -1;
-        else {
-            dir[0] = (float)cos(angle * 3.14159265358979 / 180);
-            dir[1] = (float)sin(angle * 3.14159265358979 / 180);
-        }
-        bsp_model_submodel_bounds(m, k + 1, bmin, bmax);
-        float size[3] = {bmax[0] - bmin[0], bmax[1] - bmin[1], bmax[2] - bmin[2]};
-        float travel = fabsf(dir[0]) * size[0] + fabsf(dir[1]) * size[1] + fabsf(dir[2]) * size[2] - lip;
-        for (int q = 0; q < 3; q++)
-            t->mover_open[k][q] = dir[q] * (travel > 0 ? travel : 0);
-    }
+    tour_find_doors(t);
+    memcpy(t->player.origin, start, sizeof t->player.origin);
     memcpy(t->pos, start, sizeof t->pos);
-    for (int i = 0; i < n; i++)
-        memcpy(t->waypoints[i], waypoints[i], sizeof t->waypoints[i]);
+    if (n > 0)
+        memcpy(t->waypoints, waypoints, (size_t)n * sizeof *waypoints);
     t->num_waypoints = n;
-    t->speed = 200; /* slower than Quake's 320, to be watched */
+    t->speed = 320; /* Quake's sv_maxspeed */
+    t->last_ball = -1;
+    t->yaw = n > 0 ? atan2f(waypoints[0].y - start[1], waypoints[0].x - start[0]) : 0;
     return BSP_OK;
 }
 
@@ -88,214 +130,153 @@ void tour_free(tour *t)
         return;
     bsp_world_free(t->world);
     free(t->mover_origin);
-    free(t->mover_open);
-    free(t->mover_state);
     memset(t, 0, sizeof *t);
 }
 
-/* One sweep through the world, kept for drawing. */
-static bsp_world_trace_result tour_sweep_world(tour *t, const float start[3], const float end[3])
+/* A sweep kept for drawing; contact is where the box (of mins..maxs at
+ * end) touches the plane: on each axis the side facing it, the middle
+ * where the normal has no part. A point's contact is its end. */
+static void tour_keep(tour *t, const float start[3], const float end[3], int what, const float normal[3],
+                      const float *mins, const float *maxs)
 {
-    bsp_world_trace_result r = bsp_world_trace(t->world, start, end, 0, BSP_WORLD_NO_ID);
-    t->queries++;
-    if (t->num_sweeps < TOUR_MAX_SWEEPS) {
-        tour_sweep *s = &t->sweeps[t->num_sweeps++];
-        memcpy(s->start, start, sizeof s->start);
-        memcpy(s->end, r.trace.end, sizeof s->end);
-        memcpy(s->normal, r.trace.plane.normal, sizeof s->normal);
-        /* the box's support point against the normal: on each axis the
-         * side facing the plane, the middle where the normal has no part */
-        for (int q = 0; q < 3; q++) {
-            float n = s->normal[q];
-            s->contact[q] = s->end[q] + (n > 1e-6f    ? t->mins[q]
-                                         : n < -1e-6f ? t->maxs[q]
-                                                      : 0.5f * (t->mins[q] + t->maxs[q]));
-        }
-        s->hit = r.hit == BSP_WORLD_HIT_STATIC     ? TOUR_HIT_LEVEL
-                 : r.hit == BSP_WORLD_HIT_SUBMODEL ? TOUR_HIT_DOOR
-                 : r.hit == BSP_WORLD_HIT_OBJECT   ? TOUR_HIT_OBJECT
-                                                   : TOUR_HIT_NONE;
-    }
-    return r;
-}
-
-/* v less its part into n (overbounce 1, as PM_ClipVelocity with 1.001
- * would push off slightly; the sweep's skin keeps the box off already). */
-static void tour_clip(float v[3], const float n[3])
-{
-    float d = v3_dot(v, n);
-    for (int q = 0; q < 3; q++)
-        v[q] -= n[q] * d;
-}
-
-/* SV_FlyMove: pos and vel moved over dt. */
-static void tour_slide(tour *t, float pos[3], float vel[3], float dt)
-{
-    float planes[TOUR_MAX_PLANES][3], left = dt, orig[3];
-    int np = 0;
-    memcpy(orig, vel, sizeof orig);
-    for (int bump = 0; bump < 4 && left > 0; bump++) {
-        float end[3] = {pos[0] + vel[0] * left, pos[1] + vel[1] * left, pos[2] + vel[2] * left};
-        bsp_world_trace_result r = tour_sweep_world(t, pos, end);
-        if (r.trace.status != BSP_OK || r.trace.all_solid) {
-            memset(vel, 0, 3 * sizeof *vel);
-            return;
-        }
-        memcpy(pos, r.trace.end, 3 * sizeof *pos);
-        if (r.hit == BSP_WORLD_HIT_NONE)
-            return;
-        left *= 1 - r.trace.fraction;
-        if (np == TOUR_MAX_PLANES) {
-            memset(vel, 0, 3 * sizeof *vel);
-            return;
-        }
-        memcpy(planes[np++], r.trace.plane.normal, sizeof planes[0]);
-        /* a velocity that leaves every plane touched, clipped against one */
-        int i;
-        for (i = 0; i < np; i++) {
-            memcpy(vel, orig, 3 * sizeof *vel);
-            tour_clip(vel, planes[i]);
-            int j;
-            for (j = 0; j < np; j++)
-                if (j != i && v3_dot(vel, planes[j]) < 0)
-                    break;
-            if (j == np)
-                break;
-        }
-        if (i == np) {
-            if (np != 2) {
-                memset(vel, 0, 3 * sizeof *vel);
-                return;
-            }
-            /* along the crease of the two */
-            float c[3] = {planes[0][1] * planes[1][2] - planes[0][2] * planes[1][1],
-                          planes[0][2] * planes[1][0] - planes[0][0] * planes[1][2],
-                          planes[0][0] * planes[1][1] - planes[0][1] * planes[1][0]};
-            float cc = v3_dot(c, c), d = cc > 0 ? v3_dot(c, orig) / cc : 0;
-            for (int q = 0; q < 3; q++)
-                vel[q] = c[q] * d;
-        }
-        if (v3_dot(vel, orig) <= 0) {
-            memset(vel, 0, 3 * sizeof *vel);
-            return;
-        }
-    }
-}
-
-/* A sweep straight down by d: 1 when it lands on walkable ground. */
-static int tour_drop(tour *t, float pos[3], float d)
-{
-    float end[3] = {pos[0], pos[1], pos[2] - d};
-    bsp_world_trace_result r = tour_sweep_world(t, pos, end);
-    if (r.trace.status != BSP_OK || r.trace.all_solid)
-        return 0;
-    if (r.hit != BSP_WORLD_HIT_NONE && r.trace.plane.normal[2] > 0.7f) {
-        memcpy(pos, r.trace.end, 3 * sizeof *pos);
-        return 1;
-    }
-    return 0;
-}
-
-/* PM_StepSlideMove: the plain slide, and the slide lifted by a step and
- * put down again; the one that got farther on the ground wins. */
-static void tour_step_slide(tour *t, float dt)
-{
-    float p0[3], v0[3], down[3], down_v[3];
-    memcpy(p0, t->pos, sizeof p0);
-    memcpy(v0, t->vel, sizeof v0);
-    memcpy(down, p0, sizeof down);
-    memcpy(down_v, v0, sizeof down_v);
-    tour_slide(t, down, down_v, dt);
-    float moved_down = hypotf(down[0] - p0[0], down[1] - p0[1]);
-    float want = hypotf(v0[0], v0[1]) * dt;
-    if (moved_down >= want * 0.999f) {
-        memcpy(t->pos, down, sizeof down);
-        memcpy(t->vel, down_v, sizeof down_v);
+    if (t->num_sweeps >= TOUR_MAX_SWEEPS)
         return;
+    tour_sweep *s = &t->sweeps[t->num_sweeps++];
+    memcpy(s->start, start, sizeof s->start);
+    memcpy(s->end, end, sizeof s->end);
+    memcpy(s->normal, normal, sizeof s->normal);
+    for (int q = 0; q < 3; q++) {
+        float n = normal[q];
+        s->contact[q] = end[q] + (!mins ? 0.0f
+                                  : n > 1e-6f  ? mins[q]
+                                  : n < -1e-6f ? maxs[q]
+                                               : 0.5f * (mins[q] + maxs[q]));
     }
-    float up[3] = {p0[0], p0[1], p0[2] + TOUR_STEP_HEIGHT}, up_v[3];
-    bsp_world_trace_result r = tour_sweep_world(t, p0, up);
-    memcpy(up, r.trace.end, sizeof up);
-    memcpy(up_v, v0, sizeof up_v);
-    up_v[2] = 0;
-    tour_slide(t, up, up_v, dt);
-    float lift = up[2] - p0[2];
-    if (tour_drop(t, up, lift + 1) && hypotf(up[0] - p0[0], up[1] - p0[1]) > moved_down + 0.5f) {
-        memcpy(t->pos, up, sizeof up);
-        memcpy(t->vel, up_v, sizeof up_v);
-        t->vel[2] = 0;
-    } else {
-        memcpy(t->pos, down, sizeof down);
-        memcpy(t->vel, down_v, sizeof down_v);
-    }
+    s->bullet = mins == NULL;
+    s->hit = what == BSP_WORLD_HIT_STATIC     ? TOUR_HIT_LEVEL
+             : what == BSP_WORLD_HIT_SUBMODEL ? TOUR_HIT_DOOR
+             : what == BSP_WORLD_HIT_OBJECT   ? TOUR_HIT_OBJECT
+                                              : TOUR_HIT_NONE;
 }
 
-static void tour_doors(tour *t, float dt)
+static void tour_fire(tour *t, const char *target)
 {
-    for (int k = 0; k < t->num_movers; k++) {
-        float *o = t->mover_open[k];
-        float travel = sqrtf(v3_dot(o, o));
-        if (travel == 0)
-            continue;
-        float bmin[3], bmax[3];
-        bsp_model_submodel_bounds(t->model, k + 1, bmin, bmax);
-        int near = 1;
-        for (int q = 0; q < 3; q++)
-            near &= t->pos[q] + t->maxs[q] > bmin[q] - TOUR_DOOR_REACH &&
-                    t->pos[q] + t->mins[q] < bmax[q] + TOUR_DOOR_REACH;
-        if (near || t->mover_state[k] > 0) {
-            /* once started a door opens all the way and stays open */
-            float s = t->mover_state[k] + TOUR_DOOR_SPEED * dt / travel;
-            t->mover_state[k] = s > 1 ? 1 : s;
+    for (int i = 0; target && i < t->num_doors; i++)
+        if (t->doors[i].targetname && strcmp(t->doors[i].targetname, target) == 0)
+            t->doors[i].fired = 1;
+}
+
+/* Doors move; every submodel is placed for this frame. */
+static int tour_doors(tour *t, float dt)
+{
+    memset(t->mover_origin, 0, ((size_t)t->num_movers + 1) * sizeof *t->mover_origin);
+    for (int i = 0; i < t->num_doors; i++) {
+        tour_door *d = &t->doors[i];
+        if (d->fired && d->travel > 0) {
+            float s = d->state + d->speed * dt / d->travel;
+            d->state = s > 1 ? 1 : s;
         }
         for (int q = 0; q < 3; q++)
-            t->mover_origin[k][q] = o[q] * t->mover_state[k];
-        bsp_world_set_submodel(t->world, k + 1, t->mover_origin[k]);
+            t->mover_origin[d->submodel - 1][q] = d->open[q] * d->state;
     }
+    for (int s = 1; s <= t->num_movers; s++) {
+        int st = bsp_world_set_submodel(t->world, s, t->mover_origin[s - 1]);
+        if (st != BSP_OK)
+            return st;
+    }
+    return BSP_OK;
 }
 
-/* Throws, moves and bounces the balls; they go into the world as objects
- * for this frame's pairs and the player's sweeps. */
+/* What the player's move touched and where it stands fire doors: a
+ * button it pushed, a trigger it entered, a door field it is in. */
+static int tour_touches(tour *t, const bsp_controller_result *r)
+{
+    for (int k = 0; k < r->num_contacts; k++) {
+        const bsp_world_contact *c = &r->contacts[k];
+        if (c->hit == BSP_WORLD_HIT_SUBMODEL && tour_is(t->model, c->submodel, "func_button"))
+            tour_fire(t, tour_key(t->model, c->submodel, "target"));
+    }
+    bsp_world_shape box = {{t->mins[0], t->mins[1], t->mins[2]}, {t->maxs[0], t->maxs[1], t->maxs[2]}, 0};
+    int32_t now[TOUR_MAX_DOORS];
+    bsp_world_count n = bsp_world_touch(t->world, &box, t->pos, now, TOUR_MAX_DOORS);
+    t->queries++;
+    if (n.status != BSP_OK)
+        return n.status;
+    for (size_t i = 0; i < n.written; i++) {
+        int was = 0;
+        for (int j = 0; j < t->num_touching; j++)
+            was |= t->touching[j] == now[i];
+        if (!was) {
+            t->triggers_entered++;
+            tour_fire(t, tour_key(t->model, now[i], "target"));
+        }
+    }
+    memcpy(t->touching, now, n.written * sizeof *now);
+    t->num_touching = (int)n.written;
+    for (int i = 0; i < t->num_doors; i++) {
+        tour_door *d = &t->doors[i];
+        int in = 1;
+        for (int q = 0; q < 3; q++)
+            in &= t->pos[q] + t->maxs[q] >= d->field_lo[q] && t->pos[q] + t->mins[q] <= d->field_hi[q];
+        if (in && !d->targetname)
+            d->fired = 1;
+    }
+    return BSP_OK;
+}
+
+/* Throws, moves and bounces the balls (off the level and the doors by
+ * bsp_world_move, off each other through the world's pairs); they go into
+ * the world as objects for the pairs and the bullets. */
 static int tour_balls(tour *t, float dt)
 {
     if (!t->ball_hull)
         return BSP_OK;
+    const bsp_world_shape ball = {{-TOUR_BALL_RADIUS, -TOUR_BALL_RADIUS, -TOUR_BALL_RADIUS},
+                                  {TOUR_BALL_RADIUS, TOUR_BALL_RADIUS, TOUR_BALL_RADIUS},
+                                  0};
     if (t->frame % TOUR_THROW_EVERY == 0) {
         int i = (int)(t->frame / TOUR_THROW_EVERY - 1) % TOUR_MAX_BALLS;
         float fx = cosf(t->yaw), fy = sinf(t->yaw), *b = t->balls[i];
         const float p[6] = {t->pos[0] + 26 * fx, t->pos[1] + 26 * fy, t->pos[2] + 24,
                             t->vel[0] + 420 * fx, t->vel[1] + 420 * fy, 260};
-        /* only where the ball is free: never thrown into a wall */
-        if (bsp_point_contents(t->model, t->ball_hull, p) == BSP_CONTENTS_EMPTY) {
+        /* only where the ball is free of the level and the doors */
+        bsp_world_trace_result here = bsp_world_trace_shape(t->world, &ball, p, p, BSP_WORLD_NO_ID, NULL);
+        t->queries++;
+        if (here.trace.status == BSP_OK && !here.trace.start_solid) {
             memcpy(b, p, sizeof p);
+            t->last_ball = i;
+            t->last_throw = t->frame;
             if (i >= t->num_balls)
                 t->num_balls = i + 1;
         }
-        t->queries++;
     }
     bsp_move_options mo = bsp_default_move_options();
     mo.restitution = 0.6f;
     mo.stop_speed = 4;
     for (int i = 0; i < t->num_balls; i++) {
         float *b = t->balls[i];
-        b[5] -= 800 * dt;
-        bsp_move_result r = bsp_move(t->model, t->ball_hull, b, b + 3, dt, &mo);
+        b[5] -= t->def.gravity * dt;
+        bsp_world_move_result r = bsp_world_move(t->world, &ball, b, b + 3, dt, BSP_WORLD_NO_ID, &mo);
         t->queries++;
-        if (r.status != BSP_OK || r.start_solid) {
+        if (r.move.status != BSP_OK || r.move.start_solid) {
             b[3] = b[4] = b[5] = 0;
             continue;
         }
-        memcpy(b, r.end, 3 * sizeof(float));
-        memcpy(b + 3, r.velocity, 3 * sizeof(float));
-        for (int p = 0; p < r.num_planes; p++)
-            if (r.planes[p].normal[2] > 0.7f) {
+        memcpy(b, r.move.end, 3 * sizeof(float));
+        memcpy(b + 3, r.move.velocity, 3 * sizeof(float));
+        for (int k = 0; k < r.num_contacts; k++)
+            t->ball_door_bounces += r.contacts[k].hit == BSP_WORLD_HIT_SUBMODEL;
+        for (int p = 0; p < r.move.num_planes; p++)
+            if (r.move.planes[p].normal[2] > 0.7f) {
                 /* rolling on the ground loses speed */
                 float k = 1 - 1.5f * dt;
                 b[3] *= k;
                 b[4] *= k;
                 break;
             }
-        int st = bsp_world_insert(t->world, (uint32_t)i, b, TOUR_BALL_RADIUS);
+    }
+    for (int i = 0; i < t->num_balls; i++) {
+        int st = bsp_world_insert(t->world, (uint32_t)i, t->balls[i], TOUR_BALL_RADIUS);
         if (st != BSP_OK)
             return st;
     }
@@ -323,6 +304,63 @@ static int tour_balls(tour *t, float dt)
     return BSP_OK;
 }
 
+/* A bullet from the eyes: at the ball thrown last while it is new and
+ * ahead, else along the facing; it stops at the first of level, door and
+ * ball it meets. */
+static void tour_bullet(tour *t)
+{
+    const float a[3] = {t->pos[0], t->pos[1], t->pos[2] + t->def.eye_height};
+    float dir[3] = {cosf(t->yaw), sinf(t->yaw), 0};
+    if (t->last_ball >= 0 && t->frame - t->last_throw <= TOUR_FIRE_EVERY) {
+        const float *c = t->balls[t->last_ball];
+        float to[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]}, len = sqrtf(v3_dot(to, to));
+        if (len > 1 && v3_dot(to, dir) > 0)
+            for (int q = 0; q < 3; q++)
+                dir[q] = to[q] / len;
+    }
+    const float b[3] = {a[0] + TOUR_BULLET_RANGE * dir[0], a[1] + TOUR_BULLET_RANGE * dir[1],
+                        a[2] + TOUR_BULLET_RANGE * dir[2]};
+    bsp_world_trace_result r = bsp_world_trace(t->world, a, b, 0, BSP_WORLD_NO_ID);
+    t->queries++;
+    if (r.trace.status == BSP_OK && !r.trace.start_solid)
+        tour_keep(t, a, r.trace.end, r.hit, r.trace.plane.normal, NULL, NULL);
+}
+
+/* This frame's input from the waypoint; moves on when it is done. */
+static bsp_controller_input tour_steer(tour *t, float dt)
+{
+    bsp_controller_input in = {{0, 0, 0}, 0};
+    if (t->waypoint >= t->num_waypoints)
+        return in;
+    const tour_waypoint *w = &t->waypoints[t->waypoint];
+    float dx = w->x - t->pos[0], dy = w->y - t->pos[1], d = hypotf(dx, dy);
+    int done = 0;
+    if (w->mode == TOUR_GO || w->mode == TOUR_PUSH) {
+        if (w->mode == TOUR_GO && d < 16)
+            done = 1;
+        else if (d > 1e-3f) {
+            in.wish[0] = dx / d * t->speed;
+            in.wish[1] = dy / d * t->speed;
+        }
+    }
+    in.jump = w->mode == TOUR_SWIM_UP;
+    if (w->mode != TOUR_GO && ++t->held >= w->frames)
+        done = 1;
+    if (done) {
+        t->waypoint++;
+        t->held = 0;
+    }
+    if (in.wish[0] != 0 || in.wish[1] != 0) {
+        float target = atan2f(in.wish[1], in.wish[0]), turn = target - t->yaw;
+        while (turn > (float)TOUR_PI)
+            turn -= 2 * (float)TOUR_PI;
+        while (turn < -(float)TOUR_PI)
+            turn += 2 * (float)TOUR_PI;
+        t->yaw += turn * fminf(1, 6 * dt);
+    }
+    return in;
+}
+
 int tour_step(tour *t, float dt)
 {
     if (!t || !t->world || !(dt > 0))
@@ -331,59 +369,54 @@ int tour_step(tour *t, float dt)
     t->queries = 0;
     t->num_sweeps = 0;
     bsp_world_begin_frame(t->world);
-    tour_doors(t, dt);
-    int st = tour_balls(t, dt);
+    int st = tour_doors(t, dt);
     if (st != BSP_OK)
         return st;
-    /* steer at the next waypoint; the last one is where the walk ends */
-    float wish[3] = {0, 0, 0};
-    if (t->waypoint < t->num_waypoints) {
-        const float *w = t->waypoints[t->waypoint];
-        float dx = w[0] - t->pos[0], dy = w[1] - t->pos[1], d = hypotf(dx, dy);
-        if (d < 24)
-            t->waypoint++;
-        else {
-            wish[0] = dx / d * t->speed;
-            wish[1] = dy / d * t->speed;
-        }
-    }
-    /* Quake's ground acceleration (sv_accelerate 10) and friction (4) */
-    float k = fminf(1, 10 * dt);
-    for (int q = 0; q < 2; q++)
-        t->vel[q] += (wish[q] - t->vel[q]) * k;
-    if (wish[0] != 0 || wish[1] != 0) {
-        float target = atan2f(wish[1], wish[0]), d = target - t->yaw;
-        while (d > 3.14159265f)
-            d -= 6.2831853f;
-        while (d < -3.14159265f)
-            d += 6.2831853f;
-        t->yaw += d * fminf(1, 4 * dt);
-    }
-    if (!t->on_ground)
-        t->vel[2] -= 800 * dt; /* sv_gravity */
-    if (t->on_ground)
-        tour_step_slide(t, dt);
-    else
-        tour_slide(t, t->pos, t->vel, dt);
-    /* on ground when a short drop lands on walkable ground */
-    float probe[3];
-    memcpy(probe, t->pos, sizeof probe);
-    if (t->vel[2] <= 0 && tour_drop(t, probe, 2)) {
-        memcpy(t->pos, probe, sizeof probe);
-        t->on_ground = 1;
-        t->vel[2] = 0;
-    } else {
-        t->on_ground = 0;
-    }
+    bsp_controller_input in = tour_steer(t, dt);
+    float from[3];
+    memcpy(from, t->pos, sizeof from);
+    bsp_controller_result r = bsp_controller_step(t->world, &t->def, &t->player, &in, dt);
+    t->queries++;
+    if (r.status != BSP_OK)
+        return r.status;
+    memcpy(t->pos, t->player.origin, sizeof t->pos);
+    memcpy(t->vel, t->player.velocity, sizeof t->vel);
+    t->on_ground = t->player.on_ground;
+    t->water_level = t->player.water_level;
+    /* the frame's move, once per contact (where the box touched) */
+    const float none[3] = {0, 0, 0};
+    if (r.num_contacts == 0)
+        tour_keep(t, from, t->pos, BSP_WORLD_HIT_NONE, none, t->mins, t->maxs);
+    for (int k = 0; k < r.num_contacts && k < TOUR_MAX_SWEEPS / 2; k++)
+        tour_keep(t, from, t->pos, r.contacts[k].hit, r.contacts[k].plane.normal, t->mins, t->maxs);
+    st = tour_touches(t, &r);
+    if (st != BSP_OK)
+        return st;
+    st = tour_balls(t, dt);
+    if (st != BSP_OK)
+        return st;
+    if (t->frame % TOUR_FIRE_EVERY == 0)
+        tour_bullet(t);
     return BSP_OK;
 }
 
-const float tour_e1m1_start[3] = {480, -352, 88};
-const float tour_e1m1_path[][3] = {
-    /* down the entrance stairs, through the first door and back, round
-     * the hall and up the stairs again */
-    {480, 0, 0},   {470, 420, 0}, {380, 576, 0}, {120, 576, 0}, {380, 576, 0},
-    {470, 420, 0}, {540, 640, 0}, {480, 300, 0}, {480, 0, 0},   {480, -320, 0},
+const float tour_e1m1_start[3] = {480, -352, 88}; /* info_player_start */
+const tour_waypoint tour_e1m1_path[] = {
+    {480, 100, TOUR_GO, 0},       /* down the entrance ramp into the hall */
+    {376, 300, TOUR_GO, 0},       /* a step up onto the west ledge */
+    {368, 500, TOUR_GO, 0},       /* a second step, through a trigger */
+    {344, 548, TOUR_GO, 0},       /* off the ledge */
+    {150, 596, TOUR_GO, 0},       /* into the sliding doors as they open, along them, through */
+    {24, 590, TOUR_GO, 0},        /* onto the lift */
+    {-60, 576, TOUR_PUSH, 150},   /* into its button, riding it down */
+    {-40, 720, TOUR_GO, 0},       /* off the lift */
+    {-56, 1000, TOUR_GO, 0},      /* the lower room */
+    {-56, 1212, TOUR_GO, 0},      /* into the pool */
+    {480, 1212, TOUR_GO, 0},      /* under the bridge */
+    {584, 1150, TOUR_GO, 0},      /* round the corner */
+    {584, 968, TOUR_GO, 0},       /* over the deep end */
+    {584, 968, TOUR_SINK, 60},    /* under water to the eyes */
+    {584, 968, TOUR_SWIM_UP, 120},/* and up again */
 };
 const int tour_e1m1_path_len = (int)(sizeof tour_e1m1_path / sizeof tour_e1m1_path[0]);
 

@@ -10,8 +10,8 @@
 #include "tour.h"
 
 #define TOURVIEW_TRAIL 256     /* sweeps kept for drawing */
-#define TOURVIEW_HULL_FROM 150 /* frames during which the player hull is shown */
-#define TOURVIEW_HULL_TO 420
+#define TOURVIEW_HULL_FROM 40 /* frames during which the player hull is shown */
+#define TOURVIEW_HULL_TO 200
 #define TOURVIEW_HULL_REACH 320 /* around the player, map units */
 
 typedef struct tourview {

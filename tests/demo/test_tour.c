@@ -45,10 +45,32 @@ static bsp_model *room(void)
     return m;
 }
 
+/* tests/data/<name> compiled with the point hull, the player's and the
+ * ball's box, as make demo compiles E1M1. */
+static bsp_model *level(const char *path)
+{
+    size_t len;
+    unsigned char *text = demo_read_file(path, &len);
+    assert_non_null(text);
+    bsp_compile_options o = bsp_default_compile_options();
+    const float ball[3] = {TOUR_BALL_RADIUS, TOUR_BALL_RADIUS, TOUR_BALL_RADIUS};
+    for (int q = 0; q < 3; q++) {
+        o.hull_mins[2][q] = -ball[q];
+        o.hull_maxs[2][q] = ball[q];
+    }
+    bsp_error err;
+    bsp_model *m = bsp_compile_map((const char *)text, len, &o, &err);
+    free(text);
+    if (!m)
+        fail_msg("%s: %s", path, err.message);
+    return m;
+}
+
 /* Walks east from the centre for four seconds. */
 static void walk_into_east_wall(tour *t, const bsp_model *m)
 {
-    const float start[3] = {0, 0, 25}, east[1][3] = {{1000, 0, 0}};
+    const float start[3] = {0, 0, 25};
+    const tour_waypoint east[1] = {{1000, 0, TOUR_GO, 0}};
     bsp_error err;
     assert_int_equal(tour_init(t, m, start, east, 1, &err), BSP_OK);
     const float mins[3] = {-16, -16, -24}, maxs[3] = {16, 16, 32};
@@ -56,7 +78,8 @@ static void walk_into_east_wall(tour *t, const bsp_model *m)
     for (int f = 0; f < 240; f++) {
         assert_int_equal(tour_step(t, 1.0f / 60), BSP_OK);
         assert_int_equal(bsp_point_contents(m, h, t->pos), BSP_CONTENTS_EMPTY);
-        assert_true(t->num_sweeps > 0 && t->queries >= (uint32_t)t->num_sweeps);
+        /* the controller's step and the touch query at least; the move kept */
+        assert_true(t->num_sweeps > 0 && t->queries >= 2);
     }
 }
 
@@ -83,17 +106,76 @@ static void test_box_stops_against_the_wall(void **state)
     bsp_model_free(m);
 }
 
+/* The video's walk on E1M1, on the controller: every waypoint done within
+ * the video's 20 s, never in solid, down the lift, into water to the
+ * eyes; a trigger entered; bullets hit the level, doors and balls; balls
+ * bounce off doors; the same frames twice. */
+typedef struct tour_summary {
+    uint32_t done_frame, hits[4], ball_door_bounces, triggers;
+    int max_water, lowest_waypoint_done;
+    float min_z, path_hash;
+} tour_summary;
+
+static tour_summary run_e1m1(const bsp_model *m)
+{
+    tour_summary s;
+    memset(&s, 0, sizeof s);
+    tour t;
+    bsp_error err;
+    assert_int_equal(tour_init(&t, m, tour_e1m1_start, tour_e1m1_path, tour_e1m1_path_len, &err), BSP_OK);
+    s.min_z = t.pos[2];
+    bsp_world_shape box = {{-16, -16, -24}, {16, 16, 32}, 0};
+    for (uint32_t f = 0; f < TOUR_SECONDS * 60; f++) {
+        assert_int_equal(tour_step(&t, 1.0f / 60), BSP_OK);
+        bsp_world_trace_result here = bsp_world_trace_shape(t.world, &box, t.pos, t.pos, BSP_WORLD_NO_ID, NULL);
+        if (here.trace.start_solid && here.hit != BSP_WORLD_HIT_OBJECT)
+            fail_msg("frame %u: the player at %g %g %g is in solid", t.frame, t.pos[0], t.pos[1], t.pos[2]);
+        for (int i = 0; i < t.num_sweeps; i++)
+            if (t.sweeps[i].bullet)
+                s.hits[t.sweeps[i].hit]++;
+        if (t.water_level > s.max_water)
+            s.max_water = t.water_level;
+        if (t.pos[2] < s.min_z)
+            s.min_z = t.pos[2];
+        if (!s.done_frame && t.waypoint == t.num_waypoints)
+            s.done_frame = t.frame;
+        s.path_hash = s.path_hash * 0.5f + t.pos[0] + t.pos[1] + t.pos[2] + t.yaw;
+    }
+    s.ball_door_bounces = t.ball_door_bounces;
+    s.triggers = t.triggers_entered;
+    tour_free(&t);
+    return s;
+}
+
+static void test_e1m1_walk_on_the_controller(void **state)
+{
+    (void)state;
+    bsp_model *m = level("data/e1m1.map");
+    tour_summary a = run_e1m1(m), b = run_e1m1(m);
+    printf("walk done at frame %u; water level %d; lowest z %.3f; bullets: level %u, door %u, object %u, "
+           "nothing %u; triggers entered %u; ball contacts with doors %u\n",
+           a.done_frame, a.max_water, a.min_z, a.hits[TOUR_HIT_LEVEL], a.hits[TOUR_HIT_DOOR],
+           a.hits[TOUR_HIT_OBJECT], a.hits[TOUR_HIT_NONE], a.triggers, a.ball_door_bounces);
+    assert_true(a.done_frame > 0 && a.done_frame <= TOUR_SECONDS * 60);
+    assert_int_equal(a.max_water, 3);
+    assert_true(a.min_z < -300); /* down the lift and in the pool */
+    assert_true(a.triggers >= 1);
+    assert_true(a.hits[TOUR_HIT_LEVEL] > 0 && a.hits[TOUR_HIT_DOOR] > 0 && a.hits[TOUR_HIT_OBJECT] > 0);
+    assert_true(a.ball_door_bounces > 0);
+    assert_memory_equal(&a, &b, sizeof a);
+    bsp_model_free(m);
+}
+
 static int near(const unsigned char *p, int r, int g, int b)
 {
     return abs(p[0] - r) <= 1 && abs(p[1] - g) <= 1 && abs(p[2] - b) <= 1;
 }
 
-static void test_hit_marker_on_predicted_pixel(void **state)
+/* The marker of sweep s (a hit of colour `hit`) drawn by tourview_draw
+ * lands on the pixel cam projects its contact to, is 7 pixels wide, and
+ * is not there without the trail. */
+static void marker_on_pixel(const bsp_model *m, tour *t, const tour_sweep *s, int hit, camera cam)
 {
-    (void)state;
-    bsp_model *m = room();
-    tour t;
-    walk_into_east_wall(&t, m);
     bsp_error err;
     offscreen *o = offscreen_create(W, H, &err);
     assert_non_null(o);
@@ -101,18 +183,18 @@ static void test_hit_marker_on_predicted_pixel(void **state)
     assert_int_equal(scene_init(&sc, m, &err), BSP_OK);
     static tourview v;
     memset(&v, 0, sizeof v);
-    tourview_add(&v, &t);
-    const float *c = t.sweeps[0].contact;
-    /* from the south-west, looking past the contact (off the centre); no fog */
-    camera cam = {{300, -200, 60}, {c[0], c[1] + 40, c[2] + 15}, 60, 2, 4096, W, H, 0, 0};
+    v.trail[0] = *s;
+    v.head = v.count = 1;
+    assert_int_equal(s->hit, hit);
+    const float *c = s->contact;
     float x, y;
     assert_true(camera_project(&cam, c, &x, &y));
     int px = (int)floorf(x), py = H - 1 - (int)floorf(y);
     float rgb[3];
-    tourview_hit_colour(TOUR_HIT_LEVEL, rgb);
+    tourview_hit_colour(hit, rgb);
     int r = (int)lroundf(rgb[0] * 255), g = (int)lroundf(rgb[1] * 255), b = (int)lroundf(rgb[2] * 255);
     unsigned char *img = malloc(W * H * 3);
-    assert_int_equal(tourview_draw(&sc, &v, &t, &cam, 0, NULL), BSP_OK);
+    assert_int_equal(tourview_draw(&sc, &v, t, &cam, 0, NULL), BSP_OK);
     render_read_rgb(W, H, img);
     const unsigned char *p = img + ((size_t)py * W + px) * 3;
     printf("marker at %.2f,%.2f (pixel %d,%d): %d %d %d, expected %d %d %d\n", x, y, px, py, p[0], p[1], p[2], r,
@@ -123,12 +205,73 @@ static void test_hit_marker_on_predicted_pixel(void **state)
     assert_false(near(off, r, g, b));
     /* without the trail that pixel is the box and the wall */
     memset(&v, 0, sizeof v);
-    assert_int_equal(tourview_draw(&sc, &v, &t, &cam, 0, NULL), BSP_OK);
+    assert_int_equal(tourview_draw(&sc, &v, t, &cam, 0, NULL), BSP_OK);
     render_read_rgb(W, H, img);
     assert_false(near(p, r, g, b));
     free(img);
     scene_free(&sc);
     offscreen_free(o);
+}
+
+static void test_hit_marker_on_predicted_pixel(void **state)
+{
+    (void)state;
+    bsp_model *m = room();
+    tour t;
+    walk_into_east_wall(&t, m);
+    const float *c = t.sweeps[0].contact;
+    /* from the south-west, looking past the contact (off the centre); no fog */
+    camera cam = {{300, -200, 60}, {c[0], c[1] + 40, c[2] + 15}, 60, 2, 4096, W, H, 0, 0};
+    marker_on_pixel(m, &t, &t.sweeps[0], TOUR_HIT_LEVEL, cam);
+    tour_free(&t);
+    bsp_model_free(m);
+}
+
+/* tests/data/door.map: the door (x -4..4, a targetname nothing fires)
+ * stays closed; the player walking east from the start stops at it, its
+ * moves touch the door, its balls bounce off it, and its bullets hit the
+ * door first, where the door's face is: the marker lands on the pixel
+ * predicted for it. */
+static void test_door_hit_marker_on_predicted_pixel(void **state)
+{
+    (void)state;
+    bsp_model *m = level("data/door.map");
+    const float start[3] = {-256, 0, 24};
+    const tour_waypoint east[1] = {{1000, 0, TOUR_GO, 0}};
+    tour t;
+    bsp_error err;
+    assert_int_equal(tour_init(&t, m, start, east, 1, &err), BSP_OK);
+    assert_int_equal(t.num_doors, 1);
+    tour_sweep bullet;
+    memset(&bullet, 0, sizeof bullet);
+    int door_moves = 0;
+    for (int f = 0; f < 180; f++) {
+        assert_int_equal(tour_step(&t, 1.0f / 60), BSP_OK);
+        for (int i = 0; i < t.num_sweeps; i++) {
+            if (t.sweeps[i].bullet)
+                bullet = t.sweeps[i];
+            else
+                door_moves += t.sweeps[i].hit == TOUR_HIT_DOOR;
+        }
+    }
+    printf("stopped at %.6f; door contacts %d; last bullet %.6f %.6f %.6f\n", t.pos[0], door_moves,
+           bullet.contact[0], bullet.contact[1], bullet.contact[2]);
+    assert_true(t.pos[0] <= -20 && t.pos[0] >= -20 - BSP_SKIN_MAX);
+    assert_true(door_moves > 60);
+    /* the ball thrown at it bounces off it (later throws would start
+     * inside the door: not thrown) */
+    printf("%d balls, %u contacts with the door\n", t.num_balls, t.ball_door_bounces);
+    assert_true(t.num_balls >= 1 && t.ball_door_bounces >= 1);
+    for (int i = 0; i < t.num_balls; i++)
+        assert_true(t.balls[i][0] <= -4 - TOUR_BALL_RADIUS);
+    assert_true(bullet.bullet);
+    assert_int_equal(bullet.hit, TOUR_HIT_DOOR);
+    assert_float_equal(bullet.normal[0], -1, 0);
+    assert_true(bullet.contact[0] <= -4 && bullet.contact[0] >= -4 - BSP_SKIN_MAX);
+    assert_float_equal(bullet.contact[2], t.pos[2] + t.def.eye_height, 1e-4);
+    camera cam = {{-150, -120, 90}, {bullet.contact[0], bullet.contact[1] + 30, bullet.contact[2] - 10}, 60, 2,
+                  4096, W, H, 0, 0};
+    marker_on_pixel(m, &t, &bullet, TOUR_HIT_DOOR, cam);
     tour_free(&t);
     bsp_model_free(m);
 }
@@ -229,7 +372,9 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_box_stops_against_the_wall),
+        cmocka_unit_test(test_e1m1_walk_on_the_controller),
         cmocka_unit_test(test_hit_marker_on_predicted_pixel),
+        cmocka_unit_test(test_door_hit_marker_on_predicted_pixel),
         cmocka_unit_test(test_text_draws_at_its_pixels),
         cmocka_unit_test(test_hull_overlay),
     };
