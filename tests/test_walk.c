@@ -4,7 +4,8 @@
  * the two steps of the hall's west ledge through a trigger, into the
  * sliding doors while they open (stopped, sliding along them), onto the
  * lift, pressing its button, riding it down, into the pool, under the
- * bridge to its deep end, sinking and swimming up.
+ * bridge to its deep end, sinking to the bottom and climbing the six steps
+ * out of the water through a trigger_secret.
  * Doors open as Quake's func_door does (doors.qc: a touch field around a
  * door without a targetname, a button or trigger firing the targetname),
  * triggers are reported by bsp_world_touch, bullets are point traces
@@ -109,12 +110,11 @@ typedef struct walk_waypoint {
     const char *name;
     float x, y;
     int wait_door;       /* submodel that must be open before going on, 0 none */
-    int mode;            /* WALK_GO, or WALK_SINK / WALK_SWIM_UP for WALK_HOLD frames */
+    int mode;            /* WALK_GO, or WALK_SINK for WALK_HOLD frames */
 } walk_waypoint;
 
 #define WALK_GO 0
 #define WALK_SINK 1      /* no input: sinking in water */
-#define WALK_SWIM_UP 2   /* jump held: swimming up */
 #define WALK_HOLD 60
 
 typedef struct walk_object {
@@ -137,13 +137,14 @@ typedef struct walk_entry {
 typedef struct walk_run {
     walk_frame frames[WALK_MAX_FRAMES];
     int num_frames;
-    int reached[16];     /* frame each waypoint was reached, -1 not */
+    int reached[32];     /* frame each waypoint was reached, -1 not */
     walk_entry entries[WALK_MAX_ENTRIES];
     int num_entries;
     int water_first[4];  /* first frame at each water level, -1 never */
     int bullets[4];      /* bullets by BSP_WORLD_HIT_* */
     int door_slides;     /* frames stopped by a door while sliding along it */
     int slide_door;      /* the first door slid along */
+    int slides_kept;     /* of those, the velocity along it compared with the frame without it */
     float slide_face;    /* n . origin on the last of those frames */
     int touch_judged;    /* trigger overlaps compared with the brushes */
     int water_judged;    /* water levels compared with the brushes */
@@ -169,7 +170,8 @@ static const walk_waypoint path[] = {
     {"round the corner", 584, 1150, 0, 0},
     {"over the deep end", 584, 968, 0, 0},
     {"sinking", 584, 968, 0, WALK_SINK},
-    {"swimming up", 584, 968, 0, WALK_SWIM_UP},
+    {"to the foot of the steps", 680, 960, 0, WALK_GO},
+    {"up the steps out of the pool", 900, 960, 0, WALK_GO},
 };
 #define WALK_PATH_LEN ((int)(sizeof path / sizeof path[0]))
 
@@ -431,7 +433,7 @@ static int walk_bullet(walk_door *doors, int n, const bsp_world *w, const float 
 static void walk(walk_run *run)
 {
     memset(run, 0, sizeof *run);
-    for (int i = 0; i < 16; i++)
+    for (int i = 0; i < 32; i++)
         run->reached[i] = -1;
     for (int i = 0; i < 4; i++)
         run->water_first[i] = -1;
@@ -484,7 +486,7 @@ static void walk(walk_run *run)
         /* steering */
         const walk_waypoint *g = &path[wp];
         float dx = g->x - st.origin[0], dy = g->y - st.origin[1], dist = hypotf(dx, dy);
-        bsp_controller_input in = {{0, 0, 0}, g->mode == WALK_SWIM_UP};
+        bsp_controller_input in = {{0, 0, 0}, 0};
         if (g->mode == WALK_GO && dist > 1e-3f) {
             in.wish[0] = dx / dist * def.max_speed;
             in.wish[1] = dy / dist * def.max_speed;
@@ -492,6 +494,7 @@ static void walk(walk_run *run)
         }
         float prev[3];
         memcpy(prev, st.origin, sizeof prev);
+        const bsp_controller_state before = st;
         bsp_controller_result r = bsp_controller_step(w, &def, &st, &in, WALK_DT);
         assert_int_equal(r.status, BSP_OK);
         assert_int_equal(r.stuck, 0);
@@ -526,6 +529,19 @@ static void walk(walk_run *run)
                     if (run->door_slides++ == 0)
                         run->slide_door = c->submodel;
                     run->slide_face = n[0] * st.origin[0] + n[1] * st.origin[1];
+                    /* the same frame without the door: the velocity along
+                     * its face is the same, bit for bit */
+                    float o[3], away[3] = {0, 0, 4096};
+                    walk_sub_origin(doors, nd, c->submodel, o);
+                    assert_int_equal(bsp_world_set_submodel(w, c->submodel, away), BSP_OK);
+                    bsp_controller_state free_st = before;
+                    assert_int_equal(bsp_controller_step(w, &def, &free_st, &in, WALK_DT).status, BSP_OK);
+                    assert_int_equal(bsp_world_set_submodel(w, c->submodel, o), BSP_OK);
+                    float free_along = free_st.velocity[1] * n[0] - free_st.velocity[0] * n[1];
+                    if (free_along != v_along)
+                        fail_msg("frame %d: along door %d %.9g, without it %.9g", f, c->submodel, v_along,
+                                 free_along);
+                    run->slides_kept++;
                 }
             }
         }
@@ -613,7 +629,7 @@ static void test_walk_e1m1(void **state)
     walk(&run);
     for (int i = 0; i < WALK_PATH_LEN; i++) {
         const walk_frame *fr = &run.frames[run.reached[i] < 0 ? run.num_frames - 1 : run.reached[i]];
-        printf("%-26s frame %4d at %9.3f %9.3f %9.3f water %d\n", path[i].name, run.reached[i], fr->origin[0],
+        printf("%-30s frame %4d at %9.3f %9.3f %9.3f water %d\n", path[i].name, run.reached[i], fr->origin[0],
                fr->origin[1], fr->origin[2], fr->water_level);
     }
     for (int i = 0; i < run.num_entries; i++)
@@ -639,21 +655,29 @@ static void test_walk_e1m1(void **state)
     /* down the ramp: on the hall's floor (z 0) */
     const walk_frame *hall = &run.frames[walk_reached(&run, "down the entrance ramp")];
     assert_true(hall->on_ground && hall->origin[2] >= 24 && hall->origin[2] <= 24 + BSP_SKIN_MAX);
-    /* the ledge's two steps of 16, each climbed by a step-up */
-    assert_int_equal(run.steps, 2);
+    /* the ledge's two steps of 16, then the six of 16 out of the pool's
+     * deep end (floor -368) to -272, each climbed by a step-up */
+    assert_int_equal(run.steps, 8);
     assert_true(run.step_z[0] >= 16 + 24 && run.step_z[0] <= 16 + 24 + BSP_SKIN_MAX);
     assert_float_equal(run.step_z[1] - run.step_z[0], 16, 0);
-    /* the one trigger on the way, entered once, and every frame's touch
-     * list agreeing with the brushes */
-    assert_int_equal(run.num_entries, 1);
+    assert_true(run.step_z[2] >= -352 + 24 && run.step_z[2] <= -352 + 24 + BSP_SKIN_MAX);
+    for (int i = 3; i < 8; i++)
+        assert_float_equal(run.step_z[i] - run.step_z[i - 1], 16, 0);
+    /* the two triggers on the way, each entered once, and every frame's
+     * touch list agreeing with the brushes */
+    assert_int_equal(run.num_entries, 2);
     assert_string_equal(walk_class(run.entries[0].submodel), "trigger_multiple");
     assert_true(run.entries[0].frame > walk_reached(&run, "onto the west ledge") &&
                 run.entries[0].frame <= walk_reached(&run, "up the ledge's step"));
+    assert_string_equal(walk_class(run.entries[1].submodel), "trigger_secret");
+    assert_true(run.entries[1].frame > walk_reached(&run, "to the foot of the steps") &&
+                run.entries[1].frame <= walk_reached(&run, "up the steps out of the pool"));
     assert_true(run.touch_judged > run.num_frames);
     /* the sliding doors: stopped at the face of one (x = 256, the box's
      * half width and the skin off it) while it opens, sliding along it */
     assert_string_equal(walk_class(run.slide_door), "func_door");
     assert_true(run.door_slides >= 8);
+    assert_int_equal(run.slides_kept, run.door_slides);
     assert_true(run.slide_face >= 256 + 16 && run.slide_face <= 256 + 16 + BSP_SKIN_MAX);
     /* the button fired the lift, which carried the player down 232 units
      * (its height, 240, less the lip) to stand at -232 */
@@ -661,12 +685,14 @@ static void test_walk_e1m1(void **state)
     const walk_frame *down = &run.frames[walk_reached(&run, "at the lift's button")];
     assert_true(down->on_ground && down->origin[2] >= -232 + 24 && down->origin[2] <= -232 + 24 + BSP_SKIN_MAX);
     /* the pool: feet, waist, eyes in that order; the eyes only over the
-     * deep end; up again when swimming up */
+     * deep end; dry again at the top of the steps */
     assert_true(run.water_first[1] > walk_reached(&run, "the lower room"));
     assert_true(run.water_first[1] <= run.water_first[2] && run.water_first[2] < run.water_first[3]);
     assert_true(run.water_first[3] > walk_reached(&run, "over the deep end"));
     assert_int_equal(run.frames[walk_reached(&run, "sinking")].water_level, 3);
-    assert_true(run.frames[run.num_frames - 1].water_level < 3);
+    const walk_frame *out = &run.frames[walk_reached(&run, "up the steps out of the pool")];
+    assert_true(out->on_ground && out->water_level == 0);
+    assert_true(out->origin[2] >= -272 + 24 && out->origin[2] <= -272 + 24 + BSP_SKIN_MAX);
     assert_true(run.water_judged > run.num_frames / 2);
     /* bullets: the level, the doors and the objects each hit first somewhere */
     assert_true(run.bullets[BSP_WORLD_HIT_STATIC] > 0);
