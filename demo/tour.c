@@ -343,7 +343,6 @@ static bsp_controller_input tour_steer(tour *t, float dt)
             in.wish[1] = dy / d * t->speed;
         }
     }
-    in.jump = w->mode == TOUR_SWIM_UP;
     if (w->mode != TOUR_GO && ++t->held >= w->frames)
         done = 1;
     if (done) {
@@ -415,8 +414,10 @@ const tour_waypoint tour_e1m1_path[] = {
     {480, 1212, TOUR_GO, 0},      /* under the bridge */
     {584, 1150, TOUR_GO, 0},      /* round the corner */
     {584, 968, TOUR_GO, 0},       /* over the deep end */
-    {584, 968, TOUR_SINK, 60},    /* under water to the eyes */
-    {584, 968, TOUR_SWIM_UP, 120},/* and up again */
+    {584, 968, TOUR_SINK, 60},    /* to the bottom, under water to the eyes */
+    {680, 960, TOUR_GO, 0},       /* to the foot of the steps */
+    {900, 960, TOUR_GO, 0},       /* up six steps out of the water, through a trigger_secret */
+    {1040, 968, TOUR_GO, 0},      /* along the top */
 };
 const int tour_e1m1_path_len = (int)(sizeof tour_e1m1_path / sizeof tour_e1m1_path[0]);
 

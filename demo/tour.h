@@ -34,12 +34,11 @@
 #define TOUR_GO 0       /* to (x, y): done within 16 units */
 #define TOUR_PUSH 1     /* towards (x, y) for `frames` frames (into a button, riding a lift) */
 #define TOUR_SINK 2     /* no input for `frames` frames (sinking in water) */
-#define TOUR_SWIM_UP 3  /* jump held for `frames` frames (swimming up) */
 
 typedef struct tour_waypoint {
     float x, y;
     int mode;           /* TOUR_* above */
-    int frames;         /* for PUSH, SINK, SWIM_UP */
+    int frames;         /* for PUSH and SINK */
 } tour_waypoint;
 
 /* A func_door as the game moves it (doors.qc). */
@@ -78,7 +77,7 @@ typedef struct tour {
     float pos[3], vel[3];    /* player.origin and player.velocity after the last step */
     float yaw;               /* facing, radians, for the camera and the bullets */
     int on_ground, water_level;
-    int waypoint, num_waypoints, held; /* held: frames spent on a PUSH/SINK/SWIM_UP waypoint */
+    int waypoint, num_waypoints, held; /* held: frames spent on a PUSH or SINK waypoint */
     tour_waypoint waypoints[TOUR_MAX_WAYPOINTS];
     float speed;             /* walking speed, units/s */
     int num_movers;          /* submodels 1..num_movers */
@@ -111,8 +110,8 @@ int tour_step(tour *t, float dt);
 /* The demo's path through E1M1 (tests/data/e1m1.map): from the player
  * start down the entrance ramp, up the west ledge's steps through a
  * trigger, through the sliding doors, onto the lift and down it by its
- * button, through the lower room into the pool and under the bridge to
- * the deep end. */
+ * button, through the lower room into the pool, under the bridge to the
+ * deep end, down to its bottom and up its six steps out of the water. */
 extern const float tour_e1m1_start[3];
 extern const tour_waypoint tour_e1m1_path[];
 extern const int tour_e1m1_path_len;

@@ -108,11 +108,11 @@ static void test_box_stops_against_the_wall(void **state)
 
 /* The video's walk on E1M1, on the controller: every waypoint done within
  * the video's 20 s, never in solid, down the lift, into water to the
- * eyes; a trigger entered; bullets hit the level, doors and balls; balls
- * bounce off doors; the same frames twice. */
+ * eyes and out of it; two triggers entered; bullets hit the level, doors
+ * and balls; balls bounce off doors; the same frames twice. */
 typedef struct tour_summary {
     uint32_t done_frame, hits[4], ball_door_bounces, triggers;
-    int max_water, lowest_waypoint_done;
+    int max_water, final_water;
     float min_z, path_hash;
 } tour_summary;
 
@@ -141,6 +141,7 @@ static tour_summary run_e1m1(const bsp_model *m)
             s.done_frame = t.frame;
         s.path_hash = s.path_hash * 0.5f + t.pos[0] + t.pos[1] + t.pos[2] + t.yaw;
     }
+    s.final_water = t.water_level;
     s.ball_door_bounces = t.ball_door_bounces;
     s.triggers = t.triggers_entered;
     tour_free(&t);
@@ -159,7 +160,8 @@ static void test_e1m1_walk_on_the_controller(void **state)
     assert_true(a.done_frame > 0 && a.done_frame <= TOUR_SECONDS * 60);
     assert_int_equal(a.max_water, 3);
     assert_true(a.min_z < -300); /* down the lift and in the pool */
-    assert_true(a.triggers >= 1);
+    assert_int_equal(a.final_water, 0); /* up the steps out of the pool */
+    assert_int_equal(a.triggers, 2);    /* the ledge's trigger_multiple, the steps' trigger_secret */
     assert_true(a.hits[TOUR_HIT_LEVEL] > 0 && a.hits[TOUR_HIT_DOOR] > 0 && a.hits[TOUR_HIT_OBJECT] > 0);
     assert_true(a.ball_door_bounces > 0);
     assert_memory_equal(&a, &b, sizeof a);
