@@ -409,6 +409,28 @@ static int compile_level(const char *map, const char *name, const char *extra, c
     return st;
 }
 
+/* -o /dev/stdout: the model's bytes alone on stdout, the summary on stderr. */
+static void test_compile_to_stdout(void **state)
+{
+    (void)state;
+    char *err;
+    assert_int_equal(run("compile data/room.map -o /dev/stdout", NULL, NULL, &err), 0);
+    char path[512];
+    temp_path(path, sizeof path, "stdout.txt");
+    bsp_error e;
+    bsp_model *m = bsp_model_load(path, &e);
+    assert_non_null(m);
+    bsp_model_info info = bsp_model_get_info(m);
+    bsp_model_free(m);
+    char want[1024];
+    snprintf(want, sizeof want,
+             "/dev/stdout: submodels %d hulls %d planes %d nodes %d dropped_brushes %d mixed_contents %d bytes %zu\n",
+             info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes, info.dropped_brushes,
+             info.mixed_contents_brushes, info.bytes);
+    assert_string_equal(err, want);
+    free(err);
+}
+
 /* `contents` answers for input lines; exit status must be 0. */
 static void assert_contents(const char *path, const char *opts, const char *input, const char *want)
 {
@@ -698,6 +720,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_usage),
         cmocka_unit_test(test_info),
+        cmocka_unit_test(test_compile_to_stdout),
         cmocka_unit_test(test_contents_lines),
         cmocka_unit_test(test_contents_bad_arguments),
         cmocka_unit_test(test_bad_files),

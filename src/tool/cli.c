@@ -38,6 +38,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #ifdef BSP_CLI_LIBZIP
 #include <zip.h>
 #endif
@@ -229,10 +231,25 @@ static char *bsp_cli_read_input(const char *path, size_t *len)
 #endif
 }
 
-static void bsp_cli_print_saved(const char *out, const bsp_model *m)
+/* True when `path` names the file standard output writes to (-o /dev/stdout,
+ * or a shell redirect onto the output), so the summary must not follow the
+ * model's bytes there. */
+static int bsp_cli_is_stdout(const char *path)
+{
+    struct stat ps, os;
+    if (stat(path, &ps) != 0 || fstat(STDOUT_FILENO, &os) != 0)
+        return 0;
+    return ps.st_dev == os.st_dev && ps.st_ino == os.st_ino;
+}
+
+/* The one-line summary of a saved model: on stdout, or on stderr when the
+ * model itself went to stdout (to_stdout: bsp_cli_is_stdout, asked before
+ * the save, which may replace the file). */
+static void bsp_cli_print_saved(const char *out, const bsp_model *m, int to_stdout)
 {
     bsp_model_info info = bsp_model_get_info(m);
-    printf("%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d mixed_contents %d bytes %zu\n", out,
+    fprintf(to_stdout ? stderr : stdout,
+            "%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d mixed_contents %d bytes %zu\n", out,
            info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes, info.dropped_brushes,
            info.mixed_contents_brushes, info.bytes);
 }
@@ -320,13 +337,14 @@ static int bsp_cli_compile(const char *name, int argc, char **argv)
         fprintf(stderr, "bsphull: %s: %s (%s)\n", in, err.message, bsp_status_name(err.status));
         return 1;
     }
+    int to_stdout = bsp_cli_is_stdout(out);
     int st = bsp_model_save(m, out, &err);
     if (st != BSP_OK) {
         fprintf(stderr, "bsphull: %s (%s)\n", err.message, bsp_status_name(st));
         bsp_model_free(m);
         return 1;
     }
-    bsp_cli_print_saved(out, m);
+    bsp_cli_print_saved(out, m, to_stdout);
     bsp_model_free(m);
     return 0;
 }
