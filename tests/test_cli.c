@@ -379,6 +379,15 @@ static void test_trace_bisect_move(void **state)
     free(err);
 }
 
+/* The tool's summary line for model m saved to path. */
+static void summary_line(char *buf, size_t size, const char *path, const bsp_model *m)
+{
+    bsp_model_info info = bsp_model_get_info(m);
+    snprintf(buf, size, "%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d mixed_contents %d bytes %zu\n",
+             path, info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes, info.dropped_brushes,
+             info.mixed_contents_brushes, info.bytes);
+}
+
 /* compile IN -o TMP/name with extra args; returns the exit status and
  * checks the summary line against the written model. */
 static int compile_level(const char *map, const char *name, const char *extra, char *path, size_t size)
@@ -392,13 +401,9 @@ static int compile_level(const char *map, const char *name, const char *extra, c
         bsp_error e;
         bsp_model *m = bsp_model_load(path, &e);
         assert_non_null(m);
-        bsp_model_info info = bsp_model_get_info(m);
-        bsp_model_free(m);
         char want[1024];
-        snprintf(want, sizeof want,
-                 "%s: submodels %d hulls %d planes %d nodes %d dropped_brushes %d mixed_contents %d bytes %zu\n",
-                 path, info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes,
-                 info.dropped_brushes, info.mixed_contents_brushes, info.bytes);
+        summary_line(want, sizeof want, path, m);
+        bsp_model_free(m);
         assert_string_equal(out, want);
         assert_string_equal(err, "");
     } else {
@@ -420,13 +425,9 @@ static void test_compile_to_stdout(void **state)
     bsp_error e;
     bsp_model *m = bsp_model_load(path, &e);
     assert_non_null(m);
-    bsp_model_info info = bsp_model_get_info(m);
-    bsp_model_free(m);
     char want[1024];
-    snprintf(want, sizeof want,
-             "/dev/stdout: submodels %d hulls %d planes %d nodes %d dropped_brushes %d mixed_contents %d bytes %zu\n",
-             info.num_submodels, info.num_hulls, info.num_planes, info.num_nodes, info.dropped_brushes,
-             info.mixed_contents_brushes, info.bytes);
+    summary_line(want, sizeof want, "/dev/stdout", m);
+    bsp_model_free(m);
     assert_string_equal(err, want);
     free(err);
 }
