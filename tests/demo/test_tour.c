@@ -1,7 +1,10 @@
 /* The scripted walk (demo/tour.c) and its drawing (demo/tourview.c,
- * demo/overlay.c) in tests/data/room.map: the box walks into the east wall
- * (inner face x = 512) and stops against it, never in solid; its hit marker
- * lands on the pixel the camera's projection predicts. */
+ * demo/overlay.c). In tests/data/room.map the box walks into the east wall
+ * (inner face x = 512) and stops against it, never in solid; its hit
+ * marker lands on the pixel the camera's projection predicts. In
+ * tests/data/door.map it stops at the closed door, its ball bounces off
+ * the door and a bullet's marker on the door lands on its predicted pixel.
+ * On E1M1 the video's walk (on bsp_controller_step) finishes its path. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
