@@ -283,21 +283,25 @@ bench-counts: all $(COUNTS_BIN)
 	    $$out || exit 1; \
 	done; done; done
 
-# tests/bench/rival.cpp (C++17, the only C++ program): Embree and Bullet on
-# the level and queries of bench_trace; needs libembree-dev, libbullet-dev.
+# tests/bench/rival.cpp (C++17, the only C++ program): Embree, Bullet and
+# Quake's hull check on the levels and queries of bench_trace, and the
+# world against a grid and Bullet's dbvt; needs libembree-dev,
+# libbullet-dev. Quake's hull check is C (tests/bench/quake_hull.c), built
+# like the benchmarks.
 RIVAL_PKGS     = libembree-dev libbullet-dev pkg-config
 RIVAL_BIN      = $(BUILD)/bench/rival
+RIVAL_C_OBJ    = $(BUILD)/bench/quake_hull.o
 RIVAL_CXXFLAGS = -std=c++17 -O3 -march=native -g -Wall -Wextra -Wpedantic -Wshadow -Werror \
-                 -Iinclude -Itests/support \
+                 -Iinclude -Itests/support -Itests/bench \
                  $(shell pkg-config --cflags bullet 2>/dev/null | sed 's/-I/-isystem /g')
 RIVAL_LIBS     = -lembree3 -lBulletCollision -lLinearMath
 
 bench-deps:
 	$(call need_pkgs,$(RIVAL_PKGS))
 
-$(RIVAL_BIN): tests/bench/rival.cpp $(BENCH_SUPPORT) $(LIBS_STATIC)
+$(RIVAL_BIN): tests/bench/rival.cpp $(RIVAL_C_OBJ) $(BENCH_SUPPORT) $(LIBS_STATIC)
 	@mkdir -p $(@D)
-	$(CXX) $(RIVAL_CXXFLAGS) $(DEPFLAGS) -o $@ $< $(BENCH_SUPPORT) $(LIBS_STATIC) $(RIVAL_LIBS) $(LDLIBS)
+	$(CXX) $(RIVAL_CXXFLAGS) $(DEPFLAGS) -o $@ $< $(RIVAL_C_OBJ) $(BENCH_SUPPORT) $(LIBS_STATIC) $(RIVAL_LIBS) $(LDLIBS)
 
 # ---- fuzz --------------------------------------------------------------------
 # Undefined behaviour stops a run (-fno-sanitize-recover) instead of being

@@ -588,6 +588,75 @@ static void test_insert_many_equals_single(void **state)
     bsp_model_free(m);
 }
 
+/* The insertion grid (world.c) changes where a walk starts, never what it
+ * finds: objects inserted into a world whose grid is switched off (every
+ * walk from the root) get the same home leaves, the same leaf references
+ * in the same order and the same pairs, on synthetic trees with oblique
+ * planes and on compiled levels, for radii on both sides of the grid's
+ * reach. */
+static void check_grid_same_as_root(const bsp_model *m, int hull, double extent, uint64_t seed, size_t n)
+{
+    bsp_world *wg = new_world(m, hull), *wr = new_world(m, hull);
+    assert_true(wg->grid.dim[0] > 0);
+    assert_true(wg->grid_reach > 0.0f);
+    size_t deep = 0, cells = (size_t)wg->grid.dim[0] * (size_t)wg->grid.dim[1] * (size_t)wg->grid.dim[2];
+    for (size_t i = 0; i < cells; i++)
+        deep += wg->grid.entry[i] != 0;
+    assert_true(deep > cells / 4); /* most cells skip the root */
+    wr->grid_reach = 0.0f;
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, seed);
+    scene_obj *o = malloc(n * sizeof *o);
+    random_scene(&rng, o, n, extent, 60);
+    for (size_t i = 0; i < n; i += 7) /* just below, at and above the reach */
+        o[i].r = wg->grid_reach - BSP_WORLD_MARGIN - (float)(i % 3) * 0.5f + 0.5f;
+    insert_scene_many(wg, o, n);
+    insert_scene(wr, o, n);
+    assert_int_equal(wg->num_refs, wr->num_refs);
+    assert_memory_equal(wg->refs, wr->refs, wg->num_refs * sizeof *wg->refs);
+    for (size_t i = 0; i < n; i++) {
+        bsp_world_object a = bsp_world_get_object(wg, i), b = bsp_world_get_object(wr, i);
+        assert_memory_equal(&a, &b, sizeof a);
+    }
+    bsp_world_pair *pg = malloc(8 * n * sizeof *pg), *pr = malloc(8 * n * sizeof *pr);
+    bsp_world_count cg = bsp_world_pairs(wg, pg, 8 * n), cr = bsp_world_pairs(wr, pr, 8 * n);
+    assert_int_equal(cg.total, cr.total);
+    assert_true(cg.total > 0 && cg.total <= 8 * n);
+    assert_memory_equal(pg, pr, cg.total * sizeof *pg);
+    free(pg);
+    free(pr);
+    free(o);
+    bsp_world_free(wg);
+    bsp_world_free(wr);
+}
+
+static void test_insert_grid_same_as_root(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 1; seed <= 4; seed++) {
+        bsp_synth_options so = bsp_synth_defaults();
+        so.num_splits = 300 + 200 * (int)seed;
+        so.oblique_fraction = seed % 2 ? 0.5 : 0.0;
+        bsp_model *m = bsp_synth_model(seed, &so);
+        assert_non_null(m);
+        check_grid_same_as_root(m, 0, so.extent, seed * 31, 3000);
+        bsp_model_free(m);
+    }
+    bsp_levelgen_options lo = bsp_levelgen_defaults();
+    lo.num_brushes = 300;
+    size_t len;
+    char *text = bsp_levelgen(77, &lo, &len);
+    assert_non_null(text);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    if (!m)
+        fail_msg("levelgen 77: %s", err.message);
+    for (int hull = 0; hull < 3; hull++)
+        check_grid_same_as_root(m, hull, lo.extent, 500 + (uint64_t)hull, 4000);
+    bsp_model_free(m);
+}
+
 static void test_query_checks_input(void **state)
 {
     (void)state;
@@ -1609,6 +1678,7 @@ int main(void)
         cmocka_unit_test(test_pairs_and_queries_match_brute_force),
         cmocka_unit_test(test_same_inputs_same_output),
         cmocka_unit_test(test_insert_many_equals_single),
+        cmocka_unit_test(test_insert_grid_same_as_root),
         cmocka_unit_test(test_query_checks_input),
         cmocka_unit_test(test_begin_frame_drops_everything),
         cmocka_unit_test(test_frame_stamp_wraps),

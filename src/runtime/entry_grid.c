@@ -84,19 +84,33 @@ static void bsp_entry_grid_box(const bsp_entry_grid *g, const double cell[3], co
 }
 
 /* From n down while the box lies on one side: the deepest node (or the
- * leaf) whose region holds it. */
-static int32_t bsp_entry_grid_descend(const bsp_qnode *q, int32_t n, const double lo[3], const double hi[3])
+ * leaf) whose region holds it. With nodes_only a leaf is never entered:
+ * the walk stops at the node above it and *whole says that the box lies
+ * on one side of that node too. */
+static int32_t bsp_entry_grid_descend(const bsp_qnode *q, int32_t n, const double lo[3], const double hi[3],
+                                      int nodes_only, int *whole)
 {
+    *whole = 0;
     while (n >= 0) {
         int s = bsp_entry_grid_side(&q[n], lo, hi);
         if (s < 0)
             break;
+        if (nodes_only && q[n].child[s] < 0) {
+            *whole = 1;
+            break;
+        }
         n = q[n].child[s];
     }
     return n;
 }
 
 void bsp_entry_grid_build(const bsp_model *m, int k, bsp_entry_grid *g, size_t budget)
+{
+    bsp_entry_grid_build_grown(m, k, g, budget, 0.0, 0);
+}
+
+void bsp_entry_grid_build_grown(const bsp_model *m, int k, bsp_entry_grid *g, size_t budget, double grow,
+                                int nodes_only)
 {
     int32_t *cells = g->entry;
     memset(g, 0, sizeof *g);
@@ -146,7 +160,7 @@ void bsp_entry_grid_build(const bsp_model *m, int k, bsp_entry_grid *g, size_t b
          * above the rounding of bsp_entry_grid_cell (a few 2^-24 of a cell index
          * below 65536, plus the subtraction's 2^-24 of the coordinate). */
         cell[a] = 1.0 / (double)g->scale[a];
-        margin[a] = cell[a] / 64.0 + (fabs((double)g->origin[a]) + ext[a]) * 0x1p-20;
+        margin[a] = cell[a] / 64.0 + (fabs((double)g->origin[a]) + ext[a]) * 0x1p-20 + grow;
     }
 
     g->entry = cells;
@@ -163,13 +177,14 @@ void bsp_entry_grid_build(const bsp_model *m, int k, bsp_entry_grid *g, size_t b
         bsp_entry_grid_block b = stack[--sp];
         double blo[3], bhi[3];
         bsp_entry_grid_box(g, cell, margin, b.lo, b.hi, blo, bhi);
-        int32_t n = bsp_entry_grid_descend(q, b.node, blo, bhi);
+        int whole;
+        int32_t n = bsp_entry_grid_descend(q, b.node, blo, bhi, nodes_only, &whole);
         int a = 0;
         for (int c = 1; c < 3; c++)
             if (b.hi[c] - b.lo[c] > b.hi[a] - b.lo[a])
                 a = c;
         int small = (b.hi[0] - b.lo[0]) * (b.hi[1] - b.lo[1]) * (b.hi[2] - b.lo[2]) <= 8;
-        if (n < 0 || small || sp + 2 > BSP_ENTRY_GRID_STACK) {
+        if (n < 0 || whole || small || sp + 2 > BSP_ENTRY_GRID_STACK) {
             /* A leaf fills the block; a small block cut by a plane has
              * each cell descend on its own (halving it to single cells
              * costs more, and most blocks are at the bottom). */
@@ -177,11 +192,12 @@ void bsp_entry_grid_build(const bsp_model *m, int k, bsp_entry_grid *g, size_t b
                 for (uint16_t y = b.lo[1]; y < b.hi[1]; y++)
                     for (uint16_t x = b.lo[0]; x < b.hi[0]; x++) {
                         int32_t c = n;
-                        if (n >= 0 && small) {
+                        if (n >= 0 && !whole && small) {
                             uint16_t clo[3] = {x, y, z}, chi[3] = {(uint16_t)(x + 1), (uint16_t)(y + 1),
                                                                   (uint16_t)(z + 1)};
                             bsp_entry_grid_box(g, cell, margin, clo, chi, blo, bhi);
-                            c = bsp_entry_grid_descend(q, n, blo, bhi);
+                            int cell_whole;
+                            c = bsp_entry_grid_descend(q, n, blo, bhi, nodes_only, &cell_whole);
                         }
                         cells[((int64_t)z * dim[1] + y) * dim[0] + x] = c;
                     }

@@ -32,6 +32,14 @@ size_t bsp_entry_grid_cells_for(size_t num_nodes);
  * g without cells (dim 0) for a hull too small to gain from one. No
  * allocation. */
 void bsp_entry_grid_build(const struct bsp_model *m, int k, bsp_entry_grid *g, size_t budget);
+/* As bsp_entry_grid_build, for walks of spheres rather than points (the
+ * world's insertion): each cell holds the deepest node whose region
+ * contains the cell grown by `grow` units on every side, so that a sphere
+ * of radius below grow centred in the cell crosses no plane above it;
+ * with nodes_only the node above a leaf instead of the leaf's contents
+ * (the walk must learn which of its two leaves it is). */
+void bsp_entry_grid_build_grown(const struct bsp_model *m, int k, bsp_entry_grid *g, size_t budget, double grow,
+                                int nodes_only);
 
 /* The cell of p, or -1 when p lies outside the grid or is not finite (NaN
  * fails every comparison, an infinity the range). Its arithmetic is the

@@ -133,6 +133,34 @@ static int bsp_world_default_collision(const bsp_model *m, int submodel)
     return BSP_COLLIDE_SOLID;
 }
 
+/* The insertion grid: an entry grid (entry_grid.h) whose cells are grown
+ * by BSP_WORLD_GRID_REACH, so that a sphere of smaller reach whose center
+ * lies in a cell reaches one side only of every plane above the cell's
+ * node, with the insertion walk's float arithmetic. Its walk from that
+ * node then takes the steps and records the crossings that the walk from
+ * the root would below it, and none above: the same home leaf and the
+ * same references. Cells hold local node indices (never a leaf: the walk
+ * must learn the leaf's slot). The reach covers the objects of most games
+ * (a player box's bounding sphere is 36 units); larger ones start at the
+ * root. */
+#define BSP_WORLD_GRID_REACH 49.0f
+
+static void bsp_world_grid_build(bsp_world *w, size_t cells)
+{
+    memset(&w->grid, 0, sizeof w->grid);
+    w->grid_reach = 0.0f;
+    if (cells == 0)
+        return;
+    w->grid.entry = (int32_t *)(void *)(w->nodes + w->num_nodes);
+    bsp_entry_grid_build_grown(w->model, w->hull_index, &w->grid, cells, BSP_WORLD_GRID_REACH, 1);
+    if (w->grid.dim[0] == 0)
+        return;
+    size_t n = (size_t)w->grid.dim[0] * (size_t)w->grid.dim[1] * (size_t)w->grid.dim[2];
+    for (size_t i = 0; i < n; i++)
+        w->grid.entry[i] -= w->node_lo;
+    w->grid_reach = BSP_WORLD_GRID_REACH;
+}
+
 bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err)
 {
     bsp_error_clear(err);
@@ -185,8 +213,11 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
     } else {
         w->num_slots = 1;
     }
-    /* records on 64-byte lines: two per line, none split */
-    w->nodes_block = bsp_mem_array(w->num_nodes + 2, sizeof *w->nodes);
+    /* records on 64-byte lines: two per line, none split; the insertion
+     * grid's cells after them */
+    size_t cells = h->root >= 0 ? bsp_entry_grid_cells_for(w->num_nodes) : 0;
+    w->num_records = w->num_nodes + 2 + (cells * sizeof(int32_t) + sizeof *w->nodes - 1) / sizeof *w->nodes;
+    w->nodes_block = bsp_mem_array(w->num_records, sizeof *w->nodes);
     w->leaves = bsp_mem_calloc(w->num_slots, sizeof *w->leaves);
     w->touched = bsp_mem_array(w->num_leaves, sizeof *w->touched);
     w->placements = bsp_mem_calloc(m->num_submodels, sizeof *w->placements);
@@ -208,6 +239,7 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
             w->nodes[i].parent = -1;
         }
         bsp_world_walk_hull(m, h, "world hull", &shape, w->nodes, NULL);
+        bsp_world_grid_build(w, cells);
     }
     return w;
 }
@@ -534,9 +566,12 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
         for (size_t j = 0; j < g; j++) {
             paths[j].num_cross = 0;
             paths[j].home = 0;
-            cur[j] = 0;
             bound[j] = bsp_world_bound(halves ? &halves[3 * (done + j)] : NULL, radii[done + j]);
             reach[j] = bound[j] + BSP_WORLD_MARGIN;
+            /* the grid's cell, or the root (local node 0) */
+            int32_t cell =
+                reach[j] < w->grid_reach ? bsp_entry_grid_cell(&w->grid, &centers[3 * (done + j)]) : -1;
+            cur[j] = cell >= 0 ? (uint32_t)w->grid.entry[cell] : 0;
             live += w->root >= 0;
         }
         const bsp_wnode *nodes = w->nodes;
@@ -674,7 +709,7 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
     info.num_leaves_used = w->num_touched;
     info.num_leaves = w->num_leaves;
     info.num_submodels_placed = w->num_placed;
-    info.bytes = sizeof *w + (w->num_nodes + 2) * sizeof *w->nodes +
+    info.bytes = sizeof *w + w->num_records * sizeof *w->nodes +
                  w->num_slots * sizeof *w->leaves + w->num_leaves * sizeof *w->touched +
                  w->model->num_submodels * (sizeof *w->placements + sizeof *w->placed) +
                  w->cap_objects * sizeof *w->objects + w->cap_refs * sizeof *w->refs +

@@ -96,6 +96,9 @@ struct bsp_world {
     bsp_wnode *nodes;    /* [num_nodes], 64-byte aligned inside nodes_block */
     size_t num_nodes;
     void *nodes_block;
+    size_t num_records;  /* nodes_block's size in records */
+    bsp_entry_grid grid; /* insertion grid (world.c): local nodes, inside nodes_block */
+    float grid_reach;    /* objects whose reach is below this may start at their cell */
     bsp_wleaf *leaves;   /* [num_slots] by leaf slot */
     size_t num_slots;
     uint32_t *touched;   /* leaf slots first reached this frame, in that order */

@@ -1,8 +1,8 @@
 /* Sweeps, bisection and moves per second per core (one thread) on E1M1 and
  * on a generated level of a few thousand brushes, beside a recursive sweep
- * as the BSP FAQ's section 1.27 writes it, a recursive sweep in the style
- * of Quake's SV_RecursiveHullCheck (midpoints and a point-contents test at
- * every crossing), and brute force over the brushes. Prints name=value
+ * as the BSP FAQ's section 1.27 writes it and brute force over the
+ * brushes. Quake's own hull check (SV_RecursiveHullCheck on qbsp's hulls)
+ * is in the rival bench (rival.cpp, quake_hull.c). Prints name=value
  * lines. BSP_BENCH_SCALE (default 1) scales the work. */
 #include "brute.h"
 #include "brute_sweep.h"
@@ -140,97 +140,6 @@ static float bsp_bench_trace_faq(const bsp_model *m, const bsp_hull *h, const fl
     return r.state == 1 ? 0.0f : 1.0f;
 }
 
-/* ---- a recursive sweep in the style of Quake's SV_RecursiveHullCheck -------- */
-
-#define BSP_BENCH_DIST_EPSILON (1.0f / 32)
-
-typedef struct bsp_bench_qtrace {
-    float fraction;
-    float end[3];
-    int all_solid, start_solid;
-} bsp_bench_qtrace;
-
-static int bsp_bench_q_contents(const bsp_model *m, int32_t n, const float p[3])
-{
-    while (n >= 0) {
-        const bsp_node *nd = &m->nodes[n];
-        const bsp_plane *pl = &m->planes[nd->plane];
-        unsigned t = m->plane_types[nd->plane];
-        float d = t < 3 ? p[t] - pl->dist
-                        : pl->normal[0] * p[0] + pl->normal[1] * p[1] + pl->normal[2] * p[2] -
-                              pl->dist;
-        n = nd->child[d < 0];
-    }
-    return n;
-}
-
-/* Walks p1..p2 (fractions p1f..p2f); each crossing computes a midpoint just
- * short of the plane, walks the near side up to it, then asks the point
- * contents of the far side at the midpoint: free means go on, solid means
- * this plane is the impact. Returns 0 when the walk must stop. */
-static int bsp_bench_q_walk(const bsp_model *m, int32_t root, int32_t num, float p1f, float p2f,
-                        const float p1[3], const float p2[3], bsp_bench_qtrace *tr)
-{
-    if (num < 0) {
-        if (num != BSP_CONTENTS_SOLID)
-            tr->all_solid = 0;
-        else
-            tr->start_solid = 1;
-        return 1;
-    }
-    const bsp_node *nd = &m->nodes[num];
-    const bsp_plane *pl = &m->planes[nd->plane];
-    unsigned type = m->plane_types[nd->plane];
-    float t1, t2;
-    if (type < 3) {
-        t1 = p1[type] - pl->dist;
-        t2 = p2[type] - pl->dist;
-    } else {
-        t1 = pl->normal[0] * p1[0] + pl->normal[1] * p1[1] + pl->normal[2] * p1[2] - pl->dist;
-        t2 = pl->normal[0] * p2[0] + pl->normal[1] * p2[1] + pl->normal[2] * p2[2] - pl->dist;
-    }
-    if (t1 >= 0 && t2 >= 0)
-        return bsp_bench_q_walk(m, root, nd->child[0], p1f, p2f, p1, p2, tr);
-    if (t1 < 0 && t2 < 0)
-        return bsp_bench_q_walk(m, root, nd->child[1], p1f, p2f, p1, p2, tr);
-    float frac = t1 < 0 ? (t1 + BSP_BENCH_DIST_EPSILON) / (t1 - t2)
-                        : (t1 - BSP_BENCH_DIST_EPSILON) / (t1 - t2);
-    frac = frac < 0 ? 0 : frac > 1 ? 1 : frac;
-    float midf = p1f + (p2f - p1f) * frac, mid[3];
-    for (int i = 0; i < 3; i++)
-        mid[i] = p1[i] + frac * (p2[i] - p1[i]);
-    int side = t1 < 0;
-    if (!bsp_bench_q_walk(m, root, nd->child[side], p1f, midf, p1, mid, tr))
-        return 0;
-    if (bsp_bench_q_contents(m, nd->child[side ^ 1], mid) != BSP_CONTENTS_SOLID)
-        return bsp_bench_q_walk(m, root, nd->child[side ^ 1], midf, p2f, mid, p2, tr);
-    if (tr->all_solid)
-        return 0;
-    /* back up while the midpoint is still in solid */
-    while (bsp_bench_q_contents(m, root, mid) == BSP_CONTENTS_SOLID) {
-        frac -= 0.1f;
-        if (frac < 0) {
-            tr->fraction = midf;
-            memcpy(tr->end, mid, sizeof tr->end);
-            return 0;
-        }
-        midf = p1f + (p2f - p1f) * frac;
-        for (int i = 0; i < 3; i++)
-            mid[i] = p1[i] + frac * (p2[i] - p1[i]);
-    }
-    tr->fraction = midf;
-    memcpy(tr->end, mid, sizeof tr->end);
-    return 0;
-}
-
-static float bsp_bench_trace_quake(const bsp_model *m, const bsp_hull *h, const float s[3],
-                               const float e[3])
-{
-    bsp_bench_qtrace tr = {1.0f, {e[0], e[1], e[2]}, 1, 0};
-    bsp_bench_q_walk(m, h->root, h->root, 0, 1, s, e, &tr);
-    return tr.fraction;
-}
-
 /* ---- levels and queries ----------------------------------------------------- */
 
 typedef struct bsp_bench_level {
@@ -336,7 +245,7 @@ static void bsp_bench_segs_free(bsp_bench_segs *s)
     free(s->b);
 }
 
-enum { BSP_BENCH_ITER, BSP_BENCH_FAQ, BSP_BENCH_QUAKE, BSP_BENCH_BRUTE, BSP_BENCH_KINDS };
+enum { BSP_BENCH_ITER, BSP_BENCH_FAQ, BSP_BENCH_BRUTE, BSP_BENCH_KINDS };
 
 /* One pass of one kind of sweep over segments [i0, i1). */
 static double bsp_bench_pass(const bsp_bench_level *lv, const bsp_hull *h,
@@ -351,9 +260,6 @@ static double bsp_bench_pass(const bsp_bench_level *lv, const bsp_hull *h,
             break;
         case BSP_BENCH_FAQ:
             sum += bsp_bench_trace_faq(lv->m, h, sg->a[i], sg->b[i]);
-            break;
-        case BSP_BENCH_QUAKE:
-            sum += bsp_bench_trace_quake(lv->m, h, sg->a[i], sg->b[i]);
             break;
         default: {
             double a[3] = {sg->a[i][0], sg->a[i][1], sg->a[i][2]};
@@ -407,12 +313,10 @@ static void bsp_bench_sweeps(const bsp_bench_level *lv, double scale)
             double rate[BSP_BENCH_KINDS];
             bsp_bench_run(lv, h, brushes, &sg, 0.2 * scale, rate);
             double it = rate[BSP_BENCH_ITER], faq = rate[BSP_BENCH_FAQ];
-            double qk = rate[BSP_BENCH_QUAKE], br = rate[BSP_BENCH_BRUTE];
+            double br = rate[BSP_BENCH_BRUTE];
             printf("trace_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi], lv->name, it / 1e6);
             printf("trace_recursive_faq_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi],
                    lv->name, faq / 1e6);
-            printf("trace_recursive_quake_%s_%s_%s=%.2f Mtraces/s\n", len_names[li],
-                   hull_names[hi], lv->name, qk / 1e6);
             printf("trace_brute_%s_%s_%s=%.4f Mtraces/s\n", len_names[li], hull_names[hi],
                    lv->name, br / 1e6);
             printf("trace_iterative_over_recursive_%s_%s_%s=%.2f x\n", len_names[li],

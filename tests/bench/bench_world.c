@@ -1,10 +1,11 @@
 /* Dynamic world per-frame cost: insert N objects and find all pairs, beside
- * O(n^2) brute force and a uniform grid; what the straddle references cost;
+ * O(n^2) brute force and a uniform grid (spheregrid.h); what the straddle references cost;
  * sphere queries, traces and draw order. Prints name=value unit lines.
  * Times are the thread's CPU time (the machine is shared, so wall time
  * mostly measures the neighbours); per-frame figures are medians. */
 #include "bsphull.h"
 #include "bsphull_compile.h"
+#include "spheregrid.h"
 #include "synthtree.h"
 #include "testutil.h"
 #include "world.h"
@@ -33,11 +34,7 @@ static double bench_median(double *v, int n)
     return v[n / 2];
 }
 
-typedef struct bench_obj {
-    float c[3];
-    float r;
-    float v[3];
-} bench_obj;
+typedef bsp_scene_obj bench_obj;
 
 /* A level for the bench: a model, the world's hull, and the box objects
  * move in. */
@@ -46,98 +43,6 @@ typedef struct bench_level {
     const bsp_model *m;
     float lo[3], hi[3];
 } bench_level;
-
-/* Objects of radius 4..24 (a quarter up to 48) moving about the level's
- * box; on a compiled level they start in its empty space. */
-static void bench_scene(bench_obj *o, size_t n, const bench_level *lv, int empty_only, uint64_t seed)
-{
-    bsp_test_rng rng;
-    bsp_test_rng_seed(&rng, seed);
-    for (size_t i = 0; i < n; i++) {
-        int tries = 0;
-        do {
-            for (int k = 0; k < 3; k++)
-                o[i].c[k] = (float)bsp_test_rng_uniform(&rng, lv->lo[k], lv->hi[k]);
-        } while (empty_only && tries++ < 1000 &&
-                 bsp_point_contents(lv->m, bsp_model_hull(lv->m, 0, 0), o[i].c) != BSP_CONTENTS_EMPTY);
-        for (int k = 0; k < 3; k++)
-            o[i].v[k] = (float)bsp_test_rng_uniform(&rng, -8, 8);
-        o[i].r = (float)(i % 4 == 0 ? bsp_test_rng_uniform(&rng, 4, 48)
-                                    : bsp_test_rng_uniform(&rng, 4, 24));
-    }
-}
-
-static void bench_step(bench_obj *o, size_t n, const bench_level *lv)
-{
-    for (size_t i = 0; i < n; i++)
-        for (int k = 0; k < 3; k++) {
-            o[i].c[k] += o[i].v[k];
-            if (o[i].c[k] > lv->hi[k] || o[i].c[k] < lv->lo[k])
-                o[i].v[k] = -o[i].v[k];
-        }
-}
-
-/* ---- uniform grid: cells of twice the largest radius, objects by center ---- */
-
-typedef struct bench_grid {
-    int dim;
-    float lo, cell;
-    uint32_t *start; /* [cells + 1] */
-    uint32_t *items; /* object indices sorted by cell */
-    uint32_t *cell_of;
-} bench_grid;
-
-static size_t bench_grid_pairs(bench_grid *g, const bench_obj *o, size_t n)
-{
-    size_t cells = (size_t)g->dim * g->dim * g->dim;
-    memset(g->start, 0, (cells + 1) * sizeof *g->start);
-    for (size_t i = 0; i < n; i++) {
-        int ix[3];
-        for (int k = 0; k < 3; k++) {
-            int c = (int)((o[i].c[k] - g->lo) / g->cell);
-            ix[k] = c < 0 ? 0 : c >= g->dim ? g->dim - 1 : c;
-        }
-        uint32_t cell = (uint32_t)((ix[2] * g->dim + ix[1]) * g->dim + ix[0]);
-        g->cell_of[i] = cell;
-        g->start[cell + 1]++;
-    }
-    for (size_t c = 0; c < cells; c++)
-        g->start[c + 1] += g->start[c];
-    for (size_t i = 0; i < n; i++)
-        g->items[g->start[g->cell_of[i]]++] = (uint32_t)i;
-    for (size_t c = cells; c > 0; c--)
-        g->start[c] = g->start[c - 1];
-    g->start[0] = 0;
-    /* each cell against itself and the 13 neighbours after it */
-    static const int half[13][3] = {{1, 0, 0},  {-1, 1, 0}, {0, 1, 0},  {1, 1, 0},  {-1, -1, 1},
-                                    {0, -1, 1}, {1, -1, 1}, {-1, 0, 1}, {0, 0, 1},  {1, 0, 1},
-                                    {-1, 1, 1}, {0, 1, 1},  {1, 1, 1}};
-    size_t pairs = 0;
-    for (int z = 0; z < g->dim; z++)
-        for (int y = 0; y < g->dim; y++)
-            for (int x = 0; x < g->dim; x++) {
-                uint32_t c = (uint32_t)((z * g->dim + y) * g->dim + x);
-                for (uint32_t a = g->start[c]; a < g->start[c + 1]; a++) {
-                    const bench_obj *oa = &o[g->items[a]];
-                    for (uint32_t b = a + 1; b < g->start[c + 1]; b++) {
-                        const bench_obj *ob = &o[g->items[b]];
-                        pairs += (size_t)bsp_world_spheres_overlap(oa->c, oa->r, ob->c, ob->r);
-                    }
-                    for (int k = 0; k < 13; k++) {
-                        int cx = x + half[k][0], cy = y + half[k][1], cz = z + half[k][2];
-                        if (cx < 0 || cy < 0 || cz < 0 || cx >= g->dim || cy >= g->dim ||
-                            cz >= g->dim)
-                            continue;
-                        uint32_t nc = (uint32_t)((cz * g->dim + cy) * g->dim + cx);
-                        for (uint32_t b = g->start[nc]; b < g->start[nc + 1]; b++) {
-                            const bench_obj *ob = &o[g->items[b]];
-                            pairs += (size_t)bsp_world_spheres_overlap(oa->c, oa->r, ob->c, ob->r);
-                        }
-                    }
-                }
-            }
-    return pairs;
-}
 
 /* Brute force over all rows, or over every step-th row scaled up. */
 static size_t bench_brute_pairs(const bench_obj *o, size_t n, size_t step)
@@ -177,7 +82,7 @@ static void bench_size(const bench_level *lv, int empty_only, size_t n, int fram
         exit(1);
     }
     bench_obj *o = malloc(n * sizeof *o);
-    bench_scene(o, n, lv, empty_only, 1234 + n);
+    bsp_scene_make(o, n, lv->lo, lv->hi, empty_only ? m : NULL, 1234 + n);
     size_t cap = 4 * n;
     bsp_world_pair *pairs = malloc(cap * sizeof *pairs);
     double *t_ins = malloc((size_t)frames * sizeof(double)), *t_pairs = malloc((size_t)frames * sizeof(double));
@@ -189,21 +94,13 @@ static void bench_size(const bench_level *lv, int empty_only, size_t n, int fram
     for (size_t i = 0; i < n; i++)
         ids[i] = (uint32_t)i;
     size_t total = 0, refs = 0, grid_total = 0;
-    bench_grid g;
-    g.cell = 96.0f; /* twice the largest radius */
-    float span = 0;
-    g.lo = lv->lo[0];
-    for (int k = 0; k < 3; k++) {
-        g.lo = lv->lo[k] < g.lo ? lv->lo[k] : g.lo;
-        span = lv->hi[k] - lv->lo[k] > span ? lv->hi[k] - lv->lo[k] : span;
+    bsp_sphere_grid g;
+    if (bsp_sphere_grid_init(&g, lv->lo, lv->hi, 48.0f, n) != 0) {
+        fprintf(stderr, "bench_world: out of memory\n");
+        exit(1);
     }
-    g.dim = (int)(span / g.cell) + 2;
-    size_t cells = (size_t)g.dim * g.dim * g.dim;
-    g.start = malloc((cells + 1) * sizeof *g.start);
-    g.items = malloc(n * sizeof *g.items);
-    g.cell_of = malloc(n * sizeof *g.cell_of);
     for (int f = -2; f < frames; f++) { /* two warm-up frames */
-        bench_step(o, n, lv);
+        bsp_scene_step(o, n, lv->lo, lv->hi);
         for (size_t i = 0; i < n; i++) {
             memcpy(&xyz[3 * i], o[i].c, sizeof o[i].c);
             radii[i] = o[i].r;
@@ -222,7 +119,7 @@ static void bench_size(const bench_level *lv, int empty_only, size_t n, int fram
         double t2 = bench_now();
         bsp_world_count c = bsp_world_pairs(w, pairs, cap);
         double t3 = bench_now();
-        size_t gp = bench_grid_pairs(&g, o, n);
+        size_t gp = bsp_sphere_grid_pairs(&g, o, n);
         double t4 = bench_now();
         if (f >= 0) {
             t_pt[f] = t1 - t0;
@@ -306,9 +203,7 @@ static void bench_size(const bench_level *lv, int empty_only, size_t n, int fram
     if (found == 0 && hits == 0)
         printf("# no queries found anything\n");
     free(di);
-    free(g.start);
-    free(g.items);
-    free(g.cell_of);
+    bsp_sphere_grid_free(&g);
     free(t_ins);
     free(t_pairs);
     free(t_pt);
@@ -336,7 +231,7 @@ static void bench_game(const bench_level *lv, size_t n)
         return;
     }
     bench_obj *o = malloc(n * sizeof *o);
-    bench_scene(o, n, lv, 1, 77);
+    bsp_scene_make(o, n, lv->lo, lv->hi, lv->m, 77);
     for (size_t i = 0; i < n; i++)
         bsp_world_insert(w, (uint32_t)(1000 + i), o[i].c, o[i].r);
     enum { MOVERS = 256, FRAMES = 60 };

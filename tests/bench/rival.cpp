@@ -1,7 +1,10 @@
-/* bsphull beside Embree (ray tracing) and Bullet (collision) on E1M1, one
- * core, thread CPU time, on the query sets of bench_trace.c: short segments
- * of 1-40 units from random free points and long ones between two random
- * free points, generated with the same seeds and the same free-point test.
+/* bsphull beside Embree (ray tracing), Bullet (collision) and Quake's own
+ * hull check, one core, thread CPU time, on three levels: E1M1 (from its
+ * .map), a generated 3,000-brush level and a generated terrain
+ * (tests/support/levelgen.c), on the query sets of bench_trace.c: short
+ * segments of 1-40 units from random free points and long ones between two
+ * random free points, generated with the same seeds and the same free-point
+ * test. The level's name starts every output name.
  *
  * The level as triangles, two ways:
  * - "mesh": every side of every world brush that blocks, as a fan (brute.h's
@@ -10,12 +13,13 @@
  *   polygons, so this is the same solid the hulls are compiled from: point
  *   rays against the brushes that are solid or sky in the point hull; box
  *   sweeps against those solid in box hulls (solid, sky and clip).
- * - "facemesh": the level's visible faces (bsp_faces_build, world faces of
- *   solid and sky brushes), the render mesh, which a game might hand to a
- *   physics engine. It has no clip brushes and, the level being sealed, no
- *   faces looking into the void: a segment starting in the void outside
- *   the rooms (the free points fill the level's bounding box) passes
- *   through the outer side of a wall and meets its inner face, or nothing.
+ * - "facemesh" (E1M1 only): the level's visible faces (bsp_faces_build,
+ *   world faces of solid and sky brushes), the render mesh, which a game
+ *   might hand to a physics engine. It has no clip brushes and, the level
+ *   being sealed, no faces looking into the void: a segment starting in
+ *   the void outside the rooms (the free points fill the level's bounding
+ *   box) passes through the outer side of a wall and meets its inner face,
+ *   or nothing.
  *
  * Embree (3.x, one thread, high build quality, default scene flags):
  * rtcIntersect1 per segment (the segment as a ray, tfar = its length), and
@@ -30,19 +34,39 @@
  * difference| (and in units); bsphull's fraction is backed off BSP_SKIN
  * from the plane, Embree's and Bullet's are the contact itself.
  *
+ * Quake (E1M1): SV_RecursiveHullCheck (quake_hull.c) on the hulls ericw-tools'
+ * qbsp compiled into tests/data/e1m1.bsp (hull 0 from its nodes and leaf
+ * contents, hull 1 its clipnodes), beside bsp_trace_line / bsp_trace_box on
+ * the model imported from that file and on bsphull's own compile of the
+ * .map, on segments that start free in all of them (qbsp fills the void
+ * outside the level, so they start inside it).
+ *
+ * The world: the moving spheres of bench_world.c (spheregrid.h, 10,000 of
+ * radius 4-48, starting in the level's empty space), one frame = insert
+ * every sphere and find every overlapping pair: bsp_world (begin_frame,
+ * insert_many, pairs), the uniform grid of spheregrid.c, and Bullet's
+ * btDbvtBroadphase used as a game uses it (setAabb of every proxy, then
+ * calculateOverlappingPairs, then the sphere test over its box pairs).
+ * Medians over frames; the three must find the same pairs.
+ *
  * Prints name=value unit lines. BSP_BENCH_SCALE (default 1) scales the
- * time spent per measurement; with BSP_RIVAL_VERBOSE set, the first few
+ * time spent per measurement; BSP_RIVAL_LEVELS ("e1m1", "gen", "terrain",
+ * default all) picks levels; with BSP_RIVAL_VERBOSE set, the first few
  * segments where a rival and bsphull disagree on hit / no hit go to stderr. */
 #include "bsphull.h"
 #include "bsphull_compile.h"
 extern "C" {
 #include "brute.h"
+#include "levelgen.h"
 #include "testutil.h"
 }
+#include "quake_hull.h"
+#include "spheregrid.h"
 
 #include <embree3/rtcore.h>
 
 #include <btBulletCollisionCommon.h>
+#include <BulletCollision/BroadphaseCollision/btDbvtBroadphase.h>
 
 #include <algorithm>
 #include <array>
@@ -52,6 +76,7 @@ extern "C" {
 #include <cstring>
 #include <ctime>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -88,7 +113,8 @@ const float bsp_rival_player_mins[3] = {-16, -16, -24}, bsp_rival_player_maxs[3]
 /* ---- the query sets, as bench_trace.c makes them ------------------------------ */
 
 struct bsp_rival_level {
-    bsp_model *m;
+    std::string name;
+    bsp_model *m = nullptr;
     float mins[3], maxs[3];
 };
 
@@ -98,13 +124,22 @@ int bsp_rival_free_at(const bsp_model *m, const bsp_hull *h, const float p[3])
     return c != BSP_CONTENTS_SOLID && c != BSP_CONTENTS_SKY;
 }
 
-void bsp_rival_free_point(const bsp_rival_level &lv, const bsp_hull *h, bsp_test_rng *r, float p[3])
+/* Where a segment may start: free in every hull of the list. */
+using bsp_rival_free_fn = std::function<bool(const float *)>;
+
+bsp_rival_free_fn bsp_rival_free_in(const bsp_model *m, const bsp_hull *h)
 {
-    const bsp_hull *h0 = bsp_model_hull(lv.m, 0, 0);
+    const bsp_hull *h0 = bsp_model_hull(m, 0, 0);
+    return [m, h, h0](const float *p) { return bsp_rival_free_at(m, h, p) && bsp_rival_free_at(m, h0, p); };
+}
+
+void bsp_rival_free_point(const float lo[3], const float hi[3], const bsp_rival_free_fn &free_at,
+                          bsp_test_rng *r, float p[3])
+{
     for (int tries = 0; tries < 100000; tries++) {
         for (int a = 0; a < 3; a++)
-            p[a] = (float)bsp_test_rng_uniform(r, lv.mins[a], lv.maxs[a]);
-        if (bsp_rival_free_at(lv.m, h, p) && bsp_rival_free_at(lv.m, h0, p))
+            p[a] = (float)bsp_test_rng_uniform(r, lo[a], hi[a]);
+        if (free_at(p))
             return;
     }
 }
@@ -116,8 +151,8 @@ struct bsp_rival_segs {
 };
 
 /* Short: 1-40 units in a random direction; long: between two free points. */
-bsp_rival_segs bsp_rival_make_segs(const bsp_rival_level &lv, const bsp_hull *h, int longs, int n,
-                                   uint64_t seed)
+bsp_rival_segs bsp_rival_make_segs(const float lo[3], const float hi[3], const bsp_rival_free_fn &free_at,
+                                   int longs, int n, uint64_t seed)
 {
     bsp_test_rng r;
     bsp_test_rng_seed(&r, seed);
@@ -128,9 +163,9 @@ bsp_rival_segs bsp_rival_make_segs(const bsp_rival_level &lv, const bsp_hull *h,
     out.n = n;
     for (int i = 0; i < n; i++) {
         float *a = out.a[(size_t)i].data(), *b = out.b[(size_t)i].data();
-        bsp_rival_free_point(lv, h, &r, a);
+        bsp_rival_free_point(lo, hi, free_at, &r, a);
         if (longs) {
-            bsp_rival_free_point(lv, h, &r, b);
+            bsp_rival_free_point(lo, hi, free_at, &r, b);
         } else {
             double d[3], l;
             do {
@@ -521,8 +556,8 @@ struct bsp_rival_target {
 
 /* One query set (point hull: rays; player hull: box sweeps): bsphull and
  * every target's rivals timed in turns, then agreement with bsphull. */
-void bsp_rival_set(const bsp_model *m, const bsp_rival_segs &s, int box, const char *len_name,
-                   const std::vector<bsp_rival_target> &targets, double min_time)
+void bsp_rival_set(const char *level, const bsp_model *m, const bsp_rival_segs &s, int box,
+                   const char *len_name, const std::vector<bsp_rival_target> &targets, double min_time)
 {
     const bsp_hull *h0 = bsp_model_hull(m, 0, 0);
     std::vector<bsp_rival_kind> kinds;
@@ -574,13 +609,13 @@ void bsp_rival_set(const bsp_model *m, const bsp_rival_segs &s, int box, const c
     const bsp_rival_kind &ref = kinds[0];
     double ref_rate = ref.count / ref.spent;
     for (const bsp_rival_kind &k : kinds)
-        printf("e1m1_%s_%s_%s_per_s=%.0f /s\n", k.engine.c_str(), len_name, k.unit.c_str(),
+        printf("%s_%s_%s_%s_per_s=%.0f /s\n", level, k.engine.c_str(), len_name, k.unit.c_str(),
                k.count / k.spent);
-    printf("e1m1_bsphull_%s_%s_hit_rate=%.4f\n", len_name, box ? "player" : "point",
+    printf("%s_bsphull_%s_%s_hit_rate=%.4f\n", level, len_name, box ? "player" : "point",
            bsp_rival_hit_rate(ref.result));
     for (size_t i = 1; i < kinds.size(); i++) {
         const bsp_rival_kind &k = kinds[i];
-        std::string name = "e1m1_" + k.engine + "_" + len_name + "_" + k.unit;
+        std::string name = std::string(level) + "_" + k.engine + "_" + len_name + "_" + k.unit;
         if (k.engine.compare(0, 13, "embree_packet") == 0) {
             /* a packet must give what single rays give */
             const bsp_rival_kind &single = kinds[1];
@@ -591,9 +626,252 @@ void bsp_rival_set(const bsp_model *m, const bsp_rival_segs &s, int box, const c
         } else {
             bsp_rival_agree(name, ref.result, k.result, s);
         }
-        printf("e1m1_bsphull_over_%s_%s_%s=%.2f x\n", k.engine.c_str(), len_name, k.unit.c_str(),
+        printf("%s_bsphull_over_%s_%s_%s=%.2f x\n", level, k.engine.c_str(), len_name, k.unit.c_str(),
                ref_rate / (k.count / k.spent));
     }
+}
+
+/* ---- Quake's hull check (E1M1) ------------------------------------------------ */
+
+/* One of the three: a Quake hull walk or a bsphull model's sweep. */
+float bsp_rival_sweep(const bsp_model *m, int box, const float a[3], const float b[3])
+{
+    if (box)
+        return bsp_trace_box(m, 0, bsp_rival_player_mins, bsp_rival_player_maxs, a, b).fraction;
+    return bsp_trace_line(m, bsp_model_hull(m, 0, 0), a, b).fraction;
+}
+
+void bsp_rival_quake(const bsp_rival_level &lv, double min_time)
+{
+    char msg[256];
+    bsp_qh_level *qh = bsp_qh_load("data/e1m1.bsp", msg);
+    size_t len = 0;
+    char *bytes = bsp_test_read_file("data/e1m1.bsp", &len);
+    bsp_error err;
+    bsp_model *mi = bytes ? bsp_model_from_quake_bsp(bytes, len, &err) : nullptr;
+    free(bytes);
+    if (!qh || !mi) {
+        fprintf(stderr, "rival: data/e1m1.bsp: %s\n", qh ? (bytes ? err.message : "unreadable") : msg);
+        bsp_qh_free(qh);
+        bsp_model_free(mi);
+        return;
+    }
+    for (int h = 0; h < 2; h++)
+        printf("e1m1_quake_hull%d_nodes=%zu\n", h, bsp_qh_hull_nodes(qh, h));
+    static const char *len_names[2] = {"short", "long"};
+    for (int hi = 0; hi < 2; hi++) {
+        const bsp_model *mm = lv.m;
+        const bsp_hull *hm = bsp_model_hull(mm, 0, hi), *him = bsp_model_hull(mi, 0, hi);
+        bsp_rival_free_fn in_map = bsp_rival_free_in(mm, hm), in_import = bsp_rival_free_in(mi, him);
+        bsp_rival_free_fn in_all = [&](const float *p) {
+            return in_map(p) && in_import(p) && bsp_qh_contents(qh, hi, p) != BSP_CONTENTS_SOLID;
+        };
+        for (int li = 0; li < 2; li++) {
+            bsp_rival_segs s = bsp_rival_make_segs(lv.mins, lv.maxs, in_all, li, 20000, 3000 + (uint64_t)(2 * hi + li));
+            const char *unit = hi ? "boxes" : "lines";
+            std::vector<bsp_rival_kind> kinds;
+            kinds.push_back({"quake", unit, [&s, qh, hi](int i0, int i1, float *out) {
+                                 for (int i = i0; i < i1; i++)
+                                     out[i] = bsp_qh_trace_line(qh, hi, s.a[(size_t)i].data(), s.b[(size_t)i].data())
+                                                  .fraction;
+                             }, {}, 0, 0});
+            kinds.push_back({"bsphull_import", unit, [&s, mi, hi](int i0, int i1, float *out) {
+                                 for (int i = i0; i < i1; i++)
+                                     out[i] = bsp_rival_sweep(mi, hi, s.a[(size_t)i].data(), s.b[(size_t)i].data());
+                             }, {}, 0, 0});
+            kinds.push_back({"bsphull_map", unit, [&s, mm, hi](int i0, int i1, float *out) {
+                                 for (int i = i0; i < i1; i++)
+                                     out[i] = bsp_rival_sweep(mm, hi, s.a[(size_t)i].data(), s.b[(size_t)i].data());
+                             }, {}, 0, 0});
+            bsp_rival_time(kinds, s.n, min_time);
+            const char *hull = hi ? "player" : "point";
+            double q_rate = kinds[0].count / kinds[0].spent;
+            for (const bsp_rival_kind &k : kinds)
+                printf("e1m1_%s_%s_%s_per_s=%.0f /s\n", k.engine.c_str(), len_names[li], hi ? "quake_boxes" : "quake_lines",
+                       k.count / k.spent);
+            printf("e1m1_quake_%s_%s_hit_rate=%.4f\n", len_names[li], hull, bsp_rival_hit_rate(kinds[0].result));
+            for (size_t i = 1; i < kinds.size(); i++) {
+                const bsp_rival_kind &k = kinds[i];
+                std::string name = "e1m1_" + k.engine + "_vs_quake_" + len_names[li] + "_" + hull;
+                bsp_rival_agree(name, k.result, kinds[0].result, s);
+                printf("e1m1_%s_over_quake_%s_%s=%.2f x\n", k.engine.c_str(), len_names[li], hull,
+                       k.count / k.spent / q_rate);
+            }
+        }
+    }
+    bsp_model_free(mi);
+    bsp_qh_free(qh);
+}
+
+/* ---- the world ------------------------------------------------------------------ */
+
+void bsp_rival_world(const bsp_rival_level &lv, size_t n, int frames)
+{
+    const char *name = lv.name.c_str();
+    bsp_error err;
+    bsp_world *w = bsp_world_create(lv.m, bsp_model_hull(lv.m, 0, 0), &err);
+    bsp_sphere_grid g;
+    if (!w || bsp_sphere_grid_init(&g, lv.mins, lv.maxs, 48.0f, n) != 0) {
+        fprintf(stderr, "rival: %s world: %s\n", name, w ? "out of memory" : err.message);
+        bsp_world_free(w);
+        return;
+    }
+    std::vector<bsp_scene_obj> o(n);
+    bsp_scene_make(o.data(), n, lv.mins, lv.maxs, lv.m, 1234 + n);
+    std::vector<uint32_t> ids(n);
+    std::vector<float> xyz(3 * n), radii(n);
+    std::vector<bsp_world_pair> pairs(8 * n);
+    for (size_t i = 0; i < n; i++)
+        ids[i] = (uint32_t)i;
+
+    btDefaultCollisionConfiguration config;
+    btCollisionDispatcher dispatcher(&config);
+    btDbvtBroadphase dbvt;
+    std::vector<btBroadphaseProxy *> proxies(n);
+    auto aabb = [&](size_t i, btVector3 &lo, btVector3 &hi) {
+        lo = btVector3(o[i].c[0] - o[i].r, o[i].c[1] - o[i].r, o[i].c[2] - o[i].r);
+        hi = btVector3(o[i].c[0] + o[i].r, o[i].c[1] + o[i].r, o[i].c[2] + o[i].r);
+    };
+    for (size_t i = 0; i < n; i++) {
+        btVector3 lo, hi;
+        aabb(i, lo, hi);
+        proxies[i] = dbvt.createProxy(lo, hi, SPHERE_SHAPE_PROXYTYPE, (void *)(uintptr_t)i, 1, -1, &dispatcher);
+    }
+    std::vector<double> t_world, t_grid, t_dbvt;
+    size_t world_pairs = 0, grid_pairs = 0, dbvt_pairs = 0, refs = 0;
+    for (int f = -2; f < frames; f++) { /* two warm-up frames */
+        bsp_scene_step(o.data(), n, lv.mins, lv.maxs);
+        for (size_t i = 0; i < n; i++) {
+            memcpy(&xyz[3 * i], o[i].c, sizeof o[i].c);
+            radii[i] = o[i].r;
+        }
+        double t0 = bsp_rival_now();
+        bsp_world_begin_frame(w);
+        bsp_world_insert_many(w, ids.data(), xyz.data(), radii.data(), n, nullptr);
+        bsp_world_count c = bsp_world_pairs(w, pairs.data(), pairs.size());
+        double t1 = bsp_rival_now();
+        size_t gp = bsp_sphere_grid_pairs(&g, o.data(), n);
+        double t2 = bsp_rival_now();
+        for (size_t i = 0; i < n; i++) {
+            btVector3 lo, hi;
+            aabb(i, lo, hi);
+            dbvt.setAabb(proxies[i], lo, hi, &dispatcher);
+        }
+        dbvt.calculateOverlappingPairs(&dispatcher);
+        btOverlappingPairCache *cache = dbvt.getOverlappingPairCache();
+        const btBroadphasePair *bp = cache->getOverlappingPairArrayPtr();
+        int np = cache->getNumOverlappingPairs();
+        size_t dp = 0;
+        for (int k = 0; k < np; k++) {
+            const bsp_scene_obj &a = o[(uintptr_t)bp[k].m_pProxy0->m_clientObject];
+            const bsp_scene_obj &b = o[(uintptr_t)bp[k].m_pProxy1->m_clientObject];
+            float dx = a.c[0] - b.c[0], dy = a.c[1] - b.c[1], dz = a.c[2] - b.c[2], r = a.r + b.r;
+            dp += dx * dx + dy * dy + dz * dz <= r * r;
+        }
+        double t3 = bsp_rival_now();
+        if (f >= 0) {
+            t_world.push_back(t1 - t0);
+            t_grid.push_back(t2 - t1);
+            t_dbvt.push_back(t3 - t2);
+        }
+        world_pairs = c.total;
+        grid_pairs = gp;
+        dbvt_pairs = dp;
+        refs = bsp_world_get_info(w).num_references;
+    }
+    double tw = bsp_rival_median(t_world), tg = bsp_rival_median(t_grid), td = bsp_rival_median(t_dbvt);
+    printf("%s_world_n%zu_pairs=%zu count\n", name, n, world_pairs);
+    printf("%s_world_n%zu_refs_per_object=%.3f ratio\n", name, n, (double)refs / (double)n);
+    printf("%s_world_n%zu_bsp_world_frame=%.3f ms\n", name, n, tw * 1e3);
+    printf("%s_world_n%zu_grid_frame=%.3f ms\n", name, n, tg * 1e3);
+    printf("%s_world_n%zu_dbvt_frame=%.3f ms\n", name, n, td * 1e3);
+    printf("%s_world_n%zu_bsp_world_over_grid=%.2f x\n", name, n, tg / tw);
+    printf("%s_world_n%zu_bsp_world_over_dbvt=%.2f x\n", name, n, td / tw);
+    if (grid_pairs != world_pairs || dbvt_pairs != world_pairs) {
+        fprintf(stderr, "rival: %s world: %zu pairs, grid %zu, dbvt %zu\n", name, world_pairs, grid_pairs,
+                dbvt_pairs);
+        exit(1);
+    }
+    for (size_t i = 0; i < n; i++)
+        dbvt.destroyProxy(proxies[i], &dispatcher);
+    bsp_sphere_grid_free(&g);
+    bsp_world_free(w);
+}
+
+/* ---- levels ----------------------------------------------------------------------- */
+
+int bsp_rival_want(const char *name)
+{
+    const char *s = getenv("BSP_RIVAL_LEVELS");
+    return !s || strstr(s, name) != nullptr;
+}
+
+/* Every rival on one level (its .map text): rays and sweeps, then the world. */
+void bsp_rival_level_run(const char *name, const char *text, size_t len, bool with_faces, double min_time)
+{
+    bsp_error err;
+    bsp_rival_level lv;
+    lv.name = name;
+    double t0 = bsp_rival_wall();
+    lv.m = bsp_compile_map(text, len, nullptr, &err);
+    double t1 = bsp_rival_wall();
+    if (!lv.m) {
+        fprintf(stderr, "rival: %s compile failed: %s\n", name, err.message);
+        return;
+    }
+    bsp_model_submodel_bounds(lv.m, 0, lv.mins, lv.maxs);
+    printf("%s_bsphull_compile=%.3f s\n", name, t1 - t0);
+    printf("%s_bsphull_model_bytes=%zu bytes\n", name, bsp_model_get_info(lv.m).bytes);
+
+    bsp_brute *brute = bsp_brute_create(text, len);
+    bsp_face_set *faces = with_faces ? bsp_faces_build(lv.m, text, len, &err) : nullptr;
+    if (!brute || (with_faces && !faces)) {
+        fprintf(stderr, "rival: %s %s failed: %s\n", name, brute ? "faces" : "brushes",
+                brute ? err.message : "parse");
+        bsp_brute_free(brute);
+        bsp_faces_free(faces);
+        bsp_model_free(lv.m);
+        return;
+    }
+    bsp_rival_mesh point_mesh = bsp_rival_mesh_from_brushes(*brute, 0);
+    bsp_rival_mesh box_mesh = bsp_rival_mesh_from_brushes(*brute, 1);
+    bsp_rival_mesh face_mesh = faces ? bsp_rival_mesh_from_faces(*faces) : bsp_rival_mesh();
+    bsp_brute_free(brute);
+    bsp_faces_free(faces);
+    printf("%s_mesh_point_triangles=%zu\n", name, point_mesh.num_triangles());
+    printf("%s_mesh_box_triangles=%zu\n", name, box_mesh.num_triangles());
+    if (with_faces)
+        printf("%s_facemesh_triangles=%zu\n", name, face_mesh.num_triangles());
+    {
+        bsp_rival_embree em(point_mesh);
+        bsp_rival_bullet bt_point(point_mesh), bt_box(box_mesh);
+        printf("%s_embree_build=%.3f s\n", name, em.build_s);
+        printf("%s_embree_bytes=%zu bytes\n", name, em.bytes);
+        printf("%s_bullet_build=%.3f s\n", name, bt_point.build_s);
+        printf("%s_bullet_bvh_bytes=%zu bytes\n", name, bt_point.bvh_bytes);
+        std::vector<bsp_rival_target> targets = {{"", &em, &bt_point, &bt_box, true}};
+        std::unique_ptr<bsp_rival_embree> em_faces;
+        std::unique_ptr<bsp_rival_bullet> bt_faces;
+        if (with_faces) {
+            em_faces.reset(new bsp_rival_embree(face_mesh));
+            bt_faces.reset(new bsp_rival_bullet(face_mesh));
+            targets.push_back({"_facemesh", em_faces.get(), bt_faces.get(), bt_faces.get(), false});
+        }
+        static const char *len_names[2] = {"short", "long"};
+        for (int hi = 0; hi < 2; hi++) {
+            const bsp_hull *h = bsp_model_hull(lv.m, 0, hi);
+            for (int li = 0; li < 2; li++) {
+                /* bench_trace.c's sets: 20000 segments, seed 1000 + 2 * hull + long */
+                bsp_rival_segs s = bsp_rival_make_segs(lv.mins, lv.maxs, bsp_rival_free_in(lv.m, h), li, 20000,
+                                                       1000 + (uint64_t)(2 * hi + li));
+                bsp_rival_set(name, lv.m, s, hi, len_names[li], targets, min_time);
+            }
+        }
+    }
+    if (strcmp(name, "e1m1") == 0)
+        bsp_rival_quake(lv, min_time);
+    bsp_rival_world(lv, 10000, 30);
+    bsp_model_free(lv.m);
 }
 
 } // namespace
@@ -605,66 +883,36 @@ int main()
     _MM_SET_DENORMALS_ZERO_MODE(_MM_DENORMALS_ZERO_ON);
     double min_time = 0.2 * bsp_rival_scale();
     size_t len = 0;
-    char *text = bsp_test_read_file("data/e1m1.map", &len);
-    if (!text) {
-        fprintf(stderr, "rival: data/e1m1.map missing\n");
-        return 1;
-    }
-    bsp_error err;
-    bsp_rival_level lv;
-    double t0 = bsp_rival_wall();
-    lv.m = bsp_compile_map(text, len, nullptr, &err);
-    double t1 = bsp_rival_wall();
-    if (!lv.m) {
-        fprintf(stderr, "rival: e1m1 compile failed: %s\n", err.message);
-        free(text);
-        return 1;
-    }
-    bsp_model_submodel_bounds(lv.m, 0, lv.mins, lv.maxs);
-    printf("e1m1_bsphull_compile=%.3f s\n", t1 - t0);
-    printf("e1m1_bsphull_model_bytes=%zu bytes\n", bsp_model_get_info(lv.m).bytes);
-
-    bsp_brute *brute = bsp_brute_create(text, len);
-    bsp_face_set *faces = bsp_faces_build(lv.m, text, len, &err);
-    free(text);
-    if (!brute || !faces) {
-        fprintf(stderr, "rival: e1m1 %s failed: %s\n", brute ? "faces" : "brushes",
-                brute ? err.message : "parse");
-        bsp_brute_free(brute);
-        bsp_faces_free(faces);
-        bsp_model_free(lv.m);
-        return 1;
-    }
-    bsp_rival_mesh point_mesh = bsp_rival_mesh_from_brushes(*brute, 0);
-    bsp_rival_mesh box_mesh = bsp_rival_mesh_from_brushes(*brute, 1);
-    bsp_rival_mesh face_mesh = bsp_rival_mesh_from_faces(*faces);
-    bsp_brute_free(brute);
-    bsp_faces_free(faces);
-    printf("e1m1_mesh_point_triangles=%zu\n", point_mesh.num_triangles());
-    printf("e1m1_mesh_box_triangles=%zu\n", box_mesh.num_triangles());
-    printf("e1m1_facemesh_triangles=%zu\n", face_mesh.num_triangles());
-
-    {
-        bsp_rival_embree em(point_mesh), em_faces(face_mesh);
-        bsp_rival_bullet bt_point(point_mesh), bt_box(box_mesh), bt_faces(face_mesh);
-        printf("e1m1_embree_build=%.3f s\n", em.build_s);
-        printf("e1m1_embree_bytes=%zu bytes\n", em.bytes);
-        printf("e1m1_bullet_build=%.3f s\n", bt_point.build_s);
-        printf("e1m1_bullet_bvh_bytes=%zu bytes\n", bt_point.bvh_bytes);
-        std::vector<bsp_rival_target> targets = {
-            {"", &em, &bt_point, &bt_box, true},
-            {"_facemesh", &em_faces, &bt_faces, &bt_faces, false},
-        };
-        static const char *len_names[2] = {"short", "long"};
-        for (int hi = 0; hi < 2; hi++) {
-            const bsp_hull *h = bsp_model_hull(lv.m, 0, hi);
-            for (int li = 0; li < 2; li++) {
-                /* bench_trace.c's sets: 20000 segments, seed 1000 + 2 * hull + long */
-                bsp_rival_segs s = bsp_rival_make_segs(lv, h, li, 20000, 1000 + (uint64_t)(2 * hi + li));
-                bsp_rival_set(lv.m, s, hi, len_names[li], targets, min_time);
-            }
+    if (bsp_rival_want("e1m1")) {
+        char *text = bsp_test_read_file("data/e1m1.map", &len);
+        if (!text) {
+            fprintf(stderr, "rival: data/e1m1.map missing\n");
+            return 1;
         }
+        bsp_rival_level_run("e1m1", text, len, true, min_time);
+        free(text);
     }
-    bsp_model_free(lv.m);
+    if (bsp_rival_want("gen")) {
+        /* bench_trace.c's generated level */
+        bsp_levelgen_options o = bsp_levelgen_defaults();
+        o.num_brushes = 3000;
+        o.extent = 4096;
+        o.num_entities = 0;
+        char *text = bsp_levelgen(2024, &o, &len);
+        if (text)
+            bsp_rival_level_run("gen3000", text, len, false, min_time);
+        free(text);
+    }
+    if (bsp_rival_want("terrain")) {
+        /* a terrain as Quake 3 terrain converts: 32 x 32 quads, walls, wedges */
+        bsp_terrain_options to = bsp_terrain_defaults();
+        to.cells = 32;
+        to.num_walls = 12;
+        to.num_wedges = 8;
+        char *text = bsp_levelgen_terrain(4646, &to, &len);
+        if (text)
+            bsp_rival_level_run("terrain", text, len, false, min_time);
+        free(text);
+    }
     return 0;
 }
