@@ -225,8 +225,11 @@ bench: all $(BENCH_BIN)
 	else echo "skipping rival bench: install libembree-dev libbullet-dev"; fi
 
 # The README's chart: one make bench run saved to BENCH_OUT (made when
-# missing), the E1M1 rates picked from its lines (M/s; '-' where a peer has
-# no such query), drawn by tests/bench/chart.gp (gnuplot).
+# missing); per level and query kind the rates picked from its lines in
+# millions per second ('-' where a peer has no such query): rays and box
+# sweeps (rival), the world frame as objects inserted and paired per
+# second (10,000 a frame), E1M1's point contents (bench_query); drawn by
+# tests/bench/chart.gp (gnuplot).
 BENCH_OUT ?= $(BUILD)/bench/bench.txt
 CHART      = tests/bench/chart.png
 
@@ -236,16 +239,19 @@ bench-chart:
 	  && mv $(BENCH_OUT).tmp $(BENCH_OUT); } || exit 1
 	@awk -F'[= ]' '{ v[$$1] = $$2 } \
 	  function g(k, s) { return (k in v) ? sprintf("%.4g", v[k] * s) : "-" } \
+	  function fr(k) { return (k in v) ? sprintf("%.4g", 10 / v[k]) : "-" } \
 	  END { \
-	    print "contents", g("e1m1_hull0_contents_iterative", 1), g("e1m1_hull0_contents_recursive", 1), "-", "-", "-"; \
-	    split("short long", L, " "); \
-	    for (i = 1; i <= 2; i++) { l = L[i]; \
-	      print "line_" l, g("trace_" l "_point_e1m1", 1), g("trace_recursive_faq_" l "_point_e1m1", 1), \
-	        g("trace_recursive_quake_" l "_point_e1m1", 1), g("e1m1_embree_" l "_rays_per_s", 1e-6), \
-	        g("e1m1_bullet_" l "_rays_per_s", 1e-6); } \
-	    for (i = 1; i <= 2; i++) { l = L[i]; \
-	      print "box_" l, g("trace_" l "_player_e1m1", 1), g("trace_recursive_faq_" l "_player_e1m1", 1), \
-	        g("trace_recursive_quake_" l "_player_e1m1", 1), "-", g("e1m1_bullet_" l "_sweeps_per_s", 1e-6); } \
+	    print "e1m1_contents", g("e1m1_hull0_contents_iterative", 1), "-", "-", "-", "-"; \
+	    split("e1m1 gen3000 terrain", V, " "); split("short long", L, " "); \
+	    for (j = 1; j <= 3; j++) { lv = V[j]; \
+	      for (i = 1; i <= 2; i++) { l = L[i]; \
+	        print lv "_ray_" l, g(lv "_bsphull_" l "_lines_per_s", 1e-6), g(lv "_embree_" l "_rays_per_s", 1e-6), \
+	          g(lv "_bullet_" l "_rays_per_s", 1e-6), g(lv "_quake_" l "_quake_lines_per_s", 1e-6), "-"; } \
+	      for (i = 1; i <= 2; i++) { l = L[i]; \
+	        print lv "_box_" l, g(lv "_bsphull_" l "_boxes_per_s", 1e-6), "-", g(lv "_bullet_" l "_sweeps_per_s", 1e-6), \
+	          g(lv "_quake_" l "_quake_boxes_per_s", 1e-6), "-"; } \
+	      p = lv "_world_n10000_"; \
+	      print lv "_world", fr(p "bsp_world_frame"), "-", fr(p "dbvt_frame"), "-", fr(p "grid_frame"); } \
 	  }' $(BENCH_OUT) > $(BUILD)/bench/chart.dat
 	gnuplot -e "data='$(BUILD)/bench/chart.dat'; out='$(CHART)'" tests/bench/chart.gp
 	@echo "wrote $(CHART) from $(BENCH_OUT)"

@@ -144,6 +144,10 @@ static int bsp_world_default_collision(const bsp_model *m, int submodel)
  * (a player box's bounding sphere is 36 units); larger ones start at the
  * root. */
 #define BSP_WORLD_GRID_REACH 49.0f
+/* Cells grown by the reach skip less of the tree than the point queries'
+ * grid does, so fewer of them do as well: 16,384 (64 KB) stay in L2 where
+ * the 65,536 of a point grid missed it on every insertion. */
+#define BSP_WORLD_GRID_CELLS 16384u
 
 static void bsp_world_grid_build(bsp_world *w, size_t cells)
 {
@@ -216,6 +220,7 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
     /* records on 64-byte lines: two per line, none split; the insertion
      * grid's cells after them */
     size_t cells = h->root >= 0 ? bsp_entry_grid_cells_for(w->num_nodes) : 0;
+    cells = cells < BSP_WORLD_GRID_CELLS ? cells : BSP_WORLD_GRID_CELLS;
     w->num_records = w->num_nodes + 2 + (cells * sizeof(int32_t) + sizeof *w->nodes - 1) / sizeof *w->nodes;
     w->nodes_block = bsp_mem_array(w->num_records, sizeof *w->nodes);
     w->leaves = bsp_mem_calloc(w->num_slots, sizeof *w->leaves);
@@ -409,13 +414,17 @@ static int bsp_world_collect(bsp_world *w, const bsp_world_path *path, const flo
             uint32_t n = stack[--sp];
             const bsp_wnode *node = &nodes[n];
             float d = bsp_wnode_dist(node, c);
-            int reach_side[2] = {bsp_world_reaches_front(d, reach), bsp_world_reaches_back(d, reach)};
-            for (int side = 1; side >= 0; side--) {
-                if (!reach_side[side])
-                    continue;
-                if (node->child[side] >= 0)
-                    stack[sp++] = (uint32_t)node->child[side];
-                else if (bsp_world_add_ref(w, n * 2 + (uint32_t)side) != 0)
+            /* back side first: the front child is walked first */
+            if (bsp_world_reaches_back(d, reach)) {
+                if (node->child[1] >= 0)
+                    stack[sp++] = (uint32_t)node->child[1];
+                else if (bsp_world_add_ref(w, n * 2 + 1) != 0)
+                    return -1;
+            }
+            if (bsp_world_reaches_front(d, reach)) {
+                if (node->child[0] >= 0)
+                    stack[sp++] = (uint32_t)node->child[0];
+                else if (bsp_world_add_ref(w, n * 2) != 0)
                     return -1;
             }
         }
@@ -503,6 +512,10 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
     o->id = id;
     o->first_ref = (uint32_t)first;
     o->num_refs = (uint32_t)(w->num_refs - first);
+    o->low_ref = w->refs[first];
+    for (size_t i = first + 1; i < w->num_refs; i++)
+        o->low_ref = w->refs[i] < o->low_ref ? w->refs[i] : o->low_ref;
+    o->pad = 0;
     o->home = home;
     o->contents = bsp_world_slot_contents(w, home);
     o->flags = 0;
@@ -766,7 +779,8 @@ static inline void bsp_world_pair_found(bsp_world_pair_sink *k, uint32_t oi, uin
     if (((a->flags | b->flags) & BSP_WORLD_OBJECT_BOX) &&
         !bsp_world_shapes_overlap(a->center, a->half, a->round, b->center, b->half, b->round))
         return;
-    if (a->num_refs > 1 && b->num_refs > 1 && bsp_world_share_lower_leaf(w, a, b, k->slot))
+    /* a leaf below this one that both reach is below the lowest of each */
+    if (a->low_ref < k->slot && b->low_ref < k->slot && bsp_world_share_lower_leaf(w, a, b, k->slot))
         return;
     if (k->total < k->cap) {
         k->out[k->total].a = a->id;

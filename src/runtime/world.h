@@ -50,6 +50,8 @@ typedef struct bsp_wobject {
     uint32_t flags;     /* BSP_WORLD_OBJECT_* */
     uint32_t first_ref; /* its leaf slots are refs[first_ref .. first_ref + num_refs) */
     uint32_t num_refs;
+    uint32_t low_ref;   /* the smallest of those slots */
+    uint32_t pad;       /* 64 bytes: one cache line per object */
 } bsp_wobject;
 
 /* An object as a leaf holds it: the dynamic node of FAQ 1.15. A leaf's
