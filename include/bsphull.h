@@ -302,6 +302,12 @@ BSP_API bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h,
 /// bsp_trace_line with a skin and blocking mask (opt NULL = defaults).
 BSP_API bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],
                                     const float end[3], const bsp_trace_options *opt);
+/// n sweeps, start i at starts[3i..3i+2] and its end at ends[3i..3i+2]:
+/// out[i] is bsp_trace_line(m, h, start i, end i) bit for bit, statuses
+/// included (NULL starts or ends: every out[i] BSP_ERR_ARGUMENT); walks
+/// several segments at once. Nothing happens when out is NULL.
+BSP_API void bsp_trace_line_many(const bsp_model *m, const bsp_hull *h, const float *starts,
+                                 const float *ends, size_t n, bsp_trace *out);
 /// Sweeps the box [mins,maxs] (origin-relative) from start to end against
 /// the hull compiled for exactly that box; status BSP_ERR_NO_HULL if none,
 /// BSP_ERR_RANGE for a submodel out of range, BSP_ERR_ARGUMENT for mins >

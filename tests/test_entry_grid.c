@@ -21,19 +21,7 @@
 
 static bsp_model *grid_level(const char *path, uint64_t seed, int brushes)
 {
-    size_t len;
-    char *text;
-    if (path) {
-        text = bsp_test_read_file(path, &len);
-    } else {
-        bsp_levelgen_options o = bsp_levelgen_defaults();
-        o.num_brushes = brushes;
-        text = bsp_levelgen(seed, &o, &len);
-    }
-    assert_non_null(text);
-    bsp_error err;
-    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
-    free(text);
+    bsp_model *m = path ? bsp_test_compile_file(path) : bsp_test_compile_levelgen(seed, brushes);
     assert_non_null(m);
     return m;
 }
@@ -62,19 +50,7 @@ static void grid_on_plane(const bsp_model *m, const bsp_hull *h, const bsp_entry
     if ((uint32_t)n >= m->num_nodes)
         n = h->root;
     const bsp_qnode *q = &m->qnodes[n];
-    /* solve for the axis with the largest normal component */
-    int a = 0;
-    for (int c = 1; c < 3; c++)
-        if (fabsf(q->normal[c]) > fabsf(q->normal[a]))
-            a = c;
-    double rest = q->dist;
-    for (int c = 0; c < 3; c++)
-        if (c != a)
-            rest -= (double)q->normal[c] * p[c];
-    p[a] = (float)(rest / q->normal[a]);
-    int step = bsp_test_rng_int(rng, -1, 1);
-    if (step)
-        p[a] = nextafterf(p[a], step * INFINITY);
+    bsp_test_onto_plane(q->normal, q->dist, rng, p);
 }
 
 static void grid_random_point(const bsp_model *m, const bsp_hull *h, const bsp_entry_grid *g, bsp_test_rng *rng,

@@ -704,6 +704,13 @@ static void test_single_leaf_hulls(void **state)
     assert_int_equal(tr.all_solid, 1);
     assert_true(tr.fraction == 0.0f);
     assert_memory_equal(tr.end, a, sizeof a);
+    /* the batch gives each segment the same */
+    for (int k = 0; k < 2; k++) {
+        bsp_trace out;
+        bsp_trace_line_many(&m, &hulls[k], a, b, 1, &out);
+        tr = bsp_trace_line(&m, &hulls[k], a, b);
+        assert_memory_equal(&out, &tr, sizeof tr);
+    }
 }
 
 /* ---- box sweeps ------------------------------------------------------------ */

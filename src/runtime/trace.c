@@ -312,7 +312,7 @@ static bsp_trace bsp_trace_hit(const bsp_trace_work *w, int32_t contents, int32_
 static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bsp_hull *h,
                                                     const float s[3], const float e[3],
                                                     float skin, uint32_t mask,
-                                                    const int piecewise)
+                                                    const int piecewise, int32_t from)
 {
     const bsp_qnode *q = m->qnodes;
     bsp_trace_work w; /* the path only, until a hit fills in the rest */
@@ -321,7 +321,7 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
     bsp_trace_item stack[BSP_MAX_DEPTH];
     uint16_t path_at[BSP_MAX_DEPTH]; /* piecewise: per stack item, the path's length at its cut */
     int sp = 0, depth = 0;
-    int32_t node = h->root;
+    int32_t node = from;
     int32_t enter = -1;
     float t0 = 0.0f, t1 = 1.0f;
 
@@ -473,13 +473,29 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
  * each, so that neither pays for the other's tests. */
 #define BSP_TRACE_PIECEWISE_LENGTH 128.0f
 
+static inline int bsp_trace_is_long(const float s[3], const float e[3])
+{
+    float len = fabsf(e[0] - s[0]) + fabsf(e[1] - s[1]) + fabsf(e[2] - s[2]);
+    return len > BSP_TRACE_PIECEWISE_LENGTH;
+}
+
 static bsp_trace bsp_trace_walk(const bsp_model *m, const bsp_hull *h, const float s[3],
                                 const float e[3], float skin, uint32_t mask)
 {
-    float len = fabsf(e[0] - s[0]) + fabsf(e[1] - s[1]) + fabsf(e[2] - s[2]);
-    if (len > BSP_TRACE_PIECEWISE_LENGTH)
-        return bsp_trace_walk_as(m, h, s, e, skin, mask, 1);
-    return bsp_trace_walk_as(m, h, s, e, skin, mask, 0);
+    if (bsp_trace_is_long(s, e))
+        return bsp_trace_walk_as(m, h, s, e, skin, mask, 1, h->root);
+    return bsp_trace_walk_as(m, h, s, e, skin, mask, 0, h->root);
+}
+
+/* The whole-segment walk of a short segment from node n, which every node
+ * above it sends the whole segment to: there the walk from the root has
+ * cut nothing, pushed nothing and seen no leaf, so going on from n is that
+ * walk, step for step. */
+BSP_TRACE_NOINLINE static bsp_trace bsp_trace_walk_short_from(const bsp_model *m, const bsp_hull *h,
+                                                              const float s[3], const float e[3],
+                                                              int32_t n)
+{
+    return bsp_trace_walk_as(m, h, s, e, BSP_SKIN, BSP_BLOCK_DEFAULT, 0, n);
 }
 
 bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],
@@ -501,6 +517,133 @@ bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h, const float star
     if (status != BSP_OK)
         return bsp_trace_failed(status, start);
     return bsp_trace_walk(m, h, start, end, BSP_SKIN, BSP_BLOCK_DEFAULT);
+}
+
+/* ---- many sweeps at once ------------------------------------------------------
+ * bsp_trace_line_many walks the top of the tree for BSP_TRACE_LANES short
+ * segments at a time, one node of each in turn, as bsp_point_contents_many
+ * walks points (src/runtime/query.c): the lanes' loads are independent, so
+ * their latencies overlap, and the child is picked by index, not by a
+ * branch a mispredict of which would throw away every lane's work. A lane
+ * follows its segment while both ends lie on one side of each plane; at the
+ * first plane that separates them it hands the segment to the single walk,
+ * which goes on from that node (bsp_trace_walk_short_from); a segment that
+ * reaches a leaf first is answered from the leaf alone. Long segments, which
+ * cross planes near the root, and bad elements go to the single sweep at
+ * once. Each result is the single sweep's, bit for bit: the lane's distance
+ * is the point walk's full dot product, which equals the axial shortcut the
+ * single walk takes (bsp_trace_plane_diff), and the lane ends where the
+ * single walk's first cut or first leaf would be. */
+
+#define BSP_TRACE_LANES 8 /* as many as BSP_TRACE_LANE_STEP lines below */
+
+/* What the walk answers for a segment lying in one leaf. */
+static bsp_trace bsp_trace_in_leaf(int32_t contents, const float s[3], const float e[3])
+{
+    bsp_trace_leaves lv = {0, 0.0f, BSP_CONTENTS_EMPTY};
+    bsp_trace tr;
+    memset(&tr, 0, sizeof tr);
+    tr.status = BSP_OK;
+    tr.contents = BSP_CONTENTS_EMPTY;
+    (void)bsp_trace_leaf(&lv, BSP_BLOCK_DEFAULT, contents, 0.0f, &tr); /* the first leaf is no hit */
+    return bsp_trace_no_hit(&lv, s, e, tr);
+}
+
+typedef struct bsp_trace_many_work {
+    const bsp_model *m;
+    const bsp_hull *h;
+    const float *starts, *ends;
+    bsp_trace *out;
+    size_t next, n;
+} bsp_trace_many_work;
+
+/* The next segment for a lane, answering on the way those that take no
+ * lane (bad or long ones); n when none is left. */
+static size_t bsp_trace_many_take(bsp_trace_many_work *w)
+{
+    while (w->next < w->n) {
+        size_t i = w->next++;
+        const float *s = w->starts + 3 * i, *e = w->ends + 3 * i;
+        if (!(bsp_trace_in_range3(s) & bsp_trace_in_range3(e)))
+            w->out[i] = bsp_trace_line(w->m, w->h, s, e); /* its status, as the single call */
+        else if (w->h->root < 0)
+            w->out[i] = bsp_trace_in_leaf(w->h->root, s, e);
+        else if (bsp_trace_is_long(s, e))
+            w->out[i] = bsp_trace_walk_as(w->m, w->h, s, e, BSP_SKIN, BSP_BLOCK_DEFAULT, 1, w->h->root);
+        else
+            return i;
+    }
+    return w->n;
+}
+
+#define BSP_TRACE_LANE_FILL(nd, ix)                                                                      \
+    do {                                                                                                 \
+        ix = bsp_trace_many_take(&w);                                                                    \
+        if (ix < n)                                                                                      \
+            nd = root;                                                                                   \
+        else                                                                                             \
+            live--;                                                                                      \
+    } while (0)
+
+#define BSP_TRACE_LANE_STEP(nd, ix)                                                                      \
+    do {                                                                                                 \
+        if (ix < n) {                                                                                    \
+            const float *s_ = starts + 3 * ix, *e_ = ends + 3 * ix;                                      \
+            if (nd >= 0) {                                                                               \
+                const bsp_qnode *q_ = &q[nd];                                                            \
+                int bs_ = bsp_trace_plane_diff(q_, s_) < 0.0f, be_ = bsp_trace_plane_diff(q_, e_) < 0.0f; \
+                if (bs_ == be_) {                                                                        \
+                    nd = q_->child[bs_];                                                                 \
+                } else {                                                                                 \
+                    out[ix] = bsp_trace_walk_short_from(m, h, s_, e_, nd);                               \
+                    BSP_TRACE_LANE_FILL(nd, ix);                                                         \
+                }                                                                                        \
+            } else {                                                                                     \
+                out[ix] = bsp_trace_in_leaf(nd, s_, e_);                                                 \
+                BSP_TRACE_LANE_FILL(nd, ix);                                                             \
+            }                                                                                            \
+        }                                                                                                \
+    } while (0)
+
+void bsp_trace_line_many(const bsp_model *m, const bsp_hull *h, const float *starts, const float *ends,
+                         size_t n, bsp_trace *out)
+{
+    if (!out)
+        return;
+    /* The checks of the model and hull, made once with a point that passes
+     * the others; when they fail, each element gets the single call, so
+     * that its status is the one that call gives (a NaN start is
+     * BSP_ERR_NONFINITE even with a bad hull). */
+    const float zero[3] = {0.0f, 0.0f, 0.0f};
+    if (!starts || !ends || bsp_trace_check(m, h, zero, zero) != BSP_OK) {
+        for (size_t i = 0; i < n; i++)
+            out[i] = bsp_trace_line(m, h, starts ? starts + 3 * i : NULL, ends ? ends + 3 * i : NULL);
+        return;
+    }
+    bsp_trace_many_work w = {m, h, starts, ends, out, 0, n};
+    const bsp_qnode *q = m->qnodes;
+    const int32_t root = h->root;
+    int live = BSP_TRACE_LANES;
+    int32_t n0 = -1, n1 = -1, n2 = -1, n3 = -1, n4 = -1, n5 = -1, n6 = -1, n7 = -1;
+    size_t i0, i1, i2, i3, i4, i5, i6, i7;
+    BSP_TRACE_LANE_FILL(n0, i0);
+    BSP_TRACE_LANE_FILL(n1, i1);
+    BSP_TRACE_LANE_FILL(n2, i2);
+    BSP_TRACE_LANE_FILL(n3, i3);
+    BSP_TRACE_LANE_FILL(n4, i4);
+    BSP_TRACE_LANE_FILL(n5, i5);
+    BSP_TRACE_LANE_FILL(n6, i6);
+    BSP_TRACE_LANE_FILL(n7, i7);
+    while (live > 0) {
+        BSP_TRACE_LANE_STEP(n0, i0);
+        BSP_TRACE_LANE_STEP(n1, i1);
+        BSP_TRACE_LANE_STEP(n2, i2);
+        BSP_TRACE_LANE_STEP(n3, i3);
+        BSP_TRACE_LANE_STEP(n4, i4);
+        BSP_TRACE_LANE_STEP(n5, i5);
+        BSP_TRACE_LANE_STEP(n6, i6);
+        BSP_TRACE_LANE_STEP(n7, i7);
+    }
 }
 
 /* ---- bisection (FAQ 1.14, first approach) ---------------------------------- */

@@ -2,7 +2,8 @@
  * on a generated level of a few thousand brushes, beside a recursive sweep
  * as the BSP FAQ's section 1.27 writes it, a recursive sweep in the style
  * of Quake's SV_RecursiveHullCheck (midpoints and a point-contents test at
- * every crossing), and brute force over the brushes. Prints name=value
+ * every crossing), and brute force over the brushes; the batch
+ * bsp_trace_line_many beside single calls. Prints name=value
  * lines. BSP_BENCH_SCALE (default 1) scales the work. */
 #include "brute.h"
 #include "brute_sweep.h"
@@ -417,6 +418,29 @@ static void bsp_bench_sweeps(const bsp_bench_level *lv, double scale)
                    lv->name, br / 1e6);
             printf("trace_iterative_over_recursive_%s_%s_%s=%.2f x\n", len_names[li],
                    hull_names[hi], lv->name, it / faq);
+            /* the same segments through bsp_trace_line_many, blocks of 1000
+             * taking turns with single calls */
+            double spent_one = 0, spent_many = 0, sum = 0;
+            long batched = 0;
+            static bsp_trace out[1000];
+            do {
+                for (int i0 = 0; i0 + 1000 <= sg.n; i0 += 1000) {
+                    double t0 = bsp_bench_now();
+                    for (int i = i0; i < i0 + 1000; i++)
+                        sum += bsp_trace_line(lv->m, h, sg.a[i], sg.b[i]).fraction;
+                    double t1 = bsp_bench_now();
+                    bsp_trace_line_many(lv->m, h, sg.a[i0], sg.b[i0], 1000, out);
+                    spent_many += bsp_bench_now() - t1;
+                    spent_one += t1 - t0;
+                    sum += out[999].fraction;
+                    batched += 1000;
+                }
+            } while (spent_many < 0.1 * scale);
+            bsp_bench_sink += sum;
+            printf("trace_many_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi], lv->name,
+                   (double)batched / spent_many / 1e6);
+            printf("trace_many_over_single_%s_%s_%s=%.2f x\n", len_names[li], hull_names[hi], lv->name,
+                   spent_one / spent_many);
             /* the hit rate, to read the numbers by */
             int hits = 0;
             for (int i = 0; i < sg.n; i++)

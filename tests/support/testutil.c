@@ -2,7 +2,9 @@
 
 #include "bsphull.h"
 #include "bsphull_compile.h"
+#include "levelgen.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -88,6 +90,22 @@ int bsp_test_rng_int(bsp_test_rng *r, int lo, int hi)
     return lo + (int)(bsp_test_rng_next(r) % span);
 }
 
+void bsp_test_onto_plane(const float normal[3], float dist, bsp_test_rng *r, float p[3])
+{
+    int a = 0;
+    for (int c = 1; c < 3; c++)
+        if (fabsf(normal[c]) > fabsf(normal[a]))
+            a = c;
+    double rest = dist;
+    for (int c = 0; c < 3; c++)
+        if (c != a)
+            rest -= (double)normal[c] * p[c];
+    p[a] = (float)(rest / normal[a]);
+    int step = bsp_test_rng_int(r, -1, 1);
+    if (step)
+        p[a] = nextafterf(p[a], step * INFINITY);
+}
+
 char *bsp_test_read_file(const char *path, size_t *len)
 {
     FILE *f = fopen(path, "rb");
@@ -130,6 +148,24 @@ bsp_model *bsp_test_compile_file(const char *path)
     bsp_model *m = bsp_compile_map(text, len, NULL, &err);
     if (!m)
         printf("%s: %s\n", path, err.message);
+    free(text);
+    return m;
+}
+
+bsp_model *bsp_test_compile_levelgen(uint64_t seed, int num_brushes)
+{
+    bsp_levelgen_options o = bsp_levelgen_defaults();
+    o.num_brushes = num_brushes;
+    size_t len;
+    char *text = bsp_levelgen(seed, &o, &len);
+    if (!text) {
+        printf("levelgen seed %llu: no level\n", (unsigned long long)seed);
+        return NULL;
+    }
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    if (!m)
+        printf("levelgen seed %llu: %s\n", (unsigned long long)seed, err.message);
     free(text);
     return m;
 }

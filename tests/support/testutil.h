@@ -24,11 +24,19 @@ uint64_t bsp_test_rng_next(bsp_test_rng *r);
 double bsp_test_rng_uniform(bsp_test_rng *r, double lo, double hi); /* [lo, hi) */
 int bsp_test_rng_int(bsp_test_rng *r, int lo, int hi);              /* [lo, hi] */
 
+/* p moved onto the plane normal . x = dist (solved for the normal's
+ * largest component, the other two kept), then 0 or 1 float step off it
+ * either way: the hardest place for a side test. */
+void bsp_test_onto_plane(const float normal[3], float dist, bsp_test_rng *r, float p[3]);
+
 /* Whole file into a NUL-terminated buffer (free()); NULL if unreadable. */
 char *bsp_test_read_file(const char *path, size_t *len);
 
 /* The .map file at path compiled with the default options; NULL (the
  * reason printed) when it cannot be read or compiled. */
 bsp_model *bsp_test_compile_file(const char *path);
+/* A level of levelgen's defaults with num_brushes brushes from seed,
+ * compiled with the default options; NULL (the reason printed) if not. */
+bsp_model *bsp_test_compile_levelgen(uint64_t seed, int num_brushes);
 
 #endif
