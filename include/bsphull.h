@@ -317,6 +317,12 @@ BSP_API void bsp_trace_line_many(const bsp_model *m, const bsp_hull *h, const fl
 /// in the submodel's frame.
 BSP_API bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                                 const float maxs[3], const float start[3], const float end[3]);
+/// n box sweeps, as bsp_trace_line_many: out[i] is bsp_trace_box(m,
+/// submodel, mins, maxs, start i, end i) bit for bit; several at once when
+/// the box is its hull's own (no offset), one by one otherwise.
+BSP_API void bsp_trace_box_many(const bsp_model *m, int submodel, const float mins[3],
+                                const float maxs[3], const float *starts, const float *ends, size_t n,
+                                bsp_trace *out);
 /// Sweeps a sphere of `radius` (map units, 0..BSP_MAX_COORD) centred on
 /// start->end through hull h (usually the point hull; over a box hull the
 /// shape is that box grown by the sphere). Quake 3's sphere trace: every

@@ -1,5 +1,6 @@
-/* bsp_trace_line_many (src/runtime/trace.c): every result is the single
- * bsp_trace_line's, bit for bit, statuses included. The reference is the
+/* bsp_trace_line_many and bsp_trace_box_many (src/runtime/trace.c): every
+ * result is the single bsp_trace_line's (bsp_trace_box's), bit for bit,
+ * statuses included. The reference is the
  * single call on the same model; the single call is checked against brute
  * force in test_trace.c. Segments: short and long, in open space, ending on
  * node planes (exactly and a float step off, axial and not), degenerate,
@@ -147,6 +148,51 @@ static void test_many_generated(void **state)
     }
 }
 
+/* Box sweeps: the player box (its hull's own), a box matching a hull only
+ * within the tolerance (offset), a box without a hull, bad boxes. */
+static void test_many_boxes(void **state)
+{
+    (void)state;
+    bsp_model *m = bsp_test_compile_file("data/e1m1.map");
+    assert_non_null(m);
+    const bsp_hull *player = bsp_model_hull(m, 0, 1);
+    const float near_mins[3] = {player->mins[0] + 1e-4f, player->mins[1], player->mins[2]};
+    const float big[3] = {-40, -40, -40}, big_max[3] = {40, 40, 40}, nan3[3] = {0, NAN, 0};
+    const float *mins[] = {player->mins, near_mins, big, player->mins, player->maxs};
+    const float *maxs[] = {player->maxs, player->maxs, big_max, nan3, player->mins};
+    static float a[3 * MANY_N], b[3 * MANY_N];
+    static bsp_trace out[MANY_N];
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 7);
+    for (int i = 0; i < MANY_N; i++)
+        many_segment(m, player, &r, i, a + 3 * i, b + 3 * i);
+    for (int c = 0; c < 5; c++) {
+        int n = c == 0 ? MANY_N : 300, ok = 0;
+        bsp_trace_box_many(m, 0, mins[c], maxs[c], a, b, (size_t)n, out);
+        for (int i = 0; i < n; i++) {
+            bsp_trace want = bsp_trace_box(m, 0, mins[c], maxs[c], a + 3 * i, b + 3 * i);
+            if (memcmp(&want, &out[i], sizeof want) != 0) {
+                fprintf(stderr, "box %d: element %d: status %d fraction %.9g, single call %d %.9g\n", c, i,
+                        out[i].status, out[i].fraction, want.status, want.fraction);
+                fail();
+            }
+            ok += want.status == BSP_OK;
+        }
+        /* the good boxes sweep, the bad ones fail (the box without a hull
+         * answers whatever the single call answers) */
+        if (c < 2)
+            assert_true(ok > n / 2);
+        if (c > 2)
+            assert_int_equal(ok, 0);
+    }
+    bsp_trace_box_many(m, 0, player->mins, player->maxs, NULL, b, 1, out);
+    assert_int_equal(out[0].status, BSP_ERR_ARGUMENT);
+    bsp_trace_box_many(m, 1000, player->mins, player->maxs, a, b, 1, out);
+    assert_int_equal(out[0].status, BSP_ERR_RANGE);
+    bsp_trace_box_many(m, 0, player->mins, player->maxs, a, b, 1, NULL);
+    bsp_model_free(m);
+}
+
 /* Misuse answers as the single call does, element by element. */
 static void test_many_bad_arguments(void **state)
 {
@@ -188,6 +234,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_many_e1m1),
         cmocka_unit_test(test_many_generated),
+        cmocka_unit_test(test_many_boxes),
         cmocka_unit_test(test_many_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

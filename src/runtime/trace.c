@@ -801,3 +801,36 @@ bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                          tr.plane.normal[2] * offset[2];
     return tr;
 }
+
+/* The box's hull when a sweep of it is exactly the line sweep of its hull
+ * (the box is the hull's own, no offset), else NULL. */
+static const bsp_hull *bsp_trace_box_exact_hull(const bsp_model *m, int submodel, const float mins[3],
+                                                const float maxs[3])
+{
+    if (!m || !mins || !maxs || !bsp_finite3(mins) || !bsp_finite3(maxs) || submodel < 0 ||
+        (uint32_t)submodel >= m->num_submodels || mins[0] > maxs[0] || mins[1] > maxs[1] ||
+        mins[2] > maxs[2])
+        return NULL;
+    const bsp_hull *h = bsp_model_hull_for_box(m, submodel, mins, maxs);
+    if (!h || mins[0] != h->mins[0] || mins[1] != h->mins[1] || mins[2] != h->mins[2])
+        return NULL;
+    return h;
+}
+
+void bsp_trace_box_many(const bsp_model *m, int submodel, const float mins[3], const float maxs[3],
+                        const float *starts, const float *ends, size_t n, bsp_trace *out)
+{
+    if (!out)
+        return;
+    /* bsp_trace_box of the hull's own box is bsp_trace_line through the
+     * hull, statuses included (its checks of start and end give what the
+     * line's give); any other box takes the single call. */
+    const bsp_hull *h = bsp_trace_box_exact_hull(m, submodel, mins, maxs);
+    if (h && starts && ends) {
+        bsp_trace_line_many(m, h, starts, ends, n, out);
+        return;
+    }
+    for (size_t i = 0; i < n; i++)
+        out[i] = bsp_trace_box(m, submodel, mins, maxs, starts ? starts + 3 * i : NULL,
+                               ends ? ends + 3 * i : NULL);
+}
