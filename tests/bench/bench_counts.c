@@ -1,7 +1,10 @@
 /* Where the query time goes, in counts rather than seconds: nodes visited
- * per query kind, with and without the entry grid (src/runtime/entry_entry_grid.c), and
+ * per query kind, with and without the entry grid (src/runtime/entry_grid.c), and
  * the grid's own figures (for sweeps, which start at the root, the nodes
- * they would visit from the grid's cell). Prints name=value lines.
+ * they would visit from the grid's cell); for sweeps also the nodes above
+ * the first plane that separates the ends, which bsp_trace_line_many walks
+ * in its lanes, and how many segments lie in one leaf. Prints name=value
+ * lines.
  *
  *   bench_counts                 the counts, on E1M1 and a generated level
  *   bench_counts --save DIR      compiles both and writes DIR/e1m1.bsph,
@@ -98,6 +101,26 @@ static long bench_counts_sweep_nodes(const bsp_model *m, int32_t start, const fl
     bench_counts_sweep w = {m->qnodes, s, e, 0, 0};
     bench_counts_sweep_walk(&w, start, 0.0f, 1.0f);
     return w.nodes;
+}
+
+/* The part of a sweep bsp_trace_line_many walks in its lanes: nodes from
+ * the root while both ends lie on one side; *whole is 1 when that reaches
+ * a leaf (the segment lies in one leaf), 0 when a plane separates them. */
+static int bench_counts_lane_nodes(const bsp_qnode *q, int32_t n, const float s[3], const float e[3],
+                                   int *whole)
+{
+    int k = 0;
+    while (n >= 0) {
+        const bsp_qnode *x = &q[n];
+        int bs = x->normal[0] * s[0] + x->normal[1] * s[1] + x->normal[2] * s[2] - x->dist < 0.0f;
+        int be = x->normal[0] * e[0] + x->normal[1] * e[1] + x->normal[2] * e[2] - x->dist < 0.0f;
+        if (bs != be)
+            break;
+        n = x->child[bs];
+        k++;
+    }
+    *whole = n < 0;
+    return k;
 }
 
 /* Where a short sweep could start if it used the entry grid: the cell's
@@ -229,7 +252,7 @@ static void bench_counts_report(const bsp_model *m, const char *name)
             bench_counts_set_free(&set);
             return;
         }
-        double root = 0, grid = 0, below = 0;
+        double root = 0, grid = 0, below = 0, lane = 0, whole = 0;
         for (int i = 0; i < set.n; i++) {
             const float *a = set.a + 3 * i, *b = set.b + 3 * i;
             int32_t start = kind == 0 ? bench_counts_point_start(m, h, a)
@@ -241,12 +264,19 @@ static void bench_counts_report(const bsp_model *m, const char *name)
             } else {
                 root += (double)bench_counts_sweep_nodes(m, h->root, a, b);
                 grid += (double)bench_counts_sweep_nodes(m, start, a, b);
+                int in_leaf;
+                lane += bench_counts_lane_nodes(m->qnodes, h->root, a, b, &in_leaf);
+                whole += in_leaf;
             }
         }
         const char *kn = bench_counts_kind_names[kind];
         printf("counts_%s_point_%s_nodes_from_root=%.2f nodes/query\n", name, kn, root / set.n);
         printf("counts_%s_point_%s_nodes=%.2f nodes/query\n", name, kn, grid / set.n);
         printf("counts_%s_point_%s_started_below_root=%.3f fraction\n", name, kn, below / set.n);
+        if (kind > 0) {
+            printf("counts_%s_point_%s_nodes_before_split=%.2f nodes/query\n", name, kn, lane / set.n);
+            printf("counts_%s_point_%s_in_one_leaf=%.3f fraction\n", name, kn, whole / set.n);
+        }
         bench_counts_set_free(&set);
     }
 }
