@@ -94,6 +94,7 @@ typedef enum bsp_status {
     BSP_ERR_ENTITY,      /* .bsph: entity list inconsistent */
     BSP_ERR_FACE,        /* .bsph: bad face, face vertex or face order */
     BSP_ERR_DUPLICATE,   /* an id already inserted into the world this frame */
+    BSP_ERR_BRUSH,       /* .bsph: bad collision brush or brush side */
     BSP_STATUS_COUNT
 } bsp_status;
 
@@ -191,6 +192,7 @@ typedef struct bsp_model_info {
                                    compile option contents_rule decided) */
     int num_entities;    /* bsp_model_num_entities */
     size_t num_faces;    /* bsp_model_faces(m)->num_faces */
+    int num_brushes;     /* collision brushes kept for sweeps of any box (bsp_trace_box) */
     size_t bytes;        /* size of the model's single allocation */
 } bsp_model_info;
 
@@ -288,12 +290,19 @@ typedef struct bsp_trace {
     int all_solid;   /* the whole segment is in solid (fraction 0) */
 } bsp_trace;
 
+/* How bsp_trace_box_ex sweeps a box no hull was compiled for (a box with
+ * a hull always takes it). */
+#define BSP_BOX_EXACT 0          /* against the collision brushes, exactly (Quake 3's way) */
+#define BSP_BOX_NEAREST_LARGER 1 /* through the smallest compiled hull whose box holds it, its mins
+                                    corner on the box's (Quake's SV_HullForEntity) */
+
 typedef struct bsp_trace_options {
     float skin;        /* distance kept from the hit plane, 0..BSP_SKIN_MAX */
     uint32_t blocking; /* BSP_CONTENTS_BIT()s of the contents that stop the sweep */
+    int box_hulls;     /* BSP_BOX_EXACT or BSP_BOX_NEAREST_LARGER (box sweeps only) */
 } bsp_trace_options;
 
-/// skin BSP_SKIN, blocking BSP_BLOCK_DEFAULT.
+/// skin BSP_SKIN, blocking BSP_BLOCK_DEFAULT, box_hulls BSP_BOX_EXACT.
 BSP_API bsp_trace_options bsp_default_trace_options(void);
 
 /// Exact sweep of a point through hull h (for a box hull: the box's origin).
@@ -302,15 +311,36 @@ BSP_API bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h,
 /// bsp_trace_line with a skin and blocking mask (opt NULL = defaults).
 BSP_API bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float start[3],
                                     const float end[3], const bsp_trace_options *opt);
-/// Sweeps the box [mins,maxs] (origin-relative) from start to end against
-/// the hull compiled for exactly that box; status BSP_ERR_NO_HULL if none,
-/// BSP_ERR_RANGE for a submodel out of range, BSP_ERR_ARGUMENT for mins >
-/// maxs. A box matching the hull's only within bsp_model_hull_for_box's
-/// tolerance is placed with its mins corner on the hull box's (Quake's
-/// SV_HullForEntity offset). start, end, and the result's end and plane are
-/// in the submodel's frame.
+/// Sweeps the box [mins,maxs] (origin-relative) from start to end, with
+/// bsp_trace_line's result rules. Through the hull compiled for that box
+/// when there is one (bsp_model_hull_for_box; a box matching only within
+/// its tolerance is placed with its mins corner on the hull box's, Quake's
+/// SV_HullForEntity offset); else exactly against the submodel's collision
+/// brushes (bsp_compile_options.store_brushes). BSP_ERR_NO_HULL when there
+/// is neither (a Quake 1 .bsp import keeps no brushes), BSP_ERR_RANGE for a
+/// submodel out of range or a coordinate beyond BSP_MAX_COORD,
+/// BSP_ERR_ARGUMENT for mins > maxs. start, end, and the result's end and
+/// plane are in the submodel's frame.
+/// Cost: a compiled hull's sweep is a walk of its tree; the brush sweep
+/// walks a bounds tree over the brushes and clips the segment against each
+/// brush it reaches (README, "Any box size", for make bench's figures).
 BSP_API bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                                 const float maxs[3], const float start[3], const float end[3]);
+/// bsp_trace_box with a skin, a blocking mask and, for a box without its
+/// own hull, box_hulls: BSP_BOX_EXACT (the brushes, as above) or
+/// BSP_BOX_NEAREST_LARGER, Quake's behaviour: the smallest compiled hull
+/// whose box holds this one (within bsp_model_hull_for_box's tolerance),
+/// its mins corner on the box's, so the box collides as that larger one
+/// (the cost of a compiled hull's sweep; BSP_ERR_NO_HULL when no hull is
+/// large enough). The brush sweep's planes are the brushes' sides, axial
+/// planes and edge bevels moved out by the box's support (Quake 3's
+/// CM_TraceThroughBrush), so its result is the exact sum of brush and box;
+/// its hit plane is that moved plane, contents SOLID (box hulls' contents:
+/// sky and clip are solid there, liquids absent). opt NULL = defaults;
+/// box_hulls outside the two values: BSP_ERR_RANGE.
+BSP_API bsp_trace bsp_trace_box_ex(const bsp_model *m, int submodel, const float mins[3],
+                                   const float maxs[3], const float start[3], const float end[3],
+                                   const bsp_trace_options *opt);
 /// Sweeps a sphere of `radius` (map units, 0..BSP_MAX_COORD) centred on
 /// start->end through hull h (usually the point hull; over a box hull the
 /// shape is that box grown by the sphere). Quake 3's sphere trace: every

@@ -38,6 +38,9 @@ typedef struct bsp_compile_options {
     int verbose;                     /* warnings to the bsp_set_log callback */
     int store_entities;              /* keep the entity list in the model (default 1) */
     int store_faces;                 /* keep the visible faces in the model (default 1) */
+    int store_brushes;               /* keep the collision brushes, with their bevel planes, for
+                                        sweeps of boxes no hull was compiled for (bsp_trace_box;
+                                        default 1) */
     int contents_rule;               /* BSP_CONTENTS_RULE_*: which side decides a
                                         brush's contents when its sides disagree */
     int axial_bevels_only;           /* for comparison only (default 0): expand box hulls by the

@@ -77,7 +77,7 @@ static void write_small_model(const char *path)
         {NULL, 0, BSP_CONTENTS_EMPTY, {-16, -16, -24}, {16, 16, 32}},
     };
     bsp_submodel subs[2] = {{{-1, -2, -3}, {1, 2, 3.5f}, {0, 0, 0}, 0}, {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0}};
-    bsp_build_input in = {planes, 3, 2, 2, hulls, subs, 0};
+    bsp_build_input in = {planes, 3, 2, 2, hulls, subs, 0, NULL, 0, NULL, 0};
     bsp_error err;
     bsp_model *m = bsp_model_build(&in, &err);
     assert_non_null(m);
@@ -134,6 +134,7 @@ static void test_info(void **state)
              "mixed_contents_brushes 0\n"
              "entities 0\n"
              "faces 0\n"
+             "brushes 0\n"
              "submodel 0 bounds -1,-2,-3:1,2,3.5\n"
              "submodel 0 hull 0 box 0,0,0:0,0,0 root 0 nodes 2 planes 2 depth 2 bytes 58\n"
              "submodel 0 hull 1 box -16,-16,-24:16,16,32 root 2 nodes 1 planes 1 depth 1 bytes 29\n"

@@ -64,7 +64,7 @@ static void test_fail_fills_error(void **state)
     assert_string_equal(bsp_status_name(BSP_ERR_CHECKSUM), "BSP_ERR_CHECKSUM");
     assert_string_equal(bsp_status_name(-5), "BSP_ERR_UNKNOWN");
     assert_string_equal(bsp_status_name(BSP_ERR_FACE), "BSP_ERR_FACE");
-    assert_string_equal(bsp_status_name(BSP_STATUS_COUNT - 1), "BSP_ERR_DUPLICATE");
+    assert_string_equal(bsp_status_name(BSP_STATUS_COUNT - 1), "BSP_ERR_BRUSH");
     assert_string_equal(bsp_status_name(BSP_STATUS_COUNT), "BSP_ERR_UNKNOWN");
 }
 

@@ -1442,24 +1442,28 @@ static void test_header_errors(void **state)
     FRESH();
     copy[3] = 'X';
     expect_load_error(copy, size, BSP_ERR_MAGIC, "magic");
-    expect_load_error(copy, 2, BSP_ERR_TRUNCATED, "shorter than the 256-byte header"); /* "BS" is a prefix */
+    expect_load_error(copy, 2, BSP_ERR_TRUNCATED, "shorter than the 288-byte header"); /* "BS" is a prefix */
     expect_load_error((const unsigned char *)"BX", 2, BSP_ERR_MAGIC, NULL);
     FRESH();
     put_u32(copy + BSP_FILE_OFS_BYTE_ORDER, 0x04030201); /* as a big-endian writer would */
     expect_load_error(copy, size, BSP_ERR_ENDIAN, "byte order marker 0x04030201");
     FRESH();
-    put_u32(copy + BSP_FILE_OFS_VERSION, 4);
-    expect_load_error(copy, size, BSP_ERR_VERSION, "offset 8: version 4, this library reads 3");
+    put_u32(copy + BSP_FILE_OFS_VERSION, 5);
+    expect_load_error(copy, size, BSP_ERR_VERSION, "offset 8: version 5, this library reads 4");
     /* an older file, even one shorter than today's header: rebuild it */
     FRESH();
     put_u32(copy + BSP_FILE_OFS_VERSION, 1);
     expect_load_error(copy, size, BSP_ERR_VERSION,
-                      "offset 8: version 1, this library reads 3: rebuild it with bsphull compile");
+                      "offset 8: version 1, this library reads 4: rebuild it with bsphull compile");
     expect_load_error(copy, 128, BSP_ERR_VERSION, "version 1");
     /* version 2: submodels without origin and mixed-contents count */
     FRESH();
     put_u32(copy + BSP_FILE_OFS_VERSION, 2);
-    expect_load_error(copy, size, BSP_ERR_VERSION, "version 2, this library reads 3: rebuild it");
+    expect_load_error(copy, size, BSP_ERR_VERSION, "version 2, this library reads 4: rebuild it");
+    /* version 3: no collision brushes, a 256-byte header */
+    FRESH();
+    put_u32(copy + BSP_FILE_OFS_VERSION, 3);
+    expect_load_error(copy, size, BSP_ERR_VERSION, "version 3, this library reads 4: rebuild it");
     FRESH();
     copy[BSP_FILE_OFS_CHECKSUM] ^= 1;
     expect_load_error(copy, size, BSP_ERR_CHECKSUM, "offset 12: checksum");

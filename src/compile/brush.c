@@ -933,24 +933,24 @@ int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs
     return bsp_brush_expand_ex(b, mins, maxs, 1, pool, out);
 }
 
-int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double maxs[3], int edge_bevels,
-                        bsp_plane_pool *pool, bsp_brush **out)
+/* The brush's distinct vertices into verts and the candidate normals of
+ * its exact sum with a box into normals: sides, axes, edge x axis (both
+ * signs; DESIGN.md). 0, or -1 when out of memory. */
+static int bsp_brush_candidates(const bsp_brush *b, int edge_bevels, const bsp_plane_pool *pool,
+                                bsp_vec_list *verts, bsp_vec_list *normals)
 {
-    *out = NULL;
-    int status = BSP_ERR_NOMEM;
-    bsp_vec_list verts = {0}, edges = {0}, normals = {0};
-    int32_t *idx = NULL;
-
+    bsp_vec_list edges = {0};
+    int status = -1;
     /* Vertices of the brush and its edge directions, deduplicated. */
     for (int i = 0; i < b->num_sides; i++) {
         const bsp_winding *w = b->sides[i].winding;
         for (int j = 0; j < w->num_points; j++) {
             const double *p = w->points[j], *q = w->points[(j + 1) % w->num_points];
             int dup = 0;
-            for (size_t k = 0; k < verts.num && !dup; k++)
-                dup = fabs(verts.v[k][0] - p[0]) <= 1e-9 && fabs(verts.v[k][1] - p[1]) <= 1e-9 &&
-                      fabs(verts.v[k][2] - p[2]) <= 1e-9;
-            if (!dup && bsp_vec_push(&verts, p) != 0)
+            for (size_t k = 0; k < verts->num && !dup; k++)
+                dup = fabs(verts->v[k][0] - p[0]) <= 1e-9 && fabs(verts->v[k][1] - p[1]) <= 1e-9 &&
+                      fabs(verts->v[k][2] - p[2]) <= 1e-9;
+            if (!dup && bsp_vec_push(verts, p) != 0)
                 goto done;
             double e[3];
             bsp_sub3(q, p, e);
@@ -967,15 +967,14 @@ int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double m
         }
     }
 
-    /* Candidate normals: sides, axes, edge x axis (both signs). */
     for (int i = 0; i < b->num_sides; i++)
-        if (bsp_vec_push_unique(&normals, pool->planes[b->sides[i].plane].normal) != 0)
+        if (bsp_vec_push_unique(normals, pool->planes[b->sides[i].plane].normal) != 0)
             goto done;
     for (int a = 0; a < 3; a++)
         for (int s = 0; s < 2; s++) {
             double n[3] = {0, 0, 0};
             n[a] = s ? -1.0 : 1.0;
-            if (bsp_vec_push_unique(&normals, n) != 0)
+            if (bsp_vec_push_unique(normals, n) != 0)
                 goto done;
         }
     for (size_t e = 0; e < (edge_bevels ? edges.num : 0); e++)
@@ -991,10 +990,69 @@ int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double m
                     for (int k = 0; k < 3; k++)
                         p.normal[k] = -n[k];
                 bsp_plane_snap(&p);
-                if (bsp_vec_push_unique(&normals, p.normal) != 0)
+                if (bsp_vec_push_unique(normals, p.normal) != 0)
                     goto done;
             }
         }
+    status = 0;
+done:
+    bsp_mem_free(edges.v);
+    return status;
+}
+
+int bsp_brush_collision_planes(const bsp_brush *b, const bsp_plane_pool *pool, bsp_dplane **out, int *num)
+{
+    *out = NULL;
+    *num = 0;
+    bsp_vec_list verts = {0}, normals = {0};
+    int status = BSP_ERR_NOMEM;
+    if (bsp_brush_candidates(b, 1, pool, &verts, &normals) != 0)
+        goto done;
+    /* A facet of the sum with a unit cube is one with any box of positive
+     * size: an edge x axis normal lies in the normal cone of one of the
+     * box's edges along that axis whatever the box's extents, so only the
+     * brush's side decides (DESIGN.md). For a box flat along some axis the
+     * extra planes are still supporting planes of the sum: harmless. */
+    double corners[8][3];
+    for (int c = 0; c < 8; c++)
+        for (int k = 0; k < 3; k++)
+            corners[c][k] = (c >> k) & 1 ? 1.0 : -1.0;
+    *out = bsp_mem_array(normals.num ? normals.num : 1, sizeof **out);
+    if (!*out)
+        goto done;
+    for (size_t i = 0; i < normals.num; i++) {
+        const double *nv = normals.v[i];
+        int axial = bsp_plane_type(&(bsp_dplane){{nv[0], nv[1], nv[2]}, 0}) < 3;
+        if (!axial && !bsp_is_facet((const double(*)[3])verts.v, (int)verts.num, (const double(*)[3])corners, nv))
+            continue;
+        double h = -HUGE_VAL;
+        for (size_t k = 0; k < verts.num; k++)
+            h = fmax(h, bsp_dot3(verts.v[k], nv));
+        bsp_dplane *p = &(*out)[(*num)++];
+        memcpy(p->normal, nv, sizeof p->normal);
+        p->dist = h;
+    }
+    status = BSP_OK;
+done:
+    if (status != BSP_OK) {
+        bsp_mem_free(*out);
+        *out = NULL;
+        *num = 0;
+    }
+    bsp_mem_free(verts.v);
+    bsp_mem_free(normals.v);
+    return status;
+}
+
+int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double maxs[3], int edge_bevels,
+                        bsp_plane_pool *pool, bsp_brush **out)
+{
+    *out = NULL;
+    int status = BSP_ERR_NOMEM;
+    bsp_vec_list verts = {0}, normals = {0};
+    int32_t *idx = NULL;
+    if (bsp_brush_candidates(b, edge_bevels, pool, &verts, &normals) != 0)
+        goto done;
 
     /* The box summed in is [-maxs, -mins]. */
     double corners[8][3];
@@ -1046,7 +1104,6 @@ int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double m
 
 done:
     bsp_mem_free(verts.v);
-    bsp_mem_free(edges.v);
     bsp_mem_free(normals.v);
     bsp_mem_free(idx);
     return status;

@@ -253,6 +253,14 @@ int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double m
 int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs[3],
                      bsp_plane_pool *pool, bsp_brush **out);
 
+/* The planes whose half-spaces, each moved out by a box's support,
+ * intersect to exactly the brush summed with that box, for any box
+ * (bsp_brush_expand's candidates that are facets of the sum, decided once
+ * for all boxes): the brush's sides, the six axial planes and the edge
+ * bevels, each at dist = max over vertices v of n.v. A malloc'd array
+ * (bsp_mem_free) in *out, its length in *num. BSP_OK or BSP_ERR_NOMEM. */
+int bsp_brush_collision_planes(const bsp_brush *b, const bsp_plane_pool *pool, bsp_dplane **out, int *num);
+
 /* Splits b by pool plane `plane` (FAQ 1.9 for each face and its visible
  * parts, plus the cap face on the plane, marked BSP_SIDE_USED; an open side
  * left without visible parts becomes BSP_SIDE_HIDDEN). When the plane cuts

@@ -950,6 +950,7 @@ bsp_compile_options bsp_default_compile_options(void)
     o.contents_rule = BSP_CONTENTS_RULE_ERICW;
     o.store_entities = 1;
     o.store_faces = 1;
+    o.store_brushes = 1;
     return o;
 }
 
@@ -994,6 +995,8 @@ void bsp_compiled_free(bsp_compiled *c)
     bsp_mem_free(c->submodels);
     bsp_mem_free(c->dropped_lines);
     bsp_mem_free(c->clipped_lines);
+    bsp_mem_free(c->brushes);
+    bsp_mem_free(c->brush_sides);
     bsp_plane_pool_free(&c->pool);
     memset(c, 0, sizeof *c);
 }
@@ -1307,6 +1310,58 @@ static int bsp_trees_hull(bsp_trees_work *w, int s, int h, bsp_error *err)
     return BSP_OK;
 }
 
+/* The collision brushes of every submodel (those a box hull holds, with
+ * its contents) and their planes for sweeps of any box, sorted by
+ * submodel and in file order within one, as Quake 3 keeps its brushes
+ * with their bevels (q3map's AddBrushBevels) for CM_BoxTrace. */
+static int bsp_trees_collision(bsp_trees_work *w)
+{
+    bsp_compiled *out = w->out;
+    size_t n = 0, cap_sides = 0;
+    for (int i = 0; i < w->map->num_brushes; i++)
+        n += w->brushes[i] && bsp_hull_contents(w->brushes[i]->contents, 1) != BSP_CONTENTS_EMPTY;
+    out->brushes = bsp_mem_array(n ? n : 1, sizeof *out->brushes);
+    if (!out->brushes)
+        return BSP_ERR_NOMEM;
+    for (int s = 0; s < w->nsub; s++) {
+        for (int i = 0; i < w->map->num_brushes; i++) {
+            const bsp_brush *b = w->brushes[i];
+            if (!b || w->sub_of[i] != s || bsp_hull_contents(b->contents, 1) == BSP_CONTENTS_EMPTY)
+                continue;
+            bsp_dplane *planes;
+            int np;
+            if (bsp_brush_collision_planes(b, &out->pool, &planes, &np) != BSP_OK)
+                return BSP_ERR_NOMEM;
+            if (out->num_brush_sides + (size_t)np > cap_sides) {
+                size_t cap = 2 * cap_sides + (size_t)np + 64;
+                bsp_plane *grown = bsp_mem_array(cap, sizeof *grown);
+                if (!grown) {
+                    bsp_mem_free(planes);
+                    return BSP_ERR_NOMEM;
+                }
+                if (out->num_brush_sides)
+                    memcpy(grown, out->brush_sides, out->num_brush_sides * sizeof *grown);
+                bsp_mem_free(out->brush_sides);
+                out->brush_sides = grown;
+                cap_sides = cap;
+            }
+            bsp_model_brush *mb = &out->brushes[out->num_collision_brushes++];
+            mb->submodel = s;
+            mb->contents = bsp_hull_contents(b->contents, 1);
+            mb->first_side = (uint32_t)out->num_brush_sides;
+            mb->num_sides = (uint32_t)np;
+            for (int k = 0; k < np; k++) {
+                bsp_plane *p = &out->brush_sides[out->num_brush_sides++];
+                for (int c = 0; c < 3; c++)
+                    p->normal[c] = (float)planes[k].normal[c] + 0.0f;
+                p->dist = (float)planes[k].dist;
+            }
+            bsp_mem_free(planes);
+        }
+    }
+    return BSP_OK;
+}
+
 /* Frees the scratch arrays whatever happened; on failure also the partial
  * result, after naming an out-of-memory failure (the other failures named
  * themselves where they were found). */
@@ -1338,6 +1393,8 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
         for (int s = 0; s < w.nsub && status == BSP_OK; s++)
             for (int h = 0; h < opt->num_hulls && status == BSP_OK; h++)
                 status = bsp_trees_hull(&w, s, h, err);
+        if (status == BSP_OK && opt->store_brushes)
+            status = bsp_trees_collision(&w);
     }
     return bsp_trees_finish(&w, status, err);
 }
@@ -1368,6 +1425,10 @@ bsp_model *bsp_compiled_model(const bsp_compiled *c, bsp_error *err)
     in.hulls = hulls;
     in.submodels = c->submodels;
     in.dropped_brushes = c->dropped_brushes;
+    in.brushes = c->brushes;
+    in.num_brushes = c->num_collision_brushes;
+    in.brush_sides = c->brush_sides;
+    in.num_brush_sides = c->num_brush_sides;
     bsp_model *m = bsp_model_build(&in, err);
     bsp_mem_free(hulls);
     return m;

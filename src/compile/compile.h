@@ -55,6 +55,10 @@ typedef struct bsp_compiled {
     int *dropped_lines;          /* [dropped_brushes] .map line of each, in file order */
     int clipped_brushes;         /* brushes whose box-hull expansion was clipped at BSP_WORLD_LIMIT */
     int *clipped_lines;          /* [clipped_brushes] .map line of each, in file order */
+    bsp_model_brush *brushes;    /* [num_collision_brushes] when opt->store_brushes, by submodel */
+    size_t num_collision_brushes;
+    bsp_plane *brush_sides;      /* [num_brush_sides] their planes (bsp_brush_collision_planes) */
+    size_t num_brush_sides;
 } bsp_compiled;
 
 /* BSP_OK, or the status and message of the first bad option. */

@@ -446,8 +446,17 @@ bsp_model *bsp_model_build(const bsp_build_input *in, bsp_error *err)
     bsp_model *m = NULL;
     if (bsp_build_run(&b) == BSP_OK) {
         bsp_model_counts counts = {b.num_planes, b.num_nodes, (size_t)in->num_submodels, (size_t)in->num_hulls,
-                                   0, 0, 0, 0, 0};
-        m = bsp_model_alloc(&counts, err);
+                                   0, 0, 0, 0, 0, 0, 0};
+        if ((in->num_brushes && !in->brushes) || (in->num_brush_sides && !in->brush_sides)) {
+            bsp_fail(err, BSP_ERR_ARGUMENT, 0, "build input: brushes or brush sides NULL");
+        } else if (in->num_brushes > UINT32_MAX || in->num_brush_sides > UINT32_MAX) {
+            bsp_fail(err, BSP_ERR_RANGE, 0, "build input: %zu brushes with %zu sides is too many", in->num_brushes,
+                     in->num_brush_sides);
+        } else {
+            counts.brushes = in->num_brushes;
+            counts.brush_sides = in->num_brush_sides;
+            m = bsp_model_alloc(&counts, err);
+        }
         if (m) {
             m->dropped_brushes = in->dropped_brushes;
             if (b.num_planes) {
@@ -458,6 +467,10 @@ bsp_model *bsp_model_build(const bsp_build_input *in, bsp_error *err)
                 memcpy(bsp_w_nodes(m), b.nodes, b.num_nodes * sizeof *b.nodes);
             memcpy(bsp_w_hulls(m), b.hulls, (size_t)in->num_submodels * (size_t)in->num_hulls * sizeof *b.hulls);
             memcpy(bsp_w_submodels(m), in->submodels, (size_t)in->num_submodels * sizeof *in->submodels);
+            if (in->num_brushes)
+                memcpy(bsp_w_brushes(m), in->brushes, in->num_brushes * sizeof *in->brushes);
+            if (in->num_brush_sides)
+                memcpy(bsp_w_brush_sides(m), in->brush_sides, in->num_brush_sides * sizeof *in->brush_sides);
             /* By construction this holds; checking keeps build and load
              * under one definition of a valid model. */
             if (bsp_model_validate_and_finish(m, err) != BSP_OK) {
@@ -500,6 +513,10 @@ bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, 
         memcpy(bsp_w_nodes(out), m->nodes, m->num_nodes * sizeof *m->nodes);
     memcpy(bsp_w_hulls(out), m->hulls, (size_t)m->num_submodels * m->num_hulls * sizeof *m->hulls);
     memcpy(bsp_w_submodels(out), m->submodels, m->num_submodels * sizeof *m->submodels);
+    if (c.brushes)
+        memcpy(bsp_w_brushes(out), m->brushes, c.brushes * sizeof *m->brushes);
+    if (c.brush_sides)
+        memcpy(bsp_w_brush_sides(out), m->brush_sides, c.brush_sides * sizeof *m->brush_sides);
     if (c.entities)
         memcpy(bsp_w_entities(out), x->entities, c.entities * sizeof *x->entities);
     if (c.pairs)

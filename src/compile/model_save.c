@@ -55,6 +55,8 @@ size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err)
     bsp_put_u32(buf + BSP_FILE_OFS_NUM_FACE_VERTICES, (uint32_t)m->faces.num_vertices);
     bsp_put_u32(buf + BSP_FILE_OFS_FACE_FLAGS, m->faces.outside_removed ? 1u : 0u);
     bsp_put_i32(buf + BSP_FILE_OFS_FACES_DROPPED, m->faces.dropped);
+    bsp_put_u32(buf + BSP_FILE_OFS_NUM_BRUSHES, m->num_brushes);
+    bsp_put_u32(buf + BSP_FILE_OFS_NUM_BRUSH_SIDES, m->num_brush_sides);
     for (int s = 0; s < BSP_FILE_SECTIONS; s++) {
         bsp_put_u64(buf + BSP_FILE_OFS_SECTIONS + 16 * s, offset[s]);
         bsp_put_u64(buf + BSP_FILE_OFS_SECTIONS + 16 * s + 8, bytes[s]);
@@ -122,6 +124,19 @@ size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err)
     p = buf + offset[BSP_FILE_SECTION_FACE_VERTICES];
     for (size_t v = 0; v < 3 * m->faces.num_vertices; v++, p += 4)
         bsp_put_f32(p, m->faces.vertices[v]);
+    p = buf + offset[BSP_FILE_SECTION_BRUSHES];
+    for (uint32_t i = 0; i < m->num_brushes; i++, p += BSP_FILE_BRUSH_SIZE) {
+        bsp_put_i32(p, m->brushes[i].submodel);
+        bsp_put_i32(p + 4, m->brushes[i].contents);
+        bsp_put_u32(p + 8, m->brushes[i].first_side);
+        bsp_put_u32(p + 12, m->brushes[i].num_sides);
+    }
+    p = buf + offset[BSP_FILE_SECTION_BRUSH_SIDES];
+    for (uint32_t i = 0; i < m->num_brush_sides; i++, p += BSP_FILE_BRUSH_SIDE_SIZE) {
+        for (int c = 0; c < 3; c++)
+            bsp_put_f32(p + 4 * c, m->brush_sides[i].normal[c]);
+        bsp_put_f32(p + 12, m->brush_sides[i].dist);
+    }
     bsp_put_u32(buf + BSP_FILE_OFS_CHECKSUM, bsp_file_checksum(buf, size));
     *out = buf;
     return size;

@@ -179,7 +179,7 @@ const char *bsp_status_name(int status)
         "BSP_ERR_NO_HULL",  "BSP_ERR_MAGIC",    "BSP_ERR_VERSION",   "BSP_ERR_ENDIAN",
         "BSP_ERR_TRUNCATED", "BSP_ERR_HEADER",  "BSP_ERR_CHECKSUM",  "BSP_ERR_PLANE",
         "BSP_ERR_NODE",     "BSP_ERR_CHILD_ORDER", "BSP_ERR_CONTENTS", "BSP_ERR_HULL",
-        "BSP_ERR_DEPTH",    "BSP_ERR_ENTITY",   "BSP_ERR_FACE",      "BSP_ERR_DUPLICATE",
+        "BSP_ERR_DEPTH",    "BSP_ERR_ENTITY",   "BSP_ERR_FACE",      "BSP_ERR_DUPLICATE", "BSP_ERR_BRUSH",
     };
     if (status < 0 || status >= BSP_STATUS_COUNT)
         return "BSP_ERR_UNKNOWN";

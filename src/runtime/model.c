@@ -14,6 +14,7 @@
 typedef struct bsp_model_layout {
     size_t planes, plane_types, nodes, hulls, submodels, grids, cells, cells_per_grid, qnodes, total;
     size_t entities, pairs, strings, faces, face_vertices;
+    size_t brushes, brush_sides, brush_bounds, brush_order, brush_nodes, brush_roots;
 } bsp_model_layout;
 
 /* Sections 16-byte aligned (bsp_mem_alloc's alignment; a plane stays in
@@ -22,7 +23,7 @@ typedef struct bsp_model_layout {
  * hulls come before them. */
 static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout *l)
 {
-    size_t off = sizeof(struct bsp_model), qbytes, slots, grids = c->submodels ? c->hulls : 0;
+    size_t off = sizeof(struct bsp_model), qbytes, slots, nodes2, grids = c->submodels ? c->hulls : 0;
     l->cells_per_grid = bsp_entry_grid_cells_for(c->nodes);
     if (bsp_size_mul(c->submodels, c->hulls, &slots) ||
         bsp_size_take(&off, c->nodes, sizeof(bsp_node), 16, &l->nodes) ||
@@ -38,6 +39,13 @@ static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout 
         bsp_size_take(&off, c->string_bytes, 1, 16, &l->strings) ||
         bsp_size_take(&off, c->faces, sizeof(bsp_face), 16, &l->faces) ||
         bsp_size_take(&off, c->face_vertices, 3 * sizeof(float), 16, &l->face_vertices) ||
+        bsp_size_take(&off, c->brushes, sizeof(bsp_model_brush), 16, &l->brushes) ||
+        bsp_size_take(&off, c->brush_sides, sizeof(bsp_plane), 16, &l->brush_sides) ||
+        bsp_size_take(&off, c->brushes, 6 * sizeof(float), 16, &l->brush_bounds) ||
+        bsp_size_take(&off, c->brushes, sizeof(uint32_t), 16, &l->brush_order) ||
+        bsp_size_mul(c->brushes, 2, &nodes2) ||
+        bsp_size_take(&off, nodes2, sizeof(bsp_brush_node), 16, &l->brush_nodes) ||
+        bsp_size_take(&off, c->brushes ? c->submodels : 0, sizeof(int32_t), 16, &l->brush_roots) ||
         bsp_size_align(&off, 16))
         return -1;
     l->qnodes = off;
@@ -83,6 +91,14 @@ bsp_model *bsp_model_alloc(const bsp_model_counts *c, bsp_error *err)
     m->faces.num_faces = c->faces;
     m->faces.vertices = (const float *)(block + l.face_vertices);
     m->faces.num_vertices = c->face_vertices;
+    m->num_brushes = (uint32_t)c->brushes;
+    m->num_brush_sides = (uint32_t)c->brush_sides;
+    m->brushes = (const bsp_model_brush *)(block + l.brushes);
+    m->brush_sides = (const bsp_plane *)(block + l.brush_sides);
+    m->brush_bounds = (const float *)(void *)(block + l.brush_bounds);
+    m->brush_order = (const uint32_t *)(void *)(block + l.brush_order);
+    m->brush_nodes = (const bsp_brush_node *)(block + l.brush_nodes);
+    m->brush_roots = c->brushes ? (const int32_t *)(void *)(block + l.brush_roots) : NULL;
     size_t q = l.qnodes, mis = ((uintptr_t)block + q) % BSP_QNODE_ALIGN;
     if (mis)
         q += BSP_QNODE_ALIGN - mis; /* within the slack: block is 16-aligned */
@@ -103,7 +119,8 @@ bsp_model *bsp_model_alloc(const bsp_model_counts *c, bsp_error *err)
 bsp_model_counts bsp_model_counts_of(const bsp_model *m)
 {
     bsp_model_counts c = {m->num_planes, m->num_nodes, m->num_submodels, m->num_hulls, m->num_entities,
-                          m->num_pairs, m->num_string_bytes, m->faces.num_faces, m->faces.num_vertices};
+                          m->num_pairs, m->num_string_bytes, m->faces.num_faces, m->faces.num_vertices,
+                          m->num_brushes, m->num_brush_sides};
     return c;
 }
 
@@ -139,6 +156,7 @@ bsp_model_info bsp_model_get_info(const bsp_model *m)
         info.mixed_contents_brushes += m->submodels[s].mixed_brushes;
     info.num_entities = (int)m->num_entities;
     info.num_faces = m->faces.num_faces;
+    info.num_brushes = (int)m->num_brushes;
     info.bytes = m->bytes;
     return info;
 }

@@ -50,6 +50,42 @@ typedef struct bsp_model_entity {
     int32_t submodel; /* 0..num_submodels-1, -1 none */
 } bsp_model_entity;
 
+/* A collision brush for sweeps of any box (src/runtime/brushtrace.c, as
+ * Quake 3's cbrush_t): its sides are brush_sides[first_side ..
+ * first_side + num_sides), outward planes (inside: dot(normal, p) < dist)
+ * holding the brush's own sides, the six axial planes and the edge bevels
+ * (every plane through a brush edge whose normal is normalize(edge x axis)
+ * and that touches the brush along that edge), so that moving each by a
+ * box's support gives exactly the brush summed with the box. Brushes are
+ * sorted by submodel. Only the brushes a box hull holds are kept (solid,
+ * sky and clip; liquids are absent there), with the box hull's contents. */
+typedef struct bsp_model_brush {
+    int32_t submodel;        /* 0..num_submodels-1, non-decreasing over brushes[] */
+    int32_t contents;        /* BSP_CONTENTS_* other than EMPTY */
+    uint32_t first_side;     /* contiguous: brush i + 1 starts where brush i ends */
+    uint32_t num_sides;      /* BSP_BRUSH_MIN_SIDES..BSP_BRUSH_MAX_SIDES, the six axial ones among them */
+} bsp_model_brush;
+
+#define BSP_BRUSH_MIN_SIDES 6
+#define BSP_BRUSH_MAX_SIDES 4096
+
+/* A node of the bounds tree over one submodel's brushes, derived at build
+ * and load (never stored): a leaf (count > 0) lists brush_order[first ..
+ * first + count); an inner node's first child follows it, its second is at
+ * `next`. */
+typedef struct bsp_brush_node {
+    float mins[3];
+    uint32_t next;  /* inner: second child's index; leaf: first into brush_order */
+    float maxs[3];
+    uint32_t count; /* brushes in a leaf, 0 for an inner node */
+} bsp_brush_node;
+
+/* Most brushes in a bounds-tree leaf, and the deepest tree the build makes
+ * (a median split halves the brushes each level: 2^64 brushes would not
+ * fill it). */
+#define BSP_BRUSH_LEAF_SIZE 2
+#define BSP_BRUSH_TREE_STACK 64
+
 /* A key/value pair as byte offsets of NUL-terminated strings in strings[]. */
 typedef struct bsp_model_pair {
     uint32_t key, value;
@@ -77,6 +113,14 @@ struct bsp_model {
     const bsp_entry_grid *grids; /* [num_hulls]: entry grids of submodel 0's hulls
                                     (entry_grid.h), derived like qnodes; NULL in a model
                                     assembled by hand */
+    uint32_t num_brushes, num_brush_sides; /* 0 when the model keeps no brushes */
+    const bsp_model_brush *brushes;    /* [num_brushes] */
+    const bsp_plane *brush_sides;      /* [num_brush_sides] */
+    /* derived from the brushes at build and load, like qnodes: */
+    const float *brush_bounds;         /* [num_brushes][6]: mins, maxs (the axial sides) */
+    const uint32_t *brush_order;       /* [num_brushes] brush indices in tree-leaf order */
+    const bsp_brush_node *brush_nodes; /* [2 * num_brushes] (at most 2n - 1 per submodel used) */
+    const int32_t *brush_roots;        /* [num_submodels] root node, -1 for no brushes */
 };
 
 /* True when h points into m's hull table. Inline: the query side checks
@@ -170,7 +214,13 @@ double bsp_trace_pull_back(const float start[3], const float end[3], double t,
  *   of the submodel's point hull (bsp_model_point_hull; -1 when that hull
  *   is one leaf) whose contents are leaf_contents; contents valid; plane
  *   finite with a unit normal; vertices finite, >= 3 per face, inside
- *   vertices[]. */
+ *   vertices[].
+ * - brushes: sorted by submodel, each in range; contents valid, not EMPTY;
+ *   sides contiguous in brush order covering brush_sides[] exactly,
+ *   BSP_BRUSH_MIN_SIDES..BSP_BRUSH_MAX_SIDES each; every side finite with
+ *   a unit normal; each brush has exactly one side per axial direction
+ *   (normal exactly +-x, +-y, +-z), which bound it: mins <= maxs, within
+ *   +-BSP_MAX_COORD. */
 
 /* The hull the faces of a submodel hang in: hull 0 when its box is zero,
  * else the one compiled for a zero box; NULL when there is none. */
@@ -188,8 +238,8 @@ typedef struct bsp_model_extras {
     const bsp_face_set *faces; /* NULL: none */
 } bsp_model_extras;
 
-/* A new model: m's hulls with x's entities and faces (replacing any m
- * has), validated as a load would. m is left as it is. */
+/* A new model: m's hulls and brushes with x's entities and faces
+ * (replacing any m has), validated as a load would. m is left as it is. */
 bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, bsp_error *err);
 
 /* ---- the .bsph file (little-endian) ------------------------------------------
@@ -207,14 +257,17 @@ bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, 
  *   faces        40 bytes: i32 leaf, i32 submodel, i32 contents, i32 leaf_contents,
  *                          f32 normal[3], f32 dist, u32 first_vertex, u32 num_vertices
  *   face_vertices 12 bytes: f32 xyz
- * Version 1 files (no entities or faces) and version 2 files (24-byte
- * submodels: no origin, no count of mixed-contents brushes) are refused
- * with a message to rebuild them. The checksum is CRC-32 (zlib's) over the whole file except its own four
+ *   brushes      16 bytes: i32 submodel, i32 contents, u32 first_side, u32 num_sides
+ *   brush_sides  16 bytes: f32 normal[3], f32 dist
+ * Version 1 files (no entities or faces), version 2 files (24-byte
+ * submodels: no origin, no count of mixed-contents brushes) and version 3
+ * files (no brushes, a 256-byte header) are refused with a message to
+ * rebuild them. The checksum is CRC-32 (zlib's) over the whole file except its own four
  * bytes. */
 #define BSP_FILE_MAGIC "BSPH"
-#define BSP_FILE_VERSION 3u
+#define BSP_FILE_VERSION 4u
 #define BSP_FILE_BYTE_ORDER 0x01020304u /* stored LE: 04 03 02 01 */
-#define BSP_FILE_HEADER_SIZE 256u
+#define BSP_FILE_HEADER_SIZE 288u
 
 #define BSP_FILE_OFS_MAGIC 0          /* char[4] "BSPH" */
 #define BSP_FILE_OFS_BYTE_ORDER 4     /* u32 BSP_FILE_BYTE_ORDER */
@@ -228,13 +281,15 @@ bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, 
 #define BSP_FILE_OFS_DROPPED 40       /* i32 dropped brushes */
 #define BSP_FILE_OFS_HEADER_SIZE 44   /* u32 BSP_FILE_HEADER_SIZE */
 #define BSP_FILE_OFS_SECTIONS 48      /* BSP_FILE_SECTIONS x {u64 offset, u64 bytes} */
-#define BSP_FILE_OFS_NUM_ENTITIES 208 /* u32 */
-#define BSP_FILE_OFS_NUM_PAIRS 212    /* u32 */
-#define BSP_FILE_OFS_NUM_STRING_BYTES 216 /* u32 */
-#define BSP_FILE_OFS_NUM_FACES 220    /* u32 */
-#define BSP_FILE_OFS_NUM_FACE_VERTICES 224 /* u32 */
-#define BSP_FILE_OFS_FACE_FLAGS 228   /* u32: bit 0 the world's outside faces were removed */
-#define BSP_FILE_OFS_FACES_DROPPED 232 /* i32 sliver fragments dropped */
+#define BSP_FILE_OFS_NUM_ENTITIES 240 /* u32 */
+#define BSP_FILE_OFS_NUM_PAIRS 244    /* u32 */
+#define BSP_FILE_OFS_NUM_STRING_BYTES 248 /* u32 */
+#define BSP_FILE_OFS_NUM_FACES 252    /* u32 */
+#define BSP_FILE_OFS_NUM_FACE_VERTICES 256 /* u32 */
+#define BSP_FILE_OFS_FACE_FLAGS 260   /* u32: bit 0 the world's outside faces were removed */
+#define BSP_FILE_OFS_FACES_DROPPED 264 /* i32 sliver fragments dropped */
+#define BSP_FILE_OFS_NUM_BRUSHES 268  /* u32 */
+#define BSP_FILE_OFS_NUM_BRUSH_SIDES 272 /* u32 */
 
 #define BSP_FILE_SECTION_PLANES 0
 #define BSP_FILE_SECTION_PLANE_TYPES 1
@@ -246,7 +301,9 @@ bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, 
 #define BSP_FILE_SECTION_STRINGS 7
 #define BSP_FILE_SECTION_FACES 8
 #define BSP_FILE_SECTION_FACE_VERTICES 9
-#define BSP_FILE_SECTIONS 10
+#define BSP_FILE_SECTION_BRUSHES 10
+#define BSP_FILE_SECTION_BRUSH_SIDES 11
+#define BSP_FILE_SECTIONS 12
 
 #define BSP_FILE_PLANE_SIZE 16
 #define BSP_FILE_PLANE_TYPE_SIZE 1
@@ -258,6 +315,8 @@ bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, 
 #define BSP_FILE_STRING_SIZE 1
 #define BSP_FILE_FACE_SIZE 40
 #define BSP_FILE_FACE_VERTEX_SIZE 12
+#define BSP_FILE_BRUSH_SIZE 16
+#define BSP_FILE_BRUSH_SIDE_SIZE 16
 
 /* The checksum a .bsph image of `size` bytes should carry. */
 uint32_t bsp_file_checksum(const void *data, size_t size);
@@ -271,6 +330,7 @@ uint32_t bsp_file_checksum(const void *data, size_t size);
 typedef struct bsp_model_counts {
     size_t planes, nodes, submodels, hulls; /* hulls per submodel */
     size_t entities, pairs, string_bytes, faces, face_vertices;
+    size_t brushes, brush_sides;
 } bsp_model_counts;
 
 /* A zeroed model with room for these counts, its arrays pointed into the
@@ -293,6 +353,8 @@ static inline bsp_model_pair *bsp_w_pairs(bsp_model *m) { return (bsp_model_pair
 static inline char *bsp_w_strings(bsp_model *m) { return (char *)(uintptr_t)m->strings; }
 static inline bsp_face *bsp_w_faces(bsp_model *m) { return (bsp_face *)(uintptr_t)m->faces.faces; }
 static inline float *bsp_w_face_vertices(bsp_model *m) { return (float *)(uintptr_t)m->faces.vertices; }
+static inline bsp_model_brush *bsp_w_brushes(bsp_model *m) { return (bsp_model_brush *)(uintptr_t)m->brushes; }
+static inline bsp_plane *bsp_w_brush_sides(bsp_model *m) { return (bsp_plane *)(uintptr_t)m->brush_sides; }
 
 static inline int bsp_contents_valid(int32_t c)
 {
@@ -390,6 +452,10 @@ typedef struct bsp_build_input {
     const bsp_build_hull *hulls;    /* [sub * num_hulls + h] */
     const bsp_submodel *submodels;  /* [num_submodels] */
     int dropped_brushes;
+    const bsp_model_brush *brushes; /* [num_brushes] collision brushes, copied as they are */
+    size_t num_brushes;
+    const bsp_plane *brush_sides;   /* [num_brush_sides] */
+    size_t num_brush_sides;
 } bsp_build_input;
 
 /* Flattens the trees into one model: preorder nodes (child > parent, front

@@ -20,16 +20,25 @@ static const char *bsp_hull_name(const bsp_model *m, uint32_t k, char *buf, size
     return buf;
 }
 
+/* A finite plane with a unit normal (BSP_UNIT_TOLERANCE); else the
+ * status `status` with a message naming `what` i. */
+static int bsp_check_plane(const bsp_plane *p, int status, const char *what, uint32_t i, bsp_error *err)
+{
+    if (!bsp_finite3(p->normal) || !isfinite(p->dist))
+        return bsp_fail(err, status, 0, "%s %u: non-finite normal or dist", what, i);
+    double len = sqrt((double)p->normal[0] * p->normal[0] + (double)p->normal[1] * p->normal[1] +
+                      (double)p->normal[2] * p->normal[2]);
+    if (!(fabs(len - 1.0) < BSP_UNIT_TOLERANCE))
+        return bsp_fail(err, status, 0, "%s %u: normal length %.9g is not 1", what, i, len);
+    return BSP_OK;
+}
+
 static int bsp_model_validate_planes(const bsp_model *m, bsp_error *err)
 {
     for (uint32_t i = 0; i < m->num_planes; i++) {
         const bsp_plane *p = &m->planes[i];
-        if (!bsp_finite3(p->normal) || !isfinite(p->dist))
-            return bsp_fail(err, BSP_ERR_PLANE, 0, "plane %u: non-finite normal or dist", i);
-        double len = sqrt((double)p->normal[0] * p->normal[0] + (double)p->normal[1] * p->normal[1] +
-                          (double)p->normal[2] * p->normal[2]);
-        if (!(fabs(len - 1.0) < BSP_UNIT_TOLERANCE))
-            return bsp_fail(err, BSP_ERR_PLANE, 0, "plane %u: normal length %.9g is not 1", i, len);
+        if (bsp_check_plane(p, BSP_ERR_PLANE, "plane", i, err) != BSP_OK)
+            return BSP_ERR_PLANE;
         int type = bsp_plane_type_of(p->normal);
         if (type < 0)
             return bsp_fail(err, BSP_ERR_PLANE, 0, "plane %u: axial normal points along -axis", i);
@@ -271,8 +280,179 @@ static int bsp_model_validate_faces(const bsp_model *m, bsp_error *err)
     return BSP_OK;
 }
 
-/* Checks every invariant of a freshly filled model, then derives qnodes
- * and the entry grids.
+/* The collision brushes (model.h's invariants), and each one's bounds
+ * from its axial sides into brush_bounds. */
+static int bsp_model_validate_brushes(bsp_model *m, bsp_error *err)
+{
+    for (uint32_t i = 0; i < m->num_brush_sides; i++)
+        if (bsp_check_plane(&m->brush_sides[i], BSP_ERR_BRUSH, "brush side", i, err) != BSP_OK)
+            return BSP_ERR_BRUSH;
+    float *bounds = (float *)(uintptr_t)m->brush_bounds;
+    uint32_t next_side = 0;
+    for (uint32_t i = 0; i < m->num_brushes; i++) {
+        const bsp_model_brush *b = &m->brushes[i];
+        if (b->submodel < 0 || (uint32_t)b->submodel >= m->num_submodels)
+            return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: submodel %d out of range (%u submodels)", i,
+                            b->submodel, m->num_submodels);
+        if (i > 0 && b->submodel < m->brushes[i - 1].submodel)
+            return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: submodel %d after submodel %d, not sorted", i,
+                            b->submodel, m->brushes[i - 1].submodel);
+        if (!bsp_contents_valid(b->contents) || b->contents == BSP_CONTENTS_EMPTY)
+            return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: contents %d is not a brush's", i, b->contents);
+        if (b->first_side != next_side)
+            return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: first side %u, expected %u (sides in brush order)", i,
+                            b->first_side, next_side);
+        if (b->num_sides < BSP_BRUSH_MIN_SIDES || b->num_sides > BSP_BRUSH_MAX_SIDES)
+            return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: %u sides, expected %d..%d", i, b->num_sides,
+                            BSP_BRUSH_MIN_SIDES, BSP_BRUSH_MAX_SIDES);
+        if (b->num_sides > m->num_brush_sides - next_side)
+            return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: sides %u+%u past the %u brush sides", i, b->first_side,
+                            b->num_sides, m->num_brush_sides);
+        next_side += b->num_sides;
+        int seen[6] = {0, 0, 0, 0, 0, 0};
+        float *bb = bounds + 6 * (size_t)i;
+        for (uint32_t k = 0; k < b->num_sides; k++) {
+            const bsp_plane *p = &m->brush_sides[b->first_side + k];
+            int type = bsp_plane_type_of(p->normal);
+            if (type == BSP_PLANE_ANY)
+                continue;
+            int neg = type < 0, axis = type;
+            if (neg) {
+                for (axis = 0; axis < 3 && p->normal[axis] != -1.0f; axis++)
+                    ;
+            }
+            if (seen[2 * axis + neg]++)
+                return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: two sides along %c%c", i, neg ? '-' : '+',
+                                "xyz"[axis]);
+            if (neg)
+                bb[axis] = -p->dist;
+            else
+                bb[3 + axis] = p->dist;
+        }
+        for (int a = 0; a < 6; a++)
+            if (!seen[a])
+                return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: no side along %c%c", i, a % 2 ? '-' : '+',
+                                "xyz"[a / 2]);
+        for (int a = 0; a < 3; a++)
+            if (!(bb[a] <= bb[3 + a]) || !(fabsf(bb[a]) <= BSP_MAX_COORD) || !(fabsf(bb[3 + a]) <= BSP_MAX_COORD))
+                return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: axial sides give %c from %.9g to %.9g", i,
+                                "xyz"[a], bb[a], bb[3 + a]);
+    }
+    if (next_side != m->num_brush_sides)
+        return bsp_fail(err, BSP_ERR_BRUSH, 0, "brushes use %u of the %u brush sides", next_side,
+                        m->num_brush_sides);
+    return BSP_OK;
+}
+
+/* Twice the centre of brush b along axis: the bounds tree's sort key. */
+static float bsp_brush_key(const float *bounds, uint32_t b, int axis)
+{
+    return bounds[6 * (size_t)b + (size_t)axis] + bounds[6 * (size_t)b + 3 + (size_t)axis];
+}
+
+/* Reorders order[lo, hi) so that position k holds the brush it would hold
+ * sorted by key, smaller keys before it and larger after (quickselect with
+ * a three-way partition: deterministic, no recursion). */
+static void bsp_brush_select(uint32_t *order, const float *bounds, int axis, size_t lo, size_t hi, size_t k)
+{
+    while (hi - lo > 1) {
+        float pivot = bsp_brush_key(bounds, order[lo + (hi - lo) / 2], axis);
+        size_t lt = lo, i = lo, gt = hi;
+        while (i < gt) {
+            float key = bsp_brush_key(bounds, order[i], axis);
+            uint32_t t = order[i];
+            if (key < pivot) {
+                order[i++] = order[lt];
+                order[lt++] = t;
+            } else if (key > pivot) {
+                order[i] = order[--gt];
+                order[gt] = t;
+            } else {
+                i++;
+            }
+        }
+        if (k < lt)
+            hi = lt;
+        else if (k >= gt)
+            lo = gt;
+        else
+            return;
+    }
+}
+
+/* The bounds tree of each submodel's brushes (model.h): top down, each
+ * node split at the median of the brush centres along its widest axis,
+ * on an explicit stack, nodes in preorder. */
+static void bsp_model_build_brush_trees(bsp_model *m)
+{
+    if (!m->num_brushes)
+        return;
+    uint32_t *order = (uint32_t *)(uintptr_t)m->brush_order;
+    bsp_brush_node *nodes = (bsp_brush_node *)(uintptr_t)m->brush_nodes;
+    int32_t *roots = (int32_t *)(uintptr_t)m->brush_roots;
+    const float *bounds = m->brush_bounds;
+    for (uint32_t i = 0; i < m->num_brushes; i++)
+        order[i] = i;
+    for (uint32_t s = 0; s < m->num_submodels; s++)
+        roots[s] = -1;
+    uint32_t num_nodes = 0;
+    for (uint32_t first = 0; first < m->num_brushes;) {
+        uint32_t last = first;
+        int32_t sub = m->brushes[first].submodel;
+        while (last < m->num_brushes && m->brushes[last].submodel == sub)
+            last++;
+        roots[sub] = (int32_t)num_nodes;
+        struct { uint32_t lo, hi; int64_t parent; } stack[BSP_BRUSH_TREE_STACK];
+        int sp = 0;
+        stack[sp].lo = first;
+        stack[sp].hi = last;
+        stack[sp++].parent = -1;
+        while (sp > 0) {
+            sp--;
+            uint32_t lo = stack[sp].lo, hi = stack[sp].hi, at = num_nodes++;
+            if (stack[sp].parent >= 0)
+                nodes[stack[sp].parent].next = at;
+            bsp_brush_node *n = &nodes[at];
+            float cmin[3], cmax[3];
+            for (int a = 0; a < 3; a++) {
+                n->mins[a] = cmin[a] = INFINITY;
+                n->maxs[a] = cmax[a] = -INFINITY;
+            }
+            for (uint32_t i = lo; i < hi; i++) {
+                const float *bb = bounds + 6 * (size_t)order[i];
+                for (int a = 0; a < 3; a++) {
+                    n->mins[a] = fminf(n->mins[a], bb[a]);
+                    n->maxs[a] = fmaxf(n->maxs[a], bb[3 + a]);
+                    cmin[a] = fminf(cmin[a], bsp_brush_key(bounds, order[i], a));
+                    cmax[a] = fmaxf(cmax[a], bsp_brush_key(bounds, order[i], a));
+                }
+            }
+            if (hi - lo <= BSP_BRUSH_LEAF_SIZE) {
+                n->next = lo;
+                n->count = hi - lo;
+                continue;
+            }
+            int axis = 0;
+            for (int a = 1; a < 3; a++)
+                if (cmax[a] - cmin[a] > cmax[axis] - cmin[axis])
+                    axis = a;
+            uint32_t mid = lo + (hi - lo) / 2;
+            bsp_brush_select(order, bounds, axis, lo, hi, mid);
+            n->count = 0;
+            /* the halves shrink by half each level: depth <= 33 < the stack */
+            stack[sp].lo = mid;
+            stack[sp].hi = hi;
+            stack[sp++].parent = at;
+            stack[sp].lo = lo;
+            stack[sp].hi = mid;
+            stack[sp++].parent = -1;
+        }
+        first = last;
+    }
+}
+
+/* Checks every invariant of a freshly filled model, then derives qnodes,
+ * the entry grids and the brushes' bounds trees.
  * The qnodes area is not filled yet, so it serves as the validator's
  * scratch (a word per node): loading needs no allocation but the model. */
 int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
@@ -288,8 +468,11 @@ int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
         s = bsp_model_validate_entities(m, err);
     if (s == BSP_OK)
         s = bsp_model_validate_faces(m, err);
+    if (s == BSP_OK)
+        s = bsp_model_validate_brushes(m, err);
     if (s != BSP_OK)
         return s;
+    bsp_model_build_brush_trees(m);
     bsp_qnode *q = bsp_w_qnodes(m);
     for (uint32_t i = 0; i < m->num_nodes; i++) {
         const bsp_node *n = &m->nodes[i];

@@ -48,11 +48,12 @@ uint32_t bsp_file_checksum(const void *data, size_t size)
 const size_t bsp_section_elem[BSP_FILE_SECTIONS] = {
     BSP_FILE_PLANE_SIZE,    BSP_FILE_PLANE_TYPE_SIZE, BSP_FILE_NODE_SIZE, BSP_FILE_HULL_SIZE,
     BSP_FILE_SUBMODEL_SIZE, BSP_FILE_ENTITY_SIZE,     BSP_FILE_PAIR_SIZE, BSP_FILE_STRING_SIZE,
-    BSP_FILE_FACE_SIZE,     BSP_FILE_FACE_VERTEX_SIZE,
+    BSP_FILE_FACE_SIZE,     BSP_FILE_FACE_VERTEX_SIZE, BSP_FILE_BRUSH_SIZE, BSP_FILE_BRUSH_SIDE_SIZE,
 };
 
 const char *const bsp_section_name[BSP_FILE_SECTIONS] = {
     "planes", "plane_types", "nodes", "hulls", "submodels", "entities", "pairs", "strings", "faces", "face_vertices",
+    "brushes", "brush_sides",
 };
 
 /* Element counts of each section for these model counts. */
@@ -68,6 +69,8 @@ void bsp_section_counts(const bsp_model_counts *c, uint64_t count[BSP_FILE_SECTI
     count[BSP_FILE_SECTION_STRINGS] = c->string_bytes;
     count[BSP_FILE_SECTION_FACES] = c->faces;
     count[BSP_FILE_SECTION_FACE_VERTICES] = c->face_vertices;
+    count[BSP_FILE_SECTION_BRUSHES] = c->brushes;
+    count[BSP_FILE_SECTION_BRUSH_SIDES] = c->brush_sides;
 }
 
 /* The counts a header gives (as they are; bsp_file_check_header bounds
@@ -79,7 +82,8 @@ static bsp_model_counts bsp_file_counts(const unsigned char *d)
         bsp_get_u32(d + BSP_FILE_OFS_NUM_SUBMODELS),    bsp_get_u32(d + BSP_FILE_OFS_NUM_HULLS),
         bsp_get_u32(d + BSP_FILE_OFS_NUM_ENTITIES),     bsp_get_u32(d + BSP_FILE_OFS_NUM_PAIRS),
         bsp_get_u32(d + BSP_FILE_OFS_NUM_STRING_BYTES), bsp_get_u32(d + BSP_FILE_OFS_NUM_FACES),
-        bsp_get_u32(d + BSP_FILE_OFS_NUM_FACE_VERTICES),
+        bsp_get_u32(d + BSP_FILE_OFS_NUM_FACE_VERTICES), bsp_get_u32(d + BSP_FILE_OFS_NUM_BRUSHES),
+        bsp_get_u32(d + BSP_FILE_OFS_NUM_BRUSH_SIDES),
     };
     return c;
 }
@@ -143,6 +147,9 @@ static int bsp_file_check_header(const unsigned char *d, size_t size, uint64_t o
     if (c.entities > INT32_MAX || c.pairs > INT32_MAX)
         return bsp_fail(err, BSP_ERR_HEADER, 0, "offset %d: %zu entities or %zu pairs is too many",
                         BSP_FILE_OFS_NUM_ENTITIES, c.entities, c.pairs);
+    if (c.brushes > INT32_MAX || c.brush_sides > INT32_MAX)
+        return bsp_fail(err, BSP_ERR_HEADER, 0, "offset %d: %zu brushes or %zu brush sides is too many",
+                        BSP_FILE_OFS_NUM_BRUSHES, c.brushes, c.brush_sides);
     uint64_t count[BSP_FILE_SECTIONS];
     bsp_section_counts(&c, count);
     for (int s = 0; s < BSP_FILE_SECTIONS; s++) {
@@ -262,6 +269,21 @@ bsp_model *bsp_model_from_memory(const void *data, size_t size, bsp_error *err)
     float *wv = bsp_w_face_vertices(m);
     for (size_t v = 0; v < 3 * m->faces.num_vertices; v++, p += 4)
         wv[v] = bsp_get_f32(p);
+    p = d + offset[BSP_FILE_SECTION_BRUSHES];
+    bsp_model_brush *wb = bsp_w_brushes(m);
+    for (uint32_t i = 0; i < m->num_brushes; i++, p += BSP_FILE_BRUSH_SIZE) {
+        wb[i].submodel = bsp_get_i32(p);
+        wb[i].contents = bsp_get_i32(p + 4);
+        wb[i].first_side = bsp_get_u32(p + 8);
+        wb[i].num_sides = bsp_get_u32(p + 12);
+    }
+    p = d + offset[BSP_FILE_SECTION_BRUSH_SIDES];
+    bsp_plane *wbs = bsp_w_brush_sides(m);
+    for (uint32_t i = 0; i < m->num_brush_sides; i++, p += BSP_FILE_BRUSH_SIDE_SIZE) {
+        for (int c = 0; c < 3; c++)
+            wbs[i].normal[c] = bsp_get_f32(p + 4 * c);
+        wbs[i].dist = bsp_get_f32(p + 12);
+    }
     if (bsp_model_validate_and_finish(m, err) != BSP_OK) {
         bsp_model_free(m);
         return NULL;

@@ -3,6 +3,7 @@
  * stack of FAQ 1.23 instead of recursion) and FAQ 1.14's midpoint
  * bisection. Query side: no allocation, no recursion, const model. */
 #include "bsphull.h"
+#include "brushtrace.h"
 #include "mem.h"
 #include "model.h"
 
@@ -72,6 +73,7 @@ bsp_trace_options bsp_default_trace_options(void)
     bsp_trace_options o;
     o.skin = BSP_SKIN;
     o.blocking = BSP_BLOCK_DEFAULT;
+    o.box_hulls = BSP_BOX_EXACT;
     return o;
 }
 
@@ -595,31 +597,25 @@ typedef struct bsp_trace_offset_hull {
     const bsp_model *m;
     const bsp_hull *h;
     const float *offset;
+    uint32_t mask;
 } bsp_trace_offset_hull;
 
 static int bsp_trace_offset_blocked(const void *ctx, const float p[3])
 {
     const bsp_trace_offset_hull *o = ctx;
     float q[3] = {p[0] + o->offset[0], p[1] + o->offset[1], p[2] + o->offset[2]};
-    return bsp_trace_blocks(BSP_BLOCK_DEFAULT, bsp_trace_point_contents(o->m, o->h->root, q));
+    return bsp_trace_blocks(o->mask, bsp_trace_point_contents(o->m, o->h->root, q));
 }
 
 bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                         const float maxs[3], const float start[3], const float end[3])
 {
-    if (!m || !mins || !maxs || !start || !end)
-        return bsp_trace_failed(BSP_ERR_ARGUMENT, start);
-    if (!bsp_finite3(mins) || !bsp_finite3(maxs) || !bsp_finite3(start) ||
-        !bsp_finite3(end))
-        return bsp_trace_failed(BSP_ERR_NONFINITE, start);
-    if (submodel < 0 || (uint32_t)submodel >= m->num_submodels)
-        return bsp_trace_failed(BSP_ERR_RANGE, start);
-    if (mins[0] > maxs[0] || mins[1] > maxs[1] || mins[2] > maxs[2])
-        return bsp_trace_failed(BSP_ERR_ARGUMENT, start);
-    const bsp_hull *h = bsp_model_hull_for_box(m, submodel, mins, maxs);
-    if (!h)
-        return bsp_trace_failed(BSP_ERR_NO_HULL, start);
+    return bsp_trace_box_ex(m, submodel, mins, maxs, start, end, NULL);
+}
 
+bsp_trace bsp_trace_box_hull(const bsp_model *m, const bsp_hull *h, const float mins[3], const float start[3],
+                             const float end[3], const bsp_trace_options *o)
+{
     /* The hull was expanded so that its point stands for the box's origin
      * when the box is exactly the hull's. A box matching within the lookup
      * tolerance is placed, as Quake's SV_HullForEntity does, so that its
@@ -627,14 +623,14 @@ bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
      * origin moved by mins - hull->mins (p + hull->mins = origin + mins). */
     float offset[3] = {mins[0] - h->mins[0], mins[1] - h->mins[1], mins[2] - h->mins[2]};
     if (offset[0] == 0.0f && offset[1] == 0.0f && offset[2] == 0.0f)
-        return bsp_trace_line(m, h, start, end);
+        return bsp_trace_line_ex(m, h, start, end, o);
 
     float s[3], e[3];
     for (int a = 0; a < 3; a++) {
         s[a] = start[a] + offset[a];
         e[a] = end[a] + offset[a];
     }
-    bsp_trace tr = bsp_trace_line(m, h, s, e);
+    bsp_trace tr = bsp_trace_line_ex(m, h, s, e, o);
     if (tr.status != BSP_OK)
         return bsp_trace_failed(tr.status, start);
     if (tr.fraction == 1.0f) {
@@ -644,7 +640,7 @@ bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
     } else {
         for (int a = 0; a < 3; a++)
             tr.end[a] -= offset[a];
-        bsp_trace_offset_hull oh = {m, h, offset};
+        bsp_trace_offset_hull oh = {m, h, offset, o->blocking};
         if (bsp_trace_offset_blocked(&oh, tr.end)) {
             double t = bsp_trace_pull_back(start, end, tr.fraction, bsp_trace_offset_blocked, &oh,
                                            tr.end);

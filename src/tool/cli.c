@@ -3,6 +3,7 @@
  *
  *   bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]...
  *                   [--seed N] [--contents-rule ericw|id] [--verbose] [--no-faces] [--no-entities]
+ *                   [--no-brushes]
  *                   [--axial-bevels-only]   (for comparison: no edge bevels)
  *   bsphull import LEVEL.bsp -o OUT.bsph
  *   bsphull info OUT.bsph
@@ -47,7 +48,8 @@
 static const char bsp_cli_usage_text[] =
     "usage:\n"
     "  bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]... [--seed N] [--verbose]\n"
-    "                  [--no-faces] [--no-entities] [--contents-rule ericw|id] [--axial-bevels-only]\n"
+    "                  [--no-faces] [--no-entities] [--no-brushes] [--contents-rule ericw|id]\n"
+    "                  [--axial-bevels-only]\n"
     "      (--contents-rule: which side decides a brush whose sides disagree: ericw, the first\n"
     "       side not hint/hintskip (default); id, the last side)\n"
     "      default hulls: point; -16,-16,-24:16,16,32; -32,-32,-24:32,32,64\n"
@@ -279,6 +281,8 @@ static int bsp_cli_compile(const char *name, int argc, char **argv)
             opt.store_faces = 0;
         } else if (strcmp(a, "--no-entities") == 0) {
             opt.store_entities = 0;
+        } else if (strcmp(a, "--no-brushes") == 0) {
+            opt.store_brushes = 0;
         } else if (strcmp(a, "--axial-bevels-only") == 0) {
             opt.axial_bevels_only = 1;
         } else if (a[0] == '-' && a[1] != '\0') {
@@ -407,6 +411,7 @@ static int bsp_cli_info(int argc, char **argv)
     printf("mixed_contents_brushes %d\n", info.mixed_contents_brushes);
     printf("entities %d\n", info.num_entities);
     printf("faces %zu\n", info.num_faces);
+    printf("brushes %d\n", info.num_brushes);
     /* one stack slot per node is always enough for a tree walk */
     int32_t *stack = malloc(((size_t)info.num_nodes + 1) * sizeof *stack);
     unsigned char *seen = malloc((size_t)info.num_planes + 1);

@@ -4,11 +4,30 @@
 #include <math.h>
 #include <stdio.h>
 
+typedef struct bsp_check_hull {
+    const bsp_model *m;
+    const bsp_hull *h;
+} bsp_check_hull;
+
+static int bsp_check_hull_blocked(const void *ctx, const float p[3])
+{
+    const bsp_check_hull *c = ctx;
+    return bsp_sweep_blocked(c->m, c->h, p);
+}
+
 const char *bsp_check_trace(const bsp_model *m, const bsp_hull *h, const bsp_sweep_set *s,
                             const float a[3], const float b[3], double tol,
                             bsp_check_counts *counts, char *buf, size_t cap)
 {
-    bsp_trace tr = bsp_trace_line(m, h, a, b);
+    bsp_check_hull c = {m, h};
+    return bsp_check_trace_result(bsp_trace_line(m, h, a, b), bsp_check_hull_blocked, &c, s, a, b, tol, counts,
+                                  buf, cap);
+}
+
+const char *bsp_check_trace_result(bsp_trace tr, int (*blocked)(const void *ctx, const float p[3]),
+                                   const void *ctx, const bsp_sweep_set *s, const float a[3], const float b[3],
+                                   double tol, bsp_check_counts *counts, char *buf, size_t cap)
+{
     double sa[3] = {a[0], a[1], a[2]}, sb[3] = {b[0], b[1], b[2]};
     double dd[3] = {sb[0] - sa[0], sb[1] - sa[1], sb[2] - sa[2]};
     double len = sqrt(dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]);
@@ -19,7 +38,7 @@ const char *bsp_check_trace(const bsp_model *m, const bsp_hull *h, const bsp_swe
     counts->traces++;
     if (tr.status != BSP_OK)
         why = "status";
-    else if (!tr.start_solid && bsp_sweep_blocked(m, h, tr.end))
+    else if (!tr.start_solid && blocked(ctx, tr.end))
         why = "end in solid";
     else if (inner.start_solid && !tr.start_solid)
         why = "missed start solid";

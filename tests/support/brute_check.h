@@ -31,4 +31,10 @@ const char *bsp_check_trace(const bsp_model *m, const bsp_hull *h, const bsp_swe
                             const float a[3], const float b[3], double tol,
                             bsp_check_counts *counts, char *buf, size_t cap);
 
+/* The same for a sweep already made (tr), its end checked by blocked(ctx,
+ * p) (1 when p is in solid): for sweeps that are not through one hull. */
+const char *bsp_check_trace_result(bsp_trace tr, int (*blocked)(const void *ctx, const float p[3]),
+                                   const void *ctx, const bsp_sweep_set *s, const float a[3], const float b[3],
+                                   double tol, bsp_check_counts *counts, char *buf, size_t cap);
+
 #endif
