@@ -1017,18 +1017,21 @@ int bsp_brush_collision_planes(const bsp_brush *b, const bsp_plane_pool *pool, b
     for (int c = 0; c < 8; c++)
         for (int k = 0; k < 3; k++)
             corners[c][k] = (c >> k) & 1 ? 1.0 : -1.0;
-    *out = bsp_mem_array(normals.num ? normals.num : 1, sizeof **out);
+    *out = bsp_mem_array(normals.num + 6, sizeof **out);
     if (!*out)
         goto done;
+    /* the six axial planes first, +x -x +y -y +z -z (the run time tests
+     * them as the brush's bounds), then the others in candidate order */
+    *num = 6;
     for (size_t i = 0; i < normals.num; i++) {
         const double *nv = normals.v[i];
-        int axial = bsp_plane_type(&(bsp_dplane){{nv[0], nv[1], nv[2]}, 0}) < 3;
-        if (!axial && !bsp_is_facet((const double(*)[3])verts.v, (int)verts.num, (const double(*)[3])corners, nv))
+        int axis = bsp_plane_type(&(bsp_dplane){{nv[0], nv[1], nv[2]}, 0});
+        if (axis >= 3 && !bsp_is_facet((const double(*)[3])verts.v, (int)verts.num, (const double(*)[3])corners, nv))
             continue;
         double h = -HUGE_VAL;
         for (size_t k = 0; k < verts.num; k++)
             h = fmax(h, bsp_dot3(verts.v[k], nv));
-        bsp_dplane *p = &(*out)[(*num)++];
+        bsp_dplane *p = &(*out)[axis < 3 ? 2 * axis + (nv[axis] < 0) : (*num)++];
         memcpy(p->normal, nv, sizeof p->normal);
         p->dist = h;
     }

@@ -257,7 +257,8 @@ int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs
  * intersect to exactly the brush summed with that box, for any box
  * (bsp_brush_expand's candidates that are facets of the sum, decided once
  * for all boxes): the brush's sides, the six axial planes and the edge
- * bevels, each at dist = max over vertices v of n.v. A malloc'd array
+ * bevels, each at dist = max over vertices v of n.v; the axial planes
+ * first, in the order +x, -x, +y, -y, +z, -z. A malloc'd array
  * (bsp_mem_free) in *out, its length in *num. BSP_OK or BSP_ERR_NOMEM. */
 int bsp_brush_collision_planes(const bsp_brush *b, const bsp_plane_pool *pool, bsp_dplane **out, int *num);
 

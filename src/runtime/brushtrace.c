@@ -28,9 +28,17 @@ typedef struct bsp_brush_work {
     double s[3], d[3];        /* start, end - start */
     double inv[3];            /* 1 / d per axis (inf where d is 0) */
     double neg_mins[3], neg_maxs[3]; /* the box summed in is [-maxs, -mins] */
-    float mins[3], maxs[3];
+    double reach_lo[3], reach_hi[3]; /* bounds of the swept box */
+    double lo_at[3], hi_at[3]; /* -(s + maxs) / d and -(s + mins) / d: a slab's ends */
+    int slab;                 /* long enough for the nodes' slab test to pay */
     uint32_t mask;
 } bsp_brush_work;
+
+/* Sweeps longer than this along some axis test a node's box against the
+ * segment (a slab test), shorter ones against the swept box's bounds
+ * only: measured on E1M1 (make bench), the slab test costs short sweeps
+ * more than it prunes. */
+#define BSP_BRUSH_SLAB_LENGTH 64.0
 
 static int bsp_brush_blocks(uint32_t mask, int contents)
 {
@@ -54,15 +62,22 @@ static inline double bsp_brush_side_dist(const bsp_brush_work *w, const bsp_plan
 static inline int bsp_brush_slab(const bsp_brush_work *w, const float lo[3], const float hi[3], double limit,
                                  double *t0)
 {
+    if (!w->slab) {
+        for (int k = 0; k < 3; k++)
+            if ((double)lo[k] > w->reach_hi[k] || (double)hi[k] < w->reach_lo[k])
+                return 0;
+        *t0 = 0.0;
+        return 1;
+    }
     double a = 0.0, b = limit;
     for (int k = 0; k < 3; k++) {
-        double l = (double)lo[k] + w->neg_maxs[k] - w->s[k], h = (double)hi[k] + w->neg_mins[k] - w->s[k];
         if (w->d[k] == 0.0) {
-            if (l > 0.0 || h < 0.0)
+            if ((double)lo[k] > w->reach_hi[k] || (double)hi[k] < w->reach_lo[k])
                 return 0;
             continue;
         }
-        double u = l * w->inv[k], v = h * w->inv[k];
+        /* (lo - maxs - s) / d and (hi - mins - s) / d */
+        double u = (double)lo[k] * w->inv[k] + w->lo_at[k], v = (double)hi[k] * w->inv[k] + w->hi_at[k];
         if (u > v) {
             double t = u;
             u = v;
@@ -84,13 +99,38 @@ static inline int bsp_brush_slab(const bsp_brush_work *w, const float lo[3], con
  * when the start is inside). 0 when the interval misses (0, 1) or lies
  * wholly at or past `limit`. As CM_TraceThroughBrush, but exact: no
  * SURFACE_CLIP_EPSILON (the skin is applied when placing the end). */
-static int bsp_brush_span(const bsp_brush_work *w, const bsp_model_brush *b, double limit, double *enter,
-                          double *leave, int32_t *side)
+static int bsp_brush_span(const bsp_brush_work *w, const bsp_model_brush *b, const float *bounds, double limit,
+                          double *enter, double *leave, int32_t *side)
 {
     double ta = -INFINITY, tb = INFINITY;
     int32_t enter_side = -1;
+    /* the six axial sides are the bounds: a slab test, open */
+    for (int k = 0; k < 3; k++) {
+        if (w->d[k] == 0.0) {
+            double l = (double)bounds[k] + w->neg_maxs[k] - w->s[k], h = (double)bounds[3 + k] + w->neg_mins[k] - w->s[k];
+            if (!(l < 0.0 && h > 0.0))
+                return 0;
+            continue;
+        }
+        double u = (double)bounds[k] * w->inv[k] + w->lo_at[k], v = (double)bounds[3 + k] * w->inv[k] + w->hi_at[k];
+        int32_t s = 2 * k + 1; /* moving up the axis: in through the -axis side */
+        if (w->d[k] < 0.0) {
+            double t = u;
+            u = v;
+            v = t;
+            s = 2 * k;
+        }
+        if (u > ta) {
+            ta = u;
+            enter_side = (int32_t)b->first_side + s;
+        }
+        if (v < tb)
+            tb = v;
+    }
+    if (!(ta < tb) || ta >= limit || tb <= 0.0)
+        return 0;
     const bsp_plane *sides = w->m->brush_sides + b->first_side;
-    for (uint32_t k = 0; k < b->num_sides; k++) {
+    for (uint32_t k = 6; k < b->num_sides; k++) {
         const bsp_plane *p = &sides[k];
         double f0 = p->normal[0] * w->s[0] + p->normal[1] * w->s[1] + p->normal[2] * w->s[2] -
                     bsp_brush_side_dist(w, p);
@@ -175,12 +215,11 @@ static void bsp_brush_walk(const bsp_brush_work *w, int32_t root, int prune, bsp
         for (uint32_t i = 0; i < n->count; i++) {
             uint32_t bi = m->brush_order[n->next + i];
             const bsp_model_brush *b = &m->brushes[bi];
-            const float *bb = m->brush_bounds + 6 * (size_t)bi;
-            if (!bsp_brush_blocks(w->mask, b->contents) || !bsp_brush_slab(w, bb, bb + 3, limit, &t))
+            if (!bsp_brush_blocks(w->mask, b->contents))
                 continue;
             double enter, leave;
             int32_t side;
-            if (!bsp_brush_span(w, b, limit, &enter, &leave, &side))
+            if (!bsp_brush_span(w, b, m->brush_bounds + 6 * (size_t)bi, limit, &enter, &leave, &side))
                 continue;
             if (enter < 0.0)
                 f->start_solid = 1;
@@ -246,9 +285,15 @@ static void bsp_brush_work_init(bsp_brush_work *w, const bsp_model *m, const flo
         w->inv[a] = 1.0 / w->d[a];
         w->neg_mins[a] = -(double)mins[a];
         w->neg_maxs[a] = -(double)maxs[a];
-        w->mins[a] = mins[a];
-        w->maxs[a] = maxs[a];
+        w->reach_lo[a] = fmin(w->s[a], (double)end[a]) + mins[a];
+        w->reach_hi[a] = fmax(w->s[a], (double)end[a]) + maxs[a];
     }
+    for (int a = 0; a < 3; a++) {
+        w->lo_at[a] = (w->neg_maxs[a] - w->s[a]) * w->inv[a];
+        w->hi_at[a] = (w->neg_mins[a] - w->s[a]) * w->inv[a];
+    }
+    w->slab = fabs(w->d[0]) > BSP_BRUSH_SLAB_LENGTH || fabs(w->d[1]) > BSP_BRUSH_SLAB_LENGTH ||
+              fabs(w->d[2]) > BSP_BRUSH_SLAB_LENGTH;
 }
 
 int bsp_brush_box_blocked(const bsp_model *m, int submodel, const float mins[3], const float maxs[3],

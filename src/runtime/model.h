@@ -63,7 +63,7 @@ typedef struct bsp_model_brush {
     int32_t submodel;        /* 0..num_submodels-1, non-decreasing over brushes[] */
     int32_t contents;        /* BSP_CONTENTS_* other than EMPTY */
     uint32_t first_side;     /* contiguous: brush i + 1 starts where brush i ends */
-    uint32_t num_sides;      /* BSP_BRUSH_MIN_SIDES..BSP_BRUSH_MAX_SIDES, the six axial ones among them */
+    uint32_t num_sides;      /* BSP_BRUSH_MIN_SIDES..BSP_BRUSH_MAX_SIDES, the six axial ones first */
 } bsp_model_brush;
 
 #define BSP_BRUSH_MIN_SIDES 6
@@ -218,9 +218,9 @@ double bsp_trace_pull_back(const float start[3], const float end[3], double t,
  * - brushes: sorted by submodel, each in range; contents valid, not EMPTY;
  *   sides contiguous in brush order covering brush_sides[] exactly,
  *   BSP_BRUSH_MIN_SIDES..BSP_BRUSH_MAX_SIDES each; every side finite with
- *   a unit normal; each brush has exactly one side per axial direction
- *   (normal exactly +-x, +-y, +-z), which bound it: mins <= maxs, within
- *   +-BSP_MAX_COORD. */
+ *   a unit normal; a brush's first six sides are its axial ones, normals
+ *   exactly +x, -x, +y, -y, +z, -z in that order, no other side axial; they
+ *   bound it: mins <= maxs, within +-BSP_MAX_COORD. */
 
 /* The hull the faces of a submodel hang in: hull 0 when its box is zero,
  * else the one compiled for a zero box; NULL when there is none. */

@@ -309,30 +309,27 @@ static int bsp_model_validate_brushes(bsp_model *m, bsp_error *err)
             return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: sides %u+%u past the %u brush sides", i, b->first_side,
                             b->num_sides, m->num_brush_sides);
         next_side += b->num_sides;
-        int seen[6] = {0, 0, 0, 0, 0, 0};
         float *bb = bounds + 6 * (size_t)i;
         for (uint32_t k = 0; k < b->num_sides; k++) {
             const bsp_plane *p = &m->brush_sides[b->first_side + k];
-            int type = bsp_plane_type_of(p->normal);
-            if (type == BSP_PLANE_ANY)
+            int axis = (int)k / 2, neg = (int)k % 2;
+            if (k >= 6) {
+                int t = bsp_plane_type_of(p->normal);
+                if (t != BSP_PLANE_ANY)
+                    return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: side %u is axial, after the six axial ones", i,
+                                    k);
                 continue;
-            int neg = type < 0, axis = type;
-            if (neg) {
-                for (axis = 0; axis < 3 && p->normal[axis] != -1.0f; axis++)
-                    ;
             }
-            if (seen[2 * axis + neg]++)
-                return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: two sides along %c%c", i, neg ? '-' : '+',
+            float want[3] = {0, 0, 0};
+            want[axis] = neg ? -1.0f : 1.0f;
+            if (!(p->normal[0] == want[0] && p->normal[1] == want[1] && p->normal[2] == want[2]))
+                return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: side %u is not along %c%c", i, k, neg ? '-' : '+',
                                 "xyz"[axis]);
             if (neg)
                 bb[axis] = -p->dist;
             else
                 bb[3 + axis] = p->dist;
         }
-        for (int a = 0; a < 6; a++)
-            if (!seen[a])
-                return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: no side along %c%c", i, a % 2 ? '-' : '+',
-                                "xyz"[a / 2]);
         for (int a = 0; a < 3; a++)
             if (!(bb[a] <= bb[3 + a]) || !(fabsf(bb[a]) <= BSP_MAX_COORD) || !(fabsf(bb[3 + a]) <= BSP_MAX_COORD))
                 return bsp_fail(err, BSP_ERR_BRUSH, 0, "brush %u: axial sides give %c from %.9g to %.9g", i,
