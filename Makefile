@@ -218,8 +218,16 @@ $(BUILD)/bench/%.o: tests/bench/%.c
 $(BUILD)/bench/%: $(BUILD)/bench/%.o $(BENCH_SUPPORT) $(LIBS_STATIC)
 	$(CC) $(BENCH_CFLAGS) -o $@ $< $(BENCH_SUPPORT) $(LIBS_STATIC) $(LDLIBS)
 
+# tests/bench/bench_anybox also sweeps OpenArena's oa_dm1 when
+# openarena-data is installed and the tool reads .pk3 (make deps-pk3).
+OA_PK3  = /usr/share/games/openarena/baseoa/pak1-maps.pk3
+OA_BSPH = $(BUILD)/bench/oa_dm1.bsph
+
 bench: all $(BENCH_BIN)
-	@for b in $(BENCH_BIN); do (cd tests && ../$$b) || exit 1; done
+	@if [ -f $(OA_PK3) ]; then $(TOOL) compile $(OA_PK3):maps/oa_dm1.bsp -o $(OA_BSPH) > /dev/null 2>&1 \
+	  || rm -f $(OA_BSPH); fi
+	@oa=$$([ -f $(OA_BSPH) ] && echo ../$(OA_BSPH)); \
+	for b in $(BENCH_BIN); do (cd tests && BSP_BENCH_OA=$$oa ../$$b) || exit 1; done
 	@if $(MAKE) -s --no-print-directory bench-deps 2>/dev/null && command -v $(CXX) >/dev/null; then \
 	  $(MAKE) --no-print-directory $(RIVAL_BIN) && (cd tests && ../$(RIVAL_BIN)); \
 	else echo "skipping rival bench: install libembree-dev libbullet-dev"; fi

@@ -19,6 +19,7 @@
 #include "bsphull_compile.h"
 #include "mem.h"
 #include "model.h"
+#include "levelgen.h"
 #include "synthtree.h"
 #include "testutil.h"
 
@@ -1514,6 +1515,175 @@ static void test_header_errors(void **state)
     bsp_free(img);
 }
 
+/* The collision brush sections (version 4): an image of a small generated
+ * level (rotated brushes, so with edge bevels; a door, so two
+ * submodels). */
+static unsigned char *brush_image(size_t *size, uint32_t *num_brushes, uint32_t *num_sides)
+{
+    bsp_levelgen_options o = bsp_levelgen_defaults();
+    o.num_brushes = 4;
+    o.num_entities = 1;
+    o.rotated_fraction = 1;
+    o.liquid_fraction = o.clip_fraction = o.sky_fraction = 0;
+    size_t len;
+    char *text = bsp_levelgen(5, &o, &len);
+    assert_non_null(text);
+    bsp_compile_options co = bsp_default_compile_options();
+    co.num_hulls = 1;
+    co.store_faces = co.store_entities = 0;
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, &co, &err);
+    free(text);
+    assert_non_null(m);
+    void *img;
+    *size = bsp_model_to_memory(m, &img, &err);
+    assert_true(*size > 0);
+    bsp_model_free(m);
+    *num_brushes = get_u32((unsigned char *)img + BSP_FILE_OFS_NUM_BRUSHES);
+    *num_sides = get_u32((unsigned char *)img + BSP_FILE_OFS_NUM_BRUSH_SIDES);
+    return img;
+}
+
+/* Offset of field f of brush i (0 submodel, 1 contents, 2 first side, 3
+ * count), of component f of brush side i (0..2 normal, 3 dist). */
+static size_t brush_at(const unsigned char *img, uint32_t i, int f)
+{
+    return section(img, BSP_FILE_SECTION_BRUSHES) + (size_t)(BSP_FILE_BRUSH_SIZE * i + 4 * (uint32_t)f);
+}
+
+static size_t side_at(const unsigned char *img, uint32_t i, int f)
+{
+    return section(img, BSP_FILE_SECTION_BRUSH_SIDES) + (size_t)(BSP_FILE_BRUSH_SIDE_SIZE * i + 4 * (uint32_t)f);
+}
+
+static void test_brush_sections(void **state)
+{
+    (void)state;
+    size_t size;
+    uint32_t nb, ns;
+    unsigned char *img = brush_image(&size, &nb, &ns);
+    printf("brush image: %u brushes, %u sides, %zu bytes\n", nb, ns, size);
+    assert_true(nb == 6 && ns > 6 * nb);
+    uint32_t last = nb - 1;
+    uint32_t first1 = get_u32(img + brush_at(img, 1, 2)), n0 = get_u32(img + brush_at(img, 0, 3));
+    uint32_t last_first = get_u32(img + brush_at(img, last, 2)), last_n = get_u32(img + brush_at(img, last, 3));
+    assert_int_equal(first1, n0);
+    assert_true(n0 > 6 && last_n > 6);
+    assert_int_equal(get_u32(img + brush_at(img, last, 0)), 1); /* the door */
+    assert_int_equal(get_u32(img + brush_at(img, 0, 0)), 0);
+    char text[160];
+    {
+        edit e[] = {{brush_at(img, 1, 0), 99}};
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, "brush 1: submodel 99 out of range (2 submodels)");
+    }
+    {
+        edit e[] = {{brush_at(img, 0, 0), 1}};
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, "brush 1: submodel 0 after submodel 1, not sorted");
+    }
+    {
+        edit e[] = {{brush_at(img, 2, 1), (uint32_t)BSP_CONTENTS_EMPTY}};
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, "brush 2: contents -1 is not a brush's");
+    }
+    {
+        edit e[] = {{brush_at(img, 1, 2), first1 + 1}};
+        snprintf(text, sizeof text, "brush 1: first side %u, expected %u (sides in brush order)", first1 + 1, first1);
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, text);
+    }
+    {
+        edit e[] = {{brush_at(img, 0, 3), 5}};
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, "brush 0: 5 sides, expected 6..4096");
+    }
+    {
+        edit e[] = {{brush_at(img, last, 3), last_n + 1}};
+        snprintf(text, sizeof text, "brush %u: sides %u+%u past the %u brush sides", last, last_first, last_n + 1, ns);
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, text);
+    }
+    {
+        edit e[] = {{brush_at(img, last, 3), last_n - 1}};
+        snprintf(text, sizeof text, "brushes use %u of the %u brush sides", ns - 1, ns);
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, text);
+    }
+    {
+        edit e[] = {{side_at(img, 3, 1), fbits(NAN)}};
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, "brush side 3: non-finite normal or dist");
+    }
+    {
+        edit e[] = {{side_at(img, 0, 0), fbits(2.0f)}};
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, "brush side 0: normal length 2 is not 1");
+    }
+    {
+        edit e[] = {{side_at(img, 1, 0), fbits(1.0f)}};
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, "brush 0: side 1 is not along -x");
+    }
+    {
+        edit e[] = {{side_at(img, 6, 0), 0}, {side_at(img, 6, 1), 0}, {side_at(img, 6, 2), fbits(1.0f)}};
+        expect_edit(img, size, e, 3, BSP_ERR_BRUSH, "brush 0: side 6 is axial, after the six axial ones");
+    }
+    {
+        edit e[] = {{side_at(img, 2, 3), fbits(-1e6f)}};
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, "brush 0: axial sides give y from");
+    }
+    {
+        edit e[] = {{side_at(img, 4, 3), fbits(2e5f)}};
+        expect_edit(img, size, e, 1, BSP_ERR_BRUSH, "to 200000");
+    }
+    /* the header's counts */
+    {
+        edit e[] = {{BSP_FILE_OFS_NUM_BRUSHES, 0x80000000u}};
+        expect_edit(img, size, e, 1, BSP_ERR_HEADER, "2147483648 brushes or");
+    }
+    {
+        edit e[] = {{BSP_FILE_OFS_NUM_BRUSH_SIDES, ns + 1}};
+        snprintf(text, sizeof text, "brush_sides section is %u bytes, counts need %u", 16 * ns, 16 * (ns + 1));
+        expect_edit(img, size, e, 1, BSP_ERR_HEADER, text);
+    }
+    {
+        edit e[] = {{BSP_FILE_OFS_NUM_BRUSHES, nb - 1}};
+        expect_edit(img, size, e, 1, BSP_ERR_HEADER, "brushes section is");
+    }
+    /* cut anywhere: truncated, never a crash (ASan reads the exact size) */
+    for (size_t len = 0; len < size; len++) {
+        unsigned char *cut = malloc(len ? len : 1);
+        memcpy(cut, img, len);
+        bsp_error err;
+        bsp_model *m = bsp_model_from_memory(cut, len, &err);
+        assert_null(m);
+        assert_int_equal(err.status, BSP_ERR_TRUNCATED);
+        free(cut);
+    }
+    /* bytes changed in the brush sections and resealed: refused as a bad
+     * brush, or (a change that keeps every invariant) loaded and swept */
+    unsigned char *copy = malloc(size);
+    size_t lo = section(img, BSP_FILE_SECTION_BRUSHES), hi = side_at(img, ns, 0);
+    const uint64_t seed = 0xB0B5EEDull;
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, seed);
+    int loaded = 0, refused = 0;
+    for (int iter = 0; iter < 2000; iter++) {
+        memcpy(copy, img, size);
+        for (int k = bsp_test_rng_int(&rng, 1, 3); k > 0; k--)
+            copy[(size_t)bsp_test_rng_int(&rng, (int)lo, (int)hi - 1)] ^= (unsigned char)bsp_test_rng_int(&rng, 1, 255);
+        reseal(copy, size);
+        bsp_error err;
+        bsp_model *m = bsp_model_from_memory(copy, size, &err);
+        if (!m && err.status != BSP_ERR_BRUSH)
+            print_error("seed %llu iteration %d: %s\n", (unsigned long long)seed, iter, err.message);
+        assert_true(m || err.status == BSP_ERR_BRUSH);
+        if (m) {
+            const float mins[3] = {-3, -3, -3}, maxs[3] = {5, 5, 5}, a[3] = {-900, -800, -700}, b[3] = {900, 800, 700};
+            assert_int_equal(bsp_trace_box(m, 0, mins, maxs, a, b).status, BSP_OK);
+            assert_int_equal(bsp_trace_box(m, 1, mins, maxs, b, a).status, BSP_OK);
+            loaded++;
+            bsp_model_free(m);
+        } else {
+            refused++;
+        }
+    }
+    assert_true(refused > 1000 && loaded > 10);
+    free(copy);
+    bsp_free(img);
+}
+
 /* A file whose sections are laid out differently still loads, and
  * re-serialises to the canonical layout. */
 static void test_sections_in_any_order(void **state)
@@ -1681,6 +1851,7 @@ int main(void)
         cmocka_unit_test(test_submodel_origin_and_count_in_file),
         cmocka_unit_test(test_entity_and_face_errors),
         cmocka_unit_test(test_sections_in_any_order),
+        cmocka_unit_test(test_brush_sections),
         cmocka_unit_test(test_load_nomem),
         cmocka_unit_test(test_random_trees_round_trip),
     };
