@@ -588,9 +588,12 @@ BSP_API int bsp_world_get_collision(const bsp_world *w, int submodel);
 /// BSP_CONTENTS_SOLID.
 BSP_API int bsp_world_point_contents(const bsp_world *w, const float p[3]);
 /// The shape a world query sweeps: the box [mins, maxs] around the origin
-/// grown by radius. The box must be one the model has a hull for
-/// (bsp_model_hull_for_box; all zero: the point hull), else
-/// BSP_ERR_NO_HULL. radius 0 and a zero box: a point.
+/// grown by radius. A box the model has a hull for (bsp_model_hull_for_box;
+/// all zero: the point hull) goes through that hull in the level and every
+/// submodel; any other box is swept against their collision brushes,
+/// exactly, as bsp_trace_box does (a crouching player, a grenade). Such a
+/// box with a radius, or on a model without brushes (a Quake 1 import,
+/// store_brushes 0): BSP_ERR_NO_HULL. radius 0 and a zero box: a point.
 typedef struct bsp_world_shape {
     float mins[3], maxs[3]; /* origin-relative box, map units */
     float radius;           /* >= 0, map units */
@@ -606,7 +609,7 @@ typedef struct bsp_world_shape {
 /// static hull, then the submodels in ascending order, then objects in
 /// insertion order. opt: skin and blocking mask (NULL = defaults; the mask
 /// applies to hulls, objects always block). Errors as bsp_trace (fraction
-/// 0, end = start), BSP_ERR_NO_HULL for a box without a hull. A hit's end
+/// 0, end = start), BSP_ERR_NO_HULL as bsp_world_shape says. A hit's end
 /// is free of the static hull and every placed solid submodel: where it is
 /// not (an object met inside the solid the segment starts in, a submodel's
 /// end rounded on its way to world coordinates) it is pulled back along the
@@ -692,7 +695,7 @@ typedef struct bsp_world_move_result {
 /// plane and the time. Starting inside the level or a solid submodel: not
 /// moved (start_solid). Starting inside objects: moves; a sweep ignores an
 /// object it starts in and leaves, and stops at once in one it stays in.
-/// Errors as bsp_move's, plus BSP_ERR_NO_HULL for a box without a hull.
+/// Errors as bsp_move's, plus BSP_ERR_NO_HULL as bsp_world_shape says.
 BSP_API bsp_world_move_result bsp_world_move(const bsp_world *w, const bsp_world_shape *shape,
                                      const float pos[3], const float vel[3], float dt,
                                      uint32_t ignore_id, const bsp_move_options *opt);
@@ -725,7 +728,7 @@ BSP_API bsp_world_move_result bsp_world_move(const bsp_world *w, const bsp_world
  * state bit for bit. Cost: about 4 world sweeps a frame, 7 with a step.
  */
 typedef struct bsp_controller_def {
-    float mins[3], maxs[3];  /* the box (needs a hull); default Quake's player -16,-16,-24..16,16,32 */
+    float mins[3], maxs[3];  /* the box (any: bsp_world_shape); default Quake's player -16,-16,-24..16,16,32 */
     float step_height;       /* highest step climbed, 18 (Quake's STEPSIZE); 0 none */
     float walkable_normal;   /* ground when normal z >= this, 0.7 (Quake 3's MIN_WALK_NORMAL) */
     float gravity;           /* units/s^2, 800 */
@@ -769,7 +772,7 @@ typedef struct bsp_controller_input {
 
 typedef struct bsp_controller_result {
     int status;              /* BSP_OK or an error (NULL: _ARGUMENT, NaN: _NONFINITE, dt outside
-                                0..1 or a def out of range: _RANGE, a box without hull:
+                                0..1 or a def out of range: _RANGE, a box without hull or brushes:
                                 _NO_HULL); on error the state is unchanged */
     int stepped;             /* climbed a step this frame */
     int jumped;              /* left the ground by a jump */

@@ -442,6 +442,111 @@ static void test_save_load_deterministic(void **state)
     free(text);
 }
 
+/* The world sweeps a box without a hull over the level's brushes and each
+ * placed submodel's: with nothing placed the level's sweep exactly; with
+ * the door placed the nearer of the two; a crouching controller (a box
+ * 16 units lower than the player's) climbs stairs.map and never ends a
+ * frame in solid. */
+static void test_world_and_controller(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_test_read_file("data/door.map", &len);
+    assert_non_null(text);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    assert_non_null(m);
+    bsp_world *w = bsp_world_create(m, bsp_model_hull(m, 0, 0), &err);
+    assert_non_null(w);
+    const bsp_world_shape sh = {{-4, -4, -4}, {4, 4, 4}, 0};
+    float lo[3], hi[3];
+    assert_int_equal(bsp_model_submodel_bounds(m, 0, lo, hi), BSP_OK);
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 101);
+    float a[300][3], b[300][3];
+    for (int i = 0; i < 300; i++)
+        for (int k = 0; k < 3; k++) {
+            a[i][k] = (float)bsp_test_rng_uniform(&r, lo[k], hi[k]);
+            b[i][k] = (float)bsp_test_rng_uniform(&r, lo[k], hi[k]);
+        }
+    bsp_world_begin_frame(w);
+    int hits = 0;
+    for (int i = 0; i < 300; i++) {
+        bsp_world_trace_result t = bsp_world_trace_shape(w, &sh, a[i], b[i], BSP_WORLD_NO_ID, NULL);
+        bsp_trace tb = bsp_trace_box(m, 0, sh.mins, sh.maxs, a[i], b[i]);
+        assert_int_equal(t.trace.status, BSP_OK);
+        assert_memory_equal(&t.trace, &tb, sizeof tb);
+        hits += t.hit == BSP_WORLD_HIT_STATIC;
+    }
+    assert_true(hits > 50);
+    /* the door (submodel 1) placed at its own origin: the first of the two */
+    const float zero[3] = {0, 0, 0};
+    bsp_world_begin_frame(w);
+    assert_int_equal(bsp_world_set_submodel(w, 1, zero), BSP_OK);
+    int door_hits = 0;
+    for (int i = 0; i < 300; i++) {
+        bsp_world_trace_result t = bsp_world_trace_shape(w, &sh, a[i], b[i], BSP_WORLD_NO_ID, NULL);
+        bsp_trace ts = bsp_trace_box(m, 0, sh.mins, sh.maxs, a[i], b[i]);
+        bsp_trace td = bsp_trace_box(m, 1, sh.mins, sh.maxs, a[i], b[i]);
+        assert_int_equal(t.trace.status, BSP_OK);
+        if (ts.start_solid || td.start_solid)
+            continue;
+        float want = ts.fraction < td.fraction ? ts.fraction : td.fraction;
+        assert_true(fabsf(t.trace.fraction - want) <= 1e-5f);
+        door_hits += t.hit == BSP_WORLD_HIT_SUBMODEL;
+        if (t.trace.fraction < 1.0f)
+            assert_false(bsp_trace_box(m, 0, sh.mins, sh.maxs, t.trace.end, t.trace.end).start_solid ||
+                         bsp_trace_box(m, 1, sh.mins, sh.maxs, t.trace.end, t.trace.end).start_solid);
+    }
+    assert_true(door_hits > 0);
+    /* a sphere around such a box has nothing to go through */
+    const bsp_world_shape round = {{-4, -4, -4}, {4, 4, 4}, 2};
+    assert_int_equal(bsp_world_trace_shape(w, &round, a[0], b[0], BSP_WORLD_NO_ID, NULL).trace.status,
+                     BSP_ERR_NO_HULL);
+    bsp_world_free(w);
+    bsp_model_free(m);
+
+    text = bsp_test_read_file("data/stairs.map", &len);
+    assert_non_null(text);
+    m = bsp_compile_map(text, len, NULL, &err);
+    assert_non_null(m);
+    w = bsp_world_create(m, bsp_model_hull(m, 0, 0), &err);
+    assert_non_null(w);
+    bsp_controller_def d = bsp_default_controller_def();
+    d.maxs[2] = 16; /* crouching */
+    bsp_controller_state st;
+    memset(&st, 0, sizeof st);
+    st.origin[0] = -200;
+    st.origin[2] = 30;
+    bsp_controller_input in = {{320, 0, 0}, 0};
+    const bsp_world_shape crouch = {{d.mins[0], d.mins[1], d.mins[2]}, {d.maxs[0], d.maxs[1], d.maxs[2]}, 0};
+    int steps = 0;
+    for (int f = 0; f < 300; f++) {
+        bsp_controller_result cr = bsp_controller_step(w, &d, &st, &in, 1.0f / 60);
+        assert_int_equal(cr.status, BSP_OK);
+        steps += cr.stepped;
+        assert_false(bsp_world_trace_shape(w, &crouch, st.origin, st.origin, BSP_WORLD_NO_ID, NULL).trace.start_solid);
+    }
+    assert_true(steps >= 8 && st.origin[0] > 300.0f && st.on_ground);
+    assert_float_equal(st.origin[2], 128.0f + 24.0f, 0.2f);
+    bsp_world_free(w);
+    bsp_model_free(m);
+    /* a model without brushes: the crouching box has no way to be swept */
+    bsp_compile_options o = bsp_default_compile_options();
+    o.store_brushes = 0;
+    m = bsp_compile_map(text, len, &o, &err);
+    free(text);
+    assert_non_null(m);
+    w = bsp_world_create(m, bsp_model_hull(m, 0, 0), &err);
+    assert_non_null(w);
+    bsp_controller_state before = st;
+    assert_int_equal(bsp_controller_step(w, &d, &st, &in, 1.0f / 60).status, BSP_ERR_NO_HULL);
+    assert_memory_equal(&st, &before, sizeof st);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
 static void test_misuse(void **state)
 {
     (void)state;
@@ -483,6 +588,7 @@ int main(void)
         cmocka_unit_test(test_start_in_solid),
         cmocka_unit_test(test_nearest_larger_and_no_brushes),
         cmocka_unit_test(test_misuse),
+        cmocka_unit_test(test_world_and_controller),
         cmocka_unit_test(test_save_load_deterministic),
         cmocka_unit_test(test_imports),
         cmocka_unit_test(test_random_levels_any_box),

@@ -258,10 +258,12 @@ static void test_unstick_and_errors(void **state)
     dd = d;
     dd.friction = INFINITY;
     assert_int_equal(bsp_controller_step(lv.w, &dd, &st, &none, 0.1f).status, BSP_ERR_NONFINITE);
+    assert_memory_equal(&st, &before, sizeof st);
+    /* a box without a hull of its own: swept against the brushes
+     * (tests/test_brushtrace.c has the model without them) */
     dd = d;
     dd.mins[0] = -4;
-    assert_int_equal(bsp_controller_step(lv.w, &dd, &st, &none, 0.1f).status, BSP_ERR_NO_HULL);
-    assert_memory_equal(&st, &before, sizeof st);
+    assert_int_equal(bsp_controller_step(lv.w, &dd, &st, &none, 0.1f).status, BSP_OK);
     unload(&lv);
 }
 

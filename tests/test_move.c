@@ -727,9 +727,12 @@ static void test_world_move_door(void **state)
     r = bsp_world_move(w, &ball, bpos, straight, 1.0f, BSP_WORLD_NO_ID, NULL);
     assert_float_equal(r.move.end[0], -28.0f - BSP_SKIN, 2e-3f);
     assert_int_equal(r.contacts[0].hit, BSP_WORLD_HIT_STATIC);
-    /* a box the model has no hull for */
-    const bsp_world_shape odd = {{-4, -4, -4}, {4, 4, 4}, 0};
+    /* a box the model has no hull for moves over the brushes; grown by a
+     * radius it has nothing to go through */
+    const bsp_world_shape odd = {{-4, -4, -4}, {4, 4, 4}, 0}, odd_round = {{-4, -4, -4}, {4, 4, 4}, 1};
     r = bsp_world_move(w, &odd, pos, vel, 1.0f, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.move.status, BSP_OK);
+    r = bsp_world_move(w, &odd_round, pos, vel, 1.0f, BSP_WORLD_NO_ID, NULL);
     assert_int_equal(r.move.status, BSP_ERR_NO_HULL);
     assert_memory_equal(r.move.end, pos, sizeof pos);
     assert_int_equal(bsp_world_move(NULL, &ball, pos, vel, 1, 0, NULL).move.status, BSP_ERR_ARGUMENT);

@@ -17,6 +17,7 @@
  * Every walk keeps an explicit stack (FAQ 1.23) on the caller's stack,
  * sized by BSP_MAX_DEPTH, which create checks the hull against. */
 #include "world.h"
+#include "brushtrace.h"
 
 #include "mem.h"
 
@@ -1212,7 +1213,9 @@ static double bsp_world_backoff(const float d[3], const float normal[3], double 
 /* A query shape resolved against the world: the hull its box was compiled
  * for, and its rounded box relative to the origin. */
 typedef struct bsp_world_query {
-    int hull_index;   /* within each submodel */
+    int hull_index;   /* within each submodel; -1: no hull has the box, the brushes are swept
+                         (src/runtime/brushtrace.c) */
+    float mins[3], maxs[3]; /* the box */
     float offset[3];  /* box center - origin */
     float half[3];
     float round;
@@ -1230,9 +1233,11 @@ static int bsp_world_resolve(const bsp_world *w, const bsp_world_shape *sh, bsp_
         if (sh->mins[k] > sh->maxs[k])
             return BSP_ERR_ARGUMENT;
     const bsp_hull *h = bsp_model_hull_for_box(w->model, 0, sh->mins, sh->maxs);
-    if (!h)
+    if (!h && (sh->radius > 0.0f || !bsp_model_has_brushes(w->model, 0)))
         return BSP_ERR_NO_HULL;
-    q->hull_index = (int)(h - w->model->hulls);
+    q->hull_index = h ? (int)(h - w->model->hulls) : -1;
+    memcpy(q->mins, sh->mins, sizeof q->mins);
+    memcpy(q->maxs, sh->maxs, sizeof q->maxs);
     double o2 = 0.0, h2 = 0.0;
     for (int k = 0; k < 3; k++) {
         q->offset[k] = 0.5f * (sh->mins[k] + sh->maxs[k]);
@@ -1354,6 +1359,8 @@ typedef struct bsp_world_block_ctx {
 static int bsp_world_hull_blocked(const bsp_world_block_ctx *k, int32_t submodel, const float p[3])
 {
     const bsp_model *m = k->w->model;
+    if (k->q->hull_index < 0)
+        return bsp_brush_box_blocked(m, submodel, k->q->mins, k->q->maxs, p, k->to->blocking);
     const bsp_hull *h = &m->hulls[(size_t)submodel * m->num_hulls + (size_t)k->q->hull_index];
     if (k->q->round > 0.0f)
         return bsp_trace_sphere(m, h, p, p, k->q->round, k->to).start_solid;
@@ -1406,6 +1413,14 @@ static bsp_trace bsp_world_hull_trace(const bsp_world *w, const bsp_world_query 
                                       const float start[3], const float end[3],
                                       const bsp_trace_options *to)
 {
+    if (q->hull_index < 0) {
+        if (bsp_model_has_brushes(w->model, submodel))
+            return bsp_brush_trace(w->model, submodel, q->mins, q->maxs, start, end, to->skin, to->blocking);
+        bsp_trace none = bsp_trace_failed(BSP_OK, start);
+        none.fraction = 1.0f;
+        memcpy(none.end, end, sizeof none.end);
+        return none;
+    }
     const bsp_hull *h =
         &w->model->hulls[(size_t)submodel * w->model->num_hulls + (size_t)q->hull_index];
     if (q->round > 0.0f)
