@@ -207,6 +207,55 @@ static bsp_winding *bsp_square(double x0, double y0, double x1, double y1)
     return w;
 }
 
+/* A face within the thick plane of an earlier plane with a normal within
+ * BSP_POOL_FACE_NORMAL_EPS takes it (brush.h): two boxes side by side at
+ * x ~ 2,800 whose tops are turned 3e-5 against each other (past the axis
+ * snap of 1e-5; 6e-4 apart at the far edge) share the first one's top;
+ * turned 1e-2 (past the normal tolerance) or 1e-4 on a face 40 units wide
+ * (4e-3 apart at its far edge), they do not. */
+static void test_plane_pool_faces_share_planes(void **state)
+{
+    (void)state;
+    bsp_plane_pool pool;
+    bsp_plane_pool_init(&pool);
+    const double turns[4] = {0, 3e-5, 1e-2, 1e-4};
+    int32_t top[4];
+    for (int i = 0; i < 4; i++) {
+        /* box i: x [2800 + 20 i, 2820 + 20 i] (40 wide for the last), y [0, 20], z [0, ~100] */
+        double x0 = 2800 + 20 * i, x1 = i == 3 ? x0 + 40 : x0 + 20, t = turns[i];
+        double l = sqrt(1 + t * t);
+        bsp_dplane pl[6] = {{{1, 0, 0}, x1}, {{-1, 0, 0}, -x0}, {{0, 1, 0}, 20}, {{0, -1, 0}, 0},
+                            {{-t / l, 0, 1 / l}, (100 - t * x0) / l}, {{0, 0, -1}, 0}};
+        bsp_brush *b;
+        int defect;
+        assert_int_equal(bsp_brush_from_planes(pl, 6, BSP_CONTENTS_SOLID, &pool, &b, &defect), BSP_OK);
+        assert_non_null(b);
+        top[i] = -1;
+        for (int s = 0; s < b->num_sides; s++)
+            if (pool.planes[b->sides[s].plane].normal[2] > 0.5)
+                top[i] = b->sides[s].plane;
+        assert_true(top[i] >= 0);
+        if (i == 1) /* the shared plane is the first box's: its top is now exact */
+            for (int s = 0; s < b->num_sides; s++)
+                if (b->sides[s].plane == top[0])
+                    for (int j = 0; j < b->sides[s].winding->num_points; j++)
+                        assert_true(b->sides[s].winding->points[j][2] == 100.0);
+        bsp_brush_free(b);
+    }
+    assert_int_equal(top[1], top[0]);
+    assert_true(top[2] != top[0]);
+    assert_true(top[3] != top[0]);
+    /* The lookup itself: only earlier planes, facing the same way. */
+    bsp_winding *w = bsp_winding_base(&pool.planes[top[0]], 10);
+    assert_non_null(w);
+    assert_int_equal(bsp_plane_pool_find_face(&pool, top[0], w), -1); /* none before it */
+    assert_int_equal(bsp_plane_pool_find_face(&pool, top[0] ^ 1, w), -1); /* faces the other way */
+    assert_int_equal(bsp_plane_pool_find_face(&pool, -1, w), -1);
+    assert_int_equal(bsp_plane_pool_find_face(&pool, top[0], NULL), -1);
+    bsp_winding_free(w);
+    bsp_plane_pool_free(&pool);
+}
+
 static void test_winding_split_areas(void **state)
 {
     (void)state;
@@ -986,6 +1035,7 @@ int main(void)
         cmocka_unit_test(test_plane_from_points_follows_qbsp),
         cmocka_unit_test(test_plane_snapping),
         cmocka_unit_test(test_plane_pool_shares_indices),
+        cmocka_unit_test(test_plane_pool_faces_share_planes),
         cmocka_unit_test(test_winding_split_areas),
         cmocka_unit_test(test_brush_box_windings),
         cmocka_unit_test(test_brush_slanted_and_rotated),

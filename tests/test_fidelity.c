@@ -107,6 +107,89 @@ static void test_crack_regression(void **state)
     free(text);
 }
 
+/* tests/data/thinphantom.map: the facets of a flat patch whose control
+ * points are floats, planes 2e-6 to 2e-5 apart in normal. A leaf between
+ * two of them, a point in double, became a sliver in the float model
+ * reaching past the brushes, and line sweeps stopped on it in mid-air (3 of
+ * these 40,000 segments, up to 2.4 units from any brush, before faces
+ * within the thick plane of an earlier plane took it: brush.h,
+ * BSP_POOL_FACE_NORMAL_EPS). Every hit of every hull must have a brush
+ * within the hull's box grown by 0.01 at the crossing of its plane
+ * (brute force). */
+static void test_thin_phantom(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_test_read_file("data/thinphantom.map", &len);
+    assert_non_null(text);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    assert_non_null(m);
+    bsp_brute *br = bsp_brute_create(text, len);
+    assert_non_null(br);
+    assert_int_equal(br->num_brushes, 8);
+    const double n[3] = {-0.11955812, -0.92395060, -0.36334767}, c[3] = {2840, 693, 372};
+    double u[3] = {1 - n[0] * n[0], -n[0] * n[1], -n[0] * n[2]}, v[3];
+    double lu = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    for (int k = 0; k < 3; k++)
+        u[k] /= lu;
+    v[0] = n[1] * u[2] - n[2] * u[1];
+    v[1] = n[2] * u[0] - n[0] * u[2];
+    v[2] = n[0] * u[1] - n[1] * u[0];
+    long hits[3] = {0, 0, 0};
+    for (int h = 0; h < 3; h++) {
+        const bsp_hull *hull = bsp_model_hull(m, 0, h);
+        bsp_test_rng r;
+        bsp_test_rng_seed(&r, 1);
+        for (int i = 0; i < 40000; i++) {
+            /* a 12-unit segment through a random point of the patch's
+             * plane grown by 20 units, up to 10 units off it */
+            double su = bsp_test_rng_uniform(&r, -50, 50), sv = bsp_test_rng_uniform(&r, -50, 50);
+            double sn = bsp_test_rng_uniform(&r, -10, 10), d[3], dl = 0;
+            for (int k = 0; k < 3; k++) {
+                d[k] = bsp_test_rng_uniform(&r, -1, 1);
+                dl += d[k] * d[k];
+            }
+            dl = sqrt(dl);
+            float a[3], b[3];
+            for (int k = 0; k < 3; k++) {
+                double p = c[k] + su * u[k] + sv * v[k] + sn * n[k];
+                a[k] = (float)(p - 6 * d[k] / dl);
+                b[k] = (float)(p + 6 * d[k] / dl);
+            }
+            bsp_trace tr = bsp_trace_line(m, hull, a, b);
+            assert_int_equal(tr.status, BSP_OK);
+            if (tr.start_solid || !(tr.fraction < 1))
+                continue;
+            const float *pn = tr.plane.normal;
+            double da = pn[0] * a[0] + pn[1] * a[1] + pn[2] * a[2] - (double)tr.plane.dist;
+            double db = pn[0] * b[0] + pn[1] * b[1] + pn[2] * b[2] - (double)tr.plane.dist;
+            double t = da / (da - db), p[3], mins[3], maxs[3];
+            for (int k = 0; k < 3; k++) {
+                p[k] = a[k] + t * ((double)b[k] - a[k]);
+                mins[k] = hull->mins[k] - BSP_LEVEL_TOL;
+                maxs[k] = hull->maxs[k] + BSP_LEVEL_TOL;
+            }
+            if (bsp_brute_contents(br, 0, mins, maxs, p, NULL) == BSP_CONTENTS_EMPTY)
+                fail_msg("hull %d: segment %d (%.9g %.9g %.9g) -> (%.9g %.9g %.9g) stops at fraction %.7g, its "
+                         "plane crossed at (%.4f %.4f %.4f) with no brush within the box grown by %g",
+                         h, i, a[0], a[1], a[2], b[0], b[1], b[2], tr.fraction, p[0], p[1], p[2], BSP_LEVEL_TOL);
+            hits[h]++;
+        }
+    }
+    printf("thinphantom: 3 x 40000 segments, hits %ld / %ld / %ld, each at a brush\n", hits[0], hits[1], hits[2]);
+    assert_true(hits[0] > 4000 && hits[1] > 2000);
+    /* and every check of the other levels, on points near the thin brushes */
+    bsp_level_counts st = fid_check_text("data/thinphantom.map", 17, text, len, 4000, 800);
+    printf("thinphantom: box solid %ld, box empty %ld, nested %ld, point-hull solid %ld, sweeps hit %ld, start solid %ld, all solid %ld\n",
+           st.box_solid, st.box_empty, st.nested, st.point_solid, st.sweeps.hits, st.sweeps.start_solid, st.sweeps.all_solid);
+    assert_true(st.box_solid > 100 && st.box_empty > 100 && st.nested > 100);
+    assert_true(st.sweeps.hits > 100 && st.sweeps.start_solid > 100 && st.sweeps.all_solid > 100);
+    bsp_brute_free(br);
+    bsp_model_free(m);
+    free(text);
+}
+
 static void test_e1m1(void **state)
 {
     (void)state;
@@ -181,6 +264,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_terrain_generator),
         cmocka_unit_test(test_crack_regression),
+        cmocka_unit_test(test_thin_phantom),
         cmocka_unit_test(test_data_levels),
         cmocka_unit_test(test_random_levels),
         cmocka_unit_test(test_terrain),

@@ -69,6 +69,8 @@ void bsp_plane_pool_free(bsp_plane_pool *pool)
     bsp_mem_free(pool->planes);
     bsp_mem_free(pool->buckets);
     bsp_mem_free(pool->next);
+    bsp_mem_free(pool->face_buckets);
+    bsp_mem_free(pool->face_next);
     memset(pool, 0, sizeof *pool);
 }
 
@@ -136,6 +138,74 @@ static int32_t bsp_pool_search(const bsp_plane_pool *pool, const double n[3], do
     return -1;
 }
 
+/* The normal hash of bsp_plane_pool_find_face: cells twice the normal
+ * tolerance wide, so that a lookup visits at most two per component. */
+#define BSP_POOL_FACE_CELL (2 * BSP_POOL_FACE_NORMAL_EPS)
+
+static size_t bsp_pool_face_bucket(const bsp_plane_pool *pool, const int64_t c[3])
+{
+    uint64_t h = (uint64_t)c[0] * 0x9E3779B97F4A7C15ull ^ (uint64_t)c[1] * 0xC2B2AE3D27D4EB4Full ^
+                 (uint64_t)c[2] * 0x165667B19E3779F9ull;
+    return (size_t)(h >> 32) & (pool->num_face_buckets - 1);
+}
+
+static void bsp_pool_face_cell(const double n[3], double offset, int64_t c[3])
+{
+    for (int k = 0; k < 3; k++)
+        c[k] = (int64_t)floor((n[k] + offset) / BSP_POOL_FACE_CELL);
+}
+
+static void bsp_pool_face_insert(bsp_plane_pool *pool, size_t i)
+{
+    int64_t c[3];
+    bsp_pool_face_cell(pool->planes[i].normal, 0.0, c);
+    size_t b = bsp_pool_face_bucket(pool, c);
+    pool->face_next[i] = pool->face_buckets[b];
+    pool->face_buckets[b] = (int32_t)i;
+}
+
+static int bsp_pool_face_rehash(bsp_plane_pool *pool, size_t num_buckets)
+{
+    int32_t *buckets = bsp_mem_array(num_buckets, sizeof *buckets);
+    if (!buckets)
+        return -1;
+    for (size_t i = 0; i < num_buckets; i++)
+        buckets[i] = -1;
+    bsp_mem_free(pool->face_buckets);
+    pool->face_buckets = buckets;
+    pool->num_face_buckets = num_buckets;
+    for (size_t i = 0; i < pool->num_planes; i++)
+        bsp_pool_face_insert(pool, i);
+    return 0;
+}
+
+int32_t bsp_plane_pool_find_face(const bsp_plane_pool *pool, int32_t plane, const bsp_winding *w)
+{
+    if (!pool->num_face_buckets || !w || plane < 0 || (size_t)plane >= pool->num_planes)
+        return -1;
+    const bsp_dplane *own = &pool->planes[plane];
+    int64_t lo[3], hi[3], c[3];
+    bsp_pool_face_cell(own->normal, -BSP_POOL_FACE_NORMAL_EPS, lo);
+    bsp_pool_face_cell(own->normal, BSP_POOL_FACE_NORMAL_EPS, hi);
+    int32_t best = -1;
+    for (c[0] = lo[0]; c[0] <= hi[0]; c[0]++)
+        for (c[1] = lo[1]; c[1] <= hi[1]; c[1]++)
+            for (c[2] = lo[2]; c[2] <= hi[2]; c[2]++)
+                for (int32_t i = pool->face_buckets[bsp_pool_face_bucket(pool, c)]; i >= 0; i = pool->face_next[i]) {
+                    if (i >= plane || (best >= 0 && i >= best))
+                        continue;
+                    const bsp_dplane *p = &pool->planes[i];
+                    int on = fabs(p->normal[0] - own->normal[0]) <= BSP_POOL_FACE_NORMAL_EPS &&
+                             fabs(p->normal[1] - own->normal[1]) <= BSP_POOL_FACE_NORMAL_EPS &&
+                             fabs(p->normal[2] - own->normal[2]) <= BSP_POOL_FACE_NORMAL_EPS;
+                    for (int j = 0; j < w->num_points && on; j++)
+                        on = fabs(bsp_dot3(w->points[j], p->normal) - p->dist) <= BSP_ON_EPSILON;
+                    if (on)
+                        best = i;
+                }
+    return best;
+}
+
 int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double dist)
 {
     bsp_dplane p;
@@ -171,6 +241,12 @@ int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double
         return -1;
     if (pool->num_buckets < 2 * (pairs + 1) && bsp_pool_rehash(pool, pool->num_buckets ? pool->num_buckets * 4 : 256) != 0)
         return -1;
+    if (bsp_mem_reserve((void **)&pool->face_next, &pool->max_face_next, pool->num_planes + 2,
+                        sizeof *pool->face_next) != 0)
+        return -1;
+    if (pool->num_face_buckets < pool->num_planes + 2 &&
+        bsp_pool_face_rehash(pool, pool->num_face_buckets ? pool->num_face_buckets * 4 : 512) != 0)
+        return -1;
     bsp_dplane *a = &pool->planes[pool->num_planes];
     a[0] = p;
     for (int i = 0; i < 3; i++)
@@ -180,6 +256,8 @@ int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double
     size_t b = bsp_pool_bucket(pool, p.dist);
     pool->next[pairs] = pool->buckets[b];
     pool->buckets[b] = (int32_t)pairs;
+    bsp_pool_face_insert(pool, pool->num_planes - 2);
+    bsp_pool_face_insert(pool, pool->num_planes - 1);
     return (int32_t)(2 * pairs) ^ flip;
 }
 
@@ -700,6 +778,36 @@ static int bsp_brush_from_indices(const int32_t *planes, int n, int contents, in
     if (bsp_brush_make_faces(b, pool, defect) != BSP_OK) {
         bsp_brush_free(b);
         return BSP_ERR_NOMEM;
+    }
+    /* A face within the thick plane of an earlier plane takes it
+     * (BSP_POOL_FACE_NORMAL_EPS); a side that then repeats another's
+     * plane is dropped, and the faces are made again. */
+    int moved = 0;
+    for (int i = 0; *defect == BSP_BRUSH_OK && i < b->num_sides; i++) {
+        int32_t earlier = bsp_plane_pool_find_face(pool, b->sides[i].plane, b->sides[i].winding);
+        if (earlier >= 0) {
+            b->sides[i].plane = earlier;
+            moved = 1;
+        }
+    }
+    if (moved) {
+        int k = 0;
+        for (int i = 0; i < b->num_sides; i++) {
+            int dup = 0;
+            for (int j = 0; j < k && !dup; j++)
+                dup = b->sides[j].plane == b->sides[i].plane;
+            if (dup) {
+                bsp_side_free_visible(&b->sides[i]);
+                bsp_winding_free(b->sides[i].winding);
+            } else {
+                b->sides[k++] = b->sides[i];
+            }
+        }
+        b->num_sides = k;
+        if (bsp_brush_make_faces(b, pool, defect) != BSP_OK) {
+            bsp_brush_free(b);
+            return BSP_ERR_NOMEM;
+        }
     }
     if (*defect != BSP_BRUSH_OK)
         bsp_brush_free(b);

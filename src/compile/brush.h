@@ -58,6 +58,25 @@
  * were 0.003 and 0.015.) */
 #define BSP_POOL_NORMAL_EPS 1e-6
 #define BSP_POOL_DIST_EPS BSP_ON_EPSILON
+/* A face that lies within BSP_ON_EPSILON of an earlier pooled plane whose
+ * normal is within this of its own (per component) takes that plane
+ * (bsp_plane_pool_find_face, in every brush built from planes: .map
+ * brushes, Quake 3 brushes and patch facets, expanded brushes). Faces that
+ * are meant to be one plane but were written with rounded points (a flat
+ * patch whose control points are floats, a terrain quad split in two)
+ * have normals 1e-6 to 1e-4 apart, more than BSP_POOL_NORMAL_EPS, and
+ * their planes cross somewhere near the faces. The tree is exact in
+ * double, but a leaf between two such planes is thinner than the float
+ * model can place them: at 3,000 units from the origin a float plane is
+ * good to ~1.8e-4 (distance 6e-5, normal components 6e-8 times the
+ * coordinates), and moving two planes at an angle theta by that much moves
+ * their crossing line by 1.8e-4 / theta, tens of units for theta ~ 1e-5.
+ * On OpenArena's oa_ctf2 such a leaf, a point of solid inside a patch
+ * facet in double, became a sliver 70 units long in the float model, and
+ * a line sweep stopped on it 6.5 units from any brush. One plane for faces
+ * that are one plane within the thick plane leaves no such leaf; it moves
+ * a face by at most BSP_ON_EPSILON, which the build's "on" already may. */
+#define BSP_POOL_FACE_NORMAL_EPS 1e-3
 /* Face construction: a point within this of a side's plane is on it, so a
  * plane that only touches a brush at an edge or corner leaves no face. */
 #define BSP_FACE_EPSILON 1e-5
@@ -87,7 +106,22 @@
  * and the part across goes to the other side as an exact sliver; a piece
  * keeps every side whose plane still bounds it, however thin it is; and a
  * side marked hidden is checked against the fragments actually in the
- * region before a leaf trusts it. */
+ * region before a leaf trusts it.
+ * Those rules make the tree exact in double. The model's planes are
+ * floats, good to ~1.8e-4 at 3,000 units from the origin, and two planes
+ * at an angle theta that both bound a leaf move their crossing line by up
+ * to 1.8e-4 / theta when rounded: a leaf thinner than that between two
+ * planes a few 1e-6 apart in normal can grow into a sliver tens of units
+ * long (tests/data/thinphantom.map, OpenArena's oa_ctf2). So faces within
+ * the thick plane of an earlier plane take it (BSP_POOL_FACE_NORMAL_EPS),
+ * and what remains: two distinct planes used by brushes meet either at an
+ * angle above ~BSP_ON_EPSILON / (face size), or where neither has a face
+ * within BSP_ON_EPSILON of the other. Faces that meet at angles between
+ * 1e-6 and ~1e-4 on purpose and far from the origin (not seen in any level
+ * the tests compile) can still leave a float-thin sliver up to
+ * 1.8e-4 / theta long; tests/test_fidelity.c test_thin_phantom checks
+ * 120,000 line sweeps around the thin brushes of thinphantom.map against
+ * brute force. */
 
 /* Texture classes beyond the contents: solid in box hulls only (clip);
  * no collision at all (hint, hintskip; origin, which also gives a brush
@@ -120,6 +154,10 @@ typedef struct bsp_plane_pool {
     int32_t *buckets;   /* hash on the distance: first pair in each bucket, -1 none */
     int32_t *next;      /* [num_planes / 2]: next pair in the same bucket */
     size_t num_buckets, max_next;
+    int32_t *face_buckets; /* hash on the normal's cell (bsp_plane_pool_find_face): first
+                              plane of either orientation in each bucket, -1 none */
+    int32_t *face_next;    /* [num_planes]: next plane in the same normal bucket */
+    size_t num_face_buckets, max_face_next;
 } bsp_plane_pool;
 
 void bsp_plane_pool_init(bsp_plane_pool *pool);
@@ -160,6 +198,11 @@ int bsp_winding_chop(bsp_winding **w, const bsp_dplane *p, double eps);
 double bsp_winding_area(const bsp_winding *w);
 /* Area-weighted centroid (the vertex average when the area is zero). */
 void bsp_winding_center(const bsp_winding *w, double out[3]);
+/* The earliest pooled plane (index below `plane`) facing the same way as
+ * `plane`, with its normal within BSP_POOL_FACE_NORMAL_EPS per component,
+ * that every point of the face w lies within BSP_ON_EPSILON of; -1 when
+ * none. */
+int32_t bsp_plane_pool_find_face(const bsp_plane_pool *pool, int32_t plane, const bsp_winding *w);
 
 /* ---- brushes ------------------------------------------------------------------- */
 
