@@ -59,15 +59,25 @@ BSP_API bsp_model *bsp_compile_map(const char *text, size_t len,
 /// status and message naming the lump and record.
 BSP_API bsp_model *bsp_model_from_quake_bsp(const void *bytes, size_t len, bsp_error *err);
 
-/// Compiles the brushes of a Quake 3-engine level in memory (IBSP 46:
-/// Quake 3, OpenArena; 47: Enemy Territory) into the hulls opt names (NULL:
-/// defaults). Submodel i is the file's model i; each brush's contents come
-/// from its shader's content flags (solid, lava, slime, water; player clip
-/// solid in box hulls only; fog, triggers and the like do not collide).
-/// Patches (curved surfaces) are not read. Malformed files give NULL with
-/// a status and message naming the lump and record.
+/// What a Quake 3 level's patches (curved surfaces) become.
+typedef struct bsp_q3_options {
+    int patches;           /* 1: patches collide, as facets made into thin brushes; 0: left out */
+    float patch_tolerance; /* largest distance of the facets from the curve, map units, 0.01..64 */
+} bsp_q3_options;
+
+/// patches 1, patch_tolerance 4 (Quake 3's own collision subdivides to 16).
+BSP_API bsp_q3_options bsp_default_q3_options(void);
+
+/// Compiles the brushes and patches of a Quake 3-engine level in memory
+/// (IBSP 46: Quake 3, OpenArena; 47: Enemy Territory) into the hulls opt
+/// names (NULL: defaults; q3opt NULL: bsp_default_q3_options). Submodel i
+/// is the file's model i; contents come from the shader's content flags
+/// (solid, lava, slime, water; player clip solid in box hulls only; fog,
+/// triggers and the like do not collide). Malformed files give NULL with a
+/// status and message naming the lump and record; q3opt out of range gives
+/// BSP_ERR_RANGE.
 BSP_API bsp_model *bsp_model_from_q3_bsp(const void *bytes, size_t len, const bsp_compile_options *opt,
-                                         bsp_error *err);
+                                         const bsp_q3_options *q3opt, bsp_error *err);
 
 /* ---- visible faces (for drawing) --------------------------------------------- */
 

@@ -112,7 +112,7 @@ static void test_level_against_brute_force(void **state)
     assert_int_equal((int)q.num_models, 10);
     assert_int_equal((int)q.num_brushes, 449);
     assert_int_equal((int)q.num_sides, 2995);
-    bsp_model *m = bsp_q3_bsp_model(&q, NULL, &err);
+    bsp_model *m = bsp_q3_bsp_model(&q, NULL, NULL, &err);
     if (!m)
         fail_msg("compile failed: %s", err.message);
     bsp_model_info info = bsp_model_get_info(m);
@@ -283,13 +283,13 @@ static void test_structural_errors(void **state)
     bsp_q3_expect("no models", d, len, BSP_ERR_HEADER, "q3 bsp: lump 7 (models) is empty: no world model");
 #undef BSP_Q3_FRESH
     bsp_error err;
-    assert_null(bsp_model_from_q3_bsp(NULL, 5, NULL, &err));
+    assert_null(bsp_model_from_q3_bsp(NULL, 5, NULL, NULL, &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
-    assert_null(bsp_q3_bsp_model(NULL, NULL, &err));
+    assert_null(bsp_q3_bsp_model(NULL, NULL, NULL, &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
     bsp_compile_options bad = bsp_default_compile_options();
     bad.num_hulls = 0;
-    assert_null(bsp_model_from_q3_bsp(orig, len, &bad, &err));
+    assert_null(bsp_model_from_q3_bsp(orig, len, &bad, NULL, &err));
     assert_int_equal(err.status, BSP_ERR_RANGE);
     /* truncated at and around every lump end; byte flips in the lumps read */
     for (int i = 0; i < BSP_Q3_NUM_LUMPS; i++) {
@@ -314,7 +314,7 @@ static void test_structural_errors(void **state)
         d[at] ^= (unsigned char)(1u << bsp_test_rng_int(&r, 0, 7));
         bsp_q3_bsp q;
         if (bsp_q3_bsp_read(d, len, &q, &err) == BSP_OK) {
-            bsp_model *m = bsp_q3_bsp_model(&q, NULL, &err);
+            bsp_model *m = bsp_q3_bsp_model(&q, NULL, NULL, &err);
             if (m)
                 bsp_model_free(m);
             else
@@ -332,12 +332,116 @@ static void test_structural_errors(void **state)
     free(orig);
 }
 
+/* ---- patches ---------------------------------------------------------------------- */
+
+static void bsp_q3_patch_point(const bsp_q3_bsp *q, const bsp_q3_surface *s, int pi, int pj, double u, double v,
+                               double out[3], double normal[3])
+{
+    /* biquadratic Bezier piece (pi, pj) at (u, v), its partial derivatives */
+    double bu[3] = {(1 - u) * (1 - u), 2 * u * (1 - u), u * u}, du[3] = {-2 * (1 - u), 2 - 4 * u, 2 * u};
+    double bv[3] = {(1 - v) * (1 - v), 2 * v * (1 - v), v * v}, dv[3] = {-2 * (1 - v), 2 - 4 * v, 2 * v};
+    double su[3] = {0, 0, 0}, sv[3] = {0, 0, 0};
+    for (int k = 0; k < 3; k++)
+        out[k] = 0;
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) {
+            const float *cp = q->verts[s->first_vert + (2 * pj + r) * s->width + 2 * pi + c];
+            for (int k = 0; k < 3; k++) {
+                out[k] += bv[r] * bu[c] * cp[k];
+                su[k] += bv[r] * du[c] * cp[k];
+                sv[k] += dv[r] * bu[c] * cp[k];
+            }
+        }
+    normal[0] = su[1] * sv[2] - su[2] * sv[1];
+    normal[1] = su[2] * sv[0] - su[0] * sv[2];
+    normal[2] = su[0] * sv[1] - su[1] * sv[0];
+    double l = sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+    for (int k = 0; k < 3; k++)
+        normal[k] = l > 0 ? normal[k] / l : 0;
+}
+
+/* At random points of each solid patch of OpenArena's oa_ctf2, a segment
+ * through the curve along its normal, from either side, enters solid
+ * within the tolerance (plus the facets' half thickness and the skin) of
+ * the curve; without patches the same segments pass. */
+static void test_patches_follow_the_curve(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *d = bsp_q3_read("data/oa_ctf2.bsp", &len);
+    bsp_q3_bsp q;
+    bsp_error err;
+    assert_int_equal(bsp_q3_bsp_read(d, len, &q, &err), BSP_OK);
+    bsp_compile_options o = bsp_default_compile_options();
+    o.num_hulls = 1;
+    bsp_q3_options with = bsp_default_q3_options(), without = with;
+    without.patches = 0;
+    bsp_model *mp = bsp_q3_bsp_model(&q, &o, &with, &err), *mn = bsp_q3_bsp_model(&q, &o, &without, &err);
+    assert_non_null(mp);
+    assert_non_null(mn);
+    assert_true(bsp_model_get_info(mp).num_nodes > bsp_model_get_info(mn).num_nodes);
+    const bsp_hull *hp = bsp_model_hull(mp, 0, 0), *hn = bsp_model_hull(mn, 0, 0);
+    double tol = with.patch_tolerance, reach = tol + 2, worst = 0, sum = 0;
+    int patches = 0, probes = 0, skipped = 0;
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 3);
+    for (int32_t i = 0; i < q.models[0].num_surfaces; i++) {
+        const bsp_q3_surface *s = &q.surfaces[q.models[0].first_surface + i];
+        if (s->type != BSP_Q3_SURFACE_PATCH || !(q.shaders[s->shader].content_flags & BSP_Q3_CONTENTS_SOLID))
+            continue;
+        patches++;
+        for (int k = 0; k < 40; k++) {
+            int pi = bsp_test_rng_int(&r, 0, (s->width - 1) / 2 - 1), pj = bsp_test_rng_int(&r, 0, (s->height - 1) / 2 - 1);
+            double p[3], n[3];
+            bsp_q3_patch_point(&q, s, pi, pj, bsp_test_rng_uniform(&r, 0.02, 0.98), bsp_test_rng_uniform(&r, 0.02, 0.98),
+                               p, n);
+            if (n[0] == 0 && n[1] == 0 && n[2] == 0)
+                continue;
+            for (int side = -1; side <= 1; side += 2) {
+                float a[3], b[3];
+                for (int c = 0; c < 3; c++) {
+                    a[c] = (float)(p[c] + side * reach * n[c]);
+                    b[c] = (float)(p[c] - side * reach * n[c]);
+                }
+                bsp_trace without_patch = bsp_trace_line(mn, hn, a, b);
+                if (without_patch.fraction < 1 || without_patch.start_solid) {
+                    skipped++; /* other geometry on the segment */
+                    continue;
+                }
+                bsp_trace t = bsp_trace_line(mp, hp, a, b);
+                if (t.start_solid) {
+                    skipped++; /* another part of the patch */
+                    continue;
+                }
+                if (!(t.fraction < 1))
+                    fail_msg("patch surface %d: segment through (%.9g %.9g %.9g) along the normal passes", (int)i,
+                             p[0], p[1], p[2]);
+                double off = fabs(reach - t.fraction * 2 * reach);
+                worst = off > worst ? off : worst;
+                sum += off;
+                probes++;
+            }
+        }
+    }
+    printf("oa_ctf2: %d solid patches, %d segments through them stop at most %.4g (mean %.4g) from the curve "
+           "(tolerance %.9g + half thickness %.9g + skin %.9g), %d skipped\n",
+           patches, probes, worst, probes ? sum / probes : 0.0, tol, BSP_Q3_PATCH_HALF_THICKNESS, (double)BSP_SKIN,
+           skipped);
+    assert_true(patches > 10 && probes > 500);
+    assert_true(worst <= tol + BSP_Q3_PATCH_HALF_THICKNESS + BSP_SKIN + 0.01);
+    bsp_model_free(mp);
+    bsp_model_free(mn);
+    bsp_q3_bsp_free(&q);
+    free(d);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_level_against_brute_force),
         cmocka_unit_test(test_contents_class),
         cmocka_unit_test(test_structural_errors),
+        cmocka_unit_test(test_patches_follow_the_curve),
     };
     return cmocka_run_group_tests_name("q3_bsp", tests, NULL, NULL);
 }

@@ -4,14 +4,16 @@
  * engine traces boxes against them, cm_trace.c): per model a range of
  * brushes, each a range of sides on shared planes (normal out of the
  * brush), and a shader whose content flags say what the brush is. The
- * reader decodes those five lumps, one function per lump as ioquake3's
- * CMod_LoadShaders / _LoadPlanes / _LoadBrushSides / _LoadBrushes /
+ * reader decodes those five lumps and, for patches, the surfaces and draw
+ * vertices, one function per lump as ioquake3's CMod_LoadShaders /
+ * _LoadPlanes / _LoadBrushSides / _LoadBrushes / _LoadPatches /
  * _LoadSubmodels, checking every offset, length and index, which the
  * engine's loader mostly does not. The brushes are then compiled exactly as
  * .map brushes are (compile.c): each side becomes three points on its plane
  * in qbsp's order, each brush a texture name of its class, each model a
  * submodel, so the hulls are exact Minkowski expansions for whatever boxes
- * the caller names. Patches (curved surfaces) are not read. */
+ * the caller names. Patches (curved surfaces) become thin brushes made of
+ * their facets (below), or are left out. */
 #include "q3_bsp.h"
 
 #include "brush.h"
@@ -28,6 +30,8 @@
 #define BSP_Q3_MODEL_SIZE 40
 #define BSP_Q3_BRUSH_SIZE 12
 #define BSP_Q3_SIDE_SIZE 8
+#define BSP_Q3_DRAWVERT_SIZE 44
+#define BSP_Q3_SURFACE_SIZE 104
 
 static const char *const bsp_q3_lump_names[BSP_Q3_NUM_LUMPS] = {
     "entities", "shaders",   "planes",   "nodes", "leafs",    "leafsurfaces", "leafbrushes", "models",    "brushes",
@@ -200,6 +204,66 @@ static int bsp_q3_load_brushes(bsp_q3_reader *r, bsp_q3_bsp *q)
     return BSP_OK;
 }
 
+static int bsp_q3_load_verts(bsp_q3_reader *r, bsp_q3_bsp *q)
+{
+    int st = bsp_q3_lump(r, BSP_Q3_LUMP_DRAWVERTS, BSP_Q3_DRAWVERT_SIZE, sizeof *q->verts, &q->num_verts,
+                         (void **)&q->verts);
+    if (st != BSP_OK)
+        return st;
+    const unsigned char *p = r->d + r->ofs[BSP_Q3_LUMP_DRAWVERTS];
+    for (size_t i = 0; i < q->num_verts; i++, p += BSP_Q3_DRAWVERT_SIZE)
+        for (int k = 0; k < 3; k++)
+            q->verts[i][k] = bsp_get_f32(p + 4 * k);
+    return BSP_OK;
+}
+
+/* Surfaces: every shader index is checked; a patch's size and control
+ * points too (its vertices must be finite and inside the world limit,
+ * checked here since only patches read them). */
+static int bsp_q3_load_surfaces(bsp_q3_reader *r, bsp_q3_bsp *q)
+{
+    int st = bsp_q3_lump(r, BSP_Q3_LUMP_SURFACES, BSP_Q3_SURFACE_SIZE, sizeof *q->surfaces, &q->num_surfaces,
+                         (void **)&q->surfaces);
+    if (st != BSP_OK)
+        return st;
+    const unsigned char *p = r->d + r->ofs[BSP_Q3_LUMP_SURFACES];
+    for (size_t i = 0; i < q->num_surfaces; i++, p += BSP_Q3_SURFACE_SIZE) {
+        bsp_q3_surface *s = &q->surfaces[i];
+        s->shader = bsp_get_i32(p);
+        s->type = bsp_get_i32(p + 8);
+        s->first_vert = bsp_get_i32(p + 12);
+        s->num_verts = bsp_get_i32(p + 16);
+        s->width = bsp_get_i32(p + 96);
+        s->height = bsp_get_i32(p + 100);
+        if (s->shader < 0 || (size_t)s->shader >= q->num_shaders)
+            return bsp_fail(r->err, BSP_ERR_NODE, 0, "q3 bsp: surface %zu: shader %d out of range (%zu shaders)", i,
+                            (int)s->shader, q->num_shaders);
+        if (s->type != BSP_Q3_SURFACE_PATCH)
+            continue;
+        if (s->width < 3 || s->height < 3 || s->width > BSP_Q3_MAX_PATCH_SIZE || s->height > BSP_Q3_MAX_PATCH_SIZE ||
+            s->width % 2 == 0 || s->height % 2 == 0)
+            return bsp_fail(r->err, BSP_ERR_RANGE, 0,
+                            "q3 bsp: surface %zu: patch of %d x %d control points (odd, 3..%d each way)", i,
+                            (int)s->width, (int)s->height, BSP_Q3_MAX_PATCH_SIZE);
+        if (s->num_verts != s->width * s->height)
+            return bsp_fail(r->err, BSP_ERR_RANGE, 0, "q3 bsp: surface %zu: patch of %d x %d has %d vertices", i,
+                            (int)s->width, (int)s->height, (int)s->num_verts);
+        if (s->first_vert < 0 || (size_t)s->first_vert > q->num_verts ||
+            (size_t)s->num_verts > q->num_verts - (size_t)s->first_vert)
+            return bsp_fail(r->err, BSP_ERR_NODE, 0, "q3 bsp: surface %zu: vertices %d+%d out of range (%zu drawverts)",
+                            i, (int)s->first_vert, (int)s->num_verts, q->num_verts);
+        for (int32_t k = 0; k < s->num_verts; k++) {
+            const float *v = q->verts[s->first_vert + k];
+            for (int c = 0; c < 3; c++)
+                if (!(fabsf(v[c]) <= (float)BSP_WORLD_LIMIT))
+                    return bsp_fail(r->err, BSP_ERR_RANGE, 0,
+                                    "q3 bsp: surface %zu: control point %d not finite or beyond +-%.9g", i, (int)k,
+                                    BSP_WORLD_LIMIT);
+        }
+    }
+    return BSP_OK;
+}
+
 static int bsp_q3_load_models(bsp_q3_reader *r, bsp_q3_bsp *q)
 {
     int st = bsp_q3_lump(r, BSP_Q3_LUMP_MODELS, BSP_Q3_MODEL_SIZE, sizeof *q->models, &q->num_models,
@@ -221,8 +285,14 @@ static int bsp_q3_load_models(bsp_q3_reader *r, bsp_q3_bsp *q)
             if (!isfinite(m->mins[k]) || !isfinite(m->maxs[k]))
                 return bsp_fail(r->err, BSP_ERR_HULL, 0, "q3 bsp: model %zu: bounds not finite", i);
         }
+        m->first_surface = bsp_get_i32(p + 24);
+        m->num_surfaces = bsp_get_i32(p + 28);
         m->first_brush = bsp_get_i32(p + 32);
         m->num_brushes = bsp_get_i32(p + 36);
+        if (m->first_surface < 0 || m->num_surfaces < 0 || (size_t)m->first_surface > q->num_surfaces ||
+            (size_t)m->num_surfaces > q->num_surfaces - (size_t)m->first_surface)
+            return bsp_fail(r->err, BSP_ERR_NODE, 0, "q3 bsp: model %zu: surfaces %d+%d out of range (%zu surfaces)", i,
+                            (int)m->first_surface, (int)m->num_surfaces, q->num_surfaces);
         if (m->first_brush < 0 || m->num_brushes < 0 || (size_t)m->first_brush > q->num_brushes ||
             (size_t)m->num_brushes > q->num_brushes - (size_t)m->first_brush)
             return bsp_fail(r->err, BSP_ERR_NODE, 0, "q3 bsp: model %zu: brushes %d+%d out of range (%zu brushes)", i,
@@ -240,6 +310,8 @@ void bsp_q3_bsp_free(bsp_q3_bsp *q)
     bsp_mem_free(q->brushes);
     bsp_mem_free(q->sides);
     bsp_mem_free(q->models);
+    bsp_mem_free(q->verts);
+    bsp_mem_free(q->surfaces);
     memset(q, 0, sizeof *q);
 }
 
@@ -257,9 +329,11 @@ int bsp_q3_bsp_read(const void *bytes, size_t len, bsp_q3_bsp *out, bsp_error *e
     r.len = bytes ? len : 0;
     r.err = err;
     int st = bsp_q3_read_header(&r, &out->version);
-    /* sides name planes and shaders; brushes name sides; models name brushes */
+    /* sides name planes and shaders; brushes name sides; surfaces name
+     * shaders and vertices; models name brushes and surfaces */
     if (st != BSP_OK || (st = bsp_q3_load_shaders(&r, out)) != BSP_OK || (st = bsp_q3_load_planes(&r, out)) != BSP_OK ||
         (st = bsp_q3_load_sides(&r, out)) != BSP_OK || (st = bsp_q3_load_brushes(&r, out)) != BSP_OK ||
+        (st = bsp_q3_load_verts(&r, out)) != BSP_OK || (st = bsp_q3_load_surfaces(&r, out)) != BSP_OK ||
         (st = bsp_q3_load_models(&r, out)) != BSP_OK) {
         bsp_q3_bsp_free(out);
         return st;
@@ -281,11 +355,11 @@ static const char *bsp_q3_class_texture(int cls)
     }
 }
 
-/* Three points on plane p in qbsp's order: normalize(cross(p0 - p1,
- * p2 - p1)) is the normal, so the brush lies behind it as in Quake 3. */
-static void bsp_q3_side_points(const bsp_q3_plane *p, double pts[3][3])
+/* Three points on the plane (n, dist) in qbsp's order: normalize(cross(p0 -
+ * p1, p2 - p1)) is the normal, so the brush lies behind it as in Quake 3. */
+static void bsp_q3_side_points(const double normal[3], double dist, double pts[3][3])
 {
-    double n[3] = {p->normal[0], p->normal[1], p->normal[2]};
+    double n[3] = {normal[0], normal[1], normal[2]};
     double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
     for (int k = 0; k < 3; k++)
         n[k] /= len;
@@ -304,13 +378,163 @@ static void bsp_q3_side_points(const bsp_q3_plane *p, double pts[3][3])
     v[2] = n[0] * u[1] - n[1] * u[0];
     const double size = 256.0;
     for (int k = 0; k < 3; k++) {
-        pts[1][k] = n[k] * (double)p->dist;
+        pts[1][k] = n[k] * dist;
         pts[0][k] = pts[1][k] + size * u[k];
         pts[2][k] = pts[1][k] + size * v[k];
     }
 }
 
-bsp_model *bsp_q3_bsp_model(const bsp_q3_bsp *q, const bsp_compile_options *opt, bsp_error *err)
+bsp_q3_options bsp_default_q3_options(void)
+{
+    bsp_q3_options o;
+    o.patches = 1;
+    o.patch_tolerance = 4.0f;
+    return o;
+}
+
+/* ---- patches -------------------------------------------------------------------- */
+
+/* A patch is a grid of 3x3 biquadratic Bezier pieces. Each piece is
+ * sampled on a grid fine enough that its quadratic curves stay within
+ * half the tolerance of their chords each way (a quadratic with control
+ * points P0 P1 P2 sampled at steps of 1/n is off its chords by at most
+ * |P0 - 2 P1 + P2| / (4 n^2)), and each grid cell is cut into two
+ * triangles. This follows Quake 3's CM_GeneratePatchCollide (cm_patch.c):
+ * subdivide until flat within a distance (16 units there), then facets;
+ * Quake 3 adds border and bevel planes to each facet, here each facet
+ * becomes a thin prism brush and the exact box expansion supplies the
+ * bevels. */
+#define BSP_Q3_PATCH_MAX_STEPS 32
+/* Facets of one level at most (a crafted 129 x 129 patch at a fine
+ * tolerance would ask for millions): about 190 MB of .map sides. */
+#define BSP_Q3_MAX_FACETS (1u << 18)
+
+static void bsp_q3_bezier3(const double a[3], const double b[3], const double c[3], double t, double out[3])
+{
+    double wa = (1 - t) * (1 - t), wb = 2 * t * (1 - t), wc = t * t;
+    for (int k = 0; k < 3; k++)
+        out[k] = wa * a[k] + wb * b[k] + wc * c[k];
+}
+
+static int bsp_q3_steps(const double a[3], const double b[3], const double c[3], double tol)
+{
+    double d[3] = {a[0] - 2 * b[0] + c[0], a[1] - 2 * b[1] + c[1], a[2] - 2 * b[2] + c[2]};
+    double dev = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    double n = ceil(sqrt(dev / (4 * (tol / 2))));
+    return n < 1 ? 1 : n > BSP_Q3_PATCH_MAX_STEPS ? BSP_Q3_PATCH_MAX_STEPS : (int)n;
+}
+
+size_t bsp_q3_patch_facets(const bsp_q3_bsp *q, size_t si, double tol, double (*tris)[3][3], size_t max)
+{
+    const bsp_q3_surface *s = &q->surfaces[si];
+    size_t count = 0;
+    int w = s->width;
+    for (int pj = 0; pj + 2 < s->height; pj += 2)
+        for (int pi = 0; pi + 2 < w; pi += 2) {
+            double cp[3][3][3]; /* [row v][column u] */
+            for (int r = 0; r < 3; r++)
+                for (int c = 0; c < 3; c++)
+                    for (int k = 0; k < 3; k++)
+                        cp[r][c][k] = q->verts[s->first_vert + (pj + r) * w + pi + c][k];
+            int nu = 1, nv = 1;
+            for (int r = 0; r < 3; r++) {
+                int a = bsp_q3_steps(cp[r][0], cp[r][1], cp[r][2], tol);
+                int b = bsp_q3_steps(cp[0][r], cp[1][r], cp[2][r], tol);
+                nu = a > nu ? a : nu;
+                nv = b > nv ? b : nv;
+            }
+            double g[BSP_Q3_PATCH_MAX_STEPS + 1][BSP_Q3_PATCH_MAX_STEPS + 1][3];
+            for (int i = 0; i <= nu; i++) {
+                double row[3][3];
+                for (int r = 0; r < 3; r++)
+                    bsp_q3_bezier3(cp[r][0], cp[r][1], cp[r][2], (double)i / nu, row[r]);
+                for (int j = 0; j <= nv; j++)
+                    bsp_q3_bezier3(row[0], row[1], row[2], (double)j / nv, g[i][j]);
+            }
+            for (int i = 0; i < nu; i++)
+                for (int j = 0; j < nv; j++) {
+                    const double *t2[2][3] = {{g[i][j], g[i + 1][j], g[i + 1][j + 1]},
+                                              {g[i][j], g[i + 1][j + 1], g[i][j + 1]}};
+                    for (int t = 0; t < 2; t++, count++)
+                        if (count < max)
+                            for (int v = 0; v < 3; v++)
+                                memcpy(tris[count][v], t2[t][v], sizeof tris[count][v]);
+                }
+        }
+    return count;
+}
+
+/* The five planes (outward) of the prism of triangle t: its plane moved
+ * BSP_Q3_PATCH_HALF_THICKNESS to either side, and through each edge the
+ * plane square to it. Returns 0 for a triangle of (almost) no area. */
+static int bsp_q3_facet_planes(const double t[3][3], double normals[5][3], double dists[5])
+{
+    double e1[3], e2[3], n[3];
+    for (int k = 0; k < 3; k++) {
+        e1[k] = t[1][k] - t[0][k];
+        e2[k] = t[2][k] - t[0][k];
+    }
+    n[0] = e1[1] * e2[2] - e1[2] * e2[1];
+    n[1] = e1[2] * e2[0] - e1[0] * e2[2];
+    n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+    double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (!(len > 0.02)) /* twice the area: below 0.01 square units the facet is dropped */
+        return 0;
+    for (int k = 0; k < 3; k++)
+        n[k] /= len;
+    double d = n[0] * t[0][0] + n[1] * t[0][1] + n[2] * t[0][2];
+    for (int k = 0; k < 3; k++) {
+        normals[0][k] = n[k];
+        normals[1][k] = -n[k];
+    }
+    dists[0] = d + BSP_Q3_PATCH_HALF_THICKNESS;
+    dists[1] = -d + BSP_Q3_PATCH_HALF_THICKNESS;
+    for (int e = 0; e < 3; e++) {
+        const double *p = t[e], *qv = t[(e + 1) % 3], *r = t[(e + 2) % 3];
+        double ed[3] = {qv[0] - p[0], qv[1] - p[1], qv[2] - p[2]}, o[3];
+        o[0] = ed[1] * n[2] - ed[2] * n[1];
+        o[1] = ed[2] * n[0] - ed[0] * n[2];
+        o[2] = ed[0] * n[1] - ed[1] * n[0];
+        double ol = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+        for (int k = 0; k < 3; k++)
+            o[k] /= ol;
+        if (o[0] * (r[0] - p[0]) + o[1] * (r[1] - p[1]) + o[2] * (r[2] - p[2]) > 0)
+            for (int k = 0; k < 3; k++)
+                o[k] = -o[k];
+        memcpy(normals[2 + e], o, sizeof o);
+        dists[2 + e] = o[0] * p[0] + o[1] * p[1] + o[2] * p[2];
+    }
+    return 1;
+}
+
+/* ---- the model ------------------------------------------------------------------- */
+
+/* The .map brushes being assembled (grown as facets are added). */
+typedef struct bsp_q3_map_out {
+    bsp_map map;
+    size_t max_brushes, max_sides;
+} bsp_q3_map_out;
+
+static bsp_map_side *bsp_q3_add_brush(bsp_q3_map_out *o, int entity, int line, int num_sides)
+{
+    if (bsp_mem_reserve((void **)&o->map.brushes, &o->max_brushes, (size_t)o->map.num_brushes + 1,
+                        sizeof *o->map.brushes) != 0 ||
+        bsp_mem_reserve((void **)&o->map.sides, &o->max_sides, (size_t)o->map.num_sides + (size_t)num_sides,
+                        sizeof *o->map.sides) != 0)
+        return NULL;
+    bsp_map_brush *mb = &o->map.brushes[o->map.num_brushes++];
+    mb->first_side = o->map.num_sides;
+    mb->num_sides = num_sides;
+    mb->entity = entity;
+    mb->line = line;
+    bsp_map_side *sides = &o->map.sides[o->map.num_sides];
+    o->map.num_sides += num_sides;
+    memset(sides, 0, (size_t)num_sides * sizeof *sides);
+    return sides;
+}
+
+bsp_model *bsp_q3_bsp_model(const bsp_q3_bsp *q, const bsp_compile_options *opt, const bsp_q3_options *q3opt,
+                            bsp_error *err)
 {
     bsp_error_clear(err);
     if (!q || !q->models || q->num_models == 0) {
@@ -318,39 +542,34 @@ bsp_model *bsp_q3_bsp_model(const bsp_q3_bsp *q, const bsp_compile_options *opt,
         return NULL;
     }
     bsp_compile_options defaults = bsp_default_compile_options();
+    bsp_q3_options q3defaults = bsp_default_q3_options();
     if (!opt)
         opt = &defaults;
+    if (!q3opt)
+        q3opt = &q3defaults;
     if (bsp_compile_check_options(opt, err) != BSP_OK)
         return NULL;
-    /* The brushes that collide, as .map brushes of one entity per model. */
-    size_t nb = 0, ns = 0;
-    for (size_t m = 0; m < q->num_models; m++)
-        for (int32_t i = 0; i < q->models[m].num_brushes; i++) {
-            const bsp_q3_brush *b = &q->brushes[q->models[m].first_brush + i];
-            if (bsp_q3_contents_class(q->shaders[b->shader].content_flags) != BSP_CONTENTS_EMPTY) {
-                nb++;
-                ns += (size_t)b->num_sides;
-            }
-        }
-    if (nb > BSP_MAP_MAX_ITEMS || ns > BSP_MAP_MAX_ITEMS) {
-        bsp_fail(err, BSP_ERR_RANGE, 0, "q3 bsp: %zu brushes with %zu sides, more than %d", nb, ns, BSP_MAP_MAX_ITEMS);
+    if (!(q3opt->patch_tolerance >= 0.01f && q3opt->patch_tolerance <= 64.0f)) {
+        bsp_fail(err, BSP_ERR_RANGE, 0, "q3 options: patch_tolerance %.9g outside 0.01..64",
+                 (double)q3opt->patch_tolerance);
         return NULL;
     }
-    bsp_map map;
-    memset(&map, 0, sizeof map);
-    map.entities = bsp_mem_calloc(q->num_models, sizeof *map.entities);
-    map.brushes = bsp_mem_calloc(nb ? nb : 1, sizeof *map.brushes);
-    map.sides = bsp_mem_calloc(ns ? ns : 1, sizeof *map.sides);
+    /* One .map entity per model: its colliding brushes, then its patches'
+     * facets. A brush's "line" is the file's brush number + 1, a facet's 0. */
+    bsp_q3_map_out o;
+    memset(&o, 0, sizeof o);
+    double (*tris)[3][3] = NULL;
+    size_t max_tris = 0;
     bsp_model *model = NULL;
-    if (!map.entities || !map.brushes || !map.sides) {
-        bsp_fail(err, BSP_ERR_NOMEM, 0, "q3 bsp: out of memory for %zu brushes", nb);
-        goto done;
-    }
-    map.num_entities = (int)q->num_models;
-    map.num_submodels = (int)q->num_models;
+    size_t facets = 0;
+    o.map.entities = bsp_mem_calloc(q->num_models, sizeof *o.map.entities);
+    if (!o.map.entities)
+        goto nomem;
+    o.map.num_entities = (int)q->num_models;
+    o.map.num_submodels = (int)q->num_models;
     for (size_t m = 0; m < q->num_models; m++) {
-        bsp_map_entity *e = &map.entities[m];
-        e->first_brush = map.num_brushes;
+        bsp_map_entity *e = &o.map.entities[m];
+        e->first_brush = o.map.num_brushes;
         e->submodel = (int)m;
         for (int32_t i = 0; i < q->models[m].num_brushes; i++) {
             int32_t bi = q->models[m].first_brush + i;
@@ -358,38 +577,81 @@ bsp_model *bsp_q3_bsp_model(const bsp_q3_bsp *q, const bsp_compile_options *opt,
             int cls = bsp_q3_contents_class(q->shaders[b->shader].content_flags);
             if (cls == BSP_CONTENTS_EMPTY)
                 continue;
-            bsp_map_brush *mb = &map.brushes[map.num_brushes++];
-            mb->first_side = map.num_sides;
-            mb->num_sides = b->num_sides;
-            mb->entity = (int)m;
-            mb->line = bi + 1; /* reported as the "line" of a dropped brush: the file's brush number + 1 */
+            if ((size_t)o.map.num_sides + (size_t)b->num_sides > BSP_MAP_MAX_ITEMS)
+                goto toomany;
+            bsp_map_side *sides = bsp_q3_add_brush(&o, (int)m, bi + 1, b->num_sides);
+            if (!sides)
+                goto nomem;
             for (int32_t k = 0; k < b->num_sides; k++) {
-                bsp_map_side *s = &map.sides[map.num_sides++];
-                bsp_q3_side_points(&q->planes[q->sides[b->first_side + k].plane], s->points);
-                strcpy(s->texture, bsp_q3_class_texture(cls));
-                s->line = mb->line;
+                const bsp_q3_plane *pl = &q->planes[q->sides[b->first_side + k].plane];
+                const double n[3] = {pl->normal[0], pl->normal[1], pl->normal[2]};
+                bsp_q3_side_points(n, pl->dist, sides[k].points);
+                strcpy(sides[k].texture, bsp_q3_class_texture(cls));
+                sides[k].line = bi + 1;
             }
         }
-        e->num_brushes = map.num_brushes - e->first_brush;
+        for (int32_t i = 0; q3opt->patches && i < q->models[m].num_surfaces; i++) {
+            size_t si = (size_t)(q->models[m].first_surface + i);
+            const bsp_q3_surface *sf = &q->surfaces[si];
+            int cls = bsp_q3_contents_class(q->shaders[sf->shader].content_flags);
+            if (sf->type != BSP_Q3_SURFACE_PATCH || cls == BSP_CONTENTS_EMPTY)
+                continue;
+            size_t nt = bsp_q3_patch_facets(q, si, q3opt->patch_tolerance, tris, max_tris);
+            facets += nt;
+            if (facets > BSP_Q3_MAX_FACETS) {
+                bsp_fail(err, BSP_ERR_RANGE, 0,
+                         "q3 bsp: surface %zu: patches make more than %u facets at tolerance %.9g (raise it)", si,
+                         BSP_Q3_MAX_FACETS, (double)q3opt->patch_tolerance);
+                goto done;
+            }
+            if (nt > max_tris) {
+                if (bsp_mem_reserve((void **)&tris, &max_tris, nt, sizeof *tris) != 0)
+                    goto nomem;
+                bsp_q3_patch_facets(q, si, q3opt->patch_tolerance, tris, max_tris);
+            }
+            for (size_t t = 0; t < nt; t++) {
+                double normals[5][3], dists[5];
+                if (!bsp_q3_facet_planes((const double(*)[3])tris[t], normals, dists))
+                    continue;
+                if ((size_t)o.map.num_sides + 5 > BSP_MAP_MAX_ITEMS)
+                    goto toomany;
+                bsp_map_side *sides = bsp_q3_add_brush(&o, (int)m, 0, 5);
+                if (!sides)
+                    goto nomem;
+                for (int k = 0; k < 5; k++) {
+                    bsp_q3_side_points(normals[k], dists[k], sides[k].points);
+                    strcpy(sides[k].texture, bsp_q3_class_texture(cls));
+                }
+            }
+        }
+        e->num_brushes = o.map.num_brushes - e->first_brush;
     }
     bsp_compiled c;
-    if (bsp_compile_trees(&map, opt, &c, err) == BSP_OK) {
+    if (bsp_compile_trees(&o.map, opt, &c, err) == BSP_OK) {
         model = bsp_compiled_model(&c, err);
         bsp_compiled_free(&c);
     }
+    goto done;
+toomany:
+    bsp_fail(err, BSP_ERR_RANGE, 0, "q3 bsp: more than %d brush sides with patches' facets", BSP_MAP_MAX_ITEMS);
+    goto done;
+nomem:
+    bsp_fail(err, BSP_ERR_NOMEM, 0, "q3 bsp: out of memory for %d brushes", o.map.num_brushes);
 done:
-    bsp_mem_free(map.entities);
-    bsp_mem_free(map.brushes);
-    bsp_mem_free(map.sides);
+    bsp_mem_free(o.map.entities);
+    bsp_mem_free(o.map.brushes);
+    bsp_mem_free(o.map.sides);
+    bsp_mem_free(tris);
     return model;
 }
 
-bsp_model *bsp_model_from_q3_bsp(const void *bytes, size_t len, const bsp_compile_options *opt, bsp_error *err)
+bsp_model *bsp_model_from_q3_bsp(const void *bytes, size_t len, const bsp_compile_options *opt,
+                                 const bsp_q3_options *q3opt, bsp_error *err)
 {
     bsp_q3_bsp q;
     if (bsp_q3_bsp_read(bytes, len, &q, err) != BSP_OK)
         return NULL;
-    bsp_model *m = bsp_q3_bsp_model(&q, opt, err);
+    bsp_model *m = bsp_q3_bsp_model(&q, opt, q3opt, err);
     bsp_q3_bsp_free(&q);
     return m;
 }

@@ -17,6 +17,12 @@
 #define BSP_Q3_LUMP_MODELS 7
 #define BSP_Q3_LUMP_BRUSHES 8
 #define BSP_Q3_LUMP_BRUSHSIDES 9
+#define BSP_Q3_LUMP_DRAWVERTS 10
+#define BSP_Q3_LUMP_SURFACES 13
+#define BSP_Q3_SURFACE_PATCH 2     /* MST_PATCH */
+#define BSP_Q3_MAX_PATCH_SIZE 129  /* control points per side (cm_patch.h MAX_GRID_SIZE) */
+/* Half the thickness of the prism made of each patch facet (map units). */
+#define BSP_Q3_PATCH_HALF_THICKNESS 0.0625
 
 /* Content flags of a Quake 3 shader (surfaceflags.h in the game code). */
 #define BSP_Q3_CONTENTS_SOLID 0x1u
@@ -46,15 +52,25 @@ typedef struct bsp_q3_side {
     int32_t shader;
 } bsp_q3_side;
 
+typedef struct bsp_q3_surface {
+    int32_t shader;
+    int32_t type;                  /* BSP_Q3_SURFACE_PATCH or another kind (not read) */
+    int32_t first_vert, num_verts; /* patches: width * height control points */
+    int32_t width, height;         /* patches: odd, 3..BSP_Q3_MAX_PATCH_SIZE */
+} bsp_q3_surface;
+
 typedef struct bsp_q3_model {
     float mins[3], maxs[3];
+    int32_t first_surface, num_surfaces;
     int32_t first_brush, num_brushes;
 } bsp_q3_model;
 
 typedef struct bsp_q3_bsp {
     int version; /* 46 or 47 */
-    size_t num_shaders, num_planes, num_brushes, num_sides, num_models;
+    size_t num_shaders, num_planes, num_brushes, num_sides, num_models, num_verts, num_surfaces;
     bsp_q3_shader *shaders;
+    float (*verts)[3];          /* drawvert positions */
+    bsp_q3_surface *surfaces;
     bsp_q3_plane *planes;
     bsp_q3_brush *brushes;
     bsp_q3_side *sides;
@@ -64,12 +80,13 @@ typedef struct bsp_q3_bsp {
 /* 1 when the bytes start like a Quake 3 BSP ("IBSP" then 46 or 47). */
 int bsp_q3_bsp_detect(const void *bytes, size_t len);
 
-/* Decodes and checks the five lumps collision needs (every offset,
+/* Decodes and checks the seven lumps collision needs (every offset,
  * length, count and index, each with its own message); on failure returns
  * BSP_ERR_MAGIC / _VERSION / _TRUNCATED / _HEADER / _PLANE / _NODE (a
- * brush's sides or shader, a side's plane or shader, a model's brushes out
- * of range) / _HULL (model bounds) / _NOMEM / _ARGUMENT and leaves *out
- * empty. */
+ * brush's sides or shader, a side's plane or shader, a surface's shader
+ * or a patch's control points, a model's brushes or surfaces out of range)
+ * / _RANGE (a patch's size) / _HULL (model bounds) / _NOMEM / _ARGUMENT
+ * and leaves *out empty. */
 int bsp_q3_bsp_read(const void *bytes, size_t len, bsp_q3_bsp *out, bsp_error *err);
 void bsp_q3_bsp_free(bsp_q3_bsp *q);
 
@@ -80,8 +97,15 @@ void bsp_q3_bsp_free(bsp_q3_bsp *q);
  * liquids over player clip. */
 int bsp_q3_contents_class(uint32_t content_flags);
 
-/* Compiles the decoded brushes: submodel i is the file's model i (0 the
- * world), hulls as opt (NULL: bsphull's defaults). */
-bsp_model *bsp_q3_bsp_model(const bsp_q3_bsp *q, const bsp_compile_options *opt, bsp_error *err);
+/* Compiles the decoded brushes, and the patches as q3opt says: submodel i
+ * is the file's model i (0 the world), hulls as opt (NULL: bsphull's
+ * defaults; q3opt NULL: bsp_default_q3_options). */
+bsp_model *bsp_q3_bsp_model(const bsp_q3_bsp *q, const bsp_compile_options *opt, const bsp_q3_options *q3opt,
+                            bsp_error *err);
+
+/* Facets of patch surface `s` (tolerance as bsp_q3_options) into tris[max]
+ * (three points each); returns how many there are (may exceed max: only
+ * max are written). */
+size_t bsp_q3_patch_facets(const bsp_q3_bsp *q, size_t s, double tolerance, double (*tris)[3][3], size_t max);
 
 #endif

@@ -46,7 +46,8 @@ static const char bsp_cli_usage_text[] =
     "      default hulls: point; -16,-16,-24:16,16,32; -32,-32,-24:32,32,64\n"
     "      (given --hull boxes replace the box hulls; hull 0 is always the point hull)\n"
     "      IN may also be a Quake 3 .bsp (IBSP 46/47, brushes compiled for the hulls) or\n"
-    "      ARCHIVE.pk3:maps/LEVEL.bsp; a Quake .bsp (BSP29/BSP2/2PSB/BSP30) keeps its own hulls\n"
+    "      ARCHIVE.pk3:maps/LEVEL.bsp; a Quake .bsp (BSP29/BSP2/2PSB/BSP30) keeps its own hulls.\n"
+    "      Quake 3: [--no-patches] [--patch-tolerance T (4)] (facets within T of the curves)\n"
     "  bsphull import LEVEL.bsp -o OUT.bsph   the same as compile, for a compiled level\n"
     "  bsphull info OUT.bsph\n"
     "  bsphull contents OUT.bsph [--hull I] [--submodel S]   stdin: \"x y z\" -> \"contents\"\n"
@@ -230,6 +231,7 @@ static int bsp_cli_compile(const char *name, int argc, char **argv)
     const char *in = NULL, *out = NULL;
     bsp_compile_options opt = bsp_default_compile_options();
     int boxes = 0;
+    bsp_q3_options q3opt = bsp_default_q3_options();
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i];
         if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
@@ -254,6 +256,12 @@ static int bsp_cli_compile(const char *name, int argc, char **argv)
             if (++i >= argc || !bsp_cli_int(argv[i], 0, 4294967295LL, &seed))
                 return bsp_cli_usage("%s: --seed needs an integer 0..4294967295", name);
             opt.seed = (uint32_t)seed;
+        } else if (strcmp(a, "--no-patches") == 0) {
+            q3opt.patches = 0;
+        } else if (strcmp(a, "--patch-tolerance") == 0) {
+            if (++i >= argc || !bsp_cli_float(argv[i], strlen(argv[i]), &q3opt.patch_tolerance) ||
+                !(q3opt.patch_tolerance >= 0.01f && q3opt.patch_tolerance <= 64.0f))
+                return bsp_cli_usage("%s: --patch-tolerance needs a distance 0.01..64", name);
         } else if (strcmp(a, "--verbose") == 0 || strcmp(a, "-v") == 0) {
             opt.verbose = 1;
         } else if (a[0] == '-' && a[1] != '\0') {
@@ -286,7 +294,7 @@ static int bsp_cli_compile(const char *name, int argc, char **argv)
         }
         m = bsp_model_from_quake_bsp(text, len, &err);
     } else if (bsp_q3_bsp_detect(text, len)) {
-        m = bsp_model_from_q3_bsp(text, len, &opt, &err);
+        m = bsp_model_from_q3_bsp(text, len, &opt, &q3opt, &err);
     } else {
         m = bsp_compile_map(text, len, &opt, &err);
     }
@@ -331,7 +339,7 @@ static bsp_model *bsp_cli_load(const char *path)
     if (bsp_quake_bsp_detect(bytes, len))
         m = bsp_model_from_quake_bsp(bytes, len, &err);
     else
-        m = bsp_model_from_q3_bsp(bytes, len, NULL, &err);
+        m = bsp_model_from_q3_bsp(bytes, len, NULL, NULL, &err);
     free(bytes);
     if (!m)
         fprintf(stderr, "bsphull: %s: %s (%s)\n", path, err.message, bsp_status_name(err.status));

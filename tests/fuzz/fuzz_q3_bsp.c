@@ -21,8 +21,10 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     bsp_compile_options o = bsp_default_compile_options();
     o.num_hulls = 2;
+    bsp_q3_options q3 = bsp_default_q3_options();
+    q3.patch_tolerance = 64; /* coarse facets: a crafted patch stays fast */
     bsp_error err;
-    bsp_model *m = bsp_model_from_q3_bsp(data, size, &o, &err);
+    bsp_model *m = bsp_model_from_q3_bsp(data, size, &o, &q3, &err);
     if (!m) {
         bsp_fuzz_check(err.status != BSP_OK && err.message[0] != '\0');
         return 0;
