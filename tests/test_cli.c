@@ -654,6 +654,50 @@ static void test_compile_errors(void **state)
     }
 }
 
+/* Compiled levels where a .bsph goes: a Quake BSP29 with its own hulls
+ * (qbsp's room.bsp answers as bsphull's compile of room.map does inside
+ * the room), import to a .bsph, a Half-Life BSP30's four hulls, a Quake 3
+ * level compiled on the fly, and the errors of each. */
+static void test_compiled_levels(void **state)
+{
+    (void)state;
+    assert_contents("data/room.bsp", "", "0 0 64\n0 0 -100\n256 256 100\n", "-1\n-2\n-2\n");
+    assert_contents("data/room.bsp", "--hull 1", "0 0 25\n0 0 23\n200 256 64\n210 256 64\n", "-1\n-2\n-1\n-2\n");
+    assert_contents("data/room.bsp", "--hull 2", "190 256 64\n195 256 64\n0 0 191\n0 0 193\n", "-1\n-2\n-1\n-2\n");
+    char path[512], args[1024], *out, *err;
+    temp_path(path, sizeof path, "ramps-hl.bsph");
+    snprintf(args, sizeof args, "import data/ramps-hl.bsp -o %s", path);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "submodels 1 hulls 4 planes 62 nodes 101 "));
+    free(out);
+    free(err);
+    snprintf(args, sizeof args, "info %s", path);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "submodel 0 hull 3 box -16,-16,-18:16,16,18 root "));
+    free(out);
+    free(err);
+    assert_int_equal(run("info data/q3dm6ish.bsp", NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "\nsubmodels 10\nhulls 3\n"));
+    free(out);
+    free(err);
+    assert_int_equal(run("import data/room.bsp -o x.bsph --hull -1,-1,-1:1,1,1", NULL, &out, &err), 2);
+    assert_non_null(strstr(err, "bsphull: import: data/room.bsp is a compiled Quake level: its hulls are the file's, "
+                                "--hull does not apply\n"));
+    free(out);
+    free(err);
+    assert_int_equal(run("compile data/q3dm6ish.bsp -o x.bsph --patch-tolerance 0", NULL, &out, &err), 2);
+    assert_non_null(strstr(err, "bsphull: compile: --patch-tolerance needs a distance 0.01..64\n"));
+    free(out);
+    free(err);
+    assert_int_equal(run("info /nonexistent.pk3:maps/x.bsp", NULL, &out, &err), 1);
+    assert_string_equal(err, "bsphull: /nonexistent.pk3: cannot open archive: No such file\n");
+    free(out);
+    free(err);
+    assert_int_equal(run("info data/door.map", NULL, &out, &err), 1); /* neither .bsph nor .bsp */
+    free(out);
+    free(err);
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -687,6 +731,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_compile_options),
         cmocka_unit_test(test_compile_verbose),
         cmocka_unit_test(test_compile_errors),
+        cmocka_unit_test(test_compiled_levels),
         cmocka_unit_test(test_compile_e1m1_against_brute_force),
     };
     int failed = cmocka_run_group_tests_name("cli", tests, NULL, NULL);
