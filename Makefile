@@ -22,7 +22,11 @@ FUZZ_SECONDS ?= 20
 
 WARN    = -Wall -Wextra -Wpedantic -Wstrict-prototypes -Wmissing-prototypes -Wshadow -Werror
 EXTRA   ?=
-CFLAGS  = -std=c11 $(OPT) -g $(WARN) -D_POSIX_C_SOURCE=200809L $(EXTRA)
+# The libraries are plain C11: src/runtime/file.c, the one file of theirs
+# that calls POSIX, asks for it itself. The tool (getline), tests,
+# benchmarks and the demo are programs around them and may use POSIX.
+CORE_CFLAGS = -std=c11 $(OPT) -g $(WARN) $(EXTRA)
+CFLAGS  = $(CORE_CFLAGS) -D_POSIX_C_SOURCE=200809L
 LIBFLAGS = -fvisibility=hidden
 DEPFLAGS = -MMD -MP
 LDLIBS  += -lm
@@ -91,15 +95,15 @@ deps-demo:
 # ---- library and tool --------------------------------------------------------
 $(BUILD)/obj/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
+	$(CC) $(CORE_CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -c $< -o $@
 
 $(BUILD)/pic/runtime/%.o: src/runtime/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
+	$(CC) $(CORE_CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(RUNTIME_INC) -DBSP_RUNTIME_SOURCE -fPIC -c $< -o $@
 
 $(BUILD)/obj/compile/%.o: src/compile/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
+	$(CC) $(CORE_CFLAGS) $(LIBFLAGS) $(DEPFLAGS) $(COMPILE_INC) -c $< -o $@
 
 $(BUILD)/obj/tool/%.o: src/tool/%.c
 	@mkdir -p $(@D)
@@ -114,13 +118,13 @@ $(COMPILE_STATIC): $(COMPILE_OBJ)
 	ar rcs $@ $^
 
 $(SHARED): $(RUNTIME_PIC)
-	$(CC) $(CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
+	$(CC) $(CORE_CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
 
 # The tool alone links libzip (Quake 3 levels inside .pk3 archives).
 ZIP_LIBS = $(shell pkg-config --libs libzip 2>/dev/null || echo -lzip)
 
 $(TOOL): $(BUILD)/obj/tool/cli.o $(LIBS_STATIC)
-	$(CC) $(CFLAGS) -o $@ $< $(LIBS_STATIC) $(ZIP_LIBS) $(LDLIBS)
+	$(CC) $(CORE_CFLAGS) -o $@ $< $(LIBS_STATIC) $(ZIP_LIBS) $(LDLIBS)
 
 # ---- tests -------------------------------------------------------------------
 # Tests reach internals of both sides (tests/support/ too).
@@ -207,14 +211,16 @@ $(RIVAL_BIN): tests/bench/rival.cpp $(BENCH_SUPPORT) $(LIBS_STATIC)
 	$(CXX) $(RIVAL_CXXFLAGS) $(DEPFLAGS) -o $@ $< $(BENCH_SUPPORT) $(LIBS_STATIC) $(RIVAL_LIBS) $(LDLIBS)
 
 # ---- fuzz --------------------------------------------------------------------
-FUZZ_CFLAGS = -std=c11 -O1 -g -D_POSIX_C_SOURCE=200809L $(COMPILE_INC) \
-              -fsanitize=fuzzer,address,undefined
+# Undefined behaviour stops a run (-fno-sanitize-recover) instead of being
+# printed while the fuzzer goes on. The targets may use tests/support.
+FUZZ_CFLAGS = -std=c11 -O1 -g $(COMPILE_INC) -Itests/support \
+              -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all
 fuzz:
 	@command -v clang >/dev/null || { echo "make fuzz needs clang: apt-get install -y clang"; exit 1; }
 	@mkdir -p $(BUILD)/fuzz
 	@for f in $(FUZZ_SRC); do \
 	  n=$$(basename $$f .c); \
-	  clang $(FUZZ_CFLAGS) -o $(BUILD)/fuzz/$$n $$f $(LIB_SRC) -lm || exit 1; \
+	  clang $(FUZZ_CFLAGS) -o $(BUILD)/fuzz/$$n $$f $(LIB_SRC) $(TEST_SUPPORT) -lm || exit 1; \
 	  mkdir -p $(BUILD)/fuzz/$$n.corpus; \
 	  seeds=tests/fuzz/seeds/$$n; [ -d $$seeds ] || seeds=; \
 	  echo "== $$n ($(FUZZ_SECONDS) s)"; \
@@ -250,9 +256,12 @@ example: all
 	@printf '0 0 64\n0 0 -100\n' | $(TOOL) contents $(BUILD)/room.bsph
 
 # ---- demo --------------------------------------------------------------------
-# demo/record.c, player.c and view.c are programs; the other demo/*.c are
-# archived into libdemo.a. tests/demo/test_*.c are cmocka programs run by
-# `make test` like the others, linked with the demo code, OSMesa and libpng.
+# The demo is built as a game is: it includes bsphull.h alone and links
+# libbsphull alone, and its level is a .bsph (demo/level.map compiled by
+# the tool with the point hull and the ball's box, embedded in the
+# programs). demo/record.c, player.c and view.c are programs; the other
+# demo/*.c are archived into libdemo.a. tests/demo/test_*.c are cmocka
+# programs linked with the demo code, OSMesa and libpng (make test-demo).
 DEMO_OUT      ?= demo/out
 DEMO_MAIN      = demo/record.c demo/player.c demo/view.c
 DEMO_SRC       = $(filter-out $(DEMO_MAIN),$(wildcard demo/*.c))
@@ -260,19 +269,23 @@ DEMO_OBJ       = $(DEMO_SRC:demo/%.c=$(BUILD)/demo/obj/%.o)
 DEMO_AR        = $(BUILD)/demo/libdemo.a
 DEMO_PROGS     = $(patsubst demo/%.c,$(BUILD)/demo/%,$(wildcard $(DEMO_MAIN)))
 DEMO_TEST_BIN  = $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/demo/test_*.c))
-DEMO_CFLAGS    = $(CFLAGS) $(DEPFLAGS) $(COMPILE_INC) -Idemo -I$(BUILD)/demo
+DEMO_CFLAGS    = $(CFLAGS) $(DEPFLAGS) -Iinclude -Idemo -I$(BUILD)/demo
+DEMO_BALL_HULL = -10,-10,-10:10,10,10
 PNG_LIBS       = $(shell pkg-config --libs libpng 2>/dev/null || echo -lpng)
 OSMESA_LIBS    = $(shell pkg-config --libs osmesa 2>/dev/null || echo -lOSMesa) $(PNG_LIBS)
 GLFW_LIBS      = $(shell pkg-config --libs glfw3 gl 2>/dev/null || echo -lglfw -lGL) $(PNG_LIBS)
 DEMO_TEST_LIBS = $(OSMESA_LIBS)
 
-# The level's text as a list of byte values for demo/level.c (od and sed
+# The level's .bsph as a list of byte values for demo/level.c (od and sed
 # are on every POSIX machine, xxd is not).
-$(BUILD)/demo/level_map.inc: demo/level.map
+$(BUILD)/demo/level.bsph: demo/level.map $(TOOL)
 	@mkdir -p $(@D)
+	$(TOOL) compile $< -o $@ --hull $(DEMO_BALL_HULL) > /dev/null
+
+$(BUILD)/demo/level_bsph.inc: $(BUILD)/demo/level.bsph
 	od -An -v -tu1 $< | sed 's/[0-9][0-9]*/&,/g' > $@.tmp && mv $@.tmp $@
 
-$(BUILD)/demo/obj/level.o: $(BUILD)/demo/level_map.inc
+$(BUILD)/demo/obj/level.o: $(BUILD)/demo/level_bsph.inc
 
 $(BUILD)/demo/obj/%.o: demo/%.c
 	@mkdir -p $(@D)
@@ -282,18 +295,18 @@ $(DEMO_AR): $(DEMO_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
-$(BUILD)/demo/record: demo/record.c $(DEMO_AR) $(LIBS_STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(LDLIBS)
+$(BUILD)/demo/record: demo/record.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(LDLIBS)
 
-$(BUILD)/demo/player: demo/player.c $(DEMO_AR) $(LIBS_STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(OSMESA_LIBS) $(LDLIBS)
+$(BUILD)/demo/player: demo/player.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(OSMESA_LIBS) $(LDLIBS)
 
-$(BUILD)/demo/view: demo/view.c $(DEMO_AR) $(LIBS_STATIC)
-	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(LIBS_STATIC) $(GLFW_LIBS) $(LDLIBS)
+$(BUILD)/demo/view: demo/view.c $(DEMO_AR) $(STATIC)
+	$(CC) $(DEMO_CFLAGS) -o $@ $< $(DEMO_AR) $(STATIC) $(GLFW_LIBS) $(LDLIBS)
 
 $(BUILD)/tests/demo/%.o: tests/demo/%.c
 	@mkdir -p $(@D)
-	$(CC) $(DEMO_CFLAGS) -Itests/support -DBSP_DEMO_BIN='"../$(BUILD)/demo"' -c $< -o $@
+	$(CC) $(DEMO_CFLAGS) -Itests/support -DDEMO_BIN='"../$(BUILD)/demo"' -c $< -o $@
 
 $(BUILD)/tests/demo/%: $(BUILD)/tests/demo/%.o $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC)
 	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(DEMO_AR) $(LIBS_STATIC) $(CMOCKA_LIBS) \

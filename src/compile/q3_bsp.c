@@ -194,9 +194,9 @@ static int bsp_q3_load_brushes(bsp_q3_reader *r, bsp_q3_bsp *q)
             return bsp_fail(r->err, BSP_ERR_NODE, 0,
                             "q3 bsp: brush %zu: sides %d..%d+%d out of range (%zu brush sides)", i,
                             (int)b->first_side, (int)b->first_side, (int)b->num_sides, q->num_sides);
-        if (b->num_sides > BSP_MAP_MAX_BRUSH_SIDES)
+        if (b->num_sides > BSP_MAX_BRUSH_SIDES)
             return bsp_fail(r->err, BSP_ERR_NODE, 0, "q3 bsp: brush %zu: %d sides, more than %d", i, (int)b->num_sides,
-                            BSP_MAP_MAX_BRUSH_SIDES);
+                            BSP_MAX_BRUSH_SIDES);
         if (b->shader < 0 || (size_t)b->shader >= q->num_shaders)
             return bsp_fail(r->err, BSP_ERR_NODE, 0, "q3 bsp: brush %zu: shader %d out of range (%zu shaders)", i,
                             (int)b->shader, q->num_shaders);

@@ -2,7 +2,8 @@
  * queries on them, one query per input line.
  *
  *   bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]...
- *                   [--seed N] [--verbose]
+ *                   [--seed N] [--verbose] [--no-faces] [--no-entities]
+ *                   [--no-patches] [--patch-tolerance T]
  *   bsphull import LEVEL.bsp -o OUT.bsph
  *   bsphull info OUT.bsph
  *   bsphull contents OUT.bsph [--hull I] [--submodel S] < "x y z"
@@ -43,6 +44,7 @@
 static const char bsp_cli_usage_text[] =
     "usage:\n"
     "  bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]... [--seed N] [--verbose]\n"
+    "                  [--no-faces] [--no-entities]\n"
     "      default hulls: point; -16,-16,-24:16,16,32; -32,-32,-24:32,32,64\n"
     "      (given --hull boxes replace the box hulls; hull 0 is always the point hull)\n"
     "      IN may also be a Quake 3 .bsp (IBSP 46/47, brushes compiled for the hulls) or\n"
@@ -264,6 +266,10 @@ static int bsp_cli_compile(const char *name, int argc, char **argv)
                 return bsp_cli_usage("%s: --patch-tolerance needs a distance 0.01..64", name);
         } else if (strcmp(a, "--verbose") == 0 || strcmp(a, "-v") == 0) {
             opt.verbose = 1;
+        } else if (strcmp(a, "--no-faces") == 0) {
+            opt.store_faces = 0;
+        } else if (strcmp(a, "--no-entities") == 0) {
+            opt.store_entities = 0;
         } else if (a[0] == '-' && a[1] != '\0') {
             return bsp_cli_usage("%s: unknown option '%s'", name, a);
         } else if (!in) {
@@ -387,6 +393,8 @@ static int bsp_cli_info(int argc, char **argv)
     printf("planes %d\n", info.num_planes);
     printf("nodes %d\n", info.num_nodes);
     printf("dropped_brushes %d\n", info.dropped_brushes);
+    printf("entities %d\n", info.num_entities);
+    printf("faces %zu\n", info.num_faces);
     /* one stack slot per node is always enough for a tree walk */
     int32_t *stack = malloc(((size_t)info.num_nodes + 1) * sizeof *stack);
     unsigned char *seen = malloc((size_t)info.num_planes + 1);
