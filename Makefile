@@ -8,6 +8,7 @@
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
 #   make soak       long property runs (tests/soak/soak_*.c), name=value lines
+#   make coverage   the suite built with --coverage; line and branch coverage of src/
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen
 #   make install    PREFIX=/usr/local DESTDIR= : headers, libs, tool, .pc files
@@ -63,7 +64,7 @@ COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all test test-demo check bench bench-deps fuzz soak example demo install clean deps deps-demo
+.PHONY: all test test-demo check bench bench-deps fuzz soak coverage example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
@@ -169,6 +170,24 @@ test-demo: deps-demo
 check: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT=-O1 \
 	  EXTRA="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" test
+
+# ---- coverage ------------------------------------------------------------------
+# The suite at -O0 with gcov instrumentation (build-cov/), then gcovr's
+# line and branch counts of src/ (branches the compiler adds for itself,
+# such as unreachable exception edges, left out). README names what stays
+# uncovered and why.
+GCOVR_FLAGS  = --root . --filter 'src/' --exclude-unreachable-branches --exclude-throw-branches
+COV_TEST_BIN = $(TEST_SRC:tests/%.c=build-cov/tests/%)
+
+coverage: deps
+	$(call need_pkgs,gcovr)
+	@find build-cov -name '*.gcda' -delete 2>/dev/null || true
+	@$(MAKE) --no-print-directory BUILD=build-cov OPT=-O0 EXTRA="--coverage" all $(COV_TEST_BIN)
+	@$(call run_tests,$(COV_TEST_BIN)); \
+	if [ $$failed -ne 0 ]; then echo "$$failed test program(s) failed"; exit 1; fi
+	gcovr $(GCOVR_FLAGS) --sort-percentage build-cov
+	gcovr $(GCOVR_FLAGS) --branches --sort-percentage build-cov
+	@gcovr $(GCOVR_FLAGS) --print-summary build-cov | tail -3
 
 # ---- bench -------------------------------------------------------------------
 # Each tests/bench/bench_*.c is a program printing name=value lines; they
@@ -335,7 +354,7 @@ install: all
 	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull_compile.pc
 
 clean:
-	rm -rf build build-san demo/out
+	rm -rf build build-san build-cov demo/out
 
 # Header dependencies written by -MMD.
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)

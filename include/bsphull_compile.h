@@ -99,7 +99,6 @@ BSP_API bsp_model *bsp_model_from_q3_bsp(const void *bytes, size_t len, const bs
 /// socket is written to as a stream. A directory or a link to nothing gives
 /// BSP_ERR_IO.
 BSP_API int bsp_model_save(const bsp_model *m, const char *path, bsp_error *err);
-/// Reads and fully validates a .bsph file.
 /// Serialises to a fresh buffer (free with bsp_free); returns its size or 0.
 BSP_API size_t bsp_model_to_memory(const bsp_model *m, void **out, bsp_error *err);
 

@@ -28,7 +28,6 @@
  * all lanes (a branching step measured 4x slower). */
 #include "model.h"
 
-#include <assert.h>
 #include <math.h>
 
 #define BSP_QUERY_LANES 8 /* as many as BSP_LANE_STEP lines below */
@@ -54,8 +53,8 @@ static inline int32_t bsp_walk(const bsp_qnode *q, int32_t n, const float p[3])
 
 int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
+    /* misuse answers SOLID in every build, as the header says */
     int usable = p && bsp_model_owns_hull(m, h);
-    assert(usable);
     if (!usable || !bsp_finite3(p))
         return BSP_CONTENTS_SOLID;
     return bsp_walk(m->qnodes, h->root, p);
@@ -93,7 +92,6 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
 void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h, const float *points, size_t n, int *out)
 {
     int usable = bsp_model_owns_hull(m, h);
-    assert(usable && (points || !n) && (out || !n));
     if (!out)
         return;
     if (!usable || !points) {

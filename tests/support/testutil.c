@@ -1,6 +1,7 @@
 #include "testutil.h"
 
 #include "bsphull.h"
+#include "bsphull_compile.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -115,4 +116,20 @@ char *bsp_test_read_file(const char *path, size_t *len)
     if (len)
         *len = n;
     return buf;
+}
+
+bsp_model *bsp_test_compile_file(const char *path)
+{
+    size_t len;
+    char *text = bsp_test_read_file(path, &len);
+    if (!text) {
+        printf("%s: cannot read\n", path);
+        return NULL;
+    }
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    if (!m)
+        printf("%s: %s\n", path, err.message);
+    free(text);
+    return m;
 }
