@@ -10,6 +10,7 @@
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
 #   make soak       long property runs (tests/soak/soak_*.c), name=value lines
+#   make test-levels   every OpenArena level (installs openarena-data) against brute force
 #   make coverage   the suite built with --coverage; line and branch coverage of src/
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen into demo/out/demo.mp4
@@ -66,7 +67,7 @@ COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all deps-pk3 test test-demo check bench bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
+.PHONY: all deps-pk3 test test-demo test-levels check bench bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
@@ -336,6 +337,25 @@ soak: all $(SOAK_BIN)
 	  echo "== $$s"; (cd tests && ../$$s) || failed=$$((failed+1)); \
 	done; \
 	if [ $$failed -ne 0 ]; then echo "$$failed soak program(s) failed"; exit 1; fi
+
+# ---- test-levels --------------------------------------------------------------
+# Every level of Debian's openarena-data (GPL), patches included: the .bsp
+# files of its .pk3 archives, later archives replacing earlier ones as the
+# game loads them, each compiled with the default hulls and checked in
+# every hull against brute force over the same brushes and facets
+# (tests/soak/levels_q3.c): LEVELS_POINTS points and LEVELS_SWEEPS sweeps
+# per hull, one name=value line per level.
+OA_DIR        ?= /usr/share/games/openarena/baseoa
+LEVELS_POINTS ?= 2000
+LEVELS_SWEEPS ?= 300
+
+test-levels: all $(BUILD)/soak/levels_q3
+	$(call need_pkgs,openarena-data unzip)
+	@rm -rf $(BUILD)/levels && mkdir -p $(BUILD)/levels
+	@for p in $(OA_DIR)/*.pk3; do \
+	  unzip -qq -o -j $$p 'maps/*.bsp' -d $(BUILD)/levels 2>/dev/null || true; \
+	done
+	$(BUILD)/soak/levels_q3 $(LEVELS_POINTS) $(LEVELS_SWEEPS) $(BUILD)/levels/*.bsp
 
 # ---- example -------------------------------------------------------------------
 example: all

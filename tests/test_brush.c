@@ -688,6 +688,96 @@ static void test_contents_rules(void **state)
 
 /* ---- splitting --------------------------------------------------------------------------- */
 
+/* Every piece bsp_brush_split returns is closed by its own planes (the
+ * tree build trusts them: brush.c, bsp_brush_open): faces made again from
+ * the planes alone stay within 1e-3 of the piece. Rotated boxes and
+ * wedges cut next to a corner or an edge by planes 1e-5 to 1e-3 inside,
+ * both thick-plane widths the build splits with. */
+static void test_brush_split_pieces_are_closed(void **state)
+{
+    (void)state;
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 11);
+    long pieces = 0, thin = 0;
+    for (int iter = 0; iter < 3000; iter++) {
+        bsp_plane_pool pool;
+        bsp_plane_pool_init(&pool);
+        /* a box or a wedge (one face turned), rotated about a random axis */
+        double ax[3] = {bsp_test_rng_uniform(&r, -1, 1), bsp_test_rng_uniform(&r, -1, 1), bsp_test_rng_uniform(&r, -1, 1)};
+        bsp_normalize3(ax);
+        double ang = bsp_test_rng_uniform(&r, 0, 3.14159), ca = cos(ang), sa = sin(ang);
+        bsp_dplane pl[6];
+        for (int i = 0; i < 6; i++) {
+            double n[3] = {0, 0, 0}, o[3];
+            n[i / 2] = i % 2 ? 1 : -1;
+            if (i == 5 && (iter & 1)) {
+                n[0] = bsp_test_rng_uniform(&r, -0.9, 0.9);
+                bsp_normalize3(n);
+            }
+            /* Rodrigues rotation of n about ax */
+            double d = bsp_dot3(ax, n), c[3];
+            bsp_cross3(ax, n, c);
+            for (int k = 0; k < 3; k++)
+                o[k] = n[k] * ca + c[k] * sa + ax[k] * d * (1 - ca);
+            bsp_normalize3(o);
+            memcpy(pl[i].normal, o, sizeof o);
+            pl[i].dist = 32 + 2800 * bsp_dot3(o, (double[3]){1, 0.3, 0.2});
+        }
+        bsp_brush *b;
+        int defect;
+        assert_int_equal(bsp_brush_from_planes(pl, 6, BSP_CONTENTS_SOLID, &pool, &b, &defect), BSP_OK);
+        if (!b) {
+            bsp_plane_pool_free(&pool);
+            continue;
+        }
+        /* a splitter just inside a vertex, or an edge's midpoint */
+        double v[64][3], p[3];
+        int nv = bsp_brush_vertices(b, v, 64);
+        nv = nv > 64 ? 64 : nv;
+        int a = bsp_test_rng_int(&r, 0, nv - 1), e = bsp_test_rng_int(&r, 0, nv - 1);
+        double t = iter % 3 ? 0 : 0.5;
+        for (int k = 0; k < 3; k++)
+            p[k] = v[a][k] + t * (v[e][k] - v[a][k]);
+        double n[3] = {bsp_test_rng_uniform(&r, -1, 1), bsp_test_rng_uniform(&r, -1, 1), bsp_test_rng_uniform(&r, -1, 1)};
+        bsp_normalize3(n);
+        double inside = pow(10, bsp_test_rng_uniform(&r, -5, -3));
+        /* the vertex on the back side: the piece behind is the corner */
+        double lo, hi;
+        bsp_dplane probe = {{n[0], n[1], n[2]}, bsp_dot3(n, p)};
+        bsp_brush_plane_range(b, &probe, &lo, &hi);
+        if (hi - 0 < -lo)
+            for (int k = 0; k < 3; k++)
+                n[k] = -n[k];
+        int32_t sp = bsp_plane_pool_find(&pool, n, bsp_dot3(n, p) + inside);
+        assert_true(sp >= 0);
+        double eps = iter & 2 ? BSP_FACE_EPSILON : BSP_ON_EPSILON;
+        bsp_brush *f, *k;
+        assert_int_equal(bsp_brush_split(b, sp, &pool, eps, &f, &k), BSP_OK);
+        bsp_brush *part[2] = {f, k};
+        for (int s = 0; s < 2; s++) {
+            if (!part[s])
+                continue;
+            pieces++;
+            bsp_brush *c = bsp_brush_copy(part[s]);
+            assert_non_null(c);
+            assert_int_equal(bsp_brush_make_faces(c, &pool, &defect), BSP_OK);
+            thin += defect == BSP_BRUSH_NO_VOLUME;
+            for (int q = 0; q < 3; q++)
+                if (c->num_sides == 0 || c->mins[q] < part[s]->mins[q] - 0.05 || c->maxs[q] > part[s]->maxs[q] + 0.05)
+                    fail_msg("case %d: piece %d (%d sides, %.9g..%.9g on axis %d) is not closed by its planes: "
+                             "they reach %.9g..%.9g (%d sides)",
+                             iter, s, part[s]->num_sides, part[s]->mins[q], part[s]->maxs[q], q, c->mins[q],
+                             c->maxs[q], c->num_sides);
+            bsp_brush_free(c);
+            bsp_brush_free(part[s]);
+        }
+        bsp_brush_free(b);
+        bsp_plane_pool_free(&pool);
+    }
+    printf("split: %ld pieces closed by their planes, %ld of them thinner than 1e-3\n", pieces, thin);
+    assert_true(pieces > 1000 && thin > 100);
+}
+
 static void test_brush_split(void **state)
 {
     (void)state;
@@ -1042,6 +1132,7 @@ int main(void)
         cmocka_unit_test(test_brush_degenerate_and_unbounded),
         cmocka_unit_test(test_contents_rules),
         cmocka_unit_test(test_brush_split),
+        cmocka_unit_test(test_brush_split_pieces_are_closed),
         cmocka_unit_test(test_expand_axial_box_sign_convention),
         cmocka_unit_test(test_expand_property_matches_separating_axes),
         cmocka_unit_test(test_expand_allocation_failures),

@@ -15,8 +15,10 @@
 
 #include "brush.h"
 #include "brute.h"
+#include "brute_level.h"
 #include "bytes.h"
 #include "q3_bsp.h"
+#include "q3_map.h"
 #include "testutil.h"
 
 #define BSP_Q3_TEST_LEVEL "data/q3dm6ish.bsp"
@@ -27,75 +29,6 @@ static unsigned char *bsp_q3_read(const char *path, size_t *len)
     if (!d)
         fail_msg("cannot read %s (tests run from tests/)", path);
     return (unsigned char *)d;
-}
-
-/* The colliding brushes of the file as .map text, sides as three points
- * on each plane (built here another way than the reader does: u = n x a
- * for the axis a least along n, v = n x u), solid brushes textured
- * "q3solid", player clip "clip": the input of brute force (brute.h), which
- * re-derives the planes itself and shares nothing with the compiler. One
- * entity per model that has such brushes; sub_of[k] = the model of the
- * k-th entity after the world. */
-static char *bsp_q3_as_map(const bsp_q3_bsp *q, size_t *len, int *sub_of, int *num_subs)
-{
-    size_t cap = 1 << 20, n = 0;
-    char *t = malloc(cap);
-    assert_non_null(t);
-    *num_subs = 0;
-    for (size_t m = 0; m < q->num_models; m++) {
-        int any = 0;
-        for (int32_t i = 0; i < q->models[m].num_brushes; i++) {
-            const bsp_q3_brush *b = &q->brushes[q->models[m].first_brush + i];
-            uint32_t f = q->shaders[b->shader].content_flags;
-            if (!(f & (BSP_Q3_CONTENTS_SOLID | BSP_Q3_CONTENTS_PLAYERCLIP)))
-                continue;
-            if (!any) {
-                if (m > 0)
-                    sub_of[(*num_subs)++] = (int)m;
-                any = 1;
-                n += (size_t)snprintf(t + n, cap - n, "{\n\"classname\" \"%s\"\n", m == 0 ? "worldspawn" : "func_wall");
-            }
-            n += (size_t)snprintf(t + n, cap - n, "{\n");
-            for (int32_t k = 0; k < b->num_sides; k++) {
-                const bsp_q3_plane *pl = &q->planes[q->sides[b->first_side + k].plane];
-                double nv[3] = {pl->normal[0], pl->normal[1], pl->normal[2]};
-                double l = sqrt(nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2]);
-                for (int j = 0; j < 3; j++)
-                    nv[j] /= l;
-                int ax = 0;
-                for (int j = 1; j < 3; j++)
-                    if (fabs(nv[j]) < fabs(nv[ax]))
-                        ax = j;
-                double e[3] = {0, 0, 0}, u[3], v[3], p1[3];
-                e[ax] = 1;
-                u[0] = nv[1] * e[2] - nv[2] * e[1];
-                u[1] = nv[2] * e[0] - nv[0] * e[2];
-                u[2] = nv[0] * e[1] - nv[1] * e[0];
-                l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-                for (int j = 0; j < 3; j++)
-                    u[j] /= l;
-                v[0] = nv[1] * u[2] - nv[2] * u[1];
-                v[1] = nv[2] * u[0] - nv[0] * u[2];
-                v[2] = nv[0] * u[1] - nv[1] * u[0];
-                for (int j = 0; j < 3; j++)
-                    p1[j] = nv[j] * pl->dist;
-                n += (size_t)snprintf(t + n, cap - n, "( %.17g %.17g %.17g ) ( %.17g %.17g %.17g ) ( %.17g %.17g %.17g ) %s 0 0 0 1 1\n",
-                                      p1[0] + 128 * u[0], p1[1] + 128 * u[1], p1[2] + 128 * u[2], p1[0], p1[1], p1[2],
-                                      p1[0] + 128 * v[0], p1[1] + 128 * v[1], p1[2] + 128 * v[2],
-                                      (f & BSP_Q3_CONTENTS_SOLID) ? "q3solid" : "clip");
-                if (cap - n < 4096) {
-                    cap *= 2;
-                    t = realloc(t, cap);
-                    assert_non_null(t);
-                }
-            }
-            n += (size_t)snprintf(t + n, cap - n, "}\n");
-        }
-        if (any)
-            n += (size_t)snprintf(t + n, cap - n, "}\n");
-    }
-    *len = n;
-    return t;
 }
 
 /* Every hull of every model with brushes at n points each against brute
@@ -121,7 +54,10 @@ static void test_level_against_brute_force(void **state)
     assert_int_equal(info.dropped_brushes, 0);
     size_t tlen;
     int sub_of[64], nsubs;
-    char *text = bsp_q3_as_map(&q, &tlen, sub_of, &nsubs);
+    bsp_q3_map_counts mc;
+    assert_true(q.num_models <= 64);
+    char *text = bsp_q3_models_as_map(&q, 1, bsp_default_q3_options().patch_tolerance, &tlen, sub_of, &nsubs, &mc);
+    assert_non_null(text);
     bsp_brute *brute = bsp_brute_create(text, tlen);
     assert_non_null(brute);
     assert_int_equal(brute->num_dropped, 0);
@@ -435,6 +371,202 @@ static void test_patches_follow_the_curve(void **state)
     free(d);
 }
 
+/* ---- oa_ctf2 and its patches against brute force ------------------------------------ */
+
+/* OpenArena's oa_ctf2 as the reader compiles it (default hulls, patches at
+ * the default tolerance), in every hull, against brute force over the same
+ * brushes and facets (tests/support/q3_map.c writes them as .map prisms
+ * another way than the reader): the checks of tests/test_fidelity.c
+ * (brute_level.h). And the segment on which a line sweep stopped in
+ * mid-air, 6.5 units from any facet, when a leaf between two facet planes
+ * 2.2e-6 apart in normal became a sliver in the float model (brush.h,
+ * BSP_POOL_FACE_NORMAL_EPS): it now stops at a facet. */
+static void test_patch_level_against_brute_force(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *d = bsp_q3_read("data/oa_ctf2.bsp", &len);
+    bsp_q3_bsp q;
+    bsp_error err;
+    assert_int_equal(bsp_q3_bsp_read(d, len, &q, &err), BSP_OK);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_q3_options q3 = bsp_default_q3_options();
+    bsp_model *m = bsp_q3_bsp_model(&q, &o, &q3, &err);
+    if (!m)
+        fail_msg("compile failed: %s", err.message);
+    size_t tlen;
+    bsp_q3_map_counts mc;
+    char *text = bsp_q3_world_as_map(&q, 1, q3.patch_tolerance, &tlen, &mc);
+    assert_non_null(text);
+    bsp_brute *brute = bsp_brute_create(text, tlen);
+    assert_non_null(brute);
+
+    const float a[3] = {2828.1550f, 691.2800f, 379.9790f}, b[3] = {2838.6310f, 693.0800f, 385.5470f};
+    const bsp_hull *h0 = bsp_model_hull(m, 0, 0);
+    bsp_trace t = bsp_trace_line(m, h0, a, b);
+    double da = 0, db = 0, p[3], box[2][3] = {{-0.01, -0.01, -0.01}, {0.01, 0.01, 0.01}};
+    for (int k = 0; k < 3; k++) {
+        da += t.plane.normal[k] * (double)a[k];
+        db += t.plane.normal[k] * (double)b[k];
+    }
+    da -= t.plane.dist;
+    db -= t.plane.dist;
+    for (int k = 0; k < 3; k++)
+        p[k] = a[k] + da / (da - db) * ((double)b[k] - a[k]);
+    printf("oa_ctf2: the segment of the phantom stops at fraction %.7g (was 0.0505573), its plane crossed at "
+           "(%.4f %.4f %.4f)\n",
+           (double)t.fraction, p[0], p[1], p[2]);
+    assert_true(t.fraction > 0.6f && t.fraction < 0.63f);
+    assert_int_not_equal(bsp_brute_contents(brute, 0, box[0], box[1], p, NULL), BSP_CONTENTS_EMPTY);
+
+    bsp_level_counts st;
+    memset(&st, 0, sizeof st);
+    char msg[1024];
+    bsp_check_level_model("data/oa_ctf2.bsp", 5, m, &o, text, tlen, 4000, 600, 1, &st, msg, sizeof msg);
+    printf("oa_ctf2: %d brushes, %d patches (%ld facets); %ld (point, hull) pairs and %ld sweeps against brute "
+           "force, %ld disagree\n",
+           mc.brushes, mc.patches, mc.facets, st.points, st.sweeps.traces, st.disagreements);
+    if (st.disagreements)
+        fail_msg("%ld disagreements, the first: %s", st.disagreements, msg);
+    assert_true(mc.patches > 40 && mc.facets > 1000);
+    assert_true(st.box_solid > 500 && st.box_empty > 500 && st.nested > 500 && st.point_solid > 100);
+    assert_true(st.sweeps.hits > 300 && st.sweeps.start_solid > 300 && st.sweeps.all_solid > 50);
+    bsp_brute_free(brute);
+    free(text);
+    bsp_model_free(m);
+    bsp_q3_bsp_free(&q);
+    free(d);
+}
+
+/* ---- a hand-made IBSP 46 / 47 level ---------------------------------------------------- */
+
+/* A room (six brushes 16 thick around x, y [-256, 256], z [0, 256]) and a
+ * patch: a 5 x 3 arch across it (x -200..200, crown z 160), solid, as an IBSP file of `version` with
+ * the seven lumps collision reads filled and the other ten empty. Quake 3
+ * (46) and Wolfenstein: Enemy Territory (47) share these lumps' layout
+ * (ET's tools write the same dbrush_t, dbrushside_t, dsurface_t). */
+static unsigned char *bsp_q3_room(int version, size_t *len)
+{
+    enum { NB = 6, NS = 36, NV = 15 };
+    unsigned char *d = calloc(1, 8 + 17 * 8 + 2 * 72 + NS * 16 + NB * 12 + NS * 8 + NV * 44 + 104 + 40);
+    assert_non_null(d);
+    size_t at = 8 + 17 * 8;
+    memcpy(d, "IBSP", 4);
+    bsp_put_i32(d + 4, version);
+#define BSP_Q3_ROOM_LUMP(i, bytes)                                                                                   \
+    do {                                                                                                             \
+        bsp_put_i32(d + 8 + 8 * (i), (int32_t)at);                                                                   \
+        bsp_put_i32(d + 12 + 8 * (i), (int32_t)(bytes));                                                             \
+    } while (0)
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_SHADERS, 2 * 72);
+    const char *names[2] = {"textures/base_wall/concrete", "textures/base_wall/arch"};
+    for (int i = 0; i < 2; i++, at += 72) {
+        memcpy(d + at, names[i], strlen(names[i]));
+        bsp_put_i32(d + at + 68, (int32_t)BSP_Q3_CONTENTS_SOLID);
+    }
+    /* brush b (0..5): the slab outside face b/2 (x, y, z), low or high side */
+    const double lo[3] = {-256, -256, 0}, hi[3] = {256, 256, 256};
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_PLANES, NS * 16);
+    for (int b = 0; b < NB; b++) {
+        int axis = b / 2, high = b % 2;
+        double mins[3], maxs[3];
+        for (int k = 0; k < 3; k++) {
+            mins[k] = lo[k] - 16;
+            maxs[k] = hi[k] + 16;
+        }
+        if (high)
+            mins[axis] = hi[axis];
+        else
+            maxs[axis] = lo[axis];
+        for (int s = 0; s < 6; s++, at += 16) {
+            int k = s / 2;
+            bsp_put_f32(d + at + 4 * k, s % 2 ? 1.0f : -1.0f);
+            bsp_put_f32(d + at + 12, s % 2 ? (float)maxs[k] : (float)-mins[k]);
+        }
+    }
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_BRUSHES, NB * 12);
+    for (int b = 0; b < NB; b++, at += 12) {
+        bsp_put_i32(d + at, 6 * b);
+        bsp_put_i32(d + at + 4, 6);
+    }
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_BRUSHSIDES, NS * 8);
+    for (int s = 0; s < NS; s++, at += 8)
+        bsp_put_i32(d + at, s);
+    /* the arch: columns u along x, rows v along y; z rises to 192 mid-span */
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_DRAWVERTS, NV * 44);
+    for (int v = 0; v < 3; v++)
+        for (int u = 0; u < 5; u++, at += 44) {
+            bsp_put_f32(d + at, (float)(-200 + 100 * u));
+            bsp_put_f32(d + at + 4, (float)(-64 + 64 * v));
+            bsp_put_f32(d + at + 8, (float)(u == 0 || u == 4 ? 0 : u == 2 ? 160 : 192));
+        }
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_SURFACES, 104);
+    bsp_put_i32(d + at, 1);
+    bsp_put_i32(d + at + 8, BSP_Q3_SURFACE_PATCH);
+    bsp_put_i32(d + at + 16, NV);
+    bsp_put_i32(d + at + 96, 5);
+    bsp_put_i32(d + at + 100, 3);
+    at += 104;
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_MODELS, 40);
+    for (int k = 0; k < 3; k++) {
+        bsp_put_f32(d + at + 4 * k, (float)(lo[k] - 16));
+        bsp_put_f32(d + at + 12 + 4 * k, (float)(hi[k] + 16));
+    }
+    bsp_put_i32(d + at + 28, 1);
+    bsp_put_i32(d + at + 36, NB);
+    at += 40;
+#undef BSP_Q3_ROOM_LUMP
+    *len = at;
+    return d;
+}
+
+/* tests/data/room47.bsp is bsp_q3_room(47) (so that the tool can be shown
+ * an Enemy Territory file); both versions read and compile to the same
+ * model, and the arch blocks. */
+static void test_hand_made_versions(void **state)
+{
+    (void)state;
+    size_t len46, len47, flen;
+    unsigned char *d46 = bsp_q3_room(46, &len46), *d47 = bsp_q3_room(47, &len47);
+    unsigned char *file = bsp_q3_read("data/room47.bsp", &flen);
+    assert_int_equal(flen, len47);
+    assert_memory_equal(file, d47, len47);
+    bsp_error err;
+    bsp_model *m[2];
+    for (int i = 0; i < 2; i++) {
+        bsp_q3_bsp q;
+        assert_int_equal(bsp_q3_bsp_read(i ? d47 : d46, i ? len47 : len46, &q, &err), BSP_OK);
+        assert_int_equal(q.version, i ? 47 : 46);
+        assert_int_equal((int)q.num_brushes, 6);
+        assert_int_equal((int)q.num_surfaces, 1);
+        m[i] = bsp_q3_bsp_model(&q, NULL, NULL, &err);
+        if (!m[i])
+            fail_msg("compile failed: %s", err.message);
+        bsp_q3_bsp_free(&q);
+    }
+    bsp_model_info a = bsp_model_get_info(m[0]), b = bsp_model_get_info(m[1]);
+    assert_int_equal(a.num_nodes, b.num_nodes);
+    assert_int_equal(a.num_planes, b.num_planes);
+    /* inside the room empty, in a wall solid; a drop onto the arch stops
+     * on its crown (z 160 at x = 0, where its two pieces meet and a facet
+     * corner lies on the curve), half the facet's thickness and the skin
+     * above it */
+    const float in[3] = {0, 0, 240}, wall[3] = {0, 0, -8}, below[3] = {0, 0, 100};
+    for (int i = 0; i < 2; i++) {
+        const bsp_hull *h = bsp_model_hull(m[i], 0, 0);
+        assert_int_equal(bsp_point_contents(m[i], h, in), BSP_CONTENTS_EMPTY);
+        assert_int_equal(bsp_point_contents(m[i], h, wall), BSP_CONTENTS_SOLID);
+        bsp_trace t = bsp_trace_line(m[i], h, in, below);
+        assert_true(t.fraction > 0 && t.fraction < 1);
+        assert_true(t.end[2] >= 160 + BSP_Q3_PATCH_HALF_THICKNESS && t.end[2] <= 160.1f);
+    }
+    bsp_model_free(m[0]);
+    bsp_model_free(m[1]);
+    free(file);
+    free(d46);
+    free(d47);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -442,6 +574,8 @@ int main(void)
         cmocka_unit_test(test_contents_class),
         cmocka_unit_test(test_structural_errors),
         cmocka_unit_test(test_patches_follow_the_curve),
+        cmocka_unit_test(test_patch_level_against_brute_force),
+        cmocka_unit_test(test_hand_made_versions),
     };
     return cmocka_run_group_tests_name("q3_bsp", tests, NULL, NULL);
 }

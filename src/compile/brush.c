@@ -1199,6 +1199,52 @@ static int bsp_brush_part_face(const bsp_brush *b, int i, int32_t keep, const bs
     return BSP_OK;
 }
 
+/* The build trusts a piece's planes: one whose every plane is a splitter
+ * fills its region. A piece thinner than the thick plane can lose sides
+ * whose faces on it have no area although their planes still close it,
+ * and then its planes enclose far more than it: on OpenArena's
+ * oa_rpg3dm2, with its patches, a sliver of a brush 1.2e-5 thick kept 4
+ * sides, planes of an unbounded wedge, and filled a leaf 87 units from
+ * any brush. So a thin piece's faces are made again from its planes alone;
+ * when they reach more than BSP_ON_EPSILON past its windings, *open is 1
+ * (and the split is refused: the fragment stays whole on one side, the
+ * part across going over as bsp_split_work says). Returns BSP_OK or
+ * BSP_ERR_NOMEM. */
+static int bsp_brush_open(const bsp_brush *b, const bsp_plane_pool *pool, int *open)
+{
+    *open = 0;
+    double width = HUGE_VAL;
+    for (int i = 0; i < b->num_sides; i++) {
+        double dmin, dmax;
+        bsp_brush_plane_range(b, &pool->planes[b->sides[i].plane], &dmin, &dmax);
+        width = fmin(width, -dmin);
+    }
+    if (width >= BSP_ON_EPSILON)
+        return BSP_OK;
+    bsp_brush *c = bsp_brush_copy(b);
+    int defect;
+    if (!c || bsp_brush_make_faces(c, pool, &defect) != BSP_OK) {
+        bsp_brush_free(c);
+        return BSP_ERR_NOMEM;
+    }
+    double mins[3], maxs[3];
+    for (int k = 0; k < 3; k++) {
+        mins[k] = HUGE_VAL;
+        maxs[k] = -HUGE_VAL;
+    }
+    for (int i = 0; i < b->num_sides; i++)
+        for (int j = 0; j < b->sides[i].winding->num_points; j++)
+            for (int k = 0; k < 3; k++) {
+                mins[k] = fmin(mins[k], b->sides[i].winding->points[j][k]);
+                maxs[k] = fmax(maxs[k], b->sides[i].winding->points[j][k]);
+            }
+    *open = c->num_sides == 0 || defect == BSP_BRUSH_UNBOUNDED;
+    for (int k = 0; k < 3 && !*open; k++)
+        *open = c->mins[k] < mins[k] - BSP_ON_EPSILON || c->maxs[k] > maxs[k] + BSP_ON_EPSILON;
+    bsp_brush_free(c);
+    return BSP_OK;
+}
+
 int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
                     double eps, bsp_brush **front, bsp_brush **back)
 {
@@ -1305,7 +1351,11 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
     bs->winding = cap;
     cap = NULL;
     part[1]->num_sides++;
-    if (part[0]->num_sides < 4 || part[1]->num_sides < 4) {
+    int open[2] = {0, 0};
+    if (part[0]->num_sides >= 4 && part[1]->num_sides >= 4 &&
+        (bsp_brush_open(part[0], pool, &open[0]) != BSP_OK || bsp_brush_open(part[1], pool, &open[1]) != BSP_OK))
+        goto nomem;
+    if (part[0]->num_sides < 4 || part[1]->num_sides < 4 || open[0] || open[1]) {
         bsp_brush_free(part[0]);
         bsp_brush_free(part[1]);
         return BSP_OK;

@@ -101,12 +101,15 @@
  *   in the point hull is solid in every box hull;
  * - a sweep that starts in solid reports all_solid exactly when the brushes
  *   (grown or shrunk by tol) hold the whole segment.
- * The build keeps this with three rules (compile.c, brush.c): a fragment
+ * The build keeps this with four rules (compile.c, brush.c): a fragment
  * crossing a splitter by less than the thick plane stays whole on its side
  * and the part across goes to the other side as an exact sliver; a piece
- * keeps every side whose plane still bounds it, however thin it is; and a
- * side marked hidden is checked against the fragments actually in the
- * region before a leaf trusts it.
+ * keeps every side whose plane still bounds it, however thin it is; a
+ * piece thinner than the thick plane whose own planes reach more than
+ * BSP_ON_EPSILON past it (sides lost because their faces on it have no
+ * area) is not split off at all (bsp_brush_split); and a side marked
+ * hidden is checked against the fragments actually in the region before a
+ * leaf trusts it.
  * Those rules make the tree exact in double. The model's planes are
  * floats, good to ~1.8e-4 at 3,000 units from the origin, and two planes
  * at an angle theta that both bound a leaf move their crossing line by up
@@ -299,8 +302,9 @@ int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs
 /* Splits b by pool plane `plane` (FAQ 1.9 for each face and its visible
  * parts, plus the cap face on the plane, marked BSP_SIDE_USED; an open side
  * left without visible parts becomes BSP_SIDE_HIDDEN). When the plane cuts
- * both sides by more than eps, *front and *back are the two pieces;
- * otherwise both are NULL. Returns BSP_OK or BSP_ERR_NOMEM. */
+ * both sides by more than eps and each piece is closed by its own planes
+ * (a piece thinner than BSP_ON_EPSILON is checked), *front and *back are
+ * the two pieces; otherwise both are NULL. Returns BSP_OK or BSP_ERR_NOMEM. */
 int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
                     double eps, bsp_brush **front, bsp_brush **back);
 

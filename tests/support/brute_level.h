@@ -5,6 +5,7 @@
 #define BSP_BRUTE_LEVEL_H
 
 #include "brute_check.h"
+#include "bsphull_compile.h"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -20,6 +21,7 @@ typedef struct bsp_level_counts {
     long nested;      /* solid in a hull, checked solid in a hull around it */
     long point_solid; /* of those, solid in the point hull */
     bsp_check_counts sweeps;
+    long disagreements; /* checks that failed (bsp_check_level_model with keep_going) */
 } bsp_level_counts;
 
 /* Compiles the .map text with the default options and checks, with the
@@ -36,5 +38,14 @@ typedef struct bsp_level_counts {
  * naming the level, seed, hull and query. */
 int bsp_check_level(const char *label, uint64_t seed, const char *text, size_t len, int points, int sweeps,
                     bsp_level_counts *counts, char *msg, size_t cap);
+
+/* The same checks on a model built elsewhere (e.g. from a Quake 3 .bsp)
+ * with options o, against brute force over the .map text of the same
+ * brushes. With keep_going every disagreement is counted in
+ * counts->disagreements (msg: the first) instead of ending the checks.
+ * Returns 0 when all agree, else -1. */
+int bsp_check_level_model(const char *label, uint64_t seed, const bsp_model *m, const bsp_compile_options *o,
+                          const char *text, size_t len, int points, int sweeps, int keep_going,
+                          bsp_level_counts *counts, char *msg, size_t cap);
 
 #endif
