@@ -133,6 +133,38 @@ static int bsp_world_default_collision(const bsp_model *m, int submodel)
     return BSP_COLLIDE_SOLID;
 }
 
+/* The insertion grid: an entry grid (entry_grid.h) whose cells are grown
+ * by BSP_WORLD_GRID_REACH, so that a sphere of smaller reach whose center
+ * lies in a cell reaches one side only of every plane above the cell's
+ * node, with the insertion walk's float arithmetic. Its walk from that
+ * node then takes the steps and records the crossings that the walk from
+ * the root would below it, and none above: the same home leaf and the
+ * same references. Cells hold local node indices (never a leaf: the walk
+ * must learn the leaf's slot). The reach covers the objects of most games
+ * (a player box's bounding sphere is 36 units); larger ones start at the
+ * root. */
+#define BSP_WORLD_GRID_REACH 49.0f
+/* Cells grown by the reach skip less of the tree than the point queries'
+ * grid does, so fewer of them do as well: 16,384 (64 KB) stay in L2 where
+ * the 65,536 of a point grid missed it on every insertion. */
+#define BSP_WORLD_GRID_CELLS 16384u
+
+static void bsp_world_grid_build(bsp_world *w, size_t cells)
+{
+    memset(&w->grid, 0, sizeof w->grid);
+    w->grid_reach = 0.0f;
+    if (cells == 0)
+        return;
+    w->grid.entry = (int32_t *)(void *)(w->nodes + w->num_nodes);
+    bsp_entry_grid_build_grown(w->model, w->hull_index, &w->grid, cells, BSP_WORLD_GRID_REACH, 1);
+    if (w->grid.dim[0] == 0)
+        return;
+    size_t n = (size_t)w->grid.dim[0] * (size_t)w->grid.dim[1] * (size_t)w->grid.dim[2];
+    for (size_t i = 0; i < n; i++)
+        w->grid.entry[i] -= w->node_lo;
+    w->grid_reach = BSP_WORLD_GRID_REACH;
+}
+
 bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err)
 {
     bsp_error_clear(err);
@@ -185,8 +217,12 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
     } else {
         w->num_slots = 1;
     }
-    /* records on 64-byte lines: two per line, none split */
-    w->nodes_block = bsp_mem_array(w->num_nodes + 2, sizeof *w->nodes);
+    /* records on 64-byte lines: two per line, none split; the insertion
+     * grid's cells after them */
+    size_t cells = h->root >= 0 ? bsp_entry_grid_cells_for(w->num_nodes) : 0;
+    cells = cells < BSP_WORLD_GRID_CELLS ? cells : BSP_WORLD_GRID_CELLS;
+    w->num_records = w->num_nodes + 2 + (cells * sizeof(int32_t) + sizeof *w->nodes - 1) / sizeof *w->nodes;
+    w->nodes_block = bsp_mem_array(w->num_records, sizeof *w->nodes);
     w->leaves = bsp_mem_calloc(w->num_slots, sizeof *w->leaves);
     w->touched = bsp_mem_array(w->num_leaves, sizeof *w->touched);
     w->placements = bsp_mem_calloc(m->num_submodels, sizeof *w->placements);
@@ -208,6 +244,7 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
             w->nodes[i].parent = -1;
         }
         bsp_world_walk_hull(m, h, "world hull", &shape, w->nodes, NULL);
+        bsp_world_grid_build(w, cells);
     }
     return w;
 }
@@ -377,13 +414,17 @@ static int bsp_world_collect(bsp_world *w, const bsp_world_path *path, const flo
             uint32_t n = stack[--sp];
             const bsp_wnode *node = &nodes[n];
             float d = bsp_wnode_dist(node, c);
-            int reach_side[2] = {bsp_world_reaches_front(d, reach), bsp_world_reaches_back(d, reach)};
-            for (int side = 1; side >= 0; side--) {
-                if (!reach_side[side])
-                    continue;
-                if (node->child[side] >= 0)
-                    stack[sp++] = (uint32_t)node->child[side];
-                else if (bsp_world_add_ref(w, n * 2 + (uint32_t)side) != 0)
+            /* back side first: the front child is walked first */
+            if (bsp_world_reaches_back(d, reach)) {
+                if (node->child[1] >= 0)
+                    stack[sp++] = (uint32_t)node->child[1];
+                else if (bsp_world_add_ref(w, n * 2 + 1) != 0)
+                    return -1;
+            }
+            if (bsp_world_reaches_front(d, reach)) {
+                if (node->child[0] >= 0)
+                    stack[sp++] = (uint32_t)node->child[0];
+                else if (bsp_world_add_ref(w, n * 2) != 0)
                     return -1;
             }
         }
@@ -471,6 +512,10 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
     o->id = id;
     o->first_ref = (uint32_t)first;
     o->num_refs = (uint32_t)(w->num_refs - first);
+    o->low_ref = w->refs[first];
+    for (size_t i = first + 1; i < w->num_refs; i++)
+        o->low_ref = w->refs[i] < o->low_ref ? w->refs[i] : o->low_ref;
+    o->pad = 0;
     o->home = home;
     o->contents = bsp_world_slot_contents(w, home);
     o->flags = 0;
@@ -534,9 +579,12 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
         for (size_t j = 0; j < g; j++) {
             paths[j].num_cross = 0;
             paths[j].home = 0;
-            cur[j] = 0;
             bound[j] = bsp_world_bound(halves ? &halves[3 * (done + j)] : NULL, radii[done + j]);
             reach[j] = bound[j] + BSP_WORLD_MARGIN;
+            /* the grid's cell, or the root (local node 0) */
+            int32_t cell =
+                reach[j] < w->grid_reach ? bsp_entry_grid_cell(&w->grid, &centers[3 * (done + j)]) : -1;
+            cur[j] = cell >= 0 ? (uint32_t)w->grid.entry[cell] : 0;
             live += w->root >= 0;
         }
         const bsp_wnode *nodes = w->nodes;
@@ -674,7 +722,7 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
     info.num_leaves_used = w->num_touched;
     info.num_leaves = w->num_leaves;
     info.num_submodels_placed = w->num_placed;
-    info.bytes = sizeof *w + (w->num_nodes + 2) * sizeof *w->nodes +
+    info.bytes = sizeof *w + w->num_records * sizeof *w->nodes +
                  w->num_slots * sizeof *w->leaves + w->num_leaves * sizeof *w->touched +
                  w->model->num_submodels * (sizeof *w->placements + sizeof *w->placed) +
                  w->cap_objects * sizeof *w->objects + w->cap_refs * sizeof *w->refs +
@@ -731,7 +779,8 @@ static inline void bsp_world_pair_found(bsp_world_pair_sink *k, uint32_t oi, uin
     if (((a->flags | b->flags) & BSP_WORLD_OBJECT_BOX) &&
         !bsp_world_shapes_overlap(a->center, a->half, a->round, b->center, b->half, b->round))
         return;
-    if (a->num_refs > 1 && b->num_refs > 1 && bsp_world_share_lower_leaf(w, a, b, k->slot))
+    /* a leaf below this one that both reach is below the lowest of each */
+    if (a->low_ref < k->slot && b->low_ref < k->slot && bsp_world_share_lower_leaf(w, a, b, k->slot))
         return;
     if (k->total < k->cap) {
         k->out[k->total].a = a->id;
