@@ -205,6 +205,28 @@ static int bsp_sample_nonaxial(bsp_builder *bl, size_t num_frags, size_t *num_ca
     return BSP_OK;
 }
 
+/* How many of the boxes [first, last) lie wholly in front of p and how
+ * many wholly behind it, within BSP_ON_EPSILON (a flat box counts on
+ * both). The boxes are boxes[k * stride + i] centre component k,
+ * boxes[(3 + k) * stride + i] half size. */
+static void bsp_score_boxes(const bsp_dplane *p, const double *boxes, size_t stride, size_t first,
+                            size_t last, long *front, long *back)
+{
+    const double n0 = p->normal[0], n1 = p->normal[1], n2 = p->normal[2], dist = p->dist;
+    const double a0 = fabs(n0), a1 = fabs(n1), a2 = fabs(n2);
+    const double *cx = boxes, *cy = boxes + stride, *cz = boxes + 2 * stride;
+    const double *hx = boxes + 3 * stride, *hy = boxes + 4 * stride, *hz = boxes + 5 * stride;
+    long nf = 0, nb = 0;
+    for (size_t i = first; i < last; i++) {
+        double d = n0 * cx[i] + n1 * cy[i] + n2 * cz[i] - dist;
+        double r = a0 * hx[i] + a1 * hy[i] + a2 * hz[i];
+        nf += d - r >= -BSP_ON_EPSILON;
+        nb += d + r <= BSP_ON_EPSILON;
+    }
+    *front = nf;
+    *back = nb;
+}
+
 /* The plane pair (index / 2) to split the item by. The item has at least
  * one fragment with an unused side. */
 static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
@@ -223,7 +245,8 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             if (bl->mark[pair] != bl->stamp) {
                 bl->mark[pair] = bl->stamp;
                 bl->facing[pair] = 0;
-                if (bsp_mem_reserve((void **)&bl->cands, &bl->max_cands, bl->num_cands + 1,
+                if (bl->num_cands == bl->max_cands &&
+                    bsp_mem_reserve((void **)&bl->cands, &bl->max_cands, bl->num_cands + 1,
                                     sizeof *bl->cands) != 0)
                     return BSP_ERR_NOMEM;
                 bl->cands[bl->num_cands++] = pair;
@@ -249,11 +272,11 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
      * Both ways of counting give the same numbers. */
     size_t nf = w->num, num_kind[2] = {0, 0};
     int sorted = nf >= 16 && n >= 8;
+    for (size_t f = 0; f < nf; f++)
+        num_kind[bl->done[f]]++;
     if (sorted) {
         if (bsp_mem_reserve((void **)&bl->bounds, &bl->max_bounds, 6 * nf, sizeof *bl->bounds) != 0)
             return BSP_ERR_NOMEM;
-        for (size_t f = 0; f < nf; f++)
-            num_kind[bl->done[f]]++;
         size_t at[2] = {0, num_kind[0]};
         for (size_t f = 0; f < nf; f++) {
             size_t i = at[bl->done[f]]++;
@@ -267,15 +290,19 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             bsp_sort_doubles(bl->bounds + a * nf + num_kind[0], num_kind[1]);
         }
     }
-    /* Box centres and half sizes, for the non-axial candidates. */
+    /* Box centres and half sizes for the non-axial candidates, one array
+     * per component, open fragments first: the scoring loop is then two
+     * plain runs with no store through the fragment's kind. */
     if (bsp_mem_reserve((void **)&bl->boxes, &bl->max_boxes, 6 * nf, sizeof *bl->boxes) != 0)
         return BSP_ERR_NOMEM;
-    double *ctr = bl->boxes, *half = bl->boxes + 3 * nf;
-    for (size_t f = 0; f < nf; f++)
+    size_t slot[2] = {0, num_kind[0]};
+    for (size_t f = 0; f < nf; f++) {
+        size_t i = slot[bl->done[f]]++;
         for (int k = 0; k < 3; k++) {
-            ctr[3 * f + k] = 0.5 * (w->frags[f]->mins[k] + w->frags[f]->maxs[k]);
-            half[3 * f + k] = 0.5 * (w->frags[f]->maxs[k] - w->frags[f]->mins[k]);
+            bl->boxes[k * nf + i] = 0.5 * (w->frags[f]->mins[k] + w->frags[f]->maxs[k]);
+            bl->boxes[(3 + k) * nf + i] = 0.5 * (w->frags[f]->maxs[k] - w->frags[f]->mins[k]);
         }
+    }
     size_t score_tests = 0;
     long best_cost = 0;
     int32_t best = -1;
@@ -305,16 +332,10 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             }
         } else {
             score_tests += nf;
-            const double n0 = p->normal[0], n1 = p->normal[1], n2 = p->normal[2];
-            const double a0 = fabs(n0), a1 = fabs(n1), a2 = fabs(n2);
-            for (size_t f = 0; f < nf; f++) {
-                const double *cf = ctr + 3 * f, *hf = half + 3 * f;
-                double d = n0 * cf[0] + n1 * cf[1] + n2 * cf[2] - p->dist;
-                double r = a0 * hf[0] + a1 * hf[1] + a2 * hf[2];
-                int k = bl->done[f];
-                total[k]++;
-                front[k] += d - r >= -BSP_ON_EPSILON;
-                back[k] += d + r <= BSP_ON_EPSILON;
+            for (int k = 0; k < 2; k++) {
+                size_t first = k ? num_kind[0] : 0;
+                total[k] = (long)num_kind[k];
+                bsp_score_boxes(p, bl->boxes, nf, first, first + num_kind[k], &front[k], &back[k]);
             }
         }
         for (int k = 0; k < 2; k++) {
