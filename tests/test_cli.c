@@ -674,6 +674,190 @@ static void test_compile_errors(void **state)
     }
 }
 
+/* Replaces each "@M" of pattern by model (a path) into out. */
+static void with_model(char *out, size_t size, const char *pattern, const char *model)
+{
+    size_t n = 0;
+    for (const char *p = pattern; *p && n + 1 < size; p++) {
+        if (p[0] == '@' && p[1] == 'M') {
+            n += (size_t)snprintf(out + n, size - n, "%s", model);
+            p++;
+        } else {
+            out[n++] = *p;
+        }
+    }
+    out[n < size ? n : size - 1] = '\0';
+}
+
+/* The query commands' options, one bad value each, the lines a query
+ * refuses or cannot read, and the commands' other spellings: exact exit
+ * statuses, stdout and the start of stderr ("@M" is a small model). */
+static void test_query_arguments(void **state)
+{
+    (void)state;
+    char model[512];
+    temp_path(model, sizeof model, "small.bsph");
+    write_small_model(model);
+    static const struct {
+        const char *args, *input;
+        int status;
+        const char *out, *message;
+    } cases[] = {
+        {"trace @M --hull", "", 2, "", "bsphull: trace: --hull needs an index 0..7\n"},
+        {"trace @M --hull -", "", 2, "", "bsphull: trace: --hull needs an index 0..7\n"},
+        {"trace @M --hull 1234567890123456789", "", 2, "", "bsphull: trace: --hull needs an index 0..7\n"},
+        {"trace @M --hull 1x", "", 2, "", "bsphull: trace: --hull needs an index 0..7\n"},
+        {"trace @M --submodel", "", 2, "", "bsphull: trace: --submodel needs an index >= 0\n"},
+        {"trace @M --submodel -1", "", 2, "", "bsphull: trace: --submodel needs an index >= 0\n"},
+        {"trace @M --depth 3", "", 2, "", "bsphull: trace: unknown option '--depth'\n"},
+        {"trace @M @M", "", 2, "", "bsphull: trace: unexpected argument '@M'\n"},
+        {"contents @M -", "", 2, "", "bsphull: contents: unexpected argument '-'\n"},
+        {"bisect @M --depth 65", "", 2, "", "bsphull: bisect: --depth needs an integer 0..64\n"},
+        {"bisect @M --depth", "", 2, "", "bsphull: bisect: --depth needs an integer 0..64\n"},
+        {"move @M", "", 2, "", "bsphull: move: needs --dt T\n"},
+        {"move @M --dt", "", 2, "", "bsphull: move: --dt needs a time step >= 0 (seconds)\n"},
+        {"move @M --dt -1", "", 2, "", "bsphull: move: --dt needs a time step >= 0 (seconds)\n"},
+        {"move @M --dt 1e39", "", 2, "", "bsphull: move: --dt needs a time step >= 0 (seconds)\n"},
+        {"move @M --dt 0.1 --restitution 2", "", 2, "", "bsphull: move: --restitution needs a number 0..1\n"},
+        {"move @M --dt 0.1 --restitution", "", 2, "", "bsphull: move: --restitution needs a number 0..1\n"},
+        {"move @M --dt 0.1 --restitution x", "", 2, "", "bsphull: move: --restitution needs a number 0..1\n"},
+        {"move @M --dt 0.1 --bumps 0", "", 2, "", "bsphull: move: --bumps needs an integer 1..64\n"},
+        {"move @M --dt 0.1 --bumps", "", 2, "", "bsphull: move: --bumps needs an integer 1..64\n"},
+        {"move @M --dt 0.1 --frob", "", 2, "", "bsphull: move: unknown option '--frob'\n"},
+        {"info", "", 2, "", "bsphull: info: needs exactly one .bsph file\n"},
+        {"info @M @M", "", 2, "", "bsphull: info: needs exactly one .bsph file\n"},
+        /* a sign on an index; blanks of every kind between numbers */
+        {"contents @M --hull +1 --submodel +0", "0\t0\v30\f\r\n0 0 10\n", 0, "-1\n-2\n", ""},
+        {"contents @M", "1e39 0 0\n", 1, "", "bsphull: line 1: number out of float range '1e39' (x y z)\n"},
+        {"contents @M", "0 0 abcdefghijklmnopqrstuvwxyz0123456789\n", 1, "",
+         "bsphull: line 1: bad number 'abcdefghijklmnopqrstuvwxyz012345...' (x y z)\n"},
+        {"trace @M", "1e9 0 0 0 0 0\n", 1, "",
+         "bsphull: line 1: query refused (BSP_ERR_RANGE): coordinates must lie within +-"},
+        {"bisect @M", "0 0 0 1e9 0 0\n", 1, "",
+         "bsphull: line 1: query refused (BSP_ERR_RANGE): coordinates must lie within +-"},
+        {"move @M --dt 0.1", "1e9 0 0 0 0 0\n", 1, "",
+         "bsphull: line 1: query refused (BSP_ERR_RANGE): coordinates must lie within +-"},
+        {"move @M --dt 0.1 --bumps 1", "0 0 64 0 0 0\n", 0, "0 0 64 0 0 0\n", ""},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char args[2048], message[2048];
+        with_model(args, sizeof args, cases[i].args, model);
+        with_model(message, sizeof message, cases[i].message, model);
+        char *out, *err;
+        int st = run(args, cases[i].input, &out, &err);
+        if (st != cases[i].status || strcmp(out, cases[i].out) != 0 ||
+            strncmp(err, message, strlen(message)) != 0)
+            print_message("case %zu: %s -> %d '%s' '%s'\n", i, args, st, out, err);
+        assert_int_equal(st, cases[i].status);
+        assert_string_equal(out, cases[i].out);
+        assert_memory_equal(err, message, strlen(message));
+        if (!message[0])
+            assert_string_equal(err, "");
+        free(out);
+        free(err);
+    }
+    char *out, *err;
+    assert_int_equal(run("help", NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "usage:\n  bsphull compile IN.map"));
+    assert_string_equal(err, "");
+    free(out);
+    free(err);
+    assert_int_equal(run("-h", NULL, &out, NULL), 0);
+    assert_non_null(strstr(out, "usage:\n  bsphull compile IN.map"));
+    free(out);
+}
+
+/* Runs `bsphull CMD` (CMD holds its own redirections, stderr to err_path)
+ * through the shell; returns the exit status and stderr. */
+static int run_shell(const char *cmd_tail, char **err)
+{
+    char err_path[512], cmd[8192];
+    temp_path(err_path, sizeof err_path, "stderr.txt");
+    snprintf(cmd, sizeof cmd, "%s %s 2> %s", tool, cmd_tail, err_path);
+    int st = system(cmd);
+    assert_true(st != -1 && WIFEXITED(st));
+    *err = read_all(err_path);
+    return WEXITSTATUS(st);
+}
+
+/* Standard input that cannot be read (a directory), standard output that
+ * cannot be written (/dev/full), an input file that is a directory, an
+ * output in a missing directory, and compiled levels where a .bsph is
+ * read. */
+static void test_io_failures(void **state)
+{
+    (void)state;
+    char model[512], cmd[4096], want[2048], *err;
+    temp_path(model, sizeof model, "small.bsph");
+    write_small_model(model);
+    snprintf(cmd, sizeof cmd, "contents %s < %s > /dev/null", model, tmpdir);
+    assert_int_equal(run_shell(cmd, &err), 1);
+    assert_string_equal(err, "bsphull: error reading standard input\n");
+    free(err);
+    if (access("/dev/full", W_OK) == 0) {
+        snprintf(cmd, sizeof cmd, "contents %s < /dev/null > /dev/full", model);
+        char in[512];
+        temp_path(in, sizeof in, "one.txt");
+        FILE *f = fopen(in, "wb");
+        assert_non_null(f);
+        fputs("0 0 10\n", f);
+        fclose(f);
+        snprintf(cmd, sizeof cmd, "contents %s < %s > /dev/full", model, in);
+        assert_int_equal(run_shell(cmd, &err), 1);
+        assert_string_equal(err, "bsphull: error writing standard output\n");
+        free(err);
+    }
+    char *out;
+    snprintf(cmd, sizeof cmd, "compile %s -o x.bsph", tmpdir);
+    assert_int_equal(run(cmd, NULL, &out, &err), 1);
+    snprintf(want, sizeof want, "bsphull: %s: cannot read: Is a directory\n", tmpdir);
+    assert_string_equal(err, want);
+    free(out);
+    free(err);
+    snprintf(cmd, sizeof cmd, "compile data/room.map --output %s/no/such/dir.bsph -v --contents-rule id", tmpdir);
+    assert_int_equal(run(cmd, NULL, &out, &err), 1);
+    assert_string_equal(out, "");
+    assert_non_null(strstr(err, "(BSP_ERR_IO)\n"));
+    free(out);
+    free(err);
+    assert_int_equal(run("compile data/room.map -o x --contents-rule", NULL, &out, &err), 2);
+    assert_non_null(strstr(err, "bsphull: compile: --contents-rule needs ericw or id\n"));
+    free(out);
+    free(err);
+    assert_int_equal(run("compile data/room.map -o x --contents-rule q3", NULL, &out, &err), 2);
+    assert_non_null(strstr(err, "bsphull: compile: --contents-rule needs ericw or id\n"));
+    free(out);
+    free(err);
+    assert_int_equal(run("compile data/room.bsp -o x --hull -8,-8,-8:8,8,8", NULL, &out, &err), 2);
+    assert_non_null(strstr(err, "bsphull: compile: data/room.bsp is a compiled Quake level: its hulls are the "
+                                "file's, --hull does not apply\n"));
+    free(out);
+    free(err);
+    /* a compiled level read where a .bsph is expected, whole and cut short */
+    assert_int_equal(run("contents data/room.bsp", "0 0 -100000\n", &out, &err), 0);
+    assert_string_equal(out, "-2\n");
+    assert_string_equal(err, "");
+    free(out);
+    free(err);
+    size_t len;
+    char *bytes = bsp_test_read_file("data/room.bsp", &len);
+    assert_non_null(bytes);
+    char cut[512];
+    temp_path(cut, sizeof cut, "cut.bsp");
+    FILE *f = fopen(cut, "wb");
+    assert_non_null(f);
+    fwrite(bytes, 1, 64, f);
+    fclose(f);
+    free(bytes);
+    snprintf(cmd, sizeof cmd, "info %s", cut);
+    assert_int_equal(run(cmd, NULL, &out, &err), 1);
+    assert_string_equal(out, "");
+    snprintf(want, sizeof want, "bsphull: %s: ", cut);
+    assert_memory_equal(err, want, strlen(want));
+    free(out);
+    free(err);
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -708,6 +892,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_compile_verbose),
         cmocka_unit_test(test_compile_errors),
         cmocka_unit_test(test_compile_e1m1_against_brute_force),
+        cmocka_unit_test(test_query_arguments),
+        cmocka_unit_test(test_io_failures),
     };
     int failed = cmocka_run_group_tests_name("cli", tests, NULL, NULL);
     char cmd[512];

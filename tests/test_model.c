@@ -1652,6 +1652,43 @@ static void test_random_trees_round_trip(void **state)
     }
 }
 
+/* bsp_model_alloc refuses counts whose block size overflows size_t, each
+ * count alone (a product past SIZE_MAX, or for byte counts the sum) and the
+ * submodel-hull product, with BSP_ERR_NOMEM and its message; counts the
+ * file format allows (below 2^32 each) never overflow on a 64-bit size_t,
+ * so the loader cannot reach this. */
+static void test_alloc_size_overflow(void **state)
+{
+    (void)state;
+    static const size_t big[] = {SIZE_MAX, SIZE_MAX - 100};
+    const size_t fields = sizeof(bsp_model_counts) / sizeof(size_t);
+    for (size_t f = 0; f < fields; f++) {
+        for (size_t v = 0; v < sizeof big / sizeof big[0]; v++) {
+            bsp_model_counts c = {4, 4, 1, 1, 0, 0, 0, 0, 0};
+            ((size_t *)&c)[f] = big[v];
+            bsp_error err;
+            bsp_error_clear(&err);
+            bsp_model *m = bsp_model_alloc(&c, &err);
+            if (m)
+                fail_msg("count %zu = %zu: allocated", f, big[v]);
+            assert_int_equal(err.status, BSP_ERR_NOMEM);
+            assert_string_equal(err.message, "model size overflows");
+        }
+    }
+    /* submodels * hulls overflows though each is representable */
+    bsp_model_counts c = {4, 4, SIZE_MAX / 4, 8, 0, 0, 0, 0, 0};
+    bsp_error err;
+    assert_null(bsp_model_alloc(&c, &err));
+    assert_int_equal(err.status, BSP_ERR_NOMEM);
+    assert_string_equal(err.message, "model size overflows");
+    /* and the smallest counts still allocate */
+    bsp_model_counts ok = {1, 1, 1, 1, 0, 0, 0, 0, 0};
+    bsp_model *m = bsp_model_alloc(&ok, &err);
+    assert_non_null(m);
+    assert_int_equal(bsp_model_get_info(m).num_nodes, 1);
+    bsp_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1679,6 +1716,7 @@ int main(void)
         cmocka_unit_test(test_sections_in_any_order),
         cmocka_unit_test(test_load_nomem),
         cmocka_unit_test(test_random_trees_round_trip),
+        cmocka_unit_test(test_alloc_size_overflow),
     };
     return cmocka_run_group_tests_name("model", tests, NULL, NULL);
 }

@@ -8,6 +8,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -82,10 +83,76 @@ static void test_submodel_end_free_in_world(void **state)
     bsp_model_free(m);
 }
 
+/* Bad arguments of bsp_world_trace_shape and bsp_world_touch: each gives
+ * its documented status, fraction 0 and end = start where there is a
+ * start; a box without a hull gives BSP_ERR_NO_HULL; a bad skin, RANGE or
+ * NONFINITE. */
+static void test_world_queries_check_input(void **state)
+{
+    (void)state;
+    text t = {{0}, 0};
+    t.len += (size_t)snprintf(t.buf, sizeof t.buf, "{\n\"classname\" \"worldspawn\"\n");
+    box(&t, -64, -64, -64, 64, 64, 0);
+    t.len += (size_t)snprintf(t.buf + t.len, sizeof t.buf - t.len, "}\n");
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(t.buf, t.len, NULL, &err);
+    assert_non_null(m);
+    bsp_world *w = bsp_world_create(m, bsp_model_hull(m, 0, 0), &err);
+    assert_non_null(w);
+    bsp_world_begin_frame(w);
+    const bsp_world_shape point = {{0, 0, 0}, {0, 0, 0}, 0}, nohull = {{-1, -1, -1}, {1, 1, 1}, 0};
+    const float a[3] = {0, 0, 100}, b[3] = {0, 0, -10}, nan3[3] = {0, NAN, 0};
+    bsp_world_trace_result r = bsp_world_trace_shape(w, &point, a, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_OK);
+    assert_int_equal(r.hit, BSP_WORLD_HIT_STATIC);
+    assert_true(r.trace.fraction > 0.0f && r.trace.fraction < 1.0f);
+
+    r = bsp_world_trace_shape(NULL, &point, a, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_ARGUMENT);
+    assert_true(r.trace.fraction == 0.0f && r.trace.end[2] == 100.0f);
+    r = bsp_world_trace_shape(w, NULL, a, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_ARGUMENT);
+    r = bsp_world_trace_shape(w, &point, a, NULL, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_ARGUMENT);
+    assert_true(r.trace.end[2] == 100.0f);
+    r = bsp_world_trace_shape(w, &point, NULL, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_ARGUMENT);
+    assert_int_equal(r.hit, BSP_WORLD_HIT_NONE);
+    r = bsp_world_trace_shape(w, &point, nan3, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_NONFINITE);
+    r = bsp_world_trace_shape(w, &point, a, nan3, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_NONFINITE);
+    assert_true(r.trace.fraction == 0.0f && r.trace.end[2] == 100.0f);
+    r = bsp_world_trace_shape(w, &nohull, a, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_NO_HULL);
+    assert_true(r.trace.end[2] == 100.0f);
+    static const float skins[3] = {-0.01f, BSP_SKIN_MAX * 2, NAN};
+    static const int want[3] = {BSP_ERR_RANGE, BSP_ERR_RANGE, BSP_ERR_NONFINITE};
+    for (int i = 0; i < 3; i++) {
+        bsp_trace_options o = bsp_default_trace_options();
+        o.skin = skins[i];
+        r = bsp_world_trace_shape(w, &point, a, b, BSP_WORLD_NO_ID, &o);
+        assert_int_equal(r.trace.status, want[i]);
+        assert_true(r.trace.fraction == 0.0f && r.trace.end[2] == 100.0f);
+    }
+
+    int32_t out[4];
+    assert_int_equal(bsp_world_touch(w, &point, a, out, 4).status, BSP_OK);
+    assert_int_equal(bsp_world_touch(w, NULL, a, out, 4).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_touch(w, &point, NULL, out, 4).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_touch(w, &point, a, NULL, 4).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_touch(w, &point, a, NULL, 0).status, BSP_OK);
+    assert_int_equal(bsp_world_touch(w, &point, nan3, out, 4).status, BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_touch(w, &nohull, a, out, 4).status, BSP_ERR_NO_HULL);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_submodel_end_free_in_world),
+        cmocka_unit_test(test_world_queries_check_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
