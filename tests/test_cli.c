@@ -858,6 +858,148 @@ static void test_io_failures(void **state)
     free(err);
 }
 
+/* ---- .pk3 archives -------------------------------------------------------- */
+
+static uint32_t crc32_of(const unsigned char *p, size_t n)
+{
+    uint32_t c = 0xFFFFFFFFu;
+    for (size_t i = 0; i < n; i++) {
+        c ^= p[i];
+        for (int k = 0; k < 8; k++)
+            c = (c >> 1) ^ (0xEDB88320u & (0u - (c & 1u)));
+    }
+    return ~c;
+}
+
+static void put16(FILE *f, unsigned v)
+{
+    fputc((int)(v & 0xFF), f);
+    fputc((int)((v >> 8) & 0xFF), f);
+}
+
+static void put32(FILE *f, uint32_t v)
+{
+    put16(f, v & 0xFFFF);
+    put16(f, v >> 16);
+}
+
+/* A zip of stored (uncompressed) entries, as a .pk3 is: local headers and
+ * data, the central directory, its end record. */
+static void write_zip(const char *path, int n, const char *const *names, const char *const *files)
+{
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    uint32_t offsets[4], crcs[4], sizes[4];
+    assert_true(n <= 4);
+    for (int i = 0; i < n; i++) {
+        size_t len;
+        unsigned char *data = (unsigned char *)bsp_test_read_file(files[i], &len);
+        assert_non_null(data);
+        offsets[i] = (uint32_t)ftell(f);
+        crcs[i] = crc32_of(data, len);
+        sizes[i] = (uint32_t)len;
+        put32(f, 0x04034b50u);
+        put16(f, 20), put16(f, 0), put16(f, 0), put16(f, 0), put16(f, 0x21);
+        put32(f, crcs[i]), put32(f, sizes[i]), put32(f, sizes[i]);
+        put16(f, (unsigned)strlen(names[i])), put16(f, 0);
+        fputs(names[i], f);
+        fwrite(data, 1, len, f);
+        free(data);
+    }
+    uint32_t cd = (uint32_t)ftell(f);
+    for (int i = 0; i < n; i++) {
+        put32(f, 0x02014b50u);
+        put16(f, 20), put16(f, 20), put16(f, 0), put16(f, 0), put16(f, 0), put16(f, 0x21);
+        put32(f, crcs[i]), put32(f, sizes[i]), put32(f, sizes[i]);
+        put16(f, (unsigned)strlen(names[i])), put16(f, 0), put16(f, 0), put16(f, 0), put16(f, 0);
+        put32(f, 0), put32(f, offsets[i]);
+        fputs(names[i], f);
+    }
+    uint32_t end = (uint32_t)ftell(f);
+    put32(f, 0x06054b50u);
+    put16(f, 0), put16(f, 0), put16(f, (unsigned)n), put16(f, (unsigned)n);
+    put32(f, end - cd), put32(f, cd), put16(f, 0);
+    assert_int_equal(fclose(f), 0);
+}
+
+/* ARCHIVE.pk3:ENTRY wherever the tool reads a level: a .map and a Quake 3
+ * .bsp inside an archive, a missing entry, a file that is no archive, and
+ * an entry that is no level where a model is read. A tool built without
+ * libzip says what to install instead. */
+static void test_pk3_entries(void **state)
+{
+    (void)state;
+    char pk3[512], args[2048], want[2048], out_path[512];
+    temp_path(pk3, sizeof pk3, "levels.pk3");
+    temp_path(out_path, sizeof out_path, "from_pk3.bsph");
+    static const char *const names[2] = {"maps/room.map", "maps/q3dm6ish.bsp"};
+    static const char *const files[2] = {"data/room.map", "data/q3dm6ish.bsp"};
+    write_zip(pk3, 2, names, files);
+    char *out, *err;
+    snprintf(args, sizeof args, "compile %s:maps/room.map -o %s", pk3, out_path);
+    int st = run(args, NULL, &out, &err);
+    if (strstr(err, "needs libzip")) {
+        snprintf(want, sizeof want,
+                 "bsphull: %s: reading .pk3 archives needs libzip: apt-get install libzip-dev, then rebuild\n", pk3);
+        assert_int_equal(st, 1);
+        assert_string_equal(err, want);
+        free(out);
+        free(err);
+        return;
+    }
+    assert_int_equal(st, 0);
+    assert_string_equal(err, "");
+    free(out);
+    free(err);
+    /* the same level as compiled from the file itself */
+    char direct[512];
+    temp_path(direct, sizeof direct, "direct.bsph");
+    snprintf(args, sizeof args, "compile data/room.map -o %s", direct);
+    assert_int_equal(run(args, NULL, NULL, NULL), 0);
+    size_t la, lb;
+    char *a = bsp_test_read_file(out_path, &la), *b = bsp_test_read_file(direct, &lb);
+    assert_true(a && b);
+    assert_int_equal(la, lb);
+    assert_memory_equal(a, b, la);
+    free(a);
+    free(b);
+
+    snprintf(args, sizeof args, "info %s:maps/q3dm6ish.bsp", pk3);
+    assert_int_equal(run(args, NULL, &out, &err), 0);
+    assert_non_null(strstr(out, "hulls 3\n"));
+    assert_string_equal(err, "");
+    free(out);
+    free(err);
+
+    snprintf(args, sizeof args, "contents %s:maps/nothing.bsp", pk3);
+    assert_int_equal(run(args, "0 0 0\n", &out, &err), 1);
+    snprintf(want, sizeof want, "bsphull: %s: no entry 'maps/nothing.bsp' in the archive\n", pk3);
+    assert_string_equal(err, want);
+    free(out);
+    free(err);
+
+    snprintf(args, sizeof args, "contents %s:maps/room.map", pk3);
+    assert_int_equal(run(args, "0 0 0\n", &out, &err), 1);
+    assert_string_equal(out, "");
+    snprintf(want, sizeof want, "bsphull: %s:maps/room.map: ", pk3);
+    assert_memory_equal(err, want, strlen(want));
+    free(out);
+    free(err);
+
+    char notzip[512];
+    temp_path(notzip, sizeof notzip, "plain.pk3");
+    FILE *f = fopen(notzip, "wb");
+    assert_non_null(f);
+    fputs("not an archive\n", f);
+    fclose(f);
+    snprintf(args, sizeof args, "compile %s:maps/room.map -o %s", notzip, out_path);
+    assert_int_equal(run(args, NULL, &out, &err), 1);
+    snprintf(want, sizeof want, "bsphull: %s: cannot open archive: ", notzip);
+    assert_memory_equal(err, want, strlen(want));
+    free(out);
+    free(err);
+}
+
 int main(int argc, char **argv)
 {
     (void)argc;
@@ -894,6 +1036,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_compile_e1m1_against_brute_force),
         cmocka_unit_test(test_query_arguments),
         cmocka_unit_test(test_io_failures),
+        cmocka_unit_test(test_pk3_entries),
     };
     int failed = cmocka_run_group_tests_name("cli", tests, NULL, NULL);
     char cmd[512];
