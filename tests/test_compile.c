@@ -828,6 +828,51 @@ static void test_contents_rules_and_tool_textures(void **state)
     free(text);
 }
 
+/* The verbose warning of a brush whose sides disagree names the class that
+ * decides and the class of the side that disagrees, for every class a
+ * side can have: each brush's first side is of one class, the other five
+ * of the next. */
+static void test_mixed_contents_names_every_class(void **state)
+{
+    (void)state;
+    static const char *const tex[7] = {"wall", "*water1", "*slime0", "*lava1", "sky4", "clip", "origin"};
+    static const char *const name[7] = {"solid", "water", "slime", "lava", "sky", "clip", "origin"};
+    char text[8192], want[4096];
+    size_t len = (size_t)snprintf(text, sizeof text, "{\n\"classname\" \"worldspawn\"\n");
+    size_t wl = 0;
+    int line = 3;
+    for (int i = 0; i < 7; i++) {
+        const char *b = tex[(i + 1) % 7];
+        double x = 128.0 * i;
+        len += (size_t)snprintf(text + len, sizeof text - len,
+                                "{\n"
+                                "( %g 0 0 ) ( %g 1 0 ) ( %g 0 1 ) %s 0 0 0 1 1\n"
+                                "( %g 0 0 ) ( %g 0 1 ) ( %g 1 0 ) %s 0 0 0 1 1\n"
+                                "( 0 0 0 ) ( 0 0 1 ) ( 1 0 0 ) %s 0 0 0 1 1\n"
+                                "( 0 64 0 ) ( 1 64 0 ) ( 0 64 1 ) %s 0 0 0 1 1\n"
+                                "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) %s 0 0 0 1 1\n"
+                                "( 0 0 64 ) ( 0 1 64 ) ( 1 0 64 ) %s 0 0 0 1 1\n"
+                                "}\n",
+                                x, x, x, tex[i], x + 64, x + 64, x + 64, b, b, b, b, b);
+        wl += (size_t)snprintf(want + wl, sizeof want - wl,
+                               "line %d: brush sides disagree on contents: %s decides, the side on line %d is %s "
+                               "(ericw: first non-hint side rule)\n",
+                               line, name[i], line + 2, name[(i + 1) % 7]);
+        line += 8;
+    }
+    len += (size_t)snprintf(text + len, sizeof text - len, "}\n");
+    assert_true(len < sizeof text);
+    bsp_test_log log = {0};
+    bsp_set_log(bsp_test_log_append, &log);
+    bsp_compile_options verbose = bsp_default_compile_options();
+    verbose.verbose = 1;
+    bsp_model *m = bsp_compile_ok(text, len, &verbose);
+    bsp_set_log(NULL, NULL);
+    assert_int_equal(bsp_model_get_info(m).mixed_contents_brushes, 7);
+    bsp_model_free(m);
+    assert_string_equal(log.text, want);
+}
+
 /* tests/data/terrain_phantom.map: six prisms of a Quake 3 terrain
  * conversion. A sliver of one prism, cut off within the thick plane of a
  * splitter its neighbours only touched, kept a face marked hidden by those
@@ -1564,6 +1609,7 @@ int main(void)
         cmocka_unit_test(test_e1m1_matches_brute_force),
         cmocka_unit_test(test_terrain_phantom),
         cmocka_unit_test(test_contents_rules_and_tool_textures),
+        cmocka_unit_test(test_mixed_contents_names_every_class),
         cmocka_unit_test(test_model_holds_entities_and_faces),
         cmocka_unit_test(test_near_coplanar_levels_known_points),
         cmocka_unit_test(test_near_coplanar_pairs_match_brute_force),

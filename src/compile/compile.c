@@ -1027,18 +1027,19 @@ static int bsp_is_point_hull(const float mins[3], const float maxs[3])
     return 1;
 }
 
+/* The class of a brush or side in the mixed-contents warning: never hint
+ * (hint sides neither decide nor disagree, bsp_sides_contents), and
+ * bsp_texture_contents gives no class but these. */
 static const char *bsp_class_name(int cls)
 {
     switch (cls) {
-    case BSP_CONTENTS_SOLID: return "solid";
     case BSP_CONTENTS_WATER: return "water";
     case BSP_CONTENTS_SLIME: return "slime";
     case BSP_CONTENTS_LAVA: return "lava";
     case BSP_CONTENTS_SKY: return "sky";
     case BSP_BRUSH_CLIP: return "clip";
-    case BSP_BRUSH_HINT: return "hint";
     case BSP_BRUSH_ORIGIN: return "origin";
-    default: return "unknown";
+    default: return "solid";
     }
 }
 
