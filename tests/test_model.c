@@ -393,6 +393,119 @@ static void test_build_errors(void **state)
     assert_null(bsp_model_build(NULL, &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
     assert_null(bsp_model_build(NULL, NULL));
+    in.planes = bad;
+    in.hulls = NULL;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "hulls, submodels or planes is NULL");
+    in.hulls = &h;
+    in.submodels = NULL;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "hulls, submodels or planes is NULL");
+    in.submodels = &sub;
+    /* counts no index of the model could hold (checked before any is read) */
+    in.num_planes = (size_t)INT32_MAX;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "2147483647 planes is too many");
+    in.num_planes = 4;
+    in.num_submodels = INT32_MAX / BSP_MAX_HULLS + 1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "268435456 submodels is too many");
+    in.num_submodels = 1;
+    /* a submodel's origin and count */
+    sub.origin[2] = NAN;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_HULL);
+    assert_string_equal(err.message, "submodel 0: origin not finite or negative count");
+    sub.origin[2] = 0;
+    sub.mixed_brushes = -1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "submodel 0: origin not finite or negative count");
+    sub.mixed_brushes = 0;
+    assert_non_null(m = bsp_model_build(&in, &err));
+    bsp_model_free(m);
+}
+
+/* bsp_model_with_extras: NULL model, extras or arrays behind nonzero
+ * counts; face counts past the file's 32 bits; extras that fail the
+ * model's checks; and a model of one leaf (no planes, no nodes) with
+ * nothing added, which stays what it was. */
+static void test_with_extras_checks(void **state)
+{
+    (void)state;
+    bsp_build_hull h;
+    memset(&h, 0, sizeof h);
+    h.root = S;
+    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
+    bsp_build_input in;
+    memset(&in, 0, sizeof in);
+    in.num_submodels = 1;
+    in.num_hulls = 1;
+    in.hulls = &h;
+    in.submodels = &sub;
+    bsp_error err;
+    bsp_model *m = bsp_model_build(&in, &err);
+    assert_non_null(m);
+    bsp_model_extras x;
+    memset(&x, 0, sizeof x);
+    bsp_model *n = bsp_model_with_extras(m, &x, &err);
+    assert_non_null(n);
+    assert_int_equal(err.status, BSP_OK);
+    bsp_model_info a = bsp_model_get_info(m), b = bsp_model_get_info(n);
+    assert_int_equal(b.num_planes, 0);
+    assert_int_equal(b.num_nodes, 0);
+    assert_int_equal(b.num_entities, 0);
+    assert_int_equal(b.num_faces, 0);
+    assert_int_equal(a.bytes, b.bytes);
+    const float p[3] = {1, 2, 3};
+    assert_int_equal(bsp_point_contents(n, bsp_model_hull(n, 0, 0), p), S);
+    bsp_model_free(n);
+
+    const char *const why = "model, extras or one of their arrays is NULL";
+    assert_null(bsp_model_with_extras(NULL, &x, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    assert_string_equal(err.message, why);
+    assert_null(bsp_model_with_extras(m, NULL, &err));
+    assert_string_equal(err.message, why);
+    x.num_entities = 1;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_string_equal(err.message, why);
+    x.num_entities = 0;
+    x.num_pairs = 1;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_string_equal(err.message, why);
+    x.num_pairs = 0;
+    x.num_string_bytes = 1;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_string_equal(err.message, why);
+    x.num_string_bytes = 0;
+    bsp_face_set faces;
+    memset(&faces, 0, sizeof faces);
+    faces.num_faces = (size_t)UINT32_MAX + 1;
+    x.faces = &faces;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "4294967296 faces or 0 face vertices is too many");
+    faces.num_faces = 0;
+    faces.num_vertices = (size_t)UINT32_MAX + 1;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    faces.num_vertices = 0;
+    /* an entity whose pairs lie past the pair array */
+    const bsp_model_entity ent = {0, 2, -1};
+    const bsp_model_pair pair = {0, 2};
+    const char strings[] = "a\0b";
+    x.entities = &ent;
+    x.num_entities = 1;
+    x.pairs = &pair;
+    x.num_pairs = 1;
+    x.strings = strings;
+    x.num_string_bytes = sizeof strings;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_int_equal(err.status, BSP_ERR_ENTITY);
+    assert_string_equal(err.message, "entity 0: pairs 0+2, expected from 0 within 1");
+    bsp_model_free(m);
 }
 
 /* Whole messages of the flattening's checks: where (submodel, hull, input
@@ -1698,6 +1811,7 @@ int main(void)
         cmocka_unit_test(test_build_negative_zero_dist_dedupes),
         cmocka_unit_test(test_build_errors),
         cmocka_unit_test(test_build_error_messages_exact),
+        cmocka_unit_test(test_with_extras_checks),
         cmocka_unit_test(test_build_nomem),
         cmocka_unit_test(test_build_rejects_too_deep),
         cmocka_unit_test(test_hull_lookup),
