@@ -281,6 +281,45 @@ static void test_structural_errors(void **state)
     BSP_Q3_FRESH();
     bsp_put_i32(d + 12 + 8 * BSP_Q3_LUMP_MODELS, 0);
     bsp_q3_expect("no models", d, len, BSP_ERR_HEADER, "q3 bsp: lump 7 (models) is empty: no world model");
+    /* each part of the range checks alone */
+    BSP_Q3_FRESH();
+    bsp_put_i32(d + 12 + 8 * BSP_Q3_LUMP_PLANES, -16);
+    snprintf(want, sizeof want, "q3 bsp: lump 2 (planes): negative offset %d or length -16",
+             (int)bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_PLANES));
+    bsp_q3_expect("lump length negative", d, len, BSP_ERR_HEADER, want);
+    for (int k = 0; k < 3; k++) {
+        BSP_Q3_FRESH();
+        bsp_put_f32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_PLANES) + 16 * 2 + 4 * k, NAN);
+        bsp_q3_expect("plane normal nan", d, len, BSP_ERR_PLANE, "q3 bsp: plane 2: normal or distance not finite");
+    }
+    static const int32_t side_ranges[3][2] = {{-1, 4}, {0, -1}, {0x7fffffff, 1}};
+    for (int k = 0; k < 3; k++) {
+        BSP_Q3_FRESH();
+        bsp_put_i32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_BRUSHES) + 12 * 1, side_ranges[k][0]);
+        bsp_put_i32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_BRUSHES) + 12 * 1 + 4, side_ranges[k][1]);
+        snprintf(want, sizeof want, "q3 bsp: brush 1: sides %d..%d+%d out of range (%d brush sides)",
+                 (int)side_ranges[k][0], (int)side_ranges[k][0], (int)side_ranges[k][1], sides);
+        bsp_q3_expect("brush side range", d, len, BSP_ERR_NODE, want);
+        BSP_Q3_FRESH();
+        bsp_put_i32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_MODELS) + 32, side_ranges[k][0]);
+        bsp_put_i32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_MODELS) + 36, side_ranges[k][1]);
+        snprintf(want, sizeof want, "q3 bsp: model 0: brushes %d+%d out of range (%d brushes)",
+                 (int)side_ranges[k][0], (int)side_ranges[k][1], brushes);
+        bsp_q3_expect("model brush range", d, len, BSP_ERR_NODE, want);
+    }
+    BSP_Q3_FRESH();
+    bsp_put_f32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_MODELS) + 12 + 8, INFINITY);
+    bsp_q3_expect("model maxs", d, len, BSP_ERR_HULL, "q3 bsp: model 0: bounds not finite");
+    /* Enemy Territory's version 47 reads as 46 does */
+    BSP_Q3_FRESH();
+    bsp_put_i32(d + 4, 47);
+    assert_true(bsp_q3_bsp_detect(d, len));
+    bsp_q3_expect("version 47", d, len, BSP_OK, "");
+    bsp_put_i32(d + 4, 45);
+    assert_false(bsp_q3_bsp_detect(d, len));
+    assert_false(bsp_q3_bsp_detect(d, 7));
+    assert_false(bsp_q3_bsp_detect(NULL, len));
+    bsp_q3_expect("no data", NULL, 0, BSP_ERR_TRUNCATED, "q3 bsp: 0 bytes, shorter than the 8-byte magic and version");
 #undef BSP_Q3_FRESH
     bsp_error err;
     assert_null(bsp_model_from_q3_bsp(NULL, 5, NULL, &err));
@@ -332,12 +371,67 @@ static void test_structural_errors(void **state)
     free(orig);
 }
 
+/* Whether a leaf of hull h holds contents c (an explicit stack). */
+static int bsp_q3_hull_has(const bsp_model *m, const bsp_hull *h, int c)
+{
+    const bsp_node *nodes = bsp_model_nodes(m);
+    int32_t stack[BSP_MAX_DEPTH + 1];
+    int top = 0;
+    if (h->root < 0)
+        return h->root == c;
+    stack[top++] = h->root;
+    while (top > 0) {
+        const bsp_node *n = &nodes[stack[--top]];
+        for (int s = 0; s < 2; s++) {
+            if (n->child[s] >= 0)
+                stack[top++] = n->child[s];
+            else if (n->child[s] == c)
+                return 1;
+        }
+    }
+    return 0;
+}
+
+/* Every shader's content flags set to one class: the world's brushes
+ * become water, slime or lava leaves of the point hull (empty in the box
+ * hulls, as for Quake's liquids), or player clip, which the point hull
+ * lets through and the box hulls stop. */
+static void test_liquid_and_clip_shaders(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *d = bsp_q3_read(BSP_Q3_TEST_LEVEL, &len);
+    static const uint32_t flags[4] = {0x20, 0x10, 0x8, 0x10000};
+    static const int want[4] = {BSP_CONTENTS_WATER, BSP_CONTENTS_SLIME, BSP_CONTENTS_LAVA, BSP_CONTENTS_SOLID};
+    int32_t ofs = bsp_q3_lump_ofs(d, BSP_Q3_LUMP_SHADERS), shaders = bsp_q3_lump_len(d, BSP_Q3_LUMP_SHADERS) / 72;
+    for (int c = 0; c < 4; c++) {
+        for (int i = 0; i < shaders; i++)
+            bsp_put_i32(d + ofs + 72 * i + 68, (int32_t)flags[c]);
+        bsp_error err;
+        bsp_model *m = bsp_model_from_q3_bsp(d, len, NULL, &err);
+        if (!m)
+            fail_msg("class %d: %s", c, err.message);
+        const bsp_hull *point = bsp_model_hull(m, 0, 0), *player = bsp_model_hull(m, 0, 1);
+        if (c < 3) {
+            assert_true(bsp_q3_hull_has(m, point, want[c]));
+            assert_false(bsp_q3_hull_has(m, point, BSP_CONTENTS_SOLID));
+            assert_int_equal(player->root, BSP_CONTENTS_EMPTY);
+        } else {
+            assert_int_equal(point->root, BSP_CONTENTS_EMPTY);
+            assert_true(bsp_q3_hull_has(m, player, BSP_CONTENTS_SOLID));
+        }
+        bsp_model_free(m);
+    }
+    free(d);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_level_against_brute_force),
         cmocka_unit_test(test_contents_class),
         cmocka_unit_test(test_structural_errors),
+        cmocka_unit_test(test_liquid_and_clip_shaders),
     };
     return cmocka_run_group_tests_name("q3_bsp", tests, NULL, NULL);
 }
