@@ -519,6 +519,31 @@ static const error_case error_cases[] = {
     {WS "}", 0, 0, NULL}, /* no trailing newline */
     {WS "}//", 0, 0, NULL},
     {WS "}\n/", 0, 4, "line 4: expected '{' to start an entity, found '/'"},
+    /* exponents: signed, and too long for the fast path */
+    {WS "{\n( 0 0 0 ) ( 0 1e+0 0 ) ( 0 0 1e-0 ) t 0 0 0 1 1\n}\n}\n", 0, 0, NULL},
+    {WS "{\n( 0 0 0 ) ( 0 1 0 ) ( 0 0 1e99999 ) t 0 0 0 1 1\n}\n}\n", 0, 4,
+     "line 4: number (z of point 3) out of range: '1e99999'"},
+    /* every blank; DEL is a control character */
+    {"{\v\f\n\"classname\" \"worldspawn\"\n}\n", 0, 0, NULL},
+    {"\x7f{", 0, 1, "line 1: expected '{' to start the worldspawn entity, found control character 0x7f"},
+    /* what ends a bare number: a bracket, a brace, a comment (a texture
+     * name runs to the next blank, as in qbsp) */
+    {WS "{\n( 0] 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n}\n}\n", 0, 4,
+     "line 4: expected number (y of point 1), found ']'"},
+    {WS "{\n( 0{ 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n}\n}\n", 0, 4,
+     "line 4: expected number (y of point 1), found '{'"},
+    {WS "{\n( 0 0 0//c\n) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n}\n}\n", 0, 0, NULL},
+    {WS "{\n( abc//c\n0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n}\n}\n", 0, 4,
+     "line 4: expected number (x of point 1), found 'abc'"},
+    /* Quake 2 surface fields start with a sign too, never a point */
+    {WS "{\n( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1 +1 -2 3\n}\n}\n", 0, 0, NULL},
+    {WS "{\n( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1 .5 2 3\n}\n}\n", 0, 4,
+     "line 4: expected integer (surface contents), found '.5'"},
+    /* long and quoted offending tokens as quoted in the message */
+    {WS "{\n( abcdefghijklmnopqrstuvwxyz 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n}\n}\n", 0, 4,
+     "line 4: expected number (x of point 1), found 'abcdefghijklmnopqrstuvwx...'"},
+    {WS "{\n( \"q\" 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n}\n}\n", 0, 4,
+     "line 4: expected number (x of point 1), found '\"q\"'"},
 };
 
 static void test_error_paths(void **state)

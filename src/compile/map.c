@@ -272,7 +272,7 @@ int bsp_map_decimal(const char *s, size_t n, double *out)
 }
 
 /* Reads a decimal number; `what` names it for the message. Integers only
- * when integer is set (the value is then not needed and not stored). */
+ * when integer is set (the value is then not needed: out is NULL). */
 static int bsp_map_number(bsp_map_parser *ps, double *out, int integer, const char *what)
 {
     bsp_map_skip(ps);
@@ -296,8 +296,6 @@ static int bsp_map_number(bsp_map_parser *ps, double *out, int integer, const ch
         return bsp_fail(ps->err, BSP_ERR_PARSE, ps->line, "line %d: number (%s) out of range: '%.*s'",
                         ps->line, what, (int)(n > BSP_MAP_FOUND_MAX ? BSP_MAP_FOUND_MAX : n), ps->p);
     ps->p += n;
-    if (integer && out)
-        *out = 0;
     return BSP_OK;
 }
 
