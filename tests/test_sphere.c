@@ -77,6 +77,21 @@ static void test_sphere_against_wall(void **state)
     assert_memory_equal(t.end, a, sizeof a);
     bsp_hull copy = *h;
     assert_int_equal(bsp_trace_sphere(m, &copy, a, b, 1, NULL).status, BSP_ERR_ARGUMENT);
+    /* every other operand alone */
+    const float bad_y[3] = {0, INFINITY, 0}, bad_z[3] = {0, 0, NAN}, far_y[3] = {0, -1e6f, 0}, far_z[3] = {0, 0, 1e6f};
+    assert_int_equal(bsp_trace_sphere(m, h, a, NULL, 1, NULL).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_trace_sphere(m, h, bad_y, b, 1, NULL).status, BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_trace_sphere(m, h, bad_z, b, 1, NULL).status, BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_trace_sphere(m, h, a, bad, 1, NULL).status, BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_trace_sphere(m, h, a, b, INFINITY, NULL).status, BSP_ERR_NONFINITE);
+    o.skin = NAN;
+    assert_int_equal(bsp_trace_sphere(m, h, a, b, 1, &o).status, BSP_ERR_NONFINITE);
+    o.skin = -0.001f;
+    assert_int_equal(bsp_trace_sphere(m, h, a, b, 1, &o).status, BSP_ERR_RANGE);
+    assert_int_equal(bsp_trace_sphere(m, h, far, b, 1, NULL).status, BSP_ERR_RANGE);
+    assert_int_equal(bsp_trace_sphere(m, h, far_y, b, 1, NULL).status, BSP_ERR_RANGE);
+    assert_int_equal(bsp_trace_sphere(m, h, a, far_z, 1, NULL).status, BSP_ERR_RANGE);
+    assert_int_equal(bsp_trace_sphere(m, h, a, b, 2e6f, NULL).status, BSP_ERR_RANGE);
     bsp_model_free(m);
     bsp_sweep_set_free(&s);
 }
