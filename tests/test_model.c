@@ -1802,6 +1802,62 @@ static void test_alloc_size_overflow(void **state)
     bsp_model_free(m);
 }
 
+/* Saves and loads the operating system lets a test provoke: a link loop,
+ * every temporary name taken, a path without a directory part, and a
+ * regular file that holds more than its size says (/proc's files report
+ * size 0). */
+static void test_file_edge_cases(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/bsphull_edge_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char loop[256], path[256], tmp[300], cwd[4096], want[512];
+    bsp_model *m = test_model();
+    bsp_error err;
+    /* a link to itself cannot be followed */
+    snprintf(loop, sizeof loop, "%s/loop.bsph", dir);
+    assert_int_equal(symlink(loop, loop), 0);
+    assert_int_equal(bsp_model_save(m, loop, &err), BSP_ERR_IO);
+    snprintf(want, sizeof want, "%s: cannot follow the link: Too many levels of symbolic links", loop);
+    assert_string_equal(err.message, want);
+    unlink(loop);
+    /* every temporary name beside the target taken: refused, nothing written */
+    snprintf(path, sizeof path, "%s/busy.bsph", dir);
+    for (int k = 0; k < 64; k++) {
+        snprintf(tmp, sizeof tmp, "%s.tmp.%ld.%d", path, (long)getpid(), k);
+        int fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL, 0600);
+        assert_true(fd >= 0);
+        close(fd);
+    }
+    assert_int_equal(bsp_model_save(m, path, &err), BSP_ERR_IO);
+    snprintf(want, sizeof want, "%s: cannot create a temporary file: File exists", tmp);
+    assert_string_equal(err.message, want);
+    assert_int_equal(access(path, F_OK), -1);
+    for (int k = 0; k < 64; k++) {
+        snprintf(tmp, sizeof tmp, "%s.tmp.%ld.%d", path, (long)getpid(), k);
+        unlink(tmp);
+    }
+    /* a bare file name: saved in the current directory, loads back */
+    assert_non_null(getcwd(cwd, sizeof cwd));
+    assert_int_equal(chdir(dir), 0);
+    int saved = bsp_model_save(m, "bare.bsph", &err);
+    bsp_model *back = saved == BSP_OK ? bsp_model_load("bare.bsph", &err) : NULL;
+    unlink("bare.bsph");
+    assert_int_equal(chdir(cwd), 0);
+    assert_int_equal(saved, BSP_OK);
+    assert_non_null(back);
+    assert_int_equal(bsp_model_get_info(back).num_nodes, bsp_model_get_info(m).num_nodes);
+    bsp_model_free(back);
+    /* a regular file larger than fstat says */
+    if (access("/proc/self/status", R_OK) == 0) {
+        assert_null(bsp_model_load("/proc/self/status", &err));
+        assert_int_equal(err.status, BSP_ERR_IO);
+        assert_string_equal(err.message, "/proc/self/status: file changed while being read");
+    }
+    bsp_model_free(m);
+    assert_int_equal(rmdir(dir), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1819,6 +1875,7 @@ int main(void)
         cmocka_unit_test(test_save_failure_leaves_old_file),
         cmocka_unit_test(test_save_keeps_what_the_path_names),
         cmocka_unit_test(test_load_io_errors),
+        cmocka_unit_test(test_file_edge_cases),
         cmocka_unit_test(test_truncation_at_every_byte),
         cmocka_unit_test(test_random_byte_flips_rejected),
         cmocka_unit_test(test_structural_errors),
