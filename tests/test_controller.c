@@ -261,6 +261,32 @@ static void test_unstick_and_errors(void **state)
     dd = d;
     dd.mins[0] = -4;
     assert_int_equal(bsp_controller_step(lv.w, &dd, &st, &none, 0.1f).status, BSP_ERR_NO_HULL);
+    /* each component of the box, the eye height (the one field that may
+     * be negative), the step limit, the state's vectors */
+    for (int k = 0; k < 3; k++) {
+        dd = d;
+        dd.mins[k] = NAN;
+        assert_int_equal(bsp_controller_step(lv.w, &dd, &st, &none, 0.1f).status, BSP_ERR_NONFINITE);
+        dd = d;
+        dd.maxs[k] = -INFINITY;
+        assert_int_equal(bsp_controller_step(lv.w, &dd, &st, &none, 0.1f).status, BSP_ERR_NONFINITE);
+        bsp_controller_state bad_state = st;
+        bad_state.origin[k] = NAN;
+        assert_int_equal(bsp_controller_step(lv.w, &d, &bad_state, &none, 0.1f).status, BSP_ERR_NONFINITE);
+        bad_state = st;
+        bad_state.velocity[k] = INFINITY;
+        assert_int_equal(bsp_controller_step(lv.w, &d, &bad_state, &none, 0.1f).status, BSP_ERR_NONFINITE);
+        bsp_controller_input bad_wish = {{0, 0, 0}, 0};
+        bad_wish.wish[k] = NAN;
+        assert_int_equal(bsp_controller_step(lv.w, &d, &st, &bad_wish, 0.1f).status, BSP_ERR_NONFINITE);
+    }
+    dd = d;
+    dd.step_height = 1025;
+    assert_int_equal(bsp_controller_step(lv.w, &dd, &st, &none, 0.1f).status, BSP_ERR_RANGE);
+    dd = d;
+    dd.eye_height = -8;
+    bsp_controller_state low = st;
+    assert_int_equal(bsp_controller_step(lv.w, &dd, &low, &none, 0.1f).status, BSP_OK);
     assert_memory_equal(&st, &before, sizeof st);
     unload(&lv);
 }
