@@ -1540,6 +1540,21 @@ static void test_model_holds_entities_and_faces(void **state)
                         (size_t)bsp_model_get_info(m).num_nodes * sizeof(bsp_node));
     bsp_free(bimg);
     bsp_model_free(b);
+    /* either part alone */
+    bsp_compile_options only = bsp_default_compile_options();
+    only.store_faces = 0;
+    b = bsp_compile_ok(text, len, &only);
+    assert_int_equal(bsp_model_num_entities(b), 6);
+    assert_string_equal(bsp_entity_value(b, door, "speed"), "100");
+    assert_int_equal(bsp_model_faces(b)->num_faces, 0);
+    bsp_model_free(b);
+    only = bsp_default_compile_options();
+    only.store_entities = 0;
+    b = bsp_compile_ok(text, len, &only);
+    assert_int_equal(bsp_model_num_entities(b), 0);
+    assert_int_equal(bsp_model_faces(b)->num_faces, held->num_faces);
+    assert_memory_equal(bsp_model_faces(b)->faces, held->faces, held->num_faces * sizeof *held->faces);
+    bsp_model_free(b);
     bsp_free(img);
     bsp_model_free(m);
     free(text);

@@ -32,9 +32,10 @@ static int bsp_entity_tables_make(const bsp_map *map, bsp_entity_tables *t, bsp_
         bytes += strlen(map->pairs[i].key) + 1 + strlen(map->pairs[i].value) + 1;
     if (bytes > UINT32_MAX)
         return bsp_fail(err, BSP_ERR_RANGE, 0, "entities: %zu bytes of keys and values is too many", bytes);
-    t->entities = bsp_mem_array(map->num_entities ? (size_t)map->num_entities : 1, sizeof *t->entities);
-    t->pairs = bsp_mem_array(map->num_pairs ? (size_t)map->num_pairs : 1, sizeof *t->pairs);
-    t->strings = bsp_mem_alloc(bytes ? bytes : 1);
+    /* never empty: a parsed map has its worldspawn and its classname */
+    t->entities = bsp_mem_array((size_t)map->num_entities, sizeof *t->entities);
+    t->pairs = bsp_mem_array((size_t)map->num_pairs, sizeof *t->pairs);
+    t->strings = bsp_mem_alloc(bytes);
     if (!t->entities || !t->pairs || !t->strings) {
         bsp_entity_tables_free(t);
         return bsp_fail(err, BSP_ERR_NOMEM, 0, "entities: out of memory for %d entities", map->num_entities);
