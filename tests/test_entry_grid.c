@@ -185,6 +185,43 @@ static void test_grid_cells(void **state)
     bsp_model_free(m);
 }
 
+/* A level flat as a floor (12 x 12 slabs 2 units thick across 8,000
+ * units): cubic cells would give the thin axis less than one cell, so it
+ * gets one and the others shrink until the grid fits its budget; the
+ * answers stay those of the tree. */
+static void test_grid_flat_level(void **state)
+{
+    (void)state;
+    size_t cap = 200000, len = 0;
+    char *text = malloc(cap);
+    assert_non_null(text);
+    len += (size_t)snprintf(text + len, cap - len, "{\n\"classname\" \"worldspawn\"\n");
+    for (int i = 0; i < 12; i++)
+        for (int j = 0; j < 12; j++) {
+            int x0 = i * 700 - 4000, y0 = j * 700 - 4000, x1 = x0 + 64 + 8 * i, y1 = y0 + 64 + 8 * j;
+            len += (size_t)snprintf(text + len, cap - len,
+                                    "{\n( %d 0 0 ) ( %d 1 0 ) ( %d 0 1 ) t 0 0 0 1 1\n"
+                                    "( %d 0 0 ) ( %d 0 1 ) ( %d 1 0 ) t 0 0 0 1 1\n"
+                                    "( 0 %d 0 ) ( 0 %d 1 ) ( 1 %d 0 ) t 0 0 0 1 1\n"
+                                    "( 0 %d 0 ) ( 1 %d 0 ) ( 0 %d 1 ) t 0 0 0 1 1\n"
+                                    "( 0 0 0 ) ( 1 0 0 ) ( 0 1 0 ) t 0 0 0 1 1\n"
+                                    "( 0 0 2 ) ( 0 1 2 ) ( 1 0 2 ) t 0 0 0 1 1\n}\n",
+                                    x0, x0, x0, x1, x1, x1, y0, y0, y0, y1, y1, y1);
+        }
+    len += (size_t)snprintf(text + len, cap - len, "}\n");
+    assert_true(len < cap);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    assert_non_null(m);
+    const bsp_entry_grid *g = &m->grids[0];
+    long cells = (long)g->dim[0] * g->dim[1] * g->dim[2];
+    assert_true(g->dim[2] == 1 && g->dim[0] > 64 && g->dim[1] > 64);
+    assert_true((size_t)cells <= bsp_entry_grid_cells_for(m->num_nodes));
+    grid_check_level(m, "flat", 5);
+    bsp_model_free(m);
+}
+
 /* A small level's hulls get no grid: it would cost more than it saves. */
 static void test_grid_none_for_small_models(void **state)
 {
@@ -210,6 +247,7 @@ int main(void)
         cmocka_unit_test(test_grid_e1m1_same_answers),
         cmocka_unit_test(test_grid_generated_same_answers),
         cmocka_unit_test(test_grid_cells),
+        cmocka_unit_test(test_grid_flat_level),
         cmocka_unit_test(test_grid_none_for_small_models),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
