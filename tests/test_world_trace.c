@@ -144,6 +144,54 @@ static void test_world_queries_check_input(void **state)
     assert_int_equal(bsp_world_touch(w, &point, a, NULL, 0).status, BSP_OK);
     assert_int_equal(bsp_world_touch(w, &point, nan3, out, 4).status, BSP_ERR_NONFINITE);
     assert_int_equal(bsp_world_touch(w, &nohull, a, out, 4).status, BSP_ERR_NO_HULL);
+    /* shapes: each bad field alone */
+    bsp_world_shape sh = point;
+    for (int k = 0; k < 3; k++) {
+        sh = point;
+        sh.mins[k] = NAN;
+        assert_int_equal(bsp_world_trace_shape(w, &sh, a, b, BSP_WORLD_NO_ID, NULL).trace.status,
+                         BSP_ERR_NONFINITE);
+        sh = point;
+        sh.maxs[k] = INFINITY;
+        assert_int_equal(bsp_world_touch(w, &sh, a, out, 4).status, BSP_ERR_NONFINITE);
+        sh = point;
+        sh.mins[k] = 1;
+        assert_int_equal(bsp_world_trace_shape(w, &sh, a, b, BSP_WORLD_NO_ID, NULL).trace.status,
+                         BSP_ERR_ARGUMENT);
+    }
+    sh = point;
+    sh.radius = NAN;
+    assert_int_equal(bsp_world_touch(w, &sh, a, out, 4).status, BSP_ERR_NONFINITE);
+    sh.radius = -1;
+    assert_int_equal(bsp_world_touch(w, &sh, a, out, 4).status, BSP_ERR_RANGE);
+    sh.radius = 2e6f;
+    assert_int_equal(bsp_world_touch(w, &sh, a, out, 4).status, BSP_ERR_RANGE);
+    /* objects: each bad operand alone, and nothing inserted */
+    const float c0[3] = {0, 0, 50}, lo[3] = {-1, -1, 40}, hi[3] = {1, 1, 42};
+    for (int k = 0; k < 3; k++) {
+        float bad_c[3] = {0, 0, 50}, bad_lo[3] = {-1, -1, 40};
+        bad_c[k] = NAN;
+        assert_int_equal(bsp_world_insert(w, 1, bad_c, 1), BSP_ERR_NONFINITE);
+        bad_lo[k] = INFINITY;
+        assert_int_equal(bsp_world_insert_box(w, 2, bad_lo, hi), BSP_ERR_NONFINITE);
+        bad_lo[k] = 5 + hi[k];
+        assert_int_equal(bsp_world_insert_box(w, 2, bad_lo, hi), BSP_ERR_RANGE);
+    }
+    assert_int_equal(bsp_world_insert(w, 1, c0, NAN), BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_insert(w, 1, c0, -1), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_insert(w, BSP_WORLD_NO_ID, c0, 1), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_insert_box(NULL, 2, lo, hi), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_insert_box(w, 2, lo, NULL), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_get_info(w).num_objects, 0);
+    /* a box flat in x only is still a box: a sweep down the middle meets
+     * its top */
+    const float flo[3] = {0, -8, 40}, fhi[3] = {0, 8, 44};
+    assert_int_equal(bsp_world_insert_box(w, 3, flo, fhi), BSP_OK);
+    r = bsp_world_trace_shape(w, &point, a, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_OK);
+    assert_int_equal(r.hit, BSP_WORLD_HIT_OBJECT);
+    assert_int_equal(r.object_id, 3);
+    assert_true(r.trace.end[2] >= 44.0f && r.trace.end[2] < 44.1f);
     bsp_world_free(w);
     bsp_model_free(m);
 }

@@ -484,12 +484,14 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
     return 0;
 }
 
-static int bsp_world_check_object(uint32_t id, const float c[3], const float *half, float radius)
+/* A box's half sizes need no check: bsp_world_insert_box makes them from
+ * ordered finite bounds whose centre, checked here, is finite, and then
+ * they are finite and >= 0. */
+static int bsp_world_check_object(uint32_t id, const float c[3], float radius)
 {
-    if (!bsp_finite3(c) || !isfinite(radius) || (half && !bsp_finite3(half)))
+    if (!bsp_finite3(c) || !isfinite(radius))
         return BSP_ERR_NONFINITE;
-    if (radius < 0.0f || id == BSP_WORLD_NO_ID ||
-        (half && (half[0] < 0.0f || half[1] < 0.0f || half[2] < 0.0f)))
+    if (radius < 0.0f || id == BSP_WORLD_NO_ID)
         return BSP_ERR_RANGE;
     return BSP_OK;
 }
@@ -517,8 +519,7 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
         size_t g = n - done < BSP_WORLD_BATCH ? n - done : BSP_WORLD_BATCH;
         for (size_t j = 0; j < g; j++) {
             size_t i = done + j;
-            int s = bsp_world_check_object(ids[i], &centers[3 * i], halves ? &halves[3 * i] : NULL,
-                                           radii[i]);
+            int s = bsp_world_check_object(ids[i], &centers[3 * i], radii[i]);
             if (s != BSP_OK) {
                 g = j;
                 status = s;
