@@ -1496,6 +1496,12 @@ static void test_model_holds_entities_and_faces(void **state)
     assert_null(k);
     assert_null(v);
     assert_int_equal(bsp_model_num_entities(NULL), 0);
+    assert_int_equal(bsp_entity_pair(m, 0, -1, &k, &v), BSP_ERR_RANGE);
+    assert_int_equal(bsp_entity_pair(m, 0, 0, NULL, NULL), BSP_OK);
+    assert_int_equal(bsp_entity_find(m, 0, "classname", "func_wall"), -1); /* key there, value not */
+    assert_int_equal(bsp_entity_find(m, 0, NULL, "light"), -1);
+    assert_int_equal(bsp_model_submodel_entity(m, -1), -1);
+    assert_int_equal(bsp_model_submodel_entity(NULL, 0), -1);
 
     /* the faces are bsp_faces_build's, exactly */
     bsp_face_set *built = bsp_faces_build(m, text, len, &err);
@@ -1510,6 +1516,23 @@ static void test_model_holds_entities_and_faces(void **state)
     assert_int_equal(held->dropped, built->dropped);
     assert_int_equal(bsp_model_get_info(m).num_faces, built->num_faces);
     bsp_faces_free(built);
+    /* each leaf's faces found by their (submodel, leaf), every face once */
+    size_t found = 0;
+    for (size_t i = 0; i < held->num_faces; i++) {
+        if (i > 0 && held->faces[i].submodel == held->faces[i - 1].submodel &&
+            held->faces[i].leaf == held->faces[i - 1].leaf)
+            continue;
+        size_t count;
+        const bsp_face *f = bsp_faces_in_leaf(held, held->faces[i].submodel, held->faces[i].leaf, &count);
+        assert_ptr_equal(f, &held->faces[i]);
+        found += count;
+    }
+    assert_int_equal(found, held->num_faces);
+    size_t none = 7;
+    assert_null(bsp_faces_in_leaf(held, 57, 0, &none));
+    assert_int_equal(none, 0);
+    assert_null(bsp_faces_in_leaf(held, 0, 0, NULL));
+    assert_null(bsp_faces_in_leaf(NULL, 0, 0, &none));
 
     /* through the file format */
     void *img = NULL;
