@@ -1372,7 +1372,10 @@ static void test_entity_and_face_errors(void **state)
     bsp_model_free(m);
     size_t ent = section(img, BSP_FILE_SECTION_ENTITIES), pairs = section(img, BSP_FILE_SECTION_PAIRS);
     size_t strs = section(img, BSP_FILE_SECTION_STRINGS), faces = section(img, BSP_FILE_SECTION_FACES);
-    size_t verts = section(img, BSP_FILE_SECTION_FACE_VERTICES);
+    size_t verts = section(img, BSP_FILE_SECTION_FACE_VERTICES), sub = section(img, BSP_FILE_SECTION_SUBMODELS);
+    uint32_t ne = get_u32(img + BSP_FILE_OFS_NUM_ENTITIES), nv = get_u32(img + BSP_FILE_OFS_NUM_FACE_VERTICES);
+    uint32_t last_pairs = get_u32(img + ent + BSP_FILE_ENTITY_SIZE * (ne - 1) + 4);
+    assert_true(last_pairs > 0 && nv > 3);
     size_t f0 = faces, fj = faces + j * BSP_FILE_FACE_SIZE;
     const struct {
         edit e;
@@ -1398,6 +1401,13 @@ static void test_entity_and_face_errors(void **state)
         {{verts + 4, fbits(NAN)}, BSP_ERR_FACE, "face vertex 0: not finite"},
         {{BSP_FILE_OFS_NUM_FACES, nf + 1}, BSP_ERR_HEADER, "faces section is"},
         {{BSP_FILE_OFS_NUM_ENTITIES, 0x80000000u}, BSP_ERR_HEADER, "2147483648 entities"},
+        /* each part of a check alone */
+        {{ent + BSP_FILE_ENTITY_SIZE * (ne - 1) + 4, last_pairs - 1}, BSP_ERR_ENTITY, "entities use "},
+        {{f0 + 20, fbits(NAN)}, BSP_ERR_FACE, "face 0: plane non-finite"},
+        {{f0 + 4, (uint32_t)-1}, BSP_ERR_FACE, "face 0: submodel -1 outside 0..0"},
+        {{f0 + 32, nv - 2}, BSP_ERR_FACE, "face 0: vertices "},
+        {{sub + 28, fbits(NAN)}, BSP_ERR_HULL, "submodel 0: origin is not finite"},
+        {{sub + 32, fbits(-INFINITY)}, BSP_ERR_HULL, "submodel 0: origin is not finite"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++)
         expect_edit(img, size, &cases[i].e, 1, cases[i].status, cases[i].text);

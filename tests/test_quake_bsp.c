@@ -641,6 +641,93 @@ static void test_structural_errors(void **state)
     free(d);
 }
 
+/* One value written into record `rec` of a lump of a level (at byte
+ * `at` of the record, as i32, f32 or u16), then imported. */
+typedef struct bsp_q_poke {
+    const char *path;
+    int lump, record, size, at;
+    char kind; /* 'i', 'f', 'h' */
+    double value;
+} bsp_q_poke;
+
+static unsigned char *bsp_q_poked(const bsp_q_poke *k, size_t *len)
+{
+    unsigned char *d = bsp_q_read(k->path, len);
+    unsigned char *p = d + bsp_q_lump_ofs(d, k->lump) + k->size * k->record + k->at;
+    if (k->kind == 'i')
+        bsp_put_i32(p, (int32_t)k->value);
+    else if (k->kind == 'f')
+        bsp_put_f32(p, (float)k->value);
+    else
+        bsp_q_put_u16(p, (unsigned)k->value);
+    return d;
+}
+
+/* Each part of the checks alone: every component of a plane and of a
+ * model's bounds and origin, a node's and a clipnode's child past the
+ * array, a model's heads past the leaves or naming no contents. */
+static void test_structural_errors_each_part(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *d = bsp_q_read("data/room.bsp", &len);
+    int leaves = bsp_q_lump_len(d, BSP_QUAKE_LUMP_LEAFS) / 28;
+    free(d);
+    /* children past the array: only the 32-bit children of BSP2 can say so */
+    d = bsp_q_read("data/ramps-bsp2.bsp", &len);
+    int nodes = bsp_q_lump_len(d, BSP_QUAKE_LUMP_NODES) / 44, clip = bsp_q_lump_len(d, BSP_QUAKE_LUMP_CLIPNODES) / 12;
+    free(d);
+    char node_child[128], clip_child[128], head_leaf[128];
+    snprintf(node_child, sizeof node_child, "bsp: node 2: child 0 is node %d, out of range (%d nodes)", nodes, nodes);
+    snprintf(clip_child, sizeof clip_child, "bsp: clipnode 3: child 1 is clipnode %d, out of range (%d clipnodes)",
+             clip + 5, clip);
+    snprintf(head_leaf, sizeof head_leaf, "bsp: model 0: hull 0 head is leaf %d, out of range (%d leafs)", leaves,
+             leaves);
+    const struct {
+        bsp_q_poke poke;
+        int status;
+        const char *want;
+    } cases[] = {
+        {{"data/room.bsp", BSP_QUAKE_LUMP_PLANES, 3, 20, 0, 'f', NAN}, BSP_ERR_PLANE, "bsp: plane 3: normal or distance not finite"},
+        {{"data/room.bsp", BSP_QUAKE_LUMP_PLANES, 3, 20, 8, 'f', INFINITY}, BSP_ERR_PLANE, "bsp: plane 3: normal or distance not finite"},
+        {{"data/room.bsp", BSP_QUAKE_LUMP_PLANES, 3, 20, 12, 'f', NAN}, BSP_ERR_PLANE, "bsp: plane 3: normal or distance not finite"},
+        {{"data/room.bsp", BSP_QUAKE_LUMP_MODELS, 0, 64, 0, 'f', NAN}, BSP_ERR_HULL, "bsp: model 0: bounds or origin not finite"},
+        {{"data/room.bsp", BSP_QUAKE_LUMP_MODELS, 0, 64, 16, 'f', INFINITY}, BSP_ERR_HULL, "bsp: model 0: bounds or origin not finite"},
+        {{"data/room.bsp", BSP_QUAKE_LUMP_MODELS, 0, 64, 32, 'f', NAN}, BSP_ERR_HULL, "bsp: model 0: bounds or origin not finite"},
+        {{"data/ramps-bsp2.bsp", BSP_QUAKE_LUMP_NODES, 2, 44, 4, 'i', nodes}, BSP_ERR_NODE, node_child},
+        {{"data/ramps-bsp2.bsp", BSP_QUAKE_LUMP_CLIPNODES, 3, 12, 8, 'i', clip + 5}, BSP_ERR_NODE, clip_child},
+        {{"data/room.bsp", BSP_QUAKE_LUMP_MODELS, 0, 64, 36, 'i', -leaves - 1}, BSP_ERR_HULL, head_leaf},
+        {{"data/room.bsp", BSP_QUAKE_LUMP_MODELS, 0, 64, 40, 'i', -20}, BSP_ERR_HULL,
+         "bsp: model 0: hull 1 head is contents -20, not a Quake contents"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        unsigned char *e = bsp_q_poked(&cases[i].poke, &len);
+        bsp_error err;
+        bsp_model *m = bsp_model_from_quake_bsp(e, len, &err);
+        if (m || err.status != cases[i].status || strcmp(err.message, cases[i].want) != 0)
+            fail_msg("case %zu: got %s \"%s\", want %s \"%s\"", i, m ? "a model" : bsp_status_name(err.status),
+                     m ? "" : err.message, bsp_status_name(cases[i].status), cases[i].want);
+        free(e);
+    }
+    /* a current (CONTENTS_CURRENT_0 .. _DOWN) is water, as the engine reads it */
+    for (int leaf = 1; leaf < leaves; leaf++) {
+        bsp_q_poke k = {"data/room.bsp", BSP_QUAKE_LUMP_LEAFS, leaf, 28, 0, 'i', -9 - (leaf % 6)};
+        unsigned char *e = bsp_q_poked(&k, &len);
+        bsp_error err;
+        bsp_model *m = bsp_model_from_quake_bsp(e, len, &err);
+        assert_non_null(m);
+        const bsp_node *n = bsp_model_nodes(m);
+        int water = 0;
+        for (int i = 0; i < bsp_model_get_info(m).num_nodes; i++)
+            water += (n[i].child[0] == BSP_CONTENTS_WATER) + (n[i].child[1] == BSP_CONTENTS_WATER);
+        bsp_model_free(m);
+        free(e);
+        if (water)
+            return;
+    }
+    fail_msg("no leaf made a current shows as water");
+}
+
 /* Every prefix of a file fails as truncated, or (past the last lump's
  * end) gives the same model; single byte flips never crash and fail with
  * a status and message or give a valid model. */
@@ -731,6 +818,7 @@ int main(void)
         cmocka_unit_test(test_formats_and_counts),
         cmocka_unit_test(test_half_life_hulls),
         cmocka_unit_test(test_structural_errors),
+        cmocka_unit_test(test_structural_errors_each_part),
         cmocka_unit_test(test_truncation_and_byte_flips),
         cmocka_unit_test(test_allocation_failure),
     };
