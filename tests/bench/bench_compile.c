@@ -168,11 +168,11 @@ int main(void)
         free(gen);
     }
 
-    /* Terrain as Quake 3 terrain converts (tests/support/levelgen.c): 44 x 44
-     * quads, two 5-side prisms each, plus walls and wedges: 3,896 brushes
+    /* Terrain as Quake 3 terrain converts (tests/support/levelgen.c): 48 x 48
+     * quads, two 5-side prisms each, plus walls and wedges: 4,640 brushes
      * with rounded, near-shared planes. */
     bsp_terrain_options to = bsp_terrain_defaults();
-    to.cells = 44;
+    to.cells = 48;
     to.num_walls = 12;
     to.num_wedges = 8;
     char *terrain = bsp_levelgen_terrain(4646, &to, &len);
@@ -180,6 +180,7 @@ int main(void)
     m = bsp_bench_compile(terrain, len, 1, &best);
     printf("terrain_brushes=%d\n", to.cells * to.cells * 2 + 2 * to.num_walls + to.num_wedges);
     printf("terrain_compile_time=%.3f s\n", best);
+    printf("terrain_compile_cpu=%.3f s\n", bsp_bench_last_cpu);
     printf("terrain_compile_peak_heap=%.1f MB\n", (double)bsp_test_counter_peak_bytes() / 1e6);
     bsp_bench_report("terrain", m);
     bsp_model_free(m);
