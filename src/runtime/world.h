@@ -50,6 +50,8 @@ typedef struct bsp_wobject {
     uint32_t flags;     /* BSP_WORLD_OBJECT_* */
     uint32_t first_ref; /* its leaf slots are refs[first_ref .. first_ref + num_refs) */
     uint32_t num_refs;
+    uint32_t low_ref;   /* the smallest of those slots */
+    uint32_t pad;       /* 64 bytes: one cache line per object */
 } bsp_wobject;
 
 /* An object as a leaf holds it: the dynamic node of FAQ 1.15. A leaf's
@@ -96,6 +98,9 @@ struct bsp_world {
     bsp_wnode *nodes;    /* [num_nodes], 64-byte aligned inside nodes_block */
     size_t num_nodes;
     void *nodes_block;
+    size_t num_records;  /* nodes_block's size in records */
+    bsp_entry_grid grid; /* insertion grid (world.c): local nodes, inside nodes_block */
+    float grid_reach;    /* objects whose reach is below this may start at their cell */
     bsp_wleaf *leaves;   /* [num_slots] by leaf slot */
     size_t num_slots;
     uint32_t *touched;   /* leaf slots first reached this frame, in that order */
