@@ -394,6 +394,119 @@ static void test_build_errors(void **state)
     assert_null(bsp_model_build(NULL, &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
     assert_null(bsp_model_build(NULL, NULL));
+    in.planes = bad;
+    in.hulls = NULL;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "hulls, submodels or planes is NULL");
+    in.hulls = &h;
+    in.submodels = NULL;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "hulls, submodels or planes is NULL");
+    in.submodels = &sub;
+    /* counts no index of the model could hold (checked before any is read) */
+    in.num_planes = (size_t)INT32_MAX;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "2147483647 planes is too many");
+    in.num_planes = 4;
+    in.num_submodels = INT32_MAX / BSP_MAX_HULLS + 1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "268435456 submodels is too many");
+    in.num_submodels = 1;
+    /* a submodel's origin and count */
+    sub.origin[2] = NAN;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_HULL);
+    assert_string_equal(err.message, "submodel 0: origin not finite or negative count");
+    sub.origin[2] = 0;
+    sub.mixed_brushes = -1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "submodel 0: origin not finite or negative count");
+    sub.mixed_brushes = 0;
+    assert_non_null(m = bsp_model_build(&in, &err));
+    bsp_model_free(m);
+}
+
+/* bsp_model_with_extras: NULL model, extras or arrays behind nonzero
+ * counts; face counts past the file's 32 bits; extras that fail the
+ * model's checks; and a model of one leaf (no planes, no nodes) with
+ * nothing added, which stays what it was. */
+static void test_with_extras_checks(void **state)
+{
+    (void)state;
+    bsp_build_hull h;
+    memset(&h, 0, sizeof h);
+    h.root = S;
+    bsp_submodel sub = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}, 0};
+    bsp_build_input in;
+    memset(&in, 0, sizeof in);
+    in.num_submodels = 1;
+    in.num_hulls = 1;
+    in.hulls = &h;
+    in.submodels = &sub;
+    bsp_error err;
+    bsp_model *m = bsp_model_build(&in, &err);
+    assert_non_null(m);
+    bsp_model_extras x;
+    memset(&x, 0, sizeof x);
+    bsp_model *n = bsp_model_with_extras(m, &x, &err);
+    assert_non_null(n);
+    assert_int_equal(err.status, BSP_OK);
+    bsp_model_info a = bsp_model_get_info(m), b = bsp_model_get_info(n);
+    assert_int_equal(b.num_planes, 0);
+    assert_int_equal(b.num_nodes, 0);
+    assert_int_equal(b.num_entities, 0);
+    assert_int_equal(b.num_faces, 0);
+    assert_int_equal(a.bytes, b.bytes);
+    const float p[3] = {1, 2, 3};
+    assert_int_equal(bsp_point_contents(n, bsp_model_hull(n, 0, 0), p), S);
+    bsp_model_free(n);
+
+    const char *const why = "model, extras or one of their arrays is NULL";
+    assert_null(bsp_model_with_extras(NULL, &x, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    assert_string_equal(err.message, why);
+    assert_null(bsp_model_with_extras(m, NULL, &err));
+    assert_string_equal(err.message, why);
+    x.num_entities = 1;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_string_equal(err.message, why);
+    x.num_entities = 0;
+    x.num_pairs = 1;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_string_equal(err.message, why);
+    x.num_pairs = 0;
+    x.num_string_bytes = 1;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_string_equal(err.message, why);
+    x.num_string_bytes = 0;
+    bsp_face_set faces;
+    memset(&faces, 0, sizeof faces);
+    faces.num_faces = (size_t)UINT32_MAX + 1;
+    x.faces = &faces;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "4294967296 faces or 0 face vertices is too many");
+    faces.num_faces = 0;
+    faces.num_vertices = (size_t)UINT32_MAX + 1;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    faces.num_vertices = 0;
+    /* an entity whose pairs lie past the pair array */
+    const bsp_model_entity ent = {0, 2, -1};
+    const bsp_model_pair pair = {0, 2};
+    const char strings[] = "a\0b";
+    x.entities = &ent;
+    x.num_entities = 1;
+    x.pairs = &pair;
+    x.num_pairs = 1;
+    x.strings = strings;
+    x.num_string_bytes = sizeof strings;
+    assert_null(bsp_model_with_extras(m, &x, &err));
+    assert_int_equal(err.status, BSP_ERR_ENTITY);
+    assert_string_equal(err.message, "entity 0: pairs 0+2, expected from 0 within 1");
+    bsp_model_free(m);
 }
 
 /* Whole messages of the flattening's checks: where (submodel, hull, input
@@ -1260,7 +1373,10 @@ static void test_entity_and_face_errors(void **state)
     bsp_model_free(m);
     size_t ent = section(img, BSP_FILE_SECTION_ENTITIES), pairs = section(img, BSP_FILE_SECTION_PAIRS);
     size_t strs = section(img, BSP_FILE_SECTION_STRINGS), faces = section(img, BSP_FILE_SECTION_FACES);
-    size_t verts = section(img, BSP_FILE_SECTION_FACE_VERTICES);
+    size_t verts = section(img, BSP_FILE_SECTION_FACE_VERTICES), sub = section(img, BSP_FILE_SECTION_SUBMODELS);
+    uint32_t ne = get_u32(img + BSP_FILE_OFS_NUM_ENTITIES), nv = get_u32(img + BSP_FILE_OFS_NUM_FACE_VERTICES);
+    uint32_t last_pairs = get_u32(img + ent + BSP_FILE_ENTITY_SIZE * (ne - 1) + 4);
+    assert_true(last_pairs > 0 && nv > 3);
     size_t f0 = faces, fj = faces + j * BSP_FILE_FACE_SIZE;
     const struct {
         edit e;
@@ -1286,6 +1402,13 @@ static void test_entity_and_face_errors(void **state)
         {{verts + 4, fbits(NAN)}, BSP_ERR_FACE, "face vertex 0: not finite"},
         {{BSP_FILE_OFS_NUM_FACES, nf + 1}, BSP_ERR_HEADER, "faces section is"},
         {{BSP_FILE_OFS_NUM_ENTITIES, 0x80000000u}, BSP_ERR_HEADER, "2147483648 entities"},
+        /* each part of a check alone */
+        {{ent + BSP_FILE_ENTITY_SIZE * (ne - 1) + 4, last_pairs - 1}, BSP_ERR_ENTITY, "entities use "},
+        {{f0 + 20, fbits(NAN)}, BSP_ERR_FACE, "face 0: plane non-finite"},
+        {{f0 + 4, (uint32_t)-1}, BSP_ERR_FACE, "face 0: submodel -1 outside 0..0"},
+        {{f0 + 32, nv - 2}, BSP_ERR_FACE, "face 0: vertices "},
+        {{sub + 28, fbits(NAN)}, BSP_ERR_HULL, "submodel 0: origin is not finite"},
+        {{sub + 32, fbits(-INFINITY)}, BSP_ERR_HULL, "submodel 0: origin is not finite"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++)
         expect_edit(img, size, &cases[i].e, 1, cases[i].status, cases[i].text);
@@ -1826,6 +1949,99 @@ static void test_random_trees_round_trip(void **state)
     }
 }
 
+/* bsp_model_alloc refuses counts whose block size overflows size_t, each
+ * count alone (a product past SIZE_MAX, or for byte counts the sum) and the
+ * submodel-hull product, with BSP_ERR_NOMEM and its message; counts the
+ * file format allows (below 2^32 each) never overflow on a 64-bit size_t,
+ * so the loader cannot reach this. */
+static void test_alloc_size_overflow(void **state)
+{
+    (void)state;
+    static const size_t big[] = {SIZE_MAX, SIZE_MAX - 100};
+    const size_t fields = sizeof(bsp_model_counts) / sizeof(size_t);
+    for (size_t f = 0; f < fields; f++) {
+        for (size_t v = 0; v < sizeof big / sizeof big[0]; v++) {
+            bsp_model_counts c = {4, 4, 1, 1, 0, 0, 0, 0, 0, 0, 0};
+            ((size_t *)&c)[f] = big[v];
+            bsp_error err;
+            bsp_error_clear(&err);
+            bsp_model *m = bsp_model_alloc(&c, &err);
+            if (m)
+                fail_msg("count %zu = %zu: allocated", f, big[v]);
+            assert_int_equal(err.status, BSP_ERR_NOMEM);
+            assert_string_equal(err.message, "model size overflows");
+        }
+    }
+    /* submodels * hulls overflows though each is representable */
+    bsp_model_counts c = {4, 4, SIZE_MAX / 4, 8, 0, 0, 0, 0, 0, 0, 0};
+    bsp_error err;
+    assert_null(bsp_model_alloc(&c, &err));
+    assert_int_equal(err.status, BSP_ERR_NOMEM);
+    assert_string_equal(err.message, "model size overflows");
+    /* and the smallest counts still allocate */
+    bsp_model_counts ok = {1, 1, 1, 1, 0, 0, 0, 0, 0, 0, 0};
+    bsp_model *m = bsp_model_alloc(&ok, &err);
+    assert_non_null(m);
+    assert_int_equal(bsp_model_get_info(m).num_nodes, 1);
+    bsp_model_free(m);
+}
+
+/* Saves and loads the operating system lets a test provoke: a link loop,
+ * every temporary name taken, a path without a directory part, and a
+ * regular file that holds more than its size says (/proc's files report
+ * size 0). */
+static void test_file_edge_cases(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/bsphull_edge_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char loop[256], path[256], tmp[300], cwd[4096], want[512];
+    bsp_model *m = test_model();
+    bsp_error err;
+    /* a link to itself cannot be followed */
+    snprintf(loop, sizeof loop, "%s/loop.bsph", dir);
+    assert_int_equal(symlink(loop, loop), 0);
+    assert_int_equal(bsp_model_save(m, loop, &err), BSP_ERR_IO);
+    snprintf(want, sizeof want, "%s: cannot follow the link: Too many levels of symbolic links", loop);
+    assert_string_equal(err.message, want);
+    unlink(loop);
+    /* every temporary name beside the target taken: refused, nothing written */
+    snprintf(path, sizeof path, "%s/busy.bsph", dir);
+    for (int k = 0; k < 64; k++) {
+        snprintf(tmp, sizeof tmp, "%s.tmp.%ld.%d", path, (long)getpid(), k);
+        int fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL, 0600);
+        assert_true(fd >= 0);
+        close(fd);
+    }
+    assert_int_equal(bsp_model_save(m, path, &err), BSP_ERR_IO);
+    snprintf(want, sizeof want, "%s: cannot create a temporary file: File exists", tmp);
+    assert_string_equal(err.message, want);
+    assert_int_equal(access(path, F_OK), -1);
+    for (int k = 0; k < 64; k++) {
+        snprintf(tmp, sizeof tmp, "%s.tmp.%ld.%d", path, (long)getpid(), k);
+        unlink(tmp);
+    }
+    /* a bare file name: saved in the current directory, loads back */
+    assert_non_null(getcwd(cwd, sizeof cwd));
+    assert_int_equal(chdir(dir), 0);
+    int saved = bsp_model_save(m, "bare.bsph", &err);
+    bsp_model *back = saved == BSP_OK ? bsp_model_load("bare.bsph", &err) : NULL;
+    unlink("bare.bsph");
+    assert_int_equal(chdir(cwd), 0);
+    assert_int_equal(saved, BSP_OK);
+    assert_non_null(back);
+    assert_int_equal(bsp_model_get_info(back).num_nodes, bsp_model_get_info(m).num_nodes);
+    bsp_model_free(back);
+    /* a regular file larger than fstat says */
+    if (access("/proc/self/status", R_OK) == 0) {
+        assert_null(bsp_model_load("/proc/self/status", &err));
+        assert_int_equal(err.status, BSP_ERR_IO);
+        assert_string_equal(err.message, "/proc/self/status: file changed while being read");
+    }
+    bsp_model_free(m);
+    assert_int_equal(rmdir(dir), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1835,6 +2051,7 @@ int main(void)
         cmocka_unit_test(test_build_negative_zero_dist_dedupes),
         cmocka_unit_test(test_build_errors),
         cmocka_unit_test(test_build_error_messages_exact),
+        cmocka_unit_test(test_with_extras_checks),
         cmocka_unit_test(test_build_nomem),
         cmocka_unit_test(test_build_rejects_too_deep),
         cmocka_unit_test(test_hull_lookup),
@@ -1842,6 +2059,7 @@ int main(void)
         cmocka_unit_test(test_save_failure_leaves_old_file),
         cmocka_unit_test(test_save_keeps_what_the_path_names),
         cmocka_unit_test(test_load_io_errors),
+        cmocka_unit_test(test_file_edge_cases),
         cmocka_unit_test(test_truncation_at_every_byte),
         cmocka_unit_test(test_random_byte_flips_rejected),
         cmocka_unit_test(test_structural_errors),
@@ -1854,6 +2072,7 @@ int main(void)
         cmocka_unit_test(test_brush_sections),
         cmocka_unit_test(test_load_nomem),
         cmocka_unit_test(test_random_trees_round_trip),
+        cmocka_unit_test(test_alloc_size_overflow),
     };
     return cmocka_run_group_tests_name("model", tests, NULL, NULL);
 }
