@@ -94,6 +94,7 @@ typedef enum bsp_status {
     BSP_ERR_ENTITY,      /* .bsph: entity list inconsistent */
     BSP_ERR_FACE,        /* .bsph: bad face, face vertex or face order */
     BSP_ERR_DUPLICATE,   /* an id already inserted into the world this frame */
+    BSP_ERR_BRUSH,       /* .bsph: bad collision brush or brush side */
     BSP_STATUS_COUNT
 } bsp_status;
 
@@ -191,6 +192,7 @@ typedef struct bsp_model_info {
                                    compile option contents_rule decided) */
     int num_entities;    /* bsp_model_num_entities */
     size_t num_faces;    /* bsp_model_faces(m)->num_faces */
+    int num_brushes;     /* collision brushes kept for sweeps of any box (bsp_trace_box) */
     size_t bytes;        /* size of the model's single allocation */
 } bsp_model_info;
 
@@ -288,12 +290,19 @@ typedef struct bsp_trace {
     int all_solid;   /* the whole segment is in solid (fraction 0) */
 } bsp_trace;
 
+/* How bsp_trace_box_ex sweeps a box no hull was compiled for (a box with
+ * a hull always takes it). */
+#define BSP_BOX_EXACT 0          /* against the collision brushes, exactly (Quake 3's way) */
+#define BSP_BOX_NEAREST_LARGER 1 /* through the smallest compiled hull whose box holds it, its mins
+                                    corner on the box's (Quake's SV_HullForEntity) */
+
 typedef struct bsp_trace_options {
     float skin;        /* distance kept from the hit plane, 0..BSP_SKIN_MAX */
     uint32_t blocking; /* BSP_CONTENTS_BIT()s of the contents that stop the sweep */
+    int box_hulls;     /* BSP_BOX_EXACT or BSP_BOX_NEAREST_LARGER (box sweeps only) */
 } bsp_trace_options;
 
-/// skin BSP_SKIN, blocking BSP_BLOCK_DEFAULT.
+/// skin BSP_SKIN, blocking BSP_BLOCK_DEFAULT, box_hulls BSP_BOX_EXACT.
 BSP_API bsp_trace_options bsp_default_trace_options(void);
 
 /// Exact sweep of a point through hull h (for a box hull: the box's origin).
@@ -308,15 +317,36 @@ BSP_API bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const
 /// several segments at once. Nothing happens when out is NULL.
 BSP_API void bsp_trace_line_many(const bsp_model *m, const bsp_hull *h, const float *starts,
                                  const float *ends, size_t n, bsp_trace *out);
-/// Sweeps the box [mins,maxs] (origin-relative) from start to end against
-/// the hull compiled for exactly that box; status BSP_ERR_NO_HULL if none,
-/// BSP_ERR_RANGE for a submodel out of range, BSP_ERR_ARGUMENT for mins >
-/// maxs. A box matching the hull's only within bsp_model_hull_for_box's
-/// tolerance is placed with its mins corner on the hull box's (Quake's
-/// SV_HullForEntity offset). start, end, and the result's end and plane are
-/// in the submodel's frame.
+/// Sweeps the box [mins,maxs] (origin-relative) from start to end, with
+/// bsp_trace_line's result rules. Through the hull compiled for that box
+/// when there is one (bsp_model_hull_for_box; a box matching only within
+/// its tolerance is placed with its mins corner on the hull box's, Quake's
+/// SV_HullForEntity offset); else exactly against the submodel's collision
+/// brushes (bsp_compile_options.store_brushes). BSP_ERR_NO_HULL when there
+/// is neither (a Quake 1 .bsp import keeps no brushes), BSP_ERR_RANGE for a
+/// submodel out of range or a coordinate beyond BSP_MAX_COORD,
+/// BSP_ERR_ARGUMENT for mins > maxs. start, end, and the result's end and
+/// plane are in the submodel's frame.
+/// Cost: a compiled hull's sweep is a walk of its tree; the brush sweep
+/// walks a bounds tree over the brushes and clips the segment against each
+/// brush it reaches (README, "Any box size", for make bench's figures).
 BSP_API bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                                 const float maxs[3], const float start[3], const float end[3]);
+/// bsp_trace_box with a skin, a blocking mask and, for a box without its
+/// own hull, box_hulls: BSP_BOX_EXACT (the brushes, as above) or
+/// BSP_BOX_NEAREST_LARGER, Quake's behaviour: the smallest compiled hull
+/// whose box holds this one (within bsp_model_hull_for_box's tolerance),
+/// its mins corner on the box's, so the box collides as that larger one
+/// (the cost of a compiled hull's sweep; BSP_ERR_NO_HULL when no hull is
+/// large enough). The brush sweep's planes are the brushes' sides, axial
+/// planes and edge bevels moved out by the box's support (Quake 3's
+/// CM_TraceThroughBrush), so its result is the exact sum of brush and box;
+/// its hit plane is that moved plane, contents SOLID (box hulls' contents:
+/// sky and clip are solid there, liquids absent). opt NULL = defaults;
+/// box_hulls outside the two values: BSP_ERR_RANGE.
+BSP_API bsp_trace bsp_trace_box_ex(const bsp_model *m, int submodel, const float mins[3],
+                                   const float maxs[3], const float start[3], const float end[3],
+                                   const bsp_trace_options *opt);
 /// n box sweeps, as bsp_trace_line_many: out[i] is bsp_trace_box(m,
 /// submodel, mins, maxs, start i, end i) bit for bit; several at once when
 /// the box is its hull's own (no offset), one by one otherwise.
@@ -570,9 +600,12 @@ BSP_API int bsp_world_get_collision(const bsp_world *w, int submodel);
 /// BSP_CONTENTS_SOLID.
 BSP_API int bsp_world_point_contents(const bsp_world *w, const float p[3]);
 /// The shape a world query sweeps: the box [mins, maxs] around the origin
-/// grown by radius. The box must be one the model has a hull for
-/// (bsp_model_hull_for_box; all zero: the point hull), else
-/// BSP_ERR_NO_HULL. radius 0 and a zero box: a point.
+/// grown by radius. A box the model has a hull for (bsp_model_hull_for_box;
+/// all zero: the point hull) goes through that hull in the level and every
+/// submodel; any other box is swept against their collision brushes,
+/// exactly, as bsp_trace_box does (a crouching player, a grenade). Such a
+/// box with a radius, or on a model without brushes (a Quake 1 import,
+/// store_brushes 0): BSP_ERR_NO_HULL. radius 0 and a zero box: a point.
 typedef struct bsp_world_shape {
     float mins[3], maxs[3]; /* origin-relative box, map units */
     float radius;           /* >= 0, map units */
@@ -588,7 +621,7 @@ typedef struct bsp_world_shape {
 /// static hull, then the submodels in ascending order, then objects in
 /// insertion order. opt: skin and blocking mask (NULL = defaults; the mask
 /// applies to hulls, objects always block). Errors as bsp_trace (fraction
-/// 0, end = start), BSP_ERR_NO_HULL for a box without a hull. A hit's end
+/// 0, end = start), BSP_ERR_NO_HULL as bsp_world_shape says. A hit's end
 /// is free of the static hull and every placed solid submodel: where it is
 /// not (an object met inside the solid the segment starts in, a submodel's
 /// end rounded on its way to world coordinates) it is pulled back along the
@@ -674,7 +707,7 @@ typedef struct bsp_world_move_result {
 /// plane and the time. Starting inside the level or a solid submodel: not
 /// moved (start_solid). Starting inside objects: moves; a sweep ignores an
 /// object it starts in and leaves, and stops at once in one it stays in.
-/// Errors as bsp_move's, plus BSP_ERR_NO_HULL for a box without a hull.
+/// Errors as bsp_move's, plus BSP_ERR_NO_HULL as bsp_world_shape says.
 BSP_API bsp_world_move_result bsp_world_move(const bsp_world *w, const bsp_world_shape *shape,
                                      const float pos[3], const float vel[3], float dt,
                                      uint32_t ignore_id, const bsp_move_options *opt);
@@ -707,7 +740,7 @@ BSP_API bsp_world_move_result bsp_world_move(const bsp_world *w, const bsp_world
  * state bit for bit. Cost: about 4 world sweeps a frame, 7 with a step.
  */
 typedef struct bsp_controller_def {
-    float mins[3], maxs[3];  /* the box (needs a hull); default Quake's player -16,-16,-24..16,16,32 */
+    float mins[3], maxs[3];  /* the box (any: bsp_world_shape); default Quake's player -16,-16,-24..16,16,32 */
     float step_height;       /* highest step climbed, 18 (Quake's STEPSIZE); 0 none */
     float walkable_normal;   /* ground when normal z >= this, 0.7 (Quake 3's MIN_WALK_NORMAL) */
     float gravity;           /* units/s^2, 800 */
@@ -751,7 +784,7 @@ typedef struct bsp_controller_input {
 
 typedef struct bsp_controller_result {
     int status;              /* BSP_OK or an error (NULL: _ARGUMENT, NaN: _NONFINITE, dt outside
-                                0..1 or a def out of range: _RANGE, a box without hull:
+                                0..1 or a def out of range: _RANGE, a box without hull or brushes:
                                 _NO_HULL); on error the state is unchanged */
     int stepped;             /* climbed a step this frame */
     int jumped;              /* left the ground by a jump */

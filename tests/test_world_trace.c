@@ -8,6 +8,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -82,10 +83,126 @@ static void test_submodel_end_free_in_world(void **state)
     bsp_model_free(m);
 }
 
+/* Bad arguments of bsp_world_trace_shape and bsp_world_touch: each gives
+ * its documented status, fraction 0 and end = start where there is a
+ * start; a box without a hull, on a model kept without brushes, gives
+ * BSP_ERR_NO_HULL; a bad skin, RANGE or NONFINITE. */
+static void test_world_queries_check_input(void **state)
+{
+    (void)state;
+    text t = {{0}, 0};
+    t.len += (size_t)snprintf(t.buf, sizeof t.buf, "{\n\"classname\" \"worldspawn\"\n");
+    box(&t, -64, -64, -64, 64, 64, 0);
+    t.len += (size_t)snprintf(t.buf + t.len, sizeof t.buf - t.len, "}\n");
+    bsp_error err;
+    bsp_compile_options co = bsp_default_compile_options();
+    co.store_brushes = 0; /* no brushes to sweep a box without a hull against */
+    bsp_model *m = bsp_compile_map(t.buf, t.len, &co, &err);
+    assert_non_null(m);
+    bsp_world *w = bsp_world_create(m, bsp_model_hull(m, 0, 0), &err);
+    assert_non_null(w);
+    bsp_world_begin_frame(w);
+    const bsp_world_shape point = {{0, 0, 0}, {0, 0, 0}, 0}, nohull = {{-1, -1, -1}, {1, 1, 1}, 0};
+    const float a[3] = {0, 0, 100}, b[3] = {0, 0, -10}, nan3[3] = {0, NAN, 0};
+    bsp_world_trace_result r = bsp_world_trace_shape(w, &point, a, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_OK);
+    assert_int_equal(r.hit, BSP_WORLD_HIT_STATIC);
+    assert_true(r.trace.fraction > 0.0f && r.trace.fraction < 1.0f);
+
+    r = bsp_world_trace_shape(NULL, &point, a, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_ARGUMENT);
+    assert_true(r.trace.fraction == 0.0f && r.trace.end[2] == 100.0f);
+    r = bsp_world_trace_shape(w, NULL, a, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_ARGUMENT);
+    r = bsp_world_trace_shape(w, &point, a, NULL, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_ARGUMENT);
+    assert_true(r.trace.end[2] == 100.0f);
+    r = bsp_world_trace_shape(w, &point, NULL, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_ARGUMENT);
+    assert_int_equal(r.hit, BSP_WORLD_HIT_NONE);
+    r = bsp_world_trace_shape(w, &point, nan3, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_NONFINITE);
+    r = bsp_world_trace_shape(w, &point, a, nan3, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_NONFINITE);
+    assert_true(r.trace.fraction == 0.0f && r.trace.end[2] == 100.0f);
+    r = bsp_world_trace_shape(w, &nohull, a, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_ERR_NO_HULL);
+    assert_true(r.trace.end[2] == 100.0f);
+    static const float skins[3] = {-0.01f, BSP_SKIN_MAX * 2, NAN};
+    static const int want[3] = {BSP_ERR_RANGE, BSP_ERR_RANGE, BSP_ERR_NONFINITE};
+    for (int i = 0; i < 3; i++) {
+        bsp_trace_options o = bsp_default_trace_options();
+        o.skin = skins[i];
+        r = bsp_world_trace_shape(w, &point, a, b, BSP_WORLD_NO_ID, &o);
+        assert_int_equal(r.trace.status, want[i]);
+        assert_true(r.trace.fraction == 0.0f && r.trace.end[2] == 100.0f);
+    }
+
+    int32_t out[4];
+    assert_int_equal(bsp_world_touch(w, &point, a, out, 4).status, BSP_OK);
+    assert_int_equal(bsp_world_touch(w, NULL, a, out, 4).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_touch(w, &point, NULL, out, 4).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_touch(w, &point, a, NULL, 4).status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_touch(w, &point, a, NULL, 0).status, BSP_OK);
+    assert_int_equal(bsp_world_touch(w, &point, nan3, out, 4).status, BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_touch(w, &nohull, a, out, 4).status, BSP_ERR_NO_HULL);
+    /* shapes: each bad field alone */
+    bsp_world_shape sh = point;
+    for (int k = 0; k < 3; k++) {
+        sh = point;
+        sh.mins[k] = NAN;
+        assert_int_equal(bsp_world_trace_shape(w, &sh, a, b, BSP_WORLD_NO_ID, NULL).trace.status,
+                         BSP_ERR_NONFINITE);
+        sh = point;
+        sh.maxs[k] = INFINITY;
+        assert_int_equal(bsp_world_touch(w, &sh, a, out, 4).status, BSP_ERR_NONFINITE);
+        sh = point;
+        sh.mins[k] = 1;
+        assert_int_equal(bsp_world_trace_shape(w, &sh, a, b, BSP_WORLD_NO_ID, NULL).trace.status,
+                         BSP_ERR_ARGUMENT);
+    }
+    sh = point;
+    sh.radius = NAN;
+    assert_int_equal(bsp_world_touch(w, &sh, a, out, 4).status, BSP_ERR_NONFINITE);
+    sh.radius = -1;
+    assert_int_equal(bsp_world_touch(w, &sh, a, out, 4).status, BSP_ERR_RANGE);
+    sh.radius = 2e6f;
+    assert_int_equal(bsp_world_touch(w, &sh, a, out, 4).status, BSP_ERR_RANGE);
+    /* objects: each bad operand alone, and nothing inserted */
+    const float c0[3] = {0, 0, 50}, lo[3] = {-1, -1, 40}, hi[3] = {1, 1, 42};
+    for (int k = 0; k < 3; k++) {
+        float bad_c[3] = {0, 0, 50}, bad_lo[3] = {-1, -1, 40};
+        bad_c[k] = NAN;
+        assert_int_equal(bsp_world_insert(w, 1, bad_c, 1), BSP_ERR_NONFINITE);
+        bad_lo[k] = INFINITY;
+        assert_int_equal(bsp_world_insert_box(w, 2, bad_lo, hi), BSP_ERR_NONFINITE);
+        bad_lo[k] = 5 + hi[k];
+        assert_int_equal(bsp_world_insert_box(w, 2, bad_lo, hi), BSP_ERR_RANGE);
+    }
+    assert_int_equal(bsp_world_insert(w, 1, c0, NAN), BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_insert(w, 1, c0, -1), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_insert(w, BSP_WORLD_NO_ID, c0, 1), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_insert_box(NULL, 2, lo, hi), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_insert_box(w, 2, lo, NULL), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_get_info(w).num_objects, 0);
+    /* a box flat in x only is still a box: a sweep down the middle meets
+     * its top */
+    const float flo[3] = {0, -8, 40}, fhi[3] = {0, 8, 44};
+    assert_int_equal(bsp_world_insert_box(w, 3, flo, fhi), BSP_OK);
+    r = bsp_world_trace_shape(w, &point, a, b, BSP_WORLD_NO_ID, NULL);
+    assert_int_equal(r.trace.status, BSP_OK);
+    assert_int_equal(r.hit, BSP_WORLD_HIT_OBJECT);
+    assert_int_equal(r.object_id, 3);
+    assert_true(r.trace.end[2] >= 44.0f && r.trace.end[2] < 44.1f);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_submodel_end_free_in_world),
+        cmocka_unit_test(test_world_queries_check_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

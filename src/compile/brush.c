@@ -69,6 +69,8 @@ void bsp_plane_pool_free(bsp_plane_pool *pool)
     bsp_mem_free(pool->planes);
     bsp_mem_free(pool->buckets);
     bsp_mem_free(pool->next);
+    bsp_mem_free(pool->face_buckets);
+    bsp_mem_free(pool->face_next);
     memset(pool, 0, sizeof *pool);
 }
 
@@ -136,6 +138,74 @@ static int32_t bsp_pool_search(const bsp_plane_pool *pool, const double n[3], do
     return -1;
 }
 
+/* The normal hash of bsp_plane_pool_find_face: cells twice the normal
+ * tolerance wide, so that a lookup visits at most two per component. */
+#define BSP_POOL_FACE_CELL (2 * BSP_POOL_FACE_NORMAL_EPS)
+
+static size_t bsp_pool_face_bucket(const bsp_plane_pool *pool, const int64_t c[3])
+{
+    uint64_t h = (uint64_t)c[0] * 0x9E3779B97F4A7C15ull ^ (uint64_t)c[1] * 0xC2B2AE3D27D4EB4Full ^
+                 (uint64_t)c[2] * 0x165667B19E3779F9ull;
+    return (size_t)(h >> 32) & (pool->num_face_buckets - 1);
+}
+
+static void bsp_pool_face_cell(const double n[3], double offset, int64_t c[3])
+{
+    for (int k = 0; k < 3; k++)
+        c[k] = (int64_t)floor((n[k] + offset) / BSP_POOL_FACE_CELL);
+}
+
+static void bsp_pool_face_insert(bsp_plane_pool *pool, size_t i)
+{
+    int64_t c[3];
+    bsp_pool_face_cell(pool->planes[i].normal, 0.0, c);
+    size_t b = bsp_pool_face_bucket(pool, c);
+    pool->face_next[i] = pool->face_buckets[b];
+    pool->face_buckets[b] = (int32_t)i;
+}
+
+static int bsp_pool_face_rehash(bsp_plane_pool *pool, size_t num_buckets)
+{
+    int32_t *buckets = bsp_mem_array(num_buckets, sizeof *buckets);
+    if (!buckets)
+        return -1;
+    for (size_t i = 0; i < num_buckets; i++)
+        buckets[i] = -1;
+    bsp_mem_free(pool->face_buckets);
+    pool->face_buckets = buckets;
+    pool->num_face_buckets = num_buckets;
+    for (size_t i = 0; i < pool->num_planes; i++)
+        bsp_pool_face_insert(pool, i);
+    return 0;
+}
+
+int32_t bsp_plane_pool_find_face(const bsp_plane_pool *pool, int32_t plane, const bsp_winding *w)
+{
+    if (!pool->num_face_buckets || !w || plane < 0 || (size_t)plane >= pool->num_planes)
+        return -1;
+    const bsp_dplane *own = &pool->planes[plane];
+    int64_t lo[3], hi[3], c[3];
+    bsp_pool_face_cell(own->normal, -BSP_POOL_FACE_NORMAL_EPS, lo);
+    bsp_pool_face_cell(own->normal, BSP_POOL_FACE_NORMAL_EPS, hi);
+    int32_t best = -1;
+    for (c[0] = lo[0]; c[0] <= hi[0]; c[0]++)
+        for (c[1] = lo[1]; c[1] <= hi[1]; c[1]++)
+            for (c[2] = lo[2]; c[2] <= hi[2]; c[2]++)
+                for (int32_t i = pool->face_buckets[bsp_pool_face_bucket(pool, c)]; i >= 0; i = pool->face_next[i]) {
+                    if (i >= plane || (best >= 0 && i >= best))
+                        continue;
+                    const bsp_dplane *p = &pool->planes[i];
+                    int on = fabs(p->normal[0] - own->normal[0]) <= BSP_POOL_FACE_NORMAL_EPS &&
+                             fabs(p->normal[1] - own->normal[1]) <= BSP_POOL_FACE_NORMAL_EPS &&
+                             fabs(p->normal[2] - own->normal[2]) <= BSP_POOL_FACE_NORMAL_EPS;
+                    for (int j = 0; j < w->num_points && on; j++)
+                        on = fabs(bsp_dot3(w->points[j], p->normal) - p->dist) <= BSP_ON_EPSILON;
+                    if (on)
+                        best = i;
+                }
+    return best;
+}
+
 int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double dist)
 {
     bsp_dplane p;
@@ -171,6 +241,12 @@ int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double
         return -1;
     if (pool->num_buckets < 2 * (pairs + 1) && bsp_pool_rehash(pool, pool->num_buckets ? pool->num_buckets * 4 : 256) != 0)
         return -1;
+    if (bsp_mem_reserve((void **)&pool->face_next, &pool->max_face_next, pool->num_planes + 2,
+                        sizeof *pool->face_next) != 0)
+        return -1;
+    if (pool->num_face_buckets < pool->num_planes + 2 &&
+        bsp_pool_face_rehash(pool, pool->num_face_buckets ? pool->num_face_buckets * 4 : 512) != 0)
+        return -1;
     bsp_dplane *a = &pool->planes[pool->num_planes];
     a[0] = p;
     for (int i = 0; i < 3; i++)
@@ -180,6 +256,8 @@ int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double
     size_t b = bsp_pool_bucket(pool, p.dist);
     pool->next[pairs] = pool->buckets[b];
     pool->buckets[b] = (int32_t)pairs;
+    bsp_pool_face_insert(pool, pool->num_planes - 2);
+    bsp_pool_face_insert(pool, pool->num_planes - 1);
     return (int32_t)(2 * pairs) ^ flip;
 }
 
@@ -701,6 +779,36 @@ static int bsp_brush_from_indices(const int32_t *planes, int n, int contents, in
         bsp_brush_free(b);
         return BSP_ERR_NOMEM;
     }
+    /* A face within the thick plane of an earlier plane takes it
+     * (BSP_POOL_FACE_NORMAL_EPS); a side that then repeats another's
+     * plane is dropped, and the faces are made again. */
+    int moved = 0;
+    for (int i = 0; *defect == BSP_BRUSH_OK && i < b->num_sides; i++) {
+        int32_t earlier = bsp_plane_pool_find_face(pool, b->sides[i].plane, b->sides[i].winding);
+        if (earlier >= 0) {
+            b->sides[i].plane = earlier;
+            moved = 1;
+        }
+    }
+    if (moved) {
+        int k = 0;
+        for (int i = 0; i < b->num_sides; i++) {
+            int dup = 0;
+            for (int j = 0; j < k && !dup; j++)
+                dup = b->sides[j].plane == b->sides[i].plane;
+            if (dup) {
+                bsp_side_free_visible(&b->sides[i]);
+                bsp_winding_free(b->sides[i].winding);
+            } else {
+                b->sides[k++] = b->sides[i];
+            }
+        }
+        b->num_sides = k;
+        if (bsp_brush_make_faces(b, pool, defect) != BSP_OK) {
+            bsp_brush_free(b);
+            return BSP_ERR_NOMEM;
+        }
+    }
     if (*defect != BSP_BRUSH_OK)
         bsp_brush_free(b);
     else
@@ -933,24 +1041,24 @@ int bsp_brush_expand(const bsp_brush *b, const double mins[3], const double maxs
     return bsp_brush_expand_ex(b, mins, maxs, 1, pool, out);
 }
 
-int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double maxs[3], int edge_bevels,
-                        bsp_plane_pool *pool, bsp_brush **out)
+/* The brush's distinct vertices into verts and the candidate normals of
+ * its exact sum with a box into normals: sides, axes, edge x axis (both
+ * signs; DESIGN.md). 0, or -1 when out of memory. */
+static int bsp_brush_candidates(const bsp_brush *b, int edge_bevels, const bsp_plane_pool *pool,
+                                bsp_vec_list *verts, bsp_vec_list *normals)
 {
-    *out = NULL;
-    int status = BSP_ERR_NOMEM;
-    bsp_vec_list verts = {0}, edges = {0}, normals = {0};
-    int32_t *idx = NULL;
-
+    bsp_vec_list edges = {0};
+    int status = -1;
     /* Vertices of the brush and its edge directions, deduplicated. */
     for (int i = 0; i < b->num_sides; i++) {
         const bsp_winding *w = b->sides[i].winding;
         for (int j = 0; j < w->num_points; j++) {
             const double *p = w->points[j], *q = w->points[(j + 1) % w->num_points];
             int dup = 0;
-            for (size_t k = 0; k < verts.num && !dup; k++)
-                dup = fabs(verts.v[k][0] - p[0]) <= 1e-9 && fabs(verts.v[k][1] - p[1]) <= 1e-9 &&
-                      fabs(verts.v[k][2] - p[2]) <= 1e-9;
-            if (!dup && bsp_vec_push(&verts, p) != 0)
+            for (size_t k = 0; k < verts->num && !dup; k++)
+                dup = fabs(verts->v[k][0] - p[0]) <= 1e-9 && fabs(verts->v[k][1] - p[1]) <= 1e-9 &&
+                      fabs(verts->v[k][2] - p[2]) <= 1e-9;
+            if (!dup && bsp_vec_push(verts, p) != 0)
                 goto done;
             double e[3];
             bsp_sub3(q, p, e);
@@ -967,15 +1075,14 @@ int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double m
         }
     }
 
-    /* Candidate normals: sides, axes, edge x axis (both signs). */
     for (int i = 0; i < b->num_sides; i++)
-        if (bsp_vec_push_unique(&normals, pool->planes[b->sides[i].plane].normal) != 0)
+        if (bsp_vec_push_unique(normals, pool->planes[b->sides[i].plane].normal) != 0)
             goto done;
     for (int a = 0; a < 3; a++)
         for (int s = 0; s < 2; s++) {
             double n[3] = {0, 0, 0};
             n[a] = s ? -1.0 : 1.0;
-            if (bsp_vec_push_unique(&normals, n) != 0)
+            if (bsp_vec_push_unique(normals, n) != 0)
                 goto done;
         }
     for (size_t e = 0; e < (edge_bevels ? edges.num : 0); e++)
@@ -991,10 +1098,72 @@ int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double m
                     for (int k = 0; k < 3; k++)
                         p.normal[k] = -n[k];
                 bsp_plane_snap(&p);
-                if (bsp_vec_push_unique(&normals, p.normal) != 0)
+                if (bsp_vec_push_unique(normals, p.normal) != 0)
                     goto done;
             }
         }
+    status = 0;
+done:
+    bsp_mem_free(edges.v);
+    return status;
+}
+
+int bsp_brush_collision_planes(const bsp_brush *b, const bsp_plane_pool *pool, bsp_dplane **out, int *num)
+{
+    *out = NULL;
+    *num = 0;
+    bsp_vec_list verts = {0}, normals = {0};
+    int status = BSP_ERR_NOMEM;
+    if (bsp_brush_candidates(b, 1, pool, &verts, &normals) != 0)
+        goto done;
+    /* A facet of the sum with a unit cube is one with any box of positive
+     * size: an edge x axis normal lies in the normal cone of one of the
+     * box's edges along that axis whatever the box's extents, so only the
+     * brush's side decides (DESIGN.md). For a box flat along some axis the
+     * extra planes are still supporting planes of the sum: harmless. */
+    double corners[8][3];
+    for (int c = 0; c < 8; c++)
+        for (int k = 0; k < 3; k++)
+            corners[c][k] = (c >> k) & 1 ? 1.0 : -1.0;
+    *out = bsp_mem_array(normals.num + 6, sizeof **out);
+    if (!*out)
+        goto done;
+    /* the six axial planes first, +x -x +y -y +z -z (the run time tests
+     * them as the brush's bounds), then the others in candidate order */
+    *num = 6;
+    for (size_t i = 0; i < normals.num; i++) {
+        const double *nv = normals.v[i];
+        int axis = bsp_plane_type(&(bsp_dplane){{nv[0], nv[1], nv[2]}, 0});
+        if (axis >= 3 && !bsp_is_facet((const double(*)[3])verts.v, (int)verts.num, (const double(*)[3])corners, nv))
+            continue;
+        double h = -HUGE_VAL;
+        for (size_t k = 0; k < verts.num; k++)
+            h = fmax(h, bsp_dot3(verts.v[k], nv));
+        bsp_dplane *p = &(*out)[axis < 3 ? 2 * axis + (nv[axis] < 0) : (*num)++];
+        memcpy(p->normal, nv, sizeof p->normal);
+        p->dist = h;
+    }
+    status = BSP_OK;
+done:
+    if (status != BSP_OK) {
+        bsp_mem_free(*out);
+        *out = NULL;
+        *num = 0;
+    }
+    bsp_mem_free(verts.v);
+    bsp_mem_free(normals.v);
+    return status;
+}
+
+int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double maxs[3], int edge_bevels,
+                        bsp_plane_pool *pool, bsp_brush **out)
+{
+    *out = NULL;
+    int status = BSP_ERR_NOMEM;
+    bsp_vec_list verts = {0}, normals = {0};
+    int32_t *idx = NULL;
+    if (bsp_brush_candidates(b, edge_bevels, pool, &verts, &normals) != 0)
+        goto done;
 
     /* The box summed in is [-maxs, -mins]. */
     double corners[8][3];
@@ -1046,7 +1215,6 @@ int bsp_brush_expand_ex(const bsp_brush *b, const double mins[3], const double m
 
 done:
     bsp_mem_free(verts.v);
-    bsp_mem_free(edges.v);
     bsp_mem_free(normals.v);
     bsp_mem_free(idx);
     return status;
@@ -1088,6 +1256,52 @@ static int bsp_brush_part_face(const bsp_brush *b, int i, int32_t keep, const bs
         w = NULL;
     }
     *out = w;
+    return BSP_OK;
+}
+
+/* The build trusts a piece's planes: one whose every plane is a splitter
+ * fills its region. A piece thinner than the thick plane can lose sides
+ * whose faces on it have no area although their planes still close it,
+ * and then its planes enclose far more than it: on OpenArena's
+ * oa_rpg3dm2, with its patches, a sliver of a brush 1.2e-5 thick kept 4
+ * sides, planes of an unbounded wedge, and filled a leaf 87 units from
+ * any brush. So a thin piece's faces are made again from its planes alone;
+ * when they reach more than BSP_ON_EPSILON past its windings, *open is 1
+ * (and the split is refused: the fragment stays whole on one side, the
+ * part across going over as bsp_split_work says). Returns BSP_OK or
+ * BSP_ERR_NOMEM. */
+static int bsp_brush_open(const bsp_brush *b, const bsp_plane_pool *pool, int *open)
+{
+    *open = 0;
+    double width = HUGE_VAL;
+    for (int i = 0; i < b->num_sides; i++) {
+        double dmin, dmax;
+        bsp_brush_plane_range(b, &pool->planes[b->sides[i].plane], &dmin, &dmax);
+        width = fmin(width, -dmin);
+    }
+    if (width >= BSP_ON_EPSILON)
+        return BSP_OK;
+    bsp_brush *c = bsp_brush_copy(b);
+    int defect;
+    if (!c || bsp_brush_make_faces(c, pool, &defect) != BSP_OK) {
+        bsp_brush_free(c);
+        return BSP_ERR_NOMEM;
+    }
+    double mins[3], maxs[3];
+    for (int k = 0; k < 3; k++) {
+        mins[k] = HUGE_VAL;
+        maxs[k] = -HUGE_VAL;
+    }
+    for (int i = 0; i < b->num_sides; i++)
+        for (int j = 0; j < b->sides[i].winding->num_points; j++)
+            for (int k = 0; k < 3; k++) {
+                mins[k] = fmin(mins[k], b->sides[i].winding->points[j][k]);
+                maxs[k] = fmax(maxs[k], b->sides[i].winding->points[j][k]);
+            }
+    *open = c->num_sides == 0 || defect == BSP_BRUSH_UNBOUNDED;
+    for (int k = 0; k < 3 && !*open; k++)
+        *open = c->mins[k] < mins[k] - BSP_ON_EPSILON || c->maxs[k] > maxs[k] + BSP_ON_EPSILON;
+    bsp_brush_free(c);
     return BSP_OK;
 }
 
@@ -1197,7 +1411,11 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
     bs->winding = cap;
     cap = NULL;
     part[1]->num_sides++;
-    if (part[0]->num_sides < 4 || part[1]->num_sides < 4) {
+    int open[2] = {0, 0};
+    if (part[0]->num_sides >= 4 && part[1]->num_sides >= 4 &&
+        (bsp_brush_open(part[0], pool, &open[0]) != BSP_OK || bsp_brush_open(part[1], pool, &open[1]) != BSP_OK))
+        goto nomem;
+    if (part[0]->num_sides < 4 || part[1]->num_sides < 4 || open[0] || open[1]) {
         bsp_brush_free(part[0]);
         bsp_brush_free(part[1]);
         return BSP_OK;
