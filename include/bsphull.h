@@ -327,9 +327,11 @@ BSP_API void bsp_trace_line_many(const bsp_model *m, const bsp_hull *h, const fl
 /// submodel out of range or a coordinate beyond BSP_MAX_COORD,
 /// BSP_ERR_ARGUMENT for mins > maxs. start, end, and the result's end and
 /// plane are in the submodel's frame.
-/// Cost: a compiled hull's sweep is a walk of its tree; the brush sweep
-/// walks a bounds tree over the brushes and clips the segment against each
-/// brush it reaches (README, "Any box size", for make bench's figures).
+/// Cost, measured by make bench on E1M1 (one core; README, "Any box
+/// size"): the player box through its hull 7.4-7.7 M sweeps/s short (1-40
+/// units) and 1.8-2.0 M/s across the level; boxes from 8x8x8 to the
+/// player's over the brushes 3.5-4.5 and 0.70-0.87 M/s (2-4x slower); with
+/// BSP_BOX_NEAREST_LARGER 5.7-6.0 and 1.5-1.6 M/s.
 BSP_API bsp_trace bsp_trace_box(const bsp_model *m, int submodel, const float mins[3],
                                 const float maxs[3], const float start[3], const float end[3]);
 /// bsp_trace_box with a skin, a blocking mask and, for a box without its

@@ -384,7 +384,7 @@ static void test_imports(void **state)
     assert_int_equal(bsp_model_submodel_bounds(q3, 0, lo, hi), BSP_OK);
     bsp_test_rng r;
     bsp_test_rng_seed(&r, 81);
-    int hits = 0, agree = 0;
+    int hits = 0, agree = 0, free_starts = 0;
     for (int i = 0; i < 500; i++) {
         float s[3], e[3];
         for (int k = 0; k < 3; k++) {
@@ -395,12 +395,18 @@ static void test_imports(void **state)
         bsp_trace tb = bsp_brush_trace(q3, 0, player_mins, player_maxs, s, e, BSP_SKIN, BSP_BLOCK_DEFAULT);
         if (th.start_solid)
             continue;
+        free_starts++;
         hits += th.fraction < 1.0f;
-        agree += !tb.start_solid && fabsf(th.fraction - tb.fraction) * 1000 < 0.05f + 0.0f;
+        double l = 0;
+        for (int k = 0; k < 3; k++)
+            l += ((double)e[k] - s[k]) * ((double)e[k] - s[k]);
+        /* ends within 0.01 units of each other along the segment */
+        agree += !tb.start_solid && fabs((double)th.fraction - tb.fraction) * sqrt(l) < 0.01;
     }
+    printf("q3dm6ish: %d of %d free starts (%d hits) end within 0.01 units of the hull's sweep\n", agree,
+           free_starts, hits);
     assert_true(hits > 50);
-    printf("q3dm6ish: %d of the free starts agree within 0.05 units per 1000 of length\n", agree);
-    assert_true(agree > 0);
+    assert_true(agree >= free_starts - free_starts / 100);
     bsp_model_free(q3);
     free(bytes);
 }
