@@ -377,7 +377,7 @@ static void test_imports(void **state)
 
     bytes = bsp_test_read_file("data/q3dm6ish.bsp", &len);
     assert_non_null(bytes);
-    bsp_model *q3 = bsp_model_from_q3_bsp(bytes, len, NULL, &err);
+    bsp_model *q3 = bsp_model_from_q3_bsp(bytes, len, NULL, NULL, &err);
     assert_non_null(q3);
     assert_true(bsp_model_get_info(q3).num_brushes > 10);
     float lo[3], hi[3];

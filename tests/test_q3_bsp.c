@@ -15,8 +15,10 @@
 
 #include "brush.h"
 #include "brute.h"
+#include "brute_level.h"
 #include "bytes.h"
 #include "q3_bsp.h"
+#include "q3_map.h"
 #include "testutil.h"
 
 #define BSP_Q3_TEST_LEVEL "data/q3dm6ish.bsp"
@@ -27,75 +29,6 @@ static unsigned char *bsp_q3_read(const char *path, size_t *len)
     if (!d)
         fail_msg("cannot read %s (tests run from tests/)", path);
     return (unsigned char *)d;
-}
-
-/* The colliding brushes of the file as .map text, sides as three points
- * on each plane (built here another way than the reader does: u = n x a
- * for the axis a least along n, v = n x u), solid brushes textured
- * "q3solid", player clip "clip": the input of brute force (brute.h), which
- * re-derives the planes itself and shares nothing with the compiler. One
- * entity per model that has such brushes; sub_of[k] = the model of the
- * k-th entity after the world. */
-static char *bsp_q3_as_map(const bsp_q3_bsp *q, size_t *len, int *sub_of, int *num_subs)
-{
-    size_t cap = 1 << 20, n = 0;
-    char *t = malloc(cap);
-    assert_non_null(t);
-    *num_subs = 0;
-    for (size_t m = 0; m < q->num_models; m++) {
-        int any = 0;
-        for (int32_t i = 0; i < q->models[m].num_brushes; i++) {
-            const bsp_q3_brush *b = &q->brushes[q->models[m].first_brush + i];
-            uint32_t f = q->shaders[b->shader].content_flags;
-            if (!(f & (BSP_Q3_CONTENTS_SOLID | BSP_Q3_CONTENTS_PLAYERCLIP)))
-                continue;
-            if (!any) {
-                if (m > 0)
-                    sub_of[(*num_subs)++] = (int)m;
-                any = 1;
-                n += (size_t)snprintf(t + n, cap - n, "{\n\"classname\" \"%s\"\n", m == 0 ? "worldspawn" : "func_wall");
-            }
-            n += (size_t)snprintf(t + n, cap - n, "{\n");
-            for (int32_t k = 0; k < b->num_sides; k++) {
-                const bsp_q3_plane *pl = &q->planes[q->sides[b->first_side + k].plane];
-                double nv[3] = {pl->normal[0], pl->normal[1], pl->normal[2]};
-                double l = sqrt(nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2]);
-                for (int j = 0; j < 3; j++)
-                    nv[j] /= l;
-                int ax = 0;
-                for (int j = 1; j < 3; j++)
-                    if (fabs(nv[j]) < fabs(nv[ax]))
-                        ax = j;
-                double e[3] = {0, 0, 0}, u[3], v[3], p1[3];
-                e[ax] = 1;
-                u[0] = nv[1] * e[2] - nv[2] * e[1];
-                u[1] = nv[2] * e[0] - nv[0] * e[2];
-                u[2] = nv[0] * e[1] - nv[1] * e[0];
-                l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-                for (int j = 0; j < 3; j++)
-                    u[j] /= l;
-                v[0] = nv[1] * u[2] - nv[2] * u[1];
-                v[1] = nv[2] * u[0] - nv[0] * u[2];
-                v[2] = nv[0] * u[1] - nv[1] * u[0];
-                for (int j = 0; j < 3; j++)
-                    p1[j] = nv[j] * pl->dist;
-                n += (size_t)snprintf(t + n, cap - n, "( %.17g %.17g %.17g ) ( %.17g %.17g %.17g ) ( %.17g %.17g %.17g ) %s 0 0 0 1 1\n",
-                                      p1[0] + 128 * u[0], p1[1] + 128 * u[1], p1[2] + 128 * u[2], p1[0], p1[1], p1[2],
-                                      p1[0] + 128 * v[0], p1[1] + 128 * v[1], p1[2] + 128 * v[2],
-                                      (f & BSP_Q3_CONTENTS_SOLID) ? "q3solid" : "clip");
-                if (cap - n < 4096) {
-                    cap *= 2;
-                    t = realloc(t, cap);
-                    assert_non_null(t);
-                }
-            }
-            n += (size_t)snprintf(t + n, cap - n, "}\n");
-        }
-        if (any)
-            n += (size_t)snprintf(t + n, cap - n, "}\n");
-    }
-    *len = n;
-    return t;
 }
 
 /* Every hull of every model with brushes at n points each against brute
@@ -112,7 +45,7 @@ static void test_level_against_brute_force(void **state)
     assert_int_equal((int)q.num_models, 10);
     assert_int_equal((int)q.num_brushes, 449);
     assert_int_equal((int)q.num_sides, 2995);
-    bsp_model *m = bsp_q3_bsp_model(&q, NULL, &err);
+    bsp_model *m = bsp_q3_bsp_model(&q, NULL, NULL, &err);
     if (!m)
         fail_msg("compile failed: %s", err.message);
     bsp_model_info info = bsp_model_get_info(m);
@@ -121,7 +54,10 @@ static void test_level_against_brute_force(void **state)
     assert_int_equal(info.dropped_brushes, 0);
     size_t tlen;
     int sub_of[64], nsubs;
-    char *text = bsp_q3_as_map(&q, &tlen, sub_of, &nsubs);
+    bsp_q3_map_counts mc;
+    assert_true(q.num_models <= 64);
+    char *text = bsp_q3_models_as_map(&q, 1, bsp_default_q3_options().patch_tolerance, &tlen, sub_of, &nsubs, &mc);
+    assert_non_null(text);
     bsp_brute *brute = bsp_brute_create(text, tlen);
     assert_non_null(brute);
     assert_int_equal(brute->num_dropped, 0);
@@ -281,15 +217,54 @@ static void test_structural_errors(void **state)
     BSP_Q3_FRESH();
     bsp_put_i32(d + 12 + 8 * BSP_Q3_LUMP_MODELS, 0);
     bsp_q3_expect("no models", d, len, BSP_ERR_HEADER, "q3 bsp: lump 7 (models) is empty: no world model");
+    /* each part of the range checks alone */
+    BSP_Q3_FRESH();
+    bsp_put_i32(d + 12 + 8 * BSP_Q3_LUMP_PLANES, -16);
+    snprintf(want, sizeof want, "q3 bsp: lump 2 (planes): negative offset %d or length -16",
+             (int)bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_PLANES));
+    bsp_q3_expect("lump length negative", d, len, BSP_ERR_HEADER, want);
+    for (int k = 0; k < 3; k++) {
+        BSP_Q3_FRESH();
+        bsp_put_f32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_PLANES) + 16 * 2 + 4 * k, NAN);
+        bsp_q3_expect("plane normal nan", d, len, BSP_ERR_PLANE, "q3 bsp: plane 2: normal or distance not finite");
+    }
+    static const int32_t side_ranges[3][2] = {{-1, 4}, {0, -1}, {0x7fffffff, 1}};
+    for (int k = 0; k < 3; k++) {
+        BSP_Q3_FRESH();
+        bsp_put_i32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_BRUSHES) + 12 * 1, side_ranges[k][0]);
+        bsp_put_i32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_BRUSHES) + 12 * 1 + 4, side_ranges[k][1]);
+        snprintf(want, sizeof want, "q3 bsp: brush 1: sides %d..%d+%d out of range (%d brush sides)",
+                 (int)side_ranges[k][0], (int)side_ranges[k][0], (int)side_ranges[k][1], sides);
+        bsp_q3_expect("brush side range", d, len, BSP_ERR_NODE, want);
+        BSP_Q3_FRESH();
+        bsp_put_i32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_MODELS) + 32, side_ranges[k][0]);
+        bsp_put_i32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_MODELS) + 36, side_ranges[k][1]);
+        snprintf(want, sizeof want, "q3 bsp: model 0: brushes %d+%d out of range (%d brushes)",
+                 (int)side_ranges[k][0], (int)side_ranges[k][1], brushes);
+        bsp_q3_expect("model brush range", d, len, BSP_ERR_NODE, want);
+    }
+    BSP_Q3_FRESH();
+    bsp_put_f32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_MODELS) + 12 + 8, INFINITY);
+    bsp_q3_expect("model maxs", d, len, BSP_ERR_HULL, "q3 bsp: model 0: bounds not finite");
+    /* Enemy Territory's version 47 reads as 46 does */
+    BSP_Q3_FRESH();
+    bsp_put_i32(d + 4, 47);
+    assert_true(bsp_q3_bsp_detect(d, len));
+    bsp_q3_expect("version 47", d, len, BSP_OK, "");
+    bsp_put_i32(d + 4, 45);
+    assert_false(bsp_q3_bsp_detect(d, len));
+    assert_false(bsp_q3_bsp_detect(d, 7));
+    assert_false(bsp_q3_bsp_detect(NULL, len));
+    bsp_q3_expect("no data", NULL, 0, BSP_ERR_TRUNCATED, "q3 bsp: 0 bytes, shorter than the 8-byte magic and version");
 #undef BSP_Q3_FRESH
     bsp_error err;
-    assert_null(bsp_model_from_q3_bsp(NULL, 5, NULL, &err));
+    assert_null(bsp_model_from_q3_bsp(NULL, 5, NULL, NULL, &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
-    assert_null(bsp_q3_bsp_model(NULL, NULL, &err));
+    assert_null(bsp_q3_bsp_model(NULL, NULL, NULL, &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
     bsp_compile_options bad = bsp_default_compile_options();
     bad.num_hulls = 0;
-    assert_null(bsp_model_from_q3_bsp(orig, len, &bad, &err));
+    assert_null(bsp_model_from_q3_bsp(orig, len, &bad, NULL, &err));
     assert_int_equal(err.status, BSP_ERR_RANGE);
     /* truncated at and around every lump end; byte flips in the lumps read */
     for (int i = 0; i < BSP_Q3_NUM_LUMPS; i++) {
@@ -314,7 +289,7 @@ static void test_structural_errors(void **state)
         d[at] ^= (unsigned char)(1u << bsp_test_rng_int(&r, 0, 7));
         bsp_q3_bsp q;
         if (bsp_q3_bsp_read(d, len, &q, &err) == BSP_OK) {
-            bsp_model *m = bsp_q3_bsp_model(&q, NULL, &err);
+            bsp_model *m = bsp_q3_bsp_model(&q, NULL, NULL, &err);
             if (m)
                 bsp_model_free(m);
             else
@@ -332,12 +307,369 @@ static void test_structural_errors(void **state)
     free(orig);
 }
 
+/* ---- patches ---------------------------------------------------------------------- */
+
+static void bsp_q3_patch_point(const bsp_q3_bsp *q, const bsp_q3_surface *s, int pi, int pj, double u, double v,
+                               double out[3], double normal[3])
+{
+    /* biquadratic Bezier piece (pi, pj) at (u, v), its partial derivatives */
+    double bu[3] = {(1 - u) * (1 - u), 2 * u * (1 - u), u * u}, du[3] = {-2 * (1 - u), 2 - 4 * u, 2 * u};
+    double bv[3] = {(1 - v) * (1 - v), 2 * v * (1 - v), v * v}, dv[3] = {-2 * (1 - v), 2 - 4 * v, 2 * v};
+    double su[3] = {0, 0, 0}, sv[3] = {0, 0, 0};
+    for (int k = 0; k < 3; k++)
+        out[k] = 0;
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) {
+            const float *cp = q->verts[s->first_vert + (2 * pj + r) * s->width + 2 * pi + c];
+            for (int k = 0; k < 3; k++) {
+                out[k] += bv[r] * bu[c] * cp[k];
+                su[k] += bv[r] * du[c] * cp[k];
+                sv[k] += dv[r] * bu[c] * cp[k];
+            }
+        }
+    normal[0] = su[1] * sv[2] - su[2] * sv[1];
+    normal[1] = su[2] * sv[0] - su[0] * sv[2];
+    normal[2] = su[0] * sv[1] - su[1] * sv[0];
+    double l = sqrt(normal[0] * normal[0] + normal[1] * normal[1] + normal[2] * normal[2]);
+    for (int k = 0; k < 3; k++)
+        normal[k] = l > 0 ? normal[k] / l : 0;
+}
+
+/* At random points of each solid patch of OpenArena's oa_ctf2, a segment
+ * through the curve along its normal, from either side, enters solid
+ * within the tolerance (plus the facets' half thickness and the skin) of
+ * the curve; without patches the same segments pass. */
+static void test_patches_follow_the_curve(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *d = bsp_q3_read("data/oa_ctf2.bsp", &len);
+    bsp_q3_bsp q;
+    bsp_error err;
+    assert_int_equal(bsp_q3_bsp_read(d, len, &q, &err), BSP_OK);
+    bsp_compile_options o = bsp_default_compile_options();
+    o.num_hulls = 1;
+    bsp_q3_options with = bsp_default_q3_options(), without = with;
+    without.patches = 0;
+    bsp_model *mp = bsp_q3_bsp_model(&q, &o, &with, &err), *mn = bsp_q3_bsp_model(&q, &o, &without, &err);
+    assert_non_null(mp);
+    assert_non_null(mn);
+    assert_true(bsp_model_get_info(mp).num_nodes > bsp_model_get_info(mn).num_nodes);
+    const bsp_hull *hp = bsp_model_hull(mp, 0, 0), *hn = bsp_model_hull(mn, 0, 0);
+    double tol = with.patch_tolerance, reach = tol + 2, worst = 0, sum = 0;
+    int patches = 0, probes = 0, skipped = 0;
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 3);
+    for (int32_t i = 0; i < q.models[0].num_surfaces; i++) {
+        const bsp_q3_surface *s = &q.surfaces[q.models[0].first_surface + i];
+        if (s->type != BSP_Q3_SURFACE_PATCH || !(q.shaders[s->shader].content_flags & BSP_Q3_CONTENTS_SOLID))
+            continue;
+        patches++;
+        for (int k = 0; k < 40; k++) {
+            int pi = bsp_test_rng_int(&r, 0, (s->width - 1) / 2 - 1), pj = bsp_test_rng_int(&r, 0, (s->height - 1) / 2 - 1);
+            double p[3], n[3];
+            bsp_q3_patch_point(&q, s, pi, pj, bsp_test_rng_uniform(&r, 0.02, 0.98), bsp_test_rng_uniform(&r, 0.02, 0.98),
+                               p, n);
+            if (n[0] == 0 && n[1] == 0 && n[2] == 0)
+                continue;
+            for (int side = -1; side <= 1; side += 2) {
+                float a[3], b[3];
+                for (int c = 0; c < 3; c++) {
+                    a[c] = (float)(p[c] + side * reach * n[c]);
+                    b[c] = (float)(p[c] - side * reach * n[c]);
+                }
+                bsp_trace without_patch = bsp_trace_line(mn, hn, a, b);
+                if (without_patch.fraction < 1 || without_patch.start_solid) {
+                    skipped++; /* other geometry on the segment */
+                    continue;
+                }
+                bsp_trace t = bsp_trace_line(mp, hp, a, b);
+                if (t.start_solid) {
+                    skipped++; /* another part of the patch */
+                    continue;
+                }
+                if (!(t.fraction < 1))
+                    fail_msg("patch surface %d: segment through (%.9g %.9g %.9g) along the normal passes", (int)i,
+                             p[0], p[1], p[2]);
+                double off = fabs(reach - t.fraction * 2 * reach);
+                worst = off > worst ? off : worst;
+                sum += off;
+                probes++;
+            }
+        }
+    }
+    printf("oa_ctf2: %d solid patches, %d segments through them stop at most %.4g (mean %.4g) from the curve "
+           "(tolerance %.9g + half thickness %.9g + skin %.9g), %d skipped\n",
+           patches, probes, worst, probes ? sum / probes : 0.0, tol, BSP_Q3_PATCH_HALF_THICKNESS, (double)BSP_SKIN,
+           skipped);
+    assert_true(patches > 10 && probes > 500);
+    assert_true(worst <= tol + BSP_Q3_PATCH_HALF_THICKNESS + BSP_SKIN + 0.01);
+    bsp_model_free(mp);
+    bsp_model_free(mn);
+    bsp_q3_bsp_free(&q);
+    free(d);
+}
+
+/* ---- oa_ctf2 and its patches against brute force ------------------------------------ */
+
+/* OpenArena's oa_ctf2 as the reader compiles it (default hulls, patches at
+ * the default tolerance), in every hull, against brute force over the same
+ * brushes and facets (tests/support/q3_map.c writes them as .map prisms
+ * another way than the reader): the checks of tests/test_fidelity.c
+ * (brute_level.h). And the segment on which a line sweep stopped in
+ * mid-air, 6.5 units from any facet, when a leaf between two facet planes
+ * 2.2e-6 apart in normal became a sliver in the float model (brush.h,
+ * BSP_POOL_FACE_NORMAL_EPS): it now stops at a facet. */
+static void test_patch_level_against_brute_force(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *d = bsp_q3_read("data/oa_ctf2.bsp", &len);
+    bsp_q3_bsp q;
+    bsp_error err;
+    assert_int_equal(bsp_q3_bsp_read(d, len, &q, &err), BSP_OK);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_q3_options q3 = bsp_default_q3_options();
+    bsp_model *m = bsp_q3_bsp_model(&q, &o, &q3, &err);
+    if (!m)
+        fail_msg("compile failed: %s", err.message);
+    size_t tlen;
+    bsp_q3_map_counts mc;
+    char *text = bsp_q3_world_as_map(&q, 1, q3.patch_tolerance, &tlen, &mc);
+    assert_non_null(text);
+    bsp_brute *brute = bsp_brute_create(text, tlen);
+    assert_non_null(brute);
+
+    const float a[3] = {2828.1550f, 691.2800f, 379.9790f}, b[3] = {2838.6310f, 693.0800f, 385.5470f};
+    const bsp_hull *h0 = bsp_model_hull(m, 0, 0);
+    bsp_trace t = bsp_trace_line(m, h0, a, b);
+    double da = 0, db = 0, p[3], box[2][3] = {{-0.01, -0.01, -0.01}, {0.01, 0.01, 0.01}};
+    for (int k = 0; k < 3; k++) {
+        da += t.plane.normal[k] * (double)a[k];
+        db += t.plane.normal[k] * (double)b[k];
+    }
+    da -= t.plane.dist;
+    db -= t.plane.dist;
+    for (int k = 0; k < 3; k++)
+        p[k] = a[k] + da / (da - db) * ((double)b[k] - a[k]);
+    printf("oa_ctf2: the segment of the phantom stops at fraction %.7g (was 0.0505573), its plane crossed at "
+           "(%.4f %.4f %.4f)\n",
+           (double)t.fraction, p[0], p[1], p[2]);
+    assert_true(t.fraction > 0.6f && t.fraction < 0.63f);
+    assert_int_not_equal(bsp_brute_contents(brute, 0, box[0], box[1], p, NULL), BSP_CONTENTS_EMPTY);
+
+    bsp_level_counts st;
+    memset(&st, 0, sizeof st);
+    char msg[1024];
+    bsp_check_level_model("data/oa_ctf2.bsp", 5, m, &o, text, tlen, 4000, 600, 1, &st, msg, sizeof msg);
+    printf("oa_ctf2: %d brushes, %d patches (%ld facets); %ld (point, hull) pairs and %ld sweeps against brute "
+           "force, %ld disagree\n",
+           mc.brushes, mc.patches, mc.facets, st.points, st.sweeps.traces, st.disagreements);
+    if (st.disagreements)
+        fail_msg("%ld disagreements, the first: %s", st.disagreements, msg);
+    assert_true(mc.patches > 40 && mc.facets > 1000);
+    assert_true(st.box_solid > 500 && st.box_empty > 500 && st.nested > 500 && st.point_solid > 100);
+    assert_true(st.sweeps.hits > 300 && st.sweeps.start_solid > 300 && st.sweeps.all_solid > 50);
+    bsp_brute_free(brute);
+    free(text);
+    bsp_model_free(m);
+    bsp_q3_bsp_free(&q);
+    free(d);
+}
+
+/* ---- a hand-made IBSP 46 / 47 level ---------------------------------------------------- */
+
+/* A room (six brushes 16 thick around x, y [-256, 256], z [0, 256]) and a
+ * patch: a 5 x 3 arch across it (x -200..200, crown z 160), solid, as an IBSP file of `version` with
+ * the seven lumps collision reads filled and the other ten empty. Quake 3
+ * (46) and Wolfenstein: Enemy Territory (47) share these lumps' layout
+ * (ET's tools write the same dbrush_t, dbrushside_t, dsurface_t). */
+static unsigned char *bsp_q3_room(int version, size_t *len)
+{
+    enum { NB = 6, NS = 36, NV = 15 };
+    unsigned char *d = calloc(1, 8 + 17 * 8 + 2 * 72 + NS * 16 + NB * 12 + NS * 8 + NV * 44 + 104 + 40);
+    assert_non_null(d);
+    size_t at = 8 + 17 * 8;
+    memcpy(d, "IBSP", 4);
+    bsp_put_i32(d + 4, version);
+#define BSP_Q3_ROOM_LUMP(i, bytes)                                                                                   \
+    do {                                                                                                             \
+        bsp_put_i32(d + 8 + 8 * (i), (int32_t)at);                                                                   \
+        bsp_put_i32(d + 12 + 8 * (i), (int32_t)(bytes));                                                             \
+    } while (0)
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_SHADERS, 2 * 72);
+    const char *names[2] = {"textures/base_wall/concrete", "textures/base_wall/arch"};
+    for (int i = 0; i < 2; i++, at += 72) {
+        memcpy(d + at, names[i], strlen(names[i]));
+        bsp_put_i32(d + at + 68, (int32_t)BSP_Q3_CONTENTS_SOLID);
+    }
+    /* brush b (0..5): the slab outside face b/2 (x, y, z), low or high side */
+    const double lo[3] = {-256, -256, 0}, hi[3] = {256, 256, 256};
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_PLANES, NS * 16);
+    for (int b = 0; b < NB; b++) {
+        int axis = b / 2, high = b % 2;
+        double mins[3], maxs[3];
+        for (int k = 0; k < 3; k++) {
+            mins[k] = lo[k] - 16;
+            maxs[k] = hi[k] + 16;
+        }
+        if (high)
+            mins[axis] = hi[axis];
+        else
+            maxs[axis] = lo[axis];
+        for (int s = 0; s < 6; s++, at += 16) {
+            int k = s / 2;
+            bsp_put_f32(d + at + 4 * k, s % 2 ? 1.0f : -1.0f);
+            bsp_put_f32(d + at + 12, s % 2 ? (float)maxs[k] : (float)-mins[k]);
+        }
+    }
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_BRUSHES, NB * 12);
+    for (int b = 0; b < NB; b++, at += 12) {
+        bsp_put_i32(d + at, 6 * b);
+        bsp_put_i32(d + at + 4, 6);
+    }
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_BRUSHSIDES, NS * 8);
+    for (int s = 0; s < NS; s++, at += 8)
+        bsp_put_i32(d + at, s);
+    /* the arch: columns u along x, rows v along y; z rises to 192 mid-span */
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_DRAWVERTS, NV * 44);
+    for (int v = 0; v < 3; v++)
+        for (int u = 0; u < 5; u++, at += 44) {
+            bsp_put_f32(d + at, (float)(-200 + 100 * u));
+            bsp_put_f32(d + at + 4, (float)(-64 + 64 * v));
+            bsp_put_f32(d + at + 8, (float)(u == 0 || u == 4 ? 0 : u == 2 ? 160 : 192));
+        }
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_SURFACES, 104);
+    bsp_put_i32(d + at, 1);
+    bsp_put_i32(d + at + 8, BSP_Q3_SURFACE_PATCH);
+    bsp_put_i32(d + at + 16, NV);
+    bsp_put_i32(d + at + 96, 5);
+    bsp_put_i32(d + at + 100, 3);
+    at += 104;
+    BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_MODELS, 40);
+    for (int k = 0; k < 3; k++) {
+        bsp_put_f32(d + at + 4 * k, (float)(lo[k] - 16));
+        bsp_put_f32(d + at + 12 + 4 * k, (float)(hi[k] + 16));
+    }
+    bsp_put_i32(d + at + 28, 1);
+    bsp_put_i32(d + at + 36, NB);
+    at += 40;
+#undef BSP_Q3_ROOM_LUMP
+    *len = at;
+    return d;
+}
+
+/* tests/data/room47.bsp is bsp_q3_room(47) (so that the tool can be shown
+ * an Enemy Territory file); both versions read and compile to the same
+ * model, and the arch blocks. */
+static void test_hand_made_versions(void **state)
+{
+    (void)state;
+    size_t len46, len47, flen;
+    unsigned char *d46 = bsp_q3_room(46, &len46), *d47 = bsp_q3_room(47, &len47);
+    unsigned char *file = bsp_q3_read("data/room47.bsp", &flen);
+    assert_int_equal(flen, len47);
+    assert_memory_equal(file, d47, len47);
+    bsp_error err;
+    bsp_model *m[2];
+    for (int i = 0; i < 2; i++) {
+        bsp_q3_bsp q;
+        assert_int_equal(bsp_q3_bsp_read(i ? d47 : d46, i ? len47 : len46, &q, &err), BSP_OK);
+        assert_int_equal(q.version, i ? 47 : 46);
+        assert_int_equal((int)q.num_brushes, 6);
+        assert_int_equal((int)q.num_surfaces, 1);
+        m[i] = bsp_q3_bsp_model(&q, NULL, NULL, &err);
+        if (!m[i])
+            fail_msg("compile failed: %s", err.message);
+        bsp_q3_bsp_free(&q);
+    }
+    bsp_model_info a = bsp_model_get_info(m[0]), b = bsp_model_get_info(m[1]);
+    assert_int_equal(a.num_nodes, b.num_nodes);
+    assert_int_equal(a.num_planes, b.num_planes);
+    /* inside the room empty, in a wall solid; a drop onto the arch stops
+     * on its crown (z 160 at x = 0, where its two pieces meet and a facet
+     * corner lies on the curve), half the facet's thickness and the skin
+     * above it */
+    const float in[3] = {0, 0, 240}, wall[3] = {0, 0, -8}, below[3] = {0, 0, 100};
+    for (int i = 0; i < 2; i++) {
+        const bsp_hull *h = bsp_model_hull(m[i], 0, 0);
+        assert_int_equal(bsp_point_contents(m[i], h, in), BSP_CONTENTS_EMPTY);
+        assert_int_equal(bsp_point_contents(m[i], h, wall), BSP_CONTENTS_SOLID);
+        bsp_trace t = bsp_trace_line(m[i], h, in, below);
+        assert_true(t.fraction > 0 && t.fraction < 1);
+        assert_true(t.end[2] >= 160 + BSP_Q3_PATCH_HALF_THICKNESS && t.end[2] <= 160.1f);
+    }
+    bsp_model_free(m[0]);
+    bsp_model_free(m[1]);
+    free(file);
+    free(d46);
+    free(d47);
+}
+
+/* Whether a leaf of hull h holds contents c (an explicit stack). */
+static int bsp_q3_hull_has(const bsp_model *m, const bsp_hull *h, int c)
+{
+    const bsp_node *nodes = bsp_model_nodes(m);
+    int32_t stack[BSP_MAX_DEPTH + 1];
+    int top = 0;
+    if (h->root < 0)
+        return h->root == c;
+    stack[top++] = h->root;
+    while (top > 0) {
+        const bsp_node *n = &nodes[stack[--top]];
+        for (int s = 0; s < 2; s++) {
+            if (n->child[s] >= 0)
+                stack[top++] = n->child[s];
+            else if (n->child[s] == c)
+                return 1;
+        }
+    }
+    return 0;
+}
+
+/* Every shader's content flags set to one class: the world's brushes
+ * become water, slime or lava leaves of the point hull (empty in the box
+ * hulls, as for Quake's liquids), or player clip, which the point hull
+ * lets through and the box hulls stop. */
+static void test_liquid_and_clip_shaders(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *d = bsp_q3_read(BSP_Q3_TEST_LEVEL, &len);
+    static const uint32_t flags[4] = {0x20, 0x10, 0x8, 0x10000};
+    static const int want[4] = {BSP_CONTENTS_WATER, BSP_CONTENTS_SLIME, BSP_CONTENTS_LAVA, BSP_CONTENTS_SOLID};
+    int32_t ofs = bsp_q3_lump_ofs(d, BSP_Q3_LUMP_SHADERS), shaders = bsp_q3_lump_len(d, BSP_Q3_LUMP_SHADERS) / 72;
+    for (int c = 0; c < 4; c++) {
+        for (int i = 0; i < shaders; i++)
+            bsp_put_i32(d + ofs + 72 * i + 68, (int32_t)flags[c]);
+        bsp_error err;
+        bsp_model *m = bsp_model_from_q3_bsp(d, len, NULL, NULL, &err);
+        if (!m)
+            fail_msg("class %d: %s", c, err.message);
+        const bsp_hull *point = bsp_model_hull(m, 0, 0), *player = bsp_model_hull(m, 0, 1);
+        if (c < 3) {
+            assert_true(bsp_q3_hull_has(m, point, want[c]));
+            assert_false(bsp_q3_hull_has(m, point, BSP_CONTENTS_SOLID));
+            assert_int_equal(player->root, BSP_CONTENTS_EMPTY);
+        } else {
+            assert_int_equal(point->root, BSP_CONTENTS_EMPTY);
+            assert_true(bsp_q3_hull_has(m, player, BSP_CONTENTS_SOLID));
+        }
+        bsp_model_free(m);
+    }
+    free(d);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_level_against_brute_force),
         cmocka_unit_test(test_contents_class),
         cmocka_unit_test(test_structural_errors),
+        cmocka_unit_test(test_patches_follow_the_curve),
+        cmocka_unit_test(test_patch_level_against_brute_force),
+        cmocka_unit_test(test_hand_made_versions),
+        cmocka_unit_test(test_liquid_and_clip_shaders),
     };
     return cmocka_run_group_tests_name("q3_bsp", tests, NULL, NULL);
 }
