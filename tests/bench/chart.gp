@@ -18,7 +18,7 @@ set ylabel "millions per second (one core); world: objects inserted and paired"
 set grid ytics
 set key top right
 set xtics rotate by -35 scale 0
-set title "bsphull beside Embree 3, Bullet 3, Quake's hull check and a uniform grid (one run of make bench)"
+set title "bsphull beside Embree 3, Bullet 3, Quake's hull check and a uniform grid (one run, build/bench/bench.txt)"
 plot data using 2:xtic(1) title "bsphull", \
      '' using 3 title "Embree rtcIntersect1", \
      '' using 4 title "Bullet rayTest / convexSweepTest / btDbvtBroadphase", \
