@@ -3,8 +3,10 @@
  * or the contents of the leaf that does. A point query starts at its
  * cell's entry instead of the root. Derived from the tree when a model is
  * built or loaded (never stored in the file). Built by entry_grid.c, read
- * by query.c. Sweeps do not use it: starting a short sweep whose ends share
- * a cell there measured no better (README, "Where the time goes"). */
+ * by query.c; a world builds its own with grown cells for its insertions
+ * (bsp_entry_grid_build_grown, world.c). Sweeps do not use it: starting a
+ * short sweep whose ends share a cell there measured no better (README,
+ * "Where the time goes"). */
 #ifndef BSP_ENTRY_GRID_H
 #define BSP_ENTRY_GRID_H
 
