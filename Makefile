@@ -10,6 +10,7 @@
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
 #   make soak       long property runs (tests/soak/soak_*.c), name=value lines
+#   make test-levels   every OpenArena level (installs openarena-data) against brute force
 #   make coverage   the suite built with --coverage; line and branch coverage of src/
 #   make example    compile the bundled sample level and query it
 #   make demo       record a simulation and render it offscreen into demo/out/demo.mp4
@@ -66,7 +67,7 @@ COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all deps-pk3 test test-demo check bench bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
+.PHONY: all deps-pk3 test test-demo test-levels check bench bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
@@ -218,8 +219,16 @@ $(BUILD)/bench/%.o: tests/bench/%.c
 $(BUILD)/bench/%: $(BUILD)/bench/%.o $(BENCH_SUPPORT) $(LIBS_STATIC)
 	$(CC) $(BENCH_CFLAGS) -o $@ $< $(BENCH_SUPPORT) $(LIBS_STATIC) $(LDLIBS)
 
+# tests/bench/bench_anybox also sweeps OpenArena's oa_dm1 when
+# openarena-data is installed and the tool reads .pk3 (make deps-pk3).
+OA_PK3  = /usr/share/games/openarena/baseoa/pak1-maps.pk3
+OA_BSPH = $(BUILD)/bench/oa_dm1.bsph
+
 bench: all $(BENCH_BIN)
-	@for b in $(BENCH_BIN); do (cd tests && ../$$b) || exit 1; done
+	@if [ -f $(OA_PK3) ]; then $(TOOL) compile $(OA_PK3):maps/oa_dm1.bsp -o $(OA_BSPH) > /dev/null 2>&1 \
+	  || rm -f $(OA_BSPH); fi
+	@oa=$$([ -f $(OA_BSPH) ] && echo ../$(OA_BSPH)); \
+	for b in $(BENCH_BIN); do (cd tests && BSP_BENCH_OA=$$oa ../$$b) || exit 1; done
 	@if $(MAKE) -s --no-print-directory bench-deps 2>/dev/null && command -v $(CXX) >/dev/null; then \
 	  $(MAKE) --no-print-directory $(RIVAL_BIN) && (cd tests && ../$(RIVAL_BIN)); \
 	else echo "skipping rival bench: install libembree-dev libbullet-dev"; fi
@@ -346,6 +355,25 @@ soak: all $(SOAK_BIN)
 	  echo "== $$s"; (cd tests && ../$$s) || failed=$$((failed+1)); \
 	done; \
 	if [ $$failed -ne 0 ]; then echo "$$failed soak program(s) failed"; exit 1; fi
+
+# ---- test-levels --------------------------------------------------------------
+# Every level of Debian's openarena-data (GPL), patches included: the .bsp
+# files of its .pk3 archives, later archives replacing earlier ones as the
+# game loads them, each compiled with the default hulls and checked in
+# every hull against brute force over the same brushes and facets
+# (tests/soak/levels_q3.c): LEVELS_POINTS points and LEVELS_SWEEPS sweeps
+# per hull, one name=value line per level.
+OA_DIR        ?= /usr/share/games/openarena/baseoa
+LEVELS_POINTS ?= 2000
+LEVELS_SWEEPS ?= 300
+
+test-levels: all $(BUILD)/soak/levels_q3
+	$(call need_pkgs,openarena-data unzip)
+	@rm -rf $(BUILD)/levels && mkdir -p $(BUILD)/levels
+	@for p in $(OA_DIR)/*.pk3; do \
+	  unzip -qq -o -j $$p 'maps/*.bsp' -d $(BUILD)/levels 2>/dev/null || true; \
+	done
+	$(BUILD)/soak/levels_q3 $(LEVELS_POINTS) $(LEVELS_SWEEPS) $(BUILD)/levels/*.bsp
 
 # ---- example -------------------------------------------------------------------
 example: all

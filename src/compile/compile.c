@@ -205,6 +205,28 @@ static int bsp_sample_nonaxial(bsp_builder *bl, size_t num_frags, size_t *num_ca
     return BSP_OK;
 }
 
+/* How many of the boxes [first, last) lie wholly in front of p and how
+ * many wholly behind it, within BSP_ON_EPSILON (a flat box counts on
+ * both). The boxes are boxes[k * stride + i] centre component k,
+ * boxes[(3 + k) * stride + i] half size. */
+static void bsp_score_boxes(const bsp_dplane *p, const double *boxes, size_t stride, size_t first,
+                            size_t last, long *front, long *back)
+{
+    const double n0 = p->normal[0], n1 = p->normal[1], n2 = p->normal[2], dist = p->dist;
+    const double a0 = fabs(n0), a1 = fabs(n1), a2 = fabs(n2);
+    const double *cx = boxes, *cy = boxes + stride, *cz = boxes + 2 * stride;
+    const double *hx = boxes + 3 * stride, *hy = boxes + 4 * stride, *hz = boxes + 5 * stride;
+    long nf = 0, nb = 0;
+    for (size_t i = first; i < last; i++) {
+        double d = n0 * cx[i] + n1 * cy[i] + n2 * cz[i] - dist;
+        double r = a0 * hx[i] + a1 * hy[i] + a2 * hz[i];
+        nf += d - r >= -BSP_ON_EPSILON;
+        nb += d + r <= BSP_ON_EPSILON;
+    }
+    *front = nf;
+    *back = nb;
+}
+
 /* The plane pair (index / 2) to split the item by. The item has at least
  * one fragment with an unused side. */
 static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
@@ -223,7 +245,8 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             if (bl->mark[pair] != bl->stamp) {
                 bl->mark[pair] = bl->stamp;
                 bl->facing[pair] = 0;
-                if (bsp_mem_reserve((void **)&bl->cands, &bl->max_cands, bl->num_cands + 1,
+                if (bl->num_cands == bl->max_cands &&
+                    bsp_mem_reserve((void **)&bl->cands, &bl->max_cands, bl->num_cands + 1,
                                     sizeof *bl->cands) != 0)
                     return BSP_ERR_NOMEM;
                 bl->cands[bl->num_cands++] = pair;
@@ -249,11 +272,11 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
      * Both ways of counting give the same numbers. */
     size_t nf = w->num, num_kind[2] = {0, 0};
     int sorted = nf >= 16 && n >= 8;
+    for (size_t f = 0; f < nf; f++)
+        num_kind[bl->done[f]]++;
     if (sorted) {
         if (bsp_mem_reserve((void **)&bl->bounds, &bl->max_bounds, 6 * nf, sizeof *bl->bounds) != 0)
             return BSP_ERR_NOMEM;
-        for (size_t f = 0; f < nf; f++)
-            num_kind[bl->done[f]]++;
         size_t at[2] = {0, num_kind[0]};
         for (size_t f = 0; f < nf; f++) {
             size_t i = at[bl->done[f]]++;
@@ -267,15 +290,19 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             bsp_sort_doubles(bl->bounds + a * nf + num_kind[0], num_kind[1]);
         }
     }
-    /* Box centres and half sizes, for the non-axial candidates. */
+    /* Box centres and half sizes for the non-axial candidates, one array
+     * per component, open fragments first: the scoring loop is then two
+     * plain runs with no store through the fragment's kind. */
     if (bsp_mem_reserve((void **)&bl->boxes, &bl->max_boxes, 6 * nf, sizeof *bl->boxes) != 0)
         return BSP_ERR_NOMEM;
-    double *ctr = bl->boxes, *half = bl->boxes + 3 * nf;
-    for (size_t f = 0; f < nf; f++)
+    size_t slot[2] = {0, num_kind[0]};
+    for (size_t f = 0; f < nf; f++) {
+        size_t i = slot[bl->done[f]]++;
         for (int k = 0; k < 3; k++) {
-            ctr[3 * f + k] = 0.5 * (w->frags[f]->mins[k] + w->frags[f]->maxs[k]);
-            half[3 * f + k] = 0.5 * (w->frags[f]->maxs[k] - w->frags[f]->mins[k]);
+            bl->boxes[k * nf + i] = 0.5 * (w->frags[f]->mins[k] + w->frags[f]->maxs[k]);
+            bl->boxes[(3 + k) * nf + i] = 0.5 * (w->frags[f]->maxs[k] - w->frags[f]->mins[k]);
         }
+    }
     size_t score_tests = 0;
     long best_cost = 0;
     int32_t best = -1;
@@ -305,16 +332,10 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             }
         } else {
             score_tests += nf;
-            const double n0 = p->normal[0], n1 = p->normal[1], n2 = p->normal[2];
-            const double a0 = fabs(n0), a1 = fabs(n1), a2 = fabs(n2);
-            for (size_t f = 0; f < nf; f++) {
-                const double *cf = ctr + 3 * f, *hf = half + 3 * f;
-                double d = n0 * cf[0] + n1 * cf[1] + n2 * cf[2] - p->dist;
-                double r = a0 * hf[0] + a1 * hf[1] + a2 * hf[2];
-                int k = bl->done[f];
-                total[k]++;
-                front[k] += d - r >= -BSP_ON_EPSILON;
-                back[k] += d + r <= BSP_ON_EPSILON;
+            for (int k = 0; k < 2; k++) {
+                size_t first = k ? num_kind[0] : 0;
+                total[k] = (long)num_kind[k];
+                bsp_score_boxes(p, bl->boxes, nf, first, first + num_kind[k], &front[k], &back[k]);
             }
         }
         for (int k = 0; k < 2; k++) {
@@ -950,6 +971,7 @@ bsp_compile_options bsp_default_compile_options(void)
     o.contents_rule = BSP_CONTENTS_RULE_ERICW;
     o.store_entities = 1;
     o.store_faces = 1;
+    o.store_brushes = 1;
     return o;
 }
 
@@ -994,6 +1016,8 @@ void bsp_compiled_free(bsp_compiled *c)
     bsp_mem_free(c->submodels);
     bsp_mem_free(c->dropped_lines);
     bsp_mem_free(c->clipped_lines);
+    bsp_mem_free(c->brushes);
+    bsp_mem_free(c->brush_sides);
     bsp_plane_pool_free(&c->pool);
     memset(c, 0, sizeof *c);
 }
@@ -1006,18 +1030,19 @@ static int bsp_is_point_hull(const float mins[3], const float maxs[3])
     return 1;
 }
 
+/* The class of a brush or side in the mixed-contents warning: never hint
+ * (hint sides neither decide nor disagree, bsp_sides_contents), and
+ * bsp_texture_contents gives no class but these. */
 static const char *bsp_class_name(int cls)
 {
     switch (cls) {
-    case BSP_CONTENTS_SOLID: return "solid";
     case BSP_CONTENTS_WATER: return "water";
     case BSP_CONTENTS_SLIME: return "slime";
     case BSP_CONTENTS_LAVA: return "lava";
     case BSP_CONTENTS_SKY: return "sky";
     case BSP_BRUSH_CLIP: return "clip";
-    case BSP_BRUSH_HINT: return "hint";
     case BSP_BRUSH_ORIGIN: return "origin";
-    default: return "unknown";
+    default: return "solid";
     }
 }
 
@@ -1307,6 +1332,58 @@ static int bsp_trees_hull(bsp_trees_work *w, int s, int h, bsp_error *err)
     return BSP_OK;
 }
 
+/* The collision brushes of every submodel (those a box hull holds, with
+ * its contents) and their planes for sweeps of any box, sorted by
+ * submodel and in file order within one, as Quake 3 keeps its brushes
+ * with their bevels (q3map's AddBrushBevels) for CM_BoxTrace. */
+static int bsp_trees_collision(bsp_trees_work *w)
+{
+    bsp_compiled *out = w->out;
+    size_t n = 0, cap_sides = 0;
+    for (int i = 0; i < w->map->num_brushes; i++)
+        n += w->brushes[i] && bsp_hull_contents(w->brushes[i]->contents, 1) != BSP_CONTENTS_EMPTY;
+    out->brushes = bsp_mem_array(n ? n : 1, sizeof *out->brushes);
+    if (!out->brushes)
+        return BSP_ERR_NOMEM;
+    for (int s = 0; s < w->nsub; s++) {
+        for (int i = 0; i < w->map->num_brushes; i++) {
+            const bsp_brush *b = w->brushes[i];
+            if (!b || w->sub_of[i] != s || bsp_hull_contents(b->contents, 1) == BSP_CONTENTS_EMPTY)
+                continue;
+            bsp_dplane *planes;
+            int np;
+            if (bsp_brush_collision_planes(b, &out->pool, &planes, &np) != BSP_OK)
+                return BSP_ERR_NOMEM;
+            if (out->num_brush_sides + (size_t)np > cap_sides) {
+                size_t cap = 2 * cap_sides + (size_t)np + 64;
+                bsp_plane *grown = bsp_mem_array(cap, sizeof *grown);
+                if (!grown) {
+                    bsp_mem_free(planes);
+                    return BSP_ERR_NOMEM;
+                }
+                if (out->num_brush_sides)
+                    memcpy(grown, out->brush_sides, out->num_brush_sides * sizeof *grown);
+                bsp_mem_free(out->brush_sides);
+                out->brush_sides = grown;
+                cap_sides = cap;
+            }
+            bsp_model_brush *mb = &out->brushes[out->num_collision_brushes++];
+            mb->submodel = s;
+            mb->contents = bsp_hull_contents(b->contents, 1);
+            mb->first_side = (uint32_t)out->num_brush_sides;
+            mb->num_sides = (uint32_t)np;
+            for (int k = 0; k < np; k++) {
+                bsp_plane *p = &out->brush_sides[out->num_brush_sides++];
+                for (int c = 0; c < 3; c++)
+                    p->normal[c] = (float)planes[k].normal[c] + 0.0f;
+                p->dist = (float)planes[k].dist;
+            }
+            bsp_mem_free(planes);
+        }
+    }
+    return BSP_OK;
+}
+
 /* Frees the scratch arrays whatever happened; on failure also the partial
  * result, after naming an out-of-memory failure (the other failures named
  * themselves where they were found). */
@@ -1338,6 +1415,8 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
         for (int s = 0; s < w.nsub && status == BSP_OK; s++)
             for (int h = 0; h < opt->num_hulls && status == BSP_OK; h++)
                 status = bsp_trees_hull(&w, s, h, err);
+        if (status == BSP_OK && opt->store_brushes)
+            status = bsp_trees_collision(&w);
     }
     return bsp_trees_finish(&w, status, err);
 }
@@ -1368,6 +1447,10 @@ bsp_model *bsp_compiled_model(const bsp_compiled *c, bsp_error *err)
     in.hulls = hulls;
     in.submodels = c->submodels;
     in.dropped_brushes = c->dropped_brushes;
+    in.brushes = c->brushes;
+    in.num_brushes = c->num_collision_brushes;
+    in.brush_sides = c->brush_sides;
+    in.num_brush_sides = c->num_brush_sides;
     bsp_model *m = bsp_model_build(&in, err);
     bsp_mem_free(hulls);
     return m;
