@@ -1231,8 +1231,9 @@ static void test_hidden_sides_pass_is_not_quadratic(void **state)
 
 /* Scoring the non-axial candidates of a node tests each fragment once per
  * candidate; a 1,500-brush generated level would need ~7e6 tests at its
- * root, and no node spends more than BSP_SCORE_BUDGET (4e6) now. The
- * sampled trees agree with brute force. */
+ * root, and no node spends more than BSP_SCORE_BUDGET (4e5) now. The
+ * sampled trees agree with brute force. E1M1 stays below the budget, so
+ * its trees are those of scoring every candidate. */
 static void test_splitter_scoring_is_bounded(void **state)
 {
     (void)state;
@@ -1245,10 +1246,19 @@ static void test_splitter_scoring_is_bounded(void **state)
     bsp_compiled c;
     bsp_trees_of(text, len, NULL, &c);
     for (int i = 0; i < c.num_submodels * c.num_hulls; i++)
-        if (c.trees[i].max_score_tests > 4000000)
+        if (c.trees[i].max_score_tests > 400000)
             fail_msg("tree %d: %zu fragment tests in one node", i, c.trees[i].max_score_tests);
-    assert_true(c.trees[0].max_score_tests > 3000000);
+    assert_true(c.trees[0].max_score_tests > 300000);
     bsp_compiled_free(&c);
+    size_t elen;
+    char *e1m1 = bsp_read("data/e1m1.map", &elen);
+    bsp_trees_of(e1m1, elen, NULL, &c);
+    size_t most = 0;
+    for (int i = 0; i < c.num_submodels * c.num_hulls; i++)
+        most = c.trees[i].max_score_tests > most ? c.trees[i].max_score_tests : most;
+    assert_int_equal(most, 383432);
+    bsp_compiled_free(&c);
+    free(e1m1);
     bsp_compile_options o = bsp_default_compile_options();
     bsp_check_stats st = bsp_check_level("budget", text, len, &o, 12, 3000);
     assert_true(st.nonempty > 300);

@@ -159,10 +159,15 @@ static size_t bsp_search(const double *a, size_t n, double x, int or_equal)
  * compile of 10,000 generated brushes. Above BSP_SCORE_BUDGET fragment
  * tests per node only a seeded random sample of the non-axial candidates
  * is scored, at least BSP_SCORE_MIN_SAMPLE of them, in their order; every
- * axial candidate still is. Below the budget (E1M1's every node, the
- * generated levels of the tests) nothing changes. Any splitter gives an
- * exact tree; the sample only trades tree size for time. */
-#define BSP_SCORE_BUDGET 4000000.0
+ * axial candidate still is. Below the budget (E1M1's every node: 383,432
+ * tests at most, the small generated levels of the tests) nothing changes.
+ * Any splitter gives an exact tree; the sample only trades tree size for
+ * time. The budget bounds the scoring of a level of N fragments by about
+ * 2 N sqrt(6 budget): at 4e6 it was 46% of the instructions of a
+ * 4,000-brush generated compile; at 4e5 that compile runs 29% fewer
+ * instructions and gives the same tree, 10,000 brushes give 473,689 nodes
+ * instead of 473,698, the 4,640-brush terrain 123,022 instead of 122,916. */
+#define BSP_SCORE_BUDGET 400000.0
 #define BSP_SCORE_MIN_SAMPLE 16
 
 static int bsp_sample_nonaxial(bsp_builder *bl, size_t num_frags, size_t *num_cands)
