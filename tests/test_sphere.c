@@ -20,7 +20,7 @@
 #include "model.h"
 #include "testutil.h"
 
-/* The issue's case: a sphere of radius 30 against a wall stops with its
+/* The reported case: a sphere of radius 30 against a wall stops with its
  * centre 30 (and the skin) before it, the plane moved by the radius. */
 static void test_sphere_against_wall(void **state)
 {

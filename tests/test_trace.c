@@ -539,7 +539,7 @@ static void test_long_sweep_end_follows_end_side(void **state)
     bsp_model_free(m);
 }
 
-/* The same on E1M1 as the tool compiles it (issue 9's reproduction): the
+/* The same on E1M1 as the tool compiles it (a reported reproduction): the
  * player-sized hull 2, an end 5 float steps behind y = 2864 and a start
  * 67,693 units away. */
 static void test_e1m1_long_sweep_near_plane(void **state)

@@ -5,7 +5,7 @@
  * (make bench builds oa_dm1 from openarena-data's pak1-maps.pk3 when it is
  * installed), that one; beside the compiled player hull's sweep and
  * Quake's nearest larger hull (BSP_BOX_NEAREST_LARGER) on the same
- * segments. The ratio is to the issue's anchor, Quake 3's CM_BoxTrace
+ * segments. The ratio is to a reference figure for Quake 3's CM_BoxTrace
  * (ioquake3) on three Nexuiz levels: 2.0-2.6 M/s short, 0.41-0.63 M/s
  * long; divided by the top of each range. Prints name=value lines;
  * BSP_BENCH_SCALE (default 1) scales the time spent. */
