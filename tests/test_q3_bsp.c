@@ -480,14 +480,16 @@ static void test_patch_level_against_brute_force(void **state)
 /* ---- a hand-made IBSP 46 / 47 level ---------------------------------------------------- */
 
 /* A room (six brushes 16 thick around x, y [-256, 256], z [0, 256]) and a
- * patch: a 5 x 3 arch across it (x -200..200, crown z 160), solid, as an IBSP file of `version` with
+ * patch: a pw x ph arch across it (x -200..200, crown z 160; 5 x 3 for
+ * bsp_q3_room), solid, as an IBSP file of `version` with
  * the seven lumps collision reads filled and the other ten empty. Quake 3
  * (46) and Wolfenstein: Enemy Territory (47) share these lumps' layout
  * (ET's tools write the same dbrush_t, dbrushside_t, dsurface_t). */
-static unsigned char *bsp_q3_room(int version, size_t *len)
+static unsigned char *bsp_q3_room_patch(int version, int pw, int ph, size_t *len)
 {
-    enum { NB = 6, NS = 36, NV = 15 };
-    unsigned char *d = calloc(1, 8 + 17 * 8 + 2 * 72 + NS * 16 + NB * 12 + NS * 8 + NV * 44 + 104 + 40);
+    enum { NB = 6, NS = 36 };
+    const int NV = pw * ph;
+    unsigned char *d = calloc(1, 8 + 17 * 8 + 2 * 72 + NS * 16 + NB * 12 + NS * 8 + (size_t)NV * 44 + 104 + 40);
     assert_non_null(d);
     size_t at = 8 + 17 * 8;
     memcpy(d, "IBSP", 4);
@@ -533,18 +535,19 @@ static unsigned char *bsp_q3_room(int version, size_t *len)
         bsp_put_i32(d + at, s);
     /* the arch: columns u along x, rows v along y; z rises to 192 mid-span */
     BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_DRAWVERTS, NV * 44);
-    for (int v = 0; v < 3; v++)
-        for (int u = 0; u < 5; u++, at += 44) {
-            bsp_put_f32(d + at, (float)(-200 + 100 * u));
-            bsp_put_f32(d + at + 4, (float)(-64 + 64 * v));
-            bsp_put_f32(d + at + 8, (float)(u == 0 || u == 4 ? 0 : u == 2 ? 160 : 192));
+    for (int v = 0; v < ph; v++)
+        for (int u = 0; u < pw; u++, at += 44) {
+            bsp_put_f32(d + at, (float)(-200 + 400 * u / (pw - 1)));
+            bsp_put_f32(d + at + 4, (float)(-64 + 128 * v / (ph - 1)));
+            /* more than three rows: every second row 64 higher, curved both ways */
+            bsp_put_f32(d + at + 8, (float)((u == 0 || u == pw - 1 ? 0 : u % 2 ? 192 : 160) + (ph > 3 ? 64 * (v % 2) : 0)));
         }
     BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_SURFACES, 104);
     bsp_put_i32(d + at, 1);
     bsp_put_i32(d + at + 8, BSP_Q3_SURFACE_PATCH);
     bsp_put_i32(d + at + 16, NV);
-    bsp_put_i32(d + at + 96, 5);
-    bsp_put_i32(d + at + 100, 3);
+    bsp_put_i32(d + at + 96, pw);
+    bsp_put_i32(d + at + 100, ph);
     at += 104;
     BSP_Q3_ROOM_LUMP(BSP_Q3_LUMP_MODELS, 40);
     for (int k = 0; k < 3; k++) {
@@ -557,6 +560,11 @@ static unsigned char *bsp_q3_room(int version, size_t *len)
 #undef BSP_Q3_ROOM_LUMP
     *len = at;
     return d;
+}
+
+static unsigned char *bsp_q3_room(int version, size_t *len)
+{
+    return bsp_q3_room_patch(version, 5, 3, len);
 }
 
 /* tests/data/room47.bsp is bsp_q3_room(47) (so that the tool can be shown
@@ -604,6 +612,187 @@ static void test_hand_made_versions(void **state)
     free(file);
     free(d46);
     free(d47);
+}
+
+/* The surfaces lump's checks, each part alone, on the hand-made room
+ * (its one surface is the patch, control points 0..14 of 15). */
+static void test_surface_errors(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *orig = bsp_q3_room(46, &len), *d = malloc(len);
+    assert_non_null(d);
+    const int32_t sf = bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_SURFACES), dv = bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_DRAWVERTS);
+    char want[256];
+    static const int32_t shaders[2] = {-1, 2};
+    for (int k = 0; k < 2; k++) {
+        memcpy(d, orig, len);
+        bsp_put_i32(d + sf, shaders[k]);
+        snprintf(want, sizeof want, "q3 bsp: surface 0: shader %d out of range (2 shaders)", (int)shaders[k]);
+        bsp_q3_expect("surface shader", d, len, BSP_ERR_NODE, want);
+        memcpy(d, orig, len);
+        bsp_put_i32(d + bsp_q3_lump_ofs(orig, BSP_Q3_LUMP_BRUSHSIDES) + 8 * 5 + 4, shaders[k]);
+        snprintf(want, sizeof want, "q3 bsp: brush side 5: shader %d out of range (2 shaders)", (int)shaders[k]);
+        bsp_q3_expect("side shader", d, len, BSP_ERR_NODE, want);
+    }
+    /* width, height: below 3, above 129, even */
+    static const int32_t sizes[6][2] = {{1, 3}, {5, 1}, {131, 3}, {5, 131}, {4, 3}, {5, 4}};
+    for (int k = 0; k < 6; k++) {
+        memcpy(d, orig, len);
+        bsp_put_i32(d + sf + 96, sizes[k][0]);
+        bsp_put_i32(d + sf + 100, sizes[k][1]);
+        snprintf(want, sizeof want, "q3 bsp: surface 0: patch of %d x %d control points (odd, 3..129 each way)",
+                 (int)sizes[k][0], (int)sizes[k][1]);
+        bsp_q3_expect("patch size", d, len, BSP_ERR_RANGE, want);
+    }
+    memcpy(d, orig, len);
+    bsp_put_i32(d + sf + 16, 14);
+    bsp_q3_expect("patch vertices", d, len, BSP_ERR_RANGE, "q3 bsp: surface 0: patch of 5 x 3 has 14 vertices");
+    static const int32_t firsts[3] = {-1, 16, 1};
+    for (int k = 0; k < 3; k++) {
+        memcpy(d, orig, len);
+        bsp_put_i32(d + sf + 12, firsts[k]);
+        snprintf(want, sizeof want, "q3 bsp: surface 0: vertices %d+15 out of range (15 drawverts)", (int)firsts[k]);
+        bsp_q3_expect("patch first vertex", d, len, BSP_ERR_NODE, want);
+    }
+    static const float bad[3] = {NAN, 131073.0f, -INFINITY};
+    for (int k = 0; k < 3; k++) {
+        memcpy(d, orig, len);
+        bsp_put_f32(d + dv + 44 * 3 + 4 * k, bad[k]);
+        bsp_q3_expect("control point", d, len, BSP_ERR_RANGE,
+                      "q3 bsp: surface 0: control point 3 not finite or beyond +-131072");
+    }
+    /* a surface other than a patch is not checked further */
+    memcpy(d, orig, len);
+    bsp_put_i32(d + sf + 8, 1);
+    bsp_put_i32(d + sf + 96, 0);
+    bsp_q3_expect("planar surface", d, len, BSP_OK, "");
+    bsp_error err;
+    assert_int_equal(bsp_q3_bsp_read(orig, len, NULL, &err), BSP_ERR_ARGUMENT);
+    assert_string_equal(err.message, "q3 bsp: output is NULL");
+    bsp_q3_bsp q;
+    assert_int_equal(bsp_q3_bsp_read(NULL, 8, &q, &err), BSP_ERR_ARGUMENT);
+    assert_string_equal(err.message, "q3 bsp: data is NULL with length 8");
+    bsp_q3_bsp_free(NULL);
+    free(d);
+    free(orig);
+}
+
+/* Patches that add no brush: one whose shader does not collide, one whose
+ * control points all lie on a line (every facet without area), and the
+ * option turned off; the drop through the arch then reaches the floor. */
+static void test_patches_that_add_nothing(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *d = bsp_q3_room(46, &len);
+    const int32_t sh = bsp_q3_lump_ofs(d, BSP_Q3_LUMP_SHADERS), dv = bsp_q3_lump_ofs(d, BSP_Q3_LUMP_DRAWVERTS);
+    const float in[3] = {0, 0, 240}, below[3] = {0, 0, 100};
+    bsp_error err;
+    for (int k = 0; k < 4; k++) {
+        bsp_q3_options q3 = bsp_default_q3_options();
+        if (k == 1)
+            bsp_put_i32(d + sh + 72 + 68, 0);
+        if (k == 2) {
+            bsp_put_i32(d + sh + 72 + 68, (int32_t)BSP_Q3_CONTENTS_SOLID);
+            for (int v = 0; v < 15; v++) /* on the line x = y = z */
+                for (int c = 0; c < 3; c++)
+                    bsp_put_f32(d + dv + 44 * v + 4 * c, (float)(10 * v));
+        }
+        if (k == 3)
+            q3.patches = 0;
+        bsp_model *m = bsp_model_from_q3_bsp(d, len, NULL, &q3, &err);
+        if (!m)
+            fail_msg("case %d: %s", k, err.message);
+        bsp_model_info info = bsp_model_get_info(m);
+        bsp_trace t = bsp_trace_line(m, bsp_model_hull(m, 0, 0), in, below);
+        if (k == 0) {
+            assert_true(info.num_brushes > 6);
+            assert_true(t.fraction < 1.0f);
+        } else {
+            assert_int_equal(info.num_brushes, 6);
+            assert_true(t.fraction == 1.0f);
+            assert_int_equal(t.start_solid, 0);
+        }
+        bsp_model_free(m);
+    }
+    free(d);
+}
+
+/* The patch options out of range, a decoded file without models, and a
+ * patch (33 x 33, curved both ways) that would make more than 2^18 facets
+ * at the finest tolerance but not at the default. */
+static void test_patch_limits(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *d = bsp_q3_room(46, &len);
+    bsp_error err;
+    static const float tols[4] = {0.001f, 65.0f, NAN, -1.0f};
+    for (int k = 0; k < 4; k++) {
+        bsp_q3_options q3 = bsp_default_q3_options();
+        q3.patch_tolerance = tols[k];
+        assert_null(bsp_model_from_q3_bsp(d, len, NULL, &q3, &err));
+        assert_int_equal(err.status, BSP_ERR_RANGE);
+        char want[128];
+        snprintf(want, sizeof want, "q3 options: patch_tolerance %.9g outside 0.01..64", (double)tols[k]);
+        assert_string_equal(err.message, want);
+    }
+    bsp_q3_bsp q;
+    memset(&q, 0, sizeof q);
+    assert_null(bsp_q3_bsp_model(&q, NULL, NULL, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    assert_string_equal(err.message, "q3 bsp: no decoded file");
+    bsp_q3_model one;
+    memset(&one, 0, sizeof one);
+    q.models = &one;
+    assert_null(bsp_q3_bsp_model(&q, NULL, NULL, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    free(d);
+    d = bsp_q3_room_patch(46, 33, 33, &len);
+    bsp_q3_options fine = bsp_default_q3_options();
+    fine.patch_tolerance = 0.01f;
+    assert_null(bsp_model_from_q3_bsp(d, len, NULL, &fine, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message,
+                        "q3 bsp: surface 0: patches make more than 262144 facets at tolerance 0.00999999978 (raise it)");
+    bsp_q3_bsp dq;
+    assert_int_equal(bsp_q3_bsp_read(d, len, &dq, &err), BSP_OK);
+    /* 16 x 16 pieces of 32 x 32 steps each way, two triangles a step */
+    assert_int_equal((int)bsp_q3_patch_facets(&dq, 0, 0.01, NULL, 0), 16 * 16 * 32 * 32 * 2);
+    bsp_q3_bsp_free(&dq);
+    free(d);
+}
+
+/* Allocations of reading and compiling the room failing: each of the
+ * first 64 (the reader's lumps, the brushes and facets assembled), then
+ * every 2^k-th into the compile (62,000 in all): BSP_ERR_NOMEM and
+ * nothing left allocated, until it compiles. */
+static void test_allocation_failures(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *d = bsp_q3_room(46, &len);
+    bsp_test_counter_install();
+    long n = 0, tries = 0;
+    for (;; n = n < 64 ? n + 1 : 2 * n, tries++) {
+        bsp_test_counter_reset();
+        bsp_test_counter_fail_after(n);
+        bsp_error err;
+        bsp_model *m = bsp_model_from_q3_bsp(d, len, NULL, NULL, &err);
+        bsp_test_counter_fail_after(-1);
+        if (m) {
+            bsp_model_free(m);
+            break;
+        }
+        if (err.status != BSP_ERR_NOMEM)
+            fail_msg("allocation %ld failing: %s %s", n, bsp_status_name(err.status), err.message);
+        assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    }
+    bsp_set_allocator(NULL);
+    printf("q3 room: %ld allocation failures tried, compiled with none after %ld\n", tries, n);
+    assert_true(n > 10000);
+    free(d);
 }
 
 /* Whether a leaf of hull h holds contents c (an explicit stack). */
@@ -670,6 +859,10 @@ int main(void)
         cmocka_unit_test(test_patch_level_against_brute_force),
         cmocka_unit_test(test_hand_made_versions),
         cmocka_unit_test(test_liquid_and_clip_shaders),
+        cmocka_unit_test(test_surface_errors),
+        cmocka_unit_test(test_patches_that_add_nothing),
+        cmocka_unit_test(test_patch_limits),
+        cmocka_unit_test(test_allocation_failures),
     };
     return cmocka_run_group_tests_name("q3_bsp", tests, NULL, NULL);
 }

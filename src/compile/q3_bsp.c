@@ -273,9 +273,8 @@ static int bsp_q3_load_models(bsp_q3_reader *r, bsp_q3_bsp *q)
     if (q->num_models == 0)
         return bsp_fail(r->err, BSP_ERR_HEADER, 0, "q3 bsp: lump %d (models) is empty: no world model",
                         BSP_Q3_LUMP_MODELS);
-    if (q->num_models > BSP_MAP_MAX_ITEMS)
-        return bsp_fail(r->err, BSP_ERR_HEADER, 0, "q3 bsp: lump %d (models): %zu models, too many",
-                        BSP_Q3_LUMP_MODELS, q->num_models);
+    /* a lump's length is an int32: at most 53,687,091 models of 40 bytes,
+     * below BSP_MAP_MAX_ITEMS entities */
     const unsigned char *p = r->d + r->ofs[BSP_Q3_LUMP_MODELS];
     for (size_t i = 0; i < q->num_models; i++, p += BSP_Q3_MODEL_SIZE) {
         bsp_q3_model *m = &q->models[i];
@@ -490,17 +489,17 @@ static int bsp_q3_facet_planes(const double t[3][3], double normals[5][3], doubl
     dists[0] = d + BSP_Q3_PATCH_HALF_THICKNESS;
     dists[1] = -d + BSP_Q3_PATCH_HALF_THICKNESS;
     for (int e = 0; e < 3; e++) {
-        const double *p = t[e], *qv = t[(e + 1) % 3], *r = t[(e + 2) % 3];
+        const double *p = t[e], *qv = t[(e + 1) % 3];
         double ed[3] = {qv[0] - p[0], qv[1] - p[1], qv[2] - p[2]}, o[3];
         o[0] = ed[1] * n[2] - ed[2] * n[1];
         o[1] = ed[2] * n[0] - ed[0] * n[2];
         o[2] = ed[0] * n[1] - ed[1] * n[0];
         double ol = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2]);
+        /* outward already: with n = e1 x e2, (edge x n) . (third corner - p)
+         * = -|e1 x e2| / |edge|, below -5e-8 for a kept facet (len > 0.02,
+         * edges under 4e5) and far beyond the rounding of these products */
         for (int k = 0; k < 3; k++)
             o[k] /= ol;
-        if (o[0] * (r[0] - p[0]) + o[1] * (r[1] - p[1]) + o[2] * (r[2] - p[2]) > 0)
-            for (int k = 0; k < 3; k++)
-                o[k] = -o[k];
         memcpy(normals[2 + e], o, sizeof o);
         dists[2 + e] = o[0] * p[0] + o[1] * p[1] + o[2] * p[2];
     }
