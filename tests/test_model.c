@@ -1986,6 +1986,49 @@ static void test_alloc_size_overflow(void **state)
     bsp_model_free(m);
 }
 
+/* A model without submodels or without hulls has no entry grids; the
+ * point hull is hull 0 only when all six of its box's bounds are zero,
+ * else the zero box's hull found by size, or NULL; bsp_model_hull_for_box
+ * refuses each bad argument alone. */
+static void test_point_hull_and_empty_layouts(void **state)
+{
+    (void)state;
+    bsp_error err;
+    for (int k = 0; k < 2; k++) {
+        bsp_model_counts c = {1, 1, k ? 1 : 0, k ? 0 : 2, 0, 0, 0, 0, 0, 0, 0};
+        bsp_model *m = bsp_model_alloc(&c, &err);
+        assert_non_null(m);
+        assert_null(m->grids);
+        assert_null(m->brush_roots);
+        bsp_model_free(m);
+    }
+    bsp_model_counts c = {1, 1, 1, 2, 0, 0, 0, 0, 0, 0, 0};
+    bsp_model *m = bsp_model_alloc(&c, &err);
+    assert_non_null(m);
+    assert_non_null(m->grids);
+    bsp_hull *h = bsp_w_hulls(m);
+    for (int bound = 0; bound < 6; bound++) {
+        memset(h, 0, 2 * sizeof *h);
+        (bound < 3 ? h[0].mins : h[0].maxs)[bound % 3] = bound < 3 ? -1.0f : 1.0f;
+        assert_ptr_equal(bsp_model_point_hull(m, 0), &m->hulls[1]); /* hull 1's zero box */
+        h[1].maxs[bound % 3] = 8.0f;
+        assert_null(bsp_model_point_hull(m, 0));
+    }
+    memset(h, 0, 2 * sizeof *h);
+    assert_ptr_equal(bsp_model_point_hull(m, 0), &m->hulls[0]);
+    assert_null(bsp_model_point_hull(m, 1));
+    const float zero[3] = {0, 0, 0}, nan3[3] = {0, NAN, 0};
+    assert_ptr_equal(bsp_model_hull_for_box(m, 0, zero, zero), &m->hulls[0]);
+    assert_null(bsp_model_hull_for_box(NULL, 0, zero, zero));
+    assert_null(bsp_model_hull_for_box(m, 0, NULL, zero));
+    assert_null(bsp_model_hull_for_box(m, 0, zero, NULL));
+    assert_null(bsp_model_hull_for_box(m, -1, zero, zero));
+    assert_null(bsp_model_hull_for_box(m, 1, zero, zero));
+    assert_null(bsp_model_hull_for_box(m, 0, nan3, zero));
+    assert_null(bsp_model_hull_for_box(m, 0, zero, nan3));
+    bsp_model_free(m);
+}
+
 /* Saves and loads the operating system lets a test provoke: a link loop,
  * every temporary name taken, a path without a directory part, and a
  * regular file that holds more than its size says (/proc's files report
@@ -2073,6 +2116,7 @@ int main(void)
         cmocka_unit_test(test_load_nomem),
         cmocka_unit_test(test_random_trees_round_trip),
         cmocka_unit_test(test_alloc_size_overflow),
+        cmocka_unit_test(test_point_hull_and_empty_layouts),
     };
     return cmocka_run_group_tests_name("model", tests, NULL, NULL);
 }

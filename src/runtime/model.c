@@ -20,38 +20,42 @@ typedef struct bsp_model_layout {
 /* Sections 16-byte aligned (bsp_mem_alloc's alignment; a plane stays in
  * one cache line); qnodes last, with slack to align them to 64 whatever
  * address the block gets. The entry grids (entry_grid.h) of submodel 0's
- * hulls come before them. */
+ * hulls come before them. One table, so that every section passes the
+ * same overflow check. */
 static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout *l)
 {
-    size_t off = sizeof(struct bsp_model), qbytes, slots, nodes2, grids = c->submodels ? c->hulls : 0;
+    size_t off = sizeof(struct bsp_model), cells, slots, nodes2, slack, grids = c->submodels ? c->hulls : 0;
     l->cells_per_grid = bsp_entry_grid_cells_for(c->nodes);
-    if (bsp_size_mul(c->submodels, c->hulls, &slots) ||
-        bsp_size_take(&off, c->nodes, sizeof(bsp_node), 16, &l->nodes) ||
-        bsp_size_take(&off, c->planes, sizeof(bsp_plane), 16, &l->planes) ||
-        bsp_size_take(&off, slots, sizeof(bsp_hull), 16, &l->hulls) ||
-        bsp_size_take(&off, c->submodels, sizeof(bsp_submodel), 16, &l->submodels) ||
-        bsp_size_take(&off, grids, sizeof(bsp_entry_grid), 16, &l->grids) ||
-        bsp_size_mul(grids, l->cells_per_grid, &qbytes) ||
-        bsp_size_take(&off, qbytes, sizeof(int32_t), 16, &l->cells) ||
-        bsp_size_take(&off, c->planes, 1, 16, &l->plane_types) ||
-        bsp_size_take(&off, c->entities, sizeof(bsp_model_entity), 16, &l->entities) ||
-        bsp_size_take(&off, c->pairs, sizeof(bsp_model_pair), 16, &l->pairs) ||
-        bsp_size_take(&off, c->string_bytes, 1, 16, &l->strings) ||
-        bsp_size_take(&off, c->faces, sizeof(bsp_face), 16, &l->faces) ||
-        bsp_size_take(&off, c->face_vertices, 3 * sizeof(float), 16, &l->face_vertices) ||
-        bsp_size_take(&off, c->brushes, sizeof(bsp_model_brush), 16, &l->brushes) ||
-        bsp_size_take(&off, c->brush_sides, sizeof(bsp_plane), 16, &l->brush_sides) ||
-        bsp_size_take(&off, c->brushes, 6 * sizeof(float), 16, &l->brush_bounds) ||
-        bsp_size_take(&off, c->brushes, sizeof(uint32_t), 16, &l->brush_order) ||
-        bsp_size_mul(c->brushes, 2, &nodes2) ||
-        bsp_size_take(&off, nodes2, sizeof(bsp_brush_node), 16, &l->brush_nodes) ||
-        bsp_size_take(&off, c->brushes ? c->submodels : 0, sizeof(int32_t), 16, &l->brush_roots) ||
-        bsp_size_align(&off, 16))
+    if (bsp_size_mul(c->submodels, c->hulls, &slots) || bsp_size_mul(grids, l->cells_per_grid, &cells) ||
+        bsp_size_mul(c->brushes, 2, &nodes2))
         return -1;
-    l->qnodes = off;
-    if (bsp_size_mul(c->nodes, sizeof(bsp_qnode), &qbytes) || bsp_size_add(&off, qbytes) ||
-        bsp_size_add(&off, BSP_QNODE_ALIGN - 16))
-        return -1;
+    const struct {
+        size_t count, elem, *at;
+    } sections[] = {
+        {c->nodes, sizeof(bsp_node), &l->nodes},
+        {c->planes, sizeof(bsp_plane), &l->planes},
+        {slots, sizeof(bsp_hull), &l->hulls},
+        {c->submodels, sizeof(bsp_submodel), &l->submodels},
+        {grids, sizeof(bsp_entry_grid), &l->grids},
+        {cells, sizeof(int32_t), &l->cells},
+        {c->planes, 1, &l->plane_types},
+        {c->entities, sizeof(bsp_model_entity), &l->entities},
+        {c->pairs, sizeof(bsp_model_pair), &l->pairs},
+        {c->string_bytes, 1, &l->strings},
+        {c->faces, sizeof(bsp_face), &l->faces},
+        {c->face_vertices, 3 * sizeof(float), &l->face_vertices},
+        {c->brushes, sizeof(bsp_model_brush), &l->brushes},
+        {c->brush_sides, sizeof(bsp_plane), &l->brush_sides},
+        {c->brushes, 6 * sizeof(float), &l->brush_bounds},
+        {c->brushes, sizeof(uint32_t), &l->brush_order},
+        {nodes2, sizeof(bsp_brush_node), &l->brush_nodes},
+        {c->brushes ? c->submodels : 0, sizeof(int32_t), &l->brush_roots},
+        {c->nodes, sizeof(bsp_qnode), &l->qnodes},
+        {1, BSP_QNODE_ALIGN - 16, &slack}, /* bsp_qnode is 32 bytes: no padding before it */
+    };
+    for (size_t i = 0; i < sizeof sections / sizeof sections[0]; i++)
+        if (bsp_size_take(&off, sections[i].count, sections[i].elem, 16, sections[i].at))
+            return -1;
     l->total = off;
     return 0;
 }
