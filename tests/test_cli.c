@@ -685,6 +685,21 @@ static void test_compile_errors(void **state)
          2, "bsphull: compile: at most 7 --hull boxes\n"},
         {"compile data/no_such.map -o x", 1,
          "bsphull: data/no_such.map: cannot read: No such file or directory\n"},
+        /* "-" alone is a file name, not an option */
+        {"compile - -o x", 1, "bsphull: -: cannot read: No such file or directory\n"},
+        {"compile data/room.map -o x --seed ''", 2, "bsphull: compile: --seed needs an integer 0..4294967295\n"},
+        {"compile data/room.map -o x --seed 1/", 2, "bsphull: compile: --seed needs an integer 0..4294967295\n"},
+        {"compile data/room.map -o x --seed", 2, "bsphull: compile: --seed needs an integer 0..4294967295\n"},
+        {"compile data/room.map -o x --contents-rule", 2, "bsphull: compile: --contents-rule needs ericw or id\n"},
+        {"compile data/room.map -o x --contents-rule last", 2, "bsphull: compile: --contents-rule needs ericw or id\n"},
+        {"compile data/room47.bsp -o x --patch-tolerance", 2,
+         "bsphull: compile: --patch-tolerance needs a distance 0.01..64\n"},
+        {"compile data/room47.bsp -o x --patch-tolerance 4x", 2,
+         "bsphull: compile: --patch-tolerance needs a distance 0.01..64\n"},
+        {"compile data/room47.bsp -o x --patch-tolerance 0.001", 2,
+         "bsphull: compile: --patch-tolerance needs a distance 0.01..64\n"},
+        {"compile data/room47.bsp -o x --patch-tolerance 65", 2,
+         "bsphull: compile: --patch-tolerance needs a distance 0.01..64\n"},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         int st = run(cases[i].args, NULL, &out, &err);
@@ -693,6 +708,48 @@ static void test_compile_errors(void **state)
         assert_int_equal(st, cases[i].status);
         assert_string_equal(out, "");
         assert_memory_equal(err, cases[i].message, strlen(cases[i].message));
+        free(out);
+        free(err);
+    }
+}
+
+/* A Quake 3 level through compile with the options that touch it: the
+ * room's arch stops a drop with its patches and not without them;
+ * --no-brushes keeps no brush; the seed may carry a '+'. */
+static void test_compile_quake3_options(void **state)
+{
+    (void)state;
+    char with[512], without[512], args[1024];
+    assert_int_equal(compile_level("data/room47.bsp", "room47.bsph", "--patch-tolerance 8", with, sizeof with), 0);
+    assert_int_equal(compile_level("data/room47.bsp", "room47bare.bsph",
+                                   "--no-patches --no-brushes --axial-bevels-only --contents-rule id --seed +7",
+                                   without, sizeof without),
+                     0);
+    char *out, *err;
+    for (int k = 0; k < 2; k++) {
+        snprintf(args, sizeof args, "info %s", k ? without : with);
+        assert_int_equal(run(args, NULL, &out, &err), 0);
+        assert_non_null(strstr(out, k ? "\nbrushes 0\n" : "\nbrushes 22\n"));
+        free(out);
+        free(err);
+        assert_contents(k ? without : with, "", "0 0 240\n0 0 -8\n", "-1\n-2\n");
+        snprintf(args, sizeof args, "trace %s", k ? without : with);
+        assert_int_equal(run(args, "0 0 240 0 0 100\n", &out, &err), 0);
+        if (k)
+            assert_string_equal(out, "1 0 0 0 0 0\n");
+        else
+            assert_true(strtod(out, NULL) > 0.5 && strtod(out, NULL) < 0.6); /* the crown near z 160 */
+        free(out);
+        free(err);
+    }
+    /* the last input line may lack its newline */
+    assert_contents(with, "--hull 0", "0 0 240", "-1\n");
+    static const char *const restitutions[3] = {"2", "-0.5", "nan"};
+    for (int k = 0; k < 3; k++) {
+        snprintf(args, sizeof args, "move %s --dt 0.1 --restitution %s", with, restitutions[k]);
+        assert_int_equal(run(args, "0 0 240 0 0 -10\n", &out, &err), 2);
+        assert_string_equal(out, "");
+        assert_memory_equal(err, "bsphull: move: --restitution needs a number 0..1\n", 49);
         free(out);
         free(err);
     }
@@ -1103,6 +1160,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_compile_verbose),
         cmocka_unit_test(test_compile_errors),
         cmocka_unit_test(test_compiled_levels),
+        cmocka_unit_test(test_compile_quake3_options),
         cmocka_unit_test(test_compile_e1m1_against_brute_force),
         cmocka_unit_test(test_query_arguments),
         cmocka_unit_test(test_io_failures),
