@@ -154,6 +154,11 @@ $(BUILD)/tests/%.o: tests/%.c
 $(BUILD)/tests/%: $(BUILD)/tests/%.o $(SUPPORT_OBJ) $(LIBS_STATIC)
 	$(CC) $(CFLAGS) -o $@ $< $(SUPPORT_OBJ) $(LIBS_STATIC) $(CMOCKA_LIBS) $(LDLIBS)
 
+# tests/test_file_faults makes the operating system's calls fail under
+# src/runtime/file.c: the linker sends them through the test's wrappers.
+BSP_FILE_FAULT_WRAP = -Wl,--wrap=fstat,--wrap=open,--wrap=read,--wrap=write,--wrap=close,--wrap=fchmod,--wrap=fsync,--wrap=rename,--wrap=realpath
+$(BUILD)/tests/test_file_faults: LDLIBS += $(BSP_FILE_FAULT_WRAP)
+
 # Every test binary runs even when one fails; the target fails if any did.
 # `make test` needs only cmocka and pkg-config: it runs the demo's tests
 # too when the demo's libraries are there, and says so when they are not;
