@@ -5,6 +5,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include <stdlib.h>
 #include <string.h>
 
 #include "mem.h"
@@ -97,6 +98,64 @@ static void test_reserve_and_realloc_failures(void **state)
     bsp_mem_free(v);
 }
 
+/* A block of zero bytes is a real block: not NULL, distinct from another,
+ * counted and freed like any (callers allocate arrays of a count that may
+ * be zero without a special case). */
+static void test_zero_size_blocks(void **state)
+{
+    (void)state;
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    void *a = bsp_mem_array(0, 8), *b = bsp_mem_calloc(0, 4), *c = bsp_mem_alloc(0), *d = bsp_mem_array(5, 0);
+    assert_non_null(a);
+    assert_non_null(b);
+    assert_non_null(c);
+    assert_non_null(d);
+    assert_true(a != b && b != c && a != c && c != d);
+    assert_int_equal(bsp_test_counter_live_blocks(), 4);
+    bsp_mem_free(a);
+    bsp_mem_free(b);
+    bsp_mem_free(c);
+    bsp_mem_free(d);
+    assert_int_equal(bsp_test_counter_live_blocks(), 0);
+    bsp_set_allocator(NULL);
+}
+
+static int log_calls;
+
+static void count_log(int level, const char *message, void *user)
+{
+    assert_int_equal(level, BSP_LOG_WARNING);
+    assert_string_equal(message, "seen 1");
+    assert_ptr_equal(user, &log_calls);
+    log_calls++;
+}
+
+static void *plain_alloc(size_t size, void *user)
+{
+    (void)user;
+    return malloc(size);
+}
+
+/* The log hook gets the formatted message and its user pointer while set,
+ * nothing once cleared; reserve of zero-byte elements. */
+static void test_log_hook_and_zero_elements(void **state)
+{
+    (void)state;
+    log_calls = 0;
+    bsp_set_log(count_log, &log_calls);
+    bsp_log(BSP_LOG_WARNING, "seen %d", 1);
+    bsp_set_log(NULL, &log_calls);
+    bsp_log(BSP_LOG_WARNING, "not seen %d", 2);
+    assert_int_equal(log_calls, 1);
+    char *v = NULL;
+    size_t cap = 0;
+    assert_int_equal(bsp_mem_reserve((void **)&v, &cap, 4, 0), 0);
+    assert_non_null(v);
+    assert_int_equal(cap, 16);
+    bsp_mem_free(v);
+}
+
 /* An allocator without both hooks restores malloc/free. */
 static void test_incomplete_allocator_restores_default(void **state)
 {
@@ -106,6 +165,14 @@ static void test_incomplete_allocator_restores_default(void **state)
     bsp_allocator half = {NULL, NULL, NULL};
     bsp_set_allocator(&half);
     void *p = bsp_mem_alloc(64);
+    assert_non_null(p);
+    assert_int_equal(bsp_test_counter_live_blocks(), 0);
+    bsp_mem_free(p);
+    /* an alloc hook without its free hook is refused too */
+    bsp_test_counter_install();
+    bsp_allocator no_free = {plain_alloc, NULL, NULL};
+    bsp_set_allocator(&no_free);
+    p = bsp_mem_alloc(64);
     assert_non_null(p);
     assert_int_equal(bsp_test_counter_live_blocks(), 0);
     bsp_mem_free(p);
@@ -120,6 +187,8 @@ int main(void)
         cmocka_unit_test(test_fail_fills_error),
         cmocka_unit_test(test_reserve_and_realloc_failures),
         cmocka_unit_test(test_incomplete_allocator_restores_default),
+        cmocka_unit_test(test_zero_size_blocks),
+        cmocka_unit_test(test_log_hook_and_zero_elements),
     };
     return cmocka_run_group_tests_name("mem", tests, NULL, NULL);
 }

@@ -363,7 +363,7 @@ static int bsp_faces_collect_leaves(bsp_fbuild *b, const bsp_hull *h, bsp_fleave
     int st = BSP_OK;
     size_t nodes_cap = 0, nn = 0;
     int32_t *stack = NULL;
-    lv->parent = bsp_mem_array(m->num_nodes ? m->num_nodes : 1, sizeof *lv->parent);
+    lv->parent = bsp_mem_array(m->num_nodes, sizeof *lv->parent);
     if (!lv->parent)
         return BSP_ERR_NOMEM;
     for (uint32_t i = 0; i < m->num_nodes; i++)
@@ -411,7 +411,7 @@ static int bsp_faces_collect_leaves(bsp_fbuild *b, const bsp_hull *h, bsp_fleave
     b->slot_leaf_base = 2 * root;
     size_t span = (size_t)(2 * max_node + 2 - 2 * root);
     b->slot_of_leaf = bsp_mem_array(span, sizeof *b->slot_of_leaf);
-    b->outside = bsp_mem_calloc(lv->n ? lv->n : 1, 1);
+    b->outside = bsp_mem_calloc(lv->n, 1);
     if (!b->slot_of_leaf || !b->outside)
         return BSP_ERR_NOMEM;
     for (size_t i = 0; i < span; i++)
@@ -498,8 +498,8 @@ static int bsp_faces_flood(bsp_fbuild *b, const bsp_fleaves *lv)
     /* flood from the cells on the box through the adjacency (both ways) */
     size_t ns = lv->n;
     uint32_t *start = bsp_mem_calloc(ns + 1, sizeof *start);
-    int32_t *adj = bsp_mem_array(b->num_edges ? b->num_edges : 1, sizeof *adj);
-    int32_t *queue = bsp_mem_array(ns ? ns : 1, sizeof *queue);
+    int32_t *adj = bsp_mem_array(b->num_edges, sizeof *adj);
+    int32_t *queue = bsp_mem_array(ns, sizeof *queue);
     if (!start || !adj || !queue) {
         bsp_mem_free(start);
         bsp_mem_free(adj);
@@ -739,7 +739,7 @@ bsp_face_set *bsp_faces_from_map(const bsp_model *m, const bsp_map *map, bsp_err
     bsp_brush_grid grid;
     size_t *near = NULL, tests = 0;
     if (st == BSP_OK) {
-        near = bsp_mem_array(b.num_brushes ? b.num_brushes : 1, sizeof *near);
+        near = bsp_mem_array(b.num_brushes, sizeof *near);
         if (!near || bsp_grid_build(&grid, b.brushes, b.num_brushes, BSP_FACES_EPSILON, 0) != BSP_OK) {
             bsp_mem_free(near);
             near = NULL;
@@ -753,8 +753,8 @@ bsp_face_set *bsp_faces_from_map(const bsp_model *m, const bsp_map *map, bsp_err
      * copies need no clipping: a stack of n copies costs n, not n^2. */
     int32_t *seen = NULL; /* per group: 1 + submodel of the nearest later copy */
     uint8_t *skip = NULL;
-    if (st == BSP_OK && (!(seen = bsp_mem_calloc(b.num_brushes ? b.num_brushes : 1, sizeof *seen)) ||
-                         !(skip = bsp_mem_calloc(b.num_brushes ? b.num_brushes : 1, 1))))
+    if (st == BSP_OK && (!(seen = bsp_mem_calloc(b.num_brushes, sizeof *seen)) ||
+                         !(skip = bsp_mem_calloc(b.num_brushes, 1))))
         st = BSP_ERR_NOMEM;
     for (size_t i = b.num_brushes; i-- > 0 && st == BSP_OK;) {
         size_t g = grid.same[i];

@@ -419,7 +419,7 @@ static int bsp_build_run(bsp_flattener *b)
     }
     size_t slots = (size_t)in->num_submodels * (size_t)in->num_hulls;
     b->hulls = bsp_mem_calloc(slots, sizeof *b->hulls);
-    b->plane_map = bsp_mem_array(in->num_planes ? in->num_planes : 1, sizeof *b->plane_map);
+    b->plane_map = bsp_mem_array(in->num_planes, sizeof *b->plane_map);
     if (!b->hulls || !b->plane_map)
         return bsp_fail(b->err, BSP_ERR_NOMEM, 0, "out of memory starting a build");
     for (size_t i = 0; i < in->num_planes; i++)

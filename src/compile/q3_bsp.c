@@ -109,7 +109,7 @@ static int bsp_q3_lump(bsp_q3_reader *r, int i, size_t record, size_t elem, size
                         "q3 bsp: lump %d (%s): length %zu is not a multiple of %zu-byte records", i,
                         bsp_q3_lump_names[i], r->size[i], record);
     *count = r->size[i] / record;
-    *out = bsp_mem_array(*count ? *count : 1, elem);
+    *out = bsp_mem_array(*count, elem);
     if (!*out)
         return bsp_fail(r->err, BSP_ERR_NOMEM, 0, "q3 bsp: out of memory for %zu %s", *count, bsp_q3_lump_names[i]);
     return BSP_OK;

@@ -152,7 +152,7 @@ static int bsp_quake_load_planes(bsp_quake_reader *r, bsp_quake_bsp *q)
     int st = bsp_quake_lump_count(r, BSP_QUAKE_LUMP_PLANES, BSP_QUAKE_PLANE_SIZE, &q->num_planes);
     if (st != BSP_OK)
         return st;
-    q->planes = bsp_mem_array(q->num_planes ? q->num_planes : 1, sizeof *q->planes);
+    q->planes = bsp_mem_array(q->num_planes, sizeof *q->planes);
     if (!q->planes)
         return bsp_fail(r->err, BSP_ERR_NOMEM, 0, "bsp: out of memory for %zu planes", q->num_planes);
     const unsigned char *p = r->d + r->ofs[BSP_QUAKE_LUMP_PLANES];
@@ -192,7 +192,7 @@ static int bsp_quake_load_nodes(bsp_quake_reader *r, bsp_quake_bsp *q)
     int st = bsp_quake_lump_count(r, BSP_QUAKE_LUMP_NODES, r->layout->node_size, &q->num_nodes);
     if (st != BSP_OK)
         return st;
-    q->nodes = bsp_mem_array(q->num_nodes ? q->num_nodes : 1, sizeof *q->nodes);
+    q->nodes = bsp_mem_array(q->num_nodes, sizeof *q->nodes);
     if (!q->nodes)
         return bsp_fail(r->err, BSP_ERR_NOMEM, 0, "bsp: out of memory for %zu nodes", q->num_nodes);
     const unsigned char *p = r->d + r->ofs[BSP_QUAKE_LUMP_NODES];
@@ -237,7 +237,7 @@ static int bsp_quake_load_leaves(bsp_quake_reader *r, bsp_quake_bsp *q)
     int st = bsp_quake_lump_count(r, BSP_QUAKE_LUMP_LEAFS, r->layout->leaf_size, &q->num_leaves);
     if (st != BSP_OK)
         return st;
-    q->leaf_contents = bsp_mem_array(q->num_leaves ? q->num_leaves : 1, sizeof *q->leaf_contents);
+    q->leaf_contents = bsp_mem_array(q->num_leaves, sizeof *q->leaf_contents);
     if (!q->leaf_contents)
         return bsp_fail(r->err, BSP_ERR_NOMEM, 0, "bsp: out of memory for %zu leafs", q->num_leaves);
     const unsigned char *p = r->d + r->ofs[BSP_QUAKE_LUMP_LEAFS];
@@ -264,7 +264,7 @@ static int bsp_quake_load_clipnodes(bsp_quake_reader *r, bsp_quake_bsp *q)
     int st = bsp_quake_lump_count(r, BSP_QUAKE_LUMP_CLIPNODES, r->layout->clipnode_size, &q->num_clipnodes);
     if (st != BSP_OK)
         return st;
-    q->clipnodes = bsp_mem_array(q->num_clipnodes ? q->num_clipnodes : 1, sizeof *q->clipnodes);
+    q->clipnodes = bsp_mem_array(q->num_clipnodes, sizeof *q->clipnodes);
     if (!q->clipnodes)
         return bsp_fail(r->err, BSP_ERR_NOMEM, 0, "bsp: out of memory for %zu clipnodes", q->num_clipnodes);
     const unsigned char *p = r->d + r->ofs[BSP_QUAKE_LUMP_CLIPNODES];
@@ -484,7 +484,7 @@ bsp_model *bsp_quake_bsp_model(const bsp_quake_bsp *q, bsp_error *err)
     /* A file written by a compiler reaches each node from one root; allow
      * some sharing, but not the exponential blow-up of a crafted DAG. */
     c.limit = 2 * (q->num_nodes + q->num_clipnodes) + 4096;
-    bsp_dplane *planes = bsp_mem_array(q->num_planes ? q->num_planes : 1, sizeof *planes);
+    bsp_dplane *planes = bsp_mem_array(q->num_planes, sizeof *planes);
     bsp_build_hull *hulls = bsp_mem_calloc(slots, sizeof *hulls);
     size_t *first = bsp_mem_array(slots, sizeof *first);
     bsp_submodel *subs = bsp_mem_calloc(q->num_models, sizeof *subs);

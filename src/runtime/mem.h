@@ -6,7 +6,9 @@
 
 #include <stddef.h>
 
-/* All return NULL on failure (including size overflow in bsp_mem_array). */
+/* All return NULL on failure (including size overflow in bsp_mem_array),
+ * and only then: a block of 0 bytes is a block like any other (its header
+ * alone), so a count of zero needs no special case. */
 void *bsp_mem_alloc(size_t size);
 void *bsp_mem_calloc(size_t count, size_t size);
 /* count * size bytes, uninitialised; NULL when the product overflows. */
