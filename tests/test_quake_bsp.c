@@ -641,6 +641,114 @@ static void test_structural_errors(void **state)
     free(d);
 }
 
+/* room.bsp changed by code, then imported: status and message. */
+static void bsp_q_expect_bytes(const char *what, const unsigned char *d, size_t len, int status, const char *want)
+{
+    bsp_error err;
+    bsp_model *m = bsp_model_from_quake_bsp(d, len, &err);
+    if (m || err.status != status || strcmp(err.message, want) != 0)
+        fail_msg("%s: got %s \"%s\", want %s \"%s\"", what, m ? "a model" : bsp_status_name(err.status),
+                 m ? "" : err.message, bsp_status_name(status), want);
+}
+
+/* The lump sizes of nodes, leafs, clipnodes and models; RBSP; a model's
+ * hull 0 head a leaf out of range and a box hull's head not a contents;
+ * a decoded file that is not one; every head a leaf (no node at all);
+ * and a tree whose nodes share children, which would copy into 2^N nodes. */
+static void test_more_structural_errors(void **state)
+{
+    (void)state;
+    size_t len;
+    unsigned char *orig = bsp_q_read("data/room.bsp", &len), *d = malloc(len);
+    assert_non_null(d);
+    char want[256];
+    static const struct {
+        int lump;
+        const char *name;
+        int record;
+    } lumps[] = {{BSP_QUAKE_LUMP_NODES, "nodes", 24},
+                 {BSP_QUAKE_LUMP_LEAFS, "leafs", 28},
+                 {BSP_QUAKE_LUMP_CLIPNODES, "clipnodes", 8},
+                 {BSP_QUAKE_LUMP_MODELS, "models", 64}};
+    for (int k = 0; k < 4; k++) {
+        memcpy(d, orig, len);
+        int32_t l = bsp_q_lump_len(orig, lumps[k].lump) - 1;
+        bsp_put_i32(d + 8 + 8 * lumps[k].lump, l);
+        snprintf(want, sizeof want, "bsp: lump %d (%s): length %d is not a multiple of %d-byte records",
+                 lumps[k].lump, lumps[k].name, (int)l, lumps[k].record);
+        bsp_q_expect_bytes(lumps[k].name, d, len, BSP_ERR_HEADER, want);
+    }
+    memcpy(d, orig, len);
+    memcpy(d, "RBSP", 4);
+    bsp_q_expect_bytes("rbsp", d, len, BSP_ERR_VERSION,
+                       "bsp: magic 'RBSP' is an id Tech 2/3 BSP, not a Quake 1 or Half-Life one");
+    const int32_t models = bsp_q_lump_ofs(orig, BSP_QUAKE_LUMP_MODELS);
+    const int leaves = bsp_q_lump_len(orig, BSP_QUAKE_LUMP_LEAFS) / 28;
+    memcpy(d, orig, len);
+    bsp_put_i32(d + models + 36, -leaves - 1);
+    snprintf(want, sizeof want, "bsp: model 0: hull 0 head is leaf %d, out of range (%d leafs)", leaves, leaves);
+    bsp_q_expect_bytes("head leaf", d, len, BSP_ERR_HULL, want);
+    memcpy(d, orig, len);
+    bsp_put_i32(d + models + 36 + 4, -20);
+    bsp_q_expect_bytes("head contents", d, len, BSP_ERR_HULL,
+                       "bsp: model 0: hull 1 head is contents -20, not a Quake contents");
+    /* shared children: node i's both children are node i + 1, the last
+     * node's are leaf 0 */
+    const int nodes = bsp_q_lump_len(orig, BSP_QUAKE_LUMP_NODES) / 24;
+    const int32_t no = bsp_q_lump_ofs(orig, BSP_QUAKE_LUMP_NODES);
+    assert_true(nodes >= 14);
+    memcpy(d, orig, len);
+    for (int i = 0; i < nodes; i++)
+        for (int c = 0; c < 2; c++)
+            bsp_q_put_u16(d + no + 24 * i + 4 + 2 * c, i + 1 < nodes ? (unsigned)(i + 1) : 65535u);
+    bsp_put_i32(d + models + 36, 0);
+    const int clip = bsp_q_lump_len(orig, BSP_QUAKE_LUMP_CLIPNODES) / 8;
+    snprintf(want, sizeof want,
+             "bsp: model 0 hull 0: trees reach more than %d nodes (nodes shared by many parents)",
+             2 * (nodes + clip) + 4096);
+    bsp_q_expect_bytes("shared children", d, len, BSP_ERR_NODE, want);
+    /* every model's every head a leaf: leaf 0 (solid) for the point hull,
+     * empty for the box hulls */
+    memcpy(d, orig, len);
+    const int num_models = bsp_q_lump_len(orig, BSP_QUAKE_LUMP_MODELS) / 64;
+    for (int mi = 0; mi < num_models; mi++)
+        for (int h = 0; h < 4; h++)
+            bsp_put_i32(d + models + 64 * mi + 36 + 4 * h, h == 0 ? -1 : BSP_CONTENTS_EMPTY);
+    bsp_error err;
+    bsp_model *m = bsp_model_from_quake_bsp(d, len, &err);
+    if (!m)
+        fail_msg("all leaves: %s", err.message);
+    assert_int_equal(bsp_model_get_info(m).num_nodes, 0);
+    for (int h = 0; h < 3; h++)
+        assert_int_equal(bsp_model_hull(m, 0, h)->root, h == 0 ? BSP_CONTENTS_SOLID : BSP_CONTENTS_EMPTY);
+    bsp_model_free(m);
+    /* decoded files that are not */
+    bsp_quake_bsp q;
+    assert_int_equal(bsp_quake_bsp_read(orig, len, &q, &err), BSP_OK);
+    bsp_quake_bsp bad = q;
+    bad.models = NULL;
+    assert_null(bsp_quake_bsp_model(&bad, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    bad = q;
+    bad.num_models = 0;
+    assert_null(bsp_quake_bsp_model(&bad, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    static const int hulls[2] = {0, BSP_QUAKE_MAX_HULLS + 1};
+    for (int k = 0; k < 2; k++) {
+        bad = q;
+        bad.num_hulls = hulls[k];
+        assert_null(bsp_quake_bsp_model(&bad, &err));
+        assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+        assert_string_equal(err.message, "bsp: no decoded file");
+    }
+    bsp_quake_bsp_free(&q);
+    bsp_quake_bsp_free(NULL);
+    assert_false(bsp_quake_bsp_detect(NULL, 8));
+    assert_true(bsp_quake_bsp_detect(orig, len));
+    free(d);
+    free(orig);
+}
+
 /* One value written into record `rec` of a lump of a level (at byte
  * `at` of the record, as i32, f32 or u16), then imported. */
 typedef struct bsp_q_poke {
@@ -818,6 +926,7 @@ int main(void)
         cmocka_unit_test(test_formats_and_counts),
         cmocka_unit_test(test_half_life_hulls),
         cmocka_unit_test(test_structural_errors),
+        cmocka_unit_test(test_more_structural_errors),
         cmocka_unit_test(test_structural_errors_each_part),
         cmocka_unit_test(test_truncation_and_byte_flips),
         cmocka_unit_test(test_allocation_failure),

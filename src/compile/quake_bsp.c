@@ -252,11 +252,12 @@ static int bsp_quake_load_leaves(bsp_quake_reader *r, bsp_quake_bsp *q)
     return BSP_OK;
 }
 
-/* Contents a clipnode leaf may hold: Quake's -1..-14 (CLIP and ORIGIN
- * included; qbsp writes only EMPTY and SOLID there). */
+/* Whether a negative clipnode child (a leaf) holds contents a clipnode
+ * leaf may: Quake's -1..-14 (CLIP and ORIGIN included; qbsp writes only
+ * EMPTY and SOLID there). Callers pass children below zero only. */
 static int bsp_quake_clip_contents_valid(int32_t c)
 {
-    return c <= BSP_CONTENTS_EMPTY && c >= BSP_QUAKE_CONTENTS_CURRENT_DOWN;
+    return c >= BSP_QUAKE_CONTENTS_CURRENT_DOWN;
 }
 
 static int bsp_quake_load_clipnodes(bsp_quake_reader *r, bsp_quake_bsp *q)
@@ -298,9 +299,8 @@ static int bsp_quake_load_models(bsp_quake_reader *r, bsp_quake_bsp *q)
     if (q->num_models == 0)
         return bsp_fail(r->err, BSP_ERR_HEADER, 0, "bsp: lump %d (models) is empty: no world model",
                         BSP_QUAKE_LUMP_MODELS);
-    if (q->num_models > INT32_MAX / BSP_QUAKE_MAX_HULLS)
-        return bsp_fail(r->err, BSP_ERR_HEADER, 0, "bsp: lump %d (models): %zu models, too many", BSP_QUAKE_LUMP_MODELS,
-                        q->num_models);
+    /* a lump's length is an int32: at most 33,554,431 models of 64 bytes,
+     * so models * BSP_QUAKE_MAX_HULLS hull slots fit an int32 */
     q->models = bsp_mem_array(q->num_models, sizeof *q->models);
     if (!q->models)
         return bsp_fail(r->err, BSP_ERR_NOMEM, 0, "bsp: out of memory for %zu models", q->num_models);
