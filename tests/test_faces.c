@@ -432,11 +432,28 @@ static void test_bad_input_is_reported(void **state)
     level_add(&l, "}\n");
     assert_null(bsp_faces_build(m, l.text, l.len, &err)); /* the text has a submodel the model lacks */
     assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_null(bsp_faces_build(m, NULL, 5, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    assert_string_equal(err.message, "faces: NULL model or text");
+    /* a model compiled with a box hull alone has no hull for faces */
+    bsp_compile_options box = bsp_default_compile_options();
+    box.num_hulls = 1;
+    box.hull_mins[0][0] = box.hull_mins[0][1] = box.hull_mins[0][2] = -8;
+    box.hull_maxs[0][0] = box.hull_maxs[0][1] = box.hull_maxs[0][2] = 8;
+    box.store_faces = 0;
+    bsp_model *boxed = bsp_compile_map(l.text, base_len, &box, &err);
+    if (!boxed)
+        fail_msg("box hull compile: %s", err.message);
+    assert_null(bsp_faces_build(boxed, l.text, base_len, &err));
+    assert_int_equal(err.status, BSP_ERR_NO_HULL);
+    assert_string_equal(err.message, "faces: submodel 0 has no point hull");
+    bsp_model_free(boxed);
     /* allocation failures are reported and leak nothing */
     bsp_test_counter_reset();
     bsp_test_counter_install();
     int ok = 0;
-    for (long n = 0; n < 4000 && !ok; n += 7) {
+    long n = 0;
+    for (; n < 4000 && !ok; n++) {
         bsp_test_counter_fail_after(n);
         bsp_face_set *s = bsp_faces_build(m, l.text, base_len, &err);
         bsp_test_counter_fail_after(-1);
@@ -449,8 +466,44 @@ static void test_bad_input_is_reported(void **state)
         assert_int_equal(bsp_test_counter_live_bytes(), 0);
     }
     bsp_set_allocator(NULL);
+    assert_true(ok);
+    print_message("faces of one box: built after %ld allocation failures in turn\n", n - 1);
     bsp_model_free(m);
     free(l.text);
+    /* and of a level with touching, overlapping and liquid brushes and a
+     * door: every allocation failing in turn */
+    level r = {0};
+    level_add(&r, "{\n\"classname\" \"worldspawn\"\n");
+    level_box(&r, -256, -256, -16, 256, 256, 0, "floor");
+    level_box(&r, -256, -256, 0, -240, 256, 128, "wall");
+    level_box(&r, -240, -64, 0, -128, 64, 64, "block");
+    level_box(&r, -160, -32, 32, -96, 32, 96, "block");
+    level_box(&r, 0, 0, 0, 128, 128, 48, "*water");
+    level_box(&r, 128, 0, 0, 160, 128, 48, "wall");
+    level_add(&r, "}\n{\n\"classname\" \"func_door\"\n");
+    level_box(&r, 64, -128, 0, 72, -64, 96, "door");
+    level_add(&r, "}\n");
+    m = compile_text(r.text, r.len);
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    ok = 0;
+    for (n = 0; n < 20000 && !ok; n++) {
+        bsp_test_counter_fail_after(n);
+        bsp_face_set *s = bsp_faces_build(m, r.text, r.len, &err);
+        bsp_test_counter_fail_after(-1);
+        if (s) {
+            ok = 1;
+            bsp_faces_free(s);
+        } else {
+            assert_int_equal(err.status, BSP_ERR_NOMEM);
+        }
+        assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    }
+    bsp_set_allocator(NULL);
+    assert_true(ok);
+    print_message("faces of a small level: built after %ld allocation failures in turn\n", n - 1);
+    bsp_model_free(m);
+    free(r.text);
 }
 
 int main(void)
