@@ -1370,6 +1370,11 @@ static void test_entity_and_face_errors(void **state)
     while (j < nf && bsp_model_faces(m)->faces[j].leaf == bsp_model_faces(m)->faces[0].leaf)
         j++;
     assert_true(j < nf);
+    /* a leaf slot of the point hull that holds a node, not contents */
+    uint32_t node_slot = 0;
+    while (node_slot < 2 * m->num_nodes && m->nodes[node_slot / 2].child[node_slot % 2] < 0)
+        node_slot++;
+    assert_true(node_slot < 2 * m->num_nodes);
     bsp_model_free(m);
     size_t ent = section(img, BSP_FILE_SECTION_ENTITIES), pairs = section(img, BSP_FILE_SECTION_PAIRS);
     size_t strs = section(img, BSP_FILE_SECTION_STRINGS), faces = section(img, BSP_FILE_SECTION_FACES);
@@ -1402,6 +1407,9 @@ static void test_entity_and_face_errors(void **state)
         {{verts + 4, fbits(NAN)}, BSP_ERR_FACE, "face vertex 0: not finite"},
         {{BSP_FILE_OFS_NUM_FACES, nf + 1}, BSP_ERR_HEADER, "faces section is"},
         {{BSP_FILE_OFS_NUM_ENTITIES, 0x80000000u}, BSP_ERR_HEADER, "2147483648 entities"},
+        {{BSP_FILE_OFS_NUM_PAIRS, 0x80000000u}, BSP_ERR_HEADER, "offset 240: "},
+        {{BSP_FILE_OFS_NUM_BRUSH_SIDES, 0x80000000u}, BSP_ERR_HEADER, "offset 268: "},
+        {{BSP_FILE_OFS_NUM_SUBMODELS, 0x7FFFFFFFu}, BSP_ERR_HEADER, "offset 32: 2147483647 submodels"},
         /* each part of a check alone */
         {{ent + BSP_FILE_ENTITY_SIZE * (ne - 1) + 4, last_pairs - 1}, BSP_ERR_ENTITY, "entities use "},
         {{f0 + 20, fbits(NAN)}, BSP_ERR_FACE, "face 0: plane non-finite"},
@@ -1409,6 +1417,9 @@ static void test_entity_and_face_errors(void **state)
         {{f0 + 32, nv - 2}, BSP_ERR_FACE, "face 0: vertices "},
         {{sub + 28, fbits(NAN)}, BSP_ERR_HULL, "submodel 0: origin is not finite"},
         {{sub + 32, fbits(-INFINITY)}, BSP_ERR_HULL, "submodel 0: origin is not finite"},
+        {{sub + 24, fbits(NAN)}, BSP_ERR_HULL, "submodel 0: origin is not finite"},
+        {{f0, (uint32_t)-1}, BSP_ERR_FACE, "face 0: leaf -1 "},
+        {{f0, node_slot}, BSP_ERR_FACE, "face 0: leaf "},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++)
         expect_edit(img, size, &cases[i].e, 1, cases[i].status, cases[i].text);
@@ -1986,6 +1997,19 @@ static void test_alloc_size_overflow(void **state)
     bsp_model_free(m);
 }
 
+/* The checksum is CRC-32 (zlib's) of the file without its four checksum
+ * bytes at offset 12, for files shorter than those too. */
+static void test_checksum_skips_its_field(void **state)
+{
+    (void)state;
+    const char *d = "123456789012ABCDxyz";
+    assert_int_equal(bsp_file_checksum(d, 9), 0xCBF43926u);
+    assert_int_equal(bsp_file_checksum(d, 12), 0x5D34EB96u);
+    assert_int_equal(bsp_file_checksum(d, 14), 0x5D34EB96u);
+    assert_int_equal(bsp_file_checksum(d, 16), 0x5D34EB96u);
+    assert_int_equal(bsp_file_checksum(d, 19), 0x8E2EA0EAu);
+}
+
 /* A model without submodels or without hulls has no entry grids; the
  * point hull is hull 0 only when all six of its box's bounds are zero,
  * else the zero box's hull found by size, or NULL; bsp_model_hull_for_box
@@ -2117,6 +2141,7 @@ int main(void)
         cmocka_unit_test(test_random_trees_round_trip),
         cmocka_unit_test(test_alloc_size_overflow),
         cmocka_unit_test(test_point_hull_and_empty_layouts),
+        cmocka_unit_test(test_checksum_skips_its_field),
     };
     return cmocka_run_group_tests_name("model", tests, NULL, NULL);
 }
