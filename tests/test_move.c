@@ -331,6 +331,9 @@ static void test_check_options_names_the_field(void **state)
     o.skin = 0.5f;
     assert_int_equal(bsp_move_check_options(&o, &err), BSP_ERR_RANGE);
     assert_string_equal(err.message, "bsp_move_options.skin = 0.5 is outside 0..0.0625");
+    o.skin = -0.25f;
+    assert_int_equal(bsp_move_check_options(&o, &err), BSP_ERR_RANGE);
+    assert_string_equal(err.message, "bsp_move_options.skin = -0.25 is outside 0..0.0625");
     o = bsp_default_move_options();
     o.stop_speed = -2;
     assert_int_equal(bsp_move_check_options(&o, NULL), BSP_ERR_RANGE);
@@ -737,6 +740,8 @@ static void test_world_move_door(void **state)
     assert_memory_equal(r.move.end, pos, sizeof pos);
     assert_int_equal(bsp_world_move(NULL, &ball, pos, vel, 1, 0, NULL).move.status, BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_world_move(w, NULL, pos, vel, 1, 0, NULL).move.status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_move(w, &ball, NULL, vel, 1, 0, NULL).move.status, BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_move(w, &ball, pos, NULL, 1, 0, NULL).move.status, BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_world_move(w, &ball, pos, vel, -1, 0, NULL).move.status, BSP_ERR_RANGE);
     bsp_world_free(w);
     bsp_model_free(m);
