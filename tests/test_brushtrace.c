@@ -579,6 +579,19 @@ static void test_misuse(void **state)
     o = bsp_default_trace_options();
     o.skin = 1.0f;
     assert_int_equal(bsp_trace_box_ex(m, 0, mins, maxs, a, b, &o).status, BSP_ERR_RANGE);
+    o.skin = -1.0f;
+    assert_int_equal(bsp_trace_box_ex(m, 0, mins, maxs, a, b, &o).status, BSP_ERR_RANGE);
+    o.skin = NAN;
+    assert_int_equal(bsp_trace_box_ex(m, 0, mins, maxs, a, b, &o).status, BSP_ERR_RANGE);
+    /* a box whose maxs alone pass the coordinate limit */
+    const float far_maxs[3] = {4, 4, 200000};
+    assert_int_equal(bsp_trace_box(m, 0, mins, far_maxs, a, b).status, BSP_ERR_RANGE);
+    /* the nearest larger hull must hold the box on every side: one longer
+     * than every hull along x has none */
+    o = bsp_default_trace_options();
+    o.box_hulls = BSP_BOX_NEAREST_LARGER;
+    const float long_mins[3] = {-4, -4, -4}, long_maxs[3] = {100, 4, 4};
+    assert_int_equal(bsp_trace_box_ex(m, 0, long_mins, long_maxs, a, b, &o).status, BSP_ERR_NO_HULL);
     /* a mask without solid: the brushes block nothing */
     o = bsp_default_trace_options();
     o.blocking = BSP_CONTENTS_BIT(BSP_CONTENTS_WATER);
