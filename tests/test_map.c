@@ -544,6 +544,17 @@ static const error_case error_cases[] = {
      "line 4: expected number (x of point 1), found 'abcdefghijklmnopqrstuvwx...'"},
     {WS "{\n( \"q\" 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n}\n}\n", 0, 4,
      "line 4: expected number (x of point 1), found '\"q\"'"},
+    /* vertical tab and form feed are white space */
+    {"{\v\"classname\"\f\"worldspawn\"\n}\n", 0, 0, NULL},
+    {WS "}\n/", 0, 4, "line 4: expected '{' to start an entity, found '/'"}, /* a '/' that is no comment */
+    {"{\n\"cla\x02ss\" \"x\"\n}\n", 0, 2, "line 2: expected closing '\"' of the key, found control character 0x02"},
+    {"{\n\"class\nname\" \"x\"\n}\n", 0, 2, "line 2: expected closing '\"' of the key, found end of line"},
+    {WS "{\n( 1e999 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n}\n}\n", 0, 4,
+     "line 4: number (x of point 1) out of range: '1e999'"},
+    {WS "{\n( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t", 0, 4, "line 4: expected number (texture x offset), found end of file"},
+    {WS "{\n( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1 +1 2 3\n}\n}\n", 0, 0, NULL}, /* Quake 2's fields, signed */
+    {"{\n\"abcdefghijklmnopqrstuvwxyz0123\"\n}\n", 0, 3,
+     "line 3: expected quoted value after key \"abcdefghijklmnopqrstuvwx...\", found '}'"},
 };
 
 static void test_error_paths(void **state)

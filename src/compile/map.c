@@ -515,11 +515,13 @@ static int bsp_map_pair_body(bsp_map_parser *ps)
     return BSP_OK;
 }
 
+/* a, any case, equals the lower-case name b (every caller's b is a
+ * lower-case literal, so only a is folded). */
 static int bsp_map_iequal(const char *a, const char *b)
 {
     for (;; a++, b++) {
         char x = *a >= 'A' && *a <= 'Z' ? (char)(*a - 'A' + 'a') : *a;
-        char y = *b >= 'A' && *b <= 'Z' ? (char)(*b - 'A' + 'a') : *b;
+        char y = *b;
         if (x != y)
             return 0;
         if (!x)
