@@ -184,6 +184,43 @@ static void test_water(void **state)
     unload(&lv);
 }
 
+/* Water level comes from the point hull: a model compiled with the
+ * player's box hull alone has none, so the controller deep in the pool
+ * stays dry (level 0, empty) and falls as in air. */
+static void test_water_needs_the_point_hull(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_test_read_file("data/water.map", &len);
+    assert_non_null(text);
+    bsp_compile_options o = bsp_default_compile_options();
+    bsp_controller_def d = bsp_default_controller_def();
+    o.num_hulls = 1;
+    o.store_faces = 0; /* faces hang in the point hull */
+    memcpy(o.hull_mins[0], d.mins, sizeof d.mins);
+    memcpy(o.hull_maxs[0], d.maxs, sizeof d.maxs);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, &o, &err);
+    free(text);
+    if (!m)
+        fail_msg("compile: %s", err.message);
+    const float zero[3] = {0, 0, 0};
+    assert_null(bsp_model_hull_for_box(m, 0, zero, zero));
+    bsp_world *w = bsp_world_create(m, bsp_model_hull(m, 0, 0), &err);
+    if (!w)
+        fail_msg("world: %s", err.message);
+    bsp_controller_input none = {{0, 0, 0}, 0};
+    bsp_controller_state st = at(0, 0, -100);
+    bsp_controller_result r = bsp_controller_step(w, &d, &st, &none, 1.0f / 60);
+    assert_int_equal(r.status, BSP_OK);
+    assert_int_equal(st.water_level, 0);
+    assert_int_equal(st.water_contents, BSP_CONTENTS_EMPTY);
+    const float dt = 1.0f / 60;
+    assert_true(st.velocity[2] == 0.0f - d.gravity * dt); /* gravity, no water drag */
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
 /* A jump from flat ground peaks near v^2 / 2g and lands again; holding the
  * button does not jump again. */
 static void test_jump(void **state)
@@ -402,6 +439,7 @@ int main(void)
         cmocka_unit_test(test_climbs_stairs),
         cmocka_unit_test(test_ramps),
         cmocka_unit_test(test_water),
+        cmocka_unit_test(test_water_needs_the_point_hull),
         cmocka_unit_test(test_jump),
         cmocka_unit_test(test_unstick_and_errors),
         cmocka_unit_test(test_million_frames_never_in_solid),
