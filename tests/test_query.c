@@ -270,6 +270,36 @@ static void test_many_small_counts(void **state)
     bsp_point_contents_many(m, bsp_model_hull(m, 0, 1), pts, 20, out);
     for (int i = 0; i < 20; i++)
         assert_int_equal(out[i], E);
+    /* non-finite points in every lane of the first fill are solid */
+    for (int i = 0; i < 3 * 9; i++)
+        pts[i] = i % 3 == 1 ? NAN : 0.0f;
+    bsp_point_contents_many(m, h, pts, 9, out);
+    for (int i = 0; i < 9; i++)
+        assert_int_equal(out[i], S);
+    bsp_model_free(m);
+}
+
+/* A submodel's hull has no entry grid: its walks start at the root, and
+ * agree with the point at a time. door.map's door (submodel 1) is solid
+ * at the middle of its bounds and empty outside them. */
+static void test_submodel_hull_walks_from_the_root(void **state)
+{
+    (void)state;
+    bsp_model *m = bsp_test_compile_file("data/door.map");
+    assert_non_null(m);
+    const bsp_hull *h = bsp_model_hull(m, 1, 0);
+    assert_non_null(h);
+    float mins[3], maxs[3];
+    assert_int_equal(bsp_model_submodel_bounds(m, 1, mins, maxs), BSP_OK);
+    float pts[9] = {0.5f * (mins[0] + maxs[0]), 0.5f * (mins[1] + maxs[1]), 0.5f * (mins[2] + maxs[2]),
+                    maxs[0] + 8, maxs[1] + 8, maxs[2] + 8, mins[0] - 8, mins[1], mins[2]};
+    int out[3];
+    bsp_point_contents_many(m, h, pts, 3, out);
+    assert_int_equal(out[0], S);
+    assert_int_equal(out[1], E);
+    assert_int_equal(out[2], E);
+    for (int i = 0; i < 3; i++)
+        assert_int_equal(bsp_point_contents(m, h, pts + 3 * i), out[i]);
     bsp_model_free(m);
 }
 
@@ -282,6 +312,7 @@ int main(void)
         cmocka_unit_test(test_many_equals_single),
         cmocka_unit_test(test_contents_agree_with_trace),
         cmocka_unit_test(test_many_small_counts),
+        cmocka_unit_test(test_submodel_hull_walks_from_the_root),
     };
     return cmocka_run_group_tests_name("query", tests, NULL, NULL);
 }
