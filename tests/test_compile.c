@@ -1492,6 +1492,7 @@ static void test_model_holds_entities_and_faces(void **state)
     int door = bsp_entity_find(m, 0, "classname", "func_door");
     assert_int_equal(door, 2);
     assert_string_equal(bsp_entity_value(m, door, "targetname"), "door1");
+    assert_int_equal(bsp_entity_find(m, 0, "targetname", "door1"), door); /* past entities without the key */
     assert_int_equal(bsp_entity_submodel(m, door), 1);
     assert_int_equal(bsp_model_submodel_entity(m, 1), door);
     assert_int_equal(bsp_model_submodel_entity(m, 0), 0);
