@@ -137,6 +137,13 @@ static void test_triggers_touch_and_never_block(void **state)
     assert_int_equal(bsp_world_set_collision(w, trig, 7), BSP_ERR_RANGE);
     assert_int_equal(bsp_world_set_collision(w, 0, BSP_COLLIDE_SOLID), BSP_ERR_RANGE);
     assert_int_equal(bsp_world_get_collision(w, subs), -1);
+    /* each argument of the collision class alone */
+    assert_int_equal(bsp_world_set_collision(NULL, trig, BSP_COLLIDE_SOLID), BSP_ERR_ARGUMENT);
+    assert_int_equal(bsp_world_set_collision(w, subs, BSP_COLLIDE_SOLID), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_set_collision(w, trig, BSP_COLLIDE_SOLID - 1), BSP_ERR_RANGE);
+    assert_int_equal(bsp_world_get_collision(NULL, trig), -1);
+    assert_int_equal(bsp_world_get_collision(w, 0), -1);
+    assert_int_equal(bsp_world_get_collision(w, trig), BSP_COLLIDE_SOLID);
     assert_int_equal(bsp_world_touch(NULL, &player, c, NULL, 0).status, BSP_ERR_ARGUMENT);
     bsp_world_free(w);
 }

@@ -424,6 +424,43 @@ static void test_build_errors(void **state)
     assert_null(bsp_model_build(&in, &err));
     assert_string_equal(err.message, "submodel 0: origin not finite or negative count");
     sub.mixed_brushes = 0;
+    for (int k = 0; k < 2; k++) {
+        sub.origin[k] = INFINITY;
+        assert_null(bsp_model_build(&in, &err));
+        assert_string_equal(err.message, "submodel 0: origin not finite or negative count");
+        sub.origin[k] = 0;
+    }
+    /* brushes: arrays behind nonzero counts, counts past 32 bits */
+    in.num_brushes = 1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    assert_string_equal(err.message, "build input: brushes or brush sides NULL");
+    in.num_brushes = 0;
+    in.num_brush_sides = 6;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "build input: brushes or brush sides NULL");
+    static const bsp_model_brush one_brush;
+    static const bsp_plane one_side;
+    in.brushes = &one_brush;
+    in.brush_sides = &one_side;
+    in.num_brush_sides = 0;
+    in.num_brushes = (size_t)UINT32_MAX + 1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "build input: 4294967296 brushes with 0 sides is too many");
+    in.num_brushes = 0;
+    in.num_brush_sides = (size_t)UINT32_MAX + 1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "build input: 0 brushes with 4294967296 sides is too many");
+    in.num_brush_sides = 0;
+    in.brushes = NULL;
+    in.brush_sides = NULL;
+    /* a hull claiming more nodes than an index holds */
+    h.num_nodes = (size_t)INT32_MAX + 1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "submodel 0 hull 0: 2147483648 nodes is too many");
+    h.num_nodes = 1;
     assert_non_null(m = bsp_model_build(&in, &err));
     bsp_model_free(m);
 }

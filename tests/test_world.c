@@ -125,6 +125,13 @@ static void test_create_checks_arguments(void **state)
     assert_null(bsp_world_create(m, bsp_model_hull(other, 0, 0), &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
     assert_non_null(strstr(err.message, "submodel 0"));
+    /* a hull of the model's submodel 1 */
+    bsp_model *door = bsp_test_compile_file("data/door.map");
+    assert_non_null(door);
+    assert_null(bsp_world_create(door, bsp_model_hull(door, 1, 0), &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    assert_string_equal(err.message, "bsp_world_create: hull is not a submodel 0 hull of the model");
+    bsp_model_free(door);
     /* a NULL err is fine */
     assert_null(bsp_world_create(NULL, NULL, NULL));
     bsp_world *w = bsp_world_create(m, bsp_model_hull(m, 0, 0), &err);
@@ -1315,6 +1322,8 @@ static void test_duplicate_ids_refused(void **state)
     assert_int_equal(bsp_world_insert_box(NULL, 1, a, b), BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_world_insert_box(w, 1, NULL, b), BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_world_insert_box(w, 1, bad, b), BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_insert_box(w, 1, a, bad), BSP_ERR_NONFINITE);
+    assert_int_equal(bsp_world_insert_box(w, 1, a, NULL), BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_world_insert_box(w, 1, b, a), BSP_ERR_RANGE);
     assert_int_equal(bsp_world_insert_box(w, BSP_WORLD_NO_ID, a, b), BSP_ERR_RANGE);
     bsp_world_free(w);
