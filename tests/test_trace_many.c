@@ -185,6 +185,28 @@ static void test_many_boxes(void **state)
         if (c > 2)
             assert_int_equal(ok, 0);
     }
+    /* each check of the batch's hull lookup alone: a NaN mins, each axis
+     * of mins above maxs, a negative submodel, a NULL maxs, and boxes
+     * within the tolerance of the hull's on y or z only; each element as
+     * the single call answers */
+    const float ymin[3] = {player->mins[0], player->mins[1] + 1e-4f, player->mins[2]};
+    const float zmin[3] = {player->mins[0], player->mins[1], player->mins[2] + 1e-4f};
+    const float swap1[3] = {player->mins[0], player->maxs[1] + 1, player->mins[2]};
+    const float swap2[3] = {player->mins[0], player->mins[1], player->maxs[2] + 1};
+    const float *more_mins[] = {nan3, swap1, swap2, ymin, zmin, player->mins, player->mins};
+    const float *more_maxs[] = {player->maxs, player->maxs, player->maxs, player->maxs, player->maxs, NULL,
+                                player->maxs};
+    const int more_sub[] = {0, 0, 0, 0, 0, 0, -1};
+    for (int c = 0; c < 7; c++) {
+        bsp_trace_box_many(m, more_sub[c], more_mins[c], more_maxs[c], a, b, 3, out);
+        int ok = 0;
+        for (int i = 0; i < 3; i++) {
+            bsp_trace want = bsp_trace_box(m, more_sub[c], more_mins[c], more_maxs[c], a + 3 * i, b + 3 * i);
+            assert_memory_equal(&want, &out[i], sizeof want);
+            ok += want.status == BSP_OK;
+        }
+        assert_int_equal(ok, c == 3 || c == 4 ? 3 : 0);
+    }
     bsp_trace_box_many(m, 0, player->mins, player->maxs, NULL, b, 1, out);
     assert_int_equal(out[0].status, BSP_ERR_ARGUMENT);
     bsp_trace_box_many(m, 1000, player->mins, player->maxs, a, b, 1, out);
