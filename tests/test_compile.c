@@ -269,6 +269,9 @@ static void test_bad_options_and_text(void **state)
     o.hull_maxs[1][1] = 1e6f;
     bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "beyond");
     o = bsp_default_compile_options();
+    o.hull_mins[2][2] = -70000.0f;
+    bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "hull 2: box coordinate 2 beyond +-65536");
+    o = bsp_default_compile_options();
     o.splitter_samples = -1;
     bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "splitter_samples");
     /* Hulls past num_hulls are not looked at. */
@@ -825,6 +828,16 @@ static void test_contents_rules_and_tool_textures(void **state)
     assert_int_equal(log.last_level, BSP_LOG_WARNING);
     assert_string_equal(log.text, "line 17: brush sides disagree on contents: solid decides, the side on line 23 "
                                   "is water (ericw: first non-hint side rule)\n");
+    /* and under id's rule the warning says so */
+    bsp_test_log log_id = {0};
+    bsp_set_log(bsp_test_log_append, &log_id);
+    o_id.contents_rule = BSP_CONTENTS_RULE_ID;
+    o_id.verbose = 1;
+    m = bsp_compile_ok(text, len, &o_id);
+    bsp_set_log(NULL, NULL);
+    bsp_model_free(m);
+    assert_int_equal(log_id.count, 1);
+    assert_non_null(strstr(log_id.text, " (id: last side rule)\n"));
     free(text);
 }
 
