@@ -480,7 +480,7 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool, 
 {
     bsp_winding *pieces[BSP_MAX_PIECES];
     bsp_brush_grid grid;
-    size_t *near = bsp_mem_array(n ? n : 1, sizeof *near);
+    size_t *near = bsp_mem_array(n, sizeof *near);
     if (!near || bsp_grid_build(&grid, b, n, BSP_ON_EPSILON, 1) != BSP_OK) {
         bsp_mem_free(near);
         return BSP_ERR_NOMEM;
@@ -678,8 +678,8 @@ static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
 
     bsp_brush **list[2];
     size_t num[2] = {0, 0};
-    list[0] = bsp_mem_array(w->num ? w->num : 1, sizeof *list[0]);
-    list[1] = bsp_mem_array(w->num ? w->num : 1, sizeof *list[1]);
+    list[0] = bsp_mem_array(w->num, sizeof *list[0]);
+    list[1] = bsp_mem_array(w->num, sizeof *list[1]);
     if (!list[0] || !list[1]) {
         bsp_mem_free(list[0]);
         bsp_mem_free(list[1]);
@@ -809,7 +809,7 @@ static int bsp_tree_collapse(bsp_builder *bl)
     /* Depth and leaves: parents come before children. */
     t->depth = 0;
     t->num_leaves = t->root < 0 ? 1 : 0;
-    uint32_t *depth = bsp_mem_array(kept ? kept : 1, sizeof *depth);
+    uint32_t *depth = bsp_mem_array(kept, sizeof *depth);
     if (!depth)
         return BSP_ERR_NOMEM;
     for (size_t i = 0; i < kept; i++)
@@ -853,9 +853,9 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
     bl.tree = out;
     int status = BSP_ERR_NOMEM;
     size_t pairs = pool->num_planes / 2;
-    bl.mark = bsp_mem_calloc(pairs ? pairs : 1, sizeof *bl.mark);
-    bl.facing = bsp_mem_calloc(pairs ? pairs : 1, sizeof *bl.facing);
-    bsp_brush **frags = bsp_mem_array(num_brushes ? num_brushes : 1, sizeof *frags);
+    bl.mark = bsp_mem_calloc(pairs, sizeof *bl.mark);
+    bl.facing = bsp_mem_calloc(pairs, sizeof *bl.facing);
+    bsp_brush **frags = bsp_mem_array(num_brushes, sizeof *frags);
     if (!bl.mark || !bl.facing || !frags) {
         bsp_mem_free(frags);
         for (size_t i = 0; i < num_brushes; i++)
@@ -1347,7 +1347,7 @@ static int bsp_trees_collision(bsp_trees_work *w)
     size_t n = 0, cap_sides = 0;
     for (int i = 0; i < w->map->num_brushes; i++)
         n += w->brushes[i] && bsp_hull_contents(w->brushes[i]->contents, 1) != BSP_CONTENTS_EMPTY;
-    out->brushes = bsp_mem_array(n ? n : 1, sizeof *out->brushes);
+    out->brushes = bsp_mem_array(n, sizeof *out->brushes);
     if (!out->brushes)
         return BSP_ERR_NOMEM;
     for (int s = 0; s < w->nsub; s++) {
@@ -1429,7 +1429,7 @@ int bsp_compile_trees(const bsp_map *map, const bsp_compile_options *opt, bsp_co
 bsp_model *bsp_compiled_model(const bsp_compiled *c, bsp_error *err)
 {
     size_t slots = (size_t)c->num_submodels * (size_t)c->num_hulls;
-    bsp_build_hull *hulls = bsp_mem_calloc(slots ? slots : 1, sizeof *hulls);
+    bsp_build_hull *hulls = bsp_mem_calloc(slots, sizeof *hulls);
     if (!hulls) {
         bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory building the model");
         return NULL;

@@ -443,7 +443,7 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
         if (bsp_trace_leaf(&lv, mask, node, t0, &tr)) {
             /* Every piece after the first leaf came off the stack, so
              * enter is set. */
-            if (!BSP_INVARIANT(enter >= 0))
+            if (!BSP_INVARIANT(enter >= 0)) /* GCOVR_EXCL_BR_LINE: an invariant (README, Coverage) */
                 return bsp_trace_failed(BSP_ERR_ARGUMENT, s);
             w.m = m;
             w.h = h;
