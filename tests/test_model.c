@@ -2034,6 +2034,42 @@ static void test_alloc_size_overflow(void **state)
     bsp_model_free(m);
 }
 
+/* A model of one leaf (no planes, no nodes) goes through the file format
+ * and back; a save whose image cannot be allocated answers
+ * BSP_ERR_NOMEM also without an error record. */
+static void test_one_leaf_round_trip_and_save_nomem(void **state)
+{
+    (void)state;
+    bsp_build_hull h;
+    memset(&h, 0, sizeof h);
+    h.root = S;
+    bsp_build_input in = build_input(NULL, 0, 1, 1, &h);
+    bsp_error err;
+    bsp_model *m = bsp_model_build(&in, &err);
+    if (!m)
+        fail_msg("build: %s", err.message);
+    void *img = NULL;
+    size_t size = bsp_model_to_memory(m, &img, &err);
+    assert_true(size > 0);
+    bsp_model *back = bsp_model_from_memory(img, size, &err);
+    if (!back)
+        fail_msg("load: %s", err.message);
+    assert_int_equal(bsp_model_get_info(back).num_planes, 0);
+    assert_int_equal(bsp_model_get_info(back).num_nodes, 0);
+    assert_int_equal(bsp_model_hull(back, 0, 0)->root, S);
+    bsp_model_free(back);
+    bsp_free(img);
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    bsp_test_counter_fail_after(0);
+    assert_int_equal(bsp_model_save(m, "/nonexistent-dir/never-written.bsph", NULL), BSP_ERR_NOMEM);
+    assert_int_equal(bsp_model_save(m, "/nonexistent-dir/never-written.bsph", &err), BSP_ERR_NOMEM);
+    assert_int_equal(err.status, BSP_ERR_NOMEM);
+    bsp_test_counter_fail_after(-1);
+    bsp_set_allocator(NULL);
+    bsp_model_free(m);
+}
+
 /* The checksum is CRC-32 (zlib's) of the file without its four checksum
  * bytes at offset 12, for files shorter than those too. */
 static void test_checksum_skips_its_field(void **state)
@@ -2179,6 +2215,7 @@ int main(void)
         cmocka_unit_test(test_alloc_size_overflow),
         cmocka_unit_test(test_point_hull_and_empty_layouts),
         cmocka_unit_test(test_checksum_skips_its_field),
+        cmocka_unit_test(test_one_leaf_round_trip_and_save_nomem),
     };
     return cmocka_run_group_tests_name("model", tests, NULL, NULL);
 }
