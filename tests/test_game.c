@@ -131,6 +131,12 @@ static void test_triggers_touch_and_never_block(void **state)
             trig = s;
     float c[3], lo[3], hi[3];
     center_of(trig, c, lo, hi);
+    /* with no room for them the touched are counted, none written */
+    bsp_world_count counted = bsp_world_touch(w, &player, c, NULL, 0);
+    assert_int_equal(counted.status, BSP_OK);
+    assert_true(counted.total >= 1);
+    assert_int_equal(counted.written, 0);
+    assert_int_equal(bsp_world_trace(NULL, NULL, c, 0, 0).trace.status, BSP_ERR_ARGUMENT);
     assert_int_equal(bsp_world_set_collision(w, trig, BSP_COLLIDE_SOLID), BSP_OK);
     assert_int_equal(bsp_world_touch(w, &player, c, NULL, 0).total, 0);
     assert_int_equal(bsp_world_point_contents(w, c) == BSP_CONTENTS_SOLID, 1);
