@@ -435,6 +435,8 @@ static void test_bad_input_is_reported(void **state)
     assert_null(bsp_faces_build(m, NULL, 5, &err));
     assert_int_equal(err.status, BSP_ERR_ARGUMENT);
     assert_string_equal(err.message, "faces: NULL model or text");
+    assert_null(bsp_faces_build(m, NULL, 0, &err)); /* no text: no worldspawn */
+    assert_int_equal(err.status, BSP_ERR_PARSE);
     /* a model compiled with a box hull alone has no hull for faces */
     bsp_compile_options box = bsp_default_compile_options();
     box.num_hulls = 1;

@@ -280,6 +280,27 @@ static void test_device_faults(void **state)
     bsp_fault_arm(&fault_write, 1, EINTR);
     expect_write("/dev/null", BSP_OK, NULL);
     assert_int_equal(fault_write.countdown, 0);
+    /* a failed write and then a failed close: the write's error is told */
+    bsp_fault_arm(&fault_write, 1, EIO);
+    bsp_fault_arm(&fault_close, 1, EBADF);
+    snprintf(want, sizeof want, "/dev/null: write failed: %s", strerror(EIO));
+    expect_write("/dev/null", BSP_ERR_IO, want);
+    assert_int_equal(fault_close.countdown, 0);
+}
+
+/* A replacement whose chmod failed and whose close fails too: the first
+ * failed step is told, the old file stays. */
+static void test_replace_two_faults(void **state)
+{
+    (void)state;
+    char want[512];
+    fresh_file();
+    bsp_fault_arm(&fault_fchmod, 1, EPERM);
+    bsp_fault_arm(&fault_close, 1, EIO);
+    snprintf(want, sizeof want, "%s: chmod failed: %s", file, strerror(EPERM));
+    expect_write(file, BSP_ERR_IO, want);
+    assert_int_equal(fault_close.countdown, 0);
+    expect_file(old_bytes);
 }
 
 int main(void)
@@ -288,6 +309,7 @@ int main(void)
         cmocka_unit_test(test_read_faults),
         cmocka_unit_test(test_replace_faults),
         cmocka_unit_test(test_device_faults),
+        cmocka_unit_test(test_replace_two_faults),
     };
     return cmocka_run_group_tests_name("file_faults", tests, setup, teardown);
 }

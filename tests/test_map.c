@@ -551,6 +551,8 @@ static const error_case error_cases[] = {
     {"{\n\"class\nname\" \"x\"\n}\n", 0, 2, "line 2: expected closing '\"' of the key, found end of line"},
     {WS "{\n( 1e999 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n}\n}\n", 0, 4,
      "line 4: number (x of point 1) out of range: '1e999'"},
+    {WS "{\n( 1.000000000000000000000000000000e999 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1\n}\n}\n", 0, 4,
+     "line 4: number (x of point 1) out of range: '1.0000000000000000000000'"},
     {WS "{\n( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t", 0, 4, "line 4: expected number (texture x offset), found end of file"},
     {WS "{\n( 0 0 0 ) ( 0 1 0 ) ( 0 0 1 ) t 0 0 0 1 1 +1 2 3\n}\n}\n", 0, 0, NULL}, /* Quake 2's fields, signed */
     {"{\n\"abcdefghijklmnopqrstuvwxyz0123\"\n}\n", 0, 3,

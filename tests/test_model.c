@@ -2070,6 +2070,33 @@ static void test_one_leaf_round_trip_and_save_nomem(void **state)
     bsp_model_free(m);
 }
 
+/* bsp_model_load names the path in front of the reason, cut to the
+ * message's 255 characters for a long path; without an error record it
+ * answers NULL all the same. */
+static void test_load_message_names_the_path(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/bsphull_long_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[512];
+    int n = snprintf(path, sizeof path, "%s/", dir);
+    for (int i = 0; i < 240; i++)
+        path[n++] = 'a';
+    strcpy(path + n, ".bsph");
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    fputs("not a model", f);
+    fclose(f);
+    bsp_error err;
+    assert_null(bsp_model_load(path, &err));
+    assert_int_equal(err.status, BSP_ERR_MAGIC);
+    assert_int_equal(strlen(err.message), sizeof err.message - 1);
+    assert_memory_equal(err.message, path, sizeof err.message - 1);
+    assert_null(bsp_model_load(path, NULL));
+    assert_int_equal(unlink(path), 0);
+    assert_int_equal(rmdir(dir), 0);
+}
+
 /* The checksum is CRC-32 (zlib's) of the file without its four checksum
  * bytes at offset 12, for files shorter than those too. */
 static void test_checksum_skips_its_field(void **state)
@@ -2215,6 +2242,7 @@ int main(void)
         cmocka_unit_test(test_alloc_size_overflow),
         cmocka_unit_test(test_point_hull_and_empty_layouts),
         cmocka_unit_test(test_checksum_skips_its_field),
+        cmocka_unit_test(test_load_message_names_the_path),
         cmocka_unit_test(test_one_leaf_round_trip_and_save_nomem),
     };
     return cmocka_run_group_tests_name("model", tests, NULL, NULL);
