@@ -4,6 +4,7 @@
 
 #include "mathlib.h"
 #include "mem.h"
+#include "polytope.h"
 
 #include <ctype.h>
 #include <math.h>
@@ -333,8 +334,8 @@ bsp_winding *bsp_winding_base(const bsp_dplane *p, double size)
 
 /* The point where edge a (distance da) -> b (distance db) crosses p; axial
  * components are set exactly so that split faces stay on axial planes. */
-static void bsp_edge_cross(const double a[3], const double b[3], double da, double db,
-                           const bsp_dplane *p, double out[3])
+void bsp_edge_cross(const double a[3], const double b[3], double da, double db,
+                    const bsp_dplane *p, double out[3])
 {
     double t = da / (da - db);
     for (int i = 0; i < 3; i++) {
@@ -677,14 +678,18 @@ static void bsp_brush_bounds(bsp_brush *b)
     }
 }
 
-int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect)
+static void bsp_brush_clear_faces(bsp_brush *b)
 {
-    *defect = BSP_BRUSH_OK;
     for (int i = 0; i < b->num_sides; i++) {
         bsp_winding_free(b->sides[i].winding);
         b->sides[i].winding = NULL;
         bsp_side_free_visible(&b->sides[i]);
     }
+}
+
+int bsp_brush_clip_faces(bsp_brush *b, const bsp_plane_pool *pool)
+{
+    bsp_brush_clear_faces(b);
     /* Each face is its base winding chopped by every other side (as
      * bsp_winding_chop, the same arithmetic), in two scratch windings that
      * grow as needed: one allocation per face instead of one per cut. */
@@ -722,6 +727,47 @@ int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect)
     bsp_winding_free(scratch[0]);
     bsp_winding_free(scratch[1]);
     if (status != BSP_OK)
+        for (int i = 0; i < b->num_sides; i++) {
+            bsp_winding_free(b->sides[i].winding);
+            b->sides[i].winding = NULL;
+        }
+    return status;
+}
+
+/* The faces from the polytope of the planes (polytope.c, near-linear in
+ * the sides); where it finds the planes degenerate, by clipping each face
+ * by every other side. *width gets the polytope's least depth behind a
+ * side, or NAN when the faces were clipped (the caller measures then). */
+static int bsp_brush_faces(bsp_brush *b, const bsp_plane_pool *pool, double *width)
+{
+    *width = NAN;
+    bsp_brush_clear_faces(b);
+    size_t n = (size_t)b->num_sides;
+    bsp_dplane *planes = bsp_mem_array(n ? n : 1, sizeof *planes);
+    bsp_winding **faces = bsp_mem_array(n ? n : 1, sizeof *faces);
+    int status = planes && faces ? BSP_OK : BSP_ERR_NOMEM;
+    for (size_t i = 0; i < n && status == BSP_OK; i++)
+        planes[i] = pool->planes[b->sides[i].plane];
+    if (status == BSP_OK)
+        status = bsp_polytope_faces(planes, b->num_sides, BSP_FACE_EPSILON, faces, width);
+    if (status == BSP_OK)
+        for (size_t i = 0; i < n; i++)
+            b->sides[i].winding = faces[i];
+    bsp_mem_free(planes);
+    bsp_mem_free(faces);
+    if (status == BSP_POLYTOPE_DEGENERATE) {
+        *width = NAN;
+        status = bsp_brush_clip_faces(b, pool);
+    }
+    return status;
+}
+
+int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect)
+{
+    *defect = BSP_BRUSH_OK;
+    double width;
+    int status = bsp_brush_faces(b, pool, &width);
+    if (status != BSP_OK)
         return status;
     /* Sides without a face do not touch the brush: drop them. */
     int n = 0;
@@ -744,14 +790,14 @@ int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect)
         return BSP_OK;
     }
     /* Width: the least depth of the brush behind any of its sides. */
-    for (int i = 0; i < n; i++) {
+    for (int i = 0; i < n && isnan(width); i++) {
         double dmin, dmax;
         bsp_brush_plane_range(b, &pool->planes[b->sides[i].plane], &dmin, &dmax);
-        if (-dmin < BSP_MIN_BRUSH_WIDTH) {
-            *defect = BSP_BRUSH_NO_VOLUME;
-            return BSP_OK;
-        }
+        if (-dmin < BSP_MIN_BRUSH_WIDTH)
+            width = -dmin;
     }
+    if (width < BSP_MIN_BRUSH_WIDTH)
+        *defect = BSP_BRUSH_NO_VOLUME;
     return BSP_OK;
 }
 

@@ -186,6 +186,11 @@ bsp_winding *bsp_winding_copy(const bsp_winding *w);
 bsp_winding *bsp_winding_reverse(const bsp_winding *w);
 /* A square of half size `size` on the plane, centred at normal*dist. */
 bsp_winding *bsp_winding_base(const bsp_dplane *p, double size);
+/* The point where edge a (signed distance da to p) -> b (db) crosses p,
+ * with the components along an axial normal set exactly, so that faces cut
+ * by axial planes stay on them. */
+void bsp_edge_cross(const double a[3], const double b[3], double da, double db, const bsp_dplane *p,
+                    double out[3]);
 /* Splits w by p with a thick plane: points within eps of p go to both
  * parts. *front / *back are new windings or NULL when nothing lies on that
  * side; a winding with no point in front goes wholly to the back (also when
@@ -266,12 +271,20 @@ bsp_brush *bsp_brush_alloc(int max_sides);
 void bsp_brush_free(bsp_brush *b);
 bsp_brush *bsp_brush_copy(const bsp_brush *b);
 
-/* Computes every side's face by clipping its plane's base winding against
- * the other sides (FAQ 1.9), drops sides left without a face (their planes
- * do not touch the brush) and sets the bounds. *defect is BSP_BRUSH_OK or
+/* Computes every side's face, the brush's polytope cut out of a large cube
+ * plane by plane (polytope.c: near-linear in the sides, vertices shared
+ * between faces), or, where the planes meet too closely for that (a
+ * plane within BSP_FACE_EPSILON of a whole face), by
+ * bsp_brush_clip_faces; drops sides left without a face (their planes do
+ * not touch the brush) and sets the bounds. *defect is BSP_BRUSH_OK or
  * why the brush is unusable (the brush is then left as it is). Returns
  * BSP_OK or BSP_ERR_NOMEM. */
 int bsp_brush_make_faces(bsp_brush *b, const bsp_plane_pool *pool, int *defect);
+/* Every side's face as its plane's base winding clipped by every other
+ * side (FAQ 1.9) with the thick plane BSP_FACE_EPSILON, NULL where nothing
+ * is left; quadratic in the sides. Sides and bounds are left as they are.
+ * Returns BSP_OK or BSP_ERR_NOMEM (every winding NULL then). */
+int bsp_brush_clip_faces(bsp_brush *b, const bsp_plane_pool *pool);
 
 /* The brush of .map sides [0, num_sides): planes from the points into the
  * pool, faces, bounds, texture class. *out is NULL and *defect set when the
