@@ -59,12 +59,19 @@ typedef struct bsp_compile_options {
 /// large hull (-32,-32,-24)..(32,32,64).
 BSP_API bsp_compile_options bsp_default_compile_options(void);
 
-/// Most sides a .map brush may have; the parser refuses a brush with more
-/// (BSP_ERR_PARSE naming its line). A brush standing alone with more faces
-/// than BSP_MAX_DEPTH cannot compile (its inside lies below every face), so
-/// the limit is that depth: between Quake 2 qbsp3's 128 (MAX_BRUSH_SIDES)
-/// and q3map2's 1024, and LordHavoc's raised Quake qbsp limit (MAX_FACES 256).
-#define BSP_MAX_BRUSH_SIDES 256
+/// Most sides a .map brush (or a Quake 3 brush) may have; the parser
+/// refuses a brush with more (BSP_ERR_PARSE naming its line). It is the
+/// depth limit: a brush's inside leaf lies below every one of its faces, so
+/// a brush of more than BSP_MAX_DEPTH faces compiles in no hull. Box hulls
+/// run deeper (the expanded brush adds axial and edge bevels): a ball of 96
+/// sides compiles with the default hulls (point hull 96 deep, box hulls
+/// 213), one of 128 sides does not (player hull 266 deep, BSP_ERR_DEPTH),
+/// one of 256 compiles in the point hull alone (tests/test_polytope.c).
+/// Faces take about 1 ms for 256 sides, so the cap is not a time limit:
+/// they grow near-linearly (30 ms for 4,096 sides, make bench). Between
+/// Quake 2 qbsp3's 128 (MAX_BRUSH_SIDES) and q3map2's 1024, as LordHavoc's
+/// raised Quake qbsp limit (MAX_FACES 256).
+#define BSP_MAX_BRUSH_SIDES BSP_MAX_DEPTH
 
 /// Compiles .map text into a model holding everything a game needs: the
 /// hulls, the entity list and the visible faces (the last two as

@@ -27,6 +27,7 @@
 #include "mem.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 typedef struct bsp_pvert {
@@ -64,8 +65,8 @@ typedef struct bsp_ptope {
     bsp_dplane *planes;  /* [6 + n]: the cube's, then the brush's */
     int32_t *face;       /* [6 + n]: a half-edge of each face, -1 when none */
     int32_t *face_stamp; /* [6 + n]: the last cut that touched the face */
-    int32_t *hint;       /* [6 * grid * grid]: a vertex extreme along normals in the cell */
-    int grid;
+    int32_t *hint;       /* per cell of the direction grids: a vertex extreme along normals in it, -1 none */
+    int levels;          /* grids 1 x 1 to 2^levels x 2^levels per cube face */
     int32_t *stack;      /* vertices in front of the current cut */
     size_t nstack, cstack;
     bsp_pclip *clips;
@@ -122,30 +123,47 @@ static int32_t bsp_ptope_new_edge(bsp_ptope *t, int32_t v, int32_t face)
     return (int32_t)t->ne++;
 }
 
-/* The cell of the direction grid holding normal n: the cube face of its
- * major axis, split grid x grid. */
-static size_t bsp_ptope_cell(const bsp_ptope *t, const double n[3])
+/* The cell holding normal n in level `level` of the direction grids: the
+ * cube face of its major axis, split 2^level x 2^level; the levels' cells
+ * follow each other in t->hint. */
+static size_t bsp_ptope_cell(const double n[3], int level)
 {
     int a = 0;
     for (int k = 1; k < 3; k++)
         if (fabs(n[k]) > fabs(n[a]))
             a = k;
     double m = fabs(n[a]);
+    int g = 1 << level;
     size_t cell = (size_t)(2 * a + (n[a] < 0));
     for (int k = 1; k < 3; k++) {
         double u = m > 0 ? n[(a + k) % 3] / m : 0;
-        int i = (int)((u + 1) * 0.5 * t->grid);
-        cell = cell * (size_t)t->grid + (size_t)(i < 0 ? 0 : i >= t->grid ? t->grid - 1 : i);
+        int i = (int)((u + 1) * 0.5 * g);
+        cell = cell * (size_t)g + (size_t)(i < 0 ? 0 : i >= g ? g - 1 : i);
     }
-    return cell;
+    /* levels before this one hold 6 (4^level - 1) / 3 cells */
+    return cell + 2 * (((size_t)1 << 2 * level) - 1);
 }
 
-/* A live vertex near v: v, or the vertices made by the cuts that removed it. */
-static int32_t bsp_ptope_alive(const bsp_ptope *t, int32_t v)
+/* A live vertex near v: v, or the vertices made by the cuts that removed
+ * it; the chain is shortened to its end. */
+static int32_t bsp_ptope_alive(bsp_ptope *t, int32_t v)
 {
-    while (t->v[v].he < 0)
-        v = t->v[v].succ;
-    return v;
+    int32_t end = v;
+    while (t->v[end].he < 0)
+        end = t->v[end].succ;
+    while (v != end) {
+        int32_t next = t->v[v].succ;
+        t->v[v].succ = end;
+        v = next;
+    }
+    return end;
+}
+
+/* Makes v the hint for the current plane's normal at every level. */
+static void bsp_ptope_set_hint(bsp_ptope *t, int32_t v)
+{
+    for (int l = 0; l <= t->levels; l++)
+        t->hint[bsp_ptope_cell(t->cur->normal, l)] = v;
 }
 
 /* Walks from v to the vertex farthest in front of the current plane. */
@@ -168,14 +186,18 @@ static int32_t bsp_ptope_climb(bsp_ptope *t, int32_t v)
     }
 }
 
-/* The vertex of the extreme of the current plane's normal, from the hint
- * of its cell (which it then becomes). */
+/* The vertex of the extreme of the current plane's normal, walking from
+ * the hint of the finest cell around the normal that has one (the hints
+ * of a cell are the vertices last found or made for a normal in it: with
+ * the planes in random order a cell of a level with about as many cells
+ * as planes so far has one, so the walk is short). */
 static int32_t bsp_ptope_extreme(bsp_ptope *t)
 {
-    size_t cell = bsp_ptope_cell(t, t->cur->normal);
-    int32_t v = t->hint[cell] >= 0 ? t->hint[cell] : bsp_ptope_corner(t->cur->normal);
-    v = bsp_ptope_climb(t, bsp_ptope_alive(t, v));
-    t->hint[cell] = v;
+    int32_t v = -1;
+    for (int l = t->levels; l >= 0 && v < 0; l--)
+        v = t->hint[bsp_ptope_cell(t->cur->normal, l)];
+    v = bsp_ptope_climb(t, bsp_ptope_alive(t, v >= 0 ? v : bsp_ptope_corner(t->cur->normal)));
+    bsp_ptope_set_hint(t, v);
     return v;
 }
 
@@ -435,7 +457,7 @@ static int bsp_ptope_cut(bsp_ptope *t, int32_t f)
         pv->succ = made;
         t->live--;
     }
-    t->hint[bsp_ptope_cell(t, t->cur->normal)] = made;
+    bsp_ptope_set_hint(t, made);
     return BSP_OK;
 }
 
@@ -448,10 +470,10 @@ static int bsp_ptope_init(bsp_ptope *t, const bsp_dplane *planes, int n, double 
     double size = BSP_BASE_WINDING_SIZE;
     for (int i = 0; i < n; i++)
         size = fmax(size, 2 * fabs(planes[i].dist));
-    t->grid = 1;
-    while (6 * t->grid * t->grid < n && t->grid < 256)
-        t->grid *= 2;
-    size_t cells = 6 * (size_t)t->grid * (size_t)t->grid;
+    t->levels = 0;
+    while (6 << 2 * t->levels < n && t->levels < 8)
+        t->levels++;
+    size_t cells = 2 * (((size_t)1 << 2 * (t->levels + 1)) - 1);
     t->planes = bsp_mem_array(nf, sizeof *t->planes);
     t->face = bsp_mem_array(nf, sizeof *t->face);
     t->face_stamp = bsp_mem_array(nf, sizeof *t->face_stamp);
@@ -561,6 +583,65 @@ static double bsp_ptope_width(bsp_ptope *t, int n)
     return width;
 }
 
+/* Spreads the bits of a 16-bit number to the even bits. */
+static uint32_t bsp_ptope_spread(uint32_t x)
+{
+    x = (x | x << 8) & 0x00ff00ffu;
+    x = (x | x << 4) & 0x0f0f0f0fu;
+    x = (x | x << 2) & 0x33333333u;
+    x = (x | x << 1) & 0x55555555u;
+    return x;
+}
+
+static int bsp_ptope_key_cmp(const void *a, const void *b)
+{
+    uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* The insertion order: a biased randomised insertion order (Amenta, Choi
+ * and Rote, "Incremental constructions con BRIO", 2003): a seeded random
+ * permutation cut into rounds of doubling size, each round sorted along a
+ * Morton curve over the normals' directions. The rounds keep the expected
+ * work of a random order; the sort makes each cut start near the last,
+ * in memory too (a random order spends most of its time in cache misses
+ * once the polytope outgrows the cache). The seed is fixed: the same
+ * planes give the same faces on every run. */
+static int bsp_ptope_order(const bsp_dplane *planes, int n, int32_t *order)
+{
+    uint64_t s = 0x9e3779b97f4a7c15u;
+    for (int i = 0; i < n; i++)
+        order[i] = i;
+    for (int i = n - 1; i > 0; i--) {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        int j = (int)(s % (uint64_t)(i + 1));
+        int32_t k = order[i];
+        order[i] = order[j];
+        order[j] = k;
+    }
+    uint64_t *keys = bsp_mem_array((size_t)(n > 0 ? n : 1), sizeof *keys);
+    if (!keys)
+        return BSP_ERR_NOMEM;
+    for (int i = 0; i < n; i++) {
+        const double *nv = planes[order[i]].normal;
+        /* cell (face, i, j) of the 1024 x 1024 grid of level 10 */
+        size_t c = bsp_ptope_cell(nv, 10) - 2 * (((size_t)1 << 20) - 1);
+        uint32_t i10 = (uint32_t)(c >> 10) & 0x3ffu, j10 = (uint32_t)c & 0x3ffu;
+        uint64_t key = (uint64_t)(c >> 20) << 20 | bsp_ptope_spread(i10) << 1 | bsp_ptope_spread(j10);
+        keys[i] = key << 32 | (uint32_t)order[i];
+    }
+    for (int lo = 0, size = 1; lo < n; lo += size, size *= 2) {
+        int count = size < n - lo ? size : n - lo;
+        qsort(keys + lo, (size_t)count, sizeof *keys, bsp_ptope_key_cmp);
+    }
+    for (int i = 0; i < n; i++)
+        order[i] = (int32_t)(keys[i] & 0xffffffffu);
+    bsp_mem_free(keys);
+    return BSP_OK;
+}
+
 int bsp_polytope_faces(const bsp_dplane *planes, int n, double eps, bsp_winding **faces, double *width)
 {
     for (int i = 0; i < n; i++)
@@ -572,21 +653,8 @@ int bsp_polytope_faces(const bsp_dplane *planes, int n, double eps, bsp_winding 
     int status = bsp_ptope_init(&t, planes, n, eps);
     if (status == BSP_OK && !(order = bsp_mem_array((size_t)(n > 0 ? n : 1), sizeof *order)))
         status = BSP_ERR_NOMEM;
-    if (status == BSP_OK) {
-        /* A fixed seed: the same planes give the same faces on every run. */
-        uint64_t s = 0x9e3779b97f4a7c15u;
-        for (int i = 0; i < n; i++)
-            order[i] = i;
-        for (int i = n - 1; i > 0; i--) {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            int j = (int)(s % (uint64_t)(i + 1));
-            int32_t k = order[i];
-            order[i] = order[j];
-            order[j] = k;
-        }
-    }
+    if (status == BSP_OK && bsp_ptope_order(planes, n, order) != BSP_OK)
+        status = BSP_ERR_NOMEM;
     for (int i = 0; i < n && status == BSP_OK && !t.empty; i++)
         status = bsp_ptope_cut(&t, 6 + order[i]);
     if (status == BSP_OK && !t.empty && !bsp_ptope_closed(&t, n))

@@ -1,9 +1,11 @@
 /* Compile time, peak memory and tree size: E1M1 with the default hulls,
  * seeded generated levels of 250 to 100,000 brushes, and 16,000 copies of
- * one brush. */
+ * one brush; then the faces of one brush against its number of sides. */
 #include "bsphull.h"
 #include "bsphull_compile.h"
+#include "brush.h"
 #include "levelgen.h"
+#include "polytope.h"
 #include "testutil.h"
 
 #include <stdio.h>
@@ -111,6 +113,78 @@ static bsp_model *bsp_bench_compile(const char *text, size_t len, int reps, doub
     return m;
 }
 
+/* The faces of one brush of n sides tangent to a sphere (radius 1024),
+ * from its polytope (bsp_polytope_faces, what bsp_brush_make_faces uses)
+ * and by clipping each face by every other side (bsp_brush_clip_faces,
+ * the fallback and the former way; up to 4,096 sides, as it grows with
+ * n^2). CPU time (the machine may be shared), best of several runs;
+ * ns_per_side shows the growth. */
+static void bsp_bench_brush_faces(void)
+{
+    static const int sides[] = {64, 256, 1024, 4096, 16384};
+    const double c[3] = {0, 0, 0};
+    for (size_t s = 0; s < sizeof sides / sizeof sides[0]; s++) {
+        int n = sides[s];
+        double (*raw)[4] = malloc((size_t)n * sizeof *raw);
+        bsp_dplane *planes = malloc((size_t)n * sizeof *planes);
+        bsp_winding **faces = malloc((size_t)n * sizeof *faces);
+        if (!raw || !planes || !faces) {
+            fprintf(stderr, "bench_compile: out of memory for %d sides\n", n);
+            exit(1);
+        }
+        bsp_levelgen_sphere_planes(77, n, c, 1024, raw);
+        for (int i = 0; i < n; i++) {
+            memcpy(planes[i].normal, raw[i], sizeof planes[i].normal);
+            planes[i].dist = raw[i][3];
+        }
+        int runs = n <= 1024 ? 20 : 3, made = 0;
+        double best = HUGE_VAL;
+        for (int r = 0; r < runs; r++) {
+            double t0 = bsp_bench_cpu(), width;
+            int st = bsp_polytope_faces(planes, n, BSP_FACE_EPSILON, faces, &width);
+            best = fmin(best, bsp_bench_cpu() - t0);
+            made = 0;
+            for (int i = 0; i < n; i++) {
+                made += faces[i] != NULL;
+                bsp_winding_free(faces[i]);
+            }
+            if (st != BSP_OK) {
+                fprintf(stderr, "bench_compile: polytope of %d sides: status %d\n", n, st);
+                exit(1);
+            }
+        }
+        printf("brush_faces_%d_sides_faces=%d\n", n, made);
+        printf("brush_faces_%d_sides_polytope_time=%.3f ms\n", n, best * 1e3);
+        printf("brush_faces_%d_sides_polytope_ns_per_side=%.0f ns\n", n, best * 1e9 / n);
+        if (n <= 4096) {
+            bsp_plane_pool pool;
+            bsp_plane_pool_init(&pool);
+            bsp_brush *b;
+            int defect;
+            if (bsp_brush_from_planes(planes, n, BSP_CONTENTS_SOLID, &pool, &b, &defect) != BSP_OK || !b) {
+                fprintf(stderr, "bench_compile: brush of %d sides not built (defect %d)\n", n, defect);
+                exit(1);
+            }
+            best = HUGE_VAL;
+            for (int r = 0; r < (n <= 256 ? 20 : 1); r++) {
+                double t0 = bsp_bench_cpu();
+                if (bsp_brush_clip_faces(b, &pool) != BSP_OK) {
+                    fprintf(stderr, "bench_compile: out of memory clipping %d sides\n", n);
+                    exit(1);
+                }
+                best = fmin(best, bsp_bench_cpu() - t0);
+            }
+            printf("brush_faces_%d_sides_clip_time=%.3f ms\n", n, best * 1e3);
+            printf("brush_faces_%d_sides_clip_ns_per_side=%.0f ns\n", n, best * 1e9 / n);
+            bsp_brush_free(b);
+            bsp_plane_pool_free(&pool);
+        }
+        free(raw);
+        free(planes);
+        free(faces);
+    }
+}
+
 int main(void)
 {
     size_t len;
@@ -186,5 +260,6 @@ int main(void)
     bsp_model_free(m);
     free(terrain);
     bsp_set_allocator(NULL);
+    bsp_bench_brush_faces();
     return 0;
 }

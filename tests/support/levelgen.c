@@ -664,3 +664,52 @@ char *bsp_levelgen_terrain(uint64_t seed, const bsp_terrain_options *opt, size_t
         *len = t.len;
     return t.buf;
 }
+
+/* ---- a brush around a sphere ------------------------------------------------------ */
+
+void bsp_levelgen_sphere_planes(uint64_t seed, int n, const double c[3], double r, double (*out)[4])
+{
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, seed);
+    for (int i = 0; i < n; i++) {
+        double v[3];
+        bsp_lg_random_unit(&rng, v);
+        for (int k = 0; k < 3; k++)
+            out[i][k] = v[k];
+        out[i][3] = bsp_lg_dot(v, c) + r;
+    }
+}
+
+char *bsp_levelgen_sphere_map(uint64_t seed, int n, const double c[3], double r, size_t *len)
+{
+    double (*planes)[4] = malloc((size_t)(n > 0 ? n : 1) * sizeof *planes);
+    bsp_lg_text t = {NULL, 0, 0, 0};
+    if (!planes)
+        return NULL;
+    bsp_levelgen_sphere_planes(seed, n, c, r, planes);
+    bsp_lg_printf(&t, "{\n\"classname\" \"worldspawn\"\n{\n");
+    for (int i = 0; i < n; i++) {
+        bsp_lg_plane p = {{planes[i][0], planes[i][1], planes[i][2]}, planes[i][3], 0};
+        double u[3], v[3], p1[3];
+        bsp_lg_tangents(&p, u, v);
+        for (int k = 0; k < 3; k++)
+            p1[k] = c[k] + r * p.n[k];
+        for (int m = 0; m < 3; m++) {
+            const double *dir = m == 0 ? u : v;
+            double q[3];
+            for (int k = 0; k < 3; k++)
+                q[k] = p1[k] + (m == 1 ? 0 : BSP_LG_POINT_SPAN * dir[k]);
+            bsp_lg_printf(&t, "( %.17g %.17g %.17g ) ", bsp_lg_clean(q[0]), bsp_lg_clean(q[1]), bsp_lg_clean(q[2]));
+        }
+        bsp_lg_printf(&t, "ball 0 0 0 1 1\n");
+    }
+    bsp_lg_printf(&t, "}\n}\n");
+    free(planes);
+    if (t.failed) {
+        free(t.buf);
+        return NULL;
+    }
+    if (len)
+        *len = t.len;
+    return t.buf;
+}

@@ -68,4 +68,14 @@ typedef struct bsp_terrain_options {
 bsp_terrain_options bsp_terrain_defaults(void);
 char *bsp_levelgen_terrain(uint64_t seed, const bsp_terrain_options *o, size_t *len);
 
+/* A brush around a sphere, as an editor's tessellated ball: n planes
+ * tangent to the sphere of centre c and radius r, their normals drawn
+ * uniformly on the unit sphere from seed. out[i] = {nx, ny, nz, dist},
+ * the normal pointing out of the brush. */
+void bsp_levelgen_sphere_planes(uint64_t seed, int n, const double c[3], double r, double (*out)[4]);
+/* A worldspawn holding only that brush: each side by three points 64
+ * units apart on its plane (%.17g). malloc'd text (free()), *len (may be
+ * NULL) its length; NULL when out of memory. */
+char *bsp_levelgen_sphere_map(uint64_t seed, int n, const double c[3], double r, size_t *len);
+
 #endif
