@@ -22,20 +22,6 @@
 #include "polytope.h"
 #include "testutil.h"
 
-/* Twice the area vector of a winding (its fan's cross products). */
-static void bsp_tp_area(const bsp_winding *w, double out[3])
-{
-    out[0] = out[1] = out[2] = 0;
-    for (int i = 1; i + 1 < w->num_points; i++) {
-        double e1[3], e2[3], c[3];
-        bsp_sub3(w->points[i], w->points[0], e1);
-        bsp_sub3(w->points[i + 1], w->points[0], e2);
-        bsp_cross3(e1, e2, c);
-        for (int k = 0; k < 3; k++)
-            out[k] += c[k];
-    }
-}
-
 static void bsp_tp_free_faces(bsp_winding **faces, int n)
 {
     for (int i = 0; i < n; i++)
@@ -65,7 +51,7 @@ static void test_polytope_box(void **state)
         }
         /* counter-clockwise seen from the front: the area vector along the normal */
         double a[3];
-        bsp_tp_area(faces[i], a);
+        bsp_winding_area_vector(faces[i], a);
         assert_true(bsp_dot3(a, pl[i].normal) > 0);
         assert_true(fabs(0.5 * bsp_dot3(a, pl[i].normal) - (hi[(axis + 1) % 3] - lo[(axis + 1) % 3]) *
                                                             (hi[(axis + 2) % 3] - lo[(axis + 2) % 3])) == 0);
@@ -368,7 +354,7 @@ static void bsp_tp_check_ball(int n, uint64_t seed)
         assert_true(faces[i]->num_points >= 3);
         corners += (size_t)faces[i]->num_points;
         double a[3];
-        bsp_tp_area(faces[i], a);
+        bsp_winding_area_vector(faces[i], a);
         assert_true(bsp_dot3(a, pl[i].normal) > 0);
         for (int j = 0; j < faces[i]->num_points; j++)
             assert_true(fabs(bsp_dot3(faces[i]->points[j], pl[i].normal) - pl[i].dist) <= BSP_FACE_EPSILON);

@@ -454,8 +454,7 @@ int bsp_winding_chop(bsp_winding **w, const bsp_dplane *p, double eps)
     return BSP_OK;
 }
 
-/* Twice the area vector (sum of the fan's cross products). */
-static void bsp_winding_area_vector(const bsp_winding *w, double out[3])
+void bsp_winding_area_vector(const bsp_winding *w, double out[3])
 {
     out[0] = out[1] = out[2] = 0;
     for (int i = 1; i + 1 < w->num_points; i++) {

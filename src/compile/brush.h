@@ -204,6 +204,9 @@ int bsp_winding_split(const bsp_winding *w, const bsp_dplane *p, double eps,
  * and NULL. */
 int bsp_winding_chop(bsp_winding **w, const bsp_dplane *p, double eps);
 double bsp_winding_area(const bsp_winding *w);
+/* Twice the area vector (the sum of the fan's cross products): along the
+ * plane's normal for a winding counter-clockwise from the front. */
+void bsp_winding_area_vector(const bsp_winding *w, double out[3]);
 /* Area-weighted centroid (the vertex average when the area is zero). */
 void bsp_winding_center(const bsp_winding *w, double out[3]);
 /* The earliest pooled plane (index below `plane`) facing the same way as
