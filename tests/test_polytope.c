@@ -441,6 +441,47 @@ static void test_polytope_ball_compiles_to_depth(void **state)
     }
 }
 
+/* Every allocation of a 64-side ball failing in turn: BSP_ERR_NOMEM,
+ * every face NULL, nothing left allocated; then the faces. */
+static void test_polytope_allocation_failures(void **state)
+{
+    (void)state;
+    enum { N = 64 };
+    const double c[3] = {0, 0, 0};
+    double raw[N][4];
+    bsp_dplane pl[N];
+    bsp_levelgen_sphere_planes(5, N, c, 64, raw);
+    for (int i = 0; i < N; i++) {
+        memcpy(pl[i].normal, raw[i], sizeof pl[i].normal);
+        pl[i].dist = raw[i][3];
+    }
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    bsp_winding *faces[N];
+    long failures = 0;
+    for (long k = 0;; k++) {
+        bsp_test_counter_reset();
+        bsp_test_counter_fail_after(k);
+        double width;
+        int st = bsp_polytope_faces(pl, N, BSP_FACE_EPSILON, faces, &width);
+        bsp_test_counter_fail_after(-1);
+        if (st == BSP_OK) {
+            for (int i = 0; i < N; i++)
+                assert_non_null(faces[i]);
+            bsp_tp_free_faces(faces, N);
+            assert_int_equal(bsp_test_counter_live_bytes(), 0);
+            break;
+        }
+        assert_int_equal(st, BSP_ERR_NOMEM);
+        for (int i = 0; i < N; i++)
+            assert_null(faces[i]);
+        assert_int_equal(bsp_test_counter_live_bytes(), 0);
+        failures++;
+    }
+    assert_true(failures > N); /* one winding per face at least */
+    bsp_set_allocator(NULL);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -450,6 +491,7 @@ int main(void)
         cmocka_unit_test(test_polytope_ball_256),
         cmocka_unit_test(test_polytope_ball_10000),
         cmocka_unit_test(test_polytope_ball_compiles_to_depth),
+        cmocka_unit_test(test_polytope_allocation_failures),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
