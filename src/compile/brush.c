@@ -742,8 +742,8 @@ static int bsp_brush_faces(bsp_brush *b, const bsp_plane_pool *pool, double *wid
     *width = NAN;
     bsp_brush_clear_faces(b);
     size_t n = (size_t)b->num_sides;
-    bsp_dplane *planes = bsp_mem_array(n ? n : 1, sizeof *planes);
-    bsp_winding **faces = bsp_mem_array(n ? n : 1, sizeof *faces);
+    bsp_dplane *planes = bsp_mem_array(n, sizeof *planes);
+    bsp_winding **faces = bsp_mem_array(n, sizeof *faces);
     int status = planes && faces ? BSP_OK : BSP_ERR_NOMEM;
     for (size_t i = 0; i < n && status == BSP_OK; i++)
         planes[i] = pool->planes[b->sides[i].plane];

@@ -621,7 +621,7 @@ static int bsp_ptope_order(const bsp_dplane *planes, int n, int32_t *order)
         order[i] = order[j];
         order[j] = k;
     }
-    uint64_t *keys = bsp_mem_array((size_t)(n > 0 ? n : 1), sizeof *keys);
+    uint64_t *keys = bsp_mem_array((size_t)n, sizeof *keys);
     if (!keys)
         return BSP_ERR_NOMEM;
     for (int i = 0; i < n; i++) {
@@ -651,7 +651,7 @@ int bsp_polytope_faces(const bsp_dplane *planes, int n, double eps, bsp_winding 
     bsp_ptope t;
     int32_t *order = NULL;
     int status = bsp_ptope_init(&t, planes, n, eps);
-    if (status == BSP_OK && !(order = bsp_mem_array((size_t)(n > 0 ? n : 1), sizeof *order)))
+    if (status == BSP_OK && !(order = bsp_mem_array((size_t)n, sizeof *order)))
         status = BSP_ERR_NOMEM;
     if (status == BSP_OK && bsp_ptope_order(planes, n, order) != BSP_OK)
         status = BSP_ERR_NOMEM;
