@@ -1,19 +1,20 @@
 /* A brush's faces from its planes by incremental half-space intersection:
  * start from a large cube and cut it by one plane after another, in a
- * seeded random order. Each cut finds the vertex farthest in front of the
- * plane by walking up the vertex graph (on a convex polytope a local
- * maximum of a linear function is the global one: the simplex method's
- * argument), removes the vertices in front by a flood fill over the graph
- * (the set in front is connected for the same reason), clips each face
- * around them and closes the hole with the new face. The work of a cut is
- * the size of what it removes and creates, so a brush costs about
- * O(n log n) over its n planes in random order (the randomised
- * incremental construction of Clarkson and Shor; de Berg et al.,
- * Computational Geometry, ch. 11, for its dual, the convex hull), where
- * clipping each face by every other side costs O(n^2). The walk starts at
- * the vertex last found for a nearby normal (a grid over the directions),
- * so it is short.
- *
+ * seeded, biased random order (bsp_ptope_order). Each cut finds the
+ * vertex farthest in front of the plane by walking up the vertex graph (on
+ * a convex polytope a local maximum of a linear function is the global
+ * one: the simplex method's argument), removes the vertices in front by a
+ * flood fill over the graph (the set in front is connected for the same
+ * reason), clips each face around them and closes the hole with the new
+ * face. The work of a cut is the size of what it removes and creates, so
+ * a brush costs about O(n log n) over its n planes in random order (the
+ * randomised incremental construction of Clarkson and Shor; de Berg et
+ * al., Computational Geometry, ch. 11, for its dual, the convex hull),
+ * where clipping each face by every other side costs O(n^2). The walk
+ * starts at the vertex last found or made for a nearby normal (grids over
+ * the directions), so it is short: on balls of 1,024 to 65,536 sides the
+ * walks take 6 steps, the floods 4 vertices and the clipping 38 face
+ * corners per plane, whatever n (make bench: brush_faces_*). *
  * The arithmetic follows the per-face clipping it replaces (brush.c,
  * bsp_brush_clip_faces): the same thick plane, edges crossed by
  * bsp_edge_cross (axial coordinates exact), vertices within eps of a plane
