@@ -424,6 +424,43 @@ static void test_build_errors(void **state)
     assert_null(bsp_model_build(&in, &err));
     assert_string_equal(err.message, "submodel 0: origin not finite or negative count");
     sub.mixed_brushes = 0;
+    for (int k = 0; k < 2; k++) {
+        sub.origin[k] = INFINITY;
+        assert_null(bsp_model_build(&in, &err));
+        assert_string_equal(err.message, "submodel 0: origin not finite or negative count");
+        sub.origin[k] = 0;
+    }
+    /* brushes: arrays behind nonzero counts, counts past 32 bits */
+    in.num_brushes = 1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_ARGUMENT);
+    assert_string_equal(err.message, "build input: brushes or brush sides NULL");
+    in.num_brushes = 0;
+    in.num_brush_sides = 6;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "build input: brushes or brush sides NULL");
+    static const bsp_model_brush one_brush;
+    static const bsp_plane one_side;
+    in.brushes = &one_brush;
+    in.brush_sides = &one_side;
+    in.num_brush_sides = 0;
+    in.num_brushes = (size_t)UINT32_MAX + 1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "build input: 4294967296 brushes with 0 sides is too many");
+    in.num_brushes = 0;
+    in.num_brush_sides = (size_t)UINT32_MAX + 1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_string_equal(err.message, "build input: 0 brushes with 4294967296 sides is too many");
+    in.num_brush_sides = 0;
+    in.brushes = NULL;
+    in.brush_sides = NULL;
+    /* a hull claiming more nodes than an index holds */
+    h.num_nodes = (size_t)INT32_MAX + 1;
+    assert_null(bsp_model_build(&in, &err));
+    assert_int_equal(err.status, BSP_ERR_RANGE);
+    assert_string_equal(err.message, "submodel 0 hull 0: 2147483648 nodes is too many");
+    h.num_nodes = 1;
     assert_non_null(m = bsp_model_build(&in, &err));
     bsp_model_free(m);
 }
@@ -1370,6 +1407,11 @@ static void test_entity_and_face_errors(void **state)
     while (j < nf && bsp_model_faces(m)->faces[j].leaf == bsp_model_faces(m)->faces[0].leaf)
         j++;
     assert_true(j < nf);
+    /* a leaf slot of the point hull that holds a node, not contents */
+    uint32_t node_slot = 0;
+    while (node_slot < 2 * m->num_nodes && m->nodes[node_slot / 2].child[node_slot % 2] < 0)
+        node_slot++;
+    assert_true(node_slot < 2 * m->num_nodes);
     bsp_model_free(m);
     size_t ent = section(img, BSP_FILE_SECTION_ENTITIES), pairs = section(img, BSP_FILE_SECTION_PAIRS);
     size_t strs = section(img, BSP_FILE_SECTION_STRINGS), faces = section(img, BSP_FILE_SECTION_FACES);
@@ -1402,6 +1444,9 @@ static void test_entity_and_face_errors(void **state)
         {{verts + 4, fbits(NAN)}, BSP_ERR_FACE, "face vertex 0: not finite"},
         {{BSP_FILE_OFS_NUM_FACES, nf + 1}, BSP_ERR_HEADER, "faces section is"},
         {{BSP_FILE_OFS_NUM_ENTITIES, 0x80000000u}, BSP_ERR_HEADER, "2147483648 entities"},
+        {{BSP_FILE_OFS_NUM_PAIRS, 0x80000000u}, BSP_ERR_HEADER, "offset 240: "},
+        {{BSP_FILE_OFS_NUM_BRUSH_SIDES, 0x80000000u}, BSP_ERR_HEADER, "offset 268: "},
+        {{BSP_FILE_OFS_NUM_SUBMODELS, 0x7FFFFFFFu}, BSP_ERR_HEADER, "offset 32: 2147483647 submodels"},
         /* each part of a check alone */
         {{ent + BSP_FILE_ENTITY_SIZE * (ne - 1) + 4, last_pairs - 1}, BSP_ERR_ENTITY, "entities use "},
         {{f0 + 20, fbits(NAN)}, BSP_ERR_FACE, "face 0: plane non-finite"},
@@ -1409,6 +1454,9 @@ static void test_entity_and_face_errors(void **state)
         {{f0 + 32, nv - 2}, BSP_ERR_FACE, "face 0: vertices "},
         {{sub + 28, fbits(NAN)}, BSP_ERR_HULL, "submodel 0: origin is not finite"},
         {{sub + 32, fbits(-INFINITY)}, BSP_ERR_HULL, "submodel 0: origin is not finite"},
+        {{sub + 24, fbits(NAN)}, BSP_ERR_HULL, "submodel 0: origin is not finite"},
+        {{f0, (uint32_t)-1}, BSP_ERR_FACE, "face 0: leaf -1 "},
+        {{f0, node_slot}, BSP_ERR_FACE, "face 0: leaf "},
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++)
         expect_edit(img, size, &cases[i].e, 1, cases[i].status, cases[i].text);
@@ -1986,6 +2034,82 @@ static void test_alloc_size_overflow(void **state)
     bsp_model_free(m);
 }
 
+/* A model of one leaf (no planes, no nodes) goes through the file format
+ * and back; a save whose image cannot be allocated answers
+ * BSP_ERR_NOMEM also without an error record. */
+static void test_one_leaf_round_trip_and_save_nomem(void **state)
+{
+    (void)state;
+    bsp_build_hull h;
+    memset(&h, 0, sizeof h);
+    h.root = S;
+    bsp_build_input in = build_input(NULL, 0, 1, 1, &h);
+    bsp_error err;
+    bsp_model *m = bsp_model_build(&in, &err);
+    if (!m)
+        fail_msg("build: %s", err.message);
+    void *img = NULL;
+    size_t size = bsp_model_to_memory(m, &img, &err);
+    assert_true(size > 0);
+    bsp_model *back = bsp_model_from_memory(img, size, &err);
+    if (!back)
+        fail_msg("load: %s", err.message);
+    assert_int_equal(bsp_model_get_info(back).num_planes, 0);
+    assert_int_equal(bsp_model_get_info(back).num_nodes, 0);
+    assert_int_equal(bsp_model_hull(back, 0, 0)->root, S);
+    bsp_model_free(back);
+    bsp_free(img);
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    bsp_test_counter_fail_after(0);
+    assert_int_equal(bsp_model_save(m, "/nonexistent-dir/never-written.bsph", NULL), BSP_ERR_NOMEM);
+    assert_int_equal(bsp_model_save(m, "/nonexistent-dir/never-written.bsph", &err), BSP_ERR_NOMEM);
+    assert_int_equal(err.status, BSP_ERR_NOMEM);
+    bsp_test_counter_fail_after(-1);
+    bsp_set_allocator(NULL);
+    bsp_model_free(m);
+}
+
+/* bsp_model_load names the path in front of the reason, cut to the
+ * message's 255 characters for a long path; without an error record it
+ * answers NULL all the same. */
+static void test_load_message_names_the_path(void **state)
+{
+    (void)state;
+    char dir[] = "/tmp/bsphull_long_XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    char path[512];
+    int n = snprintf(path, sizeof path, "%s/", dir);
+    for (int i = 0; i < 240; i++)
+        path[n++] = 'a';
+    strcpy(path + n, ".bsph");
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    fputs("not a model", f);
+    fclose(f);
+    bsp_error err;
+    assert_null(bsp_model_load(path, &err));
+    assert_int_equal(err.status, BSP_ERR_MAGIC);
+    assert_int_equal(strlen(err.message), sizeof err.message - 1);
+    assert_memory_equal(err.message, path, sizeof err.message - 1);
+    assert_null(bsp_model_load(path, NULL));
+    assert_int_equal(unlink(path), 0);
+    assert_int_equal(rmdir(dir), 0);
+}
+
+/* The checksum is CRC-32 (zlib's) of the file without its four checksum
+ * bytes at offset 12, for files shorter than those too. */
+static void test_checksum_skips_its_field(void **state)
+{
+    (void)state;
+    const char *d = "123456789012ABCDxyz";
+    assert_int_equal(bsp_file_checksum(d, 9), 0xCBF43926u);
+    assert_int_equal(bsp_file_checksum(d, 12), 0x5D34EB96u);
+    assert_int_equal(bsp_file_checksum(d, 14), 0x5D34EB96u);
+    assert_int_equal(bsp_file_checksum(d, 16), 0x5D34EB96u);
+    assert_int_equal(bsp_file_checksum(d, 19), 0x8E2EA0EAu);
+}
+
 /* A model without submodels or without hulls has no entry grids; the
  * point hull is hull 0 only when all six of its box's bounds are zero,
  * else the zero box's hull found by size, or NULL; bsp_model_hull_for_box
@@ -2117,6 +2241,9 @@ int main(void)
         cmocka_unit_test(test_random_trees_round_trip),
         cmocka_unit_test(test_alloc_size_overflow),
         cmocka_unit_test(test_point_hull_and_empty_layouts),
+        cmocka_unit_test(test_checksum_skips_its_field),
+        cmocka_unit_test(test_load_message_names_the_path),
+        cmocka_unit_test(test_one_leaf_round_trip_and_save_nomem),
     };
     return cmocka_run_group_tests_name("model", tests, NULL, NULL);
 }
