@@ -35,6 +35,7 @@ typedef struct bsp_compile_options {
     float hull_maxs[BSP_MAX_HULLS][3];
     uint32_t seed;                   /* splitter sampling; same seed, same tree */
     int splitter_samples;            /* candidates scored per node; 0 = all */
+    int splitter;                    /* BSP_SPLITTER_*: how a node's splitting plane is chosen */
     int verbose;                     /* warnings to the bsp_set_log callback */
     int store_entities;              /* keep the entity list in the model (default 1) */
     int store_faces;                 /* keep the visible faces in the model (default 1) */
@@ -54,6 +55,19 @@ typedef struct bsp_compile_options {
 #define BSP_CONTENTS_RULE_ERICW 0
 /// The last side decides, as id's qbsp (the compiler Quake shipped with).
 #define BSP_CONTENTS_RULE_ID 1
+
+/// Each node's plane is the candidate of least expected walk cost: one
+/// plane test plus, per side, the side's share of the region's surface
+/// area times the open brush fragments there (the surface-area heuristic
+/// of Havran's thesis, 2000, and of Ize, Wald and Parker's general BSPs,
+/// 2008). A query's walk visits a region about as often as its area says,
+/// so large empty regions end up near the root; the default.
+#define BSP_SPLITTER_SAH 0
+/// The splitter of earlier versions: fewest fragments cut, balanced
+/// fragment counts, open sides on the plane finished (the BSP FAQ 1.22).
+/// Kept for comparison and for levels where it measures better (see
+/// README: it gives fewer nodes, the cost model fewer visited ones).
+#define BSP_SPLITTER_BALANCE 1
 
 /// Point hull, Quake's player hull (-16,-16,-24)..(16,16,32) and Quake's
 /// large hull (-32,-32,-24)..(32,32,64).

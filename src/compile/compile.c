@@ -48,12 +48,14 @@ typedef struct bsp_work {
     int32_t parent; /* node whose child slot this item fills, -1 the root */
     int side;
     int floor;      /* contents already filling the whole region */
+    double box[6];  /* bounds of the region (mins, maxs), clipped to the fragments' at the root */
 } bsp_work;
 
 typedef struct bsp_builder {
     const bsp_plane_pool *pool;
     uint64_t rng;
     int samples;
+    int splitter;     /* BSP_SPLITTER_* */
     uint32_t stamp;
     uint32_t *mark;   /* [pairs] stamp of the last node that listed the pair */
     int32_t *facing;  /* [pairs] unused fragment sides on the pair */
@@ -232,6 +234,98 @@ static void bsp_score_boxes(const bsp_dplane *p, const double *boxes, size_t str
     *back = nb;
 }
 
+/* ---- the cost model (BSP_SPLITTER_SAH) ------------------------------------------ */
+
+/* Surface-area heuristic, as Havran's thesis (2000, ch. 4) states it for
+ * kd-trees and Ize, Wald and Parker ("Ray Tracing with the BSP Tree",
+ * 2008) for general planes: a walk that reaches a region crosses a child
+ * with probability about area(child) / area(region), so a plane costs
+ * one test plus, per side, that ratio times the estimated cost below it.
+ * Here a region's estimated cost is its open fragments (the ones with a
+ * side still to become a splitter); fragments with none cost nothing more,
+ * and a cut one is counted on both sides. There is no early termination:
+ * a solid-leaf tree must resolve every open side, so the model only
+ * chooses the order, and planes that cut off large empty or fully solid
+ * parts of a region come first. Regions are approximated by boxes: the
+ * root's is the fragments' bounds, a child's the tight bounds of the
+ * parent box's part on its side (exact for axial planes). Non-axial
+ * planes cost BSP_SAH_NONAXIAL_COST tests (the walks' axial fast path). */
+#define BSP_SAH_NONAXIAL_COST 1.1
+
+/* Bounds of the fragments, mins then maxs (all zero for none). */
+static void bsp_frags_bounds(bsp_brush *const *frags, size_t n, double box[6])
+{
+    for (int k = 0; k < 3; k++) {
+        box[k] = n ? frags[0]->mins[k] : 0;
+        box[3 + k] = n ? frags[0]->maxs[k] : 0;
+        for (size_t i = 1; i < n; i++) {
+            box[k] = fmin(box[k], frags[i]->mins[k]);
+            box[3 + k] = fmax(box[3 + k], frags[i]->maxs[k]);
+        }
+    }
+}
+
+/* Surface area; an empty (inverted) box has none. */
+static double bsp_box_area(const double box[6])
+{
+    double d[3];
+    for (int k = 0; k < 3; k++)
+        d[k] = fmax(box[3 + k] - box[k], 0.0);
+    return 2.0 * (d[0] * d[1] + d[1] * d[2] + d[2] * d[0]);
+}
+
+/* Tight bounds of the part of box `in` in front of p (side 0) or behind
+ * it (side 1): the kept corners and the crossings of the box's edges. An
+ * empty part gives an inverted box. */
+static void bsp_box_clip(const double in[6], const bsp_dplane *p, int side, double out[6])
+{
+    memcpy(out, in, 6 * sizeof *out);
+    for (int k = 0; k < 3; k++)
+        if (in[k] > in[3 + k])
+            return;
+    int type = bsp_plane_type(p);
+    if (type < 3) {
+        /* Pair planes are canonical: an axial one points along +axis. */
+        if (side == 0)
+            out[type] = fmax(in[type], p->dist);
+        else
+            out[3 + type] = fmin(in[3 + type], p->dist);
+        return;
+    }
+    double corner[8][3], d[8];
+    for (int i = 0; i < 8; i++) {
+        d[i] = -p->dist;
+        for (int k = 0; k < 3; k++) {
+            corner[i][k] = in[(i >> k & 1) ? 3 + k : k];
+            d[i] += p->normal[k] * corner[i][k];
+        }
+        if (side)
+            d[i] = -d[i];
+    }
+    for (int k = 0; k < 3; k++) {
+        out[k] = INFINITY;
+        out[3 + k] = -INFINITY;
+    }
+    for (int i = 0; i < 8; i++) {
+        if (d[i] >= 0)
+            for (int k = 0; k < 3; k++) {
+                out[k] = fmin(out[k], corner[i][k]);
+                out[3 + k] = fmax(out[3 + k], corner[i][k]);
+            }
+        for (int bit = 1; bit < 8; bit <<= 1) {
+            int j = i | bit;
+            if (j == i || (d[i] > 0) == (d[j] > 0) || d[i] == 0 || d[j] == 0)
+                continue;
+            double t = d[i] / (d[i] - d[j]);
+            for (int k = 0; k < 3; k++) {
+                double x = corner[i][k] + t * (corner[j][k] - corner[i][k]);
+                out[k] = fmin(out[k], x);
+                out[3 + k] = fmax(out[3 + k], x);
+            }
+        }
+    }
+}
+
 /* The plane pair (index / 2) to split the item by. The item has at least
  * one fragment with an unused side. */
 static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
@@ -309,8 +403,12 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
         }
     }
     size_t score_tests = 0;
-    long best_cost = 0;
+    double best_cost = 0;
     int32_t best = -1;
+    double area = bsp_box_area(w->box);
+    /* A region with no area left (a sliver the thick plane kept) has no
+     * probabilities to weigh: the balance rule decides there. */
+    int sah = bl->splitter == BSP_SPLITTER_SAH && area > 0;
     for (size_t c = 0; c < n; c++) {
         int32_t pair = bl->cands[c];
         const bsp_dplane *p = &bl->pool->planes[2 * (size_t)pair];
@@ -348,9 +446,20 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
             if (cut[k] < 0)
                 cut[k] = 0; /* flat fragments counted on both sides */
         }
-        long imbalance = labs(front[0] + front[1] - back[0] - back[1]);
-        long cost = BSP_SPLIT_COST * cut[0] + BSP_IDLE_SPLIT_COST * cut[1] + BSP_BALANCE_COST * imbalance -
-                    BSP_FACING_GAIN * (long)bl->facing[pair] + (type < 3 ? 0 : BSP_NONAXIAL_COST);
+        double cost;
+        if (sah) {
+            double part[2][6];
+            bsp_box_clip(w->box, p, 0, part[0]);
+            bsp_box_clip(w->box, p, 1, part[1]);
+            cost = (type < 3 ? 1.0 : BSP_SAH_NONAXIAL_COST) +
+                   (bsp_box_area(part[0]) * (double)(front[0] + cut[0]) +
+                    bsp_box_area(part[1]) * (double)(back[0] + cut[0])) / area;
+        } else {
+            long imbalance = labs(front[0] + front[1] - back[0] - back[1]);
+            cost = (double)(BSP_SPLIT_COST * cut[0] + BSP_IDLE_SPLIT_COST * cut[1] +
+                            BSP_BALANCE_COST * imbalance - BSP_FACING_GAIN * (long)bl->facing[pair] +
+                            (type < 3 ? 0 : BSP_NONAXIAL_COST));
+        }
         if (best < 0 || cost < best_cost) {
             best = pair;
             best_cost = cost;
@@ -841,7 +950,7 @@ void bsp_tree_free(bsp_tree *t)
 }
 
 int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool *pool,
-                   uint64_t seed, int samples, bsp_tree *out)
+                   uint64_t seed, int samples, int splitter, bsp_tree *out)
 {
     memset(out, 0, sizeof *out);
     out->root = BSP_CONTENTS_EMPTY;
@@ -850,6 +959,7 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
     bl.pool = pool;
     bl.rng = seed;
     bl.samples = samples;
+    bl.splitter = splitter;
     bl.tree = out;
     int status = BSP_ERR_NOMEM;
     size_t pairs = pool->num_planes / 2;
@@ -879,6 +989,7 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
         bsp_free_frags(frags, num_brushes);
         goto done;
     }
+    bsp_frags_bounds(frags, num_brushes, bl.stack[0].box);
 
     while (bl.sp) {
         bsp_work w = bl.stack[--bl.sp];
@@ -924,6 +1035,9 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
             bsp_free_frags(w.frags, w.num);
             goto done;
         }
+        /* The two new items are on top, the front one last. */
+        for (int side = 0; side < 2; side++)
+            bsp_box_clip(w.box, &pool->planes[2 * (size_t)pair], side, bl.stack[bl.sp - 1 - side].box);
     }
     status = bsp_tree_collapse(&bl);
 
@@ -972,6 +1086,7 @@ bsp_compile_options bsp_default_compile_options(void)
     memcpy(o.hull_maxs[2], x2, sizeof x2);
     o.seed = 0;
     o.splitter_samples = 0;
+    o.splitter = BSP_SPLITTER_BALANCE;
     o.verbose = 0;
     o.contents_rule = BSP_CONTENTS_RULE_ERICW;
     o.store_entities = 1;
@@ -987,6 +1102,9 @@ int bsp_compile_check_options(const bsp_compile_options *opt, bsp_error *err)
                         BSP_MAX_HULLS);
     if (opt->splitter_samples < 0)
         return bsp_fail(err, BSP_ERR_RANGE, 0, "splitter_samples %d is negative", opt->splitter_samples);
+    if (opt->splitter != BSP_SPLITTER_SAH && opt->splitter != BSP_SPLITTER_BALANCE)
+        return bsp_fail(err, BSP_ERR_RANGE, 0, "splitter %d is neither BSP_SPLITTER_SAH (%d) nor _BALANCE (%d)",
+                        opt->splitter, BSP_SPLITTER_SAH, BSP_SPLITTER_BALANCE);
     if (opt->contents_rule != BSP_CONTENTS_RULE_ERICW && opt->contents_rule != BSP_CONTENTS_RULE_ID)
         return bsp_fail(err, BSP_ERR_RANGE, 0, "contents_rule %d is neither BSP_CONTENTS_RULE_ERICW (%d) nor _ID (%d)",
                         opt->contents_rule, BSP_CONTENTS_RULE_ERICW, BSP_CONTENTS_RULE_ID);
@@ -1321,7 +1439,7 @@ static int bsp_trees_hull(bsp_trees_work *w, int s, int h, bsp_error *err)
     }
     uint64_t seed = (uint64_t)opt->seed * 0x100000001B3ull + (uint64_t)(s * opt->num_hulls + h);
     const bsp_tree *t = &out->trees[s * opt->num_hulls + h];
-    if (bsp_tree_build(w->list, n, &out->pool, seed, opt->splitter_samples,
+    if (bsp_tree_build(w->list, n, &out->pool, seed, opt->splitter_samples, opt->splitter,
                        &out->trees[s * opt->num_hulls + h]) != BSP_OK)
         return BSP_ERR_NOMEM;
     /* A model holds no hull deeper than the run-time walks' explicit

@@ -33,11 +33,12 @@ typedef struct bsp_tree {
 /* Builds the solid-leaf tree of `brushes`, whose `contents` must already
  * be the hull's (BSP_CONTENTS_SOLID ... SKY, never EMPTY or CLIP). Takes
  * ownership: every brush is freed, also on failure. Splitters are chosen
- * among the fragments' unused sides by bsp_tree_score; samples > 0 scores
- * only that many candidates per node, drawn with `seed`. Returns BSP_OK or
+ * among the fragments' unused sides, by the rule `splitter` names
+ * (BSP_SPLITTER_*); samples > 0 scores only that many candidates per node,
+ * drawn with `seed`. Returns BSP_OK or
  * BSP_ERR_NOMEM (out is then empty). */
 int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool *pool,
-                   uint64_t seed, int samples, bsp_tree *out);
+                   uint64_t seed, int samples, int splitter, bsp_tree *out);
 void bsp_tree_free(bsp_tree *t);
 /* Contents at p by walking the tree (points on a plane go to the front). */
 int bsp_tree_contents(const bsp_tree *t, const bsp_dplane *planes, const double p[3]);

@@ -3,10 +3,15 @@
  * the grid's own figures (for sweeps, which start at the root, the nodes
  * they would visit from the grid's cell); for sweeps also the nodes above
  * the first plane that separates the ends, which bsp_trace_line_many walks
- * in its lanes, and how many segments lie in one leaf. Prints name=value
- * lines.
+ * in its lanes, and how many segments lie in one leaf. Then the two
+ * splitters (BSP_SPLITTER_SAH, _BALANCE) side by side on the levels of
+ * bench_trace and the rival bench (E1M1, gen3000, terrain): compile time,
+ * per hull nodes, deepest and mean leaf depth, and the point hull's
+ * visited nodes per query kind (names counts_split_LEVEL_SPLITTER_*).
+ * Prints name=value lines.
  *
  *   bench_counts                 the counts, on E1M1 and a generated level
+ *   bench_counts --splitters     only the splitter comparison
  *   bench_counts --save DIR      compiles both and writes DIR/e1m1.bsph,
  *                                DIR/gen3000.bsph
  *   bench_counts --loop KIND FILE GRID
@@ -32,6 +37,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #define BENCH_COUNTS_POINTS 100000
 #define BENCH_COUNTS_SWEEPS 20000
@@ -324,13 +330,125 @@ static int bench_counts_run_loop(const char *kind_name, const char *path, int gr
     return status;
 }
 
+/* ---- the two splitters ------------------------------------------------------------ */
+
+/* Nodes, deepest leaf and mean depth of the leaf slots of each hull
+ * (nodes are in preorder, so a parent's depth is known before its
+ * children's). */
+static int bench_counts_tree_stats(const bsp_model *m, const char *name)
+{
+    uint32_t *depth = malloc(sizeof *depth * (m->num_nodes ? m->num_nodes : 1));
+    if (!depth)
+        return 1;
+    long total = 0;
+    for (uint32_t k = 0; k < m->num_hulls; k++) {
+        const bsp_hull *h = bsp_model_hull(m, 0, (int)k);
+        long nodes = 0, leaves = 0;
+        double sum = 0;
+        uint32_t deepest = 0;
+        if (h->root >= 0) {
+            int32_t end = h->root + 1;
+            depth[h->root] = 1;
+            for (int32_t i = h->root; i < end; i++) {
+                nodes++;
+                for (int c = 0; c < 2; c++) {
+                    int32_t v = m->nodes[i].child[c];
+                    if (v >= 0) {
+                        depth[v] = depth[i] + 1;
+                        end = v + 1 > end ? v + 1 : end;
+                    } else {
+                        leaves++;
+                        sum += depth[i];
+                        deepest = depth[i] > deepest ? depth[i] : deepest;
+                    }
+                }
+            }
+        }
+        total += nodes;
+        printf("counts_split_%s_hull%u_nodes=%ld nodes\n", name, k, nodes);
+        printf("counts_split_%s_hull%u_depth=%u nodes\n", name, k, deepest);
+        printf("counts_split_%s_hull%u_mean_leaf_depth=%.2f nodes\n", name, k, leaves ? sum / (double)leaves : 0.0);
+    }
+    printf("counts_split_%s_nodes=%ld nodes\n", name, total);
+    free(depth);
+    return 0;
+}
+
+static double bench_counts_wall(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The levels of bench_trace.c and rival.cpp (same generators, seeds and
+ * options), each compiled with both splitters. */
+static int bench_counts_splitters(void)
+{
+    static const char *const levels[3] = {"e1m1", "gen3000", "terrain"};
+    static const char *const splitters[2] = {"sah", "balance"};
+    for (int l = 0; l < 3; l++) {
+        size_t len = 0;
+        char *text;
+        if (l == 0) {
+            text = bsp_test_read_file("data/e1m1.map", &len);
+        } else if (l == 1) {
+            bsp_levelgen_options o = bsp_levelgen_defaults();
+            o.num_brushes = 3000;
+            o.extent = 4096;
+            o.num_entities = 0;
+            text = bsp_levelgen(2024, &o, &len);
+        } else {
+            bsp_terrain_options to = bsp_terrain_defaults();
+            to.cells = 32;
+            to.num_walls = 12;
+            to.num_wedges = 8;
+            text = bsp_levelgen_terrain(4646, &to, &len);
+        }
+        if (!text)
+            return 1;
+        for (int s = 0; s < 2; s++) {
+            bsp_compile_options o = bsp_default_compile_options();
+            o.splitter = s == 0 ? BSP_SPLITTER_SAH : BSP_SPLITTER_BALANCE;
+            o.store_faces = 0;
+            bsp_error err;
+            double t0 = bench_counts_wall();
+            bsp_model *m = bsp_compile_map(text, len, &o, &err);
+            double t1 = bench_counts_wall();
+            if (!m) {
+                fprintf(stderr, "bench_counts: %s: %s\n", levels[l], err.message);
+                free(text);
+                return 1;
+            }
+            char name[64];
+            snprintf(name, sizeof name, "%s_%s", levels[l], splitters[s]);
+            printf("counts_split_%s_compile=%.3f s\n", name, t1 - t0);
+            int status = bench_counts_tree_stats(m, name);
+            if (status == 0) {
+                char full[80];
+                snprintf(full, sizeof full, "split_%s", name);
+                bench_counts_report(m, full);
+            }
+            bsp_model_free(m);
+            if (status) {
+                free(text);
+                return 1;
+            }
+        }
+        free(text);
+    }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc == 5 && strcmp(argv[1], "--loop") == 0)
         return bench_counts_run_loop(argv[2], argv[3], atoi(argv[4]));
+    if (argc == 2 && strcmp(argv[1], "--splitters") == 0)
+        return bench_counts_splitters();
     int save = argc == 3 && strcmp(argv[1], "--save") == 0;
     if (argc != 1 && !save) {
-        fprintf(stderr, "usage: bench_counts [--save DIR | --loop contents|short|long FILE 0|1]\n");
+        fprintf(stderr, "usage: bench_counts [--splitters | --save DIR | --loop contents|short|long FILE 0|1]\n");
         return 2;
     }
     for (int l = 0; l < 2; l++) {
@@ -352,5 +470,5 @@ int main(int argc, char **argv)
         if (status != BSP_OK)
             return 1;
     }
-    return 0;
+    return save ? 0 : bench_counts_splitters();
 }
