@@ -6,6 +6,7 @@
 #   make check      the suite under ASan + UBSan (build-san/)
 #   make bench      benchmarks, name=value lines (with Embree and Bullet when present)
 #   make bench-chart   tests/bench/chart.png for the README, from one make bench run (gnuplot)
+#   make bench-splitters  the cost splitter beside the balance splitter (counts, bench, rival)
 #   make bench-counts  per-query instructions, cache misses, branch misses (callgrind)
 #   make bench-deps libembree-dev and libbullet-dev for the rival bench
 #   make fuzz       libFuzzer targets, bounded time (FUZZ_SECONDS each)
@@ -67,7 +68,7 @@ COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all deps-pk3 test test-demo test-levels check bench bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
+.PHONY: all deps-pk3 test test-demo test-levels check bench bench-splitters bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
@@ -232,6 +233,20 @@ bench: all $(BENCH_BIN)
 	@if $(MAKE) -s --no-print-directory bench-deps 2>/dev/null && command -v $(CXX) >/dev/null; then \
 	  $(MAKE) --no-print-directory $(RIVAL_BIN) && (cd tests && ../$(RIVAL_BIN)); \
 	else echo "skipping rival bench: install libembree-dev libbullet-dev"; fi
+
+# The two splitters (bsp_compile_options.splitter) on the same benchmarks:
+# bench_counts' side-by-side counts (counts_split_*), then bench_query,
+# bench_trace and the rival bench once per splitter (BSP_SPLITTER=balance,
+# sah), one right after the other, each line prefixed by the splitter.
+SPLIT_BENCH = bench_query bench_trace
+
+bench-splitters: all $(BENCH_BIN)
+	@(cd tests && ../$(BUILD)/bench/bench_counts --splitters) || exit 1
+	@rival=$$($(MAKE) -s --no-print-directory bench-deps 2>/dev/null && command -v $(CXX) >/dev/null \
+	  && $(MAKE) -s --no-print-directory $(RIVAL_BIN) >/dev/null && echo rival); \
+	for b in $(SPLIT_BENCH) $$rival; do for s in balance sah; do \
+	  (cd tests && BSP_SPLITTER=$$s ../$(BUILD)/bench/$$b | sed "s/^/$${s}_/") || exit 1; \
+	done; done
 
 # The README's chart: one make bench run saved to BENCH_OUT (made when
 # missing); per level and query kind the rates picked from its lines in

@@ -896,6 +896,19 @@ static void test_io_failures(void **state)
     assert_non_null(strstr(err, "bsphull: compile: --contents-rule needs ericw or id\n"));
     free(out);
     free(err);
+    assert_int_equal(run("compile data/room.map -o x --splitter kd", NULL, &out, &err), 2);
+    assert_non_null(strstr(err, "bsphull: compile: --splitter needs sah or balance\n"));
+    free(out);
+    free(err);
+    /* The room's trees: 28 + 37 + 37 nodes by the balance rule, 64 + 69 + 69 by the cost model. */
+    const char *const splitters[2][2] = {{"balance", " nodes 102 "}, {"sah", " nodes 202 "}};
+    for (int i = 0; i < 2; i++) {
+        snprintf(cmd, sizeof cmd, "compile data/room.map -o %s/split.bsph --splitter %s", tmpdir, splitters[i][0]);
+        assert_int_equal(run(cmd, NULL, &out, &err), 0);
+        assert_non_null(strstr(out, splitters[i][1]));
+        free(out);
+        free(err);
+    }
     assert_int_equal(run("compile data/room.bsp -o x --hull -8,-8,-8:8,8,8", NULL, &out, &err), 2);
     assert_non_null(strstr(err, "bsphull: compile: data/room.bsp is a compiled Quake level: its hulls are the "
                                 "file's, --hull does not apply\n"));

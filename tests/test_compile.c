@@ -223,6 +223,7 @@ static void test_default_options(void **state)
         }
     assert_int_equal(o.seed, 0);
     assert_int_equal(o.splitter_samples, 0);
+    assert_int_equal(o.splitter, BSP_SPLITTER_SAH);
     assert_int_equal(o.verbose, 0);
     assert_int_equal(bsp_compile_check_options(&o, NULL), BSP_OK);
 }
@@ -271,6 +272,11 @@ static void test_bad_options_and_text(void **state)
     o = bsp_default_compile_options();
     o.splitter_samples = -1;
     bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "splitter_samples");
+    o = bsp_default_compile_options();
+    o.splitter = 2;
+    bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "splitter 2 is neither BSP_SPLITTER_SAH (0) nor _BALANCE (1)");
+    o.splitter = -1;
+    bsp_expect_error(box, len, &o, BSP_ERR_RANGE, 0, "splitter -1");
     /* Hulls past num_hulls are not looked at. */
     o = bsp_default_compile_options();
     o.num_hulls = 1;
@@ -603,13 +609,18 @@ static void test_random_levels_match_brute_force(void **state)
         size_t len;
         char *text = bsp_levelgen(seeds[i], &lo, &len);
         assert_non_null(text);
-        bsp_compile_options o = bsp_default_compile_options();
-        bsp_check_stats st = bsp_check_level("levelgen", text, len, &o, seeds[i], 2000);
-        total += st.points;
-        nonempty += st.nonempty;
+        /* Both splitters: different trees, the same solid. */
+        for (int splitter = BSP_SPLITTER_SAH; splitter <= BSP_SPLITTER_BALANCE; splitter++) {
+            bsp_compile_options o = bsp_default_compile_options();
+            o.splitter = splitter;
+            bsp_check_stats st = bsp_check_level(splitter == BSP_SPLITTER_SAH ? "levelgen sah" : "levelgen balance",
+                                                 text, len, &o, seeds[i], 2000);
+            total += st.points;
+            nonempty += st.nonempty;
+        }
         free(text);
     }
-    assert_true(total > 15000);
+    assert_true(total > 30000);
     assert_true(nonempty > total / 5);
 }
 
@@ -647,8 +658,11 @@ static void test_data_levels_match_brute_force(void **state)
     for (size_t i = 0; i < sizeof files / sizeof *files; i++) {
         size_t len;
         char *text = bsp_read(files[i], &len);
-        bsp_compile_options o = bsp_default_compile_options();
-        bsp_check_level(files[i], text, len, &o, 1000 + i, 3000);
+        for (int splitter = BSP_SPLITTER_SAH; splitter <= BSP_SPLITTER_BALANCE; splitter++) {
+            bsp_compile_options o = bsp_default_compile_options();
+            o.splitter = splitter;
+            bsp_check_level(files[i], text, len, &o, 1000 + i, 3000);
+        }
         free(text);
     }
 }

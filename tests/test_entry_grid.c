@@ -198,7 +198,9 @@ static void test_grid_flat_level(void **state)
     bsp_model_free(m);
 }
 
-/* A small level's hulls get no grid: it would cost more than it saves. */
+/* A small level's hulls get no grid: it would cost more than it saves.
+ * The room's balance-splitter tree (28, 37, 37 nodes) is below the grid's
+ * 64-node threshold in every hull; the cost splitter's (64, 69, 69) is not. */
 static void test_grid_none_for_small_models(void **state)
 {
     (void)state;
@@ -206,7 +208,9 @@ static void test_grid_none_for_small_models(void **state)
     char *text = bsp_test_read_file("data/room.map", &len);
     assert_non_null(text);
     bsp_error err;
-    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    bsp_compile_options o = bsp_default_compile_options();
+    o.splitter = BSP_SPLITTER_BALANCE;
+    bsp_model *m = bsp_compile_map(text, len, &o, &err);
     free(text);
     assert_non_null(m);
     assert_true(m->num_nodes < 64 * m->num_hulls);

@@ -252,6 +252,16 @@ static void bsp_score_boxes(const bsp_dplane *p, const double *boxes, size_t str
  * planes cost BSP_SAH_NONAXIAL_COST tests (the walks' axial fast path). */
 #define BSP_SAH_NONAXIAL_COST 1.1
 
+static double bsp_min(double a, double b)
+{
+    return a < b ? a : b;
+}
+
+static double bsp_max(double a, double b)
+{
+    return a > b ? a : b;
+}
+
 /* Bounds of the fragments, mins then maxs (all zero for none). */
 static void bsp_frags_bounds(bsp_brush *const *frags, size_t n, double box[6])
 {
@@ -259,8 +269,8 @@ static void bsp_frags_bounds(bsp_brush *const *frags, size_t n, double box[6])
         box[k] = n ? frags[0]->mins[k] : 0;
         box[3 + k] = n ? frags[0]->maxs[k] : 0;
         for (size_t i = 1; i < n; i++) {
-            box[k] = fmin(box[k], frags[i]->mins[k]);
-            box[3 + k] = fmax(box[3 + k], frags[i]->maxs[k]);
+            box[k] = bsp_min(box[k], frags[i]->mins[k]);
+            box[3 + k] = bsp_max(box[3 + k], frags[i]->maxs[k]);
         }
     }
 }
@@ -270,26 +280,25 @@ static double bsp_box_area(const double box[6])
 {
     double d[3];
     for (int k = 0; k < 3; k++)
-        d[k] = fmax(box[3 + k] - box[k], 0.0);
+        d[k] = bsp_max(box[3 + k] - box[k], 0.0);
     return 2.0 * (d[0] * d[1] + d[1] * d[2] + d[2] * d[0]);
 }
 
-/* Tight bounds of the part of box `in` in front of p (side 0) or behind
- * it (side 1): the kept corners and the crossings of the box's edges. An
- * empty part gives an inverted box. */
-static void bsp_box_clip(const double in[6], const bsp_dplane *p, int side, double out[6])
+/* Tight bounds of the parts of box `in` in front of p (out[0]) and behind
+ * it (out[1]), p of axial type `type` or BSP_PLANE_ANY: each part's
+ * corners and the crossings of the box's edges. An empty part gives an
+ * inverted box. */
+static void bsp_box_split(const double in[6], const bsp_dplane *p, int type, double out[2][6])
 {
-    memcpy(out, in, 6 * sizeof *out);
+    memcpy(out[0], in, 6 * sizeof *in);
+    memcpy(out[1], in, 6 * sizeof *in);
     for (int k = 0; k < 3; k++)
         if (in[k] > in[3 + k])
             return;
-    int type = bsp_plane_type(p);
     if (type < 3) {
         /* Pair planes are canonical: an axial one points along +axis. */
-        if (side == 0)
-            out[type] = fmax(in[type], p->dist);
-        else
-            out[3 + type] = fmin(in[3 + type], p->dist);
+        out[0][type] = bsp_max(in[type], p->dist);
+        out[1][3 + type] = bsp_min(in[3 + type], p->dist);
         return;
     }
     double corner[8][3], d[8];
@@ -299,28 +308,32 @@ static void bsp_box_clip(const double in[6], const bsp_dplane *p, int side, doub
             corner[i][k] = in[(i >> k & 1) ? 3 + k : k];
             d[i] += p->normal[k] * corner[i][k];
         }
-        if (side)
-            d[i] = -d[i];
     }
-    for (int k = 0; k < 3; k++) {
-        out[k] = INFINITY;
-        out[3 + k] = -INFINITY;
-    }
+    for (int side = 0; side < 2; side++)
+        for (int k = 0; k < 3; k++) {
+            out[side][k] = INFINITY;
+            out[side][3 + k] = -INFINITY;
+        }
     for (int i = 0; i < 8; i++) {
-        if (d[i] >= 0)
+        for (int side = 0; side < 2; side++) {
+            if (side ? d[i] > 0 : d[i] < 0)
+                continue;
             for (int k = 0; k < 3; k++) {
-                out[k] = fmin(out[k], corner[i][k]);
-                out[3 + k] = fmax(out[3 + k], corner[i][k]);
+                out[side][k] = bsp_min(out[side][k], corner[i][k]);
+                out[side][3 + k] = bsp_max(out[side][3 + k], corner[i][k]);
             }
+        }
         for (int bit = 1; bit < 8; bit <<= 1) {
             int j = i | bit;
-            if (j == i || (d[i] > 0) == (d[j] > 0) || d[i] == 0 || d[j] == 0)
+            if (j == i || !((d[i] > 0 && d[j] < 0) || (d[i] < 0 && d[j] > 0)))
                 continue;
             double t = d[i] / (d[i] - d[j]);
             for (int k = 0; k < 3; k++) {
                 double x = corner[i][k] + t * (corner[j][k] - corner[i][k]);
-                out[k] = fmin(out[k], x);
-                out[3 + k] = fmax(out[3 + k], x);
+                for (int side = 0; side < 2; side++) {
+                    out[side][k] = bsp_min(out[side][k], x);
+                    out[side][3 + k] = bsp_max(out[side][3 + k], x);
+                }
             }
         }
     }
@@ -449,8 +462,7 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
         double cost;
         if (sah) {
             double part[2][6];
-            bsp_box_clip(w->box, p, 0, part[0]);
-            bsp_box_clip(w->box, p, 1, part[1]);
+            bsp_box_split(w->box, p, type, part);
             cost = (type < 3 ? 1.0 : BSP_SAH_NONAXIAL_COST) +
                    (bsp_box_area(part[0]) * (double)(front[0] + cut[0]) +
                     bsp_box_area(part[1]) * (double)(back[0] + cut[0])) / area;
@@ -1036,8 +1048,11 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
             goto done;
         }
         /* The two new items are on top, the front one last. */
+        const bsp_dplane *split = &pool->planes[2 * (size_t)pair];
+        double part[2][6];
+        bsp_box_split(w.box, split, bsp_plane_type(split), part);
         for (int side = 0; side < 2; side++)
-            bsp_box_clip(w.box, &pool->planes[2 * (size_t)pair], side, bl.stack[bl.sp - 1 - side].box);
+            memcpy(bl.stack[bl.sp - 1 - side].box, part[side], sizeof part[side]);
     }
     status = bsp_tree_collapse(&bl);
 
@@ -1086,7 +1101,7 @@ bsp_compile_options bsp_default_compile_options(void)
     memcpy(o.hull_maxs[2], x2, sizeof x2);
     o.seed = 0;
     o.splitter_samples = 0;
-    o.splitter = BSP_SPLITTER_BALANCE;
+    o.splitter = BSP_SPLITTER_SAH;
     o.verbose = 0;
     o.contents_rule = BSP_CONTENTS_RULE_ERICW;
     o.store_entities = 1;

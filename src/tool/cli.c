@@ -3,7 +3,7 @@
  *
  *   bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]...
  *                   [--seed N] [--contents-rule ericw|id] [--verbose] [--no-faces] [--no-entities]
- *                   [--no-brushes]
+ *                   [--no-brushes] [--splitter sah|balance]
  *                   [--axial-bevels-only]   (for comparison: no edge bevels)
  *                   [--no-patches] [--patch-tolerance T]
  *   bsphull import LEVEL.bsp -o OUT.bsph
@@ -52,7 +52,9 @@ static const char bsp_cli_usage_text[] =
     "usage:\n"
     "  bsphull compile IN.map -o OUT.bsph [--hull MINX,MINY,MINZ:MAXX,MAXY,MAXZ]... [--seed N] [--verbose]\n"
     "                  [--no-faces] [--no-entities] [--no-brushes] [--contents-rule ericw|id]\n"
-    "                  [--axial-bevels-only]\n"
+    "                  [--axial-bevels-only] [--splitter sah|balance]\n"
+    "      (--splitter: how node planes are chosen: sah, least expected walk cost (default);\n"
+    "       balance, fewest cuts and balanced sides, the rule of earlier versions)\n"
     "      (--contents-rule: which side decides a brush whose sides disagree: ericw, the first\n"
     "       side not hint/hintskip (default); id, the last side)\n"
     "      default hulls: point; -16,-16,-24:16,16,32; -32,-32,-24:32,32,64\n"
@@ -291,6 +293,10 @@ static int bsp_cli_compile(const char *name, int argc, char **argv)
             if (++i >= argc || !bsp_cli_int(argv[i], 0, 4294967295LL, &seed))
                 return bsp_cli_usage("%s: --seed needs an integer 0..4294967295", name);
             opt.seed = (uint32_t)seed;
+        } else if (strcmp(a, "--splitter") == 0) {
+            if (++i >= argc || (strcmp(argv[i], "sah") != 0 && strcmp(argv[i], "balance") != 0))
+                return bsp_cli_usage("%s: --splitter needs sah or balance", name);
+            opt.splitter = strcmp(argv[i], "sah") == 0 ? BSP_SPLITTER_SAH : BSP_SPLITTER_BALANCE;
         } else if (strcmp(a, "--contents-rule") == 0) {
             if (++i >= argc || (strcmp(argv[i], "ericw") != 0 && strcmp(argv[i], "id") != 0))
                 return bsp_cli_usage("%s: --contents-rule needs ericw or id", name);

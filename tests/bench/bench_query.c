@@ -405,8 +405,10 @@ static int bench_load(const bench_level *lv)
 static int bench_level_run(bench_level *lv, float *pts, float *walk_pts, int *out, int *ref)
 {
     bsp_error err;
+    bsp_compile_options opt = bsp_default_compile_options();
+    opt.splitter = bsp_bench_splitter();
     double t0 = bench_now();
-    lv->model = bsp_compile_map(lv->text, lv->len, NULL, &err);
+    lv->model = bsp_compile_map(lv->text, lv->len, &opt, &err);
     double t1 = bench_now();
     if (!lv->model) {
         fprintf(stderr, "%s: compile failed: %s\n", lv->name, err.message);
@@ -417,6 +419,7 @@ static int bench_level_run(bench_level *lv, float *pts, float *walk_pts, int *ou
         fprintf(stderr, "%s: brute force could not read the level\n", lv->name);
         return 1;
     }
+    printf("%s_splitter=%s\n", lv->name, bsp_bench_splitter_name());
     printf("%s_compile_time=%.3f s\n", lv->name, t1 - t0);
     float mins[3], maxs[3];
     bsp_model_submodel_bounds(lv->model, 0, mins, maxs);

@@ -157,13 +157,16 @@ static int bsp_bench_level_load(bsp_bench_level *lv, const char *name, char *tex
     memset(lv, 0, sizeof *lv);
     lv->name = name;
     bsp_error err;
+    bsp_compile_options opt = bsp_default_compile_options();
+    opt.splitter = bsp_bench_splitter();
     double t0 = bsp_bench_wall();
-    lv->m = bsp_compile_map(text, len, NULL, &err);
+    lv->m = bsp_compile_map(text, len, &opt, &err);
     double t1 = bsp_bench_wall();
     if (!lv->m) {
         fprintf(stderr, "%s: compile failed: %s\n", name, err.message);
         return -1;
     }
+    printf("splitter_%s=%s\n", name, bsp_bench_splitter_name());
     printf("compile_%s=%.3f s\n", name, t1 - t0);
     bsp_sweep_set_init(&lv->point_brushes);
     bsp_sweep_set_init(&lv->box_brushes);

@@ -812,14 +812,17 @@ void bsp_rival_level_run(const char *name, const char *text, size_t len, bool wi
     bsp_error err;
     bsp_rival_level lv;
     lv.name = name;
+    bsp_compile_options opt = bsp_default_compile_options();
+    opt.splitter = bsp_bench_splitter();
     double t0 = bsp_rival_wall();
-    lv.m = bsp_compile_map(text, len, nullptr, &err);
+    lv.m = bsp_compile_map(text, len, &opt, &err);
     double t1 = bsp_rival_wall();
     if (!lv.m) {
         fprintf(stderr, "rival: %s compile failed: %s\n", name, err.message);
         return;
     }
     bsp_model_submodel_bounds(lv.m, 0, lv.mins, lv.maxs);
+    printf("%s_bsphull_splitter=%s\n", name, bsp_bench_splitter_name());
     printf("%s_bsphull_compile=%.3f s\n", name, t1 - t0);
     printf("%s_bsphull_model_bytes=%zu bytes\n", name, bsp_model_get_info(lv.m).bytes);
 

@@ -169,3 +169,14 @@ bsp_model *bsp_test_compile_levelgen(uint64_t seed, int num_brushes)
     free(text);
     return m;
 }
+
+int bsp_bench_splitter(void)
+{
+    const char *s = getenv("BSP_SPLITTER");
+    return s && strcmp(s, "balance") == 0 ? BSP_SPLITTER_BALANCE : BSP_SPLITTER_SAH;
+}
+
+const char *bsp_bench_splitter_name(void)
+{
+    return bsp_bench_splitter() == BSP_SPLITTER_BALANCE ? "balance" : "sah";
+}

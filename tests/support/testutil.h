@@ -32,6 +32,13 @@ void bsp_test_onto_plane(const float normal[3], float dist, bsp_test_rng *r, flo
 /* Whole file into a NUL-terminated buffer (free()); NULL if unreadable. */
 char *bsp_test_read_file(const char *path, size_t *len);
 
+/* For the benchmarks: BSP_SPLITTER_BALANCE when the environment's
+ * BSP_SPLITTER is "balance", else BSP_SPLITTER_SAH (the default), so that
+ * `make bench-splitters` runs the same benchmarks once per splitter. */
+int bsp_bench_splitter(void);
+/* Its name ("sah", "balance"). */
+const char *bsp_bench_splitter_name(void);
+
 /* The .map file at path compiled with the default options; NULL (the
  * reason printed) when it cannot be read or compiled. */
 bsp_model *bsp_test_compile_file(const char *path);
