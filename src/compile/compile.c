@@ -21,8 +21,9 @@
 
 /* ---- splitter choice --------------------------------------------------------- */
 
-/* Score weights (lower is better; FAQ 1.22 trades splitting against
- * balance): cutting a fragment that still has open sides costs
+/* Score weights of BSP_SPLITTER_BALANCE (lower is better; FAQ 1.22
+ * trades splitting against balance; the cost model BSP_SPLITTER_SAH is
+ * further down): cutting a fragment that still has open sides costs
  * BSP_SPLIT_COST (its open faces then need splitters on both sides), one
  * with none left BSP_IDLE_SPLIT_COST, each fragment of imbalance between
  * the sides BSP_BALANCE_COST, an open side lying on the candidate gains
