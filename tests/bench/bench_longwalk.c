@@ -36,7 +36,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifndef BENCH_LONG_SWEEPS
 #define BENCH_LONG_SWEEPS 2000
+#endif
 #define BENCH_LONG_MAX_PATH 128 /* half-spaces on a leaf's path, at most */
 #define BENCH_LONG_MAX_VERTS 96 /* of a face's polygon */
 #define BENCH_LONG_EPS 0.01     /* units: a vertex this close to a plane lies on it */
