@@ -571,9 +571,11 @@ BSP_API bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index);
 /// Counts and bytes of the world as of now.
 BSP_API bsp_world_info bsp_world_get_info(const bsp_world *w);
 /// Every pair of this frame's objects whose spheres overlap, each pair once,
-/// grouped by the leaf where they meet (leaves in the order this frame
-/// first reached them); within a leaf in insertion order, or for a leaf
-/// holding many objects slab by slab along its longest axis.
+/// grouped by the leaf where they meet (the lowest leaf id both reach;
+/// leaves in the order this frame first reached them); within a leaf in
+/// insertion order, or for a leaf holding more than 24 objects in sweep
+/// order along the axis its centers spread most (by the low end of each
+/// sphere's extent on it, ties in insertion order).
 BSP_API bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
 /// Ids of the objects whose spheres overlap the sphere (center, radius),
 /// each once, in the order of a front-first walk of the leaves it reaches.

@@ -792,10 +792,10 @@ static void test_memory_flat_across_frames(void **state)
             last_step = (size_t)f;
         }
         last = live;
-        /* info.bytes is the payload of the world's 11 blocks, each with a
+        /* info.bytes is the payload of the world's 10 blocks, each with a
          * 16-byte size header */
-        assert_int_equal(bsp_test_counter_live_blocks() - base_blocks, 11);
-        assert_int_equal(bsp_world_get_info(w).bytes + 16 * 11, live);
+        assert_int_equal(bsp_test_counter_live_blocks() - base_blocks, 10);
+        assert_int_equal(bsp_world_get_info(w).bytes + 16 * 10, live);
     }
     /* a handful of doublings, all early, then flat; at most 2x the first frame */
     if (steps > 3 || last_step >= WARM || last > 2 * first)

@@ -88,9 +88,9 @@ static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], uint
     if (!l || cap == 0)
         return 0;
     size_t n = 0;
-    const uint32_t *obj = &w->pool_objects[l->start];
+    const bsp_wsphere *ent = &w->pool_spheres[l->start];
     for (uint32_t i = 0; i < l->count; i++) {
-        uint32_t k = obj[i];
+        uint32_t k = ent[i].object;
         const bsp_wobject *o = &w->objects[k];
         if (o->home != slot)
             continue;

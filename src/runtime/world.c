@@ -263,7 +263,6 @@ void bsp_world_free(bsp_world *w)
     bsp_mem_free(w->objects);
     bsp_mem_free(w->refs);
     bsp_mem_free(w->pool_spheres);
-    bsp_mem_free(w->pool_objects);
     bsp_mem_free(w);
 }
 
@@ -327,16 +326,12 @@ static int bsp_world_pool_reserve(bsp_world *w, size_t need)
     if (!s)
         return -1;
     w->pool_spheres = s;
-    uint32_t *o = bsp_mem_realloc(w->pool_objects, cap * sizeof *o);
-    if (!o)
-        return -1; /* the larger sphere array is kept; pool_cap still fits both */
-    w->pool_objects = o;
     w->pool_cap = cap;
     return 0;
 }
 
-/* Appends object k to the leaf's block. */
-static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, uint32_t k, const bsp_wsphere *s)
+/* Appends an object's entry to the leaf's block. */
+static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, const bsp_wsphere *s)
 {
     bsp_wleaf *l = &w->leaves[slot];
     if (l->stamp != w->frame) {
@@ -367,15 +362,12 @@ static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, uint32_t k, const 
                 return -1;
             memcpy(&w->pool_spheres[w->pool_used], &w->pool_spheres[l->start],
                    l->count * sizeof *w->pool_spheres);
-            memcpy(&w->pool_objects[w->pool_used], &w->pool_objects[l->start],
-                   l->count * sizeof *w->pool_objects);
             l->start = (uint32_t)w->pool_used;
             w->pool_used += cap;
         }
         l->cap = cap;
     }
     w->pool_spheres[l->start + l->count] = *s;
-    w->pool_objects[l->start + l->count] = k;
     l->count++;
     return 0;
 }
@@ -488,10 +480,14 @@ static int bsp_world_id_reserve(bsp_world *w)
 static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float radius,
                             const float half[3], float round, uint32_t home, size_t first)
 {
-    uint32_t index = (uint32_t)w->num_objects;
-    bsp_wsphere sph = {{c[0], c[1], c[2]}, radius};
+    int box = half[0] != 0.0f || half[1] != 0.0f || half[2] != 0.0f;
+    uint32_t low = w->refs[first];
+    for (size_t i = first + 1; i < w->num_refs; i++)
+        low = w->refs[i] < low ? w->refs[i] : low;
+    bsp_wsphere sph = {{c[0], c[1], c[2]}, radius, (uint32_t)w->num_objects,
+                       low | (box ? BSP_WORLD_LOW_BOX : 0u)};
     for (size_t i = first; i < w->num_refs; i++) {
-        if (bsp_world_leaf_append(w, w->refs[i], index, &sph) == 0)
+        if (bsp_world_leaf_append(w, w->refs[i], &sph) == 0)
             continue;
         /* this object is the last entry of every leaf it reached so far;
          * a leaf left empty was first reached by it and reads as
@@ -505,6 +501,17 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
         }
         return -1;
     }
+    /* the leaves are linked in walk order (which decides the order of
+     * first reach); the list is kept ascending, for the pair loop's merge */
+    uint32_t *r = &w->refs[first];
+    size_t nr = w->num_refs - first;
+    for (size_t i = 1; i < nr; i++) {
+        uint32_t v = r[i];
+        size_t j = i;
+        for (; j > 0 && r[j - 1] > v; j--)
+            r[j] = r[j - 1];
+        r[j] = v;
+    }
     bsp_wobject *o = &w->objects[w->num_objects++];
     memcpy(o->center, c, sizeof o->center);
     o->radius = radius;
@@ -512,19 +519,17 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
     o->round = round;
     o->id = id;
     o->first_ref = (uint32_t)first;
-    o->num_refs = (uint32_t)(w->num_refs - first);
-    o->low_ref = w->refs[first];
-    for (size_t i = first + 1; i < w->num_refs; i++)
-        o->low_ref = w->refs[i] < o->low_ref ? w->refs[i] : o->low_ref;
+    o->num_refs = (uint32_t)nr;
+    o->low_ref = low;
     o->pad = 0;
     o->home = home;
     o->contents = bsp_world_slot_contents(w, home);
     o->flags = 0;
     if (o->contents == BSP_CONTENTS_SOLID)
         o->flags |= BSP_WORLD_OBJECT_IN_SOLID;
-    if (o->num_refs > 1)
+    if (nr > 1)
         o->flags |= BSP_WORLD_OBJECT_STRADDLES;
-    if (half[0] != 0.0f || half[1] != 0.0f || half[2] != 0.0f)
+    if (box)
         o->flags |= BSP_WORLD_OBJECT_BOX;
     bsp_world_id_put(w->ids, w->cap_ids, w->frame, id);
     return 0;
@@ -728,7 +733,7 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
                  w->num_slots * sizeof *w->leaves + w->num_leaves * sizeof *w->touched +
                  w->model->num_submodels * (sizeof *w->placements + sizeof *w->placed) +
                  w->cap_objects * sizeof *w->objects + w->cap_refs * sizeof *w->refs +
-                 w->pool_cap * (sizeof *w->pool_spheres + sizeof *w->pool_objects) +
+                 w->pool_cap * sizeof *w->pool_spheres +
                  w->cap_ids * sizeof *w->ids;
     return info;
 }
@@ -736,33 +741,39 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
 /* ---- pairs ---------------------------------------------------------------------- */
 
 /* A pair that shares several leaves is reported in the one with the
- * smallest slot: does a share a leaf below `slot` with b? Integer work over
- * the two reference lists only, so the choice cannot disagree with the
- * insertion walk. */
+ * smallest slot: is the smallest slot both reach below `slot`? A merge of
+ * the two ascending reference lists, integer work only, so the choice
+ * cannot disagree with the insertion walk. */
 static int bsp_world_share_lower_leaf(const bsp_world *w, const bsp_wobject *a, const bsp_wobject *b,
                                       uint32_t slot)
 {
-    const uint32_t *ra = &w->refs[a->first_ref], *rb = &w->refs[b->first_ref];
-    for (uint32_t i = 0; i < a->num_refs; i++) {
-        if (ra[i] >= slot)
-            continue;
-        for (uint32_t j = 0; j < b->num_refs; j++)
-            if (rb[j] == ra[i])
-                return 1;
+    const uint32_t *ra = &w->refs[a->first_ref], *ea = ra + a->num_refs;
+    const uint32_t *rb = &w->refs[b->first_ref], *eb = rb + b->num_refs;
+    while (ra < ea && rb < eb && *ra < slot && *rb < slot) {
+        if (*ra == *rb)
+            return 1;
+        if (*ra < *rb)
+            ra++;
+        else
+            rb++;
     }
     return 0;
 }
 
-/* A leaf with more objects than this is cut, on the stack, into slabs
- * along the axis its centers spread most, each slab as wide as the
- * largest sphere: overlapping spheres then lie in the same or neighbouring
- * slabs, and a counting sort by slab costs no comparisons. Fewer objects:
- * every pair, which measured faster. Above SLAB_MAX objects (the stack
- * room) also every pair. Open rooms of real levels are single leaves
- * holding hundreds. */
-#define BSP_WORLD_SLAB_MIN 32
-#define BSP_WORLD_SLAB_MAX 4096
-#define BSP_WORLD_SLABS 256
+/* A leaf with more objects than this is swept along the axis its centers
+ * spread most (sort and sweep, Baraff's "sweep and prune" on one axis):
+ * its entries sorted by the low end of their sphere's interval on that
+ * axis, each is tested against the following ones whose interval starts
+ * before its own ends, after a test on the two other axes. Up to that
+ * many, every pair, which measured faster. Above BSP_WORLD_SWEEP_MAX
+ * entries (the stack room) also every pair; open rooms of real levels are
+ * single leaves holding hundreds. */
+#define BSP_WORLD_SWEEP_MIN 24
+#define BSP_WORLD_SWEEP_MAX 4096
+/* Slack of the sweep's interval tests over the exact overlap test: the
+ * intervals' ends and the distance are rounded differently (up to a few
+ * ulps of 65536, 1/128 each) */
+#define BSP_WORLD_SWEEP_SLACK (4.0f * BSP_WORLD_MARGIN)
 
 typedef struct bsp_world_pair_sink {
     const bsp_world *w;
@@ -771,18 +782,23 @@ typedef struct bsp_world_pair_sink {
     uint32_t slot;
 } bsp_world_pair_sink;
 
-/* Entries holding objects oi and oj overlap: report them unless they
- * meet again in a lower leaf, the earlier inserted object first. */
-static inline void bsp_world_pair_found(bsp_world_pair_sink *k, uint32_t oi, uint32_t oj)
+/* Entries ei and ej overlap as spheres: report them unless they are boxes that do not overlap or they
+ * meet again in a lower leaf, the earlier inserted object first. The
+ * object records are read only when a box or a lower leaf has to be
+ * ruled out, and for a reported pair's ids. */
+static inline void bsp_world_pair_found(bsp_world_pair_sink *k, const bsp_wsphere *ei,
+                                        const bsp_wsphere *ej)
 {
     const bsp_world *w = k->w;
+    uint32_t oi = ei->object, oj = ej->object, li = ei->low, lj = ej->low;
     uint32_t lo = oi < oj ? oi : oj, hi = oi < oj ? oj : oi;
     const bsp_wobject *a = &w->objects[lo], *b = &w->objects[hi];
-    if (((a->flags | b->flags) & BSP_WORLD_OBJECT_BOX) &&
+    if (((li | lj) & BSP_WORLD_LOW_BOX) &&
         !bsp_world_shapes_overlap(a->center, a->half, a->round, b->center, b->half, b->round))
         return;
     /* a leaf below this one that both reach is below the lowest of each */
-    if (a->low_ref < k->slot && b->low_ref < k->slot && bsp_world_share_lower_leaf(w, a, b, k->slot))
+    if ((li & ~BSP_WORLD_LOW_BOX) < k->slot && (lj & ~BSP_WORLD_LOW_BOX) < k->slot &&
+        bsp_world_share_lower_leaf(w, a, b, k->slot))
         return;
     if (k->total < k->cap) {
         k->out[k->total].a = a->id;
@@ -791,70 +807,82 @@ static inline void bsp_world_pair_found(bsp_world_pair_sink *k, uint32_t oi, uin
     k->total++;
 }
 
+/* Bucket of a sweep key among n: the key's place in [lo, lo + (n - 1) /
+ * scale], clamped (keys lie up to a radius below lo). */
+static inline uint32_t bsp_world_bucket(float key, float lo, float scale, uint32_t n)
+{
+    float f = (key - lo) * scale;
+    return f <= 0.0f ? 0 : f < (float)(n - 1) ? (uint32_t)f : n - 1;
+}
+
+/* The sweep of a crowded leaf: a counting sort of the entries by the low
+ * ends of their intervals into about one bucket per entry, which leaves
+ * only the few entries sharing a bucket out of order, then an insertion
+ * sort that puts those right (ties in block order), then the sweep. */
+static void bsp_world_leaf_sweep(bsp_world_pair_sink *sink, const bsp_wsphere *sph, uint32_t n, int axis,
+                                 float lo, float hi)
+{
+    float key[BSP_WORLD_SWEEP_MAX];
+    uint16_t order[BSP_WORLD_SWEEP_MAX], start[BSP_WORLD_SWEEP_MAX + 1];
+    float scale = hi > lo ? (float)(n - 1) / (hi - lo) : 0.0f;
+    memset(start, 0, (n + 1) * sizeof *start);
+    for (uint32_t i = 0; i < n; i++) {
+        key[i] = sph[i].center[axis] - sph[i].radius;
+        start[bsp_world_bucket(key[i], lo, scale, n) + 1]++;
+    }
+    for (uint32_t k = 0; k < n; k++)
+        start[k + 1] = (uint16_t)(start[k + 1] + start[k]);
+    for (uint32_t i = 0; i < n; i++)
+        order[start[bsp_world_bucket(key[i], lo, scale, n)]++] = (uint16_t)i;
+    for (uint32_t p = 1; p < n; p++) {
+        uint16_t v = order[p];
+        uint32_t q = p;
+        for (; q > 0 && (key[order[q - 1]] > key[v] || (key[order[q - 1]] == key[v] && order[q - 1] > v)); q--)
+            order[q] = order[q - 1];
+        order[q] = v;
+    }
+    for (uint32_t p = 0; p + 1 < n; p++) {
+        uint32_t i = order[p];
+        const bsp_wsphere si = sph[i];
+        float end = si.center[axis] + si.radius + BSP_WORLD_SWEEP_SLACK;
+        for (uint32_t q = p + 1; q < n && key[order[q]] <= end; q++) {
+            uint32_t j = order[q];
+            const bsp_wsphere *sj = &sph[j];
+            if (bsp_world_spheres_overlap(si.center, si.radius, sj->center, sj->radius))
+                bsp_world_pair_found(sink, &si, sj);
+        }
+    }
+}
+
 static void bsp_world_leaf_pairs(bsp_world_pair_sink *sink, const bsp_wleaf *l)
 {
     const bsp_world *w = sink->w;
     const bsp_wsphere *sph = &w->pool_spheres[l->start];
-    const uint32_t *obj = &w->pool_objects[l->start];
     uint32_t n = l->count;
-    uint32_t slabs = 0;
-    int axis = 0;
-    float lo[3], hi[3], width = 0.0f;
-    if (n > BSP_WORLD_SLAB_MIN && n <= BSP_WORLD_SLAB_MAX) {
-        float rmax = 0.0f;
+    if (n > BSP_WORLD_SWEEP_MIN && n <= BSP_WORLD_SWEEP_MAX) {
+        float lo[3], hi[3];
         memcpy(lo, sph[0].center, sizeof lo);
         memcpy(hi, sph[0].center, sizeof hi);
-        for (uint32_t i = 0; i < n; i++) {
+        for (uint32_t i = 1; i < n; i++)
             for (int a = 0; a < 3; a++) {
                 lo[a] = sph[i].center[a] < lo[a] ? sph[i].center[a] : lo[a];
                 hi[a] = sph[i].center[a] > hi[a] ? sph[i].center[a] : hi[a];
             }
-            rmax = sph[i].radius > rmax ? sph[i].radius : rmax;
-        }
+        int axis = 0;
         for (int a = 1; a < 3; a++)
             if (hi[a] - lo[a] > hi[axis] - lo[axis])
                 axis = a;
-        /* the margin covers rounding in the overlap test and the division */
-        width = 2.0f * rmax + 2.0f * BSP_WORLD_MARGIN;
-        float count = (hi[axis] - lo[axis]) / width + 1.0f;
-        slabs = count < (float)BSP_WORLD_SLABS ? (uint32_t)count : BSP_WORLD_SLABS;
-    }
-    if (slabs < 3) {
-        for (uint32_t i = 0; i + 1 < n; i++) {
-            const bsp_wsphere si = sph[i];
-            for (uint32_t j = i + 1; j < n; j++)
-                if (bsp_world_spheres_overlap(si.center, si.radius, sph[j].center, sph[j].radius))
-                    bsp_world_pair_found(sink, obj[i], obj[j]);
-        }
+        /* the keys (center - radius) lie a radius below the centers' range
+         * at most: the buckets need only be roughly right, the insertion
+         * sort puts the rest in order */
+        bsp_world_leaf_sweep(sink, sph, n, axis, lo[axis], hi[axis]);
         return;
     }
-    /* counting sort of the entries by slab, in block order within a slab */
-    uint16_t slab_of[BSP_WORLD_SLAB_MAX];
-    uint16_t order[BSP_WORLD_SLAB_MAX];
-    uint32_t start[BSP_WORLD_SLABS + 1];
-    memset(start, 0, sizeof start);
-    for (uint32_t i = 0; i < n; i++) {
-        float f = (sph[i].center[axis] - lo[axis]) / width;
-        uint32_t k = f < (float)(slabs - 1) ? (uint32_t)f : slabs - 1;
-        slab_of[i] = (uint16_t)k;
-        start[k + 1]++;
-    }
-    for (uint32_t k = 0; k < slabs; k++)
-        start[k + 1] += start[k];
-    uint32_t fill[BSP_WORLD_SLABS];
-    memcpy(fill, start, slabs * sizeof *fill);
-    for (uint32_t i = 0; i < n; i++)
-        order[fill[slab_of[i]]++] = (uint16_t)i;
-    for (uint32_t k = 0; k < slabs; k++) {
-        uint32_t end = k + 2 <= slabs ? start[k + 2] : start[k + 1];
-        for (uint32_t p = start[k]; p < start[k + 1]; p++) {
-            const bsp_wsphere si = sph[order[p]];
-            for (uint32_t q = p + 1; q < end; q++) {
-                const bsp_wsphere *sj = &sph[order[q]];
-                if (bsp_world_spheres_overlap(si.center, si.radius, sj->center, sj->radius))
-                    bsp_world_pair_found(sink, obj[order[p]], obj[order[q]]);
-            }
-        }
+    for (uint32_t i = 0; i + 1 < n; i++) {
+        const bsp_wsphere si = sph[i];
+        for (uint32_t j = i + 1; j < n; j++)
+            if (bsp_world_spheres_overlap(si.center, si.radius, sph[j].center, sph[j].radius))
+                bsp_world_pair_found(sink, &si, &sph[j]);
     }
 }
 
@@ -966,11 +994,10 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
     uint32_t slot;
     while ((l = bsp_world_walk_next(w, &walk, center, center, reach, &slot)) != NULL) {
         const bsp_wsphere *sph = &w->pool_spheres[l->start];
-        const uint32_t *obj = &w->pool_objects[l->start];
         for (uint32_t i = 0; i < l->count; i++) {
             if (!bsp_world_spheres_overlap(sph[i].center, sph[i].radius, center, radius))
                 continue;
-            const bsp_wobject *o = &w->objects[obj[i]];
+            const bsp_wobject *o = &w->objects[sph[i].object];
             if ((o->flags & BSP_WORLD_OBJECT_BOX) &&
                 !bsp_world_shapes_overlap(o->center, o->half, 0.0f, center, no_half, radius))
                 continue;
@@ -1332,9 +1359,8 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bs
     uint32_t slot;
     while ((l = bsp_world_walk_next(w, &walk, start, end, q->reach, &slot)) != NULL) {
         const bsp_wsphere *sph = &w->pool_spheres[l->start];
-        const uint32_t *obj = &w->pool_objects[l->start];
         for (uint32_t i = 0; i < l->count; i++) {
-            int32_t k = (int32_t)obj[i];
+            int32_t k = (int32_t)sph[i].object;
             const bsp_wobject *o = &w->objects[k];
             double t;
             int in0, in1, hit;

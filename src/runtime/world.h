@@ -12,8 +12,8 @@
 /* The deepest hull a world accepts is BSP_MAX_DEPTH, as for sweeps: every
  * walk keeps its explicit stack on the caller's stack (FAQ 1.23),
  * BSP_MAX_DEPTH + 1 entries. The largest frames: a batch insert holds
- * about 4 KB of paths, bsp_world_pairs about 18 KB for a crowded leaf's
- * slabs. */
+ * about 4 KB of paths, bsp_world_pairs about 24 KB for a crowded leaf's
+ * sweep. */
 
 /* Slack added to every sphere when it is pushed down the tree. The
  * plane distances are float; the slack makes "this sphere reaches that
@@ -38,6 +38,9 @@ typedef struct bsp_wnode {
 /* Inside the world a leaf is its local slot, local node * 2 + side (0 when
  * the hull is one leaf); bsp_world_leaf_id gives the public id. */
 
+/* Set in a pool entry's low_ref copy when the object is a box. */
+#define BSP_WORLD_LOW_BOX 0x80000000u
+
 /* One object of the frame. */
 typedef struct bsp_wobject {
     float center[3];
@@ -48,7 +51,7 @@ typedef struct bsp_wobject {
     uint32_t home;      /* home leaf slot */
     int32_t contents;   /* contents of the home leaf */
     uint32_t flags;     /* BSP_WORLD_OBJECT_* */
-    uint32_t first_ref; /* its leaf slots are refs[first_ref .. first_ref + num_refs) */
+    uint32_t first_ref; /* its leaf slots are refs[first_ref .. first_ref + num_refs), ascending */
     uint32_t num_refs;
     uint32_t low_ref;   /* the smallest of those slots */
     uint32_t pad;       /* 64 bytes: one cache line per object */
@@ -60,10 +63,13 @@ typedef struct bsp_wobject {
 typedef struct bsp_wsphere {
     float center[3];
     float radius;
+    uint32_t object; /* its index this frame */
+    uint32_t low;    /* its low_ref, BSP_WORLD_LOW_BOX set for a box: the pair loop decides
+                        most pairs without the object records */
 } bsp_wsphere;
 
-/* A leaf's block in the pool: pool_spheres / pool_objects [start ..
- * start + count), room for cap. Valid only when stamp equals the world's
+/* A leaf's block in the pool: pool_spheres[start .. start + count), room
+ * for cap. Valid only when stamp equals the world's
  * frame, which is what makes begin_frame O(1). A full block doubles, in
  * place when it is the pool's topmost, else by moving to the top. */
 typedef struct bsp_wleaf {
@@ -112,7 +118,6 @@ struct bsp_world {
     uint32_t *refs;      /* leaf slots of each object, see bsp_wobject */
     size_t num_refs, cap_refs;
     bsp_wsphere *pool_spheres; /* leaf blocks, see bsp_wleaf */
-    uint32_t *pool_objects;    /* object index beside each sphere */
     size_t pool_used, pool_cap;
 
     bsp_wid *ids;               /* [cap_ids], a power of two, at most half full */
