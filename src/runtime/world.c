@@ -21,9 +21,17 @@
 
 #include "mem.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+
+/* A hint to start loading the line at p (no effect on the result). */
+#if defined(__GNUC__) || defined(__clang__)
+#define BSP_PREFETCH(p) __builtin_prefetch(p)
+#else
+#define BSP_PREFETCH(p) ((void)(p))
+#endif
 
 /* ---- creation ------------------------------------------------------------ */
 
@@ -156,7 +164,7 @@ static void bsp_world_grid_build(bsp_world *w, size_t cells)
     w->grid_reach = 0.0f;
     if (cells == 0)
         return;
-    w->grid.entry = (int32_t *)(void *)(w->nodes + w->num_nodes);
+    w->grid.entry = (int32_t *)(void *)(w->nodes + w->num_nodes + 1);
     bsp_entry_grid_build_grown(w->model, w->hull_index, &w->grid, cells, BSP_WORLD_GRID_REACH, 1);
     if (w->grid.dim[0] == 0)
         return;
@@ -218,11 +226,11 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
     } else {
         w->num_slots = 1;
     }
-    /* records on 64-byte lines: two per line, none split; the insertion
-     * grid's cells after them */
+    /* records on 64-byte lines: two per line, none split; then the
+     * insertion walk's parking record, then the insertion grid's cells */
     size_t cells = h->root >= 0 ? bsp_entry_grid_cells_for(w->num_nodes) : 0;
     cells = cells < BSP_WORLD_GRID_CELLS ? cells : BSP_WORLD_GRID_CELLS;
-    w->num_records = w->num_nodes + 2 + (cells * sizeof(int32_t) + sizeof *w->nodes - 1) / sizeof *w->nodes;
+    w->num_records = w->num_nodes + 3 + (cells * sizeof(int32_t) + sizeof *w->nodes - 1) / sizeof *w->nodes;
     w->nodes_block = bsp_mem_array(w->num_records, sizeof *w->nodes);
     w->leaves = bsp_mem_calloc(w->num_slots, sizeof *w->leaves);
     w->touched = bsp_mem_array(w->num_leaves, sizeof *w->touched);
@@ -245,6 +253,13 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
             w->nodes[i].parent = -1;
         }
         bsp_world_walk_hull(m, h, "world hull", &shape, w->nodes, NULL);
+        /* the parking record: distance FLT_MAX from every finite point,
+         * which no sphere's reach crosses; its front child is itself */
+        bsp_wnode *park = &w->nodes[w->num_nodes];
+        memset(park, 0, sizeof *park);
+        park->dist = -FLT_MAX;
+        park->child[0] = park->child[1] = (int32_t)w->num_nodes;
+        park->parent = -1;
         bsp_world_grid_build(w, cells);
     }
     return w;
@@ -372,29 +387,142 @@ static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, const bsp_wsphere 
     return 0;
 }
 
-/* Centers walked down the tree together: each walk is a chain of
- * dependent loads, and several independent chains keep the core busy
- * while each waits. */
-#define BSP_WORLD_BATCH 4
-
 /* One object after its center's walk: the home leaf and, in path order,
- * the child slots on the far side of planes its sphere crosses. */
+ * the child slots on the far side of planes its sphere crosses (one entry
+ * more than a path can cross: every step writes one past the last). */
 typedef struct bsp_world_path {
     uint32_t home;
     uint32_t num_cross;
-    uint32_t cross[BSP_MAX_DEPTH];
+    uint32_t cross[BSP_MAX_DEPTH + 1];
 } bsp_world_path;
+
+/* The center's walk from local node `start` to its leaf, alone: one plane
+ * test per node; a crossed plane's far side is written at every step and
+ * kept when the sphere reaches it too (it always reaches the center's
+ * side). */
+static void bsp_world_descend(const bsp_world *w, uint32_t start, const float c[3], float reach,
+                              bsp_world_path *path)
+{
+    const bsp_wnode *nodes = w->nodes;
+    uint32_t cur = start, nc = 0;
+    for (;;) {
+        const bsp_wnode *node = &nodes[cur];
+        float d = bsp_wnode_dist(node, c);
+        uint32_t side = d < 0.0f;
+        path->cross[nc] = cur * 2 + (1 - side);
+        nc += (uint32_t)bsp_world_reaches_back(d, reach) & (uint32_t)bsp_world_reaches_front(d, reach);
+        int32_t next = node->child[side];
+        if (next < 0) {
+            path->home = cur * 2 + side;
+            break;
+        }
+        cur = (uint32_t)next;
+    }
+    path->num_cross = nc;
+}
+
+/* A group of insertions walks its centers down the tree in
+ * BSP_WORLD_LANES lanes at once, as the walk above: each walk is a chain
+ * of dependent loads, and independent chains keep the core busy while
+ * each waits for its node. A lane that reaches its leaf takes the group's
+ * next object, so that no lane idles until the group runs out (lanes that
+ * step in lockstep until all are done spend most steps waiting, and
+ * mispredict on which is done); a lane left without an object parks on the
+ * parking record (after the hull's nodes: every point lies far in front
+ * of its plane, its front child is itself). Each object keeps its first
+ * BSP_WORLD_SHORT_CROSS crossings; one that crosses more planes is walked
+ * again on its own. */
+#define BSP_WORLD_LANES 4
+#define BSP_WORLD_GROUP 16
+#define BSP_WORLD_SHORT_CROSS 15
+
+typedef struct bsp_world_short_path {
+    uint32_t home;
+    uint32_t num_cross; /* > BSP_WORLD_SHORT_CROSS: walk again */
+    uint32_t cross[BSP_WORLD_SHORT_CROSS + 1];
+} bsp_world_short_path;
+
+typedef struct bsp_world_lanes {
+    uint32_t cur[BSP_WORLD_LANES];
+    bsp_world_short_path *out[BSP_WORLD_LANES];
+    const float *c[BSP_WORLD_LANES];
+    float reach[BSP_WORLD_LANES];
+    const float *centers;
+    const uint32_t *start;
+    const float *reaches;
+    bsp_world_short_path *paths, spare; /* parked lanes write to spare */
+    size_t g, next;
+    uint32_t park;
+} bsp_world_lanes;
+
+/* Gives lane l the group's next object (1), or parks it (0). */
+static inline int bsp_world_lane_take(bsp_world_lanes *k, size_t l)
+{
+    if (k->next >= k->g) {
+        k->cur[l] = k->park;
+        k->out[l] = &k->spare;
+        k->c[l] = k->centers;
+        k->reach[l] = 0.0f;
+        return 0;
+    }
+    size_t i = k->next++;
+    k->cur[l] = k->start[i];
+    k->out[l] = &k->paths[i];
+    k->out[l]->num_cross = 0;
+    k->c[l] = &k->centers[3 * i];
+    k->reach[l] = k->reaches[i];
+    return 1;
+}
+
+static void bsp_world_descend_group(const bsp_world *w, const float *centers, const uint32_t *start,
+                                    const float *reach, size_t g, bsp_world_short_path *paths)
+{
+    const bsp_wnode *nodes = w->nodes;
+    bsp_world_lanes k;
+    k.centers = centers;
+    k.start = start;
+    k.reaches = reach;
+    k.paths = paths;
+    k.spare.num_cross = 0;
+    k.g = g;
+    k.next = 0;
+    k.park = (uint32_t)w->num_nodes;
+    size_t active = 0;
+    for (size_t l = 0; l < BSP_WORLD_LANES; l++)
+        active += (size_t)bsp_world_lane_take(&k, l);
+    while (active > 0) {
+        for (size_t l = 0; l < BSP_WORLD_LANES; l++) {
+            const bsp_wnode *node = &nodes[k.cur[l]];
+            float d = bsp_wnode_dist(node, k.c[l]);
+            uint32_t side = d < 0.0f;
+            bsp_world_short_path *p = k.out[l];
+            uint32_t nc = p->num_cross;
+            p->cross[nc < BSP_WORLD_SHORT_CROSS ? nc : BSP_WORLD_SHORT_CROSS] = k.cur[l] * 2 + (1 - side);
+            p->num_cross = nc + ((uint32_t)bsp_world_reaches_back(d, k.reach[l]) &
+                                 (uint32_t)bsp_world_reaches_front(d, k.reach[l]));
+            int32_t child = node->child[side];
+            if (child >= 0) { /* a parked lane's too: the parking record */
+                k.cur[l] = (uint32_t)child;
+                continue;
+            }
+            p->home = k.cur[l] * 2 + side;
+            if (!bsp_world_lane_take(&k, l))
+                active--;
+        }
+    }
+}
 
 /* Adds the object's leaf references: its home leaf, and for each crossed
  * plane every leaf the sphere reaches beyond it, walked on a stack. */
-static int bsp_world_collect(bsp_world *w, const bsp_world_path *path, const float c[3], float reach)
+static int bsp_world_collect(bsp_world *w, uint32_t home, const uint32_t *cross, uint32_t num_cross,
+                             const float c[3], float reach)
 {
-    if (bsp_world_add_ref(w, path->home) != 0)
+    if (bsp_world_add_ref(w, home) != 0)
         return -1;
     const bsp_wnode *nodes = w->nodes;
     uint32_t stack[BSP_MAX_DEPTH + 1];
-    for (uint32_t i = 0; i < path->num_cross; i++) {
-        uint32_t slot = path->cross[i];
+    for (uint32_t i = 0; i < num_cross; i++) {
+        uint32_t slot = cross[i];
         int32_t child = nodes[slot >> 1].child[slot & 1];
         if (child < 0) {
             if (bsp_world_add_ref(w, slot) != 0)
@@ -557,17 +685,25 @@ static float bsp_world_bound(const float *half, float radius)
 }
 
 /* n objects: object i is (ids[i], centers[3i..], halves[3i..] or a sphere
- * when halves is NULL, radii[i]). */
+ * when halves is NULL, radii[i]), in groups: the group's centers walked
+ * from their grid cells' nodes (or the root) together, then one object
+ * after the other, in order, its sphere walked into the subtrees beyond
+ * the planes it crosses and linked into its leaves. While one object is
+ * linked, the id set's slot and the home leaf's record of the one after
+ * next are fetched: they are the loads that miss. */
 static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const float *centers,
                                    const float *halves, const float *radii, size_t n,
                                    size_t *inserted)
 {
     static const float no_half[3] = {0, 0, 0};
-    bsp_world_path paths[BSP_WORLD_BATCH];
+    bsp_world_short_path paths[BSP_WORLD_GROUP];
+    bsp_world_path full;
+    uint32_t start[BSP_WORLD_GROUP];
+    float bound[BSP_WORLD_GROUP], reach[BSP_WORLD_GROUP];
     size_t done = 0;
     int status = BSP_OK;
     while (done < n && status == BSP_OK) {
-        size_t g = n - done < BSP_WORLD_BATCH ? n - done : BSP_WORLD_BATCH;
+        size_t g = n - done < BSP_WORLD_GROUP ? n - done : BSP_WORLD_GROUP;
         for (size_t j = 0; j < g; j++) {
             size_t i = done + j;
             int s = bsp_world_check_object(ids[i], &centers[3 * i], radii[i]);
@@ -576,53 +712,27 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
                 status = s;
                 break;
             }
-        }
-        /* the centers' paths, together: one front/back test per node; the
-         * far side is recorded when the sphere reaches it too (it always
-         * reaches the center's side) */
-        uint32_t cur[BSP_WORLD_BATCH];
-        float bound[BSP_WORLD_BATCH], reach[BSP_WORLD_BATCH];
-        size_t live = 0;
-        for (size_t j = 0; j < g; j++) {
-            paths[j].num_cross = 0;
-            paths[j].home = 0;
-            bound[j] = bsp_world_bound(halves ? &halves[3 * (done + j)] : NULL, radii[done + j]);
+            bound[j] = bsp_world_bound(halves ? &halves[3 * i] : NULL, radii[i]);
             reach[j] = bound[j] + BSP_WORLD_MARGIN;
             /* the grid's cell, or the root (local node 0) */
-            int32_t cell =
-                reach[j] < w->grid_reach ? bsp_entry_grid_cell(&w->grid, &centers[3 * (done + j)]) : -1;
-            cur[j] = cell >= 0 ? (uint32_t)w->grid.entry[cell] : 0;
-            live += w->root >= 0;
+            int32_t cell = reach[j] < w->grid_reach ? bsp_entry_grid_cell(&w->grid, &centers[3 * i]) : -1;
+            start[j] = cell >= 0 ? (uint32_t)w->grid.entry[cell] : 0;
         }
-        const bsp_wnode *nodes = w->nodes;
-        while (live > 0) {
-            for (size_t j = 0; j < g; j++) {
-                if (cur[j] == UINT32_MAX)
-                    continue;
-                const float *c = &centers[3 * (done + j)];
-                const bsp_wnode *node = &nodes[cur[j]];
-                float d = bsp_wnode_dist(node, c);
-                uint32_t side = d < 0.0f;
-                uint32_t crossed = (uint32_t)bsp_world_reaches_back(d, reach[j]) &
-                                   (uint32_t)bsp_world_reaches_front(d, reach[j]);
-                paths[j].cross[paths[j].num_cross] = cur[j] * 2 + (1 - side);
-                paths[j].num_cross += crossed;
-                int32_t next = node->child[side];
-                if (next < 0) {
-                    paths[j].home = cur[j] * 2 + side;
-                    cur[j] = UINT32_MAX;
-                    live--;
-                } else {
-                    cur[j] = (uint32_t)next;
-                }
-            }
+        if (w->root >= 0) {
+            bsp_world_descend_group(w, &centers[3 * done], start, reach, g, paths);
+        } else {
+            for (size_t j = 0; j < g; j++)
+                paths[j].home = paths[j].num_cross = 0;
         }
-        /* then one object after the other, in order */
-        for (size_t j = 0; j < g; j++) {
+        size_t j = 0;
+        for (; j < g; j++) {
             size_t i = done + j;
+            if (j + 2 < g && w->cap_ids > 0) {
+                BSP_PREFETCH(&w->ids[bsp_world_id_slot(ids[i + 2], w->cap_ids)]);
+                BSP_PREFETCH(&w->leaves[paths[j + 2].home]);
+            }
             if (bsp_world_id_taken(w, ids[i])) {
                 status = BSP_ERR_DUPLICATE;
-                g = j;
                 break;
             }
             if (w->num_objects >= (size_t)INT32_MAX || w->num_refs >= UINT32_MAX / 2 ||
@@ -631,22 +741,27 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
                  bsp_mem_reserve((void **)&w->objects, &w->cap_objects, w->num_objects + 1,
                                  sizeof *w->objects) != 0)) {
                 status = BSP_ERR_NOMEM;
-                g = j;
                 break;
             }
-            size_t first = w->num_refs;
             const float *c = &centers[3 * i];
             const float *half = halves ? &halves[3 * i] : no_half;
-            if (bsp_world_collect(w, &paths[j], c, bound[j] + BSP_WORLD_MARGIN) != 0 ||
-                bsp_world_commit(w, ids[i], c, bound[j], half, radii[i], paths[j].home, first) !=
-                    0) {
+            const bsp_world_short_path *p = &paths[j];
+            const uint32_t *cross = p->cross;
+            if (p->num_cross > BSP_WORLD_SHORT_CROSS) {
+                bsp_world_descend(w, start[j], c, reach[j], &full);
+                cross = full.cross;
+            }
+            size_t first = w->num_refs;
+            if (bsp_world_collect(w, p->home, cross, p->num_cross, c, reach[j]) != 0 ||
+                bsp_world_commit(w, ids[i], c, bound[j], half, radii[i], p->home, first) != 0) {
                 w->num_refs = first;
                 status = BSP_ERR_NOMEM;
-                g = j;
                 break;
             }
         }
-        done += g;
+        done += j;
+        if (j < g)
+            break;
     }
     if (inserted)
         *inserted = done;

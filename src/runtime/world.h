@@ -12,8 +12,8 @@
 /* The deepest hull a world accepts is BSP_MAX_DEPTH, as for sweeps: every
  * walk keeps its explicit stack on the caller's stack (FAQ 1.23),
  * BSP_MAX_DEPTH + 1 entries. The largest frames: a batch insert holds
- * about 4 KB of paths, bsp_world_pairs about 24 KB for a crowded leaf's
- * sweep. */
+ * about 3 KB of paths and stack, bsp_world_pairs about 24 KB for a
+ * crowded leaf's sweep. */
 
 /* Slack added to every sphere when it is pushed down the tree. The
  * plane distances are float; the slack makes "this sphere reaches that
