@@ -21,9 +21,17 @@
 
 #include "mem.h"
 
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+
+/* A hint to start loading the line at p (no effect on the result). */
+#if defined(__GNUC__) || defined(__clang__)
+#define BSP_PREFETCH(p) __builtin_prefetch(p)
+#else
+#define BSP_PREFETCH(p) ((void)(p))
+#endif
 
 /* ---- creation ------------------------------------------------------------ */
 
@@ -156,7 +164,7 @@ static void bsp_world_grid_build(bsp_world *w, size_t cells)
     w->grid_reach = 0.0f;
     if (cells == 0)
         return;
-    w->grid.entry = (int32_t *)(void *)(w->nodes + w->num_nodes);
+    w->grid.entry = (int32_t *)(void *)(w->nodes + w->num_nodes + 1);
     bsp_entry_grid_build_grown(w->model, w->hull_index, &w->grid, cells, BSP_WORLD_GRID_REACH, 1);
     if (w->grid.dim[0] == 0)
         return;
@@ -218,11 +226,11 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
     } else {
         w->num_slots = 1;
     }
-    /* records on 64-byte lines: two per line, none split; the insertion
-     * grid's cells after them */
+    /* records on 64-byte lines: two per line, none split; then the
+     * insertion walk's parking record, then the insertion grid's cells */
     size_t cells = h->root >= 0 ? bsp_entry_grid_cells_for(w->num_nodes) : 0;
     cells = cells < BSP_WORLD_GRID_CELLS ? cells : BSP_WORLD_GRID_CELLS;
-    w->num_records = w->num_nodes + 2 + (cells * sizeof(int32_t) + sizeof *w->nodes - 1) / sizeof *w->nodes;
+    w->num_records = w->num_nodes + 3 + (cells * sizeof(int32_t) + sizeof *w->nodes - 1) / sizeof *w->nodes;
     w->nodes_block = bsp_mem_array(w->num_records, sizeof *w->nodes);
     w->leaves = bsp_mem_calloc(w->num_slots, sizeof *w->leaves);
     w->touched = bsp_mem_array(w->num_leaves, sizeof *w->touched);
@@ -245,6 +253,13 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
             w->nodes[i].parent = -1;
         }
         bsp_world_walk_hull(m, h, "world hull", &shape, w->nodes, NULL);
+        /* the parking record: distance FLT_MAX from every finite point,
+         * which no sphere's reach crosses; its front child is itself */
+        bsp_wnode *park = &w->nodes[w->num_nodes];
+        memset(park, 0, sizeof *park);
+        park->dist = -FLT_MAX;
+        park->child[0] = park->child[1] = (int32_t)w->num_nodes;
+        park->parent = -1;
         bsp_world_grid_build(w, cells);
     }
     return w;
@@ -263,7 +278,6 @@ void bsp_world_free(bsp_world *w)
     bsp_mem_free(w->objects);
     bsp_mem_free(w->refs);
     bsp_mem_free(w->pool_spheres);
-    bsp_mem_free(w->pool_objects);
     bsp_mem_free(w);
 }
 
@@ -327,16 +341,12 @@ static int bsp_world_pool_reserve(bsp_world *w, size_t need)
     if (!s)
         return -1;
     w->pool_spheres = s;
-    uint32_t *o = bsp_mem_realloc(w->pool_objects, cap * sizeof *o);
-    if (!o)
-        return -1; /* the larger sphere array is kept; pool_cap still fits both */
-    w->pool_objects = o;
     w->pool_cap = cap;
     return 0;
 }
 
-/* Appends object k to the leaf's block. */
-static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, uint32_t k, const bsp_wsphere *s)
+/* Appends an object's entry to the leaf's block. */
+static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, const bsp_wsphere *s)
 {
     bsp_wleaf *l = &w->leaves[slot];
     if (l->stamp != w->frame) {
@@ -367,42 +377,152 @@ static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, uint32_t k, const 
                 return -1;
             memcpy(&w->pool_spheres[w->pool_used], &w->pool_spheres[l->start],
                    l->count * sizeof *w->pool_spheres);
-            memcpy(&w->pool_objects[w->pool_used], &w->pool_objects[l->start],
-                   l->count * sizeof *w->pool_objects);
             l->start = (uint32_t)w->pool_used;
             w->pool_used += cap;
         }
         l->cap = cap;
     }
     w->pool_spheres[l->start + l->count] = *s;
-    w->pool_objects[l->start + l->count] = k;
     l->count++;
     return 0;
 }
 
-/* Centers walked down the tree together: each walk is a chain of
- * dependent loads, and several independent chains keep the core busy
- * while each waits. */
-#define BSP_WORLD_BATCH 4
-
 /* One object after its center's walk: the home leaf and, in path order,
- * the child slots on the far side of planes its sphere crosses. */
+ * the child slots on the far side of planes its sphere crosses (one entry
+ * more than a path can cross: every step writes one past the last). */
 typedef struct bsp_world_path {
     uint32_t home;
     uint32_t num_cross;
-    uint32_t cross[BSP_MAX_DEPTH];
+    uint32_t cross[BSP_MAX_DEPTH + 1];
 } bsp_world_path;
+
+/* The center's walk from local node `start` to its leaf, alone: one plane
+ * test per node; a crossed plane's far side is written at every step and
+ * kept when the sphere reaches it too (it always reaches the center's
+ * side). */
+static void bsp_world_descend(const bsp_world *w, uint32_t start, const float c[3], float reach,
+                              bsp_world_path *path)
+{
+    const bsp_wnode *nodes = w->nodes;
+    uint32_t cur = start, nc = 0;
+    for (;;) {
+        const bsp_wnode *node = &nodes[cur];
+        float d = bsp_wnode_dist(node, c);
+        uint32_t side = d < 0.0f;
+        path->cross[nc] = cur * 2 + (1 - side);
+        nc += (uint32_t)bsp_world_reaches_back(d, reach) & (uint32_t)bsp_world_reaches_front(d, reach);
+        int32_t next = node->child[side];
+        if (next < 0) {
+            path->home = cur * 2 + side;
+            break;
+        }
+        cur = (uint32_t)next;
+    }
+    path->num_cross = nc;
+}
+
+/* A group of insertions walks its centers down the tree in
+ * BSP_WORLD_LANES lanes at once, as the walk above: each walk is a chain
+ * of dependent loads, and independent chains keep the core busy while
+ * each waits for its node. A lane that reaches its leaf takes the group's
+ * next object, so that no lane idles until the group runs out (lanes that
+ * step in lockstep until all are done spend most steps waiting, and
+ * mispredict on which is done); a lane left without an object parks on the
+ * parking record (after the hull's nodes: every point lies far in front
+ * of its plane, its front child is itself). Each object keeps its first
+ * BSP_WORLD_SHORT_CROSS crossings; one that crosses more planes is walked
+ * again on its own. */
+#define BSP_WORLD_LANES 4
+#define BSP_WORLD_GROUP 16
+#define BSP_WORLD_SHORT_CROSS 15
+
+typedef struct bsp_world_short_path {
+    uint32_t home;
+    uint32_t num_cross; /* > BSP_WORLD_SHORT_CROSS: walk again */
+    uint32_t cross[BSP_WORLD_SHORT_CROSS + 1];
+} bsp_world_short_path;
+
+typedef struct bsp_world_lanes {
+    uint32_t cur[BSP_WORLD_LANES];
+    bsp_world_short_path *out[BSP_WORLD_LANES];
+    const float *c[BSP_WORLD_LANES];
+    float reach[BSP_WORLD_LANES];
+    const float *centers;
+    const uint32_t *start;
+    const float *reaches;
+    bsp_world_short_path *paths, spare; /* parked lanes write to spare */
+    size_t g, next;
+    uint32_t park;
+} bsp_world_lanes;
+
+/* Gives lane l the group's next object (1), or parks it (0). */
+static inline int bsp_world_lane_take(bsp_world_lanes *k, size_t l)
+{
+    if (k->next >= k->g) {
+        k->cur[l] = k->park;
+        k->out[l] = &k->spare;
+        k->c[l] = k->centers;
+        k->reach[l] = 0.0f;
+        return 0;
+    }
+    size_t i = k->next++;
+    k->cur[l] = k->start[i];
+    k->out[l] = &k->paths[i];
+    k->out[l]->num_cross = 0;
+    k->c[l] = &k->centers[3 * i];
+    k->reach[l] = k->reaches[i];
+    return 1;
+}
+
+static void bsp_world_descend_group(const bsp_world *w, const float *centers, const uint32_t *start,
+                                    const float *reach, size_t g, bsp_world_short_path *paths)
+{
+    const bsp_wnode *nodes = w->nodes;
+    bsp_world_lanes k;
+    k.centers = centers;
+    k.start = start;
+    k.reaches = reach;
+    k.paths = paths;
+    k.spare.num_cross = 0;
+    k.g = g;
+    k.next = 0;
+    k.park = (uint32_t)w->num_nodes;
+    size_t active = 0;
+    for (size_t l = 0; l < BSP_WORLD_LANES; l++)
+        active += (size_t)bsp_world_lane_take(&k, l);
+    while (active > 0) {
+        for (size_t l = 0; l < BSP_WORLD_LANES; l++) {
+            const bsp_wnode *node = &nodes[k.cur[l]];
+            float d = bsp_wnode_dist(node, k.c[l]);
+            uint32_t side = d < 0.0f;
+            bsp_world_short_path *p = k.out[l];
+            uint32_t nc = p->num_cross;
+            p->cross[nc < BSP_WORLD_SHORT_CROSS ? nc : BSP_WORLD_SHORT_CROSS] = k.cur[l] * 2 + (1 - side);
+            p->num_cross = nc + ((uint32_t)bsp_world_reaches_back(d, k.reach[l]) &
+                                 (uint32_t)bsp_world_reaches_front(d, k.reach[l]));
+            int32_t child = node->child[side];
+            if (child >= 0) { /* a parked lane's too: the parking record */
+                k.cur[l] = (uint32_t)child;
+                continue;
+            }
+            p->home = k.cur[l] * 2 + side;
+            if (!bsp_world_lane_take(&k, l))
+                active--;
+        }
+    }
+}
 
 /* Adds the object's leaf references: its home leaf, and for each crossed
  * plane every leaf the sphere reaches beyond it, walked on a stack. */
-static int bsp_world_collect(bsp_world *w, const bsp_world_path *path, const float c[3], float reach)
+static int bsp_world_collect(bsp_world *w, uint32_t home, const uint32_t *cross, uint32_t num_cross,
+                             const float c[3], float reach)
 {
-    if (bsp_world_add_ref(w, path->home) != 0)
+    if (bsp_world_add_ref(w, home) != 0)
         return -1;
     const bsp_wnode *nodes = w->nodes;
     uint32_t stack[BSP_MAX_DEPTH + 1];
-    for (uint32_t i = 0; i < path->num_cross; i++) {
-        uint32_t slot = path->cross[i];
+    for (uint32_t i = 0; i < num_cross; i++) {
+        uint32_t slot = cross[i];
         int32_t child = nodes[slot >> 1].child[slot & 1];
         if (child < 0) {
             if (bsp_world_add_ref(w, slot) != 0)
@@ -488,10 +608,14 @@ static int bsp_world_id_reserve(bsp_world *w)
 static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float radius,
                             const float half[3], float round, uint32_t home, size_t first)
 {
-    uint32_t index = (uint32_t)w->num_objects;
-    bsp_wsphere sph = {{c[0], c[1], c[2]}, radius};
+    int box = half[0] != 0.0f || half[1] != 0.0f || half[2] != 0.0f;
+    uint32_t low = w->refs[first];
+    for (size_t i = first + 1; i < w->num_refs; i++)
+        low = w->refs[i] < low ? w->refs[i] : low;
+    bsp_wsphere sph = {{c[0], c[1], c[2]}, radius, (uint32_t)w->num_objects,
+                       low | (box ? BSP_WORLD_LOW_BOX : 0u)};
     for (size_t i = first; i < w->num_refs; i++) {
-        if (bsp_world_leaf_append(w, w->refs[i], index, &sph) == 0)
+        if (bsp_world_leaf_append(w, w->refs[i], &sph) == 0)
             continue;
         /* this object is the last entry of every leaf it reached so far;
          * a leaf left empty was first reached by it and reads as
@@ -505,6 +629,17 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
         }
         return -1;
     }
+    /* the leaves are linked in walk order (which decides the order of
+     * first reach); the list is kept ascending, for the pair loop's merge */
+    uint32_t *r = &w->refs[first];
+    size_t nr = w->num_refs - first;
+    for (size_t i = 1; i < nr; i++) {
+        uint32_t v = r[i];
+        size_t j = i;
+        for (; j > 0 && r[j - 1] > v; j--)
+            r[j] = r[j - 1];
+        r[j] = v;
+    }
     bsp_wobject *o = &w->objects[w->num_objects++];
     memcpy(o->center, c, sizeof o->center);
     o->radius = radius;
@@ -512,19 +647,17 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
     o->round = round;
     o->id = id;
     o->first_ref = (uint32_t)first;
-    o->num_refs = (uint32_t)(w->num_refs - first);
-    o->low_ref = w->refs[first];
-    for (size_t i = first + 1; i < w->num_refs; i++)
-        o->low_ref = w->refs[i] < o->low_ref ? w->refs[i] : o->low_ref;
+    o->num_refs = (uint32_t)nr;
+    o->low_ref = low;
     o->pad = 0;
     o->home = home;
     o->contents = bsp_world_slot_contents(w, home);
     o->flags = 0;
     if (o->contents == BSP_CONTENTS_SOLID)
         o->flags |= BSP_WORLD_OBJECT_IN_SOLID;
-    if (o->num_refs > 1)
+    if (nr > 1)
         o->flags |= BSP_WORLD_OBJECT_STRADDLES;
-    if (half[0] != 0.0f || half[1] != 0.0f || half[2] != 0.0f)
+    if (box)
         o->flags |= BSP_WORLD_OBJECT_BOX;
     bsp_world_id_put(w->ids, w->cap_ids, w->frame, id);
     return 0;
@@ -552,17 +685,25 @@ static float bsp_world_bound(const float *half, float radius)
 }
 
 /* n objects: object i is (ids[i], centers[3i..], halves[3i..] or a sphere
- * when halves is NULL, radii[i]). */
+ * when halves is NULL, radii[i]), in groups: the group's centers walked
+ * from their grid cells' nodes (or the root) together, then one object
+ * after the other, in order, its sphere walked into the subtrees beyond
+ * the planes it crosses and linked into its leaves. While one object is
+ * linked, the id set's slot and the home leaf's record of the one after
+ * next are fetched: they are the loads that miss. */
 static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const float *centers,
                                    const float *halves, const float *radii, size_t n,
                                    size_t *inserted)
 {
     static const float no_half[3] = {0, 0, 0};
-    bsp_world_path paths[BSP_WORLD_BATCH];
+    bsp_world_short_path paths[BSP_WORLD_GROUP];
+    bsp_world_path full;
+    uint32_t start[BSP_WORLD_GROUP];
+    float bound[BSP_WORLD_GROUP], reach[BSP_WORLD_GROUP];
     size_t done = 0;
     int status = BSP_OK;
     while (done < n && status == BSP_OK) {
-        size_t g = n - done < BSP_WORLD_BATCH ? n - done : BSP_WORLD_BATCH;
+        size_t g = n - done < BSP_WORLD_GROUP ? n - done : BSP_WORLD_GROUP;
         for (size_t j = 0; j < g; j++) {
             size_t i = done + j;
             int s = bsp_world_check_object(ids[i], &centers[3 * i], radii[i]);
@@ -571,53 +712,27 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
                 status = s;
                 break;
             }
-        }
-        /* the centers' paths, together: one front/back test per node; the
-         * far side is recorded when the sphere reaches it too (it always
-         * reaches the center's side) */
-        uint32_t cur[BSP_WORLD_BATCH];
-        float bound[BSP_WORLD_BATCH], reach[BSP_WORLD_BATCH];
-        size_t live = 0;
-        for (size_t j = 0; j < g; j++) {
-            paths[j].num_cross = 0;
-            paths[j].home = 0;
-            bound[j] = bsp_world_bound(halves ? &halves[3 * (done + j)] : NULL, radii[done + j]);
+            bound[j] = bsp_world_bound(halves ? &halves[3 * i] : NULL, radii[i]);
             reach[j] = bound[j] + BSP_WORLD_MARGIN;
             /* the grid's cell, or the root (local node 0) */
-            int32_t cell =
-                reach[j] < w->grid_reach ? bsp_entry_grid_cell(&w->grid, &centers[3 * (done + j)]) : -1;
-            cur[j] = cell >= 0 ? (uint32_t)w->grid.entry[cell] : 0;
-            live += w->root >= 0;
+            int32_t cell = reach[j] < w->grid_reach ? bsp_entry_grid_cell(&w->grid, &centers[3 * i]) : -1;
+            start[j] = cell >= 0 ? (uint32_t)w->grid.entry[cell] : 0;
         }
-        const bsp_wnode *nodes = w->nodes;
-        while (live > 0) {
-            for (size_t j = 0; j < g; j++) {
-                if (cur[j] == UINT32_MAX)
-                    continue;
-                const float *c = &centers[3 * (done + j)];
-                const bsp_wnode *node = &nodes[cur[j]];
-                float d = bsp_wnode_dist(node, c);
-                uint32_t side = d < 0.0f;
-                uint32_t crossed = (uint32_t)bsp_world_reaches_back(d, reach[j]) &
-                                   (uint32_t)bsp_world_reaches_front(d, reach[j]);
-                paths[j].cross[paths[j].num_cross] = cur[j] * 2 + (1 - side);
-                paths[j].num_cross += crossed;
-                int32_t next = node->child[side];
-                if (next < 0) {
-                    paths[j].home = cur[j] * 2 + side;
-                    cur[j] = UINT32_MAX;
-                    live--;
-                } else {
-                    cur[j] = (uint32_t)next;
-                }
-            }
+        if (w->root >= 0) {
+            bsp_world_descend_group(w, &centers[3 * done], start, reach, g, paths);
+        } else {
+            for (size_t j = 0; j < g; j++)
+                paths[j].home = paths[j].num_cross = 0;
         }
-        /* then one object after the other, in order */
-        for (size_t j = 0; j < g; j++) {
+        size_t j = 0;
+        for (; j < g; j++) {
             size_t i = done + j;
+            if (j + 2 < g && w->cap_ids > 0) {
+                BSP_PREFETCH(&w->ids[bsp_world_id_slot(ids[i + 2], w->cap_ids)]);
+                BSP_PREFETCH(&w->leaves[paths[j + 2].home]);
+            }
             if (bsp_world_id_taken(w, ids[i])) {
                 status = BSP_ERR_DUPLICATE;
-                g = j;
                 break;
             }
             if (w->num_objects >= (size_t)INT32_MAX || w->num_refs >= UINT32_MAX / 2 ||
@@ -626,22 +741,27 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
                  bsp_mem_reserve((void **)&w->objects, &w->cap_objects, w->num_objects + 1,
                                  sizeof *w->objects) != 0)) {
                 status = BSP_ERR_NOMEM;
-                g = j;
                 break;
             }
-            size_t first = w->num_refs;
             const float *c = &centers[3 * i];
             const float *half = halves ? &halves[3 * i] : no_half;
-            if (bsp_world_collect(w, &paths[j], c, bound[j] + BSP_WORLD_MARGIN) != 0 ||
-                bsp_world_commit(w, ids[i], c, bound[j], half, radii[i], paths[j].home, first) !=
-                    0) {
+            const bsp_world_short_path *p = &paths[j];
+            const uint32_t *cross = p->cross;
+            if (p->num_cross > BSP_WORLD_SHORT_CROSS) {
+                bsp_world_descend(w, start[j], c, reach[j], &full);
+                cross = full.cross;
+            }
+            size_t first = w->num_refs;
+            if (bsp_world_collect(w, p->home, cross, p->num_cross, c, reach[j]) != 0 ||
+                bsp_world_commit(w, ids[i], c, bound[j], half, radii[i], p->home, first) != 0) {
                 w->num_refs = first;
                 status = BSP_ERR_NOMEM;
-                g = j;
                 break;
             }
         }
-        done += g;
+        done += j;
+        if (j < g)
+            break;
     }
     if (inserted)
         *inserted = done;
@@ -728,7 +848,7 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
                  w->num_slots * sizeof *w->leaves + w->num_leaves * sizeof *w->touched +
                  w->model->num_submodels * (sizeof *w->placements + sizeof *w->placed) +
                  w->cap_objects * sizeof *w->objects + w->cap_refs * sizeof *w->refs +
-                 w->pool_cap * (sizeof *w->pool_spheres + sizeof *w->pool_objects) +
+                 w->pool_cap * sizeof *w->pool_spheres +
                  w->cap_ids * sizeof *w->ids;
     return info;
 }
@@ -736,33 +856,39 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
 /* ---- pairs ---------------------------------------------------------------------- */
 
 /* A pair that shares several leaves is reported in the one with the
- * smallest slot: does a share a leaf below `slot` with b? Integer work over
- * the two reference lists only, so the choice cannot disagree with the
- * insertion walk. */
+ * smallest slot: is the smallest slot both reach below `slot`? A merge of
+ * the two ascending reference lists, integer work only, so the choice
+ * cannot disagree with the insertion walk. */
 static int bsp_world_share_lower_leaf(const bsp_world *w, const bsp_wobject *a, const bsp_wobject *b,
                                       uint32_t slot)
 {
-    const uint32_t *ra = &w->refs[a->first_ref], *rb = &w->refs[b->first_ref];
-    for (uint32_t i = 0; i < a->num_refs; i++) {
-        if (ra[i] >= slot)
-            continue;
-        for (uint32_t j = 0; j < b->num_refs; j++)
-            if (rb[j] == ra[i])
-                return 1;
+    const uint32_t *ra = &w->refs[a->first_ref], *ea = ra + a->num_refs;
+    const uint32_t *rb = &w->refs[b->first_ref], *eb = rb + b->num_refs;
+    while (ra < ea && rb < eb && *ra < slot && *rb < slot) {
+        if (*ra == *rb)
+            return 1;
+        if (*ra < *rb)
+            ra++;
+        else
+            rb++;
     }
     return 0;
 }
 
-/* A leaf with more objects than this is cut, on the stack, into slabs
- * along the axis its centers spread most, each slab as wide as the
- * largest sphere: overlapping spheres then lie in the same or neighbouring
- * slabs, and a counting sort by slab costs no comparisons. Fewer objects:
- * every pair, which measured faster. Above SLAB_MAX objects (the stack
- * room) also every pair. Open rooms of real levels are single leaves
- * holding hundreds. */
-#define BSP_WORLD_SLAB_MIN 32
-#define BSP_WORLD_SLAB_MAX 4096
-#define BSP_WORLD_SLABS 256
+/* A leaf with more objects than this is swept along the axis its centers
+ * spread most (sort and sweep, Baraff's "sweep and prune" on one axis):
+ * its entries sorted by the low end of their sphere's interval on that
+ * axis, each is tested against the following ones whose interval starts
+ * before its own ends, after a test on the two other axes. Up to that
+ * many, every pair, which measured faster. Above BSP_WORLD_SWEEP_MAX
+ * entries (the stack room) also every pair; open rooms of real levels are
+ * single leaves holding hundreds. */
+#define BSP_WORLD_SWEEP_MIN 24
+#define BSP_WORLD_SWEEP_MAX 4096
+/* Slack of the sweep's interval tests over the exact overlap test: the
+ * intervals' ends and the distance are rounded differently (up to a few
+ * ulps of 65536, 1/128 each) */
+#define BSP_WORLD_SWEEP_SLACK (4.0f * BSP_WORLD_MARGIN)
 
 typedef struct bsp_world_pair_sink {
     const bsp_world *w;
@@ -771,18 +897,23 @@ typedef struct bsp_world_pair_sink {
     uint32_t slot;
 } bsp_world_pair_sink;
 
-/* Entries holding objects oi and oj overlap: report them unless they
- * meet again in a lower leaf, the earlier inserted object first. */
-static inline void bsp_world_pair_found(bsp_world_pair_sink *k, uint32_t oi, uint32_t oj)
+/* Entries ei and ej overlap as spheres: report them unless they are boxes that do not overlap or they
+ * meet again in a lower leaf, the earlier inserted object first. The
+ * object records are read only when a box or a lower leaf has to be
+ * ruled out, and for a reported pair's ids. */
+static inline void bsp_world_pair_found(bsp_world_pair_sink *k, const bsp_wsphere *ei,
+                                        const bsp_wsphere *ej)
 {
     const bsp_world *w = k->w;
+    uint32_t oi = ei->object, oj = ej->object, li = ei->low, lj = ej->low;
     uint32_t lo = oi < oj ? oi : oj, hi = oi < oj ? oj : oi;
     const bsp_wobject *a = &w->objects[lo], *b = &w->objects[hi];
-    if (((a->flags | b->flags) & BSP_WORLD_OBJECT_BOX) &&
+    if (((li | lj) & BSP_WORLD_LOW_BOX) &&
         !bsp_world_shapes_overlap(a->center, a->half, a->round, b->center, b->half, b->round))
         return;
     /* a leaf below this one that both reach is below the lowest of each */
-    if (a->low_ref < k->slot && b->low_ref < k->slot && bsp_world_share_lower_leaf(w, a, b, k->slot))
+    if ((li & ~BSP_WORLD_LOW_BOX) < k->slot && (lj & ~BSP_WORLD_LOW_BOX) < k->slot &&
+        bsp_world_share_lower_leaf(w, a, b, k->slot))
         return;
     if (k->total < k->cap) {
         k->out[k->total].a = a->id;
@@ -791,70 +922,82 @@ static inline void bsp_world_pair_found(bsp_world_pair_sink *k, uint32_t oi, uin
     k->total++;
 }
 
+/* Bucket of a sweep key among n: the key's place in [lo, lo + (n - 1) /
+ * scale], clamped (keys lie up to a radius below lo). */
+static inline uint32_t bsp_world_bucket(float key, float lo, float scale, uint32_t n)
+{
+    float f = (key - lo) * scale;
+    return f <= 0.0f ? 0 : f < (float)(n - 1) ? (uint32_t)f : n - 1;
+}
+
+/* The sweep of a crowded leaf: a counting sort of the entries by the low
+ * ends of their intervals into about one bucket per entry, which leaves
+ * only the few entries sharing a bucket out of order, then an insertion
+ * sort that puts those right (ties in block order), then the sweep. */
+static void bsp_world_leaf_sweep(bsp_world_pair_sink *sink, const bsp_wsphere *sph, uint32_t n, int axis,
+                                 float lo, float hi)
+{
+    float key[BSP_WORLD_SWEEP_MAX];
+    uint16_t order[BSP_WORLD_SWEEP_MAX], start[BSP_WORLD_SWEEP_MAX + 1];
+    float scale = hi > lo ? (float)(n - 1) / (hi - lo) : 0.0f;
+    memset(start, 0, (n + 1) * sizeof *start);
+    for (uint32_t i = 0; i < n; i++) {
+        key[i] = sph[i].center[axis] - sph[i].radius;
+        start[bsp_world_bucket(key[i], lo, scale, n) + 1]++;
+    }
+    for (uint32_t k = 0; k < n; k++)
+        start[k + 1] = (uint16_t)(start[k + 1] + start[k]);
+    for (uint32_t i = 0; i < n; i++)
+        order[start[bsp_world_bucket(key[i], lo, scale, n)]++] = (uint16_t)i;
+    for (uint32_t p = 1; p < n; p++) {
+        uint16_t v = order[p];
+        uint32_t q = p;
+        for (; q > 0 && (key[order[q - 1]] > key[v] || (key[order[q - 1]] == key[v] && order[q - 1] > v)); q--)
+            order[q] = order[q - 1];
+        order[q] = v;
+    }
+    for (uint32_t p = 0; p + 1 < n; p++) {
+        uint32_t i = order[p];
+        const bsp_wsphere si = sph[i];
+        float end = si.center[axis] + si.radius + BSP_WORLD_SWEEP_SLACK;
+        for (uint32_t q = p + 1; q < n && key[order[q]] <= end; q++) {
+            uint32_t j = order[q];
+            const bsp_wsphere *sj = &sph[j];
+            if (bsp_world_spheres_overlap(si.center, si.radius, sj->center, sj->radius))
+                bsp_world_pair_found(sink, &si, sj);
+        }
+    }
+}
+
 static void bsp_world_leaf_pairs(bsp_world_pair_sink *sink, const bsp_wleaf *l)
 {
     const bsp_world *w = sink->w;
     const bsp_wsphere *sph = &w->pool_spheres[l->start];
-    const uint32_t *obj = &w->pool_objects[l->start];
     uint32_t n = l->count;
-    uint32_t slabs = 0;
-    int axis = 0;
-    float lo[3], hi[3], width = 0.0f;
-    if (n > BSP_WORLD_SLAB_MIN && n <= BSP_WORLD_SLAB_MAX) {
-        float rmax = 0.0f;
+    if (n > BSP_WORLD_SWEEP_MIN && n <= BSP_WORLD_SWEEP_MAX) {
+        float lo[3], hi[3];
         memcpy(lo, sph[0].center, sizeof lo);
         memcpy(hi, sph[0].center, sizeof hi);
-        for (uint32_t i = 0; i < n; i++) {
+        for (uint32_t i = 1; i < n; i++)
             for (int a = 0; a < 3; a++) {
                 lo[a] = sph[i].center[a] < lo[a] ? sph[i].center[a] : lo[a];
                 hi[a] = sph[i].center[a] > hi[a] ? sph[i].center[a] : hi[a];
             }
-            rmax = sph[i].radius > rmax ? sph[i].radius : rmax;
-        }
+        int axis = 0;
         for (int a = 1; a < 3; a++)
             if (hi[a] - lo[a] > hi[axis] - lo[axis])
                 axis = a;
-        /* the margin covers rounding in the overlap test and the division */
-        width = 2.0f * rmax + 2.0f * BSP_WORLD_MARGIN;
-        float count = (hi[axis] - lo[axis]) / width + 1.0f;
-        slabs = count < (float)BSP_WORLD_SLABS ? (uint32_t)count : BSP_WORLD_SLABS;
-    }
-    if (slabs < 3) {
-        for (uint32_t i = 0; i + 1 < n; i++) {
-            const bsp_wsphere si = sph[i];
-            for (uint32_t j = i + 1; j < n; j++)
-                if (bsp_world_spheres_overlap(si.center, si.radius, sph[j].center, sph[j].radius))
-                    bsp_world_pair_found(sink, obj[i], obj[j]);
-        }
+        /* the keys (center - radius) lie a radius below the centers' range
+         * at most: the buckets need only be roughly right, the insertion
+         * sort puts the rest in order */
+        bsp_world_leaf_sweep(sink, sph, n, axis, lo[axis], hi[axis]);
         return;
     }
-    /* counting sort of the entries by slab, in block order within a slab */
-    uint16_t slab_of[BSP_WORLD_SLAB_MAX];
-    uint16_t order[BSP_WORLD_SLAB_MAX];
-    uint32_t start[BSP_WORLD_SLABS + 1];
-    memset(start, 0, sizeof start);
-    for (uint32_t i = 0; i < n; i++) {
-        float f = (sph[i].center[axis] - lo[axis]) / width;
-        uint32_t k = f < (float)(slabs - 1) ? (uint32_t)f : slabs - 1;
-        slab_of[i] = (uint16_t)k;
-        start[k + 1]++;
-    }
-    for (uint32_t k = 0; k < slabs; k++)
-        start[k + 1] += start[k];
-    uint32_t fill[BSP_WORLD_SLABS];
-    memcpy(fill, start, slabs * sizeof *fill);
-    for (uint32_t i = 0; i < n; i++)
-        order[fill[slab_of[i]]++] = (uint16_t)i;
-    for (uint32_t k = 0; k < slabs; k++) {
-        uint32_t end = k + 2 <= slabs ? start[k + 2] : start[k + 1];
-        for (uint32_t p = start[k]; p < start[k + 1]; p++) {
-            const bsp_wsphere si = sph[order[p]];
-            for (uint32_t q = p + 1; q < end; q++) {
-                const bsp_wsphere *sj = &sph[order[q]];
-                if (bsp_world_spheres_overlap(si.center, si.radius, sj->center, sj->radius))
-                    bsp_world_pair_found(sink, obj[order[p]], obj[order[q]]);
-            }
-        }
+    for (uint32_t i = 0; i + 1 < n; i++) {
+        const bsp_wsphere si = sph[i];
+        for (uint32_t j = i + 1; j < n; j++)
+            if (bsp_world_spheres_overlap(si.center, si.radius, sph[j].center, sph[j].radius))
+                bsp_world_pair_found(sink, &si, &sph[j]);
     }
 }
 
@@ -966,11 +1109,10 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
     uint32_t slot;
     while ((l = bsp_world_walk_next(w, &walk, center, center, reach, &slot)) != NULL) {
         const bsp_wsphere *sph = &w->pool_spheres[l->start];
-        const uint32_t *obj = &w->pool_objects[l->start];
         for (uint32_t i = 0; i < l->count; i++) {
             if (!bsp_world_spheres_overlap(sph[i].center, sph[i].radius, center, radius))
                 continue;
-            const bsp_wobject *o = &w->objects[obj[i]];
+            const bsp_wobject *o = &w->objects[sph[i].object];
             if ((o->flags & BSP_WORLD_OBJECT_BOX) &&
                 !bsp_world_shapes_overlap(o->center, o->half, 0.0f, center, no_half, radius))
                 continue;
@@ -1332,9 +1474,8 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bs
     uint32_t slot;
     while ((l = bsp_world_walk_next(w, &walk, start, end, q->reach, &slot)) != NULL) {
         const bsp_wsphere *sph = &w->pool_spheres[l->start];
-        const uint32_t *obj = &w->pool_objects[l->start];
         for (uint32_t i = 0; i < l->count; i++) {
-            int32_t k = (int32_t)obj[i];
+            int32_t k = (int32_t)sph[i].object;
             const bsp_wobject *o = &w->objects[k];
             double t;
             int in0, in1, hit;
