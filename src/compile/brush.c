@@ -1222,6 +1222,19 @@ done:
 
 /* ---- splitting ---------------------------------------------------------------------------- */
 
+int bsp_winding_classify(const bsp_winding *w, const bsp_dplane *p, double eps)
+{
+    int front = 0, back = 0;
+    for (int i = 0; i < w->num_points; i++) {
+        double d = bsp_dot3(w->points[i], p->normal) - p->dist;
+        front |= d > eps;
+        back |= d < -eps;
+        if (front && back)
+            return BSP_WINDING_CUT;
+    }
+    return front ? BSP_WINDING_FRONT : BSP_WINDING_BACK;
+}
+
 /* Smallest and largest signed distance of w's points to p. */
 static void bsp_winding_range(const bsp_winding *w, const bsp_dplane *p, double *dmin, double *dmax)
 {
@@ -1233,30 +1246,6 @@ static void bsp_winding_range(const bsp_winding *w, const bsp_dplane *p, double 
     }
     *dmin = lo;
     *dmax = hi;
-}
-
-/* The face on side `i`'s plane of b cut by pool plane `keep` (the part
- * behind it): the plane's base winding inside every other side and `keep`.
- * *out NULL when no face with area is left. */
-static int bsp_brush_part_face(const bsp_brush *b, int i, int32_t keep, const bsp_plane_pool *pool,
-                               bsp_winding **out)
-{
-    bsp_winding *w = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
-    if (!w)
-        return BSP_ERR_NOMEM;
-    for (int j = 0; j <= b->num_sides && w; j++) {
-        if (j == i)
-            continue;
-        const bsp_dplane *cut = &pool->planes[j < b->num_sides ? b->sides[j].plane : keep];
-        if (bsp_winding_chop(&w, cut, BSP_FACE_EPSILON) != BSP_OK)
-            return BSP_ERR_NOMEM;
-    }
-    if (w && (w->num_points < 3 || bsp_winding_area(w) < 1e-9)) {
-        bsp_winding_free(w);
-        w = NULL;
-    }
-    *out = w;
-    return BSP_OK;
 }
 
 /* The build trusts a piece's planes: one whose every plane is a splitter
@@ -1305,8 +1294,105 @@ static int bsp_brush_open(const bsp_brush *b, const bsp_plane_pool *pool, int *o
     return BSP_OK;
 }
 
-int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
-                    double eps, bsp_brush **front, bsp_brush **back)
+/* Where a split puts a winding of b: the parts in front of and behind the
+ * plane (thick by eps). A winding wholly on one side goes there as it is,
+ * b's own with take, else a copy: both give the same windings. */
+static int bsp_split_part(bsp_winding *w, const bsp_dplane *p, double eps, int take, bsp_winding *out[2])
+{
+    out[0] = out[1] = NULL;
+    int where = bsp_winding_classify(w, p, eps);
+    if (where == BSP_WINDING_CUT)
+        return bsp_winding_split(w, p, eps, &out[0], &out[1]);
+    if (!(out[where] = take ? w : bsp_winding_copy(w)))
+        return BSP_ERR_NOMEM;
+    return BSP_OK;
+}
+
+/* After a split with take: the windings the piece shares with b are handed
+ * over (b's pointers cleared) when the split is kept, else cleared in the
+ * piece before it is freed. src[k] is the side of b that side k of the
+ * piece came from (-1: the cap). */
+static void bsp_split_settle(bsp_brush *b, bsp_brush *part, const int32_t *src, int keep)
+{
+    for (int k = 0; k < part->num_sides; k++) {
+        if (src[k] < 0)
+            continue;
+        bsp_side *from = &b->sides[src[k]], *to = &part->sides[k];
+        if (to->winding == from->winding) {
+            if (keep)
+                from->winding = NULL;
+            else
+                to->winding = NULL;
+        }
+        for (int m = 0; m < to->num_visible; m++)
+            for (int j = 0; j < from->num_visible; j++)
+                if (to->visible[m] && to->visible[m] == from->visible[j]) {
+                    if (keep)
+                        from->visible[j] = NULL;
+                    else
+                        to->visible[m] = NULL;
+                }
+    }
+}
+
+/* The polygon of pool plane `on` inside the half-spaces of b's sides other
+ * than `skip`, then of pool plane `extra` when it is >= 0, clipped in that
+ * order with a thick plane of eps exactly as bsp_winding_chop clips, but
+ * in the scratch windings s[2] (NULL at first, grown as needed): one
+ * allocation for the result instead of one per clip. *out is NULL when
+ * nothing is left. */
+static int bsp_plane_polygon(const bsp_brush *b, int skip, int32_t on, int32_t extra, double eps,
+                             const bsp_plane_pool *pool, bsp_winding *s[2], bsp_winding **out)
+{
+    *out = NULL;
+    bsp_winding *base = bsp_winding_base(&pool->planes[on], BSP_BASE_WINDING_SIZE);
+    if (!base || bsp_winding_room(&s[0], base->num_points) != BSP_OK) {
+        bsp_winding_free(base);
+        return BSP_ERR_NOMEM;
+    }
+    s[0]->num_points = base->num_points;
+    memcpy(s[0]->points, base->points, (size_t)base->num_points * sizeof(double[3]));
+    bsp_winding_free(base);
+    int cur = 0;
+    for (int j = 0; j <= b->num_sides; j++) {
+        if (j == skip || (j == b->num_sides && extra < 0))
+            continue;
+        const bsp_dplane *cut = &pool->planes[j < b->num_sides ? b->sides[j].plane : extra];
+        int where = bsp_winding_classify(s[cur], cut, eps);
+        if (where == BSP_WINDING_FRONT)
+            return BSP_OK;
+        if (where == BSP_WINDING_BACK)
+            continue;
+        if (bsp_winding_room(&s[cur ^ 1], s[cur]->num_points + 4) != BSP_OK)
+            return BSP_ERR_NOMEM;
+        s[cur ^ 1]->num_points = 0;
+        bsp_winding_fill(s[cur], cut, eps, NULL, s[cur ^ 1]);
+        cur ^= 1;
+    }
+    return (*out = bsp_winding_copy(s[cur])) ? BSP_OK : BSP_ERR_NOMEM;
+}
+
+/* The face on side `i`'s plane of b cut by pool plane `keep` (the part
+ * behind it): the plane's base winding inside every other side and `keep`.
+ * *out NULL when no face with area is left. */
+static int bsp_brush_part_face(const bsp_brush *b, int i, int32_t keep, const bsp_plane_pool *pool,
+                               bsp_winding *scratch[2], bsp_winding **out)
+{
+    bsp_winding *w;
+    if (bsp_plane_polygon(b, i, b->sides[i].plane, keep, BSP_FACE_EPSILON, pool, scratch, &w) != BSP_OK)
+        return BSP_ERR_NOMEM;
+    if (w && (w->num_points < 3 || bsp_winding_area(w) < 1e-9)) {
+        bsp_winding_free(w);
+        w = NULL;
+    }
+    *out = w;
+    return BSP_OK;
+}
+
+/* bsp_brush_split, and with take bsp_brush_split_take: the windings of b
+ * that lie wholly on one side go to that piece as they are. */
+static int bsp_brush_split_with(bsp_brush *b, int take, int32_t plane, const bsp_plane_pool *pool, double eps,
+                                bsp_brush **front, bsp_brush **back)
 {
     *front = *back = NULL;
     const bsp_dplane *p = &pool->planes[plane];
@@ -1315,21 +1401,27 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
     if (dmax <= eps || dmin >= -eps)
         return BSP_OK;
 
+    bsp_winding *scratch[2] = {NULL, NULL}, *cap = NULL;
+    bsp_brush *part[2] = {NULL, NULL};
+    int32_t src_stack[2][64], *src[2] = {src_stack[0], src_stack[1]};
+    int status = BSP_ERR_NOMEM, keep = 0;
     /* The cap: the plane's base winding inside every side. */
-    bsp_winding *cap = bsp_winding_base(p, BSP_BASE_WINDING_SIZE);
-    if (!cap)
-        return BSP_ERR_NOMEM;
-    for (int i = 0; i < b->num_sides && cap; i++)
-        if (bsp_winding_chop(&cap, &pool->planes[b->sides[i].plane], 0.0) != BSP_OK)
-            return BSP_ERR_NOMEM;
+    if (bsp_plane_polygon(b, -1, plane, -1, 0.0, pool, scratch, &cap) != BSP_OK)
+        goto done;
     if (!cap || cap->num_points < 3 || bsp_winding_area(cap) < 1e-9) {
-        bsp_winding_free(cap);
-        return BSP_OK;
+        status = BSP_OK;
+        goto done;
     }
-
-    bsp_brush *part[2] = {bsp_brush_alloc(b->num_sides + 1), bsp_brush_alloc(b->num_sides + 1)};
+    if (take && b->num_sides + 1 > 64) {
+        src[0] = bsp_mem_array(2 * ((size_t)b->num_sides + 1), sizeof *src[0]);
+        if (!src[0])
+            goto done;
+        src[1] = src[0] + b->num_sides + 1;
+    }
+    part[0] = bsp_brush_alloc(b->num_sides + 1);
+    part[1] = bsp_brush_alloc(b->num_sides + 1);
     if (!part[0] || !part[1])
-        goto nomem;
+        goto done;
     for (int s = 0; s < 2; s++) {
         part[s]->contents = b->contents;
         part[s]->line = b->line;
@@ -1337,8 +1429,8 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
     for (int i = 0; i < b->num_sides; i++) {
         const bsp_side *from = &b->sides[i];
         bsp_winding *w[2];
-        if (bsp_winding_split(from->winding, p, eps, &w[0], &w[1]) != BSP_OK)
-            goto nomem;
+        if (bsp_split_part(from->winding, p, eps, take, w) != BSP_OK)
+            goto done;
         bsp_side *to[2] = {NULL, NULL};
         /* A face within eps of the plane goes wholly to one side of the
          * thick split, or leaves a piece of fewer than 3 points; yet on a
@@ -1352,20 +1444,22 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
         bsp_winding_range(from->winding, p, &fmin, &fmax);
         for (int s = 0; s < 2; s++) {
             if (w[s] && w[s]->num_points < 3) {
-                bsp_winding_free(w[s]);
+                if (w[s] != from->winding)
+                    bsp_winding_free(w[s]);
                 w[s] = NULL;
             }
             /* On a piece thinner than the thick plane the windings are no
              * better than the piece is thick: every side is checked. */
             int thin = s == 0 ? dmax <= BSP_ON_EPSILON : -dmin <= BSP_ON_EPSILON;
             if (!w[s] && (thin || (s == 0 ? fmax > -eps : fmin < eps)) &&
-                bsp_brush_part_face(b, i, s == 0 ? plane ^ 1 : plane, pool, &w[s]) != BSP_OK) {
-                if (s == 0)
+                bsp_brush_part_face(b, i, s == 0 ? plane ^ 1 : plane, pool, scratch, &w[s]) != BSP_OK) {
+                if (s == 0 && w[1] != from->winding)
                     bsp_winding_free(w[1]); /* w[0] is owned by part[0] once s is 1 */
-                goto nomem;
+                goto done;
             }
             if (!w[s])
                 continue;
+            src[s][part[s]->num_sides] = i;
             to[s] = &part[s]->sides[part[s]->num_sides++];
             *to[s] = *from;
             to[s]->winding = w[s];
@@ -1376,15 +1470,15 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
             continue;
         for (int s = 0; s < 2; s++)
             if (to[s] && !(to[s]->visible = bsp_mem_array((size_t)from->num_visible, sizeof *to[s]->visible)))
-                goto nomem;
+                goto done;
         for (int j = 0; j < from->num_visible; j++) {
             bsp_winding *v[2];
-            if (bsp_winding_split(from->visible[j], p, eps, &v[0], &v[1]) != BSP_OK)
-                goto nomem;
+            if (bsp_split_part(from->visible[j], p, eps, take, v) != BSP_OK)
+                goto done;
             for (int s = 0; s < 2; s++) {
                 if (v[s] && to[s])
                     to[s]->visible[to[s]->num_visible++] = v[s];
-                else
+                else if (v[s] != from->visible[j])
                     bsp_winding_free(v[s]);
             }
         }
@@ -1400,12 +1494,14 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
     }
     /* The front piece is bounded by the plane's opposite, the back by it. */
     bsp_side *fs = &part[0]->sides[part[0]->num_sides];
+    src[0][part[0]->num_sides] = -1;
     fs->plane = plane ^ 1;
     fs->used = BSP_SIDE_USED;
     if (!(fs->winding = bsp_winding_reverse(cap)))
-        goto nomem;
+        goto done;
     part[0]->num_sides++;
     bsp_side *bs = &part[1]->sides[part[1]->num_sides];
+    src[1][part[1]->num_sides] = -1;
     bs->plane = plane;
     bs->used = BSP_SIDE_USED;
     bs->winding = cap;
@@ -1414,21 +1510,42 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
     int open[2] = {0, 0};
     if (part[0]->num_sides >= 4 && part[1]->num_sides >= 4 &&
         (bsp_brush_open(part[0], pool, &open[0]) != BSP_OK || bsp_brush_open(part[1], pool, &open[1]) != BSP_OK))
-        goto nomem;
-    if (part[0]->num_sides < 4 || part[1]->num_sides < 4 || open[0] || open[1]) {
-        bsp_brush_free(part[0]);
-        bsp_brush_free(part[1]);
-        return BSP_OK;
-    }
+        goto done;
+    status = BSP_OK;
+    if (part[0]->num_sides < 4 || part[1]->num_sides < 4 || open[0] || open[1])
+        goto done;
     bsp_brush_bounds(part[0]);
     bsp_brush_bounds(part[1]);
-    *front = part[0];
-    *back = part[1];
-    return BSP_OK;
+    keep = 1;
 
-nomem:
+done:
+    for (int s = 0; s < 2; s++) {
+        if (take && part[s])
+            bsp_split_settle(b, part[s], src[s], keep);
+        if (!keep)
+            bsp_brush_free(part[s]);
+    }
+    if (keep) {
+        *front = part[0];
+        *back = part[1];
+    }
+    if (src[0] != src_stack[0])
+        bsp_mem_free(src[0]);
     bsp_winding_free(cap);
-    bsp_brush_free(part[0]);
-    bsp_brush_free(part[1]);
-    return BSP_ERR_NOMEM;
+    bsp_winding_free(scratch[0]);
+    bsp_winding_free(scratch[1]);
+    return status;
+}
+
+int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool, double eps,
+                    bsp_brush **front, bsp_brush **back)
+{
+    /* Without take b is only read. */
+    return bsp_brush_split_with((bsp_brush *)b, 0, plane, pool, eps, front, back);
+}
+
+int bsp_brush_split_take(bsp_brush *b, int32_t plane, const bsp_plane_pool *pool, double eps,
+                         bsp_brush **front, bsp_brush **back)
+{
+    return bsp_brush_split_with(b, 1, plane, pool, eps, front, back);
 }

@@ -316,6 +316,22 @@ int bsp_brush_collision_planes(const bsp_brush *b, const bsp_plane_pool *pool, b
  * the two pieces; otherwise both are NULL. Returns BSP_OK or BSP_ERR_NOMEM. */
 int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
                     double eps, bsp_brush **front, bsp_brush **back);
+/* bsp_brush_split, moving rather than copying the windings of b that lie
+ * wholly on one side of the plane (most of them): when it gives two
+ * pieces, b keeps only what it did not hand over and is fit only to be
+ * freed; when it gives none (or fails), b is as it was. */
+int bsp_brush_split_take(bsp_brush *b, int32_t plane, const bsp_plane_pool *pool, double eps,
+                         bsp_brush **front, bsp_brush **back);
+
+/* bsp_winding_classify: where w lies against p with a thick plane of eps,
+ * as bsp_winding_split decides it (the same signed distances): BACK when
+ * no point is more than eps in front (also when all lie on the plane),
+ * FRONT when none is more than eps behind, CUT otherwise. For passes that
+ * would split a winding only to keep one whole copy of it. */
+#define BSP_WINDING_FRONT 0
+#define BSP_WINDING_BACK 1
+#define BSP_WINDING_CUT 2
+int bsp_winding_classify(const bsp_winding *w, const bsp_dplane *p, double eps);
 
 /* Smallest and largest signed distance of the brush's vertices to p. */
 void bsp_brush_plane_range(const bsp_brush *b, const bsp_dplane *p, double *dmin, double *dmax);
