@@ -256,6 +256,93 @@ static void test_plane_pool_faces_share_planes(void **state)
     bsp_plane_pool_free(&pool);
 }
 
+/* The earliest plane a face lies on, by a scan over every earlier plane
+ * (what bsp_plane_pool_find_face promises, with no index). */
+static int32_t bsp_scan_find_face(const bsp_plane_pool *pool, int32_t plane, const bsp_winding *w)
+{
+    const bsp_dplane *own = &pool->planes[plane];
+    for (int32_t i = 0; i < plane; i++) {
+        const bsp_dplane *p = &pool->planes[i];
+        int on = 1;
+        for (int k = 0; k < 3; k++)
+            on &= fabs(p->normal[k] - own->normal[k]) <= BSP_POOL_FACE_NORMAL_EPS;
+        for (int j = 0; j < w->num_points && on; j++)
+            on = fabs(bsp_dot3(w->points[j], p->normal) - p->dist) <= BSP_ON_EPSILON;
+        if (on)
+            return i;
+    }
+    return -1;
+}
+
+/* bsp_plane_pool_find_face's index (groups of equal normals, hashed on
+ * the distance) gives what the scan gives, on a pool like a large level's:
+ * many axial planes at many distances, and planes tilted by 1e-5 to 2e-3
+ * about points of earlier ones, with small faces around those points
+ * (which lie on the earlier plane within the thick plane, or just not). */
+static void test_plane_pool_find_face_matches_scan(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 1; seed <= 4; seed++) {
+        bsp_test_rng r;
+        bsp_test_rng_seed(&r, seed);
+        bsp_plane_pool pool;
+        bsp_plane_pool_init(&pool);
+        int32_t made[1200];
+        bsp_dplane tilt_at[1200];
+        double point[1200][3];
+        int num = 0, matched = 0;
+        for (int i = 0; i < 1200; i++) {
+            double n[3] = {0, 0, 0}, d, q[3];
+            if (i < 400 || bsp_test_rng_int(&r, 0, 2) == 0) {
+                n[bsp_test_rng_int(&r, 0, 2)] = bsp_test_rng_int(&r, 0, 1) ? 1 : -1;
+                d = bsp_test_rng_int(&r, -4000, 4000) + 0.125 * bsp_test_rng_int(&r, 0, 7);
+                for (int k = 0; k < 3; k++)
+                    q[k] = n[k] != 0 ? n[k] * d : bsp_test_rng_uniform(&r, -4000, 4000);
+            } else {
+                /* tilted about a point q of an earlier plane */
+                int e = bsp_test_rng_int(&r, 0, num - 1);
+                const bsp_dplane *p = &pool.planes[made[e]];
+                double size = pow(10, bsp_test_rng_uniform(&r, -5, -2.7));
+                for (int k = 0; k < 3; k++)
+                    n[k] = p->normal[k] + bsp_test_rng_uniform(&r, -size, size);
+                bsp_normalize3(n);
+                for (int k = 0; k < 3; k++)
+                    q[k] = point[e][k];
+                d = bsp_dot3(n, q);
+            }
+            int32_t idx = bsp_plane_pool_find(&pool, n, d);
+            assert_true(idx >= 0);
+            made[num] = idx;
+            tilt_at[num] = pool.planes[idx];
+            /* a point of the plane as pooled, for later tilts and faces */
+            double off = bsp_dot3(tilt_at[num].normal, q) - tilt_at[num].dist;
+            for (int k = 0; k < 3; k++)
+                point[num][k] = q[k] - off * tilt_at[num].normal[k];
+            num++;
+        }
+        for (int i = 0; i < num; i++) {
+            for (int side = 0; side < 2; side++) {
+                int32_t plane = made[i] ^ side;
+                const bsp_dplane *p = &pool.planes[plane];
+                /* a square of half size 0.01 to 20 around the point */
+                bsp_winding *w = bsp_winding_base(p, pow(10, bsp_test_rng_uniform(&r, -2, 1.3)));
+                assert_non_null(w);
+                for (int j = 0; j < w->num_points; j++)
+                    for (int k = 0; k < 3; k++)
+                        w->points[j][k] += point[i][k] - p->normal[k] * p->dist;
+                int32_t want = bsp_scan_find_face(&pool, plane, w);
+                if (bsp_plane_pool_find_face(&pool, plane, w) != want)
+                    fail_msg("seed %llu: plane %d: index %d, scan %d", (unsigned long long)seed, (int)plane,
+                             (int)bsp_plane_pool_find_face(&pool, plane, w), (int)want);
+                matched += want >= 0;
+                bsp_winding_free(w);
+            }
+        }
+        assert_true(matched > 400); /* the faces do lie on earlier planes */
+        bsp_plane_pool_free(&pool);
+    }
+}
+
 static void test_winding_split_areas(void **state)
 {
     (void)state;
@@ -1126,6 +1213,7 @@ int main(void)
         cmocka_unit_test(test_plane_snapping),
         cmocka_unit_test(test_plane_pool_shares_indices),
         cmocka_unit_test(test_plane_pool_faces_share_planes),
+        cmocka_unit_test(test_plane_pool_find_face_matches_scan),
         cmocka_unit_test(test_winding_split_areas),
         cmocka_unit_test(test_brush_box_windings),
         cmocka_unit_test(test_brush_slanted_and_rotated),

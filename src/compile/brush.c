@@ -70,7 +70,11 @@ void bsp_plane_pool_free(bsp_plane_pool *pool)
     bsp_mem_free(pool->buckets);
     bsp_mem_free(pool->next);
     bsp_mem_free(pool->face_buckets);
-    bsp_mem_free(pool->face_next);
+    bsp_mem_free(pool->group_plane);
+    bsp_mem_free(pool->group_next);
+    bsp_mem_free(pool->plane_group);
+    bsp_mem_free(pool->dist_buckets);
+    bsp_mem_free(pool->dist_next);
     memset(pool, 0, sizeof *pool);
 }
 
@@ -138,9 +142,19 @@ static int32_t bsp_pool_search(const bsp_plane_pool *pool, const double n[3], do
     return -1;
 }
 
-/* The normal hash of bsp_plane_pool_find_face: cells twice the normal
+/* The index of bsp_plane_pool_find_face. Planes are grouped by their exact
+ * normal (one group per distinct normal), the groups hashed on the
+ * normal's cell and, within a group, the planes hashed on the distance in
+ * buckets BSP_POOL_FACE_DIST_WIDTH wide. A face can only lie on a plane of
+ * a group whose normal n is within tolerance of its own and whose distance
+ * is within BSP_ON_EPSILON of n.x for the face's first point x, so a
+ * lookup reads one or two distance buckets per such group. Keeping all
+ * planes of a cell in one chain read every axial plane of a level for each
+ * face of an axial brush: 100,000 generated brushes spent 98% of a compile
+ * of more than five minutes there. The cells are twice the normal
  * tolerance wide, so that a lookup visits at most two per component. */
 #define BSP_POOL_FACE_CELL (2 * BSP_POOL_FACE_NORMAL_EPS)
+#define BSP_POOL_FACE_DIST_WIDTH (8 * BSP_ON_EPSILON)
 
 static size_t bsp_pool_face_bucket(const bsp_plane_pool *pool, const int64_t c[3])
 {
@@ -155,28 +169,108 @@ static void bsp_pool_face_cell(const double n[3], double offset, int64_t c[3])
         c[k] = (int64_t)floor((n[k] + offset) / BSP_POOL_FACE_CELL);
 }
 
-static void bsp_pool_face_insert(bsp_plane_pool *pool, size_t i)
+static int64_t bsp_pool_face_dist_key(double d)
 {
-    int64_t c[3];
-    bsp_pool_face_cell(pool->planes[i].normal, 0.0, c);
-    size_t b = bsp_pool_face_bucket(pool, c);
-    pool->face_next[i] = pool->face_buckets[b];
-    pool->face_buckets[b] = (int32_t)i;
+    return (int64_t)floor(d / BSP_POOL_FACE_DIST_WIDTH);
 }
 
-static int bsp_pool_face_rehash(bsp_plane_pool *pool, size_t num_buckets)
+static size_t bsp_pool_dist_bucket(const bsp_plane_pool *pool, int32_t group, int64_t key)
 {
-    int32_t *buckets = bsp_mem_array(num_buckets, sizeof *buckets);
-    if (!buckets)
+    uint64_t h = (uint64_t)group * 0x9E3779B97F4A7C15ull ^ (uint64_t)key * 0xC2B2AE3D27D4EB4Full;
+    return (size_t)(h >> 32) & (pool->num_dist_buckets - 1);
+}
+
+static void bsp_pool_dist_insert(bsp_plane_pool *pool, size_t i)
+{
+    size_t b = bsp_pool_dist_bucket(pool, pool->plane_group[i], bsp_pool_face_dist_key(pool->planes[i].dist));
+    pool->dist_next[i] = pool->dist_buckets[b];
+    pool->dist_buckets[b] = (int32_t)i;
+}
+
+/* Grows one of the face index's hashes to 4 times its buckets (512 at
+ * first, all -1) when it has fewer than `need`: 1 when it did (the entries
+ * must be inserted again), 0 when it was large enough, -1 when out of
+ * memory (it is then as it was). */
+static int bsp_pool_grow_buckets(int32_t **buckets, size_t *num_buckets, size_t need)
+{
+    if (*num_buckets >= need)
+        return 0;
+    size_t n = *num_buckets ? *num_buckets * 4 : 512;
+    int32_t *grown = bsp_mem_array(n, sizeof *grown);
+    if (!grown)
         return -1;
-    for (size_t i = 0; i < num_buckets; i++)
-        buckets[i] = -1;
-    bsp_mem_free(pool->face_buckets);
-    pool->face_buckets = buckets;
-    pool->num_face_buckets = num_buckets;
-    for (size_t i = 0; i < pool->num_planes; i++)
-        bsp_pool_face_insert(pool, i);
+    for (size_t i = 0; i < n; i++)
+        grown[i] = -1;
+    bsp_mem_free(*buckets);
+    *buckets = grown;
+    *num_buckets = n;
+    return 1;
+}
+
+static void bsp_pool_group_insert(bsp_plane_pool *pool, int32_t g)
+{
+    int64_t c[3];
+    bsp_pool_face_cell(pool->planes[pool->group_plane[g]].normal, 0.0, c);
+    size_t b = bsp_pool_face_bucket(pool, c);
+    pool->group_next[g] = pool->face_buckets[b];
+    pool->face_buckets[b] = g;
+}
+
+/* Room for two more planes and their groups in the face index, the hashes
+ * grown to at least as many buckets as entries. -1 when out of memory
+ * (the index is then as it was). */
+static int bsp_pool_face_reserve(bsp_plane_pool *pool)
+{
+    size_t need = pool->num_planes + 2;
+    if (bsp_mem_reserve((void **)&pool->plane_group, &pool->max_plane_group, need, sizeof *pool->plane_group) != 0 ||
+        bsp_mem_reserve((void **)&pool->dist_next, &pool->max_dist_next, need, sizeof *pool->dist_next) != 0 ||
+        bsp_mem_reserve((void **)&pool->group_plane, &pool->max_group_plane, pool->num_groups + 2,
+                        sizeof *pool->group_plane) != 0 ||
+        bsp_mem_reserve((void **)&pool->group_next, &pool->max_group_next, pool->num_groups + 2,
+                        sizeof *pool->group_next) != 0)
+        return -1;
+    int grown = bsp_pool_grow_buckets(&pool->face_buckets, &pool->num_face_buckets, pool->num_groups + 2);
+    for (size_t g = 0; grown > 0 && g < pool->num_groups; g++)
+        bsp_pool_group_insert(pool, (int32_t)g);
+    if (grown < 0 || (grown = bsp_pool_grow_buckets(&pool->dist_buckets, &pool->num_dist_buckets, need)) < 0)
+        return -1;
+    for (size_t i = 0; grown > 0 && i < pool->num_planes; i++)
+        bsp_pool_dist_insert(pool, i);
     return 0;
+}
+
+/* Adds plane i (room reserved) to the face index: to the group of its
+ * exact normal, a new group when none has it. */
+static void bsp_pool_face_insert(bsp_plane_pool *pool, size_t i)
+{
+    const double *n = pool->planes[i].normal;
+    int64_t c[3];
+    bsp_pool_face_cell(n, 0.0, c);
+    int32_t g = pool->face_buckets[bsp_pool_face_bucket(pool, c)];
+    for (; g >= 0; g = pool->group_next[g]) {
+        const double *m = pool->planes[pool->group_plane[g]].normal;
+        if (m[0] == n[0] && m[1] == n[1] && m[2] == n[2])
+            break;
+    }
+    if (g < 0) {
+        g = (int32_t)pool->num_groups++;
+        pool->group_plane[g] = (int32_t)i;
+        bsp_pool_group_insert(pool, g);
+    }
+    pool->plane_group[i] = g;
+    bsp_pool_dist_insert(pool, i);
+}
+
+/* Plane i faces the same way as own within the tolerance and every point
+ * of w lies within BSP_ON_EPSILON of it. */
+static int bsp_pool_face_on(const bsp_dplane *p, const bsp_dplane *own, const bsp_winding *w)
+{
+    int on = fabs(p->normal[0] - own->normal[0]) <= BSP_POOL_FACE_NORMAL_EPS &&
+             fabs(p->normal[1] - own->normal[1]) <= BSP_POOL_FACE_NORMAL_EPS &&
+             fabs(p->normal[2] - own->normal[2]) <= BSP_POOL_FACE_NORMAL_EPS;
+    for (int j = 0; j < w->num_points && on; j++)
+        on = fabs(bsp_dot3(w->points[j], p->normal) - p->dist) <= BSP_ON_EPSILON;
+    return on;
 }
 
 int32_t bsp_plane_pool_find_face(const bsp_plane_pool *pool, int32_t plane, const bsp_winding *w)
@@ -184,24 +278,41 @@ int32_t bsp_plane_pool_find_face(const bsp_plane_pool *pool, int32_t plane, cons
     if (!pool->num_face_buckets || !w || plane < 0 || (size_t)plane >= pool->num_planes)
         return -1;
     const bsp_dplane *own = &pool->planes[plane];
+    int32_t best = -1;
+    if (w->num_points == 0) {
+        /* no point to place the face: any earlier plane facing its way */
+        for (int32_t i = 0; i < plane && best < 0; i++)
+            if (bsp_pool_face_on(&pool->planes[i], own, w))
+                best = i;
+        return best;
+    }
     int64_t lo[3], hi[3], c[3];
     bsp_pool_face_cell(own->normal, -BSP_POOL_FACE_NORMAL_EPS, lo);
     bsp_pool_face_cell(own->normal, BSP_POOL_FACE_NORMAL_EPS, hi);
-    int32_t best = -1;
     for (c[0] = lo[0]; c[0] <= hi[0]; c[0]++)
         for (c[1] = lo[1]; c[1] <= hi[1]; c[1]++)
             for (c[2] = lo[2]; c[2] <= hi[2]; c[2]++)
-                for (int32_t i = pool->face_buckets[bsp_pool_face_bucket(pool, c)]; i >= 0; i = pool->face_next[i]) {
-                    if (i >= plane || (best >= 0 && i >= best))
+                for (int32_t g = pool->face_buckets[bsp_pool_face_bucket(pool, c)]; g >= 0; g = pool->group_next[g]) {
+                    const bsp_dplane *rep = &pool->planes[pool->group_plane[g]];
+                    if (pool->group_plane[g] >= plane || (best >= 0 && pool->group_plane[g] >= best) ||
+                        fabs(rep->normal[0] - own->normal[0]) > BSP_POOL_FACE_NORMAL_EPS ||
+                        fabs(rep->normal[1] - own->normal[1]) > BSP_POOL_FACE_NORMAL_EPS ||
+                        fabs(rep->normal[2] - own->normal[2]) > BSP_POOL_FACE_NORMAL_EPS)
                         continue;
-                    const bsp_dplane *p = &pool->planes[i];
-                    int on = fabs(p->normal[0] - own->normal[0]) <= BSP_POOL_FACE_NORMAL_EPS &&
-                             fabs(p->normal[1] - own->normal[1]) <= BSP_POOL_FACE_NORMAL_EPS &&
-                             fabs(p->normal[2] - own->normal[2]) <= BSP_POOL_FACE_NORMAL_EPS;
-                    for (int j = 0; j < w->num_points && on; j++)
-                        on = fabs(bsp_dot3(w->points[j], p->normal) - p->dist) <= BSP_ON_EPSILON;
-                    if (on)
-                        best = i;
+                    /* The first point within BSP_ON_EPSILON of a plane of
+                     * the group: its distance lies within twice that of v. */
+                    double v = bsp_dot3(w->points[0], rep->normal);
+                    int64_t k0 = bsp_pool_face_dist_key(v - 2 * BSP_ON_EPSILON);
+                    int64_t k1 = bsp_pool_face_dist_key(v + 2 * BSP_ON_EPSILON);
+                    for (int64_t k = k0; k <= k1; k++)
+                        for (int32_t i = pool->dist_buckets[bsp_pool_dist_bucket(pool, g, k)]; i >= 0;
+                             i = pool->dist_next[i]) {
+                            if (i >= plane || (best >= 0 && i >= best) || pool->plane_group[i] != g ||
+                                bsp_pool_face_dist_key(pool->planes[i].dist) != k)
+                                continue;
+                            if (bsp_pool_face_on(&pool->planes[i], own, w))
+                                best = i;
+                        }
                 }
     return best;
 }
@@ -241,11 +352,7 @@ int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double
         return -1;
     if (pool->num_buckets < 2 * (pairs + 1) && bsp_pool_rehash(pool, pool->num_buckets ? pool->num_buckets * 4 : 256) != 0)
         return -1;
-    if (bsp_mem_reserve((void **)&pool->face_next, &pool->max_face_next, pool->num_planes + 2,
-                        sizeof *pool->face_next) != 0)
-        return -1;
-    if (pool->num_face_buckets < pool->num_planes + 2 &&
-        bsp_pool_face_rehash(pool, pool->num_face_buckets ? pool->num_face_buckets * 4 : 512) != 0)
+    if (bsp_pool_face_reserve(pool) != 0)
         return -1;
     bsp_dplane *a = &pool->planes[pool->num_planes];
     a[0] = p;

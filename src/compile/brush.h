@@ -157,10 +157,15 @@ typedef struct bsp_plane_pool {
     int32_t *buckets;   /* hash on the distance: first pair in each bucket, -1 none */
     int32_t *next;      /* [num_planes / 2]: next pair in the same bucket */
     size_t num_buckets, max_next;
-    int32_t *face_buckets; /* hash on the normal's cell (bsp_plane_pool_find_face): first
-                              plane of either orientation in each bucket, -1 none */
-    int32_t *face_next;    /* [num_planes]: next plane in the same normal bucket */
-    size_t num_face_buckets, max_face_next;
+    /* bsp_plane_pool_find_face's index: the distinct normals (groups) */
+    int32_t *face_buckets; /* hash on the normal's cell: first group in each bucket, -1 none */
+    int32_t *group_plane;  /* [num_groups] first plane (either orientation) with the group's normal */
+    int32_t *group_next;   /* [num_groups] next group in the same cell bucket */
+    int32_t *plane_group;  /* [num_planes] the group of each plane */
+    int32_t *dist_buckets; /* hash on group and distance: first plane in each bucket, -1 none */
+    int32_t *dist_next;    /* [num_planes] next plane in the same distance bucket */
+    size_t num_face_buckets, num_groups, max_group_plane, max_group_next, max_plane_group;
+    size_t num_dist_buckets, max_dist_next;
 } bsp_plane_pool;
 
 void bsp_plane_pool_init(bsp_plane_pool *pool);

@@ -409,14 +409,23 @@ static int bsp_piece_on_surface(const bsp_winding *w, const bsp_brush *c, int32_
     return 0;
 }
 
+/* Pieces may hold one winding they do not own (a face being tested): it is
+ * never freed. */
+static void bsp_piece_free(bsp_winding *w, const bsp_winding *borrowed)
+{
+    if (w != borrowed)
+        bsp_winding_free(w);
+}
+
 /* Cuts the part of each piece inside brush c away (polygon minus convex
  * polytope: what lies in front of any of c's planes stays), keeping what
  * lies on c's surface (bsp_piece_on_surface). Sides of c on the face's own
  * plane turned around are skipped: the face lies on them and c is in front
- * of it there. Returns BSP_OK, or BSP_ERR_NOMEM; *num = -1 when the pieces
- * grow too many to follow. */
+ * of it there. `borrowed` (may be NULL) is the piece not to free. Returns
+ * BSP_OK, or BSP_ERR_NOMEM; *num = -1 when the pieces grow too many to
+ * follow. */
 static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, int32_t face_plane,
-                            const bsp_plane_pool *pool, int *removed)
+                            const bsp_plane_pool *pool, const bsp_winding *borrowed, int *removed)
 {
     bsp_winding *out[BSP_MAX_PIECES];
     int n = 0, status = BSP_OK;
@@ -440,12 +449,12 @@ static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, 
                     status = BSP_ERR_NOMEM;
                     break;
                 }
-                bsp_winding_free(rest);
+                bsp_piece_free(rest, borrowed);
             }
             rest = b;
             if (f) {
                 if (n == BSP_MAX_PIECES) {
-                    bsp_winding_free(f);
+                    bsp_piece_free(f, borrowed);
                     status = -1;
                     break;
                 }
@@ -462,17 +471,17 @@ static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, 
         }
         if (rest)
             *removed = 1;
-        bsp_winding_free(rest);
+        bsp_piece_free(rest, borrowed);
         if (status != BSP_OK)
             break;
     }
     for (int i = 0; i < *num; i++)
-        bsp_winding_free(pieces[i]);
+        bsp_piece_free(pieces[i], borrowed);
     memcpy(pieces, out, (size_t)n * sizeof *out);
     *num = n;
     if (status == -1) {
         for (int i = 0; i < n; i++)
-            bsp_winding_free(pieces[i]);
+            bsp_piece_free(pieces[i], borrowed);
         *num = -1;
         return BSP_OK;
     }
@@ -525,13 +534,10 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool, 
                 if (same)
                     continue;
                 if (!removed && num == 0) {
-                    if (!(pieces[0] = bsp_winding_copy(w))) {
-                        status = BSP_ERR_NOMEM;
-                        break;
-                    }
+                    pieces[0] = (bsp_winding *)w; /* never changed nor freed, as borrowed */
                     num = 1;
                 }
-                if (bsp_pieces_minus(pieces, &num, c, plane, pool, &removed) != BSP_OK) {
+                if (bsp_pieces_minus(pieces, &num, c, plane, pool, w, &removed) != BSP_OK) {
                     status = BSP_ERR_NOMEM;
                     break;
                 }
@@ -542,7 +548,11 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool, 
             if (status == BSP_OK && removed && num == 0) {
                 side->used = BSP_SIDE_HIDDEN;
             } else if (status == BSP_OK && removed && num > 0) {
-                if ((side->visible = bsp_mem_array((size_t)num, sizeof *side->visible)) != NULL) {
+                for (int j = 0; j < num && status == BSP_OK; j++)
+                    if (pieces[j] == w && !(pieces[j] = bsp_winding_copy(w)))
+                        status = BSP_ERR_NOMEM;
+                if (status == BSP_OK &&
+                    (side->visible = bsp_mem_array((size_t)num, sizeof *side->visible)) != NULL) {
                     memcpy(side->visible, pieces, (size_t)num * sizeof *pieces);
                     side->num_visible = num;
                     num = 0;
@@ -551,7 +561,7 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool, 
                 }
             }
             for (int j = 0; j < num; j++)
-                bsp_winding_free(pieces[j]);
+                bsp_piece_free(pieces[j], w);
             if (status != BSP_OK)
                 break;
         }
@@ -574,10 +584,7 @@ static int bsp_side_still_hidden(bsp_brush *const *frags, size_t num, size_t f, 
     const bsp_side *side = &b->sides[s];
     int strength = bsp_contents_strength(b->contents);
     bsp_winding *pieces[BSP_MAX_PIECES];
-    if (!(pieces[0] = bsp_winding_copy(side->winding))) {
-        *status = BSP_ERR_NOMEM;
-        return 0;
-    }
+    pieces[0] = side->winding; /* borrowed: never changed nor freed */
     int n = 1, removed = 0;
     for (size_t o = 0; o < num && n > 0; o++) {
         const bsp_brush *c = frags[o];
@@ -589,14 +596,14 @@ static int bsp_side_still_hidden(bsp_brush *const *frags, size_t num, size_t f, 
             same = c->sides[j].plane == side->plane;
         if (same)
             continue; /* as in bsp_mark_hidden: c cannot hide a face on its own side's plane */
-        if (bsp_pieces_minus(pieces, &n, c, side->plane, pool, &removed) != BSP_OK) {
+        if (bsp_pieces_minus(pieces, &n, c, side->plane, pool, side->winding, &removed) != BSP_OK) {
             *status = BSP_ERR_NOMEM;
             n = n < 0 ? 0 : n;
             break;
         }
     }
     for (int j = 0; j < n; j++)
-        bsp_winding_free(pieces[j]);
+        bsp_piece_free(pieces[j], side->winding);
     return n == 0;
 }
 
