@@ -70,8 +70,7 @@ void bsp_plane_pool_free(bsp_plane_pool *pool)
     bsp_mem_free(pool->buckets);
     bsp_mem_free(pool->next);
     bsp_mem_free(pool->face_buckets);
-    bsp_mem_free(pool->group_plane);
-    bsp_mem_free(pool->group_next);
+    bsp_mem_free(pool->groups);
     bsp_mem_free(pool->plane_group);
     bsp_mem_free(pool->dist_buckets);
     bsp_mem_free(pool->dist_next);
@@ -210,9 +209,9 @@ static int bsp_pool_grow_buckets(int32_t **buckets, size_t *num_buckets, size_t 
 static void bsp_pool_group_insert(bsp_plane_pool *pool, int32_t g)
 {
     int64_t c[3];
-    bsp_pool_face_cell(pool->planes[pool->group_plane[g]].normal, 0.0, c);
+    bsp_pool_face_cell(pool->groups[g].normal, 0.0, c);
     size_t b = bsp_pool_face_bucket(pool, c);
-    pool->group_next[g] = pool->face_buckets[b];
+    pool->groups[g].next = pool->face_buckets[b];
     pool->face_buckets[b] = g;
 }
 
@@ -224,10 +223,7 @@ static int bsp_pool_face_reserve(bsp_plane_pool *pool)
     size_t need = pool->num_planes + 2;
     if (bsp_mem_reserve((void **)&pool->plane_group, &pool->max_plane_group, need, sizeof *pool->plane_group) != 0 ||
         bsp_mem_reserve((void **)&pool->dist_next, &pool->max_dist_next, need, sizeof *pool->dist_next) != 0 ||
-        bsp_mem_reserve((void **)&pool->group_plane, &pool->max_group_plane, pool->num_groups + 2,
-                        sizeof *pool->group_plane) != 0 ||
-        bsp_mem_reserve((void **)&pool->group_next, &pool->max_group_next, pool->num_groups + 2,
-                        sizeof *pool->group_next) != 0)
+        bsp_mem_reserve((void **)&pool->groups, &pool->max_groups, pool->num_groups + 2, sizeof *pool->groups) != 0)
         return -1;
     int grown = bsp_pool_grow_buckets(&pool->face_buckets, &pool->num_face_buckets, pool->num_groups + 2);
     for (size_t g = 0; grown > 0 && g < pool->num_groups; g++)
@@ -247,14 +243,15 @@ static void bsp_pool_face_insert(bsp_plane_pool *pool, size_t i)
     int64_t c[3];
     bsp_pool_face_cell(n, 0.0, c);
     int32_t g = pool->face_buckets[bsp_pool_face_bucket(pool, c)];
-    for (; g >= 0; g = pool->group_next[g]) {
-        const double *m = pool->planes[pool->group_plane[g]].normal;
+    for (; g >= 0; g = pool->groups[g].next) {
+        const double *m = pool->groups[g].normal;
         if (m[0] == n[0] && m[1] == n[1] && m[2] == n[2])
             break;
     }
     if (g < 0) {
         g = (int32_t)pool->num_groups++;
-        pool->group_plane[g] = (int32_t)i;
+        memcpy(pool->groups[g].normal, n, sizeof pool->groups[g].normal);
+        pool->groups[g].plane = (int32_t)i;
         bsp_pool_group_insert(pool, g);
     }
     pool->plane_group[i] = g;
@@ -292,9 +289,9 @@ int32_t bsp_plane_pool_find_face(const bsp_plane_pool *pool, int32_t plane, cons
     for (c[0] = lo[0]; c[0] <= hi[0]; c[0]++)
         for (c[1] = lo[1]; c[1] <= hi[1]; c[1]++)
             for (c[2] = lo[2]; c[2] <= hi[2]; c[2]++)
-                for (int32_t g = pool->face_buckets[bsp_pool_face_bucket(pool, c)]; g >= 0; g = pool->group_next[g]) {
-                    const bsp_dplane *rep = &pool->planes[pool->group_plane[g]];
-                    if (pool->group_plane[g] >= plane || (best >= 0 && pool->group_plane[g] >= best) ||
+                for (int32_t g = pool->face_buckets[bsp_pool_face_bucket(pool, c)]; g >= 0; g = pool->groups[g].next) {
+                    const bsp_pool_group *rep = &pool->groups[g];
+                    if (rep->plane >= plane || (best >= 0 && rep->plane >= best) ||
                         fabs(rep->normal[0] - own->normal[0]) > BSP_POOL_FACE_NORMAL_EPS ||
                         fabs(rep->normal[1] - own->normal[1]) > BSP_POOL_FACE_NORMAL_EPS ||
                         fabs(rep->normal[2] - own->normal[2]) > BSP_POOL_FACE_NORMAL_EPS)

@@ -151,6 +151,14 @@ int bsp_plane_type(const bsp_dplane *p);
 /* Planes shared by index: 2k is the canonical orientation (the largest
  * normal component positive, axial planes along +axis), 2k+1 its opposite.
  * Indices depend only on the order of insertion. */
+/* Planes of one exact normal, for bsp_plane_pool_find_face (one cache
+ * line's half per group visited). */
+typedef struct bsp_pool_group {
+    double normal[3];
+    int32_t plane; /* the group's first plane (the lowest index) */
+    int32_t next;  /* next group in the same cell bucket, -1 none */
+} bsp_pool_group;
+
 typedef struct bsp_plane_pool {
     bsp_dplane *planes; /* [num_planes] */
     size_t num_planes, max_planes;
@@ -159,12 +167,11 @@ typedef struct bsp_plane_pool {
     size_t num_buckets, max_next;
     /* bsp_plane_pool_find_face's index: the distinct normals (groups) */
     int32_t *face_buckets; /* hash on the normal's cell: first group in each bucket, -1 none */
-    int32_t *group_plane;  /* [num_groups] first plane (either orientation) with the group's normal */
-    int32_t *group_next;   /* [num_groups] next group in the same cell bucket */
+    bsp_pool_group *groups;/* [num_groups] */
     int32_t *plane_group;  /* [num_planes] the group of each plane */
     int32_t *dist_buckets; /* hash on group and distance: first plane in each bucket, -1 none */
     int32_t *dist_next;    /* [num_planes] next plane in the same distance bucket */
-    size_t num_face_buckets, num_groups, max_group_plane, max_group_next, max_plane_group;
+    size_t num_face_buckets, num_groups, max_groups, max_plane_group;
     size_t num_dist_buckets, max_dist_next;
 } bsp_plane_pool;
 
