@@ -71,7 +71,10 @@ void bsp_plane_pool_free(bsp_plane_pool *pool)
     bsp_mem_free(pool->buckets);
     bsp_mem_free(pool->next);
     bsp_mem_free(pool->face_buckets);
-    bsp_mem_free(pool->face_next);
+    bsp_mem_free(pool->groups);
+    bsp_mem_free(pool->plane_group);
+    bsp_mem_free(pool->dist_buckets);
+    bsp_mem_free(pool->dist_next);
     memset(pool, 0, sizeof *pool);
 }
 
@@ -139,9 +142,19 @@ static int32_t bsp_pool_search(const bsp_plane_pool *pool, const double n[3], do
     return -1;
 }
 
-/* The normal hash of bsp_plane_pool_find_face: cells twice the normal
+/* The index of bsp_plane_pool_find_face. Planes are grouped by their exact
+ * normal (one group per distinct normal), the groups hashed on the
+ * normal's cell and, within a group, the planes hashed on the distance in
+ * buckets BSP_POOL_FACE_DIST_WIDTH wide. A face can only lie on a plane of
+ * a group whose normal n is within tolerance of its own and whose distance
+ * is within BSP_ON_EPSILON of n.x for the face's first point x, so a
+ * lookup reads one or two distance buckets per such group. Keeping all
+ * planes of a cell in one chain read every axial plane of a level for each
+ * face of an axial brush: 100,000 generated brushes spent 98% of a compile
+ * of more than five minutes there. The cells are twice the normal
  * tolerance wide, so that a lookup visits at most two per component. */
 #define BSP_POOL_FACE_CELL (2 * BSP_POOL_FACE_NORMAL_EPS)
+#define BSP_POOL_FACE_DIST_WIDTH (8 * BSP_ON_EPSILON)
 
 static size_t bsp_pool_face_bucket(const bsp_plane_pool *pool, const int64_t c[3])
 {
@@ -156,28 +169,106 @@ static void bsp_pool_face_cell(const double n[3], double offset, int64_t c[3])
         c[k] = (int64_t)floor((n[k] + offset) / BSP_POOL_FACE_CELL);
 }
 
-static void bsp_pool_face_insert(bsp_plane_pool *pool, size_t i)
+static int64_t bsp_pool_face_dist_key(double d)
 {
-    int64_t c[3];
-    bsp_pool_face_cell(pool->planes[i].normal, 0.0, c);
-    size_t b = bsp_pool_face_bucket(pool, c);
-    pool->face_next[i] = pool->face_buckets[b];
-    pool->face_buckets[b] = (int32_t)i;
+    return (int64_t)floor(d / BSP_POOL_FACE_DIST_WIDTH);
 }
 
-static int bsp_pool_face_rehash(bsp_plane_pool *pool, size_t num_buckets)
+static size_t bsp_pool_dist_bucket(const bsp_plane_pool *pool, int32_t group, int64_t key)
 {
-    int32_t *buckets = bsp_mem_array(num_buckets, sizeof *buckets);
-    if (!buckets)
+    uint64_t h = (uint64_t)group * 0x9E3779B97F4A7C15ull ^ (uint64_t)key * 0xC2B2AE3D27D4EB4Full;
+    return (size_t)(h >> 32) & (pool->num_dist_buckets - 1);
+}
+
+static void bsp_pool_dist_insert(bsp_plane_pool *pool, size_t i)
+{
+    size_t b = bsp_pool_dist_bucket(pool, pool->plane_group[i], bsp_pool_face_dist_key(pool->planes[i].dist));
+    pool->dist_next[i] = pool->dist_buckets[b];
+    pool->dist_buckets[b] = (int32_t)i;
+}
+
+/* Grows one of the face index's hashes to 4 times its buckets (512 at
+ * first, all -1) when it has fewer than `need`: 1 when it did (the entries
+ * must be inserted again), 0 when it was large enough, -1 when out of
+ * memory (it is then as it was). */
+static int bsp_pool_grow_buckets(int32_t **buckets, size_t *num_buckets, size_t need)
+{
+    if (*num_buckets >= need)
+        return 0;
+    size_t n = *num_buckets ? *num_buckets * 4 : 512;
+    int32_t *grown = bsp_mem_array(n, sizeof *grown);
+    if (!grown)
         return -1;
-    for (size_t i = 0; i < num_buckets; i++)
-        buckets[i] = -1;
-    bsp_mem_free(pool->face_buckets);
-    pool->face_buckets = buckets;
-    pool->num_face_buckets = num_buckets;
-    for (size_t i = 0; i < pool->num_planes; i++)
-        bsp_pool_face_insert(pool, i);
+    for (size_t i = 0; i < n; i++)
+        grown[i] = -1;
+    bsp_mem_free(*buckets);
+    *buckets = grown;
+    *num_buckets = n;
+    return 1;
+}
+
+static void bsp_pool_group_insert(bsp_plane_pool *pool, int32_t g)
+{
+    int64_t c[3];
+    bsp_pool_face_cell(pool->groups[g].normal, 0.0, c);
+    size_t b = bsp_pool_face_bucket(pool, c);
+    pool->groups[g].next = pool->face_buckets[b];
+    pool->face_buckets[b] = g;
+}
+
+/* Room for two more planes and their groups in the face index, the hashes
+ * grown to at least as many buckets as entries. -1 when out of memory
+ * (the index is then as it was). */
+static int bsp_pool_face_reserve(bsp_plane_pool *pool)
+{
+    size_t need = pool->num_planes + 2;
+    if (bsp_mem_reserve((void **)&pool->plane_group, &pool->max_plane_group, need, sizeof *pool->plane_group) != 0 ||
+        bsp_mem_reserve((void **)&pool->dist_next, &pool->max_dist_next, need, sizeof *pool->dist_next) != 0 ||
+        bsp_mem_reserve((void **)&pool->groups, &pool->max_groups, pool->num_groups + 2, sizeof *pool->groups) != 0)
+        return -1;
+    int grown = bsp_pool_grow_buckets(&pool->face_buckets, &pool->num_face_buckets, pool->num_groups + 2);
+    for (size_t g = 0; grown > 0 && g < pool->num_groups; g++)
+        bsp_pool_group_insert(pool, (int32_t)g);
+    if (grown < 0 || (grown = bsp_pool_grow_buckets(&pool->dist_buckets, &pool->num_dist_buckets, need)) < 0)
+        return -1;
+    for (size_t i = 0; grown > 0 && i < pool->num_planes; i++)
+        bsp_pool_dist_insert(pool, i);
     return 0;
+}
+
+/* Adds plane i (room reserved) to the face index: to the group of its
+ * exact normal, a new group when none has it. */
+static void bsp_pool_face_insert(bsp_plane_pool *pool, size_t i)
+{
+    const double *n = pool->planes[i].normal;
+    int64_t c[3];
+    bsp_pool_face_cell(n, 0.0, c);
+    int32_t g = pool->face_buckets[bsp_pool_face_bucket(pool, c)];
+    for (; g >= 0; g = pool->groups[g].next) {
+        const double *m = pool->groups[g].normal;
+        if (m[0] == n[0] && m[1] == n[1] && m[2] == n[2])
+            break;
+    }
+    if (g < 0) {
+        g = (int32_t)pool->num_groups++;
+        memcpy(pool->groups[g].normal, n, sizeof pool->groups[g].normal);
+        pool->groups[g].plane = (int32_t)i;
+        bsp_pool_group_insert(pool, g);
+    }
+    pool->plane_group[i] = g;
+    bsp_pool_dist_insert(pool, i);
+}
+
+/* Plane i faces the same way as own within the tolerance and every point
+ * of w lies within BSP_ON_EPSILON of it. */
+static int bsp_pool_face_on(const bsp_dplane *p, const bsp_dplane *own, const bsp_winding *w)
+{
+    int on = fabs(p->normal[0] - own->normal[0]) <= BSP_POOL_FACE_NORMAL_EPS &&
+             fabs(p->normal[1] - own->normal[1]) <= BSP_POOL_FACE_NORMAL_EPS &&
+             fabs(p->normal[2] - own->normal[2]) <= BSP_POOL_FACE_NORMAL_EPS;
+    for (int j = 0; j < w->num_points && on; j++)
+        on = fabs(bsp_dot3(w->points[j], p->normal) - p->dist) <= BSP_ON_EPSILON;
+    return on;
 }
 
 int32_t bsp_plane_pool_find_face(const bsp_plane_pool *pool, int32_t plane, const bsp_winding *w)
@@ -185,24 +276,41 @@ int32_t bsp_plane_pool_find_face(const bsp_plane_pool *pool, int32_t plane, cons
     if (!pool->num_face_buckets || !w || plane < 0 || (size_t)plane >= pool->num_planes)
         return -1;
     const bsp_dplane *own = &pool->planes[plane];
+    int32_t best = -1;
+    if (w->num_points == 0) {
+        /* no point to place the face: any earlier plane facing its way */
+        for (int32_t i = 0; i < plane && best < 0; i++)
+            if (bsp_pool_face_on(&pool->planes[i], own, w))
+                best = i;
+        return best;
+    }
     int64_t lo[3], hi[3], c[3];
     bsp_pool_face_cell(own->normal, -BSP_POOL_FACE_NORMAL_EPS, lo);
     bsp_pool_face_cell(own->normal, BSP_POOL_FACE_NORMAL_EPS, hi);
-    int32_t best = -1;
     for (c[0] = lo[0]; c[0] <= hi[0]; c[0]++)
         for (c[1] = lo[1]; c[1] <= hi[1]; c[1]++)
             for (c[2] = lo[2]; c[2] <= hi[2]; c[2]++)
-                for (int32_t i = pool->face_buckets[bsp_pool_face_bucket(pool, c)]; i >= 0; i = pool->face_next[i]) {
-                    if (i >= plane || (best >= 0 && i >= best))
+                for (int32_t g = pool->face_buckets[bsp_pool_face_bucket(pool, c)]; g >= 0; g = pool->groups[g].next) {
+                    const bsp_pool_group *rep = &pool->groups[g];
+                    if (rep->plane >= plane || (best >= 0 && rep->plane >= best) ||
+                        fabs(rep->normal[0] - own->normal[0]) > BSP_POOL_FACE_NORMAL_EPS ||
+                        fabs(rep->normal[1] - own->normal[1]) > BSP_POOL_FACE_NORMAL_EPS ||
+                        fabs(rep->normal[2] - own->normal[2]) > BSP_POOL_FACE_NORMAL_EPS)
                         continue;
-                    const bsp_dplane *p = &pool->planes[i];
-                    int on = fabs(p->normal[0] - own->normal[0]) <= BSP_POOL_FACE_NORMAL_EPS &&
-                             fabs(p->normal[1] - own->normal[1]) <= BSP_POOL_FACE_NORMAL_EPS &&
-                             fabs(p->normal[2] - own->normal[2]) <= BSP_POOL_FACE_NORMAL_EPS;
-                    for (int j = 0; j < w->num_points && on; j++)
-                        on = fabs(bsp_dot3(w->points[j], p->normal) - p->dist) <= BSP_ON_EPSILON;
-                    if (on)
-                        best = i;
+                    /* The first point within BSP_ON_EPSILON of a plane of
+                     * the group: its distance lies within twice that of v. */
+                    double v = bsp_dot3(w->points[0], rep->normal);
+                    int64_t k0 = bsp_pool_face_dist_key(v - 2 * BSP_ON_EPSILON);
+                    int64_t k1 = bsp_pool_face_dist_key(v + 2 * BSP_ON_EPSILON);
+                    for (int64_t k = k0; k <= k1; k++)
+                        for (int32_t i = pool->dist_buckets[bsp_pool_dist_bucket(pool, g, k)]; i >= 0;
+                             i = pool->dist_next[i]) {
+                            if (i >= plane || (best >= 0 && i >= best) || pool->plane_group[i] != g ||
+                                bsp_pool_face_dist_key(pool->planes[i].dist) != k)
+                                continue;
+                            if (bsp_pool_face_on(&pool->planes[i], own, w))
+                                best = i;
+                        }
                 }
     return best;
 }
@@ -242,11 +350,7 @@ int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double
         return -1;
     if (pool->num_buckets < 2 * (pairs + 1) && bsp_pool_rehash(pool, pool->num_buckets ? pool->num_buckets * 4 : 256) != 0)
         return -1;
-    if (bsp_mem_reserve((void **)&pool->face_next, &pool->max_face_next, pool->num_planes + 2,
-                        sizeof *pool->face_next) != 0)
-        return -1;
-    if (pool->num_face_buckets < pool->num_planes + 2 &&
-        bsp_pool_face_rehash(pool, pool->num_face_buckets ? pool->num_face_buckets * 4 : 512) != 0)
+    if (bsp_pool_face_reserve(pool) != 0)
         return -1;
     bsp_dplane *a = &pool->planes[pool->num_planes];
     a[0] = p;
@@ -1267,6 +1371,19 @@ done:
 
 /* ---- splitting ---------------------------------------------------------------------------- */
 
+int bsp_winding_classify(const bsp_winding *w, const bsp_dplane *p, double eps)
+{
+    int front = 0, back = 0;
+    for (int i = 0; i < w->num_points; i++) {
+        double d = bsp_dot3(w->points[i], p->normal) - p->dist;
+        front |= d > eps;
+        back |= d < -eps;
+        if (front && back)
+            return BSP_WINDING_CUT;
+    }
+    return front ? BSP_WINDING_FRONT : BSP_WINDING_BACK;
+}
+
 /* Smallest and largest signed distance of w's points to p. */
 static void bsp_winding_range(const bsp_winding *w, const bsp_dplane *p, double *dmin, double *dmax)
 {
@@ -1278,30 +1395,6 @@ static void bsp_winding_range(const bsp_winding *w, const bsp_dplane *p, double 
     }
     *dmin = lo;
     *dmax = hi;
-}
-
-/* The face on side `i`'s plane of b cut by pool plane `keep` (the part
- * behind it): the plane's base winding inside every other side and `keep`.
- * *out NULL when no face with area is left. */
-static int bsp_brush_part_face(const bsp_brush *b, int i, int32_t keep, const bsp_plane_pool *pool,
-                               bsp_winding **out)
-{
-    bsp_winding *w = bsp_winding_base(&pool->planes[b->sides[i].plane], BSP_BASE_WINDING_SIZE);
-    if (!w)
-        return BSP_ERR_NOMEM;
-    for (int j = 0; j <= b->num_sides && w; j++) {
-        if (j == i)
-            continue;
-        const bsp_dplane *cut = &pool->planes[j < b->num_sides ? b->sides[j].plane : keep];
-        if (bsp_winding_chop(&w, cut, BSP_FACE_EPSILON) != BSP_OK)
-            return BSP_ERR_NOMEM;
-    }
-    if (w && (w->num_points < 3 || bsp_winding_area(w) < 1e-9)) {
-        bsp_winding_free(w);
-        w = NULL;
-    }
-    *out = w;
-    return BSP_OK;
 }
 
 /* The build trusts a piece's planes: one whose every plane is a splitter
@@ -1350,8 +1443,105 @@ static int bsp_brush_open(const bsp_brush *b, const bsp_plane_pool *pool, int *o
     return BSP_OK;
 }
 
-int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
-                    double eps, bsp_brush **front, bsp_brush **back)
+/* Where a split puts a winding of b: the parts in front of and behind the
+ * plane (thick by eps). A winding wholly on one side goes there as it is,
+ * b's own with take, else a copy: both give the same windings. */
+static int bsp_split_part(bsp_winding *w, const bsp_dplane *p, double eps, int take, bsp_winding *out[2])
+{
+    out[0] = out[1] = NULL;
+    int where = bsp_winding_classify(w, p, eps);
+    if (where == BSP_WINDING_CUT)
+        return bsp_winding_split(w, p, eps, &out[0], &out[1]);
+    if (!(out[where] = take ? w : bsp_winding_copy(w)))
+        return BSP_ERR_NOMEM;
+    return BSP_OK;
+}
+
+/* After a split with take: the windings the piece shares with b are handed
+ * over (b's pointers cleared) when the split is kept, else cleared in the
+ * piece before it is freed. src[k] is the side of b that side k of the
+ * piece came from (-1: the cap). */
+static void bsp_split_settle(bsp_brush *b, bsp_brush *part, const int32_t *src, int keep)
+{
+    for (int k = 0; k < part->num_sides; k++) {
+        if (src[k] < 0)
+            continue;
+        bsp_side *from = &b->sides[src[k]], *to = &part->sides[k];
+        if (to->winding == from->winding) {
+            if (keep)
+                from->winding = NULL;
+            else
+                to->winding = NULL;
+        }
+        for (int m = 0; m < to->num_visible; m++)
+            for (int j = 0; j < from->num_visible; j++)
+                if (to->visible[m] && to->visible[m] == from->visible[j]) {
+                    if (keep)
+                        from->visible[j] = NULL;
+                    else
+                        to->visible[m] = NULL;
+                }
+    }
+}
+
+/* The polygon of pool plane `on` inside the half-spaces of b's sides other
+ * than `skip`, then of pool plane `extra` when it is >= 0, clipped in that
+ * order with a thick plane of eps exactly as bsp_winding_chop clips, but
+ * in the scratch windings s[2] (NULL at first, grown as needed): one
+ * allocation for the result instead of one per clip. *out is NULL when
+ * nothing is left. */
+static int bsp_plane_polygon(const bsp_brush *b, int skip, int32_t on, int32_t extra, double eps,
+                             const bsp_plane_pool *pool, bsp_winding *s[2], bsp_winding **out)
+{
+    *out = NULL;
+    bsp_winding *base = bsp_winding_base(&pool->planes[on], BSP_BASE_WINDING_SIZE);
+    if (!base || bsp_winding_room(&s[0], base->num_points) != BSP_OK) {
+        bsp_winding_free(base);
+        return BSP_ERR_NOMEM;
+    }
+    s[0]->num_points = base->num_points;
+    memcpy(s[0]->points, base->points, (size_t)base->num_points * sizeof(double[3]));
+    bsp_winding_free(base);
+    int cur = 0;
+    for (int j = 0; j <= b->num_sides; j++) {
+        if (j == skip || (j == b->num_sides && extra < 0))
+            continue;
+        const bsp_dplane *cut = &pool->planes[j < b->num_sides ? b->sides[j].plane : extra];
+        int where = bsp_winding_classify(s[cur], cut, eps);
+        if (where == BSP_WINDING_FRONT)
+            return BSP_OK;
+        if (where == BSP_WINDING_BACK)
+            continue;
+        if (bsp_winding_room(&s[cur ^ 1], s[cur]->num_points + 4) != BSP_OK)
+            return BSP_ERR_NOMEM;
+        s[cur ^ 1]->num_points = 0;
+        bsp_winding_fill(s[cur], cut, eps, NULL, s[cur ^ 1]);
+        cur ^= 1;
+    }
+    return (*out = bsp_winding_copy(s[cur])) ? BSP_OK : BSP_ERR_NOMEM;
+}
+
+/* The face on side `i`'s plane of b cut by pool plane `keep` (the part
+ * behind it): the plane's base winding inside every other side and `keep`.
+ * *out NULL when no face with area is left. */
+static int bsp_brush_part_face(const bsp_brush *b, int i, int32_t keep, const bsp_plane_pool *pool,
+                               bsp_winding *scratch[2], bsp_winding **out)
+{
+    bsp_winding *w;
+    if (bsp_plane_polygon(b, i, b->sides[i].plane, keep, BSP_FACE_EPSILON, pool, scratch, &w) != BSP_OK)
+        return BSP_ERR_NOMEM;
+    if (w && (w->num_points < 3 || bsp_winding_area(w) < 1e-9)) {
+        bsp_winding_free(w);
+        w = NULL;
+    }
+    *out = w;
+    return BSP_OK;
+}
+
+/* bsp_brush_split, and with take bsp_brush_split_take: the windings of b
+ * that lie wholly on one side go to that piece as they are. */
+static int bsp_brush_split_with(bsp_brush *b, int take, int32_t plane, const bsp_plane_pool *pool, double eps,
+                                bsp_brush **front, bsp_brush **back)
 {
     *front = *back = NULL;
     const bsp_dplane *p = &pool->planes[plane];
@@ -1360,21 +1550,27 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
     if (dmax <= eps || dmin >= -eps)
         return BSP_OK;
 
+    bsp_winding *scratch[2] = {NULL, NULL}, *cap = NULL;
+    bsp_brush *part[2] = {NULL, NULL};
+    int32_t src_stack[2][64], *src[2] = {src_stack[0], src_stack[1]};
+    int status = BSP_ERR_NOMEM, keep = 0;
     /* The cap: the plane's base winding inside every side. */
-    bsp_winding *cap = bsp_winding_base(p, BSP_BASE_WINDING_SIZE);
-    if (!cap)
-        return BSP_ERR_NOMEM;
-    for (int i = 0; i < b->num_sides && cap; i++)
-        if (bsp_winding_chop(&cap, &pool->planes[b->sides[i].plane], 0.0) != BSP_OK)
-            return BSP_ERR_NOMEM;
+    if (bsp_plane_polygon(b, -1, plane, -1, 0.0, pool, scratch, &cap) != BSP_OK)
+        goto done;
     if (!cap || cap->num_points < 3 || bsp_winding_area(cap) < 1e-9) {
-        bsp_winding_free(cap);
-        return BSP_OK;
+        status = BSP_OK;
+        goto done;
     }
-
-    bsp_brush *part[2] = {bsp_brush_alloc(b->num_sides + 1), bsp_brush_alloc(b->num_sides + 1)};
+    if (take && b->num_sides + 1 > 64) {
+        src[0] = bsp_mem_array(2 * ((size_t)b->num_sides + 1), sizeof *src[0]);
+        if (!src[0])
+            goto done;
+        src[1] = src[0] + b->num_sides + 1;
+    }
+    part[0] = bsp_brush_alloc(b->num_sides + 1);
+    part[1] = bsp_brush_alloc(b->num_sides + 1);
     if (!part[0] || !part[1])
-        goto nomem;
+        goto done;
     for (int s = 0; s < 2; s++) {
         part[s]->contents = b->contents;
         part[s]->line = b->line;
@@ -1382,8 +1578,8 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
     for (int i = 0; i < b->num_sides; i++) {
         const bsp_side *from = &b->sides[i];
         bsp_winding *w[2];
-        if (bsp_winding_split(from->winding, p, eps, &w[0], &w[1]) != BSP_OK)
-            goto nomem;
+        if (bsp_split_part(from->winding, p, eps, take, w) != BSP_OK)
+            goto done;
         bsp_side *to[2] = {NULL, NULL};
         /* A face within eps of the plane goes wholly to one side of the
          * thick split, or leaves a piece of fewer than 3 points; yet on a
@@ -1397,20 +1593,22 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
         bsp_winding_range(from->winding, p, &fmin, &fmax);
         for (int s = 0; s < 2; s++) {
             if (w[s] && w[s]->num_points < 3) {
-                bsp_winding_free(w[s]);
+                if (w[s] != from->winding)
+                    bsp_winding_free(w[s]);
                 w[s] = NULL;
             }
             /* On a piece thinner than the thick plane the windings are no
              * better than the piece is thick: every side is checked. */
             int thin = s == 0 ? dmax <= BSP_ON_EPSILON : -dmin <= BSP_ON_EPSILON;
             if (!w[s] && (thin || (s == 0 ? fmax > -eps : fmin < eps)) &&
-                bsp_brush_part_face(b, i, s == 0 ? plane ^ 1 : plane, pool, &w[s]) != BSP_OK) {
-                if (s == 0)
+                bsp_brush_part_face(b, i, s == 0 ? plane ^ 1 : plane, pool, scratch, &w[s]) != BSP_OK) {
+                if (s == 0 && w[1] != from->winding)
                     bsp_winding_free(w[1]); /* w[0] is owned by part[0] once s is 1 */
-                goto nomem;
+                goto done;
             }
             if (!w[s])
                 continue;
+            src[s][part[s]->num_sides] = i;
             to[s] = &part[s]->sides[part[s]->num_sides++];
             *to[s] = *from;
             to[s]->winding = w[s];
@@ -1421,15 +1619,15 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
             continue;
         for (int s = 0; s < 2; s++)
             if (to[s] && !(to[s]->visible = bsp_mem_array((size_t)from->num_visible, sizeof *to[s]->visible)))
-                goto nomem;
+                goto done;
         for (int j = 0; j < from->num_visible; j++) {
             bsp_winding *v[2];
-            if (bsp_winding_split(from->visible[j], p, eps, &v[0], &v[1]) != BSP_OK)
-                goto nomem;
+            if (bsp_split_part(from->visible[j], p, eps, take, v) != BSP_OK)
+                goto done;
             for (int s = 0; s < 2; s++) {
                 if (v[s] && to[s])
                     to[s]->visible[to[s]->num_visible++] = v[s];
-                else
+                else if (v[s] != from->visible[j])
                     bsp_winding_free(v[s]);
             }
         }
@@ -1445,12 +1643,14 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
     }
     /* The front piece is bounded by the plane's opposite, the back by it. */
     bsp_side *fs = &part[0]->sides[part[0]->num_sides];
+    src[0][part[0]->num_sides] = -1;
     fs->plane = plane ^ 1;
     fs->used = BSP_SIDE_USED;
     if (!(fs->winding = bsp_winding_reverse(cap)))
-        goto nomem;
+        goto done;
     part[0]->num_sides++;
     bsp_side *bs = &part[1]->sides[part[1]->num_sides];
+    src[1][part[1]->num_sides] = -1;
     bs->plane = plane;
     bs->used = BSP_SIDE_USED;
     bs->winding = cap;
@@ -1459,21 +1659,42 @@ int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *poo
     int open[2] = {0, 0};
     if (part[0]->num_sides >= 4 && part[1]->num_sides >= 4 &&
         (bsp_brush_open(part[0], pool, &open[0]) != BSP_OK || bsp_brush_open(part[1], pool, &open[1]) != BSP_OK))
-        goto nomem;
-    if (part[0]->num_sides < 4 || part[1]->num_sides < 4 || open[0] || open[1]) {
-        bsp_brush_free(part[0]);
-        bsp_brush_free(part[1]);
-        return BSP_OK;
-    }
+        goto done;
+    status = BSP_OK;
+    if (part[0]->num_sides < 4 || part[1]->num_sides < 4 || open[0] || open[1])
+        goto done;
     bsp_brush_bounds(part[0]);
     bsp_brush_bounds(part[1]);
-    *front = part[0];
-    *back = part[1];
-    return BSP_OK;
+    keep = 1;
 
-nomem:
+done:
+    for (int s = 0; s < 2; s++) {
+        if (take && part[s])
+            bsp_split_settle(b, part[s], src[s], keep);
+        if (!keep)
+            bsp_brush_free(part[s]);
+    }
+    if (keep) {
+        *front = part[0];
+        *back = part[1];
+    }
+    if (src[0] != src_stack[0])
+        bsp_mem_free(src[0]);
     bsp_winding_free(cap);
-    bsp_brush_free(part[0]);
-    bsp_brush_free(part[1]);
-    return BSP_ERR_NOMEM;
+    bsp_winding_free(scratch[0]);
+    bsp_winding_free(scratch[1]);
+    return status;
+}
+
+int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool, double eps,
+                    bsp_brush **front, bsp_brush **back)
+{
+    /* Without take b is only read. */
+    return bsp_brush_split_with((bsp_brush *)b, 0, plane, pool, eps, front, back);
+}
+
+int bsp_brush_split_take(bsp_brush *b, int32_t plane, const bsp_plane_pool *pool, double eps,
+                         bsp_brush **front, bsp_brush **back)
+{
+    return bsp_brush_split_with(b, 1, plane, pool, eps, front, back);
 }

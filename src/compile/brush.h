@@ -151,16 +151,28 @@ int bsp_plane_type(const bsp_dplane *p);
 /* Planes shared by index: 2k is the canonical orientation (the largest
  * normal component positive, axial planes along +axis), 2k+1 its opposite.
  * Indices depend only on the order of insertion. */
+/* Planes of one exact normal, for bsp_plane_pool_find_face (one cache
+ * line's half per group visited). */
+typedef struct bsp_pool_group {
+    double normal[3];
+    int32_t plane; /* the group's first plane (the lowest index) */
+    int32_t next;  /* next group in the same cell bucket, -1 none */
+} bsp_pool_group;
+
 typedef struct bsp_plane_pool {
     bsp_dplane *planes; /* [num_planes] */
     size_t num_planes, max_planes;
     int32_t *buckets;   /* hash on the distance: first pair in each bucket, -1 none */
     int32_t *next;      /* [num_planes / 2]: next pair in the same bucket */
     size_t num_buckets, max_next;
-    int32_t *face_buckets; /* hash on the normal's cell (bsp_plane_pool_find_face): first
-                              plane of either orientation in each bucket, -1 none */
-    int32_t *face_next;    /* [num_planes]: next plane in the same normal bucket */
-    size_t num_face_buckets, max_face_next;
+    /* bsp_plane_pool_find_face's index: the distinct normals (groups) */
+    int32_t *face_buckets; /* hash on the normal's cell: first group in each bucket, -1 none */
+    bsp_pool_group *groups;/* [num_groups] */
+    int32_t *plane_group;  /* [num_planes] the group of each plane */
+    int32_t *dist_buckets; /* hash on group and distance: first plane in each bucket, -1 none */
+    int32_t *dist_next;    /* [num_planes] next plane in the same distance bucket */
+    size_t num_face_buckets, num_groups, max_groups, max_plane_group;
+    size_t num_dist_buckets, max_dist_next;
 } bsp_plane_pool;
 
 void bsp_plane_pool_init(bsp_plane_pool *pool);
@@ -332,6 +344,22 @@ int bsp_brush_collision_planes(const bsp_brush *b, const bsp_plane_pool *pool, b
  * the two pieces; otherwise both are NULL. Returns BSP_OK or BSP_ERR_NOMEM. */
 int bsp_brush_split(const bsp_brush *b, int32_t plane, const bsp_plane_pool *pool,
                     double eps, bsp_brush **front, bsp_brush **back);
+/* bsp_brush_split, moving rather than copying the windings of b that lie
+ * wholly on one side of the plane (most of them): when it gives two
+ * pieces, b keeps only what it did not hand over and is fit only to be
+ * freed; when it gives none (or fails), b is as it was. */
+int bsp_brush_split_take(bsp_brush *b, int32_t plane, const bsp_plane_pool *pool, double eps,
+                         bsp_brush **front, bsp_brush **back);
+
+/* bsp_winding_classify: where w lies against p with a thick plane of eps,
+ * as bsp_winding_split decides it (the same signed distances): BACK when
+ * no point is more than eps in front (also when all lie on the plane),
+ * FRONT when none is more than eps behind, CUT otherwise. For passes that
+ * would split a winding only to keep one whole copy of it. */
+#define BSP_WINDING_FRONT 0
+#define BSP_WINDING_BACK 1
+#define BSP_WINDING_CUT 2
+int bsp_winding_classify(const bsp_winding *w, const bsp_dplane *p, double eps);
 
 /* Smallest and largest signed distance of the brush's vertices to p. */
 void bsp_brush_plane_range(const bsp_brush *b, const bsp_dplane *p, double *dmin, double *dmax);
