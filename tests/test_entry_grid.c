@@ -53,6 +53,32 @@ static void grid_on_plane(const bsp_model *m, const bsp_hull *h, const bsp_entry
     bsp_test_onto_plane(q->normal, q->dist, rng, p);
 }
 
+/* A point in a cell with a program, exactly on (or a few float steps
+ * off) one of the program's planes: where its table's sides must be the
+ * walk's. Falls back to a uniform point when the grid has no programs. */
+static int grid_on_prog_plane(const bsp_entry_grid *g, bsp_test_rng *rng, float p[3])
+{
+    if (g->num_progs == 0)
+        return 0;
+    int32_t cells = g->dim[0] * g->dim[1] * g->dim[2];
+    for (int tries = 0; tries < 1000; tries++) {
+        int32_t c = bsp_test_rng_int(rng, 0, cells - 1), e = g->entry[c];
+        if (e > BSP_ENTRY_PROG_BASE)
+            continue;
+        const bsp_entry_prog *r = &g->progs[BSP_ENTRY_PROG_BASE - e];
+        int j = bsp_test_rng_int(rng, 0, BSP_ENTRY_PROG_PLANES - 1);
+        if (r->nx[j] == 0.0f && r->ny[j] == 0.0f && r->nz[j] == 0.0f)
+            j = 0; /* slot 0 is always used */
+        int32_t at[3] = {c % g->dim[0], c / g->dim[0] % g->dim[1], c / g->dim[0] / g->dim[1]};
+        for (int a = 0; a < 3; a++)
+            p[a] = (float)((double)g->origin[a] + (at[a] + bsp_test_rng_uniform(rng, 0.0, 1.0)) / g->scale[a]);
+        const float n[3] = {r->nx[j], r->ny[j], r->nz[j]};
+        bsp_test_onto_plane(n, r->dist[j], rng, p);
+        return 1;
+    }
+    return 0;
+}
+
 static void grid_random_point(const bsp_model *m, const bsp_hull *h, const bsp_entry_grid *g, bsp_test_rng *rng,
                               int kind, float p[3])
 {
@@ -68,10 +94,13 @@ static void grid_random_point(const bsp_model *m, const bsp_hull *h, const bsp_e
         p[bsp_test_rng_int(rng, 0, 2)] = grid_boundary_coord(g, bsp_test_rng_int(rng, 0, 2), rng);
     else if (kind == 3)
         grid_on_plane(m, h, g, rng, p);
+    else if (kind == 4)
+        grid_on_prog_plane(g, rng, p);
 }
 
 /* Every world hull of m: points (uniform, on cell corners, on cell faces,
- * on node planes), with and without the grid, one at a time and many. */
+ * on node planes, on the planes of cell programs), with and without the
+ * grid, one at a time and many. */
 static void grid_check_level(const bsp_model *m, const char *name, uint64_t seed)
 {
     bsp_model bare = *m;
@@ -90,7 +119,7 @@ static void grid_check_level(const bsp_model *m, const char *name, uint64_t seed
         bsp_test_rng_seed(&rng, seed * 31 + k);
         for (int i = 0; i < POINTS; i++) {
             float *p = pts + 3 * i;
-            grid_random_point(m, h, g, &rng, i % 4, p);
+            grid_random_point(m, h, g, &rng, i % 5, p);
             int got = bsp_point_contents(m, h, p), want = bsp_point_contents(&bare, h, p);
             if (got != want) {
                 fprintf(stderr, "%s seed %llu hull %u: point %d (%.9g %.9g %.9g): %d with the grid, %d without\n",
@@ -127,8 +156,86 @@ static void test_grid_generated_same_answers(void **state)
     }
 }
 
+/* Terrain (sloped planes everywhere, few one-leaf cells): the programs
+ * hold planes of every direction. */
+static void test_grid_terrain_same_answers(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 3; seed <= 4; seed++) {
+        bsp_terrain_options o = bsp_terrain_defaults();
+        o.cells = 16;
+        size_t len;
+        char *text = bsp_levelgen_terrain(seed, &o, &len);
+        assert_non_null(text);
+        bsp_error err;
+        bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+        free(text);
+        assert_non_null(m);
+        assert_true(m->grids[0].num_progs > 0);
+        grid_check_level(m, "terrain", seed);
+        bsp_model_free(m);
+    }
+}
+
+/* The grids of m rebuilt with room for only max_progs programs each (0:
+ * none), in test-owned arrays: the model answers as before, the cells the
+ * budget leaves out keeping their entry nodes. */
+static void grid_check_budget(const bsp_model *m, uint32_t max_progs, uint32_t *used)
+{
+    size_t cells = bsp_entry_grid_cells_for(m->num_nodes);
+    bsp_entry_grid *grids = calloc(m->num_hulls, sizeof *grids);
+    int32_t *entry = malloc(m->num_hulls * cells * sizeof *entry);
+    bsp_entry_prog *progs = malloc((m->num_hulls * max_progs + 1) * sizeof *progs);
+    uint64_t *tables = malloc((m->num_hulls * max_progs + 1) * sizeof *tables);
+    int32_t *nodes = malloc((m->num_hulls * max_progs + 1) * sizeof *nodes);
+    assert_true(grids && entry && progs && tables && nodes);
+    *used = 0;
+    for (uint32_t k = 0; k < m->num_hulls; k++) {
+        grids[k].entry = entry + k * cells;
+        grids[k].progs = max_progs ? progs + k * max_progs : NULL;
+        grids[k].tables = max_progs ? tables + k * max_progs : NULL;
+        grids[k].prog_nodes = max_progs ? nodes + k * max_progs : NULL;
+        grids[k].max_progs = max_progs;
+        bsp_entry_grid_build(m, (int)k, &grids[k], cells);
+        assert_true(grids[k].num_progs <= max_progs);
+        *used += grids[k].num_progs;
+        /* the cells outside the programs are those of the full grid */
+        const bsp_entry_grid *full = &m->grids[k];
+        assert_memory_equal(grids[k].dim, full->dim, sizeof full->dim);
+        for (size_t c = 0; c < (size_t)full->dim[0] * full->dim[1] * full->dim[2]; c++) {
+            int32_t e = grids[k].entry[c], f = full->entry[c];
+            if (e <= BSP_ENTRY_PROG_BASE)
+                e = grids[k].prog_nodes[BSP_ENTRY_PROG_BASE - e];
+            if (f <= BSP_ENTRY_PROG_BASE)
+                f = full->prog_nodes[BSP_ENTRY_PROG_BASE - f];
+            assert_int_equal(e, f);
+        }
+    }
+    bsp_model small = *m;
+    small.grids = grids;
+    grid_check_level(&small, "budget", max_progs);
+    free(grids);
+    free(entry);
+    free(progs);
+    free(tables);
+    free(nodes);
+}
+
+static void test_grid_program_budget(void **state)
+{
+    (void)state;
+    bsp_model *m = grid_level("data/e1m1.map", 0, 0);
+    uint32_t used;
+    grid_check_budget(m, 0, &used);
+    assert_int_equal(used, 0);
+    grid_check_budget(m, 100, &used);
+    assert_int_equal(used, 100 * m->num_hulls);
+    bsp_model_free(m);
+}
+
 /* The grid does what it is for: on E1M1 a good share of the cells are one
- * leaf, and no cell of a hull starts above its root or outside its tree. */
+ * leaf, and no cell of a hull starts above its root or outside its tree;
+ * most of the rest have a program, each within its grid's table. */
 static void test_grid_cells(void **state)
 {
     (void)state;
@@ -136,11 +243,16 @@ static void test_grid_cells(void **state)
     for (uint32_t k = 0; k < m->num_hulls; k++) {
         const bsp_hull *h = bsp_model_hull(m, 0, (int)k);
         const bsp_entry_grid *g = &m->grids[k];
-        long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaves = 0;
+        long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaves = 0, programs = 0;
         assert_true(cells > 1000 && (size_t)cells <= bsp_entry_grid_cells_for(m->num_nodes));
+        assert_true(g->num_progs > 0 && g->num_progs <= g->max_progs);
+        assert_true(g->max_progs == bsp_entry_grid_progs_for(m->num_nodes));
         for (long c = 0; c < cells; c++) {
             int32_t n = g->entry[c];
-            if (n < 0) {
+            if (n <= BSP_ENTRY_PROG_BASE) {
+                programs++;
+                assert_true(BSP_ENTRY_PROG_BASE - n < (int64_t)g->num_progs);
+            } else if (n < 0) {
                 leaves++;
                 assert_true(n >= BSP_CONTENTS_SKY);
             } else {
@@ -148,6 +260,17 @@ static void test_grid_cells(void **state)
             }
         }
         assert_true(leaves * 3 > cells);
+        /* E1M1: 87-90% of the cells are one leaf or a program */
+        assert_true((leaves + programs) * 10 > cells * 8);
+        /* every program's table holds contents only, and slot 0 is a plane */
+        for (uint32_t i = 0; i < g->num_progs; i++) {
+            const bsp_entry_prog *r = &g->progs[i];
+            assert_true(r->nx[0] != 0.0f || r->ny[0] != 0.0f || r->nz[0] != 0.0f);
+            for (int mask = 0; mask < 1 << BSP_ENTRY_PROG_PLANES; mask++) {
+                int c = -(int)((g->tables[i] >> (4 * mask)) & 15u);
+                assert_true(c <= BSP_CONTENTS_EMPTY && c >= BSP_CONTENTS_SKY);
+            }
+        }
     }
     /* a point inside the grid finds its cell; one outside none */
     const bsp_entry_grid *g = &m->grids[0];
@@ -222,6 +345,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_grid_e1m1_same_answers),
         cmocka_unit_test(test_grid_generated_same_answers),
+        cmocka_unit_test(test_grid_terrain_same_answers),
+        cmocka_unit_test(test_grid_program_budget),
         cmocka_unit_test(test_grid_cells),
         cmocka_unit_test(test_grid_flat_level),
         cmocka_unit_test(test_grid_none_for_small_models),

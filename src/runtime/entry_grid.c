@@ -29,6 +29,20 @@
 /* Halvings along one path: the block shrinks on every one, so at most
  * 3 * 16 (dims <= 65536); pushes stay below this plus one. */
 #define BSP_ENTRY_GRID_STACK 64
+#ifndef BSP_ENTRY_PROG_SHARE
+#define BSP_ENTRY_PROG_SHARE 8
+#endif
+#ifndef BSP_ENTRY_PROG_TILE
+#define BSP_ENTRY_PROG_TILE 8
+#endif
+
+size_t bsp_entry_grid_progs_for(size_t num_nodes)
+{
+    /* Neighbours share programs: E1M1's hulls need 10-16% of their cells'
+     * worth, a dense generated level 22-28%; past the budget a cell keeps
+     * its entry node. */
+    return bsp_entry_grid_cells_for(num_nodes) / BSP_ENTRY_PROG_SHARE;
+}
 
 size_t bsp_entry_grid_cells_for(size_t num_nodes)
 {
@@ -104,6 +118,180 @@ static int32_t bsp_entry_grid_descend(const bsp_qnode *q, int32_t n, const doubl
     return n;
 }
 
+/* A node of a cell's restricted tree while its program is made. */
+typedef struct bsp_entry_prog_node {
+    int32_t node;     /* in the model's qnodes */
+    int32_t child[2]; /* > 0 a later restricted node, < 0 contents */
+    int slot;         /* its plane's slot in the program */
+} bsp_entry_prog_node;
+
+/* The search for a cell's program looks at up to this many distinct
+ * planes and restricted nodes: a plane may cross the cell and still not
+ * matter (both sides reach the same contents), and those are dropped
+ * before the program is held to BSP_ENTRY_PROG_PLANES. */
+#ifndef BSP_ENTRY_PROG_SEARCH
+#define BSP_ENTRY_PROG_SEARCH 8
+#endif
+#ifndef BSP_ENTRY_PROG_NODES
+#define BSP_ENTRY_PROG_NODES 64
+#endif
+
+/* Drops slot j from a table of 2^k entries over k planes. */
+static void bsp_entry_prog_drop(uint8_t *t, int k, int j)
+{
+    for (int m = 0; m < 1 << (k - 1); m++) {
+        int low = m & ((1 << j) - 1), high = (m >> j) << (j + 1);
+        t[m] = t[high | low];
+    }
+}
+
+/* The program of the cell [lo, hi] (grown) whose walk starts at node n:
+ * the number of its planes (0: the cell lies in one leaf, *table says
+ * which), -1 when it needs more than BSP_ENTRY_PROG_PLANES. The
+ * restricted nodes are found breadth first, so a child always comes after
+ * its parent and the table's walks terminate. */
+static int bsp_entry_prog_make(const bsp_qnode *q, int32_t n, const double lo[3], const double hi[3],
+                               bsp_entry_prog *prog, uint64_t *table)
+{
+    bsp_entry_prog_node pn[BSP_ENTRY_PROG_NODES];
+    const bsp_qnode *plane[BSP_ENTRY_PROG_SEARCH];
+    uint8_t t[1 << BSP_ENTRY_PROG_SEARCH];
+    int count = 0, planes = 0, whole;
+    memset(prog, 0, sizeof *prog);
+    *table = 0;
+    n = bsp_entry_grid_descend(q, n, lo, hi, 0, &whole);
+    if (n >= 0)
+        pn[count++].node = n;
+    for (int i = 0; i < count; i++) {
+        const bsp_qnode *x = &q[pn[i].node];
+        int s = 0;
+        while (s < planes && plane[s]->plane != x->plane)
+            s++;
+        if (s == planes) {
+            if (planes == BSP_ENTRY_PROG_SEARCH)
+                return -1;
+            plane[planes++] = x;
+        }
+        pn[i].slot = s;
+        for (int c = 0; c < 2; c++) {
+            int32_t r = bsp_entry_grid_descend(q, x->child[c], lo, hi, 0, &whole);
+            if (r >= 0) {
+                if (count == BSP_ENTRY_PROG_NODES)
+                    return -1;
+                pn[count].node = r;
+                r = count++;
+            }
+            pn[i].child[c] = r;
+        }
+    }
+    for (int mask = 0; mask < 1 << planes; mask++) {
+        int32_t i = 0, c = n;
+        while (c >= 0) {
+            c = pn[i].child[(mask >> pn[i].slot) & 1];
+            i = c;
+        }
+        t[mask] = (uint8_t)-c;
+    }
+    for (int j = planes - 1; j >= 0; j--) {
+        int matters = 0;
+        for (int mask = 0; mask < 1 << planes && !matters; mask++)
+            matters = t[mask] != t[mask ^ (1 << j)];
+        if (matters)
+            continue;
+        bsp_entry_prog_drop(t, planes, j);
+        for (int k = j; k + 1 < planes; k++)
+            plane[k] = plane[k + 1];
+        planes--;
+    }
+    if (planes > BSP_ENTRY_PROG_PLANES)
+        return -1;
+    for (int j = 0; j < planes; j++) {
+        prog->nx[j] = plane[j]->normal[0];
+        prog->ny[j] = plane[j]->normal[1];
+        prog->nz[j] = plane[j]->normal[2];
+        prog->dist[j] = plane[j]->dist;
+    }
+    /* unused slots are zero planes: their bit is 0 for every finite point */
+    for (int mask = 0; mask < 1 << BSP_ENTRY_PROG_PLANES; mask++)
+        *table |= (uint64_t)t[mask & ((1 << planes) - 1)] << (4 * mask);
+    return planes;
+}
+
+/* Program i of g is the same as the one made in prog and table. */
+static int bsp_entry_prog_equal(const bsp_entry_grid *g, uint32_t i, const bsp_entry_prog *prog, uint64_t table,
+                                int32_t node)
+{
+    return g->tables[i] == table && g->prog_nodes[i] == node && memcmp(&g->progs[i], prog, sizeof *prog) == 0;
+}
+
+/* One cell of bsp_entry_grid_build_progs (below). */
+static void bsp_entry_grid_prog_cell(const bsp_model *m, bsp_entry_grid *g, const double cell[3],
+                                     const double margin[3], int32_t x, int32_t y, int32_t z)
+{
+    const bsp_qnode *q = m->qnodes;
+    int64_t sx = 1, sy = g->dim[0], sz = (int64_t)g->dim[0] * g->dim[1];
+    int64_t c = z * sz + y * sy + x * sx;
+    int32_t n = g->entry[c];
+    if (n < 0)
+        return;
+    uint16_t clo[3] = {(uint16_t)x, (uint16_t)y, (uint16_t)z};
+    uint16_t chi[3] = {(uint16_t)(x + 1), (uint16_t)(y + 1), (uint16_t)(z + 1)};
+    double blo[3], bhi[3];
+    bsp_entry_grid_box(g, cell, margin, clo, chi, blo, bhi);
+    bsp_entry_prog prog;
+    uint64_t table;
+    int planes = bsp_entry_prog_make(q, n, blo, bhi, &prog, &table);
+    if (planes <= 0) {
+        if (planes == 0)
+            g->entry[c] = -(int32_t)(table & 15u);
+        return;
+    }
+    if (!g->max_progs)
+        return;
+    int64_t near[3] = {x ? c - sx : -1, y ? c - sy : -1, z ? c - sz : -1};
+    int32_t found = 0;
+    for (int a = 0; a < 3 && !found; a++) {
+        int32_t e = near[a] >= 0 ? g->entry[near[a]] : 0;
+        if (e <= BSP_ENTRY_PROG_BASE &&
+            bsp_entry_prog_equal(g, (uint32_t)(BSP_ENTRY_PROG_BASE - e), &prog, table, n))
+            found = e;
+    }
+    if (!found) {
+        if (g->num_progs == g->max_progs)
+            return;
+        g->progs[g->num_progs] = prog;
+        g->tables[g->num_progs] = table;
+        g->prog_nodes[g->num_progs] = n;
+        found = BSP_ENTRY_PROG_BASE - (int32_t)g->num_progs++;
+    }
+    g->entry[c] = found;
+}
+
+/* Gives each cell of g whose walk starts at a node the contents of its
+ * leaf when its restricted tree has no plane that matters, else a
+ * program when it needs at most BSP_ENTRY_PROG_PLANES planes and there is
+ * room (g->max_progs); other cells keep their entry node. A cell shares
+ * the program of its x, y or z neighbour when equal (a wall's plane
+ * crosses rows of cells alike). */
+static void bsp_entry_grid_build_progs(const bsp_model *m, bsp_entry_grid *g, const double cell[3],
+                                       const double margin[3])
+{
+    g->num_progs = 0;
+    /* Tile by tile, so that neighbouring cells walk nodes still in cache;
+     * every x, y, z neighbour below a cell still comes before it. */
+    const int32_t t = BSP_ENTRY_PROG_TILE;
+    for (int32_t tz = 0; tz < g->dim[2]; tz += t)
+        for (int32_t ty = 0; ty < g->dim[1]; ty += t)
+            for (int32_t tx = 0; tx < g->dim[0]; tx += t)
+                for (int32_t i = 0; i < t * t * t; i++) {
+                    int32_t x = tx + i % t, y = ty + i / t % t, z = tz + i / (t * t);
+                    if (x >= g->dim[0] || y >= g->dim[1] || z >= g->dim[2])
+                        continue;
+                    bsp_entry_grid_prog_cell(m, g, cell, margin, x, y, z);
+                }
+}
+
+
 void bsp_entry_grid_build(const bsp_model *m, int k, bsp_entry_grid *g, size_t budget)
 {
     bsp_entry_grid_build_grown(m, k, g, budget, 0.0, 0);
@@ -113,6 +301,10 @@ void bsp_entry_grid_build_grown(const bsp_model *m, int k, bsp_entry_grid *g, si
                                 int nodes_only)
 {
     int32_t *cells = g->entry;
+    bsp_entry_prog *progs = g->progs;
+    uint64_t *tables = g->tables;
+    int32_t *prog_nodes = g->prog_nodes;
+    uint32_t max_progs = g->max_progs;
     memset(g, 0, sizeof *g);
     const bsp_hull *h = &m->hulls[k];
     if (m->num_submodels == 0 || h->root < 0 || budget == 0)
@@ -164,6 +356,10 @@ void bsp_entry_grid_build_grown(const bsp_model *m, int k, bsp_entry_grid *g, si
     }
 
     g->entry = cells;
+    g->progs = progs;
+    g->tables = tables;
+    g->prog_nodes = prog_nodes;
+    g->max_progs = progs && tables && prog_nodes && grow == 0.0 && !nodes_only ? max_progs : 0;
     const bsp_qnode *q = m->qnodes;
     bsp_entry_grid_block stack[BSP_ENTRY_GRID_STACK];
     int sp = 0;
@@ -211,4 +407,6 @@ void bsp_entry_grid_build_grown(const bsp_model *m, int k, bsp_entry_grid *g, si
         stack[sp++] = far;
         stack[sp++] = near;
     }
+    if (grow == 0.0 && !nodes_only)
+        bsp_entry_grid_build_progs(m, g, cell, margin);
 }

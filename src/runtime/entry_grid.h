@@ -1,12 +1,16 @@
 /* The entry grid: a coarse uniform grid over each world hull (submodel 0)
  * whose cells hold the deepest node whose region contains the whole cell,
- * or the contents of the leaf that does. A point query starts at its
- * cell's entry instead of the root. Derived from the tree when a model is
+ * or the contents of the leaf that does, or a cell program: the tree
+ * below that node restricted to the cell, when at most four planes of it
+ * matter there, as a table of contents over their sides. A point query
+ * starts at its cell's entry instead of the root, and in a cell with a
+ * program its answer is four independent plane tests and a table lookup,
+ * with no branch on the point. Derived from the tree when a model is
  * built or loaded (never stored in the file). Built by entry_grid.c, read
  * by query.c; a world builds its own with grown cells for its insertions
- * (bsp_entry_grid_build_grown, world.c). Sweeps do not use it: starting a
- * short sweep whose ends share a cell there measured no better (README,
- * "Where the time goes"). */
+ * (bsp_entry_grid_build_grown, world.c), without programs. Sweeps do not
+ * use it: starting a short sweep whose ends share a cell there measured
+ * no better (README, "Where the time goes"). */
 #ifndef BSP_ENTRY_GRID_H
 #define BSP_ENTRY_GRID_H
 
@@ -16,23 +20,51 @@
 /* Cells one hull's grid may have, at most (4 bytes each). */
 #define BSP_ENTRY_GRID_MAX_CELLS (1u << 16)
 
+/* Planes a cell program tests at most. */
+#define BSP_ENTRY_PROG_PLANES 4
+/* An entry at or below this names cell program BSP_ENTRY_PROG_BASE - entry
+ * (the contents are -1 .. -6). */
+#define BSP_ENTRY_PROG_BASE (-8)
+
+/* A cell program: the tree below a cell's entry node restricted to the
+ * cell. Every node whose plane leaves the cell on one side is replaced by
+ * that side's child; what remains crosses the cell, and when that is at
+ * most BSP_ENTRY_PROG_PLANES distinct planes the cell's leaf is a function
+ * of their sides alone: table nibble `mask` (bit j set when the point is
+ * behind plane j) holds minus the contents. Planes are stored across (x of
+ * all four, then y, ...) so the four tests are independent; unused slots
+ * are zero planes, behind which no finite point lies. 64 bytes. */
+typedef struct bsp_entry_prog {
+    float nx[BSP_ENTRY_PROG_PLANES], ny[BSP_ENTRY_PROG_PLANES], nz[BSP_ENTRY_PROG_PLANES];
+    float dist[BSP_ENTRY_PROG_PLANES];
+} bsp_entry_prog;
+
 typedef struct bsp_entry_grid {
     float origin[3];      /* the grid's low corner */
     float scale[3];       /* cells per unit along each axis */
     float limit[3];       /* dim[] as floats, for the range test */
     int32_t dim[3];       /* cells per axis; all 0 when the hull has no grid */
-    int32_t *entry;       /* [dim[0] * dim[1] * dim[2]], x fastest: node >= 0 or contents < 0 */
+    int32_t *entry;       /* [dim[0] * dim[1] * dim[2]], x fastest: node >= 0, contents -1 .. -6, or a
+                             program <= BSP_ENTRY_PROG_BASE */
+    bsp_entry_prog *progs; /* [max_progs], 64-byte aligned; NULL: no programs */
+    uint64_t *tables;      /* [max_progs]: program i's table */
+    int32_t *prog_nodes;   /* [max_progs]: the entry node program i stands for (sweeps start there) */
+    uint32_t num_progs, max_progs;
 } bsp_entry_grid;
 
 struct bsp_model;
 
 /* Cells each world hull's grid gets in a model of num_nodes nodes. */
 size_t bsp_entry_grid_cells_for(size_t num_nodes);
+/* Room for cell programs each world hull's grid gets. */
+size_t bsp_entry_grid_progs_for(size_t num_nodes);
 
 /* Builds the grid of world hull k of m (submodel 0, hull k) into g, whose
- * entry points to room for `budget` cells. The model must be valid. Leaves
- * g without cells (dim 0) for a hull too small to gain from one. No
- * allocation. */
+ * entry points to room for `budget` cells, and progs, tables and
+ * prog_nodes to room for max_progs programs (or are NULL: no programs;
+ * past max_progs a cell keeps its entry node). The model must be valid.
+ * Leaves g without cells (dim 0) for a hull too small to gain from one.
+ * No allocation. */
 void bsp_entry_grid_build(const struct bsp_model *m, int k, bsp_entry_grid *g, size_t budget);
 /* As bsp_entry_grid_build, for walks of spheres rather than points (the
  * world's insertion): each cell holds the deepest node whose region
@@ -57,6 +89,33 @@ static inline int32_t bsp_entry_grid_cell(const bsp_entry_grid *g, const float p
     if (!in)
         return -1;
     return ((int32_t)fz * g->dim[1] + (int32_t)fy) * g->dim[0] + (int32_t)fx;
+}
+
+/* The contents program i of g gives p: the four plane tests are those of
+ * the tree walk (query.c), term for term, so each side is the walk's. */
+static inline int32_t bsp_entry_prog_run(const bsp_entry_grid *g, uint32_t i, const float p[3])
+{
+    const bsp_entry_prog *r = &g->progs[i];
+    /* written out: a loop is not unrolled at -O2, and its branch costs */
+    float d0 = r->nx[0] * p[0] + r->ny[0] * p[1] + r->nz[0] * p[2] - r->dist[0];
+    float d1 = r->nx[1] * p[0] + r->ny[1] * p[1] + r->nz[1] * p[2] - r->dist[1];
+    float d2 = r->nx[2] * p[0] + r->ny[2] * p[1] + r->nz[2] * p[2] - r->dist[2];
+    float d3 = r->nx[3] * p[0] + r->ny[3] * p[1] + r->nz[3] * p[2] - r->dist[3];
+    unsigned mask = (unsigned)(d0 < 0.0f) | (unsigned)(d1 < 0.0f) << 1 | (unsigned)(d2 < 0.0f) << 2 |
+                    (unsigned)(d3 < 0.0f) << 3;
+    return -(int32_t)((g->tables[i] >> (4 * mask)) & 15u);
+}
+
+/* The start of a walk for p from cell c of g without a branch on the
+ * cell: its program's answer when it has one, else its entry. Program 0
+ * runs in place of none (g must have one) and its answer is masked off. */
+static inline int32_t bsp_entry_grid_start(const bsp_entry_grid *g, int32_t c, const float p[3])
+{
+    int32_t e = g->entry[c];
+    uint32_t is = 0u - (uint32_t)(e <= BSP_ENTRY_PROG_BASE);
+    uint32_t i = (uint32_t)(BSP_ENTRY_PROG_BASE - e) & is;
+    uint32_t r = (uint32_t)bsp_entry_prog_run(g, i, p);
+    return (int32_t)((r & is) | ((uint32_t)e & ~is));
 }
 
 #endif

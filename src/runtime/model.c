@@ -13,6 +13,7 @@
 
 typedef struct bsp_model_layout {
     size_t planes, plane_types, nodes, hulls, submodels, grids, cells, cells_per_grid, qnodes, total;
+    size_t progs, tables, prog_nodes, progs_per_grid;
     size_t entities, pairs, strings, faces, face_vertices;
     size_t brushes, brush_sides, brush_bounds, brush_order, brush_nodes, brush_roots;
 } bsp_model_layout;
@@ -48,8 +49,16 @@ static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout 
         bsp_size_take(&off, c->brushes ? c->submodels : 0, sizeof(int32_t), 16, &l->brush_roots) ||
         bsp_size_align(&off, 16))
         return -1;
+    /* The cell programs follow the qnodes at a multiple of 64 bytes from
+     * their start, so the slack aligns both. */
+    l->progs_per_grid = grids ? bsp_entry_grid_progs_for(c->nodes) : 0;
+    size_t nprogs;
     l->qnodes = off;
-    if (bsp_size_mul(c->nodes, sizeof(bsp_qnode), &qbytes) || bsp_size_add(&off, qbytes) ||
+    if (bsp_size_mul(c->nodes, sizeof(bsp_qnode), &qbytes) || bsp_size_align(&qbytes, BSP_QNODE_ALIGN) ||
+        bsp_size_add(&off, qbytes) || bsp_size_mul(grids, l->progs_per_grid, &nprogs) ||
+        bsp_size_take(&off, nprogs, sizeof(bsp_entry_prog), 16, &l->progs) ||
+        bsp_size_take(&off, nprogs, sizeof(uint64_t), 8, &l->tables) ||
+        bsp_size_take(&off, nprogs, sizeof(int32_t), 4, &l->prog_nodes) ||
         bsp_size_add(&off, BSP_QNODE_ALIGN - 16))
         return -1;
     l->total = off;
@@ -106,8 +115,19 @@ bsp_model *bsp_model_alloc(const bsp_model_counts *c, bsp_error *err)
     if (c->submodels && c->hulls) {
         bsp_entry_grid *g = (bsp_entry_grid *)(block + l.grids);
         int32_t *cells = (int32_t *)(void *)(block + l.cells);
-        for (size_t k = 0; k < c->hulls; k++)
+        size_t shift = q - l.qnodes; /* what aligned the qnodes aligns the programs */
+        bsp_entry_prog *progs = (bsp_entry_prog *)(void *)(block + l.progs + shift);
+        uint64_t *tables = (uint64_t *)(void *)(block + l.tables + shift);
+        int32_t *prog_nodes = (int32_t *)(void *)(block + l.prog_nodes + shift);
+        for (size_t k = 0; k < c->hulls; k++) {
             g[k].entry = cells + k * l.cells_per_grid;
+            if (l.progs_per_grid) {
+                g[k].progs = progs + k * l.progs_per_grid;
+                g[k].tables = tables + k * l.progs_per_grid;
+                g[k].prog_nodes = prog_nodes + k * l.progs_per_grid;
+                g[k].max_progs = (uint32_t)l.progs_per_grid;
+            }
+        }
         m->grids = g;
     }
     m->bytes = l.total;

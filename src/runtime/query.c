@@ -22,8 +22,14 @@
  * levels per step (-10%, -43%).
  *
  * Both start at the cell of the entry grid (entry_grid.h) that holds the point,
- * when the hull has one: on E1M1 that leaves 3.2 nodes a uniform random
- * point instead of 10.8, and 44% of the points need no node at all.
+ * when the hull has one. Without cell programs that left 3.2 nodes a
+ * uniform random point on E1M1 instead of 10.8, and 85% of the time went
+ * to mispredicted branches in that walk below the cell (19 M/s). A cell
+ * program answers its cell without a branch, and leaf cells and program
+ * cells take one path (bsp_entry_grid_start: the program runs in both and
+ * its answer is masked in), so a walk is left only where more than four
+ * planes matter: 0.5 nodes a point on E1M1, 2.2 on a dense generated
+ * level (tests/bench/bench_counts.c); 2.4x the rate on E1M1 (README).
  *
  * bsp_point_contents_many walks BSP_QUERY_LANES points at a time, one step
  * of each in turn, refilling a lane as soon as its point reaches a leaf:
@@ -62,10 +68,26 @@ static inline int32_t bsp_query_start(const bsp_model *m, const bsp_hull *h, con
     const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
     if (g) {
         int32_t c = bsp_entry_grid_cell(g, p);
-        if (c >= 0)
-            return g->entry[c];
+        if (c >= 0) {
+            int32_t e = g->entry[c];
+            return e <= BSP_ENTRY_PROG_BASE ? bsp_entry_prog_run(g, (uint32_t)(BSP_ENTRY_PROG_BASE - e), p) : e;
+        }
     }
     return h->root;
+}
+
+/* bsp_query_start for the lanes: a cell's program runs whether or not the
+ * cell has one (program 0 stands in) and the answer is selected, so that
+ * no branch depends on the cell (a mispredicted one would discard every
+ * lane's work). */
+static inline int32_t bsp_query_start_lane(const bsp_entry_grid *g, const bsp_hull *h, const float p[3])
+{
+    if (!g)
+        return h->root;
+    int32_t c = bsp_entry_grid_cell(g, p);
+    if (c < 0)
+        return h->root;
+    return g->num_progs ? bsp_entry_grid_start(g, c, p) : g->entry[c];
 }
 
 int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
@@ -80,7 +102,7 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
     if (g) {
         int32_t c = bsp_entry_grid_cell(g, p);
         if (c >= 0)
-            return bsp_walk(m->qnodes, g->entry[c], p);
+            return bsp_walk(m->qnodes, g->num_progs ? bsp_entry_grid_start(g, c, p) : g->entry[c], p);
     }
     if (!bsp_finite3(p))
         return BSP_CONTENTS_SOLID;
@@ -109,7 +131,7 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
     do {                                                                                                 \
         if (next < n) {                                                                                  \
             ix = next++;                                                                                 \
-            nd = bsp_finite3(points + 3 * ix) ? bsp_query_start(m, h, points + 3 * ix)                  \
+            nd = bsp_finite3(points + 3 * ix) ? bsp_query_start_lane(g, h, points + 3 * ix)             \
                                               : BSP_CONTENTS_SOLID;                                      \
         } else {                                                                                         \
             ix = n;                                                                                      \
@@ -127,6 +149,7 @@ void bsp_point_contents_many(const bsp_model *m, const bsp_hull *h, const float 
             out[i] = BSP_CONTENTS_SOLID;
         return;
     }
+    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
     const bsp_qnode *q = m->qnodes;
     size_t next = 0;
     int live = BSP_QUERY_LANES;

@@ -131,14 +131,17 @@ static int32_t bench_counts_sweep_start(const bsp_model *m, const bsp_hull *h, c
 {
     const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
     int32_t c = g ? bsp_entry_grid_cell(g, s) : -1;
-    return c >= 0 && c == bsp_entry_grid_cell(g, e) ? g->entry[c] : h->root;
+    if (c < 0 || c != bsp_entry_grid_cell(g, e))
+        return h->root;
+    int32_t n = g->entry[c];
+    return n <= BSP_ENTRY_PROG_BASE ? g->prog_nodes[BSP_ENTRY_PROG_BASE - n] : n;
 }
 
 static int32_t bench_counts_point_start(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
     const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
     int32_t c = g ? bsp_entry_grid_cell(g, p) : -1;
-    return c >= 0 ? g->entry[c] : h->root;
+    return c < 0 ? h->root : g->num_progs ? bsp_entry_grid_start(g, c, p) : g->entry[c];
 }
 
 typedef struct bench_counts_set {
@@ -238,12 +241,19 @@ static void bench_counts_report(const bsp_model *m, const char *name)
 {
     for (uint32_t k = 0; k < m->num_hulls; k++) {
         const bsp_entry_grid *g = &m->grids[k];
-        long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaves = 0;
-        for (long c = 0; c < cells; c++)
-            leaves += g->entry[c] < 0;
+        long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaves = 0, progs = 0;
+        for (long c = 0; c < cells; c++) {
+            leaves += g->entry[c] < 0 && g->entry[c] > BSP_ENTRY_PROG_BASE;
+            progs += g->entry[c] <= BSP_ENTRY_PROG_BASE;
+        }
+        size_t prog_bytes = sizeof(bsp_entry_prog) + sizeof(uint64_t) + sizeof(int32_t);
         printf("counts_%s_hull%u_grid_cells=%ld cells\n", name, k, cells);
         printf("counts_%s_hull%u_grid_bytes=%ld bytes\n", name, k, cells * 4);
         printf("counts_%s_hull%u_grid_leaf_cells=%.3f fraction\n", name, k, cells ? (double)leaves / cells : 0.0);
+        printf("counts_%s_hull%u_grid_program_cells=%.3f fraction\n", name, k, cells ? (double)progs / cells : 0.0);
+        printf("counts_%s_hull%u_grid_programs=%u programs\n", name, k, g->num_progs);
+        printf("counts_%s_hull%u_grid_program_bytes=%zu bytes used of %zu\n", name, k, g->num_progs * prog_bytes,
+               (size_t)g->max_progs * prog_bytes);
     }
     const bsp_hull *h = bsp_model_hull(m, 0, 0);
     for (int kind = 0; kind < 3; kind++) {

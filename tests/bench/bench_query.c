@@ -1,11 +1,13 @@
-/* Point-contents throughput, per hull, on Quake's E1M1 and on a generated
- * seeded level: the library's iterative walk (bsp_point_contents, with its
+/* Point-contents throughput, per hull, on Quake's E1M1, a generated seeded
+ * level and a generated terrain: the library's iterative walk (bsp_point_contents, with its
  * argument checks), the interleaved bsp_point_contents_many, a plain
  * recursive walk over nodes[] + planes[] with the axial fast path (the
  * FAQ's recursive descent), the same recursion and the bare loop over the
  * packed nodes (loop against recursion, nothing else different), and
  * brute force over the brushes (tests/support/brute.h). Plus compile and
- * load time. Prints name=value lines.
+ * load time, and the entry grid's cells and programs (src/runtime/entry_grid.h):
+ * what share of the cells is one leaf or a program, and the programs'
+ * bytes used and reserved. Prints name=value lines.
  *
  * Variants of the loop's step, all with the library's arithmetic (the
  * left-to-right dot product over the packed node): the child picked by
@@ -320,6 +322,20 @@ static int bench_hull(const bench_level *lv, int k, const float *pts, const floa
     snprintf(walk_pre, sizeof walk_pre, "%s_walk", pre);
     printf("%s_nodes=%u nodes\n", pre, bench_hull_nodes(m, h));
     printf("%s_depth=%u nodes\n", pre, h->depth);
+    const bsp_entry_grid *g = &m->grids[k];
+    long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaf = 0, prog = 0;
+    for (long c = 0; c < cells; c++) {
+        leaf += g->entry[c] < 0 && g->entry[c] > BSP_ENTRY_PROG_BASE;
+        prog += g->entry[c] <= BSP_ENTRY_PROG_BASE;
+    }
+    /* a program's bytes: its planes, table and entry node */
+    size_t prog_bytes = sizeof(bsp_entry_prog) + sizeof(uint64_t) + sizeof(int32_t);
+    printf("%s_grid_cells=%ld cells\n", pre, cells);
+    printf("%s_grid_leaf_cells=%.3f fraction\n", pre, cells ? (double)leaf / cells : 0.0);
+    printf("%s_grid_program_cells=%.3f fraction\n", pre, cells ? (double)prog / cells : 0.0);
+    printf("%s_grid_programs=%u programs\n", pre, g->num_progs);
+    printf("%s_grid_program_bytes=%zu bytes\n", pre, (size_t)g->num_progs * prog_bytes);
+    printf("%s_grid_program_room=%zu bytes\n", pre, (size_t)g->max_progs * prog_bytes);
 
     double median[BENCH_WALKS];
     if (bench_time_walks(m, h, walk_pts, walk_pre, out, ref, median))
@@ -448,7 +464,8 @@ int main(void)
     int *out = malloc(sizeof(int) * BENCH_POINTS), *ref = malloc(sizeof(int) * BENCH_POINTS);
     if (!pts || !walk_pts || !out || !ref)
         return 1;
-    bench_level levels[2];
+    enum { BENCH_LEVELS = 3 };
+    bench_level levels[BENCH_LEVELS];
     memset(levels, 0, sizeof levels);
     levels[0].name = "e1m1";
     levels[0].text = bsp_test_read_file("data/e1m1.map", &levels[0].len);
@@ -461,10 +478,15 @@ int main(void)
     o.extent = 2048;
     levels[1].name = "gen2000";
     levels[1].text = bsp_levelgen(1, &o, &levels[1].len);
-    int status = levels[1].text ? 0 : 1;
-    for (int l = 0; l < 2 && status == 0; l++)
+    /* bench_compile's terrain: sloped planes everywhere */
+    bsp_terrain_options to = bsp_terrain_defaults();
+    to.cells = 48;
+    levels[2].name = "terrain";
+    levels[2].text = bsp_levelgen_terrain(4646, &to, &levels[2].len);
+    int status = levels[1].text && levels[2].text ? 0 : 1;
+    for (int l = 0; l < BENCH_LEVELS && status == 0; l++)
         status = bench_level_run(&levels[l], pts, walk_pts, out, ref);
-    for (int l = 0; l < 2; l++) {
+    for (int l = 0; l < BENCH_LEVELS; l++) {
         bsp_model_free(levels[l].model);
         if (levels[l].brute)
             bsp_brute_free(levels[l].brute);
