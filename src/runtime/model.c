@@ -13,6 +13,7 @@
 
 typedef struct bsp_model_layout {
     size_t planes, plane_types, nodes, hulls, submodels, grids, cells, cells_per_grid, qnodes, total;
+    size_t qnode_pad, progs, tables, prog_nodes, progs_per_grid;
     size_t entities, pairs, strings, faces, face_vertices;
     size_t brushes, brush_sides, brush_bounds, brush_order, brush_nodes, brush_roots;
 } bsp_model_layout;
@@ -20,14 +21,16 @@ typedef struct bsp_model_layout {
 /* Sections 16-byte aligned (bsp_mem_alloc's alignment; a plane stays in
  * one cache line); qnodes last, with slack to align them to 64 whatever
  * address the block gets. The entry grids (entry_grid.h) of submodel 0's
- * hulls come before them. One table, so that every section passes the
- * same overflow check. */
+ * hulls come before them, their cell programs after them at a multiple of
+ * 64 bytes from the qnodes' start, so that the same shift aligns both.
+ * One table, so that every section passes the same overflow check. */
 static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout *l)
 {
-    size_t off = sizeof(struct bsp_model), cells, slots, nodes2, slack, grids = c->submodels ? c->hulls : 0;
+    size_t off = sizeof(struct bsp_model), cells, slots, nodes2, slack, progs, grids = c->submodels ? c->hulls : 0;
     l->cells_per_grid = bsp_entry_grid_cells_for(c->nodes);
+    l->progs_per_grid = grids ? bsp_entry_grid_progs_for(c->nodes) : 0;
     if (bsp_size_mul(c->submodels, c->hulls, &slots) || bsp_size_mul(grids, l->cells_per_grid, &cells) ||
-        bsp_size_mul(c->brushes, 2, &nodes2))
+        bsp_size_mul(c->brushes, 2, &nodes2) || bsp_size_mul(grids, l->progs_per_grid, &progs))
         return -1;
     const struct {
         size_t count, elem, *at;
@@ -51,6 +54,10 @@ static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout 
         {nodes2, sizeof(bsp_brush_node), &l->brush_nodes},
         {c->brushes ? c->submodels : 0, sizeof(int32_t), &l->brush_roots},
         {c->nodes, sizeof(bsp_qnode), &l->qnodes},
+        {c->nodes % 2, sizeof(bsp_qnode), &l->qnode_pad}, /* to a multiple of 64 bytes */
+        {progs, sizeof(bsp_entry_prog), &l->progs},
+        {progs, sizeof(uint64_t), &l->tables},
+        {progs, sizeof(int32_t), &l->prog_nodes},
         {1, BSP_QNODE_ALIGN - 16, &slack}, /* bsp_qnode is 32 bytes: no padding before it */
     };
     for (size_t i = 0; i < sizeof sections / sizeof sections[0]; i++)
@@ -110,8 +117,19 @@ bsp_model *bsp_model_alloc(const bsp_model_counts *c, bsp_error *err)
     if (c->submodels && c->hulls) {
         bsp_entry_grid *g = (bsp_entry_grid *)(block + l.grids);
         int32_t *cells = (int32_t *)(void *)(block + l.cells);
-        for (size_t k = 0; k < c->hulls; k++)
+        size_t shift = q - l.qnodes; /* what aligned the qnodes aligns the programs */
+        bsp_entry_prog *progs = (bsp_entry_prog *)(void *)(block + l.progs + shift);
+        uint64_t *tables = (uint64_t *)(void *)(block + l.tables + shift);
+        int32_t *prog_nodes = (int32_t *)(void *)(block + l.prog_nodes + shift);
+        for (size_t k = 0; k < c->hulls; k++) {
             g[k].entry = cells + k * l.cells_per_grid;
+            if (l.progs_per_grid) {
+                g[k].progs = progs + k * l.progs_per_grid;
+                g[k].tables = tables + k * l.progs_per_grid;
+                g[k].prog_nodes = prog_nodes + k * l.progs_per_grid;
+                g[k].max_progs = (uint32_t)l.progs_per_grid;
+            }
+        }
         m->grids = g;
     }
     m->bytes = l.total;
