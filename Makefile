@@ -127,8 +127,10 @@ $(COMPILE_STATIC): $(COMPILE_OBJ)
 	@rm -f $@
 	ar rcs $@ $^
 
+# --exclude-libs keeps what static archives bring in (libgcov's mangle_path
+# and __gcov_* in the coverage build) out of the exported names.
 $(SHARED): $(RUNTIME_PIC)
-	$(CC) $(CORE_CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -o $@ $^ $(LDLIBS)
+	$(CC) $(CORE_CFLAGS) -shared -Wl,-soname,libbsphull.so.0 -Wl,--exclude-libs,ALL -o $@ $^ $(LDLIBS)
 
 # The tool alone links libzip (Quake 3 levels inside .pk3 archives), when
 # libzip-dev is installed (make deps-pk3).
