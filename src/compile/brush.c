@@ -435,6 +435,8 @@ bsp_winding *bsp_winding_base(const bsp_dplane *p, double size)
 #define BSP_SIDE_FRONT 0
 #define BSP_SIDE_BACK 1
 #define BSP_SIDE_ON 2
+/* bsp_winding_cut's *whole is bsp_winding_classify's answer when not cut */
+_Static_assert(BSP_SIDE_FRONT == BSP_WINDING_FRONT && BSP_SIDE_BACK == BSP_WINDING_BACK, "side values");
 
 /* The point where edge a (distance da) -> b (distance db) crosses p; axial
  * components are set exactly so that split faces stay on axial planes. */
@@ -455,20 +457,6 @@ void bsp_edge_cross(const double a[3], const double b[3], double da, double db,
 static int bsp_point_side(double d, double eps)
 {
     return d > eps ? BSP_SIDE_FRONT : d < -eps ? BSP_SIDE_BACK : BSP_SIDE_ON;
-}
-
-/* The side w lies on wholly (BSP_SIDE_BACK also when only on the plane),
- * or -1 when p cuts it. */
-static int bsp_winding_whole(const bsp_winding *w, const bsp_dplane *p, double eps)
-{
-    int counts[3] = {0, 0, 0};
-    for (int i = 0; i < w->num_points; i++)
-        counts[bsp_point_side(bsp_dot3(w->points[i], p->normal) - p->dist, eps)]++;
-    if (!counts[BSP_SIDE_FRONT])
-        return BSP_SIDE_BACK;
-    if (!counts[BSP_SIDE_BACK])
-        return BSP_SIDE_FRONT;
-    return -1;
 }
 
 /* Appends the parts of w cut by p to f and b (either may be NULL), which
@@ -507,7 +495,9 @@ static int bsp_winding_cut(const bsp_winding *w, const bsp_dplane *p, double eps
         *front = NULL;
     if (back)
         *back = NULL;
-    if ((*whole = bsp_winding_whole(w, p, eps)) >= 0)
+    int where = bsp_winding_classify(w, p, eps);
+    *whole = where == BSP_WINDING_CUT ? -1 : where;
+    if (*whole >= 0)
         return BSP_OK;
     bsp_winding *f = NULL, *b = NULL;
     if (front && !(f = bsp_winding_alloc(w->num_points + 4)))
@@ -811,10 +801,10 @@ int bsp_brush_clip_faces(bsp_brush *b, const bsp_plane_pool *pool)
         int cur = 0, alive = 1;
         for (int j = 0; j < b->num_sides && alive; j++) {
             const bsp_dplane *p = &pool->planes[b->sides[j].plane];
-            int whole = j == i ? BSP_SIDE_BACK : bsp_winding_whole(scratch[cur], p, BSP_FACE_EPSILON);
-            if (whole == BSP_SIDE_FRONT)
+            int where = j == i ? BSP_WINDING_BACK : bsp_winding_classify(scratch[cur], p, BSP_FACE_EPSILON);
+            if (where == BSP_WINDING_FRONT)
                 alive = 0;
-            if (whole >= 0)
+            if (where != BSP_WINDING_CUT)
                 continue;
             if (bsp_winding_room(&scratch[cur ^ 1], scratch[cur]->num_points + 4) != BSP_OK) {
                 status = BSP_ERR_NOMEM;
