@@ -274,73 +274,134 @@ static int32_t bsp_scan_find_face(const bsp_plane_pool *pool, int32_t plane, con
     return -1;
 }
 
-/* bsp_plane_pool_find_face's index (groups of equal normals, hashed on
- * the distance) gives what the scan gives, on a pool like a large level's:
- * many axial planes at many distances, and planes tilted by 1e-5 to 2e-3
- * about points of earlier ones, with small faces around those points
- * (which lie on the earlier plane within the thick plane, or just not). */
+/* A unit normal near the circle of normals whose component `zero` is 0
+ * (where the edge bevels of rotated brushes lie): that component exactly
+ * 0, the others at an angle near a multiple of 90 degrees. */
+static void bsp_circle_normal(bsp_test_rng *r, double n[3])
+{
+    int zero = bsp_test_rng_int(r, 0, 2);
+    double t = bsp_test_rng_int(r, 0, 3) * 1.5707963267948966 + bsp_test_rng_uniform(r, -4e-3, 4e-3);
+    n[zero] = 0;
+    n[(zero + 1) % 3] = cos(t);
+    n[(zero + 2) % 3] = sin(t);
+}
+
+/* Pools 1,200 planes of a level `extent` units from the origin and checks
+ * bsp_plane_pool_find_face against the scan for a face around a point of
+ * each (both orientations): many axial planes at many distances, planes
+ * tilted by 1e-5 to 2e-3 about points of earlier ones, with small faces
+ * around those points (which lie on the earlier plane within the thick
+ * plane, or just not), and with `circles` a third of the planes near the
+ * axis circles. Returns how many faces lie on an earlier plane. */
+static int bsp_check_find_face(uint64_t seed, double extent, int circles)
+{
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, seed);
+    bsp_plane_pool pool;
+    bsp_plane_pool_init(&pool);
+    int32_t made[1200];
+    bsp_dplane tilt_at[1200];
+    double point[1200][3];
+    int num = 0, matched = 0;
+    for (int i = 0; i < 1200; i++) {
+        double n[3] = {0, 0, 0}, d, q[3];
+        int kind = i < 400 ? 0 : bsp_test_rng_int(&r, circles ? -1 : 0, 2);
+        if (kind == 0) {
+            n[bsp_test_rng_int(&r, 0, 2)] = bsp_test_rng_int(&r, 0, 1) ? 1 : -1;
+            d = floor(bsp_test_rng_uniform(&r, -extent, extent)) + 0.125 * bsp_test_rng_int(&r, 0, 7);
+            for (int k = 0; k < 3; k++)
+                q[k] = n[k] != 0 ? n[k] * d : bsp_test_rng_uniform(&r, -extent, extent);
+        } else if (kind < 0) {
+            bsp_circle_normal(&r, n);
+            for (int k = 0; k < 3; k++)
+                q[k] = bsp_test_rng_uniform(&r, -extent, extent);
+            d = bsp_dot3(n, q);
+        } else {
+            /* tilted about a point q of an earlier plane */
+            int e = bsp_test_rng_int(&r, 0, num - 1);
+            const bsp_dplane *p = &pool.planes[made[e]];
+            double size = pow(10, bsp_test_rng_uniform(&r, -5, -2.7));
+            for (int k = 0; k < 3; k++)
+                n[k] = p->normal[k] + bsp_test_rng_uniform(&r, -size, size);
+            bsp_normalize3(n);
+            for (int k = 0; k < 3; k++)
+                q[k] = point[e][k];
+            d = bsp_dot3(n, q);
+        }
+        int32_t idx = bsp_plane_pool_find(&pool, n, d);
+        assert_true(idx >= 0);
+        made[num] = idx;
+        tilt_at[num] = pool.planes[idx];
+        /* a point of the plane as pooled, for later tilts and faces */
+        double off = bsp_dot3(tilt_at[num].normal, q) - tilt_at[num].dist;
+        for (int k = 0; k < 3; k++)
+            point[num][k] = q[k] - off * tilt_at[num].normal[k];
+        num++;
+    }
+    for (int i = 0; i < num; i++) {
+        for (int side = 0; side < 2; side++) {
+            int32_t plane = made[i] ^ side;
+            const bsp_dplane *p = &pool.planes[plane];
+            /* a square of half size 0.01 to 20 around the point */
+            bsp_winding *w = bsp_winding_base(p, pow(10, bsp_test_rng_uniform(&r, -2, 1.3)));
+            assert_non_null(w);
+            for (int j = 0; j < w->num_points; j++)
+                for (int k = 0; k < 3; k++)
+                    w->points[j][k] += point[i][k] - p->normal[k] * p->dist;
+            int32_t want = bsp_scan_find_face(&pool, plane, w);
+            if (bsp_plane_pool_find_face(&pool, plane, w) != want)
+                fail_msg("seed %llu, extent %g: plane %d: index %d, scan %d", (unsigned long long)seed, extent,
+                         (int)plane, (int)bsp_plane_pool_find_face(&pool, plane, w), (int)want);
+            matched += want >= 0;
+            /* no point to place it: the first earlier plane facing its way */
+            int n = w->num_points;
+            w->num_points = 0;
+            assert_int_equal(bsp_plane_pool_find_face(&pool, plane, w), bsp_scan_find_face(&pool, plane, w));
+            w->num_points = n;
+            bsp_winding_free(w);
+        }
+    }
+    bsp_plane_pool_free(&pool);
+    return matched;
+}
+
+/* bsp_plane_pool_find_face's index (brush.c: groups of equal normals,
+ * spans of distance per normal cell) gives what the scan gives, on pools
+ * like a large level's: within +-4,000 units, and within the coordinate
+ * limit with normals on the axis circles, where a lookup reads several
+ * spans per cell. */
 static void test_plane_pool_find_face_matches_scan(void **state)
 {
     (void)state;
-    for (uint64_t seed = 1; seed <= 4; seed++) {
-        bsp_test_rng r;
-        bsp_test_rng_seed(&r, seed);
-        bsp_plane_pool pool;
-        bsp_plane_pool_init(&pool);
-        int32_t made[1200];
-        bsp_dplane tilt_at[1200];
-        double point[1200][3];
-        int num = 0, matched = 0;
-        for (int i = 0; i < 1200; i++) {
-            double n[3] = {0, 0, 0}, d, q[3];
-            if (i < 400 || bsp_test_rng_int(&r, 0, 2) == 0) {
-                n[bsp_test_rng_int(&r, 0, 2)] = bsp_test_rng_int(&r, 0, 1) ? 1 : -1;
-                d = bsp_test_rng_int(&r, -4000, 4000) + 0.125 * bsp_test_rng_int(&r, 0, 7);
-                for (int k = 0; k < 3; k++)
-                    q[k] = n[k] != 0 ? n[k] * d : bsp_test_rng_uniform(&r, -4000, 4000);
-            } else {
-                /* tilted about a point q of an earlier plane */
-                int e = bsp_test_rng_int(&r, 0, num - 1);
-                const bsp_dplane *p = &pool.planes[made[e]];
-                double size = pow(10, bsp_test_rng_uniform(&r, -5, -2.7));
-                for (int k = 0; k < 3; k++)
-                    n[k] = p->normal[k] + bsp_test_rng_uniform(&r, -size, size);
-                bsp_normalize3(n);
-                for (int k = 0; k < 3; k++)
-                    q[k] = point[e][k];
-                d = bsp_dot3(n, q);
-            }
-            int32_t idx = bsp_plane_pool_find(&pool, n, d);
-            assert_true(idx >= 0);
-            made[num] = idx;
-            tilt_at[num] = pool.planes[idx];
-            /* a point of the plane as pooled, for later tilts and faces */
-            double off = bsp_dot3(tilt_at[num].normal, q) - tilt_at[num].dist;
-            for (int k = 0; k < 3; k++)
-                point[num][k] = q[k] - off * tilt_at[num].normal[k];
-            num++;
-        }
-        for (int i = 0; i < num; i++) {
-            for (int side = 0; side < 2; side++) {
-                int32_t plane = made[i] ^ side;
-                const bsp_dplane *p = &pool.planes[plane];
-                /* a square of half size 0.01 to 20 around the point */
-                bsp_winding *w = bsp_winding_base(p, pow(10, bsp_test_rng_uniform(&r, -2, 1.3)));
-                assert_non_null(w);
-                for (int j = 0; j < w->num_points; j++)
-                    for (int k = 0; k < 3; k++)
-                        w->points[j][k] += point[i][k] - p->normal[k] * p->dist;
-                int32_t want = bsp_scan_find_face(&pool, plane, w);
-                if (bsp_plane_pool_find_face(&pool, plane, w) != want)
-                    fail_msg("seed %llu: plane %d: index %d, scan %d", (unsigned long long)seed, (int)plane,
-                             (int)bsp_plane_pool_find_face(&pool, plane, w), (int)want);
-                matched += want >= 0;
-                bsp_winding_free(w);
-            }
-        }
-        assert_true(matched > 400); /* the faces do lie on earlier planes */
-        bsp_plane_pool_free(&pool);
-    }
+    for (uint64_t seed = 1; seed <= 4; seed++)
+        assert_true(bsp_check_find_face(seed, 4000, 0) > 400); /* the faces do lie on earlier planes */
+    for (uint64_t seed = 5; seed <= 8; seed++)
+        assert_true(bsp_check_find_face(seed, BSP_WORLD_LIMIT, 1) > 400);
+}
+
+/* A face millions of units out (more spans than the index reads) is
+ * found by the scan, with the same answer. */
+static void test_plane_pool_find_face_far(void **state)
+{
+    (void)state;
+    bsp_plane_pool pool;
+    bsp_plane_pool_init(&pool);
+    /* x = far + 0.0005 and a plane turned 9e-4 about z through a point of it */
+    const double far = 5e6, t = 9e-4, n0[3] = {1, 0, 0}, n1[3] = {sqrt(1 - t * t), t, 0};
+    const double p[3] = {far + 0.0005, (far - n1[0] * (far + 0.0005)) / t, 0};
+    int32_t a = bsp_plane_pool_find(&pool, n0, p[0]);
+    int32_t b = bsp_plane_pool_find(&pool, n1, bsp_dot3(n1, p));
+    assert_true(a >= 0 && b >= 0 && a != b);
+    bsp_winding *w = bsp_winding_base(&pool.planes[b], 0.01);
+    assert_non_null(w);
+    const bsp_dplane *pb = &pool.planes[b];
+    for (int j = 0; j < w->num_points; j++)
+        for (int k = 0; k < 3; k++)
+            w->points[j][k] += p[k] - pb->normal[k] * pb->dist;
+    assert_int_equal(bsp_scan_find_face(&pool, b, w), a);
+    assert_int_equal(bsp_plane_pool_find_face(&pool, b, w), a);
+    bsp_winding_free(w);
+    bsp_plane_pool_free(&pool);
 }
 
 static void test_winding_split_areas(void **state)
@@ -1214,6 +1275,7 @@ int main(void)
         cmocka_unit_test(test_plane_pool_shares_indices),
         cmocka_unit_test(test_plane_pool_faces_share_planes),
         cmocka_unit_test(test_plane_pool_find_face_matches_scan),
+        cmocka_unit_test(test_plane_pool_find_face_far),
         cmocka_unit_test(test_winding_split_areas),
         cmocka_unit_test(test_brush_box_windings),
         cmocka_unit_test(test_brush_slanted_and_rotated),

@@ -70,8 +70,10 @@ void bsp_plane_pool_free(bsp_plane_pool *pool)
     bsp_mem_free(pool->planes);
     bsp_mem_free(pool->buckets);
     bsp_mem_free(pool->next);
-    bsp_mem_free(pool->face_buckets);
     bsp_mem_free(pool->groups);
+    bsp_mem_free(pool->group_buckets);
+    bsp_mem_free(pool->spans);
+    bsp_mem_free(pool->slots);
     bsp_mem_free(pool->plane_group);
     bsp_mem_free(pool->dist_buckets);
     bsp_mem_free(pool->dist_next);
@@ -142,36 +144,96 @@ static int32_t bsp_pool_search(const bsp_plane_pool *pool, const double n[3], do
     return -1;
 }
 
-/* The index of bsp_plane_pool_find_face. Planes are grouped by their exact
- * normal (one group per distinct normal), the groups hashed on the
- * normal's cell and, within a group, the planes hashed on the distance in
- * buckets BSP_POOL_FACE_DIST_WIDTH wide. A face can only lie on a plane of
- * a group whose normal n is within tolerance of its own and whose distance
- * is within BSP_ON_EPSILON of n.x for the face's first point x, so a
- * lookup reads one or two distance buckets per such group. Keeping all
- * planes of a cell in one chain read every axial plane of a level for each
- * face of an axial brush: 100,000 generated brushes spent 98% of a compile
- * of more than five minutes there. The cells are twice the normal
- * tolerance wide, so that a lookup visits at most two per component. */
-#define BSP_POOL_FACE_CELL (2 * BSP_POOL_FACE_NORMAL_EPS)
+/* The index of bsp_plane_pool_find_face. A face can only lie on a plane
+ * whose normal n is within BSP_POOL_FACE_NORMAL_EPS of its own and whose
+ * distance is within BSP_ON_EPSILON of n.x for the face's first point x.
+ * Planes are grouped by their exact normal (a hash on the normal's bits);
+ * within a group they are hashed on the distance in buckets
+ * BSP_POOL_FACE_DIST_WIDTH wide, so that one group costs one or two
+ * bucket reads. The groups a lookup reads come from a table keyed on the
+ * normal's cell and the span of the distance (BSP_POOL_FACE_SPAN
+ * buckets): each group has one entry (bsp_pool_span) per span that holds
+ * one of its planes, chained per cell and span. Within a cell a normal
+ * can move n.x across a range of at most the cell's width (clipped to the
+ * tolerance) times |x|, summed over the components, and a lookup reads
+ * the spans of that range only.
+ * Cells are four times the normal tolerance wide and centred on 0 and +-1,
+ * so that a lookup visits one cell per component when the face's normal
+ * component is within the tolerance of those and a cell's centre (every
+ * axial face and every component 0 of a bevel), about 1.5 otherwise.
+ * Spans are 16,384 buckets (131 units): a face 30,000 units from the
+ * origin reads one or two per cell.
+ * Keying the cells alone read every group of the cell: the edge bevels of
+ * rotated brushes have a normal component of exactly 0, their normals
+ * pile up on the three axis circles, and with 100,000 generated brushes a
+ * lookup read up to 128 groups of planes thousands of units away (48% of
+ * a compile of 159 s). Before that, one chain per cell read every axial
+ * plane of the level for each face of an axial brush. */
+#define BSP_POOL_FACE_CELL (4 * BSP_POOL_FACE_NORMAL_EPS)
 #define BSP_POOL_FACE_DIST_WIDTH (8 * BSP_ON_EPSILON)
+#define BSP_POOL_FACE_SPAN 16384
+/* Past this many spans per cell (a face some 10^6 units from the origin;
+ * the faces the compile looks up lie within BSP_WORLD_LIMIT) the lookup
+ * scans the planes instead. */
+#define BSP_POOL_FACE_MAX_SPANS 64
 
-static size_t bsp_pool_face_bucket(const bsp_plane_pool *pool, const int64_t c[3])
+static uint64_t bsp_pool_mix(uint64_t h)
 {
-    uint64_t h = (uint64_t)c[0] * 0x9E3779B97F4A7C15ull ^ (uint64_t)c[1] * 0xC2B2AE3D27D4EB4Full ^
-                 (uint64_t)c[2] * 0x165667B19E3779F9ull;
-    return (size_t)(h >> 32) & (pool->num_face_buckets - 1);
+    h ^= h >> 33;
+    h *= 0xFF51AFD7ED558CCDull;
+    h ^= h >> 33;
+    return h;
 }
 
-static void bsp_pool_face_cell(const double n[3], double offset, int64_t c[3])
+/* floor(v) clamped to +-2^62 (a distance past any level's still gets a
+ * key, in order). */
+static int64_t bsp_pool_floor(double v)
 {
-    for (int k = 0; k < 3; k++)
-        c[k] = (int64_t)floor((n[k] + offset) / BSP_POOL_FACE_CELL);
+    const double lim = 4611686018427387904.0; /* 2^62 */
+    double k = floor(v);
+    return k >= lim ? INT64_C(4611686018427387904) : k <= -lim ? -INT64_C(4611686018427387904) : (int64_t)k;
 }
 
 static int64_t bsp_pool_face_dist_key(double d)
 {
-    return (int64_t)floor(d / BSP_POOL_FACE_DIST_WIDTH);
+    return bsp_pool_floor(d / BSP_POOL_FACE_DIST_WIDTH);
+}
+
+static int64_t bsp_pool_span_of(int64_t dist_key)
+{
+    int64_t s = dist_key / BSP_POOL_FACE_SPAN;
+    return s * BSP_POOL_FACE_SPAN > dist_key ? s - 1 : s; /* floor */
+}
+
+/* Cell c holds the components in [(c - 1/2) w, (c + 1/2) w). */
+static void bsp_pool_face_cell(const double n[3], double offset, int32_t c[3])
+{
+    for (int k = 0; k < 3; k++)
+        c[k] = (int32_t)bsp_pool_floor((n[k] + offset) / BSP_POOL_FACE_CELL + 0.5);
+}
+
+static size_t bsp_pool_group_bucket(const bsp_plane_pool *pool, const double n[3])
+{
+    uint64_t h = 0;
+    for (int k = 0; k < 3; k++) {
+        double v = n[k] + 0.0; /* -0 hashes as +0, as it compares */
+        uint64_t bits;
+        memcpy(&bits, &v, sizeof bits);
+        h = bsp_pool_mix(h ^ bits);
+    }
+    return (size_t)h & (pool->num_group_buckets - 1);
+}
+
+/* The slot of (cell, span key): its own, or the empty one it would take. */
+static size_t bsp_pool_slot_find(const bsp_pool_slot *slots, size_t num_slots, const int32_t c[3], int64_t key)
+{
+    uint64_t h = (uint64_t)(uint32_t)c[0] * 0x9E3779B97F4A7C15ull ^ (uint64_t)(uint32_t)c[1] * 0xC2B2AE3D27D4EB4Full ^
+                 (uint64_t)(uint32_t)c[2] * 0x165667B19E3779F9ull ^ (uint64_t)key * 0x27D4EB2F165667C5ull;
+    size_t i = (size_t)bsp_pool_mix(h) & (num_slots - 1);
+    while (slots[i].head >= 0 &&
+           (slots[i].key != key || slots[i].cell[0] != c[0] || slots[i].cell[1] != c[1] || slots[i].cell[2] != c[2]))
+        i = (i + 1) & (num_slots - 1);
+    return i;
 }
 
 static size_t bsp_pool_dist_bucket(const bsp_plane_pool *pool, int32_t group, int64_t key)
@@ -187,10 +249,17 @@ static void bsp_pool_dist_insert(bsp_plane_pool *pool, size_t i)
     pool->dist_buckets[b] = (int32_t)i;
 }
 
-/* Grows one of the face index's hashes to 4 times its buckets (512 at
- * first, all -1) when it has fewer than `need`: 1 when it did (the entries
- * must be inserted again), 0 when it was large enough, -1 when out of
- * memory (it is then as it was). */
+static void bsp_pool_group_link(bsp_plane_pool *pool, int32_t g)
+{
+    size_t b = bsp_pool_group_bucket(pool, pool->groups[g].normal);
+    pool->groups[g].next = pool->group_buckets[b];
+    pool->group_buckets[b] = g;
+}
+
+/* Grows one of the face index's chained hashes to 4 times its buckets
+ * (512 at first, all -1) when it has fewer than `need`: 1 when it did (the
+ * entries must be linked again), 0 when it was large enough, -1 when out
+ * of memory (it is then as it was). */
 static int bsp_pool_grow_buckets(int32_t **buckets, size_t *num_buckets, size_t need)
 {
     if (*num_buckets >= need)
@@ -207,28 +276,42 @@ static int bsp_pool_grow_buckets(int32_t **buckets, size_t *num_buckets, size_t 
     return 1;
 }
 
-static void bsp_pool_group_insert(bsp_plane_pool *pool, int32_t g)
+/* Keeps the span table at most half full with two more cells and spans:
+ * 0, or -1 when out of memory (it is then as it was). */
+static int bsp_pool_grow_slots(bsp_plane_pool *pool)
 {
-    int64_t c[3];
-    bsp_pool_face_cell(pool->groups[g].normal, 0.0, c);
-    size_t b = bsp_pool_face_bucket(pool, c);
-    pool->groups[g].next = pool->face_buckets[b];
-    pool->face_buckets[b] = g;
+    if (2 * (pool->num_used_slots + 2) <= pool->num_slots)
+        return 0;
+    size_t n = pool->num_slots ? pool->num_slots * 4 : 1024;
+    bsp_pool_slot *grown = bsp_mem_array(n, sizeof *grown);
+    if (!grown)
+        return -1;
+    for (size_t i = 0; i < n; i++)
+        grown[i].head = -1;
+    for (size_t i = 0; i < pool->num_slots; i++)
+        if (pool->slots[i].head >= 0)
+            grown[bsp_pool_slot_find(grown, n, pool->slots[i].cell, pool->slots[i].key)] = pool->slots[i];
+    bsp_mem_free(pool->slots);
+    pool->slots = grown;
+    pool->num_slots = n;
+    return 0;
 }
 
-/* Room for two more planes and their groups in the face index, the hashes
- * grown to at least as many buckets as entries. -1 when out of memory
- * (the index is then as it was). */
+/* Room for two more planes, their groups and spans in the face index, the
+ * hashes grown to at least as many buckets as entries. -1 when out of
+ * memory (the index then finds what it found before). */
 static int bsp_pool_face_reserve(bsp_plane_pool *pool)
 {
     size_t need = pool->num_planes + 2;
     if (bsp_mem_reserve((void **)&pool->plane_group, &pool->max_plane_group, need, sizeof *pool->plane_group) != 0 ||
         bsp_mem_reserve((void **)&pool->dist_next, &pool->max_dist_next, need, sizeof *pool->dist_next) != 0 ||
-        bsp_mem_reserve((void **)&pool->groups, &pool->max_groups, pool->num_groups + 2, sizeof *pool->groups) != 0)
+        bsp_mem_reserve((void **)&pool->groups, &pool->max_groups, pool->num_groups + 2, sizeof *pool->groups) != 0 ||
+        bsp_mem_reserve((void **)&pool->spans, &pool->max_spans, pool->num_spans + 2, sizeof *pool->spans) != 0 ||
+        bsp_pool_grow_slots(pool) != 0)
         return -1;
-    int grown = bsp_pool_grow_buckets(&pool->face_buckets, &pool->num_face_buckets, pool->num_groups + 2);
+    int grown = bsp_pool_grow_buckets(&pool->group_buckets, &pool->num_group_buckets, pool->num_groups + 2);
     for (size_t g = 0; grown > 0 && g < pool->num_groups; g++)
-        bsp_pool_group_insert(pool, (int32_t)g);
+        bsp_pool_group_link(pool, (int32_t)g);
     if (grown < 0 || (grown = bsp_pool_grow_buckets(&pool->dist_buckets, &pool->num_dist_buckets, need)) < 0)
         return -1;
     for (size_t i = 0; grown > 0 && i < pool->num_planes; i++)
@@ -237,13 +320,12 @@ static int bsp_pool_face_reserve(bsp_plane_pool *pool)
 }
 
 /* Adds plane i (room reserved) to the face index: to the group of its
- * exact normal, a new group when none has it. */
+ * exact normal (a new group when none has it) and to the group's span of
+ * its distance (a new span when the group has no plane there yet). */
 static void bsp_pool_face_insert(bsp_plane_pool *pool, size_t i)
 {
     const double *n = pool->planes[i].normal;
-    int64_t c[3];
-    bsp_pool_face_cell(n, 0.0, c);
-    int32_t g = pool->face_buckets[bsp_pool_face_bucket(pool, c)];
+    int32_t g = pool->group_buckets[bsp_pool_group_bucket(pool, n)];
     for (; g >= 0; g = pool->groups[g].next) {
         const double *m = pool->groups[g].normal;
         if (m[0] == n[0] && m[1] == n[1] && m[2] == n[2])
@@ -252,11 +334,30 @@ static void bsp_pool_face_insert(bsp_plane_pool *pool, size_t i)
     if (g < 0) {
         g = (int32_t)pool->num_groups++;
         memcpy(pool->groups[g].normal, n, sizeof pool->groups[g].normal);
-        pool->groups[g].plane = (int32_t)i;
-        bsp_pool_group_insert(pool, g);
+        bsp_pool_group_link(pool, g);
     }
     pool->plane_group[i] = g;
     bsp_pool_dist_insert(pool, i);
+
+    int32_t c[3];
+    bsp_pool_face_cell(pool->groups[g].normal, 0.0, c);
+    int64_t key = bsp_pool_span_of(bsp_pool_face_dist_key(pool->planes[i].dist));
+    bsp_pool_slot *slot = &pool->slots[bsp_pool_slot_find(pool->slots, pool->num_slots, c, key)];
+    int32_t s = slot->head;
+    while (s >= 0 && pool->spans[s].group != g)
+        s = pool->spans[s].next;
+    if (s >= 0)
+        return;
+    if (slot->head < 0) {
+        slot->key = key;
+        memcpy(slot->cell, c, sizeof slot->cell);
+        pool->num_used_slots++;
+    }
+    s = (int32_t)pool->num_spans++;
+    pool->spans[s].group = g;
+    pool->spans[s].plane = (int32_t)i;
+    pool->spans[s].next = slot->head;
+    slot->head = s;
 }
 
 /* Plane i faces the same way as own within the tolerance and every point
@@ -271,47 +372,89 @@ static int bsp_pool_face_on(const bsp_dplane *p, const bsp_dplane *own, const bs
     return on;
 }
 
+/* The earliest plane before `plane` that the face lies on, by a scan. */
+static int32_t bsp_pool_face_scan(const bsp_plane_pool *pool, int32_t plane, const bsp_winding *w)
+{
+    for (int32_t i = 0; i < plane; i++)
+        if (bsp_pool_face_on(&pool->planes[i], &pool->planes[plane], w))
+            return i;
+    return -1;
+}
+
+/* The span keys a group in cell c may have a candidate plane in: those of
+ * the distances n.x +- 3 BSP_ON_EPSILON for every n of the cell within the
+ * tolerance of own (BSP_ON_EPSILON of margin over the 2 the buckets are
+ * read with, far above the rounding of the sums). */
+static void bsp_pool_cell_spans(const int32_t c[3], const double own[3], const double x[3], int64_t *s0, int64_t *s1)
+{
+    double lo = 0, hi = 0;
+    for (int k = 0; k < 3; k++) {
+        double a = fmax((c[k] - 0.5) * BSP_POOL_FACE_CELL, own[k] - BSP_POOL_FACE_NORMAL_EPS);
+        double b = fmin((c[k] + 0.5) * BSP_POOL_FACE_CELL, own[k] + BSP_POOL_FACE_NORMAL_EPS);
+        b = fmax(a, b);
+        lo += fmin(a * x[k], b * x[k]);
+        hi += fmax(a * x[k], b * x[k]);
+    }
+    *s0 = bsp_pool_span_of(bsp_pool_face_dist_key(lo - 3 * BSP_ON_EPSILON));
+    *s1 = bsp_pool_span_of(bsp_pool_face_dist_key(hi + 3 * BSP_ON_EPSILON));
+}
+
+/* The earliest plane of group g before *best and `plane` that the face
+ * lies on, among the buckets of span `key` within twice BSP_ON_EPSILON of
+ * the first point's distance (where a plane the first point is within
+ * BSP_ON_EPSILON of lies). */
+static void bsp_pool_face_group(const bsp_plane_pool *pool, int32_t g, int64_t key, int32_t plane,
+                                const bsp_winding *w, int32_t *best)
+{
+    const bsp_dplane *own = &pool->planes[plane];
+    double v = bsp_dot3(w->points[0], pool->groups[g].normal);
+    int64_t first = key * BSP_POOL_FACE_SPAN;
+    int64_t k0 = bsp_pool_face_dist_key(v - 2 * BSP_ON_EPSILON);
+    int64_t k1 = bsp_pool_face_dist_key(v + 2 * BSP_ON_EPSILON);
+    if (k0 < first)
+        k0 = first;
+    if (k1 > first + BSP_POOL_FACE_SPAN - 1)
+        k1 = first + BSP_POOL_FACE_SPAN - 1;
+    for (int64_t k = k0; k <= k1; k++)
+        for (int32_t i = pool->dist_buckets[bsp_pool_dist_bucket(pool, g, k)]; i >= 0; i = pool->dist_next[i]) {
+            if (i >= plane || (*best >= 0 && i >= *best) || pool->plane_group[i] != g ||
+                bsp_pool_face_dist_key(pool->planes[i].dist) != k)
+                continue;
+            if (bsp_pool_face_on(&pool->planes[i], own, w))
+                *best = i;
+        }
+}
+
 int32_t bsp_plane_pool_find_face(const bsp_plane_pool *pool, int32_t plane, const bsp_winding *w)
 {
-    if (!pool->num_face_buckets || !w || plane < 0 || (size_t)plane >= pool->num_planes)
+    if (!pool->num_slots || !w || plane < 0 || (size_t)plane >= pool->num_planes)
         return -1;
-    const bsp_dplane *own = &pool->planes[plane];
-    int32_t best = -1;
-    if (w->num_points == 0) {
-        /* no point to place the face: any earlier plane facing its way */
-        for (int32_t i = 0; i < plane && best < 0; i++)
-            if (bsp_pool_face_on(&pool->planes[i], own, w))
-                best = i;
-        return best;
-    }
-    int64_t lo[3], hi[3], c[3];
-    bsp_pool_face_cell(own->normal, -BSP_POOL_FACE_NORMAL_EPS, lo);
-    bsp_pool_face_cell(own->normal, BSP_POOL_FACE_NORMAL_EPS, hi);
+    if (w->num_points == 0) /* no point to place the face: any earlier plane facing its way */
+        return bsp_pool_face_scan(pool, plane, w);
+    const double *own = pool->planes[plane].normal;
+    int32_t best = -1, lo[3], hi[3], c[3];
+    bsp_pool_face_cell(own, -BSP_POOL_FACE_NORMAL_EPS, lo);
+    bsp_pool_face_cell(own, BSP_POOL_FACE_NORMAL_EPS, hi);
     for (c[0] = lo[0]; c[0] <= hi[0]; c[0]++)
         for (c[1] = lo[1]; c[1] <= hi[1]; c[1]++)
-            for (c[2] = lo[2]; c[2] <= hi[2]; c[2]++)
-                for (int32_t g = pool->face_buckets[bsp_pool_face_bucket(pool, c)]; g >= 0; g = pool->groups[g].next) {
-                    const bsp_pool_group *rep = &pool->groups[g];
-                    if (rep->plane >= plane || (best >= 0 && rep->plane >= best) ||
-                        fabs(rep->normal[0] - own->normal[0]) > BSP_POOL_FACE_NORMAL_EPS ||
-                        fabs(rep->normal[1] - own->normal[1]) > BSP_POOL_FACE_NORMAL_EPS ||
-                        fabs(rep->normal[2] - own->normal[2]) > BSP_POOL_FACE_NORMAL_EPS)
-                        continue;
-                    /* The first point within BSP_ON_EPSILON of a plane of
-                     * the group: its distance lies within twice that of v. */
-                    double v = bsp_dot3(w->points[0], rep->normal);
-                    int64_t k0 = bsp_pool_face_dist_key(v - 2 * BSP_ON_EPSILON);
-                    int64_t k1 = bsp_pool_face_dist_key(v + 2 * BSP_ON_EPSILON);
-                    for (int64_t k = k0; k <= k1; k++)
-                        for (int32_t i = pool->dist_buckets[bsp_pool_dist_bucket(pool, g, k)]; i >= 0;
-                             i = pool->dist_next[i]) {
-                            if (i >= plane || (best >= 0 && i >= best) || pool->plane_group[i] != g ||
-                                bsp_pool_face_dist_key(pool->planes[i].dist) != k)
-                                continue;
-                            if (bsp_pool_face_on(&pool->planes[i], own, w))
-                                best = i;
-                        }
+            for (c[2] = lo[2]; c[2] <= hi[2]; c[2]++) {
+                int64_t s0, s1;
+                bsp_pool_cell_spans(c, own, w->points[0], &s0, &s1);
+                if (s1 - s0 >= BSP_POOL_FACE_MAX_SPANS)
+                    return bsp_pool_face_scan(pool, plane, w);
+                for (int64_t key = s0; key <= s1; key++) {
+                    int32_t s = pool->slots[bsp_pool_slot_find(pool->slots, pool->num_slots, c, key)].head;
+                    for (; s >= 0; s = pool->spans[s].next) {
+                        const bsp_pool_span *sp = &pool->spans[s];
+                        const double *n = pool->groups[sp->group].normal;
+                        if (sp->plane < plane && (best < 0 || sp->plane < best) &&
+                            fabs(n[0] - own[0]) <= BSP_POOL_FACE_NORMAL_EPS &&
+                            fabs(n[1] - own[1]) <= BSP_POOL_FACE_NORMAL_EPS &&
+                            fabs(n[2] - own[2]) <= BSP_POOL_FACE_NORMAL_EPS)
+                            bsp_pool_face_group(pool, sp->group, key, plane, w, &best);
+                    }
                 }
+            }
     return best;
 }
 

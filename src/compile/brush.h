@@ -151,13 +151,26 @@ int bsp_plane_type(const bsp_dplane *p);
 /* Planes shared by index: 2k is the canonical orientation (the largest
  * normal component positive, axial planes along +axis), 2k+1 its opposite.
  * Indices depend only on the order of insertion. */
-/* Planes of one exact normal, for bsp_plane_pool_find_face (one cache
- * line's half per group visited). */
+/* Planes of one exact normal, for bsp_plane_pool_find_face. */
 typedef struct bsp_pool_group {
     double normal[3];
-    int32_t plane; /* the group's first plane (the lowest index) */
-    int32_t next;  /* next group in the same cell bucket, -1 none */
+    int32_t next; /* next group in the same normal hash bucket, -1 none */
 } bsp_pool_group;
+
+/* The planes of one group whose distances lie in one span (brush.c,
+ * bsp_plane_pool_find_face): the unit its index walks. */
+typedef struct bsp_pool_span {
+    int32_t group;
+    int32_t plane; /* its first plane (the lowest index) */
+    int32_t next;  /* next span of the same cell and span key, -1 none */
+} bsp_pool_span;
+
+/* One (normal cell, span key) of the face index's open-addressed table. */
+typedef struct bsp_pool_slot {
+    int64_t key;
+    int32_t cell[3];
+    int32_t head; /* its first span, -1 for an empty slot */
+} bsp_pool_slot;
 
 typedef struct bsp_plane_pool {
     bsp_dplane *planes; /* [num_planes] */
@@ -165,14 +178,17 @@ typedef struct bsp_plane_pool {
     int32_t *buckets;   /* hash on the distance: first pair in each bucket, -1 none */
     int32_t *next;      /* [num_planes / 2]: next pair in the same bucket */
     size_t num_buckets, max_next;
-    /* bsp_plane_pool_find_face's index: the distinct normals (groups) */
-    int32_t *face_buckets; /* hash on the normal's cell: first group in each bucket, -1 none */
-    bsp_pool_group *groups;/* [num_groups] */
-    int32_t *plane_group;  /* [num_planes] the group of each plane */
-    int32_t *dist_buckets; /* hash on group and distance: first plane in each bucket, -1 none */
-    int32_t *dist_next;    /* [num_planes] next plane in the same distance bucket */
-    size_t num_face_buckets, num_groups, max_groups, max_plane_group;
-    size_t num_dist_buckets, max_dist_next;
+    /* bsp_plane_pool_find_face's index */
+    bsp_pool_group *groups;  /* [num_groups] the distinct normals */
+    int32_t *group_buckets;  /* hash on the exact normal: first group in each bucket, -1 none */
+    bsp_pool_span *spans;    /* [num_spans] */
+    bsp_pool_slot *slots;    /* [num_slots] the spans by normal cell and span key */
+    int32_t *plane_group;    /* [num_planes] the group of each plane */
+    int32_t *dist_buckets;   /* hash on group and distance: first plane in each bucket, -1 none */
+    int32_t *dist_next;      /* [num_planes] next plane in the same distance bucket */
+    size_t num_groups, max_groups, num_group_buckets;
+    size_t num_spans, max_spans, num_slots, num_used_slots;
+    size_t max_plane_group, num_dist_buckets, max_dist_next;
 } bsp_plane_pool;
 
 void bsp_plane_pool_init(bsp_plane_pool *pool);
