@@ -380,28 +380,34 @@ static void test_plane_pool_find_face_matches_scan(void **state)
 }
 
 /* A face millions of units out (more spans than the index reads) is
- * found by the scan, with the same answer. */
+ * found by the scan, with the same answer; so is one 10^13 units out,
+ * past the spans the index keys apart. */
 static void test_plane_pool_find_face_far(void **state)
 {
     (void)state;
-    bsp_plane_pool pool;
-    bsp_plane_pool_init(&pool);
-    /* x = far + 0.0005 and a plane turned 9e-4 about z through a point of it */
-    const double far = 5e6, t = 9e-4, n0[3] = {1, 0, 0}, n1[3] = {sqrt(1 - t * t), t, 0};
-    const double p[3] = {far + 0.0005, (far - n1[0] * (far + 0.0005)) / t, 0};
-    int32_t a = bsp_plane_pool_find(&pool, n0, p[0]);
-    int32_t b = bsp_plane_pool_find(&pool, n1, bsp_dot3(n1, p));
-    assert_true(a >= 0 && b >= 0 && a != b);
-    bsp_winding *w = bsp_winding_base(&pool.planes[b], 0.01);
-    assert_non_null(w);
-    const bsp_dplane *pb = &pool.planes[b];
-    for (int j = 0; j < w->num_points; j++)
-        for (int k = 0; k < 3; k++)
-            w->points[j][k] += p[k] - pb->normal[k] * pb->dist;
-    assert_int_equal(bsp_scan_find_face(&pool, b, w), a);
-    assert_int_equal(bsp_plane_pool_find_face(&pool, b, w), a);
-    bsp_winding_free(w);
-    bsp_plane_pool_free(&pool);
+    const double fars[2] = {5e6, 1e13};
+    for (int f = 0; f < 2; f++) {
+        bsp_plane_pool pool;
+        bsp_plane_pool_init(&pool);
+        /* x = far + 0.0005 and a plane turned 9e-4 about z through a point of it */
+        const double far = fars[f], t = 9e-4, n0[3] = {1, 0, 0}, n1[3] = {sqrt(1 - t * t), t, 0};
+        const double p[3] = {far + 0.0005, (far - n1[0] * (far + 0.0005)) / t, 0};
+        int32_t a = bsp_plane_pool_find(&pool, n0, p[0]);
+        int32_t b = bsp_plane_pool_find(&pool, n1, bsp_dot3(n1, p));
+        assert_true(a >= 0 && b >= 0 && a != b);
+        bsp_winding *w = bsp_winding_base(&pool.planes[b], 0.01);
+        assert_non_null(w);
+        const bsp_dplane *pb = &pool.planes[b];
+        for (int j = 0; j < w->num_points; j++)
+            for (int k = 0; k < 3; k++)
+                w->points[j][k] += p[k] - pb->normal[k] * pb->dist;
+        int32_t want = bsp_scan_find_face(&pool, b, w);
+        if (f == 0)
+            assert_int_equal(want, a);
+        assert_int_equal(bsp_plane_pool_find_face(&pool, b, w), want);
+        bsp_winding_free(w);
+        bsp_plane_pool_free(&pool);
+    }
 }
 
 static void test_winding_split_areas(void **state)

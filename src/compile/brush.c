@@ -126,11 +126,24 @@ static int bsp_pool_match(const bsp_dplane *a, const double n[3], double d, doub
  * (sign -1 compares against the negation). */
 static int32_t bsp_pool_search(const bsp_plane_pool *pool, const double n[3], double d)
 {
-    for (int s = 0; s < 2; s++) {
+    /* n is canonical (its major component m positive). A canonical plane
+     * within BSP_POOL_NORMAL_EPS of -n has that component negative, so
+     * another one, -n_j, at least n_m - BSP_POOL_NORMAL_EPS: n then has a
+     * component within twice the tolerance of n_m in size. Without one the
+     * opposite cannot match, and its buckets are not read. */
+    int major = 0;
+    for (int i = 1; i < 3; i++)
+        if (fabs(n[i]) > fabs(n[major]))
+            major = i;
+    int tie = !(n[major] > 10 * BSP_POOL_NORMAL_EPS);
+    for (int i = 0; i < 3; i++)
+        tie |= i != major && fabs(n[i]) >= n[major] - 10 * BSP_POOL_NORMAL_EPS;
+    for (int s = 0; s < 1 + tie; s++) {
         double sign = s ? -1.0 : 1.0;
         double stored = sign * d; /* distance the matching canonical plane has */
         size_t b0 = bsp_pool_bucket(pool, stored - BSP_POOL_DIST_EPS);
         size_t b1 = bsp_pool_bucket(pool, stored + BSP_POOL_DIST_EPS);
+        BSP_PREFETCH(&pool->buckets[b1]);
         for (int pass = 0; pass < 2; pass++) {
             size_t b = pass ? b1 : b0;
             if (pass && b1 == b0)
@@ -205,11 +218,29 @@ static int64_t bsp_pool_span_of(int64_t dist_key)
     return s * BSP_POOL_FACE_SPAN > dist_key ? s - 1 : s; /* floor */
 }
 
-/* Cell c holds the components in [(c - 1/2) w, (c + 1/2) w). */
+/* Cell c holds the components in [(c - 1/2) w, (c + 1/2) w); the cells
+ * are clamped to [BSP_POOL_CELL_MIN, BSP_POOL_CELL_MAX] (a unit normal's
+ * lie within +-250), the two ends holding everything beyond. */
+#define BSP_POOL_CELL_MIN (-256)
+#define BSP_POOL_CELL_MAX 255
 static void bsp_pool_face_cell(const double n[3], double offset, int32_t c[3])
 {
-    for (int k = 0; k < 3; k++)
-        c[k] = (int32_t)bsp_pool_floor((n[k] + offset) / BSP_POOL_FACE_CELL + 0.5);
+    for (int k = 0; k < 3; k++) {
+        int64_t v = bsp_pool_floor((n[k] + offset) / BSP_POOL_FACE_CELL + 0.5);
+        c[k] = v < BSP_POOL_CELL_MIN ? BSP_POOL_CELL_MIN : v > BSP_POOL_CELL_MAX ? BSP_POOL_CELL_MAX : (int32_t)v;
+    }
+}
+
+/* The span table's key: the cell in 9 bits per component and the span in
+ * 37 (spans past that, of distances beyond 9e12, share the end ones; a
+ * lookup reaching them scans instead). */
+#define BSP_POOL_SPAN_MIN (-(INT64_C(1) << 36))
+#define BSP_POOL_SPAN_MAX ((INT64_C(1) << 36) - 1)
+static uint64_t bsp_pool_slot_key(const int32_t c[3], int64_t span)
+{
+    span = span < BSP_POOL_SPAN_MIN ? BSP_POOL_SPAN_MIN : span > BSP_POOL_SPAN_MAX ? BSP_POOL_SPAN_MAX : span;
+    return (uint64_t)(c[0] & 511) | (uint64_t)(c[1] & 511) << 9 | (uint64_t)(c[2] & 511) << 18 |
+           ((uint64_t)span & ((UINT64_C(1) << 37) - 1)) << 27;
 }
 
 static size_t bsp_pool_group_bucket(const bsp_plane_pool *pool, const double n[3])
@@ -224,14 +255,11 @@ static size_t bsp_pool_group_bucket(const bsp_plane_pool *pool, const double n[3
     return (size_t)h & (pool->num_group_buckets - 1);
 }
 
-/* The slot of (cell, span key): its own, or the empty one it would take. */
-static size_t bsp_pool_slot_find(const bsp_pool_slot *slots, size_t num_slots, const int32_t c[3], int64_t key)
+/* The slot of a key: its own, or the empty one it would take. */
+static size_t bsp_pool_slot_find(const bsp_pool_slot *slots, size_t num_slots, uint64_t key)
 {
-    uint64_t h = (uint64_t)(uint32_t)c[0] * 0x9E3779B97F4A7C15ull ^ (uint64_t)(uint32_t)c[1] * 0xC2B2AE3D27D4EB4Full ^
-                 (uint64_t)(uint32_t)c[2] * 0x165667B19E3779F9ull ^ (uint64_t)key * 0x27D4EB2F165667C5ull;
-    size_t i = (size_t)bsp_pool_mix(h) & (num_slots - 1);
-    while (slots[i].head >= 0 &&
-           (slots[i].key != key || slots[i].cell[0] != c[0] || slots[i].cell[1] != c[1] || slots[i].cell[2] != c[2]))
+    size_t i = (size_t)bsp_pool_mix(key * 0x9E3779B97F4A7C15ull) & (num_slots - 1);
+    while (slots[i].head >= 0 && slots[i].key != key)
         i = (i + 1) & (num_slots - 1);
     return i;
 }
@@ -290,7 +318,7 @@ static int bsp_pool_grow_slots(bsp_plane_pool *pool)
         grown[i].head = -1;
     for (size_t i = 0; i < pool->num_slots; i++)
         if (pool->slots[i].head >= 0)
-            grown[bsp_pool_slot_find(grown, n, pool->slots[i].cell, pool->slots[i].key)] = pool->slots[i];
+            grown[bsp_pool_slot_find(grown, n, pool->slots[i].key)] = pool->slots[i];
     bsp_mem_free(pool->slots);
     pool->slots = grown;
     pool->num_slots = n;
@@ -342,15 +370,15 @@ static void bsp_pool_face_insert(bsp_plane_pool *pool, size_t i)
     int32_t c[3];
     bsp_pool_face_cell(pool->groups[g].normal, 0.0, c);
     int64_t key = bsp_pool_span_of(bsp_pool_face_dist_key(pool->planes[i].dist));
-    bsp_pool_slot *slot = &pool->slots[bsp_pool_slot_find(pool->slots, pool->num_slots, c, key)];
+    uint64_t skey = bsp_pool_slot_key(c, key);
+    bsp_pool_slot *slot = &pool->slots[bsp_pool_slot_find(pool->slots, pool->num_slots, skey)];
     int32_t s = slot->head;
     while (s >= 0 && pool->spans[s].group != g)
         s = pool->spans[s].next;
     if (s >= 0)
         return;
     if (slot->head < 0) {
-        slot->key = key;
-        memcpy(slot->cell, c, sizeof slot->cell);
+        slot->key = skey;
         pool->num_used_slots++;
     }
     s = (int32_t)pool->num_spans++;
@@ -389,8 +417,11 @@ static void bsp_pool_cell_spans(const int32_t c[3], const double own[3], const d
 {
     double lo = 0, hi = 0;
     for (int k = 0; k < 3; k++) {
-        double a = fmax((c[k] - 0.5) * BSP_POOL_FACE_CELL, own[k] - BSP_POOL_FACE_NORMAL_EPS);
-        double b = fmin((c[k] + 0.5) * BSP_POOL_FACE_CELL, own[k] + BSP_POOL_FACE_NORMAL_EPS);
+        double a = own[k] - BSP_POOL_FACE_NORMAL_EPS, b = own[k] + BSP_POOL_FACE_NORMAL_EPS;
+        if (c[k] > BSP_POOL_CELL_MIN)
+            a = fmax(a, (c[k] - 0.5) * BSP_POOL_FACE_CELL);
+        if (c[k] < BSP_POOL_CELL_MAX)
+            b = fmin(b, (c[k] + 0.5) * BSP_POOL_FACE_CELL);
         b = fmax(a, b);
         lo += fmin(a * x[k], b * x[k]);
         hi += fmax(a * x[k], b * x[k]);
@@ -440,10 +471,10 @@ int32_t bsp_plane_pool_find_face(const bsp_plane_pool *pool, int32_t plane, cons
             for (c[2] = lo[2]; c[2] <= hi[2]; c[2]++) {
                 int64_t s0, s1;
                 bsp_pool_cell_spans(c, own, w->points[0], &s0, &s1);
-                if (s1 - s0 >= BSP_POOL_FACE_MAX_SPANS)
+                if (s1 - s0 >= BSP_POOL_FACE_MAX_SPANS || s0 <= BSP_POOL_SPAN_MIN || s1 >= BSP_POOL_SPAN_MAX)
                     return bsp_pool_face_scan(pool, plane, w);
                 for (int64_t key = s0; key <= s1; key++) {
-                    int32_t s = pool->slots[bsp_pool_slot_find(pool->slots, pool->num_slots, c, key)].head;
+                    int32_t s = pool->slots[bsp_pool_slot_find(pool->slots, pool->num_slots, bsp_pool_slot_key(c, key))].head;
                     for (; s >= 0; s = pool->spans[s].next) {
                         const bsp_pool_span *sp = &pool->spans[s];
                         const double *n = pool->groups[sp->group].normal;

@@ -167,9 +167,8 @@ typedef struct bsp_pool_span {
 
 /* One (normal cell, span key) of the face index's open-addressed table. */
 typedef struct bsp_pool_slot {
-    int64_t key;
-    int32_t cell[3];
-    int32_t head; /* its first span, -1 for an empty slot */
+    uint64_t key;  /* the cell and span, packed (brush.c, bsp_pool_slot_key) */
+    int32_t head;  /* its first span, -1 for an empty slot */
 } bsp_pool_slot;
 
 typedef struct bsp_plane_pool {

@@ -30,6 +30,13 @@ void bsp_assert_failed(const char *condition, const char *file, int line);
  * every build; misuse and bad input get statuses. */
 #define BSP_INVARIANT(c) ((c) ? 1 : (bsp_assert_failed(#c, __FILE__, __LINE__), 0))
 
+/* A hint to start loading the line at p (no effect on the result). */
+#if defined(__GNUC__) || defined(__clang__)
+#define BSP_PREFETCH(p) __builtin_prefetch(p)
+#else
+#define BSP_PREFETCH(p) ((void)(p))
+#endif
+
 /* Fills err (which may be NULL) and returns status, for `return bsp_fail(...)`. */
 #if defined(__GNUC__)
 __attribute__((format(printf, 4, 5)))

@@ -26,13 +26,6 @@
 #include <stdio.h>
 #include <string.h>
 
-/* A hint to start loading the line at p (no effect on the result). */
-#if defined(__GNUC__) || defined(__clang__)
-#define BSP_PREFETCH(p) __builtin_prefetch(p)
-#else
-#define BSP_PREFETCH(p) ((void)(p))
-#endif
-
 /* ---- creation ------------------------------------------------------------ */
 
 static int bsp_world_valid_contents(int32_t c)

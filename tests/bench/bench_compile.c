@@ -235,6 +235,8 @@ int main(void)
         getrusage(RUSAGE_SELF, &ru);
         printf("%s_compile_time=%.3f s\n", name, best);
         printf("%s_compile_cpu=%.3f s\n", name, bsp_bench_last_cpu);
+        if (i < sizeof sizes / sizeof sizes[0]) /* flat when the compile grows linearly */
+            printf("%s_compile_cpu_per_brush=%.3f ms\n", name, bsp_bench_last_cpu * 1e3 / sizes[i]);
         printf("%s_compile_peak_heap=%.1f MB\n", name, (double)bsp_test_counter_peak_bytes() / 1e6);
         printf("%s_compile_peak_rss=%.1f MB\n", name, (double)ru.ru_maxrss / 1e3);
         bsp_bench_report(name, m);
