@@ -1514,10 +1514,295 @@ static void test_deterministic(void **state)
     bsp_sweep_set_free(&s);
 }
 
+/* ---- sweeps started from the entry grid -------------------------------------
+ * A short sweep starts at the entry node its ends' cells share, or is
+ * answered by the cell holding both (src/runtime/trace.c,
+ * bsp_trace_short_start); every field of every result must be what the
+ * walk from the root gives. The reference is the library on a copy of the
+ * model without grids. Seeded; a failure prints level, hull, seed and the
+ * segment. */
+
+static int grid_same_trace(const bsp_trace *a, const bsp_trace *b)
+{
+    return a->status == b->status && memcmp(&a->fraction, &b->fraction, sizeof a->fraction) == 0 &&
+           memcmp(a->end, b->end, sizeof a->end) == 0 && memcmp(&a->plane, &b->plane, sizeof a->plane) == 0 &&
+           a->contents == b->contents && a->start_solid == b->start_solid && a->all_solid == b->all_solid;
+}
+
+static void grid_trace_mismatch(const char *what, const char *name, uint64_t seed, uint32_t k, int i,
+                                const float *a, const float *b, const bsp_trace *got, const bsp_trace *want)
+{
+    fprintf(stderr,
+            "%s seed %llu hull %u segment %d %s: (%.9g %.9g %.9g)-(%.9g %.9g %.9g): fraction %.9g / %.9g, "
+            "contents %d / %d, solid %d%d / %d%d (grid / root)\n",
+            name, (unsigned long long)seed, k, i, what, a[0], a[1], a[2], b[0], b[1], b[2], got->fraction,
+            want->fraction, got->contents, want->contents, got->start_solid, got->all_solid, want->start_solid,
+            want->all_solid);
+    fail();
+}
+
+/* A coordinate on a cell border of g along axis a, or a few float steps
+ * off it. */
+static float grid_border(const bsp_entry_grid *g, int a, int cell, bsp_test_rng *r)
+{
+    float x = (float)((double)g->origin[a] + cell / (double)g->scale[a]);
+    for (int steps = bsp_test_rng_int(r, -3, 3); steps != 0; steps += steps < 0 ? 1 : -1)
+        x = nextafterf(x, steps < 0 ? -INFINITY : INFINITY);
+    return x;
+}
+
+/* A point inside cell c of g, each coordinate uniform or on one of the
+ * cell's borders. */
+static void grid_in_cell(const bsp_entry_grid *g, int32_t c, int borders, bsp_test_rng *r, float p[3])
+{
+    int32_t at[3] = {c % g->dim[0], c / g->dim[0] % g->dim[1], c / g->dim[0] / g->dim[1]};
+    for (int a = 0; a < 3; a++) {
+        if (borders && bsp_test_rng_int(r, 0, 1))
+            p[a] = grid_border(g, a, at[a] + bsp_test_rng_int(r, 0, 1), r);
+        else
+            p[a] = (float)((double)g->origin[a] + (at[a] + bsp_test_rng_uniform(r, 0.0, 1.0)) / g->scale[a]);
+    }
+}
+
+/* A random cell of g whose entry is of the kind asked for (0 node, 1
+ * contents, 2 program), or any cell when none is found. */
+static int32_t grid_cell_of_kind(const bsp_entry_grid *g, int kind, bsp_test_rng *r)
+{
+    int32_t cells = g->dim[0] * g->dim[1] * g->dim[2], c = 0;
+    for (int tries = 0; tries < 1000; tries++) {
+        c = bsp_test_rng_int(r, 0, cells - 1);
+        int32_t e = g->entry[c];
+        int is = e >= 0 ? 0 : e > BSP_ENTRY_PROG_BASE ? 1 : 2;
+        if (is == kind)
+            break;
+    }
+    return c;
+}
+
+/* b = a moved len units in a random direction. */
+static void grid_step(const float a[3], double len, bsp_test_rng *r, float b[3])
+{
+    double d[3], l;
+    do {
+        for (int k = 0; k < 3; k++)
+            d[k] = bsp_test_rng_uniform(r, -1, 1);
+        l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    } while (l < 0.1 || l > 1);
+    for (int k = 0; k < 3; k++)
+        b[k] = (float)(a[k] + d[k] / l * len);
+}
+
+/* Segment i of hull h's test set: kinds that cover the grid's shortcuts and
+ * their edges. */
+static void grid_segment(const bsp_model *m, const bsp_hull *h, const bsp_entry_grid *g, int kind,
+                         bsp_test_rng *r, float a[3], float b[3])
+{
+    switch (kind) {
+    case 0: /* anywhere in (and a little beyond) the grid, 1-40 units */
+        for (int k = 0; k < 3; k++) {
+            double span = g->limit[k] / g->scale[k];
+            a[k] = (float)bsp_test_rng_uniform(r, g->origin[k] - 0.05 * span, g->origin[k] + 1.05 * span);
+        }
+        grid_step(a, bsp_test_rng_uniform(r, 1, 40), r, b);
+        break;
+    case 1: /* both ends in one cell holding contents, often on its borders */
+    case 2: /* both ends in one cell with a program */
+    case 3: { /* both ends in one cell holding a node */
+        int32_t c = grid_cell_of_kind(g, kind == 1 ? 1 : kind == 2 ? 2 : 0, r);
+        grid_in_cell(g, c, 1, r, a);
+        grid_in_cell(g, c, 1, r, b);
+        break;
+    }
+    case 4: { /* ends in neighbouring cells, on the border between them or near it */
+        int32_t c = grid_cell_of_kind(g, bsp_test_rng_int(r, 0, 2), r);
+        grid_in_cell(g, c, 1, r, a);
+        grid_step(a, bsp_test_rng_uniform(r, 0.001, 2.0 / g->scale[0]), r, b);
+        break;
+    }
+    case 5: { /* an end on a node plane, the other near it or on it too */
+        for (int k = 0; k < 3; k++)
+            a[k] = (float)bsp_test_rng_uniform(r, g->origin[k], g->origin[k] + g->limit[k] / g->scale[k]);
+        int32_t n = h->root + bsp_test_rng_int(r, 0, 255);
+        if ((uint32_t)n >= m->num_nodes)
+            n = h->root;
+        const bsp_qnode *q = &m->qnodes[n];
+        bsp_test_onto_plane(q->normal, q->dist, r, a);
+        grid_step(a, bsp_test_rng_uniform(r, 0.01, 40), r, b);
+        if (bsp_test_rng_int(r, 0, 2) == 0)
+            bsp_test_onto_plane(q->normal, q->dist, r, b);
+        break;
+    }
+    case 6: { /* both ends on one plane of a cell program, inside its cell */
+        int32_t c = grid_cell_of_kind(g, 2, r), e = g->entry[c];
+        grid_in_cell(g, c, 0, r, a);
+        grid_in_cell(g, c, 0, r, b);
+        if (e <= BSP_ENTRY_PROG_BASE) {
+            const bsp_entry_prog *pr = &g->progs[BSP_ENTRY_PROG_BASE - e];
+            int j = bsp_test_rng_int(r, 0, BSP_ENTRY_PROG_PLANES - 1);
+            if (pr->nx[j] == 0.0f && pr->ny[j] == 0.0f && pr->nz[j] == 0.0f)
+                j = 0;
+            const float n[3] = {pr->nx[j], pr->ny[j], pr->nz[j]};
+            bsp_test_onto_plane(n, pr->dist[j], r, a);
+            if (bsp_test_rng_int(r, 0, 1))
+                bsp_test_onto_plane(n, pr->dist[j], r, b);
+        }
+        break;
+    }
+    default: /* zero length, in a cell of any kind */
+        grid_in_cell(g, grid_cell_of_kind(g, bsp_test_rng_int(r, 0, 2), r), 1, r, a);
+        memcpy(b, a, 3 * sizeof *a);
+        break;
+    }
+}
+
+enum { GRID_SEGMENT_KINDS = 8 };
+
+/* Every world hull of m with a grid: the segment kinds above through
+ * bsp_trace_line, bsp_trace_line_ex (other masks and skins),
+ * bsp_trace_box with the hull's own box, and the _many calls, with and
+ * without the grid. Returns how many segments had both ends in one cell
+ * holding contents (the shortcut that answers without a walk). */
+static int grid_check_sweeps(const bsp_model *m, const char *name, uint64_t seed, int n)
+{
+    bsp_model bare = *m;
+    bare.grids = NULL;
+    float *as = malloc(3 * sizeof(float) * (size_t)n), *bs = malloc(3 * sizeof(float) * (size_t)n);
+    bsp_trace *many = malloc(sizeof(bsp_trace) * (size_t)n);
+    assert_true(as && bs && many);
+    const uint32_t masks[3] = {BSP_BLOCK_DEFAULT,
+                               BSP_BLOCK_DEFAULT | BSP_CONTENTS_BIT(BSP_CONTENTS_WATER) |
+                                   BSP_CONTENTS_BIT(BSP_CONTENTS_SLIME) | BSP_CONTENTS_BIT(BSP_CONTENTS_LAVA),
+                               BSP_CONTENTS_BIT(BSP_CONTENTS_EMPTY)};
+    int in_leaf_cell = 0, gridded = 0;
+    for (uint32_t k = 0; k < m->num_hulls; k++) {
+        const bsp_hull *h = bsp_model_hull(m, 0, (int)k);
+        const bsp_entry_grid *g = &m->grids[k];
+        if (g->dim[0] == 0)
+            continue;
+        gridded++;
+        assert_int_equal(g->sweep_leaves, 1);
+        bsp_test_rng r;
+        bsp_test_rng_seed(&r, seed * 131 + k);
+        for (int i = 0; i < n; i++) {
+            float *a = as + 3 * i, *b = bs + 3 * i;
+            grid_segment(m, h, g, i % GRID_SEGMENT_KINDS, &r, a, b);
+            int32_t ca = bsp_entry_grid_cell(g, a);
+            in_leaf_cell += ca >= 0 && ca == bsp_entry_grid_cell(g, b) && g->entry[ca] < 0 &&
+                            g->entry[ca] > BSP_ENTRY_PROG_BASE;
+            bsp_trace got = bsp_trace_line(m, h, a, b), want = bsp_trace_line(&bare, h, a, b);
+            if (!grid_same_trace(&got, &want))
+                grid_trace_mismatch("line", name, seed, k, i, a, b, &got, &want);
+            bsp_trace_options o = bsp_default_trace_options();
+            o.blocking = masks[i % 3];
+            o.skin = i % 2 ? 0.0f : BSP_SKIN_MAX;
+            got = bsp_trace_line_ex(m, h, a, b, &o);
+            want = bsp_trace_line_ex(&bare, h, a, b, &o);
+            if (!grid_same_trace(&got, &want))
+                grid_trace_mismatch("line_ex", name, seed, k, i, a, b, &got, &want);
+            if (k > 0) {
+                got = bsp_trace_box(m, 0, h->mins, h->maxs, a, b);
+                want = bsp_trace_box(&bare, 0, h->mins, h->maxs, a, b);
+                if (!grid_same_trace(&got, &want))
+                    grid_trace_mismatch("box", name, seed, k, i, a, b, &got, &want);
+            }
+        }
+        bsp_trace_line_many(m, h, as, bs, (size_t)n, many);
+        for (int i = 0; i < n; i++) {
+            bsp_trace want = bsp_trace_line(&bare, h, as + 3 * i, bs + 3 * i);
+            if (!grid_same_trace(&many[i], &want))
+                grid_trace_mismatch("line_many", name, seed, k, i, as + 3 * i, bs + 3 * i, &many[i], &want);
+        }
+        if (k > 0) {
+            bsp_trace_box_many(m, 0, h->mins, h->maxs, as, bs, (size_t)n, many);
+            for (int i = 0; i < n; i++) {
+                bsp_trace want = bsp_trace_box(&bare, 0, h->mins, h->maxs, as + 3 * i, bs + 3 * i);
+                if (!grid_same_trace(&many[i], &want))
+                    grid_trace_mismatch("box_many", name, seed, k, i, as + 3 * i, bs + 3 * i, &many[i], &want);
+            }
+        }
+    }
+    assert_true(gridded > 0);
+    free(as);
+    free(bs);
+    free(many);
+    return in_leaf_cell;
+}
+
+static void test_grid_sweeps_e1m1(void **state)
+{
+    (void)state;
+    bsp_model *m = bsp_test_compile_file("data/e1m1.map");
+    assert_non_null(m);
+    assert_true(grid_check_sweeps(m, "e1m1", 1, 6000) > 1000);
+    bsp_model_free(m);
+}
+
+static void test_grid_sweeps_generated(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 1; seed <= 4; seed++) {
+        bsp_model *m = bsp_test_compile_levelgen(seed, 150);
+        assert_non_null(m);
+        assert_true(grid_check_sweeps(m, "levelgen", seed, 3000) > 100);
+        bsp_model_free(m);
+    }
+}
+
+static void test_grid_sweeps_terrain(void **state)
+{
+    (void)state;
+    for (uint64_t seed = 3; seed <= 4; seed++) {
+        bsp_terrain_options o = bsp_terrain_defaults();
+        o.cells = 16;
+        size_t len;
+        char *text = bsp_levelgen_terrain(seed, &o, &len);
+        assert_non_null(text);
+        bsp_error err;
+        bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+        free(text);
+        assert_non_null(m);
+        assert_true(grid_check_sweeps(m, "terrain", seed, 3000) > 100);
+        bsp_model_free(m);
+    }
+}
+
+/* A plane met twice on one path from the root would let the walk take it
+ * on both sides where a cell's table has one slot for it: such a hull's
+ * cells holding contents must not answer sweeps. */
+static void test_grid_sweep_leaves_repeated_plane(void **state)
+{
+    (void)state;
+    bsp_model *m = bsp_test_compile_levelgen(7, 150);
+    assert_non_null(m);
+    const bsp_hull *h = bsp_model_hull(m, 0, 0);
+    assert_int_equal(bsp_entry_grid_sweep_leaves(m, 0), 1);
+    bsp_qnode *q = malloc(sizeof *q * m->num_nodes);
+    assert_non_null(q);
+    memcpy(q, m->qnodes, sizeof *q * m->num_nodes);
+    /* a grandchild of the root takes the root's plane */
+    int32_t c = q[h->root].child[0] >= 0 ? q[h->root].child[0] : q[h->root].child[1];
+    assert_true(c >= 0);
+    int32_t gc = q[c].child[0] >= 0 ? q[c].child[0] : q[c].child[1];
+    assert_true(gc >= 0);
+    q[gc].plane = q[h->root].plane;
+    bsp_model copy = *m;
+    copy.qnodes = q;
+    assert_int_equal(bsp_entry_grid_sweep_leaves(&copy, 0), 0);
+    q[gc].plane = m->qnodes[gc].plane;
+    q[c].plane = q[h->root].plane; /* a child */
+    assert_int_equal(bsp_entry_grid_sweep_leaves(&copy, 0), 0);
+    free(q);
+    bsp_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_hit_floor_from_above),
+        cmocka_unit_test(test_grid_sweeps_e1m1),
+        cmocka_unit_test(test_grid_sweeps_generated),
+        cmocka_unit_test(test_grid_sweeps_terrain),
+        cmocka_unit_test(test_grid_sweep_leaves_repeated_plane),
         cmocka_unit_test(test_hit_ceiling_from_below),
         cmocka_unit_test(test_no_hit_returns_end_exactly),
         cmocka_unit_test(test_slanted_plane),

@@ -295,6 +295,7 @@ static void bsp_entry_grid_build_progs(const bsp_model *m, bsp_entry_grid *g, co
 void bsp_entry_grid_build(const bsp_model *m, int k, bsp_entry_grid *g, size_t budget)
 {
     bsp_entry_grid_build_grown(m, k, g, budget, 0.0, 0);
+    g->sweep_leaves = g->dim[0] ? bsp_entry_grid_sweep_leaves(m, k) : 0;
 }
 
 void bsp_entry_grid_build_grown(const bsp_model *m, int k, bsp_entry_grid *g, size_t budget, double grow,
@@ -409,4 +410,44 @@ void bsp_entry_grid_build_grown(const bsp_model *m, int k, bsp_entry_grid *g, si
     }
     if (grow == 0.0 && !nodes_only)
         bsp_entry_grid_build_progs(m, g, cell, margin);
+}
+
+int bsp_entry_grid_sweep_leaves(const bsp_model *m, int k)
+{
+    const bsp_hull *h = &m->hulls[k];
+    if (h->root < 0)
+        return 1;
+    /* Depth first with an explicit stack: when a node comes off it, path[0
+     * .. depth) are its ancestors' planes (its siblings' subtrees, walked
+     * in between, are all deeper). A valid model's depth is at most
+     * BSP_MAX_DEPTH, and the stack holds at most one pending sibling per
+     * level. */
+    int32_t path[BSP_MAX_DEPTH];
+    struct {
+        int32_t node, depth;
+    } stack[BSP_MAX_DEPTH + 2];
+    int sp = 0;
+    stack[sp].node = h->root;
+    stack[sp++].depth = 0;
+    while (sp > 0) {
+        sp--;
+        int32_t n = stack[sp].node, d = stack[sp].depth;
+        int32_t plane = m->qnodes[n].plane;
+        if (d >= BSP_MAX_DEPTH)
+            return 0;
+        for (int32_t i = 0; i < d; i++)
+            if (path[i] == plane)
+                return 0;
+        path[d] = plane;
+        for (int c = 1; c >= 0; c--) {
+            int32_t child = m->qnodes[n].child[c];
+            if (child >= 0) {
+                if (sp == BSP_MAX_DEPTH + 2)
+                    return 0;
+                stack[sp].node = child;
+                stack[sp++].depth = d + 1;
+            }
+        }
+    }
+    return 1;
 }

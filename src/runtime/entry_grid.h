@@ -50,6 +50,8 @@ typedef struct bsp_entry_grid {
     uint64_t *tables;      /* [max_progs]: program i's table */
     int32_t *prog_nodes;   /* [max_progs]: the entry node program i stands for (sweeps start there) */
     uint32_t num_progs, max_progs;
+    int32_t sweep_leaves; /* 1: a sweep with both ends in a cell holding contents lies in leaves of
+                             those contents alone (bsp_entry_grid_sweep_leaves) */
 } bsp_entry_grid;
 
 struct bsp_model;
@@ -74,6 +76,19 @@ void bsp_entry_grid_build(const struct bsp_model *m, int k, bsp_entry_grid *g, s
  * (the walk must learn which of its two leaves it is). */
 void bsp_entry_grid_build_grown(const struct bsp_model *m, int k, bsp_entry_grid *g, size_t budget, double grow,
                                 int nodes_only);
+
+/* Whether a sweep whose two ends fall in one cell that holds contents
+ * (not a node, not a program) meets only leaves of those contents in the
+ * walk of src/runtime/trace.c: 1 when no plane repeats on any path from
+ * hull k's root to a leaf. Such a cell's contents are the one value of a
+ * table over every combination of sides of the planes crossing the cell
+ * (bsp_entry_prog_make), and the walk reaches a leaf through a choice of
+ * side at each such plane, so with distinct planes on its path every leaf
+ * it reaches is one of the table's. A plane met twice on one path would
+ * share one slot of the table while the walk, cutting the segment at
+ * rounded fractions, might take it on both sides. The model must be
+ * valid. No allocation. */
+int bsp_entry_grid_sweep_leaves(const struct bsp_model *m, int k);
 
 /* The cell of p, or -1 when p lies outside the grid or is not finite (NaN
  * fails every comparison, an infinity the range). Its arithmetic is the

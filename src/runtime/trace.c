@@ -134,6 +134,68 @@ static int bsp_trace_contents_along(const bsp_model *m, const int32_t *path, int
     return bsp_trace_point_contents(m, n, p);
 }
 
+/* The contents at p as bsp_trace_point_contents from h's root gives them,
+ * started at p's cell of the entry grid when p falls in one: the cell's
+ * leaf, program or node gives the root walk's leaf bit for bit
+ * (entry_grid.c; tests/test_entry_grid.c). */
+static int bsp_trace_contents_at(const bsp_model *m, const bsp_hull *h, const float p[3])
+{
+    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
+    if (g) {
+        int32_t c = bsp_entry_grid_cell(g, p);
+        if (c >= 0) {
+            int32_t n = g->entry[c];
+            if (n <= BSP_ENTRY_PROG_BASE)
+                return bsp_entry_prog_run(g, (uint32_t)(BSP_ENTRY_PROG_BASE - n), p);
+            return bsp_trace_point_contents(m, n, p);
+        }
+    }
+    return bsp_trace_point_contents(m, h->root, p);
+}
+
+/* The node a cell of g sends every point it holds to, or -1 when the cell
+ * holds contents (the node above them is not kept). */
+static inline int32_t bsp_trace_cell_node(const bsp_entry_grid *g, int32_t entry)
+{
+    if (entry <= BSP_ENTRY_PROG_BASE)
+        return g->prog_nodes[BSP_ENTRY_PROG_BASE - entry];
+    return entry >= 0 ? entry : -1;
+}
+
+/* Where the whole-segment walk of a short segment s-e may start in place
+ * of h's root without changing a bit of its result: a node, or contents
+ * when the walk would meet only leaves of those contents (then it answers
+ * from them alone). The walk tests both ends at every node and, while
+ * they lie on one side, sends the whole segment there, cutting nothing
+ * (bsp_trace_walk_as). Every node above a cell's entry node sends every
+ * point of the cell to one child with the walks' own arithmetic, the
+ * plane diff of bsp_trace_plane_diff (entry_grid.c grows the cell by the
+ * rounding of bsp_entry_grid_cell and the dot product), so two ends in
+ * cells with one entry node reach it together, as the walk from the root
+ * does, with nothing cut, pushed or seen. When both ends fall in one cell
+ * holding contents, every leaf below the planes crossing the cell has
+ * those contents, and with no plane repeated on a path
+ * (bsp_entry_grid_sweep_leaves) every leaf the walk can reach there is one
+ * of them: the walk answers from its first leaf, start solid when the
+ * contents block and free to the end when not, whatever leaves follow. */
+static BSP_TRACE_INLINE int32_t bsp_trace_short_start(const bsp_model *m, const bsp_hull *h, const float s[3],
+                                                      const float e[3])
+{
+    const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
+    if (!g)
+        return h->root;
+    int32_t cs = bsp_entry_grid_cell(g, s), ce = bsp_entry_grid_cell(g, e);
+    if ((cs | ce) < 0)
+        return h->root;
+    int32_t a = g->entry[cs];
+    if (cs == ce && a < 0 && a > BSP_ENTRY_PROG_BASE)
+        return g->sweep_leaves ? a : h->root;
+    a = bsp_trace_cell_node(g, a);
+    if (cs != ce && a != bsp_trace_cell_node(g, g->entry[ce]))
+        return h->root;
+    return a >= 0 ? a : h->root;
+}
+
 static int bsp_trace_in_range3(const float v[3])
 {
     return fabsf(v[0]) <= BSP_MAX_COORD && fabsf(v[1]) <= BSP_MAX_COORD &&
@@ -216,7 +278,7 @@ BSP_TRACE_NOINLINE static int bsp_trace_place_end(const bsp_trace_work *w, int32
     for (;;) {
         bsp_trace_point_at(sd, dd, t_end, p);
         int c = w->path_len > 0 ? bsp_trace_contents_along(m, w->path, w->path_len, p)
-                                : bsp_trace_point_contents(m, w->h->root, p);
+                                : bsp_trace_contents_at(m, w->h, p);
         if (!bsp_trace_blocks(w->mask, c))
             break;
         if (k > BSP_TRACE_RETRIES)
@@ -481,12 +543,31 @@ static inline int bsp_trace_is_long(const float s[3], const float e[3])
     return len > BSP_TRACE_PIECEWISE_LENGTH;
 }
 
+/* What the walk answers for a segment whose every leaf has these contents:
+ * its first leaf is no hit, and none after it can be one. */
+static bsp_trace bsp_trace_in_leaf(int32_t contents, uint32_t mask, const float s[3], const float e[3])
+{
+    bsp_trace_leaves lv = {0, 0.0f, BSP_CONTENTS_EMPTY};
+    bsp_trace tr;
+    memset(&tr, 0, sizeof tr);
+    tr.status = BSP_OK;
+    tr.contents = BSP_CONTENTS_EMPTY;
+    (void)bsp_trace_leaf(&lv, mask, contents, 0.0f, &tr);
+    return bsp_trace_no_hit(&lv, s, e, tr);
+}
+
+/* Long segments walk from the root (their ends rarely share a cell, and
+ * the piece-end test reads interpolated distances, not the ends' own);
+ * short ones from where bsp_trace_short_start says. */
 static bsp_trace bsp_trace_walk(const bsp_model *m, const bsp_hull *h, const float s[3],
                                 const float e[3], float skin, uint32_t mask)
 {
     if (bsp_trace_is_long(s, e))
         return bsp_trace_walk_as(m, h, s, e, skin, mask, 1, h->root);
-    return bsp_trace_walk_as(m, h, s, e, skin, mask, 0, h->root);
+    int32_t from = bsp_trace_short_start(m, h, s, e);
+    if (from < 0)
+        return bsp_trace_in_leaf(from, mask, s, e);
+    return bsp_trace_walk_as(m, h, s, e, skin, mask, 0, from);
 }
 
 /* The whole-segment walk of a short segment from node n, which every node
@@ -527,6 +608,8 @@ bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h, const float star
  * walks points (src/runtime/query.c): the lanes' loads are independent, so
  * their latencies overlap, and the child is picked by index, not by a
  * branch a mispredict of which would throw away every lane's work. A lane
+ * starts where the single walk would (bsp_trace_short_start: the entry
+ * grid's node, or no lane at all when the grid answers), then
  * follows its segment while both ends lie on one side of each plane; at the
  * first plane that separates them it hands the segment to the single walk,
  * which goes on from that node (bsp_trace_walk_short_from); a segment that
@@ -539,18 +622,6 @@ bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h, const float star
 
 #define BSP_TRACE_LANES 8 /* as many as BSP_TRACE_LANE_STEP lines below */
 
-/* What the walk answers for a segment lying in one leaf. */
-static bsp_trace bsp_trace_in_leaf(int32_t contents, const float s[3], const float e[3])
-{
-    bsp_trace_leaves lv = {0, 0.0f, BSP_CONTENTS_EMPTY};
-    bsp_trace tr;
-    memset(&tr, 0, sizeof tr);
-    tr.status = BSP_OK;
-    tr.contents = BSP_CONTENTS_EMPTY;
-    (void)bsp_trace_leaf(&lv, BSP_BLOCK_DEFAULT, contents, 0.0f, &tr); /* the first leaf is no hit */
-    return bsp_trace_no_hit(&lv, s, e, tr);
-}
-
 typedef struct bsp_trace_many_work {
     const bsp_model *m;
     const bsp_hull *h;
@@ -559,31 +630,35 @@ typedef struct bsp_trace_many_work {
     size_t next, n;
 } bsp_trace_many_work;
 
-/* The next segment for a lane, answering on the way those that take no
- * lane (bad or long ones); n when none is left. */
-static size_t bsp_trace_many_take(bsp_trace_many_work *w)
+/* The next segment for a lane and the node it starts at (the single
+ * walk's, bsp_trace_short_start), answering on the way those that take no
+ * lane (bad or long ones, and those the start answers); n when none is
+ * left. */
+static size_t bsp_trace_many_take(bsp_trace_many_work *w, int32_t *from)
 {
     while (w->next < w->n) {
         size_t i = w->next++;
         const float *s = w->starts + 3 * i, *e = w->ends + 3 * i;
-        if (!(bsp_trace_in_range3(s) & bsp_trace_in_range3(e)))
+        if (!(bsp_trace_in_range3(s) & bsp_trace_in_range3(e))) {
             w->out[i] = bsp_trace_line(w->m, w->h, s, e); /* its status, as the single call */
-        else if (w->h->root < 0)
-            w->out[i] = bsp_trace_in_leaf(w->h->root, s, e);
-        else if (bsp_trace_is_long(s, e))
+        } else if (w->h->root < 0) {
+            w->out[i] = bsp_trace_in_leaf(w->h->root, BSP_BLOCK_DEFAULT, s, e);
+        } else if (bsp_trace_is_long(s, e)) {
             w->out[i] = bsp_trace_walk_as(w->m, w->h, s, e, BSP_SKIN, BSP_BLOCK_DEFAULT, 1, w->h->root);
-        else
-            return i;
+        } else {
+            *from = bsp_trace_short_start(w->m, w->h, s, e);
+            if (*from >= 0)
+                return i;
+            w->out[i] = bsp_trace_in_leaf(*from, BSP_BLOCK_DEFAULT, s, e);
+        }
     }
     return w->n;
 }
 
 #define BSP_TRACE_LANE_FILL(nd, ix)                                                                      \
     do {                                                                                                 \
-        ix = bsp_trace_many_take(&w);                                                                    \
-        if (ix < n)                                                                                      \
-            nd = root;                                                                                   \
-        else                                                                                             \
+        ix = bsp_trace_many_take(&w, &nd);                                                               \
+        if (ix >= n)                                                                                     \
             live--;                                                                                      \
     } while (0)
 
@@ -601,7 +676,7 @@ static size_t bsp_trace_many_take(bsp_trace_many_work *w)
                     BSP_TRACE_LANE_FILL(nd, ix);                                                         \
                 }                                                                                        \
             } else {                                                                                     \
-                out[ix] = bsp_trace_in_leaf(nd, s_, e_);                                                 \
+                out[ix] = bsp_trace_in_leaf(nd, BSP_BLOCK_DEFAULT, s_, e_);                              \
                 BSP_TRACE_LANE_FILL(nd, ix);                                                             \
             }                                                                                            \
         }                                                                                                \
@@ -624,7 +699,6 @@ void bsp_trace_line_many(const bsp_model *m, const bsp_hull *h, const float *sta
     }
     bsp_trace_many_work w = {m, h, starts, ends, out, 0, n};
     const bsp_qnode *q = m->qnodes;
-    const int32_t root = h->root;
     int live = BSP_TRACE_LANES;
     int32_t n0 = -1, n1 = -1, n2 = -1, n3 = -1, n4 = -1, n5 = -1, n6 = -1, n7 = -1;
     size_t i0, i1, i2, i3, i4, i5, i6, i7;

@@ -129,18 +129,29 @@ static int bench_counts_lane_nodes(const bsp_qnode *q, int32_t n, const float s[
     return k;
 }
 
-/* Where a short sweep could start if it used the entry grid: the cell's
- * entry when both ends share a cell (measured, not what bsp_trace_line
- * does: see the README). */
+/* Where bsp_trace_line starts a short sweep (src/runtime/trace.c,
+ * bsp_trace_short_start): the entry node both ends' cells share, or the
+ * contents of the one cell holding both when the grid's sweep_leaves
+ * allows (the sweep is then answered without a walk), else the root. */
+static int32_t bench_counts_cell_node(const bsp_entry_grid *g, int32_t e)
+{
+    return e <= BSP_ENTRY_PROG_BASE ? g->prog_nodes[BSP_ENTRY_PROG_BASE - e] : e >= 0 ? e : -1;
+}
+
 static int32_t bench_counts_sweep_start(const bsp_model *m, const bsp_hull *h, const float s[3],
                                         const float e[3])
 {
     const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
-    int32_t c = g ? bsp_entry_grid_cell(g, s) : -1;
-    if (c < 0 || c != bsp_entry_grid_cell(g, e))
+    int32_t cs = g ? bsp_entry_grid_cell(g, s) : -1, ce = g ? bsp_entry_grid_cell(g, e) : -1;
+    if (cs < 0 || ce < 0)
         return h->root;
-    int32_t n = g->entry[c];
-    return n <= BSP_ENTRY_PROG_BASE ? g->prog_nodes[BSP_ENTRY_PROG_BASE - n] : n;
+    int32_t a = g->entry[cs];
+    if (cs == ce && a < 0 && a > BSP_ENTRY_PROG_BASE)
+        return g->sweep_leaves ? a : h->root;
+    a = bench_counts_cell_node(g, a);
+    if (cs != ce && a != bench_counts_cell_node(g, g->entry[ce]))
+        return h->root;
+    return a >= 0 ? a : h->root;
 }
 
 static int32_t bench_counts_point_start(const bsp_model *m, const bsp_hull *h, const float p[3])
@@ -258,6 +269,7 @@ static void bench_counts_report(const bsp_model *m, const char *name)
         printf("counts_%s_hull%u_grid_leaf_cells=%.3f fraction\n", name, k, cells ? (double)leaves / cells : 0.0);
         printf("counts_%s_hull%u_grid_program_cells=%.3f fraction\n", name, k, cells ? (double)progs / cells : 0.0);
         printf("counts_%s_hull%u_grid_programs=%u programs\n", name, k, g->num_progs);
+        printf("counts_%s_hull%u_grid_sweep_leaves=%d flag\n", name, k, (int)g->sweep_leaves);
         printf("counts_%s_hull%u_grid_program_bytes=%zu bytes used of %zu\n", name, k, g->num_progs * prog_bytes,
                (size_t)g->max_progs * prog_bytes);
     }
@@ -268,12 +280,13 @@ static void bench_counts_report(const bsp_model *m, const char *name)
             bench_counts_set_free(&set);
             return;
         }
-        double root = 0, grid = 0, below = 0, lane = 0, whole = 0;
+        double root = 0, grid = 0, below = 0, lane = 0, whole = 0, answered = 0;
         for (int i = 0; i < set.n; i++) {
             const float *a = set.a + 3 * i, *b = set.b + 3 * i;
             int32_t start = kind == 0 ? bench_counts_point_start(m, h, a)
                                       : kind == 1 ? bench_counts_sweep_start(m, h, a, b) : h->root;
             below += start != h->root;
+            answered += kind > 0 && start < 0;
             if (kind == 0) {
                 root += bench_counts_point_nodes(m->qnodes, h->root, a);
                 grid += bench_counts_point_nodes(m->qnodes, start, a);
@@ -292,6 +305,7 @@ static void bench_counts_report(const bsp_model *m, const char *name)
         if (kind > 0) {
             printf("counts_%s_point_%s_nodes_before_split=%.2f nodes/query\n", name, kn, lane / set.n);
             printf("counts_%s_point_%s_in_one_leaf=%.3f fraction\n", name, kn, whole / set.n);
+            printf("counts_%s_point_%s_answered_by_grid=%.3f fraction\n", name, kn, answered / set.n);
         }
         bench_counts_set_free(&set);
     }
