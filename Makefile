@@ -292,7 +292,8 @@ bench-chart:
 # set per kind (tests/bench/bench_counts.c), collecting only the query
 # loop; per query: instructions (Ir), L1 and last-level data read misses
 # (D1mr, DLmr), mispredicted conditional branches (Bcm); point contents
-# without and with the entry grid, sweeps (which start at the root).
+# and short sweeps without and with the entry grid, long sweeps (which
+# start at the root).
 # Built like the library (-O2, no -march=native: valgrind does not decode
 # every instruction of this machine, AVX-512 among them).
 COUNTS_BIN = $(BUILD)/counts/bench_counts
@@ -306,7 +307,7 @@ bench-counts: all $(COUNTS_BIN)
 	@command -v valgrind >/dev/null || { echo "make bench-counts needs valgrind"; exit 1; }
 	@(cd tests && ../$(COUNTS_BIN) --save ../$(BUILD)/counts) || exit 1
 	@for lv in e1m1 gen3000; do for k in contents short long; do \
-	  gs=0; [ $$k = contents ] && gs="0 1"; for g in $$gs; do \
+	  gs="0 1"; [ $$k = long ] && gs=0; for g in $$gs; do \
 	  out=$(BUILD)/counts/callgrind.$$lv.$$k.$$g; \
 	  n=$$(cd tests && valgrind --tool=callgrind --cache-sim=yes --branch-sim=yes \
 	    --toggle-collect='bench_counts_loop*' --callgrind-out-file=../$$out \

@@ -1515,8 +1515,8 @@ static void test_deterministic(void **state)
 }
 
 /* ---- sweeps started from the entry grid -------------------------------------
- * A short sweep starts at the entry node its ends' cells share, or is
- * answered by the cell holding both (src/runtime/trace.c,
+ * A short sweep with both ends in one cell starts at the cell's entry
+ * node, or is answered by the cell's contents (src/runtime/trace.c,
  * bsp_trace_short_start); every field of every result must be what the
  * walk from the root gives. The reference is the library on a copy of the
  * model without grids. Seeded; a failure prints level, hull, seed and the

@@ -8,9 +8,10 @@
  * with no branch on the point. Derived from the tree when a model is
  * built or loaded (never stored in the file). Built by entry_grid.c, read
  * by query.c; a world builds its own with grown cells for its insertions
- * (bsp_entry_grid_build_grown, world.c), without programs. Sweeps do not
- * use it: starting a short sweep whose ends share a cell there measured
- * no better (README, "Where the time goes"). */
+ * (bsp_entry_grid_build_grown, world.c), without programs. A short sweep
+ * with both ends in one cell starts at the cell's entry node, or is
+ * answered by the cell's contents (trace.c, bsp_trace_short_start;
+ * bsp_entry_grid_sweep_leaves). */
 #ifndef BSP_ENTRY_GRID_H
 #define BSP_ENTRY_GRID_H
 

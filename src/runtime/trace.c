@@ -153,8 +153,8 @@ static int bsp_trace_contents_at(const bsp_model *m, const bsp_hull *h, const fl
     return bsp_trace_point_contents(m, h->root, p);
 }
 
-/* The node a cell of g sends every point it holds to, or -1 when the cell
- * holds contents (the node above them is not kept). */
+/* The node a cell of g sends every point it holds to (its entry node, or
+ * the one its program stands for), or -1 when the cell holds contents. */
 static inline int32_t bsp_trace_cell_node(const bsp_entry_grid *g, int32_t entry)
 {
     if (entry <= BSP_ENTRY_PROG_BASE)
@@ -171,8 +171,8 @@ static inline int32_t bsp_trace_cell_node(const bsp_entry_grid *g, int32_t entry
  * point of the cell to one child with the walks' own arithmetic, the
  * plane diff of bsp_trace_plane_diff (entry_grid.c grows the cell by the
  * rounding of bsp_entry_grid_cell and the dot product), so two ends in
- * cells with one entry node reach it together, as the walk from the root
- * does, with nothing cut, pushed or seen. When both ends fall in one cell
+ * the cell reach that node together, as the walk from the root does,
+ * with nothing cut, pushed or seen. When both ends fall in one cell
  * holding contents, every leaf below the planes crossing the cell has
  * those contents, and with no plane repeated on a path
  * (bsp_entry_grid_sweep_leaves) every leaf the walk can reach there is one
@@ -187,12 +187,16 @@ static BSP_TRACE_INLINE int32_t bsp_trace_short_start(const bsp_model *m, const 
     int32_t cs = bsp_entry_grid_cell(g, s), ce = bsp_entry_grid_cell(g, e);
     if ((cs | ce) < 0)
         return h->root;
+    /* Ends in two cells with one entry node could start there too, but
+     * that is 3% of E1M1's short sweeps, and the second cell's loads cost
+     * more than the nodes they save (callgrind, E1M1: 2.65 against 1.75 L1
+     * misses a sweep, 420 against 412 instructions). */
+    if (cs != ce)
+        return h->root;
     int32_t a = g->entry[cs];
-    if (cs == ce && a < 0 && a > BSP_ENTRY_PROG_BASE)
+    if (a < 0 && a > BSP_ENTRY_PROG_BASE)
         return g->sweep_leaves ? a : h->root;
     a = bsp_trace_cell_node(g, a);
-    if (cs != ce && a != bsp_trace_cell_node(g, g->entry[ce]))
-        return h->root;
     return a >= 0 ? a : h->root;
 }
 

@@ -1,7 +1,8 @@
 /* Where the query time goes, in counts rather than seconds: nodes visited
  * per query kind, with and without the entry grid (src/runtime/entry_grid.c), and
- * the grid's own figures (for sweeps, which start at the root, the nodes
- * they would visit from the grid's cell); for sweeps also the nodes above
+ * the grid's own figures (for short sweeps the nodes from where
+ * bsp_trace_line starts them and the share the grid answers without a
+ * walk; long sweeps start at the root); for sweeps also the nodes above
  * the first plane that separates the ends, which bsp_trace_line_many walks
  * in its lanes, and how many segments lie in one leaf. Then the two
  * splitters (BSP_SPLITTER_SAH, _BALANCE) side by side on the levels of
@@ -130,9 +131,9 @@ static int bench_counts_lane_nodes(const bsp_qnode *q, int32_t n, const float s[
 }
 
 /* Where bsp_trace_line starts a short sweep (src/runtime/trace.c,
- * bsp_trace_short_start): the entry node both ends' cells share, or the
- * contents of the one cell holding both when the grid's sweep_leaves
- * allows (the sweep is then answered without a walk), else the root. */
+ * bsp_trace_short_start): when both ends fall in one cell, its entry node,
+ * or its contents when the grid's sweep_leaves allows (the sweep is then
+ * answered without a walk); else the root. */
 static int32_t bench_counts_cell_node(const bsp_entry_grid *g, int32_t e)
 {
     return e <= BSP_ENTRY_PROG_BASE ? g->prog_nodes[BSP_ENTRY_PROG_BASE - e] : e >= 0 ? e : -1;
@@ -145,12 +146,12 @@ static int32_t bench_counts_sweep_start(const bsp_model *m, const bsp_hull *h, c
     int32_t cs = g ? bsp_entry_grid_cell(g, s) : -1, ce = g ? bsp_entry_grid_cell(g, e) : -1;
     if (cs < 0 || ce < 0)
         return h->root;
+    if (cs != ce)
+        return h->root;
     int32_t a = g->entry[cs];
-    if (cs == ce && a < 0 && a > BSP_ENTRY_PROG_BASE)
+    if (a < 0 && a > BSP_ENTRY_PROG_BASE)
         return g->sweep_leaves ? a : h->root;
     a = bench_counts_cell_node(g, a);
-    if (cs != ce && a != bench_counts_cell_node(g, g->entry[ce]))
-        return h->root;
     return a >= 0 ? a : h->root;
 }
 

@@ -146,6 +146,7 @@ static float bsp_bench_trace_faq(const bsp_model *m, const bsp_hull *h, const fl
 typedef struct bsp_bench_level {
     const char *name;
     bsp_model *m;
+    bsp_model bare; /* *m without entry grids (BSP_BENCH_ROOT) */
     bsp_sweep_set point_brushes, box_brushes; /* brute force: point hull, player hull */
     float mins[3], maxs[3];
 } bsp_bench_level;
@@ -166,6 +167,8 @@ static int bsp_bench_level_load(bsp_bench_level *lv, const char *name, char *tex
         fprintf(stderr, "%s: compile failed: %s\n", name, err.message);
         return -1;
     }
+    lv->bare = *lv->m;
+    lv->bare.grids = NULL;
     printf("splitter_%s=%s\n", name, bsp_bench_splitter_name());
     printf("compile_%s=%.3f s\n", name, t1 - t0);
     bsp_sweep_set_init(&lv->point_brushes);
@@ -249,7 +252,10 @@ static void bsp_bench_segs_free(bsp_bench_segs *s)
     free(s->b);
 }
 
-enum { BSP_BENCH_ITER, BSP_BENCH_FAQ, BSP_BENCH_BRUTE, BSP_BENCH_KINDS };
+/* BSP_BENCH_ROOT: bsp_trace_line on a copy of the model without entry
+ * grids, so every sweep starts at the root, as before short sweeps started
+ * at the grid: the two take turns in one process on the same segments. */
+enum { BSP_BENCH_ITER, BSP_BENCH_ROOT, BSP_BENCH_FAQ, BSP_BENCH_BRUTE, BSP_BENCH_KINDS };
 
 /* One pass of one kind of sweep over segments [i0, i1). */
 static double bsp_bench_pass(const bsp_bench_level *lv, const bsp_hull *h,
@@ -261,6 +267,9 @@ static double bsp_bench_pass(const bsp_bench_level *lv, const bsp_hull *h,
         switch (kind) {
         case BSP_BENCH_ITER:
             sum += bsp_trace_line(lv->m, h, sg->a[i], sg->b[i]).fraction;
+            break;
+        case BSP_BENCH_ROOT:
+            sum += bsp_trace_line(&lv->bare, h, sg->a[i], sg->b[i]).fraction;
             break;
         case BSP_BENCH_FAQ:
             sum += bsp_bench_trace_faq(lv->m, h, sg->a[i], sg->b[i]);
@@ -287,7 +296,11 @@ static void bsp_bench_run(const bsp_bench_level *lv, const bsp_hull *h,
     do {
         for (int i0 = 0; i0 < sg->n; i0 += block) {
             int i1 = i0 + block < sg->n ? i0 + block : sg->n;
-            for (int k = 0; k < BSP_BENCH_BRUTE; k++) {
+            for (int j = 0; j < BSP_BENCH_BRUTE; j++) {
+                /* the first two swap places every other block: the kind
+                 * that runs right after the others' blocks finds colder
+                 * caches (7% on E1M1's long sweeps) */
+                int k = j < 2 && (i0 / block) % 2 ? 1 - j : j;
                 double t0 = bsp_bench_now();
                 sum += bsp_bench_pass(lv, h, brushes, sg, k, i0, i1);
                 spent[k] += bsp_bench_now() - t0;
@@ -317,8 +330,12 @@ static void bsp_bench_sweeps(const bsp_bench_level *lv, double scale)
             double rate[BSP_BENCH_KINDS];
             bsp_bench_run(lv, h, brushes, &sg, 0.2 * scale, rate);
             double it = rate[BSP_BENCH_ITER], faq = rate[BSP_BENCH_FAQ];
-            double br = rate[BSP_BENCH_BRUTE];
+            double br = rate[BSP_BENCH_BRUTE], root = rate[BSP_BENCH_ROOT];
             printf("trace_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi], lv->name, it / 1e6);
+            printf("trace_from_root_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi], lv->name,
+                   root / 1e6);
+            printf("trace_grid_over_root_%s_%s_%s=%.2f x\n", len_names[li], hull_names[hi], lv->name,
+                   it / root);
             printf("trace_recursive_faq_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi],
                    lv->name, faq / 1e6);
             printf("trace_brute_%s_%s_%s=%.4f Mtraces/s\n", len_names[li], hull_names[hi],
