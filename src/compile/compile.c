@@ -497,6 +497,20 @@ static int bsp_boxes_touch(const double amin[3], const double amax[3], const dou
     return 1;
 }
 
+/* Bounds of a winding's points. */
+static void bsp_winding_bounds(const bsp_winding *w, double mins[3], double maxs[3])
+{
+    for (int k = 0; k < 3; k++) {
+        mins[k] = HUGE_VAL;
+        maxs[k] = -HUGE_VAL;
+    }
+    for (int j = 0; j < w->num_points; j++)
+        for (int k = 0; k < 3; k++) {
+            mins[k] = fmin(mins[k], w->points[j][k]);
+            maxs[k] = fmax(maxs[k], w->points[j][k]);
+        }
+}
+
 /* Every point of w within eps of p: w lies on p in the thick-plane sense. */
 static int bsp_winding_on_plane(const bsp_winding *w, const bsp_dplane *p, double eps)
 {
@@ -637,12 +651,8 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool, 
         for (int s = 0; s < b[i]->num_sides && num_near; s++) {
             const bsp_winding *w = b[i]->sides[s].winding;
             int32_t plane = b[i]->sides[s].plane;
-            double wmin[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, wmax[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
-            for (int j = 0; j < w->num_points; j++)
-                for (int k = 0; k < 3; k++) {
-                    wmin[k] = fmin(wmin[k], w->points[j][k]);
-                    wmax[k] = fmax(wmax[k], w->points[j][k]);
-                }
+            double wmin[3], wmax[3];
+            bsp_winding_bounds(w, wmin, wmax);
             int num = 0, removed = 0;
             for (size_t q = 0; q < num_near && num >= 0; q++) {
                 const bsp_brush *c = b[near[q]];
@@ -708,10 +718,15 @@ static int bsp_side_still_hidden(bsp_brush *const *frags, size_t num, size_t f, 
     bsp_winding *pieces[BSP_MAX_PIECES];
     pieces[0] = side->winding; /* borrowed: never changed nor freed */
     int n = 1, removed = 0;
+    /* Only fragments whose bounds touch the face's can cover it, as in
+     * bsp_mark_hidden (the fragment's own bounds let through about twice
+     * as many). */
+    double wmin[3], wmax[3];
+    bsp_winding_bounds(side->winding, wmin, wmax);
     for (size_t o = 0; o < num && n > 0; o++) {
         const bsp_brush *c = frags[o];
         if (o == f || bsp_contents_strength(c->contents) < strength ||
-            !bsp_boxes_touch(b->mins, b->maxs, c->mins, c->maxs))
+            !bsp_boxes_touch(wmin, wmax, c->mins, c->maxs))
             continue;
         int same = 0;
         for (int j = 0; j < c->num_sides && !same; j++)
