@@ -76,8 +76,17 @@ typedef struct bsp_ptope {
     int32_t cut;         /* stamp of the current cut */
     int empty;
     const bsp_dplane *cur;
+    size_t aim[9];       /* [0, levels]: the cells of cur's normal */
     double eps;
 } bsp_ptope;
+
+/* bsp_mem_reserve behind the check that the room is already there, which
+ * is nearly always (bsp_ptope_init reserves for a typical brush): the
+ * growth of the arrays is a call per vertex and edge otherwise. */
+static int bsp_ptope_room(void *array, size_t *cap, size_t need, size_t elem)
+{
+    return need <= *cap ? 0 : bsp_mem_reserve((void **)array, cap, need, elem);
+}
 
 /* The vertex extreme along a direction among the cube's corners: corner c
  * has coordinate k positive when bit k of c is set. */
@@ -98,7 +107,7 @@ static double bsp_ptope_dist(bsp_ptope *t, int32_t v)
 
 static int32_t bsp_ptope_new_vert(bsp_ptope *t, const double p[3])
 {
-    if (t->nv >= INT32_MAX || bsp_mem_reserve((void **)&t->v, &t->cv, t->nv + 1, sizeof *t->v) != 0)
+    if (t->nv >= INT32_MAX || bsp_ptope_room(&t->v, &t->cv, t->nv + 1, sizeof *t->v) != 0)
         return -1;
     bsp_pvert *pv = &t->v[t->nv];
     memcpy(pv->p, p, sizeof pv->p);
@@ -113,7 +122,7 @@ static int32_t bsp_ptope_new_vert(bsp_ptope *t, const double p[3])
 
 static int32_t bsp_ptope_new_edge(bsp_ptope *t, int32_t v, int32_t face)
 {
-    if (t->ne >= INT32_MAX || bsp_mem_reserve((void **)&t->e, &t->ce, t->ne + 1, sizeof *t->e) != 0)
+    if (t->ne >= INT32_MAX || bsp_ptope_room(&t->e, &t->ce, t->ne + 1, sizeof *t->e) != 0)
         return -1;
     bsp_pedge *pe = &t->e[t->ne];
     pe->v = v;
@@ -145,6 +154,32 @@ static size_t bsp_ptope_cell(const double n[3], int level)
     return cell + 2 * (((size_t)1 << 2 * level) - 1);
 }
 
+/* Makes p the current plane, with its normal's cell at every level: the
+ * finest level's row and column shifted down are the coarser levels' (the
+ * scaling by powers of two in bsp_ptope_cell is exact). */
+static void bsp_ptope_aim(bsp_ptope *t, const bsp_dplane *p)
+{
+    t->cur = p;
+    const double *n = p->normal;
+    int a = 0, top = t->levels;
+    for (int k = 1; k < 3; k++)
+        if (fabs(n[k]) > fabs(n[a]))
+            a = k;
+    double m = fabs(n[a]);
+    int g = 1 << top, i[2];
+    for (int k = 0; k < 2; k++) {
+        double u = m > 0 ? n[(a + k + 1) % 3] / m : 0;
+        i[k] = (int)((u + 1) * 0.5 * g);
+        i[k] = i[k] < 0 ? 0 : i[k] >= g ? g - 1 : i[k];
+    }
+    size_t face = (size_t)(2 * a + (n[a] < 0));
+    for (int l = 0; l <= top; l++) {
+        size_t gl = (size_t)1 << l;
+        t->aim[l] = (face * gl + (size_t)(i[0] >> (top - l))) * gl + (size_t)(i[1] >> (top - l)) +
+                    2 * (((size_t)1 << 2 * l) - 1);
+    }
+}
+
 /* A live vertex near v: v, or the vertices made by the cuts that removed
  * it; the chain is shortened to its end. */
 static int32_t bsp_ptope_alive(bsp_ptope *t, int32_t v)
@@ -164,7 +199,7 @@ static int32_t bsp_ptope_alive(bsp_ptope *t, int32_t v)
 static void bsp_ptope_set_hint(bsp_ptope *t, int32_t v)
 {
     for (int l = 0; l <= t->levels; l++)
-        t->hint[bsp_ptope_cell(t->cur->normal, l)] = v;
+        t->hint[t->aim[l]] = v;
 }
 
 /* Walks from v to the vertex farthest in front of the current plane. */
@@ -196,7 +231,7 @@ static int32_t bsp_ptope_extreme(bsp_ptope *t)
 {
     int32_t v = -1;
     for (int l = t->levels; l >= 0 && v < 0; l--)
-        v = t->hint[bsp_ptope_cell(t->cur->normal, l)];
+        v = t->hint[t->aim[l]];
     v = bsp_ptope_climb(t, bsp_ptope_alive(t, v >= 0 ? v : bsp_ptope_corner(t->cur->normal)));
     bsp_ptope_set_hint(t, v);
     return v;
@@ -209,7 +244,7 @@ static int32_t bsp_ptope_extreme(bsp_ptope *t)
 static int bsp_ptope_touches_face(bsp_ptope *t, int32_t v)
 {
     t->nstack = 0;
-    if (bsp_mem_reserve((void **)&t->stack, &t->cstack, 1, sizeof *t->stack) != 0)
+    if (bsp_ptope_room(&t->stack, &t->cstack, 1, sizeof *t->stack) != 0)
         return -1;
     t->stack[t->nstack++] = v;
     t->v[v].front = t->cut;
@@ -225,7 +260,7 @@ static int bsp_ptope_touches_face(bsp_ptope *t, int32_t v)
                 return 1;
             int32_t w = t->e[t->e[h].next].v;
             if (t->v[w].front != t->cut && bsp_ptope_dist(t, w) >= -t->eps) {
-                if (bsp_mem_reserve((void **)&t->stack, &t->cstack, t->nstack + 1, sizeof *t->stack) != 0)
+                if (bsp_ptope_room(&t->stack, &t->cstack, t->nstack + 1, sizeof *t->stack) != 0)
                     return -1;
                 t->v[w].front = t->cut;
                 t->stack[t->nstack++] = w;
@@ -321,7 +356,7 @@ static int bsp_ptope_clip_face(bsp_ptope *t, int32_t f)
     if (x < 0 || y < 0)
         return BSP_ERR_NOMEM;
     int32_t g = bsp_ptope_new_edge(t, x, f);
-    if (g < 0 || bsp_mem_reserve((void **)&t->clips, &t->cclips, t->nclips + 1, sizeof *t->clips) != 0)
+    if (g < 0 || bsp_ptope_room(&t->clips, &t->cclips, t->nclips + 1, sizeof *t->clips) != 0)
         return BSP_ERR_NOMEM;
     int32_t after = t->e[leave].next;
     if (pb)
@@ -348,7 +383,7 @@ static int bsp_ptope_clip_face(bsp_ptope *t, int32_t f)
 static int bsp_ptope_cut(bsp_ptope *t, int32_t f)
 {
     t->cut++;
-    t->cur = &t->planes[f];
+    bsp_ptope_aim(t, &t->planes[f]);
     int32_t top = bsp_ptope_extreme(t);
     double dmax = bsp_ptope_dist(t, top);
     if (dmax <= t->eps) {
@@ -360,7 +395,7 @@ static int bsp_ptope_cut(bsp_ptope *t, int32_t f)
     /* The vertices in front: a flood fill from the extreme. */
     t->nstack = 0;
     t->nclips = 0;
-    if (bsp_mem_reserve((void **)&t->stack, &t->cstack, 1, sizeof *t->stack) != 0)
+    if (bsp_ptope_room(&t->stack, &t->cstack, 1, sizeof *t->stack) != 0)
         return BSP_ERR_NOMEM;
     t->stack[t->nstack++] = top;
     t->v[top].front = t->cut;
@@ -369,7 +404,7 @@ static int bsp_ptope_cut(bsp_ptope *t, int32_t f)
         do {
             int32_t w = t->e[t->e[h].next].v;
             if (t->v[w].front != t->cut && bsp_ptope_dist(t, w) > t->eps) {
-                if (bsp_mem_reserve((void **)&t->stack, &t->cstack, t->nstack + 1, sizeof *t->stack) != 0)
+                if (bsp_ptope_room(&t->stack, &t->cstack, t->nstack + 1, sizeof *t->stack) != 0)
                     return BSP_ERR_NOMEM;
                 t->v[w].front = t->cut;
                 t->stack[t->nstack++] = w;
@@ -391,7 +426,7 @@ static int bsp_ptope_cut(bsp_ptope *t, int32_t f)
             int32_t g = t->e[h].face;
             if (t->face_stamp[g] != t->cut) {
                 t->face_stamp[g] = t->cut;
-                if (bsp_mem_reserve((void **)&t->stack, &t->cstack, t->nstack + 1, sizeof *t->stack) != 0)
+                if (bsp_ptope_room(&t->stack, &t->cstack, t->nstack + 1, sizeof *t->stack) != 0)
                     return BSP_ERR_NOMEM;
                 t->stack[t->nstack++] = g;
             }
@@ -479,7 +514,13 @@ static int bsp_ptope_init(bsp_ptope *t, const bsp_dplane *planes, int n, double 
     t->face = bsp_mem_array(nf, sizeof *t->face);
     t->face_stamp = bsp_mem_array(nf, sizeof *t->face_stamp);
     t->hint = bsp_mem_array(cells, sizeof *t->hint);
-    if (!t->planes || !t->face || !t->face_stamp || !t->hint)
+    /* Room for what a cut by each plane makes on a small brush (about
+     * four vertices and twelve half-edges), grown as needed beyond. */
+    if (!t->planes || !t->face || !t->face_stamp || !t->hint ||
+        bsp_mem_reserve((void **)&t->v, &t->cv, 8 + 4 * (size_t)n, sizeof *t->v) != 0 ||
+        bsp_mem_reserve((void **)&t->e, &t->ce, 24 + 12 * (size_t)n, sizeof *t->e) != 0 ||
+        bsp_mem_reserve((void **)&t->stack, &t->cstack, 16 + (size_t)n, sizeof *t->stack) != 0 ||
+        bsp_mem_reserve((void **)&t->clips, &t->cclips, 16 + (size_t)n, sizeof *t->clips) != 0)
         return BSP_ERR_NOMEM;
     for (size_t c = 0; c < cells; c++)
         t->hint[c] = -1;
@@ -518,13 +559,16 @@ static int bsp_ptope_init(bsp_ptope *t, const bsp_dplane *planes, int n, double 
             t->e[first + j].next = first + (j + 1) % 4;
         t->face[f] = first;
     }
+    /* Twins: the half-edge b -> a of each a -> b, found through a table
+     * of the cube's 8 x 8 corner pairs. */
+    int32_t from_to[64];
     for (size_t h = 0; h < t->ne; h++) {
         int32_t a = t->e[h].v, b = t->e[t->e[h].next].v;
         t->v[a].he = (int32_t)h;
-        for (size_t g = 0; g < t->ne; g++)
-            if (t->e[g].v == b && t->e[t->e[g].next].v == a)
-                t->e[h].twin = (int32_t)g;
+        from_to[a * 8 + b] = (int32_t)h;
     }
+    for (size_t h = 0; h < t->ne; h++)
+        t->e[h].twin = from_to[t->e[t->e[h].next].v * 8 + t->e[h].v];
     return BSP_OK;
 }
 
@@ -577,7 +621,7 @@ static double bsp_ptope_width(bsp_ptope *t, int n)
             back.normal[k] = -t->planes[6 + i].normal[k];
         back.dist = -t->planes[6 + i].dist;
         t->cut++;
-        t->cur = &back;
+        bsp_ptope_aim(t, &back);
         int32_t v = bsp_ptope_extreme(t);
         width = fmin(width, bsp_ptope_dist(t, v));
     }
