@@ -744,11 +744,14 @@ static void test_e1m1_matches_brute_force(void **state)
     assert_int_equal(c.num_submodels, 58);
     assert_int_equal(c.num_brushes, 1257);
     assert_int_equal(c.dropped_brushes, 0);
-    /* Collapsing happened, and the world hulls are of a sane size. */
-    size_t collapsed = 0;
+    /* No node is left with two equal leaves (the build collapses them;
+     * E1M1 makes none since hidden faces are kept whole when a brush only
+     * meets their edges), and the world hulls are of a sane size. */
     for (int i = 0; i < c.num_submodels * c.num_hulls; i++)
-        collapsed += c.trees[i].num_collapsed;
-    assert_true(collapsed > 0);
+        for (size_t k = 0; k < c.trees[i].num_nodes; k++) {
+            const int32_t *child = c.trees[i].nodes[k].child;
+            assert_false(child[0] < 0 && child[0] == child[1]);
+        }
     for (int h = 0; h < 3; h++) {
         assert_true(c.trees[h].num_nodes > 1000 && c.trees[h].num_nodes < 8000);
         assert_true(c.trees[h].depth < 40);

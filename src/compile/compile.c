@@ -487,6 +487,9 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
 /* ---- hidden sides ------------------------------------------------------------------ */
 
 #define BSP_MAX_PIECES 64
+/* Planes of a coverer whose classes of a whole piece bsp_pieces_minus
+ * keeps for the cutting (past them it classifies again). */
+#define BSP_MAX_SEEN 64
 
 static int bsp_boxes_touch(const double amin[3], const double amax[3], const double bmin[3],
                            const double bmax[3])
@@ -564,21 +567,49 @@ static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, 
                             const bsp_plane_pool *pool, const bsp_winding *borrowed, int *removed)
 {
     bsp_winding *out[BSP_MAX_PIECES];
+    uint8_t seen[BSP_MAX_SEEN];
     int n = 0, status = BSP_OK;
     for (int i = 0; i < *num; i++) {
         bsp_winding *rest = pieces[i];
         pieces[i] = NULL;
+        /* A piece wholly in front of one of c's planes lies outside c and
+         * stays whole. Found first, before any plane cuts it: cut by the
+         * planes in order, it would come back as the same area in several
+         * pieces (a neighbour that only meets the face along an edge
+         * cuts it once, then has the rest in front), which every later
+         * brush would have to cut again. The classes found are used by
+         * the cutting below while the piece is still whole. */
+        int outside = 0, num_seen = c->num_sides < BSP_MAX_SEEN ? c->num_sides : BSP_MAX_SEEN;
+        for (int j = 0; j < c->num_sides && !outside; j++) {
+            int where = c->sides[j].plane == (face_plane ^ 1)
+                            ? BSP_WINDING_BACK
+                            : bsp_winding_classify(rest, &pool->planes[c->sides[j].plane], BSP_ON_EPSILON);
+            outside = where == BSP_WINDING_FRONT;
+            if (j < num_seen)
+                seen[j] = (uint8_t)where;
+        }
+        if (outside) {
+            if (n == BSP_MAX_PIECES) {
+                bsp_piece_free(rest, borrowed);
+                status = -1;
+                break;
+            }
+            out[n++] = rest;
+            continue;
+        }
+        int whole = 1; /* rest is still the piece the classes are of */
         for (int j = 0; j < c->num_sides && rest; j++) {
             if (c->sides[j].plane == (face_plane ^ 1))
                 continue;
             /* A piece wholly on one side stays as it is (bsp_winding_split
              * would give a copy of it): behind, it goes on to the next
-             * plane; in front, it is kept. Most tests end so: on the
-             * 4,640-brush terrain 77% behind and 19% in front. */
+             * plane. Most tests end so: on the 4,640-brush terrain 77%
+             * behind and 19% in front. */
             const bsp_dplane *p = &pool->planes[c->sides[j].plane];
-            int where = bsp_winding_classify(rest, p, BSP_ON_EPSILON);
+            int where = whole && j < num_seen ? seen[j] : bsp_winding_classify(rest, p, BSP_ON_EPSILON);
             if (where == BSP_WINDING_BACK)
                 continue;
+            whole = 0;
             bsp_winding *f = rest, *b = NULL;
             if (where == BSP_WINDING_CUT) {
                 if (bsp_winding_split(rest, p, BSP_ON_EPSILON, &f, &b) != BSP_OK) {
