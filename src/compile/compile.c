@@ -556,6 +556,18 @@ static void bsp_piece_free(bsp_winding *w, const bsp_winding *borrowed)
         bsp_winding_free(w);
 }
 
+/* Appends w to the pieces out[0, *n); when they are BSP_MAX_PIECES
+ * already, frees w instead and returns -1. */
+static int bsp_piece_keep(bsp_winding **out, int *n, bsp_winding *w, const bsp_winding *borrowed)
+{
+    if (*n == BSP_MAX_PIECES) {
+        bsp_piece_free(w, borrowed);
+        return -1;
+    }
+    out[(*n)++] = w;
+    return BSP_OK;
+}
+
 /* Cuts the part of each piece inside brush c away (polygon minus convex
  * polytope: what lies in front of any of c's planes stays), keeping what
  * lies on c's surface (bsp_piece_on_surface). Sides of c on the face's own
@@ -589,12 +601,8 @@ static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, 
                 seen[j] = (uint8_t)where;
         }
         if (outside) {
-            if (n == BSP_MAX_PIECES) {
-                bsp_piece_free(rest, borrowed);
-                status = -1;
+            if ((status = bsp_piece_keep(out, &n, rest, borrowed)) != BSP_OK)
                 break;
-            }
-            out[n++] = rest;
             continue;
         }
         int whole = 1; /* rest is still the piece the classes are of */
@@ -619,14 +627,8 @@ static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, 
                 bsp_piece_free(rest, borrowed);
             }
             rest = b;
-            if (f) {
-                if (n == BSP_MAX_PIECES) {
-                    bsp_piece_free(f, borrowed);
-                    status = -1;
-                    break;
-                }
-                out[n++] = f;
-            }
+            if (f && (status = bsp_piece_keep(out, &n, f, borrowed)) != BSP_OK)
+                break;
         }
         if (status == BSP_OK && rest && rest->num_points >= 3 && bsp_piece_on_surface(rest, c, face_plane, pool)) {
             if (n == BSP_MAX_PIECES) {

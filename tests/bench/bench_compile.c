@@ -252,13 +252,32 @@ int main(void)
     char *terrain = bsp_levelgen_terrain(4646, &to, &len);
     bsp_test_counter_reset();
     m = bsp_bench_compile(terrain, len, 1, &best);
-    printf("terrain_brushes=%d\n", to.cells * to.cells * 2 + 2 * to.num_walls + to.num_wedges);
+    int terrain_brushes = to.cells * to.cells * 2 + 2 * to.num_walls + to.num_wedges;
+    printf("terrain_brushes=%d\n", terrain_brushes);
     printf("terrain_compile_time=%.3f s\n", best);
     printf("terrain_compile_cpu=%.3f s\n", bsp_bench_last_cpu);
+    printf("terrain_compile_cpu_per_brush=%.1f us\n", 1e6 * bsp_bench_last_cpu / terrain_brushes);
     printf("terrain_compile_peak_heap=%.1f MB\n", (double)bsp_test_counter_peak_bytes() / 1e6);
     bsp_bench_report("terrain", m);
     bsp_model_free(m);
     free(terrain);
+    /* Smaller terrains of the same kind, for the growth with the brush
+     * count: CPU time per brush (three hulls and the faces). */
+    static const int cells[] = {12, 24, 34};
+    for (size_t i = 0; i < sizeof cells / sizeof cells[0]; i++) {
+        to.cells = cells[i];
+        terrain = bsp_levelgen_terrain(4646, &to, &len);
+        if (!terrain) {
+            fprintf(stderr, "bench_compile: out of memory generating a terrain\n");
+            return 1;
+        }
+        int brushes = to.cells * to.cells * 2 + 2 * to.num_walls + to.num_wedges;
+        m = bsp_bench_compile(terrain, len, 1, &best);
+        printf("terrain%d_compile_cpu=%.3f s\n", brushes, bsp_bench_last_cpu);
+        printf("terrain%d_compile_cpu_per_brush=%.1f us\n", brushes, 1e6 * bsp_bench_last_cpu / brushes);
+        bsp_model_free(m);
+        free(terrain);
+    }
     bsp_set_allocator(NULL);
     bsp_bench_brush_faces();
     return 0;
