@@ -487,6 +487,9 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
 /* ---- hidden sides ------------------------------------------------------------------ */
 
 #define BSP_MAX_PIECES 64
+/* Planes of a coverer whose classes of a whole piece bsp_pieces_minus
+ * keeps for the cutting (past them it classifies again). */
+#define BSP_MAX_SEEN 64
 
 static int bsp_boxes_touch(const double amin[3], const double amax[3], const double bmin[3],
                            const double bmax[3])
@@ -495,6 +498,20 @@ static int bsp_boxes_touch(const double amin[3], const double amax[3], const dou
         if (amin[k] > bmax[k] + BSP_ON_EPSILON || bmin[k] > amax[k] + BSP_ON_EPSILON)
             return 0;
     return 1;
+}
+
+/* Bounds of a winding's points. */
+static void bsp_winding_bounds(const bsp_winding *w, double mins[3], double maxs[3])
+{
+    for (int k = 0; k < 3; k++) {
+        mins[k] = HUGE_VAL;
+        maxs[k] = -HUGE_VAL;
+    }
+    for (int j = 0; j < w->num_points; j++)
+        for (int k = 0; k < 3; k++) {
+            mins[k] = fmin(mins[k], w->points[j][k]);
+            maxs[k] = fmax(maxs[k], w->points[j][k]);
+        }
 }
 
 /* Every point of w within eps of p: w lies on p in the thick-plane sense. */
@@ -539,6 +556,18 @@ static void bsp_piece_free(bsp_winding *w, const bsp_winding *borrowed)
         bsp_winding_free(w);
 }
 
+/* Appends w to the pieces out[0, *n); when they are BSP_MAX_PIECES
+ * already, frees w instead and returns -1. */
+static int bsp_piece_keep(bsp_winding **out, int *n, bsp_winding *w, const bsp_winding *borrowed)
+{
+    if (*n == BSP_MAX_PIECES) {
+        bsp_piece_free(w, borrowed);
+        return -1;
+    }
+    out[(*n)++] = w;
+    return BSP_OK;
+}
+
 /* Cuts the part of each piece inside brush c away (polygon minus convex
  * polytope: what lies in front of any of c's planes stays), keeping what
  * lies on c's surface (bsp_piece_on_surface). Sides of c on the face's own
@@ -550,21 +579,45 @@ static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, 
                             const bsp_plane_pool *pool, const bsp_winding *borrowed, int *removed)
 {
     bsp_winding *out[BSP_MAX_PIECES];
+    uint8_t seen[BSP_MAX_SEEN];
     int n = 0, status = BSP_OK;
     for (int i = 0; i < *num; i++) {
         bsp_winding *rest = pieces[i];
         pieces[i] = NULL;
+        /* A piece wholly in front of one of c's planes lies outside c and
+         * stays whole. Found first, before any plane cuts it: cut by the
+         * planes in order, it would come back as the same area in several
+         * pieces (a neighbour that only meets the face along an edge
+         * cuts it once, then has the rest in front), which every later
+         * brush would have to cut again. The classes found are used by
+         * the cutting below while the piece is still whole. */
+        int outside = 0, num_seen = c->num_sides < BSP_MAX_SEEN ? c->num_sides : BSP_MAX_SEEN;
+        for (int j = 0; j < c->num_sides && !outside; j++) {
+            int where = c->sides[j].plane == (face_plane ^ 1)
+                            ? BSP_WINDING_BACK
+                            : bsp_winding_classify(rest, &pool->planes[c->sides[j].plane], BSP_ON_EPSILON);
+            outside = where == BSP_WINDING_FRONT;
+            if (j < num_seen)
+                seen[j] = (uint8_t)where;
+        }
+        if (outside) {
+            if ((status = bsp_piece_keep(out, &n, rest, borrowed)) != BSP_OK)
+                break;
+            continue;
+        }
+        int whole = 1; /* rest is still the piece the classes are of */
         for (int j = 0; j < c->num_sides && rest; j++) {
             if (c->sides[j].plane == (face_plane ^ 1))
                 continue;
             /* A piece wholly on one side stays as it is (bsp_winding_split
              * would give a copy of it): behind, it goes on to the next
-             * plane; in front, it is kept. Most tests end so: on the
-             * 4,640-brush terrain 77% behind and 19% in front. */
+             * plane. Most tests end so: on the 4,640-brush terrain 77%
+             * behind and 19% in front. */
             const bsp_dplane *p = &pool->planes[c->sides[j].plane];
-            int where = bsp_winding_classify(rest, p, BSP_ON_EPSILON);
+            int where = whole && j < num_seen ? seen[j] : bsp_winding_classify(rest, p, BSP_ON_EPSILON);
             if (where == BSP_WINDING_BACK)
                 continue;
+            whole = 0;
             bsp_winding *f = rest, *b = NULL;
             if (where == BSP_WINDING_CUT) {
                 if (bsp_winding_split(rest, p, BSP_ON_EPSILON, &f, &b) != BSP_OK) {
@@ -574,14 +627,8 @@ static int bsp_pieces_minus(bsp_winding **pieces, int *num, const bsp_brush *c, 
                 bsp_piece_free(rest, borrowed);
             }
             rest = b;
-            if (f) {
-                if (n == BSP_MAX_PIECES) {
-                    bsp_piece_free(f, borrowed);
-                    status = -1;
-                    break;
-                }
-                out[n++] = f;
-            }
+            if (f && (status = bsp_piece_keep(out, &n, f, borrowed)) != BSP_OK)
+                break;
         }
         if (status == BSP_OK && rest && rest->num_points >= 3 && bsp_piece_on_surface(rest, c, face_plane, pool)) {
             if (n == BSP_MAX_PIECES) {
@@ -637,12 +684,8 @@ static int bsp_mark_hidden(bsp_brush **b, size_t n, const bsp_plane_pool *pool, 
         for (int s = 0; s < b[i]->num_sides && num_near; s++) {
             const bsp_winding *w = b[i]->sides[s].winding;
             int32_t plane = b[i]->sides[s].plane;
-            double wmin[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL}, wmax[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
-            for (int j = 0; j < w->num_points; j++)
-                for (int k = 0; k < 3; k++) {
-                    wmin[k] = fmin(wmin[k], w->points[j][k]);
-                    wmax[k] = fmax(wmax[k], w->points[j][k]);
-                }
+            double wmin[3], wmax[3];
+            bsp_winding_bounds(w, wmin, wmax);
             int num = 0, removed = 0;
             for (size_t q = 0; q < num_near && num >= 0; q++) {
                 const bsp_brush *c = b[near[q]];
@@ -708,10 +751,15 @@ static int bsp_side_still_hidden(bsp_brush *const *frags, size_t num, size_t f, 
     bsp_winding *pieces[BSP_MAX_PIECES];
     pieces[0] = side->winding; /* borrowed: never changed nor freed */
     int n = 1, removed = 0;
+    /* Only fragments whose bounds touch the face's can cover it, as in
+     * bsp_mark_hidden (the fragment's own bounds let through about twice
+     * as many). */
+    double wmin[3], wmax[3];
+    bsp_winding_bounds(side->winding, wmin, wmax);
     for (size_t o = 0; o < num && n > 0; o++) {
         const bsp_brush *c = frags[o];
         if (o == f || bsp_contents_strength(c->contents) < strength ||
-            !bsp_boxes_touch(b->mins, b->maxs, c->mins, c->maxs))
+            !bsp_boxes_touch(wmin, wmax, c->mins, c->maxs))
             continue;
         int same = 0;
         for (int j = 0; j < c->num_sides && !same; j++)
