@@ -78,13 +78,34 @@ static void bsp_draw_sift_up(const bsp_world *w, const float eye[3], bsp_draw_it
     }
 }
 
-/* Writes the first (up to cap) objects homed in the leaf in draw order. A
- * heap of the cap earliest objects seen so far, latest on top, keeps the
- * cost at O(k log cap) for k objects and needs no memory beyond out. */
+/* Does the center p of an object homed in cell `cell` lie in the leaf
+ * slot? Its walk from the cell's top node reaches the leaf when it takes
+ * the leaf's side at every node on the way up from the leaf to that node. */
+static int bsp_draw_in_leaf(const bsp_world *w, uint32_t cell, uint32_t slot, const float p[3])
+{
+    int32_t top = bsp_world_cell_node(w, cell);
+    if (top < 0)
+        return 1; /* the cell is this leaf */
+    for (;;) {
+        uint32_t n = slot >> 1;
+        const bsp_wnode *node = &w->nodes[n];
+        if ((bsp_wnode_dist(node, p) < 0.0f) != (int)(slot & 1))
+            return 0;
+        if (n == (uint32_t)top)
+            return 1;
+        slot = (uint32_t)node->parent;
+    }
+}
+
+/* Writes the first (up to cap) objects homed in the leaf in draw order:
+ * those of the leaf's cell whose center lies in it. A heap of the cap
+ * earliest objects seen so far, latest on top, keeps the cost at
+ * O(k log cap) for k objects and needs no memory beyond out. */
 static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], uint32_t slot,
                                     int32_t leaf, int contents, bsp_draw_item *out, size_t cap)
 {
-    const bsp_wleaf *l = bsp_world_leaf(w, slot);
+    uint32_t cell = bsp_world_leaf_cell(w, slot);
+    const bsp_wcell *l = bsp_world_cell(w, cell);
     if (!l || cap == 0)
         return 0;
     size_t n = 0;
@@ -92,7 +113,7 @@ static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], uint
     for (uint32_t i = 0; i < l->count; i++) {
         uint32_t k = ent[i].object;
         const bsp_wobject *o = &w->objects[k];
-        if (o->home != slot)
+        if (o->home != cell || !bsp_draw_in_leaf(w, cell, slot, o->center))
             continue;
         bsp_draw_item it;
         it.kind = BSP_DRAW_OBJECT;
