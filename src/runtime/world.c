@@ -1701,6 +1701,15 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bs
     /* the box center's path, for the bounding-sphere test that rejects
      * most objects before the exact one */
     float cstart[3] = {start[0] + q->offset[0], start[1] + q->offset[1], start[2] + q->offset[2]};
+    /* the box around the capsule of the walk: a cell holds objects far
+     * from a short segment, and three pairs of compares reject most of
+     * them before the sweep (a rejected object's sphere is beyond the
+     * reach of every point of the segment on some axis) */
+    float blo[3], bhi[3];
+    for (int a = 0; a < 3; a++) {
+        blo[a] = (start[a] < end[a] ? start[a] : end[a]) - q->reach;
+        bhi[a] = (start[a] < end[a] ? end[a] : start[a]) + q->reach;
+    }
     bsp_world_walk walk;
     bsp_world_walk_begin(&walk, w);
     const bsp_wcell *l;
@@ -1708,6 +1717,11 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bs
     while ((l = bsp_world_walk_next(w, &walk, start, end, q->reach, &slot)) != NULL) {
         const bsp_wsphere *sph = &w->pool_spheres[l->start];
         for (uint32_t i = 0; i < l->count; i++) {
+            const float *sc = sph[i].center;
+            float sr = sph[i].radius + BSP_WORLD_MARGIN;
+            if (sc[0] + sr < blo[0] || sc[0] - sr > bhi[0] || sc[1] + sr < blo[1] || sc[1] - sr > bhi[1] ||
+                sc[2] + sr < blo[2] || sc[2] - sr > bhi[2])
+                continue;
             int32_t k = (int32_t)sph[i].object;
             const bsp_wobject *o = &w->objects[k];
             double t;
