@@ -134,4 +134,62 @@ static inline int32_t bsp_entry_grid_start(const bsp_entry_grid *g, int32_t c, c
     return (int32_t)((r & is) | ((uint32_t)e & ~is));
 }
 
+/* Where a point walk for p may start in place of root: p's cell's leaf
+ * contents, its program's answer, or its entry node; root when p lies
+ * outside the grid. Each gives the root walk's leaf bit for bit
+ * (entry_grid.c; tests/test_entry_grid.c). */
+static inline int32_t bsp_entry_grid_point_start(const bsp_entry_grid *g, int32_t root, const float p[3])
+{
+    int32_t c = bsp_entry_grid_cell(g, p);
+    if (c < 0)
+        return root;
+    int32_t e = g->entry[c];
+    return e <= BSP_ENTRY_PROG_BASE ? bsp_entry_prog_run(g, (uint32_t)(BSP_ENTRY_PROG_BASE - e), p) : e;
+}
+
+/* The node a cell's entry sends every point of the cell to (the entry
+ * node, or the one its program stands for), or -1 when the cell holds
+ * contents. */
+static inline int32_t bsp_entry_grid_cell_node(const bsp_entry_grid *g, int32_t entry)
+{
+    if (entry <= BSP_ENTRY_PROG_BASE)
+        return g->prog_nodes[BSP_ENTRY_PROG_BASE - entry];
+    return entry >= 0 ? entry : -1;
+}
+
+/* Where the whole-segment walk of a short segment s-e (trace.c) may start
+ * in place of the root without changing a bit of its result: a node, or
+ * contents when the walk would meet only leaves of those contents (then it
+ * answers from them alone). The walk tests both ends at every node and,
+ * while they lie on one side, sends the whole segment there, cutting
+ * nothing (bsp_trace_walk_as). Every node above a cell's entry node sends
+ * every point of the cell to one child with the walks' own arithmetic,
+ * the plane diff of bsp_trace_plane_diff (entry_grid.c grows the cell by
+ * the rounding of bsp_entry_grid_cell and the dot product), so two ends in
+ * the cell reach that node together, as the walk from the root does, with
+ * nothing cut, pushed or seen. When both ends fall in one cell holding
+ * contents, every leaf below the planes crossing the cell has those
+ * contents, and with no plane repeated on a path
+ * (bsp_entry_grid_sweep_leaves) every leaf the walk can reach there is one
+ * of them: the walk answers from its first leaf, start solid when the
+ * contents block and free to the end when not, whatever leaves follow. */
+static inline int32_t bsp_entry_grid_sweep_start(const bsp_entry_grid *g, int32_t root, const float s[3],
+                                                 const float e[3])
+{
+    int32_t cs = bsp_entry_grid_cell(g, s), ce = bsp_entry_grid_cell(g, e);
+    if ((cs | ce) < 0)
+        return root;
+    /* Ends in two cells with one entry node could start there too, but
+     * that is 3% of E1M1's short sweeps, and the second cell's loads cost
+     * more than the nodes they save (callgrind, E1M1: 2.65 against 1.75 L1
+     * misses a sweep, 420 against 412 instructions). */
+    if (cs != ce)
+        return root;
+    int32_t a = g->entry[cs];
+    if (a < 0 && a > BSP_ENTRY_PROG_BASE)
+        return g->sweep_leaves ? a : root;
+    a = bsp_entry_grid_cell_node(g, a);
+    return a >= 0 ? a : root;
+}
+
 #endif

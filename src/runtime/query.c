@@ -66,14 +66,7 @@ static inline int32_t bsp_walk(const bsp_qnode *q, int32_t n, const float p[3])
 static inline int32_t bsp_query_start(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
     const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
-    if (g) {
-        int32_t c = bsp_entry_grid_cell(g, p);
-        if (c >= 0) {
-            int32_t e = g->entry[c];
-            return e <= BSP_ENTRY_PROG_BASE ? bsp_entry_prog_run(g, (uint32_t)(BSP_ENTRY_PROG_BASE - e), p) : e;
-        }
-    }
-    return h->root;
+    return g ? bsp_entry_grid_point_start(g, h->root, p) : h->root;
 }
 
 /* bsp_query_start for the lanes: a cell's program runs whether or not the

@@ -135,69 +135,21 @@ static int bsp_trace_contents_along(const bsp_model *m, const int32_t *path, int
 }
 
 /* The contents at p as bsp_trace_point_contents from h's root gives them,
- * started at p's cell of the entry grid when p falls in one: the cell's
- * leaf, program or node gives the root walk's leaf bit for bit
- * (entry_grid.c; tests/test_entry_grid.c). */
+ * started where the entry grid lets a point walk start
+ * (bsp_entry_grid_point_start). */
 static int bsp_trace_contents_at(const bsp_model *m, const bsp_hull *h, const float p[3])
 {
     const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
-    if (g) {
-        int32_t c = bsp_entry_grid_cell(g, p);
-        if (c >= 0) {
-            int32_t n = g->entry[c];
-            if (n <= BSP_ENTRY_PROG_BASE)
-                return bsp_entry_prog_run(g, (uint32_t)(BSP_ENTRY_PROG_BASE - n), p);
-            return bsp_trace_point_contents(m, n, p);
-        }
-    }
-    return bsp_trace_point_contents(m, h->root, p);
+    return bsp_trace_point_contents(m, g ? bsp_entry_grid_point_start(g, h->root, p) : h->root, p);
 }
 
-/* The node a cell of g sends every point it holds to (its entry node, or
- * the one its program stands for), or -1 when the cell holds contents. */
-static inline int32_t bsp_trace_cell_node(const bsp_entry_grid *g, int32_t entry)
-{
-    if (entry <= BSP_ENTRY_PROG_BASE)
-        return g->prog_nodes[BSP_ENTRY_PROG_BASE - entry];
-    return entry >= 0 ? entry : -1;
-}
-
-/* Where the whole-segment walk of a short segment s-e may start in place
- * of h's root without changing a bit of its result: a node, or contents
- * when the walk would meet only leaves of those contents (then it answers
- * from them alone). The walk tests both ends at every node and, while
- * they lie on one side, sends the whole segment there, cutting nothing
- * (bsp_trace_walk_as). Every node above a cell's entry node sends every
- * point of the cell to one child with the walks' own arithmetic, the
- * plane diff of bsp_trace_plane_diff (entry_grid.c grows the cell by the
- * rounding of bsp_entry_grid_cell and the dot product), so two ends in
- * the cell reach that node together, as the walk from the root does,
- * with nothing cut, pushed or seen. When both ends fall in one cell
- * holding contents, every leaf below the planes crossing the cell has
- * those contents, and with no plane repeated on a path
- * (bsp_entry_grid_sweep_leaves) every leaf the walk can reach there is one
- * of them: the walk answers from its first leaf, start solid when the
- * contents block and free to the end when not, whatever leaves follow. */
+/* Where a short sweep on h starts: bsp_entry_grid_sweep_start on h's
+ * grid, the root without one. */
 static BSP_TRACE_INLINE int32_t bsp_trace_short_start(const bsp_model *m, const bsp_hull *h, const float s[3],
                                                       const float e[3])
 {
     const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
-    if (!g)
-        return h->root;
-    int32_t cs = bsp_entry_grid_cell(g, s), ce = bsp_entry_grid_cell(g, e);
-    if ((cs | ce) < 0)
-        return h->root;
-    /* Ends in two cells with one entry node could start there too, but
-     * that is 3% of E1M1's short sweeps, and the second cell's loads cost
-     * more than the nodes they save (callgrind, E1M1: 2.65 against 1.75 L1
-     * misses a sweep, 420 against 412 instructions). */
-    if (cs != ce)
-        return h->root;
-    int32_t a = g->entry[cs];
-    if (a < 0 && a > BSP_ENTRY_PROG_BASE)
-        return g->sweep_leaves ? a : h->root;
-    a = bsp_trace_cell_node(g, a);
-    return a >= 0 ? a : h->root;
+    return g ? bsp_entry_grid_sweep_start(g, h->root, s, e) : h->root;
 }
 
 static int bsp_trace_in_range3(const float v[3])

@@ -130,29 +130,13 @@ static int bench_counts_lane_nodes(const bsp_qnode *q, int32_t n, const float s[
     return k;
 }
 
-/* Where bsp_trace_line starts a short sweep (src/runtime/trace.c,
- * bsp_trace_short_start): when both ends fall in one cell, its entry node,
- * or its contents when the grid's sweep_leaves allows (the sweep is then
- * answered without a walk); else the root. */
-static int32_t bench_counts_cell_node(const bsp_entry_grid *g, int32_t e)
-{
-    return e <= BSP_ENTRY_PROG_BASE ? g->prog_nodes[BSP_ENTRY_PROG_BASE - e] : e >= 0 ? e : -1;
-}
-
+/* Where bsp_trace_line starts a short sweep (trace.c,
+ * bsp_trace_short_start): the grid's bsp_entry_grid_sweep_start. */
 static int32_t bench_counts_sweep_start(const bsp_model *m, const bsp_hull *h, const float s[3],
                                         const float e[3])
 {
     const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
-    int32_t cs = g ? bsp_entry_grid_cell(g, s) : -1, ce = g ? bsp_entry_grid_cell(g, e) : -1;
-    if (cs < 0 || ce < 0)
-        return h->root;
-    if (cs != ce)
-        return h->root;
-    int32_t a = g->entry[cs];
-    if (a < 0 && a > BSP_ENTRY_PROG_BASE)
-        return g->sweep_leaves ? a : h->root;
-    a = bench_counts_cell_node(g, a);
-    return a >= 0 ? a : h->root;
+    return g ? bsp_entry_grid_sweep_start(g, h->root, s, e) : h->root;
 }
 
 static int32_t bench_counts_point_start(const bsp_model *m, const bsp_hull *h, const float p[3])
