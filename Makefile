@@ -293,7 +293,8 @@ bench-chart:
 # loop; per query: instructions (Ir), L1 and last-level data read misses
 # (D1mr, DLmr), mispredicted conditional branches (Bcm); point contents
 # and short sweeps without and with the entry grid, long sweeps (which
-# start at the root).
+# start at the root); per world frame (10,000 moving spheres inserted and
+# paired, rival.cpp's scene) on E1M1, gen3000 and the rival terrain.
 # Built like the library (-O2, no -march=native: valgrind does not decode
 # every instruction of this machine, AVX-512 among them).
 COUNTS_BIN = $(BUILD)/counts/bench_counts
@@ -320,6 +321,18 @@ bench-counts: all $(COUNTS_BIN)
 	     END { c = split(want, w, " "); for (i = 1; i <= c; i++) printf "%s_%s=%.2f per query\n", pre, w[i], tot[w[i]] / n }' \
 	    $$out || exit 1; \
 	done; done; done
+	@for lv in e1m1 gen3000 terrain; do \
+	  out=$(BUILD)/counts/callgrind.$$lv.world; \
+	  n=$$(cd tests && valgrind --tool=callgrind --cache-sim=yes --branch-sim=yes \
+	    --toggle-collect='bench_counts_world_frames*' --callgrind-out-file=../$$out \
+	    ../$(COUNTS_BIN) --world ../$(BUILD)/counts/$$lv.bsph 2>/dev/null | sed -n 's/^frames=//p'); \
+	  [ -n "$$n" ] || { echo "bench_counts --world $$lv failed"; exit 1; }; \
+	  awk -v n=$$n -v pre="callgrind_$${lv}_world_frame" -v want="$(COUNTS_EVENTS)" \
+	    '/^events:/ { for (i = 2; i <= NF; i++) ev[i - 1] = $$i } \
+	     /^(summary|totals):/ { for (i = 2; i <= NF; i++) tot[ev[i - 1]] = $$i } \
+	     END { c = split(want, w, " "); for (i = 1; i <= c; i++) printf "%s_%s=%.0f per frame\n", pre, w[i], tot[w[i]] / n }' \
+	    $$out || exit 1; \
+	done
 
 # tests/bench/rival.cpp (C++17, the only C++ program): Embree, Bullet and
 # Quake's hull check on the levels and queries of bench_trace, and the

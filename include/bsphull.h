@@ -457,11 +457,16 @@ BSP_API void bsp_world_free(bsp_world *w);
  * bsp_world_create only partitions the objects (any hull of submodel 0
  * will do; the point hull is the natural one): the queries that sweep
  * (bsp_world_trace_shape, bsp_world_move) name their own shape, and one
- * world serves every hull the model has. Ids are unique within a frame. bsp_world_insert descends the static
- * tree with the object's center to one leaf (its home leaf); where the
- * sphere crosses a partition plane on the way it is also referenced in the
- * leaves it reaches on the other side, so the region queries below never
- * miss an overlap (a box goes down as its bounding sphere). Two objects
+ * world serves every hull the model has. Ids are unique within a frame.
+ * The world keeps its objects in cells: bsp_world_create cuts the static
+ * tree at the topmost nodes whose region is at most 2,048 units across
+ * (and the leaves above them), each such subtree or leaf a cell.
+ * bsp_world_insert references an object in every cell its sphere reaches
+ * (a box as its bounding sphere), so the region queries below never miss
+ * an overlap; most objects reach one cell and find it in a lookup grid
+ * without walking the tree. An object's home leaf, the leaf its center
+ * descends to, and the leaves it reaches are found below its cell when
+ * asked for (bsp_world_get_object, bsp_world_draw_order). Two objects
  * overlap when their shapes share a point (touching counts): spheres by
  * the distance of their centers, a box exactly.
  *
@@ -475,14 +480,15 @@ BSP_API void bsp_world_free(bsp_world *w);
  * point_contents, draw_order, get_object, get_info) take a const world,
  * allocate nothing, use only the caller's stack and out arrays, and may run
  * on many threads at once, but not concurrently with begin_frame, insert
- * or set_submodel on the same world. Every result is deterministic: the
+ * or set_submodel on the same world (bsp_world_pairs uses up to 64 KB of
+ * the caller's stack for a crowded cell). Every result is deterministic: the
  * same calls in the same order give the same output in the same order.
  * Coordinates are handled exactly within +-65536 map units.
  */
 
 #define BSP_WORLD_NO_ID 0xFFFFFFFFu        /* reserved: no object (insert refuses it) */
 #define BSP_WORLD_OBJECT_IN_SOLID 1u       /* the center lies in a SOLID leaf */
-#define BSP_WORLD_OBJECT_STRADDLES 2u      /* the sphere is referenced in more than one leaf */
+#define BSP_WORLD_OBJECT_STRADDLES 2u      /* the sphere reaches more than one leaf */
 #define BSP_WORLD_OBJECT_BOX 4u            /* a box (bsp_world_insert_box), not a sphere */
 
 /// Count of a query that writes into a caller array out[cap].
@@ -511,15 +517,16 @@ typedef struct bsp_world_object {
     int32_t leaf;       /* home leaf id: the leaf the center descends to */
     int contents;       /* contents of the home leaf (BSP_CONTENTS_*) */
     uint32_t flags;     /* BSP_WORLD_OBJECT_* */
-    uint32_t num_leaves; /* leaves referencing the object: 1 + straddle references */
+    uint32_t num_leaves; /* leaves its sphere reaches (home leaf included) */
 } bsp_world_object;
 
 /// Sizes of a world (bsp_world_get_info).
 typedef struct bsp_world_info {
     uint32_t frame;            /* frames begun since create */
     size_t num_objects;        /* objects inserted this frame */
-    size_t num_references;     /* leaf references this frame (>= num_objects) */
-    size_t num_leaves_used;    /* distinct leaves referenced this frame */
+    size_t num_references;     /* cell references this frame (>= num_objects) */
+    size_t num_cells_used;     /* distinct cells referenced this frame */
+    size_t num_cells;          /* object cells of the world (see below) */
     size_t num_leaves;         /* leaves of the world hull */
     size_t num_submodels_placed; /* submodels placed this frame */
     size_t bytes;              /* bytes the world holds; grows, never shrinks */
@@ -570,15 +577,21 @@ BSP_API int bsp_world_insert_many(bsp_world *w, const uint32_t *ids, const float
 BSP_API bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index);
 /// Counts and bytes of the world as of now.
 BSP_API bsp_world_info bsp_world_get_info(const bsp_world *w);
-/// Every pair of this frame's objects whose spheres overlap, each pair once,
-/// grouped by the leaf where they meet (the lowest leaf id both reach;
-/// leaves in the order this frame first reached them); within a leaf in
-/// insertion order, or for a leaf holding more than 24 objects in sweep
-/// order along the axis its centers spread most (by the low end of each
-/// sphere's extent on it, ties in insertion order).
+/// Every pair of this frame's objects whose shapes overlap, each pair once,
+/// grouped by the cell where they meet (the lowest cell both reach; cells
+/// in the order this frame first reached them). Within a cell: for up to
+/// 24 objects in insertion order; up to 128 in sweep order along the axis
+/// its centers spread most (by the low end of each sphere's extent on it,
+/// ties in insertion order); more in the order of a grid of cubes over the
+/// cell (cube by cube, x fastest, then y, z; in a cube the objects in
+/// insertion order, each with the cubes after it), and in a cell of more
+/// than 2,048 objects the same over slabs of the cell along its widest
+/// spread, one slab run after the other.
 BSP_API bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
-/// Ids of the objects whose spheres overlap the sphere (center, radius),
-/// each once, in the order of a front-first walk of the leaves it reaches.
+/// Ids of the objects whose shapes overlap the sphere (center, radius),
+/// each once, in the order of a front-first walk of the cells it reaches
+/// (in a cell in insertion order; an object in several cells is reported
+/// in the lowest the sphere reaches).
 BSP_API bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
                                                uint32_t *out, size_t cap);
 /// Places submodel (1..num_submodels-1) at origin (map units) for this

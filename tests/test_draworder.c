@@ -433,6 +433,14 @@ static void check_rays(const check_ctx *c, bsp_test_rng *rng, int rays, double e
 static void run_scene_on(bsp_model *m, double extent, uint64_t seed, size_t nobj, int eyes, int rays)
 {
     bsp_world *w = new_world(m);
+    /* every leaf a cell, and small cells */
+    static const float cut_sizes[2] = {0.0f, 200.0f};
+    bsp_world *cut[2];
+    for (int k = 0; k < 2; k++) {
+        bsp_error err;
+        cut[k] = bsp_world_create_cells(m, &m->hulls[0], cut_sizes[k], &err);
+        assert_non_null(cut[k]);
+    }
     tree_info t;
     tree_info_make(&t, m, m->hulls[0].root);
     bsp_test_rng rng;
@@ -444,6 +452,8 @@ static void run_scene_on(bsp_model *m, double extent, uint64_t seed, size_t nobj
         float r = (float)(i % 10 == 0 ? bsp_test_rng_uniform(&rng, 0, 200)
                                       : bsp_test_rng_uniform(&rng, 0, 25));
         assert_int_equal(bsp_world_insert(w, (uint32_t)(1000 + i), c, r), BSP_OK);
+        for (int k = 0; k < 2; k++)
+            assert_int_equal(bsp_world_insert(cut[k], (uint32_t)(1000 + i), c, r), BSP_OK);
     }
     size_t total = t.num_leaves + nobj;
     bsp_draw_item *items = malloc(total * sizeof *items);
@@ -458,6 +468,14 @@ static void run_scene_on(bsp_model *m, double extent, uint64_t seed, size_t nobj
         assert_int_equal(n.status, BSP_OK);
         assert_int_equal(n.total, total);
         assert_int_equal(n.written, total);
+        /* the same order whatever the world's cells (world.h) */
+        for (int k = 0; k < 2; k++) {
+            bsp_world_count h = bsp_world_draw_order(cut[k], eye, part, total);
+            assert_int_equal(h.written, total);
+            if (memcmp(part, items, total * sizeof *part) != 0)
+                fail_msg("seed %llu: draw order with cells of %g differs", (unsigned long long)seed,
+                         (double)cut_sizes[k]);
+        }
         c.eye = eye;
         check_structure(&c);
         check_tree_planes(&c);
@@ -477,6 +495,8 @@ static void run_scene_on(bsp_model *m, double extent, uint64_t seed, size_t nobj
     free(part);
     tree_info_free(&t);
     bsp_world_free(w);
+    for (int k = 0; k < 2; k++)
+        bsp_world_free(cut[k]);
 }
 
 static void run_scene(uint64_t seed, int splits, size_t nobj, int eyes, int rays)

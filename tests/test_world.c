@@ -40,10 +40,14 @@ static bsp_model *one_leaf(void)
     return m;
 }
 
+/* The cell size of the worlds new_world makes (world.h); the tests of
+ * results run at several. */
+static float test_cell_size = BSP_WORLD_CELL_SIZE;
+
 static bsp_world *new_world(const bsp_model *m, int hull)
 {
     bsp_error err;
-    bsp_world *w = bsp_world_create(m, &m->hulls[hull], &err);
+    bsp_world *w = bsp_world_create_cells(m, &m->hulls[hull], test_cell_size, &err);
     if (!w)
         fail_msg("bsp_world_create: %s", err.message);
     return w;
@@ -274,14 +278,33 @@ static void test_insert_one_plane(void **state)
     assert_int_equal(o.id, 0);
     assert_int_equal(bsp_world_get_object(NULL, 0).status, BSP_ERR_ARGUMENT);
 
+    /* the level is 2 units across: the root is the one cell */
     bsp_world_info info = bsp_world_get_info(w);
     assert_int_equal(info.frame, 0);
     assert_int_equal(info.num_objects, 4);
-    assert_int_equal(info.num_references, 6);
-    assert_int_equal(info.num_leaves_used, 2);
+    assert_int_equal(info.num_references, 4);
+    assert_int_equal(info.num_cells_used, 1);
+    assert_int_equal(info.num_cells, 1);
     assert_int_equal(info.num_leaves, 2);
     assert_int_equal(info.num_submodels_placed, 0);
     assert_true(info.bytes > sizeof(bsp_world));
+    /* cells of size 0: every leaf is a cell, the straddlers are in both */
+    bsp_error err;
+    bsp_world *wl = bsp_world_create_cells(m, &m->hulls[0], 0.0f, &err);
+    assert_non_null(wl);
+    assert_int_equal(bsp_world_insert(wl, 10, a, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(wl, 11, b, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(wl, 12, c, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(wl, 13, d, 0), BSP_OK);
+    info = bsp_world_get_info(wl);
+    assert_int_equal(info.num_references, 6);
+    assert_int_equal(info.num_cells_used, 2);
+    assert_int_equal(info.num_cells, 2);
+    for (size_t i = 0; i < 4; i++) {
+        bsp_world_object x = bsp_world_get_object(w, i), y = bsp_world_get_object(wl, i);
+        assert_memory_equal(&x, &y, sizeof x);
+    }
+    bsp_world_free(wl);
 
     /* b overlaps a (distance 4.5 > 2: no) and c (3.5 > 2: no); b and d: no */
     bsp_world_pair pairs[4];
@@ -466,6 +489,49 @@ static void check_queries(bsp_world *w, const scene_obj *o, size_t n, bsp_test_r
     free(got);
 }
 
+/* Crowded cells (world.c's pair loop by crowd): one cell holding 300,
+ * 1,500 and 5,000 objects (sweep, cubes, slabs of cubes), and 4,200 points
+ * in two piles 1,000 units apart, each pile in one slab too crowded for
+ * the cubes (every pair of its slab is tested), with every 100th point
+ * given twice so that touching pairs exist. */
+static void test_crowded_cells(void **state)
+{
+    (void)state;
+    bsp_model *m = one_leaf();
+    static const size_t counts[3] = {300, 1500, 5000};
+    for (int k = 0; k < 3; k++) {
+        bsp_world *w = new_world(m, 0);
+        size_t n = counts[k];
+        scene_obj *o = malloc(n * sizeof *o);
+        bsp_test_rng rng;
+        bsp_test_rng_seed(&rng, 4000 + (uint64_t)k);
+        random_scene(&rng, o, n, 600.0, 12);
+        insert_scene_many(w, o, n);
+        assert_int_equal(bsp_world_get_info(w).num_cells_used, 1);
+        check_pairs(w, o, n, 4000 + (uint64_t)k);
+        free(o);
+        bsp_world_free(w);
+    }
+    enum { PILE = 2100 };
+    scene_obj *o = malloc(2 * PILE * sizeof *o);
+    size_t n = 0;
+    for (int pile = 0; pile < 2; pile++)
+        for (int i = 0; i < PILE; i++, n++) {
+            int src = i % 100 == 99 ? i - 1 : i;
+            o[n].c[0] = 1000.0f * (float)pile + 0.01f * (float)(src % 10);
+            o[n].c[1] = 0.01f * (float)(src / 10 % 10);
+            o[n].c[2] = 0.01f * (float)(src / 100);
+            o[n].r = 0.0f;
+        }
+    bsp_world *w = new_world(m, 0);
+    insert_scene_many(w, o, n);
+    check_pairs(w, o, n, 4100);
+    assert_int_equal(bsp_world_pairs(w, NULL, 0).total, 2 * (PILE / 100));
+    free(o);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
 static void run_random_scene(uint64_t seed, int splits, double oblique, size_t n, double rmax,
                              int queries)
 {
@@ -500,15 +566,123 @@ static void run_random_scene(uint64_t seed, int splits, double oblique, size_t n
     bsp_model_free(m);
 }
 
+/* At the default cut, with every leaf a cell (size 0) and with cells
+ * smaller and larger than the default. */
+static const float test_cell_sizes[4] = {BSP_WORLD_CELL_SIZE, 0.0f, 200.0f, 1e9f};
+
 static void test_pairs_and_queries_match_brute_force(void **state)
 {
     (void)state;
-    for (uint64_t seed = 1; seed <= 12; seed++)
-        run_random_scene(seed, (int)(seed * 37 % 400), seed % 3 ? 0.3 : 0.0, 50 + seed * 40, 60, 60);
-    /* dense: many objects per leaf */
-    run_random_scene(101, 20, 0.5, 2000, 40, 100);
-    /* 10,000 objects in a fine tree */
-    run_random_scene(102, 2000, 0.25, 10000, 12, 100);
+    for (int k = 0; k < 4; k++) {
+        test_cell_size = test_cell_sizes[k];
+        for (uint64_t seed = 1; seed <= 12; seed++)
+            run_random_scene(seed, (int)(seed * 37 % 400), seed % 3 ? 0.3 : 0.0, 50 + seed * 40, 60, 60);
+        /* dense: many objects per leaf */
+        run_random_scene(101, 20, 0.5, 2000, 40, 100);
+        /* 10,000 objects in a fine tree */
+        if (k < 3)
+            run_random_scene(102, 2000, 0.25, 10000, 12, 100);
+    }
+    test_cell_size = BSP_WORLD_CELL_SIZE;
+}
+
+/* The cut (world.h) is a cut: every leaf lies in exactly one cell, found
+ * the same way by its nodes' cell fields and by the walk from the root
+ * that stops at the cut; the cells counted are the cells there are. */
+static void check_cut(const bsp_world *w)
+{
+    if (w->root < 0) {
+        assert_int_equal(w->num_cells, 1);
+        return;
+    }
+    size_t cells = 0;
+    for (size_t n = 0; n < w->num_nodes; n++) {
+        const bsp_wnode *node = &w->nodes[n];
+        if (n > 0 && node->parent < 0)
+            continue; /* unreachable */
+        int32_t up = node->parent;
+        int above = n == 0 || w->nodes[up >> 1].cell < 0;
+        if (node->cell >= 0 && above) {
+            cells++; /* the top of a cell */
+            assert_int_equal(node->cell, n == 0 ? (int32_t)bsp_world_root_cell(w) : up);
+            assert_int_equal(bsp_world_cell_node(w, (uint32_t)node->cell), (int32_t)n);
+        } else if (node->cell >= 0) {
+            assert_int_equal(node->cell, w->nodes[up >> 1].cell);
+        }
+        for (int side = 0; side < 2; side++)
+            if (node->child[side] < 0) {
+                uint32_t slot = (uint32_t)n * 2 + (uint32_t)side;
+                cells += node->cell < 0;
+                assert_int_equal(bsp_world_leaf_cell(w, slot), node->cell >= 0 ? (uint32_t)node->cell : slot);
+            }
+    }
+    assert_int_equal(cells, w->num_cells);
+}
+
+/* The cut changes where a world keeps its objects, never what it answers:
+ * the same objects in worlds cut at different sizes give the same objects
+ * (home leaf, contents, flags, leaves reached), the same pairs and sphere
+ * query results as sets, and the same traces. */
+static void test_cut_changes_no_answer(void **state)
+{
+    (void)state;
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = 600;
+    so.oblique_fraction = 0.3;
+    bsp_model *m = bsp_synth_model(17, &so);
+    assert_non_null(m);
+    bsp_world *w[4];
+    enum { N = 1500 };
+    static scene_obj o[N];
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, 1717);
+    random_scene(&rng, o, N, so.extent, 50);
+    for (int k = 0; k < 4; k++) {
+        test_cell_size = test_cell_sizes[k];
+        w[k] = new_world(m, 0);
+        check_cut(w[k]);
+        insert_scene_many(w[k], o, N);
+    }
+    test_cell_size = BSP_WORLD_CELL_SIZE;
+    assert_true(bsp_world_get_info(w[1]).num_cells > bsp_world_get_info(w[2]).num_cells);
+    assert_true(bsp_world_get_info(w[2]).num_cells > bsp_world_get_info(w[0]).num_cells);
+    assert_int_equal(bsp_world_get_info(w[3]).num_cells, 1);
+    static bsp_world_pair p0[8 * N], pk[8 * N];
+    bsp_world_count c0 = bsp_world_pairs(w[0], p0, 8 * N);
+    assert_true(c0.total > 0 && c0.total <= 8 * N);
+    qsort(p0, c0.total, sizeof *p0, cmp_pair);
+    static uint32_t q0[N], qk[N];
+    for (int k = 1; k < 4; k++) {
+        for (size_t i = 0; i < N; i++) {
+            bsp_world_object a = bsp_world_get_object(w[0], i), b = bsp_world_get_object(w[k], i);
+            assert_memory_equal(&a, &b, sizeof a);
+        }
+        bsp_world_count ck = bsp_world_pairs(w[k], pk, 8 * N);
+        assert_int_equal(ck.total, c0.total);
+        qsort(pk, ck.total, sizeof *pk, cmp_pair);
+        assert_memory_equal(p0, pk, c0.total * sizeof *p0);
+        bsp_test_rng_seed(&rng, 99 + (uint64_t)k);
+        for (int q = 0; q < 200; q++) {
+            float c[3], e[3];
+            for (int a = 0; a < 3; a++) {
+                c[a] = (float)bsp_test_rng_uniform(&rng, -so.extent, so.extent);
+                e[a] = c[a] + (float)bsp_test_rng_uniform(&rng, -300, 300);
+            }
+            float r = (float)bsp_test_rng_uniform(&rng, 0, 100);
+            bsp_world_count a = bsp_world_query_sphere(w[0], c, r, q0, N);
+            bsp_world_count b = bsp_world_query_sphere(w[k], c, r, qk, N);
+            assert_int_equal(a.total, b.total);
+            qsort(q0, a.written, sizeof *q0, cmp_u32);
+            qsort(qk, b.written, sizeof *qk, cmp_u32);
+            assert_memory_equal(q0, qk, a.written * sizeof *q0);
+            bsp_world_trace_result t0 = bsp_world_trace(w[0], c, e, r / 4, BSP_WORLD_NO_ID);
+            bsp_world_trace_result tk = bsp_world_trace(w[k], c, e, r / 4, BSP_WORLD_NO_ID);
+            assert_memory_equal(&t0, &tk, sizeof t0);
+        }
+    }
+    for (int k = 0; k < 4; k++)
+        bsp_world_free(w[k]);
+    bsp_model_free(m);
 }
 
 static void test_same_inputs_same_output(void **state)
@@ -565,7 +739,7 @@ static void test_insert_many_equals_single(void **state)
     }
     bsp_world_info i1 = bsp_world_get_info(w1), i2 = bsp_world_get_info(w2);
     assert_int_equal(i1.num_references, i2.num_references);
-    assert_int_equal(i1.num_leaves_used, i2.num_leaves_used);
+    assert_int_equal(i1.num_cells_used, i2.num_cells_used);
     static bsp_world_pair p1[20000], p2[20000];
     bsp_world_count c1 = bsp_world_pairs(w1, p1, 20000), c2 = bsp_world_pairs(w2, p2, 20000);
     assert_true(c1.total > 0 && c1.total <= 20000);
@@ -711,7 +885,7 @@ static void test_begin_frame_drops_everything(void **state)
     assert_int_equal(info.frame, 1);
     assert_int_equal(info.num_objects, 0);
     assert_int_equal(info.num_references, 0);
-    assert_int_equal(info.num_leaves_used, 0);
+    assert_int_equal(info.num_cells_used, 0);
     assert_int_equal(info.num_submodels_placed, 0);
     assert_int_equal(bsp_world_pairs(w, NULL, 0).total, 0);
     assert_int_equal(bsp_world_get_object(w, 0).status, BSP_ERR_RANGE);
@@ -1684,7 +1858,9 @@ int main(void)
         cmocka_unit_test(test_insert_checks_input),
         cmocka_unit_test(test_single_leaf_hull),
         cmocka_unit_test(test_crowded_leaf_touching_row),
+        cmocka_unit_test(test_crowded_cells),
         cmocka_unit_test(test_pairs_and_queries_match_brute_force),
+        cmocka_unit_test(test_cut_changes_no_answer),
         cmocka_unit_test(test_same_inputs_same_output),
         cmocka_unit_test(test_insert_many_equals_single),
         cmocka_unit_test(test_insert_grid_same_as_root),

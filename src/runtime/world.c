@@ -1,16 +1,22 @@
 /* Dynamic objects in a static tree, one frame at a time (FAQ 1.15).
  *
  * Each frame starts from the static hull alone and the objects are inserted
- * as points: one front/back test per node down to the leaf that holds the
- * center. FAQ 1.15 warns that an object modelled as a point is misplaced
- * when its body spans a partition plane; a sphere that reaches the other
- * side of a plane on the way down is therefore followed down that side too
- * and referenced in every leaf it reaches there. The leaves it reaches are
- * then a cover of the sphere, so two overlapping spheres always share a
- * leaf, and so do a query sphere and every object it overlaps.
+ * as points: one front/back test per node down the tree. FAQ 1.15 warns
+ * that an object modelled as a point is misplaced when its body spans a
+ * partition plane; a sphere that reaches the other side of a plane on the
+ * way down is therefore followed down that side too. The walk stops at the
+ * world's object cells (world.h: a cut of the tree made at create time,
+ * regions a few objects across), not at the leaves: an object is
+ * referenced in every cell it reaches, the cells it reaches are a cover of
+ * the sphere, so two overlapping spheres always share a cell, and so do a
+ * query sphere and every object it overlaps. Most objects reach one cell
+ * and find it in the insertion grid without a walk. The leaf-exact facts
+ * (home leaf, draw order) are found below the cell when they are asked for:
+ * most frames never ask, and a walk to the leaf per object was most of the
+ * frame's cost when objects were kept in leaves.
  *
  * Cleanup is the FAQ's observation made O(1): no static node is ever the
- * child of a dynamic one, so all dynamic nodes go at once. Each leaf's block
+ * child of a dynamic one, so all dynamic nodes go at once. Each cell's block
  * carries the frame it was written in; begin_frame bumps the frame and
  * resets a few counters, and a block with an old stamp reads as empty.
  *
@@ -87,7 +93,7 @@ static int bsp_world_walk_hull(const bsp_model *m, const bsp_hull *h, const char
             const bsp_plane *pl = &m->planes[node->plane];
             memcpy(r->normal, pl->normal, sizeof r->normal);
             r->dist = pl->dist;
-            r->pad = 0;
+            r->cell = -1;
         }
         for (int side = 0; side < 2; side++) {
             int32_t c = node->child[side];
@@ -138,13 +144,12 @@ static int bsp_world_default_collision(const bsp_model *m, int submodel)
 /* The insertion grid: an entry grid (entry_grid.h) whose cells are grown
  * by BSP_WORLD_GRID_REACH, so that a sphere of smaller reach whose center
  * lies in a cell reaches one side only of every plane above the cell's
- * node, with the insertion walk's float arithmetic. Its walk from that
- * node then takes the steps and records the crossings that the walk from
- * the root would below it, and none above: the same home leaf and the
- * same references. Cells hold local node indices (never a leaf: the walk
- * must learn the leaf's slot). The reach covers the objects of most games
- * (a player box's bounding sphere is 36 units); larger ones start at the
- * root. */
+ * node, with the insertion walk's float arithmetic. When that node lies
+ * in an object cell, the sphere reaches that cell alone; else its walk
+ * from that node reaches the cells the walk from the root would, and its
+ * center the same home cell. Cells hold local node indices (never a leaf).
+ * The reach covers the objects of most games (a player box's bounding
+ * sphere is 36 units); larger ones start at the root. */
 #define BSP_WORLD_GRID_REACH 49.0f
 /* Cells grown by the reach skip less of the tree than the point queries'
  * grid does, so fewer of them do as well: 16,384 (64 KB) stay in L2 where
@@ -157,7 +162,7 @@ static void bsp_world_grid_build(bsp_world *w, size_t cells)
     w->grid_reach = 0.0f;
     if (cells == 0)
         return;
-    w->grid.entry = (int32_t *)(void *)(w->nodes + w->num_nodes + 1);
+    w->grid.entry = (int32_t *)(void *)(w->nodes + w->num_nodes);
     bsp_entry_grid_build_grown(w->model, w->hull_index, &w->grid, cells, BSP_WORLD_GRID_REACH, 1);
     if (w->grid.dim[0] == 0)
         return;
@@ -167,7 +172,98 @@ static void bsp_world_grid_build(bsp_world *w, size_t cells)
     w->grid_reach = BSP_WORLD_GRID_REACH;
 }
 
-bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err)
+/* The box [b[0..2], b[3..5]] cut to one side of the node's plane: each
+ * bound tightened as far as the plane allows given the box's other
+ * extents (an axial plane moves one face; an oblique one may move several,
+ * less than the region shrinks). A box left empty collapses to a face. */
+static void bsp_world_clip_box(const float in[6], const bsp_wnode *p, int side, float out[6])
+{
+    double sign = side ? -1.0 : 1.0, d = sign * p->dist, n[3];
+    for (int k = 0; k < 3; k++)
+        n[k] = sign * p->normal[k];
+    memcpy(out, in, 6 * sizeof *out);
+    /* the side is n . x >= d */
+    for (int k = 0; k < 3; k++) {
+        if (n[k] == 0.0)
+            continue;
+        double most = 0.0;
+        for (int j = 0; j < 3; j++)
+            if (j != k)
+                most += n[j] > 0.0 ? n[j] * in[3 + j] : n[j] * in[j];
+        double b = (d - most) / n[k];
+        if (n[k] > 0.0 && b > out[k])
+            out[k] = (float)b;
+        if (n[k] < 0.0 && b < out[3 + k])
+            out[3 + k] = (float)b;
+    }
+    for (int k = 0; k < 3; k++)
+        if (out[k] > out[3 + k])
+            out[3 + k] = out[k];
+}
+
+/* The cut into object cells (world.h): nodes in preorder, each region's
+ * bounding box from its parent's (inside the level's bounds grown by
+ * BSP_WORLD_CELL_GROW, which the objects of a game stay in); the first
+ * node on each path whose box is at most cell_size across on every axis
+ * is a cell, the nodes below it lie in that cell, and a leaf whose parent
+ * is above the cut is a cell of its own. The size (world.h): a cell much
+ * larger than the grown insertion grid cells mostly holds them whole, so
+ * that most insertions need no walk, and much larger than the objects it
+ * is seldom straddled; the pair loop's cubes (below) keep a crowded cell
+ * cheap. Measured on the rival bench's 10,000 spheres of radius 4-48
+ * (callgrind, per frame): 2,048 units against 1,024 and 3,072 on E1M1,
+ * gen3000 and a terrain, the fewest instructions and misses taken
+ * together; at 2,048 units E1M1 has 6 cells and its spheres reach 1.04
+ * cells each (1.8 leaves), 82% of them found in the grid. */
+#define BSP_WORLD_CELL_GROW 128.0f
+
+static int bsp_world_cut(bsp_world *w)
+{
+    size_t n = w->num_nodes;
+    float(*box)[6] = bsp_mem_array(n, sizeof *box);
+    if (!box)
+        return -1;
+    float lo[3], hi[3];
+    if (bsp_model_submodel_bounds(w->model, 0, lo, hi) != BSP_OK)
+        for (int k = 0; k < 3; k++) {
+            lo[k] = -BSP_MAX_COORD;
+            hi[k] = BSP_MAX_COORD;
+        }
+    for (int k = 0; k < 3; k++) {
+        box[0][k] = lo[k] - BSP_WORLD_CELL_GROW;
+        box[0][3 + k] = hi[k] + BSP_WORLD_CELL_GROW;
+    }
+    w->num_cells = 0;
+    for (size_t i = 0; i < n; i++) {
+        bsp_wnode *node = &w->nodes[i];
+        int32_t up = node->parent;
+        if (i > 0) {
+            node->cell = -1;
+            if (up < 0)
+                continue; /* a record no walk reaches */
+            const bsp_wnode *p = &w->nodes[up >> 1];
+            if (p->cell >= 0) {
+                node->cell = p->cell;
+                continue;
+            }
+            bsp_world_clip_box(box[up >> 1], p, up & 1, box[i]);
+        }
+        float ext = 0.0f;
+        for (int k = 0; k < 3; k++)
+            ext = box[i][3 + k] - box[i][k] > ext ? box[i][3 + k] - box[i][k] : ext;
+        if (ext <= w->cell_size) {
+            node->cell = i == 0 ? (int32_t)bsp_world_root_cell(w) : up;
+            w->num_cells++;
+        } else {
+            node->cell = -1;
+            w->num_cells += (size_t)(node->child[0] < 0) + (size_t)(node->child[1] < 0);
+        }
+    }
+    bsp_mem_free(box);
+    return 0;
+}
+
+bsp_world *bsp_world_create_cells(const bsp_model *m, const bsp_hull *h, float cell_size, bsp_error *err)
 {
     bsp_error_clear(err);
     if (!m || !h) {
@@ -212,24 +308,26 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
     w->depth = shape.depth;
     w->num_leaves = shape.leaves;
     w->frame = 1;
+    w->cell_size = cell_size;
+    w->num_cells = 1;
     if (h->root >= 0) {
         w->node_lo = shape.lo;
         w->num_nodes = (size_t)(shape.hi - shape.lo) + 1;
-        w->num_slots = 2 * w->num_nodes;
+        w->num_slots = 2 * w->num_nodes + 1; /* the last: the root as a cell */
     } else {
         w->num_slots = 1;
     }
     /* records on 64-byte lines: two per line, none split; then the
-     * insertion walk's parking record, then the insertion grid's cells */
+     * insertion grid's cells */
     size_t cells = h->root >= 0 ? bsp_entry_grid_cells_for(w->num_nodes) : 0;
     cells = cells < BSP_WORLD_GRID_CELLS ? cells : BSP_WORLD_GRID_CELLS;
-    w->num_records = w->num_nodes + 3 + (cells * sizeof(int32_t) + sizeof *w->nodes - 1) / sizeof *w->nodes;
+    w->num_records = w->num_nodes + 2 + (cells * sizeof(int32_t) + sizeof *w->nodes - 1) / sizeof *w->nodes;
     w->nodes_block = bsp_mem_array(w->num_records, sizeof *w->nodes);
-    w->leaves = bsp_mem_calloc(w->num_slots, sizeof *w->leaves);
-    w->touched = bsp_mem_array(w->num_leaves, sizeof *w->touched);
+    w->cells = bsp_mem_calloc(w->num_slots, sizeof *w->cells);
+    w->touched = bsp_mem_array(w->num_slots, sizeof *w->touched);
     w->placements = bsp_mem_calloc(m->num_submodels, sizeof *w->placements);
     w->placed = bsp_mem_array(m->num_submodels, sizeof *w->placed);
-    if (!w->nodes_block || !w->leaves || !w->touched || !w->placements || !w->placed) {
+    if (!w->nodes_block || !w->cells || !w->touched || !w->placements || !w->placed) {
         bsp_world_free(w);
         bsp_fail(err, BSP_ERR_NOMEM, 0, "bsp_world_create: out of memory");
         return NULL;
@@ -246,16 +344,19 @@ bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *er
             w->nodes[i].parent = -1;
         }
         bsp_world_walk_hull(m, h, "world hull", &shape, w->nodes, NULL);
-        /* the parking record: distance FLT_MAX from every finite point,
-         * which no sphere's reach crosses; its front child is itself */
-        bsp_wnode *park = &w->nodes[w->num_nodes];
-        memset(park, 0, sizeof *park);
-        park->dist = -FLT_MAX;
-        park->child[0] = park->child[1] = (int32_t)w->num_nodes;
-        park->parent = -1;
+        if (bsp_world_cut(w) != 0) {
+            bsp_world_free(w);
+            bsp_fail(err, BSP_ERR_NOMEM, 0, "bsp_world_create: out of memory");
+            return NULL;
+        }
         bsp_world_grid_build(w, cells);
     }
     return w;
+}
+
+bsp_world *bsp_world_create(const bsp_model *m, const bsp_hull *h, bsp_error *err)
+{
+    return bsp_world_create_cells(m, h, BSP_WORLD_CELL_SIZE, err);
 }
 
 void bsp_world_free(bsp_world *w)
@@ -263,7 +364,7 @@ void bsp_world_free(bsp_world *w)
     if (!w)
         return;
     bsp_mem_free(w->nodes_block);
-    bsp_mem_free(w->leaves);
+    bsp_mem_free(w->cells);
     bsp_mem_free(w->touched);
     bsp_mem_free(w->placements);
     bsp_mem_free(w->placed);
@@ -287,7 +388,7 @@ void bsp_world_begin_frame(bsp_world *w)
         /* The stamp wrapped: a list stamped 2^32 frames ago would read as
          * current. Once in 2^32 frames the stamps are cleared for real. */
         for (size_t i = 0; i < w->num_slots; i++)
-            w->leaves[i].stamp = 0;
+            w->cells[i].stamp = 0;
         for (uint32_t s = 0; s < w->model->num_submodels; s++)
             w->placements[s].stamp = 0;
         for (size_t i = 0; i < w->cap_ids; i++)
@@ -338,15 +439,15 @@ static int bsp_world_pool_reserve(bsp_world *w, size_t need)
     return 0;
 }
 
-/* Appends an object's entry to the leaf's block. */
-static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, const bsp_wsphere *s)
+/* Appends an object's entry to the cell's block. */
+static int bsp_world_cell_append(bsp_world *w, uint32_t slot, const bsp_wsphere *s)
 {
-    bsp_wleaf *l = &w->leaves[slot];
+    bsp_wcell *l = &w->cells[slot];
     if (l->stamp != w->frame) {
-        /* Objects move little between frames: a leaf also reached last
+        /* Objects move little between frames: a cell also reached last
          * frame starts with room for as many as it held then, so that its
          * block seldom has to move. Room first, so that a failure leaves
-         * the leaf untouched. */
+         * the cell untouched. */
         uint32_t cap = 4;
         if (l->stamp == w->frame - 1)
             while (cap < l->count)
@@ -380,167 +481,39 @@ static int bsp_world_leaf_append(bsp_world *w, uint32_t slot, const bsp_wsphere 
     return 0;
 }
 
-/* One object after its center's walk: the home leaf and, in path order,
- * the child slots on the far side of planes its sphere crosses (one entry
- * more than a path can cross: every step writes one past the last). */
-typedef struct bsp_world_path {
-    uint32_t home;
-    uint32_t num_cross;
-    uint32_t cross[BSP_MAX_DEPTH + 1];
-} bsp_world_path;
-
-/* The center's walk from local node `start` to its leaf, alone: one plane
- * test per node; a crossed plane's far side is written at every step and
- * kept when the sphere reaches it too (it always reaches the center's
- * side). */
-static void bsp_world_descend(const bsp_world *w, uint32_t start, const float c[3], float reach,
-                              bsp_world_path *path)
+/* The cells a sphere reaches below local node `start`, which lies above
+ * the cut, walked on a stack (back side first: the front child is walked
+ * first), and in *home the cell its center's walk reaches. */
+static int bsp_world_collect(bsp_world *w, uint32_t start, const float c[3], float reach, uint32_t *home)
 {
     const bsp_wnode *nodes = w->nodes;
-    uint32_t cur = start, nc = 0;
+    uint32_t n = start;
     for (;;) {
-        const bsp_wnode *node = &nodes[cur];
-        float d = bsp_wnode_dist(node, c);
-        uint32_t side = d < 0.0f;
-        path->cross[nc] = cur * 2 + (1 - side);
-        nc += (uint32_t)bsp_world_reaches_back(d, reach) & (uint32_t)bsp_world_reaches_front(d, reach);
-        int32_t next = node->child[side];
-        if (next < 0) {
-            path->home = cur * 2 + side;
+        const bsp_wnode *node = &nodes[n];
+        uint32_t side = bsp_wnode_dist(node, c) < 0.0f;
+        int32_t child = node->child[side];
+        if (child < 0 || nodes[child].cell >= 0) {
+            *home = n * 2 + side;
             break;
         }
-        cur = (uint32_t)next;
+        n = (uint32_t)child;
     }
-    path->num_cross = nc;
-}
-
-/* A group of insertions walks its centers down the tree in
- * BSP_WORLD_LANES lanes at once, as the walk above: each walk is a chain
- * of dependent loads, and independent chains keep the core busy while
- * each waits for its node. A lane that reaches its leaf takes the group's
- * next object, so that no lane idles until the group runs out (lanes that
- * step in lockstep until all are done spend most steps waiting, and
- * mispredict on which is done); a lane left without an object parks on the
- * parking record (after the hull's nodes: every point lies far in front
- * of its plane, its front child is itself). Each object keeps its first
- * BSP_WORLD_SHORT_CROSS crossings; one that crosses more planes is walked
- * again on its own. */
-#define BSP_WORLD_LANES 4
-#define BSP_WORLD_GROUP 16
-#define BSP_WORLD_SHORT_CROSS 15
-
-typedef struct bsp_world_short_path {
-    uint32_t home;
-    uint32_t num_cross; /* > BSP_WORLD_SHORT_CROSS: walk again */
-    uint32_t cross[BSP_WORLD_SHORT_CROSS + 1];
-} bsp_world_short_path;
-
-typedef struct bsp_world_lanes {
-    uint32_t cur[BSP_WORLD_LANES];
-    bsp_world_short_path *out[BSP_WORLD_LANES];
-    const float *c[BSP_WORLD_LANES];
-    float reach[BSP_WORLD_LANES];
-    const float *centers;
-    const uint32_t *start;
-    const float *reaches;
-    bsp_world_short_path *paths, spare; /* parked lanes write to spare */
-    size_t g, next;
-    uint32_t park;
-} bsp_world_lanes;
-
-/* Gives lane l the group's next object (1), or parks it (0). */
-static inline int bsp_world_lane_take(bsp_world_lanes *k, size_t l)
-{
-    if (k->next >= k->g) {
-        k->cur[l] = k->park;
-        k->out[l] = &k->spare;
-        k->c[l] = k->centers;
-        k->reach[l] = 0.0f;
-        return 0;
-    }
-    size_t i = k->next++;
-    k->cur[l] = k->start[i];
-    k->out[l] = &k->paths[i];
-    k->out[l]->num_cross = 0;
-    k->c[l] = &k->centers[3 * i];
-    k->reach[l] = k->reaches[i];
-    return 1;
-}
-
-static void bsp_world_descend_group(const bsp_world *w, const float *centers, const uint32_t *start,
-                                    const float *reach, size_t g, bsp_world_short_path *paths)
-{
-    const bsp_wnode *nodes = w->nodes;
-    bsp_world_lanes k;
-    k.centers = centers;
-    k.start = start;
-    k.reaches = reach;
-    k.paths = paths;
-    k.spare.num_cross = 0;
-    k.g = g;
-    k.next = 0;
-    k.park = (uint32_t)w->num_nodes;
-    size_t active = 0;
-    for (size_t l = 0; l < BSP_WORLD_LANES; l++)
-        active += (size_t)bsp_world_lane_take(&k, l);
-    while (active > 0) {
-        for (size_t l = 0; l < BSP_WORLD_LANES; l++) {
-            const bsp_wnode *node = &nodes[k.cur[l]];
-            float d = bsp_wnode_dist(node, k.c[l]);
-            uint32_t side = d < 0.0f;
-            bsp_world_short_path *p = k.out[l];
-            uint32_t nc = p->num_cross;
-            p->cross[nc < BSP_WORLD_SHORT_CROSS ? nc : BSP_WORLD_SHORT_CROSS] = k.cur[l] * 2 + (1 - side);
-            p->num_cross = nc + ((uint32_t)bsp_world_reaches_back(d, k.reach[l]) &
-                                 (uint32_t)bsp_world_reaches_front(d, k.reach[l]));
-            int32_t child = node->child[side];
-            if (child >= 0) { /* a parked lane's too: the parking record */
-                k.cur[l] = (uint32_t)child;
-                continue;
-            }
-            p->home = k.cur[l] * 2 + side;
-            if (!bsp_world_lane_take(&k, l))
-                active--;
-        }
-    }
-}
-
-/* Adds the object's leaf references: its home leaf, and for each crossed
- * plane every leaf the sphere reaches beyond it, walked on a stack. */
-static int bsp_world_collect(bsp_world *w, uint32_t home, const uint32_t *cross, uint32_t num_cross,
-                             const float c[3], float reach)
-{
-    if (bsp_world_add_ref(w, home) != 0)
-        return -1;
-    const bsp_wnode *nodes = w->nodes;
     uint32_t stack[BSP_MAX_DEPTH + 1];
-    for (uint32_t i = 0; i < num_cross; i++) {
-        uint32_t slot = cross[i];
-        int32_t child = nodes[slot >> 1].child[slot & 1];
-        if (child < 0) {
-            if (bsp_world_add_ref(w, slot) != 0)
+    size_t sp = 0;
+    stack[sp++] = start;
+    while (sp > 0) {
+        n = stack[--sp];
+        const bsp_wnode *node = &nodes[n];
+        float d = bsp_wnode_dist(node, c);
+        int reach_side[2] = {bsp_world_reaches_front(d, reach), bsp_world_reaches_back(d, reach)};
+        for (int side = 1; side >= 0; side--) {
+            if (!reach_side[side])
+                continue;
+            int32_t child = node->child[side];
+            if (child >= 0 && nodes[child].cell < 0)
+                stack[sp++] = (uint32_t)child;
+            else if (bsp_world_add_ref(w, n * 2 + (uint32_t)side) != 0)
                 return -1;
-            continue;
-        }
-        size_t sp = 0;
-        stack[sp++] = (uint32_t)child;
-        while (sp > 0) {
-            uint32_t n = stack[--sp];
-            const bsp_wnode *node = &nodes[n];
-            float d = bsp_wnode_dist(node, c);
-            /* back side first: the front child is walked first */
-            if (bsp_world_reaches_back(d, reach)) {
-                if (node->child[1] >= 0)
-                    stack[sp++] = (uint32_t)node->child[1];
-                else if (bsp_world_add_ref(w, n * 2 + 1) != 0)
-                    return -1;
-            }
-            if (bsp_world_reaches_front(d, reach)) {
-                if (node->child[0] >= 0)
-                    stack[sp++] = (uint32_t)node->child[0];
-                else if (bsp_world_add_ref(w, n * 2) != 0)
-                    return -1;
-            }
         }
     }
     return 0;
@@ -596,7 +569,7 @@ static int bsp_world_id_reserve(bsp_world *w)
     return 0;
 }
 
-/* Links the object's references into their leaves and records it; on
+/* Links the object's references into their cells and records it; on
  * failure undoes the links made, leaving the world as it was. */
 static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float radius,
                             const float half[3], float round, uint32_t home, size_t first)
@@ -608,13 +581,13 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
     bsp_wsphere sph = {{c[0], c[1], c[2]}, radius, (uint32_t)w->num_objects,
                        low | (box ? BSP_WORLD_LOW_BOX : 0u)};
     for (size_t i = first; i < w->num_refs; i++) {
-        if (bsp_world_leaf_append(w, w->refs[i], &sph) == 0)
+        if (bsp_world_cell_append(w, w->refs[i], &sph) == 0)
             continue;
-        /* this object is the last entry of every leaf it reached so far;
-         * a leaf left empty was first reached by it and reads as
+        /* this object is the last entry of every cell it reached so far;
+         * a cell left empty was first reached by it and reads as
          * untouched again */
         for (size_t j = first; j < i; j++) {
-            bsp_wleaf *l = &w->leaves[w->refs[j]];
+            bsp_wcell *l = &w->cells[w->refs[j]];
             if (--l->count == 0) {
                 l->stamp = 0;
                 w->num_touched--;
@@ -622,7 +595,7 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
         }
         return -1;
     }
-    /* the leaves are linked in walk order (which decides the order of
+    /* the cells are linked in walk order (which decides the order of
      * first reach); the list is kept ascending, for the pair loop's merge */
     uint32_t *r = &w->refs[first];
     size_t nr = w->num_refs - first;
@@ -642,16 +615,9 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
     o->first_ref = (uint32_t)first;
     o->num_refs = (uint32_t)nr;
     o->low_ref = low;
-    o->pad = 0;
+    o->pad[0] = o->pad[1] = 0;
     o->home = home;
-    o->contents = bsp_world_slot_contents(w, home);
-    o->flags = 0;
-    if (o->contents == BSP_CONTENTS_SOLID)
-        o->flags |= BSP_WORLD_OBJECT_IN_SOLID;
-    if (nr > 1)
-        o->flags |= BSP_WORLD_OBJECT_STRADDLES;
-    if (box)
-        o->flags |= BSP_WORLD_OBJECT_BOX;
+    o->flags = box ? BSP_WORLD_OBJECT_BOX : 0u;
     bsp_world_id_put(w->ids, w->cap_ids, w->frame, id);
     return 0;
 }
@@ -677,21 +643,37 @@ static float bsp_world_bound(const float *half, float radius)
     return nextafterf((float)sqrt(h2), INFINITY) + radius;
 }
 
+/* The cells of object i among the group's, into refs, and its home cell:
+ * one cell found in the insertion grid when the grid cell's node lies in
+ * a cell, else the walk from that node (or from the root) to the cut. */
+static int bsp_world_place(bsp_world *w, const float c[3], float reach, int32_t grid_cell, uint32_t *home)
+{
+    if (w->root < 0) {
+        *home = 0;
+        return bsp_world_add_ref(w, 0);
+    }
+    uint32_t start = grid_cell >= 0 ? (uint32_t)w->grid.entry[grid_cell] : 0;
+    int32_t cell = w->nodes[start].cell;
+    if (cell >= 0) {
+        *home = (uint32_t)cell;
+        return bsp_world_add_ref(w, (uint32_t)cell);
+    }
+    return bsp_world_collect(w, start, c, reach, home);
+}
+
 /* n objects: object i is (ids[i], centers[3i..], halves[3i..] or a sphere
- * when halves is NULL, radii[i]), in groups: the group's centers walked
- * from their grid cells' nodes (or the root) together, then one object
- * after the other, in order, its sphere walked into the subtrees beyond
- * the planes it crosses and linked into its leaves. While one object is
- * linked, the id set's slot and the home leaf's record of the one after
- * next are fetched: they are the loads that miss. */
+ * when halves is NULL, radii[i]), one after the other, in order. A group's
+ * grid cells are found first and the loads that miss (the grid cell's
+ * node, the id set's slot) are asked for a few objects ahead. */
+#define BSP_WORLD_GROUP 16
+#define BSP_WORLD_AHEAD 4
+
 static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const float *centers,
                                    const float *halves, const float *radii, size_t n,
                                    size_t *inserted)
 {
     static const float no_half[3] = {0, 0, 0};
-    bsp_world_short_path paths[BSP_WORLD_GROUP];
-    bsp_world_path full;
-    uint32_t start[BSP_WORLD_GROUP];
+    int32_t grid_cell[BSP_WORLD_GROUP];
     float bound[BSP_WORLD_GROUP], reach[BSP_WORLD_GROUP];
     size_t done = 0;
     int status = BSP_OK;
@@ -707,22 +689,19 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
             }
             bound[j] = bsp_world_bound(halves ? &halves[3 * i] : NULL, radii[i]);
             reach[j] = bound[j] + BSP_WORLD_MARGIN;
-            /* the grid's cell, or the root (local node 0) */
-            int32_t cell = reach[j] < w->grid_reach ? bsp_entry_grid_cell(&w->grid, &centers[3 * i]) : -1;
-            start[j] = cell >= 0 ? (uint32_t)w->grid.entry[cell] : 0;
-        }
-        if (w->root >= 0) {
-            bsp_world_descend_group(w, &centers[3 * done], start, reach, g, paths);
-        } else {
-            for (size_t j = 0; j < g; j++)
-                paths[j].home = paths[j].num_cross = 0;
+            grid_cell[j] = w->root >= 0 && reach[j] < w->grid_reach
+                               ? bsp_entry_grid_cell(&w->grid, &centers[3 * i]) : -1;
+            if (j < BSP_WORLD_AHEAD && grid_cell[j] >= 0)
+                BSP_PREFETCH(&w->grid.entry[grid_cell[j]]);
         }
         size_t j = 0;
         for (; j < g; j++) {
             size_t i = done + j;
-            if (j + 2 < g && w->cap_ids > 0) {
-                BSP_PREFETCH(&w->ids[bsp_world_id_slot(ids[i + 2], w->cap_ids)]);
-                BSP_PREFETCH(&w->leaves[paths[j + 2].home]);
+            if (j + BSP_WORLD_AHEAD < g) {
+                if (grid_cell[j + BSP_WORLD_AHEAD] >= 0)
+                    BSP_PREFETCH(&w->grid.entry[grid_cell[j + BSP_WORLD_AHEAD]]);
+                if (w->cap_ids > 0)
+                    BSP_PREFETCH(&w->ids[bsp_world_id_slot(ids[i + BSP_WORLD_AHEAD], w->cap_ids)]);
             }
             if (bsp_world_id_taken(w, ids[i])) {
                 status = BSP_ERR_DUPLICATE;
@@ -738,15 +717,10 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
             }
             const float *c = &centers[3 * i];
             const float *half = halves ? &halves[3 * i] : no_half;
-            const bsp_world_short_path *p = &paths[j];
-            const uint32_t *cross = p->cross;
-            if (p->num_cross > BSP_WORLD_SHORT_CROSS) {
-                bsp_world_descend(w, start[j], c, reach[j], &full);
-                cross = full.cross;
-            }
             size_t first = w->num_refs;
-            if (bsp_world_collect(w, p->home, cross, p->num_cross, c, reach[j]) != 0 ||
-                bsp_world_commit(w, ids[i], c, bound[j], half, radii[i], p->home, first) != 0) {
+            uint32_t home = 0;
+            if (bsp_world_place(w, c, reach[j], grid_cell[j], &home) != 0 ||
+                bsp_world_commit(w, ids[i], c, bound[j], half, radii[i], home, first) != 0) {
                 w->num_refs = first;
                 status = BSP_ERR_NOMEM;
                 break;
@@ -800,6 +774,45 @@ int bsp_world_insert_box(bsp_world *w, uint32_t id, const float mins[3], const f
 
 /* ---- looking objects up -------------------------------------------------- */
 
+uint32_t bsp_world_home_leaf(const bsp_world *w, uint32_t cell, const float p[3])
+{
+    int32_t n = bsp_world_cell_node(w, cell);
+    if (n < 0)
+        return cell;
+    for (;;) {
+        const bsp_wnode *node = &w->nodes[n];
+        uint32_t side = bsp_wnode_dist(node, p) < 0.0f;
+        if (node->child[side] < 0)
+            return (uint32_t)n * 2 + side;
+        n = node->child[side];
+    }
+}
+
+/* Leaves of the whole tree that the sphere (c, reach) reaches: the leaves
+ * the insertion walk would reach if it went down to the leaves. */
+static uint32_t bsp_world_count_leaves(const bsp_world *w, const float c[3], float reach)
+{
+    if (w->root < 0)
+        return 1;
+    uint32_t stack[BSP_MAX_DEPTH + 1], count = 0;
+    size_t sp = 0;
+    stack[sp++] = 0;
+    while (sp > 0) {
+        const bsp_wnode *node = &w->nodes[stack[--sp]];
+        float d = bsp_wnode_dist(node, c);
+        int reach_side[2] = {bsp_world_reaches_front(d, reach), bsp_world_reaches_back(d, reach)};
+        for (int side = 0; side < 2; side++) {
+            if (!reach_side[side])
+                continue;
+            if (node->child[side] < 0)
+                count++;
+            else
+                stack[sp++] = (uint32_t)node->child[side];
+        }
+    }
+    return count;
+}
+
 bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index)
 {
     bsp_world_object r;
@@ -818,10 +831,15 @@ bsp_world_object bsp_world_get_object(const bsp_world *w, size_t index)
     memcpy(r.center, o->center, sizeof r.center);
     r.radius = o->round;
     memcpy(r.half_extents, o->half, sizeof r.half_extents);
-    r.leaf = bsp_world_leaf_id(w, o->home);
-    r.contents = o->contents;
+    uint32_t home = bsp_world_home_leaf(w, o->home, o->center);
+    r.leaf = bsp_world_leaf_id(w, home);
+    r.contents = bsp_world_slot_contents(w, home);
+    r.num_leaves = bsp_world_count_leaves(w, o->center, o->radius + BSP_WORLD_MARGIN);
     r.flags = o->flags;
-    r.num_leaves = o->num_refs;
+    if (r.contents == BSP_CONTENTS_SOLID)
+        r.flags |= BSP_WORLD_OBJECT_IN_SOLID;
+    if (r.num_leaves > 1)
+        r.flags |= BSP_WORLD_OBJECT_STRADDLES;
     return r;
 }
 
@@ -834,11 +852,12 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
     info.frame = w->frame - 1;
     info.num_objects = w->num_objects;
     info.num_references = w->num_refs;
-    info.num_leaves_used = w->num_touched;
+    info.num_cells_used = w->num_touched;
+    info.num_cells = w->num_cells;
     info.num_leaves = w->num_leaves;
     info.num_submodels_placed = w->num_placed;
     info.bytes = sizeof *w + w->num_records * sizeof *w->nodes +
-                 w->num_slots * sizeof *w->leaves + w->num_leaves * sizeof *w->touched +
+                 w->num_slots * (sizeof *w->cells + sizeof *w->touched) +
                  w->model->num_submodels * (sizeof *w->placements + sizeof *w->placed) +
                  w->cap_objects * sizeof *w->objects + w->cap_refs * sizeof *w->refs +
                  w->pool_cap * sizeof *w->pool_spheres +
@@ -848,11 +867,11 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
 
 /* ---- pairs ---------------------------------------------------------------------- */
 
-/* A pair that shares several leaves is reported in the one with the
+/* A pair that shares several cells is reported in the one with the
  * smallest slot: is the smallest slot both reach below `slot`? A merge of
  * the two ascending reference lists, integer work only, so the choice
  * cannot disagree with the insertion walk. */
-static int bsp_world_share_lower_leaf(const bsp_world *w, const bsp_wobject *a, const bsp_wobject *b,
+static int bsp_world_share_lower_cell(const bsp_world *w, const bsp_wobject *a, const bsp_wobject *b,
                                       uint32_t slot)
 {
     const uint32_t *ra = &w->refs[a->first_ref], *ea = ra + a->num_refs;
@@ -868,20 +887,32 @@ static int bsp_world_share_lower_leaf(const bsp_world *w, const bsp_wobject *a, 
     return 0;
 }
 
-/* A leaf with more objects than this is swept along the axis its centers
- * spread most (sort and sweep, Baraff's "sweep and prune" on one axis):
- * its entries sorted by the low end of their sphere's interval on that
- * axis, each is tested against the following ones whose interval starts
- * before its own ends, after a test on the two other axes. Up to that
- * many, every pair, which measured faster. Above BSP_WORLD_SWEEP_MAX
- * entries (the stack room) also every pair; open rooms of real levels are
- * single leaves holding hundreds. */
-#define BSP_WORLD_SWEEP_MIN 24
-#define BSP_WORLD_SWEEP_MAX 4096
-/* Slack of the sweep's interval tests over the exact overlap test: the
- * intervals' ends and the distance are rounded differently (up to a few
- * ulps of 65536, 1/128 each) */
-#define BSP_WORLD_SWEEP_SLACK (4.0f * BSP_WORLD_MARGIN)
+/* How a cell's pairs are found, by the number n of objects it holds:
+ * - n <= BSP_WORLD_ALL_PAIRS: every pair, in block order;
+ * - up to BSP_WORLD_SWEEP_MAX: sort and sweep along the axis the centers
+ *   spread most (Baraff's sweep and prune on one axis);
+ * - more: a grid of cubes over the centers' spread, as wide as the
+ *   largest pair distance in the cell (twice its largest radius), so that
+ *   every overlapping pair lies in one cube or in two neighbouring ones:
+ *   each cube against itself and its 13 neighbours after it, the uniform
+ *   grid broadphase, in the cell alone and on the caller's stack (with
+ *   more cubes than twice the objects, or than BSP_WORLD_BIN_CUBES, the
+ *   cubes are made wider: empty cubes cost too);
+ * - more than BSP_WORLD_BIN_MAX (the stack room): the cell is cut into
+ *   slabs one cube wide along the axis of widest spread, and runs of
+ *   slabs holding up to half of BSP_WORLD_BIN_MAX go through the cubes
+ *   with the next slab as a halo (its pairs with the run; its own pairs
+ *   are the next run's).
+ * The sizes measured fastest on E1M1, a generated level and a terrain. */
+#define BSP_WORLD_ALL_PAIRS 24
+#define BSP_WORLD_SWEEP_MAX 128
+#define BSP_WORLD_BIN_MAX 2048
+#define BSP_WORLD_BIN_CUBES 4096
+#define BSP_WORLD_SLABS 1024
+/* Slack of the sweep's interval ends and of the cubes' width over the
+ * exact overlap test: the ends, offsets and distances are rounded
+ * differently (up to a few ulps of 65536, 1/128 each) */
+#define BSP_WORLD_BIN_SLACK (4.0f * BSP_WORLD_MARGIN)
 
 typedef struct bsp_world_pair_sink {
     const bsp_world *w;
@@ -891,8 +922,8 @@ typedef struct bsp_world_pair_sink {
 } bsp_world_pair_sink;
 
 /* Entries ei and ej overlap as spheres: report them unless they are boxes that do not overlap or they
- * meet again in a lower leaf, the earlier inserted object first. The
- * object records are read only when a box or a lower leaf has to be
+ * meet again in a lower cell, the earlier inserted object first. The
+ * object records are read only when a box or a lower cell has to be
  * ruled out, and for a reported pair's ids. */
 static inline void bsp_world_pair_found(bsp_world_pair_sink *k, const bsp_wsphere *ei,
                                         const bsp_wsphere *ej)
@@ -904,15 +935,214 @@ static inline void bsp_world_pair_found(bsp_world_pair_sink *k, const bsp_wspher
     if (((li | lj) & BSP_WORLD_LOW_BOX) &&
         !bsp_world_shapes_overlap(a->center, a->half, a->round, b->center, b->half, b->round))
         return;
-    /* a leaf below this one that both reach is below the lowest of each */
+    /* a cell below this one that both reach is below the lowest of each */
     if ((li & ~BSP_WORLD_LOW_BOX) < k->slot && (lj & ~BSP_WORLD_LOW_BOX) < k->slot &&
-        bsp_world_share_lower_leaf(w, a, b, k->slot))
+        bsp_world_share_lower_cell(w, a, b, k->slot))
         return;
     if (k->total < k->cap) {
         k->out[k->total].a = a->id;
         k->out[k->total].b = b->id;
     }
     k->total++;
+}
+
+/* The entries of a cell the cubes work on: sph[idx[0 .. n)], those from
+ * halo on only paired with those before it. */
+typedef struct bsp_world_bin_set {
+    const bsp_wsphere *sph;
+    const uint32_t *idx;
+    uint32_t n, halo;
+} bsp_world_bin_set;
+
+/* The set's entries in cube order: the centers and radii in arrays of
+ * their own, so that a cube's candidates are contiguous floats. */
+typedef struct bsp_world_bin_sorted {
+    float x[BSP_WORLD_BIN_MAX], y[BSP_WORLD_BIN_MAX], z[BSP_WORLD_BIN_MAX], r[BSP_WORLD_BIN_MAX];
+    uint16_t order[BSP_WORLD_BIN_MAX]; /* place in the set */
+} bsp_world_bin_sorted;
+
+/* Every pair among the entries at sorted places pa .. pa_end (one cube)
+ * and pb .. pb_end (cubes after it); with same, each pair of the first
+ * range once. */
+static inline void bsp_world_bin_pairs(bsp_world_pair_sink *sink, const bsp_world_bin_set *set,
+                                       const bsp_world_bin_sorted *e, uint32_t pa, uint32_t pa_end, uint32_t pb,
+                                       uint32_t pb_end, int same)
+{
+    for (uint32_t p = pa; p < pa_end; p++) {
+        float xi = e->x[p], yi = e->y[p], zi = e->z[p], ri = e->r[p];
+        for (uint32_t q = same ? p + 1 : pb; q < pb_end; q++) {
+            float dx = xi - e->x[q], dy = yi - e->y[q], dz = zi - e->z[q], rr = ri + e->r[q];
+            if (dx * dx + dy * dy + dz * dz > rr * rr)
+                continue;
+            uint32_t i = e->order[p], j = e->order[q];
+            if (i >= set->halo && j >= set->halo)
+                continue;
+            bsp_world_pair_found(sink, &set->sph[set->idx[i]], &set->sph[set->idx[j]]);
+        }
+    }
+}
+
+/* Bounds of the centers and the largest radius of sph[idx[0 .. n)]. */
+static float bsp_world_spread(const bsp_wsphere *sph, const uint32_t *idx, uint32_t n, float lo[3],
+                              float hi[3])
+{
+    const bsp_wsphere *s0 = &sph[idx ? idx[0] : 0];
+    float rmax = s0->radius;
+    memcpy(lo, s0->center, 3 * sizeof *lo);
+    memcpy(hi, s0->center, 3 * sizeof *hi);
+    for (uint32_t i = 1; i < n; i++) {
+        const bsp_wsphere *e = &sph[idx ? idx[i] : i];
+        for (int a = 0; a < 3; a++) {
+            lo[a] = e->center[a] < lo[a] ? e->center[a] : lo[a];
+            hi[a] = e->center[a] > hi[a] ? e->center[a] : hi[a];
+        }
+        rmax = e->radius > rmax ? e->radius : rmax;
+    }
+    return rmax;
+}
+
+/* The width that holds every overlapping pair of spheres of radius up to
+ * rmax in one cube or two neighbours. */
+static double bsp_world_bin_width(float rmax)
+{
+    return 2.0 * rmax * (1.0 + 1e-3) + BSP_WORLD_BIN_SLACK;
+}
+
+/* The cubes over a set (see BSP_WORLD_ALL_PAIRS): a counting sort of the
+ * entries by cube (x fastest, then y, then z; set order within a cube),
+ * then in that order each occupied cube against itself, its east
+ * neighbour, the three to its north (west to east) and the nine above it
+ * (south-west to north-east, rows of three). */
+static void bsp_world_cell_bins(bsp_world_pair_sink *sink, const bsp_world_bin_set *set)
+{
+    uint16_t bin[BSP_WORLD_BIN_MAX], start[BSP_WORLD_BIN_CUBES + 1];
+    bsp_world_bin_sorted e;
+    uint32_t n = set->n;
+    float lo[3], hi[3];
+    double width = bsp_world_bin_width(bsp_world_spread(set->sph, set->idx, n, lo, hi));
+    uint32_t dim[3], most = 2 * n < BSP_WORLD_BIN_CUBES ? 2 * n : BSP_WORLD_BIN_CUBES;
+    for (;;) {
+        double f[3], cubes = 1.0;
+        for (int a = 0; a < 3; a++) {
+            f[a] = ((double)hi[a] - lo[a]) / width + 1.0;
+            cubes *= (double)(uint32_t)f[a];
+        }
+        if (cubes <= most) {
+            for (int a = 0; a < 3; a++)
+                dim[a] = (uint32_t)f[a];
+            break;
+        }
+        width *= 1.25;
+    }
+    float scale = (float)(1.0 / width);
+    uint32_t nx = dim[0], nxy = dim[0] * dim[1], nb = nxy * dim[2];
+    memset(start, 0, (nb + 1) * sizeof *start);
+    for (uint32_t i = 0; i < n; i++) {
+        const float *c = set->sph[set->idx[i]].center;
+        uint32_t k = 0, stride = 1;
+        for (int a = 0; a < 3; a++) {
+            uint32_t q = (uint32_t)((c[a] - lo[a]) * scale);
+            k += (q < dim[a] ? q : dim[a] - 1) * stride;
+            stride *= dim[a];
+        }
+        bin[i] = (uint16_t)k;
+        start[k + 1]++;
+    }
+    for (uint32_t k = 0; k < nb; k++)
+        start[k + 1] = (uint16_t)(start[k + 1] + start[k]);
+    for (uint32_t i = 0; i < n; i++) {
+        uint32_t p = start[bin[i]]++;
+        const bsp_wsphere *s = &set->sph[set->idx[i]];
+        e.order[p] = (uint16_t)i;
+        e.x[p] = s->center[0];
+        e.y[p] = s->center[1];
+        e.z[p] = s->center[2];
+        e.r[p] = s->radius;
+    }
+    /* each start moved to the next cube's: move them back */
+    for (uint32_t k = nb; k > 0; k--)
+        start[k] = start[k - 1];
+    start[0] = 0;
+    for (uint32_t a0 = 0; a0 < n;) {
+        uint32_t k = bin[e.order[a0]], a1 = start[k + 1];
+        uint32_t x = k % nx, y = k / nx % dim[1], z = k / nxy;
+        bsp_world_bin_pairs(sink, set, &e, a0, a1, 0, a1, 1);
+        uint32_t x0 = x > 0 ? x - 1 : x, x1 = x + 1 < dim[0] ? x + 1 : x;
+        if (x1 > x)
+            bsp_world_bin_pairs(sink, set, &e, a0, a1, a1, start[k + 2], 0);
+        if (y + 1 < dim[1]) {
+            uint32_t row = (y + 1) * nx + z * nxy;
+            bsp_world_bin_pairs(sink, set, &e, a0, a1, start[row + x0], start[row + x1 + 1], 0);
+        }
+        if (z + 1 < dim[2])
+            for (uint32_t yy = y > 0 ? y - 1 : y; yy <= y + 1 && yy < dim[1]; yy++) {
+                uint32_t row = yy * nx + (z + 1) * nxy;
+                bsp_world_bin_pairs(sink, set, &e, a0, a1, start[row + x0], start[row + x1 + 1], 0);
+            }
+        a0 = a1;
+    }
+}
+
+/* Slab of an entry along the axis (see BSP_WORLD_ALL_PAIRS). */
+static inline uint32_t bsp_world_slab(const bsp_wsphere *e, int axis, float lo, float scale, uint32_t slabs)
+{
+    uint32_t q = (uint32_t)((e->center[axis] - lo) * scale);
+    return q < slabs ? q : slabs - 1;
+}
+
+/* A cell too crowded for one set of cubes: runs of slabs, each with the
+ * slab after it as its halo. A run of one slab that does not fit with its
+ * halo (objects piled on a few units) is paired in full. */
+static void bsp_world_cell_slabs(bsp_world_pair_sink *sink, const bsp_wsphere *sph, uint32_t n)
+{
+    uint32_t count[BSP_WORLD_SLABS + 1], idx[BSP_WORLD_BIN_MAX];
+    float lo[3], hi[3];
+    double width = bsp_world_bin_width(bsp_world_spread(sph, NULL, n, lo, hi));
+    int axis = 0;
+    for (int a = 1; a < 3; a++)
+        if (hi[a] - lo[a] > hi[axis] - lo[axis])
+            axis = a;
+    while (((double)hi[axis] - lo[axis]) / width + 1.0 > BSP_WORLD_SLABS)
+        width *= 2.0;
+    uint32_t slabs = (uint32_t)(((double)hi[axis] - lo[axis]) / width + 1.0);
+    float scale = (float)(1.0 / width);
+    memset(count, 0, (slabs + 1) * sizeof *count);
+    for (uint32_t i = 0; i < n; i++)
+        count[bsp_world_slab(&sph[i], axis, lo[axis], scale, slabs)]++;
+    for (uint32_t s0 = 0; s0 < slabs;) {
+        uint32_t s1 = s0, run = 0;
+        while (s1 < slabs && (s1 == s0 || run + count[s1] <= BSP_WORLD_BIN_MAX / 2))
+            run += count[s1++];
+        /* slabs s0 .. s1 - 1, halo s1 (count[slabs] is 0) */
+        if (run + count[s1] <= BSP_WORLD_BIN_MAX) {
+            bsp_world_bin_set set = {sph, idx, 0, run};
+            uint32_t m = 0, h = run;
+            for (uint32_t i = 0; i < n; i++) {
+                uint32_t s = bsp_world_slab(&sph[i], axis, lo[axis], scale, slabs);
+                if (s >= s0 && s < s1)
+                    idx[m++] = i;
+                else if (s == s1)
+                    idx[h++] = i;
+            }
+            set.n = h;
+            if (h > 0)
+                bsp_world_cell_bins(sink, &set);
+        } else {
+            for (uint32_t i = 0; i < n; i++) {
+                uint32_t si = bsp_world_slab(&sph[i], axis, lo[axis], scale, slabs);
+                if (si < s0 || si >= s1)
+                    continue;
+                for (uint32_t j = 0; j < n; j++) {
+                    uint32_t sj = bsp_world_slab(&sph[j], axis, lo[axis], scale, slabs);
+                    if (j == i || sj < s0 || sj > s1 || (sj < s1 && j < i))
+                        continue;
+                    if (bsp_world_spheres_overlap(sph[i].center, sph[i].radius, sph[j].center, sph[j].radius))
+                        bsp_world_pair_found(sink, &sph[i], &sph[j]);
+                }
+            }
+        }
+        s0 = s1;
+    }
 }
 
 /* Bucket of a sweep key among n: the key's place in [lo, lo + (n - 1) /
@@ -923,15 +1153,24 @@ static inline uint32_t bsp_world_bucket(float key, float lo, float scale, uint32
     return f <= 0.0f ? 0 : f < (float)(n - 1) ? (uint32_t)f : n - 1;
 }
 
-/* The sweep of a crowded leaf: a counting sort of the entries by the low
- * ends of their intervals into about one bucket per entry, which leaves
- * only the few entries sharing a bucket out of order, then an insertion
- * sort that puts those right (ties in block order), then the sweep. */
-static void bsp_world_leaf_sweep(bsp_world_pair_sink *sink, const bsp_wsphere *sph, uint32_t n, int axis,
-                                 float lo, float hi)
+/* The sweep of a cell of up to BSP_WORLD_SWEEP_MAX objects: a counting
+ * sort of the entries by the low ends of their intervals into about one
+ * bucket per entry, which leaves only the few entries sharing a bucket
+ * out of order, then an insertion sort that puts those right (ties in
+ * block order), then the sweep. */
+static void bsp_world_cell_sweep(bsp_world_pair_sink *sink, const bsp_wsphere *sph, uint32_t n)
 {
-    float key[BSP_WORLD_SWEEP_MAX];
-    uint16_t order[BSP_WORLD_SWEEP_MAX], start[BSP_WORLD_SWEEP_MAX + 1];
+    float key[BSP_WORLD_SWEEP_MAX], lo3[3], hi3[3];
+    uint8_t order[BSP_WORLD_SWEEP_MAX], start[BSP_WORLD_SWEEP_MAX + 1];
+    bsp_world_spread(sph, NULL, n, lo3, hi3);
+    int axis = 0;
+    for (int a = 1; a < 3; a++)
+        if (hi3[a] - lo3[a] > hi3[axis] - lo3[axis])
+            axis = a;
+    float lo = lo3[axis], hi = hi3[axis];
+    /* the keys (center - radius) lie a radius below the centers' range
+     * at most: the buckets need only be roughly right, the insertion sort
+     * puts the rest in order */
     float scale = hi > lo ? (float)(n - 1) / (hi - lo) : 0.0f;
     memset(start, 0, (n + 1) * sizeof *start);
     for (uint32_t i = 0; i < n; i++) {
@@ -939,11 +1178,11 @@ static void bsp_world_leaf_sweep(bsp_world_pair_sink *sink, const bsp_wsphere *s
         start[bsp_world_bucket(key[i], lo, scale, n) + 1]++;
     }
     for (uint32_t k = 0; k < n; k++)
-        start[k + 1] = (uint16_t)(start[k + 1] + start[k]);
+        start[k + 1] = (uint8_t)(start[k + 1] + start[k]);
     for (uint32_t i = 0; i < n; i++)
-        order[start[bsp_world_bucket(key[i], lo, scale, n)]++] = (uint16_t)i;
+        order[start[bsp_world_bucket(key[i], lo, scale, n)]++] = (uint8_t)i;
     for (uint32_t p = 1; p < n; p++) {
-        uint16_t v = order[p];
+        uint8_t v = order[p];
         uint32_t q = p;
         for (; q > 0 && (key[order[q - 1]] > key[v] || (key[order[q - 1]] == key[v] && order[q - 1] > v)); q--)
             order[q] = order[q - 1];
@@ -952,45 +1191,37 @@ static void bsp_world_leaf_sweep(bsp_world_pair_sink *sink, const bsp_wsphere *s
     for (uint32_t p = 0; p + 1 < n; p++) {
         uint32_t i = order[p];
         const bsp_wsphere si = sph[i];
-        float end = si.center[axis] + si.radius + BSP_WORLD_SWEEP_SLACK;
+        float end = si.center[axis] + si.radius + BSP_WORLD_BIN_SLACK;
         for (uint32_t q = p + 1; q < n && key[order[q]] <= end; q++) {
-            uint32_t j = order[q];
-            const bsp_wsphere *sj = &sph[j];
+            const bsp_wsphere *sj = &sph[order[q]];
             if (bsp_world_spheres_overlap(si.center, si.radius, sj->center, sj->radius))
                 bsp_world_pair_found(sink, &si, sj);
         }
     }
 }
 
-static void bsp_world_leaf_pairs(bsp_world_pair_sink *sink, const bsp_wleaf *l)
+static void bsp_world_cell_pairs(bsp_world_pair_sink *sink, const bsp_wcell *l)
 {
     const bsp_world *w = sink->w;
     const bsp_wsphere *sph = &w->pool_spheres[l->start];
     uint32_t n = l->count;
-    if (n > BSP_WORLD_SWEEP_MIN && n <= BSP_WORLD_SWEEP_MAX) {
-        float lo[3], hi[3];
-        memcpy(lo, sph[0].center, sizeof lo);
-        memcpy(hi, sph[0].center, sizeof hi);
-        for (uint32_t i = 1; i < n; i++)
-            for (int a = 0; a < 3; a++) {
-                lo[a] = sph[i].center[a] < lo[a] ? sph[i].center[a] : lo[a];
-                hi[a] = sph[i].center[a] > hi[a] ? sph[i].center[a] : hi[a];
-            }
-        int axis = 0;
-        for (int a = 1; a < 3; a++)
-            if (hi[a] - lo[a] > hi[axis] - lo[axis])
-                axis = a;
-        /* the keys (center - radius) lie a radius below the centers' range
-         * at most: the buckets need only be roughly right, the insertion
-         * sort puts the rest in order */
-        bsp_world_leaf_sweep(sink, sph, n, axis, lo[axis], hi[axis]);
-        return;
-    }
-    for (uint32_t i = 0; i + 1 < n; i++) {
-        const bsp_wsphere si = sph[i];
-        for (uint32_t j = i + 1; j < n; j++)
-            if (bsp_world_spheres_overlap(si.center, si.radius, sph[j].center, sph[j].radius))
-                bsp_world_pair_found(sink, &si, &sph[j]);
+    if (n > BSP_WORLD_BIN_MAX) {
+        bsp_world_cell_slabs(sink, sph, n);
+    } else if (n > BSP_WORLD_SWEEP_MAX) {
+        uint32_t idx[BSP_WORLD_BIN_MAX];
+        for (uint32_t i = 0; i < n; i++)
+            idx[i] = i;
+        bsp_world_bin_set set = {sph, idx, n, n};
+        bsp_world_cell_bins(sink, &set);
+    } else if (n > BSP_WORLD_ALL_PAIRS) {
+        bsp_world_cell_sweep(sink, sph, n);
+    } else {
+        for (uint32_t i = 0; i + 1 < n; i++) {
+            const bsp_wsphere si = sph[i];
+            for (uint32_t j = i + 1; j < n; j++)
+                if (bsp_world_spheres_overlap(si.center, si.radius, sph[j].center, sph[j].radius))
+                    bsp_world_pair_found(sink, &si, &sph[j]);
+        }
     }
 }
 
@@ -1004,7 +1235,7 @@ bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t 
     bsp_world_pair_sink sink = {w, out, cap, 0, 0};
     for (size_t t = 0; t < w->num_touched; t++) {
         sink.slot = w->touched[t];
-        bsp_world_leaf_pairs(&sink, &w->leaves[sink.slot]);
+        bsp_world_cell_pairs(&sink, &w->cells[sink.slot]);
     }
     r.total = sink.total;
     r.written = sink.total < cap ? sink.total : cap;
@@ -1013,9 +1244,9 @@ bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t 
 
 /* ---- sphere queries -------------------------------------------------------------- */
 
-/* A walk over the world's nodes to the leaves that the capsule of radius
+/* A walk over the world's nodes to the cells that the capsule of radius
  * reach around the segment a-b reaches (the sphere around a when b == a).
- * The stack holds node indices, and leaf slots tagged with
+ * The stack holds node indices, and cell slots tagged with
  * BSP_WORLD_LEAF_BIT; it lives on the caller's stack and is sized by the
  * depth bound every world's tree keeps. */
 typedef struct bsp_world_walk {
@@ -1026,19 +1257,19 @@ typedef struct bsp_world_walk {
 static void bsp_world_walk_begin(bsp_world_walk *k, const bsp_world *w)
 {
     k->sp = 0;
-    k->stack[k->sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
+    k->stack[k->sp++] = w->root < 0 || w->nodes[0].cell >= 0 ? bsp_world_root_cell(w) | BSP_WORLD_LEAF_BIT : 0;
 }
 
-/* The next reached leaf that holds objects this frame (front children
+/* The next reached cell that holds objects this frame (front children
  * first) and its slot; NULL when the walk is done. */
-static const bsp_wleaf *bsp_world_walk_next(const bsp_world *w, bsp_world_walk *k,
+static const bsp_wcell *bsp_world_walk_next(const bsp_world *w, bsp_world_walk *k,
                                             const float a[3], const float b[3], float reach,
                                             uint32_t *slot)
 {
     while (k->sp > 0) {
         uint32_t e = k->stack[--k->sp];
         if (e & BSP_WORLD_LEAF_BIT) {
-            const bsp_wleaf *l = bsp_world_leaf(w, e & ~BSP_WORLD_LEAF_BIT);
+            const bsp_wcell *l = bsp_world_cell(w, e & ~BSP_WORLD_LEAF_BIT);
             if (l) {
                 *slot = e & ~BSP_WORLD_LEAF_BIT;
                 return l;
@@ -1049,22 +1280,24 @@ static const bsp_wleaf *bsp_world_walk_next(const bsp_world *w, bsp_world_walk *
         float d0 = bsp_wnode_dist(node, a);
         float d1 = b == a ? d0 : bsp_wnode_dist(node, b);
         float lo = d0 < d1 ? d0 : d1, hi = d0 < d1 ? d1 : d0;
-        if (bsp_world_reaches_back(lo, reach))
-            k->stack[k->sp++] = node->child[1] >= 0 ? (uint32_t)node->child[1]
-                                                    : (e * 2 + 1) | BSP_WORLD_LEAF_BIT;
-        if (bsp_world_reaches_front(hi, reach))
-            k->stack[k->sp++] = node->child[0] >= 0 ? (uint32_t)node->child[0]
-                                                    : (e * 2) | BSP_WORLD_LEAF_BIT;
+        int reach_side[2] = {bsp_world_reaches_front(hi, reach), bsp_world_reaches_back(lo, reach)};
+        for (int side = 1; side >= 0; side--) {
+            if (!reach_side[side])
+                continue;
+            int32_t c = node->child[side];
+            k->stack[k->sp++] = c >= 0 && w->nodes[c].cell < 0 ? (uint32_t)c
+                                                                : (e * 2 + (uint32_t)side) | BSP_WORLD_LEAF_BIT;
+        }
     }
     return NULL;
 }
 
-/* Would a walk of the sphere (c, reach) from the root reach the leaf? The
+/* Would a walk of the sphere (c, reach) from the root reach the cell? The
  * same tests as the walk, up the parent links. */
-static int bsp_world_sphere_reaches_leaf(const bsp_world *w, const float c[3], float reach,
+static int bsp_world_sphere_reaches_cell(const bsp_world *w, const float c[3], float reach,
                                          uint32_t slot)
 {
-    if (w->root < 0)
+    if (slot == bsp_world_root_cell(w))
         return 1;
     int32_t s = (int32_t)slot;
     while (s >= 0) {
@@ -1098,7 +1331,7 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
     size_t total = 0;
     bsp_world_walk walk;
     bsp_world_walk_begin(&walk, w);
-    const bsp_wleaf *l;
+    const bsp_wcell *l;
     uint32_t slot;
     while ((l = bsp_world_walk_next(w, &walk, center, center, reach, &slot)) != NULL) {
         const bsp_wsphere *sph = &w->pool_spheres[l->start];
@@ -1110,11 +1343,11 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
                 !bsp_world_shapes_overlap(o->center, o->half, 0.0f, center, no_half, radius))
                 continue;
             if (o->num_refs > 1) {
-                /* reported in the lowest leaf slot both reach */
+                /* reported in the lowest cell slot both reach */
                 const uint32_t *ro = &w->refs[o->first_ref];
                 int earlier = 0;
                 for (uint32_t k = 0; k < o->num_refs && !earlier; k++)
-                    earlier = ro[k] < slot && bsp_world_sphere_reaches_leaf(w, center, reach, ro[k]);
+                    earlier = ro[k] < slot && bsp_world_sphere_reaches_cell(w, center, reach, ro[k]);
                 if (earlier)
                     continue;
             }
@@ -1436,9 +1669,9 @@ static int bsp_world_resolve(const bsp_world *w, const bsp_world_shape *sh, bsp_
     return BSP_OK;
 }
 
-/* Nearest object the swept shape hits: walks the leaves the capsule
+/* Nearest object the swept shape hits: walks the cells the capsule
  * around the segment reaches and sweeps against the objects referenced
- * there. An object met in several leaves is swept again with the same
+ * there. An object met in several cells is swept again with the same
  * answer, which changes nothing. */
 typedef struct bsp_world_object_hit {
     double t;       /* reported fraction: backed off from the contact */
@@ -1461,13 +1694,27 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bs
     /* the box center's path, for the bounding-sphere test that rejects
      * most objects before the exact one */
     float cstart[3] = {start[0] + q->offset[0], start[1] + q->offset[1], start[2] + q->offset[2]};
+    /* the box around the capsule of the walk: a cell holds objects far
+     * from a short segment, and three pairs of compares reject most of
+     * them before the sweep (a rejected object's sphere is beyond the
+     * reach of every point of the segment on some axis) */
+    float blo[3], bhi[3];
+    for (int a = 0; a < 3; a++) {
+        blo[a] = (start[a] < end[a] ? start[a] : end[a]) - q->reach;
+        bhi[a] = (start[a] < end[a] ? end[a] : start[a]) + q->reach;
+    }
     bsp_world_walk walk;
     bsp_world_walk_begin(&walk, w);
-    const bsp_wleaf *l;
+    const bsp_wcell *l;
     uint32_t slot;
     while ((l = bsp_world_walk_next(w, &walk, start, end, q->reach, &slot)) != NULL) {
         const bsp_wsphere *sph = &w->pool_spheres[l->start];
         for (uint32_t i = 0; i < l->count; i++) {
+            const float *sc = sph[i].center;
+            float sr = sph[i].radius + BSP_WORLD_MARGIN;
+            if (sc[0] + sr < blo[0] || sc[0] - sr > bhi[0] || sc[1] + sr < blo[1] || sc[1] - sr > bhi[1] ||
+                sc[2] + sr < blo[2] || sc[2] - sr > bhi[2])
+                continue;
             int32_t k = (int32_t)sph[i].object;
             const bsp_wobject *o = &w->objects[k];
             double t;

@@ -11,15 +11,15 @@
 
 /* The deepest hull a world accepts is BSP_MAX_DEPTH, as for sweeps: every
  * walk keeps its explicit stack on the caller's stack (FAQ 1.23),
- * BSP_MAX_DEPTH + 1 entries. The largest frames: a batch insert holds
- * about 3 KB of paths and stack, bsp_world_pairs about 24 KB for a
- * crowded leaf's sweep. */
+ * BSP_MAX_DEPTH + 1 entries. The largest frames: an insertion's walk
+ * holds about 1 KB of stack, bsp_world_pairs about 60 KB for the cubes of
+ * a crowded cell (world.c, BSP_WORLD_BIN_MAX entries). */
 
 /* Slack added to every sphere when it is pushed down the tree. The
  * plane distances are float; the slack makes "this sphere reaches that
  * side" hold whenever the exact sphere does, for coordinates within
  * +-65536, so that an overlap decided by bsp_world_spheres_overlap always
- * has a leaf that both spheres reached. */
+ * has a cell that both spheres reached. */
 #define BSP_WORLD_MARGIN (1.0f / 32.0f)
 
 /* The world's copy of its hull: plane and children in one record, so that
@@ -32,13 +32,26 @@ typedef struct bsp_wnode {
     float dist;
     int32_t child[2]; /* >= 0 local node index, < 0 contents */
     int32_t parent;   /* local parent * 2 + side, -1 for the root */
-    int32_t pad;
+    int32_t cell;     /* slot of the object cell this node lies in, -1 above the cut */
 } bsp_wnode;
 
-/* Inside the world a leaf is its local slot, local node * 2 + side (0 when
- * the hull is one leaf); bsp_world_leaf_id gives the public id. */
+/* Object cells. The world does not keep objects in the hull's leaves but
+ * in a cut of its tree made at create time: the topmost nodes whose region
+ * is at most BSP_WORLD_CELL_SIZE across on every axis, and the leaves
+ * above them. Each such node or leaf is a cell; an object is referenced in
+ * every cell its sphere reaches (walked from the root, stopping at the
+ * cut), so that two overlapping objects always share a cell, as they
+ * share a leaf (a cell's region is the union of its leaves'). A cell is
+ * named by its child slot, local parent * 2 + side, the numbering of
+ * leaves; the root, when it is a cell itself, by 2 * num_nodes; a hull
+ * that is one leaf has the one cell 0. Leaf-exact answers (the home leaf,
+ * draw order) are found below the cell when asked for. Why cells, and why
+ * this size: world.c (bsp_world_cut). */
+#ifndef BSP_WORLD_CELL_SIZE
+#define BSP_WORLD_CELL_SIZE 2048.0f
+#endif
 
-/* Set in a pool entry's low_ref copy when the object is a box. */
+/* Set in a pool entry's low copy when the object is a box. */
 #define BSP_WORLD_LOW_BOX 0x80000000u
 
 /* One object of the frame. */
@@ -48,16 +61,15 @@ typedef struct bsp_wobject {
     float half[3];      /* a box object's half size, zero for a sphere */
     float round;        /* a sphere object's radius, zero for a box */
     uint32_t id;
-    uint32_t home;      /* home leaf slot */
-    int32_t contents;   /* contents of the home leaf */
-    uint32_t flags;     /* BSP_WORLD_OBJECT_* */
-    uint32_t first_ref; /* its leaf slots are refs[first_ref .. first_ref + num_refs), ascending */
+    uint32_t home;      /* cell slot of the cell that holds the center */
+    uint32_t flags;     /* BSP_WORLD_OBJECT_BOX; the leaf flags are found on demand */
+    uint32_t first_ref; /* its cell slots are refs[first_ref .. first_ref + num_refs), ascending */
     uint32_t num_refs;
     uint32_t low_ref;   /* the smallest of those slots */
-    uint32_t pad;       /* 64 bytes: one cache line per object */
+    uint32_t pad[2];    /* 64 bytes: one cache line per object */
 } bsp_wobject;
 
-/* An object as a leaf holds it: the dynamic node of FAQ 1.15. A leaf's
+/* An object as a cell holds it: the dynamic node of FAQ 1.15. A cell's
  * objects lie contiguous in the frame pool, in insertion order, so that
  * the pair loop streams over them. */
 typedef struct bsp_wsphere {
@@ -68,16 +80,16 @@ typedef struct bsp_wsphere {
                         most pairs without the object records */
 } bsp_wsphere;
 
-/* A leaf's block in the pool: pool_spheres[start .. start + count), room
+/* A cell's block in the pool: pool_spheres[start .. start + count), room
  * for cap. Valid only when stamp equals the world's
  * frame, which is what makes begin_frame O(1). A full block doubles, in
  * place when it is the pool's topmost, else by moving to the top. */
-typedef struct bsp_wleaf {
+typedef struct bsp_wcell {
     uint32_t stamp;
     uint32_t start;
     uint32_t count;
     uint32_t cap;
-} bsp_wleaf;
+} bsp_wcell;
 
 typedef struct bsp_wplacement {
     uint32_t stamp; /* placed this frame when equal to the world's frame */
@@ -107,17 +119,19 @@ struct bsp_world {
     size_t num_records;  /* nodes_block's size in records */
     bsp_entry_grid grid; /* insertion grid (world.c): local nodes, inside nodes_block */
     float grid_reach;    /* objects whose reach is below this may start at their cell */
-    bsp_wleaf *leaves;   /* [num_slots] by leaf slot */
+    bsp_wcell *cells;    /* [num_slots] by cell slot (only the cut's slots are used) */
     size_t num_slots;
-    uint32_t *touched;   /* leaf slots first reached this frame, in that order */
+    size_t num_cells;    /* cells of the cut */
+    float cell_size;     /* the cut's bound on a cell's extent */
+    uint32_t *touched;   /* cell slots first reached this frame, in that order */
     size_t num_touched;
     uint32_t frame;
 
     bsp_wobject *objects;
     size_t num_objects, cap_objects;
-    uint32_t *refs;      /* leaf slots of each object, see bsp_wobject */
+    uint32_t *refs;      /* cell slots of each object, see bsp_wobject */
     size_t num_refs, cap_refs;
-    bsp_wsphere *pool_spheres; /* leaf blocks, see bsp_wleaf */
+    bsp_wsphere *pool_spheres; /* cell blocks, see bsp_wcell */
     size_t pool_used, pool_cap;
 
     bsp_wid *ids;               /* [cap_ids], a power of two, at most half full */
@@ -133,8 +147,8 @@ static inline float bsp_wnode_dist(const bsp_wnode *n, const float p[3])
     return n->normal[0] * p[0] + n->normal[1] * p[1] + n->normal[2] * p[2] - n->dist;
 }
 
-/* Stack entries of the walks: a local node, or a leaf slot tagged by the
- * top bit. */
+/* Stack entries of the walks: a local node, or a leaf or cell slot tagged
+ * by the top bit. */
 #define BSP_WORLD_LEAF_BIT 0x80000000u
 
 /* Public leaf id of a slot. */
@@ -149,12 +163,45 @@ static inline int32_t bsp_world_slot_contents(const bsp_world *w, uint32_t slot)
     return w->root < 0 ? w->root : w->nodes[slot >> 1].child[slot & 1];
 }
 
-/* The leaf's block when it holds objects this frame, else NULL. */
-static inline const bsp_wleaf *bsp_world_leaf(const bsp_world *w, uint32_t slot)
+/* Slot of the root as a cell. */
+static inline uint32_t bsp_world_root_cell(const bsp_world *w)
 {
-    const bsp_wleaf *l = &w->leaves[slot];
+    return w->root < 0 ? 0u : (uint32_t)(2 * w->num_nodes);
+}
+
+/* The cell a leaf slot lies in. */
+static inline uint32_t bsp_world_leaf_cell(const bsp_world *w, uint32_t slot)
+{
+    if (w->root < 0)
+        return 0;
+    int32_t c = w->nodes[slot >> 1].cell;
+    return c >= 0 ? (uint32_t)c : slot;
+}
+
+/* The local node at the top of a cell, or -1 when the cell is a leaf. */
+static inline int32_t bsp_world_cell_node(const bsp_world *w, uint32_t cell)
+{
+    if (w->root < 0)
+        return -1;
+    if (cell == bsp_world_root_cell(w))
+        return 0;
+    return w->nodes[cell >> 1].child[cell & 1];
+}
+
+/* The cell's block when it holds objects this frame, else NULL. */
+static inline const bsp_wcell *bsp_world_cell(const bsp_world *w, uint32_t slot)
+{
+    const bsp_wcell *l = &w->cells[slot];
     return l->stamp == w->frame ? l : NULL;
 }
+
+/* A world whose cells are at most cell_size across (bsp_world_create uses
+ * BSP_WORLD_CELL_SIZE; 0 makes every leaf a cell). */
+bsp_world *bsp_world_create_cells(const bsp_model *m, const bsp_hull *h, float cell_size, bsp_error *err);
+
+/* Home leaf slot of a point in the cell: its walk down from the cell's
+ * top node. */
+uint32_t bsp_world_home_leaf(const bsp_world *w, uint32_t cell, const float p[3]);
 
 /* The overlap test of two objects (touching counts). */
 static inline int bsp_world_spheres_overlap(const float a[3], float ra, const float b[3], float rb)

@@ -24,6 +24,13 @@
  *                                branch simulation, collecting only that
  *                                function, and prints instructions, cache
  *                                misses and mispredicted branches per query.
+ *   bench_counts --world FILE    loads FILE and runs the world frames of the
+ *                                rival bench (10,000 spheres of radius 4-48
+ *                                moving in the level's empty space: begin
+ *                                frame, insert_many, pairs) in
+ *                                bench_counts_world_frames, after two
+ *                                frames of warm-up; `make bench-counts`
+ *                                prints their counts per frame.
  *
  * Nodes are counted by walks written here that take the library's path:
  * a point walk is one path, and a sweep's count is the FAQ's recursive
@@ -32,6 +39,7 @@
 #include "bsphull_compile.h"
 #include "levelgen.h"
 #include "model.h"
+#include "spheregrid.h"
 #include "testutil.h"
 
 #include <math.h>
@@ -449,15 +457,113 @@ static int bench_counts_splitters(void)
     return 0;
 }
 
+/* The world frames callgrind collects: the scene moved, then one frame. */
+#define BENCH_COUNTS_WORLD_OBJECTS 10000
+#define BENCH_COUNTS_WORLD_FRAMES 5
+
+typedef struct bench_counts_world {
+    bsp_world *w;
+    bsp_scene_obj *o;
+    uint32_t *ids;
+    float *xyz, *radii, lo[3], hi[3];
+    bsp_world_pair *pairs;
+    size_t n, cap;
+} bench_counts_world;
+
+static size_t bench_counts_world_frame(bench_counts_world *k)
+{
+    bsp_scene_step(k->o, k->n, k->lo, k->hi);
+    for (size_t i = 0; i < k->n; i++) {
+        memcpy(&k->xyz[3 * i], k->o[i].c, sizeof k->o[i].c);
+        k->radii[i] = k->o[i].r;
+    }
+    bsp_world_begin_frame(k->w);
+    bsp_world_insert_many(k->w, k->ids, k->xyz, k->radii, k->n, NULL);
+    return bsp_world_pairs(k->w, k->pairs, k->cap).total;
+}
+
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static size_t bench_counts_world_frames(bench_counts_world *k, int frames)
+{
+    size_t pairs = 0;
+    for (int f = 0; f < frames; f++)
+        pairs += bench_counts_world_frame(k);
+    return pairs;
+}
+
+static int bench_counts_run_world(const char *path)
+{
+    bsp_error err;
+    bsp_model *m = bsp_model_load(path, &err);
+    bench_counts_world k;
+    memset(&k, 0, sizeof k);
+    k.w = m ? bsp_world_create(m, bsp_model_hull(m, 0, 0), &err) : NULL;
+    if (!k.w) {
+        fprintf(stderr, "bench_counts: %s\n", err.message);
+        bsp_model_free(m);
+        return 1;
+    }
+    k.n = BENCH_COUNTS_WORLD_OBJECTS;
+    k.cap = 8 * k.n;
+    bsp_model_submodel_bounds(m, 0, k.lo, k.hi);
+    k.o = malloc(k.n * sizeof *k.o);
+    k.ids = malloc(k.n * sizeof *k.ids);
+    k.xyz = malloc(3 * k.n * sizeof *k.xyz);
+    k.radii = malloc(k.n * sizeof *k.radii);
+    k.pairs = malloc(k.cap * sizeof *k.pairs);
+    int status = 1;
+    if (k.o && k.ids && k.xyz && k.radii && k.pairs) {
+        /* the rival bench's scene and seed */
+        bsp_scene_make(k.o, k.n, k.lo, k.hi, m, 1234 + k.n);
+        for (size_t i = 0; i < k.n; i++)
+            k.ids[i] = (uint32_t)i;
+        bench_counts_world_frame(&k);
+        bench_counts_world_frame(&k);
+        size_t pairs = bench_counts_world_frames(&k, BENCH_COUNTS_WORLD_FRAMES);
+        bsp_world_info info = bsp_world_get_info(k.w);
+        printf("frames=%d\n", BENCH_COUNTS_WORLD_FRAMES);
+        printf("pairs=%.1f\n", (double)pairs / BENCH_COUNTS_WORLD_FRAMES);
+        printf("refs_per_object=%.3f\n", (double)info.num_references / (double)k.n);
+        status = 0;
+    }
+    free(k.o);
+    free(k.ids);
+    free(k.xyz);
+    free(k.radii);
+    free(k.pairs);
+    bsp_world_free(k.w);
+    bsp_model_free(m);
+    return status;
+}
+
+/* The rival bench's terrain (rival.cpp), saved for the world's counts. */
+static bsp_model *bench_counts_terrain(void)
+{
+    size_t len;
+    bsp_terrain_options to = bsp_terrain_defaults();
+    to.cells = 32;
+    to.num_walls = 12;
+    to.num_wedges = 8;
+    char *text = bsp_levelgen_terrain(4646, &to, &len);
+    bsp_error err;
+    bsp_model *m = text ? bsp_compile_map(text, len, NULL, &err) : NULL;
+    free(text);
+    return m;
+}
+
 int main(int argc, char **argv)
 {
+    if (argc == 3 && strcmp(argv[1], "--world") == 0)
+        return bench_counts_run_world(argv[2]);
     if (argc == 5 && strcmp(argv[1], "--loop") == 0)
         return bench_counts_run_loop(argv[2], argv[3], atoi(argv[4]));
     if (argc == 2 && strcmp(argv[1], "--splitters") == 0)
         return bench_counts_splitters();
     int save = argc == 3 && strcmp(argv[1], "--save") == 0;
     if (argc != 1 && !save) {
-        fprintf(stderr, "usage: bench_counts [--splitters | --save DIR | --loop contents|short|long FILE 0|1]\n");
+        fprintf(stderr, "usage: bench_counts [--splitters | --save DIR | --loop contents|short|long FILE 0|1 | --world FILE]\n");
         return 2;
     }
     for (int l = 0; l < 2; l++) {
@@ -479,5 +585,16 @@ int main(int argc, char **argv)
         if (status != BSP_OK)
             return 1;
     }
-    return save ? 0 : bench_counts_splitters();
+    if (save) {
+        bsp_model *m = bench_counts_terrain();
+        char path[4096];
+        snprintf(path, sizeof path, "%s/terrain.bsph", argv[2]);
+        bsp_error err;
+        int status = m ? bsp_model_save(m, path, &err) : BSP_ERR_ARGUMENT;
+        if (status != BSP_OK)
+            fprintf(stderr, "bench_counts: %s: %s\n", path, m ? err.message : "terrain not compiled");
+        bsp_model_free(m);
+        return status == BSP_OK ? 0 : 1;
+    }
+    return bench_counts_splitters();
 }

@@ -51,7 +51,9 @@
  *
  * Prints name=value unit lines. BSP_BENCH_SCALE (default 1) scales the
  * time spent per measurement; BSP_RIVAL_LEVELS ("e1m1", "gen", "terrain",
- * default all) picks levels; with BSP_RIVAL_VERBOSE set, the first few
+ * default all) picks levels, BSP_RIVAL_PARTS ("rays": rays, sweeps and
+ * Quake's hull check; "world"; default both) the parts run on each; with
+ * BSP_RIVAL_VERBOSE set, the first few
  * segments where a rival and bsphull disagree on hit / no hit go to stderr. */
 #include "bsphull.h"
 #include "bsphull_compile.h"
@@ -806,6 +808,12 @@ int bsp_rival_want(const char *name)
     return !s || strstr(s, name) != nullptr;
 }
 
+int bsp_rival_want_part(const char *part)
+{
+    const char *s = getenv("BSP_RIVAL_PARTS");
+    return !s || strstr(s, part) != nullptr;
+}
+
 /* Every rival on one level (its .map text): rays and sweeps, then the world. */
 void bsp_rival_level_run(const char *name, const char *text, size_t len, bool with_faces, double min_time)
 {
@@ -825,6 +833,12 @@ void bsp_rival_level_run(const char *name, const char *text, size_t len, bool wi
     printf("%s_bsphull_splitter=%s\n", name, bsp_bench_splitter_name());
     printf("%s_bsphull_compile=%.3f s\n", name, t1 - t0);
     printf("%s_bsphull_model_bytes=%zu bytes\n", name, bsp_model_get_info(lv.m).bytes);
+    if (!bsp_rival_want_part("rays")) {
+        if (bsp_rival_want_part("world"))
+            bsp_rival_world(lv, 10000, 30);
+        bsp_model_free(lv.m);
+        return;
+    }
 
     bsp_brute *brute = bsp_brute_create(text, len);
     bsp_face_set *faces = with_faces ? bsp_faces_build(lv.m, text, len, &err) : nullptr;
@@ -873,7 +887,8 @@ void bsp_rival_level_run(const char *name, const char *text, size_t len, bool wi
     }
     if (strcmp(name, "e1m1") == 0)
         bsp_rival_quake(lv, min_time);
-    bsp_rival_world(lv, 10000, 30);
+    if (bsp_rival_want_part("world"))
+        bsp_rival_world(lv, 10000, 30);
     bsp_model_free(lv.m);
 }
 
