@@ -466,9 +466,15 @@ BSP_API void bsp_world_free(bsp_world *w);
  * an overlap; most objects reach one cell and find it in a lookup grid
  * without walking the tree. An object's home leaf, the leaf its center
  * descends to, and the leaves it reaches are found below its cell when
- * asked for (bsp_world_get_object, bsp_world_draw_order). Two objects
- * overlap when their shapes share a point (touching counts): spheres by
- * the distance of their centers, a box exactly.
+ * asked for (bsp_world_get_object, bsp_world_draw_order). A cell of more
+ * than 32 objects is indexed: its objects in levels by radius (each
+ * within a factor of 4 of the cell's largest / 4^k), each level in a grid
+ * of cubes twice its own largest radius wide (dense over the level's
+ * centers, or hashed when they are few and far apart), so that pairs,
+ * sphere queries and traces in a crowded cell look at the objects near
+ * them only. Two objects overlap when their shapes share a point
+ * (touching counts): spheres by the distance of their centers, a box
+ * exactly.
  *
  * Leaf ids: a leaf is a child slot, id = node_index * 2 + side (0 front,
  * 1 back), node_index into bsp_model_nodes(); a hull whose root is < 0 has
@@ -476,13 +482,21 @@ BSP_API void bsp_world_free(bsp_world *w);
  *
  * Memory: insert and set_submodel grow the world's arrays amortised (by
  * doubling) and never shrink them, so after a warm-up frame of the same
- * size a frame allocates nothing. The queries (pairs, query_sphere, trace,
- * point_contents, draw_order, get_object, get_info) take a const world,
- * allocate nothing, use only the caller's stack and out arrays, and may run
- * on many threads at once, but not concurrently with begin_frame, insert
- * or set_submodel on the same world (bsp_world_pairs uses up to 64 KB of
- * the caller's stack for a crowded cell). Every result is deterministic: the
- * same calls in the same order give the same output in the same order.
+ * size a frame allocates nothing. Once a frame holds more than 32 cell
+ * references, insert also reserves the crowded cells' index (about 52
+ * bytes per reference) and the draw order's list (4 bytes per object;
+ * create allocates 4 bytes per leaf slot for it). The queries (pairs,
+ * query_sphere, trace, point_contents, draw_order, get_object, get_info)
+ * take a const world, allocate nothing, use only the caller's stack and
+ * out arrays, and may run on many threads at once, but not concurrently
+ * with begin_frame, insert or set_submodel on the same world
+ * (bsp_world_pairs uses up to 64 KB of the caller's stack for a crowded
+ * cell). The first query after a change of the frame's objects that needs
+ * an index (pairs with a cell of more than 2,048 objects, query_sphere,
+ * trace, draw_order) builds it, in O(objects), in the reserved memory;
+ * other threads asking at the same time wait for it. Every result is
+ * deterministic: the same calls in the same order give the same output in
+ * the same order.
  * Coordinates are handled exactly within +-65536 map units.
  */
 
@@ -582,16 +596,22 @@ BSP_API bsp_world_info bsp_world_get_info(const bsp_world *w);
 /// in the order this frame first reached them). Within a cell: for up to
 /// 24 objects in insertion order; up to 128 in sweep order along the axis
 /// its centers spread most (by the low end of each sphere's extent on it,
-/// ties in insertion order); more in the order of a grid of cubes over the
-/// cell (cube by cube, x fastest, then y, z; in a cube the objects in
-/// insertion order, each with the cubes after it), and in a cell of more
-/// than 2,048 objects the same over slabs of the cell along its widest
-/// spread, one slab run after the other.
+/// ties in insertion order); up to 2,048 in the order of a grid of cubes
+/// over the cell (cube by cube, x fastest, then y, z; in a cube the
+/// objects in insertion order, each with the cubes after it); more in the
+/// order of the cell's index: level by level (largest radii first), in a
+/// level cube by cube in bucket order (a dense level: x fastest, then y,
+/// z; a hashed one: by hash, then cube), each cube with itself and then
+/// with its neighbours after it, then each object of the level with the
+/// cubes of the larger levels its sphere reaches, in the same order.
 BSP_API bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap);
 /// Ids of the objects whose shapes overlap the sphere (center, radius),
 /// each once, in the order of a front-first walk of the cells it reaches
-/// (in a cell in insertion order; an object in several cells is reported
-/// in the lowest the sphere reaches).
+/// (in a cell of up to 32 objects in insertion order, in an indexed one
+/// level by level, the cubes the sphere reaches z, y, x ascending, in a
+/// cube insertion order; in a hashed level that the sphere's cubes
+/// outnumber, the level's bucket order; an object in several cells is
+/// reported in the lowest the sphere reaches).
 BSP_API bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
                                                uint32_t *out, size_t cap);
 /// Places submodel (1..num_submodels-1) at origin (map units) for this

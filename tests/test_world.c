@@ -973,10 +973,11 @@ static void test_memory_flat_across_frames(void **state)
             last_step = (size_t)f;
         }
         last = live;
-        /* info.bytes is the payload of the world's 10 blocks, each with a
-         * 16-byte size header */
-        assert_int_equal(bsp_test_counter_live_blocks() - base_blocks, 10);
-        assert_int_equal(bsp_world_get_info(w).bytes + 16 * 10, live);
+        /* info.bytes is the payload of the world's 17 blocks (10, and
+         * 7 for the indexes of crowded cells and of draw order), each
+         * with a 16-byte size header */
+        assert_int_equal(bsp_test_counter_live_blocks() - base_blocks, 17);
+        assert_int_equal(bsp_world_get_info(w).bytes + 16 * 17, live);
     }
     /* a handful of doublings, all early, then flat; at most 2x the first frame */
     if (steps > 3 || last_step >= WARM || last > 2 * first)
@@ -1215,8 +1216,14 @@ static int brute_object_hit(const scene_obj *o, size_t n, const float s[3], cons
         *start_inside |= in0;
         if (in0 && !in1)
             continue; /* started in and leaves: does not block */
+        /* backed off the skin along the contact normal as the world
+         * keeps it, in float: near a grazing contact the fraction is
+         * sensitive to that normal's rounding */
         float normal[3];
-        double te = bsp_world_sweep_end(s, d, o[i].c, ti, BSP_SKIN, normal);
+        bsp_world_sweep_end(s, d, o[i].c, ti, 0.0f, normal);
+        double rate = -((double)normal[0] * d[0] + (double)normal[1] * d[1] + (double)normal[2] * d[2]);
+        double te = rate > 0.0 ? ti - (double)BSP_SKIN / rate : 0.0;
+        te = te > 0.0 ? te : 0.0;
         if (best < 0 || te < *t_end) {
             best = (int)i;
             *t_end = te;
@@ -1548,6 +1555,60 @@ static void assert_object_hit_fraction(const bsp_world *w, const bsp_trace *tr, 
     assert_true(c != BSP_CONTENTS_SOLID && c != BSP_CONTENTS_SKY);
 }
 
+/* One world trace of a sphere (radius 0: a point) against the brute
+ * force over the objects and the static sweep on its own: the nearest
+ * object when it comes before the level, else the level's hit or none.
+ * The work the trace did is added to *stats. */
+static void check_world_trace(const bsp_world *w, const bsp_model *m, const scene_obj *o, size_t n,
+                              const float s[3], const float e[3], float radius, uint32_t ignore,
+                              uint64_t seed, int q, bsp_world_stats *stats)
+{
+    bsp_trace ss = radius > 0.0f ? bsp_trace_sphere(m, &m->hulls[0], s, e, radius, NULL)
+                                 : bsp_trace_line(m, &m->hulls[0], s, e);
+    assert_int_equal(ss.status, BSP_OK);
+    double tobj = 2.0, contact = 2.0;
+    int in;
+    int obj = brute_object_hit(o, n, s, e, radius, ignore, &tobj, &contact, &in);
+    bsp_world_trace_result t = bsp_world_trace_counted(w, s, e, radius, ignore, stats);
+    assert_int_equal(t.trace.status, BSP_OK);
+    if (t.trace.start_solid != (in | ss.start_solid))
+        fail_msg("seed %llu trace %d: start_solid %d, brute force %d",
+                 (unsigned long long)seed, q, t.trace.start_solid, in);
+    if (obj >= 0 && (float)tobj < ss.fraction) {
+        if (t.hit != BSP_WORLD_HIT_OBJECT || t.object != (uint32_t)obj)
+            fail_msg("seed %llu trace %d: hit %d object %u, brute force object %d at %g",
+                     (unsigned long long)seed, q, t.hit, t.object, obj, tobj);
+        assert_int_equal(t.object_id, (uint32_t)obj);
+        assert_object_hit_fraction(w, &t.trace, s, tobj);
+        assert_int_equal(t.trace.contents, BSP_CONTENTS_SOLID);
+        assert_int_equal(t.submodel, -1);
+        float len = sqrtf(t.trace.plane.normal[0] * t.trace.plane.normal[0] +
+                          t.trace.plane.normal[1] * t.trace.plane.normal[1] +
+                          t.trace.plane.normal[2] * t.trace.plane.normal[2]);
+        assert_float_equal(len, 1.0f, 1e-5f);
+        /* the end keeps clear of the object, unless the trace began at it */
+        if (t.trace.fraction > 0.0f) {
+            double gap = sqrt(bsp_world_dist2(t.trace.end, o[obj].c)) - o[obj].r - radius;
+            if (gap < BSP_SKIN * 0.9)
+                fail_msg("seed %llu trace %d: end %g from object %d", (unsigned long long)seed,
+                         q, gap, obj);
+        }
+    } else if (ss.fraction < 1.0f) {
+        if (t.hit != BSP_WORLD_HIT_STATIC)
+            fail_msg("seed %llu trace %d: hit %d, the static sweep hits at %g",
+                     (unsigned long long)seed, q, t.hit, ss.fraction);
+        assert_true(t.trace.fraction == ss.fraction);
+        assert_memory_equal(t.trace.end, ss.end, sizeof ss.end);
+        assert_memory_equal(&t.trace.plane, &ss.plane, sizeof ss.plane);
+        assert_int_equal(t.submodel, 0);
+    } else {
+        assert_int_equal(t.hit, BSP_WORLD_HIT_NONE);
+        assert_true(t.trace.fraction == 1.0f);
+        assert_int_equal(t.submodel, -1);
+        assert_int_equal(t.object, BSP_WORLD_NO_ID);
+    }
+}
+
 static void test_trace_matches_brute_force(void **state)
 {
     (void)state;
@@ -1591,9 +1652,6 @@ static void test_trace_matches_brute_force(void **state)
             }
             bsp_trace st = bsp_trace_line(m, &m->hulls[0], s, e);
             assert_int_equal(st.status, BSP_OK);
-            /* what the world sweeps against the level: the sphere */
-            bsp_trace ss = radius > 0.0f ? bsp_trace_sphere(m, &m->hulls[0], s, e, radius, NULL) : st;
-            assert_int_equal(ss.status, BSP_OK);
             if (!open_room) {
                 /* the walls are checked in the open rooms */
             } else if (wall_axis >= 0) {
@@ -1608,52 +1666,186 @@ static void test_trace_matches_brute_force(void **state)
             } else {
                 assert_true(st.fraction == 1.0f);
             }
-            double tobj = 2.0, contact = 2.0;
-            int in;
-            int obj = brute_object_hit(o, n, s, e, radius, ignore, &tobj, &contact, &in);
-            bsp_world_trace_result t = bsp_world_trace(w, s, e, radius, ignore);
-            assert_int_equal(t.trace.status, BSP_OK);
-            if (t.trace.start_solid != (in | ss.start_solid))
-                fail_msg("seed %llu trace %d: start_solid %d, brute force %d",
-                         (unsigned long long)seed, q, t.trace.start_solid, in);
-            if (obj >= 0 && (float)tobj < ss.fraction) {
-                if (t.hit != BSP_WORLD_HIT_OBJECT || t.object != (uint32_t)obj)
-                    fail_msg("seed %llu trace %d: hit %d object %u, brute force object %d at %g",
-                             (unsigned long long)seed, q, t.hit, t.object, obj, tobj);
-                assert_int_equal(t.object_id, (uint32_t)obj);
-                assert_object_hit_fraction(w, &t.trace, s, tobj);
-                assert_int_equal(t.trace.contents, BSP_CONTENTS_SOLID);
-                assert_int_equal(t.submodel, -1);
-                float len = sqrtf(t.trace.plane.normal[0] * t.trace.plane.normal[0] +
-                                  t.trace.plane.normal[1] * t.trace.plane.normal[1] +
-                                  t.trace.plane.normal[2] * t.trace.plane.normal[2]);
-                assert_float_equal(len, 1.0f, 1e-5f);
-                /* the end keeps clear of the object, unless the trace began at it */
-                if (t.trace.fraction > 0.0f) {
-                    double gap = sqrt(bsp_world_dist2(t.trace.end, o[obj].c)) - o[obj].r - radius;
-                    if (gap < BSP_SKIN * 0.9)
-                        fail_msg("seed %llu trace %d: end %g from object %d", (unsigned long long)seed,
-                                 q, gap, obj);
-                }
-            } else if (ss.fraction < 1.0f) {
-                if (t.hit != BSP_WORLD_HIT_STATIC)
-                    fail_msg("seed %llu trace %d: hit %d, the static sweep hits at %g",
-                             (unsigned long long)seed, q, t.hit, ss.fraction);
-                assert_true(t.trace.fraction == ss.fraction);
-                assert_memory_equal(t.trace.end, ss.end, sizeof ss.end);
-                assert_memory_equal(&t.trace.plane, &ss.plane, sizeof ss.plane);
-                assert_int_equal(t.submodel, 0);
-            } else {
-                assert_int_equal(t.hit, BSP_WORLD_HIT_NONE);
-                assert_true(t.trace.fraction == 1.0f);
-                assert_int_equal(t.submodel, -1);
-                assert_int_equal(t.object, BSP_WORLD_NO_ID);
-            }
+            check_world_trace(w, m, o, n, s, e, radius, ignore, seed, q, NULL);
         }
         free(o);
         bsp_world_free(w);
         bsp_model_free(m);
     }
+}
+
+/* ---- the work of a crowded cell ------------------------------------------------------ */
+
+/* 20,000 objects in one room of 2,048 units (the open synthetic room:
+ * one cell holds almost all of them), in four kinds of crowd: uniform
+ * (radii 4-48, the bench's), 16 tight clusters (radii 0.5-3), one pile on
+ * an 8-unit cube (radii 0.02-0.05, every 100th object given twice so that
+ * touching pairs exist), and mixed radii (0.5-2, and ten of 300-600). */
+enum { CROWD_N = 20000, CROWD_KINDS = 4 };
+
+static void crowd_scene(int kind, bsp_test_rng *rng, scene_obj *o, size_t n)
+{
+    float cluster[16][3];
+    for (int c = 0; c < 16; c++)
+        for (int k = 0; k < 3; k++)
+            cluster[c][k] = (float)bsp_test_rng_uniform(rng, -900, 900);
+    for (size_t i = 0; i < n; i++) {
+        for (int k = 0; k < 3; k++) {
+            double u = bsp_test_rng_uniform(rng, -1, 1);
+            o[i].c[k] = kind == 1 ? cluster[i % 16][k] + (float)(40 * u)
+                        : kind == 2 ? (float)(4 + 4 * u)
+                                    : (float)(950 * u);
+        }
+        o[i].r = (float)(kind == 0   ? bsp_test_rng_uniform(rng, 4, 48)
+                         : kind == 1 ? bsp_test_rng_uniform(rng, 0.5, 3)
+                         : kind == 2 ? bsp_test_rng_uniform(rng, 0.02, 0.05)
+                         : i % 2000 == 7 ? bsp_test_rng_uniform(rng, 300, 600)
+                                         : bsp_test_rng_uniform(rng, 0.5, 2));
+        if (kind == 2 && i % 100 == 99)
+            o[i] = o[i - 1];
+    }
+}
+
+/* The work a query may do in a crowded cell, per kind of crowd: pair
+ * tests (sphere against sphere) per object plus per pair found, and the
+ * objects a sphere query (radius 8 or 64) or a trace (up to 256 units,
+ * radius 0-8) may visit: at most `per_near` times the objects whose
+ * spheres reach the query's box (the box around the sphere, or around
+ * the swept segment) plus `extra`. Scanning the cell would visit 20,000
+ * each time, and pairs by cubes of the largest radius would test about
+ * 4,000 per object in the mixed crowd (the ten large radii make the
+ * cubes 1,200 wide) and all 10,000 per object in the pile. The bounds
+ * are about twice what was measured (the counts are printed; measured
+ * in the comments). */
+static const struct {
+    double tests_per_object, tests_per_pair, per_near, extra;
+} crowd_bound[CROWD_KINDS] = {
+    {48, 4, 2, 250},  /* uniform: 25.5 tests an object; at most 106 visits beyond */
+    {12, 4, 2, 2000}, /* clusters: 5.7; 882 (a cube of the coarse grid holds a cluster's edge) */
+    {12, 4, 2, 4000}, /* pile: 5.7; 1,921 (every query reaches much of the pile) */
+    {20, 4, 2, 60},   /* mixed radii: 9.2; 23 */
+};
+
+/* Objects whose spheres reach the box [lo, hi] (by brute force). */
+static size_t crowd_near(const scene_obj *o, size_t n, const float lo[3], const float hi[3])
+{
+    size_t near = 0;
+    for (size_t i = 0; i < n; i++)
+        near += o[i].c[0] + o[i].r >= lo[0] && o[i].c[0] - o[i].r <= hi[0] && o[i].c[1] + o[i].r >= lo[1] &&
+                o[i].c[1] - o[i].r <= hi[1] && o[i].c[2] + o[i].r >= lo[2] && o[i].c[2] - o[i].r <= hi[2];
+    return near;
+}
+
+/* One query's visits against its bound; the most it visited beyond
+ * per_near times the near ones, so far. */
+static void crowd_visits(int kind, const char *what, uint64_t seed, int q, size_t visited, size_t near,
+                         double *worst)
+{
+    double beyond = (double)visited - crowd_bound[kind].per_near * (double)near;
+    if (beyond > crowd_bound[kind].extra)
+        fail_msg("seed %llu %s %d: %zu objects visited, %zu near, bound %.0f", (unsigned long long)seed, what, q,
+                 visited, near, crowd_bound[kind].per_near * (double)near + crowd_bound[kind].extra);
+    *worst = beyond > *worst ? beyond : *worst;
+}
+
+static void test_crowded_cell_work_is_bounded(void **state)
+{
+    (void)state;
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = 0;
+    so.solid_fraction = 0;
+    bsp_model *m = bsp_synth_model(12, &so);
+    assert_non_null(m);
+    scene_obj *o = malloc(CROWD_N * sizeof *o);
+    uint32_t *got = malloc(CROWD_N * sizeof *got), *brute = malloc(CROWD_N * sizeof *brute);
+    for (int kind = 0; kind < CROWD_KINDS; kind++) {
+        uint64_t seed = 1200 + (uint64_t)kind;
+        bsp_test_rng rng;
+        bsp_test_rng_seed(&rng, seed);
+        crowd_scene(kind, &rng, o, CROWD_N);
+        bsp_world *w = new_world(m, 0);
+        insert_scene_many(w, o, CROWD_N);
+        /* one crowded cell: the objects near the walls reach the solid
+         * around the room too */
+        size_t most = 0;
+        for (size_t t = 0; t < w->num_touched; t++)
+            most = w->cells[w->touched[t]].count > most ? w->cells[w->touched[t]].count : most;
+        assert_true(most >= CROWD_N * 95 / 100);
+
+        bsp_world_stats st;
+        memset(&st, 0, sizeof st);
+        bsp_world_count pc = bsp_world_pairs_counted(w, NULL, 0, &st);
+        assert_int_equal(pc.status, BSP_OK);
+        double bound = crowd_bound[kind].tests_per_object * CROWD_N + crowd_bound[kind].tests_per_pair * pc.total;
+        printf("crowd %d: %zu pairs, %zu sphere tests (bound %.0f), %zu cube lookups\n", kind, pc.total,
+               st.sphere_tests, bound, st.cubes);
+        if ((double)st.sphere_tests > bound)
+            fail_msg("seed %llu: %zu pair tests for %zu pairs, bound %.0f", (unsigned long long)seed,
+                     st.sphere_tests, pc.total, bound);
+        check_pairs(w, o, CROWD_N, seed);
+
+        size_t sum = 0, sum_near = 0;
+        double worst = -1e9;
+        enum { Q = 200 };
+        for (int q = 0; q < Q; q++) {
+            float c[3];
+            int close = q % 2;
+            for (int k = 0; k < 3; k++)
+                c[k] = close ? o[bsp_test_rng_int(&rng, 0, CROWD_N - 1)].c[k] + (float)bsp_test_rng_uniform(&rng, -20, 20)
+                            : (float)bsp_test_rng_uniform(&rng, -1000, 1000);
+            float r = q % 4 < 2 ? 8.0f : 64.0f;
+            memset(&st, 0, sizeof st);
+            bsp_world_count k = bsp_world_query_sphere_counted(w, c, r, got, CROWD_N, &st);
+            assert_int_equal(k.status, BSP_OK);
+            size_t nb = 0;
+            for (size_t i = 0; i < CROWD_N; i++)
+                if (bsp_world_spheres_overlap(o[i].c, o[i].r, c, r))
+                    brute[nb++] = (uint32_t)i;
+            if (k.total != nb)
+                fail_msg("seed %llu query %d: %zu objects, brute force %zu", (unsigned long long)seed, q,
+                         k.total, nb);
+            qsort(got, nb, sizeof *got, cmp_u32);
+            assert_memory_equal(got, brute, nb * sizeof *got);
+            float lo[3] = {c[0] - r, c[1] - r, c[2] - r}, hi[3] = {c[0] + r, c[1] + r, c[2] + r};
+            size_t near = crowd_near(o, CROWD_N, lo, hi);
+            crowd_visits(kind, "query", seed, q, st.visited, near, &worst);
+            sum += st.visited;
+            sum_near += near;
+        }
+        printf("crowd %d: sphere queries visit %.1f objects on average, %.1f near; at most %.0f beyond twice the near ones\n",
+               kind, (double)sum / Q, (double)sum_near / Q, worst);
+
+        sum = sum_near = 0;
+        worst = -1e9;
+        for (int q = 0; q < Q; q++) {
+            float s[3], e[3];
+            const float *at = o[bsp_test_rng_int(&rng, 0, CROWD_N - 1)].c;
+            for (int k = 0; k < 3; k++) {
+                s[k] = at[k] + (float)bsp_test_rng_uniform(&rng, -30, 30);
+                e[k] = s[k] + (float)bsp_test_rng_uniform(&rng, -148, 148);
+            }
+            float radius = q % 3 == 0 ? 0.0f : (float)bsp_test_rng_uniform(&rng, 0, 8);
+            memset(&st, 0, sizeof st);
+            check_world_trace(w, m, o, CROWD_N, s, e, radius, q % 5 == 0 ? (uint32_t)q : BSP_WORLD_NO_ID, seed, q,
+                              &st);
+            float lo[3], hi[3];
+            for (int k = 0; k < 3; k++) {
+                lo[k] = (s[k] < e[k] ? s[k] : e[k]) - radius;
+                hi[k] = (s[k] < e[k] ? e[k] : s[k]) + radius;
+            }
+            size_t near = crowd_near(o, CROWD_N, lo, hi);
+            crowd_visits(kind, "trace", seed, q, st.visited, near, &worst);
+            sum += st.visited;
+            sum_near += near;
+        }
+        printf("crowd %d: traces visit %.1f objects on average, %.1f near; at most %.0f beyond twice the near ones\n", kind,
+               (double)sum / Q, (double)sum_near / Q, worst);
+        bsp_world_free(w);
+    }
+    free(o);
+    free(got);
+    free(brute);
+    bsp_model_free(m);
 }
 
 /* Strongest contents, as the world ranks them. */
@@ -1876,6 +2068,7 @@ int main(void)
         cmocka_unit_test(test_box_objects_match_brute_force),
         cmocka_unit_test(test_duplicate_ids_refused),
         cmocka_unit_test(test_trace_matches_brute_force),
+        cmocka_unit_test(test_crowded_cell_work_is_bounded),
         cmocka_unit_test(test_trace_checks_input),
         cmocka_unit_test(test_compiled_level),
     };

@@ -78,56 +78,20 @@ static void bsp_draw_sift_up(const bsp_world *w, const float eye[3], bsp_draw_it
     }
 }
 
-/* Does the center p of an object homed in cell `cell` lie in the leaf
- * slot? Its walk from the cell's top node reaches the leaf when it takes
- * the leaf's side at every node on the way up from the leaf to that node. */
-static int bsp_draw_in_leaf(const bsp_world *w, uint32_t cell, uint32_t slot, const float p[3])
-{
-    int32_t top = bsp_world_cell_node(w, cell);
-    if (top < 0)
-        return 1; /* the cell is this leaf */
-    for (;;) {
-        uint32_t n = slot >> 1;
-        const bsp_wnode *node = &w->nodes[n];
-        if ((bsp_wnode_dist(node, p) < 0.0f) != (int)(slot & 1))
-            return 0;
-        if (n == (uint32_t)top)
-            return 1;
-        slot = (uint32_t)node->parent;
-    }
-}
-
-/* The objects homed in a cell's leaves, while the walk is below the
- * cell's top: gathered there into part[], and at each node split into
- * the front and back children's ranges by the side of their centers, so
- * that a leaf's range holds its objects. A cell with more than
- * BSP_DRAW_PART objects homed in it is not gathered (range lo > hi): each
- * of its leaves then looks at every object of the cell. */
-#define BSP_DRAW_PART 4096
-#define BSP_DRAW_NO_RANGE 0xFFFFFFFFu
-
-/* Writes the first (up to cap) objects homed in the leaf in draw order:
- * those of part[lo .. hi), or without a range those of the leaf's cell
- * whose center lies in it. A heap of the cap earliest objects seen so
- * far, latest on top, keeps the cost at O(k log cap) for k objects and
- * needs no memory beyond out. */
-static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], uint32_t slot,
-                                    const uint32_t *part, uint32_t lo, uint32_t hi, int32_t leaf,
+/* Writes the first (up to cap) objects homed in the leaf in draw order,
+ * from the world's objects by home leaf (world.c, built once a frame).
+ * A heap of the cap earliest objects seen so far, latest on top, keeps
+ * the cost at O(k log cap) for k objects and needs no memory beyond out. */
+static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], uint32_t slot, int32_t leaf,
                                     int contents, bsp_draw_item *out, size_t cap)
 {
-    uint32_t cell = bsp_world_leaf_cell(w, slot);
-    const bsp_wcell *l = bsp_world_cell(w, cell);
-    if (!l || cap == 0)
+    uint32_t lo = w->leaf_start[slot], hi = w->leaf_start[slot + 1];
+    if (lo == hi || cap == 0)
         return 0;
     size_t n = 0;
-    const bsp_wsphere *ent = &w->pool_spheres[l->start];
-    int ranged = lo != BSP_DRAW_NO_RANGE;
-    uint32_t count = ranged ? hi - lo : l->count;
-    for (uint32_t i = 0; i < count; i++) {
-        uint32_t k = ranged ? part[lo + i] : ent[i].object;
+    for (uint32_t i = lo; i < hi; i++) {
+        uint32_t k = w->draw_objects[i];
         const bsp_wobject *o = &w->objects[k];
-        if (!ranged && (o->home != cell || !bsp_draw_in_leaf(w, cell, slot, o->center)))
-            continue;
         bsp_draw_item it;
         it.kind = BSP_DRAW_OBJECT;
         it.leaf = leaf;
@@ -167,52 +131,20 @@ bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp
         return r;
     }
     r.total = w->num_leaves + w->num_objects;
+    bsp_world_need_draw_index(w);
     size_t pos = 0;
-    uint32_t stack[BSP_MAX_DEPTH + 1], range_lo[BSP_MAX_DEPTH + 1], range_hi[BSP_MAX_DEPTH + 1];
-    uint32_t part[BSP_DRAW_PART];
+    uint32_t stack[BSP_MAX_DEPTH + 1];
     size_t sp = 0;
-    stack[sp] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
-    range_lo[sp] = range_hi[sp] = BSP_DRAW_NO_RANGE;
-    sp++;
+    stack[sp++] = w->root >= 0 ? 0 : BSP_WORLD_LEAF_BIT;
     while (sp > 0 && pos < cap) {
-        sp--;
-        uint32_t e = stack[sp], lo = range_lo[sp], hi = range_hi[sp];
+        uint32_t e = stack[--sp];
         if (!(e & BSP_WORLD_LEAF_BIT)) {
             const bsp_wnode *node = &w->nodes[e];
-            uint32_t top = e == 0 ? bsp_world_root_cell(w) : (uint32_t)node->parent;
-            if (node->cell >= 0 && (uint32_t)node->cell == top) {
-                /* the top of a cell: gather the objects homed in it */
-                const bsp_wcell *l = bsp_world_cell(w, top);
-                lo = hi = 0;
-                if (l) {
-                    const bsp_wsphere *ent = &w->pool_spheres[l->start];
-                    for (uint32_t i = 0; i < l->count && hi != BSP_DRAW_NO_RANGE; i++) {
-                        if (w->objects[ent[i].object].home != top)
-                            continue;
-                        if (hi == BSP_DRAW_PART)
-                            lo = hi = BSP_DRAW_NO_RANGE;
-                        else
-                            part[hi++] = ent[i].object;
-                    }
-                }
-            }
-            /* the range split by the side of each center: front first */
-            uint32_t mid = lo;
-            if (lo != BSP_DRAW_NO_RANGE)
-                for (uint32_t i = lo; i < hi; i++)
-                    if (bsp_wnode_dist(node, w->objects[part[i]].center) >= 0.0f) {
-                        uint32_t t = part[i];
-                        part[i] = part[mid];
-                        part[mid++] = t;
-                    }
             int near = bsp_wnode_dist(node, eye) >= 0.0f ? 0 : 1;
             for (int k = 0; k < 2; k++) {
                 int side = k == 0 ? near : 1 - near;
                 int32_t c = node->child[side];
-                stack[sp] = c >= 0 ? (uint32_t)c : (e * 2 + (uint32_t)side) | BSP_WORLD_LEAF_BIT;
-                range_lo[sp] = lo == BSP_DRAW_NO_RANGE ? lo : side == 0 ? lo : mid;
-                range_hi[sp] = lo == BSP_DRAW_NO_RANGE ? hi : side == 0 ? mid : hi;
-                sp++;
+                stack[sp++] = c >= 0 ? (uint32_t)c : (e * 2 + (uint32_t)side) | BSP_WORLD_LEAF_BIT;
             }
             continue;
         }
@@ -226,7 +158,7 @@ bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp
         it->contents = contents;
         it->id = BSP_WORLD_NO_ID;
         it->object = BSP_WORLD_NO_ID;
-        pos += bsp_draw_leaf_objects(w, eye, slot, part, lo, hi, leaf, contents, out + pos, cap - pos);
+        pos += bsp_draw_leaf_objects(w, eye, slot, leaf, contents, out + pos, cap - pos);
     }
     r.written = pos;
     return r;

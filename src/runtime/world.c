@@ -327,7 +327,14 @@ bsp_world *bsp_world_create_cells(const bsp_model *m, const bsp_hull *h, float c
     w->touched = bsp_mem_array(w->num_slots, sizeof *w->touched);
     w->placements = bsp_mem_calloc(m->num_submodels, sizeof *w->placements);
     w->placed = bsp_mem_array(m->num_submodels, sizeof *w->placed);
-    if (!w->nodes_block || !w->cells || !w->touched || !w->placements || !w->placed) {
+    w->cell_levels = bsp_mem_calloc(2 * w->num_slots, sizeof *w->cell_levels);
+    w->leaf_start = bsp_mem_array(w->num_slots + 1, sizeof *w->leaf_start);
+    w->version = 1;
+    atomic_init(&w->index_version, 0u);
+    atomic_init(&w->draw_version, 0u);
+    atomic_init(&w->index_lock, 0);
+    if (!w->nodes_block || !w->cells || !w->touched || !w->placements || !w->placed ||
+        !w->cell_levels || !w->leaf_start) {
         bsp_world_free(w);
         bsp_fail(err, BSP_ERR_NOMEM, 0, "bsp_world_create: out of memory");
         return NULL;
@@ -372,6 +379,13 @@ void bsp_world_free(bsp_world *w)
     bsp_mem_free(w->objects);
     bsp_mem_free(w->refs);
     bsp_mem_free(w->pool_spheres);
+    bsp_mem_free(w->entries);
+    bsp_mem_free(w->buckets);
+    bsp_mem_free(w->levels);
+    bsp_mem_free(w->orders);
+    bsp_mem_free(w->cell_levels);
+    bsp_mem_free(w->draw_objects);
+    bsp_mem_free(w->leaf_start);
     bsp_mem_free(w);
 }
 
@@ -384,6 +398,8 @@ void bsp_world_begin_frame(bsp_world *w)
     w->pool_used = 0;
     w->num_touched = 0;
     w->num_placed = 0;
+    if (++w->version == 0)
+        w->version = 1; /* 0 is the indexes' "never built" */
     if (++w->frame == 0) {
         /* The stamp wrapped: a list stamped 2^32 frames ago would read as
          * current. Once in 2^32 frames the stamps are cleared for real. */
@@ -569,12 +585,33 @@ static int bsp_world_id_reserve(bsp_world *w)
     return 0;
 }
 
+/* Room for the crowded cells' index (world.h) with every reference of
+ * the frame in one: entries for all of them, buckets for up to 4 per
+ * entry plus one per level (fine cubes, and a sparse level's coarse ones
+ * besides), coarse orders, and the levels of as many cells as could be
+ * crowded. None while no cell can be. */
+static int bsp_world_index_reserve(bsp_world *w)
+{
+    size_t n = w->num_refs;
+    if (n <= BSP_WORLD_INDEX_MIN)
+        return 0;
+    size_t levels = BSP_WORLD_LEVELS * (n / (BSP_WORLD_INDEX_MIN + 1) + 1);
+    if (bsp_mem_reserve((void **)&w->entries, &w->cap_entries, n, sizeof *w->entries) != 0 ||
+        bsp_mem_reserve((void **)&w->buckets, &w->cap_buckets, 8 * n + 2 * levels, sizeof *w->buckets) != 0 ||
+        bsp_mem_reserve((void **)&w->orders, &w->cap_orders, n, sizeof *w->orders) != 0 ||
+        bsp_mem_reserve((void **)&w->levels, &w->cap_levels, levels, sizeof *w->levels) != 0)
+        return -1;
+    return 0;
+}
+
 /* Links the object's references into their cells and records it; on
  * failure undoes the links made, leaving the world as it was. */
 static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float radius,
                             const float half[3], float round, uint32_t home, size_t first)
 {
     int box = half[0] != 0.0f || half[1] != 0.0f || half[2] != 0.0f;
+    if (bsp_world_index_reserve(w) != 0)
+        return -1;
     uint32_t low = w->refs[first];
     for (size_t i = first + 1; i < w->num_refs; i++)
         low = w->refs[i] < low ? w->refs[i] : low;
@@ -619,6 +656,8 @@ static int bsp_world_commit(bsp_world *w, uint32_t id, const float c[3], float r
     o->home = home;
     o->flags = box ? BSP_WORLD_OBJECT_BOX : 0u;
     bsp_world_id_put(w->ids, w->cap_ids, w->frame, id);
+    if (++w->version == 0)
+        w->version = 1;
     return 0;
 }
 
@@ -711,7 +750,9 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
                 w->pool_used >= UINT32_MAX / 4 || bsp_world_id_reserve(w) != 0 ||
                 (w->num_objects == w->cap_objects &&
                  bsp_mem_reserve((void **)&w->objects, &w->cap_objects, w->num_objects + 1,
-                                 sizeof *w->objects) != 0)) {
+                                 sizeof *w->objects) != 0) ||
+                bsp_mem_reserve((void **)&w->draw_objects, &w->cap_draw, w->num_objects + 1,
+                                sizeof *w->draw_objects) != 0) {
                 status = BSP_ERR_NOMEM;
                 break;
             }
@@ -861,8 +902,481 @@ bsp_world_info bsp_world_get_info(const bsp_world *w)
                  w->model->num_submodels * (sizeof *w->placements + sizeof *w->placed) +
                  w->cap_objects * sizeof *w->objects + w->cap_refs * sizeof *w->refs +
                  w->pool_cap * sizeof *w->pool_spheres +
-                 w->cap_ids * sizeof *w->ids;
+                 w->cap_ids * sizeof *w->ids + w->cap_entries * sizeof *w->entries +
+                 w->cap_buckets * sizeof *w->buckets + w->cap_levels * sizeof *w->levels +
+                 w->cap_orders * sizeof *w->orders +
+                 w->num_slots * 2 * sizeof *w->cell_levels + (w->num_slots + 1) * sizeof *w->leaf_start +
+                 w->cap_draw * sizeof *w->draw_objects;
     return info;
+}
+
+/* ---- the crowded cells' index ---------------------------------------------------- */
+
+/* Slack of the sweep's interval ends and of the cubes' width over the
+ * exact overlap test: the ends, offsets and distances are rounded
+ * differently (up to a few ulps of 65536, 1/128 each) */
+#define BSP_WORLD_BIN_SLACK (4.0f * BSP_WORLD_MARGIN)
+
+/* The width that holds every overlapping pair of spheres of radius up to
+ * rmax in one cube or two neighbours. */
+static double bsp_world_bin_width(float rmax)
+{
+    return 2.0 * rmax * (1.0 + 1e-3) + BSP_WORLD_BIN_SLACK;
+}
+
+static inline uint64_t bsp_world_cube_key(uint32_t x, uint32_t y, uint32_t z)
+{
+    return (uint64_t)x | (uint64_t)y << 21 | (uint64_t)z << 42;
+}
+
+/* Fibonacci hashing of a cube key, the high half of the product. */
+static inline uint32_t bsp_world_cube_hash(uint64_t key, uint32_t mask)
+{
+    return (uint32_t)((key * 0x9E3779B97F4A7C15ull) >> 32) & mask;
+}
+
+/* A level's bucket of cube (x, y, z) (world.h). */
+static inline uint32_t bsp_world_cube_bucket(const bsp_wlevel *lv, uint32_t x, uint32_t y, uint32_t z)
+{
+    return lv->dense ? x + lv->dim0 * y + lv->dim01 * z
+                     : bsp_world_cube_hash(bsp_world_cube_key(x, y, z), lv->mask);
+}
+
+/* Cube coordinate of v on an axis of a level: (v - lo) * scale rounded
+ * down, clamped to 0 .. BSP_WORLD_CUBE_MAX. Float subtraction and product
+ * are monotone, so a larger v never gets a smaller cube. */
+static inline uint32_t bsp_world_cube_coord(float v, float lo, float scale)
+{
+    float f = (v - lo) * scale;
+    return f <= 0.0f ? 0u : f >= (float)BSP_WORLD_CUBE_MAX ? BSP_WORLD_CUBE_MAX : (uint32_t)f;
+}
+
+/* Level (0: the largest radii) of radius r in a cell whose largest is rmax. */
+static inline uint32_t bsp_world_level_of(float r, float rmax)
+{
+    uint32_t k = 0;
+    for (float t = rmax * 0.25f; k + 1 < BSP_WORLD_LEVELS && r < t; t *= 0.25f)
+        k++;
+    return k;
+}
+
+/* A level's cubes of side width over its centers up to hi[]: returns 0
+ * when dense and they would be more than 4 per object. */
+static int bsp_world_level_grid(bsp_wlevel *lv, const float hi[3], double width, int dense, uint32_t count)
+{
+    lv->scale = (float)(1.0 / width);
+    double cubes = 1.0;
+    for (int a = 0; a < 3; a++) {
+        lv->hi[a] = bsp_world_cube_coord(hi[a], lv->lo[a], lv->scale);
+        cubes *= (double)lv->hi[a] + 1.0;
+    }
+    if (dense && cubes > 4.0 * count)
+        return 0;
+    lv->dense = (uint32_t)dense;
+    lv->dim0 = lv->hi[0] + 1;
+    lv->dim01 = lv->dim0 * (lv->hi[1] + 1);
+    uint32_t buckets = 2;
+    if (dense)
+        buckets = (uint32_t)cubes;
+    else
+        while (buckets < 2 * count)
+            buckets *= 2;
+    lv->mask = buckets - 1;
+    return 1;
+}
+
+/* The counting pass of a level's sort: start[h + 1] = objects of bucket
+ * h, then their prefix sums in start[h + 1], so that start[h] is bucket
+ * h's start. Returns the sum of the squared counts of the buckets. */
+static double bsp_world_level_count(const bsp_wlevel *lv, const bsp_wsphere *sph, uint32_t n, uint32_t k,
+                                    float rmax, uint32_t *start)
+{
+    uint32_t buckets = lv->mask + 1;
+    memset(start, 0, (buckets + 1) * sizeof *start);
+    for (uint32_t i = 0; i < n; i++) {
+        if (bsp_world_level_of(sph[i].radius, rmax) != k)
+            continue;
+        const float *c = sph[i].center;
+        start[bsp_world_cube_bucket(lv, bsp_world_cube_coord(c[0], lv->lo[0], lv->scale),
+                                    bsp_world_cube_coord(c[1], lv->lo[1], lv->scale),
+                                    bsp_world_cube_coord(c[2], lv->lo[2], lv->scale)) + 1]++;
+    }
+    double sq = 0.0;
+    for (uint32_t h = 0; h < buckets; h++) {
+        sq += (double)start[h + 1] * start[h + 1];
+        start[h + 1] += start[h];
+    }
+    return sq;
+}
+
+/* A level's coarse grid (world.h): cubes 4 times as wide as its own, or
+ * wider by 1.25 steps until they are at most 4 per object over the
+ * centers' box; its entries listed by coarse cube (a counting sort,
+ * entry order within a cube). */
+static void bsp_world_level_coarse(bsp_world *w, bsp_wlevel *lv, const float hi[3], double width, uint32_t *nb)
+{
+    double cubes;
+    for (;;) {
+        lv->cscale = (float)(1.0 / width);
+        cubes = 1.0;
+        for (int a = 0; a < 3; a++) {
+            lv->chi[a] = bsp_world_cube_coord(hi[a], lv->lo[a], lv->cscale);
+            cubes *= (double)lv->chi[a] + 1.0;
+        }
+        if (cubes <= 4.0 * lv->count)
+            break;
+        width *= 1.25;
+    }
+    lv->cdim0 = lv->chi[0] + 1;
+    lv->cdim01 = lv->cdim0 * (lv->chi[1] + 1);
+    uint32_t nc = (uint32_t)cubes;
+    lv->cstart = *nb;
+    lv->corder = lv->first;
+    uint32_t *start = &w->buckets[*nb], *order = &w->orders[lv->corder];
+    *nb += nc + 1;
+    memset(start, 0, (nc + 1) * sizeof *start);
+    const bsp_wentry *en = &w->entries[lv->first];
+    for (int pass = 0; pass < 2; pass++) {
+        for (uint32_t p = 0; p < lv->count; p++) {
+            const float *c = en[p].s.center;
+            uint32_t b = bsp_world_cube_coord(c[0], lv->lo[0], lv->cscale) +
+                         lv->cdim0 * bsp_world_cube_coord(c[1], lv->lo[1], lv->cscale) +
+                         lv->cdim01 * bsp_world_cube_coord(c[2], lv->lo[2], lv->cscale);
+            if (pass == 0)
+                start[b + 1]++;
+            else
+                order[start[b]++] = p;
+        }
+        if (pass == 0)
+            for (uint32_t b = 0; b < nc; b++)
+                start[b + 1] += start[b];
+    }
+    for (uint32_t b = nc; b > 0; b--)
+        start[b] = start[b - 1];
+    start[0] = 0;
+}
+
+/* The index of one cell of n > BSP_WORLD_INDEX_MIN objects: its levels
+ * appended to w->levels, its entries to w->entries at *ne, buckets at
+ * *nb. A counting sort by bucket per level (block order kept), then an
+ * insertion sort by cube within each bucket, which holds about one cube. */
+static void bsp_world_index_cell(bsp_world *w, uint32_t slot, uint32_t *ne, uint32_t *nb, uint32_t *nl)
+{
+    const bsp_wcell *l = &w->cells[slot];
+    const bsp_wsphere *sph = &w->pool_spheres[l->start];
+    uint32_t n = l->count;
+    float rmax = 0.0f;
+    for (uint32_t i = 0; i < n; i++)
+        rmax = sph[i].radius > rmax ? sph[i].radius : rmax;
+    uint32_t count[BSP_WORLD_LEVELS] = {0};
+    float lrmax[BSP_WORLD_LEVELS] = {0}, lo[BSP_WORLD_LEVELS][3], hi[BSP_WORLD_LEVELS][3];
+    for (uint32_t i = 0; i < n; i++) {
+        uint32_t k = bsp_world_level_of(sph[i].radius, rmax);
+        const float *c = sph[i].center;
+        if (count[k]++ == 0) {
+            memcpy(lo[k], c, sizeof lo[k]);
+            memcpy(hi[k], c, sizeof hi[k]);
+        }
+        for (int a = 0; a < 3; a++) {
+            lo[k][a] = c[a] < lo[k][a] ? c[a] : lo[k][a];
+            hi[k][a] = c[a] > hi[k][a] ? c[a] : hi[k][a];
+        }
+        lrmax[k] = sph[i].radius > lrmax[k] ? sph[i].radius : lrmax[k];
+    }
+    w->cell_levels[2 * slot] = *nl;
+    w->cell_levels[2 * slot + 1] = 0;
+    for (uint32_t k = 0; k < BSP_WORLD_LEVELS; k++) {
+        if (count[k] == 0)
+            continue;
+        bsp_wlevel *lv = &w->levels[(*nl)++];
+        w->cell_levels[2 * slot + 1]++;
+        memcpy(lv->lo, lo[k], sizeof lv->lo);
+        lv->rmax = lrmax[k];
+        lv->first = *ne;
+        lv->count = count[k];
+        /* Cubes as wide as the level's pairs need, or wider (up to 16
+         * times) when that makes the centers' box a dense grid of at most
+         * 4 cubes per object, unless the objects crowd a few of those
+         * cubes (a sum of squared counts above 8 per object: the pair
+         * tests grow with it). Else hashed cubes, the widest of the pairs'
+         * width times 1, 2, 4 .. 64 that keeps that sum within 2 per
+         * object (so that a sphere query or a trace looks up fewer cubes
+         * where objects are sparse). */
+        double width = bsp_world_bin_width(lrmax[k]), wd = width, crowd = 8.0 * count[k];
+        while (wd <= 16.0 * width && !bsp_world_level_grid(lv, hi[k], wd, 1, count[k]))
+            wd *= 1.25;
+        uint32_t *start = &w->buckets[*nb];
+        if (wd > 16.0 * width || bsp_world_level_count(lv, sph, n, k, rmax, start) > crowd) {
+            wd = width;
+            for (int j = 0; j < 6; j++) {
+                bsp_world_level_grid(lv, hi[k], 2.0 * wd, 0, count[k]);
+                if (bsp_world_level_count(lv, sph, n, k, rmax, start) > 0.25 * crowd)
+                    break;
+                wd *= 2.0;
+            }
+            bsp_world_level_grid(lv, hi[k], wd, 0, count[k]);
+            bsp_world_level_count(lv, sph, n, k, rmax, start);
+        }
+        uint32_t buckets = lv->mask + 1;
+        lv->bucket = *nb;
+        *nb += buckets + 1;
+        *ne += count[k];
+        bsp_wentry *en = &w->entries[lv->first];
+        /* each start[h] counts up through its bucket, ending at the next
+         * bucket's start */
+        for (uint32_t i = 0; i < n; i++) {
+            if (bsp_world_level_of(sph[i].radius, rmax) != k)
+                continue;
+            const float *c = sph[i].center;
+            uint32_t x = bsp_world_cube_coord(c[0], lv->lo[0], lv->scale),
+                     y = bsp_world_cube_coord(c[1], lv->lo[1], lv->scale),
+                     z = bsp_world_cube_coord(c[2], lv->lo[2], lv->scale);
+            bsp_wentry *e = &en[start[bsp_world_cube_bucket(lv, x, y, z)]++];
+            e->s = sph[i];
+            e->key = bsp_world_cube_key(x, y, z);
+        }
+        for (uint32_t h = buckets; h > 0; h--)
+            start[h] = start[h - 1];
+        start[0] = 0;
+        for (uint32_t h = 0; h < buckets && !lv->dense; h++) {
+            for (uint32_t p = start[h] + 1; p < start[h + 1]; p++) {
+                bsp_wentry v = en[p];
+                uint32_t q = p;
+                for (; q > start[h] && en[q - 1].key > v.key; q--)
+                    en[q] = en[q - 1];
+                en[q] = v;
+            }
+        }
+        bsp_world_level_coarse(w, lv, hi[k], 4.0 / lv->scale, nb);
+    }
+}
+
+static void bsp_world_index_build(bsp_world *w)
+{
+    uint32_t ne = 0, nb = 0, nl = 0;
+    for (size_t t = 0; t < w->num_touched; t++) {
+        uint32_t slot = w->touched[t];
+        if (w->cells[slot].count > BSP_WORLD_INDEX_MIN)
+            bsp_world_index_cell(w, slot, &ne, &nb, &nl);
+    }
+}
+
+/* Objects of the frame by home leaf slot (draw order): a counting sort
+ * over the slots, insertion order within a leaf. Each object's home leaf
+ * is found below its cell and kept in its pad[0]. */
+static void bsp_world_draw_index_build(bsp_world *w)
+{
+    uint32_t *start = w->leaf_start;
+    memset(start, 0, (w->num_slots + 1) * sizeof *start);
+    for (size_t k = 0; k < w->num_objects; k++) {
+        bsp_wobject *o = &w->objects[k];
+        o->pad[0] = bsp_world_home_leaf(w, o->home, o->center);
+        start[o->pad[0] + 1]++;
+    }
+    for (size_t s = 0; s < w->num_slots; s++)
+        start[s + 1] += start[s];
+    for (size_t k = w->num_objects; k-- > 0;)
+        w->draw_objects[--start[w->objects[k].pad[0] + 1]] = (uint32_t)k;
+    for (size_t s = 0; s < w->num_slots; s++)
+        start[s] = start[s + 1];
+    start[w->num_slots] = (uint32_t)w->num_objects;
+}
+
+/* A const world's caches (world.h): the index a query needs is built by
+ * the first caller of the frame under a spin lock, and published with a
+ * release store that the others' acquire load sees. The world itself was
+ * never defined const (bsp_world_create allocates it). */
+static void bsp_world_need(const bsp_world *cw, int draw)
+{
+    bsp_world *w = (bsp_world *)cw;
+    atomic_uint *v = draw ? &w->draw_version : &w->index_version;
+    if (atomic_load_explicit(v, memory_order_acquire) == w->version)
+        return;
+    while (atomic_exchange_explicit(&w->index_lock, 1, memory_order_acquire) != 0)
+        ;
+    if (atomic_load_explicit(v, memory_order_relaxed) != w->version) {
+        if (draw)
+            bsp_world_draw_index_build(w);
+        else
+            bsp_world_index_build(w);
+        atomic_store_explicit(v, w->version, memory_order_release);
+    }
+    atomic_store_explicit(&w->index_lock, 0, memory_order_release);
+}
+
+void bsp_world_need_index(const bsp_world *w)
+{
+    bsp_world_need(w, 0);
+}
+
+void bsp_world_need_draw_index(const bsp_world *w)
+{
+    bsp_world_need(w, 1);
+}
+
+/* The entries [*a, *b) of a level's cube, empty when no object is in it. */
+static inline void bsp_world_cube_find(const bsp_world *w, const bsp_wlevel *lv, uint32_t x, uint32_t y,
+                                       uint32_t z, uint32_t *a, uint32_t *b)
+{
+    const uint32_t *start = &w->buckets[lv->bucket];
+    uint32_t h = bsp_world_cube_bucket(lv, x, y, z);
+    uint32_t p = start[h], e = start[h + 1];
+    if (lv->dense) {
+        *a = lv->first + p;
+        *b = lv->first + e;
+        return;
+    }
+    uint64_t key = bsp_world_cube_key(x, y, z);
+    const bsp_wentry *en = &w->entries[lv->first];
+    while (p < e && en[p].key < key)
+        p++;
+    uint32_t q = p;
+    while (q < e && en[q].key == key)
+        q++;
+    *a = lv->first + p;
+    *b = lv->first + q;
+}
+
+/* The objects of one cell that may reach the box [blo, bhi]: in an
+ * indexed cell those of the cubes the box grown by each level's largest
+ * radius covers (level by level, cubes z, y, x ascending; the level's
+ * entries in order when that is fewer than its cubes), else the cell's
+ * block in order. Yields each object at most once. */
+typedef struct bsp_world_cands {
+    const bsp_world *w;
+    const bsp_wlevel *lv, *lv_end;
+    float blo[3], bhi[3];
+    uint32_t lo[3], hi[3], x, y, z;
+    uint32_t p, e;
+    int indexed, coarse;
+    bsp_world_stats *stats;
+} bsp_world_cands;
+
+/* A level's cube range over the box grown by its largest radius, for
+ * cubes of the given scale up to hi[]; returns the number of cubes, 0
+ * when the box misses the level. */
+static double bsp_world_cands_range(bsp_world_cands *k, float scale, const uint32_t hi[3])
+{
+    const bsp_wlevel *lv = k->lv;
+    float grow = lv->rmax + BSP_WORLD_BIN_SLACK;
+    double cubes = 1.0;
+    for (int a = 0; a < 3; a++) {
+        float lo = k->blo[a] - grow, up = k->bhi[a] + grow;
+        if ((up - lv->lo[a]) * scale < 0.0f)
+            return 0.0;
+        k->lo[a] = bsp_world_cube_coord(lo, lv->lo[a], scale);
+        k->hi[a] = bsp_world_cube_coord(up, lv->lo[a], scale);
+        k->hi[a] = k->hi[a] < hi[a] ? k->hi[a] : hi[a];
+        if (k->lo[a] > k->hi[a])
+            return 0.0;
+        cubes *= (double)(k->hi[a] - k->lo[a] + 1);
+    }
+    return cubes;
+}
+
+/* The entries of the current cube (x, y, z) in k->p .. k->e. */
+static inline void bsp_world_cands_cube(bsp_world_cands *k)
+{
+    const bsp_wlevel *lv = k->lv;
+    if (k->stats)
+        k->stats->cubes++;
+    if (!k->coarse) {
+        bsp_world_cube_find(k->w, lv, k->x, k->y, k->z, &k->p, &k->e);
+        return;
+    }
+    const uint32_t *start = &k->w->buckets[lv->cstart];
+    uint32_t c = k->x + lv->cdim0 * k->y + lv->cdim01 * k->z;
+    k->p = start[c];
+    k->e = start[c + 1];
+}
+
+/* Sets up level lv's cubes; returns 0 when the box misses it. Its cubes
+ * when the box covers up to 64, else its coarse ones; the whole level in
+ * entry order when that is fewer than the cubes. */
+static int bsp_world_cands_level(bsp_world_cands *k)
+{
+    const bsp_wlevel *lv = k->lv;
+    k->coarse = 0;
+    double cubes = bsp_world_cands_range(k, lv->scale, lv->hi);
+    if (cubes == 0.0)
+        return 0;
+    if (cubes > 64.0) {
+        k->coarse = 1;
+        cubes = bsp_world_cands_range(k, lv->cscale, lv->chi);
+        if (cubes == 0.0)
+            return 0;
+    }
+    if (cubes >= (double)lv->count) {
+        /* the whole level: one pass, no lookups */
+        k->coarse = 0;
+        k->p = lv->first;
+        k->e = lv->first + lv->count;
+        k->x = k->hi[0];
+        k->y = k->hi[1];
+        k->z = k->hi[2];
+        return 1;
+    }
+    k->x = k->lo[0];
+    k->y = k->lo[1];
+    k->z = k->lo[2];
+    bsp_world_cands_cube(k);
+    return 1;
+}
+
+static void bsp_world_cands_begin(bsp_world_cands *k, const bsp_world *w, uint32_t slot,
+                                  const bsp_wcell *l, const float blo[3], const float bhi[3],
+                                  bsp_world_stats *stats)
+{
+    k->w = w;
+    k->stats = stats;
+    k->indexed = l->count > BSP_WORLD_INDEX_MIN;
+    if (!k->indexed) {
+        k->p = l->start;
+        k->e = l->start + l->count;
+        return;
+    }
+    memcpy(k->blo, blo, sizeof k->blo);
+    memcpy(k->bhi, bhi, sizeof k->bhi);
+    k->lv = &w->levels[w->cell_levels[2 * slot]];
+    k->lv_end = k->lv + w->cell_levels[2 * slot + 1];
+    k->p = k->e = 0;
+    while (k->lv < k->lv_end && !bsp_world_cands_level(k))
+        k->lv++;
+}
+
+/* The next candidate's pool entry, NULL when done. */
+static inline const bsp_wsphere *bsp_world_cands_next(bsp_world_cands *k)
+{
+    const bsp_world *w = k->w;
+    if (!k->indexed) {
+        if (k->p == k->e)
+            return NULL;
+        if (k->stats)
+            k->stats->visited++;
+        return &w->pool_spheres[k->p++];
+    }
+    while (k->p == k->e) {
+        if (k->lv == k->lv_end)
+            return NULL;
+        if (++k->x > k->hi[0]) {
+            k->x = k->lo[0];
+            if (++k->y > k->hi[1]) {
+                k->y = k->lo[1];
+                if (++k->z > k->hi[2]) {
+                    do
+                        k->lv++;
+                    while (k->lv < k->lv_end && !bsp_world_cands_level(k));
+                    continue;
+                }
+            }
+        }
+        bsp_world_cands_cube(k);
+    }
+    if (k->stats)
+        k->stats->visited++;
+    if (k->coarse)
+        return &w->entries[k->lv->first + w->orders[k->lv->corder + k->p++]].s;
+    return &w->entries[k->p++].s;
 }
 
 /* ---- pairs ---------------------------------------------------------------------- */
@@ -898,27 +1412,22 @@ static int bsp_world_share_lower_cell(const bsp_world *w, const bsp_wobject *a, 
  *   grid broadphase, in the cell alone and on the caller's stack (with
  *   more cubes than twice the objects, or than BSP_WORLD_BIN_CUBES, the
  *   cubes are made wider: empty cubes cost too);
- * - more than BSP_WORLD_BIN_MAX (the stack room): the cell is cut into
- *   slabs one cube wide along the axis of widest spread, and runs of
- *   slabs holding up to half of BSP_WORLD_BIN_MAX go through the cubes
- *   with the next slab as a halo (its pairs with the run; its own pairs
- *   are the next run's).
+ * - more than BSP_WORLD_BIN_MAX (the stack room): the cell's index
+ *   (world.h), whose cubes follow each level's own largest radius, so
+ *   that neither a crowd nor a few large objects among small ones make
+ *   the cubes hold more than their neighbourhood overlaps.
  * The sizes measured fastest on E1M1, a generated level and a terrain. */
 #define BSP_WORLD_ALL_PAIRS 24
 #define BSP_WORLD_SWEEP_MAX 128
 #define BSP_WORLD_BIN_MAX 2048
 #define BSP_WORLD_BIN_CUBES 4096
-#define BSP_WORLD_SLABS 1024
-/* Slack of the sweep's interval ends and of the cubes' width over the
- * exact overlap test: the ends, offsets and distances are rounded
- * differently (up to a few ulps of 65536, 1/128 each) */
-#define BSP_WORLD_BIN_SLACK (4.0f * BSP_WORLD_MARGIN)
 
 typedef struct bsp_world_pair_sink {
     const bsp_world *w;
     bsp_world_pair *out;
     size_t cap, total;
     uint32_t slot;
+    bsp_world_stats *stats; /* NULL: not counted */
 } bsp_world_pair_sink;
 
 /* Entries ei and ej overlap as spheres: report them unless they are boxes that do not overlap or they
@@ -946,12 +1455,11 @@ static inline void bsp_world_pair_found(bsp_world_pair_sink *k, const bsp_wspher
     k->total++;
 }
 
-/* The entries of a cell the cubes work on: sph[idx[0 .. n)], those from
- * halo on only paired with those before it. */
+/* The entries of a cell the cubes work on: sph[idx[0 .. n)]. */
 typedef struct bsp_world_bin_set {
     const bsp_wsphere *sph;
     const uint32_t *idx;
-    uint32_t n, halo;
+    uint32_t n;
 } bsp_world_bin_set;
 
 /* The set's entries in cube order: the centers and radii in arrays of
@@ -970,13 +1478,13 @@ static inline void bsp_world_bin_pairs(bsp_world_pair_sink *sink, const bsp_worl
 {
     for (uint32_t p = pa; p < pa_end; p++) {
         float xi = e->x[p], yi = e->y[p], zi = e->z[p], ri = e->r[p];
+        if (sink->stats)
+            sink->stats->sphere_tests += pb_end - (same ? p + 1 : pb);
         for (uint32_t q = same ? p + 1 : pb; q < pb_end; q++) {
             float dx = xi - e->x[q], dy = yi - e->y[q], dz = zi - e->z[q], rr = ri + e->r[q];
             if (dx * dx + dy * dy + dz * dz > rr * rr)
                 continue;
             uint32_t i = e->order[p], j = e->order[q];
-            if (i >= set->halo && j >= set->halo)
-                continue;
             bsp_world_pair_found(sink, &set->sph[set->idx[i]], &set->sph[set->idx[j]]);
         }
     }
@@ -1001,12 +1509,6 @@ static float bsp_world_spread(const bsp_wsphere *sph, const uint32_t *idx, uint3
     return rmax;
 }
 
-/* The width that holds every overlapping pair of spheres of radius up to
- * rmax in one cube or two neighbours. */
-static double bsp_world_bin_width(float rmax)
-{
-    return 2.0 * rmax * (1.0 + 1e-3) + BSP_WORLD_BIN_SLACK;
-}
 
 /* The cubes over a set (see BSP_WORLD_ALL_PAIRS): a counting sort of the
  * entries by cube (x fastest, then y, then z; set order within a cube),
@@ -1083,65 +1585,122 @@ static void bsp_world_cell_bins(bsp_world_pair_sink *sink, const bsp_world_bin_s
     }
 }
 
-/* Slab of an entry along the axis (see BSP_WORLD_ALL_PAIRS). */
-static inline uint32_t bsp_world_slab(const bsp_wsphere *e, int axis, float lo, float scale, uint32_t slabs)
+/* Every pair among entries [a0, a1) and [b0, b1) of the index (with
+ * same, each pair of the first range once). */
+static inline void bsp_world_index_pairs_in(bsp_world_pair_sink *sink, const bsp_wentry *en, uint32_t a0,
+                                            uint32_t a1, uint32_t b0, uint32_t b1, int same,
+                                            bsp_world_stats *stats)
 {
-    uint32_t q = (uint32_t)((e->center[axis] - lo) * scale);
-    return q < slabs ? q : slabs - 1;
+    for (uint32_t p = a0; p < a1; p++) {
+        const bsp_wsphere *si = &en[p].s;
+        float xi = si->center[0], yi = si->center[1], zi = si->center[2], ri = si->radius;
+        uint32_t q = same ? p + 1 : b0;
+        if (stats)
+            stats->sphere_tests += b1 - q;
+        for (; q < b1; q++) {
+            const bsp_wsphere *sj = &en[q].s;
+            float dx = xi - sj->center[0], dy = yi - sj->center[1], dz = zi - sj->center[2],
+                  rr = ri + sj->radius;
+            if (dx * dx + dy * dy + dz * dz <= rr * rr)
+                bsp_world_pair_found(sink, si, sj);
+        }
+    }
 }
 
-/* A cell too crowded for one set of cubes: runs of slabs, each with the
- * slab after it as its halo. A run of one slab that does not fit with its
- * halo (objects piled on a few units) is paired in full. */
-static void bsp_world_cell_slabs(bsp_world_pair_sink *sink, const bsp_wsphere *sph, uint32_t n)
+/* The pairs of an indexed cell (world.h): in each level, cube by cube in
+ * the entries' order, each cube against itself and then its 13
+ * neighbours after it (x + 1; the row y + 1 from x - 1 to x + 1; the nine
+ * of z + 1, y and x ascending), the uniform grid's half neighbourhood;
+ * then each entry of a level against the cubes of every larger level its
+ * sphere grown by that level's largest radius covers (a smaller sphere
+ * than the level's largest: at most two cubes an axis), larger levels
+ * first. */
+static void bsp_world_index_pairs(bsp_world_pair_sink *sink, uint32_t slot)
 {
-    uint32_t count[BSP_WORLD_SLABS + 1], idx[BSP_WORLD_BIN_MAX];
-    float lo[3], hi[3];
-    double width = bsp_world_bin_width(bsp_world_spread(sph, NULL, n, lo, hi));
-    int axis = 0;
-    for (int a = 1; a < 3; a++)
-        if (hi[a] - lo[a] > hi[axis] - lo[axis])
-            axis = a;
-    while (((double)hi[axis] - lo[axis]) / width + 1.0 > BSP_WORLD_SLABS)
-        width *= 2.0;
-    uint32_t slabs = (uint32_t)(((double)hi[axis] - lo[axis]) / width + 1.0);
-    float scale = (float)(1.0 / width);
-    memset(count, 0, (slabs + 1) * sizeof *count);
-    for (uint32_t i = 0; i < n; i++)
-        count[bsp_world_slab(&sph[i], axis, lo[axis], scale, slabs)]++;
-    for (uint32_t s0 = 0; s0 < slabs;) {
-        uint32_t s1 = s0, run = 0;
-        while (s1 < slabs && (s1 == s0 || run + count[s1] <= BSP_WORLD_BIN_MAX / 2))
-            run += count[s1++];
-        /* slabs s0 .. s1 - 1, halo s1 (count[slabs] is 0) */
-        if (run + count[s1] <= BSP_WORLD_BIN_MAX) {
-            bsp_world_bin_set set = {sph, idx, 0, run};
-            uint32_t m = 0, h = run;
-            for (uint32_t i = 0; i < n; i++) {
-                uint32_t s = bsp_world_slab(&sph[i], axis, lo[axis], scale, slabs);
-                if (s >= s0 && s < s1)
-                    idx[m++] = i;
-                else if (s == s1)
-                    idx[h++] = i;
-            }
-            set.n = h;
-            if (h > 0)
-                bsp_world_cell_bins(sink, &set);
-        } else {
-            for (uint32_t i = 0; i < n; i++) {
-                uint32_t si = bsp_world_slab(&sph[i], axis, lo[axis], scale, slabs);
-                if (si < s0 || si >= s1)
-                    continue;
-                for (uint32_t j = 0; j < n; j++) {
-                    uint32_t sj = bsp_world_slab(&sph[j], axis, lo[axis], scale, slabs);
-                    if (j == i || sj < s0 || sj > s1 || (sj < s1 && j < i))
+    bsp_world_stats *stats = sink->stats;
+    const bsp_world *w = sink->w;
+    const bsp_wlevel *lvs = &w->levels[w->cell_levels[2 * slot]];
+    uint32_t nl = w->cell_levels[2 * slot + 1];
+    const bsp_wentry *en = w->entries;
+    for (uint32_t k = 0; k < nl; k++) {
+        const bsp_wlevel *lv = &lvs[k];
+        uint32_t end = lv->first + lv->count;
+        for (uint32_t p = lv->first; p < end;) {
+            uint64_t key = en[p].key;
+            uint32_t q = p + 1;
+            while (q < end && en[q].key == key)
+                q++;
+            bsp_world_index_pairs_in(sink, en, p, q, p, q, 1, stats);
+            uint32_t x = (uint32_t)(key & BSP_WORLD_CUBE_MAX), y = (uint32_t)(key >> 21 & BSP_WORLD_CUBE_MAX),
+                     z = (uint32_t)(key >> 42);
+            if (lv->dense) {
+                /* the neighbours as runs of buckets: x + 1, then the rows
+                 * x - 1 .. x + 1 of (y + 1, z) and of (y - 1 .. y + 1, z + 1) */
+                const uint32_t *start = &w->buckets[lv->bucket];
+                uint32_t x0 = x > 0 ? x - 1 : x, x1 = x < lv->hi[0] ? x + 1 : x;
+                uint32_t b = x + lv->dim0 * y + lv->dim01 * z;
+                if (x1 > x)
+                    bsp_world_index_pairs_in(sink, en, p, q, lv->first + start[b + 1], lv->first + start[b + 2],
+                                             0, stats);
+                for (int row = 0; row < 4; row++) {
+                    uint32_t ry = row == 0 ? y + 1 : y + (uint32_t)row - 2, rz = row == 0 ? z : z + 1;
+                    if ((row == 1 && y == 0) || ry > lv->hi[1] || rz > lv->hi[2])
                         continue;
-                    if (bsp_world_spheres_overlap(sph[i].center, sph[i].radius, sph[j].center, sph[j].radius))
-                        bsp_world_pair_found(sink, &sph[i], &sph[j]);
+                    uint32_t r0 = x0 + lv->dim0 * ry + lv->dim01 * rz, r1 = x1 + lv->dim0 * ry + lv->dim01 * rz;
+                    if (stats)
+                        stats->cubes++;
+                    bsp_world_index_pairs_in(sink, en, p, q, lv->first + start[r0], lv->first + start[r1 + 1],
+                                             0, stats);
+                }
+                p = q;
+                continue;
+            }
+            for (int nb = 0; nb < 13; nb++) {
+                /* nb 0: (1, 0, 0); 1-3: (-1..1, 1, 0); 4-12: (-1..1, -1..1, 1) */
+                int dx = nb == 0 ? 1 : nb < 4 ? nb - 2 : (nb - 4) % 3 - 1;
+                int dy = nb == 0 ? 0 : nb < 4 ? 1 : (nb - 4) / 3 - 1;
+                int dz = nb < 4 ? 0 : 1;
+                if ((dx < 0 && x == 0) || (dy < 0 && y == 0) || x + (uint32_t)(dx > 0) > lv->hi[0] ||
+                    y + (uint32_t)(dy > 0) > lv->hi[1] || z + (uint32_t)dz > lv->hi[2])
+                    continue;
+                uint32_t b0, b1;
+                if (stats)
+                    stats->cubes++;
+                bsp_world_cube_find(w, lv, x + (uint32_t)dx, y + (uint32_t)dy, z + (uint32_t)dz, &b0, &b1);
+                if (b0 < b1)
+                    bsp_world_index_pairs_in(sink, en, p, q, b0, b1, 0, stats);
+            }
+            p = q;
+        }
+        for (uint32_t j = 0; j < k; j++) {
+            const bsp_wlevel *big = &lvs[j];
+            for (uint32_t p = lv->first; p < end; p++) {
+                const bsp_wsphere *si = &en[p].s;
+                float blo[3], bhi[3];
+                for (int a = 0; a < 3; a++) {
+                    blo[a] = si->center[a] - si->radius;
+                    bhi[a] = si->center[a] + si->radius;
+                }
+                bsp_world_cands c;
+                c.w = w;
+                c.stats = stats;
+                c.indexed = 1;
+                memcpy(c.blo, blo, sizeof blo);
+                memcpy(c.bhi, bhi, sizeof bhi);
+                c.lv = big;
+                c.lv_end = big + 1;
+                c.p = c.e = 0;
+                if (!bsp_world_cands_level(&c))
+                    continue;
+                const bsp_wsphere *sj;
+                while ((sj = bsp_world_cands_next(&c)) != NULL) {
+                    if (stats)
+                        stats->sphere_tests++;
+                    if (bsp_world_spheres_overlap(si->center, si->radius, sj->center, sj->radius))
+                        bsp_world_pair_found(sink, si, sj);
                 }
             }
         }
-        s0 = s1;
     }
 }
 
@@ -1194,28 +1753,36 @@ static void bsp_world_cell_sweep(bsp_world_pair_sink *sink, const bsp_wsphere *s
         float end = si.center[axis] + si.radius + BSP_WORLD_BIN_SLACK;
         for (uint32_t q = p + 1; q < n && key[order[q]] <= end; q++) {
             const bsp_wsphere *sj = &sph[order[q]];
+            if (sink->stats)
+                sink->stats->sphere_tests++;
             if (bsp_world_spheres_overlap(si.center, si.radius, sj->center, sj->radius))
                 bsp_world_pair_found(sink, &si, sj);
         }
     }
 }
 
-static void bsp_world_cell_pairs(bsp_world_pair_sink *sink, const bsp_wcell *l)
+static void bsp_world_cell_pairs(bsp_world_pair_sink *sink, uint32_t slot)
 {
     const bsp_world *w = sink->w;
+    const bsp_wcell *l = &w->cells[slot];
     const bsp_wsphere *sph = &w->pool_spheres[l->start];
     uint32_t n = l->count;
     if (n > BSP_WORLD_BIN_MAX) {
-        bsp_world_cell_slabs(sink, sph, n);
-    } else if (n > BSP_WORLD_SWEEP_MAX) {
+        bsp_world_need_index(w);
+        bsp_world_index_pairs(sink, slot);
+        return;
+    }
+    if (n > BSP_WORLD_SWEEP_MAX) {
         uint32_t idx[BSP_WORLD_BIN_MAX];
         for (uint32_t i = 0; i < n; i++)
             idx[i] = i;
-        bsp_world_bin_set set = {sph, idx, n, n};
+        bsp_world_bin_set set = {sph, idx, n};
         bsp_world_cell_bins(sink, &set);
     } else if (n > BSP_WORLD_ALL_PAIRS) {
         bsp_world_cell_sweep(sink, sph, n);
     } else {
+        if (sink->stats)
+            sink->stats->sphere_tests += (size_t)n * (n - 1) / 2;
         for (uint32_t i = 0; i + 1 < n; i++) {
             const bsp_wsphere si = sph[i];
             for (uint32_t j = i + 1; j < n; j++)
@@ -1225,21 +1792,27 @@ static void bsp_world_cell_pairs(bsp_world_pair_sink *sink, const bsp_wcell *l)
     }
 }
 
-bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap)
+bsp_world_count bsp_world_pairs_counted(const bsp_world *w, bsp_world_pair *out, size_t cap,
+                                        bsp_world_stats *stats)
 {
     bsp_world_count r = {BSP_OK, 0, 0};
     if (!w || (!out && cap > 0)) {
         r.status = BSP_ERR_ARGUMENT;
         return r;
     }
-    bsp_world_pair_sink sink = {w, out, cap, 0, 0};
+    bsp_world_pair_sink sink = {w, out, cap, 0, 0, stats};
     for (size_t t = 0; t < w->num_touched; t++) {
         sink.slot = w->touched[t];
-        bsp_world_cell_pairs(&sink, &w->cells[sink.slot]);
+        bsp_world_cell_pairs(&sink, sink.slot);
     }
     r.total = sink.total;
     r.written = sink.total < cap ? sink.total : cap;
     return r;
+}
+
+bsp_world_count bsp_world_pairs(const bsp_world *w, bsp_world_pair *out, size_t cap)
+{
+    return bsp_world_pairs_counted(w, out, cap, NULL);
 }
 
 /* ---- sphere queries -------------------------------------------------------------- */
@@ -1310,8 +1883,8 @@ static int bsp_world_sphere_reaches_cell(const bsp_world *w, const float c[3], f
     return 1;
 }
 
-bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
-                                       uint32_t *out, size_t cap)
+bsp_world_count bsp_world_query_sphere_counted(const bsp_world *w, const float center[3], float radius,
+                                               uint32_t *out, size_t cap, bsp_world_stats *stats)
 {
     bsp_world_count r = {BSP_OK, 0, 0};
     if (!w || !center || (!out && cap > 0)) {
@@ -1328,17 +1901,24 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
     }
     static const float no_half[3] = {0, 0, 0};
     float reach = radius + BSP_WORLD_MARGIN;
+    float blo[3] = {center[0] - reach, center[1] - reach, center[2] - reach};
+    float bhi[3] = {center[0] + reach, center[1] + reach, center[2] + reach};
+    bsp_world_need_index(w);
     size_t total = 0;
     bsp_world_walk walk;
     bsp_world_walk_begin(&walk, w);
     const bsp_wcell *l;
     uint32_t slot;
     while ((l = bsp_world_walk_next(w, &walk, center, center, reach, &slot)) != NULL) {
-        const bsp_wsphere *sph = &w->pool_spheres[l->start];
-        for (uint32_t i = 0; i < l->count; i++) {
-            if (!bsp_world_spheres_overlap(sph[i].center, sph[i].radius, center, radius))
+        bsp_world_cands cands;
+        bsp_world_cands_begin(&cands, w, slot, l, blo, bhi, stats);
+        const bsp_wsphere *e;
+        while ((e = bsp_world_cands_next(&cands)) != NULL) {
+            if (stats)
+                stats->sphere_tests++;
+            if (!bsp_world_spheres_overlap(e->center, e->radius, center, radius))
                 continue;
-            const bsp_wobject *o = &w->objects[sph[i].object];
+            const bsp_wobject *o = &w->objects[e->object];
             if ((o->flags & BSP_WORLD_OBJECT_BOX) &&
                 !bsp_world_shapes_overlap(o->center, o->half, 0.0f, center, no_half, radius))
                 continue;
@@ -1359,6 +1939,12 @@ bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3]
     r.total = total;
     r.written = total < cap ? total : cap;
     return r;
+}
+
+bsp_world_count bsp_world_query_sphere(const bsp_world *w, const float center[3], float radius,
+                                       uint32_t *out, size_t cap)
+{
+    return bsp_world_query_sphere_counted(w, center, radius, out, cap, NULL);
 }
 
 /* ---- submodels and contents ------------------------------------------------------- */
@@ -1683,7 +2269,7 @@ typedef struct bsp_world_object_hit {
 
 static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bsp_world_query *q,
                                                     const float start[3], const float end[3],
-                                                    uint32_t ignore_id, float skin)
+                                                    uint32_t ignore_id, float skin, bsp_world_stats *stats)
 {
     bsp_world_object_hit best = {2.0, 2.0, {0, 0, 0}, -1, 0, 0};
     if (w->num_objects == 0)
@@ -1703,33 +2289,38 @@ static bsp_world_object_hit bsp_world_trace_objects(const bsp_world *w, const bs
         blo[a] = (start[a] < end[a] ? start[a] : end[a]) - q->reach;
         bhi[a] = (start[a] < end[a] ? end[a] : start[a]) + q->reach;
     }
+    bsp_world_need_index(w);
     bsp_world_walk walk;
     bsp_world_walk_begin(&walk, w);
     const bsp_wcell *l;
     uint32_t slot;
     while ((l = bsp_world_walk_next(w, &walk, start, end, q->reach, &slot)) != NULL) {
-        const bsp_wsphere *sph = &w->pool_spheres[l->start];
-        for (uint32_t i = 0; i < l->count; i++) {
-            const float *sc = sph[i].center;
-            float sr = sph[i].radius + BSP_WORLD_MARGIN;
+        bsp_world_cands cands;
+        bsp_world_cands_begin(&cands, w, slot, l, blo, bhi, stats);
+        const bsp_wsphere *e;
+        while ((e = bsp_world_cands_next(&cands)) != NULL) {
+            const float *sc = e->center;
+            float sr = e->radius + BSP_WORLD_MARGIN;
             if (sc[0] + sr < blo[0] || sc[0] - sr > bhi[0] || sc[1] + sr < blo[1] || sc[1] - sr > bhi[1] ||
                 sc[2] + sr < blo[2] || sc[2] - sr > bhi[2])
                 continue;
-            int32_t k = (int32_t)sph[i].object;
+            if (stats)
+                stats->sphere_tests++;
+            int32_t k = (int32_t)e->object;
             const bsp_wobject *o = &w->objects[k];
             double t;
             int in0, in1, hit;
             float normal[3];
             if (!box_query && !(o->flags & BSP_WORLD_OBJECT_BOX)) {
                 /* sphere against sphere, as it always was */
-                hit = bsp_world_sweep_sphere(start, dir, q->round, sph[i].center, sph[i].radius, &t,
+                hit = bsp_world_sweep_sphere(start, dir, q->round, e->center, e->radius, &t,
                                              &in0, &in1);
                 if (hit && o->id != ignore_id)
-                    bsp_world_sweep_end(start, dir, sph[i].center, t, 0.0f, normal);
+                    bsp_world_sweep_end(start, dir, e->center, t, 0.0f, normal);
             } else {
                 double tb;
                 int b0, b1;
-                if (!bsp_world_sweep_sphere(cstart, dir, q->bound, sph[i].center, sph[i].radius, &tb,
+                if (!bsp_world_sweep_sphere(cstart, dir, q->bound, e->center, e->radius, &tb,
                                             &b0, &b1))
                     continue;
                 float c[3], h[3];
@@ -1872,9 +2463,10 @@ static bsp_world_trace_result bsp_world_trace_none(void)
     return r;
 }
 
-bsp_world_trace_result bsp_world_trace_shape(const bsp_world *w, const bsp_world_shape *shape,
-                                             const float start[3], const float end[3],
-                                             uint32_t ignore_id, const bsp_trace_options *opt)
+static bsp_world_trace_result bsp_world_trace_shape_counted(const bsp_world *w, const bsp_world_shape *shape,
+                                                            const float start[3], const float end[3],
+                                                            uint32_t ignore_id, const bsp_trace_options *opt,
+                                                            bsp_world_stats *stats)
 {
     bsp_world_trace_result r = bsp_world_trace_none();
     bsp_trace_options to = opt ? *opt : bsp_default_trace_options();
@@ -1929,7 +2521,7 @@ bsp_world_trace_result bsp_world_trace_shape(const bsp_world *w, const bsp_world
         bsp_world_take_trace(&r, &t, BSP_WORLD_HIT_SUBMODEL, s);
     }
 
-    bsp_world_object_hit oh = bsp_world_trace_objects(w, &q, start, end, ignore_id, to.skin);
+    bsp_world_object_hit oh = bsp_world_trace_objects(w, &q, start, end, ignore_id, to.skin, stats);
     r.trace.start_solid |= oh.start_inside;
     r.trace.all_solid |= oh.all_inside;
     if (oh.object >= 0 && (float)oh.t < r.trace.fraction) {
@@ -1958,8 +2550,16 @@ bsp_world_trace_result bsp_world_trace_shape(const bsp_world *w, const bsp_world
     return r;
 }
 
-bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3], const float end[3],
-                                       float radius, uint32_t ignore_id)
+bsp_world_trace_result bsp_world_trace_shape(const bsp_world *w, const bsp_world_shape *shape,
+                                             const float start[3], const float end[3],
+                                             uint32_t ignore_id, const bsp_trace_options *opt)
+{
+    return bsp_world_trace_shape_counted(w, shape, start, end, ignore_id, opt, NULL);
+}
+
+bsp_world_trace_result bsp_world_trace_counted(const bsp_world *w, const float start[3],
+                                               const float end[3], float radius, uint32_t ignore_id,
+                                               bsp_world_stats *stats)
 {
     if (!w) {
         bsp_world_trace_result r = bsp_world_trace_none();
@@ -1973,7 +2573,13 @@ bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3],
     memcpy(sh.mins, w->hull->mins, sizeof sh.mins);
     memcpy(sh.maxs, w->hull->maxs, sizeof sh.maxs);
     sh.radius = radius;
-    return bsp_world_trace_shape(w, &sh, start, end, ignore_id, NULL);
+    return bsp_world_trace_shape_counted(w, &sh, start, end, ignore_id, NULL, stats);
+}
+
+bsp_world_trace_result bsp_world_trace(const bsp_world *w, const float start[3], const float end[3],
+                                       float radius, uint32_t ignore_id)
+{
+    return bsp_world_trace_counted(w, start, end, radius, ignore_id, NULL);
 }
 
 bsp_world_count bsp_world_touch(const bsp_world *w, const bsp_world_shape *shape,

@@ -6,6 +6,7 @@
 #include "bsphull.h"
 #include "model.h"
 
+#include <stdatomic.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -80,6 +81,54 @@ typedef struct bsp_wsphere {
                         most pairs without the object records */
 } bsp_wsphere;
 
+/* The inner index of a crowded cell (world.c, bsp_world_index_build):
+ * built once per frame, by the first query that needs it, for every cell
+ * of more than BSP_WORLD_INDEX_MIN objects. The cell's objects are split
+ * into levels by radius (level k holds radii in (rmax / 4^(k+1), rmax /
+ * 4^k], the last one everything smaller), and each level into a hashed
+ * grid of cubes as wide as twice its own largest radius, so that two
+ * overlapping objects of one level lie in one cube or two neighbours,
+ * whatever the radii of the other levels. */
+#define BSP_WORLD_INDEX_MIN 32
+#define BSP_WORLD_LEVELS 8
+#define BSP_WORLD_CUBE_MAX 0x1FFFFFu /* largest cube coordinate: 21 bits each in a key */
+
+/* An object of an indexed cell, in cube order: a copy of its pool entry's
+ * sphere, so that a cube's candidates are read in a row. */
+typedef struct bsp_wentry {
+    bsp_wsphere s;
+    uint64_t key;     /* its cube: x | y << 21 | z << 42 */
+} bsp_wentry;
+
+/* One level of an indexed cell: entries[first .. first + count), sorted
+ * by bucket (buckets[bucket + h] .. buckets[bucket + h + 1], relative to
+ * first), by cube within a bucket, in block order within a cube. A dense
+ * level (its centers' box holds at most 4 cubes per object) has a bucket
+ * per cube, numbered x + dim0 * y + dim01 * z; a sparse one (a crowd in a
+ * corner, a few far apart) buckets by a hash of the cube, mask + 1 of
+ * them. Each level has a coarse dense grid besides, for queries much
+ * larger than its cubes: orders[corder + i] lists its entries (relative
+ * to first) by coarse cube, buckets[cstart + c] .. [cstart + c + 1]
+ * those of coarse cube c. */
+typedef struct bsp_wlevel {
+    float lo[3];      /* low corner of cube (0, 0, 0): the level's lowest center */
+    float scale;      /* 1 / the cube side */
+    float rmax;       /* largest radius of the level */
+    uint32_t hi[3];   /* largest cube coordinate holding an object, per axis */
+    uint32_t first, count;
+    uint32_t bucket, mask;
+    uint32_t dense, dim0, dim01;
+    float cscale;     /* 1 / the coarse cube side (same lo) */
+    uint32_t chi[3], cdim0, cdim01, cstart, corder;
+} bsp_wlevel;
+
+/* Work a query did, for the tests that bound it (bsp_world_*_counted). */
+typedef struct bsp_world_stats {
+    size_t sphere_tests; /* bounding-sphere (or box) tests of a query against objects */
+    size_t visited;      /* object references read (pool or index entries) */
+    size_t cubes;        /* cube lookups in cell indexes */
+} bsp_world_stats;
+
 /* A cell's block in the pool: pool_spheres[start .. start + count), room
  * for cap. Valid only when stamp equals the world's
  * frame, which is what makes begin_frame O(1). A full block doubles, in
@@ -140,6 +189,26 @@ struct bsp_world {
     bsp_wplacement *placements; /* [model->num_submodels] */
     int32_t *placed;            /* submodels placed this frame, ascending */
     size_t num_placed;
+
+    /* The frame's indexes, caches that const queries build on first need
+     * (world.c, bsp_world_need_index): valid while their version equals
+     * `version`, which every change of the frame's objects bumps. The
+     * memory is reserved by insert, so building allocates nothing. */
+    uint32_t version;
+    atomic_uint index_version, draw_version;
+    atomic_int index_lock;      /* held while one of them is built */
+    bsp_wentry *entries;        /* the indexed cells' objects */
+    size_t cap_entries;
+    uint32_t *buckets;
+    size_t cap_buckets;
+    bsp_wlevel *levels;
+    size_t cap_levels;
+    uint32_t *orders;           /* coarse orders of the sparse levels */
+    size_t cap_orders;
+    uint32_t *cell_levels;      /* [2 * num_slots]: an indexed cell's first level and level count */
+    uint32_t *draw_objects;     /* [cap_draw] the frame's objects by home leaf slot (draw order) */
+    size_t cap_draw;
+    uint32_t *leaf_start;       /* [num_slots + 1]: a leaf slot's objects in draw_objects */
 };
 
 static inline float bsp_wnode_dist(const bsp_wnode *n, const float p[3])
@@ -194,6 +263,21 @@ static inline const bsp_wcell *bsp_world_cell(const bsp_world *w, uint32_t slot)
     const bsp_wcell *l = &w->cells[slot];
     return l->stamp == w->frame ? l : NULL;
 }
+
+/* The indexes the queries use, built when this frame's are not yet:
+ * the crowded cells' (pairs, sphere queries, traces) and the objects by
+ * home leaf (draw order). Thread safe: one caller builds, others wait. */
+void bsp_world_need_index(const bsp_world *w);
+void bsp_world_need_draw_index(const bsp_world *w);
+
+/* The public queries, with the work they did added to *stats (tests). */
+bsp_world_count bsp_world_pairs_counted(const bsp_world *w, bsp_world_pair *out, size_t cap,
+                                        bsp_world_stats *stats);
+bsp_world_count bsp_world_query_sphere_counted(const bsp_world *w, const float center[3], float radius,
+                                               uint32_t *out, size_t cap, bsp_world_stats *stats);
+bsp_world_trace_result bsp_world_trace_counted(const bsp_world *w, const float start[3],
+                                               const float end[3], float radius, uint32_t ignore_id,
+                                               bsp_world_stats *stats);
 
 /* A world whose cells are at most cell_size across (bsp_world_create uses
  * BSP_WORLD_CELL_SIZE; 0 makes every leaf a cell). */
