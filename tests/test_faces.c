@@ -413,6 +413,34 @@ static void test_a_leak_keeps_the_outside(void **state)
     free(l.text);
 }
 
+/* Builds the faces of m with the n-th allocation failing, for n = 0, 1, ...
+ * until a build succeeds (at most limit tries): every failure is reported as
+ * BSP_ERR_NOMEM and leaks nothing. */
+static void faces_survive_each_allocation_failure(const bsp_model *m, const char *text, size_t len, long limit,
+                                                  const char *what)
+{
+    bsp_error err;
+    bsp_test_counter_reset();
+    bsp_test_counter_install();
+    int ok = 0;
+    long n = 0;
+    for (; n < limit && !ok; n++) {
+        bsp_test_counter_fail_after(n);
+        bsp_face_set *s = bsp_faces_build(m, text, len, &err);
+        bsp_test_counter_fail_after(-1);
+        if (s) {
+            ok = 1;
+            bsp_faces_free(s);
+        } else {
+            assert_int_equal(err.status, BSP_ERR_NOMEM);
+        }
+        assert_int_equal(bsp_test_counter_live_bytes(), 0);
+    }
+    bsp_set_allocator(NULL);
+    assert_true(ok);
+    print_message("faces of %s: built after %ld allocation failures in turn\n", what, n - 1);
+}
+
 static void test_bad_input_is_reported(void **state)
 {
     (void)state;
@@ -451,25 +479,7 @@ static void test_bad_input_is_reported(void **state)
     assert_string_equal(err.message, "faces: submodel 0 has no point hull");
     bsp_model_free(boxed);
     /* allocation failures are reported and leak nothing */
-    bsp_test_counter_reset();
-    bsp_test_counter_install();
-    int ok = 0;
-    long n = 0;
-    for (; n < 4000 && !ok; n++) {
-        bsp_test_counter_fail_after(n);
-        bsp_face_set *s = bsp_faces_build(m, l.text, base_len, &err);
-        bsp_test_counter_fail_after(-1);
-        if (s) {
-            ok = 1;
-            bsp_faces_free(s);
-        } else {
-            assert_int_equal(err.status, BSP_ERR_NOMEM);
-        }
-        assert_int_equal(bsp_test_counter_live_bytes(), 0);
-    }
-    bsp_set_allocator(NULL);
-    assert_true(ok);
-    print_message("faces of one box: built after %ld allocation failures in turn\n", n - 1);
+    faces_survive_each_allocation_failure(m, l.text, base_len, 4000, "one box");
     bsp_model_free(m);
     free(l.text);
     /* and of a level with touching, overlapping and liquid brushes and a
@@ -486,24 +496,7 @@ static void test_bad_input_is_reported(void **state)
     level_box(&r, 64, -128, 0, 72, -64, 96, "door");
     level_add(&r, "}\n");
     m = compile_text(r.text, r.len);
-    bsp_test_counter_reset();
-    bsp_test_counter_install();
-    ok = 0;
-    for (n = 0; n < 20000 && !ok; n++) {
-        bsp_test_counter_fail_after(n);
-        bsp_face_set *s = bsp_faces_build(m, r.text, r.len, &err);
-        bsp_test_counter_fail_after(-1);
-        if (s) {
-            ok = 1;
-            bsp_faces_free(s);
-        } else {
-            assert_int_equal(err.status, BSP_ERR_NOMEM);
-        }
-        assert_int_equal(bsp_test_counter_live_bytes(), 0);
-    }
-    bsp_set_allocator(NULL);
-    assert_true(ok);
-    print_message("faces of a small level: built after %ld allocation failures in turn\n", n - 1);
+    faces_survive_each_allocation_failure(m, r.text, r.len, 20000, "a small level");
     bsp_model_free(m);
     free(r.text);
 }
