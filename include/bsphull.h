@@ -598,8 +598,11 @@ BSP_API bsp_world_info bsp_world_get_info(const bsp_world *w);
 /// its centers spread most (by the low end of each sphere's extent on it,
 /// ties in insertion order); up to 2,048 in the order of a grid of cubes
 /// over the cell (cube by cube, x fastest, then y, z; in a cube the
-/// objects in insertion order, each with the cubes after it); more in the
-/// order of the cell's index: level by level (largest radii first), in a
+/// objects in insertion order, each with the cubes after it); up to 16,384
+/// the same over slabs of the cell along its widest spread, one run of
+/// slabs after the other, unless a slab and the next hold more than 2,048
+/// objects; those and larger cells in the order of the cell's index:
+/// level by level (largest radii first), in a
 /// level cube by cube in bucket order (a dense level: x fastest, then y,
 /// z; a hashed one: by hash, then cube), each cube with itself and then
 /// with its neighbours after it, then each object of the level with the

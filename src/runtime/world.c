@@ -593,7 +593,7 @@ static int bsp_world_id_reserve(bsp_world *w)
 static int bsp_world_index_reserve(bsp_world *w)
 {
     size_t n = w->num_refs;
-    if (n <= BSP_WORLD_INDEX_MIN)
+    if (n <= BSP_WORLD_INDEX_MIN || n <= w->index_room)
         return 0;
     size_t levels = BSP_WORLD_LEVELS * (n / (BSP_WORLD_INDEX_MIN + 1) + 1);
     if (bsp_mem_reserve((void **)&w->entries, &w->cap_entries, n, sizeof *w->entries) != 0 ||
@@ -601,6 +601,7 @@ static int bsp_world_index_reserve(bsp_world *w)
         bsp_mem_reserve((void **)&w->orders, &w->cap_orders, n, sizeof *w->orders) != 0 ||
         bsp_mem_reserve((void **)&w->levels, &w->cap_levels, levels, sizeof *w->levels) != 0)
         return -1;
+    w->index_room = n;
     return 0;
 }
 
@@ -751,8 +752,9 @@ static int bsp_world_insert_shapes(bsp_world *w, const uint32_t *ids, const floa
                 (w->num_objects == w->cap_objects &&
                  bsp_mem_reserve((void **)&w->objects, &w->cap_objects, w->num_objects + 1,
                                  sizeof *w->objects) != 0) ||
-                bsp_mem_reserve((void **)&w->draw_objects, &w->cap_draw, w->num_objects + 1,
-                                sizeof *w->draw_objects) != 0) {
+                (w->num_objects >= w->cap_draw &&
+                 bsp_mem_reserve((void **)&w->draw_objects, &w->cap_draw, w->cap_objects,
+                                 sizeof *w->draw_objects) != 0)) {
                 status = BSP_ERR_NOMEM;
                 break;
             }
@@ -1134,6 +1136,8 @@ static void bsp_world_index_cell(bsp_world *w, uint32_t slot, uint32_t *ne, uint
             bsp_wentry *e = &en[start[bsp_world_cube_bucket(lv, x, y, z)]++];
             e->s = sph[i];
             e->key = bsp_world_cube_key(x, y, z);
+            e->id = w->objects[sph[i].object].id;
+            e->pad = 0;
         }
         for (uint32_t h = buckets; h > 0; h--)
             start[h] = start[h - 1];
@@ -1412,15 +1416,23 @@ static int bsp_world_share_lower_cell(const bsp_world *w, const bsp_wobject *a, 
  *   grid broadphase, in the cell alone and on the caller's stack (with
  *   more cubes than twice the objects, or than BSP_WORLD_BIN_CUBES, the
  *   cubes are made wider: empty cubes cost too);
- * - more than BSP_WORLD_BIN_MAX (the stack room): the cell's index
- *   (world.h), whose cubes follow each level's own largest radius, so
- *   that neither a crowd nor a few large objects among small ones make
- *   the cubes hold more than their neighbourhood overlaps.
+ * - more than BSP_WORLD_BIN_MAX (the stack room), up to
+ *   BSP_WORLD_SLAB_MAX: the cell is cut into slabs one cube wide along
+ *   the axis of widest spread, and runs of slabs holding up to half of
+ *   BSP_WORLD_BIN_MAX go through the cubes with the next slab as a halo
+ *   (its pairs with the run; its own pairs are the next run's);
+ * - more, or when a slab and its halo hold more than BSP_WORLD_BIN_MAX
+ *   (a pile): the cell's index (world.h), whose cubes follow each
+ *   level's own largest radius, so that neither a crowd nor a few large
+ *   objects among small ones make the cubes hold more than their
+ *   neighbourhood overlaps.
  * The sizes measured fastest on E1M1, a generated level and a terrain. */
 #define BSP_WORLD_ALL_PAIRS 24
 #define BSP_WORLD_SWEEP_MAX 128
 #define BSP_WORLD_BIN_MAX 2048
 #define BSP_WORLD_BIN_CUBES 4096
+#define BSP_WORLD_SLABS 1024
+#define BSP_WORLD_SLAB_MAX 16384
 
 typedef struct bsp_world_pair_sink {
     const bsp_world *w;
@@ -1428,6 +1440,7 @@ typedef struct bsp_world_pair_sink {
     size_t cap, total;
     uint32_t slot;
     bsp_world_stats *stats; /* NULL: not counted */
+    size_t tests;           /* sphere tests, counted always (a branch costs more) */
 } bsp_world_pair_sink;
 
 /* Entries ei and ej overlap as spheres: report them unless they are boxes that do not overlap or they
@@ -1455,11 +1468,12 @@ static inline void bsp_world_pair_found(bsp_world_pair_sink *k, const bsp_wspher
     k->total++;
 }
 
-/* The entries of a cell the cubes work on: sph[idx[0 .. n)]. */
+/* The entries of a cell the cubes work on: sph[idx[0 .. n)], those from
+ * halo on only paired with those before it. */
 typedef struct bsp_world_bin_set {
     const bsp_wsphere *sph;
     const uint32_t *idx;
-    uint32_t n;
+    uint32_t n, halo;
 } bsp_world_bin_set;
 
 /* The set's entries in cube order: the centers and radii in arrays of
@@ -1478,13 +1492,14 @@ static inline void bsp_world_bin_pairs(bsp_world_pair_sink *sink, const bsp_worl
 {
     for (uint32_t p = pa; p < pa_end; p++) {
         float xi = e->x[p], yi = e->y[p], zi = e->z[p], ri = e->r[p];
-        if (sink->stats)
-            sink->stats->sphere_tests += pb_end - (same ? p + 1 : pb);
+        sink->tests += pb_end - (same ? p + 1 : pb);
         for (uint32_t q = same ? p + 1 : pb; q < pb_end; q++) {
             float dx = xi - e->x[q], dy = yi - e->y[q], dz = zi - e->z[q], rr = ri + e->r[q];
             if (dx * dx + dy * dy + dz * dz > rr * rr)
                 continue;
             uint32_t i = e->order[p], j = e->order[q];
+            if (i >= set->halo && j >= set->halo)
+                continue;
             bsp_world_pair_found(sink, &set->sph[set->idx[i]], &set->sph[set->idx[j]]);
         }
     }
@@ -1585,24 +1600,95 @@ static void bsp_world_cell_bins(bsp_world_pair_sink *sink, const bsp_world_bin_s
     }
 }
 
+/* Slab of an entry along the axis (see BSP_WORLD_ALL_PAIRS). */
+static inline uint32_t bsp_world_slab(const bsp_wsphere *e, int axis, float lo, float scale, uint32_t slabs)
+{
+    uint32_t q = (uint32_t)((e->center[axis] - lo) * scale);
+    return q < slabs ? q : slabs - 1;
+}
+
+/* A cell too crowded for one set of cubes but not for slabs of them:
+ * runs of slabs, each with the slab after it as its halo. Returns 0,
+ * having paired nothing, when a run of one slab does not fit with its
+ * halo (objects piled on a few units): the cell's index pairs it then. */
+static int bsp_world_cell_slabs(bsp_world_pair_sink *sink, const bsp_wsphere *sph, uint32_t n)
+{
+    uint32_t count[BSP_WORLD_SLABS + 1], idx[BSP_WORLD_BIN_MAX];
+    float lo[3], hi[3];
+    double width = bsp_world_bin_width(bsp_world_spread(sph, NULL, n, lo, hi));
+    int axis = 0;
+    for (int a = 1; a < 3; a++)
+        if (hi[a] - lo[a] > hi[axis] - lo[axis])
+            axis = a;
+    while (((double)hi[axis] - lo[axis]) / width + 1.0 > BSP_WORLD_SLABS)
+        width *= 2.0;
+    uint32_t slabs = (uint32_t)(((double)hi[axis] - lo[axis]) / width + 1.0);
+    float scale = (float)(1.0 / width);
+    memset(count, 0, (slabs + 1) * sizeof *count);
+    for (uint32_t i = 0; i < n; i++)
+        count[bsp_world_slab(&sph[i], axis, lo[axis], scale, slabs)]++;
+    for (int pass = 0; pass < 2; pass++) {
+        for (uint32_t s0 = 0; s0 < slabs;) {
+            uint32_t s1 = s0, run = 0;
+            while (s1 < slabs && (s1 == s0 || run + count[s1] <= BSP_WORLD_BIN_MAX / 2))
+                run += count[s1++];
+            /* slabs s0 .. s1 - 1, halo s1 (count[slabs] is 0) */
+            if (run + count[s1] > BSP_WORLD_BIN_MAX)
+                return 0;
+            if (pass == 1) {
+                bsp_world_bin_set set = {sph, idx, 0, run};
+                uint32_t m = 0, h = run;
+                for (uint32_t i = 0; i < n; i++) {
+                    uint32_t s = bsp_world_slab(&sph[i], axis, lo[axis], scale, slabs);
+                    if (s >= s0 && s < s1)
+                        idx[m++] = i;
+                    else if (s == s1)
+                        idx[h++] = i;
+                }
+                set.n = h;
+                if (h > 0)
+                    bsp_world_cell_bins(sink, &set);
+            }
+            s0 = s1;
+        }
+    }
+    return 1;
+}
+
+/* Index entries a and b overlap as spheres: as bsp_world_pair_found, but
+ * two spheres that meet in no lower cell are reported from the entries
+ * alone. */
+static inline void bsp_world_entry_pair_found(bsp_world_pair_sink *k, const bsp_wentry *a, const bsp_wentry *b)
+{
+    uint32_t la = a->s.low, lb = b->s.low;
+    if (((la | lb) & BSP_WORLD_LOW_BOX) || (la < k->slot && lb < k->slot)) {
+        bsp_world_pair_found(k, &a->s, &b->s);
+        return;
+    }
+    if (k->total < k->cap) {
+        int first = a->s.object < b->s.object;
+        k->out[k->total].a = first ? a->id : b->id;
+        k->out[k->total].b = first ? b->id : a->id;
+    }
+    k->total++;
+}
+
 /* Every pair among entries [a0, a1) and [b0, b1) of the index (with
  * same, each pair of the first range once). */
 static inline void bsp_world_index_pairs_in(bsp_world_pair_sink *sink, const bsp_wentry *en, uint32_t a0,
-                                            uint32_t a1, uint32_t b0, uint32_t b1, int same,
-                                            bsp_world_stats *stats)
+                                            uint32_t a1, uint32_t b0, uint32_t b1, int same)
 {
     for (uint32_t p = a0; p < a1; p++) {
         const bsp_wsphere *si = &en[p].s;
         float xi = si->center[0], yi = si->center[1], zi = si->center[2], ri = si->radius;
         uint32_t q = same ? p + 1 : b0;
-        if (stats)
-            stats->sphere_tests += b1 - q;
+        sink->tests += b1 - q;
         for (; q < b1; q++) {
             const bsp_wsphere *sj = &en[q].s;
             float dx = xi - sj->center[0], dy = yi - sj->center[1], dz = zi - sj->center[2],
                   rr = ri + sj->radius;
             if (dx * dx + dy * dy + dz * dz <= rr * rr)
-                bsp_world_pair_found(sink, si, sj);
+                bsp_world_entry_pair_found(sink, &en[p], &en[q]);
         }
     }
 }
@@ -1630,7 +1716,7 @@ static void bsp_world_index_pairs(bsp_world_pair_sink *sink, uint32_t slot)
             uint32_t q = p + 1;
             while (q < end && en[q].key == key)
                 q++;
-            bsp_world_index_pairs_in(sink, en, p, q, p, q, 1, stats);
+            bsp_world_index_pairs_in(sink, en, p, q, p, q, 1);
             uint32_t x = (uint32_t)(key & BSP_WORLD_CUBE_MAX), y = (uint32_t)(key >> 21 & BSP_WORLD_CUBE_MAX),
                      z = (uint32_t)(key >> 42);
             if (lv->dense) {
@@ -1641,7 +1727,7 @@ static void bsp_world_index_pairs(bsp_world_pair_sink *sink, uint32_t slot)
                 uint32_t b = x + lv->dim0 * y + lv->dim01 * z;
                 if (x1 > x)
                     bsp_world_index_pairs_in(sink, en, p, q, lv->first + start[b + 1], lv->first + start[b + 2],
-                                             0, stats);
+                                             0);
                 for (int row = 0; row < 4; row++) {
                     uint32_t ry = row == 0 ? y + 1 : y + (uint32_t)row - 2, rz = row == 0 ? z : z + 1;
                     if ((row == 1 && y == 0) || ry > lv->hi[1] || rz > lv->hi[2])
@@ -1650,7 +1736,7 @@ static void bsp_world_index_pairs(bsp_world_pair_sink *sink, uint32_t slot)
                     if (stats)
                         stats->cubes++;
                     bsp_world_index_pairs_in(sink, en, p, q, lv->first + start[r0], lv->first + start[r1 + 1],
-                                             0, stats);
+                                             0);
                 }
                 p = q;
                 continue;
@@ -1668,7 +1754,7 @@ static void bsp_world_index_pairs(bsp_world_pair_sink *sink, uint32_t slot)
                     stats->cubes++;
                 bsp_world_cube_find(w, lv, x + (uint32_t)dx, y + (uint32_t)dy, z + (uint32_t)dz, &b0, &b1);
                 if (b0 < b1)
-                    bsp_world_index_pairs_in(sink, en, p, q, b0, b1, 0, stats);
+                    bsp_world_index_pairs_in(sink, en, p, q, b0, b1, 0);
             }
             p = q;
         }
@@ -1694,10 +1780,9 @@ static void bsp_world_index_pairs(bsp_world_pair_sink *sink, uint32_t slot)
                     continue;
                 const bsp_wsphere *sj;
                 while ((sj = bsp_world_cands_next(&c)) != NULL) {
-                    if (stats)
-                        stats->sphere_tests++;
+                    sink->tests++;
                     if (bsp_world_spheres_overlap(si->center, si->radius, sj->center, sj->radius))
-                        bsp_world_pair_found(sink, si, sj);
+                        bsp_world_entry_pair_found(sink, &en[p], (const bsp_wentry *)(const void *)sj);
                 }
             }
         }
@@ -1753,8 +1838,7 @@ static void bsp_world_cell_sweep(bsp_world_pair_sink *sink, const bsp_wsphere *s
         float end = si.center[axis] + si.radius + BSP_WORLD_BIN_SLACK;
         for (uint32_t q = p + 1; q < n && key[order[q]] <= end; q++) {
             const bsp_wsphere *sj = &sph[order[q]];
-            if (sink->stats)
-                sink->stats->sphere_tests++;
+            sink->tests++;
             if (bsp_world_spheres_overlap(si.center, si.radius, sj->center, sj->radius))
                 bsp_world_pair_found(sink, &si, sj);
         }
@@ -1768,6 +1852,10 @@ static void bsp_world_cell_pairs(bsp_world_pair_sink *sink, uint32_t slot)
     const bsp_wsphere *sph = &w->pool_spheres[l->start];
     uint32_t n = l->count;
     if (n > BSP_WORLD_BIN_MAX) {
+        /* each run of slabs reads the whole cell: slabs only up to
+         * BSP_WORLD_SLAB_MAX objects */
+        if (n <= BSP_WORLD_SLAB_MAX && bsp_world_cell_slabs(sink, sph, n))
+            return;
         bsp_world_need_index(w);
         bsp_world_index_pairs(sink, slot);
         return;
@@ -1776,13 +1864,12 @@ static void bsp_world_cell_pairs(bsp_world_pair_sink *sink, uint32_t slot)
         uint32_t idx[BSP_WORLD_BIN_MAX];
         for (uint32_t i = 0; i < n; i++)
             idx[i] = i;
-        bsp_world_bin_set set = {sph, idx, n};
+        bsp_world_bin_set set = {sph, idx, n, n};
         bsp_world_cell_bins(sink, &set);
     } else if (n > BSP_WORLD_ALL_PAIRS) {
         bsp_world_cell_sweep(sink, sph, n);
     } else {
-        if (sink->stats)
-            sink->stats->sphere_tests += (size_t)n * (n - 1) / 2;
+        sink->tests += (size_t)n * (n - 1) / 2;
         for (uint32_t i = 0; i + 1 < n; i++) {
             const bsp_wsphere si = sph[i];
             for (uint32_t j = i + 1; j < n; j++)
@@ -1800,11 +1887,13 @@ bsp_world_count bsp_world_pairs_counted(const bsp_world *w, bsp_world_pair *out,
         r.status = BSP_ERR_ARGUMENT;
         return r;
     }
-    bsp_world_pair_sink sink = {w, out, cap, 0, 0, stats};
+    bsp_world_pair_sink sink = {w, out, cap, 0, 0, stats, 0};
     for (size_t t = 0; t < w->num_touched; t++) {
         sink.slot = w->touched[t];
         bsp_world_cell_pairs(&sink, sink.slot);
     }
+    if (stats)
+        stats->sphere_tests += sink.tests;
     r.total = sink.total;
     r.written = sink.total < cap ? sink.total : cap;
     return r;

@@ -96,8 +96,10 @@ typedef struct bsp_wsphere {
 /* An object of an indexed cell, in cube order: a copy of its pool entry's
  * sphere, so that a cube's candidates are read in a row. */
 typedef struct bsp_wentry {
-    bsp_wsphere s;
+    bsp_wsphere s;    /* first: a pointer to it is one to the entry */
     uint64_t key;     /* its cube: x | y << 21 | z << 42 */
+    uint32_t id;      /* the object's id, so that most pairs need no object record */
+    uint32_t pad;
 } bsp_wentry;
 
 /* One level of an indexed cell: entries[first .. first + count), sorted
@@ -203,8 +205,9 @@ struct bsp_world {
     size_t cap_buckets;
     bsp_wlevel *levels;
     size_t cap_levels;
-    uint32_t *orders;           /* coarse orders of the sparse levels */
+    uint32_t *orders;           /* coarse orders of the levels */
     size_t cap_orders;
+    size_t index_room;          /* references the index memory has room for */
     uint32_t *cell_levels;      /* [2 * num_slots]: an indexed cell's first level and level count */
     uint32_t *draw_objects;     /* [cap_draw] the frame's objects by home leaf slot (draw order) */
     size_t cap_draw;
