@@ -56,24 +56,36 @@ static void grid_on_plane(const bsp_model *m, const bsp_hull *h, const bsp_entry
 /* A point in a cell with a program, exactly on (or a few float steps
  * off) one of the program's planes: where its table's sides must be the
  * walk's. Falls back to a uniform point when the grid has no programs. */
-static int grid_on_prog_plane(const bsp_entry_grid *g, bsp_test_rng *rng, float p[3])
+static int grid_on_prog_plane(const bsp_entry_grid *g, bsp_test_rng *rng, int wide, float p[3])
 {
-    if (g->num_progs == 0)
+    if ((wide ? g->num_wide : g->num_progs) == 0)
         return 0;
     int32_t cells = g->dim[0] * g->dim[1] * g->dim[2];
     for (int tries = 0; tries < 1000; tries++) {
         int32_t c = bsp_test_rng_int(rng, 0, cells - 1), e = g->entry[c];
         if (e > BSP_ENTRY_PROG_BASE)
             continue;
-        const bsp_entry_prog *r = &g->progs[BSP_ENTRY_PROG_BASE - e];
-        int j = bsp_test_rng_int(rng, 0, BSP_ENTRY_PROG_PLANES - 1);
-        if (r->nx[j] == 0.0f && r->ny[j] == 0.0f && r->nz[j] == 0.0f)
+        uint32_t i = bsp_entry_grid_prog_index(e);
+        if ((i >= g->max_progs) != wide)
+            continue;
+        const float *nx, *ny, *nz, *dist;
+        int j;
+        if (wide) {
+            const bsp_entry_wide *w = &g->wide[i - g->max_progs];
+            nx = w->nx, ny = w->ny, nz = w->nz, dist = w->dist;
+            j = bsp_test_rng_int(rng, 0, BSP_ENTRY_WIDE_PLANES - 1);
+        } else {
+            const bsp_entry_prog *r = &g->progs[i];
+            nx = r->nx, ny = r->ny, nz = r->nz, dist = r->dist;
+            j = bsp_test_rng_int(rng, 0, BSP_ENTRY_PROG_PLANES - 1);
+        }
+        if (nx[j] == 0.0f && ny[j] == 0.0f && nz[j] == 0.0f)
             j = 0; /* slot 0 is always used */
         int32_t at[3] = {c % g->dim[0], c / g->dim[0] % g->dim[1], c / g->dim[0] / g->dim[1]};
         for (int a = 0; a < 3; a++)
             p[a] = (float)((double)g->origin[a] + (at[a] + bsp_test_rng_uniform(rng, 0.0, 1.0)) / g->scale[a]);
-        const float n[3] = {r->nx[j], r->ny[j], r->nz[j]};
-        bsp_test_onto_plane(n, r->dist[j], rng, p);
+        const float n[3] = {nx[j], ny[j], nz[j]};
+        bsp_test_onto_plane(n, dist[j], rng, p);
         return 1;
     }
     return 0;
@@ -95,12 +107,14 @@ static void grid_random_point(const bsp_model *m, const bsp_hull *h, const bsp_e
     else if (kind == 3)
         grid_on_plane(m, h, g, rng, p);
     else if (kind == 4)
-        grid_on_prog_plane(g, rng, p);
+        grid_on_prog_plane(g, rng, 0, p);
+    else if (kind == 5)
+        grid_on_prog_plane(g, rng, 1, p);
 }
 
 /* Every world hull of m: points (uniform, on cell corners, on cell faces,
- * on node planes, on the planes of cell programs), with and without the
- * grid, one at a time and many. */
+ * on node planes, on the planes of cell programs and of wide programs),
+ * with and without the grid, one at a time and many. */
 static void grid_check_level(const bsp_model *m, const char *name, uint64_t seed)
 {
     bsp_model bare = *m;
@@ -119,7 +133,7 @@ static void grid_check_level(const bsp_model *m, const char *name, uint64_t seed
         bsp_test_rng_seed(&rng, seed * 31 + k);
         for (int i = 0; i < POINTS; i++) {
             float *p = pts + 3 * i;
-            grid_random_point(m, h, g, &rng, i % 5, p);
+            grid_random_point(m, h, g, &rng, i % 6, p);
             int got = bsp_point_contents(m, h, p), want = bsp_point_contents(&bare, h, p);
             if (got != want) {
                 fprintf(stderr, "%s seed %llu hull %u: point %d (%.9g %.9g %.9g): %d with the grid, %d without\n",
@@ -171,7 +185,7 @@ static void test_grid_terrain_same_answers(void **state)
         bsp_model *m = bsp_compile_map(text, len, NULL, &err);
         free(text);
         assert_non_null(m);
-        assert_true(m->grids[0].num_progs > 0);
+        assert_true(m->grids[0].num_progs > 0 && m->grids[0].num_wide > 0);
         grid_check_level(m, "terrain", seed);
         bsp_model_free(m);
     }
@@ -180,35 +194,40 @@ static void test_grid_terrain_same_answers(void **state)
 /* The grids of m rebuilt with room for only max_progs programs each (0:
  * none), in test-owned arrays: the model answers as before, the cells the
  * budget leaves out keeping their entry nodes. */
-static void grid_check_budget(const bsp_model *m, uint32_t max_progs, uint32_t *used)
+static void grid_check_budget(const bsp_model *m, uint32_t max_progs, uint32_t max_wide, uint32_t *used,
+                              uint32_t *used_wide)
 {
     size_t cells = bsp_entry_grid_cells_for(m->num_nodes);
+    uint32_t slots = max_progs + max_wide;
     bsp_entry_grid *grids = calloc(m->num_hulls, sizeof *grids);
     int32_t *entry = malloc(m->num_hulls * cells * sizeof *entry);
     bsp_entry_prog *progs = malloc((m->num_hulls * max_progs + 1) * sizeof *progs);
+    bsp_entry_wide *wide = malloc((m->num_hulls * max_wide + 1) * sizeof *wide);
     uint64_t *tables = malloc((m->num_hulls * max_progs + 1) * sizeof *tables);
-    int32_t *nodes = malloc((m->num_hulls * max_progs + 1) * sizeof *nodes);
-    assert_true(grids && entry && progs && tables && nodes);
-    *used = 0;
+    int32_t *nodes = malloc((m->num_hulls * slots + 1) * sizeof *nodes);
+    assert_true(grids && entry && progs && wide && tables && nodes);
+    *used = *used_wide = 0;
     for (uint32_t k = 0; k < m->num_hulls; k++) {
         grids[k].entry = entry + k * cells;
         grids[k].progs = max_progs ? progs + k * max_progs : NULL;
         grids[k].tables = max_progs ? tables + k * max_progs : NULL;
-        grids[k].prog_nodes = max_progs ? nodes + k * max_progs : NULL;
+        grids[k].prog_nodes = slots ? nodes + k * slots : NULL;
         grids[k].max_progs = max_progs;
+        grids[k].wide = max_wide ? wide + k * max_wide : NULL;
+        grids[k].max_wide = max_wide;
         bsp_entry_grid_build(m, (int)k, &grids[k], cells);
         assert_true(grids[k].num_progs <= max_progs);
+        assert_true(grids[k].num_wide <= grids[k].max_wide);
+        /* wide programs only beside room for programs */
+        assert_true(grids[k].max_wide == (max_progs ? max_wide : 0));
         *used += grids[k].num_progs;
+        *used_wide += grids[k].num_wide;
         /* the cells outside the programs are those of the full grid */
         const bsp_entry_grid *full = &m->grids[k];
         assert_memory_equal(grids[k].dim, full->dim, sizeof full->dim);
         for (size_t c = 0; c < (size_t)full->dim[0] * full->dim[1] * full->dim[2]; c++) {
             int32_t e = grids[k].entry[c], f = full->entry[c];
-            if (e <= BSP_ENTRY_PROG_BASE)
-                e = grids[k].prog_nodes[BSP_ENTRY_PROG_BASE - e];
-            if (f <= BSP_ENTRY_PROG_BASE)
-                f = full->prog_nodes[BSP_ENTRY_PROG_BASE - f];
-            assert_int_equal(e, f);
+            assert_int_equal(bsp_entry_grid_cell_node(&grids[k], e), bsp_entry_grid_cell_node(full, f));
         }
     }
     bsp_model small = *m;
@@ -217,6 +236,7 @@ static void grid_check_budget(const bsp_model *m, uint32_t max_progs, uint32_t *
     free(grids);
     free(entry);
     free(progs);
+    free(wide);
     free(tables);
     free(nodes);
 }
@@ -225,11 +245,22 @@ static void test_grid_program_budget(void **state)
 {
     (void)state;
     bsp_model *m = grid_level("data/e1m1.map", 0, 0);
-    uint32_t used;
-    grid_check_budget(m, 0, &used);
+    uint32_t used, used_wide;
+    grid_check_budget(m, 0, 0, &used, &used_wide);
     assert_int_equal(used, 0);
-    grid_check_budget(m, 100, &used);
+    assert_int_equal(used_wide, 0);
+    /* room for wide programs alone gives none: they need program 0 */
+    grid_check_budget(m, 0, 50, &used, &used_wide);
+    assert_int_equal(used + used_wide, 0);
+    grid_check_budget(m, 100, 0, &used, &used_wide);
     assert_int_equal(used, 100 * m->num_hulls);
+    assert_int_equal(used_wide, 0);
+    grid_check_budget(m, 100, 20, &used, &used_wide);
+    assert_int_equal(used, 100 * m->num_hulls);
+    assert_int_equal(used_wide, 20 * m->num_hulls);
+    grid_check_budget(m, 1, 1, &used, &used_wide);
+    assert_int_equal(used, m->num_hulls);
+    assert_int_equal(used_wide, m->num_hulls);
     bsp_model_free(m);
 }
 
@@ -243,15 +274,23 @@ static void test_grid_cells(void **state)
     for (uint32_t k = 0; k < m->num_hulls; k++) {
         const bsp_hull *h = bsp_model_hull(m, 0, (int)k);
         const bsp_entry_grid *g = &m->grids[k];
-        long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaves = 0, programs = 0;
+        long cells = (long)g->dim[0] * g->dim[1] * g->dim[2], leaves = 0, programs = 0, wide = 0;
         assert_true(cells > 1000 && (size_t)cells <= bsp_entry_grid_cells_for(m->num_nodes));
         assert_true(g->num_progs > 0 && g->num_progs <= g->max_progs);
         assert_true(g->max_progs == bsp_entry_grid_progs_for(m->num_nodes));
         for (long c = 0; c < cells; c++) {
             int32_t n = g->entry[c];
             if (n <= BSP_ENTRY_PROG_BASE) {
-                programs++;
-                assert_true(BSP_ENTRY_PROG_BASE - n < (int64_t)g->num_progs);
+                uint32_t i = bsp_entry_grid_prog_index(n);
+                if (i < g->max_progs) {
+                    programs++;
+                    assert_true(i < g->num_progs);
+                } else {
+                    wide++;
+                    assert_true(i - g->max_progs < g->num_wide);
+                }
+                int32_t node = bsp_entry_grid_cell_node(g, n);
+                assert_true(node >= h->root && (uint32_t)node < m->num_nodes);
             } else if (n < 0) {
                 leaves++;
                 assert_true(n >= BSP_CONTENTS_SKY);
@@ -260,6 +299,10 @@ static void test_grid_cells(void **state)
             }
         }
         assert_true(leaves * 3 > cells);
+        /* E1M1: 2.5-3.9% of the cells need five to eight planes */
+        assert_true(g->num_wide > 0 && g->num_wide <= g->max_wide);
+        assert_true(g->max_wide == bsp_entry_grid_wide_for(m->num_nodes));
+        assert_true(wide * 100 > cells);
         /* E1M1: 87-90% of the cells are one leaf or a program */
         assert_true((leaves + programs) * 10 > cells * 8);
         /* every program's table holds contents only, and slot 0 is a plane */
@@ -268,6 +311,19 @@ static void test_grid_cells(void **state)
             assert_true(r->nx[0] != 0.0f || r->ny[0] != 0.0f || r->nz[0] != 0.0f);
             for (int mask = 0; mask < 1 << BSP_ENTRY_PROG_PLANES; mask++) {
                 int c = -(int)((g->tables[i] >> (4 * mask)) & 15u);
+                assert_true(c <= BSP_CONTENTS_EMPTY && c >= BSP_CONTENTS_SKY);
+            }
+        }
+        /* a wide program's too, and it has more planes than a program */
+        for (uint32_t i = 0; i < g->num_wide; i++) {
+            const bsp_entry_wide *w = &g->wide[i];
+            int used = 0;
+            for (int j = 0; j < BSP_ENTRY_WIDE_PLANES; j++)
+                used += w->nx[j] != 0.0f || w->ny[j] != 0.0f || w->nz[j] != 0.0f;
+            assert_true(used > BSP_ENTRY_PROG_PLANES);
+            assert_true(w->nx[0] != 0.0f || w->ny[0] != 0.0f || w->nz[0] != 0.0f);
+            for (int mask = 0; mask < 1 << BSP_ENTRY_WIDE_PLANES; mask++) {
+                int c = -(int)((w->table[mask >> 1] >> (4 * (mask & 1))) & 15u);
                 assert_true(c <= BSP_CONTENTS_EMPTY && c >= BSP_CONTENTS_SKY);
             }
         }

@@ -32,6 +32,9 @@
 #ifndef BSP_ENTRY_PROG_SHARE
 #define BSP_ENTRY_PROG_SHARE 8
 #endif
+#ifndef BSP_ENTRY_WIDE_SHARE
+#define BSP_ENTRY_WIDE_SHARE 16
+#endif
 #ifndef BSP_ENTRY_PROG_TILE
 #define BSP_ENTRY_PROG_TILE 8
 #endif
@@ -42,6 +45,11 @@ size_t bsp_entry_grid_progs_for(size_t num_nodes)
      * worth, a dense generated level 22-28%; past the budget a cell keeps
      * its entry node. */
     return bsp_entry_grid_cells_for(num_nodes) / BSP_ENTRY_PROG_SHARE;
+}
+
+size_t bsp_entry_grid_wide_for(size_t num_nodes)
+{
+    return bsp_entry_grid_cells_for(num_nodes) / BSP_ENTRY_WIDE_SHARE;
 }
 
 size_t bsp_entry_grid_cells_for(size_t num_nodes)
@@ -145,20 +153,18 @@ static void bsp_entry_prog_drop(uint8_t *t, int k, int j)
     }
 }
 
-/* The program of the cell [lo, hi] (grown) whose walk starts at node n:
- * the number of its planes (0: the cell lies in one leaf, *table says
- * which), -1 when it needs more than BSP_ENTRY_PROG_PLANES. The
+/* The restricted tree of the cell [lo, hi] (grown) whose walk starts at
+ * node n, as a table: the number of planes that matter (0: the cell lies
+ * in one leaf, t[0] says which), their nodes in plane[], and t[mask] minus
+ * the contents for each combination of their sides (bit j set: behind
+ * plane j); -1 when more than BSP_ENTRY_WIDE_PLANES matter. The
  * restricted nodes are found breadth first, so a child always comes after
  * its parent and the table's walks terminate. */
 static int bsp_entry_prog_make(const bsp_qnode *q, int32_t n, const double lo[3], const double hi[3],
-                               bsp_entry_prog *prog, uint64_t *table)
+                               const bsp_qnode *plane[BSP_ENTRY_PROG_SEARCH], uint8_t t[1 << BSP_ENTRY_PROG_SEARCH])
 {
     bsp_entry_prog_node pn[BSP_ENTRY_PROG_NODES];
-    const bsp_qnode *plane[BSP_ENTRY_PROG_SEARCH];
-    uint8_t t[1 << BSP_ENTRY_PROG_SEARCH];
     int count = 0, planes = 0, whole;
-    memset(prog, 0, sizeof *prog);
-    *table = 0;
     n = bsp_entry_grid_descend(q, n, lo, hi, 0, &whole);
     if (n >= 0)
         pn[count++].node = n;
@@ -203,25 +209,54 @@ static int bsp_entry_prog_make(const bsp_qnode *q, int32_t n, const double lo[3]
             plane[k] = plane[k + 1];
         planes--;
     }
-    if (planes > BSP_ENTRY_PROG_PLANES)
-        return -1;
-    for (int j = 0; j < planes; j++) {
-        prog->nx[j] = plane[j]->normal[0];
-        prog->ny[j] = plane[j]->normal[1];
-        prog->nz[j] = plane[j]->normal[2];
-        prog->dist[j] = plane[j]->dist;
-    }
-    /* unused slots are zero planes: their bit is 0 for every finite point */
-    for (int mask = 0; mask < 1 << BSP_ENTRY_PROG_PLANES; mask++)
-        *table |= (uint64_t)t[mask & ((1 << planes) - 1)] << (4 * mask);
-    return planes;
+    return planes > BSP_ENTRY_WIDE_PLANES ? -1 : planes;
 }
 
-/* Program i of g is the same as the one made in prog and table. */
-static int bsp_entry_prog_equal(const bsp_entry_grid *g, uint32_t i, const bsp_entry_prog *prog, uint64_t table,
-                                int32_t node)
+/* Planes stored across, as both kinds of program keep them; the caller
+ * has zeroed the unused slots (zero planes: their bit is 0 for every
+ * finite point). */
+static void bsp_entry_planes_store(const bsp_qnode *const *plane, int planes, float *const row[4])
 {
-    return g->tables[i] == table && g->prog_nodes[i] == node && memcmp(&g->progs[i], prog, sizeof *prog) == 0;
+    for (int j = 0; j < planes; j++) {
+        for (int a = 0; a < 3; a++)
+            row[a][j] = plane[j]->normal[a];
+        row[3][j] = plane[j]->dist;
+    }
+}
+
+/* A cell's table of bsp_entry_prog_make over at most
+ * BSP_ENTRY_PROG_PLANES planes as a program. */
+static void bsp_entry_prog_pack(const bsp_qnode *const *plane, const uint8_t *t, int planes, bsp_entry_prog *prog,
+                                uint64_t *table)
+{
+    memset(prog, 0, sizeof *prog);
+    *table = 0;
+    float *const row[4] = {prog->nx, prog->ny, prog->nz, prog->dist};
+    bsp_entry_planes_store(plane, planes, row);
+    for (int mask = 0; mask < 1 << BSP_ENTRY_PROG_PLANES; mask++)
+        *table |= (uint64_t)t[mask & ((1 << planes) - 1)] << (4 * mask);
+}
+
+/* The same for a wide program, over at most BSP_ENTRY_WIDE_PLANES. */
+static void bsp_entry_wide_pack(const bsp_qnode *const *plane, const uint8_t *t, int planes, bsp_entry_wide *w)
+{
+    memset(w, 0, sizeof *w);
+    float *const row[4] = {w->nx, w->ny, w->nz, w->dist};
+    bsp_entry_planes_store(plane, planes, row);
+    for (int mask = 0; mask < 1 << BSP_ENTRY_WIDE_PLANES; mask++)
+        w->table[mask >> 1] |= (uint8_t)(t[mask & ((1 << planes) - 1)] << (4 * (mask & 1)));
+}
+
+/* Program i of g (either kind) is the one made in prog and table, or in w,
+ * for entry node `node`. */
+static int bsp_entry_prog_equal(const bsp_entry_grid *g, uint32_t i, const bsp_entry_prog *prog, uint64_t table,
+                                const bsp_entry_wide *w, int32_t node)
+{
+    if (g->prog_nodes[i] != node)
+        return 0;
+    if (i < g->max_progs)
+        return !w && g->tables[i] == table && memcmp(&g->progs[i], prog, sizeof *prog) == 0;
+    return w && memcmp(&g->wide[i - g->max_progs], w, sizeof *w) == 0;
 }
 
 /* One cell of bsp_entry_grid_build_progs (below). */
@@ -238,31 +273,48 @@ static void bsp_entry_grid_prog_cell(const bsp_model *m, bsp_entry_grid *g, cons
     uint16_t chi[3] = {(uint16_t)(x + 1), (uint16_t)(y + 1), (uint16_t)(z + 1)};
     double blo[3], bhi[3];
     bsp_entry_grid_box(g, cell, margin, clo, chi, blo, bhi);
-    bsp_entry_prog prog;
-    uint64_t table;
-    int planes = bsp_entry_prog_make(q, n, blo, bhi, &prog, &table);
+    const bsp_qnode *plane[BSP_ENTRY_PROG_SEARCH];
+    uint8_t t[1 << BSP_ENTRY_PROG_SEARCH];
+    int planes = bsp_entry_prog_make(q, n, blo, bhi, plane, t);
     if (planes <= 0) {
         if (planes == 0)
-            g->entry[c] = -(int32_t)(table & 15u);
+            g->entry[c] = -(int32_t)t[0];
         return;
     }
-    if (!g->max_progs)
+    int is_wide = planes > BSP_ENTRY_PROG_PLANES;
+    if (is_wide ? !g->max_wide : !g->max_progs)
         return;
+    bsp_entry_prog prog;
+    bsp_entry_wide wide;
+    uint64_t table = 0;
+    if (is_wide)
+        bsp_entry_wide_pack(plane, t, planes, &wide);
+    else
+        bsp_entry_prog_pack(plane, t, planes, &prog, &table);
     int64_t near[3] = {x ? c - sx : -1, y ? c - sy : -1, z ? c - sz : -1};
     int32_t found = 0;
     for (int a = 0; a < 3 && !found; a++) {
         int32_t e = near[a] >= 0 ? g->entry[near[a]] : 0;
         if (e <= BSP_ENTRY_PROG_BASE &&
-            bsp_entry_prog_equal(g, (uint32_t)(BSP_ENTRY_PROG_BASE - e), &prog, table, n))
+            bsp_entry_prog_equal(g, bsp_entry_grid_prog_index(e), &prog, table, is_wide ? &wide : NULL, n))
             found = e;
     }
     if (!found) {
-        if (g->num_progs == g->max_progs)
-            return;
-        g->progs[g->num_progs] = prog;
-        g->tables[g->num_progs] = table;
-        g->prog_nodes[g->num_progs] = n;
-        found = BSP_ENTRY_PROG_BASE - (int32_t)g->num_progs++;
+        uint32_t i;
+        if (is_wide) {
+            if (g->num_wide == g->max_wide)
+                return;
+            g->wide[g->num_wide] = wide;
+            i = g->max_progs + g->num_wide++;
+        } else {
+            if (g->num_progs == g->max_progs)
+                return;
+            g->progs[g->num_progs] = prog;
+            g->tables[g->num_progs] = table;
+            i = g->num_progs++;
+        }
+        g->prog_nodes[i] = n;
+        found = BSP_ENTRY_PROG_BASE - (int32_t)i;
     }
     g->entry[c] = found;
 }
@@ -277,6 +329,7 @@ static void bsp_entry_grid_build_progs(const bsp_model *m, bsp_entry_grid *g, co
                                        const double margin[3])
 {
     g->num_progs = 0;
+    g->num_wide = 0;
     /* Tile by tile, so that neighbouring cells walk nodes still in cache;
      * every x, y, z neighbour below a cell still comes before it. */
     const int32_t t = BSP_ENTRY_PROG_TILE;
@@ -306,6 +359,8 @@ void bsp_entry_grid_build_grown(const bsp_model *m, int k, bsp_entry_grid *g, si
     uint64_t *tables = g->tables;
     int32_t *prog_nodes = g->prog_nodes;
     uint32_t max_progs = g->max_progs;
+    bsp_entry_wide *wide = g->wide;
+    uint32_t max_wide = g->max_wide;
     memset(g, 0, sizeof *g);
     const bsp_hull *h = &m->hulls[k];
     if (m->num_submodels == 0 || h->root < 0 || budget == 0)
@@ -361,6 +416,15 @@ void bsp_entry_grid_build_grown(const bsp_model *m, int k, bsp_entry_grid *g, si
     g->tables = tables;
     g->prog_nodes = prog_nodes;
     g->max_progs = progs && tables && prog_nodes && grow == 0.0 && !nodes_only ? max_progs : 0;
+    /* wide programs only beside room for programs: program 0 stands in for
+     * none in bsp_entry_grid_start, so it is defined before any cell runs it */
+    g->wide = wide;
+    g->max_wide = g->max_progs && wide ? max_wide : 0;
+    if (g->max_progs) {
+        memset(&progs[0], 0, sizeof progs[0]);
+        tables[0] = 0;
+        prog_nodes[0] = 0;
+    }
     const bsp_qnode *q = m->qnodes;
     bsp_entry_grid_block stack[BSP_ENTRY_GRID_STACK];
     int sp = 0;

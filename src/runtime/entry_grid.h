@@ -2,10 +2,10 @@
  * whose cells hold the deepest node whose region contains the whole cell,
  * or the contents of the leaf that does, or a cell program: the tree
  * below that node restricted to the cell, when at most four planes of it
- * matter there, as a table of contents over their sides. A point query
- * starts at its cell's entry instead of the root, and in a cell with a
- * program its answer is four independent plane tests and a table lookup,
- * with no branch on the point. Derived from the tree when a model is
+ * matter there (eight: a wide program), as a table of contents over their
+ * sides. A point query starts at its cell's entry instead of the root,
+ * and in a cell with a program its answer is four (eight) independent
+ * plane tests and a table lookup, with no branch on the point. Derived from the tree when a model is
  * built or loaded (never stored in the file). Built by entry_grid.c, read
  * by query.c; a world builds its own with grown cells for its insertions
  * (bsp_entry_grid_build_grown, world.c), without programs. A short sweep
@@ -17,6 +17,9 @@
 
 #include <stddef.h>
 #include <stdint.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 /* Cells one hull's grid may have, at most (4 bytes each). */
 #define BSP_ENTRY_GRID_MAX_CELLS (1u << 16)
@@ -40,17 +43,38 @@ typedef struct bsp_entry_prog {
     float dist[BSP_ENTRY_PROG_PLANES];
 } bsp_entry_prog;
 
+/* Planes a wide cell program tests at most. */
+#define BSP_ENTRY_WIDE_PLANES 8
+
+/* A wide cell program: as bsp_entry_prog, for a cell where five to eight
+ * planes matter (3-14% of the volume of the bench's generated level and
+ * terrain, against 1-4% on E1M1; tests/bench/bench_query.c). The eight
+ * tests are independent, so a point pays them in parallel and no branch
+ * depends on its sides; the table has a nibble per combination of sides,
+ * table[mask >> 1] holding mask's entry in its low nibble when mask is
+ * even, its high one when odd. 256 bytes, four cache lines, of which a
+ * query reads three (the planes and one line of the table). */
+typedef struct bsp_entry_wide {
+    float nx[BSP_ENTRY_WIDE_PLANES], ny[BSP_ENTRY_WIDE_PLANES], nz[BSP_ENTRY_WIDE_PLANES];
+    float dist[BSP_ENTRY_WIDE_PLANES];
+    uint8_t table[1 << (BSP_ENTRY_WIDE_PLANES - 1)];
+} bsp_entry_wide;
+
 typedef struct bsp_entry_grid {
     float origin[3];      /* the grid's low corner */
     float scale[3];       /* cells per unit along each axis */
     float limit[3];       /* dim[] as floats, for the range test */
     int32_t dim[3];       /* cells per axis; all 0 when the hull has no grid */
     int32_t *entry;       /* [dim[0] * dim[1] * dim[2]], x fastest: node >= 0, contents -1 .. -6, or a
-                             program <= BSP_ENTRY_PROG_BASE */
+                             program <= BSP_ENTRY_PROG_BASE (index BSP_ENTRY_PROG_BASE - entry: a
+                             program below max_progs, a wide program from there) */
     bsp_entry_prog *progs; /* [max_progs], 64-byte aligned; NULL: no programs */
     uint64_t *tables;      /* [max_progs]: program i's table */
-    int32_t *prog_nodes;   /* [max_progs]: the entry node program i stands for (sweeps start there) */
+    int32_t *prog_nodes;   /* [max_progs + max_wide]: the entry node program i stands for (sweeps start
+                              there); wide program j is program max_progs + j */
     uint32_t num_progs, max_progs;
+    bsp_entry_wide *wide;  /* [max_wide], 64-byte aligned; NULL: no wide programs */
+    uint32_t num_wide, max_wide;
     int32_t sweep_leaves; /* 1: a sweep with both ends in a cell holding contents lies in leaves of
                              those contents alone (bsp_entry_grid_sweep_leaves) */
 } bsp_entry_grid;
@@ -61,6 +85,8 @@ struct bsp_model;
 size_t bsp_entry_grid_cells_for(size_t num_nodes);
 /* Room for cell programs each world hull's grid gets. */
 size_t bsp_entry_grid_progs_for(size_t num_nodes);
+/* Room for wide cell programs each world hull's grid gets. */
+size_t bsp_entry_grid_wide_for(size_t num_nodes);
 
 /* Builds the grid of world hull k of m (submodel 0, hull k) into g, whose
  * entry points to room for `budget` cells, and progs, tables and
@@ -107,31 +133,88 @@ static inline int32_t bsp_entry_grid_cell(const bsp_entry_grid *g, const float p
     return ((int32_t)fz * g->dim[1] + (int32_t)fy) * g->dim[0] + (int32_t)fx;
 }
 
-/* The contents program i of g gives p: the four plane tests are those of
- * the tree walk (query.c), term for term, so each side is the walk's. */
+/* The sides of p of four planes stored across (nx[0..3], ny[0..3], ...):
+ * bit j set when p is behind plane j. Each test is the tree walk's
+ * (query.c) term for term, (nx * x + ny * y) + nz * z - dist in float with
+ * one rounding per operation, so each side is the walk's. With SSE the
+ * four run as one packed operation per term: the same operations on the
+ * same floats, rounded alike (x86-64's scalar float arithmetic is SSE's
+ * too), in a tenth of the instructions (callgrind, E1M1: 50 -> 10 a
+ * program). Unaligned loads: a test's grid may keep its programs anywhere. */
+static inline unsigned bsp_entry_sides4(const float *nx, const float *ny, const float *nz, const float *dist,
+                                        const float p[3])
+{
+#if defined(__SSE2__)
+    __m128 d = _mm_add_ps(_mm_mul_ps(_mm_loadu_ps(nx), _mm_set1_ps(p[0])),
+                          _mm_mul_ps(_mm_loadu_ps(ny), _mm_set1_ps(p[1])));
+    d = _mm_sub_ps(_mm_add_ps(d, _mm_mul_ps(_mm_loadu_ps(nz), _mm_set1_ps(p[2]))), _mm_loadu_ps(dist));
+    return (unsigned)_mm_movemask_ps(_mm_cmplt_ps(d, _mm_setzero_ps()));
+#else
+    /* written out: a loop is not unrolled at -O2, and its branch costs */
+    float d0 = nx[0] * p[0] + ny[0] * p[1] + nz[0] * p[2] - dist[0];
+    float d1 = nx[1] * p[0] + ny[1] * p[1] + nz[1] * p[2] - dist[1];
+    float d2 = nx[2] * p[0] + ny[2] * p[1] + nz[2] * p[2] - dist[2];
+    float d3 = nx[3] * p[0] + ny[3] * p[1] + nz[3] * p[2] - dist[3];
+    return (unsigned)(d0 < 0.0f) | (unsigned)(d1 < 0.0f) << 1 | (unsigned)(d2 < 0.0f) << 2 |
+           (unsigned)(d3 < 0.0f) << 3;
+#endif
+}
+
+/* The contents program i of g gives p. */
 static inline int32_t bsp_entry_prog_run(const bsp_entry_grid *g, uint32_t i, const float p[3])
 {
     const bsp_entry_prog *r = &g->progs[i];
-    /* written out: a loop is not unrolled at -O2, and its branch costs */
-    float d0 = r->nx[0] * p[0] + r->ny[0] * p[1] + r->nz[0] * p[2] - r->dist[0];
-    float d1 = r->nx[1] * p[0] + r->ny[1] * p[1] + r->nz[1] * p[2] - r->dist[1];
-    float d2 = r->nx[2] * p[0] + r->ny[2] * p[1] + r->nz[2] * p[2] - r->dist[2];
-    float d3 = r->nx[3] * p[0] + r->ny[3] * p[1] + r->nz[3] * p[2] - r->dist[3];
-    unsigned mask = (unsigned)(d0 < 0.0f) | (unsigned)(d1 < 0.0f) << 1 | (unsigned)(d2 < 0.0f) << 2 |
-                    (unsigned)(d3 < 0.0f) << 3;
+    unsigned mask = bsp_entry_sides4(r->nx, r->ny, r->nz, r->dist, p);
     return -(int32_t)((g->tables[i] >> (4 * mask)) & 15u);
 }
 
-/* The start of a walk for p from cell c of g without a branch on the
- * cell: its program's answer when it has one, else its entry. Program 0
- * runs in place of none (g must have one) and its answer is masked off. */
+/* The contents wide program w gives p: as bsp_entry_prog_run, eight
+ * tests in two groups of four. */
+static inline int32_t bsp_entry_wide_run(const bsp_entry_wide *w, const float p[3])
+{
+    unsigned mask = bsp_entry_sides4(w->nx, w->ny, w->nz, w->dist, p) |
+                    bsp_entry_sides4(w->nx + 4, w->ny + 4, w->nz + 4, w->dist + 4, p) << 4;
+    return -(int32_t)((w->table[mask >> 1] >> (4 * (mask & 1))) & 15u);
+}
+
+/* Program index of a cell entry: below max_progs a program, from there a
+ * wide program, anything else (nodes, contents) far above both. Unsigned,
+ * so that no entry overflows. */
+static inline uint32_t bsp_entry_grid_prog_index(int32_t e)
+{
+    return (uint32_t)BSP_ENTRY_PROG_BASE - (uint32_t)e;
+}
+
+/* The start of a walk for p from cell c of g. A wide program answers on a
+ * branch of its own (a tenth of the cells at most, see bsp_entry_wide);
+ * the rest without a branch on the cell: its program's answer when it has
+ * one, else its entry. Program 0 runs in place of none (g must have room
+ * for one, max_progs > 0: the build leaves it defined) and its answer is
+ * masked off. */
 static inline int32_t bsp_entry_grid_start(const bsp_entry_grid *g, int32_t c, const float p[3])
 {
     int32_t e = g->entry[c];
-    uint32_t is = 0u - (uint32_t)(e <= BSP_ENTRY_PROG_BASE);
-    uint32_t i = (uint32_t)(BSP_ENTRY_PROG_BASE - e) & is;
-    uint32_t r = (uint32_t)bsp_entry_prog_run(g, i, p);
+    uint32_t i = bsp_entry_grid_prog_index(e);
+    if (i - g->max_progs < g->num_wide)
+        return bsp_entry_wide_run(&g->wide[i - g->max_progs], p);
+    uint32_t is = 0u - (uint32_t)(i < g->max_progs);
+    uint32_t r = (uint32_t)bsp_entry_prog_run(g, i & is, p);
     return (int32_t)((r & is) | ((uint32_t)e & ~is));
+}
+
+/* As bsp_entry_grid_start with no branch on the cell at all, for walks
+ * that interleave points (query.c's lanes, where a mispredicted branch
+ * throws away every lane's work): a wide program's cell gives the node it
+ * stands for, which the walk then takes down. g must have room for a
+ * program (max_progs > 0: the build leaves program 0 defined). */
+static inline int32_t bsp_entry_grid_lane_start(const bsp_entry_grid *g, int32_t c, const float p[3])
+{
+    int32_t e = g->entry[c];
+    uint32_t i = bsp_entry_grid_prog_index(e);
+    uint32_t is = 0u - (uint32_t)(i < g->max_progs), wide = 0u - (uint32_t)(i - g->max_progs < g->num_wide);
+    uint32_t r = (uint32_t)bsp_entry_prog_run(g, i & is, p);
+    uint32_t node = (uint32_t)g->prog_nodes[i & wide];
+    return (int32_t)((r & is) | (node & wide) | ((uint32_t)e & ~(is | wide)));
 }
 
 /* Where a point walk for p may start in place of root: p's cell's leaf
@@ -144,16 +227,19 @@ static inline int32_t bsp_entry_grid_point_start(const bsp_entry_grid *g, int32_
     if (c < 0)
         return root;
     int32_t e = g->entry[c];
-    return e <= BSP_ENTRY_PROG_BASE ? bsp_entry_prog_run(g, (uint32_t)(BSP_ENTRY_PROG_BASE - e), p) : e;
+    if (e > BSP_ENTRY_PROG_BASE)
+        return e;
+    uint32_t i = bsp_entry_grid_prog_index(e);
+    return i < g->max_progs ? bsp_entry_prog_run(g, i, p) : bsp_entry_wide_run(&g->wide[i - g->max_progs], p);
 }
 
 /* The node a cell's entry sends every point of the cell to (the entry
- * node, or the one its program stands for), or -1 when the cell holds
- * contents. */
+ * node, or the one its program or wide program stands for), or -1 when
+ * the cell holds contents. */
 static inline int32_t bsp_entry_grid_cell_node(const bsp_entry_grid *g, int32_t entry)
 {
     if (entry <= BSP_ENTRY_PROG_BASE)
-        return g->prog_nodes[BSP_ENTRY_PROG_BASE - entry];
+        return g->prog_nodes[bsp_entry_grid_prog_index(entry)];
     return entry >= 0 ? entry : -1;
 }
 

@@ -13,7 +13,7 @@
 
 typedef struct bsp_model_layout {
     size_t planes, plane_types, nodes, hulls, submodels, grids, cells, cells_per_grid, qnodes, total;
-    size_t qnode_pad, progs, tables, prog_nodes, progs_per_grid;
+    size_t qnode_pad, progs, tables, prog_nodes, progs_per_grid, wide, wide_per_grid;
     size_t entities, pairs, strings, faces, face_vertices;
     size_t brushes, brush_sides, brush_bounds, brush_order, brush_nodes, brush_roots;
 } bsp_model_layout;
@@ -21,16 +21,21 @@ typedef struct bsp_model_layout {
 /* Sections 16-byte aligned (bsp_mem_alloc's alignment; a plane stays in
  * one cache line); qnodes last, with slack to align them to 64 whatever
  * address the block gets. The entry grids (entry_grid.h) of submodel 0's
- * hulls come before them, their cell programs after them at a multiple of
- * 64 bytes from the qnodes' start, so that the same shift aligns both.
+ * hulls come before them, their cell programs and wide programs after
+ * them at multiples of 64 bytes from the qnodes' start, so that the same
+ * shift aligns all three.
  * One table, so that every section passes the same overflow check. */
 static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout *l)
 {
-    size_t off = sizeof(struct bsp_model), cells, slots, nodes2, slack, progs, grids = c->submodels ? c->hulls : 0;
+    size_t off = sizeof(struct bsp_model), cells, slots, nodes2, slack, progs, wide, prog_nodes,
+           grids = c->submodels ? c->hulls : 0;
     l->cells_per_grid = bsp_entry_grid_cells_for(c->nodes);
     l->progs_per_grid = grids ? bsp_entry_grid_progs_for(c->nodes) : 0;
+    l->wide_per_grid = l->progs_per_grid ? bsp_entry_grid_wide_for(c->nodes) : 0;
     if (bsp_size_mul(c->submodels, c->hulls, &slots) || bsp_size_mul(grids, l->cells_per_grid, &cells) ||
-        bsp_size_mul(c->brushes, 2, &nodes2) || bsp_size_mul(grids, l->progs_per_grid, &progs))
+        bsp_size_mul(c->brushes, 2, &nodes2) || bsp_size_mul(grids, l->progs_per_grid, &progs) ||
+        bsp_size_mul(grids, l->wide_per_grid, &wide) || bsp_size_mul(grids, l->progs_per_grid + l->wide_per_grid,
+                                                                     &prog_nodes))
         return -1;
     const struct {
         size_t count, elem, *at;
@@ -56,8 +61,9 @@ static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout 
         {c->nodes, sizeof(bsp_qnode), &l->qnodes},
         {c->nodes % 2, sizeof(bsp_qnode), &l->qnode_pad}, /* to a multiple of 64 bytes */
         {progs, sizeof(bsp_entry_prog), &l->progs},
+        {wide, sizeof(bsp_entry_wide), &l->wide}, /* a multiple of 64 bytes from the qnodes too */
         {progs, sizeof(uint64_t), &l->tables},
-        {progs, sizeof(int32_t), &l->prog_nodes},
+        {prog_nodes, sizeof(int32_t), &l->prog_nodes},
         {1, BSP_QNODE_ALIGN - 16, &slack}, /* bsp_qnode is 32 bytes: no padding before it */
     };
     for (size_t i = 0; i < sizeof sections / sizeof sections[0]; i++)
@@ -121,13 +127,18 @@ bsp_model *bsp_model_alloc(const bsp_model_counts *c, bsp_error *err)
         bsp_entry_prog *progs = (bsp_entry_prog *)(void *)(block + l.progs + shift);
         uint64_t *tables = (uint64_t *)(void *)(block + l.tables + shift);
         int32_t *prog_nodes = (int32_t *)(void *)(block + l.prog_nodes + shift);
+        bsp_entry_wide *wide = (bsp_entry_wide *)(void *)(block + l.wide + shift);
         for (size_t k = 0; k < c->hulls; k++) {
             g[k].entry = cells + k * l.cells_per_grid;
             if (l.progs_per_grid) {
                 g[k].progs = progs + k * l.progs_per_grid;
                 g[k].tables = tables + k * l.progs_per_grid;
-                g[k].prog_nodes = prog_nodes + k * l.progs_per_grid;
+                g[k].prog_nodes = prog_nodes + k * (l.progs_per_grid + l.wide_per_grid);
                 g[k].max_progs = (uint32_t)l.progs_per_grid;
+            }
+            if (l.wide_per_grid) {
+                g[k].wide = wide + k * l.wide_per_grid;
+                g[k].max_wide = (uint32_t)l.wide_per_grid;
             }
         }
         m->grids = g;

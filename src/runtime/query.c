@@ -30,6 +30,12 @@
  * its answer is masked in), so a walk is left only where more than four
  * planes matter: 0.5 nodes a point on E1M1, 2.2 on a dense generated
  * level (tests/bench/bench_counts.c); 2.4x the rate on E1M1 (README).
+ * A cell where five to eight planes matter holds a wide program, run on
+ * a branch of its own (bsp_entry_grid_start); the lanes take such a cell
+ * down the tree from the node it stands for instead, without a branch
+ * (bsp_entry_grid_lane_start). Walks are left in 0.2-0.5% of E1M1's
+ * uniform points, 17-36% of the generated level's, 22% of the terrain's
+ * (tests/bench/bench_query.c, points_node).
  *
  * bsp_point_contents_many walks BSP_QUERY_LANES points at a time, one step
  * of each in turn, refilling a lane as soon as its point reaches a leaf:
@@ -80,7 +86,7 @@ static inline int32_t bsp_query_start_lane(const bsp_entry_grid *g, const bsp_hu
     int32_t c = bsp_entry_grid_cell(g, p);
     if (c < 0)
         return h->root;
-    return g->num_progs ? bsp_entry_grid_start(g, c, p) : g->entry[c];
+    return g->max_progs ? bsp_entry_grid_lane_start(g, c, p) : g->entry[c];
 }
 
 int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
@@ -95,7 +101,7 @@ int bsp_point_contents(const bsp_model *m, const bsp_hull *h, const float p[3])
     if (g) {
         int32_t c = bsp_entry_grid_cell(g, p);
         if (c >= 0)
-            return bsp_walk(m->qnodes, g->num_progs ? bsp_entry_grid_start(g, c, p) : g->entry[c], p);
+            return bsp_walk(m->qnodes, g->max_progs ? bsp_entry_grid_start(g, c, p) : g->entry[c], p);
     }
     if (!bsp_finite3(p))
         return BSP_CONTENTS_SOLID;

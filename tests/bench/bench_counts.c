@@ -143,7 +143,7 @@ static int32_t bench_counts_point_start(const bsp_model *m, const bsp_hull *h, c
 {
     const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
     int32_t c = g ? bsp_entry_grid_cell(g, p) : -1;
-    return c < 0 ? h->root : g->num_progs ? bsp_entry_grid_start(g, c, p) : g->entry[c];
+    return c < 0 ? h->root : g->max_progs ? bsp_entry_grid_start(g, c, p) : g->entry[c];
 }
 
 typedef struct bench_counts_set {

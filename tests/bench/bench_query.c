@@ -313,6 +313,102 @@ static void bench_print_walks(const char *pre, const double median[BENCH_WALKS])
     printf("%s_many_over_iterative=%.2f ratio\n", pre, median[BENCH_ITERATIVE] / median[BENCH_MANY]);
 }
 
+/* Where the uniform points go: the share answered by the cell alone (a
+ * leaf, a program, a wide program), the share that walks from a cell's
+ * entry node and the nodes it walks there, and the share outside the
+ * grid (walked from the root). */
+static void bench_point_shares(const bsp_model *m, const bsp_hull *h, const bsp_entry_grid *g, const float *pts,
+                               const char *pre)
+{
+    long kind[5] = {0}, walked = 0;
+    for (size_t i = 0; i < BENCH_POINTS; i++) {
+        const float *p = pts + 3 * i;
+        int32_t c = bsp_entry_grid_cell(g, p), e = c >= 0 ? g->entry[c] : h->root;
+        int k = c < 0 ? 4 : e >= 0 ? 3 : e > BSP_ENTRY_PROG_BASE ? 0
+                                       : bsp_entry_grid_prog_index(e) < g->max_progs ? 1 : 2;
+        kind[k]++;
+        for (int32_t n = k >= 3 ? e : -1; n >= 0; walked++) {
+            const bsp_qnode *x = &m->qnodes[n];
+            n = x->child[x->normal[0] * p[0] + x->normal[1] * p[1] + x->normal[2] * p[2] - x->dist < 0.0f];
+        }
+    }
+    static const char *const name[5] = {"leaf", "program", "wide", "node", "outside"};
+    for (int k = 0; k < 5; k++)
+        printf("%s_points_%s=%.3f fraction\n", pre, name[k], (double)kind[k] / BENCH_POINTS);
+    printf("%s_points_walked_nodes=%.3f nodes/walking point\n", pre,
+           kind[3] + kind[4] ? (double)walked / (double)(kind[3] + kind[4]) : 0.0);
+    printf("%s_points_nodes=%.3f nodes/point\n", pre, (double)walked / BENCH_POINTS);
+}
+
+/* Hull k's grid rebuilt without wide programs (its other budgets as the
+ * model's) into *g, in arrays the bench owns; 1 when out of memory. */
+static int bench_grid_without_wide(const bsp_model *m, int k, bsp_entry_grid *g)
+{
+    size_t cells = bsp_entry_grid_cells_for(m->num_nodes), progs = m->grids[k].max_progs;
+    memset(g, 0, sizeof *g);
+    g->entry = malloc(cells * sizeof *g->entry);
+    g->progs = progs ? aligned_alloc(64, progs * sizeof *g->progs) : NULL;
+    g->tables = progs ? malloc(progs * sizeof *g->tables) : NULL;
+    g->prog_nodes = progs ? malloc(progs * sizeof *g->prog_nodes) : NULL;
+    g->max_progs = (uint32_t)progs;
+    if (!g->entry || (progs && (!g->progs || !g->tables || !g->prog_nodes)))
+        return 1;
+    bsp_entry_grid_build(m, k, g, cells);
+    return 0;
+}
+
+static void bench_grid_free(bsp_entry_grid *g)
+{
+    free(g->entry);
+    free(g->progs);
+    free(g->tables);
+    free(g->prog_nodes);
+}
+
+/* bsp_point_contents with and without the wide programs, alternating in
+ * one process (the machine is shared: a pass of each in turn sees the same
+ * load), BENCH_PASSES pairs, medians; the two must agree on every point. */
+static int bench_wide_pair(const bsp_model *m, int k, const float *pts, const char *pre, int *out, int *ref)
+{
+    bsp_entry_grid *grids = calloc(m->num_hulls, sizeof *grids);
+    if (!grids)
+        return 1;
+    memcpy(grids, m->grids, m->num_hulls * sizeof *grids);
+    bsp_entry_grid plain;
+    int status = bench_grid_without_wide(m, k, &plain);
+    grids[k] = plain;
+    bsp_model without = *m;
+    without.grids = grids;
+    const bsp_hull *h = bsp_model_hull(m, 0, k), *hw = bsp_model_hull(&without, 0, k);
+    double t[2][BENCH_PASSES];
+    for (int pass = 0; pass < BENCH_PASSES && status == 0; pass++)
+        for (int v = 0; v < 2; v++) {
+            const bsp_model *mv = v ? &without : m;
+            const bsp_hull *hv = v ? hw : h;
+            int *dst = v ? out : ref;
+            double t0 = bench_cpu();
+            for (size_t i = 0; i < BENCH_POINTS; i++)
+                dst[i] = bsp_point_contents(mv, hv, pts + 3 * i);
+            t[v][pass] = bench_cpu() - t0;
+        }
+    for (size_t i = 0; i < BENCH_POINTS && status == 0; i++)
+        if (out[i] != ref[i]) {
+            fprintf(stderr, "%s: the grid without wide programs differs at point %zu\n", pre, i);
+            status = 1;
+        }
+    if (status == 0) {
+        for (int v = 0; v < 2; v++)
+            qsort(t[v], BENCH_PASSES, sizeof t[v][0], bench_cmp_double);
+        double on = t[0][BENCH_PASSES / 2], off = t[1][BENCH_PASSES / 2];
+        printf("%s_pair_contents_wide=%.2f Mq/s\n", pre, BENCH_POINTS / on / 1e6);
+        printf("%s_pair_contents_no_wide=%.2f Mq/s\n", pre, BENCH_POINTS / off / 1e6);
+        printf("%s_pair_wide_over_no_wide=%.2f ratio\n", pre, off / on);
+    }
+    bench_grid_free(&plain);
+    free(grids);
+    return status;
+}
+
 static int bench_hull(const bench_level *lv, int k, const float *pts, const float *walk_pts, int *out, int *ref)
 {
     const bsp_model *m = lv->model;
@@ -336,6 +432,20 @@ static int bench_hull(const bench_level *lv, int k, const float *pts, const floa
     printf("%s_grid_programs=%u programs\n", pre, g->num_progs);
     printf("%s_grid_program_bytes=%zu bytes\n", pre, (size_t)g->num_progs * prog_bytes);
     printf("%s_grid_program_room=%zu bytes\n", pre, (size_t)g->max_progs * prog_bytes);
+    long wide = 0;
+    for (long c = 0; c < cells; c++)
+        wide += g->entry[c] <= BSP_ENTRY_PROG_BASE &&
+                bsp_entry_grid_prog_index(g->entry[c]) >= g->max_progs;
+    size_t wide_bytes = sizeof(bsp_entry_wide) + sizeof(int32_t);
+    printf("%s_grid_wide_cells=%.3f fraction\n", pre, cells ? (double)wide / cells : 0.0);
+    printf("%s_grid_wide_programs=%u programs\n", pre, g->num_wide);
+    printf("%s_grid_wide_bytes=%zu bytes\n", pre, (size_t)g->num_wide * wide_bytes);
+    printf("%s_grid_wide_room=%zu bytes\n", pre, (size_t)g->max_wide * wide_bytes);
+    bench_point_shares(m, h, g, pts, pre);
+    if (bench_wide_pair(m, k, pts, pre, out, ref))
+        return 1;
+    if (getenv("BENCH_QUERY_PAIR_ONLY"))
+        return 0;
 
     double median[BENCH_WALKS];
     if (bench_time_walks(m, h, walk_pts, walk_pre, out, ref, median))
