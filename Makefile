@@ -307,13 +307,13 @@ bench-counts: all $(COUNTS_BIN)
 	@command -v valgrind >/dev/null || { echo "make bench-counts needs valgrind"; exit 1; }
 	@(cd tests && ../$(COUNTS_BIN) --save ../$(BUILD)/counts) || exit 1
 	@for lv in e1m1 gen3000; do for k in contents short long; do \
-	  gs="0 1"; [ $$k = long ] && gs=0; for g in $$gs; do \
+	  gs="0 1"; [ $$k = long ] && gs=0; [ $$k = short ] && gs="0 2 1"; for g in $$gs; do \
 	  out=$(BUILD)/counts/callgrind.$$lv.$$k.$$g; \
 	  n=$$(cd tests && valgrind --tool=callgrind --cache-sim=yes --branch-sim=yes \
 	    --toggle-collect='bench_counts_loop*' --callgrind-out-file=../$$out \
 	    ../$(COUNTS_BIN) --loop $$k ../$(BUILD)/counts/$$lv.bsph $$g 2>/dev/null | sed -n 's/^queries=//p'); \
 	  [ -n "$$n" ] || { echo "bench_counts --loop $$k $$lv failed"; exit 1; }; \
-	  from=$$([ $$g = 1 ] && echo grid || echo root); \
+	  from=$$([ $$g = 1 ] && echo grid || ([ $$g = 2 ] && echo one_cell) || echo root); \
 	  awk -v n=$$n -v pre="callgrind_$${lv}_point_$${k}_$$from" -v want="$(COUNTS_EVENTS)" \
 	    '/^events:/ { for (i = 2; i <= NF; i++) ev[i - 1] = $$i } \
 	     /^(summary|totals):/ { for (i = 2; i <= NF; i++) tot[ev[i - 1]] = $$i } \

@@ -1579,6 +1579,37 @@ static int32_t grid_cell_of_kind(const bsp_entry_grid *g, int kind, bsp_test_rng
     return c;
 }
 
+/* A random cell of g with a sweep box (sweep_boxes) in c[0] and the box's
+ * far cell in c[1]; 0 when none is found. */
+static int grid_cells_of_box(const bsp_entry_grid *g, bsp_test_rng *r, int32_t c[2])
+{
+    if (!g->sweep_boxes)
+        return 0;
+    int32_t cells = g->dim[0] * g->dim[1] * g->dim[2];
+    for (int tries = 0; tries < 1000; tries++) {
+        int32_t x = bsp_test_rng_int(r, 0, cells - 1);
+        unsigned bits = g->sweep_boxes[x];
+        if (!bits)
+            continue;
+        int j;
+        do
+            j = bsp_test_rng_int(r, 1, 7);
+        while (!(bits >> (j - 1) & 1u));
+        c[0] = x;
+        c[1] = x + (j & 1) + (j >> 1 & 1) * g->dim[0] + (j >> 2 & 1) * g->dim[0] * g->dim[1];
+        return 1;
+    }
+    return 0;
+}
+
+/* Whether the sweep s-e has its ends in two different cells of g and is
+ * answered from their box (bsp_entry_grid_sweep_across). */
+static int grid_answered_across(const bsp_entry_grid *g, const bsp_hull *h, const float s[3], const float e[3])
+{
+    int32_t cs = bsp_entry_grid_cell(g, s), ce = bsp_entry_grid_cell(g, e);
+    return cs >= 0 && ce >= 0 && cs != ce && bsp_entry_grid_sweep_start(g, h->root, s, e) < 0;
+}
+
 /* b = a moved len units in a random direction. */
 static void grid_step(const float a[3], double len, bsp_test_rng *r, float b[3])
 {
@@ -1648,6 +1679,19 @@ static void grid_segment(const bsp_model *m, const bsp_hull *h, const bsp_entry_
         }
         break;
     }
+    case 7: { /* ends in two neighbouring cells whose box the grid answers (sweep_boxes), on or near
+                 their borders; either way round */
+        int32_t c[2];
+        if (!grid_cells_of_box(g, r, c)) {
+            grid_in_cell(g, grid_cell_of_kind(g, 1, r), 1, r, a);
+            grid_step(a, bsp_test_rng_uniform(r, 0.001, 2.0 / g->scale[0]), r, b);
+            break;
+        }
+        int k = bsp_test_rng_int(r, 0, 1);
+        grid_in_cell(g, c[k], 1, r, a);
+        grid_in_cell(g, c[1 - k], 1, r, b);
+        break;
+    }
     default: /* zero length, in a cell of any kind */
         grid_in_cell(g, grid_cell_of_kind(g, bsp_test_rng_int(r, 0, 2), r), 1, r, a);
         memcpy(b, a, 3 * sizeof *a);
@@ -1655,7 +1699,7 @@ static void grid_segment(const bsp_model *m, const bsp_hull *h, const bsp_entry_
     }
 }
 
-enum { GRID_SEGMENT_KINDS = 8 };
+enum { GRID_SEGMENT_KINDS = 9 };
 
 /* Every world hull of m with a grid: the segment kinds above through
  * bsp_trace_line, bsp_trace_line_ex (other masks and skins),
@@ -1673,7 +1717,7 @@ static int grid_check_sweeps(const bsp_model *m, const char *name, uint64_t seed
                                BSP_BLOCK_DEFAULT | BSP_CONTENTS_BIT(BSP_CONTENTS_WATER) |
                                    BSP_CONTENTS_BIT(BSP_CONTENTS_SLIME) | BSP_CONTENTS_BIT(BSP_CONTENTS_LAVA),
                                BSP_CONTENTS_BIT(BSP_CONTENTS_EMPTY)};
-    int in_leaf_cell = 0, gridded = 0;
+    int in_leaf_cell = 0, gridded = 0, across = 0;
     for (uint32_t k = 0; k < m->num_hulls; k++) {
         const bsp_hull *h = bsp_model_hull(m, 0, (int)k);
         const bsp_entry_grid *g = &m->grids[k];
@@ -1689,6 +1733,7 @@ static int grid_check_sweeps(const bsp_model *m, const char *name, uint64_t seed
             int32_t ca = bsp_entry_grid_cell(g, a);
             in_leaf_cell += ca >= 0 && ca == bsp_entry_grid_cell(g, b) && g->entry[ca] < 0 &&
                             g->entry[ca] > BSP_ENTRY_PROG_BASE;
+            across += grid_answered_across(g, h, a, b);
             bsp_trace got = bsp_trace_line(m, h, a, b), want = bsp_trace_line(&bare, h, a, b);
             if (!grid_same_trace(&got, &want))
                 grid_trace_mismatch("line", name, seed, k, i, a, b, &got, &want);
@@ -1722,6 +1767,8 @@ static int grid_check_sweeps(const bsp_model *m, const char *name, uint64_t seed
         }
     }
     assert_true(gridded > 0);
+    /* the segments of kind 7 are answered from two cells' box */
+    assert_true(across >= gridded * n / GRID_SEGMENT_KINDS / 2);
     free(as);
     free(bs);
     free(many);
@@ -1766,6 +1813,85 @@ static void test_grid_sweeps_terrain(void **state)
     }
 }
 
+/* Every point of a box the grid answers sweeps from (sweep_boxes) has the
+ * box's contents in the walk from the root, and a planted box of two cells
+ * of different contents gives sweeps that differ from the root walk's,
+ * which grid_check_sweeps would report: the comparison can fail. */
+static void test_grid_sweep_boxes(void **state)
+{
+    (void)state;
+    bsp_model *m = bsp_test_compile_file("data/e1m1.map");
+    assert_non_null(m);
+    bsp_model bare = *m;
+    bare.grids = NULL;
+    bsp_test_rng r;
+    bsp_test_rng_seed(&r, 12);
+    for (uint32_t k = 0; k < m->num_hulls; k++) {
+        const bsp_hull *h = bsp_model_hull(m, 0, (int)k);
+        const bsp_entry_grid *g = &m->grids[k];
+        assert_non_null(g->sweep_boxes);
+        int32_t cells = g->dim[0] * g->dim[1] * g->dim[2], boxes = 0;
+        for (int32_t c = 0; c < cells; c++)
+            boxes += g->sweep_boxes[c] != 0;
+        assert_true(boxes > cells / 2);
+        for (int i = 0; i < 2000; i++) {
+            int32_t c[2];
+            assert_true(grid_cells_of_box(g, &r, c));
+            float a[3], b[3], p[3];
+            grid_in_cell(g, c[0], 0, &r, a);
+            grid_in_cell(g, c[1], 0, &r, b);
+            double t = bsp_test_rng_uniform(&r, 0.0, 1.0);
+            for (int j = 0; j < 3; j++)
+                p[j] = (float)(a[j] + t * ((double)b[j] - a[j]));
+            assert_int_equal(bsp_point_contents(&bare, h, p), g->entry[c[0]]);
+        }
+    }
+
+    /* planted: an empty cell and its x neighbour, which a wall crosses,
+     * marked as one box; the sweeps end in the wall */
+    const bsp_hull *h = bsp_model_hull(m, 0, 0);
+    bsp_entry_grid *grids = malloc(m->num_hulls * sizeof *grids);
+    assert_non_null(grids);
+    memcpy(grids, m->grids, m->num_hulls * sizeof *grids);
+    bsp_entry_grid *g = &grids[0];
+    int32_t cells = g->dim[0] * g->dim[1] * g->dim[2];
+    uint8_t *planted = malloc((size_t)cells);
+    assert_non_null(planted);
+    memcpy(planted, g->sweep_boxes, (size_t)cells);
+    g->sweep_boxes = planted;
+    bsp_model wrong = *m;
+    wrong.grids = grids;
+    int tried = 0, differ = 0, differ_right = 0;
+    for (int32_t c = 0; c + 1 < cells && tried < 200; c++) {
+        if (c % g->dim[0] + 1 == g->dim[0] || g->entry[c] != BSP_CONTENTS_EMPTY ||
+            (g->entry[c + 1] < 0 && g->entry[c + 1] > BSP_ENTRY_PROG_BASE))
+            continue;
+        float a[3], b[3];
+        grid_in_cell(g, c, 0, &r, a);
+        int solid = 0;
+        for (int i = 0; i < 20 && !solid; i++) {
+            grid_in_cell(g, c + 1, 0, &r, b);
+            solid = bsp_point_contents(&bare, h, b) == BSP_CONTENTS_SOLID;
+        }
+        planted[c] |= 1u;
+        /* a short sweep (trace.c, bsp_trace_is_long) from the planted box */
+        if (!solid || fabsf(b[0] - a[0]) + fabsf(b[1] - a[1]) + fabsf(b[2] - a[2]) > 128.0f ||
+            !grid_answered_across(g, h, a, b))
+            continue;
+        bsp_trace got = bsp_trace_line(&wrong, h, a, b), want = bsp_trace_line(&bare, h, a, b);
+        bsp_trace right = bsp_trace_line(m, h, a, b);
+        differ += !grid_same_trace(&got, &want);
+        differ_right += !grid_same_trace(&right, &want);
+        tried++;
+    }
+    assert_true(tried >= 100);
+    assert_int_equal(differ, tried);
+    assert_int_equal(differ_right, 0);
+    free(planted);
+    free(grids);
+    bsp_model_free(m);
+}
+
 /* A plane met twice on one path from the root would let the walk take it
  * on both sides where a cell's table has one slot for it: such a hull's
  * cells holding contents must not answer sweeps. */
@@ -1803,6 +1929,7 @@ int main(void)
         cmocka_unit_test(test_grid_sweeps_generated),
         cmocka_unit_test(test_grid_sweeps_terrain),
         cmocka_unit_test(test_grid_sweep_leaves_repeated_plane),
+        cmocka_unit_test(test_grid_sweep_boxes),
         cmocka_unit_test(test_hit_ceiling_from_below),
         cmocka_unit_test(test_no_hit_returns_end_exactly),
         cmocka_unit_test(test_slanted_plane),

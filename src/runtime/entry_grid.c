@@ -294,8 +294,12 @@ static void bsp_entry_grid_build_progs(const bsp_model *m, bsp_entry_grid *g, co
 
 void bsp_entry_grid_build(const bsp_model *m, int k, bsp_entry_grid *g, size_t budget)
 {
+    uint8_t *sweep_boxes = g->sweep_boxes;
     bsp_entry_grid_build_grown(m, k, g, budget, 0.0, 0);
     g->sweep_leaves = g->dim[0] ? bsp_entry_grid_sweep_leaves(m, k) : 0;
+    g->sweep_boxes = g->dim[0] ? sweep_boxes : NULL;
+    if (g->sweep_boxes)
+        bsp_entry_grid_build_sweep_boxes(m, k, g);
 }
 
 void bsp_entry_grid_build_grown(const bsp_model *m, int k, bsp_entry_grid *g, size_t budget, double grow,
@@ -450,4 +454,165 @@ int bsp_entry_grid_sweep_leaves(const bsp_model *m, int k)
         }
     }
     return 1;
+}
+
+/* ---- sweeps across neighbouring cells ------------------------------------------ */
+
+int32_t bsp_entry_grid_box_contents(const bsp_qnode *q, int32_t n, const double lo[3], const double hi[3])
+{
+    /* Depth first over the restricted tree: a node whose plane leaves the
+     * box on one side is passed through to that child, one that may cut it
+     * has both children visited. */
+    int32_t stack[BSP_ENTRY_BOX_NODES];
+    int sp = 0, visited = 0;
+    int32_t found = 0;
+    for (;;) {
+        while (n >= 0) {
+            int s = bsp_entry_grid_side(&q[n], lo, hi);
+            if (s >= 0) {
+                n = q[n].child[s];
+                continue;
+            }
+            if (++visited > BSP_ENTRY_BOX_NODES || sp == BSP_ENTRY_BOX_NODES)
+                return 0;
+            stack[sp++] = q[n].child[1];
+            n = q[n].child[0];
+        }
+        if (found && n != found)
+            return 0;
+        found = n;
+        if (sp == 0)
+            return found;
+        n = stack[--sp];
+    }
+}
+
+/* The box of cells [lo, lo + 2) on every axis where `span` has the axis's
+ * bit, [lo, lo + 1) on the others, grown by the margin. */
+static void bsp_entry_grid_span_box(const bsp_entry_grid *g, const double cell[3], const double margin[3],
+                                    const int32_t lo[3], int span, double blo[3], double bhi[3])
+{
+    for (int a = 0; a < 3; a++) {
+        blo[a] = (double)g->origin[a] + lo[a] * cell[a] - margin[a];
+        bhi[a] = (double)g->origin[a] + (lo[a] + 1 + ((span >> a) & 1)) * cell[a] + margin[a];
+    }
+}
+
+/* The bits of every box from one cell inside box j of it (j itself
+ * included). */
+static uint8_t bsp_entry_grid_subsets(int j)
+{
+    uint8_t bits = 0;
+    for (int i = j; i > 0; i = (i - 1) & j)
+        bits |= (uint8_t)(1u << (i - 1));
+    return bits;
+}
+
+static int bsp_entry_grid_popcount(int j)
+{
+    return (j & 1) + (j >> 1 & 1) + (j >> 2 & 1);
+}
+
+/* Whether box j of the cell at c holds only leaves of `contents`: every
+ * cell of it holds them, and so does its restricted tree below top. */
+static int bsp_entry_grid_box_is(const bsp_entry_grid *g, const bsp_qnode *q, int32_t top, const double cell[3],
+                                 const double margin[3], const int32_t at[3], int j, int32_t contents)
+{
+    const int64_t step[3] = {1, g->dim[0], (int64_t)g->dim[0] * g->dim[1]};
+    int64_t c = at[2] * step[2] + at[1] * step[1] + at[0];
+    for (int i = j;; i = (i - 1) & j) {
+        if (g->entry[c + (i & 1) * step[0] + (i >> 1 & 1) * step[1] + (i >> 2 & 1) * step[2]] != contents)
+            return 0;
+        if (i == 0)
+            break;
+    }
+    if (top < 0)
+        return top == contents;
+    double blo[3], bhi[3];
+    bsp_entry_grid_span_box(g, cell, margin, at, j, blo, bhi);
+    return bsp_entry_grid_box_contents(q, top, blo, bhi) == contents;
+}
+
+/* The sweep-box bits of cell `at` (entry_grid.h, sweep_boxes), whose box
+ * walks may start at node top: every node above it sends every box of the
+ * cell one way. */
+static uint8_t bsp_entry_grid_cell_sweep_boxes(const bsp_model *m, const bsp_entry_grid *g, const double cell[3],
+                                               const double margin[3], const int32_t at[3], int32_t top)
+{
+    const bsp_qnode *q = m->qnodes;
+    const int64_t step[3] = {1, g->dim[0], (int64_t)g->dim[0] * g->dim[1]};
+    int64_t c = at[2] * step[2] + at[1] * step[1] + at[0];
+    int32_t contents = g->entry[c];
+    if (!(contents < 0 && contents > BSP_ENTRY_PROG_BASE))
+        return 0;
+    /* Only a box whose every cell holds this cell's contents can hold
+     * nothing else; boxes stay within the grid. */
+    int span = 0;
+    for (int a = 0; a < 3; a++)
+        if (at[a] + 1 < g->dim[a] && g->entry[c + step[a]] == contents)
+            span |= 1 << a;
+    if (!span)
+        return 0;
+    uint8_t bits = 0;
+    double blo[3], bhi[3];
+    bsp_entry_grid_span_box(g, cell, margin, at, span, blo, bhi);
+    int whole;
+    top = bsp_entry_grid_descend(q, top, blo, bhi, 0, &whole);
+    /* A box inside one that holds only these contents holds only them too
+     * (its restricted tree is part of the larger one's): the largest box
+     * first, which in open space gives them all at once; when it fails,
+     * the others from the smallest up, each tried only when its smaller
+     * boxes from this cell passed. */
+    if (bsp_entry_grid_box_is(g, q, top, cell, margin, at, span, contents))
+        return bsp_entry_grid_subsets(span);
+    for (int size = 1; size < 3; size++)
+        for (int j = 1; j < 8; j++) {
+            if ((j & span) != j || j == span || bsp_entry_grid_popcount(j) != size)
+                continue;
+            uint8_t need = (uint8_t)(bsp_entry_grid_subsets(j) & ~(1u << (j - 1)));
+            if ((bits & need) == need && bsp_entry_grid_box_is(g, q, top, cell, margin, at, j, contents))
+                bits |= (uint8_t)(1u << (j - 1));
+        }
+    return bits;
+}
+
+/* Cells per axis of a tile of bsp_entry_grid_build_sweep_boxes: a tile's
+ * boxes share the walk from the root down to the node that holds them
+ * all. */
+#define BSP_ENTRY_SWEEP_TILE 8
+
+void bsp_entry_grid_build_sweep_boxes(const bsp_model *m, int k, bsp_entry_grid *g)
+{
+    const int32_t *dim = g->dim;
+    double cell[3], margin[3];
+    for (int a = 0; a < 3; a++) {
+        /* Twice the margin the cells were built with (a cell width / 64
+         * plus 2^-20 of the grid's far coordinate, bsp_entry_grid_build_grown),
+         * computed from what the grid keeps: a point that bsp_entry_grid_cell
+         * puts in a cell lies in the cell grown by it. */
+        cell[a] = 1.0 / (double)g->scale[a];
+        margin[a] = cell[a] / 32.0 + (fabs((double)g->origin[a]) + dim[a] * cell[a]) * 0x1p-19;
+    }
+    const int32_t t = BSP_ENTRY_SWEEP_TILE;
+    for (int32_t tz = 0; tz < dim[2]; tz += t)
+        for (int32_t ty = 0; ty < dim[1]; ty += t)
+            for (int32_t tx = 0; tx < dim[0]; tx += t) {
+                /* the tile's cells and their boxes, one cell further */
+                int32_t lo[3] = {tx, ty, tz}, hi[3];
+                double blo[3], bhi[3];
+                for (int a = 0; a < 3; a++) {
+                    hi[a] = lo[a] + t < dim[a] ? lo[a] + t : dim[a];
+                    blo[a] = (double)g->origin[a] + lo[a] * cell[a] - margin[a];
+                    bhi[a] = (double)g->origin[a] + (hi[a] + 1) * cell[a] + margin[a];
+                }
+                int whole;
+                int32_t top = bsp_entry_grid_descend(m->qnodes, m->hulls[k].root, blo, bhi, 0, &whole);
+                for (int32_t z = lo[2]; z < hi[2]; z++)
+                    for (int32_t y = lo[1]; y < hi[1]; y++)
+                        for (int32_t x = lo[0]; x < hi[0]; x++) {
+                            int32_t at[3] = {x, y, z};
+                            g->sweep_boxes[((int64_t)z * dim[1] + y) * dim[0] + x] =
+                                bsp_entry_grid_cell_sweep_boxes(m, g, cell, margin, at, top);
+                        }
+            }
 }

@@ -53,6 +53,9 @@ typedef struct bsp_entry_grid {
     uint32_t num_progs, max_progs;
     int32_t sweep_leaves; /* 1: a sweep with both ends in a cell holding contents lies in leaves of
                              those contents alone (bsp_entry_grid_sweep_leaves) */
+    uint8_t *sweep_boxes; /* [cells] or NULL: bit j - 1 (j = dx | dy << 1 | dz << 2, 1..7) set when
+                             the box from this cell to the cell (dx, dy, dz) further holds only leaves
+                             of this cell's contents (bsp_entry_grid_build_sweep_boxes) */
 } bsp_entry_grid;
 
 struct bsp_model;
@@ -157,6 +160,48 @@ static inline int32_t bsp_entry_grid_cell_node(const bsp_entry_grid *g, int32_t 
     return entry >= 0 ? entry : -1;
 }
 
+/* The cell coordinate of v along axis a, as bsp_entry_grid_cell computes
+ * it (v in the grid). */
+static inline int32_t bsp_entry_grid_coord(const bsp_entry_grid *g, int a, const float v[3])
+{
+    return (int32_t)((v[a] - g->origin[a]) * g->scale[a]);
+}
+
+/* bsp_entry_grid_sweep_start for ends s and e in two different cells of g,
+ * both in the grid: the contents of the box of cells from one to the other
+ * when they are neighbours (across a face, an edge or a corner) and
+ * g->sweep_boxes says the box holds only leaves of those contents, else
+ * root. Why that is the walk's answer, bit for bit: the walk from the root
+ * tests both ends at every node and, while they lie on one side, sends the
+ * whole segment there (bsp_trace_walk_as), so every leaf it reaches lies
+ * below a path of which every node either sends both ends to the child
+ * taken or has them on two sides. Both ends lie in the box grown by its
+ * margin (entry_grid.c), and the box is convex; a node whose plane leaves
+ * the grown box on one side, by the walks' own float arithmetic
+ * (bsp_entry_grid_side), has both ends on that side and never sends a
+ * piece to the other. So every path the walk takes is a path of the box's
+ * restricted tree, and every leaf it meets is a leaf of that tree, all of
+ * one contents: the walk's first leaf is that contents, it starts solid
+ * exactly when they block, and no leaf after it can be a hit. No bound on
+ * the rounding of the walk's cuts enters: wherever it cuts, each piece
+ * follows a path of the restricted tree. */
+static inline int32_t bsp_entry_grid_sweep_across(const bsp_entry_grid *g, int32_t root, const float s[3],
+                                                  const float e[3])
+{
+    int32_t xs = bsp_entry_grid_coord(g, 0, s), xe = bsp_entry_grid_coord(g, 0, e);
+    int32_t ys = bsp_entry_grid_coord(g, 1, s), ye = bsp_entry_grid_coord(g, 1, e);
+    int32_t zs = bsp_entry_grid_coord(g, 2, s), ze = bsp_entry_grid_coord(g, 2, e);
+    int32_t dx = xe - xs, dy = ye - ys, dz = ze - zs;
+    if ((uint32_t)(dx + 1) > 2u || (uint32_t)(dy + 1) > 2u || (uint32_t)(dz + 1) > 2u)
+        return root;
+    int32_t x = dx < 0 ? xe : xs, y = dy < 0 ? ye : ys, z = dz < 0 ? ze : zs;
+    unsigned j = (unsigned)(dx != 0) | (unsigned)(dy != 0) << 1 | (unsigned)(dz != 0) << 2;
+    int32_t c = (z * g->dim[1] + y) * g->dim[0] + x;
+    if (!((g->sweep_boxes[c] >> (j - 1)) & 1u))
+        return root;
+    return g->entry[c];
+}
+
 /* Where the whole-segment walk of a short segment s-e (trace.c) may start
  * in place of the root without changing a bit of its result: a node, or
  * contents when the walk would meet only leaves of those contents (then it
@@ -184,12 +229,35 @@ static inline int32_t bsp_entry_grid_sweep_start(const bsp_entry_grid *g, int32_
      * more than the nodes they save (callgrind, E1M1: 2.65 against 1.75 L1
      * misses a sweep, 420 against 412 instructions). */
     if (cs != ce)
-        return root;
+        return g->sweep_boxes ? bsp_entry_grid_sweep_across(g, root, s, e) : root;
     int32_t a = g->entry[cs];
     if (a < 0 && a > BSP_ENTRY_PROG_BASE)
         return g->sweep_leaves ? a : root;
     a = bsp_entry_grid_cell_node(g, a);
     return a >= 0 ? a : root;
 }
+
+/* Nodes of a box's restricted tree bsp_entry_grid_box_contents looks at, at
+ * most. */
+#define BSP_ENTRY_BOX_NODES 16
+
+struct bsp_qnode;
+
+/* The contents every leaf below node n of the tree restricted to the box
+ * [lo, hi] has, or 0 when two of them differ (or the restricted tree has
+ * more than BSP_ENTRY_BOX_NODES nodes that cut the box). The restricted
+ * tree is the one bsp_entry_prog_make builds: a node whose plane leaves the
+ * box on one side, with the float arithmetic of the walks and its rounding
+ * bound (entry_grid.c, bsp_entry_grid_side), stands for that side's child.
+ * No allocation, no recursion. */
+int32_t bsp_entry_grid_box_contents(const struct bsp_qnode *q, int32_t n, const double lo[3], const double hi[3]);
+
+/* Fills g->sweep_boxes for the grid of world hull k of m, just built: for
+ * each cell holding contents, the boxes of two to eight cells with this
+ * cell at their low corner whose restricted tree
+ * (bsp_entry_grid_box_contents) has only leaves of those contents, each
+ * grown by a margin that holds every point bsp_entry_grid_cell puts in one
+ * of their cells. No allocation. */
+void bsp_entry_grid_build_sweep_boxes(const struct bsp_model *m, int k, bsp_entry_grid *g);
 
 #endif

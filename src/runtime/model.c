@@ -13,7 +13,7 @@
 
 typedef struct bsp_model_layout {
     size_t planes, plane_types, nodes, hulls, submodels, grids, cells, cells_per_grid, qnodes, total;
-    size_t qnode_pad, progs, tables, prog_nodes, progs_per_grid;
+    size_t qnode_pad, progs, tables, prog_nodes, progs_per_grid, sweep_boxes;
     size_t entities, pairs, strings, faces, face_vertices;
     size_t brushes, brush_sides, brush_bounds, brush_order, brush_nodes, brush_roots;
 } bsp_model_layout;
@@ -41,6 +41,7 @@ static int bsp_model_layout_compute(const bsp_model_counts *c, bsp_model_layout 
         {c->submodels, sizeof(bsp_submodel), &l->submodels},
         {grids, sizeof(bsp_entry_grid), &l->grids},
         {cells, sizeof(int32_t), &l->cells},
+        {cells, sizeof(uint8_t), &l->sweep_boxes},
         {c->planes, 1, &l->plane_types},
         {c->entities, sizeof(bsp_model_entity), &l->entities},
         {c->pairs, sizeof(bsp_model_pair), &l->pairs},
@@ -117,12 +118,14 @@ bsp_model *bsp_model_alloc(const bsp_model_counts *c, bsp_error *err)
     if (c->submodels && c->hulls) {
         bsp_entry_grid *g = (bsp_entry_grid *)(block + l.grids);
         int32_t *cells = (int32_t *)(void *)(block + l.cells);
+        uint8_t *sweep_boxes = block + l.sweep_boxes;
         size_t shift = q - l.qnodes; /* what aligned the qnodes aligns the programs */
         bsp_entry_prog *progs = (bsp_entry_prog *)(void *)(block + l.progs + shift);
         uint64_t *tables = (uint64_t *)(void *)(block + l.tables + shift);
         int32_t *prog_nodes = (int32_t *)(void *)(block + l.prog_nodes + shift);
         for (size_t k = 0; k < c->hulls; k++) {
             g[k].entry = cells + k * l.cells_per_grid;
+            g[k].sweep_boxes = sweep_boxes + k * l.cells_per_grid;
             if (l.progs_per_grid) {
                 g[k].progs = progs + k * l.progs_per_grid;
                 g[k].tables = tables + k * l.progs_per_grid;

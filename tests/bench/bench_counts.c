@@ -18,8 +18,10 @@
  *   bench_counts --loop KIND FILE GRID
  *                                loads FILE and runs one query set of KIND
  *                                (contents, short, long) in
- *                                bench_counts_loop, with the grid (GRID 1)
- *                                or without it (0): `make bench-counts`
+ *                                bench_counts_loop, with the grid (GRID 1),
+ *                                without it (0) or with grids that answer
+ *                                only sweeps whose ends lie in one cell
+ *                                (2, no sweep_boxes): `make bench-counts`
  *                                runs this under callgrind's cache and
  *                                branch simulation, collecting only that
  *                                function, and prints instructions, cache
@@ -239,6 +241,13 @@ static bsp_model *bench_counts_level(int which)
 static const char *const bench_counts_level_names[2] = {"e1m1", "gen3000"};
 static const char *const bench_counts_kind_names[3] = {"contents", "short", "long"};
 
+static double bench_counts_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
 static void bench_counts_report(const bsp_model *m, const char *name)
 {
     for (uint32_t k = 0; k < m->num_hulls; k++) {
@@ -255,6 +264,17 @@ static void bench_counts_report(const bsp_model *m, const char *name)
         printf("counts_%s_hull%u_grid_program_cells=%.3f fraction\n", name, k, cells ? (double)progs / cells : 0.0);
         printf("counts_%s_hull%u_grid_programs=%u programs\n", name, k, g->num_progs);
         printf("counts_%s_hull%u_grid_sweep_leaves=%d flag\n", name, k, (int)g->sweep_leaves);
+        long boxed = 0;
+        for (long c = 0; c < cells && g->sweep_boxes; c++)
+            boxed += g->sweep_boxes[c] != 0;
+        /* built again in place (the same bits) to time it */
+        double t0 = bench_counts_now();
+        if (g->sweep_boxes)
+            bsp_entry_grid_build_sweep_boxes(m, (int)k, (bsp_entry_grid *)(uintptr_t)g);
+        double t1 = bench_counts_now();
+        printf("counts_%s_hull%u_grid_sweep_box_cells=%.3f fraction\n", name, k, cells ? (double)boxed / cells : 0.0);
+        printf("counts_%s_hull%u_grid_sweep_box_bytes=%ld bytes\n", name, k, g->sweep_boxes ? cells : 0);
+        printf("counts_%s_hull%u_grid_sweep_box_build=%.2f ms\n", name, k, 1e3 * (t1 - t0));
         printf("counts_%s_hull%u_grid_program_bytes=%zu bytes used of %zu\n", name, k, g->num_progs * prog_bytes,
                (size_t)g->max_progs * prog_bytes);
     }
@@ -265,13 +285,17 @@ static void bench_counts_report(const bsp_model *m, const char *name)
             bench_counts_set_free(&set);
             return;
         }
-        double root = 0, grid = 0, below = 0, lane = 0, whole = 0, answered = 0;
+        double root = 0, grid = 0, below = 0, lane = 0, whole = 0, answered = 0, across = 0;
         for (int i = 0; i < set.n; i++) {
             const float *a = set.a + 3 * i, *b = set.b + 3 * i;
             int32_t start = kind == 0 ? bench_counts_point_start(m, h, a)
                                       : kind == 1 ? bench_counts_sweep_start(m, h, a, b) : h->root;
             below += start != h->root;
             answered += kind > 0 && start < 0;
+            if (kind == 1 && start < 0) {
+                const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
+                across += bsp_entry_grid_cell(g, a) != bsp_entry_grid_cell(g, b);
+            }
             if (kind == 0) {
                 root += bench_counts_point_nodes(m->qnodes, h->root, a);
                 grid += bench_counts_point_nodes(m->qnodes, start, a);
@@ -291,6 +315,7 @@ static void bench_counts_report(const bsp_model *m, const char *name)
             printf("counts_%s_point_%s_nodes_before_split=%.2f nodes/query\n", name, kn, lane / set.n);
             printf("counts_%s_point_%s_in_one_leaf=%.3f fraction\n", name, kn, whole / set.n);
             printf("counts_%s_point_%s_answered_by_grid=%.3f fraction\n", name, kn, answered / set.n);
+            printf("counts_%s_point_%s_answered_by_two_cells=%.3f fraction\n", name, kn, across / set.n);
         }
         bench_counts_set_free(&set);
     }
@@ -329,9 +354,17 @@ static int bench_counts_run_loop(const char *kind_name, const char *path, int gr
     bench_counts_set set;
     int status = bench_counts_make(m, kind, &set);
     if (status == 0) {
-        bsp_model bare = *m;
+        bsp_model bare = *m, one_cell = *m;
         bare.grids = NULL;
-        bench_counts_sink = bench_counts_loop(grid ? m : &bare, kind, &set);
+        /* GRID 2: grids that answer only sweeps with both ends in one cell */
+        bsp_entry_grid grids[8];
+        if (m->grids && m->num_hulls <= 8) {
+            memcpy(grids, m->grids, m->num_hulls * sizeof *grids);
+            for (uint32_t k = 0; k < m->num_hulls; k++)
+                grids[k].sweep_boxes = NULL;
+            one_cell.grids = grids;
+        }
+        bench_counts_sink = bench_counts_loop(grid == 2 ? &one_cell : grid ? m : &bare, kind, &set);
         printf("queries=%d\n", set.n);
     }
     bench_counts_set_free(&set);
@@ -457,7 +490,7 @@ int main(int argc, char **argv)
         return bench_counts_splitters();
     int save = argc == 3 && strcmp(argv[1], "--save") == 0;
     if (argc != 1 && !save) {
-        fprintf(stderr, "usage: bench_counts [--splitters | --save DIR | --loop contents|short|long FILE 0|1]\n");
+        fprintf(stderr, "usage: bench_counts [--splitters | --save DIR | --loop contents|short|long FILE 0|1|2]\n");
         return 2;
     }
     for (int l = 0; l < 2; l++) {

@@ -147,6 +147,8 @@ typedef struct bsp_bench_level {
     const char *name;
     bsp_model *m;
     bsp_model bare; /* *m without entry grids (BSP_BENCH_ROOT) */
+    bsp_model one_cell; /* *m with grids that answer only ends in one cell (BSP_BENCH_ONE_CELL) */
+    bsp_entry_grid *one_cell_grids;
     bsp_sweep_set point_brushes, box_brushes; /* brute force: point hull, player hull */
     float mins[3], maxs[3];
 } bsp_bench_level;
@@ -169,6 +171,16 @@ static int bsp_bench_level_load(bsp_bench_level *lv, const char *name, char *tex
     }
     lv->bare = *lv->m;
     lv->bare.grids = NULL;
+    lv->one_cell = *lv->m;
+    if (lv->m->grids) {
+        lv->one_cell_grids = malloc(lv->m->num_hulls * sizeof *lv->one_cell_grids);
+        if (!lv->one_cell_grids)
+            return -1;
+        memcpy(lv->one_cell_grids, lv->m->grids, lv->m->num_hulls * sizeof *lv->one_cell_grids);
+        for (uint32_t k = 0; k < lv->m->num_hulls; k++)
+            lv->one_cell_grids[k].sweep_boxes = NULL;
+        lv->one_cell.grids = lv->one_cell_grids;
+    }
     printf("splitter_%s=%s\n", name, bsp_bench_splitter_name());
     printf("compile_%s=%.3f s\n", name, t1 - t0);
     bsp_sweep_set_init(&lv->point_brushes);
@@ -192,6 +204,7 @@ static int bsp_bench_level_load(bsp_bench_level *lv, const char *name, char *tex
 static void bsp_bench_level_free(bsp_bench_level *lv)
 {
     bsp_model_free(lv->m);
+    free(lv->one_cell_grids);
     bsp_sweep_set_free(&lv->point_brushes);
     bsp_sweep_set_free(&lv->box_brushes);
 }
@@ -254,8 +267,11 @@ static void bsp_bench_segs_free(bsp_bench_segs *s)
 
 /* BSP_BENCH_ROOT: bsp_trace_line on a copy of the model without entry
  * grids, so every sweep starts at the root, as before short sweeps started
- * at the grid: the two take turns in one process on the same segments. */
-enum { BSP_BENCH_ITER, BSP_BENCH_ROOT, BSP_BENCH_FAQ, BSP_BENCH_BRUTE, BSP_BENCH_KINDS };
+ * at the grid; BSP_BENCH_ONE_CELL: with grids that answer only sweeps whose
+ * ends lie in one cell (no sweep_boxes), as before ends in neighbouring
+ * cells were answered: they take turns in one process on the same
+ * segments. */
+enum { BSP_BENCH_ITER, BSP_BENCH_ROOT, BSP_BENCH_ONE_CELL, BSP_BENCH_FAQ, BSP_BENCH_BRUTE, BSP_BENCH_KINDS };
 
 /* One pass of one kind of sweep over segments [i0, i1). */
 static double bsp_bench_pass(const bsp_bench_level *lv, const bsp_hull *h,
@@ -270,6 +286,9 @@ static double bsp_bench_pass(const bsp_bench_level *lv, const bsp_hull *h,
             break;
         case BSP_BENCH_ROOT:
             sum += bsp_trace_line(&lv->bare, h, sg->a[i], sg->b[i]).fraction;
+            break;
+        case BSP_BENCH_ONE_CELL:
+            sum += bsp_trace_line(&lv->one_cell, h, sg->a[i], sg->b[i]).fraction;
             break;
         case BSP_BENCH_FAQ:
             sum += bsp_bench_trace_faq(lv->m, h, sg->a[i], sg->b[i]);
@@ -297,10 +316,10 @@ static void bsp_bench_run(const bsp_bench_level *lv, const bsp_hull *h,
         for (int i0 = 0; i0 < sg->n; i0 += block) {
             int i1 = i0 + block < sg->n ? i0 + block : sg->n;
             for (int j = 0; j < BSP_BENCH_BRUTE; j++) {
-                /* the first two swap places every other block: the kind
+                /* the first three take turns at running first: the kind
                  * that runs right after the others' blocks finds colder
                  * caches (7% on E1M1's long sweeps) */
-                int k = j < 2 && (i0 / block) % 2 ? 1 - j : j;
+                int k = j < 3 ? (j + i0 / block) % 3 : j;
                 double t0 = bsp_bench_now();
                 sum += bsp_bench_pass(lv, h, brushes, sg, k, i0, i1);
                 spent[k] += bsp_bench_now() - t0;
@@ -330,12 +349,15 @@ static void bsp_bench_sweeps(const bsp_bench_level *lv, double scale)
             double rate[BSP_BENCH_KINDS];
             bsp_bench_run(lv, h, brushes, &sg, 0.2 * scale, rate);
             double it = rate[BSP_BENCH_ITER], faq = rate[BSP_BENCH_FAQ];
-            double br = rate[BSP_BENCH_BRUTE], root = rate[BSP_BENCH_ROOT];
+            double br = rate[BSP_BENCH_BRUTE], root = rate[BSP_BENCH_ROOT], one = rate[BSP_BENCH_ONE_CELL];
             printf("trace_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi], lv->name, it / 1e6);
             printf("trace_from_root_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi], lv->name,
                    root / 1e6);
             printf("trace_grid_over_root_%s_%s_%s=%.2f x\n", len_names[li], hull_names[hi], lv->name,
                    it / root);
+            printf("trace_one_cell_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi], lv->name, one / 1e6);
+            printf("trace_grid_over_one_cell_%s_%s_%s=%.2f x\n", len_names[li], hull_names[hi], lv->name,
+                   it / one);
             printf("trace_recursive_faq_%s_%s_%s=%.2f Mtraces/s\n", len_names[li], hull_names[hi],
                    lv->name, faq / 1e6);
             printf("trace_brute_%s_%s_%s=%.4f Mtraces/s\n", len_names[li], hull_names[hi],
