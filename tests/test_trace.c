@@ -1591,10 +1591,12 @@ static int grid_cells_of_box(const bsp_entry_grid *g, bsp_test_rng *r, int32_t c
         unsigned bits = g->sweep_boxes[x];
         if (!bits)
             continue;
+        if (!(bits & 0xFEu))
+            continue;
         int j;
         do
             j = bsp_test_rng_int(r, 1, 7);
-        while (!(bits >> (j - 1) & 1u));
+        while (!(bits >> j & 1u));
         c[0] = x;
         c[1] = x + (j & 1) + (j >> 1 & 1) * g->dim[0] + (j >> 2 & 1) * g->dim[0] * g->dim[1];
         return 1;
@@ -1603,7 +1605,7 @@ static int grid_cells_of_box(const bsp_entry_grid *g, bsp_test_rng *r, int32_t c
 }
 
 /* Whether the sweep s-e has its ends in two different cells of g and is
- * answered from their box (bsp_entry_grid_sweep_across). */
+ * answered from their box (bsp_entry_grid_sweep_start). */
 static int grid_answered_across(const bsp_entry_grid *g, const bsp_hull *h, const float s[3], const float e[3])
 {
     int32_t cs = bsp_entry_grid_cell(g, s), ce = bsp_entry_grid_cell(g, e);
@@ -1873,7 +1875,7 @@ static void test_grid_sweep_boxes(void **state)
             grid_in_cell(g, c + 1, 0, &r, b);
             solid = bsp_point_contents(&bare, h, b) == BSP_CONTENTS_SOLID;
         }
-        planted[c] |= 1u;
+        planted[c] |= 2u;
         /* a short sweep (trace.c, bsp_trace_is_long) from the planted box */
         if (!solid || fabsf(b[0] - a[0]) + fabsf(b[1] - a[1]) + fabsf(b[2] - a[2]) > 128.0f ||
             !grid_answered_across(g, h, a, b))

@@ -468,12 +468,14 @@ int32_t bsp_entry_grid_box_contents(const bsp_qnode *q, int32_t n, const double 
     int32_t found = 0;
     for (;;) {
         while (n >= 0) {
+            if (++visited > BSP_ENTRY_BOX_TESTS)
+                return 0;
             int s = bsp_entry_grid_side(&q[n], lo, hi);
             if (s >= 0) {
                 n = q[n].child[s];
                 continue;
             }
-            if (++visited > BSP_ENTRY_BOX_NODES || sp == BSP_ENTRY_BOX_NODES)
+            if (sp == BSP_ENTRY_BOX_NODES)
                 return 0;
             stack[sp++] = q[n].child[1];
             n = q[n].child[0];
@@ -498,14 +500,16 @@ static void bsp_entry_grid_span_box(const bsp_entry_grid *g, const double cell[3
     }
 }
 
-/* The bits of every box from one cell inside box j of it (j itself
- * included). */
+/* The bits of every box from one cell inside box j of it (j itself and
+ * the cell alone included). */
 static uint8_t bsp_entry_grid_subsets(int j)
 {
     uint8_t bits = 0;
-    for (int i = j; i > 0; i = (i - 1) & j)
-        bits |= (uint8_t)(1u << (i - 1));
-    return bits;
+    for (int i = j;; i = (i - 1) & j) {
+        bits |= (uint8_t)(1u << i);
+        if (i == 0)
+            return bits;
+    }
 }
 
 static int bsp_entry_grid_popcount(int j)
@@ -551,9 +555,6 @@ static uint8_t bsp_entry_grid_cell_sweep_boxes(const bsp_model *m, const bsp_ent
     for (int a = 0; a < 3; a++)
         if (at[a] + 1 < g->dim[a] && g->entry[c + step[a]] == contents)
             span |= 1 << a;
-    if (!span)
-        return 0;
-    uint8_t bits = 0;
     double blo[3], bhi[3];
     bsp_entry_grid_span_box(g, cell, margin, at, span, blo, bhi);
     int whole;
@@ -565,13 +566,14 @@ static uint8_t bsp_entry_grid_cell_sweep_boxes(const bsp_model *m, const bsp_ent
      * boxes from this cell passed. */
     if (bsp_entry_grid_box_is(g, q, top, cell, margin, at, span, contents))
         return bsp_entry_grid_subsets(span);
-    for (int size = 1; size < 3; size++)
-        for (int j = 1; j < 8; j++) {
+    uint8_t bits = 0;
+    for (int size = 0; size < 3; size++)
+        for (int j = 0; j < 8; j++) {
             if ((j & span) != j || j == span || bsp_entry_grid_popcount(j) != size)
                 continue;
-            uint8_t need = (uint8_t)(bsp_entry_grid_subsets(j) & ~(1u << (j - 1)));
+            uint8_t need = (uint8_t)(bsp_entry_grid_subsets(j) & ~(1u << j));
             if ((bits & need) == need && bsp_entry_grid_box_is(g, q, top, cell, margin, at, j, contents))
-                bits |= (uint8_t)(1u << (j - 1));
+                bits |= (uint8_t)(1u << j);
         }
     return bits;
 }

@@ -53,9 +53,10 @@ typedef struct bsp_entry_grid {
     uint32_t num_progs, max_progs;
     int32_t sweep_leaves; /* 1: a sweep with both ends in a cell holding contents lies in leaves of
                              those contents alone (bsp_entry_grid_sweep_leaves) */
-    uint8_t *sweep_boxes; /* [cells] or NULL: bit j - 1 (j = dx | dy << 1 | dz << 2, 1..7) set when
-                             the box from this cell to the cell (dx, dy, dz) further holds only leaves
-                             of this cell's contents (bsp_entry_grid_build_sweep_boxes) */
+    uint8_t *sweep_boxes; /* [cells] or NULL: bit j (j = dx | dy << 1 | dz << 2, 0..7) set when the
+                             box from this cell to the cell (dx, dy, dz) further holds only leaves of
+                             this cell's contents (bsp_entry_grid_build_sweep_boxes); bit 0 is the
+                             cell alone */
 } bsp_entry_grid;
 
 struct bsp_model;
@@ -160,92 +161,93 @@ static inline int32_t bsp_entry_grid_cell_node(const bsp_entry_grid *g, int32_t 
     return entry >= 0 ? entry : -1;
 }
 
-/* The cell coordinate of v along axis a, as bsp_entry_grid_cell computes
- * it (v in the grid). */
-static inline int32_t bsp_entry_grid_coord(const bsp_entry_grid *g, int a, const float v[3])
-{
-    return (int32_t)((v[a] - g->origin[a]) * g->scale[a]);
-}
-
-/* bsp_entry_grid_sweep_start for ends s and e in two different cells of g,
- * both in the grid: the contents of the box of cells from one to the other
- * when they are neighbours (across a face, an edge or a corner) and
- * g->sweep_boxes says the box holds only leaves of those contents, else
- * root. Why that is the walk's answer, bit for bit: the walk from the root
- * tests both ends at every node and, while they lie on one side, sends the
- * whole segment there (bsp_trace_walk_as), so every leaf it reaches lies
- * below a path of which every node either sends both ends to the child
- * taken or has them on two sides. Both ends lie in the box grown by its
- * margin (entry_grid.c), and the box is convex; a node whose plane leaves
- * the grown box on one side, by the walks' own float arithmetic
- * (bsp_entry_grid_side), has both ends on that side and never sends a
- * piece to the other. So every path the walk takes is a path of the box's
- * restricted tree, and every leaf it meets is a leaf of that tree, all of
- * one contents: the walk's first leaf is that contents, it starts solid
- * exactly when they block, and no leaf after it can be a hit. No bound on
- * the rounding of the walk's cuts enters: wherever it cuts, each piece
- * follows a path of the restricted tree. */
-static inline int32_t bsp_entry_grid_sweep_across(const bsp_entry_grid *g, int32_t root, const float s[3],
-                                                  const float e[3])
-{
-    int32_t xs = bsp_entry_grid_coord(g, 0, s), xe = bsp_entry_grid_coord(g, 0, e);
-    int32_t ys = bsp_entry_grid_coord(g, 1, s), ye = bsp_entry_grid_coord(g, 1, e);
-    int32_t zs = bsp_entry_grid_coord(g, 2, s), ze = bsp_entry_grid_coord(g, 2, e);
-    int32_t dx = xe - xs, dy = ye - ys, dz = ze - zs;
-    if ((uint32_t)(dx + 1) > 2u || (uint32_t)(dy + 1) > 2u || (uint32_t)(dz + 1) > 2u)
-        return root;
-    int32_t x = dx < 0 ? xe : xs, y = dy < 0 ? ye : ys, z = dz < 0 ? ze : zs;
-    unsigned j = (unsigned)(dx != 0) | (unsigned)(dy != 0) << 1 | (unsigned)(dz != 0) << 2;
-    int32_t c = (z * g->dim[1] + y) * g->dim[0] + x;
-    if (!((g->sweep_boxes[c] >> (j - 1)) & 1u))
-        return root;
-    return g->entry[c];
-}
-
 /* Where the whole-segment walk of a short segment s-e (trace.c) may start
  * in place of the root without changing a bit of its result: a node, or
  * contents when the walk would meet only leaves of those contents (then it
- * answers from them alone). The walk tests both ends at every node and,
- * while they lie on one side, sends the whole segment there, cutting
- * nothing (bsp_trace_walk_as). Every node above a cell's entry node sends
- * every point of the cell to one child with the walks' own arithmetic,
- * the plane diff of bsp_trace_plane_diff (entry_grid.c grows the cell by
- * the rounding of bsp_entry_grid_cell and the dot product), so two ends in
- * the cell reach that node together, as the walk from the root does, with
- * nothing cut, pushed or seen. When both ends fall in one cell holding
- * contents, every leaf below the planes crossing the cell has those
- * contents, and with no plane repeated on a path
- * (bsp_entry_grid_sweep_leaves) every leaf the walk can reach there is one
- * of them: the walk answers from its first leaf, start solid when the
- * contents block and free to the end when not, whatever leaves follow. */
+ * answers from them alone: start solid and all solid when they block,
+ * free to the end when not, whatever leaves follow).
+ *
+ * Contents: when both ends fall in one cell holding contents, or in two
+ * neighbouring cells (across a face, an edge or a corner) whose box
+ * g->sweep_boxes marks as holding only leaves of one contents. Why that is the walk's answer, bit
+ * for bit: the walk from the root tests both ends at every node and, while
+ * they lie on one side, sends the whole segment there
+ * (bsp_trace_walk_as), so every leaf it reaches lies below a path of which
+ * every node either sends both ends to the child taken or has them on two
+ * sides. Both ends lie in the box grown by its margin (bsp_entry_grid_cell
+ * puts a point in a cell only inside the cell grown by less than it,
+ * entry_grid.c), and the box is convex; a node whose plane leaves the
+ * grown box on one side, by the walks' own float arithmetic
+ * (bsp_entry_grid_side, the plane diff of bsp_trace_plane_diff), has both
+ * ends on that side and never sends a piece to the other. So every path
+ * the walk takes is a path of the box's restricted tree, and every leaf it
+ * meets is a leaf of that tree, all of one contents. No bound on the
+ * rounding of the walk's cuts enters: wherever it cuts, each piece follows
+ * a path of the restricted tree.
+ *
+ * A node: when both ends fall in one cell whose entry is a node (or a
+ * program, which stands for one). Every node above it sends every point of
+ * the cell to one child, so two ends in the cell reach it together, as
+ * the walk from the root does, with nothing cut, pushed or seen.
+ *
+ * Both ends in one cell holding contents answer from the cell's entry,
+ * without its box bit: when no plane repeats on any path
+ * (bsp_entry_grid_sweep_leaves), its contents are the one value of a
+ * table over every combination of sides of the planes crossing it, so
+ * every leaf of its restricted tree has them, as the argument above needs.
+ * Ends in two cells with one entry node could start there
+ * too, but that is 3% of E1M1's short sweeps, and the second cell's loads
+ * cost more than the nodes they save (callgrind, E1M1: 2.65 against 1.75
+ * L1 misses a sweep, 420 against 412 instructions). */
 static inline int32_t bsp_entry_grid_sweep_start(const bsp_entry_grid *g, int32_t root, const float s[3],
                                                  const float e[3])
 {
-    int32_t cs = bsp_entry_grid_cell(g, s), ce = bsp_entry_grid_cell(g, e);
-    if ((cs | ce) < 0)
+    /* bsp_entry_grid_cell's arithmetic for both ends, its range tests
+     * combined */
+    float fxs = (s[0] - g->origin[0]) * g->scale[0], fxe = (e[0] - g->origin[0]) * g->scale[0];
+    float fys = (s[1] - g->origin[1]) * g->scale[1], fye = (e[1] - g->origin[1]) * g->scale[1];
+    float fzs = (s[2] - g->origin[2]) * g->scale[2], fze = (e[2] - g->origin[2]) * g->scale[2];
+    int in = (fxs >= 0.0f) & (fxs < g->limit[0]) & (fys >= 0.0f) & (fys < g->limit[1]) & (fzs >= 0.0f) &
+             (fzs < g->limit[2]) & (fxe >= 0.0f) & (fxe < g->limit[0]) & (fye >= 0.0f) & (fye < g->limit[1]) &
+             (fze >= 0.0f) & (fze < g->limit[2]);
+    if (!in)
         return root;
-    /* Ends in two cells with one entry node could start there too, but
-     * that is 3% of E1M1's short sweeps, and the second cell's loads cost
-     * more than the nodes they save (callgrind, E1M1: 2.65 against 1.75 L1
-     * misses a sweep, 420 against 412 instructions). */
-    if (cs != ce)
-        return g->sweep_boxes ? bsp_entry_grid_sweep_across(g, root, s, e) : root;
-    int32_t a = g->entry[cs];
+    int32_t xs = (int32_t)fxs, ys = (int32_t)fys, zs = (int32_t)fzs;
+    int32_t dx = (int32_t)fxe - xs, dy = (int32_t)fye - ys, dz = (int32_t)fze - zs;
+    if (((uint32_t)(dx + 1) > 2u) | ((uint32_t)(dy + 1) > 2u) | ((uint32_t)(dz + 1) > 2u))
+        return root;
+    /* the low corner of the box of the two cells */
+    int32_t x = xs + (dx < 0 ? dx : 0), y = ys + (dy < 0 ? dy : 0), z = zs + (dz < 0 ? dz : 0);
+    int32_t c = (z * g->dim[1] + y) * g->dim[0] + x;
+    unsigned j = (unsigned)(dx != 0) | (unsigned)(dy != 0) << 1 | (unsigned)(dz != 0) << 2;
+    if (j) {
+        /* two cells: the byte's load only here (one cell needs only its
+         * entry: on gen 3,000, where 87% of short sweeps have both ends in
+         * one cell, loading it for every sweep made 3.84 against 2.96 L1
+         * misses a sweep) */
+        if (!g->sweep_boxes || !((g->sweep_boxes[c] >> j) & 1u))
+            return root;
+        return g->entry[c];
+    }
+    int32_t a = g->entry[c];
     if (a < 0 && a > BSP_ENTRY_PROG_BASE)
         return g->sweep_leaves ? a : root;
     a = bsp_entry_grid_cell_node(g, a);
     return a >= 0 ? a : root;
 }
 
-/* Nodes of a box's restricted tree bsp_entry_grid_box_contents looks at, at
- * most. */
+/* Nodes of a box's restricted tree bsp_entry_grid_box_contents keeps
+ * pending, and nodes it tests, at most. */
 #define BSP_ENTRY_BOX_NODES 16
+#ifndef BSP_ENTRY_BOX_TESTS
+#define BSP_ENTRY_BOX_TESTS 64
+#endif
 
 struct bsp_qnode;
 
 /* The contents every leaf below node n of the tree restricted to the box
- * [lo, hi] has, or 0 when two of them differ (or the restricted tree has
- * more than BSP_ENTRY_BOX_NODES nodes that cut the box). The restricted
+ * [lo, hi] has, or 0 when two of them differ (or when the search would
+ * test more than BSP_ENTRY_BOX_TESTS nodes). The restricted
  * tree is the one bsp_entry_prog_make builds: a node whose plane leaves the
  * box on one side, with the float arithmetic of the walks and its rounding
  * bound (entry_grid.c, bsp_entry_grid_side), stands for that side's child.
