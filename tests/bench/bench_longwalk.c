@@ -21,6 +21,12 @@
  *   and Woo's cell walk: cells crossed up to the hit, cells that are one
  *   empty leaf (skipped), and the nodes the walk visits from the cell's
  *   entry node on the piece of the segment inside each other cell.
+ * - Bounds of the solid below a node: per node, the box of the blocking
+ *   leaves under it (each leaf's region cut by the axial planes of its
+ *   path, a conservative box); a piece of the segment that misses a
+ *   node's box would skip the node's subtree. Counted on the stack walk:
+ *   boxes tested (at nodes up to depth 8, or at every node), subtrees
+ *   skipped and the nodes inside them.
  *
  * Levels and segments as the rival bench (tests/bench/rival.cpp): E1M1,
  * the generated 3,000-brush level and the terrain; long segments between
@@ -57,6 +63,9 @@ typedef struct bench_long_counts {
     double first_root, first_grid;                /* rope walk: the start's leaf */
     double faces, left, descent, to_leaf;         /* rope walk: per leaf left */
     double cells, empty_cells, cell_nodes;        /* grid DDA */
+    double free_leaves;                           /* stack walk: leaves that do not block */
+    double skippable, skips, bound_tests;         /* solid bounds: nodes inside skipped subtrees,
+                                                     subtrees skipped, bounds tested */
 } bench_long_counts;
 
 typedef struct bench_long_walk {
@@ -69,6 +78,9 @@ typedef struct bench_long_walk {
     float hit_t;        /* fraction where the hit leaf was entered, 1 when none */
     bench_long_half path[BENCH_LONG_MAX_PATH];
     bench_long_counts *c;
+    const float (*solid)[6]; /* per node: the box of the blocking leaves below it, NULL: not counted */
+    int bound_depth;         /* nodes this deep or less have their box tested */
+    int skipping;            /* 1 inside a subtree whose box the piece misses */
 } bench_long_walk;
 
 static int bench_long_blocks(int contents)
@@ -232,15 +244,119 @@ static void bench_long_half_of(const bsp_qnode *x, int side, bench_long_half *hs
     hs->d = sign * x->dist;
 }
 
+/* Whether the piece [t0, t1] of the walk's segment meets the box b (lo,
+ * hi; empty when lo > hi): the slab test in double, grown by a unit. */
+static int bench_long_meets(const bench_long_walk *w, const float b[6], float t0, float t1)
+{
+    double lo = t0, hi = t1;
+    for (int a = 0; a < 3 && lo <= hi; a++) {
+        double s = w->s[a], d = (double)w->e[a] - s, bl = b[a] - 1.0, bh = b[3 + a] + 1.0;
+        if (bl > bh)
+            return 0;
+        if (d == 0.0) {
+            if (s < bl || s > bh)
+                return 0;
+            continue;
+        }
+        double ta = (bl - s) / d, tb = (bh - s) / d;
+        if (ta > tb) {
+            double x = ta;
+            ta = tb;
+            tb = x;
+        }
+        lo = ta > lo ? ta : lo;
+        hi = tb < hi ? tb : hi;
+    }
+    return lo <= hi;
+}
+
+/* Per node of h, the box of the blocking leaves below it: each leaf's box
+ * is its region's box cut by the axial planes on its path only (a
+ * conservative box: the other planes are left out), within bounds lo, hi.
+ * Nodes are in preorder, so parents' regions come first and, walked
+ * backwards, children's boxes before their parents'. */
+static float (*bench_long_solid_boxes(const bsp_model *m, const bsp_hull *h, const float lo[3],
+                                      const float hi[3]))[6]
+{
+    float(*box)[6] = calloc(m->num_nodes, sizeof *box);
+    float(*region)[6] = calloc(m->num_nodes, sizeof *region);
+    if (!box || !region || h->root < 0) {
+        free(region);
+        return box;
+    }
+    int32_t last = h->root;
+    for (int a = 0; a < 3; a++) {
+        region[h->root][a] = lo[a];
+        region[h->root][3 + a] = hi[a];
+    }
+    for (int32_t i = h->root; i <= last; i++) {
+        const bsp_qnode *x = &m->qnodes[i];
+        for (int c = 0; c < 2; c++) {
+            float r[6];
+            memcpy(r, region[i], sizeof r);
+            if (x->type < 3) {
+                if (c == 0 && x->dist > r[x->type])
+                    r[x->type] = x->dist;
+                if (c == 1 && x->dist < r[3 + x->type])
+                    r[3 + x->type] = x->dist;
+            }
+            if (x->child[c] >= 0) {
+                memcpy(region[x->child[c]], r, sizeof r);
+                last = x->child[c] > last ? x->child[c] : last;
+            }
+        }
+    }
+    for (int32_t i = last; i >= h->root; i--) {
+        const bsp_qnode *x = &m->qnodes[i];
+        float b[6] = {1, 1, 1, 0, 0, 0}; /* empty */
+        for (int c = 0; c < 2; c++) {
+            float r[6];
+            if (x->child[c] >= 0) {
+                memcpy(r, box[x->child[c]], sizeof r);
+            } else if (bench_long_blocks(x->child[c])) {
+                memcpy(r, region[i], sizeof r);
+                if (x->type < 3 && c == 0 && x->dist > r[x->type])
+                    r[x->type] = x->dist;
+                if (x->type < 3 && c == 1 && x->dist < r[3 + x->type])
+                    r[3 + x->type] = x->dist;
+            } else {
+                continue;
+            }
+            if (r[0] > r[3] || r[1] > r[4] || r[2] > r[5])
+                continue;
+            if (b[0] > b[3]) {
+                memcpy(b, r, sizeof b);
+                continue;
+            }
+            for (int a = 0; a < 3; a++) {
+                b[a] = r[a] < b[a] ? r[a] : b[a];
+                b[3 + a] = r[3 + a] > b[3 + a] ? r[3 + a] : b[3 + a];
+            }
+        }
+        memcpy(box[i], b, sizeof b);
+    }
+    free(region);
+    return box;
+}
+
 /* The stack walk's partition, recursively: the piece [t0, t1] of the
  * segment in the subtree n whose path holds depth half-spaces. 1 at the
  * hit. */
 static int bench_long_stack(bench_long_walk *w, int32_t n, float t0, float t1, int depth)
 {
     const float *s = w->s, *e = w->e;
+    int marked = 0;
     while (n >= 0) {
         const bsp_qnode *x = &w->m->qnodes[n];
         w->c->nodes += 1;
+        if (w->solid && !w->skipping && depth <= w->bound_depth) {
+            w->c->bound_tests += 1;
+            if (!bench_long_meets(w, w->solid[n], t0, t1)) {
+                w->skipping = marked = 1;
+                w->c->skips += 1;
+            }
+        }
+        w->c->skippable += w->skipping;
         float ds, de;
         if (x->type < 3) {
             ds = s[x->type] - x->dist;
@@ -276,7 +392,10 @@ static int bench_long_stack(bench_long_walk *w, int32_t n, float t0, float t1, i
         n = x->child[side];
     }
     int b = bench_long_blocks(n);
+    if (marked)
+        w->skipping = 0;
     w->c->leaves += 1;
+    w->c->free_leaves += !b;
     if (b && w->state == 2) {
         w->hit_t = t0;
         return 1;
@@ -353,7 +472,9 @@ static void bench_long_level(const char *name, const char *text, size_t len)
     for (int k = 0; k < 2; k++) {
         const bsp_hull *h = bsp_model_hull(m, 0, k);
         const bsp_entry_grid *g = bsp_model_entry_grid(m, h);
-        bench_long_counts c = {0}, dda = {0};
+        bench_long_counts c = {0}, dda = {0}, bound[2];
+        memset(bound, 0, sizeof bound);
+        static const int bound_depths[2] = {8, BENCH_LONG_MAX_PATH};
         static bench_long_walk w;
         w.m = m;
         w.h = h;
@@ -361,6 +482,9 @@ static void bench_long_level(const char *name, const char *text, size_t len)
             w.lo[a] = mins[a] - 64;
             w.hi[a] = maxs[a] + 64;
         }
+        float(*solid)[6] = bench_long_solid_boxes(m, h, w.lo, w.hi);
+        w.solid = NULL;
+        w.skipping = 0;
         bsp_test_rng r;
         bsp_test_rng_seed(&r, 1200 + (uint64_t)k);
         for (int i = 0; i < BENCH_LONG_SWEEPS; i++) {
@@ -386,6 +510,14 @@ static void bench_long_level(const char *name, const char *text, size_t len)
                 w.c = &dda;
                 bench_long_dda(&w, g, w.hit_t);
             }
+            for (int b = 0; b < 2 && solid; b++) {
+                w.c = &bound[b];
+                w.state = 0;
+                w.solid = (const float(*)[6])solid;
+                w.bound_depth = bound_depths[b];
+                bench_long_stack(&w, h->root, 0.0f, 1.0f, 0);
+                w.solid = NULL;
+            }
         }
         double n = BENCH_LONG_SWEEPS, left = c.left > 0 ? c.left : 1;
         const char *hn = hull_names[k];
@@ -403,6 +535,16 @@ static void bench_long_level(const char *name, const char *text, size_t len)
         printf("longwalk_%s_%s_dda_cells=%.2f cells/sweep\n", name, hn, dda.cells / n);
         printf("longwalk_%s_%s_dda_empty_leaf_cells=%.2f cells/sweep\n", name, hn, dda.empty_cells / n);
         printf("longwalk_%s_%s_dda_nodes_in_cells=%.2f nodes/sweep\n", name, hn, dda.cell_nodes / n);
+        printf("longwalk_%s_%s_stack_free_leaves=%.2f leaves/sweep\n", name, hn, c.free_leaves / n);
+        printf("longwalk_%s_%s_stack_nodes_per_leaf=%.2f nodes\n", name, hn, c.nodes / (c.leaves > 0 ? c.leaves : 1));
+        for (int b = 0; b < 2; b++) {
+            const bench_long_counts *x = &bound[b];
+            const char *bd = b ? "all" : "top8";
+            printf("longwalk_%s_%s_bounds_%s_tests=%.2f boxes/sweep\n", name, hn, bd, x->bound_tests / n);
+            printf("longwalk_%s_%s_bounds_%s_skips=%.2f subtrees/sweep\n", name, hn, bd, x->skips / n);
+            printf("longwalk_%s_%s_bounds_%s_nodes_skipped=%.2f nodes/sweep\n", name, hn, bd, x->skippable / n);
+        }
+        free(solid);
     }
     bsp_model_free(m);
 }
