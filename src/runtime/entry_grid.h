@@ -11,7 +11,10 @@
  * (bsp_entry_grid_build_grown, world.c), without programs. A short sweep
  * with both ends in one cell starts at the cell's entry node, or is
  * answered by the cell's contents (trace.c, bsp_trace_short_start;
- * bsp_entry_grid_sweep_leaves). */
+ * bsp_entry_grid_sweep_leaves); one with its ends in two neighbouring
+ * cells is answered by the contents of the box of cells between them when
+ * the box holds only leaves of them (sweep_boxes,
+ * bsp_entry_grid_build_sweep_boxes). */
 #ifndef BSP_ENTRY_GRID_H
 #define BSP_ENTRY_GRID_H
 
