@@ -68,6 +68,7 @@ void bsp_plane_pool_init(bsp_plane_pool *pool)
 void bsp_plane_pool_free(bsp_plane_pool *pool)
 {
     bsp_mem_free(pool->planes);
+    bsp_mem_free(pool->types);
     bsp_mem_free(pool->buckets);
     bsp_mem_free(pool->next);
     bsp_mem_free(pool->groups);
@@ -520,6 +521,8 @@ int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double
     if (bsp_mem_reserve((void **)&pool->planes, &pool->max_planes, pool->num_planes + 2,
                         sizeof *pool->planes) != 0)
         return -1;
+    if (bsp_mem_reserve((void **)&pool->types, &pool->max_types, pool->num_planes + 2, 1) != 0)
+        return -1;
     if (bsp_mem_reserve((void **)&pool->next, &pool->max_next, pairs + 1, sizeof *pool->next) != 0)
         return -1;
     if (pool->num_buckets < 2 * (pairs + 1) && bsp_pool_rehash(pool, pool->num_buckets ? pool->num_buckets * 4 : 256) != 0)
@@ -531,6 +534,7 @@ int32_t bsp_plane_pool_find(bsp_plane_pool *pool, const double normal[3], double
     for (int i = 0; i < 3; i++)
         a[1].normal[i] = -p.normal[i] + 0.0;
     a[1].dist = -p.dist + 0.0;
+    pool->types[pool->num_planes] = pool->types[pool->num_planes + 1] = (uint8_t)bsp_plane_type(&p);
     pool->num_planes += 2;
     size_t b = bsp_pool_bucket(pool, p.dist);
     pool->next[pairs] = pool->buckets[b];

@@ -173,7 +173,10 @@ typedef struct bsp_pool_slot {
 
 typedef struct bsp_plane_pool {
     bsp_dplane *planes; /* [num_planes] */
-    size_t num_planes, max_planes;
+    uint8_t *types;     /* [num_planes] bsp_plane_type of each, apart from the planes: the tree build's
+                           scoring reads the type of every candidate, and a byte array of them stays in
+                           cache where the 32-byte planes of a large level do not */
+    size_t num_planes, max_planes, max_types;
     int32_t *buckets;   /* hash on the distance: first pair in each bucket, -1 none */
     int32_t *next;      /* [num_planes / 2]: next pair in the same bucket */
     size_t num_buckets, max_next;

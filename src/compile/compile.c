@@ -179,7 +179,7 @@ static int bsp_sample_nonaxial(bsp_builder *bl, size_t num_frags, size_t *num_ca
     if ((double)n * (double)num_frags <= BSP_SCORE_BUDGET)
         return BSP_OK;
     for (size_t c = 0; c < n; c++)
-        num_nonaxial += bsp_plane_type(&bl->pool->planes[2 * (size_t)bl->cands[c]]) >= 3;
+        num_nonaxial += bl->pool->types[2 * (size_t)bl->cands[c]] >= 3;
     if ((double)num_nonaxial * (double)num_frags <= BSP_SCORE_BUDGET)
         return BSP_OK;
     size_t keep = (size_t)(BSP_SCORE_BUDGET / (double)num_frags);
@@ -191,7 +191,7 @@ static int bsp_sample_nonaxial(bsp_builder *bl, size_t num_frags, size_t *num_ca
         return BSP_ERR_NOMEM;
     size_t m = 0;
     for (size_t c = 0; c < n; c++)
-        if (bsp_plane_type(&bl->pool->planes[2 * (size_t)bl->cands[c]]) >= 3)
+        if (bl->pool->types[2 * (size_t)bl->cands[c]] >= 3)
             bl->picks[m++] = c;
     for (size_t i = 0; i < keep; i++) {
         size_t j = i + (size_t)(bsp_rng_next(&bl->rng) % (uint64_t)(m - i));
@@ -202,7 +202,7 @@ static int bsp_sample_nonaxial(bsp_builder *bl, size_t num_frags, size_t *num_ca
     bsp_sort_sizes(bl->picks, keep);
     size_t out = 0, p = 0;
     for (size_t c = 0; c < n; c++) {
-        if (bsp_plane_type(&bl->pool->planes[2 * (size_t)bl->cands[c]]) < 3)
+        if (bl->pool->types[2 * (size_t)bl->cands[c]] < 3)
             bl->cands[out++] = bl->cands[c];
         else if (p < keep && bl->picks[p] == c) {
             bl->cands[out++] = bl->cands[c];
@@ -285,36 +285,59 @@ static double bsp_box_area(const double box[6])
     return 2.0 * (d[0] * d[1] + d[1] * d[2] + d[2] * d[0]);
 }
 
-/* Tight bounds of the parts of box `in` in front of p (out[0]) and behind
- * it (out[1]), p of axial type `type` or BSP_PLANE_ANY: each part's
- * corners and the crossings of the box's edges. An empty part gives an
- * inverted box. */
-static void bsp_box_split(const double in[6], const bsp_dplane *p, int type, double out[2][6])
+/* The corners of a box: corner i has coordinate k at the maximum when bit
+ * k of i is set. */
+static void bsp_box_corners(const double in[6], double corner[8][3])
 {
-    memcpy(out[0], in, 6 * sizeof *in);
-    memcpy(out[1], in, 6 * sizeof *in);
+    for (int i = 0; i < 8; i++)
+        for (int k = 0; k < 3; k++)
+            corner[i][k] = in[(i >> k & 1) ? 3 + k : k];
+}
+
+/* Tight bounds of the parts of box `in` (whose corners are `corner`,
+ * bsp_box_corners) in front of p (out[0]) and behind it (out[1]), p of
+ * axial type `type` or BSP_PLANE_ANY: each part's corners and the
+ * crossings of the box's edges. An empty part gives an inverted box. The
+ * cost model scores every candidate of a region against one box, so the
+ * corners are found once per region. */
+static void bsp_box_split(const double in[6], const double corner[8][3], const bsp_dplane *p, int type,
+                          double out[2][6])
+{
     for (int k = 0; k < 3; k++)
-        if (in[k] > in[3 + k])
+        if (in[k] > in[3 + k]) {
+            memcpy(out[0], in, 6 * sizeof *in);
+            memcpy(out[1], in, 6 * sizeof *in);
             return;
+        }
     if (type < 3) {
         /* Pair planes are canonical: an axial one points along +axis. */
+        memcpy(out[0], in, 6 * sizeof *in);
+        memcpy(out[1], in, 6 * sizeof *in);
         out[0][type] = bsp_max(in[type], p->dist);
         out[1][3 + type] = bsp_min(in[3 + type], p->dist);
         return;
     }
-    double corner[8][3], d[8];
+    double d[8];
+    int num_front = 0, num_back = 0;
     for (int i = 0; i < 8; i++) {
         d[i] = -p->dist;
-        for (int k = 0; k < 3; k++) {
-            corner[i][k] = in[(i >> k & 1) ? 3 + k : k];
+        for (int k = 0; k < 3; k++)
             d[i] += p->normal[k] * corner[i][k];
-        }
+        num_front += d[i] > 0;
+        num_back += d[i] < 0;
     }
     for (int side = 0; side < 2; side++)
         for (int k = 0; k < 3; k++) {
             out[side][k] = INFINITY;
             out[side][3 + k] = -INFINITY;
         }
+    /* Wholly on one side (most candidates of a large region): that side's
+     * part is the box itself, the min and max over its corners, and no
+     * edge crosses the plane. */
+    if (num_front == 8 || num_back == 8) {
+        memcpy(out[num_front == 8 ? 0 : 1], in, 6 * sizeof *in);
+        return;
+    }
     for (int i = 0; i < 8; i++) {
         for (int side = 0; side < 2; side++) {
             if (side ? d[i] > 0 : d[i] < 0)
@@ -423,10 +446,12 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
     /* A region with no area left (a sliver the thick plane kept) has no
      * probabilities to weigh: the balance rule decides there. */
     int sah = bl->splitter == BSP_SPLITTER_SAH && area > 0;
+    double corner[8][3];
+    bsp_box_corners(w->box, corner);
     for (size_t c = 0; c < n; c++) {
         int32_t pair = bl->cands[c];
         const bsp_dplane *p = &bl->pool->planes[2 * (size_t)pair];
-        int type = bsp_plane_type(p);
+        int type = bl->pool->types[2 * (size_t)pair];
         long front[2] = {0, 0}, back[2] = {0, 0}, cut[2];
         long total[2] = {0, 0};
         if (type < 3 && sorted) {
@@ -463,7 +488,7 @@ static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
         double cost;
         if (sah) {
             double part[2][6];
-            bsp_box_split(w->box, p, type, part);
+            bsp_box_split(w->box, (const double(*)[3])corner, p, type, part);
             cost = (type < 3 ? 1.0 : BSP_SAH_NONAXIAL_COST) +
                    (bsp_box_area(part[0]) * (double)(front[0] + cut[0]) +
                     bsp_box_area(part[1]) * (double)(back[0] + cut[0])) / area;
@@ -850,7 +875,7 @@ static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
     bsp_tree *t = bl->tree;
     int32_t plane = 2 * pair;
     const bsp_dplane *p = &bl->pool->planes[plane];
-    int type = bsp_plane_type(p);
+    int type = bl->pool->types[plane];
 
     if (t->num_nodes >= (size_t)INT32_MAX)
         return BSP_ERR_NOMEM;
@@ -1115,8 +1140,9 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
         }
         /* The two new items are on top, the front one last. */
         const bsp_dplane *split = &pool->planes[2 * (size_t)pair];
-        double part[2][6];
-        bsp_box_split(w.box, split, bsp_plane_type(split), part);
+        double part[2][6], corner[8][3];
+        bsp_box_corners(w.box, corner);
+        bsp_box_split(w.box, (const double(*)[3])corner, split, pool->types[2 * (size_t)pair], part);
         for (int side = 0; side < 2; side++)
             memcpy(bl.stack[bl.sp - 1 - side].box, part[side], sizeof part[side]);
     }
