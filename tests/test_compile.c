@@ -1670,10 +1670,67 @@ static void test_axial_bevels_only_over_expands(void **state)
     assert_string_equal(err.message, "axial_bevels_only 2 is not 0 or 1");
 }
 
+/* bsp_model_with_extras copies the entry grids of the model it extends
+ * instead of building them again: each world hull's grid of a compiled
+ * level (entities and faces added) equals one built afresh from its tree,
+ * cell for cell and program for program. */
+static void test_extras_keep_entry_grids(void **state)
+{
+    (void)state;
+    size_t len;
+    char *text = bsp_read("data/e1m1.map", &len);
+    bsp_error err;
+    bsp_model *m = bsp_compile_map(text, len, NULL, &err);
+    free(text);
+    assert_non_null(m);
+    assert_true(m->faces.num_faces > 0);
+    size_t cells = bsp_entry_grid_cells_for(m->num_nodes), max_progs = bsp_entry_grid_progs_for(m->num_nodes);
+    int32_t *entry = malloc(cells * sizeof *entry);
+    bsp_entry_prog *progs = malloc((max_progs + 1) * sizeof *progs);
+    uint64_t *tables = malloc((max_progs + 1) * sizeof *tables);
+    int32_t *nodes = malloc((max_progs + 1) * sizeof *nodes);
+    assert_true(entry && progs && tables && nodes);
+    uint32_t with_progs = 0;
+    for (uint32_t k = 0; k < m->num_hulls; k++) {
+        bsp_entry_grid g;
+        memset(&g, 0, sizeof g);
+        g.entry = entry;
+        g.progs = max_progs ? progs : NULL;
+        g.tables = max_progs ? tables : NULL;
+        g.prog_nodes = max_progs ? nodes : NULL;
+        g.max_progs = (uint32_t)max_progs;
+        bsp_entry_grid_build(m, (int)k, &g, cells);
+        const bsp_entry_grid *kept = &m->grids[k];
+        assert_true(kept->entry != entry);
+        assert_memory_equal(kept->dim, g.dim, sizeof g.dim);
+        assert_true(g.dim[0] > 0);
+        assert_memory_equal(kept->origin, g.origin, sizeof g.origin);
+        assert_memory_equal(kept->scale, g.scale, sizeof g.scale);
+        assert_memory_equal(kept->limit, g.limit, sizeof g.limit);
+        assert_int_equal(kept->sweep_leaves, g.sweep_leaves);
+        assert_int_equal(kept->num_progs, g.num_progs);
+        assert_int_equal(kept->max_progs, g.max_progs);
+        assert_memory_equal(kept->entry, g.entry, (size_t)g.dim[0] * g.dim[1] * g.dim[2] * sizeof *g.entry);
+        if (g.num_progs) {
+            assert_memory_equal(kept->progs, g.progs, g.num_progs * sizeof *g.progs);
+            assert_memory_equal(kept->tables, g.tables, g.num_progs * sizeof *g.tables);
+            assert_memory_equal(kept->prog_nodes, g.prog_nodes, g.num_progs * sizeof *g.prog_nodes);
+        }
+        with_progs += g.num_progs > 0;
+    }
+    assert_true(with_progs > 0);
+    free(entry);
+    free(progs);
+    free(tables);
+    free(nodes);
+    bsp_model_free(m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_default_options),
+        cmocka_unit_test(test_extras_keep_entry_grids),
         cmocka_unit_test(test_bad_options_and_text),
         cmocka_unit_test(test_dropped_brushes_are_counted_with_lines),
         cmocka_unit_test(test_expansion_past_the_limit_is_clipped),

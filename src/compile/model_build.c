@@ -531,7 +531,7 @@ bsp_model *bsp_model_with_extras(const bsp_model *m, const bsp_model_extras *x, 
         out->faces.outside_removed = x->faces->outside_removed;
         out->faces.dropped = x->faces->dropped;
     }
-    if (bsp_model_validate_and_finish(out, err) != BSP_OK) {
+    if (bsp_model_validate_and_finish_like(out, m, err) != BSP_OK) {
         bsp_model_free(out);
         return NULL;
     }

@@ -340,6 +340,11 @@ bsp_model_counts bsp_model_counts_of(const bsp_model *m);
 /* Checks every invariant above of a freshly filled model, then derives its
  * qnodes (model_check.c). */
 int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err);
+/* The same for a model whose planes, nodes and hulls are those of the
+ * finished model `like` (bsp_model_with_extras): the entry grids, derived
+ * from those alone, are copied from it instead of built again (4% of a
+ * terrain compile). */
+int bsp_model_validate_and_finish_like(bsp_model *m, const bsp_model *like, bsp_error *err);
 
 /* The arrays of a model under construction, writable. */
 static inline bsp_plane *bsp_w_planes(bsp_model *m) { return (bsp_plane *)(uintptr_t)m->planes; }

@@ -452,7 +452,33 @@ static void bsp_model_build_brush_trees(bsp_model *m)
  * the entry grids and the brushes' bounds trees.
  * The qnodes area is not filled yet, so it serves as the validator's
  * scratch (a word per node): loading needs no allocation but the model. */
-int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
+/* Grid k of `like` into m's grid k, whose arrays have the same room (the
+ * same node count gives the same budget): the struct with m's own arrays,
+ * then the cells and programs in use. */
+static void bsp_entry_grid_copy(bsp_entry_grid *g, const bsp_entry_grid *src)
+{
+    int32_t *entry = g->entry;
+    bsp_entry_prog *progs = g->progs;
+    uint64_t *tables = g->tables;
+    int32_t *prog_nodes = g->prog_nodes;
+    uint32_t max_progs = g->max_progs;
+    *g = *src;
+    g->entry = entry;
+    g->progs = progs;
+    g->tables = tables;
+    g->prog_nodes = prog_nodes;
+    g->max_progs = max_progs;
+    size_t cells = (size_t)src->dim[0] * (size_t)src->dim[1] * (size_t)src->dim[2];
+    if (cells)
+        memcpy(entry, src->entry, cells * sizeof *entry);
+    if (src->num_progs) {
+        memcpy(progs, src->progs, src->num_progs * sizeof *progs);
+        memcpy(tables, src->tables, src->num_progs * sizeof *tables);
+        memcpy(prog_nodes, src->prog_nodes, src->num_progs * sizeof *prog_nodes);
+    }
+}
+
+static int bsp_model_finish(bsp_model *m, const bsp_model *like, bsp_error *err)
 {
     int s = bsp_model_validate_planes(m, err);
     if (s == BSP_OK)
@@ -481,10 +507,25 @@ int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
         q[i].plane = n->plane;
         q[i].type = m->plane_types[n->plane];
     }
+    int copy = like && like->grids && like->num_nodes == m->num_nodes && like->num_hulls == m->num_hulls;
     if (m->grids)
-        for (uint32_t k = 0; k < m->num_hulls; k++)
-            bsp_entry_grid_build(m, (int)k, (bsp_entry_grid *)(uintptr_t)&m->grids[k],
-                                 bsp_entry_grid_cells_for(m->num_nodes));
+        for (uint32_t k = 0; k < m->num_hulls; k++) {
+            bsp_entry_grid *g = (bsp_entry_grid *)(uintptr_t)&m->grids[k];
+            if (copy)
+                bsp_entry_grid_copy(g, &like->grids[k]);
+            else
+                bsp_entry_grid_build(m, (int)k, g, bsp_entry_grid_cells_for(m->num_nodes));
+        }
     return BSP_OK;
+}
+
+int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
+{
+    return bsp_model_finish(m, NULL, err);
+}
+
+int bsp_model_validate_and_finish_like(bsp_model *m, const bsp_model *like, bsp_error *err)
+{
+    return bsp_model_finish(m, like, err);
 }
 
