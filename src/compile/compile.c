@@ -60,6 +60,7 @@ typedef struct bsp_builder {
     uint32_t stamp;
     uint32_t *mark;   /* [pairs] stamp of the last node that listed the pair */
     int32_t *facing;  /* [pairs] unused fragment sides on the pair */
+    size_t max_mark, max_facing, num_marks; /* room in mark and facing; marks set to 0 so far */
     int32_t *cands;
     size_t num_cands, max_cands;
     uint8_t *done;     /* [fragments of the item] no open side left */
@@ -347,17 +348,18 @@ static void bsp_box_split(const double in[6], const double corner[8][3], const b
                 out[side][3 + k] = bsp_max(out[side][3 + k], corner[i][k]);
             }
         }
-        for (int bit = 1; bit < 8; bit <<= 1) {
+        /* An edge along axis k crosses the plane at a point whose other
+         * two coordinates are its ends', one end on each side: only
+         * coordinate k can widen either part. */
+        for (int k = 0, bit = 1; k < 3; k++, bit <<= 1) {
             int j = i | bit;
             if (j == i || !((d[i] > 0 && d[j] < 0) || (d[i] < 0 && d[j] > 0)))
                 continue;
             double t = d[i] / (d[i] - d[j]);
-            for (int k = 0; k < 3; k++) {
-                double x = corner[i][k] + t * (corner[j][k] - corner[i][k]);
-                for (int side = 0; side < 2; side++) {
-                    out[side][k] = bsp_min(out[side][k], x);
-                    out[side][3 + k] = bsp_max(out[side][3 + k], x);
-                }
+            double x = corner[i][k] + t * (corner[j][k] - corner[i][k]);
+            for (int side = 0; side < 2; side++) {
+                out[side][k] = bsp_min(out[side][k], x);
+                out[side][3 + k] = bsp_max(out[side][3 + k], x);
             }
         }
     }
@@ -367,7 +369,10 @@ static void bsp_box_split(const double in[6], const double corner[8][3], const b
  * one fragment with an unused side. */
 static int bsp_choose_splitter(bsp_builder *bl, const bsp_work *w, int32_t *out)
 {
-    bl->stamp++;
+    if (++bl->stamp == 0) { /* after 2^32 nodes: no mark may look current */
+        memset(bl->mark, 0, bl->num_marks * sizeof *bl->mark);
+        bl->stamp = 1;
+    }
     bl->num_cands = 0;
     if (bsp_mem_reserve((void **)&bl->done, &bl->max_done, w->num, 1) != 0)
         return BSP_ERR_NOMEM;
@@ -888,18 +893,18 @@ static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
     bl->parent[node] = w->parent < 0 ? -1 : (w->parent << 1 | w->side);
     bsp_set_child(t, w->parent, w->side, node);
 
-    bsp_brush **list[2];
+    /* The front list is written over w's own array: a fragment adds at
+     * most one entry to each list, so entry num[0] <= f is free once
+     * fragment f is taken out. One allocation per node instead of two. */
+    bsp_brush **list[2], *b = NULL;
     size_t num[2] = {0, 0};
-    list[0] = bsp_mem_array(w->num, sizeof *list[0]);
+    list[0] = w->frags;
     list[1] = bsp_mem_array(w->num, sizeof *list[1]);
-    if (!list[0] || !list[1]) {
-        bsp_mem_free(list[0]);
-        bsp_mem_free(list[1]);
+    if (!list[1])
         return BSP_ERR_NOMEM;
-    }
-    size_t f = 0;
-    for (; f < w->num; f++) {
-        bsp_brush *b = w->frags[f];
+    for (size_t f = 0; f < w->num; f++) {
+        b = w->frags[f];
+        w->frags[f] = NULL;
         int side = -1;
         for (int i = 0; i < b->num_sides; i++) {
             if (b->sides[i].plane >> 1 != pair)
@@ -919,7 +924,6 @@ static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
                     list[0][num[0]++] = piece[0];
                     list[1][num[1]++] = piece[1];
                     bsp_brush_free(b);
-                    w->frags[f] = NULL;
                     t->num_splits++;
                     continue;
                 }
@@ -955,9 +959,7 @@ static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
             }
         }
         list[side][num[side]++] = b;
-        w->frags[f] = NULL;
     }
-    bsp_mem_free(w->frags);
     w->frags = NULL;
     w->num = 0;
     /* Back first so that the front is built first. */
@@ -973,9 +975,10 @@ static int bsp_split_work(bsp_builder *bl, bsp_work *w, int32_t pair, int floor)
     return BSP_OK;
 
 nomem:
-    bsp_free_frags(list[0], num[0]);
+    /* w's array now holds the front list, NULLs, then the fragments not yet
+     * taken out, which the caller frees; b was being placed. */
+    bsp_brush_free(b);
     bsp_free_frags(list[1], num[1]);
-    /* the rest of w's fragments are freed by the caller */
     return BSP_ERR_NOMEM;
 }
 
@@ -1052,24 +1055,51 @@ void bsp_tree_free(bsp_tree *t)
     t->root = BSP_CONTENTS_EMPTY;
 }
 
-int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool *pool,
-                   uint64_t seed, int samples, int splitter, bsp_tree *out)
+static void bsp_builder_free(bsp_builder *bl)
+{
+    bsp_mem_free(bl->stack);
+    bsp_mem_free(bl->mark);
+    bsp_mem_free(bl->facing);
+    bsp_mem_free(bl->cands);
+    bsp_mem_free(bl->done);
+    bsp_mem_free(bl->bounds);
+    bsp_mem_free(bl->boxes);
+    bsp_mem_free(bl->picks);
+    bsp_mem_free(bl->parent);
+    memset(bl, 0, sizeof *bl);
+}
+
+/* Room in the pair marks for every pair of the pool, new ones unmarked. */
+static int bsp_builder_marks(bsp_builder *bl, size_t pairs)
+{
+    if (bsp_mem_reserve((void **)&bl->mark, &bl->max_mark, pairs, sizeof *bl->mark) != 0 ||
+        bsp_mem_reserve((void **)&bl->facing, &bl->max_facing, pairs, sizeof *bl->facing) != 0)
+        return BSP_ERR_NOMEM;
+    if (pairs > bl->num_marks) {
+        memset(bl->mark + bl->num_marks, 0, (pairs - bl->num_marks) * sizeof *bl->mark);
+        bl->num_marks = pairs;
+    }
+    return BSP_OK;
+}
+
+/* bsp_tree_build with the scratch of bl, which one compile keeps for all
+ * its hulls (bsp_trees_work): the arrays sized by the first, largest
+ * trees are reused instead of freed and faulted in again for each. */
+static int bsp_tree_build_with(bsp_builder *bl, bsp_brush **brushes, size_t num_brushes,
+                               const bsp_plane_pool *pool, uint64_t seed, int samples, int splitter,
+                               bsp_tree *out)
 {
     memset(out, 0, sizeof *out);
     out->root = BSP_CONTENTS_EMPTY;
-    bsp_builder bl;
-    memset(&bl, 0, sizeof bl);
-    bl.pool = pool;
-    bl.rng = seed;
-    bl.samples = samples;
-    bl.splitter = splitter;
-    bl.tree = out;
+    bl->pool = pool;
+    bl->rng = seed;
+    bl->samples = samples;
+    bl->splitter = splitter;
+    bl->tree = out;
+    bl->sp = 0;
     int status = BSP_ERR_NOMEM;
-    size_t pairs = pool->num_planes / 2;
-    bl.mark = bsp_mem_calloc(pairs, sizeof *bl.mark);
-    bl.facing = bsp_mem_calloc(pairs, sizeof *bl.facing);
     bsp_brush **frags = bsp_mem_array(num_brushes, sizeof *frags);
-    if (!bl.mark || !bl.facing || !frags) {
+    if (bsp_builder_marks(bl, pool->num_planes / 2) != BSP_OK || !frags) {
         bsp_mem_free(frags);
         for (size_t i = 0; i < num_brushes; i++)
             bsp_brush_free(brushes[i]);
@@ -1088,14 +1118,14 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
         }
     }
     if (bsp_mark_hidden(frags, num_brushes, pool, &out->num_pair_tests) != BSP_OK ||
-        bsp_push_work(&bl, frags, num_brushes, -1, 0, BSP_CONTENTS_EMPTY) != BSP_OK) {
+        bsp_push_work(bl, frags, num_brushes, -1, 0, BSP_CONTENTS_EMPTY) != BSP_OK) {
         bsp_free_frags(frags, num_brushes);
         goto done;
     }
-    bsp_frags_bounds(frags, num_brushes, bl.stack[0].box);
+    bsp_frags_bounds(frags, num_brushes, bl->stack[0].box);
 
-    while (bl.sp) {
-        bsp_work w = bl.stack[--bl.sp];
+    while (bl->sp) {
+        bsp_work w = bl->stack[--bl->sp];
         /* The strongest filling fragment fills the region; fragments no
          * stronger than it cannot change any point of it. */
         int floor = w.floor;
@@ -1134,7 +1164,7 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
             continue;
         }
         int32_t pair;
-        if (bsp_choose_splitter(&bl, &w, &pair) != BSP_OK || bsp_split_work(&bl, &w, pair, floor) != BSP_OK) {
+        if (bsp_choose_splitter(bl, &w, &pair) != BSP_OK || bsp_split_work(bl, &w, pair, floor) != BSP_OK) {
             bsp_free_frags(w.frags, w.num);
             goto done;
         }
@@ -1144,26 +1174,28 @@ int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool
         bsp_box_corners(w.box, corner);
         bsp_box_split(w.box, (const double(*)[3])corner, split, pool->types[2 * (size_t)pair], part);
         for (int side = 0; side < 2; side++)
-            memcpy(bl.stack[bl.sp - 1 - side].box, part[side], sizeof part[side]);
+            memcpy(bl->stack[bl->sp - 1 - side].box, part[side], sizeof part[side]);
     }
-    status = bsp_tree_collapse(&bl);
+    status = bsp_tree_collapse(bl);
 
 done:
-    while (bl.sp) {
-        bsp_work *w = &bl.stack[--bl.sp];
+    while (bl->sp) {
+        bsp_work *w = &bl->stack[--bl->sp];
         bsp_free_frags(w->frags, w->num);
     }
-    bsp_mem_free(bl.stack);
-    bsp_mem_free(bl.mark);
-    bsp_mem_free(bl.facing);
-    bsp_mem_free(bl.cands);
-    bsp_mem_free(bl.done);
-    bsp_mem_free(bl.bounds);
-    bsp_mem_free(bl.boxes);
-    bsp_mem_free(bl.picks);
-    bsp_mem_free(bl.parent);
+    bl->tree = NULL;
     if (status != BSP_OK)
         bsp_tree_free(out);
+    return status;
+}
+
+int bsp_tree_build(bsp_brush **brushes, size_t num_brushes, const bsp_plane_pool *pool,
+                   uint64_t seed, int samples, int splitter, bsp_tree *out)
+{
+    bsp_builder bl;
+    memset(&bl, 0, sizeof bl);
+    int status = bsp_tree_build_with(&bl, brushes, num_brushes, pool, seed, samples, splitter, out);
+    bsp_builder_free(&bl);
     return status;
 }
 
@@ -1384,6 +1416,7 @@ typedef struct bsp_trees_work {
     bsp_brush **brushes; /* per map brush, NULL when dropped or without collision */
     int *sub_of;         /* per map brush, its submodel or -1 */
     bsp_brush **list;    /* one hull's expanded brushes */
+    bsp_builder builder; /* the tree build's scratch, kept from hull to hull */
 } bsp_trees_work;
 
 /* Allocates the result and the scratch arrays and finds each brush's
@@ -1546,8 +1579,8 @@ static int bsp_trees_hull(bsp_trees_work *w, int s, int h, bsp_error *err)
     }
     uint64_t seed = (uint64_t)opt->seed * 0x100000001B3ull + (uint64_t)(s * opt->num_hulls + h);
     const bsp_tree *t = &out->trees[s * opt->num_hulls + h];
-    if (bsp_tree_build(w->list, n, &out->pool, seed, opt->splitter_samples, opt->splitter,
-                       &out->trees[s * opt->num_hulls + h]) != BSP_OK)
+    if (bsp_tree_build_with(&w->builder, w->list, n, &out->pool, seed, opt->splitter_samples, opt->splitter,
+                            &out->trees[s * opt->num_hulls + h]) != BSP_OK)
         return BSP_ERR_NOMEM;
     /* A model holds no hull deeper than the run-time walks' explicit
      * stacks (bsp_model_build would refuse it too); failing here
@@ -1625,6 +1658,7 @@ static int bsp_trees_finish(bsp_trees_work *w, int status, bsp_error *err)
     bsp_mem_free(w->brushes);
     bsp_mem_free(w->sub_of);
     bsp_mem_free(w->list);
+    bsp_builder_free(&w->builder);
     if (status != BSP_OK) {
         if (status == BSP_ERR_NOMEM)
             bsp_fail(err, BSP_ERR_NOMEM, 0, "out of memory compiling the map");
