@@ -1685,12 +1685,14 @@ static void test_extras_keep_entry_grids(void **state)
     assert_non_null(m);
     assert_true(m->faces.num_faces > 0);
     size_t cells = bsp_entry_grid_cells_for(m->num_nodes), max_progs = bsp_entry_grid_progs_for(m->num_nodes);
+    size_t max_wide = max_progs ? bsp_entry_grid_wide_for(m->num_nodes) : 0;
     int32_t *entry = malloc(cells * sizeof *entry);
     bsp_entry_prog *progs = malloc((max_progs + 1) * sizeof *progs);
+    bsp_entry_wide *wide = malloc((max_wide + 1) * sizeof *wide);
     uint64_t *tables = malloc((max_progs + 1) * sizeof *tables);
-    int32_t *nodes = malloc((max_progs + 1) * sizeof *nodes);
-    assert_true(entry && progs && tables && nodes);
-    uint32_t with_progs = 0;
+    int32_t *nodes = malloc((max_progs + max_wide + 1) * sizeof *nodes);
+    assert_true(entry && progs && wide && tables && nodes);
+    uint32_t with_progs = 0, with_wide = 0;
     for (uint32_t k = 0; k < m->num_hulls; k++) {
         bsp_entry_grid g;
         memset(&g, 0, sizeof g);
@@ -1699,6 +1701,8 @@ static void test_extras_keep_entry_grids(void **state)
         g.tables = max_progs ? tables : NULL;
         g.prog_nodes = max_progs ? nodes : NULL;
         g.max_progs = (uint32_t)max_progs;
+        g.wide = max_wide ? wide : NULL;
+        g.max_wide = (uint32_t)max_wide;
         bsp_entry_grid_build(m, (int)k, &g, cells);
         const bsp_entry_grid *kept = &m->grids[k];
         assert_true(kept->entry != entry);
@@ -1716,11 +1720,22 @@ static void test_extras_keep_entry_grids(void **state)
             assert_memory_equal(kept->tables, g.tables, g.num_progs * sizeof *g.tables);
             assert_memory_equal(kept->prog_nodes, g.prog_nodes, g.num_progs * sizeof *g.prog_nodes);
         }
+        assert_int_equal(kept->num_wide, g.num_wide);
+        assert_int_equal(kept->max_wide, g.max_wide);
+        if (g.num_wide) {
+            assert_true(kept->wide != wide);
+            assert_memory_equal(kept->wide, g.wide, g.num_wide * sizeof *g.wide);
+            assert_memory_equal(kept->prog_nodes + g.max_progs, g.prog_nodes + g.max_progs,
+                                g.num_wide * sizeof *g.prog_nodes);
+        }
         with_progs += g.num_progs > 0;
+        with_wide += g.num_wide > 0;
     }
     assert_true(with_progs > 0);
+    assert_true(with_wide > 0);
     free(entry);
     free(progs);
+    free(wide);
     free(tables);
     free(nodes);
     bsp_model_free(m);

@@ -453,28 +453,34 @@ static void bsp_model_build_brush_trees(bsp_model *m)
  * The qnodes area is not filled yet, so it serves as the validator's
  * scratch (a word per node): loading needs no allocation but the model. */
 /* Grid k of `like` into m's grid k, whose arrays have the same room (the
- * same node count gives the same budget): the struct with m's own arrays,
- * then the cells and programs in use. */
+ * same node count gives the same budgets): the struct with m's own arrays,
+ * then the cells, programs and wide programs in use. Every array that
+ * bsp_model_alloc points a grid into must be restored and copied here
+ * (test_compile's test_extras_keep_entry_grids compares each with a
+ * fresh build). */
 static void bsp_entry_grid_copy(bsp_entry_grid *g, const bsp_entry_grid *src)
 {
-    int32_t *entry = g->entry;
-    bsp_entry_prog *progs = g->progs;
-    uint64_t *tables = g->tables;
-    int32_t *prog_nodes = g->prog_nodes;
-    uint32_t max_progs = g->max_progs;
+    bsp_entry_grid own = *g;
     *g = *src;
-    g->entry = entry;
-    g->progs = progs;
-    g->tables = tables;
-    g->prog_nodes = prog_nodes;
-    g->max_progs = max_progs;
+    g->entry = own.entry;
+    g->progs = own.progs;
+    g->tables = own.tables;
+    g->prog_nodes = own.prog_nodes;
+    g->max_progs = own.max_progs;
+    g->wide = own.wide;
+    g->max_wide = own.max_wide;
     size_t cells = (size_t)src->dim[0] * (size_t)src->dim[1] * (size_t)src->dim[2];
     if (cells)
-        memcpy(entry, src->entry, cells * sizeof *entry);
+        memcpy(g->entry, src->entry, cells * sizeof *g->entry);
     if (src->num_progs) {
-        memcpy(progs, src->progs, src->num_progs * sizeof *progs);
-        memcpy(tables, src->tables, src->num_progs * sizeof *tables);
-        memcpy(prog_nodes, src->prog_nodes, src->num_progs * sizeof *prog_nodes);
+        memcpy(g->progs, src->progs, src->num_progs * sizeof *g->progs);
+        memcpy(g->tables, src->tables, src->num_progs * sizeof *g->tables);
+        memcpy(g->prog_nodes, src->prog_nodes, src->num_progs * sizeof *g->prog_nodes);
+    }
+    if (src->num_wide) { /* wide program j's node is prog_nodes[max_progs + j] */
+        memcpy(g->wide, src->wide, src->num_wide * sizeof *g->wide);
+        memcpy(g->prog_nodes + src->max_progs, src->prog_nodes + src->max_progs,
+               src->num_wide * sizeof *g->prog_nodes);
     }
 }
 
@@ -508,6 +514,8 @@ static int bsp_model_finish(bsp_model *m, const bsp_model *like, bsp_error *err)
         q[i].type = m->plane_types[n->plane];
     }
     int copy = like && like->grids && like->num_nodes == m->num_nodes && like->num_hulls == m->num_hulls;
+    for (uint32_t k = 0; copy && m->grids && k < m->num_hulls; k++)
+        copy = like->grids[k].max_progs == m->grids[k].max_progs && like->grids[k].max_wide == m->grids[k].max_wide;
     if (m->grids)
         for (uint32_t k = 0; k < m->num_hulls; k++) {
             bsp_entry_grid *g = (bsp_entry_grid *)(uintptr_t)&m->grids[k];
