@@ -40,10 +40,14 @@ static bsp_model *one_leaf(void)
     return m;
 }
 
+/* The cell size of the worlds new_world makes (world.h); the tests of
+ * results run at several. */
+static float test_cell_size = BSP_WORLD_CELL_SIZE;
+
 static bsp_world *new_world(const bsp_model *m, int hull)
 {
     bsp_error err;
-    bsp_world *w = bsp_world_create(m, &m->hulls[hull], &err);
+    bsp_world *w = bsp_world_create_cells(m, &m->hulls[hull], test_cell_size, &err);
     if (!w)
         fail_msg("bsp_world_create: %s", err.message);
     return w;
@@ -274,14 +278,33 @@ static void test_insert_one_plane(void **state)
     assert_int_equal(o.id, 0);
     assert_int_equal(bsp_world_get_object(NULL, 0).status, BSP_ERR_ARGUMENT);
 
+    /* the level is 2 units across: the root is the one cell */
     bsp_world_info info = bsp_world_get_info(w);
     assert_int_equal(info.frame, 0);
     assert_int_equal(info.num_objects, 4);
-    assert_int_equal(info.num_references, 6);
-    assert_int_equal(info.num_leaves_used, 2);
+    assert_int_equal(info.num_references, 4);
+    assert_int_equal(info.num_cells_used, 1);
+    assert_int_equal(info.num_cells, 1);
     assert_int_equal(info.num_leaves, 2);
     assert_int_equal(info.num_submodels_placed, 0);
     assert_true(info.bytes > sizeof(bsp_world));
+    /* cells of size 0: every leaf is a cell, the straddlers are in both */
+    bsp_error err;
+    bsp_world *wl = bsp_world_create_cells(m, &m->hulls[0], 0.0f, &err);
+    assert_non_null(wl);
+    assert_int_equal(bsp_world_insert(wl, 10, a, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(wl, 11, b, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(wl, 12, c, 1), BSP_OK);
+    assert_int_equal(bsp_world_insert(wl, 13, d, 0), BSP_OK);
+    info = bsp_world_get_info(wl);
+    assert_int_equal(info.num_references, 6);
+    assert_int_equal(info.num_cells_used, 2);
+    assert_int_equal(info.num_cells, 2);
+    for (size_t i = 0; i < 4; i++) {
+        bsp_world_object x = bsp_world_get_object(w, i), y = bsp_world_get_object(wl, i);
+        assert_memory_equal(&x, &y, sizeof x);
+    }
+    bsp_world_free(wl);
 
     /* b overlaps a (distance 4.5 > 2: no) and c (3.5 > 2: no); b and d: no */
     bsp_world_pair pairs[4];
@@ -466,6 +489,49 @@ static void check_queries(bsp_world *w, const scene_obj *o, size_t n, bsp_test_r
     free(got);
 }
 
+/* Crowded cells (world.c's pair loop by crowd): one cell holding 300,
+ * 1,500 and 5,000 objects (sweep, cubes, slabs of cubes), and 4,200 points
+ * in two piles 1,000 units apart, each pile in one slab too crowded for
+ * the cubes (every pair of its slab is tested), with every 100th point
+ * given twice so that touching pairs exist. */
+static void test_crowded_cells(void **state)
+{
+    (void)state;
+    bsp_model *m = one_leaf();
+    static const size_t counts[3] = {300, 1500, 5000};
+    for (int k = 0; k < 3; k++) {
+        bsp_world *w = new_world(m, 0);
+        size_t n = counts[k];
+        scene_obj *o = malloc(n * sizeof *o);
+        bsp_test_rng rng;
+        bsp_test_rng_seed(&rng, 4000 + (uint64_t)k);
+        random_scene(&rng, o, n, 600.0, 12);
+        insert_scene_many(w, o, n);
+        assert_int_equal(bsp_world_get_info(w).num_cells_used, 1);
+        check_pairs(w, o, n, 4000 + (uint64_t)k);
+        free(o);
+        bsp_world_free(w);
+    }
+    enum { PILE = 2100 };
+    scene_obj *o = malloc(2 * PILE * sizeof *o);
+    size_t n = 0;
+    for (int pile = 0; pile < 2; pile++)
+        for (int i = 0; i < PILE; i++, n++) {
+            int src = i % 100 == 99 ? i - 1 : i;
+            o[n].c[0] = 1000.0f * (float)pile + 0.01f * (float)(src % 10);
+            o[n].c[1] = 0.01f * (float)(src / 10 % 10);
+            o[n].c[2] = 0.01f * (float)(src / 100);
+            o[n].r = 0.0f;
+        }
+    bsp_world *w = new_world(m, 0);
+    insert_scene_many(w, o, n);
+    check_pairs(w, o, n, 4100);
+    assert_int_equal(bsp_world_pairs(w, NULL, 0).total, 2 * (PILE / 100));
+    free(o);
+    bsp_world_free(w);
+    bsp_model_free(m);
+}
+
 static void run_random_scene(uint64_t seed, int splits, double oblique, size_t n, double rmax,
                              int queries)
 {
@@ -500,15 +566,123 @@ static void run_random_scene(uint64_t seed, int splits, double oblique, size_t n
     bsp_model_free(m);
 }
 
+/* At the default cut, with every leaf a cell (size 0) and with cells
+ * smaller and larger than the default. */
+static const float test_cell_sizes[4] = {BSP_WORLD_CELL_SIZE, 0.0f, 200.0f, 1e9f};
+
 static void test_pairs_and_queries_match_brute_force(void **state)
 {
     (void)state;
-    for (uint64_t seed = 1; seed <= 12; seed++)
-        run_random_scene(seed, (int)(seed * 37 % 400), seed % 3 ? 0.3 : 0.0, 50 + seed * 40, 60, 60);
-    /* dense: many objects per leaf */
-    run_random_scene(101, 20, 0.5, 2000, 40, 100);
-    /* 10,000 objects in a fine tree */
-    run_random_scene(102, 2000, 0.25, 10000, 12, 100);
+    for (int k = 0; k < 4; k++) {
+        test_cell_size = test_cell_sizes[k];
+        for (uint64_t seed = 1; seed <= 12; seed++)
+            run_random_scene(seed, (int)(seed * 37 % 400), seed % 3 ? 0.3 : 0.0, 50 + seed * 40, 60, 60);
+        /* dense: many objects per leaf */
+        run_random_scene(101, 20, 0.5, 2000, 40, 100);
+        /* 10,000 objects in a fine tree */
+        if (k < 3)
+            run_random_scene(102, 2000, 0.25, 10000, 12, 100);
+    }
+    test_cell_size = BSP_WORLD_CELL_SIZE;
+}
+
+/* The cut (world.h) is a cut: every leaf lies in exactly one cell, found
+ * the same way by its nodes' cell fields and by the walk from the root
+ * that stops at the cut; the cells counted are the cells there are. */
+static void check_cut(const bsp_world *w)
+{
+    if (w->root < 0) {
+        assert_int_equal(w->num_cells, 1);
+        return;
+    }
+    size_t cells = 0;
+    for (size_t n = 0; n < w->num_nodes; n++) {
+        const bsp_wnode *node = &w->nodes[n];
+        if (n > 0 && node->parent < 0)
+            continue; /* unreachable */
+        int32_t up = node->parent;
+        int above = n == 0 || w->nodes[up >> 1].cell < 0;
+        if (node->cell >= 0 && above) {
+            cells++; /* the top of a cell */
+            assert_int_equal(node->cell, n == 0 ? (int32_t)bsp_world_root_cell(w) : up);
+            assert_int_equal(bsp_world_cell_node(w, (uint32_t)node->cell), (int32_t)n);
+        } else if (node->cell >= 0) {
+            assert_int_equal(node->cell, w->nodes[up >> 1].cell);
+        }
+        for (int side = 0; side < 2; side++)
+            if (node->child[side] < 0) {
+                uint32_t slot = (uint32_t)n * 2 + (uint32_t)side;
+                cells += node->cell < 0;
+                assert_int_equal(bsp_world_leaf_cell(w, slot), node->cell >= 0 ? (uint32_t)node->cell : slot);
+            }
+    }
+    assert_int_equal(cells, w->num_cells);
+}
+
+/* The cut changes where a world keeps its objects, never what it answers:
+ * the same objects in worlds cut at different sizes give the same objects
+ * (home leaf, contents, flags, leaves reached), the same pairs and sphere
+ * query results as sets, and the same traces. */
+static void test_cut_changes_no_answer(void **state)
+{
+    (void)state;
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = 600;
+    so.oblique_fraction = 0.3;
+    bsp_model *m = bsp_synth_model(17, &so);
+    assert_non_null(m);
+    bsp_world *w[4];
+    enum { N = 1500 };
+    static scene_obj o[N];
+    bsp_test_rng rng;
+    bsp_test_rng_seed(&rng, 1717);
+    random_scene(&rng, o, N, so.extent, 50);
+    for (int k = 0; k < 4; k++) {
+        test_cell_size = test_cell_sizes[k];
+        w[k] = new_world(m, 0);
+        check_cut(w[k]);
+        insert_scene_many(w[k], o, N);
+    }
+    test_cell_size = BSP_WORLD_CELL_SIZE;
+    assert_true(bsp_world_get_info(w[1]).num_cells > bsp_world_get_info(w[2]).num_cells);
+    assert_true(bsp_world_get_info(w[2]).num_cells > bsp_world_get_info(w[0]).num_cells);
+    assert_int_equal(bsp_world_get_info(w[3]).num_cells, 1);
+    static bsp_world_pair p0[8 * N], pk[8 * N];
+    bsp_world_count c0 = bsp_world_pairs(w[0], p0, 8 * N);
+    assert_true(c0.total > 0 && c0.total <= 8 * N);
+    qsort(p0, c0.total, sizeof *p0, cmp_pair);
+    static uint32_t q0[N], qk[N];
+    for (int k = 1; k < 4; k++) {
+        for (size_t i = 0; i < N; i++) {
+            bsp_world_object a = bsp_world_get_object(w[0], i), b = bsp_world_get_object(w[k], i);
+            assert_memory_equal(&a, &b, sizeof a);
+        }
+        bsp_world_count ck = bsp_world_pairs(w[k], pk, 8 * N);
+        assert_int_equal(ck.total, c0.total);
+        qsort(pk, ck.total, sizeof *pk, cmp_pair);
+        assert_memory_equal(p0, pk, c0.total * sizeof *p0);
+        bsp_test_rng_seed(&rng, 99 + (uint64_t)k);
+        for (int q = 0; q < 200; q++) {
+            float c[3], e[3];
+            for (int a = 0; a < 3; a++) {
+                c[a] = (float)bsp_test_rng_uniform(&rng, -so.extent, so.extent);
+                e[a] = c[a] + (float)bsp_test_rng_uniform(&rng, -300, 300);
+            }
+            float r = (float)bsp_test_rng_uniform(&rng, 0, 100);
+            bsp_world_count a = bsp_world_query_sphere(w[0], c, r, q0, N);
+            bsp_world_count b = bsp_world_query_sphere(w[k], c, r, qk, N);
+            assert_int_equal(a.total, b.total);
+            qsort(q0, a.written, sizeof *q0, cmp_u32);
+            qsort(qk, b.written, sizeof *qk, cmp_u32);
+            assert_memory_equal(q0, qk, a.written * sizeof *q0);
+            bsp_world_trace_result t0 = bsp_world_trace(w[0], c, e, r / 4, BSP_WORLD_NO_ID);
+            bsp_world_trace_result tk = bsp_world_trace(w[k], c, e, r / 4, BSP_WORLD_NO_ID);
+            assert_memory_equal(&t0, &tk, sizeof t0);
+        }
+    }
+    for (int k = 0; k < 4; k++)
+        bsp_world_free(w[k]);
+    bsp_model_free(m);
 }
 
 static void test_same_inputs_same_output(void **state)
@@ -565,7 +739,7 @@ static void test_insert_many_equals_single(void **state)
     }
     bsp_world_info i1 = bsp_world_get_info(w1), i2 = bsp_world_get_info(w2);
     assert_int_equal(i1.num_references, i2.num_references);
-    assert_int_equal(i1.num_leaves_used, i2.num_leaves_used);
+    assert_int_equal(i1.num_cells_used, i2.num_cells_used);
     static bsp_world_pair p1[20000], p2[20000];
     bsp_world_count c1 = bsp_world_pairs(w1, p1, 20000), c2 = bsp_world_pairs(w2, p2, 20000);
     assert_true(c1.total > 0 && c1.total <= 20000);
@@ -711,7 +885,7 @@ static void test_begin_frame_drops_everything(void **state)
     assert_int_equal(info.frame, 1);
     assert_int_equal(info.num_objects, 0);
     assert_int_equal(info.num_references, 0);
-    assert_int_equal(info.num_leaves_used, 0);
+    assert_int_equal(info.num_cells_used, 0);
     assert_int_equal(info.num_submodels_placed, 0);
     assert_int_equal(bsp_world_pairs(w, NULL, 0).total, 0);
     assert_int_equal(bsp_world_get_object(w, 0).status, BSP_ERR_RANGE);
@@ -799,10 +973,11 @@ static void test_memory_flat_across_frames(void **state)
             last_step = (size_t)f;
         }
         last = live;
-        /* info.bytes is the payload of the world's 10 blocks, each with a
-         * 16-byte size header */
-        assert_int_equal(bsp_test_counter_live_blocks() - base_blocks, 10);
-        assert_int_equal(bsp_world_get_info(w).bytes + 16 * 10, live);
+        /* info.bytes is the payload of the world's 17 blocks (10, and
+         * 7 for the indexes of crowded cells and of draw order), each
+         * with a 16-byte size header */
+        assert_int_equal(bsp_test_counter_live_blocks() - base_blocks, 17);
+        assert_int_equal(bsp_world_get_info(w).bytes + 16 * 17, live);
     }
     /* a handful of doublings, all early, then flat; at most 2x the first frame */
     if (steps > 3 || last_step >= WARM || last > 2 * first)
@@ -1041,8 +1216,14 @@ static int brute_object_hit(const scene_obj *o, size_t n, const float s[3], cons
         *start_inside |= in0;
         if (in0 && !in1)
             continue; /* started in and leaves: does not block */
+        /* backed off the skin along the contact normal as the world
+         * keeps it, in float: near a grazing contact the fraction is
+         * sensitive to that normal's rounding */
         float normal[3];
-        double te = bsp_world_sweep_end(s, d, o[i].c, ti, BSP_SKIN, normal);
+        bsp_world_sweep_end(s, d, o[i].c, ti, 0.0f, normal);
+        double rate = -((double)normal[0] * d[0] + (double)normal[1] * d[1] + (double)normal[2] * d[2]);
+        double te = rate > 0.0 ? ti - (double)BSP_SKIN / rate : 0.0;
+        te = te > 0.0 ? te : 0.0;
         if (best < 0 || te < *t_end) {
             best = (int)i;
             *t_end = te;
@@ -1374,6 +1555,60 @@ static void assert_object_hit_fraction(const bsp_world *w, const bsp_trace *tr, 
     assert_true(c != BSP_CONTENTS_SOLID && c != BSP_CONTENTS_SKY);
 }
 
+/* One world trace of a sphere (radius 0: a point) against the brute
+ * force over the objects and the static sweep on its own: the nearest
+ * object when it comes before the level, else the level's hit or none.
+ * The work the trace did is added to *stats. */
+static void check_world_trace(const bsp_world *w, const bsp_model *m, const scene_obj *o, size_t n,
+                              const float s[3], const float e[3], float radius, uint32_t ignore,
+                              uint64_t seed, int q, bsp_world_stats *stats)
+{
+    bsp_trace ss = radius > 0.0f ? bsp_trace_sphere(m, &m->hulls[0], s, e, radius, NULL)
+                                 : bsp_trace_line(m, &m->hulls[0], s, e);
+    assert_int_equal(ss.status, BSP_OK);
+    double tobj = 2.0, contact = 2.0;
+    int in;
+    int obj = brute_object_hit(o, n, s, e, radius, ignore, &tobj, &contact, &in);
+    bsp_world_trace_result t = bsp_world_trace_counted(w, s, e, radius, ignore, stats);
+    assert_int_equal(t.trace.status, BSP_OK);
+    if (t.trace.start_solid != (in | ss.start_solid))
+        fail_msg("seed %llu trace %d: start_solid %d, brute force %d",
+                 (unsigned long long)seed, q, t.trace.start_solid, in);
+    if (obj >= 0 && (float)tobj < ss.fraction) {
+        if (t.hit != BSP_WORLD_HIT_OBJECT || t.object != (uint32_t)obj)
+            fail_msg("seed %llu trace %d: hit %d object %u, brute force object %d at %g",
+                     (unsigned long long)seed, q, t.hit, t.object, obj, tobj);
+        assert_int_equal(t.object_id, (uint32_t)obj);
+        assert_object_hit_fraction(w, &t.trace, s, tobj);
+        assert_int_equal(t.trace.contents, BSP_CONTENTS_SOLID);
+        assert_int_equal(t.submodel, -1);
+        float len = sqrtf(t.trace.plane.normal[0] * t.trace.plane.normal[0] +
+                          t.trace.plane.normal[1] * t.trace.plane.normal[1] +
+                          t.trace.plane.normal[2] * t.trace.plane.normal[2]);
+        assert_float_equal(len, 1.0f, 1e-5f);
+        /* the end keeps clear of the object, unless the trace began at it */
+        if (t.trace.fraction > 0.0f) {
+            double gap = sqrt(bsp_world_dist2(t.trace.end, o[obj].c)) - o[obj].r - radius;
+            if (gap < BSP_SKIN * 0.9)
+                fail_msg("seed %llu trace %d: end %g from object %d", (unsigned long long)seed,
+                         q, gap, obj);
+        }
+    } else if (ss.fraction < 1.0f) {
+        if (t.hit != BSP_WORLD_HIT_STATIC)
+            fail_msg("seed %llu trace %d: hit %d, the static sweep hits at %g",
+                     (unsigned long long)seed, q, t.hit, ss.fraction);
+        assert_true(t.trace.fraction == ss.fraction);
+        assert_memory_equal(t.trace.end, ss.end, sizeof ss.end);
+        assert_memory_equal(&t.trace.plane, &ss.plane, sizeof ss.plane);
+        assert_int_equal(t.submodel, 0);
+    } else {
+        assert_int_equal(t.hit, BSP_WORLD_HIT_NONE);
+        assert_true(t.trace.fraction == 1.0f);
+        assert_int_equal(t.submodel, -1);
+        assert_int_equal(t.object, BSP_WORLD_NO_ID);
+    }
+}
+
 static void test_trace_matches_brute_force(void **state)
 {
     (void)state;
@@ -1417,9 +1652,6 @@ static void test_trace_matches_brute_force(void **state)
             }
             bsp_trace st = bsp_trace_line(m, &m->hulls[0], s, e);
             assert_int_equal(st.status, BSP_OK);
-            /* what the world sweeps against the level: the sphere */
-            bsp_trace ss = radius > 0.0f ? bsp_trace_sphere(m, &m->hulls[0], s, e, radius, NULL) : st;
-            assert_int_equal(ss.status, BSP_OK);
             if (!open_room) {
                 /* the walls are checked in the open rooms */
             } else if (wall_axis >= 0) {
@@ -1434,52 +1666,186 @@ static void test_trace_matches_brute_force(void **state)
             } else {
                 assert_true(st.fraction == 1.0f);
             }
-            double tobj = 2.0, contact = 2.0;
-            int in;
-            int obj = brute_object_hit(o, n, s, e, radius, ignore, &tobj, &contact, &in);
-            bsp_world_trace_result t = bsp_world_trace(w, s, e, radius, ignore);
-            assert_int_equal(t.trace.status, BSP_OK);
-            if (t.trace.start_solid != (in | ss.start_solid))
-                fail_msg("seed %llu trace %d: start_solid %d, brute force %d",
-                         (unsigned long long)seed, q, t.trace.start_solid, in);
-            if (obj >= 0 && (float)tobj < ss.fraction) {
-                if (t.hit != BSP_WORLD_HIT_OBJECT || t.object != (uint32_t)obj)
-                    fail_msg("seed %llu trace %d: hit %d object %u, brute force object %d at %g",
-                             (unsigned long long)seed, q, t.hit, t.object, obj, tobj);
-                assert_int_equal(t.object_id, (uint32_t)obj);
-                assert_object_hit_fraction(w, &t.trace, s, tobj);
-                assert_int_equal(t.trace.contents, BSP_CONTENTS_SOLID);
-                assert_int_equal(t.submodel, -1);
-                float len = sqrtf(t.trace.plane.normal[0] * t.trace.plane.normal[0] +
-                                  t.trace.plane.normal[1] * t.trace.plane.normal[1] +
-                                  t.trace.plane.normal[2] * t.trace.plane.normal[2]);
-                assert_float_equal(len, 1.0f, 1e-5f);
-                /* the end keeps clear of the object, unless the trace began at it */
-                if (t.trace.fraction > 0.0f) {
-                    double gap = sqrt(bsp_world_dist2(t.trace.end, o[obj].c)) - o[obj].r - radius;
-                    if (gap < BSP_SKIN * 0.9)
-                        fail_msg("seed %llu trace %d: end %g from object %d", (unsigned long long)seed,
-                                 q, gap, obj);
-                }
-            } else if (ss.fraction < 1.0f) {
-                if (t.hit != BSP_WORLD_HIT_STATIC)
-                    fail_msg("seed %llu trace %d: hit %d, the static sweep hits at %g",
-                             (unsigned long long)seed, q, t.hit, ss.fraction);
-                assert_true(t.trace.fraction == ss.fraction);
-                assert_memory_equal(t.trace.end, ss.end, sizeof ss.end);
-                assert_memory_equal(&t.trace.plane, &ss.plane, sizeof ss.plane);
-                assert_int_equal(t.submodel, 0);
-            } else {
-                assert_int_equal(t.hit, BSP_WORLD_HIT_NONE);
-                assert_true(t.trace.fraction == 1.0f);
-                assert_int_equal(t.submodel, -1);
-                assert_int_equal(t.object, BSP_WORLD_NO_ID);
-            }
+            check_world_trace(w, m, o, n, s, e, radius, ignore, seed, q, NULL);
         }
         free(o);
         bsp_world_free(w);
         bsp_model_free(m);
     }
+}
+
+/* ---- the work of a crowded cell ------------------------------------------------------ */
+
+/* 20,000 objects in one room of 2,048 units (the open synthetic room:
+ * one cell holds almost all of them), in four kinds of crowd: uniform
+ * (radii 4-48, the bench's), 16 tight clusters (radii 0.5-3), one pile on
+ * an 8-unit cube (radii 0.02-0.05, every 100th object given twice so that
+ * touching pairs exist), and mixed radii (0.5-2, and ten of 300-600). */
+enum { CROWD_N = 20000, CROWD_KINDS = 4 };
+
+static void crowd_scene(int kind, bsp_test_rng *rng, scene_obj *o, size_t n)
+{
+    float cluster[16][3];
+    for (int c = 0; c < 16; c++)
+        for (int k = 0; k < 3; k++)
+            cluster[c][k] = (float)bsp_test_rng_uniform(rng, -900, 900);
+    for (size_t i = 0; i < n; i++) {
+        for (int k = 0; k < 3; k++) {
+            double u = bsp_test_rng_uniform(rng, -1, 1);
+            o[i].c[k] = kind == 1 ? cluster[i % 16][k] + (float)(40 * u)
+                        : kind == 2 ? (float)(4 + 4 * u)
+                                    : (float)(950 * u);
+        }
+        o[i].r = (float)(kind == 0   ? bsp_test_rng_uniform(rng, 4, 48)
+                         : kind == 1 ? bsp_test_rng_uniform(rng, 0.5, 3)
+                         : kind == 2 ? bsp_test_rng_uniform(rng, 0.02, 0.05)
+                         : i % 2000 == 7 ? bsp_test_rng_uniform(rng, 300, 600)
+                                         : bsp_test_rng_uniform(rng, 0.5, 2));
+        if (kind == 2 && i % 100 == 99)
+            o[i] = o[i - 1];
+    }
+}
+
+/* The work a query may do in a crowded cell, per kind of crowd: pair
+ * tests (sphere against sphere) per object plus per pair found, and the
+ * objects a sphere query (radius 8 or 64) or a trace (up to 256 units,
+ * radius 0-8) may visit: at most `per_near` times the objects whose
+ * spheres reach the query's box (the box around the sphere, or around
+ * the swept segment) plus `extra`. Scanning the cell would visit 20,000
+ * each time, and pairs by cubes of the largest radius would test about
+ * 4,000 per object in the mixed crowd (the ten large radii make the
+ * cubes 1,200 wide) and all 10,000 per object in the pile. The bounds
+ * are about twice what was measured (the counts are printed; measured
+ * in the comments). */
+static const struct {
+    double tests_per_object, tests_per_pair, per_near, extra;
+} crowd_bound[CROWD_KINDS] = {
+    {48, 4, 2, 250},  /* uniform: 25.5 tests an object; at most 106 visits beyond */
+    {12, 4, 2, 2000}, /* clusters: 5.7; 882 (a cube of the coarse grid holds a cluster's edge) */
+    {12, 4, 2, 4000}, /* pile: 5.7; 1,921 (every query reaches much of the pile) */
+    {20, 4, 2, 60},   /* mixed radii: 9.2; 23 */
+};
+
+/* Objects whose spheres reach the box [lo, hi] (by brute force). */
+static size_t crowd_near(const scene_obj *o, size_t n, const float lo[3], const float hi[3])
+{
+    size_t near = 0;
+    for (size_t i = 0; i < n; i++)
+        near += o[i].c[0] + o[i].r >= lo[0] && o[i].c[0] - o[i].r <= hi[0] && o[i].c[1] + o[i].r >= lo[1] &&
+                o[i].c[1] - o[i].r <= hi[1] && o[i].c[2] + o[i].r >= lo[2] && o[i].c[2] - o[i].r <= hi[2];
+    return near;
+}
+
+/* One query's visits against its bound; the most it visited beyond
+ * per_near times the near ones, so far. */
+static void crowd_visits(int kind, const char *what, uint64_t seed, int q, size_t visited, size_t near,
+                         double *worst)
+{
+    double beyond = (double)visited - crowd_bound[kind].per_near * (double)near;
+    if (beyond > crowd_bound[kind].extra)
+        fail_msg("seed %llu %s %d: %zu objects visited, %zu near, bound %.0f", (unsigned long long)seed, what, q,
+                 visited, near, crowd_bound[kind].per_near * (double)near + crowd_bound[kind].extra);
+    *worst = beyond > *worst ? beyond : *worst;
+}
+
+static void test_crowded_cell_work_is_bounded(void **state)
+{
+    (void)state;
+    bsp_synth_options so = bsp_synth_defaults();
+    so.num_splits = 0;
+    so.solid_fraction = 0;
+    bsp_model *m = bsp_synth_model(12, &so);
+    assert_non_null(m);
+    scene_obj *o = malloc(CROWD_N * sizeof *o);
+    uint32_t *got = malloc(CROWD_N * sizeof *got), *brute = malloc(CROWD_N * sizeof *brute);
+    for (int kind = 0; kind < CROWD_KINDS; kind++) {
+        uint64_t seed = 1200 + (uint64_t)kind;
+        bsp_test_rng rng;
+        bsp_test_rng_seed(&rng, seed);
+        crowd_scene(kind, &rng, o, CROWD_N);
+        bsp_world *w = new_world(m, 0);
+        insert_scene_many(w, o, CROWD_N);
+        /* one crowded cell: the objects near the walls reach the solid
+         * around the room too */
+        size_t most = 0;
+        for (size_t t = 0; t < w->num_touched; t++)
+            most = w->cells[w->touched[t]].count > most ? w->cells[w->touched[t]].count : most;
+        assert_true(most >= CROWD_N * 95 / 100);
+
+        bsp_world_stats st;
+        memset(&st, 0, sizeof st);
+        bsp_world_count pc = bsp_world_pairs_counted(w, NULL, 0, &st);
+        assert_int_equal(pc.status, BSP_OK);
+        double bound = crowd_bound[kind].tests_per_object * CROWD_N + crowd_bound[kind].tests_per_pair * pc.total;
+        printf("crowd %d: %zu pairs, %zu sphere tests (bound %.0f), %zu cube lookups\n", kind, pc.total,
+               st.sphere_tests, bound, st.cubes);
+        if ((double)st.sphere_tests > bound)
+            fail_msg("seed %llu: %zu pair tests for %zu pairs, bound %.0f", (unsigned long long)seed,
+                     st.sphere_tests, pc.total, bound);
+        check_pairs(w, o, CROWD_N, seed);
+
+        size_t sum = 0, sum_near = 0;
+        double worst = -1e9;
+        enum { Q = 200 };
+        for (int q = 0; q < Q; q++) {
+            float c[3];
+            int close = q % 2;
+            for (int k = 0; k < 3; k++)
+                c[k] = close ? o[bsp_test_rng_int(&rng, 0, CROWD_N - 1)].c[k] + (float)bsp_test_rng_uniform(&rng, -20, 20)
+                            : (float)bsp_test_rng_uniform(&rng, -1000, 1000);
+            float r = q % 4 < 2 ? 8.0f : 64.0f;
+            memset(&st, 0, sizeof st);
+            bsp_world_count k = bsp_world_query_sphere_counted(w, c, r, got, CROWD_N, &st);
+            assert_int_equal(k.status, BSP_OK);
+            size_t nb = 0;
+            for (size_t i = 0; i < CROWD_N; i++)
+                if (bsp_world_spheres_overlap(o[i].c, o[i].r, c, r))
+                    brute[nb++] = (uint32_t)i;
+            if (k.total != nb)
+                fail_msg("seed %llu query %d: %zu objects, brute force %zu", (unsigned long long)seed, q,
+                         k.total, nb);
+            qsort(got, nb, sizeof *got, cmp_u32);
+            assert_memory_equal(got, brute, nb * sizeof *got);
+            float lo[3] = {c[0] - r, c[1] - r, c[2] - r}, hi[3] = {c[0] + r, c[1] + r, c[2] + r};
+            size_t near = crowd_near(o, CROWD_N, lo, hi);
+            crowd_visits(kind, "query", seed, q, st.visited, near, &worst);
+            sum += st.visited;
+            sum_near += near;
+        }
+        printf("crowd %d: sphere queries visit %.1f objects on average, %.1f near; at most %.0f beyond twice the near ones\n",
+               kind, (double)sum / Q, (double)sum_near / Q, worst);
+
+        sum = sum_near = 0;
+        worst = -1e9;
+        for (int q = 0; q < Q; q++) {
+            float s[3], e[3];
+            const float *at = o[bsp_test_rng_int(&rng, 0, CROWD_N - 1)].c;
+            for (int k = 0; k < 3; k++) {
+                s[k] = at[k] + (float)bsp_test_rng_uniform(&rng, -30, 30);
+                e[k] = s[k] + (float)bsp_test_rng_uniform(&rng, -148, 148);
+            }
+            float radius = q % 3 == 0 ? 0.0f : (float)bsp_test_rng_uniform(&rng, 0, 8);
+            memset(&st, 0, sizeof st);
+            check_world_trace(w, m, o, CROWD_N, s, e, radius, q % 5 == 0 ? (uint32_t)q : BSP_WORLD_NO_ID, seed, q,
+                              &st);
+            float lo[3], hi[3];
+            for (int k = 0; k < 3; k++) {
+                lo[k] = (s[k] < e[k] ? s[k] : e[k]) - radius;
+                hi[k] = (s[k] < e[k] ? e[k] : s[k]) + radius;
+            }
+            size_t near = crowd_near(o, CROWD_N, lo, hi);
+            crowd_visits(kind, "trace", seed, q, st.visited, near, &worst);
+            sum += st.visited;
+            sum_near += near;
+        }
+        printf("crowd %d: traces visit %.1f objects on average, %.1f near; at most %.0f beyond twice the near ones\n", kind,
+               (double)sum / Q, (double)sum_near / Q, worst);
+        bsp_world_free(w);
+    }
+    free(o);
+    free(got);
+    free(brute);
+    bsp_model_free(m);
 }
 
 /* Strongest contents, as the world ranks them. */
@@ -1684,7 +2050,9 @@ int main(void)
         cmocka_unit_test(test_insert_checks_input),
         cmocka_unit_test(test_single_leaf_hull),
         cmocka_unit_test(test_crowded_leaf_touching_row),
+        cmocka_unit_test(test_crowded_cells),
         cmocka_unit_test(test_pairs_and_queries_match_brute_force),
+        cmocka_unit_test(test_cut_changes_no_answer),
         cmocka_unit_test(test_same_inputs_same_output),
         cmocka_unit_test(test_insert_many_equals_single),
         cmocka_unit_test(test_insert_grid_same_as_root),
@@ -1700,6 +2068,7 @@ int main(void)
         cmocka_unit_test(test_box_objects_match_brute_force),
         cmocka_unit_test(test_duplicate_ids_refused),
         cmocka_unit_test(test_trace_matches_brute_force),
+        cmocka_unit_test(test_crowded_cell_work_is_bounded),
         cmocka_unit_test(test_trace_checks_input),
         cmocka_unit_test(test_compiled_level),
     };

@@ -78,22 +78,20 @@ static void bsp_draw_sift_up(const bsp_world *w, const float eye[3], bsp_draw_it
     }
 }
 
-/* Writes the first (up to cap) objects homed in the leaf in draw order. A
- * heap of the cap earliest objects seen so far, latest on top, keeps the
- * cost at O(k log cap) for k objects and needs no memory beyond out. */
-static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], uint32_t slot,
-                                    int32_t leaf, int contents, bsp_draw_item *out, size_t cap)
+/* Writes the first (up to cap) objects homed in the leaf in draw order,
+ * from the world's objects by home leaf (world.c, built once a frame).
+ * A heap of the cap earliest objects seen so far, latest on top, keeps
+ * the cost at O(k log cap) for k objects and needs no memory beyond out. */
+static size_t bsp_draw_leaf_objects(const bsp_world *w, const float eye[3], uint32_t slot, int32_t leaf,
+                                    int contents, bsp_draw_item *out, size_t cap)
 {
-    const bsp_wleaf *l = bsp_world_leaf(w, slot);
-    if (!l || cap == 0)
+    uint32_t lo = w->leaf_start[slot], hi = w->leaf_start[slot + 1];
+    if (lo == hi || cap == 0)
         return 0;
     size_t n = 0;
-    const bsp_wsphere *ent = &w->pool_spheres[l->start];
-    for (uint32_t i = 0; i < l->count; i++) {
-        uint32_t k = ent[i].object;
+    for (uint32_t i = lo; i < hi; i++) {
+        uint32_t k = w->draw_objects[i];
         const bsp_wobject *o = &w->objects[k];
-        if (o->home != slot)
-            continue;
         bsp_draw_item it;
         it.kind = BSP_DRAW_OBJECT;
         it.leaf = leaf;
@@ -133,6 +131,7 @@ bsp_world_count bsp_world_draw_order(const bsp_world *w, const float eye[3], bsp
         return r;
     }
     r.total = w->num_leaves + w->num_objects;
+    bsp_world_need_draw_index(w);
     size_t pos = 0;
     uint32_t stack[BSP_MAX_DEPTH + 1];
     size_t sp = 0;
