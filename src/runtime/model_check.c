@@ -452,7 +452,39 @@ static void bsp_model_build_brush_trees(bsp_model *m)
  * the entry grids and the brushes' bounds trees.
  * The qnodes area is not filled yet, so it serves as the validator's
  * scratch (a word per node): loading needs no allocation but the model. */
-int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
+/* Grid k of `like` into m's grid k, whose arrays have the same room (the
+ * same node count gives the same budgets): the struct with m's own arrays,
+ * then the cells, programs and wide programs in use. Every array that
+ * bsp_model_alloc points a grid into must be restored and copied here
+ * (test_compile's test_extras_keep_entry_grids compares each with a
+ * fresh build). */
+static void bsp_entry_grid_copy(bsp_entry_grid *g, const bsp_entry_grid *src)
+{
+    bsp_entry_grid own = *g;
+    *g = *src;
+    g->entry = own.entry;
+    g->progs = own.progs;
+    g->tables = own.tables;
+    g->prog_nodes = own.prog_nodes;
+    g->max_progs = own.max_progs;
+    g->wide = own.wide;
+    g->max_wide = own.max_wide;
+    size_t cells = (size_t)src->dim[0] * (size_t)src->dim[1] * (size_t)src->dim[2];
+    if (cells)
+        memcpy(g->entry, src->entry, cells * sizeof *g->entry);
+    if (src->num_progs) {
+        memcpy(g->progs, src->progs, src->num_progs * sizeof *g->progs);
+        memcpy(g->tables, src->tables, src->num_progs * sizeof *g->tables);
+        memcpy(g->prog_nodes, src->prog_nodes, src->num_progs * sizeof *g->prog_nodes);
+    }
+    if (src->num_wide) { /* wide program j's node is prog_nodes[max_progs + j] */
+        memcpy(g->wide, src->wide, src->num_wide * sizeof *g->wide);
+        memcpy(g->prog_nodes + src->max_progs, src->prog_nodes + src->max_progs,
+               src->num_wide * sizeof *g->prog_nodes);
+    }
+}
+
+static int bsp_model_finish(bsp_model *m, const bsp_model *like, bsp_error *err)
 {
     int s = bsp_model_validate_planes(m, err);
     if (s == BSP_OK)
@@ -481,10 +513,27 @@ int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
         q[i].plane = n->plane;
         q[i].type = m->plane_types[n->plane];
     }
+    int copy = like && like->grids && like->num_nodes == m->num_nodes && like->num_hulls == m->num_hulls;
+    for (uint32_t k = 0; copy && m->grids && k < m->num_hulls; k++)
+        copy = like->grids[k].max_progs == m->grids[k].max_progs && like->grids[k].max_wide == m->grids[k].max_wide;
     if (m->grids)
-        for (uint32_t k = 0; k < m->num_hulls; k++)
-            bsp_entry_grid_build(m, (int)k, (bsp_entry_grid *)(uintptr_t)&m->grids[k],
-                                 bsp_entry_grid_cells_for(m->num_nodes));
+        for (uint32_t k = 0; k < m->num_hulls; k++) {
+            bsp_entry_grid *g = (bsp_entry_grid *)(uintptr_t)&m->grids[k];
+            if (copy)
+                bsp_entry_grid_copy(g, &like->grids[k]);
+            else
+                bsp_entry_grid_build(m, (int)k, g, bsp_entry_grid_cells_for(m->num_nodes));
+        }
     return BSP_OK;
+}
+
+int bsp_model_validate_and_finish(bsp_model *m, bsp_error *err)
+{
+    return bsp_model_finish(m, NULL, err);
+}
+
+int bsp_model_validate_and_finish_like(bsp_model *m, const bsp_model *like, bsp_error *err)
+{
+    return bsp_model_finish(m, like, err);
 }
 
