@@ -1691,8 +1691,9 @@ static void test_extras_keep_entry_grids(void **state)
     bsp_entry_wide *wide = malloc((max_wide + 1) * sizeof *wide);
     uint64_t *tables = malloc((max_progs + 1) * sizeof *tables);
     int32_t *nodes = malloc((max_progs + max_wide + 1) * sizeof *nodes);
-    assert_true(entry && progs && wide && tables && nodes);
-    uint32_t with_progs = 0, with_wide = 0;
+    uint8_t *boxes = malloc(cells);
+    assert_true(entry && progs && wide && tables && nodes && boxes);
+    uint32_t with_progs = 0, with_wide = 0, with_boxes = 0;
     for (uint32_t k = 0; k < m->num_hulls; k++) {
         bsp_entry_grid g;
         memset(&g, 0, sizeof g);
@@ -1703,6 +1704,7 @@ static void test_extras_keep_entry_grids(void **state)
         g.max_progs = (uint32_t)max_progs;
         g.wide = max_wide ? wide : NULL;
         g.max_wide = (uint32_t)max_wide;
+        g.sweep_boxes = boxes;
         bsp_entry_grid_build(m, (int)k, &g, cells);
         const bsp_entry_grid *kept = &m->grids[k];
         assert_true(kept->entry != entry);
@@ -1715,6 +1717,12 @@ static void test_extras_keep_entry_grids(void **state)
         assert_int_equal(kept->num_progs, g.num_progs);
         assert_int_equal(kept->max_progs, g.max_progs);
         assert_memory_equal(kept->entry, g.entry, (size_t)g.dim[0] * g.dim[1] * g.dim[2] * sizeof *g.entry);
+        assert_non_null(g.sweep_boxes);
+        assert_non_null(kept->sweep_boxes);
+        assert_true(kept->sweep_boxes != boxes);
+        assert_memory_equal(kept->sweep_boxes, g.sweep_boxes, (size_t)g.dim[0] * g.dim[1] * g.dim[2]);
+        for (size_t c = 0; c < (size_t)g.dim[0] * g.dim[1] * g.dim[2]; c++)
+            with_boxes += g.sweep_boxes[c] > 1; /* a box of more than its own cell */
         if (g.num_progs) {
             assert_memory_equal(kept->progs, g.progs, g.num_progs * sizeof *g.progs);
             assert_memory_equal(kept->tables, g.tables, g.num_progs * sizeof *g.tables);
@@ -1733,6 +1741,8 @@ static void test_extras_keep_entry_grids(void **state)
     }
     assert_true(with_progs > 0);
     assert_true(with_wide > 0);
+    assert_true(with_boxes > 0);
+    free(boxes);
     free(entry);
     free(progs);
     free(wide);

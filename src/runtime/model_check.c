@@ -469,9 +469,12 @@ static void bsp_entry_grid_copy(bsp_entry_grid *g, const bsp_entry_grid *src)
     g->max_progs = own.max_progs;
     g->wide = own.wide;
     g->max_wide = own.max_wide;
+    g->sweep_boxes = src->sweep_boxes ? own.sweep_boxes : NULL;
     size_t cells = (size_t)src->dim[0] * (size_t)src->dim[1] * (size_t)src->dim[2];
     if (cells)
         memcpy(g->entry, src->entry, cells * sizeof *g->entry);
+    if (cells && g->sweep_boxes)
+        memcpy(g->sweep_boxes, src->sweep_boxes, cells * sizeof *g->sweep_boxes);
     if (src->num_progs) {
         memcpy(g->progs, src->progs, src->num_progs * sizeof *g->progs);
         memcpy(g->tables, src->tables, src->num_progs * sizeof *g->tables);
