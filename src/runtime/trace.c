@@ -549,13 +549,30 @@ bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float s
     return bsp_trace_walk(m, h, start, end, o.skin, o.blocking);
 }
 
+/* The piecewise walk of a long segment from the root, with the default
+ * skin and blocking. */
+BSP_TRACE_NOINLINE static bsp_trace bsp_trace_walk_long_default(const bsp_model *m, const bsp_hull *h,
+                                                                const float s[3], const float e[3])
+{
+    return bsp_trace_walk_as(m, h, s, e, BSP_SKIN, BSP_BLOCK_DEFAULT, 1, h->root);
+}
+
+/* bsp_trace_walk with the default options, its branches taken here so
+ * that a short sweep the entry grid answers returns without entering a
+ * walk: the walk's frame (its stack, the registers it saves) cost that
+ * sweep about 30 instructions (callgrind, E1M1). */
 bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h, const float start[3],
                          const float end[3])
 {
     int status = bsp_trace_check(m, h, start, end);
     if (status != BSP_OK)
         return bsp_trace_failed(status, start);
-    return bsp_trace_walk(m, h, start, end, BSP_SKIN, BSP_BLOCK_DEFAULT);
+    if (bsp_trace_is_long(start, end))
+        return bsp_trace_walk_long_default(m, h, start, end);
+    int32_t from = bsp_trace_short_start(m, h, start, end);
+    if (from < 0)
+        return bsp_trace_in_leaf(from, BSP_BLOCK_DEFAULT, start, end);
+    return bsp_trace_walk_short_from(m, h, start, end, from);
 }
 
 /* ---- many sweeps at once ------------------------------------------------------
