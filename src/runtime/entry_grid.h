@@ -288,11 +288,49 @@ static inline int32_t bsp_entry_grid_cell_node(const bsp_entry_grid *g, int32_t 
  * too, but that is 3% of E1M1's short sweeps, and the second cell's loads
  * cost more than the nodes they save (callgrind, E1M1: 2.65 against 1.75
  * L1 misses a sweep, 420 against 412 instructions). */
-static inline int32_t bsp_entry_grid_sweep_start(const bsp_entry_grid *g, int32_t root, const float s[3],
-                                                 const float e[3])
+#if defined(__GNUC__)
+#define BSP_ENTRY_INLINE inline __attribute__((always_inline))
+#else
+#define BSP_ENTRY_INLINE inline
+#endif
+
+#if defined(__SSE2__)
+/* v[0..2] in lanes 0..2, lane 3 zero. */
+static inline __m128 bsp_entry_load3(const float v[3])
 {
-    /* bsp_entry_grid_cell's arithmetic for both ends, its range tests
-     * combined */
+    return _mm_setr_ps(v[0], v[1], v[2], 0.0f);
+}
+#endif
+
+/* Inlined into its callers (trace.c's short sweep): called, it cost a
+ * sweep about 20 instructions of moves and saves. */
+static BSP_ENTRY_INLINE int32_t bsp_entry_grid_sweep_start(const bsp_entry_grid *g, int32_t root,
+                                                           const float s[3], const float e[3])
+{
+#if defined(__SSE2__)
+    /* bsp_entry_grid_cell's arithmetic for both ends, the three axes as
+     * one packed operation per term (the same float operations, rounded
+     * alike), the range tests and the neighbour test in one branch.
+     * origin, scale and limit are read four floats at a time, each with
+     * the next field's first float in lane 3, which the masks drop. */
+    __m128 o = _mm_loadu_ps(g->origin), sc = _mm_loadu_ps(g->scale), lim = _mm_loadu_ps(g->limit);
+    __m128 fs = _mm_mul_ps(_mm_sub_ps(bsp_entry_load3(s), o), sc);
+    __m128 fe = _mm_mul_ps(_mm_sub_ps(bsp_entry_load3(e), o), sc);
+    __m128 zero = _mm_setzero_ps();
+    __m128 in = _mm_and_ps(_mm_and_ps(_mm_cmpge_ps(fs, zero), _mm_cmplt_ps(fs, lim)),
+                           _mm_and_ps(_mm_cmpge_ps(fe, zero), _mm_cmplt_ps(fe, lim)));
+    __m128i is = _mm_cvttps_epi32(fs);
+    __m128i d = _mm_sub_epi32(_mm_cvttps_epi32(fe), is);
+    __m128i far = _mm_or_si128(_mm_cmpgt_epi32(d, _mm_set1_epi32(1)), _mm_cmplt_epi32(d, _mm_set1_epi32(-1)));
+    unsigned bad = ((unsigned)_mm_movemask_ps(in) ^ 7u) | (unsigned)_mm_movemask_ps(_mm_castsi128_ps(far));
+    if (bad & 7u)
+        return root;
+    /* the low corner of the box of the two cells: is + min(d, 0) */
+    __m128i lo = _mm_add_epi32(is, _mm_and_si128(d, _mm_srai_epi32(d, 31)));
+    int32_t x = _mm_cvtsi128_si32(lo), y = _mm_cvtsi128_si32(_mm_shuffle_epi32(lo, 1)),
+            z = _mm_cvtsi128_si32(_mm_shuffle_epi32(lo, 2));
+    unsigned j = ~(unsigned)_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(d, _mm_setzero_si128()))) & 7u;
+#else
     float fxs = (s[0] - g->origin[0]) * g->scale[0], fxe = (e[0] - g->origin[0]) * g->scale[0];
     float fys = (s[1] - g->origin[1]) * g->scale[1], fye = (e[1] - g->origin[1]) * g->scale[1];
     float fzs = (s[2] - g->origin[2]) * g->scale[2], fze = (e[2] - g->origin[2]) * g->scale[2];
@@ -307,8 +345,9 @@ static inline int32_t bsp_entry_grid_sweep_start(const bsp_entry_grid *g, int32_
         return root;
     /* the low corner of the box of the two cells */
     int32_t x = xs + (dx < 0 ? dx : 0), y = ys + (dy < 0 ? dy : 0), z = zs + (dz < 0 ? dz : 0);
-    int32_t c = (z * g->dim[1] + y) * g->dim[0] + x;
     unsigned j = (unsigned)(dx != 0) | (unsigned)(dy != 0) << 1 | (unsigned)(dz != 0) << 2;
+#endif
+    int32_t c = (z * g->dim[1] + y) * g->dim[0] + x;
     if (j) {
         /* two cells: the byte's load only here (one cell needs only its
          * entry: on gen 3,000, where 87% of short sweeps have both ends in
