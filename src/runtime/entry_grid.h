@@ -295,10 +295,11 @@ static inline int32_t bsp_entry_grid_cell_node(const bsp_entry_grid *g, int32_t 
 #endif
 
 #if defined(__SSE2__)
-/* v[0..2] in lanes 0..2, lane 3 zero. */
+/* v[0..2] in lanes 0..2, lane 3 zero: two loads and a move (GCC made
+ * four moves and a trip through the stack of _mm_setr_ps). */
 static inline __m128 bsp_entry_load3(const float v[3])
 {
-    return _mm_setr_ps(v[0], v[1], v[2], 0.0f);
+    return _mm_movelh_ps(_mm_loadl_pi(_mm_setzero_ps(), (const __m64 *)(const void *)v), _mm_load_ss(v + 2));
 }
 #endif
 

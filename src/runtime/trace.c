@@ -161,7 +161,7 @@ static int bsp_trace_in_range3(const float v[3])
 /* h must be one of m's hulls (not a copy), its root in range. The walks
  * read qnodes, which every built or loaded model has; a model assembled by
  * hand without them is refused rather than walked another way. */
-static int bsp_trace_hull_of(const bsp_model *m, const bsp_hull *h)
+static BSP_TRACE_INLINE int bsp_trace_hull_of(const bsp_model *m, const bsp_hull *h)
 {
     if (!bsp_model_owns_hull(m, h))
         return 0;
@@ -495,13 +495,21 @@ static BSP_TRACE_INLINE bsp_trace bsp_trace_walk_as(const bsp_model *m, const bs
 
 static inline int bsp_trace_is_long(const float s[3], const float e[3])
 {
+#if defined(__SSE2__)
+    /* the same sum, (|dx| + |dy|) + |dz|, on the ends' packed loads, which
+     * the checks and the grid before and after it share */
+    __m128 d = _mm_andnot_ps(_mm_set1_ps(-0.0f), _mm_sub_ps(bsp_entry_load3(e), bsp_entry_load3(s)));
+    __m128 len = _mm_add_ss(_mm_add_ss(d, _mm_shuffle_ps(d, d, 1)), _mm_movehl_ps(d, d));
+    return _mm_comigt_ss(len, _mm_set_ss(BSP_TRACE_PIECEWISE_LENGTH));
+#else
     float len = fabsf(e[0] - s[0]) + fabsf(e[1] - s[1]) + fabsf(e[2] - s[2]);
     return len > BSP_TRACE_PIECEWISE_LENGTH;
+#endif
 }
 
 /* What the walk answers for a segment whose every leaf has these contents:
  * its first leaf is no hit, and none after it can be one. */
-static bsp_trace bsp_trace_in_leaf(int32_t contents, uint32_t mask, const float s[3], const float e[3])
+static BSP_TRACE_INLINE bsp_trace bsp_trace_in_leaf(int32_t contents, uint32_t mask, const float s[3], const float e[3])
 {
     bsp_trace_leaves lv = {0, 0.0f, BSP_CONTENTS_EMPTY};
     bsp_trace tr;
@@ -549,6 +557,29 @@ bsp_trace bsp_trace_line_ex(const bsp_model *m, const bsp_hull *h, const float s
     return bsp_trace_walk(m, h, start, end, o.skin, o.blocking);
 }
 
+/* Whether bsp_trace_check passes m, h, s and e, decided in fewer
+ * instructions for the common case: one branch on the pointers, one on the
+ * six coordinates' range (with SSE as two packed compares, NaN failing
+ * them as it fails the scalar ones), then the hull's. 0 says only "not
+ * known to pass": bsp_trace_check then names the status. */
+static BSP_TRACE_INLINE int bsp_trace_line_ok(const bsp_model *m, const bsp_hull *h, const float s[3],
+                                              const float e[3])
+{
+    if ((m == NULL) | (h == NULL) | (s == NULL) | (e == NULL))
+        return 0;
+#if defined(__SSE2__)
+    __m128 sign = _mm_set1_ps(-0.0f), lim = _mm_set1_ps(BSP_MAX_COORD);
+    __m128 in = _mm_and_ps(_mm_cmple_ps(_mm_andnot_ps(sign, bsp_entry_load3(s)), lim),
+                           _mm_cmple_ps(_mm_andnot_ps(sign, bsp_entry_load3(e)), lim));
+    if (_mm_movemask_ps(in) != 15)
+        return 0;
+#else
+    if (!(bsp_trace_in_range3(s) & bsp_trace_in_range3(e)))
+        return 0;
+#endif
+    return bsp_trace_hull_of(m, h) && h->depth <= BSP_MAX_DEPTH;
+}
+
 /* The piecewise walk of a long segment from the root, with the default
  * skin and blocking. */
 BSP_TRACE_NOINLINE static bsp_trace bsp_trace_walk_long_default(const bsp_model *m, const bsp_hull *h,
@@ -564,9 +595,11 @@ BSP_TRACE_NOINLINE static bsp_trace bsp_trace_walk_long_default(const bsp_model 
 bsp_trace bsp_trace_line(const bsp_model *m, const bsp_hull *h, const float start[3],
                          const float end[3])
 {
-    int status = bsp_trace_check(m, h, start, end);
-    if (status != BSP_OK)
-        return bsp_trace_failed(status, start);
+    if (!bsp_trace_line_ok(m, h, start, end)) {
+        int status = bsp_trace_check(m, h, start, end);
+        if (status != BSP_OK)
+            return bsp_trace_failed(status, start);
+    }
     if (bsp_trace_is_long(start, end))
         return bsp_trace_walk_long_default(m, h, start, end);
     int32_t from = bsp_trace_short_start(m, h, start, end);
