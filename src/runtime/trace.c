@@ -508,16 +508,27 @@ static inline int bsp_trace_is_long(const float s[3], const float e[3])
 }
 
 /* What the walk answers for a segment whose every leaf has these contents:
- * its first leaf is no hit, and none after it can be one. */
-static BSP_TRACE_INLINE bsp_trace bsp_trace_in_leaf(int32_t contents, uint32_t mask, const float s[3], const float e[3])
+ * its first leaf is no hit, and none after it can be one; so all solid
+ * from the start when they block (bsp_trace_leaf, then bsp_trace_no_hit's
+ * all-solid answer), else free to the end. Written out rather than run
+ * through those two: the result is built once, not zeroed and copied. */
+static BSP_TRACE_INLINE bsp_trace bsp_trace_in_leaf(int32_t contents, uint32_t mask, const float s[3],
+                                                    const float e[3])
 {
-    bsp_trace_leaves lv = {0, 0.0f, BSP_CONTENTS_EMPTY};
     bsp_trace tr;
     memset(&tr, 0, sizeof tr);
     tr.status = BSP_OK;
-    tr.contents = BSP_CONTENTS_EMPTY;
-    (void)bsp_trace_leaf(&lv, mask, contents, 0.0f, &tr);
-    return bsp_trace_no_hit(&lv, s, e, tr);
+    if (bsp_trace_blocks(mask, contents)) {
+        tr.start_solid = 1;
+        tr.all_solid = 1;
+        tr.contents = contents;
+        memcpy(tr.end, s, sizeof tr.end);
+    } else {
+        tr.fraction = 1.0f;
+        tr.contents = BSP_CONTENTS_EMPTY;
+        memcpy(tr.end, e, sizeof tr.end);
+    }
+    return tr;
 }
 
 /* Long segments walk from the root (their ends rarely share a cell, and
