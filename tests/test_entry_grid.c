@@ -176,14 +176,7 @@ static void test_grid_terrain_same_answers(void **state)
 {
     (void)state;
     for (uint64_t seed = 3; seed <= 4; seed++) {
-        bsp_terrain_options o = bsp_terrain_defaults();
-        o.cells = 16;
-        size_t len;
-        char *text = bsp_levelgen_terrain(seed, &o, &len);
-        assert_non_null(text);
-        bsp_error err;
-        bsp_model *m = bsp_compile_map(text, len, NULL, &err);
-        free(text);
+        bsp_model *m = bsp_test_compile_terrain(seed, 16);
         assert_non_null(m);
         assert_true(m->grids[0].num_progs > 0 && m->grids[0].num_wide > 0);
         grid_check_level(m, "terrain", seed);

@@ -152,22 +152,38 @@ bsp_model *bsp_test_compile_file(const char *path)
     return m;
 }
 
-bsp_model *bsp_test_compile_levelgen(uint64_t seed, int num_brushes)
+/* The generated text of `what` from seed compiled with the default options
+ * and freed; NULL (the reason printed) if there is none or it fails. */
+static bsp_model *bsp_test_compile_generated(const char *what, uint64_t seed, char *text, size_t len)
 {
-    bsp_levelgen_options o = bsp_levelgen_defaults();
-    o.num_brushes = num_brushes;
-    size_t len;
-    char *text = bsp_levelgen(seed, &o, &len);
     if (!text) {
-        printf("levelgen seed %llu: no level\n", (unsigned long long)seed);
+        printf("%s seed %llu: no level\n", what, (unsigned long long)seed);
         return NULL;
     }
     bsp_error err;
     bsp_model *m = bsp_compile_map(text, len, NULL, &err);
     if (!m)
-        printf("levelgen seed %llu: %s\n", (unsigned long long)seed, err.message);
+        printf("%s seed %llu: %s\n", what, (unsigned long long)seed, err.message);
     free(text);
     return m;
+}
+
+bsp_model *bsp_test_compile_levelgen(uint64_t seed, int num_brushes)
+{
+    bsp_levelgen_options o = bsp_levelgen_defaults();
+    o.num_brushes = num_brushes;
+    size_t len = 0;
+    char *text = bsp_levelgen(seed, &o, &len);
+    return bsp_test_compile_generated("levelgen", seed, text, len);
+}
+
+bsp_model *bsp_test_compile_terrain(uint64_t seed, int cells)
+{
+    bsp_terrain_options o = bsp_terrain_defaults();
+    o.cells = cells;
+    size_t len = 0;
+    char *text = bsp_levelgen_terrain(seed, &o, &len);
+    return bsp_test_compile_generated("terrain", seed, text, len);
 }
 
 int bsp_bench_splitter(void)

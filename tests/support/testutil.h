@@ -45,5 +45,8 @@ bsp_model *bsp_test_compile_file(const char *path);
 /* A level of levelgen's defaults with num_brushes brushes from seed,
  * compiled with the default options; NULL (the reason printed) if not. */
 bsp_model *bsp_test_compile_levelgen(uint64_t seed, int num_brushes);
+/* A terrain of levelgen's defaults with cells x cells quads from seed,
+ * compiled with the default options; NULL (the reason printed) if not. */
+bsp_model *bsp_test_compile_terrain(uint64_t seed, int cells);
 
 #endif
