@@ -68,7 +68,7 @@ COMPILE_STATIC = $(BUILD)/libbsphull_compile.a
 LIBS_STATIC    = $(COMPILE_STATIC) $(STATIC)
 TOOL           = $(BUILD)/bsphull
 
-.PHONY: all deps-pk3 test test-demo test-levels check bench bench-splitters bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
+.PHONY: all deps-pk3 test test-demo test-levels check check-scalar bench bench-splitters bench-chart bench-counts bench-deps fuzz soak coverage example demo install clean deps deps-demo
 
 all: $(STATIC) $(SHARED) $(COMPILE_STATIC) $(TOOL)
 
@@ -190,6 +190,18 @@ test-demo: deps-demo
 check: deps
 	@$(MAKE) --no-print-directory BUILD=build-san OPT=-O1 \
 	  EXTRA="-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer" test
+	@$(MAKE) --no-print-directory check-scalar
+
+# The query paths written twice, with SSE2 and without (entry_grid.h,
+# trace.c): every x86-64 compiler defines __SSE2__, so the scalar ones are
+# built here with the macro undefined (the compiler still emits SSE for
+# float arithmetic, so results must be the same) and the tests that compare
+# them with the walk from the root run on them.
+SCALAR_TEST_BIN = $(addprefix build-scalar/tests/,test_trace test_trace_many test_entry_grid test_query)
+check-scalar: deps
+	@$(MAKE) --no-print-directory BUILD=build-scalar EXTRA="-U__SSE2__" $(SCALAR_TEST_BIN)
+	@$(call run_tests,$(SCALAR_TEST_BIN)); \
+	if [ $$failed -ne 0 ]; then echo "$$failed scalar-path test program(s) failed"; exit 1; fi
 
 # ---- coverage ------------------------------------------------------------------
 # The suite at -O0 with gcov instrumentation (build-cov/), then gcovr's
@@ -519,7 +531,7 @@ install: all
 	  '$(PREFIX)' > $(DESTDIR)$(PREFIX)/lib/pkgconfig/bsphull_compile.pc
 
 clean:
-	rm -rf build build-san build-cov demo/out
+	rm -rf build build-san build-cov build-scalar demo/out
 
 # Header dependencies written by -MMD.
 -include $(shell find $(BUILD) -name '*.d' 2>/dev/null)
